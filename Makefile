@@ -1,0 +1,92 @@
+# lslam build. Targets:
+#   make          static library build/lib/liblslam.a and the host tool build/bin/lslam
+#   make test     build and run every test (unit, oracle, consistency, end-to-end, golden)
+#   make bench    run the benchmarks (docs/RESULTS.md records their output)
+#   make arm      compile the core for a Cortex-M4F and report its size (firmware config)
+#   make lint     cppcheck on the core
+#   make demo     the README's default job: simulate planar-paper, run L-SLAM, draw a picture
+
+CC      ?= cc
+CXX     ?= c++
+AR      ?= ar
+BUILD   ?= build
+OPT     ?= -O2
+LSLAM_DATA ?= $(abspath ../shared/data)
+
+# the core gets the strictest flags; tools and tests a little less
+CORE_WARN := -std=c11 -Wall -Wextra -Werror -Wpedantic -Wshadow -Wdouble-promotion -Wfloat-equal \
+             -Wconversion -Wsign-conversion -Wcast-qual -Wstrict-prototypes -Wmissing-prototypes \
+             -Wundef -Wvla
+TOOL_WARN := -std=c11 -Wall -Wextra -Werror -Wshadow -Wno-unused-parameter
+CXX_WARN  := -std=c++17 -Wall -Wextra -Werror -Wno-unused-parameter
+CPPFLAGS  += -Iinclude
+DEPFLAGS   = -MMD -MP
+
+CORE_SRC := $(wildcard src/*.c)
+CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/core/%.o)
+LIB      := $(BUILD)/lib/liblslam.a
+
+TOOL_SRC := $(wildcard tools/*.c)
+TOOL_OBJ := $(TOOL_SRC:tools/%.c=$(BUILD)/tools/%.o)
+BIN      := $(BUILD)/bin/lslam
+
+# pkg-config lookups must fail loudly (a failed $(shell) is silent)
+define need_pkg
+$(if $(shell pkg-config --exists $(1) && echo ok),,$(error pkg-config cannot find '$(1)': run the set-up command of README.md (apt-get install ...)))
+endef
+
+.PHONY: all test bench arm lint demo clean sizes
+
+all: $(LIB) $(BIN)
+
+$(BUILD)/core/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(DEPFLAGS) -c $< -o $@
+
+$(LIB): $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BUILD)/tools/%.o: tools/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(OPT) -D_DEFAULT_SOURCE $(DEPFLAGS) -c $< -o $@
+
+$(BIN): $(TOOL_OBJ) $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(TOOL_OBJ) $(LIB) -lm -o $@
+
+include test/test.mk
+
+# ---- Cortex-M4F: the core must always build for firmware (notes/platform.md) -------------
+ARM_CC    ?= arm-none-eabi-gcc
+ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -ffunction-sections \
+             -fdata-sections -fno-math-errno -std=c11 -Wall -Wextra -Werror -Wdouble-promotion \
+             -Wconversion -Wshadow -DLSLAM_USER_CONFIG='"lslam_user_config.h"' -Iports/cortex-m4
+ARM_OBJ   := $(CORE_SRC:src/%.c=$(BUILD)/arm/%.o)
+
+$(BUILD)/arm/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) -c $< -o $@
+
+$(BUILD)/arm/firmware.elf: $(ARM_OBJ) ports/cortex-m4/main.c
+	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
+	  ports/cortex-m4/main.c $(ARM_OBJ) -lm -o $@
+
+arm: $(BUILD)/arm/firmware.elf
+	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
+	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
+
+lint:
+	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
+	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude src
+
+demo: $(BIN)
+	$(BIN) demo --out $(BUILD)/demo
+
+sizes: $(BIN)
+	$(BIN) sizes
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(CORE_OBJ:.o=.d) $(TOOL_OBJ:.o=.d)

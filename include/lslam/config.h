@@ -1,0 +1,110 @@
+/**
+ * @file config.h
+ * @brief Compile-time capacities of the lslam core.
+ *
+ * Every pool in the filter state is a fixed array sized here. Override any value with -D on the
+ * compiler line or by defining LSLAM_USER_CONFIG to the name of a header that defines them, e.g.
+ * -DLSLAM_USER_CONFIG='"my_lslam_config.h"'. Values are range-checked below with #error.
+ *
+ * The defaults are a host (desktop / replay) configuration: they leave room for the exact
+ * reference filter (lslam-exact) on the simulated maps. ports/cortex-m4/lslam_user_config.h is a
+ * small firmware configuration (16 particles x 128 landmarks).
+ */
+#ifndef LSLAM_CONFIG_H
+#define LSLAM_CONFIG_H
+
+#ifdef LSLAM_USER_CONFIG
+#include LSLAM_USER_CONFIG
+#endif
+
+/** Particles in the pool (the run-time count is at most this). */
+#ifndef LSLAM_MAX_PARTICLES
+#define LSLAM_MAX_PARTICLES 100
+#endif
+
+/** Landmarks per particle (tentative + confirmed, active + frozen). */
+#ifndef LSLAM_MAX_LANDMARKS
+#define LSLAM_MAX_LANDMARKS 1024
+#endif
+
+/** Landmark slots of the dense per-particle Kalman filter of the L-SLAM variants. The dense
+ *  state is [p (2), K slots (2 each)]; its covariance takes (2 + 2K)^2 floats per particle. */
+#ifndef LSLAM_MAX_ACTIVE
+#define LSLAM_MAX_ACTIVE 96
+#endif
+
+/** Tentative (not yet confirmed) landmarks per particle: the ones negative evidence is checked
+ *  for at every scan. */
+#ifndef LSLAM_MAX_TENTATIVE
+#define LSLAM_MAX_TENTATIVE 64
+#endif
+
+/** Observations accepted by one call of lslam_observe(). */
+#ifndef LSLAM_MAX_OBS
+#define LSLAM_MAX_OBS 64
+#endif
+
+/** Association candidates kept per observation (the nearest by Mahalanobis distance). */
+#ifndef LSLAM_MAX_CANDIDATES
+#define LSLAM_MAX_CANDIDATES 6
+#endif
+
+/** Buckets of the per-particle spatial hash grid (a power of two). */
+#ifndef LSLAM_GRID_BUCKETS
+#define LSLAM_GRID_BUCKETS 512
+#endif
+
+/** Build the lslam-paper comparison variant (per-landmark [p; theta] filters + smoothing).
+ *  It costs 40 bytes per landmark and a smoothing ring buffer per particle; firmware builds
+ *  normally leave it out. */
+#ifndef LSLAM_WITH_PAPER
+#define LSLAM_WITH_PAPER 1
+#endif
+
+/** lslam-paper: past observation steps held for the backward smoothing pass. */
+#ifndef LSLAM_SMOOTH_WINDOW
+#define LSLAM_SMOOTH_WINDOW 32
+#endif
+
+/** lslam-paper: landmarks remembered per past step for the smoothing pass. */
+#ifndef LSLAM_SMOOTH_OBS
+#define LSLAM_SMOOTH_OBS 16
+#endif
+
+/* ---- range checks ---------------------------------------------------------------------- */
+#if LSLAM_MAX_PARTICLES < 1 || LSLAM_MAX_PARTICLES > 4096
+#error "LSLAM_MAX_PARTICLES must be in [1, 4096]"
+#endif
+#if LSLAM_MAX_LANDMARKS < 2 || LSLAM_MAX_LANDMARKS > 65000
+#error "LSLAM_MAX_LANDMARKS must be in [2, 65000] (indices are uint16_t)"
+#endif
+#if LSLAM_MAX_ACTIVE < 1 || LSLAM_MAX_ACTIVE > 512 || LSLAM_MAX_ACTIVE > LSLAM_MAX_LANDMARKS
+#error "LSLAM_MAX_ACTIVE must be in [1, 512] and at most LSLAM_MAX_LANDMARKS"
+#endif
+#if LSLAM_MAX_TENTATIVE < 1 || LSLAM_MAX_TENTATIVE > LSLAM_MAX_LANDMARKS
+#error "LSLAM_MAX_TENTATIVE must be in [1, LSLAM_MAX_LANDMARKS]"
+#endif
+#if LSLAM_MAX_OBS < 1 || LSLAM_MAX_OBS > 1024
+#error "LSLAM_MAX_OBS must be in [1, 1024]"
+#endif
+#if LSLAM_MAX_CANDIDATES < 1 || LSLAM_MAX_CANDIDATES > 64
+#error "LSLAM_MAX_CANDIDATES must be in [1, 64]"
+#endif
+#if LSLAM_GRID_BUCKETS < 8 || LSLAM_GRID_BUCKETS > 65536 || \
+    (LSLAM_GRID_BUCKETS & (LSLAM_GRID_BUCKETS - 1)) != 0
+#error "LSLAM_GRID_BUCKETS must be a power of two in [8, 65536]"
+#endif
+#if LSLAM_WITH_PAPER != 0 && LSLAM_WITH_PAPER != 1
+#error "LSLAM_WITH_PAPER must be 0 or 1"
+#endif
+#if LSLAM_SMOOTH_WINDOW < 1 || LSLAM_SMOOTH_WINDOW > 1024
+#error "LSLAM_SMOOTH_WINDOW must be in [1, 1024]"
+#endif
+#if LSLAM_SMOOTH_OBS < 1 || LSLAM_SMOOTH_OBS > LSLAM_MAX_OBS
+#error "LSLAM_SMOOTH_OBS must be in [1, LSLAM_MAX_OBS]"
+#endif
+
+/** Dimension of the dense state of the L-SLAM variants. */
+#define LSLAM_DENSE_DIM (2 + 2 * LSLAM_MAX_ACTIVE)
+
+#endif /* LSLAM_CONFIG_H */

@@ -1,0 +1,301 @@
+/**
+ * @file filter.h
+ * @brief The planar SLAM filter: L-SLAM (three variants) and FastSLAM 1.0 / 2.0 on one state.
+ *
+ * The whole filter is one caller-owned struct (lslam_filter_t) with fixed pools inside; the core
+ * never allocates, never does I/O, never reads a clock and has no global state. Time is an input
+ * (int64_t microseconds on every call). Random numbers come from a generator seeded by the caller
+ * and kept in the struct, so a run is reproduced exactly from (parameters, seed, inputs).
+ *
+ * Use:
+ *   lslam_params_t prm; lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+ *   static lslam_filter_t f;                         // ~ sizeof: see lslam_filter_sizeof()
+ *   lslam_init(&f, &prm, &start_pose, seed);
+ *   lslam_control(&f, t_us, v_mps, steer_rad);        // every odometry sample (zero-order hold)
+ *   lslam_observe(&f, t_us, obs, n_obs, &report);     // every scan
+ *   lslam_estimate(&f, &pose, cov);                   // any time
+ *
+ * Costs (P particles, m observations, c candidates per observation, K active landmarks,
+ * n = 2 + 2K, T tentative landmarks):
+ *   lslam_control : O(P)                        every variant
+ *   lslam_observe : FastSLAM 1.0 / 2.0   O(P m c)           + resampling
+ *                   lslam / lslam-exact  O(P m (c + n^2))   + resampling
+ *                   lslam-paper          O(P m (c + W))     + resampling (W smoothing window)
+ *   resampling    : O(P (L + n^2)) copies of the used part of each particle map (L landmarks)
+ * None of them allocates; all scratch space is inside the struct.
+ */
+#ifndef LSLAM_FILTER_H
+#define LSLAM_FILTER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lslam/config.h"
+#include "lslam/model.h"
+#include "lslam/rng.h"
+#include "lslam/types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Filter algorithms, selectable at run time on one state layout. */
+typedef enum {
+    LSLAM_FILTER_LSLAM = 0,       /**< L-SLAM, bounded: dense KF over [p, K active] + frozen store + CI */
+    LSLAM_FILTER_LSLAM_EXACT = 1, /**< L-SLAM, exact: dense KF over [p, all landmarks] (capacity K) */
+    LSLAM_FILTER_LSLAM_PAPER = 2, /**< L-SLAM as in the paper: per-landmark [p; theta] KFs + smoothing */
+    LSLAM_FILTER_FASTSLAM1 = 3,   /**< FastSLAM 1.0 */
+    LSLAM_FILTER_FASTSLAM2 = 4    /**< FastSLAM 2.0 (pose sampled from the observation proposal) */
+} lslam_filter_kind_t;
+
+#define LSLAM_FILTER_COUNT 5
+
+/** Name used on command lines ("lslam", "lslam-exact", "lslam-paper", "fastslam1", "fastslam2"). */
+const char *lslam_filter_name(lslam_filter_kind_t k);
+/** Parse a name given by lslam_filter_name(); LSLAM_ERR_ARG when unknown. */
+lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out);
+
+/** Run-time parameters. lslam_params_default() fills sound values; lslam_init() checks them. */
+typedef struct {
+    lslam_filter_kind_t kind;
+    uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
+    lslam_car_t car;
+
+    /* control noise (per odometry sample: the measured value is the true one plus white noise) */
+    float sigma_v_mps;     /**< wheel speed noise, std */
+    float sigma_steer_rad; /**< steering noise, std */
+    float slip_m2ps;       /**< isotropic position noise floor (wheel slip), variance per second */
+
+    /* sensor */
+    float sigma_range_m;
+    float sigma_bearing_rad;
+    float max_range_m; /**< detections beyond are ignored; negative evidence uses it too */
+    float fov_rad;     /**< full field of view centred ahead (for negative evidence), (0, 2 pi] */
+
+    /* data association */
+    uint8_t known_association; /**< 1: use lslam_obs_t.id (cost O(L) per observation) */
+    float gate_chi2;           /**< accept a match when Mahalanobis^2 < gate_chi2 */
+    float new_chi2;            /**< new landmark when no candidate is below new_chi2 (>= gate) */
+    float search_radius_m;     /**< spatial query radius around the predicted landmark position */
+
+    /* landmark management (real data) */
+    uint8_t promote_hits;    /**< sightings that confirm a tentative landmark (1 = at once) */
+    uint8_t delete_misses;   /**< unexplained misses in view that delete a tentative one (0 = never) */
+    float evidence_margin_m; /**< keep this far inside the footprint for negative evidence */
+
+    /* resampling */
+    float resample_ess_frac; /**< resample when ESS < frac * n_particles (paper: 0.75) */
+
+    /* L-SLAM dense filter */
+    uint16_t active_slots;  /**< K: 1..LSLAM_MAX_ACTIVE (lslam-exact uses LSLAM_MAX_ACTIVE) */
+    uint16_t active_window; /**< scans a landmark stays active after its last sighting (lslam) */
+    float ci_w_min;         /**< covariance-intersection weight range at re-entry */
+    float ci_w_max;
+
+    uint8_t condition_translation; /**< L-SLAM: condition the translation on the heading increment */
+
+    /* lslam-paper */
+    float smooth_gain_min; /**< stop the backward pass when sqrt(|det C_k|) falls below this */
+} lslam_params_t;
+
+/** A landmark record. For FastSLAM, lslam-paper and frozen L-SLAM landmarks, m/P hold the
+ *  estimate; for an active L-SLAM landmark the estimate is in the dense filter (slot). */
+typedef struct {
+    float m[2];         /**< mean, world frame [m] */
+    float P[3];         /**< covariance {xx, xy, yy} [m^2] */
+    uint32_t id;        /**< known-association id, else LSLAM_ID_UNKNOWN */
+    uint32_t last_seen; /**< scan number of the last sighting */
+    uint16_t next;      /**< next landmark in the same grid bucket */
+    int16_t cx, cy;     /**< grid cell */
+    uint16_t slot;      /**< dense slot or LSLAM_NONE */
+    uint8_t hits;       /**< sightings (saturating) */
+    uint8_t misses;     /**< unexplained misses while tentative */
+    uint8_t confirmed;
+    uint8_t pad_;
+} lslam_landmark_t;
+
+#if LSLAM_WITH_PAPER
+/** lslam-paper: the robot part of a landmark's own [p; theta] filter, valid at step `stamp`. */
+typedef struct {
+    float p[2];   /**< robot position copy */
+    float Ppp[3]; /**< its covariance {xx, xy, yy} */
+    float Ppt[4]; /**< robot-landmark cross-covariance, row-major [p][theta] */
+    uint32_t stamp;
+} lslam_paper_lm_t;
+
+/** lslam-paper: one past observation step of the robot track (ring buffer entry). */
+typedef struct {
+    float p[2];    /**< p_{k|k} */
+    float P[3];    /**< P_{k|k} */
+    float Q[3];    /**< process noise accumulated from step k to step k+1 */
+    float cq[3];   /**< the particle's running sum of Q at step k */
+    uint16_t n_obs;
+    uint16_t lm[LSLAM_SMOOTH_OBS]; /**< landmarks observed at step k */
+} lslam_track_entry_t;
+#endif
+
+/** One particle. Only the used parts are copied on resampling. */
+typedef struct {
+    float pose[3];  /**< x, y, phi: sampled pose (FastSLAM), or mean position + sampled heading */
+    float Ppose[6]; /**< FastSLAM 2.0 pose covariance {xx, xy, xphi, yy, yphi, phiphi} */
+    float logw;     /**< log weight, relative (the maximum over particles is 0 after a step) */
+    uint16_t n_lm;
+    uint16_t n_active; /**< dense slots in use */
+    uint16_t n_tent;   /**< tentative landmarks */
+    uint16_t pad_;
+    float cum_u[2]; /**< lslam-paper: running sum of the robot increments B u */
+    float cum_q[3]; /**< lslam-paper: running sum of the process noise Q */
+    uint16_t grid[LSLAM_GRID_BUCKETS];
+    uint16_t tent[LSLAM_MAX_TENTATIVE];
+    uint16_t slot_lm[LSLAM_MAX_ACTIVE];
+    lslam_landmark_t lm[LSLAM_MAX_LANDMARKS];
+    float x[LSLAM_DENSE_DIM];                   /**< dense mean [p, slot 0, slot 1, ...] */
+    float P[LSLAM_DENSE_DIM * LSLAM_DENSE_DIM]; /**< dense covariance, row stride dense_stride */
+#if LSLAM_WITH_PAPER
+    lslam_paper_lm_t plm[LSLAM_MAX_LANDMARKS];
+    lslam_track_entry_t track[LSLAM_SMOOTH_WINDOW];
+    uint16_t track_head; /**< index of the newest entry */
+    uint16_t track_len;
+#endif
+} lslam_particle_t;
+
+/** Non-fatal events, summed over particles and steps. */
+typedef struct {
+    uint32_t controls;        /**< accepted control samples */
+    uint32_t scans;           /**< accepted observation calls */
+    uint32_t resamples;       /**< scans that resampled */
+    uint32_t matched;         /**< observations matched to a landmark (all particles) */
+    uint32_t new_landmarks;   /**< landmarks started */
+    uint32_t ignored;         /**< observations in the ignore band (gate < d^2 < new) */
+    uint32_t out_of_range;    /**< observations beyond max_range_m */
+    uint32_t conflicts;       /**< candidate lost to another observation of the same scan */
+    uint32_t pool_full;       /**< landmark not started: landmark or tentative pool full */
+    uint32_t dense_full;      /**< active landmark evicted because all slots were taken */
+    uint32_t frozen;          /**< landmarks moved from the dense filter to the frozen store */
+    uint32_t reentered;       /**< frozen landmarks merged back by covariance intersection */
+    uint32_t deleted;         /**< tentative landmarks deleted by negative evidence */
+    uint32_t promoted;        /**< tentative landmarks confirmed */
+    uint32_t rejected_inputs; /**< calls refused (bad value, time backwards, capacity) */
+    uint32_t numeric_faults;  /**< particles whose state became non-finite (weight set to 0) */
+    uint32_t psd_repairs;     /**< covariance diagonals clamped back to positive */
+    uint32_t weight_resets;   /**< scans where every particle had zero weight */
+} lslam_counters_t;
+
+/** What one lslam_observe() call did (summed over particles where it says so). */
+typedef struct {
+    uint16_t n_obs;
+    uint8_t resampled;
+    uint8_t pad_;
+    float ess; /**< effective sample size before resampling */
+    uint32_t matched, new_landmarks, ignored; /**< summed over particles */
+} lslam_step_report_t;
+
+/** Association scratch: one candidate pair. */
+typedef struct {
+    float d2;  /**< Mahalanobis^2 */
+    float ll;  /**< log-likelihood */
+    uint16_t obs;
+    uint16_t lm;
+} lslam_pair_t;
+
+/** Scratch space of one step (part of the state so nothing big lives on the stack). */
+typedef struct {
+    float z[LSLAM_MAX_OBS][2];  /**< observation relative position in the world frame */
+    float Q[LSLAM_MAX_OBS][3];  /**< its covariance */
+    float rb[LSLAM_MAX_OBS][2]; /**< range, bearing */
+    uint16_t match[LSLAM_MAX_OBS];
+    uint16_t mlist[LSLAM_MAX_OBS]; /**< matched observations, by decreasing likelihood */
+    float wpt[LSLAM_MAX_OBS][2];   /**< predicted world position of each observation */
+    uint8_t decision[LSLAM_MAX_OBS];
+    float min_d2[LSLAM_MAX_OBS];
+    lslam_pair_t pair[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
+    uint16_t n_pair;
+    uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
+    float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
+    float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
+    uint16_t copies[LSLAM_MAX_PARTICLES];
+    float w[LSLAM_MAX_PARTICLES];
+} lslam_scratch_t;
+
+/** The filter state. Place it in static memory (it is large: lslam_filter_sizeof()). */
+typedef struct {
+    lslam_params_t prm;
+    lslam_rng_t rng;
+    int64_t t_us;     /**< time of the state */
+    float v_mps;      /**< held control */
+    float steer_rad;
+    uint8_t have_control;
+    uint8_t initialised;
+    uint16_t dense_stride; /**< row stride of the dense covariance: 2 + 2 * active_slots */
+    uint32_t scan;         /**< observation calls processed */
+    float grid_inv_cell;   /**< 1 / grid cell size */
+    lslam_counters_t cnt;
+    lslam_scratch_t scratch;
+    lslam_particle_t particle[LSLAM_MAX_PARTICLES];
+} lslam_filter_t;
+
+/** Fill sound defaults for `kind` (ACFR car, sim-like noise; see docs/algorithm.md). O(1). */
+void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind);
+
+/** Check parameters and reset the filter to `start` (known pose, zero covariance). O(P).
+ *  @return LSLAM_ERR_ARG (NULL), LSLAM_ERR_CONFIG (bad parameter, nothing changed). */
+lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
+                          uint64_t seed);
+
+/** An odometry sample at t_us: the motion since the previous event is integrated with the
+ *  previous control (zero-order hold), then (v, steer) is held until the next event. O(P).
+ *  @return LSLAM_ERR_NUMERIC (non-finite, |steer| > LSLAM_MAX_STEER_RAD), LSLAM_ERR_TIME
+ *  (t_us earlier than the filter time); on error nothing changed and rejected_inputs counts it. */
+lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad);
+
+/** A scan at t_us with n observations (n may be 0: a scan that saw nothing). The motion up to
+ *  t_us is integrated first. A scan with more than LSLAM_MAX_OBS observations may be split into
+ *  several calls with the same t_us. `rep` may be NULL.
+ *  @return LSLAM_ERR_CAPACITY (n > LSLAM_MAX_OBS), LSLAM_ERR_NUMERIC (an observation with a
+ *  non-finite value, range <= 0 or |bearing| > pi), LSLAM_ERR_TIME; on error nothing changed. */
+lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
+                             lslam_step_report_t *rep);
+
+/** An odometry sample with an external heading (heading aiding: a compass, a gyro-aided attitude,
+ *  or the true heading in the oracle tests). Like lslam_control(), but the heading of every
+ *  particle at t_us becomes phi_rad instead of a sample: for the L-SLAM variants the translation
+ *  of the interval is conditioned on that heading increment exactly as on a sampled one, so given
+ *  the heading history the filter is the exact linear-Gaussian one. FastSLAM variants take
+ *  phi_rad as the new heading after their usual motion step. O(P).
+ *  @return as lslam_control(); LSLAM_ERR_NUMERIC also for a non-finite phi_rad. */
+lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad, float phi_rad);
+
+/** Weighted mean pose (circular mean heading) and the mixture covariance of the position
+ *  {xx, xy, yy} (cov may be NULL). O(P). */
+lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float cov[3]);
+
+/** Index of the particle with the largest weight. O(P). */
+uint16_t lslam_best_particle(const lslam_filter_t *f);
+
+/** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). */
+lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle, float cov[3]);
+
+/** Landmark estimate as seen from outside. */
+typedef struct {
+    float m[2];
+    float P[3];
+    uint32_t id;
+    uint8_t confirmed;
+    uint8_t active;
+} lslam_landmark_est_t;
+
+/** Number of landmarks of a particle (0 when the index is out of range). */
+uint16_t lslam_landmark_count(const lslam_filter_t *f, uint16_t particle);
+
+/** Landmark i of a particle. O(1). */
+lslam_status_t lslam_landmark_get(const lslam_filter_t *f, uint16_t particle, uint16_t i,
+                                  lslam_landmark_est_t *out);
+
+/** sizeof(lslam_filter_t) (for tools that report the footprint). */
+size_t lslam_filter_sizeof(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LSLAM_FILTER_H */

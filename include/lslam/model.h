@@ -1,0 +1,66 @@
+/**
+ * @file model.h
+ * @brief Planar car kinematics (paper eq. 1) and the range-bearing sensor (paper eq. 2).
+ *
+ * The tracked point is the laser, a_m ahead of the rear axle and b_m left of the axis. The
+ * control is the measured wheel speed v (of the encoder wheel, H_m off the rear-axle centre) and
+ * the steering angle s. With the wheel-speed-to-centre correction vc = v / (1 - tan(s) H / L):
+ *   p_x += dt vc (cos phi - tan(s)/L (a sin phi + b cos phi))
+ *   p_y += dt vc (sin phi + tan(s)/L (a cos phi - b sin phi))
+ *   phi += dt vc tan(s) / L
+ * a = b = H = 0 gives the bicycle model used by the simulators. All functions are O(1), pure.
+ */
+#ifndef LSLAM_MODEL_H
+#define LSLAM_MODEL_H
+
+#include "lslam/types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    float L_m; /**< distance between the axles, > 0 */
+    float H_m; /**< encoder wheel offset from the rear-axle centre */
+    float a_m; /**< laser ahead of the rear axle */
+    float b_m; /**< laser left of the longitudinal axis */
+} lslam_car_t;
+
+/** The ACFR "Ute" of the Car Park and Victoria Park datasets: L 2.83, H 0.76, a 3.78, b 0.50. */
+lslam_car_t lslam_car_acfr(void);
+
+/** A bicycle with wheelbase L_m (a = b = H = 0). */
+lslam_car_t lslam_car_bicycle(float L_m);
+
+/** Steering magnitude beyond which the model is rejected (tan grows without bound). */
+#define LSLAM_MAX_STEER_RAD 1.2f
+
+/**
+ * Rates of the car per unit of measured wheel speed at heading phi and steering s:
+ * position rate (g[0], g[1]) and heading rate *w, so that over dt at speed v the pose moves by
+ * dt v (g[0], g[1], w). Also the derivatives with respect to phi and s when dg is not NULL:
+ * dg = {dgx/dphi, dgy/dphi, dgx/ds, dgy/ds, dw/ds}.
+ * @return LSLAM_ERR_NUMERIC when |s| > LSLAM_MAX_STEER_RAD or 1 - tan(s) H/L <= 0.05.
+ */
+lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+                               float dg[5]);
+
+/** Sensor frame to world: relative position of the landmark (z = theta - p) for range d and bearing
+ *  b at heading phi, and the first-order covariance Q = J diag(sd^2, sb^2) J^T (paper eq. 18) as
+ *  {xx, xy, yy}. O(1). */
+void lslam_rb_to_rel(float d, float b, float phi, float sd, float sb, float z[2], float Q[3]);
+
+/** Predicted range and bearing of landmark (tx, ty) from pose, with the Jacobians with respect to
+ *  the landmark (Ht, row-major 2x2) and to the pose (Hx, row-major 2x3), either may be NULL.
+ *  @return LSLAM_ERR_SINGULAR when the landmark is closer than 1e-3 m to the pose. */
+lslam_status_t lslam_rb_predict(const float pose[3], float tx, float ty, float *d, float *b,
+                                float Ht[4], float Hx[6]);
+
+/** Wrap an angle to (-pi, pi]. */
+float lslam_wrap(float a);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LSLAM_MODEL_H */

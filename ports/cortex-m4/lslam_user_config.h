@@ -1,0 +1,11 @@
+/* A small firmware configuration of the lslam core (selected with
+ * -DLSLAM_USER_CONFIG='"lslam_user_config.h"'): 16 particles x 128 landmarks, 12 active slots
+ * (a 26 x 26 dense covariance per particle), 16 observations per scan, lslam-paper left out. */
+#define LSLAM_MAX_PARTICLES 16
+#define LSLAM_MAX_LANDMARKS 128
+#define LSLAM_MAX_ACTIVE 12
+#define LSLAM_MAX_OBS 16
+#define LSLAM_MAX_CANDIDATES 4
+#define LSLAM_MAX_TENTATIVE 16
+#define LSLAM_GRID_BUCKETS 64
+#define LSLAM_WITH_PAPER 0

@@ -1,0 +1,10 @@
+#!/bin/sh
+# Installs what lslam needs from Debian (run as root, or with sudo). The same command runs in CI.
+# libglib2.0-dev: lcm.pc needs glib-2.0 but liblcm-dev does not pull it (notes/platform.md).
+set -e
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -q
+apt-get install -y -q --no-install-recommends \
+    build-essential pkg-config libcmocka-dev libeigen3-dev \
+    liblcm-dev liblcm-bin libglib2.0-dev libgpiod-dev can-utils \
+    gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck

@@ -1,0 +1,388 @@
+/* L-SLAM with one dense linear Kalman filter per particle (docs/algorithm.md, section 3):
+ *   lslam-exact : x = [p, theta_1 .. theta_K] over every landmark (capacity LSLAM_MAX_ACTIVE);
+ *   lslam       : x = [p, K_a active landmarks]; a landmark unseen for W scans (or the least
+ *                 recently seen one when the slots are full) is frozen with its marginal; a
+ *                 frozen landmark seen again re-enters by covariance intersection (CI).
+ * Given the particle's sampled heading history every model is linear: prediction F = I,
+ * x_p += dt v g(phi, s), P_pp += Q; measurement z = theta_j - p, H = [-I .. I ..].
+ * Cost per observation: O(n^2) with n = 2 + 2 * (active landmarks); no allocation. */
+#include <string.h>
+
+#include "internal.h"
+
+#define PIJ(pt, s, i, j) ((pt)->P[(size_t)(i) * (s) + (size_t)(j)])
+
+static uint16_t dense_dim(const lslam_particle_t *pt)
+{
+    return (uint16_t)(2u + 2u * pt->n_active);
+}
+
+static uint16_t slot_capacity(const lslam_filter_t *f)
+{
+    return (uint16_t)((f->dense_stride - 2u) / 2u);
+}
+
+void lslam_dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
+{
+    float u[2];
+    float Q[3];
+    float given = 0.0f;
+    if (phi_given != NULL) {
+        given = lslam_wrap(*phi_given - pt->pose[2]);
+    }
+    const float dphi = lslam_lslam_motion(f, pt->pose[2], dt, phi_given != NULL ? &given : NULL, u, Q);
+    pt->x[0] += u[0];
+    pt->x[1] += u[1];
+    const uint16_t st = f->dense_stride;
+    PIJ(pt, st, 0, 0) += Q[0];
+    PIJ(pt, st, 0, 1) += Q[1];
+    PIJ(pt, st, 1, 0) += Q[1];
+    PIJ(pt, st, 1, 1) += Q[2];
+    pt->pose[0] = pt->x[0];
+    pt->pose[1] = pt->x[1];
+    pt->pose[2] = lslam_wrap(pt->pose[2] + dphi);
+}
+
+/* S and innovation of observation k against landmark l (active or frozen) */
+static int dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
+                       float y[2], float S[3])
+{
+    const lslam_scratch_t *sc = &f->scratch;
+    const uint16_t st = f->dense_stride;
+    const lslam_landmark_t *lm = &pt->lm[l];
+    if (lm->slot != LSLAM_NONE) {
+        const uint16_t a = (uint16_t)(2u + 2u * lm->slot);
+        y[0] = sc->z[k][0] - (pt->x[a] - pt->x[0]);
+        y[1] = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1]);
+        S[0] = PIJ(pt, st, a, a) - 2.0f * PIJ(pt, st, a, 0) + PIJ(pt, st, 0, 0) + sc->Q[k][0];
+        S[1] = PIJ(pt, st, a, a + 1u) - PIJ(pt, st, a, 1) - PIJ(pt, st, a + 1u, 0) + PIJ(pt, st, 0, 1) +
+               sc->Q[k][1];
+        S[2] = PIJ(pt, st, a + 1u, a + 1u) - 2.0f * PIJ(pt, st, a + 1u, 1) + PIJ(pt, st, 1, 1) + sc->Q[k][2];
+    } else {
+        y[0] = sc->z[k][0] - (lm->m[0] - pt->x[0]);
+        y[1] = sc->z[k][1] - (lm->m[1] - pt->x[1]);
+        S[0] = lm->P[0] + PIJ(pt, st, 0, 0) + sc->Q[k][0];
+        S[1] = lm->P[1] + PIJ(pt, st, 0, 1) + sc->Q[k][1];
+        S[2] = lm->P[2] + PIJ(pt, st, 1, 1) + sc->Q[k][2];
+    }
+    return 0;
+}
+
+static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
+                      float *d2, float *ll)
+{
+    float y[2];
+    float S[3];
+    float Si[3];
+    (void)dense_innov(f, pt, k, l, y, S);
+    const float det = sym2_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return -1;
+    }
+    *d2 = sym2_quad(Si, y[0], y[1]);
+    *ll = gauss_ll(*d2, det);
+    return 0;
+}
+
+/* Kalman update of the dense filter with observation k of the landmark in slot `slot`:
+ * M = P H^T, S = H M + Q, G = M S^-1, x += G y, P -= G M^T (kept exactly symmetric).
+ * Returns the log-likelihood, NAN when S is not positive definite. O(n^2). */
+static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    const uint16_t a = (uint16_t)(2u + 2u * slot);
+    float *M0 = sc->M;
+    float *M1 = sc->M + LSLAM_DENSE_DIM;
+    float *G0 = sc->G;
+    float *G1 = sc->G + LSLAM_DENSE_DIM;
+    for (uint16_t i = 0; i < n; i++) {
+        const float *row = &PIJ(pt, st, i, 0);
+        M0[i] = row[a] - row[0];
+        M1[i] = row[a + 1u] - row[1];
+    }
+    const float S[3] = {M0[a] - M0[0] + sc->Q[k][0],
+                        0.5f * (M1[a] - M1[0] + M0[a + 1u] - M0[1]) + sc->Q[k][1],
+                        M1[a + 1u] - M1[1] + sc->Q[k][2]};
+    float Si[3];
+    const float det = sym2_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return NAN;
+    }
+    const float y0 = sc->z[k][0] - (pt->x[a] - pt->x[0]);
+    const float y1 = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1]);
+    for (uint16_t i = 0; i < n; i++) {
+        G0[i] = M0[i] * Si[0] + M1[i] * Si[1];
+        G1[i] = M0[i] * Si[1] + M1[i] * Si[2];
+        pt->x[i] += G0[i] * y0 + G1[i] * y1;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        float *row = &PIJ(pt, st, i, 0);
+        const float g0 = G0[i];
+        const float g1 = G1[i];
+        for (uint16_t j = i; j < n; j++) {
+            row[j] -= g0 * M0[j] + g1 * M1[j];
+        }
+    }
+    for (uint16_t i = 1; i < n; i++) { /* mirror the upper triangle */
+        float *row = &PIJ(pt, st, i, 0);
+        for (uint16_t j = 0; j < i; j++) {
+            row[j] = PIJ(pt, st, j, i);
+        }
+    }
+    return gauss_ll(sym2_quad(Si, y0, y1), det);
+}
+
+/* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
+static void slot_drop(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
+{
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    const uint16_t last = (uint16_t)(pt->n_active - 1u);
+    if (u != last) {
+        const uint16_t a = (uint16_t)(2u + 2u * u);
+        const uint16_t b = (uint16_t)(2u + 2u * last);
+        for (uint16_t c = 0; c < 2u; c++) {
+            for (uint16_t j = 0; j < n; j++) { /* swap rows */
+                const float t = PIJ(pt, st, a + c, j);
+                PIJ(pt, st, a + c, j) = PIJ(pt, st, b + c, j);
+                PIJ(pt, st, b + c, j) = t;
+            }
+            for (uint16_t i = 0; i < n; i++) { /* swap columns */
+                const float t = PIJ(pt, st, i, a + c);
+                PIJ(pt, st, i, a + c) = PIJ(pt, st, i, b + c);
+                PIJ(pt, st, i, b + c) = t;
+            }
+            const float t = pt->x[a + c];
+            pt->x[a + c] = pt->x[b + c];
+            pt->x[b + c] = t;
+        }
+        const uint16_t moved = pt->slot_lm[last];
+        pt->slot_lm[u] = moved;
+        pt->lm[moved].slot = u;
+    }
+    pt->n_active = last;
+}
+
+/* freeze the landmark of slot u: keep its marginal, drop its cross-covariances. O(n). */
+static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
+{
+    const uint16_t st = f->dense_stride;
+    const uint16_t a = (uint16_t)(2u + 2u * u);
+    const uint16_t l = pt->slot_lm[u];
+    lslam_landmark_t *lm = &pt->lm[l];
+    lm->m[0] = pt->x[a];
+    lm->m[1] = pt->x[a + 1u];
+    lm->P[0] = PIJ(pt, st, a, a);
+    lm->P[1] = PIJ(pt, st, a, a + 1u);
+    lm->P[2] = PIJ(pt, st, a + 1u, a + 1u);
+    slot_drop(f, pt, u);
+    lm->slot = LSLAM_NONE;
+    f->cnt.frozen++;
+}
+
+/* release the slot of landmark l (deletion of a tentative landmark: marginalise it out) */
+static void dense_release(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
+{
+    const uint16_t u = pt->lm[l].slot;
+    slot_drop(f, pt, u);
+    pt->lm[l].slot = LSLAM_NONE;
+}
+
+/* a free slot, evicting the least recently seen landmark not seen in this scan if needed;
+ * LSLAM_NONE when every active landmark was seen in this scan */
+static uint16_t slot_get(lslam_filter_t *f, lslam_particle_t *pt)
+{
+    if (pt->n_active < slot_capacity(f)) {
+        return pt->n_active;
+    }
+    uint16_t best = LSLAM_NONE;
+    uint32_t oldest = f->scan;
+    for (uint16_t u = 0; u < pt->n_active; u++) {
+        const uint32_t ls = pt->lm[pt->slot_lm[u]].last_seen;
+        if (ls < oldest) {
+            oldest = ls;
+            best = u;
+        }
+    }
+    if (best == LSLAM_NONE) {
+        return LSLAM_NONE;
+    }
+    slot_freeze(f, pt, best);
+    f->cnt.dense_full++;
+    return pt->n_active;
+}
+
+/* append slot with mean (m0, m1): covariance block C, cross-covariance rows copied from the
+ * robot rows when `correlated` (a new landmark theta = p + z), zero otherwise (CI re-entry) */
+static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float m0, float m1,
+                        const float C[3], int correlated)
+{
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    const uint16_t a = n;
+    for (uint16_t i = 0; i < n; i++) {
+        const float c0 = correlated ? PIJ(pt, st, i, 0) : 0.0f;
+        const float c1 = correlated ? PIJ(pt, st, i, 1) : 0.0f;
+        PIJ(pt, st, i, a) = c0;
+        PIJ(pt, st, i, a + 1u) = c1;
+        PIJ(pt, st, a, i) = c0;
+        PIJ(pt, st, a + 1u, i) = c1;
+    }
+    const float r0 = correlated ? PIJ(pt, st, 0, 0) : 0.0f;
+    const float r1 = correlated ? PIJ(pt, st, 0, 1) : 0.0f;
+    const float r2 = correlated ? PIJ(pt, st, 1, 1) : 0.0f;
+    PIJ(pt, st, a, a) = r0 + C[0];
+    PIJ(pt, st, a, a + 1u) = r1 + C[1];
+    PIJ(pt, st, a + 1u, a) = r1 + C[1];
+    PIJ(pt, st, a + 1u, a + 1u) = r2 + C[2];
+    pt->x[a] = m0;
+    pt->x[a + 1u] = m1;
+    const uint16_t u = pt->n_active++;
+    pt->slot_lm[u] = l;
+    pt->lm[l].slot = u;
+}
+
+/* CI weight: the omega in [w_min, w_max] that minimises the trace of the robot covariance after
+ * fusing observation k of the re-entering landmark, A = Ppp / w, B = Pj / (1 - w) + Q:
+ * trace(A - A (A + B)^-1 A). (Minimising the trace of the whole active block instead was measured
+ * to be more conservative: heading-oracle NEES 1.29 / 1.07 against 1.45 / 1.22.) O(1). */
+static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, const float Pj[3])
+{
+    const uint16_t st = f->dense_stride;
+    const float *Q = f->scratch.Q[k];
+    const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
+    const float lo = f->prm.ci_w_min;
+    const float hi = f->prm.ci_w_max;
+    float best_w = 0.5f * (lo + hi);
+    float best_tr = INFINITY;
+    enum { STEPS = 24 };
+    for (int i = 0; i <= STEPS; i++) {
+        const float w = lo + (hi - lo) * (float)i / (float)STEPS;
+        const float A[3] = {Pp[0] / w, Pp[1] / w, Pp[2] / w};
+        const float T[3] = {A[0] + Pj[0] / (1.0f - w) + Q[0], A[1] + Pj[1] / (1.0f - w) + Q[1],
+                            A[2] + Pj[2] / (1.0f - w) + Q[2]};
+        float Ti[3];
+        if (!(sym2_inv(T, Ti) > 0.0f)) {
+            continue;
+        }
+        const float AT00 = A[0] * Ti[0] + A[1] * Ti[1];
+        const float AT01 = A[0] * Ti[1] + A[1] * Ti[2];
+        const float AT10 = A[1] * Ti[0] + A[2] * Ti[1];
+        const float AT11 = A[1] * Ti[1] + A[2] * Ti[2];
+        const float tr = A[0] + A[2] - (AT00 * A[0] + AT01 * A[1]) - (AT10 * A[1] + AT11 * A[2]);
+        if (tr < best_tr) {
+            best_tr = tr;
+            best_w = w;
+        }
+    }
+    return best_w;
+}
+
+/* re-enter frozen landmark l, observed by k, into the dense filter by covariance intersection:
+ * P_joint = blockdiag(P_active / w, P_l / (1 - w)) bounds the unknown cross-covariance. O(n^2). */
+static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)
+{
+    if (slot_get(f, pt) == LSLAM_NONE) {
+        return -1;
+    }
+    lslam_landmark_t *lm = &pt->lm[l];
+    const float w = ci_weight(f, pt, k, lm->P);
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    const float iw = 1.0f / w;
+    for (uint16_t i = 0; i < n; i++) {
+        float *row = &PIJ(pt, st, i, 0);
+        for (uint16_t j = 0; j < n; j++) {
+            row[j] *= iw;
+        }
+    }
+    const float iv = 1.0f / (1.0f - w);
+    const float C[3] = {lm->P[0] * iv, lm->P[1] * iv, lm->P[2] * iv};
+    slot_append(f, pt, l, lm->m[0], lm->m[1], C, 0);
+    f->cnt.reentered++;
+    return 0;
+}
+
+/* keep the robot block and the diagonal positive; returns 0 when the state is finite */
+static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
+{
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    for (uint16_t i = 0; i < n; i++) {
+        float *d = &PIJ(pt, st, i, i);
+        if (!isfinite(pt->x[i]) || !isfinite(*d)) {
+            return -1;
+        }
+        if (*d < 1e-12f) {
+            *d = 1e-12f;
+            f->cnt.psd_repairs++;
+        }
+    }
+    return 0;
+}
+
+void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    const lslam_params_t *prm = &f->prm;
+    float (*w)[2] = sc->wpt;
+    for (uint16_t k = 0; k < n; k++) {
+        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], pt->pose[2], prm->sigma_range_m,
+                        prm->sigma_bearing_rad, sc->z[k], sc->Q[k]);
+        w[k][0] = pt->x[0] + sc->z[k][0];
+        w[k][1] = pt->x[1] + sc->z[k][1];
+    }
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])w, dense_eval);
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = sc->mlist[i];
+        const uint16_t l = sc->match[k];
+        if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
+            f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+            continue;
+        }
+        const float ll = dense_update(f, pt, k, pt->lm[l].slot);
+        if (isnan(ll)) {
+            lslam_particle_fault(f, pt);
+            return;
+        }
+        pt->logw += ll;
+    }
+    for (uint16_t k = 0; k < n; k++) {
+        if (sc->decision[k] != DEC_NEW) {
+            continue;
+        }
+        const uint16_t l = lslam_lm_add(f, pt, pt->x[0] + sc->z[k][0], pt->x[1] + sc->z[k][1], obs[k].id);
+        if (l == LSLAM_NONE) {
+            continue;
+        }
+        if (slot_get(f, pt) != LSLAM_NONE) {
+            slot_append(f, pt, l, pt->x[0] + sc->z[k][0], pt->x[1] + sc->z[k][1], sc->Q[k], 1);
+        } else { /* no slot: start it frozen with its marginal */
+            const uint16_t st = f->dense_stride;
+            pt->lm[l].P[0] = PIJ(pt, st, 0, 0) + sc->Q[k][0];
+            pt->lm[l].P[1] = PIJ(pt, st, 0, 1) + sc->Q[k][1];
+            pt->lm[l].P[2] = PIJ(pt, st, 1, 1) + sc->Q[k][2];
+        }
+        pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
+    }
+    lslam_lm_evidence(f, pt, dense_release);
+    if (prm->kind == LSLAM_FILTER_LSLAM) {
+        for (uint16_t u = pt->n_active; u-- > 0u;) {
+            if (f->scan - pt->lm[pt->slot_lm[u]].last_seen >= prm->active_window) {
+                slot_freeze(f, pt, u);
+            }
+        }
+    }
+    if (dense_check(f, pt) != 0) {
+        lslam_particle_fault(f, pt);
+        return;
+    }
+    for (uint16_t u = 0; u < pt->n_active; u++) {
+        const uint16_t a = (uint16_t)(2u + 2u * u);
+        lslam_grid_move(f, pt, pt->slot_lm[u], pt->x[a], pt->x[a + 1u]);
+    }
+    pt->pose[0] = pt->x[0];
+    pt->pose[1] = pt->x[1];
+}

@@ -1,0 +1,232 @@
+/* Landmark pool of one particle: records, a hashed uniform grid for spatial queries, and the
+ * list of tentative landmarks checked against negative evidence. All O(1) per call except where
+ * noted; no allocation. */
+#include <string.h>
+
+#include "internal.h"
+
+static int16_t cell_of(const lslam_filter_t *f, float v)
+{
+    float c = floorf(v * f->grid_inv_cell);
+    if (!(c > -32767.0f)) { /* also catches NaN */
+        c = -32767.0f;
+    }
+    if (c > 32767.0f) {
+        c = 32767.0f;
+    }
+    return (int16_t)c;
+}
+
+static uint32_t bucket_of(int16_t cx, int16_t cy)
+{
+    const uint32_t h = ((uint32_t)(uint16_t)cx * 73856093u) ^ ((uint32_t)(uint16_t)cy * 19349663u);
+    return (h ^ (h >> 13)) & (LSLAM_GRID_BUCKETS - 1u);
+}
+
+void lslam_grid_reset(lslam_particle_t *pt)
+{
+    for (uint32_t i = 0; i < LSLAM_GRID_BUCKETS; i++) {
+        pt->grid[i] = LSLAM_NONE;
+    }
+}
+
+static void grid_link(lslam_particle_t *pt, uint16_t l)
+{
+    const uint32_t b = bucket_of(pt->lm[l].cx, pt->lm[l].cy);
+    pt->lm[l].next = pt->grid[b];
+    pt->grid[b] = l;
+}
+
+void lslam_grid_insert(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y)
+{
+    pt->lm[l].cx = cell_of(f, x);
+    pt->lm[l].cy = cell_of(f, y);
+    grid_link(pt, l);
+}
+
+void lslam_grid_remove(lslam_particle_t *pt, uint16_t l)
+{
+    const uint32_t b = bucket_of(pt->lm[l].cx, pt->lm[l].cy);
+    uint16_t *link = &pt->grid[b];
+    while (*link != LSLAM_NONE) {
+        if (*link == l) {
+            *link = pt->lm[l].next;
+            pt->lm[l].next = LSLAM_NONE;
+            return;
+        }
+        link = &pt->lm[*link].next;
+    }
+    LSLAM_ASSERT(0);
+}
+
+void lslam_grid_move(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y)
+{
+    const int16_t cx = cell_of(f, x);
+    const int16_t cy = cell_of(f, y);
+    if (cx != pt->lm[l].cx || cy != pt->lm[l].cy) {
+        lslam_grid_remove(pt, l);
+        pt->lm[l].cx = cx;
+        pt->lm[l].cy = cy;
+        grid_link(pt, l);
+    }
+}
+
+void lslam_lm_pos(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t l, float out[2])
+{
+    const lslam_landmark_t *lm = &pt->lm[l];
+    if (lm->slot != LSLAM_NONE) {
+        const uint16_t i = (uint16_t)(2u + 2u * lm->slot);
+        out[0] = pt->x[i];
+        out[1] = pt->x[i + 1u];
+    } else {
+        out[0] = lm->m[0];
+        out[1] = lm->m[1];
+    }
+    (void)f;
+}
+
+uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y, uint32_t id)
+{
+    const int tentative = f->prm.promote_hits > 1u;
+    if (pt->n_lm >= LSLAM_MAX_LANDMARKS || (tentative && pt->n_tent >= LSLAM_MAX_TENTATIVE)) {
+        f->cnt.pool_full++;
+        return LSLAM_NONE;
+    }
+    const uint16_t l = pt->n_lm++;
+    lslam_landmark_t *lm = &pt->lm[l];
+    memset(lm, 0, sizeof(*lm));
+    lm->m[0] = x;
+    lm->m[1] = y;
+    lm->id = id;
+    lm->last_seen = f->scan;
+    lm->slot = LSLAM_NONE;
+    lm->next = LSLAM_NONE;
+    lm->hits = 1u;
+    lm->confirmed = (uint8_t)(tentative ? 0u : 1u);
+    if (tentative) {
+        pt->tent[pt->n_tent++] = l;
+    }
+    lslam_grid_insert(f, pt, l, x, y);
+    f->cnt.new_landmarks++;
+    return l;
+}
+
+static void tent_drop(lslam_particle_t *pt, uint16_t l)
+{
+    for (uint16_t i = 0; i < pt->n_tent; i++) {
+        if (pt->tent[i] == l) {
+            pt->tent[i] = pt->tent[--pt->n_tent];
+            return;
+        }
+    }
+}
+
+static void tent_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
+{
+    for (uint16_t i = 0; i < pt->n_tent; i++) {
+        if (pt->tent[i] == from) {
+            pt->tent[i] = to;
+            return;
+        }
+    }
+}
+
+#if LSLAM_WITH_PAPER
+static void track_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
+{
+    for (uint16_t e = 0; e < pt->track_len; e++) {
+        lslam_track_entry_t *te = &pt->track[e];
+        for (uint16_t j = 0; j < te->n_obs; j++) {
+            if (te->lm[j] == from) {
+                te->lm[j] = to;
+            }
+        }
+    }
+}
+#endif
+
+void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
+{
+    LSLAM_ASSERT(l < pt->n_lm && pt->lm[l].slot == LSLAM_NONE);
+    (void)f;
+    lslam_grid_remove(pt, l);
+    if (pt->lm[l].confirmed == 0u) {
+        tent_drop(pt, l);
+    }
+#if LSLAM_WITH_PAPER
+    track_rename(pt, l, LSLAM_NONE);
+#endif
+    const uint16_t last = (uint16_t)(pt->n_lm - 1u);
+    if (l != last) {
+        /* move the last record into the hole and fix every reference to it */
+        lslam_grid_remove(pt, last);
+        pt->lm[l] = pt->lm[last];
+#if LSLAM_WITH_PAPER
+        pt->plm[l] = pt->plm[last];
+        track_rename(pt, last, l);
+#endif
+        grid_link(pt, l);
+        if (pt->lm[l].slot != LSLAM_NONE) {
+            pt->slot_lm[pt->lm[l].slot] = l;
+        }
+        if (pt->lm[l].confirmed == 0u) {
+            tent_rename(pt, last, l);
+        }
+    }
+    pt->n_lm = last;
+}
+
+void lslam_lm_seen(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
+{
+    lslam_landmark_t *lm = &pt->lm[l];
+    lm->last_seen = f->scan;
+    if (lm->hits < 255u) {
+        lm->hits++;
+    }
+}
+
+void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)
+{
+    const lslam_params_t *prm = &f->prm;
+    const float r_max = prm->max_range_m - prm->evidence_margin_m;
+    const float half_fov = 0.5f * prm->fov_rad;
+    uint16_t i = 0;
+    while (i < pt->n_tent) {
+        const uint16_t l = pt->tent[i];
+        lslam_landmark_t *lm = &pt->lm[l];
+        if (lm->last_seen == f->scan) {
+            lm->misses = 0u;
+            if (lm->hits >= prm->promote_hits) {
+                lm->confirmed = 1u;
+                pt->tent[i] = pt->tent[--pt->n_tent];
+                f->cnt.promoted++;
+                continue;
+            }
+            i++;
+            continue;
+        }
+        if (prm->delete_misses == 0u) {
+            i++;
+            continue;
+        }
+        float q[2];
+        lslam_lm_pos(f, pt, l, q);
+        const float dx = q[0] - pt->pose[0];
+        const float dy = q[1] - pt->pose[1];
+        const float r = sqrtf(dx * dx + dy * dy);
+        int in_view = r < r_max && r > prm->evidence_margin_m;
+        if (in_view && half_fov < LSLAM_PI) {
+            const float b = lslam_wrap(atan2f(dy, dx) - pt->pose[2]);
+            in_view = fabsf(b) < half_fov - prm->evidence_margin_m / r;
+        }
+        if (in_view && ++lm->misses >= prm->delete_misses) {
+            if (lm->slot != LSLAM_NONE && release != NULL) {
+                release(f, pt, l);
+            }
+            lslam_lm_remove(f, pt, l); /* removes tent[i] (swap): re-examine index i */
+            f->cnt.deleted++;
+            continue;
+        }
+        i++;
+    }
+}

@@ -1,0 +1,41 @@
+#!/bin/sh
+# The tool refuses bad arguments and bad logs with a clear message and exit status 2 (usage) or
+# 1 (input), never a crash.
+BIN=${BUILD:-build}/bin/lslam
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+n=0
+expect() { # status needle command...
+    st=$1; needle=$2; shift 2
+    out=$("$@" 2>&1); rc=$?
+    n=$((n + 1))
+    if [ "$rc" -eq "$st" ] && printf '%s' "$out" | grep -q -- "$needle"; then
+        echo "ok $n - $* -> $rc"
+    else
+        echo "not ok $n - $* -> $rc: $out"
+    fi
+}
+expect 2 "usage" "$BIN"
+expect 2 "unknown command" "$BIN" frobnicate
+expect 0 "sim " "$BIN" --help
+for c in sim run bench demo; do expect 0 "usage: lslam $c" "$BIN" $c --help; done
+expect 2 "unknown filter" "$BIN" run --filter fastslam3 x
+expect 2 "expected an integer in" "$BIN" run --particles 0 x
+expect 2 "expected an integer in" "$BIN" run --particles 100000 x
+expect 2 "exactly one LOG" "$BIN" run
+expect 1 "No such file" "$BIN" run /nonexistent
+expect 2 "unknown option" "$BIN" sim --out "$T/x" --colour red
+expect 2 "unknown scenario" "$BIN" sim --out "$T/x" --scenario moon
+expect 2 "needs a value" "$BIN" bench --runs
+expect 2 "expected a non-negative integer" "$BIN" bench --runs -3
+expect 2 "unknown or too many filters" "$BIN" bench --filters lslam,kalman
+"$BIN" sim --laps 1 --out "$T/ok" >/dev/null
+expect 2 "must be >= the gate" "$BIN" run --gate 20 --new 10 "$T/ok"
+mkdir -p "$T/bad"
+printf '# lslam-log 1\nC 0 1 0\nC 10 1\n' >"$T/bad/log.txt"
+expect 1 "log.txt:3: a control line" "$BIN" run "$T/bad"
+printf '# lslam-log 1\nC 0 1 0\nO 5 1 nan 0 -\n' >"$T/bad/log.txt"
+expect 1 "log.txt:3: observation: expected finite range" "$BIN" run "$T/bad"
+printf '# lslam-log 1\nC 5 1 0\nC 4 1 0\n' >"$T/bad/log.txt"
+expect 1 "log.txt:3: time goes backwards" "$BIN" run "$T/bad"
+expect 1 "cannot create" "$BIN" sim --out /proc/nope/x

@@ -1,0 +1,44 @@
+/* Shared helpers of the C tests: a filter on the heap, bicycle parameters, exact observations. */
+#ifndef LSLAM_TEST_HELPERS_H
+#define LSLAM_TEST_HELPERS_H
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lslam/lslam.h"
+
+static inline lslam_filter_t *new_filter(void)
+{
+    lslam_filter_t *f = (lslam_filter_t *)calloc(1, sizeof(lslam_filter_t));
+    return f;
+}
+
+static inline void bicycle_params(lslam_params_t *p, lslam_filter_kind_t k, uint16_t n)
+{
+    lslam_params_default(p, k);
+    p->n_particles = n;
+    p->car = lslam_car_bicycle(4.0f);
+    p->sigma_v_mps = 0.3f;
+    p->sigma_steer_rad = 0.02f;
+    p->sigma_range_m = 0.1f;
+    p->sigma_bearing_rad = 0.0175f;
+    p->max_range_m = 30.0f;
+    p->fov_rad = 6.2831853f;
+}
+
+/* exact range-bearing observation of (x, y) from pose */
+static inline lslam_obs_t obs_of(const double pose[3], double x, double y, uint32_t id)
+{
+    lslam_obs_t o;
+    const double dx = x - pose[0], dy = y - pose[1];
+    o.range_m = (float)sqrt(dx * dx + dy * dy);
+    double b = atan2(dy, dx) - pose[2];
+    while (b > M_PI) b -= 2 * M_PI;
+    while (b <= -M_PI) b += 2 * M_PI;
+    o.bearing_rad = (float)b;
+    o.id = id;
+    return o;
+}
+
+#endif

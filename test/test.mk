@@ -1,0 +1,52 @@
+# Tests: CMocka unit tests (C), the Eigen oracle (C++), a tiny-capacity build of the core, the
+# Monte Carlo consistency test, end-to-end and golden replay. `make test` runs them all through
+# test/run_tests.sh, which ends with one line "N passed, N failed".
+
+CMOCKA_CFLAGS = $(call need_pkg,cmocka)$(shell pkg-config --cflags cmocka)
+CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
+EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
+TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
+
+UNIT_TESTS := rng model filter assoc resample fastslam2 log
+UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
+TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
+
+# the core again with tiny capacities, to reach every pool-full path
+TINY_DEFS := -DLSLAM_MAX_PARTICLES=4 -DLSLAM_MAX_LANDMARKS=6 -DLSLAM_MAX_ACTIVE=2 -DLSLAM_MAX_OBS=4 \
+             -DLSLAM_MAX_TENTATIVE=2 -DLSLAM_MAX_CANDIDATES=2 -DLSLAM_GRID_BUCKETS=8 -DLSLAM_SMOOTH_WINDOW=3 \
+             -DLSLAM_SMOOTH_OBS=2
+TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
+
+$(BUILD)/tiny/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(TINY_DEFS) -c $< -o $@
+
+$(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+
+$(BUILD)/test/test_%: test/test_%.c $(LIB) $(TOOL_LIB_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+
+$(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
+
+$(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(TOOL_LIB_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees
+
+test: $(LIB) $(BIN) $(TEST_BINS)
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/e2e.sh test/cli.sh
+
+# regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)
+golden: $(BIN)
+	rm -rf $(BUILD)/golden-drive
+	$(BIN) sim --scenario planar-paper --seed 7 --laps 1 --out $(BUILD)/golden-drive
+	for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do \
+	  $(BIN) run --filter $$f --particles 10 --seed 7 --trajectory test/golden/planar-paper-s7-$$f-n10.tum \
+	    $(BUILD)/golden-drive >/dev/null || exit 1; done
+.PHONY: golden

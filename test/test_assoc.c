@@ -1,0 +1,177 @@
+/* Data association: the spatial index finds exactly what a brute-force scan finds, maximum
+ * likelihood, the gate, the ignore band, one landmark per observation per scan, known ids. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+#include "internal.h"
+
+static lslam_filter_t *g_f;
+
+static int setup(void **state)
+{
+    (void)state;
+    g_f = new_filter();
+    return g_f == NULL;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    free(g_f);
+    return 0;
+}
+
+/* Euclidean distance / 0.5 m as Mahalanobis distance: d2 = |m - w|^2 / 0.25 */
+static int eval_euclid(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2,
+                       float *ll)
+{
+    float q[2];
+    lslam_lm_pos(f, pt, l, q);
+    const float dx = q[0] - f->scratch.wpt[k][0];
+    const float dy = q[1] - f->scratch.wpt[k][1];
+    *d2 = (dx * dx + dy * dy) / 0.25f;
+    *ll = -0.5f * *d2;
+    return 0;
+}
+
+static lslam_particle_t *fresh(float gate, float newc)
+{
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 1);
+    p.gate_chi2 = gate;
+    p.new_chi2 = newc;
+    p.search_radius_m = 3.0f;
+    const lslam_pose_t s = {0, 0, 0};
+    assert_int_equal(lslam_init(g_f, &p, &s, 1), LSLAM_OK);
+    g_f->scan = 1;
+    return &g_f->particle[0];
+}
+
+static void index_matches_brute_force(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(9.0f, 9.0f);
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 9);
+    /* 300 landmarks scattered over 200 m x 200 m (negative coordinates and cell edges included) */
+    for (int i = 0; i < 300; i++) {
+        const float x = 200.0f * lslam_rng_uniform(&r) - 100.0f;
+        const float y = 200.0f * lslam_rng_uniform(&r) - 100.0f;
+        assert_int_not_equal(lslam_lm_add(g_f, pt, x, y, LSLAM_ID_UNKNOWN), LSLAM_NONE);
+    }
+    /* move a third of them (re-filing in the grid) */
+    for (uint16_t l = 0; l < 300; l += 3) {
+        pt->lm[l].m[0] += 7.3f;
+        pt->lm[l].m[1] -= 4.1f;
+        lslam_grid_move(g_f, pt, l, pt->lm[l].m[0], pt->lm[l].m[1]);
+    }
+    lslam_obs_t obs[LSLAM_MAX_OBS];
+    int checked = 0;
+    for (int trial = 0; trial < 200; trial++) {
+        g_f->scan++;
+        const uint16_t n = 8;
+        for (uint16_t k = 0; k < n; k++) {
+            /* query points near a random landmark or anywhere */
+            const uint16_t l = (uint16_t)(lslam_rng_u32(&r) % 300u);
+            g_f->scratch.wpt[k][0] = pt->lm[l].m[0] + 2.0f * lslam_rng_normal(&r);
+            g_f->scratch.wpt[k][1] = pt->lm[l].m[1] + 2.0f * lslam_rng_normal(&r);
+            obs[k] = (lslam_obs_t){10.0f, 0.0f, LSLAM_ID_UNKNOWN};
+        }
+        lslam_associate(g_f, pt, obs, n, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+        for (uint16_t k = 0; k < n; k++) {
+            /* brute force: nearest landmark within the 3 m search radius */
+            float best = INFINITY;
+            for (uint16_t l = 0; l < 300; l++) {
+                const float dx = pt->lm[l].m[0] - g_f->scratch.wpt[k][0];
+                const float dy = pt->lm[l].m[1] - g_f->scratch.wpt[k][1];
+                const float d2 = dx * dx + dy * dy;
+                if (d2 <= 9.0f && d2 / 0.25f < best) best = d2 / 0.25f;
+            }
+            assert_float_equal(g_f->scratch.min_d2[k], best, 1e-3 * (isinf(best) ? 0 : best + 1));
+            if (isinf(best)) assert_true(isinf(g_f->scratch.min_d2[k]));
+            checked++;
+        }
+    }
+    assert_int_equal(checked, 1600);
+}
+
+static void likelier_landmark_wins_and_claims_are_exclusive(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(9.0f, 30.0f);
+    const uint16_t a = lslam_lm_add(g_f, pt, 10.0f, 0.0f, LSLAM_ID_UNKNOWN);
+    const uint16_t b = lslam_lm_add(g_f, pt, 10.9f, 0.0f, LSLAM_ID_UNKNOWN);
+    g_f->scan++;
+    const lslam_obs_t obs[3] = {{1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}};
+    float w[3][2] = {{10.1f, 0.0f}, {10.2f, 0.0f}, {10.6f, 0.0f}};
+    memcpy(g_f->scratch.wpt, w, sizeof(w));
+    const uint16_t nm = lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    /* obs 0 is nearest to a (d2 0.04), obs 2 is nearest to b (0.36 vs 1.44): two matches; obs 1
+     * would take a too but a is claimed: it falls in the ignore band, not a new landmark */
+    assert_int_equal(nm, 2);
+    assert_int_equal(g_f->scratch.match[0], a);
+    assert_int_equal(g_f->scratch.match[2], b);
+    assert_int_equal(g_f->scratch.decision[1], DEC_IGNORE);
+    assert_int_equal(g_f->scratch.mlist[0], 0); /* by decreasing likelihood */
+    assert_true(g_f->cnt.conflicts >= 1);
+    assert_int_equal(g_f->cnt.ignored, 1);
+}
+
+static void gate_ignore_band_and_new(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(4.0f, 16.0f); /* gate at 1 m, new beyond 2 m (0.5 m units) */
+    lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN);
+    g_f->scan++;
+    const lslam_obs_t obs[3] = {{1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}};
+    float w[3][2] = {{0.9f, 0.0f}, {1.5f, 0.0f}, {2.5f, 0.0f}};
+    memcpy(g_f->scratch.wpt, w, sizeof(w));
+    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.decision[0], DEC_MATCH);
+    assert_int_equal(g_f->scratch.decision[1], DEC_IGNORE);
+    assert_int_equal(g_f->scratch.decision[2], DEC_NEW);
+}
+
+static void out_of_range_observations_are_skipped(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(9.0f, 9.0f);
+    g_f->scan++;
+    const lslam_obs_t obs[2] = {{31.0f, 0, LSLAM_ID_UNKNOWN}, {29.0f, 0, LSLAM_ID_UNKNOWN}};
+    lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.decision[0], DEC_FAR);
+    assert_int_equal(g_f->scratch.decision[1], DEC_NEW);
+}
+
+static void known_ids_bypass_geometry(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(4.0f, 4.0f);
+    g_f->prm.known_association = 1;
+    const uint16_t a = lslam_lm_add(g_f, pt, 0.0f, 0.0f, 7u);
+    lslam_lm_add(g_f, pt, 50.0f, 0.0f, 8u);
+    g_f->scan++;
+    const lslam_obs_t obs[2] = {{1, 0, 7u}, {1, 0, 9u}};
+    float w[2][2] = {{49.0f, 0.0f}, {0.0f, 0.0f}}; /* id 7 seen far from its landmark: still id 7 */
+    memcpy(g_f->scratch.wpt, w, sizeof(w));
+    lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.match[0], a);
+    assert_int_equal(g_f->scratch.decision[1], DEC_NEW);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(index_matches_brute_force),
+        cmocka_unit_test(likelier_landmark_wins_and_claims_are_exclusive),
+        cmocka_unit_test(gate_ignore_band_and_new),
+        cmocka_unit_test(out_of_range_observations_are_skipped),
+        cmocka_unit_test(known_ids_bypass_geometry),
+    };
+    return cmocka_run_group_tests_name("assoc", tests, setup, teardown);
+}

@@ -1,0 +1,207 @@
+/* Public API contract: parameter checks, input checks that leave the state untouched, time
+ * handling, counters, read-out functions, and a short run of every variant. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+
+static int setup(void **state)
+{
+    *state = new_filter();
+    return *state == NULL;
+}
+
+static int teardown(void **state)
+{
+    free(*state);
+    return 0;
+}
+
+static const lslam_pose_t k_start = {0.0f, 0.0f, 0.0f};
+
+static void bad_parameters_are_refused(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+#define EXPECT_CONFIG(stmt)                                                                       \
+    do {                                                                                          \
+        bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);                                                \
+        stmt;                                                                                     \
+        assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_ERR_CONFIG);                       \
+    } while (0)
+    EXPECT_CONFIG(p.n_particles = 0);
+    EXPECT_CONFIG(p.n_particles = LSLAM_MAX_PARTICLES + 1);
+    EXPECT_CONFIG(p.kind = (lslam_filter_kind_t)9);
+    EXPECT_CONFIG(p.car.L_m = 0.0f);
+    EXPECT_CONFIG(p.car.L_m = NAN);
+    EXPECT_CONFIG(p.car.H_m = 3.9f); /* 1 - tan(s) H / L reaches zero inside the steering range */
+    EXPECT_CONFIG(p.sigma_v_mps = -1.0f);
+    EXPECT_CONFIG(p.sigma_steer_rad = INFINITY);
+    EXPECT_CONFIG(p.sigma_range_m = 0.0f);
+    EXPECT_CONFIG(p.sigma_bearing_rad = NAN);
+    EXPECT_CONFIG(p.max_range_m = 0.0f);
+    EXPECT_CONFIG(p.fov_rad = 7.0f);
+    EXPECT_CONFIG(p.gate_chi2 = 0.0f);
+    EXPECT_CONFIG(p.new_chi2 = p.gate_chi2 - 1.0f);
+    EXPECT_CONFIG(p.search_radius_m = 0.0f);
+    EXPECT_CONFIG(p.promote_hits = 0);
+    EXPECT_CONFIG(p.resample_ess_frac = 1.5f);
+    EXPECT_CONFIG(p.active_slots = 0);
+    EXPECT_CONFIG(p.active_slots = LSLAM_MAX_ACTIVE + 1);
+    EXPECT_CONFIG(p.active_window = 0);
+    EXPECT_CONFIG(p.ci_w_min = 0.0f);
+    EXPECT_CONFIG(p.ci_w_max = 1.0f);
+#undef EXPECT_CONFIG
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    assert_int_equal(lslam_init(NULL, &p, &k_start, 1), LSLAM_ERR_ARG);
+    assert_int_equal(lslam_init(f, NULL, &k_start, 1), LSLAM_ERR_ARG);
+    const lslam_pose_t nan_pose = {NAN, 0.0f, 0.0f};
+    assert_int_equal(lslam_init(f, &p, &nan_pose, 1), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+}
+
+static void uninitialised_filter_is_refused(void **state)
+{
+    lslam_filter_t *f = *state;
+    memset(f, 0, sizeof(*f));
+    lslam_pose_t e;
+    assert_int_equal(lslam_control(f, 0, 1.0f, 0.0f), LSLAM_ERR_STATE);
+    assert_int_equal(lslam_observe(f, 0, NULL, 0, NULL), LSLAM_ERR_STATE);
+    assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_ERR_STATE);
+    assert_int_equal(lslam_control(NULL, 0, 1.0f, 0.0f), LSLAM_ERR_ARG);
+}
+
+/* a control or scan refused for a bad value changes nothing: the next good input gives exactly
+ * the same result as if the bad one had never been sent */
+static void bad_inputs_change_nothing(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_filter_t *ref = new_filter();
+    assert_non_null(ref);
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+    for (int pass = 0; pass < 2; pass++) {
+        lslam_filter_t *g = pass ? ref : f;
+        assert_int_equal(lslam_init(g, &p, &k_start, 11), LSLAM_OK);
+        assert_int_equal(lslam_control(g, 0, 2.0f, 0.1f), LSLAM_OK);
+        if (pass == 0) {
+            assert_int_equal(lslam_control(g, 50000, NAN, 0.0f), LSLAM_ERR_NUMERIC);
+            assert_int_equal(lslam_control(g, 50000, 1.0f, INFINITY), LSLAM_ERR_NUMERIC);
+            assert_int_equal(lslam_control(g, 50000, 1.0f, 1.3f), LSLAM_ERR_NUMERIC);
+            assert_int_equal(lslam_control_aided(g, 50000, 1.0f, 0.0f, NAN), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t bad[3] = {{10.0f, 0.1f, LSLAM_ID_UNKNOWN}, {-1.0f, 0.0f, LSLAM_ID_UNKNOWN},
+                                        {5.0f, 0.0f, LSLAM_ID_UNKNOWN}};
+            assert_int_equal(lslam_observe(g, 50000, bad, 3, NULL), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t badb = {10.0f, 4.0f, LSLAM_ID_UNKNOWN};
+            assert_int_equal(lslam_observe(g, 50000, &badb, 1, NULL), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t nanr = {NAN, 0.0f, LSLAM_ID_UNKNOWN};
+            assert_int_equal(lslam_observe(g, 50000, &nanr, 1, NULL), LSLAM_ERR_NUMERIC);
+            lslam_obs_t many[LSLAM_MAX_OBS + 1];
+            for (int i = 0; i <= LSLAM_MAX_OBS; i++) many[i] = (lslam_obs_t){5.0f, 0.0f, LSLAM_ID_UNKNOWN};
+            assert_int_equal(lslam_observe(g, 50000, many, LSLAM_MAX_OBS + 1, NULL), LSLAM_ERR_CAPACITY);
+            assert_int_equal(lslam_observe(g, 50000, NULL, 2, NULL), LSLAM_ERR_ARG);
+            assert_int_equal(g->cnt.rejected_inputs, 8);
+        }
+        const lslam_obs_t good[2] = {{10.0f, 0.1f, LSLAM_ID_UNKNOWN}, {7.0f, -0.4f, LSLAM_ID_UNKNOWN}};
+        assert_int_equal(lslam_observe(g, 100000, good, 2, NULL), LSLAM_OK);
+        assert_int_equal(lslam_control(g, 125000, 2.0f, 0.1f), LSLAM_OK);
+        assert_int_equal(lslam_observe(g, 150000, good, 2, NULL), LSLAM_OK);
+    }
+    lslam_pose_t a, b;
+    float ca[3], cb[3];
+    lslam_estimate(f, &a, ca);
+    lslam_estimate(ref, &b, cb);
+    assert_true(a.x_m == b.x_m && a.y_m == b.y_m && a.phi_rad == b.phi_rad && ca[0] == cb[0]);
+    assert_int_equal(lslam_landmark_count(f, 0), lslam_landmark_count(ref, 0));
+    free(ref);
+}
+
+static void time_going_backwards_is_refused(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 4);
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 1000000, 1.0f, 0.0f), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 999999, 1.0f, 0.0f), LSLAM_ERR_TIME);
+    assert_int_equal(lslam_observe(f, 999999, NULL, 0, NULL), LSLAM_ERR_TIME);
+    assert_int_equal(lslam_control(f, 1000000, 1.0f, 0.0f), LSLAM_OK); /* equal time is fine */
+    assert_int_equal(f->cnt.rejected_inputs, 2);
+    assert_int_equal(f->t_us, 1000000);
+}
+
+/* every variant on the same short drive with exact observations of three landmarks stays near
+ * the truth and maps them, with no numeric faults */
+static void every_variant_runs(void **state)
+{
+    lslam_filter_t *f = *state;
+    const double lm[3][2] = {{10.0, 5.0}, {15.0, -6.0}, {25.0, 3.0}};
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, (lslam_filter_kind_t)k, 10);
+        assert_int_equal(lslam_init(f, &p, &k_start, 3), LSLAM_OK);
+        double pose[3] = {0, 0, 0};
+        for (int step = 0; step <= 100; step++) {
+            const int64_t t = (int64_t)step * 50000;
+            assert_int_equal(lslam_control(f, t, 2.0f, 0.0f), LSLAM_OK);
+            if (step % 4 == 0) {
+                lslam_obs_t o[3];
+                for (int j = 0; j < 3; j++) o[j] = obs_of(pose, lm[j][0], lm[j][1], LSLAM_ID_UNKNOWN);
+                lslam_step_report_t rep;
+                assert_int_equal(lslam_observe(f, t, o, 3, &rep), LSLAM_OK);
+                assert_int_equal(rep.n_obs, 3);
+                assert_true(rep.ess > 0.0f && rep.ess <= 10.001f);
+            }
+            pose[0] += 0.1;
+        }
+        lslam_pose_t e;
+        float cov[3];
+        assert_int_equal(lslam_estimate(f, &e, cov), LSLAM_OK);
+        assert_true(fabs(e.x_m - 10.0) < 0.5 && fabs(e.y_m) < 0.5); /* truth (10, 0) after 5 s */
+        assert_true(cov[0] >= 0.0f && cov[2] >= 0.0f);
+        const uint16_t best = lslam_best_particle(f);
+        assert_int_equal(lslam_landmark_count(f, best), 3);
+        for (uint16_t i = 0; i < 3; i++) {
+            lslam_landmark_est_t le;
+            assert_int_equal(lslam_landmark_get(f, best, i, &le), LSLAM_OK);
+            double dmin = 1e9;
+            for (int j = 0; j < 3; j++) dmin = fmin(dmin, hypot(le.m[0] - lm[j][0], le.m[1] - lm[j][1]));
+            assert_true(dmin < 0.5);
+            assert_true(le.P[0] > 0.0f && le.P[2] > 0.0f && le.P[0] * le.P[2] > le.P[1] * le.P[1]);
+        }
+        assert_int_equal(lslam_landmark_get(f, best, 3, &(lslam_landmark_est_t){0}), LSLAM_ERR_ARG);
+        assert_int_equal(f->cnt.numeric_faults, 0);
+        assert_int_equal(f->cnt.scans, 26);
+        assert_int_equal(f->cnt.new_landmarks, 30); /* each particle starts each landmark once */
+    }
+}
+
+static void names_round_trip(void **state)
+{
+    (void)state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        lslam_filter_kind_t out;
+        assert_int_equal(lslam_filter_parse(lslam_filter_name((lslam_filter_kind_t)k), &out), LSLAM_OK);
+        assert_int_equal(out, k);
+    }
+    lslam_filter_kind_t out;
+    assert_int_equal(lslam_filter_parse("fastslam3", &out), LSLAM_ERR_ARG);
+    assert_string_equal(lslam_status_str(LSLAM_ERR_TIME), "time went backwards");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(bad_parameters_are_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),
+        cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(every_variant_runs, setup, teardown),
+        cmocka_unit_test(names_round_trip),
+    };
+    return cmocka_run_group_tests_name("filter", tests, NULL, NULL);
+}

@@ -1,0 +1,166 @@
+/* The log reader: a simulated log written and read back is the same; every kind of malformed
+ * line gives an error that names the file and the line; nothing half-read is returned. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "log.h"
+#include "sim.h"
+
+static char g_dir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-test-log-XXXXXX");
+    return mkdtemp(g_dir) == NULL;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    char cmd[300];
+    snprintf(cmd, sizeof(cmd), "rm -rf %s", g_dir);
+    return system(cmd);
+}
+
+static void round_trip(void **state)
+{
+    (void)state;
+    sim_config_t c;
+    char err[512];
+    assert_int_equal(sim_scenario("planar-paper", NULL, &c, err, sizeof(err)), 0);
+    c.laps = 1;
+    drive_log_t a, b;
+    assert_int_equal(sim_run(&c, 3, &a), 0);
+    assert_int_equal(log_write_dir(&a, g_dir), 0);
+    assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+    assert_int_equal(a.n_ev, b.n_ev);
+    assert_int_equal(a.n_obs, b.n_obs);
+    assert_int_equal(a.n_lm, b.n_lm);
+    for (size_t i = 0; i < a.n_ev; i++) {
+        assert_int_equal(a.ev[i].t_us, b.ev[i].t_us);
+        assert_int_equal(a.ev[i].kind, b.ev[i].kind);
+        assert_true(a.ev[i].v_mps == b.ev[i].v_mps && a.ev[i].steer_rad == b.ev[i].steer_rad);
+        assert_int_equal(a.ev[i].has_truth, b.ev[i].has_truth);
+        assert_true(fabs(a.ev[i].tx - b.ev[i].tx) < 1e-12);
+    }
+    for (size_t i = 0; i < a.n_obs; i++) {
+        assert_true(a.obs[i].range_m == b.obs[i].range_m && a.obs[i].bearing_rad == b.obs[i].bearing_rad);
+        assert_int_equal(a.obs[i].id, b.obs[i].id);
+    }
+    assert_true(b.meta.car.L_m == a.meta.car.L_m && b.meta.sigma_v == a.meta.sigma_v);
+    assert_string_equal(b.meta.scenario, "planar-paper");
+    log_free(&a);
+    log_free(&b);
+    sim_config_free(&c);
+}
+
+static void expect_error(const char *body, const char *needle)
+{
+    char path[300];
+    snprintf(path, sizeof(path), "%s/bad.txt", g_dir);
+    FILE *fp = fopen(path, "w");
+    assert_non_null(fp);
+    fputs(body, fp);
+    fclose(fp);
+    drive_log_t g;
+    char err[512] = "";
+    assert_int_not_equal(log_read_dir(&g, path, err, sizeof(err)), 0);
+    if (strstr(err, needle) == NULL) {
+        print_error("error '%s' does not contain '%s'\n", err, needle);
+        fail();
+    }
+    assert_null(g.ev); /* nothing half-read is handed out */
+}
+
+static void malformed_lines_name_file_and_line(void **state)
+{
+    (void)state;
+    const char *H = "# lslam-log 1\n";
+    char buf[512];
+    expect_error("C 0 1 0\n", "bad.txt:1: not an lslam log");
+    expect_error("# lslam-log 2\n", "bad.txt:1: unsupported log version");
+    snprintf(buf, sizeof(buf), "%sC 0 1 0\nC x 1 0\n", H);
+    expect_error(buf, "bad.txt:3: expected a time stamp");
+    snprintf(buf, sizeof(buf), "%sC 10 1 0\nC 5 1 0\n", H);
+    expect_error(buf, "bad.txt:3: time goes backwards");
+    snprintf(buf, sizeof(buf), "%sC 0 nan 0\n", H);
+    expect_error(buf, "bad.txt:2: a control line");
+    snprintf(buf, sizeof(buf), "%sC 0 1\n", H);
+    expect_error(buf, "bad.txt:2: a control line");
+    snprintf(buf, sizeof(buf), "%sC 0 1 0 7\n", H);
+    expect_error(buf, "bad.txt:2: a control line");
+    snprintf(buf, sizeof(buf), "%sO 0 2 10 0.1 -\n", H);
+    expect_error(buf, "bad.txt:2: observation: expected finite range");
+    snprintf(buf, sizeof(buf), "%sO 0 1 10 0.1 - 4 0.2 -\n", H);
+    expect_error(buf, "bad.txt:2: observation line: more values");
+    snprintf(buf, sizeof(buf), "%sO 0 1 -3 0.1 -\n", H);
+    expect_error(buf, "bad.txt:2: observation: range must be > 0");
+    snprintf(buf, sizeof(buf), "%sO 0 1 3 0.1 x\n", H);
+    expect_error(buf, "bad.txt:2: observation: expected a landmark id");
+    snprintf(buf, sizeof(buf), "%sO 0 9999 3 0.1 -\n", H);
+    expect_error(buf, "bad.txt:2: an observation line");
+    snprintf(buf, sizeof(buf), "%sX 0\n", H);
+    expect_error(buf, "bad.txt:2: unknown line type");
+    snprintf(buf, sizeof(buf), "%s# car 2.8 x\n", H);
+    expect_error(buf, "bad.txt:2: car needs L H a b");
+    expect_error("", "empty or not an lslam log");
+    drive_log_t g;
+    char err[512];
+    assert_int_not_equal(log_read_dir(&g, "/nonexistent/dir/log.txt", err, sizeof(err)), 0);
+    assert_non_null(strstr(err, "No such file"));
+}
+
+static void octave_map_reader(void **state)
+{
+    (void)state;
+    char path[300];
+    snprintf(path, sizeof(path), "%s/map.txt", g_dir);
+    FILE *fp = fopen(path, "w");
+    fputs("#type rows columns\nlm 2 2\n1 2\n3 4\n\nwp 2 2\n0 0\n10 0\n", fp);
+    fclose(fp);
+    sim_config_t c;
+    memset(&c, 0, sizeof(c));
+    char err[512];
+    assert_int_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
+    assert_int_equal(c.n_lm, 2);
+    assert_int_equal(c.n_wp, 2);
+    assert_true(c.lm[1][1] == 4.0);
+    sim_config_free(&c);
+    fp = fopen(path, "w");
+    fputs("lm 3 2\n1 2\n3 4\n", fp);
+    fclose(fp);
+    assert_int_not_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
+    assert_non_null(strstr(err, "map.txt:4: expected row 3 of 3"));
+    /* the public Bailey map, read in place */
+    const char *data = getenv("LSLAM_DATA");
+    char bailey[512];
+    snprintf(bailey, sizeof(bailey), "%s/sim_maps/bailey_example_webmap.txt", data ? data : "../shared/data");
+    if (access(bailey, R_OK) != 0) {
+        printf("skip: %s is absent\n", bailey);
+        return;
+    }
+    assert_int_equal(sim_read_octave_map(bailey, &c, err, sizeof(err)), 0);
+    assert_int_equal(c.n_lm, 35);
+    assert_int_equal(c.n_wp, 17);
+    sim_config_free(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(round_trip),
+        cmocka_unit_test(malformed_lines_name_file_and_line),
+        cmocka_unit_test(octave_map_reader),
+    };
+    return cmocka_run_group_tests_name("log", tests, setup, teardown);
+}

@@ -1,0 +1,155 @@
+/* The core built with tiny capacities (test.mk: 4 particles, 6 landmarks, 2 active slots,
+ * 4 observations, 2 tentative, 8 grid buckets): every full pool is reported, never overflowed. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+#include "internal.h"
+
+_Static_assert(LSLAM_MAX_LANDMARKS == 6 && LSLAM_MAX_ACTIVE == 2 && LSLAM_MAX_OBS == 4, "tiny build");
+
+static const lslam_pose_t k_start = {0.0f, 0.0f, 0.0f};
+
+/* a guard pattern right after the landmark array of every particle */
+static void fill_guard(lslam_filter_t *f)
+{
+    for (int i = 0; i < LSLAM_MAX_PARTICLES; i++) memset(f->particle[i].x, 0xA5, sizeof(f->particle[i].x));
+}
+
+static void scan_of(lslam_filter_t *f, int64_t t, const double pose[3], const double (*lm)[2], int n,
+                    lslam_status_t expect)
+{
+    lslam_obs_t o[8];
+    for (int j = 0; j < n; j++) o[j] = obs_of(pose, lm[j][0], lm[j][1], LSLAM_ID_UNKNOWN);
+    assert_int_equal(lslam_observe(f, t, o, (uint16_t)n, NULL), expect);
+}
+
+static void landmark_pool_full_is_counted(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 2);
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    const double a[4][2] = {{5, 5}, {10, 5}, {15, 5}, {20, 5}};
+    const double b[4][2] = {{5, -5}, {10, -5}, {15, -5}, {20, -5}};
+    scan_of(f, 0, pose, a, 4, LSLAM_OK);
+    scan_of(f, 0, pose, b, 4, LSLAM_OK); /* 8 landmarks for a pool of 6 */
+    for (int i = 0; i < 2; i++) assert_int_equal(f->particle[i].n_lm, 6);
+    assert_int_equal(f->cnt.pool_full, 4); /* 2 per particle */
+    /* a full pool keeps working: the known landmarks are still matched */
+    scan_of(f, 0, pose, a, 4, LSLAM_OK);
+    assert_int_equal(f->cnt.matched, 8);
+    const double five[5][2] = {{1, 1}, {2, 2}, {3, 3}, {4, 4}, {5, 6}};
+    scan_of(f, 0, pose, five, 5, LSLAM_ERR_CAPACITY);
+    free(f);
+}
+
+static void dense_slots_full_evicts_least_recent(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM_EXACT, 1); /* capacity: 2 slots */
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    fill_guard(f);
+    const double pose[3] = {0, 0, 0};
+    const double a[2][2] = {{5, 5}, {10, 5}};
+    const double b[1][2] = {{15, -5}};
+    scan_of(f, 0, pose, a, 2, LSLAM_OK);
+    assert_int_equal(f->particle[0].n_active, 2);
+    scan_of(f, 100000, pose, b, 1, LSLAM_OK); /* third landmark: the oldest is frozen */
+    assert_int_equal(f->particle[0].n_active, 2);
+    assert_int_equal(f->cnt.dense_full, 1);
+    assert_int_equal(f->cnt.frozen, 1);
+    /* re-observing the frozen one brings it back by covariance intersection */
+    scan_of(f, 200000, pose, a, 1, LSLAM_OK);
+    assert_int_equal(f->cnt.reentered, 1);
+    /* three landmarks in one scan with two slots: the third is started frozen, not lost */
+    const double c[3][2] = {{7, -7}, {9, 9}, {12, 0}};
+    scan_of(f, 300000, pose, c, 3, LSLAM_OK);
+    assert_int_equal(f->particle[0].n_lm, 6);
+    assert_int_equal(f->particle[0].n_active, 2);
+    assert_int_equal(f->cnt.numeric_faults, 0);
+    /* the dense storage is (2 + 2 * 2)^2 floats: nothing beyond was written */
+    const unsigned char *g = (const unsigned char *)f->particle[0].x;
+    for (size_t i = 6 * sizeof(float); i < sizeof(f->particle[0].x); i++) assert_int_equal(g[i], 0xA5);
+    free(f);
+}
+
+static void tentative_landmarks_are_deleted_when_unseen(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    const lslam_filter_kind_t kinds[3] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_LSLAM_PAPER};
+    for (int k = 0; k < 3; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, kinds[k], 1);
+        p.promote_hits = 3;
+        p.delete_misses = 2;
+        p.fov_rad = 3.14159f;
+        assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        const double real[1][2] = {{10, 2}};
+        const double ghost[2][2] = {{10, 2}, {8, -3}}; /* the second is a one-off false detection */
+        scan_of(f, 0, pose, ghost, 2, LSLAM_OK);
+        assert_int_equal(f->particle[0].n_tent, 2);
+        const double third[3][2] = {{10, 2}, {8, -3}, {20, 5}};
+        scan_of(f, 100000, pose, third, 3, LSLAM_OK); /* tentative list full: the third is refused */
+        assert_int_equal(f->cnt.pool_full, 1);
+        scan_of(f, 200000, pose, real, 1, LSLAM_OK); /* ghost missed once (in view) */
+        scan_of(f, 300000, pose, real, 1, LSLAM_OK); /* missed twice: deleted; real promoted */
+        assert_int_equal(f->cnt.deleted, 1);
+        assert_int_equal(f->cnt.promoted, 1);
+        assert_int_equal(f->particle[0].n_lm, 1);
+        assert_int_equal(f->particle[0].n_tent, 0);
+        assert_int_equal(f->particle[0].lm[0].confirmed, 1);
+        /* the remaining landmark is still found through the grid after the swap-remove */
+        const uint32_t m0 = f->cnt.matched;
+        scan_of(f, 400000, pose, real, 1, LSLAM_OK);
+        assert_int_equal(f->cnt.matched, m0 + 1);
+        assert_int_equal(f->cnt.numeric_faults, 0);
+    }
+    free(f);
+}
+
+static void a_landmark_out_of_view_is_not_penalised(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 1);
+    p.promote_hits = 3;
+    p.delete_misses = 1;
+    p.fov_rad = 3.14159f;
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    const double behind_later[1][2] = {{3, 8}};
+    scan_of(f, 0, pose, behind_later, 1, LSLAM_OK);
+    const double pose2[3] = {0, 0, M_PI}; /* turned round: (3, 8) is now behind */
+    const lslam_obs_t none[1] = {{1.0f, 0.0f, LSLAM_ID_UNKNOWN}};
+    (void)pose2;
+    f->particle[0].pose[2] = 3.14159f;
+    assert_int_equal(lslam_observe(f, 100000, none, 0, NULL), LSLAM_OK);
+    assert_int_equal(f->cnt.deleted, 0);
+    f->particle[0].pose[2] = 0.0f;
+    assert_int_equal(lslam_observe(f, 200000, none, 0, NULL), LSLAM_OK);
+    assert_int_equal(f->cnt.deleted, 1);
+    free(f);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(landmark_pool_full_is_counted),
+        cmocka_unit_test(dense_slots_full_evicts_least_recent),
+        cmocka_unit_test(tentative_landmarks_are_deleted_when_unseen),
+        cmocka_unit_test(a_landmark_out_of_view_is_not_penalised),
+    };
+    return cmocka_run_group_tests_name("tiny", tests, NULL, NULL);
+}

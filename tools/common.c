@@ -1,0 +1,173 @@
+/* Pieces shared by the subcommands: tuning options, output formats, the run picture. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common.h"
+#include "svg.h"
+
+lslam_filter_t *filter_alloc(void)
+{
+    lslam_filter_t *f = calloc(1, sizeof(lslam_filter_t));
+    if (f == NULL) {
+        fprintf(stderr, "lslam: cannot allocate the filter state (%zu bytes)\n", sizeof(lslam_filter_t));
+    }
+    return f;
+}
+
+void json_num(FILE *fp, double v)
+{
+    if (isfinite(v)) {
+        fprintf(fp, "%.6g", v);
+    } else {
+        fputs("null", fp);
+    }
+}
+
+int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
+{
+    uint64_t u;
+    double d;
+    const char *s;
+    if ((s = cli_get(v, spec, n, "active")) != NULL) {
+        if (cli_u64(cmd, "active", s, 1, LSLAM_MAX_ACTIVE, &u) != 0) return -1;
+        p->active_slots = (uint16_t)u;
+    }
+    if ((s = cli_get(v, spec, n, "window")) != NULL) {
+        if (cli_u64(cmd, "window", s, 1, 100000, &u) != 0) return -1;
+        p->active_window = (uint16_t)u;
+    }
+    if ((s = cli_get(v, spec, n, "gate")) != NULL) {
+        if (cli_f64(cmd, "gate", s, 0.01, 1e6, &d) != 0) return -1;
+        p->gate_chi2 = (float)d;
+        if (p->new_chi2 < p->gate_chi2) p->new_chi2 = p->gate_chi2;
+    }
+    if ((s = cli_get(v, spec, n, "new")) != NULL) {
+        if (cli_f64(cmd, "new", s, 0.01, 1e6, &d) != 0) return -1;
+        if ((float)d < p->gate_chi2) {
+            fprintf(stderr, "lslam %s: --new must be >= the gate (%g)\n", cmd, (double)p->gate_chi2);
+            return -1;
+        }
+        p->new_chi2 = (float)d;
+    }
+    if ((s = cli_get(v, spec, n, "ess")) != NULL) {
+        if (cli_f64(cmd, "ess", s, 0.0, 1.0, &d) != 0) return -1;
+        p->resample_ess_frac = (float)d;
+    }
+    if ((s = cli_get(v, spec, n, "cond")) != NULL) {
+        if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
+        p->condition_translation = (uint8_t)u;
+    }
+    if (cli_has(v, spec, n, "known-assoc")) {
+        p->known_association = 1u;
+    }
+    return 0;
+}
+
+int plot_run(const char *file, const char *title, const drive_log_t *g, const run_result_t *r)
+{
+    double (*dr)[3] = NULL;
+    size_t n_dr = 0;
+    (void)run_dead_reckoning(g, &dr, &n_dr);
+    double *tl = malloc((g->n_lm + 1) * 2 * sizeof(double));
+    if (tl == NULL) {
+        free(dr);
+        return -1;
+    }
+    for (size_t i = 0; i < g->n_lm; i++) {
+        tl[2 * i] = g->lm[i].x;
+        tl[2 * i + 1] = g->lm[i].y;
+    }
+    svg_layer_t L[5];
+    size_t n = 0;
+    if (g->n_lm) L[n++] = (svg_layer_t){tl, g->n_lm, 2, SVG_CROSS, "#000", "true landmarks"};
+    L[n++] = (svg_layer_t){&r->map[0][0], r->n_map, 2, SVG_DOTS, "#d62728", "estimated landmarks (best particle)"};
+    if (g->n_lm) L[n++] = (svg_layer_t){&r->tru[0][0], r->n_traj, 3, SVG_LINE, "#000", "true path"};
+    L[n++] = (svg_layer_t){&dr[0][0], n_dr, 3, SVG_DASH, "#999", "dead reckoning"};
+    L[n++] = (svg_layer_t){&r->est[0][0], r->n_traj, 3, SVG_LINE, "#1f77b4", "estimate (weighted mean)"};
+    const int rc = svg_plot(file, title, L, n);
+    free(tl);
+    free(dr);
+    return rc;
+}
+
+static stats_times_t step_times(const run_result_t *r)
+{
+    double *t = malloc((r->steps + 1) * sizeof(double));
+    stats_times_t s = {NAN, NAN, NAN};
+    if (t == NULL) {
+        return s;
+    }
+    memcpy(t, r->step_ms, r->steps * sizeof(double));
+    s = stats_times(t, r->steps);
+    free(t);
+    return s;
+}
+
+void print_run_summary(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)
+{
+    const stats_times_t t = step_times(r);
+    fprintf(fp, "filter %s, %u particles, %zu scans, %zu landmarks in the best map\n", filter, particles, r->steps,
+            r->landmarks);
+    fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
+            r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
+    fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
+            r->feat_err_mean, r->feat_matched, r->feat_missing);
+    fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES %.2f (2 expected)\n", r->resample_pct,
+            r->nees_mean);
+    fprintf(fp, "  time per scan step: median %.4f ms, p99 %.4f ms, max %.4f ms; total %.3f s\n", t.median, t.p99,
+            t.max, r->total_s);
+    const lslam_counters_t *c = &r->cnt;
+    fprintf(fp, "  counters: matched %u, new %u, ignored %u, conflicts %u, pool_full %u, dense_full %u, "
+                "frozen %u, reentered %u, deleted %u, numeric_faults %u, psd_repairs %u\n",
+            c->matched, c->new_landmarks, c->ignored, c->conflicts, c->pool_full, c->dense_full, c->frozen,
+            c->reentered, c->deleted, c->numeric_faults, c->psd_repairs);
+}
+
+void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)
+{
+    const stats_times_t t = step_times(r);
+    double *e = malloc((r->steps + 1) * sizeof(double));
+    double sd = NAN;
+    if (e != NULL) {
+        for (size_t i = 0; i < r->steps; i++) {
+            e[i] = hypot(r->est[i][0] - r->tru[i][0], r->est[i][1] - r->tru[i][1]);
+        }
+        sd = stats_std(e, r->steps);
+        free(e);
+    }
+    fprintf(fp, "{\"filter\": \"%s\", \"particles\": %u, \"time_per_step_ms\": {\"median\": ", filter, particles);
+    json_num(fp, t.median);
+    fprintf(fp, ", \"p99\": ");
+    json_num(fp, t.p99);
+    fprintf(fp, ", \"max\": ");
+    json_num(fp, t.max);
+    fprintf(fp, "}, \"position_error_m\": {\"mean\": ");
+    json_num(fp, r->pos_err_mean);
+    fprintf(fp, ", \"std\": ");
+    json_num(fp, sd);
+    fprintf(fp, ", \"max\": ");
+    json_num(fp, r->pos_err_max);
+    fprintf(fp, ", \"final\": ");
+    json_num(fp, r->pos_err_final);
+    fprintf(fp, "}, \"feature_error_m\": {\"mean\": ");
+    json_num(fp, r->feat_err_mean);
+    fprintf(fp, "}, \"resample_pct\": ");
+    json_num(fp, r->resample_pct);
+    fprintf(fp, ", \"nees_position\": ");
+    json_num(fp, r->nees_mean);
+    fprintf(fp, ", \"dead_reckoning_error_m\": {\"mean\": ");
+    json_num(fp, dr_err);
+    fprintf(fp, "}, \"total_time_s\": ");
+    json_num(fp, r->total_s);
+    fprintf(fp, ", \"steps\": %zu, \"landmarks\": %zu, \"counters\": {\"matched\": %u, \"new_landmarks\": %u, "
+                "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
+                "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
+                "\"resamples\": %u}}",
+            r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
+            r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
+            r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples);
+}
+

@@ -1,0 +1,451 @@
+#include "log.h"
+
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+void log_init(drive_log_t *g)
+{
+    memset(g, 0, sizeof(*g));
+}
+
+void log_free(drive_log_t *g)
+{
+    free(g->ev);
+    free(g->obs);
+    free(g->lm);
+    memset(g, 0, sizeof(*g));
+}
+
+static int grow(void **p, size_t *cap, size_t need, size_t elem)
+{
+    if (need <= *cap) {
+        return 0;
+    }
+    size_t nc = *cap ? *cap * 2 : 1024;
+    while (nc < need) {
+        nc *= 2;
+    }
+    void *q = realloc(*p, nc * elem);
+    if (q == NULL) {
+        return -1;
+    }
+    *p = q;
+    *cap = nc;
+    return 0;
+}
+
+static log_event_t *push_event(drive_log_t *g)
+{
+    if (grow((void **)&g->ev, &g->cap_ev, g->n_ev + 1, sizeof(log_event_t)) != 0) {
+        return NULL;
+    }
+    log_event_t *e = &g->ev[g->n_ev++];
+    memset(e, 0, sizeof(*e));
+    return e;
+}
+
+int log_add_control(drive_log_t *g, int64_t t_us, float v, float s)
+{
+    log_event_t *e = push_event(g);
+    if (e == NULL) {
+        return -1;
+    }
+    e->t_us = t_us;
+    e->kind = 'C';
+    e->v_mps = v;
+    e->steer_rad = s;
+    return 0;
+}
+
+int log_add_scan(drive_log_t *g, int64_t t_us, const lslam_obs_t *obs, uint16_t n)
+{
+    if (grow((void **)&g->obs, &g->cap_obs, g->n_obs + n, sizeof(lslam_obs_t)) != 0) {
+        return -1;
+    }
+    log_event_t *e = push_event(g);
+    if (e == NULL) {
+        return -1;
+    }
+    e->t_us = t_us;
+    e->kind = 'O';
+    e->obs_first = (uint32_t)g->n_obs;
+    e->n_obs = n;
+    memcpy(&g->obs[g->n_obs], obs, n * sizeof(*obs));
+    g->n_obs += n;
+    return 0;
+}
+
+int log_add_landmark(drive_log_t *g, double x, double y, uint32_t id)
+{
+    if (grow((void **)&g->lm, &g->cap_lm, g->n_lm + 1, sizeof(log_landmark_t)) != 0) {
+        return -1;
+    }
+    g->lm[g->n_lm].x = x;
+    g->lm[g->n_lm].y = y;
+    g->lm[g->n_lm].id = id;
+    g->n_lm++;
+    return 0;
+}
+
+void log_set_truth(drive_log_t *g, size_t ev, double x, double y, double phi)
+{
+    g->ev[ev].has_truth = 1;
+    g->ev[ev].tx = x;
+    g->ev[ev].ty = y;
+    g->ev[ev].tphi = phi;
+}
+
+static FILE *open_in(const char *dir, const char *name, const char *mode)
+{
+    char path[4096];
+    snprintf(path, sizeof(path), "%s/%s", dir, name);
+    FILE *fp = fopen(path, mode);
+    if (fp == NULL && mode[0] == 'w') {
+        fprintf(stderr, "lslam: cannot write %s: %s\n", path, strerror(errno));
+    }
+    return fp;
+}
+
+int log_write_dir(const drive_log_t *g, const char *dir)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "lslam: cannot create %s: %s\n", dir, strerror(errno));
+        return -1;
+    }
+    FILE *fl = open_in(dir, "log.txt", "w");
+    FILE *ft = open_in(dir, "truth.txt", "w");
+    FILE *fm = open_in(dir, "landmarks.txt", "w");
+    if (fl == NULL || ft == NULL || fm == NULL) {
+        if (fl) fclose(fl);
+        if (ft) fclose(ft);
+        if (fm) fclose(fm);
+        return -1;
+    }
+    const log_meta_t *m = &g->meta;
+    fprintf(fl, "# lslam-log 1\n");
+    fprintf(fl, "# scenario %s\n", m->scenario);
+    fprintf(fl, "# seed %" PRIu64 "\n", m->seed);
+    fprintf(fl, "# car %.9g %.9g %.9g %.9g\n", (double)m->car.L_m, (double)m->car.H_m, (double)m->car.a_m,
+            (double)m->car.b_m);
+    fprintf(fl, "# noise %.9g %.9g %.9g %.9g\n", m->sigma_v, m->sigma_steer, m->sigma_range, m->sigma_bearing);
+    fprintf(fl, "# sensor %.9g %.9g\n", m->max_range, m->fov);
+    fprintf(fl, "# association %.9g %.9g\n", m->gate_chi2, m->new_chi2);
+    fprintf(fl, "# start %.17g %.17g %.17g\n", m->start_x, m->start_y, m->start_phi);
+    fprintf(ft, "# t_us x_m y_m phi_rad (true pose at every event)\n");
+    for (size_t i = 0; i < g->n_ev; i++) {
+        const log_event_t *e = &g->ev[i];
+        if (e->kind == 'C') {
+            fprintf(fl, "C %" PRId64 " %.9g %.9g\n", e->t_us, (double)e->v_mps, (double)e->steer_rad);
+        } else {
+            fprintf(fl, "O %" PRId64 " %u", e->t_us, (unsigned)e->n_obs);
+            for (uint16_t k = 0; k < e->n_obs; k++) {
+                const lslam_obs_t *o = &g->obs[e->obs_first + k];
+                if (o->id == LSLAM_ID_UNKNOWN) {
+                    fprintf(fl, " %.9g %.9g -", (double)o->range_m, (double)o->bearing_rad);
+                } else {
+                    fprintf(fl, " %.9g %.9g %u", (double)o->range_m, (double)o->bearing_rad, (unsigned)o->id);
+                }
+            }
+            fputc('\n', fl);
+        }
+        if (e->has_truth) {
+            fprintf(ft, "%" PRId64 " %.17g %.17g %.17g\n", e->t_us, e->tx, e->ty, e->tphi);
+        }
+    }
+    fprintf(fm, "# id x_m y_m (true landmarks)\n");
+    for (size_t i = 0; i < g->n_lm; i++) {
+        fprintf(fm, "%u %.17g %.17g\n", (unsigned)g->lm[i].id, g->lm[i].x, g->lm[i].y);
+    }
+    const int bad = ferror(fl) || ferror(ft) || ferror(fm);
+    fclose(fl);
+    fclose(ft);
+    fclose(fm);
+    if (bad) {
+        fprintf(stderr, "lslam: write error in %s\n", dir);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- reading ---------------------------------------------------------------------------- */
+
+typedef struct {
+    const char *file;
+    long line;
+    char *err;
+    size_t errlen;
+} rd_ctx_t;
+
+static int fail(rd_ctx_t *c, const char *what)
+{
+    snprintf(c->err, c->errlen, "%s:%ld: %s", c->file, c->line, what);
+    return -1;
+}
+
+static int parse_i64(const char **s, int64_t *out)
+{
+    char *end;
+    errno = 0;
+    const long long v = strtoll(*s, &end, 10);
+    if (end == *s || errno != 0) {
+        return -1;
+    }
+    *out = (int64_t)v;
+    *s = end;
+    return 0;
+}
+
+static int parse_f64(const char **s, double *out)
+{
+    char *end;
+    const double v = strtod(*s, &end);
+    if (end == *s || !isfinite(v)) {
+        return -1;
+    }
+    *out = v;
+    *s = end;
+    return 0;
+}
+
+static int at_end(const char *s)
+{
+    while (*s == ' ' || *s == '\t' || *s == '\r' || *s == '\n') {
+        s++;
+    }
+    return *s == '\0';
+}
+
+static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c)
+{
+    log_meta_t *m = &g->meta;
+    char key[32];
+    int used = 0;
+    if (sscanf(s, "# %31s%n", key, &used) != 1) {
+        return 0; /* a plain comment */
+    }
+    s += used;
+    double v[4];
+    if (strcmp(key, "scenario") == 0) {
+        if (sscanf(s, " %63s", m->scenario) != 1) return fail(c, "scenario needs a name");
+    } else if (strcmp(key, "seed") == 0) {
+        unsigned long long sd;
+        if (sscanf(s, " %llu", &sd) != 1) return fail(c, "seed needs a number");
+        m->seed = sd;
+    } else if (strcmp(key, "car") == 0) {
+        if (sscanf(s, " %lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3]) != 4) return fail(c, "car needs L H a b");
+        m->car.L_m = (float)v[0];
+        m->car.H_m = (float)v[1];
+        m->car.a_m = (float)v[2];
+        m->car.b_m = (float)v[3];
+    } else if (strcmp(key, "noise") == 0) {
+        if (sscanf(s, " %lf %lf %lf %lf", &m->sigma_v, &m->sigma_steer, &m->sigma_range, &m->sigma_bearing) != 4)
+            return fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing");
+    } else if (strcmp(key, "sensor") == 0) {
+        if (sscanf(s, " %lf %lf", &m->max_range, &m->fov) != 2) return fail(c, "sensor needs max_range fov");
+    } else if (strcmp(key, "association") == 0) {
+        if (sscanf(s, " %lf %lf", &m->gate_chi2, &m->new_chi2) != 2) return fail(c, "association needs gate new");
+    } else if (strcmp(key, "start") == 0) {
+        if (sscanf(s, " %lf %lf %lf", &m->start_x, &m->start_y, &m->start_phi) != 3)
+            return fail(c, "start needs x y phi");
+    }
+    return 0;
+}
+
+int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
+{
+    char dir[4096];
+    char file[4200];
+    struct stat stt;
+    log_init(g);
+    if (stat(path, &stt) == 0 && S_ISDIR(stt.st_mode)) {
+        snprintf(dir, sizeof(dir), "%s", path);
+    } else {
+        snprintf(dir, sizeof(dir), "%s", path);
+        char *slash = strrchr(dir, '/');
+        if (slash != NULL) {
+            *slash = '\0';
+        } else {
+            snprintf(dir, sizeof(dir), ".");
+        }
+    }
+    if (stat(path, &stt) == 0 && S_ISDIR(stt.st_mode)) {
+        snprintf(file, sizeof(file), "%s/log.txt", dir);
+    } else {
+        snprintf(file, sizeof(file), "%s", path);
+    }
+    FILE *fp = fopen(file, "r");
+    if (fp == NULL) {
+        snprintf(err, errlen, "%s: %s", file, strerror(errno));
+        return -1;
+    }
+    rd_ctx_t c = {file, 0, err, errlen};
+    char *line = NULL;
+    size_t cap = 0;
+    ssize_t len;
+    int rc = 0;
+    int64_t last_t = INT64_MIN;
+    int seen_magic = 0;
+    lslam_obs_t buf[LSLAM_MAX_OBS];
+    while (rc == 0 && (len = getline(&line, &cap, fp)) >= 0) {
+        c.line++;
+        const char *s = line;
+        if (at_end(s)) {
+            continue;
+        }
+        if (s[0] == '#') {
+            if (strncmp(s, "# lslam-log ", 12) == 0) {
+                seen_magic = 1;
+                if (atoi(s + 12) != 1) {
+                    rc = fail(&c, "unsupported log version (this reader knows version 1)");
+                }
+                continue;
+            }
+            rc = parse_header(g, s, &c);
+            continue;
+        }
+        if (!seen_magic) {
+            rc = fail(&c, "not an lslam log: the first line must be '# lslam-log 1'");
+            break;
+        }
+        const char kind = s[0];
+        s++;
+        int64_t t;
+        if (parse_i64(&s, &t) != 0) {
+            rc = fail(&c, "expected a time stamp in integer microseconds");
+            break;
+        }
+        if (t < last_t) {
+            rc = fail(&c, "time goes backwards");
+            break;
+        }
+        last_t = t;
+        if (kind == 'C') {
+            double v;
+            double st;
+            if (parse_f64(&s, &v) != 0 || parse_f64(&s, &st) != 0 || !at_end(s)) {
+                rc = fail(&c, "a control line is 'C t_us v_mps steer_rad' with finite values");
+                break;
+            }
+            if (log_add_control(g, t, (float)v, (float)st) != 0) {
+                rc = fail(&c, "out of memory");
+            }
+        } else if (kind == 'O') {
+            int64_t n;
+            if (parse_i64(&s, &n) != 0 || n < 0 || n > LSLAM_MAX_OBS) {
+                rc = fail(&c, "an observation line is 'O t_us n (range bearing id){n}' with n <= LSLAM_MAX_OBS");
+                break;
+            }
+            for (int64_t k = 0; k < n && rc == 0; k++) {
+                double r;
+                double b;
+                if (parse_f64(&s, &r) != 0 || parse_f64(&s, &b) != 0) {
+                    rc = fail(&c, "observation: expected finite range and bearing");
+                    break;
+                }
+                while (*s == ' ' || *s == '\t') {
+                    s++;
+                }
+                uint32_t id = LSLAM_ID_UNKNOWN;
+                if (*s == '-') {
+                    s++;
+                } else {
+                    int64_t iv;
+                    if (parse_i64(&s, &iv) != 0 || iv < 0 || iv >= (int64_t)LSLAM_ID_UNKNOWN) {
+                        rc = fail(&c, "observation: expected a landmark id or '-'");
+                        break;
+                    }
+                    id = (uint32_t)iv;
+                }
+                if (!(r > 0.0)) {
+                    rc = fail(&c, "observation: range must be > 0");
+                    break;
+                }
+                buf[k].range_m = (float)r;
+                buf[k].bearing_rad = (float)b;
+                buf[k].id = id;
+            }
+            if (rc == 0 && !at_end(s)) {
+                rc = fail(&c, "observation line: more values than its count says");
+            }
+            if (rc == 0 && log_add_scan(g, t, buf, (uint16_t)n) != 0) {
+                rc = fail(&c, "out of memory");
+            }
+        } else {
+            rc = fail(&c, "unknown line type (expected C, O or #)");
+        }
+    }
+    free(line);
+    fclose(fp);
+    if (rc == 0 && !seen_magic) {
+        snprintf(err, errlen, "%s: empty or not an lslam log", file);
+        rc = -1;
+    }
+    if (rc != 0) {
+        log_free(g);
+        return rc;
+    }
+    /* optional ground truth */
+    snprintf(file, sizeof(file), "%s/truth.txt", dir);
+    fp = fopen(file, "r");
+    if (fp != NULL) {
+        char l2[256];
+        size_t ev = 0;
+        long ln = 0;
+        while (fgets(l2, sizeof(l2), fp) != NULL) {
+            ln++;
+            if (l2[0] == '#') {
+                continue;
+            }
+            long long t;
+            double x;
+            double y;
+            double p;
+            if (sscanf(l2, "%lld %lf %lf %lf", &t, &x, &y, &p) != 4) {
+                snprintf(err, errlen, "%s:%ld: expected 't_us x y phi'", file, ln);
+                rc = -1;
+                break;
+            }
+            while (ev < g->n_ev && g->ev[ev].t_us < t) {
+                ev++;
+            }
+            /* every event at this time stamp gets the pose */
+            for (size_t j = ev; j < g->n_ev && g->ev[j].t_us == t; j++) {
+                log_set_truth(g, j, x, y, p);
+            }
+        }
+        fclose(fp);
+    }
+    snprintf(file, sizeof(file), "%s/landmarks.txt", dir);
+    fp = fopen(file, "r");
+    if (rc == 0 && fp != NULL) {
+        char l2[256];
+        long ln = 0;
+        while (fgets(l2, sizeof(l2), fp) != NULL) {
+            ln++;
+            if (l2[0] == '#') {
+                continue;
+            }
+            unsigned id;
+            double x;
+            double y;
+            if (sscanf(l2, "%u %lf %lf", &id, &x, &y) != 3) {
+                snprintf(err, errlen, "%s:%ld: expected 'id x y'", file, ln);
+                rc = -1;
+                break;
+            }
+            log_add_landmark(g, x, y, id);
+        }
+    }
+    if (fp != NULL) {
+        fclose(fp);
+    }
+    if (rc != 0) {
+        log_free(g);
+    }
+    return rc;
+}

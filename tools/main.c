@@ -1,0 +1,298 @@
+/* lslam: the host tool. Subcommands sim, run, bench, demo, sizes (each has --help). */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "common.h"
+#include "svg.h"
+
+#define NOPT(a) (sizeof(a) / sizeof((a)[0]))
+
+/* ---- sim ------------------------------------------------------------------------------ */
+static const cli_opt_t k_sim_opts[] = {
+    {"scenario", 1, "planar-paper (default) or planar-webmap"},
+    {"seed", 1, "noise seed (default 1)"},
+    {"out", 1, "output directory (required)"},
+    {"map", 1, "Octave text map ('lm'/'wp' blocks) replacing the scenario's map"},
+    {"sigma-v", 1, "speed noise std [m/s] (default: the scenario's)"},
+    {"sigma-steer-deg", 1, "steering noise std [deg] (default: the scenario's)"},
+    {"laps", 1, "laps of the route (default 2)"},
+};
+
+static int make_config(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
+{
+    const char *sc = cli_get(v, spec, n, "scenario");
+    char err[512];
+    if (sim_scenario(sc ? sc : "planar-paper", cli_get(v, spec, n, "map"), c, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam %s: %s\n", cmd, err);
+        return -1;
+    }
+    const char *s;
+    double d;
+    if ((s = cli_get(v, spec, n, "sigma-v")) != NULL) {
+        if (cli_f64(cmd, "sigma-v", s, 0.0, 10.0, &d) != 0) return -1;
+        c->sigma_v = d;
+    }
+    if ((s = cli_get(v, spec, n, "sigma-steer-deg")) != NULL) {
+        if (cli_f64(cmd, "sigma-steer-deg", s, 0.0, 45.0, &d) != 0) return -1;
+        c->sigma_steer = d * M_PI / 180.0;
+    }
+    uint64_t u;
+    if ((s = cli_get(v, spec, n, "laps")) != NULL) {
+        if (cli_u64(cmd, "laps", s, 1, 100, &u) != 0) return -1;
+        c->laps = (int)u;
+    }
+    return 0;
+}
+
+static int cmd_sim(int argc, char **argv)
+{
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "sim", "--out DIR [options]", k_sim_opts, NOPT(k_sim_opts), &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    const char *out = cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "out");
+    if (out == NULL || v.n_pos != 0) {
+        fprintf(stderr, "lslam sim: --out DIR is required and no other argument is taken\n");
+        return 2;
+    }
+    uint64_t seed = 1;
+    const char *s = cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "seed");
+    if (s && cli_u64("sim", "seed", s, 0, UINT64_MAX, &seed) != 0) return 2;
+    sim_config_t c;
+    if (make_config("sim", &v, k_sim_opts, NOPT(k_sim_opts), &c) != 0) {
+        sim_config_free(&c);
+        return 2;
+    }
+    drive_log_t g;
+    if (sim_run(&c, seed, &g) != 0 || log_write_dir(&g, out) != 0) {
+        sim_config_free(&c);
+        return 1;
+    }
+    size_t scans = 0;
+    size_t obs = g.n_obs;
+    for (size_t i = 0; i < g.n_ev; i++) scans += g.ev[i].kind == 'O';
+    printf("wrote %s/log.txt: scenario %s, seed %llu, %zu events, %zu scans, %.1f observations per scan, "
+           "%zu landmarks, %.1f s\n", out, c.name, (unsigned long long)seed, g.n_ev, scans,
+           scans ? (double)obs / (double)scans : 0.0, c.n_lm, g.n_ev ? (double)g.ev[g.n_ev - 1].t_us * 1e-6 : 0.0);
+    log_free(&g);
+    sim_config_free(&c);
+    return 0;
+}
+
+/* ---- run ------------------------------------------------------------------------------ */
+static const cli_opt_t k_run_opts[] = {
+    {"filter", 1, "lslam (default), lslam-exact, lslam-paper, fastslam1, fastslam2"},
+    {"particles", 1, "number of particles (default 20)"},
+    {"seed", 1, "filter seed (default 1)"},
+    {"json", 1, "write the result object to this file"},
+    {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
+    {"plot", 1, "write a picture of the map and path (SVG)"},
+    {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
+    FILTER_TUNING_OPTS,
+};
+
+static int cmd_run(int argc, char **argv)
+{
+    const size_t N = NOPT(k_run_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "run", "[options] LOG", k_run_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    if (v.n_pos != 1) {
+        fprintf(stderr, "lslam run: give exactly one LOG (a directory written by 'lslam sim', or its log.txt)\n");
+        return 2;
+    }
+    lslam_filter_kind_t kind = LSLAM_FILTER_LSLAM;
+    const char *s = cli_get(&v, k_run_opts, N, "filter");
+    if (s && lslam_filter_parse(s, &kind) != LSLAM_OK) {
+        fprintf(stderr, "lslam run: --filter: unknown filter '%s' (lslam, lslam-exact, lslam-paper, fastslam1, "
+                        "fastslam2)\n", s);
+        return 2;
+    }
+    uint64_t np = 20;
+    uint64_t seed = 1;
+    if ((s = cli_get(&v, k_run_opts, N, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np))
+        return 2;
+    if ((s = cli_get(&v, k_run_opts, N, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
+    drive_log_t g;
+    char err[512];
+    if (log_read_dir(&g, v.pos[0], err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam run: %s\n", err);
+        return 1;
+    }
+    run_opts_t o;
+    memset(&o, 0, sizeof(o));
+    run_params_for_log(&g, kind, (uint16_t)np, &o.prm);
+    if (apply_tuning("run", &v, k_run_opts, N, &o.prm) != 0) {
+        log_free(&g);
+        return 2;
+    }
+    o.seed = seed;
+    o.heading_oracle = cli_has(&v, k_run_opts, N, "heading-oracle");
+    const char *traj = cli_get(&v, k_run_opts, N, "trajectory");
+    if (traj && (o.trajectory = fopen(traj, "w")) == NULL) {
+        fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
+        log_free(&g);
+        return 1;
+    }
+    lslam_filter_t *f = filter_alloc();
+    run_result_t r;
+    int ret = 0;
+    if (f == NULL || run_filter(&g, &o, f, &r) != 0) {
+        fprintf(stderr, "lslam run: %s\n", f ? r.err : "out of memory");
+        ret = 1;
+    } else {
+        const double dr = run_dead_reckoning(&g, NULL, NULL);
+        print_run_summary(stdout, lslam_filter_name(kind), (unsigned)np, &r, dr);
+        const char *jf = cli_get(&v, k_run_opts, N, "json");
+        if (jf) {
+            FILE *fp = fopen(jf, "w");
+            if (fp == NULL) {
+                fprintf(stderr, "lslam run: cannot write %s: %s\n", jf, strerror(errno));
+                ret = 1;
+            } else {
+                json_run(fp, lslam_filter_name(kind), (unsigned)np, &r, dr);
+                fputc('\n', fp);
+                fclose(fp);
+            }
+        }
+        const char *pf = cli_get(&v, k_run_opts, N, "plot");
+        if (pf) {
+            char title[256];
+            snprintf(title, sizeof(title), "%s, %s, %u particles: mean error %.2f m", g.meta.scenario,
+                     lslam_filter_name(kind), (unsigned)np, r.pos_err_mean);
+            if (plot_run(pf, title, &g, &r) != 0) ret = 1;
+        }
+        run_result_free(&r);
+    }
+    if (o.trajectory) fclose(o.trajectory);
+    free(f);
+    log_free(&g);
+    return ret;
+}
+
+/* ---- demo ----------------------------------------------------------------------------- */
+static const cli_opt_t k_demo_opts[] = {
+    {"out", 1, "output directory (default build/demo)"},
+    {"seed", 1, "seed of the drive and the filter (default 1)"},
+    {"particles", 1, "particles (default 20)"},
+};
+
+static int mkdir_p(const char *path)
+{
+    char buf[4096];
+    snprintf(buf, sizeof(buf), "%s", path);
+    for (char *p = buf + 1; *p; p++) {
+        if (*p == '/') {
+            *p = '\0';
+            if (mkdir(buf, 0777) != 0 && errno != EEXIST) return -1;
+            *p = '/';
+        }
+    }
+    return (mkdir(buf, 0777) != 0 && errno != EEXIST) ? -1 : 0;
+}
+
+static int cmd_demo(int argc, char **argv)
+{
+    const size_t N = NOPT(k_demo_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "demo", "[options]", k_demo_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    const char *out = cli_get(&v, k_demo_opts, N, "out");
+    if (out == NULL) out = "build/demo";
+    uint64_t seed = 1;
+    uint64_t np = 20;
+    const char *s;
+    if ((s = cli_get(&v, k_demo_opts, N, "seed")) && cli_u64("demo", "seed", s, 0, UINT64_MAX, &seed)) return 2;
+    if ((s = cli_get(&v, k_demo_opts, N, "particles")) && cli_u64("demo", "particles", s, 1, LSLAM_MAX_PARTICLES, &np))
+        return 2;
+    if (mkdir_p(out) != 0) {
+        fprintf(stderr, "lslam demo: cannot create %s: %s\n", out, strerror(errno));
+        return 1;
+    }
+    sim_config_t c;
+    char err[512];
+    if (sim_scenario("planar-paper", NULL, &c, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam demo: %s\n", err);
+        return 1;
+    }
+    drive_log_t g;
+    char dir[4200];
+    snprintf(dir, sizeof(dir), "%s/drive", out);
+    if (sim_run(&c, seed, &g) != 0 || log_write_dir(&g, dir) != 0) return 1;
+    printf("simulated drive 'planar-paper' (seed %llu): %zu landmarks, 30 m / 120 deg laser, sigma_v %.2f m/s, "
+           "sigma_steer %.1f deg -> %s\n", (unsigned long long)seed, c.n_lm, c.sigma_v, c.sigma_steer * 180 / M_PI, dir);
+    run_opts_t o;
+    memset(&o, 0, sizeof(o));
+    run_params_for_log(&g, LSLAM_FILTER_LSLAM, (uint16_t)np, &o.prm);
+    o.seed = seed;
+    lslam_filter_t *f = filter_alloc();
+    run_result_t r;
+    if (f == NULL || run_filter(&g, &o, f, &r) != 0) {
+        fprintf(stderr, "lslam demo: %s\n", f ? r.err : "out of memory");
+        free(f);
+        return 1;
+    }
+    const double dr = run_dead_reckoning(&g, NULL, NULL);
+    print_run_summary(stdout, "lslam", (unsigned)np, &r, dr);
+    char pf[4200];
+    snprintf(pf, sizeof(pf), "%s/demo.svg", out);
+    char title[256];
+    snprintf(title, sizeof(title), "planar-paper, L-SLAM %u particles: mean error %.2f m (dead reckoning %.2f m)",
+             (unsigned)np, r.pos_err_mean, dr);
+    const int prc = plot_run(pf, title, &g, &r);
+    if (prc == 0) printf("picture: %s\n", pf);
+    run_result_free(&r);
+    free(f);
+    log_free(&g);
+    sim_config_free(&c);
+    return prc == 0 ? 0 : 1;
+}
+
+/* ---- sizes ---------------------------------------------------------------------------- */
+static int cmd_sizes(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    printf("lslam %s, this build's capacities: %d particles, %d landmarks per particle, %d active slots, "
+           "%d observations per scan, lslam-paper %s\n", LSLAM_VERSION_STRING, LSLAM_MAX_PARTICLES,
+           LSLAM_MAX_LANDMARKS, LSLAM_MAX_ACTIVE, LSLAM_MAX_OBS, LSLAM_WITH_PAPER ? "built in" : "left out");
+    printf("sizeof(lslam_filter_t)   = %zu bytes (%.2f MiB)\n", sizeof(lslam_filter_t),
+           (double)sizeof(lslam_filter_t) / 1048576.0);
+    printf("sizeof(lslam_particle_t) = %zu bytes\n", sizeof(lslam_particle_t));
+    printf("sizeof(lslam_landmark_t) = %zu bytes\n", sizeof(lslam_landmark_t));
+    return 0;
+}
+
+static void usage(FILE *fp)
+{
+    fprintf(fp, "usage: lslam COMMAND [options]   (lslam COMMAND --help for its options)\n"
+                "  sim     simulate a drive (planar-paper, planar-webmap) into a log directory\n"
+                "  run     run one filter on a log and print the errors\n"
+                "  bench   the paper's protocol: filters x particle counts x Monte Carlo runs\n"
+                "  demo    simulate planar-paper, run L-SLAM, print the errors, draw a picture\n"
+                "  sizes   memory footprint of this build\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    const char *c = argv[1];
+    if (strcmp(c, "sim") == 0) return cmd_sim(argc - 2, argv + 2);
+    if (strcmp(c, "run") == 0) return cmd_run(argc - 2, argv + 2);
+    if (strcmp(c, "bench") == 0) return cmd_bench(argc - 2, argv + 2);
+    if (strcmp(c, "demo") == 0) return cmd_demo(argc - 2, argv + 2);
+    if (strcmp(c, "sizes") == 0) return cmd_sizes(argc - 2, argv + 2);
+    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    fprintf(stderr, "lslam: unknown command '%s'\n", c);
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,263 @@
+#include "run.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t particles, lslam_params_t *p)
+{
+    const log_meta_t *m = &g->meta;
+    lslam_params_default(p, kind);
+    p->n_particles = particles;
+    p->car = m->car;
+    p->sigma_v_mps = (float)m->sigma_v;
+    p->sigma_steer_rad = (float)m->sigma_steer;
+    p->sigma_range_m = (float)m->sigma_range;
+    p->sigma_bearing_rad = (float)m->sigma_bearing;
+    p->max_range_m = (float)m->max_range;
+    p->fov_rad = (float)m->fov;
+    if (m->gate_chi2 > 0.0) {
+        p->gate_chi2 = (float)m->gate_chi2;
+        p->new_chi2 = (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2);
+    }
+}
+
+void run_result_free(run_result_t *r)
+{
+    free(r->step_ms);
+    free(r->est);
+    free(r->tru);
+    free(r->map);
+    memset(r, 0, sizeof(*r));
+}
+
+static void write_tum(FILE *fp, int64_t t_us, const lslam_pose_t *p)
+{
+    const double h = 0.5 * (double)p->phi_rad;
+    fprintf(fp, "%.6f %.6f %.6f 0 0 0 %.9f %.9f\n", (double)t_us * 1e-6, (double)p->x_m, (double)p->y_m, sin(h),
+            cos(h));
+}
+
+int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
+{
+    memset(r, 0, sizeof(*r));
+    const log_meta_t *m = &g->meta;
+    const lslam_pose_t start = {(float)m->start_x, (float)m->start_y, (float)m->start_phi};
+    lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
+    if (st != LSLAM_OK) {
+        snprintf(r->err, sizeof(r->err), "lslam_init: %s", lslam_status_str(st));
+        return -1;
+    }
+    size_t n_scans = 0;
+    for (size_t i = 0; i < g->n_ev; i++) {
+        n_scans += g->ev[i].kind == 'O';
+    }
+    r->step_ms = calloc(n_scans + 1, sizeof(double));
+    r->est = calloc(n_scans + 1, sizeof(*r->est));
+    r->tru = calloc(n_scans + 1, sizeof(*r->tru));
+    if (r->step_ms == NULL || r->est == NULL || r->tru == NULL) {
+        snprintf(r->err, sizeof(r->err), "out of memory");
+        return -1;
+    }
+    double acc = 0.0;
+    double total = 0.0;
+    double err_sum = 0.0;
+    double nees_sum = 0.0;
+    size_t err_n = 0;
+    size_t resampled = 0;
+    for (size_t i = 0; i < g->n_ev; i++) {
+        const log_event_t *e = &g->ev[i];
+        const double t0 = now_s();
+        if (o->heading_oracle && e->has_truth && e->kind == 'O' && f->have_control) {
+            /* integrate up to the scan with the held control and the true heading */
+            (void)lslam_control_aided(f, e->t_us, f->v_mps, f->steer_rad, (float)e->tphi);
+        }
+        if (e->kind == 'C') {
+            st = (o->heading_oracle && e->has_truth)
+                     ? lslam_control_aided(f, e->t_us, e->v_mps, e->steer_rad, (float)e->tphi)
+                     : lslam_control(f, e->t_us, e->v_mps, e->steer_rad);
+            const double dt = now_s() - t0;
+            acc += dt;
+            total += dt;
+            if (st != LSLAM_OK) {
+                snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_control: %s", i,
+                         (long long)e->t_us, lslam_status_str(st));
+                return -1;
+            }
+            continue;
+        }
+        lslam_step_report_t rep;
+        st = lslam_observe(f, e->t_us, &g->obs[e->obs_first], e->n_obs, &rep);
+        lslam_pose_t est;
+        float cov[3];
+        const lslam_status_t st2 = lslam_estimate(f, &est, cov);
+        const double dt = now_s() - t0;
+        if (st != LSLAM_OK || st2 != LSLAM_OK) {
+            snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_observe: %s", i, (long long)e->t_us,
+                     lslam_status_str(st != LSLAM_OK ? st : st2));
+            return -1;
+        }
+        acc += dt;
+        total += dt;
+        r->step_ms[r->steps] = acc * 1e3;
+        acc = 0.0;
+        resampled += rep.resampled;
+        r->est[r->steps][0] = est.x_m;
+        r->est[r->steps][1] = est.y_m;
+        r->est[r->steps][2] = est.phi_rad;
+        if (o->trajectory != NULL) {
+            write_tum(o->trajectory, e->t_us, &est);
+        }
+        if (e->has_truth) {
+            r->tru[r->steps][0] = e->tx;
+            r->tru[r->steps][1] = e->ty;
+            r->tru[r->steps][2] = e->tphi;
+            const double ex = (double)est.x_m - e->tx;
+            const double ey = (double)est.y_m - e->ty;
+            const double d = sqrt(ex * ex + ey * ey);
+            err_sum += d;
+            err_n++;
+            if (d > r->pos_err_max) {
+                r->pos_err_max = d;
+            }
+            r->pos_err_final = d;
+            const double det = (double)cov[0] * cov[2] - (double)cov[1] * cov[1];
+            if (det > 0.0) {
+                const double q = (cov[2] * ex * ex - 2.0 * cov[1] * ex * ey + cov[0] * ey * ey) / det;
+                if (isfinite(q)) {
+                    nees_sum += q;
+                    r->nees_n++;
+                }
+            }
+        }
+        r->steps++;
+    }
+    r->n_traj = r->steps;
+    r->total_s = total;
+    r->pos_err_mean = err_n ? err_sum / (double)err_n : NAN;
+    r->nees_mean = r->nees_n ? nees_sum / (double)r->nees_n : NAN;
+    r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
+    r->cnt = f->cnt;
+    /* the best particle's map, and its error against the true landmarks that were observed */
+    const uint16_t best = lslam_best_particle(f);
+    const uint16_t nl = lslam_landmark_count(f, best);
+    r->map = calloc(nl + 1u, sizeof(*r->map));
+    if (r->map == NULL) {
+        return -1;
+    }
+    for (uint16_t i = 0; i < nl; i++) {
+        lslam_landmark_est_t le;
+        if (lslam_landmark_get(f, best, i, &le) == LSLAM_OK) {
+            r->map[r->n_map][0] = le.m[0];
+            r->map[r->n_map][1] = le.m[1];
+            r->n_map++;
+        }
+    }
+    r->landmarks = r->n_map;
+    if (g->n_lm > 0) {
+        uint8_t *seen = calloc(g->n_lm, 1);
+        if (seen == NULL) {
+            return -1;
+        }
+        for (size_t i = 0; i < g->n_obs; i++) {
+            const uint32_t id = g->obs[i].id;
+            for (size_t j = 0; j < g->n_lm; j++) {
+                if (g->lm[j].id == id) {
+                    seen[j] = 1;
+                    break;
+                }
+            }
+        }
+        double s = 0.0;
+        for (size_t j = 0; j < g->n_lm; j++) {
+            if (!seen[j]) {
+                continue;
+            }
+            double best_d = INFINITY;
+            for (size_t k = 0; k < r->n_map; k++) {
+                const double dx = r->map[k][0] - g->lm[j].x;
+                const double dy = r->map[k][1] - g->lm[j].y;
+                const double d = sqrt(dx * dx + dy * dy);
+                if (d < best_d) {
+                    best_d = d;
+                }
+            }
+            if (best_d < 5.0) {
+                s += best_d;
+                r->feat_matched++;
+            } else {
+                r->feat_missing++;
+            }
+        }
+        free(seen);
+        r->feat_err_mean = r->feat_matched ? s / (double)r->feat_matched : NAN;
+    } else {
+        r->feat_err_mean = NAN;
+    }
+    return 0;
+}
+
+double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path)
+{
+    const log_meta_t *m = &g->meta;
+    double pose[3] = {m->start_x, m->start_y, m->start_phi};
+    double v = 0.0;
+    double s = 0.0;
+    int have = 0;
+    int64_t t = 0;
+    double sum = 0.0;
+    size_t n = 0;
+    double (*out)[3] = NULL;
+    size_t cap = 0;
+    size_t k = 0;
+    if (path != NULL) {
+        for (size_t i = 0; i < g->n_ev; i++) {
+            cap += g->ev[i].kind == 'O';
+        }
+        out = calloc(cap + 1, sizeof(*out));
+    }
+    for (size_t i = 0; i < g->n_ev; i++) {
+        const log_event_t *e = &g->ev[i];
+        if (have) {
+            const double dt = (double)(e->t_us - t) * 1e-6;
+            const lslam_car_t *c = &m->car;
+            const double T = tan(s);
+            const double cc = 1.0 / (1.0 - T * c->H_m / c->L_m);
+            const double sp = sin(pose[2]);
+            const double cp = cos(pose[2]);
+            pose[0] += dt * v * cc * (cp - T / c->L_m * (c->a_m * sp + c->b_m * cp));
+            pose[1] += dt * v * cc * (sp + T / c->L_m * (c->a_m * cp - c->b_m * sp));
+            pose[2] += dt * v * cc * T / c->L_m;
+        }
+        t = e->t_us;
+        if (e->kind == 'C') {
+            v = e->v_mps;
+            s = e->steer_rad;
+            have = 1;
+        } else {
+            if (e->has_truth) {
+                sum += hypot(pose[0] - e->tx, pose[1] - e->ty);
+                n++;
+            }
+            if (out != NULL && k < cap) {
+                out[k][0] = pose[0];
+                out[k][1] = pose[1];
+                out[k][2] = pose[2];
+                k++;
+            }
+        }
+    }
+    if (path != NULL) {
+        *path = out;
+        *n_path = k;
+    }
+    return n ? sum / (double)n : NAN;
+}

@@ -1,0 +1,47 @@
+/* Replay of a drive log through the core, exactly the firmware's calls, with evaluation
+ * against ground truth (when the log has it) and timing per observation step. */
+#ifndef LSLAM_TOOLS_RUN_H
+#define LSLAM_TOOLS_RUN_H
+
+#include <stdio.h>
+
+#include "log.h"
+
+typedef struct {
+    lslam_params_t prm;
+    uint64_t seed;
+    int heading_oracle; /* give the filter the true heading at every event (tests) */
+    FILE *trajectory;   /* TUM lines "t x y z qx qy qz qw" (optional) */
+} run_opts_t;
+
+typedef struct {
+    size_t steps;       /* observation steps */
+    double *step_ms;    /* time per observation step (controls since the last scan + the scan) */
+    double pos_err_mean; /* mean over observation steps of |estimate - truth| */
+    double pos_err_max;
+    double pos_err_final;
+    double nees_mean;   /* robot position NEES (2 dof) with the mixture covariance */
+    size_t nees_n;
+    double feat_err_mean; /* best particle: true observed landmarks to the nearest estimate */
+    size_t feat_matched, feat_missing;
+    double resample_pct;
+    size_t landmarks;   /* landmarks of the best particle at the end */
+    double total_s;     /* CPU time of all filter calls */
+    lslam_counters_t cnt;
+    double (*est)[3];   /* estimate at every observation step */
+    double (*tru)[3];
+    size_t n_traj;
+    double (*map)[2];   /* best particle's map at the end */
+    size_t n_map;
+    char err[256];
+} run_result_t;
+
+/* run one filter over g; f is caller memory (reused across runs). 0 on success. */
+int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r);
+void run_result_free(run_result_t *r);
+/* dead reckoning with the logged controls (no noise): mean position error over scans */
+double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
+/* fill params for a log: its car, noise and association recommendations */
+void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t particles, lslam_params_t *p);
+
+#endif

@@ -1,0 +1,405 @@
+#include "sim.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", NULL};
+
+static double wrap_pi(double a)
+{
+    while (a > M_PI) {
+        a -= 2.0 * M_PI;
+    }
+    while (a <= -M_PI) {
+        a += 2.0 * M_PI;
+    }
+    return a;
+}
+
+/* Gaussian from the core's generator (deterministic per seed) */
+static double gauss(lslam_rng_t *r)
+{
+    return (double)lslam_rng_normal(r);
+}
+
+/* exact car step in double: same model as the core (eq. 1) */
+static void car_step(const lslam_car_t *car, double pose[3], double v, double s, double dt)
+{
+    const double L = car->L_m;
+    const double T = tan(s);
+    const double c = 1.0 / (1.0 - T * car->H_m / L);
+    const double sp = sin(pose[2]);
+    const double cp = cos(pose[2]);
+    const double A = car->a_m * sp + car->b_m * cp;
+    const double B = car->a_m * cp - car->b_m * sp;
+    pose[0] += dt * v * c * (cp - T / L * A);
+    pose[1] += dt * v * c * (sp + T / L * B);
+    pose[2] = wrap_pi(pose[2] + dt * v * c * T / L);
+}
+
+typedef struct {
+    const sim_config_t *c;
+    double pose[3];
+    double steer;
+    size_t target;
+    int wraps;
+} follower_t;
+
+/* steer toward the current waypoint (rate and angle limited, as in Bailey's simulators);
+ * returns 1 when the drive is over */
+static int follow(follower_t *fw, double dt)
+{
+    const sim_config_t *c = fw->c;
+    for (;;) {
+        const double dx = c->wp[fw->target][0] - fw->pose[0];
+        const double dy = c->wp[fw->target][1] - fw->pose[1];
+        if (dx * dx + dy * dy >= c->at_waypoint_m * c->at_waypoint_m) {
+            break;
+        }
+        if (fw->target + 1 == c->n_wp && ++fw->wraps >= c->laps) {
+            return 1;
+        }
+        fw->target = (fw->target + 1) % c->n_wp;
+    }
+    const double dx = c->wp[fw->target][0] - fw->pose[0];
+    const double dy = c->wp[fw->target][1] - fw->pose[1];
+    double delta = wrap_pi(atan2(dy, dx) - fw->pose[2] - fw->steer);
+    const double maxd = c->steer_rate_rps * dt;
+    if (delta > maxd) delta = maxd;
+    if (delta < -maxd) delta = -maxd;
+    fw->steer += delta;
+    if (fw->steer > c->max_steer_rad) fw->steer = c->max_steer_rad;
+    if (fw->steer < -c->max_steer_rad) fw->steer = -c->max_steer_rad;
+    return 0;
+}
+
+static int set_wp(sim_config_t *c, const double (*wp)[2], size_t n)
+{
+    c->wp = malloc(n * sizeof(*c->wp));
+    if (c->wp == NULL) {
+        return -1;
+    }
+    memcpy(c->wp, wp, n * sizeof(*wp));
+    c->n_wp = n;
+    return 0;
+}
+
+/* The project's own map for planar-paper: landmarks along both sides of the route, generated
+ * deterministically (fixed seed) from one noise-free lap; see docs/simulator.md. */
+static int make_roadside_map(sim_config_t *c, double spacing, double offset, double jitter,
+                             double clear_road, double min_sep)
+{
+    /* one noise-free lap of the route, sampled every control step */
+    size_t cap = 1u << 16;
+    double (*path)[2] = malloc(cap * sizeof(*path));
+    if (path == NULL) {
+        return -1;
+    }
+    size_t np = 0;
+    sim_config_t one = *c;
+    one.laps = 1;
+    follower_t fw = {&one, {c->start[0], c->start[1], c->start[2]}, 0.0, 0, 0};
+    const double dt = (double)c->dt_us * 1e-6;
+    while (np < cap && follow(&fw, dt) == 0) {
+        path[np][0] = fw.pose[0];
+        path[np][1] = fw.pose[1];
+        np++;
+        car_step(&c->car, fw.pose, c->speed_mps, fw.steer, dt);
+    }
+    size_t lcap = 1024;
+    c->lm = malloc(lcap * sizeof(*c->lm));
+    if (c->lm == NULL) {
+        free(path);
+        return -1;
+    }
+    c->n_lm = 0;
+    lslam_rng_t rng;
+    lslam_rng_seed(&rng, 20140122u); /* fixed: the map is part of the scenario */
+    double along = 0.0;
+    for (size_t i = 1; i < np && c->n_lm + 2 < lcap; i++) {
+        const double dx = path[i][0] - path[i - 1][0];
+        const double dy = path[i][1] - path[i - 1][1];
+        const double ds = sqrt(dx * dx + dy * dy);
+        along += ds;
+        if (along < spacing || ds <= 0.0) {
+            continue;
+        }
+        along = 0.0;
+        const double nx = -dy / ds;
+        const double ny = dx / ds;
+        for (int side = -1; side <= 1; side += 2) {
+            const double jx = jitter * (2.0 * (double)lslam_rng_uniform(&rng) - 1.0);
+            const double jy = jitter * (2.0 * (double)lslam_rng_uniform(&rng) - 1.0);
+            const double x = path[i][0] + side * offset * nx + jx;
+            const double y = path[i][1] + side * offset * ny + jy;
+            int ok = 1;
+            for (size_t j = 0; j < np && ok; j++) { /* not on the road */
+                const double ex = path[j][0] - x;
+                const double ey = path[j][1] - y;
+                ok = ex * ex + ey * ey >= clear_road * clear_road;
+            }
+            for (size_t j = 0; j < c->n_lm && ok; j++) { /* unambiguous */
+                const double ex = c->lm[j][0] - x;
+                const double ey = c->lm[j][1] - y;
+                ok = ex * ex + ey * ey >= min_sep * min_sep;
+            }
+            if (ok) {
+                c->lm[c->n_lm][0] = x;
+                c->lm[c->n_lm][1] = y;
+                c->n_lm++;
+            }
+        }
+    }
+    free(path);
+    return 0;
+}
+
+int sim_read_octave_map(const char *file, sim_config_t *c, char *err, size_t errlen)
+{
+    FILE *fp = fopen(file, "r");
+    if (fp == NULL) {
+        snprintf(err, errlen, "%s: %s", file, strerror(errno));
+        return -1;
+    }
+    char line[512];
+    long ln = 0;
+    int rc = 0;
+    double (*lm)[2] = NULL;
+    double (*wp)[2] = NULL;
+    size_t nlm = 0;
+    size_t nwp = 0;
+    while (rc == 0 && fgets(line, sizeof(line), fp) != NULL) {
+        ln++;
+        char name[16];
+        unsigned rows;
+        unsigned cols;
+        if (line[0] == '#' || line[0] == '\n') {
+            continue;
+        }
+        if (sscanf(line, "%15s %u %u", name, &rows, &cols) != 3 || cols != 2 || rows == 0 || rows > 100000) {
+            snprintf(err, errlen, "%s:%ld: expected a block header 'lm N 2' or 'wp N 2'", file, ln);
+            rc = -1;
+            break;
+        }
+        double (*blk)[2] = malloc(rows * sizeof(*blk));
+        if (blk == NULL) {
+            rc = -1;
+            break;
+        }
+        for (unsigned r = 0; r < rows; r++) {
+            ln++;
+            if (fgets(line, sizeof(line), fp) == NULL ||
+                sscanf(line, "%lf %lf", &blk[r][0], &blk[r][1]) != 2 || !isfinite(blk[r][0]) ||
+                !isfinite(blk[r][1])) {
+                snprintf(err, errlen, "%s:%ld: expected row %u of %u of block '%s' as 'x y'", file, ln,
+                         r + 1, rows, name);
+                rc = -1;
+                break;
+            }
+        }
+        if (rc == 0 && strcmp(name, "lm") == 0) {
+            free(lm);
+            lm = blk;
+            nlm = rows;
+        } else if (rc == 0 && strcmp(name, "wp") == 0) {
+            free(wp);
+            wp = blk;
+            nwp = rows;
+        } else {
+            free(blk);
+            if (rc == 0) {
+                snprintf(err, errlen, "%s:%ld: unknown block '%s' (expected lm or wp)", file, ln - rows, name);
+                rc = -1;
+            }
+        }
+    }
+    fclose(fp);
+    if (rc == 0 && (lm == NULL || wp == NULL || nwp < 2)) {
+        snprintf(err, errlen, "%s: needs an 'lm' block and a 'wp' block of at least 2 rows", file);
+        rc = -1;
+    }
+    if (rc != 0) {
+        free(lm);
+        free(wp);
+        return -1;
+    }
+    free(c->lm);
+    free(c->wp);
+    c->lm = lm;
+    c->n_lm = nlm;
+    c->wp = wp;
+    c->n_wp = nwp;
+    return 0;
+}
+
+void sim_config_free(sim_config_t *c)
+{
+    free(c->wp);
+    free(c->lm);
+    c->wp = NULL;
+    c->lm = NULL;
+}
+
+int sim_scenario(const char *name, const char *map_file, sim_config_t *c, char *err, size_t errlen)
+{
+    memset(c, 0, sizeof(*c));
+    snprintf(c->name, sizeof(c->name), "%s", name);
+    c->dt_us = 25000;  /* 40 Hz odometry, like the ACFR car */
+    c->obs_every = 8;  /* 5 Hz laser */
+    c->sigma_range = 0.1;
+    c->sigma_bearing = 1.0 * M_PI / 180.0;
+    c->max_range = 30.0;
+    c->speed_mps = 3.0;
+    c->steer_rate_rps = 20.0 * M_PI / 180.0;
+    c->at_waypoint_m = 1.0;
+    c->laps = 2;
+    c->gate_chi2 = 11.8;
+    c->new_chi2 = 11.8;
+    if (strcmp(name, "planar-paper") == 0) {
+        /* the paper's Table 2 set-up: 30 m radius, 120 deg field of view; the ACFR car geometry
+         * and its large speed noise (the regime of the real data); our own route and map */
+        c->car = lslam_car_acfr();
+        c->max_steer_rad = 30.0 * M_PI / 180.0;
+        c->sigma_v = 0.7;
+        c->sigma_steer = 1.0 * M_PI / 180.0;
+        c->fov = 120.0 * M_PI / 180.0;
+        static const double route[][2] = {{42, 0},   {63, 7},    {73.5, 28}, {63, 49},  {38.5, 52.5},
+                                          {28, 38.5}, {10.5, 42}, {-10.5, 52.5}, {-28, 42}, {-31.5, 17.5},
+                                          {-17.5, 3.5}, {0, 0}};
+        if (set_wp(c, route, sizeof(route) / sizeof(route[0])) != 0) {
+            return -1;
+        }
+        c->start[0] = 0.0;
+        c->start[1] = 0.0;
+        c->start[2] = 0.0;
+        if (map_file != NULL) {
+            if (sim_read_octave_map(map_file, c, err, errlen) != 0) {
+                return -1;
+            }
+        } else if (make_roadside_map(c, 6.0, 6.0, 1.0, 4.0, 4.0) != 0) {
+            return -1;
+        }
+        return 0;
+    }
+    if (strcmp(name, "planar-webmap") == 0) {
+        /* Bailey & Nieto's simulator settings (sim_maps/PROVENANCE.txt), 360 deg view */
+        c->car = lslam_car_bicycle(4.0f);
+        c->max_steer_rad = 30.0 * M_PI / 180.0;
+        c->sigma_v = 0.3;
+        c->sigma_steer = 3.0 * M_PI / 180.0;
+        c->fov = 2.0 * M_PI;
+        c->start[0] = c->start[1] = c->start[2] = 0.0;
+        const char *mf = map_file;
+        char def[4096];
+        if (mf == NULL) {
+            const char *data = getenv("LSLAM_DATA");
+            snprintf(def, sizeof(def), "%s/sim_maps/bailey_example_webmap.txt", data ? data : "../shared/data");
+            mf = def;
+        }
+        return sim_read_octave_map(mf, c, err, errlen);
+    }
+    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap)", name);
+    return -1;
+}
+
+typedef struct {
+    double b;
+    lslam_obs_t o;
+} sorted_obs_t;
+
+static int by_bearing(const void *a, const void *b)
+{
+    const double x = ((const sorted_obs_t *)a)->b;
+    const double y = ((const sorted_obs_t *)b)->b;
+    return (x > y) - (x < y);
+}
+
+int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
+{
+    log_init(g);
+    log_meta_t *m = &g->meta;
+    snprintf(m->scenario, sizeof(m->scenario), "%s", c->name);
+    m->seed = seed;
+    m->car = c->car;
+    m->sigma_v = c->sigma_v;
+    m->sigma_steer = c->sigma_steer;
+    m->sigma_range = c->sigma_range;
+    m->sigma_bearing = c->sigma_bearing;
+    m->max_range = c->max_range;
+    m->fov = c->fov;
+    m->start_x = c->start[0];
+    m->start_y = c->start[1];
+    m->start_phi = c->start[2];
+    m->gate_chi2 = c->gate_chi2;
+    m->new_chi2 = c->new_chi2;
+    for (size_t i = 0; i < c->n_lm; i++) {
+        if (log_add_landmark(g, c->lm[i][0], c->lm[i][1], (uint32_t)i) != 0) {
+            return -1;
+        }
+    }
+    lslam_rng_t rng;
+    lslam_rng_seed(&rng, seed * 0x9E3779B97F4A7C15ull + 1u);
+    follower_t fw = {c, {c->start[0], c->start[1], c->start[2]}, 0.0, 0, 0};
+    const double dt = (double)c->dt_us * 1e-6;
+    sorted_obs_t *buf = malloc((c->n_lm + 1) * sizeof(*buf));
+    lslam_obs_t *obs = malloc((c->n_lm + 1) * sizeof(*obs));
+    if (buf == NULL || obs == NULL) {
+        free(buf);
+        free(obs);
+        return -1;
+    }
+    int64_t t = 0;
+    const int64_t t_max = (int64_t)3600 * 1000000;
+    for (long k = 0; t < t_max; k++) {
+        if (follow(&fw, dt) != 0) {
+            break;
+        }
+        const double vn = c->speed_mps + c->sigma_v * gauss(&rng);
+        const double sn = fw.steer + c->sigma_steer * gauss(&rng);
+        if (log_add_control(g, t, (float)vn, (float)sn) != 0) {
+            return -1;
+        }
+        log_set_truth(g, g->n_ev - 1, fw.pose[0], fw.pose[1], fw.pose[2]);
+        car_step(&c->car, fw.pose, c->speed_mps, fw.steer, dt);
+        t += c->dt_us;
+        if ((k + 1) % c->obs_every == 0) {
+            size_t n = 0;
+            for (size_t i = 0; i < c->n_lm; i++) {
+                const double dx = c->lm[i][0] - fw.pose[0];
+                const double dy = c->lm[i][1] - fw.pose[1];
+                const double r = sqrt(dx * dx + dy * dy);
+                const double b = wrap_pi(atan2(dy, dx) - fw.pose[2]);
+                if (r > c->max_range || fabs(b) > 0.5 * c->fov) {
+                    continue;
+                }
+                double rn = r + c->sigma_range * gauss(&rng);
+                const double bn = wrap_pi(b + c->sigma_bearing * gauss(&rng));
+                if (rn < 0.05) {
+                    rn = 0.05;
+                }
+                buf[n].b = bn;
+                buf[n].o.range_m = (float)rn;
+                buf[n].o.bearing_rad = (float)bn;
+                buf[n].o.id = (uint32_t)i;
+                n++;
+            }
+            qsort(buf, n, sizeof(*buf), by_bearing);
+            if (n > LSLAM_MAX_OBS) {
+                n = LSLAM_MAX_OBS; /* a scan is capped at the core's capacity */
+            }
+            for (size_t i = 0; i < n; i++) {
+                obs[i] = buf[i].o;
+            }
+            if (log_add_scan(g, t, obs, (uint16_t)n) != 0) {
+                return -1;
+            }
+            log_set_truth(g, g->n_ev - 1, fw.pose[0], fw.pose[1], fw.pose[2]);
+        }
+    }
+    free(buf);
+    free(obs);
+    return 0;
+}

@@ -1,0 +1,42 @@
+/* Planar simulator (host side): a car follows waypoints with rate-limited steering; the filter
+ * gets the controls plus white noise; a range-bearing laser with radius, field of view and noise.
+ * Scenarios are documented in docs/simulator.md. */
+#ifndef LSLAM_TOOLS_SIM_H
+#define LSLAM_TOOLS_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "log.h"
+
+typedef struct {
+    char name[64];
+    lslam_car_t car;
+    double speed_mps, max_steer_rad, steer_rate_rps;
+    int64_t dt_us;  /* control period */
+    int obs_every;  /* a scan every obs_every control periods */
+    double sigma_v, sigma_steer, sigma_range, sigma_bearing;
+    double max_range, fov;
+    double at_waypoint_m;
+    int laps;
+    double start[3];
+    double (*wp)[2];
+    size_t n_wp;
+    double (*lm)[2];
+    size_t n_lm;
+    double gate_chi2, new_chi2; /* recommended association thresholds */
+} sim_config_t;
+
+/* names of the built-in scenarios, NULL-terminated */
+extern const char *const sim_scenario_names[];
+
+/* build scenario `name`; map_file replaces the built-in map (Octave text "lm"/"wp" format);
+ * 0 on success, else err says why */
+int sim_scenario(const char *name, const char *map_file, sim_config_t *c, char *err, size_t errlen);
+void sim_config_free(sim_config_t *c);
+/* read an Octave text map ("lm N 2" rows, "wp N 2" rows) */
+int sim_read_octave_map(const char *file, sim_config_t *c, char *err, size_t errlen);
+/* simulate one drive with noise seed `seed` into log g (initialised here) */
+int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g);
+
+#endif
