@@ -10,7 +10,7 @@ CC      ?= cc
 CXX     ?= c++
 AR      ?= ar
 BUILD   ?= build
-OPT     ?= -O2
+OPT     ?= -O3
 LSLAM_DATA ?= $(abspath ../shared/data)
 
 # the core gets the strictest flags; tools and tests a little less

@@ -85,22 +85,29 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
 }
 
 /* Kalman update of the dense filter with observation k of the landmark in slot `slot`:
- * M = P H^T, S = H M + Q, G = M S^-1, x += G y, P -= G M^T (kept exactly symmetric).
- * Returns the log-likelihood, NAN when S is not positive definite. O(n^2). */
+ * M = P H^T, S = H M + Q, G = M S^-1, x += G y, P -= G M^T. Every loop runs over contiguous rows
+ * (M from rows a, a+1, 0, 1 of the symmetric P), so the compiler vectorises them. P -= G M^T is
+ * symmetric up to float rounding (G_i M_j and G_j M_i differ in the last bit); that asymmetry
+ * random-walks at ~1e-7 relative per update and never feeds back (M is read from rows), and
+ * slot_drop / reentry symmetrise exactly. Returns the log-likelihood, NAN when S is not positive
+ * definite. O(n^2). */
 static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
 {
     lslam_scratch_t *sc = &f->scratch;
     const uint16_t st = f->dense_stride;
     const uint16_t n = dense_dim(pt);
     const uint16_t a = (uint16_t)(2u + 2u * slot);
-    float *M0 = sc->M;
-    float *M1 = sc->M + LSLAM_DENSE_DIM;
-    float *G0 = sc->G;
-    float *G1 = sc->G + LSLAM_DENSE_DIM;
+    float *restrict M0 = sc->M;
+    float *restrict M1 = sc->M + LSLAM_DENSE_DIM;
+    float *restrict G0 = sc->G;
+    float *restrict G1 = sc->G + LSLAM_DENSE_DIM;
+    const float *ra0 = &PIJ(pt, st, a, 0);
+    const float *ra1 = &PIJ(pt, st, a + 1u, 0);
+    const float *r0 = &PIJ(pt, st, 0, 0);
+    const float *r1 = &PIJ(pt, st, 1, 0);
     for (uint16_t i = 0; i < n; i++) {
-        const float *row = &PIJ(pt, st, i, 0);
-        M0[i] = row[a] - row[0];
-        M1[i] = row[a + 1u] - row[1];
+        M0[i] = ra0[i] - r0[i];
+        M1[i] = ra1[i] - r1[i];
     }
     const float S[3] = {M0[a] - M0[0] + sc->Q[k][0],
                         0.5f * (M1[a] - M1[0] + M0[a + 1u] - M0[1]) + sc->Q[k][1],
@@ -112,26 +119,36 @@ static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, u
     }
     const float y0 = sc->z[k][0] - (pt->x[a] - pt->x[0]);
     const float y1 = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1]);
+    float *restrict x = pt->x;
     for (uint16_t i = 0; i < n; i++) {
         G0[i] = M0[i] * Si[0] + M1[i] * Si[1];
         G1[i] = M0[i] * Si[1] + M1[i] * Si[2];
-        pt->x[i] += G0[i] * y0 + G1[i] * y1;
+        x[i] += G0[i] * y0 + G1[i] * y1;
     }
     for (uint16_t i = 0; i < n; i++) {
-        float *row = &PIJ(pt, st, i, 0);
+        float *restrict row = &PIJ(pt, st, i, 0);
         const float g0 = G0[i];
         const float g1 = G1[i];
-        for (uint16_t j = i; j < n; j++) {
+        for (uint16_t j = 0; j < n; j++) {
             row[j] -= g0 * M0[j] + g1 * M1[j];
         }
     }
-    for (uint16_t i = 1; i < n; i++) { /* mirror the upper triangle */
-        float *row = &PIJ(pt, st, i, 0);
+    return gauss_ll(sym2_quad(Si, y0, y1), det);
+}
+
+/* make P exactly symmetric (average of the two triangles). O(n^2), run when the active set
+ * changes, not per update. */
+static void dense_symmetrise(lslam_filter_t *f, lslam_particle_t *pt)
+{
+    const uint16_t st = f->dense_stride;
+    const uint16_t n = dense_dim(pt);
+    for (uint16_t i = 1; i < n; i++) {
         for (uint16_t j = 0; j < i; j++) {
-            row[j] = PIJ(pt, st, j, i);
+            const float v = 0.5f * (PIJ(pt, st, i, j) + PIJ(pt, st, j, i));
+            PIJ(pt, st, i, j) = v;
+            PIJ(pt, st, j, i) = v;
         }
     }
-    return gauss_ll(sym2_quad(Si, y0, y1), det);
 }
 
 /* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
@@ -177,6 +194,29 @@ static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
     lm->P[0] = PIJ(pt, st, a, a);
     lm->P[1] = PIJ(pt, st, a, a + 1u);
     lm->P[2] = PIJ(pt, st, a + 1u, a + 1u);
+    /* the robot-explained part C Ppp^-1 C^T of the marginal, C = Cov(theta, p) */
+    const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
+    float Pi[3];
+    if (sym2_inv(Pp, Pi) > 0.0f) {
+        const float C00 = PIJ(pt, st, a, 0);
+        const float C01 = PIJ(pt, st, a, 1);
+        const float C10 = PIJ(pt, st, a + 1u, 0);
+        const float C11 = PIJ(pt, st, a + 1u, 1);
+        const float D00 = C00 * Pi[0] + C01 * Pi[1];
+        const float D01 = C00 * Pi[1] + C01 * Pi[2];
+        const float D10 = C10 * Pi[0] + C11 * Pi[1];
+        const float D11 = C10 * Pi[1] + C11 * Pi[2];
+        float dep[3] = {D00 * C00 + D01 * C01, D00 * C10 + D01 * C11, D10 * C10 + D11 * C11};
+        /* keep 0 <= dep <= P (rounding) */
+        if (!(dep[0] >= 0.0f) || !(dep[2] >= 0.0f) || dep[0] > lm->P[0] || dep[2] > lm->P[2]) {
+            dep[0] = lm->P[0];
+            dep[1] = lm->P[1];
+            dep[2] = lm->P[2];
+        }
+        memcpy(lm->Pdep, dep, sizeof(dep));
+    } else {
+        memcpy(lm->Pdep, lm->P, sizeof(lm->Pdep));
+    }
     slot_drop(f, pt, u);
     lm->slot = LSLAM_NONE;
     f->cnt.frozen++;
@@ -248,7 +288,8 @@ static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, flo
  * fusing observation k of the re-entering landmark, A = Ppp / w, B = Pj / (1 - w) + Q:
  * trace(A - A (A + B)^-1 A). (Minimising the trace of the whole active block instead was measured
  * to be more conservative: heading-oracle NEES 1.29 / 1.07 against 1.45 / 1.22.) O(1). */
-static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, const float Pj[3])
+static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, const float Pj[3],
+                       const float Pdep[3])
 {
     const uint16_t st = f->dense_stride;
     const float *Q = f->scratch.Q[k];
@@ -261,8 +302,9 @@ static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint
     for (int i = 0; i <= STEPS; i++) {
         const float w = lo + (hi - lo) * (float)i / (float)STEPS;
         const float A[3] = {Pp[0] / w, Pp[1] / w, Pp[2] / w};
-        const float T[3] = {A[0] + Pj[0] / (1.0f - w) + Q[0], A[1] + Pj[1] / (1.0f - w) + Q[1],
-                            A[2] + Pj[2] / (1.0f - w) + Q[2]};
+        const float iv = w / (1.0f - w); /* Pj + Pdep (1 / (1 - w) - 1) */
+        const float T[3] = {A[0] + Pj[0] + Pdep[0] * iv + Q[0], A[1] + Pj[1] + Pdep[1] * iv + Q[1],
+                            A[2] + Pj[2] + Pdep[2] * iv + Q[2]};
         float Ti[3];
         if (!(sym2_inv(T, Ti) > 0.0f)) {
             continue;
@@ -288,7 +330,16 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
         return -1;
     }
     lslam_landmark_t *lm = &pt->lm[l];
-    const float w = ci_weight(f, pt, k, lm->P);
+    /* split CI: only the robot-correlated part of the landmark's covariance is unknown-correlated
+     * with the active state; without the split, all of it is (plain CI) */
+    float dep[3];
+    if (f->prm.ci_split != 0u) {
+        memcpy(dep, lm->Pdep, sizeof(dep));
+    } else {
+        memcpy(dep, lm->P, sizeof(dep));
+    }
+    const float w = ci_weight(f, pt, k, lm->P, dep);
+    dense_symmetrise(f, pt);
     const uint16_t st = f->dense_stride;
     const uint16_t n = dense_dim(pt);
     const float iw = 1.0f / w;
@@ -298,8 +349,8 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
             row[j] *= iw;
         }
     }
-    const float iv = 1.0f / (1.0f - w);
-    const float C[3] = {lm->P[0] * iv, lm->P[1] * iv, lm->P[2] * iv};
+    const float iv = w / (1.0f - w);
+    const float C[3] = {lm->P[0] + dep[0] * iv, lm->P[1] + dep[1] * iv, lm->P[2] + dep[2] * iv};
     slot_append(f, pt, l, lm->m[0], lm->m[1], C, 0);
     f->cnt.reentered++;
     return 0;
@@ -364,6 +415,9 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             pt->lm[l].P[0] = PIJ(pt, st, 0, 0) + sc->Q[k][0];
             pt->lm[l].P[1] = PIJ(pt, st, 0, 1) + sc->Q[k][1];
             pt->lm[l].P[2] = PIJ(pt, st, 1, 1) + sc->Q[k][2];
+            pt->lm[l].Pdep[0] = PIJ(pt, st, 0, 0);
+            pt->lm[l].Pdep[1] = PIJ(pt, st, 0, 1);
+            pt->lm[l].Pdep[2] = PIJ(pt, st, 1, 1);
         }
         pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
     }

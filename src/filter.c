@@ -75,6 +75,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->ci_w_min = 0.05f;
     prm->ci_w_max = 0.95f;
     prm->condition_translation = 1u;
+    prm->ci_split = 1u;
     prm->smooth_gain_min = 1e-3f;
 }
 

@@ -41,14 +41,11 @@ static void landmark_nees(const drive_log_t *g, const lslam_filter_t *f, double 
     }
 }
 
-/* lo_lmk: lower end accepted for the landmark NEES. The exact filter must sit inside the band on
- * both ends. The bounded filter merges a frozen landmark back by covariance intersection, which
- * is conservative by construction (it bounds an unknown cross-covariance); measured: robot NEES
- * 1.50 (inside the band), landmark NEES 1.24 (below its lower end 1.43). So for lslam the test
- * keeps the upper end (no overconfidence, the property that matters on real data) and the robot
- * band, and bounds the landmark conservativeness at a factor 2 (NEES >= 1.0) instead of the band's
- * lower end: a tighter re-entry is open work, recorded in docs/RESULTS.md. */
-static void check(lslam_filter_kind_t kind, double lo_lmk)
+/* Both ends of the band are checked for both filters. Plain covariance intersection at re-entry
+ * (prm.ci_split = 0) measured robot 1.50 / landmark 1.24 here: conservative, below the band; the
+ * split form (only the robot-correlated part of the frozen landmark is inflated) measured
+ * 2.06 / 1.89 and is the default. */
+static void check(lslam_filter_kind_t kind)
 {
     sim_config_t c;
     char err[256];
@@ -80,19 +77,19 @@ static void check(lslam_filter_kind_t kind, double lo_lmk)
     printf("  %s: robot NEES %.3f, landmark NEES %.3f over %d runs; 95 %% band [%.3f, %.3f]\n",
            lslam_filter_name(kind), robot, lmk, RUNS, CHI2_80_LO / RUNS, CHI2_80_HI / RUNS);
     assert_true(robot > CHI2_80_LO / RUNS && robot < CHI2_80_HI / RUNS);
-    assert_true(lmk > lo_lmk && lmk < CHI2_80_HI / RUNS);
+    assert_true(lmk > CHI2_80_LO / RUNS && lmk < CHI2_80_HI / RUNS);
 }
 
 static void exact_is_consistent(void **state)
 {
     (void)state;
-    check(LSLAM_FILTER_LSLAM_EXACT, CHI2_80_LO / RUNS);
+    check(LSLAM_FILTER_LSLAM_EXACT);
 }
 
 static void bounded_is_consistent(void **state)
 {
     (void)state;
-    check(LSLAM_FILTER_LSLAM, 1.0);
+    check(LSLAM_FILTER_LSLAM);
 }
 
 int main(void)

@@ -56,6 +56,10 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
         if (cli_f64(cmd, "ess", s, 0.0, 1.0, &d) != 0) return -1;
         p->resample_ess_frac = (float)d;
     }
+    if ((s = cli_get(v, spec, n, "ci-split")) != NULL) {
+        if (cli_u64(cmd, "ci-split", s, 0, 1, &u) != 0) return -1;
+        p->ci_split = (uint8_t)u;
+    }
     if ((s = cli_get(v, spec, n, "cond")) != NULL) {
         if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
         p->condition_translation = (uint8_t)u;

@@ -91,6 +91,7 @@ typedef struct {
     uint16_t active_window; /**< scans a landmark stays active after its last sighting (lslam) */
     float ci_w_min;         /**< covariance-intersection weight range at re-entry */
     float ci_w_max;
+    uint8_t ci_split;       /**< 1: inflate only the robot-correlated part of a frozen landmark */
 
     uint8_t condition_translation; /**< L-SLAM: condition the translation on the heading increment */
 
@@ -103,6 +104,8 @@ typedef struct {
 typedef struct {
     float m[2];         /**< mean, world frame [m] */
     float P[3];         /**< covariance {xx, xy, yy} [m^2] */
+    float Pdep[3];      /**< frozen L-SLAM landmark: the part of P explained by the robot position
+                             at freezing, C Ppp^-1 C^T (split covariance intersection) */
     uint32_t id;        /**< known-association id, else LSLAM_ID_UNKNOWN */
     uint32_t last_seen; /**< scan number of the last sighting */
     uint16_t next;      /**< next landmark in the same grid bucket */
