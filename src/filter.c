@@ -71,7 +71,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->evidence_margin_m = 1.0f;
     prm->resample_ess_frac = 0.75f;
     prm->active_slots = LSLAM_MAX_ACTIVE < 16 ? LSLAM_MAX_ACTIVE : 16;
-    prm->active_window = 10u;
+    prm->active_window = 20u;
     prm->ci_w_min = 0.05f;
     prm->ci_w_max = 0.95f;
     prm->condition_translation = 1u;
