@@ -66,7 +66,7 @@ ARM_OBJ   := $(CORE_SRC:src/%.c=$(BUILD)/arm/%.o)
 
 $(BUILD)/arm/%.o: src/%.c
 	@mkdir -p $(@D)
-	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) -c $< -o $@
+	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/arm/firmware.elf: $(ARM_OBJ) ports/cortex-m4/main.c
 	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
@@ -89,4 +89,4 @@ sizes: $(BIN)
 clean:
 	rm -rf $(BUILD)
 
--include $(CORE_OBJ:.o=.d) $(TOOL_OBJ:.o=.d)
+-include $(CORE_OBJ:.o=.d) $(TOOL_OBJ:.o=.d) $(ARM_OBJ:.o=.d)

@@ -2,6 +2,10 @@
 # Installs what lslam needs from Debian (run as root, or with sudo). The same command runs in CI.
 # libglib2.0-dev: lcm.pc needs glib-2.0 but liblcm-dev does not pull it (notes/platform.md).
 set -e
+if [ "$(id -u)" != 0 ]; then
+    command -v sudo >/dev/null || { echo 'setup.sh: run as root (sudo is not installed)' >&2; exit 1; }
+    exec sudo sh "$0" "$@"
+fi
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -q
 apt-get install -y -q --no-install-recommends \

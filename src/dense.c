@@ -22,8 +22,54 @@ static uint16_t slot_capacity(const lslam_filter_t *f)
     return (uint16_t)((f->dense_stride - 2u) / 2u);
 }
 
+/* heading proposal, between scans: the heading is not sampled; its deviation eta from the
+ * prediction with the measured controls is kept as a Gaussian jointly with p (an EKF over
+ * [p, eta] for the interval: F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T). */
+static void proposal_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt)
+{
+    const lslam_params_t *prm = &f->prm;
+    const uint16_t st = f->dense_stride;
+    const float v = f->v_mps;
+    float g[2];
+    float w;
+    float dg[5];
+    (void)lslam_car_rates(&prm->car, pt->pose[2], f->steer_rad, g, &w, dg);
+    float *h = pt->hp; /* {var eta, cov(px, eta), cov(py, eta)} */
+    /* F: p += G eta with G = dt v dg/dphi */
+    const float G0 = dt * v * dg[0];
+    const float G1 = dt * v * dg[1];
+    PIJ(pt, st, 0, 0) += 2.0f * G0 * h[1] + G0 * G0 * h[0];
+    PIJ(pt, st, 0, 1) += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
+    PIJ(pt, st, 1, 1) += 2.0f * G1 * h[2] + G1 * G1 * h[0];
+    h[1] += G0 * h[0];
+    h[2] += G1 * h[0];
+    /* control noise d ~ N(0, Sigma): translation B d, heading a^T d */
+    const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
+    const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
+    const float B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
+    const float a0 = dt * w;
+    const float a1 = dt * v * dg[4];
+    const float slip = prm->slip_m2ps * dt;
+    PIJ(pt, st, 0, 0) += vv * B[0][0] * B[0][0] + vs * B[0][1] * B[0][1] + slip;
+    PIJ(pt, st, 0, 1) += vv * B[0][0] * B[1][0] + vs * B[0][1] * B[1][1];
+    PIJ(pt, st, 1, 1) += vv * B[1][0] * B[1][0] + vs * B[1][1] * B[1][1] + slip;
+    PIJ(pt, st, 1, 0) = PIJ(pt, st, 0, 1);
+    h[1] += vv * B[0][0] * a0 + vs * B[0][1] * a1;
+    h[2] += vv * B[1][0] * a0 + vs * B[1][1] * a1;
+    h[0] += vv * a0 * a0 + vs * a1 * a1;
+    pt->x[0] += dt * v * g[0];
+    pt->x[1] += dt * v * g[1];
+    pt->pose[0] = pt->x[0];
+    pt->pose[1] = pt->x[1];
+    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+}
+
 void lslam_dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
+    if (f->prm.heading_proposal != 0u && phi_given == NULL) {
+        proposal_motion(f, pt, dt);
+        return;
+    }
     float u[2];
     float Q[3];
     float given = 0.0f;
@@ -75,6 +121,15 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     float S[3];
     float Si[3];
     (void)dense_innov(f, pt, k, l, y, S);
+    if (f->prm.heading_proposal != 0u) {
+        /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
+        const float J0 = -f->scratch.z[k][1];
+        const float J1 = f->scratch.z[k][0];
+        const float *h = pt->hp;
+        S[0] += h[0] * J0 * J0 + 2.0f * h[1] * J0;
+        S[1] += h[0] * J0 * J1 + h[1] * J1 + h[2] * J0;
+        S[2] += h[0] * J1 * J1 + 2.0f * h[2] * J1;
+    }
     const float det = sym2_inv(S, Si);
     if (!(det > 0.0f)) {
         return -1;
@@ -91,11 +146,11 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
  * random-walks at ~1e-7 relative per update and never feeds back (M is read from rows), and
  * slot_drop / reentry symmetrise exactly. Returns the log-likelihood, NAN when S is not positive
  * definite. O(n^2). */
-static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
+static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot, uint16_t n,
+                            int with_eta)
 {
     lslam_scratch_t *sc = &f->scratch;
     const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
     const uint16_t a = (uint16_t)(2u + 2u * slot);
     float *restrict M0 = sc->M;
     float *restrict M1 = sc->M + LSLAM_DENSE_DIM;
@@ -105,20 +160,33 @@ static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, u
     const float *ra1 = &PIJ(pt, st, a + 1u, 0);
     const float *r0 = &PIJ(pt, st, 0, 0);
     const float *r1 = &PIJ(pt, st, 1, 0);
-    for (uint16_t i = 0; i < n; i++) {
-        M0[i] = ra0[i] - r0[i];
-        M1[i] = ra1[i] - r1[i];
+    /* with eta (last index e = n - 1): H = [-I .. I .. -J], J = dR/dphi z = (-z_y, z_x) */
+    const uint16_t e = (uint16_t)(n - 1u);
+    const float J0 = with_eta ? -sc->z[k][1] : 0.0f;
+    const float J1 = with_eta ? sc->z[k][0] : 0.0f;
+    const float *re = &PIJ(pt, st, e, 0);
+    if (with_eta) {
+        for (uint16_t i = 0; i < n; i++) {
+            M0[i] = ra0[i] - r0[i] - J0 * re[i];
+            M1[i] = ra1[i] - r1[i] - J1 * re[i];
+        }
+    } else {
+        for (uint16_t i = 0; i < n; i++) {
+            M0[i] = ra0[i] - r0[i];
+            M1[i] = ra1[i] - r1[i];
+        }
     }
-    const float S[3] = {M0[a] - M0[0] + sc->Q[k][0],
-                        0.5f * (M1[a] - M1[0] + M0[a + 1u] - M0[1]) + sc->Q[k][1],
-                        M1[a + 1u] - M1[1] + sc->Q[k][2]};
+    const float S[3] = {M0[a] - M0[0] - J0 * M0[e] + sc->Q[k][0],
+                        0.5f * (M1[a] - M1[0] - J0 * M1[e] + M0[a + 1u] - M0[1] - J1 * M0[e]) + sc->Q[k][1],
+                        M1[a + 1u] - M1[1] - J1 * M1[e] + sc->Q[k][2]};
     float Si[3];
     const float det = sym2_inv(S, Si);
     if (!(det > 0.0f)) {
         return NAN;
     }
-    const float y0 = sc->z[k][0] - (pt->x[a] - pt->x[0]);
-    const float y1 = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1]);
+    const float xe = with_eta ? pt->x[e] : 0.0f;
+    const float y0 = sc->z[k][0] - (pt->x[a] - pt->x[0] - J0 * xe);
+    const float y1 = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1] - J1 * xe);
     float *restrict x = pt->x;
     for (uint16_t i = 0; i < n; i++) {
         G0[i] = M0[i] * Si[0] + M1[i] * Si[1];
@@ -134,6 +202,11 @@ static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, u
         }
     }
     return gauss_ll(sym2_quad(Si, y0, y1), det);
+}
+
+static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
+{
+    return dense_update_n(f, pt, k, slot, dense_dim(pt), 0);
 }
 
 /* make P exactly symmetric (average of the two triangles). O(n^2), run when the active set
@@ -349,6 +422,9 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
             row[j] *= iw;
         }
     }
+    for (int i = 0; i < 3; i++) {
+        pt->hp[i] *= iw; /* the proposal's heading deviation is on the active side */
+    }
     const float iv = w / (1.0f - w);
     const float C[3] = {lm->P[0] + dep[0] * iv, lm->P[1] + dep[1] * iv, lm->P[2] + dep[2] * iv};
     slot_append(f, pt, l, lm->m[0], lm->m[1], C, 0);
@@ -374,6 +450,80 @@ static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
     return 0;
 }
 
+/* heading proposal, at a scan: re-enter the matched frozen landmarks, append eta to the dense
+ * state, update with every matched observation (the weight is then p(z | past) with the heading
+ * deviation of the interval marginalised), draw eta from its posterior, condition the state on
+ * it, and recompute the observations at the drawn heading for the new landmarks. O(m n^2). */
+static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n_obs,
+                           uint16_t nm)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    const lslam_params_t *prm = &f->prm;
+    const uint16_t st = f->dense_stride;
+    if (n_obs == 0u) {
+        return 0; /* nothing observed: the heading stays a Gaussian */
+    }
+    uint16_t used = 0;
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = sc->mlist[i];
+        const uint16_t l = sc->match[k];
+        if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
+            f->cnt.dense_full++;
+            sc->decision[k] = DEC_IGNORE;
+            continue;
+        }
+        sc->mlist[used++] = k;
+    }
+    /* append eta at index e = n */
+    const uint16_t e = dense_dim(pt);
+    const uint16_t n = (uint16_t)(e + 1u);
+    for (uint16_t i = 0; i < n; i++) {
+        PIJ(pt, st, i, e) = 0.0f;
+        PIJ(pt, st, e, i) = 0.0f;
+    }
+    PIJ(pt, st, 0, e) = PIJ(pt, st, e, 0) = pt->hp[1];
+    PIJ(pt, st, 1, e) = PIJ(pt, st, e, 1) = pt->hp[2];
+    PIJ(pt, st, e, e) = pt->hp[0];
+    pt->x[e] = 0.0f;
+    for (uint16_t i = 0; i < used; i++) {
+        const uint16_t k = sc->mlist[i];
+        const float ll = dense_update_n(f, pt, k, pt->lm[sc->match[k]].slot, n, 1);
+        if (isnan(ll)) {
+            return -1;
+        }
+        pt->logw += ll;
+    }
+    /* draw eta ~ N(x_e, P_ee) and condition the rest on it */
+    const float var = PIJ(pt, st, e, e);
+    float eta = pt->x[e];
+    if (var > 1e-12f) {
+        eta += sqrtf(var) * lslam_rng_normal(&f->rng);
+        const float *re = &PIJ(pt, st, e, 0);
+        const float r = (eta - pt->x[e]) / var;
+        float *col = sc->G; /* copy of row e: row e itself is overwritten below */
+        for (uint16_t i = 0; i < e; i++) {
+            col[i] = re[i];
+        }
+        for (uint16_t i = 0; i < e; i++) {
+            pt->x[i] += col[i] * r;
+            float *row = &PIJ(pt, st, i, 0);
+            const float ci = col[i] / var;
+            for (uint16_t j = 0; j < e; j++) {
+                row[j] -= ci * col[j];
+            }
+        }
+    }
+    pt->pose[2] = lslam_wrap(pt->pose[2] + eta);
+    pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
+    /* observations at the drawn heading, for the new landmarks */
+    for (uint16_t k = 0; k < n_obs; k++) {
+        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], pt->pose[2], prm->sigma_range_m, prm->sigma_bearing_rad,
+                        sc->z[k], sc->Q[k]);
+    }
+    (void)obs;
+    return 0;
+}
+
 void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n)
 {
     lslam_scratch_t *sc = &f->scratch;
@@ -386,19 +536,26 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         w[k][1] = pt->x[1] + sc->z[k][1];
     }
     const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])w, dense_eval);
-    for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
-        const uint16_t l = sc->match[k];
-        if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
-            f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
-            continue;
-        }
-        const float ll = dense_update(f, pt, k, pt->lm[l].slot);
-        if (isnan(ll)) {
+    if (prm->heading_proposal != 0u) {
+        if (proposal_update(f, pt, obs, n, nm) != 0) {
             lslam_particle_fault(f, pt);
             return;
         }
-        pt->logw += ll;
+    } else {
+        for (uint16_t i = 0; i < nm; i++) {
+            const uint16_t k = sc->mlist[i];
+            const uint16_t l = sc->match[k];
+            if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
+                f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+                continue;
+            }
+            const float ll = dense_update(f, pt, k, pt->lm[l].slot);
+            if (isnan(ll)) {
+                lslam_particle_fault(f, pt);
+                return;
+            }
+            pt->logw += ll;
+        }
     }
     for (uint16_t k = 0; k < n; k++) {
         if (sc->decision[k] != DEC_NEW) {

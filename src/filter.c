@@ -76,6 +76,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->ci_w_max = 0.95f;
     prm->condition_translation = 1u;
     prm->ci_split = 1u;
+    prm->heading_proposal = 1u;
     prm->smooth_gain_min = 1e-3f;
 }
 
@@ -171,13 +172,14 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     } else if (prm->kind == LSLAM_FILTER_LSLAM_EXACT) {
         slots = LSLAM_MAX_ACTIVE;
     }
-    f->dense_stride = (uint16_t)(2u + 2u * slots);
+    f->dense_stride = (uint16_t)(3u + 2u * slots); /* one spare row: the proposal's heading */
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam_particle_t *pt = &f->particle[i];
         pt->pose[0] = start->x_m;
         pt->pose[1] = start->y_m;
         pt->pose[2] = lslam_wrap(start->phi_rad);
         memset(pt->Ppose, 0, sizeof(pt->Ppose));
+        memset(pt->hp, 0, sizeof(pt->hp));
         pt->logw = 0.0f;
         pt->n_lm = 0u;
         pt->n_active = 0u;
@@ -428,6 +430,7 @@ void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const l
     }
     memcpy(dst->pose, src->pose, sizeof(dst->pose));
     memcpy(dst->Ppose, src->Ppose, sizeof(dst->Ppose));
+    memcpy(dst->hp, src->hp, sizeof(dst->hp));
     dst->logw = src->logw;
     dst->n_lm = src->n_lm;
     dst->n_active = src->n_active;

@@ -19,25 +19,40 @@ TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
 
 $(BUILD)/tiny/%.o: src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(TINY_DEFS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(TINY_DEFS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
 $(BUILD)/test/test_%: test/test_%.c $(LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
 $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
 $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees
+# the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
+ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
+ASAN_TESTS := filter assoc resample fastslam2 tiny
+ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
+
+$(BUILD)/asan/test_tiny: test/test_tiny.c $(CORE_SRC)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(ASAN_FLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+
+$(BUILD)/asan/test_%: test/test_%.c $(CORE_SRC)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(ASAN_FLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+
+-include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/asan/*.d)
+
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
 test: $(LIB) $(BIN) $(TEST_BINS)
 	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/e2e.sh test/cli.sh

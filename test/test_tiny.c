@@ -14,10 +14,18 @@ _Static_assert(LSLAM_MAX_LANDMARKS == 6 && LSLAM_MAX_ACTIVE == 2 && LSLAM_MAX_OB
 
 static const lslam_pose_t k_start = {0.0f, 0.0f, 0.0f};
 
-/* a guard pattern right after the landmark array of every particle */
-static void fill_guard(lslam_filter_t *f)
+/* the filter with a guard zone after it: nothing may be written past the struct */
+#define GUARD 4096
+static lslam_filter_t *guarded_filter(void)
 {
-    for (int i = 0; i < LSLAM_MAX_PARTICLES; i++) memset(f->particle[i].x, 0xA5, sizeof(f->particle[i].x));
+    unsigned char *m = calloc(1, sizeof(lslam_filter_t) + GUARD);
+    memset(m + sizeof(lslam_filter_t), 0xA5, GUARD);
+    return (lslam_filter_t *)m;
+}
+static void check_guard(const lslam_filter_t *f)
+{
+    const unsigned char *g = (const unsigned char *)f + sizeof(lslam_filter_t);
+    for (size_t i = 0; i < GUARD; i++) assert_int_equal(g[i], 0xA5);
 }
 
 static void scan_of(lslam_filter_t *f, int64_t t, const double pose[3], const double (*lm)[2], int n,
@@ -31,7 +39,7 @@ static void scan_of(lslam_filter_t *f, int64_t t, const double pose[3], const do
 static void landmark_pool_full_is_counted(void **state)
 {
     (void)state;
-    lslam_filter_t *f = new_filter();
+    lslam_filter_t *f = guarded_filter();
     lslam_params_t p;
     bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 2);
     assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
@@ -47,17 +55,17 @@ static void landmark_pool_full_is_counted(void **state)
     assert_int_equal(f->cnt.matched, 8);
     const double five[5][2] = {{1, 1}, {2, 2}, {3, 3}, {4, 4}, {5, 6}};
     scan_of(f, 0, pose, five, 5, LSLAM_ERR_CAPACITY);
+    check_guard(f);
     free(f);
 }
 
 static void dense_slots_full_evicts_least_recent(void **state)
 {
     (void)state;
-    lslam_filter_t *f = new_filter();
+    lslam_filter_t *f = guarded_filter();
     lslam_params_t p;
     bicycle_params(&p, LSLAM_FILTER_LSLAM_EXACT, 1); /* capacity: 2 slots */
     assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
-    fill_guard(f);
     const double pose[3] = {0, 0, 0};
     const double a[2][2] = {{5, 5}, {10, 5}};
     const double b[1][2] = {{15, -5}};
@@ -76,9 +84,7 @@ static void dense_slots_full_evicts_least_recent(void **state)
     assert_int_equal(f->particle[0].n_lm, 6);
     assert_int_equal(f->particle[0].n_active, 2);
     assert_int_equal(f->cnt.numeric_faults, 0);
-    /* the dense storage is (2 + 2 * 2)^2 floats: nothing beyond was written */
-    const unsigned char *g = (const unsigned char *)f->particle[0].x;
-    for (size_t i = 6 * sizeof(float); i < sizeof(f->particle[0].x); i++) assert_int_equal(g[i], 0xA5);
+    check_guard(f);
     free(f);
 }
 

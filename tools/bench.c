@@ -18,7 +18,7 @@
 typedef struct {
     lslam_filter_kind_t kind;
     unsigned particles;
-    double *err, *feat, *res, *nees, *total;
+    double *err, *feat, *res, *nees, *nees_med, *total;
     double *times;
     size_t n_times, cap_times;
     size_t fails;
@@ -74,6 +74,7 @@ static void cells_free(cell_t *cells, size_t n)
         free(cells[i].feat);
         free(cells[i].res);
         free(cells[i].nees);
+        free(cells[i].nees_med);
         free(cells[i].total);
         free(cells[i].times);
     }
@@ -92,8 +93,9 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
         cells[i].feat = calloc(gr->runs, sizeof(double));
         cells[i].res = calloc(gr->runs, sizeof(double));
         cells[i].nees = calloc(gr->runs, sizeof(double));
+        cells[i].nees_med = calloc(gr->runs, sizeof(double));
         cells[i].total = calloc(gr->runs, sizeof(double));
-        if (!cells[i].err || !cells[i].feat || !cells[i].res || !cells[i].nees || !cells[i].total) return -1;
+        if (!cells[i].err || !cells[i].feat || !cells[i].res || !cells[i].nees || !cells[i].nees_med || !cells[i].total) return -1;
     }
     for (size_t r = 0; r < gr->runs; r++) {
         drive_log_t g;
@@ -114,7 +116,7 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
             if (run_filter(&g, &o, f, &res) != 0) {
                 fprintf(stderr, "lslam bench: %s N=%u seed %llu: %s\n", lslam_filter_name(cl->kind), cl->particles,
                         (unsigned long long)seed, res.err);
-                cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->total[r] = NAN;
+                cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->nees_med[r] = cl->total[r] = NAN;
                 cl->fails++;
                 run_result_free(&res);
                 continue;
@@ -123,6 +125,7 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
             cl->feat[r] = res.feat_err_mean;
             cl->res[r] = res.resample_pct;
             cl->nees[r] = res.nees_mean;
+            cl->nees_med[r] = res.nees_median;
             cl->total[r] = res.total_s;
             cell_push_times(cl, &res);
             run_result_free(&res);
@@ -174,15 +177,15 @@ static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_
             c->fov * 180 / M_PI);
     fprintf(fp, "dead reckoning: mean position error %.3f m (std over runs %.3f)\n\n", stats_mean(dr, gr->runs),
             stats_std(dr, gr->runs));
-    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %6s\n", "filter", "N", "ms median", "ms p99",
-            "ms max", "pos err", "std", "feat err", "resamp%", "NEES");
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %9s\n", "filter", "N", "ms median", "ms p99",
+            "ms max", "pos err", "std", "feat err", "resamp%", "NEES med");
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         const stats_times_t t = stats_times(cl->times, cl->n_times);
-        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %7.1f | %6.2f%s\n",
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %7.1f | %9.1f%s\n",
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->feat, gr->runs), stats_mean(cl->res, gr->runs),
-                stats_mean(cl->nees, gr->runs), cl->fails ? "  (failures!)" : "");
+                stats_mean(cl->nees_med, gr->runs), cl->fails ? "  (failures!)" : "");
     }
 }
 
@@ -294,6 +297,8 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         json_num(fp, stats_mean(cl->res, gr->runs));
         fputs(", \"nees_position\": ", fp);
         json_num(fp, stats_mean(cl->nees, gr->runs));
+        fputs(", \"nees_position_median\": ", fp);
+        json_num(fp, stats_mean(cl->nees_med, gr->runs));
         fputs(", \"total_time_s\": ", fp);
         json_num(fp, stats_mean(cl->total, gr->runs));
         fprintf(fp, ", \"failures\": %zu}", cl->fails);

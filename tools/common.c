@@ -60,6 +60,10 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
         if (cli_u64(cmd, "ci-split", s, 0, 1, &u) != 0) return -1;
         p->ci_split = (uint8_t)u;
     }
+    if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
+        if (cli_u64(cmd, "proposal", s, 0, 1, &u) != 0) return -1;
+        p->heading_proposal = (uint8_t)u;
+    }
     if ((s = cli_get(v, spec, n, "cond")) != NULL) {
         if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
         p->condition_translation = (uint8_t)u;
@@ -119,8 +123,8 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
     fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
             r->feat_err_mean, r->feat_matched, r->feat_missing);
-    fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES %.2f (2 expected)\n", r->resample_pct,
-            r->nees_mean);
+    fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES mean %.2f, median %.2f (2 expected)\n",
+            r->resample_pct, r->nees_mean, r->nees_median);
     fprintf(fp, "  time per scan step: median %.4f ms, p99 %.4f ms, max %.4f ms; total %.3f s\n", t.median, t.p99,
             t.max, r->total_s);
     const lslam_counters_t *c = &r->cnt;
@@ -162,6 +166,8 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     json_num(fp, r->resample_pct);
     fprintf(fp, ", \"nees_position\": ");
     json_num(fp, r->nees_mean);
+    fprintf(fp, ", \"nees_position_median\": ");
+    json_num(fp, r->nees_median);
     fprintf(fp, ", \"dead_reckoning_error_m\": {\"mean\": ");
     json_num(fp, dr_err);
     fprintf(fp, "}, \"total_time_s\": ");

@@ -19,6 +19,7 @@
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
     {"known-assoc", 0, "use the landmark ids of the log (known data association)"},                \
     {"ci-split", 1, "L-SLAM: 1 = split covariance intersection at re-entry (default 1), 0 = plain"},           \
+    {"proposal", 1, "L-SLAM: 1 = draw the heading from the proposal that includes the scan (default 1), 0 = from the motion model (the paper)"},     \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}
 
 /* apply FILTER_TUNING_OPTS to p; -1 on a bad value */

@@ -1,5 +1,7 @@
 #include "run.h"
 
+#include "stats.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -63,7 +65,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->step_ms = calloc(n_scans + 1, sizeof(double));
     r->est = calloc(n_scans + 1, sizeof(*r->est));
     r->tru = calloc(n_scans + 1, sizeof(*r->tru));
-    if (r->step_ms == NULL || r->est == NULL || r->tru == NULL) {
+    double *nees = calloc(n_scans + 1, sizeof(double));
+    if (r->step_ms == NULL || r->est == NULL || r->tru == NULL || nees == NULL) {
+        free(nees);
         snprintf(r->err, sizeof(r->err), "out of memory");
         return -1;
     }
@@ -90,6 +94,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             if (st != LSLAM_OK) {
                 snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_control: %s", i,
                          (long long)e->t_us, lslam_status_str(st));
+                free(nees);
                 return -1;
             }
             continue;
@@ -103,6 +108,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         if (st != LSLAM_OK || st2 != LSLAM_OK) {
             snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_observe: %s", i, (long long)e->t_us,
                      lslam_status_str(st != LSLAM_OK ? st : st2));
+            free(nees);
             return -1;
         }
         acc += dt;
@@ -134,7 +140,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                 const double q = (cov[2] * ex * ex - 2.0 * cov[1] * ex * ey + cov[0] * ey * ey) / det;
                 if (isfinite(q)) {
                     nees_sum += q;
-                    r->nees_n++;
+                    nees[r->nees_n++] = q;
                 }
             }
         }
@@ -144,6 +150,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->total_s = total;
     r->pos_err_mean = err_n ? err_sum / (double)err_n : NAN;
     r->nees_mean = r->nees_n ? nees_sum / (double)r->nees_n : NAN;
+    r->nees_median = stats_times(nees, r->nees_n).median;
+    free(nees);
     r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
     r->cnt = f->cnt;
     /* the best particle's map, and its error against the true landmarks that were observed */

@@ -21,6 +21,8 @@ typedef struct {
     double pos_err_max;
     double pos_err_final;
     double nees_mean;   /* robot position NEES (2 dof) with the mixture covariance */
+    double nees_median; /* its median over the scans (robust to the steps where FastSLAM's
+                           particles have just collapsed onto one) */
     size_t nees_n;
     double feat_err_mean; /* best particle: true observed landmarks to the nearest estimate */
     size_t feat_matched, feat_missing;

@@ -104,7 +104,8 @@
 #error "LSLAM_SMOOTH_OBS must be in [1, LSLAM_MAX_OBS]"
 #endif
 
-/** Dimension of the dense state of the L-SLAM variants. */
-#define LSLAM_DENSE_DIM (2 + 2 * LSLAM_MAX_ACTIVE)
+/** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for
+ *  the heading deviation of the heading proposal while a scan is processed. */
+#define LSLAM_DENSE_DIM (3 + 2 * LSLAM_MAX_ACTIVE)
 
 #endif /* LSLAM_CONFIG_H */

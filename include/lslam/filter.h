@@ -94,6 +94,8 @@ typedef struct {
     uint8_t ci_split;       /**< 1: inflate only the robot-correlated part of a frozen landmark */
 
     uint8_t condition_translation; /**< L-SLAM: condition the translation on the heading increment */
+    uint8_t heading_proposal;      /**< L-SLAM: draw the heading at each scan from the proposal that
+                                        includes the scan (FastSLAM 2.0's idea on the 1-D heading) */
 
     /* lslam-paper */
     float smooth_gain_min; /**< stop the backward pass when sqrt(|det C_k|) falls below this */
@@ -146,6 +148,8 @@ typedef struct {
     uint16_t n_active; /**< dense slots in use */
     uint16_t n_tent;   /**< tentative landmarks */
     uint16_t pad_;
+    float hp[3];    /**< heading proposal: {var(eta), cov(p_x, eta), cov(p_y, eta)} of the heading
+                         deviation eta accumulated since the last scan */
     float cum_u[2]; /**< lslam-paper: running sum of the robot increments B u */
     float cum_q[3]; /**< lslam-paper: running sum of the process noise Q */
     uint16_t grid[LSLAM_GRID_BUCKETS];
