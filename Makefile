@@ -27,7 +27,8 @@ CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/core/%.o)
 LIB      := $(BUILD)/lib/liblslam.a
 
 TOOL_SRC := $(wildcard tools/*.c)
-TOOL_OBJ := $(TOOL_SRC:tools/%.c=$(BUILD)/tools/%.o)
+TOOL_CXX := $(wildcard tools/*.cpp)
+TOOL_OBJ := $(TOOL_SRC:tools/%.c=$(BUILD)/tools/%.o) $(TOOL_CXX:tools/%.cpp=$(BUILD)/tools/%.o)
 BIN      := $(BUILD)/bin/lslam
 
 # pkg-config lookups must fail loudly (a failed $(shell) is silent)
@@ -51,9 +52,19 @@ $(BUILD)/tools/%.o: tools/%.c
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(OPT) -D_DEFAULT_SOURCE $(DEPFLAGS) -c $< -o $@
 
+# the evaluation's alignment uses Eigen (host side only, never in the core). GCC 12 reports
+# false stringop-overread / maybe-uninitialized warnings in Eigen's inlined SSE code at -O3
+# (umeyama's 2-vectors); they are switched off for these files only.
+EIGEN_TOOL_CFLAGS = $(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3)) -Wno-stringop-overread \
+                    -Wno-maybe-uninitialized
+$(BUILD)/tools/%.o: tools/%.cpp
+	@mkdir -p $(@D)
+	$(call need_pkg,eigen3)
+	$(CXX) $(CPPFLAGS) -Itools $(CXX_WARN) $(OPT) $(EIGEN_TOOL_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
 $(BIN): $(TOOL_OBJ) $(LIB)
 	@mkdir -p $(@D)
-	$(CC) $(TOOL_OBJ) $(LIB) -lm -o $@
+	$(CXX) $(TOOL_OBJ) $(LIB) -lm -o $@
 
 include test/test.mk
 

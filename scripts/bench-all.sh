@@ -1,7 +1,7 @@
 #!/bin/sh
 # The benchmarks behind docs/RESULTS.md. Writes build/results/: tables (.txt), JSON, pictures,
 # and instruction counts per scan step (callgrind: repeatable whatever the machine load).
-# Usage: sh scripts/bench-all.sh [runs]   (default 20 runs per cell; takes ~20 min on 2 cores)
+# Usage: sh scripts/bench-all.sh [runs]   (default 20 runs per cell; takes ~35 min for 30 runs on 2 cores)
 set -e
 R=${1:-20}
 B=build/bin/lslam
@@ -12,21 +12,26 @@ make -s
 $B sizes >"$O/sizes.txt"
 # 1. the paper's Table 2 protocol on planar-paper, every filter, side by side in one run
 $B bench --scenario planar-paper --runs "$R" --seed 1 --json "$O/planar-paper.json" >"$O/planar-paper.txt"
+# 1b. the same drives, L-SLAM drawing its heading from the motion model (the paper's proposal)
+$B bench --scenario planar-paper --runs "$R" --seed 1 --filters lslam,lslam-exact --proposal 0 \
+    --json "$O/planar-paper-prior.json" >"$O/planar-paper-prior.txt"
 # 2. where the advantage comes from: speed noise x steering noise, L-SLAM / FastSLAM 1.0
 $B bench --scenario planar-paper --sweep --runs "$R" --seed 1 --json "$O/sweep.json" --plot "$O/sweep" >"$O/sweep.txt"
 # 3. the public Bailey map with its own settings (360 deg view)
 $B bench --scenario planar-webmap --runs "$R" --seed 1 --filters lslam,lslam-exact,fastslam1,fastslam2 \
     --json "$O/planar-webmap.json" >"$O/planar-webmap.txt"
-# 4. instructions per scan step (callgrind), one drive, 4 and 40 particles
+# 4. instructions per scan step (callgrind, counting only inside lslam_control and lslam_observe:
+#    the filter's own work, not the tool's parsing), one drive, 4 and 40 particles
 $B sim --scenario planar-paper --seed 1 --out "$O/drive" >/dev/null
 : >"$O/instructions.txt"
 if command -v valgrind >/dev/null; then
     scans=$(grep -c '^O' "$O/drive/log.txt")
     for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do
         for n in 4 40; do
-            ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null $B run --filter $f --particles $n "$O/drive" 2>&1 \
+            ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+                 --toggle-collect=lslam_control --toggle-collect=lslam_observe $B run --filter $f --particles $n "$O/drive" 2>&1 \
                  | sed -n 's/.*Collected : \([0-9]*\).*/\1/p')
-            echo "$f $n $ir $scans" | awk '{ printf "%-12s N=%-3d %12.0f instructions per scan step (whole process / %d scans)\n", $1, $2, $3 / $4, $4 }' \
+            echo "$f $n $ir $scans" | awk '{ printf "%-12s N=%-3d %12.0f instructions per scan step (lslam_control + lslam_observe / %d scans)\n", $1, $2, $3 / $4, $4 }' \
                 >>"$O/instructions.txt"
         done
     done

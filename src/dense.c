@@ -558,6 +558,9 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         }
     }
     for (uint16_t k = 0; k < n; k++) {
+        if (sc->decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
+            pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
+        }
         if (sc->decision[k] != DEC_NEW) {
             continue;
         }

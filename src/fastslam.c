@@ -280,6 +280,9 @@ static void new_landmarks(lslam_filter_t *f, lslam_particle_t *pt, const lslam_o
     const float det_meas = f->prm.sigma_range_m * f->prm.sigma_range_m * f->prm.sigma_bearing_rad *
                            f->prm.sigma_bearing_rad;
     for (uint16_t k = 0; k < n; k++) {
+        if (sc->decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
+            pt->logw += lslam_log_p0(f, det_meas);
+        }
         if (sc->decision[k] != DEC_NEW) {
             continue;
         }

@@ -23,6 +23,12 @@ expect 2 "unknown filter" "$BIN" run --filter fastslam3 x
 expect 2 "expected an integer in" "$BIN" run --particles 0 x
 expect 2 "expected an integer in" "$BIN" run --particles 100000 x
 expect 2 "exactly one LOG" "$BIN" run
+expect 2 "unknown dataset" "$BIN" run --dataset moon
+expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
+expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
+expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
+expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
+expect 0 "found" "$BIN" detect --scans 50
 expect 1 "No such file" "$BIN" run /nonexistent
 expect 2 "unknown option" "$BIN" sim --out "$T/x" --colour red
 expect 2 "unknown scenario" "$BIN" sim --out "$T/x" --scenario moon

@@ -52,3 +52,32 @@ done
     && grep -q '"dead_reckoning_error_m": {"mean": ' "$T/b.json" && grep -q '"time_per_step_ms": {"median": ' "$T/b.json" \
     && grep -q '"nees_position": ' "$T/b.json" && grep -q 'iso-accuracy' "$T/b.out" \
     && ok "bench writes the table, ratios, iso-accuracy and JSON" || { nok "bench"; cat "$T/b.out"; }
+
+# ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
+# Car Park, fixed seed, lslam with 4 particles. Measured on this seed: 0.139 m against GPS not
+# aligned, 0.116 m aligned, beacon map 0.071 m. The bounds are issue 3's targets at 4 particles
+# (0.48 / 0.30 m) tightened to about 2x the measured value, so a real regression fails.
+jnum() { sed -n "s/.*\"$2\": {\"mean\": \([-0-9.e+]*\).*/\1/p" "$1" | head -n 1; }
+if "$BIN" run --dataset car-park --particles 4 --seed 1 --json "$T/cp.json" --plot "$T/cp.svg" >"$T/cp.out" 2>&1; then
+    a=$(jnum "$T/cp.json" position_error_m); r=$(jnum "$T/cp.json" position_error_raw_m); m=$(jnum "$T/cp.json" map_error_m)
+    if awk -v a="$a" -v r="$r" -v m="$m" 'BEGIN { exit !(a < 0.25 && r < 0.30 && m < 0.15) }' && grep -q '<svg' "$T/cp.svg"; then
+        ok "car-park lslam N=4: $r m raw, $a m aligned, map $m m (bounds 0.30 / 0.25 / 0.15 m)"
+    else
+        nok "car-park lslam N=4: $r m raw, $a m aligned, map $m m (bounds 0.30 / 0.25 / 0.15 m)"; cat "$T/cp.out"
+    fi
+else
+    nok "car-park run failed"; cat "$T/cp.out"
+fi
+# Victoria Park: the golden trajectory of the first 120 s (raw scans through the core detector)
+g=test/golden/victoria-park-120s-lslam-n10.tum
+if "$BIN" run --dataset victoria-park --duration 120 --particles 10 --seed 1 --trajectory "$T/vp.tum" >"$T/vp.out" 2>&1 \
+    && cmp -s "$g" "$T/vp.tum"; then
+    ok "victoria-park 120 s: trajectory equals $g"
+else
+    nok "victoria-park 120 s: trajectory differs from $g"; tail -n 3 "$T/vp.out"; [ -f "$g" ] && diff "$g" "$T/vp.tum" | head -n 4
+fi
+# bench on a dataset: the JSON fields of issue 3
+"$BIN" bench --scenario car-park --runs 2 --particles 4 --filters lslam,fastslam1 --quiet --json "$T/cb.json" >"$T/cb.out" 2>&1 \
+    && grep -q '"position_error_raw_m": {"mean": ' "$T/cb.json" && grep -q '"map_error_m": {"mean": ' "$T/cb.json" \
+    && grep -q '"total_time_s": ' "$T/cb.json" && grep -q '"scenario": "car-park"' "$T/cb.json" \
+    && ok "bench --scenario car-park writes the dataset JSON" || { nok "bench car-park"; cat "$T/cb.out"; }

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng model filter assoc resample fastslam2 log
+UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -27,7 +27,7 @@ $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 
 $(BUILD)/test/test_%: test/test_%.c $(LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -lstdc++ -o $@
 
 $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 	@mkdir -p $(@D)
@@ -35,11 +35,11 @@ $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 
 $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -lstdc++ -o $@
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
-ASAN_TESTS := filter assoc resample fastslam2 tiny
+ASAN_TESTS := filter assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 
 $(BUILD)/asan/test_tiny: test/test_tiny.c $(CORE_SRC)
@@ -64,4 +64,6 @@ golden: $(BIN)
 	for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do \
 	  $(BIN) run --filter $$f --particles 10 --seed 7 --trajectory test/golden/planar-paper-s7-$$f-n10.tum \
 	    $(BUILD)/golden-drive >/dev/null || exit 1; done
+	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset victoria-park --duration 120 --particles 10 --seed 1 \
+	  --trajectory test/golden/victoria-park-120s-lslam-n10.tum >/dev/null
 .PHONY: golden

@@ -19,6 +19,7 @@ typedef struct {
     lslam_filter_kind_t kind;
     unsigned particles;
     double *err, *feat, *res, *nees, *nees_med, *total;
+    double *raw, *map; /* real data: error against GPS not aligned, map error against surveyed landmarks */
     double *times;
     size_t n_times, cap_times;
     size_t fails;
@@ -35,7 +36,7 @@ typedef struct {
 } grid_t;
 
 static const cli_opt_t k_opts[] = {
-    {"scenario", 1, "planar-paper (default) or planar-webmap"},
+    {"scenario", 1, "planar-paper (default), planar-webmap, or a dataset: victoria-park, car-park"},
     {"filters", 1, "comma list (default lslam,lslam-exact,lslam-paper,fastslam1,fastslam2)"},
     {"particles", 1, "comma list (default 4,10,20,40)"},
     {"runs", 1, "Monte Carlo runs per cell (default 20)"},
@@ -49,6 +50,7 @@ static const cli_opt_t k_opts[] = {
     {"sweep-steer-deg", 1, "sweep: steering noise values [deg] (default 0.5,1,3)"},
     {"plot", 1, "sweep: SVG file prefix for the ratio tables"},
     {"quiet", 0, "no progress lines"},
+    DATASET_OPTS,
     FILTER_TUNING_OPTS,
 };
 #define NK NOPT(k_opts)
@@ -76,13 +78,16 @@ static void cells_free(cell_t *cells, size_t n)
         free(cells[i].nees);
         free(cells[i].nees_med);
         free(cells[i].total);
+        free(cells[i].raw);
+        free(cells[i].map);
         free(cells[i].times);
     }
 }
 
-/* run every filter x particle count on `runs` drives; cells[f * np + p] */
-static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t *v, cell_t *cells, double *dr,
-                      lslam_filter_t *f)
+/* run every filter x particle count on `runs` drives (simulated with seed + r, or the real log
+ * `real` with filter seed + r); cells[f * np + p] */
+static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid_t *gr, const cli_vals_t *v,
+                      cell_t *cells, double *dr, lslam_filter_t *f)
 {
     const size_t nc = gr->nf * gr->np;
     for (size_t i = 0; i < nc; i++) {
@@ -95,20 +100,29 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
         cells[i].nees = calloc(gr->runs, sizeof(double));
         cells[i].nees_med = calloc(gr->runs, sizeof(double));
         cells[i].total = calloc(gr->runs, sizeof(double));
+        cells[i].raw = calloc(gr->runs, sizeof(double));
+        cells[i].map = calloc(gr->runs, sizeof(double));
+        if (!cells[i].raw || !cells[i].map) return -1;
         if (!cells[i].err || !cells[i].feat || !cells[i].res || !cells[i].nees || !cells[i].nees_med || !cells[i].total) return -1;
     }
     for (size_t r = 0; r < gr->runs; r++) {
         drive_log_t g;
         const uint64_t seed = gr->seed + r;
-        if (sim_run(c, seed, &g) != 0) return -1;
-        dr[r] = run_dead_reckoning(&g, NULL, NULL);
+        if (real != NULL) {
+            g = *real; /* shared, not freed here */
+            double dr_raw;
+            run_dead_reckoning_gps(&g, &dr_raw, &dr[r]);
+        } else {
+            if (sim_run(c, seed, &g) != 0) return -1;
+            dr[r] = run_dead_reckoning(&g, NULL, NULL);
+        }
         for (size_t i = 0; i < nc; i++) {
             cell_t *cl = &cells[i];
             run_opts_t o;
             memset(&o, 0, sizeof(o));
             run_params_for_log(&g, cl->kind, (uint16_t)cl->particles, &o.prm);
             if (apply_tuning("bench", v, k_opts, NK, &o.prm) != 0) {
-                log_free(&g);
+                if (real == NULL) log_free(&g);
                 return -1;
             }
             o.seed = seed;
@@ -117,6 +131,7 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
                 fprintf(stderr, "lslam bench: %s N=%u seed %llu: %s\n", lslam_filter_name(cl->kind), cl->particles,
                         (unsigned long long)seed, res.err);
                 cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->nees_med[r] = cl->total[r] = NAN;
+                cl->raw[r] = cl->map[r] = NAN;
                 cl->fails++;
                 run_result_free(&res);
                 continue;
@@ -127,14 +142,18 @@ static int bench_grid(const sim_config_t *c, const grid_t *gr, const cli_vals_t 
             cl->nees[r] = res.nees_mean;
             cl->nees_med[r] = res.nees_median;
             cl->total[r] = res.total_s;
+            cl->raw[r] = res.has_gps ? res.pos_err_raw_mean : NAN;
+            cl->map[r] = res.has_gps && res.map_total ? res.map_err_mean : NAN;
             cell_push_times(cl, &res);
             run_result_free(&res);
         }
-        if (!gr->quiet) {
+        if (!gr->quiet && real != NULL) {
+            fprintf(stderr, "[bench] %s: run %zu/%zu done\n", real->meta.scenario, r + 1, gr->runs);
+        } else if (!gr->quiet) {
             fprintf(stderr, "[bench] %s sigma_v %.2f sigma_steer %.1f deg: run %zu/%zu done (dead reckoning %.2f m)\n",
                     c->name, c->sigma_v, c->sigma_steer * 180.0 / M_PI, r + 1, gr->runs, dr[r]);
         }
-        log_free(&g);
+        if (real == NULL) log_free(&g);
     }
     return 0;
 }
@@ -186,6 +205,24 @@ static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->feat, gr->runs), stats_mean(cl->res, gr->runs),
                 stats_mean(cl->nees_med, gr->runs), cl->fails ? "  (failures!)" : "");
+    }
+}
+
+static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, cell_t *cells, const double *dr)
+{
+    const size_t nc = gr->nf * gr->np;
+    fprintf(fp, "\ndataset %s: %zu runs per cell (filter seeds %llu..%llu); errors against GPS at the GPS times\n",
+            g->meta.scenario, gr->runs, (unsigned long long)gr->seed, (unsigned long long)(gr->seed + gr->runs - 1));
+    fprintf(fp, "dead reckoning: mean position error %.3f m aligned\n\n", stats_mean(dr, gr->runs));
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %8s | %7s | %8s\n", "filter", "N", "ms median", "ms p99",
+            "ms max", "aligned", "std", "raw", "map err", "resamp%", "run s");
+    for (size_t i = 0; i < nc; i++) {
+        cell_t *cl = &cells[i];
+        const stats_times_t t = stats_times(cl->times, cl->n_times);
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %8.3f | %7.1f | %8.3f%s\n",
+                lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
+                stats_std(cl->err, gr->runs), stats_mean(cl->raw, gr->runs), stats_mean(cl->map, gr->runs),
+                stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs), cl->fails ? "  (failures!)" : "");
     }
 }
 
@@ -301,6 +338,18 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         json_num(fp, stats_mean(cl->nees_med, gr->runs));
         fputs(", \"total_time_s\": ", fp);
         json_num(fp, stats_mean(cl->total, gr->runs));
+        if (isfinite(stats_mean(cl->raw, gr->runs))) {
+            fputs(", \"position_error_raw_m\": {\"mean\": ", fp);
+            json_num(fp, stats_mean(cl->raw, gr->runs));
+            fputs(", \"std\": ", fp);
+            json_num(fp, stats_std(cl->raw, gr->runs));
+            fputs("}", fp);
+        }
+        if (isfinite(stats_mean(cl->map, gr->runs))) {
+            fputs(", \"map_error_m\": {\"mean\": ", fp);
+            json_num(fp, stats_mean(cl->map, gr->runs));
+            fputs("}", fp);
+        }
         fprintf(fp, ", \"failures\": %zu}", cl->fails);
     }
     fputs("]", fp);
@@ -337,7 +386,7 @@ static int run_sweep(const sim_config_t *base, grid_t *gr, const cli_vals_t *v, 
             sim_config_t c = *base;
             c.sigma_v = sv[i];
             c.sigma_steer = ss[j] * M_PI / 180.0;
-            if (bench_grid(&c, gr, v, cells, dr, f) != 0) return 1;
+            if (bench_grid(&c, NULL, gr, v, cells, dr, f) != 0) return 1;
             drm[i * ns + j] = stats_mean(dr, gr->runs);
             for (size_t p = 0; p < gr->np; p++) {
                 const cell_t *A = find_cell(cells, 2 * gr->np, LSLAM_FILTER_LSLAM, gr->parts[p]);
@@ -482,6 +531,20 @@ int cmd_bench(int argc, char **argv)
     sim_config_t c;
     char err[512];
     const char *sc = cli_get(&v, k_opts, NK, "scenario");
+    drive_log_t real;
+    int have_real = 0;
+    if (dataset_is(sc)) {
+        if (cli_has(&v, k_opts, NK, "sweep")) {
+            fprintf(stderr, "lslam bench: --sweep needs a simulated scenario\n");
+            return 2;
+        }
+        dataset_info_t info;
+        const int lrc = load_dataset("bench", sc, &v, k_opts, NK, &real, &info);
+        if (lrc != 0) return lrc == -2 ? 2 : 1;
+        print_dataset_info(stdout, sc, &info);
+        have_real = 1;
+        sc = "planar-paper"; /* c below is unused for a dataset, but kept valid */
+    }
     if (sim_scenario(sc ? sc : "planar-paper", cli_get(&v, k_opts, NK, "map"), &c, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam bench: %s\n", err);
         return 2;
@@ -506,12 +569,16 @@ int cmd_bench(int argc, char **argv)
     }
     cell_t cells[MAXF * MAXN];
     double *dr = calloc(gr.runs, sizeof(double));
-    if (dr == NULL || bench_grid(&c, &gr, &v, cells, dr, f) != 0) {
+    if (dr == NULL || bench_grid(&c, have_real ? &real : NULL, &gr, &v, cells, dr, f) != 0) {
         free(f);
         free(dr);
+        if (have_real) log_free(&real);
         return 1;
     }
-    print_table(stdout, &c, &gr, cells, dr);
+    if (have_real)
+        print_table_real(stdout, &real, &gr, cells, dr);
+    else
+        print_table(stdout, &c, &gr, cells, dr);
     ratio_row_t rows[64];
     const size_t nr = compute_ratios(&gr, cells, rows, 64);
     print_ratios(stdout, rows, nr);
@@ -526,8 +593,10 @@ int cmd_bench(int argc, char **argv)
             char host[256] = "unknown";
             (void)gethostname(host, sizeof(host) - 1);
             fprintf(fp, "{\"scenario\": \"%s\", \"runs\": %zu, \"seed\": %llu, \"host\": \"%s\", \"sigma_v\": %g, "
-                        "\"sigma_steer_deg\": %g,\n \"dead_reckoning_error_m\": {\"mean\": ", c.name, gr.runs,
-                    (unsigned long long)gr.seed, host, c.sigma_v, c.sigma_steer * 180 / M_PI);
+                        "\"sigma_steer_deg\": %g,\n \"dead_reckoning_error_m\": {\"mean\": ",
+                    have_real ? real.meta.scenario : c.name, gr.runs,
+                    (unsigned long long)gr.seed, host, have_real ? real.meta.sigma_v : c.sigma_v,
+                    (have_real ? real.meta.sigma_steer : c.sigma_steer) * 180 / M_PI);
             json_num(fp, stats_mean(dr, gr.runs));
             fputs(", \"std\": ", fp);
             json_num(fp, stats_std(dr, gr.runs));
@@ -554,5 +623,6 @@ int cmd_bench(int argc, char **argv)
     free(dr);
     free(f);
     sim_config_free(&c);
+    if (have_real) log_free(&real);
     return ret;
 }

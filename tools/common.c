@@ -68,10 +68,78 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
         if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
         p->condition_translation = (uint8_t)u;
     }
+    if ((s = cli_get(v, spec, n, "weigh-ignored")) != NULL) {
+        if (cli_u64(cmd, "weigh-ignored", s, 0, 1, &u) != 0) return -1;
+        p->weigh_ignored = (uint8_t)u;
+    }
+    if ((s = cli_get(v, spec, n, "promote")) != NULL) {
+        if (cli_u64(cmd, "promote", s, 1, 255, &u) != 0) return -1;
+        p->promote_hits = (uint8_t)u;
+    }
+    if ((s = cli_get(v, spec, n, "delete-misses")) != NULL) {
+        if (cli_u64(cmd, "delete-misses", s, 0, 255, &u) != 0) return -1;
+        p->delete_misses = (uint8_t)u;
+    }
     if (cli_has(v, spec, n, "known-assoc")) {
         p->known_association = 1u;
     }
     return 0;
+}
+
+int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const cli_opt_t *spec, size_t n,
+                 drive_log_t *g, dataset_info_t *info)
+{
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.root = cli_get(v, spec, n, "data");
+    o.laser = cli_get(v, spec, n, "laser");
+    const char *s = cli_get(v, spec, n, "detections");
+    if (s != NULL) {
+        if (strcmp(s, "auto") == 0) o.source = DETECT_AUTO;
+        else if (strcmp(s, "reference") == 0) o.source = DETECT_REFERENCE;
+        else if (strcmp(s, "raw") == 0) o.source = DETECT_RAW;
+        else {
+            fprintf(stderr, "lslam %s: --detections: '%s' is not auto, reference or raw\n", cmd, s);
+            return -2;
+        }
+    }
+    if ((s = cli_get(v, spec, n, "duration")) != NULL && cli_f64(cmd, "duration", s, 1.0, 1e6, &o.duration_s) != 0)
+        return -2;
+    if ((s = cli_get(v, spec, n, "max-range")) != NULL && cli_f64(cmd, "max-range", s, 1.0, 1000.0, &o.max_range_m) != 0)
+        return -2;
+    char err[1024];
+    if (dataset_load(name, &o, g, info, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam %s: %s\n", cmd, err);
+        return -1;
+    }
+    double d;
+    const struct {
+        const char *opt;
+        double *dst;
+        double scale, lo, hi;
+    } noise[] = {{"noise-v", &g->meta.sigma_v, 1.0, 1e-3, 10.0},
+                 {"noise-steer-deg", &g->meta.sigma_steer, M_PI / 180.0, 1e-3, 45.0},
+                 {"noise-range", &g->meta.sigma_range, 1.0, 1e-3, 10.0},
+                 {"noise-bearing-deg", &g->meta.sigma_bearing, M_PI / 180.0, 1e-3, 45.0}};
+    for (size_t i = 0; i < sizeof(noise) / sizeof(noise[0]); i++) {
+        if ((s = cli_get(v, spec, n, noise[i].opt)) != NULL) {
+            if (cli_f64(cmd, noise[i].opt, s, noise[i].lo, noise[i].hi, &d) != 0) {
+                log_free(g);
+                return -2;
+            }
+            *noise[i].dst = d * noise[i].scale;
+        }
+    }
+    return 0;
+}
+
+void print_dataset_info(FILE *fp, const char *name, const dataset_info_t *i)
+{
+    fprintf(fp, "dataset %s: %.1f s, %zu odometry samples, %zu scans (%zu through the core detector: %zu features; "
+                "%zu with reference detections: %zu), %zu GPS fixes (%zu dropped as outliers); start pose fitted "
+                "to %zu GPS fixes, rms %.2f m\n", name, i->duration_s, i->controls, i->scans, i->scans_raw,
+            i->features_raw, i->scans_reference, i->features_reference, i->gps_fixes, i->gps_dropped,
+            i->start_fit_fixes, i->start_fit_m);
 }
 
 int plot_run(const char *file, const char *title, const drive_log_t *g, const run_result_t *r)
@@ -88,14 +156,29 @@ int plot_run(const char *file, const char *title, const drive_log_t *g, const ru
         tl[2 * i] = g->lm[i].x;
         tl[2 * i + 1] = g->lm[i].y;
     }
-    svg_layer_t L[5];
+    double *gp = malloc((g->n_gps + 1) * 2 * sizeof(double));
+    if (gp == NULL) {
+        free(dr);
+        free(tl);
+        return -1;
+    }
+    size_t ng = 0;
+    for (size_t i = 0; i < g->n_gps; i++) {
+        if (!g->gps[i].valid) continue;
+        gp[2 * ng] = g->gps[i].x;
+        gp[2 * ng + 1] = g->gps[i].y;
+        ng++;
+    }
+    svg_layer_t L[6];
     size_t n = 0;
-    if (g->n_lm) L[n++] = (svg_layer_t){tl, g->n_lm, 2, SVG_CROSS, "#000", "true landmarks"};
+    if (ng) L[n++] = (svg_layer_t){gp, ng, 2, SVG_DOTS, "#2ca02c", "GPS (valid fixes)"};
+    if (g->n_lm) L[n++] = (svg_layer_t){tl, g->n_lm, 2, SVG_CROSS, "#000", g->n_gps ? "surveyed beacons" : "true landmarks"};
     L[n++] = (svg_layer_t){&r->map[0][0], r->n_map, 2, SVG_DOTS, "#d62728", "estimated landmarks (best particle)"};
-    if (g->n_lm) L[n++] = (svg_layer_t){&r->tru[0][0], r->n_traj, 3, SVG_LINE, "#000", "true path"};
+    if (g->n_lm && !g->n_gps) L[n++] = (svg_layer_t){&r->tru[0][0], r->n_traj, 3, SVG_LINE, "#000", "true path"};
     L[n++] = (svg_layer_t){&dr[0][0], n_dr, 3, SVG_DASH, "#999", "dead reckoning"};
     L[n++] = (svg_layer_t){&r->est[0][0], r->n_traj, 3, SVG_LINE, "#1f77b4", "estimate (weighted mean)"};
     const int rc = svg_plot(file, title, L, n);
+    free(gp);
     free(tl);
     free(dr);
     return rc;
@@ -119,10 +202,20 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
     const stats_times_t t = step_times(r);
     fprintf(fp, "filter %s, %u particles, %zu scans, %zu landmarks in the best map\n", filter, particles, r->steps,
             r->landmarks);
-    fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
-            r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
-    fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
-            r->feat_err_mean, r->feat_matched, r->feat_missing);
+    if (r->has_gps) {
+        fprintf(fp, "  position error against GPS (%zu fixes): aligned mean %.3f m, max %.3f m; not aligned mean "
+                    "%.3f m, max %.3f m, final %.3f m (dead reckoning aligned mean %.3f m)\n",
+                r->gps_used, r->pos_err_mean, r->pos_err_max, r->pos_err_raw_mean, r->pos_err_raw_max,
+                r->pos_err_raw_final, dr_err);
+        if (r->map_total)
+            fprintf(fp, "  map error against %zu surveyed landmarks (after the path's alignment): mean %.3f m, "
+                        "%zu matched within 3 m\n", r->map_total, r->map_err_mean, r->map_matched);
+    } else {
+        fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
+                r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
+        fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
+                r->feat_err_mean, r->feat_matched, r->feat_missing);
+    }
     fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES mean %.2f, median %.2f (2 expected)\n",
             r->resample_pct, r->nees_mean, r->nees_median);
     fprintf(fp, "  time per scan step: median %.4f ms, p99 %.4f ms, max %.4f ms; total %.3f s\n", t.median, t.p99,
@@ -160,6 +253,19 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     json_num(fp, r->pos_err_max);
     fprintf(fp, ", \"final\": ");
     json_num(fp, r->pos_err_final);
+    if (r->has_gps) {
+        fprintf(fp, ", \"gps_fixes\": %zu}, \"position_error_raw_m\": {\"mean\": ", r->gps_used);
+        json_num(fp, r->pos_err_raw_mean);
+        fprintf(fp, ", \"max\": ");
+        json_num(fp, r->pos_err_raw_max);
+        fprintf(fp, ", \"final\": ");
+        json_num(fp, r->pos_err_raw_final);
+        if (r->map_total) {
+            fprintf(fp, "}, \"map_error_m\": {\"mean\": ");
+            json_num(fp, r->map_err_mean);
+            fprintf(fp, ", \"matched\": %zu, \"surveyed\": %zu", r->map_matched, r->map_total);
+        }
+    }
     fprintf(fp, "}, \"feature_error_m\": {\"mean\": ");
     json_num(fp, r->feat_err_mean);
     fprintf(fp, "}, \"resample_pct\": ");

@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "dataset.h"
 #include "log.h"
 #include "run.h"
 #include "sim.h"
@@ -13,14 +14,37 @@
 /* filter tuning options every running subcommand accepts */
 #define FILTER_TUNING_OPTS                                                                         \
     {"active", 1, "lslam: active landmark slots K (default 16)"},                                  \
-    {"window", 1, "lslam: scans a landmark stays active after its last sighting (default 5)"},     \
+    {"window", 1, "lslam: scans a landmark stays active after its last sighting (default 20)"},     \
     {"gate", 1, "association gate, chi2 2 dof (default: the log's recommendation)"},              \
     {"new", 1, "new-landmark threshold, chi2 2 dof (>= gate)"},                                    \
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
     {"known-assoc", 0, "use the landmark ids of the log (known data association)"},                \
     {"ci-split", 1, "L-SLAM: 1 = split covariance intersection at re-entry (default 1), 0 = plain"},           \
     {"proposal", 1, "L-SLAM: 1 = draw the heading from the proposal that includes the scan (default 1), 0 = from the motion model (the paper)"},     \
+    {"weigh-ignored", 1, "1 = an observation in the ignore band weighs its particle like a new landmark"}, \
+    {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
+    {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}
+
+/* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
+#define DATASET_OPTS                                                                               \
+    {"data", 1, "data root holding victoria_park/ and car_park/ (default $LSLAM_DATA or ../shared/data)"}, \
+    {"detections", 1, "victoria-park: auto (raw laser through the core detector where it exists, the "  \
+                      "reference detections elsewhere; default), reference, raw"},                \
+    {"laser", 1, "victoria-park: raw scans file 'idx t_ms raw1..raw361' replacing the first-2000 one"}, \
+    {"duration", 1, "keep only the first S seconds of the dataset"},                               \
+    {"max-range", 1, "detections beyond this range [m] are not used (default 30)"},               \
+    {"noise-v", 1, "dataset: the filter's speed noise std [m/s] (default: the dataset's)"},       \
+    {"noise-steer-deg", 1, "dataset: the filter's steering noise std [deg]"},                     \
+    {"noise-range", 1, "dataset: the filter's range noise std [m]"},                              \
+    {"noise-bearing-deg", 1, "dataset: the filter's bearing noise std [deg]"}
+
+/* load dataset `name` with the DATASET_OPTS of v; prints the error; 0 on success, -2 for a bad
+ * option value (exit status 2), -1 for bad or missing data (exit status 1) */
+int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const cli_opt_t *spec, size_t n,
+                 drive_log_t *g, dataset_info_t *info);
+/* one line describing a loaded dataset */
+void print_dataset_info(FILE *fp, const char *name, const dataset_info_t *info);
 
 /* apply FILTER_TUNING_OPTS to p; -1 on a bad value */
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p);

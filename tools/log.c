@@ -18,6 +18,7 @@ void log_free(drive_log_t *g)
     free(g->ev);
     free(g->obs);
     free(g->lm);
+    free(g->gps);
     memset(g, 0, sizeof(*g));
 }
 
@@ -89,6 +90,19 @@ int log_add_landmark(drive_log_t *g, double x, double y, uint32_t id)
     g->lm[g->n_lm].y = y;
     g->lm[g->n_lm].id = id;
     g->n_lm++;
+    return 0;
+}
+
+int log_add_fix(drive_log_t *g, int64_t t_us, double x, double y)
+{
+    if (grow((void **)&g->gps, &g->cap_gps, g->n_gps + 1, sizeof(log_fix_t)) != 0) {
+        return -1;
+    }
+    log_fix_t *f = &g->gps[g->n_gps++];
+    f->t_us = t_us;
+    f->x = x;
+    f->y = y;
+    f->valid = 1;
     return 0;
 }
 

@@ -23,6 +23,13 @@ typedef struct {
     uint32_t id;
 } log_landmark_t;
 
+/* a GPS fix of a real log (the reference path); valid = 0 when the outlier rule dropped it */
+typedef struct {
+    int64_t t_us;
+    double x, y;
+    uint8_t valid;
+} log_fix_t;
+
 /* what a filter needs to know about the log's vehicle and sensors */
 typedef struct {
     char scenario[64];
@@ -32,6 +39,7 @@ typedef struct {
     double max_range, fov;
     double start_x, start_y, start_phi;
     double gate_chi2, new_chi2; /* recommended association thresholds */
+    unsigned promote_hits, delete_misses; /* recommended tentative-landmark rule (0: the filter's default) */
 } log_meta_t;
 
 typedef struct {
@@ -42,6 +50,8 @@ typedef struct {
     size_t n_obs, cap_obs;
     log_landmark_t *lm; /* true landmarks (simulated logs) */
     size_t n_lm, cap_lm;
+    log_fix_t *gps; /* GPS fixes (real logs) */
+    size_t n_gps, cap_gps;
 } drive_log_t;
 
 void log_init(drive_log_t *g);
@@ -49,6 +59,7 @@ void log_free(drive_log_t *g);
 int log_add_control(drive_log_t *g, int64_t t_us, float v, float s);
 int log_add_scan(drive_log_t *g, int64_t t_us, const lslam_obs_t *obs, uint16_t n);
 int log_add_landmark(drive_log_t *g, double x, double y, uint32_t id);
+int log_add_fix(drive_log_t *g, int64_t t_us, double x, double y);
 void log_set_truth(drive_log_t *g, size_t ev, double x, double y, double phi);
 
 /* write DIR/log.txt, DIR/truth.txt, DIR/landmarks.txt; 0 on success, else prints why */

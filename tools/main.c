@@ -91,6 +91,8 @@ static const cli_opt_t k_run_opts[] = {
     {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
     {"plot", 1, "write a picture of the map and path (SVG)"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
+    {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park"},
+    DATASET_OPTS,
     FILTER_TUNING_OPTS,
 };
 
@@ -98,10 +100,16 @@ static int cmd_run(int argc, char **argv)
 {
     const size_t N = NOPT(k_run_opts);
     cli_vals_t v;
-    const int rc = cli_parse(argc, argv, "run", "[options] LOG", k_run_opts, N, &v);
+    const int rc = cli_parse(argc, argv, "run", "[options] LOG | --dataset NAME", k_run_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
-    if (v.n_pos != 1) {
-        fprintf(stderr, "lslam run: give exactly one LOG (a directory written by 'lslam sim', or its log.txt)\n");
+    const char *dataset = cli_get(&v, k_run_opts, N, "dataset");
+    if ((dataset == NULL) != (v.n_pos == 1)) {
+        fprintf(stderr, "lslam run: give exactly one LOG (a directory written by 'lslam sim', or its log.txt) or "
+                        "--dataset NAME\n");
+        return 2;
+    }
+    if (dataset != NULL && !dataset_is(dataset)) {
+        fprintf(stderr, "lslam run: --dataset: unknown dataset '%s' (victoria-park, car-park)\n", dataset);
         return 2;
     }
     lslam_filter_kind_t kind = LSLAM_FILTER_LSLAM;
@@ -118,7 +126,12 @@ static int cmd_run(int argc, char **argv)
     if ((s = cli_get(&v, k_run_opts, N, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
     drive_log_t g;
     char err[512];
-    if (log_read_dir(&g, v.pos[0], err, sizeof(err)) != 0) {
+    if (dataset != NULL) {
+        dataset_info_t info;
+        const int lrc = load_dataset("run", dataset, &v, k_run_opts, N, &g, &info);
+        if (lrc != 0) return lrc == -2 ? 2 : 1;
+        print_dataset_info(stdout, dataset, &info);
+    } else if (log_read_dir(&g, v.pos[0], err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam run: %s\n", err);
         return 1;
     }
@@ -144,7 +157,11 @@ static int cmd_run(int argc, char **argv)
         fprintf(stderr, "lslam run: %s\n", f ? r.err : "out of memory");
         ret = 1;
     } else {
-        const double dr = run_dead_reckoning(&g, NULL, NULL);
+        double dr = run_dead_reckoning(&g, NULL, NULL);
+        if (g.n_gps) {
+            double dr_raw;
+            run_dead_reckoning_gps(&g, &dr_raw, &dr);
+        }
         print_run_summary(stdout, lslam_filter_name(kind), (unsigned)np, &r, dr);
         const char *jf = cli_get(&v, k_run_opts, N, "json");
         if (jf) {
@@ -161,8 +178,13 @@ static int cmd_run(int argc, char **argv)
         const char *pf = cli_get(&v, k_run_opts, N, "plot");
         if (pf) {
             char title[256];
-            snprintf(title, sizeof(title), "%s, %s, %u particles: mean error %.2f m", g.meta.scenario,
-                     lslam_filter_name(kind), (unsigned)np, r.pos_err_mean);
+            if (r.has_gps)
+                snprintf(title, sizeof(title), "%s, %s, %u particles: error against GPS %.2f m aligned, %.2f m not "
+                         "aligned (path drawn not aligned)", g.meta.scenario, lslam_filter_name(kind), (unsigned)np,
+                         r.pos_err_mean, r.pos_err_raw_mean);
+            else
+                snprintf(title, sizeof(title), "%s, %s, %u particles: mean error %.2f m", g.meta.scenario,
+                         lslam_filter_name(kind), (unsigned)np, r.pos_err_mean);
             if (plot_run(pf, title, &g, &r) != 0) ret = 1;
         }
         run_result_free(&r);
@@ -251,6 +273,44 @@ static int cmd_demo(int argc, char **argv)
     return prc == 0 ? 0 : 1;
 }
 
+/* ---- detect: the core's tree detector against the reference detections ------------------- */
+static const cli_opt_t k_detect_opts[] = {
+    {"data", 1, "data root (default $LSLAM_DATA or ../shared/data)"},
+    {"scans", 1, "raw scans to check (default 2000: all there are)"},
+    {"tol-range", 1, "match tolerance in range [m] (default 0.05)"},
+    {"tol-bearing-deg", 1, "match tolerance in bearing [deg] (default 0.25: half a beam)"},
+};
+
+static int cmd_detect(int argc, char **argv)
+{
+    const size_t N = NOPT(k_detect_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "detect", "[options]", k_detect_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    uint64_t scans = 2000;
+    double tr = 0.05, tb = 0.25;
+    const char *s;
+    if ((s = cli_get(&v, k_detect_opts, N, "scans")) && cli_u64("detect", "scans", s, 1, 100000, &scans)) return 2;
+    if ((s = cli_get(&v, k_detect_opts, N, "tol-range")) && cli_f64("detect", "tol-range", s, 0, 10, &tr)) return 2;
+    if ((s = cli_get(&v, k_detect_opts, N, "tol-bearing-deg")) && cli_f64("detect", "tol-bearing-deg", s, 0, 90, &tb))
+        return 2;
+    detector_check_t c;
+    char err[1024];
+    if (dataset_detector_check(cli_get(&v, k_detect_opts, N, "data"), (size_t)scans, tr, tb * M_PI / 180.0, &c, err,
+                               sizeof(err)) != 0) {
+        fprintf(stderr, "lslam detect: %s\n", err);
+        return 1;
+    }
+    printf("tree detector on %zu raw Victoria Park scans: %zu reference trees, %zu detections; found %zu (%.2f %%), "
+           "extra %zu (%.2f %% of the detections)\n", c.scans, c.reference, c.detected, c.found,
+           c.reference ? 100.0 * (double)c.found / (double)c.reference : 0.0, c.extra,
+           c.detected ? 100.0 * (double)c.extra / (double)c.detected : 0.0);
+    printf("match rule: same scan, |range| < %.3f m, |bearing| < %.3f deg, one to one; over the matches: max "
+           "|range| %.5f m, |bearing| %.5f deg, |diameter| %.5f m\n", tr, tb, c.max_range_diff,
+           c.max_bearing_diff * 180.0 / M_PI, c.max_size_diff);
+    return 0;
+}
+
 /* ---- sizes ---------------------------------------------------------------------------- */
 static int cmd_sizes(int argc, char **argv)
 {
@@ -273,6 +333,7 @@ static void usage(FILE *fp)
                 "  run     run one filter on a log and print the errors\n"
                 "  bench   the paper's protocol: filters x particle counts x Monte Carlo runs\n"
                 "  demo    simulate planar-paper, run L-SLAM, print the errors, draw a picture\n"
+                "  detect  the core's tree detector against the reference Victoria Park detections\n"
                 "  sizes   memory footprint of this build\n");
 }
 
@@ -288,6 +349,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "bench") == 0) return cmd_bench(argc - 2, argv + 2);
     if (strcmp(c, "demo") == 0) return cmd_demo(argc - 2, argv + 2);
     if (strcmp(c, "sizes") == 0) return cmd_sizes(argc - 2, argv + 2);
+    if (strcmp(c, "detect") == 0) return cmd_detect(argc - 2, argv + 2);
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
         usage(stdout);
         return 0;

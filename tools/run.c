@@ -1,5 +1,6 @@
 #include "run.h"
 
+#include "eval.h"
 #include "stats.h"
 
 #include <math.h>
@@ -26,6 +27,10 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     p->sigma_bearing_rad = (float)m->sigma_bearing;
     p->max_range_m = (float)m->max_range;
     p->fov_rad = (float)m->fov;
+    if (m->promote_hits > 0) {
+        p->promote_hits = (uint8_t)m->promote_hits;
+        p->delete_misses = (uint8_t)m->delete_misses;
+    }
     if (m->gate_chi2 > 0.0) {
         p->gate_chi2 = (float)m->gate_chi2;
         p->new_chi2 = (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2);
@@ -35,6 +40,7 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
 void run_result_free(run_result_t *r)
 {
     free(r->step_ms);
+    free(r->t_us);
     free(r->est);
     free(r->tru);
     free(r->map);
@@ -64,9 +70,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     r->step_ms = calloc(n_scans + 1, sizeof(double));
     r->est = calloc(n_scans + 1, sizeof(*r->est));
+    r->t_us = calloc(n_scans + 1, sizeof(*r->t_us));
     r->tru = calloc(n_scans + 1, sizeof(*r->tru));
     double *nees = calloc(n_scans + 1, sizeof(double));
-    if (r->step_ms == NULL || r->est == NULL || r->tru == NULL || nees == NULL) {
+    if (r->step_ms == NULL || r->est == NULL || r->t_us == NULL || r->tru == NULL || nees == NULL) {
         free(nees);
         snprintf(r->err, sizeof(r->err), "out of memory");
         return -1;
@@ -116,6 +123,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         r->step_ms[r->steps] = acc * 1e3;
         acc = 0.0;
         resampled += rep.resampled;
+        r->t_us[r->steps] = e->t_us;
         r->est[r->steps][0] = est.x_m;
         r->est[r->steps][1] = est.y_m;
         r->est[r->steps][2] = est.phi_rad;
@@ -170,7 +178,33 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
     }
     r->landmarks = r->n_map;
-    if (g->n_lm > 0) {
+    if (g->n_gps > 0) {
+        /* real log: the errors are against GPS; the surveyed landmarks are compared after the
+         * path's alignment (docs/datasets.md) */
+        eval_path_t ep;
+        r->has_gps = 1;
+        r->map_err_mean = NAN;
+        if (eval_path_gps(g->gps, g->n_gps, r->t_us, (const double(*)[3])r->est, r->steps, &ep) != 0) {
+            r->pos_err_mean = r->pos_err_max = r->pos_err_final = NAN;
+            r->pos_err_raw_mean = r->pos_err_raw_max = r->pos_err_raw_final = NAN;
+        } else {
+            r->gps_used = ep.n;
+            r->pos_err_mean = ep.aligned_mean;
+            r->pos_err_max = ep.aligned_max;
+            r->pos_err_final = ep.aligned_final;
+            r->pos_err_raw_mean = ep.raw_mean;
+            r->pos_err_raw_max = ep.raw_max;
+            r->pos_err_raw_final = ep.raw_final;
+            memcpy(r->align_R, ep.R, sizeof(ep.R));
+            memcpy(r->align_t, ep.t, sizeof(ep.t));
+            if (g->n_lm > 0) {
+                r->map_total = g->n_lm;
+                r->map_err_mean = eval_map(g->lm, g->n_lm, (const double(*)[2])r->map, r->n_map, ep.R, ep.t, 3.0,
+                                           &r->map_matched);
+            }
+        }
+        r->feat_err_mean = NAN;
+    } else if (g->n_lm > 0) {
         uint8_t *seen = calloc(g->n_lm, 1);
         if (seen == NULL) {
             return -1;
@@ -211,6 +245,31 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         r->feat_err_mean = NAN;
     }
     return 0;
+}
+
+void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *aligned_mean)
+{
+    *raw_mean = *aligned_mean = NAN;
+    double (*path)[3] = NULL;
+    size_t n = 0;
+    (void)run_dead_reckoning(g, &path, &n);
+    int64_t *t = calloc(n + 1, sizeof(int64_t));
+    if (path == NULL || t == NULL) {
+        free(path);
+        free(t);
+        return;
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < g->n_ev && k < n; i++) {
+        if (g->ev[i].kind == 'O') t[k++] = g->ev[i].t_us;
+    }
+    eval_path_t ep;
+    if (eval_path_gps(g->gps, g->n_gps, t, (const double(*)[3])path, n, &ep) == 0) {
+        *raw_mean = ep.raw_mean;
+        *aligned_mean = ep.aligned_mean;
+    }
+    free(path);
+    free(t);
 }
 
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path)

@@ -30,11 +30,19 @@ typedef struct {
     size_t landmarks;   /* landmarks of the best particle at the end */
     double total_s;     /* CPU time of all filter calls */
     lslam_counters_t cnt;
+    int64_t *t_us;      /* time of every observation step */
     double (*est)[3];   /* estimate at every observation step */
     double (*tru)[3];
     size_t n_traj;
     double (*map)[2];   /* best particle's map at the end */
     size_t n_map;
+    /* real logs (GPS reference): pos_err_* are then the aligned errors against GPS */
+    int has_gps;
+    size_t gps_used;
+    double pos_err_raw_mean, pos_err_raw_max, pos_err_raw_final; /* against GPS, not aligned */
+    double align_R[4], align_t[2]; /* GPS ~ R estimate + t */
+    double map_err_mean;           /* surveyed landmarks to the aligned best map (NaN: none) */
+    size_t map_matched, map_total;
     char err[256];
 } run_result_t;
 
@@ -43,6 +51,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
 void run_result_free(run_result_t *r);
 /* dead reckoning with the logged controls (no noise): mean position error over scans */
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
+/* dead reckoning of a real log against its GPS: raw and aligned mean errors (NaN without GPS) */
+void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *aligned_mean);
 /* fill params for a log: its car, noise and association recommendations */
 void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t particles, lslam_params_t *p);
 

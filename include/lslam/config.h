@@ -44,6 +44,12 @@
 #define LSLAM_MAX_OBS 64
 #endif
 
+/** Beams of one laser scan accepted by the feature detectors (detect.h). The ACFR SICK scans
+ *  have 361 (180 deg at 0.5 deg). */
+#ifndef LSLAM_MAX_BEAMS
+#define LSLAM_MAX_BEAMS 361
+#endif
+
 /** Association candidates kept per observation (the nearest by Mahalanobis distance). */
 #ifndef LSLAM_MAX_CANDIDATES
 #define LSLAM_MAX_CANDIDATES 6
@@ -102,6 +108,10 @@
 #endif
 #if LSLAM_SMOOTH_OBS < 1 || LSLAM_SMOOTH_OBS > LSLAM_MAX_OBS
 #error "LSLAM_SMOOTH_OBS must be in [1, LSLAM_MAX_OBS]"
+#endif
+
+#if LSLAM_MAX_BEAMS < 2 || LSLAM_MAX_BEAMS > 8192
+#error "LSLAM_MAX_BEAMS must be in [2, 8192]"
 #endif
 
 /** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for

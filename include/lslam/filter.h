@@ -77,6 +77,9 @@ typedef struct {
     float gate_chi2;           /**< accept a match when Mahalanobis^2 < gate_chi2 */
     float new_chi2;            /**< new landmark when no candidate is below new_chi2 (>= gate) */
     float search_radius_m;     /**< spatial query radius around the predicted landmark position */
+    uint8_t weigh_ignored;     /**< 1: an observation in the ignore band (or otherwise left unused)
+                                    weighs its particle like a new landmark (p0), so a particle cannot
+                                    gain weight by failing to explain observations */
 
     /* landmark management (real data) */
     uint8_t promote_hits;    /**< sightings that confirm a tentative landmark (1 = at once) */

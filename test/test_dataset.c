@@ -1,0 +1,258 @@
+/* The real-data tools: readers on the real files (counts, units, time base), malformed copies
+ * refused with FILE:LINE, the tree detector against the reference detections, the GPS outlier
+ * rule and the evaluation's rigid alignment. Reads the data in place ($LSLAM_DATA). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "dataset.h"
+#include "eval.h"
+
+static char g_dir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-test-dataset-XXXXXX");
+    return mkdtemp(g_dir) == NULL;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    char cmd[300];
+    snprintf(cmd, sizeof(cmd), "rm -rf %s", g_dir);
+    return system(cmd);
+}
+
+static void car_park_reader(void **state)
+{
+    (void)state;
+    drive_log_t g;
+    dataset_info_t info;
+    char err[1024];
+    assert_int_equal(dataset_load("car-park", NULL, &g, &info, err, sizeof(err)), 0);
+    assert_int_equal(info.controls, 5001);
+    assert_int_equal(info.scans, 586);
+    assert_int_equal(info.scans_raw, 586);
+    assert_int_equal(g.n_gps, 626);
+    assert_int_equal(g.n_lm, 15);
+    /* time in integer microseconds from the log: first odometry sample at 45.024 s */
+    assert_int_equal(g.ev[0].t_us, 45024000);
+    assert_int_equal(g.ev[0].kind, 'C');
+    assert_true(fabs(g.ev[0].steer_rad - 0.27600868) < 1e-6);
+    /* beacons: about 1.6 per scan (notes/algorithm.md section 9) */
+    const double per_scan = (double)info.features_raw / (double)info.scans;
+    assert_true(per_scan > 1.3 && per_scan < 2.0);
+    /* the start pose fit: a few cm on the kinematic GPS, heading from the DR fit */
+    assert_true(info.start_fit_m < 0.1);
+    assert_true(fabs(g.meta.start_x - 5.10) < 0.3 && fabs(g.meta.start_y - 4.20) < 0.3);
+    assert_int_equal(info.gps_dropped, 0);
+    /* --duration keeps a prefix */
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.duration_s = 10.0;
+    drive_log_t h;
+    assert_int_equal(dataset_load("car-park", &o, &h, &info, err, sizeof(err)), 0);
+    assert_true(h.ev[h.n_ev - 1].t_us <= 45024000 + 10000000);
+    assert_true(info.scans > 40 && info.scans < 60);
+    log_free(&g);
+    log_free(&h);
+}
+
+static void victoria_park_reader(void **state)
+{
+    (void)state;
+    drive_log_t g;
+    dataset_info_t info;
+    char err[1024];
+    assert_int_equal(dataset_load("victoria-park", NULL, &g, &info, err, sizeof(err)), 0);
+    assert_int_equal(info.controls, 61945);
+    assert_int_equal(info.scans, 7249);
+    assert_int_equal(info.scans_raw, 2000);
+    assert_int_equal(info.scans_reference, 5249);
+    assert_int_equal(g.n_gps, 4466);
+    /* the reference detections of scans 2001.. (52974 in all, 17117 of them in scans 1..2000) */
+    assert_int_equal(info.features_reference, 52974 - 17117);
+    /* events in time order, first scan at 21819 ms */
+    int64_t last = INT64_MIN;
+    int64_t first_scan = -1;
+    for (size_t i = 0; i < g.n_ev; i++) {
+        assert_true(g.ev[i].t_us >= last);
+        last = g.ev[i].t_us;
+        if (first_scan < 0 && g.ev[i].kind == 'O') first_scan = g.ev[i].t_us;
+    }
+    assert_int_equal(first_scan, 21819000);
+    /* bearings in the vehicle frame, inside the 180 deg view */
+    for (size_t i = 0; i < g.n_obs; i++) {
+        assert_true(fabsf(g.obs[i].bearing_rad) <= 1.5708f + 1e-3f);
+        assert_true(g.obs[i].range_m > 0.0f);
+    }
+    /* reference only: the same scans, all with the published detections */
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.source = DETECT_REFERENCE;
+    o.duration_s = 100;
+    drive_log_t h;
+    assert_int_equal(dataset_load("victoria-park", &o, &h, &info, err, sizeof(err)), 0);
+    assert_int_equal(info.scans_raw, 0);
+    log_free(&g);
+    log_free(&h);
+}
+
+/* a data root in g_dir whose car park odometry file is `body`; the rest links to the real files */
+static void fake_car_park(const char *file, const char *body)
+{
+    char cmd[2048];
+    const char *root = dataset_root();
+    snprintf(cmd, sizeof(cmd),
+             "rm -rf %s/car_park && mkdir -p %s/car_park/text && for f in %s/car_park/text/*.txt; do "
+             "ln -s \"$(readlink -f $f)\" %s/car_park/text/; done && rm -f %s/car_park/text/%s",
+             g_dir, g_dir, root, g_dir, g_dir, file);
+    assert_int_equal(system(cmd), 0);
+    char path[512];
+    snprintf(path, sizeof(path), "%s/car_park/text/%s", g_dir, file);
+    FILE *fp = fopen(path, "w");
+    assert_non_null(fp);
+    fputs(body, fp);
+    fclose(fp);
+}
+
+static void expect_load_error(const char *needle)
+{
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.root = g_dir;
+    drive_log_t g;
+    dataset_info_t info;
+    char err[1024] = "";
+    assert_int_not_equal(dataset_load("car-park", &o, &g, &info, err, sizeof(err)), 0);
+    if (strstr(err, needle) == NULL) {
+        print_error("error '%s' does not contain '%s'\n", err, needle);
+        fail();
+    }
+    assert_null(g.ev); /* nothing half-read is handed out */
+}
+
+static void malformed_copies_name_file_and_line(void **state)
+{
+    (void)state;
+    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.025 2.0\n");
+    expect_load_error("carpark_dr.txt:2: 2 numbers, expected 3");
+    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n44.0 2.0 0.27\n");
+    expect_load_error("carpark_dr.txt:2: time goes backwards");
+    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 nan 0.27\n");
+    expect_load_error("carpark_dr.txt:2: field 2 is not a finite number");
+    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 2.0x 0.27\n");
+    expect_load_error("carpark_dr.txt:2: field 2 is not a number");
+    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 2.0 3.0\n");
+    expect_load_error("carpark_dr.txt:2: speed or steering out of range");
+    fake_car_park("carpark_dr.txt", "");
+    expect_load_error("no odometry");
+    fake_car_park("carpark_laser_range_m.txt", "45.103 1 2 3\n");
+    expect_load_error("carpark_laser_range_m.txt:1: 4 numbers, expected 362");
+    fake_car_park("carpark_gps.txt", "45.0 1 2\n44.0 1 2\n");
+    expect_load_error("carpark_gps.txt:2: time goes backwards");
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.root = "/nonexistent";
+    drive_log_t g;
+    dataset_info_t info;
+    char err[1024];
+    assert_int_not_equal(dataset_load("car-park", &o, &g, &info, err, sizeof(err)), 0);
+    assert_non_null(strstr(err, "cannot read /nonexistent/car_park/text/carpark_dr.txt"));
+    assert_int_not_equal(dataset_load("nowhere", NULL, &g, &info, err, sizeof(err)), 0);
+    assert_non_null(strstr(err, "unknown dataset"));
+}
+
+static void tree_detector_against_reference(void **state)
+{
+    (void)state;
+    /* pass bar (issue 3): at least 98 % of the reference trees found, at most 2 % extra, on the
+     * first 300 raw scans; the match rule is half a beam in bearing and 5 cm in range */
+    detector_check_t c;
+    char err[1024];
+    assert_int_equal(dataset_detector_check(NULL, 300, 0.05, 0.25 * M_PI / 180.0, &c, err, sizeof(err)), 0);
+    assert_int_equal(c.scans, 300);
+    assert_true(c.reference > 1500);
+    assert_true((double)c.found >= 0.98 * (double)c.reference);
+    assert_true((double)c.extra <= 0.02 * (double)c.detected);
+    /* the found ones agree to float rounding with detectTreesI16's double arithmetic */
+    assert_true(c.max_range_diff < 1e-3 && c.max_bearing_diff < 1e-4 && c.max_size_diff < 1e-3);
+}
+
+static void gps_outlier_rule(void **state)
+{
+    (void)state;
+    /* a 5 Hz track on a circle of 20 m radius at 3 m/s, with two jumps of 5 m and one of 1 m */
+    log_fix_t f[200];
+    for (int i = 0; i < 200; i++) {
+        const double t = 0.2 * i, a = 3.0 * t / 20.0;
+        f[i].t_us = (int64_t)llround(t * 1e6);
+        f[i].x = 20.0 * cos(a);
+        f[i].y = 20.0 * sin(a);
+        f[i].valid = 1;
+    }
+    f[50].x += 5.0;
+    f[120].y -= 5.0;
+    f[150].x += 1.0;
+    assert_int_equal(dataset_gps_outliers(f, 200, 5.0, 2.0), 2);
+    assert_int_equal(f[50].valid, 0);
+    assert_int_equal(f[120].valid, 0);
+    assert_int_equal(f[150].valid, 1);
+    assert_int_equal(f[49].valid, 1);
+}
+
+static void rigid_alignment(void **state)
+{
+    (void)state;
+    /* an estimate = the GPS path rotated by 0.3 rad and shifted: aligned error 0, raw error known */
+    log_fix_t g[50];
+    int64_t t[50];
+    double e[50][3];
+    const double c = cos(0.3), s = sin(0.3);
+    for (int i = 0; i < 50; i++) {
+        g[i].t_us = t[i] = 1000000LL * i;
+        g[i].x = 2.0 * i;
+        g[i].y = 0.05 * i * i;
+        g[i].valid = 1;
+        e[i][0] = c * g[i].x - s * g[i].y + 3.0;
+        e[i][1] = s * g[i].x + c * g[i].y - 1.0;
+        e[i][2] = 0;
+    }
+    eval_path_t ep;
+    assert_int_equal(eval_path_gps(g, 50, t, (const double(*)[3])e, 50, &ep), 0);
+    assert_int_equal(ep.n, 50);
+    assert_true(ep.aligned_mean < 1e-9);
+    assert_true(ep.raw_mean > 3.0);
+    assert_true(fabs(atan2(ep.R[2], ep.R[0]) + 0.3) < 1e-9);
+    /* the map comes along with the same transform */
+    log_landmark_t lm[1] = {{10.0, 5.0, 0}};
+    const double m[1][2] = {{c * 10.0 - s * 5.0 + 3.0, s * 10.0 + c * 5.0 - 1.0}};
+    size_t matched = 0;
+    assert_true(eval_map(lm, 1, m, 1, ep.R, ep.t, 3.0, &matched) < 1e-9);
+    assert_int_equal(matched, 1);
+    /* too few overlapping fixes: refused */
+    assert_int_equal(eval_path_gps(g, 2, t, (const double(*)[3])e, 50, &ep), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(car_park_reader),
+        cmocka_unit_test(victoria_park_reader),
+        cmocka_unit_test(malformed_copies_name_file_and_line),
+        cmocka_unit_test(tree_detector_against_reference),
+        cmocka_unit_test(gps_outlier_rule),
+        cmocka_unit_test(rigid_alignment),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

@@ -1,0 +1,28 @@
+/* Evaluation of a run on real data against GPS and surveyed landmarks (docs/datasets.md). */
+#ifndef LSLAM_TOOLS_EVAL_H
+#define LSLAM_TOOLS_EVAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "log.h"
+
+typedef struct {
+    size_t n;               /* GPS fixes used (valid, inside the estimate's time span) */
+    double raw_mean, raw_max, raw_final;             /* |estimate - GPS|, no alignment */
+    double aligned_mean, aligned_max, aligned_final; /* after the rigid fit of the whole path */
+    double R[4], t[2];      /* that fit: GPS ~ R estimate + t */
+} eval_path_t;
+
+/* the estimate path (t[i], xy[i][0..1], stride 3) linearly interpolated at the valid GPS fix
+ * times inside [t[0], t[n-1]]; rigid alignment by Eigen::umeyama. 0 on success, -1 when fewer
+ * than 3 fixes overlap the path. */
+int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const double (*xy)[3], size_t n,
+                  eval_path_t *e);
+
+/* map error: each true landmark to the nearest estimated one after x -> R x + t; the mean over
+ * those within gate_m (*matched of n_lm). NaN when none matched. */
+double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], size_t n_map, const double R[4],
+                const double t[2], double gate_m, size_t *matched);
+
+#endif
