@@ -66,7 +66,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->gate_chi2 = 11.8f;  /* 99.73 % of chi2 with 2 dof */
     prm->new_chi2 = 11.8f;
     prm->search_radius_m = 5.0f;
-    prm->weigh_ignored = 0u;
+    prm->weigh_ignored = 1u;
     prm->promote_hits = 1u;
     prm->delete_misses = 0u;
     prm->evidence_margin_m = 1.0f;

@@ -229,4 +229,31 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         }
         i++;
     }
+    /* keep room for the next scan's new landmarks: when the tentative list is more than 3/4 full (or full, for lists under 8),
+     * evict the tentative landmarks seen longest ago (never one seen in this scan). Without this,
+     * tentative landmarks that are never seen again (clutter out of view, or delete_misses = 0)
+     * would fill the list and stop all mapping. O(T^2) at most, T = LSLAM_MAX_TENTATIVE. */
+    const uint16_t keep = (uint16_t)(LSLAM_MAX_TENTATIVE - (LSLAM_MAX_TENTATIVE >= 8u ? LSLAM_MAX_TENTATIVE / 4u : 1u));
+    while (pt->n_tent > keep) {
+        uint16_t oldest = LSLAM_NONE;
+        uint32_t age = 0u;
+        for (uint16_t k = 0; k < pt->n_tent; k++) {
+            const uint32_t a = f->scan - pt->lm[pt->tent[k]].last_seen;
+            if (a > age) {
+                age = a;
+                oldest = pt->tent[k];
+            }
+        }
+        if (oldest == LSLAM_NONE) {
+            break; /* every tentative landmark was seen in this scan */
+        }
+        if (pt->lm[oldest].slot != LSLAM_NONE) {
+            if (release == NULL) {
+                break;
+            }
+            release(f, pt, oldest);
+        }
+        lslam_lm_remove(f, pt, oldest);
+        f->cnt.evicted++;
+    }
 }

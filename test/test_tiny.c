@@ -124,6 +124,43 @@ static void tentative_landmarks_are_deleted_when_unseen(void **state)
     free(f);
 }
 
+static void a_full_tentative_list_evicts_the_oldest(void **state)
+{
+    (void)state;
+    /* tentative landmarks never seen again and never deleted (delete_misses = 0) must not stop the
+     * mapping: the one seen longest ago is evicted, and a new landmark gets in at the next scan */
+    lslam_filter_t *f = guarded_filter();
+    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_LSLAM};
+    for (int k = 0; k < 2; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, kinds[k], 1);
+        p.promote_hits = 3;
+        p.delete_misses = 0;
+        assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        const double ab[2][2] = {{5, 5}, {10, -5}};
+        const double c[1][2] = {{20, 3}};
+        scan_of(f, 0, pose, ab, 2, LSLAM_OK);
+        assert_int_equal(f->particle[0].n_tent, 2); /* both seen in this scan: kept */
+        assert_int_equal(f->cnt.evicted, 0);
+        scan_of(f, 100000, pose, c, 1, LSLAM_OK); /* the list is full: c refused, the oldest evicted */
+        assert_int_equal(f->cnt.pool_full, 1);
+        assert_int_equal(f->cnt.evicted, 1);
+        assert_int_equal(f->particle[0].n_tent, 1);
+        scan_of(f, 200000, pose, c, 1, LSLAM_OK); /* now c gets in */
+        assert_int_equal(f->cnt.new_landmarks, 3);
+        /* with 2 entries the list keeps 1 free: the last of a, b goes too, c (seen now) stays */
+        assert_int_equal(f->cnt.evicted, 2);
+        assert_int_equal(f->particle[0].n_lm, 1);
+        lslam_landmark_est_t le;
+        assert_int_equal(lslam_landmark_get(f, 0, 0, &le), LSLAM_OK);
+        assert_true(fabsf(le.m[0] - 20.0f) < 0.5f && fabsf(le.m[1] - 3.0f) < 0.5f);
+        assert_int_equal(f->cnt.numeric_faults, 0);
+    }
+    check_guard(f);
+    free(f);
+}
+
 static void a_landmark_out_of_view_is_not_penalised(void **state)
 {
     (void)state;
@@ -155,6 +192,7 @@ int main(void)
         cmocka_unit_test(landmark_pool_full_is_counted),
         cmocka_unit_test(dense_slots_full_evicts_least_recent),
         cmocka_unit_test(tentative_landmarks_are_deleted_when_unseen),
+        cmocka_unit_test(a_full_tentative_list_evicts_the_oldest),
         cmocka_unit_test(a_landmark_out_of_view_is_not_penalised),
     };
     return cmocka_run_group_tests_name("tiny", tests, NULL, NULL);

@@ -311,6 +311,69 @@ void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const i
     }
 }
 
+size_t dataset_gps_dr_check(drive_log_t *g, double half_window_s, double gate_m)
+{
+    const size_t n = g->n_gps;
+    int64_t *tt = calloc(n + 1, sizeof(int64_t));
+    double (*dr)[3] = calloc(n + 1, sizeof(*dr));
+    double *src = calloc(2 * (n + 1), sizeof(double));
+    double *dst = calloc(2 * (n + 1), sizeof(double));
+    uint8_t *keep = calloc(n + 1, 1);
+    size_t dropped = 0;
+    if (!tt || !dr || !src || !dst || !keep || n == 0) goto out;
+    for (size_t i = 0; i < n; i++) tt[i] = g->gps[i].t_us;
+    const double z[3] = {0, 0, 0};
+    dataset_dead_reckoning(g, z, tt, n, dr);
+    const int64_t hw = (int64_t)llround(half_window_s * 1e6);
+    size_t lo = 0;
+    for (size_t i = 0; i < n; i++) {
+        keep[i] = g->gps[i].valid;
+        if (!g->gps[i].valid) continue;
+        while (g->gps[lo].t_us < g->gps[i].t_us - hw) lo++;
+        size_t hi = i;
+        while (hi + 1 < n && g->gps[hi + 1].t_us <= g->gps[i].t_us + hw) hi++;
+        /* the dead-reckoned path of the window, rigidly fitted to its other valid fixes, twice:
+         * the second time without the fixes farther than gate_m from the first fit */
+        double R[4], t[2];
+        int ok = 0;
+        for (int pass = 0; pass < 2; pass++) {
+            size_t m = 0;
+            for (size_t k = lo; k <= hi; k++) {
+                if (k == i || !g->gps[k].valid) continue;
+                if (pass == 1) {
+                    const double x = R[0] * dr[k][0] + R[1] * dr[k][1] + t[0];
+                    const double y = R[2] * dr[k][0] + R[3] * dr[k][1] + t[1];
+                    if (hypot(x - g->gps[k].x, y - g->gps[k].y) > gate_m) continue;
+                }
+                src[2 * m] = dr[k][0];
+                src[2 * m + 1] = dr[k][1];
+                dst[2 * m] = g->gps[k].x;
+                dst[2 * m + 1] = g->gps[k].y;
+                m++;
+            }
+            /* the car must move across the window for the fit to fix the rotation */
+            const double span = m ? hypot(src[2 * (m - 1)] - src[0], src[2 * (m - 1) + 1] - src[1]) : 0.0;
+            ok = m >= 5 && span > 2.0 * gate_m && align_rigid_2d(src, dst, m, R, t) == 0;
+            if (!ok) break;
+        }
+        if (!ok) continue; /* not enough to judge: kept */
+        const double x = R[0] * dr[i][0] + R[1] * dr[i][1] + t[0];
+        const double y = R[2] * dr[i][0] + R[3] * dr[i][1] + t[1];
+        keep[i] = hypot(x - g->gps[i].x, y - g->gps[i].y) <= gate_m;
+    }
+    for (size_t i = 0; i < n; i++) {
+        dropped += g->gps[i].valid && !keep[i];
+        g->gps[i].valid = keep[i];
+    }
+out:
+    free(tt);
+    free(dr);
+    free(src);
+    free(dst);
+    free(keep);
+    return dropped;
+}
+
 /* start pose: dead reckoning from the origin, rigidly fitted (Eigen::umeyama) to the valid GPS
  * fixes of the first fit_m metres travelled (docs/datasets.md: not the GPS chord) */
 static int fit_start(drive_log_t *g, double fit_m, dataset_info_t *info, char *err, size_t errlen)
@@ -573,15 +636,21 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     /* meta: the ACFR car; noise and association for real data (docs/datasets.md) */
     snprintf(g->meta.scenario, sizeof(g->meta.scenario), "victoria-park");
     g->meta.car = lslam_car_acfr();
-    g->meta.sigma_v = 1.0;
+    /* measured on the whole run, 20 filter seeds, N = 4 (docs/datasets.md): sigma_v 0.5 beat 0.3,
+     * 0.7, 1.0; steering 5 deg beat 3 and 7; 40 m beat 30 m; promote after 3 sightings and delete
+     * after 5 misses in view beat the other rules */
+    g->meta.sigma_v = 0.5;
     g->meta.sigma_steer = 5.0 * M_PI / 180.0;
     g->meta.sigma_range = 0.5;
     g->meta.sigma_bearing = 3.0 * M_PI / 180.0;
-    g->meta.max_range = o->max_range_m > 0 ? o->max_range_m : 30.0;
+    g->meta.max_range = o->max_range_m > 0 ? o->max_range_m : 40.0;
+    g->meta.promote_hits = 3;
+    g->meta.delete_misses = 5;
     g->meta.fov = M_PI;
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
     info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
+    info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
     if (fit_start(g, 30.0, info, err, errlen)) goto out;
     rc = 0;
 out:
@@ -678,6 +747,7 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
     info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
+    info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
     if (fit_start(g, 10.0, info, err, errlen)) goto out;
     rc = 0;
 out:

@@ -43,6 +43,12 @@ const char *dataset_root(void);
  * line fit over +-half_window_s as invalid; returns how many were dropped */
 size_t dataset_gps_outliers(log_fix_t *fix, size_t n, double half_window_s, double gate_m);
 
+/* the second GPS rule: a valid fix is dropped when it lies farther than gate_m from the dead
+ * reckoning of +-half_window_s rigidly fitted (robustly, without the fix) to the other valid
+ * fixes of the window: it catches the short offsets of a failing receiver that a smooth fit of
+ * the GPS track alone follows. Returns how many were dropped. */
+size_t dataset_gps_dr_check(drive_log_t *g, double half_window_s, double gate_m);
+
 /* dead reckoning from pose0 with the log's controls (no noise), position at time t_us of each
  * entry of times (sorted); out[i] = {x, y, phi} */
 void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const int64_t *times, size_t n,

@@ -90,6 +90,7 @@ static const cli_opt_t k_run_opts[] = {
     {"json", 1, "write the result object to this file"},
     {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
     {"plot", 1, "write a picture of the map and path (SVG)"},
+    {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park"},
     DATASET_OPTS,
@@ -172,6 +173,17 @@ static int cmd_run(int argc, char **argv)
             } else {
                 json_run(fp, lslam_filter_name(kind), (unsigned)np, &r, dr);
                 fputc('\n', fp);
+                fclose(fp);
+            }
+        }
+        const char *lf = cli_get(&v, k_run_opts, N, "landmarks");
+        if (lf) {
+            FILE *fp = fopen(lf, "w");
+            if (fp == NULL) {
+                fprintf(stderr, "lslam run: cannot write %s: %s\n", lf, strerror(errno));
+                ret = 1;
+            } else {
+                for (size_t i = 0; i < r.n_map; i++) fprintf(fp, "%.4f %.4f\n", r.map[i][0], r.map[i][1]);
                 fclose(fp);
             }
         }

@@ -184,6 +184,7 @@ typedef struct {
     uint32_t frozen;          /**< landmarks moved from the dense filter to the frozen store */
     uint32_t reentered;       /**< frozen landmarks merged back by covariance intersection */
     uint32_t deleted;         /**< tentative landmarks deleted by negative evidence */
+    uint32_t evicted;         /**< tentative landmarks evicted (oldest first) from a 3/4-full list */
     uint32_t promoted;        /**< tentative landmarks confirmed */
     uint32_t rejected_inputs; /**< calls refused (bad value, time backwards, capacity) */
     uint32_t numeric_faults;  /**< particles whose state became non-finite (weight set to 0) */
