@@ -1,7 +1,7 @@
 #!/bin/sh
 # The benchmarks behind docs/RESULTS.md. Writes build/results/: tables (.txt), JSON, pictures,
 # and instruction counts per scan step (callgrind: repeatable whatever the machine load).
-# Usage: sh scripts/bench-all.sh [runs]   (default 20 runs per cell; takes ~35 min for 30 runs on 2 cores)
+# Usage: sh scripts/bench-all.sh [runs]   (default 20 runs per cell; about 25 min for 20 runs on 2 cores)
 set -e
 R=${1:-20}
 B=build/bin/lslam
@@ -36,5 +36,12 @@ if command -v valgrind >/dev/null; then
         done
     done
 fi
+# 5. real data (issue 3): the tree detector against the reference detections, both datasets with
+#    every filter (20 filter seeds per cell, the same data), and the pictures of the paper's Figs. 5-6
+$B detect >"$O/detect.txt"
+$B bench --scenario car-park --runs "$R" --seed 1 --json "$O/car-park.json" >"$O/car-park.txt"
+$B bench --scenario victoria-park --runs "$R" --seed 1 --json "$O/victoria-park.json" >"$O/victoria-park.txt"
+$B run --dataset car-park --particles 40 --plot "$O/car-park.svg" >"$O/car-park-run.txt"
+$B run --dataset victoria-park --particles 40 --plot "$O/victoria-park.svg" >"$O/victoria-park-run.txt"
 $B demo --out "$O/demo" >"$O/demo.txt"
 echo "results in $O"

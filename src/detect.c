@@ -10,7 +10,7 @@
 
 lslam_scan_format_t lslam_scan_format_acfr(void)
 {
-    const lslam_scan_format_t f = {-0.5f * PI_F, PI_F / 360.0f, 0.01f, 13u};
+    const lslam_scan_format_t f = {-0.5f * PI_F, PI_F / 360.0f, 0.01f, 13u, 360u};
     return f;
 }
 
@@ -29,6 +29,20 @@ void lslam_tree_params_default(lslam_tree_params_t *p)
     p->max_size_m = 1.0f;
     p->edge_rad = 5.0f * PI_F / 306.0f; /* sic: detectTreesI16's value (2.94 deg) */
     p->compact_frac = 1.0f / 3.0f;
+    p->reference_rounding = 1u;
+}
+
+/* detectTreesI16's angle of beam k, AA = [0:360] * pi / 360 evaluated in IEEE double as
+ * (k * pi) / 360; with its thresholds 10 * pi / 360 and 2 * pi / 360 evaluated the same way.
+ * Differences of exactly 2 or 10 beams fall on either side of those thresholds depending on k
+ * (158 of 359 and 175 of 351 are "below"): reproducing them needs the same arithmetic. Double is
+ * used for these two comparisons only (a few per scan; software double on a Cortex-M4F). */
+#define REF_PI 3.141592653589793
+static int ref_gap_above(uint16_t bpp, uint16_t k0, uint16_t k1, double thr_times_pi)
+{
+    const double a0 = ((double)k0 * REF_PI) / (double)bpp;
+    const double a1 = ((double)k1 * REF_PI) / (double)bpp;
+    return a1 - a0 > (thr_times_pi * REF_PI) / 360.0;
 }
 
 void lslam_reflector_params_default(lslam_reflector_params_t *p)
@@ -98,10 +112,12 @@ lslam_status_t lslam_detect_trees(const lslam_scan_format_t *fmt, const lslam_tr
     /* 2. segments: split where the range jumps or the angle gap is large */
     uint16_t L2 = 0u;
     ws->s0[0] = 0u;
+    const int ref = prm->reference_rounding != 0u && fmt->beams_per_pi != 0u;
     for (uint16_t i = 0; i + 1u < L1; i++) {
         const float dr = fabsf(ws->r[i + 1u] - ws->r[i]);
-        const float da = (float)(ws->beam[i + 1u] - ws->beam[i]) * step;
-        if (dr > prm->jump_m || da > prm->gap_rad) {
+        const int gap = ref ? ref_gap_above(fmt->beams_per_pi, ws->beam[i], ws->beam[i + 1u], 10.0)
+                            : (float)(ws->beam[i + 1u] - ws->beam[i]) * step > prm->gap_rad;
+        if (dr > prm->jump_m || gap) {
             ws->s1[L2] = i;
             L2++;
             ws->s0[L2] = (uint16_t)(i + 1u);
@@ -128,8 +144,14 @@ lslam_status_t lslam_detect_trees(const lslam_scan_format_t *fmt, const lslam_tr
     }
     /* segments close in angle as seen from the sensor: the one behind is dropped */
     for (uint16_t j = 0; j + 1u < L2; j++) {
-        const float da = (float)(ws->beam[ws->s0[j + 1u]] - ws->beam[ws->s1[j]]) * step;
-        if (da < prm->near_angle_rad) {
+        const uint16_t k0 = ws->beam[ws->s1[j]];
+        const uint16_t k1 = ws->beam[ws->s0[j + 1u]];
+        /* "below the threshold" = not above and not equal: in the reference form a1 - a0 < thr */
+        const int near = ref ? (((double)k1 * REF_PI) / (double)fmt->beams_per_pi -
+                                    ((double)k0 * REF_PI) / (double)fmt->beams_per_pi <
+                                (2.0 * REF_PI) / 360.0)
+                             : (float)(k1 - k0) * step < prm->near_angle_rad;
+        if (near) {
             const int back_is_next = ws->r[ws->s0[j + 1u]] > ws->r[ws->s1[j]];
             ws->flag[back_is_next ? j + 1u : j] = 1u;
         }

@@ -176,15 +176,17 @@ static void malformed_copies_name_file_and_line(void **state)
 static void tree_detector_against_reference(void **state)
 {
     (void)state;
-    /* pass bar (issue 3): at least 98 % of the reference trees found, at most 2 % extra, on the
-     * first 300 raw scans; the match rule is half a beam in bearing and 5 cm in range */
+    /* issue 3's bar is 98 % found and at most 2 % extra; the detector reproduces detectTreesI16
+     * (measured on all 2000 raw scans: 100 % found, 0 extra), so this asserts the exact
+     * agreement on the first 300: every reference tree found, no extra detection. Match rule:
+     * half a beam in bearing, 5 cm in range. */
     detector_check_t c;
     char err[1024];
-    assert_int_equal(dataset_detector_check(NULL, 300, 0.05, 0.25 * M_PI / 180.0, &c, err, sizeof(err)), 0);
+    assert_int_equal(dataset_detector_check(NULL, 300, 0.05, 0.25 * M_PI / 180.0, &c, NULL, err, sizeof(err)), 0);
     assert_int_equal(c.scans, 300);
     assert_true(c.reference > 1500);
-    assert_true((double)c.found >= 0.98 * (double)c.reference);
-    assert_true((double)c.extra <= 0.02 * (double)c.detected);
+    assert_int_equal(c.found, c.reference);
+    assert_int_equal(c.extra, 0);
     /* the found ones agree to float rounding with detectTreesI16's double arithmetic */
     assert_true(c.max_range_diff < 1e-3 && c.max_bearing_diff < 1e-4 && c.max_size_diff < 1e-3);
 }

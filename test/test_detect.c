@@ -110,6 +110,32 @@ static void two_trunks_and_the_rules(void **state)
     assert_int_equal(run_trees(s, f, 8, &rep), 0);
 }
 
+static void reference_rounding_decides_exact_beam_multiples(void **state)
+{
+    (void)state;
+    /* Victoria Park scan 37, beams 159..165: a trunk at 15.3 m, a no-return beam, a trunk at
+     * 28.3 m two beams (exactly 1 deg) further. detectTreesI16 computes 164 pi/360 - 162 pi/360 <
+     * 2 pi/360 in double as true and drops the farther one; plain float arithmetic calls the two
+     * angles equal and keeps it. */
+    uint16_t s[NB];
+    empty_scan(s);
+    const uint16_t beams[7] = {1538, 1533, 1529, 1542, 8191, 2834, 2834};
+    for (int i = 0; i < 7; i++) s[159 + i] = beams[i];
+    const lslam_scan_format_t fmt = lslam_scan_format_acfr();
+    lslam_tree_params_t p;
+    lslam_tree_params_default(&p);
+    lslam_feature_t f[8];
+    uint16_t n = 0;
+    assert_int_equal(p.reference_rounding, 1);
+    assert_int_equal(lslam_detect_trees(&fmt, &p, s, NB, &g_ws, f, 8, &n, NULL), LSLAM_OK);
+    for (uint16_t i = 0; i < n; i++) assert_true(f[i].range_m < 20.0f); /* the far one is dropped */
+    p.reference_rounding = 0;
+    assert_int_equal(lslam_detect_trees(&fmt, &p, s, NB, &g_ws, f, 8, &n, NULL), LSLAM_OK);
+    int far = 0;
+    for (uint16_t i = 0; i < n; i++) far += f[i].range_m > 20.0f;
+    assert_int_equal(far, 1);
+}
+
 static void full_output_is_counted(void **state)
 {
     (void)state;
@@ -192,6 +218,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(trunk_found_at_its_centre),
         cmocka_unit_test(two_trunks_and_the_rules),
+        cmocka_unit_test(reference_rounding_decides_exact_beam_multiples),
         cmocka_unit_test(full_output_is_counted),
         cmocka_unit_test(reflectors_from_the_intensity_bits),
         cmocka_unit_test(bad_arguments_are_refused),

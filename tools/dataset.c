@@ -792,7 +792,7 @@ int dataset_load(const char *name, const dataset_opts_t *o, drive_log_t *g, data
 
 /* ---- the tree detector against the reference detections ------------------------------------ */
 int dataset_detector_check(const char *root, size_t max_scans, double tol_range_m, double tol_bearing_rad,
-                           detector_check_t *c, char *err, size_t errlen)
+                           detector_check_t *c, FILE *extras, char *err, size_t errlen)
 {
     memset(c, 0, sizeof(*c));
     err[0] = '\0';
@@ -865,6 +865,13 @@ int dataset_detector_check(const char *root, size_t max_scans, double tol_range_
                 c->max_range_diff = fmax(c->max_range_diff, fabs(feat[hit].range_m - d[2]));
                 c->max_bearing_diff = fmax(c->max_bearing_diff, fabs(feat[hit].bearing_rad - rb));
                 c->max_size_diff = fmax(c->max_size_diff, dd);
+            }
+        }
+        if (extras != NULL) {
+            for (uint16_t q = 0; q < nf; q++) {
+                if (!used[q])
+                    fprintf(extras, "extra: scan %.0f range %.3f m bearing %.2f deg diameter %.3f m\n", v[0],
+                            (double)feat[q].range_m, (double)feat[q].bearing_rad * 180.0 / M_PI, (double)feat[q].size_m);
             }
         }
         c->detected += nf;

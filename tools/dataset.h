@@ -5,6 +5,7 @@
 #define LSLAM_TOOLS_DATASET_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "log.h"
 
@@ -62,6 +63,6 @@ typedef struct {
     double max_range_diff, max_bearing_diff, max_size_diff; /* over the found pairs */
 } detector_check_t;
 int dataset_detector_check(const char *root, size_t max_scans, double tol_range_m, double tol_bearing_rad,
-                           detector_check_t *c, char *err, size_t errlen);
+                           detector_check_t *c, FILE *extras, char *err, size_t errlen);
 
 #endif

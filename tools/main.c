@@ -291,6 +291,7 @@ static const cli_opt_t k_detect_opts[] = {
     {"scans", 1, "raw scans to check (default 2000: all there are)"},
     {"tol-range", 1, "match tolerance in range [m] (default 0.05)"},
     {"tol-bearing-deg", 1, "match tolerance in bearing [deg] (default 0.25: half a beam)"},
+    {"list-extra", 0, "list the detections that match no reference tree"},
 };
 
 static int cmd_detect(int argc, char **argv)
@@ -308,8 +309,8 @@ static int cmd_detect(int argc, char **argv)
         return 2;
     detector_check_t c;
     char err[1024];
-    if (dataset_detector_check(cli_get(&v, k_detect_opts, N, "data"), (size_t)scans, tr, tb * M_PI / 180.0, &c, err,
-                               sizeof(err)) != 0) {
+    if (dataset_detector_check(cli_get(&v, k_detect_opts, N, "data"), (size_t)scans, tr, tb * M_PI / 180.0, &c,
+                               cli_has(&v, k_detect_opts, N, "list-extra") ? stdout : NULL, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam detect: %s\n", err);
         return 1;
     }

@@ -29,6 +29,9 @@ typedef struct {
     float step_rad;          /**< angle between beams, counter-clockwise (ACFR SICK: 0.5 deg) */
     float range_scale_m;     /**< metres per range count (ACFR: 0.01) */
     uint8_t range_bits;      /**< low bits holding the range (ACFR: 13); the bits above hold intensity */
+    uint16_t beams_per_pi;   /**< beams per 180 deg when step_rad = pi / beams_per_pi exactly (ACFR:
+                                  360), else 0; lets the tree detector reproduce detectTreesI16's
+                                  double-precision angle tests (lslam_tree_params_t.reference_rounding) */
 } lslam_scan_format_t;
 
 /** The ACFR SICK LMS layout: 361 beams over 180 deg, range in cm in 13 bits. */
@@ -53,6 +56,12 @@ typedef struct {
     float max_size_m;       /**< first-to-last point distance of a trunk below this (1) */
     float edge_rad;         /**< a trunk must be this far inside the scan's angular range (5 pi / 306) */
     float compact_frac;     /**< |first - last range| below this share of the width (1/3) */
+    uint8_t reference_rounding; /**< 1 (default): the two angle tests that fall exactly on a beam
+                                     multiple (the 5 deg gap = 10 beams, the 1 deg closeness = 2
+                                     beams) are decided as detectTreesI16 decides them, with its
+                                     constants and its double rounding of k pi / 360 (needs
+                                     fmt->beams_per_pi; ignores gap_rad and near_angle_rad); 0: the
+                                     float thresholds above */
 } lslam_tree_params_t;
 
 void lslam_tree_params_default(lslam_tree_params_t *p);
