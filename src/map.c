@@ -134,8 +134,11 @@ static void tent_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
 #if LSLAM_WITH_PAPER
 static void track_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
 {
-    for (uint16_t e = 0; e < pt->track_len; e++) {
+    /* the valid entries of the ring: head, head - 1, ... (track_len of them) */
+    uint16_t e = pt->track_head;
+    for (uint16_t step = 0; step < pt->track_len; step++) {
         lslam_track_entry_t *te = &pt->track[e];
+        e = (uint16_t)(e == 0u ? LSLAM_SMOOTH_WINDOW - 1u : e - 1u);
         for (uint16_t j = 0; j < te->n_obs; j++) {
             if (te->lm[j] == from) {
                 te->lm[j] = to;

@@ -311,8 +311,8 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         }
         pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
     }
-    lslam_lm_evidence(f, pt, NULL);
-    /* push this scan's track entry */
+    /* push this scan's track entry (before negative evidence: a deletion renames landmarks by
+     * swap-remove, and the renaming must reach this entry too) */
     pt->track_head = (uint16_t)((pt->track_head + 1u) % LSLAM_SMOOTH_WINDOW);
     if (pt->track_len < LSLAM_SMOOTH_WINDOW) {
         pt->track_len++;
@@ -331,6 +331,7 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
     for (uint16_t j = 0; j < n_upd; j++) {
         e->lm[j] = sc->order[j];
     }
+    lslam_lm_evidence(f, pt, NULL);
     if (!isfinite(pt->pose[0]) || !isfinite(pt->pose[1]) || !isfinite(pt->Ppose[0])) {
         lslam_particle_fault(f, pt);
     }

@@ -156,7 +156,7 @@ static void malformed_copies_name_file_and_line(void **state)
     fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 2.0 3.0\n");
     expect_load_error("carpark_dr.txt:2: speed or steering out of range");
     fake_car_park("carpark_dr.txt", "");
-    expect_load_error("no odometry");
+    expect_load_error("carpark_dr.txt: no records");
     fake_car_park("carpark_laser_range_m.txt", "45.103 1 2 3\n");
     expect_load_error("carpark_laser_range_m.txt:1: 4 numbers, expected 362");
     fake_car_park("carpark_gps.txt", "45.0 1 2\n44.0 1 2\n");

@@ -161,6 +161,60 @@ static void a_full_tentative_list_evicts_the_oldest(void **state)
     free(f);
 }
 
+/* every landmark of the particle is in exactly one grid bucket chain, and nothing else is */
+static void assert_grid_consistent(const lslam_particle_t *pt)
+{
+    uint16_t seen[LSLAM_MAX_LANDMARKS] = {0};
+    for (uint32_t b = 0; b < LSLAM_GRID_BUCKETS; b++) {
+        uint32_t steps = 0;
+        for (uint16_t l = pt->grid[b]; l != LSLAM_NONE; l = pt->lm[l].next) {
+            assert_true(l < pt->n_lm);
+            assert_true(++steps <= pt->n_lm);
+            seen[l]++;
+        }
+    }
+    for (uint16_t l = 0; l < pt->n_lm; l++) assert_int_equal(seen[l], 1);
+}
+
+static void paper_track_follows_a_swap_remove(void **state)
+{
+    (void)state;
+    /* lslam-paper keeps the landmarks of past scans for its smoothing pass. A tentative landmark
+     * deleted by negative evidence is swap-removed: the last landmark takes its index, also when
+     * that landmark was observed in the same scan. The renaming must reach the entry of this scan
+     * (the bug: the entry was written after the deletion with the old index, and the next
+     * smoothing pass moved a removed record in the grid, which later looped forever). */
+    lslam_filter_t *f = guarded_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM_PAPER, 1);
+    p.promote_hits = 3;
+    p.delete_misses = 1;
+    p.fov_rad = 3.14159f;
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    const double ab[2][2] = {{8, -3}, {10, 2}}; /* index 0: a (a one-off), index 1: b */
+    const double b[1][2] = {{10, 2}};
+    scan_of(f, 0, pose, ab, 2, LSLAM_OK);
+    assert_grid_consistent(&f->particle[0]);
+    scan_of(f, 100000, pose, b, 1, LSLAM_OK); /* a missed in view: deleted, b moves to index 0 */
+    assert_int_equal(f->cnt.deleted, 1);
+    assert_int_equal(f->particle[0].n_lm, 1);
+    assert_grid_consistent(&f->particle[0]);
+    for (int k = 2; k < 6; k++) { /* b again: the smoothing pass walks the entries back */
+        scan_of(f, 100000 * k, pose, b, 1, LSLAM_OK);
+        assert_grid_consistent(&f->particle[0]);
+        for (uint16_t e = 0; e < LSLAM_SMOOTH_WINDOW; e++) {
+            for (uint16_t j = 0; j < f->particle[0].track[e].n_obs; j++) {
+                const uint16_t l = f->particle[0].track[e].lm[j];
+                assert_true(l == LSLAM_NONE || l < f->particle[0].n_lm);
+            }
+        }
+    }
+    assert_int_equal(f->cnt.matched, 5);
+    check_guard(f);
+    free(f);
+}
+
 static void a_landmark_out_of_view_is_not_penalised(void **state)
 {
     (void)state;
@@ -193,6 +247,7 @@ int main(void)
         cmocka_unit_test(dense_slots_full_evicts_least_recent),
         cmocka_unit_test(tentative_landmarks_are_deleted_when_unseen),
         cmocka_unit_test(a_full_tentative_list_evicts_the_oldest),
+        cmocka_unit_test(paper_track_follows_a_swap_remove),
         cmocka_unit_test(a_landmark_out_of_view_is_not_penalised),
     };
     return cmocka_run_group_tests_name("tiny", tests, NULL, NULL);

@@ -107,6 +107,18 @@ int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const c
         return -2;
     if ((s = cli_get(v, spec, n, "max-range")) != NULL && cli_f64(cmd, "max-range", s, 1.0, 1000.0, &o.max_range_m) != 0)
         return -2;
+    if ((s = cli_get(v, spec, n, "steer-cal")) != NULL) {
+        double cal[2];
+        size_t nc = 0;
+        if (cli_f64_list(cmd, "steer-cal", s, cal, 2, &nc) != 0 || nc != 2 || !(cal[0] > 0.5 && cal[0] < 2.0) ||
+            !(fabs(cal[1]) < 0.2)) {
+            fprintf(stderr, "lslam %s: --steer-cal: expected SCALE,OFFSET with 0.5 < SCALE < 2, |OFFSET| < 0.2 rad\n", cmd);
+            return -2;
+        }
+        o.steer_cal = 2;
+        o.steer_scale = cal[0];
+        o.steer_offset_rad = cal[1];
+    }
     char err[1024];
     if (dataset_load(name, &o, g, info, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam %s: %s\n", cmd, err);
@@ -136,9 +148,10 @@ int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const c
 void print_dataset_info(FILE *fp, const char *name, const dataset_info_t *i)
 {
     fprintf(fp, "dataset %s: %.1f s, %zu odometry samples, %zu scans (%zu through the core detector: %zu features; "
-                "%zu with reference detections: %zu), %zu GPS fixes (%zu dropped as outliers); start pose fitted "
-                "to %zu GPS fixes, rms %.2f m\n", name, i->duration_s, i->controls, i->scans, i->scans_raw,
-            i->features_raw, i->scans_reference, i->features_reference, i->gps_fixes, i->gps_dropped,
+                "%zu with reference detections: %zu), %zu GPS fixes (%zu outside the run, %zu dropped as outliers); "
+                "start pose fitted to %zu GPS fixes, rms %.2f m\n", name, i->duration_s, i->controls, i->scans,
+            i->scans_raw, i->features_raw, i->scans_reference, i->features_reference, i->gps_fixes, i->gps_outside,
+            i->gps_dropped,
             i->start_fit_fixes, i->start_fit_m);
 }
 
@@ -216,15 +229,18 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
                 r->feat_err_mean, r->feat_matched, r->feat_missing);
     }
-    fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES mean %.2f, median %.2f (2 expected)\n",
-            r->resample_pct, r->nees_mean, r->nees_median);
+    if (r->has_gps)
+        fprintf(fp, "  resampled on %.1f %% of scans\n", r->resample_pct);
+    else
+        fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES mean %.2f, median %.2f (2 expected)\n",
+                r->resample_pct, r->nees_mean, r->nees_median);
     fprintf(fp, "  time per scan step: median %.4f ms, p99 %.4f ms, max %.4f ms; total %.3f s\n", t.median, t.p99,
             t.max, r->total_s);
     const lslam_counters_t *c = &r->cnt;
     fprintf(fp, "  counters: matched %u, new %u, ignored %u, conflicts %u, pool_full %u, dense_full %u, "
-                "frozen %u, reentered %u, deleted %u, numeric_faults %u, psd_repairs %u\n",
+                "frozen %u, reentered %u, promoted %u, deleted %u, evicted %u, numeric_faults %u, psd_repairs %u\n",
             c->matched, c->new_landmarks, c->ignored, c->conflicts, c->pool_full, c->dense_full, c->frozen,
-            c->reentered, c->deleted, c->numeric_faults, c->psd_repairs);
+            c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
 }
 
 void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)
@@ -281,9 +297,9 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     fprintf(fp, ", \"steps\": %zu, \"landmarks\": %zu, \"counters\": {\"matched\": %u, \"new_landmarks\": %u, "
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
-                "\"resamples\": %u}}",
+                "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u}}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
-            r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples);
+            r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted);
 }
 

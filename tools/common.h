@@ -34,6 +34,7 @@
     {"laser", 1, "victoria-park: raw scans file 'idx t_ms raw1..raw361' replacing the first-2000 one"}, \
     {"duration", 1, "keep only the first S seconds of the dataset"},                               \
     {"max-range", 1, "detections beyond this range [m] are not used (victoria-park 40, car-park 30)"},               \
+    {"steer-cal", 1, "steering calibration 'SCALE,OFFSET_RAD': steering = SCALE * logged + OFFSET"}, \
     {"noise-v", 1, "dataset: the filter's speed noise std [m/s] (default: the dataset's)"},       \
     {"noise-steer-deg", 1, "dataset: the filter's steering noise std [deg]"},                     \
     {"noise-range", 1, "dataset: the filter's range noise std [m]"},                              \

@@ -187,9 +187,11 @@ static int64_t s_to_us(double s)
     return (int64_t)llround(s * 1e6);
 }
 
-/* controls and scans merged by time into g (a scan before a control of the same time stamp) */
-static int merge(const acc_t *a, drive_log_t *g, int64_t t_end)
+/* controls and scans merged by time into g (a scan before a control of the same time stamp);
+ * counts the scans and features kept by their source */
+static int merge(const acc_t *a, drive_log_t *g, int64_t t_end, dataset_info_t *info)
 {
+    info->scans_raw = info->scans_reference = info->features_raw = info->features_reference = 0;
     size_t i = 0, j = 0;
     while (i < a->nc || j < a->ns) {
         const int take_scan = j < a->ns && (i >= a->nc || a->s[j].t_us <= a->c[i].t_us);
@@ -197,6 +199,13 @@ static int merge(const acc_t *a, drive_log_t *g, int64_t t_end)
         if (t > t_end) break;
         if (take_scan) {
             if (log_add_scan(g, t, &a->o[a->s[j].first], a->s[j].n) != 0) return -1;
+            if (a->s[j].raw) {
+                info->scans_raw++;
+                info->features_raw += a->s[j].n;
+            } else {
+                info->scans_reference++;
+                info->features_reference += a->s[j].n;
+            }
             j++;
         } else {
             if (log_add_control(g, t, a->c[i].v, a->c[i].s) != 0) return -1;
@@ -265,11 +274,25 @@ size_t dataset_gps_outliers(log_fix_t *fix, size_t n, double half_window_s, doub
         keep[i] = !(ok && hypot(fix[i].x - c1[0], fix[i].y - c1[3]) > gate_m);
     }
     for (size_t i = 0; i < n; i++) {
-        fix[i].valid = keep[i];
-        dropped += !keep[i];
+        dropped += fix[i].valid && !keep[i];
+        fix[i].valid = fix[i].valid && keep[i];
     }
     free(keep);
     return dropped;
+}
+
+/* fixes outside the run's time span (before the first or after the last event) are not used */
+static size_t gps_outside_run(drive_log_t *g)
+{
+    size_t n = 0;
+    if (g->n_ev == 0) return 0;
+    for (size_t i = 0; i < g->n_gps; i++) {
+        if (g->gps[i].t_us < g->ev[0].t_us || g->gps[i].t_us > g->ev[g->n_ev - 1].t_us) {
+            n += g->gps[i].valid;
+            g->gps[i].valid = 0;
+        }
+    }
+    return n;
 }
 
 void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const int64_t *times, size_t n,
@@ -430,13 +453,19 @@ static int fit_start(drive_log_t *g, double fit_m, dataset_info_t *info, char *e
     return 0;
 }
 
-static int read_gps(drive_log_t *g, const char *root, const char *rel, double time_scale_us, char *err, size_t errlen)
+/* a file of "time a b" records in non-decreasing time; each goes to fn (0 = taken, else the
+ * error it names) */
+typedef const char *(*record_fn)(void *ctx, int64_t t_us, double a, double b);
+
+static int read_timed_pairs(const char *root, const char *rel, double time_scale_us, record_fn fn, void *ctx,
+                            size_t *n_read, char *err, size_t errlen)
 {
     numfile_t f;
     if (nf_open(&f, root, rel, err, errlen)) return -1;
     double v[3];
     int got, rc;
     int64_t last = INT64_MIN;
+    *n_read = 0;
     while ((rc = nf_next(&f, v, 3, 3, &got, err, errlen)) == 1) {
         const int64_t t = (int64_t)llround(v[0] * time_scale_us);
         if (t < last) {
@@ -444,44 +473,44 @@ static int read_gps(drive_log_t *g, const char *root, const char *rel, double ti
             break;
         }
         last = t;
-        if (log_add_fix(g, t, v[1], v[2]) != 0) {
-            rc = bad(&f, err, errlen, "out of memory");
+        const char *why = fn(ctx, t, v[1], v[2]);
+        if (why != NULL) {
+            rc = bad(&f, err, errlen, why);
             break;
         }
+        (*n_read)++;
+    }
+    if (rc == 0 && *n_read == 0) {
+        snprintf(err, errlen, "%s: no records", f.path);
+        rc = -1;
     }
     nf_close(&f);
     return rc < 0 ? -1 : 0;
 }
 
+static const char *take_fix(void *ctx, int64_t t, double x, double y)
+{
+    return log_add_fix((drive_log_t *)ctx, t, x, y) != 0 ? "out of memory" : NULL;
+}
+
+static const char *take_control(void *ctx, int64_t t, double v, double s)
+{
+    if (fabs(v) > 50.0 || fabs(s) > 1.2) {
+        return "speed or steering out of range (|v| <= 50 m/s, |steer| <= 1.2 rad)";
+    }
+    return acc_ctl((acc_t *)ctx, t, v, s) != 0 ? "out of memory" : NULL;
+}
+
+static int read_gps(drive_log_t *g, const char *root, const char *rel, double time_scale_us, char *err, size_t errlen)
+{
+    size_t n;
+    return read_timed_pairs(root, rel, time_scale_us, take_fix, g, &n, err, errlen);
+}
+
 static int read_controls(acc_t *a, const char *root, const char *rel, double time_scale_us, char *err, size_t errlen)
 {
-    numfile_t f;
-    if (nf_open(&f, root, rel, err, errlen)) return -1;
-    double v[3];
-    int got, rc;
-    int64_t last = INT64_MIN;
-    while ((rc = nf_next(&f, v, 3, 3, &got, err, errlen)) == 1) {
-        const int64_t t = (int64_t)llround(v[0] * time_scale_us);
-        if (t < last) {
-            rc = bad(&f, err, errlen, "time goes backwards");
-            break;
-        }
-        if (fabs(v[1]) > 50.0 || fabs(v[2]) > 1.2) {
-            rc = bad(&f, err, errlen, "speed or steering out of range (|v| <= 50 m/s, |steer| <= 1.2 rad)");
-            break;
-        }
-        last = t;
-        if (acc_ctl(a, t, v[1], v[2]) != 0) {
-            rc = bad(&f, err, errlen, "out of memory");
-            break;
-        }
-    }
-    nf_close(&f);
-    if (rc == 0 && a->nc == 0) {
-        snprintf(err, errlen, "%s: no odometry", f.path);
-        return -1;
-    }
-    return rc < 0 ? -1 : 0;
+    size_t n;
+    return read_timed_pairs(root, rel, time_scale_us, take_control, a, &n, err, errlen);
 }
 
 /* raw scans "idx t_ms raw1..raw361" (the Victoria Park first-2000 export) through the core
@@ -545,6 +574,14 @@ static int vp_raw(acc_t *a, const char *root, const char *rel, const int64_t *st
     return rc < 0 ? -1 : 0;
 }
 
+/* steering calibration of the logged controls: s = scale * s_logged + offset */
+static void calibrate_steering(acc_t *a, double scale, double offset)
+{
+    for (size_t i = 0; i < a->nc; i++) {
+        a->c[i].s = (float)(scale * (double)a->c[i].s + offset);
+    }
+}
+
 static int cmp_scan(const void *pa, const void *pb)
 {
     const rscan_t *x = pa, *y = pb;
@@ -563,6 +600,9 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     numfile_t f;
     memset(&f, 0, sizeof(f));
     if (read_controls(&a, root, "victoria_park/text_from_mat/aa3_dr.txt", 1000.0, err, errlen)) goto out;
+    if (o->steer_cal == 2) {
+        calibrate_steering(&a, o->steer_scale, o->steer_offset_rad);
+    }
     /* scan times */
     if (nf_open(&f, root, "victoria_park/text_from_mat/aa3_lsr2_scan_times.txt", err, errlen)) goto out;
     double v[MAXNUM];
@@ -631,7 +671,7 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     log_init(g);
     const int64_t t0 = a.nc && a.ns ? (a.c[0].t_us < a.s[0].t_us ? a.c[0].t_us : a.s[0].t_us) : 0;
     const int64_t t_end = o->duration_s > 0 ? t0 + s_to_us(o->duration_s) : INT64_MAX;
-    if (merge(&a, g, t_end)) goto out;
+    if (merge(&a, g, t_end, info)) goto out;
     if (read_gps(g, root, "victoria_park/text_from_mat/aa3_gpsx.txt", 1000.0, err, errlen)) goto out;
     /* meta: the ACFR car; noise and association for real data (docs/datasets.md) */
     snprintf(g->meta.scenario, sizeof(g->meta.scenario), "victoria-park");
@@ -649,6 +689,7 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     g->meta.fov = M_PI;
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
+    info->gps_outside = gps_outside_run(g);
     info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
     info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
     if (fit_start(g, 30.0, info, err, errlen)) goto out;
@@ -675,6 +716,9 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     static lslam_detect_scratch_t ws;
     (void)ws;
     if (read_controls(&a, root, "car_park/text/carpark_dr.txt", 1e6, err, errlen)) goto out;
+    if (o->steer_cal == 2) {
+        calibrate_steering(&a, o->steer_scale, o->steer_offset_rad);
+    }
     if (nf_open(&fr, root, "car_park/text/carpark_laser_range_m.txt", err, errlen) ||
         nf_open(&fi, root, "car_park/text/carpark_laser_intensity.txt", err, errlen))
         goto out;
@@ -723,7 +767,7 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     log_init(g);
     const int64_t t0 = a.c[0].t_us < (a.ns ? a.s[0].t_us : INT64_MAX) ? a.c[0].t_us : a.s[0].t_us;
     const int64_t t_end = o->duration_s > 0 ? t0 + s_to_us(o->duration_s) : INT64_MAX;
-    if (merge(&a, g, t_end)) goto out;
+    if (merge(&a, g, t_end, info)) goto out;
     if (read_gps(g, root, "car_park/text/carpark_gps.txt", 1e6, err, errlen)) goto out;
     /* surveyed beacons (kinematic GPS, 2 cm): the map's ground truth */
     numfile_t fb;
@@ -746,6 +790,7 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     g->meta.fov = M_PI;
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
+    info->gps_outside = gps_outside_run(g);
     info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
     info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
     if (fit_start(g, 10.0, info, err, errlen)) goto out;

@@ -21,12 +21,14 @@ typedef struct {
     detect_source_t source;
     double duration_s;     /* > 0: keep only the first duration_s seconds of the run */
     double max_range_m;    /* > 0: the filter's detection range limit (default: the dataset's) */
+    int steer_cal;         /* steering calibration: 0 = the dataset's default, 1 = as logged, 2 = custom */
+    double steer_scale, steer_offset_rad; /* custom: steering = scale * logged + offset */
 } dataset_opts_t;
 
 typedef struct {
     size_t controls, scans, scans_raw, scans_reference;
     size_t features_raw, features_reference;
-    size_t gps_fixes, gps_dropped;
+    size_t gps_fixes, gps_dropped, gps_outside; /* outside: before the first or after the last event */
     double start_fit_m; /* rms of the start-pose fit (DR against the first metres of GPS) */
     size_t start_fit_fixes;
     double duration_s;
