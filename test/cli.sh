@@ -28,7 +28,11 @@ expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
-expect 0 "found" "$BIN" detect --scans 50
+if [ -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
+    expect 0 "found" "$BIN" detect --scans 50
+else
+    n=$((n + 1)); echo "ok $n - detect # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
+fi
 expect 1 "No such file" "$BIN" run /nonexistent
 expect 2 "unknown option" "$BIN" sim --out "$T/x" --colour red
 expect 2 "unknown scenario" "$BIN" sim --out "$T/x" --scenario moon

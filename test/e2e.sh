@@ -54,6 +54,12 @@ done
     && ok "bench writes the table, ratios, iso-accuracy and JSON" || { nok "bench"; cat "$T/b.out"; }
 
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
+if [ ! -d "${LSLAM_DATA:-../shared/data}/car_park" ] || [ ! -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
+    for t in car-park victoria-park bench-car-park; do
+        n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
+    done
+    exit 0
+fi
 # Car Park, fixed seed, lslam with 4 particles. Measured on this seed: 0.139 m against GPS not
 # aligned, 0.116 m aligned, beacon map 0.071 m. The bounds are issue 3's targets at 4 particles
 # (0.48 / 0.30 m) tightened to about 2x the measured value, so a real regression fails.

@@ -3,6 +3,7 @@
 # print "ok N" / "not ok N" lines (TAP-like). Ends with one line: "N passed, N failed".
 passed=0
 failed=0
+skipped=0
 for t in "$@"; do
     echo "=== $t"
     out=$(mktemp)
@@ -21,6 +22,10 @@ for t in "$@"; do
     fi
     p=${p:-0}
     f=${f:-0}
+    sk=$(grep -E '^\[  SKIPPED \] [0-9]+ test' "$out" | sed -E 's/[^0-9]*([0-9]+).*/\1/' | head -n 1)
+    sk=$((${sk:-0} + $(grep -cE '^ok .*# SKIP' "$out")))
+    skipped=$((skipped + sk))
+    p=$((p - $(grep -cE '^ok .*# SKIP' "$out")))
     if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
         f=1 # a crash or an unreported failure still counts
         echo "!!! $t exited with status $rc"
@@ -29,5 +34,8 @@ for t in "$@"; do
     failed=$((failed + f))
     rm -f "$out"
 done
+if [ "$skipped" -gt 0 ]; then
+    echo "!!! $skipped skipped: the real datasets were not found (LSLAM_DATA=${LSLAM_DATA:-unset}); they run where the data are"
+fi
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -17,10 +17,26 @@
 #include "eval.h"
 
 static char g_dir[256];
+static int g_have_data;
+
+/* the tests need the real datasets; where the data root does not exist at all they are skipped
+ * (and counted as skipped by test/run_tests.sh), a missing or broken file inside it fails */
+#define NEED_DATA()                                                                                \
+    do {                                                                                           \
+        if (!g_have_data) {                                                                        \
+            print_message("SKIP: no data root at %s (set LSLAM_DATA)\n", dataset_root());          \
+            skip();                                                                                \
+        }                                                                                          \
+    } while (0)
 
 static int setup(void **state)
 {
     (void)state;
+    char p[4096];
+    snprintf(p, sizeof(p), "%s/victoria_park", dataset_root());
+    g_have_data = access(p, F_OK) == 0;
+    snprintf(p, sizeof(p), "%s/car_park", dataset_root());
+    g_have_data = g_have_data && access(p, F_OK) == 0;
     snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-test-dataset-XXXXXX");
     return mkdtemp(g_dir) == NULL;
 }
@@ -36,6 +52,7 @@ static int teardown(void **state)
 static void car_park_reader(void **state)
 {
     (void)state;
+    NEED_DATA();
     drive_log_t g;
     dataset_info_t info;
     char err[1024];
@@ -71,6 +88,7 @@ static void car_park_reader(void **state)
 static void victoria_park_reader(void **state)
 {
     (void)state;
+    NEED_DATA();
     drive_log_t g;
     dataset_info_t info;
     char err[1024];
@@ -145,6 +163,7 @@ static void expect_load_error(const char *needle)
 static void malformed_copies_name_file_and_line(void **state)
 {
     (void)state;
+    NEED_DATA();
     fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.025 2.0\n");
     expect_load_error("carpark_dr.txt:2: 2 numbers, expected 3");
     fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n44.0 2.0 0.27\n");
@@ -176,6 +195,7 @@ static void malformed_copies_name_file_and_line(void **state)
 static void tree_detector_against_reference(void **state)
 {
     (void)state;
+    NEED_DATA();
     /* issue 3's bar is 98 % found and at most 2 % extra; the detector reproduces detectTreesI16
      * (measured on all 2000 raw scans: 100 % found, 0 extra), so this asserts the exact
      * agreement on the first 300: every reference tree found, no extra detection. Match rule:
