@@ -68,6 +68,10 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
         if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
         p->condition_translation = (uint8_t)u;
     }
+    if ((s = cli_get(v, spec, n, "slip")) != NULL) {
+        if (cli_f64(cmd, "slip", s, 0.0, 100.0, &d) != 0) return -1;
+        p->slip_m2ps = (float)d;
+    }
     if ((s = cli_get(v, spec, n, "weigh-ignored")) != NULL) {
         if (cli_u64(cmd, "weigh-ignored", s, 0, 1, &u) != 0) return -1;
         p->weigh_ignored = (uint8_t)u;
