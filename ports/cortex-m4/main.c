@@ -1,11 +1,15 @@
 /* Link check of the core for a Cortex-M4F (make arm): the filter state lives in .bss, the core
- * needs nothing from the platform but libm. A real firmware feeds odometry and scans from its
- * drivers; here two fixed samples stand in for them. */
+ * needs nothing from the platform but libm. A real firmware feeds odometry and laser scans from
+ * its drivers; here fixed samples stand in for them, and the scan goes through the core's tree
+ * detector as onboard (the 4.3 KB detector scratch is in .bss too). */
+#include "lslam/detect.h"
 #include "lslam/lslam.h"
 
 _Static_assert(LSLAM_MAX_PARTICLES == 16 && LSLAM_MAX_LANDMARKS == 128, "firmware configuration");
 
 static lslam_filter_t g_filter; /* the whole SLAM state: see `arm-none-eabi-size` for its footprint */
+static lslam_detect_scratch_t g_detect;
+static uint16_t g_scan[361]; /* raw SICK words: range in cm in the low 13 bits, 8191 = no return */
 
 int main(void)
 {
@@ -17,13 +21,29 @@ int main(void)
     if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK) {
         return 1;
     }
-    const lslam_obs_t obs[2] = {{10.0f, 0.2f, LSLAM_ID_UNKNOWN}, {14.0f, -0.3f, LSLAM_ID_UNKNOWN}};
+    const lslam_scan_format_t fmt = lslam_scan_format_acfr();
+    lslam_tree_params_t tp;
+    lslam_tree_params_default(&tp);
+    for (int i = 0; i < 361; i++) {
+        g_scan[i] = (i >= 170 && i < 174) ? 1000u : 8191u; /* a trunk 10 m ahead */
+    }
+    lslam_feature_t feat[LSLAM_MAX_OBS];
+    lslam_obs_t obs[LSLAM_MAX_OBS];
     int64_t t_us = 0;
     for (;;) {
         (void)lslam_control(&g_filter, t_us, 3.0f, 0.01f);
         t_us += 25000;
         if ((t_us % 200000) == 0) {
-            (void)lslam_observe(&g_filter, t_us, obs, 2u, (lslam_step_report_t *)0);
+            uint16_t n = 0;
+            if (lslam_detect_trees(&fmt, &tp, g_scan, 361u, &g_detect, feat, LSLAM_MAX_OBS, &n, 0) != LSLAM_OK) {
+                n = 0;
+            }
+            for (uint16_t k = 0; k < n; k++) {
+                obs[k].range_m = feat[k].range_m;
+                obs[k].bearing_rad = feat[k].bearing_rad;
+                obs[k].id = LSLAM_ID_UNKNOWN;
+            }
+            (void)lslam_observe(&g_filter, t_us, obs, n, (lslam_step_report_t *)0);
         }
     }
 }
