@@ -64,7 +64,7 @@ $(BUILD)/tools/%.o: tools/%.cpp
 
 $(BIN): $(TOOL_OBJ) $(LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(TOOL_OBJ) $(LIB) -lm -o $@
+	$(CXX) $(TOOL_OBJ) $(LIB) $(LDFLAGS) -lm -o $@
 
 include test/test.mk
 
