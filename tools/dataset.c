@@ -501,6 +501,15 @@ static const char *take_control(void *ctx, int64_t t, double v, double s)
     return acc_ctl((acc_t *)ctx, t, v, s) != 0 ? "out of memory" : NULL;
 }
 
+/* the GPS rules (docs/datasets.md), then the start pose fitted over the first fit_m metres */
+static int gps_and_start(drive_log_t *g, double fit_m, dataset_info_t *info, char *err, size_t errlen)
+{
+    info->gps_outside = gps_outside_run(g);
+    info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
+    info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
+    return fit_start(g, fit_m, info, err, errlen);
+}
+
 static int read_gps(drive_log_t *g, const char *root, const char *rel, double time_scale_us, char *err, size_t errlen)
 {
     size_t n;
@@ -560,7 +569,6 @@ static int vp_raw(acc_t *a, const char *root, const char *rel, const int64_t *st
             rc = bad(&f, err, errlen, "out of memory");
             break;
         }
-        a->s[a->ns - 1].first = (uint32_t)a->no;
         for (uint16_t q = 0; q < nf; q++) {
             if (acc_obs(a, feat[q].range_m, feat[q].bearing_rad) != 0) {
                 rc = bad(&f, err, errlen, "out of memory");
@@ -689,10 +697,7 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     g->meta.fov = M_PI;
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
-    info->gps_outside = gps_outside_run(g);
-    info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
-    info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
-    if (fit_start(g, 30.0, info, err, errlen)) goto out;
+    if (gps_and_start(g, 30.0, info, err, errlen)) goto out;
     rc = 0;
 out:
     if (rc != 0 && err[0] == '\0') snprintf(err, errlen, "victoria-park: out of memory");
@@ -713,8 +718,6 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     memset(&fr, 0, sizeof(fr));
     memset(&fi, 0, sizeof(fi));
     static double vr[MAXNUM], vi[MAXNUM];
-    static lslam_detect_scratch_t ws;
-    (void)ws;
     if (read_controls(&a, root, "car_park/text/carpark_dr.txt", 1e6, err, errlen)) goto out;
     if (o->steer_cal == 2) {
         calibrate_steering(&a, o->steer_scale, o->steer_offset_rad);
@@ -790,10 +793,7 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     g->meta.fov = M_PI;
     g->meta.gate_chi2 = 9.21;
     g->meta.new_chi2 = 30.0;
-    info->gps_outside = gps_outside_run(g);
-    info->gps_dropped = dataset_gps_outliers(g->gps, g->n_gps, 5.0, 2.0);
-    info->gps_dropped += dataset_gps_dr_check(g, 10.0, 2.0);
-    if (fit_start(g, 10.0, info, err, errlen)) goto out;
+    if (gps_and_start(g, 10.0, info, err, errlen)) goto out;
     rc = 0;
 out:
     if (rc != 0 && err[0] == '\0') snprintf(err, errlen, "car-park: out of memory");
