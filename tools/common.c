@@ -152,9 +152,9 @@ int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const c
 void print_dataset_info(FILE *fp, const char *name, const dataset_info_t *i)
 {
     fprintf(fp, "dataset %s: %.1f s, %zu odometry samples, %zu scans (%zu through the core detector: %zu features; "
-                "%zu with reference detections: %zu), %zu GPS fixes (%zu outside the run, %zu dropped as outliers); "
+                "%zu with reference detections: %zu; %zu over the per-scan capacity dropped), %zu GPS fixes (%zu outside the run, %zu dropped as outliers); "
                 "start pose fitted to %zu GPS fixes, rms %.2f m\n", name, i->duration_s, i->controls, i->scans,
-            i->scans_raw, i->features_raw, i->scans_reference, i->features_reference, i->gps_fixes, i->gps_outside,
+            i->scans_raw, i->features_raw, i->scans_reference, i->features_reference, i->features_dropped, i->gps_fixes, i->gps_outside,
             i->gps_dropped,
             i->start_fit_fixes, i->start_fit_m);
 }

@@ -131,6 +131,7 @@ typedef struct {
     size_t ns, caps;
     lslam_obs_t *o;
     size_t no, capo;
+    size_t dropped; /* observations beyond LSLAM_MAX_OBS in one scan (counted, reported) */
 } acc_t;
 
 static int grow(void **p, size_t *cap, size_t need, size_t elem)
@@ -171,7 +172,10 @@ static int acc_scan(acc_t *a, int64_t t, uint8_t raw)
 static int acc_obs(acc_t *a, double r, double b)
 {
     if (a->ns == 0 || grow((void **)&a->o, &a->capo, a->no + 1, sizeof(lslam_obs_t))) return -1;
-    if (a->s[a->ns - 1].n >= LSLAM_MAX_OBS) return 0; /* the core takes at most LSLAM_MAX_OBS per scan */
+    if (a->s[a->ns - 1].n >= LSLAM_MAX_OBS) { /* the core takes at most LSLAM_MAX_OBS per scan */
+        a->dropped++;
+        return 0;
+    }
     a->o[a->no++] = (lslam_obs_t){(float)r, (float)b, LSLAM_ID_UNKNOWN};
     a->s[a->ns - 1].n++;
     return 0;
@@ -192,6 +196,7 @@ static int64_t s_to_us(double s)
 static int merge(const acc_t *a, drive_log_t *g, int64_t t_end, dataset_info_t *info)
 {
     info->scans_raw = info->scans_reference = info->features_raw = info->features_reference = 0;
+    info->features_dropped = a->dropped;
     size_t i = 0, j = 0;
     while (i < a->nc || j < a->ns) {
         const int take_scan = j < a->ns && (i >= a->nc || a->s[j].t_us <= a->c[i].t_us);
@@ -564,6 +569,7 @@ static int vp_raw(acc_t *a, const char *root, const char *rel, const int64_t *st
             break;
         }
         raw_of[k] = 1;
+        a->dropped += rep.dropped;
         /* stored per scan index; placed in time order below */
         if (acc_scan(a, stimes[k], 1) != 0) {
             rc = bad(&f, err, errlen, "out of memory");
@@ -758,9 +764,11 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
         }
         lslam_feature_t feat[LSLAM_MAX_OBS];
         uint16_t nf = 0;
-        if (lslam_detect_reflectors(&fmt, &rp, raw, 361, feat, LSLAM_MAX_OBS, &nf, NULL) != LSLAM_OK ||
+        lslam_detect_report_t rep;
+        if (lslam_detect_reflectors(&fmt, &rp, raw, 361, feat, LSLAM_MAX_OBS, &nf, &rep) != LSLAM_OK ||
             acc_scan(&a, t, 1) != 0)
             goto out;
+        a.dropped += rep.dropped;
         for (uint16_t q = 0; q < nf; q++) {
             if (acc_obs(&a, feat[q].range_m, feat[q].bearing_rad)) goto out;
         }
@@ -779,7 +787,10 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     int rb;
     uint32_t id = 0;
     while ((rb = nf_next(&fb, vb, 2, 2, &got, err, errlen)) == 1) {
-        if (log_add_landmark(g, vb[0], vb[1], id++)) break;
+        if (log_add_landmark(g, vb[0], vb[1], id++)) {
+            rb = bad(&fb, err, errlen, "out of memory");
+            break;
+        }
     }
     nf_close(&fb);
     if (rb < 0) goto out;

@@ -28,6 +28,7 @@ typedef struct {
 typedef struct {
     size_t controls, scans, scans_raw, scans_reference;
     size_t features_raw, features_reference;
+    size_t features_dropped; /* beyond LSLAM_MAX_OBS in one scan: not given to the filter */
     size_t gps_fixes, gps_dropped, gps_outside; /* outside: before the first or after the last event */
     double start_fit_m; /* rms of the start-pose fit (DR against the first metres of GPS) */
     size_t start_fit_fixes;
