@@ -16,7 +16,8 @@
 #include "dataset.h"
 #include "eval.h"
 
-static char g_dir[256];
+#include "tmpdir.h"
+
 static int g_have_data;
 
 /* the tests need the real datasets; where the data root does not exist at all they are skipped
@@ -31,22 +32,12 @@ static int g_have_data;
 
 static int setup(void **state)
 {
-    (void)state;
     char p[4096];
     snprintf(p, sizeof(p), "%s/victoria_park", dataset_root());
     g_have_data = access(p, F_OK) == 0;
     snprintf(p, sizeof(p), "%s/car_park", dataset_root());
     g_have_data = g_have_data && access(p, F_OK) == 0;
-    snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-test-dataset-XXXXXX");
-    return mkdtemp(g_dir) == NULL;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    char cmd[300];
-    snprintf(cmd, sizeof(cmd), "rm -rf %s", g_dir);
-    return system(cmd);
+    return tmpdir_setup(state);
 }
 
 static void car_park_reader(void **state)
@@ -73,6 +64,7 @@ static void car_park_reader(void **state)
     assert_true(info.start_fit_m < 0.1);
     assert_true(fabs(g.meta.start_x - 5.10) < 0.3 && fabs(g.meta.start_y - 4.20) < 0.3);
     assert_int_equal(info.gps_dropped, 0);
+    assert_int_equal(info.features_dropped, 0);
     /* --duration keeps a prefix */
     dataset_opts_t o;
     memset(&o, 0, sizeof(o));
@@ -276,5 +268,5 @@ int main(void)
         cmocka_unit_test(gps_outlier_rule),
         cmocka_unit_test(rigid_alignment),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, setup, tmpdir_teardown);
 }

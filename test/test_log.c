@@ -15,22 +15,7 @@
 #include "log.h"
 #include "sim.h"
 
-static char g_dir[256];
-
-static int setup(void **state)
-{
-    (void)state;
-    snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-test-log-XXXXXX");
-    return mkdtemp(g_dir) == NULL;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    char cmd[300];
-    snprintf(cmd, sizeof(cmd), "rm -rf %s", g_dir);
-    return system(cmd);
-}
+#include "tmpdir.h"
 
 static void round_trip(void **state)
 {
@@ -162,5 +147,5 @@ int main(void)
         cmocka_unit_test(malformed_lines_name_file_and_line),
         cmocka_unit_test(octave_map_reader),
     };
-    return cmocka_run_group_tests_name("log", tests, setup, teardown);
+    return cmocka_run_group_tests_name("log", tests, tmpdir_setup, tmpdir_teardown);
 }
