@@ -71,6 +71,7 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
     sc->n_pair = 0;
     for (uint16_t k = 0; k < n; k++) {
         sc->match[k] = LSLAM_NONE;
+        sc->lmid[k] = LSLAM_ID_UNKNOWN;
         sc->min_d2[k] = INFINITY;
         if (obs[k].range_m > prm->max_range_m) {
             sc->decision[k] = DEC_FAR;
@@ -149,6 +150,7 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             continue;
         }
         sc->match[p->obs] = p->lm;
+        sc->lmid[p->obs] = pt->lm[p->lm].id;
         sc->decision[p->obs] = DEC_MATCH;
         lslam_lm_seen(f, pt, p->lm);
         sc->mlist[n_match++] = p->obs;

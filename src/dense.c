@@ -547,6 +547,7 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             const uint16_t l = sc->match[k];
             if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
                 f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+                sc->lmid[k] = LSLAM_ID_UNKNOWN;
                 continue;
             }
             const float ll = dense_update(f, pt, k, pt->lm[l].slot);
@@ -568,6 +569,7 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         if (l == LSLAM_NONE) {
             continue;
         }
+        sc->lmid[k] = pt->lm[l].id;
         if (slot_get(f, pt) != LSLAM_NONE) {
             slot_append(f, pt, l, pt->x[0] + sc->z[k][0], pt->x[1] + sc->z[k][1], sc->Q[k], 1);
         } else { /* no slot: start it frozen with its marginal */

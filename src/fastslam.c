@@ -16,35 +16,18 @@ void lslam_sample_control(lslam_filter_t *f, float *v, float *s)
     *s = st;
 }
 
-float lslam_lslam_motion(lslam_filter_t *f, float phi, float dt, const float *dphi_given, float u[2],
-                         float Q[3])
+void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
+                             float u[2], float Q[3])
 {
-    const lslam_params_t *prm = &f->prm;
-    const float vm = f->v_mps;
-    const float sm = f->steer_rad;
-    /* the particle's control hypothesis and its heading increment (the sampled part), or the
-     * increment given by an external heading */
-    float dphi;
-    if (dphi_given != NULL) {
-        dphi = *dphi_given;
-    } else {
-        float vi;
-        float si;
-        lslam_sample_control(f, &vi, &si);
-        float gi[2];
-        float wi;
-        (void)lslam_car_rates(&prm->car, phi, si, gi, &wi, NULL);
-        dphi = dt * vi * wi;
-    }
     /* linearisation at the measured controls: heading increment a^T d, translation B d for the
      * control deviation d = (dv, ds) ~ N(0, diag(sv^2, ss^2)) */
     float g[2];
     float w;
     float dg[5];
-    (void)lslam_car_rates(&prm->car, phi, sm, g, &w, dg);
+    (void)lslam_car_rates(&prm->car, phi, s, g, &w, dg);
     const float a0 = dt * w;
-    const float a1 = dt * vm * dg[4];
-    const float B[2][2] = {{dt * g[0], dt * vm * dg[2]}, {dt * g[1], dt * vm * dg[3]}};
+    const float a1 = dt * v * dg[4];
+    const float B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
     const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
     const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
     const float Sa0 = vv * a0;
@@ -60,15 +43,15 @@ float lslam_lslam_motion(lslam_filter_t *f, float phi, float dt, const float *dp
     float C01 = 0.0f;
     float C11 = vs;
     if (prm->condition_translation != 0u && saa > 1e-18f) {
-        const float eta = dphi - dt * vm * w;
+        const float eta = dphi - dt * v * w;
         m0 = Sa0 / saa * eta;
         m1 = Sa1 / saa * eta;
         C00 -= Sa0 * Sa0 / saa;
         C01 -= Sa0 * Sa1 / saa;
         C11 -= Sa1 * Sa1 / saa;
     }
-    u[0] = dt * vm * g[0] + B[0][0] * m0 + B[0][1] * m1;
-    u[1] = dt * vm * g[1] + B[1][0] * m0 + B[1][1] * m1;
+    u[0] = dt * v * g[0] + B[0][0] * m0 + B[0][1] * m1;
+    u[1] = dt * v * g[1] + B[1][0] * m0 + B[1][1] * m1;
     /* Q = B C B^T + slip */
     const float BC00 = B[0][0] * C00 + B[0][1] * C01;
     const float BC01 = B[0][0] * C01 + B[0][1] * C11;
@@ -80,6 +63,27 @@ float lslam_lslam_motion(lslam_filter_t *f, float phi, float dt, const float *dp
     Q[2] = BC10 * B[1][0] + BC11 * B[1][1] + slip;
     if (Q[0] < 0.0f) Q[0] = 0.0f; /* rounding of the rank-one difference */
     if (Q[2] < 0.0f) Q[2] = 0.0f;
+}
+
+float lslam_lslam_motion(lslam_filter_t *f, float phi, float dt, const float *dphi_given, float u[2],
+                         float Q[3])
+{
+    const lslam_params_t *prm = &f->prm;
+    /* the particle's control hypothesis and its heading increment (the sampled part), or the
+     * increment given by an external heading */
+    float dphi;
+    if (dphi_given != NULL) {
+        dphi = *dphi_given;
+    } else {
+        float vi;
+        float si;
+        lslam_sample_control(f, &vi, &si);
+        float gi[2];
+        float wi;
+        (void)lslam_car_rates(&prm->car, phi, si, gi, &wi, NULL);
+        dphi = dt * vi * wi;
+    }
+    lslam_translation_given(prm, phi, dt, f->v_mps, f->steer_rad, dphi, u, Q);
     return dphi;
 }
 
@@ -290,6 +294,7 @@ static void new_landmarks(lslam_filter_t *f, lslam_particle_t *pt, const lslam_o
         if (l == LSLAM_NONE) {
             continue;
         }
+        sc->lmid[k] = pt->lm[l].id;
         pt->lm[l].P[0] = sc->Q[k][0];
         pt->lm[l].P[1] = sc->Q[k][1];
         pt->lm[l].P[2] = sc->Q[k][2];

@@ -166,6 +166,8 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     f->have_control = 0u;
     f->scan = 0u;
     f->grid_inv_cell = 1.0f / prm->search_radius_m;
+    f->next_id = 1u;
+    f->n_last_obs = 0u;
     memset(&f->cnt, 0, sizeof(f->cnt));
     uint16_t slots = 0;
     if (prm->kind == LSLAM_FILTER_LSLAM) {
@@ -176,6 +178,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     f->dense_stride = (uint16_t)(3u + 2u * slots); /* one spare row: the proposal's heading */
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam_particle_t *pt = &f->particle[i];
+        f->parent[i] = i;
         pt->pose[0] = start->x_m;
         pt->pose[1] = start->y_m;
         pt->pose[2] = lslam_wrap(start->phi_rad);
@@ -313,6 +316,8 @@ static void resample(lslam_filter_t *f)
                 hole++;
             }
             lslam_particle_copy(f, &f->particle[hole], &f->particle[i]);
+            memcpy(f->obs_lm[hole], f->obs_lm[i], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
+            f->parent[hole] = i;
             sc->copies[hole] = 1u;
             sc->copies[i]--;
         }
@@ -362,8 +367,13 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
     const uint32_t n0 = f->cnt.new_landmarks;
     const uint32_t i0 = f->cnt.ignored;
     const uint16_t np = f->prm.n_particles;
+    f->n_last_obs = n;
     for (uint16_t i = 0; i < np; i++) {
         lslam_particle_t *pt = &f->particle[i];
+        f->parent[i] = i;
+        for (uint16_t k = 0; k < n; k++) {
+            f->obs_lm[i][k] = LSLAM_ID_UNKNOWN;
+        }
         if (!(pt->logw > -INFINITY)) {
             continue; /* a faulted particle waits for resampling */
         }
@@ -374,6 +384,12 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         case LSLAM_FILTER_LSLAM_PAPER: lslam_paper_observe(f, pt, obs, n); break;
 #endif
         default: lslam_dense_observe(f, pt, obs, n); break;
+        }
+        for (uint16_t k = 0; k < n; k++) {
+            const uint8_t d = sc->decision[k];
+            if (d == DEC_MATCH || d == DEC_NEW) {
+                f->obs_lm[i][k] = sc->lmid[k];
+            }
         }
     }
     /* weights relative to the best particle; effective sample size */
@@ -453,6 +469,34 @@ void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const l
         dst->track_len = src->track_len;
     }
 #endif
+}
+
+lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out)
+{
+    if (f == NULL || out == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
+        return LSLAM_ERR_ARG;
+    }
+    const lslam_particle_t *pt = &f->particle[particle];
+    out->x_m = pt->pose[0];
+    out->y_m = pt->pose[1];
+    out->phi_rad = pt->pose[2];
+    return LSLAM_OK;
+}
+
+uint16_t lslam_particle_parent(const lslam_filter_t *f, uint16_t particle)
+{
+    if (f == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
+        return LSLAM_NONE;
+    }
+    return f->parent[particle];
+}
+
+uint32_t lslam_obs_landmark(const lslam_filter_t *f, uint16_t particle, uint16_t k)
+{
+    if (f == NULL || f->initialised == 0u || particle >= f->prm.n_particles || k >= f->n_last_obs) {
+        return LSLAM_ID_UNKNOWN;
+    }
+    return f->obs_lm[particle][k];
 }
 
 lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle, float cov[3])

@@ -97,7 +97,7 @@ uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y,
     memset(lm, 0, sizeof(*lm));
     lm->m[0] = x;
     lm->m[1] = y;
-    lm->id = id;
+    lm->id = (f->prm.known_association == 0u && id == LSLAM_ID_UNKNOWN) ? f->next_id++ : id;
     lm->last_seen = f->scan;
     lm->slot = LSLAM_NONE;
     lm->next = LSLAM_NONE;

@@ -290,6 +290,7 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         if (l == LSLAM_NONE) {
             continue;
         }
+        sc->lmid[k] = pt->lm[l].id;
         lslam_landmark_t *lm = &pt->lm[l];
         lslam_paper_lm_t *e = &pt->plm[l];
         const float Pp[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};

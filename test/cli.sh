@@ -28,6 +28,9 @@ expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
+expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x
+expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise -1,3 x
+expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" bench --batch-noise 0.3,0
 if [ -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
     expect 0 "found" "$BIN" detect --scans 50
 else

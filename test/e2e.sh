@@ -55,7 +55,7 @@ done
 
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
 if [ ! -d "${LSLAM_DATA:-../shared/data}/car_park" ] || [ ! -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
-    for t in car-park victoria-park bench-car-park; do
+    for t in car-park car-park-smooth victoria-park bench-car-park; do
         n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
     done
     exit 0
@@ -73,6 +73,19 @@ if "$BIN" run --dataset car-park --particles 4 --seed 1 --json "$T/cp.json" --pl
     fi
 else
     nok "car-park run failed"; cat "$T/cp.out"
+fi
+# Car Park with the smoothers (docs/algorithm.md 6): the same run, the JSON's "smoothed" object;
+# measured on this seed: smoothed 0.142 m, batch reference 0.132 m aligned (bound: 2x)
+if "$BIN" run --dataset car-park --particles 4 --seed 1 --smooth --json "$T/cps.json" >"$T/cps.out" 2>&1; then
+    s=$(sed -n 's/.*"smoothed": {"position_error_m": {"mean": \([-0-9.e+]*\).*/\1/p' "$T/cps.json")
+    b=$(jnum "$T/cps.json" batch_position_error_m)
+    if awk -v s="$s" -v b="$b" 'BEGIN { exit !(s != "" && b != "" && s < 0.30 && b < 0.27) }'; then
+        ok "car-park --smooth: smoothed $s m, batch $b m aligned (bounds 0.30 / 0.27 m)"
+    else
+        nok "car-park --smooth: smoothed '$s' m, batch '$b' m aligned (bounds 0.30 / 0.27 m)"; cat "$T/cps.out"
+    fi
+else
+    nok "car-park --smooth run failed"; cat "$T/cps.out"
 fi
 # Victoria Park: the golden trajectory of the first 120 s (raw scans through the core detector)
 g=test/golden/victoria-park-120s-lslam-n10.tum

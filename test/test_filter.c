@@ -193,6 +193,76 @@ static void names_round_trip(void **state)
     assert_string_equal(lslam_status_str(LSLAM_ERR_TIME), "time went backwards");
 }
 
+/* the history of the last scan (lslam_particle_parent, lslam_obs_landmark): under unknown
+ * association every landmark gets its own id, matches name the landmark's id, copies keep it, and
+ * after resampling particle i holds exactly the state of particle parent(i) */
+static void history_names_landmarks_and_parents(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+    p.resample_ess_frac = 1.0f; /* resample whenever the weights differ */
+    p.heading_proposal = 0u;    /* headings sampled in the motion: the weights differ at once */
+    assert_int_equal(lslam_init(f, &p, &k_start, 5), LSLAM_OK);
+    const double pose0[3] = {0.0, 0.0, 0.0};
+    lslam_obs_t o[3] = {obs_of(pose0, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose0, 12.0, -6.0, LSLAM_ID_UNKNOWN),
+                        obs_of(pose0, 50.0, 0.0, LSLAM_ID_UNKNOWN)}; /* the third is beyond max_range */
+    assert_int_equal(lslam_observe(f, 0, o, 3, NULL), LSLAM_OK);
+    uint32_t id0[8][2];
+    for (uint16_t i = 0; i < 8; i++) {
+        id0[i][0] = lslam_obs_landmark(f, i, 0);
+        id0[i][1] = lslam_obs_landmark(f, i, 1);
+        assert_int_not_equal(id0[i][0], LSLAM_ID_UNKNOWN);
+        assert_int_not_equal(id0[i][1], LSLAM_ID_UNKNOWN);
+        assert_int_not_equal(id0[i][0], id0[i][1]);
+        assert_int_equal(lslam_obs_landmark(f, i, 2), LSLAM_ID_UNKNOWN); /* out of range: unused */
+        assert_int_equal(lslam_landmark_count(f, i), 2);
+        /* the ids are those of the particle's landmarks */
+        lslam_landmark_est_t a, b;
+        assert_int_equal(lslam_landmark_get(f, i, 0, &a), LSLAM_OK);
+        assert_int_equal(lslam_landmark_get(f, i, 1, &b), LSLAM_OK);
+        assert_true((a.id == id0[i][0] && b.id == id0[i][1]) || (a.id == id0[i][1] && b.id == id0[i][0]));
+        for (uint16_t j = 0; j < i; j++) { /* one counter for the filter: no id is shared */
+            assert_int_not_equal(id0[i][0], id0[j][0]);
+            assert_int_not_equal(id0[i][0], id0[j][1]);
+        }
+    }
+    /* drive on and see the same two trees: each particle's matches name its ancestor's ids, and
+     * after resampling particle i holds particle parent(i)'s state */
+    int resampled_any = 0;
+    double pose[3] = {0.0, 0.0, 0.0};
+    for (int step = 1; step <= 20; step++) {
+        assert_int_equal(lslam_control(f, (int64_t)(step - 1) * 500000, 2.0f, 0.05f), LSLAM_OK);
+        pose[0] += 1.0 * cos(pose[2]);
+        pose[1] += 1.0 * sin(pose[2]);
+        pose[2] += 1.0 * tan(0.05) / 4.0;
+        lslam_obs_t o2[2] = {obs_of(pose, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose, 12.0, -6.0, LSLAM_ID_UNKNOWN)};
+        o2[0].bearing_rad += 0.03f * (float)(step % 3 - 1); /* uneven errors: unequal weights */
+        assert_int_equal(lslam_observe(f, (int64_t)step * 500000, o2, 2, NULL), LSLAM_OK);
+        uint32_t id1[8][2];
+        for (uint16_t i = 0; i < 8; i++) {
+            const uint16_t a = lslam_particle_parent(f, i);
+            assert_true(a < 8);
+            resampled_any |= a != i;
+            id1[i][0] = lslam_obs_landmark(f, i, 0);
+            id1[i][1] = lslam_obs_landmark(f, i, 1);
+            assert_int_equal(id1[i][0], id0[a][0]);
+            assert_int_equal(id1[i][1], id0[a][1]);
+            lslam_pose_t pi, pa;
+            assert_int_equal(lslam_particle_pose(f, i, &pi), LSLAM_OK);
+            assert_int_equal(lslam_particle_pose(f, a, &pa), LSLAM_OK);
+            assert_true(pi.x_m == pa.x_m && pi.y_m == pa.y_m && pi.phi_rad == pa.phi_rad);
+        }
+        memcpy(id0, id1, sizeof(id0));
+    }
+    assert_true(resampled_any);
+    /* bad indices */
+    assert_int_equal(lslam_particle_parent(f, 8), LSLAM_NONE);
+    assert_int_equal(lslam_obs_landmark(f, 0, 2), LSLAM_ID_UNKNOWN); /* the last call had 2 observations */
+    lslam_pose_t q;
+    assert_int_equal(lslam_particle_pose(f, 8, &q), LSLAM_ERR_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -201,6 +271,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),
         cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(every_variant_runs, setup, teardown),
+        cmocka_unit_test_setup_teardown(history_names_landmarks_and_parents, setup, teardown),
         cmocka_unit_test(names_round_trip),
     };
     return cmocka_run_group_tests_name("filter", tests, NULL, NULL);

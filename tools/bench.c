@@ -20,6 +20,8 @@ typedef struct {
     unsigned particles;
     double *err, *feat, *res, *nees, *nees_med, *total;
     double *raw, *map; /* real data: error against GPS not aligned, map error against surveyed landmarks */
+    double *sm, *bt;   /* --smooth: the smoothed lineage's and the batch reference's error */
+    double *lin;       /* --smooth: the final best particle's lineage, its own filtered positions */
     double *times;
     size_t n_times, cap_times;
     size_t fails;
@@ -50,6 +52,7 @@ static const cli_opt_t k_opts[] = {
     {"sweep-steer-deg", 1, "sweep: steering noise values [deg] (default 0.5,1,3)"},
     {"plot", 1, "sweep: SVG file prefix for the ratio tables"},
     {"quiet", 0, "no progress lines"},
+    SMOOTH_OPTS,
     DATASET_OPTS,
     FILTER_TUNING_OPTS,
 };
@@ -80,6 +83,9 @@ static void cells_free(cell_t *cells, size_t n)
         free(cells[i].total);
         free(cells[i].raw);
         free(cells[i].map);
+        free(cells[i].sm);
+        free(cells[i].bt);
+        free(cells[i].lin);
         free(cells[i].times);
     }
 }
@@ -102,7 +108,10 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
         cells[i].total = calloc(gr->runs, sizeof(double));
         cells[i].raw = calloc(gr->runs, sizeof(double));
         cells[i].map = calloc(gr->runs, sizeof(double));
-        if (!cells[i].raw || !cells[i].map) return -1;
+        cells[i].sm = calloc(gr->runs, sizeof(double));
+        cells[i].bt = calloc(gr->runs, sizeof(double));
+        cells[i].lin = calloc(gr->runs, sizeof(double));
+        if (!cells[i].raw || !cells[i].map || !cells[i].sm || !cells[i].bt || !cells[i].lin) return -1;
         if (!cells[i].err || !cells[i].feat || !cells[i].res || !cells[i].nees || !cells[i].nees_med || !cells[i].total) return -1;
     }
     for (size_t r = 0; r < gr->runs; r++) {
@@ -121,7 +130,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
             run_opts_t o;
             memset(&o, 0, sizeof(o));
             run_params_for_log(&g, cl->kind, (uint16_t)cl->particles, &o.prm);
-            if (apply_tuning("bench", v, k_opts, NK, &o.prm) != 0) {
+            if (apply_tuning("bench", v, k_opts, NK, &o.prm) != 0 || apply_smooth("bench", v, k_opts, NK, &o) != 0) {
                 if (real == NULL) log_free(&g);
                 return -1;
             }
@@ -131,7 +140,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
                 fprintf(stderr, "lslam bench: %s N=%u seed %llu: %s\n", lslam_filter_name(cl->kind), cl->particles,
                         (unsigned long long)seed, res.err);
                 cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->nees_med[r] = cl->total[r] = NAN;
-                cl->raw[r] = cl->map[r] = NAN;
+                cl->raw[r] = cl->map[r] = cl->sm[r] = cl->bt[r] = cl->lin[r] = NAN;
                 cl->fails++;
                 run_result_free(&res);
                 continue;
@@ -144,6 +153,9 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
             cl->total[r] = res.total_s;
             cl->raw[r] = res.has_gps ? res.pos_err_raw_mean : NAN;
             cl->map[r] = res.has_gps && res.map_total ? res.map_err_mean : NAN;
+            cl->sm[r] = res.smoothed ? res.sm_err_mean : NAN;
+            cl->bt[r] = res.smoothed ? res.bt_err_mean : NAN;
+            cl->lin[r] = res.smoothed ? res.lin_err_mean : NAN;
             cell_push_times(cl, &res);
             run_result_free(&res);
         }
@@ -214,16 +226,21 @@ static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, c
     fprintf(fp, "\ndataset %s: %zu runs per cell (filter seeds %llu..%llu); errors against GPS at the GPS times\n",
             g->meta.scenario, gr->runs, (unsigned long long)gr->seed, (unsigned long long)(gr->seed + gr->runs - 1));
     fprintf(fp, "dead reckoning: mean position error %.3f m aligned\n\n", stats_mean(dr, gr->runs));
-    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %8s | %7s | %8s\n", "filter", "N", "ms median", "ms p99",
-            "ms max", "aligned", "std", "raw", "map err", "resamp%", "run s");
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %8s | %7s | %8s | %8s %8s %8s\n", "filter", "N",
+            "ms median", "ms p99", "ms max", "aligned", "std", "raw", "map err", "resamp%", "run s", "lineage",
+            "smoothed", "batch");
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         const stats_times_t t = stats_times(cl->times, cl->n_times);
-        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %8.3f | %7.1f | %8.3f%s\n",
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %8.3f | %7.1f | %8.3f | %8.3f %8.3f %8.3f%s\n",
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->raw, gr->runs), stats_mean(cl->map, gr->runs),
-                stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs), cl->fails ? "  (failures!)" : "");
+                stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs), stats_mean(cl->lin, gr->runs),
+                stats_mean(cl->sm, gr->runs), stats_mean(cl->bt, gr->runs), cl->fails ? "  (failures!)" : "");
     }
+    fprintf(fp, "(aligned, raw: the online estimate; with --smooth, aligned errors of the final best particle's "
+                "lineage: its own filtered positions, through the L-SLAM smoother, and the nonlinear batch reference on "
+                "its association)\n");
 }
 
 typedef struct {
@@ -349,6 +366,26 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
             fputs(", \"map_error_m\": {\"mean\": ", fp);
             json_num(fp, stats_mean(cl->map, gr->runs));
             fputs("}", fp);
+        }
+        if (isfinite(stats_mean(cl->sm, gr->runs))) {
+            fputs(", \"smoothed_position_error_m\": {\"mean\": ", fp);
+            json_num(fp, stats_mean(cl->sm, gr->runs));
+            fputs(", \"std\": ", fp);
+            json_num(fp, stats_std(cl->sm, gr->runs));
+            fputs("}, \"lineage_position_error_m\": {\"mean\": ", fp);
+            json_num(fp, stats_mean(cl->lin, gr->runs));
+            fputs(", \"std\": ", fp);
+            json_num(fp, stats_std(cl->lin, gr->runs));
+            fputs("}, \"batch_position_error_m\": {\"mean\": ", fp);
+            json_num(fp, stats_mean(cl->bt, gr->runs));
+            fputs(", \"std\": ", fp);
+            json_num(fp, stats_std(cl->bt, gr->runs));
+            fputs(", \"per_run\": [", fp);
+            for (size_t r = 0; r < gr->runs; r++) {
+                if (r) fputs(", ", fp);
+                json_num(fp, cl->bt[r]);
+            }
+            fputs("]}", fp);
         }
         fprintf(fp, ", \"failures\": %zu}", cl->fails);
     }
@@ -527,6 +564,13 @@ int cmd_bench(int argc, char **argv)
     if ((s = cli_get(&v, k_opts, NK, "seed"))) {
         if (cli_u64("bench", "seed", s, 0, UINT64_MAX / 2, &u) != 0) return 2;
         gr.seed = u;
+    }
+    { /* tuning and smoothing options are checked before any data is read */
+        run_opts_t o;
+        memset(&o, 0, sizeof(o));
+        lslam_params_default(&o.prm, LSLAM_FILTER_LSLAM);
+        if (apply_tuning("bench", &v, k_opts, NK, &o.prm) != 0 || apply_smooth("bench", &v, k_opts, NK, &o) != 0)
+            return 2;
     }
     sim_config_t c;
     char err[512];

@@ -5,7 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define CLI_MAX_OPTS 40
+#define CLI_MAX_OPTS 48
 
 typedef struct {
     const char *name; /* without the leading dashes */

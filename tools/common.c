@@ -26,6 +26,25 @@ void json_num(FILE *fp, double v)
     }
 }
 
+int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, run_opts_t *o)
+{
+    o->smooth = o->smooth || cli_has(v, spec, n, "smooth");
+    const char *s = cli_get(v, spec, n, "batch-noise");
+    if (s != NULL) {
+        double val[2];
+        size_t k = 0;
+        if (cli_f64_list(cmd, "batch-noise", s, val, 2, &k) != 0 || k != 2 || !(val[0] > 0.0) || !(val[1] > 0.0) ||
+            val[0] > 100.0 || val[1] > 90.0) {
+            fprintf(stderr, "lslam %s: --batch-noise: give 'RANGE_M,BEARING_DEG', both positive\n", cmd);
+            return -1;
+        }
+        o->batch_sigma_range_m = val[0];
+        o->batch_sigma_bearing_rad = val[1] * M_PI / 180.0;
+        o->smooth = 1;
+    }
+    return 0;
+}
+
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
     uint64_t u;
@@ -233,6 +252,15 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
                 r->feat_err_mean, r->feat_matched, r->feat_missing);
     }
+    if (r->smoothed)
+        fprintf(fp, "  smoothed lineage of the best particle (%zu nodes, %zu observations, %zu landmarks, %.3f s): "
+                    "mean error %.3f m%s%.3f m not aligned; the lineage's own filtered positions %.3f m\n",
+                r->sm_nodes, r->sm_obs, r->sm_landmarks, r->sm_solve_s, r->sm_err_mean,
+                r->has_gps ? " aligned, " : ", ", r->sm_err_raw_mean, r->lin_err_mean);
+    if (r->smoothed)
+        fprintf(fp, "  batch (nonlinear, same association; %d iterations, %zu observations down-weighted, %.3f s): "
+                    "mean error %.3f m%s%.3f m not aligned\n", r->bt_iterations, r->bt_downweighted, r->bt_s,
+                r->bt_err_mean, r->has_gps ? " aligned, " : ", ", r->bt_err_raw_mean);
     if (r->has_gps)
         fprintf(fp, "  resampled on %.1f %% of scans\n", r->resample_pct);
     else
@@ -298,6 +326,24 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     json_num(fp, dr_err);
     fprintf(fp, "}, \"total_time_s\": ");
     json_num(fp, r->total_s);
+    if (r->smoothed) {
+        fprintf(fp, ", \"smoothed\": {\"position_error_m\": {\"mean\": ");
+        json_num(fp, r->sm_err_mean);
+        fprintf(fp, ", \"max\": ");
+        json_num(fp, r->sm_err_max);
+        fprintf(fp, "}, \"position_error_raw_m\": {\"mean\": ");
+        json_num(fp, r->sm_err_raw_mean);
+        fprintf(fp, "}, \"lineage_position_error_m\": {\"mean\": ");
+        json_num(fp, r->lin_err_mean);
+        fprintf(fp, "}, \"batch_position_error_m\": {\"mean\": ");
+        json_num(fp, r->bt_err_mean);
+        fprintf(fp, "}, \"batch_position_error_raw_m\": {\"mean\": ");
+        json_num(fp, r->bt_err_raw_mean);
+        fprintf(fp, "}, \"nodes\": %zu, \"observations\": %zu, \"landmarks\": %zu, \"solve_s\": ", r->sm_nodes,
+                r->sm_obs, r->sm_landmarks);
+        json_num(fp, r->sm_solve_s);
+        fprintf(fp, "}");
+    }
     fprintf(fp, ", \"steps\": %zu, \"landmarks\": %zu, \"counters\": {\"matched\": %u, \"new_landmarks\": %u, "
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "

@@ -41,6 +41,14 @@
     {"noise-range", 1, "dataset: the filter's range noise std [m]"},                              \
     {"noise-bearing-deg", 1, "dataset: the filter's bearing noise std [deg]"}
 
+/* smoothing of the final best particle's lineage (run, bench) */
+#define SMOOTH_OPTS                                                                                \
+    {"smooth", 0, "also smooth the final best particle's lineage: the L-SLAM Kalman smoother given its headings, and a nonlinear batch reference (host only)"}, \
+    {"batch-noise", 1, "batch reference: observation noise 'RANGE_M,BEARING_DEG' (default: the filter's)"}
+
+/* apply SMOOTH_OPTS to o; -1 on a bad value */
+int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, run_opts_t *o);
+
 /* load dataset `name` with the DATASET_OPTS of v; prints the error; 0 on success, -2 for a bad
  * option value (exit status 2), -1 for bad or missing data (exit status 1) */
 int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const cli_opt_t *spec, size_t n,

@@ -93,6 +93,9 @@ static const cli_opt_t k_run_opts[] = {
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park"},
+    {"smoothed-trajectory", 1, "write the smoothed path in TUM format (implies --smooth)"},
+    {"batch-trajectory", 1, "write the batch reference path in TUM format (implies --smooth)"},
+    SMOOTH_OPTS,
     DATASET_OPTS,
     FILTER_TUNING_OPTS,
 };
@@ -125,6 +128,9 @@ static int cmd_run(int argc, char **argv)
     if ((s = cli_get(&v, k_run_opts, N, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np))
         return 2;
     if ((s = cli_get(&v, k_run_opts, N, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
+    run_opts_t so; /* the smoothing options, checked before any data is read */
+    memset(&so, 0, sizeof(so));
+    if (apply_smooth("run", &v, k_run_opts, N, &so) != 0) return 2;
     drive_log_t g;
     char err[512];
     if (dataset != NULL) {
@@ -148,6 +154,20 @@ static int cmd_run(int argc, char **argv)
     const char *traj = cli_get(&v, k_run_opts, N, "trajectory");
     if (traj && (o.trajectory = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
+        log_free(&g);
+        return 1;
+    }
+    const char *straj = cli_get(&v, k_run_opts, N, "smoothed-trajectory");
+    const char *btraj = cli_get(&v, k_run_opts, N, "batch-trajectory");
+    o.smooth = so.smooth || straj != NULL || btraj != NULL;
+    o.batch_sigma_range_m = so.batch_sigma_range_m;
+    o.batch_sigma_bearing_rad = so.batch_sigma_bearing_rad;
+    if ((straj && (o.smoothed_trajectory = fopen(straj, "w")) == NULL) ||
+        (btraj && (o.batch_trajectory = fopen(btraj, "w")) == NULL)) {
+        fprintf(stderr, "lslam run: cannot write %s: %s\n", o.smoothed_trajectory == NULL && straj ? straj : btraj,
+                strerror(errno));
+        if (o.trajectory) fclose(o.trajectory);
+        if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
         log_free(&g);
         return 1;
     }
@@ -202,6 +222,8 @@ static int cmd_run(int argc, char **argv)
         run_result_free(&r);
     }
     if (o.trajectory) fclose(o.trajectory);
+    if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
+    if (o.batch_trajectory) fclose(o.batch_trajectory);
     free(f);
     log_free(&g);
     return ret;

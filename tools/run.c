@@ -1,6 +1,7 @@
 #include "run.h"
 
 #include "eval.h"
+#include "smooth.h"
 #include "stats.h"
 
 #include <math.h>
@@ -54,6 +55,95 @@ static void write_tum(FILE *fp, int64_t t_us, const lslam_pose_t *p)
             cos(h));
 }
 
+/* smooth the final best particle's lineage and evaluate it like the online estimate */
+static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_filter_t *f, const trace_t *tr,
+                      run_result_t *r)
+{
+    int64_t *ts = NULL;
+    double (*sm)[3] = NULL;
+    double (*fl)[3] = NULL;
+    double (*bt)[3] = NULL;
+    size_t n = 0;
+    smooth_info_t info;
+    const smooth_opts_t so = {o->batch_sigma_range_m, o->batch_sigma_bearing_rad};
+    if (smooth_lineage(tr, g, &o->prm, o->heading_oracle, lslam_best_particle(f), &so, &ts, &sm, &fl, &bt, &n,
+                       &info, r->err, sizeof(r->err)) != 0) {
+        return -1;
+    }
+    r->bt_err_mean = r->bt_err_raw_mean = NAN;
+    r->bt_iterations = info.bi.iterations;
+    r->bt_downweighted = info.bi.downweighted;
+    r->bt_s = info.batch_s;
+    r->smoothed = 1;
+    r->sm_end_gap = hypot(sm[n - 1][0] - fl[n - 1][0], sm[n - 1][1] - fl[n - 1][1]);
+    r->sm_nodes = info.nodes;
+    r->sm_obs = info.observations;
+    r->sm_landmarks = info.landmarks;
+    r->sm_solve_s = info.solve_s;
+    r->sm_err_mean = r->sm_err_raw_mean = r->sm_err_max = NAN;
+    r->lin_err_mean = r->lin_err_raw_mean = NAN;
+    r->sm_map_err_mean = NAN;
+    if (o->smoothed_trajectory != NULL) {
+        for (size_t k = 0; k < n; k++) {
+            const lslam_pose_t p = {(float)sm[k][0], (float)sm[k][1], (float)sm[k][2]};
+            write_tum(o->smoothed_trajectory, ts[k], &p);
+        }
+    }
+    if (o->batch_trajectory != NULL) {
+        for (size_t k = 0; k < n; k++) {
+            const lslam_pose_t p = {(float)bt[k][0], (float)bt[k][1], (float)bt[k][2]};
+            write_tum(o->batch_trajectory, ts[k], &p);
+        }
+    }
+    if (g->n_gps > 0) {
+        eval_path_t ep;
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])sm, n, &ep) == 0) {
+            r->sm_err_mean = ep.aligned_mean;
+            r->sm_err_max = ep.aligned_max;
+            r->sm_err_raw_mean = ep.raw_mean;
+        }
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])fl, n, &ep) == 0) {
+            r->lin_err_mean = ep.aligned_mean;
+            r->lin_err_raw_mean = ep.raw_mean;
+        }
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])bt, n, &ep) == 0) {
+            r->bt_err_mean = ep.aligned_mean;
+            r->bt_err_raw_mean = ep.raw_mean;
+        }
+    } else {
+        /* the nodes are the start and the scans with observations, in order */
+        size_t k = 1;
+        double s1 = 0.0, s2 = 0.0, s3 = 0.0, mx = 0.0;
+        size_t cnt = 0;
+        for (size_t i = 0; i < g->n_ev && k < n; i++) {
+            const log_event_t *e = &g->ev[i];
+            if (e->kind != 'O' || e->n_obs == 0) {
+                continue;
+            }
+            if (e->has_truth) {
+                const double d1 = hypot(sm[k][0] - e->tx, sm[k][1] - e->ty);
+                s1 += d1;
+                s2 += hypot(fl[k][0] - e->tx, fl[k][1] - e->ty);
+                s3 += hypot(bt[k][0] - e->tx, bt[k][1] - e->ty);
+                mx = d1 > mx ? d1 : mx;
+                cnt++;
+            }
+            k++;
+        }
+        if (cnt > 0) {
+            r->sm_err_mean = r->sm_err_raw_mean = s1 / (double)cnt;
+            r->sm_err_max = mx;
+            r->lin_err_mean = r->lin_err_raw_mean = s2 / (double)cnt;
+            r->bt_err_mean = r->bt_err_raw_mean = s3 / (double)cnt;
+        }
+    }
+    free(ts);
+    free(sm);
+    free(fl);
+    free(bt);
+    return 0;
+}
+
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
@@ -76,6 +166,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     if (r->step_ms == NULL || r->est == NULL || r->t_us == NULL || r->tru == NULL || nees == NULL) {
         free(nees);
         snprintf(r->err, sizeof(r->err), "out of memory");
+        return -1;
+    }
+    trace_t tr;
+    memset(&tr, 0, sizeof(tr));
+    if (o->smooth && trace_init(&tr, g, o->prm.n_particles) != 0) {
+        free(nees);
+        snprintf(r->err, sizeof(r->err), "out of memory (lineage trace)");
         return -1;
     }
     double acc = 0.0;
@@ -102,7 +199,11 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                 snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_control: %s", i,
                          (long long)e->t_us, lslam_status_str(st));
                 free(nees);
+                trace_free(&tr);
                 return -1;
+            }
+            if (o->smooth) {
+                trace_event(&tr, g, i, f);
             }
             continue;
         }
@@ -116,7 +217,11 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_observe: %s", i, (long long)e->t_us,
                      lslam_status_str(st != LSLAM_OK ? st : st2));
             free(nees);
+            trace_free(&tr);
             return -1;
+        }
+        if (o->smooth) {
+            trace_event(&tr, g, i, f);
         }
         acc += dt;
         total += dt;
@@ -162,6 +267,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     free(nees);
     r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
     r->cnt = f->cnt;
+    if (o->smooth) {
+        const int sr = run_smooth(g, o, f, &tr, r);
+        trace_free(&tr);
+        if (sr != 0) {
+            return -1;
+        }
+    }
     /* the best particle's map, and its error against the true landmarks that were observed */
     const uint16_t best = lslam_best_particle(f);
     const uint16_t nl = lslam_landmark_count(f, best);

@@ -12,6 +12,10 @@ typedef struct {
     uint64_t seed;
     int heading_oracle; /* give the filter the true heading at every event (tests) */
     FILE *trajectory;   /* TUM lines "t x y z qx qy qz qw" (optional) */
+    int smooth;         /* also smooth the final best particle's lineage (tools/smooth.h) */
+    FILE *smoothed_trajectory; /* TUM lines of the smoothed path (optional, with smooth) */
+    FILE *batch_trajectory;    /* TUM lines of the batch solution (optional, with smooth) */
+    double batch_sigma_range_m, batch_sigma_bearing_rad; /* batch observation noise (0: the filter's) */
 } run_opts_t;
 
 typedef struct {
@@ -43,6 +47,22 @@ typedef struct {
     double align_R[4], align_t[2]; /* GPS ~ R estimate + t */
     double map_err_mean;           /* surveyed landmarks to the aligned best map (NaN: none) */
     size_t map_matched, map_total;
+    /* smoothing of the best particle's lineage (opts.smooth): errors as pos_err_* (aligned
+     * against GPS on real logs, against truth otherwise), of the smoothed path and of the
+     * lineage's own filtered positions */
+    int smoothed;
+    double sm_err_mean, sm_err_raw_mean, sm_err_max;
+    double lin_err_mean, lin_err_raw_mean;
+    double sm_map_err_mean; /* real logs with surveyed landmarks: not computed (NaN) */
+    size_t sm_nodes, sm_obs, sm_landmarks;
+    double sm_solve_s;
+    double sm_end_gap; /* |smoothed - lineage filtered| at the last node: 0 up to rounding and the
+                          proposal's linearisation for lslam-exact (the smoother's model is the
+                          filter's); larger for lslam (frozen landmarks, covariance intersection) */
+    /* the nonlinear batch solution of the same association (headings re-estimated too) */
+    double bt_err_mean, bt_err_raw_mean, bt_s;
+    int bt_iterations;
+    size_t bt_downweighted;
     char err[256];
 } run_result_t;
 

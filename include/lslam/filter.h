@@ -111,7 +111,9 @@ typedef struct {
     float P[3];         /**< covariance {xx, xy, yy} [m^2] */
     float Pdep[3];      /**< frozen L-SLAM landmark: the part of P explained by the robot position
                              at freezing, C Ppp^-1 C^T (split covariance intersection) */
-    uint32_t id;        /**< known-association id, else LSLAM_ID_UNKNOWN */
+    uint32_t id;        /**< known-association id; under unknown association a filter-assigned
+                             identity (1, 2, ... per run, kept by copies), so a particle's history
+                             names its landmarks (lslam_obs_landmark) */
     uint32_t last_seen; /**< scan number of the last sighting */
     uint16_t next;      /**< next landmark in the same grid bucket */
     int16_t cx, cy;     /**< grid cell */
@@ -222,6 +224,7 @@ typedef struct {
     lslam_pair_t pair[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
     uint16_t n_pair;
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
+    uint32_t lmid[LSLAM_MAX_OBS]; /**< landmark id each observation was used for (this particle) */
     float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
     uint16_t copies[LSLAM_MAX_PARTICLES];
@@ -240,6 +243,12 @@ typedef struct {
     uint16_t dense_stride; /**< row stride of the dense covariance: 2 + 2 * active_slots */
     uint32_t scan;         /**< observation calls processed */
     float grid_inv_cell;   /**< 1 / grid cell size */
+    uint32_t next_id;      /**< next landmark identity under unknown association */
+    uint16_t n_last_obs;   /**< observations of the last lslam_observe() call */
+    uint16_t parent[LSLAM_MAX_PARTICLES]; /**< last call: particle i's state was particle parent[i]'s
+                                               before resampling (i when not resampled) */
+    uint32_t obs_lm[LSLAM_MAX_PARTICLES][LSLAM_MAX_OBS]; /**< last call: landmark id particle i's
+                                               history used observation k for, or LSLAM_ID_UNKNOWN */
     lslam_counters_t cnt;
     lslam_scratch_t scratch;
     lslam_particle_t particle[LSLAM_MAX_PARTICLES];
@@ -282,6 +291,27 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
 
 /** Index of the particle with the largest weight. O(P). */
 uint16_t lslam_best_particle(const lslam_filter_t *f);
+
+/** Pose of one particle: x, y (its mean position for L-SLAM) and its heading.
+ *  @return LSLAM_ERR_ARG for a bad index or an uninitialised filter. */
+lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out);
+
+/** The history of the last lslam_observe() call, for replay tools that follow one particle's
+ *  lineage (a smoother, an association log) without copying particle state. O(1).
+ *  lslam_particle_parent(): the particle whose state particle i now holds was that index before
+ *  the call's resampling (i itself when nothing was resampled; 0xFFFF for a bad index).
+ *  lslam_obs_landmark(): the id of the landmark that particle i's history matched or started with
+ *  observation k of that call; LSLAM_ID_UNKNOWN when the observation was out of range, in the
+ *  ignore band, lost a conflict or found the pool full. */
+uint16_t lslam_particle_parent(const lslam_filter_t *f, uint16_t particle);
+uint32_t lslam_obs_landmark(const lslam_filter_t *f, uint16_t particle, uint16_t k);
+
+/** The L-SLAM translation model of one interval (what the filter adds to a particle's position
+ *  mean u and covariance Q): dt seconds at heading phi with measured controls (v, s), given the
+ *  heading increment dphi of the interval - conditioned on it when prm->condition_translation
+ *  (docs/algorithm.md section 2). Pure, O(1); replay tools use it to rebuild a lineage. */
+void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
+                             float u[2], float Q[3]);
 
 /** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). */
 lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle, float cov[3]);
