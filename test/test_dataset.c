@@ -258,6 +258,50 @@ static void rigid_alignment(void **state)
     assert_int_equal(eval_path_gps(g, 2, t, (const double(*)[3])e, 50, &ep), -1);
 }
 
+static int cmp_dbl(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void aligned_error_statistics(void **state)
+{
+    (void)state;
+    /* an estimate with uneven errors: the std, median and 90 % of the per-fix aligned error are
+     * those of the errors recomputed here from the returned fit (nearest-rank quantiles) */
+    enum { N = 41 };
+    log_fix_t g[N];
+    int64_t t[N];
+    double e[N][3];
+    for (int i = 0; i < N; i++) {
+        g[i].t_us = t[i] = 1000000LL * i;
+        g[i].x = 2.0 * i;
+        g[i].y = 0.05 * i * i;
+        g[i].valid = 1;
+        e[i][0] = g[i].x + 0.3 * sin(1.7 * i) + (i == 20 ? 4.0 : 0.0);
+        e[i][1] = g[i].y + 0.2 * cos(0.9 * i * i);
+        e[i][2] = 0;
+    }
+    eval_path_t ep;
+    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, N, &ep), 0);
+    double d[N], s = 0.0, s2 = 0.0;
+    for (int i = 0; i < N; i++) {
+        const double ax = ep.R[0] * e[i][0] + ep.R[1] * e[i][1] + ep.t[0];
+        const double ay = ep.R[2] * e[i][0] + ep.R[3] * e[i][1] + ep.t[1];
+        d[i] = hypot(ax - g[i].x, ay - g[i].y);
+        s += d[i];
+    }
+    const double mean = s / N;
+    for (int i = 0; i < N; i++) s2 += (d[i] - mean) * (d[i] - mean);
+    qsort(d, N, sizeof(double), cmp_dbl);
+    assert_true(fabs(ep.aligned_mean - mean) < 1e-12);
+    assert_true(fabs(ep.aligned_std - sqrt(s2 / (N - 1))) < 1e-12);
+    assert_true(fabs(ep.aligned_median - d[20]) < 1e-12);
+    assert_true(fabs(ep.aligned_p90 - d[36]) < 1e-12); /* ceil(0.9 x 41) = 37th */
+    assert_true(fabs(ep.aligned_max - d[N - 1]) < 1e-12);
+    assert_true(ep.aligned_median < ep.aligned_mean); /* the one 4 m outlier pulls the mean */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -267,6 +311,7 @@ int main(void)
         cmocka_unit_test(tree_detector_against_reference),
         cmocka_unit_test(gps_outlier_rule),
         cmocka_unit_test(rigid_alignment),
+        cmocka_unit_test(aligned_error_statistics),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);
 }

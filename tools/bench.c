@@ -319,6 +319,24 @@ static void print_iso(FILE *fp, const grid_t *gr, cell_t *cells)
     }
 }
 
+/* ', "name": {"mean": m, "std": s[, "per_run": [...]]}' over the runs of a cell */
+static void json_err_stats(FILE *fp, const char *name, const double *v, size_t runs, int per_run)
+{
+    fprintf(fp, ", \"%s\": {\"mean\": ", name);
+    json_num(fp, stats_mean(v, runs));
+    fputs(", \"std\": ", fp);
+    json_num(fp, stats_std(v, runs));
+    if (per_run) {
+        fputs(", \"per_run\": [", fp);
+        for (size_t r = 0; r < runs; r++) {
+            if (r) fputs(", ", fp);
+            json_num(fp, v[r]);
+        }
+        fputs("]", fp);
+    }
+    fputs("}", fp);
+}
+
 static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
 {
     const size_t nc = gr->nf * gr->np;
@@ -326,9 +344,12 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         double *t = malloc((cl->n_times + 1) * sizeof(double));
-        memcpy(t, cl->times, cl->n_times * sizeof(double));
-        const stats_times_t st = stats_times(t, cl->n_times);
-        free(t);
+        stats_times_t st = {NAN, NAN, NAN};
+        if (t != NULL) {
+            memcpy(t, cl->times, cl->n_times * sizeof(double));
+            st = stats_times(t, cl->n_times);
+            free(t);
+        }
         fprintf(fp, "%s\n  {\"filter\": \"%s\", \"particles\": %u, \"time_per_step_ms\": {\"median\": ", i ? "," : "",
                 lslam_filter_name(cl->kind), cl->particles);
         json_num(fp, st.median);
@@ -336,16 +357,9 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         json_num(fp, st.p99);
         fputs(", \"max\": ", fp);
         json_num(fp, st.max);
-        fputs("}, \"position_error_m\": {\"mean\": ", fp);
-        json_num(fp, stats_mean(cl->err, gr->runs));
-        fputs(", \"std\": ", fp);
-        json_num(fp, stats_std(cl->err, gr->runs));
-        fputs(", \"per_run\": [", fp);
-        for (size_t r = 0; r < gr->runs; r++) {
-            if (r) fputs(", ", fp);
-            json_num(fp, cl->err[r]);
-        }
-        fputs("]}, \"feature_error_m\": {\"mean\": ", fp);
+        fputs("}", fp);
+        json_err_stats(fp, "position_error_m", cl->err, gr->runs, 1);
+        fputs(", \"feature_error_m\": {\"mean\": ", fp);
         json_num(fp, stats_mean(cl->feat, gr->runs));
         fputs("}, \"resample_pct\": ", fp);
         json_num(fp, stats_mean(cl->res, gr->runs));
@@ -356,11 +370,7 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         fputs(", \"total_time_s\": ", fp);
         json_num(fp, stats_mean(cl->total, gr->runs));
         if (isfinite(stats_mean(cl->raw, gr->runs))) {
-            fputs(", \"position_error_raw_m\": {\"mean\": ", fp);
-            json_num(fp, stats_mean(cl->raw, gr->runs));
-            fputs(", \"std\": ", fp);
-            json_num(fp, stats_std(cl->raw, gr->runs));
-            fputs("}", fp);
+            json_err_stats(fp, "position_error_raw_m", cl->raw, gr->runs, 0);
         }
         if (isfinite(stats_mean(cl->map, gr->runs))) {
             fputs(", \"map_error_m\": {\"mean\": ", fp);
@@ -368,24 +378,9 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
             fputs("}", fp);
         }
         if (isfinite(stats_mean(cl->sm, gr->runs))) {
-            fputs(", \"smoothed_position_error_m\": {\"mean\": ", fp);
-            json_num(fp, stats_mean(cl->sm, gr->runs));
-            fputs(", \"std\": ", fp);
-            json_num(fp, stats_std(cl->sm, gr->runs));
-            fputs("}, \"lineage_position_error_m\": {\"mean\": ", fp);
-            json_num(fp, stats_mean(cl->lin, gr->runs));
-            fputs(", \"std\": ", fp);
-            json_num(fp, stats_std(cl->lin, gr->runs));
-            fputs("}, \"batch_position_error_m\": {\"mean\": ", fp);
-            json_num(fp, stats_mean(cl->bt, gr->runs));
-            fputs(", \"std\": ", fp);
-            json_num(fp, stats_std(cl->bt, gr->runs));
-            fputs(", \"per_run\": [", fp);
-            for (size_t r = 0; r < gr->runs; r++) {
-                if (r) fputs(", ", fp);
-                json_num(fp, cl->bt[r]);
-            }
-            fputs("]}", fp);
+            json_err_stats(fp, "smoothed_position_error_m", cl->sm, gr->runs, 0);
+            json_err_stats(fp, "lineage_position_error_m", cl->lin, gr->runs, 0);
+            json_err_stats(fp, "batch_position_error_m", cl->bt, gr->runs, 1);
         }
         fprintf(fp, ", \"failures\": %zu}", cl->fails);
     }

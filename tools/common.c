@@ -239,10 +239,10 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
     fprintf(fp, "filter %s, %u particles, %zu scans, %zu landmarks in the best map\n", filter, particles, r->steps,
             r->landmarks);
     if (r->has_gps) {
-        fprintf(fp, "  position error against GPS (%zu fixes): aligned mean %.3f m, max %.3f m; not aligned mean "
-                    "%.3f m, max %.3f m, final %.3f m (dead reckoning aligned mean %.3f m)\n",
-                r->gps_used, r->pos_err_mean, r->pos_err_max, r->pos_err_raw_mean, r->pos_err_raw_max,
-                r->pos_err_raw_final, dr_err);
+        fprintf(fp, "  position error against GPS (%zu fixes): aligned mean %.3f m (median %.3f, 90 %% %.3f, max "
+                    "%.3f m); not aligned mean %.3f m, max %.3f m, final %.3f m (dead reckoning aligned mean %.3f m)\n",
+                r->gps_used, r->pos_err_mean, r->pos_err_median, r->pos_err_p90, r->pos_err_max, r->pos_err_raw_mean,
+                r->pos_err_raw_max, r->pos_err_raw_final, dr_err);
         if (r->map_total)
             fprintf(fp, "  map error against %zu surveyed landmarks (after the path's alignment): mean %.3f m, "
                         "%zu matched within 3 m\n", r->map_total, r->map_err_mean, r->map_matched);
@@ -257,10 +257,14 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                     "mean error %.3f m%s%.3f m not aligned; the lineage's own filtered positions %.3f m\n",
                 r->sm_nodes, r->sm_obs, r->sm_landmarks, r->sm_solve_s, r->sm_err_mean,
                 r->has_gps ? " aligned, " : ", ", r->sm_err_raw_mean, r->lin_err_mean);
-    if (r->smoothed)
+    if (r->smoothed) {
         fprintf(fp, "  batch (nonlinear, same association; %d iterations, %zu observations down-weighted, %.3f s): "
                     "mean error %.3f m%s%.3f m not aligned\n", r->bt_iterations, r->bt_downweighted, r->bt_s,
                 r->bt_err_mean, r->has_gps ? " aligned, " : ", ", r->bt_err_raw_mean);
+        if (r->has_gps)
+            fprintf(fp, "  batch per GPS fix, aligned: median %.3f m, 90 %% %.3f m\n", r->bt_err_median,
+                    r->bt_err_p90);
+    }
     if (r->has_gps)
         fprintf(fp, "  resampled on %.1f %% of scans\n", r->resample_pct);
     else
@@ -279,8 +283,8 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
 {
     const stats_times_t t = step_times(r);
     double *e = malloc((r->steps + 1) * sizeof(double));
-    double sd = NAN;
-    if (e != NULL) {
+    double sd = r->has_gps ? r->pos_err_std : NAN;
+    if (e != NULL && !r->has_gps) {
         for (size_t i = 0; i < r->steps; i++) {
             e[i] = hypot(r->est[i][0] - r->tru[i][0], r->est[i][1] - r->tru[i][1]);
         }
@@ -302,6 +306,10 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     fprintf(fp, ", \"final\": ");
     json_num(fp, r->pos_err_final);
     if (r->has_gps) {
+        fprintf(fp, ", \"median\": ");
+        json_num(fp, r->pos_err_median);
+        fprintf(fp, ", \"p90\": ");
+        json_num(fp, r->pos_err_p90);
         fprintf(fp, ", \"gps_fixes\": %zu}, \"position_error_raw_m\": {\"mean\": ", r->gps_used);
         json_num(fp, r->pos_err_raw_mean);
         fprintf(fp, ", \"max\": ");
@@ -337,6 +345,12 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
         json_num(fp, r->lin_err_mean);
         fprintf(fp, "}, \"batch_position_error_m\": {\"mean\": ");
         json_num(fp, r->bt_err_mean);
+        if (r->has_gps) {
+            fprintf(fp, ", \"median\": ");
+            json_num(fp, r->bt_err_median);
+            fprintf(fp, ", \"p90\": ");
+            json_num(fp, r->bt_err_p90);
+        }
         fprintf(fp, "}, \"batch_position_error_raw_m\": {\"mean\": ");
         json_num(fp, r->bt_err_raw_mean);
         fprintf(fp, "}, \"nodes\": %zu, \"observations\": %zu, \"landmarks\": %zu, \"solve_s\": ", r->sm_nodes,

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 
 #include "align.h"
+#include "stats.h"
 
 int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const double (*xy)[3], size_t n,
                   eval_path_t *e)
@@ -11,6 +12,7 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
     e->n = 0;
     e->raw_mean = e->raw_max = e->raw_final = NAN;
     e->aligned_mean = e->aligned_max = e->aligned_final = NAN;
+    e->aligned_std = e->aligned_median = e->aligned_p90 = NAN;
     if (n < 2) return -1;
     double *src = malloc((n_gps + 1) * 2 * sizeof(double));
     double *dst = malloc((n_gps + 1) * 2 * sizeof(double));
@@ -46,6 +48,7 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
         const double ax = e->R[0] * x + e->R[1] * y + e->t[0];
         const double ay = e->R[2] * x + e->R[3] * y + e->t[1];
         const double da = hypot(ax - dst[2 * i], ay - dst[2 * i + 1]);
+        src[2 * i] = da; /* src[2 i] is read above and not needed again: the per-fix errors */
         sr += dr;
         sa += da;
         e->raw_max = dr > e->raw_max ? dr : e->raw_max;
@@ -56,6 +59,10 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
     e->n = m;
     e->raw_mean = sr / (double)m;
     e->aligned_mean = sa / (double)m;
+    for (size_t i = 0; i < m; i++) dst[i] = src[2 * i];
+    e->aligned_std = stats_std(dst, m);
+    e->aligned_median = stats_times(dst, m).median; /* sorts dst */
+    e->aligned_p90 = stats_quantile_sorted(dst, m, 0.9);
     free(src);
     free(dst);
     return 0;

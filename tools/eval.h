@@ -11,6 +11,7 @@ typedef struct {
     size_t n;               /* GPS fixes used (valid, inside the estimate's time span) */
     double raw_mean, raw_max, raw_final;             /* |estimate - GPS|, no alignment */
     double aligned_mean, aligned_max, aligned_final; /* after the rigid fit of the whole path */
+    double aligned_std, aligned_median, aligned_p90;  /* over the fixes (sample std) */
     double R[4], t[2];      /* that fit: GPS ~ R estimate + t */
 } eval_path_t;
 

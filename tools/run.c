@@ -70,7 +70,7 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
                        &info, r->err, sizeof(r->err)) != 0) {
         return -1;
     }
-    r->bt_err_mean = r->bt_err_raw_mean = NAN;
+    r->bt_err_mean = r->bt_err_raw_mean = r->bt_err_median = r->bt_err_p90 = NAN;
     r->bt_iterations = info.bi.iterations;
     r->bt_downweighted = info.bi.downweighted;
     r->bt_s = info.batch_s;
@@ -109,6 +109,8 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
         if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])bt, n, &ep) == 0) {
             r->bt_err_mean = ep.aligned_mean;
             r->bt_err_raw_mean = ep.raw_mean;
+            r->bt_err_median = ep.aligned_median;
+            r->bt_err_p90 = ep.aligned_p90;
         }
     } else {
         /* the nodes are the start and the scans with observations, in order */
@@ -298,12 +300,16 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         r->map_err_mean = NAN;
         if (eval_path_gps(g->gps, g->n_gps, r->t_us, (const double(*)[3])r->est, r->steps, &ep) != 0) {
             r->pos_err_mean = r->pos_err_max = r->pos_err_final = NAN;
+            r->pos_err_std = r->pos_err_median = r->pos_err_p90 = NAN;
             r->pos_err_raw_mean = r->pos_err_raw_max = r->pos_err_raw_final = NAN;
         } else {
             r->gps_used = ep.n;
             r->pos_err_mean = ep.aligned_mean;
             r->pos_err_max = ep.aligned_max;
             r->pos_err_final = ep.aligned_final;
+            r->pos_err_std = ep.aligned_std;
+            r->pos_err_median = ep.aligned_median;
+            r->pos_err_p90 = ep.aligned_p90;
             r->pos_err_raw_mean = ep.raw_mean;
             r->pos_err_raw_max = ep.raw_max;
             r->pos_err_raw_final = ep.raw_final;

@@ -44,6 +44,7 @@ typedef struct {
     int has_gps;
     size_t gps_used;
     double pos_err_raw_mean, pos_err_raw_max, pos_err_raw_final; /* against GPS, not aligned */
+    double pos_err_std, pos_err_median, pos_err_p90; /* aligned, over the GPS fixes */
     double align_R[4], align_t[2]; /* GPS ~ R estimate + t */
     double map_err_mean;           /* surveyed landmarks to the aligned best map (NaN: none) */
     size_t map_matched, map_total;
@@ -61,6 +62,7 @@ typedef struct {
                           filter's); larger for lslam (frozen landmarks, covariance intersection) */
     /* the nonlinear batch solution of the same association (headings re-estimated too) */
     double bt_err_mean, bt_err_raw_mean, bt_s;
+    double bt_err_median, bt_err_p90; /* real logs: aligned, over the GPS fixes */
     int bt_iterations;
     size_t bt_downweighted;
     char err[256];

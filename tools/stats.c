@@ -10,6 +10,16 @@ static int cmp_d(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+double stats_quantile_sorted(const double *v, size_t n, double q)
+{
+    if (n == 0) return NAN;
+    size_t i = (size_t)ceil(q * (double)n);
+    if (i > 0) {
+        i--;
+    }
+    return v[i < n ? i : n - 1];
+}
+
 stats_times_t stats_times(double *v, size_t n)
 {
     stats_times_t t = {NAN, NAN, NAN};
@@ -18,11 +28,7 @@ stats_times_t stats_times(double *v, size_t n)
     }
     qsort(v, n, sizeof(double), cmp_d);
     t.median = (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-    size_t i99 = (size_t)ceil(0.99 * (double)n);
-    if (i99 > 0) {
-        i99--;
-    }
-    t.p99 = v[i99];
+    t.p99 = stats_quantile_sorted(v, n, 0.99);
     t.max = v[n - 1];
     return t;
 }

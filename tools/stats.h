@@ -10,6 +10,8 @@ typedef struct {
 
 /* sorts v in place */
 stats_times_t stats_times(double *v, size_t n);
+/* the q-quantile of sorted v by the nearest-rank rule (as p99 above); NaN when n = 0 */
+double stats_quantile_sorted(const double *v, size_t n, double q);
 double stats_mean(const double *v, size_t n);
 double stats_std(const double *v, size_t n); /* sample std (n - 1) */
 /* two-sided 95 % Student t quantile for df degrees of freedom */
