@@ -135,6 +135,18 @@ static int last_tum(const char *path, double xy[2])
     return ok;
 }
 
+/* smoothing on the simulated lap (seed 3): filter kind, particles, known association */
+static run_opts_t smooth_opts(lslam_filter_kind_t kind, uint16_t particles, int known)
+{
+    run_opts_t o;
+    memset(&o, 0, sizeof(o));
+    run_params_for_log(&g_log, kind, particles, &o.prm);
+    o.prm.known_association = known ? 1u : 0u;
+    o.seed = 3;
+    o.smooth = 1;
+    return o;
+}
+
 /* with the true heading and the true association the translation is linear-Gaussian and the
  * filter exact: the smoother's last node must be the filter's last estimate (every particle
  * holds the same state), and every smoothed node is at least as good on average */
@@ -145,13 +157,8 @@ static void smoother_ends_on_the_exact_filter(void **state)
     char st[] = "/tmp/lslam-smooth-XXXXXX";
     const int a = mkstemp(ft), b = mkstemp(st);
     assert_true(a >= 0 && b >= 0);
-    run_opts_t o;
-    memset(&o, 0, sizeof(o));
-    run_params_for_log(&g_log, LSLAM_FILTER_LSLAM_EXACT, 4, &o.prm);
-    o.prm.known_association = 1;
-    o.seed = 3;
+    run_opts_t o = smooth_opts(LSLAM_FILTER_LSLAM_EXACT, 4, 1);
     o.heading_oracle = 1;
-    o.smooth = 1;
     o.trajectory = fdopen(a, "w");
     o.smoothed_trajectory = fdopen(b, "w");
     run_result_t r;
@@ -179,12 +186,7 @@ static void smoother_ends_on_the_exact_filter(void **state)
 static void smoother_model_is_the_filters(void **state)
 {
     (void)state;
-    run_opts_t o;
-    memset(&o, 0, sizeof(o));
-    run_params_for_log(&g_log, LSLAM_FILTER_LSLAM_EXACT, 10, &o.prm);
-    o.prm.known_association = 1;
-    o.seed = 3;
-    o.smooth = 1;
+    run_opts_t o = smooth_opts(LSLAM_FILTER_LSLAM_EXACT, 10, 1);
     run_result_t r;
     assert_int_equal(run_filter(&g_log, &o, g_f, &r), 0);
     print_message("end gap %.5f m (heading proposal)\n", r.sm_end_gap);
@@ -203,11 +205,7 @@ static void smoother_model_is_the_filters(void **state)
 static void batch_beats_the_online_estimate(void **state)
 {
     (void)state;
-    run_opts_t o;
-    memset(&o, 0, sizeof(o));
-    run_params_for_log(&g_log, LSLAM_FILTER_LSLAM, 10, &o.prm);
-    o.seed = 3;
-    o.smooth = 1;
+    run_opts_t o = smooth_opts(LSLAM_FILTER_LSLAM, 10, 0);
     run_result_t r;
     assert_int_equal(run_filter(&g_log, &o, g_f, &r), 0);
     print_message("online %.3f m, lineage %.3f m, smoothed %.3f m, batch %.3f m (%d iterations)\n", r.pos_err_mean,
