@@ -67,12 +67,6 @@ typedef struct {
     double batch_s;
 } smooth_info_t;
 
-/* the lineage of particle `last` (an index after the final event) through the recorded run;
- * out: the smoothed position at the start and at every scan with observations (t, x, y, phi with
- * the lineage's heading), the lineage's own filtered positions at the same times (may be NULL)
- * and, when batch is not NULL, the nonlinear batch solution of the same association from there.
- * heading_oracle: the run gave the filter the true heading (lslam_control_aided).
- * 0, or -1 with a message in err. */
 /* batch settings: observation noise (0: the filter's), fixed Huber threshold and iterations */
 typedef struct {
     double sigma_range_m, sigma_bearing_rad;
@@ -80,6 +74,12 @@ typedef struct {
 #define SMOOTH_BATCH_HUBER 3.0
 #define SMOOTH_BATCH_ITER 50
 
+/* the lineage of particle `last` (an index after the final event) through the recorded run;
+ * out: the smoothed position at the start and at every scan with observations (t, x, y, phi with
+ * the lineage's heading), the lineage's own filtered positions at the same times (may be NULL)
+ * and, when batch is not NULL, the nonlinear batch solution of the same association from there.
+ * heading_oracle: the run gave the filter the true heading (lslam_control_aided).
+ * 0, or -1 with a message in err. */
 int smooth_lineage(const trace_t *t, const drive_log_t *g, const lslam_params_t *prm, int heading_oracle,
                    uint16_t last, const smooth_opts_t *so, int64_t **t_out, double (**smoothed)[3],
                    double (**filtered)[3], double (**batch)[3], size_t *n_out, smooth_info_t *info, char *err,
