@@ -201,7 +201,7 @@ static void smoother_model_is_the_filters(void **state)
 
 /* the full problem (sampled headings, unknown association) on a simulated lap: the batch
  * reference (headings re-estimated) beats the online estimate and the lineage smoother, which
- * keeps the lineage's sampled headings (docs/algorithm.md 6: it need not beat the online mean) */
+ * keeps the lineage's sampled headings (docs/algorithm.md 8: it need not beat the online mean) */
 static void batch_beats_the_online_estimate(void **state)
 {
     (void)state;

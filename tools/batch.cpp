@@ -1,6 +1,6 @@
-// Nonlinear batch smoothing (Gauss-Newton over every node pose and landmark) of one lineage's
+// Nonlinear batch smoothing (Levenberg-Marquardt over every node pose and landmark) of one lineage's
 // data association: the reference "best any estimator gets from these data and this model"
-// (docs/algorithm.md, section 6b). Host side only (Eigen).
+// (docs/algorithm.md, section 8, "The batch reference"). Host side only (Eigen).
 #include "smooth.h"
 
 #include <Eigen/Dense>

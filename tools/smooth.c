@@ -1,4 +1,4 @@
-/* Lineage recording and the smoother's motion model (docs/algorithm.md, section 6). */
+/* Lineage recording and the smoother's motion model (docs/algorithm.md, section 8). */
 #include "smooth.h"
 
 #include <math.h>

@@ -1,5 +1,5 @@
 /* Kalman smoothing of one particle's lineage (host side; paper section 3.3, docs/algorithm.md
- * section 6): given the headings and the data association of the lineage, the robot translation
+ * section 8): given the headings and the data association of the lineage, the robot translation
  * and the landmarks are linear-Gaussian, so their smoothed (all-data) estimate is one sparse
  * linear least-squares problem. A replay records what it needs with trace_event() after every
  * event; smooth_lineage() rebuilds the lineage of the final best particle and solves it. */
