@@ -74,12 +74,15 @@ if "$BIN" run --dataset car-park --particles 4 --seed 1 --json "$T/cp.json" --pl
 else
     nok "car-park run failed"; cat "$T/cp.out"
 fi
-# Car Park with the smoothers (docs/algorithm.md 6): the same run, the JSON's "smoothed" object;
-# measured on this seed: smoothed 0.142 m, batch reference 0.132 m aligned (bound: 2x)
-if "$BIN" run --dataset car-park --particles 4 --seed 1 --smooth --json "$T/cps.json" >"$T/cps.out" 2>&1; then
+# Car Park with the smoothers (docs/algorithm.md 8): the same run, the JSON's "smoothed" object
+# and the batch path in the picture; measured on this seed: smoothed 0.142 m, batch reference
+# 0.132 m aligned (bound: 2x)
+if "$BIN" run --dataset car-park --particles 4 --seed 1 --smooth --json "$T/cps.json" --plot "$T/cps.svg" \
+    >"$T/cps.out" 2>&1; then
     s=$(sed -n 's/.*"smoothed": {"position_error_m": {"mean": \([-0-9.e+]*\).*/\1/p' "$T/cps.json")
     b=$(jnum "$T/cps.json" batch_position_error_m)
-    if awk -v s="$s" -v b="$b" 'BEGIN { exit !(s != "" && b != "" && s < 0.30 && b < 0.27) }'; then
+    if awk -v s="$s" -v b="$b" 'BEGIN { exit !(s != "" && b != "" && s < 0.30 && b < 0.27) }' \
+        && grep -q 'batch reference' "$T/cps.svg"; then
         ok "car-park --smooth: smoothed $s m, batch $b m aligned (bounds 0.30 / 0.27 m)"
     else
         nok "car-park --smooth: smoothed '$s' m, batch '$b' m aligned (bounds 0.30 / 0.27 m)"; cat "$T/cps.out"

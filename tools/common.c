@@ -205,7 +205,7 @@ int plot_run(const char *file, const char *title, const drive_log_t *g, const ru
         gp[2 * ng + 1] = g->gps[i].y;
         ng++;
     }
-    svg_layer_t L[6];
+    svg_layer_t L[7];
     size_t n = 0;
     if (ng) L[n++] = (svg_layer_t){gp, ng, 2, SVG_DOTS, "#2ca02c", "GPS (valid fixes)"};
     if (g->n_lm) L[n++] = (svg_layer_t){tl, g->n_lm, 2, SVG_CROSS, "#000", g->n_gps ? "surveyed beacons" : "true landmarks"};
@@ -213,6 +213,8 @@ int plot_run(const char *file, const char *title, const drive_log_t *g, const ru
     if (g->n_lm && !g->n_gps) L[n++] = (svg_layer_t){&r->tru[0][0], r->n_traj, 3, SVG_LINE, "#000", "true path"};
     L[n++] = (svg_layer_t){&dr[0][0], n_dr, 3, SVG_DASH, "#999", "dead reckoning"};
     L[n++] = (svg_layer_t){&r->est[0][0], r->n_traj, 3, SVG_LINE, "#1f77b4", "estimate (weighted mean)"};
+    if (r->bt_path != NULL && r->n_bt > 0)
+        L[n++] = (svg_layer_t){&r->bt_path[0][0], r->n_bt, 3, SVG_LINE, "#ff7f0e", "batch reference (--smooth)"};
     const int rc = svg_plot(file, title, L, n);
     free(gp);
     free(tl);

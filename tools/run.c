@@ -45,6 +45,7 @@ void run_result_free(run_result_t *r)
     free(r->est);
     free(r->tru);
     free(r->map);
+    free(r->bt_path);
     memset(r, 0, sizeof(*r));
 }
 
@@ -142,7 +143,8 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     free(ts);
     free(sm);
     free(fl);
-    free(bt);
+    r->bt_path = bt; /* kept for the picture; run_result_free releases it */
+    r->n_bt = n;
     return 0;
 }
 

@@ -63,6 +63,8 @@ typedef struct {
     /* the nonlinear batch solution of the same association (headings re-estimated too) */
     double bt_err_mean, bt_err_raw_mean, bt_s;
     double bt_err_median, bt_err_p90; /* real logs: aligned, over the GPS fixes */
+    double (*bt_path)[3]; /* the batch path (x, y, phi) at the smoother's nodes, n_bt of them */
+    size_t n_bt;
     int bt_iterations;
     size_t bt_downweighted;
     char err[256];
