@@ -1,7 +1,7 @@
 #!/bin/sh
 # The tool refuses bad arguments and bad logs with a clear message and exit status 2 (usage) or
 # 1 (input), never a crash.
-BIN=${BUILD:-build}/bin/lslam
+BIN=${LSLAM_BIN:-${BUILD:-build}/bin/lslam} # test/tool_asan.sh runs these with the sanitized tool
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 n=0

@@ -50,12 +50,36 @@ $(BUILD)/asan/test_%: test/test_%.c $(CORE_SRC)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(ASAN_FLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
--include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/asan/*.d)
+# the host tool with the sanitizers (core and tools), for test/cli.sh and test/tool_asan.sh:
+# leaks and memory errors of the command-line paths fail the tests
+ASAN_TOOL_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o) $(TOOL_SRC:tools/%.c=$(BUILD)/asan-tool/%.o) \
+                 $(TOOL_CXX:tools/%.cpp=$(BUILD)/asan-tool/%.o)
+ASAN_BIN := $(BUILD)/asan/lslam
+
+$(BUILD)/asan-tool/core/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(ASAN_FLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD)/asan-tool/%.o: tools/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(ASAN_FLAGS) -D_DEFAULT_SOURCE $(DEPFLAGS) -c $< -o $@
+
+$(BUILD)/asan-tool/%.o: tools/%.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) -Itools $(CXX_WARN) $(ASAN_FLAGS) $(EIGEN_TOOL_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(ASAN_BIN): $(ASAN_TOOL_OBJ)
+	@mkdir -p $(@D)
+	$(CXX) $(ASAN_FLAGS) $^ $(LDFLAGS) -lm -o $@
+
+-include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/asan/*.d) \
+         $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d)
 
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
-test: $(LIB) $(BIN) $(TEST_BINS)
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/e2e.sh test/cli.sh
+test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN)
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/e2e.sh test/cli.sh \
+	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)
 golden: $(BIN)

@@ -284,14 +284,17 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
 void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)
 {
     const stats_times_t t = step_times(r);
-    double *e = malloc((r->steps + 1) * sizeof(double));
-    double sd = r->has_gps ? r->pos_err_std : NAN;
-    if (e != NULL && !r->has_gps) {
-        for (size_t i = 0; i < r->steps; i++) {
-            e[i] = hypot(r->est[i][0] - r->tru[i][0], r->est[i][1] - r->tru[i][1]);
+    double sd = r->pos_err_std; /* real logs: over the GPS fixes */
+    if (!r->has_gps) {
+        double *e = malloc((r->steps + 1) * sizeof(double));
+        sd = NAN;
+        if (e != NULL) {
+            for (size_t i = 0; i < r->steps; i++) {
+                e[i] = hypot(r->est[i][0] - r->tru[i][0], r->est[i][1] - r->tru[i][1]);
+            }
+            sd = stats_std(e, r->steps);
+            free(e);
         }
-        sd = stats_std(e, r->steps);
-        free(e);
     }
     fprintf(fp, "{\"filter\": \"%s\", \"particles\": %u, \"time_per_step_ms\": {\"median\": ", filter, particles);
     json_num(fp, t.median);
