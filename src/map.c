@@ -97,7 +97,14 @@ uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y,
     memset(lm, 0, sizeof(*lm));
     lm->m[0] = x;
     lm->m[1] = y;
-    lm->id = (f->prm.known_association == 0u && id == LSLAM_ID_UNKNOWN) ? f->next_id++ : id;
+    if (f->prm.known_association != 0u) {
+        lm->id = id; /* the log's identity */
+    } else { /* the filter's own: an observation's id is not the filter's business here */
+        lm->id = f->next_id++;
+        if (f->next_id == LSLAM_ID_UNKNOWN) {
+            f->next_id = 1u; /* after 2^32 - 2 landmarks: the ids of landmarks that old repeat */
+        }
+    }
     lm->last_seen = f->scan;
     lm->slot = LSLAM_NONE;
     lm->next = LSLAM_NONE;

@@ -194,8 +194,10 @@ static void names_round_trip(void **state)
 }
 
 /* the history of the last scan (lslam_particle_parent, lslam_obs_landmark): under unknown
- * association every landmark gets its own id, matches name the landmark's id, copies keep it, and
- * after resampling particle i holds exactly the state of particle parent(i) */
+ * association every landmark gets its own id - whatever id the observation carries (a simulated
+ * log carries the true one: a replay tool must not see it through the filter) -, matches name
+ * the landmark's id, copies keep it, and after resampling particle i holds exactly the state of
+ * particle parent(i) */
 static void history_names_landmarks_and_parents(void **state)
 {
     lslam_filter_t *f = *state;
@@ -205,8 +207,9 @@ static void history_names_landmarks_and_parents(void **state)
     p.heading_proposal = 0u;    /* headings sampled in the motion: the weights differ at once */
     assert_int_equal(lslam_init(f, &p, &k_start, 5), LSLAM_OK);
     const double pose0[3] = {0.0, 0.0, 0.0};
-    lslam_obs_t o[3] = {obs_of(pose0, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose0, 12.0, -6.0, LSLAM_ID_UNKNOWN),
-                        obs_of(pose0, 50.0, 0.0, LSLAM_ID_UNKNOWN)}; /* the third is beyond max_range */
+    /* two trees under one log id (1000): the filter must not use it; the third is beyond max_range */
+    lslam_obs_t o[3] = {obs_of(pose0, 10.0, 5.0, 1000u), obs_of(pose0, 12.0, -6.0, 1000u),
+                        obs_of(pose0, 50.0, 0.0, LSLAM_ID_UNKNOWN)};
     assert_int_equal(lslam_observe(f, 0, o, 3, NULL), LSLAM_OK);
     uint32_t id0[8][2];
     for (uint16_t i = 0; i < 8; i++) {
@@ -215,6 +218,8 @@ static void history_names_landmarks_and_parents(void **state)
         assert_int_not_equal(id0[i][0], LSLAM_ID_UNKNOWN);
         assert_int_not_equal(id0[i][1], LSLAM_ID_UNKNOWN);
         assert_int_not_equal(id0[i][0], id0[i][1]);
+        assert_int_not_equal(id0[i][0], 1000u);
+        assert_int_not_equal(id0[i][1], 1000u);
         assert_int_equal(lslam_obs_landmark(f, i, 2), LSLAM_ID_UNKNOWN); /* out of range: unused */
         assert_int_equal(lslam_landmark_count(f, i), 2);
         /* the ids are those of the particle's landmarks */

@@ -211,7 +211,10 @@ static void batch_beats_the_online_estimate(void **state)
     print_message("online %.3f m, lineage %.3f m, smoothed %.3f m, batch %.3f m (%d iterations)\n", r.pos_err_mean,
                   r.lin_err_mean, r.sm_err_mean, r.bt_err_mean, r.bt_iterations);
     assert_true(isfinite(r.sm_err_mean));
-    assert_true(r.bt_err_mean < 0.5 * r.pos_err_mean);
+    /* measured 0.333 against 0.555 m (0.60). The bar was 0.5 x while the filter stored the log's
+     * true landmark ids under unknown association, so the batch merged the filter's duplicate
+     * landmarks by truth (0.220 m); with the filter's own ids it is 0.75 x */
+    assert_true(r.bt_err_mean < 0.75 * r.pos_err_mean);
     assert_true(r.bt_err_mean < r.sm_err_mean);
     assert_true(r.bt_iterations > 1 && r.bt_iterations < SMOOTH_BATCH_ITER);
     run_result_free(&r);
