@@ -25,6 +25,7 @@ typedef struct {
     double *times;
     size_t n_times, cap_times;
     size_t fails;
+    size_t smooth_fails; /* --smooth: runs whose smoothing failed (their smoothing columns are NaN) */
 } cell_t;
 
 typedef struct {
@@ -153,6 +154,11 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
             cl->total[r] = res.total_s;
             cl->raw[r] = res.has_gps ? res.pos_err_raw_mean : NAN;
             cl->map[r] = res.has_gps && res.map_total ? res.map_err_mean : NAN;
+            if (res.smooth_err[0] != '\0') {
+                fprintf(stderr, "lslam bench: %s N=%u seed %llu: %s (the online run counts)\n",
+                        lslam_filter_name(cl->kind), cl->particles, (unsigned long long)seed, res.smooth_err);
+                cl->smooth_fails++;
+            }
             cl->sm[r] = res.smoothed ? res.sm_err_mean : NAN;
             cl->bt[r] = res.smoothed ? res.bt_err_mean : NAN;
             cl->lin[r] = res.smoothed ? res.lin_err_mean : NAN;
@@ -236,7 +242,7 @@ static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, c
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->raw, gr->runs), stats_mean(cl->map, gr->runs),
                 stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs), stats_mean(cl->lin, gr->runs),
-                stats_mean(cl->sm, gr->runs), stats_mean(cl->bt, gr->runs), cl->fails ? "  (failures!)" : "");
+                stats_mean(cl->sm, gr->runs), stats_mean(cl->bt, gr->runs), cl->fails ? "  (failures!)" : cl->smooth_fails ? "  (smoothing failures!)" : "");
     }
     fprintf(fp, "(aligned, raw: the online estimate; with --smooth, aligned errors of the final best particle's "
                 "lineage: its own filtered positions, through the L-SLAM smoother, and the nonlinear batch reference on "
@@ -382,7 +388,7 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
             json_err_stats(fp, "lineage_position_error_m", cl->lin, gr->runs, 0);
             json_err_stats(fp, "batch_position_error_m", cl->bt, gr->runs, 1);
         }
-        fprintf(fp, ", \"failures\": %zu}", cl->fails);
+        fprintf(fp, ", \"failures\": %zu, \"smoothing_failures\": %zu}", cl->fails, cl->smooth_fails);
     }
     fputs("]", fp);
 }

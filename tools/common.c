@@ -254,6 +254,8 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
                 r->feat_err_mean, r->feat_matched, r->feat_missing);
     }
+    if (r->smooth_err[0] != '\0')
+        fprintf(fp, "  smoothing failed: %s (the online results above stand)\n", r->smooth_err);
     if (r->smoothed)
         fprintf(fp, "  smoothed lineage of the best particle (%zu nodes, %zu observations, %zu landmarks, %.3f s): "
                     "mean error %.3f m%s%.3f m not aligned; the lineage's own filtered positions %.3f m\n",

@@ -184,6 +184,10 @@ static int cmd_run(int argc, char **argv)
             run_dead_reckoning_gps(&g, &dr_raw, &dr);
         }
         print_run_summary(stdout, lslam_filter_name(kind), (unsigned)np, &r, dr);
+        if (r.smooth_err[0] != '\0') {
+            fprintf(stderr, "lslam run: %s\n", r.smooth_err);
+            ret = 1; /* asked for and not delivered; the online outputs are still written */
+        }
         const char *jf = cli_get(&v, k_run_opts, N, "json");
         if (jf) {
             FILE *fp = fopen(jf, "w");

@@ -68,7 +68,7 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     smooth_info_t info;
     const smooth_opts_t so = {o->batch_sigma_range_m, o->batch_sigma_bearing_rad};
     if (smooth_lineage(tr, g, &o->prm, o->heading_oracle, lslam_best_particle(f), &so, &ts, &sm, &fl, &bt, &n,
-                       &info, r->err, sizeof(r->err)) != 0) {
+                       &info, r->smooth_err, sizeof(r->smooth_err)) != 0) {
         return -1;
     }
     r->bt_err_mean = r->bt_err_raw_mean = r->bt_err_median = r->bt_err_p90 = NAN;
@@ -271,18 +271,18 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     free(nees);
     r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
     r->cnt = f->cnt;
-    if (o->smooth) {
-        const int sr = run_smooth(g, o, f, &tr, r);
-        trace_free(&tr);
-        if (sr != 0) {
-            return -1;
+    if (o->smooth) { /* a failure is reported in smooth_err; it does not discard the online run */
+        if (run_smooth(g, o, f, &tr, r) != 0 && r->smooth_err[0] == '\0') {
+            snprintf(r->smooth_err, sizeof(r->smooth_err), "smoother: failed");
         }
+        trace_free(&tr);
     }
     /* the best particle's map, and its error against the true landmarks that were observed */
     const uint16_t best = lslam_best_particle(f);
     const uint16_t nl = lslam_landmark_count(f, best);
     r->map = calloc(nl + 1u, sizeof(*r->map));
     if (r->map == NULL) {
+        snprintf(r->err, sizeof(r->err), "out of memory (map)");
         return -1;
     }
     for (uint16_t i = 0; i < nl; i++) {
@@ -327,6 +327,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     } else if (g->n_lm > 0) {
         uint8_t *seen = calloc(g->n_lm, 1);
         if (seen == NULL) {
+            snprintf(r->err, sizeof(r->err), "out of memory (feature error)");
             return -1;
         }
         for (size_t i = 0; i < g->n_obs; i++) {

@@ -52,6 +52,7 @@ typedef struct {
      * against GPS on real logs, against truth otherwise), of the smoothed path and of the
      * lineage's own filtered positions */
     int smoothed;
+    char smooth_err[200]; /* smoothing asked for and failed: why (the online results stand) */
     double sm_err_mean, sm_err_raw_mean, sm_err_max;
     double lin_err_mean, lin_err_raw_mean;
     double sm_map_err_mean; /* real logs with surveyed landmarks: not computed (NaN) */
