@@ -1,25 +1,55 @@
 /* Data association shared by every variant: candidates from the spatial grid, a Mahalanobis
  * gate, maximum-likelihood choice (paper eqs. 21-22) resolved globally over the scan so that two
  * observations never claim one landmark, and the ignore band between the gate and the
- * new-landmark threshold. Cost per particle: O(m (cells + c log c)) + O(q log q) for q pairs. */
+ * new-landmark threshold, and what becomes of the observations no landmark explained. Cost per
+ * particle: O(m (cells + c log c)) + O(q log q) for q pairs. */
 #include "internal.h"
 
-static int16_t qcell(const lslam_filter_t *f, float v)
+void lslam_obs_place(lslam_filter_t *f, float phi, float px, float py, uint16_t n)
 {
-    float c = floorf(v * f->grid_inv_cell);
-    if (!(c > -32767.0f)) {
-        c = -32767.0f;
+    lslam_scratch_t *sc = &f->scratch;
+    const lslam_params_t *prm = &f->prm;
+    for (uint16_t k = 0; k < n; k++) {
+        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], phi, prm->sigma_range_m, prm->sigma_bearing_rad, sc->z[k],
+                        sc->Q[k]);
+        sc->wpt[k][0] = px + sc->z[k][0];
+        sc->wpt[k][1] = py + sc->z[k][1];
     }
-    if (c > 32767.0f) {
-        c = 32767.0f;
-    }
-    return (int16_t)c;
 }
 
-static uint32_t qbucket(int16_t cx, int16_t cy)
+void lslam_obs_world(lslam_filter_t *f, float px, float py, uint16_t n)
 {
-    const uint32_t h = ((uint32_t)(uint16_t)cx * 73856093u) ^ ((uint32_t)(uint16_t)cy * 19349663u);
-    return (h ^ (h >> 13)) & (LSLAM_GRID_BUCKETS - 1u);
+    lslam_scratch_t *sc = &f->scratch;
+    for (uint16_t k = 0; k < n; k++) {
+        sc->wpt[k][0] = px + sc->z[k][0];
+        sc->wpt[k][1] = py + sc->z[k][1];
+    }
+}
+
+float lslam_log_p0(const lslam_filter_t *f, float det_meas)
+{
+    return gauss_ll(f->prm.new_chi2, det_meas);
+}
+
+void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
+                       lslam_p0_fn log_p0, lslam_start_fn start)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    for (uint16_t k = 0; k < n; k++) {
+        if (sc->decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
+            *logw += log_p0(f, k);
+        }
+        if (sc->decision[k] != DEC_NEW) {
+            continue;
+        }
+        const uint16_t l = lslam_lm_add(f, pt, sc->wpt[k][0], sc->wpt[k][1], obs[k].id);
+        if (l == LSLAM_NONE) {
+            continue;
+        }
+        sc->lmid[k] = pt->lm[l].id;
+        start(f, pt, k, l);
+        *logw += log_p0(f, k);
+    }
 }
 
 /* insert (d2, ll, k, l) into the candidate list of observation k, sorted by d2, capped */
@@ -93,13 +123,13 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             sc->n_pair = (uint16_t)(first + cnt);
             continue;
         }
-        const int16_t x0 = qcell(f, w[k][0] - r);
-        const int16_t x1 = qcell(f, w[k][0] + r);
-        const int16_t y0 = qcell(f, w[k][1] - r);
-        const int16_t y1 = qcell(f, w[k][1] + r);
+        const int16_t x0 = lslam_grid_cell(f, w[k][0] - r);
+        const int16_t x1 = lslam_grid_cell(f, w[k][0] + r);
+        const int16_t y0 = lslam_grid_cell(f, w[k][1] - r);
+        const int16_t y1 = lslam_grid_cell(f, w[k][1] + r);
         for (int32_t cx = x0; cx <= x1; cx++) {
             for (int32_t cy = y0; cy <= y1; cy++) {
-                const uint32_t b = qbucket((int16_t)cx, (int16_t)cy);
+                const uint32_t b = lslam_grid_bucket((int16_t)cx, (int16_t)cy);
                 for (uint16_t l = pt->grid[b]; l != LSLAM_NONE; l = pt->lm[l].next) {
                     const lslam_landmark_t *lm = &pt->lm[l];
                     if (lm->cx != cx || lm->cy != cy) {

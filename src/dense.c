@@ -27,44 +27,23 @@ static uint16_t slot_capacity(const lslam_filter_t *f)
  * [p, eta] for the interval: F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T). */
 static void proposal_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt)
 {
-    const lslam_params_t *prm = &f->prm;
     const uint16_t st = f->dense_stride;
-    const float v = f->v_mps;
-    float g[2];
-    float w;
-    float dg[5];
-    (void)lslam_car_rates(&prm->car, pt->pose[2], f->steer_rad, g, &w, dg);
-    float *h = pt->hp; /* {var eta, cov(px, eta), cov(py, eta)} */
-    /* F: p += G eta with G = dt v dg/dphi */
-    const float G0 = dt * v * dg[0];
-    const float G1 = dt * v * dg[1];
-    PIJ(pt, st, 0, 0) += 2.0f * G0 * h[1] + G0 * G0 * h[0];
-    PIJ(pt, st, 0, 1) += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
-    PIJ(pt, st, 1, 1) += 2.0f * G1 * h[2] + G1 * G1 * h[0];
-    h[1] += G0 * h[0];
-    h[2] += G1 * h[0];
-    /* control noise d ~ N(0, Sigma): translation B d, heading a^T d */
-    const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
-    const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
-    const float B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
-    const float a0 = dt * w;
-    const float a1 = dt * v * dg[4];
-    const float slip = prm->slip_m2ps * dt;
-    PIJ(pt, st, 0, 0) += vv * B[0][0] * B[0][0] + vs * B[0][1] * B[0][1] + slip;
-    PIJ(pt, st, 0, 1) += vv * B[0][0] * B[1][0] + vs * B[0][1] * B[1][1];
-    PIJ(pt, st, 1, 1) += vv * B[1][0] * B[1][0] + vs * B[1][1] * B[1][1] + slip;
-    PIJ(pt, st, 1, 0) = PIJ(pt, st, 0, 1);
-    h[1] += vv * B[0][0] * a0 + vs * B[0][1] * a1;
-    h[2] += vv * B[1][0] * a0 + vs * B[1][1] * a1;
-    h[0] += vv * a0 * a0 + vs * a1 * a1;
-    pt->x[0] += dt * v * g[0];
-    pt->x[1] += dt * v * g[1];
+    float P[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
+    float du[2];
+    float dphi;
+    lslam_proposal_interval(&f->prm, pt->pose[2], dt, f->v_mps, f->steer_rad, P, pt->hp, du, &dphi);
+    PIJ(pt, st, 0, 0) = P[0];
+    PIJ(pt, st, 0, 1) = P[1];
+    PIJ(pt, st, 1, 1) = P[2];
+    PIJ(pt, st, 1, 0) = P[1];
+    pt->x[0] += du[0];
+    pt->x[1] += du[1];
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+    pt->pose[2] = lslam_wrap(pt->pose[2] + dphi);
 }
 
-void lslam_dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
+static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
     if (f->prm.heading_proposal != 0u && phi_given == NULL) {
         proposal_motion(f, pt, dt);
@@ -72,11 +51,8 @@ void lslam_dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const
     }
     float u[2];
     float Q[3];
-    float given = 0.0f;
-    if (phi_given != NULL) {
-        given = lslam_wrap(*phi_given - pt->pose[2]);
-    }
-    const float dphi = lslam_lslam_motion(f, pt->pose[2], dt, phi_given != NULL ? &given : NULL, u, Q);
+    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
+                                            u, Q);
     pt->x[0] += u[0];
     pt->x[1] += u[1];
     const uint16_t st = f->dense_stride;
@@ -119,7 +95,6 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
 {
     float y[2];
     float S[3];
-    float Si[3];
     (void)dense_innov(f, pt, k, l, y, S);
     if (f->prm.heading_proposal != 0u) {
         /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
@@ -130,13 +105,7 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
         S[1] += h[0] * J0 * J1 + h[1] * J1 + h[2] * J0;
         S[2] += h[0] * J1 * J1 + 2.0f * h[2] * J1;
     }
-    const float det = sym2_inv(S, Si);
-    if (!(det > 0.0f)) {
-        return -1;
-    }
-    *d2 = sym2_quad(Si, y[0], y[1]);
-    *ll = gauss_ll(*d2, det);
-    return 0;
+    return gauss2_eval(S, y[0], y[1], d2, ll);
 }
 
 /* Kalman update of the dense filter with observation k of the landmark in slot `slot`:
@@ -271,15 +240,9 @@ static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
     const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
     float Pi[3];
     if (sym2_inv(Pp, Pi) > 0.0f) {
-        const float C00 = PIJ(pt, st, a, 0);
-        const float C01 = PIJ(pt, st, a, 1);
-        const float C10 = PIJ(pt, st, a + 1u, 0);
-        const float C11 = PIJ(pt, st, a + 1u, 1);
-        const float D00 = C00 * Pi[0] + C01 * Pi[1];
-        const float D01 = C00 * Pi[1] + C01 * Pi[2];
-        const float D10 = C10 * Pi[0] + C11 * Pi[1];
-        const float D11 = C10 * Pi[1] + C11 * Pi[2];
-        float dep[3] = {D00 * C00 + D01 * C01, D00 * C10 + D01 * C11, D10 * C10 + D11 * C11};
+        const float C[4] = {PIJ(pt, st, a, 0), PIJ(pt, st, a, 1), PIJ(pt, st, a + 1u, 0), PIJ(pt, st, a + 1u, 1)};
+        float dep[3];
+        sym2_sandwich(C, Pi, dep);
         /* keep 0 <= dep <= P (rounding) */
         if (!(dep[0] >= 0.0f) || !(dep[2] >= 0.0f) || dep[0] > lm->P[0] || dep[2] > lm->P[2]) {
             dep[0] = lm->P[0];
@@ -382,11 +345,10 @@ static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint
         if (!(sym2_inv(T, Ti) > 0.0f)) {
             continue;
         }
-        const float AT00 = A[0] * Ti[0] + A[1] * Ti[1];
-        const float AT01 = A[0] * Ti[1] + A[1] * Ti[2];
-        const float AT10 = A[1] * Ti[0] + A[2] * Ti[1];
-        const float AT11 = A[1] * Ti[1] + A[2] * Ti[2];
-        const float tr = A[0] + A[2] - (AT00 * A[0] + AT01 * A[1]) - (AT10 * A[1] + AT11 * A[2]);
+        const float Am[4] = {A[0], A[1], A[1], A[2]};
+        float AT[4];
+        mat2_mul_sym2(Am, Ti, AT);
+        const float tr = A[0] + A[2] - (AT[0] * A[0] + AT[1] * A[1]) - (AT[2] * A[1] + AT[3] * A[2]);
         if (tr < best_tr) {
             best_tr = tr;
             best_w = w;
@@ -454,11 +416,9 @@ static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
  * state, update with every matched observation (the weight is then p(z | past) with the heading
  * deviation of the interval marginalised), draw eta from its posterior, condition the state on
  * it, and recompute the observations at the drawn heading for the new landmarks. O(m n^2). */
-static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n_obs,
-                           uint16_t nm)
+static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw, uint16_t n_obs, uint16_t nm)
 {
     lslam_scratch_t *sc = &f->scratch;
-    const lslam_params_t *prm = &f->prm;
     const uint16_t st = f->dense_stride;
     if (n_obs == 0u) {
         return 0; /* nothing observed: the heading stays a Gaussian */
@@ -491,7 +451,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, const lslam_
         if (isnan(ll)) {
             return -1;
         }
-        pt->logw += ll;
+        *logw += ll;
     }
     /* draw eta ~ N(x_e, P_ee) and condition the rest on it */
     const float var = PIJ(pt, st, e, e);
@@ -516,29 +476,46 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, const lslam_
     pt->pose[2] = lslam_wrap(pt->pose[2] + eta);
     pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
     /* observations at the drawn heading, for the new landmarks */
-    for (uint16_t k = 0; k < n_obs; k++) {
-        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], pt->pose[2], prm->sigma_range_m, prm->sigma_bearing_rad,
-                        sc->z[k], sc->Q[k]);
-    }
-    (void)obs;
+    lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n_obs);
     return 0;
 }
 
-void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n)
+/* p0 in the variant's measurement space: the world-frame relative position */
+static float dense_p0(const lslam_filter_t *f, uint16_t k)
+{
+    return lslam_log_p0(f, sym2_det(f->scratch.Q[k]));
+}
+
+/* a new landmark theta = p + z: into a free slot, correlated with the robot, or (no slot left)
+ * frozen with its marginal */
+static void dense_start(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    if (slot_get(f, pt) != LSLAM_NONE) {
+        slot_append(f, pt, l, sc->wpt[k][0], sc->wpt[k][1], sc->Q[k], 1);
+    } else {
+        const uint16_t st = f->dense_stride;
+        pt->lm[l].P[0] = PIJ(pt, st, 0, 0) + sc->Q[k][0];
+        pt->lm[l].P[1] = PIJ(pt, st, 0, 1) + sc->Q[k][1];
+        pt->lm[l].P[2] = PIJ(pt, st, 1, 1) + sc->Q[k][2];
+        pt->lm[l].Pdep[0] = PIJ(pt, st, 0, 0);
+        pt->lm[l].Pdep[1] = PIJ(pt, st, 0, 1);
+        pt->lm[l].Pdep[2] = PIJ(pt, st, 1, 1);
+    }
+}
+
+/* bounded: landmarks unseen for the active window are frozen (lslam); else every landmark
+ * keeps its slot (lslam-exact) */
+static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
+                          int bounded)
 {
     lslam_scratch_t *sc = &f->scratch;
     const lslam_params_t *prm = &f->prm;
-    float (*w)[2] = sc->wpt;
-    for (uint16_t k = 0; k < n; k++) {
-        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], pt->pose[2], prm->sigma_range_m,
-                        prm->sigma_bearing_rad, sc->z[k], sc->Q[k]);
-        w[k][0] = pt->x[0] + sc->z[k][0];
-        w[k][1] = pt->x[1] + sc->z[k][1];
-    }
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])w, dense_eval);
+    lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval);
     if (prm->heading_proposal != 0u) {
-        if (proposal_update(f, pt, obs, n, nm) != 0) {
-            lslam_particle_fault(f, pt);
+        if (proposal_update(f, pt, logw, n, nm) != 0) {
+            lslam_particle_fault(f, logw);
             return;
         }
     } else {
@@ -552,39 +529,16 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             }
             const float ll = dense_update(f, pt, k, pt->lm[l].slot);
             if (isnan(ll)) {
-                lslam_particle_fault(f, pt);
+                lslam_particle_fault(f, logw);
                 return;
             }
-            pt->logw += ll;
+            *logw += ll;
         }
+        lslam_obs_world(f, pt->x[0], pt->x[1], n);
     }
-    for (uint16_t k = 0; k < n; k++) {
-        if (sc->decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
-            pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
-        }
-        if (sc->decision[k] != DEC_NEW) {
-            continue;
-        }
-        const uint16_t l = lslam_lm_add(f, pt, pt->x[0] + sc->z[k][0], pt->x[1] + sc->z[k][1], obs[k].id);
-        if (l == LSLAM_NONE) {
-            continue;
-        }
-        sc->lmid[k] = pt->lm[l].id;
-        if (slot_get(f, pt) != LSLAM_NONE) {
-            slot_append(f, pt, l, pt->x[0] + sc->z[k][0], pt->x[1] + sc->z[k][1], sc->Q[k], 1);
-        } else { /* no slot: start it frozen with its marginal */
-            const uint16_t st = f->dense_stride;
-            pt->lm[l].P[0] = PIJ(pt, st, 0, 0) + sc->Q[k][0];
-            pt->lm[l].P[1] = PIJ(pt, st, 0, 1) + sc->Q[k][1];
-            pt->lm[l].P[2] = PIJ(pt, st, 1, 1) + sc->Q[k][2];
-            pt->lm[l].Pdep[0] = PIJ(pt, st, 0, 0);
-            pt->lm[l].Pdep[1] = PIJ(pt, st, 0, 1);
-            pt->lm[l].Pdep[2] = PIJ(pt, st, 1, 1);
-        }
-        pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
-    }
+    lslam_unexplained(f, pt, logw, obs, n, dense_p0, dense_start);
     lslam_lm_evidence(f, pt, dense_release);
-    if (prm->kind == LSLAM_FILTER_LSLAM) {
+    if (bounded) {
         for (uint16_t u = pt->n_active; u-- > 0u;) {
             if (f->scan - pt->lm[pt->slot_lm[u]].last_seen >= prm->active_window) {
                 slot_freeze(f, pt, u);
@@ -592,7 +546,7 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         }
     }
     if (dense_check(f, pt) != 0) {
-        lslam_particle_fault(f, pt);
+        lslam_particle_fault(f, logw);
         return;
     }
     for (uint16_t u = 0; u < pt->n_active; u++) {
@@ -602,3 +556,36 @@ void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
 }
+
+static void observe_bounded(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
+{
+    dense_observe(f, pt, logw, obs, n, 1);
+}
+
+static void observe_exact(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
+{
+    dense_observe(f, pt, logw, obs, n, 0);
+}
+
+static void dense_pos_cov(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3])
+{
+    cov[0] = pt->P[0];
+    cov[1] = pt->P[1];
+    cov[2] = pt->P[f->dense_stride + 1u];
+}
+
+static uint16_t slots_bounded(const lslam_params_t *prm)
+{
+    return prm->active_slots;
+}
+
+static uint16_t slots_exact(const lslam_params_t *prm)
+{
+    (void)prm;
+    return LSLAM_MAX_ACTIVE;
+}
+
+const lslam_variant_t lslam_variant_lslam = {"lslam", dense_motion, observe_bounded, dense_pos_cov, slots_bounded,
+                                             NULL, NULL};
+const lslam_variant_t lslam_variant_lslam_exact = {"lslam-exact", dense_motion, observe_exact, dense_pos_cov,
+                                                   slots_exact, NULL, NULL};

@@ -1,15 +1,17 @@
 /* Filter life cycle: parameters, initialisation, input checks, the step sequence (motion,
- * per-particle observation, weights, resampling) and the read-out functions. */
+ * per-particle observation, weights, resampling) and the read-out functions. The only file that
+ * knows every variant, through the table below. */
 #include <string.h>
 
 #include "internal.h"
 
-static const char *const k_names[LSLAM_FILTER_COUNT] = {"lslam", "lslam-exact", "lslam-paper",
-                                                        "fastslam1", "fastslam2"};
+static const lslam_variant_t *const k_variants[LSLAM_FILTER_COUNT] = {
+    &lslam_variant_lslam, &lslam_variant_lslam_exact, &lslam_variant_lslam_paper, &lslam_variant_fastslam1,
+    &lslam_variant_fastslam2};
 
 const char *lslam_filter_name(lslam_filter_kind_t k)
 {
-    return ((unsigned)k < LSLAM_FILTER_COUNT) ? k_names[k] : "unknown";
+    return ((unsigned)k < LSLAM_FILTER_COUNT) ? k_variants[k]->name : "unknown";
 }
 
 lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out)
@@ -18,7 +20,7 @@ lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out)
         return LSLAM_ERR_ARG;
     }
     for (unsigned i = 0; i < LSLAM_FILTER_COUNT; i++) {
-        if (strcmp(name, k_names[i]) == 0) {
+        if (strcmp(name, k_variants[i]->name) == 0) {
             *out = (lslam_filter_kind_t)i;
             return LSLAM_OK;
         }
@@ -91,11 +93,9 @@ static lslam_status_t check_params(const lslam_params_t *p)
     if ((unsigned)p->kind >= LSLAM_FILTER_COUNT) {
         return LSLAM_ERR_CONFIG;
     }
-#if !LSLAM_WITH_PAPER
-    if (p->kind == LSLAM_FILTER_LSLAM_PAPER) {
-        return LSLAM_ERR_CONFIG; /* built without LSLAM_WITH_PAPER */
+    if (k_variants[p->kind]->motion == NULL) {
+        return LSLAM_ERR_CONFIG; /* a variant left out of this build (LSLAM_WITH_PAPER 0) */
     }
-#endif
     if (p->n_particles < 1u || p->n_particles > LSLAM_MAX_PARTICLES) {
         return LSLAM_ERR_CONFIG;
     }
@@ -159,6 +159,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
         return st;
     }
     f->prm = *prm;
+    f->variant = k_variants[prm->kind];
     lslam_rng_seed(&f->rng, seed);
     f->t_us = INT64_MIN;
     f->v_mps = 0.0f;
@@ -169,22 +170,15 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     f->next_id = 1u;
     f->n_last_obs = 0u;
     memset(&f->cnt, 0, sizeof(f->cnt));
-    uint16_t slots = 0;
-    if (prm->kind == LSLAM_FILTER_LSLAM) {
-        slots = prm->active_slots;
-    } else if (prm->kind == LSLAM_FILTER_LSLAM_EXACT) {
-        slots = LSLAM_MAX_ACTIVE;
-    }
+    const uint16_t slots = f->variant->slots(prm);
     f->dense_stride = (uint16_t)(3u + 2u * slots); /* one spare row: the proposal's heading */
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam_particle_t *pt = &f->particle[i];
-        f->parent[i] = i;
         pt->pose[0] = start->x_m;
         pt->pose[1] = start->y_m;
         pt->pose[2] = lslam_wrap(start->phi_rad);
         memset(pt->Ppose, 0, sizeof(pt->Ppose));
         memset(pt->hp, 0, sizeof(pt->hp));
-        pt->logw = 0.0f;
         pt->n_lm = 0u;
         pt->n_active = 0u;
         pt->n_tent = 0u;
@@ -200,6 +194,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
         pt->track_len = 0u;
 #endif
     }
+    lslam_pf_reset(&f->pf, prm->n_particles);
     f->initialised = 1u;
     return LSLAM_OK;
 }
@@ -220,15 +215,7 @@ static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
     if (f->have_control != 0u && t_us > f->t_us) {
         const float dt = (float)(t_us - f->t_us) * 1e-6f;
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-            lslam_particle_t *pt = &f->particle[i];
-            switch (f->prm.kind) {
-            case LSLAM_FILTER_FASTSLAM1: lslam_fs_motion(f, pt, dt); break;
-            case LSLAM_FILTER_FASTSLAM2: lslam_fs2_motion(f, pt, dt); break;
-#if LSLAM_WITH_PAPER
-            case LSLAM_FILTER_LSLAM_PAPER: lslam_paper_motion(f, pt, dt, phi_given); break;
-#endif
-            default: lslam_dense_motion(f, pt, dt, phi_given); break;
-            }
+            f->variant->motion(f, &f->particle[i], dt, phi_given);
         }
     }
     if (phi_given != NULL) {
@@ -275,56 +262,14 @@ lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps,
     return control(f, t_us, v_mps, steer_rad, &phi_rad);
 }
 
-/* systematic resampling, in place: particles drawn k times are copied into the slots of the
- * particles drawn zero times. O(P) draws + copies of the used part of each copied particle. */
-static void resample(lslam_filter_t *f)
+static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src);
+
+/* resampling's copy of particle src into dst: the state and its history of the last step */
+static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
 {
-    lslam_scratch_t *sc = &f->scratch;
-    const uint16_t np = f->prm.n_particles;
-    float total = 0.0f;
-    for (uint16_t i = 0; i < np; i++) {
-        total += sc->w[i];
-    }
-    const float step = total / (float)np;
-    float u = lslam_rng_uniform(&f->rng) * step;
-    float cum = 0.0f;
-    uint16_t drawn = 0;
-    for (uint16_t i = 0; i < np; i++) {
-        cum += sc->w[i];
-        uint16_t c = 0;
-        while (drawn < np && u < cum) {
-            c++;
-            drawn++;
-            u += step;
-        }
-        sc->copies[i] = c;
-    }
-    /* rounding may leave the last draws unassigned: give them to the heaviest particle */
-    if (drawn < np) {
-        uint16_t best = 0;
-        for (uint16_t i = 1; i < np; i++) {
-            if (sc->w[i] > sc->w[best]) {
-                best = i;
-            }
-        }
-        sc->copies[best] = (uint16_t)(sc->copies[best] + (np - drawn));
-    }
-    uint16_t hole = 0;
-    for (uint16_t i = 0; i < np; i++) {
-        while (sc->copies[i] > 1u) {
-            while (sc->copies[hole] != 0u) {
-                hole++;
-            }
-            lslam_particle_copy(f, &f->particle[hole], &f->particle[i]);
-            memcpy(f->obs_lm[hole], f->obs_lm[i], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
-            f->parent[hole] = i;
-            sc->copies[hole] = 1u;
-            sc->copies[i]--;
-        }
-    }
-    for (uint16_t i = 0; i < np; i++) {
-        f->particle[i].logw = 0.0f;
-    }
+    lslam_filter_t *f = ctx;
+    particle_copy(f, &f->particle[dst], &f->particle[src]);
+    memcpy(f->obs_lm[dst], f->obs_lm[src], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
 }
 
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
@@ -370,21 +315,14 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
     f->n_last_obs = n;
     for (uint16_t i = 0; i < np; i++) {
         lslam_particle_t *pt = &f->particle[i];
-        f->parent[i] = i;
+        f->pf.parent[i] = i;
         for (uint16_t k = 0; k < n; k++) {
             f->obs_lm[i][k] = LSLAM_ID_UNKNOWN;
         }
-        if (!(pt->logw > -INFINITY)) {
+        if (!(f->pf.logw[i] > -INFINITY)) {
             continue; /* a faulted particle waits for resampling */
         }
-        switch (f->prm.kind) {
-        case LSLAM_FILTER_FASTSLAM1: lslam_fs1_observe(f, pt, obs, n); break;
-        case LSLAM_FILTER_FASTSLAM2: lslam_fs2_observe(f, pt, obs, n); break;
-#if LSLAM_WITH_PAPER
-        case LSLAM_FILTER_LSLAM_PAPER: lslam_paper_observe(f, pt, obs, n); break;
-#endif
-        default: lslam_dense_observe(f, pt, obs, n); break;
-        }
+        f->variant->observe(f, pt, &f->pf.logw[i], obs, n);
         for (uint16_t k = 0; k < n; k++) {
             const uint8_t d = sc->decision[k];
             if (d == DEC_MATCH || d == DEC_NEW) {
@@ -393,33 +331,14 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         }
     }
     /* weights relative to the best particle; effective sample size */
-    float mx = -INFINITY;
-    for (uint16_t i = 0; i < np; i++) {
-        if (f->particle[i].logw > mx) {
-            mx = f->particle[i].logw;
-        }
-    }
-    if (!(mx > -INFINITY)) { /* every particle faulted: nothing to prefer */
+    int all_faulted;
+    const float ess = lslam_pf_normalise(&f->pf, &all_faulted);
+    if (all_faulted) {
         f->cnt.weight_resets++;
-        mx = 0.0f;
-        for (uint16_t i = 0; i < np; i++) {
-            f->particle[i].logw = 0.0f;
-        }
     }
-    float s1 = 0.0f;
-    float s2 = 0.0f;
-    for (uint16_t i = 0; i < np; i++) {
-        lslam_particle_t *pt = &f->particle[i];
-        pt->logw -= mx;
-        const float w = expf(pt->logw);
-        sc->w[i] = w;
-        s1 += w;
-        s2 += w * w;
-    }
-    const float ess = (s1 * s1) / s2;
     uint8_t resampled = 0u;
     if (ess < f->prm.resample_ess_frac * (float)np) {
-        resample(f);
+        lslam_pf_resample(&f->pf, &f->rng, copy_particle, f);
         f->cnt.resamples++;
         resampled = 1u;
     }
@@ -434,13 +353,8 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
     return LSLAM_OK;
 }
 
-void lslam_particle_fault(lslam_filter_t *f, lslam_particle_t *pt)
-{
-    f->cnt.numeric_faults++;
-    pt->logw = -INFINITY;
-}
-
-void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src)
+/* copy the used part of particle src to dst (no aliasing: every buffer is inside the particle) */
+static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src)
 {
     if (dst == src) {
         return;
@@ -448,7 +362,6 @@ void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const l
     memcpy(dst->pose, src->pose, sizeof(dst->pose));
     memcpy(dst->Ppose, src->Ppose, sizeof(dst->Ppose));
     memcpy(dst->hp, src->hp, sizeof(dst->hp));
-    dst->logw = src->logw;
     dst->n_lm = src->n_lm;
     dst->n_active = src->n_active;
     dst->n_tent = src->n_tent;
@@ -461,14 +374,9 @@ void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const l
     const size_t n = 2u + 2u * (size_t)src->n_active;
     memcpy(dst->x, src->x, sizeof(float) * n);
     memcpy(dst->P, src->P, sizeof(float) * n * f->dense_stride);
-#if LSLAM_WITH_PAPER
-    if (f->prm.kind == LSLAM_FILTER_LSLAM_PAPER) {
-        memcpy(dst->plm, src->plm, sizeof(dst->plm[0]) * src->n_lm);
-        memcpy(dst->track, src->track, sizeof(dst->track));
-        dst->track_head = src->track_head;
-        dst->track_len = src->track_len;
+    if (f->variant->copy_extra != NULL) {
+        f->variant->copy_extra(dst, src);
     }
-#endif
 }
 
 lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out)
@@ -488,7 +396,7 @@ uint16_t lslam_particle_parent(const lslam_filter_t *f, uint16_t particle)
     if (f == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
         return LSLAM_NONE;
     }
-    return f->parent[particle];
+    return f->pf.parent[particle];
 }
 
 uint32_t lslam_obs_landmark(const lslam_filter_t *f, uint16_t particle, uint16_t k)
@@ -504,24 +412,7 @@ lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle
     if (f == NULL || cov == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
         return LSLAM_ERR_ARG;
     }
-    const lslam_particle_t *pt = &f->particle[particle];
-    switch (f->prm.kind) {
-    case LSLAM_FILTER_LSLAM:
-    case LSLAM_FILTER_LSLAM_EXACT:
-        cov[0] = pt->P[0];
-        cov[1] = pt->P[1];
-        cov[2] = pt->P[f->dense_stride + 1u];
-        break;
-    case LSLAM_FILTER_LSLAM_PAPER:
-    case LSLAM_FILTER_FASTSLAM2:
-        cov[0] = pt->Ppose[0];
-        cov[1] = pt->Ppose[1];
-        cov[2] = pt->Ppose[3];
-        break;
-    default:
-        cov[0] = cov[1] = cov[2] = 0.0f;
-        break;
-    }
+    f->variant->pos_cov(f, &f->particle[particle], cov);
     return LSLAM_OK;
 }
 
@@ -540,16 +431,10 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
     float sc = 0.0f;
     float ss = 0.0f;
     /* weights relative to the largest log weight (it is 0 after a step, not between steps) */
-    float lmax = -INFINITY;
-    for (uint16_t i = 0; i < np; i++) {
-        lmax = fmaxf(lmax, f->particle[i].logw);
-    }
-    if (!(lmax > -INFINITY)) {
-        lmax = 0.0f;
-    }
+    const float lmax = lslam_pf_max_logw(&f->pf);
     for (uint16_t i = 0; i < np; i++) {
         const lslam_particle_t *pt = &f->particle[i];
-        const float w = expf(pt->logw - lmax);
+        const float w = expf(f->pf.logw[i] - lmax);
         sw += w;
         mx += w * pt->pose[0];
         my += w * pt->pose[1];
@@ -568,9 +453,9 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
         float c[3] = {0.0f, 0.0f, 0.0f};
         for (uint16_t i = 0; i < np; i++) {
             const lslam_particle_t *pt = &f->particle[i];
-            const float w = expf(pt->logw - lmax) / sw;
+            const float w = expf(f->pf.logw[i] - lmax) / sw;
             float pc[3];
-            (void)lslam_particle_pos_cov(f, i, pc);
+            f->variant->pos_cov(f, pt, pc);
             const float dx = pt->pose[0] - mx;
             const float dy = pt->pose[1] - my;
             c[0] += w * (pc[0] + dx * dx);
@@ -586,16 +471,10 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
 
 uint16_t lslam_best_particle(const lslam_filter_t *f)
 {
-    uint16_t best = 0;
     if (f == NULL || f->initialised == 0u) {
         return 0;
     }
-    for (uint16_t i = 1; i < f->prm.n_particles; i++) {
-        if (f->particle[i].logw > f->particle[best].logw) {
-            best = i;
-        }
-    }
-    return best;
+    return lslam_pf_best(&f->pf);
 }
 
 uint16_t lslam_landmark_count(const lslam_filter_t *f, uint16_t particle)

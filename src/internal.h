@@ -1,52 +1,57 @@
-/* Internal interfaces of the lslam core (not installed). */
+/* Internal interfaces of the planar core (not installed). The layers, bottom up
+ * (docs/architecture.md): mat.h (small matrices), pf.c (particle machinery), car.c +
+ * rangebearing.c (models), map.c (landmark pool and its grid), assoc.c (data association), one
+ * file per filter variant behind lslam_variant_t, and filter.c, the only file that knows every
+ * variant (through the table). Nothing below filter.c calls into it. */
 #ifndef LSLAM_INTERNAL_H
 #define LSLAM_INTERNAL_H
 
 #include <math.h>
 
 #include "lslam/filter.h"
+#include "mat.h"
+#include "motion.h"
+#include "pf.h"
 
 #ifndef LSLAM_ASSERT
 /* Internal invariants; override with -DLSLAM_ASSERT(x)=... (e.g. a firmware fault handler). */
 #define LSLAM_ASSERT(x) ((void)0)
 #endif
 
-#define LSLAM_PI 3.14159265358979f
-#define LSLAM_LOG_2PI 1.83787706641f
-
 /* association decisions */
 enum { DEC_NONE = 0, DEC_MATCH = 1, DEC_NEW = 2, DEC_IGNORE = 3, DEC_FAR = 4 };
 
-/* symmetric 2x2 {a, b, c} = [[a, b], [b, c]] helpers */
-static inline float sym2_det(const float S[3])
-{
-    return S[0] * S[2] - S[1] * S[1];
-}
-/* inverse; returns the determinant (<= 0 or NaN: not positive definite, Si set to 0) */
-static inline float sym2_inv(const float S[3], float Si[3])
-{
-    const float d = sym2_det(S);
-    if (d > 0.0f && S[0] > 0.0f) {
-        const float id = 1.0f / d;
-        Si[0] = S[2] * id;
-        Si[1] = -S[1] * id;
-        Si[2] = S[0] * id;
-        return d;
-    }
-    Si[0] = Si[1] = Si[2] = 0.0f;
-    return d > 0.0f ? -d : d; /* S[0] <= 0 with det > 0 is negative definite */
-}
-static inline float sym2_quad(const float Si[3], float y0, float y1)
-{
-    return Si[0] * y0 * y0 + 2.0f * Si[1] * y0 * y1 + Si[2] * y1 * y1;
-}
-/* log N(y; 0, S) from d2 and det S */
-static inline float gauss_ll(float d2, float detS)
-{
-    return -0.5f * d2 - LSLAM_LOG_2PI - 0.5f * logf(detS);
-}
+/* ---- variants: one table entry per filter kind (filter.c picks the entry; nothing else
+ * switches on the kind) ----------------------------------------------------------------- */
+struct lslam_variant {
+    const char *name; /* command-line name */
+    /* motion of one particle over dt with the held control; phi_given: the heading at the end
+     * of the interval is given (aiding), not sampled */
+    void (*motion)(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given);
+    /* one scan for one particle: association, updates, new landmarks, evidence; adds the
+     * scan's log-likelihood to *logw (or marks it faulted) */
+    void (*observe)(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n);
+    /* the particle's own position covariance {xx, xy, yy} */
+    void (*pos_cov)(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3]);
+    /* dense slots the variant uses for the given parameters (0: no dense filter) */
+    uint16_t (*slots)(const lslam_params_t *prm);
+    /* copy of variant-only particle state on resampling (NULL: none) */
+    void (*copy_extra)(lslam_particle_t *dst, const lslam_particle_t *src);
+    /* landmark record `from` was removed (to == LSLAM_NONE) or moved to index `to` by a
+     * swap-remove: fix the variant's references to it (NULL: none) */
+    void (*lm_renamed)(lslam_particle_t *pt, uint16_t from, uint16_t to);
+};
+
+extern const lslam_variant_t lslam_variant_lslam;
+extern const lslam_variant_t lslam_variant_lslam_exact;
+extern const lslam_variant_t lslam_variant_lslam_paper; /* motion == NULL when not built */
+extern const lslam_variant_t lslam_variant_fastslam1;
+extern const lslam_variant_t lslam_variant_fastslam2;
 
 /* ---- map.c: landmark pool, spatial grid, tentative list ------------------------------- */
+/* the grid cell of a coordinate (clamped to int16) and the bucket of a cell: the one hash */
+int16_t lslam_grid_cell(const lslam_filter_t *f, float v);
+uint32_t lslam_grid_bucket(int16_t cx, int16_t cy);
 void lslam_grid_reset(lslam_particle_t *pt);
 void lslam_grid_insert(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y);
 void lslam_grid_remove(lslam_particle_t *pt, uint16_t l);
@@ -65,40 +70,36 @@ typedef void (*lslam_release_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release);
 
 /* ---- assoc.c ------------------------------------------------------------------------- */
+/* the scan's observations at heading phi: scratch.z (relative position, world axes), scratch.Q
+ * (its covariance, paper eq. 18) and scratch.wpt (world point from position (px, py)). O(n) */
+void lslam_obs_place(lslam_filter_t *f, float phi, float px, float py, uint16_t n);
+/* scratch.wpt again from a new position (after the updates moved it). O(n) */
+void lslam_obs_world(lslam_filter_t *f, float px, float py, uint16_t n);
 /* evaluate observation k against landmark l: Mahalanobis^2 and log-likelihood; 0 = valid */
 typedef int (*lslam_eval_fn)(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k,
                              uint16_t l, float *d2, float *ll);
 /* Fills scratch.match / decision for observations 0..n-1 whose decision is not DEC_FAR.
  * w[k] is the predicted world position of observation k. Matched landmarks are marked seen.
- * The matched observations are listed in scratch.order[0..return-1] by decreasing likelihood. */
+ * The matched observations are listed in scratch.mlist[0..return-1] by decreasing likelihood. */
 uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n,
                          const float (*w)[2], lslam_eval_fn eval);
-
-/* ---- per-variant steps ----------------------------------------------------------------- */
-void lslam_fs_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt);
-void lslam_fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt);
-void lslam_dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given);
-void lslam_fs1_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n);
-void lslam_fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n);
-void lslam_dense_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n);
-#if LSLAM_WITH_PAPER
-void lslam_paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given);
-void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n);
-#endif
-
-/* sample the control of one particle: (v, s) + noise, steering clamped to the model's range */
-void lslam_sample_control(lslam_filter_t *f, float *v, float *s);
-/* L-SLAM motion of one particle over dt at heading phi: draws the particle's control
- * hypothesis, returns its heading increment, and gives the translation increment u and its noise
- * Q conditioned on that heading increment (linearised at the measured controls: the exact
- * Rao-Blackwell split of the control noise between the sampled and the Kalman part). */
-float lslam_lslam_motion(lslam_filter_t *f, float phi, float dt, const float *dphi_given, float u[2],
-                         float Q[3]);
-/* log of the new-landmark factor for an observation with measurement-space covariance det */
+/* log of the new-landmark factor for an observation whose measurement-space covariance has
+ * determinant det_meas */
 float lslam_log_p0(const lslam_filter_t *f, float det_meas);
-/* copy the used part of particle src to dst (no aliasing: every buffer is inside the particle) */
-void lslam_particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src);
+/* the observations no landmark explained: each in the ignore band weighs like a new landmark
+ * (when prm.weigh_ignored); each DEC_NEW one starts a landmark at scratch.wpt[k] (start() sets
+ * the variant's state of landmark l from observation k) and weighs p0. log_p0(f, k) gives the
+ * factor in the variant's measurement space. O(n) */
+typedef void (*lslam_start_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l);
+typedef float (*lslam_p0_fn)(const lslam_filter_t *f, uint16_t k);
+void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
+                       lslam_p0_fn log_p0, lslam_start_fn start);
+
+/* ---- shared by the variants ---------------------------------------------------------- */
 /* mark a particle dead after a numeric fault */
-void lslam_particle_fault(lslam_filter_t *f, lslam_particle_t *pt);
+static inline void lslam_particle_fault(lslam_filter_t *f, float *logw)
+{
+    lslam_pf_fault(logw, &f->cnt.numeric_faults);
+}
 
 #endif

@@ -5,7 +5,7 @@
 
 #include "internal.h"
 
-static int16_t cell_of(const lslam_filter_t *f, float v)
+int16_t lslam_grid_cell(const lslam_filter_t *f, float v)
 {
     float c = floorf(v * f->grid_inv_cell);
     if (!(c > -32767.0f)) { /* also catches NaN */
@@ -17,7 +17,7 @@ static int16_t cell_of(const lslam_filter_t *f, float v)
     return (int16_t)c;
 }
 
-static uint32_t bucket_of(int16_t cx, int16_t cy)
+uint32_t lslam_grid_bucket(int16_t cx, int16_t cy)
 {
     const uint32_t h = ((uint32_t)(uint16_t)cx * 73856093u) ^ ((uint32_t)(uint16_t)cy * 19349663u);
     return (h ^ (h >> 13)) & (LSLAM_GRID_BUCKETS - 1u);
@@ -32,21 +32,21 @@ void lslam_grid_reset(lslam_particle_t *pt)
 
 static void grid_link(lslam_particle_t *pt, uint16_t l)
 {
-    const uint32_t b = bucket_of(pt->lm[l].cx, pt->lm[l].cy);
+    const uint32_t b = lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy);
     pt->lm[l].next = pt->grid[b];
     pt->grid[b] = l;
 }
 
 void lslam_grid_insert(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y)
 {
-    pt->lm[l].cx = cell_of(f, x);
-    pt->lm[l].cy = cell_of(f, y);
+    pt->lm[l].cx = lslam_grid_cell(f, x);
+    pt->lm[l].cy = lslam_grid_cell(f, y);
     grid_link(pt, l);
 }
 
 void lslam_grid_remove(lslam_particle_t *pt, uint16_t l)
 {
-    const uint32_t b = bucket_of(pt->lm[l].cx, pt->lm[l].cy);
+    const uint32_t b = lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy);
     uint16_t *link = &pt->grid[b];
     while (*link != LSLAM_NONE) {
         if (*link == l) {
@@ -61,8 +61,8 @@ void lslam_grid_remove(lslam_particle_t *pt, uint16_t l)
 
 void lslam_grid_move(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y)
 {
-    const int16_t cx = cell_of(f, x);
-    const int16_t cy = cell_of(f, y);
+    const int16_t cx = lslam_grid_cell(f, x);
+    const int16_t cy = lslam_grid_cell(f, y);
     if (cx != pt->lm[l].cx || cy != pt->lm[l].cy) {
         lslam_grid_remove(pt, l);
         pt->lm[l].cx = cx;
@@ -138,43 +138,26 @@ static void tent_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
     }
 }
 
-#if LSLAM_WITH_PAPER
-static void track_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
-{
-    /* the valid entries of the ring: head, head - 1, ... (track_len of them) */
-    uint16_t e = pt->track_head;
-    for (uint16_t step = 0; step < pt->track_len; step++) {
-        lslam_track_entry_t *te = &pt->track[e];
-        e = (uint16_t)(e == 0u ? LSLAM_SMOOTH_WINDOW - 1u : e - 1u);
-        for (uint16_t j = 0; j < te->n_obs; j++) {
-            if (te->lm[j] == from) {
-                te->lm[j] = to;
-            }
-        }
-    }
-}
-#endif
 
 void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
 {
     LSLAM_ASSERT(l < pt->n_lm && pt->lm[l].slot == LSLAM_NONE);
-    (void)f;
     lslam_grid_remove(pt, l);
     if (pt->lm[l].confirmed == 0u) {
         tent_drop(pt, l);
     }
-#if LSLAM_WITH_PAPER
-    track_rename(pt, l, LSLAM_NONE);
-#endif
+    const lslam_variant_t *var = f->variant;
+    if (var->lm_renamed != NULL) {
+        var->lm_renamed(pt, l, LSLAM_NONE);
+    }
     const uint16_t last = (uint16_t)(pt->n_lm - 1u);
     if (l != last) {
         /* move the last record into the hole and fix every reference to it */
         lslam_grid_remove(pt, last);
         pt->lm[l] = pt->lm[last];
-#if LSLAM_WITH_PAPER
-        pt->plm[l] = pt->plm[last];
-        track_rename(pt, last, l);
-#endif
+        if (var->lm_renamed != NULL) {
+            var->lm_renamed(pt, last, l);
+        }
         grid_link(pt, l);
         if (pt->lm[l].slot != LSLAM_NONE) {
             pt->slot_lm[pt->lm[l].slot] = l;

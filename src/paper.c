@@ -7,19 +7,18 @@
  * a ring buffer of the last W scans of that track, and per landmark a 4-state filter whose robot
  * part is predicted lazily (offset form: p_j(now) = stored + sum of B u; P_pp likewise with Q).
  * Cost per scan: O(m (c + W)). */
+#include <string.h>
+
 #include "internal.h"
 
 #if LSLAM_WITH_PAPER
 
-void lslam_paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
+static void paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
     float u[2];
     float Q[3];
-    float given = 0.0f;
-    if (phi_given != NULL) {
-        given = lslam_wrap(*phi_given - pt->pose[2]);
-    }
-    const float dphi = lslam_lslam_motion(f, pt->pose[2], dt, phi_given != NULL ? &given : NULL, u, Q);
+    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
+                                            u, Q);
     pt->pose[0] += u[0];
     pt->pose[1] += u[1];
     pt->cum_u[0] += u[0];
@@ -66,15 +65,8 @@ static int paper_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
 {
     float y[2];
     float S[3];
-    float Si[3];
     paper_innov(f, pt, k, l, y, S);
-    const float det = sym2_inv(S, Si);
-    if (!(det > 0.0f)) {
-        return -1;
-    }
-    *d2 = sym2_quad(Si, y[0], y[1]);
-    *ll = gauss_ll(*d2, det);
-    return 0;
+    return gauss2_eval(S, y[0], y[1], d2, ll);
 }
 
 /* eq. 23 on the 4-state filter of landmark l; returns the log-likelihood or NAN */
@@ -134,11 +126,6 @@ static float paper_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, u
     return gauss_ll(sym2_quad(Si, y[0], y[1]), det);
 }
 
-static int sym2_pd(const float A[3])
-{
-    return A[0] > 0.0f && A[2] > 0.0f && sym2_det(A) > 0.0f && isfinite(A[1]);
-}
-
 /* backward pass: the track correction (dp, dP) at the newest step goes back through the ring
  * buffer with gains C_k = P_k|k (P_k|k + Q_k)^-1; a landmark last updated at step k takes
  * dtheta = P_theta,p P_pp^-1 dp_k (eq. 28, lower row) and the matching covariance change */
@@ -156,25 +143,22 @@ static void paper_smooth(lslam_filter_t *f, lslam_particle_t *pt, const float dp
         if (!(sym2_inv(T, Ti) > 0.0f)) {
             break;
         }
-        const float C00 = e->P[0] * Ti[0] + e->P[1] * Ti[1];
-        const float C01 = e->P[0] * Ti[1] + e->P[1] * Ti[2];
-        const float C10 = e->P[1] * Ti[0] + e->P[2] * Ti[1];
-        const float C11 = e->P[1] * Ti[1] + e->P[2] * Ti[2];
-        if (sqrtf(fabsf(C00 * C11 - C01 * C10)) < f->prm.smooth_gain_min) {
+        const float Pm[4] = {e->P[0], e->P[1], e->P[1], e->P[2]};
+        float C[4];
+        mat2_mul_sym2(Pm, Ti, C);
+        if (sqrtf(fabsf(C[0] * C[3] - C[1] * C[2])) < f->prm.smooth_gain_min) {
             break;
         }
-        const float n0 = C00 * dp[0] + C01 * dp[1];
-        const float n1 = C10 * dp[0] + C11 * dp[1];
+        const float n0 = C[0] * dp[0] + C[1] * dp[1];
+        const float n1 = C[2] * dp[0] + C[3] * dp[1];
         dp[0] = n0;
         dp[1] = n1;
         /* dP <- C dP C^T */
-        const float A00 = C00 * dP[0] + C01 * dP[1];
-        const float A01 = C00 * dP[1] + C01 * dP[2];
-        const float A10 = C10 * dP[0] + C11 * dP[1];
-        const float A11 = C10 * dP[1] + C11 * dP[2];
-        dP[0] = A00 * C00 + A01 * C01;
-        dP[1] = A00 * C10 + A01 * C11;
-        dP[2] = A10 * C10 + A11 * C11;
+        float dPn[3];
+        sym2_sandwich(C, dP, dPn);
+        dP[0] = dPn[0];
+        dP[1] = dPn[1];
+        dP[2] = dPn[2];
         e->p[0] += dp[0];
         e->p[1] += dp[1];
         for (uint16_t j = 0; j < e->n_obs; j++) {
@@ -228,16 +212,41 @@ static void paper_smooth(lslam_filter_t *f, lslam_particle_t *pt, const float dp
     }
 }
 
-void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n)
+/* p0 in the variant's measurement space: the world-frame relative position */
+static float paper_p0(const lslam_filter_t *f, uint16_t k)
+{
+    return lslam_log_p0(f, sym2_det(f->scratch.Q[k]));
+}
+
+/* a new landmark's [p; theta] filter from the track, theta = p + z */
+static void paper_start(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)
 {
     lslam_scratch_t *sc = &f->scratch;
-    const lslam_params_t *prm = &f->prm;
-    for (uint16_t k = 0; k < n; k++) {
-        lslam_rb_to_rel(sc->rb[k][0], sc->rb[k][1], pt->pose[2], prm->sigma_range_m,
-                        prm->sigma_bearing_rad, sc->z[k], sc->Q[k]);
-        sc->wpt[k][0] = pt->pose[0] + sc->z[k][0];
-        sc->wpt[k][1] = pt->pose[1] + sc->z[k][1];
+    lslam_landmark_t *lm = &pt->lm[l];
+    lslam_paper_lm_t *e = &pt->plm[l];
+    const float Pp[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};
+    lm->P[0] = Pp[0] + sc->Q[k][0];
+    lm->P[1] = Pp[1] + sc->Q[k][1];
+    lm->P[2] = Pp[2] + sc->Q[k][2];
+    e->Ppt[0] = Pp[0];
+    e->Ppt[1] = Pp[1];
+    e->Ppt[2] = Pp[1];
+    e->Ppt[3] = Pp[2];
+    e->p[0] = pt->pose[0] - pt->cum_u[0];
+    e->p[1] = pt->pose[1] - pt->cum_u[1];
+    for (int i = 0; i < 3; i++) {
+        e->Ppp[i] = Pp[i] - pt->cum_q[i];
     }
+    e->stamp = f->scan;
+    if (sc->n_upd < LSLAM_SMOOTH_OBS) {
+        sc->order[sc->n_upd++] = l;
+    }
+}
+
+static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
     if (pt->track_len > 0u) { /* the previous entry learns the process noise since it */
         lslam_track_entry_t *prev = &pt->track[pt->track_head];
         for (int i = 0; i < 3; i++) {
@@ -247,16 +256,16 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
     const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, paper_eval);
     const float p_pred[2] = {pt->pose[0], pt->pose[1]};
     const float P_pred[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};
-    uint16_t n_upd = 0;
+    sc->n_upd = 0;
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = sc->mlist[i];
         const uint16_t l = sc->match[k];
         const float ll = paper_update(f, pt, k, l);
         if (isnan(ll)) {
-            lslam_particle_fault(f, pt);
+            lslam_particle_fault(f, logw);
             return;
         }
-        pt->logw += ll;
+        *logw += ll;
         if (i == 0u) { /* the track takes the robot part of the most likely filter (eq. 22) */
             float p[2];
             float Ppp[3];
@@ -267,8 +276,8 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             pt->Ppose[1] = Ppp[1];
             pt->Ppose[3] = Ppp[2];
         }
-        if (n_upd < LSLAM_SMOOTH_OBS) {
-            sc->order[n_upd++] = l;
+        if (sc->n_upd < LSLAM_SMOOTH_OBS) {
+            sc->order[sc->n_upd++] = l;
         }
     }
     if (nm > 0u && pt->track_len > 0u) {
@@ -276,42 +285,8 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         const float dP[3] = {pt->Ppose[0] - P_pred[0], pt->Ppose[1] - P_pred[1], pt->Ppose[3] - P_pred[2]};
         paper_smooth(f, pt, dp, dP);
     }
-    /* new landmarks: [p; theta] from the track, theta = p + z */
-    for (uint16_t k = 0; k < n; k++) {
-        if (sc->decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
-            pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
-        }
-        if (sc->decision[k] != DEC_NEW) {
-            continue;
-        }
-        const float z0 = pt->pose[0] + sc->z[k][0];
-        const float z1 = pt->pose[1] + sc->z[k][1];
-        const uint16_t l = lslam_lm_add(f, pt, z0, z1, obs[k].id);
-        if (l == LSLAM_NONE) {
-            continue;
-        }
-        sc->lmid[k] = pt->lm[l].id;
-        lslam_landmark_t *lm = &pt->lm[l];
-        lslam_paper_lm_t *e = &pt->plm[l];
-        const float Pp[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};
-        lm->P[0] = Pp[0] + sc->Q[k][0];
-        lm->P[1] = Pp[1] + sc->Q[k][1];
-        lm->P[2] = Pp[2] + sc->Q[k][2];
-        e->Ppt[0] = Pp[0];
-        e->Ppt[1] = Pp[1];
-        e->Ppt[2] = Pp[1];
-        e->Ppt[3] = Pp[2];
-        e->p[0] = pt->pose[0] - pt->cum_u[0];
-        e->p[1] = pt->pose[1] - pt->cum_u[1];
-        for (int i = 0; i < 3; i++) {
-            e->Ppp[i] = Pp[i] - pt->cum_q[i];
-        }
-        e->stamp = f->scan;
-        if (n_upd < LSLAM_SMOOTH_OBS) {
-            sc->order[n_upd++] = l;
-        }
-        pt->logw += lslam_log_p0(f, sym2_det(sc->Q[k]));
-    }
+    lslam_obs_world(f, pt->pose[0], pt->pose[1], n);
+    lslam_unexplained(f, pt, logw, obs, n, paper_p0, paper_start);
     /* push this scan's track entry (before negative evidence: a deletion renames landmarks by
      * swap-remove, and the renaming must reach this entry too) */
     pt->track_head = (uint16_t)((pt->track_head + 1u) % LSLAM_SMOOTH_WINDOW);
@@ -328,14 +303,67 @@ void lslam_paper_observe(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         e->Q[i] = 0.0f;
         e->cq[i] = pt->cum_q[i];
     }
-    e->n_obs = n_upd;
-    for (uint16_t j = 0; j < n_upd; j++) {
+    e->n_obs = sc->n_upd;
+    for (uint16_t j = 0; j < sc->n_upd; j++) {
         e->lm[j] = sc->order[j];
     }
     lslam_lm_evidence(f, pt, NULL);
     if (!isfinite(pt->pose[0]) || !isfinite(pt->pose[1]) || !isfinite(pt->Ppose[0])) {
-        lslam_particle_fault(f, pt);
+        lslam_particle_fault(f, logw);
     }
 }
+
+static void paper_pos_cov(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3])
+{
+    (void)f;
+    cov[0] = pt->Ppose[0];
+    cov[1] = pt->Ppose[1];
+    cov[2] = pt->Ppose[3];
+}
+
+static uint16_t paper_slots(const lslam_params_t *prm)
+{
+    (void)prm;
+    return 0u;
+}
+
+static void paper_copy(lslam_particle_t *dst, const lslam_particle_t *src)
+{
+    memcpy(dst->plm, src->plm, sizeof(dst->plm[0]) * src->n_lm);
+    memcpy(dst->track, src->track, sizeof(dst->track));
+    dst->track_head = src->track_head;
+    dst->track_len = src->track_len;
+}
+
+static void track_rename(lslam_particle_t *pt, uint16_t from, uint16_t to)
+{
+    /* the valid entries of the ring: head, head - 1, ... (track_len of them) */
+    uint16_t e = pt->track_head;
+    for (uint16_t step = 0; step < pt->track_len; step++) {
+        lslam_track_entry_t *te = &pt->track[e];
+        e = (uint16_t)(e == 0u ? LSLAM_SMOOTH_WINDOW - 1u : e - 1u);
+        for (uint16_t j = 0; j < te->n_obs; j++) {
+            if (te->lm[j] == from) {
+                te->lm[j] = to;
+            }
+        }
+    }
+}
+
+/* a landmark record removed (to == LSLAM_NONE) or moved: its filter and the track's references */
+static void paper_renamed(lslam_particle_t *pt, uint16_t from, uint16_t to)
+{
+    if (to != LSLAM_NONE) {
+        pt->plm[to] = pt->plm[from];
+    }
+    track_rename(pt, from, to);
+}
+
+const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", paper_motion, paper_observe, paper_pos_cov,
+                                                   paper_slots, paper_copy, paper_renamed};
+
+#else
+
+const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", NULL, NULL, NULL, NULL, NULL, NULL};
 
 #endif /* LSLAM_WITH_PAPER */

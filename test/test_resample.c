@@ -53,7 +53,7 @@ static void copies_share_nothing(void **state)
         build_maps(f, kinds[k], 4, 5);
         assert_true(f->particle[0].n_lm >= 4);
         /* make particle 2 the only one with weight: every particle becomes a copy of it */
-        for (uint16_t i = 0; i < 4; i++) f->particle[i].logw = (i == 2) ? 0.0f : -50.0f;
+        for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = (i == 2) ? 0.0f : -50.0f;
         f->prm.resample_ess_frac = 0.75f;
         lslam_step_report_t rep;
         assert_int_equal(lslam_observe(f, 4000000, NULL, 0, &rep), LSLAM_OK);
@@ -92,7 +92,7 @@ static void systematic_counts_are_floor_or_ceil(void **state)
         p.resample_ess_frac = 1.0f;
         assert_int_equal(lslam_init(f, &p, &k_start, seed), LSLAM_OK);
         for (uint16_t i = 0; i < 5; i++) {
-            f->particle[i].logw = logf(w[i]);
+            f->pf.logw[i] = logf(w[i]);
             f->particle[i].pose[0] = (float)i; /* a tag */
         }
         assert_int_equal(lslam_observe(f, 0, NULL, 0, NULL), LSLAM_OK);
@@ -101,7 +101,7 @@ static void systematic_counts_are_floor_or_ceil(void **state)
         for (int i = 0; i < 5; i++) {
             const float nw = 5.0f * w[i];
             assert_true(count[i] == (int)floorf(nw) || count[i] == (int)ceilf(nw));
-            assert_true(f->particle[i].logw == 0.0f);
+            assert_true(f->pf.logw[i] == 0.0f);
         }
     }
     free(f);
@@ -116,13 +116,13 @@ static void ess_threshold(void **state)
     p.resample_ess_frac = 0.75f;
     assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
     /* weights (1, 1, 1, 0.25): ESS = 3.25^2 / 3.0625 = 3.45 >= 3: no resampling */
-    for (uint16_t i = 0; i < 4; i++) f->particle[i].logw = i == 3 ? logf(0.25f) : 0.0f;
+    for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = i == 3 ? logf(0.25f) : 0.0f;
     lslam_step_report_t rep;
     lslam_observe(f, 0, NULL, 0, &rep);
     assert_int_equal(rep.resampled, 0);
     assert_float_equal(rep.ess, 3.25f * 3.25f / 3.0625f, 1e-4);
     /* (1, 0.1, 0.1, 0.1): ESS = 1.69 / 1.03 = 1.64 < 3: resampling */
-    for (uint16_t i = 0; i < 4; i++) f->particle[i].logw = i == 0 ? 0.0f : logf(0.1f);
+    for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = i == 0 ? 0.0f : logf(0.1f);
     lslam_observe(f, 0, NULL, 0, &rep);
     assert_int_equal(rep.resampled, 1);
     assert_int_equal(f->cnt.resamples, 1);

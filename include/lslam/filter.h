@@ -32,6 +32,7 @@
 
 #include "lslam/config.h"
 #include "lslam/model.h"
+#include "lslam/particles.h"
 #include "lslam/rng.h"
 #include "lslam/types.h"
 
@@ -148,7 +149,6 @@ typedef struct {
 typedef struct {
     float pose[3];  /**< x, y, phi: sampled pose (FastSLAM), or mean position + sampled heading */
     float Ppose[6]; /**< FastSLAM 2.0 pose covariance {xx, xy, xphi, yy, yphi, phiphi} */
-    float logw;     /**< log weight, relative (the maximum over particles is 0 after a step) */
     uint16_t n_lm;
     uint16_t n_active; /**< dense slots in use */
     uint16_t n_tent;   /**< tentative landmarks */
@@ -223,17 +223,20 @@ typedef struct {
     float min_d2[LSLAM_MAX_OBS];
     lslam_pair_t pair[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
     uint16_t n_pair;
+    uint16_t n_upd; /**< lslam-paper: landmarks this scan updated or started (in order[]) */
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
     uint32_t lmid[LSLAM_MAX_OBS]; /**< landmark id each observation was used for (this particle) */
     float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
-    uint16_t copies[LSLAM_MAX_PARTICLES];
-    float w[LSLAM_MAX_PARTICLES];
 } lslam_scratch_t;
+
+struct lslam_variant; /* the filter kind's function table (src/internal.h) */
+typedef struct lslam_variant lslam_variant_t;
 
 /** The filter state. Place it in static memory (it is large: lslam_filter_sizeof()). */
 typedef struct {
     lslam_params_t prm;
+    const lslam_variant_t *variant; /* the kind's functions (set by lslam_init) */
     lslam_rng_t rng;
     int64_t t_us;     /**< time of the state */
     float v_mps;      /**< held control */
@@ -245,8 +248,7 @@ typedef struct {
     float grid_inv_cell;   /**< 1 / grid cell size */
     uint32_t next_id;      /**< next landmark identity under unknown association */
     uint16_t n_last_obs;   /**< observations of the last lslam_observe() call */
-    uint16_t parent[LSLAM_MAX_PARTICLES]; /**< last call: particle i's state was particle parent[i]'s
-                                               before resampling (i when not resampled) */
+    lslam_pf_t pf;         /**< weights, resampling bookkeeping, last step's parents */
     uint32_t obs_lm[LSLAM_MAX_PARTICLES][LSLAM_MAX_OBS]; /**< last call: landmark id particle i's
                                                history used observation k for, or LSLAM_ID_UNKNOWN */
     lslam_counters_t cnt;
@@ -312,6 +314,15 @@ uint32_t lslam_obs_landmark(const lslam_filter_t *f, uint16_t particle, uint16_t
  *  (docs/algorithm.md section 2). Pure, O(1); replay tools use it to rebuild a lineage. */
 void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
                              float u[2], float Q[3]);
+
+/** The heading proposal's model of one interval (what the default `lslam` filter does between
+ *  scans): dt seconds at heading phi with measured controls (v, s). Adds the interval's
+ *  position noise to P {xx, xy, yy} and updates h {var eta, cov(px, eta), cov(py, eta)} of the
+ *  heading deviation eta accumulated since the last scan, both propagated through the heading's
+ *  effect on the translation; du and dphi are the increments with the measured controls
+ *  (docs/algorithm.md section 3b). Pure, O(1); the smoothers use it to rebuild a lineage. */
+void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
+                             float h[3], float du[2], float *dphi);
 
 /** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). */
 lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle, float cov[3]);

@@ -1,0 +1,59 @@
+/* FastSLAM 1.0 (Montemerlo et al. 2002) on the shared pools, random numbers, association and
+ * resampling: the whole pose drawn from the motion model, a 2x2 EKF per landmark (lmekf.c).
+ * Cost per scan and particle: O(m c) plus the association. See docs/algorithm.md. */
+#include "lmekf.h"
+
+/* the whole pose drawn from the motion model (eq. 1 with sampled controls) */
+static void fs1_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
+{
+    float v;
+    float s;
+    lslam_sample_control(&f->prm, &f->rng, f->v_mps, f->steer_rad, &v, &s);
+    float g[2];
+    float w;
+    (void)lslam_car_rates(&f->prm.car, pt->pose[2], s, g, &w, NULL); /* range checked at init */
+    const float slip = sqrtf(f->prm.slip_m2ps * dt);
+    pt->pose[0] += dt * v * g[0] + slip * lslam_rng_normal(&f->rng);
+    pt->pose[1] += dt * v * g[1] + slip * lslam_rng_normal(&f->rng);
+    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+    (void)phi_given; /* aided: filter.c sets the given heading after the step */
+}
+
+static int fs1_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2, float *ll)
+{
+    return lslam_lmekf_eval(f, pt, k, l, 0, d2, ll);
+}
+
+static void fs1_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, fs1_eval);
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = sc->mlist[i];
+        const float ll = lslam_lmekf_update(f, pt, k, sc->match[k]);
+        if (isnan(ll)) {
+            lslam_particle_fault(f, logw);
+            return;
+        }
+        *logw += ll;
+    }
+    lslam_lmekf_unexplained(f, pt, logw, obs, n);
+    lslam_lm_evidence(f, pt, NULL);
+}
+
+static void fs1_pos_cov(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3])
+{
+    (void)f;
+    (void)pt;
+    cov[0] = cov[1] = cov[2] = 0.0f; /* a sampled pose: the particle carries no covariance */
+}
+
+static uint16_t no_slots(const lslam_params_t *prm)
+{
+    (void)prm;
+    return 0u;
+}
+
+const lslam_variant_t lslam_variant_fastslam1 = {"fastslam1", fs1_motion, fs1_observe, fs1_pos_cov, no_slots, NULL,
+                                                 NULL};

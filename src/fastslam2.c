@@ -1,0 +1,133 @@
+/* FastSLAM 2.0 (Montemerlo et al. 2003): between scans the pose stays a Gaussian (the mean with
+ * the measured controls, the covariance through the Jacobians); at a scan it is sampled from the
+ * proposal that includes the scan's matched observations, then each landmark's 2x2 EKF
+ * (lmekf.c) is updated from the sampled pose. Cost per scan and particle: O(m c). */
+#include "lmekf.h"
+
+static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
+{
+    const float v = f->v_mps;
+    float g[2];
+    float w;
+    float dg[5];
+    (void)lslam_car_rates(&f->prm.car, pt->pose[2], f->steer_rad, g, &w, dg);
+    /* Gx = I + [[0 0 a],[0 0 b],[0 0 0]], Gu = [[dt g0, c0],[dt g1, c1],[dt w, c2]] */
+    const float a = dt * v * dg[0];
+    const float b = dt * v * dg[1];
+    const float gu[3][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}, {dt * w, dt * v * dg[4]}};
+    float *S = pt->Ppose; /* {xx, xy, xp, yy, yp, pp} */
+    const float xx = S[0] + 2.0f * a * S[2] + a * a * S[5];
+    const float xy = S[1] + a * S[4] + b * S[2] + a * b * S[5];
+    const float xp = S[2] + a * S[5];
+    const float yy = S[3] + 2.0f * b * S[4] + b * b * S[5];
+    const float yp = S[4] + b * S[5];
+    const float vv = f->prm.sigma_v_mps * f->prm.sigma_v_mps;
+    const float vs = f->prm.sigma_steer_rad * f->prm.sigma_steer_rad;
+    const float slip = f->prm.slip_m2ps * dt;
+    S[0] = xx + vv * gu[0][0] * gu[0][0] + vs * gu[0][1] * gu[0][1] + slip;
+    S[1] = xy + vv * gu[0][0] * gu[1][0] + vs * gu[0][1] * gu[1][1];
+    S[2] = xp + vv * gu[0][0] * gu[2][0] + vs * gu[0][1] * gu[2][1];
+    S[3] = yy + vv * gu[1][0] * gu[1][0] + vs * gu[1][1] * gu[1][1] + slip;
+    S[4] = yp + vv * gu[1][0] * gu[2][0] + vs * gu[1][1] * gu[2][1];
+    S[5] = S[5] + vv * gu[2][0] * gu[2][0] + vs * gu[2][1] * gu[2][1];
+    pt->pose[0] += dt * v * g[0];
+    pt->pose[1] += dt * v * g[1];
+    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+    (void)phi_given; /* aided: filter.c sets the given heading after the step */
+}
+
+static int fs2_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2, float *ll)
+{
+    return lslam_lmekf_eval(f, pt, k, l, 1, d2, ll);
+}
+
+/* x ~ N(pose, S) for a 3x3 packed covariance (S may be singular: a tiny jitter) */
+static void sample_pose(lslam_filter_t *f, float pose[3], const float *S)
+{
+    float L[6];
+    sym3_chol_jitter(S, 1e-9f, L);
+    const float n0 = lslam_rng_normal(&f->rng);
+    const float n1 = lslam_rng_normal(&f->rng);
+    const float n2 = lslam_rng_normal(&f->rng);
+    pose[0] += L[0] * n0;
+    pose[1] += L[1] * n0 + L[2] * n1;
+    pose[2] = lslam_wrap(pose[2] + L[3] * n0 + L[4] * n1 + L[5] * n2);
+}
+
+static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
+{
+    lslam_scratch_t *sc = &f->scratch;
+    lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, fs2_eval);
+    /* proposal: sequential EKF updates of the pose Gaussian, relinearised at each observation;
+     * the weight is the product of the predictive likelihoods (Montemerlo et al. 2003) */
+    float *Sg = pt->Ppose;
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = sc->mlist[i];
+        float y[2];
+        float Ht[4];
+        float Hx[6];
+        float S[3];
+        float Si[3];
+        if (lslam_lmekf_innov(f, pt, k, sc->match[k], y, Ht, Hx, S) != 0) {
+            continue;
+        }
+        sym3_sandwich23_add(Hx, Sg, S);
+        const float det = sym2_inv(S, Si);
+        if (!(det > 0.0f)) {
+            lslam_particle_fault(f, logw);
+            return;
+        }
+        *logw += gauss_ll(sym2_quad(Si, y[0], y[1]), det);
+        /* K = Sg Hx^T Si (3x2); mean += K y; Sg -= K S K^T = (Sg Hx^T) Si (Sg Hx^T)^T */
+        float P[3][3];
+        sym3_unpack(Sg, P);
+        float PH[3][2];
+        float K[3][2];
+        for (int r = 0; r < 3; r++) {
+            PH[r][0] = P[r][0] * Hx[0] + P[r][1] * Hx[1] + P[r][2] * Hx[2];
+            PH[r][1] = P[r][0] * Hx[3] + P[r][1] * Hx[4] + P[r][2] * Hx[5];
+            K[r][0] = PH[r][0] * Si[0] + PH[r][1] * Si[1];
+            K[r][1] = PH[r][0] * Si[1] + PH[r][1] * Si[2];
+        }
+        pt->pose[0] += K[0][0] * y[0] + K[0][1] * y[1];
+        pt->pose[1] += K[1][0] * y[0] + K[1][1] * y[1];
+        pt->pose[2] = lslam_wrap(pt->pose[2] + K[2][0] * y[0] + K[2][1] * y[1]);
+        Sg[0] -= K[0][0] * PH[0][0] + K[0][1] * PH[0][1];
+        Sg[1] -= K[0][0] * PH[1][0] + K[0][1] * PH[1][1];
+        Sg[2] -= K[0][0] * PH[2][0] + K[0][1] * PH[2][1];
+        Sg[3] -= K[1][0] * PH[1][0] + K[1][1] * PH[1][1];
+        Sg[4] -= K[1][0] * PH[2][0] + K[1][1] * PH[2][1];
+        Sg[5] -= K[2][0] * PH[2][0] + K[2][1] * PH[2][1];
+    }
+    int any = nm > 0u;
+    for (uint16_t k = 0; k < n && !any; k++) {
+        any = sc->decision[k] == DEC_NEW;
+    }
+    if (!any) {
+        return; /* nothing observed: the pose stays a Gaussian */
+    }
+    sample_pose(f, pt->pose, Sg);
+    for (int i = 0; i < 6; i++) {
+        Sg[i] = 0.0f;
+    }
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = sc->mlist[i];
+        if (isnan(lslam_lmekf_update(f, pt, k, sc->match[k]))) {
+            lslam_particle_fault(f, logw);
+            return;
+        }
+    }
+    lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n); /* new landmarks from the sampled pose */
+    lslam_lmekf_unexplained(f, pt, logw, obs, n);
+    lslam_lm_evidence(f, pt, NULL);
+}
+
+static uint16_t no_slots(const lslam_params_t *prm)
+{
+    (void)prm;
+    return 0u;
+}
+
+const lslam_variant_t lslam_variant_fastslam2 = {"fastslam2", fs2_motion, fs2_observe, lslam_lmekf_pose_cov, no_slots,
+                                                 NULL, NULL};

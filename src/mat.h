@@ -1,0 +1,142 @@
+/* Small fixed-size matrix algebra of the core (internal, not installed): 2x2 and 3x3, symmetric
+ * matrices packed by rows of their upper triangle, small inverses and Cholesky factors, and the
+ * Gaussian log-likelihood every filter variant ends its evaluation with. Everything is static
+ * inline, float, O(1), no allocation; the 3-D filters use the same module.
+ *
+ * Packed layouts:
+ *   sym2 {a, b, c}             = [[a, b], [b, c]]
+ *   sym3 {a, b, c, d, e, f}    = [[a, b, c], [b, d, e], [c, e, f]]
+ *   mat2 {m00, m01, m10, m11}  row-major; mat23 (2x3) and mat32 (3x2) row-major too.
+ * Tests: test/test_mat.c against closed forms and random round trips. */
+#ifndef LSLAM_MAT_H
+#define LSLAM_MAT_H
+
+#include <math.h>
+
+#define LSLAM_PI 3.14159265358979f
+#define LSLAM_TWO_PI 6.28318530718f
+#define LSLAM_LOG_2PI 1.83787706641f
+
+/* ---- symmetric 2x2 ------------------------------------------------------------------- */
+static inline float sym2_det(const float S[3])
+{
+    return S[0] * S[2] - S[1] * S[1];
+}
+
+/* inverse; returns the determinant (<= 0 or NaN: not positive definite, Si set to 0) */
+static inline float sym2_inv(const float S[3], float Si[3])
+{
+    const float d = sym2_det(S);
+    if (d > 0.0f && S[0] > 0.0f) {
+        const float id = 1.0f / d;
+        Si[0] = S[2] * id;
+        Si[1] = -S[1] * id;
+        Si[2] = S[0] * id;
+        return d;
+    }
+    Si[0] = Si[1] = Si[2] = 0.0f;
+    return d > 0.0f ? -d : d; /* S[0] <= 0 with det > 0 is negative definite */
+}
+
+/* y^T Si y */
+static inline float sym2_quad(const float Si[3], float y0, float y1)
+{
+    return Si[0] * y0 * y0 + 2.0f * Si[1] * y0 * y1 + Si[2] * y1 * y1;
+}
+
+/* 1 when A is symmetric positive definite (and finite) */
+static inline int sym2_pd(const float A[3])
+{
+    return A[0] > 0.0f && A[2] > 0.0f && sym2_det(A) > 0.0f && isfinite(A[1]);
+}
+
+/* out = A S (A 2x2 row-major, S sym2): a general 2x2 */
+static inline void mat2_mul_sym2(const float A[4], const float S[3], float out[4])
+{
+    out[0] = A[0] * S[0] + A[1] * S[1];
+    out[1] = A[0] * S[1] + A[1] * S[2];
+    out[2] = A[2] * S[0] + A[3] * S[1];
+    out[3] = A[2] * S[1] + A[3] * S[2];
+}
+
+/* out = A S A^T (A 2x2 row-major, S sym2) */
+static inline void sym2_sandwich(const float A[4], const float S[3], float out[3])
+{
+    float AS[4];
+    mat2_mul_sym2(A, S, AS);
+    out[0] = AS[0] * A[0] + AS[1] * A[1];
+    out[1] = AS[0] * A[2] + AS[1] * A[3];
+    out[2] = AS[2] * A[2] + AS[3] * A[3];
+}
+
+/* ---- Gaussians ------------------------------------------------------------------------- */
+/* log N(y; 0, S) from d2 = y^T S^-1 y and det S (2 dimensions) */
+static inline float gauss_ll(float d2, float detS)
+{
+    return -0.5f * d2 - LSLAM_LOG_2PI - 0.5f * logf(detS);
+}
+
+/* the end of every 2-D evaluation: invert S, Mahalanobis^2 of y and the log-likelihood;
+ * returns 0, or -1 when S is not positive definite (d2, ll untouched) */
+static inline int gauss2_eval(const float S[3], float y0, float y1, float *d2, float *ll)
+{
+    float Si[3];
+    const float det = sym2_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return -1;
+    }
+    *d2 = sym2_quad(Si, y0, y1);
+    *ll = gauss_ll(*d2, det);
+    return 0;
+}
+
+/* ---- symmetric 3x3 ------------------------------------------------------------------- */
+/* unpack to a full 3x3 */
+static inline void sym3_unpack(const float S[6], float P[3][3])
+{
+    P[0][0] = S[0];
+    P[0][1] = S[1];
+    P[0][2] = S[2];
+    P[1][0] = S[1];
+    P[1][1] = S[3];
+    P[1][2] = S[4];
+    P[2][0] = S[2];
+    P[2][1] = S[4];
+    P[2][2] = S[5];
+}
+
+/* S2 += H P H^T for H 2x3 row-major and P sym3 */
+static inline void sym3_sandwich23_add(const float H[6], const float S3[6], float S2[3])
+{
+    float P[3][3];
+    sym3_unpack(S3, P);
+    float A[2][3];
+    for (int r = 0; r < 2; r++) {
+        for (int c = 0; c < 3; c++) {
+            A[r][c] = H[3 * r] * P[0][c] + H[3 * r + 1] * P[1][c] + H[3 * r + 2] * P[2][c];
+        }
+    }
+    S2[0] += A[0][0] * H[0] + A[0][1] * H[1] + A[0][2] * H[2];
+    S2[1] += A[0][0] * H[3] + A[0][1] * H[4] + A[0][2] * H[5];
+    S2[2] += A[1][0] * H[3] + A[1][1] * H[4] + A[1][2] * H[5];
+}
+
+/* lower Cholesky factor L {l00, l10, l11, l20, l21, l22} of S + e I (S clamped to be positive
+ * semi-definite on the diagonal: a singular covariance still gives a usable factor) */
+static inline void sym3_chol_jitter(const float S[6], float e, float L[6])
+{
+    const float l00 = sqrtf(fmaxf(S[0], 0.0f) + e);
+    const float l10 = S[1] / l00;
+    const float l20 = S[2] / l00;
+    const float l11 = sqrtf(fmaxf(S[3] - l10 * l10, 0.0f) + e);
+    const float l21 = (S[4] - l20 * l10) / l11;
+    const float l22 = sqrtf(fmaxf(S[5] - l20 * l20 - l21 * l21, 0.0f) + e);
+    L[0] = l00;
+    L[1] = l10;
+    L[2] = l11;
+    L[3] = l20;
+    L[4] = l21;
+    L[5] = l22;
+}
+
+#endif /* LSLAM_MAT_H */

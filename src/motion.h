@@ -1,0 +1,18 @@
+/* Internal interface of the car's noise models (src/car.c) for the filter variants. */
+#ifndef LSLAM_MOTION_H
+#define LSLAM_MOTION_H
+
+#include "lslam/filter.h"
+
+/* one control hypothesis: (v, s) plus white noise of the parameters' std, steering clamped to
+ * the model's range. Two normal draws. */
+void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *rng, float v, float s, float *vo, float *so);
+
+/* L-SLAM motion of one particle over dt at heading phi with the measured controls (v, s): draws
+ * the particle's control hypothesis (or takes the increment to the heading phi_given), returns
+ * its heading increment, and gives the translation increment u and its noise Q conditioned on
+ * that increment (lslam_translation_given). */
+float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float phi, float dt, float v, float s,
+                           const float *phi_given, float u[2], float Q[3]);
+
+#endif /* LSLAM_MOTION_H */
