@@ -1,18 +1,9 @@
-/* Angle wrapping, shared by every model. */
+/* Angle wrapping (the implementation is wrap_pi in mat.h, inlined where the core uses it). */
 #include "lslam/model.h"
-
-#include <math.h>
 
 #include "mat.h"
 
 float lslam_wrap(float a)
 {
-    if (a > LSLAM_PI || a <= -LSLAM_PI) {
-        a = fmodf(a + LSLAM_PI, LSLAM_TWO_PI);
-        if (a <= 0.0f) {
-            a += LSLAM_TWO_PI;
-        }
-        a -= LSLAM_PI;
-    }
-    return a;
+    return wrap_pi(a);
 }

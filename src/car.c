@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "mat.h"
 #include "motion.h"
 
 lslam_car_t lslam_car_acfr(void)
@@ -52,20 +53,6 @@ lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, f
         dg[4] = dT * c * c * invL;
     }
     return LSLAM_OK;
-}
-
-void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *rng, float v, float s, float *vo, float *so)
-{
-    const float nv = lslam_rng_normal(rng);
-    const float ns = lslam_rng_normal(rng);
-    *vo = v + prm->sigma_v_mps * nv;
-    float st = s + prm->sigma_steer_rad * ns;
-    if (st > LSLAM_MAX_STEER_RAD) {
-        st = LSLAM_MAX_STEER_RAD;
-    } else if (st < -LSLAM_MAX_STEER_RAD) {
-        st = -LSLAM_MAX_STEER_RAD;
-    }
-    *so = st;
 }
 
 void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
@@ -124,7 +111,7 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
      * increment to a heading given from outside */
     float dphi;
     if (phi_given != NULL) {
-        dphi = lslam_wrap(*phi_given - phi);
+        dphi = wrap_pi(*phi_given - phi);
     } else {
         float vi;
         float si;

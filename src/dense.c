@@ -40,7 +40,7 @@ static void proposal_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt)
     pt->x[1] += du[1];
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dphi);
+    pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
 }
 
 static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
@@ -62,7 +62,7 @@ static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
     PIJ(pt, st, 1, 1) += Q[2];
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dphi);
+    pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
 }
 
 /* S and innovation of observation k against landmark l (active or frozen) */
@@ -425,14 +425,14 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
     }
     uint16_t used = 0;
     for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
-        const uint16_t l = sc->match[k];
+        const uint16_t k = sc->as.mlist[i];
+        const uint16_t l = sc->as.match[k];
         if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
             f->cnt.dense_full++;
-            sc->decision[k] = DEC_IGNORE;
+            sc->as.decision[k] = DEC_IGNORE;
             continue;
         }
-        sc->mlist[used++] = k;
+        sc->as.mlist[used++] = k;
     }
     /* append eta at index e = n */
     const uint16_t e = dense_dim(pt);
@@ -446,8 +446,8 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
     PIJ(pt, st, e, e) = pt->hp[0];
     pt->x[e] = 0.0f;
     for (uint16_t i = 0; i < used; i++) {
-        const uint16_t k = sc->mlist[i];
-        const float ll = dense_update_n(f, pt, k, pt->lm[sc->match[k]].slot, n, 1);
+        const uint16_t k = sc->as.mlist[i];
+        const float ll = dense_update_n(f, pt, k, pt->lm[sc->as.match[k]].slot, n, 1);
         if (isnan(ll)) {
             return -1;
         }
@@ -473,7 +473,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
             }
         }
     }
-    pt->pose[2] = lslam_wrap(pt->pose[2] + eta);
+    pt->pose[2] = wrap_pi(pt->pose[2] + eta);
     pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
     /* observations at the drawn heading, for the new landmarks */
     lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n_obs);
@@ -520,11 +520,11 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
         }
     } else {
         for (uint16_t i = 0; i < nm; i++) {
-            const uint16_t k = sc->mlist[i];
-            const uint16_t l = sc->match[k];
+            const uint16_t k = sc->as.mlist[i];
+            const uint16_t l = sc->as.match[k];
             if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
                 f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
-                sc->lmid[k] = LSLAM_ID_UNKNOWN;
+                sc->as.lmid[k] = LSLAM_ID_UNKNOWN;
                 continue;
             }
             const float ll = dense_update(f, pt, k, pt->lm[l].slot);

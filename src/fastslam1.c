@@ -15,23 +15,18 @@ static void fs1_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     const float slip = sqrtf(f->prm.slip_m2ps * dt);
     pt->pose[0] += dt * v * g[0] + slip * lslam_rng_normal(&f->rng);
     pt->pose[1] += dt * v * g[1] + slip * lslam_rng_normal(&f->rng);
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+    pt->pose[2] = wrap_pi(pt->pose[2] + dt * v * w);
     (void)phi_given; /* aided: filter.c sets the given heading after the step */
-}
-
-static int fs1_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2, float *ll)
-{
-    return lslam_lmekf_eval(f, pt, k, l, 0, d2, ll);
 }
 
 static void fs1_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
 {
     lslam_scratch_t *sc = &f->scratch;
     lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, fs1_eval);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval1);
     for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
-        const float ll = lslam_lmekf_update(f, pt, k, sc->match[k]);
+        const uint16_t k = sc->as.mlist[i];
+        const float ll = lslam_lmekf_update(f, pt, k, sc->as.match[k]);
         if (isnan(ll)) {
             lslam_particle_fault(f, logw);
             return;

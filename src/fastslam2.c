@@ -32,13 +32,8 @@ static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     S[5] = S[5] + vv * gu[2][0] * gu[2][0] + vs * gu[2][1] * gu[2][1];
     pt->pose[0] += dt * v * g[0];
     pt->pose[1] += dt * v * g[1];
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dt * v * w);
+    pt->pose[2] = wrap_pi(pt->pose[2] + dt * v * w);
     (void)phi_given; /* aided: filter.c sets the given heading after the step */
-}
-
-static int fs2_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2, float *ll)
-{
-    return lslam_lmekf_eval(f, pt, k, l, 1, d2, ll);
 }
 
 /* x ~ N(pose, S) for a 3x3 packed covariance (S may be singular: a tiny jitter) */
@@ -51,25 +46,25 @@ static void sample_pose(lslam_filter_t *f, float pose[3], const float *S)
     const float n2 = lslam_rng_normal(&f->rng);
     pose[0] += L[0] * n0;
     pose[1] += L[1] * n0 + L[2] * n1;
-    pose[2] = lslam_wrap(pose[2] + L[3] * n0 + L[4] * n1 + L[5] * n2);
+    pose[2] = wrap_pi(pose[2] + L[3] * n0 + L[4] * n1 + L[5] * n2);
 }
 
 static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
 {
     lslam_scratch_t *sc = &f->scratch;
     lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, fs2_eval);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval2);
     /* proposal: sequential EKF updates of the pose Gaussian, relinearised at each observation;
      * the weight is the product of the predictive likelihoods (Montemerlo et al. 2003) */
     float *Sg = pt->Ppose;
     for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
+        const uint16_t k = sc->as.mlist[i];
         float y[2];
         float Ht[4];
         float Hx[6];
         float S[3];
         float Si[3];
-        if (lslam_lmekf_innov(f, pt, k, sc->match[k], y, Ht, Hx, S) != 0) {
+        if (lslam_lmekf_innov(f, pt, k, sc->as.match[k], y, Ht, Hx, S) != 0) {
             continue;
         }
         sym3_sandwich23_add(Hx, Sg, S);
@@ -92,7 +87,7 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
         }
         pt->pose[0] += K[0][0] * y[0] + K[0][1] * y[1];
         pt->pose[1] += K[1][0] * y[0] + K[1][1] * y[1];
-        pt->pose[2] = lslam_wrap(pt->pose[2] + K[2][0] * y[0] + K[2][1] * y[1]);
+        pt->pose[2] = wrap_pi(pt->pose[2] + K[2][0] * y[0] + K[2][1] * y[1]);
         Sg[0] -= K[0][0] * PH[0][0] + K[0][1] * PH[0][1];
         Sg[1] -= K[0][0] * PH[1][0] + K[0][1] * PH[1][1];
         Sg[2] -= K[0][0] * PH[2][0] + K[0][1] * PH[2][1];
@@ -102,7 +97,7 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
     }
     int any = nm > 0u;
     for (uint16_t k = 0; k < n && !any; k++) {
-        any = sc->decision[k] == DEC_NEW;
+        any = sc->as.decision[k] == DEC_NEW;
     }
     if (!any) {
         return; /* nothing observed: the pose stays a Gaussian */
@@ -112,8 +107,8 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
         Sg[i] = 0.0f;
     }
     for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
-        if (isnan(lslam_lmekf_update(f, pt, k, sc->match[k]))) {
+        const uint16_t k = sc->as.mlist[i];
+        if (isnan(lslam_lmekf_update(f, pt, k, sc->as.match[k]))) {
             lslam_particle_fault(f, logw);
             return;
         }

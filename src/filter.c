@@ -176,7 +176,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
         lslam_particle_t *pt = &f->particle[i];
         pt->pose[0] = start->x_m;
         pt->pose[1] = start->y_m;
-        pt->pose[2] = lslam_wrap(start->phi_rad);
+        pt->pose[2] = wrap_pi(start->phi_rad);
         memset(pt->Ppose, 0, sizeof(pt->Ppose));
         memset(pt->hp, 0, sizeof(pt->hp));
         pt->n_lm = 0u;
@@ -220,7 +220,7 @@ static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
     }
     if (phi_given != NULL) {
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-            f->particle[i].pose[2] = lslam_wrap(*phi_given);
+            f->particle[i].pose[2] = wrap_pi(*phi_given);
         }
     }
     f->t_us = t_us;
@@ -324,9 +324,9 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         }
         f->variant->observe(f, pt, &f->pf.logw[i], obs, n);
         for (uint16_t k = 0; k < n; k++) {
-            const uint8_t d = sc->decision[k];
+            const uint8_t d = sc->as.decision[k];
             if (d == DEC_MATCH || d == DEC_NEW) {
-                f->obs_lm[i][k] = sc->lmid[k];
+                f->obs_lm[i][k] = sc->as.lmid[k];
             }
         }
     }

@@ -8,6 +8,7 @@
 
 #include <math.h>
 
+#include "assoc_core.h"
 #include "lslam/filter.h"
 #include "mat.h"
 #include "motion.h"
@@ -18,8 +19,12 @@
 #define LSLAM_ASSERT(x) ((void)0)
 #endif
 
-/* association decisions */
-enum { DEC_NONE = 0, DEC_MATCH = 1, DEC_NEW = 2, DEC_IGNORE = 3, DEC_FAR = 4 };
+/* association decisions (assoc_core.h) */
+#define DEC_NONE LSLAM_DEC_NONE
+#define DEC_MATCH LSLAM_DEC_MATCH
+#define DEC_NEW LSLAM_DEC_NEW
+#define DEC_IGNORE LSLAM_DEC_IGNORE
+#define DEC_FAR LSLAM_DEC_FAR
 
 /* ---- variants: one table entry per filter kind (filter.c picks the entry; nothing else
  * switches on the kind) ----------------------------------------------------------------- */
@@ -50,8 +55,24 @@ extern const lslam_variant_t lslam_variant_fastslam2;
 
 /* ---- map.c: landmark pool, spatial grid, tentative list ------------------------------- */
 /* the grid cell of a coordinate (clamped to int16) and the bucket of a cell: the one hash */
-int16_t lslam_grid_cell(const lslam_filter_t *f, float v);
-uint32_t lslam_grid_bucket(int16_t cx, int16_t cy);
+static inline int16_t lslam_grid_cell(const lslam_filter_t *f, float v)
+{
+    float c = floorf(v * f->grid_inv_cell);
+    if (!(c > -32767.0f)) { /* also catches NaN */
+        c = -32767.0f;
+    }
+    if (c > 32767.0f) {
+        c = 32767.0f;
+    }
+    return (int16_t)c;
+}
+
+static inline uint32_t lslam_grid_bucket(int16_t cx, int16_t cy)
+{
+    const uint32_t h = ((uint32_t)(uint16_t)cx * 73856093u) ^ ((uint32_t)(uint16_t)cy * 19349663u);
+    return (h ^ (h >> 13)) & (LSLAM_GRID_BUCKETS - 1u);
+}
+
 void lslam_grid_reset(lslam_particle_t *pt);
 void lslam_grid_insert(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float x, float y);
 void lslam_grid_remove(lslam_particle_t *pt, uint16_t l);
@@ -69,7 +90,7 @@ void lslam_lm_seen(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 typedef void (*lslam_release_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release);
 
-/* ---- assoc.c ------------------------------------------------------------------------- */
+/* ---- assoc_planar.c ------------------------------------------------------------------------- */
 /* the scan's observations at heading phi: scratch.z (relative position, world axes), scratch.Q
  * (its covariance, paper eq. 18) and scratch.wpt (world point from position (px, py)). O(n) */
 void lslam_obs_place(lslam_filter_t *f, float phi, float px, float py, uint16_t n);

@@ -2,27 +2,8 @@
  * (Montemerlo et al.), shared by FastSLAM 1.0 and 2.0. See lmekf.h; O(1) per call. */
 #include "lmekf.h"
 
-int lslam_lmekf_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float y[2],
-                      float Ht[4], float Hx[6], float S[3])
-{
-    const lslam_landmark_t *lm = &pt->lm[l];
-    float d;
-    float b;
-    if (lslam_rb_predict(pt->pose, lm->m[0], lm->m[1], &d, &b, Ht, Hx) != LSLAM_OK) {
-        return -1;
-    }
-    y[0] = f->scratch.rb[k][0] - d;
-    y[1] = lslam_wrap(f->scratch.rb[k][1] - b);
-    sym2_sandwich(Ht, lm->P, S);
-    const float sr = f->prm.sigma_range_m;
-    const float sb = f->prm.sigma_bearing_rad;
-    S[0] += sr * sr;
-    S[2] += sb * sb;
-    return 0;
-}
-
-int lslam_lmekf_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, int with_pose,
-                     float *d2, float *ll)
+static int lmekf_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, int with_pose,
+                      float *d2, float *ll)
 {
     float y[2];
     float Ht[4];
@@ -35,6 +16,18 @@ int lslam_lmekf_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16
         sym3_sandwich23_add(Hx, pt->Ppose, S);
     }
     return gauss2_eval(S, y[0], y[1], d2, ll);
+}
+
+int lslam_lmekf_eval1(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2,
+                       float *ll)
+{
+    return lmekf_eval(f, pt, k, l, 0, d2, ll);
+}
+
+int lslam_lmekf_eval2(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float *d2,
+                       float *ll)
+{
+    return lmekf_eval(f, pt, k, l, 1, d2, ll);
 }
 
 float lslam_lmekf_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)

@@ -5,24 +5,6 @@
 
 #include "internal.h"
 
-int16_t lslam_grid_cell(const lslam_filter_t *f, float v)
-{
-    float c = floorf(v * f->grid_inv_cell);
-    if (!(c > -32767.0f)) { /* also catches NaN */
-        c = -32767.0f;
-    }
-    if (c > 32767.0f) {
-        c = 32767.0f;
-    }
-    return (int16_t)c;
-}
-
-uint32_t lslam_grid_bucket(int16_t cx, int16_t cy)
-{
-    const uint32_t h = ((uint32_t)(uint16_t)cx * 73856093u) ^ ((uint32_t)(uint16_t)cy * 19349663u);
-    return (h ^ (h >> 13)) & (LSLAM_GRID_BUCKETS - 1u);
-}
-
 void lslam_grid_reset(lslam_particle_t *pt)
 {
     for (uint32_t i = 0; i < LSLAM_GRID_BUCKETS; i++) {
@@ -209,7 +191,7 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         const float r = sqrtf(dx * dx + dy * dy);
         int in_view = r < r_max && r > prm->evidence_margin_m;
         if (in_view && half_fov < LSLAM_PI) {
-            const float b = lslam_wrap(atan2f(dy, dx) - pt->pose[2]);
+            const float b = wrap_pi(atan2f(dy, dx) - pt->pose[2]);
             in_view = fabsf(b) < half_fov - prm->evidence_margin_m / r;
         }
         if (in_view && ++lm->misses >= prm->delete_misses) {

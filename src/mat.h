@@ -17,6 +17,19 @@
 #define LSLAM_TWO_PI 6.28318530718f
 #define LSLAM_LOG_2PI 1.83787706641f
 
+/* wrap an angle to (-pi, pi] (the public lslam_wrap) */
+static inline float wrap_pi(float a)
+{
+    if (a > LSLAM_PI || a <= -LSLAM_PI) {
+        a = fmodf(a + LSLAM_PI, LSLAM_TWO_PI);
+        if (a <= 0.0f) {
+            a += LSLAM_TWO_PI;
+        }
+        a -= LSLAM_PI;
+    }
+    return a;
+}
+
 /* ---- symmetric 2x2 ------------------------------------------------------------------- */
 static inline float sym2_det(const float S[3])
 {

@@ -6,7 +6,19 @@
 
 /* one control hypothesis: (v, s) plus white noise of the parameters' std, steering clamped to
  * the model's range. Two normal draws. */
-void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *rng, float v, float s, float *vo, float *so);
+static inline void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *rng, float v, float s, float *vo, float *so)
+{
+    const float nv = lslam_rng_normal(rng);
+    const float ns = lslam_rng_normal(rng);
+    *vo = v + prm->sigma_v_mps * nv;
+    float st = s + prm->sigma_steer_rad * ns;
+    if (st > LSLAM_MAX_STEER_RAD) {
+        st = LSLAM_MAX_STEER_RAD;
+    } else if (st < -LSLAM_MAX_STEER_RAD) {
+        st = -LSLAM_MAX_STEER_RAD;
+    }
+    *so = st;
+}
 
 /* L-SLAM motion of one particle over dt at heading phi with the measured controls (v, s): draws
  * the particle's control hypothesis (or takes the increment to the heading phi_given), returns

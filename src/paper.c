@@ -29,7 +29,7 @@ static void paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
     for (int i = 0; i < 3; i++) {
         pt->cum_q[i] += Q[i];
     }
-    pt->pose[2] = lslam_wrap(pt->pose[2] + dphi);
+    pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
 }
 
 /* landmark l's filter brought to now: robot part p, Ppp */
@@ -239,7 +239,7 @@ static void paper_start(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uin
     }
     e->stamp = f->scan;
     if (sc->n_upd < LSLAM_SMOOTH_OBS) {
-        sc->order[sc->n_upd++] = l;
+        sc->upd[sc->n_upd++] = l;
     }
 }
 
@@ -258,8 +258,8 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     const float P_pred[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};
     sc->n_upd = 0;
     for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->mlist[i];
-        const uint16_t l = sc->match[k];
+        const uint16_t k = sc->as.mlist[i];
+        const uint16_t l = sc->as.match[k];
         const float ll = paper_update(f, pt, k, l);
         if (isnan(ll)) {
             lslam_particle_fault(f, logw);
@@ -277,7 +277,7 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
             pt->Ppose[3] = Ppp[2];
         }
         if (sc->n_upd < LSLAM_SMOOTH_OBS) {
-            sc->order[sc->n_upd++] = l;
+            sc->upd[sc->n_upd++] = l;
         }
     }
     if (nm > 0u && pt->track_len > 0u) {
@@ -305,7 +305,7 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     }
     e->n_obs = sc->n_upd;
     for (uint16_t j = 0; j < sc->n_upd; j++) {
-        e->lm[j] = sc->order[j];
+        e->lm[j] = sc->upd[j];
     }
     lslam_lm_evidence(f, pt, NULL);
     if (!isfinite(pt->pose[0]) || !isfinite(pt->pose[1]) || !isfinite(pt->Ppose[0])) {

@@ -4,6 +4,8 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "mat.h"
+
 void lslam_rb_to_rel(float d, float b, float phi, float sd, float sb, float z[2], float Q[3])
 {
     const float al = phi + b;
@@ -29,7 +31,7 @@ lslam_status_t lslam_rb_predict(const float pose[3], float tx, float ty, float *
     }
     const float r = sqrtf(q);
     *d = r;
-    *b = lslam_wrap(atan2f(dy, dx) - pose[2]);
+    *b = wrap_pi(atan2f(dy, dx) - pose[2]);
     if (Ht != NULL) {
         Ht[0] = dx / r;
         Ht[1] = dy / r;

@@ -92,8 +92,8 @@ static void index_matches_brute_force(void **state)
                 const float d2 = dx * dx + dy * dy;
                 if (d2 <= 9.0f && d2 / 0.25f < best) best = d2 / 0.25f;
             }
-            assert_float_equal(g_f->scratch.min_d2[k], best, 1e-3 * (isinf(best) ? 0 : best + 1));
-            if (isinf(best)) assert_true(isinf(g_f->scratch.min_d2[k]));
+            assert_float_equal(g_f->scratch.as.min_d2[k], best, 1e-3 * (isinf(best) ? 0 : best + 1));
+            if (isinf(best)) assert_true(isinf(g_f->scratch.as.min_d2[k]));
             checked++;
         }
     }
@@ -114,10 +114,10 @@ static void likelier_landmark_wins_and_claims_are_exclusive(void **state)
     /* obs 0 is nearest to a (d2 0.04), obs 2 is nearest to b (0.36 vs 1.44): two matches; obs 1
      * would take a too but a is claimed: it falls in the ignore band, not a new landmark */
     assert_int_equal(nm, 2);
-    assert_int_equal(g_f->scratch.match[0], a);
-    assert_int_equal(g_f->scratch.match[2], b);
-    assert_int_equal(g_f->scratch.decision[1], DEC_IGNORE);
-    assert_int_equal(g_f->scratch.mlist[0], 0); /* by decreasing likelihood */
+    assert_int_equal(g_f->scratch.as.match[0], a);
+    assert_int_equal(g_f->scratch.as.match[2], b);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
+    assert_int_equal(g_f->scratch.as.mlist[0], 0); /* by decreasing likelihood */
     assert_true(g_f->cnt.conflicts >= 1);
     assert_int_equal(g_f->cnt.ignored, 1);
 }
@@ -132,9 +132,9 @@ static void gate_ignore_band_and_new(void **state)
     float w[3][2] = {{0.9f, 0.0f}, {1.5f, 0.0f}, {2.5f, 0.0f}};
     memcpy(g_f->scratch.wpt, w, sizeof(w));
     lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
-    assert_int_equal(g_f->scratch.decision[0], DEC_MATCH);
-    assert_int_equal(g_f->scratch.decision[1], DEC_IGNORE);
-    assert_int_equal(g_f->scratch.decision[2], DEC_NEW);
+    assert_int_equal(g_f->scratch.as.decision[0], DEC_MATCH);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
+    assert_int_equal(g_f->scratch.as.decision[2], DEC_NEW);
 }
 
 static void out_of_range_observations_are_skipped(void **state)
@@ -144,8 +144,8 @@ static void out_of_range_observations_are_skipped(void **state)
     g_f->scan++;
     const lslam_obs_t obs[2] = {{31.0f, 0, LSLAM_ID_UNKNOWN}, {29.0f, 0, LSLAM_ID_UNKNOWN}};
     lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
-    assert_int_equal(g_f->scratch.decision[0], DEC_FAR);
-    assert_int_equal(g_f->scratch.decision[1], DEC_NEW);
+    assert_int_equal(g_f->scratch.as.decision[0], DEC_FAR);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
 }
 
 static void known_ids_bypass_geometry(void **state)
@@ -160,8 +160,8 @@ static void known_ids_bypass_geometry(void **state)
     float w[2][2] = {{49.0f, 0.0f}, {0.0f, 0.0f}}; /* id 7 seen far from its landmark: still id 7 */
     memcpy(g_f->scratch.wpt, w, sizeof(w));
     lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
-    assert_int_equal(g_f->scratch.match[0], a);
-    assert_int_equal(g_f->scratch.decision[1], DEC_NEW);
+    assert_int_equal(g_f->scratch.as.match[0], a);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
 }
 
 int main(void)

@@ -30,6 +30,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "lslam/assoc.h"
 #include "lslam/config.h"
 #include "lslam/model.h"
 #include "lslam/particles.h"
@@ -203,29 +204,15 @@ typedef struct {
     uint32_t matched, new_landmarks, ignored; /**< summed over particles */
 } lslam_step_report_t;
 
-/** Association scratch: one candidate pair. */
-typedef struct {
-    float d2;  /**< Mahalanobis^2 */
-    float ll;  /**< log-likelihood */
-    uint16_t obs;
-    uint16_t lm;
-} lslam_pair_t;
-
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */
 typedef struct {
     float z[LSLAM_MAX_OBS][2];  /**< observation relative position in the world frame */
     float Q[LSLAM_MAX_OBS][3];  /**< its covariance */
     float rb[LSLAM_MAX_OBS][2]; /**< range, bearing */
-    uint16_t match[LSLAM_MAX_OBS];
-    uint16_t mlist[LSLAM_MAX_OBS]; /**< matched observations, by decreasing likelihood */
-    float wpt[LSLAM_MAX_OBS][2];   /**< predicted world position of each observation */
-    uint8_t decision[LSLAM_MAX_OBS];
-    float min_d2[LSLAM_MAX_OBS];
-    lslam_pair_t pair[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
-    uint16_t n_pair;
-    uint16_t n_upd; /**< lslam-paper: landmarks this scan updated or started (in order[]) */
-    uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
-    uint32_t lmid[LSLAM_MAX_OBS]; /**< landmark id each observation was used for (this particle) */
+    float wpt[LSLAM_MAX_OBS][2]; /**< world position of each observation */
+    lslam_assoc_t as;           /**< association of the particle being processed */
+    uint16_t n_upd;             /**< lslam-paper: landmarks this scan updated or started */
+    uint16_t upd[LSLAM_SMOOTH_OBS];
     float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
 } lslam_scratch_t;

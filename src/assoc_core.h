@@ -1,0 +1,74 @@
+/* The association bookkeeping shared by every filter (internal; src/assoc.c, types in
+ * include/lslam/assoc.h). Use per scan: begin; per observation obs_begin, offer each evaluated
+ * landmark (or offer_known), obs_end; resolve; decide each observation. */
+#ifndef LSLAM_ASSOC_CORE_H
+#define LSLAM_ASSOC_CORE_H
+
+#include <math.h>
+
+#include "lslam/assoc.h"
+#include "lslam/types.h"
+
+/* what became of an observation */
+enum { LSLAM_DEC_NONE = 0, LSLAM_DEC_MATCH = 1, LSLAM_DEC_NEW = 2, LSLAM_DEC_IGNORE = 3, LSLAM_DEC_FAR = 4 };
+
+/* insert candidate (d2, ll, k, l) into the current observation's run (sorted by d2, capped at
+ * LSLAM_MAX_CANDIDATES: the worst is dropped) */
+void lslam_assoc_push(lslam_assoc_t *a, float d2, float ll, uint16_t k, uint16_t l);
+
+static inline void lslam_assoc_begin(lslam_assoc_t *a)
+{
+    a->n_pair = 0;
+}
+/* observation k starts: no match, min_d2 infinite; far: beyond the sensor's range (decided) */
+static inline void lslam_assoc_obs_begin(lslam_assoc_t *a, uint16_t k, int far)
+{
+    a->match[k] = LSLAM_NONE;
+    a->lmid[k] = LSLAM_ID_UNKNOWN;
+    a->min_d2[k] = INFINITY;
+    a->decision[k] = (uint8_t)(far ? LSLAM_DEC_FAR : LSLAM_DEC_NONE);
+    a->first_ = a->n_pair;
+    a->cnt_ = 0;
+}
+/* landmark l evaluated for observation k: min_d2 follows it; a candidate when d2 < gate */
+static inline void lslam_assoc_offer(lslam_assoc_t *a, uint16_t k, uint16_t l, float d2, float ll, float gate)
+{
+    if (d2 < a->min_d2[k]) {
+        a->min_d2[k] = d2;
+    }
+    if (d2 < gate) {
+        lslam_assoc_push(a, d2, ll, k, l);
+    }
+}
+/* known association: landmark l is observation k's own (a candidate whatever its distance) */
+static inline void lslam_assoc_offer_known(lslam_assoc_t *a, uint16_t k, uint16_t l, float d2, float ll)
+{
+    lslam_assoc_push(a, d2, ll, k, l);
+    a->min_d2[k] = d2;
+}
+static inline void lslam_assoc_obs_end(lslam_assoc_t *a)
+{
+    a->n_pair = (uint16_t)(a->first_ + a->cnt_);
+}
+/* claim landmark l for a match: 0 when an observation of this scan has it already, else marks
+ * it and gives its id */
+typedef int (*lslam_claim_fn)(void *ctx, uint16_t l, uint32_t *id);
+/* pairs by decreasing likelihood, each observation takes its likeliest landmark not yet
+ * claimed; fills match, lmid, decision and mlist; returns the matches */
+uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, uint32_t *conflicts);
+/* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
+ * ignored; returns 1 when ignored */
+static inline int lslam_assoc_decide(lslam_assoc_t *a, uint16_t k, int known, float new_chi2)
+{
+    if (a->decision[k] != LSLAM_DEC_NONE) {
+        return 0;
+    }
+    if (known) {
+        a->decision[k] = isinf(a->min_d2[k]) ? LSLAM_DEC_NEW : LSLAM_DEC_IGNORE;
+    } else {
+        a->decision[k] = a->min_d2[k] > new_chi2 ? LSLAM_DEC_NEW : LSLAM_DEC_IGNORE;
+    }
+    return a->decision[k] == LSLAM_DEC_IGNORE;
+}
+
+#endif /* LSLAM_ASSOC_CORE_H */
