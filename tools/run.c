@@ -1,5 +1,7 @@
 #include "run.h"
 
+#include "lslam/runner.h"
+
 #include "eval.h"
 #include "smooth.h"
 #include "stats.h"
@@ -179,56 +181,73 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         snprintf(r->err, sizeof(r->err), "out of memory (lineage trace)");
         return -1;
     }
+    /* every sample goes through the runner, as onboard (window 0: the log is in time order, so
+     * each push is fed at once and event i is the sample just fed) */
+    lslam_runner_t *rn = calloc(1, sizeof(*rn));
+    if (rn == NULL || lslam_runner_init(rn, f, 0) != LSLAM_OK) {
+        free(rn);
+        free(nees);
+        trace_free(&tr);
+        snprintf(r->err, sizeof(r->err), "out of memory (runner)");
+        return -1;
+    }
     double acc = 0.0;
     double total = 0.0;
     double err_sum = 0.0;
     double nees_sum = 0.0;
     size_t err_n = 0;
     size_t resampled = 0;
-    for (size_t i = 0; i < g->n_ev; i++) {
+    float held_v = 0.0f, held_s = 0.0f; /* the log's last control (heading oracle) */
+    int have_control = 0;
+    int fail = 0;
+    for (size_t i = 0; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
         const double t0 = now_s();
-        if (o->heading_oracle && e->has_truth && e->kind == 'O' && f->have_control) {
-            /* integrate up to the scan with the held control and the true heading */
-            (void)lslam_control_aided(f, e->t_us, f->v_mps, f->steer_rad, (float)e->tphi);
-        }
+        const int aided = o->heading_oracle && e->has_truth;
+        lslam_status_t pst;
         if (e->kind == 'C') {
-            st = (o->heading_oracle && e->has_truth)
-                     ? lslam_control_aided(f, e->t_us, e->v_mps, e->steer_rad, (float)e->tphi)
-                     : lslam_control(f, e->t_us, e->v_mps, e->steer_rad);
-            const double dt = now_s() - t0;
-            acc += dt;
-            total += dt;
-            if (st != LSLAM_OK) {
-                snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_control: %s", i,
-                         (long long)e->t_us, lslam_status_str(st));
-                free(nees);
-                trace_free(&tr);
-                return -1;
+            pst = aided ? lslam_runner_push_odometry_aided(rn, e->t_us, e->v_mps, e->steer_rad, (float)e->tphi)
+                        : lslam_runner_push_odometry(rn, e->t_us, e->v_mps, e->steer_rad);
+            held_v = e->v_mps;
+            held_s = e->steer_rad;
+            have_control = 1;
+        } else {
+            /* the oracle integrates up to the scan with the held control and the true heading */
+            if (aided && have_control) {
+                (void)lslam_runner_push_odometry_aided(rn, e->t_us, held_v, held_s, (float)e->tphi);
+                (void)lslam_runner_next(rn, NULL);
             }
-            if (o->smooth) {
-                trace_event(&tr, g, i, f);
-            }
-            continue;
+            pst = lslam_runner_push_scan(rn, e->t_us, &g->obs[e->obs_first], e->n_obs);
         }
-        lslam_step_report_t rep;
-        st = lslam_observe(f, e->t_us, &g->obs[e->obs_first], e->n_obs, &rep);
+        lslam_runner_event_t ev;
+        ev.status = pst;
+        ev.kind = e->kind == 'C' ? LSLAM_SAMPLE_ODOMETRY : LSLAM_SAMPLE_SCAN;
+        if (pst == LSLAM_OK && lslam_runner_next(rn, &ev) != 1) {
+            ev.status = LSLAM_ERR_STATE; /* cannot happen with window 0 */
+        }
         lslam_pose_t est;
         float cov[3];
-        const lslam_status_t st2 = lslam_estimate(f, &est, cov);
+        lslam_status_t st2 = LSLAM_OK;
+        if (ev.kind == LSLAM_SAMPLE_SCAN && ev.status == LSLAM_OK) {
+            st2 = lslam_estimate(f, &est, cov);
+        }
         const double dt = now_s() - t0;
-        if (st != LSLAM_OK || st2 != LSLAM_OK) {
-            snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): lslam_observe: %s", i, (long long)e->t_us,
-                     lslam_status_str(st != LSLAM_OK ? st : st2));
-            free(nees);
-            trace_free(&tr);
-            return -1;
+        acc += dt;
+        total += dt;
+        if (ev.status != LSLAM_OK || st2 != LSLAM_OK) {
+            snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): %s: %s", i, (long long)e->t_us,
+                     e->kind == 'C' ? "lslam_control" : "lslam_observe",
+                     lslam_status_str(ev.status != LSLAM_OK ? ev.status : st2));
+            fail = 1;
+            break;
         }
         if (o->smooth) {
             trace_event(&tr, g, i, f);
         }
-        acc += dt;
-        total += dt;
+        if (e->kind == 'C') {
+            continue;
+        }
+        const lslam_step_report_t rep = ev.rep;
         r->step_ms[r->steps] = acc * 1e3;
         acc = 0.0;
         resampled += rep.resampled;
@@ -262,6 +281,12 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             }
         }
         r->steps++;
+    }
+    free(rn);
+    if (fail) {
+        free(nees);
+        trace_free(&tr);
+        return -1;
     }
     r->n_traj = r->steps;
     r->total_s = total;

@@ -77,6 +77,16 @@
 #define LSLAM_SMOOTH_OBS 16
 #endif
 
+/** Runner (runner.h): odometry samples held at once while waiting for the latency window. */
+#ifndef LSLAM_RUNNER_ODOM
+#define LSLAM_RUNNER_ODOM 64
+#endif
+
+/** Runner: scans held at once (each with room for LSLAM_MAX_OBS observations). */
+#ifndef LSLAM_RUNNER_SCANS
+#define LSLAM_RUNNER_SCANS 8
+#endif
+
 /* ---- range checks ---------------------------------------------------------------------- */
 #if LSLAM_MAX_PARTICLES < 1 || LSLAM_MAX_PARTICLES > 4096
 #error "LSLAM_MAX_PARTICLES must be in [1, 4096]"
@@ -108,6 +118,10 @@
 #endif
 #if LSLAM_SMOOTH_OBS < 1 || LSLAM_SMOOTH_OBS > LSLAM_MAX_OBS
 #error "LSLAM_SMOOTH_OBS must be in [1, LSLAM_MAX_OBS]"
+#endif
+
+#if LSLAM_RUNNER_ODOM < 1 || LSLAM_RUNNER_ODOM > 255 || LSLAM_RUNNER_SCANS < 1 || LSLAM_RUNNER_SCANS > 255
+#error "LSLAM_RUNNER_ODOM and LSLAM_RUNNER_SCANS must be in [1, 255] (slot indices are uint8_t)"
 #endif
 
 #if LSLAM_MAX_BEAMS < 2 || LSLAM_MAX_BEAMS > 8192

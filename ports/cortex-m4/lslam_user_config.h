@@ -1,6 +1,7 @@
 /* A small firmware configuration of the lslam core (selected with
  * -DLSLAM_USER_CONFIG='"lslam_user_config.h"'): 16 particles x 128 landmarks, 12 active slots
- * (a 26 x 26 dense covariance per particle), 16 observations per scan, lslam-paper left out. */
+ * (a 26 x 26 dense covariance per particle), 16 observations per scan, lslam-paper left out;
+ * the runner holds 16 odometry samples and 2 scans. */
 #define LSLAM_MAX_PARTICLES 16
 #define LSLAM_MAX_LANDMARKS 128
 #define LSLAM_MAX_ACTIVE 12
@@ -9,3 +10,5 @@
 #define LSLAM_MAX_TENTATIVE 16
 #define LSLAM_GRID_BUCKETS 64
 #define LSLAM_WITH_PAPER 0
+#define LSLAM_RUNNER_ODOM 16
+#define LSLAM_RUNNER_SCANS 2

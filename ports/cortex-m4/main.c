@@ -4,10 +4,12 @@
  * detector as onboard (the 4.3 KB detector scratch is in .bss too). */
 #include "lslam/detect.h"
 #include "lslam/lslam.h"
+#include "lslam/runner.h"
 
 _Static_assert(LSLAM_MAX_PARTICLES == 16 && LSLAM_MAX_LANDMARKS == 128, "firmware configuration");
 
 static lslam_filter_t g_filter; /* the whole SLAM state: see `arm-none-eabi-size` for its footprint */
+static lslam_runner_t g_runner; /* orders the samples of the two sensors (the host tools' path too) */
 static lslam_detect_scratch_t g_detect;
 static uint16_t g_scan[361]; /* raw SICK words: range in cm in the low 13 bits, 8191 = no return */
 
@@ -18,7 +20,8 @@ int main(void)
     prm.n_particles = 16;
     prm.active_slots = 12;
     const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
-    if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK) {
+    if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK ||
+        lslam_runner_init(&g_runner, &g_filter, 50000) != LSLAM_OK) {
         return 1;
     }
     const lslam_scan_format_t fmt = lslam_scan_format_acfr();
@@ -31,7 +34,7 @@ int main(void)
     lslam_obs_t obs[LSLAM_MAX_OBS];
     int64_t t_us = 0;
     for (;;) {
-        (void)lslam_control(&g_filter, t_us, 3.0f, 0.01f);
+        (void)lslam_runner_push_odometry(&g_runner, t_us, 3.0f, 0.01f);
         t_us += 25000;
         if ((t_us % 200000) == 0) {
             uint16_t n = 0;
@@ -43,7 +46,11 @@ int main(void)
                 obs[k].bearing_rad = feat[k].bearing_rad;
                 obs[k].id = LSLAM_ID_UNKNOWN;
             }
-            (void)lslam_observe(&g_filter, t_us, obs, n, (lslam_step_report_t *)0);
+            (void)lslam_runner_push_scan(&g_runner, t_us, obs, n);
+        }
+        lslam_runner_event_t ev;
+        while (lslam_runner_next(&g_runner, &ev) == 1) {
+            /* a firmware publishes the estimate after each scan event here */
         }
     }
 }

@@ -1,0 +1,272 @@
+/* The runner: samples in any order within a latency window, fed to the filter in time order.
+ * See include/lslam/runner.h. Two queues (odometry, scans) of fixed slots, each with an order
+ * array sorted by (time, push sequence); the earliest head of the two is fed next. */
+#include "lslam/runner.h"
+
+#include <string.h>
+
+lslam_status_t lslam_runner_init(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us)
+{
+    if (r == NULL || f == NULL || window_us < 0) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    memset(&r->cnt, 0, sizeof(r->cnt));
+    r->f = f;
+    r->window_us = window_us;
+    r->newest_us = INT64_MIN;
+    r->fed_us = INT64_MIN;
+    r->seq = 0u;
+    r->n_odom = 0u;
+    r->n_scan = 0u;
+    for (unsigned i = 0; i < LSLAM_RUNNER_ODOM; i++) {
+        r->odom_free[i] = (uint8_t)(LSLAM_RUNNER_ODOM - 1u - i);
+    }
+    for (unsigned i = 0; i < LSLAM_RUNNER_SCANS; i++) {
+        r->scan_free[i] = (uint8_t)(LSLAM_RUNNER_SCANS - 1u - i);
+    }
+    r->have_odom_fed = 0u;
+    r->have_scan_fed = 0u;
+    return LSLAM_OK;
+}
+
+/* FNV-1a over the observations (the duplicate check of a scan already fed) */
+static uint32_t obs_hash(const lslam_obs_t *obs, uint16_t n)
+{
+    uint32_t h = 2166136261u;
+    for (uint16_t k = 0; k < n; k++) {
+        uint32_t w[3];
+        memcpy(&w[0], &obs[k].range_m, sizeof(w[0]));
+        memcpy(&w[1], &obs[k].bearing_rad, sizeof(w[1]));
+        w[2] = obs[k].id;
+        for (int i = 0; i < 3; i++) {
+            for (int b = 0; b < 4; b++) {
+                h ^= (w[i] >> (8 * b)) & 0xFFu;
+                h *= 16777619u;
+            }
+        }
+    }
+    return h;
+}
+
+static int odom_equal(const lslam_runner_odom_t *a, const lslam_runner_odom_t *b)
+{
+    return a->t_us == b->t_us && memcmp(&a->v_mps, &b->v_mps, sizeof(float)) == 0 &&
+           memcmp(&a->steer_rad, &b->steer_rad, sizeof(float)) == 0 && a->aided == b->aided &&
+           (a->aided == 0u || memcmp(&a->phi_rad, &b->phi_rad, sizeof(float)) == 0);
+}
+
+/* a sample at t_us older than one already fed: late */
+static int is_late(lslam_runner_t *r, int64_t t_us)
+{
+    if (t_us < r->fed_us) {
+        r->cnt.late++;
+        return 1;
+    }
+    return 0;
+}
+
+static void note_time(lslam_runner_t *r, int64_t t_us)
+{
+    if (t_us > r->newest_us) {
+        r->newest_us = t_us;
+    }
+}
+
+static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float s, float phi, uint8_t aided)
+{
+    if (r == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (is_late(r, t_us)) {
+        return LSLAM_ERR_TIME;
+    }
+    const lslam_runner_odom_t in = {t_us, 0u, v, s, aided ? phi : 0.0f, aided};
+    if (r->have_odom_fed != 0u && odom_equal(&in, &r->odom_fed)) {
+        r->cnt.duplicates++;
+        return LSLAM_ERR_TIME;
+    }
+    /* position in time order (from the end: samples mostly arrive in order); duplicates held */
+    unsigned pos = r->n_odom;
+    while (pos > 0u && r->odom[r->odom_order[pos - 1u]].t_us > t_us) {
+        pos--;
+    }
+    for (unsigned i = pos; i-- > 0u && r->odom[r->odom_order[i]].t_us == t_us;) {
+        if (odom_equal(&in, &r->odom[r->odom_order[i]])) {
+            r->cnt.duplicates++;
+            return LSLAM_ERR_TIME;
+        }
+    }
+    if (r->n_odom == LSLAM_RUNNER_ODOM) {
+        r->cnt.full++;
+        return LSLAM_ERR_CAPACITY;
+    }
+    const uint8_t slot = r->odom_free[LSLAM_RUNNER_ODOM - 1u - r->n_odom];
+    r->odom[slot] = in;
+    r->odom[slot].seq = r->seq++;
+    memmove(&r->odom_order[pos + 1u], &r->odom_order[pos], r->n_odom - pos);
+    r->odom_order[pos] = slot;
+    r->n_odom++;
+    r->cnt.odometry_in++;
+    note_time(r, t_us);
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad)
+{
+    return push_odom(r, t_us, v_mps, steer_rad, 0.0f, 0u);
+}
+
+lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad,
+                                                float phi_rad)
+{
+    return push_odom(r, t_us, v_mps, steer_rad, phi_rad, 1u);
+}
+
+static int scan_equal(const lslam_runner_scan_t *a, int64_t t_us, const lslam_obs_t *obs, uint16_t n)
+{
+    return a->t_us == t_us && a->n == n && memcmp(a->obs, obs, sizeof(obs[0]) * n) == 0;
+}
+
+lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lslam_obs_t *obs, uint16_t n)
+{
+    if (r == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if ((obs == NULL && n > 0u) || n > LSLAM_MAX_OBS) {
+        r->cnt.bad++;
+        return LSLAM_ERR_ARG;
+    }
+    if (is_late(r, t_us)) {
+        return LSLAM_ERR_TIME;
+    }
+    if (r->have_scan_fed != 0u && r->scan_fed_t_us == t_us) {
+        const uint32_t h = obs_hash(obs, n);
+        for (unsigned i = 0; i < r->n_scan_fed; i++) {
+            if (r->scan_fed_n[i] == n && r->scan_fed_hash[i] == h) {
+                r->cnt.duplicates++;
+                return LSLAM_ERR_TIME;
+            }
+        }
+    }
+    unsigned pos = r->n_scan;
+    while (pos > 0u && r->scan[r->scan_order[pos - 1u]].t_us > t_us) {
+        pos--;
+    }
+    for (unsigned i = pos; i-- > 0u && r->scan[r->scan_order[i]].t_us == t_us;) {
+        if (scan_equal(&r->scan[r->scan_order[i]], t_us, obs, n)) {
+            r->cnt.duplicates++;
+            return LSLAM_ERR_TIME;
+        }
+    }
+    if (r->n_scan == LSLAM_RUNNER_SCANS) {
+        r->cnt.full++;
+        return LSLAM_ERR_CAPACITY;
+    }
+    const uint8_t slot = r->scan_free[LSLAM_RUNNER_SCANS - 1u - r->n_scan];
+    lslam_runner_scan_t *sc = &r->scan[slot];
+    sc->t_us = t_us;
+    sc->seq = r->seq++;
+    sc->n = n;
+    if (n > 0u) {
+        memcpy(sc->obs, obs, sizeof(obs[0]) * n);
+    }
+    memmove(&r->scan_order[pos + 1u], &r->scan_order[pos], r->n_scan - pos);
+    r->scan_order[pos] = slot;
+    r->n_scan++;
+    r->cnt.scans_in++;
+    note_time(r, t_us);
+    return LSLAM_OK;
+}
+
+void lslam_runner_set_time(lslam_runner_t *r, int64_t now_us)
+{
+    if (r != NULL) {
+        note_time(r, now_us);
+    }
+}
+
+uint16_t lslam_runner_pending(const lslam_runner_t *r)
+{
+    return r == NULL ? 0u : (uint16_t)(r->n_odom + r->n_scan);
+}
+
+const lslam_runner_counters_t *lslam_runner_counters(const lslam_runner_t *r)
+{
+    return r == NULL ? NULL : &r->cnt;
+}
+
+/* feed the earliest held sample; force: whatever the window */
+static int feed(lslam_runner_t *r, lslam_runner_event_t *ev, int drain)
+{
+    if (r == NULL || (r->n_odom == 0u && r->n_scan == 0u)) {
+        return 0;
+    }
+    const lslam_runner_odom_t *o = r->n_odom ? &r->odom[r->odom_order[0]] : NULL;
+    const lslam_runner_scan_t *s = r->n_scan ? &r->scan[r->scan_order[0]] : NULL;
+    const int take_odom = o != NULL && (s == NULL || o->t_us < s->t_us || (o->t_us == s->t_us && o->seq < s->seq));
+    const int64_t t = take_odom ? o->t_us : s->t_us;
+    const int full = r->n_odom == LSLAM_RUNNER_ODOM || r->n_scan == LSLAM_RUNNER_SCANS;
+    /* due: at least window_us older than the newest time (the difference in uint64_t: exact for
+     * t <= newest_us, whatever the two values) */
+    const int due = t <= r->newest_us && (uint64_t)r->newest_us - (uint64_t)t >= (uint64_t)r->window_us;
+    if (!drain && !due && !full) {
+        return 0;
+    }
+    lslam_runner_event_t e;
+    memset(&e, 0, sizeof(e));
+    e.t_us = t;
+    e.forced = (uint8_t)(!drain && !due);
+    r->cnt.forced += e.forced;
+    if (take_odom) {
+        e.kind = LSLAM_SAMPLE_ODOMETRY;
+        e.status = o->aided ? lslam_control_aided(r->f, t, o->v_mps, o->steer_rad, o->phi_rad)
+                            : lslam_control(r->f, t, o->v_mps, o->steer_rad);
+        r->odom_fed = *o;
+        r->have_odom_fed = 1u;
+        r->odom_free[LSLAM_RUNNER_ODOM - r->n_odom] = r->odom_order[0];
+        r->n_odom--;
+        memmove(&r->odom_order[0], &r->odom_order[1], r->n_odom);
+        if (e.status == LSLAM_OK) {
+            r->cnt.odometry_fed++;
+        }
+    } else {
+        e.kind = LSLAM_SAMPLE_SCAN;
+        e.n_obs = s->n;
+        e.status = lslam_observe(r->f, t, s->obs, s->n, &e.rep);
+        if (r->have_scan_fed == 0u || r->scan_fed_t_us != t) {
+            r->n_scan_fed = 0u;
+        }
+        const unsigned slot = r->n_scan_fed < 4u ? r->n_scan_fed++ : 3u; /* the fifth part overwrites the fourth */
+        r->scan_fed_t_us = t;
+        r->scan_fed_n[slot] = s->n;
+        r->scan_fed_hash[slot] = obs_hash(s->obs, s->n);
+        r->have_scan_fed = 1u;
+        r->scan_free[LSLAM_RUNNER_SCANS - r->n_scan] = r->scan_order[0];
+        r->n_scan--;
+        memmove(&r->scan_order[0], &r->scan_order[1], r->n_scan);
+        if (e.status == LSLAM_OK) {
+            r->cnt.scans_fed++;
+        }
+    }
+    if (e.status != LSLAM_OK) {
+        r->cnt.refused++;
+    }
+    r->fed_us = t;
+    if (ev != NULL) {
+        *ev = e;
+    }
+    return 1;
+}
+
+int lslam_runner_next(lslam_runner_t *r, lslam_runner_event_t *ev)
+{
+    return feed(r, ev, 0);
+}
+
+int lslam_runner_drain(lslam_runner_t *r, lslam_runner_event_t *ev)
+{
+    return feed(r, ev, 1);
+}
