@@ -4,6 +4,7 @@
 #   make bench    run the benchmarks (docs/RESULTS.md records their output)
 #   make arm      compile the core for a Cortex-M4F and report its size (firmware config)
 #   make lint     cppcheck on the core
+#   make deps     the core's layering: no include from ports/ or tools/, no circle among its files
 #   make demo     the README's default job: simulate planar-paper, run L-SLAM, draw a picture
 
 CC      ?= cc
@@ -36,7 +37,7 @@ define need_pkg
 $(if $(shell pkg-config --exists $(1) && echo ok),,$(error pkg-config cannot find '$(1)': run the set-up command of README.md (apt-get install ...)))
 endef
 
-.PHONY: all test bench arm lint demo clean sizes
+.PHONY: all test bench arm lint deps demo clean sizes
 
 all: $(LIB) $(BIN)
 
@@ -90,6 +91,9 @@ arm: $(BUILD)/arm/firmware.elf
 lint:
 	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude src
+
+deps: $(LIB)
+	BUILD=$(BUILD) sh test/deps.sh
 
 demo: $(BIN)
 	$(BIN) demo --out $(BUILD)/demo

@@ -5,6 +5,16 @@
 
 #include "internal.h"
 
+/* index widths against the capacities (config.h range-checks each capacity alone) */
+_Static_assert(LSLAM_MAX_LANDMARKS < LSLAM_NONE, "landmark indices are uint16_t with LSLAM_NONE as the sentinel");
+_Static_assert(LSLAM_MAX_PARTICLES < LSLAM_NONE, "particle indices are uint16_t with LSLAM_NONE as the sentinel");
+_Static_assert(LSLAM_MAX_ACTIVE < LSLAM_NONE, "dense slot indices are uint16_t with LSLAM_NONE as the sentinel");
+_Static_assert(LSLAM_DENSE_DIM <= UINT16_MAX, "the dense stride is uint16_t");
+_Static_assert((uint32_t)LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES <= UINT16_MAX, "candidate pairs are counted in uint16_t");
+_Static_assert(LSLAM_MAX_OBS <= UINT16_MAX && LSLAM_MAX_TENTATIVE <= UINT16_MAX, "counts are uint16_t");
+_Static_assert(LSLAM_SMOOTH_WINDOW <= UINT16_MAX && LSLAM_SMOOTH_OBS <= LSLAM_MAX_OBS, "smoothing ring indices");
+_Static_assert(LSLAM_GRID_BUCKETS <= 65536, "grid bucket heads are uint16_t landmark indices");
+
 static const lslam_variant_t *const k_variants[LSLAM_FILTER_COUNT] = {
     &lslam_variant_lslam, &lslam_variant_lslam_exact, &lslam_variant_lslam_paper, &lslam_variant_fastslam1,
     &lslam_variant_fastslam2};
@@ -41,6 +51,11 @@ const char *lslam_status_str(lslam_status_t s)
     case LSLAM_ERR_STATE: return "filter not initialised";
     default: return "unknown status";
     }
+}
+
+const lslam_counters_t *lslam_counters(const lslam_filter_t *f)
+{
+    return f == NULL ? NULL : &f->cnt;
 }
 
 size_t lslam_filter_sizeof(void)
@@ -83,67 +98,84 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->smooth_gain_min = 1e-3f;
 }
 
-static int finite_nonneg(float v)
+/* record why a parameter is refused; returns LSLAM_ERR_CONFIG */
+static lslam_status_t refuse(lslam_param_error_t *e, const char *field, float v, float lo, float hi, uint8_t lo_open,
+                             uint8_t hi_open, const char *note)
 {
-    return isfinite(v) && v >= 0.0f;
+    if (e != NULL) {
+        e->field = field;
+        e->value = v;
+        e->min = lo;
+        e->max = hi;
+        e->min_open = lo_open;
+        e->max_open = hi_open;
+        e->note = note;
+    }
+    return LSLAM_ERR_CONFIG;
 }
 
-static lslam_status_t check_params(const lslam_params_t *p)
+/* v in [lo, hi] (or (lo, hi], [lo, hi) with the open flags); NaN never is. FLT_MAX as hi: any
+ * finite value */
+#define LSLAM_FLT_MAX 3.40282347e+38f
+#define NEED(field, v, lo, hi, lo_open, hi_open)                                                   \
+    do {                                                                                          \
+        const float v_ = (float)(v);                                                              \
+        const int ok_lo_ = (lo_open) ? v_ > (lo) : v_ >= (lo);                                     \
+        const int ok_hi_ = (hi_open) ? v_ < (hi) : v_ <= (hi);                                     \
+        if (!(ok_lo_ && ok_hi_)) {                                                                \
+            return refuse(e, field, v_, lo, hi, lo_open, hi_open, NULL);                          \
+        }                                                                                         \
+    } while (0)
+
+lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *e)
 {
-    if ((unsigned)p->kind >= LSLAM_FILTER_COUNT) {
-        return LSLAM_ERR_CONFIG;
+    if (e != NULL) {
+        e->field = NULL;
+        e->note = NULL;
     }
+    if (p == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    NEED("kind", (unsigned)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0);
     if (k_variants[p->kind]->motion == NULL) {
-        return LSLAM_ERR_CONFIG; /* a variant left out of this build (LSLAM_WITH_PAPER 0) */
+        return refuse(e, "kind", (float)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0,
+                      "this filter is not built in (LSLAM_WITH_PAPER 0)");
     }
-    if (p->n_particles < 1u || p->n_particles > LSLAM_MAX_PARTICLES) {
-        return LSLAM_ERR_CONFIG;
-    }
+    NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
     const lslam_car_t *c = &p->car;
-    if (!(isfinite(c->L_m) && c->L_m > 0.1f) || !isfinite(c->a_m) || !isfinite(c->b_m) ||
-        !finite_nonneg(c->H_m)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    /* the model must be defined over the whole steering range the sampler can produce */
+    NEED("car.L_m", c->L_m, 0.1f, LSLAM_FLT_MAX, 1, 0);
+    NEED("car.a_m", c->a_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
+    NEED("car.b_m", c->b_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
+    /* the model must be defined over the whole steering range the sampler can produce:
+     * 1 - tan(LSLAM_MAX_STEER_RAD) H / L > 0.05 */
     float g[2];
     float w;
-    if (lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
-        return LSLAM_ERR_CONFIG;
+    if (!(c->H_m >= 0.0f) || lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
+        return refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
+                      "the encoder wheel offset must keep the car model defined at full steering");
     }
-    if (!finite_nonneg(p->sigma_v_mps) || !finite_nonneg(p->sigma_steer_rad) || !finite_nonneg(p->slip_m2ps)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(isfinite(p->sigma_range_m) && p->sigma_range_m > 0.0f) ||
-        !(isfinite(p->sigma_bearing_rad) && p->sigma_bearing_rad > 0.0f)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(isfinite(p->max_range_m) && p->max_range_m > 0.0f) ||
-        !(p->fov_rad > 0.0f && p->fov_rad <= 2.0f * LSLAM_PI + 1e-6f)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(isfinite(p->gate_chi2) && p->gate_chi2 > 0.0f) || !(isfinite(p->new_chi2) && p->new_chi2 >= p->gate_chi2)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(isfinite(p->search_radius_m) && p->search_radius_m >= 0.1f && p->search_radius_m <= 1000.0f)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (p->promote_hits < 1u || !finite_nonneg(p->evidence_margin_m)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(p->resample_ess_frac >= 0.0f && p->resample_ess_frac <= 1.0f)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (p->active_slots < 1u || p->active_slots > LSLAM_MAX_ACTIVE || p->active_window < 1u) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!(p->ci_w_min > 0.0f && p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f)) {
-        return LSLAM_ERR_CONFIG;
-    }
-    if (!finite_nonneg(p->smooth_gain_min)) {
-        return LSLAM_ERR_CONFIG;
-    }
+    NEED("sigma_v_mps", p->sigma_v_mps, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("sigma_steer_rad", p->sigma_steer_rad, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("slip_m2ps", p->slip_m2ps, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("sigma_range_m", p->sigma_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("sigma_bearing_rad", p->sigma_bearing_rad, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("max_range_m", p->max_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("fov_rad", p->fov_rad, 0.0f, 2.0f * LSLAM_PI + 1e-6f, 1, 0);
+    NEED("gate_chi2", p->gate_chi2, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("new_chi2", p->new_chi2, p->gate_chi2, LSLAM_FLT_MAX, 0, 0);
+    NEED("search_radius_m", p->search_radius_m, 0.1f, 1000.0f, 0, 0);
+    NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
+    NEED("evidence_margin_m", p->evidence_margin_m, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("resample_ess_frac", p->resample_ess_frac, 0.0f, 1.0f, 0, 0);
+    NEED("active_slots", p->active_slots, 1.0f, (float)LSLAM_MAX_ACTIVE, 0, 0);
+    NEED("active_window", p->active_window, 1.0f, 65535.0f, 0, 0);
+    NEED("ci_w_max", p->ci_w_max, 0.0f, 1.0f, 1, 1);
+    NEED("ci_w_min", p->ci_w_min, 0.0f, p->ci_w_max, 1, 0);
+    NEED("smooth_gain_min", p->smooth_gain_min, 0.0f, LSLAM_FLT_MAX, 0, 0);
     return LSLAM_OK;
 }
+
+#undef NEED
 
 lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
                           uint64_t seed)
@@ -154,7 +186,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     if (!isfinite(start->x_m) || !isfinite(start->y_m) || !isfinite(start->phi_rad)) {
         return LSLAM_ERR_NUMERIC;
     }
-    const lslam_status_t st = check_params(prm);
+    const lslam_status_t st = lslam_params_check(prm, NULL);
     if (st != LSLAM_OK) {
         return st;
     }

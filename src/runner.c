@@ -5,6 +5,9 @@
 
 #include <string.h>
 
+_Static_assert(LSLAM_RUNNER_ODOM <= 255 && LSLAM_RUNNER_SCANS <= 255, "runner slots are uint8_t");
+_Static_assert(LSLAM_MAX_OBS <= UINT16_MAX, "a scan's size is uint16_t");
+
 lslam_status_t lslam_runner_init(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us)
 {
     if (r == NULL || f == NULL || window_us < 0) {

@@ -78,7 +78,7 @@ $(ASAN_BIN): $(ASAN_TOOL_OBJ)
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
 test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN)
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/e2e.sh test/cli.sh \
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

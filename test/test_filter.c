@@ -23,6 +23,47 @@ static int teardown(void **state)
 
 static const lslam_pose_t k_start = {0.0f, 0.0f, 0.0f};
 
+/* lslam_params_check names the parameter, its value and its range */
+static void a_refused_parameter_is_named(void **state)
+{
+    (void)state;
+    lslam_params_t p;
+    lslam_param_error_t why;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
+    assert_null(why.field);
+    p.car.L_m = 0.05f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "car.L_m");
+    assert_float_equal(why.value, 0.05f, 0.0f);
+    assert_float_equal(why.min, 0.1f, 0.0f);
+    assert_int_equal(why.min_open, 1);
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.new_chi2 = p.gate_chi2 - 1.0f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "new_chi2");
+    assert_float_equal(why.min, p.gate_chi2, 0.0f);
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.car.H_m = 3.9f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "car.H_m");
+    assert_non_null(why.note);
+    assert_true(why.max > 0.0f && why.max < 3.9f && why.max_open == 1);
+    p.car.H_m = 0.99f * why.max; /* just inside the bound it states */
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.n_particles = LSLAM_MAX_PARTICLES + 1;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "n_particles");
+    assert_float_equal(why.max, (float)LSLAM_MAX_PARTICLES, 0.0f);
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.sigma_bearing_rad = NAN;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "sigma_bearing_rad");
+    assert_int_equal(lslam_params_check(NULL, &why), LSLAM_ERR_ARG);
+    assert_int_equal(lslam_params_check(&p, NULL), LSLAM_ERR_CONFIG);
+}
+
 static void bad_parameters_are_refused(void **state)
 {
     lslam_filter_t *f = *state;
@@ -271,6 +312,7 @@ static void history_names_landmarks_and_parents(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(a_refused_parameter_is_named),
         cmocka_unit_test_setup_teardown(bad_parameters_are_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),

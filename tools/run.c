@@ -40,6 +40,24 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     }
 }
 
+void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam_status_t st)
+{
+    lslam_param_error_t why;
+    if (st != LSLAM_ERR_CONFIG || lslam_params_check(prm, &why) != LSLAM_ERR_CONFIG || why.field == NULL) {
+        snprintf(buf, n, "%s", lslam_status_str(st));
+        return;
+    }
+    char range[64];
+    if (why.max >= 3.0e38f) {
+        snprintf(range, sizeof(range), "must be %s %g", why.min_open ? ">" : ">=", (double)why.min);
+    } else {
+        snprintf(range, sizeof(range), "must be in %s%g, %g%s", why.min_open ? "(" : "[", (double)why.min,
+                 (double)why.max, why.max_open ? ")" : "]");
+    }
+    snprintf(buf, n, "parameter %s = %g: %s%s%s", why.field, (double)why.value, range, why.note ? " - " : "",
+             why.note ? why.note : "");
+}
+
 void run_result_free(run_result_t *r)
 {
     free(r->step_ms);
@@ -157,7 +175,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     const lslam_pose_t start = {(float)m->start_x, (float)m->start_y, (float)m->start_phi};
     lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
     if (st != LSLAM_OK) {
-        snprintf(r->err, sizeof(r->err), "lslam_init: %s", lslam_status_str(st));
+        char why[200];
+        describe_params_error(why, sizeof(why), &o->prm, st);
+        snprintf(r->err, sizeof(r->err), "the filter refused its set-up: %s", why);
         return -1;
     }
     size_t n_scans = 0;
@@ -295,7 +315,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->nees_median = stats_times(nees, r->nees_n).median;
     free(nees);
     r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
-    r->cnt = f->cnt;
+    r->cnt = *lslam_counters(f);
     if (o->smooth) { /* a failure is reported in smooth_err; it does not discard the online run */
         if (run_smooth(g, o, f, &tr, r) != 0 && r->smooth_err[0] == '\0') {
             snprintf(r->smooth_err, sizeof(r->smooth_err), "smoother: failed");

@@ -78,6 +78,10 @@ void run_result_free(run_result_t *r);
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
 /* dead reckoning of a real log against its GPS: raw and aligned mean errors (NaN without GPS) */
 void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *aligned_mean);
+/* "parameter car.L_m = 0.05 is out of its range (0.1, any]" for a refused parameter set, or
+ * the status text when the parameters are not the reason; writes at most n bytes */
+void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam_status_t st);
+
 /* fill params for a log: its car, noise and association recommendations */
 void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t particles, lslam_params_t *p);
 

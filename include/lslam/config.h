@@ -106,6 +106,9 @@
 #if LSLAM_MAX_CANDIDATES < 1 || LSLAM_MAX_CANDIDATES > 64
 #error "LSLAM_MAX_CANDIDATES must be in [1, 64]"
 #endif
+#if LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES > 65535
+#error "LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES must be at most 65535 (candidate pairs are counted in uint16_t)"
+#endif
 #if LSLAM_GRID_BUCKETS < 8 || LSLAM_GRID_BUCKETS > 65536 || \
     (LSLAM_GRID_BUCKETS & (LSLAM_GRID_BUCKETS - 1)) != 0
 #error "LSLAM_GRID_BUCKETS must be a power of two in [8, 65536]"

@@ -52,9 +52,11 @@ typedef enum {
 
 #define LSLAM_FILTER_COUNT 5
 
-/** Name used on command lines ("lslam", "lslam-exact", "lslam-paper", "fastslam1", "fastslam2"). */
+/** Name used on command lines ("lslam", "lslam-exact", "lslam-paper", "fastslam1", "fastslam2");
+ *  "unknown" for a value out of range. O(1). */
 const char *lslam_filter_name(lslam_filter_kind_t k);
-/** Parse a name given by lslam_filter_name(); LSLAM_ERR_ARG when unknown. */
+/** Parse a name given by lslam_filter_name(). O(number of kinds).
+ *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL or an unknown name). */
 lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out);
 
 /** Run-time parameters. lslam_params_default() fills sound values; lslam_init() checks them. */
@@ -246,22 +248,43 @@ typedef struct {
 /** Fill sound defaults for `kind` (ACFR car, sim-like noise; see docs/algorithm.md). O(1). */
 void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind);
 
+/** Why lslam_params_check() refused a parameter set: the first parameter out of its range. */
+typedef struct {
+    const char *field; /**< the parameter's name as in lslam_params_t ("car.L_m"); NULL: none */
+    float value;       /**< its value */
+    float min, max;    /**< the allowed range; max = FLT_MAX: any finite value */
+    uint8_t min_open;  /**< 1: the value must be above min (not equal) */
+    uint8_t max_open;  /**< 1: the value must be below max */
+    const char *note;  /**< a rule that is not only a range, or NULL */
+} lslam_param_error_t;
+
+/** Check a parameter set as lslam_init() does; `why` (may be NULL) names the first parameter
+ *  refused, its value and its allowed range. Pure, O(1).
+ *  @return LSLAM_OK, LSLAM_ERR_CONFIG (refused), LSLAM_ERR_ARG (prm NULL). */
+lslam_status_t lslam_params_check(const lslam_params_t *prm, lslam_param_error_t *why);
+
 /** Check parameters and reset the filter to `start` (known pose, zero covariance). O(P).
- *  @return LSLAM_ERR_ARG (NULL), LSLAM_ERR_CONFIG (bad parameter, nothing changed). */
+ *  @return LSLAM_ERR_ARG (a NULL pointer), LSLAM_ERR_NUMERIC (a non-finite start pose),
+ *  LSLAM_ERR_CONFIG (a parameter refused: lslam_params_check() says which); on error nothing
+ *  changed. */
 lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
                           uint64_t seed);
 
 /** An odometry sample at t_us: the motion since the previous event is integrated with the
  *  previous control (zero-order hold), then (v, steer) is held until the next event. O(P).
- *  @return LSLAM_ERR_NUMERIC (non-finite, |steer| > LSLAM_MAX_STEER_RAD), LSLAM_ERR_TIME
- *  (t_us earlier than the filter time); on error nothing changed and rejected_inputs counts it. */
+ *  Samples from several sensors, or out of order, go through the runner (runner.h).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL); LSLAM_ERR_STATE (not initialised);
+ *  LSLAM_ERR_NUMERIC (non-finite, |steer| > LSLAM_MAX_STEER_RAD); LSLAM_ERR_TIME (t_us earlier
+ *  than the filter time). On error nothing changed; NUMERIC and TIME count in rejected_inputs. */
 lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad);
 
 /** A scan at t_us with n observations (n may be 0: a scan that saw nothing). The motion up to
  *  t_us is integrated first. A scan with more than LSLAM_MAX_OBS observations may be split into
- *  several calls with the same t_us. `rep` may be NULL.
- *  @return LSLAM_ERR_CAPACITY (n > LSLAM_MAX_OBS), LSLAM_ERR_NUMERIC (an observation with a
- *  non-finite value, range <= 0 or |bearing| > pi), LSLAM_ERR_TIME; on error nothing changed. */
+ *  several calls with the same t_us. `rep` may be NULL. Cost: see the top of this file.
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL, or obs NULL with n > 0); LSLAM_ERR_STATE (not
+ *  initialised); LSLAM_ERR_CAPACITY (n > LSLAM_MAX_OBS); LSLAM_ERR_NUMERIC (an observation with
+ *  a non-finite value, range <= 0 or |bearing| > pi); LSLAM_ERR_TIME (t_us earlier than the
+ *  filter time). On error nothing changed; CAPACITY, NUMERIC and TIME count in rejected_inputs. */
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep);
 
@@ -275,14 +298,16 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
 lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad, float phi_rad);
 
 /** Weighted mean pose (circular mean heading) and the mixture covariance of the position
- *  {xx, xy, yy} (cov may be NULL). O(P). */
+ *  {xx, xy, yy} (cov may be NULL). O(P).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (f or mean NULL); LSLAM_ERR_STATE (not initialised);
+ *  LSLAM_ERR_NUMERIC (the weights sum to zero: not reachable after a step). */
 lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float cov[3]);
 
-/** Index of the particle with the largest weight. O(P). */
+/** Index of the particle with the largest weight (0 for NULL or an uninitialised filter). O(P). */
 uint16_t lslam_best_particle(const lslam_filter_t *f);
 
-/** Pose of one particle: x, y (its mean position for L-SLAM) and its heading.
- *  @return LSLAM_ERR_ARG for a bad index or an uninitialised filter. */
+/** Pose of one particle: x, y (its mean position for L-SLAM) and its heading. O(1).
+ *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL, a bad index or an uninitialised filter). */
 lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out);
 
 /** The history of the last lslam_observe() call, for replay tools that follow one particle's
@@ -311,7 +336,8 @@ void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, flo
 void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
                              float h[3], float du[2], float *dphi);
 
-/** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). */
+/** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). O(1).
+ *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL, a bad index or an uninitialised filter). */
 lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle, float cov[3]);
 
 /** Landmark estimate as seen from outside. */
@@ -323,14 +349,18 @@ typedef struct {
     uint8_t active;
 } lslam_landmark_est_t;
 
-/** Number of landmarks of a particle (0 when the index is out of range). */
+/** Number of landmarks of a particle (0 when the index is out of range). O(1). */
 uint16_t lslam_landmark_count(const lslam_filter_t *f, uint16_t particle);
 
-/** Landmark i of a particle. O(1). */
+/** Landmark i of a particle. O(1).
+ *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL, a bad particle or landmark index, not initialised). */
 lslam_status_t lslam_landmark_get(const lslam_filter_t *f, uint16_t particle, uint16_t i,
                                   lslam_landmark_est_t *out);
 
-/** sizeof(lslam_filter_t) (for tools that report the footprint). */
+/** The event counters since lslam_init() (NULL for f NULL). O(1). */
+const lslam_counters_t *lslam_counters(const lslam_filter_t *f);
+
+/** sizeof(lslam_filter_t) (for tools that report the footprint). O(1). */
 size_t lslam_filter_sizeof(void);
 
 #ifdef __cplusplus
