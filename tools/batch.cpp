@@ -2,6 +2,7 @@
 // data association: the reference "best any estimator gets from these data and this model"
 // (docs/algorithm.md, section 8, "The batch reference"). Host side only (Eigen).
 #include "smooth.h"
+#include "geom.h"
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
@@ -13,11 +14,6 @@
 #include <vector>
 
 namespace {
-
-double wrap(double a)
-{
-    return std::atan2(std::sin(a), std::cos(a));
-}
 
 struct Builder {
     std::vector<Eigen::Triplet<double>> h;
@@ -102,7 +98,7 @@ extern "C" int batch_solve(size_t n_nodes, const double prior[3], const double (
             Eigen::MatrixXd J3 = Eigen::MatrixXd::Identity(3, 3);
             Eigen::MatrixXd W3 = 1e6 * Eigen::MatrixXd::Identity(3, 3);
             Eigen::VectorXd r3(3);
-            r3 << P[0](0) - prior[0], P[0](1) - prior[1], wrap(P[0](2) - prior[2]);
+            r3 << P[0](0) - prior[0], P[0](1) - prior[1], geom_wrap(P[0](2) - prior[2]);
             cost += r3.dot(W3 * r3);
             if (B) B->add({0}, {3}, J3, W3, r3);
             for (size_t j = 0; j + 1 < n_nodes; j++) {
@@ -111,7 +107,7 @@ extern "C" int batch_solve(size_t n_nodes, const double prior[3], const double (
                 const double c = std::cos(a(2)), s = std::sin(a(2));
                 const double dx = b(0) - a(0), dy = b(1) - a(1);
                 Eigen::VectorXd r(3);
-                r << c * dx + s * dy - odo[j][0], -s * dx + c * dy - odo[j][1], wrap(b(2) - a(2) - odo[j][2]);
+                r << c * dx + s * dy - odo[j][0], -s * dx + c * dy - odo[j][1], geom_wrap(b(2) - a(2) - odo[j][2]);
                 cost += r.dot(odoW[j] * r);
                 if (!B) continue;
                 Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, 6);
@@ -133,7 +129,7 @@ extern "C" int batch_solve(size_t n_nodes, const double prior[3], const double (
                 }
                 const double d = std::sqrt(q);
                 Eigen::VectorXd r(2);
-                r << d - obs[k].range, wrap(std::atan2(dy, dx) - p(2) - obs[k].bearing);
+                r << d - obs[k].range, geom_wrap(std::atan2(dy, dx) - p(2) - obs[k].bearing);
                 const double e = std::sqrt(r.dot(Wz * r));
                 double w = 1.0;
                 if (huber > 0.0 && e > huber) {
@@ -191,7 +187,7 @@ extern "C" int batch_solve(size_t n_nodes, const double prior[3], const double (
                 mx = 0.0;
                 for (size_t j = 0; j < n_nodes; j++) {
                     P2[j] += dx.segment<3>((Eigen::Index)(3 * j));
-                    P2[j](2) = wrap(P2[j](2));
+                    P2[j](2) = geom_wrap(P2[j](2));
                     mx = std::max(mx, dx.segment<3>((Eigen::Index)(3 * j)).cwiseAbs().maxCoeff());
                 }
                 for (size_t l = 0; l < nl; l++) M2[l] += dx.segment<2>((Eigen::Index)(3 * n_nodes + 2 * l));

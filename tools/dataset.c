@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "align.h"
+#include "geom.h"
 #include "lslam/detect.h"
 
 #define MAXNUM 400
@@ -316,12 +317,7 @@ void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const i
         const int64_t tn = t_next_ev < t_next_out ? t_next_ev : t_next_out;
         if (tn > t) {
             const double dt = (double)(tn - t) * 1e-6;
-            const double T = tan(s);
-            const double cc = 1.0 / (1.0 - T * c->H_m / c->L_m);
-            const double sp = sin(p[2]), cp = cos(p[2]);
-            p[0] += dt * v * cc * (cp - T / c->L_m * (c->a_m * sp + c->b_m * cp));
-            p[1] += dt * v * cc * (sp + T / c->L_m * (c->a_m * cp - c->b_m * sp));
-            p[2] += dt * v * cc * T / c->L_m;
+            geom_dr_step(c, p, v, s, dt);
             t = tn;
         }
         if (t_next_out <= t_next_ev) {

@@ -3,6 +3,7 @@
 #include "lslam/runner.h"
 
 #include "eval.h"
+#include "geom.h"
 #include "smooth.h"
 #include "stats.h"
 
@@ -460,15 +461,7 @@ double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_pa
     for (size_t i = 0; i < g->n_ev; i++) {
         const log_event_t *e = &g->ev[i];
         if (have) {
-            const double dt = (double)(e->t_us - t) * 1e-6;
-            const lslam_car_t *c = &m->car;
-            const double T = tan(s);
-            const double cc = 1.0 / (1.0 - T * c->H_m / c->L_m);
-            const double sp = sin(pose[2]);
-            const double cp = cos(pose[2]);
-            pose[0] += dt * v * cc * (cp - T / c->L_m * (c->a_m * sp + c->b_m * cp));
-            pose[1] += dt * v * cc * (sp + T / c->L_m * (c->a_m * cp - c->b_m * sp));
-            pose[2] += dt * v * cc * T / c->L_m;
+            geom_dr_step(&m->car, pose, v, s, (double)(e->t_us - t) * 1e-6);
         }
         t = e->t_us;
         if (e->kind == 'C') {

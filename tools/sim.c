@@ -1,5 +1,7 @@
 #include "sim.h"
 
+#include "geom.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -8,24 +10,15 @@
 
 const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", NULL};
 
-static double wrap_pi(double a)
-{
-    while (a > M_PI) {
-        a -= 2.0 * M_PI;
-    }
-    while (a <= -M_PI) {
-        a += 2.0 * M_PI;
-    }
-    return a;
-}
-
 /* Gaussian from the core's generator (deterministic per seed) */
 static double gauss(lslam_rng_t *r)
 {
     return (double)lslam_rng_normal(r);
 }
 
-/* exact car step in double: same model as the core (eq. 1) */
+/* The simulator's truth integrator: the car of paper eq. 1 in double, kept apart from the core's
+ * float model (src/car.c) on purpose - the truth must not share a bug or a rounding with the
+ * filter it judges. Everything else in the tools calls the core's model (geom_dr_step). */
 static void car_step(const lslam_car_t *car, double pose[3], double v, double s, double dt)
 {
     const double L = car->L_m;
@@ -37,7 +30,7 @@ static void car_step(const lslam_car_t *car, double pose[3], double v, double s,
     const double B = car->a_m * cp - car->b_m * sp;
     pose[0] += dt * v * c * (cp - T / L * A);
     pose[1] += dt * v * c * (sp + T / L * B);
-    pose[2] = wrap_pi(pose[2] + dt * v * c * T / L);
+    pose[2] = geom_wrap(pose[2] + dt * v * c * T / L);
 }
 
 typedef struct {
@@ -66,7 +59,7 @@ static int follow(follower_t *fw, double dt)
     }
     const double dx = c->wp[fw->target][0] - fw->pose[0];
     const double dy = c->wp[fw->target][1] - fw->pose[1];
-    double delta = wrap_pi(atan2(dy, dx) - fw->pose[2] - fw->steer);
+    double delta = geom_wrap(atan2(dy, dx) - fw->pose[2] - fw->steer);
     const double maxd = c->steer_rate_rps * dt;
     if (delta > maxd) delta = maxd;
     if (delta < -maxd) delta = -maxd;
@@ -371,12 +364,12 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 const double dx = c->lm[i][0] - fw.pose[0];
                 const double dy = c->lm[i][1] - fw.pose[1];
                 const double r = sqrt(dx * dx + dy * dy);
-                const double b = wrap_pi(atan2(dy, dx) - fw.pose[2]);
+                const double b = geom_wrap(atan2(dy, dx) - fw.pose[2]);
                 if (r > c->max_range || fabs(b) > 0.5 * c->fov) {
                     continue;
                 }
                 double rn = r + c->sigma_range * gauss(&rng);
-                const double bn = wrap_pi(b + c->sigma_bearing * gauss(&rng));
+                const double bn = geom_wrap(b + c->sigma_bearing * gauss(&rng));
                 if (rn < 0.05) {
                     rn = 0.05;
                 }

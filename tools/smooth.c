@@ -1,6 +1,8 @@
 /* Lineage recording and the smoother's motion model (docs/algorithm.md, section 8). */
 #include "smooth.h"
 
+#include "geom.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -59,13 +61,6 @@ void trace_event(trace_t *t, const drive_log_t *g, size_t e, const lslam_filter_
     }
 }
 
-static double wrap(double a)
-{
-    while (a > M_PI) a -= 2.0 * M_PI;
-    while (a <= -M_PI) a += 2.0 * M_PI;
-    return a;
-}
-
 /* rates of the car at heading phi, steering s (the core's model, in double) */
 static void rates(const lslam_car_t *car, double phi, double s, double g[2], double *w, double dg[5])
 {
@@ -93,36 +88,23 @@ static void motion_given(const lslam_params_t *prm, double phi, double dt, doubl
     Q[2] = qf[2];
 }
 
-/* the heading proposal's interval model (src/dense.c proposal_motion): [p, eta] jointly, eta
- * the heading deviation since the last draw; P = cov(p increment), h = {var eta, cov(p, eta)} */
+/* the heading proposal's interval model, the core's own (lslam_proposal_interval): [p, eta]
+ * jointly, eta the heading deviation since the last draw; P = cov(p increment), h = {var eta,
+ * cov(p, eta)}, in the core's float as the filter has them; U the mean increment */
 typedef struct {
-    double U[2], P[3], h[3];
+    double U[2];
+    float P[3], h[3];
 } prop_acc_t;
 
-static void motion_proposal(const lslam_params_t *prm, prop_acc_t *a, double phi, double dt, double v, double s)
+/* one interval into the accumulator; returns the heading increment with the measured controls */
+static double motion_proposal(const lslam_params_t *prm, prop_acc_t *a, double phi, double dt, double v, double s)
 {
-    double g[2], w, dg[5];
-    rates(&prm->car, phi, s, g, &w, dg);
-    double *h = a->h;
-    const double G0 = dt * v * dg[0], G1 = dt * v * dg[1];
-    a->P[0] += 2.0 * G0 * h[1] + G0 * G0 * h[0];
-    a->P[1] += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
-    a->P[2] += 2.0 * G1 * h[2] + G1 * G1 * h[0];
-    h[1] += G0 * h[0];
-    h[2] += G1 * h[0];
-    const double vv = (double)prm->sigma_v_mps * prm->sigma_v_mps;
-    const double vs = (double)prm->sigma_steer_rad * prm->sigma_steer_rad;
-    const double B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
-    const double a0 = dt * w, a1 = dt * v * dg[4];
-    const double slip = (double)prm->slip_m2ps * dt;
-    a->P[0] += vv * B[0][0] * B[0][0] + vs * B[0][1] * B[0][1] + slip;
-    a->P[1] += vv * B[0][0] * B[1][0] + vs * B[0][1] * B[1][1];
-    a->P[2] += vv * B[1][0] * B[1][0] + vs * B[1][1] * B[1][1] + slip;
-    h[1] += vv * B[0][0] * a0 + vs * B[0][1] * a1;
-    h[2] += vv * B[1][0] * a0 + vs * B[1][1] * a1;
-    h[0] += vv * a0 * a0 + vs * a1 * a1;
-    a->U[0] += dt * v * g[0];
-    a->U[1] += dt * v * g[1];
+    float du[2];
+    float dphi;
+    lslam_proposal_interval(prm, (float)phi, (float)dt, (float)v, (float)s, a->P, a->h, du, &dphi);
+    a->U[0] += du[0];
+    a->U[1] += du[1];
+    return dphi;
 }
 
 /* odometry of an interval in the frame of its start: mean d = (x, y, phi) and covariance C
@@ -253,13 +235,10 @@ int smooth_lineage(const trace_t *t, const drive_log_t *g, const lslam_params_t 
             if (have && dt > 0.0) {
                 odo_step(prm, &oa, dt, v, s);
                 if (proposal) {
-                    motion_proposal(prm, &acc, phi0, dt, v, s);
-                    double gg[2], w, dg[5];
-                    rates(&prm->car, phi0, s, gg, &w, dg);
-                    phi_pre = phi0 + dt * v * w;
+                    phi_pre = phi0 + motion_proposal(prm, &acc, phi0, dt, v, s);
                 } else {
                     double u[2], q[3];
-                    motion_given(prm, phi0, dt, v, s, wrap(phi_after - phi0), u, q);
+                    motion_given(prm, phi0, dt, v, s, geom_wrap(phi_after - phi0), u, q);
                     Ug[0] += u[0];
                     Ug[1] += u[1];
                     Qg[0] += q[0];
@@ -279,17 +258,18 @@ int smooth_lineage(const trace_t *t, const drive_log_t *g, const lslam_params_t 
         }
         /* close the interval into node j + 1 */
         if (proposal) {
-            const double eta = wrap(phi_after - phi_pre);
-            double *h = acc.h;
+            const double eta = geom_wrap(phi_after - phi_pre);
+            const double h[3] = {acc.h[0], acc.h[1], acc.h[2]};
+            double P[3] = {acc.P[0], acc.P[1], acc.P[2]};
             if (h[0] > 1e-12) {
                 acc.U[0] += h[1] / h[0] * eta;
                 acc.U[1] += h[2] / h[0] * eta;
-                acc.P[0] -= h[1] * h[1] / h[0];
-                acc.P[1] -= h[1] * h[2] / h[0];
-                acc.P[2] -= h[2] * h[2] / h[0];
+                P[0] -= h[1] * h[1] / h[0];
+                P[1] -= h[1] * h[2] / h[0];
+                P[2] -= h[2] * h[2] / h[0];
             }
             memcpy(U[j], acc.U, sizeof(acc.U));
-            memcpy(Q[j], acc.P, sizeof(acc.P));
+            memcpy(Q[j], P, sizeof(P));
             memset(&acc, 0, sizeof(acc));
         } else {
             memcpy(U[j], Ug, sizeof(Ug));
