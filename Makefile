@@ -12,7 +12,8 @@ CXX     ?= c++
 AR      ?= ar
 BUILD   ?= build
 OPT     ?= -O3
-LSLAM_DATA ?= $(abspath ../shared/data)
+# where the tests find the downloaded datasets (empty: the tool's default, data/; docs/datasets.md)
+LSLAM_DATA ?=
 
 # the core gets the strictest flags; tools and tests a little less
 CORE_WARN := -std=c11 -Wall -Wextra -Werror -Wpedantic -Wshadow -Wdouble-promotion -Wfloat-equal \
@@ -49,9 +50,13 @@ $(LIB): $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
+# the tools find the configuration files of data/ here unless $$LSLAM_CONFIG_DIR says otherwise
+DATADIR ?= $(abspath data)
+TOOL_DEFS = -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"'
+
 $(BUILD)/tools/%.o: tools/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(OPT) -D_DEFAULT_SOURCE $(DEPFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(OPT) $(TOOL_DEFS) $(DEPFLAGS) -c $< -o $@
 
 # the evaluation's alignment uses Eigen (host side only, never in the core). GCC 12 reports
 # false stringop-overread / maybe-uninitialized warnings in Eigen's inlined SSE code at -O3

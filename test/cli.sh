@@ -31,10 +31,10 @@ expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise -1,3 x
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" bench --batch-noise 0.3,0
-if [ -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
+if [ -d "${LSLAM_DATA:-data}/victoria_park" ]; then
     expect 0 "found" "$BIN" detect --scans 50
 else
-    n=$((n + 1)); echo "ok $n - detect # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
+    n=$((n + 1)); echo "ok $n - detect # SKIP no data root at ${LSLAM_DATA:-data}"
 fi
 expect 1 "No such file" "$BIN" run /nonexistent
 expect 2 "unknown option" "$BIN" sim --out "$T/x" --colour red

@@ -54,9 +54,9 @@ done
     && ok "bench writes the table, ratios, iso-accuracy and JSON" || { nok "bench"; cat "$T/b.out"; }
 
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
-if [ ! -d "${LSLAM_DATA:-../shared/data}/car_park" ] || [ ! -d "${LSLAM_DATA:-../shared/data}/victoria_park" ]; then
+if [ ! -d "${LSLAM_DATA:-data}/car_park" ] || [ ! -d "${LSLAM_DATA:-data}/victoria_park" ]; then
     for t in car-park car-park-smooth victoria-park bench-car-park; do
-        n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
+        n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-data}"
     done
     exit 0
 fi

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner
+UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -62,7 +62,7 @@ $(BUILD)/asan-tool/core/%.o: src/%.c
 
 $(BUILD)/asan-tool/%.o: tools/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(ASAN_FLAGS) -D_DEFAULT_SOURCE $(DEPFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(ASAN_FLAGS) $(TOOL_DEFS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/asan-tool/%.o: tools/%.cpp
 	@mkdir -p $(@D)

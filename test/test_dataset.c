@@ -13,6 +13,7 @@
 
 #include <cmocka.h>
 
+#include "conf.h"
 #include "dataset.h"
 #include "eval.h"
 
@@ -25,7 +26,7 @@ static int g_have_data;
 #define NEED_DATA()                                                                                \
     do {                                                                                           \
         if (!g_have_data) {                                                                        \
-            print_message("SKIP: no data root at %s (set LSLAM_DATA)\n", dataset_root());          \
+            print_message("SKIP: no data root at %s (set LSLAM_DATA)\n", conf_data_root());          \
             skip();                                                                                \
         }                                                                                          \
     } while (0)
@@ -33,9 +34,9 @@ static int g_have_data;
 static int setup(void **state)
 {
     char p[4096];
-    snprintf(p, sizeof(p), "%s/victoria_park", dataset_root());
+    snprintf(p, sizeof(p), "%s/victoria_park", conf_data_root());
     g_have_data = access(p, F_OK) == 0;
-    snprintf(p, sizeof(p), "%s/car_park", dataset_root());
+    snprintf(p, sizeof(p), "%s/car_park", conf_data_root());
     g_have_data = g_have_data && access(p, F_OK) == 0;
     return tmpdir_setup(state);
 }
@@ -122,7 +123,7 @@ static void victoria_park_reader(void **state)
 static void fake_car_park(const char *file, const char *body)
 {
     char cmd[2048];
-    const char *root = dataset_root();
+    const char *root = conf_data_root();
     snprintf(cmd, sizeof(cmd),
              "rm -rf %s/car_park && mkdir -p %s/car_park/text && for f in %s/car_park/text/*.txt; do "
              "ln -s \"$(readlink -f $f)\" %s/car_park/text/; done && rm -f %s/car_park/text/%s",

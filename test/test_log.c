@@ -12,6 +12,7 @@
 
 #include <cmocka.h>
 
+#include "conf.h"
 #include "log.h"
 #include "sim.h"
 
@@ -22,7 +23,7 @@ static void round_trip(void **state)
     (void)state;
     sim_config_t c;
     char err[512];
-    assert_int_equal(sim_scenario("planar-paper", NULL, &c, err, sizeof(err)), 0);
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
     c.laps = 1;
     drive_log_t a, b;
     assert_int_equal(sim_run(&c, 3, &a), 0);
@@ -127,9 +128,8 @@ static void octave_map_reader(void **state)
     assert_int_not_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "map.txt:4: expected row 3 of 3"));
     /* the public Bailey map, read in place */
-    const char *data = getenv("LSLAM_DATA");
     char bailey[512];
-    snprintf(bailey, sizeof(bailey), "%s/sim_maps/bailey_example_webmap.txt", data ? data : "../shared/data");
+    snprintf(bailey, sizeof(bailey), "%s/sim_maps/bailey_example_webmap.txt", conf_data_root());
     if (access(bailey, R_OK) != 0) {
         printf("skip: %s is absent\n", bailey);
         return;

@@ -49,7 +49,7 @@ static void check(lslam_filter_kind_t kind)
 {
     sim_config_t c;
     char err[256];
-    assert_int_equal(sim_scenario("planar-paper", NULL, &c, err, sizeof(err)), 0);
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
     double robot = 0.0, lmk = 0.0;
     for (int r = 0; r < RUNS; r++) {
         drive_log_t g;

@@ -246,7 +246,7 @@ static void a_shuffled_drive_equals_the_direct_loop(void **state)
     (void)state;
     sim_config_t c;
     char err[256];
-    assert_int_equal(sim_scenario("planar-paper", NULL, &c, err, sizeof(err)), 0);
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
     c.laps = 1;
     drive_log_t g;
     assert_int_equal(sim_run(&c, 3, &g), 0);

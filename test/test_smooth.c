@@ -105,7 +105,7 @@ static int setup(void **state)
     (void)state;
     sim_config_t c;
     char err[256];
-    if (sim_scenario("planar-paper", NULL, &c, err, sizeof(err)) != 0) return -1;
+    if (sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)) != 0) return -1;
     c.laps = 1;
     const int rc = sim_run(&c, 11, &g_log);
     sim_config_free(&c);

@@ -31,11 +31,11 @@ clean "sim + run, every output" sh -c "'$ABIN' sim --scenario planar-paper --see
         --landmarks '$T/r.lm' --smooth --smoothed-trajectory '$T/s.tum' --batch-trajectory '$T/b.tum'"
 clean "bench, two filters, smoothers, JSON" "$ABIN" bench --scenario planar-paper --runs 2 --particles 4 \
     --filters lslam,fastslam2 --smooth --quiet --json "$T/b.json"
-if [ -d "${LSLAM_DATA:-../shared/data}/car_park" ]; then
+if [ -d "${LSLAM_DATA:-data}/car_park" ]; then
     clean "car-park run, every output" "$ABIN" run --dataset car-park --particles 4 --json "$T/c.json" \
         --plot "$T/c.svg" --smooth --batch-trajectory "$T/cb.tum"
     clean "car-park bench, JSON" "$ABIN" bench --scenario car-park --runs 2 --particles 4 \
         --filters lslam,lslam-paper --smooth --quiet --json "$T/cb.json"
 else
-    n=$((n + 1)); echo "ok $n - asan: car-park # SKIP no data root at ${LSLAM_DATA:-../shared/data}"
+    n=$((n + 1)); echo "ok $n - asan: car-park # SKIP no data root at ${LSLAM_DATA:-data}"
 fi

@@ -590,7 +590,8 @@ int cmd_bench(int argc, char **argv)
         have_real = 1;
         sc = "planar-paper"; /* c below is unused for a dataset, but kept valid */
     }
-    if (sim_scenario(sc ? sc : "planar-paper", cli_get(&v, k_opts, NK, "map"), &c, err, sizeof(err)) != 0) {
+    if (sim_scenario(sc ? sc : "planar-paper", cli_get(&v, k_opts, NK, "map"), cli_get(&v, k_opts, NK, "data"), &c,
+                     err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam bench: %s\n", err);
         return 2;
     }

@@ -29,7 +29,7 @@
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \
-    {"data", 1, "data root holding victoria_park/ and car_park/ (default $LSLAM_DATA or ../shared/data)"}, \
+    {"data", 1, "data root holding victoria_park/ and car_park/ (default $LSLAM_DATA, else data/)"}, \
     {"detections", 1, "victoria-park: auto (raw laser through the core detector where it exists, the "  \
                       "reference detections elsewhere; default), reference, raw"},                \
     {"laser", 1, "victoria-park: raw scans file 'idx t_ms raw1..raw361' replacing the first-2000 one"}, \

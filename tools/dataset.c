@@ -7,16 +7,11 @@
 #include <string.h>
 
 #include "align.h"
+#include "conf.h"
 #include "geom.h"
 #include "lslam/detect.h"
 
 #define MAXNUM 400
-
-const char *dataset_root(void)
-{
-    const char *e = getenv("LSLAM_DATA");
-    return (e != NULL && e[0] != '\0') ? e : "../shared/data";
-}
 
 int dataset_is(const char *name)
 {
@@ -683,23 +678,12 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     const int64_t t_end = o->duration_s > 0 ? t0 + s_to_us(o->duration_s) : INT64_MAX;
     if (merge(&a, g, t_end, info)) goto out;
     if (read_gps(g, root, "victoria_park/text_from_mat/aa3_gpsx.txt", 1000.0, err, errlen)) goto out;
-    /* meta: the ACFR car; noise and association for real data (docs/datasets.md) */
+    /* meta: the vehicle, noise and association of data/victoria-park.conf */
     snprintf(g->meta.scenario, sizeof(g->meta.scenario), "victoria-park");
-    g->meta.car = lslam_car_acfr();
-    /* measured on the whole run, 20 filter seeds, N = 4 (docs/datasets.md): sigma_v 0.5 beat 0.3,
-     * 0.7, 1.0; steering 5 deg beat 3 and 7; 40 m beat 30 m; promote after 3 sightings and delete
-     * after 5 misses in view beat the other rules */
-    g->meta.sigma_v = 0.5;
-    g->meta.sigma_steer = 5.0 * M_PI / 180.0;
-    g->meta.sigma_range = 0.5;
-    g->meta.sigma_bearing = 3.0 * M_PI / 180.0;
-    g->meta.max_range = o->max_range_m > 0 ? o->max_range_m : 40.0;
-    g->meta.promote_hits = 3;
-    g->meta.delete_misses = 5;
-    g->meta.fov = M_PI;
-    g->meta.gate_chi2 = 9.21;
-    g->meta.new_chi2 = 30.0;
-    if (gps_and_start(g, 30.0, info, err, errlen)) goto out;
+    double fit_m;
+    if (conf_dataset("victoria-park", &g->meta, &fit_m, err, errlen)) goto out;
+    if (o->max_range_m > 0) g->meta.max_range = o->max_range_m;
+    if (gps_and_start(g, fit_m, info, err, errlen)) goto out;
     rc = 0;
 out:
     if (rc != 0 && err[0] == '\0') snprintf(err, errlen, "victoria-park: out of memory");
@@ -791,16 +775,10 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     nf_close(&fb);
     if (rb < 0) goto out;
     snprintf(g->meta.scenario, sizeof(g->meta.scenario), "car-park");
-    g->meta.car = lslam_car_acfr();
-    g->meta.sigma_v = 0.7;
-    g->meta.sigma_steer = 7.0 * M_PI / 180.0;
-    g->meta.sigma_range = 0.1;
-    g->meta.sigma_bearing = 1.0 * M_PI / 180.0;
-    g->meta.max_range = o->max_range_m > 0 ? o->max_range_m : 30.0;
-    g->meta.fov = M_PI;
-    g->meta.gate_chi2 = 9.21;
-    g->meta.new_chi2 = 30.0;
-    if (gps_and_start(g, 10.0, info, err, errlen)) goto out;
+    double fit_m;
+    if (conf_dataset("car-park", &g->meta, &fit_m, err, errlen)) goto out;
+    if (o->max_range_m > 0) g->meta.max_range = o->max_range_m;
+    if (gps_and_start(g, fit_m, info, err, errlen)) goto out;
     rc = 0;
 out:
     if (rc != 0 && err[0] == '\0') snprintf(err, errlen, "car-park: out of memory");
@@ -819,7 +797,7 @@ int dataset_load(const char *name, const dataset_opts_t *o, drive_log_t *g, data
     memset(info, 0, sizeof(*info));
     log_init(g);
     err[0] = '\0';
-    const char *root = o->root ? o->root : dataset_root();
+    const char *root = o->root ? o->root : conf_data_root();
     int rc;
     if (name != NULL && strcmp(name, "victoria-park") == 0) {
         rc = load_victoria(o, root, g, info, err, errlen);
@@ -848,7 +826,7 @@ int dataset_detector_check(const char *root, size_t max_scans, double tol_range_
 {
     memset(c, 0, sizeof(*c));
     err[0] = '\0';
-    if (root == NULL) root = dataset_root();
+    if (root == NULL) root = conf_data_root();
     numfile_t fr, fd;
     if (nf_open(&fr, root, "victoria_park/zaragoza_first2000_scans/sick_first2000_raw_uint16.txt", err, errlen))
         return -1;

@@ -16,7 +16,7 @@ typedef enum {
 } detect_source_t;
 
 typedef struct {
-    const char *root;      /* data root (holds victoria_park/, car_park/); NULL: $LSLAM_DATA or ../shared/data */
+    const char *root;      /* data root (holds victoria_park/, car_park/); NULL: conf_data_root() */
     const char *laser;     /* Victoria Park: raw scans file replacing the first-2000 one ("idx t_ms raw1..raw361") */
     detect_source_t source;
     double duration_s;     /* > 0: keep only the first duration_s seconds of the run */
@@ -40,8 +40,6 @@ int dataset_is(const char *name);
 /* load dataset `name` into g (log_init done here). 0 on success, else err says why. */
 int dataset_load(const char *name, const dataset_opts_t *o, drive_log_t *g, dataset_info_t *info, char *err,
                  size_t errlen);
-/* the data root that dataset_load uses for o->root == NULL */
-const char *dataset_root(void);
 
 /* the GPS outlier rule (docs/datasets.md): marks fixes farther than gate_m from a robust local
  * line fit over +-half_window_s as invalid; returns how many were dropped */

@@ -17,6 +17,7 @@ static const cli_opt_t k_sim_opts[] = {
     {"seed", 1, "noise seed (default 1)"},
     {"out", 1, "output directory (required)"},
     {"map", 1, "Octave text map ('lm'/'wp' blocks) replacing the scenario's map"},
+    {"data", 1, "data root holding sim_maps/ for planar-webmap (default $LSLAM_DATA, else data/)"},
     {"sigma-v", 1, "speed noise std [m/s] (default: the scenario's)"},
     {"sigma-steer-deg", 1, "steering noise std [deg] (default: the scenario's)"},
     {"laps", 1, "laps of the route (default 2)"},
@@ -26,7 +27,8 @@ static int make_config(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
 {
     const char *sc = cli_get(v, spec, n, "scenario");
     char err[512];
-    if (sim_scenario(sc ? sc : "planar-paper", cli_get(v, spec, n, "map"), c, err, sizeof(err)) != 0) {
+    if (sim_scenario(sc ? sc : "planar-paper", cli_get(v, spec, n, "map"), cli_get(v, spec, n, "data"), c, err,
+                     sizeof(err)) != 0) {
         fprintf(stderr, "lslam %s: %s\n", cmd, err);
         return -1;
     }
@@ -274,7 +276,7 @@ static int cmd_demo(int argc, char **argv)
     }
     sim_config_t c;
     char err[512];
-    if (sim_scenario("planar-paper", NULL, &c, err, sizeof(err)) != 0) {
+    if (sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam demo: %s\n", err);
         return 1;
     }
@@ -313,7 +315,7 @@ static int cmd_demo(int argc, char **argv)
 
 /* ---- detect: the core's tree detector against the reference detections ------------------- */
 static const cli_opt_t k_detect_opts[] = {
-    {"data", 1, "data root (default $LSLAM_DATA or ../shared/data)"},
+    {"data", 1, "data root holding the downloaded datasets (default $LSLAM_DATA, else data/)"},
     {"scans", 1, "raw scans to check (default 2000: all there are)"},
     {"tol-range", 1, "match tolerance in range [m] (default 0.05)"},
     {"tol-bearing-deg", 1, "match tolerance in bearing [deg] (default 0.25: half a beam)"},

@@ -1,5 +1,6 @@
 #include "sim.h"
 
+#include "conf.h"
 #include "geom.h"
 
 #include <errno.h>
@@ -236,7 +237,8 @@ void sim_config_free(sim_config_t *c)
     c->lm = NULL;
 }
 
-int sim_scenario(const char *name, const char *map_file, sim_config_t *c, char *err, size_t errlen)
+int sim_scenario(const char *name, const char *map_file, const char *root, sim_config_t *c, char *err,
+                 size_t errlen)
 {
     memset(c, 0, sizeof(*c));
     snprintf(c->name, sizeof(c->name), "%s", name);
@@ -288,8 +290,7 @@ int sim_scenario(const char *name, const char *map_file, sim_config_t *c, char *
         const char *mf = map_file;
         char def[4096];
         if (mf == NULL) {
-            const char *data = getenv("LSLAM_DATA");
-            snprintf(def, sizeof(def), "%s/sim_maps/bailey_example_webmap.txt", data ? data : "../shared/data");
+            snprintf(def, sizeof(def), "%s/sim_maps/bailey_example_webmap.txt", root ? root : conf_data_root());
             mf = def;
         }
         return sim_read_octave_map(mf, c, err, errlen);

@@ -32,7 +32,8 @@ extern const char *const sim_scenario_names[];
 
 /* build scenario `name`; map_file replaces the built-in map (Octave text "lm"/"wp" format);
  * 0 on success, else err says why */
-int sim_scenario(const char *name, const char *map_file, sim_config_t *c, char *err, size_t errlen);
+int sim_scenario(const char *name, const char *map_file, const char *root, sim_config_t *c, char *err,
+                 size_t errlen);
 void sim_config_free(sim_config_t *c);
 /* read an Octave text map ("lm N 2" rows, "wp N 2" rows) */
 int sim_read_octave_map(const char *file, sim_config_t *c, char *err, size_t errlen);

@@ -1,0 +1,245 @@
+/* The configuration files of data/ (tools/conf.h). */
+#include "conf.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef LSLAM_DATADIR
+#define LSLAM_DATADIR "data"
+#endif
+
+const char *conf_dir(void)
+{
+    const char *e = getenv("LSLAM_CONFIG_DIR");
+    return (e != NULL && e[0] != '\0') ? e : LSLAM_DATADIR;
+}
+
+const char *conf_data_root(void)
+{
+    const char *e = getenv("LSLAM_DATA");
+    return (e != NULL && e[0] != '\0') ? e : conf_dir();
+}
+
+static char *trim(char *s)
+{
+    while (isspace((unsigned char)*s)) s++;
+    size_t k = strlen(s);
+    while (k > 0 && isspace((unsigned char)s[k - 1])) s[--k] = '\0';
+    return s;
+}
+
+int conf_read(conf_t *c, const char *path, char *err, size_t n)
+{
+    memset(c, 0, sizeof(*c));
+    snprintf(c->path, sizeof(c->path), "%s", path);
+    FILE *fp = fopen(path, "r");
+    if (fp == NULL) {
+        snprintf(err, n, "cannot read %s: %s", path, strerror(errno));
+        return -1;
+    }
+    char buf[512];
+    unsigned line = 0;
+    size_t cap = 0;
+    int rc = 0;
+    while (fgets(buf, sizeof(buf), fp) != NULL) {
+        line++;
+        if (strchr(buf, '\n') == NULL && !feof(fp)) {
+            snprintf(err, n, "%s:%u: line longer than %zu characters", path, line, sizeof(buf) - 2);
+            rc = -1;
+            break;
+        }
+        char *h = strchr(buf, '#');
+        if (h != NULL) *h = '\0';
+        char *s = trim(buf);
+        if (*s == '\0') continue;
+        char *eq = strchr(s, '=');
+        if (eq == NULL) {
+            snprintf(err, n, "%s:%u: expected 'key = value', got '%s'", path, line, s);
+            rc = -1;
+            break;
+        }
+        *eq = '\0';
+        char *k = trim(s);
+        char *v = trim(eq + 1);
+        if (*k == '\0' || *v == '\0' || strlen(k) >= sizeof(c->it[0].key) || strlen(v) >= sizeof(c->it[0].val)) {
+            snprintf(err, n, "%s:%u: expected 'key = value' (key and value non-empty, at most %zu and %zu characters)",
+                     path, line, sizeof(c->it[0].key) - 1, sizeof(c->it[0].val) - 1);
+            rc = -1;
+            break;
+        }
+        for (size_t i = 0; i < c->n; i++) {
+            if (strcmp(c->it[i].key, k) == 0) {
+                snprintf(err, n, "%s:%u: '%s' again (first set on line %u)", path, line, k, c->it[i].line);
+                rc = -1;
+                break;
+            }
+        }
+        if (rc != 0) break;
+        if (c->n == cap) {
+            cap = cap ? 2 * cap : 16;
+            conf_item_t *p = realloc(c->it, cap * sizeof(*p));
+            if (p == NULL) {
+                snprintf(err, n, "%s: out of memory", path);
+                rc = -1;
+                break;
+            }
+            c->it = p;
+        }
+        conf_item_t *it = &c->it[c->n++];
+        snprintf(it->key, sizeof(it->key), "%s", k);
+        snprintf(it->val, sizeof(it->val), "%s", v);
+        it->line = line;
+        it->used = 0;
+    }
+    fclose(fp);
+    if (rc != 0) conf_free(c);
+    return rc;
+}
+
+void conf_free(conf_t *c)
+{
+    free(c->it);
+    c->it = NULL;
+    c->n = 0;
+}
+
+static conf_item_t *find(conf_t *c, const char *key)
+{
+    for (size_t i = 0; i < c->n; i++) {
+        if (strcmp(c->it[i].key, key) == 0) {
+            c->it[i].used = 1;
+            return &c->it[i];
+        }
+    }
+    return NULL;
+}
+
+int conf_f64(conf_t *c, const char *key, double lo, double hi, double *out, char *err, size_t n)
+{
+    conf_item_t *it = find(c, key);
+    if (it == NULL) return 1;
+    char *end = NULL;
+    errno = 0;
+    const double v = strtod(it->val, &end);
+    if (end == it->val || *end != '\0' || errno != 0 || !isfinite(v)) {
+        snprintf(err, n, "%s:%u: %s = %s: not a number", c->path, it->line, key, it->val);
+        return -1;
+    }
+    if (!(v >= lo && v <= hi)) {
+        snprintf(err, n, "%s:%u: %s = %s: must be in [%g, %g]", c->path, it->line, key, it->val, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int conf_need_f64(conf_t *c, const char *key, double lo, double hi, double *out, char *err, size_t n)
+{
+    const int rc = conf_f64(c, key, lo, hi, out, err, n);
+    if (rc == 1) snprintf(err, n, "%s: '%s' is missing", c->path, key);
+    return rc == 0 ? 0 : -1;
+}
+
+int conf_uint(conf_t *c, const char *key, unsigned lo, unsigned hi, unsigned *out, char *err, size_t n)
+{
+    conf_item_t *it = find(c, key);
+    if (it == NULL) return 1;
+    char *end = NULL;
+    errno = 0;
+    const unsigned long v = strtoul(it->val, &end, 10);
+    if (end == it->val || *end != '\0' || errno != 0 || it->val[0] == '-' || v < lo || v > hi) {
+        snprintf(err, n, "%s:%u: %s = %s: must be a whole number in [%u, %u]", c->path, it->line, key, it->val, lo,
+                 hi);
+        return -1;
+    }
+    *out = (unsigned)v;
+    return 0;
+}
+
+int conf_str(conf_t *c, const char *key, const char **out)
+{
+    conf_item_t *it = find(c, key);
+    if (it == NULL) return 1;
+    *out = it->val;
+    return 0;
+}
+
+int conf_check_unused(const conf_t *c, char *err, size_t n)
+{
+    for (size_t i = 0; i < c->n; i++) {
+        if (!c->it[i].used) {
+            snprintf(err, n, "%s:%u: unknown key '%s'", c->path, c->it[i].line, c->it[i].key);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* a vehicle file: the car's geometry */
+static int conf_vehicle(const char *name, lslam_car_t *car, char *err, size_t n)
+{
+    for (const char *p = name; *p; p++) {
+        if (!(isalnum((unsigned char)*p) || *p == '-' || *p == '_')) {
+            snprintf(err, n, "vehicle '%s': letters, digits, '-' and '_' only", name);
+            return -1;
+        }
+    }
+    char path[600];
+    snprintf(path, sizeof(path), "%s/vehicles/%s.conf", conf_dir(), name);
+    conf_t c;
+    if (conf_read(&c, path, err, n) != 0) return -1;
+    double L, H, a, b;
+    int rc = -1;
+    if (conf_need_f64(&c, "wheelbase_m", 0.1, 100.0, &L, err, n) == 0 &&
+        conf_need_f64(&c, "encoder_offset_m", 0.0, 100.0, &H, err, n) == 0 &&
+        conf_need_f64(&c, "laser_ahead_m", -100.0, 100.0, &a, err, n) == 0 &&
+        conf_need_f64(&c, "laser_left_m", -100.0, 100.0, &b, err, n) == 0 && conf_check_unused(&c, err, n) == 0) {
+        car->L_m = (float)L;
+        car->H_m = (float)H;
+        car->a_m = (float)a;
+        car->b_m = (float)b;
+        rc = 0;
+    }
+    conf_free(&c);
+    return rc;
+}
+
+int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err, size_t n)
+{
+    char path[600];
+    snprintf(path, sizeof(path), "%s/%s.conf", conf_dir(), name);
+    conf_t c;
+    if (conf_read(&c, path, err, n) != 0) return -1;
+    const char *veh = NULL;
+    double deg[2];
+    unsigned promote = 0, del = 0;
+    int rc = -1;
+    if (conf_str(&c, "vehicle", &veh) != 0) {
+        snprintf(err, n, "%s: 'vehicle' is missing", path);
+    } else if (conf_vehicle(veh, &m->car, err, n) == 0 &&
+               conf_need_f64(&c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) == 0 &&
+               conf_need_f64(&c, "sigma_steer_deg", 1e-3, 45.0, &deg[0], err, n) == 0 &&
+               conf_need_f64(&c, "sigma_range_m", 1e-4, 10.0, &m->sigma_range, err, n) == 0 &&
+               conf_need_f64(&c, "sigma_bearing_deg", 1e-3, 45.0, &deg[1], err, n) == 0 &&
+               conf_need_f64(&c, "max_range_m", 1.0, 1000.0, &m->max_range, err, n) == 0 &&
+               conf_need_f64(&c, "fov_deg", 1.0, 360.0, &m->fov, err, n) == 0 &&
+               conf_need_f64(&c, "gate_chi2", 0.01, 1e6, &m->gate_chi2, err, n) == 0 &&
+               conf_need_f64(&c, "new_chi2", m->gate_chi2, 1e6, &m->new_chi2, err, n) == 0 &&
+               conf_uint(&c, "promote_hits", 1, 255, &promote, err, n) >= 0 &&
+               conf_uint(&c, "delete_misses", 0, 255, &del, err, n) >= 0 &&
+               conf_need_f64(&c, "start_fit_m", 1.0, 1000.0, start_fit_m, err, n) == 0 &&
+               conf_check_unused(&c, err, n) == 0) {
+        m->sigma_steer = deg[0] * M_PI / 180.0;
+        m->sigma_bearing = deg[1] * M_PI / 180.0;
+        m->fov *= M_PI / 180.0;
+        m->promote_hits = promote;
+        m->delete_misses = del;
+        rc = 0;
+    }
+    conf_free(&c);
+    return rc;
+}
