@@ -54,3 +54,14 @@ expect 1 "log.txt:3: time goes backwards" "$BIN" run "$T/bad"
 expect 1 "cannot create" "$BIN" sim --out /proc/nope/x
 sed 's/^# car .*/# car 0.05 0 0 0/' "$T/ok/log.txt" >"$T/bad/log.txt"
 expect 1 "parameter car.L_m = 0.05: must be > 0.1" "$BIN" run "$T/bad"
+mkdir -p "$T/notruth"
+cp "$T/ok/log.txt" "$T/notruth/"
+expect 0 "not measured - the log has no ground truth" "$BIN" run "$T/notruth"
+out=$("$BIN" run "$T/notruth" 2>&1)
+n=$((n + 1))
+if printf '%s' "$out" | grep -qi "nan"; then echo "not ok $n - a log without truth prints no nan: $out"; else echo "ok $n - a log without truth prints no nan"; fi
+expect 2 "unexpected argument 'foo'" "$BIN" sizes foo
+expect 0 "usage: lslam sizes" "$BIN" sizes --help
+expect 2 "unexpected argument 'foo'" "$BIN" detect foo
+expect 2 "unexpected argument 'foo'" "$BIN" demo foo
+expect 2 "unexpected argument 'foo'" "$BIN" bench foo

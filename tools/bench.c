@@ -36,6 +36,7 @@ typedef struct {
     size_t runs;
     uint64_t seed;
     int quiet;
+    int smooth; /* --smooth or --batch-noise: the smoothing columns are printed */
 } grid_t;
 
 static const cli_opt_t k_opts[] = {
@@ -232,21 +233,27 @@ static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, c
     fprintf(fp, "\ndataset %s: %zu runs per cell (filter seeds %llu..%llu); errors against GPS at the GPS times\n",
             g->meta.scenario, gr->runs, (unsigned long long)gr->seed, (unsigned long long)(gr->seed + gr->runs - 1));
     fprintf(fp, "dead reckoning: mean position error %.3f m aligned\n\n", stats_mean(dr, gr->runs));
-    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %8s | %7s | %8s | %8s %8s %8s\n", "filter", "N",
-            "ms median", "ms p99", "ms max", "aligned", "std", "raw", "map err", "resamp%", "run s", "lineage",
-            "smoothed", "batch");
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %8s | %7s | %8s", "filter", "N", "ms median", "ms p99",
+            "ms max", "aligned", "std", "raw", "map err", "resamp%", "run s");
+    if (gr->smooth) fprintf(fp, " | %8s %8s %8s", "lineage", "smoothed", "batch");
+    fputc('\n', fp);
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         const stats_times_t t = stats_times(cl->times, cl->n_times);
-        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %8.3f | %7.1f | %8.3f | %8.3f %8.3f %8.3f%s\n",
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %8.3f | %7.1f | %8.3f",
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->raw, gr->runs), stats_mean(cl->map, gr->runs),
-                stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs), stats_mean(cl->lin, gr->runs),
-                stats_mean(cl->sm, gr->runs), stats_mean(cl->bt, gr->runs), cl->fails ? "  (failures!)" : cl->smooth_fails ? "  (smoothing failures!)" : "");
+                stats_mean(cl->res, gr->runs), stats_mean(cl->total, gr->runs));
+        if (gr->smooth)
+            fprintf(fp, " | %8.3f %8.3f %8.3f", stats_mean(cl->lin, gr->runs), stats_mean(cl->sm, gr->runs),
+                    stats_mean(cl->bt, gr->runs));
+        fprintf(fp, "%s\n", cl->fails ? "  (failures!)" : cl->smooth_fails ? "  (smoothing failures!)" : "");
     }
-    fprintf(fp, "(aligned, raw: the online estimate; with --smooth, aligned errors of the final best particle's "
-                "lineage: its own filtered positions, through the L-SLAM smoother, and the nonlinear batch reference on "
-                "its association)\n");
+    fprintf(fp, "(aligned, raw: the online estimate%s)\n",
+            gr->smooth ? "; lineage, smoothed, batch: aligned errors of the final best particle's lineage - its own "
+                         "filtered positions, through the L-SLAM smoother, and the nonlinear batch reference on its "
+                         "association"
+                       : "; --smooth adds the smoothers' columns");
 }
 
 typedef struct {
@@ -541,6 +548,7 @@ int cmd_bench(int argc, char **argv)
     gr.runs = 20;
     gr.seed = 1;
     gr.quiet = cli_has(&v, k_opts, NK, "quiet");
+    gr.smooth = cli_has(&v, k_opts, NK, "smooth") || cli_has(&v, k_opts, NK, "batch-noise");
     const char *s;
     if (parse_filters((s = cli_get(&v, k_opts, NK, "filters")) ? s :
 #if LSLAM_WITH_PAPER

@@ -64,6 +64,15 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *usage, const c
     return 0;
 }
 
+int cli_no_positional(const char *cmd, const cli_vals_t *v)
+{
+    if (v->n_pos > 0) {
+        fprintf(stderr, "lslam %s: unexpected argument '%s' (see lslam %s --help)\n", cmd, v->pos[0], cmd);
+        return -1;
+    }
+    return 0;
+}
+
 static size_t find(const cli_opt_t *spec, size_t n, const char *name)
 {
     for (size_t k = 0; k < n; k++) {

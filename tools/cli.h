@@ -23,6 +23,8 @@ typedef struct {
 /* returns 0 ok, 1 when --help was printed, -1 on a bad argument (message printed) */
 int cli_parse(int argc, char **argv, const char *cmd, const char *usage, const cli_opt_t *spec, size_t n,
               cli_vals_t *out);
+/* -1 with "lslam CMD: unexpected argument 'x'" when v holds positional arguments */
+int cli_no_positional(const char *cmd, const cli_vals_t *v);
 const char *cli_get(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *name);
 int cli_has(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *name);
 /* checked conversions: print "lslam CMD: --NAME: ..." and return -1 on error */

@@ -249,10 +249,14 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             fprintf(fp, "  map error against %zu surveyed landmarks (after the path's alignment): mean %.3f m, "
                         "%zu matched within 3 m\n", r->map_total, r->map_err_mean, r->map_matched);
     } else {
-        fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
-                r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
-        fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
-                r->feat_err_mean, r->feat_matched, r->feat_missing);
+        if (!r->has_truth)
+            fprintf(fp, "  position error: not measured - the log has no ground truth (no truth.txt beside it, no GPS)\n");
+        else
+            fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
+                    r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
+        if (r->feat_matched + r->feat_missing > 0)
+            fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
+                    r->feat_err_mean, r->feat_matched, r->feat_missing);
     }
     if (r->smooth_err[0] != '\0')
         fprintf(fp, "  smoothing failed: %s (the online results above stand)\n", r->smooth_err);
@@ -269,7 +273,7 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             fprintf(fp, "  batch per GPS fix, aligned: median %.3f m, 90 %% %.3f m\n", r->bt_err_median,
                     r->bt_err_p90);
     }
-    if (r->has_gps)
+    if (r->has_gps || !r->has_truth)
         fprintf(fp, "  resampled on %.1f %% of scans\n", r->resample_pct);
     else
         fprintf(fp, "  resampled on %.1f %% of scans; robot position NEES mean %.2f, median %.2f (2 expected)\n",

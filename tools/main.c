@@ -262,6 +262,7 @@ static int cmd_demo(int argc, char **argv)
     cli_vals_t v;
     const int rc = cli_parse(argc, argv, "demo", "[options]", k_demo_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
+    if (cli_no_positional("demo", &v) != 0) return 2;
     const char *out = cli_get(&v, k_demo_opts, N, "out");
     if (out == NULL) out = "build/demo";
     uint64_t seed = 1;
@@ -328,6 +329,7 @@ static int cmd_detect(int argc, char **argv)
     cli_vals_t v;
     const int rc = cli_parse(argc, argv, "detect", "[options]", k_detect_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
+    if (cli_no_positional("detect", &v) != 0) return 2;
     uint64_t scans = 2000;
     double tr = 0.05, tb = 0.25;
     const char *s;
@@ -355,8 +357,10 @@ static int cmd_detect(int argc, char **argv)
 /* ---- sizes ---------------------------------------------------------------------------- */
 static int cmd_sizes(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "sizes", "(no options: the memory footprint of this build)", NULL, 0, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    if (cli_no_positional("sizes", &v) != 0) return 2;
     printf("lslam %s, this build's capacities: %d particles, %d landmarks per particle, %d active slots, "
            "%d observations per scan, lslam-paper %s\n", LSLAM_VERSION_STRING, LSLAM_MAX_PARTICLES,
            LSLAM_MAX_LANDMARKS, LSLAM_MAX_ACTIVE, LSLAM_MAX_OBS, LSLAM_WITH_PAPER ? "built in" : "left out");

@@ -311,6 +311,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     r->n_traj = r->steps;
     r->total_s = total;
+    r->has_truth = err_n > 0;
     r->pos_err_mean = err_n ? err_sum / (double)err_n : NAN;
     r->nees_mean = r->nees_n ? nees_sum / (double)r->nees_n : NAN;
     r->nees_median = stats_times(nees, r->nees_n).median;

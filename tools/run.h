@@ -21,6 +21,7 @@ typedef struct {
 typedef struct {
     size_t steps;       /* observation steps */
     double *step_ms;    /* time per observation step (controls since the last scan + the scan) */
+    int has_truth;      /* the log gave a true pose at some scan (simulated logs with truth.txt) */
     double pos_err_mean; /* mean over observation steps of |estimate - truth| */
     double pos_err_max;
     double pos_err_final;
