@@ -53,13 +53,9 @@ static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
     float Q[3];
     const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
                                             u, Q);
-    pt->x[0] += u[0];
-    pt->x[1] += u[1];
     const uint16_t st = f->dense_stride;
-    PIJ(pt, st, 0, 0) += Q[0];
-    PIJ(pt, st, 0, 1) += Q[1];
-    PIJ(pt, st, 1, 0) += Q[1];
-    PIJ(pt, st, 1, 1) += Q[2];
+    lslam_motion_add(pt->x, &PIJ(pt, st, 0, 0), &PIJ(pt, st, 0, 1), &PIJ(pt, st, 1, 1), u, Q);
+    PIJ(pt, st, 1, 0) += Q[1]; /* the lower triangle too (P is kept as a full matrix) */
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
     pt->pose[2] = wrap_pi(pt->pose[2] + dphi);

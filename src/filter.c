@@ -258,6 +258,16 @@ static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
     f->t_us = t_us;
 }
 
+/* refuse a time before the filter's; else integrate the motion up to it */
+static lslam_status_t begin_step(lslam_filter_t *f, int64_t t_us, const float *phi_given)
+{
+    const lslam_status_t st = check_time(f, t_us);
+    if (st == LSLAM_OK) {
+        advance(f, t_us, phi_given);
+    }
+    return st;
+}
+
 static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad,
                               const float *phi_given)
 {
@@ -272,11 +282,10 @@ static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, floa
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_NUMERIC;
     }
-    const lslam_status_t st = check_time(f, t_us);
+    const lslam_status_t st = begin_step(f, t_us, phi_given);
     if (st != LSLAM_OK) {
         return st;
     }
-    advance(f, t_us, phi_given);
     f->v_mps = v_mps;
     f->steer_rad = steer_rad;
     f->have_control = 1u;
@@ -325,11 +334,10 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
             return LSLAM_ERR_NUMERIC;
         }
     }
-    const lslam_status_t st = check_time(f, t_us);
+    const lslam_status_t st = begin_step(f, t_us, NULL);
     if (st != LSLAM_OK) {
         return st;
     }
-    advance(f, t_us, NULL);
     f->scan++;
     f->cnt.scans++;
     lslam_scratch_t *sc = &f->scratch;

@@ -27,4 +27,15 @@ static inline void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *
 float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float phi, float dt, float v, float s,
                            const float *phi_given, float u[2], float Q[3]);
 
+/* a translation increment u with noise Q {xx, xy, yy} added to a position p and its covariance
+ * entries */
+static inline void lslam_motion_add(float p[2], float *pxx, float *pxy, float *pyy, const float u[2], const float Q[3])
+{
+    p[0] += u[0];
+    p[1] += u[1];
+    *pxx += Q[0];
+    *pxy += Q[1];
+    *pyy += Q[2];
+}
+
 #endif /* LSLAM_MOTION_H */

@@ -19,16 +19,8 @@ static void paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
     float Q[3];
     const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
                                             u, Q);
-    pt->pose[0] += u[0];
-    pt->pose[1] += u[1];
-    pt->cum_u[0] += u[0];
-    pt->cum_u[1] += u[1];
-    pt->Ppose[0] += Q[0];
-    pt->Ppose[1] += Q[1];
-    pt->Ppose[3] += Q[2];
-    for (int i = 0; i < 3; i++) {
-        pt->cum_q[i] += Q[i];
-    }
+    lslam_motion_add(pt->pose, &pt->Ppose[0], &pt->Ppose[1], &pt->Ppose[3], u, Q);
+    lslam_motion_add(pt->cum_u, &pt->cum_q[0], &pt->cum_q[1], &pt->cum_q[2], u, Q); /* the running sums */
     pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
 }
 

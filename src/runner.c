@@ -78,6 +78,43 @@ static void note_time(lslam_runner_t *r, int64_t t_us)
     }
 }
 
+/* The two queues share these: slots of `cap` samples of `stride` bytes from `base`, each starting
+ * with its int64_t time; order[0..n) the held slots by (time, push), free[0..cap-n) a stack. */
+static int64_t time_of(const void *base, size_t stride, uint8_t slot)
+{
+    int64_t t;
+    memcpy(&t, (const char *)base + stride * slot, sizeof(t));
+    return t;
+}
+
+/* the place of a sample at t_us in the order: after every held sample not later than it */
+static unsigned q_place(const uint8_t *order, unsigned n, const void *base, size_t stride, int64_t t_us)
+{
+    unsigned pos = n;
+    while (pos > 0u && time_of(base, stride, order[pos - 1u]) > t_us) {
+        pos--;
+    }
+    return pos;
+}
+
+/* take a free slot and put it at pos of the order */
+static uint8_t q_insert(uint8_t *order, uint8_t *free_slots, uint8_t *n, unsigned cap, unsigned pos)
+{
+    const uint8_t slot = free_slots[cap - 1u - *n];
+    memmove(&order[pos + 1u], &order[pos], (size_t)(*n - pos));
+    order[pos] = slot;
+    (*n)++;
+    return slot;
+}
+
+/* release the earliest slot */
+static void q_pop(uint8_t *order, uint8_t *free_slots, uint8_t *n, unsigned cap)
+{
+    free_slots[cap - *n] = order[0];
+    (*n)--;
+    memmove(&order[0], &order[1], *n);
+}
+
 static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float s, float phi, uint8_t aided)
 {
     if (r == NULL) {
@@ -92,10 +129,7 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
         return LSLAM_ERR_TIME;
     }
     /* position in time order (from the end: samples mostly arrive in order); duplicates held */
-    unsigned pos = r->n_odom;
-    while (pos > 0u && r->odom[r->odom_order[pos - 1u]].t_us > t_us) {
-        pos--;
-    }
+    const unsigned pos = q_place(r->odom_order, r->n_odom, r->odom, sizeof(r->odom[0]), t_us);
     for (unsigned i = pos; i-- > 0u && r->odom[r->odom_order[i]].t_us == t_us;) {
         if (odom_equal(&in, &r->odom[r->odom_order[i]])) {
             r->cnt.duplicates++;
@@ -106,12 +140,9 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
         r->cnt.full++;
         return LSLAM_ERR_CAPACITY;
     }
-    const uint8_t slot = r->odom_free[LSLAM_RUNNER_ODOM - 1u - r->n_odom];
+    const uint8_t slot = q_insert(r->odom_order, r->odom_free, &r->n_odom, LSLAM_RUNNER_ODOM, pos);
     r->odom[slot] = in;
     r->odom[slot].seq = r->seq++;
-    memmove(&r->odom_order[pos + 1u], &r->odom_order[pos], r->n_odom - pos);
-    r->odom_order[pos] = slot;
-    r->n_odom++;
     r->cnt.odometry_in++;
     note_time(r, t_us);
     return LSLAM_OK;
@@ -154,10 +185,7 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
             }
         }
     }
-    unsigned pos = r->n_scan;
-    while (pos > 0u && r->scan[r->scan_order[pos - 1u]].t_us > t_us) {
-        pos--;
-    }
+    const unsigned pos = q_place(r->scan_order, r->n_scan, r->scan, sizeof(r->scan[0]), t_us);
     for (unsigned i = pos; i-- > 0u && r->scan[r->scan_order[i]].t_us == t_us;) {
         if (scan_equal(&r->scan[r->scan_order[i]], t_us, obs, n)) {
             r->cnt.duplicates++;
@@ -168,7 +196,7 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
         r->cnt.full++;
         return LSLAM_ERR_CAPACITY;
     }
-    const uint8_t slot = r->scan_free[LSLAM_RUNNER_SCANS - 1u - r->n_scan];
+    const uint8_t slot = q_insert(r->scan_order, r->scan_free, &r->n_scan, LSLAM_RUNNER_SCANS, pos);
     lslam_runner_scan_t *sc = &r->scan[slot];
     sc->t_us = t_us;
     sc->seq = r->seq++;
@@ -176,9 +204,6 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
     if (n > 0u) {
         memcpy(sc->obs, obs, sizeof(obs[0]) * n);
     }
-    memmove(&r->scan_order[pos + 1u], &r->scan_order[pos], r->n_scan - pos);
-    r->scan_order[pos] = slot;
-    r->n_scan++;
     r->cnt.scans_in++;
     note_time(r, t_us);
     return LSLAM_OK;
@@ -229,9 +254,7 @@ static int feed(lslam_runner_t *r, lslam_runner_event_t *ev, int drain)
                             : lslam_control(r->f, t, o->v_mps, o->steer_rad);
         r->odom_fed = *o;
         r->have_odom_fed = 1u;
-        r->odom_free[LSLAM_RUNNER_ODOM - r->n_odom] = r->odom_order[0];
-        r->n_odom--;
-        memmove(&r->odom_order[0], &r->odom_order[1], r->n_odom);
+        q_pop(r->odom_order, r->odom_free, &r->n_odom, LSLAM_RUNNER_ODOM);
         if (e.status == LSLAM_OK) {
             r->cnt.odometry_fed++;
         }
@@ -247,9 +270,7 @@ static int feed(lslam_runner_t *r, lslam_runner_event_t *ev, int drain)
         r->scan_fed_n[slot] = s->n;
         r->scan_fed_hash[slot] = obs_hash(s->obs, s->n);
         r->have_scan_fed = 1u;
-        r->scan_free[LSLAM_RUNNER_SCANS - r->n_scan] = r->scan_order[0];
-        r->n_scan--;
-        memmove(&r->scan_order[0], &r->scan_order[1], r->n_scan);
+        q_pop(r->scan_order, r->scan_free, &r->n_scan, LSLAM_RUNNER_SCANS);
         if (e.status == LSLAM_OK) {
             r->cnt.scans_fed++;
         }

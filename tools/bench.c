@@ -22,6 +22,7 @@ typedef struct {
     double *raw, *map; /* real data: error against GPS not aligned, map error against surveyed landmarks */
     double *sm, *bt;   /* --smooth: the smoothed lineage's and the batch reference's error */
     double *lin;       /* --smooth: the final best particle's lineage, its own filtered positions */
+    double *block;     /* one allocation holding the per-run arrays above */
     double *times;
     size_t n_times, cap_times;
     size_t fails;
@@ -77,17 +78,7 @@ static void cell_push_times(cell_t *c, const run_result_t *r)
 static void cells_free(cell_t *cells, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
-        free(cells[i].err);
-        free(cells[i].feat);
-        free(cells[i].res);
-        free(cells[i].nees);
-        free(cells[i].nees_med);
-        free(cells[i].total);
-        free(cells[i].raw);
-        free(cells[i].map);
-        free(cells[i].sm);
-        free(cells[i].bt);
-        free(cells[i].lin);
+        free(cells[i].block);
         free(cells[i].times);
     }
 }
@@ -102,19 +93,13 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
         memset(&cells[i], 0, sizeof(cells[i]));
         cells[i].kind = gr->kinds[i / gr->np];
         cells[i].particles = gr->parts[i % gr->np];
-        cells[i].err = calloc(gr->runs, sizeof(double));
-        cells[i].feat = calloc(gr->runs, sizeof(double));
-        cells[i].res = calloc(gr->runs, sizeof(double));
-        cells[i].nees = calloc(gr->runs, sizeof(double));
-        cells[i].nees_med = calloc(gr->runs, sizeof(double));
-        cells[i].total = calloc(gr->runs, sizeof(double));
-        cells[i].raw = calloc(gr->runs, sizeof(double));
-        cells[i].map = calloc(gr->runs, sizeof(double));
-        cells[i].sm = calloc(gr->runs, sizeof(double));
-        cells[i].bt = calloc(gr->runs, sizeof(double));
-        cells[i].lin = calloc(gr->runs, sizeof(double));
-        if (!cells[i].raw || !cells[i].map || !cells[i].sm || !cells[i].bt || !cells[i].lin) return -1;
-        if (!cells[i].err || !cells[i].feat || !cells[i].res || !cells[i].nees || !cells[i].nees_med || !cells[i].total) return -1;
+        cell_t *cl = &cells[i];
+        double **arrays[] = {&cl->err, &cl->feat, &cl->res, &cl->nees, &cl->nees_med, &cl->total,
+                             &cl->raw, &cl->map, &cl->sm, &cl->bt, &cl->lin};
+        const size_t na = sizeof(arrays) / sizeof(arrays[0]);
+        cl->block = calloc(na * gr->runs, sizeof(double));
+        if (cl->block == NULL) return -1;
+        for (size_t a = 0; a < na; a++) *arrays[a] = cl->block + a * gr->runs;
     }
     for (size_t r = 0; r < gr->runs; r++) {
         drive_log_t g;

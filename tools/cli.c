@@ -129,8 +129,9 @@ int cli_f64(const char *cmd, const char *name, const char *s, double lo, double 
     return 0;
 }
 
-int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *out,
-                 size_t cap, size_t *n)
+/* a comma-separated list, each item through one (u64 or f64) check */
+static int parse_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *u,
+                      double *f, size_t cap, size_t *n)
 {
     char buf[512];
     snprintf(buf, sizeof(buf), "%s", s);
@@ -140,7 +141,8 @@ int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, 
             fprintf(stderr, "lslam %s: --%s: at most %zu values\n", cmd, name, cap);
             return -1;
         }
-        if (cli_u64(cmd, name, tok, lo, hi, &out[*n]) != 0) {
+        const int bad = u != NULL ? cli_u64(cmd, name, tok, lo, hi, &u[*n]) : cli_f64(cmd, name, tok, 0.0, 1e6, &f[*n]);
+        if (bad != 0) {
             return -1;
         }
         (*n)++;
@@ -152,24 +154,13 @@ int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, 
     return 0;
 }
 
+int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *out,
+                 size_t cap, size_t *n)
+{
+    return parse_list(cmd, name, s, lo, hi, out, NULL, cap, n);
+}
+
 int cli_f64_list(const char *cmd, const char *name, const char *s, double *out, size_t cap, size_t *n)
 {
-    char buf[512];
-    snprintf(buf, sizeof(buf), "%s", s);
-    *n = 0;
-    for (char *tok = strtok(buf, ","); tok != NULL; tok = strtok(NULL, ",")) {
-        if (*n >= cap) {
-            fprintf(stderr, "lslam %s: --%s: at most %zu values\n", cmd, name, cap);
-            return -1;
-        }
-        if (cli_f64(cmd, name, tok, 0.0, 1e6, &out[*n]) != 0) {
-            return -1;
-        }
-        (*n)++;
-    }
-    if (*n == 0) {
-        fprintf(stderr, "lslam %s: --%s: empty list\n", cmd, name);
-        return -1;
-    }
-    return 0;
+    return parse_list(cmd, name, s, 0, 0, NULL, out, cap, n);
 }

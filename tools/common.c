@@ -1,6 +1,7 @@
 /* Pieces shared by the subcommands: tuning options, output formats, the run picture. */
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +27,12 @@ void json_num(FILE *fp, double v)
     }
 }
 
+void json_field(FILE *fp, const char *key, double v)
+{
+    fprintf(fp, ", \"%s\": ", key);
+    json_num(fp, v);
+}
+
 int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, run_opts_t *o)
 {
     o->smooth = o->smooth || cli_has(v, spec, n, "smooth");
@@ -45,19 +52,54 @@ int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
     return 0;
 }
 
+/* the filter tuning options: each sets one field of lslam_params_t, checked against a range */
+typedef enum { T_U8, T_U16, T_F32 } tune_type_t;
+typedef struct {
+    const char *opt;
+    tune_type_t type;
+    size_t off;
+    double lo, hi;
+} tune_opt_t;
+
+static const tune_opt_t k_tune[] = {
+    {"active", T_U16, offsetof(lslam_params_t, active_slots), 1, LSLAM_MAX_ACTIVE},
+    {"window", T_U16, offsetof(lslam_params_t, active_window), 1, 65535},
+    {"ess", T_F32, offsetof(lslam_params_t, resample_ess_frac), 0.0, 1.0},
+    {"ci-split", T_U8, offsetof(lslam_params_t, ci_split), 0, 1},
+    {"proposal", T_U8, offsetof(lslam_params_t, heading_proposal), 0, 1},
+    {"cond", T_U8, offsetof(lslam_params_t, condition_translation), 0, 1},
+    {"slip", T_F32, offsetof(lslam_params_t, slip_m2ps), 0.0, 100.0},
+    {"weigh-ignored", T_U8, offsetof(lslam_params_t, weigh_ignored), 0, 1},
+    {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
+    {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
+};
+
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
-    uint64_t u;
-    double d;
     const char *s;
-    if ((s = cli_get(v, spec, n, "active")) != NULL) {
-        if (cli_u64(cmd, "active", s, 1, LSLAM_MAX_ACTIVE, &u) != 0) return -1;
-        p->active_slots = (uint16_t)u;
+    for (size_t i = 0; i < sizeof(k_tune) / sizeof(k_tune[0]); i++) {
+        const tune_opt_t *t = &k_tune[i];
+        if ((s = cli_get(v, spec, n, t->opt)) == NULL) continue;
+        unsigned char *field = (unsigned char *)p + t->off;
+        if (t->type == T_F32) {
+            double d;
+            if (cli_f64(cmd, t->opt, s, t->lo, t->hi, &d) != 0) return -1;
+            const float x = (float)d;
+            memcpy(field, &x, sizeof(x));
+        } else {
+            uint64_t u;
+            if (cli_u64(cmd, t->opt, s, (uint64_t)t->lo, (uint64_t)t->hi, &u) != 0) return -1;
+            if (t->type == T_U8) {
+                const uint8_t x = (uint8_t)u;
+                memcpy(field, &x, sizeof(x));
+            } else {
+                const uint16_t x = (uint16_t)u;
+                memcpy(field, &x, sizeof(x));
+            }
+        }
     }
-    if ((s = cli_get(v, spec, n, "window")) != NULL) {
-        if (cli_u64(cmd, "window", s, 1, 100000, &u) != 0) return -1;
-        p->active_window = (uint16_t)u;
-    }
+    /* the association thresholds depend on each other: the gate raises the new-landmark threshold */
+    double d;
     if ((s = cli_get(v, spec, n, "gate")) != NULL) {
         if (cli_f64(cmd, "gate", s, 0.01, 1e6, &d) != 0) return -1;
         p->gate_chi2 = (float)d;
@@ -70,38 +112,6 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
             return -1;
         }
         p->new_chi2 = (float)d;
-    }
-    if ((s = cli_get(v, spec, n, "ess")) != NULL) {
-        if (cli_f64(cmd, "ess", s, 0.0, 1.0, &d) != 0) return -1;
-        p->resample_ess_frac = (float)d;
-    }
-    if ((s = cli_get(v, spec, n, "ci-split")) != NULL) {
-        if (cli_u64(cmd, "ci-split", s, 0, 1, &u) != 0) return -1;
-        p->ci_split = (uint8_t)u;
-    }
-    if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
-        if (cli_u64(cmd, "proposal", s, 0, 1, &u) != 0) return -1;
-        p->heading_proposal = (uint8_t)u;
-    }
-    if ((s = cli_get(v, spec, n, "cond")) != NULL) {
-        if (cli_u64(cmd, "cond", s, 0, 1, &u) != 0) return -1;
-        p->condition_translation = (uint8_t)u;
-    }
-    if ((s = cli_get(v, spec, n, "slip")) != NULL) {
-        if (cli_f64(cmd, "slip", s, 0.0, 100.0, &d) != 0) return -1;
-        p->slip_m2ps = (float)d;
-    }
-    if ((s = cli_get(v, spec, n, "weigh-ignored")) != NULL) {
-        if (cli_u64(cmd, "weigh-ignored", s, 0, 1, &u) != 0) return -1;
-        p->weigh_ignored = (uint8_t)u;
-    }
-    if ((s = cli_get(v, spec, n, "promote")) != NULL) {
-        if (cli_u64(cmd, "promote", s, 1, 255, &u) != 0) return -1;
-        p->promote_hits = (uint8_t)u;
-    }
-    if ((s = cli_get(v, spec, n, "delete-misses")) != NULL) {
-        if (cli_u64(cmd, "delete-misses", s, 0, 255, &u) != 0) return -1;
-        p->delete_misses = (uint8_t)u;
     }
     if (cli_has(v, spec, n, "known-assoc")) {
         p->known_association = 1u;
@@ -304,29 +314,20 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     }
     fprintf(fp, "{\"filter\": \"%s\", \"particles\": %u, \"time_per_step_ms\": {\"median\": ", filter, particles);
     json_num(fp, t.median);
-    fprintf(fp, ", \"p99\": ");
-    json_num(fp, t.p99);
-    fprintf(fp, ", \"max\": ");
-    json_num(fp, t.max);
+    json_field(fp, "p99", t.p99);
+    json_field(fp, "max", t.max);
     fprintf(fp, "}, \"position_error_m\": {\"mean\": ");
     json_num(fp, r->pos_err_mean);
-    fprintf(fp, ", \"std\": ");
-    json_num(fp, sd);
-    fprintf(fp, ", \"max\": ");
-    json_num(fp, r->pos_err_max);
-    fprintf(fp, ", \"final\": ");
-    json_num(fp, r->pos_err_final);
+    json_field(fp, "std", sd);
+    json_field(fp, "max", r->pos_err_max);
+    json_field(fp, "final", r->pos_err_final);
     if (r->has_gps) {
-        fprintf(fp, ", \"median\": ");
-        json_num(fp, r->pos_err_median);
-        fprintf(fp, ", \"p90\": ");
-        json_num(fp, r->pos_err_p90);
+        json_field(fp, "median", r->pos_err_median);
+        json_field(fp, "p90", r->pos_err_p90);
         fprintf(fp, ", \"gps_fixes\": %zu}, \"position_error_raw_m\": {\"mean\": ", r->gps_used);
         json_num(fp, r->pos_err_raw_mean);
-        fprintf(fp, ", \"max\": ");
-        json_num(fp, r->pos_err_raw_max);
-        fprintf(fp, ", \"final\": ");
-        json_num(fp, r->pos_err_raw_final);
+        json_field(fp, "max", r->pos_err_raw_max);
+        json_field(fp, "final", r->pos_err_raw_final);
         if (r->map_total) {
             fprintf(fp, "}, \"map_error_m\": {\"mean\": ");
             json_num(fp, r->map_err_mean);
@@ -337,10 +338,8 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     json_num(fp, r->feat_err_mean);
     fprintf(fp, "}, \"resample_pct\": ");
     json_num(fp, r->resample_pct);
-    fprintf(fp, ", \"nees_position\": ");
-    json_num(fp, r->nees_mean);
-    fprintf(fp, ", \"nees_position_median\": ");
-    json_num(fp, r->nees_median);
+    json_field(fp, "nees_position", r->nees_mean);
+    json_field(fp, "nees_position_median", r->nees_median);
     fprintf(fp, ", \"dead_reckoning_error_m\": {\"mean\": ");
     json_num(fp, dr_err);
     fprintf(fp, "}, \"total_time_s\": ");
@@ -348,8 +347,7 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     if (r->smoothed) {
         fprintf(fp, ", \"smoothed\": {\"position_error_m\": {\"mean\": ");
         json_num(fp, r->sm_err_mean);
-        fprintf(fp, ", \"max\": ");
-        json_num(fp, r->sm_err_max);
+        json_field(fp, "max", r->sm_err_max);
         fprintf(fp, "}, \"position_error_raw_m\": {\"mean\": ");
         json_num(fp, r->sm_err_raw_mean);
         fprintf(fp, "}, \"lineage_position_error_m\": {\"mean\": ");
@@ -357,10 +355,8 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
         fprintf(fp, "}, \"batch_position_error_m\": {\"mean\": ");
         json_num(fp, r->bt_err_mean);
         if (r->has_gps) {
-            fprintf(fp, ", \"median\": ");
-            json_num(fp, r->bt_err_median);
-            fprintf(fp, ", \"p90\": ");
-            json_num(fp, r->bt_err_p90);
+            json_field(fp, "median", r->bt_err_median);
+            json_field(fp, "p90", r->bt_err_p90);
         }
         fprintf(fp, "}, \"batch_position_error_raw_m\": {\"mean\": ");
         json_num(fp, r->bt_err_raw_mean);

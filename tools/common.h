@@ -64,6 +64,8 @@ lslam_filter_t *filter_alloc(void);
 
 /* JSON helpers: numbers (NaN/inf as null) */
 void json_num(FILE *fp, double v);
+/* ', "key": v' */
+void json_field(FILE *fp, const char *key, double v);
 
 /* write the picture of a run: truth, estimate, dead reckoning, true and estimated landmarks */
 int plot_run(const char *file, const char *title, const drive_log_t *g, const run_result_t *r);
