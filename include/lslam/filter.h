@@ -222,7 +222,11 @@ typedef struct {
 struct lslam_variant; /* the filter kind's function table (src/internal.h) */
 typedef struct lslam_variant lslam_variant_t;
 
-/** The filter state. Place it in static memory (it is large: lslam_filter_sizeof()). */
+/** The filter state. Place it in static memory (it is large: lslam_filter_sizeof()).
+ *  Every field is private: the struct is visible only so that it can live in .bss. Read it
+ *  through the accessors (lslam_estimate, lslam_best_particle, lslam_particle_pose,
+ *  lslam_particle_pos_cov, lslam_landmark_count/get, lslam_counters, lslam_particle_parent,
+ *  lslam_obs_landmark); write it only through lslam_init/control/observe. */
 typedef struct {
     lslam_params_t prm;
     const lslam_variant_t *variant; /* the kind's functions (set by lslam_init) */
