@@ -25,17 +25,19 @@ $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
-$(BUILD)/test/test_%: test/test_%.c $(LIB) $(TOOL_LIB_OBJ)
+$(BUILD)/test/test_%: test/test_%.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -lstdc++ -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< $(TOOL_LIB_OBJ) \
+	  $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
-$(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(TOOL_LIB_OBJ)
+$(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(TOOL_LIB_OBJ) $(LIB) $(CMOCKA_LIBS) -lm -lstdc++ -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< \
+	  $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
@@ -53,16 +55,21 @@ $(BUILD)/asan/test_%: test/test_%.c $(CORE_SRC)
 # the host tool with the sanitizers (core and tools), for test/cli.sh and test/tool_asan.sh:
 # leaks and memory errors of the command-line paths fail the tests
 ASAN_TOOL_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o) $(TOOL_SRC:tools/%.c=$(BUILD)/asan-tool/%.o) \
-                 $(TOOL_CXX:tools/%.cpp=$(BUILD)/asan-tool/%.o)
+                 $(TOOL_CXX:tools/%.cpp=$(BUILD)/asan-tool/%.o) $(PORT_SRC:ports/%.c=$(BUILD)/asan-tool/ports/%.o) \
+                 $(PORT_GEN_OBJ) $(LCMGEN_OBJ)
 ASAN_BIN := $(BUILD)/asan/lslam
 
 $(BUILD)/asan-tool/core/%.o: src/%.c
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CORE_WARN) $(ASAN_FLAGS) $(DEPFLAGS) -c $< -o $@
 
-$(BUILD)/asan-tool/%.o: tools/%.c
+$(BUILD)/asan-tool/ports/%.o: ports/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Itools $(TOOL_WARN) $(ASAN_FLAGS) $(TOOL_DEFS) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(PORT_INC) $(PORT_WARN) $(ASAN_FLAGS) $(LCM_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD)/asan-tool/%.o: tools/%.c $(LCMGEN_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itools $(PORT_INC) $(TOOL_WARN) $(ASAN_FLAGS) $(TOOL_DEFS) $(LCM_CFLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/asan-tool/%.o: tools/%.cpp
 	@mkdir -p $(@D)
@@ -70,10 +77,11 @@ $(BUILD)/asan-tool/%.o: tools/%.cpp
 
 $(ASAN_BIN): $(ASAN_TOOL_OBJ)
 	@mkdir -p $(@D)
-	$(CXX) $(ASAN_FLAGS) $^ $(LDFLAGS) -lm -o $@
+	$(CXX) $(ASAN_FLAGS) $^ $(LDFLAGS) $(LCM_LIBS) -lm -o $@
 
 -include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/asan/*.d) \
-         $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d)
+         $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d) \
+         $(wildcard $(BUILD)/asan-tool/ports/*/*.d) $(wildcard $(BUILD)/asan-tool/ports/*.d)
 
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 

@@ -42,11 +42,13 @@ static void shipped_files_load(void **state)
     assert_int_equal(m.delete_misses, 5);
     assert_float_equal(m.new_chi2, 30.0, 0);
     assert_float_equal(fit, 30.0, 0);
+    assert_int_equal(m.detector, DETECTOR_TREES);
     memset(&m, 0, sizeof(m));
     assert_int_equal(conf_dataset("car-park", &m, &fit, err, sizeof(err)), 0);
     assert_float_equal(m.sigma_range, 0.1, 0);
     assert_int_equal(m.promote_hits, 0); /* absent: the filter's default */
     assert_float_equal(fit, 10.0, 0);
+    assert_int_equal(m.detector, DETECTOR_REFLECTORS);
 }
 
 /* a dataset file `text` next to a good vehicle file: expect the error to contain `needle` */
@@ -61,7 +63,7 @@ static void expect_error(const char *text, const char *needle)
 }
 
 #define GOOD                                                                                       \
-    "vehicle = v\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"              \
+    "vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"              \
     "sigma_bearing_deg = 3\nmax_range_m = 40\nfov_deg = 180\ngate_chi2 = 9.21\nnew_chi2 = 30\n"    \
     "start_fit_m = 30\n"
 
@@ -78,24 +80,26 @@ static void bad_files_name_file_and_line(void **state)
     char err[512];
     write_file("t.conf", GOOD "# a comment\n\n   # indented comment\n");
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
-    expect_error(GOOD "colour = red\n", "t.conf:11: unknown key 'colour'");
-    expect_error(GOOD "max_range_m = 30\n", "t.conf:11: 'max_range_m' again (first set on line 6)");
-    expect_error(GOOD "just words\n", "t.conf:11: expected 'key = value'");
-    expect_error(GOOD "promote_hits = 0\n", "t.conf:11: promote_hits = 0: must be a whole number in [1, 255]");
-    expect_error(GOOD "promote_hits = -3\n", "t.conf:11: promote_hits = -3");
-    expect_error("vehicle = v\nsigma_speed_mps = fast\n", "t.conf:2: sigma_speed_mps = fast: not a number");
-    expect_error("vehicle = v\nsigma_speed_mps = nan\n", "t.conf:2: sigma_speed_mps = nan: not a number");
-    expect_error("vehicle = v\nsigma_speed_mps = 50\n", "t.conf:2: sigma_speed_mps = 50: must be in [0.0001, 10]");
-    expect_error("vehicle = v\nsigma_speed_mps = 0.5\n", "'sigma_steer_deg' is missing");
+    expect_error(GOOD "colour = red\n", "t.conf:12: unknown key 'colour'");
+    expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
+    expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
+    expect_error(GOOD "promote_hits = 0\n", "t.conf:12: promote_hits = 0: must be a whole number in [1, 255]");
+    expect_error(GOOD "promote_hits = -3\n", "t.conf:12: promote_hits = -3");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = fast\n", "t.conf:3: sigma_speed_mps = fast: not a number");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = nan\n", "t.conf:3: sigma_speed_mps = nan: not a number");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 50\n", "t.conf:3: sigma_speed_mps = 50: must be in [0.0001, 10]");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\n", "'sigma_steer_deg' is missing");
     expect_error("sigma_speed_mps = 0.5\n", "'vehicle' is missing");
-    expect_error("vehicle = ../../etc/passwd\n", "letters, digits");
-    expect_error("vehicle = w\n", "vehicles/w.conf");
+    expect_error("vehicle = v\nsigma_speed_mps = 0.5\n", "'detector' is missing");
+    expect_error("vehicle = v\ndetector = rocks\n", "t.conf:2: detector = rocks: must be trees or reflectors");
+    expect_error("vehicle = ../../etc/passwd\ndetector = trees\n", "letters, digits");
+    expect_error("vehicle = w\ndetector = trees\n", "vehicles/w.conf");
     /* new_chi2 below the gate: the range names the gate */
-    write_file("t.conf", "vehicle = v\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"
+    write_file("t.conf", "vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"
                          "sigma_bearing_deg = 3\nmax_range_m = 40\nfov_deg = 180\ngate_chi2 = 9.21\nnew_chi2 = 5\n"
                          "start_fit_m = 30\n");
     assert_int_not_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
-    assert_non_null(strstr(err, "t.conf:9: new_chi2 = 5: must be in [9.21,"));
+    assert_non_null(strstr(err, "t.conf:10: new_chi2 = 5: must be in [9.21,"));
     /* the vehicle file's own errors name it */
     write_file("vehicles/v.conf", "wheelbase_m = 0.01\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
     expect_error(GOOD, "vehicles/v.conf:1: wheelbase_m = 0.01: must be in [0.1, 100]");

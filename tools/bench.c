@@ -392,8 +392,8 @@ static int run_sweep(const sim_config_t *base, grid_t *gr, const cli_vals_t *v, 
     size_t nv = 4;
     size_t ns = 3;
     const char *s;
-    if ((s = cli_get(v, k_opts, NK, "sweep-v")) && cli_f64_list("bench", "sweep-v", s, sv, 8, &nv)) return 2;
-    if ((s = cli_get(v, k_opts, NK, "sweep-steer-deg")) && cli_f64_list("bench", "sweep-steer-deg", s, ss, 8, &ns))
+    if ((s = cli_get(v, k_opts, NK, "sweep-v")) && cli_f64_list("bench", "sweep-v", s, 0.0, 1e6, sv, 8, &nv)) return 2;
+    if ((s = cli_get(v, k_opts, NK, "sweep-steer-deg")) && cli_f64_list("bench", "sweep-steer-deg", s, 0.0, 1e6, ss, 8, &ns))
         return 2;
     gr->nf = 2;
     gr->kinds[0] = LSLAM_FILTER_LSLAM;

@@ -130,7 +130,7 @@ int cli_f64(const char *cmd, const char *name, const char *s, double lo, double 
 }
 
 /* a comma-separated list, each item through one (u64 or f64) check */
-static int parse_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *u,
+static int parse_list(const char *cmd, const char *name, const char *s, double lo, double hi, uint64_t *u,
                       double *f, size_t cap, size_t *n)
 {
     char buf[512];
@@ -141,7 +141,8 @@ static int parse_list(const char *cmd, const char *name, const char *s, uint64_t
             fprintf(stderr, "lslam %s: --%s: at most %zu values\n", cmd, name, cap);
             return -1;
         }
-        const int bad = u != NULL ? cli_u64(cmd, name, tok, lo, hi, &u[*n]) : cli_f64(cmd, name, tok, 0.0, 1e6, &f[*n]);
+        const int bad = u != NULL ? cli_u64(cmd, name, tok, (uint64_t)lo, (uint64_t)hi, &u[*n])
+                                  : cli_f64(cmd, name, tok, lo, hi, &f[*n]);
         if (bad != 0) {
             return -1;
         }
@@ -157,10 +158,11 @@ static int parse_list(const char *cmd, const char *name, const char *s, uint64_t
 int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *out,
                  size_t cap, size_t *n)
 {
-    return parse_list(cmd, name, s, lo, hi, out, NULL, cap, n);
+    return parse_list(cmd, name, s, (double)lo, (double)hi, out, NULL, cap, n);
 }
 
-int cli_f64_list(const char *cmd, const char *name, const char *s, double *out, size_t cap, size_t *n)
+int cli_f64_list(const char *cmd, const char *name, const char *s, double lo, double hi, double *out, size_t cap,
+                 size_t *n)
 {
-    return parse_list(cmd, name, s, 0, 0, NULL, out, cap, n);
+    return parse_list(cmd, name, s, lo, hi, NULL, out, cap, n);
 }

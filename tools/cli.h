@@ -33,6 +33,8 @@ int cli_f64(const char *cmd, const char *name, const char *s, double lo, double 
 /* comma-separated list of unsigned integers */
 int cli_u64_list(const char *cmd, const char *name, const char *s, uint64_t lo, uint64_t hi, uint64_t *out,
                  size_t cap, size_t *n);
-int cli_f64_list(const char *cmd, const char *name, const char *s, double *out, size_t cap, size_t *n);
+/* comma-separated list of numbers, each in [lo, hi] */
+int cli_f64_list(const char *cmd, const char *name, const char *s, double lo, double hi, double *out, size_t cap,
+                 size_t *n);
 
 #endif

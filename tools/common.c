@@ -40,7 +40,7 @@ int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
     if (s != NULL) {
         double val[2];
         size_t k = 0;
-        if (cli_f64_list(cmd, "batch-noise", s, val, 2, &k) != 0 || k != 2 || !(val[0] > 0.0) || !(val[1] > 0.0) ||
+        if (cli_f64_list(cmd, "batch-noise", s, 0.0, 1e6, val, 2, &k) != 0 || k != 2 || !(val[0] > 0.0) || !(val[1] > 0.0) ||
             val[0] > 100.0 || val[1] > 90.0) {
             fprintf(stderr, "lslam %s: --batch-noise: give 'RANGE_M,BEARING_DEG', both positive\n", cmd);
             return -1;
@@ -143,7 +143,7 @@ int load_dataset(const char *cmd, const char *name, const cli_vals_t *v, const c
     if ((s = cli_get(v, spec, n, "steer-cal")) != NULL) {
         double cal[2];
         size_t nc = 0;
-        if (cli_f64_list(cmd, "steer-cal", s, cal, 2, &nc) != 0 || nc != 2 || !(cal[0] > 0.5 && cal[0] < 2.0) ||
+        if (cli_f64_list(cmd, "steer-cal", s, -1e6, 1e6, cal, 2, &nc) != 0 || nc != 2 || !(cal[0] > 0.5 && cal[0] < 2.0) ||
             !(fabs(cal[1]) < 0.2)) {
             fprintf(stderr, "lslam %s: --steer-cal: expected SCALE,OFFSET with 0.5 < SCALE < 2, |OFFSET| < 0.2 rad\n", cmd);
             return -2;

@@ -215,11 +215,18 @@ int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err
     conf_t c;
     if (conf_read(&c, path, err, n) != 0) return -1;
     const char *veh = NULL;
+    const char *det = NULL;
     double deg[2];
     unsigned promote = 0, del = 0;
     int rc = -1;
     if (conf_str(&c, "vehicle", &veh) != 0) {
         snprintf(err, n, "%s: 'vehicle' is missing", path);
+    } else if (conf_str(&c, "detector", &det) != 0) {
+        snprintf(err, n, "%s: 'detector' is missing (trees or reflectors)", path);
+    } else if (strcmp(det, "trees") != 0 && strcmp(det, "reflectors") != 0) {
+        for (size_t i = 0; i < c.n; i++)
+            if (strcmp(c.it[i].key, "detector") == 0)
+                snprintf(err, n, "%s:%u: detector = %s: must be trees or reflectors", path, c.it[i].line, det);
     } else if (conf_vehicle(veh, &m->car, err, n) == 0 &&
                conf_need_f64(&c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) == 0 &&
                conf_need_f64(&c, "sigma_steer_deg", 1e-3, 45.0, &deg[0], err, n) == 0 &&
@@ -238,6 +245,7 @@ int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err
         m->fov *= M_PI / 180.0;
         m->promote_hits = promote;
         m->delete_misses = del;
+        m->detector = strcmp(det, "trees") == 0 ? DETECTOR_TREES : DETECTOR_REFLECTORS;
         rc = 0;
     }
     conf_free(&c);

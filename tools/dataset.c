@@ -118,6 +118,7 @@ typedef struct {
     uint32_t first;
     uint16_t n;
     uint8_t raw; /* features from the raw laser */
+    uint32_t raw_first; /* its words, at acc_t.rw[raw_first], 361 of them */
 } rscan_t;
 
 typedef struct {
@@ -127,6 +128,8 @@ typedef struct {
     size_t ns, caps;
     lslam_obs_t *o;
     size_t no, capo;
+    uint16_t *rw; /* the raw words of the scans with raw laser */
+    size_t nrw, caprw;
     size_t dropped; /* observations beyond LSLAM_MAX_OBS in one scan (counted, reported) */
 } acc_t;
 
@@ -147,6 +150,7 @@ static void acc_free(acc_t *a)
     free(a->c);
     free(a->s);
     free(a->o);
+    free(a->rw);
     memset(a, 0, sizeof(*a));
 }
 
@@ -157,10 +161,16 @@ static int acc_ctl(acc_t *a, int64_t t, double v, double s)
     return 0;
 }
 
-static int acc_scan(acc_t *a, int64_t t, uint8_t raw)
+/* a scan at t; raw (361 words) or NULL: its features come from the reference detections */
+static int acc_scan(acc_t *a, int64_t t, const uint16_t *raw)
 {
     if (grow((void **)&a->s, &a->caps, a->ns + 1, sizeof(rscan_t))) return -1;
-    a->s[a->ns++] = (rscan_t){t, (uint32_t)a->no, 0, raw};
+    if (raw != NULL) {
+        if (grow((void **)&a->rw, &a->caprw, a->nrw + 361, sizeof(uint16_t))) return -1;
+        memcpy(&a->rw[a->nrw], raw, 361 * sizeof(uint16_t));
+    }
+    a->s[a->ns++] = (rscan_t){t, (uint32_t)a->no, 0, raw != NULL, (uint32_t)a->nrw};
+    if (raw != NULL) a->nrw += 361;
     return 0;
 }
 
@@ -200,6 +210,7 @@ static int merge(const acc_t *a, drive_log_t *g, int64_t t_end, dataset_info_t *
         if (t > t_end) break;
         if (take_scan) {
             if (log_add_scan(g, t, &a->o[a->s[j].first], a->s[j].n) != 0) return -1;
+            if (a->s[j].raw && log_set_raw(g, &a->rw[a->s[j].raw_first], 361) != 0) return -1;
             if (a->s[j].raw) {
                 info->scans_raw++;
                 info->features_raw += a->s[j].n;
@@ -562,7 +573,7 @@ static int vp_raw(acc_t *a, const char *root, const char *rel, const int64_t *st
         raw_of[k] = 1;
         a->dropped += rep.dropped;
         /* stored per scan index; placed in time order below */
-        if (acc_scan(a, stimes[k], 1) != 0) {
+        if (acc_scan(a, stimes[k], raw) != 0) {
             rc = bad(&f, err, errlen, "out of memory");
             break;
         }
@@ -653,7 +664,7 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
             }
             while (next <= k) { /* every scan gets an entry, also those without trees */
                 if (!raw_of[next]) {
-                    if (acc_scan(&a, stimes[next], 0)) goto out;
+                    if (acc_scan(&a, stimes[next], NULL)) goto out;
                     info->scans_reference++;
                 }
                 next++;
@@ -667,7 +678,7 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
         if (r < 0) goto out;
         for (; next < n_scan; next++) {
             if (!raw_of[next]) {
-                if (acc_scan(&a, stimes[next], 0)) goto out;
+                if (acc_scan(&a, stimes[next], NULL)) goto out;
                 info->scans_reference++;
             }
         }
@@ -746,7 +757,7 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
         uint16_t nf = 0;
         lslam_detect_report_t rep;
         if (lslam_detect_reflectors(&fmt, &rp, raw, 361, feat, LSLAM_MAX_OBS, &nf, &rep) != LSLAM_OK ||
-            acc_scan(&a, t, 1) != 0)
+            acc_scan(&a, t, raw) != 0)
             goto out;
         a.dropped += rep.dropped;
         for (uint16_t q = 0; q < nf; q++) {

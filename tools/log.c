@@ -19,6 +19,7 @@ void log_free(drive_log_t *g)
     free(g->obs);
     free(g->lm);
     free(g->gps);
+    free(g->raw);
     memset(g, 0, sizeof(*g));
 }
 
@@ -78,6 +79,20 @@ int log_add_scan(drive_log_t *g, int64_t t_us, const lslam_obs_t *obs, uint16_t 
     e->n_obs = n;
     memcpy(&g->obs[g->n_obs], obs, n * sizeof(*obs));
     g->n_obs += n;
+    return 0;
+}
+
+int log_set_raw(drive_log_t *g, const uint16_t *raw, uint16_t n_beams)
+{
+    if (g->n_ev == 0 || g->ev[g->n_ev - 1].kind != 'O' ||
+        grow((void **)&g->raw, &g->cap_raw, g->n_raw + n_beams, sizeof(uint16_t)) != 0) {
+        return -1;
+    }
+    log_event_t *e = &g->ev[g->n_ev - 1];
+    e->raw_first = (uint32_t)g->n_raw;
+    e->n_beams = n_beams;
+    memcpy(&g->raw[g->n_raw], raw, n_beams * sizeof(uint16_t));
+    g->n_raw += n_beams;
     return 0;
 }
 

@@ -14,6 +14,8 @@ typedef struct {
     float v_mps, steer_rad;
     uint32_t obs_first;
     uint16_t n_obs;
+    uint16_t n_beams;   /* real logs: the raw scan's beams (0: the scan has none), at raw[raw_first] */
+    uint32_t raw_first;
     uint8_t has_truth;
     double tx, ty, tphi; /* true pose at t_us */
 } log_event_t;
@@ -40,6 +42,7 @@ typedef struct {
     double start_x, start_y, start_phi;
     double gate_chi2, new_chi2; /* recommended association thresholds */
     unsigned promote_hits, delete_misses; /* recommended tentative-landmark rule (0: the filter's default) */
+    int detector; /* what makes the raw scans features: 0 none, DETECTOR_TREES, DETECTOR_REFLECTORS */
 } log_meta_t;
 
 typedef struct {
@@ -52,12 +55,18 @@ typedef struct {
     size_t n_lm, cap_lm;
     log_fix_t *gps; /* GPS fixes (real logs) */
     size_t n_gps, cap_gps;
+    uint16_t *raw;  /* raw scan words of real logs (lslam_scan_format_t), scans' beams in order */
+    size_t n_raw, cap_raw;
 } drive_log_t;
 
 void log_init(drive_log_t *g);
 void log_free(drive_log_t *g);
 int log_add_control(drive_log_t *g, int64_t t_us, float v, float s);
 int log_add_scan(drive_log_t *g, int64_t t_us, const lslam_obs_t *obs, uint16_t n);
+/* the raw words of the last scan added (the scan the features came from) */
+int log_set_raw(drive_log_t *g, const uint16_t *raw, uint16_t n_beams);
+
+enum { DETECTOR_TREES = 1, DETECTOR_REFLECTORS = 2 };
 int log_add_landmark(drive_log_t *g, double x, double y, uint32_t id);
 int log_add_fix(drive_log_t *g, int64_t t_us, double x, double y);
 void log_set_truth(drive_log_t *g, size_t ev, double x, double y, double phi);

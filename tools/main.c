@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include "common.h"
+#include "replay.h"
 #include "svg.h"
 
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
@@ -379,6 +380,8 @@ static void usage(FILE *fp)
                 "  bench   the paper's protocol: filters x particle counts x Monte Carlo runs\n"
                 "  demo    simulate planar-paper, run L-SLAM, print the errors, draw a picture\n"
                 "  detect  the core's tree detector against the reference Victoria Park detections\n"
+                "  convert a drive (dataset or log) as a vehicle records it: candump log + LCM event log\n"
+                "  replay  a candump log + an LCM event log through the live process's decoders and runner\n"
                 "  sizes   memory footprint of this build\n");
 }
 
@@ -395,6 +398,8 @@ int main(int argc, char **argv)
     if (strcmp(c, "demo") == 0) return cmd_demo(argc - 2, argv + 2);
     if (strcmp(c, "sizes") == 0) return cmd_sizes(argc - 2, argv + 2);
     if (strcmp(c, "detect") == 0) return cmd_detect(argc - 2, argv + 2);
+    if (strcmp(c, "convert") == 0) return cmd_convert(argc - 2, argv + 2);
+    if (strcmp(c, "replay") == 0) return cmd_replay(argc - 2, argv + 2);
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
         usage(stdout);
         return 0;

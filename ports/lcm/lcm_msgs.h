@@ -1,0 +1,61 @@
+/**
+ * @file lcm_msgs.h
+ * @brief Fixed-memory decoders of the LCM messages lslam reads (types in ports/lcm/types/), for
+ *        the live process and replay: no allocation per message (lcm-gen's own _decode allocates
+ *        its arrays), the fingerprint checked, every count bounded, the packet's length exact.
+ *        Encoding (convert, the live process's outputs) uses the lcm-gen code.
+ */
+#ifndef LSLAM_LCM_MSGS_H
+#define LSLAM_LCM_MSGS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lslam/config.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Most features one features_t message may carry (more: refused). */
+#define LSLAM_LCM_MAX_FEATURES 256
+
+typedef enum {
+    LSLAM_LCM_OK = 0,
+    LSLAM_LCM_SHORT = -1,     /**< the packet ends inside the message */
+    LSLAM_LCM_TYPE = -2,      /**< the fingerprint is not the type's */
+    LSLAM_LCM_TOO_MANY = -3,  /**< a count is negative or beyond the fixed buffer */
+    LSLAM_LCM_TRAILING = -4,  /**< bytes after the message */
+    LSLAM_LCM_MISMATCH = -5   /**< intensities neither 0 nor one per range */
+} lslam_lcm_result_t;
+
+/** lslam.planar_lidar_t (the layout of bot_core.planar_lidar_t). */
+typedef struct {
+    int64_t utime;
+    uint16_t n;     /**< ranges */
+    uint16_t n_int; /**< intensities: 0 or n */
+    float ranges[LSLAM_MAX_BEAMS];
+    float intensities[LSLAM_MAX_BEAMS];
+    float rad0, radstep;
+} lslam_lidar_msg_t;
+
+/** lslam.features_t. */
+typedef struct {
+    int64_t utime;
+    uint16_t n;
+    float range[LSLAM_LCM_MAX_FEATURES];
+    float bearing[LSLAM_LCM_MAX_FEATURES];
+    float size[LSLAM_LCM_MAX_FEATURES];
+} lslam_features_msg_t;
+
+/** Decode one packet of n bytes. O(n). */
+lslam_lcm_result_t lslam_lcm_decode_lidar(const void *buf, size_t n, lslam_lidar_msg_t *m);
+lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_features_msg_t *m);
+
+const char *lslam_lcm_str(lslam_lcm_result_t r);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LSLAM_LCM_MSGS_H */

@@ -1,0 +1,108 @@
+/* The port layer's path from decoded input to the runner (pipeline.h). */
+#include "pipeline.h"
+
+#include <math.h>
+#include <string.h>
+
+void lslam_pipeline_init(lslam_pipeline_t *p, lslam_filter_t *f, lslam_runner_t *r, lslam_detector_t det,
+                         float range_scale_m, uint8_t range_bits)
+{
+    memset(&p->cnt, 0, sizeof(p->cnt));
+    p->f = f;
+    p->runner = r;
+    lslam_can_odom_init(&p->can, 0);
+    p->detector = det;
+    p->range_scale_m = range_scale_m;
+    p->range_bits = range_bits;
+    lslam_tree_params_default(&p->tree);
+    lslam_reflector_params_default(&p->reflector);
+}
+
+static lslam_status_t pushed(lslam_pipeline_t *p, lslam_status_t st)
+{
+    if (st != LSLAM_OK) {
+        p->cnt.push_refused++;
+    }
+    return st;
+}
+
+lslam_status_t lslam_pipeline_can(lslam_pipeline_t *p, const lslam_can_frame_t *fr, int64_t t_us)
+{
+    lslam_can_sample_t s;
+    const lslam_can_result_t r = lslam_can_odom_decode(&p->can, fr, t_us, &s);
+    if (r == LSLAM_CAN_REFUSED) {
+        p->cnt.can_refused++;
+        return LSLAM_OK;
+    }
+    if (r != LSLAM_CAN_SAMPLE) {
+        return LSLAM_OK;
+    }
+    return pushed(p, lslam_runner_push_odometry(p->runner, s.t_us, s.v_mps, s.steer_rad));
+}
+
+void lslam_pipeline_raw_words(const lslam_pipeline_t *p, const lslam_lidar_msg_t *m, uint16_t *raw)
+{
+    const uint32_t rmask = (1u << p->range_bits) - 1u;
+    const uint32_t imask = (1u << (16u - p->range_bits)) - 1u;
+    for (uint16_t i = 0; i < m->n; i++) {
+        const float c = m->ranges[i] / p->range_scale_m;
+        uint32_t w = rmask; /* no return */
+        if (c >= 0.0f && c <= (float)rmask) {
+            w = (uint32_t)lrintf(c);
+        }
+        if (m->n_int > 0u) {
+            const float lev = m->intensities[i];
+            const uint32_t l = (lev >= 0.0f && lev <= (float)imask) ? (uint32_t)lrintf(lev) : 0u;
+            w |= l << p->range_bits;
+        }
+        raw[i] = (uint16_t)w;
+    }
+}
+
+lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m)
+{
+    lslam_pipeline_raw_words(p, m, p->raw);
+    lslam_scan_format_t fmt;
+    fmt.first_bearing_rad = m->rad0;
+    fmt.step_rad = m->radstep;
+    fmt.range_scale_m = p->range_scale_m;
+    fmt.range_bits = p->range_bits;
+    /* beams per 180 deg, when the step is pi / k (the tree detector's reference angle tests) */
+    const float k = 3.14159265358979f / m->radstep;
+    const float kr = roundf(k);
+    fmt.beams_per_pi = (kr >= 1.0f && kr <= 8192.0f && fabsf(k - kr) < 1e-3f) ? (uint16_t)kr : 0u;
+    uint16_t nf = 0;
+    lslam_detect_report_t rep;
+    const lslam_status_t st =
+        p->detector == LSLAM_DETECTOR_REFLECTORS
+            ? lslam_detect_reflectors(&fmt, &p->reflector, p->raw, m->n, p->feat, LSLAM_MAX_OBS, &nf, &rep)
+            : lslam_detect_trees(&fmt, &p->tree, p->raw, m->n, &p->ws, p->feat, LSLAM_MAX_OBS, &nf, &rep);
+    if (st != LSLAM_OK) {
+        p->cnt.bad_scans++;
+        return st;
+    }
+    p->cnt.lidar_scans++;
+    p->cnt.obs_dropped += rep.dropped;
+    for (uint16_t q = 0; q < nf; q++) {
+        p->obs[q].range_m = p->feat[q].range_m;
+        p->obs[q].bearing_rad = p->feat[q].bearing_rad;
+        p->obs[q].id = LSLAM_ID_UNKNOWN;
+    }
+    return pushed(p, lslam_runner_push_scan(p->runner, m->utime, p->obs, nf));
+}
+
+lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m)
+{
+    uint16_t n = m->n;
+    if (n > LSLAM_MAX_OBS) {
+        p->cnt.obs_dropped += (uint32_t)(n - LSLAM_MAX_OBS);
+        n = LSLAM_MAX_OBS;
+    }
+    for (uint16_t q = 0; q < n; q++) {
+        p->obs[q].range_m = m->range[q];
+        p->obs[q].bearing_rad = m->bearing[q];
+        p->obs[q].id = LSLAM_ID_UNKNOWN;
+    }
+    p->cnt.feature_scans++;
+    return pushed(p, lslam_runner_push_scan(p->runner, m->utime, p->obs, n));
+}

@@ -1,0 +1,75 @@
+/**
+ * @file pipeline.h
+ * @brief The port layer's one path from decoded input to the filter, shared by `lslam live` and
+ *        `lslam replay`: CAN frames through the DBC decoder, laser scans through the core's
+ *        detectors, features as they are, all into the runner; the runner feeds the filter in
+ *        time order. No OS call, no allocation: the platform code (SocketCAN, LCM, log readers)
+ *        decodes bytes and calls these functions.
+ */
+#ifndef LSLAM_PIPELINE_H
+#define LSLAM_PIPELINE_H
+
+#include <stdint.h>
+
+#include "can/can_odom.h"
+#include "lcm/lcm_msgs.h"
+#include "lslam/detect.h"
+#include "lslam/lslam.h"
+#include "lslam/runner.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum { LSLAM_DETECTOR_TREES = 1, LSLAM_DETECTOR_REFLECTORS = 2 } lslam_detector_t;
+
+typedef struct {
+    uint32_t can_refused;    /**< CAN frames the decoder did not use (its counters say why) */
+    uint32_t lidar_scans;    /**< laser scans through the detector */
+    uint32_t feature_scans;  /**< feature messages */
+    uint32_t bad_scans;      /**< scans the detector refused (size, format) */
+    uint32_t obs_dropped;    /**< features beyond LSLAM_MAX_OBS in one scan */
+    uint32_t push_refused;   /**< samples the runner refused (its counters say why) */
+} lslam_pipeline_counters_t;
+
+typedef struct {
+    lslam_filter_t *f;
+    lslam_runner_t *runner;
+    lslam_can_odom_t can;
+    lslam_detector_t detector;
+    float range_scale_m;   /**< laser ranges -> range counts of the detectors' raw word */
+    uint8_t range_bits;
+    lslam_tree_params_t tree;
+    lslam_reflector_params_t reflector;
+    lslam_detect_scratch_t ws;
+    uint16_t raw[LSLAM_MAX_BEAMS];
+    lslam_feature_t feat[LSLAM_MAX_OBS];
+    lslam_obs_t obs[LSLAM_MAX_OBS];
+    lslam_pipeline_counters_t cnt;
+} lslam_pipeline_t;
+
+/** Attach to an initialised filter and runner. The laser's raw word: range counts of
+ *  range_scale_m in the low range_bits bits, intensity above (the ACFR SICK: 0.01 m, 13 bits). */
+void lslam_pipeline_init(lslam_pipeline_t *p, lslam_filter_t *f, lslam_runner_t *r, lslam_detector_t det,
+                         float range_scale_m, uint8_t range_bits);
+
+/** A CAN frame received at t_us: an odometry sample goes to the runner. Returns the push's status
+ *  (LSLAM_OK also when the frame gave no sample). O(1). */
+lslam_status_t lslam_pipeline_can(lslam_pipeline_t *p, const lslam_can_frame_t *fr, int64_t t_us);
+
+/** A laser scan: its beams as raw words through the detector, the features to the runner at
+ *  m->utime. O(beams). */
+lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m);
+
+/** Features already extracted: to the runner at m->utime. O(n). */
+lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m);
+
+/** The raw words of a scan (what the detector reads) from its ranges and intensities: counts of
+ *  range_scale_m (a range not finite, negative or beyond the field: all ones, no return). O(n). */
+void lslam_pipeline_raw_words(const lslam_pipeline_t *p, const lslam_lidar_msg_t *m, uint16_t *raw);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LSLAM_PIPELINE_H */

@@ -1,0 +1,477 @@
+/* lslam convert and lslam replay: a drive as the vehicle records it - a candump log of the CAN
+ * bus (frames encoded with data/vehicle.dbc) and an LCM event log of the laser - and its replay
+ * through exactly the decoders, pipeline and runner of the live process (ports/). */
+#include <errno.h>
+#include <inttypes.h>
+#include <lcm/eventlog.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "common.h"
+#include "conf.h"
+#include "replay.h"
+
+#include "can/candump.h"
+#include "lcm/lcm_msgs.h"
+#include "lslam_features_t.h"
+#include "lslam_planar_lidar_t.h"
+#include "pipeline.h"
+
+#define NOPT(a) (sizeof(a) / sizeof((a)[0]))
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- convert ------------------------------------------------------------------------------ */
+static const cli_opt_t k_convert_opts[] = {
+    {"dataset", 1, "victoria-park or car-park (else a LOG directory written by 'lslam sim')"},
+    {"can", 1, "the candump log to write (required)"},
+    {"lcm", 1, "the LCM event log to write (required)"},
+    {"iface", 1, "the CAN interface name in the candump log (default can0)"},
+    {"lidar-channel", 1, "LCM channel of the laser scans (default LIDAR)"},
+    {"features-channel", 1, "LCM channel of the scans given as features (default FEATURES)"},
+    DATASET_OPTS,
+};
+
+/* one LCM event at t_us */
+static int write_event(lcm_eventlog_t *log, const char *channel, int64_t t_us, void *data, int len)
+{
+    lcm_eventlog_event_t ev;
+    memset(&ev, 0, sizeof(ev));
+    ev.timestamp = t_us;
+    ev.channellen = (int32_t)strlen(channel);
+    ev.channel = (char *)channel;
+    ev.datalen = len;
+    ev.data = data;
+    return lcm_eventlog_write_event(log, &ev);
+}
+
+int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path, const char *iface,
+                const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err, size_t errlen)
+{
+    memset(info, 0, sizeof(*info));
+    FILE *can = fopen(can_path, "w");
+    if (can == NULL) {
+        snprintf(err, errlen, "cannot write %s: %s", can_path, strerror(errno));
+        return -1;
+    }
+    lcm_eventlog_t *lcm = lcm_eventlog_create(lcm_path, "w");
+    if (lcm == NULL) {
+        fclose(can);
+        snprintf(err, errlen, "cannot write %s", lcm_path);
+        return -1;
+    }
+    const lslam_scan_format_t fmt = lslam_scan_format_acfr();
+    const uint32_t rmask = (1u << fmt.range_bits) - 1u;
+    uint8_t counter[2] = {0, 0};
+    static float ranges[LSLAM_MAX_BEAMS], intens[LSLAM_MAX_BEAMS];
+    static float fr[LSLAM_LCM_MAX_FEATURES], fb[LSLAM_LCM_MAX_FEATURES], fs[LSLAM_LCM_MAX_FEATURES];
+    static uint8_t buf[64 * 1024];
+    int rc = 0;
+    for (size_t i = 0; i < g->n_ev && rc == 0; i++) {
+        const log_event_t *e = &g->ev[i];
+        if (e->t_us < 0) {
+            snprintf(err, errlen, "event %zu: negative time %" PRId64 " us (a candump log cannot hold it)", i, e->t_us);
+            rc = -1;
+            break;
+        }
+        if (e->kind == 'C') {
+            lslam_can_frame_t st, ws;
+            if (lslam_can_odom_encode(e->v_mps, e->steer_rad, counter, &st, &ws) != 0) {
+                snprintf(err, errlen, "event %zu: speed %g m/s or steering %g rad outside data/vehicle.dbc's ranges", i,
+                         (double)e->v_mps, (double)e->steer_rad);
+                rc = -1;
+                break;
+            }
+            char line[128];
+            const int a = lslam_candump_format(line, sizeof(line), e->t_us, iface, &st);
+            if (a < 0 || fputs(line, can) < 0) rc = -1;
+            const int b = lslam_candump_format(line, sizeof(line), e->t_us, iface, &ws);
+            if (b < 0 || fputs(line, can) < 0) rc = -1;
+            info->frames += 2;
+            continue;
+        }
+        int len;
+        if (e->n_beams > 0) {
+            for (uint16_t k = 0; k < e->n_beams; k++) {
+                const uint16_t w = g->raw[e->raw_first + k];
+                ranges[k] = (float)(w & rmask) * fmt.range_scale_m;
+                intens[k] = (float)(w >> fmt.range_bits);
+            }
+            lslam_planar_lidar_t m = {e->t_us, e->n_beams, ranges, e->n_beams, intens, fmt.first_bearing_rad,
+                                      fmt.step_rad};
+            len = lslam_planar_lidar_t_encode(buf, 0, (int)sizeof(buf), &m);
+            if (len < 0 || write_event(lcm, lidar_ch, e->t_us, buf, len) != 0) rc = -1;
+            info->lidar++;
+        } else {
+            if (e->n_obs > LSLAM_LCM_MAX_FEATURES) {
+                snprintf(err, errlen, "event %zu: %u features, more than a features_t message holds (%d)", i,
+                         e->n_obs, LSLAM_LCM_MAX_FEATURES);
+                rc = -1;
+                break;
+            }
+            for (uint16_t k = 0; k < e->n_obs; k++) {
+                fr[k] = g->obs[e->obs_first + k].range_m;
+                fb[k] = g->obs[e->obs_first + k].bearing_rad;
+                fs[k] = 0.0f;
+            }
+            lslam_features_t m = {e->t_us, e->n_obs, fr, fb, fs};
+            len = lslam_features_t_encode(buf, 0, (int)sizeof(buf), &m);
+            if (len < 0 || write_event(lcm, feat_ch, e->t_us, buf, len) != 0) rc = -1;
+            info->features++;
+        }
+        if (rc != 0) snprintf(err, errlen, "event %zu: cannot write the LCM log %s", i, lcm_path);
+    }
+    if (rc == 0 && ferror(can)) {
+        snprintf(err, errlen, "cannot write %s", can_path);
+        rc = -1;
+    }
+    if (fclose(can) != 0 && rc == 0) {
+        snprintf(err, errlen, "cannot write %s: %s", can_path, strerror(errno));
+        rc = -1;
+    }
+    lcm_eventlog_destroy(lcm);
+    return rc;
+}
+
+int cmd_convert(int argc, char **argv)
+{
+    const size_t N = NOPT(k_convert_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "convert", "(--dataset NAME | LOG) --can F.log --lcm F.lcmlog [options]",
+                             k_convert_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    const char *ds = cli_get(&v, k_convert_opts, N, "dataset");
+    const char *can = cli_get(&v, k_convert_opts, N, "can");
+    const char *lcm = cli_get(&v, k_convert_opts, N, "lcm");
+    if (can == NULL || lcm == NULL || (ds == NULL) != (v.n_pos == 1) || v.n_pos > 1) {
+        fprintf(stderr, "lslam convert: give --can F.log and --lcm F.lcmlog, and --dataset NAME or one LOG\n");
+        return 2;
+    }
+    const char *iface = cli_get(&v, k_convert_opts, N, "iface");
+    const char *lch = cli_get(&v, k_convert_opts, N, "lidar-channel");
+    const char *fch = cli_get(&v, k_convert_opts, N, "features-channel");
+    drive_log_t g;
+    char err[1024];
+    if (ds != NULL) {
+        dataset_info_t info;
+        const int lr = load_dataset("convert", ds, &v, k_convert_opts, N, &g, &info);
+        if (lr != 0) return lr == -2 ? 2 : 1;
+    } else if (log_read_dir(&g, v.pos[0], err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam convert: %s\n", err);
+        return 1;
+    }
+    convert_info_t ci;
+    const int r = convert_log(&g, can, lcm, iface ? iface : "can0", lch ? lch : "LIDAR", fch ? fch : "FEATURES", &ci,
+                              err, sizeof(err));
+    if (r != 0) {
+        fprintf(stderr, "lslam convert: %s\n", err);
+        log_free(&g);
+        return 1;
+    }
+    printf("wrote %s (%zu CAN frames) and %s (%zu laser scans, %zu feature scans)\n", can, ci.frames, lcm, ci.lidar,
+           ci.features);
+    printf("replay it: lslam replay --can %s --lcm %s --start %.17g,%.17g,%.17g%s%s\n", can, lcm, g.meta.start_x,
+           g.meta.start_y, g.meta.start_phi, ds ? " --config " : "", ds ? ds : "");
+    log_free(&g);
+    return 0;
+}
+
+/* ---- replay -------------------------------------------------------------------------------- */
+static const cli_opt_t k_replay_opts[] = {
+    {"can", 1, "candump log of the CAN bus (can-utils format)"},
+    {"lcm", 1, "LCM event log of the laser"},
+    {"config", 1, "the vehicle and filter settings: data/NAME.conf (default victoria-park)"},
+    {"filter", 1, "lslam (default), lslam-exact, lslam-paper, fastslam1, fastslam2"},
+    {"particles", 1, "particles (default 20)"},
+    {"seed", 1, "filter seed (default 1)"},
+    {"start", 1, "start pose 'X,Y,PHI' [m, m, rad] (default 0,0,0; lslam convert prints the drive's)"},
+    {"window-ms", 1, "the runner's latency window (default 50)"},
+    {"lidar-channel", 1, "LCM channel of the laser scans (default LIDAR)"},
+    {"features-channel", 1, "LCM channel of feature scans (default FEATURES)"},
+    {"realtime", 0, "feed the logs at their recorded pace (default: as fast as possible)"},
+    {"trajectory", 1, "write the estimate after every scan (TUM)"},
+    {"json", 1, "write the run's JSON (the schema of lslam run --json; errors null: no truth here)"},
+    FILTER_TUNING_OPTS,
+};
+
+/* the next CAN frame of the candump log: 1, 0 at the end, -1 on a bad line (err FILE:LINE) */
+static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size_t *cap, int64_t *t,
+                      lslam_can_frame_t *f, char *err, size_t errlen)
+{
+    for (;;) {
+        const ssize_t n = getline(buf, cap, fp);
+        if (n < 0) return 0;
+        (*line)++;
+        char iface[16];
+        const lslam_candump_result_t r = lslam_candump_parse(*buf, (size_t)n, t, iface, f);
+        if (r == LSLAM_CANDUMP_EMPTY) continue;
+        if (r != LSLAM_CANDUMP_OK) {
+            snprintf(err, errlen, "%s:%zu: %s", path, *line, lslam_candump_str(r));
+            return -1;
+        }
+        return 1;
+    }
+}
+
+int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,
+                size_t errlen)
+{
+    memset(res, 0, sizeof(*res));
+    memset(info, 0, sizeof(*info));
+    const lslam_pose_t start = {(float)o->start[0], (float)o->start[1], (float)o->start[2]};
+    lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
+    if (st != LSLAM_OK) {
+        char why[200];
+        describe_params_error(why, sizeof(why), &o->prm, st);
+        snprintf(err, errlen, "the filter refused its set-up: %s", why);
+        return -1;
+    }
+    FILE *can = fopen(o->can_path, "r");
+    if (can == NULL) {
+        snprintf(err, errlen, "cannot read %s: %s", o->can_path, strerror(errno));
+        return -1;
+    }
+    lcm_eventlog_t *lcm = lcm_eventlog_create(o->lcm_path, "r");
+    if (lcm == NULL) {
+        fclose(can);
+        snprintf(err, errlen, "cannot read %s", o->lcm_path);
+        return -1;
+    }
+    lslam_runner_t *rn = calloc(1, sizeof(*rn));
+    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
+    lslam_lidar_msg_t *lm = calloc(1, sizeof(*lm));
+    lslam_features_msg_t *fm = calloc(1, sizeof(*fm));
+    size_t cap_steps = 1024;
+    res->step_ms = malloc(cap_steps * sizeof(double));
+    char *line = NULL;
+    size_t line_cap = 0, line_no = 0;
+    lcm_eventlog_event_t *ev = NULL;
+    int rc = -1;
+    if (rn == NULL || pl == NULL || lm == NULL || fm == NULL || res->step_ms == NULL) {
+        snprintf(err, errlen, "out of memory");
+        goto out;
+    }
+    lslam_runner_init(rn, f, o->window_us);
+    lslam_pipeline_init(pl, f, rn, o->detector, 0.01f, 13u);
+    int64_t ct = 0;
+    lslam_can_frame_t cf;
+    int have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
+    ev = lcm_eventlog_read_next_event(lcm);
+    const double wall0 = now_s();
+    int64_t log0 = INT64_MIN;
+    double acc = 0.0;
+    size_t resampled = 0;
+    while (have_can == 1 || ev != NULL) {
+        /* the earlier of the two logs; at equal times the laser first (as the dataset readers) */
+        const int take_lcm = ev != NULL && (have_can != 1 || ev->timestamp <= ct);
+        const int64_t t_arrive = take_lcm ? ev->timestamp : ct;
+        if (log0 == INT64_MIN) log0 = t_arrive;
+        if (o->realtime) {
+            const double due = wall0 + (double)(t_arrive - log0) * 1e-6;
+            const double wait = due - now_s();
+            if (wait > 0) {
+                struct timespec ts = {(time_t)wait, (long)((wait - floor(wait)) * 1e9)};
+                nanosleep(&ts, NULL);
+            }
+        }
+        const double t0 = now_s();
+        if (take_lcm) {
+            const int is_lidar = strcmp(ev->channel, o->lidar_channel) == 0;
+            const int is_feat = strcmp(ev->channel, o->features_channel) == 0;
+            if (is_lidar || is_feat) {
+                const lslam_lcm_result_t dr = is_lidar ? lslam_lcm_decode_lidar(ev->data, (size_t)ev->datalen, lm)
+                                                       : lslam_lcm_decode_features(ev->data, (size_t)ev->datalen, fm);
+                if (dr != LSLAM_LCM_OK) {
+                    info->lcm_bad++;
+                } else if (is_lidar) {
+                    (void)lslam_pipeline_lidar(pl, lm);
+                } else {
+                    (void)lslam_pipeline_features(pl, fm);
+                }
+            } else {
+                info->lcm_other++;
+            }
+            lcm_eventlog_free_event(ev);
+            ev = lcm_eventlog_read_next_event(lcm);
+        } else {
+            (void)lslam_pipeline_can(pl, &cf, ct);
+            have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
+            if (have_can < 0) goto out;
+        }
+        acc += now_s() - t0;
+        /* feed what is due (at the end: everything) */
+        for (;;) {
+            lslam_runner_event_t re;
+            const double t1 = now_s();
+            const int fed = (have_can == 1 || ev != NULL) ? lslam_runner_next(rn, &re) : lslam_runner_drain(rn, &re);
+            if (!fed) break;
+            acc += now_s() - t1;
+            if (re.status != LSLAM_OK) {
+                info->filter_refused++;
+                continue;
+            }
+            if (re.kind != LSLAM_SAMPLE_SCAN) continue;
+            lslam_pose_t est;
+            if (lslam_estimate(f, &est, NULL) != LSLAM_OK) continue;
+            if (res->steps == cap_steps) {
+                cap_steps *= 2;
+                double *p = realloc(res->step_ms, cap_steps * sizeof(double));
+                if (p == NULL) {
+                    snprintf(err, errlen, "out of memory");
+                    goto out;
+                }
+                res->step_ms = p;
+            }
+            res->step_ms[res->steps++] = acc * 1e3;
+            res->total_s += acc;
+            acc = 0.0;
+            resampled += re.rep.resampled;
+            if (o->trajectory != NULL) {
+                const double h = 0.5 * (double)est.phi_rad;
+                fprintf(o->trajectory, "%.6f %.6f %.6f 0 0 0 %.9f %.9f\n", (double)re.t_us * 1e-6, (double)est.x_m,
+                        (double)est.y_m, sin(h), cos(h));
+            }
+        }
+    }
+    res->pos_err_mean = res->pos_err_max = res->pos_err_final = res->feat_err_mean = NAN;
+    res->nees_mean = res->nees_median = NAN;
+    res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
+    res->cnt = *lslam_counters(f);
+    res->landmarks = lslam_landmark_count(f, lslam_best_particle(f));
+    info->runner = *lslam_runner_counters(rn);
+    info->can = pl->can.cnt;
+    info->pipeline = pl->cnt;
+    rc = 0;
+out:
+    if (ev != NULL) lcm_eventlog_free_event(ev);
+    free(line);
+    free(rn);
+    free(pl);
+    free(lm);
+    free(fm);
+    fclose(can);
+    lcm_eventlog_destroy(lcm);
+    return rc;
+}
+
+int cmd_replay(int argc, char **argv)
+{
+    const size_t N = NOPT(k_replay_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "replay", "--can F.log --lcm F.lcmlog [options]", k_replay_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    if (cli_no_positional("replay", &v) != 0) return 2;
+    replay_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.can_path = cli_get(&v, k_replay_opts, N, "can");
+    o.lcm_path = cli_get(&v, k_replay_opts, N, "lcm");
+    if (o.can_path == NULL || o.lcm_path == NULL) {
+        fprintf(stderr, "lslam replay: give --can F.log and --lcm F.lcmlog\n");
+        return 2;
+    }
+    const char *cfg = cli_get(&v, k_replay_opts, N, "config");
+    drive_log_t g;
+    memset(&g, 0, sizeof(g));
+    double fit_m;
+    char err[1024];
+    if (conf_dataset(cfg ? cfg : "victoria-park", &g.meta, &fit_m, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam replay: %s\n", err);
+        return 1;
+    }
+    o.detector = g.meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES;
+    const char *s = cli_get(&v, k_replay_opts, N, "filter");
+    lslam_filter_kind_t kind = LSLAM_FILTER_LSLAM;
+    if (s != NULL && lslam_filter_parse(s, &kind) != LSLAM_OK) {
+        fprintf(stderr, "lslam replay: unknown filter '%s'\n", s);
+        return 2;
+    }
+    uint64_t u = 20;
+    if ((s = cli_get(&v, k_replay_opts, N, "particles")) && cli_u64("replay", "particles", s, 1, LSLAM_MAX_PARTICLES, &u))
+        return 2;
+    run_params_for_log(&g, kind, (uint16_t)u, &o.prm);
+    if (apply_tuning("replay", &v, k_replay_opts, N, &o.prm) != 0) return 2;
+    o.seed = 1;
+    if ((s = cli_get(&v, k_replay_opts, N, "seed")) && cli_u64("replay", "seed", s, 0, UINT64_MAX, &o.seed)) return 2;
+    if ((s = cli_get(&v, k_replay_opts, N, "start")) != NULL) {
+        size_t k = 0;
+        if (cli_f64_list("replay", "start", s, -1e7, 1e7, o.start, 3, &k) != 0 || k != 3) {
+            fprintf(stderr, "lslam replay: --start: give 'X,Y,PHI'\n");
+            return 2;
+        }
+    }
+    uint64_t wms = 50;
+    if ((s = cli_get(&v, k_replay_opts, N, "window-ms")) && cli_u64("replay", "window-ms", s, 0, 60000, &wms)) return 2;
+    o.window_us = (int64_t)wms * 1000;
+    o.realtime = cli_has(&v, k_replay_opts, N, "realtime");
+    o.lidar_channel = (s = cli_get(&v, k_replay_opts, N, "lidar-channel")) ? s : "LIDAR";
+    o.features_channel = (s = cli_get(&v, k_replay_opts, N, "features-channel")) ? s : "FEATURES";
+    const char *tp = cli_get(&v, k_replay_opts, N, "trajectory");
+    const char *jp = cli_get(&v, k_replay_opts, N, "json");
+    if (tp != NULL && (o.trajectory = fopen(tp, "w")) == NULL) {
+        fprintf(stderr, "lslam replay: cannot write %s: %s\n", tp, strerror(errno));
+        return 1;
+    }
+    lslam_filter_t *f = filter_alloc();
+    if (f == NULL) {
+        if (o.trajectory) fclose(o.trajectory);
+        return 1;
+    }
+    run_result_t r;
+    replay_info_t info;
+    const int rr = replay_logs(&o, f, &r, &info, err, sizeof(err));
+    if (o.trajectory != NULL && fclose(o.trajectory) != 0 && rr == 0) {
+        fprintf(stderr, "lslam replay: cannot write %s\n", tp);
+        run_result_free(&r);
+        free(f);
+        return 1;
+    }
+    if (rr != 0) {
+        fprintf(stderr, "lslam replay: %s\n", err);
+        run_result_free(&r);
+        free(f);
+        return 1;
+    }
+    print_run_summary(stdout, lslam_filter_name(kind), (unsigned)u, &r, NAN);
+    const lslam_can_odom_counters_t *c = &info.can;
+    const lslam_runner_counters_t *q = &info.runner;
+    printf("  CAN: %u frames, %u odometry samples, %u steering; refused: %u unknown id, %u bad length, %u error, %u "
+           "remote, %u extended, %u out of range, %u invalid, %u time backwards, %u no steering, %u stale; %u counter "
+           "gaps\n", c->frames, c->samples, c->steering, c->unknown_id, c->bad_length, c->error_frames, c->remote,
+           c->extended, c->out_of_range, c->invalid, c->time_backwards, c->no_steering, c->stale, c->counter_gaps);
+    printf("  laser: %u scans through the detector, %u feature scans, %u refused by the detector, %u features over "
+           "capacity; LCM: %zu malformed, %zu on other channels\n", info.pipeline.lidar_scans,
+           info.pipeline.feature_scans, info.pipeline.bad_scans, info.pipeline.obs_dropped, info.lcm_bad,
+           info.lcm_other);
+    printf("  runner: %u odometry and %u scans fed; %u late, %u duplicates, %u full, %u forced, %u refused by the "
+           "filter\n", q->odometry_fed, q->scans_fed, q->late, q->duplicates, q->full, q->forced, q->refused);
+    int ret = 0;
+    if (jp != NULL) {
+        FILE *fp = fopen(jp, "w");
+        if (fp == NULL) {
+            fprintf(stderr, "lslam replay: cannot write %s: %s\n", jp, strerror(errno));
+            ret = 1;
+        } else {
+            json_run(fp, lslam_filter_name(kind), (unsigned)u, &r, NAN);
+            fputc('\n', fp);
+            if (fclose(fp) != 0) ret = 1;
+        }
+    }
+    /* input the decoders or the runner refused is an error of the run: say so, exit non-zero */
+    const uint32_t refused = info.pipeline.can_refused + info.pipeline.bad_scans + info.pipeline.push_refused +
+                             (uint32_t)info.lcm_bad + info.filter_refused;
+    if (refused > 0) {
+        fprintf(stderr, "lslam replay: %u inputs were refused (counters above)\n", refused);
+        ret = 1;
+    }
+    run_result_free(&r);
+    free(f);
+    return ret;
+}
