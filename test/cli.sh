@@ -65,3 +65,14 @@ expect 0 "usage: lslam sizes" "$BIN" sizes --help
 expect 2 "unexpected argument 'foo'" "$BIN" detect foo
 expect 2 "unexpected argument 'foo'" "$BIN" demo foo
 expect 2 "unexpected argument 'foo'" "$BIN" bench foo
+# convert / replay: bad logs are refused with FILE:LINE, refused inputs make the run fail
+printf '(1.000000) can0 025#0000000010000000\nthis is not a frame\n' >"$T/bad.log"
+"$BIN" convert --can "$T/ok.log" --lcm "$T/ok.lcmlog" "$T/ok" >/dev/null 2>&1
+expect 1 "bad.log:2: expected '(seconds.microseconds)' first" "$BIN" replay --can "$T/bad.log" --lcm "$T/ok.lcmlog" --config car-park
+printf '(1.000000) can0 7AB#00\n' >"$T/unknown.log"
+expect 1 "inputs were refused" "$BIN" replay --can "$T/unknown.log" --lcm "$T/ok.lcmlog" --config car-park
+expect 1 "cannot read /nonexistent.log" "$BIN" replay --can /nonexistent.log --lcm "$T/ok.lcmlog"
+expect 2 "give --can F.log and --lcm F.lcmlog" "$BIN" replay --can "$T/ok.log"
+expect 1 "data/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config nope
+expect 0 "replayed\|filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config car-park
+expect 2 "give --can F.log and --lcm F.lcmlog, and --dataset NAME or one LOG" "$BIN" convert --can "$T/x.log"

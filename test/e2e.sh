@@ -55,7 +55,7 @@ done
 
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
 if [ ! -d "${LSLAM_DATA:-data}/car_park" ] || [ ! -d "${LSLAM_DATA:-data}/victoria_park" ]; then
-    for t in car-park car-park-smooth victoria-park bench-car-park; do
+    for t in car-park car-park-smooth victoria-park bench-car-park replay-victoria-park replay-car-park; do
         n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-data}"
     done
     exit 0
@@ -103,3 +103,16 @@ fi
     && grep -q '"position_error_raw_m": {"mean": ' "$T/cb.json" && grep -q '"map_error_m": {"mean": ' "$T/cb.json" \
     && grep -q '"total_time_s": ' "$T/cb.json" && grep -q '"scenario": "car-park"' "$T/cb.json" \
     && ok "bench --scenario car-park writes the dataset JSON" || { nok "bench car-park"; cat "$T/cb.out"; }
+# a dataset recorded as the vehicle would record it (candump + LCM event log), replayed through
+# the live process's decoders, pipeline and runner: the same trajectory as the direct run
+for ds in victoria-park car-park; do
+    start=$("$BIN" convert --dataset "$ds" --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" 2>&1 | sed -n 's/.*--start \([^ ]*\).*/\1/p')
+    "$BIN" run --dataset "$ds" --particles 10 --seed 4 --trajectory "$T/$ds-direct.tum" >/dev/null 2>&1
+    if [ -n "$start" ] && "$BIN" replay --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" --config "$ds" --start "$start" \
+        --particles 10 --seed 4 --trajectory "$T/$ds-replay.tum" >"$T/$ds-replay.out" 2>&1 \
+        && [ -s "$T/$ds-direct.tum" ] && cmp -s "$T/$ds-direct.tum" "$T/$ds-replay.tum"; then
+        ok "$ds converted to candump + LCM and replayed: the direct run's trajectory ($(wc -l <"$T/$ds-replay.tum") scans)"
+    else
+        nok "$ds replay differs from the direct run"; tail -n 4 "$T/$ds-replay.out"
+    fi
+done

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf
+UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -27,7 +27,7 @@ $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 
 $(BUILD)/test/test_%: test/test_%.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< $(TOOL_LIB_OBJ) \
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) -Iports/can $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< $(TOOL_LIB_OBJ) \
 	  $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
@@ -83,10 +83,14 @@ $(ASAN_BIN): $(ASAN_TOOL_OBJ)
          $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d) \
          $(wildcard $(BUILD)/asan-tool/ports/*/*.d) $(wildcard $(BUILD)/asan-tool/ports/*.d)
 
+$(BUILD)/test/can_oracle: test/can_oracle.c $(PORT_LIB) $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(PORT_INC) -Iports/can $(TEST_CFLAGS) $< $(PORT_LIB) $(LIB) -lm -o $@
+
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
-test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN)
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/e2e.sh test/cli.sh \
+test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

@@ -16,8 +16,8 @@
 
 #include "can/candump.h"
 #include "lcm/lcm_msgs.h"
-#include "lslam_features_t.h"
-#include "lslam_planar_lidar_t.h"
+#include "lslam_msg_features_t.h"
+#include "lslam_msg_planar_lidar_t.h"
 #include "pipeline.h"
 
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
@@ -105,9 +105,9 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
                 ranges[k] = (float)(w & rmask) * fmt.range_scale_m;
                 intens[k] = (float)(w >> fmt.range_bits);
             }
-            lslam_planar_lidar_t m = {e->t_us, e->n_beams, ranges, e->n_beams, intens, fmt.first_bearing_rad,
+            lslam_msg_planar_lidar_t m = {e->t_us, e->n_beams, ranges, e->n_beams, intens, fmt.first_bearing_rad,
                                       fmt.step_rad};
-            len = lslam_planar_lidar_t_encode(buf, 0, (int)sizeof(buf), &m);
+            len = lslam_msg_planar_lidar_t_encode(buf, 0, (int)sizeof(buf), &m);
             if (len < 0 || write_event(lcm, lidar_ch, e->t_us, buf, len) != 0) rc = -1;
             info->lidar++;
         } else {
@@ -122,8 +122,8 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
                 fb[k] = g->obs[e->obs_first + k].bearing_rad;
                 fs[k] = 0.0f;
             }
-            lslam_features_t m = {e->t_us, e->n_obs, fr, fb, fs};
-            len = lslam_features_t_encode(buf, 0, (int)sizeof(buf), &m);
+            lslam_msg_features_t m = {e->t_us, e->n_obs, fr, fb, fs};
+            len = lslam_msg_features_t_encode(buf, 0, (int)sizeof(buf), &m);
             if (len < 0 || write_event(lcm, feat_ch, e->t_us, buf, len) != 0) rc = -1;
             info->features++;
         }

@@ -3,8 +3,8 @@
 
 #include <lcm/lcm_coretypes.h>
 
-#include "lslam_features_t.h"
-#include "lslam_planar_lidar_t.h"
+#include "lslam_msg_features_t.h"
+#include "lslam_msg_planar_lidar_t.h"
 
 const char *lslam_lcm_str(lslam_lcm_result_t r)
 {
@@ -22,7 +22,7 @@ const char *lslam_lcm_str(lslam_lcm_result_t r)
 /* decode `count` elements at *pos; -1 when the packet ends first */
 #define TAKE(fn, dst, count)                                                                       \
     do {                                                                                           \
-        const int r_ = fn(buf, pos, max, (dst), (count));                                          \
+        const int r_ = fn(buf, pos, max - pos, (dst), (count));                                        \
         if (r_ < 0) return LSLAM_LCM_SHORT;                                                        \
         pos += r_;                                                                                 \
     } while (0)
@@ -30,7 +30,7 @@ const char *lslam_lcm_str(lslam_lcm_result_t r)
 static lslam_lcm_result_t check_hash(const void *buf, int *pos, int max, int64_t want)
 {
     int64_t h;
-    if (__int64_t_decode_array(buf, *pos, max, &h, 1) < 0) return LSLAM_LCM_SHORT;
+    if (__int64_t_decode_array(buf, *pos, max - *pos, &h, 1) < 0) return LSLAM_LCM_SHORT;
     *pos += 8;
     return h == want ? LSLAM_LCM_OK : LSLAM_LCM_TYPE;
 }
@@ -40,7 +40,7 @@ lslam_lcm_result_t lslam_lcm_decode_lidar(const void *buf, size_t n, lslam_lidar
     if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
     const int max = (int)n;
     int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_planar_lidar_t_get_hash());
+    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_planar_lidar_t_get_hash());
     if (hr != LSLAM_LCM_OK) return hr;
     int32_t nr, ni;
     TAKE(__int64_t_decode_array, &m->utime, 1);
@@ -64,7 +64,7 @@ lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_fe
     if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
     const int max = (int)n;
     int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_features_t_get_hash());
+    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_features_t_get_hash());
     if (hr != LSLAM_LCM_OK) return hr;
     int32_t nf;
     TAKE(__int64_t_decode_array, &m->utime, 1);

@@ -1,0 +1,239 @@
+/* The LCM side of the port layer: the fixed-memory decoders against lcm-gen's encoders (every
+ * value back, every malformed packet refused with its reason), a scan published over real LCM
+ * (memq://) through the pipeline into the filter, and a simulated drive converted to a candump
+ * log + an LCM event log and replayed: the same estimates as the direct run. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <lcm/lcm.h>
+
+#include "helpers.h"
+#include "lcm/lcm_msgs.h"
+#include "lslam_msg_features_t.h"
+#include "lslam_msg_planar_lidar_t.h"
+#include "lslam_msg_pose_t.h"
+#include "pipeline.h"
+#include "replay.h"
+#include "sim.h"
+#include "tmpdir.h"
+
+static uint8_t g_buf[16384];
+
+static int encode_lidar(int n, int ni, float rad0)
+{
+    static float r[LSLAM_MAX_BEAMS + 8], in[LSLAM_MAX_BEAMS + 8];
+    for (int i = 0; i < n; i++) {
+        r[i] = 0.01f * (float)(100 + 7 * i);
+        in[i] = (float)(i % 3);
+    }
+    lslam_msg_planar_lidar_t m = {123456789, n, r, ni, in, rad0, 0.0087266f};
+    return lslam_msg_planar_lidar_t_encode(g_buf, 0, sizeof(g_buf), &m);
+}
+
+static void decoders_give_back_what_lcm_gen_encoded(void **state)
+{
+    (void)state;
+    static lslam_lidar_msg_t m;
+    const int len = encode_lidar(361, 361, -1.5707964f);
+    assert_true(len > 0);
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)len, &m), LSLAM_LCM_OK);
+    assert_true(m.utime == 123456789 && m.n == 361 && m.n_int == 361);
+    assert_true(m.ranges[10] == 0.01f * 170.0f && m.intensities[10] == 1.0f && m.rad0 == -1.5707964f);
+    /* no intensities is fine */
+    const int len0 = encode_lidar(5, 0, 0.0f);
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)len0, &m), LSLAM_LCM_OK);
+    assert_int_equal(m.n_int, 0);
+    float r[3] = {5, 6, 7}, b[3] = {0.1f, -0.2f, 0.3f}, sz[3] = {0.2f, 0.3f, 0.4f};
+    lslam_msg_features_t fm = {42, 3, r, b, sz};
+    const int fl = lslam_msg_features_t_encode(g_buf, 0, sizeof(g_buf), &fm);
+    static lslam_features_msg_t f;
+    assert_int_equal(lslam_lcm_decode_features(g_buf, (size_t)fl, &f), LSLAM_LCM_OK);
+    assert_true(f.utime == 42 && f.n == 3 && f.range[2] == 7.0f && f.bearing[1] == -0.2f && f.size[0] == 0.2f);
+}
+
+static void malformed_packets_are_refused(void **state)
+{
+    (void)state;
+    static lslam_lidar_msg_t m;
+    const int len = encode_lidar(20, 20, 0.0f);
+    /* every truncation */
+    for (int k = 0; k < len; k++) {
+        const lslam_lcm_result_t r = lslam_lcm_decode_lidar(g_buf, (size_t)k, &m);
+        if (r != LSLAM_LCM_SHORT) fail_msg("truncated to %d of %d bytes: %d", k, len, r);
+    }
+    /* a byte more */
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)len + 1, &m), LSLAM_LCM_TRAILING);
+    /* another type: a pose message */
+    lslam_msg_pose_t p;
+    memset(&p, 0, sizeof(p));
+    const int pl = lslam_msg_pose_t_encode(g_buf, 0, sizeof(g_buf), &p);
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)pl, &m), LSLAM_LCM_TYPE);
+    static lslam_features_msg_t f;
+    assert_int_equal(lslam_lcm_decode_features(g_buf, (size_t)pl, &f), LSLAM_LCM_TYPE);
+    /* too many beams for the fixed buffer, a negative count, intensities of another length */
+    const int big = encode_lidar(LSLAM_MAX_BEAMS + 1, 0, 0.0f);
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)big, &m), LSLAM_LCM_TOO_MANY);
+    encode_lidar(4, 0, 0.0f);
+    g_buf[16] = 0xFF; /* nranges (big-endian int32 after hash and utime) = negative */
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, 64, &m), LSLAM_LCM_TOO_MANY);
+    const int mis = encode_lidar(6, 3, 0.0f);
+    assert_int_equal(lslam_lcm_decode_lidar(g_buf, (size_t)mis, &m), LSLAM_LCM_MISMATCH);
+    assert_non_null(lslam_lcm_str(LSLAM_LCM_MISMATCH));
+    /* features: too many */
+    static float r[LSLAM_LCM_MAX_FEATURES + 1];
+    lslam_msg_features_t fm = {1, LSLAM_LCM_MAX_FEATURES + 1, r, r, r};
+    const int fl = lslam_msg_features_t_encode(g_buf, 0, sizeof(g_buf), &fm);
+    assert_int_equal(lslam_lcm_decode_features(g_buf, (size_t)fl, &f), LSLAM_LCM_TOO_MANY);
+}
+
+typedef struct {
+    lslam_pipeline_t *pl;
+    int got;
+    int bad;
+} sub_ctx_t;
+
+static void on_lidar(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    sub_ctx_t *c = user;
+    static lslam_lidar_msg_t m;
+    if (lslam_lcm_decode_lidar(rbuf->data, rbuf->data_size, &m) != LSLAM_LCM_OK) {
+        c->bad++;
+        return;
+    }
+    assert_int_equal(lslam_pipeline_lidar(c->pl, &m), LSLAM_OK);
+    c->got++;
+}
+
+/* a scan of one tree published on real LCM (the in-process provider) reaches the filter */
+static void a_scan_over_lcm_reaches_the_filter(void **state)
+{
+    (void)state;
+    lcm_t *lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    lslam_filter_t *f = new_filter();
+    lslam_runner_t *rn = calloc(1, sizeof(*rn));
+    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(f, &p, &s0, 1), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(rn, f, 0), LSLAM_OK);
+    lslam_pipeline_init(pl, f, rn, LSLAM_DETECTOR_TREES, 0.01f, 13u);
+    sub_ctx_t ctx = {pl, 0, 0};
+    lcm_subscription_t *sub = lcm_subscribe(lcm, "LIDAR", on_lidar, &ctx);
+    /* an ACFR-like scan: no return but four beams 10 m ahead (a trunk of about 0.3 m) */
+    static float r[361], in[361];
+    for (int i = 0; i < 361; i++) {
+        r[i] = (i >= 178 && i < 182) ? 10.0f : 81.91f;
+        in[i] = 0.0f;
+    }
+    lslam_msg_planar_lidar_t m = {500000, 361, r, 361, in, -0.5f * 3.14159265358979f, 3.14159265358979f / 360.0f};
+    const int len = lslam_msg_planar_lidar_t_encode(g_buf, 0, sizeof(g_buf), &m);
+    assert_int_equal(lcm_publish(lcm, "LIDAR", g_buf, (unsigned)len), 0);
+    assert_true(lcm_handle_timeout(lcm, 1000) > 0);
+    assert_int_equal(ctx.got, 1);
+    assert_int_equal(ctx.bad, 0);
+    lslam_runner_event_t ev;
+    assert_int_equal(lslam_runner_next(rn, &ev), 1);
+    assert_int_equal(ev.kind, LSLAM_SAMPLE_SCAN);
+    assert_int_equal(ev.n_obs, 1);
+    assert_int_equal(lslam_landmark_count(f, 0), 1);
+    lslam_landmark_est_t lm;
+    assert_int_equal(lslam_landmark_get(f, 0, 0, &lm), LSLAM_OK);
+    assert_true(fabsf(lm.m[0] - 10.15f) < 0.2f && fabsf(lm.m[1]) < 0.1f); /* the trunk's centre */
+    /* the raw words the detector read: ranges back to exact counts, no return where none */
+    lslam_lidar_msg_t dm;
+    memset(&dm, 0, sizeof(dm));
+    dm.n = 3;
+    dm.n_int = 3;
+    dm.ranges[0] = 12.34f;
+    dm.ranges[1] = NAN;
+    dm.ranges[2] = 100.0f;
+    dm.intensities[0] = 2.0f;
+    uint16_t raw[3];
+    lslam_pipeline_raw_words(pl, &dm, raw);
+    assert_int_equal(raw[0], 1234 | (2 << 13));
+    assert_int_equal(raw[1] & 0x1FFF, 0x1FFF);
+    assert_int_equal(raw[2] & 0x1FFF, 0x1FFF);
+    lcm_unsubscribe(lcm, sub);
+    lcm_destroy(lcm);
+    free(pl);
+    free(rn);
+    free(f);
+}
+
+/* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
+static void a_converted_drive_replays_to_the_direct_run(void **state)
+{
+    (void)state;
+    sim_config_t c;
+    char err[512];
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
+    c.laps = 1;
+    drive_log_t g;
+    assert_int_equal(sim_run(&c, 5, &g), 0);
+    char can[300], lcm[300], tum_a[300], tum_b[300];
+    snprintf(can, sizeof(can), "%s/d.log", g_dir);
+    snprintf(lcm, sizeof(lcm), "%s/d.lcmlog", g_dir);
+    snprintf(tum_a, sizeof(tum_a), "%s/a.tum", g_dir);
+    snprintf(tum_b, sizeof(tum_b), "%s/b.tum", g_dir);
+    convert_info_t ci;
+    assert_int_equal(convert_log(&g, can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
+    assert_int_equal(ci.lidar, 0);
+    assert_true(ci.features > 400 && ci.frames > 6000);
+    /* the direct run */
+    run_opts_t o;
+    memset(&o, 0, sizeof(o));
+    run_params_for_log(&g, LSLAM_FILTER_LSLAM, 8, &o.prm);
+    o.prm.known_association = 0u;
+    o.seed = 3;
+    o.trajectory = fopen(tum_a, "w");
+    lslam_filter_t *f = new_filter();
+    run_result_t r;
+    assert_int_equal(run_filter(&g, &o, f, &r), 0);
+    fclose(o.trajectory);
+    run_result_free(&r);
+    /* the replay, with a latency window as live */
+    replay_opts_t ro;
+    memset(&ro, 0, sizeof(ro));
+    ro.can_path = can;
+    ro.lcm_path = lcm;
+    ro.lidar_channel = "LIDAR";
+    ro.features_channel = "FEATURES";
+    ro.prm = o.prm;
+    ro.seed = 3;
+    ro.start[0] = g.meta.start_x;
+    ro.start[1] = g.meta.start_y;
+    ro.start[2] = g.meta.start_phi;
+    ro.window_us = 50000;
+    ro.detector = LSLAM_DETECTOR_TREES;
+    ro.trajectory = fopen(tum_b, "w");
+    replay_info_t info;
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), 0);
+    fclose(ro.trajectory);
+    assert_int_equal(info.can.samples, g.n_ev - ci.features);
+    assert_int_equal(info.runner.late + info.runner.duplicates + info.runner.full, 0);
+    assert_int_equal(info.pipeline.can_refused + info.pipeline.push_refused, 0);
+    run_result_free(&r);
+    char cmd[700];
+    snprintf(cmd, sizeof(cmd), "cmp -s %s %s", tum_a, tum_b);
+    assert_int_equal(system(cmd), 0);
+    free(f);
+    log_free(&g);
+    sim_config_free(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(decoders_give_back_what_lcm_gen_encoded),
+        cmocka_unit_test(malformed_packets_are_refused),
+        cmocka_unit_test(a_scan_over_lcm_reaches_the_filter),
+        cmocka_unit_test(a_converted_drive_replays_to_the_direct_run),
+    };
+    return cmocka_run_group_tests_name("lcm", tests, tmpdir_setup, tmpdir_teardown);
+}
