@@ -148,9 +148,12 @@ arm: $(BUILD)/arm/firmware.elf
 	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
 	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
 
-lint:
+lint: $(LCMGEN_STAMP)
 	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude src
+	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
+	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude -Iports -Iports/can -I$(LCMGEN_DIR) --suppress=missingIncludeSystem \
+	  ports/can/can_odom.c ports/can/candump.c ports/lcm/lcm_msgs.c ports/pipeline.c
 
 deps: $(LIB)
 	BUILD=$(BUILD) sh test/deps.sh

@@ -98,7 +98,7 @@ static unsigned q_place(const uint8_t *order, unsigned n, const void *base, size
 }
 
 /* take a free slot and put it at pos of the order */
-static uint8_t q_insert(uint8_t *order, uint8_t *free_slots, uint8_t *n, unsigned cap, unsigned pos)
+static uint8_t q_insert(uint8_t *order, const uint8_t *free_slots, uint8_t *n, unsigned cap, unsigned pos)
 {
     const uint8_t slot = free_slots[cap - 1u - *n];
     memmove(&order[pos + 1u], &order[pos], (size_t)(*n - pos));
