@@ -60,8 +60,9 @@ LCMGEN_SRC  := $(LCM_TYPES:ports/lcm/types/%.lcm=$(LCMGEN_DIR)/lslam_msg_%.c)
 LCMGEN_OBJ  := $(LCMGEN_SRC:%.c=%.o)
 LCMGEN_STAMP := $(LCMGEN_DIR)/.stamp
 LCM_CFLAGS   = $(call need_pkg,lcm)$(shell pkg-config --cflags lcm)
-LCM_LIBS     = $(shell pkg-config --libs lcm)
-PORT_SRC    := ports/can/can_odom.c ports/can/candump.c ports/lcm/lcm_msgs.c ports/pipeline.c
+LCM_LIBS     = $(shell pkg-config --libs lcm) $(call need_pkg,libgpiod)$(shell pkg-config --libs libgpiod)
+PORT_SRC    := ports/can/can_odom.c ports/can/candump.c ports/lcm/lcm_msgs.c ports/pipeline.c \
+               ports/linux/socketcan.c ports/linux/gpio.c
 PORT_OBJ    := $(PORT_SRC:ports/%.c=$(BUILD)/ports/%.o)
 PORT_GEN_OBJ := $(BUILD)/ports/can/gen/vehicle_can.o
 PORT_LIB    := $(BUILD)/lib/liblslam_port.a
@@ -153,7 +154,7 @@ lint: $(LCMGEN_STAMP)
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude src
 	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude -Iports -Iports/can -I$(LCMGEN_DIR) --suppress=missingIncludeSystem \
-	  ports/can/can_odom.c ports/can/candump.c ports/lcm/lcm_msgs.c ports/pipeline.c
+	  $(PORT_SRC)
 
 deps: $(LIB)
 	BUILD=$(BUILD) sh test/deps.sh

@@ -16,6 +16,24 @@ void lslam_pipeline_init(lslam_pipeline_t *p, lslam_filter_t *f, lslam_runner_t 
     p->range_bits = range_bits;
     lslam_tree_params_default(&p->tree);
     lslam_reflector_params_default(&p->reflector);
+    p->lcm_offset_us = 0;
+    p->have_offset = 0u;
+}
+
+/* the laser's time on the arrival clock */
+static int64_t scan_time(lslam_pipeline_t *p, int64_t utime, int64_t arrival_us)
+{
+    const int64_t d = arrival_us - utime;
+    if (!p->have_offset || d < p->lcm_offset_us) {
+        p->lcm_offset_us = d;
+        p->have_offset = 1u;
+    }
+    return utime + p->lcm_offset_us;
+}
+
+int64_t lslam_pipeline_scan_time(const lslam_pipeline_t *p, int64_t utime)
+{
+    return utime + p->lcm_offset_us;
 }
 
 static lslam_status_t pushed(lslam_pipeline_t *p, lslam_status_t st)
@@ -59,8 +77,9 @@ void lslam_pipeline_raw_words(const lslam_pipeline_t *p, const lslam_lidar_msg_t
     }
 }
 
-lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m)
+lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m, int64_t arrival_us)
 {
+    const int64_t t = scan_time(p, m->utime, arrival_us);
     lslam_pipeline_raw_words(p, m, p->raw);
     lslam_scan_format_t fmt;
     fmt.first_bearing_rad = m->rad0;
@@ -88,11 +107,12 @@ lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t
         p->obs[q].bearing_rad = p->feat[q].bearing_rad;
         p->obs[q].id = LSLAM_ID_UNKNOWN;
     }
-    return pushed(p, lslam_runner_push_scan(p->runner, m->utime, p->obs, nf));
+    return pushed(p, lslam_runner_push_scan(p->runner, t, p->obs, nf));
 }
 
-lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m)
+lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m, int64_t arrival_us)
 {
+    const int64_t t = scan_time(p, m->utime, arrival_us);
     uint16_t n = m->n;
     if (n > LSLAM_MAX_OBS) {
         p->cnt.obs_dropped += (uint32_t)(n - LSLAM_MAX_OBS);
@@ -104,5 +124,5 @@ lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features
         p->obs[q].id = LSLAM_ID_UNKNOWN;
     }
     p->cnt.feature_scans++;
-    return pushed(p, lslam_runner_push_scan(p->runner, m->utime, p->obs, n));
+    return pushed(p, lslam_runner_push_scan(p->runner, t, p->obs, n));
 }

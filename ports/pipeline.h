@@ -45,6 +45,8 @@ typedef struct {
     uint16_t raw[LSLAM_MAX_BEAMS];
     lslam_feature_t feat[LSLAM_MAX_OBS];
     lslam_obs_t obs[LSLAM_MAX_OBS];
+    int64_t lcm_offset_us;   /**< arrival clock - sensor clock of the laser (smallest seen) */
+    uint8_t have_offset;
     lslam_pipeline_counters_t cnt;
 } lslam_pipeline_t;
 
@@ -57,12 +59,19 @@ void lslam_pipeline_init(lslam_pipeline_t *p, lslam_filter_t *f, lslam_runner_t 
  *  (LSLAM_OK also when the frame gave no sample). O(1). */
 lslam_status_t lslam_pipeline_can(lslam_pipeline_t *p, const lslam_can_frame_t *fr, int64_t t_us);
 
-/** A laser scan: its beams as raw words through the detector, the features to the runner at
- *  m->utime. O(beams). */
-lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m);
+/** A laser scan that arrived at arrival_us (the clock of the CAN frames' receive stamps): its
+ *  beams as raw words through the detector, the features to the runner at the scan's time. The
+ *  scan's own time (m->utime, the sensor's clock) is put on the arrival clock with the smallest
+ *  arrival - utime seen so far (the clocks' offset plus the least latency), so that the two
+ *  streams share one time base; where both already share it (a converted log) that is the
+ *  identity. O(beams). */
+lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m, int64_t arrival_us);
 
-/** Features already extracted: to the runner at m->utime. O(n). */
-lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m);
+/** Features already extracted, arrived at arrival_us: to the runner as a scan. O(n). */
+lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m, int64_t arrival_us);
+
+/** The time on the arrival clock the last laser message was given (for latency figures). */
+int64_t lslam_pipeline_scan_time(const lslam_pipeline_t *p, int64_t utime);
 
 /** The raw words of a scan (what the detector reads) from its ranges and intensities: counts of
  *  range_scale_m (a range not finite, negative or beyond the field: all ones, no return). O(n). */

@@ -11,7 +11,7 @@ apt-get update -q
 apt-get install -y -q --no-install-recommends \
     build-essential pkg-config libcmocka-dev libeigen3-dev \
     liblcm-dev liblcm-bin libglib2.0-dev libgpiod-dev can-utils \
-    gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck python3-venv
+    gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck python3-venv iproute2
 # cantools (PyPI; Debian has none): the DBC's C code generator and an independent encoder that the
 # CAN tests check the decoder against, in a virtual environment of the build folder
 cd "$(dirname "$0")/.."

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm
+UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -87,10 +87,23 @@ $(BUILD)/test/can_oracle: test/can_oracle.c $(PORT_LIB) $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(PORT_INC) -Iports/can $(TEST_CFLAGS) $< $(PORT_LIB) $(LIB) -lm -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
+$(BUILD)/test/lcmlog_count: test/lcmlog_count.c $(PORT_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $(LCM_CFLAGS) $< $(PORT_LIB) $(LCM_LIBS) -lm -o $@
 
-test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/e2e.sh test/cli.sh \
+# libgpiod through fakes: the port's calls into it are wrapped (a binary of its own)
+GPIO_WRAP := $(foreach f,chip_open_by_name chip_open chip_close chip_get_line line_request_output \
+               line_request_rising_edge_events line_set_value line_event_get_fd line_event_read line_release,\
+               -Wl,--wrap=gpiod_$(f))
+$(BUILD)/test/test_gpio: test/test_gpio.c ports/linux/gpio.c ports/linux/gpio.h
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $(CMOCKA_CFLAGS) test/test_gpio.c ports/linux/gpio.c $(GPIO_WRAP) \
+	  $(CMOCKA_LIBS) $(shell pkg-config --libs libgpiod) -o $@
+
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
+
+test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/live.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

@@ -104,7 +104,7 @@ static void on_lidar(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         c->bad++;
         return;
     }
-    assert_int_equal(lslam_pipeline_lidar(c->pl, &m), LSLAM_OK);
+    assert_int_equal(lslam_pipeline_lidar(c->pl, &m, m.utime), LSLAM_OK);
     c->got++;
 }
 

@@ -65,9 +65,9 @@ int conf_read(conf_t *c, const char *path, char *err, size_t n)
         *eq = '\0';
         char *k = trim(s);
         char *v = trim(eq + 1);
-        if (*k == '\0' || *v == '\0' || strlen(k) >= sizeof(c->it[0].key) || strlen(v) >= sizeof(c->it[0].val)) {
-            snprintf(err, n, "%s:%u: expected 'key = value' (key and value non-empty, at most %zu and %zu characters)",
-                     path, line, sizeof(c->it[0].key) - 1, sizeof(c->it[0].val) - 1);
+        if (*k == '\0' || strlen(k) >= sizeof(c->it[0].key) || strlen(v) >= sizeof(c->it[0].val)) {
+            snprintf(err, n, "%s:%u: expected 'key = value' (a key, at most %zu characters; a value of at most %zu, "
+                     "empty for none)", path, line, sizeof(c->it[0].key) - 1, sizeof(c->it[0].val) - 1);
             rc = -1;
             break;
         }
@@ -208,45 +208,125 @@ static int conf_vehicle(const char *name, lslam_car_t *car, char *err, size_t n)
     return rc;
 }
 
+/* the settings a dataset file and the live process's file share: vehicle, detector, noise,
+ * range, field of view, association, tentative landmarks */
+static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
+{
+    const char *veh = NULL;
+    const char *det = NULL;
+    double deg[2];
+    unsigned promote = 0, del = 0;
+    if (conf_str(c, "vehicle", &veh) != 0) {
+        snprintf(err, n, "%s: 'vehicle' is missing", c->path);
+        return -1;
+    }
+    if (conf_str(c, "detector", &det) != 0) {
+        snprintf(err, n, "%s: 'detector' is missing (trees or reflectors)", c->path);
+        return -1;
+    }
+    if (strcmp(det, "trees") != 0 && strcmp(det, "reflectors") != 0) {
+        for (size_t i = 0; i < c->n; i++)
+            if (strcmp(c->it[i].key, "detector") == 0)
+                snprintf(err, n, "%s:%u: detector = %s: must be trees or reflectors", c->path, c->it[i].line, det);
+        return -1;
+    }
+    if (conf_vehicle(veh, &m->car, err, n) != 0 ||
+        conf_need_f64(c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) != 0 ||
+        conf_need_f64(c, "sigma_steer_deg", 1e-3, 45.0, &deg[0], err, n) != 0 ||
+        conf_need_f64(c, "sigma_range_m", 1e-4, 10.0, &m->sigma_range, err, n) != 0 ||
+        conf_need_f64(c, "sigma_bearing_deg", 1e-3, 45.0, &deg[1], err, n) != 0 ||
+        conf_need_f64(c, "max_range_m", 1.0, 1000.0, &m->max_range, err, n) != 0 ||
+        conf_need_f64(c, "fov_deg", 1.0, 360.0, &m->fov, err, n) != 0 ||
+        conf_need_f64(c, "gate_chi2", 0.01, 1e6, &m->gate_chi2, err, n) != 0 ||
+        conf_need_f64(c, "new_chi2", m->gate_chi2, 1e6, &m->new_chi2, err, n) != 0 ||
+        conf_uint(c, "promote_hits", 1, 255, &promote, err, n) < 0 ||
+        conf_uint(c, "delete_misses", 0, 255, &del, err, n) < 0) {
+        return -1;
+    }
+    m->sigma_steer = deg[0] * M_PI / 180.0;
+    m->sigma_bearing = deg[1] * M_PI / 180.0;
+    m->fov *= M_PI / 180.0;
+    m->promote_hits = promote;
+    m->delete_misses = del;
+    m->detector = strcmp(det, "trees") == 0 ? DETECTOR_TREES : DETECTOR_REFLECTORS;
+    return 0;
+}
+
 int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err, size_t n)
 {
     char path[600];
     snprintf(path, sizeof(path), "%s/%s.conf", conf_dir(), name);
     conf_t c;
     if (conf_read(&c, path, err, n) != 0) return -1;
-    const char *veh = NULL;
-    const char *det = NULL;
-    double deg[2];
-    unsigned promote = 0, del = 0;
+    const int rc = (read_common(&c, m, err, n) == 0 &&
+                    conf_need_f64(&c, "start_fit_m", 1.0, 1000.0, start_fit_m, err, n) == 0 &&
+                    conf_check_unused(&c, err, n) == 0)
+                       ? 0
+                       : -1;
+    conf_free(&c);
+    return rc;
+}
+
+/* a string value of at most cap - 1 characters (absent: def) */
+static int conf_copy(conf_t *c, const char *key, char *dst, size_t cap, const char *def, char *err, size_t n)
+{
+    const char *v = NULL;
+    if (conf_str(c, key, &v) != 0) v = def;
+    if (strlen(v) >= cap) {
+        snprintf(err, n, "%s: %s = %s: at most %zu characters", c->path, key, v, cap - 1);
+        return -1;
+    }
+    snprintf(dst, cap, "%s", v);
+    return 0;
+}
+
+int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)
+{
+    memset(lc, 0, sizeof(*lc));
+    conf_t c;
+    if (conf_read(&c, path, err, n) != 0) return -1;
+    unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10;
+    double seed = 1, heading_deg = 0;
+    double step_line = -1, trigger_line = -1;
     int rc = -1;
-    if (conf_str(&c, "vehicle", &veh) != 0) {
-        snprintf(err, n, "%s: 'vehicle' is missing", path);
-    } else if (conf_str(&c, "detector", &det) != 0) {
-        snprintf(err, n, "%s: 'detector' is missing (trees or reflectors)", path);
-    } else if (strcmp(det, "trees") != 0 && strcmp(det, "reflectors") != 0) {
-        for (size_t i = 0; i < c.n; i++)
-            if (strcmp(c.it[i].key, "detector") == 0)
-                snprintf(err, n, "%s:%u: detector = %s: must be trees or reflectors", path, c.it[i].line, det);
-    } else if (conf_vehicle(veh, &m->car, err, n) == 0 &&
-               conf_need_f64(&c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) == 0 &&
-               conf_need_f64(&c, "sigma_steer_deg", 1e-3, 45.0, &deg[0], err, n) == 0 &&
-               conf_need_f64(&c, "sigma_range_m", 1e-4, 10.0, &m->sigma_range, err, n) == 0 &&
-               conf_need_f64(&c, "sigma_bearing_deg", 1e-3, 45.0, &deg[1], err, n) == 0 &&
-               conf_need_f64(&c, "max_range_m", 1.0, 1000.0, &m->max_range, err, n) == 0 &&
-               conf_need_f64(&c, "fov_deg", 1.0, 360.0, &m->fov, err, n) == 0 &&
-               conf_need_f64(&c, "gate_chi2", 0.01, 1e6, &m->gate_chi2, err, n) == 0 &&
-               conf_need_f64(&c, "new_chi2", m->gate_chi2, 1e6, &m->new_chi2, err, n) == 0 &&
-               conf_uint(&c, "promote_hits", 1, 255, &promote, err, n) >= 0 &&
-               conf_uint(&c, "delete_misses", 0, 255, &del, err, n) >= 0 &&
-               conf_need_f64(&c, "start_fit_m", 1.0, 1000.0, start_fit_m, err, n) == 0 &&
-               conf_check_unused(&c, err, n) == 0) {
-        m->sigma_steer = deg[0] * M_PI / 180.0;
-        m->sigma_bearing = deg[1] * M_PI / 180.0;
-        m->fov *= M_PI / 180.0;
-        m->promote_hits = promote;
-        m->delete_misses = del;
-        m->detector = strcmp(det, "trees") == 0 ? DETECTOR_TREES : DETECTOR_REFLECTORS;
-        rc = 0;
+    if (read_common(&c, &lc->meta, err, n) == 0 &&
+        conf_copy(&c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) == 0 &&
+        conf_uint(&c, "particles", 1, 100000, &particles, err, n) >= 0 &&
+        conf_f64(&c, "seed", 0, 9007199254740992.0, &seed, err, n) >= 0 &&
+        conf_f64(&c, "start_x_m", -1e7, 1e7, &lc->start[0], err, n) >= 0 &&
+        conf_f64(&c, "start_y_m", -1e7, 1e7, &lc->start[1], err, n) >= 0 &&
+        conf_f64(&c, "start_heading_deg", -360, 360, &heading_deg, err, n) >= 0 &&
+        conf_copy(&c, "can_interface", lc->can_interface, sizeof(lc->can_interface), "", err, n) == 0 &&
+        conf_copy(&c, "lcm_url", lc->lcm_url, sizeof(lc->lcm_url), "", err, n) == 0 &&
+        conf_copy(&c, "lidar_channel", lc->lidar_channel, sizeof(lc->lidar_channel), "LIDAR", err, n) == 0 &&
+        conf_copy(&c, "features_channel", lc->features_channel, sizeof(lc->features_channel), "FEATURES", err, n) == 0 &&
+        conf_copy(&c, "pose_channel", lc->pose_channel, sizeof(lc->pose_channel), "LSLAM_POSE", err, n) == 0 &&
+        conf_copy(&c, "map_channel", lc->map_channel, sizeof(lc->map_channel), "LSLAM_MAP", err, n) == 0 &&
+        conf_copy(&c, "status_channel", lc->status_channel, sizeof(lc->status_channel), "LSLAM_STATUS", err, n) == 0 &&
+        conf_uint(&c, "window_ms", 0, 10000, &window, err, n) >= 0 &&
+        conf_uint(&c, "period_ms", 0, 60000, &period, err, n) >= 0 &&
+        conf_uint(&c, "scan_period_ms", 1, 60000, &scan_period, err, n) >= 0 &&
+        conf_uint(&c, "map_every", 1, 1000000, &map_every, err, n) >= 0 &&
+        conf_copy(&c, "gpio_chip", lc->gpio_chip, sizeof(lc->gpio_chip), "", err, n) == 0 &&
+        conf_f64(&c, "gpio_step_line", -1, 1023, &step_line, err, n) >= 0 &&
+        conf_f64(&c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) >= 0 &&
+        conf_check_unused(&c, err, n) == 0) {
+        if ((step_line >= 0 || trigger_line >= 0) && lc->gpio_chip[0] == '\0') {
+            snprintf(err, n, "%s: a GPIO line is given but no gpio_chip", path);
+        } else if (step_line != floor(step_line) || trigger_line != floor(trigger_line)) {
+            snprintf(err, n, "%s: GPIO lines are whole numbers", path);
+        } else {
+            lc->particles = particles;
+            lc->seed = (uint64_t)seed;
+            lc->start[2] = heading_deg * M_PI / 180.0;
+            lc->window_ms = window;
+            lc->period_ms = period;
+            lc->scan_period_ms = scan_period;
+            lc->map_every = map_every;
+            lc->gpio_step_line = (int)step_line;
+            lc->gpio_trigger_line = (int)trigger_line;
+            rc = 0;
+        }
     }
     conf_free(&c);
     return rc;

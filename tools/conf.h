@@ -47,4 +47,25 @@ const char *conf_data_root(void);
  * tentative-landmark rules; *start_fit_m: how far the start-pose fit follows the GPS */
 int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err, size_t n);
 
+/* the live process's one file: the dataset file's settings (vehicle, detector, noise, range,
+ * association), the filter, the start pose, the CAN interface, LCM and its channels, the rate, GPIO
+ * (docs/configuration.md) */
+typedef struct {
+    log_meta_t meta;
+    char filter[32];
+    unsigned particles;
+    uint64_t seed;
+    double start[3];           /* x, y [m], heading [rad] */
+    char can_interface[32];    /* "": no CAN */
+    char lcm_url[256];         /* "": LCM's default */
+    char lidar_channel[64], features_channel[64], pose_channel[64], map_channel[64], status_channel[64];
+    unsigned window_ms;        /* the runner's latency window */
+    unsigned period_ms;        /* 0: a step (and a pose) per scan; else one every period_ms */
+    unsigned scan_period_ms;   /* the sensor's scan period: the step budget when period_ms is 0 */
+    unsigned map_every;        /* publish the map every N steps */
+    char gpio_chip[64];        /* "": no GPIO */
+    int gpio_step_line, gpio_trigger_line; /* -1: none */
+} live_conf_t;
+int conf_live(const char *path, live_conf_t *lc, char *err, size_t n);
+
 #endif

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include "common.h"
+#include "live.h"
 #include "replay.h"
 #include "svg.h"
 
@@ -382,6 +383,7 @@ static void usage(FILE *fp)
                 "  detect  the core's tree detector against the reference Victoria Park detections\n"
                 "  convert a drive (dataset or log) as a vehicle records it: candump log + LCM event log\n"
                 "  replay  a candump log + an LCM event log through the live process's decoders and runner\n"
+                "  live    the onboard process: CAN and LCM in, the filter, pose / map / status out on LCM\n"
                 "  sizes   memory footprint of this build\n");
 }
 
@@ -400,6 +402,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "detect") == 0) return cmd_detect(argc - 2, argv + 2);
     if (strcmp(c, "convert") == 0) return cmd_convert(argc - 2, argv + 2);
     if (strcmp(c, "replay") == 0) return cmd_replay(argc - 2, argv + 2);
+    if (strcmp(c, "live") == 0) return cmd_live(argc - 2, argv + 2);
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
         usage(stdout);
         return 0;

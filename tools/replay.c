@@ -292,9 +292,9 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
                 if (dr != LSLAM_LCM_OK) {
                     info->lcm_bad++;
                 } else if (is_lidar) {
-                    (void)lslam_pipeline_lidar(pl, lm);
+                    (void)lslam_pipeline_lidar(pl, lm, ev->timestamp);
                 } else {
-                    (void)lslam_pipeline_features(pl, fm);
+                    (void)lslam_pipeline_features(pl, fm, ev->timestamp);
                 }
             } else {
                 info->lcm_other++;

@@ -1,0 +1,55 @@
+/* Counts the events of an LCM event log per channel, checking that every LSLAM_POSE decodes to a
+ * finite pose and every LSLAM_STATUS to a status (lcm-gen's decoders). Prints "CHANNEL N" lines;
+ * exit 1 when a pose or status does not decode. Used by test/live.sh on what lcm-logger wrote. */
+#include <lcm/eventlog.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "lslam_msg_map_t.h"
+#include "lslam_msg_pose_t.h"
+#include "lslam_msg_status_t.h"
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) return 2;
+    lcm_eventlog_t *log = lcm_eventlog_create(argv[1], "r");
+    if (log == NULL) return 2;
+    char names[16][64];
+    long counts[16];
+    int nch = 0, bad = 0;
+    lcm_eventlog_event_t *ev;
+    while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        int k = 0;
+        while (k < nch && strcmp(names[k], ev->channel) != 0) k++;
+        if (k == nch && nch < 16) {
+            snprintf(names[nch], sizeof(names[0]), "%s", ev->channel);
+            counts[nch++] = 0;
+        }
+        if (k < 16) counts[k]++;
+        if (strcmp(ev->channel, "LSLAM_POSE") == 0) {
+            lslam_msg_pose_t p;
+            if (lslam_msg_pose_t_decode(ev->data, 0, ev->datalen, &p) < 0 || !isfinite(p.pos[0]) ||
+                fabs(p.orientation[0] * p.orientation[0] + p.orientation[3] * p.orientation[3] - 1.0) > 1e-6)
+                bad++;
+            else
+                lslam_msg_pose_t_decode_cleanup(&p);
+        } else if (strcmp(ev->channel, "LSLAM_STATUS") == 0) {
+            lslam_msg_status_t s;
+            if (lslam_msg_status_t_decode(ev->data, 0, ev->datalen, &s) < 0 || s.ncounters < 10)
+                bad++;
+            else
+                lslam_msg_status_t_decode_cleanup(&s);
+        } else if (strcmp(ev->channel, "LSLAM_MAP") == 0) {
+            lslam_msg_map_t m;
+            if (lslam_msg_map_t_decode(ev->data, 0, ev->datalen, &m) < 0)
+                bad++;
+            else
+                lslam_msg_map_t_decode_cleanup(&m);
+        }
+        lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    for (int k = 0; k < nch; k++) printf("%s %ld\n", names[k], counts[k]);
+    return bad != 0;
+}

@@ -1,0 +1,69 @@
+#!/bin/sh
+# lslam live end to end, with the real components the host has: a converted drive played by
+# lcm-logplayer over UDP multicast inside a private network namespace this test makes (TTL 0: no
+# packet leaves it), lcm-logger recording what live publishes, SIGTERM stopping it. (The host has
+# no SocketCAN: the CAN path is tested through socketpair in test_socketcan; this run is the
+# laser's.) TAP-like output.
+BUILD=${BUILD:-build}
+BIN=${LSLAM_BIN:-$BUILD/bin/lslam}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+n=0
+ok() { n=$((n + 1)); echo "ok $n - $*"; }
+nok() { n=$((n + 1)); echo "not ok $n - $*"; }
+if ! unshare -n true 2>/dev/null || ! command -v ip >/dev/null || ! command -v lcm-logplayer >/dev/null; then
+    echo "ok 1 - live over LCM # SKIP no network namespace (unshare -n), ip or lcm-logplayer here"
+    exit 0
+fi
+"$BIN" sim --laps 1 --seed 2 --out "$T/drive" >/dev/null
+"$BIN" convert --can "$T/d.log" --lcm "$T/d.lcmlog" "$T/drive" >/dev/null
+sed -e 's/^can_interface = .*/can_interface =/' -e 's/^scan_period_ms = .*/scan_period_ms = 20/' \
+    -e 's/^map_every = .*/map_every = 5/' data/live.conf >"$T/live.conf"
+URL='udpm://239.255.76.67:7667?ttl=0'
+unshare -n sh -c "
+    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+    export LCM_DEFAULT_URL='$URL'
+    lcm-logger -q -f -c 'LSLAM_.*' '$T/out.lcmlog' & lg=\$!
+    '$BIN' live --config '$T/live.conf' >'$T/live.out' 2>&1 & lv=\$!
+    sleep 1
+    lcm-logplayer -s 10 '$T/d.lcmlog'
+    sleep 1
+    kill -TERM \$lv; wait \$lv; echo \$? >'$T/live.rc'
+    sleep 0.3; kill -INT \$lg; wait \$lg
+" >"$T/ns.out" 2>&1
+rc=$(cat "$T/live.rc" 2>/dev/null)
+scans=$(sed -n 's/.* \([0-9]*\) scans; published.*/\1/p' "$T/live.out")
+poses=$(sed -n 's/.*published \([0-9]*\) poses.*/\1/p' "$T/live.out")
+want=$(grep -c '^O' "$T/drive/log.txt")
+if [ "$rc" = 0 ] && [ -n "$scans" ] && [ "$scans" -ge $((want * 9 / 10)) ] && [ "$poses" = "$scans" ]; then
+    ok "live stopped by SIGTERM (status 0): $scans of $want scans over UDP multicast, $poses poses published"
+else
+    nok "live: status '$rc', scans '$scans' of $want, poses '$poses'"; cat "$T/live.out" "$T/ns.out"
+fi
+grep -q " 0 malformed" "$T/live.out" && grep -q "0 late, 0 duplicates, 0 full" "$T/live.out" \
+    && ok "live: no malformed packet, no late, duplicate or refused sample" || { nok "live counters"; cat "$T/live.out"; }
+if "$BUILD/test/lcmlog_count" "$T/out.lcmlog" >"$T/count.out"; then
+    p=$(sed -n 's/^LSLAM_POSE //p' "$T/count.out"); s=$(sed -n 's/^LSLAM_STATUS //p' "$T/count.out")
+    m=$(sed -n 's/^LSLAM_MAP //p' "$T/count.out")
+    if [ -n "$p" ] && [ "$p" -ge $((poses * 9 / 10)) ] && [ "${s:-0}" -gt 0 ] && [ "${m:-0}" -gt 0 ]; then
+        ok "lcm-logger recorded what live published: $p poses, ${m} maps, ${s} status messages, all decoding"
+    else
+        nok "lcm-logger recorded: $(tr '\n' ' ' <"$T/count.out")"
+    fi
+else
+    nok "what lcm-logger recorded does not decode: $(tr '\n' ' ' <"$T/count.out")"
+fi
+# a configuration it cannot run is a clear error at start-up
+printf 'vehicle = acfr-ute\n' >"$T/bad.conf"
+out=$("$BIN" live --config "$T/bad.conf" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "detector' is missing" && ok "live refuses an incomplete configuration" \
+    || nok "live with a bad configuration: $r $out"
+sed 's/^can_interface = .*/can_interface = nosuchcan9/' data/live.conf >"$T/can.conf"
+out=$("$BIN" live --config "$T/can.conf" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "CAN" && ok "live: a missing CAN interface is a clear error ($out)" \
+    || nok "live with a missing CAN interface: $r $out"
+sed -e 's/^can_interface = .*/can_interface =/' -e 's/^gpio_chip = .*/gpio_chip = gpiochip99/' \
+    -e 's/^gpio_step_line = .*/gpio_step_line = 3/' data/live.conf >"$T/gpio.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/gpio.conf" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "GPIO chip 'gpiochip99'" && ok "live: a missing GPIO chip is a clear error ($out)" \
+    || nok "live with a missing GPIO chip: $r $out"

@@ -1,0 +1,419 @@
+/* lslam live: the onboard process. Reads the CAN bus (SocketCAN) and the laser (LCM), runs the
+ * filter through the pipeline and runner that replay uses, publishes pose, map and status on LCM,
+ * pulses a GPIO line per step, reports its step time against the budget, the latency from a scan's
+ * arrival to its pose, overruns and counters, and stops cleanly on SIGINT / SIGTERM.
+ * Nothing is allocated per message once running: the messages are decoded into fixed buffers
+ * and encoded from fixed arrays. */
+#include <errno.h>
+#include <lcm/lcm.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "common.h"
+#include "conf.h"
+#include "live.h"
+
+#include "can/gen/vehicle_can.h"
+#include "lcm/lcm_msgs.h"
+#include "linux/gpio.h"
+#include "linux/socketcan.h"
+#include "lslam_msg_map_t.h"
+#include "lslam_msg_pose_t.h"
+#include "lslam_msg_status_t.h"
+#include "pipeline.h"
+
+#define NOPT(a) (sizeof(a) / sizeof((a)[0]))
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static int64_t wall_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static double mono_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* the last scans' arrival times, for the latency from arrival to publication */
+#define ARRIVALS 64
+typedef struct {
+    int64_t t[ARRIVALS];       /* the scan's time on the arrival clock */
+    double mono[ARRIVALS];     /* when it arrived (monotonic) */
+    unsigned head;
+} arrivals_t;
+
+typedef struct {
+    live_conf_t *lc;
+    lcm_t *lcm;
+    lslam_filter_t *f;
+    lslam_runner_t *rn;
+    lslam_pipeline_t *pl;
+    lslam_gpio_t gpio;
+    arrivals_t arr;
+    size_t lcm_bad, lcm_msgs;
+    /* figures */
+    double *step_ms, *latency_ms;
+    size_t n_steps, n_lat, cap;
+    size_t overruns, poses, maps;
+    double budget_ms;
+} live_t;
+
+static lslam_lidar_msg_t g_lidar;
+static lslam_features_msg_t g_features;
+
+static void note_arrival(live_t *L, int64_t t)
+{
+    L->arr.t[L->arr.head % ARRIVALS] = t;
+    L->arr.mono[L->arr.head % ARRIVALS] = mono_s();
+    L->arr.head++;
+}
+
+static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    live_t *L = user;
+    const int64_t now = wall_us();
+    L->lcm_msgs++;
+    if (strcmp(channel, L->lc->lidar_channel) == 0) {
+        if (lslam_lcm_decode_lidar(rbuf->data, rbuf->data_size, &g_lidar) != LSLAM_LCM_OK) {
+            L->lcm_bad++;
+            return;
+        }
+        (void)lslam_pipeline_lidar(L->pl, &g_lidar, now);
+        note_arrival(L, lslam_pipeline_scan_time(L->pl, g_lidar.utime));
+    } else {
+        if (lslam_lcm_decode_features(rbuf->data, rbuf->data_size, &g_features) != LSLAM_LCM_OK) {
+            L->lcm_bad++;
+            return;
+        }
+        (void)lslam_pipeline_features(L->pl, &g_features, now);
+        note_arrival(L, lslam_pipeline_scan_time(L->pl, g_features.utime));
+    }
+}
+
+static uint8_t g_out[1 << 20];
+
+static void publish_pose(live_t *L, int64_t t_us)
+{
+    lslam_pose_t est;
+    if (lslam_estimate(L->f, &est, NULL) != LSLAM_OK) return;
+    lslam_msg_pose_t m;
+    memset(&m, 0, sizeof(m));
+    m.utime = t_us;
+    m.pos[0] = est.x_m;
+    m.pos[1] = est.y_m;
+    m.orientation[0] = cos(0.5 * (double)est.phi_rad);
+    m.orientation[3] = sin(0.5 * (double)est.phi_rad);
+    const int len = lslam_msg_pose_t_encode(g_out, 0, (int)sizeof(g_out), &m);
+    if (len > 0 && lcm_publish(L->lcm, L->lc->pose_channel, g_out, (unsigned)len) == 0) L->poses++;
+}
+
+static int64_t g_id[LSLAM_MAX_LANDMARKS];
+static float g_pos[LSLAM_MAX_LANDMARKS][3];
+static float g_cov[LSLAM_MAX_LANDMARKS][6];
+static int8_t g_conf[LSLAM_MAX_LANDMARKS];
+
+static void publish_map(live_t *L, int64_t t_us)
+{
+    const uint16_t best = lslam_best_particle(L->f);
+    const uint16_t n = lslam_landmark_count(L->f, best);
+    int k = 0;
+    for (uint16_t i = 0; i < n; i++) {
+        lslam_landmark_est_t e;
+        if (lslam_landmark_get(L->f, best, i, &e) != LSLAM_OK) continue;
+        g_id[k] = e.id;
+        g_pos[k][0] = e.m[0];
+        g_pos[k][1] = e.m[1];
+        g_pos[k][2] = 0.0f;
+        g_cov[k][0] = e.P[0];
+        g_cov[k][1] = e.P[1];
+        g_cov[k][2] = 0.0f;
+        g_cov[k][3] = e.P[2];
+        g_cov[k][4] = 0.0f;
+        g_cov[k][5] = 0.0f;
+        g_conf[k] = (int8_t)e.confirmed;
+        k++;
+    }
+    static float *rows_pos[LSLAM_MAX_LANDMARKS], *rows_cov[LSLAM_MAX_LANDMARKS];
+    for (int i = 0; i < k; i++) {
+        rows_pos[i] = g_pos[i];
+        rows_cov[i] = g_cov[i];
+    }
+    lslam_msg_map_t m = {t_us, k, g_id, rows_pos, rows_cov, g_conf};
+    const int len = lslam_msg_map_t_encode(g_out, 0, (int)sizeof(g_out), &m);
+    if (len > 0 && lcm_publish(L->lcm, L->lc->map_channel, g_out, (unsigned)len) == 0) L->maps++;
+}
+
+static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
+{
+    static char *names[40];
+    static int64_t vals[40];
+    static const char *k_names[] = {"controls", "scans", "resamples", "matched", "new_landmarks", "ignored",
+                                    "out_of_range", "conflicts", "pool_full", "dense_full", "frozen", "reentered",
+                                    "deleted", "evicted", "promoted", "rejected_inputs", "numeric_faults",
+                                    "psd_repairs", "weight_resets", "runner_late", "runner_duplicates",
+                                    "runner_full", "runner_forced", "runner_refused", "can_frames",
+                                    "can_refused", "lcm_malformed", "obs_dropped"};
+    const lslam_counters_t *c = lslam_counters(L->f);
+    const lslam_runner_counters_t *r = lslam_runner_counters(L->rn);
+    const int64_t v[] = {c->controls, c->scans, c->resamples, c->matched, c->new_landmarks, c->ignored,
+                         c->out_of_range, c->conflicts, c->pool_full, c->dense_full, c->frozen, c->reentered,
+                         c->deleted, c->evicted, c->promoted, c->rejected_inputs, c->numeric_faults, c->psd_repairs,
+                         c->weight_resets, r->late, r->duplicates, r->full, r->forced, r->refused,
+                         L->pl->can.cnt.frames, L->pl->cnt.can_refused, (int64_t)L->lcm_bad, L->pl->cnt.obs_dropped};
+    const int nc = (int)(sizeof(v) / sizeof(v[0]));
+    for (int i = 0; i < nc; i++) {
+        names[i] = (char *)k_names[i];
+        vals[i] = v[i];
+    }
+    lslam_msg_status_t m;
+    memset(&m, 0, sizeof(m));
+    m.utime = t_us;
+    m.filter = (char *)L->lc->filter;
+    m.particles = (int32_t)L->lc->particles;
+    m.ess = ess;
+    m.landmarks = lslam_landmark_count(L->f, lslam_best_particle(L->f));
+    m.step_ms = step_ms;
+    m.period_ms = (float)L->budget_ms;
+    m.overruns = (int64_t)L->overruns;
+    m.ncounters = nc;
+    m.counter_names = names;
+    m.counters = vals;
+    const int len = lslam_msg_status_t_encode(g_out, 0, (int)sizeof(g_out), &m);
+    if (len > 0) (void)lcm_publish(L->lcm, L->lc->status_channel, g_out, (unsigned)len);
+}
+
+/* one step: every due sample (all of them when drain), the GPIO line high meanwhile, the outputs
+ * after each scan (or once, at the step's end, with a fixed period) */
+static void step(live_t *L, int drain)
+{
+    const double t0 = mono_s();
+    (void)lslam_gpio_step(&L->gpio, 1);
+    lslam_runner_event_t ev;
+    int64_t last_scan = INT64_MIN;
+    float ess = 0.0f;
+    int fed = 0;
+    for (;;) {
+        const int got = drain ? lslam_runner_drain(L->rn, &ev) : lslam_runner_next(L->rn, &ev);
+        if (!got) break;
+        fed++;
+        if (ev.kind != LSLAM_SAMPLE_SCAN || ev.status != LSLAM_OK) continue;
+        last_scan = ev.t_us;
+        ess = ev.rep.ess;
+        if (L->lc->period_ms == 0) {
+            publish_pose(L, ev.t_us);
+            /* latency: from the scan's arrival to its pose */
+            for (unsigned i = 0; i < ARRIVALS && i < L->arr.head; i++) {
+                const unsigned k = (L->arr.head - 1u - i) % ARRIVALS;
+                if (L->arr.t[k] == ev.t_us) {
+                    if (L->n_lat < L->cap) L->latency_ms[L->n_lat++] = (mono_s() - L->arr.mono[k]) * 1e3;
+                    break;
+                }
+            }
+        }
+    }
+    if (L->lc->period_ms != 0 && last_scan != INT64_MIN) publish_pose(L, last_scan);
+    (void)lslam_gpio_step(&L->gpio, 0);
+    if (fed == 0) return;
+    const double ms = (mono_s() - t0) * 1e3;
+    if (L->n_steps < L->cap) L->step_ms[L->n_steps++] = ms;
+    if (ms > L->budget_ms) L->overruns++;
+    if (last_scan != INT64_MIN) {
+        if (L->n_steps % L->lc->map_every == 0) publish_map(L, last_scan);
+        publish_status(L, last_scan, ess, (float)ms);
+    }
+}
+
+static const cli_opt_t k_live_opts[] = {
+    {"config", 1, "the configuration file (data/ format; default data/live.conf): docs/configuration.md"},
+    {"duration", 1, "stop after S seconds (default: run until SIGINT or SIGTERM)"},
+    {"quiet", 0, "no summary at the end"},
+};
+
+int cmd_live(int argc, char **argv)
+{
+    const size_t N = NOPT(k_live_opts);
+    cli_vals_t v;
+    const int rc = cli_parse(argc, argv, "live", "[--config FILE] [options]", k_live_opts, N, &v);
+    if (rc != 0) return rc > 0 ? 0 : 2;
+    if (cli_no_positional("live", &v) != 0) return 2;
+    char def[700];
+    snprintf(def, sizeof(def), "%s/live.conf", conf_dir());
+    const char *path = cli_get(&v, k_live_opts, N, "config");
+    double duration = 0.0;
+    const char *s = cli_get(&v, k_live_opts, N, "duration");
+    if (s != NULL && cli_f64("live", "duration", s, 0.001, 1e9, &duration) != 0) return 2;
+    static live_conf_t lc;
+    char err[1024];
+    if (conf_live(path ? path : def, &lc, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam live: %s\n", err);
+        return 1;
+    }
+    lslam_filter_kind_t kind;
+    if (lslam_filter_parse(lc.filter, &kind) != LSLAM_OK) {
+        fprintf(stderr, "lslam live: %s: filter = %s: not a filter (lslam, lslam-exact, lslam-paper, fastslam1, "
+                        "fastslam2)\n", path ? path : def, lc.filter);
+        return 1;
+    }
+    drive_log_t g;
+    memset(&g, 0, sizeof(g));
+    g.meta = lc.meta;
+    lslam_params_t prm;
+    run_params_for_log(&g, kind, (uint16_t)(lc.particles > 65535 ? 65535 : lc.particles), &prm);
+    if (lc.particles > LSLAM_MAX_PARTICLES) prm.n_particles = 0; /* refused below, with its range */
+    live_t L;
+    memset(&L, 0, sizeof(L));
+    L.lc = &lc;
+    L.f = filter_alloc();
+    L.rn = calloc(1, sizeof(*L.rn));
+    L.pl = calloc(1, sizeof(*L.pl));
+    L.cap = 1u << 20;
+    L.step_ms = malloc(L.cap * sizeof(double));
+    L.latency_ms = malloc(L.cap * sizeof(double));
+    int ret = 1;
+    int can_fd = -1;
+    lcm_subscription_t *s1 = NULL, *s2 = NULL;
+    if (L.f == NULL || L.rn == NULL || L.pl == NULL || L.step_ms == NULL || L.latency_ms == NULL) {
+        fprintf(stderr, "lslam live: out of memory\n");
+        goto out;
+    }
+    const lslam_pose_t start = {(float)lc.start[0], (float)lc.start[1], (float)lc.start[2]};
+    const lslam_status_t st = lslam_init(L.f, &prm, &start, lc.seed);
+    if (st != LSLAM_OK) {
+        char why[200];
+        describe_params_error(why, sizeof(why), &prm, st);
+        fprintf(stderr, "lslam live: the filter refused its set-up: %s\n", why);
+        goto out;
+    }
+    lslam_runner_init(L.rn, L.f, (int64_t)lc.window_ms * 1000);
+    lslam_pipeline_init(L.pl, L.f, L.rn,
+                        lc.meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES,
+                        0.01f, 13u);
+    L.budget_ms = lc.period_ms ? (double)lc.period_ms : (double)lc.scan_period_ms;
+    if (lc.gpio_chip[0] != '\0' &&
+        lslam_gpio_open(&L.gpio, lc.gpio_chip, lc.gpio_step_line, lc.gpio_trigger_line, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam live: %s\n", err);
+        goto out;
+    }
+    if (lc.can_interface[0] != '\0') {
+        const uint32_t ids[2] = {VEHICLE_CAN_WHEEL_SPEED_FRAME_ID, VEHICLE_CAN_STEERING_FRAME_ID};
+        can_fd = lslam_socketcan_open(lc.can_interface, ids, 2, err, sizeof(err));
+        if (can_fd < 0) {
+            fprintf(stderr, "lslam live: %s\n", err);
+            goto out;
+        }
+    }
+    L.lcm = lcm_create(lc.lcm_url[0] ? lc.lcm_url : NULL);
+    if (L.lcm == NULL) {
+        fprintf(stderr, "lslam live: cannot open LCM at '%s' (for UDP multicast the host needs a route to it)\n",
+                lc.lcm_url[0] ? lc.lcm_url : "the default URL");
+        goto out;
+    }
+    s1 = lcm_subscribe(L.lcm, lc.lidar_channel, on_lcm, &L);
+    s2 = lcm_subscribe(L.lcm, lc.features_channel, on_lcm, &L);
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    lslam_socketcan_stats_t cst;
+    memset(&cst, 0, sizeof(cst));
+    const double t_start = mono_s();
+    double next_tick = t_start + (double)lc.period_ms * 1e-3;
+    const int trig_fd = lslam_gpio_trigger_fd(&L.gpio);
+    while (!g_stop) {
+        const double now = mono_s();
+        if (duration > 0 && now - t_start >= duration) break;
+        struct pollfd pfd[3];
+        int np = 0;
+        pfd[np++] = (struct pollfd){lcm_get_fileno(L.lcm), POLLIN, 0};
+        const int ci = can_fd >= 0 ? np : -1;
+        if (can_fd >= 0) pfd[np++] = (struct pollfd){can_fd, POLLIN, 0};
+        const int ti = trig_fd >= 0 ? np : -1;
+        if (trig_fd >= 0) pfd[np++] = (struct pollfd){trig_fd, POLLIN, 0};
+        int timeout_ms = 20;
+        if (lc.period_ms) {
+            const double wait = next_tick - now;
+            timeout_ms = wait > 0 ? (int)ceil(wait * 1e3) : 0;
+        }
+        const int pr = poll(pfd, (nfds_t)np, timeout_ms);
+        if (pr < 0 && errno != EINTR) {
+            fprintf(stderr, "lslam live: poll: %s\n", strerror(errno));
+            goto out;
+        }
+        if (pr > 0 && (pfd[0].revents & POLLIN)) lcm_handle_timeout(L.lcm, 0);
+        if (ci >= 0 && (pfd[ci].revents & (POLLIN | POLLERR))) {
+            lslam_can_frame_t fr;
+            int64_t t;
+            int r;
+            while ((r = lslam_socketcan_read(can_fd, &fr, &t, &cst)) == 1) (void)lslam_pipeline_can(L.pl, &fr, t);
+            if (r < 0) {
+                fprintf(stderr, "lslam live: reading %s: %s\n", lc.can_interface, strerror(errno));
+                goto out;
+            }
+        }
+        lslam_runner_set_time(L.rn, wall_us());
+        if (ti >= 0) {
+            if (pfd[ti].revents & POLLIN) {
+                int64_t te;
+                (void)lslam_gpio_trigger_read(&L.gpio, &te);
+                step(&L, 0); /* the sync pulse sets the rate */
+            }
+        } else if (lc.period_ms) {
+            if (mono_s() >= next_tick) {
+                step(&L, 0);
+                next_tick += (double)lc.period_ms * 1e-3;
+            }
+        } else {
+            step(&L, 0); /* each scan as it becomes due */
+        }
+    }
+    step(&L, 1); /* what is still held */
+    ret = 0;
+    if (!cli_has(&v, k_live_opts, N, "quiet")) {
+        const stats_times_t tm = stats_times(L.step_ms, L.n_steps);
+        const stats_times_t lt = stats_times(L.latency_ms, L.n_lat);
+        const lslam_counters_t *c = lslam_counters(L.f);
+        const lslam_runner_counters_t *r = lslam_runner_counters(L.rn);
+        printf("live: %s, %u particles, %.1f s; %u odometry samples, %u scans; published %zu poses, %zu maps\n",
+               lc.filter, lc.particles, mono_s() - t_start, c->controls, c->scans, L.poses, L.maps);
+        printf("  step: median %.4f ms, p99 %.4f ms, max %.4f ms against a %.0f ms budget: margin (step / budget) "
+               "p99 %.4f, max %.4f; %zu overruns\n", tm.median, tm.p99, tm.max, L.budget_ms, tm.p99 / L.budget_ms,
+               tm.max / L.budget_ms, L.overruns);
+        printf("  latency from a scan's arrival to its pose: median %.4f ms, p99 %.4f ms (%zu scans)\n", lt.median,
+               lt.p99, L.n_lat);
+        printf("  CAN: %u frames (%u refused by the decoder, %u short reads, %u bad length); LCM: %zu messages, %zu "
+               "malformed; runner: %u late, %u duplicates, %u full, %u forced, %u refused\n",
+               L.pl->can.cnt.frames, L.pl->cnt.can_refused, cst.short_reads, cst.bad_dlc, L.lcm_msgs, L.lcm_bad,
+               r->late, r->duplicates, r->full, r->forced, r->refused);
+    }
+out:
+    if (s1) lcm_unsubscribe(L.lcm, s1);
+    if (s2) lcm_unsubscribe(L.lcm, s2);
+    if (L.lcm) lcm_destroy(L.lcm);
+    if (can_fd >= 0) close(can_fd);
+    lslam_gpio_close(&L.gpio);
+    free(L.f);
+    free(L.rn);
+    free(L.pl);
+    free(L.step_ms);
+    free(L.latency_ms);
+    return ret;
+}
