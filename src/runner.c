@@ -216,6 +216,17 @@ void lslam_runner_set_time(lslam_runner_t *r, int64_t now_us)
     }
 }
 
+int64_t lslam_runner_next_due(const lslam_runner_t *r)
+{
+    if (r == NULL || (r->n_odom == 0u && r->n_scan == 0u)) {
+        return INT64_MAX;
+    }
+    int64_t t = INT64_MAX;
+    if (r->n_odom) t = r->odom[r->odom_order[0]].t_us;
+    if (r->n_scan && r->scan[r->scan_order[0]].t_us < t) t = r->scan[r->scan_order[0]].t_us;
+    return t > INT64_MAX - r->window_us ? INT64_MAX : t + r->window_us;
+}
+
 uint16_t lslam_runner_pending(const lslam_runner_t *r)
 {
     return r == NULL ? 0u : (uint16_t)(r->n_odom + r->n_scan);

@@ -100,10 +100,15 @@ $(BUILD)/test/test_gpio: test/test_gpio.c ports/linux/gpio.c ports/linux/gpio.h
 	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $(CMOCKA_CFLAGS) test/test_gpio.c ports/linux/gpio.c $(GPIO_WRAP) \
 	  $(CMOCKA_LIBS) $(shell pkg-config --libs libgpiod) -o $@
 
+$(BUILD)/test/vcan_check: test/vcan_check.c $(PORT_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $< $(PORT_LIB) -o $@
+
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
-test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/live.sh test/e2e.sh test/cli.sh \
+test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
+      $(BUILD)/test/vcan_check
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/live.sh test/vcan.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

@@ -68,6 +68,7 @@ static void init_checks_its_arguments(void **state)
     free(g);
     assert_int_equal(lslam_runner_init(x->r, x->f, 0), LSLAM_OK);
     assert_int_equal(lslam_runner_pending(x->r), 0);
+    assert_true(lslam_runner_next_due(x->r) == INT64_MAX);
     assert_int_equal(lslam_runner_next(x->r, NULL), 0);
     assert_int_equal(lslam_runner_drain(x->r, NULL), 0);
 }
@@ -120,6 +121,7 @@ static void out_of_order_samples_are_fed_in_time_order(void **state)
     for (int i = 0; i < 4; i++) assert_int_equal(t[i], want[i]);
     assert_int_equal(k[2], LSLAM_SAMPLE_SCAN);
     assert_int_equal(lslam_runner_pending(x->r), 4);
+    assert_true(lslam_runner_next_due(x->r) == 75000 + 60000); /* the earliest held + the window */
     /* the clock moves the window without a new sample */
     lslam_runner_set_time(x->r, 150000);
     n = run_due(x->r, t, k, 16);

@@ -348,10 +348,17 @@ int cmd_live(int argc, char **argv)
         if (can_fd >= 0) pfd[np++] = (struct pollfd){can_fd, POLLIN, 0};
         const int ti = trig_fd >= 0 ? np : -1;
         if (trig_fd >= 0) pfd[np++] = (struct pollfd){trig_fd, POLLIN, 0};
-        int timeout_ms = 20;
+        int timeout_ms = 100;
         if (lc.period_ms) {
             const double wait = next_tick - now;
             timeout_ms = wait > 0 ? (int)ceil(wait * 1e3) : 0;
+        } else {
+            /* wake when the earliest held sample's window is over */
+            const int64_t due = lslam_runner_next_due(L.rn);
+            if (due != INT64_MAX) {
+                const int64_t wait_us = due - wall_us();
+                timeout_ms = wait_us <= 0 ? 0 : wait_us >= 100000 ? 100 : (int)((wait_us + 999) / 1000);
+            }
         }
         const int pr = poll(pfd, (nfds_t)np, timeout_ms);
         if (pr < 0 && errno != EINTR) {

@@ -150,6 +150,11 @@ int lslam_runner_next(lslam_runner_t *r, lslam_runner_event_t *ev);
  *  lslam_runner_next(). */
 int lslam_runner_drain(lslam_runner_t *r, lslam_runner_event_t *ev);
 
+/** The time (on the samples' clock) at which the earliest held sample becomes due by the clock
+ *  alone (its time + window_us): a live loop sleeps until then. INT64_MAX when nothing is held.
+ *  O(1). */
+int64_t lslam_runner_next_due(const lslam_runner_t *r);
+
 /** Samples held, both kinds. O(1). */
 uint16_t lslam_runner_pending(const lslam_runner_t *r);
 
