@@ -149,6 +149,20 @@ arm: $(BUILD)/arm/firmware.elf
 	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
 	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
 
+# ---- install: headers, the core library, the port library, the tool, its data, lslam.pc
+PREFIX ?= /usr/local
+VERSION := $(shell sed -n 's/.*LSLAM_VERSION_STRING "\(.*\)".*/\1/p' include/lslam/lslam.h)
+install: $(LIB) $(PORT_LIB) $(BIN)
+	install -d $(DESTDIR)$(PREFIX)/include/lslam $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin \
+	  $(DESTDIR)$(PREFIX)/share/lslam/vehicles
+	install -m 644 include/lslam/*.h $(DESTDIR)$(PREFIX)/include/lslam/
+	install -m 644 $(LIB) $(PORT_LIB) $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 data/*.conf data/*.dbc $(DESTDIR)$(PREFIX)/share/lslam/
+	install -m 644 data/vehicles/*.conf $(DESTDIR)$(PREFIX)/share/lslam/vehicles/
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' lslam.pc.in >$(DESTDIR)$(PREFIX)/lib/pkgconfig/lslam.pc
+.PHONY: install
+
 lint: $(LCMGEN_STAMP)
 	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude src

@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef LSLAM_DATADIR
 #define LSLAM_DATADIR "data"
@@ -15,7 +17,23 @@
 const char *conf_dir(void)
 {
     const char *e = getenv("LSLAM_CONFIG_DIR");
-    return (e != NULL && e[0] != '\0') ? e : LSLAM_DATADIR;
+    if (e != NULL && e[0] != '\0') return e;
+    struct stat sb;
+    if (stat(LSLAM_DATADIR, &sb) == 0) return LSLAM_DATADIR;
+    /* an installed tool: PREFIX/bin/lslam finds PREFIX/share/lslam */
+    static char dir[600];
+    char exe[512];
+    const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+    if (n > 0) {
+        exe[n] = '\0';
+        char *slash = strrchr(exe, '/');
+        if (slash != NULL) {
+            *slash = '\0';
+            snprintf(dir, sizeof(dir), "%s/../share/lslam", exe);
+            if (stat(dir, &sb) == 0) return dir;
+        }
+    }
+    return LSLAM_DATADIR;
 }
 
 const char *conf_data_root(void)
