@@ -149,6 +149,25 @@ arm: $(BUILD)/arm/firmware.elf
 	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
 	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
 
+# ---- fuzzing (libFuzzer, clang): one harness per decoder; make test runs each briefly, make fuzz
+# longer (FUZZ_RUNS inputs each), every finding becomes an input of test/fuzz/corpus/NAME
+FUZZ_CC    ?= clang
+FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(PORT_INC) -Iports/can
+FUZZ_NAMES := can candump lcm
+FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
+FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
+              ports/pipeline.c
+$(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c $(FUZZ_CORE) $(LCMGEN_STAMP)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \
+	  $(LCMGEN_DIR)/lslam_msg_features_t.c $(LCM_LIBS) -lm -o $@
+FUZZ_RUNS ?= 10000000
+fuzz: $(FUZZ_BINS)
+	for f in $(FUZZ_NAMES); do mkdir -p $(BUILD)/fuzz/corpus-$$f; \
+	  $(BUILD)/fuzz/fuzz_$$f -runs=$(FUZZ_RUNS) -artifact_prefix=$(BUILD)/fuzz/$$f- $(BUILD)/fuzz/corpus-$$f \
+	  test/fuzz/corpus/$$f || exit 1; done
+.PHONY: fuzz
+
 # ---- install: headers, the core library, the port library, the tool, its data, lslam.pc
 PREFIX ?= /usr/local
 VERSION := $(shell sed -n 's/.*LSLAM_VERSION_STRING "\(.*\)".*/\1/p' include/lslam/lslam.h)

@@ -20,20 +20,27 @@ void lslam_pipeline_init(lslam_pipeline_t *p, lslam_filter_t *f, lslam_runner_t 
     p->have_offset = 0u;
 }
 
-/* the laser's time on the arrival clock */
-static int64_t scan_time(lslam_pipeline_t *p, int64_t utime, int64_t arrival_us)
+/* the laser's time on the arrival clock; 0 when it cannot be put there (a time so far from the
+ * arrival clock that the difference overflows: a corrupt stamp) */
+static int scan_time(lslam_pipeline_t *p, int64_t utime, int64_t arrival_us, int64_t *t)
 {
-    const int64_t d = arrival_us - utime;
-    if (!p->have_offset || d < p->lcm_offset_us) {
-        p->lcm_offset_us = d;
-        p->have_offset = 1u;
+    int64_t d;
+    if (__builtin_sub_overflow(arrival_us, utime, &d)) {
+        return 0;
     }
-    return utime + p->lcm_offset_us;
+    const int64_t off = (!p->have_offset || d < p->lcm_offset_us) ? d : p->lcm_offset_us;
+    if (__builtin_add_overflow(utime, off, t)) {
+        return 0;
+    }
+    p->lcm_offset_us = off;
+    p->have_offset = 1u;
+    return 1;
 }
 
 int64_t lslam_pipeline_scan_time(const lslam_pipeline_t *p, int64_t utime)
 {
-    return utime + p->lcm_offset_us;
+    int64_t t;
+    return __builtin_add_overflow(utime, p->lcm_offset_us, &t) ? INT64_MIN : t;
 }
 
 static lslam_status_t pushed(lslam_pipeline_t *p, lslam_status_t st)
@@ -79,7 +86,11 @@ void lslam_pipeline_raw_words(const lslam_pipeline_t *p, const lslam_lidar_msg_t
 
 lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t *m, int64_t arrival_us)
 {
-    const int64_t t = scan_time(p, m->utime, arrival_us);
+    int64_t t;
+    if (!scan_time(p, m->utime, arrival_us, &t)) {
+        p->cnt.bad_time++;
+        return LSLAM_ERR_TIME;
+    }
     lslam_pipeline_raw_words(p, m, p->raw);
     lslam_scan_format_t fmt;
     fmt.first_bearing_rad = m->rad0;
@@ -112,7 +123,11 @@ lslam_status_t lslam_pipeline_lidar(lslam_pipeline_t *p, const lslam_lidar_msg_t
 
 lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features_msg_t *m, int64_t arrival_us)
 {
-    const int64_t t = scan_time(p, m->utime, arrival_us);
+    int64_t t;
+    if (!scan_time(p, m->utime, arrival_us, &t)) {
+        p->cnt.bad_time++;
+        return LSLAM_ERR_TIME;
+    }
     uint16_t n = m->n;
     if (n > LSLAM_MAX_OBS) {
         p->cnt.obs_dropped += (uint32_t)(n - LSLAM_MAX_OBS);

@@ -30,6 +30,7 @@ typedef struct {
     uint32_t bad_scans;      /**< scans the detector refused (size, format) */
     uint32_t obs_dropped;    /**< features beyond LSLAM_MAX_OBS in one scan */
     uint32_t push_refused;   /**< samples the runner refused (its counters say why) */
+    uint32_t bad_time;       /**< scans whose time cannot be put on the arrival clock (corrupt) */
 } lslam_pipeline_counters_t;
 
 typedef struct {

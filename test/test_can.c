@@ -187,6 +187,7 @@ static void candump_lines(void **state)
         {"(1.1234567) can0 123#00", LSLAM_CANDUMP_BAD_TIME},  {"(1.0 can0 123#00", LSLAM_CANDUMP_BAD_TIME},
         {"(1.0)", LSLAM_CANDUMP_BAD_IFACE},                   {"(1.0)can0 123#00", LSLAM_CANDUMP_BAD_IFACE},
         {"(1.0) abcdefghijklmnopq 123#00", LSLAM_CANDUMP_BAD_IFACE},
+        {"(1.0) c\001n0 123#00", LSLAM_CANDUMP_BAD_IFACE}, /* found by fuzz_candump */
         {"(1.0) can0", LSLAM_CANDUMP_BAD_ID},                 {"(1.0) can0 12#00", LSLAM_CANDUMP_BAD_ID},
         {"(1.0) can0 1234#00", LSLAM_CANDUMP_BAD_ID},         {"(1.0) can0 800#00", LSLAM_CANDUMP_BAD_ID},
         {"(1.0) can0 G23#00", LSLAM_CANDUMP_BAD_ID},          {"(1.0) can0 123", LSLAM_CANDUMP_BAD_ID},

@@ -466,6 +466,7 @@ int cmd_replay(int argc, char **argv)
     }
     /* input the decoders or the runner refused is an error of the run: say so, exit non-zero */
     const uint32_t refused = info.pipeline.can_refused + info.pipeline.bad_scans + info.pipeline.push_refused +
+                             info.pipeline.bad_time +
                              (uint32_t)info.lcm_bad + info.filter_refused;
     if (refused > 0) {
         fprintf(stderr, "lslam replay: %u inputs were refused (counters above)\n", refused);

@@ -67,7 +67,8 @@ lslam_candump_result_t lslam_candump_parse(const char *line, size_t n, int64_t *
     if (sp == 0) return LSLAM_CANDUMP_BAD_IFACE;
     size_t k = 0;
     while (i < n && !is_space(line[i])) {
-        if (k >= 15) return LSLAM_CANDUMP_BAD_IFACE;
+        const unsigned char c = (unsigned char)line[i];
+        if (k >= 15 || c < 0x21u || c > 0x7Eu) return LSLAM_CANDUMP_BAD_IFACE; /* printable ASCII only */
         iface[k++] = line[i++];
     }
     if (k == 0) return LSLAM_CANDUMP_BAD_IFACE;

@@ -26,7 +26,8 @@ typedef enum {
     LSLAM_CANDUMP_OK = 0,
     LSLAM_CANDUMP_EMPTY = 1,       /**< a blank line (or only spaces) */
     LSLAM_CANDUMP_BAD_TIME = -1,   /**< no "(seconds.micros)" first, or micros of more than 6 digits */
-    LSLAM_CANDUMP_BAD_IFACE = -2,  /**< no interface name, or one longer than 15 characters */
+    LSLAM_CANDUMP_BAD_IFACE = -2,  /**< no interface name, one longer than 15 characters, or one with a
+                                        character that is not printable ASCII */
     LSLAM_CANDUMP_BAD_ID = -3,     /**< the id is not 3 or 8 hex digits, or beyond 0x7FF / 29 bits */
     LSLAM_CANDUMP_BAD_DATA = -4,   /**< odd or non-hex digits, more than 8 bytes, a bad remote length */
     LSLAM_CANDUMP_FD = -5          /**< a CAN FD frame (not read) */
