@@ -76,6 +76,17 @@ $(LCMGEN_STAMP): $(LCM_TYPES)
 	lcm-gen -c --c-cpath $(LCMGEN_DIR) --c-hpath $(LCMGEN_DIR) $(LCM_TYPES)
 	@touch $@
 $(LCMGEN_SRC): $(LCMGEN_STAMP)
+	@:
+
+# the same types for Python (the viewer, tools/viewer)
+LCMGEN_PY_STAMP := $(BUILD)/lcmgen-py/.stamp
+$(LCMGEN_PY_STAMP): $(LCM_TYPES)
+	@mkdir -p $(@D)
+	lcm-gen -p --ppath $(BUILD)/lcmgen-py $(LCM_TYPES)
+	@touch $@
+viewer: $(LCMGEN_PY_STAMP) venv
+.PHONY: viewer
+all: $(LCMGEN_PY_STAMP)
 
 $(LCMGEN_DIR)/%.o: $(LCMGEN_DIR)/%.c $(LCMGEN_STAMP)
 	$(CC) $(CPPFLAGS) $(GEN_WARN) $(OPT) $(LCM_CFLAGS) -c $< -o $@
@@ -98,7 +109,7 @@ CANTOOLS_VERSION := 45.1.0
 venv: $(VENV)/.cantools-$(CANTOOLS_VERSION)
 $(VENV)/.cantools-$(CANTOOLS_VERSION):
 	python3 -m venv $(VENV)
-	$(VENV)/bin/pip install -q cantools==$(CANTOOLS_VERSION)
+	$(VENV)/bin/pip install -q cantools==$(CANTOOLS_VERSION) lcm==1.5.3 matplotlib
 	@touch $@
 .PHONY: venv
 can-gen: venv

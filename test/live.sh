@@ -53,6 +53,30 @@ if "$BUILD/test/lcmlog_count" "$T/out.lcmlog" >"$T/count.out"; then
 else
     nok "what lcm-logger recorded does not decode: $(tr '\n' ' ' <"$T/count.out")"
 fi
+# the viewer draws what lcm-logger recorded: the path in its colour, the landmarks' ellipses in
+# theirs, the counters; the picture is checked pixel by pixel
+PY=$BUILD/venv/bin/python
+if [ -x "$PY" ] && "$PY" -c 'import lcm, matplotlib' 2>/dev/null; then
+    if LSLAM_LCMGEN_PY="$BUILD/lcmgen-py" "$PY" tools/viewer/lslam_view.py --log "$T/out.lcmlog" --out "$T/view.png" >"$T/view.out" 2>&1 \
+        && "$PY" - "$T/view.png" >"$T/pix.out" 2>&1 <<'PYEOF'
+import sys
+import matplotlib.image as im
+a = im.imread(sys.argv[1])
+def count(rgb):
+    r, g, b = [c / 255.0 for c in rgb]
+    return int((abs(a[:, :, 0] - r) < 0.06).__and__(abs(a[:, :, 1] - g) < 0.06).__and__(abs(a[:, :, 2] - b) < 0.06).sum())
+blue, red = count((31, 119, 180)), count((214, 39, 40))
+print("path pixels %d, landmark pixels %d, size %dx%d" % (blue, red, a.shape[1], a.shape[0]))
+sys.exit(0 if blue > 100 and red > 200 else 1)
+PYEOF
+    then
+        ok "the viewer draws the recorded drive: $(cat "$T/view.out" | tr '\n' ' ') - $(cat "$T/pix.out")"
+    else
+        nok "the viewer: $(cat "$T/view.out" "$T/pix.out" | tr '\n' ' ')"
+    fi
+else
+    n=$((n + 1)); echo "ok $n - viewer # SKIP no lcm / matplotlib in $BUILD/venv (make venv)"
+fi
 # a configuration it cannot run is a clear error at start-up
 printf 'vehicle = acfr-ute\n' >"$T/bad.conf"
 out=$("$BIN" live --config "$T/bad.conf" 2>&1); r=$?

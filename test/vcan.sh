@@ -39,3 +39,11 @@ else
     echo "not ok 2 - live on vcan0: status '$lrc', $odo odometry samples, $scans scans, overruns '$over'"
 fi
 grep -E '^live:|^  (step|latency|CAN)' "$W/out.txt" | sed 's/^/# /'
+# what live published, recorded inside the VM, drawn by the viewer: a path that moves
+PY=$B/venv/bin/python
+if [ -s "$W/live.lcmlog" ] && [ -x "$PY" ] && LSLAM_LCMGEN_PY="$B/lcmgen-py" "$PY" tools/viewer/lslam_view.py \
+    --log "$W/live.lcmlog" --out "$B/vcan-live-view.png" >"$W/view.out" 2>&1; then
+    echo "ok 3 - the viewer draws live's output: $(cat "$W/view.out") -> $B/vcan-live-view.png"
+else
+    echo "not ok 3 - the viewer on live's output: $(cat "$W/view.out" 2>/dev/null)"
+fi

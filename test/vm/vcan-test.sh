@@ -18,6 +18,8 @@ else
 fi
 # live fed at the recorded pace
 export LCM_DEFAULT_URL='udpm://239.255.76.67:7667?ttl=0'
+lcm-logger -q -f -c 'LSLAM_.*' "$W/live.lcmlog" &
+lg=$!
 "$B/bin/lslam" live --config "$CONF" --duration "$SECS" >"$W/live.out" 2>&1 &
 lv=$!
 sleep 1
@@ -28,4 +30,6 @@ lp=$!
 wait $lv
 echo $? >"$W/live.rc"
 kill $cp $lp 2>/dev/null
+sleep 0.3
+kill -INT $lg; wait $lg
 cat "$W/live.out"
