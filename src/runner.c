@@ -115,6 +115,36 @@ static void q_pop(uint8_t *order, uint8_t *free_slots, uint8_t *n, unsigned cap)
     memmove(&order[0], &order[1], *n);
 }
 
+/* does a held sample equal the one being pushed? */
+typedef int (*q_equal_fn)(const void *held, const void *cand);
+
+/* where a sample at t_us goes in the order; -1 (status in *st, counted) for a duplicate of a held
+ * sample or a full queue */
+static int q_admit(lslam_runner_t *r, const uint8_t *order, unsigned n, unsigned cap, const void *base, size_t stride,
+                   int64_t t_us, q_equal_fn equal, const void *cand, lslam_status_t *st)
+{
+    /* from the end: samples mostly arrive in order; a duplicate has the same time */
+    const unsigned pos = q_place(order, n, base, stride, t_us);
+    for (unsigned i = pos; i-- > 0u && time_of(base, stride, order[i]) == t_us;) {
+        if (equal((const char *)base + stride * order[i], cand)) {
+            r->cnt.duplicates++;
+            *st = LSLAM_ERR_TIME;
+            return -1;
+        }
+    }
+    if (n == cap) {
+        r->cnt.full++;
+        *st = LSLAM_ERR_CAPACITY;
+        return -1;
+    }
+    return (int)pos;
+}
+
+static int odom_held_equal(const void *held, const void *cand)
+{
+    return odom_equal(held, cand);
+}
+
 static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float s, float phi, uint8_t aided)
 {
     if (r == NULL) {
@@ -128,19 +158,13 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
         r->cnt.duplicates++;
         return LSLAM_ERR_TIME;
     }
-    /* position in time order (from the end: samples mostly arrive in order); duplicates held */
-    const unsigned pos = q_place(r->odom_order, r->n_odom, r->odom, sizeof(r->odom[0]), t_us);
-    for (unsigned i = pos; i-- > 0u && r->odom[r->odom_order[i]].t_us == t_us;) {
-        if (odom_equal(&in, &r->odom[r->odom_order[i]])) {
-            r->cnt.duplicates++;
-            return LSLAM_ERR_TIME;
-        }
+    lslam_status_t st = LSLAM_OK;
+    const int pos = q_admit(r, r->odom_order, r->n_odom, LSLAM_RUNNER_ODOM, r->odom, sizeof(r->odom[0]), t_us,
+                            odom_held_equal, &in, &st);
+    if (pos < 0) {
+        return st;
     }
-    if (r->n_odom == LSLAM_RUNNER_ODOM) {
-        r->cnt.full++;
-        return LSLAM_ERR_CAPACITY;
-    }
-    const uint8_t slot = q_insert(r->odom_order, r->odom_free, &r->n_odom, LSLAM_RUNNER_ODOM, pos);
+    const uint8_t slot = q_insert(r->odom_order, r->odom_free, &r->n_odom, LSLAM_RUNNER_ODOM, (unsigned)pos);
     r->odom[slot] = in;
     r->odom[slot].seq = r->seq++;
     r->cnt.odometry_in++;
@@ -159,9 +183,17 @@ lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us,
     return push_odom(r, t_us, v_mps, steer_rad, phi_rad, 1u);
 }
 
-static int scan_equal(const lslam_runner_scan_t *a, int64_t t_us, const lslam_obs_t *obs, uint16_t n)
+typedef struct {
+    int64_t t_us;
+    const lslam_obs_t *obs;
+    uint16_t n;
+} scan_cand_t;
+
+static int scan_held_equal(const void *held, const void *cand)
 {
-    return a->t_us == t_us && a->n == n && memcmp(a->obs, obs, sizeof(obs[0]) * n) == 0;
+    const lslam_runner_scan_t *a = held;
+    const scan_cand_t *c = cand;
+    return a->t_us == c->t_us && a->n == c->n && (c->n == 0u || memcmp(a->obs, c->obs, sizeof(c->obs[0]) * c->n) == 0);
 }
 
 lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lslam_obs_t *obs, uint16_t n)
@@ -185,18 +217,14 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
             }
         }
     }
-    const unsigned pos = q_place(r->scan_order, r->n_scan, r->scan, sizeof(r->scan[0]), t_us);
-    for (unsigned i = pos; i-- > 0u && r->scan[r->scan_order[i]].t_us == t_us;) {
-        if (scan_equal(&r->scan[r->scan_order[i]], t_us, obs, n)) {
-            r->cnt.duplicates++;
-            return LSLAM_ERR_TIME;
-        }
+    const scan_cand_t cand = {t_us, obs, n};
+    lslam_status_t st = LSLAM_OK;
+    const int pos = q_admit(r, r->scan_order, r->n_scan, LSLAM_RUNNER_SCANS, r->scan, sizeof(r->scan[0]), t_us,
+                            scan_held_equal, &cand, &st);
+    if (pos < 0) {
+        return st;
     }
-    if (r->n_scan == LSLAM_RUNNER_SCANS) {
-        r->cnt.full++;
-        return LSLAM_ERR_CAPACITY;
-    }
-    const uint8_t slot = q_insert(r->scan_order, r->scan_free, &r->n_scan, LSLAM_RUNNER_SCANS, pos);
+    const uint8_t slot = q_insert(r->scan_order, r->scan_free, &r->n_scan, LSLAM_RUNNER_SCANS, (unsigned)pos);
     lslam_runner_scan_t *sc = &r->scan[slot];
     sc->t_us = t_us;
     sc->seq = r->seq++;
