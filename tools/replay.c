@@ -31,7 +31,8 @@ static double now_s(void)
 
 /* ---- convert ------------------------------------------------------------------------------ */
 static const cli_opt_t k_convert_opts[] = {
-    {"dataset", 1, "victoria-park or car-park (else a LOG directory written by 'lslam sim')"},
+    {"dataset", 1, "victoria-park or car-park"},
+    {"log", 1, "a log directory written by 'lslam sim' (or give it as the one argument)"},
     {"can", 1, "the candump log to write (required)"},
     {"lcm", 1, "the LCM event log to write (required)"},
     {"iface", 1, "the CAN interface name in the candump log (default can0)"},
@@ -145,14 +146,16 @@ int cmd_convert(int argc, char **argv)
 {
     const size_t N = NOPT(k_convert_opts);
     cli_vals_t v;
-    const int rc = cli_parse(argc, argv, "convert", "(--dataset NAME | LOG) --can F.log --lcm F.lcmlog [options]",
+    const int rc = cli_parse(argc, argv, "convert", "(--dataset NAME | --log DIR) --can F.log --lcm F.lcmlog [options]",
                              k_convert_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
     const char *ds = cli_get(&v, k_convert_opts, N, "dataset");
     const char *can = cli_get(&v, k_convert_opts, N, "can");
     const char *lcm = cli_get(&v, k_convert_opts, N, "lcm");
-    if (can == NULL || lcm == NULL || (ds == NULL) != (v.n_pos == 1) || v.n_pos > 1) {
-        fprintf(stderr, "lslam convert: give --can F.log and --lcm F.lcmlog, and --dataset NAME or one LOG\n");
+    const char *logdir = cli_get(&v, k_convert_opts, N, "log");
+    if (logdir == NULL && v.n_pos == 1) logdir = v.pos[0];
+    if (can == NULL || lcm == NULL || (ds == NULL) == (logdir == NULL) || v.n_pos > 1 || (v.n_pos == 1 && ds)) {
+        fprintf(stderr, "lslam convert: give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR\n");
         return 2;
     }
     const char *iface = cli_get(&v, k_convert_opts, N, "iface");
@@ -164,7 +167,7 @@ int cmd_convert(int argc, char **argv)
         dataset_info_t info;
         const int lr = load_dataset("convert", ds, &v, k_convert_opts, N, &g, &info);
         if (lr != 0) return lr == -2 ? 2 : 1;
-    } else if (log_read_dir(&g, v.pos[0], err, sizeof(err)) != 0) {
+    } else if (log_read_dir(&g, logdir, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam convert: %s\n", err);
         return 1;
     }
