@@ -173,6 +173,8 @@ $(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c $(FUZZ_CORE) $(LCMGEN_STAMP)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \
 	  $(LCMGEN_DIR)/lslam_msg_features_t.c $(LCM_LIBS) -lm -o $@
 FUZZ_RUNS ?= 10000000
+# make test builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere)
+test: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS))
 fuzz: $(FUZZ_BINS)
 	for f in $(FUZZ_NAMES); do mkdir -p $(BUILD)/fuzz/corpus-$$f; \
 	  $(BUILD)/fuzz/fuzz_$$f -runs=$(FUZZ_RUNS) -artifact_prefix=$(BUILD)/fuzz/$$f- $(BUILD)/fuzz/corpus-$$f \

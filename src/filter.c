@@ -49,6 +49,7 @@ const char *lslam_status_str(lslam_status_t s)
     case LSLAM_ERR_CAPACITY: return "capacity exceeded";
     case LSLAM_ERR_SINGULAR: return "matrix not positive definite";
     case LSLAM_ERR_STATE: return "filter not initialised";
+    case LSLAM_ERR_LIMIT: return "value beyond its physical limit";
     default: return "unknown status";
     }
 }
@@ -96,6 +97,10 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->ci_split = 1u;
     prm->heading_proposal = 1u;
     prm->smooth_gain_min = 1e-3f;
+    prm->max_speed_mps = 50.0f;
+    prm->max_steer_rad = LSLAM_MAX_STEER_RAD;
+    prm->max_obs_range_m = 1000.0f;
+    prm->max_gap_ms = 1000u;
 }
 
 /* record why a parameter is refused; returns LSLAM_ERR_CONFIG */
@@ -172,6 +177,10 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("ci_w_max", p->ci_w_max, 0.0f, 1.0f, 1, 1);
     NEED("ci_w_min", p->ci_w_min, 0.0f, p->ci_w_max, 1, 0);
     NEED("smooth_gain_min", p->smooth_gain_min, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("max_speed_mps", p->max_speed_mps, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("max_steer_rad", p->max_steer_rad, 0.0f, LSLAM_MAX_STEER_RAD, 1, 0);
+    NEED("max_obs_range_m", p->max_obs_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("max_gap_ms", p->max_gap_ms, 1.0f, 3600000.0f, 0, 0);
     return LSLAM_OK;
 }
 
@@ -245,7 +254,15 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
 static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
 {
     if (f->have_control != 0u && t_us > f->t_us) {
-        const float dt = (float)(t_us - f->t_us) * 1e-6f;
+        /* a gap in the data (a log paused, a clock jump): the held control is not the vehicle's
+         * over it; integrate at most max_gap_ms */
+        int64_t span = t_us - f->t_us;
+        const int64_t max_span = (int64_t)f->prm.max_gap_ms * 1000;
+        if (span > max_span) {
+            span = max_span;
+            f->cnt.time_gaps++;
+        }
+        const float dt = (float)span * 1e-6f;
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
             f->variant->motion(f, &f->particle[i], dt, phi_given);
         }
@@ -277,10 +294,14 @@ static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, floa
     if (f->initialised == 0u) {
         return LSLAM_ERR_STATE;
     }
-    if (!isfinite(v_mps) || !(fabsf(steer_rad) <= LSLAM_MAX_STEER_RAD) ||
-        (phi_given != NULL && !isfinite(*phi_given))) {
+    if (!isfinite(v_mps) || !isfinite(steer_rad) || (phi_given != NULL && !isfinite(*phi_given))) {
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_NUMERIC;
+    }
+    if (!(fabsf(v_mps) <= f->prm.max_speed_mps) || !(fabsf(steer_rad) <= f->prm.max_steer_rad)) {
+        f->cnt.rejected_inputs++;
+        f->cnt.out_of_limits++;
+        return LSLAM_ERR_LIMIT;
     }
     const lslam_status_t st = begin_step(f, t_us, phi_given);
     if (st != LSLAM_OK) {
@@ -332,6 +353,16 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         if (!(isfinite(r) && r > 0.0f) || !(fabsf(b) <= LSLAM_PI + 1e-6f)) {
             f->cnt.rejected_inputs++;
             return LSLAM_ERR_NUMERIC;
+        }
+    }
+    /* what the sensor cannot have seen: beyond its reach, outside its field of view by more than
+     * 5 sigma of the bearing noise */
+    const float half_fov = 0.5f * f->prm.fov_rad + 5.0f * f->prm.sigma_bearing_rad + 1e-4f;
+    for (uint16_t k = 0; k < n; k++) {
+        if (obs[k].range_m > f->prm.max_obs_range_m || fabsf(obs[k].bearing_rad) > half_fov) {
+            f->cnt.rejected_inputs++;
+            f->cnt.out_of_limits++;
+            return LSLAM_ERR_LIMIT;
         }
     }
     const lslam_status_t st = begin_step(f, t_us, NULL);

@@ -77,3 +77,9 @@ expect 1 "data/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" -
 expect 0 "replayed\|filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config car-park
 expect 2 "give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR" "$BIN" convert --can "$T/x.log"
 expect 0 "wrote" "$BIN" convert --log "$T/ok" --can "$T/ok2.log" --lcm "$T/ok2.lcmlog"
+# a speed no car drives: refused by the core's limit, named, the run fails
+sed '0,/^C \([0-9]*\) [^ ]* /s//C \1 1e30 /' "$T/ok/log.txt" >"$T/bad/log.txt"
+expect 1 "value beyond its physical limit (speed 1e+30 m/s" "$BIN" run "$T/bad"
+# a clock that jumps by an hour: the run goes on, says so, exits 1
+awk '/^[CO] / { k++; if (k > 300) $2 = sprintf("%d", $2 + 3600000000) } { print }' "$T/ok/log.txt" >"$T/bad/log.txt"
+expect 1 "1 gaps longer than 1000 ms" "$BIN" run "$T/bad"

@@ -107,7 +107,7 @@ $(BUILD)/test/vcan_check: test/vcan_check.c $(PORT_LIB)
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
 test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
-      $(BUILD)/test/vcan_check $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS))
+      $(BUILD)/test/vcan_check
 	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/install.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 

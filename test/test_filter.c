@@ -96,6 +96,10 @@ static void bad_parameters_are_refused(void **state)
     EXPECT_CONFIG(p.active_window = 0);
     EXPECT_CONFIG(p.ci_w_min = 0.0f);
     EXPECT_CONFIG(p.ci_w_max = 1.0f);
+    EXPECT_CONFIG(p.max_speed_mps = 0.0f);
+    EXPECT_CONFIG(p.max_steer_rad = 1.3f);
+    EXPECT_CONFIG(p.max_obs_range_m = NAN);
+    EXPECT_CONFIG(p.max_gap_ms = 0);
 #undef EXPECT_CONFIG
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
     assert_int_equal(lslam_init(NULL, &p, &k_start, 1), LSLAM_ERR_ARG);
@@ -118,39 +122,78 @@ static void uninitialised_filter_is_refused(void **state)
 
 /* a control or scan refused for a bad value changes nothing: the next good input gives exactly
  * the same result as if the bad one had never been sent */
+/* every byte of the state but the counters is as before the call */
+static void assert_unchanged(const lslam_filter_t *g, const lslam_filter_t *snap)
+{
+    const size_t a = offsetof(lslam_filter_t, cnt);
+    const size_t b = a + sizeof(lslam_counters_t);
+    assert_memory_equal(g, snap, a);
+    assert_memory_equal((const char *)g + b, (const char *)snap + b, sizeof(*g) - b);
+}
+
 static void bad_inputs_change_nothing(void **state)
 {
     lslam_filter_t *f = *state;
     lslam_filter_t *ref = new_filter();
+    lslam_filter_t *snap = new_filter();
     assert_non_null(ref);
+    assert_non_null(snap);
     lslam_params_t p;
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+    p.fov_rad = 3.14159265f; /* 180 deg ahead */
+    p.max_speed_mps = 20.0f;
+    p.max_steer_rad = 0.8f;
+    p.max_obs_range_m = 100.0f;
     for (int pass = 0; pass < 2; pass++) {
         lslam_filter_t *g = pass ? ref : f;
         assert_int_equal(lslam_init(g, &p, &k_start, 11), LSLAM_OK);
         assert_int_equal(lslam_control(g, 0, 2.0f, 0.1f), LSLAM_OK);
+        const lslam_obs_t good[2] = {{10.0f, 0.1f, LSLAM_ID_UNKNOWN}, {7.0f, -0.4f, LSLAM_ID_UNKNOWN}};
+        assert_int_equal(lslam_observe(g, 20000, good, 2, NULL), LSLAM_OK); /* a map to lose */
         if (pass == 0) {
-            assert_int_equal(lslam_control(g, 50000, NAN, 0.0f), LSLAM_ERR_NUMERIC);
-            assert_int_equal(lslam_control(g, 50000, 1.0f, INFINITY), LSLAM_ERR_NUMERIC);
-            assert_int_equal(lslam_control(g, 50000, 1.0f, 1.3f), LSLAM_ERR_NUMERIC);
-            assert_int_equal(lslam_control_aided(g, 50000, 1.0f, 0.0f, NAN), LSLAM_ERR_NUMERIC);
+            memcpy(snap, g, sizeof(*g));
+#define REFUSED(call, want)                                                                       \
+    do {                                                                                          \
+        assert_int_equal(call, want);                                                             \
+        assert_unchanged(g, snap);                                                                \
+    } while (0)
+            REFUSED(lslam_control(g, 50000, NAN, 0.0f), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_control(g, 50000, 1.0f, INFINITY), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_control(g, 50000, 1e30f, 0.0f), LSLAM_ERR_LIMIT); /* the speed of a rocket */
+            REFUSED(lslam_control(g, 50000, -20.5f, 0.0f), LSLAM_ERR_LIMIT);
+            REFUSED(lslam_control(g, 50000, 1.0f, 0.81f), LSLAM_ERR_LIMIT);
+            REFUSED(lslam_control(g, 50000, 1.0f, 1.3f), LSLAM_ERR_LIMIT);
+            REFUSED(lslam_control_aided(g, 50000, 1.0f, 0.0f, NAN), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_control(g, 10000, 1.0f, 0.0f), LSLAM_ERR_TIME);
             const lslam_obs_t bad[3] = {{10.0f, 0.1f, LSLAM_ID_UNKNOWN}, {-1.0f, 0.0f, LSLAM_ID_UNKNOWN},
                                         {5.0f, 0.0f, LSLAM_ID_UNKNOWN}};
-            assert_int_equal(lslam_observe(g, 50000, bad, 3, NULL), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_observe(g, 50000, bad, 3, NULL), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t zero = {0.0f, 0.0f, LSLAM_ID_UNKNOWN};
+            REFUSED(lslam_observe(g, 50000, &zero, 1, NULL), LSLAM_ERR_NUMERIC);
             const lslam_obs_t badb = {10.0f, 4.0f, LSLAM_ID_UNKNOWN};
-            assert_int_equal(lslam_observe(g, 50000, &badb, 1, NULL), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_observe(g, 50000, &badb, 1, NULL), LSLAM_ERR_NUMERIC);
             const lslam_obs_t nanr = {NAN, 0.0f, LSLAM_ID_UNKNOWN};
-            assert_int_equal(lslam_observe(g, 50000, &nanr, 1, NULL), LSLAM_ERR_NUMERIC);
+            REFUSED(lslam_observe(g, 50000, &nanr, 1, NULL), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t infb = {5.0f, INFINITY, LSLAM_ID_UNKNOWN};
+            REFUSED(lslam_observe(g, 50000, &infb, 1, NULL), LSLAM_ERR_NUMERIC);
+            const lslam_obs_t far = {150.0f, 0.0f, LSLAM_ID_UNKNOWN};
+            REFUSED(lslam_observe(g, 50000, &far, 1, NULL), LSLAM_ERR_LIMIT);
+            const lslam_obs_t behind = {10.0f, 2.5f, LSLAM_ID_UNKNOWN}; /* behind a 180 deg laser */
+            REFUSED(lslam_observe(g, 50000, &behind, 1, NULL), LSLAM_ERR_LIMIT);
             lslam_obs_t many[LSLAM_MAX_OBS + 1];
             for (int i = 0; i <= LSLAM_MAX_OBS; i++) many[i] = (lslam_obs_t){5.0f, 0.0f, LSLAM_ID_UNKNOWN};
-            assert_int_equal(lslam_observe(g, 50000, many, LSLAM_MAX_OBS + 1, NULL), LSLAM_ERR_CAPACITY);
-            assert_int_equal(lslam_observe(g, 50000, NULL, 2, NULL), LSLAM_ERR_ARG);
-            assert_int_equal(g->cnt.rejected_inputs, 8);
+            REFUSED(lslam_observe(g, 50000, many, LSLAM_MAX_OBS + 1, NULL), LSLAM_ERR_CAPACITY);
+            REFUSED(lslam_observe(g, 10000, good, 2, NULL), LSLAM_ERR_TIME);
+            REFUSED(lslam_observe(g, 50000, NULL, 2, NULL), LSLAM_ERR_ARG);
+#undef REFUSED
+            assert_int_equal(g->cnt.rejected_inputs, 17);
+            assert_int_equal(g->cnt.out_of_limits, 6);
         }
-        const lslam_obs_t good[2] = {{10.0f, 0.1f, LSLAM_ID_UNKNOWN}, {7.0f, -0.4f, LSLAM_ID_UNKNOWN}};
         assert_int_equal(lslam_observe(g, 100000, good, 2, NULL), LSLAM_OK);
         assert_int_equal(lslam_control(g, 125000, 2.0f, 0.1f), LSLAM_OK);
-        assert_int_equal(lslam_observe(g, 150000, good, 2, NULL), LSLAM_OK);
+        /* a bearing outside the field of view by less than 5 sigma of its noise is a sensor's */
+        const lslam_obs_t edge = {8.0f, 1.5708f + 0.05f, LSLAM_ID_UNKNOWN};
+        assert_int_equal(lslam_observe(g, 150000, &edge, 1, NULL), LSLAM_OK);
     }
     lslam_pose_t a, b;
     float ca[3], cb[3];
@@ -159,6 +202,55 @@ static void bad_inputs_change_nothing(void **state)
     assert_true(a.x_m == b.x_m && a.y_m == b.y_m && a.phi_rad == b.phi_rad && ca[0] == cb[0]);
     assert_int_equal(lslam_landmark_count(f, 0), lslam_landmark_count(ref, 0));
     free(ref);
+    free(snap);
+}
+
+/* a jump of the clock by hours, and a repeated time: accepted; the motion over the gap is the
+ * held control's over max_gap_ms only, counted; the state stays finite and keeps its map */
+static void a_time_jump_is_a_gap_not_a_flight(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+    assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 0, 5.0f, 0.0f), LSLAM_OK);
+    const lslam_obs_t o = {10.0f, 0.1f, LSLAM_ID_UNKNOWN};
+    assert_int_equal(lslam_observe(f, 100000, &o, 1, NULL), LSLAM_OK);
+    assert_int_equal(lslam_observe(f, 100000, &o, 1, NULL), LSLAM_OK); /* the same time again: a split scan */
+    const uint16_t nl = lslam_landmark_count(f, 0);
+    lslam_pose_t before;
+    assert_int_equal(lslam_estimate(f, &before, NULL), LSLAM_OK);
+    const int64_t hours = 3LL * 3600 * 1000000;
+    assert_int_equal(lslam_control(f, hours, 0.0f, 0.0f), LSLAM_OK);
+    assert_int_equal(f->cnt.time_gaps, 1);
+    lslam_pose_t after;
+    float cov[3];
+    assert_int_equal(lslam_estimate(f, &after, cov), LSLAM_OK);
+    /* 5 m/s for 1 s (max_gap_ms), not for three hours (54 km) */
+    assert_true(fabsf(after.x_m - before.x_m) < 5.0f * 1.0f + 0.5f && after.x_m - before.x_m > 4.0f);
+    assert_true(isfinite(cov[0]) && isfinite(cov[2]));
+    assert_int_equal(lslam_landmark_count(f, 0), nl);
+    assert_int_equal(lslam_observe(f, hours + 100000, &o, 1, NULL), LSLAM_OK);
+    assert_int_equal(f->cnt.time_gaps, 1); /* stopped: no motion to cap */
+    assert_int_equal(f->cnt.rejected_inputs, 0);
+}
+
+/* every weight underflowing (every particle faulted): the weights are reset, counted, the filter
+ * goes on */
+static void every_weight_underflowing_resets_them(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 4);
+    assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+    for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = -INFINITY;
+    lslam_step_report_t rep;
+    assert_int_equal(lslam_observe(f, 0, NULL, 0, &rep), LSLAM_OK);
+    assert_int_equal(f->cnt.weight_resets, 1);
+    for (uint16_t i = 0; i < 4; i++) assert_true(f->pf.logw[i] == 0.0f);
+    assert_float_equal(rep.ess, 4.0f, 1e-6);
+    lslam_pose_t e;
+    assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_OK);
 }
 
 static void time_going_backwards_is_refused(void **state)
@@ -317,6 +409,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),
         cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(a_time_jump_is_a_gap_not_a_flight, setup, teardown),
+        cmocka_unit_test_setup_teardown(every_weight_underflowing_resets_them, setup, teardown),
         cmocka_unit_test_setup_teardown(every_variant_runs, setup, teardown),
         cmocka_unit_test_setup_teardown(history_names_landmarks_and_parents, setup, teardown),
         cmocka_unit_test(names_round_trip),

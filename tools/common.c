@@ -295,6 +295,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                 "frozen %u, reentered %u, promoted %u, deleted %u, evicted %u, numeric_faults %u, psd_repairs %u\n",
             c->matched, c->new_landmarks, c->ignored, c->conflicts, c->pool_full, c->dense_full, c->frozen,
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
+    if (c->rejected_inputs || c->time_gaps || c->weight_resets)
+        fprintf(fp, "  input: %u samples refused (%u beyond a physical limit), %u gaps in time, %u weight resets\n",
+                c->rejected_inputs, c->out_of_limits, c->time_gaps, c->weight_resets);
 }
 
 void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)

@@ -192,6 +192,11 @@ static int cmd_run(int argc, char **argv)
             fprintf(stderr, "lslam run: %s\n", r.smooth_err);
             ret = 1; /* asked for and not delivered; the online outputs are still written */
         }
+        if (r.cnt.time_gaps > 0) {
+            fprintf(stderr, "lslam run: the log has %u gaps longer than %u ms between samples: the motion over "
+                            "each was integrated over %u ms only\n", r.cnt.time_gaps, o.prm.max_gap_ms, o.prm.max_gap_ms);
+            ret = 1; /* the outputs are written; the input was not what a vehicle records */
+        }
         const char *jf = cli_get(&v, k_run_opts, N, "json");
         if (jf) {
             FILE *fp = fopen(jf, "w");

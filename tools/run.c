@@ -256,9 +256,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         acc += dt;
         total += dt;
         if (ev.status != LSLAM_OK || st2 != LSLAM_OK) {
-            snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): %s: %s", i, (long long)e->t_us,
+            char what[96] = "";
+            if (e->kind == 'C')
+                snprintf(what, sizeof(what), " (speed %g m/s, steering %g rad; limits %g, %g)", (double)e->v_mps,
+                         (double)e->steer_rad, (double)o->prm.max_speed_mps, (double)o->prm.max_steer_rad);
+            snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): %s: %s%s", i, (long long)e->t_us,
                      e->kind == 'C' ? "lslam_control" : "lslam_observe",
-                     lslam_status_str(ev.status != LSLAM_OK ? ev.status : st2));
+                     lslam_status_str(ev.status != LSLAM_OK ? ev.status : st2), what);
             fail = 1;
             break;
         }

@@ -106,6 +106,15 @@ typedef struct {
 
     /* lslam-paper */
     float smooth_gain_min; /**< stop the backward pass when sqrt(|det C_k|) falls below this */
+
+    /* physical limits of the inputs: beyond them a sample is refused (LSLAM_ERR_LIMIT) */
+    float max_speed_mps;   /**< |wheel speed| (default 50) */
+    float max_steer_rad;   /**< |steering| (default LSLAM_MAX_STEER_RAD, at most that) */
+    float max_obs_range_m; /**< an observation farther is impossible for the sensor (default 1000;
+                                max_range_m only ignores detections beyond it) */
+    uint32_t max_gap_ms;   /**< an interval between samples longer than this is a gap in the data:
+                                the motion is integrated over max_gap_ms only (time_gaps counts it;
+                                default 1000) */
 } lslam_params_t;
 
 /** A landmark record. For FastSLAM, lslam-paper and frozen L-SLAM landmarks, m/P hold the
@@ -191,7 +200,9 @@ typedef struct {
     uint32_t deleted;         /**< tentative landmarks deleted by negative evidence */
     uint32_t evicted;         /**< tentative landmarks evicted (oldest first) from a 3/4-full list */
     uint32_t promoted;        /**< tentative landmarks confirmed */
-    uint32_t rejected_inputs; /**< calls refused (bad value, time backwards, capacity) */
+    uint32_t rejected_inputs; /**< calls refused (bad value, limit, time backwards, capacity) */
+    uint32_t out_of_limits;   /**< of those: a value beyond its physical limit (LSLAM_ERR_LIMIT) */
+    uint32_t time_gaps;       /**< intervals longer than max_gap_ms (integrated over max_gap_ms) */
     uint32_t numeric_faults;  /**< particles whose state became non-finite (weight set to 0) */
     uint32_t psd_repairs;     /**< covariance diagonals clamped back to positive */
     uint32_t weight_resets;   /**< scans where every particle had zero weight */
@@ -275,11 +286,13 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
                           uint64_t seed);
 
 /** An odometry sample at t_us: the motion since the previous event is integrated with the
- *  previous control (zero-order hold), then (v, steer) is held until the next event. O(P).
- *  Samples from several sensors, or out of order, go through the runner (runner.h).
+ *  previous control (zero-order hold; over at most max_gap_ms), then (v, steer) is held until the
+ *  next event. O(P). Samples from several sensors, or out of order, go through the runner
+ *  (runner.h). A sample at the filter's time is accepted (its control replaces the held one).
  *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL); LSLAM_ERR_STATE (not initialised);
- *  LSLAM_ERR_NUMERIC (non-finite, |steer| > LSLAM_MAX_STEER_RAD); LSLAM_ERR_TIME (t_us earlier
- *  than the filter time). On error nothing changed; NUMERIC and TIME count in rejected_inputs. */
+ *  LSLAM_ERR_NUMERIC (a value not finite); LSLAM_ERR_LIMIT (|v| > max_speed_mps, |steer| >
+ *  max_steer_rad); LSLAM_ERR_TIME (t_us earlier than the filter time). On error nothing changed;
+ *  NUMERIC, LIMIT and TIME count in rejected_inputs, LIMIT in out_of_limits too. */
 lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad);
 
 /** A scan at t_us with n observations (n may be 0: a scan that saw nothing). The motion up to
@@ -287,8 +300,9 @@ lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float
  *  several calls with the same t_us. `rep` may be NULL. Cost: see the top of this file.
  *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL, or obs NULL with n > 0); LSLAM_ERR_STATE (not
  *  initialised); LSLAM_ERR_CAPACITY (n > LSLAM_MAX_OBS); LSLAM_ERR_NUMERIC (an observation with
- *  a non-finite value, range <= 0 or |bearing| > pi); LSLAM_ERR_TIME (t_us earlier than the
- *  filter time). On error nothing changed; CAPACITY, NUMERIC and TIME count in rejected_inputs. */
+ *  a non-finite value, range <= 0 or |bearing| > pi); LSLAM_ERR_LIMIT (range > max_obs_range_m,
+ *  or a bearing outside the field of view fov_rad by more than 5 sigma_bearing_rad); LSLAM_ERR_TIME (t_us earlier than the filter
+ *  time). On error nothing changed; every one but ARG and STATE counts in rejected_inputs. */
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep);
 

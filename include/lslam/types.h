@@ -21,7 +21,9 @@ typedef enum {
     LSLAM_ERR_TIME = -4,     /**< time stamp earlier than the filter's time */
     LSLAM_ERR_CAPACITY = -5, /**< more items than a compile-time capacity allows */
     LSLAM_ERR_SINGULAR = -6, /**< a matrix that must be positive definite is not */
-    LSLAM_ERR_STATE = -7     /**< filter not initialised */
+    LSLAM_ERR_STATE = -7,    /**< filter not initialised */
+    LSLAM_ERR_LIMIT = -8     /**< a value beyond the physical limit the parameters give (speed,
+                                  steering, range, bearing outside the field of view) */
 } lslam_status_t;
 
 /** Short, static, human-readable name of a status code (never NULL). */

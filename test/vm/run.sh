@@ -11,6 +11,7 @@ SHARE=$(cd "$1" && pwd)
 shift
 SCRIPT=$1
 shift
+REPO=$(pwd) # mounted again at its own path: the tmpfs on /tmp would hide a checkout under /tmp
 KVER=$(ls /lib/modules 2>/dev/null | while read -r v; do [ -f "/boot/vmlinuz-$v" ] && echo "$v"; done | sort | tail -n 1)
 if [ -z "$KVER" ] || ! command -v qemu-system-x86_64 >/dev/null || [ ! -x /bin/busybox ]; then
     echo "vm: no kernel in /boot with its modules, no qemu-system-x86_64 or no busybox (apt-get install linux-image-amd64 qemu-system-x86 busybox-static)"
@@ -40,7 +41,8 @@ mount -t proc proc /newroot/proc
 mount -t sysfs sys /newroot/sys
 mount -t devtmpfs dev /newroot/dev
 mount -t tmpfs tmp /newroot/tmp
-mkdir -p /newroot$SHARE 2>/dev/null
+mkdir -p /newroot$REPO /newroot$SHARE 2>/dev/null
+mount -t 9p -o trans=virtio,version=9p2000.L,ro repo /newroot$REPO
 mount -t 9p -o trans=virtio,version=9p2000.L share /newroot$SHARE
 chroot /newroot /bin/sh -c '
     for m in net/can/can net/can/can-raw drivers/net/can/dev/can-dev drivers/net/can/vcan; do
@@ -61,6 +63,7 @@ if [ -w /dev/kvm ] && [ "${LSLAM_VM_KVM:-0}" = 1 ]; then ACCEL="-enable-kvm -cpu
 timeout "${LSLAM_VM_TIMEOUT:-120}" qemu-system-x86_64 $ACCEL -m 1024 -smp 2 -nographic -no-reboot \
     -kernel "/boot/vmlinuz-$KVER" -initrd "$SHARE/initramfs.gz" -append "console=ttyS0 quiet panic=-1" \
     -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
+    -virtfs "local,path=$REPO,mount_tag=repo,security_model=none,readonly=on" \
     -virtfs "local,path=$SHARE,mount_tag=share,security_model=none" >"$SHARE/qemu.out" 2>&1 </dev/null
 if [ ! -f "$SHARE/vm.rc" ]; then
     echo "vm: the VM did not run the test (qemu: $(tail -n 3 "$SHARE/qemu.out" | tr '\n' ' '))"
