@@ -41,7 +41,9 @@ fi
 grep -E '^live:|^  (step|latency|CAN)' "$W/out.txt" | sed 's/^/# /'
 # what live published, recorded inside the VM, drawn by the viewer: a path that moves
 PY=$B/venv/bin/python
-if [ -s "$W/live.lcmlog" ] && [ -x "$PY" ] && LSLAM_LCMGEN_PY="$B/lcmgen-py" "$PY" tools/viewer/lslam_view.py \
+if [ ! -x "$PY" ] || ! "$PY" -c 'import lcm, matplotlib' 2>/dev/null; then
+    echo "ok 3 - the viewer on live's output # SKIP no lcm / matplotlib in $B/venv (make venv)"
+elif [ -s "$W/live.lcmlog" ] && LSLAM_LCMGEN_PY="$B/lcmgen-py" "$PY" tools/viewer/lslam_view.py \
     --log "$W/live.lcmlog" --out "$B/vcan-live-view.png" >"$W/view.out" 2>&1; then
     echo "ok 3 - the viewer draws live's output: $(cat "$W/view.out") -> $B/vcan-live-view.png"
 else
