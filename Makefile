@@ -156,9 +156,30 @@ $(BUILD)/arm/firmware.elf: $(ARM_OBJ) ports/cortex-m4/main.c
 	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
 	  ports/cortex-m4/main.c $(ARM_OBJ) -lm -o $@
 
+# the firmware image may pull in no allocation, no stdio and no software double (a stray double on
+# a single-precision FPU): the link check fails the build when it does
+FW_FORBIDDEN := malloc|calloc|realloc|free|_malloc_r|printf|_printf_r|vfprintf|_vfprintf_r|puts|fopen|__aeabi_d[a-z0-9]+|__aeabi_f2d|__aeabi_[ilu]+2d|__aeabi_ul2d
 arm: $(BUILD)/arm/firmware.elf
 	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
 	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
+	@bad=$$(arm-none-eabi-nm $(BUILD)/arm/firmware.elf | awk '{ print $$NF }' | grep -xE '$(FW_FORBIDDEN)' | tr '\n' ' '); \
+	  if [ -n "$$bad" ]; then echo "firmware link check: the image pulls in $$bad" >&2; exit 1; fi
+	@arm-none-eabi-size -A $(BUILD)/arm/firmware.elf | awk '$$1 == ".text" { t = $$2 } $$1 == ".data" { d = $$2 } \
+	  $$1 == ".bss" { b = $$2 } END { printf "firmware: text=%d data=%d bss=%d (planar, 16 particles x 128 landmarks)\n", t, d, b }'
+	@echo "firmware link check: no allocation, no stdio, no software double"
+
+# the test image for the emulated board (qemu-system-arm -machine mps2-an386), and the same
+# program built for the host with the same capacities: test/firmware.sh compares their estimates
+$(BUILD)/arm/replay.elf: $(ARM_OBJ) ports/cortex-m4/qemu/replay_main.c ports/cortex-m4/qemu/startup.c \
+                         ports/cortex-m4/qemu/mps2_an386.ld
+	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=rdimon.specs -nostartfiles -T ports/cortex-m4/qemu/mps2_an386.ld \
+	  -Wl,--gc-sections ports/cortex-m4/qemu/startup.c ports/cortex-m4/qemu/replay_main.c $(ARM_OBJ) -lm -o $@
+$(BUILD)/arm/replay-host: $(CORE_SRC) ports/cortex-m4/qemu/replay_main.c ports/cortex-m4/lslam_user_config.h
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -std=c11 -O2 -Wall -Wextra -Werror -DLSLAM_USER_CONFIG='"lslam_user_config.h"' -Iports/cortex-m4 \
+	  ports/cortex-m4/qemu/replay_main.c $(CORE_SRC) -lm -o $@
+arm-test: $(BUILD)/arm/replay.elf $(BUILD)/arm/replay-host
+.PHONY: arm-test
 
 # ---- fuzzing (libFuzzer, clang): one harness per decoder; make test runs each briefly, make fuzz
 # longer (FUZZ_RUNS inputs each), every finding becomes an input of test/fuzz/corpus/NAME
@@ -173,8 +194,9 @@ $(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c $(FUZZ_CORE) $(LCMGEN_STAMP)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \
 	  $(LCMGEN_DIR)/lslam_msg_features_t.c $(LCM_LIBS) -lm -o $@
 FUZZ_RUNS ?= 10000000
-# make test builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere)
-test: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS))
+# make test builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere), and
+# the firmware test image where the cross compiler is (test/firmware.sh)
+test: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS)) $(if $(shell command -v $(ARM_CC)),arm-test)
 fuzz: $(FUZZ_BINS)
 	for f in $(FUZZ_NAMES); do mkdir -p $(BUILD)/fuzz/corpus-$$f; \
 	  $(BUILD)/fuzz/fuzz_$$f -runs=$(FUZZ_RUNS) -artifact_prefix=$(BUILD)/fuzz/$$f- $(BUILD)/fuzz/corpus-$$f \

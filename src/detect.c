@@ -37,6 +37,7 @@ void lslam_tree_params_default(lslam_tree_params_t *p)
  * Differences of exactly 2 or 10 beams fall on either side of those thresholds depending on k
  * (158 of 359 and 175 of 351 are "below"): reproducing them needs the same arithmetic. Double is
  * used for these two comparisons only (a few per scan; software double on a Cortex-M4F). */
+#if LSLAM_DETECT_REFERENCE
 #define REF_PI 3.141592653589793
 static int ref_gap_above(uint16_t bpp, uint16_t k0, uint16_t k1, double thr_times_pi)
 {
@@ -44,6 +45,13 @@ static int ref_gap_above(uint16_t bpp, uint16_t k0, uint16_t k1, double thr_time
     const double a1 = ((double)k1 * REF_PI) / (double)bpp;
     return a1 - a0 > (thr_times_pi * REF_PI) / 360.0;
 }
+
+/* "below the 1 deg threshold" in the reference form: a1 - a0 < thr */
+static int ref_near(uint16_t bpp, uint16_t k0, uint16_t k1)
+{
+    return ((double)k1 * REF_PI) / (double)bpp - ((double)k0 * REF_PI) / (double)bpp < (2.0 * REF_PI) / 360.0;
+}
+#endif
 
 void lslam_reflector_params_default(lslam_reflector_params_t *p)
 {
@@ -112,11 +120,19 @@ lslam_status_t lslam_detect_trees(const lslam_scan_format_t *fmt, const lslam_tr
     /* 2. segments: split where the range jumps or the angle gap is large */
     uint16_t L2 = 0u;
     ws->s0[0] = 0u;
+    /* the reference rounding needs double arithmetic: a build with LSLAM_DETECT_REFERENCE 0 (the
+     * firmware configuration) uses the float thresholds whatever the parameter says */
+#if LSLAM_DETECT_REFERENCE
     const int ref = prm->reference_rounding != 0u && fmt->beams_per_pi != 0u;
+#endif
     for (uint16_t i = 0; i + 1u < L1; i++) {
         const float dr = fabsf(ws->r[i + 1u] - ws->r[i]);
+#if LSLAM_DETECT_REFERENCE
         const int gap = ref ? ref_gap_above(fmt->beams_per_pi, ws->beam[i], ws->beam[i + 1u], 10.0)
                             : (float)(ws->beam[i + 1u] - ws->beam[i]) * step > prm->gap_rad;
+#else
+        const int gap = (float)(ws->beam[i + 1u] - ws->beam[i]) * step > prm->gap_rad;
+#endif
         if (dr > prm->jump_m || gap) {
             ws->s1[L2] = i;
             L2++;
@@ -147,10 +163,11 @@ lslam_status_t lslam_detect_trees(const lslam_scan_format_t *fmt, const lslam_tr
         const uint16_t k0 = ws->beam[ws->s1[j]];
         const uint16_t k1 = ws->beam[ws->s0[j + 1u]];
         /* "below the threshold" = not above and not equal: in the reference form a1 - a0 < thr */
-        const int near = ref ? (((double)k1 * REF_PI) / (double)fmt->beams_per_pi -
-                                    ((double)k0 * REF_PI) / (double)fmt->beams_per_pi <
-                                (2.0 * REF_PI) / 360.0)
-                             : (float)(k1 - k0) * step < prm->near_angle_rad;
+#if LSLAM_DETECT_REFERENCE
+        const int near = ref ? ref_near(fmt->beams_per_pi, k0, k1) : (float)(k1 - k0) * step < prm->near_angle_rad;
+#else
+        const int near = (float)(k1 - k0) * step < prm->near_angle_rad;
+#endif
         if (near) {
             const int back_is_next = ws->r[ws->s0[j + 1u]] > ws->r[ws->s1[j]];
             ws->flag[back_is_next ? j + 1u : j] = 1u;

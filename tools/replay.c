@@ -36,6 +36,7 @@ static const cli_opt_t k_convert_opts[] = {
     {"can", 1, "the candump log to write (required)"},
     {"lcm", 1, "the LCM event log to write (required)"},
     {"iface", 1, "the CAN interface name in the candump log (default can0)"},
+    {"events", 1, "also write the drive as the firmware test image reads it (docs/firmware.md)"},
     {"lidar-channel", 1, "LCM channel of the laser scans (default LIDAR)"},
     {"features-channel", 1, "LCM channel of the scans given as features (default FEATURES)"},
     DATASET_OPTS,
@@ -142,6 +143,46 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
     return rc;
 }
 
+/* the drive as the firmware test image reads it (ports/cortex-m4/qemu/replay_main.c): "LSEV1",
+ * the start pose and the filter's settings as float32, then per event 'C' t(int64) v s or
+ * 'O' t n(uint16) n x (range, bearing); little-endian */
+static int write_events(const drive_log_t *g, const char *path, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "wb");
+    if (fp == NULL) {
+        snprintf(err, errlen, "cannot write %s: %s", path, strerror(errno));
+        return -1;
+    }
+    const log_meta_t *m = &g->meta;
+    const float hdr[16] = {(float)m->start_x, (float)m->start_y, (float)m->start_phi, m->car.L_m, m->car.H_m,
+                           m->car.a_m, m->car.b_m, (float)m->sigma_v, (float)m->sigma_steer, (float)m->sigma_range,
+                           (float)m->sigma_bearing, (float)m->max_range, (float)m->fov, (float)m->gate_chi2,
+                           (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2),
+                           (float)(m->promote_hits * 256u + m->delete_misses)};
+    fwrite("LSEV1", 1, 5, fp);
+    fwrite(hdr, sizeof(float), 16, fp);
+    for (size_t i = 0; i < g->n_ev; i++) {
+        const log_event_t *e = &g->ev[i];
+        fputc(e->kind, fp);
+        fwrite(&e->t_us, sizeof(int64_t), 1, fp);
+        if (e->kind == 'C') {
+            fwrite(&e->v_mps, sizeof(float), 1, fp);
+            fwrite(&e->steer_rad, sizeof(float), 1, fp);
+        } else {
+            fwrite(&e->n_obs, sizeof(uint16_t), 1, fp);
+            for (uint16_t k = 0; k < e->n_obs; k++) {
+                fwrite(&g->obs[e->obs_first + k].range_m, sizeof(float), 1, fp);
+                fwrite(&g->obs[e->obs_first + k].bearing_rad, sizeof(float), 1, fp);
+            }
+        }
+    }
+    if (fclose(fp) != 0) {
+        snprintf(err, errlen, "cannot write %s", path);
+        return -1;
+    }
+    return 0;
+}
+
 int cmd_convert(int argc, char **argv)
 {
     const size_t N = NOPT(k_convert_opts);
@@ -154,6 +195,7 @@ int cmd_convert(int argc, char **argv)
     const char *lcm = cli_get(&v, k_convert_opts, N, "lcm");
     const char *logdir = cli_get(&v, k_convert_opts, N, "log");
     if (logdir == NULL && v.n_pos == 1) logdir = v.pos[0];
+    const char *events = cli_get(&v, k_convert_opts, N, "events");
     if (can == NULL || lcm == NULL || (ds == NULL) == (logdir == NULL) || v.n_pos > 1 || (v.n_pos == 1 && ds)) {
         fprintf(stderr, "lslam convert: give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR\n");
         return 2;
@@ -181,6 +223,14 @@ int cmd_convert(int argc, char **argv)
     }
     printf("wrote %s (%zu CAN frames) and %s (%zu laser scans, %zu feature scans)\n", can, ci.frames, lcm, ci.lidar,
            ci.features);
+    if (events != NULL) {
+        if (write_events(&g, events, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam convert: %s\n", err);
+            log_free(&g);
+            return 1;
+        }
+        printf("wrote %s (the drive for the firmware test image)\n", events);
+    }
     printf("replay it: lslam replay --can %s --lcm %s --start %.17g,%.17g,%.17g%s%s\n", can, lcm, g.meta.start_x,
            g.meta.start_y, g.meta.start_phi, ds ? " --config " : "", ds ? ds : "");
     log_free(&g);

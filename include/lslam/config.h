@@ -87,6 +87,13 @@
 #define LSLAM_RUNNER_SCANS 8
 #endif
 
+/** 1: the tree detector can reproduce detectTreesI16's double-precision angle tests
+ *  (lslam_tree_params_t.reference_rounding); 0 leaves them out - and with them every double
+ *  operation of the core (firmware: no software double on a single-precision FPU). */
+#ifndef LSLAM_DETECT_REFERENCE
+#define LSLAM_DETECT_REFERENCE 1
+#endif
+
 /* ---- range checks ---------------------------------------------------------------------- */
 #if LSLAM_MAX_PARTICLES < 1 || LSLAM_MAX_PARTICLES > 4096
 #error "LSLAM_MAX_PARTICLES must be in [1, 4096]"
@@ -127,6 +134,9 @@
 #error "LSLAM_RUNNER_ODOM and LSLAM_RUNNER_SCANS must be in [1, 255] (slot indices are uint8_t)"
 #endif
 
+#if LSLAM_DETECT_REFERENCE != 0 && LSLAM_DETECT_REFERENCE != 1
+#error "LSLAM_DETECT_REFERENCE must be 0 or 1"
+#endif
 #if LSLAM_MAX_BEAMS < 2 || LSLAM_MAX_BEAMS > 8192
 #error "LSLAM_MAX_BEAMS must be in [2, 8192]"
 #endif

@@ -61,7 +61,8 @@ typedef struct {
                                      beams) are decided as detectTreesI16 decides them, with its
                                      constants and its double rounding of k pi / 360 (needs
                                      fmt->beams_per_pi; ignores gap_rad and near_angle_rad); 0: the
-                                     float thresholds above */
+                                     float thresholds above (a build with LSLAM_DETECT_REFERENCE 0
+                                     always uses them) */
 } lslam_tree_params_t;
 
 void lslam_tree_params_default(lslam_tree_params_t *p);

@@ -12,3 +12,4 @@
 #define LSLAM_WITH_PAPER 0
 #define LSLAM_RUNNER_ODOM 16
 #define LSLAM_RUNNER_SCANS 2
+#define LSLAM_DETECT_REFERENCE 0 /* no software double: the tree detector's float angle tests */
