@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <valgrind/callgrind.h>
 
 static double now_s(void)
 {
@@ -221,9 +222,14 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     float held_v = 0.0f, held_s = 0.0f; /* the log's last control (heading oracle) */
     int have_control = 0;
     int fail = 0;
+    /* per-step instruction counts under callgrind (scripts/step-instructions.sh sets
+     * LSLAM_STEP_DUMPS and runs with --collect-atstart=no): only the runner and the filter are
+     * collected, one dump after each scan step; native runs skip this */
+    const int dumps = getenv("LSLAM_STEP_DUMPS") != NULL && RUNNING_ON_VALGRIND;
     for (size_t i = 0; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
         const double t0 = now_s();
+        if (dumps) CALLGRIND_TOGGLE_COLLECT;
         const int aided = o->heading_oracle && e->has_truth;
         lslam_status_t pst;
         if (e->kind == 'C') {
@@ -245,6 +251,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         ev.kind = e->kind == 'C' ? LSLAM_SAMPLE_ODOMETRY : LSLAM_SAMPLE_SCAN;
         if (pst == LSLAM_OK && lslam_runner_next(rn, &ev) != 1) {
             ev.status = LSLAM_ERR_STATE; /* cannot happen with window 0 */
+        }
+        if (dumps) {
+            CALLGRIND_TOGGLE_COLLECT;
+            if (e->kind == 'O') CALLGRIND_DUMP_STATS;
         }
         lslam_pose_t est;
         float cov[3];
