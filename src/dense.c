@@ -390,6 +390,31 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
     return 0;
 }
 
+/* keep the robot's 2x2 position block a covariance (diagonal positive, |correlation| <= 1,
+ * symmetric) after an update stopped half way: the estimate and a later weight reset read it */
+static void dense_robot_repair(lslam_filter_t *f, lslam_particle_t *pt)
+{
+    const uint16_t st = f->dense_stride;
+    float A[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
+    if (sym2_repair(A) != 0) {
+        PIJ(pt, st, 0, 0) = A[0];
+        PIJ(pt, st, 0, 1) = A[1];
+        PIJ(pt, st, 1, 0) = A[1];
+        PIJ(pt, st, 1, 1) = A[2];
+        f->cnt.psd_repairs++;
+    }
+}
+
+/* a numeric fault part way through a scan: the particle is dead until resampling, but when every
+ * particle faults (a weight reset) it carries on, so its robot block is left a covariance and the
+ * heading deviation's joint terms (inconsistent with a half-updated block) are dropped */
+static void dense_fault(lslam_filter_t *f, lslam_particle_t *pt, float *logw)
+{
+    dense_robot_repair(f, pt);
+    pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
+    lslam_particle_fault(f, logw);
+}
+
 /* keep the robot block and the diagonal positive; returns 0 when the state is finite */
 static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
 {
@@ -511,7 +536,7 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval);
     if (prm->heading_proposal != 0u) {
         if (proposal_update(f, pt, logw, n, nm) != 0) {
-            lslam_particle_fault(f, logw);
+            dense_fault(f, pt, logw);
             return;
         }
     } else {
@@ -525,7 +550,7 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
             }
             const float ll = dense_update(f, pt, k, pt->lm[l].slot);
             if (isnan(ll)) {
-                lslam_particle_fault(f, logw);
+                dense_fault(f, pt, logw);
                 return;
             }
             *logw += ll;
@@ -542,7 +567,7 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
         }
     }
     if (dense_check(f, pt) != 0) {
-        lslam_particle_fault(f, logw);
+        dense_fault(f, pt, logw);
         return;
     }
     for (uint16_t u = 0; u < pt->n_active; u++) {

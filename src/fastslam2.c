@@ -49,6 +49,16 @@ static void sample_pose(lslam_filter_t *f, float pose[3], const float *S)
     pose[2] = wrap_pi(pose[2] + L[3] * n0 + L[4] * n1 + L[5] * n2);
 }
 
+/* a numeric fault part way through a scan: the particle is dead until resampling, but when every
+ * particle faults (a weight reset) it carries on, so the half-updated pose Gaussian is dropped */
+static void fs2_fault(lslam_filter_t *f, lslam_particle_t *pt, float *logw)
+{
+    for (int i = 0; i < 6; i++) {
+        pt->Ppose[i] = 0.0f;
+    }
+    lslam_particle_fault(f, logw);
+}
+
 static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n)
 {
     lslam_scratch_t *sc = &f->scratch;
@@ -70,7 +80,7 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
         sym3_sandwich23_add(Hx, Sg, S);
         const float det = sym2_inv(S, Si);
         if (!(det > 0.0f)) {
-            lslam_particle_fault(f, logw);
+            fs2_fault(f, pt, logw);
             return;
         }
         *logw += gauss_ll(sym2_quad(Si, y[0], y[1]), det);
@@ -109,7 +119,7 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = sc->as.mlist[i];
         if (isnan(lslam_lmekf_update(f, pt, k, sc->as.match[k]))) {
-            lslam_particle_fault(f, logw);
+            fs2_fault(f, pt, logw);
             return;
         }
     }

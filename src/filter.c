@@ -100,6 +100,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->max_speed_mps = 50.0f;
     prm->max_steer_rad = LSLAM_MAX_STEER_RAD;
     prm->max_obs_range_m = 1000.0f;
+    prm->min_obs_range_m = 0.01f;
     prm->max_gap_ms = 1000u;
 }
 
@@ -180,6 +181,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("max_speed_mps", p->max_speed_mps, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("max_steer_rad", p->max_steer_rad, 0.0f, LSLAM_MAX_STEER_RAD, 1, 0);
     NEED("max_obs_range_m", p->max_obs_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("min_obs_range_m", p->min_obs_range_m, 0.0f, p->max_obs_range_m, 0, 1);
     NEED("max_gap_ms", p->max_gap_ms, 1.0f, 3600000.0f, 0, 0);
     return LSLAM_OK;
 }
@@ -359,7 +361,8 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
      * 5 sigma of the bearing noise */
     const float half_fov = 0.5f * f->prm.fov_rad + 5.0f * f->prm.sigma_bearing_rad + 1e-4f;
     for (uint16_t k = 0; k < n; k++) {
-        if (obs[k].range_m > f->prm.max_obs_range_m || fabsf(obs[k].bearing_rad) > half_fov) {
+        if (obs[k].range_m > f->prm.max_obs_range_m || obs[k].range_m < f->prm.min_obs_range_m ||
+            fabsf(obs[k].bearing_rad) > half_fov) {
             f->cnt.rejected_inputs++;
             f->cnt.out_of_limits++;
             return LSLAM_ERR_LIMIT;
@@ -394,6 +397,11 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
             continue; /* a faulted particle waits for resampling */
         }
         f->variant->observe(f, pt, &f->pf.logw[i], obs, n);
+        if (!(f->pf.logw[i] < INFINITY)) {
+            /* a weight that is not a number (a likelihood of inputs at the edge of float): the
+             * particle's state is not to be trusted either */
+            lslam_particle_fault(f, &f->pf.logw[i]);
+        }
         for (uint16_t k = 0; k < n; k++) {
             const uint8_t d = sc->as.decision[k];
             if (d == DEC_MATCH || d == DEC_NEW) {

@@ -63,6 +63,31 @@ static inline int sym2_pd(const float A[3])
     return A[0] > 0.0f && A[2] > 0.0f && sym2_det(A) > 0.0f && isfinite(A[1]);
 }
 
+/* make a finite sym2 a covariance: diagonal >= 1e-12, |off-diagonal| <= sqrt(a c). Returns 1
+ * when it changed A (a caller counts the repair), 0 when A was one already or is not finite
+ * (the caller's fault handling sees the non-finite value). */
+static inline int sym2_repair(float A[3])
+{
+    if (!isfinite(A[0]) || !isfinite(A[1]) || !isfinite(A[2])) {
+        return 0;
+    }
+    int fixed = 0;
+    if (A[0] < 1e-12f) {
+        A[0] = 1e-12f;
+        fixed = 1;
+    }
+    if (A[2] < 1e-12f) {
+        A[2] = 1e-12f;
+        fixed = 1;
+    }
+    const float lim = sqrtf(A[0]) * sqrtf(A[2]);
+    if (fabsf(A[1]) > lim) {
+        A[1] = copysignf(lim, A[1]);
+        fixed = 1;
+    }
+    return fixed;
+}
+
 /* out = A S (A 2x2 row-major, S sym2): a general 2x2 */
 static inline void mat2_mul_sym2(const float A[4], const float S[3], float out[4])
 {

@@ -264,6 +264,9 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
             robot_copy(pt, l, p, Ppp);
             pt->pose[0] = p[0];
             pt->pose[1] = p[1];
+            if (sym2_repair(Ppp) != 0) {
+                f->cnt.psd_repairs++; /* cancellation against the cumulative process noise */
+            }
             pt->Ppose[0] = Ppp[0];
             pt->Ppose[1] = Ppp[1];
             pt->Ppose[3] = Ppp[2];

@@ -99,6 +99,8 @@ static void bad_parameters_are_refused(void **state)
     EXPECT_CONFIG(p.max_speed_mps = 0.0f);
     EXPECT_CONFIG(p.max_steer_rad = 1.3f);
     EXPECT_CONFIG(p.max_obs_range_m = NAN);
+    EXPECT_CONFIG(p.min_obs_range_m = -1.0f);
+    EXPECT_CONFIG(p.min_obs_range_m = 2000.0f); /* beyond max_obs_range_m */
     EXPECT_CONFIG(p.max_gap_ms = 0);
 #undef EXPECT_CONFIG
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
@@ -178,6 +180,8 @@ static void bad_inputs_change_nothing(void **state)
             REFUSED(lslam_observe(g, 50000, &infb, 1, NULL), LSLAM_ERR_NUMERIC);
             const lslam_obs_t far = {150.0f, 0.0f, LSLAM_ID_UNKNOWN};
             REFUSED(lslam_observe(g, 50000, &far, 1, NULL), LSLAM_ERR_LIMIT);
+            const lslam_obs_t near = {1e-3f, 0.0f, LSLAM_ID_UNKNOWN}; /* inside the sensor */
+            REFUSED(lslam_observe(g, 50000, &near, 1, NULL), LSLAM_ERR_LIMIT);
             const lslam_obs_t behind = {10.0f, 2.5f, LSLAM_ID_UNKNOWN}; /* behind a 180 deg laser */
             REFUSED(lslam_observe(g, 50000, &behind, 1, NULL), LSLAM_ERR_LIMIT);
             lslam_obs_t many[LSLAM_MAX_OBS + 1];
@@ -186,8 +190,8 @@ static void bad_inputs_change_nothing(void **state)
             REFUSED(lslam_observe(g, 10000, good, 2, NULL), LSLAM_ERR_TIME);
             REFUSED(lslam_observe(g, 50000, NULL, 2, NULL), LSLAM_ERR_ARG);
 #undef REFUSED
-            assert_int_equal(g->cnt.rejected_inputs, 17);
-            assert_int_equal(g->cnt.out_of_limits, 6);
+            assert_int_equal(g->cnt.rejected_inputs, 18);
+            assert_int_equal(g->cnt.out_of_limits, 7);
         }
         assert_int_equal(lslam_observe(g, 100000, good, 2, NULL), LSLAM_OK);
         assert_int_equal(lslam_control(g, 125000, 2.0f, 0.1f), LSLAM_OK);

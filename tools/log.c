@@ -77,7 +77,9 @@ int log_add_scan(drive_log_t *g, int64_t t_us, const lslam_obs_t *obs, uint16_t 
     e->kind = 'O';
     e->obs_first = (uint32_t)g->n_obs;
     e->n_obs = n;
-    memcpy(&g->obs[g->n_obs], obs, n * sizeof(*obs));
+    if (n > 0) {
+        memcpy(&g->obs[g->n_obs], obs, n * sizeof(*obs));
+    }
     g->n_obs += n;
     return 0;
 }

@@ -112,6 +112,7 @@ typedef struct {
     float max_steer_rad;   /**< |steering| (default LSLAM_MAX_STEER_RAD, at most that) */
     float max_obs_range_m; /**< an observation farther is impossible for the sensor (default 1000;
                                 max_range_m only ignores detections beyond it) */
+    float min_obs_range_m; /**< an observation closer is impossible too (default 0.01) */
     uint32_t max_gap_ms;   /**< an interval between samples longer than this is a gap in the data:
                                 the motion is integrated over max_gap_ms only (time_gaps counts it;
                                 default 1000) */
@@ -300,8 +301,9 @@ lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float
  *  several calls with the same t_us. `rep` may be NULL. Cost: see the top of this file.
  *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL, or obs NULL with n > 0); LSLAM_ERR_STATE (not
  *  initialised); LSLAM_ERR_CAPACITY (n > LSLAM_MAX_OBS); LSLAM_ERR_NUMERIC (an observation with
- *  a non-finite value, range <= 0 or |bearing| > pi); LSLAM_ERR_LIMIT (range > max_obs_range_m,
- *  or a bearing outside the field of view fov_rad by more than 5 sigma_bearing_rad); LSLAM_ERR_TIME (t_us earlier than the filter
+ *  a non-finite value, range <= 0 or |bearing| > pi); LSLAM_ERR_LIMIT (range > max_obs_range_m or
+ *  < min_obs_range_m, or a bearing outside the field of view fov_rad by more than 5
+ *  sigma_bearing_rad); LSLAM_ERR_TIME (t_us earlier than the filter
  *  time). On error nothing changed; every one but ARG and STATE counts in rejected_inputs. */
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep);

@@ -1,0 +1,64 @@
+/* libFuzzer: the text parsers of the tools on any bytes - the drive log (log.txt) and the
+ * configuration files of data/ (one input is written as both). Invariants: no crash, hang or
+ * sanitizer report; a refusal names FILE:LINE; what is accepted is in range. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "conf.h"
+#include "log.h"
+
+static char g_dir[64];
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (g_dir[0] == '\0') {
+        snprintf(g_dir, sizeof(g_dir), "/tmp/lslam-fuzz-text-%d", (int)getpid());
+        char cmd[128];
+        snprintf(cmd, sizeof(cmd), "mkdir -p %s", g_dir);
+        if (system(cmd) != 0) abort();
+    }
+    char path[128];
+    snprintf(path, sizeof(path), "%s/log.txt", g_dir);
+    FILE *fp = fopen(path, "wb");
+    if (fp == NULL) abort();
+    fwrite(data, 1, size, fp);
+    fclose(fp);
+    /* the drive log */
+    drive_log_t g;
+    char err[512];
+    if (log_read_dir(&g, g_dir, err, sizeof(err)) == 0) {
+        for (size_t i = 0; i < g.n_ev; i++) {
+            if (i > 0 && g.ev[i].t_us < g.ev[i - 1].t_us) abort(); /* promised non-decreasing */
+            if (g.ev[i].kind == 'C' && !(isfinite(g.ev[i].v_mps) && isfinite(g.ev[i].steer_rad))) abort();
+        }
+        for (size_t k = 0; k < g.n_obs; k++)
+            if (!isfinite(g.obs[k].range_m) || !isfinite(g.obs[k].bearing_rad)) abort();
+        log_free(&g);
+    } else if (strstr(err, "log.txt") == NULL) {
+        abort(); /* a refusal names the file */
+    }
+    /* the same bytes as a configuration file */
+    conf_t c;
+    if (conf_read(&c, path, err, sizeof(err)) == 0) {
+        double d;
+        unsigned u;
+        const char *s;
+        for (size_t i = 0; i < c.n; i++) {
+            const int r = conf_f64(&c, c.it[i].key, -1e6, 1e6, &d, err, sizeof(err));
+            if (r == 0 && !(d >= -1e6 && d <= 1e6)) abort();
+            if (r < 0 && strstr(err, "log.txt:") == NULL) abort();
+            (void)conf_uint(&c, c.it[i].key, 0, 100, &u, err, sizeof(err));
+            (void)conf_str(&c, c.it[i].key, &s);
+        }
+        if (conf_check_unused(&c, err, sizeof(err)) != 0) abort(); /* every key was looked up */
+        conf_free(&c);
+    } else if (strstr(err, "log.txt") == NULL) {
+        abort();
+    }
+    return 0;
+}
