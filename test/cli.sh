@@ -75,6 +75,9 @@ expect 1 "cannot read /nonexistent.log" "$BIN" replay --can /nonexistent.log --l
 expect 2 "give --can F.log and --lcm F.lcmlog" "$BIN" replay --can "$T/ok.log"
 expect 1 "data/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config nope
 expect 0 "replayed\|filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config car-park
+# --json without truth (a replay has none): the errors are null, the run's figures are there
+expect 0 "filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config planar-paper --json "$T/r.json"
+expect 0 '"std": null.*"steps": [1-9]' cat "$T/r.json"
 expect 2 "give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR" "$BIN" convert --can "$T/x.log"
 expect 0 "wrote" "$BIN" convert --log "$T/ok" --can "$T/ok2.log" --lcm "$T/ok2.lcmlog"
 # a speed no car drives: refused by the core's limit, named, the run fails

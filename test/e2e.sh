@@ -116,3 +116,12 @@ for ds in victoria-park car-park; do
         nok "$ds replay differs from the direct run"; tail -n 4 "$T/$ds-replay.out"
     fi
 done
+# a simulated drive the same way, with data/planar-paper.conf (the simulator's vehicle and noise)
+"$BIN" convert --log "$T/drive" --can "$T/sim.log" --lcm "$T/sim.lcmlog" >/dev/null 2>&1
+"$BIN" run "$T/drive" --particles 10 --seed 4 --trajectory "$T/sim-direct.tum" >/dev/null 2>&1
+if "$BIN" replay --can "$T/sim.log" --lcm "$T/sim.lcmlog" --config planar-paper --particles 10 --seed 4 \
+    --trajectory "$T/sim-replay.tum" >/dev/null 2>&1 && [ -s "$T/sim-direct.tum" ] && cmp -s "$T/sim-direct.tum" "$T/sim-replay.tum"; then
+    ok "a simulated drive converted and replayed with --config planar-paper: the direct run's trajectory"
+else
+    nok "the simulated drive's replay differs from the direct run"
+fi

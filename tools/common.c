@@ -305,7 +305,8 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     const stats_times_t t = step_times(r);
     double sd = r->pos_err_std; /* real logs: over the GPS fixes */
     if (!r->has_gps) {
-        double *e = malloc((r->steps + 1) * sizeof(double));
+        /* simulated logs: over the scans against the truth; a replay has neither (null) */
+        double *e = r->has_truth && r->tru != NULL ? malloc((r->steps + 1) * sizeof(double)) : NULL;
         sd = NAN;
         if (e != NULL) {
             for (size_t i = 0; i < r->steps; i++) {

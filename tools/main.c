@@ -46,7 +46,7 @@ static int make_config(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
     }
     uint64_t u;
     if ((s = cli_get(v, spec, n, "laps")) != NULL) {
-        if (cli_u64(cmd, "laps", s, 1, 100, &u) != 0) return -1;
+        if (cli_u64(cmd, "laps", s, 1, 1000, &u) != 0) return -1;
         c->laps = (int)u;
     }
     return 0;

@@ -346,7 +346,7 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
         return -1;
     }
     int64_t t = 0;
-    const int64_t t_max = (int64_t)3600 * 1000000;
+    const int64_t t_max = (int64_t)86400 * 1000000; /* a day: a route that never closes stops */
     for (long k = 0; t < t_max; k++) {
         if (follow(&fw, dt) != 0) {
             break;
