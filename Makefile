@@ -3,7 +3,8 @@
 #   make test     build and run every test (unit, oracle, consistency, end-to-end, golden)
 #   make bench    run the benchmarks (docs/RESULTS.md records their output)
 #   make arm      compile the core for a Cortex-M4F and report its size (firmware config)
-#   make lint     cppcheck on the core
+#   make lint     cppcheck on the core and the ports
+#   make tidy     clang-tidy on the core and the ports (.clang-tidy)
 #   make deps     the core's layering: no include from ports/ or tools/, no circle among its files
 #   make demo     the README's default job: simulate planar-paper, run L-SLAM, draw a picture
 
@@ -227,6 +228,13 @@ lint: $(LCMGEN_STAMP)
 	cppcheck -q --enable=warning,style,performance,portability --error-exitcode=1 --std=c11 \
 	  --inline-suppr -ULSLAM_USER_CONFIG -Iinclude -Iports -Iports/can -I$(LCMGEN_DIR) --suppress=missingIncludeSystem \
 	  $(PORT_SRC)
+
+# clang-tidy with the checked-in .clang-tidy (every finding an error) over the core and the ports
+TIDY ?= clang-tidy-14
+tidy: $(LCMGEN_STAMP)
+	$(TIDY) --quiet src/*.c -- -Iinclude -Isrc -std=c11 -D_DEFAULT_SOURCE
+	$(TIDY) --quiet $(PORT_SRC) -- -Iinclude -Iports -Iports/can -I$(LCMGEN_DIR) -std=c11 -D_DEFAULT_SOURCE $(LCM_CFLAGS)
+.PHONY: tidy
 
 deps: $(LIB)
 	BUILD=$(BUILD) sh test/deps.sh

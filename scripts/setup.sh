@@ -12,7 +12,7 @@ apt-get install -y -q --no-install-recommends \
     build-essential pkg-config libcmocka-dev libeigen3-dev \
     liblcm-dev liblcm-bin libglib2.0-dev libgpiod-dev can-utils \
     gcc-arm-none-eabi libnewlib-arm-none-eabi cppcheck python3-venv iproute2 \
-    linux-image-amd64 qemu-system-x86 busybox-static clang libclang-rt-14-dev qemu-system-arm
+    linux-image-amd64 qemu-system-x86 busybox-static clang libclang-rt-14-dev clang-tidy-14 qemu-system-arm
 # linux-image-amd64, qemu-system-x86, busybox-static: a small VM with Debian's kernel, which has
 # SocketCAN, for the tests on a real vcan interface (test/vcan.sh; nothing boots it on the host)
 # cantools (PyPI; Debian has none): the DBC's C code generator and an independent encoder that the

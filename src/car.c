@@ -26,6 +26,13 @@ lslam_car_t lslam_car_bicycle(float L_m)
 lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
                                float dg[5])
 {
+    /* outside the model's domain: no motion (every output defined), and the error */
+    g[0] = g[1] = *w = 0.0f;
+    if (dg != NULL) {
+        for (int i = 0; i < 5; i++) {
+            dg[i] = 0.0f;
+        }
+    }
     if (!(fabsf(steer) <= LSLAM_MAX_STEER_RAD)) {
         return LSLAM_ERR_NUMERIC;
     }

@@ -12,6 +12,7 @@
 #define LSLAM_MAT_H
 
 #include <math.h>
+#include <stddef.h>
 
 #define LSLAM_PI 3.14159265358979f
 #define LSLAM_TWO_PI 6.28318530718f
@@ -149,9 +150,9 @@ static inline void sym3_sandwich23_add(const float H[6], const float S3[6], floa
     float P[3][3];
     sym3_unpack(S3, P);
     float A[2][3];
-    for (int r = 0; r < 2; r++) {
-        for (int c = 0; c < 3; c++) {
-            A[r][c] = H[3 * r] * P[0][c] + H[3 * r + 1] * P[1][c] + H[3 * r + 2] * P[2][c];
+    for (size_t r = 0; r < 2u; r++) {
+        for (size_t c = 0; c < 3u; c++) {
+            A[r][c] = H[3u * r] * P[0][c] + H[3u * r + 1u] * P[1][c] + H[3u * r + 2u] * P[2][c];
         }
     }
     S2[0] += A[0][0] * H[0] + A[0][1] * H[1] + A[0][2] * H[2];

@@ -54,11 +54,20 @@ static uint32_t obs_hash(const lslam_obs_t *obs, uint16_t n)
     return h;
 }
 
+/* the same bits (a duplicate is the same sample: -0 is not 0, a NaN equals itself) */
+static int same_bits(float a, float b)
+{
+    uint32_t ua;
+    uint32_t ub;
+    memcpy(&ua, &a, sizeof(ua));
+    memcpy(&ub, &b, sizeof(ub));
+    return ua == ub;
+}
+
 static int odom_equal(const lslam_runner_odom_t *a, const lslam_runner_odom_t *b)
 {
-    return a->t_us == b->t_us && memcmp(&a->v_mps, &b->v_mps, sizeof(float)) == 0 &&
-           memcmp(&a->steer_rad, &b->steer_rad, sizeof(float)) == 0 && a->aided == b->aided &&
-           (a->aided == 0u || memcmp(&a->phi_rad, &b->phi_rad, sizeof(float)) == 0);
+    return a->t_us == b->t_us && same_bits(a->v_mps, b->v_mps) && same_bits(a->steer_rad, b->steer_rad) &&
+           a->aided == b->aided && (a->aided == 0u || same_bits(a->phi_rad, b->phi_rad));
 }
 
 /* a sample at t_us older than one already fed: late */

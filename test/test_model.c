@@ -72,6 +72,13 @@ static void steering_out_of_range_is_rejected(void **state)
     assert_int_equal(lslam_car_rates(&c, 0.0f, NAN, g, &w, NULL), LSLAM_ERR_NUMERIC);
     const lslam_car_t bad = {1.0f, 0.9f, 0.0f, 0.0f}; /* 1 - tan(s) H / L hits zero at s = 0.84 */
     assert_int_equal(lslam_car_rates(&bad, 0.0f, 0.9f, g, &w, NULL), LSLAM_ERR_NUMERIC);
+    /* every output is defined on an error (no motion): a caller that goes on reads zeros */
+    float dg[5];
+    g[0] = g[1] = w = 7.0f;
+    for (int i = 0; i < 5; i++) dg[i] = 7.0f;
+    assert_int_equal(lslam_car_rates(&bad, 0.0f, 0.9f, g, &w, dg), LSLAM_ERR_NUMERIC);
+    assert_true(g[0] == 0.0f && g[1] == 0.0f && w == 0.0f);
+    for (int i = 0; i < 5; i++) assert_true(dg[i] == 0.0f);
 }
 
 static void range_bearing_and_jacobians(void **state)

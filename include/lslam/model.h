@@ -40,7 +40,8 @@ lslam_car_t lslam_car_bicycle(float L_m);
  * position rate (g[0], g[1]) and heading rate *w, so that over dt at speed v the pose moves by
  * dt v (g[0], g[1], w). Also the derivatives with respect to phi and s when dg is not NULL:
  * dg = {dgx/dphi, dgy/dphi, dgx/ds, dgy/ds, dw/ds}.
- * @return LSLAM_ERR_NUMERIC when |s| > LSLAM_MAX_STEER_RAD or 1 - tan(s) H/L <= 0.05.
+ * @return LSLAM_ERR_NUMERIC when |s| > LSLAM_MAX_STEER_RAD or 1 - tan(s) H/L <= 0.05; every output is
+ * then 0 (no motion).
  */
 lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
                                float dg[5]);

@@ -8,7 +8,7 @@
 void lslam_can_odom_init(lslam_can_odom_t *d, int64_t max_age_us)
 {
     memset(d, 0, sizeof(*d));
-    d->max_age_us = max_age_us > 0 ? max_age_us : 4 * 1000 * (int64_t)VEHICLE_CAN_STEERING_CYCLE_TIME_MS;
+    d->max_age_us = max_age_us > 0 ? max_age_us : (int64_t)4000 * VEHICLE_CAN_STEERING_CYCLE_TIME_MS;
 }
 
 /* a rolling-counter jump on stream s */

@@ -139,9 +139,9 @@ int lslam_candump_format(char *buf, size_t n, int64_t t_us, const char *iface, c
     }
     char data[17];
     for (unsigned b = 0; b < f->len; b++) {
-        snprintf(&data[2 * b], 3, "%02X", f->data[b]);
+        snprintf(&data[(size_t)2 * b], 3, "%02X", f->data[b]);
     }
-    data[2 * f->len] = '\0';
+    data[(size_t)2 * f->len] = '\0';
     const int w = snprintf(buf, n, "(%010lld.%06lld) %s %s#%s\n", (long long)(t_us / 1000000), (long long)(t_us % 1000000),
                            iface, id, data);
     return (w < 0 || (size_t)w >= n) ? -1 : w;
