@@ -34,7 +34,9 @@ struct lslam_variant {
      * of the interval is given (aiding), not sampled */
     void (*motion)(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given);
     /* one scan for one particle: association, updates, new landmarks, evidence; adds the
-     * scan's log-likelihood to *logw (or marks it faulted) */
+     * scan's log-likelihood to *logw (or marks it faulted). A faulted particle still leaves
+     * pos_cov a covariance and its motion state consistent: when every particle faults, the
+     * weight reset carries them on */
     void (*observe)(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n);
     /* the particle's own position covariance {xx, xy, yy} */
     void (*pos_cov)(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3]);
