@@ -239,6 +239,12 @@ tidy: $(LCMGEN_STAMP)
 deps: $(LIB)
 	BUILD=$(BUILD) sh test/deps.sh
 
+# the mutation audit of the core: each mutation of test/mutants.txt alone in a scratch copy of the
+# tree (under $(BUILD)/mutants), the targeted test it names must fail; ends "mutants: killed K of N"
+mutants:
+	python3 test/mutants.py --scratch $(abspath $(BUILD))/mutants
+.PHONY: mutants
+
 demo: $(BIN)
 	$(BIN) demo --out $(BUILD)/demo
 

@@ -110,7 +110,11 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
         any = sc->as.decision[k] == DEC_NEW;
     }
     if (!any) {
-        return; /* nothing observed: the pose stays a Gaussian */
+        /* nothing matched or new: the pose stays a Gaussian; ignored observations still weigh
+         * p0 and the tentative landmarks still get their negative evidence, as in every filter */
+        lslam_lmekf_unexplained(f, pt, logw, obs, n);
+        lslam_lm_evidence(f, pt, NULL);
+        return;
     }
     sample_pose(f, pt->pose, Sg);
     for (int i = 0; i < 6; i++) {

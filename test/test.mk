@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng model filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
+UNIT_TESTS := rng mat model filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -32,7 +32,8 @@ $(BUILD)/test/test_%: test/test_%.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 
 $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
+	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
+	  $(CMOCKA_LIBS) -lm -o $@
 
 $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
@@ -104,7 +105,13 @@ $(BUILD)/test/vcan_check: test/vcan_check.c $(PORT_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $< $(PORT_LIB) -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
+# the weights before normalisation, read by wrapping lslam_pf_normalise (a binary of its own)
+$(BUILD)/test/test_weights: test/test_weights.c $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
+	  $(CMOCKA_LIBS) -lm -o $@
+
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
 
 test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
       $(BUILD)/test/vcan_check

@@ -135,6 +135,49 @@ static void gate_ignore_band_and_new(void **state)
     assert_int_equal(g_f->scratch.as.decision[0], DEC_MATCH);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
     assert_int_equal(g_f->scratch.as.decision[2], DEC_NEW);
+    /* alone in its scan, the observation in the band is still not a candidate (d2 9 > gate 4) */
+    g_f->scan++;
+    g_f->scratch.wpt[0][0] = 1.5f;
+    g_f->scratch.wpt[0][1] = 0.0f;
+    assert_int_equal(lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid), 0);
+    assert_int_equal(g_f->scratch.as.decision[0], DEC_IGNORE);
+}
+
+/* more landmarks near an observation than LSLAM_MAX_CANDIDATES: the kept candidates are the
+ * nearest ones, in increasing distance */
+static void candidates_are_the_nearest_in_order(void **state)
+{
+    (void)state;
+    lslam_particle_t *pt = fresh(1000.0f, 2000.0f);
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 12);
+    const int n_lm = 3 * LSLAM_MAX_CANDIDATES;
+    float d2s[3 * LSLAM_MAX_CANDIDATES];
+    for (int i = 0; i < n_lm; i++) {
+        const float x = 4.0f * lslam_rng_uniform(&r) - 2.0f, y = 4.0f * lslam_rng_uniform(&r) - 2.0f;
+        lslam_lm_add(g_f, pt, x, y, LSLAM_ID_UNKNOWN);
+        d2s[i] = (x * x + y * y) / 0.25f;
+    }
+    /* brute force: the LSLAM_MAX_CANDIDATES smallest distances (sorting the copy) */
+    for (int i = 1; i < n_lm; i++)
+        for (int j = i; j > 0 && d2s[j - 1] > d2s[j]; j--) {
+            const float t = d2s[j];
+            d2s[j] = d2s[j - 1];
+            d2s[j - 1] = t;
+        }
+    g_f->scan++;
+    const lslam_obs_t obs[1] = {{1, 0, LSLAM_ID_UNKNOWN}};
+    g_f->scratch.wpt[0][0] = 0.0f;
+    g_f->scratch.wpt[0][1] = 0.0f;
+    lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.as.n_pair, LSLAM_MAX_CANDIDATES);
+    for (int i = 0; i < LSLAM_MAX_CANDIDATES; i++) {
+        const uint16_t l = g_f->scratch.as.pair[i].lm;
+        const float dx = pt->lm[l].m[0], dy = pt->lm[l].m[1];
+        assert_float_equal(g_f->scratch.as.pair[i].d2, d2s[i], 1e-4 * (d2s[i] + 1));
+        assert_float_equal((dx * dx + dy * dy) / 0.25f, d2s[i], 1e-4 * (d2s[i] + 1));
+    }
+    assert_int_equal(g_f->scratch.as.match[0], g_f->scratch.as.pair[0].lm); /* the likeliest */
 }
 
 static void out_of_range_observations_are_skipped(void **state)
@@ -143,6 +186,12 @@ static void out_of_range_observations_are_skipped(void **state)
     lslam_particle_t *pt = fresh(9.0f, 9.0f);
     g_f->scan++;
     const lslam_obs_t obs[2] = {{31.0f, 0, LSLAM_ID_UNKNOWN}, {29.0f, 0, LSLAM_ID_UNKNOWN}};
+    lslam_lm_add(g_f, pt, 31.0f, 0.0f, LSLAM_ID_UNKNOWN); /* where the far one points: not matched */
+    g_f->scan++;
+    g_f->scratch.wpt[0][0] = 31.0f;
+    g_f->scratch.wpt[0][1] = 0.0f;
+    g_f->scratch.wpt[1][0] = 0.0f;
+    g_f->scratch.wpt[1][1] = 29.0f;
     lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
     assert_int_equal(g_f->scratch.as.decision[0], DEC_FAR);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
@@ -170,6 +219,7 @@ int main(void)
         cmocka_unit_test(index_matches_brute_force),
         cmocka_unit_test(likelier_landmark_wins_and_claims_are_exclusive),
         cmocka_unit_test(gate_ignore_band_and_new),
+        cmocka_unit_test(candidates_are_the_nearest_in_order),
         cmocka_unit_test(out_of_range_observations_are_skipped),
         cmocka_unit_test(known_ids_bypass_geometry),
     };

@@ -8,6 +8,7 @@
 #include <cmocka.h>
 
 #include "helpers.h"
+#include "internal.h"
 
 static int setup(void **state)
 {
@@ -405,6 +406,120 @@ static void history_names_landmarks_and_parents(void **state)
     assert_int_equal(lslam_particle_pose(f, 8, &q), LSLAM_ERR_ARG);
 }
 
+/* the estimate is the weighted mixture of the particles: mean position, circular mean heading
+ * (headings either side of +-pi average to pi, not 0), covariance = mean of the particles'
+ * covariances + the spread of their means; the best particle is the heaviest */
+static void estimate_is_the_weighted_mixture(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM2, 3);
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    const double w[3] = {0.2, 0.5, 0.3};
+    const double xy[3][2] = {{0.0, 0.0}, {2.0, 0.0}, {1.0, 3.0}};
+    const double ph[3] = {M_PI - 0.1, -(M_PI - 0.1), M_PI - 0.2};
+    const double Pxx[3] = {0.1, 0.2, 0.3}, Pxy[3] = {0.01, -0.02, 0.03}, Pyy[3] = {0.4, 0.5, 0.6};
+    for (int i = 0; i < 3; i++) {
+        lslam_particle_t *pt = &f->particle[i];
+        pt->pose[0] = (float)xy[i][0];
+        pt->pose[1] = (float)xy[i][1];
+        pt->pose[2] = (float)ph[i];
+        pt->Ppose[0] = (float)Pxx[i];
+        pt->Ppose[1] = (float)Pxy[i];
+        pt->Ppose[3] = (float)Pyy[i];
+        f->pf.logw[i] = (float)log(w[i]) - 7.0f; /* between steps the weights need not peak at 0 */
+    }
+    double mx = 0, my = 0, sc = 0, ss = 0;
+    for (int i = 0; i < 3; i++) {
+        mx += w[i] * xy[i][0];
+        my += w[i] * xy[i][1];
+        sc += w[i] * cos(ph[i]);
+        ss += w[i] * sin(ph[i]);
+    }
+    double c[3] = {0, 0, 0};
+    for (int i = 0; i < 3; i++) {
+        const double dx = xy[i][0] - mx, dy = xy[i][1] - my;
+        c[0] += w[i] * (Pxx[i] + dx * dx);
+        c[1] += w[i] * (Pxy[i] + dx * dy);
+        c[2] += w[i] * (Pyy[i] + dy * dy);
+    }
+    lslam_pose_t m;
+    float cov[3];
+    assert_int_equal(lslam_estimate(f, &m, cov), LSLAM_OK);
+    assert_float_equal(m.x_m, mx, 1e-5);
+    assert_float_equal(m.y_m, my, 1e-5);
+    assert_float_equal(m.phi_rad, atan2(ss, sc), 1e-5);
+    assert_true(fabs(fabs(m.phi_rad) - M_PI) < 0.2);
+    for (int i = 0; i < 3; i++) assert_float_equal(cov[i], c[i], 1e-5);
+    assert_int_equal(lslam_best_particle(f), 1);
+}
+
+/* lslam freezes a landmark unseen for active_window scans: seen at scan 1, window 3, still
+ * active after scan 3, frozen at scan 4 */
+static void the_active_window_freezes_after_w_scans(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 1);
+    p.active_window = 3;
+    p.active_slots = 8;
+    assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    lslam_obs_t both[2] = {obs_of(pose, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose, 12.0, -6.0, LSLAM_ID_UNKNOWN)};
+    assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+    assert_int_equal(lslam_observe(f, 0, both, 2, NULL), LSLAM_OK); /* scan 1: both */
+    for (int scan = 2; scan <= 4; scan++) {
+        assert_int_equal(lslam_observe(f, scan * 100000, &both[1], 1, NULL), LSLAM_OK); /* the second only */
+        lslam_landmark_est_t e;
+        assert_int_equal(lslam_landmark_count(f, 0), 2);
+        assert_int_equal(lslam_landmark_get(f, 0, 0, &e), LSLAM_OK);
+        assert_int_equal(e.active, scan < 4 ? 1 : 0);
+        assert_int_equal(lslam_landmark_get(f, 0, 1, &e), LSLAM_OK);
+        assert_int_equal(e.active, 1);
+    }
+    assert_int_equal(f->cnt.frozen, 1);
+}
+
+/* every landmark of every particle is filed in the grid cell of its current estimate (the
+ * association searches the grid): landmarks whose estimates cross cell boundaries as they are
+ * updated, in every variant */
+static void landmarks_are_filed_at_their_estimates(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, (lslam_filter_kind_t)k, 3);
+        p.search_radius_m = 2.0f; /* cells of 2 m: the first sightings below are 0.4 m off, across x = 10, y = 6 */
+        assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        int crossed = 0;
+        for (int scan = 0; scan < 12; scan++) {
+            const double off = scan == 0 ? 0.2 : -0.2;
+            lslam_obs_t o[2] = {obs_of(pose, 10.0 + off, 4.0, LSLAM_ID_UNKNOWN),
+                                obs_of(pose, 14.0, 6.0 + off, LSLAM_ID_UNKNOWN)};
+            assert_int_equal(lslam_control(f, scan * 100000, 0.0f, 0.0f), LSLAM_OK);
+            assert_int_equal(lslam_observe(f, scan * 100000, o, 2, NULL), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam_particle_t *pt = &f->particle[i];
+                assert_int_equal(pt->n_lm, 2);
+                for (uint16_t l = 0; l < pt->n_lm; l++) {
+                    float q[2];
+                    lslam_lm_pos(f, pt, l, q);
+                    assert_int_equal(pt->lm[l].cx, lslam_grid_cell(f, q[0]));
+                    assert_int_equal(pt->lm[l].cy, lslam_grid_cell(f, q[1]));
+                    crossed += (l == 0 && q[0] < 10.0f) || (l == 1 && q[1] < 6.0f);
+                    int found = 0;
+                    for (uint16_t j = pt->grid[lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy)]; j != LSLAM_NONE;
+                         j = pt->lm[j].next)
+                        found += j == l;
+                    assert_int_equal(found, 1);
+                }
+            }
+        }
+        assert_true(crossed > 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -417,6 +532,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(every_weight_underflowing_resets_them, setup, teardown),
         cmocka_unit_test_setup_teardown(every_variant_runs, setup, teardown),
         cmocka_unit_test_setup_teardown(history_names_landmarks_and_parents, setup, teardown),
+        cmocka_unit_test_setup_teardown(estimate_is_the_weighted_mixture, setup, teardown),
+        cmocka_unit_test_setup_teardown(the_active_window_freezes_after_w_scans, setup, teardown),
+        cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, setup, teardown),
         cmocka_unit_test(names_round_trip),
     };
     return cmocka_run_group_tests_name("filter", tests, NULL, NULL);

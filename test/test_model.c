@@ -1,5 +1,7 @@
 /* Models: eq. 1 rates and their derivatives (finite differences), the bicycle special case,
- * eq. 2 and its Jacobians, and the first-order covariance of eq. 18 against Monte Carlo. */
+ * eq. 2 and its Jacobians, the first-order covariance of eq. 18 against Monte Carlo, the motion
+ * noise of every filter against the linearised model, and the heading proposal's interval
+ * model against an EKF written here. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -8,8 +10,10 @@
 
 #include <cmocka.h>
 
+#include "lslam/lslam.h"
 #include "lslam/model.h"
 #include "lslam/rng.h"
+#include "helpers.h"
 
 static void rates_match_equation_1(void **state)
 {
@@ -145,6 +149,158 @@ static void wrap_is_in_half_open_interval(void **state)
     }
 }
 
+/* eq. 1 in double (the test's own), with derivatives by central differences */
+static void car_d(const lslam_car_t *c, double phi, double s, double g[2], double *w)
+{
+    const double T = tan(s), den = 1.0 - T * c->H_m / c->L_m;
+    const double A = c->a_m * sin(phi) + c->b_m * cos(phi), B = c->a_m * cos(phi) - c->b_m * sin(phi);
+    g[0] = (cos(phi) - T / c->L_m * A) / den;
+    g[1] = (sin(phi) + T / c->L_m * B) / den;
+    *w = T / c->L_m / den;
+}
+
+/* the motion noise every filter draws or propagates, over 20 control steps from one start:
+ * FastSLAM 2.0's Gaussian is the EKF propagation through the bicycle's Jacobians (written here in
+ * double; its heading variance the closed form n dt^2 (w^2 sv^2 + (v dw/ds)^2 ss^2)), and
+ * FastSLAM 1.0's sampled poses (x, y, phi) and L-SLAM's sampled headings with its conditioned
+ * translation (mixture: mean of the particles' covariances + spread of their means) have that
+ * covariance. 2000 runs: the sampled variances are within 12 % (the sampling error is 3.2 %, the
+ * bilinear term dv ds the linearisation drops adds 3 % to the heading's), correlations within 0.1. */
+#define MRUNS 2000
+static void motion_spread_matches_the_linearised_model(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    assert_non_null(f);
+    const float v = 3.0f, st = 0.1f, dt = 0.05f;
+    const int steps = 20;
+    const lslam_pose_t start = {1.0f, 2.0f, 0.5f};
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM2, 1);
+    p.sigma_v_mps = 1.0f;
+    p.sigma_steer_rad = 0.02f;
+    p.heading_proposal = 0;
+    /* FastSLAM 2.0's Gaussian (deterministic) */
+    assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
+    for (int k = 0; k <= steps; k++) assert_int_equal(lslam_control(f, (int64_t)k * 50000, v, st), LSLAM_OK);
+    double G[3][3];
+    const float *S = f->particle[0].Ppose;
+    const double Gm[3][3] = {{S[0], S[1], S[2]}, {S[1], S[3], S[4]}, {S[2], S[4], S[5]}};
+    memcpy(G, Gm, sizeof(G));
+    /* closed form of the heading variance (bicycle: w = tan(s) / L) */
+    const double T = tan(st), w = T / p.car.L_m, dw = (1 + T * T) / p.car.L_m;
+    const double var_phi = steps * dt * dt * (w * w * p.sigma_v_mps * p.sigma_v_mps +
+                                              (v * dw) * (v * dw) * p.sigma_steer_rad * p.sigma_steer_rad);
+    assert_true(fabs(G[2][2] / var_phi - 1.0) < 0.02);
+    /* and the whole Gaussian is the EKF propagation through the bicycle's Jacobians, in double */
+    {
+        double X[3][3] = {{0}}, ph = start.phi_rad;
+        for (int k = 0; k < steps; k++) {
+            const double A[3][3] = {{1, 0, -dt * v * sin(ph)}, {0, 1, dt * v * cos(ph)}, {0, 0, 1}};
+            const double N[3][2] = {{dt * cos(ph), 0}, {dt * sin(ph), 0}, {dt * w, dt * v * dw}};
+            double Y[3][3] = {{0}};
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    for (int a = 0; a < 3; a++)
+                        for (int b = 0; b < 3; b++) Y[i][j] += A[i][a] * X[a][b] * A[j][b];
+                    Y[i][j] += N[i][0] * N[j][0] * p.sigma_v_mps * p.sigma_v_mps +
+                               N[i][1] * N[j][1] * p.sigma_steer_rad * p.sigma_steer_rad;
+                }
+            memcpy(X, Y, sizeof(X));
+            ph += dt * v * w;
+        }
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) assert_true(fabs(G[i][j] - X[i][j]) < 1e-3 * sqrt(X[i][i] * X[j][j]));
+    }
+    for (int kind = 0; kind < 2; kind++) {
+        p.kind = kind == 0 ? LSLAM_FILTER_FASTSLAM1 : LSLAM_FILTER_LSLAM;
+        double m[3] = {0, 0, 0}, mm[3][3] = {{0}}, pc[3] = {0, 0, 0};
+        for (int run = 0; run < MRUNS; run++) {
+            assert_int_equal(lslam_init(f, &p, &start, 100u + (uint64_t)run), LSLAM_OK);
+            for (int k = 0; k <= steps; k++) assert_int_equal(lslam_control(f, (int64_t)k * 50000, v, st), LSLAM_OK);
+            const float *q = f->particle[0].pose;
+            const double x[3] = {q[0], q[1], q[2]};
+            for (int i = 0; i < 3; i++) {
+                m[i] += x[i] / MRUNS;
+                for (int j = 0; j < 3; j++) mm[i][j] += x[i] * x[j] / MRUNS;
+            }
+            float c[3];
+            assert_int_equal(lslam_particle_pos_cov(f, 0, c), LSLAM_OK);
+            for (int i = 0; i < 3; i++) pc[i] += c[i] / MRUNS;
+        }
+        double C[3][3];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) C[i][j] = mm[i][j] - m[i] * m[j];
+        C[0][0] += pc[0]; /* L-SLAM: the particles' own translation covariance (FastSLAM 1.0: 0) */
+        C[0][1] += pc[1];
+        C[1][0] += pc[1];
+        C[1][1] += pc[2];
+        for (int i = 0; i < 3; i++) {
+            print_message("  %s: var %d sampled %.4e propagated %.4e\n", lslam_filter_name(p.kind), i, C[i][i], G[i][i]);
+            assert_true(fabs(C[i][i] / G[i][i] - 1.0) < 0.12);
+            for (int j = 0; j < i; j++) {
+                const double rc = C[i][j] / sqrt(C[i][i] * C[j][j]), rg = G[i][j] / sqrt(G[i][i] * G[j][j]);
+                assert_true(fabs(rc - rg) < 0.1);
+            }
+        }
+    }
+    free(f);
+}
+
+/* the heading proposal's interval model (lslam_proposal_interval) is one EKF step of the
+ * Gaussian over [p, eta] (eta: heading deviation from the prediction with the measured
+ * controls): F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T + slip dt on p,
+ * written here in double with eq. 1's derivatives by central differences */
+static void proposal_interval_matches_an_ekf(void **state)
+{
+    (void)state;
+    lslam_params_t prm;
+    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+    prm.sigma_v_mps = 0.5f;
+    prm.sigma_steer_rad = 0.03f;
+    prm.slip_m2ps = 0.01f;
+    const lslam_car_t *c = &prm.car;
+    float P[3] = {0.02f, 0.005f, 0.03f}, h[3] = {0.001f, 0.0f, 0.0f};
+    double X[3][3] = {{P[0], P[1], 0}, {P[1], P[2], 0}, {0, 0, h[0]}}; /* [px, py, eta] */
+    double phi = 0.4;
+    for (int k = 0; k < 30; k++) {
+        const double v = 2.0 + 0.1 * k, s = 0.2 * sin(0.3 * k), dt = 0.025;
+        double g[2], w, gp[2], gm[2], wp, wm;
+        car_d(c, phi, s, g, &w);
+        const double e = 1e-6;
+        car_d(c, phi + e, s, gp, &wp);
+        car_d(c, phi - e, s, gm, &wm);
+        const double G0 = dt * v * (gp[0] - gm[0]) / (2 * e), G1 = dt * v * (gp[1] - gm[1]) / (2 * e);
+        car_d(c, phi, s + e, gp, &wp);
+        car_d(c, phi, s - e, gm, &wm);
+        /* columns for (dv, ds): translation B, heading a */
+        const double N[3][2] = {{dt * g[0], dt * v * (gp[0] - gm[0]) / (2 * e)},
+                                {dt * g[1], dt * v * (gp[1] - gm[1]) / (2 * e)},
+                                {dt * w, dt * v * (wp - wm) / (2 * e)}};
+        const double F[3][3] = {{1, 0, G0}, {0, 1, G1}, {0, 0, 1}};
+        double Y[3][3] = {{0}};
+        const double sv2 = (double)prm.sigma_v_mps * prm.sigma_v_mps, ss2 = (double)prm.sigma_steer_rad * prm.sigma_steer_rad;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                for (int a = 0; a < 3; a++)
+                    for (int b = 0; b < 3; b++) Y[i][j] += F[i][a] * X[a][b] * F[j][b];
+                Y[i][j] += N[i][0] * N[j][0] * sv2 + N[i][1] * N[j][1] * ss2;
+            }
+        Y[0][0] += prm.slip_m2ps * dt;
+        Y[1][1] += prm.slip_m2ps * dt;
+        memcpy(X, Y, sizeof(X));
+        float du[2], dphi;
+        lslam_proposal_interval(&prm, (float)phi, (float)dt, (float)v, (float)s, P, h, du, &dphi);
+        const double got[6] = {P[0], P[1], P[2], h[0], h[1], h[2]};
+        const double want[6] = {X[0][0], X[0][1], X[1][1], X[2][2], X[0][2], X[1][2]};
+        for (int i = 0; i < 6; i++) assert_true(fabs(got[i] - want[i]) < 1e-4 * fabs(want[i]) + 1e-9);
+        assert_true(fabs(du[0] - dt * v * g[0]) < 1e-6 && fabs(du[1] - dt * v * g[1]) < 1e-6);
+        assert_true(fabs(dphi - dt * v * w) < 1e-7);
+        phi += dphi;
+    }
+    assert_true(h[1] != 0.0f && h[2] != 0.0f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -155,6 +311,8 @@ int main(void)
         cmocka_unit_test(range_bearing_and_jacobians),
         cmocka_unit_test(cartesian_covariance_matches_monte_carlo),
         cmocka_unit_test(wrap_is_in_half_open_interval),
+        cmocka_unit_test(motion_spread_matches_the_linearised_model),
+        cmocka_unit_test(proposal_interval_matches_an_ekf),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }

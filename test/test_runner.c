@@ -160,6 +160,12 @@ static void ties_keep_push_order(void **state)
     assert_int_equal(k[0], LSLAM_SAMPLE_SCAN);
     assert_int_equal(k[1], LSLAM_SAMPLE_ODOMETRY);
     assert_true(x->f->v_mps == 3.0f); /* the later push is the held control */
+    /* a new sample at the time just fed is not late: it is fed too */
+    assert_int_equal(lslam_runner_push_odometry(x->r, 10000, 4.0f, 0.0f), LSLAM_OK);
+    assert_int_equal(lslam_runner_drain(x->r, &ev), 1);
+    assert_int_equal(ev.status, LSLAM_OK);
+    assert_true(x->f->v_mps == 4.0f);
+    assert_int_equal(lslam_runner_counters(x->r)->late, 0);
 }
 
 static void duplicates_are_dropped_and_counted(void **state)

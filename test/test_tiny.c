@@ -36,6 +36,21 @@ static void scan_of(lslam_filter_t *f, int64_t t, const double pose[3], const do
     assert_int_equal(lslam_observe(f, t, o, (uint16_t)n, NULL), expect);
 }
 
+/* the dense slots and the landmark records name each other: slot u holds landmark slot_lm[u],
+ * whose record says slot u; every landmark with a slot is one of the n_active */
+static void check_slots(const lslam_particle_t *pt)
+{
+    uint16_t with_slot = 0;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        if (pt->lm[l].slot != LSLAM_NONE) {
+            with_slot++;
+            assert_true(pt->lm[l].slot < pt->n_active);
+            assert_int_equal(pt->slot_lm[pt->lm[l].slot], l);
+        }
+    }
+    assert_int_equal(with_slot, pt->n_active);
+}
+
 static void landmark_pool_full_is_counted(void **state)
 {
     (void)state;
@@ -102,14 +117,18 @@ static void tentative_landmarks_are_deleted_when_unseen(void **state)
         assert_int_equal(lslam_init(f, &p, &k_start, 1), LSLAM_OK);
         const double pose[3] = {0, 0, 0};
         const double real[1][2] = {{10, 2}};
-        const double ghost[2][2] = {{10, 2}, {8, -3}}; /* the second is a one-off false detection */
+        const double ghost[2][2] = {{8, -3}, {10, 2}}; /* the first is a one-off false detection */
         scan_of(f, 0, pose, ghost, 2, LSLAM_OK);
         assert_int_equal(f->particle[0].n_tent, 2);
+        check_slots(&f->particle[0]);
         const double third[3][2] = {{10, 2}, {8, -3}, {20, 5}};
         scan_of(f, 100000, pose, third, 3, LSLAM_OK); /* tentative list full: the third is refused */
         assert_int_equal(f->cnt.pool_full, 1);
         scan_of(f, 200000, pose, real, 1, LSLAM_OK); /* ghost missed once (in view) */
-        scan_of(f, 300000, pose, real, 1, LSLAM_OK); /* missed twice: deleted; real promoted */
+        check_slots(&f->particle[0]);
+        scan_of(f, 300000, pose, real, 1, LSLAM_OK); /* missed twice: deleted (the real one moves into
+                                                         its record); real promoted */
+        check_slots(&f->particle[0]);
         assert_int_equal(f->cnt.deleted, 1);
         assert_int_equal(f->cnt.promoted, 1);
         assert_int_equal(f->particle[0].n_lm, 1);

@@ -1,0 +1,201 @@
+/* The core's small matrix algebra (src/mat.h) against closed forms computed here in double:
+ * 2x2 inverse, quadratic form, sandwich and log-likelihood, the 3x3 Cholesky factor and the
+ * 2x3 sandwich, and the covariance repair. Random symmetric positive definite matrices come from
+ * random factors, so every entry (and every sign of the off-diagonal) is exercised. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+
+#include "lslam/rng.h"
+#include "mat.h"
+
+static double rel(double a, double b)
+{
+    return fabs(a - b) / (fabs(b) + 1e-6);
+}
+
+/* a random 2x2 SPD matrix {a, b, c} and a random vector */
+static void random_sym2(lslam_rng_t *r, float S[3])
+{
+    const float l00 = 0.2f + lslam_rng_uniform(r), l10 = 2.0f * lslam_rng_uniform(r) - 1.0f;
+    const float l11 = 0.2f + lslam_rng_uniform(r);
+    S[0] = l00 * l00;
+    S[1] = l00 * l10;
+    S[2] = l10 * l10 + l11 * l11;
+}
+
+static void sym2_closed_forms(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 3);
+    int negative_offdiag = 0;
+    for (int trial = 0; trial < 500; trial++) {
+        float S[3], Si[3];
+        random_sym2(&r, S);
+        negative_offdiag += S[1] < 0.0f;
+        const double det = (double)S[0] * S[2] - (double)S[1] * S[1];
+        assert_true(rel(sym2_inv(S, Si), det) < 1e-4);
+        /* S Si = I */
+        const double i00 = (double)S[0] * Si[0] + (double)S[1] * Si[1];
+        const double i01 = (double)S[0] * Si[1] + (double)S[1] * Si[2];
+        const double i10 = (double)S[1] * Si[0] + (double)S[2] * Si[1];
+        const double i11 = (double)S[1] * Si[1] + (double)S[2] * Si[2];
+        assert_true(fabs(i00 - 1) < 1e-4 && fabs(i01) < 1e-4 && fabs(i10) < 1e-4 && fabs(i11 - 1) < 1e-4);
+        const float y0 = 2.0f * lslam_rng_uniform(&r) - 1.0f, y1 = 2.0f * lslam_rng_uniform(&r) - 1.0f;
+        const double q = (double)y0 * (Si[0] * (double)y0 + Si[1] * (double)y1) +
+                         (double)y1 * (Si[1] * (double)y0 + Si[2] * (double)y1);
+        assert_true(fabs(sym2_quad(Si, y0, y1) - q) < 1e-4 * (fabs(q) + 1));
+        /* A S A^T for a general (not symmetric) A */
+        float A[4];
+        for (int i = 0; i < 4; i++) A[i] = 2.0f * lslam_rng_uniform(&r) - 1.0f;
+        float out[3];
+        sym2_sandwich(A, S, out);
+        const double Sd[2][2] = {{S[0], S[1]}, {S[1], S[2]}};
+        const double Ad[2][2] = {{A[0], A[1]}, {A[2], A[3]}};
+        double E[2][2] = {{0}};
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                for (int a = 0; a < 2; a++)
+                    for (int b = 0; b < 2; b++) E[i][j] += Ad[i][a] * Sd[a][b] * Ad[j][b];
+        assert_true(fabs(out[0] - E[0][0]) < 1e-5 && fabs(out[1] - E[0][1]) < 1e-5 && fabs(out[2] - E[1][1]) < 1e-5);
+    }
+    assert_true(negative_offdiag > 100);
+    /* not positive definite: refused with Si zeroed */
+    const float bad[3] = {1.0f, 2.0f, 1.0f};
+    float Si[3];
+    assert_false(sym2_inv(bad, Si) > 0.0f);
+    assert_true(Si[0] == 0.0f && Si[1] == 0.0f && Si[2] == 0.0f);
+    const float negdef[3] = {-1.0f, 0.0f, -1.0f};
+    assert_false(sym2_inv(negdef, Si) > 0.0f);
+}
+
+static void gauss_ll_is_the_normal_density(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 4);
+    for (int trial = 0; trial < 200; trial++) {
+        float S[3];
+        random_sym2(&r, S);
+        const float y0 = 3.0f * lslam_rng_normal(&r), y1 = 3.0f * lslam_rng_normal(&r);
+        float d2 = -1, ll = 0;
+        assert_int_equal(gauss2_eval(S, y0, y1, &d2, &ll), 0);
+        const double det = (double)S[0] * S[2] - (double)S[1] * S[1];
+        const double q = ((double)S[2] * y0 * y0 - 2.0 * S[1] * y0 * y1 + (double)S[0] * y1 * y1) / det;
+        const double expect = -0.5 * q - log(2.0 * M_PI) - 0.5 * log(det);
+        assert_true(fabs(d2 - q) < 1e-3 * (q + 1));
+        assert_true(fabs(ll - expect) < 1e-3 * (fabs(expect) + 1));
+    }
+    float d2 = 7, ll = 7;
+    const float bad[3] = {1.0f, 1.0f, 1.0f};
+    assert_int_equal(gauss2_eval(bad, 1.0f, 1.0f, &d2, &ll), -1);
+    assert_true(d2 == 7 && ll == 7); /* untouched */
+}
+
+static void random_sym3(lslam_rng_t *r, float S[6], double P[3][3])
+{
+    double L[3][3] = {{0}};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j <= i; j++) L[i][j] = i == j ? 0.3 + lslam_rng_uniform(r) : 2.0 * lslam_rng_uniform(r) - 1.0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            P[i][j] = 0;
+            for (int k = 0; k < 3; k++) P[i][j] += L[i][k] * L[j][k];
+        }
+    const float s[6] = {(float)P[0][0], (float)P[0][1], (float)P[0][2], (float)P[1][1], (float)P[1][2], (float)P[2][2]};
+    for (int i = 0; i < 6; i++) S[i] = s[i];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) P[i][j] = (i <= j) ? S[i == 0 ? j : (i == 1 ? 2 + j : 5)] : P[j][i];
+}
+
+static void sym3_cholesky_reconstructs(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 5);
+    for (int trial = 0; trial < 300; trial++) {
+        float S[6];
+        double P[3][3];
+        random_sym3(&r, S, P);
+        float L[6];
+        const float e = 1e-3f;
+        sym3_chol_jitter(S, e, L);
+        const double Lm[3][3] = {{L[0], 0, 0}, {L[1], L[2], 0}, {L[3], L[4], L[5]}};
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                double v = 0;
+                for (int k = 0; k < 3; k++) v += Lm[i][k] * Lm[j][k];
+                /* the jitter is added on the diagonal of the pivots: within e of S */
+                assert_true(fabs(v - P[i][j]) < 4.0 * e + 1e-4);
+            }
+    }
+    /* singular (rank one): still a finite factor */
+    const float S1[6] = {1, 1, 1, 1, 1, 1};
+    float L[6];
+    sym3_chol_jitter(S1, 1e-9f, L);
+    for (int i = 0; i < 6; i++) assert_true(isfinite(L[i]));
+}
+
+static void sym3_sandwich_closed_form(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 6);
+    for (int trial = 0; trial < 300; trial++) {
+        float S[6];
+        double P[3][3];
+        random_sym3(&r, S, P);
+        float H[6];
+        for (int i = 0; i < 6; i++) H[i] = 2.0f * lslam_rng_uniform(&r) - 1.0f;
+        float out[3] = {0.5f, -0.25f, 2.0f}; /* accumulated onto */
+        sym3_sandwich23_add(H, S, out);
+        double E[2][2] = {{0}};
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                for (int a = 0; a < 3; a++)
+                    for (int b = 0; b < 3; b++) E[i][j] += H[3 * i + a] * P[a][b] * H[3 * j + b];
+        assert_true(fabs(out[0] - (0.5 + E[0][0])) < 1e-4);
+        assert_true(fabs(out[1] - (-0.25 + E[0][1])) < 1e-4);
+        assert_true(fabs(out[2] - (2.0 + E[1][1])) < 1e-4);
+    }
+}
+
+static void repair_bounds_the_correlation(void **state)
+{
+    (void)state;
+    float edge[3] = {1.0f, -2.0f, 4.0f}; /* |b| = sqrt(a c): a covariance already */
+    assert_int_equal(sym2_repair(edge), 0);
+    float neg2[3] = {1.0f, -3.0f, 4.0f};
+    assert_int_equal(sym2_repair(neg2), 1);
+    assert_true(fabsf(neg2[1] + 2.0f) < 1e-6f);
+    float pos[3] = {1.0f, 3.0f, 4.0f};
+    assert_int_equal(sym2_repair(pos), 1);
+    assert_true(fabsf(pos[1] - 2.0f) < 1e-6f);
+    float diag[3] = {-1.0f, 0.0f, 0.0f};
+    assert_int_equal(sym2_repair(diag), 1);
+    assert_true(diag[0] >= 1e-12f && diag[2] >= 1e-12f);
+    float good[3] = {1.0f, 0.5f, 1.0f};
+    assert_int_equal(sym2_repair(good), 0);
+    assert_true(good[0] == 1.0f && good[1] == 0.5f && good[2] == 1.0f);
+    float nan3[3] = {NAN, 0.0f, 1.0f};
+    assert_int_equal(sym2_repair(nan3), 0); /* left to the caller's fault handling */
+    assert_true(sym2_pd(good));
+    assert_false(sym2_pd(pos) && pos[1] > 2.0f);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(sym2_closed_forms),
+        cmocka_unit_test(gauss_ll_is_the_normal_density),
+        cmocka_unit_test(sym3_cholesky_reconstructs),
+        cmocka_unit_test(sym3_sandwich_closed_form),
+        cmocka_unit_test(repair_bounds_the_correlation),
+    };
+    return cmocka_run_group_tests_name("mat", tests, NULL, NULL);
+}
