@@ -4,14 +4,22 @@
 # dump per scan), and their median, p99 and max. Repeatable whatever the machine's load.
 #   sh scripts/step-instructions.sh ARGS...      (ARGS: what 'lslam run' takes, e.g.
 #                                                  --dataset victoria-park --particles 40)
+# STEPS_OUT=FILE also writes each step's count with what the step did (observations, resampled,
+# matched, new, re-entered, frozen summed over the particles).
 set -e
 B=${BIN:-build/bin/lslam}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-LSLAM_STEP_DUMPS=1 valgrind --tool=callgrind --collect-atstart=no --callgrind-out-file="$T/cg" "$B" run "$@" \
+LSLAM_STEP_DUMPS=1 LSLAM_STEP_INFO="$T/info" valgrind --tool=callgrind --collect-atstart=no --callgrind-out-file="$T/cg" "$B" run "$@" \
     >/dev/null 2>"$T/vg.err" || true
-for f in "$T"/cg.*; do sed -n 's/^summary: //p' "$f"; done | sort -n >"$T/steps"
-[ -n "${STEPS_OUT:-}" ] && cp "$T/steps" "$STEPS_OUT"
+# the dumps in scan order (cg.1, cg.2, ...), each beside what its step did
+n=$(ls "$T" | grep -c '^cg\.[0-9]')
+i=1
+while [ "$i" -le "$n" ]; do sed -n 's/^summary: //p' "$T/cg.$i"; i=$((i + 1)); done >"$T/counts"
+paste -d ' ' "$T/counts" "$T/info" >"$T/bystep"
+# STEPS_OUT: one line per scan step, in order: instructions n_obs resampled matched new reentered frozen
+[ -n "${STEPS_OUT:-}" ] && cp "$T/bystep" "$STEPS_OUT"
+sort -n "$T/counts" >"$T/steps"
 awk '{ v[NR] = $1 } END {
     if (NR == 0) { print "no steps"; exit 1 }
     med = v[int((NR + 1) / 2)]; p99 = v[int(0.99 * (NR - 1)) + 1]; mx = v[NR]

@@ -134,5 +134,10 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         }
     }
     f->cnt.matched += n_match;
+    if (prm->max_updates != 0u && n_match > prm->max_updates) {
+        /* the likeliest first (the resolution's order); the rest stay matched, unused */
+        f->cnt.capped += (uint32_t)(n_match - prm->max_updates);
+        return prm->max_updates;
+    }
     return n_match;
 }

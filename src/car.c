@@ -62,47 +62,75 @@ lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, f
     return LSLAM_OK;
 }
 
-void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
-                             float u[2], float Q[3])
+/* one linear conditioning of d = (dv, ds) ~ N(0, Sigma) on the heading increment, the model
+ * linearised at the control (v + lv, s + ls): the conditional mean m and covariance C of d, and the
+ * rates there (zero outside the model's domain, as lslam_car_rates); 0 when the point is outside it */
+typedef struct {
+    float g[2], w, dg[5];
+    float m0, m1, C00, C01, C11;
+} lin_cond_t;
+
+static int condition_at(const lslam_params_t *prm, float phi, float dt, float v, float s, float lv, float ls,
+                        float dphi, lin_cond_t *o)
 {
-    /* linearisation at the measured controls: heading increment a^T d, translation B d for the
-     * control deviation d = (dv, ds) ~ N(0, diag(sv^2, ss^2)) */
-    float g[2];
-    float w;
-    float dg[5];
-    (void)lslam_car_rates(&prm->car, phi, s, g, &w, dg);
-    const float a0 = dt * w;
-    const float a1 = dt * v * dg[4];
-    const float B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
+    const int ok = lslam_car_rates(&prm->car, phi, s + ls, o->g, &o->w, o->dg) == LSLAM_OK;
+    const float vl = v + lv;
+    const float a0 = dt * o->w;
+    const float a1 = dt * vl * o->dg[4];
     const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
     const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
     const float Sa0 = vv * a0;
     const float Sa1 = vs * a1;
     /* the neglected bilinear term dt dv w'(s) ds of the heading increment, as noise of eta:
      * without it a near-zero steering makes eta look informative about dv when it is not */
-    const float r = dt * dt * dg[4] * dg[4] * vv * vs;
+    const float r = dt * dt * o->dg[4] * o->dg[4] * vv * vs;
     const float saa = a0 * Sa0 + a1 * Sa1 + r;
-    /* d | (heading increment) ~ N(k eta, Sigma - Sa Sa^T / saa), eta = dphi - dphi(measured) */
-    float m0 = 0.0f;
-    float m1 = 0.0f;
-    float C00 = vv;
-    float C01 = 0.0f;
-    float C11 = vs;
+    o->m0 = o->m1 = 0.0f;
+    o->C00 = vv;
+    o->C01 = 0.0f;
+    o->C11 = vs;
     if (prm->condition_translation != 0u && saa > 1e-18f) {
-        const float eta = dphi - dt * v * w;
-        m0 = Sa0 / saa * eta;
-        m1 = Sa1 / saa * eta;
-        C00 -= Sa0 * Sa0 / saa;
-        C01 -= Sa0 * Sa1 / saa;
-        C11 -= Sa1 * Sa1 / saa;
+        /* eta = dphi - h(lin) + a^T lin: the innovation of the linearisation at lin */
+        const float eta = dphi - dt * vl * o->w + a0 * lv + a1 * ls;
+        o->m0 = Sa0 / saa * eta;
+        o->m1 = Sa1 / saa * eta;
+        o->C00 -= Sa0 * Sa0 / saa;
+        o->C01 -= Sa0 * Sa1 / saa;
+        o->C11 -= Sa1 * Sa1 / saa;
     }
-    u[0] = dt * v * g[0] + B[0][0] * m0 + B[0][1] * m1;
-    u[1] = dt * v * g[1] + B[1][0] * m0 + B[1][1] * m1;
+    return ok;
+}
+
+void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
+                             float u[2], float Q[3])
+{
+    /* d | (heading increment) ~ N(m, C) for the control deviation d = (dv, ds) ~ N(0, Sigma),
+     * heading increment a^T d, translation B d, linearised first at the measured controls, then
+     * once more at the conditioned controls (one Gauss-Newton step, as an iterated EKF): the
+     * measured steering is noisy, and linearising there makes the heading increment of a
+     * straight drive look like a turn slowed down (a speed bias of about -sigma_v^2 / v) */
+    lin_cond_t c;
+    float lv = 0.0f;
+    float ls = 0.0f;
+    const int ok = condition_at(prm, phi, dt, v, s, 0.0f, 0.0f, dphi, &c);
+    lin_cond_t c2;
+    if (ok && prm->condition_translation != 0u &&
+        condition_at(prm, phi, dt, v, s, c.m0, c.m1, dphi, &c2)) {
+        lv = c.m0;
+        ls = c.m1;
+        c = c2;
+    }
+    const float vl = v + lv;
+    const float B[2][2] = {{dt * c.g[0], dt * vl * c.dg[2]}, {dt * c.g[1], dt * vl * c.dg[3]}};
+    const float e0 = c.m0 - lv;
+    const float e1 = c.m1 - ls;
+    u[0] = dt * vl * c.g[0] + B[0][0] * e0 + B[0][1] * e1;
+    u[1] = dt * vl * c.g[1] + B[1][0] * e0 + B[1][1] * e1;
     /* Q = B C B^T + slip */
-    const float BC00 = B[0][0] * C00 + B[0][1] * C01;
-    const float BC01 = B[0][0] * C01 + B[0][1] * C11;
-    const float BC10 = B[1][0] * C00 + B[1][1] * C01;
-    const float BC11 = B[1][0] * C01 + B[1][1] * C11;
+    const float BC00 = B[0][0] * c.C00 + B[0][1] * c.C01;
+    const float BC01 = B[0][0] * c.C01 + B[0][1] * c.C11;
+    const float BC10 = B[1][0] * c.C00 + B[1][1] * c.C01;
+    const float BC11 = B[1][0] * c.C01 + B[1][1] * c.C11;
     const float slip = prm->slip_m2ps * dt;
     Q[0] = BC00 * B[0][0] + BC01 * B[0][1] + slip;
     Q[1] = BC00 * B[1][0] + BC01 * B[1][1];

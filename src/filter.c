@@ -170,6 +170,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("gate_chi2", p->gate_chi2, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("new_chi2", p->new_chi2, p->gate_chi2, LSLAM_FLT_MAX, 0, 0);
     NEED("search_radius_m", p->search_radius_m, 0.1f, 1000.0f, 0, 0);
+    NEED("max_updates", p->max_updates, 0.0f, (float)LSLAM_MAX_OBS, 0, 0);
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
     NEED("evidence_margin_m", p->evidence_margin_m, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("resample_ess_frac", p->resample_ess_frac, 0.0f, 1.0f, 0, 0);

@@ -119,68 +119,174 @@ static void victoria_park_reader(void **state)
     log_free(&h);
 }
 
-/* a data root in g_dir whose car park odometry file is `body`; the rest links to the real files */
-static void fake_car_park(const char *file, const char *body)
+/* A miniature data root of our own in g_dir (no real dataset needed): both datasets' files in
+ * their formats, a 20 s drive at 2 m/s straight along x with GPS along it; Victoria Park with 3
+ * raw laser scans (no return) and reference detections of one tree at (30, 5) in the rest; the
+ * Car Park with laser scans (no return) and three beacons. */
+static void write_file(const char *rel, const char *body)
 {
-    char cmd[2048];
-    const char *root = conf_data_root();
-    snprintf(cmd, sizeof(cmd),
-             "rm -rf %s/car_park && mkdir -p %s/car_park/text && for f in %s/car_park/text/*.txt; do "
-             "ln -s \"$(readlink -f $f)\" %s/car_park/text/; done && rm -f %s/car_park/text/%s",
-             g_dir, g_dir, root, g_dir, g_dir, file);
+    char path[512], cmd[700];
+    snprintf(path, sizeof(path), "%s/%s", g_dir, rel);
+    snprintf(cmd, sizeof(cmd), "mkdir -p \"$(dirname %s)\"", path);
     assert_int_equal(system(cmd), 0);
-    char path[512];
-    snprintf(path, sizeof(path), "%s/car_park/text/%s", g_dir, file);
     FILE *fp = fopen(path, "w");
     assert_non_null(fp);
     fputs(body, fp);
     fclose(fp);
 }
 
-static void expect_load_error(const char *needle)
+static char *sbuf(size_t *len)
+{
+    *len = 0;
+    char *b = malloc(1 << 22);
+    assert_non_null(b);
+    b[0] = '\0';
+    return b;
+}
+#define ADD(buf, len, ...) ((len) += (size_t)snprintf((buf) + (len), (1u << 22) - (len), __VA_ARGS__))
+
+static void fake_root(void)
+{
+    char cmd[600];
+    snprintf(cmd, sizeof(cmd), "rm -rf %s/victoria_park %s/car_park", g_dir, g_dir);
+    assert_int_equal(system(cmd), 0);
+    size_t n;
+    char *b = sbuf(&n);
+    /* Victoria Park: times in ms; controls every 25 ms from 1000 ms, scans every 200 ms */
+    for (int k = 0; k <= 800; k++) ADD(b, n, "%d 2.0 0.0\n", 1000 + 25 * k);
+    write_file("victoria_park/text_from_mat/aa3_dr.txt", b);
+    n = 0;
+    for (int k = 1; k <= 100; k++) ADD(b, n, "%d %d\n", k, 1000 + 200 * k);
+    write_file("victoria_park/text_from_mat/aa3_lsr2_scan_times.txt", b);
+    n = 0;
+    for (int k = 1; k <= 3; k++) {
+        ADD(b, n, "%d %d", k, 1000 + 200 * k);
+        for (int i = 0; i < 361; i++) ADD(b, n, " 8191");
+        ADD(b, n, "\n");
+    }
+    write_file("victoria_park/zaragoza_first2000_scans/sick_first2000_raw_uint16.txt", b);
+    n = 0;
+    for (int k = 4; k <= 100; k++) {
+        const double x = 2.0 * 0.2 * k, dx = 30.0 - x, dy = 5.0;
+        if (dx > 1.0) ADD(b, n, "%d %d %.5f %.5f 0.3\n", k, 1000 + 200 * k, hypot(dx, dy), atan2(dy, dx) + M_PI / 2);
+    }
+    write_file("victoria_park/derived_detections/zt_detections.txt", b);
+    n = 0;
+    for (int k = 0; k <= 100; k++) ADD(b, n, "%d %.3f 0.0\n", 1000 + 200 * k, 2.0 * 0.2 * k);
+    write_file("victoria_park/text_from_mat/aa3_gpsx.txt", b);
+    /* Car Park: times in s */
+    n = 0;
+    for (int k = 0; k <= 800; k++) ADD(b, n, "%.3f 2.0 0.0\n", 45.0 + 0.025 * k);
+    write_file("car_park/text/carpark_dr.txt", b);
+    size_t m;
+    char *c = sbuf(&m);
+    n = 0;
+    for (int k = 1; k <= 100; k++) {
+        ADD(b, n, "%.3f", 45.0 + 0.2 * k);
+        ADD(c, m, "%.3f", 45.0 + 0.2 * k);
+        for (int i = 0; i < 361; i++) {
+            ADD(b, n, " 81.91");
+            ADD(c, m, " 0");
+        }
+        ADD(b, n, "\n");
+        ADD(c, m, "\n");
+    }
+    write_file("car_park/text/carpark_laser_range_m.txt", b);
+    write_file("car_park/text/carpark_laser_intensity.txt", c);
+    n = 0;
+    for (int k = 0; k <= 100; k++) ADD(b, n, "%.3f %.3f 0.0\n", 45.0 + 0.2 * k, 2.0 * 0.2 * k);
+    write_file("car_park/text/carpark_gps.txt", b);
+    write_file("car_park/text/carpark_beacons.txt", "10.0 5.0\n20.0 -5.0\n30.0 4.0\n");
+    free(b);
+    free(c);
+}
+
+static int load_fake(const char *name, drive_log_t *g, dataset_info_t *info, char *err, size_t errlen)
 {
     dataset_opts_t o;
     memset(&o, 0, sizeof(o));
     o.root = g_dir;
+    err[0] = '\0';
+    return dataset_load(name, &o, g, info, err, errlen);
+}
+
+/* the miniature root with file `rel` replaced by `body`: the load fails naming file and line */
+static void expect_load_error(const char *name, const char *rel, const char *body, const char *needle)
+{
+    fake_root();
+    write_file(rel, body);
     drive_log_t g;
     dataset_info_t info;
-    char err[1024] = "";
-    assert_int_not_equal(dataset_load("car-park", &o, &g, &info, err, sizeof(err)), 0);
+    char err[1024];
+    assert_int_not_equal(load_fake(name, &g, &info, err, sizeof(err)), 0);
     if (strstr(err, needle) == NULL) {
-        print_error("error '%s' does not contain '%s'\n", err, needle);
+        print_error("%s: error '%s' does not contain '%s'\n", rel, err, needle);
         fail();
     }
     assert_null(g.ev); /* nothing half-read is handed out */
 }
 
+/* the readers on files of their own: the miniature root loads (what was written is what is read),
+ * and a malformed copy of each file is refused with its name and line */
 static void malformed_copies_name_file_and_line(void **state)
 {
     (void)state;
-    NEED_DATA();
-    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.025 2.0\n");
-    expect_load_error("carpark_dr.txt:2: 2 numbers, expected 3");
-    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n44.0 2.0 0.27\n");
-    expect_load_error("carpark_dr.txt:2: time goes backwards");
-    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 nan 0.27\n");
-    expect_load_error("carpark_dr.txt:2: field 2 is not a finite number");
-    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 2.0x 0.27\n");
-    expect_load_error("carpark_dr.txt:2: field 2 is not a number");
-    fake_car_park("carpark_dr.txt", "45.0 2.0 0.27\n45.1 2.0 3.0\n");
-    expect_load_error("carpark_dr.txt:2: speed or steering out of range");
-    fake_car_park("carpark_dr.txt", "");
-    expect_load_error("carpark_dr.txt: no records");
-    fake_car_park("carpark_laser_range_m.txt", "45.103 1 2 3\n");
-    expect_load_error("carpark_laser_range_m.txt:1: 4 numbers, expected 362");
-    fake_car_park("carpark_gps.txt", "45.0 1 2\n44.0 1 2\n");
-    expect_load_error("carpark_gps.txt:2: time goes backwards");
-    dataset_opts_t o;
-    memset(&o, 0, sizeof(o));
-    o.root = "/nonexistent";
     drive_log_t g;
     dataset_info_t info;
     char err[1024];
+    fake_root();
+    assert_int_equal(load_fake("victoria-park", &g, &info, err, sizeof(err)), 0);
+    assert_int_equal(info.controls, 801);
+    assert_int_equal(info.scans, 100);
+    assert_int_equal(info.scans_raw, 3);
+    assert_int_equal(info.scans_reference, 97);
+    assert_int_equal(g.n_gps, 101);
+    assert_true(info.features_reference > 50);
+    log_free(&g);
+    assert_int_equal(load_fake("car-park", &g, &info, err, sizeof(err)), 0);
+    assert_int_equal(info.controls, 801);
+    assert_int_equal(info.scans, 100);
+    assert_int_equal(g.n_lm, 3);
+    assert_int_equal(g.n_gps, 101);
+    log_free(&g);
+    /* Victoria Park */
+    const char *dr = "victoria_park/text_from_mat/aa3_dr.txt";
+    expect_load_error("victoria-park", dr, "1000 2.0 0.0\n1025 2.0\n", "aa3_dr.txt:2: 2 numbers, expected 3");
+    expect_load_error("victoria-park", dr, "1000 2.0 0.0\n999 2.0 0.0\n", "aa3_dr.txt:2: time goes backwards");
+    expect_load_error("victoria-park", dr, "1000 2.0 0.0\n1025 inf 0.0\n", "aa3_dr.txt:2: field 2 is not a finite number");
+    const char *st = "victoria_park/text_from_mat/aa3_lsr2_scan_times.txt";
+    expect_load_error("victoria-park", st, "1 1200\n3 1400\n", "aa3_lsr2_scan_times.txt:2: scan indices must be 1, 2, 3");
+    expect_load_error("victoria-park", st, "1 1200\n2 1100\n", "aa3_lsr2_scan_times.txt:2: time goes backwards");
+    const char *zt = "victoria_park/derived_detections/zt_detections.txt";
+    expect_load_error("victoria-park", zt, "5 2000 10.0 1.5 0.3\n500 2000 10.0 1.5 0.3\n",
+                      "zt_detections.txt:2: scan index outside the scan-time list");
+    expect_load_error("victoria-park", zt, "9 2800 10.0 1.5 0.3\n5 2000 10.0 1.5 0.3\n",
+                      "zt_detections.txt:2: scan indices go backwards");
+    expect_load_error("victoria-park", zt, "5 2000 -1.0 1.5 0.3\n", "zt_detections.txt:1: range must be > 0");
+    expect_load_error("victoria-park", zt, "5 2000 10.0 1.5\n", "zt_detections.txt:1: 4 numbers, expected 5");
+    const char *raw = "victoria_park/zaragoza_first2000_scans/sick_first2000_raw_uint16.txt";
+    expect_load_error("victoria-park", raw, "1 1200 8191 8191\n", "sick_first2000_raw_uint16.txt:1: 4 numbers, expected 363");
+    const char *gps = "victoria_park/text_from_mat/aa3_gpsx.txt";
+    expect_load_error("victoria-park", gps, "1000 0 0\n900 1 0\n", "aa3_gpsx.txt:2: time goes backwards");
+    /* Car Park */
+    const char *cdr = "car_park/text/carpark_dr.txt";
+    expect_load_error("car-park", cdr, "45.0 2.0 0.27\n45.025 2.0\n", "carpark_dr.txt:2: 2 numbers, expected 3");
+    expect_load_error("car-park", cdr, "45.0 2.0 0.27\n44.0 2.0 0.27\n", "carpark_dr.txt:2: time goes backwards");
+    expect_load_error("car-park", cdr, "45.0 2.0 0.27\n45.1 nan 0.27\n", "carpark_dr.txt:2: field 2 is not a finite number");
+    expect_load_error("car-park", cdr, "45.0 2.0 0.27\n45.1 2.0x 0.27\n", "carpark_dr.txt:2: field 2 is not a number");
+    expect_load_error("car-park", cdr, "45.0 2.0 0.27\n45.1 2.0 3.0\n", "carpark_dr.txt:2: speed or steering out of range");
+    expect_load_error("car-park", cdr, "", "carpark_dr.txt: no records");
+    expect_load_error("car-park", "car_park/text/carpark_laser_range_m.txt", "45.103 1 2 3\n",
+                      "carpark_laser_range_m.txt:1: 4 numbers, expected 362");
+    expect_load_error("car-park", "car_park/text/carpark_gps.txt", "45.0 1 2\n44.0 1 2\n",
+                      "carpark_gps.txt:2: time goes backwards");
+    dataset_opts_t o;
+    memset(&o, 0, sizeof(o));
+    o.root = "/nonexistent";
     assert_int_not_equal(dataset_load("car-park", &o, &g, &info, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "cannot read /nonexistent/car_park/text/carpark_dr.txt"));
+    assert_int_not_equal(dataset_load("victoria-park", &o, &g, &info, err, sizeof(err)), 0);
+    assert_non_null(strstr(err, "cannot read /nonexistent/victoria_park/text_from_mat/aa3_dr.txt"));
     assert_int_not_equal(dataset_load("nowhere", NULL, &g, &info, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "unknown dataset"));
 }

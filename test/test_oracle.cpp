@@ -86,24 +86,31 @@ struct Oracle {
     void predict(const Car &c, double phi, double dphi, double v, double s, double dt, double sv, double ss,
                  bool condition, double slip)
     {
-        double g[2], w, dg[3];
-        rates(c, phi, s, g, w, dg);
-        const double a0 = dt * w, a1 = dt * v * dg[2];
-        Eigen::Matrix2d B;
-        B << dt * g[0], dt * v * dg[0], dt * g[1], dt * v * dg[1];
-        Eigen::Matrix2d Sig = Eigen::Vector2d(sv * sv, ss * ss).asDiagonal();
-        Eigen::Vector2d a(a0, a1);
+        // conditioning linearised at lin = (dv, ds) from the measured control; the second pass
+        // relinearises at the first pass's conditional mean (one Gauss-Newton step)
+        const Eigen::Matrix2d Sig = Eigen::Vector2d(sv * sv, ss * ss).asDiagonal();
+        Eigen::Vector2d lin = Eigen::Vector2d::Zero();
         Eigen::Vector2d m = Eigen::Vector2d::Zero();
         Eigen::Matrix2d C = Sig;
-        if (condition) {
-            const double r = dt * dt * dg[2] * dg[2] * sv * sv * ss * ss;
-            const Eigen::Vector2d Sa = Sig * a;
-            const double saa = a.dot(Sa) + r;
-            const double eta = dphi - dt * v * w;
-            m = Sa / saa * eta;
-            C = Sig - Sa * Sa.transpose() / saa;
+        double g[2], w, dg[3];
+        for (int pass = 0; pass < (condition ? 2 : 1); pass++) {
+            if (pass == 1) lin = m;
+            rates(c, phi, s + lin(1), g, w, dg);
+            const double vl = v + lin(0);
+            const Eigen::Vector2d a(dt * w, dt * vl * dg[2]);
+            if (condition) {
+                const double r = dt * dt * dg[2] * dg[2] * sv * sv * ss * ss;
+                const Eigen::Vector2d Sa = Sig * a;
+                const double saa = a.dot(Sa) + r;
+                const double eta = dphi - dt * vl * w + a.dot(lin);
+                m = Sa / saa * eta;
+                C = Sig - Sa * Sa.transpose() / saa;
+            }
         }
-        x.head<2>() += dt * v * Eigen::Vector2d(g[0], g[1]) + B * m;
+        const double vl = v + lin(0);
+        Eigen::Matrix2d B;
+        B << dt * g[0], dt * vl * dg[0], dt * g[1], dt * vl * dg[1];
+        x.head<2>() += dt * vl * Eigen::Vector2d(g[0], g[1]) + B * (m - lin);
         P.topLeftCorner<2, 2>() += B * C * B.transpose() + slip * dt * Matrix2d::Identity();
     }
 

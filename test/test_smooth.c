@@ -149,7 +149,7 @@ static run_opts_t smooth_opts(lslam_filter_kind_t kind, uint16_t particles, int 
 
 /* with the true heading and the true association the translation is linear-Gaussian and the
  * filter exact: the smoother's last node must be the filter's last estimate (every particle
- * holds the same state), and every smoothed node is at least as good on average */
+ * holds the same state), and the smoothed path is at least as good on average over drives */
 static void smoother_ends_on_the_exact_filter(void **state)
 {
     (void)state;
@@ -176,9 +176,36 @@ static void smoother_ends_on_the_exact_filter(void **state)
     assert_float_equal(ps[0], pf[0], 1e-3);
     assert_float_equal(ps[1], pf[1], 1e-3);
     assert_true(r.smoothed);
-    assert_true(r.sm_err_mean < r.pos_err_mean);
     assert_true(r.sm_nodes > 100 && r.sm_obs > r.sm_nodes);
     run_result_free(&r);
+    /* at least as good on average: over 20 drives (one drive alone can go either way) */
+    sim_config_t c;
+    char err[256];
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
+    c.laps = 1;
+    double on = 0, sm = 0;
+    int better = 0;
+    for (uint64_t seed = 20; seed < 40; seed++) {
+        drive_log_t g;
+        assert_int_equal(sim_run(&c, seed, &g), 0);
+        run_opts_t q;
+        memset(&q, 0, sizeof(q));
+        run_params_for_log(&g, LSLAM_FILTER_LSLAM_EXACT, 4, &q.prm);
+        q.prm.known_association = 1u;
+        q.seed = 3;
+        q.smooth = 1;
+        q.heading_oracle = 1;
+        assert_int_equal(run_filter(&g, &q, g_f, &r), 0);
+        assert_true(r.smoothed);
+        on += r.pos_err_mean / 20.0;
+        sm += r.sm_err_mean / 20.0;
+        better += r.sm_err_mean < r.pos_err_mean;
+        run_result_free(&r);
+        log_free(&g);
+    }
+    sim_config_free(&c);
+    print_message("20 drives: mean error online %.4f, smoothed %.4f; smoothed better on %d\n", on, sm, better);
+    assert_true(sm < on);
 }
 
 /* sampled headings (the heading proposal), known association: the smoother's model is the

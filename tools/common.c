@@ -72,6 +72,7 @@ static const tune_opt_t k_tune[] = {
     {"weigh-ignored", T_U8, offsetof(lslam_params_t, weigh_ignored), 0, 1},
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
+    {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
 };
 
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
@@ -295,6 +296,8 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                 "frozen %u, reentered %u, promoted %u, deleted %u, evicted %u, numeric_faults %u, psd_repairs %u\n",
             c->matched, c->new_landmarks, c->ignored, c->conflicts, c->pool_full, c->dense_full, c->frozen,
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
+    if (c->capped)
+        fprintf(fp, "  max_updates: %u matched observations left out of the updates\n", c->capped);
     if (c->rejected_inputs || c->time_gaps || c->weight_resets)
         fprintf(fp, "  input: %u samples refused (%u beyond a physical limit), %u gaps in time, %u weight resets\n",
                 c->rejected_inputs, c->out_of_limits, c->time_gaps, c->weight_resets);
@@ -372,9 +375,10 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     fprintf(fp, ", \"steps\": %zu, \"landmarks\": %zu, \"counters\": {\"matched\": %u, \"new_landmarks\": %u, "
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
-                "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u}}",
+                "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u}}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
-            r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted);
+            r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
+            r->cnt.capped);
 }
 

@@ -25,7 +25,8 @@
     {"weigh-ignored", 1, "1 = an observation in the ignore band weighs its particle like a new landmark"}, \
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
     {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
-    {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}
+    {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}, \
+    {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \

@@ -170,14 +170,14 @@ static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
                                     "deleted", "evicted", "promoted", "rejected_inputs", "numeric_faults",
                                     "psd_repairs", "weight_resets", "runner_late", "runner_duplicates",
                                     "runner_full", "runner_forced", "runner_refused", "can_frames",
-                                    "can_refused", "lcm_malformed", "obs_dropped"};
+                                    "can_refused", "lcm_malformed", "obs_dropped", "capped"};
     const lslam_counters_t *c = lslam_counters(L->f);
     const lslam_runner_counters_t *r = lslam_runner_counters(L->rn);
     const int64_t v[] = {c->controls, c->scans, c->resamples, c->matched, c->new_landmarks, c->ignored,
                          c->out_of_range, c->conflicts, c->pool_full, c->dense_full, c->frozen, c->reentered,
                          c->deleted, c->evicted, c->promoted, c->rejected_inputs, c->numeric_faults, c->psd_repairs,
                          c->weight_resets, r->late, r->duplicates, r->full, r->forced, r->refused,
-                         L->pl->can.cnt.frames, L->pl->cnt.can_refused, (int64_t)L->lcm_bad, L->pl->cnt.obs_dropped};
+                         L->pl->can.cnt.frames, L->pl->cnt.can_refused, (int64_t)L->lcm_bad, L->pl->cnt.obs_dropped, c->capped};
     const int nc = (int)(sizeof(v) / sizeof(v[0]));
     for (int i = 0; i < nc; i++) {
         names[i] = (char *)k_names[i];

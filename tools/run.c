@@ -226,6 +226,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
      * LSLAM_STEP_DUMPS and runs with --collect-atstart=no): only the runner and the filter are
      * collected, one dump after each scan step; native runs skip this */
     const int dumps = getenv("LSLAM_STEP_DUMPS") != NULL && RUNNING_ON_VALGRIND;
+    /* with the dumps, what each scan step did (scripts/step-instructions.sh joins it to the counts) */
+    FILE *step_info = dumps && getenv("LSLAM_STEP_INFO") != NULL ? fopen(getenv("LSLAM_STEP_INFO"), "w") : NULL;
+    lslam_counters_t c_prev = *lslam_counters(f);
     for (size_t i = 0; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
         const double t0 = now_s();
@@ -283,6 +286,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             continue;
         }
         const lslam_step_report_t rep = ev.rep;
+        if (step_info != NULL) {
+            const lslam_counters_t *c = lslam_counters(f);
+            fprintf(step_info, "%u %u %u %u %u %u\n", (unsigned)rep.n_obs, (unsigned)rep.resampled,
+                    (unsigned)(c->matched - c_prev.matched), (unsigned)(c->new_landmarks - c_prev.new_landmarks),
+                    (unsigned)(c->reentered - c_prev.reentered), (unsigned)(c->frozen - c_prev.frozen));
+            c_prev = *c;
+        }
         r->step_ms[r->steps] = acc * 1e3;
         acc = 0.0;
         resampled += rep.resampled;
@@ -318,6 +328,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         r->steps++;
     }
     free(rn);
+    if (step_info != NULL) {
+        fclose(step_info);
+    }
     if (fail) {
         free(nees);
         trace_free(&tr);

@@ -16,12 +16,21 @@
  *   lslam_estimate(&f, &pose, cov);                   // any time
  *
  * Costs (P particles, m observations, c candidates per observation, K active landmarks,
- * n = 2 + 2K, T tentative landmarks):
+ * n = 2 + 2K, T tentative landmarks, u = the matched observations used, at most max_updates):
  *   lslam_control : O(P)                        every variant
- *   lslam_observe : FastSLAM 1.0 / 2.0   O(P m c)           + resampling
- *                   lslam / lslam-exact  O(P m (c + n^2))   + resampling
- *                   lslam-paper          O(P m (c + W))     + resampling (W smoothing window)
+ *   lslam_observe : FastSLAM 1.0 / 2.0   O(P (m (q + c) + u))     + resampling
+ *                   lslam / lslam-exact  O(P (m (q + c) + u n^2)) + resampling
+ *                   lslam-paper          O(P (m (q + c) + u W))   + resampling (W smoothing window)
  *   resampling    : O(P (L + n^2)) copies of the used part of each particle map (L landmarks)
+ *   (q: landmarks in the grid cells an observation's search touches, at most L.)
+ * Worst case of one scan step of lslam, in instructions (x86-64, -O3; the constants are the mean
+ * cost of each operation measured by callgrind on Victoria Park, K = 16: docs/RESULTS.md,
+ * "Bounded work per step"):
+ *   I <= P (44e3 + 1.2e3 m + u (6.7e3 + 10.1e3) (n / 34)^2 + 5.2e3 K + 4.4e3)
+ *        (base; association and new landmarks per observation; each used match updated and
+ *         re-entered; every active landmark frozen; the particle's resampling copy)
+ * With m = LSLAM_MAX_OBS and u = max_updates (or m when 0) it depends on the capacities only;
+ * max_updates is what bounds a scan with many observations.
  * None of them allocates; all scratch space is inside the struct.
  */
 #ifndef LSLAM_FILTER_H
@@ -81,6 +90,10 @@ typedef struct {
     float gate_chi2;           /**< accept a match when Mahalanobis^2 < gate_chi2 */
     float new_chi2;            /**< new landmark when no candidate is below new_chi2 (>= gate) */
     float search_radius_m;     /**< spatial query radius around the predicted landmark position */
+    uint16_t max_updates;      /**< matched observations a particle updates with per scan, the
+                                    likeliest first (0: all). The rest stay matched (their landmarks
+                                    are seen, not duplicated) but do not update: the bound on a step's
+                                    work. Counted in capped */
     uint8_t weigh_ignored;     /**< 1: an observation in the ignore band (or otherwise left unused)
                                     weighs its particle like a new landmark (p0), so a particle cannot
                                     gain weight by failing to explain observations */
@@ -207,6 +220,7 @@ typedef struct {
     uint32_t numeric_faults;  /**< particles whose state became non-finite (weight set to 0) */
     uint32_t psd_repairs;     /**< covariance diagonals clamped back to positive */
     uint32_t weight_resets;   /**< scans where every particle had zero weight */
+    uint32_t capped;          /**< matched observations left out of the update by max_updates */
 } lslam_counters_t;
 
 /** What one lslam_observe() call did (summed over particles where it says so). */
