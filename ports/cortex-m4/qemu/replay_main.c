@@ -2,7 +2,10 @@
  * semihosting) through the firmware's path - the runner, then the core - with the firmware
  * configuration (ports/cortex-m4/lslam_user_config.h), the estimate printed after every scan.
  * The same source is built for the host (make arm-test) and the two outputs compared
- * (test/firmware.sh). The core itself uses no stdio: only this test harness does. */
+ * (test/firmware.sh). The core itself uses no stdio: only this test harness does.
+ * On the target, each scan step's SysTick ticks (the odometry samples fed since the last scan and
+ * the scan) go to steps.txt: under qemu-system-arm -icount shift=0 one instruction takes 1 ns of
+ * virtual time and the 25 MHz SysTick counts one tick per 40 instructions. */
 #include <stdio.h>
 #include <string.h>
 
@@ -12,6 +15,45 @@
 static lslam_filter_t g_filter;
 static lslam_runner_t g_runner;
 static lslam_obs_t g_obs[LSLAM_MAX_OBS];
+
+#if defined(__arm__)
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+static void ticks_start(void)
+{
+    SYST_RVR = 0xFFFFFFu;
+    SYST_CVR = 0u;
+    SYST_CSR = 5u; /* processor clock, enabled, no interrupt */
+}
+static uint32_t ticks_now(void)
+{
+    return SYST_CVR; /* counts down, 24 bits */
+}
+static uint32_t ticks_since(uint32_t t0)
+{
+    return (t0 - ticks_now()) & 0xFFFFFFu;
+}
+/* the ticks of a loop of exactly 2 000 000 instructions (subs + bne, 10^6 times): the scale */
+static uint32_t ticks_calibration(void)
+{
+    uint32_t n = 1000000u;
+    const uint32_t t0 = ticks_now();
+    __asm volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
+    return ticks_since(t0);
+}
+#else
+static void ticks_start(void) {}
+static uint32_t ticks_now(void)
+{
+    return 0u;
+}
+static uint32_t ticks_since(uint32_t t0)
+{
+    (void)t0;
+    return 0u;
+}
+#endif
 
 static int rd(FILE *fp, void *p, size_t n)
 {
@@ -58,6 +100,18 @@ int main(void)
         return 2;
     }
     unsigned long scans = 0, refused = 0;
+#if defined(__arm__)
+    FILE *steps = fopen("steps.txt", "w");
+#else
+    FILE *steps = NULL;
+#endif
+    ticks_start();
+#if defined(__arm__)
+    if (steps != NULL) {
+        fprintf(steps, "# calibration: %lu ticks for 2000000 instructions\n", (unsigned long)ticks_calibration());
+    }
+#endif
+    unsigned long step_ticks = 0;
     int kind;
     while ((kind = fgetc(fp)) != EOF) {
         int64_t t;
@@ -86,9 +140,17 @@ int main(void)
         }
         lslam_runner_event_t ev;
         for (;;) {
+            const uint32_t t0 = ticks_now();
             const int fed = lslam_runner_next(&g_runner, &ev);
+            step_ticks += ticks_since(t0);
             if (!fed) break;
             if (ev.status != LSLAM_OK) refused++;
+            if (ev.kind == LSLAM_SAMPLE_SCAN && steps != NULL) {
+                fprintf(steps, "%lu\n", step_ticks);
+            }
+            if (ev.kind == LSLAM_SAMPLE_SCAN) {
+                step_ticks = 0;
+            }
             if (ev.kind == LSLAM_SAMPLE_SCAN && ev.status == LSLAM_OK) {
                 lslam_pose_t p;
                 lslam_estimate(&g_filter, &p, NULL);
@@ -101,6 +163,9 @@ int main(void)
     while (lslam_runner_drain(&g_runner, NULL) == 1) {
     }
     fclose(fp);
+    if (steps != NULL) {
+        fclose(steps);
+    }
     printf("done %lu scans, %lu refused\n", scans, refused);
     return refused != 0;
 }
