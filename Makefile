@@ -142,7 +142,7 @@ $(BIN): $(TOOL_OBJ) $(PORT_LIB) $(LIB)
 
 include test/test.mk
 
-# ---- Cortex-M4F: the core must always build for firmware (notes/platform.md) -------------
+# ---- Cortex-M4F: the core must always build for firmware (docs/RESULTS.md, "The firmware image")
 ARM_CC    ?= arm-none-eabi-gcc
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -ffunction-sections \
              -fdata-sections -fno-math-errno -std=c11 -Wall -Wextra -Werror -Wdouble-promotion \

@@ -577,18 +577,27 @@ struct Conservative {
     }
 };
 
-void bounded_lslam_is_conservative(void **)
+// lslam with 3 slots and a 1-scan window on drive 5, the heading given or not, checked after
+// every scan by c
+void bounded_run(bool aided, Run &run, Conservative &c)
 {
     const Drive d = make_drive(5);
     lslam_params_t p = params_for(d, LSLAM_FILTER_LSLAM);
     p.active_slots = 3;
     p.active_window = 1;
-    Run run;
+    p.heading_proposal = 1;
+    run.aided = aided;
     run.cross = false;
     run.weights = false;
-    Conservative c;
     run_both(d, g_f, p, run, std::ref(c));
     printf("  %d of %d covariance checks below the exact ones; worst robot NIS %.2f\n", c.worse, c.checks, c.worst_nis);
+}
+
+void bounded_lslam_is_conservative(void **)
+{
+    Run run;
+    Conservative c;
+    bounded_run(true, run, c);
     assert_true(g_f->cnt.frozen > 50);
     assert_true(g_f->cnt.reentered > 50);
     assert_int_equal(c.worse, 0);
@@ -598,24 +607,15 @@ void bounded_lslam_is_conservative(void **)
 // the same with the heading-proposal path: the re-entry inflates the heading deviation's
 // covariance with the active side; the oracle conditions on the heading the bounded core drew.
 // The covariances stay conservative; the means do not stay within 3 sigma of the exact ones (robot
-// NIS median 4.9, max 43 on this drive, against 5.4 max given the heading): the state is
+// NIS median 4.9, max 43 on this drive, against 5.6 max given the heading): the state is
 // conditioned on a heading drawn from the wider bounded posterior, and conditioning a
 // conservative joint bound on a value is not conservative for the conditional
 // (docs/algorithm.md). The filter's consistency against the truth is test_nees's subject.
 void bounded_heading_proposal_is_conservative(void **)
 {
-    const Drive d = make_drive(5);
-    lslam_params_t p = params_for(d, LSLAM_FILTER_LSLAM);
-    p.active_slots = 3;
-    p.active_window = 1;
-    p.heading_proposal = 1;
     Run run;
-    run.aided = false;
-    run.cross = false;
-    run.weights = false;
     Conservative c;
-    run_both(d, g_f, p, run, std::ref(c));
-    printf("  %d of %d covariance checks below the exact ones; worst robot NIS %.2f\n", c.worse, c.checks, c.worst_nis);
+    bounded_run(false, run, c);
     assert_true(g_f->cnt.reentered > 50);
     assert_int_equal(c.worse, 0);
     // the heading deviation's bounded posterior is not narrower than the exact one: the draws'
