@@ -102,19 +102,22 @@ static int condition_at(const lslam_params_t *prm, float phi, float dt, float v,
 }
 
 void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
-                             float u[2], float Q[3])
+                             int external, float u[2], float Q[3])
 {
     /* d | (heading increment) ~ N(m, C) for the control deviation d = (dv, ds) ~ N(0, Sigma),
-     * heading increment a^T d, translation B d, linearised first at the measured controls, then
-     * once more at the conditioned controls (one Gauss-Newton step, as an iterated EKF): the
-     * measured steering is noisy, and linearising there makes the heading increment of a
-     * straight drive look like a turn slowed down (a speed bias of about -sigma_v^2 / v) */
+     * heading increment a^T d, translation B d, linearised at the measured controls. For an
+     * increment given from outside (the vehicle's true one), once more at the conditioned
+     * controls (one Gauss-Newton step, as an iterated EKF): the measured steering carries the
+     * same noise as that increment's residual, and linearising there alone makes a straight
+     * drive look like a turn slowed down (a speed bias of about -sigma_v^2 / v). An increment the
+     * particle drew from its motion model is independent of the linearisation point: there the
+     * first pass is unbiased, and a second would bias it (docs/algorithm.md section 2). */
     lin_cond_t c;
     float lv = 0.0f;
     float ls = 0.0f;
     const int ok = condition_at(prm, phi, dt, v, s, 0.0f, 0.0f, dphi, &c);
     lin_cond_t c2;
-    if (ok && prm->condition_translation != 0u &&
+    if (external && ok && prm->condition_translation != 0u &&
         condition_at(prm, phi, dt, v, s, c.m0, c.m1, dphi, &c2)) {
         lv = c.m0;
         ls = c.m1;
@@ -156,7 +159,7 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
         (void)lslam_car_rates(&prm->car, phi, si, gi, &wi, NULL);
         dphi = dt * vi * wi;
     }
-    lslam_translation_given(prm, phi, dt, v, s, dphi, u, Q);
+    lslam_translation_given(prm, phi, dt, v, s, dphi, phi_given != NULL, u, Q);
     return dphi;
 }
 

@@ -1,6 +1,7 @@
 /* Small fixed-size matrix algebra of the core (internal, not installed): 2x2 and 3x3, symmetric
  * matrices packed by rows of their upper triangle, small inverses and Cholesky factors, and the
- * Gaussian log-likelihood every filter variant ends its evaluation with. Everything is static
+ * Gaussian log-likelihood every filter variant ends its evaluation with; for the 3-D models
+ * general 3x3 products, the 3x3 sandwich, inverse and log-likelihood. Everything is static
  * inline, float, O(1), no allocation; the 3-D filters use the same module.
  *
  * Packed layouts:
@@ -16,7 +17,7 @@
 
 #define LSLAM_PI 3.14159265358979f
 #define LSLAM_TWO_PI 6.28318530718f
-#define LSLAM_LOG_2PI 1.83787706641f
+#define LSLAM_LOG_2PI 1.83787706641f /* log(2 pi) */
 
 /* wrap an angle to (-pi, pi] (the public lslam_wrap) */
 static inline float wrap_pi(float a)
@@ -176,6 +177,101 @@ static inline void sym3_chol_jitter(const float S[6], float e, float L[6])
     L[3] = l20;
     L[4] = l21;
     L[5] = l22;
+}
+
+/* ---- general 3x3 (row-major) and 3-vectors ------------------------------------------------- */
+/* out = A B */
+static inline void mat3_mul(const float A[9], const float B[9], float out[9])
+{
+    for (size_t r = 0; r < 3u; r++) {
+        for (size_t c = 0; c < 3u; c++) {
+            out[3u * r + c] = A[3u * r] * B[c] + A[3u * r + 1u] * B[3u + c] + A[3u * r + 2u] * B[6u + c];
+        }
+    }
+}
+
+/* out = A v */
+static inline void mat3_vec(const float A[9], const float v[3], float out[3])
+{
+    for (size_t r = 0; r < 3u; r++) {
+        out[r] = A[3u * r] * v[0] + A[3u * r + 1u] * v[1] + A[3u * r + 2u] * v[2];
+    }
+}
+
+/* out = A^T v */
+static inline void mat3_tvec(const float A[9], const float v[3], float out[3])
+{
+    for (size_t c = 0; c < 3u; c++) {
+        out[c] = A[c] * v[0] + A[3u + c] * v[1] + A[6u + c] * v[2];
+    }
+}
+
+/* out = A S A^T for a general A and S sym3 (out sym3) */
+static inline void sym3_sandwich(const float A[9], const float S6[6], float out[6])
+{
+    float S[3][3];
+    sym3_unpack(S6, S);
+    float AS[3][3];
+    for (size_t r = 0; r < 3u; r++) {
+        for (size_t c = 0; c < 3u; c++) {
+            AS[r][c] = A[3u * r] * S[0][c] + A[3u * r + 1u] * S[1][c] + A[3u * r + 2u] * S[2][c];
+        }
+    }
+    size_t k = 0;
+    for (size_t r = 0; r < 3u; r++) {
+        for (size_t c = r; c < 3u; c++) {
+            out[k++] = AS[r][0] * A[3u * c] + AS[r][1] * A[3u * c + 1u] + AS[r][2] * A[3u * c + 2u];
+        }
+    }
+}
+
+/* determinant of a sym3 */
+static inline float sym3_det(const float S[6])
+{
+    return S[0] * (S[3] * S[5] - S[4] * S[4]) - S[1] * (S[1] * S[5] - S[4] * S[2]) +
+           S[2] * (S[1] * S[4] - S[3] * S[2]);
+}
+
+/* inverse of a sym3 by cofactors; returns the determinant (<= 0 or NaN: not positive definite
+ * as far as this test goes, Si set to 0) */
+static inline float sym3_inv(const float S[6], float Si[6])
+{
+    const float d = sym3_det(S);
+    if (d > 0.0f && S[0] > 0.0f && S[0] * S[3] - S[1] * S[1] > 0.0f) {
+        const float id = 1.0f / d;
+        Si[0] = (S[3] * S[5] - S[4] * S[4]) * id;
+        Si[1] = (S[2] * S[4] - S[1] * S[5]) * id;
+        Si[2] = (S[1] * S[4] - S[2] * S[3]) * id;
+        Si[3] = (S[0] * S[5] - S[2] * S[2]) * id;
+        Si[4] = (S[1] * S[2] - S[0] * S[4]) * id;
+        Si[5] = (S[0] * S[3] - S[1] * S[1]) * id;
+        return d;
+    }
+    for (size_t i = 0; i < 6u; i++) {
+        Si[i] = 0.0f;
+    }
+    return d > 0.0f ? -d : d;
+}
+
+/* y^T Si y for a sym3 Si */
+static inline float sym3_quad(const float Si[6], const float y[3])
+{
+    return Si[0] * y[0] * y[0] + Si[3] * y[1] * y[1] + Si[5] * y[2] * y[2] +
+           2.0f * (Si[1] * y[0] * y[1] + Si[2] * y[0] * y[2] + Si[4] * y[1] * y[2]);
+}
+
+/* the end of every 3-D evaluation: log N(y; 0, S), d2 = y^T S^-1 y; -1 when S is not positive
+ * definite (d2, ll untouched) */
+static inline int gauss3_eval(const float S[6], const float y[3], float *d2, float *ll)
+{
+    float Si[6];
+    const float det = sym3_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return -1;
+    }
+    *d2 = sym3_quad(Si, y);
+    *ll = -0.5f * *d2 - 1.5f * LSLAM_LOG_2PI - 0.5f * logf(det);
+    return 0;
 }
 
 #endif /* LSLAM_MAT_H */

@@ -1,6 +1,6 @@
 /* The core's small matrix algebra (src/mat.h) against closed forms computed here in double:
- * 2x2 inverse, quadratic form, sandwich and log-likelihood, the 3x3 Cholesky factor and the
- * 2x3 sandwich, and the covariance repair. Random symmetric positive definite matrices come from
+ * 2x2 inverse, quadratic form, sandwich and log-likelihood, the 3x3 Cholesky factor, the 2x3 and
+ * 3x3 sandwiches, the 3x3 inverse and log-likelihood, and the covariance repair. Random symmetric positive definite matrices come from
  * random factors, so every entry (and every sign of the off-diagonal) is exercised. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -165,6 +165,57 @@ static void sym3_sandwich_closed_form(void **state)
     }
 }
 
+/* the 3x3 helpers of the 3-D models: sandwich with a general A, inverse, log-likelihood */
+static void sym3_inverse_sandwich_and_density(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 7);
+    for (int trial = 0; trial < 300; trial++) {
+        float S[6];
+        double P[3][3];
+        random_sym3(&r, S, P);
+        float Si[6];
+        const float det = sym3_inv(S, Si);
+        double detd = P[0][0] * (P[1][1] * P[2][2] - P[1][2] * P[2][1]) - P[0][1] * (P[1][0] * P[2][2] - P[1][2] * P[2][0]) +
+                      P[0][2] * (P[1][0] * P[2][1] - P[1][1] * P[2][0]);
+        assert_true(fabs(det - detd) < 1e-4 * fabs(detd) + 1e-7);
+        float Pi[3][3];
+        sym3_unpack(Si, Pi);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                double v = 0;
+                for (int k = 0; k < 3; k++) v += P[i][k] * Pi[k][j];
+                assert_true(fabs(v - (i == j)) < 1e-3);
+            }
+        float A[9];
+        for (int i = 0; i < 9; i++) A[i] = 2.0f * lslam_rng_uniform(&r) - 1.0f;
+        float out[6];
+        sym3_sandwich(A, S, out);
+        const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+        for (int e = 0; e < 6; e++) {
+            double v = 0;
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) v += A[3 * idx[e][0] + a] * P[a][b] * A[3 * idx[e][1] + b];
+            assert_true(fabs(out[e] - v) < 1e-4 * (1 + fabs(v)));
+        }
+        const float y[3] = {lslam_rng_normal(&r), lslam_rng_normal(&r), lslam_rng_normal(&r)};
+        float d2, ll;
+        assert_int_equal(gauss3_eval(S, y, &d2, &ll), 0);
+        double q = 0;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) q += y[i] * Pi[i][j] * y[j];
+        const double expect = -0.5 * q - 1.5 * log(2 * M_PI) - 0.5 * log(detd);
+        assert_true(fabs(d2 - q) < 1e-3 * (q + 1) && fabs(ll - expect) < 1e-3 * (fabs(expect) + 1));
+    }
+    const float bad[6] = {1, 2, 0, 1, 0, 1}; /* indefinite */
+    float Si[6], d2 = 5, ll = 5;
+    const float y[3] = {1, 1, 1};
+    assert_false(sym3_inv(bad, Si) > 0.0f);
+    assert_int_equal(gauss3_eval(bad, y, &d2, &ll), -1);
+    assert_true(d2 == 5 && ll == 5);
+}
+
 static void repair_bounds_the_correlation(void **state)
 {
     (void)state;
@@ -195,6 +246,7 @@ int main(void)
         cmocka_unit_test(gauss_ll_is_the_normal_density),
         cmocka_unit_test(sym3_cholesky_reconstructs),
         cmocka_unit_test(sym3_sandwich_closed_form),
+        cmocka_unit_test(sym3_inverse_sandwich_and_density),
         cmocka_unit_test(repair_bounds_the_correlation),
     };
     return cmocka_run_group_tests_name("mat", tests, NULL, NULL);

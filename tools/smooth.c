@@ -76,11 +76,11 @@ static void rates(const lslam_car_t *car, double phi, double s, double g[2], dou
 
 /* one interval with a known heading increment dphi: the core's own translation model */
 static void motion_given(const lslam_params_t *prm, double phi, double dt, double v, double s, double dphi,
-                         double u[2], double Q[3])
+                         int external, double u[2], double Q[3])
 {
     float uf[2];
     float qf[3];
-    lslam_translation_given(prm, (float)phi, (float)dt, (float)v, (float)s, (float)dphi, uf, qf);
+    lslam_translation_given(prm, (float)phi, (float)dt, (float)v, (float)s, (float)dphi, external, uf, qf);
     u[0] = uf[0];
     u[1] = uf[1];
     Q[0] = qf[0];
@@ -238,7 +238,7 @@ int smooth_lineage(const trace_t *t, const drive_log_t *g, const lslam_params_t 
                     phi_pre = phi0 + motion_proposal(prm, &acc, phi0, dt, v, s);
                 } else {
                     double u[2], q[3];
-                    motion_given(prm, phi0, dt, v, s, geom_wrap(phi_after - phi0), u, q);
+                    motion_given(prm, phi0, dt, v, s, geom_wrap(phi_after - phi0), heading_oracle, u, q);
                     Ug[0] += u[0];
                     Ug[1] += u[1];
                     Qg[0] += q[0];

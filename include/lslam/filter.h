@@ -357,9 +357,13 @@ uint32_t lslam_obs_landmark(const lslam_filter_t *f, uint16_t particle, uint16_t
 /** The L-SLAM translation model of one interval (what the filter adds to a particle's position
  *  mean u and covariance Q): dt seconds at heading phi with measured controls (v, s), given the
  *  heading increment dphi of the interval - conditioned on it when prm->condition_translation
- *  (docs/algorithm.md section 2). Pure, O(1); replay tools use it to rebuild a lineage. */
+ *  (docs/algorithm.md section 2). `external`: dphi is the vehicle's increment given from outside
+ *  (lslam_control_aided: a heading reference), not one the particle drew from its motion model;
+ *  the conditioning is then relinearised once at the conditioned control, since the measured
+ *  control it is first linearised at carries the same noise as the residual. Pure, O(1); replay
+ *  tools use it to rebuild a lineage. */
 void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
-                             float u[2], float Q[3]);
+                             int external, float u[2], float Q[3]);
 
 /** The heading proposal's model of one interval (what the default `lslam` filter does between
  *  scans): dt seconds at heading phi with measured controls (v, s). Adds the interval's

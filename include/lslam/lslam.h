@@ -8,6 +8,7 @@
 #include "lslam/config.h"
 #include "lslam/filter.h"
 #include "lslam/model.h"
+#include "lslam/model3.h"
 #include "lslam/rng.h"
 #include "lslam/types.h"
 

@@ -19,6 +19,7 @@ int main(void)
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = 16;
     prm.active_slots = 12;
+    prm.max_updates = 10; /* bounded work per step: include/lslam/filter.h */
     const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
     if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK ||
         lslam_runner_init(&g_runner, &g_filter, 50000) != LSLAM_OK) {
