@@ -83,6 +83,10 @@ static void malformed_lines_name_file_and_line(void **state)
     expect_error(buf, "bad.txt:2: a control line");
     snprintf(buf, sizeof(buf), "%sC 0 1\n", H);
     expect_error(buf, "bad.txt:2: a control line");
+    snprintf(buf, sizeof(buf), "%sC 0 1 1e39\n", H); /* finite in double, not as the core's float */
+    expect_error(buf, "bad.txt:2: a control line");
+    snprintf(buf, sizeof(buf), "%sO 0 1 1e39 0.1 -\n", H);
+    expect_error(buf, "bad.txt:2: observation: expected finite range");
     snprintf(buf, sizeof(buf), "%sC 0 1 0 7\n", H);
     expect_error(buf, "bad.txt:2: a control line");
     snprintf(buf, sizeof(buf), "%sO 0 2 10 0.1 -\n", H);

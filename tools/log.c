@@ -231,11 +231,12 @@ static int parse_i64(const char **s, int64_t *out)
     return 0;
 }
 
+/* a number that is finite as the float the core receives (1e39 is finite in double only) */
 static int parse_f64(const char **s, double *out)
 {
     char *end;
     const double v = strtod(*s, &end);
-    if (end == *s || !isfinite(v)) {
+    if (end == *s || !isfinite(v) || !isfinite((float)v)) {
         return -1;
     }
     *out = v;
