@@ -14,6 +14,7 @@
 #include "lslam/model.h"
 #include "lslam/rng.h"
 #include "helpers.h"
+#include "motion.h"
 
 static void rates_match_equation_1(void **state)
 {
@@ -301,6 +302,67 @@ static void proposal_interval_matches_an_ekf(void **state)
     assert_true(h[1] != 0.0f && h[2] != 0.0f);
 }
 
+/* the translation given the heading increment (lslam_translation_given) is unbiased, over one
+ * interval in the planar-paper regime (3 m/s, sigma_v 0.7 m/s, sigma_s 1 deg, 25 ms), straight and
+ * turning, both ways the increment arises: drawn by the particle (its control drawn around the
+ * measured one; the first-order conditioning at the measured control) and given from outside (the
+ * vehicle's true increment while the measured control carries the noise; relinearised at the
+ * conditioned control). The bias along the speed direction, in units of the model's standard
+ * deviation there, over 200 000 draws: at most 0.07 measured; 0.20 with the given increment not
+ * relinearised, and with the drawn one relinearised too. Through the filter's motion step. */
+static void conditioned_translation_is_unbiased(void **state)
+{
+    (void)state;
+    lslam_params_t prm;
+    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+    prm.car = lslam_car_bicycle(2.83f);
+    prm.sigma_v_mps = 0.7f;
+    prm.sigma_steer_rad = 0.0174533f;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 9);
+    const float v = 3.0f, dt = 0.025f, phi = 0.3f;
+    for (int external = 0; external < 2; external++) {
+        for (int turn = 0; turn < 2; turn++) {
+            const float s0 = turn ? 0.15f : 0.0f;
+            double bias = 0, sd = 0;
+            const int n = 200000;
+            for (int k = 0; k < n; k++) {
+                /* through the filter's motion step (src/motion.h): drawn - the particle draws its
+                 * control, replayed here from a copy of the generator; given - the true increment */
+                float u[2], Q[3];
+                double ut[2];
+                if (!external) {
+                    lslam_rng_t copy = r;
+                    float vi, si;
+                    lslam_sample_control(&prm, &copy, v, s0, &vi, &si);
+                    float g[2], w;
+                    lslam_car_rates(&prm.car, phi, si, g, &w, NULL);
+                    ut[0] = dt * vi * g[0];
+                    ut[1] = dt * vi * g[1];
+                    const float dphi = lslam_heading_motion(&prm, &r, phi, dt, v, s0, NULL, u, Q);
+                    assert_true(fabsf(dphi - dt * vi * w) < 1e-6f);
+                } else {
+                    const float vm = v + prm.sigma_v_mps * lslam_rng_normal(&r);
+                    const float sm = s0 + prm.sigma_steer_rad * lslam_rng_normal(&r);
+                    float g[2], w;
+                    lslam_car_rates(&prm.car, phi, s0, g, &w, NULL);
+                    ut[0] = dt * v * g[0];
+                    ut[1] = dt * v * g[1];
+                    const float given = phi + dt * v * w;
+                    (void)lslam_heading_motion(&prm, &r, phi, dt, vm, sm, &given, u, Q);
+                }
+                const double e = (ut[0] - u[0]) * cos(phi) + (ut[1] - u[1]) * sin(phi); /* along the heading */
+                const double q = Q[0] * cos(phi) * cos(phi) + 2 * Q[1] * cos(phi) * sin(phi) + Q[2] * sin(phi) * sin(phi);
+                bias += e / n;
+                sd += sqrt(q) / n;
+            }
+            print_message("  increment %s, %s: bias along the heading %.3f sigma\n", external ? "given" : "drawn",
+                          turn ? "turning" : "straight", bias / sd);
+            assert_true(fabs(bias / sd) < 0.1);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +375,7 @@ int main(void)
         cmocka_unit_test(wrap_is_in_half_open_interval),
         cmocka_unit_test(motion_spread_matches_the_linearised_model),
         cmocka_unit_test(proposal_interval_matches_an_ekf),
+        cmocka_unit_test(conditioned_translation_is_unbiased),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }
