@@ -145,17 +145,23 @@ static inline void sym3_unpack(const float S[6], float P[3][3])
     P[2][2] = S[5];
 }
 
+/* AS = A S for `rows` rows of A (row-major, 3 columns) and S sym3: the first half of a sandwich */
+static inline void rows_times_sym3(const float *A, size_t rows, const float S6[6], float AS[][3])
+{
+    float P[3][3];
+    sym3_unpack(S6, P);
+    for (size_t r = 0; r < rows; r++) {
+        for (size_t c = 0; c < 3u; c++) {
+            AS[r][c] = A[3u * r] * P[0][c] + A[3u * r + 1u] * P[1][c] + A[3u * r + 2u] * P[2][c];
+        }
+    }
+}
+
 /* S2 += H P H^T for H 2x3 row-major and P sym3 */
 static inline void sym3_sandwich23_add(const float H[6], const float S3[6], float S2[3])
 {
-    float P[3][3];
-    sym3_unpack(S3, P);
     float A[2][3];
-    for (size_t r = 0; r < 2u; r++) {
-        for (size_t c = 0; c < 3u; c++) {
-            A[r][c] = H[3u * r] * P[0][c] + H[3u * r + 1u] * P[1][c] + H[3u * r + 2u] * P[2][c];
-        }
-    }
+    rows_times_sym3(H, 2u, S3, A);
     S2[0] += A[0][0] * H[0] + A[0][1] * H[1] + A[0][2] * H[2];
     S2[1] += A[0][0] * H[3] + A[0][1] * H[4] + A[0][2] * H[5];
     S2[2] += A[1][0] * H[3] + A[1][1] * H[4] + A[1][2] * H[5];
@@ -209,14 +215,8 @@ static inline void mat3_tvec(const float A[9], const float v[3], float out[3])
 /* out = A S A^T for a general A and S sym3 (out sym3) */
 static inline void sym3_sandwich(const float A[9], const float S6[6], float out[6])
 {
-    float S[3][3];
-    sym3_unpack(S6, S);
     float AS[3][3];
-    for (size_t r = 0; r < 3u; r++) {
-        for (size_t c = 0; c < 3u; c++) {
-            AS[r][c] = A[3u * r] * S[0][c] + A[3u * r + 1u] * S[1][c] + A[3u * r + 2u] * S[2][c];
-        }
-    }
+    rows_times_sym3(A, 3u, S6, AS);
     size_t k = 0;
     for (size_t r = 0; r < 3u; r++) {
         for (size_t c = r; c < 3u; c++) {
