@@ -49,6 +49,13 @@ static void shipped_files_load(void **state)
     assert_int_equal(m.promote_hits, 0); /* absent: the filter's default */
     assert_float_equal(fit, 10.0, 0);
     assert_int_equal(m.detector, DETECTOR_REFLECTORS);
+    /* the live process's file: its bound on the updates per step */
+    live_conf_t lc;
+    char path[512];
+    snprintf(path, sizeof(path), "%s/live.conf", conf_dir());
+    assert_int_equal(conf_live(path, &lc, err, sizeof(err)), 0);
+    assert_int_equal(lc.max_updates, 10);
+    assert_int_equal(lc.particles, 20);
 }
 
 /* a dataset file `text` next to a good vehicle file: expect the error to contain `needle` */

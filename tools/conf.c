@@ -303,13 +303,14 @@ int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)
     memset(lc, 0, sizeof(*lc));
     conf_t c;
     if (conf_read(&c, path, err, n) != 0) return -1;
-    unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10;
+    unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10, max_updates = 0;
     double seed = 1, heading_deg = 0;
     double step_line = -1, trigger_line = -1;
     int rc = -1;
     if (read_common(&c, &lc->meta, err, n) == 0 &&
         conf_copy(&c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) == 0 &&
         conf_uint(&c, "particles", 1, 100000, &particles, err, n) >= 0 &&
+        conf_uint(&c, "max_updates", 0, LSLAM_MAX_OBS, &max_updates, err, n) >= 0 &&
         conf_f64(&c, "seed", 0, 9007199254740992.0, &seed, err, n) >= 0 &&
         conf_f64(&c, "start_x_m", -1e7, 1e7, &lc->start[0], err, n) >= 0 &&
         conf_f64(&c, "start_y_m", -1e7, 1e7, &lc->start[1], err, n) >= 0 &&
@@ -335,6 +336,7 @@ int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)
             snprintf(err, n, "%s: GPIO lines are whole numbers", path);
         } else {
             lc->particles = particles;
+            lc->max_updates = max_updates;
             lc->seed = (uint64_t)seed;
             lc->start[2] = heading_deg * M_PI / 180.0;
             lc->window_ms = window;

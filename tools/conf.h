@@ -54,6 +54,7 @@ typedef struct {
     log_meta_t meta;
     char filter[32];
     unsigned particles;
+    unsigned max_updates;      /* matched observations a particle updates with per scan (0: all) */
     uint64_t seed;
     double start[3];           /* x, y [m], heading [rad] */
     char can_interface[32];    /* "": no CAN */

@@ -278,6 +278,7 @@ int cmd_live(int argc, char **argv)
     lslam_params_t prm;
     run_params_for_log(&g, kind, (uint16_t)(lc.particles > 65535 ? 65535 : lc.particles), &prm);
     if (lc.particles > LSLAM_MAX_PARTICLES) prm.n_particles = 0; /* refused below, with its range */
+    prm.max_updates = (uint16_t)lc.max_updates;
     live_t L;
     memset(&L, 0, sizeof(L));
     L.lc = &lc;
