@@ -109,25 +109,22 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
     for (uint16_t k = 0; k < n && !any; k++) {
         any = sc->as.decision[k] == DEC_NEW;
     }
-    if (!any) {
-        /* nothing matched or new: the pose stays a Gaussian; ignored observations still weigh
-         * p0 and the tentative landmarks still get their negative evidence, as in every filter */
-        lslam_lmekf_unexplained(f, pt, logw, obs, n);
-        lslam_lm_evidence(f, pt, NULL);
-        return;
-    }
-    sample_pose(f, pt->pose, Sg);
-    for (int i = 0; i < 6; i++) {
-        Sg[i] = 0.0f;
-    }
-    for (uint16_t i = 0; i < nm; i++) {
-        const uint16_t k = sc->as.mlist[i];
-        if (isnan(lslam_lmekf_update(f, pt, k, sc->as.match[k]))) {
-            fs2_fault(f, pt, logw);
-            return;
+    /* nothing matched or new: the pose stays a Gaussian (ignored observations still weigh p0 and
+     * the tentative landmarks still get their negative evidence below, as in every filter) */
+    if (any) {
+        sample_pose(f, pt->pose, Sg);
+        for (int i = 0; i < 6; i++) {
+            Sg[i] = 0.0f;
         }
+        for (uint16_t i = 0; i < nm; i++) {
+            const uint16_t k = sc->as.mlist[i];
+            if (isnan(lslam_lmekf_update(f, pt, k, sc->as.match[k]))) {
+                fs2_fault(f, pt, logw);
+                return;
+            }
+        }
+        lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n); /* new landmarks from the sampled pose */
     }
-    lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n); /* new landmarks from the sampled pose */
     lslam_lmekf_unexplained(f, pt, logw, obs, n);
     lslam_lm_evidence(f, pt, NULL);
 }

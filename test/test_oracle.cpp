@@ -212,6 +212,21 @@ struct Drive {
     double sv = 0.7, ss = 0.0174533, sd = 0.1, sb = 0.0174533;
 };
 
+// one control sample of a drive: the measured (noisy) control logged, the truth moved with the
+// true one over dt at speed V and steering s
+void drive_step(Drive &d, lslam_rng_t &rng, int64_t &t, double &x, double &y, double &phi, double V, double s, double dt)
+{
+    const float vn = (float)(V + d.sv * lslam_rng_normal(&rng));
+    const float sn = (float)(s + d.ss * lslam_rng_normal(&rng));
+    d.ev.push_back({t, 'C', vn, sn, phi, {}});
+    double g[2], w, dg[3];
+    rates(d.car, phi, s, g, w, dg);
+    x += dt * V * g[0];
+    y += dt * V * g[1];
+    phi = wrap(phi + dt * V * w);
+    t += 25000;
+}
+
 Drive make_drive(uint64_t seed)
 {
     Drive d;
@@ -233,15 +248,7 @@ Drive make_drive(uint64_t seed)
         const double s_true = (lap < 50.0 || (lap > 50.0 + M_PI * 10.0 && lap < 100.0 + M_PI * 10.0))
                                   ? 0.0
                                   : std::atan(d.car.L / 10.0);
-        const float vn = (float)(V + d.sv * lslam_rng_normal(&rng));
-        const float sn = (float)(s_true + d.ss * lslam_rng_normal(&rng));
-        d.ev.push_back({t, 'C', vn, sn, phi, {}});
-        double g[2], w, dg[3];
-        rates(d.car, phi, s_true, g, w, dg);
-        x += dt * V * g[0];
-        y += dt * V * g[1];
-        phi = wrap(phi + dt * V * w);
-        t += 25000;
+        drive_step(d, rng, t, x, y, phi, V, s_true, dt);
         if ((k + 1) % 8 == 0) {
             Drive::Ev o{t, 'O', 0, 0, phi, {}};
             for (size_t j = 0; j < lm.size(); j++) {
@@ -656,14 +663,7 @@ void paper_smoothing_is_exact_on_a_chain(void **)
             scan(lmC, 1);
             break;
         }
-        d.ev.push_back({t, 'C', (float)(V + d.sv * lslam_rng_normal(&rng)), (float)(S + d.ss * lslam_rng_normal(&rng)),
-                        phi, {}});
-        double g[2], w, dg[3];
-        rates(d.car, phi, S, g, w, dg);
-        x += dt * V * g[0];
-        y += dt * V * g[1];
-        phi = wrap(phi + dt * V * w);
-        t += 25000;
+        drive_step(d, rng, t, x, y, phi, V, S, dt);
     }
     lslam_params_t p = params_for(d, LSLAM_FILTER_LSLAM_PAPER);
     float b_before[2] = {0, 0};
