@@ -1,6 +1,8 @@
-/* The car: kinematics (paper eq. 1) and its noise models as the filters use them - a sampled
- * control, the L-SLAM translation given the heading increment, and the heading proposal's
- * interval model. One implementation for every filter variant and for the host tools (which
+/* The planar vehicle: kinematics (the car of paper eq. 1, the rate model (v, omega)) and their
+ * noise models as the filters use them - a sampled control, the L-SLAM translation given the
+ * heading increment, and the heading proposal's interval model. Every noise model is written once
+ * over the common affine form of include/lslam/model.h (lslam_motion_rates), so both motion
+ * models share it. One implementation for every filter variant and for the host tools (which
  * call these functions instead of copying them). No filter state here: parameters, a random
  * generator and the measured controls come in as arguments. Pure, O(1). */
 #include "lslam/filter.h"
@@ -13,13 +15,19 @@
 
 lslam_car_t lslam_car_acfr(void)
 {
-    const lslam_car_t c = {2.83f, 0.76f, 3.78f, 0.50f};
+    const lslam_car_t c = {2.83f, 0.76f, 3.78f, 0.50f, LSLAM_MOTION_CAR};
     return c;
 }
 
 lslam_car_t lslam_car_bicycle(float L_m)
 {
-    const lslam_car_t c = {L_m, 0.0f, 0.0f, 0.0f};
+    const lslam_car_t c = {L_m, 0.0f, 0.0f, 0.0f, LSLAM_MOTION_CAR};
+    return c;
+}
+
+lslam_car_t lslam_vehicle_rate(float a_m, float b_m)
+{
+    const lslam_car_t c = {0.0f, 0.0f, a_m, b_m, LSLAM_MOTION_RATE};
     return c;
 }
 
@@ -62,36 +70,69 @@ lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, f
     return LSLAM_OK;
 }
 
-/* one linear conditioning of d = (dv, ds) ~ N(0, Sigma) on the heading increment, the model
- * linearised at the control (v + lv, s + ls): the conditional mean m and covariance C of d, and the
- * rates there (zero outside the model's domain, as lslam_car_rates); 0 when the point is outside it */
+lslam_status_t lslam_motion_rates(const lslam_car_t *veh, float phi, float u1, lslam_motion_rates_t *o)
+{
+    o->k[0] = o->k[1] = o->kw = 0.0f;
+    o->dk[0] = o->dk[1] = 0.0f;
+    if (veh->motion == LSLAM_MOTION_CAR) {
+        return lslam_car_rates(veh, phi, u1, o->g, &o->w, o->dg);
+    }
+    for (int i = 0; i < 5; i++) {
+        o->dg[i] = 0.0f;
+    }
+    o->g[0] = o->g[1] = o->w = 0.0f;
+    if (veh->motion != LSLAM_MOTION_RATE || !isfinite(phi) || !isfinite(u1)) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    /* v along the body axis; omega about the centre of rotation, the sensor on a lever (a, b) */
+    const float sp = sinf(phi);
+    const float cp = cosf(phi);
+    o->g[0] = cp;
+    o->g[1] = sp;
+    o->dg[0] = -sp;
+    o->dg[1] = cp;
+    o->k[0] = -(veh->a_m * sp + veh->b_m * cp);
+    o->k[1] = veh->a_m * cp - veh->b_m * sp;
+    o->kw = 1.0f;
+    o->dk[0] = -o->k[1];
+    o->dk[1] = o->k[0];
+    return LSLAM_OK;
+}
+
+/* one linear conditioning of d = (dv, du1) ~ N(0, Sigma) on the heading increment, the model
+ * linearised at the control (v + lv, u1 + ls): the conditional mean m and covariance C of d, and
+ * the rates there (zero outside the model's domain, as lslam_motion_rates); 0 when the point is
+ * outside it. Heading increment h = dt (v w(u1) + u1 kw): a = dt (w, v w'(u1) + kw). */
 typedef struct {
-    float g[2], w, dg[5];
+    lslam_motion_rates_t r;
     float m0, m1, C00, C01, C11;
 } lin_cond_t;
 
 static int condition_at(const lslam_params_t *prm, float phi, float dt, float v, float s, float lv, float ls,
                         float dphi, lin_cond_t *o)
 {
-    const int ok = lslam_car_rates(&prm->car, phi, s + ls, o->g, &o->w, o->dg) == LSLAM_OK;
+    const float sl = s + ls;
+    const int ok = lslam_motion_rates(&prm->car, phi, sl, &o->r) == LSLAM_OK;
+    const lslam_motion_rates_t *r = &o->r;
     const float vl = v + lv;
-    const float a0 = dt * o->w;
-    const float a1 = dt * vl * o->dg[4];
+    const float a0 = dt * r->w;
+    const float a1 = dt * vl * r->dg[4] + dt * r->kw;
     const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
-    const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
+    const float su = lslam_sigma_u1(prm);
+    const float vs = su * su;
     const float Sa0 = vv * a0;
     const float Sa1 = vs * a1;
-    /* the neglected bilinear term dt dv w'(s) ds of the heading increment, as noise of eta:
+    /* the neglected bilinear term dt dv w'(u1) du1 of the heading increment, as noise of eta:
      * without it a near-zero steering makes eta look informative about dv when it is not */
-    const float r = dt * dt * o->dg[4] * o->dg[4] * vv * vs;
-    const float saa = a0 * Sa0 + a1 * Sa1 + r;
+    const float bl = dt * dt * r->dg[4] * r->dg[4] * vv * vs;
+    const float saa = a0 * Sa0 + a1 * Sa1 + bl;
     o->m0 = o->m1 = 0.0f;
     o->C00 = vv;
     o->C01 = 0.0f;
     o->C11 = vs;
     if (prm->condition_translation != 0u && saa > 1e-18f) {
         /* eta = dphi - h(lin) + a^T lin: the innovation of the linearisation at lin */
-        const float eta = dphi - dt * vl * o->w + a0 * lv + a1 * ls;
+        const float eta = dphi - (dt * vl * r->w + dt * sl * r->kw) + a0 * lv + a1 * ls;
         o->m0 = Sa0 / saa * eta;
         o->m1 = Sa1 / saa * eta;
         o->C00 -= Sa0 * Sa0 / saa;
@@ -104,14 +145,15 @@ static int condition_at(const lslam_params_t *prm, float phi, float dt, float v,
 void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, float v, float s, float dphi,
                              int external, float u[2], float Q[3])
 {
-    /* d | (heading increment) ~ N(m, C) for the control deviation d = (dv, ds) ~ N(0, Sigma),
+    /* d | (heading increment) ~ N(m, C) for the control deviation d = (dv, du1) ~ N(0, Sigma),
      * heading increment a^T d, translation B d, linearised at the measured controls. For an
      * increment given from outside (the vehicle's true one), once more at the conditioned
      * controls (one Gauss-Newton step, as an iterated EKF): the measured steering carries the
      * same noise as that increment's residual, and linearising there alone makes a straight
      * drive look like a turn slowed down (a speed bias of about -sigma_v^2 / v). An increment the
      * particle drew from its motion model is independent of the linearisation point: there the
-     * first pass is unbiased, and a second would bias it (docs/algorithm.md section 2). */
+     * first pass is unbiased, and a second would bias it (docs/algorithm.md section 2). The rate
+     * model is linear in its controls: both passes agree there. */
     lin_cond_t c;
     float lv = 0.0f;
     float ls = 0.0f;
@@ -123,12 +165,16 @@ void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, flo
         ls = c.m1;
         c = c2;
     }
+    const lslam_motion_rates_t *r = &c.r;
     const float vl = v + lv;
-    const float B[2][2] = {{dt * c.g[0], dt * vl * c.dg[2]}, {dt * c.g[1], dt * vl * c.dg[3]}};
+    const float sl = s + ls;
+    /* translation T = dt (v g(u1) + u1 k): B = dT/d(v, u1) */
+    const float B[2][2] = {{dt * r->g[0], dt * vl * r->dg[2] + dt * r->k[0]},
+                           {dt * r->g[1], dt * vl * r->dg[3] + dt * r->k[1]}};
     const float e0 = c.m0 - lv;
     const float e1 = c.m1 - ls;
-    u[0] = dt * vl * c.g[0] + B[0][0] * e0 + B[0][1] * e1;
-    u[1] = dt * vl * c.g[1] + B[1][0] * e0 + B[1][1] * e1;
+    u[0] = dt * vl * r->g[0] + dt * sl * r->k[0] + B[0][0] * e0 + B[0][1] * e1;
+    u[1] = dt * vl * r->g[1] + dt * sl * r->k[1] + B[1][0] * e0 + B[1][1] * e1;
     /* Q = B C B^T + slip */
     const float BC00 = B[0][0] * c.C00 + B[0][1] * c.C01;
     const float BC01 = B[0][0] * c.C01 + B[0][1] * c.C11;
@@ -154,10 +200,9 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
         float vi;
         float si;
         lslam_sample_control(prm, rng, v, s, &vi, &si);
-        float gi[2];
-        float wi;
-        (void)lslam_car_rates(&prm->car, phi, si, gi, &wi, NULL);
-        dphi = dt * vi * wi;
+        lslam_motion_rates_t ri;
+        (void)lslam_motion_rates(&prm->car, phi, si, &ri);
+        dphi = dt * vi * ri.w + dt * si * ri.kw;
     }
     lslam_translation_given(prm, phi, dt, v, s, dphi, phi_given != NULL, u, Q);
     return dphi;
@@ -166,13 +211,11 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
 void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
                              float h[3], float du[2], float *dphi)
 {
-    float g[2];
-    float w;
-    float dg[5];
-    (void)lslam_car_rates(&prm->car, phi, s, g, &w, dg);
-    /* F: p += G eta with G = dt v dg/dphi */
-    const float G0 = dt * v * dg[0];
-    const float G1 = dt * v * dg[1];
+    lslam_motion_rates_t r;
+    (void)lslam_motion_rates(&prm->car, phi, s, &r);
+    /* F: p += G eta with G = dt d(position rate)/dphi */
+    const float G0 = dt * v * r.dg[0] + dt * s * r.dk[0];
+    const float G1 = dt * v * r.dg[1] + dt * s * r.dk[1];
     P[0] += 2.0f * G0 * h[1] + G0 * G0 * h[0];
     P[1] += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
     P[2] += 2.0f * G1 * h[2] + G1 * G1 * h[0];
@@ -180,10 +223,11 @@ void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, flo
     h[2] += G1 * h[0];
     /* control noise d ~ N(0, Sigma): translation B d, heading a^T d */
     const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
-    const float vs = prm->sigma_steer_rad * prm->sigma_steer_rad;
-    const float B[2][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}};
-    const float a0 = dt * w;
-    const float a1 = dt * v * dg[4];
+    const float su = lslam_sigma_u1(prm);
+    const float vs = su * su;
+    const float B[2][2] = {{dt * r.g[0], dt * v * r.dg[2] + dt * r.k[0]}, {dt * r.g[1], dt * v * r.dg[3] + dt * r.k[1]}};
+    const float a0 = dt * r.w;
+    const float a1 = dt * v * r.dg[4] + dt * r.kw;
     const float slip = prm->slip_m2ps * dt;
     P[0] += vv * B[0][0] * B[0][0] + vs * B[0][1] * B[0][1] + slip;
     P[1] += vv * B[0][0] * B[1][0] + vs * B[0][1] * B[1][1];
@@ -191,7 +235,7 @@ void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, flo
     h[1] += vv * B[0][0] * a0 + vs * B[0][1] * a1;
     h[2] += vv * B[1][0] * a0 + vs * B[1][1] * a1;
     h[0] += vv * a0 * a0 + vs * a1 * a1;
-    du[0] = dt * v * g[0];
-    du[1] = dt * v * g[1];
-    *dphi = dt * v * w;
+    du[0] = dt * v * r.g[0] + dt * s * r.k[0];
+    du[1] = dt * v * r.g[1] + dt * s * r.k[1];
+    *dphi = dt * v * r.w + dt * s * r.kw;
 }

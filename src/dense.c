@@ -31,7 +31,7 @@ static void proposal_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt)
     float P[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
     float du[2];
     float dphi;
-    lslam_proposal_interval(&f->prm, pt->pose[2], dt, f->v_mps, f->steer_rad, P, pt->hp, du, &dphi);
+    lslam_proposal_interval(&f->prm, pt->pose[2], dt, f->v_mps, f->u1, P, pt->hp, du, &dphi);
     PIJ(pt, st, 0, 0) = P[0];
     PIJ(pt, st, 0, 1) = P[1];
     PIJ(pt, st, 1, 1) = P[2];
@@ -51,7 +51,7 @@ static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
     }
     float u[2];
     float Q[3];
-    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
+    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->u1, phi_given,
                                             u, Q);
     const uint16_t st = f->dense_stride;
     lslam_motion_add(pt->x, &PIJ(pt, st, 0, 0), &PIJ(pt, st, 0, 1), &PIJ(pt, st, 1, 1), u, Q);

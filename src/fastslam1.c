@@ -3,19 +3,18 @@
  * Cost per scan and particle: O(m c) plus the association. See docs/algorithm.md. */
 #include "lmekf.h"
 
-/* the whole pose drawn from the motion model (eq. 1 with sampled controls) */
+/* the whole pose drawn from the motion model (eq. 1 or the rate model, with sampled controls) */
 static void fs1_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
     float v;
     float s;
-    lslam_sample_control(&f->prm, &f->rng, f->v_mps, f->steer_rad, &v, &s);
-    float g[2];
-    float w;
-    (void)lslam_car_rates(&f->prm.car, pt->pose[2], s, g, &w, NULL); /* range checked at init */
+    lslam_sample_control(&f->prm, &f->rng, f->v_mps, f->u1, &v, &s);
+    lslam_motion_rates_t r;
+    (void)lslam_motion_rates(&f->prm.car, pt->pose[2], s, &r); /* range checked at init */
     const float slip = sqrtf(f->prm.slip_m2ps * dt);
-    pt->pose[0] += dt * v * g[0] + slip * lslam_rng_normal(&f->rng);
-    pt->pose[1] += dt * v * g[1] + slip * lslam_rng_normal(&f->rng);
-    pt->pose[2] = wrap_pi(pt->pose[2] + dt * v * w);
+    pt->pose[0] += dt * v * r.g[0] + dt * s * r.k[0] + slip * lslam_rng_normal(&f->rng);
+    pt->pose[1] += dt * v * r.g[1] + dt * s * r.k[1] + slip * lslam_rng_normal(&f->rng);
+    pt->pose[2] = wrap_pi(pt->pose[2] + (dt * v * r.w + dt * s * r.kw));
     (void)phi_given; /* aided: filter.c sets the given heading after the step */
 }
 

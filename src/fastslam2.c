@@ -7,14 +7,15 @@
 static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
     const float v = f->v_mps;
-    float g[2];
-    float w;
-    float dg[5];
-    (void)lslam_car_rates(&f->prm.car, pt->pose[2], f->steer_rad, g, &w, dg);
+    const float u1 = f->u1;
+    lslam_motion_rates_t r;
+    (void)lslam_motion_rates(&f->prm.car, pt->pose[2], u1, &r);
     /* Gx = I + [[0 0 a],[0 0 b],[0 0 0]], Gu = [[dt g0, c0],[dt g1, c1],[dt w, c2]] */
-    const float a = dt * v * dg[0];
-    const float b = dt * v * dg[1];
-    const float gu[3][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}, {dt * w, dt * v * dg[4]}};
+    const float a = dt * v * r.dg[0] + dt * u1 * r.dk[0];
+    const float b = dt * v * r.dg[1] + dt * u1 * r.dk[1];
+    const float gu[3][2] = {{dt * r.g[0], dt * v * r.dg[2] + dt * r.k[0]},
+                            {dt * r.g[1], dt * v * r.dg[3] + dt * r.k[1]},
+                            {dt * r.w, dt * v * r.dg[4] + dt * r.kw}};
     float *S = pt->Ppose; /* {xx, xy, xp, yy, yp, pp} */
     const float xx = S[0] + 2.0f * a * S[2] + a * a * S[5];
     const float xy = S[1] + a * S[4] + b * S[2] + a * b * S[5];
@@ -22,7 +23,8 @@ static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     const float yy = S[3] + 2.0f * b * S[4] + b * b * S[5];
     const float yp = S[4] + b * S[5];
     const float vv = f->prm.sigma_v_mps * f->prm.sigma_v_mps;
-    const float vs = f->prm.sigma_steer_rad * f->prm.sigma_steer_rad;
+    const float su = lslam_sigma_u1(&f->prm);
+    const float vs = su * su;
     const float slip = f->prm.slip_m2ps * dt;
     S[0] = xx + vv * gu[0][0] * gu[0][0] + vs * gu[0][1] * gu[0][1] + slip;
     S[1] = xy + vv * gu[0][0] * gu[1][0] + vs * gu[0][1] * gu[1][1];
@@ -30,9 +32,9 @@ static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     S[3] = yy + vv * gu[1][0] * gu[1][0] + vs * gu[1][1] * gu[1][1] + slip;
     S[4] = yp + vv * gu[1][0] * gu[2][0] + vs * gu[1][1] * gu[2][1];
     S[5] = S[5] + vv * gu[2][0] * gu[2][0] + vs * gu[2][1] * gu[2][1];
-    pt->pose[0] += dt * v * g[0];
-    pt->pose[1] += dt * v * g[1];
-    pt->pose[2] = wrap_pi(pt->pose[2] + dt * v * w);
+    pt->pose[0] += dt * v * r.g[0] + dt * u1 * r.k[0];
+    pt->pose[1] += dt * v * r.g[1] + dt * u1 * r.k[1];
+    pt->pose[2] = wrap_pi(pt->pose[2] + (dt * v * r.w + dt * u1 * r.kw));
     (void)phi_given; /* aided: filter.c sets the given heading after the step */
 }
 

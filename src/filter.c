@@ -75,6 +75,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->car = lslam_car_acfr();
     prm->sigma_v_mps = 0.7f;
     prm->sigma_steer_rad = 0.0175f;
+    prm->sigma_omega_rps = 0.0175f;
     prm->slip_m2ps = 0.0f;
     prm->sigma_range_m = 0.1f;
     prm->sigma_bearing_rad = 0.0175f;
@@ -99,6 +100,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->smooth_gain_min = 1e-3f;
     prm->max_speed_mps = 50.0f;
     prm->max_steer_rad = LSLAM_MAX_STEER_RAD;
+    prm->max_yaw_rate_rps = 10.0f;
     prm->max_obs_range_m = 1000.0f;
     prm->min_obs_range_m = 0.01f;
     prm->max_gap_ms = 1000u;
@@ -149,19 +151,23 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     }
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
     const lslam_car_t *c = &p->car;
-    NEED("car.L_m", c->L_m, 0.1f, LSLAM_FLT_MAX, 1, 0);
+    NEED("car.motion", c->motion, 0.0f, (float)LSLAM_MOTION_RATE, 0, 0);
     NEED("car.a_m", c->a_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
     NEED("car.b_m", c->b_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
-    /* the model must be defined over the whole steering range the sampler can produce:
-     * 1 - tan(LSLAM_MAX_STEER_RAD) H / L > 0.05 */
-    float g[2];
-    float w;
-    if (!(c->H_m >= 0.0f) || lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
-        return refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
-                      "the encoder wheel offset must keep the car model defined at full steering");
+    if (c->motion == LSLAM_MOTION_CAR) {
+        NEED("car.L_m", c->L_m, 0.1f, LSLAM_FLT_MAX, 1, 0);
+        /* the model must be defined over the whole steering range the sampler can produce:
+         * 1 - tan(LSLAM_MAX_STEER_RAD) H / L > 0.05 */
+        float g[2];
+        float w;
+        if (!(c->H_m >= 0.0f) || lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
+            return refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
+                          "the encoder wheel offset must keep the car model defined at full steering");
+        }
     }
     NEED("sigma_v_mps", p->sigma_v_mps, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("sigma_steer_rad", p->sigma_steer_rad, 0.0f, LSLAM_FLT_MAX, 0, 0);
+    NEED("sigma_omega_rps", p->sigma_omega_rps, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("slip_m2ps", p->slip_m2ps, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("sigma_range_m", p->sigma_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("sigma_bearing_rad", p->sigma_bearing_rad, 0.0f, LSLAM_FLT_MAX, 1, 0);
@@ -181,6 +187,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("smooth_gain_min", p->smooth_gain_min, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("max_speed_mps", p->max_speed_mps, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("max_steer_rad", p->max_steer_rad, 0.0f, LSLAM_MAX_STEER_RAD, 1, 0);
+    NEED("max_yaw_rate_rps", p->max_yaw_rate_rps, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("max_obs_range_m", p->max_obs_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("min_obs_range_m", p->min_obs_range_m, 0.0f, p->max_obs_range_m, 0, 1);
     NEED("max_gap_ms", p->max_gap_ms, 1.0f, 3600000.0f, 0, 0);
@@ -207,7 +214,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     lslam_rng_seed(&f->rng, seed);
     f->t_us = INT64_MIN;
     f->v_mps = 0.0f;
-    f->steer_rad = 0.0f;
+    f->u1 = 0.0f;
     f->have_control = 0u;
     f->scan = 0u;
     f->grid_inv_cell = 1.0f / prm->search_radius_m;
@@ -288,8 +295,7 @@ static lslam_status_t begin_step(lslam_filter_t *f, int64_t t_us, const float *p
     return st;
 }
 
-static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad,
-                              const float *phi_given)
+static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, float u1, const float *phi_given)
 {
     if (f == NULL) {
         return LSLAM_ERR_ARG;
@@ -297,11 +303,12 @@ static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, floa
     if (f->initialised == 0u) {
         return LSLAM_ERR_STATE;
     }
-    if (!isfinite(v_mps) || !isfinite(steer_rad) || (phi_given != NULL && !isfinite(*phi_given))) {
+    if (!isfinite(v_mps) || !isfinite(u1) || (phi_given != NULL && !isfinite(*phi_given))) {
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_NUMERIC;
     }
-    if (!(fabsf(v_mps) <= f->prm.max_speed_mps) || !(fabsf(steer_rad) <= f->prm.max_steer_rad)) {
+    const float max_u1 = f->prm.car.motion == LSLAM_MOTION_RATE ? f->prm.max_yaw_rate_rps : f->prm.max_steer_rad;
+    if (!(fabsf(v_mps) <= f->prm.max_speed_mps) || !(fabsf(u1) <= max_u1)) {
         f->cnt.rejected_inputs++;
         f->cnt.out_of_limits++;
         return LSLAM_ERR_LIMIT;
@@ -311,20 +318,20 @@ static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, floa
         return st;
     }
     f->v_mps = v_mps;
-    f->steer_rad = steer_rad;
+    f->u1 = u1;
     f->have_control = 1u;
     f->cnt.controls++;
     return LSLAM_OK;
 }
 
-lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad)
+lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float u1)
 {
-    return control(f, t_us, v_mps, steer_rad, NULL);
+    return control(f, t_us, v_mps, u1, NULL);
 }
 
-lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad, float phi_rad)
+lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float u1, float phi_rad)
 {
-    return control(f, t_us, v_mps, steer_rad, &phi_rad);
+    return control(f, t_us, v_mps, u1, &phi_rad);
 }
 
 static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src);

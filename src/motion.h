@@ -4,14 +4,24 @@
 
 #include "lslam/filter.h"
 
-/* one control hypothesis: (v, s) plus white noise of the parameters' std, steering clamped to
- * the model's range. Two normal draws. */
+/* the std of the second control: the steering's for a car, the yaw rate's for the rate model */
+static inline float lslam_sigma_u1(const lslam_params_t *prm)
+{
+    return prm->car.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
+}
+
+/* one control hypothesis: (v, u1) plus white noise of the parameters' std, a car's steering
+ * clamped to its model's range. Two normal draws. */
 static inline void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *rng, float v, float s, float *vo, float *so)
 {
     const float nv = lslam_rng_normal(rng);
     const float ns = lslam_rng_normal(rng);
     *vo = v + prm->sigma_v_mps * nv;
-    float st = s + prm->sigma_steer_rad * ns;
+    float st = s + lslam_sigma_u1(prm) * ns;
+    if (prm->car.motion == LSLAM_MOTION_RATE) {
+        *so = st;
+        return;
+    }
     if (st > LSLAM_MAX_STEER_RAD) {
         st = LSLAM_MAX_STEER_RAD;
     } else if (st < -LSLAM_MAX_STEER_RAD) {
@@ -20,7 +30,7 @@ static inline void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *
     *so = st;
 }
 
-/* L-SLAM motion of one particle over dt at heading phi with the measured controls (v, s): draws
+/* L-SLAM motion of one particle over dt at heading phi with the measured controls (v, u1): draws
  * the particle's control hypothesis (or takes the increment to the heading phi_given), returns
  * its heading increment, and gives the translation increment u and its noise Q conditioned on
  * that increment (lslam_translation_given). */

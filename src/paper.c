@@ -17,7 +17,7 @@ static void paper_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
 {
     float u[2];
     float Q[3];
-    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->steer_rad, phi_given,
+    const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->u1, phi_given,
                                             u, Q);
     lslam_motion_add(pt->pose, &pt->Ppose[0], &pt->Ppose[1], &pt->Ppose[3], u, Q);
     lslam_motion_add(pt->cum_u, &pt->cum_q[0], &pt->cum_q[1], &pt->cum_q[2], u, Q); /* the running sums */

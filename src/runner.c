@@ -66,7 +66,7 @@ static int same_bits(float a, float b)
 
 static int odom_equal(const lslam_runner_odom_t *a, const lslam_runner_odom_t *b)
 {
-    return a->t_us == b->t_us && same_bits(a->v_mps, b->v_mps) && same_bits(a->steer_rad, b->steer_rad) &&
+    return a->t_us == b->t_us && same_bits(a->v_mps, b->v_mps) && same_bits(a->u1, b->u1) &&
            a->aided == b->aided && (a->aided == 0u || same_bits(a->phi_rad, b->phi_rad));
 }
 
@@ -181,15 +181,15 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
     return LSLAM_OK;
 }
 
-lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad)
+lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float u1)
 {
-    return push_odom(r, t_us, v_mps, steer_rad, 0.0f, 0u);
+    return push_odom(r, t_us, v_mps, u1, 0.0f, 0u);
 }
 
-lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad,
+lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float u1,
                                                 float phi_rad)
 {
-    return push_odom(r, t_us, v_mps, steer_rad, phi_rad, 1u);
+    return push_odom(r, t_us, v_mps, u1, phi_rad, 1u);
 }
 
 typedef struct {
@@ -298,8 +298,8 @@ static int feed(lslam_runner_t *r, lslam_runner_event_t *ev, int drain)
     r->cnt.forced += e.forced;
     if (take_odom) {
         e.kind = LSLAM_SAMPLE_ODOMETRY;
-        e.status = o->aided ? lslam_control_aided(r->f, t, o->v_mps, o->steer_rad, o->phi_rad)
-                            : lslam_control(r->f, t, o->v_mps, o->steer_rad);
+        e.status = o->aided ? lslam_control_aided(r->f, t, o->v_mps, o->u1, o->phi_rad)
+                            : lslam_control(r->f, t, o->v_mps, o->u1);
         r->odom_fed = *o;
         r->have_odom_fed = 1u;
         q_pop(r->odom_order, r->odom_free, &r->n_odom, LSLAM_RUNNER_ODOM);

@@ -13,35 +13,50 @@ json_get() { # file key -> the number after "key": {"mean":  or "key":
     sed -n "s/.*\"$2\": {\"mean\": \([-0-9.e+]*\).*/\1/p" "$1" | head -n 1
 }
 
+# every filter on drive $1 (label $2): its bound (function $3), below 0.6 x dead reckoning, every
+# scan used ($4 scans), and its trajectory equal to test/golden/$2-s7-FILTER-n10.tum
+filters_on() {
+    for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do
+        if "$BIN" run --filter $f --particles 10 --seed 7 --json "$T/$2-$f.json" --trajectory "$T/$2-$f.tum" "$1" \
+            >"$T/$2-$f.out" 2>&1; then
+            e=$(json_get "$T/$2-$f.json" position_error_m)
+            dr=$(json_get "$T/$2-$f.json" dead_reckoning_error_m)
+            steps=$(sed -n 's/.*"steps": \([0-9]*\).*/\1/p' "$T/$2-$f.json")
+            b=$($3 $f)
+            if awk -v e="$e" -v d="$dr" -v s="$steps" -v b="$b" -v want="$4" \
+                'BEGIN { exit !(e < b && e < 0.6 * d && s == want) }'; then
+                ok "$2 $f: mean error $e m (bound $b m, dead reckoning $dr m) over $steps scans"
+            else
+                nok "$2 $f: mean error $e m, dead reckoning $dr m, $steps scans (bound $b m, $4 scans)"
+            fi
+            g=test/golden/$2-s7-$f-n10.tum
+            if [ -f "$g" ] && cmp -s "$g" "$T/$2-$f.tum"; then
+                ok "$2 $f: trajectory equals $g"
+            else
+                nok "$2 $f: trajectory differs from $g"
+                [ -f "$g" ] && diff "$g" "$T/$2-$f.tum" | head -n 4
+            fi
+        else
+            nok "$2 $f: lslam run failed"
+            cat "$T/$2-$f.out"
+        fi
+    done
+}
+
 "$BIN" sim --scenario planar-paper --seed 7 --laps 1 --out "$T/drive" >/dev/null && ok "sim planar-paper" || nok "sim planar-paper"
 # bounds: the dead reckoning of this one-lap drive errs 1.76 m on average; every filter must use
 # every scan, stay below 0.6 x dead reckoning and below its own bound (measured on this seed with
 # 10 particles: lslam 0.43, lslam-exact 0.38, lslam-paper 0.71, fastslam1 0.91, fastslam2 0.47 m;
 # each bound leaves about 30 % for a change of the random stream, the golden catches the rest)
 bound() { case $1 in lslam) echo 0.6;; lslam-exact) echo 0.55;; lslam-paper) echo 1.0;; fastslam1) echo 1.2;; *) echo 0.65;; esac; }
-for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do
-    if "$BIN" run --filter $f --particles 10 --seed 7 --json "$T/$f.json" --trajectory "$T/$f.tum" "$T/drive" >"$T/$f.out" 2>&1; then
-        e=$(json_get "$T/$f.json" position_error_m)
-        dr=$(json_get "$T/$f.json" dead_reckoning_error_m)
-        steps=$(sed -n 's/.*"steps": \([0-9]*\).*/\1/p' "$T/$f.json")
-        b=$(bound $f)
-        if awk -v e="$e" -v d="$dr" -v s="$steps" -v b="$b" 'BEGIN { exit !(e < b && e < 0.6 * d && s == 451) }'; then
-            ok "$f: mean error $e m (bound $b m, dead reckoning $dr m) over $steps scans"
-        else
-            nok "$f: mean error $e m, dead reckoning $dr m, $steps scans (bound $b m, 451 scans)"
-        fi
-        g=test/golden/planar-paper-s7-$f-n10.tum
-        if [ -f "$g" ] && cmp -s "$g" "$T/$f.tum"; then
-            ok "$f: trajectory equals $g"
-        else
-            nok "$f: trajectory differs from $g"
-            [ -f "$g" ] && diff "$g" "$T/$f.tum" | head -n 4
-        fi
-    else
-        nok "$f: lslam run failed"
-        cat "$T/$f.out"
-    fi
-done
+filters_on "$T/drive" planar-paper bound 451
+# a robot reporting (v, omega), turning on the spot and reversing (planar-diffdrive, log format
+# version 2): dead reckoning errs 1.28 m on average over its two laps; measured on this seed with
+# 10 particles: lslam 0.253, lslam-exact 0.225, lslam-paper 0.366, fastslam1 0.116, fastslam2
+# 0.071 m (bounds about 1.4x)
+"$BIN" sim --scenario planar-diffdrive --seed 7 --out "$T/robot" >/dev/null && ok "sim planar-diffdrive" || nok "sim planar-diffdrive"
+rbound() { case $1 in lslam) echo 0.36;; lslam-exact) echo 0.32;; lslam-paper) echo 0.52;; fastslam1) echo 0.17;; *) echo 0.1;; esac; }
+filters_on "$T/robot" planar-diffdrive rbound 1416
 # the picture and the demo
 "$BIN" run --filter lslam --particles 4 --plot "$T/p.svg" "$T/drive" >/dev/null && grep -q '<svg' "$T/p.svg" \
     && ok "run --plot writes an SVG" || nok "run --plot"

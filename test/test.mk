@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng mat model model3 filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
+UNIT_TESTS := rng mat model model3 rate filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -127,4 +127,9 @@ golden: $(BIN)
 	    $(BUILD)/golden-drive >/dev/null || exit 1; done
 	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset victoria-park --duration 120 --particles 10 --seed 1 \
 	  --trajectory test/golden/victoria-park-120s-lslam-n10.tum >/dev/null
+	rm -rf $(BUILD)/golden-robot
+	$(BIN) sim --scenario planar-diffdrive --seed 7 --out $(BUILD)/golden-robot
+	for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do \
+	  $(BIN) run --filter $$f --particles 10 --seed 7 --trajectory test/golden/planar-diffdrive-s7-$$f-n10.tum \
+	    $(BUILD)/golden-robot >/dev/null || exit 1; done
 .PHONY: golden

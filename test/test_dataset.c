@@ -57,7 +57,7 @@ static void car_park_reader(void **state)
     /* time in integer microseconds from the log: first odometry sample at 45.024 s */
     assert_int_equal(g.ev[0].t_us, 45024000);
     assert_int_equal(g.ev[0].kind, 'C');
-    assert_true(fabs(g.ev[0].steer_rad - 0.27600868) < 1e-6);
+    assert_true(fabs(g.ev[0].u1 - 0.27600868) < 1e-6);
     /* reflectors: about 1.6 detected per scan (960 over 586 scans) */
     const double per_scan = (double)info.features_raw / (double)info.scans;
     assert_true(per_scan > 1.3 && per_scan < 2.0);

@@ -35,7 +35,7 @@ static void round_trip(void **state)
     for (size_t i = 0; i < a.n_ev; i++) {
         assert_int_equal(a.ev[i].t_us, b.ev[i].t_us);
         assert_int_equal(a.ev[i].kind, b.ev[i].kind);
-        assert_true(a.ev[i].v_mps == b.ev[i].v_mps && a.ev[i].steer_rad == b.ev[i].steer_rad);
+        assert_true(a.ev[i].v_mps == b.ev[i].v_mps && a.ev[i].u1 == b.ev[i].u1);
         assert_int_equal(a.ev[i].has_truth, b.ev[i].has_truth);
         assert_true(fabs(a.ev[i].tx - b.ev[i].tx) < 1e-12);
     }
@@ -74,7 +74,7 @@ static void malformed_lines_name_file_and_line(void **state)
     const char *H = "# lslam-log 1\n";
     char buf[512];
     expect_error("C 0 1 0\n", "bad.txt:1: not an lslam log");
-    expect_error("# lslam-log 2\n", "bad.txt:1: unsupported log version");
+    expect_error("# lslam-log 3\n", "bad.txt:1: unsupported log version");
     snprintf(buf, sizeof(buf), "%sC 0 1 0\nC x 1 0\n", H);
     expect_error(buf, "bad.txt:3: expected a time stamp");
     snprintf(buf, sizeof(buf), "%sC 10 1 0\nC 5 1 0\n", H);
@@ -108,6 +108,69 @@ static void malformed_lines_name_file_and_line(void **state)
     char err[512];
     assert_int_not_equal(log_read_dir(&g, "/nonexistent/dir/log.txt", err, sizeof(err)), 0);
     assert_non_null(strstr(err, "No such file"));
+}
+
+/* version 2: the rate model's vehicle ("# robot a b") and its odometry records (R t v omega), in
+ * a written and read simulated drive of planar-diffdrive; version 1 logs (cars) still read; the
+ * two kinds of vehicle and record never mix */
+static void version_2_rate_odometry(void **state)
+{
+    (void)state;
+    sim_config_t c;
+    char err[512];
+    assert_int_equal(sim_scenario("planar-diffdrive", NULL, NULL, &c, err, sizeof(err)), 0);
+    c.laps = 1;
+    drive_log_t a, b;
+    assert_int_equal(sim_run(&c, 3, &a), 0);
+    assert_int_equal(log_write_dir(&a, g_dir), 0);
+    char path[300];
+    snprintf(path, sizeof(path), "%s/log.txt", g_dir);
+    FILE *fp = fopen(path, "r");
+    assert_non_null(fp);
+    char line[256];
+    assert_non_null(fgets(line, sizeof(line), fp));
+    assert_string_equal(line, "# lslam-log 2\n");
+    size_t nr = 0, nc = 0, turns = 0, reverse = 0;
+    while (fgets(line, sizeof(line), fp) != NULL) {
+        nr += line[0] == 'R';
+        nc += line[0] == 'C';
+    }
+    fclose(fp);
+    assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+    assert_int_equal(b.meta.car.motion, LSLAM_MOTION_RATE);
+    assert_true(b.meta.car.a_m == a.meta.car.a_m && b.meta.car.b_m == a.meta.car.b_m);
+    assert_int_equal(a.n_ev, b.n_ev);
+    for (size_t i = 0; i < a.n_ev; i++) {
+        assert_int_equal(a.ev[i].kind, b.ev[i].kind);
+        assert_true(a.ev[i].v_mps == b.ev[i].v_mps && a.ev[i].u1 == b.ev[i].u1);
+        if (b.ev[i].kind == 'C' && fabs(b.ev[i].v_mps) < 0.6 && fabs(b.ev[i].u1) > 0.5) turns++;
+        if (b.ev[i].kind == 'C' && b.ev[i].v_mps < -0.6) reverse++;
+    }
+    assert_true(nr > 1000 && nc == 0);
+    assert_true(turns > 50 && reverse > 100); /* the drive turns on the spot and reverses */
+    log_free(&a);
+    log_free(&b);
+    sim_config_free(&c);
+    /* a version 1 log is a car's */
+    expect_error("# lslam-log 1\nR 0 1 0\n", "bad.txt:2: a rate odometry line (R) needs '# lslam-log 2'");
+    expect_error("# lslam-log 1\n# robot 0.1 0\n", "bad.txt:2: '# robot' (the rate model) needs '# lslam-log 2'");
+    expect_error("# lslam-log 2\nR 0 1 0\n", "bad.txt:2: a rate odometry line (R) needs the '# robot a b' header");
+    expect_error("# lslam-log 2\n# robot 0.1 0\nC 0 1 0\n", "bad.txt:3: a car odometry line (C) in a log of a '# robot'");
+    expect_error("# lslam-log 2\n# robot 0.1 0\n# car 2 0 0 0\n", "bad.txt:3: a log has one vehicle");
+    expect_error("# lslam-log 2\n# car 2 0 0 0\n# robot 0.1 0\n", "bad.txt:3: a log has one vehicle");
+    expect_error("# lslam-log 2\nC 0 1 0\n# robot 0.1 0\n", "bad.txt:3: '# robot' after car odometry");
+    expect_error("# lslam-log 2\n# robot 0.1\n", "bad.txt:2: robot needs a b");
+    expect_error("# lslam-log 2\n# robot 0.1 0\nR 0 1 nan\n", "bad.txt:3: a rate odometry line is 'R t_us v_mps omega_rps'");
+    /* version 1 and a version 2 car log read alike */
+    for (int v = 1; v <= 2; v++) {
+        fp = fopen(path, "w");
+        fprintf(fp, "# lslam-log %d\n# car 2.5 0.1 0.2 0.3\nC 0 1 0.1\nO 5 1 3 0.2 -\n", v);
+        fclose(fp);
+        assert_int_equal(log_read_dir(&b, path, err, sizeof(err)), 0);
+        assert_int_equal(b.meta.car.motion, LSLAM_MOTION_CAR);
+        assert_true(b.meta.car.L_m == 2.5f && b.n_ev == 2 && b.ev[0].u1 == 0.1f);
+        log_free(&b);
+    }
 }
 
 static void octave_map_reader(void **state)
@@ -149,6 +212,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(round_trip),
         cmocka_unit_test(malformed_lines_name_file_and_line),
+        cmocka_unit_test(version_2_rate_odometry),
         cmocka_unit_test(octave_map_reader),
     };
     return cmocka_run_group_tests_name("log", tests, tmpdir_setup, tmpdir_teardown);

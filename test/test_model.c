@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -75,7 +76,7 @@ static void steering_out_of_range_is_rejected(void **state)
     float g[2], w;
     assert_int_equal(lslam_car_rates(&c, 0.0f, 1.3f, g, &w, NULL), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam_car_rates(&c, 0.0f, NAN, g, &w, NULL), LSLAM_ERR_NUMERIC);
-    const lslam_car_t bad = {1.0f, 0.9f, 0.0f, 0.0f}; /* 1 - tan(s) H / L hits zero at s = 0.84 */
+    const lslam_car_t bad = {1.0f, 0.9f, 0.0f, 0.0f, LSLAM_MOTION_CAR}; /* 1 - tan(s) H / L hits zero at s = 0.84 */
     assert_int_equal(lslam_car_rates(&bad, 0.0f, 0.9f, g, &w, NULL), LSLAM_ERR_NUMERIC);
     /* every output is defined on an error (no motion): a caller that goes on reads zeros */
     float dg[5];
@@ -158,6 +159,224 @@ static void car_d(const lslam_car_t *c, double phi, double s, double g[2], doubl
     g[0] = (cos(phi) - T / c->L_m * A) / den;
     g[1] = (sin(phi) + T / c->L_m * B) / den;
     *w = T / c->L_m / den;
+}
+
+
+/* the rate model (v, omega) in double, the test's own: position rate v (cos, sin) + omega R'(phi)
+ * (a, b), heading rate omega */
+static void rate_d(const lslam_car_t *c, double phi, double v, double om, double r[3])
+{
+    r[0] = v * cos(phi) - om * (c->a_m * sin(phi) + c->b_m * cos(phi));
+    r[1] = v * sin(phi) + om * (c->a_m * cos(phi) - c->b_m * sin(phi));
+    r[2] = om;
+}
+
+/* lslam_motion_rates of the rate model: the equations of model.h, its derivatives by central
+ * differences; an unknown motion or a non-finite input is refused with every output 0 */
+static void rate_model_matches_its_equations(void **state)
+{
+    (void)state;
+    const lslam_car_t c = lslam_vehicle_rate(0.3f, -0.1f);
+    for (float phi = -3.0f; phi < 3.1f; phi += 0.7f) {
+        for (float om = -2.0f; om < 2.1f; om += 0.8f) {
+            const float v = 1.3f;
+            lslam_motion_rates_t r;
+            assert_int_equal(lslam_motion_rates(&c, phi, om, &r), LSLAM_OK);
+            double want[3];
+            rate_d(&c, phi, v, om, want);
+            assert_float_equal(v * r.g[0] + om * r.k[0], want[0], 1e-5);
+            assert_float_equal(v * r.g[1] + om * r.k[1], want[1], 1e-5);
+            assert_float_equal(v * r.w + om * r.kw, want[2], 1e-6);
+            const double h = 1e-4;
+            double rp[3], rm[3];
+            rate_d(&c, phi + h, v, om, rp);
+            rate_d(&c, phi - h, v, om, rm);
+            assert_float_equal(v * r.dg[0] + om * r.dk[0], (rp[0] - rm[0]) / (2 * h), 1e-4);
+            assert_float_equal(v * r.dg[1] + om * r.dk[1], (rp[1] - rm[1]) / (2 * h), 1e-4);
+            rate_d(&c, phi, v, om + h, rp);
+            rate_d(&c, phi, v, om - h, rm);
+            /* d/d omega = v dg/du1 + k; d heading / d omega = v dw/du1 + kw */
+            assert_float_equal(v * r.dg[2] + r.k[0], (rp[0] - rm[0]) / (2 * h), 1e-4);
+            assert_float_equal(v * r.dg[3] + r.k[1], (rp[1] - rm[1]) / (2 * h), 1e-4);
+            assert_float_equal(v * r.dg[4] + r.kw, (rp[2] - rm[2]) / (2 * h), 1e-4);
+        }
+    }
+    lslam_car_t bad = c;
+    bad.motion = 7u;
+    lslam_motion_rates_t r;
+    memset(&r, 0x55, sizeof(r));
+    assert_int_equal(lslam_motion_rates(&bad, 0.0f, 0.1f, &r), LSLAM_ERR_NUMERIC);
+    assert_true(r.g[0] == 0.0f && r.w == 0.0f && r.kw == 0.0f && r.k[1] == 0.0f && r.dg[4] == 0.0f);
+    assert_int_equal(lslam_motion_rates(&c, NAN, 0.1f, &r), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_motion_rates(&c, 0.0f, INFINITY, &r), LSLAM_ERR_NUMERIC);
+    /* the car's through the same call: lslam_car_rates and no per-u1 part */
+    const lslam_car_t car = lslam_car_acfr();
+    float g[2], w, dg[5];
+    lslam_car_rates(&car, 0.4f, 0.2f, g, &w, dg);
+    assert_int_equal(lslam_motion_rates(&car, 0.4f, 0.2f, &r), LSLAM_OK);
+    assert_true(r.g[0] == g[0] && r.g[1] == g[1] && r.w == w && r.dg[4] == dg[4]);
+    assert_true(r.k[0] == 0.0f && r.k[1] == 0.0f && r.kw == 0.0f && r.dk[0] == 0.0f && r.dk[1] == 0.0f);
+}
+
+/* where the two models describe the same motion - a car without encoder offset (H = 0) at steering
+ * s is a robot with omega = v tan(s) / L and the same sensor offset - they give the same rates and
+ * every filter the same estimate: noise-free controls (sigma 0), one particle, a drive with turns
+ * both ways */
+static void rate_model_agrees_with_the_car(void **state)
+{
+    (void)state;
+    const float L = 2.5f, a = 1.2f, b = 0.3f;
+    const lslam_car_t car = {L, 0.0f, a, b, LSLAM_MOTION_CAR};
+    const lslam_car_t rob = lslam_vehicle_rate(a, b);
+    for (float phi = -2.5f; phi < 2.6f; phi += 1.1f) {
+        for (float s = -0.4f; s < 0.41f; s += 0.2f) {
+            const float v = 2.0f, om = v * tanf(s) / L;
+            lslam_motion_rates_t rc, rr;
+            assert_int_equal(lslam_motion_rates(&car, phi, s, &rc), LSLAM_OK);
+            assert_int_equal(lslam_motion_rates(&rob, phi, om, &rr), LSLAM_OK);
+            assert_float_equal(v * rc.g[0], v * rr.g[0] + om * rr.k[0], 1e-5);
+            assert_float_equal(v * rc.g[1], v * rr.g[1] + om * rr.k[1], 1e-5);
+            assert_float_equal(v * rc.w, om * rr.kw, 1e-6);
+        }
+    }
+    lslam_filter_t *f = new_filter();
+    lslam_filter_t *h = new_filter();
+    assert_non_null(f);
+    assert_non_null(h);
+    const lslam_pose_t start = {1.0f, -1.0f, 0.3f};
+    for (int kind = 0; kind < LSLAM_FILTER_COUNT; kind++) {
+        lslam_params_t pc, pr;
+        lslam_params_default(&pc, (lslam_filter_kind_t)kind);
+        pc.n_particles = 1;
+        pc.sigma_v_mps = 0.0f;
+        pc.sigma_steer_rad = 0.0f;
+        pc.sigma_omega_rps = 0.0f;
+        pr = pc;
+        pc.car = car;
+        pr.car = rob;
+        assert_int_equal(lslam_init(f, &pc, &start, 1), LSLAM_OK);
+        assert_int_equal(lslam_init(h, &pr, &start, 1), LSLAM_OK);
+        for (int k = 0; k <= 200; k++) {
+            const float s = 0.3f * sinf(0.05f * (float)k), v = 2.0f;
+            const int64_t t = (int64_t)k * 25000;
+            assert_int_equal(lslam_control(f, t, v, s), LSLAM_OK);
+            assert_int_equal(lslam_control(h, t, v, v * tanf(s) / L), LSLAM_OK);
+        }
+        lslam_pose_t ec, er;
+        assert_int_equal(lslam_estimate(f, &ec, NULL), LSLAM_OK);
+        assert_int_equal(lslam_estimate(h, &er, NULL), LSLAM_OK);
+        print_message("  %s: car (%.4f, %.4f, %.4f), rate (%.4f, %.4f, %.4f)\n", lslam_filter_name((lslam_filter_kind_t)kind),
+                      (double)ec.x_m, (double)ec.y_m, (double)ec.phi_rad, (double)er.x_m, (double)er.y_m, (double)er.phi_rad);
+        assert_true(hypotf(ec.x_m - start.x_m, ec.y_m - start.y_m) > 5.0f); /* it went somewhere */
+        assert_float_equal(ec.x_m, er.x_m, 1e-3);
+        assert_float_equal(ec.y_m, er.y_m, 1e-3);
+        assert_float_equal(ec.phi_rad, er.phi_rad, 1e-4);
+    }
+    free(f);
+    free(h);
+}
+
+/* the rate model is linear in its controls at a fixed heading: the translation given the heading
+ * increment dphi = dt omega is exact - the yaw-rate deviation is read off the increment, moves the
+ * sensor on its lever arm, and leaves only the speed's noise, Q = dt^2 sigma_v^2 g g^T (+ slip) -
+ * for an increment drawn or given from outside alike */
+static void rate_model_translation_given_the_heading(void **state)
+{
+    (void)state;
+    lslam_params_t prm;
+    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+    prm.car = lslam_vehicle_rate(0.5f, 0.2f);
+    prm.sigma_v_mps = 0.3f;
+    prm.sigma_omega_rps = 0.2f;
+    prm.slip_m2ps = 0.0f;
+    const float dt = 0.05f, v = 1.2f;
+    for (float phi = -2.0f; phi < 2.1f; phi += 0.8f) {
+        for (int external = 0; external < 2; external++) {
+            const float om_true = 0.7f, om_meas = 0.55f;
+            float u[2], Q[3];
+            lslam_translation_given(&prm, phi, dt, v, om_meas, dt * om_true, external, u, Q);
+            double want[3];
+            rate_d(&prm.car, phi, v, om_true, want);
+            assert_float_equal(u[0], dt * want[0], 1e-6);
+            assert_float_equal(u[1], dt * want[1], 1e-6);
+            const double sv = (double)dt * prm.sigma_v_mps;
+            assert_float_equal(Q[0], sv * sv * cos(phi) * cos(phi), 1e-8);
+            assert_float_equal(Q[1], sv * sv * cos(phi) * sin(phi), 1e-8);
+            assert_float_equal(Q[2], sv * sv * sin(phi) * sin(phi), 1e-8);
+        }
+    }
+}
+
+/* what the car cannot do: turn on the spot (v = 0, omega != 0) - the sensor, a ahead of the centre
+ * of rotation, moves on its circle - and reverse, in every filter (noise-free, one particle); a
+ * car given v = 0 does not turn. The yaw-rate limit is the rate model's (the steering's is not) */
+static void rate_model_turns_on_the_spot_and_reverses(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    assert_non_null(f);
+    const float a = 0.4f;
+    for (int kind = 0; kind < LSLAM_FILTER_COUNT; kind++) {
+        lslam_params_t p;
+        lslam_params_default(&p, (lslam_filter_kind_t)kind);
+        p.n_particles = 1;
+        p.sigma_v_mps = p.sigma_omega_rps = 0.0f;
+        p.car = lslam_vehicle_rate(a, 0.0f);
+        const lslam_pose_t start = {a, 0.0f, 0.0f}; /* the centre of rotation at the origin */
+        assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
+        /* a half turn on the spot at 1.5 rad/s (above the car's steering limit, in rad) */
+        const float om = 1.5f, T = (float)M_PI / om;
+        const int steps = 400;
+        for (int k = 0; k <= steps; k++) {
+            assert_int_equal(lslam_control(f, (int64_t)((double)k * T / steps * 1e6), 0.0f, om), LSLAM_OK);
+        }
+        lslam_pose_t e;
+        assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_OK);
+        assert_float_equal(fabsf(lslam_wrap(e.phi_rad - (float)M_PI)), 0.0f, 2e-3);
+        /* the sensor went round the centre (first-order steps of 7.9 mrad: a few mm along the circle) */
+        assert_float_equal(e.x_m, -a, 5e-3);
+        assert_float_equal(e.y_m, 0.0f, 5e-3);
+        /* then 2 m in reverse: facing -x, moving backwards is +x */
+        const int64_t t0 = (int64_t)((double)steps * T / steps * 1e6); /* the last sample's time */
+        for (int k = 0; k <= 4; k++) {
+            assert_int_equal(lslam_control(f, t0 + k * 500000, -1.0f, 0.0f), LSLAM_OK);
+        }
+        assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_OK);
+        assert_float_equal(e.x_m, -a + 2.0f, 5e-3);
+        assert_float_equal(fabsf(lslam_wrap(e.phi_rad - (float)M_PI)), 0.0f, 2e-3);
+        /* limits: the yaw rate's, not the steering's */
+        assert_int_equal(lslam_control(f, t0 + 2000001, 0.0f, 2.0f * p.max_yaw_rate_rps), LSLAM_ERR_LIMIT);
+        assert_int_equal(lslam_control(f, t0 + 2000001, 0.0f, 1.2f * LSLAM_MAX_STEER_RAD), LSLAM_OK);
+    }
+    /* the car at v = 0 keeps its heading whatever its steering */
+    lslam_params_t p;
+    lslam_params_default(&p, LSLAM_FILTER_FASTSLAM1);
+    p.n_particles = 1;
+    p.sigma_v_mps = p.sigma_steer_rad = 0.0f;
+    const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+    assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 0, 0.0f, 1.0f), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 2000000, 0.0f, 1.0f), LSLAM_OK);
+    lslam_pose_t e;
+    assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_OK);
+    assert_true(e.phi_rad == 0.0f);
+    /* parameters: a motion that does not exist; a rate robot needs no wheelbase */
+    lslam_params_default(&p, LSLAM_FILTER_LSLAM);
+    p.car = lslam_vehicle_rate(0.1f, 0.0f);
+    lslam_param_error_t why;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
+    p.car.motion = 2u;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "car.motion");
+    p.car.motion = LSLAM_MOTION_RATE;
+    p.max_yaw_rate_rps = 0.0f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "max_yaw_rate_rps");
+    p.max_yaw_rate_rps = 10.0f;
+    p.sigma_omega_rps = -1.0f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "sigma_omega_rps");
+    free(f);
 }
 
 /* the motion noise every filter draws or propagates, over 20 control steps from one start:
@@ -248,58 +467,81 @@ static void motion_spread_matches_the_linearised_model(void **state)
     free(f);
 }
 
+/* the pose rate (x, y, phi) of either vehicle at controls (v, u1), in double (the test's own
+ * equations: car_d, rate_d) */
+static void pose_rate_d(const lslam_car_t *c, double phi, double v, double u1, double r[3])
+{
+    if (c->motion == LSLAM_MOTION_RATE) {
+        rate_d(c, phi, v, u1, r);
+        return;
+    }
+    double g[2], w;
+    car_d(c, phi, u1, g, &w);
+    r[0] = v * g[0];
+    r[1] = v * g[1];
+    r[2] = v * w;
+}
+
 /* the heading proposal's interval model (lslam_proposal_interval) is one EKF step of the
  * Gaussian over [p, eta] (eta: heading deviation from the prediction with the measured
- * controls): F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T + slip dt on p,
- * written here in double with eq. 1's derivatives by central differences */
+ * controls): F = [[I, dt dr/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T + slip dt on p,
+ * written here in double with the models' derivatives by central differences; for the car and
+ * for the rate model (sensor off the centre of rotation) */
 static void proposal_interval_matches_an_ekf(void **state)
 {
     (void)state;
-    lslam_params_t prm;
-    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
-    prm.sigma_v_mps = 0.5f;
-    prm.sigma_steer_rad = 0.03f;
-    prm.slip_m2ps = 0.01f;
-    const lslam_car_t *c = &prm.car;
-    float P[3] = {0.02f, 0.005f, 0.03f}, h[3] = {0.001f, 0.0f, 0.0f};
-    double X[3][3] = {{P[0], P[1], 0}, {P[1], P[2], 0}, {0, 0, h[0]}}; /* [px, py, eta] */
-    double phi = 0.4;
-    for (int k = 0; k < 30; k++) {
-        const double v = 2.0 + 0.1 * k, s = 0.2 * sin(0.3 * k), dt = 0.025;
-        double g[2], w, gp[2], gm[2], wp, wm;
-        car_d(c, phi, s, g, &w);
-        const double e = 1e-6;
-        car_d(c, phi + e, s, gp, &wp);
-        car_d(c, phi - e, s, gm, &wm);
-        const double G0 = dt * v * (gp[0] - gm[0]) / (2 * e), G1 = dt * v * (gp[1] - gm[1]) / (2 * e);
-        car_d(c, phi, s + e, gp, &wp);
-        car_d(c, phi, s - e, gm, &wm);
-        /* columns for (dv, ds): translation B, heading a */
-        const double N[3][2] = {{dt * g[0], dt * v * (gp[0] - gm[0]) / (2 * e)},
-                                {dt * g[1], dt * v * (gp[1] - gm[1]) / (2 * e)},
-                                {dt * w, dt * v * (wp - wm) / (2 * e)}};
-        const double F[3][3] = {{1, 0, G0}, {0, 1, G1}, {0, 0, 1}};
-        double Y[3][3] = {{0}};
-        const double sv2 = (double)prm.sigma_v_mps * prm.sigma_v_mps, ss2 = (double)prm.sigma_steer_rad * prm.sigma_steer_rad;
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) {
-                for (int a = 0; a < 3; a++)
-                    for (int b = 0; b < 3; b++) Y[i][j] += F[i][a] * X[a][b] * F[j][b];
-                Y[i][j] += N[i][0] * N[j][0] * sv2 + N[i][1] * N[j][1] * ss2;
-            }
-        Y[0][0] += prm.slip_m2ps * dt;
-        Y[1][1] += prm.slip_m2ps * dt;
-        memcpy(X, Y, sizeof(X));
-        float du[2], dphi;
-        lslam_proposal_interval(&prm, (float)phi, (float)dt, (float)v, (float)s, P, h, du, &dphi);
-        const double got[6] = {P[0], P[1], P[2], h[0], h[1], h[2]};
-        const double want[6] = {X[0][0], X[0][1], X[1][1], X[2][2], X[0][2], X[1][2]};
-        for (int i = 0; i < 6; i++) assert_true(fabs(got[i] - want[i]) < 1e-4 * fabs(want[i]) + 1e-9);
-        assert_true(fabs(du[0] - dt * v * g[0]) < 1e-6 && fabs(du[1] - dt * v * g[1]) < 1e-6);
-        assert_true(fabs(dphi - dt * v * w) < 1e-7);
-        phi += dphi;
+    for (int veh = 0; veh < 2; veh++) {
+        lslam_params_t prm;
+        lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+        prm.sigma_v_mps = 0.5f;
+        prm.sigma_steer_rad = 0.03f;
+        prm.sigma_omega_rps = 0.08f;
+        prm.slip_m2ps = 0.01f;
+        if (veh == 1) prm.car = lslam_vehicle_rate(0.3f, -0.1f);
+        const lslam_car_t *c = &prm.car;
+        const double su = veh == 1 ? prm.sigma_omega_rps : prm.sigma_steer_rad;
+        float P[3] = {0.02f, 0.005f, 0.03f}, h[3] = {0.001f, 0.0f, 0.0f};
+        double X[3][3] = {{P[0], P[1], 0}, {P[1], P[2], 0}, {0, 0, h[0]}}; /* [px, py, eta] */
+        double phi = 0.4;
+        for (int k = 0; k < 30; k++) {
+            const double v = veh == 1 && k % 10 < 3 ? 0.0 : 2.0 + 0.1 * k; /* the robot turns on the spot too */
+            const double s = (veh == 1 ? 1.0 : 0.2) * sin(0.3 * k), dt = 0.025;
+            double r[3], rp[3], rm[3];
+            pose_rate_d(c, phi, v, s, r);
+            const double e = 1e-6;
+            pose_rate_d(c, phi + e, v, s, rp);
+            pose_rate_d(c, phi - e, v, s, rm);
+            const double G0 = dt * (rp[0] - rm[0]) / (2 * e), G1 = dt * (rp[1] - rm[1]) / (2 * e);
+            double N[3][2];
+            pose_rate_d(c, phi, v + e, s, rp);
+            pose_rate_d(c, phi, v - e, s, rm);
+            for (int i = 0; i < 3; i++) N[i][0] = dt * (rp[i] - rm[i]) / (2 * e);
+            pose_rate_d(c, phi, v, s + e, rp);
+            pose_rate_d(c, phi, v, s - e, rm);
+            for (int i = 0; i < 3; i++) N[i][1] = dt * (rp[i] - rm[i]) / (2 * e);
+            const double F[3][3] = {{1, 0, G0}, {0, 1, G1}, {0, 0, 1}};
+            double Y[3][3] = {{0}};
+            const double sv2 = (double)prm.sigma_v_mps * prm.sigma_v_mps, ss2 = su * su;
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    for (int a = 0; a < 3; a++)
+                        for (int b = 0; b < 3; b++) Y[i][j] += F[i][a] * X[a][b] * F[j][b];
+                    Y[i][j] += N[i][0] * N[j][0] * sv2 + N[i][1] * N[j][1] * ss2;
+                }
+            Y[0][0] += prm.slip_m2ps * dt;
+            Y[1][1] += prm.slip_m2ps * dt;
+            memcpy(X, Y, sizeof(X));
+            float du[2], dphi;
+            lslam_proposal_interval(&prm, (float)phi, (float)dt, (float)v, (float)s, P, h, du, &dphi);
+            const double got[6] = {P[0], P[1], P[2], h[0], h[1], h[2]};
+            const double want[6] = {X[0][0], X[0][1], X[1][1], X[2][2], X[0][2], X[1][2]};
+            for (int i = 0; i < 6; i++) assert_true(fabs(got[i] - want[i]) < 1e-4 * fabs(want[i]) + 1e-9);
+            assert_true(fabs(du[0] - dt * r[0]) < 1e-6 && fabs(du[1] - dt * r[1]) < 1e-6);
+            assert_true(fabs(dphi - dt * r[2]) < 1e-7);
+            phi += dphi;
+        }
+        assert_true(h[1] != 0.0f && h[2] != 0.0f);
     }
-    assert_true(h[1] != 0.0f && h[2] != 0.0f);
 }
 
 /* the translation given the heading increment (lslam_translation_given) is unbiased, over one
@@ -376,6 +618,10 @@ int main(void)
         cmocka_unit_test(motion_spread_matches_the_linearised_model),
         cmocka_unit_test(proposal_interval_matches_an_ekf),
         cmocka_unit_test(conditioned_translation_is_unbiased),
+        cmocka_unit_test(rate_model_matches_its_equations),
+        cmocka_unit_test(rate_model_agrees_with_the_car),
+        cmocka_unit_test(rate_model_translation_given_the_heading),
+        cmocka_unit_test(rate_model_turns_on_the_spot_and_reverses),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }

@@ -50,11 +50,11 @@ static void landmark_nees(const drive_log_t *g, const lslam_filter_t *f, double 
  * before the translation's conditioning was relinearised (src/car.c) 2.31 / 2.40 and 2.22 / 2.04,
  * overconfident (docs/algorithm.md). Plain covariance intersection (ci_split = 0) measured robot
  * 1.50 / landmark 1.24 with 40 runs; the split form is the default. */
-static void check(lslam_filter_kind_t kind, int two_sided)
+static void check(const char *scenario, lslam_filter_kind_t kind, int two_sided)
 {
     sim_config_t c;
     char err[256];
-    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
+    assert_int_equal(sim_scenario(scenario, NULL, NULL, &c, err, sizeof(err)), 0);
     double robot = 0.0, lmk = 0.0, robot2 = 0.0, lmk2 = 0.0;
     for (int r = 0; r < RUNS; r++) {
         drive_log_t g;
@@ -83,8 +83,8 @@ static void check(lslam_filter_kind_t kind, int two_sided)
     lmk /= RUNS;
     const double se_r = sqrt((robot2 / RUNS - robot * robot) / (RUNS - 1));
     const double se_l = sqrt((lmk2 / RUNS - lmk * lmk) / (RUNS - 1));
-    printf("  %s: robot NEES %.3f (se %.3f), landmark NEES %.3f (se %.3f) over %d runs; 95 %% band [%.3f, %.3f]\n",
-           lslam_filter_name(kind), robot, se_r, lmk, se_l, RUNS, CHI2_LO / RUNS, CHI2_HI / RUNS);
+    printf("  %s, %s: robot NEES %.3f (se %.3f), landmark NEES %.3f (se %.3f) over %d runs; 95 %% band [%.3f, %.3f]\n",
+           scenario, lslam_filter_name(kind), robot, se_r, lmk, se_l, RUNS, CHI2_LO / RUNS, CHI2_HI / RUNS);
     const double lo = two_sided ? CHI2_LO / RUNS : 1.43;
     assert_true(robot > lo && robot < CHI2_HI / RUNS);
     assert_true(lmk > lo && lmk < CHI2_HI / RUNS);
@@ -93,13 +93,22 @@ static void check(lslam_filter_kind_t kind, int two_sided)
 static void exact_is_consistent(void **state)
 {
     (void)state;
-    check(LSLAM_FILTER_LSLAM_EXACT, 1);
+    check("planar-paper", LSLAM_FILTER_LSLAM_EXACT, 1);
+}
+
+/* the rate model (v, omega) of a robot turning on the spot and reversing (planar-diffdrive):
+ * its translation given the heading is linear in the controls, so the exact filter is the exact
+ * linear-Gaussian one up to the zero-order hold of the controls */
+static void rate_model_is_consistent(void **state)
+{
+    (void)state;
+    check("planar-diffdrive", LSLAM_FILTER_LSLAM_EXACT, 1);
 }
 
 static void bounded_is_consistent(void **state)
 {
     (void)state;
-    check(LSLAM_FILTER_LSLAM, 0);
+    check("planar-paper", LSLAM_FILTER_LSLAM, 0);
 }
 
 int main(void)
@@ -108,6 +117,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(exact_is_consistent),
         cmocka_unit_test(bounded_is_consistent),
+        cmocka_unit_test(rate_model_is_consistent),
     };
     const int rc = cmocka_run_group_tests_name("nees", tests, NULL, NULL);
     free(g_f);

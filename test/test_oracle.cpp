@@ -270,7 +270,7 @@ lslam_params_t params_for(const Drive &d, lslam_filter_kind_t kind)
     lslam_params_t p;
     lslam_params_default(&p, kind);
     p.n_particles = 1;
-    p.car = {(float)d.car.L, (float)d.car.H, (float)d.car.a, (float)d.car.b};
+    p.car = {(float)d.car.L, (float)d.car.H, (float)d.car.a, (float)d.car.b, LSLAM_MOTION_CAR};
     p.sigma_v_mps = (float)d.sv;
     p.sigma_steer_rad = (float)d.ss;
     p.sigma_range_m = (float)d.sd;

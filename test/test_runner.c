@@ -271,7 +271,7 @@ static void a_shuffled_drive_equals_the_direct_loop(void **state)
     assert_int_equal(lslam_runner_init(r, b, 100000), LSLAM_OK);
     for (size_t i = 0; i < g.n_ev; i++) {
         const log_event_t *e = &g.ev[i];
-        if (e->kind == 'C') assert_int_equal(lslam_control(a, e->t_us, e->v_mps, e->steer_rad), LSLAM_OK);
+        if (e->kind == 'C') assert_int_equal(lslam_control(a, e->t_us, e->v_mps, e->u1), LSLAM_OK);
         else assert_int_equal(lslam_observe(a, e->t_us, &g.obs[e->obs_first], e->n_obs, NULL), LSLAM_OK);
     }
     /* arrival order: time + latency (deterministic), a stable sort by arrival */
@@ -299,7 +299,7 @@ static void a_shuffled_drive_equals_the_direct_loop(void **state)
     for (size_t i = 0; i < n; i++) {
         const log_event_t *e = &g.ev[idx[i]];
         lslam_runner_set_time(r, arr[idx[i]] - 80000); /* the arrival clock, less the latency bound */
-        if (e->kind == 'C') assert_int_equal(lslam_runner_push_odometry(r, e->t_us, e->v_mps, e->steer_rad), LSLAM_OK);
+        if (e->kind == 'C') assert_int_equal(lslam_runner_push_odometry(r, e->t_us, e->v_mps, e->u1), LSLAM_OK);
         else assert_int_equal(lslam_runner_push_scan(r, e->t_us, &g.obs[e->obs_first], e->n_obs), LSLAM_OK);
         lslam_runner_event_t ev;
         while (lslam_runner_next(r, &ev) == 1) assert_int_equal(ev.status, LSLAM_OK);

@@ -41,7 +41,7 @@ typedef struct {
 } grid_t;
 
 static const cli_opt_t k_opts[] = {
-    {"scenario", 1, "planar-paper (default), planar-webmap, or a dataset: victoria-park, car-park"},
+    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive, or a dataset: victoria-park, car-park"},
     {"filters", 1, "comma list (default lslam,lslam-exact,lslam-paper,fastslam1,fastslam2)"},
     {"particles", 1, "comma list (default 4,10,20,40)"},
     {"runs", 1, "Monte Carlo runs per cell (default 20)"},
@@ -194,10 +194,11 @@ static int parse_filters(const char *s, grid_t *gr)
 static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_t *cells, const double *dr)
 {
     const size_t nc = gr->nf * gr->np;
-    fprintf(fp, "\nscenario %s: %zu runs per cell, seeds %llu..%llu; sigma_v %.2f m/s, sigma_steer %.2f deg, "
+    const int rate = c->car.motion == LSLAM_MOTION_RATE;
+    fprintf(fp, "\nscenario %s: %zu runs per cell, seeds %llu..%llu; sigma_v %.2f m/s, %s %.2f %s, "
                 "laser %.0f m / %.0f deg\n", c->name, gr->runs, (unsigned long long)gr->seed,
-            (unsigned long long)(gr->seed + gr->runs - 1), c->sigma_v, c->sigma_steer * 180 / M_PI, c->max_range,
-            c->fov * 180 / M_PI);
+            (unsigned long long)(gr->seed + gr->runs - 1), c->sigma_v, rate ? "sigma_omega" : "sigma_steer",
+            c->sigma_steer * 180 / M_PI, rate ? "deg/s" : "deg", c->max_range, c->fov * 180 / M_PI);
     fprintf(fp, "dead reckoning: mean position error %.3f m (std over runs %.3f)\n\n", stats_mean(dr, gr->runs),
             stats_std(dr, gr->runs));
     fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %9s\n", "filter", "N", "ms median", "ms p99",

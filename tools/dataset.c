@@ -334,7 +334,7 @@ void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const i
         } else {
             if (g->ev[i].kind == 'C') {
                 v = g->ev[i].v_mps;
-                s = g->ev[i].steer_rad;
+                s = g->ev[i].u1;
             }
             i++;
         }

@@ -60,7 +60,7 @@ int log_add_control(drive_log_t *g, int64_t t_us, float v, float s)
     e->t_us = t_us;
     e->kind = 'C';
     e->v_mps = v;
-    e->steer_rad = s;
+    e->u1 = s;
     return 0;
 }
 
@@ -158,11 +158,16 @@ int log_write_dir(const drive_log_t *g, const char *dir)
         return -1;
     }
     const log_meta_t *m = &g->meta;
-    fprintf(fl, "# lslam-log 1\n");
+    const int rate = m->car.motion == LSLAM_MOTION_RATE;
+    fprintf(fl, "# lslam-log 2\n");
     fprintf(fl, "# scenario %s\n", m->scenario);
     fprintf(fl, "# seed %" PRIu64 "\n", m->seed);
-    fprintf(fl, "# car %.9g %.9g %.9g %.9g\n", (double)m->car.L_m, (double)m->car.H_m, (double)m->car.a_m,
-            (double)m->car.b_m);
+    if (rate) {
+        fprintf(fl, "# robot %.9g %.9g\n", (double)m->car.a_m, (double)m->car.b_m);
+    } else {
+        fprintf(fl, "# car %.9g %.9g %.9g %.9g\n", (double)m->car.L_m, (double)m->car.H_m, (double)m->car.a_m,
+                (double)m->car.b_m);
+    }
     fprintf(fl, "# noise %.9g %.9g %.9g %.9g\n", m->sigma_v, m->sigma_steer, m->sigma_range, m->sigma_bearing);
     fprintf(fl, "# sensor %.9g %.9g\n", m->max_range, m->fov);
     fprintf(fl, "# association %.9g %.9g\n", m->gate_chi2, m->new_chi2);
@@ -171,7 +176,7 @@ int log_write_dir(const drive_log_t *g, const char *dir)
     for (size_t i = 0; i < g->n_ev; i++) {
         const log_event_t *e = &g->ev[i];
         if (e->kind == 'C') {
-            fprintf(fl, "C %" PRId64 " %.9g %.9g\n", e->t_us, (double)e->v_mps, (double)e->steer_rad);
+            fprintf(fl, "%c %" PRId64 " %.9g %.9g\n", rate ? 'R' : 'C', e->t_us, (double)e->v_mps, (double)e->u1);
         } else {
             fprintf(fl, "O %" PRId64 " %u", e->t_us, (unsigned)e->n_obs);
             for (uint16_t k = 0; k < e->n_obs; k++) {
@@ -252,7 +257,14 @@ static int at_end(const char *s)
     return *s == '\0';
 }
 
-static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c)
+/* what the reader has seen of the vehicle: its header and the odometry records' kind */
+typedef struct {
+    int version;
+    int vehicle;  /* 0 none, 'c' "# car", 'r' "# robot" */
+    int odometry; /* 0 none yet, 'C' or 'R' */
+} rd_vehicle_t;
+
+static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t *vh)
 {
     log_meta_t *m = &g->meta;
     char key[32];
@@ -270,10 +282,20 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c)
         m->seed = sd;
     } else if (strcmp(key, "car") == 0) {
         if (sscanf(s, " %lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3]) != 4) return fail(c, "car needs L H a b");
+        if (vh->vehicle == 'r') return fail(c, "a log has one vehicle: '# car' after '# robot'");
+        vh->vehicle = 'c';
         m->car.L_m = (float)v[0];
         m->car.H_m = (float)v[1];
         m->car.a_m = (float)v[2];
         m->car.b_m = (float)v[3];
+        m->car.motion = LSLAM_MOTION_CAR;
+    } else if (strcmp(key, "robot") == 0) {
+        if (vh->version < 2) return fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
+        if (sscanf(s, " %lf %lf", &v[0], &v[1]) != 2) return fail(c, "robot needs a b (the sensor from the centre of rotation)");
+        if (vh->vehicle == 'c') return fail(c, "a log has one vehicle: '# robot' after '# car'");
+        if (vh->odometry == 'C') return fail(c, "'# robot' after car odometry (C) records");
+        vh->vehicle = 'r';
+        m->car = lslam_vehicle_rate((float)v[0], (float)v[1]);
     } else if (strcmp(key, "noise") == 0) {
         if (sscanf(s, " %lf %lf %lf %lf", &m->sigma_v, &m->sigma_steer, &m->sigma_range, &m->sigma_bearing) != 4)
             return fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing");
@@ -322,6 +344,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
     int rc = 0;
     int64_t last_t = INT64_MIN;
     int seen_magic = 0;
+    rd_vehicle_t vh = {0, 0, 0};
     lslam_obs_t buf[LSLAM_MAX_OBS];
     while (rc == 0 && (len = getline(&line, &cap, fp)) >= 0) {
         c.line++;
@@ -332,16 +355,17 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         if (s[0] == '#') {
             if (strncmp(s, "# lslam-log ", 12) == 0) {
                 seen_magic = 1;
-                if (atoi(s + 12) != 1) {
-                    rc = fail(&c, "unsupported log version (this reader knows version 1)");
+                vh.version = atoi(s + 12);
+                if (vh.version != 1 && vh.version != 2) {
+                    rc = fail(&c, "unsupported log version (this reader knows versions 1 and 2)");
                 }
                 continue;
             }
-            rc = parse_header(g, s, &c);
+            rc = parse_header(g, s, &c, &vh);
             continue;
         }
         if (!seen_magic) {
-            rc = fail(&c, "not an lslam log: the first line must be '# lslam-log 1'");
+            rc = fail(&c, "not an lslam log: the first line must be '# lslam-log 2' (or 1)");
             break;
         }
         const char kind = s[0];
@@ -356,11 +380,22 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
             break;
         }
         last_t = t;
-        if (kind == 'C') {
+        if (kind == 'C' || kind == 'R') {
             double v;
             double st;
+            if (kind == 'R' && vh.version < 2) {
+                rc = fail(&c, "a rate odometry line (R) needs '# lslam-log 2'");
+                break;
+            }
+            if (kind == 'R' ? vh.vehicle != 'r' : vh.vehicle == 'r') {
+                rc = fail(&c, kind == 'R' ? "a rate odometry line (R) needs the '# robot a b' header"
+                                          : "a car odometry line (C) in a log of a '# robot' (use R t_us v_mps omega_rps)");
+                break;
+            }
+            vh.odometry = kind;
             if (parse_f64(&s, &v) != 0 || parse_f64(&s, &st) != 0 || !at_end(s)) {
-                rc = fail(&c, "a control line is 'C t_us v_mps steer_rad' with finite values");
+                rc = fail(&c, kind == 'R' ? "a rate odometry line is 'R t_us v_mps omega_rps' with finite values"
+                                          : "a control line is 'C t_us v_mps steer_rad' with finite values");
                 break;
             }
             if (log_add_control(g, t, (float)v, (float)st) != 0) {
@@ -408,7 +443,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 rc = fail(&c, "out of memory");
             }
         } else {
-            rc = fail(&c, "unknown line type (expected C, O or #)");
+            rc = fail(&c, "unknown line type (expected C, R, O or #)");
         }
     }
     free(line);

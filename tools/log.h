@@ -11,7 +11,7 @@
 typedef struct {
     int64_t t_us;
     char kind; /* 'C' control, 'O' observation */
-    float v_mps, steer_rad;
+    float v_mps, u1; /* speed; steering (car) or yaw rate (rate model): meta.car.motion */
     uint32_t obs_first;
     uint16_t n_obs;
     uint16_t n_beams;   /* real logs: the raw scan's beams (0: the scan has none), at raw[raw_first] */

@@ -15,13 +15,13 @@
 
 /* ---- sim ------------------------------------------------------------------------------ */
 static const cli_opt_t k_sim_opts[] = {
-    {"scenario", 1, "planar-paper (default) or planar-webmap"},
+    {"scenario", 1, "planar-paper (default), planar-webmap, or planar-diffdrive (a robot reporting (v, omega))"},
     {"seed", 1, "noise seed (default 1)"},
     {"out", 1, "output directory (required)"},
     {"map", 1, "Octave text map ('lm'/'wp' blocks) replacing the scenario's map"},
     {"data", 1, "data root holding sim_maps/ for planar-webmap (default $LSLAM_DATA, else data/)"},
     {"sigma-v", 1, "speed noise std [m/s] (default: the scenario's)"},
-    {"sigma-steer-deg", 1, "steering noise std [deg] (default: the scenario's)"},
+    {"sigma-steer-deg", 1, "steering noise std [deg] (planar-diffdrive: yaw rate [deg/s]; default: the scenario's)"},
     {"laps", 1, "laps of the route (default 2)"},
 };
 

@@ -59,6 +59,11 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
                 const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err, size_t errlen)
 {
     memset(info, 0, sizeof(*info));
+    if (g->meta.car.motion != LSLAM_MOTION_CAR) {
+        snprintf(err, errlen, "the vehicle reports (v, omega): the CAN database (data/vehicle.dbc) carries a car's "
+                              "wheel speed and steering only");
+        return -1;
+    }
     FILE *can = fopen(can_path, "w");
     if (can == NULL) {
         snprintf(err, errlen, "cannot write %s: %s", can_path, strerror(errno));
@@ -86,9 +91,9 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
         }
         if (e->kind == 'C') {
             lslam_can_frame_t st, ws;
-            if (lslam_can_odom_encode(e->v_mps, e->steer_rad, counter, &st, &ws) != 0) {
+            if (lslam_can_odom_encode(e->v_mps, e->u1, counter, &st, &ws) != 0) {
                 snprintf(err, errlen, "event %zu: speed %g m/s or steering %g rad outside data/vehicle.dbc's ranges", i,
-                         (double)e->v_mps, (double)e->steer_rad);
+                         (double)e->v_mps, (double)e->u1);
                 rc = -1;
                 break;
             }
@@ -167,7 +172,7 @@ static int write_events(const drive_log_t *g, const char *path, char *err, size_
         fwrite(&e->t_us, sizeof(int64_t), 1, fp);
         if (e->kind == 'C') {
             fwrite(&e->v_mps, sizeof(float), 1, fp);
-            fwrite(&e->steer_rad, sizeof(float), 1, fp);
+            fwrite(&e->u1, sizeof(float), 1, fp);
         } else {
             fwrite(&e->n_obs, sizeof(uint16_t), 1, fp);
             for (uint16_t k = 0; k < e->n_obs; k++) {

@@ -27,7 +27,11 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     p->n_particles = particles;
     p->car = m->car;
     p->sigma_v_mps = (float)m->sigma_v;
-    p->sigma_steer_rad = (float)m->sigma_steer;
+    if (m->car.motion == LSLAM_MOTION_RATE) {
+        p->sigma_omega_rps = (float)m->sigma_steer;
+    } else {
+        p->sigma_steer_rad = (float)m->sigma_steer;
+    }
     p->sigma_range_m = (float)m->sigma_range;
     p->sigma_bearing_rad = (float)m->sigma_bearing;
     p->max_range_m = (float)m->max_range;
@@ -236,10 +240,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         const int aided = o->heading_oracle && e->has_truth;
         lslam_status_t pst;
         if (e->kind == 'C') {
-            pst = aided ? lslam_runner_push_odometry_aided(rn, e->t_us, e->v_mps, e->steer_rad, (float)e->tphi)
-                        : lslam_runner_push_odometry(rn, e->t_us, e->v_mps, e->steer_rad);
+            pst = aided ? lslam_runner_push_odometry_aided(rn, e->t_us, e->v_mps, e->u1, (float)e->tphi)
+                        : lslam_runner_push_odometry(rn, e->t_us, e->v_mps, e->u1);
             held_v = e->v_mps;
-            held_s = e->steer_rad;
+            held_s = e->u1;
             have_control = 1;
         } else {
             /* the oracle integrates up to the scan with the held control and the true heading */
@@ -270,9 +274,12 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         total += dt;
         if (ev.status != LSLAM_OK || st2 != LSLAM_OK) {
             char what[96] = "";
-            if (e->kind == 'C')
+            if (e->kind == 'C' && o->prm.car.motion == LSLAM_MOTION_RATE)
+                snprintf(what, sizeof(what), " (speed %g m/s, yaw rate %g rad/s; limits %g, %g)", (double)e->v_mps,
+                         (double)e->u1, (double)o->prm.max_speed_mps, (double)o->prm.max_yaw_rate_rps);
+            else if (e->kind == 'C')
                 snprintf(what, sizeof(what), " (speed %g m/s, steering %g rad; limits %g, %g)", (double)e->v_mps,
-                         (double)e->steer_rad, (double)o->prm.max_speed_mps, (double)o->prm.max_steer_rad);
+                         (double)e->u1, (double)o->prm.max_speed_mps, (double)o->prm.max_steer_rad);
             snprintf(r->err, sizeof(r->err), "event %zu (t=%lld us): %s: %s%s", i, (long long)e->t_us,
                      e->kind == 'C' ? "lslam_control" : "lslam_observe",
                      lslam_status_str(ev.status != LSLAM_OK ? ev.status : st2), what);
@@ -494,7 +501,7 @@ double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_pa
         t = e->t_us;
         if (e->kind == 'C') {
             v = e->v_mps;
-            s = e->steer_rad;
+            s = e->u1;
             have = 1;
         } else {
             if (e->has_truth) {

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", NULL};
+const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", "planar-diffdrive", NULL};
 
 /* Gaussian from the core's generator (deterministic per seed) */
 static double gauss(lslam_rng_t *r)
@@ -34,6 +34,32 @@ static void car_step(const lslam_car_t *car, double pose[3], double v, double s,
     pose[2] = geom_wrap(pose[2] + dt * v * c * T / L);
 }
 
+/* The truth integrator of a robot reporting (v, omega): its centre of rotation moves on the exact
+ * arc (not the core's first-order step), in double; independent of src/car.c as car_step is. */
+static void robot_step(double pose[3], double v, double w, double dt)
+{
+    const double p0 = pose[2];
+    const double p1 = p0 + w * dt;
+    if (fabs(w * dt) < 1e-9) {
+        pose[0] += v * dt * cos(p0 + 0.5 * w * dt);
+        pose[1] += v * dt * sin(p0 + 0.5 * w * dt);
+    } else {
+        pose[0] += v / w * (sin(p1) - sin(p0));
+        pose[1] -= v / w * (cos(p1) - cos(p0));
+    }
+    pose[2] = geom_wrap(p1);
+}
+
+/* the robot's sensor pose (the tracked point, a ahead and b left of the centre of rotation) */
+static void robot_sensor(const lslam_car_t *car, const double centre[3], double out[3])
+{
+    const double c = cos(centre[2]);
+    const double s = sin(centre[2]);
+    out[0] = centre[0] + car->a_m * c - car->b_m * s;
+    out[1] = centre[1] + car->a_m * s + car->b_m * c;
+    out[2] = centre[2];
+}
+
 typedef struct {
     const sim_config_t *c;
     double pose[3];
@@ -42,21 +68,54 @@ typedef struct {
     int wraps;
 } follower_t;
 
-/* steer toward the current waypoint (rate and angle limited, as in Bailey's simulators);
- * returns 1 when the drive is over */
-static int follow(follower_t *fw, double dt)
+/* the current waypoint, switched within at_waypoint_m; 1 when the last lap is over */
+static int next_waypoint(follower_t *fw)
 {
     const sim_config_t *c = fw->c;
     for (;;) {
         const double dx = c->wp[fw->target][0] - fw->pose[0];
         const double dy = c->wp[fw->target][1] - fw->pose[1];
         if (dx * dx + dy * dy >= c->at_waypoint_m * c->at_waypoint_m) {
-            break;
+            return 0;
         }
         if (fw->target + 1 == c->n_wp && ++fw->wraps >= c->laps) {
             return 1;
         }
         fw->target = (fw->target + 1) % c->n_wp;
+    }
+}
+
+/* the robot's controller: toward the current waypoint, facing it (or facing away on a reverse
+ * leg); a heading error beyond 5 deg is turned out on the spot (v = 0) at turn_rate_rps, a smaller
+ * one steered out while driving. Returns 1 when the drive is over; (v, w) the true controls. */
+static int robot_follow(follower_t *fw, double dt, double *v, double *w)
+{
+    const sim_config_t *c = fw->c;
+    if (next_waypoint(fw) != 0) {
+        return 1;
+    }
+    const int rev = c->wp_reverse != NULL && c->wp_reverse[fw->target];
+    const double dx = c->wp[fw->target][0] - fw->pose[0];
+    const double dy = c->wp[fw->target][1] - fw->pose[1];
+    const double err = geom_wrap(atan2(dy, dx) + (rev ? M_PI : 0.0) - fw->pose[2]);
+    const double turn_dt = c->turn_rate_rps * dt;
+    if (fabs(err) > 5.0 * M_PI / 180.0) {
+        *v = 0.0;
+        *w = (fabs(err) < turn_dt ? fabs(err) / dt : c->turn_rate_rps) * (err > 0 ? 1.0 : -1.0);
+        return 0;
+    }
+    *v = rev ? -c->speed_mps : c->speed_mps;
+    *w = 2.0 * err;
+    return 0;
+}
+
+/* steer toward the current waypoint (rate and angle limited, as in Bailey's simulators);
+ * returns 1 when the drive is over */
+static int follow(follower_t *fw, double dt)
+{
+    const sim_config_t *c = fw->c;
+    if (next_waypoint(fw) != 0) {
+        return 1;
     }
     const double dx = c->wp[fw->target][0] - fw->pose[0];
     const double dy = c->wp[fw->target][1] - fw->pose[1];
@@ -233,8 +292,32 @@ void sim_config_free(sim_config_t *c)
 {
     free(c->wp);
     free(c->lm);
+    free(c->wp_reverse);
     c->wp = NULL;
     c->lm = NULL;
+    c->wp_reverse = NULL;
+}
+
+/* planar-diffdrive's map: posts on a 4 m grid between the aisles, +-0.5 m jitter (fixed seed) */
+static int make_post_map(sim_config_t *c)
+{
+    c->lm = malloc(64 * sizeof(*c->lm));
+    if (c->lm == NULL) {
+        return -1;
+    }
+    lslam_rng_t rng;
+    lslam_rng_seed(&rng, 20140122u);
+    c->n_lm = 0;
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            const double jx = 0.5 * (2.0 * (double)lslam_rng_uniform(&rng) - 1.0);
+            const double jy = 0.5 * (2.0 * (double)lslam_rng_uniform(&rng) - 1.0);
+            c->lm[c->n_lm][0] = -2.0 + 4.0 * i + jx;
+            c->lm[c->n_lm][1] = -2.0 + 4.0 * j + jy;
+            c->n_lm++;
+        }
+    }
+    return 0;
 }
 
 int sim_scenario(const char *name, const char *map_file, const char *root, sim_config_t *c, char *err,
@@ -295,7 +378,36 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
         }
         return sim_read_octave_map(mf, c, err, errlen);
     }
-    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap)", name);
+    if (strcmp(name, "planar-diffdrive") == 0) {
+        /* a wheeled robot reporting (v, omega) in a 16 x 16 m hall of posts: it turns on the spot
+         * at every corner and drives two of its six legs in reverse; a 270 deg laser of 8 m */
+        c->car = lslam_vehicle_rate(0.2f, 0.0f);
+        c->speed_mps = 1.0;
+        c->turn_rate_rps = 60.0 * M_PI / 180.0;
+        c->sigma_v = 0.2;
+        c->sigma_steer = 10.0 * M_PI / 180.0; /* the yaw rate's noise [rad/s] */
+        c->sigma_range = 0.05;
+        c->max_range = 8.0;
+        c->fov = 270.0 * M_PI / 180.0;
+        c->obs_every = 4; /* 10 Hz */
+        c->at_waypoint_m = 0.2;
+        static const double route[][2] = {{16, 0}, {16, 8}, {8, 8}, {8, 16}, {0, 16}, {0, 0}};
+        static const unsigned char rev[] = {0, 0, 1, 0, 0, 1};
+        if (set_wp(c, route, sizeof(route) / sizeof(route[0])) != 0) {
+            return -1;
+        }
+        c->wp_reverse = malloc(sizeof(rev));
+        if (c->wp_reverse == NULL) {
+            return -1;
+        }
+        memcpy(c->wp_reverse, rev, sizeof(rev));
+        c->start[0] = c->start[1] = c->start[2] = 0.0;
+        if (map_file != NULL) {
+            return sim_read_octave_map(map_file, c, err, errlen);
+        }
+        return make_post_map(c);
+    }
+    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap, planar-diffdrive)", name);
     return -1;
 }
 
@@ -336,7 +448,15 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     }
     lslam_rng_t rng;
     lslam_rng_seed(&rng, seed * 0x9E3779B97F4A7C15ull + 1u);
+    const int robot = c->car.motion == LSLAM_MOTION_RATE;
     follower_t fw = {c, {c->start[0], c->start[1], c->start[2]}, 0.0, 0, 0};
+    double sensor[3] = {c->start[0], c->start[1], c->start[2]}; /* the tracked point's true pose */
+    if (robot) {
+        /* the start pose is the sensor's: the centre of rotation is behind it */
+        const lslam_car_t *car = &c->car;
+        fw.pose[0] -= car->a_m * cos(c->start[2]) - car->b_m * sin(c->start[2]);
+        fw.pose[1] -= car->a_m * sin(c->start[2]) + car->b_m * cos(c->start[2]);
+    }
     const double dt = (double)c->dt_us * 1e-6;
     sorted_obs_t *buf = malloc((c->n_lm + 1) * sizeof(*buf));
     lslam_obs_t *obs = malloc((c->n_lm + 1) * sizeof(*obs));
@@ -348,24 +468,35 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     int64_t t = 0;
     const int64_t t_max = (int64_t)86400 * 1000000; /* a day: a route that never closes stops */
     for (long k = 0; t < t_max; k++) {
-        if (follow(&fw, dt) != 0) {
+        double v = c->speed_mps;
+        double u1 = 0.0;
+        if (robot ? robot_follow(&fw, dt, &v, &u1) != 0 : follow(&fw, dt) != 0) {
             break;
         }
-        const double vn = c->speed_mps + c->sigma_v * gauss(&rng);
-        const double sn = fw.steer + c->sigma_steer * gauss(&rng);
+        if (!robot) {
+            u1 = fw.steer;
+        }
+        const double vn = v + c->sigma_v * gauss(&rng);
+        const double sn = u1 + c->sigma_steer * gauss(&rng);
         if (log_add_control(g, t, (float)vn, (float)sn) != 0) {
             return -1;
         }
-        log_set_truth(g, g->n_ev - 1, fw.pose[0], fw.pose[1], fw.pose[2]);
-        car_step(&c->car, fw.pose, c->speed_mps, fw.steer, dt);
+        log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
+        if (robot) {
+            robot_step(fw.pose, v, u1, dt);
+            robot_sensor(&c->car, fw.pose, sensor);
+        } else {
+            car_step(&c->car, fw.pose, v, u1, dt);
+            memcpy(sensor, fw.pose, sizeof(sensor));
+        }
         t += c->dt_us;
         if ((k + 1) % c->obs_every == 0) {
             size_t n = 0;
             for (size_t i = 0; i < c->n_lm; i++) {
-                const double dx = c->lm[i][0] - fw.pose[0];
-                const double dy = c->lm[i][1] - fw.pose[1];
+                const double dx = c->lm[i][0] - sensor[0];
+                const double dy = c->lm[i][1] - sensor[1];
                 const double r = sqrt(dx * dx + dy * dy);
-                const double b = geom_wrap(atan2(dy, dx) - fw.pose[2]);
+                const double b = geom_wrap(atan2(dy, dx) - sensor[2]);
                 if (r > c->max_range || fabs(b) > 0.5 * c->fov) {
                     continue;
                 }
@@ -390,7 +521,7 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
             if (log_add_scan(g, t, obs, (uint16_t)n) != 0) {
                 return -1;
             }
-            log_set_truth(g, g->n_ev - 1, fw.pose[0], fw.pose[1], fw.pose[2]);
+            log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
         }
     }
     free(buf);

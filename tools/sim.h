@@ -1,6 +1,7 @@
-/* Planar simulator (host side): a car follows waypoints with rate-limited steering; the filter
- * gets the controls plus white noise; a range-bearing laser with radius, field of view and noise.
- * Scenarios are documented in docs/simulator.md. */
+/* Planar simulator (host side): a car follows waypoints with rate-limited steering, or a robot
+ * reporting (v, omega) turns on the spot toward each waypoint and drives (some legs in reverse);
+ * the filter gets the controls plus white noise; a range-bearing laser with radius, field of view
+ * and noise. Scenarios are documented in docs/simulator.md. */
 #ifndef LSLAM_TOOLS_SIM_H
 #define LSLAM_TOOLS_SIM_H
 
@@ -15,7 +16,9 @@ typedef struct {
     double speed_mps, max_steer_rad, steer_rate_rps;
     int64_t dt_us;  /* control period */
     int obs_every;  /* a scan every obs_every control periods */
-    double sigma_v, sigma_steer, sigma_range, sigma_bearing;
+    double sigma_v, sigma_steer, sigma_range, sigma_bearing; /* sigma_steer: the yaw rate's for a robot */
+    double turn_rate_rps;  /* robot: yaw rate of a turn on the spot */
+    unsigned char *wp_reverse; /* robot: 1 = the leg to waypoint i is driven in reverse (or NULL) */
     double max_range, fov;
     double at_waypoint_m;
     int laps;

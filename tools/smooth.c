@@ -61,19 +61,6 @@ void trace_event(trace_t *t, const drive_log_t *g, size_t e, const lslam_filter_
     }
 }
 
-/* rates of the car at heading phi, steering s (the core's model, in double) */
-static void rates(const lslam_car_t *car, double phi, double s, double g[2], double *w, double dg[5])
-{
-    float gf[2];
-    float wf;
-    float dgf[5];
-    (void)lslam_car_rates(car, (float)phi, (float)s, gf, &wf, dgf);
-    g[0] = gf[0];
-    g[1] = gf[1];
-    *w = wf;
-    for (int i = 0; i < 5; i++) dg[i] = dgf[i];
-}
-
 /* one interval with a known heading increment dphi: the core's own translation model */
 static void motion_given(const lslam_params_t *prm, double phi, double dt, double v, double s, double dphi,
                          int external, double u[2], double Q[3])
@@ -115,13 +102,19 @@ typedef struct {
 
 static void odo_step(const lslam_params_t *prm, odo_acc_t *o, double dt, double v, double s)
 {
-    double g[2], w, dg[5];
-    rates(&prm->car, o->d[2], s, g, &w, dg);
-    /* F = I + [0 0 dt v dg0; 0 0 dt v dg1; 0 0 0], G = [dt g0, dt v dg2; dt g1, dt v dg3; dt w, dt v dg4] */
-    double F[9] = {1, 0, dt * v * dg[0], 0, 1, dt * v * dg[1], 0, 0, 1};
-    const double G[3][2] = {{dt * g[0], dt * v * dg[2]}, {dt * g[1], dt * v * dg[3]}, {dt * w, dt * v * dg[4]}};
+    lslam_motion_rates_t r; /* the core's model, used in double */
+    (void)lslam_motion_rates(&prm->car, (float)o->d[2], (float)s, &r);
+    const double g[2] = {r.g[0], r.g[1]}, w = r.w, kr[2] = {r.k[0], r.k[1]}, kw = r.kw;
+    const double dg[5] = {r.dg[0], r.dg[1], r.dg[2], r.dg[3], r.dg[4]}, dk[2] = {r.dk[0], r.dk[1]};
+    /* rates v g + s k, v w + s kw (model.h): F = I + dt d/dphi in the heading column,
+     * G = dt d/d(v, s) */
+    double F[9] = {1, 0, dt * v * dg[0] + dt * s * dk[0], 0, 1, dt * v * dg[1] + dt * s * dk[1], 0, 0, 1};
+    const double G[3][2] = {{dt * g[0], dt * v * dg[2] + dt * kr[0]},
+                            {dt * g[1], dt * v * dg[3] + dt * kr[1]},
+                            {dt * w, dt * v * dg[4] + dt * kw}};
     const double vv = (double)prm->sigma_v_mps * prm->sigma_v_mps;
-    const double vs = (double)prm->sigma_steer_rad * prm->sigma_steer_rad;
+    const double su = prm->car.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
+    const double vs = su * su;
     double T[9], N[9];
     for (int a = 0; a < 3; a++)
         for (int c = 0; c < 3; c++) {
@@ -138,9 +131,9 @@ static void odo_step(const lslam_params_t *prm, odo_acc_t *o, double dt, double 
     N[0] += (double)prm->slip_m2ps * dt;
     N[4] += (double)prm->slip_m2ps * dt;
     memcpy(o->C, N, sizeof(N));
-    o->d[0] += dt * v * g[0];
-    o->d[1] += dt * v * g[1];
-    o->d[2] += dt * v * w;
+    o->d[0] += dt * v * g[0] + dt * s * kr[0];
+    o->d[1] += dt * v * g[1] + dt * s * kr[1];
+    o->d[2] += dt * v * w + dt * s * kw;
 }
 
 static double now_s(void)
@@ -249,7 +242,7 @@ int smooth_lineage(const trace_t *t, const drive_log_t *g, const lslam_params_t 
         }
         if (ev->kind == 'C') {
             v = ev->v_mps;
-            s = ev->steer_rad;
+            s = ev->u1;
             have = 1;
             continue;
         }

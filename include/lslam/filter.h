@@ -11,7 +11,8 @@
  *   lslam_params_t prm; lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
  *   static lslam_filter_t f;                         // ~ sizeof: see lslam_filter_sizeof()
  *   lslam_init(&f, &prm, &start_pose, seed);
- *   lslam_control(&f, t_us, v_mps, steer_rad);        // every odometry sample (zero-order hold)
+ *   lslam_control(&f, t_us, v_mps, u1);               // every odometry sample (zero-order hold):
+ *                                                     // u1 steering [rad] or yaw rate [rad/s]
  *   lslam_observe(&f, t_us, obs, n_obs, &report);     // every scan
  *   lslam_estimate(&f, &pose, cov);                   // any time
  *
@@ -72,11 +73,12 @@ lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out);
 typedef struct {
     lslam_filter_kind_t kind;
     uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
-    lslam_car_t car;
+    lslam_car_t car; /**< the vehicle: motion model (car or rate) and geometry (model.h) */
 
     /* control noise (per odometry sample: the measured value is the true one plus white noise) */
     float sigma_v_mps;     /**< wheel speed noise, std */
-    float sigma_steer_rad; /**< steering noise, std */
+    float sigma_steer_rad; /**< car: steering noise, std */
+    float sigma_omega_rps; /**< rate model: yaw rate noise, std */
     float slip_m2ps;       /**< isotropic position noise floor (wheel slip), variance per second */
 
     /* sensor */
@@ -122,7 +124,8 @@ typedef struct {
 
     /* physical limits of the inputs: beyond them a sample is refused (LSLAM_ERR_LIMIT) */
     float max_speed_mps;   /**< |wheel speed| (default 50) */
-    float max_steer_rad;   /**< |steering| (default LSLAM_MAX_STEER_RAD, at most that) */
+    float max_steer_rad;   /**< car: |steering| (default LSLAM_MAX_STEER_RAD, at most that) */
+    float max_yaw_rate_rps; /**< rate model: |yaw rate| (default 10 rad/s) */
     float max_obs_range_m; /**< an observation farther is impossible for the sensor (default 1000;
                                 max_range_m only ignores detections beyond it) */
     float min_obs_range_m; /**< an observation closer is impossible too (default 0.01) */
@@ -258,8 +261,8 @@ typedef struct {
     const lslam_variant_t *variant; /* the kind's functions (set by lslam_init) */
     lslam_rng_t rng;
     int64_t t_us;     /**< time of the state */
-    float v_mps;      /**< held control */
-    float steer_rad;
+    float v_mps;      /**< held control: speed */
+    float u1;         /**< held control: steering (car) or yaw rate (rate model) */
     uint8_t have_control;
     uint8_t initialised;
     uint16_t dense_stride; /**< row stride of the dense covariance: 2 + 2 * active_slots */
@@ -301,14 +304,16 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
                           uint64_t seed);
 
 /** An odometry sample at t_us: the motion since the previous event is integrated with the
- *  previous control (zero-order hold; over at most max_gap_ms), then (v, steer) is held until the
+ *  previous control (zero-order hold; over at most max_gap_ms), then (v, u1) is held until the
  *  next event. O(P). Samples from several sensors, or out of order, go through the runner
  *  (runner.h). A sample at the filter's time is accepted (its control replaces the held one).
+ *  v_mps is the speed; u1 the second control of the vehicle's motion model (prm.car.motion): the
+ *  steering angle [rad] of a car, the yaw rate [rad/s] of the rate model.
  *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL); LSLAM_ERR_STATE (not initialised);
- *  LSLAM_ERR_NUMERIC (a value not finite); LSLAM_ERR_LIMIT (|v| > max_speed_mps, |steer| >
- *  max_steer_rad); LSLAM_ERR_TIME (t_us earlier than the filter time). On error nothing changed;
+ *  LSLAM_ERR_NUMERIC (a value not finite); LSLAM_ERR_LIMIT (|v| > max_speed_mps, |u1| >
+ *  max_steer_rad or max_yaw_rate_rps); LSLAM_ERR_TIME (t_us earlier than the filter time). On error nothing changed;
  *  NUMERIC, LIMIT and TIME count in rejected_inputs, LIMIT in out_of_limits too. */
-lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad);
+lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float u1);
 
 /** A scan at t_us with n observations (n may be 0: a scan that saw nothing). The motion up to
  *  t_us is integrated first. A scan with more than LSLAM_MAX_OBS observations may be split into
@@ -329,7 +334,7 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
  *  the heading history the filter is the exact linear-Gaussian one. FastSLAM variants take
  *  phi_rad as the new heading after their usual motion step. O(P).
  *  @return as lslam_control(); LSLAM_ERR_NUMERIC also for a non-finite phi_rad. */
-lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float steer_rad, float phi_rad);
+lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float u1, float phi_rad);
 
 /** Weighted mean pose (circular mean heading) and the mixture covariance of the position
  *  {xx, xy, yy} (cov may be NULL). O(P).

@@ -1,14 +1,30 @@
 /**
  * @file model.h
- * @brief Planar car kinematics (paper eq. 1) and the range-bearing sensor (paper eq. 2).
+ * @brief Planar vehicle kinematics - the car of paper eq. 1 and the rate model (v, omega) - and
+ * the range-bearing sensor (paper eq. 2).
  *
- * The tracked point is the laser, a_m ahead of the rear axle and b_m left of the axis. The
+ * Car (LSLAM_MOTION_CAR). The tracked point is the laser, a_m ahead of the rear axle and b_m left
+ * of the axis. The
  * control is the measured wheel speed v (of the encoder wheel, H_m off the rear-axle centre) and
  * the steering angle s. With the wheel-speed-to-centre correction vc = v / (1 - tan(s) H / L):
  *   p_x += dt vc (cos phi - tan(s)/L (a sin phi + b cos phi))
  *   p_y += dt vc (sin phi + tan(s)/L (a cos phi - b sin phi))
  *   phi += dt vc tan(s) / L
- * a = b = H = 0 gives the bicycle model used by the simulators. All functions are O(1), pure.
+ * a = b = H = 0 gives the bicycle model used by the simulators.
+ *
+ * Rate model (LSLAM_MOTION_RATE), for robots that report their speed v along the body axis and
+ * their yaw rate omega (differential drive, skid steer, tracked vehicles, visual or inertial
+ * odometry). The tracked point is the sensor, a_m ahead of the centre of rotation and b_m left:
+ *   p_x += dt (v cos phi - omega (a sin phi + b cos phi))
+ *   p_y += dt (v sin phi + omega (a cos phi - b sin phi))
+ *   phi += dt omega
+ * It turns on the spot (v = 0) and reverses; L_m and H_m are unused.
+ *
+ * Both are one form, the pose rate affine in the speed:
+ *   position rate = v g(phi, u1) + u1 k(phi),  heading rate = v w(u1) + u1 kw
+ * with u1 the second control (steering s, or omega): car k = 0, kw = 0; rate model g = (cos, sin),
+ * w = 0, k = the sensor's lever arm, kw = 1. The filters use only this form
+ * (lslam_motion_rates). All functions are O(1), pure.
  */
 #ifndef LSLAM_MODEL_H
 #define LSLAM_MODEL_H
@@ -19,17 +35,46 @@
 extern "C" {
 #endif
 
+/** The vehicle's motion model (lslam_car_t.motion). */
+typedef enum {
+    LSLAM_MOTION_CAR = 0, /**< controls: wheel speed v [m/s], steering angle s [rad] (eq. 1) */
+    LSLAM_MOTION_RATE = 1 /**< controls: speed v [m/s], yaw rate omega [rad/s] */
+} lslam_motion_t;
+
+/** The vehicle: its motion model and geometry. A zero `motion` is the car. */
 typedef struct {
-    float L_m; /**< distance between the axles, > 0 */
-    float H_m; /**< encoder wheel offset from the rear-axle centre */
-    float a_m; /**< laser ahead of the rear axle */
-    float b_m; /**< laser left of the longitudinal axis */
+    float L_m;       /**< car: distance between the axles, > 0 */
+    float H_m;       /**< car: encoder wheel offset from the rear-axle centre */
+    float a_m;       /**< laser ahead of the rear axle (rate model: of the centre of rotation) */
+    float b_m;       /**< laser left of the longitudinal axis */
+    uint32_t motion; /**< lslam_motion_t */
 } lslam_car_t;
 
-/** The ACFR "Ute" of the Car Park and Victoria Park datasets: L 2.83, H 0.76, a 3.78, b 0.50. */
+/** A robot reporting (v, omega) with its sensor a_m ahead of and b_m left of the centre of
+ *  rotation (LSLAM_MOTION_RATE). */
+lslam_car_t lslam_vehicle_rate(float a_m, float b_m);
+
+/** The pose rates of either motion model in the common form above, at heading phi and second
+ *  control u1, with their derivatives. */
+typedef struct {
+    float g[2];  /**< position rate per unit of speed */
+    float w;     /**< heading rate per unit of speed */
+    float dg[5]; /**< dgx/dphi, dgy/dphi, dgx/du1, dgy/du1, dw/du1 */
+    float k[2];  /**< position rate per unit of u1 */
+    float kw;    /**< heading rate per unit of u1 */
+    float dk[2]; /**< dkx/dphi, dky/dphi */
+} lslam_motion_rates_t;
+
+/** Rates of vehicle `veh` at heading phi and second control u1 (steering or yaw rate).
+ *  @return LSLAM_OK; LSLAM_ERR_NUMERIC outside the model's domain (the car's, see
+ *  lslam_car_rates; a non-finite input; an unknown motion): every output is then 0. */
+lslam_status_t lslam_motion_rates(const lslam_car_t *veh, float phi, float u1, lslam_motion_rates_t *o);
+
+/** The ACFR "Ute" of the Car Park and Victoria Park datasets: L 2.83, H 0.76, a 3.78, b 0.50
+ *  (a car). */
 lslam_car_t lslam_car_acfr(void);
 
-/** A bicycle with wheelbase L_m (a = b = H = 0). */
+/** A bicycle with wheelbase L_m (a = b = H = 0; a car). */
 lslam_car_t lslam_car_bicycle(float L_m);
 
 /** Steering magnitude beyond which the model is rejected (tan grows without bound). */

@@ -9,7 +9,7 @@
  * latency window and feeds them to the filter in time order (ties in push order):
  *
  *   lslam_runner_init(&r, &f, 50000);                    // 50 ms window
- *   lslam_runner_push_odometry(&r, t_us, v_mps, steer_rad);
+ *   lslam_runner_push_odometry(&r, t_us, v_mps, u1);     // u1: steering or yaw rate
  *   lslam_runner_push_scan(&r, t_us, obs, n);
  *   while (lslam_runner_next(&r, &ev) == 1) { ... }     // each sample now due: fed, reported
  *   ...
@@ -73,7 +73,7 @@ typedef struct {
 typedef struct {
     int64_t t_us;
     uint32_t seq;
-    float v_mps, steer_rad, phi_rad;
+    float v_mps, u1, phi_rad;
     uint8_t aided;
 } lslam_runner_odom_t;
 
@@ -121,11 +121,11 @@ lslam_status_t lslam_runner_init(lslam_runner_t *r, lslam_filter_t *f, int64_t w
  *         LSLAM_ERR_CAPACITY (queue full: call lslam_runner_next() and push again); LSLAM_ERR_ARG.
  *         Values are checked by the filter when the sample is fed (the event's status).
  */
-lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad);
+lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float u1);
 
 /** An odometry sample with an external heading (as lslam_control_aided()). Like
  *  lslam_runner_push_odometry(). */
-lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float steer_rad,
+lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float u1,
                                                 float phi_rad);
 
 /**

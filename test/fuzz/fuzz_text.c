@@ -34,8 +34,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (log_read_dir(&g, g_dir, err, sizeof(err)) == 0) {
         for (size_t i = 0; i < g.n_ev; i++) {
             if (i > 0 && g.ev[i].t_us < g.ev[i - 1].t_us) abort(); /* promised non-decreasing */
-            if (g.ev[i].kind == 'C' && !(isfinite(g.ev[i].v_mps) && isfinite(g.ev[i].steer_rad))) abort();
+            if (g.ev[i].kind == 'C' && !(isfinite(g.ev[i].v_mps) && isfinite(g.ev[i].u1))) abort();
         }
+        if (g.meta.car.motion != LSLAM_MOTION_CAR && g.meta.car.motion != LSLAM_MOTION_RATE) abort();
         for (size_t k = 0; k < g.n_obs; k++)
             if (!isfinite(g.obs[k].range_m) || !isfinite(g.obs[k].bearing_rad)) abort();
         log_free(&g);
