@@ -31,8 +31,9 @@ lslam_car_t lslam_vehicle_rate(float a_m, float b_m)
     return c;
 }
 
-lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
-                               float dg[5])
+/* eq. 1's rates (lslam_car_rates), inlined into lslam_motion_rates: one call per motion step */
+static inline lslam_status_t car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+                                       float dg[5])
 {
     /* outside the model's domain: no motion (every output defined), and the error */
     g[0] = g[1] = *w = 0.0f;
@@ -70,12 +71,18 @@ lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, f
     return LSLAM_OK;
 }
 
+lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+                               float dg[5])
+{
+    return car_rates(car, phi, steer, g, w, dg);
+}
+
 lslam_status_t lslam_motion_rates(const lslam_car_t *veh, float phi, float u1, lslam_motion_rates_t *o)
 {
     o->k[0] = o->k[1] = o->kw = 0.0f;
     o->dk[0] = o->dk[1] = 0.0f;
     if (veh->motion == LSLAM_MOTION_CAR) {
-        return lslam_car_rates(veh, phi, u1, o->g, &o->w, o->dg);
+        return car_rates(veh, phi, u1, o->g, &o->w, o->dg);
     }
     for (int i = 0; i < 5; i++) {
         o->dg[i] = 0.0f;

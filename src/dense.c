@@ -8,6 +8,7 @@
  * Cost per observation: O(n^2) with n = 2 + 2 * (active landmarks); no allocation. */
 #include <string.h>
 
+#include "densekf.h"
 #include "internal.h"
 
 #define PIJ(pt, s, i, j) ((pt)->P[(size_t)(i) * (s) + (size_t)(j)])
@@ -104,69 +105,17 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     return gauss2_eval(S, y[0], y[1], d2, ll);
 }
 
-/* Kalman update of the dense filter with observation k of the landmark in slot `slot`:
- * M = P H^T, S = H M + Q, G = M S^-1, x += G y, P -= G M^T. Every loop runs over contiguous rows
- * (M from rows a, a+1, 0, 1 of the symmetric P), so the compiler vectorises them. P -= G M^T is
- * symmetric up to float rounding (G_i M_j and G_j M_i differ in the last bit); that asymmetry
- * random-walks at ~1e-7 relative per update and never feeds back (M is read from rows), and
- * slot_drop / reentry symmetrise exactly. Returns the log-likelihood, NAN when S is not positive
- * definite. O(n^2). */
+/* Kalman update of the dense filter with observation k of the landmark in slot `slot`
+ * (densekf.h); with_eta: the heading proposal's deviation is the last state (index n - 1), with
+ * H = [-I .. I .. -J], J = dR/dphi z = (-z_y, z_x). Returns the log-likelihood, NAN when S is not
+ * positive definite. O(n^2). */
 static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot, uint16_t n,
                             int with_eta)
 {
     lslam_scratch_t *sc = &f->scratch;
-    const uint16_t st = f->dense_stride;
-    const uint16_t a = (uint16_t)(2u + 2u * slot);
-    float *restrict M0 = sc->M;
-    float *restrict M1 = sc->M + LSLAM_DENSE_DIM;
-    float *restrict G0 = sc->G;
-    float *restrict G1 = sc->G + LSLAM_DENSE_DIM;
-    const float *ra0 = &PIJ(pt, st, a, 0);
-    const float *ra1 = &PIJ(pt, st, a + 1u, 0);
-    const float *r0 = &PIJ(pt, st, 0, 0);
-    const float *r1 = &PIJ(pt, st, 1, 0);
-    /* with eta (last index e = n - 1): H = [-I .. I .. -J], J = dR/dphi z = (-z_y, z_x) */
-    const uint16_t e = (uint16_t)(n - 1u);
-    const float J0 = with_eta ? -sc->z[k][1] : 0.0f;
-    const float J1 = with_eta ? sc->z[k][0] : 0.0f;
-    const float *re = &PIJ(pt, st, e, 0);
-    if (with_eta) {
-        for (uint16_t i = 0; i < n; i++) {
-            M0[i] = ra0[i] - r0[i] - J0 * re[i];
-            M1[i] = ra1[i] - r1[i] - J1 * re[i];
-        }
-    } else {
-        for (uint16_t i = 0; i < n; i++) {
-            M0[i] = ra0[i] - r0[i];
-            M1[i] = ra1[i] - r1[i];
-        }
-    }
-    const float S[3] = {M0[a] - M0[0] - J0 * M0[e] + sc->Q[k][0],
-                        0.5f * (M1[a] - M1[0] - J0 * M1[e] + M0[a + 1u] - M0[1] - J1 * M0[e]) + sc->Q[k][1],
-                        M1[a + 1u] - M1[1] - J1 * M1[e] + sc->Q[k][2]};
-    float Si[3];
-    const float det = sym2_inv(S, Si);
-    if (!(det > 0.0f)) {
-        return NAN;
-    }
-    const float xe = with_eta ? pt->x[e] : 0.0f;
-    const float y0 = sc->z[k][0] - (pt->x[a] - pt->x[0] - J0 * xe);
-    const float y1 = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1] - J1 * xe);
-    float *restrict x = pt->x;
-    for (uint16_t i = 0; i < n; i++) {
-        G0[i] = M0[i] * Si[0] + M1[i] * Si[1];
-        G1[i] = M0[i] * Si[1] + M1[i] * Si[2];
-        x[i] += G0[i] * y0 + G1[i] * y1;
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        float *restrict row = &PIJ(pt, st, i, 0);
-        const float g0 = G0[i];
-        const float g1 = G1[i];
-        for (uint16_t j = 0; j < n; j++) {
-            row[j] -= g0 * M0[j] + g1 * M1[j];
-        }
-    }
-    return gauss_ll(sym2_quad(Si, y0, y1), det);
+    const float J[2] = {-sc->z[k][1], sc->z[k][0]};
+    return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, (uint16_t)(2u + 2u * slot), sc->z[k], sc->Q[k],
+                            with_eta ? J : NULL, sc->M, sc->G, LSLAM_DENSE_DIM);
 }
 
 static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
@@ -174,45 +123,19 @@ static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, u
     return dense_update_n(f, pt, k, slot, dense_dim(pt), 0);
 }
 
-/* make P exactly symmetric (average of the two triangles). O(n^2), run when the active set
- * changes, not per update. */
+/* make P exactly symmetric. O(n^2), run when the active set changes, not per update. */
 static void dense_symmetrise(lslam_filter_t *f, lslam_particle_t *pt)
 {
-    const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
-    for (uint16_t i = 1; i < n; i++) {
-        for (uint16_t j = 0; j < i; j++) {
-            const float v = 0.5f * (PIJ(pt, st, i, j) + PIJ(pt, st, j, i));
-            PIJ(pt, st, i, j) = v;
-            PIJ(pt, st, j, i) = v;
-        }
-    }
+    lslam_dkf_symmetrise(pt->P, f->dense_stride, dense_dim(pt));
 }
 
 /* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
 static void slot_drop(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
 {
-    const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
     const uint16_t last = (uint16_t)(pt->n_active - 1u);
     if (u != last) {
-        const uint16_t a = (uint16_t)(2u + 2u * u);
-        const uint16_t b = (uint16_t)(2u + 2u * last);
-        for (uint16_t c = 0; c < 2u; c++) {
-            for (uint16_t j = 0; j < n; j++) { /* swap rows */
-                const float t = PIJ(pt, st, a + c, j);
-                PIJ(pt, st, a + c, j) = PIJ(pt, st, b + c, j);
-                PIJ(pt, st, b + c, j) = t;
-            }
-            for (uint16_t i = 0; i < n; i++) { /* swap columns */
-                const float t = PIJ(pt, st, i, a + c);
-                PIJ(pt, st, i, a + c) = PIJ(pt, st, i, b + c);
-                PIJ(pt, st, i, b + c) = t;
-            }
-            const float t = pt->x[a + c];
-            pt->x[a + c] = pt->x[b + c];
-            pt->x[b + c] = t;
-        }
+        lslam_dkf_swap(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, (uint16_t)(2u + 2u * u),
+                       (uint16_t)(2u + 2u * last));
         const uint16_t moved = pt->slot_lm[last];
         pt->slot_lm[u] = moved;
         pt->lm[moved].slot = u;
@@ -291,26 +214,8 @@ static uint16_t slot_get(lslam_filter_t *f, lslam_particle_t *pt)
 static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float m0, float m1,
                         const float C[3], int correlated)
 {
-    const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
-    const uint16_t a = n;
-    for (uint16_t i = 0; i < n; i++) {
-        const float c0 = correlated ? PIJ(pt, st, i, 0) : 0.0f;
-        const float c1 = correlated ? PIJ(pt, st, i, 1) : 0.0f;
-        PIJ(pt, st, i, a) = c0;
-        PIJ(pt, st, i, a + 1u) = c1;
-        PIJ(pt, st, a, i) = c0;
-        PIJ(pt, st, a + 1u, i) = c1;
-    }
-    const float r0 = correlated ? PIJ(pt, st, 0, 0) : 0.0f;
-    const float r1 = correlated ? PIJ(pt, st, 0, 1) : 0.0f;
-    const float r2 = correlated ? PIJ(pt, st, 1, 1) : 0.0f;
-    PIJ(pt, st, a, a) = r0 + C[0];
-    PIJ(pt, st, a, a + 1u) = r1 + C[1];
-    PIJ(pt, st, a + 1u, a) = r1 + C[1];
-    PIJ(pt, st, a + 1u, a + 1u) = r2 + C[2];
-    pt->x[a] = m0;
-    pt->x[a + 1u] = m1;
+    const float m[2] = {m0, m1};
+    lslam_dkf_append(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, m, C, correlated);
     const uint16_t u = pt->n_active++;
     pt->slot_lm[u] = l;
     pt->lm[l].slot = u;

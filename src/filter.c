@@ -3,6 +3,7 @@
  * knows every variant, through the table below. */
 #include <string.h>
 
+#include "clock.h"
 #include "internal.h"
 
 /* index widths against the capacities (config.h range-checks each capacity alone) */
@@ -264,15 +265,7 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
 static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
 {
     if (f->have_control != 0u && t_us > f->t_us) {
-        /* a gap in the data (a log paused, a clock jump): the held control is not the vehicle's
-         * over it; integrate at most max_gap_ms */
-        int64_t span = t_us - f->t_us;
-        const int64_t max_span = (int64_t)f->prm.max_gap_ms * 1000;
-        if (span > max_span) {
-            span = max_span;
-            f->cnt.time_gaps++;
-        }
-        const float dt = (float)span * 1e-6f;
+        const float dt = lslam_interval_s(f->t_us, t_us, f->prm.max_gap_ms, &f->cnt.time_gaps);
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
             f->variant->motion(f, &f->particle[i], dt, phi_given);
         }
@@ -344,6 +337,39 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     memcpy(f->obs_lm[dst], f->obs_lm[src], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
 }
 
+/* the particle set's step (lslam_pf_step) over one scan */
+typedef struct {
+    lslam_filter_t *f;
+    const lslam_obs_t *obs;
+    uint16_t n;
+} step_ctx_t;
+
+/* one particle's scan and its record of what each observation became */
+static void step_observe(void *ctx, uint16_t i, float *logw, int live)
+{
+    const step_ctx_t *c = ctx;
+    lslam_filter_t *f = c->f;
+    for (uint16_t k = 0; k < c->n; k++) {
+        f->obs_lm[i][k] = LSLAM_ID_UNKNOWN;
+    }
+    if (!live) {
+        return; /* a faulted particle waits for resampling */
+    }
+    f->variant->observe(f, &f->particle[i], logw, c->obs, c->n);
+    const lslam_scratch_t *sc = &f->scratch;
+    for (uint16_t k = 0; k < c->n; k++) {
+        const uint8_t d = sc->as.decision[k];
+        if (d == DEC_MATCH || d == DEC_NEW) {
+            f->obs_lm[i][k] = sc->as.lmid[k];
+        }
+    }
+}
+
+static void step_copy(void *ctx, uint16_t dst, uint16_t src)
+{
+    copy_particle(((step_ctx_t *)ctx)->f, dst, src);
+}
+
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep)
 {
@@ -393,41 +419,18 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
     const uint32_t m0 = f->cnt.matched;
     const uint32_t n0 = f->cnt.new_landmarks;
     const uint32_t i0 = f->cnt.ignored;
-    const uint16_t np = f->prm.n_particles;
     f->n_last_obs = n;
-    for (uint16_t i = 0; i < np; i++) {
-        lslam_particle_t *pt = &f->particle[i];
-        f->pf.parent[i] = i;
-        for (uint16_t k = 0; k < n; k++) {
-            f->obs_lm[i][k] = LSLAM_ID_UNKNOWN;
-        }
-        if (!(f->pf.logw[i] > -INFINITY)) {
-            continue; /* a faulted particle waits for resampling */
-        }
-        f->variant->observe(f, pt, &f->pf.logw[i], obs, n);
-        if (!(f->pf.logw[i] < INFINITY)) {
-            /* a weight that is not a number (a likelihood of inputs at the edge of float): the
-             * particle's state is not to be trusted either */
-            lslam_particle_fault(f, &f->pf.logw[i]);
-        }
-        for (uint16_t k = 0; k < n; k++) {
-            const uint8_t d = sc->as.decision[k];
-            if (d == DEC_MATCH || d == DEC_NEW) {
-                f->obs_lm[i][k] = sc->as.lmid[k];
-            }
-        }
-    }
-    /* weights relative to the best particle; effective sample size */
+    step_ctx_t ctx = {f, obs, n};
     int all_faulted;
-    const float ess = lslam_pf_normalise(&f->pf, &all_faulted);
+    float ess;
+    const uint8_t resampled = (uint8_t)lslam_pf_step(&f->pf, &f->rng, step_observe, step_copy, &ctx,
+                                                     f->prm.resample_ess_frac, &f->cnt.numeric_faults, &all_faulted,
+                                                     &ess);
     if (all_faulted) {
         f->cnt.weight_resets++;
     }
-    uint8_t resampled = 0u;
-    if (ess < f->prm.resample_ess_frac * (float)np) {
-        lslam_pf_resample(&f->pf, &f->rng, copy_particle, f);
+    if (resampled) {
         f->cnt.resamples++;
-        resampled = 1u;
     }
     if (rep != NULL) {
         rep->n_obs = n;

@@ -260,6 +260,12 @@ static inline float sym3_quad(const float Si[6], const float y[3])
            2.0f * (Si[1] * y[0] * y[1] + Si[2] * y[0] * y[2] + Si[4] * y[1] * y[2]);
 }
 
+/* log N(y; 0, S) of a 3-D y from d2 = y^T S^-1 y and det S */
+static inline float gauss3_ll(float d2, float detS)
+{
+    return -0.5f * d2 - 1.5f * LSLAM_LOG_2PI - 0.5f * logf(detS);
+}
+
 /* the end of every 3-D evaluation: log N(y; 0, S), d2 = y^T S^-1 y; -1 when S is not positive
  * definite (d2, ll untouched) */
 static inline int gauss3_eval(const float S[6], const float y[3], float *d2, float *ll)
@@ -270,7 +276,7 @@ static inline int gauss3_eval(const float S[6], const float y[3], float *d2, flo
         return -1;
     }
     *d2 = sym3_quad(Si, y);
-    *ll = -0.5f * *d2 - 1.5f * LSLAM_LOG_2PI - 0.5f * logf(det);
+    *ll = gauss3_ll(*d2, det);
     return 0;
 }
 

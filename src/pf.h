@@ -33,6 +33,39 @@ typedef void (*lslam_pf_copy_fn)(void *ctx, uint16_t dst, uint16_t src);
  * where each state came from, and every log weight becomes 0. One uniform draw. O(n) + copies */
 void lslam_pf_resample(lslam_pf_t *pf, lslam_rng_t *rng, lslam_pf_copy_fn copy, void *ctx);
 
+/* one particle's part of an observation step: observe(ctx, i, &logw[i], live) for every
+ * particle; live = 0 for a faulted one (weight 0 until resampled), which only clears its record of
+ * the step */
+typedef void (*lslam_pf_observe_fn)(void *ctx, uint16_t i, float *logw, int live);
+
+/* an observation step of the particle set, the one loop of every filter: each particle its own
+ * parent, observe() for each, a weight that is not a number faults its particle, the weights
+ * normalised (all faulted: reset, *all_faulted), systematic resampling through `copy` when the
+ * effective sample size (*ess) is below ess_frac * n. Returns 1 when it resampled. Inline here so that
+ * the call to lslam_pf_normalise stays an external one (the weight tests wrap it at link time).
+ * O(n) + observe + copies */
+static inline int lslam_pf_step(lslam_pf_t *pf, lslam_rng_t *rng, lslam_pf_observe_fn observe, lslam_pf_copy_fn copy,
+                                void *ctx, float ess_frac, uint32_t *faults, int *all_faulted, float *ess)
+{
+    const uint16_t np = pf->n;
+    for (uint16_t i = 0; i < np; i++) {
+        pf->parent[i] = i;
+        const int live = pf->logw[i] > -INFINITY;
+        observe(ctx, i, &pf->logw[i], live);
+        if (live && !(pf->logw[i] < INFINITY)) {
+            /* a weight that is not a number (a likelihood of inputs at the edge of float): the
+             * particle's state is not to be trusted either */
+            lslam_pf_fault(&pf->logw[i], faults);
+        }
+    }
+    *ess = lslam_pf_normalise(pf, all_faulted);
+    if (*ess < ess_frac * (float)np) {
+        lslam_pf_resample(pf, rng, copy, ctx);
+        return 1;
+    }
+    return 0;
+}
+
 /* the largest log weight (0 when every particle has faulted). O(n) */
 float lslam_pf_max_logw(const lslam_pf_t *pf);
 

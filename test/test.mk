@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng mat model model3 rate filter assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
+UNIT_TESTS := rng mat model model3 rate filter filter3 assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -35,6 +35,11 @@ $(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
 	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
 	  $(CMOCKA_LIBS) -lm -o $@
 
+$(BUILD)/test/test_oracle3: test/test_oracle3.cpp $(LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
+	  $(CMOCKA_LIBS) -lm -o $@
+
 $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< \
@@ -42,7 +47,7 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
-ASAN_TESTS := filter assoc resample fastslam2 detect tiny
+ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 
 $(BUILD)/asan/test_tiny: test/test_tiny.c $(CORE_SRC)
@@ -111,7 +116,7 @@ $(BUILD)/test/test_weights: test/test_weights.c $(LIB)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
 	  $(CMOCKA_LIBS) -lm -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_nees $(ASAN_BINS)
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
 
 test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
       $(BUILD)/test/vcan_check

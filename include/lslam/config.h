@@ -94,6 +94,16 @@
 #define LSLAM_DETECT_REFERENCE 1
 #endif
 
+/** 6-DoF filters (filter3.h): landmarks held in a particle's dense filter at once. */
+#ifndef LSLAM3_MAX_ACTIVE
+#define LSLAM3_MAX_ACTIVE 32
+#endif
+
+/** 6-DoF filters: observations per scan. */
+#ifndef LSLAM3_MAX_OBS
+#define LSLAM3_MAX_OBS 32
+#endif
+
 /* ---- range checks ---------------------------------------------------------------------- */
 #if LSLAM_MAX_PARTICLES < 1 || LSLAM_MAX_PARTICLES > 4096
 #error "LSLAM_MAX_PARTICLES must be in [1, 4096]"
@@ -141,8 +151,18 @@
 #error "LSLAM_MAX_BEAMS must be in [2, 8192]"
 #endif
 
+#if LSLAM3_MAX_ACTIVE < 1 || LSLAM3_MAX_ACTIVE > 512
+#error "LSLAM3_MAX_ACTIVE must be in [1, 512]"
+#endif
+#if LSLAM3_MAX_OBS < 1 || LSLAM3_MAX_OBS > 1024
+#error "LSLAM3_MAX_OBS must be in [1, 1024]"
+#endif
+
 /** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for
  *  the heading deviation of the heading proposal while a scan is processed. */
 #define LSLAM_DENSE_DIM (3 + 2 * LSLAM_MAX_ACTIVE)
+
+/** Dimension of the 6-DoF dense state: [p (3), landmarks (3 each)]. */
+#define LSLAM3_DENSE_DIM (3 + 3 * LSLAM3_MAX_ACTIVE)
 
 #endif /* LSLAM_CONFIG_H */

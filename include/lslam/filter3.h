@@ -1,0 +1,171 @@
+/**
+ * @file filter3.h
+ * @brief 6-DoF L-SLAM (paper section 4): each particle samples only the vehicle's rotation; given
+ * the sampled rotation history, its position and the landmarks' are one linear Kalman filter.
+ *
+ * This first 6-DoF filter is the exact L-SLAM (every landmark of a particle in its dense filter,
+ * up to LSLAM3_MAX_ACTIVE) with known data association (each observation carries its landmark's
+ * id); it stands on the planar core's machinery - the particle weights and resampling (pf.c),
+ * the dense Kalman filter (densekf.h, the same code as the planar `lslam`'s with D = 3), the
+ * matrix module and the random generator - not on copies of it. docs/algorithm.md section 10
+ * gives the math.
+ *
+ * Motion (model3.h): the airplane-like vehicle of eq. 3 (controls: speed along body X, roll rate,
+ * pitch rate) or a rigid body (body velocity and body rates); the rates are sampled per particle
+ * (eq. 33), the translation is linear given the rotation at the start of each interval, with the
+ * speed's noise as its covariance. Measurement: range, azimuth and elevation (eq. 5), turned
+ * into the relative position z = theta - p = R z_body with the covariance R Q_body R^T (eq. 39).
+ *
+ * Use:
+ *   lslam3_params_t prm; lslam3_params_default(&prm);
+ *   static lslam3_filter_t f;
+ *   lslam3_init(&f, &prm, p0, R0, seed);
+ *   lslam3_control(&f, t_us, u);           // u: airplane {v, wx, wy}; rigid {vx, vy, vz, wx, wy, wz}
+ *   lslam3_observe(&f, t_us, obs, n);      // each scan
+ *   lslam3_estimate(&f, p, R);
+ * Costs: lslam3_control O(P); lslam3_observe O(P m n^2) + resampling O(P n^2), n = 3 + 3 K.
+ * Fixed memory, no allocation, I/O, clock or global state, as the planar filter.
+ */
+#ifndef LSLAM_FILTER3_H
+#define LSLAM_FILTER3_H
+
+#include <stdint.h>
+
+#include "lslam/config.h"
+#include "lslam/particles.h"
+#include "lslam/rng.h"
+#include "lslam/types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** The 6-DoF motion models (lslam3_params_t.motion). */
+typedef enum {
+    LSLAM3_MOTION_AIRPLANE = 0, /**< eq. 3: u = {v along body X, roll rate wx, pitch rate wy} */
+    LSLAM3_MOTION_RIGID = 1     /**< u = {body velocity vx, vy, vz, body rates wx, wy, wz} */
+} lslam3_motion_t;
+
+/** Run-time parameters; lslam3_params_default() fills the paper's simulation values. */
+typedef struct {
+    uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
+    uint32_t motion;      /**< lslam3_motion_t */
+    float sigma_v_mps[3]; /**< velocity noise std: airplane [0] (speed), rigid body x, y, z */
+    float sigma_w_rps[3]; /**< angular rate noise std, body x, y, z (the airplane uses x, y) */
+    float sigma_range_m;
+    float sigma_az_rad;
+    float sigma_el_rad;
+    float new_log_p0;        /**< log weight factor of an observation that starts a landmark */
+    float resample_ess_frac; /**< resample when ESS < frac * n_particles */
+    float max_speed_mps;     /**< physical limits of the inputs (LSLAM_ERR_LIMIT beyond) */
+    float max_rate_rps;
+    float max_obs_range_m;
+    uint32_t max_gap_ms; /**< an interval longer than this is integrated over max_gap_ms only */
+} lslam3_params_t;
+
+/** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
+ *  landmark's id (known association). */
+typedef struct {
+    float range_m;
+    float az_rad;
+    float el_rad;
+    uint32_t id;
+} lslam3_obs_t;
+
+/** Event counters since lslam3_init(). */
+typedef struct {
+    uint32_t controls;        /**< accepted control samples */
+    uint32_t scans;           /**< accepted scans */
+    uint32_t updates;         /**< Kalman updates (matched observations, over the particles) */
+    uint32_t new_landmarks;   /**< landmarks started (over the particles) */
+    uint32_t pool_full;       /**< observations of a new landmark with the dense filter full */
+    uint32_t resamples;       /**< resampling steps */
+    uint32_t numeric_faults;  /**< particles whose update failed (weight 0 until resampled) */
+    uint32_t rejected_inputs; /**< calls refused: NUMERIC, LIMIT, TIME */
+    uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
+} lslam3_counters_t;
+
+/** A particle (private: read it through the accessors). */
+typedef struct {
+    float R[9];                                       /**< sampled rotation, body to world */
+    float x[LSLAM3_DENSE_DIM];                        /**< [p, theta_1 .. theta_K] */
+    float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM];     /**< its covariance, row stride DIM */
+    uint32_t lm_id[LSLAM3_MAX_ACTIVE];                /**< the landmarks' ids, by slot */
+    uint16_t n_lm;                                    /**< landmarks in the dense filter */
+} lslam3_particle_t;
+
+/** The whole 6-DoF filter (private fields: write it only through init / control / observe). */
+typedef struct {
+    lslam3_params_t prm;
+    lslam_rng_t rng;
+    int64_t t_us;
+    float u[6]; /**< held control */
+    uint8_t have_control;
+    uint8_t initialised;
+    lslam_pf_t pf;
+    lslam3_counters_t cnt;
+    float z[LSLAM3_MAX_OBS][3];          /* scratch: world-frame relative positions of a scan */
+    float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
+    float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
+    float G[3 * LSLAM3_DENSE_DIM];
+    lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
+} lslam3_filter_t;
+
+/** The paper's 3-D simulation values (section 5.2): airplane, sigma_v 0.05 m/s, sigma_w 1 deg/s,
+ *  sigma_range 0.1 m, sigma_angles 3 deg; 20 particles. O(1). */
+void lslam3_params_default(lslam3_params_t *prm);
+
+/** Check the parameters and reset the filter to the known pose (p0, R0; R0 re-orthonormalised).
+ *  O(P). @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_NUMERIC (a non-finite pose);
+ *  LSLAM_ERR_CONFIG (a parameter out of range); on error nothing changed. */
+lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
+                           uint64_t seed);
+
+/** A control sample at t_us: the motion since the previous event is integrated with the held
+ *  control (zero-order hold), then u is held. O(P).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_NUMERIC (a value not finite);
+ *  LSLAM_ERR_LIMIT (a speed beyond max_speed_mps, a rate beyond max_rate_rps); LSLAM_ERR_TIME (t_us
+ *  before the filter's time). On error nothing changed. */
+lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6]);
+
+/** As lslam3_control(), but every particle's rotation at t_us becomes R_given (rotation aiding,
+ *  and the oracle tests: given the rotation history the filter is the exact linear one). */
+lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9]);
+
+/** A scan of n observations at t_us (motion integrated first). An observation of a landmark the
+ *  particle has updates it; of an unknown one starts it (weight factor new_log_p0) while the dense
+ *  filter has room, else it is counted in pool_full and unused. Then the weights are normalised
+ *  and the particles resampled when the effective sample size is low. O(P m n^2).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_CAPACITY (n > LSLAM3_MAX_OBS);
+ *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
+ *  max_obs_range_m); LSLAM_ERR_TIME. On error nothing changed. */
+lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
+
+/** Weighted mean position and the rotation of the weighted chordal mean (sum of w R,
+ *  re-orthonormalised); either output may be NULL. O(P).
+ *  @return LSLAM_OK, LSLAM_ERR_ARG, LSLAM_ERR_STATE. */
+lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9]);
+
+/** Landmark `i` of particle `particle`: mean, covariance {xx, xy, xz, yy, yz, zz} and id (any
+ *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG (a bad index, not initialised). */
+lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
+                               uint32_t *id);
+
+/** Landmarks of a particle (0 for a bad index). O(1). */
+uint16_t lslam3_landmark_count(const lslam3_filter_t *f, uint16_t particle);
+
+/** Position mean and covariance {xx, xy, xz, yy, yz, zz} of one particle, and its rotation (any
+ *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG. */
+lslam_status_t lslam3_particle(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9]);
+
+/** The log weight of a particle relative to the heaviest, after the last step. O(1). */
+float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle);
+
+/** The event counters (NULL for f NULL). O(1). */
+const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LSLAM_FILTER3_H */

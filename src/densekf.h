@@ -1,0 +1,175 @@
+/* The dense linear Kalman filter of the L-SLAM variants (internal), for a landmark dimension D of
+ * 2 (planar) or 3 (6-DoF): one implementation for both, each function static inline with D a
+ * constant at its call sites, so the compiler unrolls the loops over D and vectorises the loops
+ * over the state. The state is x = [p (D), theta_1 (D), ..., theta_K (D), (extra)] with its full
+ * covariance P, row-major with row stride st; n is the state size in use.
+ * The measurement of the landmark block at index a is the relative position z = theta - p
+ * (- J e_last: an optional extra state at index e = n - 1 entering each component with
+ * coefficient J[c], the planar heading proposal's deviation) with noise Q, packed symmetric:
+ * D = 2 {00, 01, 11}, D = 3 {00, 01, 02, 11, 12, 22}. No allocation; the caller gives the
+ * workspaces. */
+#ifndef LSLAM_DENSEKF_H
+#define LSLAM_DENSEKF_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "mat.h"
+
+#define LSLAM_DKF(P, st, i, j) ((P)[(size_t)(i) * (st) + (size_t)(j)])
+
+/* index of entry (c, d), c <= d, in the packed D x D layout */
+static inline int lslam_sym_index(int D, int c, int d)
+{
+    return D == 2 ? c + d : (c == 0 ? d : c + d + 1);
+}
+
+/* Kalman update with the relative-position measurement z (noise Q) of the block at a:
+ * M = H P (D rows of the workspace M, row stride ws), S = M H^T + Q, G = P H^T S^-1 (workspace G),
+ * x += G y, P -= G M. Every loop runs over contiguous rows of P (M from rows a + c and c). P -= G M
+ * is symmetric up to float rounding (the two triangles differ in the last bit; that asymmetry
+ * random-walks at ~1e-7 relative per update and never feeds back, M being read from rows;
+ * lslam_dkf_symmetrise makes it exact when the state's layout changes). Returns the
+ * log-likelihood of z, NAN when S is not positive definite (nothing changed then). O(D n^2). */
+static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
+                                     uint16_t a, const float *z, const float *Q, const float *J,
+                                     float *restrict M, float *restrict G, size_t ws)
+{
+    const uint16_t e = (uint16_t)(n - 1u);
+    const float *re = &LSLAM_DKF(P, st, e, 0);
+    float Jc[3] = {0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        const float *rac = &LSLAM_DKF(P, st, a + c, 0);
+        const float *rc = &LSLAM_DKF(P, st, c, 0);
+        float *restrict Mc = M + (size_t)c * ws;
+        if (J != NULL) {
+            Jc[c] = J[c];
+            for (uint16_t i = 0; i < n; i++) {
+                Mc[i] = rac[i] - rc[i] - Jc[c] * re[i];
+            }
+        } else {
+            for (uint16_t i = 0; i < n; i++) {
+                Mc[i] = rac[i] - rc[i];
+            }
+        }
+    }
+    /* S = M H^T + Q, made exactly symmetric */
+    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        const float *Mc = M + (size_t)c * ws;
+        for (int d = c; d < D; d++) {
+            const float *Md = M + (size_t)d * ws;
+            const int q = lslam_sym_index(D, c, d);
+            if (c == d) {
+                S[q] = Mc[a + c] - Mc[c] - Jc[c] * Mc[e] + Q[q];
+            } else {
+                S[q] = 0.5f * (Md[a + c] - Md[c] - Jc[c] * Md[e] + Mc[a + d] - Mc[d] - Jc[d] * Mc[e]) + Q[q];
+            }
+        }
+    }
+    float Si[6];
+    const float det = D == 2 ? sym2_inv(S, Si) : sym3_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return NAN;
+    }
+    const float xe = J != NULL ? x[e] : 0.0f;
+    float y[3] = {0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        y[c] = z[c] - (x[a + c] - x[c] - Jc[c] * xe);
+    }
+    float Sf[3][3];
+    for (int c = 0; c < D; c++) {
+        for (int d = 0; d < D; d++) {
+            Sf[c][d] = Si[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
+        }
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        float dx = 0.0f;
+        for (int c = 0; c < D; c++) {
+            float g = M[i] * Sf[c][0];
+            for (int d = 1; d < D; d++) {
+                g += M[(size_t)d * ws + i] * Sf[c][d];
+            }
+            G[(size_t)c * ws + i] = g;
+            dx = c == 0 ? g * y[0] : dx + g * y[c];
+        }
+        x[i] += dx;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        float *restrict row = &LSLAM_DKF(P, st, i, 0);
+        float g[3] = {0.0f, 0.0f, 0.0f};
+        for (int c = 0; c < D; c++) {
+            g[c] = G[(size_t)c * ws + i];
+        }
+        for (uint16_t j = 0; j < n; j++) {
+            float s = g[0] * M[j];
+            for (int c = 1; c < D; c++) {
+                s += g[c] * M[(size_t)c * ws + j];
+            }
+            row[j] -= s;
+        }
+    }
+    const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
+    return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
+}
+
+/* P exactly symmetric (the average of its two triangles). O(n^2): when the layout changes, not
+ * per update */
+static inline void lslam_dkf_symmetrise(float *P, uint16_t st, uint16_t n)
+{
+    for (uint16_t i = 1; i < n; i++) {
+        for (uint16_t j = 0; j < i; j++) {
+            const float v = 0.5f * (LSLAM_DKF(P, st, i, j) + LSLAM_DKF(P, st, j, i));
+            LSLAM_DKF(P, st, i, j) = v;
+            LSLAM_DKF(P, st, j, i) = v;
+        }
+    }
+}
+
+/* swap the D-blocks at a and b (rows, columns and means). O(D n) */
+static inline void lslam_dkf_swap(float *x, float *P, uint16_t st, uint16_t n, int D, uint16_t a, uint16_t b)
+{
+    for (int c = 0; c < D; c++) {
+        for (uint16_t j = 0; j < n; j++) {
+            const float t = LSLAM_DKF(P, st, a + c, j);
+            LSLAM_DKF(P, st, a + c, j) = LSLAM_DKF(P, st, b + c, j);
+            LSLAM_DKF(P, st, b + c, j) = t;
+        }
+        for (uint16_t i = 0; i < n; i++) {
+            const float t = LSLAM_DKF(P, st, i, a + c);
+            LSLAM_DKF(P, st, i, a + c) = LSLAM_DKF(P, st, i, b + c);
+            LSLAM_DKF(P, st, i, b + c) = t;
+        }
+        const float t = x[a + c];
+        x[a + c] = x[b + c];
+        x[b + c] = t;
+    }
+}
+
+/* a new block at index n (the state grows to n + D) with mean m and covariance C (packed):
+ * correlated - a new landmark theta = p + z, its rows copied from the robot's and C = Q added to
+ * the robot block (C + P_pp); else uncorrelated with the rest (a covariance-intersection
+ * re-entry). O(D n) */
+static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n, int D, const float *m,
+                                    const float *C, int correlated)
+{
+    const uint16_t a = n;
+    for (uint16_t i = 0; i < n; i++) {
+        for (int c = 0; c < D; c++) {
+            const float v = correlated ? LSLAM_DKF(P, st, i, c) : 0.0f;
+            LSLAM_DKF(P, st, i, a + c) = v;
+            LSLAM_DKF(P, st, a + c, i) = v;
+        }
+    }
+    for (int c = 0; c < D; c++) {
+        for (int d = c; d < D; d++) {
+            const float r = correlated ? LSLAM_DKF(P, st, c, d) : 0.0f;
+            const float v = r + C[lslam_sym_index(D, c, d)];
+            LSLAM_DKF(P, st, a + c, a + d) = v;
+            LSLAM_DKF(P, st, a + d, a + c) = v;
+        }
+        x[a + c] = m[c];
+    }
+}
+
+#endif /* LSLAM_DENSEKF_H */

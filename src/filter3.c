@@ -1,0 +1,448 @@
+/* 6-DoF L-SLAM, exact variant, known association (include/lslam/filter3.h; docs/algorithm.md
+ * section 10). Per particle: the sampled rotation R and one dense linear Kalman filter over
+ * [p, theta_1 .. theta_K] (densekf.h with D = 3, the planar filter's code). The particle
+ * machinery is pf.c's, the models model3.c's. */
+#include "lslam/filter3.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "clock.h"
+#include "densekf.h"
+#include "lslam/model3.h"
+#include "mat.h"
+#include "pf.h"
+
+#define DIM3 LSLAM3_DENSE_DIM
+
+static uint16_t dim(const lslam3_particle_t *pt)
+{
+    return (uint16_t)(3u + 3u * pt->n_lm);
+}
+
+void lslam3_params_default(lslam3_params_t *prm)
+{
+    if (prm == NULL) {
+        return;
+    }
+    memset(prm, 0, sizeof(*prm));
+    const float deg = 0.017453293f;
+    prm->n_particles = 20;
+    prm->motion = LSLAM3_MOTION_AIRPLANE;
+    prm->sigma_v_mps[0] = prm->sigma_v_mps[1] = prm->sigma_v_mps[2] = 0.05f;
+    prm->sigma_w_rps[0] = prm->sigma_w_rps[1] = prm->sigma_w_rps[2] = 1.0f * deg;
+    prm->sigma_range_m = 0.1f;
+    prm->sigma_az_rad = 3.0f * deg;
+    prm->sigma_el_rad = 3.0f * deg;
+    prm->new_log_p0 = -10.0f;
+    prm->resample_ess_frac = 0.75f;
+    prm->max_speed_mps = 50.0f;
+    prm->max_rate_rps = 10.0f;
+    prm->max_obs_range_m = 1000.0f;
+    prm->max_gap_ms = 1000u;
+}
+
+static int in(float v, float lo, float hi)
+{
+    return v >= lo && v <= hi;
+}
+
+static lslam_status_t check(const lslam3_params_t *p)
+{
+    const float big = 3.0e38f;
+    int ok = p->n_particles >= 1u && p->n_particles <= LSLAM_MAX_PARTICLES && p->motion <= LSLAM3_MOTION_RIGID;
+    for (int i = 0; i < 3; i++) {
+        ok = ok && in(p->sigma_v_mps[i], 0.0f, big) && in(p->sigma_w_rps[i], 0.0f, big);
+    }
+    ok = ok && p->sigma_range_m > 0.0f && p->sigma_az_rad > 0.0f && p->sigma_el_rad > 0.0f &&
+         in(p->sigma_range_m, 0.0f, big) && in(p->sigma_az_rad, 0.0f, big) && in(p->sigma_el_rad, 0.0f, big) &&
+         in(p->new_log_p0, -big, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
+         p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
+         in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
+         p->max_gap_ms <= 3600000u;
+    return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
+}
+
+lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
+                           uint64_t seed)
+{
+    if (f == NULL || prm == NULL || p0 == NULL || R0 == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    for (int i = 0; i < 9; i++) {
+        if (!isfinite(R0[i]) || (i < 3 && !isfinite(p0[i]))) {
+            return LSLAM_ERR_NUMERIC;
+        }
+    }
+    if (check(prm) != LSLAM_OK) {
+        return LSLAM_ERR_CONFIG;
+    }
+    f->prm = *prm;
+    lslam_rng_seed(&f->rng, seed);
+    f->t_us = INT64_MIN;
+    memset(f->u, 0, sizeof(f->u));
+    f->have_control = 0u;
+    memset(&f->cnt, 0, sizeof(f->cnt));
+    for (uint16_t i = 0; i < prm->n_particles; i++) {
+        lslam3_particle_t *pt = &f->particle[i];
+        memcpy(pt->R, R0, sizeof(pt->R));
+        lslam_r3_orthonormalise(pt->R);
+        pt->n_lm = 0u;
+        for (int c = 0; c < 3; c++) {
+            pt->x[c] = p0[c];
+            for (int d = 0; d < 3; d++) {
+                LSLAM_DKF(pt->P, DIM3, c, d) = 0.0f;
+            }
+        }
+    }
+    lslam_pf_reset(&f->pf, prm->n_particles);
+    f->initialised = 1u;
+    return LSLAM_OK;
+}
+
+/* one particle over dt with the held control: the rates drawn (eq. 33), the translation's mean
+ * with the rotation at the interval's start and the measured velocity, its covariance that of the
+ * velocity noise: Q = dt^2 R diag(sv^2) R^T (airplane: the speed's along R e_x) */
+static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+{
+    const lslam3_params_t *prm = &f->prm;
+    const float *u = f->u;
+    float w[3];
+    float vb[3];
+    float sv[3];
+    if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
+        vb[0] = u[0];
+        vb[1] = vb[2] = 0.0f;
+        sv[0] = prm->sigma_v_mps[0];
+        sv[1] = sv[2] = 0.0f;
+        w[0] = u[1] + prm->sigma_w_rps[0] * lslam_rng_normal(&f->rng);
+        w[1] = u[2] + prm->sigma_w_rps[1] * lslam_rng_normal(&f->rng);
+        w[2] = 0.0f;
+    } else {
+        for (int i = 0; i < 3; i++) {
+            vb[i] = u[i];
+            sv[i] = prm->sigma_v_mps[i];
+            w[i] = u[3 + i] + prm->sigma_w_rps[i] * lslam_rng_normal(&f->rng);
+        }
+    }
+    const float Sv[6] = {dt * dt * sv[0] * sv[0], 0.0f, 0.0f, dt * dt * sv[1] * sv[1], 0.0f, dt * dt * sv[2] * sv[2]};
+    float Q[6];
+    sym3_sandwich(pt->R, Sv, Q);
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            const float q = Q[lslam_sym_index(3, c, d)];
+            LSLAM_DKF(pt->P, DIM3, c, d) += q;
+            if (d != c) {
+                LSLAM_DKF(pt->P, DIM3, d, c) += q;
+            }
+        }
+    }
+    if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
+        (void)lslam_airplane_step(pt->x, pt->R, vb[0], w[0], w[1], dt);
+    } else {
+        (void)lslam_rigid_step(pt->x, pt->R, vb, w, dt);
+    }
+}
+
+/* refuse a time before the filter's; else integrate the held control up to it */
+static lslam_status_t advance(lslam3_filter_t *f, int64_t t_us)
+{
+    if (t_us < f->t_us) {
+        f->cnt.rejected_inputs++;
+        return LSLAM_ERR_TIME;
+    }
+    if (f->have_control != 0u && t_us > f->t_us) {
+        const float dt = lslam_interval_s(f->t_us, t_us, f->prm.max_gap_ms, &f->cnt.time_gaps);
+        for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+            motion(f, &f->particle[i], dt);
+        }
+    }
+    f->t_us = t_us;
+    return LSLAM_OK;
+}
+
+static lslam_status_t control(lslam3_filter_t *f, int64_t t_us, const float u[6], const float *R_given)
+{
+    if (f == NULL || u == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    const int nu = f->prm.motion == LSLAM3_MOTION_AIRPLANE ? 3 : 6;
+    int finite = 1;
+    for (int i = 0; i < nu; i++) {
+        finite = finite && isfinite(u[i]);
+    }
+    for (int i = 0; R_given != NULL && i < 9; i++) {
+        finite = finite && isfinite(R_given[i]);
+    }
+    if (!finite) {
+        f->cnt.rejected_inputs++;
+        return LSLAM_ERR_NUMERIC;
+    }
+    const float vmax = f->prm.max_speed_mps;
+    const float wmax = f->prm.max_rate_rps;
+    int within = 1;
+    for (int i = 0; i < nu; i++) {
+        const int is_rate = f->prm.motion == LSLAM3_MOTION_AIRPLANE ? i > 0 : i >= 3;
+        within = within && fabsf(u[i]) <= (is_rate ? wmax : vmax);
+    }
+    if (!within) {
+        f->cnt.rejected_inputs++;
+        return LSLAM_ERR_LIMIT;
+    }
+    const lslam_status_t st = advance(f, t_us);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    if (R_given != NULL) {
+        float R[9];
+        memcpy(R, R_given, sizeof(R));
+        lslam_r3_orthonormalise(R);
+        for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+            memcpy(f->particle[i].R, R, sizeof(R));
+        }
+    }
+    memcpy(f->u, u, (size_t)nu * sizeof(float));
+    f->have_control = 1u;
+    f->cnt.controls++;
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6])
+{
+    return control(f, t_us, u, NULL);
+}
+
+lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9])
+{
+    if (R_given == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    return control(f, t_us, u, R_given);
+}
+
+/* the particle set's step (lslam_pf_step) over one scan */
+typedef struct {
+    lslam3_filter_t *f;
+    const lslam3_obs_t *obs;
+    uint16_t n;
+} step_ctx_t;
+
+/* resampling's copy: the rotation, the used part of the dense filter, the ids */
+static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
+{
+    lslam3_filter_t *f = ((const step_ctx_t *)ctx)->f;
+    lslam3_particle_t *d = &f->particle[dst];
+    const lslam3_particle_t *s = &f->particle[src];
+    const uint16_t n = dim(s);
+    memcpy(d->R, s->R, sizeof(d->R));
+    memcpy(d->x, s->x, (size_t)n * sizeof(float));
+    for (uint16_t i = 0; i < n; i++) {
+        memcpy(&LSLAM_DKF(d->P, DIM3, i, 0), &LSLAM_DKF(s->P, DIM3, i, 0), (size_t)n * sizeof(float));
+    }
+    memcpy(d->lm_id, s->lm_id, (size_t)s->n_lm * sizeof(uint32_t));
+    d->n_lm = s->n_lm;
+}
+
+/* the slot of landmark id, or n_lm (absent). O(K) */
+static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
+{
+    for (uint16_t s = 0; s < pt->n_lm; s++) {
+        if (pt->lm_id[s] == id) {
+            return s;
+        }
+    }
+    return pt->n_lm;
+}
+
+/* one particle's scan: each observation turned into the world-frame relative position at the
+ * particle's rotation (eq. 37, 39), then an update of its landmark or a new landmark */
+static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, const lslam3_obs_t *obs,
+                             uint16_t n)
+{
+    const lslam3_params_t *prm = &f->prm;
+    for (uint16_t k = 0; k < n; k++) {
+        float zb[3];
+        float Qb[6];
+        lslam_sph_to_body(obs[k].range_m, obs[k].az_rad, obs[k].el_rad, prm->sigma_range_m, prm->sigma_az_rad,
+                          prm->sigma_el_rad, zb, Qb);
+        float *z = f->z[k];
+        float *Q = f->Q[k];
+        mat3_vec(pt->R, zb, z);
+        sym3_sandwich(pt->R, Qb, Q);
+        const uint16_t s = find(pt, obs[k].id);
+        if (s < pt->n_lm) {
+            const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, (uint16_t)(3u + 3u * s), z, Q, NULL,
+                                              f->M, f->G, DIM3);
+            if (isnan(ll)) {
+                lslam_pf_fault(logw, &f->cnt.numeric_faults);
+                return;
+            }
+            *logw += ll;
+            f->cnt.updates++;
+        } else if (pt->n_lm < LSLAM3_MAX_ACTIVE) {
+            const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
+            lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, Q, 1);
+            pt->lm_id[pt->n_lm++] = obs[k].id;
+            *logw += prm->new_log_p0;
+            f->cnt.new_landmarks++;
+        } else {
+            f->cnt.pool_full++;
+        }
+    }
+}
+
+static void step_observe(void *ctx, uint16_t i, float *logw, int live)
+{
+    const step_ctx_t *c = ctx;
+    if (live) {
+        observe_particle(c->f, &c->f->particle[i], logw, c->obs, c->n);
+    }
+}
+
+lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n)
+{
+    if (f == NULL || (obs == NULL && n > 0u)) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    if (n > LSLAM3_MAX_OBS) {
+        f->cnt.rejected_inputs++;
+        return LSLAM_ERR_CAPACITY;
+    }
+    for (uint16_t k = 0; k < n; k++) {
+        if (!isfinite(obs[k].range_m) || !isfinite(obs[k].az_rad) || !isfinite(obs[k].el_rad) ||
+            !(obs[k].range_m > 0.0f)) {
+            f->cnt.rejected_inputs++;
+            return LSLAM_ERR_NUMERIC;
+        }
+        if (obs[k].range_m > f->prm.max_obs_range_m) {
+            f->cnt.rejected_inputs++;
+            return LSLAM_ERR_LIMIT;
+        }
+    }
+    const lslam_status_t st = advance(f, t_us);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    step_ctx_t ctx = {f, obs, n};
+    int all_faulted;
+    float ess;
+    if (lslam_pf_step(&f->pf, &f->rng, step_observe, copy_particle, &ctx, f->prm.resample_ess_frac,
+                      &f->cnt.numeric_faults, &all_faulted, &ess)) {
+        f->cnt.resamples++;
+    }
+    f->cnt.scans++;
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
+{
+    if (f == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    double ws = 0.0;
+    double pm[3] = {0.0, 0.0, 0.0};
+    double Rm[9] = {0.0};
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        const float lw = f->pf.logw[i];
+        const double w = isfinite(lw) ? exp((double)lw) : 0.0;
+        ws += w;
+        for (int c = 0; c < 3; c++) {
+            pm[c] += w * (double)f->particle[i].x[c];
+        }
+        for (int c = 0; c < 9; c++) {
+            Rm[c] += w * (double)f->particle[i].R[c];
+        }
+    }
+    if (!(ws > 0.0)) {
+        ws = 1.0;
+    }
+    if (p != NULL) {
+        for (int c = 0; c < 3; c++) {
+            p[c] = (float)(pm[c] / ws);
+        }
+    }
+    if (R != NULL) {
+        for (int c = 0; c < 9; c++) {
+            R[c] = (float)(Rm[c] / ws);
+        }
+        lslam_r3_orthonormalise(R);
+    }
+    return LSLAM_OK;
+}
+
+static int valid(const lslam3_filter_t *f, uint16_t particle)
+{
+    return f != NULL && f->initialised != 0u && particle < f->prm.n_particles;
+}
+
+uint16_t lslam3_landmark_count(const lslam3_filter_t *f, uint16_t particle)
+{
+    return valid(f, particle) ? f->particle[particle].n_lm : 0u;
+}
+
+/* the packed 3x3 block at (a, a) */
+static void block(const float *P, uint16_t a, float out[6])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            out[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d);
+        }
+    }
+}
+
+lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
+                               uint32_t *id)
+{
+    if (!valid(f, particle) || i >= f->particle[particle].n_lm) {
+        return LSLAM_ERR_ARG;
+    }
+    const lslam3_particle_t *pt = &f->particle[particle];
+    const uint16_t a = (uint16_t)(3u + 3u * i);
+    if (m != NULL) {
+        memcpy(m, &pt->x[a], 3 * sizeof(float));
+    }
+    if (P != NULL) {
+        block(pt->P, a, P);
+    }
+    if (id != NULL) {
+        *id = pt->lm_id[i];
+    }
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_particle(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9])
+{
+    if (!valid(f, particle)) {
+        return LSLAM_ERR_ARG;
+    }
+    const lslam3_particle_t *pt = &f->particle[particle];
+    if (p != NULL) {
+        memcpy(p, pt->x, 3 * sizeof(float));
+    }
+    if (P != NULL) {
+        block(pt->P, 0u, P);
+    }
+    if (R != NULL) {
+        memcpy(R, pt->R, sizeof(pt->R));
+    }
+    return LSLAM_OK;
+}
+
+float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle)
+{
+    return valid(f, particle) ? f->pf.logw[particle] : -INFINITY;
+}
+
+const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f)
+{
+    return f != NULL ? &f->cnt : NULL;
+}
