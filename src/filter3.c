@@ -7,6 +7,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "assoc_core.h"
 #include "clock.h"
 #include "densekf.h"
 #include "lslam/model3.h"
@@ -34,7 +35,9 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->sigma_range_m = 0.1f;
     prm->sigma_az_rad = 3.0f * deg;
     prm->sigma_el_rad = 3.0f * deg;
-    prm->new_log_p0 = -10.0f;
+    prm->known_association = 0u;
+    prm->gate_chi2 = 14.16f; /* 99.73 % of chi2 with 3 dof */
+    prm->new_chi2 = 14.16f;
     prm->resample_ess_frac = 0.75f;
     prm->max_speed_mps = 50.0f;
     prm->max_rate_rps = 10.0f;
@@ -56,7 +59,8 @@ static lslam_status_t check(const lslam3_params_t *p)
     }
     ok = ok && p->sigma_range_m > 0.0f && p->sigma_az_rad > 0.0f && p->sigma_el_rad > 0.0f &&
          in(p->sigma_range_m, 0.0f, big) && in(p->sigma_az_rad, 0.0f, big) && in(p->sigma_el_rad, 0.0f, big) &&
-         in(p->new_log_p0, -big, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
+         p->known_association <= 1u && p->gate_chi2 > 0.0f && in(p->gate_chi2, 0.0f, big) &&
+         in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
          p->max_gap_ms <= 3600000u;
@@ -82,6 +86,8 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
     f->t_us = INT64_MIN;
     memset(f->u, 0, sizeof(f->u));
     f->have_control = 0u;
+    f->scan = 0u;
+    f->next_id = 1u;
     memset(&f->cnt, 0, sizeof(f->cnt));
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam3_particle_t *pt = &f->particle[i];
@@ -243,22 +249,86 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
         memcpy(&LSLAM_DKF(d->P, DIM3, i, 0), &LSLAM_DKF(s->P, DIM3, i, 0), (size_t)n * sizeof(float));
     }
     memcpy(d->lm_id, s->lm_id, (size_t)s->n_lm * sizeof(uint32_t));
+    memcpy(d->last_seen, s->last_seen, (size_t)s->n_lm * sizeof(uint32_t));
     d->n_lm = s->n_lm;
 }
 
-/* the slot of landmark id, or n_lm (absent). O(K) */
-static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
+/* observation k against the landmark in slot s: Mahalanobis^2 and log-likelihood of the
+ * innovation y = z - (theta - p), S = P_tt - P_tp - P_pt + P_pp + Q; 0 = valid. O(1) */
+static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t s, float *d2, float *ll)
 {
-    for (uint16_t s = 0; s < pt->n_lm; s++) {
-        if (pt->lm_id[s] == id) {
-            return s;
+    const uint16_t a = (uint16_t)(3u + 3u * s);
+    const float *P = pt->P;
+    float y[3];
+    float S[6];
+    for (int c = 0; c < 3; c++) {
+        y[c] = f->z[k][c] - (pt->x[a + c] - pt->x[c]);
+        for (int d = c; d < 3; d++) {
+            S[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
+                                          LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) +
+                                          f->Q[k][lslam_sym_index(3, c, d)];
         }
     }
-    return pt->n_lm;
+    return gauss3_eval(S, y, d2, ll);
 }
 
-/* one particle's scan: each observation turned into the world-frame relative position at the
- * particle's rotation (eq. 37, 39), then an update of its landmark or a new landmark */
+typedef struct {
+    lslam3_filter_t *f;
+    lslam3_particle_t *pt;
+} claim_ctx_t;
+
+/* a landmark seen in this scan is taken; else it is now */
+static int claim(void *ctx, uint16_t s, uint32_t *id)
+{
+    claim_ctx_t *c = ctx;
+    if (c->pt->last_seen[s] == c->f->scan) {
+        return 0;
+    }
+    c->pt->last_seen[s] = c->f->scan;
+    *id = c->pt->lm_id[s];
+    return 1;
+}
+
+/* the scan's association for one particle (assoc.c): every landmark evaluated (K is small: the
+ * dense filter holds them all), or the one with the observation's id; resolved over the scan;
+ * the rest decided new or ignored. Returns the matches, listed in as.mlist by likelihood. O(m K) */
+static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_obs_t *obs, uint16_t n)
+{
+    const lslam3_params_t *prm = &f->prm;
+    lslam_assoc_t *as = &f->as;
+    lslam_assoc_begin(as);
+    for (uint16_t k = 0; k < n; k++) {
+        lslam_assoc_obs_begin(as, k, 0);
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        for (uint16_t s = 0; s < pt->n_lm; s++) {
+            float d2;
+            float ll;
+            if ((known && pt->lm_id[s] != obs[k].id) || eval(f, pt, k, s, &d2, &ll) != 0) {
+                continue;
+            }
+            if (known) {
+                lslam_assoc_offer_known(as, k, s, d2, ll);
+                break;
+            }
+            lslam_assoc_offer(as, k, s, d2, ll, prm->gate_chi2);
+        }
+        lslam_assoc_obs_end(as);
+    }
+    claim_ctx_t cc = {f, pt};
+    const uint16_t nm = lslam_assoc_resolve(as, claim, &cc, &f->cnt.conflicts);
+    for (uint16_t k = 0; k < n; k++) {
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        if (lslam_assoc_decide(as, k, known, prm->new_chi2)) {
+            f->cnt.ignored++;
+        }
+    }
+    return nm;
+}
+
+/* one particle's scan: the observations in the world at the particle's rotation (eqs. 37, 39),
+ * associated; the matched ones update the dense filter in order of likelihood; each observation
+ * no landmark explained weighs p0 (the density at new_chi2), and a new one starts a landmark
+ * theta = p + z */
 static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, const lslam3_obs_t *obs,
                              uint16_t n)
 {
@@ -268,29 +338,45 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         float Qb[6];
         lslam_sph_to_body(obs[k].range_m, obs[k].az_rad, obs[k].el_rad, prm->sigma_range_m, prm->sigma_az_rad,
                           prm->sigma_el_rad, zb, Qb);
-        float *z = f->z[k];
-        float *Q = f->Q[k];
-        mat3_vec(pt->R, zb, z);
-        sym3_sandwich(pt->R, Qb, Q);
-        const uint16_t s = find(pt, obs[k].id);
-        if (s < pt->n_lm) {
-            const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, (uint16_t)(3u + 3u * s), z, Q, NULL,
-                                              f->M, f->G, DIM3);
-            if (isnan(ll)) {
-                lslam_pf_fault(logw, &f->cnt.numeric_faults);
-                return;
-            }
-            *logw += ll;
-            f->cnt.updates++;
-        } else if (pt->n_lm < LSLAM3_MAX_ACTIVE) {
-            const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
-            lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, Q, 1);
-            pt->lm_id[pt->n_lm++] = obs[k].id;
-            *logw += prm->new_log_p0;
-            f->cnt.new_landmarks++;
-        } else {
-            f->cnt.pool_full++;
+        mat3_vec(pt->R, zb, f->z[k]);
+        sym3_sandwich(pt->R, Qb, f->Q[k]);
+    }
+    const uint16_t nm = associate(f, pt, obs, n);
+    const lslam_assoc_t *as = &f->as;
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = as->mlist[i];
+        const uint16_t s = as->match[k];
+        const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, (uint16_t)(3u + 3u * s), f->z[k], f->Q[k],
+                                          NULL, f->M, f->G, DIM3);
+        if (isnan(ll)) {
+            lslam_pf_fault(logw, &f->cnt.numeric_faults);
+            return;
         }
+        *logw += ll;
+        f->cnt.updates++;
+    }
+    for (uint16_t k = 0; k < n; k++) {
+        const uint8_t d = as->decision[k];
+        if (d != LSLAM_DEC_NEW && d != LSLAM_DEC_IGNORE) {
+            continue;
+        }
+        const float *Q = f->Q[k];
+        *logw += gauss3_ll(prm->new_chi2, sym3_det(Q));
+        if (d == LSLAM_DEC_IGNORE) {
+            continue;
+        }
+        if (pt->n_lm >= LSLAM3_MAX_ACTIVE) {
+            f->cnt.pool_full++;
+            continue;
+        }
+        const float *z = f->z[k];
+        const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
+        lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, Q, 1);
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        pt->lm_id[pt->n_lm] = known ? obs[k].id : f->next_id++;
+        pt->last_seen[pt->n_lm] = f->scan;
+        pt->n_lm++;
+        f->cnt.new_landmarks++;
     }
 }
 
@@ -329,6 +415,7 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
     if (st != LSLAM_OK) {
         return st;
     }
+    f->scan++;
     step_ctx_t ctx = {f, obs, n};
     int all_faulted;
     float ess;

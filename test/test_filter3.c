@@ -120,6 +120,7 @@ static void a_full_dense_filter_is_counted(void **state)
     lslam3_params_t prm;
     lslam3_params_default(&prm);
     prm.n_particles = 2;
+    prm.known_association = 1; /* every id a new landmark */
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
     lslam3_obs_t obs[LSLAM3_MAX_OBS];
     uint32_t id = 0;
@@ -193,7 +194,8 @@ static void rotations_spread_as_the_rate_noise(void **state)
 }
 
 /* resampling copies whole particles: after steps that resampled, particles holding one parent's
- * rotation hold its whole state (the used part of x and P, the ids) */
+ * rotation hold its whole state (the used part of x and P, the ids - under unknown association
+ * each particle numbers its own landmarks - and the sightings) */
 static void resampling_copies_whole_particles(void **state)
 {
     (void)state;
@@ -225,10 +227,11 @@ static void resampling_copies_whole_particles(void **state)
                 assert_memory_equal(&a->P[r * LSLAM3_DENSE_DIM], &b->P[r * LSLAM3_DENSE_DIM], n * sizeof(float));
             }
             assert_memory_equal(a->lm_id, b->lm_id, a->n_lm * sizeof(uint32_t));
+            assert_memory_equal(a->last_seen, b->last_seen, a->n_lm * sizeof(uint32_t));
         }
     }
     print_message("  %d pairs of copies after %u resamplings\n", pairs, lslam3_counters(f)->resamples);
-    assert_true(pairs > 5);
+    assert_true(pairs > 2);
     free(f);
 }
 

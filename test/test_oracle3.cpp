@@ -10,7 +10,8 @@
 // lslam_pf_normalise at link time). Then the comparison is shown able to fail: the core run on the
 // drive with one observation dropped differs from the oracle of the whole drive by many times the
 // tolerance.
-// The drive: a 3-D path (rolls, pitches, climbs) through landmarks in a 4 m ball around it, a
+// The drive: a 3-D path (rolls, pitches, climbs) through landmarks in a 4 m ball around it (at
+// least 1.5 m apart), a
 // laser of 4 m with a 120 deg field of view both ways (the paper's set-up), 0.1 s controls, a scan
 // every second control, 200 controls. Tolerances: float32 core, positions below 20 m, a few
 // hundred sequential 3-D updates: means within 2e-4 m, covariances within 1 % + 1e-8 m^2,
@@ -120,10 +121,13 @@ Drive make_drive(int motion, const lslam3_params_t &prm, unsigned seed)
     }
     std::vector<Vector3d> lm;
     for (int k = 0; k < n; k += 8) {
-        for (int j = 0; j < 3; j++) {
+        for (int j = 0; j < 5; j++) {
             Vector3d o(2 * uni() - 1, 2 * uni() - 1, 2 * uni() - 1);
             if (o.norm() > 1.0 || o.norm() < 0.2) continue;
-            lm.push_back(path[k] + 4.0 * o);
+            const Vector3d q = path[k] + 4.0 * o;
+            bool apart = true; // unambiguous: at least 1.5 m from every other landmark
+            for (const auto &l : lm) apart = apart && (l - q).norm() >= 1.5;
+            if (apart) lm.push_back(q);
         }
     }
     const double sv[3] = {prm.sigma_v_mps[0], prm.sigma_v_mps[1], prm.sigma_v_mps[2]};
@@ -204,7 +208,8 @@ void observe(Oracle &o, const lslam3_params_t &prm, const Matrix3d &R, const std
             o.x = x2;
             o.P = P2;
             o.ids.push_back(ob.id);
-            o.logw += prm.new_log_p0;
+            // p0: the 3-D density at new_chi2 with the measurement's covariance
+            o.logw += -0.5 * prm.new_chi2 - 1.5 * std::log(2 * M_PI) - 0.5 * std::log(Q.determinant());
             continue;
         }
         const long a = 3 + 3 * (long)j;
@@ -222,7 +227,7 @@ void observe(Oracle &o, const lslam3_params_t &prm, const Matrix3d &R, const std
 }
 
 // the worst deviation of the core from the oracle, in units of the tolerances
-double compare(const lslam3_filter_t *f, const Oracle &o)
+double compare(const lslam3_filter_t *f, const Oracle &o, bool check_ids)
 {
     double worst = 0.0;
     float p[3], Pp[6];
@@ -242,7 +247,7 @@ double compare(const lslam3_filter_t *f, const Oracle &o)
             worst = std::fmax(worst, std::fabs(got - want) / tol);
         }
     }
-    for (uint16_t i = 0; i < nl; i++) {
+    for (uint16_t i = 0; i < nl && check_ids; i++) {
         uint32_t id;
         lslam3_landmark(f, 0, i, nullptr, nullptr, &id);
         if (id != o.ids[i]) return 1e9;
@@ -286,7 +291,7 @@ double run(const Drive &d, lslam3_params_t prm, int drop, double *logw_dev, int 
             assert_int_equal(g_wrap_calls, 1);
             lw += g_logw0; // one particle: its weight before normalisation is this scan's factor
             if (drop < 0 || (int)k == last_scan) {
-                worst = std::fmax(worst, compare(f, o));
+                worst = std::fmax(worst, compare(f, o, prm.known_association != 0));
                 if (logw_dev != nullptr) *logw_dev = std::fmax(*logw_dev, std::fabs(lw - o.logw));
             }
         }
@@ -296,10 +301,12 @@ double run(const Drive &d, lslam3_params_t prm, int drop, double *logw_dev, int 
     return worst;
 }
 
-void equals_oracle(int motion)
+void equals_oracle(int motion, int known)
 {
     lslam3_params_t prm;
     lslam3_params_default(&prm);
+    prm.known_association = (uint8_t)known;
+    if (!known) prm.gate_chi2 = prm.new_chi2 = 20.0f; // at 14.2 (99.73 %) one of ~460 true pairs falls outside
     prm.sigma_v_mps[1] = 0.03f;
     prm.sigma_v_mps[2] = 0.02f;
     const Drive d = make_drive(motion, prm, 7);
@@ -308,8 +315,10 @@ void equals_oracle(int motion)
     double lwd = 0.0;
     int nl = 0;
     const double worst = run(d, prm, -1, &lwd, &nl);
-    std::printf("  %s: %zu observations of %d landmarks; worst deviation %.3f of the tolerance, log weight %.2e\n",
-                motion == LSLAM3_MOTION_AIRPLANE ? "airplane" : "rigid body", nobs, nl, worst, lwd);
+    std::printf("  %s, %s association: %zu observations of %d landmarks; worst deviation %.3f of the tolerance, "
+                "log weight %.2e\n",
+                motion == LSLAM3_MOTION_AIRPLANE ? "airplane" : "rigid body", known ? "known" : "unknown", nobs, nl,
+                worst, lwd);
     assert_true(nobs > 300 && nl > 15);
     assert_true(worst < 1.0);
     assert_true(lwd < 2e-3);
@@ -328,13 +337,54 @@ extern "C" float __wrap_lslam_pf_normalise(lslam_pf_t *pf, int *all_faulted)
 static void airplane_equals_full_kalman_filter(void **state)
 {
     (void)state;
-    equals_oracle(LSLAM3_MOTION_AIRPLANE);
+    equals_oracle(LSLAM3_MOTION_AIRPLANE, 1);
 }
 
 static void rigid_body_equals_full_kalman_filter(void **state)
 {
     (void)state;
-    equals_oracle(LSLAM3_MOTION_RIGID);
+    equals_oracle(LSLAM3_MOTION_RIGID, 1);
+}
+
+// unknown association on the same drives: every observation finds its landmark by likelihood
+// (the landmarks are unambiguous at this noise), so the filter is again the oracle's
+static void unknown_association_finds_the_oracles_pairs(void **state)
+{
+    (void)state;
+    equals_oracle(LSLAM3_MOTION_AIRPLANE, 0);
+    equals_oracle(LSLAM3_MOTION_RIGID, 0);
+}
+
+// the ignore band (gate_chi2 < d2 < new_chi2): the observation neither updates nor starts a
+// landmark, and weighs its particle like a new one (p0, the density at new_chi2), so that a
+// particle cannot gain weight by failing to explain what it sees
+static void an_ignored_observation_weighs_p0(void **state)
+{
+    (void)state;
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 1;
+    prm.gate_chi2 = 1.0f;
+    prm.new_chi2 = 100.0f;
+    auto *f = static_cast<lslam3_filter_t *>(std::calloc(1, sizeof(lslam3_filter_t)));
+    const float p0[3] = {0, 0, 0};
+    const float R0[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    assert_int_equal(lslam3_init(f, &prm, p0, R0, 1), LSLAM_OK);
+    lslam3_obs_t o = {3.0f, 0.2f, 0.1f, LSLAM_ID_UNKNOWN};
+    assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+    assert_int_equal(lslam3_landmark_count(f, 0), 1);
+    o.range_m = 3.5f; // 0.5 m off: d2 about 12, inside (1, 100)
+    assert_int_equal(lslam3_observe(f, 100000, &o, 1), LSLAM_OK);
+    assert_int_equal(lslam3_landmark_count(f, 0), 1);
+    assert_int_equal(lslam3_counters(f)->ignored, 1);
+    assert_int_equal(lslam3_counters(f)->updates, 0);
+    Vector3d zb;
+    Matrix3d Qb;
+    sph(o.range_m, o.az_rad, o.el_rad, prm.sigma_range_m, prm.sigma_az_rad, prm.sigma_el_rad, zb, Qb);
+    const double want = -0.5 * prm.new_chi2 - 1.5 * std::log(2 * M_PI) - 0.5 * std::log(Qb.determinant());
+    std::printf("  ignored: log weight %.4f, p0 %.4f\n", g_logw0, want);
+    assert_true(std::fabs(g_logw0 - want) < 1e-3);
+    std::free(f);
 }
 
 // the comparison can fail: one observation of the last scan dropped
@@ -343,6 +393,7 @@ static void oracle_check_is_sensitive(void **state)
     (void)state;
     lslam3_params_t prm;
     lslam3_params_default(&prm);
+    prm.known_association = 1;
     const Drive d = make_drive(LSLAM3_MOTION_AIRPLANE, prm, 7);
     const double worst = run(d, prm, 0, nullptr);
     std::printf("  one observation dropped: %.1f x the tolerance\n", worst);
@@ -354,6 +405,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(airplane_equals_full_kalman_filter),
         cmocka_unit_test(rigid_body_equals_full_kalman_filter),
+        cmocka_unit_test(unknown_association_finds_the_oracles_pairs),
+        cmocka_unit_test(an_ignored_observation_weighs_p0),
         cmocka_unit_test(oracle_check_is_sensitive),
     };
     return cmocka_run_group_tests_name("oracle3", tests, NULL, NULL);

@@ -99,9 +99,13 @@
 #define LSLAM3_MAX_ACTIVE 32
 #endif
 
-/** 6-DoF filters: observations per scan. */
+/** 6-DoF filters: observations per scan (at most LSLAM_MAX_OBS). */
 #ifndef LSLAM3_MAX_OBS
+#if LSLAM_MAX_OBS < 32
+#define LSLAM3_MAX_OBS LSLAM_MAX_OBS
+#else
 #define LSLAM3_MAX_OBS 32
+#endif
 #endif
 
 /* ---- range checks ---------------------------------------------------------------------- */
@@ -154,8 +158,8 @@
 #if LSLAM3_MAX_ACTIVE < 1 || LSLAM3_MAX_ACTIVE > 512
 #error "LSLAM3_MAX_ACTIVE must be in [1, 512]"
 #endif
-#if LSLAM3_MAX_OBS < 1 || LSLAM3_MAX_OBS > 1024
-#error "LSLAM3_MAX_OBS must be in [1, 1024]"
+#if LSLAM3_MAX_OBS < 1 || LSLAM3_MAX_OBS > LSLAM_MAX_OBS
+#error "LSLAM3_MAX_OBS must be in [1, LSLAM_MAX_OBS] (the association bookkeeping is sized by LSLAM_MAX_OBS)"
 #endif
 
 /** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for

@@ -4,10 +4,12 @@
  * the sampled rotation history, its position and the landmarks' are one linear Kalman filter.
  *
  * This first 6-DoF filter is the exact L-SLAM (every landmark of a particle in its dense filter,
- * up to LSLAM3_MAX_ACTIVE) with known data association (each observation carries its landmark's
- * id); it stands on the planar core's machinery - the particle weights and resampling (pf.c),
- * the dense Kalman filter (densekf.h, the same code as the planar `lslam`'s with D = 3), the
- * matrix module and the random generator - not on copies of it. docs/algorithm.md section 10
+ * up to LSLAM3_MAX_ACTIVE) with data association unknown (each particle matches its observations
+ * to its landmarks by likelihood, resolved over the scan) or known (each observation carries its
+ * landmark's id); it stands on the planar core's machinery - the particle weights and resampling
+ * (pf.c), the association bookkeeping (assoc.c), the dense Kalman filter (densekf.h, the same
+ * code as the planar `lslam`'s with D = 3), the matrix module and the random generator - not on
+ * copies of it. docs/algorithm.md section 10
  * gives the math.
  *
  * Motion (model3.h): the airplane-like vehicle of eq. 3 (controls: speed along body X, roll rate,
@@ -23,7 +25,7 @@
  *   lslam3_control(&f, t_us, u);           // u: airplane {v, wx, wy}; rigid {vx, vy, vz, wx, wy, wz}
  *   lslam3_observe(&f, t_us, obs, n);      // each scan
  *   lslam3_estimate(&f, p, R);
- * Costs: lslam3_control O(P); lslam3_observe O(P m n^2) + resampling O(P n^2), n = 3 + 3 K.
+ * Costs: lslam3_control O(P); lslam3_observe O(P m (K + n^2)) + resampling O(P n^2), n = 3 + 3 K.
  * Fixed memory, no allocation, I/O, clock or global state, as the planar filter.
  */
 #ifndef LSLAM_FILTER3_H
@@ -31,6 +33,7 @@
 
 #include <stdint.h>
 
+#include "lslam/assoc.h"
 #include "lslam/config.h"
 #include "lslam/particles.h"
 #include "lslam/rng.h"
@@ -55,7 +58,11 @@ typedef struct {
     float sigma_range_m;
     float sigma_az_rad;
     float sigma_el_rad;
-    float new_log_p0;        /**< log weight factor of an observation that starts a landmark */
+    uint8_t known_association; /**< 1: use lslam3_obs_t.id */
+    float gate_chi2;           /**< accept a match when Mahalanobis^2 < gate_chi2 (3 dof) */
+    float new_chi2;            /**< a new landmark when no landmark is within new_chi2 (>= gate);
+                                    between the two, the observation is ignored. Both weigh their
+                                    particle by the density at new_chi2 (p0) */
     float resample_ess_frac; /**< resample when ESS < frac * n_particles */
     float max_speed_mps;     /**< physical limits of the inputs (LSLAM_ERR_LIMIT beyond) */
     float max_rate_rps;
@@ -64,7 +71,7 @@ typedef struct {
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
- *  landmark's id (known association). */
+ *  landmark's id (known association; LSLAM_ID_UNKNOWN otherwise). */
 typedef struct {
     float range_m;
     float az_rad;
@@ -77,6 +84,8 @@ typedef struct {
     uint32_t controls;        /**< accepted control samples */
     uint32_t scans;           /**< accepted scans */
     uint32_t updates;         /**< Kalman updates (matched observations, over the particles) */
+    uint32_t ignored;         /**< observations in the ignore band (over the particles) */
+    uint32_t conflicts;       /**< observations that lost their landmark to a likelier one */
     uint32_t new_landmarks;   /**< landmarks started (over the particles) */
     uint32_t pool_full;       /**< observations of a new landmark with the dense filter full */
     uint32_t resamples;       /**< resampling steps */
@@ -91,6 +100,7 @@ typedef struct {
     float x[LSLAM3_DENSE_DIM];                        /**< [p, theta_1 .. theta_K] */
     float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM];     /**< its covariance, row stride DIM */
     uint32_t lm_id[LSLAM3_MAX_ACTIVE];                /**< the landmarks' ids, by slot */
+    uint32_t last_seen[LSLAM3_MAX_ACTIVE];            /**< scan of the last sighting, by slot */
     uint16_t n_lm;                                    /**< landmarks in the dense filter */
 } lslam3_particle_t;
 
@@ -102,8 +112,11 @@ typedef struct {
     float u[6]; /**< held control */
     uint8_t have_control;
     uint8_t initialised;
+    uint32_t scan;    /**< scans processed */
+    uint32_t next_id; /**< next landmark id under unknown association */
     lslam_pf_t pf;
     lslam3_counters_t cnt;
+    lslam_assoc_t as; /* scratch: one particle's association of a scan */
     float z[LSLAM3_MAX_OBS][3];          /* scratch: world-frame relative positions of a scan */
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
@@ -132,9 +145,11 @@ lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6]
  *  and the oracle tests: given the rotation history the filter is the exact linear one). */
 lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9]);
 
-/** A scan of n observations at t_us (motion integrated first). An observation of a landmark the
- *  particle has updates it; of an unknown one starts it (weight factor new_log_p0) while the dense
- *  filter has room, else it is counted in pool_full and unused. Then the weights are normalised
+/** A scan of n observations at t_us (motion integrated first). Each particle associates them with
+ *  its landmarks (the likeliest within gate_chi2, no landmark taken twice; or by id), updates the
+ *  matched ones in order of likelihood, and starts a landmark from each observation with no
+ *  landmark within new_chi2 (weight p0) while its dense filter has room, else counts it in
+ *  pool_full. Then the weights are normalised
  *  and the particles resampled when the effective sample size is low. O(P m n^2).
  *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_CAPACITY (n > LSLAM3_MAX_OBS);
  *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
