@@ -232,7 +232,6 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
 /* the particle set's step (lslam_pf_step) over one scan */
 typedef struct {
     lslam3_filter_t *f;
-    const lslam3_obs_t *obs;
     uint16_t n;
 } step_ctx_t;
 
@@ -292,7 +291,7 @@ static int claim(void *ctx, uint16_t s, uint32_t *id)
 /* the scan's association for one particle (assoc.c): every landmark evaluated (K is small: the
  * dense filter holds them all), or the one with the observation's id; resolved over the scan;
  * the rest decided new or ignored. Returns the matches, listed in as.mlist by likelihood. O(m K) */
-static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_obs_t *obs, uint16_t n)
+static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_point_t *obs, uint16_t n)
 {
     const lslam3_params_t *prm = &f->prm;
     lslam_assoc_t *as = &f->as;
@@ -329,17 +328,13 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
  * associated; the matched ones update the dense filter in order of likelihood; each observation
  * no landmark explained weighs p0 (the density at new_chi2), and a new one starts a landmark
  * theta = p + z */
-static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, const lslam3_obs_t *obs,
-                             uint16_t n)
+static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n)
 {
     const lslam3_params_t *prm = &f->prm;
+    const lslam3_point_t *obs = f->pts;
     for (uint16_t k = 0; k < n; k++) {
-        float zb[3];
-        float Qb[6];
-        lslam_sph_to_body(obs[k].range_m, obs[k].az_rad, obs[k].el_rad, prm->sigma_range_m, prm->sigma_az_rad,
-                          prm->sigma_el_rad, zb, Qb);
-        mat3_vec(pt->R, zb, f->z[k]);
-        sym3_sandwich(pt->R, Qb, f->Q[k]);
+        mat3_vec(pt->R, obs[k].z, f->z[k]);
+        sym3_sandwich(pt->R, obs[k].Q, f->Q[k]);
     }
     const uint16_t nm = associate(f, pt, obs, n);
     const lslam_assoc_t *as = &f->as;
@@ -383,12 +378,34 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
 static void step_observe(void *ctx, uint16_t i, float *logw, int live)
 {
     const step_ctx_t *c = ctx;
+    /* n was checked against LSLAM3_MAX_OBS by the call; the bound again for the compiler */
+    const uint16_t n = c->n <= LSLAM3_MAX_OBS ? c->n : (uint16_t)LSLAM3_MAX_OBS;
     if (live) {
-        observe_particle(c->f, &c->f->particle[i], logw, c->obs, c->n);
+        observe_particle(c->f, &c->f->particle[i], logw, n);
     }
 }
 
-lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n)
+/* the scan in f->pts (checked): motion up to t_us, then the particle set's step */
+static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t n)
+{
+    const lslam_status_t st = advance(f, t_us);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    f->scan++;
+    step_ctx_t ctx = {f, n};
+    int all_faulted;
+    float ess;
+    if (lslam_pf_step(&f->pf, &f->rng, step_observe, copy_particle, &ctx, f->prm.resample_ess_frac,
+                      &f->cnt.numeric_faults, &all_faulted, &ess)) {
+        f->cnt.resamples++;
+    }
+    f->cnt.scans++;
+    return LSLAM_OK;
+}
+
+/* the common checks of a scan call; LSLAM_OK to go on */
+static lslam_status_t scan_args(lslam3_filter_t *f, const void *obs, uint16_t n)
 {
     if (f == NULL || (obs == NULL && n > 0u)) {
         return LSLAM_ERR_ARG;
@@ -400,31 +417,72 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_CAPACITY;
     }
-    for (uint16_t k = 0; k < n; k++) {
-        if (!isfinite(obs[k].range_m) || !isfinite(obs[k].az_rad) || !isfinite(obs[k].el_rad) ||
-            !(obs[k].range_m > 0.0f)) {
-            f->cnt.rejected_inputs++;
-            return LSLAM_ERR_NUMERIC;
-        }
-        if (obs[k].range_m > f->prm.max_obs_range_m) {
-            f->cnt.rejected_inputs++;
-            return LSLAM_ERR_LIMIT;
-        }
-    }
-    const lslam_status_t st = advance(f, t_us);
+    return LSLAM_OK;
+}
+
+static lslam_status_t refuse(lslam3_filter_t *f, lslam_status_t st)
+{
+    f->cnt.rejected_inputs++;
+    return st;
+}
+
+lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n)
+{
+    const lslam_status_t st = scan_args(f, obs, n);
     if (st != LSLAM_OK) {
         return st;
     }
-    f->scan++;
-    step_ctx_t ctx = {f, obs, n};
-    int all_faulted;
-    float ess;
-    if (lslam_pf_step(&f->pf, &f->rng, step_observe, copy_particle, &ctx, f->prm.resample_ess_frac,
-                      &f->cnt.numeric_faults, &all_faulted, &ess)) {
-        f->cnt.resamples++;
+    const lslam3_params_t *prm = &f->prm;
+    for (uint16_t k = 0; k < n; k++) {
+        if (!isfinite(obs[k].range_m) || !isfinite(obs[k].az_rad) || !isfinite(obs[k].el_rad) ||
+            !(obs[k].range_m > 0.0f)) {
+            return refuse(f, LSLAM_ERR_NUMERIC);
+        }
+        if (obs[k].range_m > prm->max_obs_range_m) {
+            return refuse(f, LSLAM_ERR_LIMIT);
+        }
     }
-    f->cnt.scans++;
-    return LSLAM_OK;
+    if (t_us < f->t_us) {
+        return refuse(f, LSLAM_ERR_TIME);
+    }
+    /* eq. 5 and its first-order covariance: the body-frame point */
+    for (uint16_t k = 0; k < n; k++) {
+        lslam3_point_t *q = &f->pts[k];
+        lslam_sph_to_body(obs[k].range_m, obs[k].az_rad, obs[k].el_rad, prm->sigma_range_m, prm->sigma_az_rad,
+                          prm->sigma_el_rad, q->z, q->Q);
+        q->id = obs[k].id;
+    }
+    return observe_points(f, t_us, n);
+}
+
+lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n)
+{
+    const lslam_status_t st = scan_args(f, pts, n);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    for (uint16_t k = 0; k < n; k++) {
+        const lslam3_point_t *q = &pts[k];
+        int finite = 1;
+        for (int i = 0; i < 6; i++) {
+            finite = finite && isfinite(q->Q[i]) && (i >= 3 || isfinite(q->z[i]));
+        }
+        float Qi[6];
+        /* positive definite: the leading minors (Sylvester) */
+        if (!finite || !(q->Q[0] > 0.0f) || !(q->Q[0] * q->Q[3] - q->Q[1] * q->Q[1] > 0.0f) ||
+            !(sym3_inv(q->Q, Qi) > 0.0f)) {
+            return refuse(f, LSLAM_ERR_NUMERIC);
+        }
+        if (!(q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <=
+              f->prm.max_obs_range_m * f->prm.max_obs_range_m)) {
+            return refuse(f, LSLAM_ERR_LIMIT);
+        }
+    }
+    if (t_us < f->t_us) {
+        return refuse(f, LSLAM_ERR_TIME);
+    }
+    memcpy(f->pts, pts, (size_t)n * sizeof(*pts));
+    return observe_points(f, t_us, n);
 }
 
 lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])

@@ -26,6 +26,9 @@ expect 2 "exactly one LOG" "$BIN" run
 expect 2 "unknown dataset" "$BIN" run --dataset moon
 expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
+expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
+expect 2 "6-DoF filters built so far: lslam-exact" "$BIN" run --dataset starry-night --filter fastslam2
+expect 2 "expected an integer in" "$BIN" run --dataset starry-night --particles 0
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x

@@ -18,7 +18,7 @@
     {"gate", 1, "association gate, chi2 2 dof (default: the log's recommendation)"},              \
     {"new", 1, "new-landmark threshold, chi2 2 dof (>= gate)"},                                    \
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
-    {"known-assoc", 0, "use the landmark ids of the log (known data association)"},                \
+    {"known-assoc", 0, "use the landmark ids of the log or dataset (known data association)"},     \
     {"ci-split", 1, "L-SLAM: 1 = split covariance intersection at re-entry (default 1), 0 = plain"},           \
     {"proposal", 1, "L-SLAM: 1 = draw the heading from the proposal that includes the scan (default 1), 0 = from the motion model (the paper)"},     \
     {"slip", 1, "isotropic position noise of wheel slip [m^2/s] (default 0)"},               \

@@ -7,8 +7,10 @@
 #include <sys/stat.h>
 
 #include "common.h"
+#include "conf.h"
 #include "live.h"
 #include "replay.h"
+#include "starry.h"
 #include "svg.h"
 
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
@@ -96,13 +98,77 @@ static const cli_opt_t k_run_opts[] = {
     {"plot", 1, "write a picture of the map and path (SVG)"},
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
-    {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park"},
+    {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"smoothed-trajectory", 1, "write the smoothed path in TUM format (implies --smooth)"},
     {"batch-trajectory", 1, "write the batch reference path in TUM format (implies --smooth)"},
     SMOOTH_OPTS,
     DATASET_OPTS,
     FILTER_TUNING_OPTS,
 };
+
+/* lslam run --dataset starry-night: the 6-DoF L-SLAM (exact) on the stereo + IMU drive, against
+ * Vicon, dead reckoning beside it */
+static int run_starry(const cli_vals_t *v, const cli_opt_t *spec, size_t n)
+{
+    const char *s = cli_get(v, spec, n, "filter");
+    if (s != NULL && strcmp(s, "lslam-exact") != 0) {
+        fprintf(stderr, "lslam run: --dataset starry-night: the 6-DoF filters built so far: lslam-exact\n");
+        return 2;
+    }
+    uint64_t np = 20, seed = 1;
+    if ((s = cli_get(v, spec, n, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np)) return 2;
+    if ((s = cli_get(v, spec, n, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
+    const char *root = cli_get(v, spec, n, "data");
+    starry_t d;
+    char err[1024];
+    if (starry_read(root ? root : conf_data_root(), &d, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam run: %s\n", err);
+        return 1;
+    }
+    printf("dataset starry-night: %zu steps, %.1f s, %zu stereo points of %zu landmarks (%zu refused)\n", d.n,
+           (double)(d.t_us[d.n - 1] - d.t_us[0]) * 1e-6, d.n_obs, d.n_lm, d.refused);
+    const char *traj = cli_get(v, spec, n, "trajectory");
+    FILE *tf = NULL;
+    if (traj && (tf = fopen(traj, "w")) == NULL) {
+        fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
+        starry_free(&d);
+        return 1;
+    }
+    starry_result_t r;
+    const int rc = starry_run(&d, (uint16_t)np, seed, cli_has(v, spec, n, "known-assoc"), tf, &r, err, sizeof(err));
+    if (tf) fclose(tf);
+    starry_free(&d);
+    if (rc != 0) {
+        fprintf(stderr, "lslam run: %s\n", err);
+        return 1;
+    }
+    printf("lslam-exact (6-DoF), %u particles, seed %llu, %s association\n", (unsigned)np, (unsigned long long)seed,
+           cli_has(v, spec, n, "known-assoc") ? "known" : "unknown");
+    printf("  position error: mean %.3f m, final %.3f m (dead reckoning mean %.3f m)\n", r.pos_err_mean,
+           r.pos_err_final, r.dr_pos_err_mean);
+    printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
+           r.dr_rot_err_mean_deg);
+    printf("  %u landmarks mapped, %u resamplings; time per step: median %.4f ms, p99 %.4f ms, max %.4f ms\n",
+           r.landmarks, r.resamples, r.ms_median, r.ms_p99, r.ms_max);
+    const char *json = cli_get(v, spec, n, "json");
+    if (json != NULL) {
+        FILE *jf = fopen(json, "w");
+        if (jf == NULL) {
+            fprintf(stderr, "lslam run: cannot write %s: %s\n", json, strerror(errno));
+            return 1;
+        }
+        fprintf(jf,
+                "{\"dataset\": \"starry-night\", \"filter\": \"lslam-exact\", \"particles\": %u, \"seed\": %llu, "
+                "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}, "
+                "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
+                "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
+                "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"resamples\": %u}\n",
+                (unsigned)np, (unsigned long long)seed, r.steps, r.pos_err_mean, r.pos_err_final, r.rot_err_mean_deg,
+                r.dr_pos_err_mean, r.dr_rot_err_mean_deg, r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.resamples);
+        if (fclose(jf) != 0) return 1;
+    }
+    return 0;
+}
 
 static int cmd_run(int argc, char **argv)
 {
@@ -116,8 +182,12 @@ static int cmd_run(int argc, char **argv)
                         "--dataset NAME\n");
         return 2;
     }
+    if (dataset != NULL && strcmp(dataset, "starry-night") == 0) {
+        return run_starry(&v, k_run_opts, N);
+    }
     if (dataset != NULL && !dataset_is(dataset)) {
-        fprintf(stderr, "lslam run: --dataset: unknown dataset '%s' (victoria-park, car-park)\n", dataset);
+        fprintf(stderr, "lslam run: --dataset: unknown dataset '%s' (victoria-park, car-park, starry-night)\n",
+                dataset);
         return 2;
     }
     lslam_filter_kind_t kind = LSLAM_FILTER_LSLAM;

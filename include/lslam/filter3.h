@@ -79,6 +79,14 @@ typedef struct {
     uint32_t id;
 } lslam3_obs_t;
 
+/** One point observation: the landmark's position in the body frame with its covariance
+ *  {xx, xy, xz, yy, yz, zz} (a stereo camera's triangulation, a depth sensor), and its id. */
+typedef struct {
+    float z[3];
+    float Q[6];
+    uint32_t id;
+} lslam3_point_t;
+
 /** Event counters since lslam3_init(). */
 typedef struct {
     uint32_t controls;        /**< accepted control samples */
@@ -117,6 +125,7 @@ typedef struct {
     lslam_pf_t pf;
     lslam3_counters_t cnt;
     lslam_assoc_t as; /* scratch: one particle's association of a scan */
+    lslam3_point_t pts[LSLAM3_MAX_OBS];  /* scratch: a scan's observations as body-frame points */
     float z[LSLAM3_MAX_OBS][3];          /* scratch: world-frame relative positions of a scan */
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
@@ -155,6 +164,12 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
  *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
  *  max_obs_range_m); LSLAM_ERR_TIME. On error nothing changed. */
 lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
+
+/** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
+ *  azimuth and elevation. O(P m (K + n^2)).
+ *  @return as lslam3_observe(); LSLAM_ERR_NUMERIC also for a covariance that is not positive
+ *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m. */
+lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
 
 /** Weighted mean position and the rotation of the weighted chordal mean (sum of w R,
  *  re-orthonormalised); either output may be NULL. O(P).
