@@ -157,16 +157,25 @@ $(BUILD)/arm/firmware.elf: $(ARM_OBJ) ports/cortex-m4/main.c
 	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
 	  ports/cortex-m4/main.c $(ARM_OBJ) -lm -o $@
 
+$(BUILD)/arm/firmware3.elf: $(ARM_OBJ) ports/cortex-m4/main3.c
+	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
+	  ports/cortex-m4/main3.c $(ARM_OBJ) -lm -o $@
+
 # the firmware image may pull in no allocation, no stdio and no software double (a stray double on
 # a single-precision FPU): the link check fails the build when it does
 FW_FORBIDDEN := malloc|calloc|realloc|free|_malloc_r|printf|_printf_r|vfprintf|_vfprintf_r|puts|fopen|__aeabi_d[a-z0-9]+|__aeabi_f2d|__aeabi_[ilu]+2d|__aeabi_ul2d
-arm: $(BUILD)/arm/firmware.elf
-	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf
+arm: $(BUILD)/arm/firmware.elf $(BUILD)/arm/firmware3.elf
+	arm-none-eabi-size $(ARM_OBJ) $(BUILD)/arm/firmware.elf $(BUILD)/arm/firmware3.elf
 	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware.elf | awk '/g_filter/ { printf "firmware filter state (16 particles x 128 landmarks): %d bytes\n", $$2 }'
 	@bad=$$(arm-none-eabi-nm $(BUILD)/arm/firmware.elf | awk '{ print $$NF }' | grep -xE '$(FW_FORBIDDEN)' | tr '\n' ' '); \
 	  if [ -n "$$bad" ]; then echo "firmware link check: the image pulls in $$bad" >&2; exit 1; fi
 	@arm-none-eabi-size -A $(BUILD)/arm/firmware.elf | awk '$$1 == ".text" { t = $$2 } $$1 == ".data" { d = $$2 } \
 	  $$1 == ".bss" { b = $$2 } END { printf "firmware: text=%d data=%d bss=%d (planar, 16 particles x 128 landmarks)\n", t, d, b }'
+	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware3.elf | awk '/g_filter3/ { printf "firmware 3-D filter state (16 particles x 12 dense landmarks): %d bytes\n", $$2 }'
+	@bad=$$(arm-none-eabi-nm $(BUILD)/arm/firmware3.elf | awk '{ print $$NF }' | grep -xE '$(FW_FORBIDDEN)' | tr '\n' ' '); \
+	  if [ -n "$$bad" ]; then echo "firmware link check (3-D): the image pulls in $$bad" >&2; exit 1; fi
+	@arm-none-eabi-size -A $(BUILD)/arm/firmware3.elf | awk '$$1 == ".text" { t = $$2 } $$1 == ".data" { d = $$2 } \
+	  $$1 == ".bss" { b = $$2 } END { printf "firmware 3-D: text=%d data=%d bss=%d (6-DoF L-SLAM, 16 particles x 12 dense landmarks)\n", t, d, b }'
 	@echo "firmware link check: no allocation, no stdio, no software double"
 
 # the test image for the emulated board (qemu-system-arm -machine mps2-an386), and the same

@@ -493,31 +493,31 @@ lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
     if (f->initialised == 0u) {
         return LSLAM_ERR_STATE;
     }
-    double ws = 0.0;
-    double pm[3] = {0.0, 0.0, 0.0};
-    double Rm[9] = {0.0};
+    float ws = 0.0f;
+    float pm[3] = {0.0f, 0.0f, 0.0f};
+    float Rm[9] = {0.0f};
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
         const float lw = f->pf.logw[i];
-        const double w = isfinite(lw) ? exp((double)lw) : 0.0;
+        const float w = isfinite(lw) ? expf(lw) : 0.0f; /* relative: the heaviest is 1 */
         ws += w;
         for (int c = 0; c < 3; c++) {
-            pm[c] += w * (double)f->particle[i].x[c];
+            pm[c] += w * f->particle[i].x[c];
         }
         for (int c = 0; c < 9; c++) {
-            Rm[c] += w * (double)f->particle[i].R[c];
+            Rm[c] += w * f->particle[i].R[c];
         }
     }
-    if (!(ws > 0.0)) {
-        ws = 1.0;
+    if (!(ws > 0.0f)) {
+        ws = 1.0f;
     }
     if (p != NULL) {
         for (int c = 0; c < 3; c++) {
-            p[c] = (float)(pm[c] / ws);
+            p[c] = pm[c] / ws;
         }
     }
     if (R != NULL) {
         for (int c = 0; c < 9; c++) {
-            R[c] = (float)(Rm[c] / ws);
+            R[c] = Rm[c] / ws;
         }
         lslam_r3_orthonormalise(R);
     }
