@@ -45,6 +45,33 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->max_gap_ms = 1000u;
 }
 
+/* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of
+ * R^T R - I within 0.05 and det R > 0 (a matrix that is no rotation is refused, not repaired) */
+static int as_rotation(const float R[9], float out[9])
+{
+    for (int i = 0; i < 9; i++) {
+        if (!isfinite(R[i])) {
+            return 0;
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        for (int b = 0; b < 3; b++) {
+            const float d = R[a] * R[b] + R[3 + a] * R[3 + b] + R[6 + a] * R[6 + b] - (a == b ? 1.0f : 0.0f);
+            if (!(fabsf(d) <= 0.05f)) {
+                return 0;
+            }
+        }
+    }
+    const float det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+                      R[2] * (R[3] * R[7] - R[4] * R[6]);
+    if (!(det > 0.0f)) {
+        return 0;
+    }
+    memcpy(out, R, 9 * sizeof(float));
+    lslam_r3_orthonormalise(out);
+    return 1;
+}
+
 static int in(float v, float lo, float hi)
 {
     return v >= lo && v <= hi;
@@ -73,10 +100,9 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
     if (f == NULL || prm == NULL || p0 == NULL || R0 == NULL) {
         return LSLAM_ERR_ARG;
     }
-    for (int i = 0; i < 9; i++) {
-        if (!isfinite(R0[i]) || (i < 3 && !isfinite(p0[i]))) {
-            return LSLAM_ERR_NUMERIC;
-        }
+    float Rs[9];
+    if (!isfinite(p0[0]) || !isfinite(p0[1]) || !isfinite(p0[2]) || !as_rotation(R0, Rs)) {
+        return LSLAM_ERR_NUMERIC;
     }
     if (check(prm) != LSLAM_OK) {
         return LSLAM_ERR_CONFIG;
@@ -91,8 +117,7 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
     memset(&f->cnt, 0, sizeof(f->cnt));
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam3_particle_t *pt = &f->particle[i];
-        memcpy(pt->R, R0, sizeof(pt->R));
-        lslam_r3_orthonormalise(pt->R);
+        memcpy(pt->R, Rs, sizeof(pt->R));
         pt->n_lm = 0u;
         for (int c = 0; c < 3; c++) {
             pt->x[c] = p0[c];
@@ -180,10 +205,8 @@ static lslam_status_t control(lslam3_filter_t *f, int64_t t_us, const float u[6]
     for (int i = 0; i < nu; i++) {
         finite = finite && isfinite(u[i]);
     }
-    for (int i = 0; R_given != NULL && i < 9; i++) {
-        finite = finite && isfinite(R_given[i]);
-    }
-    if (!finite) {
+    float Rg[9];
+    if (!finite || (R_given != NULL && !as_rotation(R_given, Rg))) {
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_NUMERIC;
     }
@@ -203,11 +226,8 @@ static lslam_status_t control(lslam3_filter_t *f, int64_t t_us, const float u[6]
         return st;
     }
     if (R_given != NULL) {
-        float R[9];
-        memcpy(R, R_given, sizeof(R));
-        lslam_r3_orthonormalise(R);
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-            memcpy(f->particle[i].R, R, sizeof(R));
+            memcpy(f->particle[i].R, Rg, sizeof(Rg));
         }
     }
     memcpy(f->u, u, (size_t)nu * sizeof(float));
@@ -250,6 +270,17 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     memcpy(d->lm_id, s->lm_id, (size_t)s->n_lm * sizeof(uint32_t));
     memcpy(d->last_seen, s->last_seen, (size_t)s->n_lm * sizeof(uint32_t));
     d->n_lm = s->n_lm;
+}
+
+/* the slot of landmark id, or n_lm (absent; always for LSLAM_ID_UNKNOWN). O(K) */
+static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
+{
+    for (uint16_t s = 0; s < pt->n_lm && id != LSLAM_ID_UNKNOWN; s++) {
+        if (pt->lm_id[s] == id) {
+            return s;
+        }
+    }
+    return pt->n_lm;
 }
 
 /* observation k against the landmark in slot s: Mahalanobis^2 and log-likelihood of the
@@ -360,6 +391,13 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         if (d == LSLAM_DEC_IGNORE) {
             continue;
         }
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        if (known && find(pt, obs[k].id) < pt->n_lm) {
+            /* an id seen twice in one scan, the first starting its landmark: the second one
+             * cannot be told apart from it; ignored (it weighed p0 above) */
+            f->cnt.ignored++;
+            continue;
+        }
         if (pt->n_lm >= LSLAM3_MAX_ACTIVE) {
             f->cnt.pool_full++;
             continue;
@@ -367,8 +405,18 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         const float *z = f->z[k];
         const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
         lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, Q, 1);
-        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
-        pt->lm_id[pt->n_lm] = known ? obs[k].id : f->next_id++;
+        /* under known association a landmark started without an id keeps none (an id of ours
+         * could be a real one's); otherwise the filter numbers them, never LSLAM_ID_UNKNOWN */
+        uint32_t id = LSLAM_ID_UNKNOWN;
+        if (known) {
+            id = obs[k].id;
+        } else if (prm->known_association == 0u) {
+            id = f->next_id++;
+            if (f->next_id == LSLAM_ID_UNKNOWN) {
+                f->next_id = 1u;
+            }
+        }
+        pt->lm_id[pt->n_lm] = id;
         pt->last_seen[pt->n_lm] = f->scan;
         pt->n_lm++;
         f->cnt.new_landmarks++;
@@ -485,6 +533,29 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
     return observe_points(f, t_us, n);
 }
 
+/* the rotation nearest M (Frobenius): the orthogonal polar factor, by Newton's iteration
+ * X <- (X + X^-T) / 2 (quadratic near a rotation); M with det <= 0 (rotations spread over more
+ * than a half turn) has no nearest rotation of det +1 to converge to: the fallback is used */
+static void chordal(float M[9], const float fallback[9])
+{
+    for (int it = 0; it < 8; it++) {
+        const float *X = M;
+        const float c[9] = {X[4] * X[8] - X[5] * X[7], X[5] * X[6] - X[3] * X[8], X[3] * X[7] - X[4] * X[6],
+                            X[2] * X[7] - X[1] * X[8], X[0] * X[8] - X[2] * X[6], X[1] * X[6] - X[0] * X[7],
+                            X[1] * X[5] - X[2] * X[4], X[2] * X[3] - X[0] * X[5], X[0] * X[4] - X[1] * X[3]};
+        const float det = X[0] * c[0] + X[1] * c[1] + X[2] * c[2];
+        if (!(det > 1e-6f)) {
+            memcpy(M, fallback, 9 * sizeof(float));
+            return;
+        }
+        /* X^-T = cofactor(X) / det */
+        for (int i = 0; i < 9; i++) {
+            M[i] = 0.5f * (M[i] + c[i] / det);
+        }
+    }
+    lslam_r3_orthonormalise(M);
+}
+
 lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
 {
     if (f == NULL) {
@@ -519,7 +590,7 @@ lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
         for (int c = 0; c < 9; c++) {
             R[c] = Rm[c] / ws;
         }
-        lslam_r3_orthonormalise(R);
+        chordal(R, f->particle[lslam_pf_best(&f->pf)].R);
     }
     return LSLAM_OK;
 }

@@ -29,6 +29,7 @@ expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --dat
 expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
 expect 2 "6-DoF filters built so far: lslam-exact" "$BIN" run --dataset starry-night --filter fastslam2
 expect 2 "expected an integer in" "$BIN" run --dataset starry-night --particles 0
+expect 2 "does not apply to --dataset starry-night" "$BIN" run --dataset starry-night --gate 9
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x

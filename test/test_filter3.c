@@ -107,7 +107,38 @@ static void bad_inputs_change_nothing(void **state)
     assert_int_equal(lslam3_init(f, &bad, k_p0, k_R0, 1), LSLAM_ERR_CONFIG);
     const float p_nan[3] = {0, NAN, 0};
     assert_int_equal(lslam3_init(f, &prm, p_nan, k_R0, 1), LSLAM_ERR_NUMERIC);
+    /* matrices that are no rotation: zero, a reflection, a scaled one */
+    const float R_zero[9] = {0};
+    const float R_mirror[9] = {1, 0, 0, 0, 1, 0, 0, 0, -1};
+    const float R_scaled[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2};
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R_zero, 1), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R_mirror, 1), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R_scaled, 1), LSLAM_ERR_NUMERIC);
     assert_true(same_but_counters(f, before));
+    const uint32_t rej1 = lslam3_counters(f)->rejected_inputs;
+    assert_int_equal(lslam3_control_aided(f, 1200000, u, R_zero), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_control_aided(f, 1200000, u, R_mirror), LSLAM_ERR_NUMERIC);
+    /* points: a covariance that is not positive definite, a point beyond reach, time */
+    lslam3_point_t pts[2] = {{{1.0f, 0.2f, 0.1f}, {0.01f, 0.0f, 0.0f, 0.01f, 0.0f, 0.01f}, 3u},
+                             {{2.0f, -0.2f, 0.3f}, {0.01f, 0.0f, 0.0f, 0.01f, 0.0f, 0.01f}, 4u}};
+    pts[1].Q[1] = 0.02f; /* |correlation| > 1 in x-y */
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    pts[1].Q[1] = 0.0f;
+    pts[1].Q[5] = -0.01f;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    pts[1].Q[5] = 0.01f;
+    pts[1].z[2] = NAN;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    pts[1].z[2] = 2e3f;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    pts[1].z[2] = 0.3f;
+    assert_int_equal(lslam3_observe_points(f, 1000000, pts, 2), LSLAM_ERR_TIME);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, LSLAM3_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
+    assert_int_equal(lslam3_observe_points(f, 1200000, NULL, 1), LSLAM_ERR_ARG);
+    assert_true(same_but_counters(f, before));
+    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 8);
+    /* and the valid points go in */
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_OK);
     free(f);
     free(before);
 }
@@ -139,6 +170,42 @@ static void a_full_dense_filter_is_counted(void **state)
     }
     assert_int_equal(lslam3_counters(f)->pool_full, (id - LSLAM3_MAX_ACTIVE) * prm.n_particles);
     assert_int_equal(lslam3_landmark(f, 0, LSLAM3_MAX_ACTIVE, NULL, NULL, NULL), LSLAM_ERR_ARG);
+    free(f);
+}
+
+/* known association: an observation without an id starts a landmark that no id can reach (the
+ * filter's numbering would collide with the real ids), and an id seen twice in the scan that
+ * starts it is one landmark */
+static void known_ids_stay_the_datas(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 1;
+    prm.known_association = 1;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    lslam3_obs_t o[2] = {{5.0f, 0.0f, 0.0f, LSLAM_ID_UNKNOWN}, {2.0f, 0.8f, 0.1f, 1u}};
+    assert_int_equal(lslam3_observe(f, 0, o, 2), LSLAM_OK);
+    assert_int_equal(lslam3_landmark_count(f, 0), 2);
+    uint32_t id0, id1;
+    lslam3_landmark(f, 0, 0, NULL, NULL, &id0);
+    lslam3_landmark(f, 0, 1, NULL, NULL, &id1);
+    assert_true(id0 == LSLAM_ID_UNKNOWN && id1 == 1u);
+    /* marker 1 again, far from the id-less landmark: it updates its own */
+    float m0[3], m1[3];
+    lslam3_landmark(f, 0, 0, m0, NULL, NULL);
+    assert_int_equal(lslam3_observe(f, 100000, &o[1], 1), LSLAM_OK);
+    float m0b[3];
+    lslam3_landmark(f, 0, 0, m0b, NULL, NULL);
+    lslam3_landmark(f, 0, 1, m1, NULL, NULL);
+    assert_memory_equal(m0, m0b, sizeof(m0));
+    assert_int_equal(lslam3_counters(f)->updates, 1);
+    /* id 9 twice in the scan that starts it: one landmark, the second observation ignored */
+    lslam3_obs_t d[2] = {{3.0f, -0.5f, 0.2f, 9u}, {3.1f, -0.52f, 0.21f, 9u}};
+    assert_int_equal(lslam3_observe(f, 200000, d, 2), LSLAM_OK);
+    assert_int_equal(lslam3_landmark_count(f, 0), 3);
+    assert_int_equal(lslam3_counters(f)->ignored, 1);
     free(f);
 }
 
@@ -274,6 +341,34 @@ static void estimate_is_the_weighted_mean(void **state)
             assert_float_equal(d, a == b ? 1.0 : 0.0, 1e-5);
         }
     assert_int_equal(lslam3_estimate(NULL, p, R), LSLAM_ERR_ARG);
+    /* the rotation is the weighted chordal mean: for rotations about one axis by angles t_i with
+     * weights w_i, the rotation by atan2(sum w sin t, sum w cos t) - set on the particles here */
+    const float t[3] = {0.9f, -0.3f, 1.4f};
+    const float lw[3] = {0.0f, -0.7f, -1.5f};
+    prm.n_particles = 3;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    double sc = 0, ss = 0;
+    for (int i = 0; i < 3; i++) {
+        /* about the axis (1, 2, 2) / 3 */
+        const double ax[3] = {1.0 / 3, 2.0 / 3, 2.0 / 3}, c = cos(t[i]), sn = sin(t[i]);
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                const double K = a == b ? 0.0 : ((a == 0 && b == 1) ? -ax[2] : (a == 1 && b == 0) ? ax[2]
+                                 : (a == 0 && b == 2) ? ax[1] : (a == 2 && b == 0) ? -ax[1]
+                                 : (a == 1 && b == 2) ? -ax[0] : ax[0]);
+                f->particle[i].R[3 * a + b] = (float)((a == b ? c : 0.0) + (1 - c) * ax[a] * ax[b] + sn * K);
+            }
+        f->pf.logw[i] = lw[i];
+        sc += exp(lw[i]) * cos(t[i]);
+        ss += exp(lw[i]) * sin(t[i]);
+    }
+    assert_int_equal(lslam3_estimate(f, NULL, R), LSLAM_OK);
+    const double want = atan2(ss, sc);
+    /* the angle of R about the axis: trace = 1 + 2 cos, and the sign from the skew part */
+    const double ang = atan2(0.5 * ((R[7] - R[5]) / 3.0 + 2 * (R[2] - R[6]) / 3.0 + 2 * (R[3] - R[1]) / 3.0),
+                             0.5 * ((double)R[0] + R[4] + R[8] - 1.0));
+    print_message("  chordal mean: %.5f rad, closed form %.5f rad\n", ang, want);
+    assert_float_equal(ang, want, 1e-4);
     free(f);
 }
 
@@ -282,6 +377,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_full_dense_filter_is_counted),
+        cmocka_unit_test(known_ids_stay_the_datas),
         cmocka_unit_test(rotations_spread_as_the_rate_noise),
         cmocka_unit_test(resampling_copies_whole_particles),
         cmocka_unit_test(estimate_is_the_weighted_mean),

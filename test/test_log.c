@@ -160,6 +160,11 @@ static void version_2_rate_odometry(void **state)
     expect_error("# lslam-log 2\n# car 2 0 0 0\n# robot 0.1 0\n", "bad.txt:3: a log has one vehicle");
     expect_error("# lslam-log 2\nC 0 1 0\n# robot 0.1 0\n", "bad.txt:3: '# robot' after car odometry");
     expect_error("# lslam-log 2\n# robot 0.1\n", "bad.txt:2: robot needs a b");
+    expect_error("# lslam-log 2\n# robot 0.1 0 7\n", "bad.txt:2: robot needs a b");
+    expect_error("# lslam-log 2\n# car 2 0 0 0 9\n", "bad.txt:2: car needs L H a b");
+    expect_error("# lslam-log 2\n# robot 0.1 0\nR 0 1 0\n# robot 5 5\n", "bad.txt:4: a log has one vehicle line");
+    expect_error("# lslam-log 2x\n", "bad.txt:1: unsupported log version");
+    expect_error("# lslam-log 4294967297\n", "bad.txt:1: unsupported log version");
     expect_error("# lslam-log 2\n# robot 0.1 0\nR 0 1 nan\n", "bad.txt:3: a rate odometry line is 'R t_us v_mps omega_rps'");
     /* version 1 and a version 2 car log read alike */
     for (int v = 1; v <= 2; v++) {

@@ -192,7 +192,7 @@ static void points_land_on_their_landmarks(void **state)
 {
     (void)state;
     starry_t s;
-    if (!have_data(&s)) return;
+    if (!have_data(&s)) skip();
     assert_int_equal(s.n, 1900);
     assert_int_equal(s.n_lm, 20);
     assert_true(s.n_obs > 9000);
@@ -224,7 +224,7 @@ static void six_dof_run_beats_dead_reckoning(void **state)
 {
     (void)state;
     starry_t s;
-    if (!have_data(&s)) return;
+    if (!have_data(&s)) skip();
     starry_result_t r;
     char err[256];
     assert_int_equal(starry_run(&s, 10, 1, 1, NULL, &r, err, sizeof(err)), 0);

@@ -281,8 +281,11 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
         if (sscanf(s, " %llu", &sd) != 1) return fail(c, "seed needs a number");
         m->seed = sd;
     } else if (strcmp(key, "car") == 0) {
-        if (sscanf(s, " %lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3]) != 4) return fail(c, "car needs L H a b");
-        if (vh->vehicle == 'r') return fail(c, "a log has one vehicle: '# car' after '# robot'");
+        const char *q = s;
+        if (parse_f64(&q, &v[0]) != 0 || parse_f64(&q, &v[1]) != 0 || parse_f64(&q, &v[2]) != 0 ||
+            parse_f64(&q, &v[3]) != 0 || !at_end(q))
+            return fail(c, "car needs L H a b");
+        if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
         vh->vehicle = 'c';
         m->car.L_m = (float)v[0];
         m->car.H_m = (float)v[1];
@@ -291,8 +294,10 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
         m->car.motion = LSLAM_MOTION_CAR;
     } else if (strcmp(key, "robot") == 0) {
         if (vh->version < 2) return fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
-        if (sscanf(s, " %lf %lf", &v[0], &v[1]) != 2) return fail(c, "robot needs a b (the sensor from the centre of rotation)");
-        if (vh->vehicle == 'c') return fail(c, "a log has one vehicle: '# robot' after '# car'");
+        const char *q = s;
+        if (parse_f64(&q, &v[0]) != 0 || parse_f64(&q, &v[1]) != 0 || !at_end(q))
+            return fail(c, "robot needs a b (the sensor from the centre of rotation)");
+        if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
         if (vh->odometry == 'C') return fail(c, "'# robot' after car odometry (C) records");
         vh->vehicle = 'r';
         m->car = lslam_vehicle_rate((float)v[0], (float)v[1]);
@@ -355,7 +360,9 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         if (s[0] == '#') {
             if (strncmp(s, "# lslam-log ", 12) == 0) {
                 seen_magic = 1;
-                vh.version = atoi(s + 12);
+                const char *q = s + 12;
+                int64_t ver = 0;
+                vh.version = parse_i64(&q, &ver) == 0 && at_end(q) && (ver == 1 || ver == 2) ? (int)ver : 0;
                 if (vh.version != 1 && vh.version != 2) {
                     rc = fail(&c, "unsupported log version (this reader knows versions 1 and 2)");
                 }

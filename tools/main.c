@@ -115,6 +115,20 @@ static int run_starry(const cli_vals_t *v, const cli_opt_t *spec, size_t n)
         fprintf(stderr, "lslam run: --dataset starry-night: the 6-DoF filters built so far: lslam-exact\n");
         return 2;
     }
+    /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
+    static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "proposal", "slip",
+                                              "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
+                                              "smooth", "batch-noise", "plot", "landmarks", "heading-oracle",
+                                              "smoothed-trajectory", "batch-trajectory", "detections", "laser",
+                                              "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
+                                              "noise-range", "noise-bearing-deg"};
+    for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
+        if (cli_has(v, spec, n, planar_only[i]) || cli_get(v, spec, n, planar_only[i]) != NULL) {
+            fprintf(stderr, "lslam run: --%s does not apply to --dataset starry-night (the planar filters' option)\n",
+                    planar_only[i]);
+            return 2;
+        }
+    }
     uint64_t np = 20, seed = 1;
     if ((s = cli_get(v, spec, n, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np)) return 2;
     if ((s = cli_get(v, spec, n, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;

@@ -137,8 +137,10 @@ typedef struct {
  *  sigma_range 0.1 m, sigma_angles 3 deg; 20 particles. O(1). */
 void lslam3_params_default(lslam3_params_t *prm);
 
-/** Check the parameters and reset the filter to the known pose (p0, R0; R0 re-orthonormalised).
- *  O(P). @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_NUMERIC (a non-finite pose);
+/** Check the parameters and reset the filter to the known pose (p0, R0; R0 a rotation up to
+ *  rounding - every entry of R0^T R0 - I within 0.05, det > 0 - re-orthonormalised).
+ *  O(P). @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_NUMERIC (a non-finite pose, an R0 that is
+ *  no rotation);
  *  LSLAM_ERR_CONFIG (a parameter out of range); on error nothing changed. */
 lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
                            uint64_t seed);
@@ -147,11 +149,14 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
  *  control (zero-order hold), then u is held. O(P).
  *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_NUMERIC (a value not finite);
  *  LSLAM_ERR_LIMIT (a speed beyond max_speed_mps, a rate beyond max_rate_rps); LSLAM_ERR_TIME (t_us
- *  before the filter's time). On error nothing changed. */
+ *  before the filter's time). On error nothing changed; NUMERIC, LIMIT and TIME count in
+ *  rejected_inputs. */
 lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6]);
 
 /** As lslam3_control(), but every particle's rotation at t_us becomes R_given (rotation aiding,
- *  and the oracle tests: given the rotation history the filter is the exact linear one). */
+ *  and the oracle tests: given the rotation history the filter is the exact linear one).
+ *  @return as lslam3_control(); LSLAM_ERR_NUMERIC also for an R_given that is no rotation (as
+ *  lslam3_init's R0). */
 lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9]);
 
 /** A scan of n observations at t_us (motion integrated first). Each particle associates them with
@@ -162,7 +167,8 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
  *  and the particles resampled when the effective sample size is low. O(P m n^2).
  *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_CAPACITY (n > LSLAM3_MAX_OBS);
  *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
- *  max_obs_range_m); LSLAM_ERR_TIME. On error nothing changed. */
+ *  max_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
+ *  rejected_inputs. */
 lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
 
 /** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
@@ -171,8 +177,9 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
  *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m. */
 lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
 
-/** Weighted mean position and the rotation of the weighted chordal mean (sum of w R,
- *  re-orthonormalised); either output may be NULL. O(P).
+/** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest
+ *  sum w R, its polar factor; the heaviest particle's when the rotations spread so far that the
+ *  sum has det <= 0); either output may be NULL. O(P).
  *  @return LSLAM_OK, LSLAM_ERR_ARG, LSLAM_ERR_STATE. */
 lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9]);
 
