@@ -140,6 +140,8 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the scratch tree")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--scratch", default=os.path.join(ROOT, "build", "mutants"))
+    ap.add_argument("--check", action="store_true",
+                    help="only check that every edit applies exactly once (make test runs this)")
     args = ap.parse_args()
     mutants = parse(args.list)
     if args.only:
@@ -154,6 +156,9 @@ def main():
             with open(os.path.join(ROOT, m.file), encoding="utf-8") as fh:
                 originals[m.file] = fh.read()
         mutated_text(m, originals[m.file])
+    if args.check:
+        print(f"ok 1 - every one of the {len(mutants)} mutations of test/mutants.txt applies exactly once")
+        return
     tree = os.path.join(args.scratch, "tree")
     if os.path.isdir(tree):
         shutil.rmtree(tree)
