@@ -69,6 +69,19 @@ filters_on "$T/robot" planar-diffdrive rbound 1416
     && ok "bench writes the table, ratios, iso-accuracy and JSON" || { nok "bench"; cat "$T/b.out"; }
 
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
+# Starry Night (6-DoF, stereo + IMU): the golden trajectory (TUM with the full orientation) of the
+# exact L-SLAM with known association, 10 particles, seed 1 (its error bounds: test_starry)
+if [ -d "${LSLAM_DATA:-data}/utias_aer1513/text" ]; then
+    g=test/golden/starry-night-lslam-exact-n10-known.tum
+    if "$BIN" run --dataset starry-night --particles 10 --seed 1 --known-assoc --trajectory "$T/sn.tum" >"$T/sn.out" 2>&1 \
+        && [ "$(wc -l <"$T/sn.tum")" -eq 1900 ] && cmp -s "$g" "$T/sn.tum"; then
+        ok "starry-night: trajectory equals $g"
+    else
+        nok "starry-night: trajectory differs from $g"; tail -n 3 "$T/sn.out"; [ -f "$g" ] && diff "$g" "$T/sn.tum" | head -n 4
+    fi
+else
+    n=$((n + 1)); echo "ok $n - starry-night # SKIP no data root at ${LSLAM_DATA:-data}"
+fi
 if [ ! -d "${LSLAM_DATA:-data}/car_park" ] || [ ! -d "${LSLAM_DATA:-data}/victoria_park" ]; then
     for t in car-park car-park-smooth victoria-park bench-car-park replay-victoria-park replay-car-park; do
         n=$((n + 1)); echo "ok $n - $t # SKIP no data root at ${LSLAM_DATA:-data}"
