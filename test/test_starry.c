@@ -124,9 +124,9 @@ static void expect(const char *params, const char *gt, const char *imu, const ch
     if (needle == NULL) {
         if (rc != 0) print_error("unexpected: %s\n", err);
         assert_int_equal(rc, 0);
-        assert_int_equal(s.n, 2);
-        assert_int_equal(s.n_obs, 1);
-        assert_int_equal(s.count[1], 1);
+        assert_int_equal(s.d.n, 2);
+        assert_int_equal(s.d.n_obs, 1);
+        assert_int_equal(s.d.count[1], 1);
         starry_free(&s);
         return;
     }
@@ -135,7 +135,7 @@ static void expect(const char *params, const char *gt, const char *imu, const ch
         print_error("error '%s' does not contain '%s'\n", err, needle);
         fail();
     }
-    assert_null(s.t_us); /* nothing half-read is handed out */
+    assert_null(s.d.t_us); /* nothing half-read is handed out */
 }
 
 static void malformed_files_name_file_and_line(void **state)
@@ -162,7 +162,7 @@ static void malformed_files_name_file_and_line(void **state)
     starry_t s;
     char err[256];
     assert_int_equal(starry_read(g_dir, &s, err, sizeof(err)), 0);
-    assert_int_equal(s.n_obs, 0);
+    assert_int_equal(s.d.n_obs, 0);
     assert_int_equal(s.refused, 1);
     starry_free(&s);
     assert_int_not_equal(starry_read("/nonexistent", &s, err, sizeof(err)), 0);
@@ -193,20 +193,20 @@ static void points_land_on_their_landmarks(void **state)
     (void)state;
     starry_t s;
     if (!have_data(&s)) skip();
-    assert_int_equal(s.n, 1900);
-    assert_int_equal(s.n_lm, 20);
-    assert_true(s.n_obs > 9000);
-    double *e = malloc(s.n_obs * sizeof(double));
+    assert_int_equal(s.d.n, 1900);
+    assert_int_equal(s.d.n_lm, 20);
+    assert_true(s.d.n_obs > 9000);
+    double *e = malloc(s.d.n_obs * sizeof(double));
     size_t m = 0;
-    for (size_t k = 0; k < s.n; k++) {
-        for (uint16_t i = 0; i < s.count[k]; i++) {
-            const lslam3_point_t *o = &s.obs[s.first[k] + i];
+    for (size_t k = 0; k < s.d.n; k++) {
+        for (uint16_t i = 0; i < s.d.count[k]; i++) {
+            const lslam3_point_t *o = &s.d.pts[s.d.first[k] + i];
             double w[3];
             for (int r = 0; r < 3; r++) {
-                w[r] = s.p[k][r];
-                for (int c = 0; c < 3; c++) w[r] += s.R[k][3 * r + c] * o->z[c];
+                w[r] = s.d.p[k][r];
+                for (int c = 0; c < 3; c++) w[r] += s.d.R[k][3 * r + c] * o->z[c];
             }
-            const double *L = s.lm[o->id - 1];
+            const double *L = s.d.lm[o->id - 1];
             e[m++] = sqrt(pow(w[0] - L[0], 2) + pow(w[1] - L[1], 2) + pow(w[2] - L[2], 2));
         }
     }
@@ -225,7 +225,7 @@ static void six_dof_run_beats_dead_reckoning(void **state)
     (void)state;
     starry_t s;
     if (!have_data(&s)) skip();
-    starry_result_t r;
+    drive3_result_t r;
     char err[256];
     assert_int_equal(starry_run(&s, 10, 1, 1, NULL, &r, err, sizeof(err)), 0);
     print_message("  position %.3f m (dead reckoning %.3f m), rotation %.2f deg (%.2f deg)\n", r.pos_err_mean,

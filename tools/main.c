@@ -10,6 +10,7 @@
 #include "conf.h"
 #include "live.h"
 #include "replay.h"
+#include "sim3.h"
 #include "starry.h"
 #include "svg.h"
 
@@ -99,6 +100,8 @@ static const cli_opt_t k_run_opts[] = {
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
+    {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
+    {"sim-seed", 1, "the 3-D scenario's noise seed (default 1)"},
     {"smoothed-trajectory", 1, "write the smoothed path in TUM format (implies --smooth)"},
     {"batch-trajectory", 1, "write the batch reference path in TUM format (implies --smooth)"},
     SMOOTH_OPTS,
@@ -106,13 +109,14 @@ static const cli_opt_t k_run_opts[] = {
     FILTER_TUNING_OPTS,
 };
 
-/* lslam run --dataset starry-night: the 6-DoF L-SLAM (exact) on the stereo + IMU drive, against
- * Vicon, dead reckoning beside it */
-static int run_starry(const cli_vals_t *v, const cli_opt_t *spec, size_t n)
+/* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (exact) on the stereo +
+ * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
+static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario)
 {
+    const char *what = scenario != NULL ? scenario : "starry-night";
     const char *s = cli_get(v, spec, n, "filter");
     if (s != NULL && strcmp(s, "lslam-exact") != 0) {
-        fprintf(stderr, "lslam run: --dataset starry-night: the 6-DoF filters built so far: lslam-exact\n");
+        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam-exact\n", what);
         return 2;
     }
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
@@ -124,46 +128,77 @@ static int run_starry(const cli_vals_t *v, const cli_opt_t *spec, size_t n)
                                               "noise-range", "noise-bearing-deg"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, n, planar_only[i]) || cli_get(v, spec, n, planar_only[i]) != NULL) {
-            fprintf(stderr, "lslam run: --%s does not apply to --dataset starry-night (the planar filters' option)\n",
-                    planar_only[i]);
+            fprintf(stderr, "lslam run: --%s does not apply to %s (the planar filters' option)\n", planar_only[i],
+                    what);
             return 2;
         }
     }
-    uint64_t np = 20, seed = 1;
+    if (scenario == NULL && cli_get(v, spec, n, "sim-seed") != NULL) {
+        fprintf(stderr, "lslam run: --sim-seed applies to a simulated scenario only\n");
+        return 2;
+    }
+    uint64_t np = 20, seed = 1, sim_seed = 1;
     if ((s = cli_get(v, spec, n, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np)) return 2;
     if ((s = cli_get(v, spec, n, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
-    const char *root = cli_get(v, spec, n, "data");
-    starry_t d;
+    if ((s = cli_get(v, spec, n, "sim-seed")) && cli_u64("run", "sim-seed", s, 0, UINT64_MAX, &sim_seed)) return 2;
+    const int known = cli_has(v, spec, n, "known-assoc");
     char err[1024];
-    if (starry_read(root ? root : conf_data_root(), &d, err, sizeof(err)) != 0) {
-        fprintf(stderr, "lslam run: %s\n", err);
-        return 1;
+    starry_t sn;
+    drive3_t sim;
+    const drive3_t *d = NULL;
+    lslam3_params_t prm;
+    memset(&sn, 0, sizeof(sn));
+    memset(&sim, 0, sizeof(sim));
+    if (scenario == NULL) {
+        const char *root = cli_get(v, spec, n, "data");
+        if (starry_read(root ? root : conf_data_root(), &sn, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam run: %s\n", err);
+            return 1;
+        }
+        d = &sn.d;
+        starry_params(&sn, &prm);
+        printf("dataset starry-night: %zu steps, %.1f s, %zu stereo points of %zu landmarks (%zu refused)\n", d->n,
+               (double)(d->t_us[d->n - 1] - d->t_us[0]) * 1e-6, d->n_obs, d->n_lm, sn.refused);
+    } else {
+        sim3_config_t cfg;
+        sim3_info_t info;
+        if (sim3_make(scenario, sim_seed, &sim, &cfg, &info, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam run: %s\n", err);
+            return 1;
+        }
+        d = &sim;
+        sim3_params(&cfg, &prm);
+        printf("scenario %s (seed %llu): %zu steps, %.1f m, %.1f m of climb, %zu landmarks observed, %.1f in view "
+               "per scan (at most %zu)\n", scenario, (unsigned long long)sim_seed, d->n, info.path_m, info.climb_m,
+               info.observed, info.in_view_mean, info.in_view_max);
     }
-    printf("dataset starry-night: %zu steps, %.1f s, %zu stereo points of %zu landmarks (%zu refused)\n", d.n,
-           (double)(d.t_us[d.n - 1] - d.t_us[0]) * 1e-6, d.n_obs, d.n_lm, d.refused);
+    prm.n_particles = (uint16_t)np;
+    prm.known_association = (uint8_t)known;
     const char *traj = cli_get(v, spec, n, "trajectory");
     FILE *tf = NULL;
+    int rc = 0;
+    drive3_result_t r;
     if (traj && (tf = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
-        starry_free(&d);
-        return 1;
+        rc = 1;
+    } else {
+        rc = drive3_run(d, &prm, seed, tf, &r, err, sizeof(err)) != 0;
+        if (tf && fclose(tf) != 0) rc = 1;
+        if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
-    starry_result_t r;
-    const int rc = starry_run(&d, (uint16_t)np, seed, cli_has(v, spec, n, "known-assoc"), tf, &r, err, sizeof(err));
-    if (tf) fclose(tf);
-    starry_free(&d);
-    if (rc != 0) {
-        fprintf(stderr, "lslam run: %s\n", err);
-        return 1;
-    }
+    starry_free(&sn);
+    drive3_free(&sim);
+    if (rc != 0) return 1;
     printf("lslam-exact (6-DoF), %u particles, seed %llu, %s association\n", (unsigned)np, (unsigned long long)seed,
-           cli_has(v, spec, n, "known-assoc") ? "known" : "unknown");
+           known ? "known" : "unknown");
     printf("  position error: mean %.3f m, final %.3f m (dead reckoning mean %.3f m)\n", r.pos_err_mean,
            r.pos_err_final, r.dr_pos_err_mean);
+    if (!isnan(r.loop_closure_error_m)) printf("  at the loop's closure: %.3f m\n", r.loop_closure_error_m);
     printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
            r.dr_rot_err_mean_deg);
-    printf("  %u landmarks mapped, %u resamplings; time per step: median %.4f ms, p99 %.4f ms, max %.4f ms\n",
-           r.landmarks, r.resamples, r.ms_median, r.ms_p99, r.ms_max);
+    printf("  %u landmarks mapped (%u observations beyond the pool), resampling in %.0f %% of the scans; time per "
+           "step: median %.4f ms, p99 %.4f ms, max %.4f ms\n", r.landmarks, r.pool_full, 100.0 * r.resample_share,
+           r.ms_median, r.ms_p99, r.ms_max);
     const char *json = cli_get(v, spec, n, "json");
     if (json != NULL) {
         FILE *jf = fopen(json, "w");
@@ -171,14 +206,18 @@ static int run_starry(const cli_vals_t *v, const cli_opt_t *spec, size_t n)
             fprintf(stderr, "lslam run: cannot write %s: %s\n", json, strerror(errno));
             return 1;
         }
+        char loop[64] = "";
+        if (!isnan(r.loop_closure_error_m)) snprintf(loop, sizeof(loop), ", \"loop_closure_error_m\": %.6f", r.loop_closure_error_m);
         fprintf(jf,
-                "{\"dataset\": \"starry-night\", \"filter\": \"lslam-exact\", \"particles\": %u, \"seed\": %llu, "
-                "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}, "
+                "{\"%s\": \"%s\", \"filter\": \"lslam-exact\", \"particles\": %u, \"seed\": %llu, "
+                "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}%s, "
                 "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
-                "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"resamples\": %u}\n",
-                (unsigned)np, (unsigned long long)seed, r.steps, r.pos_err_mean, r.pos_err_final, r.rot_err_mean_deg,
-                r.dr_pos_err_mean, r.dr_rot_err_mean_deg, r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.resamples);
+                "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
+                "\"resample_share\": %.6f}\n",
+                scenario != NULL ? "scenario" : "dataset", what, (unsigned)np, (unsigned long long)seed, r.steps,
+                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
+                r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share);
         if (fclose(jf) != 0) return 1;
     }
     return 0;
@@ -191,13 +230,22 @@ static int cmd_run(int argc, char **argv)
     const int rc = cli_parse(argc, argv, "run", "[options] LOG | --dataset NAME", k_run_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
     const char *dataset = cli_get(&v, k_run_opts, N, "dataset");
-    if ((dataset == NULL) != (v.n_pos == 1)) {
+    if ((dataset == NULL && cli_get(&v, k_run_opts, N, "scenario") == NULL) != (v.n_pos == 1)) {
         fprintf(stderr, "lslam run: give exactly one LOG (a directory written by 'lslam sim', or its log.txt) or "
                         "--dataset NAME\n");
         return 2;
     }
+    const char *scenario = cli_get(&v, k_run_opts, N, "scenario");
+    if (scenario != NULL) {
+        if (!sim3_is(scenario) || dataset != NULL) {
+            fprintf(stderr, "lslam run: --scenario: a 3-D scenario simulated in memory (3d-noloop, 3d-loop32, "
+                            "3d-loop64), without --dataset; planar scenarios: lslam sim, then lslam run LOG\n");
+            return 2;
+        }
+        return run_3d(&v, k_run_opts, N, scenario);
+    }
     if (dataset != NULL && strcmp(dataset, "starry-night") == 0) {
-        return run_starry(&v, k_run_opts, N);
+        return run_3d(&v, k_run_opts, N, NULL);
     }
     if (dataset != NULL && !dataset_is(dataset)) {
         fprintf(stderr, "lslam run: --dataset: unknown dataset '%s' (victoria-park, car-park, starry-night)\n",

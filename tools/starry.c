@@ -178,26 +178,9 @@ static void axis_angle_R(const double th[3], double R[9])
         }
 }
 
-static int grow(starry_t *s, size_t cap)
-{
-    s->t_us = calloc(cap, sizeof(*s->t_us));
-    s->u = calloc(cap, sizeof(*s->u));
-    s->p = calloc(cap, sizeof(*s->p));
-    s->R = calloc(cap, sizeof(*s->R));
-    s->first = calloc(cap, sizeof(*s->first));
-    s->count = calloc(cap, sizeof(*s->count));
-    return s->t_us && s->u && s->p && s->R && s->first && s->count ? 0 : -1;
-}
-
 void starry_free(starry_t *s)
 {
-    free(s->t_us);
-    free(s->u);
-    free(s->p);
-    free(s->R);
-    free(s->first);
-    free(s->count);
-    free(s->obs);
+    drive3_free(&s->d);
     memset(s, 0, sizeof(*s));
 }
 
@@ -206,11 +189,15 @@ int starry_read(const char *root, starry_t *s, char *err, size_t n)
     memset(s, 0, sizeof(*s));
     if (read_params(root, s, err, n) != 0) return -1;
     enum { CAP = 100000 };
-    if (grow(s, CAP) != 0) {
+    drive3_t *d = &s->d;
+    if (drive3_alloc(d, CAP, 32, 16384, 1) != 0) {
         snprintf(err, n, "out of memory");
         starry_free(s);
         return -1;
     }
+    d->motion = LSLAM3_MOTION_RIGID;
+    d->n = 0;
+    d->n_lm = 0;
     rd_t r;
     /* ground truth: k t theta1 theta2 theta3 rx ry rz, k = 1, 2, ... */
     if (rd_open(&r, root, "ds3_groundtruth.txt", err, n) != 0) goto fail;
@@ -220,21 +207,21 @@ int starry_read(const char *root, starry_t *s, char *err, size_t n)
             rd_fail(&r, err, n, "expected 'k t theta1 theta2 theta3 rx ry rz'");
             goto fail;
         }
-        if (v[0] != (double)(s->n + 1) || s->n >= CAP) {
+        if (v[0] != (double)(d->n + 1) || d->n >= CAP) {
             rd_fail(&r, err, n, "steps must be numbered 1, 2, ... in order");
             goto fail;
         }
-        if (s->n > 0 && !(v[1] * 1e6 > (double)s->t_us[s->n - 1])) {
+        if (d->n > 0 && !(v[1] * 1e6 > (double)d->t_us[d->n - 1])) {
             rd_fail(&r, err, n, "time must increase");
             goto fail;
         }
-        s->t_us[s->n] = (int64_t)llround(v[1] * 1e6);
-        axis_angle_R(&v[2], s->R[s->n]);
-        memcpy(s->p[s->n], &v[5], sizeof(s->p[0]));
-        s->n++;
+        d->t_us[d->n] = (int64_t)llround(v[1] * 1e6);
+        axis_angle_R(&v[2], d->R[d->n]);
+        memcpy(d->p[d->n], &v[5], sizeof(d->p[0]));
+        d->n++;
     }
     fclose(r.fp);
-    if (s->n < 2) {
+    if (d->n < 2) {
         snprintf(err, n, "%s: fewer than two steps", r.path);
         goto fail;
     }
@@ -243,47 +230,46 @@ int starry_read(const char *root, starry_t *s, char *err, size_t n)
     size_t k = 0;
     while (rd_next(&r)) {
         double v[8];
-        if (numbers(r.buf, v, 8) != 0 || k >= s->n || v[0] != (double)(k + 1) ||
-            llround(v[1] * 1e6) != s->t_us[k]) {
+        if (numbers(r.buf, v, 8) != 0 || k >= d->n || v[0] != (double)(k + 1) ||
+            llround(v[1] * 1e6) != d->t_us[k]) {
             rd_fail(&r, err, n, "expected 'k t wx wy wz vx vy vz' for the ground truth's step k at its time");
             goto fail;
         }
         for (int i = 0; i < 3; i++) {
-            s->u[k][i] = (float)v[5 + i];
-            s->u[k][3 + i] = (float)v[2 + i];
+            d->u[k][i] = (float)v[5 + i];
+            d->u[k][3 + i] = (float)v[2 + i];
         }
         k++;
     }
     fclose(r.fp);
-    if (k != s->n) {
-        snprintf(err, n, "%s: %zu steps, the ground truth has %zu", r.path, k, s->n);
+    if (k != d->n) {
+        snprintf(err, n, "%s: %zu steps, the ground truth has %zu", r.path, k, d->n);
         goto fail;
     }
     /* landmarks: j x y z */
     if (rd_open(&r, root, "ds3_landmarks.txt", err, n) != 0) goto fail;
     while (rd_next(&r)) {
         double v[4];
-        if (numbers(r.buf, v, 4) != 0 || v[0] != (double)(s->n_lm + 1) || s->n_lm >= 32) {
+        if (numbers(r.buf, v, 4) != 0 || v[0] != (double)(d->n_lm + 1) || d->n_lm >= 32) {
             rd_fail(&r, err, n, "expected 'j x y z', j = 1, 2, ... (at most 32)");
             goto fail;
         }
-        memcpy(s->lm[s->n_lm++], &v[1], 3 * sizeof(double));
+        memcpy(d->lm[d->n_lm++], &v[1], 3 * sizeof(double));
     }
     fclose(r.fp);
     /* stereo: k t j ul vl ur vr, by step */
-    size_t cap = 16384;
-    s->obs = malloc(cap * sizeof(*s->obs));
-    if (s->obs == NULL || rd_open(&r, root, "ds3_stereo_obs.txt", err, n) != 0) goto fail;
+    size_t cap = d->obs_cap;
+    if (rd_open(&r, root, "ds3_stereo_obs.txt", err, n) != 0) goto fail;
     size_t last_k = 0;
     while (rd_next(&r)) {
         double v[7];
-        if (numbers(r.buf, v, 7) != 0 || !(v[0] >= 1 && v[0] <= (double)s->n && v[0] == floor(v[0])) ||
-            !(v[2] >= 1 && v[2] <= (double)s->n_lm && v[2] == floor(v[2]))) {
+        if (numbers(r.buf, v, 7) != 0 || !(v[0] >= 1 && v[0] <= (double)d->n && v[0] == floor(v[0])) ||
+            !(v[2] >= 1 && v[2] <= (double)d->n_lm && v[2] == floor(v[2]))) {
             rd_fail(&r, err, n, "expected 'k t j ul vl ur vr' with a known step and landmark");
             goto fail;
         }
         const size_t ks = (size_t)v[0] - 1;
-        if (ks < last_k || llround(v[1] * 1e6) != s->t_us[ks]) {
+        if (ks < last_k || llround(v[1] * 1e6) != d->t_us[ks]) {
             rd_fail(&r, err, n, "observations must be in step order, at their step's time");
             goto fail;
         }
@@ -294,23 +280,24 @@ int starry_read(const char *root, starry_t *s, char *err, size_t n)
             s->refused++;
             continue;
         }
-        if (s->count[ks] == 0) s->first[ks] = (uint32_t)s->n_obs;
-        if (s->count[ks] >= LSLAM3_MAX_OBS) {
+        if (d->count[ks] == 0) d->first[ks] = (uint32_t)d->n_obs;
+        if (d->count[ks] >= LSLAM3_MAX_OBS) {
             s->refused++;
             continue;
         }
-        if (s->n_obs == cap) {
+        if (d->n_obs == cap) {
             cap *= 2;
-            lslam3_point_t *o = realloc(s->obs, cap * sizeof(*o));
+            lslam3_point_t *o = realloc(d->pts, cap * sizeof(*o));
             if (o == NULL) {
                 rd_fail(&r, err, n, "out of memory");
                 goto fail;
             }
-            s->obs = o;
+            d->pts = o;
+            d->obs_cap = cap;
         }
         pt.id = (uint32_t)v[2];
-        s->obs[s->n_obs++] = pt;
-        s->count[ks]++;
+        d->pts[d->n_obs++] = pt;
+        d->count[ks]++;
     }
     fclose(r.fp);
     return 0;
@@ -320,138 +307,23 @@ fail:
 }
 
 /* ---- the run -------------------------------------------------------------------------------- */
-static double now_s(void)
+void starry_params(const starry_t *s, lslam3_params_t *prm)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* the angle of the rotation between float R and double Rt */
-static double rot_err_deg(const float R[9], const double Rt[9])
-{
-    double tr = 0.0;
-    for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 3; k++) tr += (double)R[3 * k + i] * Rt[3 * k + i];
-    double c = 0.5 * (tr - 1.0);
-    if (c > 1.0) c = 1.0;
-    if (c < -1.0) c = -1.0;
-    return acos(c) * 180.0 / M_PI;
-}
-
-/* TUM "t x y z qx qy qz qw" of (p, R) */
-static void tum(FILE *fp, int64_t t_us, const float p[3], const float R[9])
-{
-    double q[4]; /* w x y z */
-    const double tr = (double)R[0] + R[4] + R[8];
-    if (tr > 0) {
-        const double s = 0.5 / sqrt(tr + 1.0);
-        q[0] = 0.25 / s;
-        q[1] = ((double)R[7] - R[5]) * s;
-        q[2] = ((double)R[2] - R[6]) * s;
-        q[3] = ((double)R[3] - R[1]) * s;
-    } else if (R[0] > R[4] && R[0] > R[8]) {
-        const double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
-        q[0] = ((double)R[7] - R[5]) / s;
-        q[1] = 0.25 * s;
-        q[2] = ((double)R[1] + R[3]) / s;
-        q[3] = ((double)R[2] + R[6]) / s;
-    } else if (R[4] > R[8]) {
-        const double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
-        q[0] = ((double)R[2] - R[6]) / s;
-        q[1] = ((double)R[1] + R[3]) / s;
-        q[2] = 0.25 * s;
-        q[3] = ((double)R[5] + R[7]) / s;
-    } else {
-        const double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
-        q[0] = ((double)R[3] - R[1]) / s;
-        q[1] = ((double)R[2] + R[6]) / s;
-        q[2] = ((double)R[5] + R[7]) / s;
-        q[3] = 0.25 * s;
+    lslam3_params_default(prm);
+    prm->motion = LSLAM3_MOTION_RIGID;
+    for (int i = 0; i < 3; i++) {
+        prm->sigma_v_mps[i] = (float)sqrt(s->v_var[i]);
+        prm->sigma_w_rps[i] = (float)sqrt(s->w_var[i]);
     }
-    fprintf(fp, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", (double)t_us * 1e-6, (double)p[0], (double)p[1],
-            (double)p[2], q[1], q[2], q[3], q[0]);
+    prm->max_obs_range_m = 20.0f;
 }
 
 int starry_run(const starry_t *s, uint16_t particles, uint64_t seed, int known_association, FILE *trajectory,
-               starry_result_t *res, char *err, size_t errlen)
+               drive3_result_t *res, char *err, size_t errlen)
 {
-    memset(res, 0, sizeof(*res));
-    err[0] = '\0';
     lslam3_params_t prm;
-    lslam3_params_default(&prm);
-    prm.motion = LSLAM3_MOTION_RIGID;
+    starry_params(s, &prm);
     prm.n_particles = particles;
     prm.known_association = (uint8_t)known_association;
-    for (int i = 0; i < 3; i++) {
-        prm.sigma_v_mps[i] = (float)sqrt(s->v_var[i]);
-        prm.sigma_w_rps[i] = (float)sqrt(s->w_var[i]);
-    }
-    prm.max_obs_range_m = 20.0f;
-    lslam3_filter_t *f = calloc(1, sizeof(*f));
-    double *ms = calloc(s->n, sizeof(double));
-    if (f == NULL || ms == NULL) {
-        free(f);
-        free(ms);
-        snprintf(err, errlen, "out of memory");
-        return -1;
-    }
-    float p0[3], R0[9];
-    for (int i = 0; i < 3; i++) p0[i] = (float)s->p[0][i];
-    for (int i = 0; i < 9; i++) R0[i] = (float)s->R[0][i];
-    lslam_status_t st = lslam3_init(f, &prm, p0, R0, seed);
-    float dp[3], dR[9]; /* dead reckoning with the core's rigid-body model */
-    memcpy(dp, p0, sizeof(dp));
-    memcpy(dR, R0, sizeof(dR));
-    lslam_r3_orthonormalise(dR);
-    double e_sum = 0, r_sum = 0, de_sum = 0, dr_sum = 0;
-    size_t ne = 0;
-    for (size_t k = 0; k < s->n && st == LSLAM_OK; k++) {
-        if (k > 0) {
-            const float vb[3] = {s->u[k - 1][0], s->u[k - 1][1], s->u[k - 1][2]};
-            const float wb[3] = {s->u[k - 1][3], s->u[k - 1][4], s->u[k - 1][5]};
-            (void)lslam_rigid_step(dp, dR, vb, wb, (float)((double)(s->t_us[k] - s->t_us[k - 1]) * 1e-6));
-        }
-        const double t0 = now_s();
-        st = lslam3_control(f, s->t_us[k], s->u[k]);
-        if (st == LSLAM_OK && s->count[k] > 0) {
-            st = lslam3_observe_points(f, s->t_us[k], &s->obs[s->first[k]], s->count[k]);
-        }
-        ms[k] = (now_s() - t0) * 1e3;
-        if (st != LSLAM_OK) {
-            snprintf(err, errlen, "step %zu (t = %.6f s): %s", k + 1, (double)s->t_us[k] * 1e-6, lslam_status_str(st));
-            break;
-        }
-        float p[3], R[9];
-        lslam3_estimate(f, p, R);
-        const double e = sqrt(pow(p[0] - s->p[k][0], 2) + pow(p[1] - s->p[k][1], 2) + pow(p[2] - s->p[k][2], 2));
-        const double de =
-            sqrt(pow(dp[0] - s->p[k][0], 2) + pow(dp[1] - s->p[k][1], 2) + pow(dp[2] - s->p[k][2], 2));
-        e_sum += e;
-        r_sum += rot_err_deg(R, s->R[k]);
-        de_sum += de;
-        dr_sum += rot_err_deg(dR, s->R[k]);
-        ne++;
-        res->pos_err_final = e;
-        if (trajectory != NULL) tum(trajectory, s->t_us[k], p, R);
-    }
-    const int ok = st == LSLAM_OK;
-    if (ok) {
-        res->steps = ne;
-        res->pos_err_mean = e_sum / (double)ne;
-        res->rot_err_mean_deg = r_sum / (double)ne;
-        res->dr_pos_err_mean = de_sum / (double)ne;
-        res->dr_rot_err_mean_deg = dr_sum / (double)ne;
-        const stats_times_t tt = stats_times(ms, ne);
-        res->ms_median = tt.median;
-        res->ms_p99 = tt.p99;
-        res->ms_max = tt.max;
-        res->landmarks = lslam3_landmark_count(f, 0);
-        res->resamples = lslam3_counters(f)->resamples;
-    } else if (err[0] == '\0') {
-        snprintf(err, errlen, "%s", lslam_status_str(st));
-    }
-    free(f);
-    free(ms);
-    return ok ? 0 : -1;
+    return drive3_run(&s->d, &prm, seed, trajectory, res, err, errlen);
 }

@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "drive3.h"
 #include "lslam/filter3.h"
 
 /* the stereo camera: intrinsics [px], baseline [m], the vehicle-to-camera rotation C_c_v and the
@@ -22,18 +23,8 @@ typedef struct {
 } starry_cam_t;
 
 typedef struct {
-    size_t n;            /* steps */
-    int64_t *t_us;       /* per step */
-    float (*u)[6];       /* per step: vx vy vz [m/s], wx wy wz [rad/s] (vehicle frame) */
-    double (*p)[3];      /* per step: true position (Vicon) */
-    double (*R)[9];      /* per step: true rotation, vehicle to world (row-major) */
-    uint32_t *first;     /* per step: its observations at obs[first .. first + count) */
-    uint16_t *count;
-    lslam3_point_t *obs; /* triangulated points, vehicle frame; id = landmark number */
-    size_t n_obs;
+    drive3_t d;          /* rigid-body motion; id of an observation = its landmark's number */
     size_t refused;      /* stereo observations refused (disparity <= 0.5 px, or beyond 20 m) */
-    double lm[32][3];    /* true landmarks */
-    size_t n_lm;
     starry_cam_t cam;
     double v_var[3], w_var[3];
 } starry_t;
@@ -47,17 +38,13 @@ int starry_triangulate(const starry_cam_t *cam, const double px[4], float z[3], 
 int starry_read(const char *root, starry_t *s, char *err, size_t errlen);
 void starry_free(starry_t *s);
 
-typedef struct {
-    double pos_err_mean, pos_err_final, rot_err_mean_deg; /* the filter's estimate vs Vicon */
-    double dr_pos_err_mean, dr_rot_err_mean_deg;          /* dead reckoning vs Vicon */
-    double ms_median, ms_p99, ms_max;                     /* time per step */
-    size_t steps;
-    uint32_t landmarks, resamples;
-} starry_result_t;
+/* the 6-DoF filter's parameters for the dataset: the defaults with the rigid-body model, the
+ * dataset's rate and speed noise, points out to 20 m */
+void starry_params(const starry_t *s, lslam3_params_t *prm);
 
-/* the filter (6-DoF L-SLAM, exact) with n particles from the true start; trajectory (may be
- * NULL): TUM lines "t x y z qx qy qz qw". 0 on success */
+/* the filter (6-DoF L-SLAM, exact) with n particles, the rigid-body model and the dataset's
+ * noise, through drive3_run (trajectory may be NULL). 0 on success */
 int starry_run(const starry_t *s, uint16_t particles, uint64_t seed, int known_association, FILE *trajectory,
-               starry_result_t *res, char *err, size_t errlen);
+               drive3_result_t *res, char *err, size_t errlen);
 
 #endif

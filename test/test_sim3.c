@@ -1,0 +1,219 @@
+/* The 3-D simulator (tools/sim3.c): each scenario's geometry as the paper states it (path length,
+ * features observed, the loop closing), the laser's limits, the noise it adds (unbiased, of the
+ * stated standard deviation, on the controls and on each measurement), determinism per seed, and
+ * the drive run through the 6-DoF filter (tools/drive3.c). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "drive3.h"
+#include "sim3.h"
+
+static void make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *c, sim3_info_t *in)
+{
+    char err[256];
+    assert_int_equal(sim3_make(name, seed, d, c, in, err, sizeof(err)), 0);
+}
+
+static double norm3(const double a[3], const double b[3])
+{
+    return sqrt(pow(a[0] - b[0], 2) + pow(a[1] - b[1], 2) + pow(a[2] - b[2], 2));
+}
+
+/* the paper's section 5.2: about 20 m and 160 features without a loop, one loop of 32 m and about
+ * 190 features, one of 64 m and about 240 */
+static void scenarios_have_the_papers_geometry(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name;
+        double path;
+        size_t lo, hi;
+        int loop;
+    } want[] = {{"3d-noloop", 20.0, 150, 170, 0}, {"3d-loop32", 32.0, 180, 200, 1}, {"3d-loop64", 64.0, 230, 250, 1}};
+    for (size_t i = 0; i < 3; i++) {
+        drive3_t d;
+        sim3_config_t c;
+        sim3_info_t in;
+        make(want[i].name, 1, &d, &c, &in);
+        print_message("  %s: %.1f m, climb %.1f m, %zu observed, %.1f in view (max %zu)\n", want[i].name, in.path_m,
+                      in.climb_m, in.observed, in.in_view_mean, in.in_view_max);
+        assert_true(fabs(in.path_m - want[i].path) < 0.05);
+        assert_true(in.observed >= want[i].lo && in.observed <= want[i].hi);
+        assert_true(in.climb_m > 2.0); /* a 3-D curve, not a planar drive */
+        assert_int_equal(in.dropped, 0);
+        if (want[i].loop) {
+            /* it comes back within 0.2 m of where its loop began, at least 25 m of path later */
+            assert_true(d.loop_step != DRIVE3_NO_LOOP && d.loop_step > d.n / 2);
+            double best = INFINITY;
+            for (size_t k = 0; k < 20; k++) best = fmin(best, norm3(d.p[d.loop_step], d.p[k]));
+            assert_true(best < 0.2);
+        } else {
+            /* no revisit: every point is more than 4 m from every point more than 10 m of path back */
+            assert_true(d.loop_step == DRIVE3_NO_LOOP);
+            for (size_t k = 0; k < d.n; k++)
+                for (size_t j = 0; j + 50 < k; j++) assert_true(norm3(d.p[k], d.p[j]) > 4.0);
+        }
+        drive3_free(&d);
+    }
+}
+
+/* R_a^T R_b's rotation vector (log map), for the body rates of the truth */
+static void log_rel(const double A[9], const double B[9], double w[3])
+{
+    double M[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            M[3 * i + j] = 0;
+            for (int k = 0; k < 3; k++) M[3 * i + j] += A[3 * k + i] * B[3 * k + j];
+        }
+    const double c = fmax(-1.0, fmin(1.0, 0.5 * (M[0] + M[4] + M[8] - 1.0)));
+    const double th = acos(c);
+    const double s = th < 1e-9 ? 0.5 : th / (2.0 * sin(th));
+    w[0] = s * (M[7] - M[5]);
+    w[1] = s * (M[2] - M[6]);
+    w[2] = s * (M[3] - M[1]);
+}
+
+/* only what the laser sees, with the stated noise: every observation's landmark within 4 m and
+ * +-60 deg both ways of the true pose; range, azimuth and elevation residuals unbiased with the
+ * stated std; the controls' residuals (speed from the truth's displacement, rates from its
+ * rotation) too */
+static void observations_and_controls_carry_the_stated_noise(void **state)
+{
+    (void)state;
+    drive3_t d;
+    sim3_config_t c;
+    sim3_info_t in;
+    make("3d-loop32", 3, &d, &c, &in);
+    double s[3] = {0}, s2[3] = {0};
+    size_t m = 0;
+    for (size_t k = 0; k < d.n; k++) {
+        for (uint16_t i = 0; i < d.count[k]; i++) {
+            const lslam3_obs_t *o = &d.sph[d.first[k] + i];
+            assert_true(o->id >= 1 && o->id <= d.n_lm);
+            const double *t = d.lm[o->id - 1];
+            double b[3];
+            for (int r = 0; r < 3; r++) {
+                b[r] = 0;
+                for (int q = 0; q < 3; q++) b[r] += d.R[k][3 * q + r] * (t[q] - d.p[k][q]);
+            }
+            const double rng = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+            const double az = atan2(b[1], b[0]);
+            const double el = atan2(b[2], hypot(b[0], b[1]));
+            assert_true(rng <= c.range_m + 1e-9 && fabs(az) <= c.half_fov_rad + 1e-9 &&
+                        fabs(el) <= c.half_fov_rad + 1e-9);
+            const double e[3] = {(o->range_m - rng) / c.sigma_range_m, (o->az_rad - az) / c.sigma_az_rad,
+                                 (o->el_rad - el) / c.sigma_el_rad};
+            for (int r = 0; r < 3; r++) {
+                s[r] += e[r];
+                s2[r] += e[r] * e[r];
+            }
+            m++;
+        }
+    }
+    assert_true(m > 3000);
+    for (int r = 0; r < 3; r++) {
+        const double mean = s[r] / (double)m;
+        const double sd = sqrt(s2[r] / (double)m - mean * mean);
+        print_message("  measurement %d: mean %.3f sd %.3f (in units of its sigma)\n", r, mean, sd);
+        assert_true(fabs(mean) < 4.0 / sqrt((double)m) + 0.01);
+        assert_true(fabs(sd - 1.0) < 0.05);
+    }
+    double cs[3] = {0}, cs2[3] = {0};
+    const size_t n = d.n - 1;
+    for (size_t k = 0; k < n; k++) {
+        double w[3];
+        log_rel(d.R[k], d.R[k + 1], w);
+        const double e[3] = {(d.u[k][0] - norm3(d.p[k + 1], d.p[k]) / c.dt_s) / c.sigma_v_mps,
+                             (d.u[k][1] - w[0] / c.dt_s) / c.sigma_w_rps, (d.u[k][2] - w[1] / c.dt_s) / c.sigma_w_rps};
+        assert_true(fabs(w[2]) < 1e-3); /* the airplane never yaws in its own frame */
+        for (int r = 0; r < 3; r++) {
+            cs[r] += e[r];
+            cs2[r] += e[r] * e[r];
+        }
+    }
+    for (int r = 0; r < 3; r++) {
+        const double mean = cs[r] / (double)n;
+        const double sd = sqrt(cs2[r] / (double)n - mean * mean);
+        print_message("  control %d: mean %.3f sd %.3f (in units of its sigma)\n", r, mean, sd);
+        assert_true(fabs(mean) < 0.25);
+        assert_true(fabs(sd - 1.0) < 0.15);
+    }
+    drive3_free(&d);
+}
+
+/* the map and the truth belong to the scenario, the noise to the seed */
+static void seed_draws_only_the_noise(void **state)
+{
+    (void)state;
+    drive3_t a, b, a2;
+    sim3_config_t c;
+    sim3_info_t in;
+    make("3d-noloop", 1, &a, &c, &in);
+    make("3d-noloop", 2, &b, &c, &in);
+    make("3d-noloop", 1, &a2, &c, &in);
+    assert_int_equal(a.n, b.n);
+    assert_int_equal(a.n_lm, b.n_lm);
+    assert_memory_equal(a.p, b.p, a.n * sizeof(*a.p));
+    assert_memory_equal(a.R, b.R, a.n * sizeof(*a.R));
+    assert_memory_equal(a.lm, b.lm, a.n_lm * sizeof(*a.lm));
+    assert_memory_not_equal(a.u, b.u, a.n * sizeof(*a.u));
+    assert_memory_equal(a.u, a2.u, a.n * sizeof(*a.u));
+    assert_int_equal(a.n_obs, a2.n_obs);
+    assert_memory_equal(a.sph, a2.sph, a.n_obs * sizeof(*a.sph));
+    drive3_free(&a);
+    drive3_free(&b);
+    drive3_free(&a2);
+    char err[256];
+    drive3_t d;
+    assert_int_equal(sim3_make("3d-loop99", 1, &d, &c, &in, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "3d-loop99"));
+    assert_false(sim3_is("planar-paper"));
+    assert_true(sim3_is("3d-loop64"));
+}
+
+/* drive3_run: every step scored against the truth (the estimate and dead reckoning), the loop's
+ * closure at loop_step, a scan counted per step with observations; a filter whose motion model
+ * is not the drive's refused */
+static void run_scores_against_the_truth(void **state)
+{
+    (void)state;
+    drive3_t d;
+    sim3_config_t c;
+    sim3_info_t in;
+    make("3d-loop32", 1, &d, &c, &in);
+    lslam3_params_t prm;
+    sim3_params(&c, &prm);
+    prm.n_particles = 4;
+    prm.known_association = 1;
+    drive3_result_t r;
+    char err[256];
+    assert_int_equal(drive3_run(&d, &prm, 1, NULL, &r, err, sizeof(err)), 0);
+    assert_int_equal(r.steps, d.n);
+    assert_int_equal(r.scans, d.n - 1);
+    assert_false(isnan(r.loop_closure_error_m));
+    assert_true(r.pos_err_mean < 0.5 && r.dr_pos_err_mean > 0.0);
+    prm.motion = LSLAM3_MOTION_RIGID;
+    assert_int_equal(drive3_run(&d, &prm, 1, NULL, &r, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "motion model"));
+    drive3_free(&d);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(scenarios_have_the_papers_geometry),
+        cmocka_unit_test(observations_and_controls_carry_the_stated_noise),
+        cmocka_unit_test(seed_draws_only_the_noise),
+        cmocka_unit_test(run_scores_against_the_truth),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

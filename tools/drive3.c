@@ -1,0 +1,224 @@
+/* The 6-DoF drive and its run (drive3.h). */
+#include "drive3.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "lslam/model3.h"
+#include "stats.h"
+
+int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points)
+{
+    memset(d, 0, sizeof(*d));
+    d->loop_step = DRIVE3_NO_LOOP;
+    d->n = n;
+    d->n_lm = n_lm;
+    d->obs_cap = obs_cap;
+    d->t_us = calloc(n, sizeof(*d->t_us));
+    d->u = calloc(n, sizeof(*d->u));
+    d->p = calloc(n, sizeof(*d->p));
+    d->R = calloc(n, sizeof(*d->R));
+    d->first = calloc(n, sizeof(*d->first));
+    d->count = calloc(n, sizeof(*d->count));
+    d->lm = calloc(n_lm > 0 ? n_lm : 1, sizeof(*d->lm));
+    if (points) {
+        d->pts = calloc(obs_cap > 0 ? obs_cap : 1, sizeof(*d->pts));
+    } else {
+        d->sph = calloc(obs_cap > 0 ? obs_cap : 1, sizeof(*d->sph));
+    }
+    if (!d->t_us || !d->u || !d->p || !d->R || !d->first || !d->count || !d->lm || (!d->pts && !d->sph)) {
+        drive3_free(d);
+        return -1;
+    }
+    return 0;
+}
+
+void drive3_free(drive3_t *d)
+{
+    free(d->t_us);
+    free(d->u);
+    free(d->p);
+    free(d->R);
+    free(d->first);
+    free(d->count);
+    free(d->pts);
+    free(d->sph);
+    free(d->lm);
+    memset(d, 0, sizeof(*d));
+    d->loop_step = DRIVE3_NO_LOOP;
+}
+
+static int push_slot(drive3_t *d, size_t k)
+{
+    if (k >= d->n || d->n_obs >= d->obs_cap || d->count[k] >= LSLAM3_MAX_OBS) return -1;
+    if (d->count[k] == 0) d->first[k] = (uint32_t)d->n_obs;
+    d->count[k]++;
+    return 0;
+}
+
+int drive3_push_point(drive3_t *d, size_t k, const lslam3_point_t *o)
+{
+    if (d->pts == NULL || push_slot(d, k) != 0) return -1;
+    d->pts[d->n_obs++] = *o;
+    return 0;
+}
+
+int drive3_push_sph(drive3_t *d, size_t k, const lslam3_obs_t *o)
+{
+    if (d->sph == NULL || push_slot(d, k) != 0) return -1;
+    d->sph[d->n_obs++] = *o;
+    return 0;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+double drive3_rot_err_deg(const float R[9], const double Rt[9])
+{
+    double tr = 0.0;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) tr += (double)R[3 * k + i] * Rt[3 * k + i];
+    double c = 0.5 * (tr - 1.0);
+    if (c > 1.0) c = 1.0;
+    if (c < -1.0) c = -1.0;
+    return acos(c) * 180.0 / M_PI;
+}
+
+void drive3_tum(FILE *fp, int64_t t_us, const float p[3], const float R[9])
+{
+    double q[4]; /* w x y z */
+    const double tr = (double)R[0] + R[4] + R[8];
+    if (tr > 0) {
+        const double s = 0.5 / sqrt(tr + 1.0);
+        q[0] = 0.25 / s;
+        q[1] = ((double)R[7] - R[5]) * s;
+        q[2] = ((double)R[2] - R[6]) * s;
+        q[3] = ((double)R[3] - R[1]) * s;
+    } else if (R[0] > R[4] && R[0] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
+        q[0] = ((double)R[7] - R[5]) / s;
+        q[1] = 0.25 * s;
+        q[2] = ((double)R[1] + R[3]) / s;
+        q[3] = ((double)R[2] + R[6]) / s;
+    } else if (R[4] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
+        q[0] = ((double)R[2] - R[6]) / s;
+        q[1] = ((double)R[1] + R[3]) / s;
+        q[2] = 0.25 * s;
+        q[3] = ((double)R[5] + R[7]) / s;
+    } else {
+        const double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
+        q[0] = ((double)R[3] - R[1]) / s;
+        q[1] = ((double)R[2] + R[6]) / s;
+        q[2] = ((double)R[5] + R[7]) / s;
+        q[3] = 0.25 * s;
+    }
+    fprintf(fp, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", (double)t_us * 1e-6, (double)p[0], (double)p[1],
+            (double)p[2], q[1], q[2], q[3], q[0]);
+}
+
+static double dist3(const float a[3], const double b[3])
+{
+    return sqrt(pow(a[0] - b[0], 2) + pow(a[1] - b[1], 2) + pow(a[2] - b[2], 2));
+}
+
+/* dead reckoning over (t_k - 1, t_k] with the core's model and u held from step k - 1 */
+static void dr_step(const drive3_t *d, size_t k, float p[3], float R[9])
+{
+    const float *u = d->u[k - 1];
+    const float dt = (float)((double)(d->t_us[k] - d->t_us[k - 1]) * 1e-6);
+    if (d->motion == LSLAM3_MOTION_AIRPLANE) {
+        (void)lslam_airplane_step(p, R, u[0], u[1], u[2], dt);
+    } else {
+        const float vb[3] = {u[0], u[1], u[2]};
+        const float wb[3] = {u[3], u[4], u[5]};
+        (void)lslam_rigid_step(p, R, vb, wb, dt);
+    }
+}
+
+int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
+               char *err, size_t errlen)
+{
+    memset(res, 0, sizeof(*res));
+    res->loop_closure_error_m = NAN;
+    err[0] = '\0';
+    if (d->n == 0 || prm->motion != d->motion) {
+        snprintf(err, errlen, d->n == 0 ? "an empty drive" : "the filter's motion model is not the drive's");
+        return -1;
+    }
+    lslam3_filter_t *f = calloc(1, sizeof(*f));
+    double *ms = calloc(d->n, sizeof(double));
+    if (f == NULL || ms == NULL) {
+        free(f);
+        free(ms);
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    float p0[3], R0[9];
+    for (int i = 0; i < 3; i++) p0[i] = (float)d->p[0][i];
+    for (int i = 0; i < 9; i++) R0[i] = (float)d->R[0][i];
+    lslam_status_t st = lslam3_init(f, prm, p0, R0, seed);
+    float dp[3], dR[9];
+    memcpy(dp, p0, sizeof(dp));
+    memcpy(dR, R0, sizeof(dR));
+    lslam_r3_orthonormalise(dR);
+    double e_sum = 0, r_sum = 0, de_sum = 0, dr_sum = 0;
+    size_t ne = 0;
+    for (size_t k = 0; k < d->n && st == LSLAM_OK; k++) {
+        if (k > 0) dr_step(d, k, dp, dR);
+        const double t0 = now_s();
+        st = lslam3_control(f, d->t_us[k], d->u[k]);
+        if (st == LSLAM_OK && d->count[k] > 0) {
+            st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k])
+                                : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k]);
+            res->scans++;
+        }
+        ms[k] = (now_s() - t0) * 1e3;
+        if (st != LSLAM_OK) {
+            snprintf(err, errlen, "step %zu (t = %.6f s): %s", k + 1, (double)d->t_us[k] * 1e-6, lslam_status_str(st));
+            break;
+        }
+        float p[3], R[9];
+        lslam3_estimate(f, p, R);
+        const double e = dist3(p, d->p[k]);
+        const double de = dist3(dp, d->p[k]);
+        res->rot_err_final_deg = drive3_rot_err_deg(R, d->R[k]);
+        e_sum += e;
+        r_sum += res->rot_err_final_deg;
+        de_sum += de;
+        dr_sum += drive3_rot_err_deg(dR, d->R[k]);
+        ne++;
+        res->pos_err_final = e;
+        res->dr_pos_err_final = de;
+        if (k == d->loop_step) res->loop_closure_error_m = e;
+        if (trajectory != NULL) drive3_tum(trajectory, d->t_us[k], p, R);
+    }
+    const int ok = st == LSLAM_OK;
+    if (ok) {
+        const lslam3_counters_t *c = lslam3_counters(f);
+        res->steps = ne;
+        res->pos_err_mean = e_sum / (double)ne;
+        res->rot_err_mean_deg = r_sum / (double)ne;
+        res->dr_pos_err_mean = de_sum / (double)ne;
+        res->dr_rot_err_mean_deg = dr_sum / (double)ne;
+        const stats_times_t tt = stats_times(ms, ne);
+        res->ms_median = tt.median;
+        res->ms_p99 = tt.p99;
+        res->ms_max = tt.max;
+        res->landmarks = lslam3_landmark_count(f, 0);
+        res->resamples = c->resamples;
+        res->pool_full = c->pool_full;
+        res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;
+    } else if (err[0] == '\0') {
+        snprintf(err, errlen, "%s", lslam_status_str(st));
+    }
+    free(f);
+    free(ms);
+    return ok ? 0 : -1;
+}

@@ -1,0 +1,63 @@
+/* A recorded or simulated 6-DoF drive (controls, scans, truth) and the one run of the 6-DoF
+ * filter over it that every 3-D command uses: the Starry Night dataset (starry.c) and the 3-D
+ * simulator (sim3.c) both fill a drive3_t, and `lslam run` and `lslam bench` both call
+ * drive3_run. Host side: allocates. */
+#ifndef LSLAM_TOOLS_DRIVE3_H
+#define LSLAM_TOOLS_DRIVE3_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "lslam/filter3.h"
+
+#define DRIVE3_NO_LOOP ((size_t)-1)
+
+typedef struct {
+    uint32_t motion;      /* lslam3_motion_t of the controls */
+    size_t n;             /* steps */
+    int64_t *t_us;        /* per step */
+    float (*u)[6];        /* per step, held until the next: airplane {v, wx, wy}, rigid {vx vy vz wx wy wz} */
+    double (*p)[3];       /* per step: true position */
+    double (*R)[9];       /* per step: true rotation, body to world (row-major) */
+    uint32_t *first;      /* per step: its observations at obs[first .. first + count) */
+    uint16_t *count;
+    lslam3_point_t *pts;  /* point observations (body frame, covariance), or NULL */
+    lslam3_obs_t *sph;    /* range-azimuth-elevation observations, or NULL */
+    size_t n_obs, obs_cap;
+    double (*lm)[3];      /* true landmarks; an observation's id is its index + 1 */
+    size_t n_lm;
+    size_t loop_step;     /* the step at which the loop closes, DRIVE3_NO_LOOP without a loop */
+} drive3_t;
+
+/* steps and landmark arrays for n steps and n_lm landmarks, an observation array of obs_cap
+ * (points when points != 0, else spherical); zeroed; 0, or -1 (out of memory, all freed) */
+int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points);
+void drive3_free(drive3_t *d);
+/* append one observation to step k (steps in order); 0, or -1 when full or past LSLAM3_MAX_OBS */
+int drive3_push_point(drive3_t *d, size_t k, const lslam3_point_t *o);
+int drive3_push_sph(drive3_t *d, size_t k, const lslam3_obs_t *o);
+
+typedef struct {
+    double pos_err_mean, pos_err_final;         /* the filter's estimate against the truth [m] */
+    double rot_err_mean_deg, rot_err_final_deg; /* its rotation's angle from the truth's */
+    double dr_pos_err_mean, dr_pos_err_final;   /* dead reckoning with the core's motion model */
+    double dr_rot_err_mean_deg;
+    double loop_closure_error_m; /* position error at d->loop_step (NaN without a loop) */
+    double ms_median, ms_p99, ms_max;           /* time per step (control + scan) */
+    double resample_share;                      /* resamplings per scan */
+    size_t steps, scans;
+    uint32_t landmarks, resamples, pool_full;
+} drive3_result_t;
+
+/* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the true start;
+ * trajectory (may be NULL): TUM lines "t x y z qx qy qz qw". 0, or -1 with err */
+int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
+               char *err, size_t errlen);
+
+/* the angle [deg] of the rotation between float R and double Rt */
+double drive3_rot_err_deg(const float R[9], const double Rt[9]);
+/* one TUM line "t x y z qx qy qz qw" of (p, R) */
+void drive3_tum(FILE *fp, int64_t t_us, const float p[3], const float R[9]);
+
+#endif

@@ -1,0 +1,46 @@
+/* The 3-D simulator (the paper's section 5.2 set-up): an airplane-like vehicle (eq. 3: speed
+ * along body X, roll and pitch rates) with a pan-tilt 3-D laser of 4 m radius and 120 deg field
+ * of view both ways, the paper's noise, on three scenarios: 3d-noloop (20 m of varied
+ * manoeuvres, no revisit), 3d-loop32 (one loop on a tilted 3-D curve, 32 m) and 3d-loop64 (64 m).
+ * The map of a scenario is fixed; the seed draws the control and measurement noise. The truth is
+ * integrated in double with its own rotation code, apart from the core's float model.
+ * docs/simulator.md. Host side: allocates. */
+#ifndef LSLAM_TOOLS_SIM3_H
+#define LSLAM_TOOLS_SIM3_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "drive3.h"
+
+extern const char *const sim3_scenario_names[]; /* NULL-terminated */
+
+/* 1 when name is a 3-D scenario */
+int sim3_is(const char *name);
+
+typedef struct {
+    double dt_s, speed_mps;
+    double sigma_v_mps, sigma_w_rps;                    /* control noise (speed; roll and pitch rates) */
+    double sigma_range_m, sigma_az_rad, sigma_el_rad;   /* measurement noise */
+    double range_m, half_fov_rad;                       /* the laser: 4 m, +-60 deg both ways */
+    size_t steps, landmarks;                            /* the drive's steps and the map's landmarks */
+} sim3_config_t;
+
+typedef struct {
+    double path_m;          /* length of the true path */
+    double climb_m;         /* its height range */
+    size_t observed;        /* landmarks observed at least once */
+    double in_view_mean;    /* observations per scan */
+    size_t in_view_max;
+    size_t dropped;         /* in view beyond LSLAM3_MAX_OBS (the nearest kept) */
+} sim3_info_t;
+
+/* the drive of scenario `name` with noise seed `seed` (spherical observations, ids = landmark
+ * index + 1, loop_step where the loop closes); 0, or -1 with err */
+int sim3_make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *cfg, sim3_info_t *info, char *err,
+              size_t errlen);
+
+/* the 6-DoF filter's parameters for a scenario: the defaults with its noise and laser */
+void sim3_params(const sim3_config_t *cfg, lslam3_params_t *prm);
+
+#endif
