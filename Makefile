@@ -171,11 +171,11 @@ arm: $(BUILD)/arm/firmware.elf $(BUILD)/arm/firmware3.elf
 	  if [ -n "$$bad" ]; then echo "firmware link check: the image pulls in $$bad" >&2; exit 1; fi
 	@arm-none-eabi-size -A $(BUILD)/arm/firmware.elf | awk '$$1 == ".text" { t = $$2 } $$1 == ".data" { d = $$2 } \
 	  $$1 == ".bss" { b = $$2 } END { printf "firmware: text=%d data=%d bss=%d (planar, 16 particles x 128 landmarks)\n", t, d, b }'
-	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware3.elf | awk '/g_filter3/ { printf "firmware 3-D filter state (16 particles x 12 dense landmarks): %d bytes\n", $$2 }'
+	@arm-none-eabi-nm -S -t d $(BUILD)/arm/firmware3.elf | awk '/g_filter3/ { printf "firmware 3-D filter state (16 particles x 40 landmarks, 12 dense): %d bytes\n", $$2 }'
 	@bad=$$(arm-none-eabi-nm $(BUILD)/arm/firmware3.elf | awk '{ print $$NF }' | grep -xE '$(FW_FORBIDDEN)' | tr '\n' ' '); \
 	  if [ -n "$$bad" ]; then echo "firmware link check (3-D): the image pulls in $$bad" >&2; exit 1; fi
 	@arm-none-eabi-size -A $(BUILD)/arm/firmware3.elf | awk '$$1 == ".text" { t = $$2 } $$1 == ".data" { d = $$2 } \
-	  $$1 == ".bss" { b = $$2 } END { printf "firmware 3-D: text=%d data=%d bss=%d (6-DoF L-SLAM, 16 particles x 12 dense landmarks)\n", t, d, b }'
+	  $$1 == ".bss" { b = $$2 } END { printf "firmware 3-D: text=%d data=%d bss=%d (6-DoF L-SLAM, 16 particles x 40 landmarks, 12 dense)\n", t, d, b }'
 	@echo "firmware link check: no allocation, no stdio, no software double"
 
 # the test image for the emulated board (qemu-system-arm -machine mps2-an386), and the same

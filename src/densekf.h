@@ -172,4 +172,117 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
     }
 }
 
+/* ---- the bounded variants' active set: freezing and covariance-intersection re-entry ------- */
+
+/* dep = C Ppp^-1 C^T, the part of the marginal Paa of the block at a that the robot's position
+ * explains (C = Cov(theta_a, p)): what a frozen landmark keeps as correlated with the active
+ * state (split covariance intersection). Kept within 0 <= dep <= Paa on the diagonal (rounding),
+ * else the whole marginal; the whole marginal too when Ppp is not positive definite. O(D^3) */
+static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a, const float *Paa, float *dep)
+{
+    const int nq = D == 2 ? 3 : 6;
+    int ok = 0;
+    if (D == 2) {
+        const float Pp[3] = {LSLAM_DKF(P, st, 0, 0), LSLAM_DKF(P, st, 0, 1), LSLAM_DKF(P, st, 1, 1)};
+        float Pi[3];
+        if (sym2_inv(Pp, Pi) > 0.0f) {
+            const float C[4] = {LSLAM_DKF(P, st, a, 0), LSLAM_DKF(P, st, a, 1), LSLAM_DKF(P, st, a + 1u, 0),
+                                LSLAM_DKF(P, st, a + 1u, 1)};
+            sym2_sandwich(C, Pi, dep);
+            ok = 1;
+        }
+    } else {
+        const float Pp[6] = {LSLAM_DKF(P, st, 0, 0), LSLAM_DKF(P, st, 0, 1), LSLAM_DKF(P, st, 0, 2),
+                             LSLAM_DKF(P, st, 1, 1), LSLAM_DKF(P, st, 1, 2), LSLAM_DKF(P, st, 2, 2)};
+        float Pi[6];
+        if (sym3_inv(Pp, Pi) > 0.0f) {
+            float C[9];
+            for (int c = 0; c < 3; c++) {
+                for (int d = 0; d < 3; d++) {
+                    C[3 * c + d] = LSLAM_DKF(P, st, a + c, d);
+                }
+            }
+            sym3_sandwich(C, Pi, dep);
+            ok = 1;
+        }
+    }
+    for (int c = 0; c < D && ok; c++) {
+        const int q = lslam_sym_index(D, c, c);
+        ok = dep[q] >= 0.0f && !(dep[q] > Paa[q]);
+    }
+    if (!ok) {
+        for (int q = 0; q < nq; q++) {
+            dep[q] = Paa[q];
+        }
+    }
+}
+
+/* The covariance-intersection weight of a re-entry: the w in [lo, hi] (25 points) that minimises
+ * the trace of the robot position's covariance after fusing the observation (noise Q) of the
+ * re-entering landmark (marginal Pj, its robot-correlated part Pdep): with A = Ppp / w and the
+ * landmark's side Pj + Pdep (1 / (1 - w) - 1), trace(A - A (A + B)^-1 A), B = that side + Q.
+ * All packed D x D. O(D^3) */
+static inline float lslam_dkf_ci_weight(int D, const float *Pp, const float *Pj, const float *Pdep, const float *Q,
+                                        float lo, float hi)
+{
+    float best_w = 0.5f * (lo + hi);
+    float best_tr = INFINITY;
+    enum { STEPS = 24 };
+    for (int i = 0; i <= STEPS; i++) {
+        const float w = lo + (hi - lo) * (float)i / (float)STEPS;
+        const float iv = w / (1.0f - w); /* Pj + Pdep (1 / (1 - w) - 1) */
+        float tr;
+        if (D == 2) {
+            const float A[3] = {Pp[0] / w, Pp[1] / w, Pp[2] / w};
+            const float T[3] = {A[0] + Pj[0] + Pdep[0] * iv + Q[0], A[1] + Pj[1] + Pdep[1] * iv + Q[1],
+                                A[2] + Pj[2] + Pdep[2] * iv + Q[2]};
+            float Ti[3];
+            if (!(sym2_inv(T, Ti) > 0.0f)) {
+                continue;
+            }
+            const float Am[4] = {A[0], A[1], A[1], A[2]};
+            float AT[4];
+            mat2_mul_sym2(Am, Ti, AT);
+            tr = A[0] + A[2] - (AT[0] * A[0] + AT[1] * A[1]) - (AT[2] * A[1] + AT[3] * A[2]);
+        } else {
+            float A[6];
+            float T[6];
+            for (int q = 0; q < 6; q++) {
+                A[q] = Pp[q] / w;
+                T[q] = A[q] + Pj[q] + Pdep[q] * iv + Q[q];
+            }
+            float Ti[6];
+            if (!(sym3_inv(T, Ti) > 0.0f)) {
+                continue;
+            }
+            float Am[9];
+            for (int c = 0; c < 3; c++) {
+                for (int d = 0; d < 3; d++) {
+                    Am[3 * c + d] = A[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+                }
+            }
+            float ATA[6]; /* A T^-1 A */
+            sym3_sandwich(Am, Ti, ATA);
+            tr = A[0] + A[3] + A[5] - (ATA[0] + ATA[3] + ATA[5]);
+        }
+        if (tr < best_tr) {
+            best_tr = tr;
+            best_w = w;
+        }
+    }
+    return best_w;
+}
+
+/* the re-entry's scaling of the active state's covariance: P / w over the n x n in use. O(n^2) */
+static inline void lslam_dkf_scale(float *P, uint16_t st, uint16_t n, float w)
+{
+    const float iw = 1.0f / w;
+    for (uint16_t i = 0; i < n; i++) {
+        float *row = &LSLAM_DKF(P, st, i, 0);
+        for (uint16_t j = 0; j < n; j++) {
+            row[j] *= iw;
+        }
+    }
+}
+
 #endif /* LSLAM_DENSEKF_H */

@@ -1,7 +1,8 @@
-/* 6-DoF L-SLAM, exact variant, known association (include/lslam/filter3.h; docs/algorithm.md
- * section 10). Per particle: the sampled rotation R and one dense linear Kalman filter over
- * [p, theta_1 .. theta_K] (densekf.h with D = 3, the planar filter's code). The particle
- * machinery is pf.c's, the models model3.c's. */
+/* 6-DoF L-SLAM, the exact and the bounded variant (include/lslam/filter3.h; docs/algorithm.md
+ * section 10). Per particle: the sampled rotation R, one dense linear Kalman filter over
+ * [p, theta of each active slot] (densekf.h with D = 3, the planar filter's code) and the
+ * landmark table (frozen ones keep their marginal there). The particle machinery is pf.c's, the
+ * association's bookkeeping assoc.c's, the models model3.c's. */
 #include "lslam/filter3.h"
 
 #include <math.h>
@@ -18,7 +19,22 @@
 
 static uint16_t dim(const lslam3_particle_t *pt)
 {
-    return (uint16_t)(3u + 3u * pt->n_lm);
+    return (uint16_t)(3u + 3u * pt->n_active);
+}
+
+static uint16_t slot_index(uint16_t u)
+{
+    return (uint16_t)(3u + 3u * u);
+}
+
+/* the packed 3x3 block at (a, a) */
+static void block(const float *P, uint16_t a, float out[6])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            out[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d);
+        }
+    }
 }
 
 void lslam3_params_default(lslam3_params_t *prm)
@@ -43,6 +59,12 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->max_rate_rps = 10.0f;
     prm->max_obs_range_m = 1000.0f;
     prm->max_gap_ms = 1000u;
+    prm->variant = LSLAM3_BOUNDED;
+    prm->active_slots = LSLAM3_MAX_ACTIVE < 30 ? LSLAM3_MAX_ACTIVE : 30;
+    prm->active_window = 0u;
+    prm->ci_w_min = 0.05f;
+    prm->ci_w_max = 0.95f;
+    prm->ci_split = 1u;
 }
 
 /* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of
@@ -90,7 +112,9 @@ static lslam_status_t check(const lslam3_params_t *p)
          in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
-         p->max_gap_ms <= 3600000u;
+         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_EXACT && p->active_slots >= 1u &&
+         p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
+         p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
 }
 
@@ -119,6 +143,7 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
         lslam3_particle_t *pt = &f->particle[i];
         memcpy(pt->R, Rs, sizeof(pt->R));
         pt->n_lm = 0u;
+        pt->n_active = 0u;
         for (int c = 0; c < 3; c++) {
             pt->x[c] = p0[c];
             for (int d = 0; d < 3; d++) {
@@ -255,7 +280,7 @@ typedef struct {
     uint16_t n;
 } step_ctx_t;
 
-/* resampling's copy: the rotation, the used part of the dense filter, the ids */
+/* resampling's copy: the rotation, the used part of the dense filter, the landmark table */
 static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
 {
     lslam3_filter_t *f = ((const step_ctx_t *)ctx)->f;
@@ -267,36 +292,69 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     for (uint16_t i = 0; i < n; i++) {
         memcpy(&LSLAM_DKF(d->P, DIM3, i, 0), &LSLAM_DKF(s->P, DIM3, i, 0), (size_t)n * sizeof(float));
     }
-    memcpy(d->lm_id, s->lm_id, (size_t)s->n_lm * sizeof(uint32_t));
-    memcpy(d->last_seen, s->last_seen, (size_t)s->n_lm * sizeof(uint32_t));
+    memcpy(d->slot_lm, s->slot_lm, (size_t)s->n_active * sizeof(uint16_t));
+    memcpy(d->lm, s->lm, (size_t)s->n_lm * sizeof(lslam3_landmark_t));
+    d->n_active = s->n_active;
     d->n_lm = s->n_lm;
 }
 
-/* the slot of landmark id, or n_lm (absent; always for LSLAM_ID_UNKNOWN). O(K) */
+/* the landmark with id, or n_lm (absent; always for LSLAM_ID_UNKNOWN). O(L) */
 static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
 {
-    for (uint16_t s = 0; s < pt->n_lm && id != LSLAM_ID_UNKNOWN; s++) {
-        if (pt->lm_id[s] == id) {
-            return s;
+    for (uint16_t l = 0; l < pt->n_lm && id != LSLAM_ID_UNKNOWN; l++) {
+        if (pt->lm[l].id == id) {
+            return l;
         }
     }
     return pt->n_lm;
 }
 
-/* observation k against the landmark in slot s: Mahalanobis^2 and log-likelihood of the
- * innovation y = z - (theta - p), S = P_tt - P_tp - P_pt + P_pp + Q; 0 = valid. O(1) */
-static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t s, float *d2, float *ll)
+/* observation k against landmark l: Mahalanobis^2 and log-likelihood of the innovation
+ * y = z - (theta - p); in the dense filter S = P_tt - P_tp - P_pt + P_pp + Q, frozen
+ * S = P_l + P_pp + Q (its correlation with the robot dropped when it was frozen). With `far` set
+ * (unknown association) a pair certainly beyond far (d2 >= |y|^2 / trace S > far) is not
+ * evaluated: returns 1 as for an invalid one; 0 = valid. O(1) */
+static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far, float *d2,
+                float *ll)
 {
-    const uint16_t a = (uint16_t)(3u + 3u * s);
     const float *P = pt->P;
+    const lslam3_landmark_t *lm = &pt->lm[l];
     float y[3];
     float S[6];
-    for (int c = 0; c < 3; c++) {
-        y[c] = f->z[k][c] - (pt->x[a + c] - pt->x[c]);
-        for (int d = c; d < 3; d++) {
-            S[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
-                                          LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) +
-                                          f->Q[k][lslam_sym_index(3, c, d)];
+    if (lm->slot != LSLAM_NONE) {
+        const uint16_t a = slot_index(lm->slot);
+        for (int c = 0; c < 3; c++) {
+            y[c] = f->z[k][c] - (pt->x[a + c] - pt->x[c]);
+        }
+        if (far > 0.0f) {
+            float tr = 0.0f;
+            for (int c = 0; c < 3; c++) {
+                tr += LSLAM_DKF(P, DIM3, a + c, a + c) - 2.0f * LSLAM_DKF(P, DIM3, a + c, c) +
+                      LSLAM_DKF(P, DIM3, c, c) + f->Q[k][lslam_sym_index(3, c, c)];
+            }
+            if (y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * tr) {
+                return 1;
+            }
+        }
+        for (int c = 0; c < 3; c++) {
+            for (int d = c; d < 3; d++) {
+                S[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
+                                              LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) +
+                                              f->Q[k][lslam_sym_index(3, c, d)];
+            }
+        }
+    } else {
+        for (int c = 0; c < 3; c++) {
+            y[c] = f->z[k][c] - (lm->m[c] - pt->x[c]);
+        }
+        for (int c = 0; c < 3; c++) {
+            for (int d = c; d < 3; d++) {
+                const int q = lslam_sym_index(3, c, d);
+                S[q] = lm->P[q] + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q];
+            }
+        }
+        if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
+            return 1;
         }
     }
     return gauss3_eval(S, y, d2, ll);
@@ -308,39 +366,42 @@ typedef struct {
 } claim_ctx_t;
 
 /* a landmark seen in this scan is taken; else it is now */
-static int claim(void *ctx, uint16_t s, uint32_t *id)
+static int claim(void *ctx, uint16_t l, uint32_t *id)
 {
     claim_ctx_t *c = ctx;
-    if (c->pt->last_seen[s] == c->f->scan) {
+    lslam3_landmark_t *lm = &c->pt->lm[l];
+    if (lm->last_seen == c->f->scan) {
         return 0;
     }
-    c->pt->last_seen[s] = c->f->scan;
-    *id = c->pt->lm_id[s];
+    lm->last_seen = c->f->scan;
+    *id = lm->id;
     return 1;
 }
 
-/* the scan's association for one particle (assoc.c): every landmark evaluated (K is small: the
- * dense filter holds them all), or the one with the observation's id; resolved over the scan;
- * the rest decided new or ignored. Returns the matches, listed in as.mlist by likelihood. O(m K) */
+/* the scan's association for one particle (assoc.c): every landmark evaluated (those certainly
+ * beyond both thresholds cut after a few operations), or the one with the observation's id;
+ * resolved over the scan; the rest decided new or ignored. Returns the matches, listed in
+ * as.mlist by likelihood. O(m L) */
 static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_point_t *obs, uint16_t n)
 {
     const lslam3_params_t *prm = &f->prm;
     lslam_assoc_t *as = &f->as;
+    const float far = prm->new_chi2; /* >= gate_chi2 */
     lslam_assoc_begin(as);
     for (uint16_t k = 0; k < n; k++) {
         lslam_assoc_obs_begin(as, k, 0);
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
-        for (uint16_t s = 0; s < pt->n_lm; s++) {
+        for (uint16_t l = 0; l < pt->n_lm; l++) {
             float d2;
             float ll;
-            if ((known && pt->lm_id[s] != obs[k].id) || eval(f, pt, k, s, &d2, &ll) != 0) {
+            if ((known && pt->lm[l].id != obs[k].id) || eval(f, pt, k, l, known ? 0.0f : far, &d2, &ll) != 0) {
                 continue;
             }
             if (known) {
-                lslam_assoc_offer_known(as, k, s, d2, ll);
+                lslam_assoc_offer_known(as, k, l, d2, ll);
                 break;
             }
-            lslam_assoc_offer(as, k, s, d2, ll, prm->gate_chi2);
+            lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
         }
         lslam_assoc_obs_end(as);
     }
@@ -355,10 +416,133 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
     return nm;
 }
 
+/* ---- the active set (bounded variant) -------------------------------------------------------- */
+
+/* swap slot u with the last slot, then drop the last one (marginalises it out). O(n) */
+static void slot_drop(lslam3_particle_t *pt, uint16_t u)
+{
+    const uint16_t last = (uint16_t)(pt->n_active - 1u);
+    if (u != last) {
+        lslam_dkf_swap(pt->x, pt->P, DIM3, dim(pt), 3, slot_index(u), slot_index(last));
+        const uint16_t moved = pt->slot_lm[last];
+        pt->slot_lm[u] = moved;
+        pt->lm[moved].slot = u;
+    }
+    pt->n_active = last;
+}
+
+/* freeze the landmark of slot u: keep its mean, marginal and robot-explained part, drop its
+ * cross-covariances. O(n) */
+static void slot_freeze(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t u)
+{
+    const uint16_t a = slot_index(u);
+    lslam3_landmark_t *lm = &pt->lm[pt->slot_lm[u]];
+    memcpy(lm->m, &pt->x[a], sizeof(lm->m));
+    block(pt->P, a, lm->P);
+    lslam_dkf_dep(pt->P, DIM3, 3, a, lm->P, lm->Pdep);
+    slot_drop(pt, u);
+    lm->slot = LSLAM_NONE;
+    f->cnt.frozen++;
+}
+
+/* a free slot, in the bounded variant by freezing the least recently seen landmark not seen in
+ * this scan when the active set is full; LSLAM_NONE when there is none */
+static uint16_t slot_get(lslam3_filter_t *f, lslam3_particle_t *pt)
+{
+    const int bounded = f->prm.variant == LSLAM3_BOUNDED;
+    const uint16_t cap = bounded ? f->prm.active_slots : (uint16_t)LSLAM3_MAX_ACTIVE;
+    if (pt->n_active < cap) {
+        return pt->n_active;
+    }
+    uint16_t best = LSLAM_NONE;
+    uint32_t oldest = f->scan;
+    for (uint16_t u = 0; u < pt->n_active && bounded; u++) {
+        const uint32_t ls = pt->lm[pt->slot_lm[u]].last_seen;
+        if (ls < oldest) {
+            oldest = ls;
+            best = u;
+        }
+    }
+    if (best == LSLAM_NONE) {
+        return LSLAM_NONE;
+    }
+    slot_freeze(f, pt, best);
+    return pt->n_active;
+}
+
+/* landmark l into slot u = n_active, its mean m and covariance C appended (densekf.h) */
+static void slot_append(lslam3_particle_t *pt, uint16_t l, const float m[3], const float C[6], int correlated)
+{
+    lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, C, correlated);
+    pt->slot_lm[pt->n_active] = l;
+    pt->lm[l].slot = pt->n_active;
+    pt->n_active++;
+}
+
+/* frozen landmark l, observed by k, back into the dense filter by covariance intersection:
+ * blockdiag(P_active / w, P_l + Pdep (1 / (1 - w) - 1)) bounds the unknown cross-covariance (split
+ * CI: only the robot-explained part Pdep is unknown-correlated). -1 when no slot is free. O(n^2) */
+static int reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, uint16_t l)
+{
+    if (slot_get(f, pt) == LSLAM_NONE) {
+        return -1;
+    }
+    const lslam3_params_t *prm = &f->prm;
+    lslam3_landmark_t *lm = &pt->lm[l];
+    const float *dep = prm->ci_split != 0u ? lm->Pdep : lm->P;
+    float Pp[6];
+    block(pt->P, 0u, Pp);
+    const float w = lslam_dkf_ci_weight(3, Pp, lm->P, dep, f->Q[k], prm->ci_w_min, prm->ci_w_max);
+    lslam_dkf_symmetrise(pt->P, DIM3, dim(pt));
+    lslam_dkf_scale(pt->P, DIM3, dim(pt), w);
+    const float iv = w / (1.0f - w);
+    float C[6];
+    for (int q = 0; q < 6; q++) {
+        C[q] = lm->P[q] + dep[q] * iv;
+    }
+    slot_append(pt, l, lm->m, C, 0);
+    f->cnt.reentered++;
+    return 0;
+}
+
+/* a new landmark theta = p + z from observation k: into a slot, correlated with the robot; in
+ * the bounded variant with no slot, frozen with its marginal; else (or the table full) counted
+ * in pool_full. Returns its index, or LSLAM_NONE. */
+static uint16_t start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k)
+{
+    if (pt->n_lm >= LSLAM3_MAX_LANDMARKS) {
+        f->cnt.pool_full++;
+        return LSLAM_NONE;
+    }
+    const float *z = f->z[k];
+    const float *Q = f->Q[k];
+    const uint16_t l = pt->n_lm;
+    lslam3_landmark_t *lm = &pt->lm[l];
+    const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
+    if (slot_get(f, pt) != LSLAM_NONE) {
+        slot_append(pt, l, m, Q, 1);
+    } else if (f->prm.variant == LSLAM3_BOUNDED) {
+        memcpy(lm->m, m, sizeof(m));
+        block(pt->P, 0u, lm->Pdep);
+        for (int q = 0; q < 6; q++) {
+            lm->P[q] = lm->Pdep[q] + Q[q];
+        }
+        lm->slot = LSLAM_NONE;
+    } else {
+        f->cnt.pool_full++;
+        return LSLAM_NONE;
+    }
+    lm->last_seen = f->scan;
+    pt->n_lm++;
+    f->cnt.new_landmarks++;
+    return l;
+}
+
 /* one particle's scan: the observations in the world at the particle's rotation (eqs. 37, 39),
- * associated; the matched ones update the dense filter in order of likelihood; each observation
- * no landmark explained weighs p0 (the density at new_chi2), and a new one starts a landmark
- * theta = p + z */
+ * associated; the matched ones update the dense filter in order of likelihood (a frozen one
+ * re-entering first); each observation no landmark explained weighs p0 (the density at
+ * new_chi2), and a new one starts a landmark theta = p + z; in the bounded variant with a window
+ * the landmarks unseen for active_window scans are then frozen */
 static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n)
 {
     const lslam3_params_t *prm = &f->prm;
@@ -371,9 +555,13 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
     const lslam_assoc_t *as = &f->as;
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = as->mlist[i];
-        const uint16_t s = as->match[k];
-        const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, (uint16_t)(3u + 3u * s), f->z[k], f->Q[k],
-                                          NULL, f->M, f->G, DIM3);
+        const uint16_t l = as->match[k];
+        if (pt->lm[l].slot == LSLAM_NONE && reenter(f, pt, k, l) != 0) {
+            f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+            continue;
+        }
+        const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, slot_index(pt->lm[l].slot), f->z[k],
+                                          f->Q[k], NULL, f->M, f->G, DIM3);
         if (isnan(ll)) {
             lslam_pf_fault(logw, &f->cnt.numeric_faults);
             return;
@@ -386,8 +574,7 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         if (d != LSLAM_DEC_NEW && d != LSLAM_DEC_IGNORE) {
             continue;
         }
-        const float *Q = f->Q[k];
-        *logw += gauss3_ll(prm->new_chi2, sym3_det(Q));
+        *logw += gauss3_ll(prm->new_chi2, sym3_det(f->Q[k]));
         if (d == LSLAM_DEC_IGNORE) {
             continue;
         }
@@ -398,13 +585,10 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
             f->cnt.ignored++;
             continue;
         }
-        if (pt->n_lm >= LSLAM3_MAX_ACTIVE) {
-            f->cnt.pool_full++;
+        const uint16_t l = start(f, pt, k);
+        if (l == LSLAM_NONE) {
             continue;
         }
-        const float *z = f->z[k];
-        const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
-        lslam_dkf_append(pt->x, pt->P, DIM3, dim(pt), 3, m, Q, 1);
         /* under known association a landmark started without an id keeps none (an id of ours
          * could be a real one's); otherwise the filter numbers them, never LSLAM_ID_UNKNOWN */
         uint32_t id = LSLAM_ID_UNKNOWN;
@@ -416,10 +600,14 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
                 f->next_id = 1u;
             }
         }
-        pt->lm_id[pt->n_lm] = id;
-        pt->last_seen[pt->n_lm] = f->scan;
-        pt->n_lm++;
-        f->cnt.new_landmarks++;
+        pt->lm[l].id = id;
+    }
+    if (prm->variant == LSLAM3_BOUNDED && prm->active_window > 0u) {
+        for (uint16_t u = pt->n_active; u-- > 0u;) {
+            if (f->scan - pt->lm[pt->slot_lm[u]].last_seen >= prm->active_window) {
+                slot_freeze(f, pt, u);
+            }
+        }
     }
 }
 
@@ -605,14 +793,9 @@ uint16_t lslam3_landmark_count(const lslam3_filter_t *f, uint16_t particle)
     return valid(f, particle) ? f->particle[particle].n_lm : 0u;
 }
 
-/* the packed 3x3 block at (a, a) */
-static void block(const float *P, uint16_t a, float out[6])
+uint16_t lslam3_active_count(const lslam3_filter_t *f, uint16_t particle)
 {
-    for (int c = 0; c < 3; c++) {
-        for (int d = c; d < 3; d++) {
-            out[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d);
-        }
-    }
+    return valid(f, particle) ? f->particle[particle].n_active : 0u;
 }
 
 lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
@@ -622,15 +805,25 @@ lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint
         return LSLAM_ERR_ARG;
     }
     const lslam3_particle_t *pt = &f->particle[particle];
-    const uint16_t a = (uint16_t)(3u + 3u * i);
-    if (m != NULL) {
-        memcpy(m, &pt->x[a], 3 * sizeof(float));
-    }
-    if (P != NULL) {
-        block(pt->P, a, P);
+    const lslam3_landmark_t *lm = &pt->lm[i];
+    if (lm->slot != LSLAM_NONE) {
+        const uint16_t a = slot_index(lm->slot);
+        if (m != NULL) {
+            memcpy(m, &pt->x[a], 3 * sizeof(float));
+        }
+        if (P != NULL) {
+            block(pt->P, a, P);
+        }
+    } else {
+        if (m != NULL) {
+            memcpy(m, lm->m, sizeof(lm->m));
+        }
+        if (P != NULL) {
+            memcpy(P, lm->P, sizeof(lm->P));
+        }
     }
     if (id != NULL) {
-        *id = pt->lm_id[i];
+        *id = lm->id;
     }
     return LSLAM_OK;
 }

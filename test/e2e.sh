@@ -73,7 +73,7 @@ filters_on "$T/robot" planar-diffdrive rbound 1416
 # exact L-SLAM with known association, 10 particles, seed 1 (its error bounds: test_starry)
 if [ -d "${LSLAM_DATA:-data}/utias_aer1513/text" ]; then
     g=test/golden/starry-night-lslam-exact-n10-known.tum
-    if "$BIN" run --dataset starry-night --particles 10 --seed 1 --known-assoc --trajectory "$T/sn.tum" >"$T/sn.out" 2>&1 \
+    if "$BIN" run --dataset starry-night --filter lslam-exact --particles 10 --seed 1 --known-assoc --trajectory "$T/sn.tum" >"$T/sn.out" 2>&1 \
         && [ "$(wc -l <"$T/sn.tum")" -eq 1900 ] && cmp -s "$g" "$T/sn.tum"; then
         ok "starry-night: trajectory equals $g"
     else

@@ -132,7 +132,7 @@ golden: $(BIN)
 	    $(BUILD)/golden-drive >/dev/null || exit 1; done
 	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset victoria-park --duration 120 --particles 10 --seed 1 \
 	  --trajectory test/golden/victoria-park-120s-lslam-n10.tum >/dev/null
-	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset starry-night --particles 10 --seed 1 --known-assoc \
+	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset starry-night --filter lslam-exact --particles 10 --seed 1 --known-assoc \
 	  --trajectory test/golden/starry-night-lslam-exact-n10-known.tum >/dev/null
 	rm -rf $(BUILD)/golden-robot
 	$(BIN) sim --scenario planar-diffdrive --seed 7 --out $(BUILD)/golden-robot

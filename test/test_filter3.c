@@ -1,6 +1,8 @@
 /* The 6-DoF filter's contract beyond the oracle (test_oracle3): refused inputs change nothing
- * and are counted, a full dense filter is counted and loses nothing already mapped, the sampled
- * rotations spread as the rate noise says, resampling copies whole particles, the estimate. */
+ * and are counted, a full dense filter or landmark table is counted and loses nothing already
+ * mapped, the bounded variant (exact while nothing freezes; freezing keeps the marginal; its
+ * covariances never below the exact filter's), the sampled rotations spread as the rate noise
+ * says, resampling copies whole particles, the estimate. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -105,6 +107,24 @@ static void bad_inputs_change_nothing(void **state)
     bad = prm;
     bad.sigma_w_rps[2] = NAN;
     assert_int_equal(lslam3_init(f, &bad, k_p0, k_R0, 1), LSLAM_ERR_CONFIG);
+    /* the bounded variant's: slots 1..LSLAM3_MAX_ACTIVE, 0 < ci_w_min <= ci_w_max < 1 */
+    const struct {
+        uint32_t variant;
+        uint16_t slots;
+        float lo, hi;
+        uint8_t split;
+    } bads[] = {{2u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
+                {0u, 4, 0.0f, 0.95f, 1},  {0u, 4, 0.5f, 0.4f, 1},  {0u, 4, 0.05f, 1.0f, 1},
+                {0u, 4, NAN, 0.95f, 1},   {0u, 4, 0.05f, 0.95f, 2}};
+    for (size_t i = 0; i < sizeof(bads) / sizeof(bads[0]); i++) {
+        bad = prm;
+        bad.variant = bads[i].variant;
+        bad.active_slots = bads[i].slots;
+        bad.ci_w_min = bads[i].lo;
+        bad.ci_w_max = bads[i].hi;
+        bad.ci_split = bads[i].split;
+        assert_int_equal(lslam3_init(f, &bad, k_p0, k_R0, 1), LSLAM_ERR_CONFIG);
+    }
     const float p_nan[3] = {0, NAN, 0};
     assert_int_equal(lslam3_init(f, &prm, p_nan, k_R0, 1), LSLAM_ERR_NUMERIC);
     /* matrices that are no rotation: zero, a reflection, a scaled one */
@@ -143,13 +163,15 @@ static void bad_inputs_change_nothing(void **state)
     free(before);
 }
 
-/* more landmarks than the dense filter holds: the rest are counted, the mapped ones kept */
+/* exact variant, more landmarks than the dense filter holds: the rest are counted, the mapped
+ * ones kept */
 static void a_full_dense_filter_is_counted(void **state)
 {
     (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
+    prm.variant = LSLAM3_EXACT;
     prm.n_particles = 2;
     prm.known_association = 1; /* every id a new landmark */
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
@@ -171,6 +193,225 @@ static void a_full_dense_filter_is_counted(void **state)
     assert_int_equal(lslam3_counters(f)->pool_full, (id - LSLAM3_MAX_ACTIVE) * prm.n_particles);
     assert_int_equal(lslam3_landmark(f, 0, LSLAM3_MAX_ACTIVE, NULL, NULL, NULL), LSLAM_ERR_ARG);
     free(f);
+}
+
+/* bounded variant, more landmarks than the table holds: the active set stays within its slots,
+ * the others are frozen, and past LSLAM3_MAX_LANDMARKS new ones are counted, the mapped ones kept */
+static void a_full_landmark_table_is_counted(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 2;
+    prm.active_slots = 4;
+    prm.known_association = 1;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    lslam3_obs_t obs[LSLAM3_MAX_OBS];
+    uint32_t id = 0;
+    int64_t t = 0;
+    while (id < LSLAM3_MAX_LANDMARKS + 10u) {
+        const uint16_t n = some_obs(obs, 5, id);
+        assert_int_equal(lslam3_observe(f, t, obs, n), LSLAM_OK);
+        for (uint16_t i = 0; i < prm.n_particles; i++) assert_true(lslam3_active_count(f, i) <= 4u);
+        id += n;
+        t += 100000;
+    }
+    for (uint16_t i = 0; i < prm.n_particles; i++) {
+        assert_int_equal(lslam3_landmark_count(f, i), LSLAM3_MAX_LANDMARKS);
+        uint32_t lid;
+        assert_int_equal(lslam3_landmark(f, i, LSLAM3_MAX_LANDMARKS - 1u, NULL, NULL, &lid), LSLAM_OK);
+        assert_int_equal(lid, LSLAM3_MAX_LANDMARKS - 1u);
+    }
+    const lslam3_counters_t *c = lslam3_counters(f);
+    assert_int_equal(c->pool_full, (id - LSLAM3_MAX_LANDMARKS) * prm.n_particles);
+    /* each scan but the first froze the 4 active ones to make room (its fifth started frozen) */
+    assert_int_equal(c->frozen, ((LSLAM3_MAX_LANDMARKS + 4u) / 5u - 1u) * 4u * prm.n_particles);
+    free(f);
+}
+
+/* a drive around a ring of landmarks, seen ahead within +-45 deg and 4 m: each leaves the view and
+ * comes back a lap later. `R_given`: every particle gets the true rotation (rotation aiding) */
+#define RING 24
+static void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*after)(lslam3_filter_t *, int, void *),
+                       void *ctx)
+{
+    const float r = 3.0f, v = 0.5f, dt = 0.2f;
+    const float w = v / r; /* yaw rate: the airplane banks 90 deg and pitches */
+    float p[3] = {k_p0[0], k_p0[1], k_p0[2]};
+    float R[9];
+    memcpy(R, k_R0, sizeof(R));
+    const float bank[3] = {1.5707963f, 0, 0};
+    lslam_r3_rotate_body(R, bank);
+    float Rf[9];
+    for (int k = 0; k < steps; k++) {
+        const int64_t t = (int64_t)k * 200000;
+        /* the truth: a level circle (the body Y axis vertical: pitching turns the vehicle) */
+        /* turning left, about the centre p0 + r y; the rigid body's velocity noise on all 3 axes */
+        const float ua[6] = {v, 0.0f, w, 0, 0, 0};
+        const float ur[6] = {v, 0.0f, 0.0f, 0.0f, w, 0.0f};
+        const float *u = f->prm.motion == LSLAM3_MOTION_RIGID ? ur : ua;
+        memcpy(Rf, R, sizeof(Rf));
+        if (aided) {
+            assert_int_equal(lslam3_control_aided(f, t, u, Rf), LSLAM_OK);
+        } else {
+            assert_int_equal(lslam3_control(f, t, u), LSLAM_OK);
+        }
+        lslam3_obs_t obs[LSLAM3_MAX_OBS];
+        uint16_t n = 0;
+        for (int j = 0; j < RING && n < LSLAM3_MAX_OBS; j++) {
+            const float a = 6.2831853f * (float)j / RING;
+            const float lm[3] = {k_p0[0] + 4.5f * cosf(a), k_p0[1] + r + 4.5f * sinf(a), k_p0[2] + 0.5f * (float)(j % 3)};
+            const float dw[3] = {lm[0] - p[0], lm[1] - p[1], lm[2] - p[2]};
+            float b[3];
+            for (int i = 0; i < 3; i++) b[i] = R[i] * dw[0] + R[3 + i] * dw[1] + R[6 + i] * dw[2];
+            const float rng = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+            const float az = atan2f(b[1], b[0]), el = atan2f(b[2], hypotf(b[0], b[1]));
+            if (rng > 4.0f || fabsf(az) > 0.785f || fabsf(el) > 0.785f) continue;
+            obs[n].range_m = rng;
+            obs[n].az_rad = az;
+            obs[n].el_rad = el;
+            obs[n].id = (uint32_t)j;
+            n++;
+        }
+        assert_int_equal(lslam3_observe(f, t, obs, n), LSLAM_OK);
+        if (after != NULL) after(f, k, ctx);
+        (void)lslam_airplane_step(p, R, v, 0.0f, w, dt);
+    }
+}
+
+static void ring_params(lslam3_params_t *prm, uint32_t variant)
+{
+    lslam3_params_default(prm);
+    prm->variant = variant;
+    prm->n_particles = 3;
+    prm->known_association = 1;
+}
+
+/* the bounded variant with room for every landmark and a window longer than the drive never
+ * freezes: it is the exact filter, bit for bit */
+static void bounded_with_room_is_exact(void **state)
+{
+    (void)state;
+    lslam3_filter_t *a = new_filter3();
+    lslam3_filter_t *b = new_filter3();
+    lslam3_params_t pa, pb;
+    ring_params(&pa, LSLAM3_EXACT);
+    ring_params(&pb, LSLAM3_BOUNDED);
+    pb.active_slots = LSLAM3_MAX_ACTIVE; /* and the default: no freezing by age */
+    assert_int_equal(lslam3_init(a, &pa, k_p0, k_R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_init(b, &pb, k_p0, k_R0, 5), LSLAM_OK);
+    ring_drive(a, 250, 0, NULL, NULL);
+    ring_drive(b, 250, 0, NULL, NULL);
+    assert_int_equal(lslam3_counters(b)->frozen, 0);
+    assert_true(lslam3_landmark_count(a, 0) == RING);
+    for (uint16_t i = 0; i < pa.n_particles; i++) {
+        const lslam3_particle_t *x = &a->particle[i], *y = &b->particle[i];
+        assert_int_equal(x->n_lm, y->n_lm);
+        assert_memory_equal(x->R, y->R, sizeof(x->R));
+        assert_memory_equal(x->x, y->x, sizeof(x->x));
+        assert_memory_equal(x->P, y->P, sizeof(x->P));
+        assert_true(lslam3_log_weight(a, i) == lslam3_log_weight(b, i));
+    }
+    free(a);
+    free(b);
+}
+
+/* freezing keeps a landmark's mean and marginal covariance exactly (scans without observations:
+ * nothing else moves them), a frozen landmark stays as it is while unseen, and re-enters when
+ * seen again */
+static void freezing_keeps_the_marginal(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM3_BOUNDED);
+    prm.n_particles = 1;
+    prm.active_window = 3;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    lslam3_obs_t obs[8];
+    const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
+    assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 200000, obs, some_obs(obs, 3, 5)), LSLAM_OK); /* 5..7 */
+    float m0[5][3], P0[5][6];
+    for (uint16_t l = 0; l < 5; l++) assert_int_equal(lslam3_landmark(f, 0, l, m0[l], P0[l], NULL), LSLAM_OK);
+    assert_int_equal(lslam3_active_count(f, 0), 8);
+    /* scans 3 and 4 without observations: 0..4 unseen for 3 scans at the end of scan 4 */
+    assert_int_equal(lslam3_observe(f, 300000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_active_count(f, 0), 8);
+    assert_int_equal(lslam3_observe(f, 400000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_active_count(f, 0), 3);
+    assert_int_equal(lslam3_counters(f)->frozen, 5);
+    for (int rep = 0; rep < 2; rep++) {
+        for (uint16_t l = 0; l < 5; l++) {
+            float m[3], P[6];
+            uint32_t id;
+            assert_int_equal(lslam3_landmark(f, 0, l, m, P, &id), LSLAM_OK);
+            assert_int_equal(id, l);
+            assert_memory_equal(m, m0[l], sizeof(m));
+            assert_memory_equal(P, P0[l], sizeof(P));
+        }
+        /* 5..7 seen again: updates in the dense filter leave the frozen ones as they are */
+        assert_int_equal(lslam3_observe(f, 500000 + 100000 * rep, obs, some_obs(obs, 3, 5)), LSLAM_OK);
+    }
+    assert_int_equal(lslam3_counters(f)->reentered, 0);
+    assert_int_equal(lslam3_observe(f, 800000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
+    assert_int_equal(lslam3_counters(f)->reentered, 5);
+    assert_int_equal(lslam3_active_count(f, 0), 8);
+    assert_int_equal(lslam3_landmark_count(f, 0), 8);
+    free(f);
+}
+
+/* Sylvester: the packed 3x3 A - B is positive semi-definite (within tol of the scale) */
+static int dominates(const float A[6], const float B[6], float tol)
+{
+    double D[6];
+    for (int i = 0; i < 6; i++) D[i] = (double)A[i] - (double)B[i];
+    const double s = tol * ((double)B[0] + B[3] + B[5]);
+    const double m1 = D[0], m2 = D[0] * D[3] - D[1] * D[1];
+    const double m3 = D[0] * (D[3] * D[5] - D[4] * D[4]) - D[1] * (D[1] * D[5] - D[4] * D[2]) +
+                      D[2] * (D[1] * D[4] - D[3] * D[2]);
+    return m1 >= -s && D[3] >= -s && D[5] >= -s && m2 >= -s * s && m3 >= -s * s * s;
+}
+
+/* soundness: on the same (given) rotations the bounded filter's covariances - the robot's and
+ * every landmark's - never fall below the exact filter's, however often its landmarks are frozen
+ * and re-entered: covariance intersection bounds the correlations it drops */
+static void reentry_is_conservative(void **state)
+{
+    (void)state;
+    for (int split = 0; split <= 1; split++) {
+        lslam3_filter_t *a = new_filter3();
+        lslam3_filter_t *b = new_filter3();
+        lslam3_params_t pa, pb;
+        ring_params(&pa, LSLAM3_EXACT);
+        ring_params(&pb, LSLAM3_BOUNDED);
+        pa.n_particles = pb.n_particles = 1;
+        pb.active_window = 2;
+        pb.active_slots = 6;
+        pb.ci_split = (uint8_t)split;
+        /* the rigid body: velocity noise on every axis, the robot's covariance full rank (the
+         * airplane's, along its heading only, stays singular on a level circle) */
+        pa.motion = pb.motion = LSLAM3_MOTION_RIGID;
+        assert_int_equal(lslam3_init(a, &pa, k_p0, k_R0, 5), LSLAM_OK);
+        assert_int_equal(lslam3_init(b, &pb, k_p0, k_R0, 5), LSLAM_OK);
+        ring_drive(a, 400, 1, NULL, NULL);
+        ring_drive(b, 400, 1, NULL, NULL);
+        assert_true(lslam3_counters(b)->reentered > 20);
+        float Pa[6], Pb[6];
+        assert_int_equal(lslam3_particle(a, 0, NULL, Pa, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_particle(b, 0, NULL, Pb, NULL), LSLAM_OK);
+        print_message("  split %d: robot variance x %.3g (exact %.3g)\n", split, (double)Pb[0], (double)Pa[0]);
+        assert_true(dominates(Pb, Pa, 1e-4f));
+        for (uint16_t l = 0; l < RING; l++) {
+            assert_int_equal(lslam3_landmark(a, 0, l, NULL, Pa, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_landmark(b, 0, l, NULL, Pb, NULL), LSLAM_OK);
+            assert_true(dominates(Pb, Pa, 1e-4f));
+        }
+        free(a);
+        free(b);
+    }
 }
 
 /* known association: an observation without an id starts a landmark that no id can reach (the
@@ -287,14 +528,15 @@ static void resampling_copies_whole_particles(void **state)
             const lslam3_particle_t *a = &f->particle[i], *b = &f->particle[j];
             if (memcmp(a->R, b->R, sizeof(a->R)) != 0) continue;
             pairs++;
-            const uint16_t n = (uint16_t)(3u + 3u * a->n_lm);
+            const uint16_t n = (uint16_t)(3u + 3u * a->n_active);
             assert_int_equal(a->n_lm, b->n_lm);
             assert_memory_equal(a->x, b->x, n * sizeof(float));
             for (uint16_t r = 0; r < n; r++) {
                 assert_memory_equal(&a->P[r * LSLAM3_DENSE_DIM], &b->P[r * LSLAM3_DENSE_DIM], n * sizeof(float));
             }
-            assert_memory_equal(a->lm_id, b->lm_id, a->n_lm * sizeof(uint32_t));
-            assert_memory_equal(a->last_seen, b->last_seen, a->n_lm * sizeof(uint32_t));
+            assert_int_equal(a->n_active, b->n_active);
+            assert_memory_equal(a->slot_lm, b->slot_lm, a->n_active * sizeof(uint16_t));
+            assert_memory_equal(a->lm, b->lm, a->n_lm * sizeof(lslam3_landmark_t));
         }
     }
     print_message("  %d pairs of copies after %u resamplings\n", pairs, lslam3_counters(f)->resamples);
@@ -377,6 +619,10 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_full_dense_filter_is_counted),
+        cmocka_unit_test(a_full_landmark_table_is_counted),
+        cmocka_unit_test(bounded_with_room_is_exact),
+        cmocka_unit_test(freezing_keeps_the_marginal),
+        cmocka_unit_test(reentry_is_conservative),
         cmocka_unit_test(known_ids_stay_the_datas),
         cmocka_unit_test(rotations_spread_as_the_rate_noise),
         cmocka_unit_test(resampling_copies_whole_particles),

@@ -1,6 +1,8 @@
 /* The core's small matrix algebra (src/mat.h) against closed forms computed here in double:
  * 2x2 inverse, quadratic form, sandwich and log-likelihood, the 3x3 Cholesky factor, the 2x3 and
- * 3x3 sandwiches, the 3x3 inverse and log-likelihood, and the covariance repair. Random symmetric positive definite matrices come from
+ * 3x3 sandwiches, the 3x3 inverse and log-likelihood, the covariance repair, and the bounded
+ * variants' covariance intersection (densekf.h: the robot-explained part, the weight, the re-entry's
+ * joint covariance bounding every cross-covariance). Random symmetric positive definite matrices come from
  * random factors, so every entry (and every sign of the off-diagonal) is exercised. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -10,6 +12,7 @@
 #include <cmocka.h>
 #include <math.h>
 
+#include "densekf.h"
 #include "lslam/rng.h"
 #include "mat.h"
 
@@ -239,6 +242,146 @@ static void repair_bounds_the_correlation(void **state)
     assert_false(sym2_pd(pos) && pos[1] > 2.0f);
 }
 
+/* 1 when the n x n M (double, row-major) is positive semi-definite within tol (Cholesky of
+ * M + tol I) */
+static int psd(const double *M, int n, double tol)
+{
+    double L[36] = {0};
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j <= i; j++) {
+            double v = M[i * n + j] + (i == j ? tol : 0.0);
+            for (int k = 0; k < j; k++) v -= L[i * n + k] * L[j * n + k];
+            if (i == j) {
+                if (!(v > 0.0)) return 0;
+                L[i * n + i] = sqrt(v);
+            } else {
+                L[i * n + j] = v / L[j * n + j];
+            }
+        }
+    }
+    return 1;
+}
+
+/* a frozen landmark's covariance intersection, D = 2 and 3, on random joint covariances
+ * J = [Ppp C^T; C Pll] of the robot and a landmark: dep is C Ppp^-1 C^T; for any weight the
+ * re-entry's blockdiag(Ppp / w, Pll + dep w / (1 - w)) bounds J (J's cross-covariance unknown to
+ * it), and with less than dep it would not; scale and append build exactly that matrix; the
+ * weight goes to its ends where the landmark is much surer or much less sure than the robot */
+static void covariance_intersection_bounds_the_joint(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 77);
+    int failed_when_short = 0;
+    for (int D = 2; D <= 3; D++) {
+        const int n = 2 * D, nq = D == 2 ? 3 : 6;
+        for (int trial = 0; trial < 200; trial++) {
+            double Lf[36] = {0}, J[36];
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j <= i; j++)
+                    Lf[i * n + j] = i == j ? 0.2 + lslam_rng_uniform(&r) : 2.0 * lslam_rng_uniform(&r) - 1.0;
+            float P[36];
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) {
+                    double v = 0;
+                    for (int k = 0; k < n; k++) v += Lf[i * n + k] * Lf[j * n + k];
+                    P[i * n + j] = (float)v;
+                }
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) J[i * n + j] = 0.5 * ((double)P[i * n + j] + (double)P[j * n + i]);
+            float Pp[6], Pl[6], dep[6];
+            for (int c = 0; c < D; c++)
+                for (int d = c; d < D; d++) {
+                    Pp[lslam_sym_index(D, c, d)] = P[c * n + d];
+                    Pl[lslam_sym_index(D, c, d)] = P[(D + c) * n + D + d];
+                }
+            lslam_dkf_dep(P, (uint16_t)n, D, (uint16_t)D, Pl, dep);
+            /* the closed form in double */
+            double Ppd[9], Ppi[9], Cd[9], depd[9];
+            for (int c = 0; c < D; c++)
+                for (int d = 0; d < D; d++) {
+                    Ppd[c * D + d] = J[c * n + d];
+                    Cd[c * D + d] = J[(D + c) * n + d];
+                }
+            if (D == 2) {
+                const double det = Ppd[0] * Ppd[3] - Ppd[1] * Ppd[2];
+                Ppi[0] = Ppd[3] / det, Ppi[1] = -Ppd[1] / det, Ppi[2] = -Ppd[2] / det, Ppi[3] = Ppd[0] / det;
+            } else {
+                const double *a = Ppd;
+                const double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
+                                   a[2] * (a[3] * a[7] - a[4] * a[6]);
+                Ppi[0] = (a[4] * a[8] - a[5] * a[7]) / det, Ppi[1] = (a[2] * a[7] - a[1] * a[8]) / det;
+                Ppi[2] = (a[1] * a[5] - a[2] * a[4]) / det, Ppi[3] = (a[5] * a[6] - a[3] * a[8]) / det;
+                Ppi[4] = (a[0] * a[8] - a[2] * a[6]) / det, Ppi[5] = (a[2] * a[3] - a[0] * a[5]) / det;
+                Ppi[6] = (a[3] * a[7] - a[4] * a[6]) / det, Ppi[7] = (a[1] * a[6] - a[0] * a[7]) / det;
+                Ppi[8] = (a[0] * a[4] - a[1] * a[3]) / det;
+            }
+            for (int c = 0; c < D; c++)
+                for (int d = 0; d < D; d++) {
+                    double v = 0;
+                    for (int k = 0; k < D; k++)
+                        for (int l = 0; l < D; l++) v += Cd[c * D + k] * Ppi[k * D + l] * Cd[d * D + l];
+                    depd[c * D + d] = v;
+                }
+            for (int c = 0; c < D; c++)
+                for (int d = c; d < D; d++) {
+                    const double e = depd[c * D + d];
+                    assert_true(fabs((double)dep[lslam_sym_index(D, c, d)] - e) < 2e-3 * (1.0 + fabs(e)));
+                }
+            float Q[6] = {0};
+            for (int c = 0; c < D; c++) Q[lslam_sym_index(D, c, c)] = 0.01f;
+            const float w = lslam_dkf_ci_weight(D, Pp, Pl, dep, Q, 0.05f, 0.95f);
+            assert_true(w >= 0.05f && w <= 0.95f);
+            for (int shortfall = 0; shortfall <= 1; shortfall++) {
+                /* the re-entry as the filters build it: the robot's block scaled, the landmark
+                 * appended uncorrelated */
+                float Pd[36] = {0}, x[6] = {0};
+                for (int c = 0; c < D; c++)
+                    for (int d = 0; d < D; d++) Pd[c * n + d] = P[c * n + d];
+                lslam_dkf_scale(Pd, (uint16_t)n, (uint16_t)D, w);
+                const float iv = w / (1.0f - w);
+                float C[6];
+                for (int q = 0; q < nq; q++) C[q] = Pl[q] + (shortfall ? 0.5f : 1.0f) * dep[q] * iv;
+                const float m[3] = {1, 2, 3};
+                lslam_dkf_append(x, Pd, (uint16_t)n, (uint16_t)D, D, m, C, 0);
+                double M[36];
+                for (int i = 0; i < n; i++)
+                    for (int j = 0; j < n; j++) {
+                        const int ri = i < D, rj = j < D;
+                        double want = 0.0; /* blockdiag(Pp / w, C) */
+                        if (ri && rj) want = (double)P[i * n + j] / (double)w;
+                        if (!ri && !rj) {
+                            const int c = i - D, d = j - D;
+                            want = C[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
+                        }
+                        assert_true(fabs((double)Pd[i * n + j] - want) <= 1e-6 * (1.0 + fabs(want)));
+                        M[i * n + j] = (double)Pd[i * n + j] - J[i * n + j];
+                    }
+                const int bound = psd(M, n, 1e-4);
+                if (!shortfall) {
+                    assert_true(bound);
+                } else {
+                    failed_when_short += !bound;
+                }
+            }
+        }
+        /* the weight's ends: a landmark much surer than the robot but for a large robot-explained
+         * part (which the weight inflates by w / (1 - w)) takes the least (w = min); an
+         * uncorrelated, useless one the most (w = max: the robot's side kept nearly as it is) */
+        float big[6] = {0}, tiny[6] = {0}, one[6] = {0};
+        const float zero[6] = {0};
+        for (int c = 0; c < D; c++) {
+            big[lslam_sym_index(D, c, c)] = 100.0f;
+            tiny[lslam_sym_index(D, c, c)] = 1e-4f;
+            one[lslam_sym_index(D, c, c)] = 1.0f;
+        }
+        assert_true(fabsf(lslam_dkf_ci_weight(D, one, tiny, one, tiny, 0.05f, 0.95f) - 0.05f) < 1e-6f);
+        assert_true(fabsf(lslam_dkf_ci_weight(D, one, big, zero, tiny, 0.05f, 0.95f) - 0.95f) < 1e-6f);
+    }
+    print_message("  with half the robot-explained part: no bound in %d of 400 cases\n", failed_when_short);
+    assert_true(failed_when_short > 100);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -248,6 +391,7 @@ int main(void)
         cmocka_unit_test(sym3_sandwich_closed_form),
         cmocka_unit_test(sym3_inverse_sandwich_and_density),
         cmocka_unit_test(repair_bounds_the_correlation),
+        cmocka_unit_test(covariance_intersection_bounds_the_joint),
     };
     return cmocka_run_group_tests_name("mat", tests, NULL, NULL);
 }

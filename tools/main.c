@@ -109,16 +109,18 @@ static const cli_opt_t k_run_opts[] = {
     FILTER_TUNING_OPTS,
 };
 
-/* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (exact) on the stereo +
+/* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (bounded or exact) on the stereo +
  * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
 static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario)
 {
     const char *what = scenario != NULL ? scenario : "starry-night";
     const char *s = cli_get(v, spec, n, "filter");
-    if (s != NULL && strcmp(s, "lslam-exact") != 0) {
-        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam-exact\n", what);
+    if (s != NULL && strcmp(s, "lslam-exact") != 0 && strcmp(s, "lslam") != 0) {
+        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact\n", what);
         return 2;
     }
+    const int exact = s != NULL && strcmp(s, "lslam-exact") == 0;
+    const char *fname = exact ? "lslam-exact" : "lslam";
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "proposal", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
@@ -174,6 +176,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
+    prm.variant = exact ? LSLAM3_EXACT : LSLAM3_BOUNDED;
     const char *traj = cli_get(v, spec, n, "trajectory");
     FILE *tf = NULL;
     int rc = 0;
@@ -189,14 +192,14 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     starry_free(&sn);
     drive3_free(&sim);
     if (rc != 0) return 1;
-    printf("lslam-exact (6-DoF), %u particles, seed %llu, %s association\n", (unsigned)np, (unsigned long long)seed,
+    printf("%s (6-DoF), %u particles, seed %llu, %s association\n", fname, (unsigned)np, (unsigned long long)seed,
            known ? "known" : "unknown");
     printf("  position error: mean %.3f m, final %.3f m (dead reckoning mean %.3f m)\n", r.pos_err_mean,
            r.pos_err_final, r.dr_pos_err_mean);
     if (!isnan(r.loop_closure_error_m)) printf("  at the loop's closure: %.3f m\n", r.loop_closure_error_m);
     printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
            r.dr_rot_err_mean_deg);
-    printf("  %u landmarks mapped (%u observations beyond the pool), resampling in %.0f %% of the scans; time per "
+    printf("  %u landmarks mapped (%u new ones without room), resampling in %.0f %% of the scans; time per "
            "step: median %.4f ms, p99 %.4f ms, max %.4f ms\n", r.landmarks, r.pool_full, 100.0 * r.resample_share,
            r.ms_median, r.ms_p99, r.ms_max);
     const char *json = cli_get(v, spec, n, "json");
@@ -209,13 +212,13 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         char loop[64] = "";
         if (!isnan(r.loop_closure_error_m)) snprintf(loop, sizeof(loop), ", \"loop_closure_error_m\": %.6f", r.loop_closure_error_m);
         fprintf(jf,
-                "{\"%s\": \"%s\", \"filter\": \"lslam-exact\", \"particles\": %u, \"seed\": %llu, "
+                "{\"%s\": \"%s\", \"filter\": \"%s\", \"particles\": %u, \"seed\": %llu, "
                 "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}%s, "
                 "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f}\n",
-                scenario != NULL ? "scenario" : "dataset", what, (unsigned)np, (unsigned long long)seed, r.steps,
+                scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share);
         if (fclose(jf) != 0) return 1;

@@ -99,6 +99,12 @@
 #define LSLAM3_MAX_ACTIVE 32
 #endif
 
+/** 6-DoF filters: landmarks a particle holds in all (in its dense filter and, for the bounded
+ *  variant, frozen: 15 numbers each). At least LSLAM3_MAX_ACTIVE. */
+#ifndef LSLAM3_MAX_LANDMARKS
+#define LSLAM3_MAX_LANDMARKS 320
+#endif
+
 /** 6-DoF filters: observations per scan (at most LSLAM_MAX_OBS). */
 #ifndef LSLAM3_MAX_OBS
 #if LSLAM_MAX_OBS < 32
@@ -157,6 +163,9 @@
 
 #if LSLAM3_MAX_ACTIVE < 1 || LSLAM3_MAX_ACTIVE > 512
 #error "LSLAM3_MAX_ACTIVE must be in [1, 512]"
+#endif
+#if LSLAM3_MAX_LANDMARKS < LSLAM3_MAX_ACTIVE || LSLAM3_MAX_LANDMARKS > 65000
+#error "LSLAM3_MAX_LANDMARKS must be in [LSLAM3_MAX_ACTIVE, 65000]"
 #endif
 #if LSLAM3_MAX_OBS < 1 || LSLAM3_MAX_OBS > LSLAM_MAX_OBS
 #error "LSLAM3_MAX_OBS must be in [1, LSLAM_MAX_OBS] (the association bookkeeping is sized by LSLAM_MAX_OBS)"

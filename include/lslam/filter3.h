@@ -3,14 +3,16 @@
  * @brief 6-DoF L-SLAM (paper section 4): each particle samples only the vehicle's rotation; given
  * the sampled rotation history, its position and the landmarks' are one linear Kalman filter.
  *
- * This first 6-DoF filter is the exact L-SLAM (every landmark of a particle in its dense filter,
- * up to LSLAM3_MAX_ACTIVE) with data association unknown (each particle matches its observations
- * to its landmarks by likelihood, resolved over the scan) or known (each observation carries its
- * landmark's id); it stands on the planar core's machinery - the particle weights and resampling
- * (pf.c), the association bookkeeping (assoc.c), the dense Kalman filter (densekf.h, the same
- * code as the planar `lslam`'s with D = 3), the matrix module and the random generator - not on
- * copies of it. docs/algorithm.md section 10
- * gives the math.
+ * Two variants, as the planar filter's: the exact L-SLAM (every landmark of a particle in its
+ * dense filter, up to LSLAM3_MAX_ACTIVE) and the bounded `lslam` (an active set in the dense
+ * filter, the rest frozen with their marginals and re-entered by covariance intersection: bounded
+ * work per step whatever the map's size). Data association unknown (each particle matches its
+ * observations to its landmarks by likelihood, resolved over the scan) or known (each observation
+ * carries its landmark's id). It stands on the planar core's machinery - the particle weights and
+ * resampling (pf.c), the association bookkeeping (assoc.c), the dense Kalman filter with its
+ * freezing and re-entry (densekf.h, the same code as the planar `lslam`'s with D = 3), the matrix
+ * module and the random generator - not on copies of it. docs/algorithm.md section 10 gives the
+ * math.
  *
  * Motion (model3.h): the airplane-like vehicle of eq. 3 (controls: speed along body X, roll rate,
  * pitch rate) or a rigid body (body velocity and body rates); the rates are sampled per particle
@@ -43,6 +45,16 @@
 extern "C" {
 #endif
 
+/** The 6-DoF L-SLAM variants (lslam3_params_t.variant). */
+typedef enum {
+    LSLAM3_BOUNDED = 0, /**< `lslam`: an active set of at most active_slots landmarks in the dense
+                             filter; the least recently seen is frozen with its marginal when a
+                             slot is needed (or any unseen for active_window scans), and re-enters
+                             by covariance intersection when seen again */
+    LSLAM3_EXACT = 1    /**< `lslam-exact`: every landmark in the dense filter, up to
+                             LSLAM3_MAX_ACTIVE (the exact Rao-Blackwellised filter) */
+} lslam3_variant_t;
+
 /** The 6-DoF motion models (lslam3_params_t.motion). */
 typedef enum {
     LSLAM3_MOTION_AIRPLANE = 0, /**< eq. 3: u = {v along body X, roll rate wx, pitch rate wy} */
@@ -52,6 +64,7 @@ typedef enum {
 /** Run-time parameters; lslam3_params_default() fills the paper's simulation values. */
 typedef struct {
     uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
+    uint32_t variant;     /**< lslam3_variant_t */
     uint32_t motion;      /**< lslam3_motion_t */
     float sigma_v_mps[3]; /**< velocity noise std: airplane [0] (speed), rigid body x, y, z */
     float sigma_w_rps[3]; /**< angular rate noise std, body x, y, z (the airplane uses x, y) */
@@ -68,6 +81,14 @@ typedef struct {
     float max_rate_rps;
     float max_obs_range_m;
     uint32_t max_gap_ms; /**< an interval longer than this is integrated over max_gap_ms only */
+    /* the bounded variant */
+    uint16_t active_slots;  /**< landmarks in the dense filter at once: 1..LSLAM3_MAX_ACTIVE */
+    uint16_t active_window; /**< a landmark unseen for this many scans is frozen; 0: none is by
+                                 age, only the least recently seen when a slot is needed */
+    float ci_w_min;         /**< the covariance-intersection weight's range, 0 < min <= max < 1 */
+    float ci_w_max;
+    uint8_t ci_split; /**< 1: only the robot-correlated part of a frozen landmark's covariance is
+                           inflated on re-entry (split CI); 0: all of it (plain CI) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -95,21 +116,36 @@ typedef struct {
     uint32_t ignored;         /**< observations in the ignore band (over the particles) */
     uint32_t conflicts;       /**< observations that lost their landmark to a likelier one */
     uint32_t new_landmarks;   /**< landmarks started (over the particles) */
-    uint32_t pool_full;       /**< observations of a new landmark with the dense filter full */
+    uint32_t pool_full;       /**< observations of a new landmark with no room for it (over the particles) */
+    uint32_t frozen;          /**< landmarks frozen (bounded variant) */
+    uint32_t reentered;       /**< frozen landmarks re-entered by covariance intersection */
+    uint32_t dense_full;      /**< matched frozen landmarks left out: every slot seen in the scan */
     uint32_t resamples;       /**< resampling steps */
     uint32_t numeric_faults;  /**< particles whose update failed (weight 0 until resampled) */
     uint32_t rejected_inputs; /**< calls refused: NUMERIC, LIMIT, TIME */
     uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
 } lslam3_counters_t;
 
+/** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
+ *  covariance are there; frozen, they are here. */
+typedef struct {
+    float m[3];         /**< frozen: mean */
+    float P[6];         /**< frozen: marginal covariance {xx, xy, xz, yy, yz, zz} */
+    float Pdep[6];      /**< frozen: its part explained by the robot's position when frozen */
+    uint32_t id;        /**< its id (LSLAM_ID_UNKNOWN: none, under known association) */
+    uint32_t last_seen; /**< scan of the last sighting */
+    uint16_t slot;      /**< dense slot, LSLAM_NONE when frozen */
+} lslam3_landmark_t;
+
 /** A particle (private: read it through the accessors). */
 typedef struct {
-    float R[9];                                       /**< sampled rotation, body to world */
-    float x[LSLAM3_DENSE_DIM];                        /**< [p, theta_1 .. theta_K] */
-    float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM];     /**< its covariance, row stride DIM */
-    uint32_t lm_id[LSLAM3_MAX_ACTIVE];                /**< the landmarks' ids, by slot */
-    uint32_t last_seen[LSLAM3_MAX_ACTIVE];            /**< scan of the last sighting, by slot */
-    uint16_t n_lm;                                    /**< landmarks in the dense filter */
+    float R[9];                                   /**< sampled rotation, body to world */
+    float x[LSLAM3_DENSE_DIM];                    /**< [p, theta of slot 0, slot 1, ...] */
+    float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM]; /**< its covariance, row stride DIM */
+    uint16_t slot_lm[LSLAM3_MAX_ACTIVE];          /**< the landmark in each slot */
+    lslam3_landmark_t lm[LSLAM3_MAX_LANDMARKS];   /**< every landmark, in the order started */
+    uint16_t n_active;                            /**< slots in use */
+    uint16_t n_lm;                                /**< landmarks */
 } lslam3_particle_t;
 
 /** The whole 6-DoF filter (private fields: write it only through init / control / observe). */
@@ -134,7 +170,8 @@ typedef struct {
 } lslam3_filter_t;
 
 /** The paper's 3-D simulation values (section 5.2): airplane, sigma_v 0.05 m/s, sigma_w 1 deg/s,
- *  sigma_range 0.1 m, sigma_angles 3 deg; 20 particles. O(1). */
+ *  sigma_range 0.1 m, sigma_angles 3 deg; 20 particles; the bounded variant with 30 active slots
+ *  (at most LSLAM3_MAX_ACTIVE), no freezing by age, split CI over [0.05, 0.95]. O(1). */
 void lslam3_params_default(lslam3_params_t *prm);
 
 /** Check the parameters and reset the filter to the known pose (p0, R0; R0 a rotation up to
@@ -188,8 +225,11 @@ lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
 lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
                                uint32_t *id);
 
-/** Landmarks of a particle (0 for a bad index). O(1). */
+/** Landmarks of a particle, in its dense filter and frozen (0 for a bad index). O(1). */
 uint16_t lslam3_landmark_count(const lslam3_filter_t *f, uint16_t particle);
+
+/** Landmarks in a particle's dense filter (0 for a bad index). O(1). */
+uint16_t lslam3_active_count(const lslam3_filter_t *f, uint16_t particle);
 
 /** Position mean and covariance {xx, xy, xz, yy, yz, zz} of one particle, and its rotation (any
  *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG. */

@@ -2,7 +2,8 @@
  * -DLSLAM_USER_CONFIG='"lslam_user_config.h"'): 16 particles x 128 landmarks, 12 active slots
  * (a 26 x 26 dense covariance per particle), 16 observations per scan, lslam-paper left out;
  * the runner holds 16 odometry samples and 2 scans. The 6-DoF filter (filter3.h): 12 landmarks in
- * each particle's dense filter (a 39 x 39 covariance), 16 observations per scan. */
+ * each particle's dense filter (a 39 x 39 covariance), 40 in its table (the bounded variant
+ * freezes the rest of the 40), 16 observations per scan. */
 #define LSLAM_MAX_PARTICLES 16
 #define LSLAM_MAX_LANDMARKS 128
 #define LSLAM_MAX_ACTIVE 12
@@ -15,4 +16,5 @@
 #define LSLAM_RUNNER_SCANS 2
 #define LSLAM_DETECT_REFERENCE 0 /* no software double: the tree detector's float angle tests */
 #define LSLAM3_MAX_ACTIVE 12
+#define LSLAM3_MAX_LANDMARKS 40
 #define LSLAM3_MAX_OBS 16
