@@ -157,13 +157,16 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
 }
 
 /* one particle over dt with the held control: the rates drawn (eq. 33), the translation's mean
- * with the rotation at the interval's start and the measured velocity, its covariance that of the
- * velocity noise: Q = dt^2 R diag(sv^2) R^T (airplane: the speed's along R e_x) */
+ * with the rotation at the interval's midpoint (the particle's rotation turned by the measured
+ * rates over dt / 2 with the same model: second order, where the start's rotation would bias
+ * every turn) and the measured velocity, its covariance that of the velocity noise:
+ * Q = dt^2 Rm diag(sv^2) Rm^T (airplane: the speed's along Rm e_x) */
 static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
 {
     const lslam3_params_t *prm = &f->prm;
     const float *u = f->u;
     float w[3];
+    float wm[3];
     float vb[3];
     float sv[3];
     if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
@@ -171,6 +174,9 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
         vb[1] = vb[2] = 0.0f;
         sv[0] = prm->sigma_v_mps[0];
         sv[1] = sv[2] = 0.0f;
+        wm[0] = u[1];
+        wm[1] = u[2];
+        wm[2] = 0.0f;
         w[0] = u[1] + prm->sigma_w_rps[0] * lslam_rng_normal(&f->rng);
         w[1] = u[2] + prm->sigma_w_rps[1] * lslam_rng_normal(&f->rng);
         w[2] = 0.0f;
@@ -178,12 +184,34 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
         for (int i = 0; i < 3; i++) {
             vb[i] = u[i];
             sv[i] = prm->sigma_v_mps[i];
+            wm[i] = u[3 + i];
             w[i] = u[3 + i] + prm->sigma_w_rps[i] * lslam_rng_normal(&f->rng);
         }
     }
-    const float Sv[6] = {dt * dt * sv[0] * sv[0], 0.0f, 0.0f, dt * dt * sv[1] * sv[1], 0.0f, dt * dt * sv[2] * sv[2]};
+    /* the midpoint rotation */
+    float Rm[9];
+    float pm[3] = {0.0f, 0.0f, 0.0f};
+    const float zero[3] = {0.0f, 0.0f, 0.0f};
+    memcpy(Rm, pt->R, sizeof(Rm));
+    if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
+        (void)lslam_airplane_step(pm, Rm, 0.0f, wm[0], wm[1], 0.5f * dt);
+    } else {
+        (void)lslam_rigid_step(pm, Rm, zero, wm, 0.5f * dt);
+    }
+    /* the body-frame displacement's covariance: the velocity noise, and the midpoint rotation's
+     * error (the rate noise over dt / 2: dtheta ~ N(0, (sw dt / 2)^2)) turning the velocity,
+     * dt vb x dtheta: - dt^2 [vb]x diag(sw^2 dt^2 / 4) [vb]x */
+    const float h2 = 0.25f * dt * dt;
+    const float a0 = h2 * prm->sigma_w_rps[0] * prm->sigma_w_rps[0];
+    const float a1 = h2 * prm->sigma_w_rps[1] * prm->sigma_w_rps[1];
+    const float a2 = prm->motion == LSLAM3_MOTION_AIRPLANE ? 0.0f : h2 * prm->sigma_w_rps[2] * prm->sigma_w_rps[2];
+    const float x = vb[0], y = vb[1], z = vb[2];
+    const float d2 = dt * dt;
+    const float Sv[6] = {d2 * (sv[0] * sv[0] + a1 * z * z + a2 * y * y), -d2 * a2 * x * y, -d2 * a1 * x * z,
+                         d2 * (sv[1] * sv[1] + a0 * z * z + a2 * x * x), -d2 * a0 * y * z,
+                         d2 * (sv[2] * sv[2] + a0 * y * y + a1 * x * x)};
     float Q[6];
-    sym3_sandwich(pt->R, Sv, Q);
+    sym3_sandwich(Rm, Sv, Q);
     for (int c = 0; c < 3; c++) {
         for (int d = c; d < 3; d++) {
             const float q = Q[lslam_sym_index(3, c, d)];
@@ -193,10 +221,16 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
             }
         }
     }
+    float dp[3];
+    mat3_vec(Rm, vb, dp);
+    for (int c = 0; c < 3; c++) {
+        pt->x[c] += dt * dp[c];
+    }
+    float none[3] = {0.0f, 0.0f, 0.0f};
     if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
-        (void)lslam_airplane_step(pt->x, pt->R, vb[0], w[0], w[1], dt);
+        (void)lslam_airplane_step(none, pt->R, 0.0f, w[0], w[1], dt);
     } else {
-        (void)lslam_rigid_step(pt->x, pt->R, vb, w, dt);
+        (void)lslam_rigid_step(none, pt->R, zero, w, dt);
     }
 }
 

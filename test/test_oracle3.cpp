@@ -2,8 +2,9 @@
 // fixed (lslam3_control_aided gives the true rotation), position and landmarks are a linear-
 // Gaussian problem whose exact posterior is one full Kalman filter over [p, theta_1 .. theta_n].
 // This test computes it with Eigen in double precision, with its own implementation of every
-// model - the airplane's and the rigid body's translation with the rotation at the start of the
-// interval and the velocity noise rotated into the world, the spherical measurement of eq. 5 and
+// model - the airplane's and the rigid body's translation with the rotation at the interval's
+// midpoint (the start's turned by the measured rates over half the interval), the velocity noise
+// and the midpoint rotation's error turning the velocity, rotated into the world, the spherical measurement of eq. 5 and
 // its first-order covariance rotated by R (eq. 39), the new landmark theta = p + z - and compares
 // after every scan the position, every landmark's mean, the whole covariance (robot-landmark and
 // landmark-landmark blocks included) and the log weight (read before normalisation by wrapping
@@ -111,11 +112,11 @@ Drive make_drive(int motion, const lslam3_params_t &prm, unsigned seed)
         path.push_back(p);
         rots.push_back(R);
         utrue.push_back(u);
-        if (motion == LSLAM3_MOTION_AIRPLANE) {
-            p += u[0] * d.dt * R.col(0);
+        if (motion == LSLAM3_MOTION_AIRPLANE) { // translated at the midpoint's rotation
+            p += u[0] * d.dt * (R * rot_axis(1, u[2] * d.dt / 2) * rot_axis(0, u[1] * d.dt / 2)).col(0);
             R = R * rot_axis(1, u[2] * d.dt) * rot_axis(0, u[1] * d.dt);
         } else {
-            p += d.dt * R * Vector3d(u[0], u[1], u[2]);
+            p += d.dt * R * expm(d.dt / 2 * Vector3d(u[3], u[4], u[5])) * Vector3d(u[0], u[1], u[2]);
             R = R * expm(d.dt * Vector3d(u[3], u[4], u[5]));
         }
     }
@@ -170,9 +171,15 @@ struct Oracle {
     double logw = 0.0;
 };
 
-// the oracle's prediction over dt with control u at the rotation R (of the interval's start)
-void predict(Oracle &o, const Drive &d, const lslam3_params_t &prm, const double *u, const Matrix3d &R, double dt)
+// the oracle's prediction over dt with control u from the rotation R of the interval's start
+void predict(Oracle &o, const Drive &d, const lslam3_params_t &prm, const double *u, const Matrix3d &R0, double dt)
 {
+    Matrix3d R;
+    if (d.motion == LSLAM3_MOTION_AIRPLANE) {
+        R = R0 * rot_axis(1, u[2] * dt / 2) * rot_axis(0, u[1] * dt / 2);
+    } else {
+        R = R0 * expm(dt / 2 * Vector3d(u[3], u[4], u[5]));
+    }
     Matrix3d Sv = Matrix3d::Zero();
     Vector3d v;
     if (d.motion == LSLAM3_MOTION_AIRPLANE) {
@@ -182,6 +189,13 @@ void predict(Oracle &o, const Drive &d, const lslam3_params_t &prm, const double
         v << u[0], u[1], u[2];
         for (int i = 0; i < 3; i++) Sv(i, i) = (double)prm.sigma_v_mps[i] * prm.sigma_v_mps[i];
     }
+    // and the midpoint rotation's error, the rate noise over dt / 2, turning the velocity
+    Matrix3d A = Matrix3d::Zero();
+    for (int i = 0; i < 3; i++) A(i, i) = dt * dt / 4 * prm.sigma_w_rps[i] * prm.sigma_w_rps[i];
+    if (d.motion == LSLAM3_MOTION_AIRPLANE) A(2, 2) = 0; // no yaw rate
+    Matrix3d vx;
+    vx << 0, -v(2), v(1), v(2), 0, -v(0), -v(1), v(0), 0;
+    Sv += vx * A * vx.transpose();
     o.x.head<3>() += dt * R * v;
     o.P.topLeftCorner<3, 3>() += dt * dt * R * Sv * R.transpose();
 }

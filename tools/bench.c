@@ -8,6 +8,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "bench3.h"
 #include "common.h"
 #include "svg.h"
 
@@ -41,7 +42,8 @@ typedef struct {
 } grid_t;
 
 static const cli_opt_t k_opts[] = {
-    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive, or a dataset: victoria-park, car-park"},
+    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive, or a dataset: victoria-park, car-park; "
+                    "6-DoF: 3d-noloop, 3d-loop32, 3d-loop64, starry-night"},
     {"filters", 1, "comma list (default lslam,lslam-exact,lslam-paper,fastslam1,fastslam2)"},
     {"particles", 1, "comma list (default 4,10,20,40)"},
     {"runs", 1, "Monte Carlo runs per cell (default 20)"},
@@ -528,6 +530,9 @@ int cmd_bench(int argc, char **argv)
     if (v.n_pos != 0) {
         fprintf(stderr, "lslam bench: unexpected argument '%s'\n", v.pos[0]);
         return 2;
+    }
+    if (bench3_is(cli_get(&v, k_opts, NK, "scenario"))) {
+        return bench3_main(cli_get(&v, k_opts, NK, "scenario"), &v, k_opts, NK);
     }
     grid_t gr;
     memset(&gr, 0, sizeof(gr));

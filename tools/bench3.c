@@ -1,0 +1,223 @@
+/* lslam bench on the 6-DoF drives (bench3.h). */
+#include "bench3.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "conf.h"
+#include "drive3.h"
+#include "sim3.h"
+#include "starry.h"
+#include "stats.h"
+
+#define MAXF 4
+#define MAXN 8
+
+int bench3_is(const char *scenario)
+{
+    return scenario != NULL && (sim3_is(scenario) || strcmp(scenario, "starry-night") == 0);
+}
+
+typedef struct {
+    double *err, *fin, *loop, *rot, *res, *med, *p99;
+} cell3_t;
+
+static const char *const k_names[] = {"lslam", "lslam-exact"};
+static const uint32_t k_variants[] = {LSLAM3_BOUNDED, LSLAM3_EXACT};
+
+static int parse_filters3(const char *s, int *fi, size_t *nf)
+{
+    *nf = 0;
+    char buf[256];
+    snprintf(buf, sizeof(buf), "%s", s);
+    for (char *tok = strtok(buf, ","); tok != NULL; tok = strtok(NULL, ",")) {
+        int k = -1;
+        for (int i = 0; i < 2; i++)
+            if (strcmp(tok, k_names[i]) == 0) k = i;
+        if (k < 0 || *nf >= MAXF) {
+            fprintf(stderr, "lslam bench: --filters: the 6-DoF filters built so far: lslam, lslam-exact ('%s')\n", tok);
+            return -1;
+        }
+        fi[(*nf)++] = k;
+    }
+    return *nf > 0 ? 0 : -1;
+}
+
+static double mean_ci(const double *v, size_t n, double *ci)
+{
+    const double m = stats_mean(v, n);
+    *ci = n > 1 ? stats_t95(n - 1) * stats_std(v, n) / sqrt((double)n) : 0.0;
+    return m;
+}
+
+int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size_t nspec)
+{
+    static const char *const planar_only[] = {"map", "sigma-v", "sigma-steer-deg", "sweep", "sweep-v", "sweep-steer-deg",
+                                              "plot", "smooth", "batch-noise", "active", "window", "gate", "new",
+                                              "ess", "ci-split", "proposal", "slip", "weigh-ignored", "promote",
+                                              "delete-misses", "cond", "max-updates"};
+    for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
+        if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
+            fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);
+            return 2;
+        }
+    }
+    int fi[MAXF];
+    size_t nf = 0;
+    const char *s = cli_get(v, spec, nspec, "filters");
+    if (parse_filters3(s ? s : "lslam,lslam-exact", fi, &nf) != 0) return 2;
+    uint64_t parts[MAXN];
+    size_t np = 0;
+    if (cli_u64_list("bench", "particles", (s = cli_get(v, spec, nspec, "particles")) ? s : "4,10,20,40", 1,
+                     LSLAM_MAX_PARTICLES, parts, MAXN, &np) != 0)
+        return 2;
+    uint64_t runs = 20, seed = 1;
+    if ((s = cli_get(v, spec, nspec, "runs")) && cli_u64("bench", "runs", s, 1, 10000, &runs) != 0) return 2;
+    if ((s = cli_get(v, spec, nspec, "seed")) && cli_u64("bench", "seed", s, 0, UINT64_MAX / 2, &seed) != 0) return 2;
+    const int known = cli_has(v, spec, nspec, "known-assoc");
+    const int quiet = cli_has(v, spec, nspec, "quiet");
+    const int is_sim = sim3_is(sc);
+    char err[1024];
+    starry_t sn;
+    memset(&sn, 0, sizeof(sn));
+    if (!is_sim) {
+        const char *root = cli_get(v, spec, nspec, "data");
+        if (starry_read(root ? root : conf_data_root(), &sn, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam bench: %s\n", err);
+            return 1;
+        }
+    }
+    const size_t ncell = nf * np;
+    cell3_t *cells = calloc(ncell, sizeof(*cells));
+    double *dr = calloc(runs, sizeof(double)), *drf = calloc(runs, sizeof(double)), *drr = calloc(runs, sizeof(double));
+    int ok = cells != NULL && dr != NULL && drf != NULL && drr != NULL;
+    for (size_t c = 0; c < ncell && ok; c++) {
+        double **f[] = {&cells[c].err, &cells[c].fin, &cells[c].loop, &cells[c].rot, &cells[c].res, &cells[c].med,
+                        &cells[c].p99};
+        for (size_t j = 0; j < 7; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
+    }
+    int rc = ok ? 0 : 1;
+    if (!ok) fprintf(stderr, "lslam bench: out of memory\n");
+    int has_loop = 0;
+    for (uint64_t r = 0; r < runs && rc == 0; r++) {
+        drive3_t sim;
+        memset(&sim, 0, sizeof(sim));
+        const drive3_t *d = &sn.d;
+        lslam3_params_t prm;
+        if (is_sim) {
+            sim3_config_t cfg;
+            sim3_info_t info;
+            if (sim3_make(sc, seed + r, &sim, &cfg, &info, err, sizeof(err)) != 0) {
+                fprintf(stderr, "lslam bench: %s\n", err);
+                rc = 1;
+                break;
+            }
+            sim3_params(&cfg, &prm);
+            d = &sim;
+        } else {
+            starry_params(&sn, &prm);
+        }
+        has_loop = d->loop_step != DRIVE3_NO_LOOP;
+        prm.known_association = (uint8_t)known;
+        for (size_t a = 0; a < nf && rc == 0; a++) {
+            for (size_t b = 0; b < np && rc == 0; b++) {
+                prm.variant = k_variants[fi[a]];
+                prm.n_particles = (uint16_t)parts[b];
+                drive3_result_t res;
+                if (drive3_run(d, &prm, seed + r, NULL, &res, err, sizeof(err)) != 0) {
+                    fprintf(stderr, "lslam bench: %s, run %llu: %s\n", sc, (unsigned long long)r, err);
+                    rc = 1;
+                    break;
+                }
+                cell3_t *c = &cells[a * np + b];
+                c->err[r] = res.pos_err_mean;
+                c->fin[r] = res.pos_err_final;
+                c->loop[r] = res.loop_closure_error_m;
+                c->rot[r] = res.rot_err_mean_deg;
+                c->res[r] = res.resample_share;
+                c->med[r] = res.ms_median;
+                c->p99[r] = res.ms_p99;
+                dr[r] = res.dr_pos_err_mean;
+                drf[r] = res.dr_pos_err_final;
+                drr[r] = res.dr_rot_err_mean_deg;
+            }
+        }
+        drive3_free(&sim);
+        if (!quiet && rc == 0) fprintf(stderr, "[bench] %s: run %llu/%llu done\n", sc, (unsigned long long)(r + 1),
+                                       (unsigned long long)runs);
+    }
+    if (rc == 0) {
+        printf("\nscenario %s: %llu runs per cell, seeds %llu..%llu; %s association; errors against the truth, "
+               "mean over the runs with its 95 %% interval\n", sc, (unsigned long long)runs, (unsigned long long)seed,
+               (unsigned long long)(seed + runs - 1), known ? "known" : "unknown");
+        double ci;
+        const double drm = mean_ci(dr, runs, &ci);
+        printf("  %-16s        position %.3f +- %.3f m, final %.3f m, rotation %.2f deg\n", "dead reckoning", drm, ci,
+               stats_mean(drf, runs), stats_mean(drr, runs));
+        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-10s %s\n", "filter", "N", "position [m]", "final", has_loop ? "loop" : "",
+               "rot [deg]", "resampling", "ms/step median (p99)");
+        for (size_t a = 0; a < nf; a++) {
+            for (size_t b = 0; b < np; b++) {
+                cell3_t *c = &cells[a * np + b];
+                const double m = mean_ci(c->err, runs, &ci);
+                char loop[32] = "";
+                if (has_loop) snprintf(loop, sizeof(loop), "%.3f", stats_mean(c->loop, runs));
+                double p99max = 0;
+                for (uint64_t r = 0; r < runs; r++) p99max = fmax(p99max, c->p99[r]);
+                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-10.2f %.3f (%.3f)\n", k_names[fi[a]],
+                       (unsigned long long)parts[b], m, ci, stats_mean(c->fin, runs), loop, stats_mean(c->rot, runs),
+                       stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
+            }
+        }
+        const char *json = cli_get(v, spec, nspec, "json");
+        if (json != NULL) {
+            FILE *fp = fopen(json, "w");
+            if (fp == NULL) {
+                fprintf(stderr, "lslam bench: cannot write %s\n", json);
+                rc = 1;
+            } else {
+                char host[256] = "unknown";
+                (void)gethostname(host, sizeof(host) - 1);
+                fprintf(fp, "{\"scenario\": \"%s\", \"runs\": %llu, \"seed\": %llu, \"host\": \"%s\", "
+                            "\"known_association\": %s,\n \"dead_reckoning\": {\"position_error_m\": %.6f, "
+                            "\"final_m\": %.6f, \"rotation_error_deg\": %.6f},\n \"cells\": [",
+                        sc, (unsigned long long)runs, (unsigned long long)seed, host, known ? "true" : "false", drm,
+                        stats_mean(drf, runs), stats_mean(drr, runs));
+                for (size_t a = 0; a < nf; a++) {
+                    for (size_t b = 0; b < np; b++) {
+                        cell3_t *c = &cells[a * np + b];
+                        const double m = mean_ci(c->err, runs, &ci);
+                        char loop[64] = "";
+                        if (has_loop) snprintf(loop, sizeof(loop), ", \"loop_closure_error_m\": %.6f", stats_mean(c->loop, runs));
+                        fprintf(fp, "%s\n  {\"filter\": \"%s\", \"particles\": %llu, \"position_error_m\": {\"mean\": %.6f, "
+                                    "\"ci95\": %.6f, \"final\": %.6f}%s, \"rotation_error_deg\": %.6f, "
+                                    "\"resample_share\": %.6f, \"time_per_step_ms\": {\"median\": %.6f}}",
+                                a + b > 0 ? "," : "", k_names[fi[a]], (unsigned long long)parts[b], m, ci,
+                                stats_mean(c->fin, runs), loop, stats_mean(c->rot, runs), stats_mean(c->res, runs),
+                                stats_mean(c->med, runs));
+                    }
+                }
+                fprintf(fp, "\n ]}\n");
+                if (fclose(fp) != 0) rc = 1;
+            }
+        }
+    }
+    for (size_t c = 0; cells != NULL && c < ncell; c++) {
+        free(cells[c].err);
+        free(cells[c].fin);
+        free(cells[c].loop);
+        free(cells[c].rot);
+        free(cells[c].res);
+        free(cells[c].med);
+        free(cells[c].p99);
+    }
+    free(cells);
+    free(dr);
+    free(drf);
+    free(drr);
+    starry_free(&sn);
+    return rc;
+}
