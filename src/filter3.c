@@ -11,6 +11,7 @@
 #include "assoc_core.h"
 #include "clock.h"
 #include "densekf.h"
+#include "ekf.h"
 #include "lslam/model3.h"
 #include "mat.h"
 #include "pf.h"
@@ -112,7 +113,7 @@ static lslam_status_t check(const lslam3_params_t *p)
          in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
-         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_EXACT && p->active_slots >= 1u &&
+         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM1 && p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
          p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
@@ -212,19 +213,36 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
                          d2 * (sv[2] * sv[2] + a0 * y * y + a1 * x * x)};
     float Q[6];
     sym3_sandwich(Rm, Sv, Q);
-    for (int c = 0; c < 3; c++) {
-        for (int d = c; d < 3; d++) {
-            const float q = Q[lslam_sym_index(3, c, d)];
-            LSLAM_DKF(pt->P, DIM3, c, d) += q;
-            if (d != c) {
-                LSLAM_DKF(pt->P, DIM3, d, c) += q;
-            }
-        }
-    }
     float dp[3];
     mat3_vec(Rm, vb, dp);
     for (int c = 0; c < 3; c++) {
         pt->x[c] += dt * dp[c];
+    }
+    if (prm->variant == LSLAM3_FASTSLAM1) {
+        /* FastSLAM: the translation drawn too, from the same N(dt Rm v, Q) */
+        /* Q may be singular (the airplane's: no noise across its heading's plane): a Cholesky
+         * factor whose zero pivots drop their column */
+        float L[6];
+        L[0] = sqrtf(fmaxf(Q[0], 0.0f));
+        L[1] = L[0] > 0.0f ? Q[1] / L[0] : 0.0f;
+        L[3] = L[0] > 0.0f ? Q[2] / L[0] : 0.0f;
+        L[2] = sqrtf(fmaxf(Q[3] - L[1] * L[1], 0.0f));
+        L[4] = L[2] > 0.0f ? (Q[4] - L[3] * L[1]) / L[2] : 0.0f;
+        L[5] = sqrtf(fmaxf(Q[5] - L[3] * L[3] - L[4] * L[4], 0.0f));
+        const float g[3] = {lslam_rng_normal(&f->rng), lslam_rng_normal(&f->rng), lslam_rng_normal(&f->rng)};
+        pt->x[0] += L[0] * g[0];
+        pt->x[1] += L[1] * g[0] + L[2] * g[1];
+        pt->x[2] += L[3] * g[0] + L[4] * g[1] + L[5] * g[2];
+    } else {
+        for (int c = 0; c < 3; c++) {
+            for (int d = c; d < 3; d++) {
+                const float q = Q[lslam_sym_index(3, c, d)];
+                LSLAM_DKF(pt->P, DIM3, c, d) += q;
+                if (d != c) {
+                    LSLAM_DKF(pt->P, DIM3, d, c) += q;
+                }
+            }
+        }
     }
     float none[3] = {0.0f, 0.0f, 0.0f};
     if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
@@ -348,9 +366,15 @@ static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
  * S = P_l + P_pp + Q (its correlation with the robot dropped when it was frozen). With `far` set
  * (unknown association) a pair certainly beyond far (d2 >= |y|^2 / trace S > far) is not
  * evaluated: returns 1 as for an invalid one; 0 = valid. O(1) */
+static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
+                   float *d2, float *ll);
+
 static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far, float *d2,
                 float *ll)
 {
+    if (f->prm.variant == LSLAM3_FASTSLAM1) {
+        return eval_fs(f, pt, k, l, far, d2, ll);
+    }
     const float *P = pt->P;
     const lslam3_landmark_t *lm = &pt->lm[l];
     float y[3];
@@ -390,6 +414,82 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
             return 1;
         }
+    }
+    return gauss3_eval(S, y, d2, ll);
+}
+
+/* ---- FastSLAM 1.0 (variant fastslam1): the landmark EKFs in the measurement's space -------- */
+
+/* the measurement noise of observation k in its own space: diag(sd^2, saz^2, sel^2) for a
+ * spherical scan, the point's covariance otherwise */
+static void meas_noise(const lslam3_filter_t *f, uint16_t k, float Rn[6])
+{
+    if (f->scan_sph != 0u) {
+        const lslam3_params_t *prm = &f->prm;
+        const float r[6] = {prm->sigma_range_m * prm->sigma_range_m, 0.0f, 0.0f, prm->sigma_az_rad * prm->sigma_az_rad,
+                            0.0f, prm->sigma_el_rad * prm->sigma_el_rad};
+        memcpy(Rn, r, sizeof(r));
+    } else {
+        memcpy(Rn, f->pts[k].Q, 6 * sizeof(float));
+    }
+}
+
+/* innovation y, Jacobian H (with respect to the landmark), noise Rn and S of observation k
+ * against landmark l from the particle's pose: range, azimuth and elevation (eqs. 7-8, model3.c),
+ * or the body-frame point R^T (theta - p) (H = R^T); -1 when the landmark sits on the pose or
+ * straight above it */
+static int innov_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float y[3],
+                    float H[9], float Rn[6], float S[6])
+{
+    const lslam3_landmark_t *lm = &pt->lm[l];
+    if (f->scan_sph != 0u) {
+        float h[3];
+        if (lslam_sph_predict(pt->x, pt->R, lm->m, h, H) != LSLAM_OK) {
+            return -1;
+        }
+        const lslam3_obs_t *o = &f->sph[k];
+        y[0] = o->range_m - h[0];
+        y[1] = wrap_pi(o->az_rad - h[1]);
+        y[2] = o->el_rad - h[2];
+    } else {
+        const float dw[3] = {lm->m[0] - pt->x[0], lm->m[1] - pt->x[1], lm->m[2] - pt->x[2]};
+        float q[3];
+        mat3_tvec(pt->R, dw, q);
+        for (int c = 0; c < 3; c++) {
+            y[c] = f->pts[k].z[c] - q[c];
+            for (int d = 0; d < 3; d++) {
+                H[3 * c + d] = pt->R[3 * d + c];
+            }
+        }
+    }
+    meas_noise(f, k, Rn);
+    lslam_ekf_innov_cov(3, lm->P, H, Rn, S);
+    return 0;
+}
+
+/* FastSLAM's evaluation; with `far` a pair whose world-frame distance is beyond 4 far times the
+ * trace of its first-order world covariance is cut unevaluated (a generous margin on the
+ * measurement-space d2, which agrees with the world-frame one to first order) */
+static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
+                   float *d2, float *ll)
+{
+    const lslam3_landmark_t *lm = &pt->lm[l];
+    if (far > 0.0f) {
+        float e2 = 0.0f;
+        for (int c = 0; c < 3; c++) {
+            const float e = lm->m[c] - pt->x[c] - f->z[k][c];
+            e2 += e * e;
+        }
+        if (e2 > 4.0f * far * (lm->P[0] + lm->P[3] + lm->P[5] + f->Q[k][0] + f->Q[k][3] + f->Q[k][5])) {
+            return 1;
+        }
+    }
+    float y[3];
+    float H[9];
+    float Rn[6];
+    float S[6];
+    if (innov_fs(f, pt, k, l, y, H, Rn, S) != 0) {
+        return -1;
     }
     return gauss3_eval(S, y, d2, ll);
 }
@@ -484,7 +584,9 @@ static void slot_freeze(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t u)
 static uint16_t slot_get(lslam3_filter_t *f, lslam3_particle_t *pt)
 {
     const int bounded = f->prm.variant == LSLAM3_BOUNDED;
-    const uint16_t cap = bounded ? f->prm.active_slots : (uint16_t)LSLAM3_MAX_ACTIVE;
+    const uint16_t cap = f->prm.variant == LSLAM3_FASTSLAM1 ? 0u
+                         : bounded                          ? f->prm.active_slots
+                                                            : (uint16_t)LSLAM3_MAX_ACTIVE;
     if (pt->n_active < cap) {
         return pt->n_active;
     }
@@ -540,8 +642,8 @@ static int reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, uint16
 }
 
 /* a new landmark theta = p + z from observation k: into a slot, correlated with the robot; in
- * the bounded variant with no slot, frozen with its marginal; else (or the table full) counted
- * in pool_full. Returns its index, or LSLAM_NONE. */
+ * the bounded variant with no slot, frozen with its marginal (FastSLAM: always, its EKF); else
+ * (or the table full) counted in pool_full. Returns its index, or LSLAM_NONE. */
 static uint16_t start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k)
 {
     if (pt->n_lm >= LSLAM3_MAX_LANDMARKS) {
@@ -555,7 +657,8 @@ static uint16_t start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k)
     const float m[3] = {pt->x[0] + z[0], pt->x[1] + z[1], pt->x[2] + z[2]};
     if (slot_get(f, pt) != LSLAM_NONE) {
         slot_append(pt, l, m, Q, 1);
-    } else if (f->prm.variant == LSLAM3_BOUNDED) {
+    } else if (f->prm.variant != LSLAM3_EXACT) {
+        /* frozen (FastSLAM: its EKF; the sampled pose has no covariance, so P = Q) */
         memcpy(lm->m, m, sizeof(m));
         block(pt->P, 0u, lm->Pdep);
         for (int q = 0; q < 6; q++) {
@@ -590,6 +693,22 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = as->mlist[i];
         const uint16_t l = as->match[k];
+        if (prm->variant == LSLAM3_FASTSLAM1) {
+            float y[3];
+            float H[9];
+            float Rn[6];
+            float S[6];
+            lslam3_landmark_t *lm = &pt->lm[l];
+            const float ll = innov_fs(f, pt, k, l, y, H, Rn, S) == 0 ? lslam_ekf_update(3, lm->m, lm->P, y, H, Rn, S)
+                                                                      : NAN;
+            if (isnan(ll)) {
+                lslam_pf_fault(logw, &f->cnt.numeric_faults);
+                return;
+            }
+            *logw += ll;
+            f->cnt.updates++;
+            continue;
+        }
         if (pt->lm[l].slot == LSLAM_NONE && reenter(f, pt, k, l) != 0) {
             f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
             continue;
@@ -608,7 +727,14 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         if (d != LSLAM_DEC_NEW && d != LSLAM_DEC_IGNORE) {
             continue;
         }
-        *logw += gauss3_ll(prm->new_chi2, sym3_det(f->Q[k]));
+        /* p0 in the variant's measurement space */
+        float Rn[6];
+        if (prm->variant == LSLAM3_FASTSLAM1) {
+            meas_noise(f, k, Rn);
+        } else {
+            memcpy(Rn, f->Q[k], sizeof(Rn));
+        }
+        *logw += gauss3_ll(prm->new_chi2, sym3_det(Rn));
         if (d == LSLAM_DEC_IGNORE) {
             continue;
         }
@@ -721,7 +847,9 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
         lslam_sph_to_body(obs[k].range_m, obs[k].az_rad, obs[k].el_rad, prm->sigma_range_m, prm->sigma_az_rad,
                           prm->sigma_el_rad, q->z, q->Q);
         q->id = obs[k].id;
+        f->sph[k] = obs[k];
     }
+    f->scan_sph = 1u;
     return observe_points(f, t_us, n);
 }
 
@@ -752,6 +880,7 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
         return refuse(f, LSLAM_ERR_TIME);
     }
     memcpy(f->pts, pts, (size_t)n * sizeof(*pts));
+    f->scan_sph = 0u;
     return observe_points(f, t_us, n);
 }
 

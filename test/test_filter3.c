@@ -113,7 +113,7 @@ static void bad_inputs_change_nothing(void **state)
         uint16_t slots;
         float lo, hi;
         uint8_t split;
-    } bads[] = {{2u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
+    } bads[] = {{3u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
                 {0u, 4, 0.0f, 0.95f, 1},  {0u, 4, 0.5f, 0.4f, 1},  {0u, 4, 0.05f, 1.0f, 1},
                 {0u, 4, NAN, 0.95f, 1},   {0u, 4, 0.05f, 0.95f, 2}};
     for (size_t i = 0; i < sizeof(bads) / sizeof(bads[0]); i++) {
@@ -544,6 +544,136 @@ static void resampling_copies_whole_particles(void **state)
     free(f);
 }
 
+/* FastSLAM 1.0 draws the translation from the same N(dt Rm v, Q) L-SLAM keeps in its filter: the
+ * particles' positions spread as n dt^2 sigma_v^2 per body axis, the mean follows the velocity,
+ * and no position covariance is kept (the pose is sampled) */
+static void fastslam_draws_the_translation(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.variant = LSLAM3_FASTSLAM1;
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 100;
+    prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = prm.sigma_w_rps[2] = 0.0f;
+    prm.sigma_v_mps[0] = 0.1f;
+    prm.sigma_v_mps[1] = 0.2f;
+    prm.sigma_v_mps[2] = 0.3f;
+    const float u[6] = {0.5f, 0, 0, 0, 0, 0};
+    const int steps = 50;
+    const float dt = 0.1f;
+    double var[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, seed), LSLAM_OK);
+        for (int k = 0; k <= steps; k++) assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            float p[3], P[6];
+            assert_int_equal(lslam3_particle(f, i, p, P, NULL), LSLAM_OK);
+            for (int c = 0; c < 6; c++) assert_true(P[c] == 0.0f);
+            const double want[3] = {k_p0[0] + steps * dt * 0.5, k_p0[1], k_p0[2]};
+            for (int c = 0; c < 3; c++) {
+                const double e = p[c] - want[c];
+                var[c] += e * e / (4.0 * prm.n_particles);
+                mean[c] += e / (4.0 * prm.n_particles);
+            }
+        }
+    }
+    for (int c = 0; c < 3; c++) {
+        const double want = steps * (double)dt * dt * prm.sigma_v_mps[c] * prm.sigma_v_mps[c];
+        print_message("  axis %d: position variance %.3e (expected %.3e), mean offset %.2e\n", c, var[c], want, mean[c]);
+        assert_true(fabs(var[c] / want - 1.0) < 0.15);
+        assert_true(fabs(mean[c]) < 3.0 * sqrt(want / 400.0));
+    }
+    free(f);
+}
+
+/* FastSLAM 1.0's landmark EKFs with a known pose (no noise at all: every particle on the dead
+ * reckoning) and point observations (linear): each landmark's mean and covariance are the
+ * information-weighted combination of its sightings p_k + R_k z_k with covariances
+ * R_k Q_k R_k^T, in closed form, and the log weight the sum of the innovations' densities */
+static void fastslam_landmarks_are_the_linear_posterior(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.variant = LSLAM3_FASTSLAM1;
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 1;
+    prm.known_association = 1;
+    for (int c = 0; c < 3; c++) prm.sigma_v_mps[c] = prm.sigma_w_rps[c] = 0.0f;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 1), LSLAM_OK);
+    const float lm[2][3] = {{4.0f, 3.0f, 3.5f}, {3.0f, 0.5f, 2.0f}};
+    float p[3], R[9];
+    const float u[6] = {0.3f, 0.05f, 0.0f, 0.1f, -0.05f, 0.2f};
+    double info[2][3][3] = {{{0}}}, ivec[2][3] = {{0}};
+    for (int k = 0; k < 30; k++) {
+        const int64_t t = (int64_t)k * 100000;
+        assert_int_equal(lslam3_control(f, t, u), LSLAM_OK);
+        assert_int_equal(lslam3_particle(f, 0, p, NULL, R), LSLAM_OK); /* the pose: noise-free, known */
+        lslam3_point_t pts[2];
+        for (int j = 0; j < 2; j++) {
+            const float dw[3] = {lm[j][0] - p[0], lm[j][1] - p[1], lm[j][2] - p[2]};
+            for (int i = 0; i < 3; i++) pts[j].z[i] = R[i] * dw[0] + R[3 + i] * dw[1] + R[6 + i] * dw[2] +
+                                                     0.05f * sinf((float)(7 * k + 3 * i + j));
+            const float Q[6] = {0.01f + 0.002f * (float)j, 0.001f, -0.002f, 0.02f, 0.003f, 0.015f};
+            memcpy(pts[j].Q, Q, sizeof(Q));
+            pts[j].id = (uint32_t)j;
+            /* the sighting in the world: w = p + R z, covariance R Q R^T; its information */
+            double Rw[3][3], Qb[3][3] = {{Q[0], Q[1], Q[2]}, {Q[1], Q[3], Q[4]}, {Q[2], Q[4], Q[5]}}, W[3][3], w[3];
+            for (int a = 0; a < 3; a++) {
+                w[a] = p[a];
+                for (int b = 0; b < 3; b++) w[a] += (double)R[3 * a + b] * pts[j].z[b];
+            }
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) {
+                    Rw[a][b] = 0;
+                    for (int c = 0; c < 3; c++)
+                        for (int d = 0; d < 3; d++) Rw[a][b] += (double)R[3 * a + c] * Qb[c][d] * R[3 * b + d];
+                }
+            const double det = Rw[0][0] * (Rw[1][1] * Rw[2][2] - Rw[1][2] * Rw[2][1]) -
+                               Rw[0][1] * (Rw[1][0] * Rw[2][2] - Rw[1][2] * Rw[2][0]) +
+                               Rw[0][2] * (Rw[1][0] * Rw[2][1] - Rw[1][1] * Rw[2][0]);
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) {
+                    const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+                    W[b][a] = (Rw[a1][b1] * Rw[a2][b2] - Rw[a1][b2] * Rw[a2][b1]) / det; /* adjugate */
+                }
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) {
+                    info[j][a][b] += W[a][b];
+                    ivec[j][a] += W[a][b] * w[b];
+                }
+        }
+        assert_int_equal(lslam3_observe_points(f, t, pts, 2), LSLAM_OK);
+    }
+    for (int j = 0; j < 2; j++) {
+        /* closed form: P = (sum W)^-1, m = P sum W w */
+        double (*I)[3] = info[j], C[3][3];
+        const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
+                           I[0][2] * (I[1][0] * I[2][1] - I[1][1] * I[2][0]);
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+                C[b][a] = (I[a1][b1] * I[a2][b2] - I[a1][b2] * I[a2][b1]) / det;
+            }
+        float m[3], P[6];
+        uint32_t id;
+        assert_int_equal(lslam3_landmark(f, 0, (uint16_t)j, m, P, &id), LSLAM_OK);
+        assert_int_equal(id, (uint32_t)j);
+        const float Pw[6] = {(float)C[0][0], (float)C[0][1], (float)C[0][2], (float)C[1][1], (float)C[1][2], (float)C[2][2]};
+        for (int a = 0; a < 3; a++) {
+            double mm = 0;
+            for (int b = 0; b < 3; b++) mm += C[a][b] * ivec[j][b];
+            assert_true(fabs(m[a] - mm) < 2e-4);
+        }
+        for (int q = 0; q < 6; q++) assert_true(fabsf(P[q] - Pw[q]) < 1e-3f * (fabsf(Pw[q]) + 1e-3f));
+    }
+    assert_int_equal(lslam3_counters(f)->updates, 58);
+    free(f);
+}
+
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
  * a rotation (orthonormal) */
 static void estimate_is_the_weighted_mean(void **state)
@@ -626,6 +756,8 @@ int main(void)
         cmocka_unit_test(known_ids_stay_the_datas),
         cmocka_unit_test(rotations_spread_as_the_rate_noise),
         cmocka_unit_test(resampling_copies_whole_particles),
+        cmocka_unit_test(fastslam_draws_the_translation),
+        cmocka_unit_test(fastslam_landmarks_are_the_linear_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);

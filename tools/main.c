@@ -115,12 +115,18 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
 {
     const char *what = scenario != NULL ? scenario : "starry-night";
     const char *s = cli_get(v, spec, n, "filter");
-    if (s != NULL && strcmp(s, "lslam-exact") != 0 && strcmp(s, "lslam") != 0) {
-        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact\n", what);
+    static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1"};
+    static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1};
+    int fk = s == NULL ? 0 : -1;
+    for (int i = 0; i < 3 && s != NULL; i++) {
+        if (strcmp(s, names3[i]) == 0) fk = i;
+    }
+    if (fk < 0) {
+        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact, fastslam1\n",
+                what);
         return 2;
     }
-    const int exact = s != NULL && strcmp(s, "lslam-exact") == 0;
-    const char *fname = exact ? "lslam-exact" : "lslam";
+    const char *fname = names3[fk];
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "proposal", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
@@ -176,7 +182,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
-    prm.variant = exact ? LSLAM3_EXACT : LSLAM3_BOUNDED;
+    prm.variant = variants3[fk];
     const char *traj = cli_get(v, spec, n, "trajectory");
     FILE *tf = NULL;
     int rc = 0;

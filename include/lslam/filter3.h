@@ -51,8 +51,13 @@ typedef enum {
                              filter; the least recently seen is frozen with its marginal when a
                              slot is needed (or any unseen for active_window scans), and re-enters
                              by covariance intersection when seen again */
-    LSLAM3_EXACT = 1    /**< `lslam-exact`: every landmark in the dense filter, up to
+    LSLAM3_EXACT = 1,   /**< `lslam-exact`: every landmark in the dense filter, up to
                              LSLAM3_MAX_ACTIVE (the exact Rao-Blackwellised filter) */
+    LSLAM3_FASTSLAM1 = 2 /**< `fastslam1`: FastSLAM 1.0 in 6-DoF - the whole pose sampled from the
+                              motion model, one 3x3 EKF per landmark in the measurement's own
+                              space (range, azimuth, elevation with their Jacobians; or the
+                              body-frame point), the same particle machinery, association and
+                              landmark table */
 } lslam3_variant_t;
 
 /** The 6-DoF motion models (lslam3_params_t.motion). */
@@ -162,6 +167,8 @@ typedef struct {
     lslam3_counters_t cnt;
     lslam_assoc_t as; /* scratch: one particle's association of a scan */
     lslam3_point_t pts[LSLAM3_MAX_OBS];  /* scratch: a scan's observations as body-frame points */
+    lslam3_obs_t sph[LSLAM3_MAX_OBS];    /* scratch: the scan as measured, when spherical */
+    uint8_t scan_sph;                    /* scratch: 1 when the scan is spherical */
     float z[LSLAM3_MAX_OBS][3];          /* scratch: world-frame relative positions of a scan */
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
