@@ -113,7 +113,7 @@ static lslam_status_t check(const lslam3_params_t *p)
          in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
-         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM1 && p->active_slots >= 1u &&
+         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM2 && p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
          p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
@@ -145,9 +145,11 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
         memcpy(pt->R, Rs, sizeof(pt->R));
         pt->n_lm = 0u;
         pt->n_active = 0u;
-        for (int c = 0; c < 3; c++) {
-            pt->x[c] = p0[c];
-            for (int d = 0; d < 3; d++) {
+        for (int c = 0; c < 6; c++) { /* the position's block; FastSLAM 2.0's whole pose Gaussian */
+            if (c < 3) {
+                pt->x[c] = p0[c];
+            }
+            for (int d = 0; d < 6; d++) {
                 LSLAM_DKF(pt->P, DIM3, c, d) = 0.0f;
             }
         }
@@ -157,19 +159,11 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
     return LSLAM_OK;
 }
 
-/* one particle over dt with the held control: the rates drawn (eq. 33), the translation's mean
- * with the rotation at the interval's midpoint (the particle's rotation turned by the measured
- * rates over dt / 2 with the same model: second order, where the start's rotation would bias
- * every turn) and the measured velocity, its covariance that of the velocity noise:
- * Q = dt^2 Rm diag(sv^2) Rm^T (airplane: the speed's along Rm e_x) */
-static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+/* the held control as body velocity vb, its noise sv and the measured body rates wm */
+static void controls(const lslam3_filter_t *f, float vb[3], float sv[3], float wm[3])
 {
     const lslam3_params_t *prm = &f->prm;
     const float *u = f->u;
-    float w[3];
-    float wm[3];
-    float vb[3];
-    float sv[3];
     if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
         vb[0] = u[0];
         vb[1] = vb[2] = 0.0f;
@@ -178,30 +172,42 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
         wm[0] = u[1];
         wm[1] = u[2];
         wm[2] = 0.0f;
-        w[0] = u[1] + prm->sigma_w_rps[0] * lslam_rng_normal(&f->rng);
-        w[1] = u[2] + prm->sigma_w_rps[1] * lslam_rng_normal(&f->rng);
-        w[2] = 0.0f;
     } else {
         for (int i = 0; i < 3; i++) {
             vb[i] = u[i];
             sv[i] = prm->sigma_v_mps[i];
             wm[i] = u[3 + i];
-            w[i] = u[3 + i] + prm->sigma_w_rps[i] * lslam_rng_normal(&f->rng);
         }
     }
-    /* the midpoint rotation */
-    float Rm[9];
-    float pm[3] = {0.0f, 0.0f, 0.0f};
+}
+
+/* R turned by the body rates w over dt with the vehicle's model */
+static void turn(const lslam3_filter_t *f, float R[9], const float w[3], float dt)
+{
+    float none[3] = {0.0f, 0.0f, 0.0f};
     const float zero[3] = {0.0f, 0.0f, 0.0f};
-    memcpy(Rm, pt->R, sizeof(Rm));
-    if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
-        (void)lslam_airplane_step(pm, Rm, 0.0f, wm[0], wm[1], 0.5f * dt);
+    if (f->prm.motion == LSLAM3_MOTION_AIRPLANE) {
+        (void)lslam_airplane_step(none, R, 0.0f, w[0], w[1], dt);
     } else {
-        (void)lslam_rigid_step(pm, Rm, zero, wm, 0.5f * dt);
+        (void)lslam_rigid_step(none, R, zero, w, dt);
     }
-    /* the body-frame displacement's covariance: the velocity noise, and the midpoint rotation's
-     * error (the rate noise over dt / 2: dtheta ~ N(0, (sw dt / 2)^2)) turning the velocity,
-     * dt vb x dtheta: - dt^2 [vb]x diag(sw^2 dt^2 / 4) [vb]x */
+}
+
+/* the translation over dt from rotation R: the midpoint rotation Rm (R turned by the measured
+ * rates over dt / 2 with the same model: second order, where the start's rotation would bias
+ * every turn), the mean dt Rm v with the measured velocity, and its covariance
+ * Q = dt^2 Rm (Sv + [v]x A [v]x^T) Rm^T: the velocity noise Sv = diag(sv^2) (the airplane: the
+ * speed's along e_x) and the midpoint rotation's error A = diag(sw^2) dt^2 / 4 (the rate noise over
+ * dt / 2) turning the velocity */
+static void translation(const lslam3_filter_t *f, const float R[9], float dt, float Rm[9], float dp[3], float Q[6])
+{
+    const lslam3_params_t *prm = &f->prm;
+    float vb[3];
+    float sv[3];
+    float wm[3];
+    controls(f, vb, sv, wm);
+    memcpy(Rm, R, 9 * sizeof(float));
+    turn(f, Rm, wm, 0.5f * dt);
     const float h2 = 0.25f * dt * dt;
     const float a0 = h2 * prm->sigma_w_rps[0] * prm->sigma_w_rps[0];
     const float a1 = h2 * prm->sigma_w_rps[1] * prm->sigma_w_rps[1];
@@ -211,24 +217,151 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
     const float Sv[6] = {d2 * (sv[0] * sv[0] + a1 * z * z + a2 * y * y), -d2 * a2 * x * y, -d2 * a1 * x * z,
                          d2 * (sv[1] * sv[1] + a0 * z * z + a2 * x * x), -d2 * a0 * y * z,
                          d2 * (sv[2] * sv[2] + a0 * y * y + a1 * x * x)};
-    float Q[6];
     sym3_sandwich(Rm, Sv, Q);
-    float dp[3];
     mat3_vec(Rm, vb, dp);
     for (int c = 0; c < 3; c++) {
-        pt->x[c] += dt * dp[c];
+        dp[c] *= dt;
+    }
+}
+
+/* the packed lower Cholesky factor of a 3x3 covariance that may be singular (the airplane's: no
+ * noise across its heading's plane): a zero pivot drops its column */
+static void chol3_psd(const float Q[6], float L[6])
+{
+    L[0] = sqrtf(fmaxf(Q[0], 0.0f));
+    L[1] = L[0] > 0.0f ? Q[1] / L[0] : 0.0f;
+    L[3] = L[0] > 0.0f ? Q[2] / L[0] : 0.0f;
+    L[2] = sqrtf(fmaxf(Q[3] - L[1] * L[1], 0.0f));
+    L[4] = L[2] > 0.0f ? (Q[4] - L[3] * L[1]) / L[2] : 0.0f;
+    L[5] = sqrtf(fmaxf(Q[5] - L[3] * L[3] - L[4] * L[4], 0.0f));
+}
+
+/* ---- FastSLAM 2.0's pose Gaussian: mean (p, R), covariance S over [dp, dtheta] (R_true =
+ * R exp([dtheta]x)), 6 x 6 in the top-left of the dense array ---------------------------------- */
+#define SG(pt, i, j) LSLAM_DKF((pt)->P, DIM3, i, j)
+
+/* [a]x */
+static void skew(const float a[3], float K[9])
+{
+    const float k[9] = {0.0f, -a[2], a[1], a[2], 0.0f, -a[0], -a[1], a[0], 0.0f};
+    memcpy(K, k, sizeof(k));
+}
+
+/* the pose Gaussian over dt: the mean with the measured controls, S <- Phi S Phi^T + noise with
+ * Phi = [[I, -dt R [Rh v]x], [0, dR^T]] (Rh the half turn, dR the whole, in the body frame) and
+ * the noise blockdiag(Q, dt^2 diag(sw^2)) */
+static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+{
+    const lslam3_params_t *prm = &f->prm;
+    float vb[3];
+    float sv[3];
+    float wm[3];
+    controls(f, vb, sv, wm);
+    float Rm[9];
+    float dp[3];
+    float Q[6];
+    translation(f, pt->R, dt, Rm, dp, Q);
+    float R0[9];
+    memcpy(R0, pt->R, sizeof(R0));
+    turn(f, pt->R, wm, dt);
+    for (int c = 0; c < 3; c++) {
+        pt->x[c] += dp[c];
+    }
+    /* B = -dt R0 [Rh v]x, Rh v = R0^T Rm v; D = dR^T = R^T R0 */
+    float mv[3];
+    mat3_vec(Rm, vb, mv);
+    float hv[3];
+    mat3_tvec(R0, mv, hv);
+    float K[9];
+    skew(hv, K);
+    float B[9];
+    mat3_mul(R0, K, B);
+    for (int i = 0; i < 9; i++) {
+        B[i] *= -dt;
+    }
+    float D[9];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            D[3 * i + j] = pt->R[i] * R0[j] + pt->R[3 + i] * R0[3 + j] + pt->R[6 + i] * R0[6 + j];
+        }
+    }
+    float S[6][6];
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            S[i][j] = SG(pt, i, j);
+        }
+    }
+    /* T = Phi S: rows 0..2 = S_p. + B S_theta., rows 3..5 = D S_theta. */
+    float T[6][6];
+    for (int j = 0; j < 6; j++) {
+        for (int i = 0; i < 3; i++) {
+            float a = S[i][j];
+            float d = 0.0f;
+            for (int k = 0; k < 3; k++) {
+                a += B[3 * i + k] * S[3 + k][j];
+                d += D[3 * i + k] * S[3 + k][j];
+            }
+            T[i][j] = a;
+            T[3 + i][j] = d;
+        }
+    }
+    /* Phi S Phi^T = T Phi^T: columns 0..2 = T_.p + T_.theta B^T, 3..5 = T_.theta D^T */
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 3; j++) {
+            float a = T[i][j];
+            float d = 0.0f;
+            for (int k = 0; k < 3; k++) {
+                a += T[i][3 + k] * B[3 * j + k];
+                d += T[i][3 + k] * D[3 * j + k];
+            }
+            S[i][j] = a;
+            S[i][3 + j] = d;
+        }
+    }
+    for (int c = 0; c < 3; c++) {
+        for (int d = 0; d < 3; d++) {
+            S[c][d] += Q[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+        }
+        const float sw = prm->motion == LSLAM3_MOTION_AIRPLANE && c == 2 ? 0.0f : prm->sigma_w_rps[c];
+        S[3 + c][3 + c] += dt * dt * sw * sw;
+    }
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            SG(pt, i, j) = 0.5f * (S[i][j] + S[j][i]);
+        }
+    }
+}
+
+/* one particle over dt with the held control. L-SLAM and FastSLAM 1.0: the rates drawn
+ * (eq. 33) and the rotation turned by them; the translation (translation()) kept in the dense
+ * filter as mean and covariance (L-SLAM), or drawn from it (FastSLAM 1.0). FastSLAM 2.0: the
+ * pose Gaussian (motion_fs2). */
+static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+{
+    const lslam3_params_t *prm = &f->prm;
+    if (prm->variant == LSLAM3_FASTSLAM2) {
+        motion_fs2(f, pt, dt);
+        return;
+    }
+    float vb[3];
+    float sv[3];
+    float w[3];
+    controls(f, vb, sv, w);
+    const int nw = prm->motion == LSLAM3_MOTION_AIRPLANE ? 2 : 3;
+    for (int i = 0; i < nw; i++) {
+        w[i] += prm->sigma_w_rps[i] * lslam_rng_normal(&f->rng);
+    }
+    float Rm[9];
+    float dp[3];
+    float Q[6];
+    translation(f, pt->R, dt, Rm, dp, Q);
+    for (int c = 0; c < 3; c++) {
+        pt->x[c] += dp[c];
     }
     if (prm->variant == LSLAM3_FASTSLAM1) {
         /* FastSLAM: the translation drawn too, from the same N(dt Rm v, Q) */
-        /* Q may be singular (the airplane's: no noise across its heading's plane): a Cholesky
-         * factor whose zero pivots drop their column */
         float L[6];
-        L[0] = sqrtf(fmaxf(Q[0], 0.0f));
-        L[1] = L[0] > 0.0f ? Q[1] / L[0] : 0.0f;
-        L[3] = L[0] > 0.0f ? Q[2] / L[0] : 0.0f;
-        L[2] = sqrtf(fmaxf(Q[3] - L[1] * L[1], 0.0f));
-        L[4] = L[2] > 0.0f ? (Q[4] - L[3] * L[1]) / L[2] : 0.0f;
-        L[5] = sqrtf(fmaxf(Q[5] - L[3] * L[3] - L[4] * L[4], 0.0f));
+        chol3_psd(Q, L);
         const float g[3] = {lslam_rng_normal(&f->rng), lslam_rng_normal(&f->rng), lslam_rng_normal(&f->rng)};
         pt->x[0] += L[0] * g[0];
         pt->x[1] += L[1] * g[0] + L[2] * g[1];
@@ -244,12 +377,7 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
             }
         }
     }
-    float none[3] = {0.0f, 0.0f, 0.0f};
-    if (prm->motion == LSLAM3_MOTION_AIRPLANE) {
-        (void)lslam_airplane_step(none, pt->R, 0.0f, w[0], w[1], dt);
-    } else {
-        (void)lslam_rigid_step(none, pt->R, zero, w, dt);
-    }
+    turn(f, pt->R, w, dt);
 }
 
 /* refuse a time before the filter's; else integrate the held control up to it */
@@ -304,7 +432,16 @@ static lslam_status_t control(lslam3_filter_t *f, int64_t t_us, const float u[6]
     }
     if (R_given != NULL) {
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-            memcpy(f->particle[i].R, Rg, sizeof(Rg));
+            lslam3_particle_t *pt = &f->particle[i];
+            memcpy(pt->R, Rg, sizeof(Rg));
+            if (f->prm.variant == LSLAM3_FASTSLAM2) { /* the rotation known: its rows out of the Gaussian */
+                for (int a = 0; a < 6; a++) {
+                    for (int b = 3; b < 6; b++) {
+                        SG(pt, a, b) = 0.0f;
+                        SG(pt, b, a) = 0.0f;
+                    }
+                }
+            }
         }
     }
     memcpy(f->u, u, (size_t)nu * sizeof(float));
@@ -338,7 +475,7 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     lslam3_filter_t *f = ((const step_ctx_t *)ctx)->f;
     lslam3_particle_t *d = &f->particle[dst];
     const lslam3_particle_t *s = &f->particle[src];
-    const uint16_t n = dim(s);
+    const uint16_t n = f->prm.variant == LSLAM3_FASTSLAM2 ? 6u : dim(s); /* FastSLAM 2.0: its pose Gaussian */
     memcpy(d->R, s->R, sizeof(d->R));
     memcpy(d->x, s->x, (size_t)n * sizeof(float));
     for (uint16_t i = 0; i < n; i++) {
@@ -372,7 +509,7 @@ static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16
 static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far, float *d2,
                 float *ll)
 {
-    if (f->prm.variant == LSLAM3_FASTSLAM1) {
+    if (f->prm.variant >= LSLAM3_FASTSLAM1) {
         return eval_fs(f, pt, k, l, far, d2, ll);
     }
     const float *P = pt->P;
@@ -439,9 +576,13 @@ static void meas_noise(const lslam3_filter_t *f, uint16_t k, float Rn[6])
  * or the body-frame point R^T (theta - p) (H = R^T); -1 when the landmark sits on the pose or
  * straight above it */
 static int innov_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float y[3],
-                    float H[9], float Rn[6], float S[6])
+                    float H[9], float Rn[6], float S[6], float Hx[18])
 {
     const lslam3_landmark_t *lm = &pt->lm[l];
+    const float dw[3] = {lm->m[0] - pt->x[0], lm->m[1] - pt->x[1], lm->m[2] - pt->x[2]};
+    float q[3];
+    mat3_tvec(pt->R, dw, q);
+    float Jq[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}; /* d h / d q */
     if (f->scan_sph != 0u) {
         float h[3];
         if (lslam_sph_predict(pt->x, pt->R, lm->m, h, H) != LSLAM_OK) {
@@ -451,10 +592,8 @@ static int innov_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint1
         y[0] = o->range_m - h[0];
         y[1] = wrap_pi(o->az_rad - h[1]);
         y[2] = o->el_rad - h[2];
+        mat3_mul(H, pt->R, Jq); /* H = Jq R^T */
     } else {
-        const float dw[3] = {lm->m[0] - pt->x[0], lm->m[1] - pt->x[1], lm->m[2] - pt->x[2]};
-        float q[3];
-        mat3_tvec(pt->R, dw, q);
         for (int c = 0; c < 3; c++) {
             y[c] = f->pts[k].z[c] - q[c];
             for (int d = 0; d < 3; d++) {
@@ -462,9 +601,46 @@ static int innov_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint1
             }
         }
     }
+    if (Hx != NULL) {
+        /* d h / d [dp, dtheta] = [-H, Jq [q]x] (q = R^T (theta - p) turns by + q x dtheta) */
+        float K[9];
+        skew(q, K);
+        float JK[9];
+        mat3_mul(Jq, K, JK);
+        for (int r = 0; r < 3; r++) {
+            for (int c = 0; c < 3; c++) {
+                Hx[6 * r + c] = -H[3 * r + c];
+                Hx[6 * r + 3 + c] = JK[3 * r + c];
+            }
+        }
+    }
     meas_noise(f, k, Rn);
     lslam_ekf_innov_cov(3, lm->P, H, Rn, S);
     return 0;
+}
+
+/* S += Hx Sg Hx^T (the pose Gaussian's part) */
+static void add_pose_cov(const lslam3_particle_t *pt, const float Hx[18], float S[6])
+{
+    float HS[3][6];
+    for (int r = 0; r < 3; r++) {
+        for (int j = 0; j < 6; j++) {
+            float v = 0.0f;
+            for (int k = 0; k < 6; k++) {
+                v += Hx[6 * r + k] * SG(pt, k, j);
+            }
+            HS[r][j] = v;
+        }
+    }
+    for (int r = 0; r < 3; r++) {
+        for (int c = r; c < 3; c++) {
+            float v = 0.0f;
+            for (int k = 0; k < 6; k++) {
+                v += HS[r][k] * Hx[6 * c + k];
+            }
+            S[lslam_sym_index(3, r, c)] += v;
+        }
+    }
 }
 
 /* FastSLAM's evaluation; with `far` a pair whose world-frame distance is beyond 4 far times the
@@ -488,8 +664,13 @@ static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16
     float H[9];
     float Rn[6];
     float S[6];
-    if (innov_fs(f, pt, k, l, y, H, Rn, S) != 0) {
+    float Hx[18];
+    const int fs2 = f->prm.variant == LSLAM3_FASTSLAM2;
+    if (innov_fs(f, pt, k, l, y, H, Rn, S, fs2 ? Hx : NULL) != 0) {
         return -1;
+    }
+    if (fs2) {
+        add_pose_cov(pt, Hx, S);
     }
     return gauss3_eval(S, y, d2, ll);
 }
@@ -584,7 +765,7 @@ static void slot_freeze(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t u)
 static uint16_t slot_get(lslam3_filter_t *f, lslam3_particle_t *pt)
 {
     const int bounded = f->prm.variant == LSLAM3_BOUNDED;
-    const uint16_t cap = f->prm.variant == LSLAM3_FASTSLAM1 ? 0u
+    const uint16_t cap = f->prm.variant >= LSLAM3_FASTSLAM1 ? 0u
                          : bounded                          ? f->prm.active_slots
                                                             : (uint16_t)LSLAM3_MAX_ACTIVE;
     if (pt->n_active < cap) {
@@ -675,6 +856,120 @@ static uint16_t start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k)
     return l;
 }
 
+/* FastSLAM 2.0's proposal (Montemerlo et al. 2003, in 6-DoF): the pose Gaussian updated by
+ * each matched observation in turn (an EKF, relinearised at the moved mean; the rotation moved
+ * by R exp([dtheta]x)), the weight the product of the predictive densities; then, when the scan
+ * has a match or a new landmark, the pose drawn from it and the scan's world-frame points redone
+ * at the drawn pose. -1 on a numeric fault (the particle then weighs nothing). */
+static int proposal_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, uint16_t nm)
+{
+    const lslam_assoc_t *as = &f->as;
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = as->mlist[i];
+        float y[3];
+        float H[9];
+        float Rn[6];
+        float S[6];
+        float Hx[18];
+        if (innov_fs(f, pt, k, as->match[k], y, H, Rn, S, Hx) != 0) {
+            continue;
+        }
+        add_pose_cov(pt, Hx, S);
+        float Si[6];
+        const float det = sym3_inv(S, Si);
+        if (!(det > 0.0f)) {
+            return -1;
+        }
+        *logw += gauss3_ll(sym3_quad(Si, y), det);
+        /* SH = Sg Hx^T (6 x 3), K = SH Si, mean += K y, Sg -= SH Si SH^T */
+        float SH[6][3];
+        for (int r = 0; r < 6; r++) {
+            for (int c = 0; c < 3; c++) {
+                float v = 0.0f;
+                for (int q = 0; q < 6; q++) {
+                    v += SG(pt, r, q) * Hx[6 * c + q];
+                }
+                SH[r][c] = v;
+            }
+        }
+        float Sf[3][3];
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                Sf[c][d] = Si[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+            }
+        }
+        float K[6][3];
+        float delta[6];
+        for (int r = 0; r < 6; r++) {
+            delta[r] = 0.0f;
+            for (int c = 0; c < 3; c++) {
+                K[r][c] = SH[r][0] * Sf[0][c] + SH[r][1] * Sf[1][c] + SH[r][2] * Sf[2][c];
+            }
+            delta[r] = K[r][0] * y[0] + K[r][1] * y[1] + K[r][2] * y[2];
+        }
+        for (int r = 0; r < 6; r++) {
+            for (int c = 0; c < 6; c++) {
+                SG(pt, r, c) -= K[r][0] * SH[c][0] + K[r][1] * SH[c][1] + K[r][2] * SH[c][2];
+            }
+        }
+        for (int c = 0; c < 3; c++) {
+            pt->x[c] += delta[c];
+        }
+        lslam_r3_rotate_body(pt->R, &delta[3]);
+    }
+    int any = nm > 0u;
+    for (uint16_t k = 0; k < n && !any; k++) {
+        any = as->decision[k] == LSLAM_DEC_NEW;
+    }
+    if (!any) {
+        return 0; /* the pose stays a Gaussian */
+    }
+    /* draw [dp, dtheta] ~ N(0, Sg): a Cholesky factor whose zero pivots drop their column */
+    float L[6][6];
+    memset(L, 0, sizeof(L));
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j <= i; j++) {
+            float v = 0.5f * (SG(pt, i, j) + SG(pt, j, i));
+            for (int q = 0; q < j; q++) {
+                v -= L[i][q] * L[j][q];
+            }
+            if (i == j) {
+                L[i][i] = sqrtf(fmaxf(v, 0.0f));
+            } else {
+                L[i][j] = L[j][j] > 0.0f ? v / L[j][j] : 0.0f;
+            }
+        }
+    }
+    float g[6];
+    for (int i = 0; i < 6; i++) {
+        g[i] = lslam_rng_normal(&f->rng);
+    }
+    float d[6];
+    for (int i = 0; i < 6; i++) {
+        d[i] = 0.0f;
+        for (int j = 0; j <= i; j++) {
+            d[i] += L[i][j] * g[j];
+        }
+    }
+    if (!(isfinite(d[0]) && isfinite(d[1]) && isfinite(d[2]) && isfinite(d[3]) && isfinite(d[4]) && isfinite(d[5]))) {
+        return -1;
+    }
+    for (int c = 0; c < 3; c++) {
+        pt->x[c] += d[c];
+    }
+    lslam_r3_rotate_body(pt->R, &d[3]);
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            SG(pt, i, j) = 0.0f;
+        }
+    }
+    for (uint16_t k = 0; k < n; k++) {
+        mat3_vec(pt->R, f->pts[k].z, f->z[k]);
+        sym3_sandwich(pt->R, f->pts[k].Q, f->Q[k]);
+    }
+    return 0;
+}
+
 /* one particle's scan: the observations in the world at the particle's rotation (eqs. 37, 39),
  * associated; the matched ones update the dense filter in order of likelihood (a frozen one
  * re-entering first); each observation no landmark explained weighs p0 (the density at
@@ -690,22 +985,34 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
     }
     const uint16_t nm = associate(f, pt, obs, n);
     const lslam_assoc_t *as = &f->as;
+    if (prm->variant == LSLAM3_FASTSLAM2 && proposal_fs2(f, pt, logw, n, nm) != 0) {
+        for (int i = 0; i < 6; i++) {
+            for (int j = 0; j < 6; j++) {
+                SG(pt, i, j) = 0.0f;
+            }
+        }
+        lslam_pf_fault(logw, &f->cnt.numeric_faults);
+        return;
+    }
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = as->mlist[i];
         const uint16_t l = as->match[k];
-        if (prm->variant == LSLAM3_FASTSLAM1) {
+        if (prm->variant >= LSLAM3_FASTSLAM1) {
             float y[3];
             float H[9];
             float Rn[6];
             float S[6];
             lslam3_landmark_t *lm = &pt->lm[l];
-            const float ll = innov_fs(f, pt, k, l, y, H, Rn, S) == 0 ? lslam_ekf_update(3, lm->m, lm->P, y, H, Rn, S)
-                                                                      : NAN;
+            const float ll = innov_fs(f, pt, k, l, y, H, Rn, S, NULL) == 0
+                                 ? lslam_ekf_update(3, lm->m, lm->P, y, H, Rn, S)
+                                 : NAN;
             if (isnan(ll)) {
                 lslam_pf_fault(logw, &f->cnt.numeric_faults);
                 return;
             }
-            *logw += ll;
+            if (prm->variant == LSLAM3_FASTSLAM1) {
+                *logw += ll; /* FastSLAM 2.0 weighed the proposal's predictive densities */
+            }
             f->cnt.updates++;
             continue;
         }
@@ -729,7 +1036,7 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         }
         /* p0 in the variant's measurement space */
         float Rn[6];
-        if (prm->variant == LSLAM3_FASTSLAM1) {
+        if (prm->variant >= LSLAM3_FASTSLAM1) {
             meas_noise(f, k, Rn);
         } else {
             memcpy(Rn, f->Q[k], sizeof(Rn));

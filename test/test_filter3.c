@@ -113,7 +113,7 @@ static void bad_inputs_change_nothing(void **state)
         uint16_t slots;
         float lo, hi;
         uint8_t split;
-    } bads[] = {{3u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
+    } bads[] = {{4u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
                 {0u, 4, 0.0f, 0.95f, 1},  {0u, 4, 0.5f, 0.4f, 1},  {0u, 4, 0.05f, 1.0f, 1},
                 {0u, 4, NAN, 0.95f, 1},   {0u, 4, 0.05f, 0.95f, 2}};
     for (size_t i = 0; i < sizeof(bads) / sizeof(bads[0]); i++) {
@@ -674,6 +674,100 @@ static void fastslam_landmarks_are_the_linear_posterior(void **state)
     free(f);
 }
 
+/* FastSLAM 2.0's proposal is the pose's Kalman posterior given the scan, and the pose is drawn
+ * from it: a landmark mapped from the start, then a drive with velocity noise only (rotation
+ * known) and one sighting of it (a body point: linear) - every particle has the same predicted
+ * Gaussian, so the drawn positions must have the posterior's mean and covariance, computed here
+ * in closed form: Sigma' = (Sigma^-1 + R W R^T)^-1 with W = (R^T P_l R + Q)^-1 */
+static void fastslam2_draws_from_the_posterior(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.variant = LSLAM3_FASTSLAM2;
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 100;
+    prm.known_association = 1;
+    prm.resample_ess_frac = 0.0f; /* keep every draw */
+    for (int c = 0; c < 3; c++) prm.sigma_w_rps[c] = 0.0f;
+    prm.sigma_v_mps[0] = 0.15f;
+    prm.sigma_v_mps[1] = 0.1f;
+    prm.sigma_v_mps[2] = 0.05f;
+    const float u[6] = {0.5f, 0, 0, 0, 0, 0};
+    const float Q[6] = {0.02f, 0.002f, 0.0f, 0.03f, -0.001f, 0.025f};
+    const float lm[3] = {4.0f, 3.0f, 3.5f};
+    double sum[3] = {0}, sum2[3][3] = {{0}};
+    double mu[3] = {0}, Sp[3][3] = {{0}};
+    const int runs = 20;
+    for (int seed = 1; seed <= runs; seed++) {
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        lslam3_point_t pt;
+        for (int i = 0; i < 3; i++) pt.z[i] = lm[i] - k_p0[i]; /* R = I */
+        memcpy(pt.Q, Q, sizeof(Q));
+        pt.id = 1;
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+        /* 20 steps of 0.1 s at 0.5 m/s along x, then the sighting from the true position */
+        assert_int_equal(lslam3_control(f, 2000000, u), LSLAM_OK);
+        float pm[3], Pp[6];
+        assert_int_equal(lslam3_particle(f, 0, pm, Pp, NULL), LSLAM_OK);
+        const double truth[3] = {k_p0[0] + 1.0 + 0.1, k_p0[1] - 0.05, k_p0[2] + 0.02};
+        for (int i = 0; i < 3; i++) pt.z[i] = (float)(lm[i] - truth[i]);
+        /* the closed form (double): prior N(pm, Sg), z = theta - p with theta ~ N(lm, Q) (the
+         * landmark as mapped from the known start: P_l = Q), noise Q: z - (lm - p) ~ N(0, Sg + 2Q) */
+        double Sg[3][3] = {{Pp[0], Pp[1], Pp[2]}, {Pp[1], Pp[3], Pp[4]}, {Pp[2], Pp[4], Pp[5]}};
+        double T[3][3], Ti[3][3];
+        const double Qd[3][3] = {{Q[0], Q[1], Q[2]}, {Q[1], Q[3], Q[4]}, {Q[2], Q[4], Q[5]}};
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) T[a][b] = Sg[a][b] + 2.0 * Qd[a][b];
+        const double det = T[0][0] * (T[1][1] * T[2][2] - T[1][2] * T[2][1]) - T[0][1] * (T[1][0] * T[2][2] - T[1][2] * T[2][0]) +
+                           T[0][2] * (T[1][0] * T[2][1] - T[1][1] * T[2][0]);
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+                Ti[b][a] = (T[a1][b1] * T[a2][b2] - T[a1][b2] * T[a2][b1]) / det;
+            }
+        /* p | z: mean pm + Sg (-1)... with h(p) = lm - p: K = -Sg T^-1, mean = pm - K... */
+        double y[3];
+        for (int a = 0; a < 3; a++) y[a] = pt.z[a] - (lm[a] - pm[a]);
+        for (int a = 0; a < 3; a++) {
+            double d = 0;
+            for (int b = 0; b < 3; b++)
+                for (int c = 0; c < 3; c++) d += Sg[a][b] * Ti[b][c] * y[c];
+            mu[a] = pm[a] - d;
+            for (int b = 0; b < 3; b++) {
+                double v = Sg[a][b];
+                for (int c = 0; c < 3; c++)
+                    for (int e = 0; e < 3; e++) v -= Sg[a][c] * Ti[c][e] * Sg[e][b];
+                Sp[a][b] = v;
+            }
+        }
+        assert_int_equal(lslam3_observe_points(f, 2000000, &pt, 1), LSLAM_OK);
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            float p[3], P[6];
+            assert_int_equal(lslam3_particle(f, i, p, P, NULL), LSLAM_OK);
+            assert_true(P[0] == 0.0f && P[3] == 0.0f && P[5] == 0.0f); /* drawn: no Gaussian left */
+            for (int a = 0; a < 3; a++) {
+                sum[a] += p[a] - mu[a];
+                for (int b = 0; b < 3; b++) sum2[a][b] += (p[a] - mu[a]) * (p[b] - mu[b]);
+            }
+        }
+    }
+    const double N = (double)runs * prm.n_particles;
+    for (int a = 0; a < 3; a++) {
+        const double m = sum[a] / N;
+        print_message("  axis %d: drawn mean - posterior %.2e (sd %.2e), variance %.3e (posterior %.3e)\n", a, m,
+                      sqrt(Sp[a][a]), sum2[a][a] / N, Sp[a][a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        assert_true(fabs(sum[a] / N) < 4.0 * sqrt(Sp[a][a] / N));
+        assert_true(fabs(sum2[a][a] / N / Sp[a][a] - 1.0) < 0.1);
+    }
+    assert_true(fabs(sum2[0][1] / N - Sp[0][1]) < 0.2 * sqrt(Sp[0][0] * Sp[1][1]));
+    free(f);
+}
+
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
  * a rotation (orthonormal) */
 static void estimate_is_the_weighted_mean(void **state)
@@ -758,6 +852,7 @@ int main(void)
         cmocka_unit_test(resampling_copies_whole_particles),
         cmocka_unit_test(fastslam_draws_the_translation),
         cmocka_unit_test(fastslam_landmarks_are_the_linear_posterior),
+        cmocka_unit_test(fastslam2_draws_from_the_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);

@@ -25,9 +25,9 @@ typedef struct {
     double *err, *fin, *loop, *rot, *res, *med, *p99;
 } cell3_t;
 
-static const char *const k_names[] = {"lslam", "lslam-exact", "fastslam1"};
-static const uint32_t k_variants[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1};
-#define NFILT 3
+static const char *const k_names[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
+static const uint32_t k_variants[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
+#define NFILT 4
 
 static int parse_filters3(const char *s, int *fi, size_t *nf)
 {
@@ -39,7 +39,7 @@ static int parse_filters3(const char *s, int *fi, size_t *nf)
         for (int i = 0; i < NFILT; i++)
             if (strcmp(tok, k_names[i]) == 0) k = i;
         if (k < 0 || *nf >= MAXF) {
-            fprintf(stderr, "lslam bench: --filters: the 6-DoF filters built so far: lslam, lslam-exact, fastslam1 ('%s')\n", tok);
+            fprintf(stderr, "lslam bench: --filters: the 6-DoF filters built so far: lslam, lslam-exact, fastslam1, fastslam2 ('%s')\n", tok);
             return -1;
         }
         fi[(*nf)++] = k;
@@ -69,7 +69,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     int fi[MAXF];
     size_t nf = 0;
     const char *s = cli_get(v, spec, nspec, "filters");
-    if (parse_filters3(s ? s : "lslam,lslam-exact,fastslam1", fi, &nf) != 0) return 2;
+    if (parse_filters3(s ? s : "lslam,lslam-exact,fastslam1,fastslam2", fi, &nf) != 0) return 2;
     uint64_t parts[MAXN];
     size_t np = 0;
     if (cli_u64_list("bench", "particles", (s = cli_get(v, spec, nspec, "particles")) ? s : "4,10,20,40", 1,

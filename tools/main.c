@@ -115,14 +115,14 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
 {
     const char *what = scenario != NULL ? scenario : "starry-night";
     const char *s = cli_get(v, spec, n, "filter");
-    static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1"};
-    static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1};
+    static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
+    static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
     int fk = s == NULL ? 0 : -1;
-    for (int i = 0; i < 3 && s != NULL; i++) {
+    for (int i = 0; i < 4 && s != NULL; i++) {
         if (strcmp(s, names3[i]) == 0) fk = i;
     }
     if (fk < 0) {
-        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact, fastslam1\n",
+        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2\n",
                 what);
         return 2;
     }

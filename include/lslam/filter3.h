@@ -53,11 +53,14 @@ typedef enum {
                              by covariance intersection when seen again */
     LSLAM3_EXACT = 1,   /**< `lslam-exact`: every landmark in the dense filter, up to
                              LSLAM3_MAX_ACTIVE (the exact Rao-Blackwellised filter) */
-    LSLAM3_FASTSLAM1 = 2 /**< `fastslam1`: FastSLAM 1.0 in 6-DoF - the whole pose sampled from the
-                              motion model, one 3x3 EKF per landmark in the measurement's own
-                              space (range, azimuth, elevation with their Jacobians; or the
-                              body-frame point), the same particle machinery, association and
-                              landmark table */
+    LSLAM3_FASTSLAM1 = 2, /**< `fastslam1`: FastSLAM 1.0 in 6-DoF - the whole pose sampled from the
+                               motion model, one 3x3 EKF per landmark in the measurement's own
+                               space (range, azimuth, elevation with their Jacobians; or the
+                               body-frame point), the same particle machinery, association and
+                               landmark table */
+    LSLAM3_FASTSLAM2 = 3  /**< `fastslam2`: FastSLAM 2.0 in 6-DoF - the pose a Gaussian between
+                               scans, drawn at a scan from the proposal that includes the scan's
+                               matched observations, then the landmark EKFs as FastSLAM 1.0's */
 } lslam3_variant_t;
 
 /** The 6-DoF motion models (lslam3_params_t.motion). */
