@@ -113,6 +113,90 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
     return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
 }
 
+/* lslam_dkf_update with E extra states (E = 0..3) at the end of the state (indices n - E ..
+ * n - 1) entering the measurement as z = theta - p - J e, J row-major D x E: the 6-DoF rotation
+ * proposal's deviation (E = 3). O(D n^2) */
+static inline float lslam_dkf_update_ex(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
+                                        uint16_t a, const float *z, const float *Q, const float *J, int E,
+                                        float *restrict M, float *restrict G, size_t ws)
+{
+    const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
+    for (int c = 0; c < D; c++) {
+        const float *rac = &LSLAM_DKF(P, st, a + c, 0);
+        const float *rc = &LSLAM_DKF(P, st, c, 0);
+        float *restrict Mc = M + (size_t)c * ws;
+        for (uint16_t i = 0; i < n; i++) {
+            float v = rac[i] - rc[i];
+            for (int k = 0; k < E; k++) {
+                v -= J[E * c + k] * LSLAM_DKF(P, st, e0 + k, i);
+            }
+            Mc[i] = v;
+        }
+    }
+    /* S = M H^T + Q, exactly symmetric; H^T's column c: +1 at a + c, -1 at c, -J[c][k] at e0 + k */
+    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        const float *Mc = M + (size_t)c * ws;
+        for (int d = c; d < D; d++) {
+            const float *Md = M + (size_t)d * ws;
+            float hd = Mc[a + d] - Mc[d];
+            float hc = Md[a + c] - Md[c];
+            for (int k = 0; k < E; k++) {
+                hd -= J[E * d + k] * Mc[e0 + k];
+                hc -= J[E * c + k] * Md[e0 + k];
+            }
+            S[lslam_sym_index(D, c, d)] = (c == d ? hd : 0.5f * (hd + hc)) + Q[lslam_sym_index(D, c, d)];
+        }
+    }
+    float Si[6];
+    const float det = D == 2 ? sym2_inv(S, Si) : sym3_inv(S, Si);
+    if (!(det > 0.0f)) {
+        return NAN;
+    }
+    float y[3] = {0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        float h = x[a + c] - x[c];
+        for (int k = 0; k < E; k++) {
+            h -= J[E * c + k] * x[e0 + k];
+        }
+        y[c] = z[c] - h;
+    }
+    float Sf[3][3];
+    for (int c = 0; c < D; c++) {
+        for (int d = 0; d < D; d++) {
+            Sf[c][d] = Si[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
+        }
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        float dx = 0.0f;
+        for (int c = 0; c < D; c++) {
+            float g = M[i] * Sf[c][0];
+            for (int d = 1; d < D; d++) {
+                g += M[(size_t)d * ws + i] * Sf[c][d];
+            }
+            G[(size_t)c * ws + i] = g;
+            dx += g * y[c];
+        }
+        x[i] += dx;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        float *restrict row = &LSLAM_DKF(P, st, i, 0);
+        float g[3] = {0.0f, 0.0f, 0.0f};
+        for (int c = 0; c < D; c++) {
+            g[c] = G[(size_t)c * ws + i];
+        }
+        for (uint16_t j = 0; j < n; j++) {
+            float v = g[0] * M[j];
+            for (int c = 1; c < D; c++) {
+                v += g[c] * M[(size_t)c * ws + j];
+            }
+            row[j] -= v;
+        }
+    }
+    const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
+    return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
+}
+
 /* P exactly symmetric (the average of its two triangles). O(n^2): when the layout changes, not
  * per update */
 static inline void lslam_dkf_symmetrise(float *P, uint16_t st, uint16_t n)

@@ -115,7 +115,7 @@ static lslam_status_t check(const lslam3_params_t *p)
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
          p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM2 && p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
-         p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u;
+         p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
 }
 
@@ -145,6 +145,8 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
         memcpy(pt->R, Rs, sizeof(pt->R));
         pt->n_lm = 0u;
         pt->n_active = 0u;
+        memset(pt->Seta, 0, sizeof(pt->Seta));
+        memset(pt->Cpe, 0, sizeof(pt->Cpe));
         for (int c = 0; c < 6; c++) { /* the position's block; FastSLAM 2.0's whole pose Gaussian */
             if (c < 3) {
                 pt->x[c] = p0[c];
@@ -247,10 +249,11 @@ static void skew(const float a[3], float K[9])
     memcpy(K, k, sizeof(k));
 }
 
-/* the pose Gaussian over dt: the mean with the measured controls, S <- Phi S Phi^T + noise with
- * Phi = [[I, -dt R [Rh v]x], [0, dR^T]] (Rh the half turn, dR the whole, in the body frame) and
- * the noise blockdiag(Q, dt^2 diag(sw^2)) */
-static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+/* a pose Gaussian over dt: the mean (p, R) with the measured controls, the covariance S over
+ * [dp, dtheta] (full 6 x 6) <- Phi S Phi^T + noise with Phi = [[I, -dt R [Rh v]x], [0, dR^T]] (Rh
+ * the half turn, dR the whole, in the body frame) and the noise blockdiag(Q, dt^2 diag(sw^2)):
+ * FastSLAM 2.0's pose, and L-SLAM's position with its rotation deviation (rotation proposal) */
+static void gauss_motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, float S[6][6])
 {
     const lslam3_params_t *prm = &f->prm;
     float vb[3];
@@ -285,12 +288,6 @@ static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
             D[3 * i + j] = pt->R[i] * R0[j] + pt->R[3 + i] * R0[3 + j] + pt->R[6 + i] * R0[6 + j];
         }
     }
-    float S[6][6];
-    for (int i = 0; i < 6; i++) {
-        for (int j = 0; j < 6; j++) {
-            S[i][j] = SG(pt, i, j);
-        }
-    }
     /* T = Phi S: rows 0..2 = S_p. + B S_theta., rows 3..5 = D S_theta. */
     float T[6][6];
     for (int j = 0; j < 6; j++) {
@@ -306,6 +303,7 @@ static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
         }
     }
     /* Phi S Phi^T = T Phi^T: columns 0..2 = T_.p + T_.theta B^T, 3..5 = T_.theta D^T */
+    float U[6][6];
     for (int i = 0; i < 6; i++) {
         for (int j = 0; j < 3; j++) {
             float a = T[i][j];
@@ -314,20 +312,63 @@ static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
                 a += T[i][3 + k] * B[3 * j + k];
                 d += T[i][3 + k] * D[3 * j + k];
             }
-            S[i][j] = a;
-            S[i][3 + j] = d;
+            U[i][j] = a;
+            U[i][3 + j] = d;
         }
     }
     for (int c = 0; c < 3; c++) {
         for (int d = 0; d < 3; d++) {
-            S[c][d] += Q[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+            U[c][d] += Q[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
         }
         const float sw = prm->motion == LSLAM3_MOTION_AIRPLANE && c == 2 ? 0.0f : prm->sigma_w_rps[c];
-        S[3 + c][3 + c] += dt * dt * sw * sw;
+        U[3 + c][3 + c] += dt * dt * sw * sw;
     }
     for (int i = 0; i < 6; i++) {
         for (int j = 0; j < 6; j++) {
-            SG(pt, i, j) = 0.5f * (S[i][j] + S[j][i]);
+            S[i][j] = 0.5f * (U[i][j] + U[j][i]);
+        }
+    }
+}
+
+static void motion_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+{
+    float S[6][6];
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            S[i][j] = SG(pt, i, j);
+        }
+    }
+    gauss_motion(f, pt, dt, S);
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < 6; j++) {
+            SG(pt, i, j) = S[i][j];
+        }
+    }
+}
+
+/* L-SLAM with the rotation proposal: the rotation's mean with the measured rates, its deviation
+ * a Gaussian (Seta) correlated with the position (Cpe); the position's block of the dense filter
+ * gains what the deviation turns into (its cross-covariances with the landmarks do not move: the
+ * deviation is independent of them until the scan) */
+static void motion_prop(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
+{
+    float S[6][6];
+    for (int c = 0; c < 3; c++) {
+        for (int d = 0; d < 3; d++) {
+            S[c][d] = LSLAM_DKF(pt->P, DIM3, c, d);
+            S[c][3 + d] = pt->Cpe[3 * c + d];
+            S[3 + d][c] = pt->Cpe[3 * c + d];
+            S[3 + c][3 + d] = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+        }
+    }
+    gauss_motion(f, pt, dt, S);
+    for (int c = 0; c < 3; c++) {
+        for (int d = 0; d < 3; d++) {
+            LSLAM_DKF(pt->P, DIM3, c, d) = S[c][d];
+            pt->Cpe[3 * c + d] = S[c][3 + d];
+        }
+        for (int d = c; d < 3; d++) {
+            pt->Seta[lslam_sym_index(3, c, d)] = S[3 + c][3 + d];
         }
     }
 }
@@ -341,6 +382,10 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
     const lslam3_params_t *prm = &f->prm;
     if (prm->variant == LSLAM3_FASTSLAM2) {
         motion_fs2(f, pt, dt);
+        return;
+    }
+    if (prm->rotation_proposal != 0u && prm->variant <= LSLAM3_EXACT) {
+        motion_prop(f, pt, dt);
         return;
     }
     float vb[3];
@@ -434,6 +479,8 @@ static lslam_status_t control(lslam3_filter_t *f, int64_t t_us, const float u[6]
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
             lslam3_particle_t *pt = &f->particle[i];
             memcpy(pt->R, Rg, sizeof(Rg));
+            memset(pt->Seta, 0, sizeof(pt->Seta)); /* the rotation known: no deviation */
+            memset(pt->Cpe, 0, sizeof(pt->Cpe));
             if (f->prm.variant == LSLAM3_FASTSLAM2) { /* the rotation known: its rows out of the Gaussian */
                 for (int a = 0; a < 6; a++) {
                     for (int b = 3; b < 6; b++) {
@@ -483,6 +530,8 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     }
     memcpy(d->slot_lm, s->slot_lm, (size_t)s->n_active * sizeof(uint16_t));
     memcpy(d->lm, s->lm, (size_t)s->n_lm * sizeof(lslam3_landmark_t));
+    memcpy(d->Seta, s->Seta, sizeof(d->Seta));
+    memcpy(d->Cpe, s->Cpe, sizeof(d->Cpe));
     d->n_active = s->n_active;
     d->n_lm = s->n_lm;
 }
@@ -514,6 +563,8 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
     }
     const float *P = pt->P;
     const lslam3_landmark_t *lm = &pt->lm[l];
+    const float *Se = f->Seta_z[k];
+    const int prop = f->prm.rotation_proposal != 0u;
     float y[3];
     float S[6];
     if (lm->slot != LSLAM_NONE) {
@@ -522,7 +573,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
             y[c] = f->z[k][c] - (pt->x[a + c] - pt->x[c]);
         }
         if (far > 0.0f) {
-            float tr = 0.0f;
+            float tr = prop ? Se[0] + Se[3] + Se[5] : 0.0f;
             for (int c = 0; c < 3; c++) {
                 tr += LSLAM_DKF(P, DIM3, a + c, a + c) - 2.0f * LSLAM_DKF(P, DIM3, a + c, c) +
                       LSLAM_DKF(P, DIM3, c, c) + f->Q[k][lslam_sym_index(3, c, c)];
@@ -533,9 +584,9 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         }
         for (int c = 0; c < 3; c++) {
             for (int d = c; d < 3; d++) {
-                S[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
-                                              LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) +
-                                              f->Q[k][lslam_sym_index(3, c, d)];
+                const int q = lslam_sym_index(3, c, d);
+                S[q] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
+                       LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
     } else {
@@ -545,7 +596,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         for (int c = 0; c < 3; c++) {
             for (int d = c; d < 3; d++) {
                 const int q = lslam_sym_index(3, c, d);
-                S[q] = lm->P[q] + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q];
+                S[q] = lm->P[q] + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
         if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
@@ -812,6 +863,12 @@ static int reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, uint16
     const float w = lslam_dkf_ci_weight(3, Pp, lm->P, dep, f->Q[k], prm->ci_w_min, prm->ci_w_max);
     lslam_dkf_symmetrise(pt->P, DIM3, dim(pt));
     lslam_dkf_scale(pt->P, DIM3, dim(pt), w);
+    for (int q = 0; q < 9; q++) { /* the rotation proposal's deviation is on the active side */
+        pt->Cpe[q] /= w;
+        if (q < 6) {
+            pt->Seta[q] /= w;
+        }
+    }
     const float iv = w / (1.0f - w);
     float C[6];
     for (int q = 0; q < 6; q++) {
@@ -970,6 +1027,95 @@ static int proposal_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
     return 0;
 }
 
+/* L-SLAM's rotation proposal (the planar heading proposal in 3-D): the deviation eta of the
+ * particle's rotation since the last scan (R_true = R exp([eta]x), N(0, Seta), correlated with the
+ * position by Cpe) is appended to the dense filter; each matched observation z = theta - p + J eta
+ * (J = [z]x R) updates it jointly, weighing the particle by its predictive density (eta
+ * marginalised); eta is then drawn from its posterior (component by component, each conditioned on
+ * the ones drawn), the rest of the filter conditioned on it and the three states dropped, the
+ * rotation turned by it, and the scan's world-frame points redone at the drawn rotation. Frozen
+ * landmarks matched re-enter first. -1 on a numeric fault. */
+static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, uint16_t nm)
+{
+    lslam_assoc_t *as = &f->as;
+    uint16_t used = 0;
+    for (uint16_t i = 0; i < nm; i++) {
+        const uint16_t k = as->mlist[i];
+        const uint16_t l = as->match[k];
+        if (pt->lm[l].slot == LSLAM_NONE && reenter(f, pt, k, l) != 0) {
+            f->cnt.dense_full++;
+            as->decision[k] = LSLAM_DEC_IGNORE; /* weighs p0 below */
+            continue;
+        }
+        as->mlist[used++] = k;
+    }
+    const uint16_t e0 = dim(pt);
+    const uint16_t ne = (uint16_t)(e0 + 3u);
+    for (int c = 0; c < 3; c++) {
+        for (uint16_t i = 0; i < ne; i++) {
+            LSLAM_DKF(pt->P, DIM3, i, e0 + c) = 0.0f;
+            LSLAM_DKF(pt->P, DIM3, e0 + c, i) = 0.0f;
+        }
+    }
+    for (int c = 0; c < 3; c++) {
+        for (int d = 0; d < 3; d++) {
+            LSLAM_DKF(pt->P, DIM3, c, e0 + d) = pt->Cpe[3 * c + d];
+            LSLAM_DKF(pt->P, DIM3, e0 + d, c) = pt->Cpe[3 * c + d];
+            LSLAM_DKF(pt->P, DIM3, e0 + c, e0 + d) = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+        }
+        pt->x[e0 + c] = 0.0f;
+    }
+    for (uint16_t i = 0; i < used; i++) {
+        const uint16_t k = as->mlist[i];
+        float Jn[9];
+        for (int q = 0; q < 9; q++) {
+            Jn[q] = -f->Jeta[k][q];
+        }
+        const float ll = lslam_dkf_update_ex(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot), f->z[k],
+                                             f->Q[k], Jn, 3, f->M, f->G, DIM3);
+        if (isnan(ll)) {
+            return -1;
+        }
+        *logw += ll;
+        f->cnt.updates++;
+    }
+    /* draw eta: each component from its conditional, the rest of the filter conditioned on it */
+    float eta[3];
+    for (int c = 0; c < 3; c++) {
+        const uint16_t e = (uint16_t)(e0 + c);
+        const float var = LSLAM_DKF(pt->P, DIM3, e, e);
+        eta[c] = pt->x[e];
+        if (!(var > 1e-12f)) {
+            continue;
+        }
+        eta[c] += sqrtf(var) * lslam_rng_normal(&f->rng);
+        const float r = (eta[c] - pt->x[e]) / var;
+        float *col = f->G; /* a copy of row e: it is overwritten below */
+        for (uint16_t i = 0; i < ne; i++) {
+            col[i] = LSLAM_DKF(pt->P, DIM3, e, i);
+        }
+        for (uint16_t i = 0; i < ne; i++) {
+            pt->x[i] += col[i] * r;
+            float *row = &LSLAM_DKF(pt->P, DIM3, i, 0);
+            const float ci = col[i] / var;
+            for (uint16_t j = 0; j < ne; j++) {
+                row[j] -= ci * col[j];
+            }
+        }
+    }
+    if (!(isfinite(eta[0]) && isfinite(eta[1]) && isfinite(eta[2]))) {
+        return -1;
+    }
+    lslam_r3_rotate_body(pt->R, eta);
+    memset(pt->Seta, 0, sizeof(pt->Seta));
+    memset(pt->Cpe, 0, sizeof(pt->Cpe));
+    for (uint16_t k = 0; k < n; k++) {
+        mat3_vec(pt->R, f->pts[k].z, f->z[k]);
+        sym3_sandwich(pt->R, f->pts[k].Q, f->Q[k]);
+    }
+    return 0;
+}
+
 /* one particle's scan: the observations in the world at the particle's rotation (eqs. 37, 39),
  * associated; the matched ones update the dense filter in order of likelihood (a frozen one
  * re-entering first); each observation no landmark explained weighs p0 (the density at
@@ -979,9 +1125,28 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
 {
     const lslam3_params_t *prm = &f->prm;
     const lslam3_point_t *obs = f->pts;
+    const int prop = prm->rotation_proposal != 0u && prm->variant <= LSLAM3_EXACT;
     for (uint16_t k = 0; k < n; k++) {
         mat3_vec(pt->R, obs[k].z, f->z[k]);
         sym3_sandwich(pt->R, obs[k].Q, f->Q[k]);
+        if (prop) {
+            /* J = [z]x R and the deviation's part of S: J Seta J^T - Cpe J^T - J Cpe^T */
+            float K[9];
+            skew(f->z[k], K);
+            float *J = f->Jeta[k];
+            mat3_mul(K, pt->R, J);
+            float JS[6];
+            sym3_sandwich(J, pt->Seta, JS);
+            for (int c = 0; c < 3; c++) {
+                for (int d = c; d < 3; d++) {
+                    float cj = 0.0f;
+                    for (int q = 0; q < 3; q++) {
+                        cj += pt->Cpe[3 * c + q] * J[3 * d + q] + J[3 * c + q] * pt->Cpe[3 * d + q];
+                    }
+                    f->Seta_z[k][lslam_sym_index(3, c, d)] = JS[lslam_sym_index(3, c, d)] - cj;
+                }
+            }
+        }
     }
     const uint16_t nm = associate(f, pt, obs, n);
     const lslam_assoc_t *as = &f->as;
@@ -994,7 +1159,13 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
         lslam_pf_fault(logw, &f->cnt.numeric_faults);
         return;
     }
-    for (uint16_t i = 0; i < nm; i++) {
+    if (prop && proposal_lslam(f, pt, logw, n, nm) != 0) {
+        memset(pt->Seta, 0, sizeof(pt->Seta));
+        memset(pt->Cpe, 0, sizeof(pt->Cpe));
+        lslam_pf_fault(logw, &f->cnt.numeric_faults);
+        return;
+    }
+    for (uint16_t i = 0; i < nm && !prop; i++) {
         const uint16_t k = as->mlist[i];
         const uint16_t l = as->match[k];
         if (prm->variant >= LSLAM3_FASTSLAM1) {

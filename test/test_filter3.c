@@ -768,6 +768,128 @@ static void fastslam2_draws_from_the_posterior(void **state)
     free(f);
 }
 
+/* L-SLAM's rotation proposal is the rotation deviation's posterior given the scan, and the
+ * rotation is drawn from it: a landmark mapped from the start, the vehicle then turning on the
+ * spot with rate noise only (position known), one sighting of the landmark (a body point): every
+ * particle has the same predicted Gaussian (rotation mean from the measured rates, deviation
+ * N(0, Seta)); the drawn rotations' deviations eta = log(R^T R_i) must have the posterior's mean
+ * and covariance, in closed form: z - (m - p) = J eta + e, J = [z]x R, e ~ N(0, P_l + R Q R^T) */
+static void rotation_proposal_draws_from_the_posterior(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.rotation_proposal = 1;
+    prm.n_particles = 100;
+    prm.known_association = 1;
+    prm.resample_ess_frac = 0.0f;
+    for (int c = 0; c < 3; c++) prm.sigma_v_mps[c] = 0.0f;
+    prm.sigma_w_rps[0] = 0.03f;
+    prm.sigma_w_rps[1] = 0.05f;
+    prm.sigma_w_rps[2] = 0.04f;
+    const float u[6] = {0, 0, 0, 0.02f, 0.0f, 0.3f};
+    const float Q[6] = {0.002f, 0.0002f, 0.0f, 0.003f, -0.0001f, 0.0025f};
+    const float lm[3] = {k_p0[0] + 4.0f, k_p0[1] + 1.0f, k_p0[2] + 0.5f};
+    double sum[3] = {0}, sum2[3][3] = {{0}}, mu[3] = {0}, Sp[3][3] = {{0}};
+    const int runs = 20;
+    for (int seed = 1; seed <= runs; seed++) {
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        lslam3_point_t pt;
+        for (int i = 0; i < 3; i++) pt.z[i] = lm[i] - k_p0[i];
+        memcpy(pt.Q, Q, sizeof(Q));
+        pt.id = 1;
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK); /* 1 s turning on the spot */
+        const lslam3_particle_t *p0 = &f->particle[0];
+        float R[9];
+        memcpy(R, p0->R, sizeof(R));
+        double Se[3][3];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) Se[a][b] = p0->Seta[a <= b ? (a == 0 ? b : a + b + 1) : (b == 0 ? a : a + b + 1)];
+        /* the sighting: the landmark seen from a rotation turned by a fixed deviation */
+        const float dev[3] = {0.05f, -0.08f, 0.1f};
+        float Rt[9];
+        memcpy(Rt, R, sizeof(Rt));
+        lslam_r3_rotate_body(Rt, dev);
+        const float dw[3] = {lm[0] - k_p0[0], lm[1] - k_p0[1], lm[2] - k_p0[2]};
+        for (int i = 0; i < 3; i++) pt.z[i] = Rt[i] * dw[0] + Rt[3 + i] * dw[1] + Rt[6 + i] * dw[2];
+        /* closed form, double: zw = R z, J = [zw]x R, T = P_l + R Q R^T (P_l = Q from the start) */
+        double zw[3], Rd[3][3], Qd[3][3] = {{Q[0], Q[1], Q[2]}, {Q[1], Q[3], Q[4]}, {Q[2], Q[4], Q[5]}};
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) Rd[a][b] = R[3 * a + b];
+        for (int a = 0; a < 3; a++) zw[a] = Rd[a][0] * pt.z[0] + Rd[a][1] * pt.z[1] + Rd[a][2] * pt.z[2];
+        const double Kx[3][3] = {{0, -zw[2], zw[1]}, {zw[2], 0, -zw[0]}, {-zw[1], zw[0], 0}};
+        double J[3][3], T[3][3];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                J[a][b] = Kx[a][0] * Rd[0][b] + Kx[a][1] * Rd[1][b] + Kx[a][2] * Rd[2][b];
+                double v = Qd[a][b];
+                for (int c = 0; c < 3; c++)
+                    for (int d = 0; d < 3; d++) v += Rd[a][c] * Qd[c][d] * Rd[b][d];
+                T[a][b] = v;
+            }
+        /* G = J Se J^T + T; gain Kg = Se J^T G^-1 */
+        double G[3][3], SJ[3][3], Gi[3][3];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                SJ[a][b] = 0;
+                for (int c = 0; c < 3; c++) SJ[a][b] += Se[a][c] * J[b][c];
+            }
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                G[a][b] = T[a][b];
+                for (int c = 0; c < 3; c++) G[a][b] += J[a][c] * SJ[c][b];
+            }
+        const double det = G[0][0] * (G[1][1] * G[2][2] - G[1][2] * G[2][1]) - G[0][1] * (G[1][0] * G[2][2] - G[1][2] * G[2][0]) +
+                           G[0][2] * (G[1][0] * G[2][1] - G[1][1] * G[2][0]);
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+                Gi[b][a] = (G[a1][b1] * G[a2][b2] - G[a1][b2] * G[a2][b1]) / det;
+            }
+        double y[3];
+        for (int a = 0; a < 3; a++) y[a] = zw[a] - (lm[a] - k_p0[a]);
+        for (int a = 0; a < 3; a++) {
+            mu[a] = 0;
+            for (int b = 0; b < 3; b++)
+                for (int c = 0; c < 3; c++) mu[a] += SJ[a][b] * Gi[b][c] * y[c];
+            for (int b = 0; b < 3; b++) {
+                double v = Se[a][b];
+                for (int c = 0; c < 3; c++)
+                    for (int d = 0; d < 3; d++) v -= SJ[a][c] * Gi[c][d] * SJ[b][d];
+                Sp[a][b] = v;
+            }
+        }
+        assert_int_equal(lslam3_observe_points(f, 1000000, &pt, 1), LSLAM_OK);
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            float Ri[9], w[3];
+            assert_int_equal(lslam3_particle(f, i, NULL, NULL, Ri), LSLAM_OK);
+            /* eta = log(R^T Ri): R^T Ri in the body frame */
+            float M[9];
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) M[3 * a + b] = R[a] * Ri[b] + R[3 + a] * Ri[3 + b] + R[6 + a] * Ri[6 + b];
+            rot_dev(M, w);
+            for (int a = 0; a < 3; a++) {
+                sum[a] += w[a] - mu[a];
+                for (int b = 0; b < 3; b++) sum2[a][b] += (w[a] - mu[a]) * (w[b] - mu[b]);
+            }
+        }
+    }
+    const double N = (double)runs * prm.n_particles;
+    for (int a = 0; a < 3; a++) {
+        print_message("  axis %d: drawn mean - posterior %.2e (posterior sd %.2e), variance %.3e (posterior %.3e)\n", a,
+                      sum[a] / N, sqrt(Sp[a][a]), sum2[a][a] / N, Sp[a][a]);
+    }
+    for (int a = 0; a < 3; a++) {
+        assert_true(fabs(sum[a] / N) < 4.0 * sqrt(Sp[a][a] / N) + 1e-3);
+        assert_true(fabs(sum2[a][a] / N / Sp[a][a] - 1.0) < 0.1);
+    }
+    free(f);
+}
+
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
  * a rotation (orthonormal) */
 static void estimate_is_the_weighted_mean(void **state)
@@ -853,6 +975,7 @@ int main(void)
         cmocka_unit_test(fastslam_draws_the_translation),
         cmocka_unit_test(fastslam_landmarks_are_the_linear_posterior),
         cmocka_unit_test(fastslam2_draws_from_the_posterior),
+        cmocka_unit_test(rotation_proposal_draws_from_the_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);

@@ -315,12 +315,13 @@ double run(const Drive &d, lslam3_params_t prm, int drop, double *logw_dev, int 
     return worst;
 }
 
-void equals_oracle(int motion, int known)
+void equals_oracle(int motion, int known, int proposal = 0)
 {
     lslam3_params_t prm;
     lslam3_params_default(&prm);
     prm.variant = LSLAM3_EXACT; // the bounded variant's equality while it freezes nothing: test_filter3
     prm.known_association = (uint8_t)known;
+    prm.rotation_proposal = (uint8_t)proposal; // given the rotation its deviation is 0: the same filter
     if (!known) prm.gate_chi2 = prm.new_chi2 = 20.0f; // at 14.2 (99.73 %) one of ~460 true pairs falls outside
     prm.sigma_v_mps[1] = 0.03f;
     prm.sigma_v_mps[2] = 0.02f;
@@ -330,10 +331,10 @@ void equals_oracle(int motion, int known)
     double lwd = 0.0;
     int nl = 0;
     const double worst = run(d, prm, -1, &lwd, &nl);
-    std::printf("  %s, %s association: %zu observations of %d landmarks; worst deviation %.3f of the tolerance, "
+    std::printf("  %s, %s association%s: %zu observations of %d landmarks; worst deviation %.3f of the tolerance, "
                 "log weight %.2e\n",
-                motion == LSLAM3_MOTION_AIRPLANE ? "airplane" : "rigid body", known ? "known" : "unknown", nobs, nl,
-                worst, lwd);
+                motion == LSLAM3_MOTION_AIRPLANE ? "airplane" : "rigid body", known ? "known" : "unknown",
+                proposal ? ", rotation proposal" : "", nobs, nl, worst, lwd);
     assert_true(nobs > 300 && nl > 15);
     assert_true(worst < 1.0);
     assert_true(lwd < 2e-3);
@@ -353,12 +354,14 @@ static void airplane_equals_full_kalman_filter(void **state)
 {
     (void)state;
     equals_oracle(LSLAM3_MOTION_AIRPLANE, 1);
+    equals_oracle(LSLAM3_MOTION_AIRPLANE, 1, 1);
 }
 
 static void rigid_body_equals_full_kalman_filter(void **state)
 {
     (void)state;
     equals_oracle(LSLAM3_MOTION_RIGID, 1);
+    equals_oracle(LSLAM3_MOTION_RIGID, 1, 1);
 }
 
 // unknown association on the same drives: every observation finds its landmark by likelihood

@@ -58,7 +58,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
 {
     static const char *const planar_only[] = {"map", "sigma-v", "sigma-steer-deg", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise", "active", "window", "gate", "new",
-                                              "ess", "ci-split", "proposal", "slip", "weigh-ignored", "promote",
+                                              "ess", "ci-split", "slip", "weigh-ignored", "promote",
                                               "delete-misses", "cond", "max-updates"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
@@ -79,6 +79,8 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     if ((s = cli_get(v, spec, nspec, "runs")) && cli_u64("bench", "runs", s, 1, 10000, &runs) != 0) return 2;
     if ((s = cli_get(v, spec, nspec, "seed")) && cli_u64("bench", "seed", s, 0, UINT64_MAX / 2, &seed) != 0) return 2;
     const int known = cli_has(v, spec, nspec, "known-assoc");
+    uint64_t proposal = 0;
+    if ((s = cli_get(v, spec, nspec, "proposal")) && cli_u64("bench", "proposal", s, 0, 1, &proposal) != 0) return 2;
     const int quiet = cli_has(v, spec, nspec, "quiet");
     const int is_sim = sim3_is(sc);
     char err[1024];
@@ -123,6 +125,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         }
         has_loop = d->loop_step != DRIVE3_NO_LOOP;
         prm.known_association = (uint8_t)known;
+        prm.rotation_proposal = (uint8_t)proposal;
         for (size_t a = 0; a < nf && rc == 0; a++) {
             for (size_t b = 0; b < np && rc == 0; b++) {
                 prm.variant = k_variants[fi[a]];
@@ -152,8 +155,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     }
     if (rc == 0) {
         printf("\nscenario %s: %llu runs per cell, seeds %llu..%llu; %s association; errors against the truth, "
-               "mean over the runs with its 95 %% interval\n", sc, (unsigned long long)runs, (unsigned long long)seed,
-               (unsigned long long)(seed + runs - 1), known ? "known" : "unknown");
+               "mean over the runs with its 95 %% interval%s\n", sc, (unsigned long long)runs, (unsigned long long)seed,
+               (unsigned long long)(seed + runs - 1), known ? "known" : "unknown",
+               proposal ? "; L-SLAM with the rotation proposal" : "");
         double ci;
         const double drm = mean_ci(dr, runs, &ci);
         printf("  %-16s        position %.3f +- %.3f m, final %.3f m, rotation %.2f deg\n", "dead reckoning", drm, ci,

@@ -128,7 +128,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     const char *fname = names3[fk];
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
-    static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "proposal", "slip",
+    static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
                                               "smooth", "batch-noise", "plot", "landmarks", "heading-oracle",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
@@ -183,6 +183,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
     prm.variant = variants3[fk];
+    if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
+        uint64_t pr;
+        if (cli_u64("run", "proposal", s, 0, 1, &pr) != 0) return 2;
+        prm.rotation_proposal = (uint8_t)pr;
+    }
     const char *traj = cli_get(v, spec, n, "trajectory");
     FILE *tf = NULL;
     int rc = 0;

@@ -175,7 +175,8 @@
  *  the heading deviation of the heading proposal while a scan is processed. */
 #define LSLAM_DENSE_DIM (3 + 2 * LSLAM_MAX_ACTIVE)
 
-/** Dimension of the 6-DoF dense state: [p (3), landmarks (3 each)]. */
-#define LSLAM3_DENSE_DIM (3 + 3 * LSLAM3_MAX_ACTIVE)
+/** Dimension of the 6-DoF dense state: [p (3), landmarks (3 each)], plus three rows and columns
+ *  for the rotation proposal's deviation while a scan is processed. */
+#define LSLAM3_DENSE_DIM (6 + 3 * LSLAM3_MAX_ACTIVE)
 
 #endif /* LSLAM_CONFIG_H */

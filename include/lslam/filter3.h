@@ -97,6 +97,10 @@ typedef struct {
     float ci_w_max;
     uint8_t ci_split; /**< 1: only the robot-correlated part of a frozen landmark's covariance is
                            inflated on re-entry (split CI); 0: all of it (plain CI) */
+    uint8_t rotation_proposal; /**< L-SLAM (both variants): 1 draws each particle's rotation at a
+                                    scan from a proposal that includes the scan (its deviation
+                                    a Gaussian kept with the position's filter since the last
+                                    scan); 0 draws the rates from the motion model (eq. 33) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -152,6 +156,8 @@ typedef struct {
     float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM]; /**< its covariance, row stride DIM */
     uint16_t slot_lm[LSLAM3_MAX_ACTIVE];          /**< the landmark in each slot */
     lslam3_landmark_t lm[LSLAM3_MAX_LANDMARKS];   /**< every landmark, in the order started */
+    float Seta[6];                                /**< rotation proposal: the deviation's covariance */
+    float Cpe[9];                                 /**< rotation proposal: Cov(p, deviation), row-major */
     uint16_t n_active;                            /**< slots in use */
     uint16_t n_lm;                                /**< landmarks */
 } lslam3_particle_t;
@@ -173,6 +179,8 @@ typedef struct {
     lslam3_obs_t sph[LSLAM3_MAX_OBS];    /* scratch: the scan as measured, when spherical */
     uint8_t scan_sph;                    /* scratch: 1 when the scan is spherical */
     float z[LSLAM3_MAX_OBS][3];          /* scratch: world-frame relative positions of a scan */
+    float Jeta[LSLAM3_MAX_OBS][9];       /* scratch: d z / d deviation ([z]x R), rotation proposal */
+    float Seta_z[LSLAM3_MAX_OBS][6];     /* scratch: the deviation's part of each innovation's S */
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
     float G[3 * LSLAM3_DENSE_DIM];
