@@ -160,6 +160,9 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
         snprintf(err, errlen, "out of memory");
         return -1;
     }
+    /* touch every page of the filter now: its first use inside the timed steps would otherwise
+     * count the kernel's page faults as filter time */
+    for (size_t i = 0; i < sizeof(*f); i += 4096) ((volatile unsigned char *)f)[i] = 0;
     float p0[3], R0[9];
     for (int i = 0; i < 3; i++) p0[i] = (float)d->p[0][i];
     for (int i = 0; i < 9; i++) R0[i] = (float)d->R[0][i];
