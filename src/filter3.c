@@ -566,7 +566,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
     const float *Se = f->Seta_z[k];
     const int prop = f->prm.rotation_proposal != 0u;
     float y[3];
-    float S[6];
+    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     if (lm->slot != LSLAM_NONE) {
         const uint16_t a = slot_index(lm->slot);
         for (int c = 0; c < 3; c++) {
@@ -715,7 +715,7 @@ static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16
     float H[9];
     float Rn[6];
     float S[6];
-    float Hx[18];
+    float Hx[18] = {0.0f};
     const int fs2 = f->prm.variant == LSLAM3_FASTSLAM2;
     if (innov_fs(f, pt, k, l, y, H, Rn, S, fs2 ? Hx : NULL) != 0) {
         return -1;
@@ -927,7 +927,7 @@ static int proposal_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         float H[9];
         float Rn[6];
         float S[6];
-        float Hx[18];
+        float Hx[18] = {0.0f};
         if (innov_fs(f, pt, k, as->match[k], y, H, Rn, S, Hx) != 0) {
             continue;
         }

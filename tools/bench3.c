@@ -177,6 +177,47 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                        stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
             }
         }
+        /* paired per-run ratios against the first filter, at each N */
+        if (nf > 1) {
+            printf("\npaired per-run ratios of the mean position error against %s (geometric mean, 95 %% interval, "
+                   "runs where %s is better); resampling shares' ratio of means:\n", k_names[fi[0]], k_names[fi[0]]);
+            for (size_t b = 0; b < np; b++) {
+                for (size_t a = 1; a < nf; a++) {
+                    const cell3_t *A = &cells[b], *B = &cells[a * np + b];
+                    const stats_ratio_t rr = stats_paired_ratio(A->err, B->err, runs);
+                    const double rb = stats_mean(B->res, runs);
+                    printf("  %s / %-11s N=%-3llu  %.3f  [%.3f, %.3f]  better in %zu/%zu;  resampling %.2f\n",
+                           k_names[fi[0]], k_names[fi[a]], (unsigned long long)parts[b], rr.geo_mean, rr.lo, rr.hi,
+                           rr.a_better, rr.n, rb > 0 ? stats_mean(A->res, runs) / rb : NAN);
+                }
+            }
+        }
+        /* iso-accuracy: E* = 1.1 x FastSLAM 2.0's error at 40 particles (its largest N below that
+         * when 40 is not run); per filter the fewest particles reaching E* and their time per step */
+        int i2 = -1;
+        for (size_t a = 0; a < nf; a++)
+            if (k_variants[fi[a]] == LSLAM3_FASTSLAM2) i2 = (int)a;
+        if (i2 >= 0) {
+            size_t b40 = 0;
+            for (size_t b = 0; b < np; b++)
+                if (parts[b] <= 40 && parts[b] >= parts[b40]) b40 = b;
+            const double target = 1.1 * stats_mean(cells[(size_t)i2 * np + b40].err, runs);
+            printf("\niso-accuracy: E* = 1.1 x fastslam2's error at N = %llu = %.3f m\n", (unsigned long long)parts[b40],
+                   target);
+            for (size_t a = 0; a < nf; a++) {
+                size_t best = np;
+                for (size_t b = 0; b < np && best == np; b++)
+                    if (stats_mean(cells[a * np + b].err, runs) <= target) best = b;
+                if (best == np) {
+                    printf("  %-12s does not reach E* with up to %llu particles\n", k_names[fi[a]],
+                           (unsigned long long)parts[np - 1]);
+                } else {
+                    printf("  %-12s N = %-3llu  %.3f m  %.3f ms/step (median)\n", k_names[fi[a]],
+                           (unsigned long long)parts[best], stats_mean(cells[a * np + best].err, runs),
+                           stats_mean(cells[a * np + best].med, runs));
+                }
+            }
+        }
         const char *json = cli_get(v, spec, nspec, "json");
         if (json != NULL) {
             FILE *fp = fopen(json, "w");
