@@ -68,6 +68,29 @@ filters_on "$T/robot" planar-diffdrive rbound 1416
     && grep -q '"nees_position": ' "$T/b.json" && grep -q 'iso-accuracy' "$T/b.out" \
     && ok "bench writes the table, ratios, iso-accuracy and JSON" || { nok "bench"; cat "$T/b.out"; }
 
+# the 6-DoF filters on the 3-D simulator (3d-loop32, noise seed 1, unknown association, 10
+# particles, filter seed 1): golden trajectories (TUM with the full orientation; their error
+# bounds: test_sim3, test_nees, the bench)
+for f in "lslam --proposal 1" "lslam --proposal 0" fastslam1 fastslam2; do
+    nm=$(echo "$f" | sed 's/ --proposal /-p/')
+    g=test/golden/3d-loop32-s1-$nm-n10.tum
+    # shellcheck disable=SC2086
+    if "$BIN" run --scenario 3d-loop32 --sim-seed 1 --filter $f --particles 10 --seed 1 --trajectory "$T/s3.tum" \
+        >"$T/s3.out" 2>&1 && [ "$(wc -l <"$T/s3.tum")" -eq 321 ] && cmp -s "$g" "$T/s3.tum"; then
+        ok "3d-loop32 $nm: trajectory equals $g"
+    else
+        nok "3d-loop32 $nm: trajectory differs from $g"; tail -n 3 "$T/s3.out"
+    fi
+done
+"$BIN" bench --scenario 3d-noloop --runs 2 --particles 4 --quiet --json "$T/b3.json" >"$T/b3.out" 2>&1 \
+    && grep -q '"dead_reckoning": {"position_error_m": ' "$T/b3.json" && grep -q 'iso-accuracy' "$T/b3.out" \
+    && grep -q 'paired per-run ratios' "$T/b3.out" \
+    && ok "bench --scenario 3d-noloop writes the table, ratios, iso-accuracy and JSON" || { nok "bench 3-D"; cat "$T/b3.out"; }
+"$BIN" run --scenario 3d-loop32 --particles 4 --json "$T/r3.json" >/dev/null 2>&1 && grep -q '"loop_closure_error_m": ' "$T/r3.json" \
+    && ok "run --scenario 3d-loop32 reports the error at the loop's closure" || nok "run 3-D json"
+"$BIN" run --scenario 3d-loop32 --filter paper >/dev/null 2>&1; [ $? -eq 2 ] && ok "run --scenario: an unknown 6-DoF filter is refused" \
+    || nok "run --scenario bad filter"
+
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
 # Starry Night (6-DoF, stereo + IMU): the golden trajectory (TUM with the full orientation) of the
 # exact L-SLAM with known association, 10 particles, seed 1 (its error bounds: test_starry)

@@ -134,6 +134,10 @@ golden: $(BIN)
 	  --trajectory test/golden/victoria-park-120s-lslam-n10.tum >/dev/null
 	LSLAM_DATA=$(LSLAM_DATA) $(BIN) run --dataset starry-night --filter lslam-exact --particles 10 --seed 1 --known-assoc \
 	  --trajectory test/golden/starry-night-lslam-exact-n10-known.tum >/dev/null
+	for f in "lslam --proposal 1" "lslam --proposal 0" fastslam1 fastslam2; do \
+	  n=$$(echo $$f | sed 's/ --proposal /-p/'); \
+	  $(BIN) run --scenario 3d-loop32 --sim-seed 1 --filter $$f --particles 10 --seed 1 \
+	    --trajectory test/golden/3d-loop32-s1-$$n-n10.tum >/dev/null || exit 1; done
 	rm -rf $(BUILD)/golden-robot
 	$(BIN) sim --scenario planar-diffdrive --seed 7 --out $(BUILD)/golden-robot
 	for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do \
