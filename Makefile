@@ -199,10 +199,10 @@ FUZZ_NAMES := can candump lcm ingest text
 FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c
-$(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c tools/log.c tools/conf.c $(CORE_SRC)
+$(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c tools/log.c tools/log3.c tools/drive3.c tools/stats.c tools/conf.c $(CORE_SRC)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $< tools/log.c tools/conf.c \
-	  $(CORE_SRC) -lm -o $@
+	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $< tools/log.c tools/log3.c \
+	  tools/drive3.c tools/stats.c tools/conf.c $(CORE_SRC) -lm -o $@
 $(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c $(FUZZ_CORE) $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \

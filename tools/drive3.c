@@ -13,6 +13,8 @@ int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points)
 {
     memset(d, 0, sizeof(*d));
     d->loop_step = DRIVE3_NO_LOOP;
+    d->has_truth = 1;
+    d->start_R[0] = d->start_R[4] = d->start_R[8] = 1.0;
     d->n = n;
     d->n_lm = n_lm;
     d->obs_cap = obs_cap;
@@ -164,8 +166,8 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
      * count the kernel's page faults as filter time */
     for (size_t i = 0; i < sizeof(*f); i += 4096) ((volatile unsigned char *)f)[i] = 0;
     float p0[3], R0[9];
-    for (int i = 0; i < 3; i++) p0[i] = (float)d->p[0][i];
-    for (int i = 0; i < 9; i++) R0[i] = (float)d->R[0][i];
+    for (int i = 0; i < 3; i++) p0[i] = (float)(d->has_truth ? d->p[0][i] : d->start_p[i]);
+    for (int i = 0; i < 9; i++) R0[i] = (float)(d->has_truth ? d->R[0][i] : d->start_R[i]);
     lslam_status_t st = lslam3_init(f, prm, p0, R0, seed);
     float dp[3], dR[9];
     memcpy(dp, p0, sizeof(dp));
@@ -189,6 +191,9 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
         }
         float p[3], R[9];
         lslam3_estimate(f, p, R);
+        if (trajectory != NULL) drive3_tum(trajectory, d->t_us[k], p, R);
+        ne++;
+        if (!d->has_truth) continue;
         const double e = dist3(p, d->p[k]);
         const double de = dist3(dp, d->p[k]);
         res->rot_err_final_deg = drive3_rot_err_deg(R, d->R[k]);
@@ -196,20 +201,22 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
         r_sum += res->rot_err_final_deg;
         de_sum += de;
         dr_sum += drive3_rot_err_deg(dR, d->R[k]);
-        ne++;
         res->pos_err_final = e;
         res->dr_pos_err_final = de;
         if (k == d->loop_step) res->loop_closure_error_m = e;
-        if (trajectory != NULL) drive3_tum(trajectory, d->t_us[k], p, R);
     }
     const int ok = st == LSLAM_OK;
     if (ok) {
         const lslam3_counters_t *c = lslam3_counters(f);
         res->steps = ne;
-        res->pos_err_mean = e_sum / (double)ne;
-        res->rot_err_mean_deg = r_sum / (double)ne;
-        res->dr_pos_err_mean = de_sum / (double)ne;
-        res->dr_rot_err_mean_deg = dr_sum / (double)ne;
+        const double nt = d->has_truth ? (double)ne : NAN;
+        res->pos_err_mean = e_sum / nt;
+        res->rot_err_mean_deg = r_sum / nt;
+        res->dr_pos_err_mean = de_sum / nt;
+        res->dr_rot_err_mean_deg = dr_sum / nt;
+        if (!d->has_truth) {
+            res->pos_err_final = res->rot_err_final_deg = res->dr_pos_err_final = NAN;
+        }
         const stats_times_t tt = stats_times(ms, ne);
         res->ms_median = tt.median;
         res->ms_p99 = tt.p99;

@@ -28,10 +28,14 @@ typedef struct {
     double (*lm)[3];      /* true landmarks; an observation's id is its index + 1 */
     size_t n_lm;
     size_t loop_step;     /* the step at which the loop closes, DRIVE3_NO_LOOP without a loop */
+    int has_truth;        /* 0: a recorded drive without truth (p, R unused; errors not scored) */
+    double start_p[3];    /* the known start pose (the truth's first when there is one) */
+    double start_R[9];
 } drive3_t;
 
 /* steps and landmark arrays for n steps and n_lm landmarks, an observation array of obs_cap
- * (points when points != 0, else spherical); zeroed; 0, or -1 (out of memory, all freed) */
+ * (points when points != 0, else spherical); zeroed, has_truth set; 0, or -1 (out of memory,
+ * all freed) */
 int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points);
 void drive3_free(drive3_t *d);
 /* append one observation to step k (steps in order); 0, or -1 when full or past LSLAM3_MAX_OBS */
@@ -50,8 +54,9 @@ typedef struct {
     uint32_t landmarks, resamples, pool_full;
 } drive3_result_t;
 
-/* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the true start;
- * trajectory (may be NULL): TUM lines "t x y z qx qy qz qw". 0, or -1 with err */
+/* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;
+ * trajectory (may be NULL): TUM lines "t x y z qx qy qz qw"; without truth every error is NaN.
+ * 0, or -1 with err */
 int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
                char *err, size_t errlen);
 

@@ -1,3 +1,4 @@
+#include "textparse.h"
 #include "log.h"
 
 #include <errno.h>
@@ -223,40 +224,6 @@ static int fail(rd_ctx_t *c, const char *what)
     return -1;
 }
 
-static int parse_i64(const char **s, int64_t *out)
-{
-    char *end;
-    errno = 0;
-    const long long v = strtoll(*s, &end, 10);
-    if (end == *s || errno != 0) {
-        return -1;
-    }
-    *out = (int64_t)v;
-    *s = end;
-    return 0;
-}
-
-/* a number that is finite as the float the core receives (1e39 is finite in double only) */
-static int parse_f64(const char **s, double *out)
-{
-    char *end;
-    const double v = strtod(*s, &end);
-    if (end == *s || !isfinite(v) || !isfinite((float)v)) {
-        return -1;
-    }
-    *out = v;
-    *s = end;
-    return 0;
-}
-
-static int at_end(const char *s)
-{
-    while (*s == ' ' || *s == '\t' || *s == '\r' || *s == '\n') {
-        s++;
-    }
-    return *s == '\0';
-}
-
 /* what the reader has seen of the vehicle: its header and the odometry records' kind */
 typedef struct {
     int version;
@@ -282,8 +249,8 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
         m->seed = sd;
     } else if (strcmp(key, "car") == 0) {
         const char *q = s;
-        if (parse_f64(&q, &v[0]) != 0 || parse_f64(&q, &v[1]) != 0 || parse_f64(&q, &v[2]) != 0 ||
-            parse_f64(&q, &v[3]) != 0 || !at_end(q))
+        if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || tp_f64(&q, &v[2]) != 0 ||
+            tp_f64(&q, &v[3]) != 0 || !tp_end(q))
             return fail(c, "car needs L H a b");
         if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
         vh->vehicle = 'c';
@@ -295,7 +262,7 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
     } else if (strcmp(key, "robot") == 0) {
         if (vh->version < 2) return fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
         const char *q = s;
-        if (parse_f64(&q, &v[0]) != 0 || parse_f64(&q, &v[1]) != 0 || !at_end(q))
+        if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || !tp_end(q))
             return fail(c, "robot needs a b (the sensor from the centre of rotation)");
         if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
         if (vh->odometry == 'C') return fail(c, "'# robot' after car odometry (C) records");
@@ -354,7 +321,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
     while (rc == 0 && (len = getline(&line, &cap, fp)) >= 0) {
         c.line++;
         const char *s = line;
-        if (at_end(s)) {
+        if (tp_end(s)) {
             continue;
         }
         if (s[0] == '#') {
@@ -362,7 +329,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 seen_magic = 1;
                 const char *q = s + 12;
                 int64_t ver = 0;
-                vh.version = parse_i64(&q, &ver) == 0 && at_end(q) && (ver == 1 || ver == 2) ? (int)ver : 0;
+                vh.version = tp_i64(&q, &ver) == 0 && tp_end(q) && (ver == 1 || ver == 2) ? (int)ver : 0;
                 if (vh.version != 1 && vh.version != 2) {
                     rc = fail(&c, "unsupported log version (this reader knows versions 1 and 2)");
                 }
@@ -378,7 +345,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         const char kind = s[0];
         s++;
         int64_t t;
-        if (parse_i64(&s, &t) != 0) {
+        if (tp_i64(&s, &t) != 0) {
             rc = fail(&c, "expected a time stamp in integer microseconds");
             break;
         }
@@ -400,7 +367,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 break;
             }
             vh.odometry = kind;
-            if (parse_f64(&s, &v) != 0 || parse_f64(&s, &st) != 0 || !at_end(s)) {
+            if (tp_f64(&s, &v) != 0 || tp_f64(&s, &st) != 0 || !tp_end(s)) {
                 rc = fail(&c, kind == 'R' ? "a rate odometry line is 'R t_us v_mps omega_rps' with finite values"
                                           : "a control line is 'C t_us v_mps steer_rad' with finite values");
                 break;
@@ -410,14 +377,14 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
             }
         } else if (kind == 'O') {
             int64_t n;
-            if (parse_i64(&s, &n) != 0 || n < 0 || n > LSLAM_MAX_OBS) {
+            if (tp_i64(&s, &n) != 0 || n < 0 || n > LSLAM_MAX_OBS) {
                 rc = fail(&c, "an observation line is 'O t_us n (range bearing id){n}' with n <= LSLAM_MAX_OBS");
                 break;
             }
             for (int64_t k = 0; k < n && rc == 0; k++) {
                 double r;
                 double b;
-                if (parse_f64(&s, &r) != 0 || parse_f64(&s, &b) != 0) {
+                if (tp_f64(&s, &r) != 0 || tp_f64(&s, &b) != 0) {
                     rc = fail(&c, "observation: expected finite range and bearing");
                     break;
                 }
@@ -429,7 +396,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                     s++;
                 } else {
                     int64_t iv;
-                    if (parse_i64(&s, &iv) != 0 || iv < 0 || iv >= (int64_t)LSLAM_ID_UNKNOWN) {
+                    if (tp_i64(&s, &iv) != 0 || iv < 0 || iv >= (int64_t)LSLAM_ID_UNKNOWN) {
                         rc = fail(&c, "observation: expected a landmark id or '-'");
                         break;
                     }
@@ -443,7 +410,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 buf[k].bearing_rad = (float)b;
                 buf[k].id = id;
             }
-            if (rc == 0 && !at_end(s)) {
+            if (rc == 0 && !tp_end(s)) {
                 rc = fail(&c, "observation line: more values than its count says");
             }
             if (rc == 0 && log_add_scan(g, t, buf, (uint16_t)n) != 0) {

@@ -10,6 +10,7 @@
 #include "conf.h"
 #include "live.h"
 #include "replay.h"
+#include "log3.h"
 #include "sim3.h"
 #include "starry.h"
 #include "svg.h"
@@ -18,7 +19,8 @@
 
 /* ---- sim ------------------------------------------------------------------------------ */
 static const cli_opt_t k_sim_opts[] = {
-    {"scenario", 1, "planar-paper (default), planar-webmap, or planar-diffdrive (a robot reporting (v, omega))"},
+    {"scenario", 1, "planar-paper (default), planar-webmap, or planar-diffdrive (a robot reporting (v, omega)); "
+                    "6-DoF: 3d-noloop, 3d-loop32, 3d-loop64 (the 3-D log format)"},
     {"seed", 1, "noise seed (default 1)"},
     {"out", 1, "output directory (required)"},
     {"map", 1, "Octave text map ('lm'/'wp' blocks) replacing the scenario's map"},
@@ -68,6 +70,42 @@ static int cmd_sim(int argc, char **argv)
     uint64_t seed = 1;
     const char *s = cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "seed");
     if (s && cli_u64("sim", "seed", s, 0, UINT64_MAX, &seed) != 0) return 2;
+    const char *sc3 = cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "scenario");
+    if (sim3_is(sc3)) {
+        static const char *const planar_only[] = {"map", "sigma-v", "sigma-steer-deg", "laps"};
+        for (size_t i = 0; i < NOPT(planar_only); i++) {
+            if (cli_get(&v, k_sim_opts, NOPT(k_sim_opts), planar_only[i]) != NULL) {
+                fprintf(stderr, "lslam sim: --%s does not apply to the 3-D scenario %s\n", planar_only[i], sc3);
+                return 2;
+            }
+        }
+        drive3_t d;
+        sim3_config_t cfg;
+        sim3_info_t info;
+        char err[256];
+        if (sim3_make(sc3, seed, &d, &cfg, &info, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam sim: %s\n", err);
+            return 1;
+        }
+        log3_meta_t m;
+        memset(&m, 0, sizeof(m));
+        snprintf(m.scenario, sizeof(m.scenario), "%s", sc3);
+        m.seed = seed;
+        m.sigma_v[0] = (float)cfg.sigma_v_mps;
+        m.sigma_w[0] = m.sigma_w[1] = (float)cfg.sigma_w_rps;
+        m.sigma_range = (float)cfg.sigma_range_m;
+        m.sigma_az = (float)cfg.sigma_az_rad;
+        m.sigma_el = (float)cfg.sigma_el_rad;
+        m.max_range = (float)cfg.range_m;
+        const int wrc = log3_write_dir(&d, &m, out);
+        if (wrc == 0) {
+            printf("wrote %s/log.txt (6-DoF): scenario %s, seed %llu, %zu steps, %.1f m, %zu observations of %zu "
+                   "landmarks, %.1f s\n", out, sc3, (unsigned long long)seed, d.n, info.path_m, d.n_obs, info.observed,
+                   (double)d.t_us[d.n - 1] * 1e-6);
+        }
+        drive3_free(&d);
+        return wrc == 0 ? 0 : 1;
+    }
     sim_config_t c;
     if (make_config("sim", &v, k_sim_opts, NOPT(k_sim_opts), &c) != 0) {
         sim_config_free(&c);
@@ -111,9 +149,9 @@ static const cli_opt_t k_run_opts[] = {
 
 /* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (bounded or exact) on the stereo +
  * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
-static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario)
+static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario, const char *logdir)
 {
-    const char *what = scenario != NULL ? scenario : "starry-night";
+    const char *what = logdir != NULL ? logdir : scenario != NULL ? scenario : "starry-night";
     const char *s = cli_get(v, spec, n, "filter");
     static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
     static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
@@ -141,7 +179,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
             return 2;
         }
     }
-    if (scenario == NULL && cli_get(v, spec, n, "sim-seed") != NULL) {
+    if ((scenario == NULL || logdir != NULL) && cli_get(v, spec, n, "sim-seed") != NULL) {
         fprintf(stderr, "lslam run: --sim-seed applies to a simulated scenario only\n");
         return 2;
     }
@@ -157,7 +195,17 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     lslam3_params_t prm;
     memset(&sn, 0, sizeof(sn));
     memset(&sim, 0, sizeof(sim));
-    if (scenario == NULL) {
+    log3_meta_t lm3;
+    if (logdir != NULL) {
+        if (log3_read_dir(&sim, &lm3, logdir, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam run: %s\n", err);
+            return 1;
+        }
+        d = &sim;
+        log3_params(d, &lm3, &prm);
+        printf("6-DoF log %s (scenario %s, seed %llu): %zu steps, %zu observations%s\n", logdir, lm3.scenario,
+               (unsigned long long)lm3.seed, d->n, d->n_obs, d->has_truth ? ", with truth" : ", no truth");
+    } else if (scenario == NULL) {
         const char *root = cli_get(v, spec, n, "data");
         if (starry_read(root ? root : conf_data_root(), &sn, err, sizeof(err)) != 0) {
             fprintf(stderr, "lslam run: %s\n", err);
@@ -200,16 +248,21 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         if (tf && fclose(tf) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
+    const int scored = d->has_truth;
     starry_free(&sn);
     drive3_free(&sim);
     if (rc != 0) return 1;
     printf("%s (6-DoF), %u particles, seed %llu, %s association\n", fname, (unsigned)np, (unsigned long long)seed,
            known ? "known" : "unknown");
-    printf("  position error: mean %.3f m, final %.3f m (dead reckoning mean %.3f m)\n", r.pos_err_mean,
-           r.pos_err_final, r.dr_pos_err_mean);
-    if (!isnan(r.loop_closure_error_m)) printf("  at the loop's closure: %.3f m\n", r.loop_closure_error_m);
-    printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
-           r.dr_rot_err_mean_deg);
+    if (scored) {
+        printf("  position error: mean %.3f m, final %.3f m (dead reckoning mean %.3f m)\n", r.pos_err_mean,
+               r.pos_err_final, r.dr_pos_err_mean);
+        if (!isnan(r.loop_closure_error_m)) printf("  at the loop's closure: %.3f m\n", r.loop_closure_error_m);
+        printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
+               r.dr_rot_err_mean_deg);
+    } else {
+        printf("  no truth: errors not scored (the estimate: --trajectory)\n");
+    }
     printf("  %u landmarks mapped (%u new ones without room), resampling in %.0f %% of the scans; time per "
            "step: median %.4f ms, p99 %.4f ms, max %.4f ms\n", r.landmarks, r.pool_full, 100.0 * r.resample_share,
            r.ms_median, r.ms_p99, r.ms_max);
@@ -229,7 +282,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f}\n",
-                scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
+                logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share);
         if (fclose(jf) != 0) return 1;
@@ -256,10 +309,13 @@ static int cmd_run(int argc, char **argv)
                             "3d-loop64), without --dataset; planar scenarios: lslam sim, then lslam run LOG\n");
             return 2;
         }
-        return run_3d(&v, k_run_opts, N, scenario);
+        return run_3d(&v, k_run_opts, N, scenario, NULL);
     }
     if (dataset != NULL && strcmp(dataset, "starry-night") == 0) {
-        return run_3d(&v, k_run_opts, N, NULL);
+        return run_3d(&v, k_run_opts, N, NULL, NULL);
+    }
+    if (dataset == NULL && log3_is(v.pos[0])) {
+        return run_3d(&v, k_run_opts, N, NULL, v.pos[0]);
     }
     if (dataset != NULL && !dataset_is(dataset)) {
         fprintf(stderr, "lslam run: --dataset: unknown dataset '%s' (victoria-park, car-park, starry-night)\n",

@@ -1,5 +1,5 @@
-/* libFuzzer: the text parsers of the tools on any bytes - the drive log (log.txt) and the
- * configuration files of data/ (one input is written as both). Invariants: no crash, hang or
+/* libFuzzer: the text parsers of the tools on any bytes - the drive log (log.txt), the 6-DoF log
+ * and the configuration files of data/ (one input is written as all three). Invariants: no crash, hang or
  * sanitizer report; a refusal names FILE:LINE; what is accepted is in range. */
 #include <math.h>
 #include <stdint.h>
@@ -10,6 +10,7 @@
 
 #include "conf.h"
 #include "log.h"
+#include "log3.h"
 
 static char g_dir[64];
 
@@ -40,6 +41,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (size_t k = 0; k < g.n_obs; k++)
             if (!isfinite(g.obs[k].range_m) || !isfinite(g.obs[k].bearing_rad)) abort();
         log_free(&g);
+    } else if (strstr(err, "log.txt") == NULL) {
+        abort(); /* a refusal names the file */
+    }
+    /* the same bytes as a 6-DoF log (read whatever its first line; no truth files here) */
+    drive3_t d3;
+    log3_meta_t m3;
+    if (log3_read_dir(&d3, &m3, g_dir, err, sizeof(err)) == 0) {
+        if (d3.n == 0 || d3.has_truth) abort();
+        for (size_t k = 0; k < d3.n; k++) {
+            if (k > 0 && !(d3.t_us[k] > d3.t_us[k - 1])) abort(); /* promised increasing */
+            if (d3.count[k] > LSLAM3_MAX_OBS || d3.first[k] + d3.count[k] > d3.n_obs) abort();
+            for (int i = 0; i < 6; i++)
+                if (!isfinite(d3.u[k][i])) abort();
+        }
+        drive3_free(&d3);
     } else if (strstr(err, "log.txt") == NULL) {
         abort(); /* a refusal names the file */
     }

@@ -1,0 +1,46 @@
+/* Strict number parsing for the text formats the tools read (the planar and 3-D logs): each
+ * helper reads one token at *s, advances *s past it and returns 0, or -1 leaving *s. */
+#ifndef LSLAM_TOOLS_TEXTPARSE_H
+#define LSLAM_TOOLS_TEXTPARSE_H
+
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+static inline int tp_i64(const char **s, int64_t *out)
+{
+    char *end;
+    errno = 0;
+    const long long v = strtoll(*s, &end, 10);
+    if (end == *s || errno != 0) {
+        return -1;
+    }
+    *out = (int64_t)v;
+    *s = end;
+    return 0;
+}
+
+/* a number that is finite as the float the core receives (1e39 is finite in double only) */
+static inline int tp_f64(const char **s, double *out)
+{
+    char *end;
+    const double v = strtod(*s, &end);
+    if (end == *s || !isfinite(v) || !isfinite((float)v)) {
+        return -1;
+    }
+    *out = v;
+    *s = end;
+    return 0;
+}
+
+/* 1 when only blanks remain */
+static inline int tp_end(const char *s)
+{
+    while (*s == ' ' || *s == '\t' || *s == '\r' || *s == '\n') {
+        s++;
+    }
+    return *s == '\0';
+}
+
+#endif
