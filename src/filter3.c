@@ -66,6 +66,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->ci_w_min = 0.05f;
     prm->ci_w_max = 0.95f;
     prm->ci_split = 1u;
+    prm->rotation_proposal = 1u;
 }
 
 /* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of

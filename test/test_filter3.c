@@ -468,6 +468,7 @@ static void rotations_spread_as_the_rate_noise(void **state)
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
+    prm.rotation_proposal = 0; /* the rates drawn from the motion model at every control */
     prm.motion = LSLAM3_MOTION_RIGID;
     prm.n_particles = 100;
     prm.sigma_w_rps[0] = 0.02f;

@@ -232,8 +232,10 @@ static void six_dof_run_beats_dead_reckoning(void **state)
                   r.dr_pos_err_mean, r.rot_err_mean_deg, r.dr_rot_err_mean_deg);
     assert_int_equal(r.steps, 1900);
     assert_int_equal(r.landmarks, 20);
-    assert_true(r.pos_err_mean < 0.26 && r.pos_err_mean < 0.3 * r.dr_pos_err_mean);
-    assert_true(r.rot_err_mean_deg < 21.0 && r.rot_err_mean_deg < r.dr_rot_err_mean_deg);
+    /* the default filter (bounded, rotation proposal; 0.085 m, 7.4 deg at seed 1); the motion
+     * model's rotation draws alone gave 0.24 m, 13 deg */
+    assert_true(r.pos_err_mean < 0.15 && r.pos_err_mean < 0.2 * r.dr_pos_err_mean);
+    assert_true(r.rot_err_mean_deg < 12.0 && r.rot_err_mean_deg < 0.5 * r.dr_rot_err_mean_deg);
     starry_free(&s);
 }
 

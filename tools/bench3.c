@@ -79,7 +79,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     if ((s = cli_get(v, spec, nspec, "runs")) && cli_u64("bench", "runs", s, 1, 10000, &runs) != 0) return 2;
     if ((s = cli_get(v, spec, nspec, "seed")) && cli_u64("bench", "seed", s, 0, UINT64_MAX / 2, &seed) != 0) return 2;
     const int known = cli_has(v, spec, nspec, "known-assoc");
-    uint64_t proposal = 0;
+    uint64_t proposal = 1; /* the filter's default */
     if ((s = cli_get(v, spec, nspec, "proposal")) && cli_u64("bench", "proposal", s, 0, 1, &proposal) != 0) return 2;
     const int quiet = cli_has(v, spec, nspec, "quiet");
     const int is_sim = sim3_is(sc);
@@ -157,7 +157,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         printf("\nscenario %s: %llu runs per cell, seeds %llu..%llu; %s association; errors against the truth, "
                "mean over the runs with its 95 %% interval%s\n", sc, (unsigned long long)runs, (unsigned long long)seed,
                (unsigned long long)(seed + runs - 1), known ? "known" : "unknown",
-               proposal ? "; L-SLAM with the rotation proposal" : "");
+               proposal ? "; L-SLAM with the rotation proposal" : "; L-SLAM drawing the rotation from the motion model");
         double ci;
         const double drm = mean_ci(dr, runs, &ci);
         printf("  %-16s        position %.3f +- %.3f m, final %.3f m, rotation %.2f deg\n", "dead reckoning", drm, ci,

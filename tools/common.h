@@ -20,7 +20,7 @@
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
     {"known-assoc", 0, "use the landmark ids of the log or dataset (known data association)"},     \
     {"ci-split", 1, "L-SLAM: 1 = split covariance intersection at re-entry (default 1), 0 = plain"},           \
-    {"proposal", 1, "L-SLAM: 1 = draw the heading from the proposal that includes the scan (default 1), 0 = from the motion model (the paper)"},     \
+    {"proposal", 1, "L-SLAM: 1 = draw the heading (6-DoF: the rotation) from the proposal that includes the scan (default 1), 0 = from the motion model (the paper)"},     \
     {"slip", 1, "isotropic position noise of wheel slip [m^2/s] (default 0)"},               \
     {"weigh-ignored", 1, "1 = an observation in the ignore band weighs its particle like a new landmark"}, \
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \

@@ -97,10 +97,11 @@ typedef struct {
     float ci_w_max;
     uint8_t ci_split; /**< 1: only the robot-correlated part of a frozen landmark's covariance is
                            inflated on re-entry (split CI); 0: all of it (plain CI) */
-    uint8_t rotation_proposal; /**< L-SLAM (both variants): 1 draws each particle's rotation at a
-                                    scan from a proposal that includes the scan (its deviation
-                                    a Gaussian kept with the position's filter since the last
-                                    scan); 0 draws the rates from the motion model (eq. 33) */
+    uint8_t rotation_proposal; /**< L-SLAM (both variants): 1 (default) draws each particle's
+                                    rotation at a scan from a proposal that includes the scan (its
+                                    deviation a Gaussian kept with the position's filter since the
+                                    last scan); 0 draws the rates from the motion model (eq. 33,
+                                    the paper's) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -189,7 +190,8 @@ typedef struct {
 
 /** The paper's 3-D simulation values (section 5.2): airplane, sigma_v 0.05 m/s, sigma_w 1 deg/s,
  *  sigma_range 0.1 m, sigma_angles 3 deg; 20 particles; the bounded variant with 30 active slots
- *  (at most LSLAM3_MAX_ACTIVE), no freezing by age, split CI over [0.05, 0.95]. O(1). */
+ *  (at most LSLAM3_MAX_ACTIVE), no freezing by age, split CI over [0.05, 0.95], the rotation
+ *  proposal. O(1). */
 void lslam3_params_default(lslam3_params_t *prm);
 
 /** Check the parameters and reset the filter to the known pose (p0, R0; R0 a rotation up to
