@@ -86,8 +86,10 @@ done
     && grep -q '"dead_reckoning": {"position_error_m": ' "$T/b3.json" && grep -q 'iso-accuracy' "$T/b3.out" \
     && grep -q 'paired per-run ratios' "$T/b3.out" \
     && ok "bench --scenario 3d-noloop writes the table, ratios, iso-accuracy and JSON" || { nok "bench 3-D"; cat "$T/b3.out"; }
-"$BIN" run --scenario 3d-loop32 --particles 4 --json "$T/r3.json" >/dev/null 2>&1 && grep -q '"loop_closure_error_m": ' "$T/r3.json" \
-    && ok "run --scenario 3d-loop32 reports the error at the loop's closure" || nok "run 3-D json"
+"$BIN" run --scenario 3d-loop32 --particles 4 --json "$T/r3.json" --plot "$T/r3.svg" >/dev/null 2>&1 \
+    && grep -q '"loop_closure_error_m": ' "$T/r3.json" && grep -q 'top (x-y)' "$T/r3.svg" && grep -q 'z \[m\]' "$T/r3-xz.svg" \
+    && ok "run --scenario 3d-loop32 reports the error at the loop's closure and draws the top and side views" \
+    || nok "run 3-D json / plot"
 "$BIN" run --scenario 3d-loop32 --filter paper >/dev/null 2>&1; [ $? -eq 2 ] && ok "run --scenario: an unknown 6-DoF filter is refused" \
     || nok "run --scenario bad filter"
 

@@ -147,6 +147,12 @@ static void dr_step(const drive3_t *d, size_t k, float p[3], float R[9])
 int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
                char *err, size_t errlen)
 {
+    return drive3_run_traced(d, prm, seed, trajectory, res, NULL, err, errlen);
+}
+
+int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory,
+                      drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen)
+{
     memset(res, 0, sizeof(*res));
     res->loop_closure_error_m = NAN;
     err[0] = '\0';
@@ -192,6 +198,9 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
         float p[3], R[9];
         lslam3_estimate(f, p, R);
         if (trajectory != NULL) drive3_tum(trajectory, d->t_us[k], p, R);
+        if (trace != NULL && trace->est != NULL) {
+            for (int i = 0; i < 3; i++) trace->est[k][i] = p[i];
+        }
         ne++;
         if (!d->has_truth) continue;
         const double e = dist3(p, d->p[k]);
@@ -222,6 +231,19 @@ int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FIL
         res->ms_p99 = tt.p99;
         res->ms_max = tt.max;
         res->landmarks = lslam3_landmark_count(f, 0);
+        if (trace != NULL && trace->map != NULL) {
+            uint16_t best = 0;
+            for (uint16_t i = 1; i < prm->n_particles; i++)
+                if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
+            trace->n_map = 0;
+            for (uint16_t l = 0; l < lslam3_landmark_count(f, best) && trace->n_map < trace->map_cap; l++) {
+                float m[3];
+                if (lslam3_landmark(f, best, l, m, NULL, NULL) == LSLAM_OK) {
+                    for (int i = 0; i < 3; i++) trace->map[trace->n_map][i] = m[i];
+                    trace->n_map++;
+                }
+            }
+        }
         res->resamples = c->resamples;
         res->pool_full = c->pool_full;
         res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;

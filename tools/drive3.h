@@ -60,6 +60,18 @@ typedef struct {
 int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
                char *err, size_t errlen);
 
+/* what drive3_run_traced also returns: the estimate's position at every step (est: d->n rows,
+ * the caller's; may be NULL) and the heaviest particle's map at the end (map: map_cap rows, the
+ * caller's; n_map set) */
+typedef struct {
+    double (*est)[3];
+    double (*map)[3];
+    size_t map_cap, n_map;
+} drive3_trace_t;
+
+int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory,
+                      drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen);
+
 /* the angle [deg] of the rotation between float R and double Rt */
 double drive3_rot_err_deg(const float R[9], const double Rt[9]);
 /* one TUM line "t x y z qx qy qz qw" of (p, R) */

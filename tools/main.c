@@ -147,6 +147,54 @@ static const cli_opt_t k_run_opts[] = {
     FILTER_TUNING_OPTS,
 };
 
+/* the 6-DoF run's pictures: the path (truth, estimate) and the map (true landmarks, the heaviest
+ * particle's) projected on the x-y plane (FILE) and the x-z plane (FILE with "-xz" before its
+ * extension) */
+static int plot3(const char *file, const char *what, const char *filter, const drive3_t *d, const drive3_trace_t *tr)
+{
+    char side[4200];
+    const char *dot = strrchr(file, '.');
+    const size_t stem = dot != NULL && strchr(dot, '/') == NULL ? (size_t)(dot - file) : strlen(file);
+    snprintf(side, sizeof(side), "%.*s-xz%s", (int)stem, file, dot != NULL && strchr(dot, '/') == NULL ? dot : ".svg");
+    const size_t n = d->n, nl = d->n_lm, nm = tr->n_map;
+    double *buf = calloc(2 * (2 * n + nl + nm) + 8, sizeof(double));
+    if (buf == NULL) return -1;
+    int rc = 0;
+    for (int plane = 0; plane < 2 && rc == 0; plane++) {
+        const int c = plane == 0 ? 1 : 2; /* the second coordinate: y, then z */
+        double *tp = buf, *ep = buf + 2 * n, *lp = buf + 4 * n, *mp = buf + 4 * n + 2 * nl;
+        for (size_t k = 0; k < n; k++) {
+            if (d->has_truth) {
+                tp[2 * k] = d->p[k][0];
+                tp[2 * k + 1] = d->p[k][c];
+            }
+            ep[2 * k] = tr->est[k][0];
+            ep[2 * k + 1] = tr->est[k][c];
+        }
+        for (size_t j = 0; j < nl && d->has_truth; j++) {
+            lp[2 * j] = d->lm[j][0];
+            lp[2 * j + 1] = d->lm[j][c];
+        }
+        for (size_t j = 0; j < nm; j++) {
+            mp[2 * j] = tr->map[j][0];
+            mp[2 * j + 1] = tr->map[j][c];
+        }
+        const svg_layer_t layers[] = {
+            {lp, d->has_truth ? nl : 0, 2, SVG_DOTS, "#999999", "true landmarks"},
+            {tp, d->has_truth ? n : 0, 2, SVG_LINE, "#333333", "true path"},
+            {mp, nm, 2, SVG_CROSS, "#d62728", "map (heaviest particle)"},
+            {ep, n, 2, SVG_LINE, "#1f77b4", "estimate"},
+        };
+        char title[256];
+        snprintf(title, sizeof(title), "%s, %s (6-DoF): %s view", what, filter, plane == 0 ? "top (x-y)" : "side (x-z)");
+        rc = svg_plot_axes(plane == 0 ? file : side, title, "x [m]", plane == 0 ? "y [m]" : "z [m]", layers,
+                           sizeof(layers) / sizeof(layers[0]));
+    }
+    free(buf);
+    if (rc == 0) printf("  pictures: %s (x-y), %s (x-z)\n", file, side);
+    return rc;
+}
+
 /* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (bounded or exact) on the stereo +
  * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
 static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario, const char *logdir)
@@ -168,7 +216,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
-                                              "smooth", "batch-noise", "plot", "landmarks", "heading-oracle",
+                                              "smooth", "batch-noise", "landmarks", "heading-oracle",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
                                               "noise-range", "noise-bearing-deg"};
@@ -240,14 +288,28 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     FILE *tf = NULL;
     int rc = 0;
     drive3_result_t r;
-    if (traj && (tf = fopen(traj, "w")) == NULL) {
+    const char *plot = cli_get(v, spec, n, "plot");
+    drive3_trace_t tr;
+    memset(&tr, 0, sizeof(tr));
+    if (plot != NULL) {
+        tr.est = calloc(d->n, sizeof(*tr.est));
+        tr.map_cap = LSLAM3_MAX_LANDMARKS;
+        tr.map = calloc(tr.map_cap, sizeof(*tr.map));
+    }
+    if (plot != NULL && (tr.est == NULL || tr.map == NULL)) {
+        fprintf(stderr, "lslam run: out of memory\n");
+        rc = 1;
+    } else if (traj && (tf = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
         rc = 1;
     } else {
-        rc = drive3_run(d, &prm, seed, tf, &r, err, sizeof(err)) != 0;
+        rc = drive3_run_traced(d, &prm, seed, tf, &r, plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
         if (tf && fclose(tf) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
+    if (rc == 0 && plot != NULL && plot3(plot, what, fname, d, &tr) != 0) rc = 1;
+    free(tr.est);
+    free(tr.map);
     const int scored = d->has_truth;
     starry_free(&sn);
     drive3_free(&sim);

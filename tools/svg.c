@@ -58,6 +58,12 @@ static double grid_step(double span)
 
 int svg_plot(const char *file, const char *title, const svg_layer_t *layers, size_t n_layers)
 {
+    return svg_plot_axes(file, title, "x [m]", "y [m]", layers, n_layers);
+}
+
+int svg_plot_axes(const char *file, const char *title, const char *xlabel, const char *ylabel, const svg_layer_t *layers,
+                  size_t n_layers)
+{
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (size_t l = 0; l < n_layers; l++) {
         for (size_t i = 0; i < layers[l].n; i++) {
@@ -121,9 +127,9 @@ int svg_plot(const char *file, const char *title, const svg_layer_t *layers, siz
         fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n", left - 6,
                 top + (y1 - gy) * sc + 4, fabs(gy) < 1e-9 * step ? 0.0 : gy);
     }
-    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">x [m]</text>\n", left + w / 2, top + h + 32);
-    fprintf(fp, "<text x=\"14\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 14 %.1f)\">y [m]</text>\n",
-            top + h / 2, top + h / 2);
+    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", left + w / 2, top + h + 32, xlabel);
+    fprintf(fp, "<text x=\"14\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 14 %.1f)\">%s</text>\n",
+            top + h / 2, top + h / 2, ylabel);
     fprintf(fp, "</g>\n");
     for (size_t l = 0; l < n_layers; l++) {
         const svg_layer_t *L = &layers[l];

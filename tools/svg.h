@@ -17,6 +17,9 @@ typedef struct {
 
 /* a map/path plot with equal axes and a legend; 0 on success */
 int svg_plot(const char *file, const char *title, const svg_layer_t *layers, size_t n_layers);
+/* the same with the axes' labels */
+int svg_plot_axes(const char *file, const char *title, const char *xlabel, const char *ylabel, const svg_layer_t *layers,
+                  size_t n_layers);
 
 /* a table of numbers as coloured cells (green < 1 < red), with row and column labels */
 int svg_heatmap(const char *file, const char *title, const char *const *rows, size_t n_rows,
