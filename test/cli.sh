@@ -27,9 +27,17 @@ expect 2 "unknown dataset" "$BIN" run --dataset moon
 expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
 expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
-expect 2 "6-DoF filters built so far: lslam-exact" "$BIN" run --dataset starry-night --filter fastslam2
+expect 2 "6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2" "$BIN" run --dataset starry-night --filter lslam-paper
+expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --window 5
+expect 2 "a 3-D scenario simulated in memory" "$BIN" run --scenario planar-paper
+expect 2 "--sim-seed applies to a simulated scenario only" "$BIN" run --dataset starry-night --sim-seed 2
+expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --laps 2 --out /tmp/lslam-cli-never
+expect 2 "the 6-DoF filters built so far" "$BIN" bench --scenario 3d-noloop --filters lslam-paper
+expect 2 "does not apply to 3d-noloop (a planar option)" "$BIN" bench --scenario 3d-noloop --sweep
+mkdir -p "$T/bad3" && printf '# lslam-log3 1\n# vehicle boat\n' >"$T/bad3/log.txt"
+expect 1 "log.txt:2: expected one '# vehicle airplane|rigid'" "$BIN" run "$T/bad3"
 expect 2 "expected an integer in" "$BIN" run --dataset starry-night --particles 0
-expect 2 "does not apply to --dataset starry-night" "$BIN" run --dataset starry-night --gate 9
+expect 2 "does not apply to starry-night" "$BIN" run --dataset starry-night --gate 9
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x
