@@ -211,18 +211,6 @@ int log_write_dir(const drive_log_t *g, const char *dir)
 
 /* ---- reading ---------------------------------------------------------------------------- */
 
-typedef struct {
-    const char *file;
-    long line;
-    char *err;
-    size_t errlen;
-} rd_ctx_t;
-
-static int fail(rd_ctx_t *c, const char *what)
-{
-    snprintf(c->err, c->errlen, "%s:%ld: %s", c->file, c->line, what);
-    return -1;
-}
 
 /* what the reader has seen of the vehicle: its header and the odometry records' kind */
 typedef struct {
@@ -231,7 +219,7 @@ typedef struct {
     int odometry; /* 0 none yet, 'C' or 'R' */
 } rd_vehicle_t;
 
-static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t *vh)
+static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t *vh)
 {
     log_meta_t *m = &g->meta;
     char key[32];
@@ -242,17 +230,17 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
     s += used;
     double v[4];
     if (strcmp(key, "scenario") == 0) {
-        if (sscanf(s, " %63s", m->scenario) != 1) return fail(c, "scenario needs a name");
+        if (sscanf(s, " %63s", m->scenario) != 1) return tp_fail(c, "scenario needs a name");
     } else if (strcmp(key, "seed") == 0) {
         unsigned long long sd;
-        if (sscanf(s, " %llu", &sd) != 1) return fail(c, "seed needs a number");
+        if (sscanf(s, " %llu", &sd) != 1) return tp_fail(c, "seed needs a number");
         m->seed = sd;
     } else if (strcmp(key, "car") == 0) {
         const char *q = s;
         if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || tp_f64(&q, &v[2]) != 0 ||
             tp_f64(&q, &v[3]) != 0 || !tp_end(q))
-            return fail(c, "car needs L H a b");
-        if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
+            return tp_fail(c, "car needs L H a b");
+        if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
         vh->vehicle = 'c';
         m->car.L_m = (float)v[0];
         m->car.H_m = (float)v[1];
@@ -260,24 +248,24 @@ static int parse_header(drive_log_t *g, const char *s, rd_ctx_t *c, rd_vehicle_t
         m->car.b_m = (float)v[3];
         m->car.motion = LSLAM_MOTION_CAR;
     } else if (strcmp(key, "robot") == 0) {
-        if (vh->version < 2) return fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
+        if (vh->version < 2) return tp_fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
         const char *q = s;
         if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || !tp_end(q))
-            return fail(c, "robot needs a b (the sensor from the centre of rotation)");
-        if (vh->vehicle != 0) return fail(c, "a log has one vehicle line");
-        if (vh->odometry == 'C') return fail(c, "'# robot' after car odometry (C) records");
+            return tp_fail(c, "robot needs a b (the sensor from the centre of rotation)");
+        if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
+        if (vh->odometry == 'C') return tp_fail(c, "'# robot' after car odometry (C) records");
         vh->vehicle = 'r';
         m->car = lslam_vehicle_rate((float)v[0], (float)v[1]);
     } else if (strcmp(key, "noise") == 0) {
         if (sscanf(s, " %lf %lf %lf %lf", &m->sigma_v, &m->sigma_steer, &m->sigma_range, &m->sigma_bearing) != 4)
-            return fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing");
+            return tp_fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing");
     } else if (strcmp(key, "sensor") == 0) {
-        if (sscanf(s, " %lf %lf", &m->max_range, &m->fov) != 2) return fail(c, "sensor needs max_range fov");
+        if (sscanf(s, " %lf %lf", &m->max_range, &m->fov) != 2) return tp_fail(c, "sensor needs max_range fov");
     } else if (strcmp(key, "association") == 0) {
-        if (sscanf(s, " %lf %lf", &m->gate_chi2, &m->new_chi2) != 2) return fail(c, "association needs gate new");
+        if (sscanf(s, " %lf %lf", &m->gate_chi2, &m->new_chi2) != 2) return tp_fail(c, "association needs gate new");
     } else if (strcmp(key, "start") == 0) {
         if (sscanf(s, " %lf %lf %lf", &m->start_x, &m->start_y, &m->start_phi) != 3)
-            return fail(c, "start needs x y phi");
+            return tp_fail(c, "start needs x y phi");
     }
     return 0;
 }
@@ -309,7 +297,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         snprintf(err, errlen, "%s: %s", file, strerror(errno));
         return -1;
     }
-    rd_ctx_t c = {file, 0, err, errlen};
+    tp_ctx_t c = {file, 0, err, errlen};
     char *line = NULL;
     size_t cap = 0;
     ssize_t len;
@@ -331,7 +319,7 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 int64_t ver = 0;
                 vh.version = tp_i64(&q, &ver) == 0 && tp_end(q) && (ver == 1 || ver == 2) ? (int)ver : 0;
                 if (vh.version != 1 && vh.version != 2) {
-                    rc = fail(&c, "unsupported log version (this reader knows versions 1 and 2)");
+                    rc = tp_fail(&c, "unsupported log version (this reader knows versions 1 and 2)");
                 }
                 continue;
             }
@@ -339,18 +327,18 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
             continue;
         }
         if (!seen_magic) {
-            rc = fail(&c, "not an lslam log: the first line must be '# lslam-log 2' (or 1)");
+            rc = tp_fail(&c, "not an lslam log: the first line must be '# lslam-log 2' (or 1)");
             break;
         }
         const char kind = s[0];
         s++;
         int64_t t;
         if (tp_i64(&s, &t) != 0) {
-            rc = fail(&c, "expected a time stamp in integer microseconds");
+            rc = tp_fail(&c, "expected a time stamp in integer microseconds");
             break;
         }
         if (t < last_t) {
-            rc = fail(&c, "time goes backwards");
+            rc = tp_fail(&c, "time goes backwards");
             break;
         }
         last_t = t;
@@ -358,34 +346,34 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
             double v;
             double st;
             if (kind == 'R' && vh.version < 2) {
-                rc = fail(&c, "a rate odometry line (R) needs '# lslam-log 2'");
+                rc = tp_fail(&c, "a rate odometry line (R) needs '# lslam-log 2'");
                 break;
             }
             if (kind == 'R' ? vh.vehicle != 'r' : vh.vehicle == 'r') {
-                rc = fail(&c, kind == 'R' ? "a rate odometry line (R) needs the '# robot a b' header"
+                rc = tp_fail(&c, kind == 'R' ? "a rate odometry line (R) needs the '# robot a b' header"
                                           : "a car odometry line (C) in a log of a '# robot' (use R t_us v_mps omega_rps)");
                 break;
             }
             vh.odometry = kind;
             if (tp_f64(&s, &v) != 0 || tp_f64(&s, &st) != 0 || !tp_end(s)) {
-                rc = fail(&c, kind == 'R' ? "a rate odometry line is 'R t_us v_mps omega_rps' with finite values"
+                rc = tp_fail(&c, kind == 'R' ? "a rate odometry line is 'R t_us v_mps omega_rps' with finite values"
                                           : "a control line is 'C t_us v_mps steer_rad' with finite values");
                 break;
             }
             if (log_add_control(g, t, (float)v, (float)st) != 0) {
-                rc = fail(&c, "out of memory");
+                rc = tp_fail(&c, "out of memory");
             }
         } else if (kind == 'O') {
             int64_t n;
             if (tp_i64(&s, &n) != 0 || n < 0 || n > LSLAM_MAX_OBS) {
-                rc = fail(&c, "an observation line is 'O t_us n (range bearing id){n}' with n <= LSLAM_MAX_OBS");
+                rc = tp_fail(&c, "an observation line is 'O t_us n (range bearing id){n}' with n <= LSLAM_MAX_OBS");
                 break;
             }
             for (int64_t k = 0; k < n && rc == 0; k++) {
                 double r;
                 double b;
                 if (tp_f64(&s, &r) != 0 || tp_f64(&s, &b) != 0) {
-                    rc = fail(&c, "observation: expected finite range and bearing");
+                    rc = tp_fail(&c, "observation: expected finite range and bearing");
                     break;
                 }
                 while (*s == ' ' || *s == '\t') {
@@ -397,13 +385,13 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 } else {
                     int64_t iv;
                     if (tp_i64(&s, &iv) != 0 || iv < 0 || iv >= (int64_t)LSLAM_ID_UNKNOWN) {
-                        rc = fail(&c, "observation: expected a landmark id or '-'");
+                        rc = tp_fail(&c, "observation: expected a landmark id or '-'");
                         break;
                     }
                     id = (uint32_t)iv;
                 }
                 if (!(r > 0.0)) {
-                    rc = fail(&c, "observation: range must be > 0");
+                    rc = tp_fail(&c, "observation: range must be > 0");
                     break;
                 }
                 buf[k].range_m = (float)r;
@@ -411,13 +399,13 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
                 buf[k].id = id;
             }
             if (rc == 0 && !tp_end(s)) {
-                rc = fail(&c, "observation line: more values than its count says");
+                rc = tp_fail(&c, "observation line: more values than its count says");
             }
             if (rc == 0 && log_add_scan(g, t, buf, (uint16_t)n) != 0) {
-                rc = fail(&c, "out of memory");
+                rc = tp_fail(&c, "out of memory");
             }
         } else {
-            rc = fail(&c, "unknown line type (expected C, R, O or #)");
+            rc = tp_fail(&c, "unknown line type (expected C, R, O or #)");
         }
     }
     free(line);

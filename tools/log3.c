@@ -137,18 +137,6 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir)
 }
 
 /* ---- reading ------------------------------------------------------------------------------- */
-typedef struct {
-    const char *file;
-    long line;
-    char *err;
-    size_t errlen;
-} ctx_t;
-
-static int fail(ctx_t *c, const char *what)
-{
-    snprintf(c->err, c->errlen, "%s:%ld: %s", c->file, c->line, what);
-    return -1;
-}
 
 /* n numbers (finite as floats) into v */
 static int nums(const char **s, double *v, int n)
@@ -210,7 +198,7 @@ static int grow_obs(drive3_t *d, size_t need)
     return 0;
 }
 
-static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *loop_t)
+static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t *loop_t)
 {
     char line[65536];
     size_t cap = 0;
@@ -218,11 +206,11 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
     int sensor_pts = -1;
     while (fgets(line, sizeof(line), fp) != NULL) {
         c->line++;
-        if (strchr(line, '\n') == NULL && !feof(fp)) return fail(c, "line too long");
+        if (strchr(line, '\n') == NULL && !feof(fp)) return tp_fail(c, "line too long");
         const char *s = line;
         if (c->line == 1) {
             if (strncmp(line, LOG3_MAGIC, strlen(LOG3_MAGIC)) != 0 || !tp_end(line + strlen(LOG3_MAGIC)))
-                return fail(c, "expected '" LOG3_MAGIC "' as the first line");
+                return tp_fail(c, "expected '" LOG3_MAGIC "' as the first line");
             continue;
         }
         if (tp_end(s)) continue;
@@ -234,21 +222,21 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
             double v[12];
             if (d->n > 0 && (strcmp(key, "vehicle") == 0 || strcmp(key, "sensor") == 0 || strcmp(key, "noise") == 0 ||
                              strcmp(key, "start") == 0))
-                return fail(c, "a header line after the first record");
+                return tp_fail(c, "a header line after the first record");
             if (strcmp(key, "scenario") == 0) {
                 char name[64] = "";
-                if (sscanf(s, "%63s", name) != 1) return fail(c, "expected '# scenario NAME'");
+                if (sscanf(s, "%63s", name) != 1) return tp_fail(c, "expected '# scenario NAME'");
                 snprintf(m->scenario, sizeof(m->scenario), "%s", name);
             } else if (strcmp(key, "seed") == 0) {
                 int64_t sd;
-                if (tp_i64(&s, &sd) != 0 || sd < 0 || !tp_end(s)) return fail(c, "expected '# seed N'");
+                if (tp_i64(&s, &sd) != 0 || sd < 0 || !tp_end(s)) return tp_fail(c, "expected '# seed N'");
                 m->seed = (uint64_t)sd;
             } else if (strcmp(key, "vehicle") == 0) {
                 char name[16] = "";
                 int n2 = 0;
                 if ((seen & 1u) || sscanf(s, "%15s%n", name, &n2) != 1 || !tp_end(s + n2) ||
                     (strcmp(name, "airplane") != 0 && strcmp(name, "rigid") != 0))
-                    return fail(c, "expected one '# vehicle airplane|rigid'");
+                    return tp_fail(c, "expected one '# vehicle airplane|rigid'");
                 d->motion = strcmp(name, "airplane") == 0 ? LSLAM3_MOTION_AIRPLANE : LSLAM3_MOTION_RIGID;
                 seen |= 1u;
             } else if (strcmp(key, "sensor") == 0) {
@@ -256,18 +244,18 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
                 int n2 = 0;
                 if ((seen & 2u) || sscanf(s, "%15s%n", name, &n2) != 1 ||
                     (strcmp(name, "spherical") != 0 && strcmp(name, "points") != 0))
-                    return fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
+                    return tp_fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
                 s += n2;
                 if (nums(&s, v, 1) != 0 || !(v[0] > 0) || !tp_end(s))
-                    return fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
+                    return tp_fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
                 sensor_pts = strcmp(name, "points") == 0;
                 m->max_range = (float)v[0];
                 seen |= 2u;
             } else if (strcmp(key, "noise") == 0) {
                 if ((seen & 4u) || nums(&s, v, 9) != 0 || !tp_end(s))
-                    return fail(c, "expected '# noise sv_x sv_y sv_z sw_x sw_y sw_z s_range s_az s_el'");
+                    return tp_fail(c, "expected '# noise sv_x sv_y sv_z sw_x sw_y sw_z s_range s_az s_el'");
                 for (int i = 0; i < 9; i++)
-                    if (!(v[i] >= 0) || (i >= 6 && !(v[i] > 0))) return fail(c, "noise must be >= 0 (measurement > 0)");
+                    if (!(v[i] >= 0) || (i >= 6 && !(v[i] > 0))) return tp_fail(c, "noise must be >= 0 (measurement > 0)");
                 for (int i = 0; i < 3; i++) {
                     m->sigma_v[i] = (float)v[i];
                     m->sigma_w[i] = (float)v[3 + i];
@@ -278,27 +266,27 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
                 seen |= 4u;
             } else if (strcmp(key, "start") == 0) {
                 if ((seen & 8u) || nums(&s, v, 12) != 0 || !tp_end(s))
-                    return fail(c, "expected '# start x y z r00 r01 r02 r10 r11 r12 r20 r21 r22'");
+                    return tp_fail(c, "expected '# start x y z r00 r01 r02 r10 r11 r12 r20 r21 r22'");
                 memcpy(d->start_p, v, sizeof(d->start_p));
                 memcpy(d->start_R, &v[3], sizeof(d->start_R));
                 seen |= 8u;
             } else if (strcmp(key, "loop") == 0) {
-                if (tp_i64(&s, loop_t) != 0 || !tp_end(s)) return fail(c, "expected '# loop T_US'");
+                if (tp_i64(&s, loop_t) != 0 || !tp_end(s)) return tp_fail(c, "expected '# loop T_US'");
             }
             continue; /* other '#' lines are comments */
         }
-        if (seen != 15u) return fail(c, "a record before the header lines (vehicle, sensor, noise, start)");
+        if (seen != 15u) return tp_fail(c, "a record before the header lines (vehicle, sensor, noise, start)");
         const char kind = s[0];
         s++;
         int64_t t;
-        if (tp_i64(&s, &t) != 0) return fail(c, "expected a record 'U|O|P T_US ...'");
+        if (tp_i64(&s, &t) != 0) return tp_fail(c, "expected a record 'U|O|P T_US ...'");
         if (kind == 'U') {
             const int nu = d->motion == LSLAM3_MOTION_AIRPLANE ? 3 : 6;
             double v[6];
             if (nums(&s, v, nu) != 0 || !tp_end(s))
-                return fail(c, nu == 3 ? "expected 'U T_US v wx wy'" : "expected 'U T_US vx vy vz wx wy wz'");
-            if (d->n > 0 && t <= d->t_us[d->n - 1]) return fail(c, "time must increase from one control to the next");
-            if (grow_steps(d, &cap, d->n + 1) != 0) return fail(c, "out of memory");
+                return tp_fail(c, nu == 3 ? "expected 'U T_US v wx wy'" : "expected 'U T_US vx vy vz wx wy wz'");
+            if (d->n > 0 && t <= d->t_us[d->n - 1]) return tp_fail(c, "time must increase from one control to the next");
+            if (grow_steps(d, &cap, d->n + 1) != 0) return tp_fail(c, "out of memory");
             d->t_us[d->n] = t;
             memset(d->u[d->n], 0, sizeof(d->u[0]));
             for (int i = 0; i < nu; i++) d->u[d->n][i] = (float)v[i];
@@ -306,26 +294,26 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
             d->count[d->n] = 0;
             d->n++;
         } else if (kind == 'O' || kind == 'P') {
-            if ((kind == 'P') != sensor_pts) return fail(c, sensor_pts ? "a 'P' log has no 'O' scans" : "an 'O' log has no 'P' scans");
+            if ((kind == 'P') != sensor_pts) return tp_fail(c, sensor_pts ? "a 'P' log has no 'O' scans" : "an 'O' log has no 'P' scans");
             if (d->n == 0 || t != d->t_us[d->n - 1] || d->count[d->n - 1] != 0)
-                return fail(c, "a scan must follow its step's control, at the same time, one per step");
+                return tp_fail(c, "a scan must follow its step's control, at the same time, one per step");
             int64_t nob;
             if (tp_i64(&s, &nob) != 0 || nob < 0 || nob > LSLAM3_MAX_OBS)
-                return fail(c, "expected the number of observations (0..LSLAM3_MAX_OBS)");
-            if (grow_obs(d, d->n_obs + (size_t)nob) != 0) return fail(c, "out of memory");
+                return tp_fail(c, "expected the number of observations (0..LSLAM3_MAX_OBS)");
+            if (grow_obs(d, d->n_obs + (size_t)nob) != 0) return tp_fail(c, "out of memory");
             for (int64_t j = 0; j < nob; j++) {
                 double v[9];
                 uint32_t id;
                 if (kind == 'P') {
                     if (nums(&s, v, 9) != 0 || parse_id(&s, &id) != 0)
-                        return fail(c, "expected n times 'x y z qxx qxy qxz qyy qyz qzz id' ('-': no id)");
+                        return tp_fail(c, "expected n times 'x y z qxx qxy qxz qyy qyz qzz id' ('-': no id)");
                     lslam3_point_t *o = &d->pts[d->n_obs + (size_t)j];
                     for (int i = 0; i < 3; i++) o->z[i] = (float)v[i];
                     for (int i = 0; i < 6; i++) o->Q[i] = (float)v[3 + i];
                     o->id = id;
                 } else {
                     if (nums(&s, v, 3) != 0 || parse_id(&s, &id) != 0)
-                        return fail(c, "expected n times 'range az el id' ('-': no id)");
+                        return tp_fail(c, "expected n times 'range az el id' ('-': no id)");
                     lslam3_obs_t *o = &d->sph[d->n_obs + (size_t)j];
                     o->range_m = (float)v[0];
                     o->az_rad = (float)v[1];
@@ -333,16 +321,16 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, ctx_t *c, int64_t *lo
                     o->id = id;
                 }
             }
-            if (!tp_end(s)) return fail(c, "more values than the scan's count");
+            if (!tp_end(s)) return tp_fail(c, "more values than the scan's count");
             d->count[d->n - 1] = (uint16_t)nob;
             d->n_obs += (size_t)nob;
         } else {
-            return fail(c, "unknown record (U, O, P)");
+            return tp_fail(c, "unknown record (U, O, P)");
         }
     }
-    if (c->line == 0) return fail(c, "empty file");
-    if (seen != 15u) return fail(c, "the header lines vehicle, sensor, noise and start are required");
-    if (d->n == 0) return fail(c, "no control record");
+    if (c->line == 0) return tp_fail(c, "empty file");
+    if (seen != 15u) return tp_fail(c, "the header lines vehicle, sensor, noise and start are required");
+    if (d->n == 0) return tp_fail(c, "no control record");
     return 0;
 }
 
@@ -352,10 +340,10 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
     snprintf(p, sizeof(p), "%s/truth.txt", dir);
     FILE *ft = fopen(p, "r");
     if (ft == NULL) return 1; /* no truth */
-    ctx_t c = {p, 0, err, errlen};
+    tp_ctx_t c = {p, 0, err, errlen};
     d->p = calloc(d->n, sizeof(*d->p));
     d->R = calloc(d->n, sizeof(*d->R));
-    int rc = d->p && d->R ? 0 : fail(&c, "out of memory");
+    int rc = d->p && d->R ? 0 : tp_fail(&c, "out of memory");
     char line[1024];
     size_t k = 0;
     while (rc == 0 && fgets(line, sizeof(line), ft) != NULL) {
@@ -365,9 +353,9 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
         int64_t t;
         double v[12];
         if (tp_i64(&s, &t) != 0 || nums(&s, v, 12) != 0 || !tp_end(s)) {
-            rc = fail(&c, "expected 'T_US x y z r00 .. r22'");
+            rc = tp_fail(&c, "expected 'T_US x y z r00 .. r22'");
         } else if (k >= d->n || t != d->t_us[k]) {
-            rc = fail(&c, "one truth line per step, at its control's time");
+            rc = tp_fail(&c, "one truth line per step, at its control's time");
         } else {
             memcpy(d->p[k], v, sizeof(d->p[0]));
             memcpy(d->R[k], &v[3], sizeof(d->R[0]));
@@ -377,13 +365,13 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
     fclose(ft);
     if (rc == 0 && k != d->n) {
         c.line++;
-        rc = fail(&c, "fewer truth lines than steps");
+        rc = tp_fail(&c, "fewer truth lines than steps");
     }
     if (rc != 0) return -1;
     snprintf(p, sizeof(p), "%s/landmarks.txt", dir);
     FILE *fl = fopen(p, "r");
     if (fl != NULL) {
-        ctx_t cl = {p, 0, err, errlen};
+        tp_ctx_t cl = {p, 0, err, errlen};
         size_t cap = 0;
         while (rc == 0 && fgets(line, sizeof(line), fl) != NULL) {
             cl.line++;
@@ -392,14 +380,14 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
             int64_t id;
             double v[3];
             if (tp_i64(&s, &id) != 0 || id != (int64_t)d->n_lm + 1 || nums(&s, v, 3) != 0 || !tp_end(s)) {
-                rc = fail(&cl, "expected 'ID x y z', ids 1, 2, ... in order");
+                rc = tp_fail(&cl, "expected 'ID x y z', ids 1, 2, ... in order");
                 break;
             }
             if (d->n_lm == cap) {
                 cap = cap ? 2 * cap : 256;
                 double (*lm)[3] = realloc(d->lm, cap * sizeof(*lm));
                 if (lm == NULL) {
-                    rc = fail(&cl, "out of memory");
+                    rc = tp_fail(&cl, "out of memory");
                     break;
                 }
                 d->lm = lm;
@@ -423,7 +411,7 @@ int log3_read_dir(drive3_t *d, log3_meta_t *m, const char *path, char *err, size
         snprintf(err, errlen, "cannot read %s: %s", p, strerror(errno));
         return -1;
     }
-    ctx_t c = {p, 0, err, errlen};
+    tp_ctx_t c = {p, 0, err, errlen};
     int64_t loop_t = INT64_MIN;
     /* the observation array's kind from the header: read it first */
     char line[256];
@@ -440,7 +428,7 @@ int log3_read_dir(drive3_t *d, log3_meta_t *m, const char *path, char *err, size
         d->sph = malloc(sizeof(*d->sph));
     }
     d->lm = malloc(sizeof(*d->lm));
-    int rc = (d->pts || d->sph) && d->lm ? read_log(d, m, fp, &c, &loop_t) : fail(&c, "out of memory");
+    int rc = (d->pts || d->sph) && d->lm ? read_log(d, m, fp, &c, &loop_t) : tp_fail(&c, "out of memory");
     fclose(fp);
     if (rc == 0) {
         char dir[4200];

@@ -1,12 +1,30 @@
-/* Strict number parsing for the text formats the tools read (the planar and 3-D logs): each
- * helper reads one token at *s, advances *s past it and returns 0, or -1 leaving *s. */
+/* Strict parsing for the text formats the tools read (the planar and 3-D logs): refusals that
+ * name FILE:LINE, and number helpers that read one token at *s, advance *s past it and return 0,
+ * or -1 leaving *s. */
 #ifndef LSLAM_TOOLS_TEXTPARSE_H
 #define LSLAM_TOOLS_TEXTPARSE_H
 
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
+
+/* where a reader is: the file and line its refusals name */
+typedef struct {
+    const char *file;
+    long line;
+    char *err;
+    size_t errlen;
+} tp_ctx_t;
+
+/* err = "FILE:LINE: what"; returns -1 */
+static inline int tp_fail(tp_ctx_t *c, const char *what)
+{
+    snprintf(c->err, c->errlen, "%s:%ld: %s", c->file, c->line, what);
+    return -1;
+}
 
 static inline int tp_i64(const char **s, int64_t *out)
 {
