@@ -749,10 +749,11 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
  * beyond both thresholds cut after a few operations), or the one with the observation's id;
  * resolved over the scan; the rest decided new or ignored. Returns the matches, listed in
  * as.mlist by likelihood. O(m L) */
-static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_point_t *obs, uint16_t n_in)
+static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam3_point_t *obs, uint16_t n)
 {
-    /* n_in was checked against LSLAM3_MAX_OBS by the call; the bound again for the compiler */
-    const uint16_t n = n_in <= LSLAM3_MAX_OBS ? n_in : (uint16_t)LSLAM3_MAX_OBS;
+    if (n > LSLAM3_MAX_OBS) { /* checked by the call; the bound again for the compiler */
+        n = LSLAM3_MAX_OBS;
+    }
     const lslam3_params_t *prm = &f->prm;
     lslam_assoc_t *as = &f->as;
     const float far = prm->new_chi2; /* >= gate_chi2 */
