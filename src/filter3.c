@@ -59,6 +59,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->max_speed_mps = 50.0f;
     prm->max_rate_rps = 10.0f;
     prm->max_obs_range_m = 1000.0f;
+    prm->min_obs_range_m = 0.01f;
     prm->max_gap_ms = 1000u;
     prm->variant = LSLAM3_BOUNDED;
     prm->active_slots = LSLAM3_MAX_ACTIVE < 30 ? LSLAM3_MAX_ACTIVE : 30;
@@ -113,7 +114,7 @@ static lslam_status_t check(const lslam3_params_t *p)
          p->known_association <= 1u && p->gate_chi2 > 0.0f && in(p->gate_chi2, 0.0f, big) &&
          in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
-         in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && p->max_gap_ms >= 1u &&
+         in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && in(p->min_obs_range_m, 0.0f, p->max_obs_range_m) && p->max_gap_ms >= 1u &&
          p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM2 && p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
          p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u;
@@ -1319,6 +1320,9 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
         if (obs[k].range_m > prm->max_obs_range_m) {
             return refuse(f, LSLAM_ERR_LIMIT);
         }
+        if (obs[k].range_m < prm->min_obs_range_m) {
+            return refuse(f, LSLAM_ERR_LIMIT);
+        }
     }
     if (t_us < f->t_us) {
         return refuse(f, LSLAM_ERR_TIME);
@@ -1355,6 +1359,10 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
         }
         if (!(q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <=
               f->prm.max_obs_range_m * f->prm.max_obs_range_m)) {
+            return refuse(f, LSLAM_ERR_LIMIT);
+        }
+        if (q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <
+            f->prm.min_obs_range_m * f->prm.min_obs_range_m) {
             return refuse(f, LSLAM_ERR_LIMIT);
         }
     }

@@ -92,8 +92,11 @@ static void bad_inputs_change_nothing(void **state)
     obs[2].el_rad = 0.1f;
     obs[0].range_m = 2e3f;
     assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_LIMIT);
+    obs[0].range_m = 1e-38f; /* nearer than min_obs_range_m: its covariance would underflow */
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_LIMIT);
+    obs[0].range_m = 2.0f;
     assert_true(same_but_counters(f, before));
-    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 10);
+    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 11);
     /* parameters: refused whole, the filter untouched */
     lslam3_params_t bad = prm;
     bad.n_particles = 0;
@@ -151,12 +154,17 @@ static void bad_inputs_change_nothing(void **state)
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
     pts[1].z[2] = 2e3f;
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    const float z1[3] = {pts[1].z[0], pts[1].z[1], pts[1].z[2]};
+    pts[1].z[0] = pts[1].z[1] = 0.0f;
+    pts[1].z[2] = 0.001f;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    memcpy(pts[1].z, z1, sizeof(z1));
     pts[1].z[2] = 0.3f;
     assert_int_equal(lslam3_observe_points(f, 1000000, pts, 2), LSLAM_ERR_TIME);
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, LSLAM3_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
     assert_int_equal(lslam3_observe_points(f, 1200000, NULL, 1), LSLAM_ERR_ARG);
     assert_true(same_but_counters(f, before));
-    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 8);
+    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 9);
     /* and the valid points go in */
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_OK);
     free(f);

@@ -88,6 +88,9 @@ typedef struct {
     float max_speed_mps;     /**< physical limits of the inputs (LSLAM_ERR_LIMIT beyond) */
     float max_rate_rps;
     float max_obs_range_m;
+    float min_obs_range_m;   /**< an observation nearer than this (a range, a point's distance) is
+                                  refused, LSLAM_ERR_LIMIT: no sensor measures it, and at ~0 its
+                                  first-order covariance underflows (default 0.01 m) */
     uint32_t max_gap_ms; /**< an interval longer than this is integrated over max_gap_ms only */
     /* the bounded variant */
     uint16_t active_slots;  /**< landmarks in the dense filter at once: 1..LSLAM3_MAX_ACTIVE */
@@ -224,14 +227,14 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
  *  and the particles resampled when the effective sample size is low. O(P m n^2).
  *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_CAPACITY (n > LSLAM3_MAX_OBS);
  *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
- *  max_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
+ *  max_obs_range_m or below min_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
  *  rejected_inputs. */
 lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
 
 /** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
  *  azimuth and elevation. O(P m (K + n^2)).
  *  @return as lslam3_observe(); LSLAM_ERR_NUMERIC also for a covariance that is not positive
- *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m. */
+ *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m or nearer than min_obs_range_m. */
 lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
 
 /** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest

@@ -5,12 +5,13 @@
  * sample: the estimate is finite and its rotation orthonormal, the weights are normalised after an
  * accepted scan (the heaviest 0, none positive), every landmark finite, the counters agree.
  *
- * NOT YET IN `make test` / `make fuzz` (FUZZ_NAMES): its first 50 000 inputs found an open defect,
- * kept in test/fuzz/regressions/ingest3/tiny-range-negative-variance - a spherical observation at
- * a range of about 1e-38 m (accepted: only range <= 0 is refused) gives a landmark whose variance
- * goes negative in the dense update. Next: a minimum range in the parameters and the planar
- * filter's post-update check (fault the particle) in the 6-DoF dense filter; then this harness
- * joins the list. Build it alone: make build/fuzz/fuzz_ingest3 */
+ * NOT YET IN `make test` / `make fuzz` (FUZZ_NAMES): its first finding (kept in
+ * test/fuzz/regressions/ingest3/tiny-range-negative-variance: a range of ~1e-38 m whose
+ * first-order covariance underflowed, a landmark's variance going negative) is fixed by
+ * min_obs_range_m; the next, within 200 000 inputs, is open: a landmark mean overflowing to inf
+ * (a frozen or FastSLAM landmark, slot NONE). Next: find its path, the post-update check (fault the
+ * particle) in filter3's updates, then this harness joins the list. Build it alone:
+ * make build/fuzz/fuzz_ingest3 */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
