@@ -180,22 +180,24 @@ arm: $(BUILD)/arm/firmware.elf $(BUILD)/arm/firmware3.elf
 
 # the test image for the emulated board (qemu-system-arm -machine mps2-an386), and the same
 # program built for the host with the same capacities: test/firmware.sh compares their estimates
-$(BUILD)/arm/replay.elf: $(ARM_OBJ) ports/cortex-m4/qemu/replay_main.c ports/cortex-m4/qemu/startup.c \
-                         ports/cortex-m4/qemu/mps2_an386.ld
+IMAGES := $(BUILD)/arm/replay.elf $(BUILD)/arm/replay3.elf
+$(IMAGES): $(BUILD)/arm/%.elf: ports/cortex-m4/qemu/%_main.c $(ARM_OBJ) ports/cortex-m4/qemu/startup.c \
+                               ports/cortex-m4/qemu/mps2_an386.ld ports/cortex-m4/qemu/image.h
 	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=rdimon.specs -nostartfiles -T ports/cortex-m4/qemu/mps2_an386.ld \
-	  -Wl,--gc-sections ports/cortex-m4/qemu/startup.c ports/cortex-m4/qemu/replay_main.c $(ARM_OBJ) -lm -o $@
-$(BUILD)/arm/replay-host: $(CORE_SRC) ports/cortex-m4/qemu/replay_main.c ports/cortex-m4/lslam_user_config.h
+	  -Wl,--gc-sections ports/cortex-m4/qemu/startup.c $< $(ARM_OBJ) -lm -o $@
+$(IMAGES:.elf=-host): $(BUILD)/arm/%-host: ports/cortex-m4/qemu/%_main.c $(CORE_SRC) ports/cortex-m4/lslam_user_config.h \
+                                            ports/cortex-m4/qemu/image.h
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -std=c11 -O2 -Wall -Wextra -Werror -DLSLAM_USER_CONFIG='"lslam_user_config.h"' -Iports/cortex-m4 \
-	  ports/cortex-m4/qemu/replay_main.c $(CORE_SRC) -lm -o $@
-arm-test: $(BUILD)/arm/replay.elf $(BUILD)/arm/replay-host
+	  $< $(CORE_SRC) -lm -o $@
+arm-test: $(IMAGES) $(IMAGES:.elf=-host)
 .PHONY: arm-test
 
 # ---- fuzzing (libFuzzer, clang): one harness per decoder; make test runs each briefly, make fuzz
 # longer (FUZZ_RUNS inputs each), every finding becomes an input of test/fuzz/corpus/NAME
 FUZZ_CC    ?= clang
 FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(PORT_INC) -Iports/can
-FUZZ_NAMES := can candump lcm ingest text
+FUZZ_NAMES := can candump lcm ingest ingest3 text
 FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c

@@ -155,23 +155,8 @@ static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
     lm->P[0] = PIJ(pt, st, a, a);
     lm->P[1] = PIJ(pt, st, a, a + 1u);
     lm->P[2] = PIJ(pt, st, a + 1u, a + 1u);
-    /* the robot-explained part C Ppp^-1 C^T of the marginal, C = Cov(theta, p) */
-    const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
-    float Pi[3];
-    if (sym2_inv(Pp, Pi) > 0.0f) {
-        const float C[4] = {PIJ(pt, st, a, 0), PIJ(pt, st, a, 1), PIJ(pt, st, a + 1u, 0), PIJ(pt, st, a + 1u, 1)};
-        float dep[3];
-        sym2_sandwich(C, Pi, dep);
-        /* keep 0 <= dep <= P (rounding) */
-        if (!(dep[0] >= 0.0f) || !(dep[2] >= 0.0f) || dep[0] > lm->P[0] || dep[2] > lm->P[2]) {
-            dep[0] = lm->P[0];
-            dep[1] = lm->P[1];
-            dep[2] = lm->P[2];
-        }
-        memcpy(lm->Pdep, dep, sizeof(dep));
-    } else {
-        memcpy(lm->Pdep, lm->P, sizeof(lm->Pdep));
-    }
+    /* the robot-explained part C Ppp^-1 C^T of the marginal, C = Cov(theta, p) (densekf.h) */
+    lslam_dkf_dep(pt->P, st, 2, a, lm->P, lm->Pdep);
     slot_drop(f, pt, u);
     lm->slot = LSLAM_NONE;
     f->cnt.frozen++;
@@ -221,43 +206,6 @@ static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, flo
     pt->lm[l].slot = u;
 }
 
-/* CI weight: the omega in [w_min, w_max] that minimises the trace of the robot covariance after
- * fusing observation k of the re-entering landmark, A = Ppp / w, B = Pj / (1 - w) + Q:
- * trace(A - A (A + B)^-1 A). (Minimising the trace of the whole active block instead was measured
- * to be more conservative: heading-oracle NEES 1.29 / 1.07 against 1.45 / 1.22.) O(1). */
-static float ci_weight(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, const float Pj[3],
-                       const float Pdep[3])
-{
-    const uint16_t st = f->dense_stride;
-    const float *Q = f->scratch.Q[k];
-    const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
-    const float lo = f->prm.ci_w_min;
-    const float hi = f->prm.ci_w_max;
-    float best_w = 0.5f * (lo + hi);
-    float best_tr = INFINITY;
-    enum { STEPS = 24 };
-    for (int i = 0; i <= STEPS; i++) {
-        const float w = lo + (hi - lo) * (float)i / (float)STEPS;
-        const float A[3] = {Pp[0] / w, Pp[1] / w, Pp[2] / w};
-        const float iv = w / (1.0f - w); /* Pj + Pdep (1 / (1 - w) - 1) */
-        const float T[3] = {A[0] + Pj[0] + Pdep[0] * iv + Q[0], A[1] + Pj[1] + Pdep[1] * iv + Q[1],
-                            A[2] + Pj[2] + Pdep[2] * iv + Q[2]};
-        float Ti[3];
-        if (!(sym2_inv(T, Ti) > 0.0f)) {
-            continue;
-        }
-        const float Am[4] = {A[0], A[1], A[1], A[2]};
-        float AT[4];
-        mat2_mul_sym2(Am, Ti, AT);
-        const float tr = A[0] + A[2] - (AT[0] * A[0] + AT[1] * A[1]) - (AT[2] * A[1] + AT[3] * A[2]);
-        if (tr < best_tr) {
-            best_tr = tr;
-            best_w = w;
-        }
-    }
-    return best_w;
-}
-
 /* re-enter frozen landmark l, observed by k, into the dense filter by covariance intersection:
  * P_joint = blockdiag(P_active / w, P_l / (1 - w)) bounds the unknown cross-covariance. O(n^2). */
 static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)
@@ -274,21 +222,23 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
     } else {
         memcpy(dep, lm->P, sizeof(dep));
     }
-    const float w = ci_weight(f, pt, k, lm->P, dep);
-    dense_symmetrise(f, pt);
-    const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
-    const float iw = 1.0f / w;
-    for (uint16_t i = 0; i < n; i++) {
-        float *row = &PIJ(pt, st, i, 0);
-        for (uint16_t j = 0; j < n; j++) {
-            row[j] *= iw;
+    /* the CI weight (densekf.h): the omega in [w_min, w_max] that minimises the trace of the robot
+     * covariance after fusing observation k (minimising the trace of the whole active block
+     * instead was measured to be more conservative: heading-oracle NEES 1.29 / 1.07 against
+     * 1.45 / 1.22); none for a landmark independent of the active state */
+    float iv = 0.0f;
+    if (!lslam_dkf_independent(2, dep)) {
+        const uint16_t st = f->dense_stride;
+        const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
+        const float w = lslam_dkf_ci_weight(2, Pp, lm->P, dep, f->scratch.Q[k], f->prm.ci_w_min, f->prm.ci_w_max);
+        dense_symmetrise(f, pt);
+        lslam_dkf_scale(pt->P, st, dense_dim(pt), w);
+        const float iw = 1.0f / w;
+        for (int i = 0; i < 3; i++) {
+            pt->hp[i] *= iw; /* the proposal's heading deviation is on the active side */
         }
+        iv = w / (1.0f - w);
     }
-    for (int i = 0; i < 3; i++) {
-        pt->hp[i] *= iw; /* the proposal's heading deviation is on the active side */
-    }
-    const float iv = w / (1.0f - w);
     const float C[3] = {lm->P[0] + dep[0] * iv, lm->P[1] + dep[1] * iv, lm->P[2] + dep[2] * iv};
     slot_append(f, pt, l, lm->m[0], lm->m[1], C, 0);
     f->cnt.reentered++;
@@ -320,22 +270,10 @@ static void dense_fault(lslam_filter_t *f, lslam_particle_t *pt, float *logw)
     lslam_particle_fault(f, logw);
 }
 
-/* keep the robot block and the diagonal positive; returns 0 when the state is finite */
+/* keep the diagonal positive; returns 0 when the state is finite (densekf.h) */
 static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
 {
-    const uint16_t st = f->dense_stride;
-    const uint16_t n = dense_dim(pt);
-    for (uint16_t i = 0; i < n; i++) {
-        float *d = &PIJ(pt, st, i, i);
-        if (!isfinite(pt->x[i]) || !isfinite(*d)) {
-            return -1;
-        }
-        if (*d < 1e-12f) {
-            *d = 1e-12f;
-            f->cnt.psd_repairs++;
-        }
-    }
-    return 0;
+    return lslam_dkf_check(pt->x, pt->P, f->dense_stride, dense_dim(pt), 1e-12f, &f->cnt.psd_repairs);
 }
 
 /* heading proposal, at a scan: re-enter the matched frozen landmarks, append eta to the dense

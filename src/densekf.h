@@ -210,6 +210,24 @@ static inline void lslam_dkf_symmetrise(float *P, uint16_t st, uint16_t n)
     }
 }
 
+/* The check after a scan's updates: every variance below lo (float rounding of P -= G M where a
+ * state is known far better than the rest, e.g. a landmark seen with a tiny noise) raised to it,
+ * each one counted in *repairs; -1 when a mean or a variance is not finite (the caller faults
+ * the particle). O(n) */
+static inline int lslam_dkf_check(float *x, float *P, uint16_t st, uint16_t n, float lo, uint32_t *repairs)
+{
+    int ok = 1;
+    for (uint16_t i = 0; i < n; i++) {
+        float *d = &LSLAM_DKF(P, st, i, i);
+        ok = ok && isfinite(x[i]) && isfinite(*d);
+        if (*d < lo) {
+            *d = lo;
+            (*repairs)++;
+        }
+    }
+    return ok ? 0 : -1;
+}
+
 /* swap the D-blocks at a and b (rows, columns and means). O(D n) */
 static inline void lslam_dkf_swap(float *x, float *P, uint16_t st, uint16_t n, int D, uint16_t a, uint16_t b)
 {
@@ -261,17 +279,24 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
 /* dep = C Ppp^-1 C^T, the part of the marginal Paa of the block at a that the robot's position
  * explains (C = Cov(theta_a, p)): what a frozen landmark keeps as correlated with the active
  * state (split covariance intersection). Kept within 0 <= dep <= Paa on the diagonal (rounding),
- * else the whole marginal; the whole marginal too when Ppp is not positive definite. O(D^3) */
+ * else the whole marginal; when Ppp is not positive definite, 0 if C is 0 (a landmark mapped
+ * from a known pose: nothing of it is the robot's) and else the whole marginal. O(D^3) */
 static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a, const float *Paa, float *dep)
 {
     const int nq = D == 2 ? 3 : 6;
+    float C[9];
+    int zero = 1;
+    for (int c = 0; c < D; c++) {
+        for (int d = 0; d < D; d++) {
+            C[D * c + d] = LSLAM_DKF(P, st, a + c, d);
+            zero = zero && fabsf(C[D * c + d]) <= 0.0f;
+        }
+    }
     int ok = 0;
     if (D == 2) {
         const float Pp[3] = {LSLAM_DKF(P, st, 0, 0), LSLAM_DKF(P, st, 0, 1), LSLAM_DKF(P, st, 1, 1)};
         float Pi[3];
         if (sym2_inv(Pp, Pi) > 0.0f) {
-            const float C[4] = {LSLAM_DKF(P, st, a, 0), LSLAM_DKF(P, st, a, 1), LSLAM_DKF(P, st, a + 1u, 0),
-                                LSLAM_DKF(P, st, a + 1u, 1)};
             sym2_sandwich(C, Pi, dep);
             ok = 1;
         }
@@ -280,15 +305,15 @@ static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a,
                              LSLAM_DKF(P, st, 1, 1), LSLAM_DKF(P, st, 1, 2), LSLAM_DKF(P, st, 2, 2)};
         float Pi[6];
         if (sym3_inv(Pp, Pi) > 0.0f) {
-            float C[9];
-            for (int c = 0; c < 3; c++) {
-                for (int d = 0; d < 3; d++) {
-                    C[3 * c + d] = LSLAM_DKF(P, st, a + c, d);
-                }
-            }
             sym3_sandwich(C, Pi, dep);
             ok = 1;
         }
+    }
+    if (!ok && zero) {
+        for (int q = 0; q < nq; q++) {
+            dep[q] = 0.0f;
+        }
+        return;
     }
     for (int c = 0; c < D && ok; c++) {
         const int q = lslam_sym_index(D, c, c);
@@ -299,6 +324,19 @@ static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a,
             dep[q] = Paa[q];
         }
     }
+}
+
+/* 1 when a frozen landmark's robot-explained part dep (packed D x D) is exactly 0: mapped from a
+ * known pose, it is independent of the active state, and re-enters exactly (blockdiag(P, P_l),
+ * the w -> 1 limit of the split intersection) instead of by the intersection, whose 1 / w would
+ * inflate the active state at every re-entry for nothing */
+static inline int lslam_dkf_independent(int D, const float *dep)
+{
+    int zero = 1;
+    for (int q = 0; q < (D == 2 ? 3 : 6); q++) {
+        zero = zero && fabsf(dep[q]) <= 0.0f;
+    }
+    return zero;
 }
 
 /* The covariance-intersection weight of a re-entry: the w in [lo, hi] (25 points) that minimises

@@ -60,6 +60,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->max_rate_rps = 10.0f;
     prm->max_obs_range_m = 1000.0f;
     prm->min_obs_range_m = 0.01f;
+    prm->min_point_sigma_m = 1e-4f;
     prm->max_gap_ms = 1000u;
     prm->variant = LSLAM3_BOUNDED;
     prm->active_slots = LSLAM3_MAX_ACTIVE < 30 ? LSLAM3_MAX_ACTIVE : 30;
@@ -114,7 +115,8 @@ static lslam_status_t check(const lslam3_params_t *p)
          p->known_association <= 1u && p->gate_chi2 > 0.0f && in(p->gate_chi2, 0.0f, big) &&
          in(p->new_chi2, p->gate_chi2, big) && in(p->resample_ess_frac, 0.0f, 1.0f) && p->max_speed_mps > 0.0f &&
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
-         in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && in(p->min_obs_range_m, 0.0f, p->max_obs_range_m) && p->max_gap_ms >= 1u &&
+         in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && in(p->min_obs_range_m, 0.0f, p->max_obs_range_m) &&
+         in(p->min_point_sigma_m, 0.0f, 1.0e18f) && p->max_gap_ms >= 1u &&
          p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM2 && p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
          p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u;
@@ -863,18 +865,23 @@ static int reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, uint16
     const lslam3_params_t *prm = &f->prm;
     lslam3_landmark_t *lm = &pt->lm[l];
     const float *dep = prm->ci_split != 0u ? lm->Pdep : lm->P;
-    float Pp[6];
-    block(pt->P, 0u, Pp);
-    const float w = lslam_dkf_ci_weight(3, Pp, lm->P, dep, f->Q[k], prm->ci_w_min, prm->ci_w_max);
-    lslam_dkf_symmetrise(pt->P, DIM3, dim(pt));
-    lslam_dkf_scale(pt->P, DIM3, dim(pt), w);
-    for (int q = 0; q < 9; q++) { /* the rotation proposal's deviation is on the active side */
-        pt->Cpe[q] /= w;
-        if (q < 6) {
-            pt->Seta[q] /= w;
+    /* none of it correlated with the active state (mapped from a known pose): re-entered exactly
+     * (densekf.h) */
+    float iv = 0.0f;
+    if (!lslam_dkf_independent(3, dep)) {
+        float Pp[6];
+        block(pt->P, 0u, Pp);
+        const float w = lslam_dkf_ci_weight(3, Pp, lm->P, dep, f->Q[k], prm->ci_w_min, prm->ci_w_max);
+        lslam_dkf_symmetrise(pt->P, DIM3, dim(pt));
+        lslam_dkf_scale(pt->P, DIM3, dim(pt), w);
+        for (int q = 0; q < 9; q++) { /* the rotation proposal's deviation is on the active side */
+            pt->Cpe[q] /= w;
+            if (q < 6) {
+                pt->Seta[q] /= w;
+            }
         }
+        iv = w / (1.0f - w);
     }
-    const float iv = w / (1.0f - w);
     float C[6];
     for (int q = 0; q < 6; q++) {
         C[q] = lm->P[q] + dep[q] * iv;
@@ -968,6 +975,9 @@ static int proposal_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
                 K[r][c] = SH[r][0] * Sf[0][c] + SH[r][1] * Sf[1][c] + SH[r][2] * Sf[2][c];
             }
             delta[r] = K[r][0] * y[0] + K[r][1] * y[1] + K[r][2] * y[2];
+            if (!isfinite(delta[r])) {
+                return -1; /* before anything moved: the mean and rotation stay as they were */
+            }
         }
         for (int r = 0; r < 6; r++) {
             for (int c = 0; c < 6; c++) {
@@ -1121,6 +1131,42 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
     return 0;
 }
 
+/* the check after a particle's scan (every exit of it, a fault's too), the planar filter's
+ * (densekf.h) over the dense state and over every frozen or EKF landmark: every negative variance
+ * (float rounding) set to 0 and counted in psd_repairs - 0 is the floor, not the planar filter's
+ * 1e-12, since a zero variance is legitimate here (the known start pose); -1 when a value is not
+ * finite (the particle faults). O(n + L) */
+static int check_particle(lslam3_filter_t *f, lslam3_particle_t *pt)
+{
+    const float lo = 0.0f;
+    int ok = 1;
+    for (int q = 0; q < 9; q++) {
+        ok = ok && isfinite(pt->R[q]) && isfinite(pt->Cpe[q]) && (q >= 6 || isfinite(pt->Seta[q]));
+    }
+    if (f->prm.variant <= LSLAM3_EXACT) {
+        ok = lslam_dkf_check(pt->x, pt->P, DIM3, dim(pt), lo, &f->cnt.psd_repairs) == 0 && ok;
+    } else {
+        ok = ok && isfinite(pt->x[0]) && isfinite(pt->x[1]) && isfinite(pt->x[2]);
+    }
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        lslam3_landmark_t *lm = &pt->lm[l];
+        if (lm->slot != LSLAM_NONE) {
+            continue;
+        }
+        for (int q = 0; q < 6; q++) {
+            ok = ok && isfinite(lm->P[q]) && isfinite(lm->Pdep[q]) && (q >= 3 || isfinite(lm->m[q]));
+        }
+        for (int c = 0; c < 3; c++) {
+            float *d = &lm->P[lslam_sym_index(3, c, c)];
+            if (*d < lo) {
+                *d = lo;
+                f->cnt.psd_repairs++;
+            }
+        }
+    }
+    return ok ? 0 : -1;
+}
+
 /* one particle's scan: the observations in the world at the particle's rotation (eqs. 37, 39),
  * associated; the matched ones update the dense filter in order of likelihood (a frozen one
  * re-entering first); each observation no landmark explained weighs p0 (the density at
@@ -1261,6 +1307,9 @@ static void step_observe(void *ctx, uint16_t i, float *logw, int live)
     const uint16_t n = c->n <= LSLAM3_MAX_OBS ? c->n : (uint16_t)LSLAM3_MAX_OBS;
     if (live) {
         observe_particle(c->f, &c->f->particle[i], logw, n);
+        if (check_particle(c->f, &c->f->particle[i]) != 0 && isfinite(*logw)) {
+            lslam_pf_fault(logw, &c->f->cnt.numeric_faults);
+        }
     }
 }
 
@@ -1312,8 +1361,12 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
         return st;
     }
     const lslam3_params_t *prm = &f->prm;
+    /* the angles' domains: an azimuth in (-pi, pi] or [0, 2 pi), an elevation in [-pi/2, pi/2],
+     * each with 5 sigma of its noise (a sensor that adds noise without wrapping) */
+    const float max_az = 2.0f * LSLAM_PI + 5.0f * prm->sigma_az_rad;
+    const float max_el = 0.5f * LSLAM_PI + 5.0f * prm->sigma_el_rad + 1e-4f;
     for (uint16_t k = 0; k < n; k++) {
-        if (!isfinite(obs[k].range_m) || !isfinite(obs[k].az_rad) || !isfinite(obs[k].el_rad) ||
+        if (!isfinite(obs[k].range_m) || !(fabsf(obs[k].az_rad) <= max_az) || !(fabsf(obs[k].el_rad) <= max_el) ||
             !(obs[k].range_m > 0.0f)) {
             return refuse(f, LSLAM_ERR_NUMERIC);
         }
@@ -1357,8 +1410,13 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
             !(sym3_inv(q->Q, Qi) > 0.0f)) {
             return refuse(f, LSLAM_ERR_NUMERIC);
         }
-        if (!(q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <=
-              f->prm.max_obs_range_m * f->prm.max_obs_range_m)) {
+        /* beyond reach; located better than min_point_sigma_m in some direction; or no better
+         * than max_obs_range_m along an axis (no information, and a landmark started with such a
+         * variance loses the next update's to float cancellation) */
+        const float r2 = f->prm.max_obs_range_m * f->prm.max_obs_range_m;
+        if (!(q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <= r2) ||
+            !sym3_eig_at_least(q->Q, f->prm.min_point_sigma_m * f->prm.min_point_sigma_m) ||
+            !(q->Q[0] <= r2 && q->Q[3] <= r2 && q->Q[5] <= r2)) {
             return refuse(f, LSLAM_ERR_LIMIT);
         }
         if (q->z[0] * q->z[0] + q->z[1] * q->z[1] + q->z[2] * q->z[2] <

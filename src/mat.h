@@ -232,6 +232,16 @@ static inline float sym3_det(const float S[6])
            S[2] * (S[1] * S[4] - S[3] * S[2]);
 }
 
+/* 1 when S - s2 I is positive semidefinite, i.e. every eigenvalue of S is at least s2: all seven
+ * principal minors of the shifted matrix non-negative (the leading ones alone do not decide
+ * semidefiniteness); 0 otherwise and for NaN */
+static inline int sym3_eig_at_least(const float S[6], float s2)
+{
+    const float T[6] = {S[0] - s2, S[1], S[2], S[3] - s2, S[4], S[5] - s2};
+    return T[0] >= 0.0f && T[3] >= 0.0f && T[5] >= 0.0f && T[0] * T[3] - T[1] * T[1] >= 0.0f &&
+           T[0] * T[5] - T[2] * T[2] >= 0.0f && T[3] * T[5] - T[4] * T[4] >= 0.0f && sym3_det(T) >= 0.0f;
+}
+
 /* inverse of a sym3 by cofactors; returns the determinant (<= 0 or NaN: not positive definite
  * as far as this test goes, Si set to 0) */
 static inline float sym3_inv(const float S[6], float Si[6])

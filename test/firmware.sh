@@ -1,40 +1,51 @@
 #!/bin/sh
-# The firmware image runs: the test image (ports/cortex-m4/qemu) on an emulated Cortex-M4F with FPU
-# (qemu-system-arm -machine mps2-an386, semihosting) replays recorded drives through the firmware's
-# path (the runner, the core, the firmware configuration) and prints its estimate after every
-# scan; the same program built for the host with the same capacities prints its own; they must
-# agree within the tolerance below. Both are float: the target contracts a*b+c into fused
-# multiply-adds and has newlib's libm, the host neither, so they differ by an ulp here and there;
-# 1e-4 m and 1e-5 rad bound what those differences add up to over a drive while the two runs take
-# the same discrete decisions (association, resampling draws). TAP-like output.
+# The firmware images run: the test images (ports/cortex-m4/qemu) on an emulated Cortex-M4F with
+# FPU (qemu-system-arm -machine mps2-an386, semihosting) replay recorded drives through the
+# firmware's path - replay.elf the planar one (the runner, the core), replay3.elf the 6-DoF filter
+# - with the firmware configuration and print the estimate after every scan; the same programs
+# built for the host with the same capacities print their own; they must agree within the
+# tolerance below. Both are float: the target contracts a*b+c into fused multiply-adds and has
+# newlib's libm, the host neither, so they differ by an ulp here and there; 1e-4 m, 1e-5 rad (a
+# heading, or an entry of a rotation matrix) bound what those differences add up to over a drive
+# while the two runs take the same discrete decisions (association, resampling draws), and the
+# landmark counts must be equal. TAP-like output.
 BUILD=${BUILD:-build}
 B=$(cd "$BUILD" && pwd)
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-if ! command -v qemu-system-arm >/dev/null || [ ! -f "$B/arm/replay.elf" ]; then
+if ! command -v qemu-system-arm >/dev/null || [ ! -f "$B/arm/replay.elf" ] || [ ! -f "$B/arm/replay3.elf" ]; then
     echo "ok 1 - firmware image on an emulated Cortex-M4F # SKIP no qemu-system-arm or no image (make arm-test)"
     exit 0
 fi
 n=0
-# run DRIVE.bin on the target and the host, compare the first MAX scans (0: all)
-compare() { # name events max
+# run a drive file on the target and the host, compare the first MAX scans (0: all):
+# compare NAME FILE MAX [3] (3: the 6-DoF image, lines "t x y z R00..R22 landmarks")
+compare() {
     name=$1
-    cp "$2" "$T/drive.bin"
+    img=replay; bin=drive.bin
+    [ "$4" = 3 ] && img=replay3 && bin=drive3.bin
+    cp "$2" "$T/$bin"
     (cd "$T" && timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
-        -semihosting-config enable=on,target=native -kernel "$B/arm/replay.elf" >"$T/arm.out" 2>&1)
+        -semihosting-config enable=on,target=native -kernel "$B/arm/$img.elf" >"$T/arm.out" 2>&1)
     arc=$?
-    (cd "$T" && "$B/arm/replay-host" >"$T/host.out" 2>&1)
+    (cd "$T" && "$B/arm/$img-host" >"$T/host.out" 2>&1)
     hrc=$?
     n=$((n + 1))
-    res=$(paste "$T/arm.out" "$T/host.out" | awk -v max="$3" 'NF == 10 && (max == 0 || k < max) {
-        dx = $2 - $7; dy = $3 - $8; dp = $4 - $9; if (dp < 0) dp = -dp; d = sqrt(dx * dx + dy * dy)
-        if (d > m) m = d; if (dp > mp) mp = dp; if ($5 != $10) nl++; k++ }
+    # per scan: the position difference, the largest angle difference (planar: the heading; 6-DoF:
+    # an entry of the rotation matrix), the landmark counts
+    res=$(paste "$T/arm.out" "$T/host.out" | awk -v max="$3" -v d3="${4:-2}" '
+        NF == (d3 == 3 ? 28 : 10) && (max == 0 || k < max) {
+        h = NF / 2
+        if (d3 == 3) { dx = $2 - $16; dy = $3 - $17; dz = $4 - $18; d = sqrt(dx * dx + dy * dy + dz * dz)
+            for (i = 5; i <= 13; i++) { e = $i - $(i + h); if (e < 0) e = -e; if (e > mp) mp = e } }
+        else { dx = $2 - $7; dy = $3 - $8; d = sqrt(dx * dx + dy * dy); dp = $4 - $9; if (dp < 0) dp = -dp; if (dp > mp) mp = dp }
+        if (d > m) m = d; if ($h != $NF) nl++; k++ }
         END { printf "%d %.3g %.3g %d", k, m, mp, nl }')
     set -- $res
     if [ "$arc" = 0 ] && [ "$hrc" = 0 ] && [ "$1" -gt 0 ] && awk -v m="$2" -v p="$3" 'BEGIN { exit !(m <= 1e-4 && p <= 1e-5) }' && [ "$4" = 0 ]; then
-        echo "ok $n - $name: the emulated Cortex-M4F and the host agree over $1 scans (max |dpos| $2 m, |dphi| $3 rad, same landmark counts)"
+        echo "ok $n - $name: the emulated Cortex-M4F and the host agree over $1 scans (max |dpos| $2 m, |dangle| $3, same landmark counts)"
     else
-        echo "not ok $n - $name: target status $arc, host $hrc; over $1 scans max |dpos| $2 m, |dphi| $3 rad, $4 scans with other landmark counts"
+        echo "not ok $n - $name: target status $arc, host $hrc; over $1 scans max |dpos| $2 m, |dangle| $3, $4 scans with other landmark counts"
         tail -n 3 "$T/arm.out"
     fi
 }
@@ -47,4 +58,15 @@ if [ -d "${LSLAM_DATA:-data}/car_park" ]; then
     compare "Car Park, the whole run" "$T/cp.bin" 0
 else
     n=$((n + 1)); echo "ok $n - Car Park on the emulated target # SKIP no data root at ${LSLAM_DATA:-data}"
+fi
+# the 6-DoF image: the simulated 3d-loop32 (spherical laser, the loop closed), the whole run
+"$B/bin/lslam" sim --scenario 3d-loop32 --out "$T/sim3" >/dev/null
+"$B/bin/lslam" convert --log "$T/sim3" --events "$T/sim3.bin" >/dev/null
+compare "6-DoF, simulated 3d-loop32 (the whole run)" "$T/sim3.bin" 0 3
+if [ -d "${LSLAM_DATA:-data}/utias_aer1513" ]; then
+    # stereo points; on this drive an ulp flips a discrete decision after scan 444
+    "$B/bin/lslam" convert --dataset starry-night --events "$T/starry.bin" >/dev/null
+    compare "6-DoF, Starry Night stereo points (first 400 scans)" "$T/starry.bin" 400 3
+else
+    n=$((n + 1)); echo "ok $n - Starry Night on the emulated target # SKIP no data root at ${LSLAM_DATA:-data}"
 fi

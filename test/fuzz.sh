@@ -5,7 +5,7 @@
 BUILD=${BUILD:-build}
 RUNS=${FUZZ_SHORT_RUNS:-100000}
 n=0
-for f in can candump lcm ingest text; do
+for f in can candump lcm ingest ingest3 text; do
     n=$((n + 1))
     b=$BUILD/fuzz/fuzz_$f
     if [ ! -x "$b" ]; then

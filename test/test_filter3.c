@@ -95,8 +95,20 @@ static void bad_inputs_change_nothing(void **state)
     obs[0].range_m = 1e-38f; /* nearer than min_obs_range_m: its covariance would underflow */
     assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_LIMIT);
     obs[0].range_m = 2.0f;
+    /* angles outside their domains by more than 5 sigma (3 deg): an elevation past the pole, an
+     * azimuth beyond 2 pi */
+    obs[2].el_rad = 0.5f * 3.14159265f + 0.3f;
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    obs[2].el_rad = -0.5f * 3.14159265f - 0.3f;
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    obs[2].el_rad = 0.1f;
+    obs[1].az_rad = 2.0f * 3.14159265f + 0.3f;
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    obs[1].az_rad = -1e30f;
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    obs[1].az_rad = 0.2f;
     assert_true(same_but_counters(f, before));
-    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 11);
+    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 15);
     /* parameters: refused whole, the filter untouched */
     lslam3_params_t bad = prm;
     bad.n_particles = 0;
@@ -160,11 +172,22 @@ static void bad_inputs_change_nothing(void **state)
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
     memcpy(pts[1].z, z1, sizeof(z1));
     pts[1].z[2] = 0.3f;
+    /* positive definite but one eigenvalue below min_point_sigma_m^2 (1e-8 m^2): along z, and
+     * along x - y (a correlation of nearly 1, every variance large) */
+    pts[1].Q[5] = 1e-9f;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    pts[1].Q[5] = 0.01f;
+    pts[1].Q[1] = 0.01f - 1e-9f;
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    pts[1].Q[1] = 0.0f;
+    pts[1].Q[3] = 2e6f; /* sigma_y 1.4 km, beyond max_obs_range_m (1 km) */
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    pts[1].Q[3] = 0.01f;
     assert_int_equal(lslam3_observe_points(f, 1000000, pts, 2), LSLAM_ERR_TIME);
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, LSLAM3_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
     assert_int_equal(lslam3_observe_points(f, 1200000, NULL, 1), LSLAM_ERR_ARG);
     assert_true(same_but_counters(f, before));
-    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 9);
+    assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 12);
     /* and the valid points go in */
     assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_OK);
     free(f);
@@ -323,6 +346,92 @@ static void bounded_with_room_is_exact(void **state)
     }
     free(a);
     free(b);
+}
+
+/* the check after a particle's scan: a variance that float rounding left negative (here put
+ * there, in the dense filter and in a frozen landmark) is set to 0 and counted; a value that is
+ * not finite faults its particle, which resampling then replaces */
+static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM3_BOUNDED);
+    prm.n_particles = 3;
+    prm.active_slots = 3; /* of the 5 landmarks of the first scan, 3 and 4 start frozen */
+    prm.rotation_proposal = 0; /* its conditioning would move the variances put in below */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    lslam3_obs_t obs[8];
+    const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
+    assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
+    const lslam3_counters_t *c = lslam3_counters(f);
+    assert_int_equal(c->psd_repairs, 0);
+    lslam3_particle_t *p0 = &f->particle[0];
+    assert_int_not_equal(p0->lm[0].slot, LSLAM_NONE);
+    assert_int_equal(p0->lm[3].slot, LSLAM_NONE);
+    const size_t a = 3u + 3u * p0->lm[0].slot + 1u; /* landmark 0's y in the dense state */
+    p0->P[a * LSLAM3_DENSE_DIM + a] = -1e-9f;
+    p0->lm[3].P[3] = -1e-9f;
+    assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
+    assert_int_equal(c->resamples, 0);
+    assert_true(p0->P[a * LSLAM3_DENSE_DIM + a] == 0.0f);
+    assert_true(p0->lm[3].P[3] == 0.0f);
+    assert_int_equal(c->psd_repairs, 2);
+    assert_int_equal(c->numeric_faults, 0);
+    /* a frozen landmark's mean overflowed in particle 1: it faults, resampling drops it */
+    const uint32_t res0 = c->resamples;
+    f->particle[1].lm[4].m[0] = INFINITY;
+    assert_int_equal(lslam3_observe(f, 300000, NULL, 0), LSLAM_OK);
+    assert_int_equal(c->numeric_faults, 1);
+    assert_int_equal(c->resamples, res0 + 1u);
+    for (uint16_t i = 0; i < prm.n_particles; i++) {
+        for (uint16_t l = 0; l < lslam3_landmark_count(f, i); l++) {
+            float m[3], P[6];
+            assert_int_equal(lslam3_landmark(f, i, l, m, P, NULL), LSLAM_OK);
+            for (int q = 0; q < 3; q++) assert_true(isfinite(m[q]));
+        }
+    }
+    free(f);
+}
+
+/* standing at the known start pose, more landmarks in view than slots: each scan freezes some
+ * and re-enters others. Mapped from a known pose, a landmark is independent of everything else
+ * (its robot-explained part is 0), so it re-enters exactly, without the intersection's 1 / w:
+ * every variance only shrinks as the same landmarks are seen again (it grew by 20 per re-entry
+ * when the intersection ran anyway, and float cancellation then drove one negative) */
+static void reentry_from_a_known_pose_does_not_inflate(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM3_BOUNDED);
+    prm.n_particles = 2;
+    prm.active_slots = 3;
+    prm.active_window = 1; /* a landmark not seen in a scan is frozen at its end */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    lslam3_obs_t a[3], b[3];
+    some_obs(a, 3, 0);
+    some_obs(b, 3, 3);
+    for (uint16_t k = 0; k < 3; k++) b[k].az_rad += 1.0f; /* landmarks 3..5 elsewhere */
+    float first[6];
+    for (int scan = 0; scan < 12; scan++) {
+        assert_int_equal(lslam3_observe(f, 100000 * (scan + 1), scan % 2 ? b : a, 3), LSLAM_OK);
+        float m[3], P[6];
+        assert_int_equal(lslam3_landmark(f, 0, 0, m, P, NULL), LSLAM_OK);
+        if (scan == 0) {
+            memcpy(first, P, sizeof(P));
+        }
+        for (int q = 0; q < 6; q += 3) assert_true(P[q] <= first[q] * (1.0f + 1e-5f));
+        assert_true(P[5] <= first[5] * (1.0f + 1e-5f));
+    }
+    const lslam3_counters_t *c = lslam3_counters(f);
+    assert_true(c->reentered >= 20u); /* 3 per particle and scan after the first two */
+    assert_int_equal(c->psd_repairs, 0);
+    float m[3], P[6];
+    assert_int_equal(lslam3_landmark(f, 0, 0, m, P, NULL), LSLAM_OK);
+    assert_true(P[0] < 0.5f * first[0]); /* seen 6 times: its variance about a sixth */
+    free(f);
 }
 
 /* freezing keeps a landmark's mean and marginal covariance exactly (scans without observations:
@@ -973,10 +1082,12 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_inputs_change_nothing),
+        cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
         cmocka_unit_test(a_full_dense_filter_is_counted),
         cmocka_unit_test(a_full_landmark_table_is_counted),
         cmocka_unit_test(bounded_with_room_is_exact),
         cmocka_unit_test(freezing_keeps_the_marginal),
+        cmocka_unit_test(reentry_from_a_known_pose_does_not_inflate),
         cmocka_unit_test(reentry_is_conservative),
         cmocka_unit_test(known_ids_stay_the_datas),
         cmocka_unit_test(rotations_spread_as_the_rate_noise),

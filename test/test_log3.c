@@ -135,6 +135,82 @@ static void point_log_round_trips(void **state)
     drive3_free(&d);
 }
 
+/* the firmware test image's drive file (drive3_write_events, docs/log-format.md "LSEV3"): read
+ * back field by field as the image reads it, it is the drive and the parameters, for points and
+ * for a spherical drive */
+static void events_file_is_the_drive(void **state)
+{
+    (void)state;
+    for (int points = 0; points < 2; points++) {
+        drive3_t d;
+        assert_int_equal(drive3_alloc(&d, 3, 1, 8, points), 0);
+        d.motion = points ? LSLAM3_MOTION_RIGID : LSLAM3_MOTION_AIRPLANE;
+        for (size_t k = 0; k < 3; k++) {
+            d.t_us[k] = (int64_t)k * 50000 + 7;
+            for (int i = 0; i < 6; i++) d.u[k][i] = 0.1f * (float)(i + 1) - 0.013f * (float)k;
+            for (int i = 0; i < 9; i++) d.R[k][i] = (i % 4 == 0) ? 1.0 : 0.0;
+            d.p[k][0] = 0.5 + (double)k;
+            d.p[k][2] = -0.25;
+        }
+        lslam3_point_t o = {{1.5f, -0.25f, 0.125f}, {0.01f, 0.001f, 0.0f, 0.02f, 0.0f, 0.03f}, 4};
+        lslam3_obs_t so = {2.5f, 0.25f, -0.125f, 4};
+        for (int j = 0; j < 2; j++) {
+            if (points) assert_int_equal(drive3_push_point(&d, 1, &o), 0);
+            else assert_int_equal(drive3_push_sph(&d, 1, &so), 0);
+            o.z[0] += 1.0f;
+            so.range_m += 1.0f;
+        }
+        lslam3_params_t prm;
+        lslam3_params_default(&prm);
+        prm.sigma_v_mps[1] = 0.07f;
+        prm.sigma_w_rps[2] = 0.03f;
+        prm.new_chi2 = 20.0f;
+        char path[600], err[512];
+        snprintf(path, sizeof(path), "%s/drive3.bin", g_dir);
+        assert_int_equal(drive3_write_events(&d, &prm, path, err, sizeof(err)), 0);
+        FILE *fp = fopen(path, "rb");
+        assert_non_null(fp);
+        char magic[5];
+        uint32_t head[2];
+        float h[24];
+        assert_int_equal(fread(magic, 1, 5, fp), 5);
+        assert_memory_equal(magic, "LSEV3", 5);
+        assert_int_equal(fread(head, 4, 2, fp), 2);
+        assert_int_equal(head[0], d.motion);
+        assert_int_equal(head[1], (uint32_t)points);
+        assert_int_equal(fread(h, 4, 24, fp), 24);
+        assert_true(h[0] == 0.5f && h[1] == 0.0f && h[2] == -0.25f && h[3] == 1.0f && h[7] == 1.0f && h[11] == 1.0f);
+        assert_true(h[13] == 0.07f && h[17] == 0.03f && h[18] == prm.sigma_range_m && h[19] == prm.sigma_az_rad);
+        assert_true(h[20] == prm.sigma_el_rad && h[21] == prm.max_obs_range_m && h[22] == prm.gate_chi2 && h[23] == 20.0f);
+        for (size_t k = 0; k < 3; k++) {
+            int64_t t;
+            float u[6];
+            uint16_t n;
+            assert_int_equal(fread(&t, 8, 1, fp), 1);
+            assert_int_equal(fread(u, 4, 6, fp), 6);
+            assert_int_equal(fread(&n, 2, 1, fp), 1);
+            assert_true(t == d.t_us[k]);
+            assert_memory_equal(u, d.u[k], sizeof(u));
+            assert_int_equal(n, d.count[k]);
+            for (uint16_t j = 0; j < n; j++) {
+                float v[9];
+                const size_t m = points ? 9 : 3;
+                assert_int_equal(fread(v, 4, m, fp), m);
+                if (points) {
+                    assert_memory_equal(v, d.pts[d.first[k] + j].z, 3 * sizeof(float));
+                    assert_memory_equal(&v[3], d.pts[d.first[k] + j].Q, 6 * sizeof(float));
+                } else {
+                    const lslam3_obs_t *q = &d.sph[d.first[k] + j];
+                    assert_true(v[0] == q->range_m && v[1] == q->az_rad && v[2] == q->el_rad);
+                }
+            }
+        }
+        assert_int_equal(fgetc(fp), EOF);
+        fclose(fp);
+        drive3_free(&d);
+    }
+}
+
 /* a log.txt of a header and records, read: -1 and err naming log.txt:LINE and what */
 static void refused(const char *body, int line, const char *what)
 {
@@ -208,6 +284,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(simulated_drive_round_trips),
         cmocka_unit_test(point_log_round_trips),
+        cmocka_unit_test(events_file_is_the_drive),
         cmocka_unit_test(malformed_lines_name_file_and_line),
     };
     return cmocka_run_group_tests(tests, tmpdir_setup, tmpdir_teardown);

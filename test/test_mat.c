@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 #include <math.h>
+#include <string.h>
 
 #include "densekf.h"
 #include "lslam/rng.h"
@@ -114,6 +115,63 @@ static void random_sym3(lslam_rng_t *r, float S[6], double P[3][3])
     for (int i = 0; i < 6; i++) S[i] = s[i];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) P[i][j] = (i <= j) ? S[i == 0 ? j : (i == 1 ? 2 + j : 5)] : P[j][i];
+}
+
+/* the least eigenvalue of a symmetric 3x3, by cyclic Jacobi rotations in double */
+static double min_eig3(const double A0[3][3])
+{
+    double A[3][3];
+    memcpy(A, A0, sizeof(A));
+    for (int sweep = 0; sweep < 50; sweep++)
+        for (int p = 0; p < 2; p++)
+            for (int q = p + 1; q < 3; q++) {
+                if (fabs(A[p][q]) < 1e-300) continue;
+                const double th = 0.5 * atan2(2.0 * A[p][q], A[q][q] - A[p][p]);
+                const double c = cos(th), s = sin(th);
+                for (int k = 0; k < 3; k++) { /* A = J^T A J */
+                    const double akp = A[k][p], akq = A[k][q];
+                    A[k][p] = c * akp - s * akq;
+                    A[k][q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < 3; k++) {
+                    const double apk = A[p][k], aqk = A[q][k];
+                    A[p][k] = c * apk - s * aqk;
+                    A[q][k] = s * apk + c * aqk;
+                }
+            }
+    return fmin(A[0][0], fmin(A[1][1], A[2][2]));
+}
+
+/* sym3_eig_at_least(S, s2) says whether every eigenvalue is >= s2: against Jacobi's eigenvalues
+ * 1 % either side, and the semidefinite cases the leading minors alone get wrong */
+static void sym3_least_eigenvalue_bound(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 11);
+    int tried = 0;
+    for (int it = 0; it < 2000; it++) {
+        float S[6];
+        double P[3][3];
+        random_sym3(&r, S, P);
+        const double lo = min_eig3(P);
+        const double tr = P[0][0] + P[1][1] + P[2][2];
+        if (lo < 0.01 * tr) continue; /* the minors in float: a 1 % margin needs some conditioning */
+        tried++;
+        assert_int_equal(sym3_eig_at_least(S, (float)(0.99 * lo)), 1);
+        assert_int_equal(sym3_eig_at_least(S, (float)(1.01 * lo)), 0);
+    }
+    assert_true(tried > 500);
+    /* S - s2 I = diag(0, -1, 1): its leading minors are all >= 0, it is not semidefinite */
+    const float D[6] = {2.0f, 0.0f, 0.0f, 1.0f, 0.0f, 3.0f};
+    assert_int_equal(sym3_eig_at_least(D, 2.0f), 0);
+    assert_int_equal(sym3_eig_at_least(D, 1.0f), 1); /* the bound itself is in */
+    /* the same with the zero pivot's partner off the diagonal: eigenvalues 2 +- 1 in y-z */
+    const float E[6] = {1.0f, 0.0f, 0.0f, 2.0f, 1.0f, 2.0f};
+    assert_int_equal(sym3_eig_at_least(E, 1.0f), 1);
+    assert_int_equal(sym3_eig_at_least(E, 1.001f), 0);
+    const float N[6] = {1.0f, 0.0f, 0.0f, NAN, 0.0f, 1.0f};
+    assert_int_equal(sym3_eig_at_least(N, 0.0f), 0);
 }
 
 static void sym3_cholesky_reconstructs(void **state)
@@ -388,6 +446,7 @@ int main(void)
         cmocka_unit_test(sym2_closed_forms),
         cmocka_unit_test(gauss_ll_is_the_normal_density),
         cmocka_unit_test(sym3_cholesky_reconstructs),
+        cmocka_unit_test(sym3_least_eigenvalue_bound),
         cmocka_unit_test(sym3_sandwich_closed_form),
         cmocka_unit_test(sym3_inverse_sandwich_and_density),
         cmocka_unit_test(repair_bounds_the_correlation),

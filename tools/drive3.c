@@ -1,6 +1,7 @@
 /* The 6-DoF drive and its run (drive3.h). */
 #include "drive3.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -230,11 +231,11 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->ms_median = tt.median;
         res->ms_p99 = tt.p99;
         res->ms_max = tt.max;
-        res->landmarks = lslam3_landmark_count(f, 0);
+        uint16_t best = 0;
+        for (uint16_t i = 1; i < prm->n_particles; i++)
+            if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
+        res->landmarks = lslam3_landmark_count(f, best);
         if (trace != NULL && trace->map != NULL) {
-            uint16_t best = 0;
-            for (uint16_t i = 1; i < prm->n_particles; i++)
-                if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
             trace->n_map = 0;
             for (uint16_t l = 0; l < lslam3_landmark_count(f, best) && trace->n_map < trace->map_cap; l++) {
                 float m[3];
@@ -246,6 +247,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         }
         res->resamples = c->resamples;
         res->pool_full = c->pool_full;
+        res->numeric_faults = c->numeric_faults;
+        res->psd_repairs = c->psd_repairs;
         res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         snprintf(err, errlen, "%s", lslam_status_str(st));
@@ -253,4 +256,47 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     free(f);
     free(ms);
     return ok ? 0 : -1;
+}
+
+int drive3_write_events(const drive3_t *d, const lslam3_params_t *prm, const char *path, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "wb");
+    if (fp == NULL) {
+        snprintf(err, errlen, "cannot write %s: %s", path, strerror(errno));
+        return -1;
+    }
+    const uint32_t head[2] = {d->motion, d->pts != NULL ? 1u : 0u};
+    float h[24];
+    for (int i = 0; i < 3; i++) h[i] = (float)(d->has_truth ? d->p[0][i] : d->start_p[i]);
+    for (int i = 0; i < 9; i++) h[3 + i] = (float)(d->has_truth ? d->R[0][i] : d->start_R[i]);
+    for (int i = 0; i < 3; i++) {
+        h[12 + i] = prm->sigma_v_mps[i];
+        h[15 + i] = prm->sigma_w_rps[i];
+    }
+    const float rest[6] = {prm->sigma_range_m, prm->sigma_az_rad, prm->sigma_el_rad, prm->max_obs_range_m,
+                           prm->gate_chi2, prm->new_chi2};
+    memcpy(&h[18], rest, sizeof(rest));
+    fwrite("LSEV3", 1, 5, fp);
+    fwrite(head, sizeof(uint32_t), 2, fp);
+    fwrite(h, sizeof(float), 24, fp);
+    for (size_t k = 0; k < d->n; k++) {
+        fwrite(&d->t_us[k], sizeof(int64_t), 1, fp);
+        fwrite(d->u[k], sizeof(float), 6, fp);
+        fwrite(&d->count[k], sizeof(uint16_t), 1, fp);
+        for (uint16_t j = 0; j < d->count[k]; j++) {
+            const size_t o = d->first[k] + j;
+            if (d->pts != NULL) {
+                fwrite(d->pts[o].z, sizeof(float), 3, fp);
+                fwrite(d->pts[o].Q, sizeof(float), 6, fp);
+            } else {
+                const float s[3] = {d->sph[o].range_m, d->sph[o].az_rad, d->sph[o].el_rad};
+                fwrite(s, sizeof(float), 3, fp);
+            }
+        }
+    }
+    if (ferror(fp) || fclose(fp) != 0) {
+        snprintf(err, errlen, "cannot write %s", path);
+        return -1;
+    }
+    return 0;
 }

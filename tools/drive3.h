@@ -51,7 +51,8 @@ typedef struct {
     double ms_median, ms_p99, ms_max;           /* time per step (control + scan) */
     double resample_share;                      /* resamplings per scan */
     size_t steps, scans;
-    uint32_t landmarks, resamples, pool_full;
+    uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
+    uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */
 } drive3_result_t;
 
 /* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;
@@ -76,5 +77,13 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
 double drive3_rot_err_deg(const float R[9], const double Rt[9]);
 /* one TUM line "t x y z qx qy qz qw" of (p, R) */
 void drive3_tum(FILE *fp, int64_t t_us, const float p[3], const float R[9]);
+
+/* the drive as the 6-DoF firmware test image reads it (ports/cortex-m4/qemu/replay3_main.c),
+ * little-endian: "LSEV3", uint32 motion, uint32 kind (0 spherical, 1 points), float32 x 24: the
+ * start position (3) and rotation (9, row-major), prm's sigma_v (3), sigma_w (3), sigma_range,
+ * sigma_az, sigma_el, max_obs_range_m, gate_chi2, new_chi2; then per step int64 t_us, float32
+ * u[6], uint16 n and n observations (spherical: range, azimuth, elevation; points: z[3], Q[6]),
+ * ids left out (unknown association). 0, or -1 with err */
+int drive3_write_events(const drive3_t *d, const lslam3_params_t *prm, const char *path, char *err, size_t errlen);
 
 #endif

@@ -328,6 +328,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     printf("  %u landmarks mapped (%u new ones without room), resampling in %.0f %% of the scans; time per "
            "step: median %.4f ms, p99 %.4f ms, max %.4f ms\n", r.landmarks, r.pool_full, 100.0 * r.resample_share,
            r.ms_median, r.ms_p99, r.ms_max);
+    printf("  numeric faults %u, negative variances repaired %u\n", r.numeric_faults, r.psd_repairs);
     const char *json = cli_get(v, spec, n, "json");
     if (json != NULL) {
         FILE *jf = fopen(json, "w");
@@ -343,10 +344,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
-                "\"resample_share\": %.6f}\n",
+                "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
-                r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share);
+                r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
+                r.numeric_faults, r.psd_repairs);
         if (fclose(jf) != 0) return 1;
     }
     return 0;

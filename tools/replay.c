@@ -13,6 +13,8 @@
 #include "common.h"
 #include "conf.h"
 #include "replay.h"
+#include "log3.h"
+#include "starry.h"
 
 #include "can/candump.h"
 #include "lcm/lcm_msgs.h"
@@ -31,12 +33,12 @@ static double now_s(void)
 
 /* ---- convert ------------------------------------------------------------------------------ */
 static const cli_opt_t k_convert_opts[] = {
-    {"dataset", 1, "victoria-park or car-park"},
-    {"log", 1, "a log directory written by 'lslam sim' (or give it as the one argument)"},
+    {"dataset", 1, "victoria-park or car-park; starry-night (6-DoF) with --events only"},
+    {"log", 1, "a log directory written by 'lslam sim' (or give it as the one argument); a 6-DoF one with --events only"},
     {"can", 1, "the candump log to write (required)"},
     {"lcm", 1, "the LCM event log to write (required)"},
     {"iface", 1, "the CAN interface name in the candump log (default can0)"},
-    {"events", 1, "also write the drive as the firmware test image reads it (docs/firmware.md)"},
+    {"events", 1, "also write the drive as the firmware test image reads it (docs/log-format.md)"},
     {"lidar-channel", 1, "LCM channel of the laser scans (default LIDAR)"},
     {"features-channel", 1, "LCM channel of the scans given as features (default FEATURES)"},
     DATASET_OPTS,
@@ -201,6 +203,45 @@ int cmd_convert(int argc, char **argv)
     const char *logdir = cli_get(&v, k_convert_opts, N, "log");
     if (logdir == NULL && v.n_pos == 1) logdir = v.pos[0];
     const char *events = cli_get(&v, k_convert_opts, N, "events");
+    const int starry = ds != NULL && strcmp(ds, "starry-night") == 0;
+    if (starry || (logdir != NULL && ds == NULL && v.n_pos <= 1 && log3_is(logdir))) {
+        /* a 6-DoF drive: no CAN or LCM form yet, the firmware test image's file only */
+        if (events == NULL || can != NULL || lcm != NULL || v.n_pos > (logdir != NULL ? 1 : 0)) {
+            fprintf(stderr, "lslam convert: %s is a 6-DoF drive: give --events F only (the 3-D drive has no CAN "
+                            "or LCM form)\n", starry ? ds : logdir);
+            return 2;
+        }
+        drive3_t d3;
+        log3_meta_t m3;
+        starry_t sn;
+        memset(&sn, 0, sizeof(sn));
+        lslam3_params_t prm3;
+        char err3[1024];
+        const drive3_t *dp;
+        if (starry) {
+            const char *root = cli_get(&v, k_convert_opts, N, "data");
+            if (starry_read(root ? root : conf_data_root(), &sn, err3, sizeof(err3)) != 0) {
+                fprintf(stderr, "lslam convert: %s\n", err3);
+                return 1;
+            }
+            starry_params(&sn, &prm3);
+            dp = &sn.d;
+        } else {
+            if (log3_read_dir(&d3, &m3, logdir, err3, sizeof(err3)) != 0) {
+                fprintf(stderr, "lslam convert: %s\n", err3);
+                return 1;
+            }
+            log3_params(&d3, &m3, &prm3);
+            dp = &d3;
+        }
+        const int wr = drive3_write_events(dp, &prm3, events, err3, sizeof(err3));
+        if (wr != 0) fprintf(stderr, "lslam convert: %s\n", err3);
+        else printf("wrote %s (the 6-DoF drive for the firmware test image: %zu steps, %zu observations)\n", events,
+                    dp->n, dp->n_obs);
+        if (starry) starry_free(&sn);
+        else drive3_free(&d3);
+        return wr != 0;
+    }
     if (can == NULL || lcm == NULL || (ds == NULL) == (logdir == NULL) || v.n_pos > 1 || (v.n_pos == 1 && ds)) {
         fprintf(stderr, "lslam convert: give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR\n");
         return 2;

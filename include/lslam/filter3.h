@@ -91,6 +91,10 @@ typedef struct {
     float min_obs_range_m;   /**< an observation nearer than this (a range, a point's distance) is
                                   refused, LSLAM_ERR_LIMIT: no sensor measures it, and at ~0 its
                                   first-order covariance underflows (default 0.01 m) */
+    float min_point_sigma_m; /**< a point observation whose covariance has an eigenvalue below
+                                  this squared is refused, LSLAM_ERR_LIMIT: no sensor locates a
+                                  point that well, and a landmark known that much better than the
+                                  robot loses its variance to float rounding (default 1e-4 m) */
     uint32_t max_gap_ms; /**< an interval longer than this is integrated over max_gap_ms only */
     /* the bounded variant */
     uint16_t active_slots;  /**< landmarks in the dense filter at once: 1..LSLAM3_MAX_ACTIVE */
@@ -138,6 +142,7 @@ typedef struct {
     uint32_t dense_full;      /**< matched frozen landmarks left out: every slot seen in the scan */
     uint32_t resamples;       /**< resampling steps */
     uint32_t numeric_faults;  /**< particles whose update failed (weight 0 until resampled) */
+    uint32_t psd_repairs;     /**< negative variances (float rounding) set to 0 after a scan */
     uint32_t rejected_inputs; /**< calls refused: NUMERIC, LIMIT, TIME */
     uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
 } lslam3_counters_t;
@@ -226,7 +231,8 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
  *  pool_full. Then the weights are normalised
  *  and the particles resampled when the effective sample size is low. O(P m n^2).
  *  @return LSLAM_OK; LSLAM_ERR_ARG; LSLAM_ERR_STATE; LSLAM_ERR_CAPACITY (n > LSLAM3_MAX_OBS);
- *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0); LSLAM_ERR_LIMIT (range beyond
+ *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0, an angle outside its
+ *  domain: |azimuth| beyond 2 pi, |elevation| beyond pi/2, each by more than 5 sigma of its noise); LSLAM_ERR_LIMIT (range beyond
  *  max_obs_range_m or below min_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
  *  rejected_inputs. */
 lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
@@ -234,7 +240,9 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
 /** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
  *  azimuth and elevation. O(P m (K + n^2)).
  *  @return as lslam3_observe(); LSLAM_ERR_NUMERIC also for a covariance that is not positive
- *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m or nearer than min_obs_range_m. */
+ *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m, nearer than min_obs_range_m, with a
+ *  covariance below min_point_sigma_m^2 I (its least eigenvalue), or with a variance beyond
+ *  max_obs_range_m^2 (a point located no better than the sensor's reach). */
 lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
 
 /** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest

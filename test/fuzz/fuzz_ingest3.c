@@ -4,14 +4,11 @@
  * FastSLAM 1.0 and 2.0), both vehicles, known or unknown association. Invariants after every
  * sample: the estimate is finite and its rotation orthonormal, the weights are normalised after an
  * accepted scan (the heaviest 0, none positive), every landmark finite, the counters agree.
- *
- * NOT YET IN `make test` / `make fuzz` (FUZZ_NAMES): its first finding (kept in
- * test/fuzz/regressions/ingest3/tiny-range-negative-variance: a range of ~1e-38 m whose
- * first-order covariance underflowed, a landmark's variance going negative) is fixed by
- * min_obs_range_m; the next, within 200 000 inputs, is open: a landmark mean overflowing to inf
- * (a frozen or FastSLAM landmark, slot NONE). Next: find its path, the post-update check (fault the
- * particle) in filter3's updates, then this harness joins the list. Build it alone:
- * make build/fuzz/fuzz_ingest3 */
+ * Its findings, each fixed and kept in test/fuzz/regressions/ingest3: a range of ~1e-38 m whose
+ * first-order covariance underflowed (min_obs_range_m); a point covariance of ~1e-23 m^2 whose
+ * landmark lost its variance to rounding (min_point_sigma_m, and the check after every particle's
+ * scan: negative variances set to 0, non-finite values fault the particle); an elevation of
+ * -1.6e30 rad whose innovation turned FastSLAM 2.0's pose by 1e29 rad (the angles' domains). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>

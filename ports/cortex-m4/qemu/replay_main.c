@@ -4,73 +4,24 @@
  * The same source is built for the host (make arm-test) and the two outputs compared
  * (test/firmware.sh). The core itself uses no stdio: only this test harness does.
  * On the target, each scan step's SysTick ticks (the odometry samples fed since the last scan and
- * the scan) go to steps.txt: under qemu-system-arm -icount shift=0 one instruction takes 1 ns of
- * virtual time and the 25 MHz SysTick counts one tick per 40 instructions. */
+ * the scan) go to steps.txt (image.h: one tick per 40 instructions under -icount shift=0). */
 #include <stdio.h>
 #include <string.h>
 
 #include "lslam/lslam.h"
 #include "lslam/runner.h"
+#include "image.h"
 
 static lslam_filter_t g_filter;
 static lslam_runner_t g_runner;
 static lslam_obs_t g_obs[LSLAM_MAX_OBS];
 
-#if defined(__arm__)
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-static void ticks_start(void)
-{
-    SYST_RVR = 0xFFFFFFu;
-    SYST_CVR = 0u;
-    SYST_CSR = 5u; /* processor clock, enabled, no interrupt */
-}
-static uint32_t ticks_now(void)
-{
-    return SYST_CVR; /* counts down, 24 bits */
-}
-static uint32_t ticks_since(uint32_t t0)
-{
-    return (t0 - ticks_now()) & 0xFFFFFFu;
-}
-/* the ticks of a loop of exactly 2 000 000 instructions (subs + bne, 10^6 times): the scale */
-static uint32_t ticks_calibration(void)
-{
-    uint32_t n = 1000000u;
-    const uint32_t t0 = ticks_now();
-    __asm volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
-    return ticks_since(t0);
-}
-#else
-static void ticks_start(void) {}
-static uint32_t ticks_now(void)
-{
-    return 0u;
-}
-static uint32_t ticks_since(uint32_t t0)
-{
-    (void)t0;
-    return 0u;
-}
-#endif
-
-static int rd(FILE *fp, void *p, size_t n)
-{
-    return fread(p, 1, n, fp) == n;
-}
-
 int main(void)
 {
-    FILE *fp = fopen("drive.bin", "rb");
-    if (fp == NULL) {
-        printf("error: cannot open drive.bin\n");
-        return 2;
-    }
-    char magic[5];
+    FILE *fp = image_open("drive.bin", "LSEV1");
     float h[16];
-    if (!rd(fp, magic, 5) || memcmp(magic, "LSEV1", 5) != 0 || !rd(fp, h, sizeof(h))) {
-        printf("error: drive.bin is not an LSEV1 file\n");
+    if (fp == NULL || !image_read(fp, h, sizeof(h))) {
+        printf("error: drive.bin: no header\n");
         return 2;
     }
     lslam_params_t prm;
@@ -100,33 +51,23 @@ int main(void)
         return 2;
     }
     unsigned long scans = 0, refused = 0;
-#if defined(__arm__)
-    FILE *steps = fopen("steps.txt", "w");
-#else
-    FILE *steps = NULL;
-#endif
-    ticks_start();
-#if defined(__arm__)
-    if (steps != NULL) {
-        fprintf(steps, "# calibration: %lu ticks for 2000000 instructions\n", (unsigned long)ticks_calibration());
-    }
-#endif
+    FILE *steps = image_steps_open("steps.txt");
     unsigned long step_ticks = 0;
     int kind;
     while ((kind = fgetc(fp)) != EOF) {
         int64_t t;
-        if (!rd(fp, &t, sizeof(t))) return 3;
+        if (!image_read(fp, &t, sizeof(t))) return 3;
         if (kind == 'C') {
             float v, s;
-            if (!rd(fp, &v, 4) || !rd(fp, &s, 4)) return 3;
+            if (!image_read(fp, &v, 4) || !image_read(fp, &s, 4)) return 3;
             if (lslam_runner_push_odometry(&g_runner, t, v, s) != LSLAM_OK) refused++;
         } else if (kind == 'O') {
             uint16_t n;
-            if (!rd(fp, &n, 2)) return 3;
+            if (!image_read(fp, &n, 2)) return 3;
             uint16_t kept = 0;
             for (uint16_t k = 0; k < n; k++) {
                 float rb[2];
-                if (!rd(fp, rb, sizeof(rb))) return 3;
+                if (!image_read(fp, rb, sizeof(rb))) return 3;
                 if (kept < LSLAM_MAX_OBS) {
                     g_obs[kept].range_m = rb[0];
                     g_obs[kept].bearing_rad = rb[1];
