@@ -5,7 +5,7 @@
  * proposal), the estimate printed after every scan: t x y z, the rotation's 9 entries, the
  * heaviest particle's landmark count. The same source is built for the host (make arm-test) and
  * the two outputs compared (test/firmware.sh). On the target each step's SysTick ticks (control
- * and scan) go to steps3.txt (image.h). Observations beyond LSLAM3_MAX_OBS in a scan are left
+ * and scan) go to steps3.txt (image.h) with what the step did. Observations beyond LSLAM3_MAX_OBS in a scan are left
  * out, as a firmware with this capacity must. */
 #include <stdio.h>
 #include <string.h>
@@ -77,6 +77,7 @@ int main(void)
             }
             kept++;
         }
+        const lslam3_counters_t c0 = *lslam3_counters(&g_filter3);
         const uint32_t t0 = ticks_now();
         lslam_status_t st = lslam3_control(&g_filter3, t, u);
         if (st == LSLAM_OK && n > 0u) {
@@ -88,7 +89,13 @@ int main(void)
             continue;
         }
         if (steps != NULL) {
-            fprintf(steps, "%lu\n", (unsigned long)dt);
+            /* the step's ticks and what it did, over the particles: observations used, updates,
+             * new landmarks, re-entries, freezes, resampled (0/1) */
+            const lslam3_counters_t *c = lslam3_counters(&g_filter3);
+            fprintf(steps, "%lu %u %lu %lu %lu %lu %lu\n", (unsigned long)dt, (unsigned)kept,
+                    (unsigned long)(c->updates - c0.updates), (unsigned long)(c->new_landmarks - c0.new_landmarks),
+                    (unsigned long)(c->reentered - c0.reentered), (unsigned long)(c->frozen - c0.frozen),
+                    (unsigned long)(c->resamples - c0.resamples));
         }
         if (n == 0u) {
             continue;
