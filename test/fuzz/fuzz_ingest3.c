@@ -3,7 +3,9 @@
  * and forth), every variant (bounded and exact L-SLAM with or without the rotation proposal,
  * FastSLAM 1.0 and 2.0), both vehicles, known or unknown association. Invariants after every
  * sample: the estimate is finite and its rotation orthonormal, the weights are normalised after an
- * accepted scan (the heaviest 0, none positive), every landmark finite, the counters agree.
+ * accepted scan (the heaviest 0, none positive), every particle's position and every landmark
+ * finite with non-negative variances, every call counted once (accepted or refused), faults at
+ * most one per particle and scan.
  * Its findings, each fixed and kept in test/fuzz/regressions/ingest3: a range of ~1e-38 m whose
  * first-order covariance underflowed (min_obs_range_m); a point covariance of ~1e-23 m^2 whose
  * landmark lost its variance to rounding (min_point_sigma_m, and the check after every particle's
@@ -28,7 +30,15 @@ static float take_f(const uint8_t **p, const uint8_t *end)
     return v;
 }
 
-static void check(const lslam3_filter_t *f, int after_scan)
+/* a mean and a packed 3x3 covariance: finite, the variances non-negative */
+static int cov_ok(const float m[3], const float P[6])
+{
+    int ok = isfinite(m[0]) && isfinite(m[1]) && isfinite(m[2]);
+    for (int q = 0; q < 6; q++) ok = ok && isfinite(P[q]);
+    return ok && P[0] >= 0.0f && P[3] >= 0.0f && P[5] >= 0.0f;
+}
+
+static void check(const lslam3_filter_t *f, int after_scan, uint32_t calls)
 {
     float p[3], R[9];
     if (lslam3_estimate(f, p, R) != LSLAM_OK) abort();
@@ -44,15 +54,20 @@ static void check(const lslam3_filter_t *f, int after_scan)
         const float lw = lslam3_log_weight(f, i);
         if (lw > 0.0f) abort();
         mx = fmaxf(mx, lw);
+        float pp[3], Pp[6], Rp[9];
+        if (lslam3_particle(f, i, pp, Pp, Rp) != LSLAM_OK || !cov_ok(pp, Pp)) abort();
         for (uint16_t l = 0; l < lslam3_landmark_count(f, i); l++) {
             float m[3], P[6];
-            if (lslam3_landmark(f, i, l, m, P, NULL) != LSLAM_OK) abort();
-            if (!isfinite(m[0]) || !isfinite(m[1]) || !isfinite(m[2]) || !isfinite(P[0]) || !(P[0] >= 0.0f)) abort();
+            if (lslam3_landmark(f, i, l, m, P, NULL) != LSLAM_OK || !cov_ok(m, P)) abort();
         }
     }
     if (after_scan && mx != 0.0f) abort();
     const lslam3_counters_t *c = lslam3_counters(f);
     if (c->new_landmarks < lslam3_landmark_count(f, 0) && c->scans > 0 && f->prm.n_particles == 1) abort();
+    /* every call is accepted (a control or a scan) or refused and counted; faults at most one per
+     * particle and scan */
+    if (c->controls + c->scans + c->rejected_inputs != calls) abort();
+    if (c->numeric_faults > c->scans * f->prm.n_particles) abort();
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -74,7 +89,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const uint8_t *p = data + 3;
     const uint8_t *end = data + size;
     int64_t t = 0;
+    uint32_t calls = 0;
     while (p + 3 <= end) {
+        calls++;
         const uint8_t op = *p++;
         int16_t dt;
         memcpy(&dt, p, 2);
@@ -86,7 +103,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             float u[6];
             for (int i = 0; i < 6; i++) u[i] = i < (prm.motion == LSLAM3_MOTION_AIRPLANE ? 3 : 6) ? take_f(&p, end) : 0.0f;
             st = lslam3_control(&g_f, t, u);
-            check(&g_f, 0);
+            check(&g_f, 0, calls);
         } else if (op % 3 == 1) {
             lslam3_obs_t o[6];
             for (uint16_t k = 0; k < n; k++) {
@@ -96,7 +113,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 o[k].id = (uint32_t)(k % 3u);
             }
             st = lslam3_observe(&g_f, t, o, n);
-            check(&g_f, st == LSLAM_OK);
+            check(&g_f, st == LSLAM_OK, calls);
         } else {
             lslam3_point_t q[6];
             for (uint16_t k = 0; k < n; k++) {
@@ -107,7 +124,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 q[k].id = LSLAM_ID_UNKNOWN;
             }
             st = lslam3_observe_points(&g_f, t, q, n);
-            check(&g_f, st == LSLAM_OK);
+            check(&g_f, st == LSLAM_OK, calls);
         }
         (void)st;
     }
