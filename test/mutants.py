@@ -12,16 +12,20 @@ exactly once. A mutation marked `survives:` is an explained survivor (an equival
 it counts as not killed. Exit status: 0 when every unmarked mutation is killed and every marked
 one survives; 1 otherwise (or on a malformed list, an edit that does not apply or compile).
 
-Usage: test/mutants.py [--list FILE] [--only ID[,ID..]] [--keep] [--jobs N]
-Prints one line per mutation and ends with `mutants: killed K of N`.
+Usage: test/mutants.py [--list FILE] [--only ID[,ID..]] [--keep] [--jobs N] [--workers W]
+Prints one line per mutation (in the list's order) and ends with `mutants: killed K of N`.
+W scratch trees judge W mutations at once (default 2: one rebuild of a file and one test binary
+each are single-threaded, so two cores take half the time).
 """
 import argparse
 import os
+import queue
 import re
 import shutil
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -138,7 +142,8 @@ def main():
     ap.add_argument("--list", default=os.path.join(ROOT, "test", "mutants.txt"))
     ap.add_argument("--only", default="")
     ap.add_argument("--keep", action="store_true", help="keep the scratch tree")
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--jobs", type=int, default=2, help="make -j of the first build")
+    ap.add_argument("--workers", type=int, default=2, help="mutations judged at once")
     ap.add_argument("--scratch", default=os.path.join(ROOT, "build", "mutants"))
     ap.add_argument("--check", action="store_true",
                     help="only check that every edit applies exactly once (make test runs this)")
@@ -159,9 +164,11 @@ def main():
     if args.check:
         print(f"ok 1 - every one of the {len(mutants)} mutations of test/mutants.txt applies exactly once")
         return
+    workers = max(1, args.workers)
     tree = os.path.join(args.scratch, "tree")
-    if os.path.isdir(tree):
-        shutil.rmtree(tree)
+    for t in [tree] + [f"{tree}{w}" for w in range(1, workers)]:
+        if os.path.isdir(t):
+            shutil.rmtree(t)
     for f in tracked_files():
         if f.startswith("build/"):
             continue
@@ -182,42 +189,60 @@ def main():
             if m.binary == b and (res is None or res.get(m.test) is not True):
                 raise SystemExit(f"mutants: {b} {m.test} does not pass on the unmutated copy "
                                  f"(rc {rc}): fix the test or the name in {args.list}")
+    # the other workers' trees: copies of the built one (timestamps kept, so nothing rebuilds)
+    trees = queue.Queue()
+    trees.put(tree)
+    for w in range(1, workers):
+        shutil.copytree(tree, f"{tree}{w}", symlinks=True)
+        trees.put(f"{tree}{w}")
+    per_jobs = 1 if workers > 1 else args.jobs
+
+    def judge(m):
+        """(verdict, other, dead, listed wrongly) of mutation m, in a free scratch tree"""
+        t = trees.get()
+        try:
+            path = os.path.join(t, m.file)
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(mutated_text(m, originals[m.file]))
+            with open(os.path.join(t, "mutant.log"), "a") as log:
+                log.write(f"\n==== {m.id}\n")
+                log.flush()
+                built = make(t, [f"build/test/{m.binary}"], per_jobs, log)
+            dead = False
+            if not built:
+                verdict, other, wrong = "does not compile", "", True
+            else:
+                res, rc = run_test(t, m.binary, 300)
+                if res is None or m.test not in res:
+                    dead = True
+                    other = f"(the binary stopped: {rc})"
+                else:
+                    dead = not res[m.test]
+                    fails = sorted(n for n, ok in res.items() if not ok and n != m.test)
+                    other = ("also: " + " ".join(fails)) if fails else ""
+                verdict = "killed" if dead else "SURVIVED"
+                wrong = dead == (m.survives is not None)
+                if wrong and m.survives is not None:
+                    verdict = "killed, but listed as a survivor"
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(originals[m.file])
+            return verdict, other, dead, wrong
+        finally:
+            trees.put(t)
+
     killed = 0
     bad = []
-    for m in mutants:
-        path = os.path.join(tree, m.file)
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(mutated_text(m, originals[m.file]))
-        with open(logpath, "a") as log:
-            log.write(f"\n==== {m.id}\n")
-            log.flush()
-            built = make(tree, [f"build/test/{m.binary}"], args.jobs, log)
-        if not built:
-            verdict, other = "does not compile", ""
-            bad.append(m)
-        else:
-            res, rc = run_test(tree, m.binary, 300)
-            if res is None or m.test not in res:
-                dead = True
-                other = f"(the binary stopped: {rc})"
-            else:
-                dead = not res[m.test]
-                fails = sorted(n for n, ok in res.items() if not ok and n != m.test)
-                other = ("also: " + " ".join(fails)) if fails else ""
-            if dead:
-                killed += 1
-            verdict = "killed" if dead else "SURVIVED"
-            if dead == (m.survives is not None):
+    with ThreadPoolExecutor(max_workers=workers) as ex:
+        for m, (verdict, other, dead, wrong) in zip(mutants, ex.map(judge, mutants)):
+            killed += 1 if dead else 0
+            if wrong:
                 bad.append(m)
-                if m.survives is not None:
-                    verdict = "killed, but listed as a survivor"
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(originals[m.file])
-        note = f"  [survivor: {m.survives}]" if m.survives and verdict == "SURVIVED" else ""
-        print(f"{m.id:5s} {verdict:16s} {m.binary}:{m.test}  {m.title} {other}{note}", flush=True)
+            note = f"  [survivor: {m.survives}]" if m.survives and verdict == "SURVIVED" else ""
+            print(f"{m.id:5s} {verdict:16s} {m.binary}:{m.test}  {m.title} {other}{note}", flush=True)
     print(f"mutants: killed {killed} of {len(mutants)} ({time.time() - t0:.0f} s)")
     if not args.keep:
-        shutil.rmtree(tree, ignore_errors=True)
+        for w in range(workers):
+            shutil.rmtree(tree if w == 0 else f"{tree}{w}", ignore_errors=True)
     if bad:
         print("mutants: not as listed: " + " ".join(m.id for m in bad), file=sys.stderr)
         return 1
