@@ -205,7 +205,7 @@ $(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c tools/log.c tools/log3.c tools/dr
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $< tools/log.c tools/log3.c \
 	  tools/drive3.c tools/stats.c tools/conf.c $(CORE_SRC) -lm -o $@
-$(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c $(FUZZ_CORE) $(LCMGEN_STAMP)
+$(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c test/fuzz/fuzz_bytes.h $(FUZZ_CORE) $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \
 	  $(LCMGEN_DIR)/lslam_msg_features_t.c $(LCM_LIBS) -lm -o $@

@@ -276,6 +276,16 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
 
 /* ---- the bounded variants' active set: freezing and covariance-intersection re-entry ------- */
 
+/* 1 when each of the n values is exactly 0 (NaN is not) */
+static inline int lslam_all_zero(const float *v, int n)
+{
+    int zero = 1;
+    for (int q = 0; q < n; q++) {
+        zero = zero && fabsf(v[q]) <= 0.0f;
+    }
+    return zero;
+}
+
 /* dep = C Ppp^-1 C^T, the part of the marginal Paa of the block at a that the robot's position
  * explains (C = Cov(theta_a, p)): what a frozen landmark keeps as correlated with the active
  * state (split covariance intersection). Kept within 0 <= dep <= Paa on the diagonal (rounding),
@@ -285,13 +295,12 @@ static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a,
 {
     const int nq = D == 2 ? 3 : 6;
     float C[9];
-    int zero = 1;
     for (int c = 0; c < D; c++) {
         for (int d = 0; d < D; d++) {
             C[D * c + d] = LSLAM_DKF(P, st, a + c, d);
-            zero = zero && fabsf(C[D * c + d]) <= 0.0f;
         }
     }
+    const int zero = lslam_all_zero(C, D * D);
     int ok = 0;
     if (D == 2) {
         const float Pp[3] = {LSLAM_DKF(P, st, 0, 0), LSLAM_DKF(P, st, 0, 1), LSLAM_DKF(P, st, 1, 1)};
@@ -332,11 +341,7 @@ static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a,
  * inflate the active state at every re-entry for nothing */
 static inline int lslam_dkf_independent(int D, const float *dep)
 {
-    int zero = 1;
-    for (int q = 0; q < (D == 2 ? 3 : 6); q++) {
-        zero = zero && fabsf(dep[q]) <= 0.0f;
-    }
-    return zero;
+    return lslam_all_zero(dep, D == 2 ? 3 : 6);
 }
 
 /* The covariance-intersection weight of a re-entry: the w in [lo, hi] (25 points) that minimises

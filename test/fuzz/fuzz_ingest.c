@@ -12,18 +12,10 @@
 #include "lslam/lslam.h"
 #include "lslam/runner.h"
 
+#include "fuzz_bytes.h"
+
 static lslam_filter_t g_f;
 static lslam_runner_t g_r;
-
-static float take_f(const uint8_t **p, const uint8_t *end)
-{
-    float v = 0.0f;
-    if (end - *p >= 4) {
-        memcpy(&v, *p, 4);
-        *p += 4;
-    }
-    return v;
-}
 
 static void check(const lslam_filter_t *f, int after_scan)
 {

@@ -18,17 +18,9 @@
 
 #include "lslam/filter3.h"
 
-static lslam3_filter_t g_f;
+#include "fuzz_bytes.h"
 
-static float take_f(const uint8_t **p, const uint8_t *end)
-{
-    float v = 0.0f;
-    if (end - *p >= 4) {
-        memcpy(&v, *p, 4);
-        *p += 4;
-    }
-    return v;
-}
+static lslam3_filter_t g_f;
 
 /* a mean and a packed 3x3 covariance: finite, the variances non-negative */
 static int cov_ok(const float m[3], const float P[6])
