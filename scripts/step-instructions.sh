@@ -1,7 +1,7 @@
 #!/bin/sh
 # Instructions of every scan step (the odometry samples since the last scan + the scan, through
 # the runner and the filter: callgrind, collected only there by lslam run's client requests, one
-# dump per scan), and their median, p99 and max. Repeatable whatever the machine's load.
+# dump per scan), and their median, p99, max and mean. Repeatable whatever the machine's load.
 #   sh scripts/step-instructions.sh ARGS...      (ARGS: what 'lslam run' takes, e.g.
 #                                                  --dataset victoria-park --particles 40)
 # STEPS_OUT=FILE also writes each step's count with what the step did (observations, resampled,
@@ -20,7 +20,7 @@ paste -d ' ' "$T/counts" "$T/info" >"$T/bystep"
 # STEPS_OUT: one line per scan step, in order: instructions n_obs resampled matched new reentered frozen
 [ -n "${STEPS_OUT:-}" ] && cp "$T/bystep" "$STEPS_OUT"
 sort -n "$T/counts" >"$T/steps"
-awk '{ v[NR] = $1 } END {
+awk '{ v[NR] = $1; sum += $1 } END {
     if (NR == 0) { print "no steps"; exit 1 }
     med = v[int((NR + 1) / 2)]; p99 = v[int(0.99 * (NR - 1)) + 1]; mx = v[NR]
-    printf "%d scan steps: instructions median %d, p99 %d, max %d (max / median %.2f)\n", NR, med, p99, mx, mx / med }' "$T/steps"
+    printf "%d scan steps: instructions median %d, p99 %d, max %d (max / median %.2f), mean %.0f\n", NR, med, p99, mx, mx / med, sum / NR }' "$T/steps"

@@ -62,6 +62,27 @@ expect 2 "expected a non-negative integer" "$BIN" bench --runs -3
 expect 2 "unknown or too many filters" "$BIN" bench --filters lslam,kalman
 "$BIN" sim --laps 1 --out "$T/ok" >/dev/null
 expect 2 "must be >= the gate" "$BIN" run --gate 20 --new 10 "$T/ok"
+# the simulated drive's laser and odometry options: refused out of range or where they cannot apply,
+# and in effect when given (the header's sensor line, 9 odometry samples before every scan, every
+# observation inside the range and the field of view, up to 5 sigma of the noise (0.1 m, 1 deg),
+# and some beyond the default 120 deg one)
+expect 2 "expected a number in \[1, 360\]" "$BIN" sim --out "$T/x" --fov-deg 400
+expect 2 "expected an integer in \[1, 1000\]" "$BIN" sim --out "$T/x" --odometry-per-scan 0
+expect 2 "expected a number in \[1, 1000\]" "$BIN" bench --laser-range 0.5
+expect 2 "applies to a simulated drive, not to the dataset car-park" "$BIN" bench --scenario car-park --fov-deg 180
+expect 2 "does not apply to 3d-noloop (a planar option)" "$BIN" bench --scenario 3d-noloop --odometry-per-scan 9
+expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --fov-deg 90 --out "$T/x"
+"$BIN" sim --laps 1 --fov-deg 180 --laser-range 20 --odometry-per-scan 9 --out "$T/fov" >/dev/null
+n=$((n + 1))
+if grep -q '^# sensor 20 3.14159265$' "$T/fov/log.txt" &&
+    awk '$1 == "C" { c++ } $1 == "O" { if (c != 9) bad = 1; c = 0; scans++
+             for (i = 4; i + 2 <= NF; i += 3) { b = $(i + 1) < 0 ? -$(i + 1) : $(i + 1)
+                 if ($i > 20.5 || b > 1.6581) bad = 1; if (b > 1.2) wide = 1 } }
+         END { exit bad || !wide || scans < 100 }' "$T/fov/log.txt"; then
+    echo "ok $n - sim --fov-deg 180 --laser-range 20 --odometry-per-scan 9 takes effect"
+else
+    echo "not ok $n - sim --fov-deg 180 --laser-range 20 --odometry-per-scan 9: $(sed -n 6p "$T/fov/log.txt")"
+fi
 mkdir -p "$T/bad"
 printf '# lslam-log 1\nC 0 1 0\nC 10 1\n' >"$T/bad/log.txt"
 expect 1 "log.txt:3: a control line" "$BIN" run "$T/bad"

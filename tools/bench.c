@@ -50,8 +50,7 @@ static const cli_opt_t k_opts[] = {
     {"seed", 1, "first seed; run r uses seed + r for the drive and the filters (default 1)"},
     {"json", 1, "write the results as JSON"},
     {"map", 1, "Octave text map replacing the scenario's"},
-    {"sigma-v", 1, "speed noise std [m/s] of the simulated drive"},
-    {"sigma-steer-deg", 1, "steering noise std [deg]"},
+    SIM_DRIVE_OPTS,
     {"sweep", 0, "sweep speed x steering noise: L-SLAM / FastSLAM 1.0 error ratio per cell"},
     {"sweep-v", 1, "sweep: speed noise values [m/s] (default 0.1,0.3,0.7,1.0)"},
     {"sweep-steer-deg", 1, "sweep: steering noise values [deg] (default 0.5,1,3)"},
@@ -582,6 +581,13 @@ int cmd_bench(int argc, char **argv)
             fprintf(stderr, "lslam bench: --sweep needs a simulated scenario\n");
             return 2;
         }
+        for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
+            if (cli_get(&v, k_opts, NK, sim_drive_opt_names[i]) != NULL) {
+                fprintf(stderr, "lslam bench: --%s applies to a simulated drive, not to the dataset %s\n",
+                        sim_drive_opt_names[i], sc);
+                return 2;
+            }
+        }
         dataset_info_t info;
         const int lrc = load_dataset("bench", sc, &v, k_opts, NK, &real, &info);
         if (lrc != 0) return lrc == -2 ? 2 : 1;
@@ -594,14 +600,10 @@ int cmd_bench(int argc, char **argv)
         fprintf(stderr, "lslam bench: %s\n", err);
         return 2;
     }
-    double d;
-    if ((s = cli_get(&v, k_opts, NK, "sigma-v"))) {
-        if (cli_f64("bench", "sigma-v", s, 0, 10, &d) != 0) return 2;
-        c.sigma_v = d;
-    }
-    if ((s = cli_get(&v, k_opts, NK, "sigma-steer-deg"))) {
-        if (cli_f64("bench", "sigma-steer-deg", s, 0, 45, &d) != 0) return 2;
-        c.sigma_steer = d * M_PI / 180.0;
+    if (apply_sim_drive("bench", &v, k_opts, NK, &c) != 0) {
+        sim_config_free(&c);
+        if (have_real) log_free(&real);
+        return 2;
     }
     lslam_filter_t *f = filter_alloc();
     if (f == NULL) return 1;

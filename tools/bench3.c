@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "common.h"
 #include "conf.h"
 #include "drive3.h"
 #include "sim3.h"
@@ -56,7 +57,13 @@ static double mean_ci(const double *v, size_t n, double *ci)
 
 int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size_t nspec)
 {
-    static const char *const planar_only[] = {"map", "sigma-v", "sigma-steer-deg", "sweep", "sweep-v", "sweep-steer-deg",
+    for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
+        if (cli_get(v, spec, nspec, sim_drive_opt_names[i]) != NULL) {
+            fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", sim_drive_opt_names[i], sc);
+            return 2;
+        }
+    }
+    static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise", "active", "window", "gate", "new",
                                               "ess", "ci-split", "slip", "weigh-ignored", "promote",
                                               "delete-misses", "cond", "max-updates"};

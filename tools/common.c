@@ -75,6 +75,41 @@ static const tune_opt_t k_tune[] = {
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
 };
 
+const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps", "fov-deg", "laser-range",
+                                           "odometry-per-scan", NULL};
+
+int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
+{
+    const char *s;
+    double d;
+    uint64_t u;
+    if ((s = cli_get(v, spec, n, "sigma-v")) != NULL) {
+        if (cli_f64(cmd, "sigma-v", s, 0.0, 10.0, &d) != 0) return -1;
+        c->sigma_v = d;
+    }
+    if ((s = cli_get(v, spec, n, "sigma-steer-deg")) != NULL) {
+        if (cli_f64(cmd, "sigma-steer-deg", s, 0.0, 45.0, &d) != 0) return -1;
+        c->sigma_steer = d * M_PI / 180.0;
+    }
+    if ((s = cli_get(v, spec, n, "laps")) != NULL) {
+        if (cli_u64(cmd, "laps", s, 1, 1000, &u) != 0) return -1;
+        c->laps = (int)u;
+    }
+    if ((s = cli_get(v, spec, n, "fov-deg")) != NULL) {
+        if (cli_f64(cmd, "fov-deg", s, 1.0, 360.0, &d) != 0) return -1;
+        c->fov = d * M_PI / 180.0;
+    }
+    if ((s = cli_get(v, spec, n, "laser-range")) != NULL) {
+        if (cli_f64(cmd, "laser-range", s, 1.0, 1000.0, &d) != 0) return -1;
+        c->max_range = d;
+    }
+    if ((s = cli_get(v, spec, n, "odometry-per-scan")) != NULL) {
+        if (cli_u64(cmd, "odometry-per-scan", s, 1, 1000, &u) != 0) return -1;
+        c->obs_every = (int)u;
+    }
+    return 0;
+}
+
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
     const char *s;

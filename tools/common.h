@@ -42,6 +42,22 @@
     {"noise-range", 1, "dataset: the filter's range noise std [m]"},                              \
     {"noise-bearing-deg", 1, "dataset: the filter's bearing noise std [deg]"}
 
+/* the simulated planar drive's options (sim, bench): noise, length, and the laser and odometry
+ * rates, so that a scenario can be run as another project's drive (docs/simulator.md) */
+#define SIM_DRIVE_OPTS                                                                             \
+    {"sigma-v", 1, "speed noise std [m/s] of the simulated drive (default: the scenario's)"},     \
+    {"sigma-steer-deg", 1, "steering noise std [deg] (planar-diffdrive: yaw rate [deg/s]; default: the scenario's)"}, \
+    {"laps", 1, "laps of the route (default 2)"},                                                  \
+    {"fov-deg", 1, "the simulated laser's field of view [deg], centred ahead (default: the scenario's)"}, \
+    {"laser-range", 1, "the simulated laser's range [m] (default: the scenario's)"},               \
+    {"odometry-per-scan", 1, "odometry samples per laser scan (default: the scenario's; the odometry rate stays)"}
+
+/* the names of SIM_DRIVE_OPTS, NULL-terminated (a 6-DoF scenario refuses them) */
+extern const char *const sim_drive_opt_names[];
+
+/* apply SIM_DRIVE_OPTS to c; -1 on a bad value (printed) */
+int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c);
+
 /* smoothing of the final best particle's lineage (run, bench) */
 #define SMOOTH_OPTS                                                                                \
     {"smooth", 0, "also smooth the final best particle's lineage: the L-SLAM Kalman smoother given its headings, and a nonlinear batch reference (host only)"}, \

@@ -25,9 +25,7 @@ static const cli_opt_t k_sim_opts[] = {
     {"out", 1, "output directory (required)"},
     {"map", 1, "Octave text map ('lm'/'wp' blocks) replacing the scenario's map"},
     {"data", 1, "data root holding sim_maps/ for planar-webmap (default $LSLAM_DATA, else data/)"},
-    {"sigma-v", 1, "speed noise std [m/s] (default: the scenario's)"},
-    {"sigma-steer-deg", 1, "steering noise std [deg] (planar-diffdrive: yaw rate [deg/s]; default: the scenario's)"},
-    {"laps", 1, "laps of the route (default 2)"},
+    SIM_DRIVE_OPTS,
 };
 
 static int make_config(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
@@ -39,22 +37,7 @@ static int make_config(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
         fprintf(stderr, "lslam %s: %s\n", cmd, err);
         return -1;
     }
-    const char *s;
-    double d;
-    if ((s = cli_get(v, spec, n, "sigma-v")) != NULL) {
-        if (cli_f64(cmd, "sigma-v", s, 0.0, 10.0, &d) != 0) return -1;
-        c->sigma_v = d;
-    }
-    if ((s = cli_get(v, spec, n, "sigma-steer-deg")) != NULL) {
-        if (cli_f64(cmd, "sigma-steer-deg", s, 0.0, 45.0, &d) != 0) return -1;
-        c->sigma_steer = d * M_PI / 180.0;
-    }
-    uint64_t u;
-    if ((s = cli_get(v, spec, n, "laps")) != NULL) {
-        if (cli_u64(cmd, "laps", s, 1, 1000, &u) != 0) return -1;
-        c->laps = (int)u;
-    }
-    return 0;
+    return apply_sim_drive(cmd, v, spec, n, c);
 }
 
 static int cmd_sim(int argc, char **argv)
@@ -72,10 +55,13 @@ static int cmd_sim(int argc, char **argv)
     if (s && cli_u64("sim", "seed", s, 0, UINT64_MAX, &seed) != 0) return 2;
     const char *sc3 = cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "scenario");
     if (sim3_is(sc3)) {
-        static const char *const planar_only[] = {"map", "sigma-v", "sigma-steer-deg", "laps"};
-        for (size_t i = 0; i < NOPT(planar_only); i++) {
-            if (cli_get(&v, k_sim_opts, NOPT(k_sim_opts), planar_only[i]) != NULL) {
-                fprintf(stderr, "lslam sim: --%s does not apply to the 3-D scenario %s\n", planar_only[i], sc3);
+        if (cli_get(&v, k_sim_opts, NOPT(k_sim_opts), "map") != NULL) {
+            fprintf(stderr, "lslam sim: --map does not apply to the 3-D scenario %s\n", sc3);
+            return 2;
+        }
+        for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
+            if (cli_get(&v, k_sim_opts, NOPT(k_sim_opts), sim_drive_opt_names[i]) != NULL) {
+                fprintf(stderr, "lslam sim: --%s does not apply to the 3-D scenario %s\n", sim_drive_opt_names[i], sc3);
                 return 2;
             }
         }
