@@ -215,19 +215,29 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
     return dphi;
 }
 
-void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
-                             float h[3], float du[2], float *dphi)
+/* [p, eta] through F = [[I, G], [0, 1]] (p += G eta): P {xx, xy, yy} of p and h {var eta,
+ * cov(px, eta), cov(py, eta)} */
+static inline void eta_carry(float G0, float G1, float P[3], float h[3])
+{
+    P[0] += 2.0f * G0 * h[1] + G0 * G0 * h[0];
+    P[1] += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
+    P[2] += 2.0f * G1 * h[2] + G1 * G1 * h[0];
+    h[1] += G0 * h[0];
+    h[2] += G1 * h[0];
+}
+
+/* lslam_proposal_interval, also giving G = d(translation)/d(eta) */
+static void interval_step(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3], float h[3],
+                          float du[2], float *dphi, float G[2])
 {
     lslam_motion_rates_t r;
     (void)lslam_motion_rates(&prm->car, phi, s, &r);
     /* F: p += G eta with G = dt d(position rate)/dphi */
     const float G0 = dt * v * r.dg[0] + dt * s * r.dk[0];
     const float G1 = dt * v * r.dg[1] + dt * s * r.dk[1];
-    P[0] += 2.0f * G0 * h[1] + G0 * G0 * h[0];
-    P[1] += G0 * h[2] + G1 * h[1] + G0 * G1 * h[0];
-    P[2] += 2.0f * G1 * h[2] + G1 * G1 * h[0];
-    h[1] += G0 * h[0];
-    h[2] += G1 * h[0];
+    G[0] = G0;
+    G[1] = G1;
+    eta_carry(G0, G1, P, h);
     /* control noise d ~ N(0, Sigma): translation B d, heading a^T d */
     const float vv = prm->sigma_v_mps * prm->sigma_v_mps;
     const float su = lslam_sigma_u1(prm);
@@ -245,4 +255,52 @@ void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, flo
     du[0] = dt * v * r.g[0] + dt * s * r.k[0];
     du[1] = dt * v * r.g[1] + dt * s * r.k[1];
     *dphi = dt * v * r.w + dt * s * r.kw;
+}
+
+void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
+                             float h[3], float du[2], float *dphi)
+{
+    float G[2];
+    interval_step(prm, phi, dt, v, s, P, h, du, dphi, G);
+}
+
+void lslam_interval_add(const lslam_params_t *prm, lslam_interval_t *iv, float dt, float v, float s)
+{
+    /* the step at the interval's own heading (the start frame), from its accumulated state: the
+     * recursion X <- F X F^T + N started at X = 0 gives the noise part; the prior's part is
+     * F_tot X_0 F_tot^T with F_tot = [[I, sum G], [0, 1]] (the F commute), added at the apply */
+    float du[2];
+    float dphi;
+    float G[2];
+    interval_step(prm, iv->dphi, dt, v, s, iv->P, iv->h, du, &dphi, G);
+    iv->du[0] += du[0];
+    iv->du[1] += du[1];
+    iv->G[0] += G[0];
+    iv->G[1] += G[1];
+    iv->dphi += dphi;
+    iv->n++;
+}
+
+void lslam_interval_apply(const lslam_interval_t *iv, float pose[3], float P[3], float h[3])
+{
+    const float c = cosf(pose[2]);
+    const float sn = sinf(pose[2]);
+    /* the prior through F_tot: p += G eta */
+    const float G0 = c * iv->G[0] - sn * iv->G[1];
+    const float G1 = sn * iv->G[0] + c * iv->G[1];
+    eta_carry(G0, G1, P, h);
+    /* the interval's own noise, rotated: R A R^T, R a */
+    const float *A = iv->P;
+    const float cc = c * c;
+    const float ss = sn * sn;
+    const float cs = c * sn;
+    P[0] += cc * A[0] - 2.0f * cs * A[1] + ss * A[2];
+    P[1] += cs * (A[0] - A[2]) + (cc - ss) * A[1];
+    P[2] += ss * A[0] + 2.0f * cs * A[1] + cc * A[2];
+    h[0] += iv->h[0];
+    h[1] += c * iv->h[1] - sn * iv->h[2];
+    h[2] += sn * iv->h[1] + c * iv->h[2];
+    pose[0] += c * iv->du[0] - sn * iv->du[1];
+    pose[1] += sn * iv->du[0] + c * iv->du[1];
+    pose[2] = wrap_pi(pose[2] + iv->dphi);
 }

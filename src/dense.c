@@ -25,31 +25,28 @@ static uint16_t slot_capacity(const lslam_filter_t *f)
 
 /* heading proposal, between scans: the heading is not sampled; its deviation eta from the
  * prediction with the measured controls is kept as a Gaussian jointly with p (an EKF over
- * [p, eta] for the interval: F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T). */
-static void proposal_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt)
+ * [p, eta] for the interval: F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T),
+ * integrated once for every particle (lslam_interval_t) and applied here before a scan */
+static void dense_interval(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
 {
     const uint16_t st = f->dense_stride;
     float P[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
-    float du[2];
-    float dphi;
-    lslam_proposal_interval(&f->prm, pt->pose[2], dt, f->v_mps, f->u1, P, pt->hp, du, &dphi);
+    float pose[3] = {pt->x[0], pt->x[1], pt->pose[2]};
+    lslam_interval_apply(iv, pose, P, pt->hp);
     PIJ(pt, st, 0, 0) = P[0];
     PIJ(pt, st, 0, 1) = P[1];
     PIJ(pt, st, 1, 1) = P[2];
     PIJ(pt, st, 1, 0) = P[1];
-    pt->x[0] += du[0];
-    pt->x[1] += du[1];
-    pt->pose[0] = pt->x[0];
-    pt->pose[1] = pt->x[1];
-    pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
+    pt->x[0] = pose[0];
+    pt->x[1] = pose[1];
+    pt->pose[0] = pose[0];
+    pt->pose[1] = pose[1];
+    pt->pose[2] = pose[2];
 }
 
+/* a motion step of the heading drawn from the motion model (the paper's proposal) or given */
 static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
-    if (f->prm.heading_proposal != 0u && phi_given == NULL) {
-        proposal_motion(f, pt, dt);
-        return;
-    }
     float u[2];
     float Q[3];
     const float dphi = lslam_heading_motion(&f->prm, &f->rng, pt->pose[2], dt, f->v_mps, f->u1, phi_given,
@@ -449,7 +446,7 @@ static uint16_t slots_exact(const lslam_params_t *prm)
     return LSLAM_MAX_ACTIVE;
 }
 
-const lslam_variant_t lslam_variant_lslam = {"lslam", dense_motion, observe_bounded, dense_pos_cov, slots_bounded,
-                                             NULL, NULL};
-const lslam_variant_t lslam_variant_lslam_exact = {"lslam-exact", dense_motion, observe_exact, dense_pos_cov,
-                                                   slots_exact, NULL, NULL};
+const lslam_variant_t lslam_variant_lslam = {"lslam", dense_motion, observe_bounded, dense_interval, dense_pos_cov,
+                                             slots_bounded, NULL, NULL};
+const lslam_variant_t lslam_variant_lslam_exact = {"lslam-exact", dense_motion, observe_exact, dense_interval,
+                                                   dense_pos_cov, slots_exact, NULL, NULL};

@@ -137,5 +137,5 @@ static uint16_t no_slots(const lslam_params_t *prm)
     return 0u;
 }
 
-const lslam_variant_t lslam_variant_fastslam2 = {"fastslam2", fs2_motion, fs2_observe, lslam_lmekf_pose_cov, no_slots,
+const lslam_variant_t lslam_variant_fastslam2 = {"fastslam2", fs2_motion, fs2_observe, NULL, lslam_lmekf_pose_cov, no_slots,
                                                  NULL, NULL};

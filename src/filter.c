@@ -222,6 +222,7 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
     f->next_id = 1u;
     f->n_last_obs = 0u;
     memset(&f->cnt, 0, sizeof(f->cnt));
+    memset(&f->ival, 0, sizeof(f->ival));
     const uint16_t slots = f->variant->slots(prm);
     f->dense_stride = (uint16_t)(3u + 2u * slots); /* one spare row: the proposal's heading */
     for (uint16_t i = 0; i < prm->n_particles; i++) {
@@ -260,14 +261,36 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
     return LSLAM_OK;
 }
 
-/* integrate the held control from the filter time to t_us, one motion step per particle; with
- * phi_given the heading at t_us is given instead of sampled */
+/* the pre-integrated odometry applied to every particle (before a scan, a given heading, or a
+ * motion step of another kind) */
+void lslam_flush_motion(lslam_filter_t *f)
+{
+    if (f->ival.n == 0u) {
+        return;
+    }
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        f->variant->interval(f, &f->particle[i], &f->ival);
+    }
+    memset(&f->ival, 0, sizeof(f->ival));
+}
+
+/* integrate the held control from the filter time to t_us: once for every particle when the
+ * variant pre-integrates (the heading proposal's interval, docs/algorithm.md section 3c), else
+ * one motion step per particle; with phi_given the heading at t_us is given instead of sampled */
 static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
 {
+    const int pre = f->variant->interval != NULL && f->prm.heading_proposal != 0u && phi_given == NULL;
+    if (!pre) {
+        lslam_flush_motion(f);
+    }
     if (f->have_control != 0u && t_us > f->t_us) {
         const float dt = lslam_interval_s(f->t_us, t_us, f->prm.max_gap_ms, &f->cnt.time_gaps);
-        for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-            f->variant->motion(f, &f->particle[i], dt, phi_given);
+        if (pre) {
+            lslam_interval_add(&f->prm, &f->ival, dt, f->v_mps, f->u1);
+        } else {
+            for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+                f->variant->motion(f, &f->particle[i], dt, phi_given);
+            }
         }
     }
     if (phi_given != NULL) {
@@ -406,6 +429,7 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
     if (st != LSLAM_OK) {
         return st;
     }
+    lslam_flush_motion(f);
     f->scan++;
     f->cnt.scans++;
     lslam_scratch_t *sc = &f->scratch;
@@ -469,15 +493,31 @@ static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const 
     }
 }
 
+/* a particle's pose and position covariance now: with the pre-integrated odometry not yet
+ * applied to it (between scans) applied to copies */
+static void particle_now(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float cov[3])
+{
+    pose[0] = pt->pose[0];
+    pose[1] = pt->pose[1];
+    pose[2] = pt->pose[2];
+    f->variant->pos_cov(f, pt, cov);
+    if (f->ival.n != 0u) {
+        float h[3] = {pt->hp[0], pt->hp[1], pt->hp[2]};
+        lslam_interval_apply(&f->ival, pose, cov, h);
+    }
+}
+
 lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out)
 {
     if (f == NULL || out == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
         return LSLAM_ERR_ARG;
     }
-    const lslam_particle_t *pt = &f->particle[particle];
-    out->x_m = pt->pose[0];
-    out->y_m = pt->pose[1];
-    out->phi_rad = pt->pose[2];
+    float pose[3];
+    float cov[3];
+    particle_now(f, &f->particle[particle], pose, cov);
+    out->x_m = pose[0];
+    out->y_m = pose[1];
+    out->phi_rad = pose[2];
     return LSLAM_OK;
 }
 
@@ -502,7 +542,8 @@ lslam_status_t lslam_particle_pos_cov(const lslam_filter_t *f, uint16_t particle
     if (f == NULL || cov == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
         return LSLAM_ERR_ARG;
     }
-    f->variant->pos_cov(f, &f->particle[particle], cov);
+    float pose[3];
+    particle_now(f, &f->particle[particle], pose, cov);
     return LSLAM_OK;
 }
 
@@ -523,13 +564,15 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
     /* weights relative to the largest log weight (it is 0 after a step, not between steps) */
     const float lmax = lslam_pf_max_logw(&f->pf);
     for (uint16_t i = 0; i < np; i++) {
-        const lslam_particle_t *pt = &f->particle[i];
+        float pose[3];
+        float pc[3];
+        particle_now(f, &f->particle[i], pose, pc);
         const float w = expf(f->pf.logw[i] - lmax);
         sw += w;
-        mx += w * pt->pose[0];
-        my += w * pt->pose[1];
-        sc += w * cosf(pt->pose[2]);
-        ss += w * sinf(pt->pose[2]);
+        mx += w * pose[0];
+        my += w * pose[1];
+        sc += w * cosf(pose[2]);
+        ss += w * sinf(pose[2]);
     }
     if (!(sw > 0.0f)) {
         return LSLAM_ERR_NUMERIC;
@@ -542,12 +585,12 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
     if (cov != NULL) {
         float c[3] = {0.0f, 0.0f, 0.0f};
         for (uint16_t i = 0; i < np; i++) {
-            const lslam_particle_t *pt = &f->particle[i];
             const float w = expf(f->pf.logw[i] - lmax) / sw;
+            float pose[3];
             float pc[3];
-            f->variant->pos_cov(f, pt, pc);
-            const float dx = pt->pose[0] - mx;
-            const float dy = pt->pose[1] - my;
+            particle_now(f, &f->particle[i], pose, pc);
+            const float dx = pose[0] - mx;
+            const float dy = pose[1] - my;
             c[0] += w * (pc[0] + dx * dx);
             c[1] += w * (pc[1] + dx * dy);
             c[2] += w * (pc[2] + dy * dy);

@@ -38,6 +38,9 @@ struct lslam_variant {
      * pos_cov a covariance and its motion state consistent: when every particle faults, the
      * weight reset carries them on */
     void (*observe)(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n);
+    /* the heading proposal's pre-integrated odometry (lslam_interval_t) applied to one particle
+     * (NULL: the variant moves every particle at every motion step, through `motion`) */
+    void (*interval)(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv);
     /* the particle's own position covariance {xx, xy, yy} */
     void (*pos_cov)(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3]);
     /* dense slots the variant uses for the given parameters (0: no dense filter) */
@@ -48,6 +51,11 @@ struct lslam_variant {
      * swap-remove: fix the variant's references to it (NULL: none) */
     void (*lm_renamed)(lslam_particle_t *pt, uint16_t from, uint16_t to);
 };
+
+/* filter.c: the pre-integrated odometry (lslam_filter_t.ival) applied to every particle now;
+ * lslam_observe does it before a scan, the accessors on copies. For code that reads the particles
+ * themselves between scans (white-box tests). */
+void lslam_flush_motion(lslam_filter_t *f);
 
 extern const lslam_variant_t lslam_variant_lslam;
 extern const lslam_variant_t lslam_variant_lslam_exact;

@@ -354,11 +354,11 @@ static void paper_renamed(lslam_particle_t *pt, uint16_t from, uint16_t to)
     track_rename(pt, from, to);
 }
 
-const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", paper_motion, paper_observe, paper_pos_cov,
+const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", paper_motion, paper_observe, NULL, paper_pos_cov,
                                                    paper_slots, paper_copy, paper_renamed};
 
 #else
 
-const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", NULL, NULL, NULL, NULL, NULL, NULL};
+const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", NULL, NULL, NULL, NULL, NULL, NULL, NULL};
 
 #endif /* LSLAM_WITH_PAPER */

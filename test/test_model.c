@@ -15,6 +15,7 @@
 #include "lslam/model.h"
 #include "lslam/rng.h"
 #include "helpers.h"
+#include "mat.h"
 #include "motion.h"
 
 static void rates_match_equation_1(void **state)
@@ -544,6 +545,60 @@ static void proposal_interval_matches_an_ekf(void **state)
     }
 }
 
+/* the odometry since the last scan pre-integrated once for every particle (lslam_interval_add in
+ * the frame of the interval's start heading, lslam_interval_apply rotating it into one particle's)
+ * gives what the interval's steps one by one at that particle's headings give: mean, heading,
+ * position covariance and the heading deviation's joint terms, from a prior with those joint
+ * terms already non-zero (a scan without observations keeps them), for the ACFR car (sensor on a
+ * lever arm), a bicycle and the rate model, at headings on both sides of +-pi */
+static void pre_integrated_interval_equals_the_steps(void **state)
+{
+    (void)state;
+    for (int veh = 0; veh < 3; veh++) {
+        lslam_params_t prm;
+        lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+        prm.sigma_v_mps = 0.5f;
+        prm.sigma_steer_rad = 0.03f;
+        prm.sigma_omega_rps = 0.08f;
+        prm.slip_m2ps = 0.01f;
+        prm.car = veh == 0 ? lslam_car_acfr() : veh == 1 ? lslam_car_bicycle(4.0f) : lslam_vehicle_rate(0.3f, -0.1f);
+        const float heads[3] = {0.4f, -2.9f, 3.1f};
+        for (int hi = 0; hi < 3; hi++) {
+            float seq_pose[3] = {10.0f, -4.0f, heads[hi]};
+            float seq_P[3] = {0.02f, 0.005f, 0.03f};
+            float seq_h[3] = {0.002f, 0.0004f, -0.0007f};
+            float pre_pose[3], pre_P[3], pre_h[3];
+            memcpy(pre_pose, seq_pose, sizeof(pre_pose));
+            memcpy(pre_P, seq_P, sizeof(pre_P));
+            memcpy(pre_h, seq_h, sizeof(pre_h));
+            lslam_interval_t iv;
+            memset(&iv, 0, sizeof(iv));
+            for (int k = 0; k < 40; k++) {
+                const float v = veh == 2 && k % 10 < 3 ? 0.0f : 2.0f + 0.1f * (float)k;
+                const float u1 = (veh == 2 ? 1.0f : 0.3f) * (0.4f + sinf(0.3f * (float)k));
+                const float dt = k % 7 == 3 ? 0.05f : 0.025f;
+                float du[2], dphi;
+                lslam_proposal_interval(&prm, seq_pose[2], dt, v, u1, seq_P, seq_h, du, &dphi);
+                seq_pose[0] += du[0];
+                seq_pose[1] += du[1];
+                seq_pose[2] = wrap_pi(seq_pose[2] + dphi);
+                lslam_interval_add(&prm, &iv, dt, v, u1);
+            }
+            assert_int_equal(iv.n, 40);
+            lslam_interval_apply(&iv, pre_pose, pre_P, pre_h);
+            for (int i = 0; i < 2; i++) assert_true(fabsf(pre_pose[i] - seq_pose[i]) < 2e-4f);
+            assert_true(fabsf(wrap_pi(pre_pose[2] - seq_pose[2])) < 1e-5f && fabsf(pre_pose[2]) <= LSLAM_PI);
+            for (int i = 0; i < 3; i++) {
+                assert_true(fabsf(pre_P[i] - seq_P[i]) < 1e-4f * fabsf(seq_P[i]) + 1e-6f);
+                assert_true(fabsf(pre_h[i] - seq_h[i]) < 1e-4f * fabsf(seq_h[i]) + 1e-7f);
+            }
+            /* the prior's joint terms moved too (through F_tot), and the interval turned the vehicle */
+            assert_true(fabsf(seq_P[0] - 0.02f) > 1e-3f && fabsf(seq_h[1] - 0.0004f) > 1e-4f);
+            assert_true(fabsf(wrap_pi(seq_pose[2] - heads[hi])) > 0.05f);
+        }
+    }
+}
+
 /* the translation given the heading increment (lslam_translation_given) is unbiased, over one
  * interval in the planar-paper regime (3 m/s, sigma_v 0.7 m/s, sigma_s 1 deg, 25 ms), straight and
  * turning, both ways the increment arises: drawn by the particle (its control drawn around the
@@ -617,6 +672,7 @@ int main(void)
         cmocka_unit_test(wrap_is_in_half_open_interval),
         cmocka_unit_test(motion_spread_matches_the_linearised_model),
         cmocka_unit_test(proposal_interval_matches_an_ekf),
+        cmocka_unit_test(pre_integrated_interval_equals_the_steps),
         cmocka_unit_test(conditioned_translation_is_unbiased),
         cmocka_unit_test(rate_model_matches_its_equations),
         cmocka_unit_test(rate_model_agrees_with_the_car),

@@ -304,6 +304,15 @@ std::map<uint32_t, Lm> landmarks_of(const lslam_filter_t *f)
 // scale (+1e-7 m^2), cross-covariances 2 % of sqrt(P_ii P_jj). Returns the largest difference in
 // units of its tolerance (below 1: equal); `cross`: also the robot-landmark cross-covariances of
 // the dense filter's active landmarks
+// particle 0's heading now (between scans the filter holds the odometry pre-integrated; the
+// accessor applies it)
+static double heading_now(const lslam_filter_t *f)
+{
+    lslam_pose_t q;
+    assert_int_equal(lslam_particle_pose(f, 0, &q), LSLAM_OK);
+    return (double)q.phi_rad;
+}
+
 struct Diff {
     double ratio = 0, mean_m = 0;
     void take(double diff, double tol) { ratio = std::fmax(ratio, std::fabs(diff) / tol); }
@@ -391,7 +400,7 @@ Oracle run_both(const Drive &d, lslam_filter_t *f, const lslam_params_t &p, Run 
                 o.predict(d.car, (double)(float)phi_prev, dphi, v, s, dt, d.sv, d.ss, p.condition_translation != 0,
                           run.slip);
             } else {
-                o.predict_eta(d.car, (double)f->particle[0].pose[2], v, s, dt, d.sv, d.ss);
+                o.predict_eta(d.car, heading_now(f), v, s, dt, d.sv, d.ss);
             }
         }
         if (e.kind == 'C') {
@@ -407,7 +416,7 @@ Oracle run_both(const Drive &d, lslam_filter_t *f, const lslam_params_t &p, Run 
             const lslam_status_t st = run.aided ? lslam_control_aided(f, e.t, (float)v, (float)s, (float)e.phi)
                                                 : lslam_control(f, e.t, (float)v, (float)s);
             assert_int_equal(st, LSLAM_OK);
-            const double phi_nom = run.aided ? (double)(float)e.phi : (double)f->particle[0].pose[2];
+            const double phi_nom = run.aided ? (double)(float)e.phi : heading_now(f);
             assert_int_equal(lslam_observe(f, e.t, e.obs.data(), (uint16_t)e.obs.size(), nullptr), LSLAM_OK);
             if (!run.oracle) {
                 phi_prev = e.phi;

@@ -277,6 +277,7 @@ static void start_drive(lslam_filter_t *f, lslam_params_t *p, config_t c, int kn
     p->new_chi2 = 14.0f;
     assert_int_equal(lslam_init(f, p, &k_start, 7), LSLAM_OK);
     for (int k = 0; k <= 10; k++) assert_int_equal(lslam_control(f, k * 50000, 2.0f, 0.1f), LSLAM_OK);
+    lslam_flush_motion(f); /* read below from the particle itself */
 }
 
 static lslam_obs_t obs_from(const lslam_particle_t *pt, double x, double y, uint32_t id)
@@ -295,6 +296,7 @@ static void matched_weight_is_the_predictive_density(void **state)
         lslam_obs_t o[2] = {obs_from(pt, 9.0, 3.0, 1u), obs_from(pt, 6.0, -5.0, 2u)};
         assert_int_equal(lslam_observe(f, 500000, o, 2, NULL), LSLAM_OK);
         for (int k = 11; k <= 20; k++) assert_int_equal(lslam_control(f, k * 50000, 2.0f, 0.1f), LSLAM_OK);
+        lslam_flush_motion(f); /* read below from the particle itself */
         /* landmark 1 seen again, with a residual */
         lslam_obs_t m = obs_from(pt, 9.0, 3.0, 1u);
         m.range_m += 0.15f;
@@ -309,6 +311,7 @@ static void matched_weight_is_the_predictive_density(void **state)
         /* both landmarks at once: the weight is their joint predictive density (sequential
          * updates, each with the state the previous one left) */
         for (int k = 21; k <= 30; k++) assert_int_equal(lslam_control(f, k * 50000, 2.0f, 0.1f), LSLAM_OK);
+        lslam_flush_motion(f); /* read below from the particle itself */
         lslam_obs_t two[2] = {obs_from(pt, 9.0, 3.0, 1u), obs_from(pt, 6.0, -5.0, 2u)};
         two[0].range_m -= 0.1f;
         two[1].bearing_rad += 0.02f;
@@ -336,6 +339,7 @@ static void new_and_ignored_weigh_p0(void **state)
         assert_true(fabs(g_logw[0] - log_p0(f, o)) < 1e-3 * (fabs(log_p0(f, o)) + 1));
         if (p.kind == LSLAM_FILTER_LSLAM_PAPER) continue;
         assert_int_equal(lslam_control(f, 550000, 2.0f, 0.1f), LSLAM_OK);
+        lslam_flush_motion(f); /* read below from the particle itself */
         /* an observation at Mahalanobis distance^2 10 from the landmark: between the gate (6)
          * and the new-landmark threshold (14), ignored and weighed by p0 */
         lslam_obs_t q = obs_from(pt, 9.0, 3.0, LSLAM_ID_UNKNOWN);
@@ -377,11 +381,13 @@ static void association_distance_is_the_predictive_mahalanobis(void **state)
             assert_int_equal(lslam_observe(f, 500000, o, 2, NULL), LSLAM_OK);
             if (frozen) {
                 assert_int_equal(lslam_control(f, 550000, 2.0f, 0.1f), LSLAM_OK);
+                lslam_flush_motion(f); /* read below from the particle itself */
                 lslam_obs_t b = obs_from(pt, 6.0, -5.0, 2u);
                 assert_int_equal(lslam_observe(f, 550000, &b, 1, NULL), LSLAM_OK);
                 assert_true(pt->lm[0].slot == LSLAM_NONE);
             }
             for (int k = 12; k <= 20; k++) assert_int_equal(lslam_control(f, k * 50000, 2.0f, 0.1f), LSLAM_OK);
+            lslam_flush_motion(f); /* read below from the particle itself */
             if (proposal) assert_true(pt->hp[0] > 0.0f && pt->hp[1] != 0.0f);
             lslam_obs_t m = obs_from(pt, 9.0, 3.0, 1u);
             m.range_m += 0.2f;
@@ -407,6 +413,7 @@ static void landmark_ekf_is_the_information_update(void **state)
     lslam_obs_t o = obs_from(pt, 9.0, 3.0, 1u);
     assert_int_equal(lslam_observe(f, 500000, &o, 1, NULL), LSLAM_OK);
     for (int k = 11; k <= 20; k++) assert_int_equal(lslam_control(f, k * 50000, 2.0f, 0.1f), LSLAM_OK);
+    lslam_flush_motion(f); /* read below from the particle itself */
     lslam_obs_t m = obs_from(pt, 9.0, 3.0, 1u);
     m.range_m += 0.1f;
     m.bearing_rad -= 0.015f;

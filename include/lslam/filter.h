@@ -18,7 +18,9 @@
  *
  * Costs (P particles, m observations, c candidates per observation, K active landmarks,
  * n = 2 + 2K, T tentative landmarks, u = the matched observations used, at most max_updates):
- *   lslam_control : O(P)                        every variant
+ *   lslam_control : O(1)  lslam / lslam-exact with the heading proposal (the odometry is
+ *                         pre-integrated once for every particle and applied at the next scan,
+ *                         O(P) there: docs/algorithm.md section 3c); O(P) every other case
  *   lslam_observe : FastSLAM 1.0 / 2.0   O(P (m (q + c) + u))     + resampling
  *                   lslam / lslam-exact  O(P (m (q + c) + u n^2)) + resampling
  *                   lslam-paper          O(P (m (q + c) + u W))   + resampling (W smoothing window)
@@ -248,6 +250,20 @@ typedef struct {
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
 } lslam_scratch_t;
 
+/** The heading proposal's odometry since the last scan, pre-integrated once for every particle
+ *  (docs/algorithm.md section 3c). Every quantity of lslam_proposal_interval at heading phi is
+ *  the one at heading 0 rotated by phi, so the whole interval is integrated in the frame of the
+ *  heading at its start, the same for every particle, and applied to each particle once, rotated
+ *  by its own heading. */
+typedef struct {
+    float du[2];  /**< mean translation with the measured controls, in the start frame */
+    float G[2];   /**< the translation's derivative by the heading deviation eta (start frame) */
+    float P[3];   /**< position noise {xx, xy, yy} accumulated over the interval (start frame) */
+    float h[3];   /**< {var eta, cov(px, eta), cov(py, eta)} accumulated (start frame) */
+    float dphi;   /**< heading increment with the measured controls */
+    uint32_t n;   /**< motion steps integrated (0: nothing pending) */
+} lslam_interval_t;
+
 struct lslam_variant; /* the filter kind's function table (src/internal.h) */
 typedef struct lslam_variant lslam_variant_t;
 
@@ -274,6 +290,8 @@ typedef struct {
     uint32_t obs_lm[LSLAM_MAX_PARTICLES][LSLAM_MAX_OBS]; /**< last call: landmark id particle i's
                                                history used observation k for, or LSLAM_ID_UNKNOWN */
     lslam_counters_t cnt;
+    lslam_interval_t ival;  /**< the heading proposal's odometry since the last scan, not yet
+                                 applied to the particles (the accessors apply it) */
     lslam_scratch_t scratch;
     lslam_particle_t particle[LSLAM_MAX_PARTICLES];
 } lslam_filter_t;
@@ -378,6 +396,17 @@ void lslam_translation_given(const lslam_params_t *prm, float phi, float dt, flo
  *  (docs/algorithm.md section 3b). Pure, O(1); the smoothers use it to rebuild a lineage. */
 void lslam_proposal_interval(const lslam_params_t *prm, float phi, float dt, float v, float s, float P[3],
                              float h[3], float du[2], float *dphi);
+
+
+/** Adds one motion step (dt seconds, measured controls (v, s)) to the interval: one
+ *  lslam_proposal_interval step at the interval's own heading increment. Pure, O(1). */
+void lslam_interval_add(const lslam_params_t *prm, lslam_interval_t *iv, float dt, float v, float s);
+
+/** Applies the interval to one particle: its pose (x, y, phi at the interval's start), position
+ *  covariance P {xx, xy, yy} and heading deviation h {var eta, cov(px, eta), cov(py, eta)} become
+ *  what the interval's steps one by one at that particle's headings give, up to float rounding.
+ *  One sincos, O(1). */
+void lslam_interval_apply(const lslam_interval_t *iv, float pose[3], float P[3], float h[3]);
 
 /** Position covariance {xx, xy, yy} of one particle's own estimate (0 for FastSLAM 1.0). O(1).
  *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL, a bad index or an uninitialised filter). */
