@@ -483,6 +483,19 @@ static void pose_rate_d(const lslam_car_t *c, double phi, double v, double u1, d
     r[2] = v * w;
 }
 
+/* the interval tests' noise (speed 0.5 m/s, steering 0.03 rad, yaw rate 0.08 rad/s, slip) */
+static lslam_params_t interval_params(lslam_car_t car)
+{
+    lslam_params_t prm;
+    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+    prm.sigma_v_mps = 0.5f;
+    prm.sigma_steer_rad = 0.03f;
+    prm.sigma_omega_rps = 0.08f;
+    prm.slip_m2ps = 0.01f;
+    prm.car = car;
+    return prm;
+}
+
 /* the heading proposal's interval model (lslam_proposal_interval) is one EKF step of the
  * Gaussian over [p, eta] (eta: heading deviation from the prediction with the measured
  * controls): F = [[I, dt dr/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T + slip dt on p,
@@ -492,13 +505,7 @@ static void proposal_interval_matches_an_ekf(void **state)
 {
     (void)state;
     for (int veh = 0; veh < 2; veh++) {
-        lslam_params_t prm;
-        lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
-        prm.sigma_v_mps = 0.5f;
-        prm.sigma_steer_rad = 0.03f;
-        prm.sigma_omega_rps = 0.08f;
-        prm.slip_m2ps = 0.01f;
-        if (veh == 1) prm.car = lslam_vehicle_rate(0.3f, -0.1f);
+        lslam_params_t prm = interval_params(veh == 1 ? lslam_vehicle_rate(0.3f, -0.1f) : lslam_car_acfr());
         const lslam_car_t *c = &prm.car;
         const double su = veh == 1 ? prm.sigma_omega_rps : prm.sigma_steer_rad;
         float P[3] = {0.02f, 0.005f, 0.03f}, h[3] = {0.001f, 0.0f, 0.0f};
@@ -555,13 +562,9 @@ static void pre_integrated_interval_equals_the_steps(void **state)
 {
     (void)state;
     for (int veh = 0; veh < 3; veh++) {
-        lslam_params_t prm;
-        lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
-        prm.sigma_v_mps = 0.5f;
-        prm.sigma_steer_rad = 0.03f;
-        prm.sigma_omega_rps = 0.08f;
-        prm.slip_m2ps = 0.01f;
-        prm.car = veh == 0 ? lslam_car_acfr() : veh == 1 ? lslam_car_bicycle(4.0f) : lslam_vehicle_rate(0.3f, -0.1f);
+        const lslam_params_t prm = interval_params(veh == 0   ? lslam_car_acfr()
+                                                   : veh == 1 ? lslam_car_bicycle(4.0f)
+                                                              : lslam_vehicle_rate(0.3f, -0.1f));
         const float heads[3] = {0.4f, -2.9f, 3.1f};
         for (int hi = 0; hi < 3; hi++) {
             float seq_pose[3] = {10.0f, -4.0f, heads[hi]};
