@@ -13,6 +13,9 @@ CXX     ?= c++
 AR      ?= ar
 BUILD   ?= build
 OPT     ?= -O3
+# a host build for this CPU's vector units: make BUILD=build/native OPT="-O3 -march=native" (never
+# the library's default; -std=c11 keeps GCC from contracting a * b + c, so its results are the
+# default build's to the bit; docs/RESULTS.md measures both)
 # where the tests find the downloaded datasets (empty: the tool's default, data/; docs/datasets.md)
 LSLAM_DATA ?=
 
@@ -128,9 +131,10 @@ $(BUILD)/tools/%.o: tools/%.c $(LCMGEN_STAMP)
 
 # the evaluation's alignment uses Eigen (host side only, never in the core). GCC 12 reports
 # false stringop-overread / maybe-uninitialized warnings in Eigen's inlined SSE code at -O3
-# (umeyama's 2-vectors); they are switched off for these files only.
+# (umeyama's 2-vectors), and array-bounds ones in its AVX code with -march=native; they are
+# switched off for these files only.
 EIGEN_TOOL_CFLAGS = $(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3)) -Wno-stringop-overread \
-                    -Wno-maybe-uninitialized
+                    -Wno-maybe-uninitialized -Wno-array-bounds
 $(BUILD)/tools/%.o: tools/%.cpp
 	@mkdir -p $(@D)
 	$(call need_pkg,eigen3)
