@@ -26,22 +26,41 @@ static uint16_t slot_capacity(const lslam_filter_t *f)
 /* heading proposal, between scans: the heading is not sampled; its deviation eta from the
  * prediction with the measured controls is kept as a Gaussian jointly with p (an EKF over
  * [p, eta] for the interval: F = [[I, dt v dg/dphi], [0, 1]], noise [B; a^T] Sigma [B; a^T]^T),
- * integrated once for every particle (lslam_interval_t) and applied here before a scan */
-static void dense_interval(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
+ * integrated once for every particle (lslam_interval_t) and applied before a scan */
+static int dense_pre_integrates(const lslam_params_t *prm)
+{
+    return prm->heading_proposal != 0u;
+}
+
+static void dense_gauss_get(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float P[3],
+                            float h[3])
 {
     const uint16_t st = f->dense_stride;
-    float P[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
-    float pose[3] = {pt->x[0], pt->x[1], pt->pose[2]};
-    lslam_interval_apply(iv, pose, P, pt->hp);
+    pose[0] = pt->x[0];
+    pose[1] = pt->x[1];
+    pose[2] = pt->pose[2];
+    P[0] = PIJ(pt, st, 0, 0);
+    P[1] = PIJ(pt, st, 0, 1);
+    P[2] = PIJ(pt, st, 1, 1);
+    for (int i = 0; i < 3; i++) {
+        h[i] = pt->hp[i];
+    }
+}
+
+static void dense_gauss_set(lslam_filter_t *f, lslam_particle_t *pt, const float pose[3], const float P[3],
+                            const float h[3])
+{
+    const uint16_t st = f->dense_stride;
     PIJ(pt, st, 0, 0) = P[0];
     PIJ(pt, st, 0, 1) = P[1];
     PIJ(pt, st, 1, 1) = P[2];
     PIJ(pt, st, 1, 0) = P[1];
     pt->x[0] = pose[0];
     pt->x[1] = pose[1];
-    pt->pose[0] = pose[0];
-    pt->pose[1] = pose[1];
-    pt->pose[2] = pose[2];
+    for (int i = 0; i < 3; i++) {
+        pt->pose[i] = pose[i];
+        pt->hp[i] = h[i];
+    }
 }
 
 /* a motion step of the heading drawn from the motion model (the paper's proposal) or given */
@@ -446,7 +465,23 @@ static uint16_t slots_exact(const lslam_params_t *prm)
     return LSLAM_MAX_ACTIVE;
 }
 
-const lslam_variant_t lslam_variant_lslam = {"lslam", dense_motion, observe_bounded, dense_interval, dense_pos_cov,
-                                             slots_bounded, NULL, NULL};
-const lslam_variant_t lslam_variant_lslam_exact = {"lslam-exact", dense_motion, observe_exact, dense_interval,
-                                                   dense_pos_cov, slots_exact, NULL, NULL};
+const lslam_variant_t lslam_variant_lslam = {
+    .name = "lslam",
+    .motion = dense_motion,
+    .observe = observe_bounded,
+    .pre_integrates = dense_pre_integrates,
+    .gauss_get = dense_gauss_get,
+    .gauss_set = dense_gauss_set,
+    .pos_cov = dense_pos_cov,
+    .slots = slots_bounded,
+};
+const lslam_variant_t lslam_variant_lslam_exact = {
+    .name = "lslam-exact",
+    .motion = dense_motion,
+    .observe = observe_exact,
+    .pre_integrates = dense_pre_integrates,
+    .gauss_get = dense_gauss_get,
+    .gauss_set = dense_gauss_set,
+    .pos_cov = dense_pos_cov,
+    .slots = slots_exact,
+};

@@ -49,5 +49,10 @@ static uint16_t no_slots(const lslam_params_t *prm)
     return 0u;
 }
 
-const lslam_variant_t lslam_variant_fastslam1 = {"fastslam1", fs1_motion, fs1_observe, NULL, fs1_pos_cov, no_slots, NULL,
-                                                 NULL};
+const lslam_variant_t lslam_variant_fastslam1 = {
+    .name = "fastslam1",
+    .motion = fs1_motion,
+    .observe = fs1_observe,
+    .pos_cov = fs1_pos_cov,
+    .slots = no_slots,
+};

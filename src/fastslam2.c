@@ -2,40 +2,58 @@
  * the measured controls, the covariance through the Jacobians); at a scan it is sampled from the
  * proposal that includes the scan's matched observations, then each landmark's 2x2 EKF
  * (lmekf.c) is updated from the sampled pose. Cost per scan and particle: O(m c). */
+#include <string.h>
+
 #include "lmekf.h"
 
+/* the pose Gaussian of the measured controls: pose, the position block {xx, xy, yy} and the
+ * heading's variance and covariances {pp, xp, yp} of Ppose {xx, xy, xp, yy, yp, pp} - the model of
+ * L-SLAM's heading proposal (lslam_proposal_interval, pre-integrated: lslam_interval_t) */
+static int fs2_pre_integrates(const lslam_params_t *prm)
+{
+    (void)prm;
+    return 1;
+}
+
+static void fs2_gauss_get(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float P[3], float h[3])
+{
+    (void)f;
+    const float *S = pt->Ppose;
+    for (int i = 0; i < 3; i++) {
+        pose[i] = pt->pose[i];
+    }
+    P[0] = S[0];
+    P[1] = S[1];
+    P[2] = S[3];
+    h[0] = S[5];
+    h[1] = S[2];
+    h[2] = S[4];
+}
+
+static void fs2_gauss_set(lslam_filter_t *f, lslam_particle_t *pt, const float pose[3], const float P[3],
+                          const float h[3])
+{
+    (void)f;
+    float *S = pt->Ppose;
+    for (int i = 0; i < 3; i++) {
+        pt->pose[i] = pose[i];
+    }
+    S[0] = P[0];
+    S[1] = P[1];
+    S[3] = P[2];
+    S[5] = h[0];
+    S[2] = h[1];
+    S[4] = h[2];
+}
+
+/* one motion step (a heading given from outside: filter.c sets it after the step) */
 static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const float *phi_given)
 {
-    const float v = f->v_mps;
-    const float u1 = f->u1;
-    lslam_motion_rates_t r;
-    (void)lslam_motion_rates(&f->prm.car, pt->pose[2], u1, &r);
-    /* Gx = I + [[0 0 a],[0 0 b],[0 0 0]], Gu = [[dt g0, c0],[dt g1, c1],[dt w, c2]] */
-    const float a = dt * v * r.dg[0] + dt * u1 * r.dk[0];
-    const float b = dt * v * r.dg[1] + dt * u1 * r.dk[1];
-    const float gu[3][2] = {{dt * r.g[0], dt * v * r.dg[2] + dt * r.k[0]},
-                            {dt * r.g[1], dt * v * r.dg[3] + dt * r.k[1]},
-                            {dt * r.w, dt * v * r.dg[4] + dt * r.kw}};
-    float *S = pt->Ppose; /* {xx, xy, xp, yy, yp, pp} */
-    const float xx = S[0] + 2.0f * a * S[2] + a * a * S[5];
-    const float xy = S[1] + a * S[4] + b * S[2] + a * b * S[5];
-    const float xp = S[2] + a * S[5];
-    const float yy = S[3] + 2.0f * b * S[4] + b * b * S[5];
-    const float yp = S[4] + b * S[5];
-    const float vv = f->prm.sigma_v_mps * f->prm.sigma_v_mps;
-    const float su = lslam_sigma_u1(&f->prm);
-    const float vs = su * su;
-    const float slip = f->prm.slip_m2ps * dt;
-    S[0] = xx + vv * gu[0][0] * gu[0][0] + vs * gu[0][1] * gu[0][1] + slip;
-    S[1] = xy + vv * gu[0][0] * gu[1][0] + vs * gu[0][1] * gu[1][1];
-    S[2] = xp + vv * gu[0][0] * gu[2][0] + vs * gu[0][1] * gu[2][1];
-    S[3] = yy + vv * gu[1][0] * gu[1][0] + vs * gu[1][1] * gu[1][1] + slip;
-    S[4] = yp + vv * gu[1][0] * gu[2][0] + vs * gu[1][1] * gu[2][1];
-    S[5] = S[5] + vv * gu[2][0] * gu[2][0] + vs * gu[2][1] * gu[2][1];
-    pt->pose[0] += dt * v * r.g[0] + dt * u1 * r.k[0];
-    pt->pose[1] += dt * v * r.g[1] + dt * u1 * r.k[1];
-    pt->pose[2] = wrap_pi(pt->pose[2] + (dt * v * r.w + dt * u1 * r.kw));
-    (void)phi_given; /* aided: filter.c sets the given heading after the step */
+    lslam_interval_t iv;
+    memset(&iv, 0, sizeof(iv));
+    lslam_interval_add(&f->prm, &iv, dt, f->v_mps, f->u1);
+    lslam_interval_to_particle(f, pt, &iv);
+    (void)phi_given;
 }
 
 /* x ~ N(pose, S) for a 3x3 packed covariance (S may be singular: a tiny jitter) */
@@ -137,5 +155,13 @@ static uint16_t no_slots(const lslam_params_t *prm)
     return 0u;
 }
 
-const lslam_variant_t lslam_variant_fastslam2 = {"fastslam2", fs2_motion, fs2_observe, NULL, lslam_lmekf_pose_cov, no_slots,
-                                                 NULL, NULL};
+const lslam_variant_t lslam_variant_fastslam2 = {
+    .name = "fastslam2",
+    .motion = fs2_motion,
+    .observe = fs2_observe,
+    .pre_integrates = fs2_pre_integrates,
+    .gauss_get = fs2_gauss_get,
+    .gauss_set = fs2_gauss_set,
+    .pos_cov = lslam_lmekf_pose_cov,
+    .slots = no_slots,
+};

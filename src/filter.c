@@ -263,13 +263,23 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
 
 /* the pre-integrated odometry applied to every particle (before a scan, a given heading, or a
  * motion step of another kind) */
+void lslam_interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
+{
+    float pose[3];
+    float P[3];
+    float h[3];
+    f->variant->gauss_get(f, pt, pose, P, h);
+    lslam_interval_apply(iv, pose, P, h);
+    f->variant->gauss_set(f, pt, pose, P, h);
+}
+
 void lslam_flush_motion(lslam_filter_t *f)
 {
     if (f->ival.n == 0u) {
         return;
     }
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-        f->variant->interval(f, &f->particle[i], &f->ival);
+        lslam_interval_to_particle(f, &f->particle[i], &f->ival);
     }
     memset(&f->ival, 0, sizeof(f->ival));
 }
@@ -279,7 +289,7 @@ void lslam_flush_motion(lslam_filter_t *f)
  * one motion step per particle; with phi_given the heading at t_us is given instead of sampled */
 static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
 {
-    const int pre = f->variant->interval != NULL && f->prm.heading_proposal != 0u && phi_given == NULL;
+    const int pre = f->variant->pre_integrates != NULL && f->variant->pre_integrates(&f->prm) && phi_given == NULL;
     if (!pre) {
         lslam_flush_motion(f);
     }
@@ -497,14 +507,16 @@ static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const 
  * applied to it (between scans) applied to copies */
 static void particle_now(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float cov[3])
 {
+    if (f->ival.n != 0u) {
+        float h[3];
+        f->variant->gauss_get(f, pt, pose, cov, h);
+        lslam_interval_apply(&f->ival, pose, cov, h);
+        return;
+    }
     pose[0] = pt->pose[0];
     pose[1] = pt->pose[1];
     pose[2] = pt->pose[2];
     f->variant->pos_cov(f, pt, cov);
-    if (f->ival.n != 0u) {
-        float h[3] = {pt->hp[0], pt->hp[1], pt->hp[2]};
-        lslam_interval_apply(&f->ival, pose, cov, h);
-    }
 }
 
 lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out)

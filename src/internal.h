@@ -38,9 +38,15 @@ struct lslam_variant {
      * pos_cov a covariance and its motion state consistent: when every particle faults, the
      * weight reset carries them on */
     void (*observe)(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n);
-    /* the heading proposal's pre-integrated odometry (lslam_interval_t) applied to one particle
-     * (NULL: the variant moves every particle at every motion step, through `motion`) */
-    void (*interval)(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv);
+    /* whether the variant's motion between scans is the pose Gaussian of the measured controls
+     * (the heading proposal's [p, eta], FastSLAM 2.0's pose), pre-integrated once for every
+     * particle (lslam_interval_t) and applied at the next scan; NULL or 0: `motion` moves every
+     * particle at every motion step */
+    int (*pre_integrates)(const lslam_params_t *prm);
+    /* that Gaussian of one particle: its pose, P {xx, xy, yy} of the position and h {var of the
+     * heading's deviation, its covariances with x and y}; read and written back */
+    void (*gauss_get)(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float P[3], float h[3]);
+    void (*gauss_set)(lslam_filter_t *f, lslam_particle_t *pt, const float pose[3], const float P[3], const float h[3]);
     /* the particle's own position covariance {xx, xy, yy} */
     void (*pos_cov)(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3]);
     /* dense slots the variant uses for the given parameters (0: no dense filter) */
@@ -51,6 +57,9 @@ struct lslam_variant {
      * swap-remove: fix the variant's references to it (NULL: none) */
     void (*lm_renamed)(lslam_particle_t *pt, uint16_t from, uint16_t to);
 };
+
+/* filter.c: an interval applied to one particle's pose Gaussian (the variant's gauss_get/set) */
+void lslam_interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv);
 
 /* filter.c: the pre-integrated odometry (lslam_filter_t.ival) applied to every particle now;
  * lslam_observe does it before a scan, the accessors on copies. For code that reads the particles

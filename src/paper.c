@@ -354,11 +354,18 @@ static void paper_renamed(lslam_particle_t *pt, uint16_t from, uint16_t to)
     track_rename(pt, from, to);
 }
 
-const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", paper_motion, paper_observe, NULL, paper_pos_cov,
-                                                   paper_slots, paper_copy, paper_renamed};
+const lslam_variant_t lslam_variant_lslam_paper = {
+    .name = "lslam-paper",
+    .motion = paper_motion,
+    .observe = paper_observe,
+    .pos_cov = paper_pos_cov,
+    .slots = paper_slots,
+    .copy_extra = paper_copy,
+    .lm_renamed = paper_renamed,
+};
 
 #else
 
-const lslam_variant_t lslam_variant_lslam_paper = {"lslam-paper", NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+const lslam_variant_t lslam_variant_lslam_paper = {.name = "lslam-paper"};
 
 #endif /* LSLAM_WITH_PAPER */

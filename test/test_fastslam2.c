@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "helpers.h"
+#include "internal.h"
 
 #define RUNS 3000
 
@@ -40,6 +41,7 @@ static void proposal_is_sampled(void **state)
         o.range_m += 0.05f; /* a residual so that the proposal moves the mean */
         /* advance to the scan time first to read the prior the filter will use */
         lslam_control(f, 1500000, 2.0f, 0.0f);
+        lslam_flush_motion(f); /* the pre-integrated odometry applied: read from the particle itself */
         const lslam_particle_t *pt = &f->particle[0];
         const double xp[3] = {pt->pose[0], pt->pose[1], pt->pose[2]};
         double S3[3][3] = {{pt->Ppose[0], pt->Ppose[1], pt->Ppose[2]},
@@ -102,8 +104,56 @@ static void proposal_is_sampled(void **state)
     free(f);
 }
 
+/* between scans FastSLAM 2.0's pose is the Gaussian of the measured controls, the heading
+ * proposal's interval model (lslam_proposal_interval step by step at the pose's own heading),
+ * also across a scan that matched nothing (the Gaussian is kept, so the next interval starts from a
+ * prior with heading-position covariances): the filter's pose and Ppose against the steps */
+static void pose_gaussian_between_scans_is_the_interval_model(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    assert_non_null(f);
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM2, 1);
+    p.sigma_v_mps = 0.5f;
+    p.sigma_steer_rad = 0.04f;
+    const lslam_pose_t s = {1.0f, -2.0f, 0.7f};
+    assert_int_equal(lslam_init(f, &p, &s, 7u), LSLAM_OK);
+    float pose[3] = {s.x_m, s.y_m, s.phi_rad}, P[3] = {0, 0, 0}, h[3] = {0, 0, 0};
+    float held_v = 0, held_s = 0;
+    for (int k = 0; k <= 40; k++) {
+        const float v = 3.0f, st = k < 20 ? 0.15f : -0.08f;
+        const int64_t t = (int64_t)k * 50000;
+        if (k > 0) {
+            float du[2], dphi;
+            lslam_proposal_interval(&p, pose[2], 0.05f, held_v, held_s, P, h, du, &dphi);
+            pose[0] += du[0];
+            pose[1] += du[1];
+            pose[2] = wrap_pi(pose[2] + dphi);
+        }
+        assert_int_equal(lslam_control(f, t, v, st), LSLAM_OK);
+        held_v = v;
+        held_s = st;
+        if (k == 20) {
+            assert_int_equal(lslam_observe(f, t, NULL, 0, NULL), LSLAM_OK); /* nothing seen: kept */
+        }
+    }
+    lslam_flush_motion(f);
+    const lslam_particle_t *pt = &f->particle[0];
+    const float *S = pt->Ppose; /* {xx, xy, xp, yy, yp, pp} */
+    const float want[6] = {P[0], P[1], h[1], P[2], h[2], h[0]};
+    for (int i = 0; i < 6; i++) assert_true(fabsf(S[i] - want[i]) < 1e-4f * fabsf(want[i]) + 1e-7f);
+    for (int i = 0; i < 2; i++) assert_true(fabsf(pt->pose[i] - pose[i]) < 1e-4f);
+    assert_true(fabsf(wrap_pi(pt->pose[2] - pose[2])) < 1e-5f);
+    print_message("  h = {%g, %g, %g}\n", (double)h[0], (double)h[1], (double)h[2]);
+    /* the joint terms are there to be carried: neither zero nor equal */
+    assert_true(fabsf(h[1]) > 2e-5f && fabsf(h[2]) > 2e-5f && fabsf(h[1] - h[2]) > 2e-5f);
+    free(f);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(proposal_is_sampled)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(proposal_is_sampled),
+                                       cmocka_unit_test(pose_gaussian_between_scans_is_the_interval_model)};
     return cmocka_run_group_tests_name("fastslam2", tests, NULL, NULL);
 }

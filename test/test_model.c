@@ -15,6 +15,7 @@
 #include "lslam/model.h"
 #include "lslam/rng.h"
 #include "helpers.h"
+#include "internal.h"
 #include "mat.h"
 #include "motion.h"
 
@@ -404,6 +405,7 @@ static void motion_spread_matches_the_linearised_model(void **state)
     /* FastSLAM 2.0's Gaussian (deterministic) */
     assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
     for (int k = 0; k <= steps; k++) assert_int_equal(lslam_control(f, (int64_t)k * 50000, v, st), LSLAM_OK);
+    lslam_flush_motion(f); /* the pre-integrated odometry applied: read from the particle itself */
     double G[3][3];
     const float *S = f->particle[0].Ppose;
     const double Gm[3][3] = {{S[0], S[1], S[2]}, {S[1], S[3], S[4]}, {S[2], S[4], S[5]}};
@@ -439,6 +441,7 @@ static void motion_spread_matches_the_linearised_model(void **state)
         for (int run = 0; run < MRUNS; run++) {
             assert_int_equal(lslam_init(f, &p, &start, 100u + (uint64_t)run), LSLAM_OK);
             for (int k = 0; k <= steps; k++) assert_int_equal(lslam_control(f, (int64_t)k * 50000, v, st), LSLAM_OK);
+            lslam_flush_motion(f);
             const float *q = f->particle[0].pose;
             const double x[3] = {q[0], q[1], q[2]};
             for (int i = 0; i < 3; i++) {

@@ -18,9 +18,9 @@
  *
  * Costs (P particles, m observations, c candidates per observation, K active landmarks,
  * n = 2 + 2K, T tentative landmarks, u = the matched observations used, at most max_updates):
- *   lslam_control : O(1)  lslam / lslam-exact with the heading proposal (the odometry is
- *                         pre-integrated once for every particle and applied at the next scan,
- *                         O(P) there: docs/algorithm.md section 3c); O(P) every other case
+ *   lslam_control : O(1)  lslam / lslam-exact with the heading proposal, FastSLAM 2.0 (the
+ *                         odometry is pre-integrated once for every particle and applied at the
+ *                         next scan, O(P) there: docs/algorithm.md section 3c); O(P) otherwise
  *   lslam_observe : FastSLAM 1.0 / 2.0   O(P (m (q + c) + u))     + resampling
  *                   lslam / lslam-exact  O(P (m (q + c) + u n^2)) + resampling
  *                   lslam-paper          O(P (m (q + c) + u W))   + resampling (W smoothing window)
@@ -250,7 +250,8 @@ typedef struct {
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
 } lslam_scratch_t;
 
-/** The heading proposal's odometry since the last scan, pre-integrated once for every particle
+/** The odometry since the last scan as the pose Gaussian of the measured controls (the heading
+ *  proposal's [p, eta], FastSLAM 2.0's pose), pre-integrated once for every particle
  *  (docs/algorithm.md section 3c). Every quantity of lslam_proposal_interval at heading phi is
  *  the one at heading 0 rotated by phi, so the whole interval is integrated in the frame of the
  *  heading at its start, the same for every particle, and applied to each particle once, rotated
