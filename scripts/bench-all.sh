@@ -20,20 +20,31 @@ $B bench --scenario planar-paper --sweep --runs "$R" --seed 1 --json "$O/sweep.j
 # 3. the public Bailey map with its own settings (360 deg view)
 $B bench --scenario planar-webmap --runs "$R" --seed 1 --filters lslam,lslam-exact,fastslam1,fastslam2 \
     --json "$O/planar-webmap.json" >"$O/planar-webmap.txt"
+# 3b. the same map as Bailey's simulator and FasterSLAM run it (180 deg laser, 9 odometry samples
+#     per scan), known association, 40 and 100 particles: the speed comparison
+$B bench --scenario planar-webmap --fov-deg 180 --odometry-per-scan 9 --known-assoc --runs "$R" --seed 1 \
+    --filters lslam,fastslam1,fastslam2 --particles 40,100 --json "$O/planar-webmap-180.json" >"$O/planar-webmap-180.txt"
 # 4. instructions per scan step (callgrind, counting only inside lslam_control and lslam_observe:
-#    the filter's own work, not the tool's parsing), one drive, 4 and 40 particles
+#    the filter's own work, not the tool's parsing): planar-paper at 4 and 40 particles, the
+#    webmap 180 deg drive at 40 and 100
 $B sim --scenario planar-paper --seed 1 --out "$O/drive" >/dev/null
+$B sim --scenario planar-webmap --fov-deg 180 --odometry-per-scan 9 --seed 1 --out "$O/drive-webmap-180" >/dev/null
 : >"$O/instructions.txt"
 if command -v valgrind >/dev/null; then
-    scans=$(grep -c '^O' "$O/drive/log.txt")
+    count() { # drive filter particles [options]
+        d=$1; f=$2; n=$3; shift 3
+        scans=$(grep -c '^O' "$d/log.txt")
+        ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+             --toggle-collect=lslam_control --toggle-collect=lslam_observe $B run --filter $f --particles $n "$@" "$d" 2>&1 \
+             | sed -n 's/.*Collected : \([0-9]*\).*/\1/p')
+        echo "$f $n $ir $scans $(basename "$d")" | awk '{ printf "%-12s N=%-3d %12.0f instructions per scan step (lslam_control + lslam_observe / %d scans, %s)\n", $1, $2, $3 / $4, $4, $5 }' \
+            >>"$O/instructions.txt"
+    }
     for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do
-        for n in 4 40; do
-            ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null \
-                 --toggle-collect=lslam_control --toggle-collect=lslam_observe $B run --filter $f --particles $n "$O/drive" 2>&1 \
-                 | sed -n 's/.*Collected : \([0-9]*\).*/\1/p')
-            echo "$f $n $ir $scans" | awk '{ printf "%-12s N=%-3d %12.0f instructions per scan step (lslam_control + lslam_observe / %d scans)\n", $1, $2, $3 / $4, $4 }' \
-                >>"$O/instructions.txt"
-        done
+        for n in 4 40; do count "$O/drive" $f $n; done
+    done
+    for f in lslam fastslam1 fastslam2; do
+        for n in 40 100; do count "$O/drive-webmap-180" $f $n --known-assoc; done
     done
 fi
 # 5. real data (issue 3): the tree detector against the reference detections, both datasets with
