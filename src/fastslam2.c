@@ -52,7 +52,12 @@ static void fs2_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     lslam_interval_t iv;
     memset(&iv, 0, sizeof(iv));
     lslam_interval_add(&f->prm, &iv, dt, f->v_mps, f->u1);
-    lslam_interval_to_particle(f, pt, &iv);
+    float pose[3];
+    float P[3];
+    float h[3];
+    fs2_gauss_get(f, pt, pose, P, h);
+    lslam_interval_apply(&iv, pose, P, h);
+    fs2_gauss_set(f, pt, pose, P, h);
     (void)phi_given;
 }
 

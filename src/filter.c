@@ -263,7 +263,8 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
 
 /* the pre-integrated odometry applied to every particle (before a scan, a given heading, or a
  * motion step of another kind) */
-void lslam_interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
+/* an interval applied to one particle's pose Gaussian (the variant's gauss_get/set) */
+static void interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
 {
     float pose[3];
     float P[3];
@@ -279,7 +280,7 @@ void lslam_flush_motion(lslam_filter_t *f)
         return;
     }
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
-        lslam_interval_to_particle(f, &f->particle[i], &f->ival);
+        interval_to_particle(f, &f->particle[i], &f->ival);
     }
     memset(&f->ival, 0, sizeof(f->ival));
 }

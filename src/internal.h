@@ -58,9 +58,6 @@ struct lslam_variant {
     void (*lm_renamed)(lslam_particle_t *pt, uint16_t from, uint16_t to);
 };
 
-/* filter.c: an interval applied to one particle's pose Gaussian (the variant's gauss_get/set) */
-void lslam_interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv);
-
 /* filter.c: the pre-integrated odometry (lslam_filter_t.ival) applied to every particle now;
  * lslam_observe does it before a scan, the accessors on copies. For code that reads the particles
  * themselves between scans (white-box tests). */
