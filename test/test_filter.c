@@ -454,6 +454,55 @@ static void estimate_is_the_weighted_mixture(void **state)
     assert_int_equal(lslam_best_particle(f), 1);
 }
 
+/* between scans the odometry is pre-integrated and not yet applied to the particles (lslam and
+ * lslam-exact with the heading proposal, FastSLAM 2.0): every reader - the estimate with its
+ * covariance, each particle's pose and position covariance - sees the state after the last control,
+ * bit for bit what applying it gives, and a turning drive has moved since the scan */
+static void readers_see_the_motion_since_the_last_scan(void **state)
+{
+    lslam_filter_t *f = *state;
+    const lslam_filter_kind_t kinds[3] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM2};
+    const double lm[2][2] = {{10.0, 5.0}, {8.0, -6.0}};
+    for (int k = 0; k < 3; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, kinds[k], 4);
+        assert_int_equal(lslam_init(f, &p, &k_start, 5), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        assert_int_equal(lslam_control(f, 0, 2.0f, 0.1f), LSLAM_OK);
+        lslam_obs_t o[2];
+        for (int j = 0; j < 2; j++) o[j] = obs_of(pose, lm[j][0], lm[j][1], LSLAM_ID_UNKNOWN);
+        assert_int_equal(lslam_observe(f, 0, o, 2, NULL), LSLAM_OK);
+        lslam_pose_t at_scan;
+        assert_int_equal(lslam_estimate(f, &at_scan, NULL), LSLAM_OK);
+        for (int step = 1; step <= 12; step++) {
+            assert_int_equal(lslam_control(f, (int64_t)step * 50000, 2.0f, 0.1f), LSLAM_OK);
+        }
+        assert_true(f->ival.n > 0u); /* pending: the particles themselves have not moved */
+        lslam_pose_t e, q[4];
+        float cov[3], pc[4][3];
+        assert_int_equal(lslam_estimate(f, &e, cov), LSLAM_OK);
+        for (uint16_t i = 0; i < 4; i++) {
+            assert_int_equal(lslam_particle_pose(f, i, &q[i]), LSLAM_OK);
+            assert_int_equal(lslam_particle_pos_cov(f, i, pc[i]), LSLAM_OK);
+        }
+        lslam_flush_motion(f);
+        assert_int_equal(f->ival.n, 0u);
+        lslam_pose_t e2, q2;
+        float cov2[3], pc2[3];
+        assert_int_equal(lslam_estimate(f, &e2, cov2), LSLAM_OK);
+        assert_true(e.x_m == e2.x_m && e.y_m == e2.y_m && e.phi_rad == e2.phi_rad);
+        for (int c = 0; c < 3; c++) assert_true(cov[c] == cov2[c]);
+        for (uint16_t i = 0; i < 4; i++) {
+            assert_int_equal(lslam_particle_pose(f, i, &q2), LSLAM_OK);
+            assert_int_equal(lslam_particle_pos_cov(f, i, pc2), LSLAM_OK);
+            assert_true(q[i].x_m == q2.x_m && q[i].y_m == q2.y_m && q[i].phi_rad == q2.phi_rad);
+            for (int c = 0; c < 3; c++) assert_true(pc[i][c] == pc2[c]);
+        }
+        /* 0.6 s at 2 m/s, turning: it moved and turned since the scan */
+        assert_true(fabs(e.x_m - at_scan.x_m) > 1.0 && fabs(e.phi_rad - at_scan.phi_rad) > 0.01);
+    }
+}
+
 /* lslam freezes a landmark unseen for active_window scans: seen at scan 1, window 3, still
  * active after scan 3, frozen at scan 4 */
 static void the_active_window_freezes_after_w_scans(void **state)
@@ -577,6 +626,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(every_variant_runs, setup, teardown),
         cmocka_unit_test_setup_teardown(history_names_landmarks_and_parents, setup, teardown),
         cmocka_unit_test_setup_teardown(estimate_is_the_weighted_mixture, setup, teardown),
+        cmocka_unit_test_setup_teardown(readers_see_the_motion_since_the_last_scan, setup, teardown),
         cmocka_unit_test_setup_teardown(the_active_window_freezes_after_w_scans, setup, teardown),
         cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, setup, teardown),
         cmocka_unit_test_setup_teardown(max_updates_bounds_the_updates, setup, teardown),
