@@ -15,35 +15,29 @@ static int fs2_pre_integrates(const lslam_params_t *prm)
     return 1;
 }
 
+/* where P {xx, xy, yy} and h {pp, xp, yp} sit in Ppose {xx, xy, xp, yy, yp, pp} */
+static const uint8_t k_pos[3] = {0u, 1u, 3u};
+static const uint8_t k_head[3] = {5u, 2u, 4u};
+
 static void fs2_gauss_get(const lslam_filter_t *f, const lslam_particle_t *pt, float pose[3], float P[3], float h[3])
 {
     (void)f;
-    const float *S = pt->Ppose;
     for (int i = 0; i < 3; i++) {
         pose[i] = pt->pose[i];
+        P[i] = pt->Ppose[k_pos[i]];
+        h[i] = pt->Ppose[k_head[i]];
     }
-    P[0] = S[0];
-    P[1] = S[1];
-    P[2] = S[3];
-    h[0] = S[5];
-    h[1] = S[2];
-    h[2] = S[4];
 }
 
 static void fs2_gauss_set(lslam_filter_t *f, lslam_particle_t *pt, const float pose[3], const float P[3],
                           const float h[3])
 {
     (void)f;
-    float *S = pt->Ppose;
     for (int i = 0; i < 3; i++) {
         pt->pose[i] = pose[i];
+        pt->Ppose[k_pos[i]] = P[i];
+        pt->Ppose[k_head[i]] = h[i];
     }
-    S[0] = P[0];
-    S[1] = P[1];
-    S[3] = P[2];
-    S[5] = h[0];
-    S[2] = h[1];
-    S[4] = h[2];
 }
 
 /* one motion step (a heading given from outside: filter.c sets it after the step) */
