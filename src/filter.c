@@ -261,8 +261,6 @@ static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
     return LSLAM_OK;
 }
 
-/* the pre-integrated odometry applied to every particle (before a scan, a given heading, or a
- * motion step of another kind) */
 /* an interval applied to one particle's pose Gaussian (the variant's gauss_get/set) */
 static void interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const lslam_interval_t *iv)
 {
@@ -274,6 +272,8 @@ static void interval_to_particle(lslam_filter_t *f, lslam_particle_t *pt, const 
     f->variant->gauss_set(f, pt, pose, P, h);
 }
 
+/* the pre-integrated odometry applied to every particle (before a scan, a given heading, or a
+ * motion step of another kind) */
 void lslam_flush_motion(lslam_filter_t *f)
 {
     if (f->ival.n == 0u) {
