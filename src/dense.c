@@ -292,10 +292,13 @@ static int dense_check(lslam_filter_t *f, lslam_particle_t *pt)
     return lslam_dkf_check(pt->x, pt->P, f->dense_stride, dense_dim(pt), 1e-12f, &f->cnt.psd_repairs);
 }
 
-/* heading proposal, at a scan: re-enter the matched frozen landmarks, append eta to the dense
- * state, update with every matched observation (the weight is then p(z | past) with the heading
- * deviation of the interval marginalised), draw eta from its posterior, condition the state on
- * it, and recompute the observations at the drawn heading for the new landmarks. O(m n^2). */
+/* heading proposal, at a scan: re-enter the matched frozen landmarks, then draw the heading
+ * deviation eta of the interval from its posterior given every matched observation, condition
+ * the state on it and update it (the weight is p(z | past) with eta marginalised), and recompute
+ * the observations at the drawn heading for the new landmarks. Two exact orders (densekf.h,
+ * docs/algorithm.md 3d), the cheaper one taken (lslam_dkf_eta_first): eta drawn first from the
+ * stacked innovation of the m matches, O(m^3 + m n^2), or the state augmented with eta, updated
+ * and conditioned on the draw, O(m n^2 + n^2). */
 static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw, uint16_t n_obs, uint16_t nm)
 {
     lslam_scratch_t *sc = &f->scratch;
@@ -314,44 +317,66 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         }
         sc->as.mlist[used++] = k;
     }
-    /* append eta at index e = n */
-    const uint16_t e = dense_dim(pt);
-    const uint16_t n = (uint16_t)(e + 1u);
-    for (uint16_t i = 0; i < n; i++) {
-        PIJ(pt, st, i, e) = 0.0f;
-        PIJ(pt, st, e, i) = 0.0f;
-    }
-    PIJ(pt, st, 0, e) = PIJ(pt, st, e, 0) = pt->hp[1];
-    PIJ(pt, st, 1, e) = PIJ(pt, st, e, 1) = pt->hp[2];
-    PIJ(pt, st, e, e) = pt->hp[0];
-    pt->x[e] = 0.0f;
-    for (uint16_t i = 0; i < used; i++) {
-        const uint16_t k = sc->as.mlist[i];
-        const float ll = dense_update_n(f, pt, k, pt->lm[sc->as.match[k]].slot, n, 1);
+    const float Cpe[2] = {pt->hp[1], pt->hp[2]};
+    float eta = 0.0f;
+    if (lslam_dkf_eta_first(2, 1, used, dense_dim(pt))) {
+        f->cnt.eta_first++;
+        uint16_t a[LSLAM_PROPOSAL_STACK / 2];
+        float z[LSLAM_PROPOSAL_STACK];
+        float Q[3 * (LSLAM_PROPOSAL_STACK / 2)];
+        float J[LSLAM_PROPOSAL_STACK];
+        for (uint16_t i = 0; i < used; i++) {
+            const uint16_t k = sc->as.mlist[i];
+            a[i] = (uint16_t)(2u + 2u * pt->lm[sc->as.match[k]].slot);
+            z[2 * i] = sc->z[k][0];
+            z[2 * i + 1] = sc->z[k][1];
+            J[2 * i] = -sc->z[k][1]; /* dR/dphi z */
+            J[2 * i + 1] = sc->z[k][0];
+            for (int q = 0; q < 3; q++) {
+                Q[3 * i + q] = sc->Q[k][q];
+            }
+        }
+        float mu;
+        float Sig;
+        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, used, a, z, Q, J, sc->W,
+                                                 &mu, &Sig);
         if (isnan(ll)) {
             return -1;
         }
         *logw += ll;
-    }
-    /* draw eta ~ N(x_e, P_ee) and condition the rest on it */
-    const float var = PIJ(pt, st, e, e);
-    float eta = pt->x[e];
-    if (var > 1e-12f) {
-        eta += sqrtf(var) * lslam_rng_normal(&f->rng);
-        const float *re = &PIJ(pt, st, e, 0);
-        const float r = (eta - pt->x[e]) / var;
-        float *col = sc->G; /* copy of row e: row e itself is overwritten below */
-        for (uint16_t i = 0; i < e; i++) {
-            col[i] = re[i];
-        }
-        for (uint16_t i = 0; i < e; i++) {
-            pt->x[i] += col[i] * r;
-            float *row = &PIJ(pt, st, i, 0);
-            const float ci = col[i] / var;
-            for (uint16_t j = 0; j < e; j++) {
-                row[j] -= ci * col[j];
+        lslam_dkf_eta_draw(1, &mu, &Sig, &f->rng, &eta);
+        lslam_dkf_eta_condition_prior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, &eta);
+        PIJ(pt, st, 1, 0) = PIJ(pt, st, 0, 1);
+        const uint16_t n = dense_dim(pt);
+        for (uint16_t i = 0; i < used; i++) {
+            const float zi[2] = {z[2 * i] + J[2 * i] * eta, z[2 * i + 1] + J[2 * i + 1] * eta};
+            const float lli = lslam_dkf_update(pt->x, pt->P, st, n, 2, a[i], zi, &Q[3 * i], NULL, sc->M, sc->G,
+                                               LSLAM_DENSE_DIM);
+            if (isnan(lli)) {
+                return -1;
             }
         }
+    } else {
+        /* append eta at index e = n */
+        const uint16_t e = dense_dim(pt);
+        const uint16_t n = (uint16_t)(e + 1u);
+        for (uint16_t i = 0; i < n; i++) {
+            PIJ(pt, st, i, e) = 0.0f;
+            PIJ(pt, st, e, i) = 0.0f;
+        }
+        PIJ(pt, st, 0, e) = PIJ(pt, st, e, 0) = Cpe[0];
+        PIJ(pt, st, 1, e) = PIJ(pt, st, e, 1) = Cpe[1];
+        PIJ(pt, st, e, e) = pt->hp[0];
+        pt->x[e] = 0.0f;
+        for (uint16_t i = 0; i < used; i++) {
+            const uint16_t k = sc->as.mlist[i];
+            const float ll = dense_update_n(f, pt, k, pt->lm[sc->as.match[k]].slot, n, 1);
+            if (isnan(ll)) {
+                return -1;
+            }
+            *logw += ll;
+        }
+        lslam_dkf_eta_draw_last(pt->x, pt->P, st, n, 1, &f->rng, sc->G, &eta);
     }
     pt->pose[2] = wrap_pi(pt->pose[2] + eta);
     pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;

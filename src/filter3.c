@@ -1044,12 +1044,13 @@ static int proposal_fs2(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
 
 /* L-SLAM's rotation proposal (the planar heading proposal in 3-D): the deviation eta of the
  * particle's rotation since the last scan (R_true = R exp([eta]x), N(0, Seta), correlated with the
- * position by Cpe) is appended to the dense filter; each matched observation z = theta - p + J eta
- * (J = [z]x R) updates it jointly, weighing the particle by its predictive density (eta
- * marginalised); eta is then drawn from its posterior (component by component, each conditioned on
- * the ones drawn), the rest of the filter conditioned on it and the three states dropped, the
- * rotation turned by it, and the scan's world-frame points redone at the drawn rotation. Frozen
- * landmarks matched re-enter first. -1 on a numeric fault. */
+ * position by Cpe) has a posterior given the matched observations z = theta - p + J eta
+ * (J = [z]x R); the particle is weighed by their predictive density (eta marginalised), eta drawn
+ * from that posterior (component by component, each conditioned on the ones drawn) and the filter
+ * conditioned on it and updated, in the cheaper of two exact orders (densekf.h): eta drawn first
+ * from the stacked innovation, or the dense filter augmented with it, updated and conditioned.
+ * The rotation is then turned by eta and the scan's world-frame points redone at the drawn
+ * rotation. Frozen landmarks matched re-enter first. -1 on a numeric fault. */
 static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, uint16_t nm)
 {
     lslam_assoc_t *as = &f->as;
@@ -1064,59 +1065,88 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
         }
         as->mlist[used++] = k;
     }
-    const uint16_t e0 = dim(pt);
-    const uint16_t ne = (uint16_t)(e0 + 3u);
-    for (int c = 0; c < 3; c++) {
-        for (uint16_t i = 0; i < ne; i++) {
-            LSLAM_DKF(pt->P, DIM3, i, e0 + c) = 0.0f;
-            LSLAM_DKF(pt->P, DIM3, e0 + c, i) = 0.0f;
-        }
-    }
+    float Se[9];
     for (int c = 0; c < 3; c++) {
         for (int d = 0; d < 3; d++) {
-            LSLAM_DKF(pt->P, DIM3, c, e0 + d) = pt->Cpe[3 * c + d];
-            LSLAM_DKF(pt->P, DIM3, e0 + d, c) = pt->Cpe[3 * c + d];
-            LSLAM_DKF(pt->P, DIM3, e0 + c, e0 + d) = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
+            Se[3 * c + d] = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
         }
-        pt->x[e0 + c] = 0.0f;
     }
-    for (uint16_t i = 0; i < used; i++) {
-        const uint16_t k = as->mlist[i];
-        float Jn[9];
-        for (int q = 0; q < 9; q++) {
-            Jn[q] = -f->Jeta[k][q];
+    float eta[3] = {0.0f, 0.0f, 0.0f};
+    if (lslam_dkf_eta_first(3, 3, used, dim(pt))) {
+        /* eta drawn first from the stacked innovation, the state then updated without it */
+        f->cnt.eta_first++;
+        uint16_t a[LSLAM_PROPOSAL_STACK / 3];
+        float z[LSLAM_PROPOSAL_STACK];
+        float Q[6 * (LSLAM_PROPOSAL_STACK / 3)];
+        float J[3 * LSLAM_PROPOSAL_STACK];
+        for (uint16_t i = 0; i < used; i++) {
+            const uint16_t k = as->mlist[i];
+            a[i] = slot_index(pt->lm[as->match[k]].slot);
+            for (int q = 0; q < 3; q++) {
+                z[3 * i + q] = f->z[k][q];
+            }
+            for (int q = 0; q < 6; q++) {
+                Q[6 * i + q] = f->Q[k][q];
+            }
+            for (int q = 0; q < 9; q++) {
+                J[9 * i + q] = -f->Jeta[k][q];
+            }
         }
-        const float ll = lslam_dkf_update_ex(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot), f->z[k],
-                                             f->Q[k], Jn, 3, f->M, f->G, DIM3);
+        float mu[3];
+        float Sig[9];
+        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, used, a, z, Q, J, f->W, mu, Sig);
         if (isnan(ll)) {
             return -1;
         }
         *logw += ll;
-        f->cnt.updates++;
-    }
-    /* draw eta: each component from its conditional, the rest of the filter conditioned on it */
-    float eta[3];
-    for (int c = 0; c < 3; c++) {
-        const uint16_t e = (uint16_t)(e0 + c);
-        const float var = LSLAM_DKF(pt->P, DIM3, e, e);
-        eta[c] = pt->x[e];
-        if (!(var > 1e-12f)) {
-            continue;
+        lslam_dkf_eta_draw(3, mu, Sig, &f->rng, eta);
+        lslam_dkf_eta_condition_prior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, eta);
+        const uint16_t n3 = dim(pt);
+        for (uint16_t i = 0; i < used; i++) {
+            float zi[3];
+            for (int c = 0; c < 3; c++) {
+                zi[c] = z[3 * i + c] + J[9 * i + 3 * c] * eta[0] + J[9 * i + 3 * c + 1] * eta[1] +
+                        J[9 * i + 3 * c + 2] * eta[2];
+            }
+            const float lli = lslam_dkf_update(pt->x, pt->P, DIM3, n3, 3, a[i], zi, &Q[6 * i], NULL, f->M, f->G, DIM3);
+            if (isnan(lli)) {
+                return -1;
+            }
+            f->cnt.updates++;
         }
-        eta[c] += sqrtf(var) * lslam_rng_normal(&f->rng);
-        const float r = (eta[c] - pt->x[e]) / var;
-        float *col = f->G; /* a copy of row e: it is overwritten below */
-        for (uint16_t i = 0; i < ne; i++) {
-            col[i] = LSLAM_DKF(pt->P, DIM3, e, i);
-        }
-        for (uint16_t i = 0; i < ne; i++) {
-            pt->x[i] += col[i] * r;
-            float *row = &LSLAM_DKF(pt->P, DIM3, i, 0);
-            const float ci = col[i] / var;
-            for (uint16_t j = 0; j < ne; j++) {
-                row[j] -= ci * col[j];
+    } else {
+        /* the state augmented with eta, updated, then conditioned on the draw */
+        const uint16_t e0 = dim(pt);
+        const uint16_t ne = (uint16_t)(e0 + 3u);
+        for (int c = 0; c < 3; c++) {
+            for (uint16_t i = 0; i < ne; i++) {
+                LSLAM_DKF(pt->P, DIM3, i, e0 + c) = 0.0f;
+                LSLAM_DKF(pt->P, DIM3, e0 + c, i) = 0.0f;
             }
         }
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                LSLAM_DKF(pt->P, DIM3, c, e0 + d) = pt->Cpe[3 * c + d];
+                LSLAM_DKF(pt->P, DIM3, e0 + d, c) = pt->Cpe[3 * c + d];
+                LSLAM_DKF(pt->P, DIM3, e0 + c, e0 + d) = Se[3 * c + d];
+            }
+            pt->x[e0 + c] = 0.0f;
+        }
+        for (uint16_t i = 0; i < used; i++) {
+            const uint16_t k = as->mlist[i];
+            float Jn[9];
+            for (int q = 0; q < 9; q++) {
+                Jn[q] = -f->Jeta[k][q];
+            }
+            const float ll = lslam_dkf_update_ex(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot),
+                                                 f->z[k], f->Q[k], Jn, 3, f->M, f->G, DIM3);
+            if (isnan(ll)) {
+                return -1;
+            }
+            *logw += ll;
+            f->cnt.updates++;
+        }
+        lslam_dkf_eta_draw_last(pt->x, pt->P, DIM3, ne, 3, &f->rng, f->G, eta);
     }
     if (!(isfinite(eta[0]) && isfinite(eta[1]) && isfinite(eta[2]))) {
         return -1;

@@ -2,7 +2,8 @@
  * 2x2 inverse, quadratic form, sandwich and log-likelihood, the 3x3 Cholesky factor, the 2x3 and
  * 3x3 sandwiches, the 3x3 inverse and log-likelihood, the covariance repair, and the bounded
  * variants' covariance intersection (densekf.h: the robot-explained part, the weight, the re-entry's
- * joint covariance bounding every cross-covariance). Random symmetric positive definite matrices come from
+ * joint covariance bounding every cross-covariance), and the proposals' two orders of drawing the
+ * deviation against the joint Gaussian posterior. Random symmetric positive definite matrices come from
  * random factors, so every entry (and every sign of the off-diagonal) is exercised. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -440,6 +441,221 @@ static void covariance_intersection_bounds_the_joint(void **state)
     assert_true(failed_when_short > 100);
 }
 
+/* Cholesky solve in double of the SPD n x n A (row-major) for the k right-hand columns of B
+ * (row-major n x k), in place; returns log det A */
+static double chol_solve(double *A, int n, double *B, int k)
+{
+    double logdet = 0;
+    for (int j = 0; j < n; j++) {
+        for (int t = 0; t < j; t++) A[j * n + j] -= A[j * n + t] * A[j * n + t];
+        assert_true(A[j * n + j] > 0);
+        A[j * n + j] = sqrt(A[j * n + j]);
+        logdet += 2 * log(A[j * n + j]);
+        for (int i = j + 1; i < n; i++) {
+            for (int t = 0; t < j; t++) A[i * n + j] -= A[i * n + t] * A[j * n + t];
+            A[i * n + j] /= A[j * n + j];
+        }
+    }
+    for (int c = 0; c < k; c++) {
+        for (int i = 0; i < n; i++) {
+            for (int t = 0; t < i; t++) B[i * k + c] -= A[i * n + t] * B[t * k + c];
+            B[i * k + c] /= A[i * n + i];
+        }
+        for (int i = n; i-- > 0;) {
+            for (int t = i + 1; t < n; t++) B[i * k + c] -= A[t * n + i] * B[t * k + c];
+            B[i * k + c] /= A[i * n + i];
+        }
+    }
+    return logdet;
+}
+
+/* The proposal's two exact orders (densekf.h) against the joint Gaussian in double: a random
+ * state [p, K landmarks] correlated with the deviation eta through p only, m observations
+ * theta - p - J eta (landmarks repeated too). The stacked order (eta's posterior from the stacked
+ * innovation, the draw, the prior conditioned on it, the updates without eta) and the augmented
+ * one (eta appended, the updates, the state conditioned on the draw) give the same weight, the
+ * same eta from the same normals, and the state of the double posterior given z and that eta;
+ * the planar case (E = 1) through lslam_dkf_update's J, the 6-DoF one (E = 3) through
+ * lslam_dkf_update_ex, as the filters call them */
+static void both_orders_of_the_proposal_are_the_posterior(void **state)
+{
+    (void)state;
+    enum { K = 5, MMAX = 8, NMAX = 3 + 3 * K + 3 };
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 2026);
+    double worst = 0;
+    for (int D = 2; D <= 3; D++) {
+        const int E = D == 2 ? 1 : 3, nq = D == 2 ? 3 : 6, n = D + D * K, N = n + E;
+        for (int trial = 0; trial < 60; trial++) {
+            /* [p1 (D), eta (E)] joint, p2 (D) and w (D K) independent: p = p1 + p2, theta = F p2 + w */
+            double L[NMAX * NMAX] = {0}, S[NMAX * NMAX] = {0};
+            const int a = D + E;
+            for (int i = 0; i < a; i++)
+                for (int j = 0; j <= i; j++) L[i * a + j] = i == j ? 0.1 + 0.3 * lslam_rng_uniform(&r) : 0.2 * (lslam_rng_uniform(&r) - 0.5);
+            /* T: the linear map from the independent standard normals [u1 (D + E), u2 (D), u3 (D K)] */
+            const int U = a + D + D * K;
+            double Tm[NMAX * 40] = {0};
+            for (int c = 0; c < D; c++) {
+                for (int k = 0; k < a; k++) Tm[c * U + k] = L[c * a + k];          /* p1 */
+                Tm[c * U + a + c] = 0.3 + 0.5 * lslam_rng_uniform(&r);              /* p2 */
+            }
+            for (int q = 0; q < E; q++)
+                for (int k = 0; k < a; k++) Tm[(n + q) * U + k] = L[(D + q) * a + k]; /* eta */
+            for (int l = 0; l < K; l++)
+                for (int c = 0; c < D; c++) {
+                    const int row = D + D * l + c;
+                    for (int d = 0; d < D; d++) Tm[row * U + a + d] = Tm[d * U + a + d] * (lslam_rng_uniform(&r) - 0.3);
+                    Tm[row * U + a + D + D * l + c] = 0.1 + 0.5 * lslam_rng_uniform(&r);
+                }
+            for (int i = 0; i < N; i++)
+                for (int j = 0; j < N; j++)
+                    for (int k = 0; k < U; k++) S[i * N + j] += Tm[i * U + k] * Tm[j * U + k];
+            double mu[NMAX] = {0};
+            for (int i = 0; i < n; i++) mu[i] = 4.0 * (lslam_rng_uniform(&r) - 0.5);
+            /* the float state and the deviation's prior as the filters keep them */
+            float x[NMAX], P[NMAX * NMAX], Se[9], Cpe[9];
+            for (int i = 0; i < n; i++) {
+                x[i] = (float)mu[i];
+                for (int j = 0; j < n; j++) P[i * NMAX + j] = (float)S[i * N + j];
+            }
+            for (int q = 0; q < E; q++) {
+                for (int t = 0; t < E; t++) Se[E * q + t] = (float)S[(n + q) * N + n + t];
+                for (int c = 0; c < D; c++) Cpe[E * c + q] = (float)S[c * N + n + q];
+            }
+            /* m observations of random landmarks */
+            const int m = 1 + (int)(lslam_rng_uniform(&r) * (MMAX - 0.01));
+            uint16_t at[MMAX];
+            float z[3 * MMAX], Q[6 * MMAX], J[9 * MMAX];
+            for (int k = 0; k < m; k++) {
+                at[k] = (uint16_t)(D + D * (int)(lslam_rng_uniform(&r) * (K - 0.01)));
+                for (int c = 0; c < D; c++) z[D * k + c] = x[at[k] + c] - x[c] + (float)(0.5 * (lslam_rng_uniform(&r) - 0.5));
+                for (int q = 0; q < D * E; q++) J[D * E * k + q] = 3.0f * (lslam_rng_uniform(&r) - 0.5f);
+                float Qf[6];
+                for (int q = 0; q < nq; q++) Qf[q] = 0.0f;
+                for (int c = 0; c < D; c++) Qf[lslam_sym_index(D, c, c)] = 0.01f + 0.05f * lslam_rng_uniform(&r);
+                Qf[lslam_sym_index(D, 0, 1)] = 0.3f * sqrtf(Qf[0] * Qf[lslam_sym_index(D, 1, 1)]);
+                for (int q = 0; q < nq; q++) Q[nq * k + q] = Qf[q];
+            }
+            /* the double posterior: H w = theta - p - J eta over w = [x, eta] */
+            const int Nz = D * m;
+            double H[24 * NMAX] = {0}, Sz[24 * 24], B[24 * (NMAX + 1)], y[24];
+            for (int k = 0; k < m; k++)
+                for (int c = 0; c < D; c++) {
+                    const int row = D * k + c;
+                    H[row * N + at[k] + c] = 1;
+                    H[row * N + c] = -1;
+                    for (int q = 0; q < E; q++) H[row * N + n + q] = -J[D * E * k + E * c + q];
+                    y[row] = z[row] - (mu[at[k] + c] - mu[c]);
+                }
+            double HS[24 * NMAX] = {0};
+            for (int i = 0; i < Nz; i++)
+                for (int j = 0; j < N; j++)
+                    for (int k = 0; k < N; k++) HS[i * N + j] += H[i * N + k] * S[k * N + j];
+            for (int i = 0; i < Nz; i++)
+                for (int j = 0; j < Nz; j++) {
+                    double v = 0;
+                    for (int k = 0; k < N; k++) v += HS[i * N + k] * H[j * N + k];
+                    const int ki = i / D, kj = j / D, c = i % D, d = j % D;
+                    if (ki == kj) v += Q[nq * ki + (c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c))];
+                    Sz[i * Nz + j] = v;
+                }
+            /* B = [y, H S] columns: S^-1 y and S^-1 H S */
+            const int nb = N + 1;
+            for (int i = 0; i < Nz; i++) {
+                B[i * nb] = y[i];
+                for (int j = 0; j < N; j++) B[i * nb + 1 + j] = HS[i * N + j];
+            }
+            double Sc[24 * 24];
+            memcpy(Sc, Sz, sizeof(Sc));
+            const double logdet = chol_solve(Sc, Nz, B, nb);
+            double d2 = 0, post[NMAX], Pst[NMAX * NMAX];
+            for (int i = 0; i < Nz; i++) d2 += y[i] * B[i * nb];
+            const double ll = -0.5 * d2 - 0.5 * logdet - 0.5 * Nz * log(2 * M_PI);
+            for (int j = 0; j < N; j++) {
+                post[j] = mu[j];
+                for (int i = 0; i < Nz; i++) post[j] += HS[i * N + j] * B[i * nb];
+                for (int k = 0; k < N; k++) {
+                    double v = S[j * N + k];
+                    for (int i = 0; i < Nz; i++) v -= HS[i * N + j] * B[i * nb + 1 + k];
+                    Pst[j * N + k] = v;
+                }
+            }
+            /* order 1: stacked */
+            float x1[NMAX], P1[NMAX * NMAX], W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK], M[3 * NMAX], G[3 * NMAX];
+            memcpy(x1, x, sizeof(x));
+            memcpy(P1, P, sizeof(P));
+            float mu1[3], Sig1[9], eta1[3];
+            const float ll1 = lslam_dkf_eta_posterior(x1, P1, NMAX, D, E, Se, Cpe, (uint16_t)m, at, z, Q, J, W, mu1, Sig1);
+            for (int q = 0; q < E; q++) {
+                assert_true(fabs(mu1[q] - post[n + q]) < 2e-3 * (1 + sqrt(S[(n + q) * N + n + q])));
+                for (int t = 0; t < E; t++) assert_true(fabs(Sig1[E * q + t] - Pst[(n + q) * N + n + t]) < 2e-3 * S[(n + q) * N + n + q] + 1e-6);
+            }
+            lslam_rng_t r1;
+            lslam_rng_seed(&r1, (uint64_t)(trial + 1));
+            lslam_dkf_eta_draw(E, mu1, Sig1, &r1, eta1);
+            lslam_dkf_eta_condition_prior(x1, P1, NMAX, D, E, Se, Cpe, eta1);
+            for (int c = 0; c < D; c++)
+                for (int d = 0; d < c; d++) P1[c * NMAX + d] = P1[d * NMAX + c];
+            for (int k = 0; k < m; k++) {
+                float zk[3];
+                for (int c = 0; c < D; c++) {
+                    zk[c] = z[D * k + c];
+                    for (int q = 0; q < E; q++) zk[c] += J[D * E * k + E * c + q] * eta1[q];
+                }
+                assert_false(isnan(lslam_dkf_update(x1, P1, NMAX, (uint16_t)n, D, at[k], zk, &Q[nq * k], NULL, M, G, NMAX)));
+            }
+            /* order 2: augmented */
+            float x2[NMAX], P2[NMAX * NMAX], eta2[3], ll2 = 0.0f;
+            memcpy(x2, x, sizeof(x));
+            memcpy(P2, P, sizeof(P));
+            for (int q = 0; q < E; q++)
+                for (int i = 0; i < N; i++) P2[i * NMAX + n + q] = P2[(n + q) * NMAX + i] = 0.0f;
+            for (int q = 0; q < E; q++) {
+                for (int c = 0; c < D; c++) P2[c * NMAX + n + q] = P2[(n + q) * NMAX + c] = Cpe[E * c + q];
+                for (int t = 0; t < E; t++) P2[(n + q) * NMAX + n + t] = Se[E * q + t];
+                x2[n + q] = 0.0f;
+            }
+            for (int k = 0; k < m; k++) {
+                const float l = E == 1 ? lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], M, G, NMAX)
+                                       : lslam_dkf_update_ex(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX);
+                ll2 += l;
+            }
+            lslam_rng_seed(&r1, (uint64_t)(trial + 1));
+            float col[NMAX];
+            lslam_dkf_eta_draw_last(x2, P2, NMAX, (uint16_t)N, E, &r1, col, eta2);
+            assert_true(fabs(ll1 - ll) < 2e-3 * (1 + fabs(ll)));
+            assert_true(fabs(ll2 - ll) < 2e-3 * (1 + fabs(ll)));
+            /* the double posterior conditioned on the drawn eta (the stacked order's) */
+            for (int q = 0; q < E; q++) {
+                assert_true(fabs(eta1[q] - eta2[q]) < 2e-3 * (1 + fabs(eta1[q])));
+                const int e = n + q;
+                const double v = Pst[e * N + e];
+                if (!(v > 1e-12)) continue;
+                const double rr = (eta1[q] - post[e]) / v;
+                double col_d[NMAX];
+                for (int i = 0; i < N; i++) col_d[i] = Pst[e * N + i];
+                for (int i = 0; i < N; i++) {
+                    post[i] += col_d[i] * rr;
+                    for (int j = 0; j < N; j++) Pst[i * N + j] -= col_d[i] * col_d[j] / v;
+                }
+            }
+            for (int i = 0; i < n; i++) {
+                const double si = sqrt(S[i * N + i]);
+                const double e1 = fabs(x1[i] - post[i]) / si, e2 = fabs(x2[i] - post[i]) / si;
+                worst = fmax(worst, fmax(e1, e2));
+                assert_true(e1 < 2e-4 && e2 < 2e-4);
+                for (int j = 0; j < n; j++) {
+                    const double sc = si * sqrt(S[j * N + j]);
+                    const double f1 = fabs(P1[i * NMAX + j] - Pst[i * N + j]) / sc, f2 = fabs(P2[i * NMAX + j] - Pst[i * N + j]) / sc;
+                    worst = fmax(worst, fmax(f1, f2));
+                    assert_true(f1 < 2e-4 && f2 < 2e-4);
+                }
+            }
+        }
+    }
+    print_message("  worst difference from the double posterior: %.2e of a prior standard deviation\n", worst);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -451,6 +667,7 @@ int main(void)
         cmocka_unit_test(sym3_inverse_sandwich_and_density),
         cmocka_unit_test(repair_bounds_the_correlation),
         cmocka_unit_test(covariance_intersection_bounds_the_joint),
+        cmocka_unit_test(both_orders_of_the_proposal_are_the_posterior),
     };
     return cmocka_run_group_tests_name("mat", tests, NULL, NULL);
 }

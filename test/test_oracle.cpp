@@ -227,13 +227,16 @@ void drive_step(Drive &d, lslam_rng_t &rng, int64_t &t, double &x, double &y, do
     t += 25000;
 }
 
-Drive make_drive(uint64_t seed)
+// two rows of landmarks along the oval's straights, `spacing` apart (6 m: up to 10 in view; 2 m:
+// up to 30)
+Drive make_drive(uint64_t seed, double spacing = 6.0)
 {
     Drive d;
     std::vector<Vector2d> lm;
-    for (int i = 0; i < 12; i++) {
-        lm.emplace_back(-5.0 + 6.0 * i, -6.0 + 0.7 * (i % 3));
-        lm.emplace_back(-5.0 + 6.0 * i, 26.0 - 0.5 * (i % 2));
+    const int per_row = (int)(66.0 / spacing) + 1;
+    for (int i = 0; i < per_row; i++) {
+        lm.emplace_back(-5.0 + spacing * i, -6.0 + 0.7 * (i % 3));
+        lm.emplace_back(-5.0 + spacing * i, 26.0 - 0.5 * (i % 2));
     }
     lm.emplace_back(-12.0, 10.0);
     lm.emplace_back(72.0, 10.0);
@@ -530,16 +533,18 @@ void unbounded_lslam_equals_full_kalman_filter(void **)
 // it. The oracle does the same in double, conditioning on the heading the core drew: equal after
 // every scan, weights included (p(z | past) with eta marginalised); and the draws are N(0, 1)
 // against the oracle's posterior of eta (mean within 4 / sqrt(n), variance in [0.85, 1.15],
-// 4.5 sigma of the sampling error for the 1860 draws).
+// 4.5 sigma of the sampling error for the 2796 draws). The third drive (landmarks 2 m apart, up
+// to 30 in view) takes the augmented order on its crowded scans, the others draw eta first.
 void heading_proposal_equals_kalman_filter(void **)
 {
     std::vector<double> z;
-    for (uint64_t seed = 1; seed <= 2; seed++) {
-        const Drive d = make_drive(seed);
+    uint32_t first = 0, draws = 0;
+    for (uint64_t seed = 1; seed <= 3; seed++) {
+        const Drive d = make_drive(seed, seed == 3 ? 2.0 : 6.0);
         for (int kind = 0; kind < 2; kind++) {
             lslam_params_t p = params_for(d, kind == 0 ? LSLAM_FILTER_LSLAM_EXACT : LSLAM_FILTER_LSLAM);
             if (kind == 1) {
-                p.active_slots = 40;
+                p.active_slots = LSLAM_MAX_ACTIVE; // room for every landmark: no freezing
                 p.active_window = 60000;
             }
             p.heading_proposal = 1;
@@ -550,8 +555,14 @@ void heading_proposal_equals_kalman_filter(void **)
             snprintf(what, sizeof what, "%s, seed %d, proposal", lslam_filter_name(p.kind), (int)seed);
             expect_equal(what, run);
             z.insert(z.end(), run.eta_z.begin(), run.eta_z.end());
+            first += g_f->cnt.eta_first;
+            draws += (uint32_t)run.eta_z.size();
         }
     }
+    // both exact orders of the draw (densekf.h) were taken and checked: eta drawn first from the
+    // stacked innovation of a few observations, the augmented state for many (the 2 m drive)
+    printf("  %u of %u heading draws before the update\n", first, draws);
+    assert_true(first > 100u && first + 100u < draws);
     double m = 0, v = 0;
     for (double e : z) m += e / (double)z.size();
     for (double e : z) v += (e - m) * (e - m) / (double)(z.size() - 1);

@@ -171,6 +171,18 @@
 #error "LSLAM3_MAX_OBS must be in [1, LSLAM_MAX_OBS] (the association bookkeeping is sized by LSLAM_MAX_OBS)"
 #endif
 
+/** Rows of the proposal's stacked innovation covariance: a scan whose matched observations
+ *  have at most this many components together (planar: 2 each, 6-DoF: 3 each) draws the
+ *  heading or rotation deviation from its posterior before the dense update, which then runs
+ *  without it (docs/algorithm.md 3d); a larger one updates the dense state augmented with it.
+ *  Its workspace takes this squared floats per filter. */
+#ifndef LSLAM_PROPOSAL_STACK
+#define LSLAM_PROPOSAL_STACK 24
+#endif
+#if LSLAM_PROPOSAL_STACK < 3 || LSLAM_PROPOSAL_STACK > 96
+#error "LSLAM_PROPOSAL_STACK must be in [3, 96]"
+#endif
+
 /** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for
  *  the heading deviation of the heading proposal while a scan is processed. */
 #define LSLAM_DENSE_DIM (3 + 2 * LSLAM_MAX_ACTIVE)

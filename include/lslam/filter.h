@@ -226,6 +226,8 @@ typedef struct {
     uint32_t psd_repairs;     /**< covariance diagonals clamped back to positive */
     uint32_t weight_resets;   /**< scans where every particle had zero weight */
     uint32_t capped;          /**< matched observations left out of the update by max_updates */
+    uint32_t eta_first;       /**< particle scans whose heading deviation was drawn before the
+                                   dense update (the cheaper order there, docs/algorithm.md 3d) */
 } lslam_counters_t;
 
 /** What one lslam_observe() call did (summed over particles where it says so). */
@@ -248,6 +250,7 @@ typedef struct {
     uint16_t upd[LSLAM_SMOOTH_OBS];
     float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
+    float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /**< the heading proposal's stacked innovation */
 } lslam_scratch_t;
 
 /** The odometry since the last scan as the pose Gaussian of the measured controls (the heading

@@ -145,6 +145,8 @@ typedef struct {
     uint32_t psd_repairs;     /**< negative variances (float rounding) set to 0 after a scan */
     uint32_t rejected_inputs; /**< calls refused: NUMERIC, LIMIT, TIME */
     uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
+    uint32_t eta_first;       /**< particle scans whose rotation deviation was drawn before the
+                                   dense update (the cheaper order there) */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
@@ -193,6 +195,7 @@ typedef struct {
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
     float G[3 * LSLAM3_DENSE_DIM];
+    float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /* scratch: the rotation proposal's stacked innovation */
     lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
 } lslam3_filter_t;
 
