@@ -131,7 +131,7 @@ static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k,
     lslam_scratch_t *sc = &f->scratch;
     const float J[2] = {-sc->z[k][1], sc->z[k][0]};
     return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, (uint16_t)(2u + 2u * slot), sc->z[k], sc->Q[k],
-                            with_eta ? J : NULL, sc->M, sc->G, LSLAM_DENSE_DIM);
+                            with_eta ? J : NULL, with_eta ? 1 : 0, sc->M, sc->G, LSLAM_DENSE_DIM);
 }
 
 static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
@@ -350,7 +350,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         const uint16_t n = dense_dim(pt);
         for (uint16_t i = 0; i < used; i++) {
             const float zi[2] = {z[2 * i] + J[2 * i] * eta, z[2 * i + 1] + J[2 * i + 1] * eta};
-            const float lli = lslam_dkf_update(pt->x, pt->P, st, n, 2, a[i], zi, &Q[3 * i], NULL, sc->M, sc->G,
+            const float lli = lslam_dkf_update(pt->x, pt->P, st, n, 2, a[i], zi, &Q[3 * i], NULL, 0, sc->M, sc->G,
                                                LSLAM_DENSE_DIM);
             if (isnan(lli)) {
                 return -1;

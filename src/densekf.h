@@ -26,101 +26,19 @@ static inline int lslam_sym_index(int D, int c, int d)
     return D == 2 ? c + d : (c == 0 ? d : c + d + 1);
 }
 
-/* Kalman update with the relative-position measurement z (noise Q) of the block at a:
+/* Kalman update with the relative-position measurement z (noise Q) of the block at a, with E
+ * extra states (E = 0..3) at the end of the state (indices n - E .. n - 1) entering it as
+ * z = theta - p - J e (J row-major D x E: the proposals' deviation; NULL when E = 0):
  * M = H P (D rows of the workspace M, row stride ws), S = M H^T + Q, G = P H^T S^-1 (workspace G),
- * x += G y, P -= G M. Every loop runs over contiguous rows of P (M from rows a + c and c). P -= G M
- * is symmetric up to float rounding (the two triangles differ in the last bit; that asymmetry
- * random-walks at ~1e-7 relative per update and never feeds back, M being read from rows;
- * lslam_dkf_symmetrise makes it exact when the state's layout changes). Returns the
- * log-likelihood of z, NAN when S is not positive definite (nothing changed then). O(D n^2). */
+ * x += G y, P -= G M. Every loop runs over contiguous rows of P (M from rows a + c, c and the
+ * extra states'). P -= G M is symmetric up to float rounding (the two triangles differ in the
+ * last bit; that asymmetry random-walks at ~1e-7 relative per update and never feeds back, M
+ * being read from rows; lslam_dkf_symmetrise makes it exact when the state's layout changes).
+ * Returns the log-likelihood of z, NAN when S is not positive definite (nothing changed then).
+ * O(D n^2) */
 static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
-                                     uint16_t a, const float *z, const float *Q, const float *J,
+                                     uint16_t a, const float *z, const float *Q, const float *J, int E,
                                      float *restrict M, float *restrict G, size_t ws)
-{
-    const uint16_t e = (uint16_t)(n - 1u);
-    const float *re = &LSLAM_DKF(P, st, e, 0);
-    float Jc[3] = {0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        const float *rac = &LSLAM_DKF(P, st, a + c, 0);
-        const float *rc = &LSLAM_DKF(P, st, c, 0);
-        float *restrict Mc = M + (size_t)c * ws;
-        if (J != NULL) {
-            Jc[c] = J[c];
-            for (uint16_t i = 0; i < n; i++) {
-                Mc[i] = rac[i] - rc[i] - Jc[c] * re[i];
-            }
-        } else {
-            for (uint16_t i = 0; i < n; i++) {
-                Mc[i] = rac[i] - rc[i];
-            }
-        }
-    }
-    /* S = M H^T + Q, made exactly symmetric */
-    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        const float *Mc = M + (size_t)c * ws;
-        for (int d = c; d < D; d++) {
-            const float *Md = M + (size_t)d * ws;
-            const int q = lslam_sym_index(D, c, d);
-            if (c == d) {
-                S[q] = Mc[a + c] - Mc[c] - Jc[c] * Mc[e] + Q[q];
-            } else {
-                S[q] = 0.5f * (Md[a + c] - Md[c] - Jc[c] * Md[e] + Mc[a + d] - Mc[d] - Jc[d] * Mc[e]) + Q[q];
-            }
-        }
-    }
-    float Si[6];
-    const float det = D == 2 ? sym2_inv(S, Si) : sym3_inv(S, Si);
-    if (!(det > 0.0f)) {
-        return NAN;
-    }
-    const float xe = J != NULL ? x[e] : 0.0f;
-    float y[3] = {0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        y[c] = z[c] - (x[a + c] - x[c] - Jc[c] * xe);
-    }
-    float Sf[3][3];
-    for (int c = 0; c < D; c++) {
-        for (int d = 0; d < D; d++) {
-            Sf[c][d] = Si[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
-        }
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        float dx = 0.0f;
-        for (int c = 0; c < D; c++) {
-            float g = M[i] * Sf[c][0];
-            for (int d = 1; d < D; d++) {
-                g += M[(size_t)d * ws + i] * Sf[c][d];
-            }
-            G[(size_t)c * ws + i] = g;
-            dx = c == 0 ? g * y[0] : dx + g * y[c];
-        }
-        x[i] += dx;
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        float *restrict row = &LSLAM_DKF(P, st, i, 0);
-        float g[3] = {0.0f, 0.0f, 0.0f};
-        for (int c = 0; c < D; c++) {
-            g[c] = G[(size_t)c * ws + i];
-        }
-        for (uint16_t j = 0; j < n; j++) {
-            float s = g[0] * M[j];
-            for (int c = 1; c < D; c++) {
-                s += g[c] * M[(size_t)c * ws + j];
-            }
-            row[j] -= s;
-        }
-    }
-    const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
-    return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
-}
-
-/* lslam_dkf_update with E extra states (E = 0..3) at the end of the state (indices n - E ..
- * n - 1) entering the measurement as z = theta - p - J e, J row-major D x E: the 6-DoF rotation
- * proposal's deviation (E = 3). O(D n^2) */
-static inline float lslam_dkf_update_ex(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
-                                        uint16_t a, const float *z, const float *Q, const float *J, int E,
-                                        float *restrict M, float *restrict G, size_t ws)
 {
     const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
     for (int c = 0; c < D; c++) {
@@ -211,18 +129,20 @@ static inline float lslam_dkf_update_ex(float *restrict x, float *restrict P, ui
  * appended to the state, m updates of n + E states, then the state conditioned on the draw,
  * O(E n^2)). The stacked one is the cheaper while D m is small against n. */
 
-/* 1 when the stacked order is the cheaper for m observations of a state of n (operation counts:
- * the stacked innovation's build, Cholesky and solves against the augmented order's extra work,
- * its E conditionings of the whole state and its m updates E states wider); 0 too when D m
- * exceeds LSLAM_PROPOSAL_STACK */
+/* 1 when the stacked order is the cheaper for m observations of a state of n, by estimated
+ * instructions: the stacked innovation's build, Cholesky and solves (scalar, about 4 per
+ * multiply-add, and some 200 per observation for its gathering, logarithm and the draw) against
+ * the augmented order's extra work, its E conditionings of the whole state and its m updates E
+ * states wider (vectorised, about 3 per 4 multiply-adds); 0 too when D m exceeds
+ * LSLAM_PROPOSAL_STACK. Calibrated by callgrind on the benchmark drives (docs/RESULTS.md) */
 static inline int lslam_dkf_eta_first(int D, int E, uint16_t m, uint16_t n)
 {
     const int32_t N = D * (int32_t)m;
     if (N > LSLAM_PROPOSAL_STACK) {
         return 0;
     }
-    const int32_t stacked = N * N * N / 6 + N * N * (5 + 3 * E + E * E) / 2;
-    const int32_t augmented = E * (int32_t)n * (int32_t)n + 4 * D * E * (int32_t)m * (int32_t)n;
+    const int32_t stacked = 4 * (N * N * N / 6 + N * N * (5 + 3 * E + E * E) / 2) + 200 * (int32_t)m;
+    const int32_t augmented = 3 * (E * (int32_t)n * (int32_t)n + 4 * D * E * (int32_t)m * (int32_t)n) / 4;
     return stacked <= augmented;
 }
 

@@ -1108,7 +1108,7 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
                 zi[c] = z[3 * i + c] + J[9 * i + 3 * c] * eta[0] + J[9 * i + 3 * c + 1] * eta[1] +
                         J[9 * i + 3 * c + 2] * eta[2];
             }
-            const float lli = lslam_dkf_update(pt->x, pt->P, DIM3, n3, 3, a[i], zi, &Q[6 * i], NULL, f->M, f->G, DIM3);
+            const float lli = lslam_dkf_update(pt->x, pt->P, DIM3, n3, 3, a[i], zi, &Q[6 * i], NULL, 0, f->M, f->G, DIM3);
             if (isnan(lli)) {
                 return -1;
             }
@@ -1138,8 +1138,8 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
             for (int q = 0; q < 9; q++) {
                 Jn[q] = -f->Jeta[k][q];
             }
-            const float ll = lslam_dkf_update_ex(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot),
-                                                 f->z[k], f->Q[k], Jn, 3, f->M, f->G, DIM3);
+            const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot),
+                                              f->z[k], f->Q[k], Jn, 3, f->M, f->G, DIM3);
             if (isnan(ll)) {
                 return -1;
             }
@@ -1273,7 +1273,7 @@ static void observe_particle(lslam3_filter_t *f, lslam3_particle_t *pt, float *l
             continue;
         }
         const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, dim(pt), 3, slot_index(pt->lm[l].slot), f->z[k],
-                                          f->Q[k], NULL, f->M, f->G, DIM3);
+                                          f->Q[k], NULL, 0, f->M, f->G, DIM3);
         if (isnan(ll)) {
             lslam_pf_fault(logw, &f->cnt.numeric_faults);
             return;

@@ -891,10 +891,12 @@ static void fastslam2_draws_from_the_posterior(void **state)
  * spot with rate noise only (position known), one sighting of the landmark (a body point): every
  * particle has the same predicted Gaussian (rotation mean from the measured rates, deviation
  * N(0, Seta)); the drawn rotations' deviations eta = log(R^T R_i) must have the posterior's mean
- * and covariance, in closed form: z - (m - p) = J eta + e, J = [z]x R, e ~ N(0, P_l + R Q R^T) */
-static void rotation_proposal_draws_from_the_posterior(void **state)
+ * and covariance, in closed form: z - (m - p) = J eta + e, J = [z]x R, e ~ N(0, P_l + R Q R^T);
+ * and each particle's landmark is the linear posterior given its drawn eta. Both orders of the
+ * draw (densekf.h): a one-landmark state takes the augmented one, a state with 12 more landmarks
+ * (mapped from the known start, so independent of the rest) the deviation drawn first */
+static void proposal_draws(int extra)
 {
-    (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
@@ -910,8 +912,9 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
     const float u[6] = {0, 0, 0, 0.02f, 0.0f, 0.3f};
     const float Q[6] = {0.002f, 0.0002f, 0.0f, 0.003f, -0.0001f, 0.0025f};
     const float lm[3] = {k_p0[0] + 4.0f, k_p0[1] + 1.0f, k_p0[2] + 0.5f};
-    double sum[3] = {0}, sum2[3][3] = {{0}}, mu[3] = {0}, Sp[3][3] = {{0}};
+    double sum[3] = {0}, sum2[3][3] = {{0}}, mu[3] = {0}, Sp[3][3] = {{0}}, worst_lm = 0;
     const int runs = 20;
+    uint32_t first = 0;
     for (int seed = 1; seed <= runs; seed++) {
         assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
         assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
@@ -919,7 +922,18 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
         for (int i = 0; i < 3; i++) pt.z[i] = lm[i] - k_p0[i];
         memcpy(pt.Q, Q, sizeof(Q));
         pt.id = 1;
-        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+        /* the extra landmarks, mapped from the known start too, are independent of the one seen
+         * later and of the rotation: they only make the state larger */
+        lslam3_point_t start[13];
+        start[0] = pt;
+        for (int j = 1; j <= extra; j++) {
+            start[j] = pt;
+            start[j].z[0] += 2.0f * (float)j;
+            start[j].z[1] -= 1.5f * (float)(j % 3);
+            start[j].id = (uint32_t)(1 + j);
+        }
+        assert_int_equal(lslam3_observe_points(f, 0, start, (uint16_t)(1 + extra)), LSLAM_OK);
+        const uint32_t first0 = f->cnt.eta_first;
         assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK); /* 1 s turning on the spot */
         const lslam3_particle_t *p0 = &f->particle[0];
         float R[9];
@@ -949,6 +963,16 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
                     for (int d = 0; d < 3; d++) v += Rd[a][c] * Qd[c][d] * Rd[b][d];
                 T[a][b] = v;
             }
+        double Ti[3][3];
+        {
+            const double dT = T[0][0] * (T[1][1] * T[2][2] - T[1][2] * T[2][1]) - T[0][1] * (T[1][0] * T[2][2] - T[1][2] * T[2][0]) +
+                              T[0][2] * (T[1][0] * T[2][1] - T[1][1] * T[2][0]);
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) {
+                    const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+                    Ti[b][a] = (T[a1][b1] * T[a2][b2] - T[a1][b2] * T[a2][b1]) / dT;
+                }
+        }
         /* G = J Se J^T + T; gain Kg = Se J^T G^-1 */
         double G[3][3], SJ[3][3], Gi[3][3];
         for (int a = 0; a < 3; a++)
@@ -982,6 +1006,7 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
             }
         }
         assert_int_equal(lslam3_observe_points(f, 1000000, &pt, 1), LSLAM_OK);
+        first += f->cnt.eta_first - first0;
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             float Ri[9], w[3];
             assert_int_equal(lslam3_particle(f, i, NULL, NULL, Ri), LSLAM_OK);
@@ -994,8 +1019,35 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
                 sum[a] += w[a] - mu[a];
                 for (int b = 0; b < 3; b++) sum2[a][b] += (w[a] - mu[a]) * (w[b] - mu[b]);
             }
+            /* the landmark updated given the drawn deviation: theta - p = zw - J eta + e,
+             * theta ~ N(m, P_l): m + P_l (P_l + R Q R^T)^-1 (zw - J eta - (m - p)) */
+            float mi[3], Pi[6];
+            uint32_t id = 0;
+            assert_int_equal(lslam3_landmark(f, i, 0, mi, Pi, &id), LSLAM_OK);
+            assert_int_equal(id, 1u);
+            /* the drawn deviation exactly (the log map; rot_dev is its first order) */
+            const double ct = fmin(1.0, fmax(-1.0, 0.5 * ((double)M[0] + M[4] + M[8] - 1.0)));
+            const double th = acos(ct), sc = th < 1e-6 ? 1.0 : th / sin(th);
+            const double we[3] = {sc * 0.5 * ((double)M[7] - M[5]), sc * 0.5 * ((double)M[2] - M[6]),
+                                  sc * 0.5 * ((double)M[3] - M[1])};
+            double r[3], TiR[3];
+            for (int a = 0; a < 3; a++) {
+                r[a] = zw[a] - (lm[a] - k_p0[a]);
+                for (int b = 0; b < 3; b++) r[a] -= J[a][b] * we[b];
+            }
+            for (int a = 0; a < 3; a++) {
+                TiR[a] = 0;
+                for (int b = 0; b < 3; b++) TiR[a] += Ti[a][b] * r[b];
+            }
+            for (int a = 0; a < 3; a++) {
+                double want = lm[a];
+                for (int b = 0; b < 3; b++) want += Qd[a][b] * TiR[b];
+                worst_lm = fmax(worst_lm, fabs(mi[a] - want));
+            }
         }
     }
+    print_message("  landmark mean against its posterior given the drawn deviation: worst %.2e m\n", worst_lm);
+    assert_true(worst_lm < 1e-5);
     const double N = (double)runs * prm.n_particles;
     for (int a = 0; a < 3; a++) {
         print_message("  axis %d: drawn mean - posterior %.2e (posterior sd %.2e), variance %.3e (posterior %.3e)\n", a,
@@ -1005,7 +1057,22 @@ static void rotation_proposal_draws_from_the_posterior(void **state)
         assert_true(fabs(sum[a] / N) < 4.0 * sqrt(Sp[a][a] / N) + 1e-3);
         assert_true(fabs(sum2[a][a] / N / Sp[a][a] - 1.0) < 0.1);
     }
+    /* the order of the draw (densekf.h): with one landmark the state augmented with the deviation
+     * is the cheaper, with 13 the deviation drawn first from the stacked innovation */
+    assert_int_equal(first, extra == 0 ? 0u : (uint32_t)(runs * prm.n_particles));
     free(f);
+}
+
+static void rotation_proposal_draws_from_the_posterior(void **state)
+{
+    (void)state;
+    proposal_draws(0);
+}
+
+static void rotation_proposal_drawn_first_is_the_posterior(void **state)
+{
+    (void)state;
+    proposal_draws(12);
 }
 
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
@@ -1096,6 +1163,7 @@ int main(void)
         cmocka_unit_test(fastslam_landmarks_are_the_linear_posterior),
         cmocka_unit_test(fastslam2_draws_from_the_posterior),
         cmocka_unit_test(rotation_proposal_draws_from_the_posterior),
+        cmocka_unit_test(rotation_proposal_drawn_first_is_the_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);

@@ -475,8 +475,7 @@ static double chol_solve(double *A, int n, double *B, int k)
  * innovation, the draw, the prior conditioned on it, the updates without eta) and the augmented
  * one (eta appended, the updates, the state conditioned on the draw) give the same weight, the
  * same eta from the same normals, and the state of the double posterior given z and that eta;
- * the planar case (E = 1) through lslam_dkf_update's J, the 6-DoF one (E = 3) through
- * lslam_dkf_update_ex, as the filters call them */
+ * the planar case E = 1, the 6-DoF one E = 3 */
 static void both_orders_of_the_proposal_are_the_posterior(void **state)
 {
     (void)state;
@@ -602,7 +601,7 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                     zk[c] = z[D * k + c];
                     for (int q = 0; q < E; q++) zk[c] += J[D * E * k + E * c + q] * eta1[q];
                 }
-                assert_false(isnan(lslam_dkf_update(x1, P1, NMAX, (uint16_t)n, D, at[k], zk, &Q[nq * k], NULL, M, G, NMAX)));
+                assert_false(isnan(lslam_dkf_update(x1, P1, NMAX, (uint16_t)n, D, at[k], zk, &Q[nq * k], NULL, 0, M, G, NMAX)));
             }
             /* order 2: augmented */
             float x2[NMAX], P2[NMAX * NMAX], eta2[3], ll2 = 0.0f;
@@ -616,9 +615,7 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 x2[n + q] = 0.0f;
             }
             for (int k = 0; k < m; k++) {
-                const float l = E == 1 ? lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], M, G, NMAX)
-                                       : lslam_dkf_update_ex(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX);
-                ll2 += l;
+                ll2 += lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX);
             }
             lslam_rng_seed(&r1, (uint64_t)(trial + 1));
             float col[NMAX];
