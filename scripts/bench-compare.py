@@ -18,7 +18,7 @@ T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.
 
 
 def cells(doc):
-    return {(c["filter"], c["particles"]): c for c in doc["results"]}
+    return {(c["filter"], c["particles"]): c for c in doc.get("results", doc.get("cells", []))}
 
 
 def main(argv):

@@ -130,8 +130,14 @@ static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k,
 {
     lslam_scratch_t *sc = &f->scratch;
     const float J[2] = {-sc->z[k][1], sc->z[k][0]};
-    return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, (uint16_t)(2u + 2u * slot), sc->z[k], sc->Q[k],
-                            with_eta ? J : NULL, with_eta ? 1 : 0, sc->M, sc->G, LSLAM_DENSE_DIM);
+    const uint16_t a = (uint16_t)(2u + 2u * slot);
+    /* two call sites, so that each is specialised for its constant E */
+    if (with_eta) {
+        return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, a, sc->z[k], sc->Q[k], J, 1, sc->M, sc->G,
+                                LSLAM_DENSE_DIM);
+    }
+    return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, a, sc->z[k], sc->Q[k], NULL, 0, sc->M, sc->G,
+                            LSLAM_DENSE_DIM);
 }
 
 static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)

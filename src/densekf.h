@@ -337,11 +337,13 @@ static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint
         for (uint16_t i = 0; i < n; i++) {
             col[i] = LSLAM_DKF(P, st, e, i); /* a copy of row e: it is overwritten below */
         }
+        /* every row but those of the components drawn so far (not read again) */
         for (uint16_t i = 0; i < n; i++) {
-            x[i] += col[i] * r;
+            const int drawn = i >= e0 && i <= e;
+            x[i] += drawn ? 0.0f : col[i] * r;
             float *restrict row = &LSLAM_DKF(P, st, i, 0);
-            const float ci = col[i] / var;
-            for (uint16_t j = 0; j < n; j++) {
+            const float ci = drawn ? 0.0f : col[i] / var;
+            for (uint16_t j = 0; j < n && !drawn; j++) {
                 row[j] -= ci * col[j];
             }
         }

@@ -246,11 +246,16 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                         char loop[64] = "";
                         if (has_loop) snprintf(loop, sizeof(loop), ", \"loop_closure_error_m\": %.6f", stats_mean(c->loop, runs));
                         fprintf(fp, "%s\n  {\"filter\": \"%s\", \"particles\": %llu, \"position_error_m\": {\"mean\": %.6f, "
-                                    "\"ci95\": %.6f, \"final\": %.6f}%s, \"rotation_error_deg\": %.6f, "
-                                    "\"resample_share\": %.6f, \"time_per_step_ms\": {\"median\": %.6f}}",
+                                    "\"ci95\": %.6f, \"final\": %.6f, \"per_run\": [",
                                 a + b > 0 ? "," : "", k_names[fi[a]], (unsigned long long)parts[b], m, ci,
-                                stats_mean(c->fin, runs), loop, stats_mean(c->rot, runs), stats_mean(c->res, runs),
-                                stats_mean(c->med, runs));
+                                stats_mean(c->fin, runs));
+                        for (uint64_t r = 0; r < runs; r++) {
+                            if (r) fputs(", ", fp);
+                            json_num(fp, c->err[r]);
+                        }
+                        fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"resample_share\": %.6f, "
+                                    "\"time_per_step_ms\": {\"median\": %.6f}}",
+                                loop, stats_mean(c->rot, runs), stats_mean(c->res, runs), stats_mean(c->med, runs));
                     }
                 }
                 fprintf(fp, "\n ]}\n");
