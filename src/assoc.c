@@ -8,6 +8,7 @@
 #include "assoc_core.h"
 
 #include <math.h>
+#include <stddef.h>
 
 #include "lslam/types.h"
 
@@ -86,3 +87,24 @@ uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, 
     return n_match;
 }
 
+
+uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, lslam_claim_fn claim, void *ctx, float new_chi2,
+                            uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored, uint32_t *capped,
+                            uint32_t *matched)
+{
+    const uint16_t nm = lslam_assoc_resolve(a, claim, ctx, conflicts);
+    for (uint16_t k = 0; k < n; k++) {
+        if (lslam_assoc_decide(a, k, a->known[k], new_chi2)) {
+            (*ignored)++;
+        }
+    }
+    if (matched != NULL) {
+        *matched += nm;
+    }
+    if (max_updates != 0u && nm > max_updates) {
+        /* the likeliest first (the resolution's order); the rest stay matched, unused */
+        *capped += (uint32_t)(nm - max_updates);
+        return max_updates;
+    }
+    return nm;
+}

@@ -20,9 +20,11 @@ static inline void lslam_assoc_begin(lslam_assoc_t *a)
 {
     a->n_pair = 0;
 }
-/* observation k starts: no match, min_d2 infinite; far: beyond the sensor's range (decided) */
-static inline void lslam_assoc_obs_begin(lslam_assoc_t *a, uint16_t k, int far)
+/* observation k starts: no match, min_d2 infinite; far: beyond the sensor's range (decided);
+ * known: it carries a known landmark id (known association) */
+static inline void lslam_assoc_obs_begin(lslam_assoc_t *a, uint16_t k, int far, int known)
 {
+    a->known[k] = (uint8_t)(known != 0);
     a->match[k] = LSLAM_NONE;
     a->lmid[k] = LSLAM_ID_UNKNOWN;
     a->min_d2[k] = INFINITY;
@@ -56,6 +58,14 @@ typedef int (*lslam_claim_fn)(void *ctx, uint16_t l, uint32_t *id);
 /* pairs by decreasing likelihood, each observation takes its likeliest landmark not yet
  * claimed; fills match, lmid, decision and mlist; returns the matches */
 uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, uint32_t *conflicts);
+/* the end of a particle's scan, every filter's: resolve (claim); each of the n observations
+ * without a match decided new or ignored (lslam_assoc_decide; the ignored counted); with
+ * max_updates set, only the likeliest max_updates matches (the first of mlist) are for the
+ * updates - the rest stay matched and unused, counted in *capped. *matched (may be NULL) gets
+ * every match. Returns the matches to update with. */
+uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, lslam_claim_fn claim, void *ctx, float new_chi2,
+                            uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored, uint32_t *capped,
+                            uint32_t *matched);
 /* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
  * ignored; returns 1 when ignored */
 static inline int lslam_assoc_decide(lslam_assoc_t *a, uint16_t k, int known, float new_chi2)

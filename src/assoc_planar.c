@@ -79,11 +79,12 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
     lslam_assoc_begin(as);
     for (uint16_t k = 0; k < n; k++) {
         const int far = obs[k].range_m > prm->max_range_m;
-        lslam_assoc_obs_begin(as, k, far);
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        lslam_assoc_obs_begin(as, k, far, known);
         if (far) {
             continue;
         }
-        if (prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN) {
+        if (known) {
             for (uint16_t l = 0; l < pt->n_lm; l++) {
                 float d2;
                 float ll;
@@ -126,18 +127,6 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    const uint16_t n_match = lslam_assoc_resolve(as, claim, &cc, &f->cnt.conflicts);
-    for (uint16_t k = 0; k < n; k++) {
-        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
-        if (lslam_assoc_decide(as, k, known, prm->new_chi2)) {
-            f->cnt.ignored++;
-        }
-    }
-    f->cnt.matched += n_match;
-    if (prm->max_updates != 0u && n_match > prm->max_updates) {
-        /* the likeliest first (the resolution's order); the rest stay matched, unused */
-        f->cnt.capped += (uint32_t)(n_match - prm->max_updates);
-        return prm->max_updates;
-    }
-    return n_match;
+    return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
+                              &f->cnt.capped, &f->cnt.matched);
 }

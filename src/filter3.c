@@ -117,7 +117,8 @@ static lslam_status_t check(const lslam3_params_t *p)
          p->max_rate_rps > 0.0f && p->max_obs_range_m > 0.0f && in(p->max_speed_mps, 0.0f, big) &&
          in(p->max_rate_rps, 0.0f, big) && in(p->max_obs_range_m, 0.0f, big) && in(p->min_obs_range_m, 0.0f, p->max_obs_range_m) &&
          in(p->min_point_sigma_m, 0.0f, 1.0e18f) && p->max_gap_ms >= 1u &&
-         p->max_gap_ms <= 3600000u && p->variant <= LSLAM3_FASTSLAM2 && p->active_slots >= 1u &&
+         p->max_gap_ms <= 3600000u && p->max_updates <= LSLAM3_MAX_OBS && p->variant <= LSLAM3_FASTSLAM2 &&
+         p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
          p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
@@ -762,8 +763,8 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
     const float far = prm->new_chi2; /* >= gate_chi2 */
     lslam_assoc_begin(as);
     for (uint16_t k = 0; k < n; k++) {
-        lslam_assoc_obs_begin(as, k, 0);
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        lslam_assoc_obs_begin(as, k, 0, known);
         for (uint16_t l = 0; l < pt->n_lm; l++) {
             float d2;
             float ll;
@@ -779,14 +780,8 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    const uint16_t nm = lslam_assoc_resolve(as, claim, &cc, &f->cnt.conflicts);
-    for (uint16_t k = 0; k < n; k++) {
-        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
-        if (lslam_assoc_decide(as, k, known, prm->new_chi2)) {
-            f->cnt.ignored++;
-        }
-    }
-    return nm;
+    return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
+                              &f->cnt.capped, NULL);
 }
 
 /* ---- the active set (bounded variant) -------------------------------------------------------- */

@@ -28,7 +28,11 @@ expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
 expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
 expect 2 "6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2" "$BIN" run --dataset starry-night --filter lslam-paper
-expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --window 5
+expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --gate 5
+# the 6-DoF filter's own tuning: the bounded variant's slots and window, max_updates
+expect 0 "max_updates: " "$BIN" run --scenario 3d-noloop --particles 2 --active 8 --window 10 --max-updates 3
+expect 2 "--active: expected an integer in" "$BIN" run --scenario 3d-noloop --active 0
+expect 2 "--max-updates: expected an integer in" "$BIN" bench --scenario 3d-noloop --runs 1 --max-updates 100000
 expect 2 "a 3-D scenario simulated in memory" "$BIN" run --scenario planar-paper
 expect 2 "--sim-seed applies to a simulated scenario only" "$BIN" run --dataset starry-night --sim-seed 2
 expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --laps 2 --out /tmp/lslam-cli-never

@@ -205,12 +205,15 @@ static void known_ids_bypass_geometry(void **state)
     const uint16_t a = lslam_lm_add(g_f, pt, 0.0f, 0.0f, 7u);
     lslam_lm_add(g_f, pt, 50.0f, 0.0f, 8u);
     g_f->scan++;
-    const lslam_obs_t obs[2] = {{1, 0, 7u}, {1, 0, 9u}};
-    float w[2][2] = {{49.0f, 0.0f}, {0.0f, 0.0f}}; /* id 7 seen far from its landmark: still id 7 */
+    const lslam_obs_t obs[3] = {{1, 0, 7u}, {1, 0, 9u}, {1, 0, 7u}};
+    float w[3][2] = {{49.0f, 0.0f}, {0.0f, 0.0f}, {-60.0f, 0.0f}}; /* id 7 seen far from its landmark: still id 7 */
     memcpy(g_f->scratch.wpt, w, sizeof(w));
-    lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
     assert_int_equal(g_f->scratch.as.match[0], a);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
+    /* id 7 a second time in the scan, its landmark taken by the likelier first sighting: ignored,
+     * never a second landmark of id 7, however far it is */
+    assert_int_equal(g_f->scratch.as.decision[2], DEC_IGNORE);
 }
 
 int main(void)

@@ -1075,6 +1075,65 @@ static void rotation_proposal_drawn_first_is_the_posterior(void **state)
     proposal_draws(12);
 }
 
+/* max_updates (6-DoF, the shared association tail): of a scan's matched observations each
+ * particle updates with the likeliest max_updates; the rest stay matched (no duplicate landmark),
+ * do not update, and are counted in capped; a value beyond LSLAM3_MAX_OBS is refused. For every
+ * variant; FastSLAM 1.0's independent landmark filters move exactly the updated ones */
+static void max_updates_bounds_the_updates(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    const uint32_t variants[4] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
+    const float lm[5][3] = {{3, 1, 0.5f}, {2.5f, -1, 0.2f}, {3.5f, 0.5f, -0.6f}, {2, 1.5f, 1}, {3, -1.5f, -0.3f}};
+    for (int v = 0; v < 4; v++) {
+        lslam3_params_t prm;
+        lslam3_params_default(&prm);
+        prm.variant = variants[v];
+        prm.motion = LSLAM3_MOTION_RIGID;
+        prm.n_particles = 3;
+        prm.max_updates = 2;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 9), LSLAM_OK);
+        lslam3_point_t pts[5];
+        for (int j = 0; j < 5; j++) {
+            for (int c = 0; c < 3; c++) pts[j].z[c] = lm[j][c] - k_p0[c];
+            const float Q[6] = {0.002f, 0.0f, 0.0f, 0.002f, 0.0f, 0.002f};
+            memcpy(pts[j].Q, Q, sizeof(Q));
+            pts[j].id = LSLAM_ID_UNKNOWN;
+        }
+        const float u[6] = {0, 0, 0, 0, 0, 0};
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, pts, 5), LSLAM_OK);
+        float before[3][5][3];
+        for (uint16_t i = 0; i < 3; i++) {
+            assert_int_equal(lslam3_landmark_count(f, i), 5);
+            for (uint16_t j = 0; j < 5; j++) assert_int_equal(lslam3_landmark(f, i, j, before[i][j], NULL, NULL), LSLAM_OK);
+        }
+        for (int j = 0; j < 5; j++) pts[j].z[j % 3] += 0.01f * (float)(j + 1); /* residuals */
+        const uint32_t updates0 = f->cnt.updates;
+        assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 100000, pts, 5), LSLAM_OK);
+        assert_int_equal(f->cnt.capped, 3u * 3u);
+        assert_int_equal(f->cnt.updates - updates0, 3u * 2u);
+        for (uint16_t i = 0; i < 3; i++) {
+            assert_int_equal(lslam3_landmark_count(f, i), 5); /* no duplicates of the unused ones */
+            int moved = 0;
+            for (uint16_t j = 0; j < 5; j++) {
+                float m[3];
+                assert_int_equal(lslam3_landmark(f, i, j, m, NULL, NULL), LSLAM_OK);
+                moved += m[0] != before[i][j][0] || m[1] != before[i][j][1] || m[2] != before[i][j][2];
+            }
+            if (variants[v] == LSLAM3_FASTSLAM1) {
+                assert_int_equal(moved, 2);
+            } else {
+                assert_true(moved >= 2);
+            }
+        }
+        prm.max_updates = LSLAM3_MAX_OBS + 1;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 9), LSLAM_ERR_CONFIG);
+    }
+    free(f);
+}
+
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
  * a rotation (orthonormal) */
 static void estimate_is_the_weighted_mean(void **state)
@@ -1165,6 +1224,7 @@ int main(void)
         cmocka_unit_test(rotation_proposal_draws_from_the_posterior),
         cmocka_unit_test(rotation_proposal_drawn_first_is_the_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
+        cmocka_unit_test(max_updates_bounds_the_updates),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);
 }

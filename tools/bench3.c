@@ -64,9 +64,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         }
     }
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
-                                              "plot", "smooth", "batch-noise", "active", "window", "gate", "new",
+                                              "plot", "smooth", "batch-noise", "gate", "new",
                                               "ess", "ci-split", "slip", "weigh-ignored", "promote",
-                                              "delete-misses", "cond", "max-updates"};
+                                              "delete-misses", "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);
@@ -133,6 +133,10 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         has_loop = d->loop_step != DRIVE3_NO_LOOP;
         prm.known_association = (uint8_t)known;
         prm.rotation_proposal = (uint8_t)proposal;
+        if (apply_tuning3("bench", v, spec, nspec, &prm) != 0) {
+            rc = 2;
+            break;
+        }
         for (size_t a = 0; a < nf && rc == 0; a++) {
             for (size_t b = 0; b < np && rc == 0; b++) {
                 prm.variant = k_variants[fi[a]];

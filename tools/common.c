@@ -75,6 +75,49 @@ static const tune_opt_t k_tune[] = {
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
 };
 
+/* the ones the 6-DoF filter takes too, on its own parameters */
+static const tune_opt_t k_tune3[] = {
+    {"active", T_U16, offsetof(lslam3_params_t, active_slots), 1, LSLAM3_MAX_ACTIVE},
+    {"window", T_U16, offsetof(lslam3_params_t, active_window), 0, 65535},
+    {"max-updates", T_U16, offsetof(lslam3_params_t, max_updates), 0, LSLAM3_MAX_OBS},
+};
+
+const char *const tuning3_opt_names[] = {"active", "window", "max-updates", NULL};
+
+/* each option of the table that v has into its field of the struct at base, range-checked */
+static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
+                       size_t count, void *base)
+{
+    const char *s;
+    for (size_t i = 0; i < count; i++) {
+        const tune_opt_t *t = &tab[i];
+        if ((s = cli_get(v, spec, n, t->opt)) == NULL) continue;
+        unsigned char *field = (unsigned char *)base + t->off;
+        if (t->type == T_F32) {
+            double d;
+            if (cli_f64(cmd, t->opt, s, t->lo, t->hi, &d) != 0) return -1;
+            const float x = (float)d;
+            memcpy(field, &x, sizeof(x));
+        } else {
+            uint64_t u;
+            if (cli_u64(cmd, t->opt, s, (uint64_t)t->lo, (uint64_t)t->hi, &u) != 0) return -1;
+            if (t->type == T_U8) {
+                const uint8_t x = (uint8_t)u;
+                memcpy(field, &x, sizeof(x));
+            } else {
+                const uint16_t x = (uint16_t)u;
+                memcpy(field, &x, sizeof(x));
+            }
+        }
+    }
+    return 0;
+}
+
+int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam3_params_t *p)
+{
+    return apply_table(cmd, v, spec, n, k_tune3, sizeof(k_tune3) / sizeof(k_tune3[0]), p);
+}
+
 const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps", "fov-deg", "laser-range",
                                            "odometry-per-scan", NULL};
 
@@ -113,27 +156,7 @@ int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
     const char *s;
-    for (size_t i = 0; i < sizeof(k_tune) / sizeof(k_tune[0]); i++) {
-        const tune_opt_t *t = &k_tune[i];
-        if ((s = cli_get(v, spec, n, t->opt)) == NULL) continue;
-        unsigned char *field = (unsigned char *)p + t->off;
-        if (t->type == T_F32) {
-            double d;
-            if (cli_f64(cmd, t->opt, s, t->lo, t->hi, &d) != 0) return -1;
-            const float x = (float)d;
-            memcpy(field, &x, sizeof(x));
-        } else {
-            uint64_t u;
-            if (cli_u64(cmd, t->opt, s, (uint64_t)t->lo, (uint64_t)t->hi, &u) != 0) return -1;
-            if (t->type == T_U8) {
-                const uint8_t x = (uint8_t)u;
-                memcpy(field, &x, sizeof(x));
-            } else {
-                const uint16_t x = (uint16_t)u;
-                memcpy(field, &x, sizeof(x));
-            }
-        }
-    }
+    if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
     /* the association thresholds depend on each other: the gate raises the new-landmark threshold */
     double d;
     if ((s = cli_get(v, spec, n, "gate")) != NULL) {

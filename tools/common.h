@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "lslam/filter3.h"
 #include "dataset.h"
 #include "log.h"
 #include "run.h"
@@ -13,8 +14,8 @@
 
 /* filter tuning options every running subcommand accepts */
 #define FILTER_TUNING_OPTS                                                                         \
-    {"active", 1, "lslam: active landmark slots K (default 16)"},                                  \
-    {"window", 1, "lslam: scans a landmark stays active after its last sighting (default 20)"},     \
+    {"active", 1, "lslam: active landmark slots K (default 16; 6-DoF 30)"},                        \
+    {"window", 1, "lslam: scans a landmark stays active after its last sighting (default 20; 6-DoF 0: none)"}, \
     {"gate", 1, "association gate, chi2 2 dof (default: the log's recommendation)"},              \
     {"new", 1, "new-landmark threshold, chi2 2 dof (>= gate)"},                                    \
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
@@ -75,6 +76,11 @@ void print_dataset_info(FILE *fp, const char *name, const dataset_info_t *info);
 
 /* apply FILTER_TUNING_OPTS to p; -1 on a bad value */
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p);
+
+/* the tuning options the 6-DoF filter takes (--active, --window: its bounded variant;
+ * --max-updates), NULL-terminated names; apply_tuning3 sets them in p, -1 on a bad value */
+extern const char *const tuning3_opt_names[];
+int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam3_params_t *p);
 
 /* a heap-allocated filter (the struct is large) */
 lslam_filter_t *filter_alloc(void);

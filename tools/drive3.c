@@ -249,6 +249,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->pool_full = c->pool_full;
         res->numeric_faults = c->numeric_faults;
         res->psd_repairs = c->psd_repairs;
+        res->capped = c->capped;
         res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         snprintf(err, errlen, "%s", lslam_status_str(st));

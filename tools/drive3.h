@@ -53,6 +53,7 @@ typedef struct {
     size_t steps, scans;
     uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */
+    uint32_t capped;                          /* matched observations left out by max_updates */
 } drive3_result_t;
 
 /* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;

@@ -200,8 +200,8 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     const char *fname = names3[fk];
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
-    static const char *const planar_only[] = {"active", "window", "gate", "new", "ess", "ci-split", "slip",
-                                              "weigh-ignored", "promote", "delete-misses", "cond", "max-updates",
+    static const char *const planar_only[] = {"gate", "new", "ess", "ci-split", "slip",
+                                              "weigh-ignored", "promote", "delete-misses", "cond",
                                               "smooth", "batch-noise", "landmarks", "heading-oracle",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
@@ -265,6 +265,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
     prm.variant = variants3[fk];
+    if (apply_tuning3("run", v, spec, n, &prm) != 0) return 2;
     if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
         uint64_t pr;
         if (cli_u64("run", "proposal", s, 0, 1, &pr) != 0) return 2;
@@ -315,6 +316,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
            "step: median %.4f ms, p99 %.4f ms, max %.4f ms\n", r.landmarks, r.pool_full, 100.0 * r.resample_share,
            r.ms_median, r.ms_p99, r.ms_max);
     printf("  numeric faults %u, negative variances repaired %u\n", r.numeric_faults, r.psd_repairs);
+    if (r.capped != 0u) printf("  max_updates: %u matched observations left out of the updates\n", r.capped);
     const char *json = cli_get(v, spec, n, "json");
     if (json != NULL) {
         FILE *jf = fopen(json, "w");

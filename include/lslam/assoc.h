@@ -28,6 +28,7 @@ typedef struct {
 /** Association state of one scan of one particle. */
 typedef struct {
     uint8_t decision[LSLAM_MAX_OBS]; /**< what became of each observation (src/internal.h DEC_*) */
+    uint8_t known[LSLAM_MAX_OBS];    /**< 1: the observation carries a known landmark id */
     uint16_t match[LSLAM_MAX_OBS];   /**< matched landmark or LSLAM_NONE */
     uint16_t mlist[LSLAM_MAX_OBS];   /**< matched observations, by decreasing likelihood */
     float min_d2[LSLAM_MAX_OBS];     /**< smallest Mahalanobis^2 over every landmark evaluated */

@@ -96,6 +96,9 @@ typedef struct {
                                   point that well, and a landmark known that much better than the
                                   robot loses its variance to float rounding (default 1e-4 m) */
     uint32_t max_gap_ms; /**< an interval longer than this is integrated over max_gap_ms only */
+    uint16_t max_updates; /**< matched observations a particle updates with per scan, the
+                               likeliest first (the rest stay matched, unused; counted in capped):
+                               0 (default) all; what bounds a scan's work in the dense filter */
     /* the bounded variant */
     uint16_t active_slots;  /**< landmarks in the dense filter at once: 1..LSLAM3_MAX_ACTIVE */
     uint16_t active_window; /**< a landmark unseen for this many scans is frozen; 0: none is by
@@ -147,6 +150,7 @@ typedef struct {
     uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
     uint32_t eta_first;       /**< particle scans whose rotation deviation was drawn before the
                                    dense update (the cheaper order there) */
+    uint32_t capped;          /**< matched observations left out of the updates by max_updates */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
