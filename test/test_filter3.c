@@ -568,6 +568,18 @@ static void known_ids_stay_the_datas(void **state)
 }
 
 /* the rotation vector of R0^T R (small angles) */
+/* the inverse of a 3x3 matrix in double (its adjugate over its determinant) */
+static void inv3(double A[3][3], double Ai[3][3])
+{
+    const double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+                       A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
+            Ai[b][a] = (A[a1][b1] * A[a2][b2] - A[a1][b2] * A[a2][b1]) / det;
+        }
+}
+
 static void rot_dev(const float R[9], float w[3])
 {
     /* R0 = I: the skew part of R */
@@ -750,14 +762,7 @@ static void fastslam_landmarks_are_the_linear_posterior(void **state)
                     for (int c = 0; c < 3; c++)
                         for (int d = 0; d < 3; d++) Rw[a][b] += (double)R[3 * a + c] * Qb[c][d] * R[3 * b + d];
                 }
-            const double det = Rw[0][0] * (Rw[1][1] * Rw[2][2] - Rw[1][2] * Rw[2][1]) -
-                               Rw[0][1] * (Rw[1][0] * Rw[2][2] - Rw[1][2] * Rw[2][0]) +
-                               Rw[0][2] * (Rw[1][0] * Rw[2][1] - Rw[1][1] * Rw[2][0]);
-            for (int a = 0; a < 3; a++)
-                for (int b = 0; b < 3; b++) {
-                    const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
-                    W[b][a] = (Rw[a1][b1] * Rw[a2][b2] - Rw[a1][b2] * Rw[a2][b1]) / det; /* adjugate */
-                }
+            inv3(Rw, W);
             for (int a = 0; a < 3; a++)
                 for (int b = 0; b < 3; b++) {
                     info[j][a][b] += W[a][b];
@@ -769,13 +774,7 @@ static void fastslam_landmarks_are_the_linear_posterior(void **state)
     for (int j = 0; j < 2; j++) {
         /* closed form: P = (sum W)^-1, m = P sum W w */
         double (*I)[3] = info[j], C[3][3];
-        const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
-                           I[0][2] * (I[1][0] * I[2][1] - I[1][1] * I[2][0]);
-        for (int a = 0; a < 3; a++)
-            for (int b = 0; b < 3; b++) {
-                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
-                C[b][a] = (I[a1][b1] * I[a2][b2] - I[a1][b2] * I[a2][b1]) / det;
-            }
+        inv3(I, C);
         float m[3], P[6];
         uint32_t id;
         assert_int_equal(lslam3_landmark(f, 0, (uint16_t)j, m, P, &id), LSLAM_OK);
@@ -839,13 +838,7 @@ static void fastslam2_draws_from_the_posterior(void **state)
         const double Qd[3][3] = {{Q[0], Q[1], Q[2]}, {Q[1], Q[3], Q[4]}, {Q[2], Q[4], Q[5]}};
         for (int a = 0; a < 3; a++)
             for (int b = 0; b < 3; b++) T[a][b] = Sg[a][b] + 2.0 * Qd[a][b];
-        const double det = T[0][0] * (T[1][1] * T[2][2] - T[1][2] * T[2][1]) - T[0][1] * (T[1][0] * T[2][2] - T[1][2] * T[2][0]) +
-                           T[0][2] * (T[1][0] * T[2][1] - T[1][1] * T[2][0]);
-        for (int a = 0; a < 3; a++)
-            for (int b = 0; b < 3; b++) {
-                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
-                Ti[b][a] = (T[a1][b1] * T[a2][b2] - T[a1][b2] * T[a2][b1]) / det;
-            }
+        inv3(T, Ti);
         /* p | z: mean pm + Sg (-1)... with h(p) = lm - p: K = -Sg T^-1, mean = pm - K... */
         double y[3];
         for (int a = 0; a < 3; a++) y[a] = pt.z[a] - (lm[a] - pm[a]);
@@ -964,15 +957,7 @@ static void proposal_draws(int extra)
                 T[a][b] = v;
             }
         double Ti[3][3];
-        {
-            const double dT = T[0][0] * (T[1][1] * T[2][2] - T[1][2] * T[2][1]) - T[0][1] * (T[1][0] * T[2][2] - T[1][2] * T[2][0]) +
-                              T[0][2] * (T[1][0] * T[2][1] - T[1][1] * T[2][0]);
-            for (int a = 0; a < 3; a++)
-                for (int b = 0; b < 3; b++) {
-                    const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
-                    Ti[b][a] = (T[a1][b1] * T[a2][b2] - T[a1][b2] * T[a2][b1]) / dT;
-                }
-        }
+        inv3(T, Ti);
         /* G = J Se J^T + T; gain Kg = Se J^T G^-1 */
         double G[3][3], SJ[3][3], Gi[3][3];
         for (int a = 0; a < 3; a++)
@@ -985,13 +970,7 @@ static void proposal_draws(int extra)
                 G[a][b] = T[a][b];
                 for (int c = 0; c < 3; c++) G[a][b] += J[a][c] * SJ[c][b];
             }
-        const double det = G[0][0] * (G[1][1] * G[2][2] - G[1][2] * G[2][1]) - G[0][1] * (G[1][0] * G[2][2] - G[1][2] * G[2][0]) +
-                           G[0][2] * (G[1][0] * G[2][1] - G[1][1] * G[2][0]);
-        for (int a = 0; a < 3; a++)
-            for (int b = 0; b < 3; b++) {
-                const int a1 = (a + 1) % 3, a2 = (a + 2) % 3, b1 = (b + 1) % 3, b2 = (b + 2) % 3;
-                Gi[b][a] = (G[a1][b1] * G[a2][b2] - G[a1][b2] * G[a2][b1]) / det;
-            }
+        inv3(G, Gi);
         double y[3];
         for (int a = 0; a < 3; a++) y[a] = zw[a] - (lm[a] - k_p0[a]);
         for (int a = 0; a < 3; a++) {
