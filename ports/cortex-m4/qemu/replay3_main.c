@@ -13,6 +13,12 @@
 #include "lslam/filter3.h"
 #include "image.h"
 
+/* matched observations a particle updates with per scan (0: all; the firmware's bound on a
+ * step's work, docs/RESULTS.md "The 6-DoF step on the target"); -DREPLAY3_MAX_UPDATES=N */
+#ifndef REPLAY3_MAX_UPDATES
+#define REPLAY3_MAX_UPDATES 0
+#endif
+
 static lslam3_filter_t g_filter3;
 static lslam3_obs_t g_sph[LSLAM3_MAX_OBS];
 static lslam3_point_t g_pts[LSLAM3_MAX_OBS];
@@ -32,6 +38,7 @@ int main(void)
     prm.motion = head[0];
     prm.n_particles = LSLAM_MAX_PARTICLES;
     prm.active_slots = LSLAM3_MAX_ACTIVE;
+    prm.max_updates = REPLAY3_MAX_UPDATES;
     for (int i = 0; i < 3; i++) {
         prm.sigma_v_mps[i] = h[12 + i];
         prm.sigma_w_rps[i] = h[15 + i];
