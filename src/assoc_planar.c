@@ -85,13 +85,18 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
             continue;
         }
         if (known) {
-            for (uint16_t l = 0; l < pt->n_lm; l++) {
-                float d2;
-                float ll;
-                if (pt->lm[l].id == obs[k].id && eval(f, pt, k, l, &d2, &ll) == 0) {
-                    lslam_assoc_offer_known(as, k, l, d2, ll);
-                    break;
+            /* the landmark with the observation's id: where the previous particle had it (the
+             * particles are mostly copies of each other), else searched, O(L) */
+            uint16_t l = sc->id_hint[k];
+            if (l >= pt->n_lm || pt->lm[l].id != obs[k].id) {
+                for (l = 0; l < pt->n_lm && pt->lm[l].id != obs[k].id; l++) {
                 }
+                sc->id_hint[k] = l;
+            }
+            float d2;
+            float ll;
+            if (l < pt->n_lm && eval(f, pt, k, l, &d2, &ll) == 0) {
+                lslam_assoc_offer_known(as, k, l, d2, ll);
             }
             lslam_assoc_obs_end(as);
             continue;

@@ -339,11 +339,13 @@ static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint
         }
         /* every row but those of the components drawn so far (not read again) */
         for (uint16_t i = 0; i < n; i++) {
-            const int drawn = i >= e0 && i <= e;
-            x[i] += drawn ? 0.0f : col[i] * r;
+            if (i >= e0 && i <= e) {
+                continue;
+            }
+            x[i] += col[i] * r;
             float *restrict row = &LSLAM_DKF(P, st, i, 0);
-            const float ci = drawn ? 0.0f : col[i] / var;
-            for (uint16_t j = 0; j < n && !drawn; j++) {
+            const float ci = col[i] / var;
+            for (uint16_t j = 0; j < n; j++) {
                 row[j] -= ci * col[j];
             }
         }

@@ -216,6 +216,31 @@ static void known_ids_bypass_geometry(void **state)
     assert_int_equal(g_f->scratch.as.decision[2], DEC_IGNORE);
 }
 
+/* known association across particles whose tables differ: the id is found in each particle's
+ * own table (the search starts where the previous particle had it, and must not trust that) */
+static void known_ids_are_each_particles_own(void **state)
+{
+    (void)state;
+    lslam_particle_t *a = fresh(4.0f, 4.0f);
+    g_f->prm.known_association = 1;
+    lslam_particle_t *b = &g_f->particle[1];
+    *b = *a;
+    const uint16_t a7 = lslam_lm_add(g_f, a, 0.0f, 0.0f, 7u);
+    lslam_lm_add(g_f, a, 5.0f, 0.0f, 8u);
+    lslam_lm_add(g_f, b, 5.0f, 0.0f, 8u);
+    const uint16_t b7 = lslam_lm_add(g_f, b, 0.0f, 0.0f, 7u);
+    assert_int_not_equal(a7, b7);
+    g_f->scan++;
+    const lslam_obs_t obs[1] = {{1, 0, 7u}};
+    float w[1][2] = {{0.0f, 0.0f}};
+    memcpy(g_f->scratch.wpt, w, sizeof(w));
+    lslam_associate(g_f, a, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.as.match[0], a7);
+    lslam_associate(g_f, b, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    assert_int_equal(g_f->scratch.as.match[0], b7);
+    assert_int_equal(b->lm[b7].id, 7u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -225,6 +250,7 @@ int main(void)
         cmocka_unit_test(candidates_are_the_nearest_in_order),
         cmocka_unit_test(out_of_range_observations_are_skipped),
         cmocka_unit_test(known_ids_bypass_geometry),
+        cmocka_unit_test(known_ids_are_each_particles_own),
     };
     return cmocka_run_group_tests_name("assoc", tests, setup, teardown);
 }

@@ -251,6 +251,7 @@ typedef struct {
     float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /**< the heading proposal's stacked innovation */
+    uint16_t id_hint[LSLAM_MAX_OBS]; /**< known association: where the last particle had each id */
 } lslam_scratch_t;
 
 /** The odometry since the last scan as the pose Gaussian of the measured controls (the heading
