@@ -765,15 +765,27 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
     for (uint16_t k = 0; k < n; k++) {
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
         lslam_assoc_obs_begin(as, k, 0, known);
+        if (known) {
+            /* where the previous particle had the id (the particles are mostly copies), else
+             * searched: O(1) mostly, O(L) at worst */
+            uint16_t l = f->id_hint[k];
+            if (l >= pt->n_lm || pt->lm[l].id != obs[k].id) {
+                l = find(pt, obs[k].id);
+                f->id_hint[k] = l;
+            }
+            float d2;
+            float ll;
+            if (l < pt->n_lm && eval(f, pt, k, l, 0.0f, &d2, &ll) == 0) {
+                lslam_assoc_offer_known(as, k, l, d2, ll);
+            }
+            lslam_assoc_obs_end(as);
+            continue;
+        }
         for (uint16_t l = 0; l < pt->n_lm; l++) {
             float d2;
             float ll;
-            if ((known && pt->lm[l].id != obs[k].id) || eval(f, pt, k, l, known ? 0.0f : far, &d2, &ll) != 0) {
+            if (eval(f, pt, k, l, far, &d2, &ll) != 0) {
                 continue;
-            }
-            if (known) {
-                lslam_assoc_offer_known(as, k, l, d2, ll);
-                break;
             }
             lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
         }

@@ -200,6 +200,7 @@ typedef struct {
     float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
     float G[3 * LSLAM3_DENSE_DIM];
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /* scratch: the rotation proposal's stacked innovation */
+    uint16_t id_hint[LSLAM3_MAX_OBS]; /* scratch: known association, where the last particle had each id */
     lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
 } lslam3_filter_t;
 
