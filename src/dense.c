@@ -386,8 +386,16 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
     }
     pt->pose[2] = wrap_pi(pt->pose[2] + eta);
     pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
-    /* observations at the drawn heading, for the new landmarks */
-    lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n_obs);
+    /* observations at the drawn heading, for the new landmarks (and the ignored ones' p0): only
+     * when the scan has some */
+    int unexplained = 0;
+    for (uint16_t k = 0; k < n_obs; k++) {
+        const uint8_t d = sc->as.decision[k];
+        unexplained |= d == DEC_NEW || (d == DEC_IGNORE && f->prm.weigh_ignored != 0u);
+    }
+    if (unexplained) {
+        lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n_obs);
+    }
     return 0;
 }
 

@@ -765,29 +765,29 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
     for (uint16_t k = 0; k < n; k++) {
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
         lslam_assoc_obs_begin(as, k, 0, known);
+        /* every landmark; under known association only the one with the id, looked up where the
+         * previous particle had it (the particles are mostly copies), else searched */
+        uint16_t l0 = 0;
+        uint16_t l1 = pt->n_lm;
         if (known) {
-            /* where the previous particle had the id (the particles are mostly copies), else
-             * searched: O(1) mostly, O(L) at worst */
-            uint16_t l = f->id_hint[k];
-            if (l >= pt->n_lm || pt->lm[l].id != obs[k].id) {
-                l = find(pt, obs[k].id);
-                f->id_hint[k] = l;
+            l0 = f->id_hint[k];
+            if (l0 >= pt->n_lm || pt->lm[l0].id != obs[k].id) {
+                l0 = find(pt, obs[k].id);
+                f->id_hint[k] = l0;
             }
-            float d2;
-            float ll;
-            if (l < pt->n_lm && eval(f, pt, k, l, 0.0f, &d2, &ll) == 0) {
-                lslam_assoc_offer_known(as, k, l, d2, ll);
-            }
-            lslam_assoc_obs_end(as);
-            continue;
+            l1 = l0 < pt->n_lm ? (uint16_t)(l0 + 1u) : l0;
         }
-        for (uint16_t l = 0; l < pt->n_lm; l++) {
+        for (uint16_t l = l0; l < l1; l++) {
             float d2;
             float ll;
-            if (eval(f, pt, k, l, far, &d2, &ll) != 0) {
+            if (eval(f, pt, k, l, known ? 0.0f : far, &d2, &ll) != 0) {
                 continue;
             }
-            lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
+            if (known) {
+                lslam_assoc_offer_known(as, k, l, d2, ll);
+            } else {
+                lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
+            }
         }
         lslam_assoc_obs_end(as);
     }
@@ -1161,9 +1161,12 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
     lslam_r3_rotate_body(pt->R, eta);
     memset(pt->Seta, 0, sizeof(pt->Seta));
     memset(pt->Cpe, 0, sizeof(pt->Cpe));
+    /* the points at the drawn rotation, for the new landmarks and the ignored ones' p0 */
     for (uint16_t k = 0; k < n; k++) {
-        mat3_vec(pt->R, f->pts[k].z, f->z[k]);
-        sym3_sandwich(pt->R, f->pts[k].Q, f->Q[k]);
+        if (as->decision[k] == LSLAM_DEC_NEW || as->decision[k] == LSLAM_DEC_IGNORE) {
+            mat3_vec(pt->R, f->pts[k].z, f->z[k]);
+            sym3_sandwich(pt->R, f->pts[k].Q, f->Q[k]);
+        }
     }
     return 0;
 }

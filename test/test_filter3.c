@@ -905,7 +905,7 @@ static void proposal_draws(int extra)
     const float u[6] = {0, 0, 0, 0.02f, 0.0f, 0.3f};
     const float Q[6] = {0.002f, 0.0002f, 0.0f, 0.003f, -0.0001f, 0.0025f};
     const float lm[3] = {k_p0[0] + 4.0f, k_p0[1] + 1.0f, k_p0[2] + 0.5f};
-    double sum[3] = {0}, sum2[3][3] = {{0}}, mu[3] = {0}, Sp[3][3] = {{0}}, worst_lm = 0;
+    double sum[3] = {0}, sum2[3][3] = {{0}}, mu[3] = {0}, Sp[3][3] = {{0}}, worst_lm = 0, worst_new = 0;
     const int runs = 20;
     uint32_t first = 0;
     for (int seed = 1; seed <= runs; seed++) {
@@ -984,11 +984,26 @@ static void proposal_draws(int extra)
                 Sp[a][b] = v;
             }
         }
-        assert_int_equal(lslam3_observe_points(f, 1000000, &pt, 1), LSLAM_OK);
+        /* with a new landmark in the same scan: it does not inform the rotation, and it is
+         * mapped at each particle's drawn rotation, p + R_i z */
+        lslam3_point_t two[2] = {pt, pt};
+        const float znew[3] = {1.5f, -2.0f, 0.7f};
+        memcpy(two[1].z, znew, sizeof(znew));
+        two[1].id = 99u;
+        assert_int_equal(lslam3_observe_points(f, 1000000, two, 2), LSLAM_OK);
         first += f->cnt.eta_first - first0;
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             float Ri[9], w[3];
-            assert_int_equal(lslam3_particle(f, i, NULL, NULL, Ri), LSLAM_OK);
+            float pi[3];
+            assert_int_equal(lslam3_particle(f, i, pi, NULL, Ri), LSLAM_OK);
+            float mnew[3];
+            uint32_t idn = 0;
+            assert_int_equal(lslam3_landmark(f, i, (uint16_t)(lslam3_landmark_count(f, i) - 1u), mnew, NULL, &idn), LSLAM_OK);
+            assert_int_equal(idn, 99u);
+            for (int a = 0; a < 3; a++) {
+                const double want = pi[a] + Ri[3 * a] * znew[0] + Ri[3 * a + 1] * znew[1] + Ri[3 * a + 2] * znew[2];
+                worst_new = fmax(worst_new, fabs(mnew[a] - want));
+            }
             /* eta = log(R^T Ri): R^T Ri in the body frame */
             float M[9];
             for (int a = 0; a < 3; a++)
@@ -1025,8 +1040,10 @@ static void proposal_draws(int extra)
             }
         }
     }
-    print_message("  landmark mean against its posterior given the drawn deviation: worst %.2e m\n", worst_lm);
+    print_message("  landmark mean against its posterior given the drawn deviation: worst %.2e m; a new one "
+                  "against p + R_i z: %.2e m\n", worst_lm, worst_new);
     assert_true(worst_lm < 1e-5);
+    assert_true(worst_new < 1e-5);
     const double N = (double)runs * prm.n_particles;
     for (int a = 0; a < 3; a++) {
         print_message("  axis %d: drawn mean - posterior %.2e (posterior sd %.2e), variance %.3e (posterior %.3e)\n", a,

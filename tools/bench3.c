@@ -73,6 +73,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
             return 2;
         }
     }
+    lslam3_params_t checked; /* the 6-DoF tuning options checked before anything is allocated */
+    lslam3_params_default(&checked);
+    if (apply_tuning3("bench", v, spec, nspec, &checked) != 0) return 2;
     int fi[MAXF];
     size_t nf = 0;
     const char *s = cli_get(v, spec, nspec, "filters");
@@ -133,10 +136,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         has_loop = d->loop_step != DRIVE3_NO_LOOP;
         prm.known_association = (uint8_t)known;
         prm.rotation_proposal = (uint8_t)proposal;
-        if (apply_tuning3("bench", v, spec, nspec, &prm) != 0) {
-            rc = 2;
-            break;
-        }
+        (void)apply_tuning3("bench", v, spec, nspec, &prm); /* checked above */
         for (size_t a = 0; a < nf && rc == 0; a++) {
             for (size_t b = 0; b < np && rc == 0; b++) {
                 prm.variant = k_variants[fi[a]];

@@ -199,6 +199,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         return 2;
     }
     const char *fname = names3[fk];
+    lslam3_params_t checked; /* the 6-DoF tuning options checked before anything is allocated */
+    lslam3_params_default(&checked);
+    if (apply_tuning3("run", v, spec, n, &checked) != 0) return 2;
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"gate", "new", "ess", "ci-split", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "cond",
@@ -265,7 +268,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
     prm.variant = variants3[fk];
-    if (apply_tuning3("run", v, spec, n, &prm) != 0) return 2;
+    (void)apply_tuning3("run", v, spec, n, &prm); /* checked above */
     if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
         uint64_t pr;
         if (cli_u64("run", "proposal", s, 0, 1, &pr) != 0) return 2;
