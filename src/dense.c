@@ -331,14 +331,14 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         float z[LSLAM_PROPOSAL_STACK];
         float Q[3 * (LSLAM_PROPOSAL_STACK / 2)];
         float J[LSLAM_PROPOSAL_STACK];
-        for (uint16_t i = 0; i < used; i++) {
+        for (size_t i = 0; i < used; i++) {
             const uint16_t k = sc->as.mlist[i];
             a[i] = (uint16_t)(2u + 2u * pt->lm[sc->as.match[k]].slot);
             z[2 * i] = sc->z[k][0];
             z[2 * i + 1] = sc->z[k][1];
             J[2 * i] = -sc->z[k][1]; /* dR/dphi z */
             J[2 * i + 1] = sc->z[k][0];
-            for (int q = 0; q < 3; q++) {
+            for (size_t q = 0; q < 3; q++) {
                 Q[3 * i + q] = sc->Q[k][q];
             }
         }
@@ -354,7 +354,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         lslam_dkf_eta_condition_prior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, &eta);
         PIJ(pt, st, 1, 0) = PIJ(pt, st, 0, 1);
         const uint16_t n = dense_dim(pt);
-        for (uint16_t i = 0; i < used; i++) {
+        for (size_t i = 0; i < used; i++) {
             const float zi[2] = {z[2 * i] + J[2 * i] * eta, z[2 * i + 1] + J[2 * i + 1] * eta};
             const float lli = lslam_dkf_update(pt->x, pt->P, st, n, 2, a[i], zi, &Q[3 * i], NULL, 0, sc->M, sc->G,
                                                LSLAM_DENSE_DIM);

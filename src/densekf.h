@@ -161,12 +161,12 @@ static inline float lslam_dkf_eta_posterior(const float *x, const float *P, uint
     for (int r = 0; r < N; r++) {
         const int k = r / D;
         const int c = r % D;
-        const float *Jk = J + D * E * k + E * c;
+        const float *Jk = J + (size_t)(D * E * k + E * c);
         const uint16_t i = (uint16_t)(a[k] + c);
         for (int s = 0; s <= r; s++) {
             const int l = s / D;
             const int d = s % D;
-            const float *Jl = J + D * E * l + E * d;
+            const float *Jl = J + (size_t)(D * E * l + E * d);
             const uint16_t j = (uint16_t)(a[l] + d);
             float v = LSLAM_DKF(P, st, i, j) - LSLAM_DKF(P, st, i, d) - LSLAM_DKF(P, st, c, j) + LSLAM_DKF(P, st, c, d);
             for (int q = 0; q < E; q++) {
@@ -214,7 +214,7 @@ static inline float lslam_dkf_eta_posterior(const float *x, const float *P, uint
     for (int r = 0; r < N; r++) {
         const int k = r / D;
         const int c = r % D;
-        const float *Jk = J + D * E * k + E * c;
+        const float *Jk = J + (size_t)(D * E * k + E * c);
         float u = z[D * k + c] - (x[a[k] + c] - x[c]);
         float cv[3];
         for (int q = 0; q < E; q++) {

@@ -1109,9 +1109,9 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
         lslam_dkf_eta_draw(3, mu, Sig, &f->rng, eta);
         lslam_dkf_eta_condition_prior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, eta);
         const uint16_t n3 = dim(pt);
-        for (uint16_t i = 0; i < used; i++) {
+        for (size_t i = 0; i < used; i++) {
             float zi[3];
-            for (int c = 0; c < 3; c++) {
+            for (size_t c = 0; c < 3; c++) {
                 zi[c] = z[3 * i + c] + J[9 * i + 3 * c] * eta[0] + J[9 * i + 3 * c + 1] * eta[1] +
                         J[9 * i + 3 * c + 2] * eta[2];
             }
