@@ -1185,6 +1185,9 @@ static int check_particle(lslam3_filter_t *f, lslam3_particle_t *pt)
     }
     if (f->prm.variant <= LSLAM3_EXACT) {
         ok = lslam_dkf_check(pt->x, pt->P, DIM3, dim(pt), lo, &f->cnt.psd_repairs) == 0 && ok;
+    } else if (f->prm.variant == LSLAM3_FASTSLAM2) {
+        /* the pose Gaussian [p, rotation deviation] after its proposal: the same check */
+        ok = lslam_dkf_check(pt->x, pt->P, DIM3, 6u, lo, &f->cnt.psd_repairs) == 0 && ok;
     } else {
         ok = ok && isfinite(pt->x[0]) && isfinite(pt->x[1]) && isfinite(pt->x[2]);
     }
