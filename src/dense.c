@@ -363,17 +363,10 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
             }
         }
     } else {
-        /* append eta at index e = n */
+        /* eta appended at index e = n */
         const uint16_t e = dense_dim(pt);
         const uint16_t n = (uint16_t)(e + 1u);
-        for (uint16_t i = 0; i < n; i++) {
-            PIJ(pt, st, i, e) = 0.0f;
-            PIJ(pt, st, e, i) = 0.0f;
-        }
-        PIJ(pt, st, 0, e) = PIJ(pt, st, e, 0) = Cpe[0];
-        PIJ(pt, st, 1, e) = PIJ(pt, st, e, 1) = Cpe[1];
-        PIJ(pt, st, e, e) = pt->hp[0];
-        pt->x[e] = 0.0f;
+        lslam_dkf_eta_append(pt->x, pt->P, st, e, 2, 1, &pt->hp[0], Cpe);
         for (uint16_t i = 0; i < used; i++) {
             const uint16_t k = sc->as.mlist[i];
             const float ll = dense_update_n(f, pt, k, pt->lm[sc->as.match[k]].slot, n, 1);

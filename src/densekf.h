@@ -318,6 +318,32 @@ static inline void lslam_dkf_eta_condition_prior(float *x, float *P, uint16_t st
     }
 }
 
+/* the augmented order's start: the deviation's E states appended at index n (the state grows to
+ * n + E): mean 0, covariance Se, Cov(p, eta) = Cpe, none with the landmarks. O(E n) */
+static inline void lslam_dkf_eta_append(float *x, float *P, uint16_t st, uint16_t n, int D, int E, const float *Se,
+                                        const float *Cpe)
+{
+    const uint16_t ne = (uint16_t)(n + (uint16_t)E);
+    for (int q = 0; q < E; q++) {
+        const uint16_t e = (uint16_t)(n + q);
+        for (uint16_t i = 0; i < ne; i++) {
+            LSLAM_DKF(P, st, i, e) = 0.0f;
+            LSLAM_DKF(P, st, e, i) = 0.0f;
+        }
+    }
+    for (int q = 0; q < E; q++) {
+        const uint16_t e = (uint16_t)(n + q);
+        for (int c = 0; c < D; c++) {
+            LSLAM_DKF(P, st, c, e) = Cpe[E * c + q];
+            LSLAM_DKF(P, st, e, c) = Cpe[E * c + q];
+        }
+        for (int t = 0; t < E; t++) {
+            LSLAM_DKF(P, st, e, n + t) = Se[E * q + t];
+        }
+        x[e] = 0.0f;
+    }
+}
+
 /* the augmented order's end: the last E states of the n (the deviation, appended at n - E and
  * updated with the state) drawn one at a time from their conditionals, the rest of the state
  * conditioned on each draw; eta gets the draws. col: n floats of workspace. O(E n^2) */

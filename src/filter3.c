@@ -1125,20 +1125,7 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
         /* the state augmented with eta, updated, then conditioned on the draw */
         const uint16_t e0 = dim(pt);
         const uint16_t ne = (uint16_t)(e0 + 3u);
-        for (int c = 0; c < 3; c++) {
-            for (uint16_t i = 0; i < ne; i++) {
-                LSLAM_DKF(pt->P, DIM3, i, e0 + c) = 0.0f;
-                LSLAM_DKF(pt->P, DIM3, e0 + c, i) = 0.0f;
-            }
-        }
-        for (int c = 0; c < 3; c++) {
-            for (int d = 0; d < 3; d++) {
-                LSLAM_DKF(pt->P, DIM3, c, e0 + d) = pt->Cpe[3 * c + d];
-                LSLAM_DKF(pt->P, DIM3, e0 + d, c) = pt->Cpe[3 * c + d];
-                LSLAM_DKF(pt->P, DIM3, e0 + c, e0 + d) = Se[3 * c + d];
-            }
-            pt->x[e0 + c] = 0.0f;
-        }
+        lslam_dkf_eta_append(pt->x, pt->P, DIM3, e0, 3, 3, Se, pt->Cpe);
         for (uint16_t i = 0; i < used; i++) {
             const uint16_t k = as->mlist[i];
             float Jn[9];
