@@ -106,19 +106,51 @@ static int dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint
 static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
                       float *d2, float *ll)
 {
+    const lslam_scratch_t *sc = &f->scratch;
     float y[2];
     float S[3];
     (void)dense_innov(f, pt, k, l, y, S);
+    float dS[3] = {0.0f, 0.0f, 0.0f};
     if (f->prm.heading_proposal != 0u) {
         /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
-        const float J0 = -f->scratch.z[k][1];
-        const float J1 = f->scratch.z[k][0];
+        const float J0 = -sc->z[k][1];
+        const float J1 = sc->z[k][0];
         const float *h = pt->hp;
-        S[0] += h[0] * J0 * J0 + 2.0f * h[1] * J0;
-        S[1] += h[0] * J0 * J1 + h[1] * J1 + h[2] * J0;
-        S[2] += h[0] * J1 * J1 + 2.0f * h[2] * J1;
+        dS[0] = h[0] * J0 * J0 + 2.0f * h[1] * J0;
+        dS[1] = h[0] * J0 * J1 + h[1] * J1 + h[2] * J0;
+        dS[2] = h[0] * J1 * J1 + 2.0f * h[2] * J1;
     }
-    return gauss2_eval(S, y[0], y[1], d2, ll);
+    for (int q = 0; q < 3; q++) {
+        S[q] += dS[q];
+    }
+    if (gauss2_eval(S, y[0], y[1], d2, ll) != 0) {
+        return 1;
+    }
+    if (sc->adraw.on != 0u) {
+        /* sampled association: ranked by the likelihood given the drawn position (densekf.h),
+         * gated by the marginal's d2. A frozen landmark mapped from a known pose is independent
+         * of the robot; one whose correlation was dropped at freezing keeps its marginal ll (how
+         * it moves with the drawn position is unknown) */
+        const lslam_landmark_t *lm = &pt->lm[l];
+        float shift[2];
+        float cov[3];
+        if (lm->slot != LSLAM_NONE) {
+            lslam_dkf_given_robot(pt->P, f->dense_stride, 2, (uint16_t)(2u + 2u * lm->slot), sc->adraw.dp,
+                                  sc->adraw.w, sc->adraw.Pi, shift, cov);
+        } else if (!lslam_dkf_independent(2, lm->Pdep)) {
+            return 0;
+        } else {
+            shift[0] = sc->adraw.dp[0];
+            shift[1] = sc->adraw.dp[1];
+            memcpy(cov, lm->P, sizeof(cov));
+        }
+        for (int q = 0; q < 3; q++) {
+            cov[q] += sc->Q[k][q] + dS[q];
+        }
+        float d2c;
+        return gauss2_eval(cov, y[0] + shift[0], y[1] + shift[1], &d2c, ll);
+    }
+    return 0;
 }
 
 /* Kalman update of the dense filter with observation k of the landmark in slot `slot`
@@ -424,7 +456,12 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     lslam_scratch_t *sc = &f->scratch;
     const lslam_params_t *prm = &f->prm;
     lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], n);
+    /* unknown association: the candidates ranked at a position drawn from the particle's filter */
+    sc->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
+                             lslam_dkf_draw_robot(pt->P, f->dense_stride, 2, &f->rng, sc->adraw.dp, sc->adraw.w,
+                                                  sc->adraw.Pi) == 0);
     const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval);
+    sc->adraw.on = 0u;
     if (prm->heading_proposal != 0u) {
         if (proposal_update(f, pt, logw, n, nm) != 0) {
             dense_fault(f, pt, logw);

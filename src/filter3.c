@@ -69,6 +69,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->ci_w_max = 0.95f;
     prm->ci_split = 1u;
     prm->rotation_proposal = 1u;
+    prm->sampled_association = 1u;
 }
 
 /* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of
@@ -120,7 +121,8 @@ static lslam_status_t check(const lslam3_params_t *p)
          p->max_gap_ms <= 3600000u && p->max_updates <= LSLAM3_MAX_OBS && p->variant <= LSLAM3_FASTSLAM2 &&
          p->active_slots >= 1u &&
          p->active_slots <= LSLAM3_MAX_ACTIVE && p->ci_w_min > 0.0f &&
-         p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u;
+         p->ci_w_min <= p->ci_w_max && p->ci_w_max < 1.0f && p->ci_split <= 1u && p->rotation_proposal <= 1u &&
+         p->sampled_association <= 1u;
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
 }
 
@@ -560,6 +562,26 @@ static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
 static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
                    float *d2, float *ll);
 
+/* d2 of the marginal (S, y: the gate and the new-landmark test) with ll given the drawn robot
+ * position (y + shift, cov + Q_k + Se: the ranking); 1 when either S is not positive definite */
+static int eval_drawn(const lslam3_filter_t *f, uint16_t k, const float S[6], const float y[3], const float shift[3],
+                      const float cov[6], const float *Se, float *d2, float *ll)
+{
+    float Sc[6];
+    float yc[3];
+    for (int q = 0; q < 6; q++) {
+        Sc[q] = cov[q] + f->Q[k][q] + (Se != NULL ? Se[q] : 0.0f);
+    }
+    for (int c = 0; c < 3; c++) {
+        yc[c] = y[c] + shift[c];
+    }
+    float d2c;
+    if (gauss3_eval(S, y, d2, ll) != 0 || gauss3_eval(Sc, yc, &d2c, ll) != 0) {
+        return 1;
+    }
+    return 0;
+}
+
 static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far, float *d2,
                 float *ll)
 {
@@ -594,6 +616,13 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
                        LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
+        if (f->adraw.on != 0u) {
+            /* ranked by the likelihood given the drawn position, gated by the marginal's */
+            float shift[3];
+            float Sc[6];
+            lslam_dkf_given_robot(P, DIM3, 3, a, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
+            return eval_drawn(f, k, S, y, shift, Sc, prop ? Se : NULL, d2, ll);
+        }
     } else {
         for (int c = 0; c < 3; c++) {
             y[c] = f->z[k][c] - (lm->m[c] - pt->x[c]);
@@ -606,6 +635,12 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         }
         if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
             return 1;
+        }
+        if (f->adraw.on != 0u && lslam_dkf_independent(3, lm->Pdep)) {
+            /* frozen from a known pose: independent of the robot, lm->P given it too; one whose
+             * correlation was dropped at freezing keeps its marginal ll (how it moves with the
+             * drawn position is unknown) */
+            return eval_drawn(f, k, S, y, f->adraw.dp, lm->P, prop ? Se : NULL, d2, ll);
         }
     }
     return gauss3_eval(S, y, d2, ll);
@@ -761,6 +796,10 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
     const lslam3_params_t *prm = &f->prm;
     lslam_assoc_t *as = &f->as;
     const float far = prm->new_chi2; /* >= gate_chi2 */
+    /* unknown association: the candidates ranked at a position drawn from the particle's filter */
+    f->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
+                         prm->variant <= LSLAM3_EXACT &&
+                         lslam_dkf_draw_robot(pt->P, DIM3, 3, &f->rng, f->adraw.dp, f->adraw.w, f->adraw.Pi) == 0);
     lslam_assoc_begin(as);
     for (uint16_t k = 0; k < n; k++) {
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
@@ -792,6 +831,7 @@ static uint16_t associate(lslam3_filter_t *f, lslam3_particle_t *pt, const lslam
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
+    f->adraw.on = 0u;
     return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
                               &f->cnt.capped, NULL);
 }

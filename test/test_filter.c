@@ -613,6 +613,78 @@ static void max_updates_bounds_the_updates(void **state)
     }
 }
 
+/* the particles (of 100, seeds 1..10) choosing landmark A after one sighting between two
+ * landmarks A (10.5, 0) and B (9.5, 0), 0.4 m from A and 0.6 m from B, the robot's position
+ * uncertain by 0.5 m (wheel slip, the heading known). mode 0: A and B in the dense filter, mapped
+ * from the known start; 1: the same frozen (independent of the robot); 2: mapped after a quarter
+ * second of slip (correlated with the robot), then frozen */
+static int planar_choosing_a(lslam_filter_t *f, uint8_t sampled, uint8_t known, int mode, double *sd_x)
+{
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 100);
+    p.sigma_v_mps = 0.0f;
+    p.sigma_steer_rad = 0.0f;
+    p.sigma_range_m = 0.005f;
+    p.sigma_bearing_rad = 0.0005f;
+    p.slip_m2ps = 0.25f;
+    p.heading_proposal = 0;
+    p.resample_ess_frac = 0.0f;
+    p.known_association = known;
+    p.sampled_association = sampled;
+    p.active_window = mode != 0 ? 1u : 20u;
+    const double pose[3] = {0, 0, 0};
+    const int64_t t_map = mode == 2 ? 250000 : 0;
+    int a = 0;
+    for (int seed = 1; seed <= 10; seed++) {
+        assert_int_equal(lslam_init(f, &p, &k_start, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        assert_int_equal(lslam_control(f, t_map, 0.0f, 0.0f), LSLAM_OK);
+        lslam_obs_t ab[2] = {obs_of(pose, 10.5, 0.0, 1u), obs_of(pose, 9.5, 0.0, 2u)};
+        assert_int_equal(lslam_observe(f, t_map, ab, 2, NULL), LSLAM_OK);
+        if (mode != 0) {
+            /* a scan of somewhere else: A and B, unseen for one, are frozen after it */
+            lslam_obs_t far = obs_of(pose, -5.0, 8.0, 3u);
+            assert_int_equal(lslam_control(f, 500000, 0.0f, 0.0f), LSLAM_OK);
+            assert_int_equal(lslam_observe(f, 500000, &far, 1, NULL), LSLAM_OK);
+            assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
+        }
+        assert_int_equal(lslam_control(f, 1000000, 0.0f, 0.0f), LSLAM_OK);
+        *sd_x = sqrt((double)f->particle[0].P[0]);
+        lslam_obs_t z = obs_of(pose, 10.1, 0.0, 2u); /* marker B's id */
+        assert_int_equal(lslam_observe(f, 1000000, &z, 1, NULL), LSLAM_OK);
+        for (uint16_t i = 0; i < p.n_particles; i++) {
+            const lslam_landmark_t *l = f->particle[i].lm;
+            assert_true(f->particle[i].n_lm >= 2 && l[0].last_seen != l[1].last_seen);
+            a += l[0].last_seen > l[1].last_seen;
+        }
+    }
+    return a;
+}
+
+/* Sampled association in the planar filter, as in 6-DoF (test_filter3): at the mean every
+ * particle takes the likelier A; ranked at a position drawn from its filter, a particle takes A
+ * when its draw lies on A's side of the midpoint, P = Phi(0.1 / sd_x), within 4 binomial sd of
+ * 1000, dense and frozen from the known start; frozen with the correlation dropped, ranked at the
+ * marginal (A for all); known association unaffected (B for all) */
+static void sampled_association_tries_both_landmarks(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int mode = 0; mode <= 2; mode++) {
+        double sd;
+        assert_int_equal(planar_choosing_a(f, 0, 0, mode, &sd), 1000);
+        const int a = planar_choosing_a(f, 1, 0, mode, &sd);
+        if (mode == 2) {
+            assert_int_equal(a, 1000);
+        } else {
+            const double pa = 0.5 * erfc(-0.1 / sd / sqrt(2.0));
+            print_message("  sampled (%s): %d of 1000 take A, expected %.1f (sd_x %.3f m)\n",
+                          mode == 1 ? "frozen" : "dense", a, 1000.0 * pa, sd);
+            assert_true(fabs(a - 1000.0 * pa) < 4.0 * sqrt(1000.0 * pa * (1.0 - pa)));
+        }
+        assert_int_equal(planar_choosing_a(f, 1, 1, mode, &sd), 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -630,6 +702,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(the_active_window_freezes_after_w_scans, setup, teardown),
         cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, setup, teardown),
         cmocka_unit_test_setup_teardown(max_updates_bounds_the_updates, setup, teardown),
+        cmocka_unit_test_setup_teardown(sampled_association_tries_both_landmarks, setup, teardown),
         cmocka_unit_test(names_round_trip),
     };
     return cmocka_run_group_tests_name("filter", tests, NULL, NULL);

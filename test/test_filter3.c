@@ -1130,6 +1130,95 @@ static void max_updates_bounds_the_updates(void **state)
     free(f);
 }
 
+
+/* the particles choosing landmark A among the 100 after a scan of one point between two
+ * landmarks A and B 1 m apart, the robot's position uncertain by about 0.5 m along their line
+ * (both within the gate of every particle); seeds 1..10. mode 0: A and B in the dense filter,
+ * mapped from the known start; 1: the same frozen (independent of the robot); 2: mapped a
+ * quarter second into the drive (correlated with the robot), then frozen */
+static int choosing_a(uint8_t sampled, uint8_t known, int mode, double *sd_y)
+{
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 100;
+    prm.known_association = known;
+    prm.sampled_association = sampled;
+    prm.rotation_proposal = 0;
+    prm.resample_ess_frac = 0.0f;
+    prm.sigma_v_mps[0] = prm.sigma_v_mps[2] = 0.01f;
+    prm.sigma_v_mps[1] = 0.5f;
+    prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = prm.sigma_w_rps[2] = 0.0f;
+    prm.active_window = mode != 0 ? 1u : 0u;
+    const float u[6] = {0, 0, 0, 0, 0, 0};
+    const int64_t t_map = mode == 2 ? 250000 : 0;
+    int a = 0;
+    for (int seed = 1; seed <= 10; seed++) {
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, t_map, u), LSLAM_OK);
+        lslam3_point_t lm[2] = {{{2.0f, 0.5f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 1u},
+                                {{2.0f, -0.5f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 2u}};
+        assert_int_equal(lslam3_observe_points(f, t_map, lm, 2), LSLAM_OK);
+        if (mode != 0) {
+            /* a scan of somewhere else: A and B, unseen for one, are frozen after it */
+            lslam3_point_t far = {{-3.0f, 5.0f, 1.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 3u};
+            assert_int_equal(lslam3_control(f, 500000, u), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 500000, &far, 1), LSLAM_OK);
+            assert_int_equal(lslam3_active_count(f, 0), 1);
+        }
+        assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK);
+        float P[6];
+        assert_int_equal(lslam3_particle(f, 0, NULL, P, NULL), LSLAM_OK);
+        *sd_y = sqrt((double)P[3]);
+        /* seen 0.4 m from A, 0.6 m from B; marker B's id */
+        lslam3_point_t z = {{2.0f, 0.1f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 2u};
+        assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
+        assert_int_equal(lslam3_counters(f)->updates, 100);
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            /* A and B are the particle's first two landmarks; the one seen in the last scan */
+            const lslam3_landmark_t *l = f->particle[i].lm;
+            assert_true(l[0].last_seen != l[1].last_seen);
+            const int took_a = l[0].last_seen > l[1].last_seen;
+            if (mode != 2) {
+                /* from the known start: matched to A the robot moves to +0.4, to B to -0.6 */
+                float p[3];
+                assert_int_equal(lslam3_particle(f, i, p, NULL, NULL), LSLAM_OK);
+                assert_true(fabsf(p[1] - k_p0[1] - (took_a ? 0.4f : -0.6f)) < 0.05f);
+            }
+            a += took_a;
+        }
+    }
+    free(f);
+    return a;
+}
+
+/* Sampled association: at the mean every particle takes the likelier landmark A; ranked at a
+ * position drawn from its filter, a particle takes A exactly when its draw lies on A's side of
+ * the midpoint, P(dp_y > -0.1) = Phi(0.1 / sd_y), within 4 binomial sd over 1000 particles,
+ * with A and B in the dense filter and frozen from the known start; A and B frozen with their
+ * correlation to the robot dropped are ranked at their marginal (A for all); known association
+ * is unaffected (marker B for all) */
+static void sampled_association_tries_both_landmarks(void **state)
+{
+    (void)state;
+    for (int mode = 0; mode <= 2; mode++) {
+        double sd;
+        assert_int_equal(choosing_a(0, 0, mode, &sd), 1000);
+        const int a = choosing_a(1, 0, mode, &sd);
+        if (mode == 2) {
+            assert_int_equal(a, 1000);
+        } else {
+            const double pa = 0.5 * erfc(-0.1 / sd / sqrt(2.0));
+            print_message("  sampled (%s): %d of 1000 take A, expected %.1f (sd_y %.3f m)\n",
+                          mode == 1 ? "frozen" : "dense", a, 1000.0 * pa, sd);
+            assert_true(fabs(a - 1000.0 * pa) < 4.0 * sqrt(1000.0 * pa * (1.0 - pa)));
+        }
+        assert_int_equal(choosing_a(1, 1, mode, &sd), 0);
+    }
+}
+
 /* the estimate: the start pose exactly; later the weighted mean of the particles' positions and
  * a rotation (orthonormal) */
 static void estimate_is_the_weighted_mean(void **state)
@@ -1221,6 +1310,7 @@ int main(void)
         cmocka_unit_test(rotation_proposal_drawn_first_is_the_posterior),
         cmocka_unit_test(estimate_is_the_weighted_mean),
         cmocka_unit_test(max_updates_bounds_the_updates),
+        cmocka_unit_test(sampled_association_tries_both_landmarks),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);
 }

@@ -3,7 +3,8 @@
  * 3x3 sandwiches, the 3x3 inverse and log-likelihood, the covariance repair, and the bounded
  * variants' covariance intersection (densekf.h: the robot-explained part, the weight, the re-entry's
  * joint covariance bounding every cross-covariance), and the proposals' two orders of drawing the
- * deviation against the joint Gaussian posterior. Random symmetric positive definite matrices come from
+ * deviation against the joint Gaussian posterior, and the landmark given a drawn robot position
+ * (the sampled association) against the conditional Gaussian. Random symmetric positive definite matrices come from
  * random factors, so every entry (and every sign of the off-diagonal) is exercised. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -653,6 +654,125 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
     print_message("  worst difference from the double posterior: %.2e of a prior standard deviation\n", worst);
 }
 
+/* the inverse of the n x n A (double, row-major; n <= 3) by Gauss-Jordan */
+static void inv_small(const double *A0, int n, double *Ai)
+{
+    double A[9];
+    memcpy(A, A0, (size_t)(n * n) * sizeof(double));
+    for (int i = 0; i < n * n; i++) Ai[i] = (i % (n + 1)) == 0 ? 1.0 : 0.0;
+    for (int c = 0; c < n; c++) {
+        const double pv = A[c * n + c];
+        for (int j = 0; j < n; j++) {
+            A[c * n + j] /= pv;
+            Ai[c * n + j] /= pv;
+        }
+        for (int i = 0; i < n; i++) {
+            if (i == c) continue;
+            const double f = A[i * n + c];
+            for (int j = 0; j < n; j++) {
+                A[i * n + j] -= f * A[c * n + j];
+                Ai[i * n + j] -= f * Ai[c * n + j];
+            }
+        }
+    }
+}
+
+/* Association at a drawn robot position (densekf.h), D = 2 and 3, on random joint covariances
+ * of [p, theta_a]: the draw has P_pp's covariance and zero mean (20 000 draws), w is P_pp^-1 dp
+ * and Pi the inverse; the shift and covariance given the robot are the double conditional
+ * Gaussian's (theta_a - p given p = pbar + dp: mean shifted by C Ppp^-1 dp - dp, covariance
+ * Paa - C Ppp^-1 C^T); a P_pp that is not positive definite draws nothing and takes no normal */
+static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
+{
+    (void)state;
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 4242);
+    double worst = 0;
+    for (int D = 2; D <= 3; D++) {
+        const int n = 2 * D, st = 2 * D;
+        for (int trial = 0; trial < 40; trial++) {
+            double Lf[36] = {0}, J[36] = {0};
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j <= i; j++)
+                    Lf[i * n + j] = i == j ? 0.2 + lslam_rng_uniform(&r) : 2.0 * lslam_rng_uniform(&r) - 1.0;
+            float P[36];
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) {
+                    for (int k = 0; k < n; k++) J[i * n + j] += Lf[i * n + k] * Lf[j * n + k];
+                    P[i * st + j] = (float)J[i * n + j];
+                }
+            double Ppp[9], Ppi[9], C[9];
+            for (int c = 0; c < D; c++)
+                for (int d = 0; d < D; d++) {
+                    Ppp[c * D + d] = J[c * n + d];
+                    C[c * D + d] = J[(D + c) * n + d];
+                }
+            inv_small(Ppp, D, Ppi);
+            /* the conditional at a chosen dp */
+            float dp[3], w[3], Pi[9], shift[3], cov[6];
+            for (int c = 0; c < D; c++) dp[c] = 2.0f * lslam_rng_uniform(&r) - 1.0f;
+            for (int c = 0; c < D; c++) {
+                w[c] = 0.0f;
+                for (int d = 0; d < D; d++) {
+                    Pi[c * D + d] = (float)Ppi[c * D + d];
+                    w[c] += (float)(Ppi[c * D + d] * dp[d]);
+                }
+            }
+            lslam_dkf_given_robot(P, (uint16_t)st, D, (uint16_t)D, dp, w, Pi, shift, cov);
+            for (int c = 0; c < D; c++) {
+                double m = dp[c];
+                for (int d = 0; d < D; d++)
+                    for (int e = 0; e < D; e++) m -= C[c * D + d] * Ppi[d * D + e] * dp[e];
+                const double e1 = fabs(shift[c] - m) / sqrt(J[(D + c) * n + D + c]);
+                worst = fmax(worst, e1);
+                assert_true(e1 < 1e-4);
+                for (int d = c; d < D; d++) {
+                    double v = J[(D + c) * n + D + d];
+                    for (int e = 0; e < D; e++)
+                        for (int g = 0; g < D; g++) v -= C[c * D + e] * Ppi[e * D + g] * C[d * D + g];
+                    const double e2 = fabs(cov[lslam_sym_index(D, c, d)] - v) / sqrt(J[(D + c) * n + D + c] * J[(D + d) * n + D + d]);
+                    worst = fmax(worst, e2);
+                    assert_true(e2 < 1e-4);
+                }
+            }
+            /* the draws */
+            if (trial >= 4) continue;
+            enum { M = 20000 };
+            double sum[3] = {0}, sum2[9] = {0};
+            for (int t = 0; t < M; t++) {
+                assert_int_equal(lslam_dkf_draw_robot(P, (uint16_t)st, D, &r, dp, w, Pi), 0);
+                for (int c = 0; c < D; c++) {
+                    double wc = 0;
+                    for (int d = 0; d < D; d++) {
+                        assert_true(fabs(Pi[c * D + d] - Ppi[c * D + d]) < 1e-4 * (1.0 + fabs(Ppi[c * D + d])));
+                        wc += Ppi[c * D + d] * dp[d];
+                    }
+                    assert_true(fabs(w[c] - wc) < 1e-3 * (1.0 + fabs(wc)));
+                    sum[c] += dp[c];
+                    for (int d = 0; d < D; d++) sum2[c * D + d] += (double)dp[c] * dp[d];
+                }
+            }
+            for (int c = 0; c < D; c++) {
+                const double sc = sqrt(Ppp[c * D + c]);
+                assert_true(fabs(sum[c] / M) < 4.0 * sc / sqrt((double)M));
+                for (int d = 0; d < D; d++) {
+                    const double e = fabs(sum2[c * D + d] / M - Ppp[c * D + d]) / (sc * sqrt(Ppp[d * D + d]));
+                    assert_true(e < 0.04); /* 4 sd of a sample covariance of 20 000 (<= sqrt(2 / M)) */
+                }
+            }
+        }
+        /* not positive definite: nothing drawn, no normal taken */
+        float Z[36] = {0};
+        Z[0] = 1.0f; /* the rest of P_pp 0: singular */
+        float dp[3] = {7.0f, 7.0f, 7.0f}, w[3], Pi[9];
+        const lslam_rng_t before = r;
+        assert_int_equal(lslam_dkf_draw_robot(Z, (uint16_t)st, D, &r, dp, w, Pi), -1);
+        assert_memory_equal(&r, &before, sizeof(r));
+        assert_true(dp[0] == 7.0f && dp[1] == 7.0f);
+    }
+    print_message("  worst difference from the double conditional: %.2e of a standard deviation\n", worst);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -665,6 +785,7 @@ int main(void)
         cmocka_unit_test(repair_bounds_the_correlation),
         cmocka_unit_test(covariance_intersection_bounds_the_joint),
         cmocka_unit_test(both_orders_of_the_proposal_are_the_posterior),
+        cmocka_unit_test(the_landmark_given_the_drawn_robot_is_the_conditional),
     };
     return cmocka_run_group_tests_name("mat", tests, NULL, NULL);
 }

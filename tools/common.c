@@ -73,6 +73,7 @@ static const tune_opt_t k_tune[] = {
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
+    {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
 };
 
 /* the ones the 6-DoF filter takes too, on its own parameters */
@@ -80,9 +81,10 @@ static const tune_opt_t k_tune3[] = {
     {"active", T_U16, offsetof(lslam3_params_t, active_slots), 1, LSLAM3_MAX_ACTIVE},
     {"window", T_U16, offsetof(lslam3_params_t, active_window), 0, 65535},
     {"max-updates", T_U16, offsetof(lslam3_params_t, max_updates), 0, LSLAM3_MAX_OBS},
+    {"sampled-assoc", T_U8, offsetof(lslam3_params_t, sampled_association), 0, 1},
 };
 
-const char *const tuning3_opt_names[] = {"active", "window", "max-updates", NULL};
+const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,

@@ -27,7 +27,8 @@
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
     {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}, \
-    {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}
+    {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}, \
+    {"sampled-assoc", 1, "L-SLAM, unknown association: 1 = rank each particle's candidates at a position drawn from its filter (default: planar 0, 6-DoF 1)"}
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \

@@ -25,6 +25,16 @@ typedef struct {
     uint16_t lm;
 } lslam_pair_t;
 
+/** The sampled association's draw for one particle's scan (L-SLAM, unknown association): the
+ *  robot position's deviation dp ~ N(0, P_pp) at which its candidates are ranked, w = P_pp^-1 dp
+ *  and Pi = P_pp^-1 (D x D row-major, D = 2 or 3); on is 1 while they are ranked at it. */
+typedef struct {
+    float dp[3];
+    float w[3];
+    float Pi[9];
+    uint8_t on;
+} lslam_assoc_draw_t;
+
 /** Association state of one scan of one particle. */
 typedef struct {
     uint8_t decision[LSLAM_MAX_OBS]; /**< what became of each observation (src/internal.h DEC_*) */

@@ -120,6 +120,11 @@ typedef struct {
     uint8_t condition_translation; /**< L-SLAM: condition the translation on the heading increment */
     uint8_t heading_proposal;      /**< L-SLAM: draw the heading at each scan from the proposal that
                                         includes the scan (FastSLAM 2.0's idea on the 1-D heading) */
+    uint8_t sampled_association;   /**< L-SLAM, unknown association: 1 ranks each observation's
+                                        candidates at a position drawn per particle from its filter
+                                        (the landmarks conditioned on it), so that particles try
+                                        different associations where the map is ambiguous; 0 at
+                                        the mean (default; docs/algorithm.md 6) */
 
     /* lslam-paper */
     float smooth_gain_min; /**< stop the backward pass when sqrt(|det C_k|) falls below this */
@@ -252,6 +257,7 @@ typedef struct {
     float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /**< the heading proposal's stacked innovation */
     uint16_t id_hint[LSLAM_MAX_OBS]; /**< known association: where the last particle had each id */
+    lslam_assoc_draw_t adraw;        /**< sampled association: the particle's drawn position */
 } lslam_scratch_t;
 
 /** The odometry since the last scan as the pose Gaussian of the measured controls (the heading

@@ -112,6 +112,11 @@ typedef struct {
                                     deviation a Gaussian kept with the position's filter since the
                                     last scan); 0 draws the rates from the motion model (eq. 33,
                                     the paper's) */
+    uint8_t sampled_association; /**< L-SLAM, unknown association: 1 (default) ranks each
+                                      observation's candidates at a position drawn per particle
+                                      from its filter (the landmarks conditioned on it), so that
+                                      particles try different associations where the map is
+                                      ambiguous; 0 ranks them at the mean (docs/algorithm.md 6) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -201,6 +206,7 @@ typedef struct {
     float G[3 * LSLAM3_DENSE_DIM];
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /* scratch: the rotation proposal's stacked innovation */
     uint16_t id_hint[LSLAM3_MAX_OBS]; /* scratch: known association, where the last particle had each id */
+    lslam_assoc_draw_t adraw; /* scratch: sampled association, the particle's drawn position */
     lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
 } lslam3_filter_t;
 
