@@ -395,6 +395,35 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     free(f);
 }
 
+/* FastSLAM 2.0's pose Gaussian between scans is checked after a scan like the dense filter: a
+ * rounding-negative variance (the fuzzer's -1.4e-45, test/fuzz/regressions/ingest3) set to 0
+ * and counted, a non-finite entry faulting the particle */
+static void fastslam2_pose_gaussian_is_checked(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM3_FASTSLAM2);
+    prm.n_particles = 3;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
+    assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+    assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
+    const lslam3_counters_t *c = lslam3_counters(f);
+    lslam3_particle_t *p0 = &f->particle[0];
+    const size_t q = 4u * LSLAM3_DENSE_DIM + 4u; /* the rotation deviation's y variance */
+    assert_true(p0->P[q] > 0.0f);
+    p0->P[q] = -1.4e-45f;
+    assert_int_equal(lslam3_observe(f, 100000, NULL, 0), LSLAM_OK); /* a scan of nothing: the pose stays a Gaussian */
+    assert_true(p0->P[q] == 0.0f);
+    assert_int_equal(c->psd_repairs, 1);
+    assert_int_equal(c->numeric_faults, 0);
+    f->particle[1].P[5u * LSLAM3_DENSE_DIM + 5u] = NAN; /* the check reads the variances, O(n) */
+    assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
+    assert_int_equal(c->numeric_faults, 1);
+    free(f);
+}
+
 /* standing at the known start pose, more landmarks in view than slots: each scan freezes some
  * and re-enters others. Mapped from a known pose, a landmark is independent of everything else
  * (its robot-explained part is 0), so it re-enters exactly, without the intersection's 1 / w:
@@ -1294,6 +1323,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
+        cmocka_unit_test(fastslam2_pose_gaussian_is_checked),
         cmocka_unit_test(a_full_dense_filter_is_counted),
         cmocka_unit_test(a_full_landmark_table_is_counted),
         cmocka_unit_test(bounded_with_room_is_exact),
