@@ -6,7 +6,7 @@
 # built for the host with the same capacities print their own; they must agree within the
 # tolerance below. Both are float: the target contracts a*b+c into fused multiply-adds and has
 # newlib's libm, the host neither, so they differ by an ulp here and there; 1e-4 m, 1e-5 rad (a
-# heading, or an entry of a rotation matrix) bound what those differences add up to over a drive
+# heading; 5e-5 for an entry of a rotation matrix) bound what those differences add up to over a drive
 # while the two runs take the same discrete decisions (association, resampling draws), and the
 # landmark counts must be equal. TAP-like output.
 BUILD=${BUILD:-build}
@@ -22,6 +22,7 @@ n=0
 # compare NAME FILE MAX [3] (3: the 6-DoF image, lines "t x y z R00..R22 landmarks")
 compare() {
     name=$1
+    dim=${4:-2}
     img=replay; bin=drive.bin
     [ "$4" = 3 ] && img=replay3 && bin=drive3.bin
     cp "$2" "$T/$bin"
@@ -42,7 +43,13 @@ compare() {
         if (d > m) m = d; if ($h != $NF) nl++; k++ }
         END { printf "%d %.3g %.3g %d", k, m, mp, nl }')
     set -- $res
-    if [ "$arc" = 0 ] && [ "$hrc" = 0 ] && [ "$1" -gt 0 ] && awk -v m="$2" -v p="$3" 'BEGIN { exit !(m <= 1e-4 && p <= 1e-5) }' && [ "$4" = 0 ]; then
+    # the angle: 1e-5 rad for the planar heading, 5e-5 for an entry of the 6-DoF rotation (on
+    # Starry Night the first crowded scans - 18 points, 15 of them new landmarks - turn the two
+    # builds' ulp differences in the particles' weights into 1.8e-5 of the weighted rotation at
+    # scan 66, which then stays put: no decision differs, no landmark count)
+    pt=1e-5
+    [ "$dim" = 3 ] && pt=5e-5
+    if [ "$arc" = 0 ] && [ "$hrc" = 0 ] && [ "$1" -gt 0 ] && awk -v m="$2" -v p="$3" -v pt="$pt" 'BEGIN { exit !(m <= 1e-4 && p <= pt) }' && [ "$4" = 0 ]; then
         echo "ok $n - $name: the emulated Cortex-M4F and the host agree over $1 scans (max |dpos| $2 m, |dangle| $3, same landmark counts)"
     else
         echo "not ok $n - $name: target status $arc, host $hrc; over $1 scans max |dpos| $2 m, |dangle| $3, $4 scans with other landmark counts"
@@ -64,11 +71,10 @@ fi
 "$B/bin/lslam" convert --log "$T/sim3" --events "$T/sim3.bin" >/dev/null
 compare "6-DoF, simulated 3d-loop32 (the whole run)" "$T/sim3.bin" 0 3
 if [ -d "${LSLAM_DATA:-data}/utias_aer1513" ]; then
-    # stereo points; on this drive an ulp flips a discrete decision at scan 147 (the differences
-    # before it 1.2e-5 m, 7.6e-6, as large as they were over the 444 scans before the flip of
-    # the core without the rotation proposal's stacked order: the flip's place is chance)
+    # stereo points, the whole run (before sampled association an ulp flipped a discrete
+    # decision at scan 147, and the comparison stopped at 140: where a flip falls is chance)
     "$B/bin/lslam" convert --dataset starry-night --events "$T/starry.bin" >/dev/null
-    compare "6-DoF, Starry Night stereo points (first 140 scans)" "$T/starry.bin" 140 3
+    compare "6-DoF, Starry Night stereo points (the whole run)" "$T/starry.bin" 0 3
 else
     n=$((n + 1)); echo "ok $n - Starry Night on the emulated target # SKIP no data root at ${LSLAM_DATA:-data}"
 fi
