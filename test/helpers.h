@@ -41,4 +41,20 @@ static inline lslam_obs_t obs_of(const double pose[3], double x, double y, uint3
     return o;
 }
 
+/* Sampled association's share (test_filter, test_filter3): of 1000 particles, a took the
+ * nearer landmark A. mode 2 (landmarks frozen with their robot correlation dropped, ranked at the
+ * marginal): all of them; else Phi(0.1 / sd), the drawn position's deviation on A's side of the
+ * midpoint, within 4 binomial standard deviations. Needs cmocka.h included before. */
+#define ASSERT_SAMPLED_SHARE(a, mode, sd)                                                           \
+    do {                                                                                           \
+        if ((mode) == 2) {                                                                         \
+            assert_int_equal((a), 1000);                                                           \
+        } else {                                                                                   \
+            const double pa_ = 0.5 * erfc(-0.1 / (sd) / sqrt(2.0));                                \
+            print_message("  sampled (%s): %d of 1000 take A, expected %.1f (sd %.3f m)\n",        \
+                          (mode) == 1 ? "frozen" : "dense", (a), 1000.0 * pa_, (sd));               \
+            assert_true(fabs((a) - 1000.0 * pa_) < 4.0 * sqrt(1000.0 * pa_ * (1.0 - pa_)));         \
+        }                                                                                          \
+    } while (0)
+
 #endif

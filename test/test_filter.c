@@ -673,14 +673,7 @@ static void sampled_association_tries_both_landmarks(void **state)
         double sd;
         assert_int_equal(planar_choosing_a(f, 0, 0, mode, &sd), 1000);
         const int a = planar_choosing_a(f, 1, 0, mode, &sd);
-        if (mode == 2) {
-            assert_int_equal(a, 1000);
-        } else {
-            const double pa = 0.5 * erfc(-0.1 / sd / sqrt(2.0));
-            print_message("  sampled (%s): %d of 1000 take A, expected %.1f (sd_x %.3f m)\n",
-                          mode == 1 ? "frozen" : "dense", a, 1000.0 * pa, sd);
-            assert_true(fabs(a - 1000.0 * pa) < 4.0 * sqrt(1000.0 * pa * (1.0 - pa)));
-        }
+        ASSERT_SAMPLED_SHARE(a, mode, sd);
         assert_int_equal(planar_choosing_a(f, 1, 1, mode, &sd), 0);
     }
 }
