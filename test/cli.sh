@@ -33,6 +33,11 @@ expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --gate 5
 expect 0 "max_updates: " "$BIN" run --scenario 3d-noloop --particles 2 --active 8 --window 10 --max-updates 3
 expect 2 "--active: expected an integer in" "$BIN" run --scenario 3d-noloop --active 0
 expect 2 "--max-updates: expected an integer in" "$BIN" bench --scenario 3d-noloop --runs 1 --max-updates 100000
+# sampled association: on or off in both filters, 0 or 1 only
+expect 0 "numeric faults 0" "$BIN" run --scenario 3d-noloop --particles 2 --sampled-assoc 0
+expect 2 "--sampled-assoc: expected an integer in" "$BIN" run --scenario 3d-noloop --sampled-assoc 2
+expect 0 "lslam " "$BIN" bench --scenario planar-paper --runs 1 --particles 2 --filters lslam --sampled-assoc 1 --quiet
+expect 2 "--sampled-assoc: expected a non-negative integer" "$BIN" bench --scenario planar-paper --runs 1 --sampled-assoc -1
 expect 2 "a 3-D scenario simulated in memory" "$BIN" run --scenario planar-paper
 expect 2 "--sim-seed applies to a simulated scenario only" "$BIN" run --dataset starry-night --sim-seed 2
 expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --laps 2 --out /tmp/lslam-cli-never
