@@ -1,9 +1,9 @@
 /* libFuzzer: the core's ingest API driven by any stream of samples (odometry, aided odometry,
- * scans; every filter kind, the car or the rate model; values taken raw from the bytes: NaN,
- * infinities, huge, denormal; times back and forth) through the runner. Invariants after every
- * sample: the estimate is finite, the weights are normalised after a scan (the heaviest particle's
- * log weight 0, none positive), every particle's own position covariance is finite with a
- * non-negative diagonal, and the counters agree. */
+ * scans; every filter kind, the car or the rate model, sampled association on or off; values
+ * taken raw from the bytes: NaN, infinities, huge, denormal; times back and forth) through the
+ * runner. Invariants after every sample: the estimate is finite, the weights are normalised after
+ * a scan (the heaviest particle's log weight 0, none positive), every particle's own position
+ * covariance is finite with a non-negative diagonal, and the counters agree. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -47,6 +47,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     prm.n_particles = (uint16_t)(1u + data[1] % 8u);
     /* bit 3 of the second byte: the car (steering) or the rate model (v, omega), sensor ahead */
     prm.car = (data[1] & 8u) ? lslam_vehicle_rate(0.5f, 0.2f) : lslam_car_bicycle(2.5f);
+    /* bit 4: sampled association (L-SLAM under unknown association) */
+    prm.sampled_association = (uint8_t)((data[1] >> 4) & 1u);
     const lslam_pose_t s0 = {0, 0, 0};
     if (lslam_init(&g_f, &prm, &s0, 7) != LSLAM_OK || lslam_runner_init(&g_r, &g_f, 0) != LSLAM_OK) abort();
     const uint8_t *p = data + 2;

@@ -1,11 +1,11 @@
 /* libFuzzer: the 6-DoF filter's ingest API driven by any stream of samples (controls, spherical
  * scans, point scans; values taken raw from the bytes: NaN, infinities, huge, denormal; times back
  * and forth), every variant (bounded and exact L-SLAM with or without the rotation proposal,
- * FastSLAM 1.0 and 2.0), both vehicles, known or unknown association. Invariants after every
- * sample: the estimate is finite and its rotation orthonormal, the weights are normalised after an
- * accepted scan (the heaviest 0, none positive), every particle's position and every landmark
- * finite with non-negative variances, every call counted once (accepted or refused), faults at
- * most one per particle and scan.
+ * FastSLAM 1.0 and 2.0), both vehicles, known or unknown association (sampled or at the mean).
+ * Invariants after every sample: the estimate is finite and its rotation orthonormal, the weights
+ * are normalised after an accepted scan (the heaviest 0, none positive), every particle's position
+ * and every landmark finite with non-negative variances, every call counted once (accepted or
+ * refused), faults at most one per particle and scan.
  * Its findings, each fixed and kept in test/fuzz/regressions/ingest3: a range of ~1e-38 m whose
  * first-order covariance underflowed (min_obs_range_m); a point covariance of ~1e-23 m^2 whose
  * landmark lost its variance to rounding (min_point_sigma_m, and the check after every particle's
@@ -72,6 +72,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     prm.rotation_proposal = (uint8_t)((data[0] >> 2) & 1u);
     prm.known_association = (uint8_t)((data[0] >> 3) & 1u);
     prm.motion = (uint32_t)((data[0] >> 4) & 1u);
+    prm.sampled_association = (uint8_t)((data[0] >> 5) & 1u);
     prm.n_particles = (uint16_t)(1u + data[1] % 6u);
     prm.active_slots = (uint16_t)(1u + data[2] % LSLAM3_MAX_ACTIVE);
     prm.active_window = (uint16_t)(data[2] >> 6);
