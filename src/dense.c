@@ -128,27 +128,39 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     }
     if (sc->adraw.on != 0u) {
         /* sampled association: ranked by the likelihood given the drawn position (densekf.h),
-         * gated by the marginal's d2. A frozen landmark mapped from a known pose is independent
-         * of the robot; one whose correlation was dropped at freezing keeps its marginal ll (how
-         * it moves with the drawn position is unknown) */
+         * gated by the marginal's d2. z = theta - p - J eta: the deviation's part is correlated
+         * with the robot, Cov(-J eta, p) = -J h^T, its own variance h0 J J^T. A frozen landmark
+         * mapped from a known pose is independent of the robot; one whose correlation was dropped
+         * at freezing keeps its marginal ll (how it moves with the drawn position is unknown), as
+         * does a pair whose conditional covariance rounding left not positive definite */
         const lslam_landmark_t *lm = &pt->lm[l];
+        const int prop = f->prm.heading_proposal != 0u;
+        const float J[2] = {-sc->z[k][1], sc->z[k][0]};
+        float Cx[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+        for (int c = 0; c < 2 && prop; c++) {
+            for (int d = 0; d < 2; d++) {
+                Cx[2 * c + d] = -J[c] * pt->hp[1 + d];
+            }
+        }
         float shift[2];
         float cov[3];
         if (lm->slot != LSLAM_NONE) {
-            lslam_dkf_given_robot(pt->P, f->dense_stride, 2, (uint16_t)(2u + 2u * lm->slot), sc->adraw.dp,
-                                  sc->adraw.w, sc->adraw.Pi, shift, cov);
+            lslam_dkf_given_robot(pt->P, f->dense_stride, 2, (uint16_t)(2u + 2u * lm->slot), prop ? Cx : NULL,
+                                  sc->adraw.dp, sc->adraw.w, sc->adraw.Pi, shift, cov);
         } else if (!lslam_dkf_independent(2, lm->Pdep)) {
             return 0;
         } else {
-            shift[0] = sc->adraw.dp[0];
-            shift[1] = sc->adraw.dp[1];
-            memcpy(cov, lm->P, sizeof(cov));
+            lslam_dkf_given_robot_c(2, Cx, lm->P, sc->adraw.dp, sc->adraw.w, sc->adraw.Pi, shift, cov);
         }
-        for (int q = 0; q < 3; q++) {
-            cov[q] += sc->Q[k][q] + dS[q];
-        }
+        const float h0 = prop ? pt->hp[0] : 0.0f;
+        cov[0] += sc->Q[k][0] + h0 * J[0] * J[0];
+        cov[1] += sc->Q[k][1] + h0 * J[0] * J[1];
+        cov[2] += sc->Q[k][2] + h0 * J[1] * J[1];
         float d2c;
-        return gauss2_eval(cov, y[0] + shift[0], y[1] + shift[1], &d2c, ll);
+        float llc;
+        if (gauss2_eval(cov, y[0] + shift[0], y[1] + shift[1], &d2c, &llc) == 0) {
+            *ll = llc;
+        }
     }
     return 0;
 }

@@ -464,7 +464,8 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
 
 /* dp drawn from N(0, P_pp) (D normals through P_pp's Cholesky factor) with Pi = P_pp^-1 (D x D
  * row-major) and w = Pi dp; 0, or -1 when P_pp is not positive definite (nothing drawn: a known
- * position, nothing to rank by). O(D^3) */
+ * position, nothing to rank by) or its inverse is not finite (a determinant that underflows;
+ * the normals taken then). O(D^3) */
 static inline int lslam_dkf_draw_robot(const float *P, uint16_t st, int D, lslam_rng_t *rng, float *dp, float *w,
                                        float *Pi)
 {
@@ -505,29 +506,26 @@ static inline int lslam_dkf_draw_robot(const float *P, uint16_t st, int D, lslam
             Pi[D * c + d] = Pip[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
         }
     }
+    int finite = 1;
     for (int c = 0; c < D; c++) {
         w[c] = 0.0f;
         for (int d = 0; d < D; d++) {
             w[c] += Pi[D * c + d] * dp[d];
+            finite = finite && isfinite(Pi[D * c + d]);
         }
+        finite = finite && isfinite(w[c]);
     }
-    return 0;
+    return finite ? 0 : -1;
 }
 
-/* the relative position z = theta_a - p of the block at a given the drawn robot position p + dp:
- * shift (D) such that its innovation given the draw is y + shift (y = z_measured - (theta_a -
- * p)), shift = dp - C w, and cov (packed D x D), the block's covariance given the robot,
- * P_aa - C Pi C^T; the caller adds the measurement's noise. O(D^3) */
-static inline void lslam_dkf_given_robot(const float *P, uint16_t st, int D, uint16_t a, const float *dp,
-                                         const float *w, const float *Pi, float *shift, float *cov)
+/* a block u with covariance Puu (packed D x D) and Cov(u, p) = C (D x D row-major) given the
+ * drawn robot position p + dp: shift (D) such that the innovation of z = u - p given the draw is
+ * y + shift (y = z_measured - (u - p) at the means), shift = dp - C w, and cov (packed), u's
+ * covariance given the robot, Puu - C Pi C^T; the caller adds the measurement's noise. O(D^3) */
+static inline void lslam_dkf_given_robot_c(int D, const float *C, const float *Puu, const float *dp, const float *w,
+                                           const float *Pi, float *shift, float *cov)
 {
-    float C[9] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     float CPi[9] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        for (int d = 0; d < D; d++) {
-            C[D * c + d] = LSLAM_DKF(P, st, a + c, d);
-        }
-    }
     for (int c = 0; c < D; c++) {
         shift[c] = dp[c];
         for (int d = 0; d < D; d++) {
@@ -541,13 +539,32 @@ static inline void lslam_dkf_given_robot(const float *P, uint16_t st, int D, uin
     }
     for (int c = 0; c < D; c++) {
         for (int d = c; d < D; d++) {
-            float v = LSLAM_DKF(P, st, a + c, a + d);
+            float v = Puu[lslam_sym_index(D, c, d)];
             for (int q = 0; q < D; q++) {
                 v -= CPi[D * c + q] * C[D * d + q];
             }
             cov[lslam_sym_index(D, c, d)] = v;
         }
     }
+}
+
+/* the same for u = theta_a + X, the dense block at a plus a part X of the measurement that is
+ * correlated with the robot only (a proposal's deviation term, Cov(X, p) = Cx, D x D row-major,
+ * NULL for none; its own variance the caller adds to cov): C = P_ap + Cx, Puu = P_aa. O(D^3) */
+static inline void lslam_dkf_given_robot(const float *P, uint16_t st, int D, uint16_t a, const float *Cx,
+                                         const float *dp, const float *w, const float *Pi, float *shift, float *cov)
+{
+    float C[9] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    float Puu[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    for (int c = 0; c < D; c++) {
+        for (int d = 0; d < D; d++) {
+            C[D * c + d] = LSLAM_DKF(P, st, a + c, d) + (Cx != NULL ? Cx[D * c + d] : 0.0f);
+        }
+        for (int d = c; d < D; d++) {
+            Puu[lslam_sym_index(D, c, d)] = LSLAM_DKF(P, st, a + c, a + d);
+        }
+    }
+    lslam_dkf_given_robot_c(D, C, Puu, dp, w, Pi, shift, cov);
 }
 
 /* ---- the bounded variants' active set: freezing and covariance-intersection re-entry ------- */

@@ -562,24 +562,47 @@ static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
 static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
                    float *d2, float *ll);
 
-/* d2 of the marginal (S, y: the gate and the new-landmark test) with ll given the drawn robot
- * position (y + shift, cov + Q_k + Se: the ranking); 1 when either S is not positive definite */
+/* d2 and ll of the marginal (S, y: the gate and the new-landmark test); then ll given the drawn
+ * robot position (y + shift, cov + Q_k + Sx: the ranking) unless that covariance is not positive
+ * definite (float rounding of the conditioning: the marginal ll kept); 1 when S is not positive
+ * definite */
 static int eval_drawn(const lslam3_filter_t *f, uint16_t k, const float S[6], const float y[3], const float shift[3],
-                      const float cov[6], const float *Se, float *d2, float *ll)
+                      const float cov[6], const float *Sx, float *d2, float *ll)
 {
+    if (gauss3_eval(S, y, d2, ll) != 0) {
+        return 1;
+    }
     float Sc[6];
     float yc[3];
     for (int q = 0; q < 6; q++) {
-        Sc[q] = cov[q] + f->Q[k][q] + (Se != NULL ? Se[q] : 0.0f);
+        Sc[q] = cov[q] + f->Q[k][q] + (Sx != NULL ? Sx[q] : 0.0f);
     }
     for (int c = 0; c < 3; c++) {
         yc[c] = y[c] + shift[c];
     }
     float d2c;
-    if (gauss3_eval(S, y, d2, ll) != 0 || gauss3_eval(Sc, yc, &d2c, ll) != 0) {
-        return 1;
+    float llc;
+    if (gauss3_eval(Sc, yc, &d2c, &llc) == 0) {
+        *ll = llc;
     }
     return 0;
+}
+
+/* the rotation proposal's part of observation k's z = theta - p + J eta given the robot: Cx =
+ * Cov(J eta, p) = J Cpe^T, and its own variance Sx = J Seta J^T */
+static void eta_given_robot(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, float Cx[9], float Sx[6])
+{
+    const float *J = f->Jeta[k];
+    for (size_t c = 0; c < 3u; c++) {
+        for (size_t d = 0; d < 3u; d++) {
+            float v = 0.0f;
+            for (size_t q = 0; q < 3u; q++) {
+                v += J[3u * c + q] * pt->Cpe[3u * d + q];
+            }
+            Cx[3u * c + d] = v;
+        }
+    }
+    sym3_sandwich(J, pt->Seta, Sx);
 }
 
 static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far, float *d2,
@@ -618,10 +641,15 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         }
         if (f->adraw.on != 0u) {
             /* ranked by the likelihood given the drawn position, gated by the marginal's */
+            float Cx[9];
+            float Sx[6];
+            if (prop) {
+                eta_given_robot(f, pt, k, Cx, Sx);
+            }
             float shift[3];
             float Sc[6];
-            lslam_dkf_given_robot(P, DIM3, 3, a, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
-            return eval_drawn(f, k, S, y, shift, Sc, prop ? Se : NULL, d2, ll);
+            lslam_dkf_given_robot(P, DIM3, 3, a, prop ? Cx : NULL, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
+            return eval_drawn(f, k, S, y, shift, Sc, prop ? Sx : NULL, d2, ll);
         }
     } else {
         for (int c = 0; c < 3; c++) {
@@ -637,10 +665,18 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
             return 1;
         }
         if (f->adraw.on != 0u && lslam_dkf_independent(3, lm->Pdep)) {
-            /* frozen from a known pose: independent of the robot, lm->P given it too; one whose
-             * correlation was dropped at freezing keeps its marginal ll (how it moves with the
-             * drawn position is unknown) */
-            return eval_drawn(f, k, S, y, f->adraw.dp, lm->P, prop ? Se : NULL, d2, ll);
+            /* frozen from a known pose: independent of the robot (only the deviation's part is
+             * correlated with it); one whose correlation was dropped at freezing keeps its
+             * marginal ll (how it moves with the drawn position is unknown) */
+            float Cx[9] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+            float Sx[6];
+            if (prop) {
+                eta_given_robot(f, pt, k, Cx, Sx);
+            }
+            float shift[3];
+            float Sc[6];
+            lslam_dkf_given_robot_c(3, Cx, lm->P, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
+            return eval_drawn(f, k, S, y, shift, Sc, prop ? Sx : NULL, d2, ll);
         }
     }
     return gauss3_eval(S, y, d2, ll);

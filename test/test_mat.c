@@ -681,7 +681,9 @@ static void inv_small(const double *A0, int n, double *Ai)
  * of [p, theta_a]: the draw has P_pp's covariance and zero mean (20 000 draws), w is P_pp^-1 dp
  * and Pi the inverse; the shift and covariance given the robot are the double conditional
  * Gaussian's (theta_a - p given p = pbar + dp: mean shifted by C Ppp^-1 dp - dp, covariance
- * Paa - C Ppp^-1 C^T); a P_pp that is not positive definite draws nothing and takes no normal */
+ * Paa - C Ppp^-1 C^T), with a part of z correlated with the robot only added to C on odd trials;
+ * a P_pp that is not positive definite draws nothing and takes no normal, one whose inverse
+ * overflows draws nothing either */
 static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
 {
     (void)state;
@@ -718,7 +720,16 @@ static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
                     w[c] += (float)(Ppi[c * D + d] * dp[d]);
                 }
             }
-            lslam_dkf_given_robot(P, (uint16_t)st, D, (uint16_t)D, dp, w, Pi, shift, cov);
+            /* odd trials: a part of z correlated with the robot only (a proposal's deviation),
+             * Cov(X, p) = Cx, added to the block's */
+            float Cx[9] = {0};
+            if (trial % 2 == 1) {
+                for (int q = 0; q < D * D; q++) {
+                    Cx[q] = 0.3f * (2.0f * lslam_rng_uniform(&r) - 1.0f);
+                    C[q] += Cx[q];
+                }
+            }
+            lslam_dkf_given_robot(P, (uint16_t)st, D, (uint16_t)D, trial % 2 == 1 ? Cx : NULL, dp, w, Pi, shift, cov);
             for (int c = 0; c < D; c++) {
                 double m = dp[c];
                 for (int d = 0; d < D; d++)
@@ -761,6 +772,11 @@ static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
                 }
             }
         }
+        /* a determinant that underflows (a variance of 1e-20 m^2 per axis): refused */
+        float T[36] = {0};
+        for (int c = 0; c < D; c++) T[c * st + c] = 1e-20f;
+        float dq[3], wq[3], Pq[9];
+        assert_int_equal(lslam_dkf_draw_robot(T, (uint16_t)st, D, &r, dq, wq, Pq), -1);
         /* not positive definite: nothing drawn, no normal taken */
         float Z[36] = {0};
         Z[0] = 1.0f; /* the rest of P_pp 0: singular */
