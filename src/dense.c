@@ -110,15 +110,15 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     float y[2];
     float S[3];
     (void)dense_innov(f, pt, k, l, y, S);
+    /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
+    const int prop = f->prm.heading_proposal != 0u;
+    const float J[2] = {-sc->z[k][1], sc->z[k][0]};
     float dS[3] = {0.0f, 0.0f, 0.0f};
-    if (f->prm.heading_proposal != 0u) {
-        /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
-        const float J0 = -sc->z[k][1];
-        const float J1 = sc->z[k][0];
+    if (prop) {
         const float *h = pt->hp;
-        dS[0] = h[0] * J0 * J0 + 2.0f * h[1] * J0;
-        dS[1] = h[0] * J0 * J1 + h[1] * J1 + h[2] * J0;
-        dS[2] = h[0] * J1 * J1 + 2.0f * h[2] * J1;
+        dS[0] = h[0] * J[0] * J[0] + 2.0f * h[1] * J[0];
+        dS[1] = h[0] * J[0] * J[1] + h[1] * J[1] + h[2] * J[0];
+        dS[2] = h[0] * J[1] * J[1] + 2.0f * h[2] * J[1];
     }
     for (int q = 0; q < 3; q++) {
         S[q] += dS[q];
@@ -126,16 +126,15 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     if (gauss2_eval(S, y[0], y[1], d2, ll) != 0) {
         return 1;
     }
-    if (sc->adraw.on != 0u) {
-        /* sampled association: ranked by the likelihood given the drawn position (densekf.h),
-         * gated by the marginal's d2. z = theta - p - J eta: the deviation's part is correlated
-         * with the robot, Cov(-J eta, p) = -J h^T, its own variance h0 J J^T. A frozen landmark
-         * mapped from a known pose is independent of the robot; one whose correlation was dropped
-         * at freezing keeps its marginal ll (how it moves with the drawn position is unknown), as
-         * does a pair whose conditional covariance rounding left not positive definite */
+    if (sc->adraw.on != 0u && *d2 < f->prm.gate_chi2) {
+        /* sampled association: a candidate (within the gate of the marginal's d2) ranked by the
+         * likelihood given the drawn position (densekf.h). z = theta - p - J eta: the deviation's
+         * part is correlated with the robot, Cov(-J eta, p) = -J h^T, its own variance h0 J J^T.
+         * A frozen landmark mapped from a known pose is independent of the robot; one whose
+         * correlation was dropped at freezing keeps its marginal ll (how it moves with the drawn
+         * position is unknown), as does a pair whose conditional covariance rounding left not
+         * positive definite */
         const lslam_landmark_t *lm = &pt->lm[l];
-        const int prop = f->prm.heading_proposal != 0u;
-        const float J[2] = {-sc->z[k][1], sc->z[k][0]};
         float Cx[4] = {0.0f, 0.0f, 0.0f, 0.0f};
         for (int c = 0; c < 2 && prop; c++) {
             for (int d = 0; d < 2; d++) {

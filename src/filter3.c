@@ -562,16 +562,23 @@ static uint16_t find(const lslam3_particle_t *pt, uint32_t id)
 static int eval_fs(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
                    float *d2, float *ll);
 
-/* d2 and ll of the marginal (S, y: the gate and the new-landmark test); then ll given the drawn
- * robot position (y + shift, cov + Q_k + Sx: the ranking) unless that covariance is not positive
- * definite (float rounding of the conditioning: the marginal ll kept); 1 when S is not positive
- * definite */
-static int eval_drawn(const lslam3_filter_t *f, uint16_t k, const float S[6], const float y[3], const float shift[3],
-                      const float cov[6], const float *Sx, float *d2, float *ll)
+/* sampled association, first the marginal (S, y: d2 for the gate and the new-landmark test, and
+ * ll): 1 when S is not positive definite (invalid), 0 when the pair is no candidate (d2 beyond
+ * the gate: its ll is not used, nothing more to compute), 2 for a candidate */
+static int drawn_marginal(const lslam3_filter_t *f, const float S[6], const float y[3], float *d2, float *ll)
 {
     if (gauss3_eval(S, y, d2, ll) != 0) {
         return 1;
     }
+    return *d2 < f->prm.gate_chi2 ? 2 : 0;
+}
+
+/* a candidate's ll given the drawn robot position (y + shift, cov + Q_k + Sx: the ranking),
+ * unless that covariance is not positive definite (float rounding of the conditioning: the
+ * marginal ll kept) */
+static void drawn_rank(const lslam3_filter_t *f, uint16_t k, const float y[3], const float shift[3], const float cov[6],
+                       const float *Sx, float *ll)
+{
     float Sc[6];
     float yc[3];
     for (int q = 0; q < 6; q++) {
@@ -585,7 +592,6 @@ static int eval_drawn(const lslam3_filter_t *f, uint16_t k, const float S[6], co
     if (gauss3_eval(Sc, yc, &d2c, &llc) == 0) {
         *ll = llc;
     }
-    return 0;
 }
 
 /* the rotation proposal's part of observation k's z = theta - p + J eta given the robot: Cx =
@@ -639,8 +645,10 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
                        LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
-        if (f->adraw.on != 0u) {
-            /* ranked by the likelihood given the drawn position, gated by the marginal's */
+        /* sampled association: -1 not drawn, else drawn_marginal's 1 / 0 / 2 */
+        const int m = f->adraw.on != 0u ? drawn_marginal(f, S, y, d2, ll) : -1;
+        if (m == 2) {
+            /* a candidate, ranked by the likelihood given the drawn position */
             float Cx[9];
             float Sx[6];
             if (prop) {
@@ -649,7 +657,11 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
             float shift[3];
             float Sc[6];
             lslam_dkf_given_robot(P, DIM3, 3, a, prop ? Cx : NULL, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
-            return eval_drawn(f, k, S, y, shift, Sc, prop ? Sx : NULL, d2, ll);
+            drawn_rank(f, k, y, shift, Sc, prop ? Sx : NULL, ll);
+            return 0;
+        }
+        if (m >= 0) {
+            return m; /* invalid, or no candidate: the marginal's d2 and ll are all it needs */
         }
     } else {
         for (int c = 0; c < 3; c++) {
@@ -664,7 +676,8 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
             return 1;
         }
-        if (f->adraw.on != 0u && lslam_dkf_independent(3, lm->Pdep)) {
+        const int m = f->adraw.on != 0u && lslam_dkf_independent(3, lm->Pdep) ? drawn_marginal(f, S, y, d2, ll) : -1;
+        if (m == 2) {
             /* frozen from a known pose: independent of the robot (only the deviation's part is
              * correlated with it); one whose correlation was dropped at freezing keeps its
              * marginal ll (how it moves with the drawn position is unknown) */
@@ -676,7 +689,11 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
             float shift[3];
             float Sc[6];
             lslam_dkf_given_robot_c(3, Cx, lm->P, f->adraw.dp, f->adraw.w, f->adraw.Pi, shift, Sc);
-            return eval_drawn(f, k, S, y, shift, Sc, prop ? Sx : NULL, d2, ll);
+            drawn_rank(f, k, y, shift, Sc, prop ? Sx : NULL, ll);
+            return 0;
+        }
+        if (m >= 0) {
+            return m; /* invalid, or no candidate: the marginal's d2 and ll are all it needs */
         }
     }
     return gauss3_eval(S, y, d2, ll);
