@@ -54,7 +54,6 @@ static void dense_gauss_set(lslam_filter_t *f, lslam_particle_t *pt, const float
     PIJ(pt, st, 0, 0) = P[0];
     PIJ(pt, st, 0, 1) = P[1];
     PIJ(pt, st, 1, 1) = P[2];
-    PIJ(pt, st, 1, 0) = P[1];
     pt->x[0] = pose[0];
     pt->x[1] = pose[1];
     for (int i = 0; i < 3; i++) {
@@ -72,7 +71,6 @@ static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
                                             u, Q);
     const uint16_t st = f->dense_stride;
     lslam_motion_add(pt->x, &PIJ(pt, st, 0, 0), &PIJ(pt, st, 0, 1), &PIJ(pt, st, 1, 1), u, Q);
-    PIJ(pt, st, 1, 0) += Q[1]; /* the lower triangle too (P is kept as a full matrix) */
     pt->pose[0] = pt->x[0];
     pt->pose[1] = pt->x[1];
     pt->pose[2] = wrap_pi(pt->pose[2] + dphi);
@@ -89,10 +87,10 @@ static int dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint
         const uint16_t a = (uint16_t)(2u + 2u * lm->slot);
         y[0] = sc->z[k][0] - (pt->x[a] - pt->x[0]);
         y[1] = sc->z[k][1] - (pt->x[a + 1u] - pt->x[1]);
-        S[0] = PIJ(pt, st, a, a) - 2.0f * PIJ(pt, st, a, 0) + PIJ(pt, st, 0, 0) + sc->Q[k][0];
-        S[1] = PIJ(pt, st, a, a + 1u) - PIJ(pt, st, a, 1) - PIJ(pt, st, a + 1u, 0) + PIJ(pt, st, 0, 1) +
+        S[0] = PIJ(pt, st, a, a) - 2.0f * PIJ(pt, st, 0, a) + PIJ(pt, st, 0, 0) + sc->Q[k][0];
+        S[1] = PIJ(pt, st, a, a + 1u) - PIJ(pt, st, 1, a) - PIJ(pt, st, 0, a + 1u) + PIJ(pt, st, 0, 1) +
                sc->Q[k][1];
-        S[2] = PIJ(pt, st, a + 1u, a + 1u) - 2.0f * PIJ(pt, st, a + 1u, 1) + PIJ(pt, st, 1, 1) + sc->Q[k][2];
+        S[2] = PIJ(pt, st, a + 1u, a + 1u) - 2.0f * PIJ(pt, st, 1, a + 1u) + PIJ(pt, st, 1, 1) + sc->Q[k][2];
     } else {
         y[0] = sc->z[k][0] - (lm->m[0] - pt->x[0]);
         y[1] = sc->z[k][1] - (lm->m[1] - pt->x[1]);
@@ -186,12 +184,6 @@ static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k,
 static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
 {
     return dense_update_n(f, pt, k, slot, dense_dim(pt), 0);
-}
-
-/* make P exactly symmetric. O(n^2), run when the active set changes, not per update. */
-static void dense_symmetrise(lslam_filter_t *f, lslam_particle_t *pt)
-{
-    lslam_dkf_symmetrise(pt->P, f->dense_stride, dense_dim(pt));
 }
 
 /* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
@@ -296,7 +288,6 @@ static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, ui
         const uint16_t st = f->dense_stride;
         const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
         const float w = lslam_dkf_ci_weight(2, Pp, lm->P, dep, f->scratch.Q[k], f->prm.ci_w_min, f->prm.ci_w_max);
-        dense_symmetrise(f, pt);
         lslam_dkf_scale(pt->P, st, dense_dim(pt), w);
         const float iw = 1.0f / w;
         for (int i = 0; i < 3; i++) {
@@ -319,7 +310,6 @@ static void dense_robot_repair(lslam_filter_t *f, lslam_particle_t *pt)
     if (sym2_repair(A) != 0) {
         PIJ(pt, st, 0, 0) = A[0];
         PIJ(pt, st, 0, 1) = A[1];
-        PIJ(pt, st, 1, 0) = A[1];
         PIJ(pt, st, 1, 1) = A[2];
         f->cnt.psd_repairs++;
     }
@@ -395,7 +385,6 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         *logw += ll;
         lslam_dkf_eta_draw(1, &mu, &Sig, &f->rng, &eta);
         lslam_dkf_eta_condition_prior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, &eta);
-        PIJ(pt, st, 1, 0) = PIJ(pt, st, 0, 1);
         const uint16_t n = dense_dim(pt);
         for (size_t i = 0; i < used; i++) {
             const float zi[2] = {z[2 * i] + J[2 * i] * eta, z[2 * i + 1] + J[2 * i + 1] * eta};

@@ -1,8 +1,9 @@
 /* The dense linear Kalman filter of the L-SLAM variants (internal), for a landmark dimension D of
  * 2 (planar) or 3 (6-DoF): one implementation for both, each function static inline with D a
  * constant at its call sites, so the compiler unrolls the loops over D and vectorises the loops
- * over the state. The state is x = [p (D), theta_1 (D), ..., theta_K (D), (extra)] with its full
- * covariance P, row-major with row stride st; n is the state size in use.
+ * over the state. The state is x = [p (D), theta_1 (D), ..., theta_K (D), (extra)] with its
+ * covariance P, row-major with row stride st, kept in its upper triangle (lslam_dkf_get); n is
+ * the state size in use.
  * The measurement of the landmark block at index a is the relative position z = theta - p
  * (- J e_last: an optional extra state at index e = n - 1 entering each component with
  * coefficient J[c], the planar heading proposal's deviation) with noise Q, packed symmetric:
@@ -20,6 +21,47 @@
 
 #define LSLAM_DKF(P, st, i, j) ((P)[(size_t)(i) * (st) + (size_t)(j)])
 
+/* P is symmetric and kept in its upper triangle (i <= j): the updates, O(n^2), write only that
+ * half, so the strict lower triangle is stale and never read. Entry (i, j) of P for any i, j */
+static inline float lslam_dkf_get(const float *P, uint16_t st, uint32_t i, uint32_t j)
+{
+    return i <= j ? LSLAM_DKF(P, st, i, j) : LSLAM_DKF(P, st, j, i);
+}
+
+/* out[i] = P(r, i), i < n: row r of the symmetric P (column r above the diagonal), for the last
+ * rows, almost all of which is that column. O(n) */
+static inline void lslam_dkf_row_get(const float *P, uint16_t st, uint16_t n, uint16_t r, float *restrict out)
+{
+    for (uint16_t i = 0; i < n; i++) {
+        out[i] = lslam_dkf_get(P, st, i, r);
+    }
+}
+
+#ifdef LSLAM_DKF_POISON
+/* a check build's proof that the strict lower triangle is never read (test/golden.sh): NaN written
+ * over it after every update, the estimates must come out bit-identical */
+static inline void lslam_dkf_poison(float *P, uint16_t st, uint16_t n)
+{
+    for (uint16_t i = 1; i < n; i++) {
+        for (uint16_t j = 0; j < i; j++) {
+            LSLAM_DKF(P, st, i, j) = NAN;
+        }
+    }
+}
+#endif
+
+/* the strict lower triangle of rows and columns r made current (copied from the upper one), for
+ * the operations that move whole rows and columns. O(n) */
+static inline void lslam_dkf_mirror_cross(float *P, uint16_t st, uint16_t n, uint16_t r)
+{
+    for (uint16_t j = 0; j < r; j++) {
+        LSLAM_DKF(P, st, r, j) = LSLAM_DKF(P, st, j, r);
+    }
+    for (uint16_t i = (uint16_t)(r + 1u); i < n; i++) {
+        LSLAM_DKF(P, st, i, r) = LSLAM_DKF(P, st, r, i);
+    }
+}
+
 /* index of entry (c, d), c <= d, in the packed D x D layout */
 static inline int lslam_sym_index(int D, int c, int d)
 {
@@ -27,30 +69,48 @@ static inline int lslam_sym_index(int D, int c, int d)
 }
 
 /* Kalman update with the relative-position measurement z (noise Q) of the block at a, with E
- * extra states (E = 0..3) at the end of the state (indices n - E .. n - 1) entering it as
+ * extra states (E = 0..D) at the end of the state (indices n - E .. n - 1) entering it as
  * z = theta - p - J e (J row-major D x E: the proposals' deviation; NULL when E = 0):
  * M = H P (D rows of the workspace M, row stride ws), S = M H^T + Q, G = P H^T S^-1 (workspace G),
- * x += G y, P -= G M. Every loop runs over contiguous rows of P (M from rows a + c, c and the
- * extra states'). P -= G M is symmetric up to float rounding (the two triangles differ in the
- * last bit; that asymmetry random-walks at ~1e-7 relative per update and never feeds back, M
- * being read from rows; lslam_dkf_symmetrise makes it exact when the state's layout changes).
- * Returns the log-likelihood of z, NAN when S is not positive definite (nothing changed then).
- * O(D n^2) */
+ * x += G y, P -= G M on the upper triangle only (j >= i, half the work of the whole n x n; G M
+ * is symmetric, G = M^T S^-1). M is read from rows a + c, c and the extra states' of the
+ * symmetric P (above a row's diagonal, its column), the update runs over
+ * contiguous rows. Returns the log-likelihood of z, NAN when S is not positive definite (nothing
+ * changed then). O(D n^2 / 2) */
 static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
                                      uint16_t a, const float *z, const float *Q, const float *J, int E,
                                      float *restrict M, float *restrict G, size_t ws)
 {
     const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
+    /* the extra states' rows, mostly a column of P, gathered once into G (free until the gain) */
+    for (int k = 0; k < E; k++) {
+        lslam_dkf_row_get(P, st, n, (uint16_t)(e0 + k), G + (size_t)k * ws);
+    }
+    /* M_c = row a + c - row c (- J row e0 + k): above the block at a, row a + c is the entries
+     * a .. a + D - 1 of each row i; from the block on, the rows themselves */
+    const uint16_t ab = (uint16_t)(a + D);
+    for (uint16_t i = 0; i < a; i++) {
+        const float *ri = &LSLAM_DKF(P, st, i, a);
+        for (int c = 0; c < D; c++) {
+            M[(size_t)c * ws + i] = ri[c] - lslam_dkf_get(P, st, (uint32_t)c, i);
+        }
+    }
     for (int c = 0; c < D; c++) {
+        float *restrict Mc = M + (size_t)c * ws;
+        for (int d = 0; d < D; d++) {
+            Mc[a + d] = lslam_dkf_get(P, st, (uint32_t)(a + c), (uint32_t)(a + d)) - LSLAM_DKF(P, st, c, a + d);
+        }
         const float *rac = &LSLAM_DKF(P, st, a + c, 0);
         const float *rc = &LSLAM_DKF(P, st, c, 0);
-        float *restrict Mc = M + (size_t)c * ws;
-        for (uint16_t i = 0; i < n; i++) {
-            float v = rac[i] - rc[i];
-            for (int k = 0; k < E; k++) {
-                v -= J[E * c + k] * LSLAM_DKF(P, st, e0 + k, i);
+        for (uint16_t i = ab; i < n; i++) {
+            Mc[i] = rac[i] - rc[i];
+        }
+        for (int k = 0; k < E; k++) {
+            const float Jck = J[E * c + k];
+            const float *restrict Gk = G + (size_t)k * ws;
+            for (uint16_t i = 0; i < n; i++) {
+                Mc[i] -= Jck * Gk[i];
             }
-            Mc[i] = v;
         }
     }
     /* S = M H^T + Q, exactly symmetric; H^T's column c: +1 at a + c, -1 at c, -J[c][k] at e0 + k */
@@ -100,19 +160,24 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
         x[i] += dx;
     }
     for (uint16_t i = 0; i < n; i++) {
-        float *restrict row = &LSLAM_DKF(P, st, i, 0);
+        float *restrict row = &LSLAM_DKF(P, st, i, i); /* from the diagonal on */
+        const float *restrict Mi = M + i;
+        const size_t len = (size_t)(n - i);
         float g[3] = {0.0f, 0.0f, 0.0f};
         for (int c = 0; c < D; c++) {
             g[c] = G[(size_t)c * ws + i];
         }
-        for (uint16_t j = 0; j < n; j++) {
-            float v = g[0] * M[j];
+        for (size_t j = 0; j < len; j++) {
+            float v = g[0] * Mi[j];
             for (int c = 1; c < D; c++) {
-                v += g[c] * M[(size_t)c * ws + j];
+                v += g[c] * Mi[(size_t)c * ws + j];
             }
             row[j] -= v;
         }
     }
+#ifdef LSLAM_DKF_POISON
+    lslam_dkf_poison(P, st, n);
+#endif
     const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
     return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
 }
@@ -168,7 +233,8 @@ static inline float lslam_dkf_eta_posterior(const float *x, const float *P, uint
             const int d = s % D;
             const float *Jl = J + (size_t)(D * E * l + E * d);
             const uint16_t j = (uint16_t)(a[l] + d);
-            float v = LSLAM_DKF(P, st, i, j) - LSLAM_DKF(P, st, i, d) - LSLAM_DKF(P, st, c, j) + LSLAM_DKF(P, st, c, d);
+            float v = lslam_dkf_get(P, st, i, j) - lslam_dkf_get(P, st, (uint32_t)d, i) -
+                      lslam_dkf_get(P, st, (uint32_t)c, j) + lslam_dkf_get(P, st, (uint32_t)c, (uint32_t)d);
             for (int q = 0; q < E; q++) {
                 v += Cpe[E * c + q] * Jl[q] + Jk[q] * Cpe[E * d + q];
                 for (int t = 0; t < E; t++) {
@@ -360,33 +426,21 @@ static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint
         }
         eta[c] += sqrtf(var) * lslam_rng_normal(rng);
         const float r = (eta[c] - x[e]) / var;
-        for (uint16_t i = 0; i < n; i++) {
-            col[i] = LSLAM_DKF(P, st, e, i); /* a copy of row e: it is overwritten below */
-        }
-        /* every row but those of the components drawn so far (not read again) */
+        lslam_dkf_row_get(P, st, n, e, col); /* a copy of row e: it is overwritten below */
+        /* every row but those of the components drawn so far (not read again), the upper
+         * triangle */
         for (uint16_t i = 0; i < n; i++) {
             if (i >= e0 && i <= e) {
                 continue;
             }
             x[i] += col[i] * r;
-            float *restrict row = &LSLAM_DKF(P, st, i, 0);
+            float *restrict row = &LSLAM_DKF(P, st, i, i);
+            const float *ci_col = col + i;
+            const size_t len = (size_t)(n - i);
             const float ci = col[i] / var;
-            for (uint16_t j = 0; j < n; j++) {
-                row[j] -= ci * col[j];
+            for (size_t j = 0; j < len; j++) {
+                row[j] -= ci * ci_col[j];
             }
-        }
-    }
-}
-
-/* P exactly symmetric (the average of its two triangles). O(n^2): when the layout changes, not
- * per update */
-static inline void lslam_dkf_symmetrise(float *P, uint16_t st, uint16_t n)
-{
-    for (uint16_t i = 1; i < n; i++) {
-        for (uint16_t j = 0; j < i; j++) {
-            const float v = 0.5f * (LSLAM_DKF(P, st, i, j) + LSLAM_DKF(P, st, j, i));
-            LSLAM_DKF(P, st, i, j) = v;
-            LSLAM_DKF(P, st, j, i) = v;
         }
     }
 }
@@ -409,9 +463,14 @@ static inline int lslam_dkf_check(float *x, float *P, uint16_t st, uint16_t n, f
     return ok ? 0 : -1;
 }
 
-/* swap the D-blocks at a and b (rows, columns and means). O(D n) */
+/* swap the D-blocks at a and b (rows, columns and means; the rows and columns made whole from
+ * the upper triangle first). O(D n) */
 static inline void lslam_dkf_swap(float *x, float *P, uint16_t st, uint16_t n, int D, uint16_t a, uint16_t b)
 {
+    for (int c = 0; c < D; c++) {
+        lslam_dkf_mirror_cross(P, st, n, (uint16_t)(a + c));
+        lslam_dkf_mirror_cross(P, st, n, (uint16_t)(b + c));
+    }
     for (int c = 0; c < D; c++) {
         for (uint16_t j = 0; j < n; j++) {
             const float t = LSLAM_DKF(P, st, a + c, j);
@@ -439,7 +498,7 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
     const uint16_t a = n;
     for (uint16_t i = 0; i < n; i++) {
         for (int c = 0; c < D; c++) {
-            const float v = correlated ? LSLAM_DKF(P, st, i, c) : 0.0f;
+            const float v = correlated ? lslam_dkf_get(P, st, i, (uint32_t)c) : 0.0f;
             LSLAM_DKF(P, st, i, a + c) = v;
             LSLAM_DKF(P, st, a + c, i) = v;
         }
@@ -558,7 +617,7 @@ static inline void lslam_dkf_given_robot(const float *P, uint16_t st, int D, uin
     float Puu[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     for (int c = 0; c < D; c++) {
         for (int d = 0; d < D; d++) {
-            C[D * c + d] = LSLAM_DKF(P, st, a + c, d) + (Cx != NULL ? Cx[D * c + d] : 0.0f);
+            C[D * c + d] = LSLAM_DKF(P, st, d, a + c) + (Cx != NULL ? Cx[D * c + d] : 0.0f);
         }
         for (int d = c; d < D; d++) {
             Puu[lslam_sym_index(D, c, d)] = LSLAM_DKF(P, st, a + c, a + d);
@@ -590,7 +649,7 @@ static inline void lslam_dkf_dep(const float *P, uint16_t st, int D, uint16_t a,
     float C[9];
     for (int c = 0; c < D; c++) {
         for (int d = 0; d < D; d++) {
-            C[D * c + d] = LSLAM_DKF(P, st, a + c, d);
+            C[D * c + d] = LSLAM_DKF(P, st, d, a + c);
         }
     }
     const int zero = lslam_all_zero(C, D * D);
@@ -693,13 +752,15 @@ static inline float lslam_dkf_ci_weight(int D, const float *Pp, const float *Pj,
     return best_w;
 }
 
-/* the re-entry's scaling of the active state's covariance: P / w over the n x n in use. O(n^2) */
+/* the re-entry's scaling of the active state's covariance: P / w over the n x n in use (its
+ * upper triangle). O(n^2) */
 static inline void lslam_dkf_scale(float *P, uint16_t st, uint16_t n, float w)
 {
     const float iw = 1.0f / w;
     for (uint16_t i = 0; i < n; i++) {
-        float *row = &LSLAM_DKF(P, st, i, 0);
-        for (uint16_t j = 0; j < n; j++) {
+        float *row = &LSLAM_DKF(P, st, i, i);
+        const size_t len = (size_t)(n - i);
+        for (size_t j = 0; j < len; j++) {
             row[j] *= iw;
         }
     }

@@ -362,7 +362,7 @@ static void motion_prop(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
     float S[6][6];
     for (int c = 0; c < 3; c++) {
         for (int d = 0; d < 3; d++) {
-            S[c][d] = LSLAM_DKF(pt->P, DIM3, c, d);
+            S[c][d] = lslam_dkf_get(pt->P, DIM3, (uint32_t)c, (uint32_t)d);
             S[c][3 + d] = pt->Cpe[3 * c + d];
             S[3 + d][c] = pt->Cpe[3 * c + d];
             S[3 + c][3 + d] = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
@@ -631,7 +631,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         if (far > 0.0f) {
             float tr = prop ? Se[0] + Se[3] + Se[5] : 0.0f;
             for (int c = 0; c < 3; c++) {
-                tr += LSLAM_DKF(P, DIM3, a + c, a + c) - 2.0f * LSLAM_DKF(P, DIM3, a + c, c) +
+                tr += LSLAM_DKF(P, DIM3, a + c, a + c) - 2.0f * LSLAM_DKF(P, DIM3, c, a + c) +
                       LSLAM_DKF(P, DIM3, c, c) + f->Q[k][lslam_sym_index(3, c, c)];
             }
             if (y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * tr) {
@@ -641,7 +641,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         for (int c = 0; c < 3; c++) {
             for (int d = c; d < 3; d++) {
                 const int q = lslam_sym_index(3, c, d);
-                S[q] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, a + c, d) -
+                S[q] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, d, a + c) -
                        LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
@@ -972,7 +972,6 @@ static int reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, uint16
         float Pp[6];
         block(pt->P, 0u, Pp);
         const float w = lslam_dkf_ci_weight(3, Pp, lm->P, dep, f->Q[k], prm->ci_w_min, prm->ci_w_max);
-        lslam_dkf_symmetrise(pt->P, DIM3, dim(pt));
         lslam_dkf_scale(pt->P, DIM3, dim(pt), w);
         for (int q = 0; q < 9; q++) { /* the rotation proposal's deviation is on the active side */
             pt->Cpe[q] /= w;

@@ -414,8 +414,9 @@ static void covariance_intersection_bounds_the_joint(void **state)
                             const int c = i - D, d = j - D;
                             want = C[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
                         }
-                        assert_true(fabs((double)Pd[i * n + j] - want) <= 1e-6 * (1.0 + fabs(want)));
-                        M[i * n + j] = (double)Pd[i * n + j] - J[i * n + j];
+                        const double got = lslam_dkf_get(Pd, (uint16_t)n, (uint32_t)i, (uint32_t)j);
+                        assert_true(fabs(got - want) <= 1e-6 * (1.0 + fabs(want)));
+                        M[i * n + j] = got - J[i * n + j];
                     }
                 const int bound = psd(M, n, 1e-4);
                 if (!shortfall) {
@@ -594,8 +595,6 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
             lslam_rng_seed(&r1, (uint64_t)(trial + 1));
             lslam_dkf_eta_draw(E, mu1, Sig1, &r1, eta1);
             lslam_dkf_eta_condition_prior(x1, P1, NMAX, D, E, Se, Cpe, eta1);
-            for (int c = 0; c < D; c++)
-                for (int d = 0; d < c; d++) P1[c * NMAX + d] = P1[d * NMAX + c];
             for (int k = 0; k < m; k++) {
                 float zk[3];
                 for (int c = 0; c < D; c++) {
@@ -644,7 +643,8 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 assert_true(e1 < 2e-4 && e2 < 2e-4);
                 for (int j = 0; j < n; j++) {
                     const double sc = si * sqrt(S[j * N + j]);
-                    const double f1 = fabs(P1[i * NMAX + j] - Pst[i * N + j]) / sc, f2 = fabs(P2[i * NMAX + j] - Pst[i * N + j]) / sc;
+                    const double f1 = fabs(lslam_dkf_get(P1, NMAX, (uint32_t)i, (uint32_t)j) - Pst[i * N + j]) / sc,
+                                 f2 = fabs(lslam_dkf_get(P2, NMAX, (uint32_t)i, (uint32_t)j) - Pst[i * N + j]) / sc;
                     worst = fmax(worst, fmax(f1, f2));
                     assert_true(f1 < 2e-4 && f2 < 2e-4);
                 }

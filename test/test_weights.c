@@ -17,6 +17,7 @@
 
 #include <cmocka.h>
 
+#include "densekf.h"
 #include "helpers.h"
 #include "internal.h"
 
@@ -72,9 +73,9 @@ static pred_t dense_pred(const lslam_filter_t *f, const lslam_particle_t *pt, ls
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) {
             if (i < 2 && j < 2) {
-                C[i][j] = pt->P[idx[i] * st + idx[j]];
+                C[i][j] = lslam_dkf_get(pt->P, st, (uint32_t)idx[i], (uint32_t)idx[j]);
             } else if (a >= 0) {
-                C[i][j] = pt->P[idx[i] * st + idx[j]];
+                C[i][j] = lslam_dkf_get(pt->P, st, (uint32_t)idx[i], (uint32_t)idx[j]);
             } else if (i >= 2 && j >= 2) {
                 const float Pl[2][2] = {{lm->P[0], lm->P[1]}, {lm->P[1], lm->P[2]}};
                 C[i][j] = Pl[i - 2][j - 2];
@@ -185,7 +186,7 @@ static double joint_ll(const lslam_filter_t *f, const lslam_obs_t o[2])
             idx[3 + 2 * j] = a + 1;
         }
         for (int i = 0; i < 6; i++)
-            for (int j = 0; j < 6; j++) C[i][j] = pt->P[idx[i] * st + idx[j]];
+            for (int j = 0; j < 6; j++) C[i][j] = lslam_dkf_get(pt->P, st, (uint32_t)idx[i], (uint32_t)idx[j]);
         if (f->prm.heading_proposal) {
             C[6][6] = pt->hp[0];
             C[0][6] = C[6][0] = pt->hp[1];
