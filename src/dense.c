@@ -11,7 +11,7 @@
 #include "densekf.h"
 #include "internal.h"
 
-#define PIJ(pt, s, i, j) ((pt)->P[(size_t)(i) * (s) + (size_t)(j)])
+#define PIJ(pt, s, i, j) LSLAM_DKF((pt)->P, (s), (i), (j)) /* i <= j (densekf.h) */
 
 static uint16_t dense_dim(const lslam_particle_t *pt)
 {
@@ -518,9 +518,10 @@ static void observe_exact(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
 
 static void dense_pos_cov(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3])
 {
-    cov[0] = pt->P[0];
-    cov[1] = pt->P[1];
-    cov[2] = pt->P[f->dense_stride + 1u];
+    const uint16_t st = f->dense_stride;
+    cov[0] = PIJ(pt, st, 0, 0);
+    cov[1] = PIJ(pt, st, 0, 1);
+    cov[2] = PIJ(pt, st, 1, 1);
 }
 
 static uint16_t slots_bounded(const lslam_params_t *prm)

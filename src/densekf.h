@@ -2,8 +2,8 @@
  * 2 (planar) or 3 (6-DoF): one implementation for both, each function static inline with D a
  * constant at its call sites, so the compiler unrolls the loops over D and vectorises the loops
  * over the state. The state is x = [p (D), theta_1 (D), ..., theta_K (D), (extra)] with its
- * covariance P, row-major with row stride st, kept in its upper triangle (lslam_dkf_get); n is
- * the state size in use.
+ * covariance P, the upper triangle packed row after row for a capacity of st states (row i holds
+ * (i, i) .. (i, st - 1); st (st + 1) / 2 floats, LSLAM_DKF_SIZE); n is the state size in use.
  * The measurement of the landmark block at index a is the relative position z = theta - p
  * (- J e_last: an optional extra state at index e = n - 1 entering each component with
  * coefficient J[c], the planar heading proposal's deviation) with noise Q, packed symmetric:
@@ -19,46 +19,44 @@
 #include "lslam/rng.h"
 #include "mat.h"
 
-#define LSLAM_DKF(P, st, i, j) ((P)[(size_t)(i) * (st) + (size_t)(j)])
+/* offset of entry (i, j), i <= j, in the packed upper triangle of capacity st */
+static inline size_t lslam_dkf_off(uint16_t st, uint32_t i, uint32_t j)
+{
+    return (size_t)i * st - (size_t)i * (i + 1u) / 2u + j;
+}
+/* floats of rows 0 .. n - 1 of the packed triangle (what a copy of an n-state filter takes) */
+static inline size_t lslam_dkf_rows_size(uint16_t st, uint16_t n)
+{
+    return lslam_dkf_off(st, n, n);
+}
+/* row i of the packed triangle: q[j] = P(i, j) for j >= i */
+static inline const float *lslam_dkf_row_base(const float *P, uint16_t st, uint32_t i)
+{
+    return P + ((size_t)i * st - (size_t)i * (i + 1u) / 2u);
+}
+/* entry (i, j) of P, i <= j (a row of the upper triangle is contiguous: &LSLAM_DKF(P, st, i, j)
+ * + k is entry (i, j + k)) */
+#define LSLAM_DKF(P, st, i, j) ((P)[lslam_dkf_off((st), (uint32_t)(i), (uint32_t)(j))])
 
-/* P is symmetric and kept in its upper triangle (i <= j): the updates, O(n^2), write only that
- * half, so the strict lower triangle is stale and never read. Entry (i, j) of P for any i, j */
+/* entry (i, j) of the symmetric P for any i, j */
 static inline float lslam_dkf_get(const float *P, uint16_t st, uint32_t i, uint32_t j)
 {
     return i <= j ? LSLAM_DKF(P, st, i, j) : LSLAM_DKF(P, st, j, i);
 }
 
-/* out[i] = P(r, i), i < n: row r of the symmetric P (column r above the diagonal), for the last
- * rows, almost all of which is that column. O(n) */
+/* out[i] = P(r, i), i < n: row r of the symmetric P, column r above the diagonal (walked by
+ * the offset's step from row i to i + 1, st - i - 1), from it on row r. O(n) */
 static inline void lslam_dkf_row_get(const float *P, uint16_t st, uint16_t n, uint16_t r, float *restrict out)
 {
-    for (uint16_t i = 0; i < n; i++) {
-        out[i] = lslam_dkf_get(P, st, i, r);
+    const uint16_t k = r < n ? r : n;
+    size_t o = r; /* (0, r) */
+    for (uint16_t i = 0; i < k; i++) {
+        out[i] = P[o];
+        o += (size_t)st - i - 1u;
     }
-}
-
-#ifdef LSLAM_DKF_POISON
-/* a check build's proof that the strict lower triangle is never read (test/golden.sh): NaN written
- * over it after every update, the estimates must come out bit-identical */
-static inline void lslam_dkf_poison(float *P, uint16_t st, uint16_t n)
-{
-    for (uint16_t i = 1; i < n; i++) {
-        for (uint16_t j = 0; j < i; j++) {
-            LSLAM_DKF(P, st, i, j) = NAN;
-        }
-    }
-}
-#endif
-
-/* the strict lower triangle of rows and columns r made current (copied from the upper one), for
- * the operations that move whole rows and columns. O(n) */
-static inline void lslam_dkf_mirror_cross(float *P, uint16_t st, uint16_t n, uint16_t r)
-{
-    for (uint16_t j = 0; j < r; j++) {
-        LSLAM_DKF(P, st, r, j) = LSLAM_DKF(P, st, j, r);
-    }
-    for (uint16_t i = (uint16_t)(r + 1u); i < n; i++) {
-        LSLAM_DKF(P, st, i, r) = LSLAM_DKF(P, st, r, i);
+    const float *row = P + o; /* (r, r) when k = r */
+    for (size_t i = k; i < n; i++) {
+        out[i] = row[i - k];
     }
 }
 
@@ -72,11 +70,10 @@ static inline int lslam_sym_index(int D, int c, int d)
  * extra states (E = 0..D) at the end of the state (indices n - E .. n - 1) entering it as
  * z = theta - p - J e (J row-major D x E: the proposals' deviation; NULL when E = 0):
  * M = H P (D rows of the workspace M, row stride ws), S = M H^T + Q, G = P H^T S^-1 (workspace G),
- * x += G y, P -= G M on the upper triangle only (j >= i, half the work of the whole n x n; G M
- * is symmetric, G = M^T S^-1). M is read from rows a + c, c and the extra states' of the
- * symmetric P (above a row's diagonal, its column), the update runs over
- * contiguous rows. Returns the log-likelihood of z, NAN when S is not positive definite (nothing
- * changed then). O(D n^2 / 2) */
+ * x += G y, P -= G M on the upper triangle (G M is symmetric, G = M^T S^-1). M is read from
+ * rows a + c, c and the extra states' of the symmetric P (above a row's diagonal, its column),
+ * the update runs over the contiguous packed rows. Returns the log-likelihood of z, NAN when S is
+ * not positive definite (nothing changed then). O(D n^2 / 2) */
 static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
                                      uint16_t a, const float *z, const float *Q, const float *J, int E,
                                      float *restrict M, float *restrict G, size_t ws)
@@ -89,21 +86,31 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
     /* M_c = row a + c - row c (- J row e0 + k): above the block at a, row a + c is the entries
      * a .. a + D - 1 of each row i; from the block on, the rows themselves */
     const uint16_t ab = (uint16_t)(a + D);
+    const float *rob[3]; /* rob[c][i] = P(c, i) for i >= c: the robot's rows */
+    for (int c = 0; c < D; c++) {
+        rob[c] = lslam_dkf_row_base(P, st, (uint32_t)c);
+    }
+    size_t o = a; /* (i, a), from row i to i + 1 by st - i - 1 */
     for (uint16_t i = 0; i < a; i++) {
-        const float *ri = &LSLAM_DKF(P, st, i, a);
+        const float *ri = P + o;
         for (int c = 0; c < D; c++) {
-            M[(size_t)c * ws + i] = ri[c] - lslam_dkf_get(P, st, (uint32_t)c, i);
+            M[(size_t)c * ws + i] = ri[c] - (i >= c ? rob[c][i] : P[o - a + (size_t)c]); /* (i, c) */
         }
+        o += (size_t)st - i - 1u;
     }
     for (int c = 0; c < D; c++) {
         float *restrict Mc = M + (size_t)c * ws;
         for (int d = 0; d < D; d++) {
             Mc[a + d] = lslam_dkf_get(P, st, (uint32_t)(a + c), (uint32_t)(a + d)) - LSLAM_DKF(P, st, c, a + d);
         }
-        const float *rac = &LSLAM_DKF(P, st, a + c, 0);
-        const float *rc = &LSLAM_DKF(P, st, c, 0);
-        for (uint16_t i = ab; i < n; i++) {
-            Mc[i] = rac[i] - rc[i];
+        if (ab < n) {
+            const float *rac = &LSLAM_DKF(P, st, a + c, ab); /* entries (a + c, ab ..) */
+            const float *rc = &LSLAM_DKF(P, st, c, ab);
+            float *restrict Mab = Mc + ab;
+            const size_t len = (size_t)(n - ab);
+            for (size_t i = 0; i < len; i++) {
+                Mab[i] = rac[i] - rc[i];
+            }
         }
         for (int k = 0; k < E; k++) {
             const float Jck = J[E * c + k];
@@ -159,8 +166,8 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
         }
         x[i] += dx;
     }
-    for (uint16_t i = 0; i < n; i++) {
-        float *restrict row = &LSLAM_DKF(P, st, i, i); /* from the diagonal on */
+    float *restrict row = P; /* row i from the diagonal on: (i, i), stepping by st - i */
+    for (uint16_t i = 0; i < n; row += (size_t)st - i, i++) {
         const float *restrict Mi = M + i;
         const size_t len = (size_t)(n - i);
         float g[3] = {0.0f, 0.0f, 0.0f};
@@ -175,9 +182,6 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
             row[j] -= v;
         }
     }
-#ifdef LSLAM_DKF_POISON
-    lslam_dkf_poison(P, st, n);
-#endif
     const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
     return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
 }
@@ -366,7 +370,7 @@ static inline void lslam_dkf_eta_condition_prior(float *x, float *P, uint16_t st
         const float r = (eta[c] - me[c]) / v;
         for (int i = 0; i < D; i++) {
             x[i] += C[E * i + c] * r;
-            for (int j = 0; j < D; j++) {
+            for (int j = i; j < D; j++) {
                 LSLAM_DKF(P, st, i, j) -= C[E * i + c] * C[E * j + c] / v;
             }
         }
@@ -389,21 +393,20 @@ static inline void lslam_dkf_eta_condition_prior(float *x, float *P, uint16_t st
 static inline void lslam_dkf_eta_append(float *x, float *P, uint16_t st, uint16_t n, int D, int E, const float *Se,
                                         const float *Cpe)
 {
-    const uint16_t ne = (uint16_t)(n + (uint16_t)E);
     for (int q = 0; q < E; q++) {
         const uint16_t e = (uint16_t)(n + q);
-        for (uint16_t i = 0; i < ne; i++) {
-            LSLAM_DKF(P, st, i, e) = 0.0f;
-            LSLAM_DKF(P, st, e, i) = 0.0f;
+        size_t o = e; /* (i, e), from row i to i + 1 by st - i - 1 */
+        for (uint16_t i = 0; i <= e; i++) {
+            P[o] = 0.0f;
+            o += (size_t)st - i - 1u;
         }
     }
     for (int q = 0; q < E; q++) {
         const uint16_t e = (uint16_t)(n + q);
         for (int c = 0; c < D; c++) {
             LSLAM_DKF(P, st, c, e) = Cpe[E * c + q];
-            LSLAM_DKF(P, st, e, c) = Cpe[E * c + q];
         }
-        for (int t = 0; t < E; t++) {
+        for (int t = q; t < E; t++) {
             LSLAM_DKF(P, st, e, n + t) = Se[E * q + t];
         }
         x[e] = 0.0f;
@@ -429,12 +432,12 @@ static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint
         lslam_dkf_row_get(P, st, n, e, col); /* a copy of row e: it is overwritten below */
         /* every row but those of the components drawn so far (not read again), the upper
          * triangle */
-        for (uint16_t i = 0; i < n; i++) {
+        float *restrict row = P; /* (i, i), stepping by st - i */
+        for (uint16_t i = 0; i < n; row += (size_t)st - i, i++) {
             if (i >= e0 && i <= e) {
                 continue;
             }
             x[i] += col[i] * r;
-            float *restrict row = &LSLAM_DKF(P, st, i, i);
             const float *ci_col = col + i;
             const size_t len = (size_t)(n - i);
             const float ci = col[i] / var;
@@ -452,8 +455,8 @@ static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint
 static inline int lslam_dkf_check(float *x, float *P, uint16_t st, uint16_t n, float lo, uint32_t *repairs)
 {
     int ok = 1;
-    for (uint16_t i = 0; i < n; i++) {
-        float *d = &LSLAM_DKF(P, st, i, i);
+    float *d = P; /* (i, i), stepping by st - i */
+    for (uint16_t i = 0; i < n; d += (size_t)st - i, i++) {
         ok = ok && isfinite(x[i]) && isfinite(*d);
         if (*d < lo) {
             *d = lo;
@@ -463,28 +466,30 @@ static inline int lslam_dkf_check(float *x, float *P, uint16_t st, uint16_t n, f
     return ok ? 0 : -1;
 }
 
-/* swap the D-blocks at a and b (rows, columns and means; the rows and columns made whole from
- * the upper triangle first). O(D n) */
+/* swap the D-blocks at a < b (rows, columns and means): D transpositions of the indices
+ * u = a + c, v = b + c, each exchanging (k, u) with (k, v) for every other k and (u, u) with
+ * (v, v). O(D n) */
 static inline void lslam_dkf_swap(float *x, float *P, uint16_t st, uint16_t n, int D, uint16_t a, uint16_t b)
 {
     for (int c = 0; c < D; c++) {
-        lslam_dkf_mirror_cross(P, st, n, (uint16_t)(a + c));
-        lslam_dkf_mirror_cross(P, st, n, (uint16_t)(b + c));
-    }
-    for (int c = 0; c < D; c++) {
-        for (uint16_t j = 0; j < n; j++) {
-            const float t = LSLAM_DKF(P, st, a + c, j);
-            LSLAM_DKF(P, st, a + c, j) = LSLAM_DKF(P, st, b + c, j);
-            LSLAM_DKF(P, st, b + c, j) = t;
+        const uint32_t u = (uint32_t)a + (uint32_t)c;
+        const uint32_t v = (uint32_t)b + (uint32_t)c;
+        for (uint32_t k = 0; k < n; k++) {
+            if (k == u || k == v) {
+                continue;
+            }
+            float *pu = k <= u ? &LSLAM_DKF(P, st, k, u) : &LSLAM_DKF(P, st, u, k);
+            float *pv = k <= v ? &LSLAM_DKF(P, st, k, v) : &LSLAM_DKF(P, st, v, k);
+            const float t = *pu;
+            *pu = *pv;
+            *pv = t;
         }
-        for (uint16_t i = 0; i < n; i++) {
-            const float t = LSLAM_DKF(P, st, i, a + c);
-            LSLAM_DKF(P, st, i, a + c) = LSLAM_DKF(P, st, i, b + c);
-            LSLAM_DKF(P, st, i, b + c) = t;
-        }
-        const float t = x[a + c];
-        x[a + c] = x[b + c];
-        x[b + c] = t;
+        const float t = LSLAM_DKF(P, st, u, u);
+        LSLAM_DKF(P, st, u, u) = LSLAM_DKF(P, st, v, v);
+        LSLAM_DKF(P, st, v, v) = t;
+        const float tx = x[u];
+        x[u] = x[v];
+        x[v] = tx;
     }
 }
 
@@ -498,9 +503,7 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
     const uint16_t a = n;
     for (uint16_t i = 0; i < n; i++) {
         for (int c = 0; c < D; c++) {
-            const float v = correlated ? lslam_dkf_get(P, st, i, (uint32_t)c) : 0.0f;
-            LSLAM_DKF(P, st, i, a + c) = v;
-            LSLAM_DKF(P, st, a + c, i) = v;
+            LSLAM_DKF(P, st, i, a + c) = correlated ? lslam_dkf_get(P, st, i, (uint32_t)c) : 0.0f;
         }
     }
     for (int c = 0; c < D; c++) {
@@ -508,7 +511,6 @@ static inline void lslam_dkf_append(float *x, float *P, uint16_t st, uint16_t n,
             const float r = correlated ? LSLAM_DKF(P, st, c, d) : 0.0f;
             const float v = r + C[lslam_sym_index(D, c, d)];
             LSLAM_DKF(P, st, a + c, a + d) = v;
-            LSLAM_DKF(P, st, a + d, a + c) = v;
         }
         x[a + c] = m[c];
     }

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "clock.h"
+#include "densekf.h"
 #include "internal.h"
 
 /* index widths against the capacities (config.h range-checks each capacity alone) */
@@ -240,8 +241,9 @@ lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const ls
         lslam_grid_reset(pt);
         pt->x[0] = start->x_m;
         pt->x[1] = start->y_m;
-        pt->P[0] = pt->P[1] = 0.0f;
-        pt->P[f->dense_stride] = pt->P[f->dense_stride + 1u] = 0.0f;
+        LSLAM_DKF(pt->P, f->dense_stride, 0, 0) = 0.0f;
+        LSLAM_DKF(pt->P, f->dense_stride, 0, 1) = 0.0f;
+        LSLAM_DKF(pt->P, f->dense_stride, 1, 1) = 0.0f;
 #if LSLAM_WITH_PAPER
         pt->track_head = 0u;
         pt->track_len = 0u;
@@ -498,7 +500,7 @@ static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const 
     memcpy(dst->lm, src->lm, sizeof(dst->lm[0]) * src->n_lm);
     const size_t n = 2u + 2u * (size_t)src->n_active;
     memcpy(dst->x, src->x, sizeof(float) * n);
-    memcpy(dst->P, src->P, sizeof(float) * n * f->dense_stride);
+    memcpy(dst->P, src->P, sizeof(float) * lslam_dkf_rows_size(f->dense_stride, (uint16_t)n));
     if (f->variant->copy_extra != NULL) {
         f->variant->copy_extra(dst, src);
     }
@@ -647,9 +649,9 @@ lslam_status_t lslam_landmark_get(const lslam_filter_t *f, uint16_t particle, ui
         const uint16_t a = (uint16_t)(2u + 2u * lm->slot);
         out->m[0] = pt->x[a];
         out->m[1] = pt->x[a + 1u];
-        out->P[0] = pt->P[(size_t)a * st + a];
-        out->P[1] = pt->P[(size_t)a * st + a + 1u];
-        out->P[2] = pt->P[(size_t)(a + 1u) * st + a + 1u];
+        out->P[0] = LSLAM_DKF(pt->P, st, a, a);
+        out->P[1] = LSLAM_DKF(pt->P, st, a, a + 1u);
+        out->P[2] = LSLAM_DKF(pt->P, st, a + 1u, a + 1u);
         out->active = 1u;
     } else {
         out->m[0] = lm->m[0];

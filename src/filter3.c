@@ -154,14 +154,12 @@ lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const
         pt->n_active = 0u;
         memset(pt->Seta, 0, sizeof(pt->Seta));
         memset(pt->Cpe, 0, sizeof(pt->Cpe));
-        for (int c = 0; c < 6; c++) { /* the position's block; FastSLAM 2.0's whole pose Gaussian */
-            if (c < 3) {
-                pt->x[c] = p0[c];
-            }
-            for (int d = 0; d < 6; d++) {
-                LSLAM_DKF(pt->P, DIM3, c, d) = 0.0f;
-            }
+        for (int c = 0; c < 3; c++) {
+            pt->x[c] = p0[c];
         }
+        /* the position's block (packed); FastSLAM 2.0's whole pose Gaussian (6 x 6) */
+        const size_t nz = lslam_dkf_rows_size(DIM3, 3u);
+        memset(pt->P, 0, (nz > 36u ? nz : 36u) * sizeof(float));
     }
     lslam_pf_reset(&f->pf, prm->n_particles);
     f->initialised = 1u;
@@ -247,7 +245,21 @@ static void chol3_psd(const float Q[6], float L[6])
 
 /* ---- FastSLAM 2.0's pose Gaussian: mean (p, R), covariance S over [dp, dtheta] (R_true =
  * R exp([dtheta]x)), 6 x 6 in the top-left of the dense array ---------------------------------- */
-#define SG(pt, i, j) LSLAM_DKF((pt)->P, DIM3, i, j)
+#define SG(pt, i, j) ((pt)->P[(i) * 6 + (j)]) /* full 6 x 6 at the start of the dense array */
+
+/* the position's covariance (packed): FastSLAM 2.0's pose Gaussian's, else the dense filter's */
+static void pos_block(const lslam3_filter_t *f, const lslam3_particle_t *pt, float out[6])
+{
+    if (f->prm.variant == LSLAM3_FASTSLAM2) {
+        for (int c = 0; c < 3; c++) {
+            for (int d = c; d < 3; d++) {
+                out[lslam_sym_index(3, c, d)] = SG(pt, c, d);
+            }
+        }
+    } else {
+        block(pt->P, 0u, out);
+    }
+}
 
 /* [a]x */
 static void skew(const float a[3], float K[9])
@@ -371,10 +383,10 @@ static void motion_prop(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
     gauss_motion(f, pt, dt, S);
     for (int c = 0; c < 3; c++) {
         for (int d = 0; d < 3; d++) {
-            LSLAM_DKF(pt->P, DIM3, c, d) = S[c][d];
             pt->Cpe[3 * c + d] = S[c][3 + d];
         }
         for (int d = c; d < 3; d++) {
+            LSLAM_DKF(pt->P, DIM3, c, d) = S[c][d];
             pt->Seta[lslam_sym_index(3, c, d)] = S[3 + c][3 + d];
         }
     }
@@ -423,9 +435,6 @@ static void motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt)
             for (int d = c; d < 3; d++) {
                 const float q = Q[lslam_sym_index(3, c, d)];
                 LSLAM_DKF(pt->P, DIM3, c, d) += q;
-                if (d != c) {
-                    LSLAM_DKF(pt->P, DIM3, d, c) += q;
-                }
             }
         }
     }
@@ -529,12 +538,11 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     lslam3_filter_t *f = ((const step_ctx_t *)ctx)->f;
     lslam3_particle_t *d = &f->particle[dst];
     const lslam3_particle_t *s = &f->particle[src];
-    const uint16_t n = f->prm.variant == LSLAM3_FASTSLAM2 ? 6u : dim(s); /* FastSLAM 2.0: its pose Gaussian */
+    const int fs2 = f->prm.variant == LSLAM3_FASTSLAM2;
+    const uint16_t n = fs2 ? 6u : dim(s); /* FastSLAM 2.0: its pose Gaussian (6 x 6) */
     memcpy(d->R, s->R, sizeof(d->R));
     memcpy(d->x, s->x, (size_t)n * sizeof(float));
-    for (uint16_t i = 0; i < n; i++) {
-        memcpy(&LSLAM_DKF(d->P, DIM3, i, 0), &LSLAM_DKF(s->P, DIM3, i, 0), (size_t)n * sizeof(float));
-    }
+    memcpy(d->P, s->P, (fs2 ? 36u : lslam_dkf_rows_size(DIM3, n)) * sizeof(float));
     memcpy(d->slot_lm, s->slot_lm, (size_t)s->n_active * sizeof(uint16_t));
     memcpy(d->lm, s->lm, (size_t)s->n_lm * sizeof(lslam3_landmark_t));
     memcpy(d->Seta, s->Seta, sizeof(d->Seta));
@@ -623,16 +631,23 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
     const int prop = f->prm.rotation_proposal != 0u;
     float y[3];
     float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    const float *rr[3]; /* the robot's rows: rr[c][j] = P(c, j), j >= c */
+    for (int c = 0; c < 3; c++) {
+        rr[c] = lslam_dkf_row_base(P, DIM3, (uint32_t)c);
+    }
     if (lm->slot != LSLAM_NONE) {
         const uint16_t a = slot_index(lm->slot);
         for (int c = 0; c < 3; c++) {
             y[c] = f->z[k][c] - (pt->x[a + c] - pt->x[c]);
         }
+        const float *ra[3]; /* ra[c][j] = P(a + c, j), j >= a + c */
+        for (int c = 0; c < 3; c++) {
+            ra[c] = lslam_dkf_row_base(P, DIM3, a + (uint32_t)c);
+        }
         if (far > 0.0f) {
             float tr = prop ? Se[0] + Se[3] + Se[5] : 0.0f;
             for (int c = 0; c < 3; c++) {
-                tr += LSLAM_DKF(P, DIM3, a + c, a + c) - 2.0f * LSLAM_DKF(P, DIM3, c, a + c) +
-                      LSLAM_DKF(P, DIM3, c, c) + f->Q[k][lslam_sym_index(3, c, c)];
+                tr += ra[c][a + c] - 2.0f * rr[c][a + c] + rr[c][c] + f->Q[k][lslam_sym_index(3, c, c)];
             }
             if (y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * tr) {
                 return 1;
@@ -641,8 +656,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         for (int c = 0; c < 3; c++) {
             for (int d = c; d < 3; d++) {
                 const int q = lslam_sym_index(3, c, d);
-                S[q] = LSLAM_DKF(P, DIM3, a + c, a + d) - LSLAM_DKF(P, DIM3, d, a + c) -
-                       LSLAM_DKF(P, DIM3, c, a + d) + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
+                S[q] = ra[c][a + d] - rr[d][a + c] - rr[c][a + d] + rr[c][d] + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
         /* sampled association: -1 not drawn, else drawn_marginal's 1 / 0 / 2 */
@@ -670,7 +684,7 @@ static int eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t 
         for (int c = 0; c < 3; c++) {
             for (int d = c; d < 3; d++) {
                 const int q = lslam_sym_index(3, c, d);
-                S[q] = lm->P[q] + LSLAM_DKF(P, DIM3, c, d) + f->Q[k][q] + (prop ? Se[q] : 0.0f);
+                S[q] = lm->P[q] + rr[c][d] + f->Q[k][q] + (prop ? Se[q] : 0.0f);
             }
         }
         if (far > 0.0f && y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > far * (S[0] + S[3] + S[5])) {
@@ -1009,7 +1023,7 @@ static uint16_t start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k)
     } else if (f->prm.variant != LSLAM3_EXACT) {
         /* frozen (FastSLAM: its EKF; the sampled pose has no covariance, so P = Q) */
         memcpy(lm->m, m, sizeof(m));
-        block(pt->P, 0u, lm->Pdep);
+        pos_block(f, pt, lm->Pdep);
         for (int q = 0; q < 6; q++) {
             lm->P[q] = lm->Pdep[q] + Q[q];
         }
@@ -1265,8 +1279,16 @@ static int check_particle(lslam3_filter_t *f, lslam3_particle_t *pt)
     if (f->prm.variant <= LSLAM3_EXACT) {
         ok = lslam_dkf_check(pt->x, pt->P, DIM3, dim(pt), lo, &f->cnt.psd_repairs) == 0 && ok;
     } else if (f->prm.variant == LSLAM3_FASTSLAM2) {
-        /* the pose Gaussian [p, rotation deviation] after its proposal: the same check */
-        ok = lslam_dkf_check(pt->x, pt->P, DIM3, 6u, lo, &f->cnt.psd_repairs) == 0 && ok;
+        /* the pose Gaussian [p, rotation deviation] after its proposal: the dense filters'
+         * check (lslam_dkf_check) on its full 6 x 6 */
+        for (int i = 0; i < 6; i++) {
+            float *dg = &SG(pt, i, i);
+            ok = ok && isfinite(pt->x[i]) && isfinite(*dg);
+            if (*dg < lo) {
+                *dg = lo;
+                f->cnt.psd_repairs++;
+            }
+        }
     } else {
         ok = ok && isfinite(pt->x[0]) && isfinite(pt->x[1]) && isfinite(pt->x[2]);
     }
@@ -1671,7 +1693,7 @@ lslam_status_t lslam3_particle(const lslam3_filter_t *f, uint16_t particle, floa
         memcpy(p, pt->x, 3 * sizeof(float));
     }
     if (P != NULL) {
-        block(pt->P, 0u, P);
+        pos_block(f, pt, P);
     }
     if (R != NULL) {
         memcpy(R, pt->R, sizeof(pt->R));

@@ -8,6 +8,18 @@
 
 #include "lslam/lslam.h"
 
+/* entry (i, j) of a dense filter's covariance: its packed upper triangle of capacity st
+ * (src/densekf.h) */
+static inline size_t packed_index(size_t st, size_t i, size_t j)
+{
+    if (i > j) {
+        const size_t t = i;
+        i = j;
+        j = t;
+    }
+    return i * st - i * (i + 1u) / 2u + j;
+}
+
 static inline lslam_filter_t *new_filter(void)
 {
     lslam_filter_t *f = (lslam_filter_t *)calloc(1, sizeof(lslam_filter_t));

@@ -45,10 +45,8 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) $(TEST_CFLAGS) -O2 $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< \
 	  $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
-# the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them and
-# with the dense filters' stale lower triangle overwritten by NaN after every update (densekf.h:
-# a read of it would turn the estimates the tests check into NaN)
-ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -DLSLAM_DKF_POISON
+# the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
+ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
 ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 
@@ -118,18 +116,11 @@ $(BUILD)/test/test_weights: test/test_weights.c $(LIB)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
 	  $(CMOCKA_LIBS) -lm -o $@
 
-# the tool with the dense filters' stale lower triangle poisoned (densekf.h), for test/poison.sh
-POISON_BIN := $(BUILD)/poison/bin/lslam
-$(POISON_BIN): FORCE
-	$(MAKE) BUILD=$(BUILD)/poison OPT="$(OPT) -DLSLAM_DKF_POISON" $(POISON_BIN)
-FORCE:
-.PHONY: FORCE
-
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
 
-test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(POISON_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
+test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
       $(BUILD)/test/vcan_check
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/e2e.sh test/poison.sh test/cli.sh \
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

@@ -372,11 +372,11 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     assert_int_not_equal(p0->lm[0].slot, LSLAM_NONE);
     assert_int_equal(p0->lm[3].slot, LSLAM_NONE);
     const size_t a = 3u + 3u * p0->lm[0].slot + 1u; /* landmark 0's y in the dense state */
-    p0->P[a * LSLAM3_DENSE_DIM + a] = -1e-9f;
+    p0->P[packed_index(LSLAM3_DENSE_DIM, a, a)] = -1e-9f;
     p0->lm[3].P[3] = -1e-9f;
     assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
     assert_int_equal(c->resamples, 0);
-    assert_true(p0->P[a * LSLAM3_DENSE_DIM + a] == 0.0f);
+    assert_true(p0->P[packed_index(LSLAM3_DENSE_DIM, a, a)] == 0.0f);
     assert_true(p0->lm[3].P[3] == 0.0f);
     assert_int_equal(c->psd_repairs, 2);
     assert_int_equal(c->numeric_faults, 0);
@@ -412,14 +412,14 @@ static void fastslam2_pose_gaussian_is_checked(void **state)
     assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
     const lslam3_counters_t *c = lslam3_counters(f);
     lslam3_particle_t *p0 = &f->particle[0];
-    const size_t q = 4u * LSLAM3_DENSE_DIM + 4u; /* the rotation deviation's y variance */
+    const size_t q = 4u * 6u + 4u; /* the rotation deviation's y variance (the full 6 x 6) */
     assert_true(p0->P[q] > 0.0f);
     p0->P[q] = -1.4e-45f;
     assert_int_equal(lslam3_observe(f, 100000, NULL, 0), LSLAM_OK); /* a scan of nothing: the pose stays a Gaussian */
     assert_true(p0->P[q] == 0.0f);
     assert_int_equal(c->psd_repairs, 1);
     assert_int_equal(c->numeric_faults, 0);
-    f->particle[1].P[5u * LSLAM3_DENSE_DIM + 5u] = NAN; /* the check reads the variances, O(n) */
+    f->particle[1].P[5u * 6u + 5u] = NAN; /* the check reads the variances, O(n) */
     assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
     assert_int_equal(c->numeric_faults, 1);
     free(f);
@@ -691,8 +691,9 @@ static void resampling_copies_whole_particles(void **state)
             const uint16_t n = (uint16_t)(3u + 3u * a->n_active);
             assert_int_equal(a->n_lm, b->n_lm);
             assert_memory_equal(a->x, b->x, n * sizeof(float));
-            for (uint16_t r = 0; r < n; r++) {
-                assert_memory_equal(&a->P[r * LSLAM3_DENSE_DIM], &b->P[r * LSLAM3_DENSE_DIM], n * sizeof(float));
+            for (uint16_t r = 0; r < n; r++) { /* the used part of each packed row */
+                const size_t o = packed_index(LSLAM3_DENSE_DIM, r, r);
+                assert_memory_equal(&a->P[o], &b->P[o], (size_t)(n - r) * sizeof(float));
             }
             assert_int_equal(a->n_active, b->n_active);
             assert_memory_equal(a->slot_lm, b->slot_lm, a->n_active * sizeof(uint16_t));

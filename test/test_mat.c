@@ -279,6 +279,14 @@ static void sym3_inverse_sandwich_and_density(void **state)
     assert_true(d2 == 5 && ll == 5);
 }
 
+/* the dense filters' layout (densekf.h): the upper triangle of the full n x n A (row stride sa)
+ * packed for a capacity of st states */
+static void pack_upper(const float *A, int n, int sa, int st, float *Pk)
+{
+    for (int i = 0; i < n; i++)
+        for (int j = i; j < n; j++) LSLAM_DKF(Pk, (uint16_t)st, i, j) = A[i * sa + j];
+}
+
 static void repair_bounds_the_correlation(void **state)
 {
     (void)state;
@@ -355,7 +363,9 @@ static void covariance_intersection_bounds_the_joint(void **state)
                     Pp[lslam_sym_index(D, c, d)] = P[c * n + d];
                     Pl[lslam_sym_index(D, c, d)] = P[(D + c) * n + D + d];
                 }
-            lslam_dkf_dep(P, (uint16_t)n, D, (uint16_t)D, Pl, dep);
+            float Pk[21];
+            pack_upper(P, n, n, n, Pk);
+            lslam_dkf_dep(Pk, (uint16_t)n, D, (uint16_t)D, Pl, dep);
             /* the closed form in double */
             double Ppd[9], Ppi[9], Cd[9], depd[9];
             for (int c = 0; c < D; c++)
@@ -395,9 +405,9 @@ static void covariance_intersection_bounds_the_joint(void **state)
             for (int shortfall = 0; shortfall <= 1; shortfall++) {
                 /* the re-entry as the filters build it: the robot's block scaled, the landmark
                  * appended uncorrelated */
-                float Pd[36] = {0}, x[6] = {0};
+                float Pd[21] = {0}, x[6] = {0};
                 for (int c = 0; c < D; c++)
-                    for (int d = 0; d < D; d++) Pd[c * n + d] = P[c * n + d];
+                    for (int d = c; d < D; d++) LSLAM_DKF(Pd, (uint16_t)n, c, d) = P[c * n + d];
                 lslam_dkf_scale(Pd, (uint16_t)n, (uint16_t)D, w);
                 const float iv = w / (1.0f - w);
                 float C[6];
@@ -514,10 +524,10 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
             double mu[NMAX] = {0};
             for (int i = 0; i < n; i++) mu[i] = 4.0 * (lslam_rng_uniform(&r) - 0.5);
             /* the float state and the deviation's prior as the filters keep them */
-            float x[NMAX], P[NMAX * NMAX], Se[9], Cpe[9];
+            float x[NMAX], P[LSLAM_DKF_PACKED(NMAX)], Se[9], Cpe[9];
             for (int i = 0; i < n; i++) {
                 x[i] = (float)mu[i];
-                for (int j = 0; j < n; j++) P[i * NMAX + j] = (float)S[i * N + j];
+                for (int j = i; j < n; j++) LSLAM_DKF(P, NMAX, i, j) = (float)S[i * N + j];
             }
             for (int q = 0; q < E; q++) {
                 for (int t = 0; t < E; t++) Se[E * q + t] = (float)S[(n + q) * N + n + t];
@@ -582,7 +592,7 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 }
             }
             /* order 1: stacked */
-            float x1[NMAX], P1[NMAX * NMAX], W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK], M[3 * NMAX], G[3 * NMAX];
+            float x1[NMAX], P1[LSLAM_DKF_PACKED(NMAX)], W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK], M[3 * NMAX], G[3 * NMAX];
             memcpy(x1, x, sizeof(x));
             memcpy(P1, P, sizeof(P));
             float mu1[3], Sig1[9], eta1[3];
@@ -604,14 +614,14 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 assert_false(isnan(lslam_dkf_update(x1, P1, NMAX, (uint16_t)n, D, at[k], zk, &Q[nq * k], NULL, 0, M, G, NMAX)));
             }
             /* order 2: augmented */
-            float x2[NMAX], P2[NMAX * NMAX], eta2[3], ll2 = 0.0f;
+            float x2[NMAX], P2[LSLAM_DKF_PACKED(NMAX)], eta2[3], ll2 = 0.0f;
             memcpy(x2, x, sizeof(x));
             memcpy(P2, P, sizeof(P));
             for (int q = 0; q < E; q++)
-                for (int i = 0; i < N; i++) P2[i * NMAX + n + q] = P2[(n + q) * NMAX + i] = 0.0f;
+                for (int i = 0; i <= n + q; i++) LSLAM_DKF(P2, NMAX, i, n + q) = 0.0f;
             for (int q = 0; q < E; q++) {
-                for (int c = 0; c < D; c++) P2[c * NMAX + n + q] = P2[(n + q) * NMAX + c] = Cpe[E * c + q];
-                for (int t = 0; t < E; t++) P2[(n + q) * NMAX + n + t] = Se[E * q + t];
+                for (int c = 0; c < D; c++) LSLAM_DKF(P2, NMAX, c, n + q) = Cpe[E * c + q];
+                for (int t = q; t < E; t++) LSLAM_DKF(P2, NMAX, n + q, n + t) = Se[E * q + t];
                 x2[n + q] = 0.0f;
             }
             for (int k = 0; k < m; k++) {
@@ -697,12 +707,13 @@ static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
             for (int i = 0; i < n; i++)
                 for (int j = 0; j <= i; j++)
                     Lf[i * n + j] = i == j ? 0.2 + lslam_rng_uniform(&r) : 2.0 * lslam_rng_uniform(&r) - 1.0;
-            float P[36];
+            float Pf[36], P[21];
             for (int i = 0; i < n; i++)
                 for (int j = 0; j < n; j++) {
                     for (int k = 0; k < n; k++) J[i * n + j] += Lf[i * n + k] * Lf[j * n + k];
-                    P[i * st + j] = (float)J[i * n + j];
+                    Pf[i * st + j] = (float)J[i * n + j];
                 }
+            pack_upper(Pf, n, st, st, P);
             double Ppp[9], Ppi[9], C[9];
             for (int c = 0; c < D; c++)
                 for (int d = 0; d < D; d++) {
@@ -773,13 +784,13 @@ static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
             }
         }
         /* a determinant that underflows (a variance of 1e-20 m^2 per axis): refused */
-        float T[36] = {0};
-        for (int c = 0; c < D; c++) T[c * st + c] = 1e-20f;
+        float T[21] = {0};
+        for (int c = 0; c < D; c++) LSLAM_DKF(T, (uint16_t)st, c, c) = 1e-20f;
         float dq[3], wq[3], Pq[9];
         assert_int_equal(lslam_dkf_draw_robot(T, (uint16_t)st, D, &r, dq, wq, Pq), -1);
         /* not positive definite: nothing drawn, no normal taken */
-        float Z[36] = {0};
-        Z[0] = 1.0f; /* the rest of P_pp 0: singular */
+        float Z[21] = {0};
+        Z[0] = 1.0f; /* (0, 0); the rest of P_pp 0: singular */
         float dp[3] = {7.0f, 7.0f, 7.0f}, w[3], Pi[9];
         const lslam_rng_t before = r;
         assert_int_equal(lslam_dkf_draw_robot(Z, (uint16_t)st, D, &r, dp, w, Pi), -1);

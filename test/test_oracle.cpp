@@ -361,7 +361,8 @@ Diff discrepancy(const lslam_filter_t *f, const Oracle &o, bool cross)
             for (int r = 0; r < 2; r++)
                 for (int c = 0; c < 2; c++) {
                     const double tol = 0.02 * std::sqrt(o.P(i + r, i + r) * o.P(c, c)) + 1e-7;
-                    d.take(P[(size_t)c * st + a + r] - o.P(i + r, c), tol); // the upper triangle
+                    // the packed upper triangle (src/densekf.h): (c, a + r), c < a
+                    d.take(P[(size_t)c * st - (size_t)c * (c + 1) / 2 + a + r] - o.P(i + r, c), tol);
                 }
         }
     }

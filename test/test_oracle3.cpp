@@ -256,7 +256,8 @@ double compare(const lslam3_filter_t *f, const Oracle &o, bool check_ids)
         worst = std::fmax(worst, std::fabs(pt->x[i] - o.x(i)) / 2e-4);
         for (long j = 0; j < n; j++) {
             const double want = o.P(i, j);
-            const double got = pt->P[std::min(i, j) * LSLAM3_DENSE_DIM + std::max(i, j)]; // the upper triangle
+            const long lo = std::min(i, j), hi = std::max(i, j); // the packed upper triangle (src/densekf.h)
+            const double got = pt->P[lo * LSLAM3_DENSE_DIM - lo * (lo + 1) / 2 + hi];
             const double tol = 0.01 * std::sqrt(o.P(i, i) * o.P(j, j)) + 1e-8;
             worst = std::fmax(worst, std::fabs(got - want) / tol);
         }

@@ -48,7 +48,7 @@ static int particle_state_equal(const lslam_filter_t *f, uint16_t a, uint16_t b)
     const size_t n = 2u + 2u * A->n_active;
     if (!SAME(pose, 3) || !SAME(Ppose, 6) || !SAME(hp, 3) || !SAME(cum_u, 2) || !SAME(cum_q, 3)) return 0;
     if (!SAME(grid, LSLAM_GRID_BUCKETS) || !SAME(tent, A->n_tent) || !SAME(slot_lm, A->n_active)) return 0;
-    if (!SAME(lm, A->n_lm) || !SAME(x, n) || !SAME(P, n * f->dense_stride)) return 0;
+    if (!SAME(lm, A->n_lm) || !SAME(x, n) || !SAME(P, packed_index(f->dense_stride, n, n))) return 0;
     if (!SAME(plm, A->n_lm) || !SAME(track, LSLAM_SMOOTH_WINDOW) || A->track_head != B->track_head ||
         A->track_len != B->track_len)
         return 0;

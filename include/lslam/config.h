@@ -183,6 +183,10 @@
 #error "LSLAM_PROPOSAL_STACK must be in [3, 96]"
 #endif
 
+/** Floats of a symmetric n x n matrix kept as its packed upper triangle (the dense filters'
+ *  covariance). */
+#define LSLAM_DKF_PACKED(n) ((n) * ((n) + 1) / 2)
+
 /** Dimension of the dense state of the L-SLAM variants: [p, slots], plus one row and column for
  *  the heading deviation of the heading proposal while a scan is processed. */
 #define LSLAM_DENSE_DIM (3 + 2 * LSLAM_MAX_ACTIVE)

@@ -198,7 +198,7 @@ typedef struct {
     uint16_t slot_lm[LSLAM_MAX_ACTIVE];
     lslam_landmark_t lm[LSLAM_MAX_LANDMARKS];
     float x[LSLAM_DENSE_DIM];                   /**< dense mean [p, slot 0, slot 1, ...] */
-    float P[LSLAM_DENSE_DIM * LSLAM_DENSE_DIM]; /**< dense covariance (upper triangle), row stride dense_stride */
+    float P[LSLAM_DKF_PACKED(LSLAM_DENSE_DIM)]; /**< its packed upper triangle, capacity dense_stride */
 #if LSLAM_WITH_PAPER
     lslam_paper_lm_t plm[LSLAM_MAX_LANDMARKS];
     lslam_track_entry_t track[LSLAM_SMOOTH_WINDOW];

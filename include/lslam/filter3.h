@@ -173,7 +173,7 @@ typedef struct {
 typedef struct {
     float R[9];                                   /**< sampled rotation, body to world */
     float x[LSLAM3_DENSE_DIM];                    /**< [p, theta of slot 0, slot 1, ...] */
-    float P[LSLAM3_DENSE_DIM * LSLAM3_DENSE_DIM]; /**< its covariance, row stride DIM (L-SLAM: upper triangle) */
+    float P[LSLAM_DKF_PACKED(LSLAM3_DENSE_DIM)]; /**< L-SLAM: packed upper triangle; FastSLAM 2.0: 6 x 6 */
     uint16_t slot_lm[LSLAM3_MAX_ACTIVE];          /**< the landmark in each slot */
     lslam3_landmark_t lm[LSLAM3_MAX_LANDMARKS];   /**< every landmark, in the order started */
     float Seta[6];                                /**< rotation proposal: the deviation's covariance */
