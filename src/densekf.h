@@ -3,7 +3,7 @@
  * constant at its call sites, so the compiler unrolls the loops over D and vectorises the loops
  * over the state. The state is x = [p (D), theta_1 (D), ..., theta_K (D), (extra)] with its
  * covariance P, the upper triangle packed row after row for a capacity of st states (row i holds
- * (i, i) .. (i, st - 1); st (st + 1) / 2 floats, LSLAM_DKF_SIZE); n is the state size in use.
+ * (i, i) .. (i, st - 1); st (st + 1) / 2 floats, LSLAM_DKF_PACKED); n is the state size in use.
  * The measurement of the landmark block at index a is the relative position z = theta - p
  * (- J e_last: an optional extra state at index e = n - 1 entering each component with
  * coefficient J[c], the planar heading proposal's deviation) with noise Q, packed symmetric:

@@ -17,6 +17,7 @@
 #include "pf.h"
 
 #define DIM3 LSLAM3_DENSE_DIM
+_Static_assert(LSLAM_DKF_PACKED(LSLAM3_DENSE_DIM) >= 36, "FastSLAM 2.0's 6 x 6 pose Gaussian lives in the dense array");
 
 static uint16_t dim(const lslam3_particle_t *pt)
 {

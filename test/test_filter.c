@@ -678,6 +678,126 @@ static void sampled_association_tries_both_landmarks(void **state)
     }
 }
 
+/* log N(y; 0, S) in double, S packed {xx, xy, yy} */
+static double ll2_d(const double S[3], double y0, double y1)
+{
+    const double det = S[0] * S[2] - S[1] * S[1];
+    const double d2 = (S[2] * y0 * y0 - 2.0 * S[1] * y0 * y1 + S[0] * y1 * y1) / det;
+    return -0.5 * d2 - 0.5 * log(det) - log(2.0 * M_PI);
+}
+
+/* the share of draws dp ~ N(0, Ppp) for which candidate A's likelihood given the draw is above
+ * B's (double, M draws of the test's own generator), from the measurement model z = theta - p -
+ * J eta + v alone: theta independent of p (frozen from the known start), (p, eta) jointly
+ * Gaussian with Cov(p, eta) = h = (h1, h2), Var(eta) = h0, so that given p = mean + dp, eta is
+ * N(h^T Pi dp, h0 - h^T Pi h) (Pi = Ppp^-1) and z is N(m - mean - dp - J E[eta | p], Pl +
+ * Var(eta | p) J J^T + Q): candidate X's innovation y + dp + J E[eta | p]. cross 1: that; 0:
+ * eta taken as independent of p (E = 0, Var = h0); -1: the correlation with the wrong sign */
+static double share_a_given_draws(const double Ppp[3], const double h[3], const double J[2], const double Q[3],
+                                  const double Pl[2][3], const double y[2][2], int cross)
+{
+    const double det = Ppp[0] * Ppp[2] - Ppp[1] * Ppp[1];
+    const double Pi[3] = {Ppp[2] / det, -Ppp[1] / det, Ppp[0] / det};
+    const double g[2] = {Pi[0] * h[1] + Pi[1] * h[2], Pi[1] * h[1] + Pi[2] * h[2]}; /* Pi h */
+    const double var = cross != 0 ? h[0] - (h[1] * g[0] + h[2] * g[1]) : h[0];
+    double S[2][3];
+    for (int x = 0; x < 2; x++) {
+        S[x][0] = Pl[x][0] + Q[0] + var * J[0] * J[0];
+        S[x][1] = Pl[x][1] + Q[1] + var * J[0] * J[1];
+        S[x][2] = Pl[x][2] + Q[2] + var * J[1] * J[1];
+    }
+    const double l00 = sqrt(Ppp[0]), l10 = Ppp[1] / l00, l11 = sqrt(Ppp[2] - l10 * l10);
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 77);
+    enum { M = 200000 };
+    int a = 0;
+    for (int t = 0; t < M; t++) {
+        const double g0 = lslam_rng_normal(&r), g1 = lslam_rng_normal(&r);
+        const double dp[2] = {l00 * g0, l10 * g0 + l11 * g1};
+        const double eta = (double)cross * (g[0] * dp[0] + g[1] * dp[1]); /* E[eta | p] */
+        const double sh[2] = {dp[0] + J[0] * eta, dp[1] + J[1] * eta};
+        a += ll2_d(S[0], y[0][0] + sh[0], y[0][1] + sh[1]) > ll2_d(S[1], y[1][0] + sh[0], y[1][1] + sh[1]);
+    }
+    return (double)a / M;
+}
+
+/* Sampled association with the heading proposal: the observation's deviation term -J eta is
+ * correlated with the drawn position (Cov(-J eta, p) = -J h^T), and the likelihood given the draw
+ * conditions it too. Two landmarks A (12, 0.75) and B (12, -0.25) mapped from the known start and
+ * frozen (independent of the robot); the robot driven 1 s at 3 m/s with a noisy steering (its
+ * heading deviation and the position it moves correlated) and a little slip; then a point seen
+ * at (12, 0), B the likelier at the mean. The share of 1000 particles (10 seeds) taking A is the double oracle's, from the
+ * particle's own Ppp, h, and the landmarks' marginals, within 4 binomial sd; the oracles without
+ * the correlation and with it of the wrong sign are out of that reach (the test tells them) */
+static void sampled_association_conditions_the_heading_deviation(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 100);
+    p.sigma_v_mps = 0.0f;
+    p.sigma_steer_rad = 0.15f;
+    p.sigma_range_m = 0.005f;
+    p.sigma_bearing_rad = 0.0005f;
+    p.slip_m2ps = 0.0005f;
+    p.heading_proposal = 1;
+    p.sampled_association = 1;
+    p.resample_ess_frac = 0.0f;
+    p.active_window = 1u;
+    const double start[3] = {0, 0, 0};
+    int a = 0;
+    double want = 0.0, without = 0.0, flipped = 0.0;
+    for (int seed = 1; seed <= 10; seed++) {
+        assert_int_equal(lslam_init(f, &p, &k_start, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        lslam_obs_t ab[2] = {obs_of(start, 12.0, 0.75, LSLAM_ID_UNKNOWN), obs_of(start, 12.0, -0.25, LSLAM_ID_UNKNOWN)};
+        assert_int_equal(lslam_observe(f, 0, ab, 2, NULL), LSLAM_OK);
+        lslam_obs_t far = obs_of(start, -5.0, 8.0, LSLAM_ID_UNKNOWN); /* A and B frozen after it */
+        assert_int_equal(lslam_observe(f, 0, &far, 1, NULL), LSLAM_OK);
+        assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
+        assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
+        for (int k = 1; k <= 10; k++) assert_int_equal(lslam_control(f, 100000 * k, 3.0f, 0.0f), LSLAM_OK);
+        lslam_flush_motion(f); /* the interval applied: the state the association sees */
+        const lslam_particle_t *pt = &f->particle[0];
+        const uint16_t st = f->dense_stride;
+        const double pose[3] = {pt->pose[0], pt->pose[1], pt->pose[2]};
+        lslam_obs_t z = obs_of(pose, 12.0, 0.0, LSLAM_ID_UNKNOWN);
+        if (seed == 1) {
+            /* every particle is the same before the scan (the heading is not sampled between
+             * scans): the oracle from particle 0 */
+            const double Ppp[3] = {pt->P[0], pt->P[1], pt->P[st]};
+            const double h[3] = {pt->hp[0], pt->hp[1], pt->hp[2]};
+            float zr[2], Qf[3];
+            lslam_rb_to_rel(z.range_m, z.bearing_rad, pt->pose[2], p.sigma_range_m, p.sigma_bearing_rad, zr, Qf);
+            const double J[2] = {-zr[1], zr[0]}, Q[3] = {Qf[0], Qf[1], Qf[2]};
+            double Pl[2][3], y[2][2];
+            for (int x = 0; x < 2; x++) {
+                const lslam_landmark_t *l = &pt->lm[x];
+                for (int q = 0; q < 3; q++) Pl[x][q] = l->P[q];
+                y[x][0] = zr[0] - (l->m[0] - pt->x[0]);
+                y[x][1] = zr[1] - (l->m[1] - pt->x[1]);
+                assert_true(l->Pdep[0] == 0.0f && l->Pdep[1] == 0.0f && l->Pdep[2] == 0.0f); /* independent */
+            }
+            want = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 1);
+            without = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 0);
+            flipped = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, -1);
+            print_message("  position sd %.3f / %.3f m, heading sd %.4f rad, corr(p_y, eta) %.2f\n", sqrt(Ppp[0]),
+                          sqrt(Ppp[2]), sqrt(h[0]), h[2] / sqrt(h[0] * Ppp[2]));
+        }
+        assert_int_equal(lslam_observe(f, 1000000, &z, 1, NULL), LSLAM_OK);
+        for (uint16_t i = 0; i < p.n_particles; i++) {
+            const lslam_landmark_t *l = f->particle[i].lm;
+            assert_true(l[0].last_seen != l[1].last_seen);
+            a += l[0].last_seen > l[1].last_seen;
+        }
+    }
+    const double sd = 4.0 * sqrt(1000.0 * want * (1.0 - want));
+    print_message("  %d of 1000 take A: expected %.1f (%.1f without the correlation, %.1f with its sign flipped), "
+                  "tolerance %.1f\n",
+                  a, 1000.0 * want, 1000.0 * without, 1000.0 * flipped, sd);
+    assert_true(fabs(1000.0 * (want - without)) > 1.5 * sd && fabs(1000.0 * (want - flipped)) > 1.5 * sd);
+    assert_true(fabs(a - 1000.0 * want) < sd);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -696,6 +816,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, setup, teardown),
         cmocka_unit_test_setup_teardown(max_updates_bounds_the_updates, setup, teardown),
         cmocka_unit_test_setup_teardown(sampled_association_tries_both_landmarks, setup, teardown),
+        cmocka_unit_test_setup_teardown(sampled_association_conditions_the_heading_deviation, setup, teardown),
         cmocka_unit_test(names_round_trip),
     };
     return cmocka_run_group_tests_name("filter", tests, NULL, NULL);

@@ -1313,6 +1313,175 @@ static void estimate_is_the_weighted_mean(void **state)
     free(f);
 }
 
+/* log N(v; 0, S) in double for a full 3 x 3 S, up to the constant */
+static double ll3_d(double S[3][3], const double v[3])
+{
+    double Si[3][3];
+    inv3(S, Si);
+    const double det = S[0][0] * (S[1][1] * S[2][2] - S[1][2] * S[2][1]) - S[0][1] * (S[1][0] * S[2][2] - S[1][2] * S[2][0]) +
+                       S[0][2] * (S[1][0] * S[2][1] - S[1][1] * S[2][0]);
+    double d2 = 0;
+    for (int c = 0; c < 3; c++)
+        for (int d = 0; d < 3; d++) d2 += v[c] * Si[c][d] * v[d];
+    return -0.5 * d2 - 0.5 * log(det);
+}
+
+/* as test_filter's oracle, in 6-DoF: from the measurement model z = theta - p + J eta + v alone
+ * (theta independent of p, frozen from the known start; (p, eta) jointly Gaussian, Cov(p, eta)
+ * = Cpe, Var(eta) = Seta): given p = mean + dp, eta is N(Cpe^T Pi dp, Seta - Cpe^T Pi Cpe) and
+ * candidate X's innovation is y + dp - J E[eta | p], its covariance Pl + J Var(eta | p) J^T + Q;
+ * the share of M draws dp ~ N(0, Ppp) that rank A above B. cross 1: that; 0: eta taken as
+ * independent of p; -1: the correlation with the wrong sign. All packed {xx, xy, xz, yy, yz, zz}
+ * but Cpe (row-major, Cpe[3 c + q] = Cov(p_c, eta_q)) and J (row-major) */
+static double share_a_given_draws3(const float Ppp[6], const float Cpe[9], const float Seta[6], const float J[9],
+                                   const float Q[6], const float Pl[2][6], const double y[2][3], int cross)
+{
+    double Pp[3][3], Pi[3][3], Se[3][3], C[3][3], Jd[3][3];
+    for (int c = 0; c < 3; c++)
+        for (int d = 0; d < 3; d++) {
+            const int q = c <= d ? (c == 0 ? d : c + d + 1) : (d == 0 ? c : c + d + 1);
+            Pp[c][d] = Ppp[q];
+            Se[c][d] = Seta[q];
+            C[c][d] = Cpe[3 * c + d];
+            Jd[c][d] = J[3 * c + d];
+        }
+    inv3(Pp, Pi);
+    double G[3][3]; /* Cpe^T Pi: E[eta | p] = G dp */
+    for (int q = 0; q < 3; q++)
+        for (int d = 0; d < 3; d++) {
+            G[q][d] = 0;
+            for (int c = 0; c < 3; c++) G[q][d] += C[c][q] * Pi[c][d];
+        }
+    double V[3][3]; /* Var(eta | p) */
+    for (int q = 0; q < 3; q++)
+        for (int t = 0; t < 3; t++) {
+            V[q][t] = Se[q][t];
+            for (int d = 0; d < 3 && cross != 0; d++) V[q][t] -= G[q][d] * C[d][t];
+        }
+    double S[2][3][3];
+    for (int x = 0; x < 2; x++)
+        for (int c = 0; c < 3; c++)
+            for (int d = 0; d < 3; d++) {
+                const int q = c <= d ? (c == 0 ? d : c + d + 1) : (d == 0 ? c : c + d + 1);
+                double v = (double)Pl[x][q] + Q[q];
+                for (int a = 0; a < 3; a++)
+                    for (int b = 0; b < 3; b++) v += Jd[c][a] * V[a][b] * Jd[d][b];
+                S[x][c][d] = v;
+            }
+    double L[3][3] = {{0}};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j <= i; j++) {
+            double v = Pp[i][j];
+            for (int k = 0; k < j; k++) v -= L[i][k] * L[j][k];
+            L[i][j] = i == j ? sqrt(v) : v / L[j][j];
+        }
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 78);
+    enum { M = 100000 };
+    int a = 0;
+    for (int t = 0; t < M; t++) {
+        const double g[3] = {lslam_rng_normal(&r), lslam_rng_normal(&r), lslam_rng_normal(&r)};
+        double dp[3], eta[3], v[2][3];
+        for (int c = 0; c < 3; c++) dp[c] = L[c][0] * g[0] + L[c][1] * g[1] + L[c][2] * g[2];
+        for (int q = 0; q < 3; q++) eta[q] = (double)cross * (G[q][0] * dp[0] + G[q][1] * dp[1] + G[q][2] * dp[2]);
+        for (int x = 0; x < 2; x++)
+            for (int c = 0; c < 3; c++) v[x][c] = y[x][c] + dp[c] - (Jd[c][0] * eta[0] + Jd[c][1] * eta[1] + Jd[c][2] * eta[2]);
+        a += ll3_d(S[0], v[0]) > ll3_d(S[1], v[1]);
+    }
+    return (double)a / M;
+}
+
+/* Sampled association with the rotation proposal: the observation's deviation term J eta is
+ * correlated with the drawn position (Cov(J eta, p) = J Cpe^T) and the likelihood given the draw
+ * conditions it too (filter3.c eta_given_robot). A (12, 0.75, 0) and B (12, -0.25, 0) from the
+ * known start, frozen; the body driven 1 s at 3 m/s with a noisy yaw rate (its rotation
+ * deviation and the position it moves correlated); then a point seen at (12, 0, 0) from the
+ * start, B the likelier at the mean. The share of 1000 particles (10 seeds) taking A is the
+ * double oracle's (the particle's own Ppp, Cpe, Seta, the scan's J and Q), within 4 binomial
+ * sd; the oracles without the correlation and with its sign flipped are out of that reach */
+static void sampled_association_conditions_the_rotation_deviation(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 100;
+    prm.sampled_association = 1;
+    prm.rotation_proposal = 1;
+    prm.resample_ess_frac = 0.0f;
+    prm.sigma_v_mps[0] = prm.sigma_v_mps[1] = prm.sigma_v_mps[2] = 0.02f;
+    prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = 0.0f;
+    prm.sigma_w_rps[2] = 0.15f;
+    prm.active_window = 1u;
+    const float u0[6] = {0, 0, 0, 0, 0, 0};
+    const float u[6] = {3.0f, 0, 0, 0, 0, 0};
+    const float pc[6] = {1e-4f, 0, 0, 1e-4f, 0, 1e-4f};
+    int a = 0;
+    double want = 0.0, without = 0.0, flipped = 0.0;
+    for (int seed = 1; seed <= 10; seed++) {
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, 0, u0), LSLAM_OK);
+        lslam3_point_t lm[2] = {{{12.0f, 0.75f, 0.0f}, {0}, 1u}, {{12.0f, -0.25f, 0.0f}, {0}, 2u}};
+        memcpy(lm[0].Q, pc, sizeof(pc));
+        memcpy(lm[1].Q, pc, sizeof(pc));
+        assert_int_equal(lslam3_observe_points(f, 0, lm, 2), LSLAM_OK);
+        lslam3_point_t far = {{-3.0f, 5.0f, 1.0f}, {0}, 3u}; /* A and B frozen after it */
+        memcpy(far.Q, pc, sizeof(pc));
+        assert_int_equal(lslam3_observe_points(f, 0, &far, 1), LSLAM_OK);
+        assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
+        assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
+        for (int k = 0; k <= 10; k++) assert_int_equal(lslam3_control(f, 100000 * k, k < 10 ? u : u0), LSLAM_OK);
+        const lslam3_particle_t *pt = &f->particle[0];
+        float p[3], Ppp[6], R[9];
+        assert_int_equal(lslam3_particle(f, 0, p, Ppp, R), LSLAM_OK);
+        /* the point (12, 0, 0) from the start in the mean body frame: R^T (w - p) */
+        const float w[3] = {k_p0[0] + 12.0f - p[0], k_p0[1] - p[1], k_p0[2] - p[2]};
+        lslam3_point_t z = {{0}, {0}, 4u};
+        for (int c = 0; c < 3; c++) z.z[c] = R[c] * w[0] + R[3 + c] * w[1] + R[6 + c] * w[2];
+        memcpy(z.Q, pc, sizeof(pc));
+        float Cpe[9], Seta[6], Pl[2][6];
+        double y[2][3];
+        memcpy(Cpe, pt->Cpe, sizeof(Cpe));
+        memcpy(Seta, pt->Seta, sizeof(Seta));
+        for (int x = 0; x < 2; x++) {
+            memcpy(Pl[x], pt->lm[x].P, sizeof(Pl[x]));
+            for (int q = 0; q < 6; q++) assert_true(pt->lm[x].Pdep[q] == 0.0f); /* independent */
+        }
+        float m[2][3];
+        memcpy(m[0], pt->lm[0].m, sizeof(m[0]));
+        memcpy(m[1], pt->lm[1].m, sizeof(m[1]));
+        assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
+        if (seed == 1) {
+            /* every particle the same before the scan (the rotation is not sampled between
+             * scans): the scan's world-frame z, Q and J from the filter's scratch, the rest
+             * from particle 0 */
+            for (int x = 0; x < 2; x++)
+                for (int c = 0; c < 3; c++) y[x][c] = (double)f->z[0][c] - (m[x][c] - p[c]);
+            want = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
+                                        (const double (*)[3])y, 1);
+            without = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
+                                           (const double (*)[3])y, 0);
+            flipped = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
+                                           (const double (*)[3])y, -1);
+            print_message("  position sd y %.3f m, yaw deviation sd %.4f rad, corr(p_y, eta_z) %.2f\n",
+                          sqrt(Ppp[3]), sqrt(Seta[5]), Cpe[5] / sqrt(Seta[5] * Ppp[3]));
+        }
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            const lslam3_landmark_t *l = f->particle[i].lm;
+            assert_true(l[0].last_seen != l[1].last_seen);
+            a += l[0].last_seen > l[1].last_seen;
+        }
+    }
+    free(f);
+    const double sd = 4.0 * sqrt(1000.0 * want * (1.0 - want));
+    print_message("  %d of 1000 take A: expected %.1f (%.1f without the correlation, %.1f with its sign flipped), "
+                  "tolerance %.1f\n",
+                  a, 1000.0 * want, 1000.0 * without, 1000.0 * flipped, sd);
+    assert_true(fabs(1000.0 * (want - without)) > 1.5 * sd && fabs(1000.0 * (want - flipped)) > 1.5 * sd);
+    assert_true(fabs(a - 1000.0 * want) < sd);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1336,6 +1505,7 @@ int main(void)
         cmocka_unit_test(estimate_is_the_weighted_mean),
         cmocka_unit_test(max_updates_bounds_the_updates),
         cmocka_unit_test(sampled_association_tries_both_landmarks),
+        cmocka_unit_test(sampled_association_conditions_the_rotation_deviation),
     };
     return cmocka_run_group_tests_name("filter3", tests, NULL, NULL);
 }
