@@ -203,7 +203,9 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
  * multiply-add, and some 200 per observation for its gathering, logarithm and the draw) against
  * the augmented order's extra work, its E conditionings of the whole state and its m updates E
  * states wider (vectorised, about 3 per 4 multiply-adds); 0 too when D m exceeds
- * LSLAM_PROPOSAL_STACK. Calibrated by callgrind on the benchmark drives (docs/RESULTS.md) */
+ * LSLAM_PROPOSAL_STACK. Calibrated by callgrind on the benchmark drives with the square covariance
+ * (docs/RESULTS.md); the packed triangle halves both orders' n^2 work, and halving the E n^2 term
+ * here measured no better (kept) */
 static inline int lslam_dkf_eta_first(int D, int E, uint16_t m, uint16_t n)
 {
     const int32_t N = D * (int32_t)m;

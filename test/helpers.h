@@ -69,4 +69,18 @@ static inline lslam_obs_t obs_of(const double pose[3], double x, double y, uint3
         }                                                                                          \
     } while (0)
 
+/* the share a (of 1000 particles) taking landmark A against the oracle's want, within 4
+ * binomial sd; the test's power: the oracle without the deviation's correlation (without) and,
+ * when sign_too, the one with its sign flipped (flipped) more than 1.5 times that away */
+#define ASSERT_ORACLE_SHARE(a, want, without, flipped, sign_too)                                      \
+    do {                                                                                           \
+        const double sd_ = 4.0 * sqrt(1000.0 * (want) * (1.0 - (want)));                           \
+        print_message("  %d of 1000 take A: expected %.1f (%.1f without the correlation, %.1f "    \
+                      "with its sign flipped), tolerance %.1f\n",                                  \
+                      (a), 1000.0 * (want), 1000.0 * (without), 1000.0 * (flipped), sd_);           \
+        assert_true(fabs(1000.0 * ((want) - (without))) > 1.5 * sd_);                              \
+        assert_true(!(sign_too) || fabs(1000.0 * ((want) - (flipped))) > 1.5 * sd_);               \
+        assert_true(fabs((a)-1000.0 * (want)) < sd_);                                              \
+    } while (0)
+
 #endif

@@ -723,12 +723,17 @@ static double share_a_given_draws(const double Ppp[3], const double h[3], const 
 
 /* Sampled association with the heading proposal: the observation's deviation term -J eta is
  * correlated with the drawn position (Cov(-J eta, p) = -J h^T), and the likelihood given the draw
- * conditions it too. Two landmarks A (12, 0.75) and B (12, -0.25) mapped from the known start and
- * frozen (independent of the robot); the robot driven 1 s at 3 m/s with a noisy steering (its
- * heading deviation and the position it moves correlated) and a little slip; then a point seen
- * at (12, 0), B the likelier at the mean. The share of 1000 particles (10 seeds) taking A is the double oracle's, from the
- * particle's own Ppp, h, and the landmarks' marginals, within 4 binomial sd; the oracles without
- * the correlation and with it of the wrong sign are out of that reach (the test tells them) */
+ * conditions it too. Two landmarks A and B mapped from the known start and frozen (independent
+ * of the robot); the robot driven 0.9 s at 3 m/s with a noisy steering (its heading deviation and
+ * the position it moves correlated, along y) and a little slip; then a point seen between them,
+ * B the likelier at the mean: ahead (A (12, 0.75), B (12, -0.25), the point (12, 0): J along y,
+ * the correlation's direction) and to the side (A (x + 0.6, 9), B (x - 0.2, 9), the point (x, 9)
+ * at the robot's x: J along x, across it, where a transposed Cov(-J eta, p) would differ); both
+ * candidates within the gate of their marginal, Var(theta - p - J eta) (checked).
+ * The share of 1000 particles (10 seeds, each particle alike before the scan - checked) taking A
+ * is the double oracle's, from the particle's own Ppp, h, and the landmarks' marginals, within 4
+ * binomial sd; the oracles without the correlation and (ahead) with its sign flipped are out of
+ * that reach (the test tells them) */
 static void sampled_association_conditions_the_heading_deviation(void **state)
 {
     lslam_filter_t *f = *state;
@@ -744,58 +749,77 @@ static void sampled_association_conditions_the_heading_deviation(void **state)
     p.resample_ess_frac = 0.0f;
     p.active_window = 1u;
     const double start[3] = {0, 0, 0};
-    int a = 0;
-    double want = 0.0, without = 0.0, flipped = 0.0;
-    for (int seed = 1; seed <= 10; seed++) {
-        assert_int_equal(lslam_init(f, &p, &k_start, (uint64_t)seed), LSLAM_OK);
-        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
-        lslam_obs_t ab[2] = {obs_of(start, 12.0, 0.75, LSLAM_ID_UNKNOWN), obs_of(start, 12.0, -0.25, LSLAM_ID_UNKNOWN)};
-        assert_int_equal(lslam_observe(f, 0, ab, 2, NULL), LSLAM_OK);
-        lslam_obs_t far = obs_of(start, -5.0, 8.0, LSLAM_ID_UNKNOWN); /* A and B frozen after it */
-        assert_int_equal(lslam_observe(f, 0, &far, 1, NULL), LSLAM_OK);
-        assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
-        assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
-        for (int k = 1; k <= 10; k++) assert_int_equal(lslam_control(f, 100000 * k, 3.0f, 0.0f), LSLAM_OK);
-        lslam_flush_motion(f); /* the interval applied: the state the association sees */
-        const lslam_particle_t *pt = &f->particle[0];
-        const uint16_t st = f->dense_stride;
-        const double pose[3] = {pt->pose[0], pt->pose[1], pt->pose[2]};
-        lslam_obs_t z = obs_of(pose, 12.0, 0.0, LSLAM_ID_UNKNOWN);
-        if (seed == 1) {
-            /* every particle is the same before the scan (the heading is not sampled between
-             * scans): the oracle from particle 0 */
-            const double Ppp[3] = {pt->P[0], pt->P[1], pt->P[st]};
+    const double xe = 2.7; /* where the robot ends, 0.9 s at 3 m/s */
+    for (int side = 0; side <= 1; side++) {
+        const double A[2] = {side ? xe + 0.6 : 12.0, side ? 9.0 : 0.75};
+        const double B[2] = {side ? xe - 0.2 : 12.0, side ? 9.0 : -0.25};
+        int a = 0;
+        double want = 0.0, without = 0.0, flipped = 0.0, Ppp1[3] = {0}, h1[3] = {0};
+        for (int seed = 1; seed <= 10; seed++) {
+            assert_int_equal(lslam_init(f, &p, &k_start, (uint64_t)seed), LSLAM_OK);
+            assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+            lslam_obs_t ab[2] = {obs_of(start, A[0], A[1], LSLAM_ID_UNKNOWN), obs_of(start, B[0], B[1], LSLAM_ID_UNKNOWN)};
+            assert_int_equal(lslam_observe(f, 0, ab, 2, NULL), LSLAM_OK);
+            lslam_obs_t far = obs_of(start, -5.0, -8.0, LSLAM_ID_UNKNOWN); /* A and B frozen after it */
+            assert_int_equal(lslam_observe(f, 0, &far, 1, NULL), LSLAM_OK);
+            assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
+            assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
+            for (int k = 1; k <= 10; k++) assert_int_equal(lslam_control(f, 100000 * k, 3.0f, 0.0f), LSLAM_OK);
+            lslam_flush_motion(f); /* the interval applied: the state the association sees */
+            const lslam_particle_t *pt = &f->particle[0];
+            const uint16_t st = f->dense_stride;
+            const double pose[3] = {pt->pose[0], pt->pose[1], pt->pose[2]};
+            assert_true(fabs(pose[0] - xe) < 1e-3 && fabs(pose[1]) < 1e-6 && fabs(pose[2]) < 1e-6);
+            lslam_obs_t z = obs_of(pose, side ? pose[0] : 12.0, side ? 9.0 : 0.0, LSLAM_ID_UNKNOWN);
+            const double Ppp[3] = {pt->P[packed_index(st, 0, 0)], pt->P[packed_index(st, 0, 1)],
+                                   pt->P[packed_index(st, 1, 1)]};
             const double h[3] = {pt->hp[0], pt->hp[1], pt->hp[2]};
-            float zr[2], Qf[3];
-            lslam_rb_to_rel(z.range_m, z.bearing_rad, pt->pose[2], p.sigma_range_m, p.sigma_bearing_rad, zr, Qf);
-            const double J[2] = {-zr[1], zr[0]}, Q[3] = {Qf[0], Qf[1], Qf[2]};
-            double Pl[2][3], y[2][2];
-            for (int x = 0; x < 2; x++) {
-                const lslam_landmark_t *l = &pt->lm[x];
-                for (int q = 0; q < 3; q++) Pl[x][q] = l->P[q];
-                y[x][0] = zr[0] - (l->m[0] - pt->x[0]);
-                y[x][1] = zr[1] - (l->m[1] - pt->x[1]);
-                assert_true(l->Pdep[0] == 0.0f && l->Pdep[1] == 0.0f && l->Pdep[2] == 0.0f); /* independent */
+            for (uint16_t i = 1; i < p.n_particles; i++) /* the particles alike before the scan */
+                assert_true(f->particle[i].hp[2] == pt->hp[2] && f->particle[i].P[packed_index(st, 1, 1)] == (float)Ppp[2]);
+            if (seed == 1) {
+                /* the oracle from particle 0 of seed 1 (the heading is not sampled between
+                 * scans, the slip is in the filter: every seed starts the scan alike - checked) */
+                memcpy(Ppp1, Ppp, sizeof(Ppp1));
+                memcpy(h1, h, sizeof(h1));
+                float zr[2], Qf[3];
+                lslam_rb_to_rel(z.range_m, z.bearing_rad, pt->pose[2], p.sigma_range_m, p.sigma_bearing_rad, zr, Qf);
+                const double J[2] = {-zr[1], zr[0]}, Q[3] = {Qf[0], Qf[1], Qf[2]};
+                double Pl[2][3], y[2][2];
+                for (int x = 0; x < 2; x++) {
+                    const lslam_landmark_t *l = &pt->lm[x];
+                    for (int q = 0; q < 3; q++) Pl[x][q] = l->P[q];
+                    y[x][0] = zr[0] - (l->m[0] - pt->x[0]);
+                    y[x][1] = zr[1] - (l->m[1] - pt->x[1]);
+                    assert_true(l->Pdep[0] == 0.0f && l->Pdep[1] == 0.0f && l->Pdep[2] == 0.0f); /* independent */
+                    /* the marginal: Pl + Ppp + h0 J J^T + h J^T + J h^T + Q; within the gate */
+                    const double Sm[3] = {Pl[x][0] + Ppp[0] + h[0] * J[0] * J[0] + 2.0 * h[1] * J[0] + Q[0],
+                                          Pl[x][1] + Ppp[1] + h[0] * J[0] * J[1] + h[1] * J[1] + h[2] * J[0] + Q[1],
+                                          Pl[x][2] + Ppp[2] + h[0] * J[1] * J[1] + 2.0 * h[2] * J[1] + Q[2]};
+                    const double dm = Sm[0] * Sm[2] - Sm[1] * Sm[1];
+                    const double d2 = (Sm[2] * y[x][0] * y[x][0] - 2.0 * Sm[1] * y[x][0] * y[x][1] + Sm[0] * y[x][1] * y[x][1]) / dm;
+                    assert_true(d2 < 0.9 * p.gate_chi2);
+                }
+                want = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 1);
+                without = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 0);
+                flipped = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, -1);
+                print_message("  %s: position sd %.3f / %.3f m, heading sd %.4f rad, corr(p_y, eta) %.2f\n",
+                              side ? "to the side" : "ahead", sqrt(Ppp[0]), sqrt(Ppp[2]), sqrt(h[0]),
+                              h[2] / sqrt(h[0] * Ppp[2]));
+            } else {
+                assert_memory_equal(Ppp, Ppp1, sizeof(Ppp));
+                assert_memory_equal(h, h1, sizeof(h));
             }
-            want = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 1);
-            without = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, 0);
-            flipped = share_a_given_draws(Ppp, h, J, Q, Pl, (const double (*)[2])y, -1);
-            print_message("  position sd %.3f / %.3f m, heading sd %.4f rad, corr(p_y, eta) %.2f\n", sqrt(Ppp[0]),
-                          sqrt(Ppp[2]), sqrt(h[0]), h[2] / sqrt(h[0] * Ppp[2]));
+            assert_int_equal(lslam_observe(f, 1000000, &z, 1, NULL), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam_landmark_t *l = f->particle[i].lm;
+                assert_true(l[0].last_seen != l[1].last_seen);
+                a += l[0].last_seen > l[1].last_seen;
+            }
         }
-        assert_int_equal(lslam_observe(f, 1000000, &z, 1, NULL), LSLAM_OK);
-        for (uint16_t i = 0; i < p.n_particles; i++) {
-            const lslam_landmark_t *l = f->particle[i].lm;
-            assert_true(l[0].last_seen != l[1].last_seen);
-            a += l[0].last_seen > l[1].last_seen;
-        }
+        /* the test tells the correlation from none (both geometries) and from its sign flipped
+         * (ahead: to the side, dp_x and dp_y independent, the sign does not change the spread) */
+        ASSERT_ORACLE_SHARE(a, want, without, flipped, !side);
     }
-    const double sd = 4.0 * sqrt(1000.0 * want * (1.0 - want));
-    print_message("  %d of 1000 take A: expected %.1f (%.1f without the correlation, %.1f with its sign flipped), "
-                  "tolerance %.1f\n",
-                  a, 1000.0 * want, 1000.0 * without, 1000.0 * flipped, sd);
-    assert_true(fabs(1000.0 * (want - without)) > 1.5 * sd && fabs(1000.0 * (want - flipped)) > 1.5 * sd);
-    assert_true(fabs(a - 1000.0 * want) < sd);
 }
 
 int main(void)

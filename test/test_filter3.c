@@ -1393,12 +1393,15 @@ static double share_a_given_draws3(const float Ppp[6], const float Cpe[9], const
 
 /* Sampled association with the rotation proposal: the observation's deviation term J eta is
  * correlated with the drawn position (Cov(J eta, p) = J Cpe^T) and the likelihood given the draw
- * conditions it too (filter3.c eta_given_robot). A (12, 0.75, 0) and B (12, -0.25, 0) from the
- * known start, frozen; the body driven 1 s at 3 m/s with a noisy yaw rate (its rotation
- * deviation and the position it moves correlated); then a point seen at (12, 0, 0) from the
- * start, B the likelier at the mean. The share of 1000 particles (10 seeds) taking A is the
- * double oracle's (the particle's own Ppp, Cpe, Seta, the scan's J and Q), within 4 binomial
- * sd; the oracles without the correlation and with its sign flipped are out of that reach */
+ * conditions it too (filter3.c eta_given_robot). A and B from the known start, frozen; the body
+ * driven 1 s at 3 m/s with a noisy yaw rate (its rotation deviation and the position it moves
+ * correlated, along y); then a point seen between them, B the likelier at the mean: ahead (A (12,
+ * 0.75, 0), B (12, -0.25, 0), the point (12, 0, 0) from the start) and to the side (A (3.6, 9, 0),
+ * B (2.8, 9, 0), the point (3, 9, 0): J's yaw column across the correlation, where a transposed
+ * J Cpe^T would differ). The share of 1000 particles (10 seeds, alike before the scan - checked)
+ * taking A is the double oracle's - the particle's own Ppp, Cpe, Seta; z = R z_body, Q = R Q_body
+ * R^T and J = [z]x R (R_true = R exp([eta]x)) computed here - within 4 binomial sd; the oracles
+ * without the correlation and (ahead) with its sign flipped are out of that reach */
 static void sampled_association_conditions_the_rotation_deviation(void **state)
 {
     (void)state;
@@ -1417,69 +1420,94 @@ static void sampled_association_conditions_the_rotation_deviation(void **state)
     const float u0[6] = {0, 0, 0, 0, 0, 0};
     const float u[6] = {3.0f, 0, 0, 0, 0, 0};
     const float pc[6] = {1e-4f, 0, 0, 1e-4f, 0, 1e-4f};
-    int a = 0;
-    double want = 0.0, without = 0.0, flipped = 0.0;
-    for (int seed = 1; seed <= 10; seed++) {
-        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
-        assert_int_equal(lslam3_control(f, 0, u0), LSLAM_OK);
-        lslam3_point_t lm[2] = {{{12.0f, 0.75f, 0.0f}, {0}, 1u}, {{12.0f, -0.25f, 0.0f}, {0}, 2u}};
-        memcpy(lm[0].Q, pc, sizeof(pc));
-        memcpy(lm[1].Q, pc, sizeof(pc));
-        assert_int_equal(lslam3_observe_points(f, 0, lm, 2), LSLAM_OK);
-        lslam3_point_t far = {{-3.0f, 5.0f, 1.0f}, {0}, 3u}; /* A and B frozen after it */
-        memcpy(far.Q, pc, sizeof(pc));
-        assert_int_equal(lslam3_observe_points(f, 0, &far, 1), LSLAM_OK);
-        assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
-        assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
-        for (int k = 0; k <= 10; k++) assert_int_equal(lslam3_control(f, 100000 * k, k < 10 ? u : u0), LSLAM_OK);
-        const lslam3_particle_t *pt = &f->particle[0];
-        float p[3], Ppp[6], R[9];
-        assert_int_equal(lslam3_particle(f, 0, p, Ppp, R), LSLAM_OK);
-        /* the point (12, 0, 0) from the start in the mean body frame: R^T (w - p) */
-        const float w[3] = {k_p0[0] + 12.0f - p[0], k_p0[1] - p[1], k_p0[2] - p[2]};
-        lslam3_point_t z = {{0}, {0}, 4u};
-        for (int c = 0; c < 3; c++) z.z[c] = R[c] * w[0] + R[3 + c] * w[1] + R[6 + c] * w[2];
-        memcpy(z.Q, pc, sizeof(pc));
-        float Cpe[9], Seta[6], Pl[2][6];
-        double y[2][3];
-        memcpy(Cpe, pt->Cpe, sizeof(Cpe));
-        memcpy(Seta, pt->Seta, sizeof(Seta));
-        for (int x = 0; x < 2; x++) {
-            memcpy(Pl[x], pt->lm[x].P, sizeof(Pl[x]));
-            for (int q = 0; q < 6; q++) assert_true(pt->lm[x].Pdep[q] == 0.0f); /* independent */
+    for (int side = 0; side <= 1; side++) {
+        /* from the start (body = world at the start) */
+        const float A[3] = {side ? 3.6f : 12.0f, side ? 9.0f : 0.75f, 0.0f};
+        const float B[3] = {side ? 2.8f : 12.0f, side ? 9.0f : -0.25f, 0.0f};
+        const float Z[3] = {side ? 3.0f : 12.0f, side ? 9.0f : 0.0f, 0.0f};
+        int a = 0;
+        double want = 0.0, without = 0.0, flipped = 0.0;
+        float Ppp1[6], Cpe1[9];
+        for (int seed = 1; seed <= 10; seed++) {
+            assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, (uint64_t)seed), LSLAM_OK);
+            assert_int_equal(lslam3_control(f, 0, u0), LSLAM_OK);
+            lslam3_point_t lm[2] = {{{A[0], A[1], A[2]}, {0}, 1u}, {{B[0], B[1], B[2]}, {0}, 2u}};
+            memcpy(lm[0].Q, pc, sizeof(pc));
+            memcpy(lm[1].Q, pc, sizeof(pc));
+            assert_int_equal(lslam3_observe_points(f, 0, lm, 2), LSLAM_OK);
+            lslam3_point_t far = {{-3.0f, -5.0f, 1.0f}, {0}, 3u}; /* A and B frozen after it */
+            memcpy(far.Q, pc, sizeof(pc));
+            assert_int_equal(lslam3_observe_points(f, 0, &far, 1), LSLAM_OK);
+            assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
+            assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
+            for (int k = 0; k <= 10; k++) assert_int_equal(lslam3_control(f, 100000 * k, k < 10 ? u : u0), LSLAM_OK);
+            const lslam3_particle_t *pt = &f->particle[0];
+            float p[3], Ppp[6], R[9];
+            assert_int_equal(lslam3_particle(f, 0, p, Ppp, R), LSLAM_OK);
+            assert_true(fabsf(p[0] - k_p0[0] - 3.0f) < 1e-3f && fabsf(p[1] - k_p0[1]) < 1e-4f);
+            for (uint16_t i = 1; i < prm.n_particles; i++) { /* the particles alike before the scan */
+                float Pi_[6];
+                assert_int_equal(lslam3_particle(f, i, NULL, Pi_, NULL), LSLAM_OK);
+                assert_memory_equal(Pi_, Ppp, sizeof(Ppp));
+                assert_memory_equal(f->particle[i].Cpe, pt->Cpe, sizeof(pt->Cpe));
+            }
+            if (seed == 1) {
+                memcpy(Ppp1, Ppp, sizeof(Ppp1));
+                memcpy(Cpe1, pt->Cpe, sizeof(Cpe1));
+            } else {
+                assert_memory_equal(Ppp, Ppp1, sizeof(Ppp));
+                assert_memory_equal(pt->Cpe, Cpe1, sizeof(Cpe1));
+            }
+            /* the point in the mean body frame: R^T (w - p) */
+            const float w[3] = {k_p0[0] + Z[0] - p[0], k_p0[1] + Z[1] - p[1], k_p0[2] + Z[2] - p[2]};
+            lslam3_point_t z = {{0}, {0}, 4u};
+            for (int c = 0; c < 3; c++) z.z[c] = R[c] * w[0] + R[3 + c] * w[1] + R[6 + c] * w[2];
+            memcpy(z.Q, pc, sizeof(pc));
+            if (seed == 1) {
+                /* z = R z_body, Q = R Q_body R^T, J = [z]x R: the measurement model's */
+                float zw[3], Qw[6], J[9], Pl[2][6];
+                double y[2][3];
+                for (int c = 0; c < 3; c++) zw[c] = R[3 * c] * z.z[0] + R[3 * c + 1] * z.z[1] + R[3 * c + 2] * z.z[2];
+                for (int c = 0; c < 3; c++)
+                    for (int d = c; d < 3; d++) {
+                        double v = 0;
+                        for (int e = 0; e < 3; e++)
+                            for (int g = 0; g < 3; g++) {
+                                const int q = e <= g ? (e == 0 ? g : e + g + 1) : (g == 0 ? e : e + g + 1);
+                                v += R[3 * c + e] * pc[q] * R[3 * d + g];
+                            }
+                        Qw[c == 0 ? d : c + d + 1] = (float)v;
+                    }
+                const float K[9] = {0, -zw[2], zw[1], zw[2], 0, -zw[0], -zw[1], zw[0], 0};
+                for (int c = 0; c < 3; c++)
+                    for (int d = 0; d < 3; d++)
+                        J[3 * c + d] = K[3 * c] * R[d] + K[3 * c + 1] * R[3 + d] + K[3 * c + 2] * R[6 + d];
+                for (int x = 0; x < 2; x++) {
+                    const lslam3_landmark_t *l = &pt->lm[x];
+                    memcpy(Pl[x], l->P, sizeof(Pl[x]));
+                    for (int q = 0; q < 6; q++) assert_true(l->Pdep[q] == 0.0f); /* independent */
+                    for (int c = 0; c < 3; c++) y[x][c] = (double)zw[c] - ((double)l->m[c] - p[c]);
+                }
+                want = share_a_given_draws3(Ppp, pt->Cpe, pt->Seta, J, Qw, (const float (*)[6])Pl,
+                                            (const double (*)[3])y, 1);
+                without = share_a_given_draws3(Ppp, pt->Cpe, pt->Seta, J, Qw, (const float (*)[6])Pl,
+                                               (const double (*)[3])y, 0);
+                flipped = share_a_given_draws3(Ppp, pt->Cpe, pt->Seta, J, Qw, (const float (*)[6])Pl,
+                                               (const double (*)[3])y, -1);
+                print_message("  %s: position sd y %.3f m, yaw deviation sd %.4f rad, corr(p_y, eta_z) %.2f\n",
+                              side ? "to the side" : "ahead", sqrt(Ppp[3]), sqrt(pt->Seta[5]),
+                              pt->Cpe[5] / sqrt(pt->Seta[5] * Ppp[3]));
+            }
+            assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
+            for (uint16_t i = 0; i < prm.n_particles; i++) {
+                const lslam3_landmark_t *l = f->particle[i].lm;
+                assert_true(l[0].last_seen != l[1].last_seen);
+                a += l[0].last_seen > l[1].last_seen;
+            }
         }
-        float m[2][3];
-        memcpy(m[0], pt->lm[0].m, sizeof(m[0]));
-        memcpy(m[1], pt->lm[1].m, sizeof(m[1]));
-        assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
-        if (seed == 1) {
-            /* every particle the same before the scan (the rotation is not sampled between
-             * scans): the scan's world-frame z, Q and J from the filter's scratch, the rest
-             * from particle 0 */
-            for (int x = 0; x < 2; x++)
-                for (int c = 0; c < 3; c++) y[x][c] = (double)f->z[0][c] - (m[x][c] - p[c]);
-            want = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
-                                        (const double (*)[3])y, 1);
-            without = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
-                                           (const double (*)[3])y, 0);
-            flipped = share_a_given_draws3(Ppp, Cpe, Seta, f->Jeta[0], f->Q[0], (const float (*)[6])Pl,
-                                           (const double (*)[3])y, -1);
-            print_message("  position sd y %.3f m, yaw deviation sd %.4f rad, corr(p_y, eta_z) %.2f\n",
-                          sqrt(Ppp[3]), sqrt(Seta[5]), Cpe[5] / sqrt(Seta[5] * Ppp[3]));
-        }
-        for (uint16_t i = 0; i < prm.n_particles; i++) {
-            const lslam3_landmark_t *l = f->particle[i].lm;
-            assert_true(l[0].last_seen != l[1].last_seen);
-            a += l[0].last_seen > l[1].last_seen;
-        }
+        ASSERT_ORACLE_SHARE(a, want, without, flipped, !side);
     }
     free(f);
-    const double sd = 4.0 * sqrt(1000.0 * want * (1.0 - want));
-    print_message("  %d of 1000 take A: expected %.1f (%.1f without the correlation, %.1f with its sign flipped), "
-                  "tolerance %.1f\n",
-                  a, 1000.0 * want, 1000.0 * without, 1000.0 * flipped, sd);
-    assert_true(fabs(1000.0 * (want - without)) > 1.5 * sd && fabs(1000.0 * (want - flipped)) > 1.5 * sd);
-    assert_true(fabs(a - 1000.0 * want) < sd);
 }
 
 int main(void)

@@ -292,7 +292,7 @@ typedef struct {
     float u1;         /**< held control: steering (car) or yaw rate (rate model) */
     uint8_t have_control;
     uint8_t initialised;
-    uint16_t dense_stride; /**< row stride of the dense covariance: 2 + 2 * active_slots */
+    uint16_t dense_stride; /**< capacity of the dense covariance's packed rows: 3 + 2 * active_slots */
     uint32_t scan;         /**< observation calls processed */
     float grid_inv_cell;   /**< 1 / grid cell size */
     uint32_t next_id;      /**< next landmark identity under unknown association */
