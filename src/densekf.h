@@ -22,7 +22,7 @@
 /* offset of entry (i, j), i <= j, in the packed upper triangle of capacity st */
 static inline size_t lslam_dkf_off(uint16_t st, uint32_t i, uint32_t j)
 {
-    return (size_t)i * st - (size_t)i * (i + 1u) / 2u + j;
+    return (size_t)i * (2u * (size_t)st - i - 1u) / 2u + j; /* i st - i (i + 1) / 2: one product */
 }
 /* floats of rows 0 .. n - 1 of the packed triangle (what a copy of an n-state filter takes) */
 static inline size_t lslam_dkf_rows_size(uint16_t st, uint16_t n)
@@ -32,7 +32,7 @@ static inline size_t lslam_dkf_rows_size(uint16_t st, uint16_t n)
 /* row i of the packed triangle: q[j] = P(i, j) for j >= i */
 static inline const float *lslam_dkf_row_base(const float *P, uint16_t st, uint32_t i)
 {
-    return P + ((size_t)i * st - (size_t)i * (i + 1u) / 2u);
+    return P + lslam_dkf_off(st, i, 0u);
 }
 /* entry (i, j) of P, i <= j (a row of the upper triangle is contiguous: &LSLAM_DKF(P, st, i, j)
  * + k is entry (i, j + k)) */
