@@ -245,7 +245,7 @@ static void chol3_psd(const float Q[6], float L[6])
 }
 
 /* ---- FastSLAM 2.0's pose Gaussian: mean (p, R), covariance S over [dp, dtheta] (R_true =
- * R exp([dtheta]x)), 6 x 6 in the top-left of the dense array ---------------------------------- */
+ * R exp([dtheta]x)), the whole 6 x 6 (row stride 6) at the start of the dense array --------------- */
 #define SG(pt, i, j) ((pt)->P[(i) * 6 + (j)]) /* full 6 x 6 at the start of the dense array */
 
 /* the position's covariance (packed): FastSLAM 2.0's pose Gaussian's, else the dense filter's */
