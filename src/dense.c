@@ -162,28 +162,34 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     return 0;
 }
 
-/* Kalman update of the dense filter with observation k of the landmark in slot `slot`
- * (densekf.h); with_eta: the heading proposal's deviation is the last state (index n - 1), with
- * H = [-I .. I .. -J], J = dR/dphi z = (-z_y, z_x). Returns the log-likelihood, NAN when S is not
- * positive definite. O(n^2). */
-static float dense_update_n(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot, uint16_t n,
-                            int with_eta)
+/* observation k of the landmark in slot `slot` staged as the i-th update of a scan's dense passes
+ * (densekf.h: lslam_dkf_update_all): its block, relative position, noise and, for the heading
+ * proposal's deviation, its derivative J = dR/dphi z = (-z_y, z_x) (H = [-I .. I .. -J]) */
+static void dense_stage(lslam_scratch_t *sc, uint16_t i, uint16_t k, uint16_t slot)
 {
-    lslam_scratch_t *sc = &f->scratch;
-    const float J[2] = {-sc->z[k][1], sc->z[k][0]};
-    const uint16_t a = (uint16_t)(2u + 2u * slot);
-    /* two call sites, so that each is specialised for its constant E */
-    if (with_eta) {
-        return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, a, sc->z[k], sc->Q[k], J, 1, sc->M, sc->G,
-                                LSLAM_DENSE_DIM);
+    sc->ua[i] = (uint16_t)(2u + 2u * slot);
+    sc->uz[2 * i] = sc->z[k][0];
+    sc->uz[2 * i + 1] = sc->z[k][1];
+    sc->uJ[2 * i] = -sc->z[k][1];
+    sc->uJ[2 * i + 1] = sc->z[k][0];
+    for (size_t q = 0; q < 3; q++) {
+        sc->uQ[3 * i + q] = sc->Q[k][q];
     }
-    return lslam_dkf_update(pt->x, pt->P, f->dense_stride, n, 2, a, sc->z[k], sc->Q[k], NULL, 0, sc->M, sc->G,
-                            LSLAM_DENSE_DIM);
 }
 
-static float dense_update(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t slot)
+/* the staged updates 0 .. *pending - 1 applied without the deviation (the state's own n), their
+ * log-likelihoods added to *logw; -1 when an innovation covariance is not positive definite */
+static int dense_flush(lslam_filter_t *f, lslam_particle_t *pt, uint16_t *pending, float *logw)
 {
-    return dense_update_n(f, pt, k, slot, dense_dim(pt), 0);
+    lslam_scratch_t *sc = &f->scratch;
+    const float ll = lslam_dkf_update_all(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, *pending, sc->ua, sc->uz,
+                                          sc->uQ, NULL, 0, sc->M, sc->G, LSLAM_DENSE_DIM, NULL, NULL);
+    *pending = 0;
+    if (isnan(ll)) {
+        return -1;
+    }
+    *logw += ll;
+    return 0;
 }
 
 /* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
@@ -356,58 +362,42 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         }
         sc->as.mlist[used++] = k;
     }
+    for (uint16_t i = 0; i < used; i++) {
+        const uint16_t k = sc->as.mlist[i];
+        dense_stage(sc, i, k, pt->lm[sc->as.match[k]].slot);
+    }
     const float Cpe[2] = {pt->hp[1], pt->hp[2]};
     float eta = 0.0f;
     if (lslam_dkf_eta_first(2, 1, used, dense_dim(pt))) {
         f->cnt.eta_first++;
-        uint16_t a[LSLAM_PROPOSAL_STACK / 2];
-        float z[LSLAM_PROPOSAL_STACK];
-        float Q[3 * (LSLAM_PROPOSAL_STACK / 2)];
-        float J[LSLAM_PROPOSAL_STACK];
-        for (size_t i = 0; i < used; i++) {
-            const uint16_t k = sc->as.mlist[i];
-            a[i] = (uint16_t)(2u + 2u * pt->lm[sc->as.match[k]].slot);
-            z[2 * i] = sc->z[k][0];
-            z[2 * i + 1] = sc->z[k][1];
-            J[2 * i] = -sc->z[k][1]; /* dR/dphi z */
-            J[2 * i + 1] = sc->z[k][0];
-            for (size_t q = 0; q < 3; q++) {
-                Q[3 * i + q] = sc->Q[k][q];
-            }
-        }
         float mu;
         float Sig;
-        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, used, a, z, Q, J, sc->W,
-                                                 &mu, &Sig);
+        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, used, sc->ua, sc->uz, sc->uQ,
+                                                 sc->uJ, sc->W, &mu, &Sig);
         if (isnan(ll)) {
             return -1;
         }
         *logw += ll;
         lslam_dkf_eta_draw(1, &mu, &Sig, &f->rng, &eta);
         lslam_dkf_eta_condition_prior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, &eta);
-        const uint16_t n = dense_dim(pt);
-        for (size_t i = 0; i < used; i++) {
-            const float zi[2] = {z[2 * i] + J[2 * i] * eta, z[2 * i + 1] + J[2 * i + 1] * eta};
-            const float lli = lslam_dkf_update(pt->x, pt->P, st, n, 2, a[i], zi, &Q[3 * i], NULL, 0, sc->M, sc->G,
-                                               LSLAM_DENSE_DIM);
-            if (isnan(lli)) {
-                return -1;
-            }
+        for (size_t i = 0; i < 2u * used; i++) {
+            sc->uz[i] += sc->uJ[i] * eta; /* the observations given the drawn deviation */
+        }
+        if (isnan(lslam_dkf_update_all(pt->x, pt->P, st, dense_dim(pt), 2, used, sc->ua, sc->uz, sc->uQ, NULL, 0, sc->M,
+                                       sc->G, LSLAM_DENSE_DIM, NULL, NULL))) {
+            return -1;
         }
     } else {
         /* eta appended at index e = n */
         const uint16_t e = dense_dim(pt);
         const uint16_t n = (uint16_t)(e + 1u);
         lslam_dkf_eta_append(pt->x, pt->P, st, e, 2, 1, &pt->hp[0], Cpe);
-        for (uint16_t i = 0; i < used; i++) {
-            const uint16_t k = sc->as.mlist[i];
-            const float ll = dense_update_n(f, pt, k, pt->lm[sc->as.match[k]].slot, n, 1);
-            if (isnan(ll)) {
-                return -1;
-            }
-            *logw += ll;
+        const float ll = lslam_dkf_update_all(pt->x, pt->P, st, n, 2, used, sc->ua, sc->uz, sc->uQ, sc->uJ, 1, sc->M,
+                                              sc->G, LSLAM_DENSE_DIM, &f->rng, &eta);
+        if (isnan(ll)) {
+            return -1;
         }
-        lslam_dkf_eta_draw_last(pt->x, pt->P, st, n, 1, &f->rng, sc->G, &eta);
+        *logw += ll;
     }
     pt->pose[2] = wrap_pi(pt->pose[2] + eta);
     pt->hp[0] = pt->hp[1] = pt->hp[2] = 0.0f;
@@ -468,20 +458,27 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
             return;
         }
     } else {
+        /* in the scan's order; the staged updates applied before a re-entry changes the state */
+        uint16_t pending = 0;
         for (uint16_t i = 0; i < nm; i++) {
             const uint16_t k = sc->as.mlist[i];
             const uint16_t l = sc->as.match[k];
-            if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
-                f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
-                sc->as.lmid[k] = LSLAM_ID_UNKNOWN;
-                continue;
+            if (pt->lm[l].slot == LSLAM_NONE) {
+                if (dense_flush(f, pt, &pending, logw) != 0) {
+                    dense_fault(f, pt, logw);
+                    return;
+                }
+                if (dense_reenter(f, pt, k, l) != 0) {
+                    f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+                    sc->as.lmid[k] = LSLAM_ID_UNKNOWN;
+                    continue;
+                }
             }
-            const float ll = dense_update(f, pt, k, pt->lm[l].slot);
-            if (isnan(ll)) {
-                dense_fault(f, pt, logw);
-                return;
-            }
-            *logw += ll;
+            dense_stage(sc, pending++, k, pt->lm[l].slot);
+        }
+        if (dense_flush(f, pt, &pending, logw) != 0) {
+            dense_fault(f, pt, logw);
+            return;
         }
         lslam_obs_world(f, pt->x[0], pt->x[1], n);
     }

@@ -66,124 +66,314 @@ static inline int lslam_sym_index(int D, int c, int d)
     return D == 2 ? c + d : (c == 0 ? d : c + d + 1);
 }
 
-/* Kalman update with the relative-position measurement z (noise Q) of the block at a, with E
- * extra states (E = 0..D) at the end of the state (indices n - E .. n - 1) entering it as
- * z = theta - p - J e (J row-major D x E: the proposals' deviation; NULL when E = 0):
- * M = H P (D rows of the workspace M, row stride ws), S = M H^T + Q, G = P H^T S^-1 (workspace G),
- * x += G y, P -= G M on the upper triangle (G M is symmetric, G = M^T S^-1). M is read from
- * rows a + c, c and the extra states' of the symmetric P (above a row's diagonal, its column),
- * the update runs over the contiguous packed rows. Returns the log-likelihood of z, NAN when S is
- * not positive definite (nothing changed then). O(D n^2 / 2) */
-static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
-                                     uint16_t a, const float *z, const float *Q, const float *J, int E,
-                                     float *restrict M, float *restrict G, size_t ws)
+/* the largest rank of a pass: LSLAM_DKF_PASS_ROWS observation rows and 3 of a deviation's draw */
+#define LSLAM_DKF_RANK_MAX 15
+_Static_assert(LSLAM_DKF_PASS_ROWS + 3 <= LSLAM_DKF_RANK_MAX, "a pass's rank exceeds LSLAM_DKF_RANK_MAX");
+
+/* P -= sum_r G_r M_r^T over the upper triangle of the first n states (R <= LSLAM_DKF_RANK_MAX): R rows of gain (G_r at
+ * G + r ws) and of M (at M + r ws), one pass, R a constant at the call sites (the loop over r
+ * unrolled, the one over a row vectorised). O(R n^2 / 2) */
+LSLAM_KERNEL void lslam_dkf_rank_update(float *restrict P, uint16_t st, uint16_t n, int R, const float *restrict M,
+                                         const float *restrict G, size_t ws)
 {
-    const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
-    /* the extra states' rows, mostly a column of P, gathered once into G (free until the gain) */
-    for (int k = 0; k < E; k++) {
-        lslam_dkf_row_get(P, st, n, (uint16_t)(e0 + k), G + (size_t)k * ws);
-    }
-    /* M_c = row a + c - row c (- J row e0 + k): above the block at a, row a + c is the entries
-     * a .. a + D - 1 of each row i; from the block on, the rows themselves */
-    const uint16_t ab = (uint16_t)(a + D);
-    const float *rob[3]; /* rob[c][i] = P(c, i) for i >= c: the robot's rows */
-    for (int c = 0; c < D; c++) {
-        rob[c] = lslam_dkf_row_base(P, st, (uint32_t)c);
-    }
-    size_t o = a; /* (i, a), from row i to i + 1 by st - i - 1 */
-    for (uint16_t i = 0; i < a; i++) {
-        const float *ri = P + o;
-        for (int c = 0; c < D; c++) {
-            M[(size_t)c * ws + i] = ri[c] - (i >= c ? rob[c][i] : P[o - a + (size_t)c]); /* (i, c) */
-        }
-        o += (size_t)st - i - 1u;
-    }
-    for (int c = 0; c < D; c++) {
-        float *restrict Mc = M + (size_t)c * ws;
-        for (int d = 0; d < D; d++) {
-            Mc[a + d] = lslam_dkf_get(P, st, (uint32_t)(a + c), (uint32_t)(a + d)) - LSLAM_DKF(P, st, c, a + d);
-        }
-        if (ab < n) {
-            const float *rac = &LSLAM_DKF(P, st, a + c, ab); /* entries (a + c, ab ..) */
-            const float *rc = &LSLAM_DKF(P, st, c, ab);
-            float *restrict Mab = Mc + ab;
-            const size_t len = (size_t)(n - ab);
-            for (size_t i = 0; i < len; i++) {
-                Mab[i] = rac[i] - rc[i];
-            }
-        }
-        for (int k = 0; k < E; k++) {
-            const float Jck = J[E * c + k];
-            const float *restrict Gk = G + (size_t)k * ws;
-            for (uint16_t i = 0; i < n; i++) {
-                Mc[i] -= Jck * Gk[i];
-            }
-        }
-    }
-    /* S = M H^T + Q, exactly symmetric; H^T's column c: +1 at a + c, -1 at c, -J[c][k] at e0 + k */
-    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        const float *Mc = M + (size_t)c * ws;
-        for (int d = c; d < D; d++) {
-            const float *Md = M + (size_t)d * ws;
-            float hd = Mc[a + d] - Mc[d];
-            float hc = Md[a + c] - Md[c];
-            for (int k = 0; k < E; k++) {
-                hd -= J[E * d + k] * Mc[e0 + k];
-                hc -= J[E * c + k] * Md[e0 + k];
-            }
-            S[lslam_sym_index(D, c, d)] = (c == d ? hd : 0.5f * (hd + hc)) + Q[lslam_sym_index(D, c, d)];
-        }
-    }
-    float Si[6];
-    const float det = D == 2 ? sym2_inv(S, Si) : sym3_inv(S, Si);
-    if (!(det > 0.0f)) {
-        return NAN;
-    }
-    float y[3] = {0.0f, 0.0f, 0.0f};
-    for (int c = 0; c < D; c++) {
-        float h = x[a + c] - x[c];
-        for (int k = 0; k < E; k++) {
-            h -= J[E * c + k] * x[e0 + k];
-        }
-        y[c] = z[c] - h;
-    }
-    float Sf[3][3];
-    for (int c = 0; c < D; c++) {
-        for (int d = 0; d < D; d++) {
-            Sf[c][d] = Si[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
-        }
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        float dx = 0.0f;
-        for (int c = 0; c < D; c++) {
-            float g = M[i] * Sf[c][0];
-            for (int d = 1; d < D; d++) {
-                g += M[(size_t)d * ws + i] * Sf[c][d];
-            }
-            G[(size_t)c * ws + i] = g;
-            dx += g * y[c];
-        }
-        x[i] += dx;
-    }
     float *restrict row = P; /* row i from the diagonal on: (i, i), stepping by st - i */
     for (uint16_t i = 0; i < n; row += (size_t)st - i, i++) {
         const float *restrict Mi = M + i;
         const size_t len = (size_t)(n - i);
-        float g[3] = {0.0f, 0.0f, 0.0f};
-        for (int c = 0; c < D; c++) {
-            g[c] = G[(size_t)c * ws + i];
+        float g[LSLAM_DKF_RANK_MAX];
+        for (int r = 0; r < R; r++) {
+            g[r] = G[(size_t)r * ws + i];
         }
         for (size_t j = 0; j < len; j++) {
             float v = g[0] * Mi[j];
-            for (int c = 1; c < D; c++) {
-                v += g[c] * Mi[(size_t)c * ws + j];
+            LSLAM_UNROLL
+            for (int r = 1; r < R; r++) {
+                v += g[r] * Mi[(size_t)r * ws + j];
             }
             row[j] -= v;
         }
     }
-    const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
-    return D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
+}
+
+/* the pass of rank R (D b observations' rows and the deviation's conditionings, those of a
+ * component without variance left out; at most LSLAM_DKF_PASS_ROWS + 3): one call with a
+ * constant rank for each */
+static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, int R, const float *restrict M,
+                                   const float *restrict G, size_t ws)
+{
+#define LSLAM_DKF_RANK_CASE(r)                                                                                \
+    case r:                                                                                                   \
+        lslam_dkf_rank_update(P, st, n, r, M, G, ws);                                                         \
+        break;
+    switch (R) {
+    case 0:
+        break;
+        LSLAM_DKF_RANK_CASE(1)
+        LSLAM_DKF_RANK_CASE(2)
+        LSLAM_DKF_RANK_CASE(3)
+        LSLAM_DKF_RANK_CASE(4)
+        LSLAM_DKF_RANK_CASE(5)
+        LSLAM_DKF_RANK_CASE(6)
+        LSLAM_DKF_RANK_CASE(7)
+        LSLAM_DKF_RANK_CASE(8)
+        LSLAM_DKF_RANK_CASE(9)
+        LSLAM_DKF_RANK_CASE(10)
+        LSLAM_DKF_RANK_CASE(11)
+        LSLAM_DKF_RANK_CASE(12)
+        LSLAM_DKF_RANK_CASE(13)
+        LSLAM_DKF_RANK_CASE(14)
+        LSLAM_DKF_RANK_CASE(15)
+    default:
+        break; /* beyond LSLAM_DKF_RANK_MAX: never (the workspaces have no room for it) */
+    }
+#undef LSLAM_DKF_RANK_CASE
+}
+
+/* observations of dimension D in one pass: LSLAM_DKF_PASS_ROWS / D, at least one (by default 4
+ * planar, 2 in 6-DoF) */
+static inline int lslam_dkf_batch_max(int D)
+{
+    const int b = LSLAM_DKF_PASS_ROWS / D;
+    return b < 1 ? 1 : b;
+}
+
+/* Kalman update with b <= lslam_dkf_batch_max(D) relative-position measurements (observation k: the
+ * block at a[k], z + D k, noise Q + NQ k packed, NQ = D (D + 1) / 2), with E extra states (E = 0..D)
+ * at the end of the state (indices e0 = n - E .. n - 1) entering observation k as
+ * z = theta - p - J_k e (J + D E k row-major D x E: the proposals' deviation; NULL when E = 0),
+ * in one pass over P (docs/algorithm.md 3e). Observation k's M_k = H_k P_k for the covariance
+ * P_k the earlier ones leave, without forming P_k: M_k = H_k P - sum_{j<k} (H_k G_j) M_j
+ * (D x D each); S_k = M_k H_k^T + Q_k, G_k = M_k^T S_k^-1 (G_k M_k is symmetric), x += G_k y_k
+ * at once; then P -= sum_k G_k M_k on the upper triangle in one pass of rank D b. The same
+ * posterior as b updates in turn, P read and written once. H_k P is read from rows a_k + c, c
+ * and the extra states' of the symmetric P (above a row's diagonal, its column; the extra rows
+ * gathered once). With rng (E > 0), the extra states are then drawn one at a time from their
+ * conditionals (eta gets the draws) and the state conditioned on each in the same pass: the
+ * column c_q of the covariance given the updates and the draws before q is formed from the
+ * pending rows (O(D b n)), a component whose variance is at most 1e-12 is its mean (no normal
+ * drawn); the extra states are not part of the state after it (their rows are left as they
+ * come). Workspaces M (D b + E rows) and G (D b + E rows), row stride ws. Returns the sum of the
+ * log-likelihoods of the b, each given the ones before it; NAN when an innovation covariance is
+ * not positive definite (the observations before it applied, nothing of it or after it, no draw).
+ * O((D b + E) n^2 / 2 + D^2 b^2 n / 2) */
+static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
+                                           int b, const uint16_t *a, const float *z, const float *Q,
+                                           const float *J, int E, float *restrict M, float *restrict G, size_t ws,
+                                           lslam_rng_t *rng, float *eta)
+{
+    const int NQ = D == 2 ? 3 : 6;
+    const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
+    /* the extra states' rows, mostly a column of P, gathered once after the b observations' M */
+    float *restrict X = M + (size_t)(D * b) * ws;
+    for (int q = 0; q < E; q++) {
+        lslam_dkf_row_get(P, st, n, (uint16_t)(e0 + q), X + (size_t)q * ws);
+    }
+    const float *rob[3]; /* rob[c][i] = P(c, i) for i >= c: the robot's rows */
+    for (int c = 0; c < D; c++) {
+        rob[c] = lslam_dkf_row_base(P, st, (uint32_t)c);
+    }
+    float ll = 0.0f;
+    for (int k = 0; k < b; k++) {
+        const uint16_t ak = a[k];
+        const uint16_t ab = (uint16_t)(ak + D);
+        const float *Jk = E > 0 ? J + (size_t)(D * E * k) : NULL;
+        float *restrict Mk = M + (size_t)(D * k) * ws;
+        /* H_k P: row ak + c - row c (- J row e0 + q); above the block at ak, row ak + c is the
+         * entries ak .. ak + D - 1 of each row i; from the block on, the rows themselves */
+        size_t o = ak; /* (i, ak), from row i to i + 1 by st - i - 1 */
+        for (uint16_t i = 0; i < ak; i++) {
+            const float *ri = P + o;
+            for (int c = 0; c < D; c++) {
+                Mk[(size_t)c * ws + i] = ri[c] - (i >= c ? rob[c][i] : P[o - ak + (size_t)c]); /* (i, c) */
+            }
+            o += (size_t)st - i - 1u;
+        }
+        for (int c = 0; c < D; c++) {
+            float *restrict Mc = Mk + (size_t)c * ws;
+            for (int d = 0; d < D; d++) {
+                Mc[ak + d] = lslam_dkf_get(P, st, (uint32_t)(ak + c), (uint32_t)(ak + d)) - LSLAM_DKF(P, st, c, ak + d);
+            }
+            if (ab < n) {
+                const float *rac = &LSLAM_DKF(P, st, ak + c, ab); /* entries (ak + c, ab ..) */
+                const float *rc = &LSLAM_DKF(P, st, c, ab);
+                float *restrict Mab = Mc + ab;
+                const size_t len = (size_t)(n - ab);
+                for (size_t i = 0; i < len; i++) {
+                    Mab[i] = rac[i] - rc[i];
+                }
+            }
+            for (int q = 0; q < E; q++) {
+                const float Jcq = Jk[E * c + q];
+                const float *restrict Xq = X + (size_t)q * ws;
+                for (uint16_t i = 0; i < n; i++) {
+                    Mc[i] -= Jcq * Xq[i];
+                }
+            }
+        }
+        /* less the earlier observations' corrections: (H_k G_j)[c][d] from G_j's column d at
+         * ak + c, c and the extra states */
+        for (int j = 0; j < k; j++) {
+            const float *Gj = G + (size_t)(D * j) * ws;
+            const float *Mj = M + (size_t)(D * j) * ws;
+            float C[3][3];
+            for (int c = 0; c < D; c++) {
+                for (int d = 0; d < D; d++) {
+                    const float *Gd = Gj + (size_t)d * ws;
+                    float h = Gd[ak + c] - Gd[c];
+                    for (int q = 0; q < E; q++) {
+                        h -= Jk[E * c + q] * Gd[e0 + q];
+                    }
+                    C[c][d] = h;
+                }
+            }
+            for (int c = 0; c < D; c++) {
+                float *restrict Mc = Mk + (size_t)c * ws;
+                const float *restrict M0 = Mj;
+                const float *restrict M1 = Mj + ws;
+                const float *restrict M2 = Mj + 2u * ws;
+                for (uint16_t i = 0; i < n; i++) {
+                    float v = C[c][0] * M0[i] + C[c][1] * M1[i];
+                    if (D == 3) {
+                        v += C[c][2] * M2[i];
+                    }
+                    Mc[i] -= v;
+                }
+            }
+        }
+        /* S = M H^T + Q, exactly symmetric; H^T's column c: +1 at ak + c, -1 at c, -J[c][q] at
+         * e0 + q */
+        float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+        for (int c = 0; c < D; c++) {
+            const float *Mc = Mk + (size_t)c * ws;
+            for (int d = c; d < D; d++) {
+                const float *Md = Mk + (size_t)d * ws;
+                float hd = Mc[ak + d] - Mc[d];
+                float hc = Md[ak + c] - Md[c];
+                for (int q = 0; q < E; q++) {
+                    hd -= Jk[E * d + q] * Mc[e0 + q];
+                    hc -= Jk[E * c + q] * Md[e0 + q];
+                }
+                S[lslam_sym_index(D, c, d)] = (c == d ? hd : 0.5f * (hd + hc)) + Q[NQ * k + lslam_sym_index(D, c, d)];
+            }
+        }
+        float Si[6];
+        const float det = D == 2 ? sym2_inv(S, Si) : sym3_inv(S, Si);
+        if (!(det > 0.0f)) {
+            lslam_dkf_apply(P, st, n, D * k, M, G, ws);
+            return NAN;
+        }
+        float y[3] = {0.0f, 0.0f, 0.0f};
+        for (int c = 0; c < D; c++) {
+            float h = x[ak + c] - x[c];
+            for (int q = 0; q < E; q++) {
+                h -= Jk[E * c + q] * x[e0 + q];
+            }
+            y[c] = z[D * k + c] - h;
+        }
+        float Sf[3][3];
+        for (int c = 0; c < D; c++) {
+            for (int d = 0; d < D; d++) {
+                Sf[c][d] = Si[c <= d ? lslam_sym_index(D, c, d) : lslam_sym_index(D, d, c)];
+            }
+        }
+        float *restrict Gk = G + (size_t)(D * k) * ws;
+        for (uint16_t i = 0; i < n; i++) {
+            float dx = 0.0f;
+            for (int c = 0; c < D; c++) {
+                float g = Mk[i] * Sf[c][0];
+                for (int d = 1; d < D; d++) {
+                    g += Mk[(size_t)d * ws + i] * Sf[c][d];
+                }
+                Gk[(size_t)c * ws + i] = g;
+                dx += g * y[c];
+            }
+            x[i] += dx;
+        }
+        const float d2 = D == 2 ? sym2_quad(Si, y[0], y[1]) : sym3_quad(Si, y);
+        ll += D == 2 ? gauss_ll(d2, det) : gauss3_ll(d2, det);
+    }
+    int R = D * b;
+    if (rng != NULL) {
+        /* the extra states drawn: c_q = P(., e0 + q) given the updates (X_q less the pending
+         * rows' part) and the draws before q, in place of X_q; each a row of the pass */
+        for (int q = 0; q < E; q++) {
+            const uint16_t e = (uint16_t)(e0 + q);
+            float *restrict cq = X + (size_t)q * ws;
+            for (int r = 0; r < D * b; r++) {
+                const float mre = M[(size_t)r * ws + e];
+                const float *restrict Gr = G + (size_t)r * ws;
+                for (uint16_t i = 0; i < n; i++) {
+                    cq[i] -= Gr[i] * mre;
+                }
+            }
+            for (int t = D * b; t < R; t++) { /* the draws before q: rows c_t (M) and c_t / v_t (G) */
+                const float cte = M[(size_t)t * ws + e];
+                const float *restrict Gt = G + (size_t)t * ws;
+                for (uint16_t i = 0; i < n; i++) {
+                    cq[i] -= Gt[i] * cte;
+                }
+            }
+            const float var = cq[e];
+            eta[q] = x[e];
+            if (!(var > 1e-12f)) {
+                continue;
+            }
+            eta[q] += sqrtf(var) * lslam_rng_normal(rng);
+            const float rr = (eta[q] - x[e]) / var;
+            const float iv = 1.0f / var;
+            float *restrict Mt = M + (size_t)R * ws;
+            float *restrict Gt = G + (size_t)R * ws;
+            for (uint16_t i = 0; i < n; i++) {
+                x[i] += cq[i] * rr;
+                Mt[i] = cq[i];
+                Gt[i] = cq[i] * iv;
+            }
+            R++;
+        }
+    }
+    lslam_dkf_apply(P, st, n, R, M, G, ws);
+    return ll;
+}
+
+/* one observation's update (lslam_dkf_update_batch with b = 1): the block at a, z, Q packed,
+ * J (D x E) */
+static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
+                                     uint16_t a, const float *z, const float *Q, const float *J, int E,
+                                     float *restrict M, float *restrict G, size_t ws)
+{
+    return lslam_dkf_update_batch(x, P, st, n, D, 1, &a, z, Q, J, E, M, G, ws, NULL, NULL);
+}
+
+/* m observations (laid out as for lslam_dkf_update_batch) applied in passes of at most
+ * lslam_dkf_batch_max(D), split evenly, with rng the extra states drawn in the last (one pass for the
+ * draw alone when m = 0); returns the sum of their log-likelihoods, NAN at the first innovation
+ * covariance that is not positive definite (the ones before it applied, no draw) */
+static inline float lslam_dkf_update_all(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
+                                         uint16_t m, const uint16_t *a, const float *z, const float *Q,
+                                         const float *J, int E, float *restrict M, float *restrict G, size_t ws,
+                                         lslam_rng_t *rng, float *eta)
+{
+    const int NQ = D == 2 ? 3 : 6;
+    const int bmax = lslam_dkf_batch_max(D);
+    int passes = ((int)m + bmax - 1) / bmax;
+    if (passes == 0 && rng != NULL) {
+        passes = 1;
+    }
+    float ll = 0.0f;
+    int k = 0;
+    for (int p = 0; p < passes; p++) {
+        const int b = ((int)m - k) / (passes - p); /* the rest, evenly */
+        const int last = p == passes - 1;
+        const float lp = lslam_dkf_update_batch(x, P, st, n, D, b, a + k, z + (size_t)(D * k), Q + (size_t)(NQ * k),
+                                                E > 0 ? J + (size_t)(D * E * k) : NULL, E, M, G, ws,
+                                                last ? rng : NULL, last ? eta : NULL);
+        if (isnan(lp)) {
+            return NAN;
+        }
+        ll += lp;
+        k += b;
+    }
+    return ll;
 }
 
 /* ---- a proposal's deviation: drawn from its posterior given the scan ------------------------
@@ -412,41 +602,6 @@ static inline void lslam_dkf_eta_append(float *x, float *P, uint16_t st, uint16_
             LSLAM_DKF(P, st, e, n + t) = Se[E * q + t];
         }
         x[e] = 0.0f;
-    }
-}
-
-/* the augmented order's end: the last E states of the n (the deviation, appended at n - E and
- * updated with the state) drawn one at a time from their conditionals, the rest of the state
- * conditioned on each draw; eta gets the draws. col: n floats of workspace. O(E n^2) */
-static inline void lslam_dkf_eta_draw_last(float *x, float *P, uint16_t st, uint16_t n, int E, lslam_rng_t *rng,
-                                           float *restrict col, float *eta)
-{
-    const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
-    for (int c = 0; c < E; c++) {
-        const uint16_t e = (uint16_t)(e0 + c);
-        const float var = LSLAM_DKF(P, st, e, e);
-        eta[c] = x[e];
-        if (!(var > 1e-12f)) {
-            continue;
-        }
-        eta[c] += sqrtf(var) * lslam_rng_normal(rng);
-        const float r = (eta[c] - x[e]) / var;
-        lslam_dkf_row_get(P, st, n, e, col); /* a copy of row e: it is overwritten below */
-        /* every row but those of the components drawn so far (not read again), the upper
-         * triangle */
-        float *restrict row = P; /* (i, i), stepping by st - i */
-        for (uint16_t i = 0; i < n; row += (size_t)st - i, i++) {
-            if (i >= e0 && i <= e) {
-                continue;
-            }
-            x[i] += col[i] * r;
-            const float *ci_col = col + i;
-            const size_t len = (size_t)(n - i);
-            const float ci = col[i] / var;
-            for (size_t j = 0; j < len; j++) {
-                row[j] -= ci * ci_col[j];
-            }
-        }
     }
 }
 

@@ -1185,69 +1185,58 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
             Se[3 * c + d] = pt->Seta[c <= d ? lslam_sym_index(3, c, d) : lslam_sym_index(3, d, c)];
         }
     }
+    /* the matches' blocks, relative positions, noises and derivatives by the deviation (-[z]x R),
+     * in the layout of the dense passes */
+    for (uint16_t i = 0; i < used; i++) {
+        const uint16_t k = as->mlist[i];
+        f->ua[i] = slot_index(pt->lm[as->match[k]].slot);
+        for (int q = 0; q < 3; q++) {
+            f->uz[3 * i + q] = f->z[k][q];
+        }
+        for (int q = 0; q < 6; q++) {
+            f->uQ[6 * i + q] = f->Q[k][q];
+        }
+        for (int q = 0; q < 9; q++) {
+            f->uJ[9 * i + q] = -f->Jeta[k][q];
+        }
+    }
     float eta[3] = {0.0f, 0.0f, 0.0f};
     if (lslam_dkf_eta_first(3, 3, used, dim(pt))) {
         /* eta drawn first from the stacked innovation, the state then updated without it */
         f->cnt.eta_first++;
-        uint16_t a[LSLAM_PROPOSAL_STACK / 3];
-        float z[LSLAM_PROPOSAL_STACK];
-        float Q[6 * (LSLAM_PROPOSAL_STACK / 3)];
-        float J[3 * LSLAM_PROPOSAL_STACK];
-        for (uint16_t i = 0; i < used; i++) {
-            const uint16_t k = as->mlist[i];
-            a[i] = slot_index(pt->lm[as->match[k]].slot);
-            for (int q = 0; q < 3; q++) {
-                z[3 * i + q] = f->z[k][q];
-            }
-            for (int q = 0; q < 6; q++) {
-                Q[6 * i + q] = f->Q[k][q];
-            }
-            for (int q = 0; q < 9; q++) {
-                J[9 * i + q] = -f->Jeta[k][q];
-            }
-        }
         float mu[3];
         float Sig[9];
-        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, used, a, z, Q, J, f->W, mu, Sig);
+        const float ll = lslam_dkf_eta_posterior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, used, f->ua, f->uz, f->uQ, f->uJ,
+                                                 f->W, mu, Sig);
         if (isnan(ll)) {
             return -1;
         }
         *logw += ll;
         lslam_dkf_eta_draw(3, mu, Sig, &f->rng, eta);
         lslam_dkf_eta_condition_prior(pt->x, pt->P, DIM3, 3, 3, Se, pt->Cpe, eta);
-        const uint16_t n3 = dim(pt);
-        for (size_t i = 0; i < used; i++) {
-            float zi[3];
+        for (size_t i = 0; i < used; i++) { /* the observations given the drawn deviation */
             for (size_t c = 0; c < 3; c++) {
-                zi[c] = z[3 * i + c] + J[9 * i + 3 * c] * eta[0] + J[9 * i + 3 * c + 1] * eta[1] +
-                        J[9 * i + 3 * c + 2] * eta[2];
+                const float *Jc = &f->uJ[9 * i + 3 * c];
+                f->uz[3 * i + c] += Jc[0] * eta[0] + Jc[1] * eta[1] + Jc[2] * eta[2];
             }
-            const float lli = lslam_dkf_update(pt->x, pt->P, DIM3, n3, 3, a[i], zi, &Q[6 * i], NULL, 0, f->M, f->G, DIM3);
-            if (isnan(lli)) {
-                return -1;
-            }
-            f->cnt.updates++;
         }
+        if (isnan(lslam_dkf_update_all(pt->x, pt->P, DIM3, dim(pt), 3, used, f->ua, f->uz, f->uQ, NULL, 0, f->M, f->G,
+                                       DIM3, NULL, NULL))) {
+            return -1;
+        }
+        f->cnt.updates += used;
     } else {
         /* the state augmented with eta, updated, then conditioned on the draw */
         const uint16_t e0 = dim(pt);
         const uint16_t ne = (uint16_t)(e0 + 3u);
         lslam_dkf_eta_append(pt->x, pt->P, DIM3, e0, 3, 3, Se, pt->Cpe);
-        for (uint16_t i = 0; i < used; i++) {
-            const uint16_t k = as->mlist[i];
-            float Jn[9];
-            for (int q = 0; q < 9; q++) {
-                Jn[q] = -f->Jeta[k][q];
-            }
-            const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, ne, 3, slot_index(pt->lm[as->match[k]].slot),
-                                              f->z[k], f->Q[k], Jn, 3, f->M, f->G, DIM3);
-            if (isnan(ll)) {
-                return -1;
-            }
-            *logw += ll;
-            f->cnt.updates++;
+        const float ll = lslam_dkf_update_all(pt->x, pt->P, DIM3, ne, 3, used, f->ua, f->uz, f->uQ, f->uJ, 3, f->M, f->G,
+                                              DIM3, &f->rng, eta);
+        if (isnan(ll)) {
+            return -1;
         }
-        lslam_dkf_eta_draw_last(pt->x, pt->P, DIM3, ne, 3, &f->rng, f->G, eta);
+        *logw += ll;
+        f->cnt.updates += used;
     }
     if (!(isfinite(eta[0]) && isfinite(eta[1]) && isfinite(eta[2]))) {
         return -1;

@@ -19,6 +19,17 @@
 #define LSLAM_TWO_PI 6.28318530718f
 #define LSLAM_LOG_2PI 1.83787706641f /* log(2 pi) */
 
+/* a kernel inlined wherever it is called, so that its constant arguments (a rank, a dimension)
+ * unroll its loops at each call site whatever the compiler's size heuristics say, and a loop
+ * over such a constant unrolled whole (up to 16; GCC, Clang) */
+#if defined(__GNUC__)
+#define LSLAM_KERNEL static inline __attribute__((always_inline))
+#define LSLAM_UNROLL _Pragma("GCC unroll 16")
+#else
+#define LSLAM_KERNEL static inline
+#define LSLAM_UNROLL
+#endif
+
 /* wrap an angle to (-pi, pi] (the public lslam_wrap) */
 static inline float wrap_pi(float a)
 {

@@ -592,7 +592,8 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 }
             }
             /* order 1: stacked */
-            float x1[NMAX], P1[LSLAM_DKF_PACKED(NMAX)], W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK], M[3 * NMAX], G[3 * NMAX];
+            float x1[NMAX], P1[LSLAM_DKF_PACKED(NMAX)], W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK];
+            float M[(LSLAM_DKF_PASS_ROWS + 3) * NMAX], G[(LSLAM_DKF_PASS_ROWS + 3) * NMAX];
             memcpy(x1, x, sizeof(x));
             memcpy(P1, P, sizeof(P));
             float mu1[3], Sig1[9], eta1[3];
@@ -605,14 +606,15 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
             lslam_rng_seed(&r1, (uint64_t)(trial + 1));
             lslam_dkf_eta_draw(E, mu1, Sig1, &r1, eta1);
             lslam_dkf_eta_condition_prior(x1, P1, NMAX, D, E, Se, Cpe, eta1);
+            /* the m updates given the draw, in the passes of lslam_dkf_update_all */
+            float zk[3 * MMAX];
             for (int k = 0; k < m; k++) {
-                float zk[3];
                 for (int c = 0; c < D; c++) {
-                    zk[c] = z[D * k + c];
-                    for (int q = 0; q < E; q++) zk[c] += J[D * E * k + E * c + q] * eta1[q];
+                    zk[D * k + c] = z[D * k + c];
+                    for (int q = 0; q < E; q++) zk[D * k + c] += J[D * E * k + E * c + q] * eta1[q];
                 }
-                assert_false(isnan(lslam_dkf_update(x1, P1, NMAX, (uint16_t)n, D, at[k], zk, &Q[nq * k], NULL, 0, M, G, NMAX)));
             }
+            assert_false(isnan(lslam_dkf_update_all(x1, P1, NMAX, (uint16_t)n, D, (uint16_t)m, at, zk, Q, NULL, 0, M, G, NMAX, NULL, NULL)));
             /* order 2: augmented */
             float x2[NMAX], P2[LSLAM_DKF_PACKED(NMAX)], eta2[3], ll2 = 0.0f;
             memcpy(x2, x, sizeof(x));
@@ -624,12 +626,18 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 for (int t = q; t < E; t++) LSLAM_DKF(P2, NMAX, n + q, n + t) = Se[E * q + t];
                 x2[n + q] = 0.0f;
             }
-            for (int k = 0; k < m; k++) {
-                ll2 += lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX);
-            }
+            /* in passes of random sizes (a landmark may be in one pass twice), eta drawn in the
+             * last one (on odd trials in a pass of its own) */
             lslam_rng_seed(&r1, (uint64_t)(trial + 1));
-            float col[NMAX];
-            lslam_dkf_eta_draw_last(x2, P2, NMAX, (uint16_t)N, E, &r1, col, eta2);
+            for (int k = 0; k < m || (trial % 2 == 1 && k == m);) {
+                int b = 1 + (int)(lslam_rng_uniform(&r) * (lslam_dkf_batch_max(D) - 0.01));
+                if (b > m - k) b = m - k;
+                const int last = k + b == m && (trial % 2 == 0 || b == 0);
+                ll2 += lslam_dkf_update_batch(x2, P2, NMAX, (uint16_t)N, D, b, &at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX,
+                                              last ? &r1 : NULL, last ? eta2 : NULL);
+                k += b;
+                if (last) break;
+            }
             assert_true(fabs(ll1 - ll) < 2e-3 * (1 + fabs(ll)));
             assert_true(fabs(ll2 - ll) < 2e-3 * (1 + fabs(ll)));
             /* the double posterior conditioned on the drawn eta (the stacked order's) */
@@ -662,6 +670,101 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
         }
     }
     print_message("  worst difference from the double posterior: %.2e of a prior standard deviation\n", worst);
+}
+
+/* A pass of b updates (densekf.h lslam_dkf_update_batch: each gain from the covariance the
+ * earlier ones leave, formed from their pending corrections, the triangle updated once) is the b
+ * single updates in turn: D = 2 and 3, without and with E = D extra states, every pass size up to
+ * lslam_dkf_batch_max(D), a landmark twice in one pass; the log-likelihoods sum alike. When the last
+ * one's innovation covariance is not positive definite the pass returns NAN with exactly the ones
+ * before it applied (as in turn). */
+static void a_pass_of_updates_is_the_updates_in_turn(void **state)
+{
+    (void)state;
+    enum { K = 6, NMAX = 3 + 3 * K + 3, BM = LSLAM_DKF_PASS_ROWS };
+    lslam_rng_t r;
+    lslam_rng_seed(&r, 77);
+    double worst = 0;
+    int nan_checked = 0;
+    for (int D = 2; D <= 3; D++) {
+        const int nq = D == 2 ? 3 : 6;
+        for (int E = 0; E <= D; E += D) {
+            const int N = D + D * K + E;
+            for (int trial = 0; trial < 40; trial++) {
+                /* a random SPD covariance A A^T / N + 0.05 I and a random mean */
+                double A[NMAX * NMAX];
+                for (int i = 0; i < N * N; i++) A[i] = lslam_rng_uniform(&r) - 0.5;
+                float x0[NMAX], P0[LSLAM_DKF_PACKED(NMAX)];
+                for (int i = 0; i < N; i++) {
+                    x0[i] = (float)(4.0 * (lslam_rng_uniform(&r) - 0.5));
+                    for (int j = i; j < N; j++) {
+                        double v = i == j ? 0.05 : 0.0;
+                        for (int k = 0; k < N; k++) v += A[i * N + k] * A[j * N + k] / N;
+                        LSLAM_DKF(P0, NMAX, i, j) = (float)v;
+                    }
+                }
+                const int b = 1 + trial % lslam_dkf_batch_max(D);
+                uint16_t at[BM];
+                float z[3 * BM], Q[6 * BM], J[9 * BM];
+                for (int k = 0; k < b; k++) {
+                    at[k] = (uint16_t)(D + D * (k == 1 && trial % 3 == 0 ? (at[0] - D) / D : (int)(lslam_rng_uniform(&r) * (K - 0.01))));
+                    for (int c = 0; c < D; c++) z[D * k + c] = x0[at[k] + c] - x0[c] + (float)(lslam_rng_uniform(&r) - 0.5);
+                    for (int q = 0; q < D * E; q++) J[D * E * k + q] = 2.0f * (lslam_rng_uniform(&r) - 0.5f);
+                    for (int q = 0; q < nq; q++) Q[nq * k + q] = 0.0f;
+                    for (int c = 0; c < D; c++) Q[nq * k + lslam_sym_index(D, c, c)] = 0.02f + 0.1f * lslam_rng_uniform(&r);
+                }
+                float M[(3 * BM + 3) * NMAX], G[(3 * BM + 3) * NMAX];
+                float x1[NMAX], P1[LSLAM_DKF_PACKED(NMAX)], x2[NMAX], P2[LSLAM_DKF_PACKED(NMAX)];
+                memcpy(x1, x0, sizeof(x0));
+                memcpy(P1, P0, sizeof(P0));
+                memcpy(x2, x0, sizeof(x0));
+                memcpy(P2, P0, sizeof(P0));
+                const float *Jp = E > 0 ? J : NULL;
+                const float ll1 = lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, M, G, NMAX, NULL, NULL);
+                float ll2 = 0.0f;
+                for (int k = 0; k < b; k++) {
+                    ll2 += lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], E > 0 ? &J[D * E * k] : NULL, E, M, G, NMAX);
+                }
+                assert_false(isnan(ll1));
+                assert_true(fabs(ll1 - ll2) < 1e-4 * (1 + fabs(ll2)));
+                for (int i = 0; i < N; i++) {
+                    const double si = sqrt(LSLAM_DKF(P0, NMAX, i, i));
+                    const double ex = fabs(x1[i] - x2[i]) / si;
+                    assert_true(ex < 1e-4);
+                    worst = fmax(worst, ex);
+                    for (int j = i; j < N; j++) {
+                        const double sj = sqrt(LSLAM_DKF(P0, NMAX, j, j));
+                        const double ep = fabs(LSLAM_DKF(P1, NMAX, i, j) - LSLAM_DKF(P2, NMAX, i, j)) / (si * sj);
+                        assert_true(ep < 1e-4);
+                        worst = fmax(worst, ep);
+                    }
+                }
+                /* the last one's noise so negative that its S is not positive definite */
+                if (b >= 2) {
+                    memcpy(x1, x0, sizeof(x0));
+                    memcpy(P1, P0, sizeof(P0));
+                    memcpy(x2, x0, sizeof(x0));
+                    memcpy(P2, P0, sizeof(P0));
+                    for (int c = 0; c < D; c++) Q[nq * (b - 1) + lslam_sym_index(D, c, c)] = -1e3f;
+                    assert_true(isnan(lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, M, G, NMAX, NULL, NULL)));
+                    for (int k = 0; k < b - 1; k++) {
+                        lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], E > 0 ? &J[D * E * k] : NULL, E, M, G, NMAX);
+                    }
+                    for (int i = 0; i < N; i++) {
+                        const double si = sqrt(LSLAM_DKF(P0, NMAX, i, i));
+                        assert_true(fabs(x1[i] - x2[i]) / si < 1e-4);
+                        for (int j = i; j < N; j++) {
+                            const double sj = sqrt(LSLAM_DKF(P0, NMAX, j, j));
+                            assert_true(fabs(LSLAM_DKF(P1, NMAX, i, j) - LSLAM_DKF(P2, NMAX, i, j)) / (si * sj) < 1e-4);
+                        }
+                    }
+                    nan_checked++;
+                }
+            }
+        }
+    }
+    assert_true(nan_checked >= 4 * (lslam_dkf_batch_max(2) >= 2));
+    print_message("  worst difference from the updates in turn: %.2e of a prior standard deviation\n", worst);
 }
 
 /* the inverse of the n x n A (double, row-major; n <= 3) by Gauss-Jordan */
@@ -812,6 +915,7 @@ int main(void)
         cmocka_unit_test(repair_bounds_the_correlation),
         cmocka_unit_test(covariance_intersection_bounds_the_joint),
         cmocka_unit_test(both_orders_of_the_proposal_are_the_posterior),
+        cmocka_unit_test(a_pass_of_updates_is_the_updates_in_turn),
         cmocka_unit_test(the_landmark_given_the_drawn_robot_is_the_conditional),
     };
     return cmocka_run_group_tests_name("mat", tests, NULL, NULL);

@@ -253,9 +253,13 @@ typedef struct {
     lslam_assoc_t as;           /**< association of the particle being processed */
     uint16_t n_upd;             /**< lslam-paper: landmarks this scan updated or started */
     uint16_t upd[LSLAM_SMOOTH_OBS];
-    float M[2 * LSLAM_DENSE_DIM]; /**< dense update: P H^T (n x 2) */
-    float G[2 * LSLAM_DENSE_DIM]; /**< dense update: gain (n x 2) */
+    float M[(LSLAM_DKF_PASS_ROWS + 3) * LSLAM_DENSE_DIM]; /**< dense update: H P of a pass (and the deviation's row) */
+    float G[(LSLAM_DKF_PASS_ROWS + 3) * LSLAM_DENSE_DIM]; /**< dense update: the gains of a pass (and the draw's) */
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /**< the heading proposal's stacked innovation */
+    uint16_t ua[LSLAM_MAX_OBS];      /**< heading proposal: each match's block in the dense state */
+    float uz[2 * LSLAM_MAX_OBS];     /**< its relative position */
+    float uQ[3 * LSLAM_MAX_OBS];     /**< its noise */
+    float uJ[2 * LSLAM_MAX_OBS];     /**< its derivative by the heading deviation */
     uint16_t id_hint[LSLAM_MAX_OBS]; /**< known association: where the last particle had each id */
     lslam_assoc_draw_t adraw;        /**< sampled association: the particle's drawn position */
 } lslam_scratch_t;

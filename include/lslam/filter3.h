@@ -202,9 +202,13 @@ typedef struct {
     float Jeta[LSLAM3_MAX_OBS][9];       /* scratch: d z / d deviation ([z]x R), rotation proposal */
     float Seta_z[LSLAM3_MAX_OBS][6];     /* scratch: the deviation's part of each innovation's S */
     float Q[LSLAM3_MAX_OBS][6];          /* scratch: their covariances */
-    float M[3 * LSLAM3_DENSE_DIM];       /* scratch: the dense update's workspaces */
-    float G[3 * LSLAM3_DENSE_DIM];
+    float M[(LSLAM_DKF_PASS_ROWS + 3) * LSLAM3_DENSE_DIM]; /* scratch: the dense update's workspaces */
+    float G[(LSLAM_DKF_PASS_ROWS + 3) * LSLAM3_DENSE_DIM];
     float W[LSLAM_PROPOSAL_STACK * LSLAM_PROPOSAL_STACK]; /* scratch: the rotation proposal's stacked innovation */
+    uint16_t ua[LSLAM3_MAX_OBS];         /* scratch: rotation proposal, each match's block in the dense state */
+    float uz[3 * LSLAM3_MAX_OBS];        /* scratch: its relative position */
+    float uQ[6 * LSLAM3_MAX_OBS];        /* scratch: its noise */
+    float uJ[9 * LSLAM3_MAX_OBS];        /* scratch: its derivative by the deviation */
     uint16_t id_hint[LSLAM3_MAX_OBS]; /* scratch: known association, where the last particle had each id */
     lslam_assoc_draw_t adraw; /* scratch: sampled association, the particle's drawn position */
     lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
