@@ -79,7 +79,13 @@ LSLAM_KERNEL void lslam_dkf_rank_update(float *restrict P, uint16_t st, uint16_t
     float *restrict row = P; /* row i from the diagonal on: (i, i), stepping by st - i */
     for (uint16_t i = 0; i < n; row += (size_t)st - i, i++) {
         const float *restrict Mi = M + i;
-        const size_t len = (size_t)(n - i);
+        /* the row's n - i entries rounded up to whole vectors of 4 where the row has room (no
+         * scalar remainder): the entries past n are unused columns (written before they are next
+         * read) and M is zero there (lslam_dkf_apply), so they only take - 0 */
+        size_t len = ((size_t)(n - i) + 3u) & ~(size_t)3u;
+        if (len > (size_t)st - i) {
+            len = (size_t)st - i;
+        }
         float g[LSLAM_DKF_RANK_MAX];
         for (int r = 0; r < R; r++) {
             g[r] = G[(size_t)r * ws + i];
@@ -98,9 +104,14 @@ LSLAM_KERNEL void lslam_dkf_rank_update(float *restrict P, uint16_t st, uint16_t
 /* the pass of rank R (D b observations' rows and the deviation's conditionings, those of a
  * component without variance left out; at most LSLAM_DKF_PASS_ROWS + 3): one call with a
  * constant rank for each */
-static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, int R, const float *restrict M,
+static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, int R, float *restrict M,
                                    const float *restrict G, size_t ws)
 {
+    for (int r = 0; r < R; r++) { /* M zero past n, where the rows run on to whole vectors */
+        for (uint16_t j = n; j < n + 3u && j < st; j++) {
+            M[(size_t)r * ws + j] = 0.0f;
+        }
+    }
 #define LSLAM_DKF_RANK_CASE(r)                                                                                \
     case r:                                                                                                   \
         lslam_dkf_rank_update(P, st, n, r, M, G, ws);                                                         \
@@ -202,11 +213,36 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
                     Mab[i] = rac[i] - rc[i];
                 }
             }
-            for (int q = 0; q < E; q++) {
-                const float Jcq = Jk[E * c + q];
-                const float *restrict Xq = X + (size_t)q * ws;
-                for (uint16_t i = 0; i < n; i++) {
-                    Mc[i] -= Jcq * Xq[i];
+        }
+        /* the D rows of M_k together in each loop below (one load of X and M_j for all of them) */
+        float *restrict A0 = Mk;
+        float *restrict A1 = Mk + ws;
+        float *restrict A2 = Mk + 2u * ws;
+        if (E > 0) { /* less J_k X */
+            float Jc[3][3];
+            for (int c = 0; c < D; c++) {
+                for (int q = 0; q < E; q++) {
+                    Jc[c][q] = Jk[E * c + q];
+                }
+            }
+            const float *restrict X0 = X;
+            const float *restrict X1 = X + ws;
+            const float *restrict X2 = X + 2u * ws;
+            for (uint16_t i = 0; i < n; i++) {
+                float v[3];
+                for (int c = 0; c < D; c++) {
+                    v[c] = Jc[c][0] * X0[i];
+                    if (E > 1) {
+                        v[c] += Jc[c][1] * X1[i];
+                    }
+                    if (E > 2) {
+                        v[c] += Jc[c][2] * X2[i];
+                    }
+                }
+                A0[i] -= v[0];
+                A1[i] -= v[1];
+                if (D == 3) {
+                    A2[i] -= v[2];
                 }
             }
         }
@@ -214,7 +250,6 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
          * ak + c, c and the extra states */
         for (int j = 0; j < k; j++) {
             const float *Gj = G + (size_t)(D * j) * ws;
-            const float *Mj = M + (size_t)(D * j) * ws;
             float C[3][3];
             for (int c = 0; c < D; c++) {
                 for (int d = 0; d < D; d++) {
@@ -226,17 +261,17 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
                     C[c][d] = h;
                 }
             }
-            for (int c = 0; c < D; c++) {
-                float *restrict Mc = Mk + (size_t)c * ws;
-                const float *restrict M0 = Mj;
-                const float *restrict M1 = Mj + ws;
-                const float *restrict M2 = Mj + 2u * ws;
-                for (uint16_t i = 0; i < n; i++) {
-                    float v = C[c][0] * M0[i] + C[c][1] * M1[i];
-                    if (D == 3) {
-                        v += C[c][2] * M2[i];
-                    }
-                    Mc[i] -= v;
+            const float *restrict M0 = M + (size_t)(D * j) * ws;
+            const float *restrict M1 = M0 + ws;
+            const float *restrict M2 = M1 + ws;
+            for (uint16_t i = 0; i < n; i++) {
+                const float m0 = M0[i];
+                const float m1 = M1[i];
+                const float m2 = D == 3 ? M2[i] : 0.0f;
+                A0[i] -= C[0][0] * m0 + C[0][1] * m1 + (D == 3 ? C[0][2] * m2 : 0.0f);
+                A1[i] -= C[1][0] * m0 + C[1][1] * m1 + (D == 3 ? C[1][2] * m2 : 0.0f);
+                if (D == 3) {
+                    A2[i] -= C[2][0] * m0 + C[2][1] * m1 + C[2][2] * m2;
                 }
             }
         }

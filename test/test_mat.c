@@ -677,7 +677,8 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
  * single updates in turn: D = 2 and 3, without and with E = D extra states, every pass size up to
  * lslam_dkf_batch_max(D), a landmark twice in one pass; the log-likelihoods sum alike. When the last
  * one's innovation covariance is not positive definite the pass returns NAN with exactly the ones
- * before it applied (as in turn). */
+ * before it applied (as in turn). The unused columns past the state (the rows run on to whole
+ * vectors) are left exactly as they were, whatever the workspaces held before. */
 static void a_pass_of_updates_is_the_updates_in_turn(void **state)
 {
     (void)state;
@@ -702,6 +703,7 @@ static void a_pass_of_updates_is_the_updates_in_turn(void **state)
                         for (int k = 0; k < N; k++) v += A[i * N + k] * A[j * N + k] / N;
                         LSLAM_DKF(P0, NMAX, i, j) = (float)v;
                     }
+                    for (int j = N; j < NMAX; j++) LSLAM_DKF(P0, NMAX, i, j) = 7.0f; /* unused columns */
                 }
                 const int b = 1 + trial % lslam_dkf_batch_max(D);
                 uint16_t at[BM];
@@ -720,7 +722,11 @@ static void a_pass_of_updates_is_the_updates_in_turn(void **state)
                 memcpy(x2, x0, sizeof(x0));
                 memcpy(P2, P0, sizeof(P0));
                 const float *Jp = E > 0 ? J : NULL;
+                for (size_t i = 0; i < sizeof(M) / sizeof(M[0]); i++) M[i] = 1e30f; /* stale workspace */
                 const float ll1 = lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, M, G, NMAX, NULL, NULL);
+                /* the rows run on past N to whole vectors: the unused columns take - 0 only */
+                for (int i = 0; i < N; i++)
+                    for (int j = N; j < NMAX; j++) assert_true(LSLAM_DKF(P1, NMAX, i, j) == 7.0f);
                 float ll2 = 0.0f;
                 for (int k = 0; k < b; k++) {
                     ll2 += lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], E > 0 ? &J[D * E * k] : NULL, E, M, G, NMAX);
