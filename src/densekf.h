@@ -103,7 +103,7 @@ LSLAM_KERNEL void lslam_dkf_rank_update(float *restrict P, uint16_t st, uint16_t
 
 /* the pass of rank R (D b observations' rows and the deviation's conditionings, those of a
  * component without variance left out; at most LSLAM_DKF_PASS_ROWS + 3): one call with a
- * constant rank for each */
+ * constant rank for each (only those the configuration can reach are compiled) */
 static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, int R, float *restrict M,
                                    const float *restrict G, size_t ws)
 {
@@ -123,19 +123,44 @@ static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, i
         LSLAM_DKF_RANK_CASE(2)
         LSLAM_DKF_RANK_CASE(3)
         LSLAM_DKF_RANK_CASE(4)
+#if LSLAM_DKF_PASS_ROWS + 3 >= 5
         LSLAM_DKF_RANK_CASE(5)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 6
         LSLAM_DKF_RANK_CASE(6)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 7
         LSLAM_DKF_RANK_CASE(7)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 8
         LSLAM_DKF_RANK_CASE(8)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 9
         LSLAM_DKF_RANK_CASE(9)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 10
         LSLAM_DKF_RANK_CASE(10)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 11
         LSLAM_DKF_RANK_CASE(11)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 12
         LSLAM_DKF_RANK_CASE(12)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 13
         LSLAM_DKF_RANK_CASE(13)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 14
         LSLAM_DKF_RANK_CASE(14)
+#endif
+#if LSLAM_DKF_PASS_ROWS + 3 >= 15
         LSLAM_DKF_RANK_CASE(15)
-    default:
-        break; /* beyond LSLAM_DKF_RANK_MAX: never (the workspaces have no room for it) */
+#endif
+    default: /* beyond LSLAM_DKF_PASS_ROWS + 3: never (the workspaces have no room for it) */
+        if (R > 0 && R <= LSLAM_DKF_RANK_MAX) {
+            lslam_dkf_rank_update(P, st, n, R, M, G, ws);
+        }
+        break;
     }
 #undef LSLAM_DKF_RANK_CASE
 }
