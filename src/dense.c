@@ -183,7 +183,7 @@ static int dense_flush(lslam_filter_t *f, lslam_particle_t *pt, uint16_t *pendin
 {
     lslam_scratch_t *sc = &f->scratch;
     const float ll = lslam_dkf_update_all(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, *pending, sc->ua, sc->uz,
-                                          sc->uQ, NULL, 0, sc->M, sc->G, LSLAM_DENSE_DIM, NULL, NULL);
+                                          sc->uQ, NULL, 0, 0, sc->M, sc->G, LSLAM_DENSE_DIM, NULL, NULL);
     *pending = 0;
     if (isnan(ll)) {
         return -1;
@@ -383,8 +383,8 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         for (size_t i = 0; i < 2u * used; i++) {
             sc->uz[i] += sc->uJ[i] * eta; /* the observations given the drawn deviation */
         }
-        if (isnan(lslam_dkf_update_all(pt->x, pt->P, st, dense_dim(pt), 2, used, sc->ua, sc->uz, sc->uQ, NULL, 0, sc->M,
-                                       sc->G, LSLAM_DENSE_DIM, NULL, NULL))) {
+        if (isnan(lslam_dkf_update_all(pt->x, pt->P, st, dense_dim(pt), 2, used, sc->ua, sc->uz, sc->uQ, NULL, 0, 0,
+                                       sc->M, sc->G, LSLAM_DENSE_DIM, NULL, NULL))) {
             return -1;
         }
     } else {
@@ -392,7 +392,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         const uint16_t e = dense_dim(pt);
         const uint16_t n = (uint16_t)(e + 1u);
         lslam_dkf_eta_append(pt->x, pt->P, st, e, 2, 1, &pt->hp[0], Cpe);
-        const float ll = lslam_dkf_update_all(pt->x, pt->P, st, n, 2, used, sc->ua, sc->uz, sc->uQ, sc->uJ, 1, sc->M,
+        const float ll = lslam_dkf_update_all(pt->x, pt->P, st, n, 2, used, sc->ua, sc->uz, sc->uQ, sc->uJ, 1, 1, sc->M,
                                               sc->G, LSLAM_DENSE_DIM, &f->rng, &eta);
         if (isnan(ll)) {
             return -1;

@@ -183,7 +183,8 @@ static inline int lslam_dkf_batch_max(int D)
  * at once; then P -= sum_k G_k M_k on the upper triangle in one pass of rank D b. The same
  * posterior as b updates in turn, P read and written once. H_k P is read from rows a_k + c, c
  * and the extra states' of the symmetric P (above a row's diagonal, its column; the extra rows
- * gathered once). With rng (E > 0), the extra states are then drawn one at a time from their
+ * gathered once; with appended, as lslam_dkf_eta_append left them: read from their few nonzero
+ * entries, the landmarks' part of J X skipped). With rng (E > 0), the extra states are then drawn one at a time from their
  * conditionals (eta gets the draws) and the state conditioned on each in the same pass: the
  * column c_q of the covariance given the updates and the draws before q is formed from the
  * pending rows (O(D b n)), a component whose variance is at most 1e-12 is its mean (no normal
@@ -194,16 +195,32 @@ static inline int lslam_dkf_batch_max(int D)
  * O((D b + E) n^2 / 2 + D^2 b^2 n / 2) */
 static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
                                            int b, const uint16_t *a, const float *z, const float *Q,
-                                           const float *J, int E, float *restrict M, float *restrict G, size_t ws,
-                                           lslam_rng_t *rng, float *eta)
+                                           const float *J, int E, int appended, float *restrict M,
+                                           float *restrict G, size_t ws, lslam_rng_t *rng, float *eta)
 {
     const int NQ = D == 2 ? 3 : 6;
     const uint16_t e0 = (uint16_t)(n - (uint16_t)E);
-    /* the extra states' rows, mostly a column of P, gathered once after the b observations' M */
+    /* the extra states' rows, mostly a column of P, gathered once after the b observations' M;
+     * just appended, they are zero but at p and among themselves (the landmarks' part of J X
+     * then skipped) */
     float *restrict X = M + (size_t)(D * b) * ws;
     for (int q = 0; q < E; q++) {
-        lslam_dkf_row_get(P, st, n, (uint16_t)(e0 + q), X + (size_t)q * ws);
+        float *restrict Xq = X + (size_t)q * ws;
+        if (appended) {
+            for (uint16_t i = 0; i < e0; i++) {
+                Xq[i] = 0.0f;
+            }
+            for (int c = 0; c < D; c++) {
+                Xq[c] = LSLAM_DKF(P, st, c, e0 + q);
+            }
+            for (int t = 0; t < E; t++) {
+                Xq[e0 + t] = lslam_dkf_get(P, st, (uint32_t)(e0 + q), (uint32_t)(e0 + t));
+            }
+        } else {
+            lslam_dkf_row_get(P, st, n, (uint16_t)(e0 + q), Xq);
+        }
     }
+    const uint16_t jx_mid = appended ? (uint16_t)D : e0; /* J X over [0, jx_mid) and [e0, n) */
     const float *rob[3]; /* rob[c][i] = P(c, i) for i >= c: the robot's rows */
     for (int c = 0; c < D; c++) {
         rob[c] = lslam_dkf_row_base(P, st, (uint32_t)c);
@@ -253,21 +270,25 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
             const float *restrict X0 = X;
             const float *restrict X1 = X + ws;
             const float *restrict X2 = X + 2u * ws;
-            for (uint16_t i = 0; i < n; i++) {
-                float v[3];
-                for (int c = 0; c < D; c++) {
-                    v[c] = Jc[c][0] * X0[i];
-                    if (E > 1) {
-                        v[c] += Jc[c][1] * X1[i];
+            for (int part = 0; part < 2; part++) {
+                const uint16_t lo = part == 0 ? 0u : e0;
+                const uint16_t hi = part == 0 ? jx_mid : n;
+                for (uint16_t i = lo; i < hi; i++) {
+                    float v[3];
+                    for (int c = 0; c < D; c++) {
+                        v[c] = Jc[c][0] * X0[i];
+                        if (E > 1) {
+                            v[c] += Jc[c][1] * X1[i];
+                        }
+                        if (E > 2) {
+                            v[c] += Jc[c][2] * X2[i];
+                        }
                     }
-                    if (E > 2) {
-                        v[c] += Jc[c][2] * X2[i];
+                    A0[i] -= v[0];
+                    A1[i] -= v[1];
+                    if (D == 3) {
+                        A2[i] -= v[2];
                     }
-                }
-                A0[i] -= v[0];
-                A1[i] -= v[1];
-                if (D == 3) {
-                    A2[i] -= v[2];
                 }
             }
         }
@@ -401,17 +422,18 @@ static inline float lslam_dkf_update(float *restrict x, float *restrict P, uint1
                                      uint16_t a, const float *z, const float *Q, const float *J, int E,
                                      float *restrict M, float *restrict G, size_t ws)
 {
-    return lslam_dkf_update_batch(x, P, st, n, D, 1, &a, z, Q, J, E, M, G, ws, NULL, NULL);
+    return lslam_dkf_update_batch(x, P, st, n, D, 1, &a, z, Q, J, E, 0, M, G, ws, NULL, NULL);
 }
 
 /* m observations (laid out as for lslam_dkf_update_batch) applied in passes of at most
- * lslam_dkf_batch_max(D), split evenly, with rng the extra states drawn in the last (one pass for the
+ * lslam_dkf_batch_max(D), split evenly (appended: the first pass's extra rows as just
+ * appended), with rng the extra states drawn in the last (one pass for the
  * draw alone when m = 0); returns the sum of their log-likelihoods, NAN at the first innovation
  * covariance that is not positive definite (the ones before it applied, no draw) */
 static inline float lslam_dkf_update_all(float *restrict x, float *restrict P, uint16_t st, uint16_t n, int D,
                                          uint16_t m, const uint16_t *a, const float *z, const float *Q,
-                                         const float *J, int E, float *restrict M, float *restrict G, size_t ws,
-                                         lslam_rng_t *rng, float *eta)
+                                         const float *J, int E, int appended, float *restrict M,
+                                         float *restrict G, size_t ws, lslam_rng_t *rng, float *eta)
 {
     const int NQ = D == 2 ? 3 : 6;
     const int bmax = lslam_dkf_batch_max(D);
@@ -425,8 +447,8 @@ static inline float lslam_dkf_update_all(float *restrict x, float *restrict P, u
         const int b = ((int)m - k) / (passes - p); /* the rest, evenly */
         const int last = p == passes - 1;
         const float lp = lslam_dkf_update_batch(x, P, st, n, D, b, a + k, z + (size_t)(D * k), Q + (size_t)(NQ * k),
-                                                E > 0 ? J + (size_t)(D * E * k) : NULL, E, M, G, ws,
-                                                last ? rng : NULL, last ? eta : NULL);
+                                                E > 0 ? J + (size_t)(D * E * k) : NULL, E, appended && p == 0, M, G,
+                                                ws, last ? rng : NULL, last ? eta : NULL);
         if (isnan(lp)) {
             return NAN;
         }

@@ -1220,7 +1220,7 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
                 f->uz[3 * i + c] += Jc[0] * eta[0] + Jc[1] * eta[1] + Jc[2] * eta[2];
             }
         }
-        if (isnan(lslam_dkf_update_all(pt->x, pt->P, DIM3, dim(pt), 3, used, f->ua, f->uz, f->uQ, NULL, 0, f->M, f->G,
+        if (isnan(lslam_dkf_update_all(pt->x, pt->P, DIM3, dim(pt), 3, used, f->ua, f->uz, f->uQ, NULL, 0, 0, f->M, f->G,
                                        DIM3, NULL, NULL))) {
             return -1;
         }
@@ -1230,8 +1230,8 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
         const uint16_t e0 = dim(pt);
         const uint16_t ne = (uint16_t)(e0 + 3u);
         lslam_dkf_eta_append(pt->x, pt->P, DIM3, e0, 3, 3, Se, pt->Cpe);
-        const float ll = lslam_dkf_update_all(pt->x, pt->P, DIM3, ne, 3, used, f->ua, f->uz, f->uQ, f->uJ, 3, f->M, f->G,
-                                              DIM3, &f->rng, eta);
+        const float ll = lslam_dkf_update_all(pt->x, pt->P, DIM3, ne, 3, used, f->ua, f->uz, f->uQ, f->uJ, 3, 1, f->M,
+                                              f->G, DIM3, &f->rng, eta);
         if (isnan(ll)) {
             return -1;
         }

@@ -614,7 +614,7 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                     for (int q = 0; q < E; q++) zk[D * k + c] += J[D * E * k + E * c + q] * eta1[q];
                 }
             }
-            assert_false(isnan(lslam_dkf_update_all(x1, P1, NMAX, (uint16_t)n, D, (uint16_t)m, at, zk, Q, NULL, 0, M, G, NMAX, NULL, NULL)));
+            assert_false(isnan(lslam_dkf_update_all(x1, P1, NMAX, (uint16_t)n, D, (uint16_t)m, at, zk, Q, NULL, 0, 0, M, G, NMAX, NULL, NULL)));
             /* order 2: augmented */
             float x2[NMAX], P2[LSLAM_DKF_PACKED(NMAX)], eta2[3], ll2 = 0.0f;
             memcpy(x2, x, sizeof(x));
@@ -633,7 +633,9 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
                 int b = 1 + (int)(lslam_rng_uniform(&r) * (lslam_dkf_batch_max(D) - 0.01));
                 if (b > m - k) b = m - k;
                 const int last = k + b == m && (trial % 2 == 0 || b == 0);
-                ll2 += lslam_dkf_update_batch(x2, P2, NMAX, (uint16_t)N, D, b, &at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E, M, G, NMAX,
+                /* the first pass reads the deviation's rows as just appended (on trials 0, 1 mod 4) */
+                ll2 += lslam_dkf_update_batch(x2, P2, NMAX, (uint16_t)N, D, b, &at[k], &z[D * k], &Q[nq * k], &J[D * E * k], E,
+                                              k == 0 && trial % 4 < 2, M, G, NMAX,
                                               last ? &r1 : NULL, last ? eta2 : NULL);
                 k += b;
                 if (last) break;
@@ -723,7 +725,7 @@ static void a_pass_of_updates_is_the_updates_in_turn(void **state)
                 memcpy(P2, P0, sizeof(P0));
                 const float *Jp = E > 0 ? J : NULL;
                 for (size_t i = 0; i < sizeof(M) / sizeof(M[0]); i++) M[i] = 1e30f; /* stale workspace */
-                const float ll1 = lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, M, G, NMAX, NULL, NULL);
+                const float ll1 = lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, 0, M, G, NMAX, NULL, NULL);
                 /* the rows run on past N to whole vectors: the unused columns take - 0 only */
                 for (int i = 0; i < N; i++)
                     for (int j = N; j < NMAX; j++) assert_true(LSLAM_DKF(P1, NMAX, i, j) == 7.0f);
@@ -752,7 +754,7 @@ static void a_pass_of_updates_is_the_updates_in_turn(void **state)
                     memcpy(x2, x0, sizeof(x0));
                     memcpy(P2, P0, sizeof(P0));
                     for (int c = 0; c < D; c++) Q[nq * (b - 1) + lslam_sym_index(D, c, c)] = -1e3f;
-                    assert_true(isnan(lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, M, G, NMAX, NULL, NULL)));
+                    assert_true(isnan(lslam_dkf_update_batch(x1, P1, NMAX, (uint16_t)N, D, b, at, z, Q, Jp, E, 0, M, G, NMAX, NULL, NULL)));
                     for (int k = 0; k < b - 1; k++) {
                         lslam_dkf_update(x2, P2, NMAX, (uint16_t)N, D, at[k], &z[D * k], &Q[nq * k], E > 0 ? &J[D * E * k] : NULL, E, M, G, NMAX);
                     }
