@@ -165,12 +165,11 @@ static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, i
 #undef LSLAM_DKF_RANK_CASE
 }
 
-/* observations of dimension D in one pass: LSLAM_DKF_PASS_ROWS / D, at least one (by default 4
- * planar, 2 in 6-DoF) */
+/* observations of dimension D in one pass: LSLAM_DKF_PASS_ROWS / D (at least one: the rows are
+ * at least 3; by default 4 planar, 2 in 6-DoF) */
 static inline int lslam_dkf_batch_max(int D)
 {
-    const int b = LSLAM_DKF_PASS_ROWS / D;
-    return b < 1 ? 1 : b;
+    return LSLAM_DKF_PASS_ROWS / D;
 }
 
 /* Kalman update with b <= lslam_dkf_batch_max(D) relative-position measurements (observation k: the

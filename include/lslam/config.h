@@ -184,15 +184,15 @@
 #endif
 
 /** Rows of the dense filters' update passes: a scan's observations are applied in passes of
- *  LSLAM_DKF_PASS_ROWS / D (D = 2 planar, 3 6-DoF; at least one), each one's gain from the
+ *  LSLAM_DKF_PASS_ROWS / D (D = 2 planar, 3 6-DoF), each one's gain from the
  *  covariance as the earlier ones of the pass leave it, the covariance updated once with all of
  *  them (docs/algorithm.md 3e). Their workspaces take (LSLAM_DKF_PASS_ROWS + 3) rows of the
  *  dense state each. */
 #ifndef LSLAM_DKF_PASS_ROWS
 #define LSLAM_DKF_PASS_ROWS 8
 #endif
-#if LSLAM_DKF_PASS_ROWS < 1 || LSLAM_DKF_PASS_ROWS > 12
-#error "LSLAM_DKF_PASS_ROWS must be in [1, 12]"
+#if LSLAM_DKF_PASS_ROWS < 3 || LSLAM_DKF_PASS_ROWS > 12
+#error "LSLAM_DKF_PASS_ROWS must be in [3, 12] (a pass holds at least one 6-DoF observation)"
 #endif
 
 /** Floats of a symmetric n x n matrix kept as its packed upper triangle (the dense filters'
