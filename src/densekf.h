@@ -165,6 +165,33 @@ static inline void lslam_dkf_apply(float *restrict P, uint16_t st, uint16_t n, i
 #undef LSLAM_DKF_RANK_CASE
 }
 
+/* A_c[i] -= sum_q Jc[3 c + q] X_q[i] for i < len, c < D, q < E (the rows X_q at X + q ws): the
+ * deviation's part of an observation's M, one loop for the D rows */
+LSLAM_KERNEL void lslam_dkf_less_jx(int D, int E, const float *Jc, const float *X, size_t ws,
+                                    float *restrict A0, float *restrict A1, float *restrict A2, uint16_t len)
+{
+    const float *restrict X0 = X;
+    const float *restrict X1 = X + ws;
+    const float *restrict X2 = X + 2u * ws;
+    for (uint16_t i = 0; i < len; i++) {
+        float v[3];
+        for (int c = 0; c < D; c++) {
+            v[c] = Jc[3 * c] * X0[i];
+            if (E > 1) {
+                v[c] += Jc[3 * c + 1] * X1[i];
+            }
+            if (E > 2) {
+                v[c] += Jc[3 * c + 2] * X2[i];
+            }
+        }
+        A0[i] -= v[0];
+        A1[i] -= v[1];
+        if (D == 3) {
+            A2[i] -= v[2];
+        }
+    }
+}
+
 /* observations of dimension D in one pass: LSLAM_DKF_PASS_ROWS / D (at least one: the rows are
  * at least 3; by default 4 planar, 2 in 6-DoF) */
 static inline int lslam_dkf_batch_max(int D)
@@ -260,36 +287,14 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
         float *restrict A1 = Mk + ws;
         float *restrict A2 = Mk + 2u * ws;
         if (E > 0) { /* less J_k X */
-            float Jc[3][3];
+            float Jc[9];
             for (int c = 0; c < D; c++) {
                 for (int q = 0; q < E; q++) {
-                    Jc[c][q] = Jk[E * c + q];
+                    Jc[3 * c + q] = Jk[E * c + q];
                 }
             }
-            const float *restrict X0 = X;
-            const float *restrict X1 = X + ws;
-            const float *restrict X2 = X + 2u * ws;
-            for (int part = 0; part < 2; part++) {
-                const uint16_t lo = part == 0 ? 0u : e0;
-                const uint16_t hi = part == 0 ? jx_mid : n;
-                for (uint16_t i = lo; i < hi; i++) {
-                    float v[3];
-                    for (int c = 0; c < D; c++) {
-                        v[c] = Jc[c][0] * X0[i];
-                        if (E > 1) {
-                            v[c] += Jc[c][1] * X1[i];
-                        }
-                        if (E > 2) {
-                            v[c] += Jc[c][2] * X2[i];
-                        }
-                    }
-                    A0[i] -= v[0];
-                    A1[i] -= v[1];
-                    if (D == 3) {
-                        A2[i] -= v[2];
-                    }
-                }
-            }
+            lslam_dkf_less_jx(D, E, Jc, X, ws, A0, A1, A2, jx_mid);
+            lslam_dkf_less_jx(D, E, Jc, X + e0, ws, A0 + e0, A1 + e0, A2 + e0, (uint16_t)(n - e0));
         }
         /* less the earlier observations' corrections: (H_k G_j)[c][d] from G_j's column d at
          * ak + c, c and the extra states */
