@@ -167,13 +167,14 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
  * proposal's deviation, its derivative J = dR/dphi z = (-z_y, z_x) (H = [-I .. I .. -J]) */
 static void dense_stage(lslam_scratch_t *sc, uint16_t i, uint16_t k, uint16_t slot)
 {
+    const size_t i2 = 2u * (size_t)i;
     sc->ua[i] = (uint16_t)(2u + 2u * slot);
-    sc->uz[2 * i] = sc->z[k][0];
-    sc->uz[2 * i + 1] = sc->z[k][1];
-    sc->uJ[2 * i] = -sc->z[k][1];
-    sc->uJ[2 * i + 1] = sc->z[k][0];
+    sc->uz[i2] = sc->z[k][0];
+    sc->uz[i2 + 1u] = sc->z[k][1];
+    sc->uJ[i2] = -sc->z[k][1];
+    sc->uJ[i2 + 1u] = sc->z[k][0];
     for (size_t q = 0; q < 3; q++) {
-        sc->uQ[3 * i + q] = sc->Q[k][q];
+        sc->uQ[3u * (size_t)i + q] = sc->Q[k][q];
     }
 }
 
@@ -380,7 +381,7 @@ static int proposal_update(lslam_filter_t *f, lslam_particle_t *pt, float *logw,
         *logw += ll;
         lslam_dkf_eta_draw(1, &mu, &Sig, &f->rng, &eta);
         lslam_dkf_eta_condition_prior(pt->x, pt->P, st, 2, 1, &pt->hp[0], Cpe, &eta);
-        for (size_t i = 0; i < 2u * used; i++) {
+        for (size_t i = 0; i < 2u * (size_t)used; i++) {
             sc->uz[i] += sc->uJ[i] * eta; /* the observations given the drawn deviation */
         }
         if (isnan(lslam_dkf_update_all(pt->x, pt->P, st, dense_dim(pt), 2, used, sc->ua, sc->uz, sc->uQ, NULL, 0, 0,

@@ -86,7 +86,7 @@ LSLAM_KERNEL void lslam_dkf_rank_update(float *restrict P, uint16_t st, uint16_t
         if (len > (size_t)st - i) {
             len = (size_t)st - i;
         }
-        float g[LSLAM_DKF_RANK_MAX];
+        float g[LSLAM_DKF_RANK_MAX] = {0.0f};
         for (int r = 0; r < R; r++) {
             g[r] = G[(size_t)r * ws + i];
         }
@@ -174,14 +174,15 @@ LSLAM_KERNEL void lslam_dkf_less_jx(int D, int E, const float *Jc, const float *
     const float *restrict X1 = X + ws;
     const float *restrict X2 = X + 2u * ws;
     for (uint16_t i = 0; i < len; i++) {
-        float v[3];
+        float v[3] = {0.0f, 0.0f, 0.0f};
         for (int c = 0; c < D; c++) {
-            v[c] = Jc[3 * c] * X0[i];
+            const float *Jr = Jc + (size_t)(3 * c);
+            v[c] = Jr[0] * X0[i];
             if (E > 1) {
-                v[c] += Jc[3 * c + 1] * X1[i];
+                v[c] += Jr[1] * X1[i];
             }
             if (E > 2) {
-                v[c] += Jc[3 * c + 2] * X2[i];
+                v[c] += Jr[2] * X2[i];
             }
         }
         A0[i] -= v[0];
