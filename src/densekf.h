@@ -407,12 +407,17 @@ static inline float lslam_dkf_update_batch(float *restrict x, float *restrict P,
             eta[q] += sqrtf(var) * lslam_rng_normal(rng);
             const float rr = (eta[q] - x[e]) / var;
             const float iv = 1.0f / var;
-            float *restrict Mt = M + (size_t)R * ws;
             float *restrict Gt = G + (size_t)R * ws;
             for (uint16_t i = 0; i < n; i++) {
                 x[i] += cq[i] * rr;
-                Mt[i] = cq[i];
                 Gt[i] = cq[i] * iv;
+            }
+            float *Mt = M + (size_t)R * ws; /* c_q's row of the pass: where it is, unless a
+                                             * component before it carried nothing */
+            if (Mt != cq) {
+                for (uint16_t i = 0; i < n; i++) {
+                    Mt[i] = cq[i];
+                }
             }
             R++;
         }

@@ -512,6 +512,10 @@ static void both_orders_of_the_proposal_are_the_posterior(void **state)
             }
             for (int q = 0; q < E; q++)
                 for (int k = 0; k < a; k++) Tm[(n + q) * U + k] = L[(D + q) * a + k]; /* eta */
+            /* 6-DoF, every fourth trial: the deviation's first component without variance (drawn
+             * at its mean, carrying nothing: the later components' rows of the pass move up) */
+            if (E == 3 && trial % 4 == 3)
+                for (int k = 0; k < U; k++) Tm[n * U + k] = 0.0;
             for (int l = 0; l < K; l++)
                 for (int c = 0; c < D; c++) {
                     const int row = D + D * l + c;
@@ -717,7 +721,7 @@ static void a_pass_of_updates_is_the_updates_in_turn(void **state)
                     for (int q = 0; q < nq; q++) Q[nq * k + q] = 0.0f;
                     for (int c = 0; c < D; c++) Q[nq * k + lslam_sym_index(D, c, c)] = 0.02f + 0.1f * lslam_rng_uniform(&r);
                 }
-                float M[(3 * BM + 3) * NMAX], G[(3 * BM + 3) * NMAX];
+                float M[(LSLAM_DKF_PASS_ROWS + 3) * NMAX], G[(LSLAM_DKF_PASS_ROWS + 3) * NMAX]; /* the filters' sizes */
                 float x1[NMAX], P1[LSLAM_DKF_PACKED(NMAX)], x2[NMAX], P2[LSLAM_DKF_PACKED(NMAX)];
                 memcpy(x1, x0, sizeof(x0));
                 memcpy(P1, P0, sizeof(P0));
