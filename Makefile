@@ -42,7 +42,7 @@ define need_pkg
 $(if $(shell pkg-config --exists $(1) && echo ok),,$(error pkg-config cannot find '$(1)': run the set-up command of README.md (apt-get install ...)))
 endef
 
-.PHONY: all test bench arm lint deps demo clean sizes
+.PHONY: all test test-build bench arm lint deps demo clean sizes
 
 all: $(LIB) $(PORT_LIB) $(BIN)
 
@@ -205,18 +205,28 @@ FUZZ_NAMES := can candump lcm ingest ingest3 text
 FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c
-$(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c tools/log.c tools/log3.c tools/drive3.c tools/stats.c tools/conf.c $(CORE_SRC)
+FUZZ_TEXT  := tools/log.c tools/log3.c tools/drive3.c tools/stats.c tools/conf.c
+# the sources the harnesses share are compiled once (instrumented), each harness links its own
+FUZZ_OBJ   = $(patsubst %.c,$(BUILD)/fuzz/obj/%.o,$(1))
+$(BUILD)/fuzz/obj/%.o: %.c | $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $< tools/log.c tools/log3.c \
-	  tools/drive3.c tools/stats.c tools/conf.c $(CORE_SRC) -lm -o $@
-$(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c test/fuzz/fuzz_bytes.h $(FUZZ_CORE) $(LCMGEN_STAMP)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' -Wno-unused-function \
+	  $(DEPFLAGS) -c $< -o $@
+$(BUILD)/fuzz/obj/lcmgen/%.o: $(LCMGEN_DIR)/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(FUZZ_CORE) $(LCMGEN_DIR)/lslam_msg_planar_lidar_t.c \
-	  $(LCMGEN_DIR)/lslam_msg_features_t.c $(LCM_LIBS) -lm -o $@
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -c $< -o $@
+FUZZ_LCMGEN := $(BUILD)/fuzz/obj/lcmgen/lslam_msg_planar_lidar_t.o $(BUILD)/fuzz/obj/lcmgen/lslam_msg_features_t.o
+$(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c $(call FUZZ_OBJ,$(FUZZ_TEXT) $(CORE_SRC))
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $^ -lm -o $@
+$(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c test/fuzz/fuzz_bytes.h $(call FUZZ_OBJ,$(FUZZ_CORE)) $(FUZZ_LCMGEN)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(call FUZZ_OBJ,$(FUZZ_CORE)) $(FUZZ_LCMGEN) \
+	  $(LCM_LIBS) -lm -o $@
 FUZZ_RUNS ?= 10000000
 # make test builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere), and
 # the firmware test image where the cross compiler is (test/firmware.sh)
-test: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS)) $(if $(shell command -v $(ARM_CC)),arm-test)
+test-build: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS)) $(if $(shell command -v $(ARM_CC)),arm-test)
 fuzz: $(FUZZ_BINS)
 	for f in $(FUZZ_NAMES); do mkdir -p $(BUILD)/fuzz/corpus-$$f; \
 	  $(BUILD)/fuzz/fuzz_$$f -runs=$(FUZZ_RUNS) -artifact_prefix=$(BUILD)/fuzz/$$f- $(BUILD)/fuzz/corpus-$$f \
@@ -269,4 +279,5 @@ sizes: $(BIN)
 clean:
 	rm -rf $(BUILD)
 
--include $(CORE_OBJ:.o=.d) $(TOOL_OBJ:.o=.d) $(ARM_OBJ:.o=.d) $(PORT_OBJ:.o=.d)
+-include $(CORE_OBJ:.o=.d) $(TOOL_OBJ:.o=.d) $(ARM_OBJ:.o=.d) $(PORT_OBJ:.o=.d) \
+  $(patsubst %.o,%.d,$(call FUZZ_OBJ,$(FUZZ_CORE) $(FUZZ_TEXT)))

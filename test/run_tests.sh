@@ -6,6 +6,7 @@ failed=0
 skipped=0
 for t in "$@"; do
     echo "=== $t"
+    start=$(date +%s)
     out=$(mktemp)
     if [ "${t%.sh}" != "$t" ]; then
         sh "$t" >"$out" 2>&1
@@ -14,6 +15,7 @@ for t in "$@"; do
     fi
     rc=$?
     cat "$out"
+    echo "--- $t: $(($(date +%s) - start)) s"
     p=$(grep -E '^\[  PASSED  \] [0-9]+ test' "$out" | sed -E 's/[^0-9]*([0-9]+).*/\1/' | head -n 1)
     f=$(grep -E '^\[  FAILED  \] [0-9]+ test' "$out" | sed -E 's/[^0-9]*([0-9]+).*/\1/' | head -n 1)
     if [ -z "$p$f" ]; then

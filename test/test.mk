@@ -25,20 +25,24 @@ $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
-$(BUILD)/test/test_%: test/test_%.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
+# a test program's own file compiled apart from its link, so that a change of the core (make
+# mutants: one mutation at a time) relinks it without compiling it again
+$(BUILD)/test/obj/%.o: test/%.c | $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) -Iports/can $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) $< $(TOOL_LIB_OBJ) \
-	  $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(PORT_INC) -Iports/can $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 
-$(BUILD)/test/test_oracle: test/test_oracle.cpp $(LIB)
+$(BUILD)/test/obj/%.o: test/%.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
-	  $(CMOCKA_LIBS) -lm -o $@
+	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) -c $< -o $@
 
-$(BUILD)/test/test_oracle3: test/test_oracle3.cpp $(LIB)
+$(BUILD)/test/test_%: $(BUILD)/test/obj/test_%.o $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
-	  $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $< $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+
+# the oracles read the weights before normalisation by wrapping lslam_pf_normalise
+$(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3: $(BUILD)/test/test_%: $(BUILD)/test/obj/test_%.o $(LIB)
+	@mkdir -p $(@D)
+	$(CXX) $< -Wl,--wrap=lslam_pf_normalise $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
 $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
@@ -49,18 +53,21 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
 ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
+ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
 
 $(BUILD)/asan/test_tiny: test/test_tiny.c $(CORE_SRC)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(ASAN_FLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
-$(BUILD)/asan/test_%: test/test_%.c $(CORE_SRC)
+# (the core's objects those of the sanitized tool below)
+$(BUILD)/asan/test_%: test/test_%.c $(ASAN_CORE_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(ASAN_FLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc -Itools $(TEST_CFLAGS) $(ASAN_FLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(ASAN_CORE_OBJ) $(CMOCKA_LIBS) \
+	  -lm -o $@
 
 # the host tool with the sanitizers (core and tools), for test/cli.sh and test/tool_asan.sh:
 # leaks and memory errors of the command-line paths fail the tests
-ASAN_TOOL_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o) $(TOOL_SRC:tools/%.c=$(BUILD)/asan-tool/%.o) \
+ASAN_TOOL_OBJ := $(ASAN_CORE_OBJ) $(TOOL_SRC:tools/%.c=$(BUILD)/asan-tool/%.o) \
                  $(TOOL_CXX:tools/%.cpp=$(BUILD)/asan-tool/%.o) $(PORT_SRC:ports/%.c=$(BUILD)/asan-tool/ports/%.o) \
                  $(PORT_GEN_OBJ) $(LCMGEN_OBJ)
 ASAN_BIN := $(BUILD)/asan/lslam
@@ -85,7 +92,7 @@ $(ASAN_BIN): $(ASAN_TOOL_OBJ)
 	@mkdir -p $(@D)
 	$(CXX) $(ASAN_FLAGS) $^ $(LDFLAGS) $(LCM_LIBS) -lm -o $@
 
--include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/asan/*.d) \
+-include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/test/obj/*.d) $(wildcard $(BUILD)/asan/*.d) \
          $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d) \
          $(wildcard $(BUILD)/asan-tool/ports/*/*.d) $(wildcard $(BUILD)/asan-tool/ports/*.d)
 
@@ -111,15 +118,19 @@ $(BUILD)/test/vcan_check: test/vcan_check.c $(PORT_LIB)
 	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $< $(PORT_LIB) -o $@
 
 # the weights before normalisation, read by wrapping lslam_pf_normalise (a binary of its own)
-$(BUILD)/test/test_weights: test/test_weights.c $(LIB)
+$(BUILD)/test/test_weights: $(BUILD)/test/obj/test_weights.o $(LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $< -Wl,--wrap=lslam_pf_normalise $(LIB) \
-	  $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $< -Wl,--wrap=lslam_pf_normalise $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
 
-test: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
-      $(BUILD)/test/vcan_check
+# make test builds what the tests need (test-build) with a job per core (TEST_JOBS) unless make
+# was given -j itself, then runs the tests one after the other
+TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+test-build: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
+            $(BUILD)/test/vcan_check
+test:
+	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(TEST_JOBS)) test-build
 	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 

@@ -125,9 +125,9 @@ struct Oracle {
         rates(c, phi + e, s, gp, wp, dd);
         rates(c, phi - e, s, gm, wm, dd);
         const int n = (int)x.size();
-        MatrixXd F = MatrixXd::Identity(n, n);
-        F(0, 2) = dt * v * (gp[0] - gm[0]) / (2 * e);
-        F(1, 2) = dt * v * (gp[1] - gm[1]) / (2 * e);
+        VectorXd u = VectorXd::Zero(n);  // F = I + u e_2^T: the translation's sensitivity to eta
+        u(0) = dt * v * (gp[0] - gm[0]) / (2 * e);
+        u(1) = dt * v * (gp[1] - gm[1]) / (2 * e);
         MatrixXd N = MatrixXd::Zero(n, 2);
         N(0, 0) = dt * g[0];
         N(0, 1) = dt * v * dg[0];
@@ -136,9 +136,12 @@ struct Oracle {
         N(2, 0) = dt * w;
         N(2, 1) = dt * v * dg[2];
         const Matrix2d Sig = Eigen::Vector2d(sv * sv, ss * ss).asDiagonal();
-        x = F * x;
+        // x = F x, P = F P F^T + N Sig N^T; F differs from I in one column, so
+        // F P F^T = P + u P_2. + P_.2 u^T + P_22 u u^T (O(n^2), not a product of n x n matrices)
+        const VectorXd p2 = P.col(2);
+        x += u * x(2);
         x.head<2>() += dt * v * Eigen::Vector2d(g[0], g[1]);
-        P = F * P * F.transpose() + N * Sig * N.transpose();
+        P += u * p2.transpose() + p2 * u.transpose() + P(2, 2) * u * u.transpose() + N * Sig * N.transpose();
     }
 
     static void measurement(double d, double b, double phi, double sd, double sb, Vector2d &z, Matrix2d &R)
@@ -175,11 +178,14 @@ struct Oracle {
         H(1, 2) = -z(0);
         H.block<2, 2>(0, i) = Matrix2d::Identity();
         const Vector2d y = z - H * x;
-        const Matrix2d S = H * P * H.transpose() + R;
-        const MatrixXd K = P * H.transpose() * S.inverse();
+        const MatrixXd PHt = P * H.transpose();
+        const Matrix2d S = H * PHt + R;
+        const MatrixXd K = PHt * S.inverse();
         x += K * y;
-        const MatrixXd IKH = MatrixXd::Identity(n, n) - K * H;
-        P = IKH * P * IKH.transpose() + K * R * K.transpose();  // Joseph form
+        // Joseph form (I - K H) P (I - K H)^T + K R K^T, expanded into products of n x 2 and
+        // 2 x n factors (no symmetry of P assumed): P - K (H P) - (P H^T) K^T + K (H P H^T + R) K^T
+        const MatrixXd HP = H * P;
+        P += K * S * K.transpose() - K * HP - PHt * K.transpose();
         loglik += -0.5 * y.dot(S.inverse() * y) - std::log(2 * M_PI) - 0.5 * std::log(S.determinant());
     }
 
