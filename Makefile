@@ -216,6 +216,7 @@ $(BUILD)/fuzz/obj/lcmgen/%.o: $(LCMGEN_DIR)/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -c $< -o $@
 FUZZ_LCMGEN := $(BUILD)/fuzz/obj/lcmgen/lslam_msg_planar_lidar_t.o $(BUILD)/fuzz/obj/lcmgen/lslam_msg_features_t.o
+.SECONDARY: $(call FUZZ_OBJ,$(FUZZ_CORE) $(FUZZ_TEXT)) $(FUZZ_LCMGEN)
 $(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c $(call FUZZ_OBJ,$(FUZZ_TEXT) $(CORE_SRC))
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -Itools -D_DEFAULT_SOURCE -DLSLAM_DATADIR='"$(DATADIR)"' $^ -lm -o $@

@@ -35,6 +35,8 @@ $(BUILD)/test/obj/%.o: test/%.cpp
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXX_WARN) -O2 $(DEPFLAGS) $(EIGEN_CFLAGS) $(CMOCKA_CFLAGS) -c $< -o $@
 
+# (kept after the link: make would delete them as intermediates of the pattern below)
+.SECONDARY: $(UNIT_TESTS:%=$(BUILD)/test/obj/test_%.o)
 $(BUILD)/test/test_%: $(BUILD)/test/obj/test_%.o $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $< $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
@@ -50,7 +52,7 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	  $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
-ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1
+ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g
 ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
@@ -129,8 +131,16 @@ TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(B
 TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test-build: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
             $(BUILD)/test/vcan_check
+# (a sub-make only when test is the one goal: beside other goals it would build their files at
+# the same time as the make above it)
+ifeq ($(MAKECMDGOALS),test)
+TEST_PREBUILD = @$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(TEST_JOBS)) test-build
+else
+TEST_PREBUILD =
+test: test-build
+endif
 test:
-	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(TEST_JOBS)) test-build
+	$(TEST_PREBUILD)
 	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/e2e.sh test/cli.sh \
 	    test/tool_asan.sh
 

@@ -138,10 +138,11 @@ struct Oracle {
         const Matrix2d Sig = Eigen::Vector2d(sv * sv, ss * ss).asDiagonal();
         // x = F x, P = F P F^T + N Sig N^T; F differs from I in one column, so
         // F P F^T = P + u P_2. + P_.2 u^T + P_22 u u^T (O(n^2), not a product of n x n matrices)
-        const VectorXd p2 = P.col(2);
+        const Eigen::RowVectorXd r2 = P.row(2);
+        const VectorXd c2 = P.col(2);
         x += u * x(2);
         x.head<2>() += dt * v * Eigen::Vector2d(g[0], g[1]);
-        P += u * p2.transpose() + p2 * u.transpose() + P(2, 2) * u * u.transpose() + N * Sig * N.transpose();
+        P += u * r2 + c2 * u.transpose() + P(2, 2) * u * u.transpose() + N * Sig * N.transpose();
     }
 
     static void measurement(double d, double b, double phi, double sd, double sb, Vector2d &z, Matrix2d &R)
