@@ -37,7 +37,7 @@ for t in "$@"; do
     rm -f "$out"
 done
 if [ "$skipped" -gt 0 ]; then
-    echo "!!! $skipped skipped: the real datasets were not found (LSLAM_DATA=${LSLAM_DATA:-unset}); they run where the data are"
+    echo "!!! $skipped skipped: each SKIP line above says what it lacks (a dataset: LSLAM_DATA=${LSLAM_DATA:-unset}; a tool or a package)"
 fi
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]
