@@ -13,6 +13,9 @@ CXX     ?= c++
 AR      ?= ar
 BUILD   ?= build
 OPT     ?= -O3
+# the core's own optimization (the mutation audit builds its scratch trees with -Og: a mutation
+# recompiles in a fifth of the time and its verdict does not depend on the level)
+CORE_OPT ?= $(OPT)
 # a host build for this CPU's vector units: make BUILD=build/native OPT="-O3 -march=native" (never
 # the library's default; -std=c11 keeps GCC from contracting a * b + c, so its results are the
 # default build's to the bit; docs/RESULTS.md measures both)
@@ -48,7 +51,7 @@ all: $(LIB) $(PORT_LIB) $(BIN)
 
 $(BUILD)/core/%.o: src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(CORE_OPT) $(DEPFLAGS) -c $< -o $@
 
 $(LIB): $(CORE_OBJ)
 	@mkdir -p $(@D)

@@ -28,6 +28,10 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# the scratch trees' core: a mutation recompiles its file (and a header's includers) about five
+# times faster than at -O3, and whether a test sees a bug does not depend on the level (the
+# unmutated copy passes every named test first, at this level)
+CORE_OPT = "-Og"
 
 
 class Mutant:
@@ -116,7 +120,7 @@ def tracked_files():
 
 
 def make(tree, targets, jobs, log):
-    res = subprocess.run(["make", "-s", f"-j{jobs}", "BUILD=build"] + targets, cwd=tree,
+    res = subprocess.run(["make", "-s", f"-j{jobs}", "BUILD=build", f"CORE_OPT={CORE_OPT}"] + targets, cwd=tree,
                          stdout=log, stderr=subprocess.STDOUT)
     return res.returncode == 0
 

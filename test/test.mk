@@ -19,7 +19,7 @@ TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
 
 $(BUILD)/tiny/%.o: src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(OPT) $(TINY_DEFS) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(CORE_WARN) $(CORE_OPT) $(TINY_DEFS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
