@@ -127,10 +127,11 @@ $(BUILD)/test/test_weights: $(BUILD)/test/obj/test_weights.o $(LIB)
 TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
 
 # make test builds what the tests need (test-build) with a job per core (TEST_JOBS) unless make
-# was given -j itself, then runs the tests one after the other
+# was given -j itself, then runs the tests one after the other (the viewer's tests read the
+# message types' Python code: make demo and make test, the README's path, do not build all)
 TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test-build: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
-            $(BUILD)/test/vcan_check
+            $(BUILD)/test/vcan_check $(LCMGEN_PY_STAMP)
 # (a sub-make only when test is the one goal: beside other goals it would build their files at
 # the same time as the make above it)
 ifeq ($(MAKECMDGOALS),test)
