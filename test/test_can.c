@@ -205,6 +205,12 @@ static void candump_lines(void **state)
     const lslam_can_frame_t w = {0x0B4, 8, {1, 2, 3, 4, 5, 6, 7, 0xAB}};
     assert_int_equal(lslam_candump_format(buf, sizeof(buf), 21940000, "can0", &w), 46);
     assert_string_equal(buf, "(0000000021.940000) can0 0B4#01020304050607AB\n");
+    /* microseconds below 100 000 keep their six digits (unpadded, 21.42 would read 21.000042) */
+    assert_int_equal(lslam_candump_format(buf, sizeof(buf), 21000042, "can0", &w), 46);
+    assert_string_equal(buf, "(0000000021.000042) can0 0B4#01020304050607AB\n");
+    lslam_can_frame_t back;
+    assert_int_equal(lslam_candump_parse(buf, strlen(buf), &t, iface, &back), LSLAM_CANDUMP_OK);
+    assert_true(t == 21000042 && back.id == w.id && back.len == 8 && back.data[7] == 0xAB);
     assert_int_equal(lslam_candump_format(buf, 10, 0, "can0", &w), -1);
     assert_int_equal(lslam_candump_format(buf, sizeof(buf), -1, "can0", &w), -1);
 }

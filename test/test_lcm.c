@@ -167,6 +167,57 @@ static void a_scan_over_lcm_reaches_the_filter(void **state)
 }
 
 /* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
+/* the pipeline's own bookkeeping: the laser's clock put on the arrival clock by the smallest
+ * delay seen (the one least delayed by transport), a features message beyond the scan's buffer
+ * cut and the cut counted, a refused CAN frame counted and nothing pushed */
+static void the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_runner_t *rn = calloc(1, sizeof(*rn));
+    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
+    static lslam_features_msg_t m;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(f, &p, &s0, 1), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(rn, f, 0), LSLAM_OK);
+    lslam_pipeline_init(pl, f, rn, LSLAM_DETECTOR_TREES, 0.01f, 13u);
+    /* delays 50, 20 and 90 ms: the offset is 50 ms, then 20 ms, and stays 20 ms */
+    const int64_t utime[3] = {1000000, 2000000, 3000000};
+    const int64_t arrival[3] = {1050000, 2020000, 3090000};
+    const int64_t offset[3] = {50000, 20000, 20000};
+    memset(&m, 0, sizeof(m));
+    for (int k = 0; k < 3; k++) {
+        m.utime = utime[k];
+        m.n = 0;
+        assert_int_equal(lslam_pipeline_features(pl, &m, arrival[k]), LSLAM_OK);
+        assert_true(lslam_pipeline_scan_time(pl, utime[k]) == utime[k] + offset[k]);
+    }
+    assert_int_equal(pl->cnt.feature_scans, 3);
+    /* more features than a scan holds: the first LSLAM_MAX_OBS go on, the rest are counted */
+    m.utime = 4000000;
+    m.n = LSLAM_MAX_OBS + 3;
+    for (int q = 0; q < m.n; q++) {
+        m.range[q] = 5.0f + 0.1f * (float)q;
+        m.bearing[q] = 0.0f;
+    }
+    assert_int_equal(lslam_pipeline_features(pl, &m, 4020000), LSLAM_OK);
+    assert_int_equal(pl->cnt.obs_dropped, 3);
+    assert_int_equal(pl->cnt.push_refused, 0);
+    /* a CAN frame of an unknown id: counted as refused, not an error of the call */
+    lslam_can_frame_t fr;
+    memset(&fr, 0, sizeof(fr));
+    fr.id = 0x123;
+    fr.len = 8;
+    assert_int_equal(lslam_pipeline_can(pl, &fr, 4030000), LSLAM_OK);
+    assert_int_equal(pl->cnt.can_refused, 1);
+    assert_int_equal(pl->can.cnt.unknown_id, 1);
+    free(pl);
+    free(rn);
+    free(f);
+}
+
 static void a_converted_drive_replays_to_the_direct_run(void **state)
 {
     (void)state;
@@ -233,6 +284,7 @@ int main(void)
         cmocka_unit_test(decoders_give_back_what_lcm_gen_encoded),
         cmocka_unit_test(malformed_packets_are_refused),
         cmocka_unit_test(a_scan_over_lcm_reaches_the_filter),
+        cmocka_unit_test(the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts),
         cmocka_unit_test(a_converted_drive_replays_to_the_direct_run),
     };
     return cmocka_run_group_tests_name("lcm", tests, tmpdir_setup, tmpdir_teardown);
