@@ -108,21 +108,32 @@ static void on_lidar(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     c->got++;
 }
 
+/* a 4-particle L-SLAM at the origin, a runner feeding each sample at once and a pipeline with the
+ * tree detector and the ACFR SICK's raw word (0.01 m, 13 bits) on them */
+static lslam_pipeline_t *new_pipeline(lslam_filter_t **f, lslam_runner_t **rn)
+{
+    *f = new_filter();
+    *rn = calloc(1, sizeof(**rn));
+    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
+    assert_true(*f != NULL && *rn != NULL && pl != NULL);
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(*f, &p, &s0, 1), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(*rn, *f, 0), LSLAM_OK);
+    lslam_pipeline_init(pl, *f, *rn, LSLAM_DETECTOR_TREES, 0.01f, 13u);
+    return pl;
+}
+
 /* a scan of one tree published on real LCM (the in-process provider) reaches the filter */
 static void a_scan_over_lcm_reaches_the_filter(void **state)
 {
     (void)state;
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    lslam_filter_t *f = new_filter();
-    lslam_runner_t *rn = calloc(1, sizeof(*rn));
-    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
-    lslam_params_t p;
-    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
-    const lslam_pose_t s0 = {0, 0, 0};
-    assert_int_equal(lslam_init(f, &p, &s0, 1), LSLAM_OK);
-    assert_int_equal(lslam_runner_init(rn, f, 0), LSLAM_OK);
-    lslam_pipeline_init(pl, f, rn, LSLAM_DETECTOR_TREES, 0.01f, 13u);
+    lslam_filter_t *f;
+    lslam_runner_t *rn;
+    lslam_pipeline_t *pl = new_pipeline(&f, &rn);
     sub_ctx_t ctx = {pl, 0, 0};
     lcm_subscription_t *sub = lcm_subscribe(lcm, "LIDAR", on_lidar, &ctx);
     /* an ACFR-like scan: no return but four beams 10 m ahead (a trunk of about 0.3 m) */
@@ -173,16 +184,10 @@ static void a_scan_over_lcm_reaches_the_filter(void **state)
 static void the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts(void **state)
 {
     (void)state;
-    lslam_filter_t *f = new_filter();
-    lslam_runner_t *rn = calloc(1, sizeof(*rn));
-    lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
+    lslam_filter_t *f;
+    lslam_runner_t *rn;
+    lslam_pipeline_t *pl = new_pipeline(&f, &rn);
     static lslam_features_msg_t m;
-    lslam_params_t p;
-    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
-    const lslam_pose_t s0 = {0, 0, 0};
-    assert_int_equal(lslam_init(f, &p, &s0, 1), LSLAM_OK);
-    assert_int_equal(lslam_runner_init(rn, f, 0), LSLAM_OK);
-    lslam_pipeline_init(pl, f, rn, LSLAM_DETECTOR_TREES, 0.01f, 13u);
     /* delays 50, 20 and 90 ms: the offset is 50 ms, then 20 ms, and stays 20 ms */
     const int64_t utime[3] = {1000000, 2000000, 3000000};
     const int64_t arrival[3] = {1050000, 2020000, 3090000};
