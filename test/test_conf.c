@@ -13,16 +13,6 @@
 #include "helpers.h"
 #include "tmpdir.h"
 
-static void write_file(const char *rel, const char *text)
-{
-    char p[512];
-    snprintf(p, sizeof(p), "%s/%s", g_dir, rel);
-    FILE *fp = fopen(p, "w");
-    assert_non_null(fp);
-    fputs(text, fp);
-    fclose(fp);
-}
-
 static void shipped_files_load(void **state)
 {
     (void)state;
@@ -61,7 +51,7 @@ static void shipped_files_load(void **state)
 /* a dataset file `text` next to a good vehicle file: expect the error to contain `needle` */
 static void expect_error(const char *text, const char *needle)
 {
-    write_file("t.conf", text);
+    tmpdir_write(g_dir, "t.conf", text);
     log_meta_t m;
     double fit;
     char err[512] = "";
@@ -81,11 +71,11 @@ static void bad_files_name_file_and_line(void **state)
     snprintf(vdir, sizeof(vdir), "%s/vehicles", g_dir);
     mkdir(vdir, 0755);
     setenv("LSLAM_CONFIG_DIR", g_dir, 1);
-    write_file("vehicles/v.conf", "wheelbase_m = 2.83\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
+    tmpdir_write(g_dir, "vehicles/v.conf", "wheelbase_m = 2.83\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
     log_meta_t m;
     double fit;
     char err[512];
-    write_file("t.conf", GOOD "# a comment\n\n   # indented comment\n");
+    tmpdir_write(g_dir, "t.conf", GOOD "# a comment\n\n   # indented comment\n");
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
     expect_error(GOOD "colour = red\n", "t.conf:12: unknown key 'colour'");
     expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
@@ -102,15 +92,15 @@ static void bad_files_name_file_and_line(void **state)
     expect_error("vehicle = ../../etc/passwd\ndetector = trees\n", "letters, digits");
     expect_error("vehicle = w\ndetector = trees\n", "vehicles/w.conf");
     /* new_chi2 below the gate: the range names the gate */
-    write_file("t.conf", "vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"
+    tmpdir_write(g_dir, "t.conf", "vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"
                          "sigma_bearing_deg = 3\nmax_range_m = 40\nfov_deg = 180\ngate_chi2 = 9.21\nnew_chi2 = 5\n"
                          "start_fit_m = 30\n");
     assert_int_not_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "t.conf:10: new_chi2 = 5: must be in [9.21,"));
     /* the vehicle file's own errors name it */
-    write_file("vehicles/v.conf", "wheelbase_m = 0.01\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
+    tmpdir_write(g_dir, "vehicles/v.conf", "wheelbase_m = 0.01\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
     expect_error(GOOD, "vehicles/v.conf:1: wheelbase_m = 0.01: must be in [0.1, 100]");
-    write_file("vehicles/v.conf", "wheelbase_m = 2\n");
+    tmpdir_write(g_dir, "vehicles/v.conf", "wheelbase_m = 2\n");
     expect_error(GOOD, "vehicles/v.conf: 'encoder_offset_m' is missing");
     /* a line too long for the reader */
     char longline[700];

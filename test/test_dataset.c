@@ -129,10 +129,7 @@ static void write_file(const char *rel, const char *body)
     snprintf(path, sizeof(path), "%s/%s", g_dir, rel);
     snprintf(cmd, sizeof(cmd), "mkdir -p \"$(dirname %s)\"", path);
     assert_int_equal(system(cmd), 0);
-    FILE *fp = fopen(path, "w");
-    assert_non_null(fp);
-    fputs(body, fp);
-    fclose(fp);
+    tmpdir_write(g_dir, rel, body);
 }
 
 static char *sbuf(size_t *len)

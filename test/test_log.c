@@ -54,10 +54,7 @@ static void expect_error(const char *body, const char *needle)
 {
     char path[300];
     snprintf(path, sizeof(path), "%s/bad.txt", g_dir);
-    FILE *fp = fopen(path, "w");
-    assert_non_null(fp);
-    fputs(body, fp);
-    fclose(fp);
+    tmpdir_write(g_dir, "bad.txt", body);
     drive_log_t g;
     char err[512] = "";
     assert_int_not_equal(log_read_dir(&g, path, err, sizeof(err)), 0);
@@ -66,6 +63,16 @@ static void expect_error(const char *body, const char *needle)
         fail();
     }
     assert_null(g.ev); /* nothing half-read is handed out */
+}
+
+/* a good log.txt beside a truth.txt or landmarks.txt of `body`: refused with `needle` */
+static void expect_side_error(const char *name, const char *body, const char *needle)
+{
+    char path[300];
+    snprintf(path, sizeof(path), "%s/%s", g_dir, name);
+    tmpdir_write(g_dir, name, body);
+    expect_error("# lslam-log 2\nC 0 1 0\nO 10 0\nC 20 1 0\n", needle);
+    assert_int_equal(remove(path), 0);
 }
 
 static void malformed_lines_name_file_and_line(void **state)
@@ -104,6 +111,36 @@ static void malformed_lines_name_file_and_line(void **state)
     snprintf(buf, sizeof(buf), "%s# car 2.8 x\n", H);
     expect_error(buf, "bad.txt:2: car needs L H a b");
     expect_error("", "empty or not an lslam log");
+    /* the header: every number finite, nothing after the last, each in its range */
+    const struct {
+        const char *line;
+        const char *needle;
+    } hdr[] = {
+        {"# noise nan 0.01 0.1 0.01\n", "bad.txt:2: noise needs"},
+        {"# noise 0.7 0.01 0.1\n", "bad.txt:2: noise needs"},
+        {"# noise 0.7 -0.01 0.1 0.01\n", "bad.txt:2: noise needs"},
+        {"# sensor 30 2.09x\n", "bad.txt:2: sensor needs"},
+        {"# sensor 0 2.09\n", "bad.txt:2: sensor needs"},
+        {"# association inf 11.8\n", "bad.txt:2: association needs"},
+        {"# association 11.8 0\n", "bad.txt:2: association needs"},
+        {"# start 0 0 0 junk\n", "bad.txt:2: start needs"},
+        {"# start 0 1e39 0\n", "bad.txt:2: start needs"},
+        {"# seed -3\n", "bad.txt:2: seed needs"},
+        {"# seed 3 4\n", "bad.txt:2: seed needs"},
+        {"# scenario a b\n", "bad.txt:2: scenario needs"},
+        {"# car 2.8 0.7 3.7 0.5 9\n", "bad.txt:2: car needs"},
+    };
+    for (size_t i = 0; i < sizeof(hdr) / sizeof(hdr[0]); i++) {
+        snprintf(buf, sizeof(buf), "%s%s", H, hdr[i].line);
+        expect_error(buf, hdr[i].needle);
+    }
+    /* truth.txt and landmarks.txt, as strictly */
+    expect_side_error("truth.txt", "# t x y phi\n0 0 0 0\n10 nan 0 0\n", "truth.txt:3: expected 't_us x y phi'");
+    expect_side_error("truth.txt", "0 0 0 0 junk\n", "truth.txt:1: expected 't_us x y phi'");
+    expect_side_error("truth.txt", "10 0 0 0\n0 0 0 0\n", "truth.txt:2: time goes backwards");
+    expect_side_error("landmarks.txt", "1 2 3\n2 nan 3\n", "landmarks.txt:2: expected 'id x y'");
+    expect_side_error("landmarks.txt", "-1 2 3\n", "landmarks.txt:1: expected 'id x y'");
+    expect_side_error("landmarks.txt", "1 2 3 4\n", "landmarks.txt:1: expected 'id x y'");
     drive_log_t g;
     char err[512];
     assert_int_not_equal(log_read_dir(&g, "/nonexistent/dir/log.txt", err, sizeof(err)), 0);

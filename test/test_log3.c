@@ -18,16 +18,6 @@
 #include "sim3.h"
 #include "tmpdir.h"
 
-static void write_file(const char *name, const char *body)
-{
-    char p[600];
-    snprintf(p, sizeof(p), "%s/%s", g_dir, name);
-    FILE *fp = fopen(p, "w");
-    assert_non_null(fp);
-    fputs(body, fp);
-    fclose(fp);
-}
-
 static void same_drive(const drive3_t *a, const drive3_t *b)
 {
     assert_int_equal(a->motion, b->motion);
@@ -214,7 +204,7 @@ static void events_file_is_the_drive(void **state)
 /* a log.txt of a header and records, read: -1 and err naming log.txt:LINE and what */
 static void refused(const char *body, int line, const char *what)
 {
-    write_file("log.txt", body);
+    tmpdir_write(g_dir, "log.txt", body);
     drive3_t d;
     log3_meta_t m;
     char err[512] = "";
@@ -263,14 +253,14 @@ static void malformed_lines_name_file_and_line(void **state)
     refused(HDR "U 10 0.5 0 0\n# vehicle rigid\n", 7, "after the first record");
     refused(HDR, 5, "no control record");
     /* and a valid one, with a truth file that does not match its steps */
-    write_file("log.txt", HDR "U 10 0.5 0 0\nO 10 1 2 0 0 3\nU 20 0.5 0 0\n");
-    write_file("truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n30 0 0 0 1 0 0 0 1 0 0 0 1\n");
+    tmpdir_write(g_dir, "log.txt", HDR "U 10 0.5 0 0\nO 10 1 2 0 0 3\nU 20 0.5 0 0\n");
+    tmpdir_write(g_dir, "truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n30 0 0 0 1 0 0 0 1 0 0 0 1\n");
     drive3_t d;
     log3_meta_t m;
     char err[512];
     assert_int_equal(log3_read_dir(&d, &m, g_dir, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "truth.txt:2: one truth line per step"));
-    write_file("truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n20 0.1 0 0 1 0 0 0 1 0 0 0 1\n");
+    tmpdir_write(g_dir, "truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n20 0.1 0 0 1 0 0 0 1 0 0 0 1\n");
     assert_int_equal(log3_read_dir(&d, &m, g_dir, err, sizeof(err)), 0);
     assert_int_equal(d.n, 2);
     assert_int_equal(d.count[0], 1);

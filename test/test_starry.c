@@ -90,16 +90,6 @@ static void triangulation_inverts_the_stereo_model(void **state)
     assert_int_equal(starry_triangulate(&c, px, z, Q), -1);
 }
 
-static void write_file(const char *dir, const char *name, const char *body)
-{
-    char p[600];
-    snprintf(p, sizeof(p), "%s/%s", dir, name);
-    FILE *fp = fopen(p, "w");
-    assert_non_null(fp);
-    fputs(body, fp);
-    fclose(fp);
-}
-
 static const char *k_params =
     "fu 480\nfv 470\ncu 320\ncv 240\nb 0.24\nC_c_v(row-major) 0 -1 0 0 0 -1 1 0 0\nrho_v_c_v 0.1 -0.05 0.02\n"
     "w_var 0.01 0.01 0.01\nv_var 0.001 0.001 0.001\ny_var 4 9 5 8\n";
@@ -113,11 +103,11 @@ static void expect(const char *params, const char *gt, const char *imu, const ch
     mkdir(dir, 0777);
     snprintf(dir, sizeof(dir), "%s/utias_aer1513/text", g_dir);
     mkdir(dir, 0777);
-    write_file(dir, "ds3_params.txt", params);
-    write_file(dir, "ds3_groundtruth.txt", gt);
-    write_file(dir, "ds3_imu_speeds.txt", imu);
-    write_file(dir, "ds3_landmarks.txt", lm);
-    write_file(dir, "ds3_stereo_obs.txt", obs);
+    tmpdir_write(dir, "ds3_params.txt", params);
+    tmpdir_write(dir, "ds3_groundtruth.txt", gt);
+    tmpdir_write(dir, "ds3_imu_speeds.txt", imu);
+    tmpdir_write(dir, "ds3_landmarks.txt", lm);
+    tmpdir_write(dir, "ds3_stereo_obs.txt", obs);
     starry_t s;
     char err[1024] = "";
     const int rc = starry_read(g_dir, &s, err, sizeof(err));
@@ -158,7 +148,7 @@ static void malformed_files_name_file_and_line(void **state)
     /* a point without disparity is refused and counted, not fatal */
     char dir[512];
     snprintf(dir, sizeof(dir), "%s/utias_aer1513/text", g_dir);
-    write_file(dir, "ds3_stereo_obs.txt", "2 0.05 1 350 250 350 250\n");
+    tmpdir_write(dir, "ds3_stereo_obs.txt", "2 0.05 1 350 250 350 250\n");
     starry_t s;
     char err[256];
     assert_int_equal(starry_read(g_dir, &s, err, sizeof(err)), 0);

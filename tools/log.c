@@ -219,6 +219,7 @@ typedef struct {
     int odometry; /* 0 none yet, 'C' or 'R' */
 } rd_vehicle_t;
 
+/* the header lines: every number finite (as the core's float), nothing after the last one */
 static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t *vh)
 {
     log_meta_t *m = &g->meta;
@@ -230,16 +231,15 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
     s += used;
     double v[4];
     if (strcmp(key, "scenario") == 0) {
-        if (sscanf(s, " %63s", m->scenario) != 1) return tp_fail(c, "scenario needs a name");
+        int n2 = 0;
+        if (sscanf(s, " %63s%n", m->scenario, &n2) != 1 || !tp_end(s + n2))
+            return tp_fail(c, "scenario needs a name (one word)");
     } else if (strcmp(key, "seed") == 0) {
-        unsigned long long sd;
-        if (sscanf(s, " %llu", &sd) != 1) return tp_fail(c, "seed needs a number");
-        m->seed = sd;
+        int64_t sd;
+        if (tp_i64(&s, &sd) != 0 || sd < 0 || !tp_end(s)) return tp_fail(c, "seed needs a number >= 0");
+        m->seed = (uint64_t)sd;
     } else if (strcmp(key, "car") == 0) {
-        const char *q = s;
-        if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || tp_f64(&q, &v[2]) != 0 ||
-            tp_f64(&q, &v[3]) != 0 || !tp_end(q))
-            return tp_fail(c, "car needs L H a b");
+        if (tp_f64s(&s, v, 4) != 0 || !tp_end(s)) return tp_fail(c, "car needs L H a b");
         if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
         vh->vehicle = 'c';
         m->car.L_m = (float)v[0];
@@ -249,25 +249,102 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
         m->car.motion = LSLAM_MOTION_CAR;
     } else if (strcmp(key, "robot") == 0) {
         if (vh->version < 2) return tp_fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
-        const char *q = s;
-        if (tp_f64(&q, &v[0]) != 0 || tp_f64(&q, &v[1]) != 0 || !tp_end(q))
+        if (tp_f64s(&s, v, 2) != 0 || !tp_end(s))
             return tp_fail(c, "robot needs a b (the sensor from the centre of rotation)");
         if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
         if (vh->odometry == 'C') return tp_fail(c, "'# robot' after car odometry (C) records");
         vh->vehicle = 'r';
         m->car = lslam_vehicle_rate((float)v[0], (float)v[1]);
     } else if (strcmp(key, "noise") == 0) {
-        if (sscanf(s, " %lf %lf %lf %lf", &m->sigma_v, &m->sigma_steer, &m->sigma_range, &m->sigma_bearing) != 4)
-            return tp_fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing");
+        if (tp_f64s(&s, v, 4) != 0 || !tp_end(s) || !(v[0] >= 0 && v[1] >= 0 && v[2] >= 0 && v[3] >= 0))
+            return tp_fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing, each >= 0");
+        m->sigma_v = v[0];
+        m->sigma_steer = v[1];
+        m->sigma_range = v[2];
+        m->sigma_bearing = v[3];
     } else if (strcmp(key, "sensor") == 0) {
-        if (sscanf(s, " %lf %lf", &m->max_range, &m->fov) != 2) return tp_fail(c, "sensor needs max_range fov");
+        if (tp_f64s(&s, v, 2) != 0 || !tp_end(s) || !(v[0] > 0 && v[1] > 0))
+            return tp_fail(c, "sensor needs max_range fov, each > 0");
+        m->max_range = v[0];
+        m->fov = v[1];
     } else if (strcmp(key, "association") == 0) {
-        if (sscanf(s, " %lf %lf", &m->gate_chi2, &m->new_chi2) != 2) return tp_fail(c, "association needs gate new");
+        if (tp_f64s(&s, v, 2) != 0 || !tp_end(s) || !(v[0] > 0 && v[1] > 0))
+            return tp_fail(c, "association needs gate new (chi-square thresholds), each > 0");
+        m->gate_chi2 = v[0];
+        m->new_chi2 = v[1];
     } else if (strcmp(key, "start") == 0) {
-        if (sscanf(s, " %lf %lf %lf", &m->start_x, &m->start_y, &m->start_phi) != 3)
-            return tp_fail(c, "start needs x y phi");
+        if (tp_f64s(&s, v, 3) != 0 || !tp_end(s)) return tp_fail(c, "start needs x y phi");
+        m->start_x = v[0];
+        m->start_y = v[1];
+        m->start_phi = v[2];
     }
     return 0;
+}
+
+/* the optional truth.txt (t_us x y phi, times not decreasing: every event at a time gets its
+ * pose) and landmarks.txt (id x y); '#' lines are comments. Each reads one line: 0, or -1 with
+ * the refusal in c */
+typedef struct {
+    drive_log_t *g;
+    size_t ev;
+    int64_t last_t;
+} side_t;
+
+static int truth_line(side_t *d, const char *s, tp_ctx_t *c)
+{
+    int64_t t;
+    double v[3];
+    if (tp_i64(&s, &t) != 0 || tp_f64s(&s, v, 3) != 0 || !tp_end(s)) {
+        return tp_fail(c, "expected 't_us x y phi' (finite numbers)");
+    }
+    if (t < d->last_t) {
+        return tp_fail(c, "time goes backwards");
+    }
+    d->last_t = t;
+    drive_log_t *g = d->g;
+    while (d->ev < g->n_ev && g->ev[d->ev].t_us < t) {
+        d->ev++;
+    }
+    for (size_t j = d->ev; j < g->n_ev && g->ev[j].t_us == t; j++) {
+        log_set_truth(g, j, v[0], v[1], v[2]);
+    }
+    return 0;
+}
+
+static int landmark_line(side_t *d, const char *s, tp_ctx_t *c)
+{
+    int64_t id;
+    double v[2];
+    if (tp_i64(&s, &id) != 0 || id < 0 || id >= (int64_t)LSLAM_ID_UNKNOWN || tp_f64s(&s, v, 2) != 0 || !tp_end(s)) {
+        return tp_fail(c, "expected 'id x y' (an id >= 0, finite numbers)");
+    }
+    return log_add_landmark(d->g, v[0], v[1], (uint32_t)id) != 0 ? tp_fail(c, "out of memory") : 0;
+}
+
+/* dir/name line by line through fn; 0 also when the file is absent */
+static int read_side(drive_log_t *g, const char *dir, const char *name, int (*fn)(side_t *, const char *, tp_ctx_t *),
+                     char *err, size_t errlen)
+{
+    char file[4200];
+    snprintf(file, sizeof(file), "%s/%s", dir, name);
+    FILE *fp = fopen(file, "r");
+    if (fp == NULL) {
+        return 0;
+    }
+    tp_ctx_t c = {file, 0, err, errlen};
+    side_t d = {g, 0, INT64_MIN};
+    char *line = NULL;
+    size_t cap = 0;
+    int rc = 0;
+    while (rc == 0 && getline(&line, &cap, fp) >= 0) {
+        c.line++;
+        if (line[0] != '#' && !tp_end(line)) {
+            rc = fn(&d, line, &c);
+        }
+    }
+    free(line);
+    fclose(fp);
+    return rc;
 }
 
 int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
@@ -418,60 +495,10 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         log_free(g);
         return rc;
     }
-    /* optional ground truth */
-    snprintf(file, sizeof(file), "%s/truth.txt", dir);
-    fp = fopen(file, "r");
-    if (fp != NULL) {
-        char l2[256];
-        size_t ev = 0;
-        long ln = 0;
-        while (fgets(l2, sizeof(l2), fp) != NULL) {
-            ln++;
-            if (l2[0] == '#') {
-                continue;
-            }
-            long long t;
-            double x;
-            double y;
-            double p;
-            if (sscanf(l2, "%lld %lf %lf %lf", &t, &x, &y, &p) != 4) {
-                snprintf(err, errlen, "%s:%ld: expected 't_us x y phi'", file, ln);
-                rc = -1;
-                break;
-            }
-            while (ev < g->n_ev && g->ev[ev].t_us < t) {
-                ev++;
-            }
-            /* every event at this time stamp gets the pose */
-            for (size_t j = ev; j < g->n_ev && g->ev[j].t_us == t; j++) {
-                log_set_truth(g, j, x, y, p);
-            }
-        }
-        fclose(fp);
-    }
-    snprintf(file, sizeof(file), "%s/landmarks.txt", dir);
-    fp = fopen(file, "r");
-    if (rc == 0 && fp != NULL) {
-        char l2[256];
-        long ln = 0;
-        while (fgets(l2, sizeof(l2), fp) != NULL) {
-            ln++;
-            if (l2[0] == '#') {
-                continue;
-            }
-            unsigned id;
-            double x;
-            double y;
-            if (sscanf(l2, "%u %lf %lf", &id, &x, &y) != 3) {
-                snprintf(err, errlen, "%s:%ld: expected 'id x y'", file, ln);
-                rc = -1;
-                break;
-            }
-            log_add_landmark(g, x, y, id);
-        }
-    }
-    if (fp != NULL) {
-        fclose(fp);
+    /* optional ground truth and map */
+    rc = read_side(g, dir, "truth.txt", truth_line, err, errlen);
+    if (rc == 0) {
+        rc = read_side(g, dir, "landmarks.txt", landmark_line, err, errlen);
     }
     if (rc != 0) {
         log_free(g);

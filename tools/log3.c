@@ -139,14 +139,6 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir)
 /* ---- reading ------------------------------------------------------------------------------- */
 
 /* n numbers (finite as floats) into v */
-static int nums(const char **s, double *v, int n)
-{
-    for (int i = 0; i < n; i++) {
-        if (tp_f64(s, &v[i]) != 0) return -1;
-    }
-    return 0;
-}
-
 static int parse_id(const char **s, uint32_t *id)
 {
     while (**s == ' ' || **s == '\t') (*s)++;
@@ -246,13 +238,13 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
                     (strcmp(name, "spherical") != 0 && strcmp(name, "points") != 0))
                     return tp_fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
                 s += n2;
-                if (nums(&s, v, 1) != 0 || !(v[0] > 0) || !tp_end(s))
+                if (tp_f64s(&s, v, 1) != 0 || !(v[0] > 0) || !tp_end(s))
                     return tp_fail(c, "expected one '# sensor spherical|points MAX_RANGE'");
                 sensor_pts = strcmp(name, "points") == 0;
                 m->max_range = (float)v[0];
                 seen |= 2u;
             } else if (strcmp(key, "noise") == 0) {
-                if ((seen & 4u) || nums(&s, v, 9) != 0 || !tp_end(s))
+                if ((seen & 4u) || tp_f64s(&s, v, 9) != 0 || !tp_end(s))
                     return tp_fail(c, "expected '# noise sv_x sv_y sv_z sw_x sw_y sw_z s_range s_az s_el'");
                 for (int i = 0; i < 9; i++)
                     if (!(v[i] >= 0) || (i >= 6 && !(v[i] > 0))) return tp_fail(c, "noise must be >= 0 (measurement > 0)");
@@ -265,7 +257,7 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
                 m->sigma_el = (float)v[8];
                 seen |= 4u;
             } else if (strcmp(key, "start") == 0) {
-                if ((seen & 8u) || nums(&s, v, 12) != 0 || !tp_end(s))
+                if ((seen & 8u) || tp_f64s(&s, v, 12) != 0 || !tp_end(s))
                     return tp_fail(c, "expected '# start x y z r00 r01 r02 r10 r11 r12 r20 r21 r22'");
                 memcpy(d->start_p, v, sizeof(d->start_p));
                 memcpy(d->start_R, &v[3], sizeof(d->start_R));
@@ -283,7 +275,7 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
         if (kind == 'U') {
             const int nu = d->motion == LSLAM3_MOTION_AIRPLANE ? 3 : 6;
             double v[6];
-            if (nums(&s, v, nu) != 0 || !tp_end(s))
+            if (tp_f64s(&s, v, nu) != 0 || !tp_end(s))
                 return tp_fail(c, nu == 3 ? "expected 'U T_US v wx wy'" : "expected 'U T_US vx vy vz wx wy wz'");
             if (d->n > 0 && t <= d->t_us[d->n - 1]) return tp_fail(c, "time must increase from one control to the next");
             if (grow_steps(d, &cap, d->n + 1) != 0) return tp_fail(c, "out of memory");
@@ -305,14 +297,14 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
                 double v[9];
                 uint32_t id;
                 if (kind == 'P') {
-                    if (nums(&s, v, 9) != 0 || parse_id(&s, &id) != 0)
+                    if (tp_f64s(&s, v, 9) != 0 || parse_id(&s, &id) != 0)
                         return tp_fail(c, "expected n times 'x y z qxx qxy qxz qyy qyz qzz id' ('-': no id)");
                     lslam3_point_t *o = &d->pts[d->n_obs + (size_t)j];
                     for (int i = 0; i < 3; i++) o->z[i] = (float)v[i];
                     for (int i = 0; i < 6; i++) o->Q[i] = (float)v[3 + i];
                     o->id = id;
                 } else {
-                    if (nums(&s, v, 3) != 0 || parse_id(&s, &id) != 0)
+                    if (tp_f64s(&s, v, 3) != 0 || parse_id(&s, &id) != 0)
                         return tp_fail(c, "expected n times 'range az el id' ('-': no id)");
                     lslam3_obs_t *o = &d->sph[d->n_obs + (size_t)j];
                     o->range_m = (float)v[0];
@@ -352,7 +344,7 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
         if (tp_end(s)) continue;
         int64_t t;
         double v[12];
-        if (tp_i64(&s, &t) != 0 || nums(&s, v, 12) != 0 || !tp_end(s)) {
+        if (tp_i64(&s, &t) != 0 || tp_f64s(&s, v, 12) != 0 || !tp_end(s)) {
             rc = tp_fail(&c, "expected 'T_US x y z r00 .. r22'");
         } else if (k >= d->n || t != d->t_us[k]) {
             rc = tp_fail(&c, "one truth line per step, at its control's time");
@@ -379,7 +371,7 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
             if (tp_end(s)) continue;
             int64_t id;
             double v[3];
-            if (tp_i64(&s, &id) != 0 || id != (int64_t)d->n_lm + 1 || nums(&s, v, 3) != 0 || !tp_end(s)) {
+            if (tp_i64(&s, &id) != 0 || id != (int64_t)d->n_lm + 1 || tp_f64s(&s, v, 3) != 0 || !tp_end(s)) {
                 rc = tp_fail(&cl, "expected 'ID x y z', ids 1, 2, ... in order");
                 break;
             }

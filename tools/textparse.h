@@ -52,6 +52,17 @@ static inline int tp_f64(const char **s, double *out)
     return 0;
 }
 
+/* n such numbers in a row */
+static inline int tp_f64s(const char **s, double *v, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (tp_f64(s, &v[i]) != 0) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
 /* 1 when only blanks remain */
 static inline int tp_end(const char *s)
 {
