@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Mutation audit of the core and the port layer: `make mutants`.
+"""Mutation audit of the core, the port layer and the tools' readers: `make mutants`.
 
-Each mutation of test/mutants.txt is a realistic bug: one exact edit of one file of the core or the port layer. It
+Each mutation of test/mutants.txt is a realistic bug: one exact edit of one file of the core, the ports or the tools. It
 is applied alone to a scratch copy of the tree, the test binary it names is rebuilt there, and the
 mutation is killed when the named test fails (or the binary crashes or hangs before it passes).
 Only targeted unit tests are named: golden comparisons (test/e2e.sh) take no part in the verdict,
@@ -86,9 +86,9 @@ def parse(path):
     for m in out:
         if not (m.file and m.binary and m.test and m.old):
             raise SystemExit(f"{path}:{m.line}: mutation {m.id} needs file:, kill: and '-' lines")
-        if not (m.file.startswith("src/") or m.file.startswith("ports/")):
-            raise SystemExit(f"{path}:{m.line}: mutation {m.id}: only the core (src/) and the port "
-                             "layer (ports/) are mutated")
+        if not m.file.startswith(("src/", "ports/", "tools/")):
+            raise SystemExit(f"{path}:{m.line}: mutation {m.id}: only the core (src/), the port "
+                             "layer (ports/) and the tools' readers (tools/) are mutated")
         if m.id in ids:
             raise SystemExit(f"{path}:{m.line}: mutation id {m.id} repeated")
         ids.add(m.id)

@@ -84,6 +84,7 @@ static void bad_files_name_file_and_line(void **state)
     expect_error(GOOD "promote_hits = -3\n", "t.conf:12: promote_hits = -3");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = fast\n", "t.conf:3: sigma_speed_mps = fast: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = nan\n", "t.conf:3: sigma_speed_mps = nan: not a number");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5x\n", "t.conf:3: sigma_speed_mps = 0.5x: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 50\n", "t.conf:3: sigma_speed_mps = 50: must be in [0.0001, 10]");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\n", "'sigma_steer_deg' is missing");
     expect_error("sigma_speed_mps = 0.5\n", "'vehicle' is missing");

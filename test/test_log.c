@@ -102,6 +102,8 @@ static void malformed_lines_name_file_and_line(void **state)
     expect_error(buf, "bad.txt:2: observation line: more values");
     snprintf(buf, sizeof(buf), "%sO 0 1 -3 0.1 -\n", H);
     expect_error(buf, "bad.txt:2: observation: range must be > 0");
+    snprintf(buf, sizeof(buf), "%sO 0 1 0 0.1 -\n", H);
+    expect_error(buf, "bad.txt:2: observation: range must be > 0");
     snprintf(buf, sizeof(buf), "%sO 0 1 3 0.1 x\n", H);
     expect_error(buf, "bad.txt:2: observation: expected a landmark id");
     snprintf(buf, sizeof(buf), "%sO 0 9999 3 0.1 -\n", H);
