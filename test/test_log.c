@@ -222,9 +222,7 @@ static void octave_map_reader(void **state)
     (void)state;
     char path[300];
     snprintf(path, sizeof(path), "%s/map.txt", g_dir);
-    FILE *fp = fopen(path, "w");
-    fputs("#type rows columns\nlm 2 2\n1 2\n3 4\n\nwp 2 2\n0 0\n10 0\n", fp);
-    fclose(fp);
+    tmpdir_write(g_dir, "map.txt", "#type rows columns\nlm 2 2\n1 2\n3 4\n\nwp 2 2\n0 0\n10 0\n");
     sim_config_t c;
     memset(&c, 0, sizeof(c));
     char err[512];
@@ -233,11 +231,24 @@ static void octave_map_reader(void **state)
     assert_int_equal(c.n_wp, 2);
     assert_true(c.lm[1][1] == 4.0);
     sim_config_free(&c);
-    fp = fopen(path, "w");
-    fputs("lm 3 2\n1 2\n3 4\n", fp);
-    fclose(fp);
+    tmpdir_write(g_dir, "map.txt", "lm 3 2\n1 2\n3 4\n");
     assert_int_not_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "map.txt:4: expected row 3 of 3"));
+    /* a row of three numbers, NaN, a header with more than its three words, an unknown block */
+    const struct {
+        const char *text;
+        const char *needle;
+    } bad[] = {
+        {"lm 2 2\n1 2 3\n3 4\n", "map.txt:2: expected row 1 of 2"},
+        {"lm 2 2\n1 2\nnan 4\n", "map.txt:3: expected row 2 of 2"},
+        {"lm 2 2 x\n1 2\n3 4\n", "map.txt:1: expected a block header"},
+        {"lm 1 2\n1 2\nxy 1 2\n0 0\n", "map.txt:3: unknown block 'xy'"},
+    };
+    for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+        tmpdir_write(g_dir, "map.txt", bad[i].text);
+        assert_int_not_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
+        if (strstr(err, bad[i].needle) == NULL) fail_msg("'%s': '%s', expected '%s'", bad[i].text, err, bad[i].needle);
+    }
     /* the public Bailey map, read in place */
     char bailey[512];
     snprintf(bailey, sizeof(bailey), "%s/sim_maps/bailey_example_webmap.txt", conf_data_root());

@@ -2,6 +2,7 @@
 
 #include "conf.h"
 #include "geom.h"
+#include "textparse.h"
 
 #include <errno.h>
 #include <math.h>
@@ -229,10 +230,12 @@ int sim_read_octave_map(const char *file, sim_config_t *c, char *err, size_t err
         char name[16];
         unsigned rows;
         unsigned cols;
-        if (line[0] == '#' || line[0] == '\n') {
+        int used = 0;
+        if (line[0] == '#' || tp_end(line)) {
             continue;
         }
-        if (sscanf(line, "%15s %u %u", name, &rows, &cols) != 3 || cols != 2 || rows == 0 || rows > 100000) {
+        if (sscanf(line, "%15s %u %u%n", name, &rows, &cols, &used) != 3 || !tp_end(line + used) || cols != 2 ||
+            rows == 0 || rows > 100000) {
             snprintf(err, errlen, "%s:%ld: expected a block header 'lm N 2' or 'wp N 2'", file, ln);
             rc = -1;
             break;
@@ -244,9 +247,8 @@ int sim_read_octave_map(const char *file, sim_config_t *c, char *err, size_t err
         }
         for (unsigned r = 0; r < rows; r++) {
             ln++;
-            if (fgets(line, sizeof(line), fp) == NULL ||
-                sscanf(line, "%lf %lf", &blk[r][0], &blk[r][1]) != 2 || !isfinite(blk[r][0]) ||
-                !isfinite(blk[r][1])) {
+            const char *q = line;
+            if (fgets(line, sizeof(line), fp) == NULL || tp_f64s(&q, blk[r], 2) != 0 || !tp_end(q)) {
                 snprintf(err, errlen, "%s:%ld: expected row %u of %u of block '%s' as 'x y'", file, ln,
                          r + 1, rows, name);
                 rc = -1;
