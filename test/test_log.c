@@ -27,8 +27,10 @@ static void round_trip(void **state)
     c.laps = 1;
     drive_log_t a, b;
     assert_int_equal(sim_run(&c, 3, &a), 0);
+    a.meta.seed = UINT64_MAX; /* any seed the tools take is written and read back */
     assert_int_equal(log_write_dir(&a, g_dir), 0);
     assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+    assert_true(b.meta.seed == UINT64_MAX);
     assert_int_equal(a.n_ev, b.n_ev);
     assert_int_equal(a.n_obs, b.n_obs);
     assert_int_equal(a.n_lm, b.n_lm);
@@ -129,6 +131,7 @@ static void malformed_lines_name_file_and_line(void **state)
         {"# start 0 1e39 0\n", "bad.txt:2: start needs"},
         {"# seed -3\n", "bad.txt:2: seed needs"},
         {"# seed 3 4\n", "bad.txt:2: seed needs"},
+        {"# seed 18446744073709551616\n", "bad.txt:2: seed needs"}, /* 2^64 */
         {"# scenario a b\n", "bad.txt:2: scenario needs"},
         {"# car 2.8 0.7 3.7 0.5 9\n", "bad.txt:2: car needs"},
     };

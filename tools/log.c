@@ -235,9 +235,9 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
         if (sscanf(s, " %63s%n", m->scenario, &n2) != 1 || !tp_end(s + n2))
             return tp_fail(c, "scenario needs a name (one word)");
     } else if (strcmp(key, "seed") == 0) {
-        int64_t sd;
-        if (tp_i64(&s, &sd) != 0 || sd < 0 || !tp_end(s)) return tp_fail(c, "seed needs a number >= 0");
-        m->seed = (uint64_t)sd;
+        uint64_t sd;
+        if (tp_u64(&s, &sd) != 0 || !tp_end(s)) return tp_fail(c, "seed needs a whole number >= 0");
+        m->seed = sd;
     } else if (strcmp(key, "car") == 0) {
         if (tp_f64s(&s, v, 4) != 0 || !tp_end(s)) return tp_fail(c, "car needs L H a b");
         if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");

@@ -220,9 +220,9 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
                 if (sscanf(s, "%63s", name) != 1) return tp_fail(c, "expected '# scenario NAME'");
                 snprintf(m->scenario, sizeof(m->scenario), "%s", name);
             } else if (strcmp(key, "seed") == 0) {
-                int64_t sd;
-                if (tp_i64(&s, &sd) != 0 || sd < 0 || !tp_end(s)) return tp_fail(c, "expected '# seed N'");
-                m->seed = (uint64_t)sd;
+                uint64_t sd;
+                if (tp_u64(&s, &sd) != 0 || !tp_end(s)) return tp_fail(c, "expected '# seed N'");
+                m->seed = sd;
             } else if (strcmp(key, "vehicle") == 0) {
                 char name[16] = "";
                 int n2 = 0;

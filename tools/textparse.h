@@ -39,6 +39,27 @@ static inline int tp_i64(const char **s, int64_t *out)
     return 0;
 }
 
+/* a whole number in [0, UINT64_MAX] (a seed: the writers print it with PRIu64) */
+static inline int tp_u64(const char **s, uint64_t *out)
+{
+    const char *p = *s;
+    while (*p == ' ' || *p == '\t') {
+        p++;
+    }
+    if (*p < '0' || *p > '9') { /* strtoull would take a sign and negate */
+        return -1;
+    }
+    char *end;
+    errno = 0;
+    const unsigned long long v = strtoull(p, &end, 10);
+    if (end == p || errno != 0) {
+        return -1;
+    }
+    *out = (uint64_t)v;
+    *s = end;
+    return 0;
+}
+
 /* a number that is finite as the float the core receives (1e39 is finite in double only) */
 static inline int tp_f64(const char **s, double *out)
 {
