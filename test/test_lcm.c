@@ -177,7 +177,6 @@ static void a_scan_over_lcm_reaches_the_filter(void **state)
     free(f);
 }
 
-/* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
 /* the pipeline's own bookkeeping: the laser's clock put on the arrival clock by the smallest
  * delay seen (the one least delayed by transport), a features message beyond the scan's buffer
  * cut and the cut counted, a refused CAN frame counted and nothing pushed */
@@ -223,6 +222,7 @@ static void the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts(void *
     free(f);
 }
 
+/* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
 static void a_converted_drive_replays_to_the_direct_run(void **state)
 {
     (void)state;

@@ -125,6 +125,8 @@ static void malformed_lines_name_file_and_line(void **state)
         {"# noise 0.7 -0.01 0.1 0.01\n", "bad.txt:2: noise needs"},
         {"# sensor 30 2.09x\n", "bad.txt:2: sensor needs"},
         {"# sensor 0 2.09\n", "bad.txt:2: sensor needs"},
+        {"# sensor 30 0\n", "bad.txt:2: sensor needs"},
+        {"# association 0 11.8\n", "bad.txt:2: association needs"},
         {"# association inf 11.8\n", "bad.txt:2: association needs"},
         {"# association 11.8 0\n", "bad.txt:2: association needs"},
         {"# start 0 0 0 junk\n", "bad.txt:2: start needs"},
@@ -146,6 +148,25 @@ static void malformed_lines_name_file_and_line(void **state)
     expect_side_error("landmarks.txt", "1 2 3\n2 nan 3\n", "landmarks.txt:2: expected 'id x y'");
     expect_side_error("landmarks.txt", "-1 2 3\n", "landmarks.txt:1: expected 'id x y'");
     expect_side_error("landmarks.txt", "1 2 3 4\n", "landmarks.txt:1: expected 'id x y'");
+    expect_side_error("landmarks.txt", "4294967295 2 3\n", "landmarks.txt:1: expected 'id x y'"); /* the unknown id */
+    /* comments, blank lines and CRLF endings in both are fine, and read */
+    tmpdir_write(g_dir, "truth.txt", "# t x y phi\r\n\n0 1 2 0.5\r\n  \n20 3 4 0.25\n");
+    tmpdir_write(g_dir, "landmarks.txt", "# id x y\n\n7 5 6\r\n\t\n8 -1 -2\n");
+    tmpdir_write(g_dir, "bad.txt", "# lslam-log 2\nC 0 1 0\nO 10 0\nC 20 1 0\n");
+    drive_log_t ok;
+    char path[300];
+    char why[512] = "";
+    snprintf(path, sizeof(path), "%s/bad.txt", g_dir);
+    if (log_read_dir(&ok, path, why, sizeof(why)) != 0) fail_msg("refused: %s", why);
+    assert_true(ok.n_ev == 3 && ok.ev[0].has_truth && !ok.ev[1].has_truth && ok.ev[2].has_truth);
+    assert_true(ok.ev[0].tx == 1.0 && ok.ev[2].tphi == 0.25);
+    assert_true(ok.n_lm == 2 && ok.lm[0].id == 7 && ok.lm[1].y == -2.0);
+    log_free(&ok);
+    assert_int_equal(remove(path), 0);
+    snprintf(path, sizeof(path), "%s/truth.txt", g_dir);
+    assert_int_equal(remove(path), 0);
+    snprintf(path, sizeof(path), "%s/landmarks.txt", g_dir);
+    assert_int_equal(remove(path), 0);
     drive_log_t g;
     char err[512];
     assert_int_not_equal(log_read_dir(&g, "/nonexistent/dir/log.txt", err, sizeof(err)), 0);

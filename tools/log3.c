@@ -138,7 +138,6 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir)
 
 /* ---- reading ------------------------------------------------------------------------------- */
 
-/* n numbers (finite as floats) into v */
 static int parse_id(const char **s, uint32_t *id)
 {
     while (**s == ' ' || **s == '\t') (*s)++;
