@@ -18,6 +18,12 @@
 
 #include "tmpdir.h"
 
+/* an input a reader must refuse, and a part of its error */
+typedef struct {
+    const char *text;
+    const char *needle;
+} bad_case_t;
+
 static void round_trip(void **state)
 {
     (void)state;
@@ -116,10 +122,7 @@ static void malformed_lines_name_file_and_line(void **state)
     expect_error(buf, "bad.txt:2: car needs L H a b");
     expect_error("", "empty or not an lslam log");
     /* the header: every number finite, nothing after the last, each in its range */
-    const struct {
-        const char *line;
-        const char *needle;
-    } hdr[] = {
+    const bad_case_t hdr[] = {
         {"# noise nan 0.01 0.1 0.01\n", "bad.txt:2: noise needs"},
         {"# noise 0.7 0.01 0.1\n", "bad.txt:2: noise needs"},
         {"# noise 0.7 -0.01 0.1 0.01\n", "bad.txt:2: noise needs"},
@@ -138,7 +141,7 @@ static void malformed_lines_name_file_and_line(void **state)
         {"# car 2.8 0.7 3.7 0.5 9\n", "bad.txt:2: car needs"},
     };
     for (size_t i = 0; i < sizeof(hdr) / sizeof(hdr[0]); i++) {
-        snprintf(buf, sizeof(buf), "%s%s", H, hdr[i].line);
+        snprintf(buf, sizeof(buf), "%s%s", H, hdr[i].text);
         expect_error(buf, hdr[i].needle);
     }
     /* truth.txt and landmarks.txt, as strictly */
@@ -259,10 +262,7 @@ static void octave_map_reader(void **state)
     assert_int_not_equal(sim_read_octave_map(path, &c, err, sizeof(err)), 0);
     assert_non_null(strstr(err, "map.txt:4: expected row 3 of 3"));
     /* a row of three numbers, NaN, a header with more than its three words, an unknown block */
-    const struct {
-        const char *text;
-        const char *needle;
-    } bad[] = {
+    const bad_case_t bad[] = {
         {"lm 2 2\n1 2 3\n3 4\n", "map.txt:2: expected row 1 of 2"},
         {"lm 2 2\n1 2\nnan 4\n", "map.txt:3: expected row 2 of 2"},
         {"lm 2 2 x\n1 2\n3 4\n", "map.txt:1: expected a block header"},
