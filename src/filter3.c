@@ -347,6 +347,12 @@ static void gauss_motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, fl
         for (int j = 0; j < 6; j++) {
             S[i][j] = 0.5f * (U[i][j] + U[j][i]);
         }
+        /* Phi S Phi^T in float can round a variance that is ~0 (no noise across the motion) to
+         * a negative denormal (found by fuzz_ingest3): 0 is its floor, as after a scan */
+        if (S[i][i] < 0.0f) {
+            S[i][i] = 0.0f;
+            f->cnt.psd_repairs++;
+        }
     }
 }
 

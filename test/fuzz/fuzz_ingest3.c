@@ -10,7 +10,9 @@
  * first-order covariance underflowed (min_obs_range_m); a point covariance of ~1e-23 m^2 whose
  * landmark lost its variance to rounding (min_point_sigma_m, and the check after every particle's
  * scan: negative variances set to 0, non-finite values fault the particle); an elevation of
- * -1.6e30 rad whose innovation turned FastSLAM 2.0's pose by 1e29 rad (the angles' domains). */
+ * -1.6e30 rad whose innovation turned FastSLAM 2.0's pose by 1e29 rad (the angles' domains); a
+ * straight flight of FastSLAM 2.0 whose pose variance across the motion, ~0, the float product
+ * Phi S Phi^T rounded to -8e-45 m^2 (the motion's floor at 0, counted in psd_repairs). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
