@@ -15,8 +15,12 @@ int main(void)
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = 10;
     const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
-    if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK || lslam_runner_init(&g_runner, &g_filter, 50000) != LSLAM_OK)
+    lslam_status_t st = lslam_init(&g_filter, &prm, &start, 1u);
+    if (st == LSLAM_OK) st = lslam_runner_init(&g_runner, &g_filter, 50000);
+    if (st != LSLAM_OK) { /* e.g. LSLAM_ERR_BUILD: compiled with other capacities than the library */
+        fprintf(stderr, "example: %s\n", lslam_status_str(st));
         return 1;
+    }
     /* a straight drive at 2 m/s past a landmark 20 m ahead: odometry at 40 Hz, a scan at 5 Hz */
     for (int64_t t = 0; t <= 2000000; t += 25000) {
         lslam_runner_push_odometry(&g_runner, t, 2.0f, 0.0f);

@@ -52,6 +52,7 @@ const char *lslam_status_str(lslam_status_t s)
     case LSLAM_ERR_SINGULAR: return "matrix not positive definite";
     case LSLAM_ERR_STATE: return "filter not initialised";
     case LSLAM_ERR_LIMIT: return "value beyond its physical limit";
+    case LSLAM_ERR_BUILD: return "compiled with other capacities than the library (config.h)";
     default: return "unknown status";
     }
 }
@@ -198,9 +199,17 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
 
 #undef NEED
 
-lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
-                          uint64_t seed)
+uint32_t lslam_build_key(void)
 {
+    return LSLAM_BUILD_KEY;
+}
+
+lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
+                                uint64_t seed, uint32_t build_key, size_t filter_bytes)
+{
+    if (build_key != LSLAM_BUILD_KEY || filter_bytes != sizeof(lslam_filter_t)) {
+        return LSLAM_ERR_BUILD;
+    }
     if (f == NULL || prm == NULL || start == NULL) {
         return LSLAM_ERR_ARG;
     }

@@ -127,9 +127,12 @@ static lslam_status_t check(const lslam3_params_t *p)
     return ok ? LSLAM_OK : LSLAM_ERR_CONFIG;
 }
 
-lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
-                           uint64_t seed)
+lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
+                                 uint64_t seed, uint32_t build_key, size_t filter_bytes)
 {
+    if (build_key != LSLAM_BUILD_KEY || filter_bytes != sizeof(lslam3_filter_t)) {
+        return LSLAM_ERR_BUILD;
+    }
     if (f == NULL || prm == NULL || p0 == NULL || R0 == NULL) {
         return LSLAM_ERR_ARG;
     }

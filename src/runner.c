@@ -8,8 +8,12 @@
 _Static_assert(LSLAM_RUNNER_ODOM <= 255 && LSLAM_RUNNER_SCANS <= 255, "runner slots are uint8_t");
 _Static_assert(LSLAM_MAX_OBS <= UINT16_MAX, "a scan's size is uint16_t");
 
-lslam_status_t lslam_runner_init(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us)
+lslam_status_t lslam_runner_init_build(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us, uint32_t build_key,
+                                       size_t runner_bytes)
 {
+    if (build_key != LSLAM_BUILD_KEY || runner_bytes != sizeof(lslam_runner_t)) {
+        return LSLAM_ERR_BUILD;
+    }
     if (r == NULL || f == NULL || window_us < 0) {
         return LSLAM_ERR_ARG;
     }

@@ -25,6 +25,11 @@ $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
 
+# a program compiled with other capacities than the library it links: refused, not overrun
+$(BUILD)/test/test_build: test/test_build.c $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(TEST_CFLAGS) -DLSLAM_MAX_PARTICLES=10 $(DEPFLAGS) $(CMOCKA_CFLAGS) $< $(LIB) $(CMOCKA_LIBS) -lm -o $@
+
 # a test program's own file compiled apart from its link, so that a change of the core (make
 # mutants: one mutation at a time) relinks it without compiling it again
 $(BUILD)/test/obj/%.o: test/%.c | $(LCMGEN_STAMP)
@@ -124,7 +129,7 @@ $(BUILD)/test/test_weights: $(BUILD)/test/obj/test_weights.o $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $< -Wl,--wrap=lslam_pf_normalise $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
+TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_build $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
 
 # make test builds what the tests need (test-build) with a job per core (TEST_JOBS) unless make
 # was given -j itself, then runs the tests one after the other (the viewer's tests read the

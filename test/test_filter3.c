@@ -110,6 +110,10 @@ static void bad_inputs_change_nothing(void **state)
     obs[1].az_rad = 0.2f;
     assert_true(same_but_counters(f, before));
     assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 15);
+    /* a caller of other capacities (test_build has the whole case): the key, and the size, each */
+    assert_int_equal(lslam3_init_build(f, &prm, k_p0, k_R0, 1, LSLAM_BUILD_KEY ^ 1u, sizeof(*f)), LSLAM_ERR_BUILD);
+    assert_int_equal(lslam3_init_build(f, &prm, k_p0, k_R0, 1, LSLAM_BUILD_KEY, sizeof(*f) - 8u), LSLAM_ERR_BUILD);
+    assert_true(same_but_counters(f, before));
     /* parameters: refused whole, the filter untouched */
     lslam3_params_t bad = prm;
     bad.n_particles = 0;

@@ -63,6 +63,9 @@ static void init_checks_its_arguments(void **state)
     assert_int_equal(lslam_runner_init(NULL, x->f, 0), LSLAM_ERR_ARG);
     assert_int_equal(lslam_runner_init(x->r, NULL, 0), LSLAM_ERR_ARG);
     assert_int_equal(lslam_runner_init(x->r, x->f, -1), LSLAM_ERR_ARG);
+    /* a caller of other capacities (test_build has the whole case): the key, and the size, each */
+    assert_int_equal(lslam_runner_init_build(x->r, x->f, 0, LSLAM_BUILD_KEY ^ 1u, sizeof(*x->r)), LSLAM_ERR_BUILD);
+    assert_int_equal(lslam_runner_init_build(x->r, x->f, 0, LSLAM_BUILD_KEY, sizeof(*x->r) - 8u), LSLAM_ERR_BUILD);
     lslam_filter_t *g = new_filter(); /* never initialised */
     assert_int_equal(lslam_runner_init(x->r, g, 0), LSLAM_ERR_STATE);
     free(g);

@@ -15,6 +15,10 @@
 #include "starry.h"
 #include "svg.h"
 
+#include "lslam/detect.h"
+#include "lslam/filter3.h"
+#include "lslam/runner.h"
+
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
 
 /* ---- sim ------------------------------------------------------------------------------ */
@@ -625,21 +629,37 @@ static int cmd_sizes(int argc, char **argv)
     const int rc = cli_parse(argc, argv, "sizes", "(no options: the memory footprint of this build)", NULL, 0, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
     if (cli_no_positional("sizes", &v) != 0) return 2;
-    printf("lslam %s, this build's capacities: %d particles, %d landmarks per particle, %d active slots, "
-           "%d observations per scan, lslam-paper %s\n", LSLAM_VERSION_STRING, LSLAM_MAX_PARTICLES,
-           LSLAM_MAX_LANDMARKS, LSLAM_MAX_ACTIVE, LSLAM_MAX_OBS, LSLAM_WITH_PAPER ? "built in" : "left out");
-    printf("sizeof(lslam_filter_t)   = %zu bytes (%.2f MiB)\n", sizeof(lslam_filter_t),
+    /* the library's key, not this file's: a tool built against another core would say so */
+    printf("lslam %s, build key 0x%08x (a program compiled with other capacities than these is refused by "
+           "lslam_init: LSLAM_ERR_BUILD)\n", LSLAM_VERSION_STRING, (unsigned)lslam_build_key());
+    printf("capacities (include/lslam/config.h):\n"
+           "  planar: LSLAM_MAX_PARTICLES %d, LSLAM_MAX_LANDMARKS %d, LSLAM_MAX_ACTIVE %d, LSLAM_MAX_TENTATIVE %d,\n"
+           "          LSLAM_MAX_OBS %d, LSLAM_MAX_CANDIDATES %d, LSLAM_GRID_BUCKETS %d, LSLAM_WITH_PAPER %d,\n"
+           "          LSLAM_SMOOTH_WINDOW %d, LSLAM_SMOOTH_OBS %d, LSLAM_DKF_PASS_ROWS %d\n"
+           "  6-DoF:  LSLAM3_MAX_ACTIVE %d, LSLAM3_MAX_LANDMARKS %d, LSLAM3_MAX_OBS %d, LSLAM_PROPOSAL_STACK %d\n"
+           "  runner: LSLAM_RUNNER_ODOM %d, LSLAM_RUNNER_SCANS %d; detectors: LSLAM_MAX_BEAMS %d\n",
+           LSLAM_MAX_PARTICLES, LSLAM_MAX_LANDMARKS, LSLAM_MAX_ACTIVE, LSLAM_MAX_TENTATIVE, LSLAM_MAX_OBS,
+           LSLAM_MAX_CANDIDATES, LSLAM_GRID_BUCKETS, LSLAM_WITH_PAPER, LSLAM_SMOOTH_WINDOW, LSLAM_SMOOTH_OBS,
+           LSLAM_DKF_PASS_ROWS, LSLAM3_MAX_ACTIVE, LSLAM3_MAX_LANDMARKS, LSLAM3_MAX_OBS, LSLAM_PROPOSAL_STACK,
+           LSLAM_RUNNER_ODOM, LSLAM_RUNNER_SCANS, LSLAM_MAX_BEAMS);
+    printf("sizeof(lslam_filter_t)         = %zu bytes (%.2f MiB)\n", sizeof(lslam_filter_t),
            (double)sizeof(lslam_filter_t) / 1048576.0);
-    printf("sizeof(lslam_particle_t) = %zu bytes\n", sizeof(lslam_particle_t));
-    printf("sizeof(lslam_landmark_t) = %zu bytes\n", sizeof(lslam_landmark_t));
+    printf("sizeof(lslam_particle_t)       = %zu bytes\n", sizeof(lslam_particle_t));
+    printf("sizeof(lslam_landmark_t)       = %zu bytes\n", sizeof(lslam_landmark_t));
+    printf("sizeof(lslam3_filter_t)        = %zu bytes (%.2f MiB; 6-DoF)\n", sizeof(lslam3_filter_t),
+           (double)sizeof(lslam3_filter_t) / 1048576.0);
+    printf("sizeof(lslam_runner_t)         = %zu bytes\n", sizeof(lslam_runner_t));
+    printf("sizeof(lslam_detect_scratch_t) = %zu bytes (the detectors' caller-owned scratch)\n",
+           sizeof(lslam_detect_scratch_t));
     return 0;
 }
 
 static void usage(FILE *fp)
 {
     fprintf(fp, "usage: lslam COMMAND [options]   (lslam COMMAND --help for its options)\n"
-                "  sim     simulate a drive (planar-paper, planar-webmap) into a log directory\n"
-                "  run     run one filter on a log and print the errors\n"
+                "  sim     simulate a drive into a log directory (planar-paper, planar-webmap, planar-diffdrive;\n"
+                "          6-DoF: 3d-noloop, 3d-loop32, 3d-loop64)\n"
+                "  run     run one filter on a log, a dataset or a simulated scenario and print the errors\n"
                 "  bench   the paper's protocol: filters x particle counts x Monte Carlo runs\n"
                 "  demo    simulate planar-paper, run L-SLAM, print the errors, draw a picture\n"
                 "  detect  the core's tree detector against the reference Victoria Park detections\n"

@@ -207,4 +207,22 @@
  *  for the rotation proposal's deviation while a scan is processed. */
 #define LSLAM3_DENSE_DIM (6 + 3 * LSLAM3_MAX_ACTIVE)
 
+/** The build's capacities as one number. The library records the value it was compiled with;
+ *  lslam_init(), lslam3_init() and lslam_runner_init() are macros that pass the caller's value
+ *  and the caller's sizeof of the state, so that a program compiled with other capacities than
+ *  the library it links (another -DLSLAM_MAX_PARTICLES, another LSLAM_USER_CONFIG) is refused with
+ *  LSLAM_ERR_BUILD before the library touches a byte of it. LSLAM_LAYOUT_VERSION changes with the
+ *  layout of the state structs. FNV-1a over the capacities, constant at compile time. */
+#define LSLAM_LAYOUT_VERSION 1
+#define LSLAM_KEY_MIX_(h, v) ((((unsigned long long)(h)) ^ (unsigned long long)(v)) * 1099511628211ull)
+#define LSLAM_BUILD_KEY                                                                                   \
+    ((uint32_t)(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                     \
+        LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                   \
+        LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                   \
+        LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(14695981039346656037ull, LSLAM_LAYOUT_VERSION),            \
+        LSLAM_MAX_PARTICLES), LSLAM_MAX_LANDMARKS), LSLAM_MAX_ACTIVE), LSLAM_MAX_TENTATIVE), LSLAM_MAX_OBS),     \
+        LSLAM_MAX_BEAMS), LSLAM_MAX_CANDIDATES), LSLAM_GRID_BUCKETS), LSLAM_WITH_PAPER), LSLAM_SMOOTH_WINDOW),   \
+        LSLAM_SMOOTH_OBS), LSLAM_RUNNER_ODOM), LSLAM_RUNNER_SCANS), LSLAM3_MAX_ACTIVE), LSLAM3_MAX_LANDMARKS),   \
+        LSLAM3_MAX_OBS), LSLAM_PROPOSAL_STACK), LSLAM_DKF_PASS_ROWS), sizeof(void *)) >> 16))
+
 #endif /* LSLAM_CONFIG_H */

@@ -330,11 +330,20 @@ typedef struct {
 lslam_status_t lslam_params_check(const lslam_params_t *prm, lslam_param_error_t *why);
 
 /** Check parameters and reset the filter to `start` (known pose, zero covariance). O(P).
+ *  A macro: it passes the caller's LSLAM_BUILD_KEY and sizeof(lslam_filter_t) to
+ *  lslam_init_build(), which refuses a caller compiled with other capacities than the library.
  *  @return LSLAM_ERR_ARG (a NULL pointer), LSLAM_ERR_NUMERIC (a non-finite start pose),
- *  LSLAM_ERR_CONFIG (a parameter refused: lslam_params_check() says which); on error nothing
- *  changed. */
-lslam_status_t lslam_init(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
-                          uint64_t seed);
+ *  LSLAM_ERR_CONFIG (a parameter refused: lslam_params_check() says which), LSLAM_ERR_BUILD
+ *  (the caller's capacities are not the library's: lslam_build_key()); on error nothing
+ *  changed (for LSLAM_ERR_BUILD not a byte of *f is read or written). */
+#define lslam_init(f, prm, start, seed) \
+    lslam_init_build((f), (prm), (start), (seed), LSLAM_BUILD_KEY, sizeof(lslam_filter_t))
+lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
+                                uint64_t seed, uint32_t build_key, size_t filter_bytes);
+
+/** The LSLAM_BUILD_KEY the library was compiled with (config.h: one number for its capacities).
+ *  O(1). */
+uint32_t lslam_build_key(void);
 
 /** An odometry sample at t_us: the motion since the previous event is integrated with the
  *  previous control (zero-order hold; over at most max_gap_ms), then (v, u1) is held until the

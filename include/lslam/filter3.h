@@ -33,6 +33,7 @@
 #ifndef LSLAM_FILTER3_H
 #define LSLAM_FILTER3_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "lslam/assoc.h"
@@ -224,9 +225,12 @@ void lslam3_params_default(lslam3_params_t *prm);
  *  rounding - every entry of R0^T R0 - I within 0.05, det > 0 - re-orthonormalised).
  *  O(P). @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_NUMERIC (a non-finite pose, an R0 that is
  *  no rotation);
- *  LSLAM_ERR_CONFIG (a parameter out of range); on error nothing changed. */
-lslam_status_t lslam3_init(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
-                           uint64_t seed);
+ *  LSLAM_ERR_CONFIG (a parameter out of range); LSLAM_ERR_BUILD (compiled with other capacities
+ *  than the library: a macro, as lslam_init(); *f untouched); on error nothing changed. */
+#define lslam3_init(f, prm, p0, R0, seed) \
+    lslam3_init_build((f), (prm), (p0), (R0), (seed), LSLAM_BUILD_KEY, sizeof(lslam3_filter_t))
+lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
+                                 uint64_t seed, uint32_t build_key, size_t filter_bytes);
 
 /** A control sample at t_us: the motion since the previous event is integrated with the held
  *  control (zero-order hold), then u is held. O(P).

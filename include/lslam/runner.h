@@ -32,6 +32,7 @@
 #ifndef LSLAM_RUNNER_H
 #define LSLAM_RUNNER_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "lslam/config.h"
@@ -110,10 +111,15 @@ typedef struct {
 
 /**
  * Attach a runner to an initialised filter, with a latency window (0: feed each sample as soon
- * as nothing older can still be waited for - i.e. at once). O(capacity).
- * @return LSLAM_ERR_ARG (NULL, window_us < 0), LSLAM_ERR_STATE (filter not initialised).
+ * as nothing older can still be waited for - i.e. at once). O(capacity). A macro, as
+ * lslam_init(): the caller's LSLAM_BUILD_KEY and sizeof(lslam_runner_t) are checked.
+ * @return LSLAM_ERR_ARG (NULL, window_us < 0), LSLAM_ERR_STATE (filter not initialised),
+ *         LSLAM_ERR_BUILD (the caller's capacities are not the library's; *r untouched).
  */
-lslam_status_t lslam_runner_init(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us);
+#define lslam_runner_init(r, f, window_us) \
+    lslam_runner_init_build((r), (f), (window_us), LSLAM_BUILD_KEY, sizeof(lslam_runner_t))
+lslam_status_t lslam_runner_init_build(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us, uint32_t build_key,
+                                       size_t runner_bytes);
 
 /**
  * An odometry sample (zero-order hold, as lslam_control()). O(q).

@@ -22,8 +22,10 @@ typedef enum {
     LSLAM_ERR_CAPACITY = -5, /**< more items than a compile-time capacity allows */
     LSLAM_ERR_SINGULAR = -6, /**< a matrix that must be positive definite is not */
     LSLAM_ERR_STATE = -7,    /**< filter not initialised */
-    LSLAM_ERR_LIMIT = -8     /**< a value beyond the physical limit the parameters give (speed,
+    LSLAM_ERR_LIMIT = -8,    /**< a value beyond the physical limit the parameters give (speed,
                                   steering, range, bearing outside the field of view) */
+    LSLAM_ERR_BUILD = -9     /**< the caller was compiled with other capacities (config.h) than
+                                  the library it links: its state structs have another layout */
 } lslam_status_t;
 
 /** Short, static, human-readable name of a status code (never NULL). */
