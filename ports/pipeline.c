@@ -59,6 +59,10 @@ lslam_status_t lslam_pipeline_can(lslam_pipeline_t *p, const lslam_can_frame_t *
         p->cnt.can_refused++;
         return LSLAM_OK;
     }
+    if (r == LSLAM_CAN_FOREIGN) {
+        p->cnt.can_foreign++;
+        return LSLAM_OK;
+    }
     if (r != LSLAM_CAN_SAMPLE) {
         return LSLAM_OK;
     }

@@ -24,7 +24,8 @@ extern "C" {
 typedef enum { LSLAM_DETECTOR_TREES = 1, LSLAM_DETECTOR_REFLECTORS = 2 } lslam_detector_t;
 
 typedef struct {
-    uint32_t can_refused;    /**< CAN frames the decoder did not use (its counters say why) */
+    uint32_t can_refused;    /**< CAN frames of our ids the decoder refused (its counters say why) */
+    uint32_t can_foreign;    /**< CAN frames of the bus's other units (ids not in the DBC): passed by */
     uint32_t lidar_scans;    /**< laser scans through the detector */
     uint32_t feature_scans;  /**< feature messages */
     uint32_t bad_scans;      /**< scans the detector refused (size, format) */

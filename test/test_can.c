@@ -67,9 +67,15 @@ static void every_bad_frame_is_refused_and_counted(void **state)
     lslam_can_frame_t st = frame_of(0, 0.1f, 1, 0, 1);
     assert_int_equal(lslam_can_odom_decode(&d, &st, t += 10, &s), LSLAM_CAN_HELD);
     lslam_can_frame_t f = frame_of(1.0f, 0, 0, 0, 1);
+    /* the bus's other units: passed by and counted, not refused (an id the DBC does not have,
+     * standard or extended, and remote requests for such an id) */
     f.id = 0x123;
-    assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_REFUSED);
+    assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_FOREIGN);
     assert_int_equal(d.cnt.unknown_id, 1);
+    f.id = 0x123u | LSLAM_CAN_RTR_FLAG;
+    assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_FOREIGN);
+    assert_int_equal(d.cnt.unknown_id, 2);
+    assert_int_equal(d.cnt.remote, 0);
     f = frame_of(1.0f, 0, 0, 0, 1);
     f.len = 7;
     assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_REFUSED);
@@ -81,9 +87,11 @@ static void every_bad_frame_is_refused_and_counted(void **state)
     f.id |= LSLAM_CAN_RTR_FLAG;
     assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_REFUSED);
     f = frame_of(1.0f, 0, 0, 0, 1);
-    f.id |= LSLAM_CAN_EFF_FLAG;
-    assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_REFUSED);
-    assert_int_equal(d.cnt.error_frames + d.cnt.remote + d.cnt.extended, 3);
+    f.id |= LSLAM_CAN_EFF_FLAG; /* our id's number as an extended id: another frame */
+    assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_FOREIGN);
+    assert_int_equal(d.cnt.error_frames, 1);
+    assert_int_equal(d.cnt.remote, 1);
+    assert_int_equal(d.cnt.extended, 1);
     /* beyond the DBC's ranges, or not a number */
     f = frame_of(60.0f, 0, 0, 0, 1);
     assert_int_equal(lslam_can_odom_decode(&d, &f, t += 10, &s), LSLAM_CAN_REFUSED);

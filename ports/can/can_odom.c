@@ -29,17 +29,17 @@ lslam_can_result_t lslam_can_odom_decode(lslam_can_odom_t *d, const lslam_can_fr
         d->cnt.error_frames++;
         return LSLAM_CAN_REFUSED;
     }
-    if (f->id & LSLAM_CAN_RTR_FLAG) {
-        d->cnt.remote++;
-        return LSLAM_CAN_REFUSED;
-    }
     if (f->id & LSLAM_CAN_EFF_FLAG) {
         d->cnt.extended++;
-        return LSLAM_CAN_REFUSED;
+        return LSLAM_CAN_FOREIGN;
     }
     const uint32_t id = f->id & LSLAM_CAN_SFF_MASK;
     if (id != VEHICLE_CAN_WHEEL_SPEED_FRAME_ID && id != VEHICLE_CAN_STEERING_FRAME_ID) {
         d->cnt.unknown_id++;
+        return LSLAM_CAN_FOREIGN;
+    }
+    if (f->id & LSLAM_CAN_RTR_FLAG) {
+        d->cnt.remote++;
         return LSLAM_CAN_REFUSED;
     }
     if (f->len != 8u) { /* both frames of the DBC are 8 bytes */

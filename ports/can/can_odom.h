@@ -7,9 +7,12 @@
  * The DBC has two frames, each from its own control unit: WHEEL_SPEED (ABS) and STEERING (EPS),
  * both with a 4-bit rolling counter and a validity bit. A steering frame updates the held
  * steering; a wheel-speed frame gives one odometry sample (its time, its speed, the held steering)
- * when the steering is fresh. What is refused is counted and never fed:
- *   - an id the DBC does not define (`unknown_id`), an extended, remote or error frame
- *     (`extended`, `remote`, `error_frames`), a length other than the DBC's (`bad_length`);
+ * when the steering is fresh. The frames of the bus's other units are not ours: an id the DBC
+ * does not define (`unknown_id`; with its remote requests) or an extended id (`extended`: the
+ * DBC's ids are standard) is counted and passed by (LSLAM_CAN_FOREIGN: a real bus carries them,
+ * they are no error). What is refused is counted and never fed:
+ *   - an error frame (`error_frames`), a remote request for one of our ids (`remote`), a length
+ *     other than the DBC's (`bad_length`);
  *   - a signal outside its DBC range, or not a number (`out_of_range`), a frame whose validity
  *     bit is 0 (`invalid`), a frame older than the last one (`time_backwards`);
  *   - a wheel speed with no steering yet (`no_steering`) or steering older than max_age_us
@@ -73,6 +76,7 @@ typedef struct {
 } lslam_can_sample_t;
 
 typedef enum {
+    LSLAM_CAN_FOREIGN = 2,  /**< another unit's frame (an id not in the DBC): passed by, counted */
     LSLAM_CAN_SAMPLE = 1,   /**< *out holds a new odometry sample */
     LSLAM_CAN_HELD = 0,     /**< used (a steering frame): no sample yet */
     LSLAM_CAN_REFUSED = -1  /**< not used: a counter says why */

@@ -14,7 +14,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     lslam_can_odom_t d;
     lslam_can_odom_init(&d, 0);
     int64_t t = 0, last = INT64_MIN;
-    uint32_t samples = 0, held = 0, refused = 0;
+    uint32_t samples = 0, held = 0, refused = 0, foreign = 0;
     for (size_t off = 0; off + 14 <= size; off += 14) {
         lslam_can_frame_t f;
         memcpy(&f.id, data + off, 4);
@@ -29,14 +29,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             samples++;
         } else if (r == LSLAM_CAN_HELD) {
             held++;
+        } else if (r == LSLAM_CAN_FOREIGN) {
+            foreign++;
         } else {
             refused++;
         }
     }
-    if (d.cnt.samples != samples || d.cnt.steering != held || d.cnt.frames != samples + held + refused) abort();
+    if (d.cnt.samples != samples || d.cnt.steering != held || d.cnt.frames != samples + held + refused + foreign)
+        abort();
     const lslam_can_odom_counters_t *c = &d.cnt;
-    const uint32_t reasons = c->unknown_id + c->extended + c->remote + c->error_frames + c->bad_length +
-                             c->out_of_range + c->invalid + c->time_backwards + c->no_steering + c->stale;
+    if (c->unknown_id + c->extended != foreign) abort();
+    const uint32_t reasons = c->remote + c->error_frames + c->bad_length + c->out_of_range + c->invalid +
+                             c->time_backwards + c->no_steering + c->stale;
     if (reasons != refused) abort();
     return 0;
 }
