@@ -10,8 +10,15 @@ set -e
 B=${BIN:-build/bin/lslam}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
+command -v valgrind >/dev/null || { echo "step-instructions: valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
+rc=0
 LSLAM_STEP_DUMPS=1 LSLAM_STEP_INFO="$T/info" valgrind --tool=callgrind --collect-atstart=no --callgrind-out-file="$T/cg" "$B" run "$@" \
-    >/dev/null 2>"$T/vg.err" || true
+    >/dev/null 2>"$T/vg.err" || rc=$?
+if [ "$rc" -ne 0 ]; then
+    echo "step-instructions: '$B run $*' failed (exit $rc):" >&2
+    grep -v '^==[0-9]*==' "$T/vg.err" >&2
+    exit 1
+fi
 # the dumps in scan order (cg.1, cg.2, ...), each beside what its step did
 n=$(ls "$T" | grep -c '^cg\.[0-9]')
 i=1

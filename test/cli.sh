@@ -15,6 +15,10 @@ expect() { # status needle command...
         echo "not ok $n - $* -> $rc: $out"
     fi
 }
+same() { # two files byte for byte
+    n=$((n + 1))
+    if [ -s "$1" ] && cmp -s "$1" "$2"; then echo "ok $n - $2 equals $1"; else echo "not ok $n - $2 differs from $1"; fi
+}
 expect 2 "usage" "$BIN"
 expect 2 "unknown command" "$BIN" frobnicate
 expect 0 "sim " "$BIN" --help
@@ -118,16 +122,59 @@ printf '(1.000000) can0 025#0000000010000000\nthis is not a frame\n' >"$T/bad.lo
 "$BIN" convert --can "$T/ok.log" --lcm "$T/ok.lcmlog" "$T/ok" >/dev/null 2>&1
 expect 1 "bad.log:2: expected '(seconds.microseconds)' first" "$BIN" replay --can "$T/bad.log" --lcm "$T/ok.lcmlog" --config car-park
 printf '(1.000000) can0 7AB#00\n' >"$T/unknown.log"
-expect 1 "inputs were refused" "$BIN" replay --can "$T/unknown.log" --lcm "$T/ok.lcmlog" --config car-park
+expect 1 "unknown.log: no odometry sample in its 1 CAN frames (1 of other units' ids" "$BIN" replay --can "$T/unknown.log" --lcm "$T/ok.lcmlog" --config car-park
 expect 1 "cannot read /nonexistent.log" "$BIN" replay --can /nonexistent.log --lcm "$T/ok.lcmlog"
 expect 2 "give --can F.log and --lcm F.lcmlog" "$BIN" replay --can "$T/ok.log"
 expect 1 "data/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config nope
 expect 0 "replayed\|filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config car-park
+# the logs as a user meets them: nothing is replayed silently from input it could not use
+# (a CAN log whose first line is no frame, the two files swapped, empty files, bytes that are no
+# LCM log, an LCM log cut short - replayed up to the cut, and the run fails)
+{ echo "# a note"; cat "$T/ok.log"; } >"$T/note.log"
+expect 1 "note.log:1: expected '(seconds.microseconds)' first" "$BIN" replay --can "$T/note.log" --lcm "$T/ok.lcmlog"
+expect 1 "ok.lcmlog:1: expected '(seconds.microseconds)' first" "$BIN" replay --can "$T/ok.lcmlog" --lcm "$T/ok.lcmlog"
+expect 1 "ok.log: not an LCM event log (no whole event in its" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.log"
+expect 1 "ok.log: not an LCM event log" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.log" --config car-park
+: >"$T/empty"
+expect 1 "empty: no CAN frame in it" "$BIN" replay --can "$T/empty" --lcm "$T/ok.lcmlog"
+expect 1 "empty: empty: no LCM event in it" "$BIN" replay --can "$T/ok.log" --lcm "$T/empty" --config car-park
+head -c 5000 /dev/urandom >"$T/random.lcmlog"
+expect 1 "random.lcmlog: not an LCM event log" "$BIN" replay --can "$T/ok.log" --lcm "$T/random.lcmlog" --config car-park
+sz=$(wc -c <"$T/ok.lcmlog")
+head -c $((sz / 3 + 37)) "$T/ok.lcmlog" >"$T/cut.lcmlog"
+expect 1 "cut.lcmlog: offset [0-9]*: the log is cut short or damaged there" "$BIN" replay --can "$T/ok.log" --lcm "$T/cut.lcmlog"
+expect 1 "filter lslam, 20 particles, 1[0-9][0-9] scans" "$BIN" replay --can "$T/ok.log" --lcm "$T/cut.lcmlog"
+# the drive's own settings travel in its LCM log: the replay without --config is lslam run's
+# trajectory bit for bit, and says which settings it used
+"$BIN" run --trajectory "$T/run.tum" "$T/ok" >/dev/null 2>&1
+expect 0 "config: the log's own (drive_t from $T/ok)" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --trajectory "$T/rep.tum"
+same "$T/run.tum" "$T/rep.tum"
+# another unit's frame on the bus is counted and passed by: the same run, exit 0
+{ head -n 100 "$T/ok.log"; echo "(1.000000) can0 7AB#0011"; sed -n '101,$p' "$T/ok.log"; } >"$T/foreign.log"
+expect 0 "1 of other units (ids not in data/vehicle.dbc: 1 standard" "$BIN" replay --can "$T/foreign.log" --lcm "$T/ok.lcmlog" --trajectory "$T/foreign.tum"
+same "$T/run.tum" "$T/foreign.tum"
+# a log without drive settings (its first event cut off) is refused with what to give
+first=$(od -An -tu1 -j20 -N8 "$T/ok.lcmlog" | awk '{ print 28 + (($1*256+$2)*256+$3)*256+$4 + (($5*256+$6)*256+$7)*256+$8 }')
+tail -c +$((first + 1)) "$T/ok.lcmlog" >"$T/nodrive.lcmlog"
+expect 1 "nodrive.lcmlog carries no drive settings.*give --config NAME|FILE" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog"
+expect 0 "config: .*data/planar-paper.conf (--config; a dataset's settings)" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog" --config planar-paper --trajectory "$T/pp.tum"
+same "$T/run.tum" "$T/pp.tum"
+# --config: a name or a file, in replay as in live; the live process's own file too
+cp data/planar-paper.conf "$T/mine.conf"
+expect 0 "config: $T/mine.conf (--config; a dataset's settings)" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog" --config "$T/mine.conf"
+expect 0 "config: .*data/live.conf (--config; a live configuration)" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog" --config live
+expect 0 "trees, lslam, 20 particles, seed 1, start 0,0,0, window 50 ms, max_updates 10" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog" --config live
+expect 1 "cannot read $T/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/nodrive.lcmlog" --config "$T/nope.conf"
 # --json without truth (a replay has none): the errors are null, the run's figures are there
 expect 0 "filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config planar-paper --json "$T/r.json"
 expect 0 '"std": null.*"steps": [1-9]' cat "$T/r.json"
 expect 2 "give --can F.log and --lcm F.lcmlog, and --dataset NAME or --log DIR" "$BIN" convert --can "$T/x.log"
 expect 0 "wrote" "$BIN" convert --log "$T/ok" --can "$T/ok2.log" --lcm "$T/ok2.lcmlog"
+# a convert that fails half-way leaves no half-written file behind
+sed '0,/^C \([0-9]*\) [^ ]* /s//C \1 60 /' "$T/ok/log.txt" >"$T/bad/log.txt"
+expect 1 "outside data/vehicle.dbc's ranges" "$BIN" convert --log "$T/bad" --can "$T/half.log" --lcm "$T/half.lcmlog"
+n=$((n + 1))
+if [ -e "$T/half.log" ] || [ -e "$T/half.lcmlog" ]; then echo "not ok $n - a failed convert left its outputs"; else echo "ok $n - a failed convert leaves no output"; fi
 # a speed no car drives: refused by the core's limit, named, the run fails
 sed '0,/^C \([0-9]*\) [^ ]* /s//C \1 1e30 /' "$T/ok/log.txt" >"$T/bad/log.txt"
 expect 1 "value beyond its physical limit (speed 1e+30 m/s" "$BIN" run "$T/bad"

@@ -157,24 +157,30 @@ fi
     && grep -q '"total_time_s": ' "$T/cb.json" && grep -q '"scenario": "car-park"' "$T/cb.json" \
     && ok "bench --scenario car-park writes the dataset JSON" || { nok "bench car-park"; cat "$T/cb.out"; }
 # a dataset recorded as the vehicle would record it (candump + LCM event log), replayed through
-# the live process's decoders, pipeline and runner: the same trajectory as the direct run
+# the live process's decoders, pipeline and runner with the settings and start pose the log
+# carries (drive_t): the same trajectory as the direct run
 for ds in victoria-park car-park; do
-    start=$("$BIN" convert --dataset "$ds" --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" 2>&1 | sed -n 's/.*--start \([^ ]*\).*/\1/p')
+    "$BIN" convert --dataset "$ds" --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" >"$T/$ds-conv.out" 2>&1
     "$BIN" run --dataset "$ds" --particles 10 --seed 4 --trajectory "$T/$ds-direct.tum" >/dev/null 2>&1
-    if [ -n "$start" ] && "$BIN" replay --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" --config "$ds" --start "$start" \
+    if "$BIN" replay --can "$T/$ds.log" --lcm "$T/$ds.lcmlog" \
         --particles 10 --seed 4 --trajectory "$T/$ds-replay.tum" >"$T/$ds-replay.out" 2>&1 \
+        && grep -q "config: the log's own (drive_t from $ds)" "$T/$ds-replay.out" \
         && [ -s "$T/$ds-direct.tum" ] && cmp -s "$T/$ds-direct.tum" "$T/$ds-replay.tum"; then
-        ok "$ds converted to candump + LCM and replayed: the direct run's trajectory ($(wc -l <"$T/$ds-replay.tum") scans)"
+        ok "$ds converted to candump + LCM and replayed with its own settings: the direct run's trajectory ($(wc -l <"$T/$ds-replay.tum") scans)"
     else
-        nok "$ds replay differs from the direct run"; tail -n 4 "$T/$ds-replay.out"
+        nok "$ds replay differs from the direct run"; cat "$T/$ds-conv.out"; tail -n 4 "$T/$ds-replay.out"
     fi
 done
-# a simulated drive the same way, with data/planar-paper.conf (the simulator's vehicle and noise)
+# a simulated drive the same way: with its own settings, and with data/planar-paper.conf (the
+# simulator's vehicle and noise)
 "$BIN" convert --log "$T/drive" --can "$T/sim.log" --lcm "$T/sim.lcmlog" >/dev/null 2>&1
 "$BIN" run "$T/drive" --particles 10 --seed 4 --trajectory "$T/sim-direct.tum" >/dev/null 2>&1
-if "$BIN" replay --can "$T/sim.log" --lcm "$T/sim.lcmlog" --config planar-paper --particles 10 --seed 4 \
-    --trajectory "$T/sim-replay.tum" >/dev/null 2>&1 && [ -s "$T/sim-direct.tum" ] && cmp -s "$T/sim-direct.tum" "$T/sim-replay.tum"; then
-    ok "a simulated drive converted and replayed with --config planar-paper: the direct run's trajectory"
-else
-    nok "the simulated drive's replay differs from the direct run"
-fi
+for cfg in "" "--config planar-paper"; do
+    # shellcheck disable=SC2086
+    if "$BIN" replay --can "$T/sim.log" --lcm "$T/sim.lcmlog" $cfg --particles 10 --seed 4 \
+        --trajectory "$T/sim-replay.tum" >/dev/null 2>&1 && [ -s "$T/sim-direct.tum" ] && cmp -s "$T/sim-direct.tum" "$T/sim-replay.tum"; then
+        ok "a simulated drive converted and replayed ${cfg:-with its own settings}: the direct run's trajectory"
+    else
+        nok "the simulated drive's replay ${cfg:-with its own settings} differs from the direct run"
+    fi
+done

@@ -1,11 +1,13 @@
 /* Counts the events of an LCM event log per channel, checking that every LSLAM_POSE decodes to a
- * finite pose and every LSLAM_STATUS to a status (lcm-gen's decoders). Prints "CHANNEL N" lines;
+ * finite pose, every LSLAM_STATUS to a status and every LSLAM_DRIVE to a drive's settings with a
+ * vehicle (lcm-gen's decoders). Prints "CHANNEL N" lines;
  * exit 1 when a pose or status does not decode. Used by test/live.sh on what lcm-logger wrote. */
 #include <lcm/eventlog.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "lslam_msg_drive_t.h"
 #include "lslam_msg_map_t.h"
 #include "lslam_msg_pose_t.h"
 #include "lslam_msg_status_t.h"
@@ -40,6 +42,14 @@ int main(int argc, char **argv)
                 bad++;
             else
                 lslam_msg_status_t_decode_cleanup(&s);
+        } else if (strcmp(ev->channel, "LSLAM_DRIVE") == 0) {
+            lslam_msg_drive_t d;
+            if (lslam_msg_drive_t_decode(ev->data, 0, ev->datalen, &d) < 0)
+                bad++;
+            else {
+                if (strstr(d.config, "wheelbase_m = ") == NULL) bad++;
+                lslam_msg_drive_t_decode_cleanup(&d);
+            }
         } else if (strcmp(ev->channel, "LSLAM_MAP") == 0) {
             lslam_msg_map_t m;
             if (lslam_msg_map_t_decode(ev->data, 0, ev->datalen, &m) < 0)

@@ -1,5 +1,5 @@
 #!/bin/sh
-# lslam live end to end, with the real components the host has: a converted drive played by
+# lslam live end to end, with the real components the host has: the sensor channels of a converted drive played by
 # lcm-logplayer over UDP multicast inside a private network namespace this test makes (TTL 0: no
 # packet leaves it), lcm-logger recording what live publishes, SIGTERM stopping it. (The host has
 # no SocketCAN: the CAN path is tested through socketpair in test_socketcan; this run is the
@@ -26,7 +26,7 @@ unshare -n sh -c "
     lcm-logger -q -f -c 'LSLAM_.*' '$T/out.lcmlog' & lg=\$!
     '$BIN' live --config '$T/live.conf' >'$T/live.out' 2>&1 & lv=\$!
     sleep 1
-    lcm-logplayer -s 10 '$T/d.lcmlog'
+    lcm-logplayer -s 10 -e 'LIDAR|FEATURES' '$T/d.lcmlog'
     sleep 1
     kill -TERM \$lv; wait \$lv; echo \$? >'$T/live.rc'
     sleep 0.3; kill -INT \$lg; wait \$lg
@@ -45,8 +45,9 @@ grep -q " 0 malformed" "$T/live.out" && grep -q "0 late, 0 duplicates, 0 full" "
 if "$BUILD/test/lcmlog_count" "$T/out.lcmlog" >"$T/count.out"; then
     p=$(sed -n 's/^LSLAM_POSE //p' "$T/count.out"); s=$(sed -n 's/^LSLAM_STATUS //p' "$T/count.out")
     m=$(sed -n 's/^LSLAM_MAP //p' "$T/count.out")
-    if [ -n "$p" ] && [ "$p" -ge $((poses * 9 / 10)) ] && [ "${s:-0}" -gt 0 ] && [ "${m:-0}" -gt 0 ]; then
-        ok "lcm-logger recorded what live published: $p poses, ${m} maps, ${s} status messages, all decoding"
+    d=$(sed -n 's/^LSLAM_DRIVE //p' "$T/count.out")
+    if [ -n "$p" ] && [ "$p" -ge $((poses * 9 / 10)) ] && [ "${s:-0}" -gt 0 ] && [ "${m:-0}" -gt 0 ] && [ "${d:-0}" -ge "$m" ]; then
+        ok "lcm-logger recorded what live published: $p poses, ${m} maps, ${s} status messages, $d drive settings, all decoding"
     else
         nok "lcm-logger recorded: $(tr '\n' ' ' <"$T/count.out")"
     fi
@@ -77,6 +78,19 @@ PYEOF
 else
     n=$((n + 1)); echo "ok $n - viewer # SKIP no lcm / matplotlib in $BUILD/venv (make venv)"
 fi
+# the drive settings live published are what replay reads from a recording (this one has no laser:
+# the replay says which settings it took, then that there is no scan)
+out=$("$BIN" replay --can "$T/d.log" --lcm "$T/out.lcmlog" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "config: the log's own (drive_t from $T/live.conf)" \
+    && printf '%s' "$out" | grep -q "max_updates 10" && printf '%s' "$out" | grep -q "no laser scan on channel LIDAR" \
+    && ok "replay reads the drive settings live published" || nok "replay of live's recording: $r $out"
+# a silent sensor is reported when its silence starts, and counted (nothing plays here)
+sed -e 's/^can_interface = .*/can_interface =/' -e 's/^sensor_timeout_ms = .*/sensor_timeout_ms = 300/' \
+    data/live.conf >"$T/quiet.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/quiet.conf" --duration 1 2>&1); r=$?
+[ $r = 0 ] && printf '%s' "$out" | grep -q "no laser message on LCM for 0.[3-9] s" \
+    && printf '%s' "$out" | grep -q "silent sensors (no input for 300 ms): CAN 0 times, laser 1 times" \
+    && ok "live reports a silent laser" || nok "live with no laser: $r $out"
 # a configuration it cannot run is a clear error at start-up
 printf 'vehicle = acfr-ute\n' >"$T/bad.conf"
 out=$("$BIN" live --config "$T/bad.conf" 2>&1); r=$?

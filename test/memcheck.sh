@@ -25,9 +25,8 @@ mc "lslam run on a simulated drive" "$BIN" run --particles 8 "$T/drive"
 mc "lslam replay of it (CAN + LCM)" "$BIN" replay --can "$T/d.log" --lcm "$T/d.lcmlog" --config car-park --particles 8
 if [ -d "${LSLAM_DATA:-data}/car_park" ]; then
     mc "lslam run --dataset car-park" "$BIN" run --dataset car-park --particles 8
-    start=$("$BIN" convert --dataset car-park --can "$T/c.log" --lcm "$T/c.lcmlog" | sed -n 's/.*--start \([^ ]*\).*/\1/p')
-    mc "lslam replay of Car Park through CAN + LCM" "$BIN" replay --can "$T/c.log" --lcm "$T/c.lcmlog" --config car-park \
-        --start "$start" --particles 8
+    "$BIN" convert --dataset car-park --can "$T/c.log" --lcm "$T/c.lcmlog" >/dev/null
+    mc "lslam replay of Car Park through CAN + LCM" "$BIN" replay --can "$T/c.log" --lcm "$T/c.lcmlog" --particles 8
 else
     n=$((n + 1)); echo "ok $n - memcheck on Car Park # SKIP no data root at ${LSLAM_DATA:-data}"
 fi

@@ -109,7 +109,131 @@ static void bad_files_name_file_and_line(void **state)
     longline[sizeof(longline) - 2] = '\n';
     longline[sizeof(longline) - 1] = '\0';
     expect_error(longline, "t.conf:1: line longer than");
+    /* a required key misspelt: the slip is named at its line, with the key meant */
+    tmpdir_write(g_dir, "vehicles/v.conf", "wheelbase_m = 2.83\nencoder_offset_m = 0.76\nlaser_ahead_m = 3.78\nlaser_left_m = 0.5\n");
+    expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_rnge_m = 0.5\n",
+                 "t.conf:5: unknown key 'sigma_rnge_m': did you mean 'sigma_range_m'? (sigma_range_m is required)");
+    expect_error("vehicel = v\ndetector = trees\n", "t.conf:1: unknown key 'vehicel': did you mean 'vehicle'?");
+    /* the vehicle inline (what a drive's recorded settings hold), or by name, not both */
+    tmpdir_write(g_dir, "t.conf", "wheelbase_m = 2.5\nencoder_offset_m = 0.5\nlaser_ahead_m = 3\nlaser_left_m = 0.25\n"
+                                  "detector = trees\nsigma_speed_mps = 0.5\nsigma_steer_deg = 5\nsigma_range_m = 0.5\n"
+                                  "sigma_bearing_deg = 3\nmax_range_m = 40\nfov_deg = 180\ngate_chi2 = 9.21\nnew_chi2 = 30\n"
+                                  "start_fit_m = 30\n");
+    assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
+    assert_true(m.car.L_m == 2.5f && m.car.H_m == 0.5f && m.car.a_m == 3.0f && m.car.b_m == 0.25f);
+    expect_error("vehicle = v\nwheelbase_m = 2.5\n", "t.conf:2: the vehicle is given twice: by name (line 1) and inline");
+    expect_error("wheelbase_m = 2.5\ndetector = trees\n", "t.conf: 'encoder_offset_m' is missing");
     unsetenv("LSLAM_CONFIG_DIR");
+}
+
+/* the live file: particles beyond the build's capacity named at its line; a seed that is no whole
+ * number refused */
+static void live_file_limits(void **state)
+{
+    (void)state;
+    unsetenv("LSLAM_CONFIG_DIR");
+    char src[512], text[8192];
+    snprintf(src, sizeof(src), "%s/live.conf", conf_dir());
+    FILE *fp = fopen(src, "r");
+    assert_non_null(fp);
+    const size_t k = fread(text, 1, sizeof(text) - 1, fp);
+    fclose(fp);
+    text[k] = '\0';
+    char *p = strstr(text, "particles = 20");
+    assert_non_null(p);
+    char bad[8300];
+    snprintf(bad, sizeof(bad), "%.*sparticles = %d%s", (int)(p - text), text, LSLAM_MAX_PARTICLES + 1,
+             p + strlen("particles = 20"));
+    live_conf_t lc;
+    char err[512] = "";
+    assert_int_not_equal(conf_live_text("mine.conf", bad, &lc, err, sizeof(err)), 0);
+    char want[200];
+    snprintf(want, sizeof(want), "particles = %d: must be a whole number in [1, %d]", LSLAM_MAX_PARTICLES + 1,
+             LSLAM_MAX_PARTICLES);
+    if (strstr(err, want) == NULL || strncmp(err, "mine.conf:", 10) != 0) fail_msg("refused with: %s", err);
+    p = strstr(text, "seed = 1\n");
+    assert_non_null(p);
+    snprintf(bad, sizeof(bad), "%.*sseed = 1.5\n%s", (int)(p - text), text, p + strlen("seed = 1\n"));
+    assert_int_not_equal(conf_live_text("mine.conf", bad, &lc, err, sizeof(err)), 0);
+    if (strstr(err, "seed = 1.5: a whole number") == NULL) fail_msg("refused with: %s", err);
+}
+
+/* --config's one meaning: a name is a file of the configuration folder, a path is itself */
+static void config_names_and_files(void **state)
+{
+    (void)state;
+    unsetenv("LSLAM_CONFIG_DIR");
+    char path[700], want[700];
+    assert_int_equal(conf_resolve("car-park", path, sizeof(path)), 0);
+    snprintf(want, sizeof(want), "%s/car-park.conf", conf_dir());
+    assert_string_equal(path, want);
+    assert_int_equal(conf_resolve("/etc/x/car-park.conf", path, sizeof(path)), 0);
+    assert_string_equal(path, "/etc/x/car-park.conf");
+    assert_int_equal(conf_resolve("mine.conf", path, sizeof(path)), 0);
+    assert_string_equal(path, "mine.conf");
+    assert_int_equal(conf_resolve("./live", path, sizeof(path)), 0);
+    assert_string_equal(path, "./live");
+    assert_int_equal(conf_resolve("car-park", path, 8), -1);
+    /* either kind of file through conf_any */
+    live_conf_t lc;
+    int is_ds = -1;
+    char err[512];
+    assert_int_equal(conf_resolve("car-park", path, sizeof(path)), 0);
+    assert_int_equal(conf_any(path, &lc, &is_ds, err, sizeof(err)), 0);
+    assert_int_equal(is_ds, 1);
+    assert_int_equal(lc.meta.detector, DETECTOR_REFLECTORS);
+    assert_int_equal(lc.particles, 20); /* the live defaults beyond a dataset's keys */
+    assert_int_equal(lc.window_ms, 50);
+    assert_int_equal(conf_resolve("live", path, sizeof(path)), 0);
+    assert_int_equal(conf_any(path, &lc, &is_ds, err, sizeof(err)), 0);
+    assert_int_equal(is_ds, 0);
+    assert_int_equal(lc.max_updates, 10);
+}
+
+/* a drive's settings written as a configuration's lines read back to the same values, to the bit
+ * as the filter takes them (floats), the start pose too */
+static void drive_settings_round_trip(void **state)
+{
+    (void)state;
+    log_meta_t m;
+    memset(&m, 0, sizeof(m));
+    m.car = lslam_car_acfr();
+    m.car.L_m = 2.7182817f;
+    m.sigma_v = 0.123456789;
+    m.sigma_steer = 0.0314159;
+    m.sigma_range = 0.2;
+    m.sigma_bearing = 0.017453292519943295 * 2.5;
+    m.max_range = 33.3;
+    m.fov = 2.0943951023931953;
+    m.detector = DETECTOR_REFLECTORS;
+    lslam_params_t prm;
+    lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
+    prm.gate_chi2 = 7.5f;
+    prm.new_chi2 = 12.25f;
+    prm.promote_hits = 3;
+    prm.delete_misses = 4;
+    const double start[3] = {-12.345678901234, 1e-7, -3.0};
+    char *text = NULL;
+    size_t len = 0;
+    FILE *fp = open_memstream(&text, &len);
+    assert_non_null(fp);
+    assert_int_equal(conf_write_drive(fp, &m, &prm, start), 0);
+    fclose(fp);
+    live_conf_t lc;
+    char err[512] = "";
+    if (conf_live_text("drive", text, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s\n%s", err, text);
+    free(text);
+    assert_memory_equal(&lc.meta.car, &m.car, sizeof(m.car));
+    assert_true((float)lc.meta.sigma_v == (float)m.sigma_v && (float)lc.meta.sigma_steer == (float)m.sigma_steer);
+    assert_true((float)lc.meta.sigma_range == (float)m.sigma_range);
+    assert_true((float)lc.meta.sigma_bearing == (float)m.sigma_bearing);
+    assert_true((float)lc.meta.max_range == (float)m.max_range && (float)lc.meta.fov == (float)m.fov);
+    assert_true((float)lc.meta.gate_chi2 == prm.gate_chi2 && (float)lc.meta.new_chi2 == prm.new_chi2);
+    assert_int_equal(lc.meta.promote_hits, 3);
+    assert_int_equal(lc.meta.delete_misses, 4);
+    assert_int_equal(lc.meta.detector, DETECTOR_REFLECTORS);
+    assert_true((float)lc.start[0] == (float)start[0] && (float)lc.start[1] == (float)start[1] &&
+                (float)lc.start[2] == (float)start[2]);
 }
 
 int main(void)
@@ -117,6 +241,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(shipped_files_load),
         cmocka_unit_test(bad_files_name_file_and_line),
+        cmocka_unit_test(live_file_limits),
+        cmocka_unit_test(config_names_and_files),
+        cmocka_unit_test(drive_settings_round_trip),
     };
     return cmocka_run_group_tests_name("conf", tests, tmpdir_setup, tmpdir_teardown);
 }

@@ -14,6 +14,7 @@
 #include "lcm/lcm_msgs.h"
 #include "lslam_msg_features_t.h"
 #include "lslam_msg_planar_lidar_t.h"
+#include "gen/vehicle_can.h"
 #include "lslam_msg_pose_t.h"
 #include "pipeline.h"
 #include "replay.h"
@@ -209,14 +210,22 @@ static void the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts(void *
     assert_int_equal(lslam_pipeline_features(pl, &m, 4020000), LSLAM_OK);
     assert_int_equal(pl->cnt.obs_dropped, 3);
     assert_int_equal(pl->cnt.push_refused, 0);
-    /* a CAN frame of an unknown id: counted as refused, not an error of the call */
+    /* a CAN frame of another unit (an id the DBC does not have): counted apart, not refused */
     lslam_can_frame_t fr;
     memset(&fr, 0, sizeof(fr));
     fr.id = 0x123;
     fr.len = 8;
     assert_int_equal(lslam_pipeline_can(pl, &fr, 4030000), LSLAM_OK);
-    assert_int_equal(pl->cnt.can_refused, 1);
+    assert_int_equal(pl->cnt.can_foreign, 1);
+    assert_int_equal(pl->cnt.can_refused, 0);
     assert_int_equal(pl->can.cnt.unknown_id, 1);
+    /* one of ours the decoder refuses (a length not the DBC's): refused, not an error of the call */
+    fr.id = VEHICLE_CAN_WHEEL_SPEED_FRAME_ID;
+    fr.len = 7;
+    assert_int_equal(lslam_pipeline_can(pl, &fr, 4040000), LSLAM_OK);
+    assert_int_equal(pl->cnt.can_refused, 1);
+    assert_int_equal(pl->cnt.can_foreign, 1);
+    assert_int_equal(pl->can.cnt.bad_length, 1);
     free(pl);
     free(rn);
     free(f);
@@ -238,7 +247,7 @@ static void a_converted_drive_replays_to_the_direct_run(void **state)
     snprintf(tum_a, sizeof(tum_a), "%s/a.tum", g_dir);
     snprintf(tum_b, sizeof(tum_b), "%s/b.tum", g_dir);
     convert_info_t ci;
-    assert_int_equal(convert_log(&g, can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
+    assert_int_equal(convert_log(&g, "test", can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
     assert_int_equal(ci.lidar, 0);
     assert_true(ci.features > 400 && ci.frames > 6000);
     /* the direct run */
@@ -283,12 +292,111 @@ static void a_converted_drive_replays_to_the_direct_run(void **state)
     sim_config_free(&c);
 }
 
+/* replay_logs on the logs a user meets: the drive's settings found in the log; a log cut short
+ * replayed up to the cut and said; bytes that are no LCM log, an empty log, a CAN log whose first
+ * line is no frame refused; another unit's CAN frame passed by */
+static void replay_says_what_it_could_not_use(void **state)
+{
+    (void)state;
+    sim_config_t c;
+    char err[512];
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
+    c.laps = 1;
+    drive_log_t g;
+    assert_int_equal(sim_run(&c, 5, &g), 0);
+    char can[300], lcm[300], cut[300], bad[300];
+    snprintf(can, sizeof(can), "%s/r.log", g_dir);
+    snprintf(lcm, sizeof(lcm), "%s/r.lcmlog", g_dir);
+    snprintf(cut, sizeof(cut), "%s/cut.lcmlog", g_dir);
+    snprintf(bad, sizeof(bad), "%s/bad.log", g_dir);
+    convert_info_t ci;
+    assert_int_equal(convert_log(&g, "sim", can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
+    /* the settings it carries are the drive's */
+    static live_conf_t lc;
+    char source[64];
+    assert_int_equal(replay_find_drive(lcm, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), 1);
+    assert_string_equal(source, "sim");
+    assert_true((float)lc.meta.sigma_range == (float)g.meta.sigma_range && lc.meta.car.L_m == g.meta.car.L_m);
+    assert_true((float)lc.start[2] == (float)g.meta.start_phi);
+    assert_int_equal(replay_find_drive(can, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "r.log: not an LCM event log"));
+    replay_opts_t ro;
+    memset(&ro, 0, sizeof(ro));
+    ro.can_path = can;
+    ro.lcm_path = lcm;
+    ro.lidar_channel = "LIDAR";
+    ro.features_channel = "FEATURES";
+    ro.drive_channel = "LSLAM_DRIVE";
+    run_params_for_log(&g, LSLAM_FILTER_LSLAM, 4, &ro.prm);
+    ro.seed = 3;
+    ro.window_us = 50000;
+    ro.detector = LSLAM_DETECTOR_TREES;
+    lslam_filter_t *f = new_filter();
+    run_result_t r;
+    replay_info_t info;
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), 0);
+    assert_string_equal(info.input_error, "");
+    assert_int_equal(info.lcm_drive, 1);
+    assert_int_equal(info.lcm_other, 0);
+    assert_int_equal(info.lcm_events, ci.features + 1);
+    const size_t all = r.steps;
+    run_result_free(&r);
+    /* cut a third of the way, inside an event: what comes before is replayed, the cut is said */
+    FILE *in = fopen(lcm, "rb");
+    assert_non_null(in);
+    static char buf[1 << 20];
+    const size_t n = fread(buf, 1, sizeof(buf), in);
+    fclose(in);
+    tmpdir_write_n(g_dir, "cut.lcmlog", buf, n / 3 + 37);
+    ro.lcm_path = cut;
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), 0);
+    if (strstr(info.input_error, "cut.lcmlog: offset ") == NULL || strstr(info.input_error, "cut short") == NULL)
+        fail_msg("the cut is not said: '%s'", info.input_error);
+    assert_true(r.steps > all / 4 && r.steps < all / 2);
+    run_result_free(&r);
+    /* bytes that are no LCM log; an empty one */
+    for (size_t i = 0; i < 5000; i++) buf[i] = (char)(i * 2654435761u >> 13);
+    tmpdir_write_n(g_dir, "cut.lcmlog", buf, 5000);
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "cut.lcmlog: not an LCM event log"));
+    run_result_free(&r);
+    tmpdir_write_n(g_dir, "cut.lcmlog", buf, 0);
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "cut.lcmlog: empty: no LCM event in it"));
+    run_result_free(&r);
+    /* garbage before the first event */
+    memcpy(buf, "garbage!", 8);
+    in = fopen(lcm, "rb");
+    assert_non_null(in);
+    const size_t m = fread(buf + 8, 1, sizeof(buf) - 8, in);
+    fclose(in);
+    tmpdir_write_n(g_dir, "cut.lcmlog", buf, m + 8);
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "cut.lcmlog: offset 0: 8 bytes that are no LCM event before the event at offset 8"));
+    run_result_free(&r);
+    /* a CAN log whose first line is no frame; one with only another unit's frame */
+    ro.lcm_path = lcm;
+    tmpdir_write(g_dir, "bad.log", "# recorded on the bench\n(1.000000) can0 0B4#0000000000000000\n");
+    ro.can_path = bad;
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "bad.log:1: "));
+    run_result_free(&r);
+    tmpdir_write(g_dir, "bad.log", "(1.000000) can0 7AB#00\n");
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "bad.log: no odometry sample in its 1 CAN frames (1 of other units' ids"));
+    run_result_free(&r);
+    free(f);
+    log_free(&g);
+    sim_config_free(&c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(decoders_give_back_what_lcm_gen_encoded),
         cmocka_unit_test(malformed_packets_are_refused),
         cmocka_unit_test(a_scan_over_lcm_reaches_the_filter),
+        cmocka_unit_test(replay_says_what_it_could_not_use),
         cmocka_unit_test(the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts),
         cmocka_unit_test(a_converted_drive_replays_to_the_direct_run),
     };

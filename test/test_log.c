@@ -165,6 +165,14 @@ static void malformed_lines_name_file_and_line(void **state)
     assert_true(ok.ev[0].tx == 1.0 && ok.ev[2].tphi == 0.25);
     assert_true(ok.n_lm == 2 && ok.lm[0].id == 7 && ok.lm[1].y == -2.0);
     log_free(&ok);
+    /* a log cut short of its truth (the truth goes on past its last record): refused, and the
+     * log named, not the truth */
+    tmpdir_write(g_dir, "truth.txt", "0 1 2 0.5\n20 3 4 0.25\n30 3 4 0.25\n");
+    drive_log_t cut;
+    assert_int_not_equal(log_read_dir(&cut, path, why, sizeof(why)), 0);
+    if (strstr(why, "bad.txt: cut short of its truth: its last record is at 20 us, truth.txt goes on from line 3") == NULL)
+        fail_msg("refused with: %s", why);
+    assert_null(cut.ev);
     assert_int_equal(remove(path), 0);
     snprintf(path, sizeof(path), "%s/truth.txt", g_dir);
     assert_int_equal(remove(path), 0);
@@ -230,9 +238,16 @@ static void version_2_rate_odometry(void **state)
     expect_error("# lslam-log 2\n# car 2 0 0 0 9\n", "bad.txt:2: car needs L H a b");
     expect_error("# lslam-log 2\n# robot 0.1 0\nR 0 1 0\n# robot 5 5\n", "bad.txt:4: a log has one vehicle line");
     expect_error("# lslam-log 2x\n", "bad.txt:1: unsupported log version");
+    /* no drive in it: refused, not a run of nothing */
+    expect_error("# lslam-log 1\n", "bad.txt: a header and no record: no drive to run");
+    expect_error("# lslam-log 1\nC 0 1 0\nC 5 1 0\n", "bad.txt: no scan (O record): no drive to run");
+    expect_error("# lslam-log 1\nO 5 1 3 0.2 -\n", "bad.txt: no odometry (C record): no drive to run");
     expect_error("# lslam-log 4294967297\n", "bad.txt:1: unsupported log version");
     expect_error("# lslam-log 2\n# robot 0.1 0\nR 0 1 nan\n", "bad.txt:3: a rate odometry line is 'R t_us v_mps omega_rps'");
-    /* version 1 and a version 2 car log read alike */
+    /* version 1 and a version 2 car log read alike (the drive's truth.txt is not theirs) */
+    char truth[300];
+    snprintf(truth, sizeof(truth), "%s/truth.txt", g_dir);
+    assert_int_equal(remove(truth), 0);
     for (int v = 1; v <= 2; v++) {
         fp = fopen(path, "w");
         fprintf(fp, "# lslam-log %d\n# car 2.5 0.1 0.2 0.3\nC 0 1 0.1\nO 5 1 3 0.2 -\n", v);

@@ -40,4 +40,15 @@ static inline void tmpdir_write(const char *dir, const char *name, const char *t
     assert_int_equal(fclose(fp), 0);
 }
 
+/* dir/name with n bytes of data (binary) */
+static inline void tmpdir_write_n(const char *dir, const char *name, const void *data, size_t n)
+{
+    char p[600];
+    snprintf(p, sizeof(p), "%s/%s", dir, name);
+    FILE *fp = fopen(p, "wb");
+    assert_non_null(fp);
+    assert_int_equal(fwrite(data, 1, n, fp), n);
+    assert_int_equal(fclose(fp), 0);
+}
+
 #endif

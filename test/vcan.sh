@@ -16,7 +16,7 @@ else
     "$B/bin/lslam" sim --laps 1 --out "$W/drive" >/dev/null && "$B/bin/lslam" convert --can "$W/d.log" --lcm "$W/d.lcmlog" "$W/drive" >"$W/conv.out" 2>&1
     src="a simulated drive"
 fi
-start=$(sed -n 's/.*--start \([^ ]*\).*/\1/p' "$W/conv.out")
+start=$(sed -n 's/.*start pose \([^ ]*\) are in the LCM log.*/\1/p' "$W/conv.out")
 x=${start%%,*}; rest=${start#*,}; y=${rest%%,*}; phi=${rest#*,}
 sed -e 's/^can_interface = .*/can_interface = vcan0/' -e "s/^start_x_m = .*/start_x_m = $x/" \
     -e "s/^start_y_m = .*/start_y_m = $y/" \

@@ -3,6 +3,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,10 +19,10 @@ const char *conf_dir(void)
 {
     const char *e = getenv("LSLAM_CONFIG_DIR");
     if (e != NULL && e[0] != '\0') return e;
+    /* an installed tool: PREFIX/bin/lslam reads PREFIX/share/lslam (never the source tree it was
+     * built in, which the build's own tool reads: it has no share/lslam beside it) */
     struct stat sb;
-    if (stat(LSLAM_DATADIR, &sb) == 0) return LSLAM_DATADIR;
-    /* an installed tool: PREFIX/bin/lslam finds PREFIX/share/lslam */
-    static char dir[600];
+    static char dir[PATH_MAX];
     char exe[512];
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
     if (n > 0) {
@@ -29,8 +30,9 @@ const char *conf_dir(void)
         char *slash = strrchr(exe, '/');
         if (slash != NULL) {
             *slash = '\0';
-            snprintf(dir, sizeof(dir), "%s/../share/lslam", exe);
-            if (stat(dir, &sb) == 0) return dir;
+            char share[600];
+            snprintf(share, sizeof(share), "%s/../share/lslam", exe);
+            if (stat(share, &sb) == 0 && realpath(share, dir) != NULL) return dir;
         }
     }
     return LSLAM_DATADIR;
@@ -50,15 +52,9 @@ static char *trim(char *s)
     return s;
 }
 
-int conf_read(conf_t *c, const char *path, char *err, size_t n)
+/* the lines of fp, named `path` in errors */
+static int read_stream(conf_t *c, FILE *fp, const char *path, char *err, size_t n)
 {
-    memset(c, 0, sizeof(*c));
-    snprintf(c->path, sizeof(c->path), "%s", path);
-    FILE *fp = fopen(path, "r");
-    if (fp == NULL) {
-        snprintf(err, n, "cannot read %s: %s", path, strerror(errno));
-        return -1;
-    }
     char buf[512];
     unsigned line = 0;
     size_t cap = 0;
@@ -113,9 +109,52 @@ int conf_read(conf_t *c, const char *path, char *err, size_t n)
         it->line = line;
         it->used = 0;
     }
-    fclose(fp);
     if (rc != 0) conf_free(c);
     return rc;
+}
+
+int conf_read(conf_t *c, const char *path, char *err, size_t n)
+{
+    memset(c, 0, sizeof(*c));
+    snprintf(c->path, sizeof(c->path), "%s", path);
+    FILE *fp = fopen(path, "r");
+    if (fp == NULL) {
+        snprintf(err, n, "cannot read %s: %s", path, strerror(errno));
+        return -1;
+    }
+    const int rc = read_stream(c, fp, path, err, n);
+    fclose(fp);
+    return rc;
+}
+
+int conf_read_text(conf_t *c, const char *label, const char *text, char *err, size_t n)
+{
+    memset(c, 0, sizeof(*c));
+    snprintf(c->path, sizeof(c->path), "%s", label);
+    FILE *fp = fmemopen((void *)(uintptr_t)text, strlen(text), "r");
+    if (fp == NULL) {
+        snprintf(err, n, "%s: cannot read the text: %s", label, strerror(errno));
+        return -1;
+    }
+    const int rc = strlen(text) == 0 ? 0 : read_stream(c, fp, label, err, n);
+    fclose(fp);
+    return rc;
+}
+
+int conf_resolve(const char *arg, char *path, size_t cap)
+{
+    const size_t k = strlen(arg);
+    const int is_file = strchr(arg, '/') != NULL || (k > 5 && strcmp(arg + k - 5, ".conf") == 0);
+    const int w = is_file ? snprintf(path, cap, "%s", arg) : snprintf(path, cap, "%s/%s.conf", conf_dir(), arg);
+    return (w < 0 || (size_t)w >= cap) ? -1 : 0;
+}
+
+int conf_has(const conf_t *c, const char *key)
+{
+    for (size_t i = 0; i < c->n; i++) {
+        if (strcmp(c->it[i].key, key) == 0) return 1;
+    }
+    return 0;
 }
 
 void conf_free(conf_t *c)
@@ -155,10 +194,42 @@ int conf_f64(conf_t *c, const char *key, double lo, double hi, double *out, char
     return 0;
 }
 
+/* the edit distance of a and b (keys: short), capped at 9 */
+static unsigned edits(const char *a, const char *b)
+{
+    const size_t na = strlen(a), nb = strlen(b);
+    if (na > 63 || nb > 63) return 9;
+    unsigned d[64][64];
+    for (size_t i = 0; i <= na; i++) d[i][0] = (unsigned)i;
+    for (size_t j = 0; j <= nb; j++) d[0][j] = (unsigned)j;
+    for (size_t i = 1; i <= na; i++) {
+        for (size_t j = 1; j <= nb; j++) {
+            unsigned m = d[i - 1][j - 1] + (a[i - 1] != b[j - 1]);
+            if (d[i - 1][j] + 1 < m) m = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < m) m = d[i][j - 1] + 1;
+            d[i][j] = m;
+        }
+    }
+    return d[na][nb] > 9 ? 9 : d[na][nb];
+}
+
+void conf_missing(const conf_t *c, const char *key, const char *what, char *err, size_t n)
+{
+    /* a key of the file that no look-up has used and that is a slip of this one: name its line */
+    for (size_t i = 0; i < c->n; i++) {
+        if (!c->it[i].used && edits(c->it[i].key, key) <= 2) {
+            snprintf(err, n, "%s:%u: unknown key '%s': did you mean '%s'? (%s is required%s)", c->path,
+                     c->it[i].line, c->it[i].key, key, key, what);
+            return;
+        }
+    }
+    snprintf(err, n, "%s: '%s' is missing%s", c->path, key, what);
+}
+
 int conf_need_f64(conf_t *c, const char *key, double lo, double hi, double *out, char *err, size_t n)
 {
     const int rc = conf_f64(c, key, lo, hi, out, err, n);
-    if (rc == 1) snprintf(err, n, "%s: '%s' is missing", c->path, key);
+    if (rc == 1) conf_missing(c, key, "", err, n);
     return rc == 0 ? 0 : -1;
 }
 
@@ -197,6 +268,24 @@ int conf_check_unused(const conf_t *c, char *err, size_t n)
     return 0;
 }
 
+/* a car's geometry: from the keys of c (a vehicle file, or a file that gives its vehicle inline) */
+static int car_keys(conf_t *c, lslam_car_t *car, char *err, size_t n)
+{
+    double L, H, a, b;
+    if (conf_need_f64(c, "wheelbase_m", 0.1, 100.0, &L, err, n) != 0 ||
+        conf_need_f64(c, "encoder_offset_m", 0.0, 100.0, &H, err, n) != 0 ||
+        conf_need_f64(c, "laser_ahead_m", -100.0, 100.0, &a, err, n) != 0 ||
+        conf_need_f64(c, "laser_left_m", -100.0, 100.0, &b, err, n) != 0) {
+        return -1;
+    }
+    *car = lslam_car_acfr();
+    car->L_m = (float)L;
+    car->H_m = (float)H;
+    car->a_m = (float)a;
+    car->b_m = (float)b;
+    return 0;
+}
+
 /* a vehicle file: the car's geometry */
 static int conf_vehicle(const char *name, lslam_car_t *car, char *err, size_t n)
 {
@@ -210,46 +299,50 @@ static int conf_vehicle(const char *name, lslam_car_t *car, char *err, size_t n)
     snprintf(path, sizeof(path), "%s/vehicles/%s.conf", conf_dir(), name);
     conf_t c;
     if (conf_read(&c, path, err, n) != 0) return -1;
-    double L, H, a, b;
-    int rc = -1;
-    if (conf_need_f64(&c, "wheelbase_m", 0.1, 100.0, &L, err, n) == 0 &&
-        conf_need_f64(&c, "encoder_offset_m", 0.0, 100.0, &H, err, n) == 0 &&
-        conf_need_f64(&c, "laser_ahead_m", -100.0, 100.0, &a, err, n) == 0 &&
-        conf_need_f64(&c, "laser_left_m", -100.0, 100.0, &b, err, n) == 0 && conf_check_unused(&c, err, n) == 0) {
-        car->L_m = (float)L;
-        car->H_m = (float)H;
-        car->a_m = (float)a;
-        car->b_m = (float)b;
-        rc = 0;
-    }
+    const int rc = car_keys(&c, car, err, n) == 0 && conf_check_unused(&c, err, n) == 0 ? 0 : -1;
     conf_free(&c);
     return rc;
 }
 
-/* the settings a dataset file and the live process's file share: vehicle, detector, noise,
- * range, field of view, association, tentative landmarks */
+/* the line of key in c (0: absent) */
+static unsigned line_of(const conf_t *c, const char *key)
+{
+    for (size_t i = 0; i < c->n; i++)
+        if (strcmp(c->it[i].key, key) == 0) return c->it[i].line;
+    return 0;
+}
+
+/* the settings a dataset file and the live process's file share: vehicle (a file's name, or its
+ * geometry inline), detector, noise, range, field of view, association, tentative landmarks */
 static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
 {
     const char *veh = NULL;
     const char *det = NULL;
     double deg[2];
     unsigned promote = 0, del = 0;
-    if (conf_str(c, "vehicle", &veh) != 0) {
-        snprintf(err, n, "%s: 'vehicle' is missing", c->path);
+    if (conf_str(c, "vehicle", &veh) == 0) {
+        if (conf_has(c, "wheelbase_m")) {
+            snprintf(err, n, "%s:%u: the vehicle is given twice: by name (line %u) and inline", c->path,
+                     line_of(c, "wheelbase_m"), line_of(c, "vehicle"));
+            return -1;
+        }
+        if (conf_vehicle(veh, &m->car, err, n) != 0) return -1;
+    } else if (conf_has(c, "wheelbase_m")) {
+        if (car_keys(c, &m->car, err, n) != 0) return -1;
+    } else {
+        conf_missing(c, "vehicle", " (a file of vehicles/, or the car's wheelbase_m, encoder_offset_m, laser_ahead_m "
+                     "and laser_left_m inline)", err, n);
         return -1;
     }
     if (conf_str(c, "detector", &det) != 0) {
-        snprintf(err, n, "%s: 'detector' is missing (trees or reflectors)", c->path);
+        conf_missing(c, "detector", " (trees or reflectors)", err, n);
         return -1;
     }
     if (strcmp(det, "trees") != 0 && strcmp(det, "reflectors") != 0) {
-        for (size_t i = 0; i < c->n; i++)
-            if (strcmp(c->it[i].key, "detector") == 0)
-                snprintf(err, n, "%s:%u: detector = %s: must be trees or reflectors", c->path, c->it[i].line, det);
+        snprintf(err, n, "%s:%u: detector = %s: must be trees or reflectors", c->path, line_of(c, "detector"), det);
         return -1;
     }
-    if (conf_vehicle(veh, &m->car, err, n) != 0 ||
-        conf_need_f64(c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) != 0 ||
+    if (conf_need_f64(c, "sigma_speed_mps", 1e-4, 10.0, &m->sigma_v, err, n) != 0 ||
         conf_need_f64(c, "sigma_steer_deg", 1e-3, 45.0, &deg[0], err, n) != 0 ||
         conf_need_f64(c, "sigma_range_m", 1e-4, 10.0, &m->sigma_range, err, n) != 0 ||
         conf_need_f64(c, "sigma_bearing_deg", 1e-3, 45.0, &deg[1], err, n) != 0 ||
@@ -270,17 +363,21 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
     return 0;
 }
 
+static int dataset_from(conf_t *c, log_meta_t *m, double *start_fit_m, char *err, size_t n)
+{
+    return read_common(c, m, err, n) == 0 && conf_need_f64(c, "start_fit_m", 1.0, 1000.0, start_fit_m, err, n) == 0 &&
+                   conf_check_unused(c, err, n) == 0
+               ? 0
+               : -1;
+}
+
 int conf_dataset(const char *name, log_meta_t *m, double *start_fit_m, char *err, size_t n)
 {
     char path[600];
     snprintf(path, sizeof(path), "%s/%s.conf", conf_dir(), name);
     conf_t c;
     if (conf_read(&c, path, err, n) != 0) return -1;
-    const int rc = (read_common(&c, m, err, n) == 0 &&
-                    conf_need_f64(&c, "start_fit_m", 1.0, 1000.0, start_fit_m, err, n) == 0 &&
-                    conf_check_unused(&c, err, n) == 0)
-                       ? 0
-                       : -1;
+    const int rc = dataset_from(&c, m, start_fit_m, err, n);
     conf_free(&c);
     return rc;
 }
@@ -291,63 +388,156 @@ static int conf_copy(conf_t *c, const char *key, char *dst, size_t cap, const ch
     const char *v = NULL;
     if (conf_str(c, key, &v) != 0) v = def;
     if (strlen(v) >= cap) {
-        snprintf(err, n, "%s: %s = %s: at most %zu characters", c->path, key, v, cap - 1);
+        snprintf(err, n, "%s:%u: %s = %s: at most %zu characters", c->path, line_of(c, key), key, v, cap - 1);
         return -1;
     }
     snprintf(dst, cap, "%s", v);
     return 0;
 }
 
-int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)
+/* the live process's settings beyond the common ones, each with its default */
+static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
 {
-    memset(lc, 0, sizeof(*lc));
-    conf_t c;
-    if (conf_read(&c, path, err, n) != 0) return -1;
     unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10, max_updates = 0;
+    unsigned silent = 2000;
     double seed = 1, heading_deg = 0;
     double step_line = -1, trigger_line = -1;
-    int rc = -1;
-    if (read_common(&c, &lc->meta, err, n) == 0 &&
-        conf_copy(&c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) == 0 &&
-        conf_uint(&c, "particles", 1, 100000, &particles, err, n) >= 0 &&
-        conf_uint(&c, "max_updates", 0, LSLAM_MAX_OBS, &max_updates, err, n) >= 0 &&
-        conf_f64(&c, "seed", 0, 9007199254740992.0, &seed, err, n) >= 0 &&
-        conf_f64(&c, "start_x_m", -1e7, 1e7, &lc->start[0], err, n) >= 0 &&
-        conf_f64(&c, "start_y_m", -1e7, 1e7, &lc->start[1], err, n) >= 0 &&
-        conf_f64(&c, "start_heading_deg", -360, 360, &heading_deg, err, n) >= 0 &&
-        conf_copy(&c, "can_interface", lc->can_interface, sizeof(lc->can_interface), "", err, n) == 0 &&
-        conf_copy(&c, "lcm_url", lc->lcm_url, sizeof(lc->lcm_url), "", err, n) == 0 &&
-        conf_copy(&c, "lidar_channel", lc->lidar_channel, sizeof(lc->lidar_channel), "LIDAR", err, n) == 0 &&
-        conf_copy(&c, "features_channel", lc->features_channel, sizeof(lc->features_channel), "FEATURES", err, n) == 0 &&
-        conf_copy(&c, "pose_channel", lc->pose_channel, sizeof(lc->pose_channel), "LSLAM_POSE", err, n) == 0 &&
-        conf_copy(&c, "map_channel", lc->map_channel, sizeof(lc->map_channel), "LSLAM_MAP", err, n) == 0 &&
-        conf_copy(&c, "status_channel", lc->status_channel, sizeof(lc->status_channel), "LSLAM_STATUS", err, n) == 0 &&
-        conf_uint(&c, "window_ms", 0, 10000, &window, err, n) >= 0 &&
-        conf_uint(&c, "period_ms", 0, 60000, &period, err, n) >= 0 &&
-        conf_uint(&c, "scan_period_ms", 1, 60000, &scan_period, err, n) >= 0 &&
-        conf_uint(&c, "map_every", 1, 1000000, &map_every, err, n) >= 0 &&
-        conf_copy(&c, "gpio_chip", lc->gpio_chip, sizeof(lc->gpio_chip), "", err, n) == 0 &&
-        conf_f64(&c, "gpio_step_line", -1, 1023, &step_line, err, n) >= 0 &&
-        conf_f64(&c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) >= 0 &&
-        conf_check_unused(&c, err, n) == 0) {
-        if ((step_line >= 0 || trigger_line >= 0) && lc->gpio_chip[0] == '\0') {
-            snprintf(err, n, "%s: a GPIO line is given but no gpio_chip", path);
-        } else if (step_line != floor(step_line) || trigger_line != floor(trigger_line)) {
-            snprintf(err, n, "%s: GPIO lines are whole numbers", path);
-        } else {
-            lc->particles = particles;
-            lc->max_updates = max_updates;
-            lc->seed = (uint64_t)seed;
-            lc->start[2] = heading_deg * M_PI / 180.0;
-            lc->window_ms = window;
-            lc->period_ms = period;
-            lc->scan_period_ms = scan_period;
-            lc->map_every = map_every;
-            lc->gpio_step_line = (int)step_line;
-            lc->gpio_trigger_line = (int)trigger_line;
-            rc = 0;
+    if (conf_copy(c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) != 0 ||
+        conf_uint(c, "particles", 1, LSLAM_MAX_PARTICLES, &particles, err, n) < 0 ||
+        conf_uint(c, "max_updates", 0, LSLAM_MAX_OBS, &max_updates, err, n) < 0 ||
+        conf_f64(c, "seed", 0, 9007199254740992.0, &seed, err, n) < 0 ||
+        conf_f64(c, "start_x_m", -1e7, 1e7, &lc->start[0], err, n) < 0 ||
+        conf_f64(c, "start_y_m", -1e7, 1e7, &lc->start[1], err, n) < 0 ||
+        conf_f64(c, "start_heading_deg", -360, 360, &heading_deg, err, n) < 0 ||
+        conf_copy(c, "can_interface", lc->can_interface, sizeof(lc->can_interface), "", err, n) != 0 ||
+        conf_copy(c, "lcm_url", lc->lcm_url, sizeof(lc->lcm_url), "", err, n) != 0 ||
+        conf_copy(c, "lidar_channel", lc->lidar_channel, sizeof(lc->lidar_channel), "LIDAR", err, n) != 0 ||
+        conf_copy(c, "features_channel", lc->features_channel, sizeof(lc->features_channel), "FEATURES", err, n) != 0 ||
+        conf_copy(c, "pose_channel", lc->pose_channel, sizeof(lc->pose_channel), "LSLAM_POSE", err, n) != 0 ||
+        conf_copy(c, "map_channel", lc->map_channel, sizeof(lc->map_channel), "LSLAM_MAP", err, n) != 0 ||
+        conf_copy(c, "status_channel", lc->status_channel, sizeof(lc->status_channel), "LSLAM_STATUS", err, n) != 0 ||
+        conf_copy(c, "drive_channel", lc->drive_channel, sizeof(lc->drive_channel), "LSLAM_DRIVE", err, n) != 0 ||
+        conf_uint(c, "window_ms", 0, 10000, &window, err, n) < 0 ||
+        conf_uint(c, "period_ms", 0, 60000, &period, err, n) < 0 ||
+        conf_uint(c, "scan_period_ms", 1, 60000, &scan_period, err, n) < 0 ||
+        conf_uint(c, "map_every", 1, 1000000, &map_every, err, n) < 0 ||
+        conf_uint(c, "sensor_timeout_ms", 0, 600000, &silent, err, n) < 0 ||
+        conf_copy(c, "gpio_chip", lc->gpio_chip, sizeof(lc->gpio_chip), "", err, n) != 0 ||
+        conf_f64(c, "gpio_step_line", -1, 1023, &step_line, err, n) < 0 ||
+        conf_f64(c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) < 0) {
+        return -1;
+    }
+    if ((step_line >= 0 || trigger_line >= 0) && lc->gpio_chip[0] == '\0') {
+        snprintf(err, n, "%s:%u: a GPIO line is given but no gpio_chip", c->path,
+                 line_of(c, step_line >= 0 ? "gpio_step_line" : "gpio_trigger_line"));
+        return -1;
+    }
+    if (step_line != floor(step_line) || trigger_line != floor(trigger_line)) {
+        snprintf(err, n, "%s:%u: GPIO lines are whole numbers", c->path,
+                 line_of(c, step_line != floor(step_line) ? "gpio_step_line" : "gpio_trigger_line"));
+        return -1;
+    }
+    if (seed != floor(seed)) {
+        snprintf(err, n, "%s:%u: seed = %.17g: a whole number", c->path, line_of(c, "seed"), seed);
+        return -1;
+    }
+    lc->particles = particles;
+    lc->max_updates = max_updates;
+    lc->seed = (uint64_t)seed;
+    lc->start[2] = heading_deg * M_PI / 180.0;
+    lc->window_ms = window;
+    lc->period_ms = period;
+    lc->scan_period_ms = scan_period;
+    lc->map_every = map_every;
+    lc->sensor_timeout_ms = silent;
+    lc->gpio_step_line = (int)step_line;
+    lc->gpio_trigger_line = (int)trigger_line;
+    return 0;
+}
+
+static int live_conf(conf_t *c, live_conf_t *lc, char *err, size_t n)
+{
+    memset(lc, 0, sizeof(*lc));
+    return read_common(c, &lc->meta, err, n) == 0 && live_from(c, lc, err, n) == 0 && conf_check_unused(c, err, n) == 0
+               ? 0
+               : -1;
+}
+
+int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)
+{
+    conf_t c;
+    if (conf_read(&c, path, err, n) != 0) return -1;
+    const int rc = live_conf(&c, lc, err, n);
+    conf_free(&c);
+    return rc;
+}
+
+int conf_live_text(const char *label, const char *text, live_conf_t *lc, char *err, size_t n)
+{
+    conf_t c;
+    if (conf_read_text(&c, label, text, err, n) != 0) return -1;
+    const int rc = live_conf(&c, lc, err, n);
+    conf_free(&c);
+    return rc;
+}
+
+int conf_any(const char *path, live_conf_t *lc, int *is_dataset, char *err, size_t n)
+{
+    conf_t c;
+    if (conf_read(&c, path, err, n) != 0) return -1;
+    int rc;
+    *is_dataset = conf_has(&c, "start_fit_m");
+    if (*is_dataset) {
+        /* a dataset's file: its settings, the live process's defaults for the rest */
+        double fit;
+        memset(lc, 0, sizeof(*lc));
+        rc = dataset_from(&c, &lc->meta, &fit, err, n);
+        if (rc == 0) {
+            conf_t none;
+            memset(&none, 0, sizeof(none));
+            snprintf(none.path, sizeof(none.path), "%s", path);
+            rc = live_from(&none, lc, err, n);
         }
+    } else {
+        rc = live_conf(&c, lc, err, n);
     }
     conf_free(&c);
     return rc;
+}
+
+/* one number as the configuration files write it: the shortest that reads back to v */
+static void put_num(FILE *fp, const char *key, double v)
+{
+    char buf[40];
+    for (int prec = 1; prec <= 17; prec++) {
+        snprintf(buf, sizeof(buf), "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    fprintf(fp, "%s = %s\n", key, buf);
+}
+
+int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, const double start[3])
+{
+    fprintf(fp, "# the settings this drive was recorded with (lslam_msg.drive_t; docs/configuration.md)\n");
+    put_num(fp, "wheelbase_m", (double)m->car.L_m);
+    put_num(fp, "encoder_offset_m", (double)m->car.H_m);
+    put_num(fp, "laser_ahead_m", (double)m->car.a_m);
+    put_num(fp, "laser_left_m", (double)m->car.b_m);
+    fprintf(fp, "detector = %s\n", m->detector == DETECTOR_REFLECTORS ? "reflectors" : "trees");
+    put_num(fp, "sigma_speed_mps", m->sigma_v);
+    put_num(fp, "sigma_steer_deg", m->sigma_steer * 180.0 / M_PI);
+    put_num(fp, "sigma_range_m", m->sigma_range);
+    put_num(fp, "sigma_bearing_deg", m->sigma_bearing * 180.0 / M_PI);
+    put_num(fp, "max_range_m", m->max_range);
+    put_num(fp, "fov_deg", m->fov * 180.0 / M_PI);
+    /* the association's thresholds and the tentative rule as the filter uses them (a log that
+     * leaves them to the filter's defaults gets those written out) */
+    put_num(fp, "gate_chi2", (double)prm->gate_chi2);
+    put_num(fp, "new_chi2", (double)prm->new_chi2);
+    fprintf(fp, "promote_hits = %u\n", (unsigned)prm->promote_hits);
+    fprintf(fp, "delete_misses = %u\n", (unsigned)prm->delete_misses);
+    put_num(fp, "start_x_m", start[0]);
+    put_num(fp, "start_y_m", start[1]);
+    put_num(fp, "start_heading_deg", start[2] * 180.0 / M_PI);
+    return ferror(fp) ? -1 : 0;
 }

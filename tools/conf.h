@@ -5,6 +5,7 @@
 #define LSLAM_TOOLS_CONF_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "log.h"
 
@@ -23,6 +24,17 @@ typedef struct {
 
 /* read a file; 0, or -1 with err "FILE:LINE: why" (syntax, a repeated key, a line too long) */
 int conf_read(conf_t *c, const char *path, char *err, size_t n);
+/* the same from a text in memory (a configuration carried in a log), named `label` in errors */
+int conf_read_text(conf_t *c, const char *label, const char *text, char *err, size_t n);
+/* 1 when the file sets key (without marking it used) */
+int conf_has(const conf_t *c, const char *key);
+/* err for a required key that is absent: "FILE:LINE: unknown key 'x': did you mean 'key'?" when
+ * a key of the file no look-up used is a slip of it (2 edits at most), else "FILE: 'key' is
+ * missing"; `what` follows (may be "") */
+void conf_missing(const conf_t *c, const char *key, const char *what, char *err, size_t n);
+/* --config's one meaning: a NAME (DIR/NAME.conf of conf_dir()) or a FILE (a path: it holds a '/'
+ * or ends in .conf); 0, or -1 when the path does not fit cap */
+int conf_resolve(const char *arg, char *path, size_t cap);
 void conf_free(conf_t *c);
 
 /* typed look-ups: 0 (found and valid, *out set), 1 (absent; *out untouched), -1 (err says
@@ -64,9 +76,20 @@ typedef struct {
     unsigned period_ms;        /* 0: a step (and a pose) per scan; else one every period_ms */
     unsigned scan_period_ms;   /* the sensor's scan period: the step budget when period_ms is 0 */
     unsigned map_every;        /* publish the map every N steps */
+    unsigned sensor_timeout_ms; /* a sensor silent for longer is reported (0: never) */
+    char drive_channel[64];    /* the drive's settings (drive_t), published once at the start */
     char gpio_chip[64];        /* "": no GPIO */
     int gpio_step_line, gpio_trigger_line; /* -1: none */
 } live_conf_t;
 int conf_live(const char *path, live_conf_t *lc, char *err, size_t n);
+/* the same from a text (a drive_t's configuration), named `label` in errors */
+int conf_live_text(const char *label, const char *text, live_conf_t *lc, char *err, size_t n);
+/* a dataset's file (it has start_fit_m: the live process's defaults for the rest) or the live
+ * process's file, whichever `path` is (*is_dataset says); replay takes either */
+int conf_any(const char *path, live_conf_t *lc, int *is_dataset, char *err, size_t n);
+/* the settings of a drive as the lines of a live file (the vehicle inline, the association as
+ * prm has it, the start pose [m, m, rad]): what convert and live record in the LCM log
+ * (lslam_msg.drive_t) so that replay runs the drive as it was run; 0, or -1 on a write error */
+int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, const double start[3]);
 
 #endif

@@ -5,6 +5,7 @@
  * Nothing is allocated per message once running: the messages are decoded into fixed buffers
  * and encoded from fixed arrays. */
 #include <errno.h>
+#include <inttypes.h>
 #include <lcm/lcm.h>
 #include <math.h>
 #include <poll.h>
@@ -23,6 +24,7 @@
 #include "lcm/lcm_msgs.h"
 #include "linux/gpio.h"
 #include "linux/socketcan.h"
+#include "lslam_msg_drive_t.h"
 #include "lslam_msg_map_t.h"
 #include "lslam_msg_pose_t.h"
 #include "lslam_msg_status_t.h"
@@ -74,7 +76,26 @@ typedef struct {
     size_t n_steps, n_lat, cap;
     size_t overruns, poses, maps;
     double budget_ms;
+    /* a sensor silent for longer than sensor_timeout_ms: said once per silence, counted */
+    double last_can_s, last_laser_s;
+    int can_silent, laser_silent;
+    size_t can_silences, laser_silences;
+    char *drive_text;        /* the drive's settings (drive_t's config), published with every map */
+    const char *drive_source;
 } live_t;
+
+/* a silence of one sensor: say when it starts (once) and when it ends */
+static void watch(const char *what, double last_s, double now, double limit_s, int *silent, size_t *count)
+{
+    if (!*silent && now - last_s > limit_s) {
+        *silent = 1;
+        (*count)++;
+        fprintf(stderr, "lslam live: no %s for %.1f s\n", what, now - last_s);
+    } else if (*silent && now - last_s <= limit_s) {
+        *silent = 0;
+        fprintf(stderr, "lslam live: %s again\n", what);
+    }
+}
 
 static lslam_lidar_msg_t g_lidar;
 static lslam_features_msg_t g_features;
@@ -86,11 +107,35 @@ static void note_arrival(live_t *L, int64_t t)
     L->arr.head++;
 }
 
+/* the drive's settings for lcm-logger to record beside the sensors (lslam replay reads them):
+ * the configuration's lines with the filter's choices appended; made once at the start */
+static int make_drive(live_t *L, const lslam_params_t *prm, const char *source)
+{
+    const live_conf_t *lc = L->lc;
+    size_t len = 0;
+    FILE *fp = open_memstream(&L->drive_text, &len);
+    if (fp == NULL) return -1;
+    const int w = conf_write_drive(fp, &lc->meta, prm, lc->start);
+    fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\nwindow_ms = %u\n", lc->filter,
+            lc->particles, lc->seed, lc->max_updates, lc->window_ms);
+    fprintf(fp, "lidar_channel = %s\nfeatures_channel = %s\n", lc->lidar_channel, lc->features_channel);
+    L->drive_source = source;
+    return fclose(fp) != 0 || w != 0 ? -1 : 0;
+}
+
+/* published at the start and with every map, so that a logger started later records them too */
+static int publish_drive(live_t *L)
+{
+    lslam_msg_drive_t m = {wall_us(), (char *)L->drive_source, L->drive_text};
+    return lslam_msg_drive_t_publish(L->lcm, L->lc->drive_channel, &m);
+}
+
 static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     live_t *L = user;
     const int64_t now = wall_us();
     L->lcm_msgs++;
+    L->last_laser_s = mono_s();
     if (strcmp(channel, L->lc->lidar_channel) == 0) {
         if (lslam_lcm_decode_lidar(rbuf->data, rbuf->data_size, &g_lidar) != LSLAM_LCM_OK) {
             L->lcm_bad++;
@@ -236,13 +281,16 @@ static void step(live_t *L, int drain)
     if (L->n_steps < L->cap) L->step_ms[L->n_steps++] = ms;
     if (ms > L->budget_ms) L->overruns++;
     if (last_scan != INT64_MIN) {
-        if (L->n_steps % L->lc->map_every == 0) publish_map(L, last_scan);
+        if (L->n_steps % L->lc->map_every == 0) {
+            publish_map(L, last_scan);
+            (void)publish_drive(L);
+        }
         publish_status(L, last_scan, ess, (float)ms);
     }
 }
 
 static const cli_opt_t k_live_opts[] = {
-    {"config", 1, "the configuration file (data/ format; default data/live.conf): docs/configuration.md"},
+    {"config", 1, "the configuration: a NAME (data/NAME.conf) or a FILE (default live): docs/configuration.md"},
     {"duration", 1, "stop after S seconds (default: run until SIGINT or SIGTERM)"},
     {"quiet", 0, "no summary at the end"},
 };
@@ -251,25 +299,28 @@ int cmd_live(int argc, char **argv)
 {
     const size_t N = NOPT(k_live_opts);
     cli_vals_t v;
-    const int rc = cli_parse(argc, argv, "live", "[--config FILE] [options]", k_live_opts, N, &v);
+    const int rc = cli_parse(argc, argv, "live", "[--config NAME|FILE] [options]", k_live_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
     if (cli_no_positional("live", &v) != 0) return 2;
     char def[700];
-    snprintf(def, sizeof(def), "%s/live.conf", conf_dir());
-    const char *path = cli_get(&v, k_live_opts, N, "config");
+    const char *arg = cli_get(&v, k_live_opts, N, "config");
+    if (conf_resolve(arg != NULL ? arg : "live", def, sizeof(def)) != 0) {
+        fprintf(stderr, "lslam live: --config %s: the path is too long\n", arg);
+        return 2;
+    }
     double duration = 0.0;
     const char *s = cli_get(&v, k_live_opts, N, "duration");
     if (s != NULL && cli_f64("live", "duration", s, 0.001, 1e9, &duration) != 0) return 2;
     static live_conf_t lc;
     char err[1024];
-    if (conf_live(path ? path : def, &lc, err, sizeof(err)) != 0) {
+    if (conf_live(def, &lc, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam live: %s\n", err);
         return 1;
     }
     lslam_filter_kind_t kind;
     if (lslam_filter_parse(lc.filter, &kind) != LSLAM_OK) {
         fprintf(stderr, "lslam live: %s: filter = %s: not a filter (lslam, lslam-exact, lslam-paper, fastslam1, "
-                        "fastslam2)\n", path ? path : def, lc.filter);
+                        "fastslam2)\n", def, lc.filter);
         return 1;
     }
     drive_log_t g;
@@ -327,6 +378,10 @@ int cmd_live(int argc, char **argv)
                 lc.lcm_url[0] ? lc.lcm_url : "the default URL");
         goto out;
     }
+    if (make_drive(&L, &prm, def) != 0 || publish_drive(&L) != 0) {
+        fprintf(stderr, "lslam live: cannot publish the drive's settings on %s\n", lc.drive_channel);
+        goto out;
+    }
     s1 = lcm_subscribe(L.lcm, lc.lidar_channel, on_lcm, &L);
     s2 = lcm_subscribe(L.lcm, lc.features_channel, on_lcm, &L);
     struct sigaction sa;
@@ -337,6 +392,8 @@ int cmd_live(int argc, char **argv)
     lslam_socketcan_stats_t cst;
     memset(&cst, 0, sizeof(cst));
     const double t_start = mono_s();
+    L.last_can_s = L.last_laser_s = t_start;
+    const double silent_s = (double)lc.sensor_timeout_ms * 1e-3;
     double next_tick = t_start + (double)lc.period_ms * 1e-3;
     const int trig_fd = lslam_gpio_trigger_fd(&L.gpio);
     while (!g_stop) {
@@ -371,11 +428,20 @@ int cmd_live(int argc, char **argv)
             lslam_can_frame_t fr;
             int64_t t;
             int r;
-            while ((r = lslam_socketcan_read(can_fd, &fr, &t, &cst)) == 1) (void)lslam_pipeline_can(L.pl, &fr, t);
+            while ((r = lslam_socketcan_read(can_fd, &fr, &t, &cst)) == 1) {
+                (void)lslam_pipeline_can(L.pl, &fr, t);
+                L.last_can_s = mono_s();
+            }
             if (r < 0) {
                 fprintf(stderr, "lslam live: reading %s: %s\n", lc.can_interface, strerror(errno));
                 goto out;
             }
+        }
+        if (silent_s > 0.0) {
+            const double t_now = mono_s();
+            if (can_fd >= 0)
+                watch("CAN frame on the CAN interface", L.last_can_s, t_now, silent_s, &L.can_silent, &L.can_silences);
+            watch("laser message on LCM", L.last_laser_s, t_now, silent_s, &L.laser_silent, &L.laser_silences);
         }
         lslam_runner_set_time(L.rn, wall_us());
         if (ti >= 0) {
@@ -411,6 +477,8 @@ int cmd_live(int argc, char **argv)
                "malformed; runner: %u late, %u duplicates, %u full, %u forced, %u refused\n",
                L.pl->can.cnt.frames, L.pl->cnt.can_refused, cst.short_reads, cst.bad_dlc, L.lcm_msgs, L.lcm_bad,
                r->late, r->duplicates, r->full, r->forced, r->refused);
+        printf("  silent sensors (no input for %u ms): CAN %zu times, laser %zu times\n", lc.sensor_timeout_ms,
+               L.can_silences, L.laser_silences);
     }
 out:
     if (s1) lcm_unsubscribe(L.lcm, s1);
@@ -423,5 +491,6 @@ out:
     free(L.pl);
     free(L.step_ms);
     free(L.latency_ms);
+    free(L.drive_text);
     return ret;
 }

@@ -288,6 +288,7 @@ typedef struct {
     drive_log_t *g;
     size_t ev;
     int64_t last_t;
+    unsigned beyond_line; /* truth.txt's first line after the log's last record (0: none) */
 } side_t;
 
 static int truth_line(side_t *d, const char *s, tp_ctx_t *c)
@@ -302,6 +303,9 @@ static int truth_line(side_t *d, const char *s, tp_ctx_t *c)
     }
     d->last_t = t;
     drive_log_t *g = d->g;
+    if (d->beyond_line == 0 && (g->n_ev == 0 || t > g->ev[g->n_ev - 1].t_us)) {
+        d->beyond_line = (unsigned)c->line;
+    }
     while (d->ev < g->n_ev && g->ev[d->ev].t_us < t) {
         d->ev++;
     }
@@ -321,9 +325,10 @@ static int landmark_line(side_t *d, const char *s, tp_ctx_t *c)
     return log_add_landmark(d->g, v[0], v[1], (uint32_t)id) != 0 ? tp_fail(c, "out of memory") : 0;
 }
 
-/* dir/name line by line through fn; 0 also when the file is absent */
+/* dir/name line by line through fn; 0 also when the file is absent; *beyond (may be NULL): the
+ * first line of a time after the log's last record */
 static int read_side(drive_log_t *g, const char *dir, const char *name, int (*fn)(side_t *, const char *, tp_ctx_t *),
-                     char *err, size_t errlen)
+                     unsigned *beyond, char *err, size_t errlen)
 {
     char file[4200];
     snprintf(file, sizeof(file), "%s/%s", dir, name);
@@ -332,7 +337,7 @@ static int read_side(drive_log_t *g, const char *dir, const char *name, int (*fn
         return 0;
     }
     tp_ctx_t c = {file, 0, err, errlen};
-    side_t d = {g, 0, INT64_MIN};
+    side_t d = {g, 0, INT64_MIN, 0};
     char *line = NULL;
     size_t cap = 0;
     int rc = 0;
@@ -344,6 +349,7 @@ static int read_side(drive_log_t *g, const char *dir, const char *name, int (*fn
     }
     free(line);
     fclose(fp);
+    if (beyond != NULL) *beyond = d.beyond_line;
     return rc;
 }
 
@@ -491,14 +497,27 @@ int log_read_dir(drive_log_t *g, const char *path, char *err, size_t errlen)
         snprintf(err, errlen, "%s: empty or not an lslam log", file);
         rc = -1;
     }
+    size_t scans = 0;
+    for (size_t i = 0; i < g->n_ev; i++) scans += g->ev[i].kind == 'O';
+    if (rc == 0 && (scans == 0 || scans == g->n_ev)) {
+        snprintf(err, errlen, "%s: %s: no drive to run", file,
+                 g->n_ev == 0 ? "a header and no record" : scans == 0 ? "no scan (O record)" : "no odometry (C record)");
+        rc = -1;
+    }
     if (rc != 0) {
         log_free(g);
         return rc;
     }
     /* optional ground truth and map */
-    rc = read_side(g, dir, "truth.txt", truth_line, err, errlen);
+    unsigned beyond = 0;
+    rc = read_side(g, dir, "truth.txt", truth_line, &beyond, err, errlen);
+    if (rc == 0 && beyond != 0) {
+        snprintf(err, errlen, "%s: cut short of its truth: its last record is at %" PRId64 " us, truth.txt goes on "
+                 "from line %u", file, g->ev[g->n_ev - 1].t_us, beyond);
+        rc = -1;
+    }
     if (rc == 0) {
-        rc = read_side(g, dir, "landmarks.txt", landmark_line, err, errlen);
+        rc = read_side(g, dir, "landmarks.txt", landmark_line, NULL, err, errlen);
     }
     if (rc != 0) {
         log_free(g);

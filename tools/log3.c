@@ -345,7 +345,11 @@ static int read_truth(drive3_t *d, const char *dir, char *err, size_t errlen)
         double v[12];
         if (tp_i64(&s, &t) != 0 || tp_f64s(&s, v, 12) != 0 || !tp_end(s)) {
             rc = tp_fail(&c, "expected 'T_US x y z r00 .. r22'");
-        } else if (k >= d->n || t != d->t_us[k]) {
+        } else if (k >= d->n) {
+            snprintf(err, errlen, "%s/log.txt: cut short of its truth: it ends after its %zu steps, %s goes on from "
+                     "line %ld", dir, d->n, p, c.line);
+            rc = -1;
+        } else if (t != d->t_us[k]) {
             rc = tp_fail(&c, "one truth line per step, at its control's time");
         } else {
             memcpy(d->p[k], v, sizeof(d->p[0]));

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 
 #include "common.h"
@@ -18,6 +19,7 @@
 
 #include "can/candump.h"
 #include "lcm/lcm_msgs.h"
+#include "lslam_msg_drive_t.h"
 #include "lslam_msg_features_t.h"
 #include "lslam_msg_planar_lidar_t.h"
 #include "pipeline.h"
@@ -57,8 +59,43 @@ static int write_event(lcm_eventlog_t *log, const char *channel, int64_t t_us, v
     return lcm_eventlog_write_event(log, &ev);
 }
 
-int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path, const char *iface,
-                const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err, size_t errlen)
+int drive_text(const drive_log_t *g, char **text)
+{
+    lslam_params_t prm;
+    run_params_for_log(g, LSLAM_FILTER_LSLAM, 1, &prm);
+    const double start[3] = {g->meta.start_x, g->meta.start_y, g->meta.start_phi};
+    size_t len = 0;
+    FILE *fp = open_memstream(text, &len);
+    if (fp == NULL) return -1;
+    const int w = conf_write_drive(fp, &g->meta, &prm, start);
+    if (fclose(fp) != 0 || w != 0) {
+        free(*text);
+        *text = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+/* the drive's settings as the log's first event (drive_t) */
+static int write_drive(lcm_eventlog_t *log, const drive_log_t *g, const char *source, int64_t t_us)
+{
+    char *text = NULL;
+    if (drive_text(g, &text) != 0) return -1;
+    lslam_msg_drive_t m = {t_us, (char *)source, text};
+    const int len = lslam_msg_drive_t_encoded_size(&m);
+    void *buf = malloc((size_t)len);
+    int rc = -1;
+    if (buf != NULL && lslam_msg_drive_t_encode(buf, 0, len, &m) == len) {
+        rc = write_event(log, LSLAM_DRIVE_CHANNEL, t_us, buf, len);
+    }
+    free(buf);
+    free(text);
+    return rc;
+}
+
+int convert_log(const drive_log_t *g, const char *source, const char *can_path, const char *lcm_path,
+                const char *iface, const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err,
+                size_t errlen)
 {
     memset(info, 0, sizeof(*info));
     if (g->meta.car.motion != LSLAM_MOTION_CAR) {
@@ -84,6 +121,10 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
     static float fr[LSLAM_LCM_MAX_FEATURES], fb[LSLAM_LCM_MAX_FEATURES], fs[LSLAM_LCM_MAX_FEATURES];
     static uint8_t buf[64 * 1024];
     int rc = 0;
+    if (write_drive(lcm, g, source, g->n_ev > 0 && g->ev[0].t_us > 0 ? g->ev[0].t_us : 0) != 0) {
+        snprintf(err, errlen, "cannot write the LCM log %s", lcm_path);
+        rc = -1;
+    }
     for (size_t i = 0; i < g->n_ev && rc == 0; i++) {
         const log_event_t *e = &g->ev[i];
         if (e->t_us < 0) {
@@ -147,6 +188,10 @@ int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path
         rc = -1;
     }
     lcm_eventlog_destroy(lcm);
+    if (rc != 0) { /* no half-written output left behind */
+        remove(can_path);
+        remove(lcm_path);
+    }
     return rc;
 }
 
@@ -185,6 +230,7 @@ static int write_events(const drive_log_t *g, const char *path, char *err, size_
     }
     if (fclose(fp) != 0) {
         snprintf(err, errlen, "cannot write %s", path);
+        remove(path);
         return -1;
     }
     return 0;
@@ -235,7 +281,10 @@ int cmd_convert(int argc, char **argv)
             dp = &d3;
         }
         const int wr = drive3_write_events(dp, &prm3, events, err3, sizeof(err3));
-        if (wr != 0) fprintf(stderr, "lslam convert: %s\n", err3);
+        if (wr != 0) {
+            fprintf(stderr, "lslam convert: %s\n", err3);
+            remove(events);
+        }
         else printf("wrote %s (the 6-DoF drive for the firmware test image: %zu steps, %zu observations)\n", events,
                     dp->n, dp->n_obs);
         if (starry) starry_free(&sn);
@@ -260,8 +309,8 @@ int cmd_convert(int argc, char **argv)
         return 1;
     }
     convert_info_t ci;
-    const int r = convert_log(&g, can, lcm, iface ? iface : "can0", lch ? lch : "LIDAR", fch ? fch : "FEATURES", &ci,
-                              err, sizeof(err));
+    const int r = convert_log(&g, ds != NULL ? ds : logdir, can, lcm, iface ? iface : "can0", lch ? lch : "LIDAR",
+                              fch ? fch : "FEATURES", &ci, err, sizeof(err));
     if (r != 0) {
         fprintf(stderr, "lslam convert: %s\n", err);
         log_free(&g);
@@ -277,8 +326,9 @@ int cmd_convert(int argc, char **argv)
         }
         printf("wrote %s (the drive for the firmware test image)\n", events);
     }
-    printf("replay it: lslam replay --can %s --lcm %s --start %.17g,%.17g,%.17g%s%s\n", can, lcm, g.meta.start_x,
-           g.meta.start_y, g.meta.start_phi, ds ? " --config " : "", ds ? ds : "");
+    printf("replay it: lslam replay --can %s --lcm %s\n  (the drive's settings and its start pose %.17g,%.17g,%.17g are "
+           "in the LCM log: drive_t on %s)\n", can, lcm, g.meta.start_x, g.meta.start_y, g.meta.start_phi,
+           LSLAM_DRIVE_CHANNEL);
     log_free(&g);
     return 0;
 }
@@ -301,6 +351,46 @@ static const cli_opt_t k_replay_opts[] = {
     FILTER_TUNING_OPTS,
 };
 
+/* The LCM event log read with LCM's own reader, checked: that reader returns NULL alike at the
+ * end of the file, at a last event cut short and at bytes that are no event, and skips bytes
+ * before an event's sync word without a word. lcm_next() compares the file's position before and
+ * after each event with the event's size: 1 with *ev, 0 at the end of the file, -1 where the file
+ * holds bytes that are not whole events (err: FILE: offset N: ...). */
+typedef struct {
+    lcm_eventlog_t *log;
+    const char *path;
+    long size;     /* the file's size */
+    size_t events; /* events read */
+} lcm_in_t;
+
+static int lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t errlen)
+{
+    const long at = ftell(in->log->f);
+    *ev = lcm_eventlog_read_next_event(in->log);
+    if (*ev == NULL) {
+        if (at == in->size) return 0;
+        if (in->events == 0) {
+            snprintf(err, errlen, "%s: not an LCM event log (no whole event in its %ld bytes)", in->path, in->size);
+        } else {
+            snprintf(err, errlen, "%s: offset %ld: the log is cut short or damaged there: its last %ld bytes are no "
+                     "whole LCM event (%zu events before them were replayed)", in->path, at, in->size - at, in->events);
+        }
+        return -1;
+    }
+    /* sync word, event number, time, two lengths, then the channel and the data */
+    const long len = 28L + (long)(*ev)->channellen + (long)(*ev)->datalen;
+    const long start = ftell(in->log->f) - len;
+    if (start != at) {
+        snprintf(err, errlen, "%s: offset %ld: %ld bytes that are no LCM event before the event at offset %ld",
+                 in->path, at, start - at, start);
+        lcm_eventlog_free_event(*ev);
+        *ev = NULL;
+        return -1;
+    }
+    in->events++;
+    return 1;
+}
+
 /* the next CAN frame of the candump log: 1, 0 at the end, -1 on a bad line (err FILE:LINE) */
 static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size_t *cap, int64_t *t,
                       lslam_can_frame_t *f, char *err, size_t errlen)
@@ -318,6 +408,44 @@ static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size
         }
         return 1;
     }
+}
+
+int replay_find_drive(const char *lcm_path, const char *channel, live_conf_t *lc, char *source, size_t source_cap,
+                      char *err, size_t errlen)
+{
+    lcm_eventlog_t *log = lcm_eventlog_create(lcm_path, "r");
+    if (log == NULL) {
+        snprintf(err, errlen, "cannot read %s: %s", lcm_path, strerror(errno));
+        return -1;
+    }
+    int rc = 0;
+    size_t events = 0;
+    lcm_eventlog_event_t *ev;
+    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        events++;
+        if (strcmp(ev->channel, channel) == 0) {
+            lslam_msg_drive_t m;
+            char label[600];
+            snprintf(label, sizeof(label), "%s: event %" PRId64 " (drive_t on %s)", lcm_path, ev->eventnum, channel);
+            if (lslam_msg_drive_t_decode(ev->data, 0, ev->datalen, &m) != ev->datalen) {
+                snprintf(err, errlen, "%s: not a drive_t", label);
+                rc = -1;
+            } else {
+                rc = conf_live_text(label, m.config, lc, err, errlen) == 0 ? 1 : -1;
+                snprintf(source, source_cap, "%s", m.source);
+                lslam_msg_drive_t_decode_cleanup(&m);
+            }
+        }
+        lcm_eventlog_free_event(ev);
+    }
+    if (events == 0) {
+        const long size = fseek(log->f, 0, SEEK_END) == 0 ? ftell(log->f) : -1;
+        if (size == 0) snprintf(err, errlen, "%s: empty: no LCM event in it", lcm_path);
+        else snprintf(err, errlen, "%s: not an LCM event log (no whole event in its %ld bytes)", lcm_path, size);
+        rc = -1;
+    }
+    lcm_eventlog_destroy(log);
+    return rc;
 }
 
 int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,
@@ -339,11 +467,14 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         return -1;
     }
     lcm_eventlog_t *lcm = lcm_eventlog_create(o->lcm_path, "r");
-    if (lcm == NULL) {
+    struct stat sb;
+    if (lcm == NULL || fstat(fileno(lcm->f), &sb) != 0) {
+        snprintf(err, errlen, "cannot read %s: %s", o->lcm_path, strerror(errno));
+        if (lcm != NULL) lcm_eventlog_destroy(lcm);
         fclose(can);
-        snprintf(err, errlen, "cannot read %s", o->lcm_path);
         return -1;
     }
+    lcm_in_t in = {lcm, o->lcm_path, (long)sb.st_size, 0};
     lslam_runner_t *rn = calloc(1, sizeof(*rn));
     lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
     lslam_lidar_msg_t *lm = calloc(1, sizeof(*lm));
@@ -363,7 +494,17 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     int64_t ct = 0;
     lslam_can_frame_t cf;
     int have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
-    ev = lcm_eventlog_read_next_event(lcm);
+    if (have_can < 0) goto out;
+    if (have_can == 0) {
+        snprintf(err, errlen, "%s: no CAN frame in it (an empty candump log)", o->can_path);
+        goto out;
+    }
+    if (in.size == 0) {
+        snprintf(err, errlen, "%s: empty: no LCM event in it", o->lcm_path);
+        goto out;
+    }
+    /* a log damaged at its start is refused; one cut short later is replayed up to the cut */
+    if (lcm_next(&in, &ev, err, errlen) != 1) goto out;
     const double wall0 = now_s();
     int64_t log0 = INT64_MIN;
     double acc = 0.0;
@@ -395,11 +536,13 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
                 } else {
                     (void)lslam_pipeline_features(pl, fm, ev->timestamp);
                 }
+            } else if (o->drive_channel != NULL && strcmp(ev->channel, o->drive_channel) == 0) {
+                info->lcm_drive++;
             } else {
                 info->lcm_other++;
             }
             lcm_eventlog_free_event(ev);
-            ev = lcm_eventlog_read_next_event(lcm);
+            if (lcm_next(&in, &ev, info->input_error, sizeof(info->input_error)) < 0) ev = NULL;
         } else {
             (void)lslam_pipeline_can(pl, &cf, ct);
             have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
@@ -440,12 +583,23 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             }
         }
     }
+    info->lcm_events = in.events;
+    info->runner = *lslam_runner_counters(rn);
+    if (info->runner.odometry_fed == 0) {
+        snprintf(err, errlen, "%s: no odometry sample in its %u CAN frames (%u of other units' ids; data/vehicle.dbc "
+                 "has the wheel speed and steering frames)", o->can_path, pl->can.cnt.frames, pl->cnt.can_foreign);
+        goto out;
+    }
+    if (info->runner.scans_fed == 0) {
+        snprintf(err, errlen, "%s: no laser scan on channel %s or %s in its %zu events", o->lcm_path, o->lidar_channel,
+                 o->features_channel, in.events);
+        goto out;
+    }
     res->pos_err_mean = res->pos_err_max = res->pos_err_final = res->feat_err_mean = NAN;
     res->nees_mean = res->nees_median = NAN;
     res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
     res->cnt = *lslam_counters(f);
     res->landmarks = lslam_landmark_count(f, lslam_best_particle(f));
-    info->runner = *lslam_runner_counters(rn);
     info->can = pl->can.cnt;
     info->pipeline = pl->cnt;
     rc = 0;
@@ -476,29 +630,58 @@ int cmd_replay(int argc, char **argv)
         fprintf(stderr, "lslam replay: give --can F.log and --lcm F.lcmlog\n");
         return 2;
     }
+    /* the settings: --config (a name or a file: a dataset's or the live process's), else the ones
+     * the log carries (drive_t, written by convert and by live); never a silent default */
     const char *cfg = cli_get(&v, k_replay_opts, N, "config");
+    static live_conf_t lc;
+    char err[1024];
+    char used[1400];
+    if (cfg != NULL) {
+        char path[700];
+        int is_ds = 0;
+        if (conf_resolve(cfg, path, sizeof(path)) != 0) {
+            fprintf(stderr, "lslam replay: --config %s: the path is too long\n", cfg);
+            return 2;
+        }
+        if (conf_any(path, &lc, &is_ds, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam replay: %s\n", err);
+            return 1;
+        }
+        snprintf(used, sizeof(used), "%s (--config; %s)", path, is_ds ? "a dataset's settings" : "a live configuration");
+    } else {
+        char source[256];
+        const int fd = replay_find_drive(o.lcm_path, LSLAM_DRIVE_CHANNEL, &lc, source, sizeof(source), err, sizeof(err));
+        if (fd < 0) {
+            fprintf(stderr, "lslam replay: %s\n", err);
+            return 1;
+        }
+        if (fd == 0) {
+            fprintf(stderr, "lslam replay: %s carries no drive settings (no lslam_msg.drive_t on %s: lslam convert and "
+                            "lslam live record one): give --config NAME|FILE (victoria-park, car-park, planar-paper, "
+                            "live, or a file)\n", o.lcm_path, LSLAM_DRIVE_CHANNEL);
+            return 1;
+        }
+        snprintf(used, sizeof(used), "the log's own (drive_t from %s)", source);
+    }
     drive_log_t g;
     memset(&g, 0, sizeof(g));
-    double fit_m;
-    char err[1024];
-    if (conf_dataset(cfg ? cfg : "victoria-park", &g.meta, &fit_m, err, sizeof(err)) != 0) {
-        fprintf(stderr, "lslam replay: %s\n", err);
-        return 1;
-    }
+    g.meta = lc.meta;
     o.detector = g.meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES;
     const char *s = cli_get(&v, k_replay_opts, N, "filter");
     lslam_filter_kind_t kind = LSLAM_FILTER_LSLAM;
-    if (s != NULL && lslam_filter_parse(s, &kind) != LSLAM_OK) {
-        fprintf(stderr, "lslam replay: unknown filter '%s'\n", s);
+    if (lslam_filter_parse(s != NULL ? s : lc.filter, &kind) != LSLAM_OK) {
+        fprintf(stderr, "lslam replay: unknown filter '%s'\n", s != NULL ? s : lc.filter);
         return 2;
     }
-    uint64_t u = 20;
+    uint64_t u = lc.particles;
     if ((s = cli_get(&v, k_replay_opts, N, "particles")) && cli_u64("replay", "particles", s, 1, LSLAM_MAX_PARTICLES, &u))
         return 2;
     run_params_for_log(&g, kind, (uint16_t)u, &o.prm);
+    o.prm.max_updates = (uint16_t)lc.max_updates;
     if (apply_tuning("replay", &v, k_replay_opts, N, &o.prm) != 0) return 2;
-    o.seed = 1;
+    o.seed = lc.seed;
     if ((s = cli_get(&v, k_replay_opts, N, "seed")) && cli_u64("replay", "seed", s, 0, UINT64_MAX, &o.seed)) return 2;
+    memcpy(o.start, lc.start, sizeof(o.start));
     if ((s = cli_get(&v, k_replay_opts, N, "start")) != NULL) {
         size_t k = 0;
         if (cli_f64_list("replay", "start", s, -1e7, 1e7, o.start, 3, &k) != 0 || k != 3) {
@@ -506,12 +689,17 @@ int cmd_replay(int argc, char **argv)
             return 2;
         }
     }
-    uint64_t wms = 50;
+    uint64_t wms = lc.window_ms;
     if ((s = cli_get(&v, k_replay_opts, N, "window-ms")) && cli_u64("replay", "window-ms", s, 0, 60000, &wms)) return 2;
     o.window_us = (int64_t)wms * 1000;
     o.realtime = cli_has(&v, k_replay_opts, N, "realtime");
-    o.lidar_channel = (s = cli_get(&v, k_replay_opts, N, "lidar-channel")) ? s : "LIDAR";
-    o.features_channel = (s = cli_get(&v, k_replay_opts, N, "features-channel")) ? s : "FEATURES";
+    o.lidar_channel = (s = cli_get(&v, k_replay_opts, N, "lidar-channel")) ? s : lc.lidar_channel;
+    o.features_channel = (s = cli_get(&v, k_replay_opts, N, "features-channel")) ? s : lc.features_channel;
+    o.drive_channel = LSLAM_DRIVE_CHANNEL;
+    printf("config: %s\n  detector %s, %s, %u particles, seed %" PRIu64 ", start %.6g,%.6g,%.6g, window %u ms, "
+           "max_updates %u\n", used, o.detector == LSLAM_DETECTOR_REFLECTORS ? "reflectors" : "trees",
+           lslam_filter_name(kind), (unsigned)u, o.seed, o.start[0], o.start[1], o.start[2], (unsigned)wms,
+           (unsigned)o.prm.max_updates);
     const char *tp = cli_get(&v, k_replay_opts, N, "trajectory");
     const char *jp = cli_get(&v, k_replay_opts, N, "json");
     if (tp != NULL && (o.trajectory = fopen(tp, "w")) == NULL) {
@@ -541,14 +729,15 @@ int cmd_replay(int argc, char **argv)
     print_run_summary(stdout, lslam_filter_name(kind), (unsigned)u, &r, NAN);
     const lslam_can_odom_counters_t *c = &info.can;
     const lslam_runner_counters_t *q = &info.runner;
-    printf("  CAN: %u frames, %u odometry samples, %u steering; refused: %u unknown id, %u bad length, %u error, %u "
-           "remote, %u extended, %u out of range, %u invalid, %u time backwards, %u no steering, %u stale; %u counter "
-           "gaps\n", c->frames, c->samples, c->steering, c->unknown_id, c->bad_length, c->error_frames, c->remote,
-           c->extended, c->out_of_range, c->invalid, c->time_backwards, c->no_steering, c->stale, c->counter_gaps);
+    printf("  CAN: %u frames, %u odometry samples, %u steering; %u of other units (ids not in data/vehicle.dbc: %u "
+           "standard, %u extended; passed by); refused: %u bad length, %u error, %u remote, %u out of range, %u "
+           "invalid, %u time backwards, %u no steering, %u stale; %u counter gaps\n", c->frames, c->samples,
+           c->steering, info.pipeline.can_foreign, c->unknown_id, c->extended, c->bad_length, c->error_frames,
+           c->remote, c->out_of_range, c->invalid, c->time_backwards, c->no_steering, c->stale, c->counter_gaps);
     printf("  laser: %u scans through the detector, %u feature scans, %u refused by the detector, %u features over "
-           "capacity; LCM: %zu malformed, %zu on other channels\n", info.pipeline.lidar_scans,
-           info.pipeline.feature_scans, info.pipeline.bad_scans, info.pipeline.obs_dropped, info.lcm_bad,
-           info.lcm_other);
+           "capacity; LCM: %zu events (%zu drive settings), %zu malformed, %zu on other channels\n", info.pipeline.lidar_scans,
+           info.pipeline.feature_scans, info.pipeline.bad_scans, info.pipeline.obs_dropped, info.lcm_events, info.lcm_drive,
+           info.lcm_bad, info.lcm_other);
     printf("  runner: %u odometry and %u scans fed; %u late, %u duplicates, %u full, %u forced, %u refused by the "
            "filter\n", q->odometry_fed, q->scans_fed, q->late, q->duplicates, q->full, q->forced, q->refused);
     int ret = 0;
@@ -569,6 +758,10 @@ int cmd_replay(int argc, char **argv)
                              (uint32_t)info.lcm_bad + info.filter_refused;
     if (refused > 0) {
         fprintf(stderr, "lslam replay: %u inputs were refused (counters above)\n", refused);
+        ret = 1;
+    }
+    if (info.input_error[0] != '\0') {
+        fprintf(stderr, "lslam replay: %s\n", info.input_error);
         ret = 1;
     }
     run_result_free(&r);

@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "can/can_odom.h"
+#include "conf.h"
 #include "log.h"
 #include "pipeline.h"
 #include "run.h"
@@ -13,10 +14,19 @@ typedef struct {
     size_t frames, lidar, features;
 } convert_info_t;
 
-/* write drive g as a candump log (odometry as the DBC's frames) and an LCM event log (scans
- * with raw laser as planar_lidar_t, the others as features_t); 0, or -1 with err */
-int convert_log(const drive_log_t *g, const char *can_path, const char *lcm_path, const char *iface,
-                const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err, size_t errlen);
+/* the LCM channel of the drive's settings (lslam_msg.drive_t) */
+#define LSLAM_DRIVE_CHANNEL "LSLAM_DRIVE"
+
+/* the settings of drive g as a configuration's lines (conf_write_drive: what its drive_t
+ * carries); 0 with *text (free it), or -1 */
+int drive_text(const drive_log_t *g, char **text);
+
+/* write drive g as a candump log (odometry as the DBC's frames) and an LCM event log: first its
+ * settings (drive_t, from `source`: a dataset's or a log's name), then the scans with raw laser as
+ * planar_lidar_t, the others as features_t; 0, or -1 with err */
+int convert_log(const drive_log_t *g, const char *source, const char *can_path, const char *lcm_path,
+                const char *iface, const char *lidar_ch, const char *feat_ch, convert_info_t *info, char *err,
+                size_t errlen);
 
 typedef struct {
     const char *can_path, *lcm_path;
@@ -26,6 +36,7 @@ typedef struct {
     double start[3];
     int64_t window_us;
     lslam_detector_t detector;
+    const char *drive_channel; /* the drive's settings (drive_t; counted, not fed), or NULL */
     int realtime;
     FILE *trajectory; /* TUM after every scan (optional) */
 } replay_opts_t;
@@ -34,9 +45,18 @@ typedef struct {
     lslam_can_odom_counters_t can;
     lslam_pipeline_counters_t pipeline;
     lslam_runner_counters_t runner;
-    size_t lcm_bad, lcm_other;
+    size_t lcm_events, lcm_bad, lcm_other, lcm_drive;
     uint32_t filter_refused;
+    char input_error[512]; /* "" or where the LCM log stopped being whole (a log cut short): the
+                              run covers the events before it and must still fail */
 } replay_info_t;
+
+/* the drive's settings recorded in an LCM log (its first drive_t on channel): 1 with *lc (a live
+ * configuration's, its defaults where the record is silent) and the record's source, 0 when the
+ * log has none, -1 with err (a record that does not decode or whose settings are refused: the
+ * error names the event) */
+int replay_find_drive(const char *lcm_path, const char *channel, live_conf_t *lc, char *source, size_t source_cap,
+                      char *err, size_t errlen);
 
 /* the two logs through the live process's pipeline and runner, in arrival order */
 int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,

@@ -409,7 +409,8 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
         }
         return make_post_map(c);
     }
-    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap, planar-diffdrive)", name);
+    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap, planar-diffdrive; 6-DoF: "
+                          "3d-noloop, 3d-loop32, 3d-loop64)", name);
     return -1;
 }
 

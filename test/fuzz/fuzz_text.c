@@ -14,6 +14,14 @@
 
 static char g_dir[64];
 
+/* the scratch folder goes when the run ends */
+static void remove_dir(void)
+{
+    char cmd[128];
+    snprintf(cmd, sizeof(cmd), "rm -rf %s", g_dir);
+    if (system(cmd) != 0) fprintf(stderr, "fuzz_text: cannot remove %s\n", g_dir);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -22,6 +30,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         char cmd[128];
         snprintf(cmd, sizeof(cmd), "mkdir -p %s", g_dir);
         if (system(cmd) != 0) abort();
+        atexit(remove_dir);
     }
     char path[128];
     snprintf(path, sizeof(path), "%s/log.txt", g_dir);
