@@ -113,10 +113,12 @@ $(PORT_LIB): $(PORT_OBJ) $(PORT_GEN_OBJ) $(LCMGEN_OBJ)
 # regenerate the DBC's C code (needs cantools: sh scripts/setup.sh installs it in build/venv)
 VENV ?= $(BUILD)/venv
 CANTOOLS_VERSION := 45.1.0
-venv: $(VENV)/.cantools-$(CANTOOLS_VERSION)
-$(VENV)/.cantools-$(CANTOOLS_VERSION):
+# (scipy: scripts/datasets.py reads the datasets' original MAT files; test/datasets.sh)
+VENV_STAMP := $(VENV)/.cantools-$(CANTOOLS_VERSION)-scipy
+venv: $(VENV_STAMP)
+$(VENV_STAMP):
 	python3 -m venv $(VENV)
-	$(VENV)/bin/pip install -q cantools==$(CANTOOLS_VERSION) lcm==1.5.3 matplotlib
+	$(VENV)/bin/pip install -q cantools==$(CANTOOLS_VERSION) lcm==1.5.3 matplotlib scipy
 	@touch $@
 .PHONY: venv
 can-gen: venv

@@ -20,7 +20,11 @@ if [ "$rc" -ne 0 ]; then
     exit 1
 fi
 # the dumps in scan order (cg.1, cg.2, ...), each beside what its step did
-n=$(ls "$T" | grep -c '^cg\.[0-9]')
+n=$(ls "$T" | grep -c '^cg\.[0-9]' || true)
+if [ "$n" -eq 0 ]; then
+    echo "step-instructions: '$B run $*' dumped no scan step (the planar runs through the runner dump their steps: lslam run LOG | --dataset NAME; for a 6-DoF run count the whole process: valgrind --tool=callgrind $B run ...)" >&2
+    exit 1
+fi
 i=1
 while [ "$i" -le "$n" ]; do sed -n 's/^summary: //p' "$T/cg.$i"; i=$((i + 1)); done >"$T/counts"
 paste -d ' ' "$T/counts" "$T/info" >"$T/bystep"

@@ -58,8 +58,12 @@ filters_on "$T/drive" planar-paper bound 451
 rbound() { case $1 in lslam) echo 0.36;; lslam-exact) echo 0.32;; lslam-paper) echo 0.52;; fastslam1) echo 0.17;; *) echo 0.1;; esac; }
 filters_on "$T/robot" planar-diffdrive rbound 1416
 # the picture and the demo
-"$BIN" run --filter lslam --particles 4 --plot "$T/p.svg" "$T/drive" >/dev/null && grep -q '<svg' "$T/p.svg" \
-    && ok "run --plot writes an SVG" || nok "run --plot"
+# (it says where it drew; the legend draws the point series as points: the landmarks' circle and
+# crosses, the paths' lines)
+"$BIN" run --filter lslam --particles 4 --plot "$T/p.svg" "$T/drive" >"$T/p.out" && grep -q '<svg' "$T/p.svg" \
+    && grep -q "^picture: $T/p.svg" "$T/p.out" && grep -q '<circle cx="[0-9]*" cy="[0-9]*" r="3" fill="none" stroke="#d62728"/>' "$T/p.svg" \
+    && grep -q '<line x1=[^>]*stroke="#000"' "$T/p.svg" && grep -q '<path d="M[0-9]* [0-9]*l6 6m0 -6l-6 6" stroke="#000"' "$T/p.svg" \
+    && ok "run --plot writes an SVG, says so, and its legend draws each series as it is drawn" || nok "run --plot"
 "$BIN" demo --out "$T/demo" >"$T/demo.out" 2>&1 && grep -q "position error" "$T/demo.out" && [ -s "$T/demo/demo.svg" ] \
     && ok "demo prints the errors and writes a picture" || nok "demo"
 # bench: JSON of the documented schema
@@ -88,6 +92,7 @@ done
     && ok "bench --scenario 3d-noloop writes the table, ratios, iso-accuracy and JSON" || { nok "bench 3-D"; cat "$T/b3.out"; }
 "$BIN" run --scenario 3d-loop32 --particles 4 --json "$T/r3.json" --plot "$T/r3.svg" >/dev/null 2>&1 \
     && grep -q '"loop_closure_error_m": ' "$T/r3.json" && grep -q 'top (x-y)' "$T/r3.svg" && grep -q 'z \[m\]' "$T/r3-xz.svg" \
+    && grep -q '3d-loop32, top (x-y) view: lslam (6-DoF), 4 particles, mean error [0-9.]* m, [0-9.]* deg' "$T/r3.svg" \
     && ok "run --scenario 3d-loop32 reports the error at the loop's closure and draws the top and side views" \
     || nok "run 3-D json / plot"
 "$BIN" run --scenario 3d-loop32 --filter paper >/dev/null 2>&1; [ $? -eq 2 ] && ok "run --scenario: an unknown 6-DoF filter is refused" \
@@ -128,17 +133,23 @@ else
     nok "car-park run failed"; cat "$T/cp.out"
 fi
 # Car Park with the smoothers (docs/algorithm.md 8): the same run, the JSON's "smoothed" object
-# and the batch path in the picture; measured on this seed: smoothed 0.142 m, batch reference
-# 0.132 m aligned (bound: 2x)
+# and the batch path in the picture; measured on this seed: smoothed 0.065 m, batch reference
+# 0.053 m aligned over the fixes outside the nodes' gaps (0.142 / 0.132 m when the gaps were
+# interpolated across) (bound: 2x)
 if "$BIN" run --dataset car-park --particles 4 --seed 1 --smooth --json "$T/cps.json" --plot "$T/cps.svg" \
     >"$T/cps.out" 2>&1; then
     s=$(sed -n 's/.*"smoothed": {"position_error_m": {"mean": \([-0-9.e+]*\).*/\1/p' "$T/cps.json")
     b=$(jnum "$T/cps.json" batch_position_error_m)
-    if awk -v s="$s" -v b="$b" 'BEGIN { exit !(s != "" && b != "" && s < 0.30 && b < 0.27) }' \
-        && grep -q 'batch reference' "$T/cps.svg"; then
-        ok "car-park --smooth: smoothed $s m, batch $b m aligned (bounds 0.30 / 0.27 m)"
+    gaps=$(sed -n 's/.*"gaps": \([0-9]*\), "gps_fixes": [0-9]*, "gps_fixes_in_gaps": \([0-9]*\).*/\1 \2/p' "$T/cps.json")
+    lines=$(grep -c '<polyline[^>]*stroke="#ff7f0e"' "$T/cps.svg")
+    # the smoother's nodes (scans with observations) have gaps of up to 3.85 s: not interpolated
+    # across (the fixes there left out, said), the batch path drawn broken there
+    if awk -v s="$s" -v b="$b" 'BEGIN { exit !(s != "" && b != "" && s < 0.13 && b < 0.11) }' \
+        && grep -q 'batch reference' "$T/cps.svg" && [ "${gaps%% *}" -gt 0 ] && [ "${gaps#* }" -gt 0 ] \
+        && [ "$lines" -eq $((${gaps%% *} + 1)) ] && grep -q "fell in the ${gaps%% *} gaps of more than 1 s" "$T/cps.out"; then
+        ok "car-park --smooth: smoothed $s m, batch $b m aligned (bounds 0.13 / 0.11 m); gaps and fixes left out: $gaps; batch path in $lines pieces"
     else
-        nok "car-park --smooth: smoothed '$s' m, batch '$b' m aligned (bounds 0.30 / 0.27 m)"; cat "$T/cps.out"
+        nok "car-park --smooth: smoothed '$s' m, batch '$b' m aligned (bounds 0.13 / 0.11 m); gaps '$gaps', $lines pieces"; cat "$T/cps.out"
     fi
 else
     nok "car-park --smooth run failed"; cat "$T/cps.out"

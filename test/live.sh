@@ -58,7 +58,7 @@ fi
 # theirs, the counters; the picture is checked pixel by pixel
 PY=$BUILD/venv/bin/python
 if [ -x "$PY" ] && "$PY" -c 'import lcm, matplotlib' 2>/dev/null; then
-    if LSLAM_LCMGEN_PY="$BUILD/lcmgen-py" "$PY" tools/viewer/lslam_view.py --log "$T/out.lcmlog" --out "$T/view.png" >"$T/view.out" 2>&1 \
+    if BUILD="$BUILD" sh scripts/view.sh --log "$T/out.lcmlog" --out "$T/view.png" >"$T/view.out" 2>&1 \
         && "$PY" - "$T/view.png" >"$T/pix.out" 2>&1 <<'PYEOF'
 import sys
 import matplotlib.image as im

@@ -347,7 +347,7 @@ static void rigid_alignment(void **state)
         e[i][2] = 0;
     }
     eval_path_t ep;
-    assert_int_equal(eval_path_gps(g, 50, t, (const double(*)[3])e, 50, &ep), 0);
+    assert_int_equal(eval_path_gps(g, 50, t, (const double(*)[3])e, 50, EVAL_MAX_GAP_US, &ep), 0);
     assert_int_equal(ep.n, 50);
     assert_true(ep.aligned_mean < 1e-9);
     assert_true(ep.raw_mean > 3.0);
@@ -359,7 +359,46 @@ static void rigid_alignment(void **state)
     assert_true(eval_map(lm, 1, m, 1, ep.R, ep.t, 3.0, &matched) < 1e-9);
     assert_int_equal(matched, 1);
     /* too few overlapping fixes: refused */
-    assert_int_equal(eval_path_gps(g, 2, t, (const double(*)[3])e, 50, &ep), -1);
+    assert_int_equal(eval_path_gps(g, 2, t, (const double(*)[3])e, 50, EVAL_MAX_GAP_US, &ep), -1);
+}
+
+/* a path with a hole of 3 s between two samples (the smoothers' nodes skip scans without
+ * observations): the GPS fixes inside it are left out and counted, not compared with a straight
+ * line across the hole; a hole of exactly the limit is still interpolated */
+static void no_interpolation_across_a_gap(void **state)
+{
+    (void)state;
+    enum { N = 40 };
+    log_fix_t g[N];
+    int64_t t[N];
+    double e[N][3];
+    size_t n = 0;
+    for (int i = 0; i < N; i++) {
+        /* GPS every 0.5 s on a path that turns a corner inside the hole (t in (10, 13) s) */
+        g[i].t_us = 500000LL * i;
+        g[i].x = g[i].t_us < 11500000 ? 0.5 * g[i].t_us * 1e-6 : 5.75;
+        g[i].y = g[i].t_us < 11500000 ? 0.0 : 0.5 * (g[i].t_us - 11500000) * 1e-6;
+        g[i].valid = 1;
+        /* the estimate: exact, at the same times, none inside the hole */
+        if (g[i].t_us > 10000000 && g[i].t_us < 13000000) continue;
+        t[n] = g[i].t_us;
+        e[n][0] = g[i].x;
+        e[n][1] = g[i].y;
+        e[n][2] = 0;
+        n++;
+    }
+    eval_path_t ep;
+    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, n, EVAL_MAX_GAP_US, &ep), 0);
+    assert_int_equal(ep.left_out, 5); /* 10.5 .. 12.5 s */
+    assert_int_equal(ep.n, N - 5);
+    assert_true(ep.aligned_mean < 1e-9 && ep.raw_max < 1e-9);
+    /* interpolated across it (no limit), the corner is cut: an error that is the hole's */
+    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, n, INT64_MAX, &ep), 0);
+    assert_int_equal(ep.left_out, 0);
+    assert_true(ep.raw_max > 0.3);
+    /* a limit of exactly the hole (3 s) still interpolates it */
+    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, n, 3000000, &ep), 0);
+    assert_int_equal(ep.left_out, 0);
 }
 
 static int cmp_dbl(const void *a, const void *b)
@@ -387,7 +426,7 @@ static void aligned_error_statistics(void **state)
         e[i][2] = 0;
     }
     eval_path_t ep;
-    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, N, &ep), 0);
+    assert_int_equal(eval_path_gps(g, N, t, (const double(*)[3])e, N, EVAL_MAX_GAP_US, &ep), 0);
     double d[N], s = 0.0, s2 = 0.0;
     for (int i = 0; i < N; i++) {
         const double ax = ep.R[0] * e[i][0] + ep.R[1] * e[i][1] + ep.t[0];
@@ -415,6 +454,7 @@ int main(void)
         cmocka_unit_test(tree_detector_against_reference),
         cmocka_unit_test(gps_outlier_rule),
         cmocka_unit_test(rigid_alignment),
+        cmocka_unit_test(no_interpolation_across_a_gap),
         cmocka_unit_test(aligned_error_statistics),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);

@@ -472,9 +472,15 @@ static int run_sweep(const sim_config_t *base, grid_t *gr, const cli_vals_t *v, 
             snprintf(file, sizeof(file), "%s-N%u.svg", pp, gr->parts[p]);
             snprintf(title, sizeof(title), "%s: L-SLAM / FastSLAM 1.0 position error, N = %u, %zu runs per cell",
                      base->name, gr->parts[p], gr->runs);
-            double vals[64];
-            for (size_t i = 0; i < nv * ns; i++) vals[i] = rat[p * nv * ns + i].geo_mean;
-            if (svg_heatmap(file, title, rows, nv, cols, ns, vals, "green: L-SLAM better, red: FastSLAM 1.0 better") == 0)
+            double vals[64], lo[64], hi[64];
+            for (size_t i = 0; i < nv * ns; i++) {
+                vals[i] = rat[p * nv * ns + i].geo_mean;
+                lo[i] = rat[p * nv * ns + i].lo;
+                hi[i] = rat[p * nv * ns + i].hi;
+            }
+            if (svg_heatmap(file, title, rows, nv, cols, ns, vals, lo, hi,
+                            "green: L-SLAM better, red: FastSLAM 1.0 better (each cell: the ratio's geometric mean; "
+                            "grey with its 95 % interval: a cell whose interval holds 1 - no side shown)") == 0)
                 printf("picture: %s\n", file);
         }
     }

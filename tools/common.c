@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "common.h"
+#include "eval.h"
 #include "svg.h"
 
 lslam_filter_t *filter_alloc(void)
@@ -343,6 +344,11 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         if (r->has_gps)
             fprintf(fp, "  batch per GPS fix, aligned: median %.3f m, 90 %% %.3f m\n", r->bt_err_median,
                     r->bt_err_p90);
+        if (r->has_gps && r->sm_gaps > 0)
+            fprintf(fp, "  the smoothed figures use %zu GPS fixes; %zu fixes fell in the %zu gaps of more than %.0f s "
+                        "between the smoother's nodes (scans with observations) and are left out: the path is not "
+                        "interpolated across a gap\n", r->sm_gps_used, r->sm_gps_left_out, r->sm_gaps,
+                    (double)EVAL_MAX_GAP_US * 1e-6);
     }
     if (r->has_gps || !r->has_truth)
         fprintf(fp, "  resampled on %.1f %% of scans\n", r->resample_pct);
@@ -427,8 +433,9 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
         }
         fprintf(fp, "}, \"batch_position_error_raw_m\": {\"mean\": ");
         json_num(fp, r->bt_err_raw_mean);
-        fprintf(fp, "}, \"nodes\": %zu, \"observations\": %zu, \"landmarks\": %zu, \"solve_s\": ", r->sm_nodes,
-                r->sm_obs, r->sm_landmarks);
+        fprintf(fp, "}, \"nodes\": %zu, \"observations\": %zu, \"landmarks\": %zu, \"gaps\": %zu, \"gps_fixes\": %zu, "
+                    "\"gps_fixes_in_gaps\": %zu, \"solve_s\": ", r->sm_nodes, r->sm_obs, r->sm_landmarks, r->sm_gaps,
+                r->sm_gps_used, r->sm_gps_left_out);
         json_num(fp, r->sm_solve_s);
         fprintf(fp, "}");
     }

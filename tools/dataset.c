@@ -1,10 +1,12 @@
 #include "dataset.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "align.h"
 #include "conf.h"
@@ -30,7 +32,11 @@ typedef struct {
 static int nf_open(numfile_t *f, const char *root, const char *rel, char *err, size_t errlen)
 {
     memset(f, 0, sizeof(*f));
-    snprintf(f->path, sizeof(f->path), "%s/%s", root, rel);
+    if (root == NULL || rel[0] == '/') { /* a path of its own (--laser FILE) */
+        snprintf(f->path, sizeof(f->path), "%s", rel);
+    } else {
+        snprintf(f->path, sizeof(f->path), "%s/%s", root, rel);
+    }
     f->fp = fopen(f->path, "r");
     if (f->fp == NULL) {
         snprintf(err, errlen, "cannot read %s: %s (set --data DIR or LSLAM_DATA to the data root; docs/datasets.md)",
@@ -604,6 +610,18 @@ static int cmp_scan(const void *pa, const void *pb)
     return (x->t_us > y->t_us) - (x->t_us < y->t_us);
 }
 
+#define VP_RAW_ALL "victoria_park/text_from_mat/aa3_lsr2_raw.txt"
+#define VP_RAW_2000 "victoria_park/zaragoza_first2000_scans/sick_first2000_raw_uint16.txt"
+#define VP_REFERENCE "victoria_park/derived_detections/zt_detections.txt"
+
+/* root/rel exists (a file, or a symlink to one) */
+static int exists(const char *root, const char *rel)
+{
+    char p[PATH_MAX];
+    snprintf(p, sizeof(p), "%s/%s", root, rel);
+    return access(p, R_OK) == 0;
+}
+
 static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t *g, dataset_info_t *info, char *err,
                          size_t errlen)
 {
@@ -641,12 +659,27 @@ static int load_victoria(const dataset_opts_t *o, const char *root, drive_log_t 
     raw_of = calloc(n_scan + 1, 1);
     if (raw_of == NULL) goto out;
     if (o->source != DETECT_REFERENCE) {
-        const char *rel = o->laser ? o->laser : "victoria_park/zaragoza_first2000_scans/sick_first2000_raw_uint16.txt";
-        if (vp_raw(&a, o->laser ? "." : root, rel, stimes, n_scan, raw_of, info, err, errlen)) goto out;
+        /* the raw laser: --laser FILE, else the whole run's (scripts/datasets.py from aa3_lsr2.mat),
+         * else the first 2000 scans' export; with none, auto takes the reference detections */
+        const char *rel = o->laser ? o->laser : VP_RAW_ALL;
+        if (o->laser == NULL && !exists(root, rel)) rel = VP_RAW_2000;
+        if (o->laser != NULL || exists(root, rel) || o->source == DETECT_RAW) {
+            if (vp_raw(&a, o->laser ? NULL : root, rel, stimes, n_scan, raw_of, info, err, errlen)) goto out;
+        }
     }
-    if (o->source != DETECT_RAW) {
+    size_t without_raw = 0;
+    for (size_t k = 0; k < n_scan; k++) without_raw += !raw_of[k];
+    /* the reference detections: only for scans that have no raw laser (a root laid out from the
+     * whole raw laser needs none) */
+    if (o->source != DETECT_RAW && (without_raw > 0 || o->source == DETECT_REFERENCE)) {
+        if (!exists(root, VP_REFERENCE)) {
+            snprintf(err, errlen, "%s of the %zu scans have no raw laser here: they need the reference detections "
+                     "%s/%s (or the whole raw laser, %s/%s: scripts/datasets.py; docs/datasets.md)", without_raw == n_scan
+                     ? "all" : "some", n_scan, root, VP_REFERENCE, root, VP_RAW_ALL);
+            goto out;
+        }
         /* reference detections for the scans without raw laser: "idx t_ms range bearing diameter" */
-        if (nf_open(&f, root, "victoria_park/derived_detections/zt_detections.txt", err, errlen)) goto out;
+        if (nf_open(&f, root, VP_REFERENCE, err, errlen)) goto out;
         size_t next = 0; /* scans before this index have been added */
         while ((r = nf_next(&f, v, 5, 5, &got, err, errlen)) == 1) {
             if (v[0] < 1 || v[0] > (double)n_scan || v[0] != floor(v[0])) {
@@ -771,20 +804,23 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
     const int64_t t_end = o->duration_s > 0 ? t0 + s_to_us(o->duration_s) : INT64_MAX;
     if (merge(&a, g, t_end, info)) goto out;
     if (read_gps(g, root, "car_park/text/carpark_gps.txt", 1e6, err, errlen)) goto out;
-    /* surveyed beacons (kinematic GPS, 2 cm): the map's ground truth */
-    numfile_t fb;
-    if (nf_open(&fb, root, "car_park/text/carpark_beacons.txt", err, errlen)) goto out;
-    double vb[2];
-    int rb;
-    uint32_t id = 0;
-    while ((rb = nf_next(&fb, vb, 2, 2, &got, err, errlen)) == 1) {
-        if (log_add_landmark(g, vb[0], vb[1], id++)) {
-            rb = bad(&fb, err, errlen, "out of memory");
-            break;
+    /* surveyed beacons (kinematic GPS, 2 cm): the map's ground truth, optional (without them no
+     * map error is measured) */
+    if (exists(root, "car_park/text/carpark_beacons.txt")) {
+        numfile_t fb;
+        if (nf_open(&fb, root, "car_park/text/carpark_beacons.txt", err, errlen)) goto out;
+        double vb[2];
+        int rb;
+        uint32_t id = 0;
+        while ((rb = nf_next(&fb, vb, 2, 2, &got, err, errlen)) == 1) {
+            if (log_add_landmark(g, vb[0], vb[1], id++)) {
+                rb = bad(&fb, err, errlen, "out of memory");
+                break;
+            }
         }
+        nf_close(&fb);
+        if (rb < 0) goto out;
     }
-    nf_close(&fb);
-    if (rb < 0) goto out;
     snprintf(g->meta.scenario, sizeof(g->meta.scenario), "car-park");
     double fit_m;
     if (conf_dataset("car-park", &g->meta, &fit_m, err, errlen)) goto out;

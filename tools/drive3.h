@@ -69,6 +69,7 @@ typedef struct {
     double (*est)[3];
     double (*map)[3];
     size_t map_cap, n_map;
+    unsigned particles; /* for the pictures' titles (set by the caller) */
 } drive3_trace_t;
 
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory,

@@ -7,9 +7,10 @@
 #include "stats.h"
 
 int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const double (*xy)[3], size_t n,
-                  eval_path_t *e)
+                  int64_t max_gap_us, eval_path_t *e)
 {
     e->n = 0;
+    e->left_out = 0;
     e->raw_mean = e->raw_max = e->raw_final = NAN;
     e->aligned_mean = e->aligned_max = e->aligned_final = NAN;
     e->aligned_std = e->aligned_median = e->aligned_p90 = NAN;
@@ -27,6 +28,10 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
         const log_fix_t *g = &gps[i];
         if (!g->valid || g->t_us < t[0] || g->t_us > t[n - 1]) continue;
         while (k + 2 < n && t[k + 1] < g->t_us) k++;
+        if (t[k + 1] - t[k] > max_gap_us && g->t_us != t[k] && g->t_us != t[k + 1]) { /* inside a gap */
+            e->left_out++;
+            continue;
+        }
         const double span = (double)(t[k + 1] - t[k]);
         const double w = span > 0 ? (double)(g->t_us - t[k]) / span : 0.0;
         src[2 * m] = xy[k][0] + w * (xy[k + 1][0] - xy[k][0]);

@@ -7,8 +7,14 @@
 
 #include "log.h"
 
+/* a path is not interpolated across a gap longer than this between its samples (the smoothers'
+ * nodes are the scans with observations: Car Park has 3.85 s / 9.6 m between two); the GPS fixes
+ * inside such a gap are left out and counted */
+#define EVAL_MAX_GAP_US ((int64_t)1000000)
+
 typedef struct {
-    size_t n;               /* GPS fixes used (valid, inside the estimate's time span) */
+    size_t n;               /* GPS fixes used (valid, inside the estimate's time span, not in a gap) */
+    size_t left_out;        /* valid fixes inside the span that fell in a gap longer than max_gap_us */
     double raw_mean, raw_max, raw_final;             /* |estimate - GPS|, no alignment */
     double aligned_mean, aligned_max, aligned_final; /* after the rigid fit of the whole path */
     double aligned_std, aligned_median, aligned_p90;  /* over the fixes (sample std) */
@@ -16,10 +22,11 @@ typedef struct {
 } eval_path_t;
 
 /* the estimate path (t[i], xy[i][0..1], stride 3) linearly interpolated at the valid GPS fix
- * times inside [t[0], t[n-1]]; rigid alignment by Eigen::umeyama. 0 on success, -1 when fewer
- * than 3 fixes overlap the path. */
+ * times inside [t[0], t[n-1]], except in a gap of more than max_gap_us between two samples (those
+ * fixes counted in left_out); rigid alignment by Eigen::umeyama. 0 on success, -1 when fewer than 3
+ * fixes overlap the path. */
 int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const double (*xy)[3], size_t n,
-                  eval_path_t *e);
+                  int64_t max_gap_us, eval_path_t *e);
 
 /* map error: each true landmark to the nearest estimated one after x -> R x + t; the mean over
  * those within gate_m (*matched of n_lm). NaN when none matched. */

@@ -140,7 +140,8 @@ static const cli_opt_t k_run_opts[] = {
 /* the 6-DoF run's pictures: the path (truth, estimate) and the map (true landmarks, the heaviest
  * particle's) projected on the x-y plane (FILE) and the x-z plane (FILE with "-xz" before its
  * extension) */
-static int plot3(const char *file, const char *what, const char *filter, const drive3_t *d, const drive3_trace_t *tr)
+static int plot3(const char *file, const char *what, const char *filter, const drive3_t *d, const drive3_trace_t *tr,
+                 const drive3_result_t *r)
 {
     char side[4200];
     const char *dot = strrchr(file, '.');
@@ -175,8 +176,13 @@ static int plot3(const char *file, const char *what, const char *filter, const d
             {mp, nm, 2, SVG_CROSS, "#d62728", "map (heaviest particle)"},
             {ep, n, 2, SVG_LINE, "#1f77b4", "estimate"},
         };
-        char title[256];
-        snprintf(title, sizeof(title), "%s, %s (6-DoF): %s view", what, filter, plane == 0 ? "top (x-y)" : "side (x-z)");
+        char title[400];
+        char figs[160] = "no truth: error not measured";
+        if (d->has_truth)
+            snprintf(figs, sizeof(figs), "mean error %.2f m, %.1f deg (dead reckoning %.2f m, %.1f deg)", r->pos_err_mean,
+                     r->rot_err_mean_deg, r->dr_pos_err_mean, r->dr_rot_err_mean_deg);
+        snprintf(title, sizeof(title), "%s, %s view: %s (6-DoF), %u particles, %s", what,
+                 plane == 0 ? "top (x-y)" : "side (x-z)", filter, (unsigned)tr->particles, figs);
         rc = svg_plot_axes(plane == 0 ? file : side, title, "x [m]", plane == 0 ? "y [m]" : "z [m]", layers,
                            sizeof(layers) / sizeof(layers[0]));
     }
@@ -189,7 +195,16 @@ static int plot3(const char *file, const char *what, const char *filter, const d
  * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
 static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario, const char *logdir)
 {
+    /* a log's name in the pictures' titles, not its whole path */
     const char *what = logdir != NULL ? logdir : scenario != NULL ? scenario : "starry-night";
+    char logname[256];
+    if (logdir != NULL) {
+        size_t k = strlen(logdir);
+        while (k > 1 && logdir[k - 1] == '/') k--;
+        size_t b = k;
+        while (b > 0 && logdir[b - 1] != '/') b--;
+        snprintf(logname, sizeof(logname), "log %.*s", (int)(k - b), logdir + b);
+    }
     const char *s = cli_get(v, spec, n, "filter");
     static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
     static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
@@ -301,7 +316,8 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         if (tf && fclose(tf) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
-    if (rc == 0 && plot != NULL && plot3(plot, what, fname, d, &tr) != 0) rc = 1;
+    tr.particles = prm.n_particles;
+    if (rc == 0 && plot != NULL && plot3(plot, logdir != NULL ? logname : what, fname, d, &tr, &r) != 0) rc = 1;
     free(tr.est);
     free(tr.map);
     const int scored = d->has_truth;
@@ -492,6 +508,7 @@ static int cmd_run(int argc, char **argv)
                 snprintf(title, sizeof(title), "%s, %s, %u particles: mean error %.2f m", g.meta.scenario,
                          lslam_filter_name(kind), (unsigned)np, r.pos_err_mean);
             if (plot_run(pf, title, &g, &r) != 0) ret = 1;
+            else printf("picture: %s\n", pf);
         }
         run_result_free(&r);
     }

@@ -124,16 +124,18 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     }
     if (g->n_gps > 0) {
         eval_path_t ep;
-        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])sm, n, &ep) == 0) {
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])sm, n, EVAL_MAX_GAP_US, &ep) == 0) {
+            r->sm_gps_used = ep.n;
+            r->sm_gps_left_out = ep.left_out;
             r->sm_err_mean = ep.aligned_mean;
             r->sm_err_max = ep.aligned_max;
             r->sm_err_raw_mean = ep.raw_mean;
         }
-        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])fl, n, &ep) == 0) {
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])fl, n, EVAL_MAX_GAP_US, &ep) == 0) {
             r->lin_err_mean = ep.aligned_mean;
             r->lin_err_raw_mean = ep.raw_mean;
         }
-        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])bt, n, &ep) == 0) {
+        if (eval_path_gps(g->gps, g->n_gps, ts, (const double(*)[3])bt, n, EVAL_MAX_GAP_US, &ep) == 0) {
             r->bt_err_mean = ep.aligned_mean;
             r->bt_err_raw_mean = ep.raw_mean;
             r->bt_err_median = ep.aligned_median;
@@ -166,11 +168,23 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
             r->bt_err_mean = r->bt_err_raw_mean = s3 / (double)cnt;
         }
     }
+    /* the picture: the batch path, broken where its nodes are more than EVAL_MAX_GAP_US apart (a
+     * line across the gap would be drawn where the vehicle never was) */
+    r->bt_path = malloc(2 * n * sizeof(*r->bt_path));
+    r->n_bt = 0;
+    r->sm_gaps = 0;
+    for (size_t k = 0; r->bt_path != NULL && k < n; k++) {
+        if (k > 0 && ts[k] - ts[k - 1] > EVAL_MAX_GAP_US) {
+            r->bt_path[r->n_bt][0] = r->bt_path[r->n_bt][1] = r->bt_path[r->n_bt][2] = NAN;
+            r->n_bt++;
+            r->sm_gaps++;
+        }
+        memcpy(r->bt_path[r->n_bt++], bt[k], sizeof(bt[k]));
+    }
     free(ts);
     free(sm);
     free(fl);
-    r->bt_path = bt; /* kept for the picture; run_result_free releases it */
-    r->n_bt = n;
+    free(bt);
     return 0;
 }
 
@@ -381,7 +395,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         eval_path_t ep;
         r->has_gps = 1;
         r->map_err_mean = NAN;
-        if (eval_path_gps(g->gps, g->n_gps, r->t_us, (const double(*)[3])r->est, r->steps, &ep) != 0) {
+        if (eval_path_gps(g->gps, g->n_gps, r->t_us, (const double(*)[3])r->est, r->steps, EVAL_MAX_GAP_US, &ep) != 0) {
             r->pos_err_mean = r->pos_err_max = r->pos_err_final = NAN;
             r->pos_err_std = r->pos_err_median = r->pos_err_p90 = NAN;
             r->pos_err_raw_mean = r->pos_err_raw_max = r->pos_err_raw_final = NAN;
@@ -466,7 +480,7 @@ void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *alig
         if (g->ev[i].kind == 'O') t[k++] = g->ev[i].t_us;
     }
     eval_path_t ep;
-    if (eval_path_gps(g->gps, g->n_gps, t, (const double(*)[3])path, n, &ep) == 0) {
+    if (eval_path_gps(g->gps, g->n_gps, t, (const double(*)[3])path, n, EVAL_MAX_GAP_US, &ep) == 0) {
         *raw_mean = ep.raw_mean;
         *aligned_mean = ep.aligned_mean;
     }

@@ -58,6 +58,8 @@ typedef struct {
     double lin_err_mean, lin_err_raw_mean;
     double sm_map_err_mean; /* real logs with surveyed landmarks: not computed (NaN) */
     size_t sm_nodes, sm_obs, sm_landmarks;
+    size_t sm_gaps;                      /* gaps of more than EVAL_MAX_GAP_US between the nodes */
+    size_t sm_gps_used, sm_gps_left_out; /* GPS fixes the smoothed figures used, and left out in gaps */
     double sm_solve_s;
     double sm_end_gap; /* |smoothed - lineage filtered| at the last node: 0 up to rounding and the
                           proposal's linearisation for lslam-exact (the smoother's model is the
@@ -65,7 +67,8 @@ typedef struct {
     /* the nonlinear batch solution of the same association (headings re-estimated too) */
     double bt_err_mean, bt_err_raw_mean, bt_s;
     double bt_err_median, bt_err_p90; /* real logs: aligned, over the GPS fixes */
-    double (*bt_path)[3]; /* the batch path (x, y, phi) at the smoother's nodes, n_bt of them */
+    double (*bt_path)[3]; /* the batch path (x, y, phi) at the smoother's nodes, n_bt of them, a NaN
+                             row between two nodes more than EVAL_MAX_GAP_US apart (the picture) */
     size_t n_bt;
     int bt_iterations;
     size_t bt_downweighted;

@@ -134,16 +134,24 @@ int svg_plot_axes(const char *file, const char *title, const char *xlabel, const
     for (size_t l = 0; l < n_layers; l++) {
         const svg_layer_t *L = &layers[l];
         if (L->style == SVG_LINE || L->style == SVG_DASH) {
-            fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"%s points=\"", L->color,
-                    L->style == SVG_DASH ? " stroke-dasharray=\"5,4\"" : "");
+            /* a point that is not finite breaks the line (a gap in the path: nothing is drawn across it) */
+            int open = 0;
             for (size_t i = 0; i < L->n; i++) {
                 const double x = L->xy[i * L->stride];
                 const double y = L->xy[i * L->stride + 1];
-                if (isfinite(x) && isfinite(y)) {
-                    fprintf(fp, "%.1f,%.1f ", left + (x - x0) * sc, top + (y1 - y) * sc);
+                if (!(isfinite(x) && isfinite(y))) {
+                    if (open) fprintf(fp, "\"/>\n");
+                    open = 0;
+                    continue;
                 }
+                if (!open) {
+                    fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"%s points=\"", L->color,
+                            L->style == SVG_DASH ? " stroke-dasharray=\"5,4\"" : "");
+                    open = 1;
+                }
+                fprintf(fp, "%.1f,%.1f ", left + (x - x0) * sc, top + (y1 - y) * sc);
             }
-            fprintf(fp, "\"/>\n");
+            if (open) fprintf(fp, "\"/>\n");
         } else {
             for (size_t i = 0; i < L->n; i++) {
                 const double px = left + (L->xy[i * L->stride] - x0) * sc;
@@ -158,8 +166,18 @@ int svg_plot_axes(const char *file, const char *title, const char *xlabel, const
                 }
             }
         }
+        /* the legend's swatch is drawn as the series is: a line, a dashed line, a circle, a cross */
         const double ly = top + h + bottom + 22.0 * (double)(l + 1) - 8.0;
-        fprintf(fp, "<rect x=\"%.0f\" y=\"%.0f\" width=\"18\" height=\"4\" fill=\"%s\"/>", left, ly - 6, L->color);
+        if (L->style == SVG_LINE || L->style == SVG_DASH) {
+            fprintf(fp, "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" stroke-width=\"2\"%s/>",
+                    left, ly - 4, left + 18, ly - 4, L->color, L->style == SVG_DASH ? " stroke-dasharray=\"5,4\"" : "");
+        } else if (L->style == SVG_DOTS) {
+            fprintf(fp, "<circle cx=\"%.0f\" cy=\"%.0f\" r=\"3\" fill=\"none\" stroke=\"%s\"/>", left + 9, ly - 4,
+                    L->color);
+        } else {
+            fprintf(fp, "<path d=\"M%.0f %.0fl6 6m0 -6l-6 6\" stroke=\"%s\" stroke-width=\"1.5\"/>", left + 6, ly - 7,
+                    L->color);
+        }
         wrapped_text(fp, left + 26, ly, L->label, 200, 18.0, "");
     }
     fprintf(fp, "<text x=\"%.0f\" y=\"%.0f\" fill=\"#888\" text-anchor=\"end\">grid %g m</text>\n", left + w,
@@ -171,7 +189,8 @@ int svg_plot_axes(const char *file, const char *title, const char *xlabel, const
 }
 
 int svg_heatmap(const char *file, const char *title, const char *const *rows, size_t n_rows,
-                const char *const *cols, size_t n_cols, const double *values, const char *note)
+                const char *const *cols, size_t n_cols, const double *values, const double *lo, const double *hi,
+                const char *note)
 {
     FILE *fp = fopen(file, "w");
     if (fp == NULL) {
@@ -203,6 +222,17 @@ int svg_heatmap(const char *file, const char *title, const char *const *rows, si
         fputs("</text>\n", fp);
         for (size_t c = 0; c < n_cols; c++) {
             const double v = values[r * n_cols + c];
+            /* a cell whose interval holds 1 (or is not finite) has not shown a side: drawn grey with
+             * its interval, not coloured as a result */
+            const double a = lo != NULL ? lo[r * n_cols + c] : v, z = hi != NULL ? hi[r * n_cols + c] : v;
+            const int resolved = isfinite(a) && isfinite(z) && (z < 1.0 || a > 1.0);
+            if (!resolved) {
+                fprintf(fp, "<rect x=\"%.0f\" y=\"%.0f\" width=\"%.0f\" height=\"%.0f\" fill=\"#e8e8e8\" "
+                            "stroke=\"#999\"/>\n", lx + cw * (double)c, ty + ch * (double)r, cw, ch);
+                fprintf(fp, "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\" font-size=\"11\" fill=\"#555\">%.2f "
+                            "[%.3g, %.3g]</text>\n", lx + cw * ((double)c + 0.5), ty + ch * ((double)r + 0.62), v, a, z);
+                continue;
+            }
             /* log scale: 0.5 -> green, 1 -> white, 2 -> red */
             double t = isfinite(v) && v > 0 ? log2(v) : 0.0;
             if (t > 1) t = 1;

@@ -21,8 +21,10 @@ int svg_plot(const char *file, const char *title, const svg_layer_t *layers, siz
 int svg_plot_axes(const char *file, const char *title, const char *xlabel, const char *ylabel, const svg_layer_t *layers,
                   size_t n_layers);
 
-/* a table of numbers as coloured cells (green < 1 < red), with row and column labels */
+/* a table of ratios as coloured cells (green < 1 < red), with row and column labels; lo, hi (may
+ * be NULL): each cell's interval - a cell whose interval holds 1 is drawn grey with it */
 int svg_heatmap(const char *file, const char *title, const char *const *rows, size_t n_rows,
-                const char *const *cols, size_t n_cols, const double *values, const char *note);
+                const char *const *cols, size_t n_cols, const double *values, const double *lo, const double *hi,
+                const char *note);
 
 #endif

@@ -1,11 +1,13 @@
-"""lslam view: what a user looks at during a drive - the path, the landmarks with their covariance
+"""The viewer: what a user looks at during a drive - the path, the landmarks with their covariance
 ellipses, and the filter's counters - live from the LCM channels lslam live publishes, or from an
-LCM event log, into a picture.
+LCM event log, into a picture (PNG).
 
-  lslam_view.py --log F.lcmlog --out view.png            a recorded drive (lcm-logger of live's output)
-  lslam_view.py --live --out view.png [--every 2]        live: the picture redrawn every 2 s until Ctrl-C
+  sh scripts/view.sh --log F.lcmlog --out view.png         a recorded drive (lcm-logger of live's output)
+  sh scripts/view.sh --live --out view.png [--every 2]     live: the picture redrawn every 2 s until Ctrl-C
 
-The message types are lcm-gen's Python code for ports/lcm/types (built into build/lcmgen-py).
+`make viewer` first: it builds lcm-gen's Python code for ports/lcm/types (build/lcmgen-py) and the
+Python environment with the lcm and matplotlib modules (build/venv) that scripts/view.sh runs this
+with (any Python 3 that has both modules does: LSLAM_LCMGEN_PY=build/lcmgen-py python3 THIS).
 """
 import argparse
 import math
@@ -18,14 +20,18 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 if os.environ.get("LSLAM_LCMGEN_PY"):
     sys.path.insert(0, os.environ["LSLAM_LCMGEN_PY"])
 
-import lcm  # noqa: E402
-import matplotlib  # noqa: E402
+try:
+    import lcm  # noqa: E402
+    import matplotlib  # noqa: E402
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Ellipse  # noqa: E402
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: E402
+    from matplotlib.patches import Ellipse  # noqa: E402
 
-from lslam_msg import map_t, pose_t, status_t  # noqa: E402
+    from lslam_msg import map_t, pose_t, status_t  # noqa: E402
+except ImportError as e:
+    sys.exit("lslam_view.py: %s - run `make viewer`, then `sh scripts/view.sh` (it uses build/venv and "
+             "build/lcmgen-py)" % e)
 
 
 class View:
@@ -116,12 +122,12 @@ def main():
         try:
             log = lcm.EventLog(a.log, "r")
         except IOError as e:
-            print("lslam view: cannot read %s: %s" % (a.log, e), file=sys.stderr)
+            print("lslam_view.py: cannot read %s: %s" % (a.log, e), file=sys.stderr)
             return 1
         for ev in log:
             v.handle(ev.channel, ev.data)
         if not v.path:
-            print("lslam view: %s has no %s message" % (a.log, a.pose_channel), file=sys.stderr)
+            print("lslam_view.py: %s has no %s message" % (a.log, a.pose_channel), file=sys.stderr)
             return 1
         v.draw(a.out, "%s: %d poses, %d landmarks" % (os.path.basename(a.log), len(v.path), v.map.n if v.map else 0))
     else:
@@ -139,7 +145,7 @@ def main():
                 last = time.time()
         if v.path:
             v.draw(a.out, "live: %d poses" % len(v.path))
-    print("lslam view: %s (%d poses, %d landmarks, %d malformed messages)" %
+    print("lslam_view.py: %s (%d poses, %d landmarks, %d malformed messages)" %
           (a.out, len(v.path), v.map.n if v.map else 0, v.bad))
     return 0 if v.bad == 0 else 1
 
