@@ -22,6 +22,12 @@ same() { # two files byte for byte
 expect 2 "usage" "$BIN"
 expect 2 "unknown command" "$BIN" frobnicate
 expect 0 "sim " "$BIN" --help
+expect 0 "3d-loop32" "$BIN" --help
+expect 0 "replay  a candump log" "$BIN" --help
+expect 0 "sizeof(lslam3_filter_t)" "$BIN" sizes
+expect 0 "sizeof(lslam_detect_scratch_t)" "$BIN" sizes
+expect 0 "LSLAM_RUNNER_ODOM" "$BIN" sizes
+expect 2 "unknown scenario 'moon' (known: planar-paper, planar-webmap, planar-diffdrive; 6-DoF: 3d-noloop" "$BIN" bench --scenario moon
 for c in sim run bench demo; do expect 0 "usage: lslam $c" "$BIN" $c --help; done
 expect 2 "unknown filter" "$BIN" run --filter fastslam3 x
 expect 2 "expected an integer in" "$BIN" run --particles 0 x

@@ -128,6 +128,13 @@ if ! "$BIN" run --dataset victoria-park --data "$R" >"$T/vp2.out" 2>&1 &&
 else
     nok "victoria-park without raw laser: $(cat "$T/vp2.out")"
 fi
+# the raw laser given by an absolute path (--laser): the same run
+if "$BIN" run --dataset victoria-park --data "$R" --laser "$T/aa3_lsr2_raw.txt" --duration 300 --particles 8 --seed 3 \
+    --trajectory "$T/vp-c.tum" >"$T/vp3.out" 2>&1 && out=$(close "$T/vp-b.tum" "$T/vp-c.tum"); then
+    ok "victoria-park --laser with an absolute path: the same run ($out)"
+else
+    nok "victoria-park --laser ABSOLUTE: $out $(tail -n 3 "$T/vp3.out")"
+fi
 # Car Park without its surveyed beacons: the run, no map error
 rm "$R/car_park/text/carpark_beacons.txt"
 if "$BIN" run --dataset car-park --data "$R" --particles 8 --seed 3 >"$T/cp2.out" 2>&1 &&

@@ -24,8 +24,15 @@ if [ "${1:-}" = --one ]; then
     mkdir -p "$w"
     regs=""
     [ -d "test/fuzz/regressions/$f" ] && regs="test/fuzz/regressions/$f"
-    if [ -n "$regs" ] && ! "$b" $regs/* >"$w/reg.out" 2>&1; then
+    rc=0
+    if [ -n "$regs" ]; then
+        "$b" $regs/* >"$w/reg.out" 2>&1 & pid=$!
+        wait $pid || rc=$?
+    fi
+    if [ "$rc" -ne 0 ]; then
         { echo "not ok $n - fuzz_$f: a regression input fails again"; tail -n 20 "$w/reg.out"; } >"$res"
+    elif [ "$f" = text ] && [ -e "/tmp/lslam-fuzz-text-$pid" ]; then
+        echo "not ok $n - fuzz_text left its scratch folder /tmp/lslam-fuzz-text-$pid behind" >"$res"
     elif "$b" -runs="$RUNS" -artifact_prefix="$w/" "$w" "test/fuzz/corpus/$f" >"$w/out" 2>&1; then
         echo "ok $n - fuzz_$f: $RUNS inputs, $(ls "$w" | grep -vc out) new corpus units, no finding$( [ -n "$regs" ] && echo ", $(ls $regs | wc -l) regression inputs pass")" >"$res"
     else
