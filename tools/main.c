@@ -176,7 +176,7 @@ static int plot3(const char *file, const char *what, const char *filter, const d
             {mp, nm, 2, SVG_CROSS, "#d62728", "map (heaviest particle)"},
             {ep, n, 2, SVG_LINE, "#1f77b4", "estimate"},
         };
-        char title[400];
+        char title[640];
         char figs[160] = "no truth: error not measured";
         if (d->has_truth)
             snprintf(figs, sizeof(figs), "mean error %.2f m, %.1f deg (dead reckoning %.2f m, %.1f deg)", r->pos_err_mean,
