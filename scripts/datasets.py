@@ -84,9 +84,10 @@ def victoria_park(src, root):
     write(root, "victoria_park/text_from_mat/aa3_gpsx.txt", zip(t, x, y))
     p = os.path.join(src, "aa3_lsr2.mat")
     if not os.path.isfile(p):
-        print(f"no {p}: the scan times and the raw laser come from it; without it lslam needs "
-              "victoria_park/text_from_mat/aa3_lsr2_scan_times.txt and the reference detections (docs/datasets.md)")
-        return
+        fail(f"{p}: not found: the scan times and the raw laser come from it (ACFR's Victoria Park files are "
+             "aa3_dr.mat, aa3_gpsx.mat and aa3_lsr2.mat); the odometry and GPS are written, the root is not complete "
+             "(it needs victoria_park/text_from_mat/aa3_lsr2_scan_times.txt and the raw laser or the reference "
+             "detections: docs/datasets.md)")
     laser, tl = load(p, ["LASER", "TLsr"])
     tl = flat(tl)
     if laser.ndim != 2 or laser.shape[1] != 361 or laser.shape[0] != len(tl):

@@ -150,6 +150,10 @@ sz=$(wc -c <"$T/ok.lcmlog")
 head -c $((sz / 3 + 37)) "$T/ok.lcmlog" >"$T/cut.lcmlog"
 expect 1 "cut.lcmlog: offset [0-9]*: the log is cut short or damaged there" "$BIN" replay --can "$T/ok.log" --lcm "$T/cut.lcmlog"
 expect 1 "filter lslam, 20 particles, 1[0-9][0-9] scans" "$BIN" replay --can "$T/ok.log" --lcm "$T/cut.lcmlog"
+# a candump log cut inside its last line (candump killed): replayed up to it, said, exit 1
+head -c $(( $(wc -c <"$T/ok.log") / 2 + 7 )) "$T/ok.log" >"$T/cutcan.log"
+expect 1 "cutcan.log:[0-9]*: the log ends inside this line (cut short): replayed up to it" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/ok.lcmlog"
+expect 1 "^filter lslam, 20 particles, [0-9]* scans" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/ok.lcmlog"
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used
 "$BIN" run --trajectory "$T/run.tum" "$T/ok" >/dev/null 2>&1

@@ -94,6 +94,18 @@ if out=$(cmp_num "$T/first2000.txt" "$S/victoria_park/zaragoza_first2000_scans/s
 else
     nok "the raw laser converted: $out"
 fi
+# without aa3_lsr2.mat the script writes what it can, says what is missing, exits 1; the tool on
+# that root names the scan times and where they come from
+mkdir -p "$T/vp-part"
+cp "$S/victoria_park/original_mat/aa3_dr.mat" "$S/victoria_park/original_mat/aa3_gpsx.mat" "$T/vp-part/"
+if ! "$PY" scripts/datasets.py victoria-park "$T/vp-part" "$T/part" >"$T/part.out" 2>&1 &&
+    grep -q "aa3_lsr2.mat: not found: the scan times and the raw laser come from it" "$T/part.out" &&
+    ! "$BIN" run --dataset victoria-park --data "$T/part" >"$T/part.run" 2>&1 &&
+    grep -q "aa3_lsr2_scan_times.txt: No such file or directory (the scan times: scripts/datasets.py victoria-park writes them from ACFR's aa3_lsr2.mat)" "$T/part.run"; then
+    ok "victoria-park without aa3_lsr2.mat: the script and the tool say what is missing and where it comes from"
+else
+    nok "victoria-park without aa3_lsr2.mat: $(cat "$T/part.out" "$T/part.run")"
+fi
 # the runs: the new root gives the runs of the data root's text files (to 1 mm: the GPS there
 # has 10 digits, the start pose is fitted to it)
 close() { # a.tum b.tum

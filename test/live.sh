@@ -42,6 +42,9 @@ else
 fi
 grep -q " 0 malformed" "$T/live.out" && grep -q "0 late, 0 duplicates, 0 full" "$T/live.out" \
     && ok "live: no malformed packet, no late, duplicate or refused sample" || { nok "live counters"; cat "$T/live.out"; }
+# no CAN here: scans and no odometry, said once (the filter sees the vehicle stand still)
+[ "$(grep -c 'scans and no odometry sample yet (no CAN interface configured)' "$T/live.out")" = 1 ] \
+    && ok "live says once that scans come and no odometry does" || { nok "live without odometry"; cat "$T/live.out"; }
 if "$BUILD/test/lcmlog_count" "$T/out.lcmlog" >"$T/count.out"; then
     p=$(sed -n 's/^LSLAM_POSE //p' "$T/count.out"); s=$(sed -n 's/^LSLAM_STATUS //p' "$T/count.out")
     m=$(sed -n 's/^LSLAM_MAP //p' "$T/count.out")

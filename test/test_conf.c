@@ -78,6 +78,7 @@ static void bad_files_name_file_and_line(void **state)
     tmpdir_write(g_dir, "t.conf", GOOD "# a comment\n\n   # indented comment\n");
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
     expect_error(GOOD "colour = red\n", "t.conf:12: unknown key 'colour'");
+    expect_error(GOOD "promot_hits = 3\n", "t.conf:12: unknown key 'promot_hits': did you mean 'promote_hits'?");
     expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
     expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
     expect_error(GOOD "promote_hits = 0\n", "t.conf:12: promote_hits = 0: must be a whole number in [1, 255]");

@@ -166,6 +166,10 @@ void conf_free(conf_t *c)
 
 static conf_item_t *find(conf_t *c, const char *key)
 {
+    /* every key looked up, found or not: the names an unknown key may be a slip of */
+    size_t a = 0;
+    while (a < c->n_asked && strcmp(c->asked[a], key) != 0) a++;
+    if (a == c->n_asked && c->n_asked < sizeof(c->asked) / sizeof(c->asked[0])) c->asked[c->n_asked++] = key;
     for (size_t i = 0; i < c->n; i++) {
         if (strcmp(c->it[i].key, key) == 0) {
             c->it[i].used = 1;
@@ -261,7 +265,17 @@ int conf_check_unused(const conf_t *c, char *err, size_t n)
 {
     for (size_t i = 0; i < c->n; i++) {
         if (!c->it[i].used) {
-            snprintf(err, n, "%s:%u: unknown key '%s'", c->path, c->it[i].line, c->it[i].key);
+            /* a slip of a key the reader knows (two edits at most): name it */
+            const char *near = NULL;
+            for (size_t a = 0; a < c->n_asked && near == NULL; a++) {
+                if (edits(c->it[i].key, c->asked[a]) <= 2) near = c->asked[a];
+            }
+            if (near != NULL) {
+                snprintf(err, n, "%s:%u: unknown key '%s': did you mean '%s'?", c->path, c->it[i].line, c->it[i].key,
+                         near);
+            } else {
+                snprintf(err, n, "%s:%u: unknown key '%s'", c->path, c->it[i].line, c->it[i].key);
+            }
             return -1;
         }
     }

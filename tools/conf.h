@@ -20,6 +20,8 @@ typedef struct {
     char path[600];
     conf_item_t *it;
     size_t n;
+    const char *asked[96]; /* the keys looked up (string constants), for the slips' suggestions */
+    size_t n_asked;
 } conf_t;
 
 /* read a file; 0, or -1 with err "FILE:LINE: why" (syntax, a repeated key, a line too long) */

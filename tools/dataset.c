@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "align.h"
@@ -39,8 +40,25 @@ static int nf_open(numfile_t *f, const char *root, const char *rel, char *err, s
     }
     f->fp = fopen(f->path, "r");
     if (f->fp == NULL) {
-        snprintf(err, errlen, "cannot read %s: %s (set --data DIR or LSLAM_DATA to the data root; docs/datasets.md)",
-                 f->path, strerror(errno));
+        struct stat sb;
+        const int have_root = root != NULL && stat(root, &sb) == 0 && S_ISDIR(sb.st_mode);
+        /* where the file comes from, for the files of a layout the script writes */
+        const char *from = strstr(rel, "aa3_lsr2_scan_times") ? " (the scan times: scripts/datasets.py victoria-park "
+                                                                 "writes them from ACFR's aa3_lsr2.mat)"
+                           : strstr(rel, "text_from_mat/") ? " (scripts/datasets.py victoria-park writes it from ACFR's "
+                                                              "aa3_dr.mat / aa3_gpsx.mat)"
+                           : strstr(rel, "car_park/text/") ? " (scripts/datasets.py car-park writes it from "
+                                                             "data_set.mat)"
+                           : strstr(rel, "utias_aer1513/text/") ? " (scripts/datasets.py starry-night writes it from "
+                                                                  "dataset3.mat)"
+                                                                : "";
+        if (root != NULL && rel[0] != '/' && !have_root) {
+            snprintf(err, errlen, "cannot read %s: the data root %s is not a folder (give --data DIR or LSLAM_DATA; "
+                     "docs/datasets.md)", f->path, root);
+        } else {
+            snprintf(err, errlen, "cannot read %s: %s%s (docs/datasets.md lays out a data root)", f->path,
+                     strerror(errno), from);
+        }
         return -1;
     }
     return 0;

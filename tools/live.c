@@ -80,6 +80,7 @@ typedef struct {
     double last_can_s, last_laser_s;
     int can_silent, laser_silent;
     size_t can_silences, laser_silences;
+    int no_odometry_said;    /* scans arrived and never an odometry sample: said once */
     char *drive_text;        /* the drive's settings (drive_t's config), published with every map */
     const char *drive_source;
 } live_t;
@@ -442,6 +443,14 @@ int cmd_live(int argc, char **argv)
             if (can_fd >= 0)
                 watch("CAN frame on the CAN interface", L.last_can_s, t_now, silent_s, &L.can_silent, &L.can_silences);
             watch("laser message on LCM", L.last_laser_s, t_now, silent_s, &L.laser_silent, &L.laser_silences);
+        }
+        /* scans and never an odometry sample: the filter sees the vehicle stand still - say it once */
+        if (!L.no_odometry_said && L.pl->cnt.lidar_scans + L.pl->cnt.feature_scans >= 5 &&
+            lslam_runner_counters(L.rn)->odometry_fed == 0 && L.pl->can.cnt.samples == 0) {
+            L.no_odometry_said = 1;
+            fprintf(stderr, "lslam live: %u scans and no odometry sample yet (%s): the filter sees the vehicle stand "
+                            "still\n", L.pl->cnt.lidar_scans + L.pl->cnt.feature_scans,
+                    can_fd < 0 ? "no CAN interface configured" : "no wheel-speed frame of data/vehicle.dbc on CAN");
         }
         lslam_runner_set_time(L.rn, wall_us());
         if (ti >= 0) {

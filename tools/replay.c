@@ -391,9 +391,11 @@ static int lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t e
     return 1;
 }
 
-/* the next CAN frame of the candump log: 1, 0 at the end, -1 on a bad line (err FILE:LINE) */
+/* the next CAN frame of the candump log: 1, 0 at the end, -1 on a bad line (err FILE:LINE). A
+ * last line that is bad and has no newline is a log cut short (candump killed): 0, with the cut
+ * said in *cut (cut_len) */
 static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size_t *cap, int64_t *t,
-                      lslam_can_frame_t *f, char *err, size_t errlen)
+                      lslam_can_frame_t *f, char *err, size_t errlen, char *cut, size_t cut_len)
 {
     for (;;) {
         const ssize_t n = getline(buf, cap, fp);
@@ -402,6 +404,10 @@ static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size
         char iface[16];
         const lslam_candump_result_t r = lslam_candump_parse(*buf, (size_t)n, t, iface, f);
         if (r == LSLAM_CANDUMP_EMPTY) continue;
+        if (r != LSLAM_CANDUMP_OK && (*buf)[n - 1] != '\n' && *line > 1) {
+            snprintf(cut, cut_len, "%s:%zu: the log ends inside this line (cut short): replayed up to it", path, *line);
+            return 0;
+        }
         if (r != LSLAM_CANDUMP_OK) {
             snprintf(err, errlen, "%s:%zu: %s", path, *line, lslam_candump_str(r));
             return -1;
@@ -493,7 +499,8 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     lslam_pipeline_init(pl, f, rn, o->detector, 0.01f, 13u);
     int64_t ct = 0;
     lslam_can_frame_t cf;
-    int have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
+    int have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen, info->input_error,
+                                  sizeof(info->input_error));
     if (have_can < 0) goto out;
     if (have_can == 0) {
         snprintf(err, errlen, "%s: no CAN frame in it (an empty candump log)", o->can_path);
@@ -545,7 +552,8 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             if (lcm_next(&in, &ev, info->input_error, sizeof(info->input_error)) < 0) ev = NULL;
         } else {
             (void)lslam_pipeline_can(pl, &cf, ct);
-            have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen);
+            have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen, info->input_error,
+                                  sizeof(info->input_error));
             if (have_can < 0) goto out;
         }
         acc += now_s() - t0;
