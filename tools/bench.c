@@ -42,7 +42,7 @@ typedef struct {
 } grid_t;
 
 static const cli_opt_t k_opts[] = {
-    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive, or a dataset: victoria-park, car-park; "
+    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive, planar-indoor, or a dataset: victoria-park, car-park; "
                     "6-DoF: 3d-noloop, 3d-loop32, 3d-loop64, starry-night"},
     {"filters", 1, "comma list (default lslam,lslam-exact,lslam-paper,fastslam1,fastslam2)"},
     {"particles", 1, "comma list (default 4,10,20,40)"},

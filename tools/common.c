@@ -122,7 +122,8 @@ int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, s
 }
 
 const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps", "fov-deg", "laser-range",
-                                           "odometry-per-scan", NULL};
+                                           "odometry-per-scan", "clutter", "p-detect", "outliers", "noise-corr-s",
+                                           "stop-s", "odo-bias", NULL};
 
 int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
 {
@@ -152,6 +153,31 @@ int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
     if ((s = cli_get(v, spec, n, "odometry-per-scan")) != NULL) {
         if (cli_u64(cmd, "odometry-per-scan", s, 1, 1000, &u) != 0) return -1;
         c->obs_every = (int)u;
+    }
+    if ((s = cli_get(v, spec, n, "clutter")) != NULL && cli_f64(cmd, "clutter", s, 0.0, 50.0, &c->clutter) != 0) return -1;
+    if ((s = cli_get(v, spec, n, "p-detect")) != NULL && cli_f64(cmd, "p-detect", s, 0.01, 1.0, &c->p_detect) != 0)
+        return -1;
+    if ((s = cli_get(v, spec, n, "noise-corr-s")) != NULL && cli_f64(cmd, "noise-corr-s", s, 0.0, 3600.0, &c->corr_s) != 0)
+        return -1;
+    if ((s = cli_get(v, spec, n, "stop-s")) != NULL && cli_f64(cmd, "stop-s", s, 0.0, 3600.0, &c->stop_s) != 0) return -1;
+    double pk[2];
+    size_t k = 0;
+    if ((s = cli_get(v, spec, n, "outliers")) != NULL) {
+        if (cli_f64_list(cmd, "outliers", s, 0.0, 1000.0, pk, 2, &k) != 0 || k != 2 || pk[0] > 1.0 ||
+            (pk[0] > 0.0 && pk[1] < 1.0)) {
+            fprintf(stderr, "lslam %s: --outliers: give 'P,K' with P in [0, 1] and K >= 1 (e.g. 0.03,6)\n", cmd);
+            return -1;
+        }
+        c->outlier_p = pk[0];
+        c->outlier_k = pk[1];
+    }
+    if ((s = cli_get(v, spec, n, "odo-bias")) != NULL) {
+        if (cli_f64_list(cmd, "odo-bias", s, -10.0, 10.0, pk, 2, &k) != 0 || k != 2) {
+            fprintf(stderr, "lslam %s: --odo-bias: give 'V,U' (m/s, and deg/s or deg of steering)\n", cmd);
+            return -1;
+        }
+        c->bias_v = pk[0];
+        c->bias_u1 = pk[1] * M_PI / 180.0;
     }
     return 0;
 }

@@ -52,7 +52,13 @@
     {"laps", 1, "laps of the route (default 2)"},                                                  \
     {"fov-deg", 1, "the simulated laser's field of view [deg], centred ahead (default: the scenario's)"}, \
     {"laser-range", 1, "the simulated laser's range [m] (default: the scenario's)"},               \
-    {"odometry-per-scan", 1, "odometry samples per laser scan (default: the scenario's; the odometry rate stays)"}
+    {"odometry-per-scan", 1, "odometry samples per laser scan (default: the scenario's; the odometry rate stays)"}, \
+    {"clutter", 1, "false detections per scan, Poisson mean, uniform in the field of view (default: the scenario's; 0 off)"}, \
+    {"p-detect", 1, "probability that a landmark in view is detected (default: the scenario's; 1 always)"}, \
+    {"outliers", 1, "'P,K': with probability P an observation's error is K x its sigma (default: the scenario's; 0,0 off)"}, \
+    {"noise-corr-s", 1, "correlation time [s] of the observation errors, AR(1) per landmark (0: white)"}, \
+    {"stop-s", 1, "the vehicle stands still this long at every waypoint [s] (0: never)"}, \
+    {"odo-bias", 1, "'V,U': what the odometry reports while the vehicle stands [m/s, deg/s or deg of steering]"}
 
 /* the names of SIM_DRIVE_OPTS, NULL-terminated (a 6-DoF scenario refuses them) */
 extern const char *const sim_drive_opt_names[];

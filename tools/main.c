@@ -23,7 +23,7 @@
 
 /* ---- sim ------------------------------------------------------------------------------ */
 static const cli_opt_t k_sim_opts[] = {
-    {"scenario", 1, "planar-paper (default), planar-webmap, or planar-diffdrive (a robot reporting (v, omega)); "
+    {"scenario", 1, "planar-paper (default), planar-webmap, planar-diffdrive or planar-indoor (robots reporting (v, omega)); "
                     "6-DoF: 3d-noloop, 3d-loop32, 3d-loop64 (the 3-D log format)"},
     {"seed", 1, "noise seed (default 1)"},
     {"out", 1, "output directory (required)"},
@@ -674,7 +674,7 @@ static int cmd_sizes(int argc, char **argv)
 static void usage(FILE *fp)
 {
     fprintf(fp, "usage: lslam COMMAND [options]   (lslam COMMAND --help for its options)\n"
-                "  sim     simulate a drive into a log directory (planar-paper, planar-webmap, planar-diffdrive;\n"
+                "  sim     simulate a drive into a log directory (planar-paper, planar-webmap, planar-diffdrive, planar-indoor;\n"
                 "          6-DoF: 3d-noloop, 3d-loop32, 3d-loop64)\n"
                 "  run     run one filter on a log, a dataset or a simulated scenario and print the errors\n"
                 "  bench   the paper's protocol: filters x particle counts x Monte Carlo runs\n"

@@ -265,7 +265,19 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                 (void)lslam_runner_push_odometry_aided(rn, e->t_us, held_v, held_s, (float)e->tphi);
                 (void)lslam_runner_next(rn, NULL);
             }
-            pst = lslam_runner_push_scan(rn, e->t_us, &g->obs[e->obs_first], e->n_obs);
+            const lslam_obs_t *ob = &g->obs[e->obs_first];
+            uint16_t nob = e->n_obs;
+            if (o->prm.known_association && g->n_lm > 0) {
+                /* told which landmark is which, the filter is told the false detections too: a
+                 * simulated log marks them with no landmark's id (docs/simulator.md) */
+                static lslam_obs_t kept[LSLAM_MAX_OBS];
+                nob = 0;
+                for (uint16_t q = 0; q < e->n_obs && nob < LSLAM_MAX_OBS; q++) {
+                    if (ob[q].id != LSLAM_ID_UNKNOWN) kept[nob++] = ob[q];
+                }
+                ob = kept;
+            }
+            pst = lslam_runner_push_scan(rn, e->t_us, ob, nob);
         }
         lslam_runner_event_t ev;
         ev.status = pst;

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", "planar-diffdrive", NULL};
+const char *const sim_scenario_names[] = {"planar-paper", "planar-webmap", "planar-diffdrive", "planar-indoor", NULL};
 
 /* Gaussian from the core's generator (deterministic per seed) */
 static double gauss(lslam_rng_t *r)
@@ -409,8 +409,56 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
         }
         return make_post_map(c);
     }
-    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap, planar-diffdrive; 6-DoF: "
-                          "3d-noloop, 3d-loop32, 3d-loop64)", name);
+    if (strcmp(name, "planar-indoor") == 0) {
+        /* what real indoor drives do (speed and yaw-rate odometry, a short wide sensor, 18 posts
+         * in a 10 x 8 m room, some 0.5-1 m apart) with the sensor's failings on: false and missed
+         * detections, outliers, errors correlated in time, stops with a biased odometry */
+        c->car = lslam_vehicle_rate(0.1f, 0.0f);
+        c->speed_mps = 0.4;
+        c->turn_rate_rps = 45.0 * M_PI / 180.0;
+        c->sigma_v = 0.05;
+        c->sigma_steer = 4.0 * M_PI / 180.0; /* the yaw rate's noise [rad/s] */
+        c->sigma_range = 0.08;
+        c->sigma_bearing = 2.0 * M_PI / 180.0;
+        c->max_range = 5.0;
+        c->fov = 240.0 * M_PI / 180.0;
+        c->obs_every = 8; /* 5 Hz */
+        c->at_waypoint_m = 0.15;
+        c->laps = 3;
+        c->gate_chi2 = 9.21;
+        c->new_chi2 = 9.21;
+        c->clutter = 0.5;
+        c->p_detect = 0.85;
+        c->outlier_p = 0.03;
+        c->outlier_k = 6.0;
+        c->corr_s = 2.0;
+        c->stop_s = 2.0;
+        c->bias_v = 0.01;
+        c->bias_u1 = 0.3 * M_PI / 180.0;
+        static const double route[][2] = {{7, 1}, {8.5, 3.5}, {7, 6.5}, {3, 6.5}, {1.5, 4}, {3, 1}};
+        if (set_wp(c, route, sizeof(route) / sizeof(route[0])) != 0) {
+            return -1;
+        }
+        c->start[0] = 3.0;
+        c->start[1] = 1.0;
+        c->start[2] = 0.0;
+        if (map_file != NULL) {
+            return sim_read_octave_map(map_file, c, err, errlen);
+        }
+        static const double posts[][2] = {{0.5, 0.5}, {2.0, 0.3}, {2.6, 0.4},  {5.0, 0.2}, {6.2, 0.5}, {9.5, 0.5},
+                                          {9.7, 2.5}, {9.4, 3.2}, {9.6, 6.0},  {7.8, 7.6}, {6.9, 7.7}, {4.5, 7.5},
+                                          {1.8, 7.6}, {0.4, 6.5}, {0.3, 3.9},  {0.5, 3.1}, {5.0, 4.0}, {5.8, 4.3}};
+        const size_t np = sizeof(posts) / sizeof(posts[0]);
+        c->lm = malloc(np * sizeof(*c->lm));
+        if (c->lm == NULL) {
+            return -1;
+        }
+        memcpy(c->lm, posts, sizeof(posts));
+        c->n_lm = np;
+        return 0;
+    }
+    snprintf(err, errlen, "unknown scenario '%s' (known: planar-paper, planar-webmap, planar-diffdrive, planar-indoor; "
+                          "6-DoF: 3d-noloop, 3d-loop32, 3d-loop64)", name);
     return -1;
 }
 
@@ -461,28 +509,54 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
         fw.pose[1] -= car->a_m * sin(c->start[2]) + car->b_m * cos(c->start[2]);
     }
     const double dt = (double)c->dt_us * 1e-6;
-    sorted_obs_t *buf = malloc((c->n_lm + 1) * sizeof(*buf));
-    lslam_obs_t *obs = malloc((c->n_lm + 1) * sizeof(*obs));
-    if (buf == NULL || obs == NULL) {
+    /* the realism's own stream: the clean drive's draws are the same with it or without it */
+    lslam_rng_t rr;
+    lslam_rng_seed(&rr, seed * 0xD1B54A32D192ED03ull + 7u);
+    const double p_det = c->p_detect > 0.0 ? c->p_detect : 1.0;
+    const size_t cap_obs = c->n_lm + 1 + (c->clutter > 0.0 ? (size_t)(10.0 * c->clutter) + 16 : 0);
+    sorted_obs_t *buf = malloc(cap_obs * sizeof(*buf));
+    lslam_obs_t *obs = malloc(cap_obs * sizeof(*obs));
+    /* per landmark: its correlated range and bearing errors and when they were last drawn */
+    double(*cerr)[3] = calloc(c->n_lm + 1, sizeof(*cerr));
+    if (buf == NULL || obs == NULL || cerr == NULL) {
         free(buf);
         free(obs);
+        free(cerr);
         return -1;
     }
+    for (size_t i = 0; i < c->n_lm; i++) cerr[i][2] = -1.0; /* not drawn yet */
+    double stop_left = 0.0;
+    size_t last_target = 0;
+    int rc = 0;
     int64_t t = 0;
     const int64_t t_max = (int64_t)86400 * 1000000; /* a day: a route that never closes stops */
     for (long k = 0; t < t_max; k++) {
         double v = c->speed_mps;
         double u1 = 0.0;
-        if (robot ? robot_follow(&fw, dt, &v, &u1) != 0 : follow(&fw, dt) != 0) {
+        if (c->stop_s > 0.0 && fw.target != last_target) { /* a waypoint reached: stand still */
+            stop_left = c->stop_s;
+            last_target = fw.target;
+        }
+        const int standing = stop_left > 0.0;
+        if (standing) {
+            stop_left -= dt;
+            v = 0.0;
+            u1 = robot ? 0.0 : fw.steer;
+        } else if (robot ? robot_follow(&fw, dt, &v, &u1) != 0 : follow(&fw, dt) != 0) {
             break;
         }
-        if (!robot) {
+        if (!robot && !standing) {
             u1 = fw.steer;
         }
-        const double vn = v + c->sigma_v * gauss(&rng);
-        const double sn = u1 + c->sigma_steer * gauss(&rng);
+        double vn = v + c->sigma_v * gauss(&rng);
+        double sn = u1 + c->sigma_steer * gauss(&rng);
+        if (standing) { /* no wheel moves: the odometry reports its bias alone */
+            vn = c->bias_v;
+            sn = robot ? c->bias_u1 : u1 + c->bias_u1;
+        }
         if (log_add_control(g, t, (float)vn, (float)sn) != 0) {
-            return -1;
+            rc = -1;
+            break;
         }
         log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
         if (robot) {
@@ -503,8 +577,31 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 if (r > c->max_range || fabs(b) > 0.5 * c->fov) {
                     continue;
                 }
-                double rn = r + c->sigma_range * gauss(&rng);
-                const double bn = geom_wrap(b + c->sigma_bearing * gauss(&rng));
+                if (p_det < 1.0 && (double)lslam_rng_uniform(&rr) > p_det) {
+                    continue; /* missed */
+                }
+                double er, eb;
+                if (c->corr_s > 0.0) {
+                    /* AR(1) per landmark, stationary std sigma: rho = exp(-dt / T) over the time
+                     * since the landmark's last sighting */
+                    const double tn = (double)t * 1e-6;
+                    const double rho = cerr[i][2] < 0.0 ? 0.0 : exp(-(tn - cerr[i][2]) / c->corr_s);
+                    const double w = sqrt(1.0 - rho * rho);
+                    cerr[i][0] = rho * cerr[i][0] + w * c->sigma_range * gauss(&rr);
+                    cerr[i][1] = rho * cerr[i][1] + w * c->sigma_bearing * gauss(&rr);
+                    cerr[i][2] = tn;
+                    er = cerr[i][0];
+                    eb = cerr[i][1];
+                } else {
+                    er = c->sigma_range * gauss(&rng);
+                    eb = c->sigma_bearing * gauss(&rng);
+                }
+                if (c->outlier_p > 0.0 && (double)lslam_rng_uniform(&rr) < c->outlier_p) {
+                    er = c->outlier_k * c->sigma_range * gauss(&rr);
+                    eb = c->outlier_k * c->sigma_bearing * gauss(&rr);
+                }
+                double rn = r + er;
+                const double bn = geom_wrap(b + eb);
                 if (rn < 0.05) {
                     rn = 0.05;
                 }
@@ -514,6 +611,23 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 buf[n].o.id = (uint32_t)i;
                 n++;
             }
+            /* false detections: a Poisson count, uniform in range and in the field of view; no
+             * landmark's id (the truth knows them as clutter) */
+            if (c->clutter > 0.0) {
+                const double lim = exp(-c->clutter);
+                double prod = (double)lslam_rng_uniform(&rr);
+                for (size_t q = 0; prod > lim && n + 1 < cap_obs; q++) {
+                    const double rcl = 0.3 + (c->max_range - 0.3) * (double)lslam_rng_uniform(&rr);
+                    const double fov = c->fov < 2.0 * M_PI ? c->fov : 2.0 * M_PI;
+                    const double bc = geom_wrap(fov * ((double)lslam_rng_uniform(&rr) - 0.5));
+                    buf[n].b = bc;
+                    buf[n].o.range_m = (float)rcl;
+                    buf[n].o.bearing_rad = (float)bc;
+                    buf[n].o.id = LSLAM_ID_UNKNOWN;
+                    n++;
+                    prod *= (double)lslam_rng_uniform(&rr);
+                }
+            }
             qsort(buf, n, sizeof(*buf), by_bearing);
             if (n > LSLAM_MAX_OBS) {
                 n = LSLAM_MAX_OBS; /* a scan is capped at the core's capacity */
@@ -522,12 +636,14 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 obs[i] = buf[i].o;
             }
             if (log_add_scan(g, t, obs, (uint16_t)n) != 0) {
-                return -1;
+                rc = -1;
+                break;
             }
             log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
         }
     }
     free(buf);
     free(obs);
-    return 0;
+    free(cerr);
+    return rc;
 }

@@ -28,6 +28,14 @@ typedef struct {
     double (*lm)[2];
     size_t n_lm;
     double gate_chi2, new_chi2; /* recommended association thresholds */
+    /* what real sensors do (docs/simulator.md "Realism"; all off by default: the drives and their
+     * random streams are then the clean ones; every one draws from a stream of its own) */
+    double clutter;         /* false detections per scan (Poisson mean), uniform in the field of view */
+    double p_detect;        /* the probability a landmark in view is detected (1: always; 0 read as 1) */
+    double outlier_p, outlier_k; /* with probability outlier_p an observation's error is outlier_k x sigma */
+    double corr_s;          /* the observation errors' correlation time [s] (AR(1) per landmark; 0: white) */
+    double stop_s;          /* the vehicle stands still this long at every waypoint [s] */
+    double bias_v, bias_u1; /* what the odometry reports while it stands still (speed, yaw rate or steering) */
 } sim_config_t;
 
 /* names of the built-in scenarios, NULL-terminated */
