@@ -79,6 +79,22 @@ static void bad_files_name_file_and_line(void **state)
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
     expect_error(GOOD "colour = red\n", "t.conf:12: unknown key 'colour'");
     expect_error(GOOD "promot_hits = 3\n", "t.conf:12: unknown key 'promot_hits': did you mean 'promote_hits'?");
+    /* the suggestion: two edits at most (insertions, deletions, substitutions), never a farther key */
+    expect_error(GOOD "promote_hitz = 3\n", "unknown key 'promote_hitz': did you mean 'promote_hits'?");
+    expect_error(GOOD "prmote_hts = 3\n", "unknown key 'prmote_hts': did you mean 'promote_hits'?");
+    expect_error(GOOD "xpromote_hitsx = 3\n", "unknown key 'xpromote_hitsx': did you mean 'promote_hits'?");
+    {
+        tmpdir_write(g_dir, "t.conf", GOOD "prmte_hts = 3\n");
+        log_meta_t m3;
+        double fit3;
+        char e3[512] = "";
+        assert_int_not_equal(conf_dataset("t", &m3, &fit3, e3, sizeof(e3)), 0);
+        if (strstr(e3, "t.conf:12: unknown key 'prmte_hts'") == NULL || strstr(e3, "did you mean") != NULL)
+            fail_msg("three edits away: %s", e3);
+        tmpdir_write(g_dir, "t.conf", GOOD "delete_missesxyz = 3\n");
+        assert_int_not_equal(conf_dataset("t", &m3, &fit3, e3, sizeof(e3)), 0);
+        if (strstr(e3, "did you mean") != NULL) fail_msg("three insertions away: %s", e3);
+    }
     expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
     expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
     expect_error(GOOD "promote_hits = 0\n", "t.conf:12: promote_hits = 0: must be a whole number in [1, 255]");
@@ -152,6 +168,12 @@ static void live_file_limits(void **state)
     snprintf(want, sizeof(want), "particles = %d: must be a whole number in [1, %d]", LSLAM_MAX_PARTICLES + 1,
              LSLAM_MAX_PARTICLES);
     if (strstr(err, want) == NULL || strncmp(err, "mine.conf:", 10) != 0) fail_msg("refused with: %s", err);
+    /* a GPIO line, even line 0, with no chip to hold it */
+    p = strstr(text, "gpio_step_line = -1");
+    assert_non_null(p);
+    snprintf(bad, sizeof(bad), "%.*sgpio_step_line = 0%s", (int)(p - text), text, p + strlen("gpio_step_line = -1"));
+    assert_int_not_equal(conf_live_text("mine.conf", bad, &lc, err, sizeof(err)), 0);
+    if (strstr(err, "a GPIO line is given but no gpio_chip") == NULL) fail_msg("refused with: %s", err);
     p = strstr(text, "seed = 1\n");
     assert_non_null(p);
     snprintf(bad, sizeof(bad), "%.*sseed = 1.5\n%s", (int)(p - text), text, p + strlen("seed = 1\n"));
@@ -200,7 +222,7 @@ static void drive_settings_round_trip(void **state)
     memset(&m, 0, sizeof(m));
     m.car = lslam_car_acfr();
     m.car.L_m = 2.7182817f;
-    m.sigma_v = 0.123456789;
+    m.sigma_v = 0.1 + 0.2; /* 0.30000000000000004: 17 digits to read back */
     m.sigma_steer = 0.0314159;
     m.sigma_range = 0.2;
     m.sigma_bearing = 0.017453292519943295 * 2.5;
@@ -213,7 +235,7 @@ static void drive_settings_round_trip(void **state)
     prm.new_chi2 = 12.25f;
     prm.promote_hits = 3;
     prm.delete_misses = 4;
-    const double start[3] = {-12.345678901234, 1e-7, -3.0};
+    const double start[3] = {-12.345678901234, 1.0 / 3.0, -3.0};
     char *text = NULL;
     size_t len = 0;
     FILE *fp = open_memstream(&text, &len);
@@ -225,6 +247,9 @@ static void drive_settings_round_trip(void **state)
     if (conf_live_text("drive", text, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s\n%s", err, text);
     free(text);
     assert_memory_equal(&lc.meta.car, &m.car, sizeof(m.car));
+    /* the values written without a unit's conversion read back to the same double */
+    assert_true(lc.meta.sigma_v == m.sigma_v && lc.meta.sigma_range == m.sigma_range);
+    assert_true(lc.meta.max_range == m.max_range && lc.start[0] == start[0] && lc.start[1] == start[1]);
     assert_true((float)lc.meta.sigma_v == (float)m.sigma_v && (float)lc.meta.sigma_steer == (float)m.sigma_steer);
     assert_true((float)lc.meta.sigma_range == (float)m.sigma_range);
     assert_true((float)lc.meta.sigma_bearing == (float)m.sigma_bearing);

@@ -8,10 +8,12 @@
 #include <stdint.h>
 
 #include <cmocka.h>
+#include <lcm/eventlog.h>
 #include <lcm/lcm.h>
 
 #include "helpers.h"
 #include "lcm/lcm_msgs.h"
+#include "lslam_msg_drive_t.h"
 #include "lslam_msg_features_t.h"
 #include "lslam_msg_planar_lidar_t.h"
 #include "gen/vehicle_can.h"
@@ -320,6 +322,29 @@ static void replay_says_what_it_could_not_use(void **state)
     assert_true((float)lc.start[2] == (float)g.meta.start_phi);
     assert_int_equal(replay_find_drive(can, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), -1);
     assert_non_null(strstr(err, "r.log: not an LCM event log"));
+    /* a drive_t with bytes after it in its event, and one cut short: refused, the event named */
+    {
+        char *text = NULL;
+        assert_int_equal(drive_text(&g, &text), 0);
+        lslam_msg_drive_t dm = {0, (char *)"sim", text};
+        const int len = lslam_msg_drive_t_encoded_size(&dm);
+        static uint8_t dbuf[8192];
+        assert_true(len + 3 <= (int)sizeof(dbuf));
+        assert_int_equal(lslam_msg_drive_t_encode(dbuf, 0, len, &dm), len);
+        free(text);
+        for (int variant = 0; variant < 2; variant++) {
+            char dl[300];
+            snprintf(dl, sizeof(dl), "%s/drive%d.lcmlog", g_dir, variant);
+            lcm_eventlog_t *el = lcm_eventlog_create(dl, "w");
+            assert_non_null(el);
+            lcm_eventlog_event_t ev = {0, 1, 11, variant == 0 ? len + 3 : len - 5, (char *)"LSLAM_DRIVE", dbuf};
+            assert_int_equal(lcm_eventlog_write_event(el, &ev), 0);
+            lcm_eventlog_destroy(el);
+            err[0] = '\0';
+            assert_int_equal(replay_find_drive(dl, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), -1);
+            if (strstr(err, "(drive_t on LSLAM_DRIVE): not a drive_t") == NULL) fail_msg("refused with: %s", err);
+        }
+    }
     replay_opts_t ro;
     memset(&ro, 0, sizeof(ro));
     ro.can_path = can;
@@ -380,6 +405,11 @@ static void replay_says_what_it_could_not_use(void **state)
     ro.can_path = bad;
     assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "bad.log:1: "));
+    run_result_free(&r);
+    /* a bad line after a blank one: its own line number */
+    tmpdir_write(g_dir, "bad.log", "(1.000000) can0 0B4#0000000000000000\n\n   \nnot a frame\n");
+    assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);
+    if (strstr(err, "bad.log:4: ") == NULL) fail_msg("the line: %s", err);
     run_result_free(&r);
     tmpdir_write(g_dir, "bad.log", "(1.000000) can0 7AB#00\n");
     assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), -1);

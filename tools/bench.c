@@ -23,6 +23,7 @@ typedef struct {
     double *raw, *map; /* real data: error against GPS not aligned, map error against surveyed landmarks */
     double *sm, *bt;   /* --smooth: the smoothed lineage's and the batch reference's error */
     double *lin;       /* --smooth: the final best particle's lineage, its own filtered positions */
+    double *lms;       /* landmarks in the best map at the end */
     double *block;     /* one allocation holding the per-run arrays above */
     double *times;
     size_t n_times, cap_times;
@@ -96,7 +97,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
         cells[i].particles = gr->parts[i % gr->np];
         cell_t *cl = &cells[i];
         double **arrays[] = {&cl->err, &cl->feat, &cl->res, &cl->nees, &cl->nees_med, &cl->total,
-                             &cl->raw, &cl->map, &cl->sm, &cl->bt, &cl->lin};
+                             &cl->raw, &cl->map, &cl->sm, &cl->bt, &cl->lin, &cl->lms};
         const size_t na = sizeof(arrays) / sizeof(arrays[0]);
         cl->block = calloc(na * gr->runs, sizeof(double));
         if (cl->block == NULL) return -1;
@@ -128,12 +129,13 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
                 fprintf(stderr, "lslam bench: %s N=%u seed %llu: %s\n", lslam_filter_name(cl->kind), cl->particles,
                         (unsigned long long)seed, res.err);
                 cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->nees_med[r] = cl->total[r] = NAN;
-                cl->raw[r] = cl->map[r] = cl->sm[r] = cl->bt[r] = cl->lin[r] = NAN;
+                cl->raw[r] = cl->map[r] = cl->sm[r] = cl->bt[r] = cl->lin[r] = cl->lms[r] = NAN;
                 cl->fails++;
                 run_result_free(&res);
                 continue;
             }
             cl->err[r] = res.pos_err_mean;
+            cl->lms[r] = (double)res.landmarks;
             cl->feat[r] = res.feat_err_mean;
             cl->res[r] = res.resample_pct;
             cl->nees[r] = res.nees_mean;
@@ -202,16 +204,17 @@ static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_
             c->sigma_steer * 180 / M_PI, rate ? "deg/s" : "deg", c->max_range, c->fov * 180 / M_PI);
     fprintf(fp, "dead reckoning: mean position error %.3f m (std over runs %.3f)\n\n", stats_mean(dr, gr->runs),
             stats_std(dr, gr->runs));
-    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %9s\n", "filter", "N", "ms median", "ms p99",
-            "ms max", "pos err", "std", "feat err", "resamp%", "NEES med");
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %9s | %9s\n", "filter", "N", "ms median", "ms p99",
+            "ms max", "pos err", "std", "feat err", "resamp%", "NEES med", "landmarks");
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         const stats_times_t t = stats_times(cl->times, cl->n_times);
-        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %7.1f | %9.1f%s\n",
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %7.1f | %9.1f | %9.1f%s\n",
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
                 stats_std(cl->err, gr->runs), stats_mean(cl->feat, gr->runs), stats_mean(cl->res, gr->runs),
-                stats_mean(cl->nees_med, gr->runs), cl->fails ? "  (failures!)" : "");
+                stats_mean(cl->nees_med, gr->runs), stats_mean(cl->lms, gr->runs), cl->fails ? "  (failures!)" : "");
     }
+    fprintf(fp, "(landmarks: in the best map at the end, mean over runs; the map has %zu)\n", c->n_lm);
 }
 
 static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, cell_t *cells, const double *dr)
@@ -363,6 +366,8 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         json_num(fp, stats_mean(cl->feat, gr->runs));
         fputs("}, \"resample_pct\": ", fp);
         json_num(fp, stats_mean(cl->res, gr->runs));
+        fputs(", \"landmarks\": ", fp);
+        json_num(fp, stats_mean(cl->lms, gr->runs));
         fputs(", \"nees_position\": ", fp);
         json_num(fp, stats_mean(cl->nees, gr->runs));
         fputs(", \"nees_position_median\": ", fp);

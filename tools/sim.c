@@ -599,6 +599,10 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 if (c->outlier_p > 0.0 && (double)lslam_rng_uniform(&rr) < c->outlier_p) {
                     er = c->outlier_k * c->sigma_range * gauss(&rr);
                     eb = c->outlier_k * c->sigma_bearing * gauss(&rr);
+                    /* a sensor reports nothing outside its own range and field of view */
+                    if (r + er > c->max_range || r + er < 0.05 || fabs(geom_wrap(b + eb)) > 0.5 * c->fov) {
+                        continue;
+                    }
                 }
                 double rn = r + er;
                 const double bn = geom_wrap(b + eb);
