@@ -27,7 +27,7 @@ expect 0 "replay  a candump log" "$BIN" --help
 expect 0 "sizeof(lslam3_filter_t)" "$BIN" sizes
 expect 0 "sizeof(lslam_detect_scratch_t)" "$BIN" sizes
 expect 0 "LSLAM_RUNNER_ODOM" "$BIN" sizes
-expect 2 "unknown scenario 'moon' (known: planar-paper, planar-webmap, planar-diffdrive; 6-DoF: 3d-noloop" "$BIN" bench --scenario moon
+expect 2 "unknown scenario 'moon' (known: planar-paper, planar-webmap, planar-diffdrive, planar-indoor; 6-DoF: 3d-noloop" "$BIN" bench --scenario moon
 for c in sim run bench demo; do expect 0 "usage: lslam $c" "$BIN" $c --help; done
 expect 2 "unknown filter" "$BIN" run --filter fastslam3 x
 expect 2 "expected an integer in" "$BIN" run --particles 0 x
@@ -188,6 +188,23 @@ if [ -e "$T/half.log" ] || [ -e "$T/half.lcmlog" ]; then echo "not ok $n - a fai
 # a speed no car drives: refused by the core's limit, named, the run fails
 sed '0,/^C \([0-9]*\) [^ ]* /s//C \1 1e30 /' "$T/ok/log.txt" >"$T/bad/log.txt"
 expect 1 "value beyond its physical limit (speed 1e+30 m/s" "$BIN" run "$T/bad"
+# a repeated odometry record (the same sample twice): counted, the run goes on (it stopped it)
+awk '/^C / && !d && NR > 20 { print; d = 1 } { print }' "$T/ok/log.txt" >"$T/bad/log.txt"
+expect 0 "1 repeated records (the same sample again) skipped" "$BIN" run "$T/bad"
+# a log with truth: the heading error and the aligned error beside the raw one; the JSON's std over
+# the scans that have a true pose only (a truth file for the first scans: it took the others as
+# (0, 0))
+cp "$T/ok/log.txt" "$T/bad/log.txt"
+head -n 600 "$T/ok/truth.txt" >"$T/bad/truth.txt"
+expect 0 "heading error: mean [0-9.]* deg, max [0-9.]* deg; position error with the path aligned to the truth: mean" "$BIN" run --json "$T/bad.json" "$T/bad"
+n=$((n + 1))
+sd=$(sed -n 's/.*"position_error_m": {"mean": [-0-9.e+]*, "std": \([-0-9.e+]*\), "max": \([-0-9.e+]*\).*/\1 \2/p' "$T/bad.json")
+if [ -n "$sd" ] && awk -v s="${sd% *}" -v m="${sd#* }" 'BEGIN { exit !(s < m) }'; then
+    echo "ok $n - the JSON's std ($sd: std, max) is over the scans with truth"
+else
+    echo "not ok $n - the JSON's std and max: '$sd'"
+fi
+rm -f "$T/bad/truth.txt"
 # a clock that jumps by an hour: the run goes on, says so, exits 1
 awk '/^[CO] / { k++; if (k > 300) $2 = sprintf("%d", $2 + 3600000000) } { print }' "$T/ok/log.txt" >"$T/bad/log.txt"
 expect 1 "1 gaps longer than 1000 ms" "$BIN" run "$T/bad"

@@ -109,6 +109,9 @@ static void bad_parameters_are_refused(void **state)
     assert_int_equal(lslam_init(f, NULL, &k_start, 1), LSLAM_ERR_ARG);
     const lslam_pose_t nan_pose = {NAN, 0.0f, 0.0f};
     assert_int_equal(lslam_init(f, &p, &nan_pose, 1), LSLAM_ERR_NUMERIC);
+    const lslam_pose_t nan_y = {0.0f, NAN, 0.0f}, inf_phi = {0.0f, 0.0f, INFINITY};
+    assert_int_equal(lslam_init(f, &p, &nan_y, 1), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_init(f, &p, &inf_phi, 1), LSLAM_ERR_NUMERIC);
     /* a caller of other capacities (test_build has the whole case): the key, and the size, each */
     assert_int_equal(lslam_build_key(), LSLAM_BUILD_KEY);
     assert_int_equal(lslam_init_build(f, &p, &k_start, 1, LSLAM_BUILD_KEY ^ 1u, sizeof(*f)), LSLAM_ERR_BUILD);

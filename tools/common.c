@@ -350,12 +350,17 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         if (!r->has_truth)
             fprintf(fp, "  position error: not measured - the log has no ground truth (no truth.txt beside it, no GPS)\n");
         else
-            fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n",
-                    r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err);
+            fprintf(fp, "  position error: mean %.3f m, max %.3f m, final %.3f m (dead reckoning mean %.3f m)\n"
+                        "  heading error: mean %.2f deg, max %.2f deg; position error with the path aligned to the "
+                        "truth: mean %.3f m\n",
+                    r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err, r->heading_err_mean_deg,
+                    r->heading_err_max_deg, r->pos_err_aligned_mean);
         if (r->feat_matched + r->feat_missing > 0)
             fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
                     r->feat_err_mean, r->feat_matched, r->feat_missing);
     }
+    if (r->repeated > 0)
+        fprintf(fp, "  input: %zu repeated records (the same sample again) skipped\n", r->repeated);
     if (r->smooth_err[0] != '\0')
         fprintf(fp, "  smoothing failed: %s (the online results above stand)\n", r->smooth_err);
     if (r->smoothed)
@@ -398,19 +403,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
 void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err)
 {
     const stats_times_t t = step_times(r);
-    double sd = r->pos_err_std; /* real logs: over the GPS fixes */
-    if (!r->has_gps) {
-        /* simulated logs: over the scans against the truth; a replay has neither (null) */
-        double *e = r->has_truth && r->tru != NULL ? malloc((r->steps + 1) * sizeof(double)) : NULL;
-        sd = NAN;
-        if (e != NULL) {
-            for (size_t i = 0; i < r->steps; i++) {
-                e[i] = hypot(r->est[i][0] - r->tru[i][0], r->est[i][1] - r->tru[i][1]);
-            }
-            sd = stats_std(e, r->steps);
-            free(e);
-        }
-    }
+    /* real logs: over the GPS fixes; logs with truth: over the steps with a true pose (only);
+     * a replay has neither (null) */
+    const double sd = r->has_gps || r->has_truth ? r->pos_err_std : NAN;
     fprintf(fp, "{\"filter\": \"%s\", \"particles\": %u, \"time_per_step_ms\": {\"median\": ", filter, particles);
     json_num(fp, t.median);
     json_field(fp, "p99", t.p99);
@@ -433,9 +428,17 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
             fprintf(fp, ", \"matched\": %zu, \"surveyed\": %zu", r->map_matched, r->map_total);
         }
     }
+    if (!r->has_gps) {
+        fprintf(fp, "}, \"position_error_aligned_m\": {\"mean\": ");
+        json_num(fp, r->has_truth ? r->pos_err_aligned_mean : NAN);
+        fprintf(fp, "}, \"heading_error_deg\": {\"mean\": ");
+        json_num(fp, r->has_truth ? r->heading_err_mean_deg : NAN);
+        json_field(fp, "max", r->has_truth ? r->heading_err_max_deg : NAN);
+    }
     fprintf(fp, "}, \"feature_error_m\": {\"mean\": ");
     json_num(fp, r->feat_err_mean);
-    fprintf(fp, "}, \"resample_pct\": ");
+    fprintf(fp, "}, \"true_landmarks\": %zu, \"repeated_records\": %zu, \"resample_pct\": ", r->true_landmarks,
+            r->repeated);
     json_num(fp, r->resample_pct);
     json_field(fp, "nees_position", r->nees_mean);
     json_field(fp, "nees_position_median", r->nees_median);

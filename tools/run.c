@@ -2,6 +2,7 @@
 
 #include "lslam/runner.h"
 
+#include "align.h"
 #include "eval.h"
 #include "geom.h"
 #include "smooth.h"
@@ -209,8 +210,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->t_us = calloc(n_scans + 1, sizeof(*r->t_us));
     r->tru = calloc(n_scans + 1, sizeof(*r->tru));
     double *nees = calloc(n_scans + 1, sizeof(double));
-    if (r->step_ms == NULL || r->est == NULL || r->t_us == NULL || r->tru == NULL || nees == NULL) {
+    double *perr = calloc(n_scans + 1, sizeof(double)); /* |estimate - truth| at the steps with truth */
+    uint8_t *truth_at = calloc(n_scans + 1, 1);
+    if (r->step_ms == NULL || r->est == NULL || r->t_us == NULL || r->tru == NULL || nees == NULL || perr == NULL ||
+        truth_at == NULL) {
         free(nees);
+        free(perr);
+        free(truth_at);
         snprintf(r->err, sizeof(r->err), "out of memory");
         return -1;
     }
@@ -247,6 +253,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     /* with the dumps, what each scan step did (scripts/step-instructions.sh joins it to the counts) */
     FILE *step_info = dumps && getenv("LSLAM_STEP_INFO") != NULL ? fopen(getenv("LSLAM_STEP_INFO"), "w") : NULL;
     lslam_counters_t c_prev = *lslam_counters(f);
+    uint32_t dup_prev = 0;
+    double head_sum = 0.0;
     for (size_t i = 0; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
         const double t0 = now_s();
@@ -278,6 +286,17 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                 ob = kept;
             }
             pst = lslam_runner_push_scan(rn, e->t_us, ob, nob);
+        }
+        /* the same sample again (a repeated record: the runner drops it as a duplicate): counted,
+         * the run goes on */
+        if (pst != LSLAM_OK && lslam_runner_counters(rn)->duplicates > dup_prev) {
+            dup_prev = lslam_runner_counters(rn)->duplicates;
+            r->repeated++;
+            if (dumps) CALLGRIND_TOGGLE_COLLECT;
+            const double dt = now_s() - t0;
+            acc += dt;
+            total += dt;
+            continue;
         }
         lslam_runner_event_t ev;
         ev.status = pst;
@@ -344,7 +363,12 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             const double ey = (double)est.y_m - e->ty;
             const double d = sqrt(ex * ex + ey * ey);
             err_sum += d;
+            perr[err_n] = d;
+            truth_at[r->steps] = 1;
             err_n++;
+            const double dh = fabs(geom_wrap((double)est.phi_rad - e->tphi)) * 180.0 / M_PI;
+            head_sum += dh;
+            if (dh > r->heading_err_max_deg) r->heading_err_max_deg = dh;
             if (d > r->pos_err_max) {
                 r->pos_err_max = d;
             }
@@ -366,6 +390,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     if (fail) {
         free(nees);
+        free(perr);
+        free(truth_at);
         trace_free(&tr);
         return -1;
     }
@@ -373,6 +399,36 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->total_s = total;
     r->has_truth = err_n > 0;
     r->pos_err_mean = err_n ? err_sum / (double)err_n : NAN;
+    r->pos_err_std = err_n ? stats_std(perr, err_n) : NAN; /* over the steps with truth only */
+    r->heading_err_mean_deg = err_n ? head_sum / (double)err_n : NAN;
+    r->pos_err_aligned_mean = NAN;
+    if (err_n >= 3) {
+        /* the path rigidly aligned to the truth (Eigen::umeyama): what remains of the error once a
+         * wrong start pose is taken out */
+        double *src = malloc(2 * err_n * sizeof(double)), *dst = malloc(2 * err_n * sizeof(double));
+        size_t na = 0;
+        for (size_t k = 0; src != NULL && dst != NULL && k < r->steps; k++) {
+            if (!truth_at[k]) continue;
+            src[2 * na] = r->est[k][0];
+            src[2 * na + 1] = r->est[k][1];
+            dst[2 * na] = r->tru[k][0];
+            dst[2 * na + 1] = r->tru[k][1];
+            na++;
+        }
+        double R[4], t[2];
+        if (src != NULL && dst != NULL && align_rigid_2d(src, dst, na, R, t) == 0) {
+            double s = 0.0;
+            for (size_t k = 0; k < na; k++) {
+                s += hypot(R[0] * src[2 * k] + R[1] * src[2 * k + 1] + t[0] - dst[2 * k],
+                           R[2] * src[2 * k] + R[3] * src[2 * k + 1] + t[1] - dst[2 * k + 1]);
+            }
+            r->pos_err_aligned_mean = s / (double)na;
+        }
+        free(src);
+        free(dst);
+    }
+    free(perr);
+    free(truth_at);
     r->nees_mean = r->nees_n ? nees_sum / (double)r->nees_n : NAN;
     r->nees_median = stats_times(nees, r->nees_n).median;
     free(nees);
@@ -401,6 +457,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
     }
     r->landmarks = r->n_map;
+    r->true_landmarks = g->n_lm;
     if (g->n_gps > 0) {
         /* real log: the errors are against GPS; the surveyed landmarks are compared after the
          * path's alignment (docs/datasets.md) */

@@ -23,6 +23,11 @@ typedef struct {
     double *step_ms;    /* time per observation step (controls since the last scan + the scan) */
     int has_truth;      /* the log gave a true pose at some scan (simulated logs with truth.txt) */
     double pos_err_mean; /* mean over observation steps of |estimate - truth| */
+    /* logs with truth: over the steps with a true pose only; the heading's error; the error after
+     * the rigid alignment of the path to the truth (a start-pose offset taken out) */
+    double heading_err_mean_deg, heading_err_max_deg;
+    double pos_err_aligned_mean;
+    size_t repeated;     /* records the runner dropped as the same sample again (counted, the run goes on) */
     double pos_err_max;
     double pos_err_final;
     double nees_mean;   /* robot position NEES (2 dof) with the mixture covariance */
@@ -33,6 +38,7 @@ typedef struct {
     size_t feat_matched, feat_missing;
     double resample_pct;
     size_t landmarks;   /* landmarks of the best particle at the end */
+    size_t true_landmarks; /* the log's true (or surveyed) landmarks, 0 when it has none */
     double total_s;     /* CPU time of all filter calls */
     lslam_counters_t cnt;
     int64_t *t_us;      /* time of every observation step */
