@@ -401,6 +401,98 @@ static void no_interpolation_across_a_gap(void **state)
     assert_int_equal(ep.left_out, 0);
 }
 
+/* OSPA against its definition: the closed cases, and the assignment against every permutation of
+ * small random sets (the brute-force minimum) */
+static double ospa_brute(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p)
+{
+    if (m > n) return ospa_brute(b, n, a, m, c, p);
+    /* every injection of the m into the n, by permutations of the n's indices */
+    size_t idx[8];
+    for (size_t i = 0; i < n; i++) idx[i] = i;
+    double best = INFINITY;
+    for (;;) {
+        double s = 0.0;
+        for (size_t i = 0; i < m; i++) {
+            const double d = hypot(a[i][0] - b[idx[i]][0], a[i][1] - b[idx[i]][1]);
+            s += pow(d < c ? d : c, p);
+        }
+        best = s < best ? s : best;
+        /* the next permutation (lexicographic) */
+        size_t i = n - 1;
+        while (i > 0 && idx[i - 1] >= idx[i]) i--;
+        if (i == 0) break;
+        size_t j = n - 1;
+        while (idx[j] <= idx[i - 1]) j--;
+        size_t t = idx[i - 1];
+        idx[i - 1] = idx[j];
+        idx[j] = t;
+        for (size_t l = i, r = n - 1; l < r; l++, r--) {
+            t = idx[l];
+            idx[l] = idx[r];
+            idx[r] = t;
+        }
+    }
+    return pow((best + pow(c, p) * (double)(n - m)) / (double)n, 1.0 / p);
+}
+
+static void ospa_is_its_definition(void **state)
+{
+    (void)state;
+    const double X[2][2] = {{0, 0}, {10, 0}};
+    const double same[2][2] = {{10, 0}, {0, 0}};
+    const double shifted[2][2] = {{0.3, 0}, {10.3, 0}};
+    const double one[1][2] = {{0, 0}};
+    const double extra[3][2] = {{0, 0}, {10, 0}, {50, 50}};
+    assert_true(fabs(eval_ospa(X, 2, same, 2, 1.0, 2.0)) < 1e-12);
+    assert_true(fabs(eval_ospa(X, 2, shifted, 2, 1.0, 2.0) - 0.3) < 1e-12);
+    assert_true(fabs(eval_ospa(X, 2, one, 1, 1.0, 2.0) - 1.0 / sqrt(2.0)) < 1e-12); /* one missing */
+    assert_true(fabs(eval_ospa(X, 2, extra, 3, 1.0, 2.0) - 1.0 / sqrt(3.0)) < 1e-12); /* one false */
+    assert_true(fabs(eval_ospa(X, 2, shifted, 2, 0.2, 2.0) - 0.2) < 1e-12);           /* cut at c */
+    assert_true(isnan(eval_ospa(X, 0, one, 0, 1.0, 2.0)));
+    /* random sets of up to 6 against the brute-force assignment, p 1 and 2 */
+    uint64_t s = 12345;
+    for (int trial = 0; trial < 300; trial++) {
+        double a[6][2], b[6][2];
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        const size_t m = (size_t)(s >> 60) % 6 + 1, n = (size_t)(s >> 56) % 6 + 1;
+        for (size_t i = 0; i < 6; i++) {
+            for (int d = 0; d < 2; d++) {
+                s = s * 6364136223846793005ull + 1442695040888963407ull;
+                a[i][d] = (double)(s >> 40) / (double)(1ull << 24) * 3.0;
+                s = s * 6364136223846793005ull + 1442695040888963407ull;
+                b[i][d] = (double)(s >> 40) / (double)(1ull << 24) * 3.0;
+            }
+        }
+        const double p = trial % 2 ? 1.0 : 2.0;
+        const double h = eval_ospa((const double(*)[2])a, m, (const double(*)[2])b, n, 1.5, p);
+        const double bf = ospa_brute((const double(*)[2])a, m, (const double(*)[2])b, n, 1.5, p);
+        if (fabs(h - bf) > 1e-9) fail_msg("trial %d (m %zu, n %zu, p %g): %.12f against %.12f", trial, m, n, p, h, bf);
+    }
+}
+
+/* the association's share right: each true landmark's filter landmark is the one with most of
+ * its observations, one to one (two true landmarks merged into one filter landmark: right once) */
+static void association_share_is_counted_one_to_one(void **state)
+{
+    (void)state;
+    uint32_t pairs[15][2];
+    size_t n = 0;
+    for (int i = 0; i < 5; i++) pairs[n][0] = 10, pairs[n++][1] = 1;
+    for (int i = 0; i < 2; i++) pairs[n][0] = 11, pairs[n++][1] = 1;
+    for (int i = 0; i < 4; i++) pairs[n][0] = 10, pairs[n++][1] = 2; /* merged with 1 */
+    pairs[n][0] = 12, pairs[n++][1] = 2;
+    for (int i = 0; i < 3; i++) pairs[n][0] = LSLAM_ID_UNKNOWN, pairs[n++][1] = 3; /* never used */
+    size_t dup = 99;
+    const double share = eval_association((const uint32_t(*)[2])pairs, n, &dup);
+    assert_true(fabs(share - 6.0 / 15.0) < 1e-12); /* 1 -> 10 (5), 2 -> 12 (1) */
+    assert_int_equal(dup, 2);
+    /* all right */
+    for (size_t i = 0; i < n; i++) pairs[i][0] = 100 + pairs[i][1];
+    assert_true(fabs(eval_association((const uint32_t(*)[2])pairs, n, &dup) - 1.0) < 1e-12);
+    assert_int_equal(dup, 0);
+    assert_true(isnan(eval_association((const uint32_t(*)[2])pairs, 0, &dup)));
+}
+
 static int cmp_dbl(const void *a, const void *b)
 {
     const double x = *(const double *)a, y = *(const double *)b;
@@ -455,6 +547,8 @@ int main(void)
         cmocka_unit_test(gps_outlier_rule),
         cmocka_unit_test(rigid_alignment),
         cmocka_unit_test(no_interpolation_across_a_gap),
+        cmocka_unit_test(ospa_is_its_definition),
+        cmocka_unit_test(association_share_is_counted_one_to_one),
         cmocka_unit_test(aligned_error_statistics),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);

@@ -358,6 +358,13 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
         if (r->feat_matched + r->feat_missing > 0)
             fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
                     r->feat_err_mean, r->feat_matched, r->feat_missing);
+        if (isfinite(r->assoc_right))
+            fprintf(fp, "  map: %zu landmarks for %zu true, OSPA %.3f m (c 1 m, p 2); association of the heaviest "
+                        "particle against the truth: %.1f %% right, %zu true landmarks under several ids%s",
+                    r->landmarks, r->true_landmarks, r->ospa_m, 100.0 * r->assoc_right, r->assoc_duplicates,
+                    isfinite(r->clutter_used) ? "" : "\n");
+        if (isfinite(r->assoc_right) && isfinite(r->clutter_used))
+            fprintf(fp, ", %.1f %% of the false detections used as landmarks\n", 100.0 * r->clutter_used);
     }
     if (r->repeated > 0)
         fprintf(fp, "  input: %zu repeated records (the same sample again) skipped\n", r->repeated);
@@ -437,8 +444,13 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     }
     fprintf(fp, "}, \"feature_error_m\": {\"mean\": ");
     json_num(fp, r->feat_err_mean);
-    fprintf(fp, "}, \"true_landmarks\": %zu, \"repeated_records\": %zu, \"resample_pct\": ", r->true_landmarks,
+    fprintf(fp, "}, \"true_landmarks\": %zu, \"repeated_records\": %zu, \"map_ospa_m\": ", r->true_landmarks,
             r->repeated);
+    json_num(fp, r->ospa_m);
+    json_field(fp, "association_right", r->assoc_right);
+    fprintf(fp, ", \"association_duplicates\": %zu", r->assoc_duplicates);
+    json_field(fp, "clutter_used", r->clutter_used);
+    fprintf(fp, ", \"resample_pct\": ");
     json_num(fp, r->resample_pct);
     json_field(fp, "nees_position", r->nees_mean);
     json_field(fp, "nees_position_median", r->nees_median);

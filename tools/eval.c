@@ -2,6 +2,9 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
+
+#include "lslam/types.h"
 
 #include "align.h"
 #include "stats.h"
@@ -93,4 +96,165 @@ double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], s
     }
     if (matched) *matched = k;
     return k ? s / (double)k : NAN;
+}
+
+/* the assignment of the rows of an n x n cost matrix (row-major) to its columns of least total
+ * cost: the Hungarian method with potentials (Kuhn, Munkres; the O(n^3) form). Returns the cost. */
+static double hungarian(const double *cost, size_t n, size_t *row_of_col)
+{
+    double *u = calloc(n + 1, sizeof(double)), *v = calloc(n + 1, sizeof(double));
+    double *minv = malloc((n + 1) * sizeof(double));
+    size_t *p = calloc(n + 1, sizeof(size_t)), *way = calloc(n + 1, sizeof(size_t));
+    unsigned char *used = malloc(n + 1);
+    double total = NAN;
+    if (u == NULL || v == NULL || minv == NULL || p == NULL || way == NULL || used == NULL) goto out;
+    /* 1-based: p[j] is the row assigned to column j, 0 none */
+    for (size_t i = 1; i <= n; i++) {
+        p[0] = i;
+        size_t j0 = 0;
+        for (size_t j = 0; j <= n; j++) {
+            minv[j] = INFINITY;
+            used[j] = 0;
+        }
+        do {
+            used[j0] = 1;
+            const size_t i0 = p[j0];
+            double delta = INFINITY;
+            size_t j1 = 0;
+            for (size_t j = 1; j <= n; j++) {
+                if (used[j]) continue;
+                const double cur = cost[(i0 - 1) * n + (j - 1)] - u[i0] - v[j];
+                if (cur < minv[j]) {
+                    minv[j] = cur;
+                    way[j] = j0;
+                }
+                if (minv[j] < delta) {
+                    delta = minv[j];
+                    j1 = j;
+                }
+            }
+            for (size_t j = 0; j <= n; j++) {
+                if (used[j]) {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+        } while (p[j0] != 0);
+        do {
+            const size_t j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+        } while (j0 != 0);
+    }
+    total = 0.0;
+    for (size_t j = 1; j <= n; j++) {
+        if (row_of_col != NULL) row_of_col[j - 1] = p[j] - 1;
+        total += cost[(p[j] - 1) * n + (j - 1)];
+    }
+out:
+    free(u);
+    free(v);
+    free(minv);
+    free(p);
+    free(way);
+    free(used);
+    return total;
+}
+
+double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p)
+{
+    const size_t k = m > n ? m : n;
+    if (k == 0) return NAN;
+    /* a square matrix: the missing entries of the smaller set cost c^p (a landmark unmatched) */
+    double *cost = malloc(k * k * sizeof(double));
+    if (cost == NULL) return NAN;
+    const double cp = pow(c, p);
+    for (size_t i = 0; i < k; i++) {
+        for (size_t j = 0; j < k; j++) {
+            if (i < m && j < n) {
+                const double d = hypot(a[i][0] - b[j][0], a[i][1] - b[j][1]);
+                cost[i * k + j] = d < c ? pow(d, p) : cp;
+            } else {
+                cost[i * k + j] = cp;
+            }
+        }
+    }
+    const double total = hungarian(cost, k, NULL);
+    free(cost);
+    return pow(total / (double)k, 1.0 / p);
+}
+
+static int cmp_pair(const void *x, const void *y)
+{
+    const uint32_t *a = x, *b = y;
+    if (a[1] != b[1]) return a[1] < b[1] ? -1 : 1; /* by true id, then filter id */
+    return (a[0] > b[0]) - (a[0] < b[0]);
+}
+
+typedef struct {
+    uint32_t fid, tid;
+    size_t count;
+} group_t;
+
+static int by_count(const void *x, const void *y)
+{
+    const group_t *a = x, *b = y;
+    if (a->count != b->count) return a->count > b->count ? -1 : 1;
+    if (a->tid != b->tid) return a->tid < b->tid ? -1 : 1;
+    return (a->fid > b->fid) - (a->fid < b->fid);
+}
+
+double eval_association(const uint32_t (*pairs)[2], size_t n, size_t *duplicates)
+{
+    *duplicates = 0;
+    if (n == 0) return NAN;
+    uint32_t(*s)[2] = malloc(n * sizeof(*s));
+    group_t *gr = malloc(n * sizeof(*gr));
+    if (s == NULL || gr == NULL) {
+        free(s);
+        free(gr);
+        return NAN;
+    }
+    memcpy(s, pairs, n * sizeof(*s));
+    qsort(s, n, sizeof(*s), cmp_pair);
+    /* the (filter id, true id) groups and their sizes; a true landmark seen under several ids */
+    size_t ng = 0;
+    for (size_t i = 0; i < n;) {
+        size_t j = i, kinds = 0;
+        while (j < n && s[j][1] == s[i][1]) {
+            size_t e = j;
+            while (e < n && s[e][1] == s[j][1] && s[e][0] == s[j][0]) e++;
+            if (s[j][0] != LSLAM_ID_UNKNOWN) {
+                gr[ng++] = (group_t){s[j][0], s[j][1], e - j};
+                kinds++;
+            }
+            j = e;
+        }
+        *duplicates += kinds > 1;
+        i = j;
+    }
+    /* one filter landmark per true landmark and one true landmark per filter landmark: the
+     * largest groups first (two posts mapped as one landmark are right once, not twice) */
+    qsort(gr, ng, sizeof(*gr), by_count);
+    size_t right = 0;
+    uint32_t *tid_used = calloc(ng + 1, sizeof(uint32_t)), *fid_used = calloc(ng + 1, sizeof(uint32_t));
+    size_t nt = 0, nf = 0;
+    for (size_t g = 0; g < ng && tid_used != NULL && fid_used != NULL; g++) {
+        int clash = 0;
+        for (size_t q = 0; q < nt && !clash; q++) clash = tid_used[q] == gr[g].tid;
+        for (size_t q = 0; q < nf && !clash; q++) clash = fid_used[q] == gr[g].fid;
+        if (clash) continue;
+        tid_used[nt++] = gr[g].tid;
+        fid_used[nf++] = gr[g].fid;
+        right += gr[g].count;
+    }
+    const int ok = tid_used != NULL && fid_used != NULL;
+    free(tid_used);
+    free(fid_used);
+    free(s);
+    free(gr);
+    return ok ? (double)right / (double)n : NAN;
 }

@@ -33,4 +33,20 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
 double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], size_t n_map, const double R[4],
                 const double t[2], double gate_m, size_t *matched);
 
+/* OSPA distance (Schuhmacher, Vo & Vo 2008) between the true landmarks and a map: the optimal
+ * assignment (Hungarian) of the smaller set into the larger with the distance cut at c, plus c for
+ * every landmark the other set lacks, averaged over the larger set's size, in the p-norm:
+ * ((min sum min(d, c)^p + c^p |m - n|) / max(m, n))^(1/p). It counts a wrong position, a missing
+ * landmark and a false one together (0: the same map; c: nothing in common). O(max(m, n)^3).
+ * NaN when both sets are empty or an allocation fails. */
+double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p);
+
+/* the association's truth: pairs (the filter's landmark id, the true landmark id) of the
+ * observations the filter used, one pair per observation of a true landmark (filter id
+ * LSLAM_ID_UNKNOWN where it used none). Each true landmark's filter landmark is the one that took
+ * most of its observations; an observation is right when it went to its true landmark's. Returns
+ * the share right (NaN for no pair); *duplicates: true landmarks whose observations went to more
+ * than one filter landmark */
+double eval_association(const uint32_t (*pairs)[2], size_t n, size_t *duplicates);
+
 #endif

@@ -192,6 +192,7 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
+    r->assoc_right = r->clutter_used = r->ospa_m = NAN;
     const log_meta_t *m = &g->meta;
     const lslam_pose_t start = {(float)m->start_x, (float)m->start_y, (float)m->start_phi};
     lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
@@ -254,6 +255,12 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     FILE *step_info = dumps && getenv("LSLAM_STEP_INFO") != NULL ? fopen(getenv("LSLAM_STEP_INFO"), "w") : NULL;
     lslam_counters_t c_prev = *lslam_counters(f);
     uint32_t dup_prev = 0;
+    /* a simulated log's truth of the association: (filter landmark, true landmark) per observation */
+    static uint16_t fed_of[LSLAM_MAX_OBS];
+    uint16_t n_fed = 0;
+    const size_t cap_pairs = g->n_lm > 0 ? g->n_obs : 0;
+    uint32_t(*pairs)[2] = cap_pairs ? malloc(cap_pairs * sizeof(*pairs)) : NULL;
+    size_t n_pairs = 0, n_clutter = 0, n_clutter_used = 0;
     double head_sum = 0.0;
     for (size_t i = 0; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
@@ -284,6 +291,11 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                     if (ob[q].id != LSLAM_ID_UNKNOWN) kept[nob++] = ob[q];
                 }
                 ob = kept;
+            }
+            /* the observations the filter got, by their index in the log's scan (the truth's) */
+            n_fed = nob;
+            for (uint16_t q = 0, k = 0; q < e->n_obs && k < nob; q++) {
+                if (ob == &g->obs[e->obs_first] || g->obs[e->obs_first + q].id != LSLAM_ID_UNKNOWN) fed_of[k++] = q;
             }
             pst = lslam_runner_push_scan(rn, e->t_us, ob, nob);
         }
@@ -338,6 +350,22 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             continue;
         }
         const lslam_step_report_t rep = ev.rep;
+        if (pairs != NULL) {
+            /* the heaviest particle's association of this scan against the truth's */
+            const uint16_t bp = lslam_best_particle(f);
+            for (uint16_t k = 0; k < n_fed; k++) {
+                const uint32_t tid = g->obs[e->obs_first + fed_of[k]].id;
+                const uint32_t fid = lslam_obs_landmark(f, bp, k);
+                if (tid == LSLAM_ID_UNKNOWN) {
+                    n_clutter++;
+                    n_clutter_used += fid != LSLAM_ID_UNKNOWN;
+                } else if (n_pairs < cap_pairs) {
+                    pairs[n_pairs][0] = fid;
+                    pairs[n_pairs][1] = tid;
+                    n_pairs++;
+                }
+            }
+        }
         if (step_info != NULL) {
             const lslam_counters_t *c = lslam_counters(f);
             fprintf(step_info, "%u %u %u %u %u %u\n", (unsigned)rep.n_obs, (unsigned)rep.resampled,
@@ -388,6 +416,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     if (step_info != NULL) {
         fclose(step_info);
     }
+    r->assoc_right = pairs != NULL ? eval_association((const uint32_t(*)[2])pairs, n_pairs, &r->assoc_duplicates) : NAN;
+    r->clutter_used = n_clutter ? (double)n_clutter_used / (double)n_clutter : NAN;
+    free(pairs);
     if (fail) {
         free(nees);
         free(perr);
@@ -524,6 +555,17 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                 r->feat_missing++;
             }
         }
+        /* OSPA of the map against the true landmarks it observed */
+        double(*tl)[2] = malloc((g->n_lm + 1) * sizeof(*tl));
+        size_t nt = 0;
+        for (size_t j = 0; tl != NULL && j < g->n_lm; j++) {
+            if (!seen[j]) continue;
+            tl[nt][0] = g->lm[j].x;
+            tl[nt][1] = g->lm[j].y;
+            nt++;
+        }
+        r->ospa_m = tl != NULL ? eval_ospa((const double(*)[2])tl, nt, (const double(*)[2])r->map, r->n_map, 1.0, 2.0) : NAN;
+        free(tl);
         free(seen);
         r->feat_err_mean = r->feat_matched ? s / (double)r->feat_matched : NAN;
     } else {

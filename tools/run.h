@@ -35,6 +35,11 @@ typedef struct {
                            particles have just collapsed onto one) */
     size_t nees_n;
     double feat_err_mean; /* best particle: true observed landmarks to the nearest estimate */
+    /* simulated logs (the truth knows each observation's landmark): the heaviest particle's
+     * association at every scan (eval_association), the false detections it used as landmark
+     * observations, the map's OSPA (c = 1 m, p = 2) against the true landmarks it observed */
+    double assoc_right, clutter_used, ospa_m;
+    size_t assoc_duplicates;
     size_t feat_matched, feat_missing;
     double resample_pct;
     size_t landmarks;   /* landmarks of the best particle at the end */
