@@ -87,6 +87,24 @@ static void every_option_off_is_the_clean_drive(void **state)
         k++;
     }
     assert_int_equal(gb.n_obs - extra, ga.n_obs);
+    /* missed detections, outliers and correlated errors leave the odometry the clean drive's */
+    b.clutter = 0.0;
+    b.p_detect = 0.7;
+    b.outlier_p = 0.2;
+    b.outlier_k = 5.0;
+    b.corr_s = 1.0;
+    log_free(&gb);
+    assert_int_equal(sim_run(&b, 5, &gb), 0);
+    size_t ctl = 0;
+    for (size_t i = 0, j = 0; i < ga.n_ev; i++) {
+        if (ga.ev[i].kind != 'C') continue;
+        while (j < gb.n_ev && gb.ev[j].kind != 'C') j++;
+        assert_true(j < gb.n_ev && gb.ev[j].t_us == ga.ev[i].t_us && gb.ev[j].v_mps == ga.ev[i].v_mps &&
+                    gb.ev[j].u1 == ga.ev[i].u1);
+        j++;
+        ctl++;
+    }
+    assert_true(ctl > 1000);
     log_free(&ga);
     log_free(&gb);
     sim_config_free(&a);

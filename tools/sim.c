@@ -577,10 +577,13 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 if (r > c->max_range || fabs(b) > 0.5 * c->fov) {
                     continue;
                 }
+                /* the clean errors are drawn whatever the realism does with them: the drive's stream
+                 * (and so its odometry) stays the clean drive's */
+                double er = c->sigma_range * gauss(&rng);
+                double eb = c->sigma_bearing * gauss(&rng);
                 if (p_det < 1.0 && (double)lslam_rng_uniform(&rr) > p_det) {
                     continue; /* missed */
                 }
-                double er, eb;
                 if (c->corr_s > 0.0) {
                     /* AR(1) per landmark, stationary std sigma: rho = exp(-dt / T) over the time
                      * since the landmark's last sighting */
@@ -592,9 +595,6 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                     cerr[i][2] = tn;
                     er = cerr[i][0];
                     eb = cerr[i][1];
-                } else {
-                    er = c->sigma_range * gauss(&rng);
-                    eb = c->sigma_bearing * gauss(&rng);
                 }
                 if (c->outlier_p > 0.0 && (double)lslam_rng_uniform(&rr) < c->outlier_p) {
                     er = c->outlier_k * c->sigma_range * gauss(&rr);
