@@ -85,7 +85,8 @@ fi
 # the replay says which settings it took, then that there is no scan)
 out=$("$BIN" replay --can "$T/d.log" --lcm "$T/out.lcmlog" 2>&1); r=$?
 [ $r = 1 ] && printf '%s' "$out" | grep -q "config: the log's own (drive_t from $T/live.conf)" \
-    && printf '%s' "$out" | grep -q "max_updates 10" && printf '%s' "$out" | grep -q "no laser scan on channel LIDAR" \
+    && printf '%s' "$out" | grep -q "max_updates 10, channels LIDAR (laser), FEATURES (features)" \
+    && printf '%s' "$out" | grep -q "no laser scan on channel LIDAR" \
     && ok "replay reads the drive settings live published" || nok "replay of live's recording: $r $out"
 # a silent sensor is reported when its silence starts, and counted (nothing plays here)
 sed -e 's/^can_interface = .*/can_interface =/' -e 's/^sensor_timeout_ms = .*/sensor_timeout_ms = 300/' \

@@ -275,6 +275,20 @@ static void malformed_copies_name_file_and_line(void **state)
     expect_load_error("car-park", cdr, "", "carpark_dr.txt: no records");
     expect_load_error("car-park", "car_park/text/carpark_laser_range_m.txt", "45.103 1 2 3\n",
                       "carpark_laser_range_m.txt:1: 4 numbers, expected 362");
+    {
+        /* a range of 81.92 m: one count past the 13 bits (it would spill into the intensity) */
+        char line[4000];
+        size_t k = (size_t)snprintf(line, sizeof(line), "45.200 81.92");
+        for (int i = 1; i < 361; i++) k += (size_t)snprintf(line + k, sizeof(line) - k, " 81.91");
+        snprintf(line + k, sizeof(line) - k, "\n");
+        expect_load_error("car-park", "car_park/text/carpark_laser_range_m.txt", line,
+                          "carpark_laser_range_m.txt:1: beam range must be in [0, 81.91] m");
+        k = (size_t)snprintf(line, sizeof(line), "45.200 100");
+        for (int i = 1; i < 361; i++) k += (size_t)snprintf(line + k, sizeof(line) - k, " 0");
+        snprintf(line + k, sizeof(line) - k, "\n");
+        expect_load_error("car-park", "car_park/text/carpark_laser_intensity.txt", line,
+                          "carpark_laser_intensity.txt:1: intensity must be a multiple of 8192 below 65536");
+    }
     expect_load_error("car-park", "car_park/text/carpark_gps.txt", "45.0 1 2\n44.0 1 2\n",
                       "carpark_gps.txt:2: time goes backwards");
     dataset_opts_t o;

@@ -260,6 +260,10 @@ static void malformed_lines_name_file_and_line(void **state)
     char err[512];
     assert_int_equal(log3_read_dir(&d, &m, g_dir, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "truth.txt:2: one truth line per step"));
+    /* a truth one line short of the steps */
+    tmpdir_write(g_dir, "truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n");
+    assert_int_equal(log3_read_dir(&d, &m, g_dir, err, sizeof(err)), -1);
+    if (strstr(err, "truth.txt:2: fewer truth lines than steps") == NULL) fail_msg("refused with: %s", err);
     /* a log cut short of its truth: the log is named, not the truth */
     tmpdir_write(g_dir, "truth.txt", "10 0 0 0 1 0 0 0 1 0 0 0 1\n20 0.1 0 0 1 0 0 0 1 0 0 0 1\n"
                                      "30 0.2 0 0 1 0 0 0 1 0 0 0 1\n");

@@ -798,8 +798,12 @@ static int load_carpark(const dataset_opts_t *o, const char *root, drive_log_t *
         for (int b = 0; b < 361; b++) {
             const double cm = floor(vr[1 + b] * 100.0 + 0.5);
             const double lev = vi[1 + b] / 8192.0;
-            if (cm < 0 || cm > 8191 || lev < 0 || lev > 7 || lev != floor(lev)) {
-                bad(&fi, err, errlen, "beam range must be in [0, 81.91] m and intensity a multiple of 8192 below 65536");
+            if (cm < 0 || cm > 8191) { /* the file the bad value is in */
+                bad(&fr, err, errlen, "beam range must be in [0, 81.91] m");
+                goto out;
+            }
+            if (lev < 0 || lev > 7 || lev != floor(lev)) {
+                bad(&fi, err, errlen, "intensity must be a multiple of 8192 below 65536");
                 goto out;
             }
             raw[b] = (uint16_t)((unsigned)cm | ((unsigned)lev << 13));

@@ -705,9 +705,10 @@ int cmd_replay(int argc, char **argv)
     o.features_channel = (s = cli_get(&v, k_replay_opts, N, "features-channel")) ? s : lc.features_channel;
     o.drive_channel = LSLAM_DRIVE_CHANNEL;
     printf("config: %s\n  detector %s, %s, %u particles, seed %" PRIu64 ", start %.6g,%.6g,%.6g, window %u ms, "
-           "max_updates %u\n", used, o.detector == LSLAM_DETECTOR_REFLECTORS ? "reflectors" : "trees",
-           lslam_filter_name(kind), (unsigned)u, o.seed, o.start[0], o.start[1], o.start[2], (unsigned)wms,
-           (unsigned)o.prm.max_updates);
+           "max_updates %u, channels %s (laser), %s (features)\n", used,
+           o.detector == LSLAM_DETECTOR_REFLECTORS ? "reflectors" : "trees", lslam_filter_name(kind), (unsigned)u, o.seed,
+           o.start[0], o.start[1], o.start[2], (unsigned)wms, (unsigned)o.prm.max_updates, o.lidar_channel,
+           o.features_channel);
     const char *tp = cli_get(&v, k_replay_opts, N, "trajectory");
     const char *jp = cli_get(&v, k_replay_opts, N, "json");
     if (tp != NULL && (o.trajectory = fopen(tp, "w")) == NULL) {
