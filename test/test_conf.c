@@ -94,6 +94,10 @@ static void bad_files_name_file_and_line(void **state)
         tmpdir_write(g_dir, "t.conf", GOOD "delete_missesxyz = 3\n");
         assert_int_not_equal(conf_dataset("t", &m3, &fit3, e3, sizeof(e3)), 0);
         if (strstr(e3, "did you mean") != NULL) fail_msg("three insertions away: %s", e3);
+        /* three substitutions at the start: every character counts */
+        tmpdir_write(g_dir, "t.conf", GOOD "xyzmote_hits = 3\n");
+        assert_int_not_equal(conf_dataset("t", &m3, &fit3, e3, sizeof(e3)), 0);
+        if (strstr(e3, "did you mean") != NULL) fail_msg("three substitutions away: %s", e3);
     }
     expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
     expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
