@@ -21,6 +21,11 @@ int cli_parse(int argc, char **argv, const char *cmd, const char *usage, const c
               cli_vals_t *out)
 {
     memset(out, 0, sizeof(*out));
+    if (n > CLI_MAX_OPTS) { /* a command's table past the parser's room: a build error in effect */
+        fprintf(stderr, "lslam %s: %zu options, more than the parser holds (CLI_MAX_OPTS %d in tools/cli.h)\n", cmd,
+                n, CLI_MAX_OPTS);
+        return -1;
+    }
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {

@@ -5,7 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define CLI_MAX_OPTS 48
+#define CLI_MAX_OPTS 96 /* a command with more options is refused by cli_parse (it would overrun) */
 
 typedef struct {
     const char *name; /* without the leading dashes */
