@@ -233,23 +233,32 @@ static void the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts(void *
     free(f);
 }
 
+/* a one-lap planar-paper drive (seed 5) as a vehicle records it: g_dir/STEM.log and
+ * g_dir/STEM.lcmlog, its settings from `source` */
+static void converted_drive(const char *stem, const char *source, sim_config_t *c, drive_log_t *g, char can[300],
+                            char lcm[300], convert_info_t *ci)
+{
+    char err[512];
+    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, c, err, sizeof(err)), 0);
+    c->laps = 1;
+    assert_int_equal(sim_run(c, 5, g), 0);
+    snprintf(can, 300, "%s/%s.log", g_dir, stem);
+    snprintf(lcm, 300, "%s/%s.lcmlog", g_dir, stem);
+    if (convert_log(g, source, can, lcm, "can0", "LIDAR", "FEATURES", ci, err, sizeof(err)) != 0) fail_msg("%s", err);
+}
+
 /* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
 static void a_converted_drive_replays_to_the_direct_run(void **state)
 {
     (void)state;
     sim_config_t c;
     char err[512];
-    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
-    c.laps = 1;
     drive_log_t g;
-    assert_int_equal(sim_run(&c, 5, &g), 0);
     char can[300], lcm[300], tum_a[300], tum_b[300];
-    snprintf(can, sizeof(can), "%s/d.log", g_dir);
-    snprintf(lcm, sizeof(lcm), "%s/d.lcmlog", g_dir);
+    convert_info_t ci;
+    converted_drive("d", "test", &c, &g, can, lcm, &ci);
     snprintf(tum_a, sizeof(tum_a), "%s/a.tum", g_dir);
     snprintf(tum_b, sizeof(tum_b), "%s/b.tum", g_dir);
-    convert_info_t ci;
-    assert_int_equal(convert_log(&g, "test", can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
     assert_int_equal(ci.lidar, 0);
     assert_true(ci.features > 400 && ci.frames > 6000);
     /* the direct run */
@@ -302,17 +311,12 @@ static void replay_says_what_it_could_not_use(void **state)
     (void)state;
     sim_config_t c;
     char err[512];
-    assert_int_equal(sim_scenario("planar-paper", NULL, NULL, &c, err, sizeof(err)), 0);
-    c.laps = 1;
     drive_log_t g;
-    assert_int_equal(sim_run(&c, 5, &g), 0);
     char can[300], lcm[300], cut[300], bad[300];
-    snprintf(can, sizeof(can), "%s/r.log", g_dir);
-    snprintf(lcm, sizeof(lcm), "%s/r.lcmlog", g_dir);
+    convert_info_t ci;
+    converted_drive("r", "sim", &c, &g, can, lcm, &ci);
     snprintf(cut, sizeof(cut), "%s/cut.lcmlog", g_dir);
     snprintf(bad, sizeof(bad), "%s/bad.log", g_dir);
-    convert_info_t ci;
-    assert_int_equal(convert_log(&g, "sim", can, lcm, "can0", "LIDAR", "FEATURES", &ci, err, sizeof(err)), 0);
     /* the settings it carries are the drive's */
     static live_conf_t lc;
     char source[64];
