@@ -279,6 +279,11 @@ mutants:
 demo: $(BIN)
 	$(BIN) demo --out $(BUILD)/demo
 
+# the benchmarks behind docs/RESULTS.md into $(BUILD)/results (RUNS per cell; long: see the script)
+RUNS ?= 20
+bench: $(BIN)
+	sh scripts/bench-all.sh $(RUNS)
+
 sizes: $(BIN)
 	$(BIN) sizes
 

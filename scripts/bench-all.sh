@@ -24,6 +24,12 @@ $B bench --scenario planar-webmap --runs "$R" --seed 1 --filters lslam,lslam-exa
 #     per scan), known association, 40 and 100 particles: the speed comparison
 $B bench --scenario planar-webmap --fov-deg 180 --odometry-per-scan 9 --known-assoc --runs "$R" --seed 1 \
     --filters lslam,fastslam1,fastslam2 --particles 40,100 --json "$O/planar-webmap-180.json" >"$O/planar-webmap-180.txt"
+# 3c. unknown association as the real drives meet it: planar-indoor (false and missed detections,
+# outliers, correlated errors, stops), every filter, unknown and known association
+$B bench --scenario planar-indoor --runs "$R" --seed 1 --filters lslam,fastslam1,fastslam2 --particles 40 \
+    --json "$O/planar-indoor.json" >"$O/planar-indoor.txt"
+$B bench --scenario planar-indoor --runs "$R" --seed 1 --filters lslam,fastslam1,fastslam2 --particles 40 --known-assoc \
+    --json "$O/planar-indoor-known.json" >"$O/planar-indoor-known.txt"
 # 4. instructions per scan step (callgrind, counting only inside lslam_control and lslam_observe:
 #    the filter's own work, not the tool's parsing): planar-paper at 4 and 40 particles, the
 #    webmap 180 deg drive at 40 and 100
