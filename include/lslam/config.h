@@ -13,6 +13,8 @@
 #ifndef LSLAM_CONFIG_H
 #define LSLAM_CONFIG_H
 
+#include <stdint.h> /* LSLAM_BUILD_KEY is a uint32_t */
+
 #ifdef LSLAM_USER_CONFIG
 #include LSLAM_USER_CONFIG
 #endif
