@@ -81,8 +81,8 @@ typedef struct {
     int can_silent, laser_silent;
     size_t can_silences, laser_silences;
     int no_odometry_said;    /* scans arrived and never an odometry sample: said once */
-    char *drive_text;        /* the drive's settings (drive_t's config), published with every map */
-    const char *drive_source;
+    void *drive_msg;         /* the drive's settings (drive_t), encoded once, published with every map */
+    int drive_len;
 } live_t;
 
 /* a silence of one sensor: say when it starts (once) and when it ends */
@@ -109,26 +109,32 @@ static void note_arrival(live_t *L, int64_t t)
 }
 
 /* the drive's settings for lcm-logger to record beside the sensors (lslam replay reads them):
- * the configuration's lines with the filter's choices appended; made once at the start */
+ * the configuration's lines with the filter's choices appended; encoded once at the start (nothing
+ * is allocated per message while running) */
 static int make_drive(live_t *L, const lslam_params_t *prm, const char *source)
 {
     const live_conf_t *lc = L->lc;
+    char *text = NULL;
     size_t len = 0;
-    FILE *fp = open_memstream(&L->drive_text, &len);
+    FILE *fp = open_memstream(&text, &len);
     if (fp == NULL) return -1;
     const int w = conf_write_drive(fp, &lc->meta, prm, lc->start);
     fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\nwindow_ms = %u\n", lc->filter,
             lc->particles, lc->seed, lc->max_updates, lc->window_ms);
     fprintf(fp, "lidar_channel = %s\nfeatures_channel = %s\n", lc->lidar_channel, lc->features_channel);
-    L->drive_source = source;
-    return fclose(fp) != 0 || w != 0 ? -1 : 0;
+    int rc = fclose(fp) != 0 || w != 0 ? -1 : 0;
+    lslam_msg_drive_t m = {wall_us(), (char *)source, text};
+    L->drive_len = lslam_msg_drive_t_encoded_size(&m);
+    L->drive_msg = rc == 0 ? malloc((size_t)L->drive_len) : NULL;
+    if (L->drive_msg == NULL || lslam_msg_drive_t_encode(L->drive_msg, 0, L->drive_len, &m) != L->drive_len) rc = -1;
+    free(text);
+    return rc;
 }
 
 /* published at the start and with every map, so that a logger started later records them too */
 static int publish_drive(live_t *L)
 {
-    lslam_msg_drive_t m = {wall_us(), (char *)L->drive_source, L->drive_text};
-    return lslam_msg_drive_t_publish(L->lcm, L->lc->drive_channel, &m);
+    return lcm_publish(L->lcm, L->lc->drive_channel, L->drive_msg, (unsigned)L->drive_len);
 }
 
 static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -500,6 +506,6 @@ out:
     free(L.pl);
     free(L.step_ms);
     free(L.latency_ms);
-    free(L.drive_text);
+    free(L.drive_msg);
     return ret;
 }
