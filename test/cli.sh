@@ -39,6 +39,8 @@ expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --dat
 expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
 expect 2 "6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2" "$BIN" run --dataset starry-night --filter lslam-paper
 expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --gate 5
+# the exact 6-DoF variant with too few dense slots for the drive is no exact reference: refused loudly
+expect 1 "lslam-exact is not exact on this drive: [0-9]* new landmarks found no room in its [0-9]* dense slots" "$BIN" run --scenario 3d-noloop --filter lslam-exact --particles 2
 # the 6-DoF filter's own tuning: the bounded variant's slots and window, max_updates
 expect 0 "max_updates: " "$BIN" run --scenario 3d-noloop --particles 2 --active 8 --window 10 --max-updates 3
 expect 2 "--active: expected an integer in" "$BIN" run --scenario 3d-noloop --active 0

@@ -362,6 +362,14 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 r.numeric_faults, r.psd_repairs);
         if (fclose(jf) != 0) return 1;
     }
+    /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one
+     * dropped for want of room, and it is neither exact nor what its name says - refuse loudly */
+    if (prm.variant == LSLAM3_EXACT && r.pool_full > 0u) {
+        fprintf(stderr, "lslam run: lslam-exact is not exact on this drive: %u new landmarks found no room in its %d "
+                        "dense slots (LSLAM3_MAX_ACTIVE of this build); build with a larger -DLSLAM3_MAX_ACTIVE (and "
+                        "LSLAM3_MAX_LANDMARKS), or run lslam, the bounded variant\n", r.pool_full, LSLAM3_MAX_ACTIVE);
+        return 1;
+    }
     return 0;
 }
 
