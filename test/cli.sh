@@ -199,6 +199,9 @@ expect 0 "1 repeated records (the same sample again) skipped" "$BIN" run "$T/bad
 cp "$T/ok/log.txt" "$T/bad/log.txt"
 head -n 600 "$T/ok/truth.txt" >"$T/bad/truth.txt"
 expect 0 "heading error: mean [0-9.]* deg, max [0-9.]* deg; position error with the path aligned to the truth: mean" "$BIN" run --json "$T/bad.json" "$T/bad"
+cp "$T/ok/landmarks.txt" "$T/bad/"
+expect 0 "feature error: mean [0-9.]* m over [0-9]* observed landmarks (0 not mapped within 5 m); with the path's alignment to the truth applied to the map: [0-9.]* m" "$BIN" run "$T/bad"
+rm -f "$T/bad/landmarks.txt"
 n=$((n + 1))
 sd=$(sed -n 's/.*"position_error_m": {"mean": [-0-9.e+]*, "std": \([-0-9.e+]*\), "max": \([-0-9.e+]*\).*/\1 \2/p' "$T/bad.json")
 if [ -n "$sd" ] && awk -v s="${sd% *}" -v m="${sd#* }" 'BEGIN { exit !(s < m) }'; then

@@ -356,8 +356,12 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                     r->pos_err_mean, r->pos_err_max, r->pos_err_final, dr_err, r->heading_err_mean_deg,
                     r->heading_err_max_deg, r->pos_err_aligned_mean);
         if (r->feat_matched + r->feat_missing > 0)
-            fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)\n",
-                    r->feat_err_mean, r->feat_matched, r->feat_missing);
+            fprintf(fp, "  feature error: mean %.3f m over %zu observed landmarks (%zu not mapped within 5 m)%s",
+                    r->feat_err_mean, r->feat_matched, r->feat_missing,
+                    isfinite(r->feat_err_aligned_mean) ? "; with the path's alignment to the truth applied to the map: "
+                                                       : "\n");
+        if (r->feat_matched + r->feat_missing > 0 && isfinite(r->feat_err_aligned_mean))
+            fprintf(fp, "%.3f m\n", r->feat_err_aligned_mean);
         if (isfinite(r->assoc_right))
             fprintf(fp, "  map: %zu landmarks for %zu true, OSPA %.3f m (c 1 m, p 2); association of the heaviest "
                         "particle against the truth: %.1f %% right, %zu true landmarks under several ids%s",
@@ -444,6 +448,7 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     }
     fprintf(fp, "}, \"feature_error_m\": {\"mean\": ");
     json_num(fp, r->feat_err_mean);
+    json_field(fp, "aligned", r->feat_err_aligned_mean);
     fprintf(fp, "}, \"true_landmarks\": %zu, \"repeated_records\": %zu, \"map_ospa_m\": ", r->true_landmarks,
             r->repeated);
     json_num(fp, r->ospa_m);

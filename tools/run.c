@@ -192,7 +192,7 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
-    r->assoc_right = r->clutter_used = r->ospa_m = NAN;
+    r->assoc_right = r->clutter_used = r->ospa_m = r->feat_err_aligned_mean = NAN;
     const log_meta_t *m = &g->meta;
     const lslam_pose_t start = {(float)m->start_x, (float)m->start_y, (float)m->start_phi};
     lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
@@ -454,6 +454,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                            R[2] * src[2 * k] + R[3] * src[2 * k + 1] + t[1] - dst[2 * k + 1]);
             }
             r->pos_err_aligned_mean = s / (double)na;
+            memcpy(r->align_R, R, sizeof(R));
+            memcpy(r->align_t, t, sizeof(t));
+            r->truth_aligned = 1;
         }
         free(src);
         free(dst);
@@ -565,6 +568,17 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             nt++;
         }
         r->ospa_m = tl != NULL ? eval_ospa((const double(*)[2])tl, nt, (const double(*)[2])r->map, r->n_map, 1.0, 2.0) : NAN;
+        /* the map's error with the path's alignment to the truth applied to it (the rotation of an
+         * early heading error taken out of the map too): each observed true landmark to the
+         * nearest aligned estimate, within 5 m */
+        r->feat_err_aligned_mean = NAN;
+        log_landmark_t *ol = r->truth_aligned && nt > 0 ? malloc(nt * sizeof(*ol)) : NULL;
+        if (ol != NULL) {
+            for (size_t j = 0; j < nt; j++) ol[j] = (log_landmark_t){tl[j][0], tl[j][1], (uint32_t)j};
+            r->feat_err_aligned_mean = eval_map(ol, nt, (const double(*)[2])r->map, r->n_map, r->align_R, r->align_t,
+                                                5.0, &r->feat_aligned_matched);
+        }
+        free(ol);
         free(tl);
         free(seen);
         r->feat_err_mean = r->feat_matched ? s / (double)r->feat_matched : NAN;

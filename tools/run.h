@@ -35,6 +35,9 @@ typedef struct {
                            particles have just collapsed onto one) */
     size_t nees_n;
     double feat_err_mean; /* best particle: true observed landmarks to the nearest estimate */
+    double feat_err_aligned_mean; /* the same with the path's alignment to the truth applied to the map */
+    size_t feat_aligned_matched;
+    int truth_aligned;    /* align_R, align_t hold the path's fit to the truth (logs with truth) */
     /* simulated logs (the truth knows each observation's landmark): the heaviest particle's
      * association at every scan (eval_association), the false detections it used as landmark
      * observations, the map's OSPA (c = 1 m, p = 2) against the true landmarks it observed */
