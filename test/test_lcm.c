@@ -247,6 +247,24 @@ static void converted_drive(const char *stem, const char *source, sim_config_t *
     if (convert_log(g, source, can, lcm, "can0", "LIDAR", "FEATURES", ci, err, sizeof(err)) != 0) fail_msg("%s", err);
 }
 
+/* the replay of drive g's two logs as live runs them (a 50 ms latency window), seed 3 */
+static void replay_opts_for(replay_opts_t *ro, const drive_log_t *g, const char *can, const char *lcm,
+                            const lslam_params_t *prm)
+{
+    memset(ro, 0, sizeof(*ro));
+    ro->can_path = can;
+    ro->lcm_path = lcm;
+    ro->lidar_channel = "LIDAR";
+    ro->features_channel = "FEATURES";
+    ro->prm = *prm;
+    ro->seed = 3;
+    ro->start[0] = g->meta.start_x;
+    ro->start[1] = g->meta.start_y;
+    ro->start[2] = g->meta.start_phi;
+    ro->window_us = 50000;
+    ro->detector = LSLAM_DETECTOR_TREES;
+}
+
 /* a simulated drive as a vehicle would record it, replayed: the direct run's estimates */
 static void a_converted_drive_replays_to_the_direct_run(void **state)
 {
@@ -275,18 +293,7 @@ static void a_converted_drive_replays_to_the_direct_run(void **state)
     run_result_free(&r);
     /* the replay, with a latency window as live */
     replay_opts_t ro;
-    memset(&ro, 0, sizeof(ro));
-    ro.can_path = can;
-    ro.lcm_path = lcm;
-    ro.lidar_channel = "LIDAR";
-    ro.features_channel = "FEATURES";
-    ro.prm = o.prm;
-    ro.seed = 3;
-    ro.start[0] = g.meta.start_x;
-    ro.start[1] = g.meta.start_y;
-    ro.start[2] = g.meta.start_phi;
-    ro.window_us = 50000;
-    ro.detector = LSLAM_DETECTOR_TREES;
+    replay_opts_for(&ro, &g, can, lcm, &o.prm);
     ro.trajectory = fopen(tum_b, "w");
     replay_info_t info;
     assert_int_equal(replay_logs(&ro, f, &r, &info, err, sizeof(err)), 0);
@@ -349,17 +356,11 @@ static void replay_says_what_it_could_not_use(void **state)
             if (strstr(err, "(drive_t on LSLAM_DRIVE): not a drive_t") == NULL) fail_msg("refused with: %s", err);
         }
     }
+    lslam_params_t prm;
+    run_params_for_log(&g, LSLAM_FILTER_LSLAM, 4, &prm);
     replay_opts_t ro;
-    memset(&ro, 0, sizeof(ro));
-    ro.can_path = can;
-    ro.lcm_path = lcm;
-    ro.lidar_channel = "LIDAR";
-    ro.features_channel = "FEATURES";
+    replay_opts_for(&ro, &g, can, lcm, &prm);
     ro.drive_channel = "LSLAM_DRIVE";
-    run_params_for_log(&g, LSLAM_FILTER_LSLAM, 4, &ro.prm);
-    ro.seed = 3;
-    ro.window_us = 50000;
-    ro.detector = LSLAM_DETECTOR_TREES;
     lslam_filter_t *f = new_filter();
     run_result_t r;
     replay_info_t info;
