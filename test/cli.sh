@@ -156,6 +156,16 @@ expect 1 "filter lslam, 20 particles, 1[0-9][0-9] scans" "$BIN" replay --can "$T
 head -c $(( $(wc -c <"$T/ok.log") / 2 + 7 )) "$T/ok.log" >"$T/cutcan.log"
 expect 1 "cutcan.log:[0-9]*: the log ends inside this line (cut short): replayed up to it" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/ok.lcmlog"
 expect 1 "^filter lslam, 20 particles, [0-9]* scans" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/ok.lcmlog"
+# both logs cut: both cuts said
+expect 1 "cutcan.log:[0-9]*: the log ends inside this line (cut short): replayed up to it" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/cut.lcmlog"
+expect 1 "cut.lcmlog: offset [0-9]*: the log is cut short" "$BIN" replay --can "$T/cutcan.log" --lcm "$T/cut.lcmlog"
+# a replay has no truth: no map or association figures printed against it
+n=$((n + 1))
+if "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" 2>&1 | grep -q "landmarks for 0 true\|OSPA"; then
+    echo "not ok $n - a replay prints truth figures it has no truth for"
+else
+    echo "ok $n - a replay prints no truth figures"
+fi
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used
 "$BIN" run --trajectory "$T/run.tum" "$T/ok" >/dev/null 2>&1

@@ -362,12 +362,12 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                                                        : "\n");
         if (r->feat_matched + r->feat_missing > 0 && isfinite(r->feat_err_aligned_mean))
             fprintf(fp, "%.3f m\n", r->feat_err_aligned_mean);
-        if (isfinite(r->assoc_right))
+        if (r->true_landmarks > 0 && isfinite(r->assoc_right))
             fprintf(fp, "  map: %zu landmarks for %zu true, OSPA %.3f m (c 1 m, p 2); association of the heaviest "
                         "particle against the truth: %.1f %% right, %zu true landmarks under several ids%s",
                     r->landmarks, r->true_landmarks, r->ospa_m, 100.0 * r->assoc_right, r->assoc_duplicates,
                     isfinite(r->clutter_used) ? "" : "\n");
-        if (isfinite(r->assoc_right) && isfinite(r->clutter_used))
+        if (r->true_landmarks > 0 && isfinite(r->assoc_right) && isfinite(r->clutter_used))
             fprintf(fp, ", %.1f %% of the false detections used as landmarks\n", 100.0 * r->clutter_used);
     }
     if (r->repeated > 0)

@@ -405,7 +405,9 @@ static int next_frame(FILE *fp, const char *path, size_t *line, char **buf, size
         const lslam_candump_result_t r = lslam_candump_parse(*buf, (size_t)n, t, iface, f);
         if (r == LSLAM_CANDUMP_EMPTY) continue;
         if (r != LSLAM_CANDUMP_OK && (*buf)[n - 1] != '\n' && *line > 1) {
-            snprintf(cut, cut_len, "%s:%zu: the log ends inside this line (cut short): replayed up to it", path, *line);
+            const size_t k = strlen(cut); /* after what is already said (the other log's cut) */
+            snprintf(cut + k, cut_len - k, "%s%s:%zu: the log ends inside this line (cut short): replayed up to it",
+                     k ? "; " : "", path, *line);
             return 0;
         }
         if (r != LSLAM_CANDUMP_OK) {
@@ -549,7 +551,12 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
                 info->lcm_other++;
             }
             lcm_eventlog_free_event(ev);
-            if (lcm_next(&in, &ev, info->input_error, sizeof(info->input_error)) < 0) ev = NULL;
+            char cut[sizeof(info->input_error)];
+            if (lcm_next(&in, &ev, cut, sizeof(cut)) < 0) {
+                ev = NULL;
+                const size_t k = strlen(info->input_error); /* both logs' cuts are said */
+                snprintf(info->input_error + k, sizeof(info->input_error) - k, "%s%s", k ? "; " : "", cut);
+            }
         } else {
             (void)lslam_pipeline_can(pl, &cf, ct);
             have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen, info->input_error,
@@ -604,6 +611,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         goto out;
     }
     res->pos_err_mean = res->pos_err_max = res->pos_err_final = res->feat_err_mean = NAN;
+    res->feat_err_aligned_mean = res->assoc_right = res->clutter_used = res->ospa_m = NAN; /* no truth */
     res->nees_mean = res->nees_median = NAN;
     res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
     res->cnt = *lslam_counters(f);
