@@ -241,7 +241,7 @@ static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
     m.filter = (char *)L->lc->filter;
     m.particles = (int32_t)L->lc->particles;
     m.ess = ess;
-    m.landmarks = lslam_landmark_count(L->f, lslam_best_particle(L->f));
+    m.landmarks = run_map_count(L->f, lslam_best_particle(L->f));
     m.step_ms = step_ms;
     m.period_ms = (float)L->budget_ms;
     m.overruns = (int64_t)L->overruns;

@@ -615,7 +615,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     res->nees_mean = res->nees_median = NAN;
     res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
     res->cnt = *lslam_counters(f);
-    res->landmarks = lslam_landmark_count(f, lslam_best_particle(f));
+    res->landmarks = run_map_count(f, lslam_best_particle(f));
     info->can = pl->can.cnt;
     info->pipeline = pl->cnt;
     rc = 0;

@@ -65,6 +65,16 @@ void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam
              why.note ? why.note : "");
 }
 
+uint16_t run_map_count(const lslam_filter_t *f, uint16_t particle)
+{
+    uint16_t n = 0;
+    for (uint16_t i = 0; i < lslam_landmark_count(f, particle); i++) {
+        lslam_landmark_est_t le;
+        n = (uint16_t)(n + (lslam_landmark_get(f, particle, i, &le) == LSLAM_OK && le.confirmed != 0u));
+    }
+    return n;
+}
+
 void run_result_free(run_result_t *r)
 {
     free(r->step_ms);
@@ -484,7 +494,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     for (uint16_t i = 0; i < nl; i++) {
         lslam_landmark_est_t le;
-        if (lslam_landmark_get(f, best, i, &le) == LSLAM_OK) {
+        if (lslam_landmark_get(f, best, i, &le) == LSLAM_OK && le.confirmed != 0u) { /* the map: not the candidates */
             r->map[r->n_map][0] = le.m[0];
             r->map[r->n_map][1] = le.m[1];
             r->n_map++;

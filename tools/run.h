@@ -92,6 +92,8 @@ typedef struct {
 /* run one filter over g; f is caller memory (reused across runs). 0 on success. */
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r);
 void run_result_free(run_result_t *r);
+/* the landmarks of a particle's map: the confirmed ones (the tentative candidates are not the map) */
+uint16_t run_map_count(const lslam_filter_t *f, uint16_t particle);
 /* dead reckoning with the logged controls (no noise): mean position error over scans */
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
 /* dead reckoning of a real log against its GPS: raw and aligned mean errors (NaN without GPS) */
