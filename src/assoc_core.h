@@ -55,6 +55,17 @@ static inline void lslam_assoc_obs_end(lslam_assoc_t *a)
 /* claim landmark l for a match: 0 when an observation of this scan has it already, else marks
  * it and gives its id */
 typedef int (*lslam_claim_fn)(void *ctx, uint16_t l, uint32_t *id);
+/* every filter's claim (lslam_claim_fn) on a landmark with id lm_id last seen at scan *last_seen:
+ * taken (0) when that is this scan, else it is seen now and *id = lm_id (1) */
+static inline int lslam_assoc_claim_seen(uint32_t *last_seen, uint32_t scan, uint32_t lm_id, uint32_t *id)
+{
+    if (*last_seen == scan) {
+        return 0;
+    }
+    *last_seen = scan;
+    *id = lm_id;
+    return 1;
+}
 /* pairs by decreasing likelihood, each observation takes its likeliest landmark not yet
  * claimed; fills match, lmid, decision and mlist; returns the matches */
 uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, uint32_t *conflicts);

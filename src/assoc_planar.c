@@ -60,12 +60,12 @@ typedef struct {
 static int claim(void *ctx, uint16_t l, uint32_t *id)
 {
     claim_ctx_t *c = ctx;
-    if (c->pt->lm[l].last_seen == c->f->scan) {
-        return 0;
+    lslam_landmark_t *lm = &c->pt->lm[l];
+    const int claimed = lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
+    if (claimed) {
+        lslam_lm_hit(c->pt, l);
     }
-    *id = c->pt->lm[l].id;
-    lslam_lm_seen(c->f, c->pt, l);
-    return 1;
+    return claimed;
 }
 
 uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n,

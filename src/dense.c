@@ -8,7 +8,10 @@
  * Cost per observation: O(n^2) with n = 2 + 2 * (active landmarks); no allocation. */
 #include <string.h>
 
+#include "active.h"
 #include "densekf.h"
+#include "dkf_draw.h"
+#include "dkf_eta.h"
 #include "internal.h"
 
 #define PIJ(pt, s, i, j) LSLAM_DKF((pt)->P, (s), (i), (j)) /* i <= j (densekf.h) */
@@ -77,7 +80,7 @@ static void dense_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, cons
 }
 
 /* S and innovation of observation k against landmark l (active or frozen) */
-static int dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
+static void dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
                        float y[2], float S[3])
 {
     const lslam_scratch_t *sc = &f->scratch;
@@ -98,7 +101,6 @@ static int dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint
         S[1] = lm->P[1] + PIJ(pt, st, 0, 1) + sc->Q[k][1];
         S[2] = lm->P[2] + PIJ(pt, st, 1, 1) + sc->Q[k][2];
     }
-    return 0;
 }
 
 static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
@@ -107,7 +109,7 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     const lslam_scratch_t *sc = &f->scratch;
     float y[2];
     float S[3];
-    (void)dense_innov(f, pt, k, l, y, S);
+    dense_innov(f, pt, k, l, y, S);
     /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
     const int prop = f->prm.heading_proposal != 0u;
     const float J[2] = {-sc->z[k][1], sc->z[k][0]};
@@ -193,119 +195,66 @@ static int dense_flush(lslam_filter_t *f, lslam_particle_t *pt, uint16_t *pendin
     return 0;
 }
 
-/* swap slot u with the last slot, then drop the last one (marginalises it out). O(n). */
-static void slot_drop(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
+/* the planar record's active-set fields (active.h) */
+static const lslam_lm_layout_t k_layout = {
+    sizeof(lslam_landmark_t),           offsetof(lslam_landmark_t, m),         offsetof(lslam_landmark_t, P),
+    offsetof(lslam_landmark_t, Pdep),   offsetof(lslam_landmark_t, last_seen), offsetof(lslam_landmark_t, slot),
+};
+
+static lslam_aset_t aset(lslam_filter_t *f, lslam_particle_t *pt)
 {
-    const uint16_t last = (uint16_t)(pt->n_active - 1u);
-    if (u != last) {
-        lslam_dkf_swap(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, (uint16_t)(2u + 2u * u),
-                       (uint16_t)(2u + 2u * last));
-        const uint16_t moved = pt->slot_lm[last];
-        pt->slot_lm[u] = moved;
-        pt->lm[moved].slot = u;
-    }
-    pt->n_active = last;
+    const lslam_aset_t s = {pt->x,       pt->P, f->dense_stride, &pt->n_active, pt->slot_lm, (unsigned char *)pt->lm,
+                            &k_layout, &f->cnt.frozen, &f->cnt.reentered};
+    return s;
 }
 
 /* freeze the landmark of slot u: keep its marginal, drop its cross-covariances. O(n). */
 static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
 {
-    const uint16_t st = f->dense_stride;
-    const uint16_t a = (uint16_t)(2u + 2u * u);
-    const uint16_t l = pt->slot_lm[u];
-    lslam_landmark_t *lm = &pt->lm[l];
-    lm->m[0] = pt->x[a];
-    lm->m[1] = pt->x[a + 1u];
-    lm->P[0] = PIJ(pt, st, a, a);
-    lm->P[1] = PIJ(pt, st, a, a + 1u);
-    lm->P[2] = PIJ(pt, st, a + 1u, a + 1u);
-    /* the robot-explained part C Ppp^-1 C^T of the marginal, C = Cov(theta, p) (densekf.h) */
-    lslam_dkf_dep(pt->P, st, 2, a, lm->P, lm->Pdep);
-    slot_drop(f, pt, u);
-    lm->slot = LSLAM_NONE;
-    f->cnt.frozen++;
+    const lslam_aset_t s = aset(f, pt);
+    lslam_aset_freeze(&s, 2, u);
 }
 
 /* release the slot of landmark l (deletion of a tentative landmark: marginalise it out) */
 static void dense_release(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
 {
-    const uint16_t u = pt->lm[l].slot;
-    slot_drop(f, pt, u);
+    const lslam_aset_t s = aset(f, pt);
+    lslam_aset_drop(&s, 2, pt->lm[l].slot);
     pt->lm[l].slot = LSLAM_NONE;
 }
 
-/* a free slot, evicting the least recently seen landmark not seen in this scan if needed;
- * LSLAM_NONE when every active landmark was seen in this scan */
+/* a free slot, evicting the least recently seen landmark not seen in this scan if needed
+ * (counted in dense_full); LSLAM_NONE when every active landmark was seen in this scan */
 static uint16_t slot_get(lslam_filter_t *f, lslam_particle_t *pt)
 {
-    if (pt->n_active < slot_capacity(f)) {
-        return pt->n_active;
-    }
-    uint16_t best = LSLAM_NONE;
-    uint32_t oldest = f->scan;
-    for (uint16_t u = 0; u < pt->n_active; u++) {
-        const uint32_t ls = pt->lm[pt->slot_lm[u]].last_seen;
-        if (ls < oldest) {
-            oldest = ls;
-            best = u;
-        }
-    }
-    if (best == LSLAM_NONE) {
-        return LSLAM_NONE;
-    }
-    slot_freeze(f, pt, best);
-    f->cnt.dense_full++;
-    return pt->n_active;
+    const lslam_aset_t s = aset(f, pt);
+    return lslam_aset_get(&s, 2, slot_capacity(f), f->scan, 1, &f->cnt.dense_full);
 }
 
-/* append slot with mean (m0, m1): covariance block C, cross-covariance rows copied from the
- * robot rows when `correlated` (a new landmark theta = p + z), zero otherwise (CI re-entry) */
-static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float m0, float m1,
-                        const float C[3], int correlated)
+/* a new landmark theta = p + z into slot n_active, correlated with the robot */
+static void slot_append(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, float m0, float m1, const float C[3])
 {
+    const lslam_aset_t s = aset(f, pt);
     const float m[2] = {m0, m1};
-    lslam_dkf_append(pt->x, pt->P, f->dense_stride, dense_dim(pt), 2, m, C, correlated);
-    const uint16_t u = pt->n_active++;
-    pt->slot_lm[u] = l;
-    pt->lm[l].slot = u;
+    lslam_aset_append(&s, 2, l, m, C, 1);
 }
 
-/* re-enter frozen landmark l, observed by k, into the dense filter by covariance intersection:
- * P_joint = blockdiag(P_active / w, P_l / (1 - w)) bounds the unknown cross-covariance. O(n^2). */
+/* re-enter frozen landmark l, observed by k, into the dense filter by covariance intersection
+ * (active.h; the split or the plain form by ci_split): the proposal's heading deviation is on the
+ * active side and is scaled with it. O(n^2). */
 static int dense_reenter(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l)
 {
-    if (slot_get(f, pt) == LSLAM_NONE) {
-        return -1;
-    }
-    lslam_landmark_t *lm = &pt->lm[l];
-    /* split CI: only the robot-correlated part of the landmark's covariance is unknown-correlated
-     * with the active state; without the split, all of it is (plain CI) */
-    float dep[3];
-    if (f->prm.ci_split != 0u) {
-        memcpy(dep, lm->Pdep, sizeof(dep));
-    } else {
-        memcpy(dep, lm->P, sizeof(dep));
-    }
-    /* the CI weight (densekf.h): the omega in [w_min, w_max] that minimises the trace of the robot
-     * covariance after fusing observation k (minimising the trace of the whole active block
-     * instead was measured to be more conservative: heading-oracle NEES 1.29 / 1.07 against
-     * 1.45 / 1.22); none for a landmark independent of the active state */
-    float iv = 0.0f;
-    if (!lslam_dkf_independent(2, dep)) {
-        const uint16_t st = f->dense_stride;
-        const float Pp[3] = {PIJ(pt, st, 0, 0), PIJ(pt, st, 0, 1), PIJ(pt, st, 1, 1)};
-        const float w = lslam_dkf_ci_weight(2, Pp, lm->P, dep, f->scratch.Q[k], f->prm.ci_w_min, f->prm.ci_w_max);
-        lslam_dkf_scale(pt->P, st, dense_dim(pt), w);
+    const lslam_aset_t s = aset(f, pt);
+    float w = 1.0f;
+    const int r = lslam_aset_reenter(&s, 2, l, f->scratch.Q[k], slot_capacity(f), f->scan, 1, &f->cnt.dense_full,
+                                     f->prm.ci_split != 0u, f->prm.ci_w_min, f->prm.ci_w_max, &w);
+    if (r == 1) {
         const float iw = 1.0f / w;
         for (int i = 0; i < 3; i++) {
-            pt->hp[i] *= iw; /* the proposal's heading deviation is on the active side */
+            pt->hp[i] *= iw;
         }
-        iv = w / (1.0f - w);
     }
-    const float C[3] = {lm->P[0] + dep[0] * iv, lm->P[1] + dep[1] * iv, lm->P[2] + dep[2] * iv};
-    slot_append(f, pt, l, lm->m[0], lm->m[1], C, 0);
-    f->cnt.reentered++;
-    return 0;
+    return r < 0 ? -1 : 0;
 }
 
 /* keep the robot's 2x2 position block a covariance (diagonal positive, |correlation| <= 1,
@@ -427,7 +376,7 @@ static void dense_start(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uin
 {
     lslam_scratch_t *sc = &f->scratch;
     if (slot_get(f, pt) != LSLAM_NONE) {
-        slot_append(f, pt, l, sc->wpt[k][0], sc->wpt[k][1], sc->Q[k], 1);
+        slot_append(f, pt, l, sc->wpt[k][0], sc->wpt[k][1], sc->Q[k]);
     } else {
         const uint16_t st = f->dense_stride;
         pt->lm[l].P[0] = PIJ(pt, st, 0, 0) + sc->Q[k][0];

@@ -3,6 +3,7 @@
  * knows every variant, through the table below. */
 #include <string.h>
 
+#include "check.h"
 #include "clock.h"
 #include "densekf.h"
 #include "internal.h"
@@ -21,23 +22,24 @@ static const lslam_variant_t *const k_variants[LSLAM_FILTER_COUNT] = {
     &lslam_variant_lslam, &lslam_variant_lslam_exact, &lslam_variant_lslam_paper, &lslam_variant_fastslam1,
     &lslam_variant_fastslam2};
 
+static const char *kind_name(unsigned k)
+{
+    return k < LSLAM_FILTER_COUNT ? k_variants[k]->name : "unknown";
+}
+
 const char *lslam_filter_name(lslam_filter_kind_t k)
 {
-    return ((unsigned)k < LSLAM_FILTER_COUNT) ? k_variants[k]->name : "unknown";
+    return kind_name((unsigned)k);
 }
 
 lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out)
 {
-    if (name == NULL || out == NULL) {
-        return LSLAM_ERR_ARG;
+    unsigned k = 0;
+    const lslam_status_t st = lslam_kind_parse(name, kind_name, LSLAM_FILTER_COUNT, &k);
+    if (st == LSLAM_OK && out != NULL) {
+        *out = (lslam_filter_kind_t)k;
     }
-    for (unsigned i = 0; i < LSLAM_FILTER_COUNT; i++) {
-        if (strcmp(name, k_variants[i]->name) == 0) {
-            *out = (lslam_filter_kind_t)i;
-            return LSLAM_OK;
-        }
-    }
-    return LSLAM_ERR_ARG;
+    return out != NULL ? st : LSLAM_ERR_ARG;
 }
 
 const char *lslam_status_str(lslam_status_t s)
@@ -109,34 +111,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->max_gap_ms = 1000u;
 }
 
-/* record why a parameter is refused; returns LSLAM_ERR_CONFIG */
-static lslam_status_t refuse(lslam_param_error_t *e, const char *field, float v, float lo, float hi, uint8_t lo_open,
-                             uint8_t hi_open, const char *note)
-{
-    if (e != NULL) {
-        e->field = field;
-        e->value = v;
-        e->min = lo;
-        e->max = hi;
-        e->min_open = lo_open;
-        e->max_open = hi_open;
-        e->note = note;
-    }
-    return LSLAM_ERR_CONFIG;
-}
-
-/* v in [lo, hi] (or (lo, hi], [lo, hi) with the open flags); NaN never is. FLT_MAX as hi: any
- * finite value */
-#define LSLAM_FLT_MAX 3.40282347e+38f
-#define NEED(field, v, lo, hi, lo_open, hi_open)                                                   \
-    do {                                                                                          \
-        const float v_ = (float)(v);                                                              \
-        const int ok_lo_ = (lo_open) ? v_ > (lo) : v_ >= (lo);                                     \
-        const int ok_hi_ = (hi_open) ? v_ < (hi) : v_ <= (hi);                                     \
-        if (!(ok_lo_ && ok_hi_)) {                                                                \
-            return refuse(e, field, v_, lo, hi, lo_open, hi_open, NULL);                          \
-        }                                                                                         \
-    } while (0)
+#define NEED(field, v, lo, hi, lo_open, hi_open) LSLAM_NEED(e, field, v, lo, hi, lo_open, hi_open)
 
 lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *e)
 {
@@ -149,7 +124,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     }
     NEED("kind", (unsigned)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0);
     if (k_variants[p->kind]->motion == NULL) {
-        return refuse(e, "kind", (float)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0,
+        return lslam_refuse(e, "kind", (float)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0,
                       "this filter is not built in (LSLAM_WITH_PAPER 0)");
     }
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
@@ -164,7 +139,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
         float g[2];
         float w;
         if (!(c->H_m >= 0.0f) || lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
-            return refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
+            return lslam_refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
                           "the encoder wheel offset must keep the car model defined at full steering");
         }
     }
@@ -418,15 +393,12 @@ static void step_copy(void *ctx, uint16_t dst, uint16_t src)
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep)
 {
-    if (f == NULL || (obs == NULL && n > 0u)) {
+    if (f == NULL) {
         return LSLAM_ERR_ARG;
     }
-    if (f->initialised == 0u) {
-        return LSLAM_ERR_STATE;
-    }
-    if (n > LSLAM_MAX_OBS) {
-        f->cnt.rejected_inputs++;
-        return LSLAM_ERR_CAPACITY;
+    const lslam_status_t args = lslam_pf_scan_args(f->initialised, obs, n, LSLAM_MAX_OBS, &f->cnt.rejected_inputs);
+    if (args != LSLAM_OK) {
+        return args;
     }
     for (uint16_t k = 0; k < n; k++) {
         const float r = obs[k].range_m;

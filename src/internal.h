@@ -100,8 +100,8 @@ void lslam_lm_pos(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t 
 uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y, uint32_t id);
 /* delete landmark l (its dense slot must already be released); swap-remove with fix-ups */
 void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
-/* mark a sighting of l at this scan (hits, last_seen) */
-void lslam_lm_seen(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
+/* count a sighting of l (hits, saturating; the claim marked last_seen) */
+void lslam_lm_hit(lslam_particle_t *pt, uint16_t l);
 /* negative evidence for tentative landmarks, promotion; release_slot releases a dense slot */
 typedef void (*lslam_release_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release);

@@ -151,10 +151,9 @@ void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
     pt->n_lm = last;
 }
 
-void lslam_lm_seen(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
+void lslam_lm_hit(lslam_particle_t *pt, uint16_t l)
 {
     lslam_landmark_t *lm = &pt->lm[l];
-    lm->last_seen = f->scan;
     if (lm->hits < 255u) {
         lm->hits++;
     }

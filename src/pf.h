@@ -6,9 +6,12 @@
 #define LSLAM_PF_H
 
 #include <math.h>
+#include <stddef.h>
+#include <string.h>
 
 #include "lslam/particles.h"
 #include "lslam/rng.h"
+#include "lslam/types.h"
 
 /* every particle weight 1 (log 0), each its own parent. O(n) */
 void lslam_pf_reset(lslam_pf_t *pf, uint16_t n);
@@ -64,6 +67,39 @@ static inline int lslam_pf_step(lslam_pf_t *pf, lslam_rng_t *rng, lslam_pf_obser
         return 1;
     }
     return 0;
+}
+
+/* the checks every filter's scan call makes first, after f != NULL: LSLAM_ERR_ARG (obs NULL with
+ * n > 0), LSLAM_ERR_STATE (not initialised), LSLAM_ERR_CAPACITY (n > max, counted in *rejected);
+ * LSLAM_OK to go on. O(1) */
+static inline lslam_status_t lslam_pf_scan_args(uint8_t initialised, const void *obs, uint16_t n, uint16_t max,
+                                                uint32_t *rejected)
+{
+    if (obs == NULL && n > 0u) {
+        return LSLAM_ERR_ARG;
+    }
+    if (initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    if (n > max) {
+        (*rejected)++;
+        return LSLAM_ERR_CAPACITY;
+    }
+    return LSLAM_OK;
+}
+
+/* the filter kind (0 .. n - 1) that name_of names `name`: LSLAM_OK and *out, else LSLAM_ERR_ARG
+ * (none, or NULL). O(n) */
+static inline lslam_status_t lslam_kind_parse(const char *name, const char *(*name_of)(unsigned), unsigned n,
+                                              unsigned *out)
+{
+    for (unsigned i = 0; i < n && name != NULL && out != NULL; i++) {
+        if (strcmp(name, name_of(i)) == 0) {
+            *out = i;
+            return LSLAM_OK;
+        }
+    }
+    return LSLAM_ERR_ARG;
 }
 
 /* the largest log weight (0 when every particle has faulted). O(n) */

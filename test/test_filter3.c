@@ -54,6 +54,71 @@ static int same_but_counters(const lslam3_filter_t *a, const lslam3_filter_t *b)
     return same;
 }
 
+/* the parameter check names the first field it refuses, its value and range, as the planar one;
+ * it agrees with lslam3_init; every filter kind but lslam-paper is built */
+static void params_check_names_the_field(void **state)
+{
+    (void)state;
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    lslam_param_error_t why;
+    assert_int_equal(lslam3_params_check(&prm, &why), LSLAM_OK);
+    assert_null(why.field);
+    assert_int_equal(lslam3_params_check(NULL, &why), LSLAM_ERR_ARG);
+    const lslam_filter_kind_t built[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                          LSLAM_FILTER_FASTSLAM2};
+    for (int i = 0; i < 4; i++) {
+        lslam3_params_t p = prm;
+        p.kind = built[i];
+        assert_int_equal(lslam3_params_check(&p, NULL), LSLAM_OK);
+    }
+    struct {
+        lslam3_params_t p;
+        const char *field;
+        float lo, hi;
+        uint8_t lo_open, hi_open;
+    } c[7];
+    for (int i = 0; i < 7; i++) {
+        c[i].p = prm;
+    }
+    c[0].p.kind = LSLAM_FILTER_LSLAM_PAPER;
+    c[0].field = "kind";
+    c[0].lo = 0.0f, c[0].hi = (float)(LSLAM_FILTER_COUNT - 1), c[0].lo_open = 0, c[0].hi_open = 0;
+    c[1].p.sigma_range_m = 0.0f;
+    c[1].field = "sigma_range_m";
+    c[1].lo = 0.0f, c[1].hi = 3.0e38f, c[1].lo_open = 1, c[1].hi_open = 0;
+    c[2].p.sigma_w_rps[2] = NAN;
+    c[2].field = "sigma_w_rps[2]";
+    c[2].lo = 0.0f, c[2].hi = 3.0e38f, c[2].lo_open = 0, c[2].hi_open = 0;
+    c[3].p.new_chi2 = prm.gate_chi2 - 1.0f;
+    c[3].field = "new_chi2";
+    c[3].lo = prm.gate_chi2, c[3].hi = 3.0e38f, c[3].lo_open = 0, c[3].hi_open = 0;
+    c[4].p.active_slots = LSLAM3_MAX_ACTIVE + 1;
+    c[4].field = "active_slots";
+    c[4].lo = 1.0f, c[4].hi = (float)LSLAM3_MAX_ACTIVE, c[4].lo_open = 0, c[4].hi_open = 0;
+    c[5].p.ci_w_max = 1.0f;
+    c[5].field = "ci_w_max";
+    c[5].lo = -3.0e38f, c[5].hi = 1.0f, c[5].lo_open = 0, c[5].hi_open = 1;
+    c[6].p.min_obs_range_m = prm.max_obs_range_m * 2.0f;
+    c[6].field = "min_obs_range_m";
+    c[6].lo = 0.0f, c[6].hi = prm.max_obs_range_m, c[6].lo_open = 0, c[6].hi_open = 0;
+    lslam3_filter_t *f = calloc(1, sizeof(*f));
+    assert_non_null(f);
+    for (int i = 0; i < 7; i++) {
+        assert_int_equal(lslam3_params_check(&c[i].p, &why), LSLAM_ERR_CONFIG);
+        assert_non_null(why.field);
+        assert_string_equal(why.field, c[i].field);
+        assert_true(why.min == c[i].lo && why.max == c[i].hi);
+        assert_int_equal(why.min_open, c[i].lo_open);
+        assert_int_equal(why.max_open, c[i].hi_open);
+        assert_int_equal(lslam3_init(f, &c[i].p, k_p0, k_R0, 1), LSLAM_ERR_CONFIG);
+    }
+    assert_non_null(strstr(c[0].field, "kind"));
+    assert_int_equal(lslam3_params_check(&c[0].p, &why), LSLAM_ERR_CONFIG);
+    assert_non_null(why.note); /* lslam-paper: planar only */
+    free(f);
+}
+
 static void bad_inputs_change_nothing(void **state)
 {
     (void)state;
@@ -129,16 +194,17 @@ static void bad_inputs_change_nothing(void **state)
     assert_int_equal(lslam3_init(f, &bad, k_p0, k_R0, 1), LSLAM_ERR_CONFIG);
     /* the bounded variant's: slots 1..LSLAM3_MAX_ACTIVE, 0 < ci_w_min <= ci_w_max < 1 */
     const struct {
-        uint32_t variant;
+        unsigned kind;
         uint16_t slots;
         float lo, hi;
         uint8_t split;
-    } bads[] = {{4u, 4, 0.05f, 0.95f, 1}, {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
+    } bads[] = {{LSLAM_FILTER_COUNT, 4, 0.05f, 0.95f, 1}, {LSLAM_FILTER_LSLAM_PAPER, 4, 0.05f, 0.95f, 1},
+                {0u, 0, 0.05f, 0.95f, 1}, {0u, LSLAM3_MAX_ACTIVE + 1, 0.05f, 0.95f, 1},
                 {0u, 4, 0.0f, 0.95f, 1},  {0u, 4, 0.5f, 0.4f, 1},  {0u, 4, 0.05f, 1.0f, 1},
                 {0u, 4, NAN, 0.95f, 1},   {0u, 4, 0.05f, 0.95f, 2}};
     for (size_t i = 0; i < sizeof(bads) / sizeof(bads[0]); i++) {
         bad = prm;
-        bad.variant = bads[i].variant;
+        bad.kind = (lslam_filter_kind_t)bads[i].kind;
         bad.active_slots = bads[i].slots;
         bad.ci_w_min = bads[i].lo;
         bad.ci_w_max = bads[i].hi;
@@ -207,7 +273,7 @@ static void a_full_dense_filter_is_counted(void **state)
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_EXACT;
+    prm.kind = LSLAM_FILTER_LSLAM_EXACT;
     prm.n_particles = 2;
     prm.known_association = 1; /* every id a new landmark */
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
@@ -319,7 +385,7 @@ static void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*after)(l
 static void ring_params(lslam3_params_t *prm, uint32_t variant)
 {
     lslam3_params_default(prm);
-    prm->variant = variant;
+    prm->kind = variant;
     prm->n_particles = 3;
     prm->known_association = 1;
 }
@@ -332,8 +398,8 @@ static void bounded_with_room_is_exact(void **state)
     lslam3_filter_t *a = new_filter3();
     lslam3_filter_t *b = new_filter3();
     lslam3_params_t pa, pb;
-    ring_params(&pa, LSLAM3_EXACT);
-    ring_params(&pb, LSLAM3_BOUNDED);
+    ring_params(&pa, LSLAM_FILTER_LSLAM_EXACT);
+    ring_params(&pb, LSLAM_FILTER_LSLAM);
     pb.active_slots = LSLAM3_MAX_ACTIVE; /* and the default: no freezing by age */
     assert_int_equal(lslam3_init(a, &pa, k_p0, k_R0, 5), LSLAM_OK);
     assert_int_equal(lslam3_init(b, &pb, k_p0, k_R0, 5), LSLAM_OK);
@@ -361,7 +427,7 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
-    ring_params(&prm, LSLAM3_BOUNDED);
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = 3;
     prm.active_slots = 3; /* of the 5 landmarks of the first scan, 3 and 4 start frozen */
     prm.rotation_proposal = 0; /* its conditioning would move the variances put in below */
@@ -408,7 +474,7 @@ static void fastslam2_pose_gaussian_is_checked(void **state)
     (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
-    ring_params(&prm, LSLAM3_FASTSLAM2);
+    ring_params(&prm, LSLAM_FILTER_FASTSLAM2);
     prm.n_particles = 3;
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
     const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
@@ -439,7 +505,7 @@ static void reentry_from_a_known_pose_does_not_inflate(void **state)
     (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
-    ring_params(&prm, LSLAM3_BOUNDED);
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = 2;
     prm.active_slots = 3;
     prm.active_window = 1; /* a landmark not seen in a scan is frozen at its end */
@@ -476,7 +542,7 @@ static void freezing_keeps_the_marginal(void **state)
     (void)state;
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
-    ring_params(&prm, LSLAM3_BOUNDED);
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = 1;
     prm.active_window = 3;
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
@@ -536,8 +602,8 @@ static void reentry_is_conservative(void **state)
         lslam3_filter_t *a = new_filter3();
         lslam3_filter_t *b = new_filter3();
         lslam3_params_t pa, pb;
-        ring_params(&pa, LSLAM3_EXACT);
-        ring_params(&pb, LSLAM3_BOUNDED);
+        ring_params(&pa, LSLAM_FILTER_LSLAM_EXACT);
+        ring_params(&pb, LSLAM_FILTER_LSLAM);
         pa.n_particles = pb.n_particles = 1;
         pb.active_window = 2;
         pb.active_slots = 6;
@@ -718,7 +784,7 @@ static void fastslam_draws_the_translation(void **state)
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_FASTSLAM1;
+    prm.kind = LSLAM_FILTER_FASTSLAM1;
     prm.motion = LSLAM3_MOTION_RIGID;
     prm.n_particles = 100;
     prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = prm.sigma_w_rps[2] = 0.0f;
@@ -763,7 +829,7 @@ static void fastslam_landmarks_are_the_linear_posterior(void **state)
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_FASTSLAM1;
+    prm.kind = LSLAM_FILTER_FASTSLAM1;
     prm.motion = LSLAM3_MOTION_RIGID;
     prm.n_particles = 1;
     prm.known_association = 1;
@@ -837,7 +903,7 @@ static void fastslam2_draws_from_the_posterior(void **state)
     lslam3_filter_t *f = new_filter3();
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_FASTSLAM2;
+    prm.kind = LSLAM_FILTER_FASTSLAM2;
     prm.motion = LSLAM3_MOTION_RIGID;
     prm.n_particles = 100;
     prm.known_association = 1;
@@ -1114,12 +1180,12 @@ static void max_updates_bounds_the_updates(void **state)
 {
     (void)state;
     lslam3_filter_t *f = new_filter3();
-    const uint32_t variants[4] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
+    const uint32_t variants[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
     const float lm[5][3] = {{3, 1, 0.5f}, {2.5f, -1, 0.2f}, {3.5f, 0.5f, -0.6f}, {2, 1.5f, 1}, {3, -1.5f, -0.3f}};
     for (int v = 0; v < 4; v++) {
         lslam3_params_t prm;
         lslam3_params_default(&prm);
-        prm.variant = variants[v];
+        prm.kind = variants[v];
         prm.motion = LSLAM3_MOTION_RIGID;
         prm.n_particles = 3;
         prm.max_updates = 2;
@@ -1153,7 +1219,7 @@ static void max_updates_bounds_the_updates(void **state)
                 assert_int_equal(lslam3_landmark(f, i, j, m, NULL, NULL), LSLAM_OK);
                 moved += m[0] != before[i][j][0] || m[1] != before[i][j][1] || m[2] != before[i][j][2];
             }
-            if (variants[v] == LSLAM3_FASTSLAM1) {
+            if (variants[v] == LSLAM_FILTER_FASTSLAM1) {
                 assert_int_equal(moved, 2);
             } else {
                 assert_true(moved >= 2);
@@ -1517,6 +1583,7 @@ static void sampled_association_conditions_the_rotation_deviation(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(params_check_names_the_field),
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
         cmocka_unit_test(fastslam2_pose_gaussian_is_checked),

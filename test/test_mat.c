@@ -15,7 +15,10 @@
 #include <math.h>
 #include <string.h>
 
+#include "active.h"
 #include "densekf.h"
+#include "dkf_draw.h"
+#include "dkf_eta.h"
 #include "lslam/rng.h"
 #include "mat.h"
 

@@ -148,7 +148,7 @@ static void check3(uint32_t variant, double *robot_out, double *lmk_out)
         assert_int_equal(sim3_make("3d-loop32", 7000u + (uint64_t)r, &d, &c, &in, err, sizeof(err)), 0);
         lslam3_params_t prm;
         sim3_params(&c, &prm);
-        prm.variant = variant;
+        prm.kind = variant;
         prm.n_particles = 1;
         prm.known_association = 1;
         float p0[3], R0[9];
@@ -192,7 +192,7 @@ static void check3(uint32_t variant, double *robot_out, double *lmk_out)
     *robot_out = robot / RUNS3;
     *lmk_out = lmk / RUNS3;
     printf("  3d-loop32, %s: robot NEES %.3f, landmark NEES %.3f over %d runs; 95 %% band [%.3f, %.3f]\n",
-           variant == LSLAM3_EXACT ? "lslam-exact" : "lslam", *robot_out, *lmk_out, RUNS3, CHI2_3_LO / RUNS3,
+           variant == LSLAM_FILTER_LSLAM_EXACT ? "lslam-exact" : "lslam", *robot_out, *lmk_out, RUNS3, CHI2_3_LO / RUNS3,
            CHI2_3_HI / RUNS3);
 }
 
@@ -204,10 +204,10 @@ static void six_dof_is_consistent(void **state)
 {
     (void)state;
     double r, l;
-    check3(LSLAM3_EXACT, &r, &l);
+    check3(LSLAM_FILTER_LSLAM_EXACT, &r, &l);
     assert_true(r > CHI2_3_LO / RUNS3 && r < CHI2_3_HI / RUNS3);
     assert_true(l > CHI2_3_LO / RUNS3 && l < CHI2_3_HI / RUNS3);
-    check3(LSLAM3_BOUNDED, &r, &l);
+    check3(LSLAM_FILTER_LSLAM, &r, &l);
     assert_true(r > CHI2_3_LO / RUNS3 && r < CHI2_3_HI / RUNS3);
     assert_true(l > CHI2_3_LO / RUNS3 && l < CHI2_3_HI / RUNS3);
 }

@@ -320,7 +320,7 @@ void equals_oracle(int motion, int known, int proposal = 0)
 {
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_EXACT; // the bounded variant's equality while it freezes nothing: test_filter3
+    prm.kind = LSLAM_FILTER_LSLAM_EXACT; // the bounded variant's equality while it freezes nothing: test_filter3
     prm.known_association = (uint8_t)known;
     prm.rotation_proposal = (uint8_t)proposal; // given the rotation its deviation is 0: the same filter
     if (!known) prm.gate_chi2 = prm.new_chi2 = 20.0f; // at 14.2 (99.73 %) one of ~460 true pairs falls outside
@@ -382,7 +382,7 @@ static void an_ignored_observation_weighs_p0(void **state)
     (void)state;
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_EXACT;
+    prm.kind = LSLAM_FILTER_LSLAM_EXACT;
     prm.n_particles = 1;
     prm.gate_chi2 = 1.0f;
     prm.new_chi2 = 100.0f;
@@ -413,7 +413,7 @@ static void oracle_check_is_sensitive(void **state)
     (void)state;
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = LSLAM3_EXACT;
+    prm.kind = LSLAM_FILTER_LSLAM_EXACT;
     prm.known_association = 1;
     const Drive d = make_drive(LSLAM3_MOTION_AIRPLANE, prm, 7);
     const double worst = run(d, prm, 0, nullptr);

@@ -27,7 +27,7 @@ typedef struct {
 } cell3_t;
 
 static const char *const k_names[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
-static const uint32_t k_variants[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
+static const lslam_filter_kind_t k_variants[] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
 #define NFILT 4
 
 static int parse_filters3(const char *s, int *fi, size_t *nf)
@@ -139,7 +139,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         (void)apply_tuning3("bench", v, spec, nspec, &prm); /* checked above */
         for (size_t a = 0; a < nf && rc == 0; a++) {
             for (size_t b = 0; b < np && rc == 0; b++) {
-                prm.variant = k_variants[fi[a]];
+                prm.kind = k_variants[fi[a]];
                 prm.n_particles = (uint16_t)parts[b];
                 drive3_result_t res;
                 if (drive3_run(d, &prm, seed + r, NULL, &res, err, sizeof(err)) != 0) {
@@ -207,7 +207,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
          * when 40 is not run); per filter the fewest particles reaching E* and their time per step */
         int i2 = -1;
         for (size_t a = 0; a < nf; a++)
-            if (k_variants[fi[a]] == LSLAM3_FASTSLAM2) i2 = (int)a;
+            if (k_variants[fi[a]] == LSLAM_FILTER_FASTSLAM2) i2 = (int)a;
         if (i2 >= 0) {
             size_t b40 = 0;
             for (size_t b = 0; b < np; b++)

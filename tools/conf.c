@@ -555,3 +555,21 @@ int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, c
     put_num(fp, "start_heading_deg", start[2] * 180.0 / M_PI);
     return ferror(fp) ? -1 : 0;
 }
+
+void describe_param_error(char *buf, size_t n, const lslam_param_error_t *w, lslam_status_t st)
+{
+    if (w == NULL || w->field == NULL) {
+        snprintf(buf, n, "%s", lslam_status_str(st));
+        return;
+    }
+    const lslam_param_error_t why = *w;
+    char range[64];
+    if (why.max >= 3.0e38f) {
+        snprintf(range, sizeof(range), "must be %s %g", why.min_open ? ">" : ">=", (double)why.min);
+    } else {
+        snprintf(range, sizeof(range), "must be in %s%g, %g%s", why.min_open ? "(" : "[", (double)why.min,
+                 (double)why.max, why.max_open ? ")" : "]");
+    }
+    snprintf(buf, n, "parameter %s = %g: %s%s%s", why.field, (double)why.value, range, why.note ? " - " : "",
+             why.note ? why.note : "");
+}

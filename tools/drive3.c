@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "lslam/model3.h"
+#include "conf.h"
 #include "stats.h"
 
 int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points)
@@ -252,7 +253,9 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->capped = c->capped;
         res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
-        snprintf(err, errlen, "%s", lslam_status_str(st));
+        lslam_param_error_t why;
+        const int named = st == LSLAM_ERR_CONFIG && lslam3_params_check(prm, &why) == LSLAM_ERR_CONFIG;
+        describe_param_error(err, errlen, named ? &why : NULL, st);
     }
     free(f);
     free(ms);

@@ -1,4 +1,5 @@
-/* lslam: the host tool. Subcommands sim, run, bench, demo, sizes (each has --help). */
+/* lslam: the host tool. Subcommands sim, run, bench, demo, sizes, detect, convert, replay, live (each
+ * has --help). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -207,7 +208,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     const char *s = cli_get(v, spec, n, "filter");
     static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
-    static const uint32_t variants3[] = {LSLAM3_BOUNDED, LSLAM3_EXACT, LSLAM3_FASTSLAM1, LSLAM3_FASTSLAM2};
+    static const lslam_filter_kind_t variants3[] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
     int fk = s == NULL ? 0 : -1;
     for (int i = 0; i < 4 && s != NULL; i++) {
         if (strcmp(s, names3[i]) == 0) fk = i;
@@ -286,7 +287,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     prm.n_particles = (uint16_t)np;
     prm.known_association = (uint8_t)known;
-    prm.variant = variants3[fk];
+    prm.kind = variants3[fk];
     (void)apply_tuning3("run", v, spec, n, &prm); /* checked above */
     if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
         uint64_t pr;
@@ -364,7 +365,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one
      * dropped for want of room, and it is neither exact nor what its name says - refuse loudly */
-    if (prm.variant == LSLAM3_EXACT && r.pool_full > 0u) {
+    if (prm.kind == LSLAM_FILTER_LSLAM_EXACT && r.pool_full > 0u) {
         fprintf(stderr, "lslam run: lslam-exact is not exact on this drive: %u new landmarks found no room in its %d "
                         "dense slots (LSLAM3_MAX_ACTIVE of this build); build with a larger -DLSLAM3_MAX_ACTIVE (and "
                         "LSLAM3_MAX_LANDMARKS), or run lslam, the bounded variant\n", r.pool_full, LSLAM3_MAX_ACTIVE);

@@ -6,6 +6,7 @@
 #include "eval.h"
 #include "geom.h"
 #include "smooth.h"
+#include "conf.h"
 #include "stats.h"
 
 #include <math.h>
@@ -50,19 +51,8 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
 void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam_status_t st)
 {
     lslam_param_error_t why;
-    if (st != LSLAM_ERR_CONFIG || lslam_params_check(prm, &why) != LSLAM_ERR_CONFIG || why.field == NULL) {
-        snprintf(buf, n, "%s", lslam_status_str(st));
-        return;
-    }
-    char range[64];
-    if (why.max >= 3.0e38f) {
-        snprintf(range, sizeof(range), "must be %s %g", why.min_open ? ">" : ">=", (double)why.min);
-    } else {
-        snprintf(range, sizeof(range), "must be in %s%g, %g%s", why.min_open ? "(" : "[", (double)why.min,
-                 (double)why.max, why.max_open ? ")" : "]");
-    }
-    snprintf(buf, n, "parameter %s = %g: %s%s%s", why.field, (double)why.value, range, why.note ? " - " : "",
-             why.note ? why.note : "");
+    const int named = st == LSLAM_ERR_CONFIG && lslam_params_check(prm, &why) == LSLAM_ERR_CONFIG;
+    describe_param_error(buf, n, named ? &why : NULL, st);
 }
 
 uint16_t run_map_count(const lslam_filter_t *f, uint16_t particle)

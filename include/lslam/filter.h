@@ -53,23 +53,6 @@
 extern "C" {
 #endif
 
-/** Filter algorithms, selectable at run time on one state layout. */
-typedef enum {
-    LSLAM_FILTER_LSLAM = 0,       /**< L-SLAM, bounded: dense KF over [p, K active] + frozen store + CI */
-    LSLAM_FILTER_LSLAM_EXACT = 1, /**< L-SLAM, exact: dense KF over [p, all landmarks] (capacity K) */
-    LSLAM_FILTER_LSLAM_PAPER = 2, /**< L-SLAM as in the paper: per-landmark [p; theta] KFs + smoothing */
-    LSLAM_FILTER_FASTSLAM1 = 3,   /**< FastSLAM 1.0 */
-    LSLAM_FILTER_FASTSLAM2 = 4    /**< FastSLAM 2.0 (pose sampled from the observation proposal) */
-} lslam_filter_kind_t;
-
-#define LSLAM_FILTER_COUNT 5
-
-/** Name used on command lines ("lslam", "lslam-exact", "lslam-paper", "fastslam1", "fastslam2");
- *  "unknown" for a value out of range. O(1). */
-const char *lslam_filter_name(lslam_filter_kind_t k);
-/** Parse a name given by lslam_filter_name(). O(number of kinds).
- *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL or an unknown name). */
-lslam_status_t lslam_filter_parse(const char *name, lslam_filter_kind_t *out);
 
 /** Run-time parameters. lslam_params_default() fills sound values; lslam_init() checks them. */
 typedef struct {
@@ -314,15 +297,6 @@ typedef struct {
 /** Fill sound defaults for `kind` (ACFR car, sim-like noise; see docs/algorithm.md). O(1). */
 void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind);
 
-/** Why lslam_params_check() refused a parameter set: the first parameter out of its range. */
-typedef struct {
-    const char *field; /**< the parameter's name as in lslam_params_t ("car.L_m"); NULL: none */
-    float value;       /**< its value */
-    float min, max;    /**< the allowed range; max = FLT_MAX: any finite value */
-    uint8_t min_open;  /**< 1: the value must be above min (not equal) */
-    uint8_t max_open;  /**< 1: the value must be below max */
-    const char *note;  /**< a rule that is not only a range, or NULL */
-} lslam_param_error_t;
 
 /** Check a parameter set as lslam_init() does; `why` (may be NULL) names the first parameter
  *  refused, its value and its allowed range. Pure, O(1).

@@ -3,16 +3,17 @@
  * @brief 6-DoF L-SLAM (paper section 4): each particle samples only the vehicle's rotation; given
  * the sampled rotation history, its position and the landmarks' are one linear Kalman filter.
  *
- * Two variants, as the planar filter's: the exact L-SLAM (every landmark of a particle in its
- * dense filter, up to LSLAM3_MAX_ACTIVE) and the bounded `lslam` (an active set in the dense
- * filter, the rest frozen with their marginals and re-entered by covariance intersection: bounded
- * work per step whatever the map's size). Data association unknown (each particle matches its
+ * Four filters, named as the planar ones (lslam3_params_t.kind, lslam_filter_kind_t): the exact
+ * L-SLAM `lslam-exact` (every landmark of a particle in its dense filter, up to LSLAM3_MAX_ACTIVE),
+ * the bounded `lslam` (an active set in the dense filter, the rest frozen with their marginals and
+ * re-entered by covariance intersection: bounded work per step whatever the map's size), and
+ * FastSLAM 1.0 and 2.0 for comparison. Data association unknown (each particle matches its
  * observations to its landmarks by likelihood, resolved over the scan) or known (each observation
  * carries its landmark's id). It stands on the planar core's machinery - the particle weights and
- * resampling (pf.c), the association bookkeeping (assoc.c), the dense Kalman filter with its
- * freezing and re-entry (densekf.h, the same code as the planar `lslam`'s with D = 3), the matrix
- * module and the random generator - not on copies of it. docs/algorithm.md section 10 gives the
- * math.
+ * resampling (pf.c), the association bookkeeping (assoc.c), the dense Kalman filter and its active
+ * set (densekf.h, active.h: the same code as the planar `lslam`'s with D = 3), the landmark EKF
+ * (ekf.h), the matrix module and the random generator - not on copies of it. docs/algorithm.md
+ * section 10 gives the math.
  *
  * Motion (model3.h): the airplane-like vehicle of eq. 3 (controls: speed along body X, roll rate,
  * pitch rate) or a rigid body (body velocity and body rates); the rates are sampled per particle
@@ -46,24 +47,6 @@
 extern "C" {
 #endif
 
-/** The 6-DoF L-SLAM variants (lslam3_params_t.variant). */
-typedef enum {
-    LSLAM3_BOUNDED = 0, /**< `lslam`: an active set of at most active_slots landmarks in the dense
-                             filter; the least recently seen is frozen with its marginal when a
-                             slot is needed (or any unseen for active_window scans), and re-enters
-                             by covariance intersection when seen again */
-    LSLAM3_EXACT = 1,   /**< `lslam-exact`: every landmark in the dense filter, up to
-                             LSLAM3_MAX_ACTIVE (the exact Rao-Blackwellised filter) */
-    LSLAM3_FASTSLAM1 = 2, /**< `fastslam1`: FastSLAM 1.0 in 6-DoF - the whole pose sampled from the
-                               motion model, one 3x3 EKF per landmark in the measurement's own
-                               space (range, azimuth, elevation with their Jacobians; or the
-                               body-frame point), the same particle machinery, association and
-                               landmark table */
-    LSLAM3_FASTSLAM2 = 3  /**< `fastslam2`: FastSLAM 2.0 in 6-DoF - the pose a Gaussian between
-                               scans, drawn at a scan from the proposal that includes the scan's
-                               matched observations, then the landmark EKFs as FastSLAM 1.0's */
-} lslam3_variant_t;
-
 /** The 6-DoF motion models (lslam3_params_t.motion). */
 typedef enum {
     LSLAM3_MOTION_AIRPLANE = 0, /**< eq. 3: u = {v along body X, roll rate wx, pitch rate wy} */
@@ -73,7 +56,7 @@ typedef enum {
 /** Run-time parameters; lslam3_params_default() fills the paper's simulation values. */
 typedef struct {
     uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
-    uint32_t variant;     /**< lslam3_variant_t */
+    lslam_filter_kind_t kind; /**< the filter (types.h): lslam, lslam-exact, fastslam1, fastslam2 */
     uint32_t motion;      /**< lslam3_motion_t */
     float sigma_v_mps[3]; /**< velocity noise std: airplane [0] (speed), rigid body x, y, z */
     float sigma_w_rps[3]; /**< angular rate noise std, body x, y, z (the airplane uses x, y) */
@@ -183,9 +166,13 @@ typedef struct {
     uint16_t n_lm;                                /**< landmarks */
 } lslam3_particle_t;
 
+struct lslam3_variant; /* the filter kind's function table (src/internal3.h) */
+typedef struct lslam3_variant lslam3_variant_t;
+
 /** The whole 6-DoF filter (private fields: write it only through init / control / observe). */
 typedef struct {
     lslam3_params_t prm;
+    const lslam3_variant_t *variant; /* the kind's functions (set by lslam3_init) */
     lslam_rng_t rng;
     int64_t t_us;
     float u[6]; /**< held control */
@@ -221,11 +208,16 @@ typedef struct {
  *  proposal. O(1). */
 void lslam3_params_default(lslam3_params_t *prm);
 
+/** Check a parameter set as lslam3_init() does; `why` (may be NULL) names the first parameter
+ *  refused, its value and its allowed range (as lslam_params_check()). Pure, O(1).
+ *  @return LSLAM_OK, LSLAM_ERR_CONFIG (refused), LSLAM_ERR_ARG (prm NULL). */
+lslam_status_t lslam3_params_check(const lslam3_params_t *prm, lslam_param_error_t *why);
+
 /** Check the parameters and reset the filter to the known pose (p0, R0; R0 a rotation up to
  *  rounding - every entry of R0^T R0 - I within 0.05, det > 0 - re-orthonormalised).
  *  O(P). @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_NUMERIC (a non-finite pose, an R0 that is
  *  no rotation);
- *  LSLAM_ERR_CONFIG (a parameter out of range); LSLAM_ERR_BUILD (compiled with other capacities
+ *  LSLAM_ERR_CONFIG (a parameter out of range: lslam3_params_check() says which); LSLAM_ERR_BUILD (compiled with other capacities
  *  than the library: a macro, as lslam_init(); *f untouched); on error nothing changed. */
 #define lslam3_init(f, prm, p0, R0, seed) \
     lslam3_init_build((f), (prm), (p0), (R0), (seed), LSLAM_BUILD_KEY, sizeof(lslam3_filter_t))

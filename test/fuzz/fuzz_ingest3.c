@@ -70,7 +70,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 3) return 0;
     lslam3_params_t prm;
     lslam3_params_default(&prm);
-    prm.variant = (uint32_t)(data[0] % 4u);
+    static const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                                 LSLAM_FILTER_FASTSLAM2};
+    prm.kind = kinds[data[0] % 4u];
     prm.rotation_proposal = (uint8_t)((data[0] >> 2) & 1u);
     prm.known_association = (uint8_t)((data[0] >> 3) & 1u);
     prm.motion = (uint32_t)((data[0] >> 4) & 1u);

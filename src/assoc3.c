@@ -1,0 +1,202 @@
+/* The 6-DoF association and landmark table (internal3.h), every variant's: the scan's points
+ * placed in the world at the particle's rotation, candidates evaluated by the variant and
+ * resolved by the shared bookkeeping (assoc.c), and what becomes of the observations no landmark
+ * explained - their weight p0 and the new landmarks with their ids. Cost per particle: O(m L)
+ * evaluations (those certainly beyond the thresholds cut after a few operations) + the
+ * resolution's ordering. */
+#include <string.h>
+
+#include "internal3.h"
+
+void lslam3_place(lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t n, int proposal)
+{
+    const lslam3_point_t *obs = f->pts;
+    for (uint16_t k = 0; k < n; k++) {
+        mat3_vec(pt->R, obs[k].z, f->z[k]);
+        sym3_sandwich(pt->R, obs[k].Q, f->Q[k]);
+        if (proposal) {
+            /* J = [z]x R and the deviation's part of S: J Seta J^T - Cpe J^T - J Cpe^T */
+            float K[9];
+            lslam3_skew(f->z[k], K);
+            float *J = f->Jeta[k];
+            mat3_mul(K, pt->R, J);
+            float JS[6];
+            sym3_sandwich(J, pt->Seta, JS);
+            for (int c = 0; c < 3; c++) {
+                for (int d = c; d < 3; d++) {
+                    float cj = 0.0f;
+                    for (int q = 0; q < 3; q++) {
+                        cj += pt->Cpe[3 * c + q] * J[3 * d + q] + J[3 * c + q] * pt->Cpe[3 * d + q];
+                    }
+                    f->Seta_z[k][lslam_sym_index(3, c, d)] = JS[lslam_sym_index(3, c, d)] - cj;
+                }
+            }
+        }
+    }
+}
+
+void lslam3_place_unexplained(lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t n)
+{
+    for (uint16_t k = 0; k < n; k++) {
+        if (f->as.decision[k] == LSLAM_DEC_NEW || f->as.decision[k] == LSLAM_DEC_IGNORE) {
+            mat3_vec(pt->R, f->pts[k].z, f->z[k]);
+            sym3_sandwich(pt->R, f->pts[k].Q, f->Q[k]);
+        }
+    }
+}
+
+/* the landmark with id, or n_lm (absent; always for LSLAM_ID_UNKNOWN). O(L) */
+uint16_t lslam3_find(const lslam3_particle_t *pt, uint32_t id)
+{
+    for (uint16_t l = 0; l < pt->n_lm && id != LSLAM_ID_UNKNOWN; l++) {
+        if (pt->lm[l].id == id) {
+            return l;
+        }
+    }
+    return pt->n_lm;
+}
+
+typedef struct {
+    lslam3_filter_t *f;
+    lslam3_particle_t *pt;
+} claim_ctx_t;
+
+/* a landmark seen in this scan is taken; else it is now (assoc_core.h) */
+static int claim(void *ctx, uint16_t l, uint32_t *id)
+{
+    claim_ctx_t *c = ctx;
+    lslam3_landmark_t *lm = &c->pt->lm[l];
+    return lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
+}
+
+/* the scan's association for one particle (assoc.c): every landmark evaluated (those certainly
+ * beyond both thresholds cut after a few operations), or the one with the observation's id;
+ * resolved over the scan; the rest decided new or ignored. Returns the matches, listed in
+ * as.mlist by likelihood; under sampled association the variant sets f->adraw before. O(m L) */
+uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval)
+{
+    if (n > LSLAM3_MAX_OBS) { /* checked by the call; the bound again for the compiler */
+        n = LSLAM3_MAX_OBS;
+    }
+    const lslam3_params_t *prm = &f->prm;
+    const lslam3_point_t *obs = f->pts;
+    lslam_assoc_t *as = &f->as;
+    const float far = prm->new_chi2; /* >= gate_chi2 */
+    lslam_assoc_begin(as);
+    for (uint16_t k = 0; k < n; k++) {
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        lslam_assoc_obs_begin(as, k, 0, known);
+        /* every landmark; under known association only the one with the id, looked up where the
+         * previous particle had it (the particles are mostly copies), else searched */
+        uint16_t l0 = 0;
+        uint16_t l1 = pt->n_lm;
+        if (known) {
+            l0 = f->id_hint[k];
+            if (l0 >= pt->n_lm || pt->lm[l0].id != obs[k].id) {
+                l0 = lslam3_find(pt, obs[k].id);
+                f->id_hint[k] = l0;
+            }
+            l1 = l0 < pt->n_lm ? (uint16_t)(l0 + 1u) : l0;
+        }
+        for (uint16_t l = l0; l < l1; l++) {
+            float d2;
+            float ll;
+            if (eval(f, pt, k, l, known ? 0.0f : far, &d2, &ll) != 0) {
+                continue;
+            }
+            if (known) {
+                lslam_assoc_offer_known(as, k, l, d2, ll);
+            } else {
+                lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
+            }
+        }
+        lslam_assoc_obs_end(as);
+    }
+    claim_ctx_t cc = {f, pt};
+    return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
+                              &f->cnt.capped, NULL);
+}
+
+void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
+                        lslam3_start_fn start)
+{
+    const lslam3_params_t *prm = &f->prm;
+    const lslam3_point_t *obs = f->pts;
+    const lslam_assoc_t *as = &f->as;
+    for (uint16_t k = 0; k < n; k++) {
+        const uint8_t d = as->decision[k];
+        if (d != LSLAM_DEC_NEW && d != LSLAM_DEC_IGNORE) {
+            continue;
+        }
+        float Rn[6];
+        noise(f, k, Rn);
+        *logw += gauss3_ll(prm->new_chi2, sym3_det(Rn));
+        if (d == LSLAM_DEC_IGNORE) {
+            continue;
+        }
+        const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
+        if (known && lslam3_find(pt, obs[k].id) < pt->n_lm) {
+            /* an id seen twice in one scan, the first starting its landmark: the second one
+             * cannot be told apart from it; ignored (it weighed p0 above) */
+            f->cnt.ignored++;
+            continue;
+        }
+        /* a new landmark theta = p + z: the variant's state of it, or no room */
+        const uint16_t l = pt->n_lm;
+        const float m[3] = {pt->x[0] + f->z[k][0], pt->x[1] + f->z[k][1], pt->x[2] + f->z[k][2]};
+        if (l >= LSLAM3_MAX_LANDMARKS || start(f, pt, l, m, k) != 0) {
+            f->cnt.pool_full++;
+            continue;
+        }
+        lslam3_landmark_t *lm = &pt->lm[l];
+        lm->last_seen = f->scan;
+        pt->n_lm++;
+        f->cnt.new_landmarks++;
+        /* under known association a landmark started without an id keeps none (an id of ours
+         * could be a real one's); otherwise the filter numbers them, never LSLAM_ID_UNKNOWN */
+        uint32_t id = LSLAM_ID_UNKNOWN;
+        if (known) {
+            id = obs[k].id;
+        } else if (prm->known_association == 0u) {
+            id = f->next_id++;
+            if (f->next_id == LSLAM_ID_UNKNOWN) {
+                f->next_id = 1u;
+            }
+        }
+        lm->id = id;
+    }
+}
+
+void lslam3_record(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], const float Pdep[6],
+                   uint16_t k)
+{
+    lslam3_landmark_t *lm = &pt->lm[l];
+    memcpy(lm->m, m, sizeof(lm->m));
+    for (int q = 0; q < 6; q++) {
+        lm->Pdep[q] = Pdep[q];
+        lm->P[q] = Pdep[q] + f->Q[k][q];
+    }
+    lm->slot = LSLAM_NONE;
+}
+
+int lslam3_check_records(lslam3_filter_t *f, lslam3_particle_t *pt)
+{
+    int ok = 1;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        lslam3_landmark_t *lm = &pt->lm[l];
+        if (lm->slot != LSLAM_NONE) {
+            continue;
+        }
+        for (int q = 0; q < 6; q++) {
+            ok = ok && isfinite(lm->P[q]) && isfinite(lm->Pdep[q]) && (q >= 3 || isfinite(lm->m[q]));
+        }
+        for (int c = 0; c < 3; c++) {
+            float *d = &lm->P[lslam_sym_index(3, c, c)];
+            if (*d < 0.0f) {
+                *d = 0.0f;
+                f->cnt.psd_repairs++;
+            }
+        }
+    }
+    return ok ? 0 : -1;
+}

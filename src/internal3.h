@@ -1,0 +1,124 @@
+/* Internal interfaces of the 6-DoF core (not installed), the planar core's layers in 3-D
+ * (docs/architecture.md): model3.c (the vehicle and sensor models), motion3.c (a particle's motion
+ * between scans), assoc3.c (the scan's observations placed, associated, and what becomes of the
+ * unexplained ones: the landmark table), one file per filter kind behind lslam3_variant_t
+ * (dense3.c: lslam and lslam-exact; fastslam3.c: FastSLAM 1.0 and 2.0), and filter3.c, the only
+ * file that knows every variant (through the table). They stand on the planar core's machinery:
+ * pf.c (the particle set), assoc.c (the association's bookkeeping), densekf.h and active.h (the
+ * dense filter and its active set, written once for D = 2 and 3), ekf.h (the landmark EKF). */
+#ifndef LSLAM_INTERNAL3_H
+#define LSLAM_INTERNAL3_H
+
+#include <math.h>
+
+#include "assoc_core.h"
+#include "densekf.h"
+#include "lslam/filter3.h"
+#include "mat.h"
+#include "pf.h"
+
+#define DIM3 LSLAM3_DENSE_DIM
+_Static_assert(LSLAM_DKF_PACKED(LSLAM3_DENSE_DIM) >= 36, "FastSLAM 2.0's 6 x 6 pose Gaussian lives in the dense array");
+
+/* FastSLAM 2.0's pose Gaussian: the full 6 x 6 over [dp, dtheta] (R_true = R exp([dtheta]x)) at the
+ * start of the dense array, row stride 6 */
+#define SG(pt, i, j) ((pt)->P[(i) * 6 + (j)])
+
+/* the dense state's size in use and the index of slot u */
+static inline uint16_t lslam3_dim(const lslam3_particle_t *pt)
+{
+    return (uint16_t)(3u + 3u * pt->n_active);
+}
+
+static inline uint16_t lslam3_slot_index(uint16_t u)
+{
+    return (uint16_t)(3u + 3u * u);
+}
+
+/* the packed 3x3 block of the dense covariance at (a, a) */
+static inline void lslam3_block(const float *P, uint16_t a, float out[6])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            out[lslam_sym_index(3, c, d)] = LSLAM_DKF(P, DIM3, a + c, a + d);
+        }
+    }
+}
+
+/* ---- variants: one table entry per filter kind (filter3.c picks the entry; nothing else
+ * switches on the kind) ----------------------------------------------------------------- */
+struct lslam3_variant {
+    /* one particle over dt with the held control */
+    void (*motion)(lslam3_filter_t *f, lslam3_particle_t *pt, float dt);
+    /* one scan for one particle (the scan's points in f->pts): association, updates, new
+     * landmarks, evidence; adds the scan's log-likelihood to *logw (or marks it faulted) */
+    void (*observe)(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n);
+    /* the check of the variant's own state after a scan (every exit of it): negative variances
+     * (float rounding) set to 0 and counted in psd_repairs; -1 when a value is not finite */
+    int (*check)(lslam3_filter_t *f, lslam3_particle_t *pt);
+    /* the particle's position covariance (packed 3x3) */
+    void (*pos_cov)(const lslam3_filter_t *f, const lslam3_particle_t *pt, float out[6]);
+    /* floats of x and of P that a copy of the particle takes */
+    void (*copy_size)(const lslam3_particle_t *pt, size_t *nx, size_t *nP);
+    /* the rotation became known (aiding): the variant's terms of the rotation's uncertainty
+     * dropped beyond the proposal's deviation (NULL: none) */
+    void (*rotation_given)(lslam3_particle_t *pt);
+};
+
+extern const lslam3_variant_t lslam3_variant_lslam;
+extern const lslam3_variant_t lslam3_variant_lslam_exact;
+extern const lslam3_variant_t lslam3_variant_fastslam1;
+extern const lslam3_variant_t lslam3_variant_fastslam2;
+
+/* ---- motion3.c: the motion of a particle between scans ----------------------------------- */
+/* the held control as body velocity vb, its noise sv and the measured body rates wm */
+void lslam3_controls(const lslam3_filter_t *f, float vb[3], float sv[3], float wm[3]);
+/* R turned by the body rates w over dt with the vehicle's model */
+void lslam3_turn(const lslam3_filter_t *f, float R[9], const float w[3], float dt);
+/* the translation over dt from rotation R: the midpoint rotation Rm, the mean dp and its
+ * covariance Q (packed) */
+void lslam3_translation(const lslam3_filter_t *f, const float R[9], float dt, float Rm[9], float dp[3], float Q[6]);
+/* a pose Gaussian over dt: the mean (pt->x, pt->R) with the measured controls and the covariance
+ * S over [dp, dtheta] (full 6 x 6) through the motion's Jacobians and noise */
+void lslam3_gauss_motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, float S[6][6]);
+/* the motion model's draw (eq. 33): the rates w drawn, the mean translation added to pt->x, its
+ * covariance in Q (packed); the caller adds Q or a draw of it, then turns pt->R by w */
+void lslam3_sampled_step(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, float Q[6], float w[3]);
+/* [a]x */
+void lslam3_skew(const float a[3], float K[9]);
+
+/* ---- assoc3.c: the scan's association and the landmark table ----------------------------- */
+/* the landmark with id, or n_lm (absent; always for LSLAM_ID_UNKNOWN). O(L) */
+uint16_t lslam3_find(const lslam3_particle_t *pt, uint32_t id);
+/* the scan's points in the world at the particle's rotation (eqs. 37, 39): f->z, f->Q; with
+ * `proposal` the rotation deviation's derivative f->Jeta and its part of each S, f->Seta_z. O(m) */
+void lslam3_place(lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t n, int proposal);
+/* the points whose decision is new or ignored, again at the particle's rotation (after a draw
+ * moved it) */
+void lslam3_place_unexplained(lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t n);
+/* evaluate observation k against landmark l: Mahalanobis^2 and log-likelihood; with `far` > 0 a
+ * pair certainly beyond far may be cut unevaluated (returns 1 as for an invalid one); 0 = valid */
+typedef int (*lslam3_eval_fn)(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l, float far,
+                              float *d2, float *ll);
+/* the scan's association for one particle (assoc.c): every landmark evaluated, or the one with
+ * the observation's id; resolved over the scan; the rest decided new or ignored. Returns the
+ * matches, listed in f->as.mlist by likelihood. O(m L) */
+uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval);
+/* the variant's state of a new landmark l at m (world) from observation k: 0, or -1 when it has
+ * no room for it */
+typedef int (*lslam3_start_fn)(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], uint16_t k);
+/* the observation k's noise in the variant's measurement space (packed), for p0 */
+typedef void (*lslam3_noise_fn)(const lslam3_filter_t *f, uint16_t k, float Rn[6]);
+/* the observations no landmark explained: each new or ignored one weighs p0 (the density at
+ * new_chi2 in the variant's measurement space); each new one starts a landmark theta = p + z
+ * (start(); the table full or no room: pool_full) with its id. O(m) */
+void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
+                        lslam3_start_fn start);
+/* a frozen (or FastSLAM) landmark record at m with the robot-explained part Pdep and the
+ * marginal Pdep + Q[k] */
+void lslam3_record(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], const float Pdep[6],
+                   uint16_t k);
+/* the check of every landmark record not in the dense filter (as lslam3_variant_t.check) */
+int lslam3_check_records(lslam3_filter_t *f, lslam3_particle_t *pt);
+
+#endif /* LSLAM_INTERNAL3_H */
