@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "densekf.h"
+#include "lslam_assert.h"
 #include "lslam/types.h"
 
 /* ---- the matrix operations of freezing and re-entry ------------------------------------------ */
@@ -231,6 +232,7 @@ static inline void lslam_aset_block(const float *P, uint16_t st, int D, uint16_t
 /* swap slot u with the last slot, then drop the last one (marginalises it out). O(D n) */
 static inline void lslam_aset_drop(const lslam_aset_t *s, int D, uint16_t u)
 {
+    LSLAM_ASSERT(u < *s->n_active && *lslam_aset_slot(s, s->slot_lm[u]) == u);
     const uint16_t last = (uint16_t)(*s->n_active - 1u);
     if (u != last) {
         lslam_dkf_swap(s->x, s->P, s->st, lslam_aset_dim(s, D), D, lslam_aset_index(D, u), lslam_aset_index(D, last));
@@ -245,6 +247,7 @@ static inline void lslam_aset_drop(const lslam_aset_t *s, int D, uint16_t u)
  * robot explains; its cross-covariances are dropped. O(D n) */
 static inline void lslam_aset_freeze(const lslam_aset_t *s, int D, uint16_t u)
 {
+    LSLAM_ASSERT(u < *s->n_active);
     const uint16_t a = lslam_aset_index(D, u);
     const uint16_t l = s->slot_lm[u];
     float *m = lslam_aset_m(s, l);
@@ -293,6 +296,7 @@ static inline uint16_t lslam_aset_get(const lslam_aset_t *s, int D, uint16_t cap
 static inline void lslam_aset_append(const lslam_aset_t *s, int D, uint16_t l, const float *m, const float *C,
                                      int correlated)
 {
+    LSLAM_ASSERT(lslam_aset_dim(s, D) + D <= s->st && *lslam_aset_slot(s, l) == LSLAM_NONE);
     lslam_dkf_append(s->x, s->P, s->st, lslam_aset_dim(s, D), D, m, C, correlated);
     const uint16_t u = (*s->n_active)++;
     s->slot_lm[u] = l;
@@ -310,6 +314,7 @@ static inline int lslam_aset_reenter(const lslam_aset_t *s, int D, uint16_t l, c
                                      uint32_t scan, int evict, uint32_t *evictions, int split, float w_min,
                                      float w_max, float *w)
 {
+    LSLAM_ASSERT(*lslam_aset_slot(s, l) == LSLAM_NONE);
     if (lslam_aset_get(s, D, cap, scan, evict, evictions) == LSLAM_NONE) {
         return -1;
     }

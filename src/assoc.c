@@ -19,6 +19,7 @@ void lslam_assoc_push(lslam_assoc_t *a, float d2, float ll, uint16_t k, uint16_t
 {
     const uint16_t first = a->first_;
     uint16_t pos = a->cnt_;
+    LSLAM_ASSERT(k < LSLAM_MAX_OBS && first <= (uint32_t)k * LSLAM_MAX_CANDIDATES);
     if (pos == LSLAM_MAX_CANDIDATES) {
         if (!(d2 < a->pair[first + pos - 1u].d2)) {
             return;

@@ -144,6 +144,9 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         /* a new landmark theta = p + z: the variant's state of it, or no room */
         const uint16_t l = pt->n_lm;
         const float m[3] = {pt->x[0] + f->z[k][0], pt->x[1] + f->z[k][1], pt->x[2] + f->z[k][2]};
+        if (l < LSLAM3_MAX_LANDMARKS) {
+            pt->lm[l].slot = LSLAM_NONE; /* a record not yet in the dense filter */
+        }
         if (l >= LSLAM3_MAX_LANDMARKS || start(f, pt, l, m, k) != 0) {
             f->cnt.pool_full++;
             continue;

@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "lslam/assoc.h"
+#include "lslam_assert.h"
 #include "lslam/types.h"
 
 /* what became of an observation */

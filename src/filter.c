@@ -55,6 +55,7 @@ const char *lslam_status_str(lslam_status_t s)
     case LSLAM_ERR_STATE: return "filter not initialised";
     case LSLAM_ERR_LIMIT: return "value beyond its physical limit";
     case LSLAM_ERR_BUILD: return "compiled with other capacities than the library (config.h)";
+    case LSLAM_ERR_DUPLICATE: return "the same sample again";
     default: return "unknown status";
     }
 }
@@ -419,6 +420,7 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
             return LSLAM_ERR_LIMIT;
         }
     }
+    const lslam_counters_t c0 = f->cnt;
     const lslam_status_t st = begin_step(f, t_us, NULL);
     if (st != LSLAM_OK) {
         return st;
@@ -451,8 +453,17 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         f->cnt.resamples++;
     }
     if (rep != NULL) {
+        const lslam_counters_t *c = &f->cnt;
         rep->n_obs = n;
         rep->resampled = resampled;
+        rep->faults = (uint8_t)((c->numeric_faults != c0.numeric_faults ? LSLAM_STEP_NUMERIC_FAULT : 0u) |
+                                (c->weight_resets != c0.weight_resets ? LSLAM_STEP_WEIGHT_RESET : 0u) |
+                                (c->pool_full != c0.pool_full ? LSLAM_STEP_POOL_FULL : 0u) |
+                                (c->dense_full != c0.dense_full ? LSLAM_STEP_DENSE_FULL : 0u) |
+                                (c->capped != c0.capped ? LSLAM_STEP_CAPPED : 0u) |
+                                (c->psd_repairs != c0.psd_repairs ? LSLAM_STEP_PSD_REPAIR : 0u) |
+                                (c->time_gaps != c0.time_gaps ? LSLAM_STEP_TIME_GAP : 0u) |
+                                (c->out_of_range != c0.out_of_range ? LSLAM_STEP_OUT_OF_RANGE : 0u));
         rep->ess = ess;
         rep->matched = f->cnt.matched - m0;
         rep->new_landmarks = f->cnt.new_landmarks - n0;

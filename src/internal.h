@@ -9,15 +9,12 @@
 #include <math.h>
 
 #include "assoc_core.h"
+#include "lslam_assert.h"
 #include "lslam/filter.h"
 #include "mat.h"
 #include "motion.h"
 #include "pf.h"
 
-#ifndef LSLAM_ASSERT
-/* Internal invariants; override with -DLSLAM_ASSERT(x)=... (e.g. a firmware fault handler). */
-#define LSLAM_ASSERT(x) ((void)0)
-#endif
 
 /* association decisions (assoc_core.h) */
 #define DEC_NONE LSLAM_DEC_NONE

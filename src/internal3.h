@@ -13,6 +13,7 @@
 
 #include "assoc_core.h"
 #include "densekf.h"
+#include "lslam_assert.h"
 #include "lslam/filter3.h"
 #include "mat.h"
 #include "pf.h"

@@ -154,6 +154,21 @@ void lslam3_gauss_motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, fl
         const float sw = prm->motion == LSLAM3_MOTION_AIRPLANE && c == 2 ? 0.0f : prm->sigma_w_rps[c];
         U[3 + c][3 + c] += dt * dt * sw * sw;
     }
+    /* one draw e of the rates' noise turns both the rotation (by dt e) and, through the midpoint
+     * rotation, the translation (by -dt Rm [v]x (dt / 2) e): their covariance is
+     * -dt^3 / 2 Rm [v]x diag(sw^2) (docs/algorithm.md 10a) */
+    float Kv[9];
+    lslam3_skew(vb, Kv);
+    float RK[9];
+    mat3_mul(Rm, Kv, RK);
+    for (int c = 0; c < 3; c++) {
+        for (int d = 0; d < 3; d++) {
+            const float sw = prm->motion == LSLAM3_MOTION_AIRPLANE && d == 2 ? 0.0f : prm->sigma_w_rps[d];
+            const float x = -0.5f * dt * dt * dt * RK[3 * c + d] * sw * sw;
+            U[c][3 + d] += x;
+            U[3 + d][c] += x;
+        }
+    }
     for (int i = 0; i < 6; i++) {
         for (int j = 0; j < 6; j++) {
             S[i][j] = 0.5f * (U[i][j] + U[j][i]);

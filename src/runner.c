@@ -141,7 +141,7 @@ static int q_admit(lslam_runner_t *r, const uint8_t *order, unsigned n, unsigned
     for (unsigned i = pos; i-- > 0u && time_of(base, stride, order[i]) == t_us;) {
         if (equal((const char *)base + stride * order[i], cand)) {
             r->cnt.duplicates++;
-            *st = LSLAM_ERR_TIME;
+            *st = LSLAM_ERR_DUPLICATE;
             return -1;
         }
     }
@@ -169,7 +169,7 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
     const lslam_runner_odom_t in = {t_us, 0u, v, s, aided ? phi : 0.0f, aided};
     if (r->have_odom_fed != 0u && odom_equal(&in, &r->odom_fed)) {
         r->cnt.duplicates++;
-        return LSLAM_ERR_TIME;
+        return LSLAM_ERR_DUPLICATE;
     }
     lslam_status_t st = LSLAM_OK;
     const int pos = q_admit(r, r->odom_order, r->n_odom, LSLAM_RUNNER_ODOM, r->odom, sizeof(r->odom[0]), t_us,
@@ -216,7 +216,7 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
     }
     if ((obs == NULL && n > 0u) || n > LSLAM_MAX_OBS) {
         r->cnt.bad++;
-        return LSLAM_ERR_ARG;
+        return n > LSLAM_MAX_OBS ? LSLAM_ERR_CAPACITY : LSLAM_ERR_ARG; /* as lslam_observe() */
     }
     if (is_late(r, t_us)) {
         return LSLAM_ERR_TIME;
@@ -226,7 +226,7 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
         for (unsigned i = 0; i < r->n_scan_fed; i++) {
             if (r->scan_fed_n[i] == n && r->scan_fed_hash[i] == h) {
                 r->cnt.duplicates++;
-                return LSLAM_ERR_TIME;
+                return LSLAM_ERR_DUPLICATE;
             }
         }
     }

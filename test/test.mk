@@ -12,7 +12,7 @@ UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
 # the core again with tiny capacities, to reach every pool-full path
-TINY_DEFS := -DLSLAM_MAX_PARTICLES=4 -DLSLAM_MAX_LANDMARKS=6 -DLSLAM_MAX_ACTIVE=2 -DLSLAM_MAX_OBS=4 \
+TINY_DEFS := -DLSLAM_CHECKED -DLSLAM_MAX_PARTICLES=4 -DLSLAM_MAX_LANDMARKS=6 -DLSLAM_MAX_ACTIVE=2 -DLSLAM_MAX_OBS=4 \
              -DLSLAM_MAX_TENTATIVE=2 -DLSLAM_MAX_CANDIDATES=2 -DLSLAM_GRID_BUCKETS=8 -DLSLAM_SMOOTH_WINDOW=3 \
              -DLSLAM_SMOOTH_OBS=2
 TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
@@ -57,7 +57,7 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 	  $(TOOL_LIB_OBJ) $(PORT_LIB) $(LIB) $(CMOCKA_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
-ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g
+ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g -DLSLAM_CHECKED
 ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
@@ -147,7 +147,7 @@ test: test-build
 endif
 test:
 	$(TEST_PREBUILD)
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/datasets.sh test/e2e.sh test/cli.sh \
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/datasets.sh test/e2e.sh test/cli.sh test/figures.sh \
 	    test/tool_asan.sh
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)

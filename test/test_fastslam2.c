@@ -31,16 +31,16 @@ static void proposal_is_sampled(void **state)
         assert_int_equal(lslam_init(f, &p, &s, 1000u + (uint64_t)run), LSLAM_OK);
         double pose[3] = {0, 0, 0};
         lslam_obs_t o = obs_of(pose, 10.0, 4.0, LSLAM_ID_UNKNOWN);
-        lslam_control(f, 0, 2.0f, 0.0f);
+        assert_int_equal(lslam_control(f, 0, 2.0f, 0.0f), LSLAM_OK);
         assert_int_equal(lslam_observe(f, 0, &o, 1, NULL), LSLAM_OK); /* maps the landmark */
-        lslam_control(f, 500000, 2.0f, 0.0f);
-        lslam_control(f, 1000000, 2.0f, 0.0f); /* prior: 2 m ahead with the control noise */
+        assert_int_equal(lslam_control(f, 500000, 2.0f, 0.0f), LSLAM_OK);
+        assert_int_equal(lslam_control(f, 1000000, 2.0f, 0.0f), LSLAM_OK); /* prior: 2 m ahead with the control noise */
         /* the scan at t = 1.5 s is taken 3 m ahead (the prior says 3 m too) */
         pose[0] = 3.0;
         o = obs_of(pose, 10.0, 4.0, LSLAM_ID_UNKNOWN);
         o.range_m += 0.05f; /* a residual so that the proposal moves the mean */
         /* advance to the scan time first to read the prior the filter will use */
-        lslam_control(f, 1500000, 2.0f, 0.0f);
+        assert_int_equal(lslam_control(f, 1500000, 2.0f, 0.0f), LSLAM_OK);
         lslam_flush_motion(f); /* the pre-integrated odometry applied: read from the particle itself */
         const lslam_particle_t *pt = &f->particle[0];
         const double xp[3] = {pt->pose[0], pt->pose[1], pt->pose[2]};

@@ -247,6 +247,55 @@ static void a_time_jump_is_a_gap_not_a_flight(void **state)
     assert_int_equal(f->cnt.rejected_inputs, 0);
 }
 
+/* the step report's fault bits: each set exactly in the step whose counter grew */
+static void step_bits_match(const lslam_counters_t *c0, const lslam_counters_t *c, uint8_t faults)
+{
+    assert_int_equal((faults & LSLAM_STEP_NUMERIC_FAULT) != 0, c->numeric_faults != c0->numeric_faults);
+    assert_int_equal((faults & LSLAM_STEP_WEIGHT_RESET) != 0, c->weight_resets != c0->weight_resets);
+    assert_int_equal((faults & LSLAM_STEP_POOL_FULL) != 0, c->pool_full != c0->pool_full);
+    assert_int_equal((faults & LSLAM_STEP_DENSE_FULL) != 0, c->dense_full != c0->dense_full);
+    assert_int_equal((faults & LSLAM_STEP_CAPPED) != 0, c->capped != c0->capped);
+    assert_int_equal((faults & LSLAM_STEP_PSD_REPAIR) != 0, c->psd_repairs != c0->psd_repairs);
+    assert_int_equal((faults & LSLAM_STEP_TIME_GAP) != 0, c->time_gaps != c0->time_gaps);
+    assert_int_equal((faults & LSLAM_STEP_OUT_OF_RANGE) != 0, c->out_of_range != c0->out_of_range);
+}
+
+static uint8_t observe_bits(lslam_filter_t *f, int64_t t, const lslam_obs_t *o, uint16_t n)
+{
+    const lslam_counters_t c0 = f->cnt;
+    lslam_step_report_t rep;
+    rep.faults = 0xffu;
+    assert_int_equal(lslam_observe(f, t, o, n, &rep), LSLAM_OK);
+    step_bits_match(&c0, &f->cnt, rep.faults);
+    return (uint8_t)(rep.faults & ~LSLAM_STEP_PSD_REPAIR); /* rounding repairs come and go */
+}
+
+static void the_step_report_says_what_went_wrong(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+    p.max_updates = 1;
+    p.max_range_m = 30.0f;
+    assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 0, 1.0f, 0.0f), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    lslam_obs_t o[3] = {obs_of(pose, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose, 12.0, -6.0, LSLAM_ID_UNKNOWN),
+                        obs_of(pose, 8.0, 1.0, LSLAM_ID_UNKNOWN)};
+    assert_int_equal(observe_bits(f, 0, o, 3), 0);                  /* three new landmarks */
+    assert_int_equal(observe_bits(f, 0, o, 3), LSLAM_STEP_CAPPED);  /* three matches, one used */
+    const lslam_obs_t far = {40.0f, 0.1f, LSLAM_ID_UNKNOWN};
+    assert_int_equal(observe_bits(f, 10000, &far, 1), LSLAM_STEP_OUT_OF_RANGE);
+    assert_int_equal(observe_bits(f, 5000000, &far, 1), LSLAM_STEP_TIME_GAP | LSLAM_STEP_OUT_OF_RANGE); /* 5 s */
+    assert_int_equal(observe_bits(f, 5000000, NULL, 0), 0);
+    /* every particle faulted: the weight reset and the numeric faults */
+    for (uint16_t i = 0; i < p.n_particles; i++) {
+        f->particle[i].x[0] = NAN;
+    }
+    assert_int_equal(observe_bits(f, 5100000, o, 3) & (LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET),
+                     LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET);
+}
+
 /* every weight underflowing (every particle faulted): the weights are reset, counted, the filter
  * goes on */
 static void every_weight_underflowing_resets_them(void **state)
@@ -836,6 +885,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(bad_parameters_are_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),
+        cmocka_unit_test_setup_teardown(the_step_report_says_what_went_wrong, setup, teardown),
         cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(a_time_jump_is_a_gap_not_a_flight, setup, teardown),
         cmocka_unit_test_setup_teardown(every_weight_underflowing_resets_them, setup, teardown),

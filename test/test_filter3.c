@@ -710,7 +710,7 @@ static void rotations_spread_as_the_rate_noise(void **state)
     for (uint64_t seed = 1; seed <= 3; seed++) {
         assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, seed), LSLAM_OK);
         for (int k = 0; k <= steps; k++) {
-            assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+            assert_int_equal(lslam3_control(f, (int64_t)((double)k * dt * 1e6 + 0.5), u), LSLAM_OK);
         }
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             float R[9], w[3];
@@ -1580,6 +1580,201 @@ static void sampled_association_conditions_the_rotation_deviation(void **state)
     free(f);
 }
 
+/* ---- the pose Gaussian between scans, against a Monte Carlo of the motion itself ------------- */
+
+static uint64_t g_mc = 88172645463325252ull;
+static double mc_normal(void)
+{
+    double u[2];
+    for (int i = 0; i < 2; i++) {
+        g_mc ^= g_mc << 13;
+        g_mc ^= g_mc >> 7;
+        g_mc ^= g_mc << 17;
+        u[i] = ((double)(g_mc >> 11) + 0.5) / 9007199254740992.0;
+    }
+    return sqrt(-2.0 * log(u[0])) * cos(6.283185307179586 * u[1]);
+}
+
+/* R <- R exp([a]x) (Rodrigues), row-major, double */
+static void mc_turn(double R[9], const double a[3])
+{
+    const double th = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    double E[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    if (th > 0.0) {
+        const double k[3] = {a[0] / th, a[1] / th, a[2] / th};
+        const double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
+        double K2[9];
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) {
+                K2[3 * i + j] = K[3 * i] * K[j] + K[3 * i + 1] * K[3 + j] + K[3 * i + 2] * K[6 + j];
+            }
+        }
+        for (int i = 0; i < 9; i++) {
+            E[i] += sin(th) * K[i] + (1.0 - cos(th)) * K2[i];
+        }
+    }
+    double out[9];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            out[3 * i + j] = R[3 * i] * E[j] + R[3 * i + 1] * E[3 + j] + R[3 * i + 2] * E[6 + j];
+        }
+    }
+    memcpy(R, out, sizeof(out));
+}
+
+/* the rotation vector of M (a rotation near I), log map */
+static void mc_log(const double M[9], double a[3])
+{
+    const double c = fmax(-1.0, fmin(1.0, 0.5 * (M[0] + M[4] + M[8] - 1.0)));
+    const double th = acos(c);
+    const double s = th < 1e-9 ? 0.5 : 0.5 * th / sin(th);
+    a[0] = s * (M[7] - M[5]);
+    a[1] = s * (M[2] - M[6]);
+    a[2] = s * (M[3] - M[1]);
+}
+
+/* The 6-DoF pose Gaussian between scans - FastSLAM 2.0's pose and L-SLAM's position with its
+ * rotation proposal's deviation - after the controls of a rigid body translating in 3-D (a
+ * lateral and a vertical velocity, turning about every axis, noise on the velocity and every
+ * rate), against the sample covariance of 20 000 draws of the motion itself (each interval's
+ * rates and velocity drawn, the rotation turned exactly in double, the translation at the
+ * interval's midpoint rotation). Two drives: ten controls 0.1 s apart (the cross terms the
+ * Jacobians carry over many intervals) and three 0.2 s apart (those one interval's rate noise
+ * makes: it turns the rotation and, through the midpoint, the translation). Every entry of the
+ * 6 x 6 [dp, dtheta] (R_true = R exp([dtheta]x)) within 0.04 of the draws' as a correlation (the
+ * sampling error is about 0.01; without the in-interval cross term the three-control drive is off
+ * by 0.09), the position-rotation correlations above 0.25 (so a cross term left out, transposed
+ * or of the wrong sign cannot hide under the tolerance), the mean within 3 mm / 1 mrad. */
+static void pose_gaussian_drive(int steps, double dt)
+{
+    const float u[6] = {2.0f, 0.6f, -0.4f, 0.15f, -0.25f, 0.35f};
+    const float sv[3] = {0.2f, 0.15f, 0.1f};
+    const float sw[3] = {0.06f, 0.05f, 0.08f};
+    /* the draws */
+    enum { N = 20000 };
+    double (*dev)[6] = malloc(sizeof(double[6]) * N);
+    assert_non_null(dev);
+    for (int s = 0; s < N; s++) {
+        double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        double p[3] = {k_p0[0], k_p0[1], k_p0[2]};
+        for (int k = 0; k < steps; k++) {
+            double v[3], w[3];
+            for (int c = 0; c < 3; c++) {
+                v[c] = u[c] + sv[c] * mc_normal();
+                w[c] = u[3 + c] + sw[c] * mc_normal();
+            }
+            double Rm[9];
+            memcpy(Rm, R, sizeof(Rm));
+            const double half[3] = {0.5 * dt * w[0], 0.5 * dt * w[1], 0.5 * dt * w[2]};
+            mc_turn(Rm, half);
+            for (int c = 0; c < 3; c++) {
+                p[c] += dt * (Rm[3 * c] * v[0] + Rm[3 * c + 1] * v[1] + Rm[3 * c + 2] * v[2]);
+            }
+            const double whole[3] = {dt * w[0], dt * w[1], dt * w[2]};
+            mc_turn(R, whole);
+        }
+        for (int c = 0; c < 3; c++) {
+            dev[s][c] = p[c];
+        }
+        /* the rotation kept as its rotation vector (against I; rebuilt against the filter's mean) */
+        double a[3];
+        mc_log(R, a);
+        dev[s][3] = a[0];
+        dev[s][4] = a[1];
+        dev[s][5] = a[2];
+    }
+    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_FASTSLAM2, LSLAM_FILTER_LSLAM_EXACT};
+    for (int v = 0; v < 2; v++) {
+        lslam3_filter_t *f = new_filter3();
+        lslam3_params_t prm;
+        lslam3_params_default(&prm);
+        prm.kind = kinds[v];
+        prm.motion = LSLAM3_MOTION_RIGID;
+        prm.rotation_proposal = 1;
+        prm.n_particles = 1;
+        for (int c = 0; c < 3; c++) {
+            prm.sigma_v_mps[c] = sv[c];
+            prm.sigma_w_rps[c] = sw[c];
+        }
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+        for (int k = 0; k <= steps; k++) {
+            assert_int_equal(lslam3_control(f, (int64_t)((double)k * dt * 1e6 + 0.5), u), LSLAM_OK);
+        }
+        const lslam3_particle_t *pt = &f->particle[0];
+        double S[6][6];
+        for (int i = 0; i < 6; i++) {
+            for (int j = 0; j < 6; j++) {
+                if (v == 0) {
+                    S[i][j] = pt->P[6 * i + j];
+                } else if (i < 3 && j < 3) { /* the dense filter's position block (packed rows) */
+                    const int a = i < j ? i : j, b = i < j ? j : i;
+                    S[i][j] = pt->P[a * LSLAM3_DENSE_DIM - a * (a - 1) / 2 + (b - a)];
+                } else if (i < 3) {
+                    S[i][j] = pt->Cpe[3 * i + (j - 3)];
+                } else if (j < 3) {
+                    S[i][j] = pt->Cpe[3 * j + (i - 3)];
+                } else {
+                    const int a = (i < j ? i : j) - 3, b = (i < j ? j : i) - 3;
+                    S[i][j] = pt->Seta[a == 0 ? b : a + b + 1];
+                }
+            }
+        }
+        /* the draws' deviations from the filter's mean: dp, and log(Rf^T R_draw) - the draws kept
+         * their rotation as log(R) against I, so R_draw = exp(a) is rebuilt */
+        double Rf[9];
+        for (int i = 0; i < 9; i++) Rf[i] = pt->R[i];
+        double C[6][6] = {{0}};
+        double mean_dp[3] = {0, 0, 0}, mean_dth[3] = {0, 0, 0};
+        for (int s = 0; s < N; s++) {
+            double Rd[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+            mc_turn(Rd, &dev[s][3]);
+            double M[9];
+            for (int i = 0; i < 3; i++) {
+                for (int j = 0; j < 3; j++) {
+                    M[3 * i + j] = Rf[i] * Rd[j] + Rf[3 + i] * Rd[3 + j] + Rf[6 + i] * Rd[6 + j];
+                }
+            }
+            double e[6];
+            for (int c = 0; c < 3; c++) e[c] = dev[s][c] - pt->x[c];
+            mc_log(M, &e[3]);
+            for (int c = 0; c < 3; c++) {
+                mean_dp[c] += e[c] / N;
+                mean_dth[c] += e[3 + c] / N;
+            }
+            for (int i = 0; i < 6; i++) {
+                for (int j = 0; j < 6; j++) C[i][j] += e[i] * e[j] / N;
+            }
+        }
+        double worst = 0.0, cross = 0.0;
+        for (int i = 0; i < 6; i++) {
+            for (int j = 0; j < 6; j++) {
+                const double sc = sqrt(C[i][i] * C[j][j]);
+                worst = fmax(worst, fabs(C[i][j] - S[i][j]) / sc);
+                if (i < 3 && j >= 3) cross = fmax(cross, fabs(C[i][j]) / sc);
+            }
+        }
+        print_message("  %d controls %.1f s apart, %s: largest difference as a correlation %.4f (tolerance 0.04), "
+                      "largest position-rotation correlation %.2f; mean offset %.4f m, %.5f rad\n", steps, dt,
+                      lslam_filter_name(kinds[v]), worst, cross,
+                      sqrt(mean_dp[0] * mean_dp[0] + mean_dp[1] * mean_dp[1] + mean_dp[2] * mean_dp[2]),
+                      sqrt(mean_dth[0] * mean_dth[0] + mean_dth[1] * mean_dth[1] + mean_dth[2] * mean_dth[2]));
+        assert_true(cross > 0.25);
+        assert_true(worst < 0.04);
+        for (int c = 0; c < 3; c++) {
+            assert_true(fabs(mean_dp[c]) < 0.003 && fabs(mean_dth[c]) < 0.001);
+        }
+        free(f);
+    }
+    free(dev);
+}
+
+static void pose_gaussian_matches_the_motion(void **state)
+{
+    (void)state;
+    pose_gaussian_drive(10, 0.1);
+    pose_gaussian_drive(3, 0.2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1587,6 +1782,7 @@ int main(void)
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
         cmocka_unit_test(fastslam2_pose_gaussian_is_checked),
+        cmocka_unit_test(pose_gaussian_matches_the_motion),
         cmocka_unit_test(a_full_dense_filter_is_counted),
         cmocka_unit_test(a_full_landmark_table_is_counted),
         cmocka_unit_test(bounded_with_room_is_exact),

@@ -25,14 +25,14 @@ static void build_maps(lslam_filter_t *f, lslam_filter_kind_t kind, uint16_t np,
     double pose[3] = {0, 0, 0};
     for (int step = 0; step < 40; step++) {
         const int64_t t = (int64_t)step * 100000;
-        lslam_control(f, t, 2.0f, 0.05f);
+        assert_int_equal(lslam_control(f, t, 2.0f, 0.05f), LSLAM_OK);
         lslam_obs_t o[5];
         for (int j = 0; j < 4; j++) o[j] = obs_of(pose, 5.0 + 4.0 * j + step * 0.2, 6.0 - 3.0 * j, LSLAM_ID_UNKNOWN);
         o[4] = obs_of(pose, 3.0 + 0.2 * step, -9.0, LSLAM_ID_UNKNOWN); /* seen once, at the last step */
         assert_int_equal(lslam_observe(f, t, o, step == 39 ? 5 : 4, NULL), LSLAM_OK);
         pose[0] += 0.2;
     }
-    lslam_control(f, 4000000, 2.0f, 0.05f);
+    assert_int_equal(lslam_control(f, 4000000, 2.0f, 0.05f), LSLAM_OK);
 }
 
 #define SAME(field, count) (memcmp(A->field, B->field, sizeof(A->field[0]) * (size_t)(count)) == 0)
@@ -169,12 +169,12 @@ static void ess_threshold(void **state)
     /* weights (1, 1, 1, 0.25): ESS = 3.25^2 / 3.0625 = 3.45 >= 3: no resampling */
     for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = i == 3 ? logf(0.25f) : 0.0f;
     lslam_step_report_t rep;
-    lslam_observe(f, 0, NULL, 0, &rep);
+    assert_int_equal(lslam_observe(f, 0, NULL, 0, &rep), LSLAM_OK);
     assert_int_equal(rep.resampled, 0);
     assert_float_equal(rep.ess, 3.25f * 3.25f / 3.0625f, 1e-4);
     /* (1, 0.1, 0.1, 0.1): ESS = 1.69 / 1.03 = 1.64 < 3: resampling */
     for (uint16_t i = 0; i < 4; i++) f->pf.logw[i] = i == 0 ? 0.0f : logf(0.1f);
-    lslam_observe(f, 0, NULL, 0, &rep);
+    assert_int_equal(lslam_observe(f, 0, NULL, 0, &rep), LSLAM_OK);
     assert_int_equal(rep.resampled, 1);
     assert_int_equal(f->cnt.resamples, 1);
     free(f);

@@ -177,16 +177,16 @@ static void duplicates_are_dropped_and_counted(void **state)
     assert_int_equal(lslam_runner_init(x->r, x->f, 50000), LSLAM_OK);
     lslam_obs_t o[2] = {{5.0f, 0.1f, LSLAM_ID_UNKNOWN}, {7.0f, -0.2f, LSLAM_ID_UNKNOWN}};
     assert_int_equal(lslam_runner_push_odometry(x->r, 0, 1.0f, 0.01f), LSLAM_OK);
-    assert_int_equal(lslam_runner_push_odometry(x->r, 0, 1.0f, 0.01f), LSLAM_ERR_TIME); /* held */
+    assert_int_equal(lslam_runner_push_odometry(x->r, 0, 1.0f, 0.01f), LSLAM_ERR_DUPLICATE); /* held */
     assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 2), LSLAM_OK);
-    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 2), LSLAM_ERR_TIME); /* held */
+    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 2), LSLAM_ERR_DUPLICATE); /* held */
     assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 1), LSLAM_OK);       /* another part */
     assert_int_equal(lslam_runner_counters(x->r)->duplicates, 2);
     while (lslam_runner_drain(x->r, NULL) == 1) {
     }
     /* repeats of samples already fed */
-    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 2), LSLAM_ERR_TIME);
-    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 1), LSLAM_ERR_TIME);
+    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 2), LSLAM_ERR_DUPLICATE);
+    assert_int_equal(lslam_runner_push_scan(x->r, 20000, o, 1), LSLAM_ERR_DUPLICATE);
     assert_int_equal(lslam_runner_counters(x->r)->duplicates, 4);
     assert_int_equal(x->f->cnt.scans, 2);
     assert_int_equal(x->f->cnt.controls, 1);
@@ -232,7 +232,7 @@ static void bad_pushes_and_refused_samples_are_counted(void **state)
     lslam_obs_t o[LSLAM_MAX_OBS + 1];
     memset(o, 0, sizeof(o));
     assert_int_equal(lslam_runner_push_scan(x->r, 0, NULL, 2), LSLAM_ERR_ARG);
-    assert_int_equal(lslam_runner_push_scan(x->r, 0, o, LSLAM_MAX_OBS + 1), LSLAM_ERR_ARG);
+    assert_int_equal(lslam_runner_push_scan(x->r, 0, o, LSLAM_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
     assert_int_equal(lslam_runner_counters(x->r)->bad, 2);
     assert_int_equal(lslam_runner_push_odometry(NULL, 0, 1.0f, 0.0f), LSLAM_ERR_ARG);
     /* a value the filter refuses: the event carries its status, the runner counts it */

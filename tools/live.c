@@ -361,7 +361,12 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: the filter refused its set-up: %s\n", why);
         goto out;
     }
-    lslam_runner_init(L.rn, L.f, (int64_t)lc.window_ms * 1000);
+    const lslam_status_t rst = lslam_runner_init(L.rn, L.f, (int64_t)lc.window_ms * 1000);
+    if (rst != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the runner refused its set-up (window %u ms): %s\n", (unsigned)lc.window_ms,
+                lslam_status_str(rst));
+        goto out;
+    }
     lslam_pipeline_init(L.pl, L.f, L.rn,
                         lc.meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES,
                         0.01f, 13u);

@@ -497,7 +497,12 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         snprintf(err, errlen, "out of memory");
         goto out;
     }
-    lslam_runner_init(rn, f, o->window_us);
+    const lslam_status_t rst = lslam_runner_init(rn, f, o->window_us);
+    if (rst != LSLAM_OK) {
+        snprintf(err, errlen, "the runner refused its set-up (window %lld us): %s", (long long)o->window_us,
+                 lslam_status_str(rst));
+        goto out;
+    }
     lslam_pipeline_init(pl, f, rn, o->detector, 0.01f, 13u);
     int64_t ct = 0;
     lslam_can_frame_t cf;

@@ -277,8 +277,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         } else {
             /* the oracle integrates up to the scan with the held control and the true heading */
             if (aided && have_control) {
-                (void)lslam_runner_push_odometry_aided(rn, e->t_us, held_v, held_s, (float)e->tphi);
-                (void)lslam_runner_next(rn, NULL);
+                if (lslam_runner_push_odometry_aided(rn, e->t_us, held_v, held_s, (float)e->tphi) == LSLAM_OK) {
+                    (void)lslam_runner_next(rn, NULL);
+                }
             }
             const lslam_obs_t *ob = &g->obs[e->obs_first];
             uint16_t nob = e->n_obs;

@@ -218,11 +218,24 @@ typedef struct {
                                    dense update (the cheaper order there, docs/algorithm.md 3d) */
 } lslam_counters_t;
 
+/** lslam_step_report_t.faults: what went wrong or was cut in this step (a bit is set when its
+ *  counter of lslam_counters_t grew in the step; the counters keep the totals). */
+enum {
+    LSLAM_STEP_NUMERIC_FAULT = 1u << 0, /**< a particle's state became non-finite (numeric_faults) */
+    LSLAM_STEP_WEIGHT_RESET = 1u << 1,  /**< every particle faulted: weights reset (weight_resets) */
+    LSLAM_STEP_POOL_FULL = 1u << 2,     /**< a landmark not started for want of room (pool_full) */
+    LSLAM_STEP_DENSE_FULL = 1u << 3,    /**< a dense slot taken from a landmark, or none free (dense_full) */
+    LSLAM_STEP_CAPPED = 1u << 4,        /**< matches left out by max_updates (capped) */
+    LSLAM_STEP_PSD_REPAIR = 1u << 5,    /**< a covariance repaired after rounding (psd_repairs) */
+    LSLAM_STEP_TIME_GAP = 1u << 6,      /**< the interval before the scan was a gap (time_gaps) */
+    LSLAM_STEP_OUT_OF_RANGE = 1u << 7   /**< observations beyond max_range_m ignored (out_of_range) */
+};
+
 /** What one lslam_observe() call did (summed over particles where it says so). */
 typedef struct {
     uint16_t n_obs;
     uint8_t resampled;
-    uint8_t pad_;
+    uint8_t faults; /**< LSLAM_STEP_* bits of this step */
     float ess; /**< effective sample size before resampling */
     uint32_t matched, new_landmarks, ignored; /**< summed over particles */
 } lslam_step_report_t;
@@ -312,7 +325,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *prm, lslam_param_error_t
  *  changed (for LSLAM_ERR_BUILD not a byte of *f is read or written). */
 #define lslam_init(f, prm, start, seed) \
     lslam_init_build((f), (prm), (start), (seed), LSLAM_BUILD_KEY, sizeof(lslam_filter_t))
-lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
+LSLAM_NODISCARD lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
                                 uint64_t seed, uint32_t build_key, size_t filter_bytes);
 
 /** The LSLAM_BUILD_KEY the library was compiled with (config.h: one number for its capacities).
@@ -329,7 +342,7 @@ uint32_t lslam_build_key(void);
  *  LSLAM_ERR_NUMERIC (a value not finite); LSLAM_ERR_LIMIT (|v| > max_speed_mps, |u1| >
  *  max_steer_rad or max_yaw_rate_rps); LSLAM_ERR_TIME (t_us earlier than the filter time). On error nothing changed;
  *  NUMERIC, LIMIT and TIME count in rejected_inputs, LIMIT in out_of_limits too. */
-lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float u1);
+LSLAM_NODISCARD lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float u1);
 
 /** A scan at t_us with n observations (n may be 0: a scan that saw nothing). The motion up to
  *  t_us is integrated first. A scan with more than LSLAM_MAX_OBS observations may be split into
@@ -340,7 +353,7 @@ lslam_status_t lslam_control(lslam_filter_t *f, int64_t t_us, float v_mps, float
  *  < min_obs_range_m, or a bearing outside the field of view fov_rad by more than 5
  *  sigma_bearing_rad); LSLAM_ERR_TIME (t_us earlier than the filter
  *  time). On error nothing changed; every one but ARG and STATE counts in rejected_inputs. */
-lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
+LSLAM_NODISCARD lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,
                              lslam_step_report_t *rep);
 
 /** An odometry sample with an external heading (heading aiding: a compass, a gyro-aided attitude,
@@ -350,7 +363,7 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
  *  the heading history the filter is the exact linear-Gaussian one. FastSLAM variants take
  *  phi_rad as the new heading after their usual motion step. O(P).
  *  @return as lslam_control(); LSLAM_ERR_NUMERIC also for a non-finite phi_rad. */
-lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float u1, float phi_rad);
+LSLAM_NODISCARD lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps, float u1, float phi_rad);
 
 /** Weighted mean pose (circular mean heading) and the mixture covariance of the position
  *  {xx, xy, yy} (cov may be NULL). O(P).

@@ -221,7 +221,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *prm, lslam_param_error
  *  than the library: a macro, as lslam_init(); *f untouched); on error nothing changed. */
 #define lslam3_init(f, prm, p0, R0, seed) \
     lslam3_init_build((f), (prm), (p0), (R0), (seed), LSLAM_BUILD_KEY, sizeof(lslam3_filter_t))
-lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
+LSLAM_NODISCARD lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
                                  uint64_t seed, uint32_t build_key, size_t filter_bytes);
 
 /** A control sample at t_us: the motion since the previous event is integrated with the held
@@ -230,13 +230,13 @@ lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm,
  *  LSLAM_ERR_LIMIT (a speed beyond max_speed_mps, a rate beyond max_rate_rps); LSLAM_ERR_TIME (t_us
  *  before the filter's time). On error nothing changed; NUMERIC, LIMIT and TIME count in
  *  rejected_inputs. */
-lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6]);
+LSLAM_NODISCARD lslam_status_t lslam3_control(lslam3_filter_t *f, int64_t t_us, const float u[6]);
 
 /** As lslam3_control(), but every particle's rotation at t_us becomes R_given (rotation aiding,
  *  and the oracle tests: given the rotation history the filter is the exact linear one).
  *  @return as lslam3_control(); LSLAM_ERR_NUMERIC also for an R_given that is no rotation (as
  *  lslam3_init's R0). */
-lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9]);
+LSLAM_NODISCARD lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const float u[6], const float R_given[9]);
 
 /** A scan of n observations at t_us (motion integrated first). Each particle associates them with
  *  its landmarks (the likeliest within gate_chi2, no landmark taken twice; or by id), updates the
@@ -249,7 +249,7 @@ lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t t_us, const floa
  *  domain: |azimuth| beyond 2 pi, |elevation| beyond pi/2, each by more than 5 sigma of its noise); LSLAM_ERR_LIMIT (range beyond
  *  max_obs_range_m or below min_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
  *  rejected_inputs. */
-lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
+LSLAM_NODISCARD lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
 
 /** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
  *  azimuth and elevation. O(P m (K + n^2)).
@@ -257,7 +257,7 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
  *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m, nearer than min_obs_range_m, with a
  *  covariance below min_point_sigma_m^2 I (its least eigenvalue), or with a variance beyond
  *  max_obs_range_m^2 (a point located no better than the sensor's reach). */
-lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
+LSLAM_NODISCARD lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
 
 /** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest
  *  sum w R, its polar factor; the heaviest particle's when the rotations spread so far that the

@@ -118,28 +118,29 @@ typedef struct {
  */
 #define lslam_runner_init(r, f, window_us) \
     lslam_runner_init_build((r), (f), (window_us), LSLAM_BUILD_KEY, sizeof(lslam_runner_t))
-lslam_status_t lslam_runner_init_build(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us, uint32_t build_key,
+LSLAM_NODISCARD lslam_status_t lslam_runner_init_build(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us, uint32_t build_key,
                                        size_t runner_bytes);
 
 /**
  * An odometry sample (zero-order hold, as lslam_control()). O(q).
- * @return LSLAM_OK (held); LSLAM_ERR_TIME (late or a duplicate: dropped and counted);
- *         LSLAM_ERR_CAPACITY (queue full: call lslam_runner_next() and push again); LSLAM_ERR_ARG.
+ * @return LSLAM_OK (held); LSLAM_ERR_TIME (late: dropped and counted); LSLAM_ERR_DUPLICATE (the
+ *         same sample held or fed already: dropped and counted); LSLAM_ERR_CAPACITY (queue full:
+ *         call lslam_runner_next() and push again); LSLAM_ERR_ARG.
  *         Values are checked by the filter when the sample is fed (the event's status).
  */
-lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float u1);
+LSLAM_NODISCARD lslam_status_t lslam_runner_push_odometry(lslam_runner_t *r, int64_t t_us, float v_mps, float u1);
 
 /** An odometry sample with an external heading (as lslam_control_aided()). Like
  *  lslam_runner_push_odometry(). */
-lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float u1,
+LSLAM_NODISCARD lslam_status_t lslam_runner_push_odometry_aided(lslam_runner_t *r, int64_t t_us, float v_mps, float u1,
                                                 float phi_rad);
 
 /**
  * A scan of n observations (copied). O(q + n).
  * @return as lslam_runner_push_odometry(); LSLAM_ERR_ARG also for obs == NULL with n > 0 and
- *         for n > LSLAM_MAX_OBS (counted in `bad`).
+ *         LSLAM_ERR_CAPACITY for n > LSLAM_MAX_OBS (as lslam_observe(); both counted in `bad`).
  */
-lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lslam_obs_t *obs, uint16_t n);
+LSLAM_NODISCARD lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lslam_obs_t *obs, uint16_t n);
 
 /** Move the runner's clock to now_us (a live process with a clock: samples older than
  *  now_us - window_us become due even when no newer sample arrives). Never moves it back. O(1). */

@@ -11,6 +11,15 @@
 extern "C" {
 #endif
 
+/** A status the caller must look at: the calls that refuse input (init, control, observe, the
+ *  runner's pushes) are marked so that the compiler warns where one is dropped. GCC warns even
+ *  through a (void) cast: handle the status (or count it) instead. */
+#if defined(__GNUC__) || defined(__clang__)
+#define LSLAM_NODISCARD __attribute__((warn_unused_result))
+#else
+#define LSLAM_NODISCARD
+#endif
+
 /** One status enum for every call that can fail: 0 = success, negative = error. A call that
  *  returns an error has not changed the filter state (unless its contract says otherwise). */
 typedef enum {
@@ -24,8 +33,10 @@ typedef enum {
     LSLAM_ERR_STATE = -7,    /**< filter not initialised */
     LSLAM_ERR_LIMIT = -8,    /**< a value beyond the physical limit the parameters give (speed,
                                   steering, range, bearing outside the field of view) */
-    LSLAM_ERR_BUILD = -9     /**< the caller was compiled with other capacities (config.h) than
+    LSLAM_ERR_BUILD = -9,    /**< the caller was compiled with other capacities (config.h) than
                                   the library it links: its state structs have another layout */
+    LSLAM_ERR_DUPLICATE = -10 /**< the same sample again (the runner: one held or fed already):
+                                   dropped, nothing changed */
 } lslam_status_t;
 
 /** Short, static, human-readable name of a status code (never NULL). */

@@ -1,9 +1,11 @@
 /* A small firmware configuration of the lslam core (selected with
  * -DLSLAM_USER_CONFIG='"lslam_user_config.h"'): 16 particles x 128 landmarks, 12 active slots
- * (a 26 x 26 dense covariance per particle), 16 observations per scan, lslam-paper left out;
- * the runner holds 16 odometry samples and 2 scans. The 6-DoF filter (filter3.h): 12 landmarks in
- * each particle's dense filter (a 39 x 39 covariance), 40 in its table (the bounded variant
- * freezes the rest of the 40), 16 observations per scan. */
+ * (a 26 x 26 dense covariance per particle, 27 x 27 with the heading proposal's deviation during
+ * a scan: LSLAM_DENSE_DIM), 16 observations per scan, lslam-paper left out; the runner holds 16
+ * odometry samples and 2 scans. The 6-DoF filter (filter3.h): 12 landmarks in each particle's
+ * dense filter (a 39 x 39 covariance, 42 x 42 with the rotation proposal's deviation:
+ * LSLAM3_DENSE_DIM), 40 in its table (the bounded variant freezes the rest of the 40), 16
+ * observations per scan. main.c and main3.c assert these dimensions. */
 #define LSLAM_MAX_PARTICLES 16
 #define LSLAM_MAX_LANDMARKS 128
 #define LSLAM_MAX_ACTIVE 12

@@ -1,17 +1,19 @@
 /* Link check of the core for a Cortex-M4F (make arm): the filter state lives in .bss, the core
  * needs nothing from the platform but libm. A real firmware feeds odometry and laser scans from
  * its drivers; here fixed samples stand in for them, and the scan goes through the core's tree
- * detector as onboard (the 4.3 KB detector scratch is in .bss too). */
+ * detector as onboard (the detector scratch, 3 972 bytes, is in .bss too). */
 #include "lslam/detect.h"
 #include "lslam/lslam.h"
 #include "lslam/runner.h"
 
 _Static_assert(LSLAM_MAX_PARTICLES == 16 && LSLAM_MAX_LANDMARKS == 128, "firmware configuration");
+_Static_assert(LSLAM_DENSE_DIM == 27, "lslam_user_config.h says a 26 x 26 dense covariance (27 with the deviation)");
 
 static lslam_filter_t g_filter; /* the whole SLAM state: see `arm-none-eabi-size` for its footprint */
 static lslam_runner_t g_runner; /* orders the samples of the two sensors (the host tools' path too) */
 static lslam_detect_scratch_t g_detect;
 static uint16_t g_scan[361]; /* raw SICK words: range in cm in the low 13 bits, 8191 = no return */
+static volatile uint32_t g_refused; /* pushes the runner refused (late, duplicate, full: its counters say which) */
 
 int main(void)
 {
@@ -35,7 +37,9 @@ int main(void)
     lslam_obs_t obs[LSLAM_MAX_OBS];
     int64_t t_us = 0;
     for (;;) {
-        (void)lslam_runner_push_odometry(&g_runner, t_us, 3.0f, 0.01f);
+        if (lslam_runner_push_odometry(&g_runner, t_us, 3.0f, 0.01f) != LSLAM_OK) {
+            g_refused++;
+        }
         t_us += 25000;
         if ((t_us % 200000) == 0) {
             uint16_t n = 0;
@@ -47,7 +51,9 @@ int main(void)
                 obs[k].bearing_rad = feat[k].bearing_rad;
                 obs[k].id = LSLAM_ID_UNKNOWN;
             }
-            (void)lslam_runner_push_scan(&g_runner, t_us, obs, n);
+            if (lslam_runner_push_scan(&g_runner, t_us, obs, n) != LSLAM_OK) {
+                g_refused++;
+            }
         }
         lslam_runner_event_t ev;
         while (lslam_runner_next(&g_runner, &ev) == 1) {

@@ -6,8 +6,10 @@
 
 _Static_assert(LSLAM_MAX_PARTICLES == 16 && LSLAM3_MAX_ACTIVE == 12 && LSLAM3_MAX_OBS == 16,
                "firmware 3-D configuration");
+_Static_assert(LSLAM3_DENSE_DIM == 42, "lslam_user_config.h and main3.c say a 39 x 39 dense covariance (42 with the deviation)");
 
 static lslam3_filter_t g_filter3; /* the whole 6-DoF state: see `make arm` for its footprint */
+static volatile uint32_t g_refused; /* samples the filter refused (its counters say why) */
 
 int main(void)
 {
@@ -25,8 +27,9 @@ int main(void)
     const float u[6] = {0.3f, 0.0f, 0.0f, 0.0f, 0.0f, 0.05f};
     int64_t t_us = 0;
     for (;;) {
-        (void)lslam3_control(&g_filter3, t_us, u);
-        (void)lslam3_observe_points(&g_filter3, t_us, pts, 2u);
+        if (lslam3_control(&g_filter3, t_us, u) != LSLAM_OK || lslam3_observe_points(&g_filter3, t_us, pts, 2u) != LSLAM_OK) {
+            g_refused++;
+        }
         float p[3];
         float R[9];
         (void)lslam3_estimate(&g_filter3, p, R); /* a firmware publishes the estimate here */
