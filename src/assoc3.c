@@ -114,7 +114,7 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
     }
     claim_ctx_t cc = {f, pt};
     return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
-                              &f->cnt.capped, NULL);
+                              &f->cnt.capped, &f->cnt.matched);
 }
 
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,

@@ -23,6 +23,28 @@ static inline lslam_status_t lslam_refuse(lslam_param_error_t *e, const char *fi
     return LSLAM_ERR_CONFIG;
 }
 
+/* the start of every parameter check: nothing refused yet (e may be NULL); LSLAM_ERR_ARG for
+ * params NULL, else LSLAM_OK */
+static inline lslam_status_t lslam_check_start(const void *params, lslam_param_error_t *e)
+{
+    if (e != NULL) {
+        e->field = NULL;
+        e->note = NULL;
+    }
+    return params == NULL ? LSLAM_ERR_ARG : LSLAM_OK;
+}
+
+/* the kind a filter is asked for: one of lslam_filter_kind_t's, and built (built != 0; else the
+ * note says why not) */
+#define LSLAM_NEED_KIND(e, kind, built, note)                                                      \
+    do {                                                                                          \
+        LSLAM_NEED((e), "kind", (unsigned)(kind), 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0);    \
+        if (!(built)) {                                                                           \
+            return lslam_refuse((e), "kind", (float)(kind), 0.0f, (float)(LSLAM_FILTER_COUNT - 1), \
+                                0, 0, (note));                                                    \
+        }                                                                                         \
+    } while (0)
+
 /* v in [lo, hi] (or (lo, hi], [lo, hi) with the open flags), else return the refusal from the
  * calling check (its lslam_param_error_t *e); NaN never is in. LSLAM_FLT_MAX as hi: any finite
  * value */

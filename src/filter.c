@@ -116,18 +116,10 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
 
 lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *e)
 {
-    if (e != NULL) {
-        e->field = NULL;
-        e->note = NULL;
-    }
-    if (p == NULL) {
+    if (lslam_check_start(p, e) != LSLAM_OK) {
         return LSLAM_ERR_ARG;
     }
-    NEED("kind", (unsigned)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0);
-    if (k_variants[p->kind]->motion == NULL) {
-        return lslam_refuse(e, "kind", (float)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0,
-                      "this filter is not built in (LSLAM_WITH_PAPER 0)");
-    }
+    LSLAM_NEED_KIND(e, p->kind, k_variants[p->kind]->motion != NULL, "this filter is not built in (LSLAM_WITH_PAPER 0)");
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
     const lslam_car_t *c = &p->car;
     NEED("car.motion", c->motion, 0.0f, (float)LSLAM_MOTION_RATE, 0, 0);

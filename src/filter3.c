@@ -85,18 +85,10 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
 {
     static const char *const sv[3] = {"sigma_v_mps[0]", "sigma_v_mps[1]", "sigma_v_mps[2]"};
     static const char *const sw[3] = {"sigma_w_rps[0]", "sigma_w_rps[1]", "sigma_w_rps[2]"};
-    if (e != NULL) {
-        e->field = NULL;
-        e->note = NULL;
-    }
-    if (p == NULL) {
+    if (lslam_check_start(p, e) != LSLAM_OK) {
         return LSLAM_ERR_ARG;
     }
-    NEED("kind", (unsigned)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0);
-    if (k_variants[p->kind] == NULL) {
-        return lslam_refuse(e, "kind", (float)p->kind, 0.0f, (float)(LSLAM_FILTER_COUNT - 1), 0, 0,
-                            "lslam-paper is a planar filter only");
-    }
+    LSLAM_NEED_KIND(e, p->kind, k_variants[p->kind] != NULL, "lslam-paper is a planar filter only");
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
     NEED("motion", p->motion, 0.0f, (float)LSLAM3_MOTION_RIGID, 0, 0);
     for (int i = 0; i < 3; i++) {
@@ -413,7 +405,9 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
     if (t_us < f->t_us) {
         return refuse(f, LSLAM_ERR_TIME);
     }
-    memcpy(f->pts, pts, (size_t)n * sizeof(*pts));
+    if (n > 0u) { /* pts may be NULL for an empty scan (memcpy's source never may) */
+        memcpy(f->pts, pts, (size_t)n * sizeof(*pts));
+    }
     f->scan_sph = 0u;
     return observe_points(f, t_us, n);
 }

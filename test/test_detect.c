@@ -175,6 +175,15 @@ static void reflectors_from_the_intensity_bits(void **state)
     assert_true(fabs(f[0].range_m - 5.02f) < 1e-4f);
     assert_true(fabs(f[0].bearing_rad - (101.0 * M_PI / 360.0 - M_PI / 2)) < 1e-5);
     assert_true(fabs(f[1].range_m - 25.0f) < 1e-4f);
+    /* a run of exactly max_beams is one; one beam longer is not a beacon */
+    for (int i = 0; i < p.max_beams; i++) s[150 + i] = (uint16_t)(1000u | (1u << 13));
+    assert_int_equal(lslam_detect_reflectors(&fmt, &p, s, NB, f, 8, &n, &rep), LSLAM_OK);
+    assert_int_equal(n, 3);
+    assert_int_equal(rep.too_large, 0);
+    s[150 + p.max_beams] = (uint16_t)(1000u | (1u << 13));
+    assert_int_equal(lslam_detect_reflectors(&fmt, &p, s, NB, f, 8, &n, &rep), LSLAM_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(rep.too_large, 1);
     /* a run longer than max_beams is not a beacon */
     for (int i = 0; i < 30; i++) s[150 + i] = (uint16_t)(1000u | (1u << 13));
     assert_int_equal(lslam_detect_reflectors(&fmt, &p, s, NB, f, 8, &n, &rep), LSLAM_OK);

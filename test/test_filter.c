@@ -296,6 +296,35 @@ static void the_step_report_says_what_went_wrong(void **state)
                      LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET);
 }
 
+/* FastSLAM 1.0 draws each particle's steering: driving straight (measured steering 0), the
+ * particles' headings spread with the variance steps (dt v / L)^2 sigma_steer^2 (the car's
+ * heading rate v tan(s) / L to first order) - within the sampling bounds of 100 particles */
+static void fastslam1_headings_spread_with_the_steering_noise(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 100);
+    p.slip_m2ps = 0.0f;
+    assert_int_equal(lslam_init(f, &p, &k_start, 7), LSLAM_OK);
+    const int steps = 20;
+    const double dt = 0.1, v = 5.0;
+    for (int k = 0; k <= steps; k++) {
+        assert_int_equal(lslam_control(f, (int64_t)k * 100000, (float)v, 0.0f), LSLAM_OK);
+    }
+    double m = 0, q = 0;
+    for (uint16_t i = 0; i < p.n_particles; i++) {
+        lslam_pose_t pose;
+        assert_int_equal(lslam_particle_pose(f, i, &pose), LSLAM_OK);
+        m += pose.phi_rad;
+        q += (double)pose.phi_rad * pose.phi_rad;
+    }
+    m /= p.n_particles;
+    const double var = q / p.n_particles - m * m;
+    const double want = steps * (dt * v / 4.0) * (dt * v / 4.0) * (double)p.sigma_steer_rad * p.sigma_steer_rad;
+    print_message("  heading variance %.3g, the model's %.3g\n", var, want);
+    assert_true(var > 0.5 * want && var < 1.6 * want);
+}
+
 /* every weight underflowing (every particle faulted): the weights are reset, counted, the filter
  * goes on */
 static void every_weight_underflowing_resets_them(void **state)
@@ -886,6 +915,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, setup, teardown),
         cmocka_unit_test_setup_teardown(the_step_report_says_what_went_wrong, setup, teardown),
+        cmocka_unit_test_setup_teardown(fastslam1_headings_spread_with_the_steering_noise, setup, teardown),
         cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(a_time_jump_is_a_gap_not_a_flight, setup, teardown),
         cmocka_unit_test_setup_teardown(every_weight_underflowing_resets_them, setup, teardown),

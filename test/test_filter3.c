@@ -297,6 +297,40 @@ static void a_full_dense_filter_is_counted(void **state)
     free(f);
 }
 
+/* bounded variant with the rotation proposal, every slot holding a landmark seen in this scan: a
+ * frozen landmark matched again finds no slot to re-enter (dense_full) and its observation
+ * weighs p0 as an ignored one - it is decided ignored, not left matched without an update */
+static void a_reentry_without_a_slot_weighs_as_ignored(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 1;
+    prm.active_slots = 2;
+    prm.known_association = 1;
+    prm.rotation_proposal = 1;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    lslam3_obs_t obs[3];
+    const uint16_t n = some_obs(obs, 3, 7u);
+    const float u[6] = {0.0f, 0.0f, 0.0f, 0, 0, 0};
+    assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 0, obs, n), LSLAM_OK); /* two active, the third frozen */
+    assert_int_equal(lslam3_active_count(f, 0), 2);
+    assert_int_equal(lslam3_landmark_count(f, 0), 3);
+    const uint32_t full0 = lslam3_counters(f)->dense_full;
+    assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, obs, n), LSLAM_OK);
+    assert_int_equal(lslam3_counters(f)->dense_full, full0 + 1u);
+    int ignored = 0;
+    for (uint16_t k = 0; k < n; k++) {
+        ignored += f->as.decision[k] == 3 /* LSLAM_DEC_IGNORE */;
+    }
+    assert_int_equal(ignored, 1);
+    assert_int_equal(lslam3_counters(f)->updates, 2u);
+    free(f);
+}
+
 /* bounded variant, more landmarks than the table holds: the active set stays within its slots,
  * the others are frozen, and past LSLAM3_MAX_LANDMARKS new ones are counted, the mapped ones kept */
 static void a_full_landmark_table_is_counted(void **state)
@@ -388,6 +422,318 @@ static void ring_params(lslam3_params_t *prm, uint32_t variant)
     prm->kind = variant;
     prm->n_particles = 3;
     prm->known_association = 1;
+}
+
+/* FastSLAM 2.0 weighs a particle by its proposal's predictive density, once: the landmark EKF
+ * updated after the draw adds nothing to the weight. Two particles at the known start (no motion,
+ * so the pose Gaussian is 0 and the predictive density is N(y; 0, R^T P R + Q) exactly), one
+ * landmark each, the second's mean moved: their log weights differ by the two densities' logs */
+static void fastslam2_weighs_each_match_once(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.kind = LSLAM_FILTER_FASTSLAM2;
+    prm.n_particles = 2;
+    prm.known_association = 1;
+    prm.resample_ess_frac = 0.0f; /* the weights kept */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    lslam3_point_t pt = {{2.0f, 0.5f, -0.3f}, {0.02f, 0.004f, 0.0f, 0.03f, 0.0f, 0.01f}, 9u};
+    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK); /* mapped at p0 + z */
+    f->particle[1].lm[0].m[0] += 0.4f;
+    f->particle[1].lm[0].m[2] -= 0.2f;
+    pt.z[0] += 0.05f; /* the second sighting, a little off */
+    double ll[2];
+    for (int i = 0; i < 2; i++) {
+        float m[3], P[6];
+        assert_int_equal(lslam3_landmark(f, (uint16_t)i, 0, m, P, NULL), LSLAM_OK);
+        const double S[6] = {(double)P[0] + pt.Q[0], (double)P[1] + pt.Q[1], (double)P[2] + pt.Q[2],
+                             (double)P[3] + pt.Q[3], (double)P[4] + pt.Q[4], (double)P[5] + pt.Q[5]};
+        const double y[3] = {pt.z[0] - (m[0] - k_p0[0]), pt.z[1] - (m[1] - k_p0[1]), pt.z[2] - (m[2] - k_p0[2])};
+        /* S^-1 by cofactors (R = I) */
+        const double a = S[0], b = S[1], c = S[2], d = S[3], e = S[4], g = S[5];
+        const double det = a * (d * g - e * e) - b * (b * g - e * c) + c * (b * e - d * c);
+        const double I[6] = {(d * g - e * e) / det, (c * e - b * g) / det, (b * e - c * d) / det,
+                             (a * g - c * c) / det, (b * c - a * e) / det, (a * d - b * b) / det};
+        const double q = y[0] * (I[0] * y[0] + I[1] * y[1] + I[2] * y[2]) +
+                         y[1] * (I[1] * y[0] + I[3] * y[1] + I[4] * y[2]) +
+                         y[2] * (I[2] * y[0] + I[4] * y[1] + I[5] * y[2]);
+        ll[i] = -0.5 * (q + log(det) + 3.0 * log(6.283185307179586));
+    }
+    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+    const double got = (double)lslam3_log_weight(f, 1) - (double)lslam3_log_weight(f, 0);
+    print_message("  log weight difference %.4f, the predictive densities' %.4f\n", got, ll[1] - ll[0]);
+    assert_true(fabs(ll[1] - ll[0]) > 1.0); /* the check can see a double count */
+    assert_true(fabs(got - (ll[1] - ll[0])) < 1e-3 * fabs(ll[1] - ll[0]) + 1e-3);
+    free(f);
+}
+
+/* the rotation given (aiding) takes the whole rotation out of FastSLAM 2.0's pose Gaussian: its
+ * rotation block and its cross terms with the position, not only the latter */
+static void an_aided_rotation_clears_the_pose_gaussians_rotation(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.kind = LSLAM_FILTER_FASTSLAM2;
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 1;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    const float u[6] = {1.0f, 0.2f, 0.0f, 0.1f, 0.0f, 0.2f};
+    for (int k = 0; k < 5; k++) {
+        assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+    }
+    const lslam3_particle_t *pt = &f->particle[0];
+    assert_true(pt->P[6 * 4 + 4] > 0.0f && pt->P[6 * 0 + 4] != 0.0f); /* a rotation variance, a cross term */
+    const float Rg[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    assert_int_equal(lslam3_control_aided(f, 500000, u, Rg), LSLAM_OK);
+    for (int a = 0; a < 6; a++) {
+        for (int b = 3; b < 6; b++) {
+            assert_true(pt->P[6 * a + b] == 0.0f && pt->P[6 * b + a] == 0.0f);
+        }
+    }
+    assert_true(pt->P[0] > 0.0f); /* the position's own block kept */
+    free(f);
+}
+
+/* the landmark EKFs' azimuth innovation is wrapped: a landmark straight behind, mapped at azimuth
+ * pi - 0.01 and seen again at -pi + 0.01 (0.02 rad away, not 6.26), barely moves */
+static void fastslam_azimuth_innovation_is_wrapped(void **state)
+{
+    (void)state;
+    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 2; v++) {
+        lslam3_filter_t *f = new_filter3();
+        lslam3_params_t prm;
+        lslam3_params_default(&prm);
+        prm.kind = kinds[v];
+        prm.n_particles = 1;
+        prm.known_association = 1;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+        lslam3_obs_t o = {3.0f, 3.1315927f, 0.1f, 4u};
+        assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+        float m0[3], m1[3];
+        assert_int_equal(lslam3_landmark(f, 0, 0, m0, NULL, NULL), LSLAM_OK);
+        o.az_rad = -3.1315927f;
+        assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+        assert_int_equal(lslam3_landmark(f, 0, 0, m1, NULL, NULL), LSLAM_OK);
+        const double d = sqrt((double)(m1[0] - m0[0]) * (m1[0] - m0[0]) + (double)(m1[1] - m0[1]) * (m1[1] - m0[1]) +
+                              (double)(m1[2] - m0[2]) * (m1[2] - m0[2]));
+        assert_true(d < 0.05); /* half the 0.06 m between the two sightings */
+        assert_int_equal(lslam3_counters(f)->numeric_faults, 0);
+        free(f);
+    }
+}
+
+/* the association's Mahalanobis distance and log-likelihood under the rotation proposal, against
+ * a double-precision reference built from the particle's own prior: z = theta - p + J eta with
+ * J = [z]x R, so S = P_tt - P_tp - P_pt + P_pp + Q + J Seta J^T - Cpe J^T - J Cpe^T, where Cpe =
+ * Cov(p, eta) is asymmetric after a turning drive; unknown association (the gated candidate), and
+ * a frozen landmark (S = P_l + P_pp + Q + the deviation's part) */
+static void the_association_distance_is_the_joint_gaussians(void **state)
+{
+    (void)state;
+    for (int frozen = 0; frozen <= 1; frozen++) {
+        lslam3_filter_t *f = new_filter3();
+        lslam3_params_t prm;
+        lslam3_params_default(&prm);
+        prm.kind = LSLAM_FILTER_LSLAM;
+        prm.motion = LSLAM3_MOTION_RIGID;
+        prm.n_particles = 1;
+        prm.rotation_proposal = 1;
+        prm.sampled_association = 0;
+        prm.gate_chi2 = 50.0f;
+        prm.new_chi2 = 50.0f;
+        prm.active_window = (uint16_t)(frozen ? 1 : 0); /* frozen at the end of its first scan */
+        for (int c = 0; c < 3; c++) prm.sigma_w_rps[c] = 0.05f + 0.02f * (float)c;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+        const float u[6] = {1.0f, 0.3f, -0.2f, 0.2f, -0.3f, 0.4f};
+        lslam3_point_t pt = {{2.0f, 0.7f, -0.4f}, {0.02f, 0.005f, -0.003f, 0.03f, 0.004f, 0.015f}, LSLAM_ID_UNKNOWN};
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK); /* one landmark */
+        for (int k = 1; k <= 5; k++) {
+            assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+        }
+        if (frozen) {
+            assert_int_equal(lslam3_observe_points(f, 500000, NULL, 0), LSLAM_OK); /* frozen now */
+            for (int k = 6; k <= 10; k++) {
+                assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+            }
+        }
+        const lslam3_particle_t *P0 = &f->particle[0];
+        assert_int_equal(P0->n_lm, 1);
+        assert_int_equal(P0->n_active, frozen ? 0 : 1);
+        /* the prior: the second sighting at the particle's mean pose, slightly off */
+        double R[9], x[3], m[3], Pp[3][3], Pt[3][3], Cpt[3][3], Se[3][3], Ce[3][3];
+        for (int i = 0; i < 9; i++) R[i] = P0->R[i];
+        for (int c = 0; c < 3; c++) x[c] = P0->x[c];
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                const int a = c < d ? c : d, b = c < d ? d : c;
+                Pp[c][d] = P0->P[a * LSLAM3_DENSE_DIM - a * (a - 1) / 2 + (b - a)];
+                Se[c][d] = P0->Seta[a == 0 ? b : a + b + 1];
+                Ce[c][d] = P0->Cpe[3 * c + d];
+                if (frozen) {
+                    Pt[c][d] = P0->lm[0].P[a == 0 ? b : a + b + 1];
+                    Cpt[c][d] = 0.0;
+                    m[c] = P0->lm[0].m[c];
+                } else {
+                    const int ia = 3 + a, ib = 3 + b;
+                    Pt[c][d] = P0->P[ia * LSLAM3_DENSE_DIM - ia * (ia - 1) / 2 + (ib - ia)];
+                    const int r = c, q = 3 + d; /* Cov(p_c, theta_d), r < q */
+                    Cpt[c][d] = P0->P[r * LSLAM3_DENSE_DIM - r * (r - 1) / 2 + (q - r)];
+                    m[c] = P0->x[3 + c];
+                }
+            }
+        }
+        double zb[3] = {0.3, 0.1, -0.05};
+        /* the body-frame point the filter will see: R^T (m - x) and a little off */
+        for (int c = 0; c < 3; c++) {
+            double v = 0;
+            for (int q = 0; q < 3; q++) v += R[3 * q + c] * (m[q] - x[q]);
+            zb[c] += v;
+            pt.z[c] = (float)zb[c];
+        }
+        double z[3], Qw[3][3], Qb[3][3], J[3][3];
+        for (int c = 0; c < 3; c++) {
+            z[c] = 0;
+            for (int q = 0; q < 3; q++) z[c] += R[3 * c + q] * (double)pt.z[q];
+        }
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                const int a = c < d ? c : d, b = c < d ? d : c;
+                Qb[c][d] = pt.Q[a == 0 ? b : a + b + 1];
+            }
+        }
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                double v = 0;
+                for (int a = 0; a < 3; a++)
+                    for (int b = 0; b < 3; b++) v += R[3 * c + a] * Qb[a][b] * R[3 * d + b];
+                Qw[c][d] = v;
+            }
+        }
+        const double K[3][3] = {{0, -z[2], z[1]}, {z[2], 0, -z[0]}, {-z[1], z[0], 0}};
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                J[c][d] = K[c][0] * R[d] + K[c][1] * R[3 + d] + K[c][2] * R[6 + d];
+            }
+        }
+        double S[3][3], y[3];
+        for (int c = 0; c < 3; c++) {
+            y[c] = z[c] - (m[c] - x[c]);
+            for (int d = 0; d < 3; d++) {
+                double jsj = 0, cj = 0, jc = 0;
+                for (int a = 0; a < 3; a++) {
+                    cj += Ce[c][a] * J[d][a];
+                    jc += J[c][a] * Ce[d][a];
+                    for (int b = 0; b < 3; b++) jsj += J[c][a] * Se[a][b] * J[d][b];
+                }
+                S[c][d] = Pt[c][d] - Cpt[d][c] - Cpt[c][d] + Pp[c][d] + Qw[c][d] + jsj - cj - jc;
+            }
+        }
+        const double det = S[0][0] * (S[1][1] * S[2][2] - S[1][2] * S[2][1]) - S[0][1] * (S[1][0] * S[2][2] - S[1][2] * S[2][0]) +
+                           S[0][2] * (S[1][0] * S[2][1] - S[1][1] * S[2][0]);
+        double I[3][3];
+        for (int c = 0; c < 3; c++) {
+            for (int d = 0; d < 3; d++) {
+                const int c1 = (d + 1) % 3, c2 = (d + 2) % 3, r1 = (c + 1) % 3, r2 = (c + 2) % 3;
+                I[c][d] = (S[c1][r1] * S[c2][r2] - S[c1][r2] * S[c2][r1]) / det;
+            }
+        }
+        double d2 = 0;
+        for (int c = 0; c < 3; c++)
+            for (int d = 0; d < 3; d++) d2 += y[c] * I[c][d] * y[d];
+        const double ll = -0.5 * (d2 + log(det) + 3.0 * log(6.283185307179586));
+        double asym = 0;
+        for (int c = 0; c < 3; c++)
+            for (int d = 0; d < 3; d++) asym = fmax(asym, fabs(Ce[c][d] - Ce[d][c]));
+        assert_true(asym > 1e-4); /* Cpe is asymmetric: a transposition would show */
+        const int64_t t = frozen ? 1000000 : 500000;
+        assert_int_equal(lslam3_observe_points(f, t, &pt, 1), LSLAM_OK);
+        assert_true(f->as.n_pair >= 1);
+        print_message("  %s landmark: d2 %.5f (reference %.5f), ll %.5f (reference %.5f)\n", frozen ? "frozen" : "active",
+                      (double)f->as.pair[0].d2, d2, (double)f->as.pair[0].ll, ll);
+        assert_true(fabs((double)f->as.pair[0].d2 - d2) < 2e-4 * d2 + 1e-5);
+        assert_true(fabs((double)f->as.pair[0].ll - ll) < 2e-4 * fabs(ll) + 2e-4);
+        free(f);
+    }
+}
+
+/* a new landmark the bounded variant cannot give a slot starts frozen with its marginal: the
+ * robot's position covariance at that moment (its robot-explained part, Pdep) plus the
+ * sighting's, R Q R^T */
+static void a_landmark_started_without_a_slot_keeps_its_marginal(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 1;
+    prm.active_slots = 1;
+    prm.known_association = 1;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    const float u[6] = {1.0f, 0.2f, 0.1f, 0, 0, 0};
+    for (int k = 0; k <= 5; k++) {
+        assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+    }
+    lslam3_point_t pts[2] = {{{2.0f, 0.5f, 0.1f}, {0.02f, 0.0f, 0.0f, 0.02f, 0.0f, 0.02f}, 1u},
+                             {{1.0f, -0.6f, 0.3f}, {0.03f, 0.004f, -0.002f, 0.02f, 0.003f, 0.01f}, 2u}};
+    assert_int_equal(lslam3_observe_points(f, 500000, pts, 2), LSLAM_OK);
+    const lslam3_particle_t *pt = &f->particle[0];
+    assert_int_equal(pt->n_active, 1);
+    assert_int_equal(pt->n_lm, 2);
+    const lslam3_landmark_t *lm = &pt->lm[1];
+    assert_int_equal(lm->slot, LSLAM_NONE);
+    /* R Q R^T of the second point at the particle's rotation */
+    double Qb[3][3], Qw[3][3];
+    for (int c = 0; c < 3; c++)
+        for (int d = 0; d < 3; d++) {
+            const int a = c < d ? c : d, b = c < d ? d : c;
+            Qb[c][d] = pts[1].Q[a == 0 ? b : a + b + 1];
+        }
+    for (int c = 0; c < 3; c++)
+        for (int d = 0; d < 3; d++) {
+            double v = 0;
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) v += (double)pt->R[3 * c + a] * Qb[a][b] * pt->R[3 * d + b];
+            Qw[c][d] = v;
+        }
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            const int q = c == 0 ? d : c + d + 1;
+            const double ppp = pt->P[c * LSLAM3_DENSE_DIM - c * (c - 1) / 2 + (d - c)];
+            assert_true(fabs((double)lm->Pdep[q] - ppp) < 1e-6 + 1e-4 * fabs(ppp));
+            assert_true(fabs((double)lm->P[q] - ((double)lm->Pdep[q] + Qw[c][d])) < 1e-6);
+        }
+    }
+    assert_true(lm->Pdep[0] > 1e-4f); /* the robot's position is uncertain by then */
+    free(f);
+}
+
+/* the matched counter, as the planar one: every match counted, whether it updates (updates) or
+ * is left out by max_updates (capped) */
+static void matches_are_counted_as_in_the_planar_filter(void **state)
+{
+    (void)state;
+    const lslam_filter_kind_t kinds[3] = {LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 3; v++) {
+        for (uint16_t cap = 0; cap <= 2; cap = (uint16_t)(cap + 2)) {
+            lslam3_filter_t *f = new_filter3();
+            lslam3_params_t prm;
+            ring_params(&prm, kinds[v]);
+            prm.max_updates = cap;
+            assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+            ring_drive(f, 40, 0, NULL, NULL);
+            const lslam3_counters_t *c = lslam3_counters(f);
+            assert_true(c->updates > 0u);
+            assert_int_equal(c->matched, c->updates + c->capped + c->dense_full);
+            assert_int_equal(c->capped > 0u, cap > 0u);
+            free(f);
+        }
+    }
 }
 
 /* the bounded variant with room for every landmark and a window longer than the drive never
@@ -1638,18 +1984,17 @@ static void mc_log(const double M[9], double a[3])
  * lateral and a vertical velocity, turning about every axis, noise on the velocity and every
  * rate), against the sample covariance of 20 000 draws of the motion itself (each interval's
  * rates and velocity drawn, the rotation turned exactly in double, the translation at the
- * interval's midpoint rotation). Two drives: ten controls 0.1 s apart (the cross terms the
- * Jacobians carry over many intervals) and three 0.2 s apart (those one interval's rate noise
- * makes: it turns the rotation and, through the midpoint, the translation). Every entry of the
+ * interval's midpoint rotation). Four drives: ten controls 0.1 s apart (the cross terms the
+ * Jacobians carry over many intervals), three 0.2 s apart (those one interval's rate noise
+ * makes: it turns the rotation and, through the midpoint, the translation), and one and two
+ * controls with the rates' noise alone (the translation's covariance then all the midpoint
+ * rotation's error turning the velocity, and the Jacobian's half turn carrying it on). Every entry of the
  * 6 x 6 [dp, dtheta] (R_true = R exp([dtheta]x)) within 0.04 of the draws' as a correlation (the
  * sampling error is about 0.01; without the in-interval cross term the three-control drive is off
  * by 0.09), the position-rotation correlations above 0.25 (so a cross term left out, transposed
  * or of the wrong sign cannot hide under the tolerance), the mean within 3 mm / 1 mrad. */
-static void pose_gaussian_drive(int steps, double dt)
+static void pose_gaussian_drive(int steps, double dt, const float u[6], const float sv[3], const float sw[3], double tol)
 {
-    const float u[6] = {2.0f, 0.6f, -0.4f, 0.15f, -0.25f, 0.35f};
-    const float sv[3] = {0.2f, 0.15f, 0.1f};
-    const float sw[3] = {0.06f, 0.05f, 0.08f};
     /* the draws */
     enum { N = 20000 };
     double (*dev)[6] = malloc(sizeof(double[6]) * N);
@@ -1753,13 +2098,13 @@ static void pose_gaussian_drive(int steps, double dt)
                 if (i < 3 && j >= 3) cross = fmax(cross, fabs(C[i][j]) / sc);
             }
         }
-        print_message("  %d controls %.1f s apart, %s: largest difference as a correlation %.4f (tolerance 0.04), "
+        print_message("  %d controls %.1f s apart, %s: largest difference as a correlation %.4f (tolerance %.2f), "
                       "largest position-rotation correlation %.2f; mean offset %.4f m, %.5f rad\n", steps, dt,
-                      lslam_filter_name(kinds[v]), worst, cross,
+                      lslam_filter_name(kinds[v]), worst, tol, cross,
                       sqrt(mean_dp[0] * mean_dp[0] + mean_dp[1] * mean_dp[1] + mean_dp[2] * mean_dp[2]),
                       sqrt(mean_dth[0] * mean_dth[0] + mean_dth[1] * mean_dth[1] + mean_dth[2] * mean_dth[2]));
         assert_true(cross > 0.25);
-        assert_true(worst < 0.04);
+        assert_true(worst < tol);
         for (int c = 0; c < 3; c++) {
             assert_true(fabs(mean_dp[c]) < 0.003 && fabs(mean_dth[c]) < 0.001);
         }
@@ -1771,8 +2116,17 @@ static void pose_gaussian_drive(int steps, double dt)
 static void pose_gaussian_matches_the_motion(void **state)
 {
     (void)state;
-    pose_gaussian_drive(10, 0.1);
-    pose_gaussian_drive(3, 0.2);
+    const float u[6] = {2.0f, 0.6f, -0.4f, 0.15f, -0.25f, 0.35f};
+    const float sv[3] = {0.2f, 0.15f, 0.1f};
+    const float sw[3] = {0.06f, 0.05f, 0.08f};
+    pose_gaussian_drive(10, 0.1, u, sv, sw, 0.04);
+    pose_gaussian_drive(3, 0.2, u, sv, sw, 0.04);
+    /* the rates' noise alone (no velocity noise): the translation's covariance is all the
+     * midpoint rotation's error turning the velocity, dt^2 Rm [v]x A [v]x^T Rm^T */
+    const float none[3] = {0.0f, 0.0f, 0.0f};
+    const float sw_big[3] = {0.3f, 0.25f, 0.35f};
+    pose_gaussian_drive(1, 0.2, u, none, sw_big, 0.04);
+    pose_gaussian_drive(2, 0.2, u, none, sw_big, 0.04); /* and the Jacobian's half turn carrying it */
 }
 
 int main(void)
@@ -1783,8 +2137,15 @@ int main(void)
         cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
         cmocka_unit_test(fastslam2_pose_gaussian_is_checked),
         cmocka_unit_test(pose_gaussian_matches_the_motion),
+        cmocka_unit_test(matches_are_counted_as_in_the_planar_filter),
+        cmocka_unit_test(fastslam2_weighs_each_match_once),
+        cmocka_unit_test(a_landmark_started_without_a_slot_keeps_its_marginal),
+        cmocka_unit_test(the_association_distance_is_the_joint_gaussians),
+        cmocka_unit_test(an_aided_rotation_clears_the_pose_gaussians_rotation),
+        cmocka_unit_test(fastslam_azimuth_innovation_is_wrapped),
         cmocka_unit_test(a_full_dense_filter_is_counted),
         cmocka_unit_test(a_full_landmark_table_is_counted),
+        cmocka_unit_test(a_reentry_without_a_slot_weighs_as_ignored),
         cmocka_unit_test(bounded_with_room_is_exact),
         cmocka_unit_test(freezing_keeps_the_marginal),
         cmocka_unit_test(reentry_from_a_known_pose_does_not_inflate),

@@ -90,6 +90,10 @@ static void malformed_packets_are_refused(void **state)
     lslam_msg_features_t fm = {1, LSLAM_LCM_MAX_FEATURES + 1, r, r, r};
     const int fl = lslam_msg_features_t_encode(g_buf, 0, sizeof(g_buf), &fm);
     assert_int_equal(lslam_lcm_decode_features(g_buf, (size_t)fl, &f), LSLAM_LCM_TOO_MANY);
+    fm.n = LSLAM_LCM_MAX_FEATURES; /* exactly as many as the buffer holds */
+    const int fx = lslam_msg_features_t_encode(g_buf, 0, sizeof(g_buf), &fm);
+    assert_int_equal(lslam_lcm_decode_features(g_buf, (size_t)fx, &f), LSLAM_LCM_OK);
+    assert_int_equal(f.n, LSLAM_LCM_MAX_FEATURES);
 }
 
 typedef struct {
@@ -162,17 +166,19 @@ static void a_scan_over_lcm_reaches_the_filter(void **state)
     /* the raw words the detector read: ranges back to exact counts, no return where none */
     lslam_lidar_msg_t dm;
     memset(&dm, 0, sizeof(dm));
-    dm.n = 3;
-    dm.n_int = 3;
+    dm.n = 4;
+    dm.n_int = 4;
     dm.ranges[0] = 12.34f;
     dm.ranges[1] = NAN;
     dm.ranges[2] = 100.0f;
+    dm.ranges[3] = 12.3479f; /* 1234.79 counts: the nearest count, not the one below */
     dm.intensities[0] = 2.0f;
-    uint16_t raw[3];
+    uint16_t raw[4];
     lslam_pipeline_raw_words(pl, &dm, raw);
     assert_int_equal(raw[0], 1234 | (2 << 13));
     assert_int_equal(raw[1] & 0x1FFF, 0x1FFF);
     assert_int_equal(raw[2] & 0x1FFF, 0x1FFF);
+    assert_int_equal(raw[3] & 0x1FFF, 1235);
     lcm_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
     free(pl);

@@ -918,10 +918,126 @@ static void the_landmark_given_the_drawn_robot_is_the_conditional(void **state)
     print_message("  worst difference from the double conditional: %.2e of a standard deviation\n", worst);
 }
 
+/* the active set's covariance-intersection re-entry (active.h), D = 2 and 3: the frozen landmark's
+ * block appended as P_l + Pdep w / (1 - w) (split CI: P_ind + P_dep / (1 - w)), or P_l / (1 - w)
+ * (plain CI), uncorrelated with the active state, whose covariance is divided by w; w the weight
+ * the intersection chose, in [w_min, w_max]; exact (no scaling) for a landmark with Pdep = 0 */
+typedef struct {
+    float m[3];
+    float P[6];
+    float Pdep[6];
+    uint32_t last_seen;
+    uint16_t slot;
+} test_rec_t;
+
+static void reentry_appends_the_intersection(void **state)
+{
+    (void)state;
+    static const lslam_lm_layout_t lay = {sizeof(test_rec_t), offsetof(test_rec_t, m), offsetof(test_rec_t, P),
+                                          offsetof(test_rec_t, Pdep), offsetof(test_rec_t, last_seen),
+                                          offsetof(test_rec_t, slot)};
+    for (int D = 2; D <= 3; D++) {
+        for (int split = 0; split <= 1; split++) {
+            for (int known = 0; known <= 1; known++) {
+                enum { ST = 12 };
+                float x[ST] = {0};
+                float P[LSLAM_DKF_PACKED(ST)];
+                memset(P, 0, sizeof(P));
+                /* an active state of n = 2 D (the robot and one landmark), correlated */
+                const int n = 2 * D;
+                for (int i = 0; i < n; i++) {
+                    x[i] = 0.1f * (float)(i + 1);
+                    for (int j = i; j < n; j++) {
+                        LSLAM_DKF(P, ST, i, j) = i == j ? 0.5f + 0.1f * (float)i : (j == i + D ? 0.2f : 0.03f);
+                    }
+                }
+                uint16_t n_active = 1, slot_lm[4] = {0};
+                test_rec_t rec[2];
+                memset(rec, 0, sizeof(rec));
+                rec[0].slot = 0;
+                const int nq = D == 2 ? 3 : 6;
+                const float Pl2[3] = {0.3f, 0.05f, 0.4f}, Pl3[6] = {0.3f, 0.05f, 0.02f, 0.4f, -0.03f, 0.35f};
+                const float Pd2[3] = {0.1f, 0.02f, 0.15f}, Pd3[6] = {0.1f, 0.02f, 0.01f, 0.15f, -0.01f, 0.12f};
+                for (int q = 0; q < nq; q++) {
+                    rec[1].P[q] = D == 2 ? Pl2[q] : Pl3[q];
+                    rec[1].Pdep[q] = known ? 0.0f : (D == 2 ? Pd2[q] : Pd3[q]);
+                }
+                rec[1].m[0] = 3.0f;
+                rec[1].slot = LSLAM_NONE;
+                uint32_t frozen = 0, reentered = 0;
+                const lslam_aset_t s = {x, P, ST, &n_active, slot_lm, (unsigned char *)rec, &lay, &frozen, &reentered};
+                float P0[LSLAM_DKF_PACKED(ST)];
+                memcpy(P0, P, sizeof(P));
+                const float Q3[6] = {0.01f, 0.0f, 0.0f, 0.01f, 0.0f, 0.01f};
+                float w = 0.0f;
+                const int r = lslam_aset_reenter(&s, D, 1, Q3, 4, 7, 1, NULL, split, 0.05f, 0.95f, &w);
+                const int exact = split && known; /* Pdep = 0: independent of the active state */
+                assert_int_equal(r, exact ? 0 : 1);
+                assert_int_equal(n_active, 2);
+                assert_int_equal(rec[1].slot, 1);
+                assert_int_equal(reentered, 1);
+                const float ww = exact ? 1.0f : w;
+                assert_true(ww >= 0.05f && ww <= 1.0f);
+                for (int i = 0; i < n; i++) { /* the active state divided by w */
+                    for (int j = i; j < n; j++) {
+                        assert_float_equal(LSLAM_DKF(P, ST, i, j), LSLAM_DKF(P0, ST, i, j) / ww, 1e-5f);
+                    }
+                }
+                const float *dep = split ? rec[1].Pdep : rec[1].P;
+                const float iv = exact ? 0.0f : w / (1.0f - w);
+                for (int c = 0; c < D; c++) {
+                    assert_float_equal(x[n + c], rec[1].m[c], 0.0f);
+                    for (int d = c; d < D; d++) {
+                        const int q = lslam_sym_index(D, c, d);
+                        assert_float_equal(LSLAM_DKF(P, ST, n + c, n + d), rec[1].P[q] + dep[q] * iv, 1e-6f);
+                    }
+                    for (int i = 0; i < n; i++) {
+                        assert_float_equal(LSLAM_DKF(P, ST, i, n + c), 0.0f, 0.0f); /* uncorrelated */
+                    }
+                }
+            }
+        }
+    }
+}
+
+/* the proposal's deviation drawn component by component from its conditionals: the draws of a
+ * strongly correlated 3 x 3 Gaussian (correlations 0.58 to 0.71, variances 100 x apart) have its
+ * mean and covariance - every entry within 0.04 as a correlation over 40 000 draws (sampling
+ * error about 0.007), so a conditional mean or covariance taken wrong shows */
+static void eta_draw_has_the_joint_covariance(void **state)
+{
+    (void)state;
+    const float S0[9] = {4e-4f, 1.2e-3f, 6e-5f, 1.2e-3f, 9e-3f, 5.4e-4f, 6e-5f, 5.4e-4f, 1e-4f};
+    const float m0[3] = {0.01f, -0.02f, 0.005f};
+    lslam_rng_t rng;
+    lslam_rng_seed(&rng, 11);
+    enum { N = 40000 };
+    double m[3] = {0, 0, 0}, C[3][3] = {{0}};
+    for (int s = 0; s < N; s++) {
+        float Sig[9], mu[3], eta[3];
+        memcpy(Sig, S0, sizeof(Sig));
+        memcpy(mu, m0, sizeof(mu));
+        lslam_dkf_eta_draw(3, mu, Sig, &rng, eta);
+        for (int a = 0; a < 3; a++) {
+            m[a] += (double)eta[a] / N;
+            for (int b = 0; b < 3; b++) C[a][b] += ((double)eta[a] - m0[a]) * ((double)eta[b] - m0[b]) / N;
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        assert_true(fabs(m[a] - m0[a]) < 4.0 * sqrt(S0[4 * a] / N));
+        for (int b = 0; b < 3; b++) {
+            const double sc = sqrt((double)S0[4 * a] * S0[4 * b]);
+            assert_true(fabs(C[a][b] - S0[3 * a + b]) / sc < 0.04);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(sym2_closed_forms),
+        cmocka_unit_test(eta_draw_has_the_joint_covariance),
+        cmocka_unit_test(reentry_appends_the_intersection),
         cmocka_unit_test(gauss_ll_is_the_normal_density),
         cmocka_unit_test(sym3_cholesky_reconstructs),
         cmocka_unit_test(sym3_least_eigenvalue_bound),

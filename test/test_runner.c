@@ -192,6 +192,35 @@ static void duplicates_are_dropped_and_counted(void **state)
     assert_int_equal(x->f->cnt.controls, 1);
 }
 
+/* the record of fed scan parts is per scan time: a part at a new time equal to one fed at an
+ * earlier time is no duplicate (a robot standing still sees the same scene), and over more scans
+ * than the record holds a re-sent part of the latest time is still caught */
+static void the_fed_scan_record_is_per_time(void **state)
+{
+    fixture_t *x = *state;
+    assert_int_equal(lslam_runner_init(x->r, x->f, 0), LSLAM_OK);
+    const lslam_obs_t a = {5.0f, 0.1f, LSLAM_ID_UNKNOWN};
+    const lslam_obs_t b = {7.0f, -0.2f, LSLAM_ID_UNKNOWN};
+    assert_int_equal(lslam_runner_push_odometry(x->r, 0, 1.0f, 0.0f), LSLAM_OK);
+    for (int k = 0; k < 6; k++) { /* six scans of the same scene, each then a second part */
+        const int64_t t = 100000 * (int64_t)(k + 1);
+        assert_int_equal(lslam_runner_push_scan(x->r, t, &a, 1), LSLAM_OK);
+        assert_int_equal(lslam_runner_push_scan(x->r, t, &b, 1), LSLAM_OK);
+        while (lslam_runner_next(x->r, NULL) == 1) {
+        }
+        assert_int_equal(lslam_runner_push_scan(x->r, t, &b, 1), LSLAM_ERR_DUPLICATE); /* re-sent */
+    }
+    /* a new time: its first part equal to the last time's second part */
+    assert_int_equal(lslam_runner_push_scan(x->r, 800000, &b, 1), LSLAM_OK);
+    while (lslam_runner_drain(x->r, NULL) == 1) {
+    }
+    assert_int_equal(lslam_runner_push_scan(x->r, 800000, &a, 1), LSLAM_OK); /* a's last time was 600 ms */
+    while (lslam_runner_drain(x->r, NULL) == 1) {
+    }
+    assert_int_equal(lslam_runner_counters(x->r)->duplicates, 6);
+    assert_int_equal(x->f->cnt.scans, 14);
+}
+
 static void a_full_queue_refuses_the_push_and_next_makes_room(void **state)
 {
     fixture_t *x = *state;
@@ -336,6 +365,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(out_of_order_samples_are_fed_in_time_order, setup, teardown),
         cmocka_unit_test_setup_teardown(ties_keep_push_order, setup, teardown),
         cmocka_unit_test_setup_teardown(duplicates_are_dropped_and_counted, setup, teardown),
+        cmocka_unit_test_setup_teardown(the_fed_scan_record_is_per_time, setup, teardown),
         cmocka_unit_test_setup_teardown(a_full_queue_refuses_the_push_and_next_makes_room, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_pushes_and_refused_samples_are_counted, setup, teardown),
         cmocka_unit_test(a_shuffled_drive_equals_the_direct_loop),

@@ -140,6 +140,9 @@ typedef struct {
     uint32_t eta_first;       /**< particle scans whose rotation deviation was drawn before the
                                    dense update (the cheaper order there) */
     uint32_t capped;          /**< matched observations left out of the updates by max_updates */
+    uint32_t matched;         /**< observations matched to a landmark (over the particles; as the
+                                   planar counter: matched = updates + capped + the re-entries
+                                   that found no slot) */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
