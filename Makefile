@@ -1,6 +1,9 @@
 # lslam build. Targets:
 #   make          static library build/lib/liblslam.a and the host tool build/bin/lslam
-#   make test     build and run every test (unit, oracle, consistency, end-to-end, golden)
+#   make test     build and run the tests a newcomer runs (unit, oracle, consistency, ports,
+#                 end-to-end, golden): minutes
+#   make check    the long checks (sanitizers, fuzzing, the emulated firmware, SocketCAN in a VM,
+#                 valgrind, the soak, the mutation audit): CI runs both
 #   make bench    run the benchmarks (docs/RESULTS.md records their output)
 #   make arm      compile the core for a Cortex-M4F and report its size (firmware config)
 #   make lint     cppcheck on the core and the ports
@@ -45,7 +48,7 @@ define need_pkg
 $(if $(shell pkg-config --exists $(1) && echo ok),,$(error pkg-config cannot find '$(1)': run the set-up command of README.md (apt-get install ...)))
 endef
 
-.PHONY: all test test-build bench arm lint deps demo clean sizes
+.PHONY: all test test-build check check-build bench arm lint deps demo clean sizes
 
 all: $(LIB) $(PORT_LIB) $(BIN)
 
@@ -230,9 +233,9 @@ $(BUILD)/fuzz/fuzz_%: test/fuzz/fuzz_%.c test/fuzz/fuzz_bytes.h $(call FUZZ_OBJ,
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -Wno-unused-function $< $(call FUZZ_OBJ,$(FUZZ_CORE)) $(FUZZ_LCMGEN) \
 	  $(LCM_LIBS) -lm -o $@
 FUZZ_RUNS ?= 10000000
-# make test builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere), and
-# the firmware test image where the cross compiler is (test/firmware.sh)
-test-build: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS)) $(if $(shell command -v $(ARM_CC)),arm-test)
+# make check builds the harnesses where clang is (test/fuzz.sh says they are skipped elsewhere),
+# and the firmware test image where the cross compiler is (test/firmware.sh)
+check-build: $(if $(shell command -v $(FUZZ_CC)),$(FUZZ_BINS)) $(if $(shell command -v $(ARM_CC)),arm-test)
 fuzz: $(FUZZ_BINS)
 	for f in $(FUZZ_NAMES); do mkdir -p $(BUILD)/fuzz/corpus-$$f; \
 	  $(BUILD)/fuzz/fuzz_$$f -runs=$(FUZZ_RUNS) -artifact_prefix=$(BUILD)/fuzz/$$f- $(BUILD)/fuzz/corpus-$$f \

@@ -145,7 +145,9 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         const uint16_t l = pt->n_lm;
         const float m[3] = {pt->x[0] + f->z[k][0], pt->x[1] + f->z[k][1], pt->x[2] + f->z[k][2]};
         if (l < LSLAM3_MAX_LANDMARKS) {
-            pt->lm[l].slot = LSLAM_NONE; /* a record not yet in the dense filter */
+            /* a record not yet in the dense filter, every field set (a particle's state is the
+             * same bytes whatever its slot held before: copies, checkpoints) */
+            pt->lm[l] = (lslam3_landmark_t){.slot = LSLAM_NONE};
         }
         if (l >= LSLAM3_MAX_LANDMARKS || start(f, pt, l, m, k) != 0) {
             f->cnt.pool_full++;

@@ -13,26 +13,26 @@
 #include "mat.h"
 #include "motion.h"
 
-lslam_car_t lslam_car_acfr(void)
+lslam_vehicle_t lslam_car_acfr(void)
 {
-    const lslam_car_t c = {2.83f, 0.76f, 3.78f, 0.50f, LSLAM_MOTION_CAR};
+    const lslam_vehicle_t c = {2.83f, 0.76f, 3.78f, 0.50f, LSLAM_MOTION_CAR};
     return c;
 }
 
-lslam_car_t lslam_car_bicycle(float L_m)
+lslam_vehicle_t lslam_car_bicycle(float L_m)
 {
-    const lslam_car_t c = {L_m, 0.0f, 0.0f, 0.0f, LSLAM_MOTION_CAR};
+    const lslam_vehicle_t c = {L_m, 0.0f, 0.0f, 0.0f, LSLAM_MOTION_CAR};
     return c;
 }
 
-lslam_car_t lslam_vehicle_rate(float a_m, float b_m)
+lslam_vehicle_t lslam_vehicle_rate(float a_m, float b_m)
 {
-    const lslam_car_t c = {0.0f, 0.0f, a_m, b_m, LSLAM_MOTION_RATE};
+    const lslam_vehicle_t c = {0.0f, 0.0f, a_m, b_m, LSLAM_MOTION_RATE};
     return c;
 }
 
 /* eq. 1's rates (lslam_car_rates), inlined into lslam_motion_rates: one call per motion step */
-static inline lslam_status_t car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+static inline lslam_status_t car_rates(const lslam_vehicle_t *car, float phi, float steer, float g[2], float *w,
                                        float dg[5])
 {
     /* outside the model's domain: no motion (every output defined), and the error */
@@ -71,13 +71,13 @@ static inline lslam_status_t car_rates(const lslam_car_t *car, float phi, float 
     return LSLAM_OK;
 }
 
-lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+lslam_status_t lslam_car_rates(const lslam_vehicle_t *car, float phi, float steer, float g[2], float *w,
                                float dg[5])
 {
     return car_rates(car, phi, steer, g, w, dg);
 }
 
-lslam_status_t lslam_motion_rates(const lslam_car_t *veh, float phi, float u1, lslam_motion_rates_t *o)
+lslam_status_t lslam_motion_rates(const lslam_vehicle_t *veh, float phi, float u1, lslam_motion_rates_t *o)
 {
     o->k[0] = o->k[1] = o->kw = 0.0f;
     o->dk[0] = o->dk[1] = 0.0f;
@@ -119,7 +119,7 @@ static int condition_at(const lslam_params_t *prm, float phi, float dt, float v,
                         float dphi, lin_cond_t *o)
 {
     const float sl = s + ls;
-    const int ok = lslam_motion_rates(&prm->car, phi, sl, &o->r) == LSLAM_OK;
+    const int ok = lslam_motion_rates(&prm->vehicle, phi, sl, &o->r) == LSLAM_OK;
     const lslam_motion_rates_t *r = &o->r;
     const float vl = v + lv;
     const float a0 = dt * r->w;
@@ -208,7 +208,7 @@ float lslam_heading_motion(const lslam_params_t *prm, lslam_rng_t *rng, float ph
         float si;
         lslam_sample_control(prm, rng, v, s, &vi, &si);
         lslam_motion_rates_t ri;
-        (void)lslam_motion_rates(&prm->car, phi, si, &ri);
+        (void)lslam_motion_rates(&prm->vehicle, phi, si, &ri);
         dphi = dt * vi * ri.w + dt * si * ri.kw;
     }
     lslam_translation_given(prm, phi, dt, v, s, dphi, phi_given != NULL, u, Q);
@@ -231,7 +231,7 @@ static void interval_step(const lslam_params_t *prm, float phi, float dt, float 
                           float du[2], float *dphi, float G[2])
 {
     lslam_motion_rates_t r;
-    (void)lslam_motion_rates(&prm->car, phi, s, &r);
+    (void)lslam_motion_rates(&prm->vehicle, phi, s, &r);
     /* F: p += G eta with G = dt d(position rate)/dphi */
     const float G0 = dt * v * r.dg[0] + dt * s * r.dk[0];
     const float G1 = dt * v * r.dg[1] + dt * s * r.dk[1];

@@ -10,7 +10,7 @@ static void fs1_motion(lslam_filter_t *f, lslam_particle_t *pt, float dt, const 
     float s;
     lslam_sample_control(&f->prm, &f->rng, f->v_mps, f->u1, &v, &s);
     lslam_motion_rates_t r;
-    (void)lslam_motion_rates(&f->prm.car, pt->pose[2], s, &r); /* range checked at init */
+    (void)lslam_motion_rates(&f->prm.vehicle, pt->pose[2], s, &r); /* range checked at init */
     const float slip = sqrtf(f->prm.slip_m2ps * dt);
     pt->pose[0] += dt * v * r.g[0] + dt * s * r.k[0] + slip * lslam_rng_normal(&f->rng);
     pt->pose[1] += dt * v * r.g[1] + dt * s * r.k[1] + slip * lslam_rng_normal(&f->rng);

@@ -371,14 +371,15 @@ static int fs1_check(lslam3_filter_t *f, lslam3_particle_t *pt)
     return isfinite(pt->x[0]) && isfinite(pt->x[1]) && isfinite(pt->x[2]) ? 0 : -1;
 }
 
-/* the pose Gaussian [p, rotation deviation] after its proposal: the dense filters' check
- * (lslam_dkf_check) on its full 6 x 6 */
+/* the sampled pose finite (its rotation is checked by the filter) and the pose Gaussian
+ * [p, rotation deviation] after its proposal: the dense filters' check (lslam_dkf_check) on its
+ * full 6 x 6 (the position is all of x that FastSLAM uses: x[3..] is not its state) */
 static int fs2_check(lslam3_filter_t *f, lslam3_particle_t *pt)
 {
-    int ok = 1;
+    int ok = fs1_check(f, pt) == 0;
     for (int i = 0; i < 6; i++) {
         float *dg = &SG(pt, i, i);
-        ok = ok && isfinite(pt->x[i]) && isfinite(*dg);
+        ok = ok && isfinite(*dg);
         if (*dg < 0.0f) {
             *dg = 0.0f;
             f->cnt.psd_repairs++;

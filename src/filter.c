@@ -78,7 +78,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     memset(prm, 0, sizeof(*prm));
     prm->kind = kind;
     prm->n_particles = 20;
-    prm->car = lslam_car_acfr();
+    prm->vehicle = lslam_car_acfr();
     prm->sigma_v_mps = 0.7f;
     prm->sigma_steer_rad = 0.0175f;
     prm->sigma_omega_rps = 0.0175f;
@@ -121,7 +121,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     }
     LSLAM_NEED_KIND(e, p->kind, k_variants[p->kind]->motion != NULL, "this filter is not built in (LSLAM_WITH_PAPER 0)");
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
-    const lslam_car_t *c = &p->car;
+    const lslam_vehicle_t *c = &p->vehicle;
     NEED("car.motion", c->motion, 0.0f, (float)LSLAM_MOTION_RATE, 0, 0);
     NEED("car.a_m", c->a_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
     NEED("car.b_m", c->b_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
@@ -313,7 +313,7 @@ static lslam_status_t control(lslam_filter_t *f, int64_t t_us, float v_mps, floa
         f->cnt.rejected_inputs++;
         return LSLAM_ERR_NUMERIC;
     }
-    const float max_u1 = f->prm.car.motion == LSLAM_MOTION_RATE ? f->prm.max_yaw_rate_rps : f->prm.max_steer_rad;
+    const float max_u1 = f->prm.vehicle.motion == LSLAM_MOTION_RATE ? f->prm.max_yaw_rate_rps : f->prm.max_steer_rad;
     if (!(fabsf(v_mps) <= f->prm.max_speed_mps) || !(fabsf(u1) <= max_u1)) {
         f->cnt.rejected_inputs++;
         f->cnt.out_of_limits++;
@@ -342,10 +342,9 @@ lslam_status_t lslam_control_aided(lslam_filter_t *f, int64_t t_us, float v_mps,
 
 static void particle_copy(const lslam_filter_t *f, lslam_particle_t *dst, const lslam_particle_t *src);
 
-/* resampling's copy of particle src into dst: the state and its history of the last step */
-static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
+/* resampling's copy of particle src into dst (internal.h) */
+void lslam_particle_copy(lslam_filter_t *f, uint16_t dst, uint16_t src)
 {
-    lslam_filter_t *f = ctx;
     particle_copy(f, &f->particle[dst], &f->particle[src]);
     memcpy(f->obs_lm[dst], f->obs_lm[src], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
 }
@@ -380,7 +379,7 @@ static void step_observe(void *ctx, uint16_t i, float *logw, int live)
 
 static void step_copy(void *ctx, uint16_t dst, uint16_t src)
 {
-    copy_particle(((step_ctx_t *)ctx)->f, dst, src);
+    lslam_particle_copy(((step_ctx_t *)ctx)->f, dst, src);
 }
 
 lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t *obs, uint16_t n,

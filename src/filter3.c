@@ -250,10 +250,9 @@ typedef struct {
     uint16_t n;
 } step_ctx_t;
 
-/* resampling's copy: the rotation, the variant's used part of x and P, the landmark table */
-static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
+/* resampling's copy (internal3.h) */
+void lslam3_particle_copy(lslam3_filter_t *f, uint16_t dst, uint16_t src)
 {
-    lslam3_filter_t *f = ((const step_ctx_t *)ctx)->f;
     lslam3_particle_t *d = &f->particle[dst];
     const lslam3_particle_t *s = &f->particle[src];
     size_t nx;
@@ -268,6 +267,11 @@ static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
     memcpy(d->Cpe, s->Cpe, sizeof(d->Cpe));
     d->n_active = s->n_active;
     d->n_lm = s->n_lm;
+}
+
+static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
+{
+    lslam3_particle_copy(((const step_ctx_t *)ctx)->f, dst, src);
 }
 
 /* the check after a particle's scan (every exit of it, a fault's too): the rotation and the
@@ -489,7 +493,7 @@ uint16_t lslam3_active_count(const lslam3_filter_t *f, uint16_t particle)
     return valid(f, particle) ? f->particle[particle].n_active : 0u;
 }
 
-lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
+lslam_status_t lslam3_landmark_get(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
                                uint32_t *id)
 {
     if (!valid(f, particle) || i >= f->particle[particle].n_lm) {
@@ -519,7 +523,7 @@ lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint
     return LSLAM_OK;
 }
 
-lslam_status_t lslam3_particle(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9])
+lslam_status_t lslam3_particle_pose(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9])
 {
     if (!valid(f, particle)) {
         return LSLAM_ERR_ARG;

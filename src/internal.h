@@ -60,6 +60,10 @@ struct lslam_variant {
  * themselves between scans (white-box tests). */
 void lslam_flush_motion(lslam_filter_t *f);
 
+/* resampling's copy of particle src into dst (dst != src): the used part of its state, whatever
+ * either holds beyond it, and its record of the last scan's observations. O(n^2) dense, O(L) */
+void lslam_particle_copy(lslam_filter_t *f, uint16_t dst, uint16_t src);
+
 extern const lslam_variant_t lslam_variant_lslam;
 extern const lslam_variant_t lslam_variant_lslam_exact;
 extern const lslam_variant_t lslam_variant_lslam_paper; /* motion == NULL when not built */

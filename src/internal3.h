@@ -86,6 +86,11 @@ void lslam3_gauss_motion(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, fl
  * covariance in Q (packed); the caller adds Q or a draw of it, then turns pt->R by w */
 void lslam3_sampled_step(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, float Q[6], float w[3]);
 /* [a]x */
+/* resampling's copy of particle src into dst (dst != src): the rotation, the variant's used part
+ * of x and P (dst's larger or smaller set left behind unread), the landmark table, the rotation
+ * proposal's deviation. O(n^2) dense, O(L) */
+void lslam3_particle_copy(lslam3_filter_t *f, uint16_t dst, uint16_t src);
+
 void lslam3_skew(const float a[3], float K[9]);
 
 /* ---- assoc3.c: the scan's association and the landmark table ----------------------------- */

@@ -7,7 +7,7 @@
 /* the std of the second control: the steering's for a car, the yaw rate's for the rate model */
 static inline float lslam_sigma_u1(const lslam_params_t *prm)
 {
-    return prm->car.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
+    return prm->vehicle.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
 }
 
 /* one control hypothesis: (v, u1) plus white noise of the parameters' std, a car's steering
@@ -18,7 +18,7 @@ static inline void lslam_sample_control(const lslam_params_t *prm, lslam_rng_t *
     const float ns = lslam_rng_normal(rng);
     *vo = v + prm->sigma_v_mps * nv;
     float st = s + lslam_sigma_u1(prm) * ns;
-    if (prm->car.motion == LSLAM_MOTION_RATE) {
+    if (prm->vehicle.motion == LSLAM_MOTION_RATE) {
         *so = st;
         return;
     }

@@ -30,7 +30,7 @@ static inline void bicycle_params(lslam_params_t *p, lslam_filter_kind_t k, uint
 {
     lslam_params_default(p, k);
     p->n_particles = n;
-    p->car = lslam_car_bicycle(4.0f);
+    p->vehicle = lslam_car_bicycle(4.0f);
     p->sigma_v_mps = 0.3f;
     p->sigma_steer_rad = 0.02f;
     p->sigma_range_m = 0.1f;

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng mat model model3 rate filter filter3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
+UNIT_TESTS := rng mat model model3 rate filter filter3 dense3 fastslam3 assoc3 motion3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -58,7 +58,7 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g -DLSLAM_CHECKED
-ASAN_TESTS := filter filter3 assoc resample fastslam2 detect tiny
+ASAN_TESTS := filter filter3 dense3 fastslam3 assoc3 motion3 assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
 
@@ -129,26 +129,50 @@ $(BUILD)/test/test_weights: $(BUILD)/test/obj/test_weights.o $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $< -Wl,--wrap=lslam_pf_normalise $(LIB) $(CMOCKA_LIBS) -lm -o $@
 
-TEST_BINS := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny $(BUILD)/test/test_build $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees $(ASAN_BINS)
+# make test: what a newcomer runs after the set-up command, in minutes - the unit-test programs
+# (the exact oracles and the Monte Carlo consistency among them), the tiny-capacity and
+# other-capacity builds, the layering, the mutation list's check, the ports against their
+# independent implementations, LCM live in a network namespace, the install, the datasets'
+# recipe, the end-to-end runs with their goldens, the command line's refusals, the quoted sizes.
+# make check: the long checks CI runs beside it - the unit tests and the tool again under the
+# sanitizers, the fuzzers, the firmware images on the emulated Cortex-M4F, real SocketCAN in a
+# VM, valgrind, the soak, then the mutation audit (make mutants).
+TEST_BINS  := $(UNIT_BINS) $(BUILD)/test/test_weights $(BUILD)/test/test_gpio $(BUILD)/test/test_tiny \
+              $(BUILD)/test/test_build $(BUILD)/test/test_oracle $(BUILD)/test/test_oracle3 $(BUILD)/test/test_nees
+TEST_SH    := test/deps.sh test/mutants_check.sh test/can.sh test/live.sh test/install.sh test/datasets.sh test/e2e.sh \
+              test/cli.sh test/figures.sh
+CHECK_SH   := test/tool_asan.sh test/fuzz.sh test/firmware.sh test/vcan.sh test/memcheck.sh test/soak.sh
 
 # make test builds what the tests need (test-build) with a job per core (TEST_JOBS) unless make
 # was given -j itself, then runs the tests one after the other (the viewer's tests read the
-# message types' Python code: make demo and make test, the README's path, do not build all)
+# message types' Python code: make demo and make test, the README's path, do not build all);
+# make check likewise (check-build)
 TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-test-build: $(LIB) $(BIN) $(TEST_BINS) $(ASAN_BIN) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count \
-            $(BUILD)/test/vcan_check $(LCMGEN_PY_STAMP)
-# (a sub-make only when test is the one goal: beside other goals it would build their files at
+test-build: $(LIB) $(BIN) $(TEST_BINS) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count $(LCMGEN_PY_STAMP)
+check-build: $(ASAN_BINS) $(ASAN_BIN) $(BUILD)/test/vcan_check
+# (a sub-make only when the goal is alone: beside other goals it would build their files at
 # the same time as the make above it)
+JOBS_FLAG = $(if $(filter -j%,$(MAKEFLAGS)),,-j$(TEST_JOBS))
 ifeq ($(MAKECMDGOALS),test)
-TEST_PREBUILD = @$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(TEST_JOBS)) test-build
+TEST_PREBUILD = @$(MAKE) --no-print-directory $(JOBS_FLAG) test-build
 else
 TEST_PREBUILD =
 test: test-build
 endif
+ifeq ($(MAKECMDGOALS),check)
+CHECK_PREBUILD = @$(MAKE) --no-print-directory $(JOBS_FLAG) test-build check-build
+else
+CHECK_PREBUILD =
+check: test-build check-build
+endif
 test:
 	$(TEST_PREBUILD)
-	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) test/deps.sh test/mutants_check.sh test/can.sh test/fuzz.sh test/live.sh test/vcan.sh test/firmware.sh test/memcheck.sh test/soak.sh test/install.sh test/datasets.sh test/e2e.sh test/cli.sh test/figures.sh \
-	    test/tool_asan.sh
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(TEST_BINS) $(TEST_SH)
+check:
+	$(CHECK_PREBUILD)
+	LSLAM_DATA=$(LSLAM_DATA) BUILD=$(BUILD) sh test/run_tests.sh $(ASAN_BINS) $(CHECK_SH)
+	$(MAKE) --no-print-directory mutants
+.PHONY: check check-build
 
 # regenerate the golden trajectories of test/e2e.sh (only when a change is meant to move them)
 golden: $(BIN)

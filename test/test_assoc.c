@@ -7,6 +7,7 @@
 
 #include <cmocka.h>
 
+#include "assoc_core.h"
 #include "helpers.h"
 #include "internal.h"
 
@@ -241,10 +242,153 @@ static void known_ids_are_each_particles_own(void **state)
     assert_int_equal(b->lm[b7].id, 7u);
 }
 
+#if LSLAM_WITH_PAPER
+static uint64_t g_seed = 0x2545f4914f6cdd1dull;
+
+static double unif(void)
+{
+    g_seed ^= g_seed << 13;
+    g_seed ^= g_seed >> 7;
+    g_seed ^= g_seed << 17;
+    return ((double)(g_seed >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static double gauss(void)
+{
+    return sqrt(-2.0 * log(unif())) * cos(6.283185307179586 * unif());
+}
+
+/* lslam-paper's statistics over random states: each landmark's 4-state filter [p; theta] with a
+ * random joint covariance - Cov(p, theta) asymmetric (Cov(p_x, theta_y) != Cov(p_y, theta_x)) -
+ * and a random heading; one range-bearing observation at a chosen Mahalanobis distance. The
+ * reference (double): y = z - (theta - p), S = P_pp + P_tt - C - C^T + G diag(sd^2, d^2 sb^2)
+ * G^T; the filter's min d2, log-likelihood and decision (match / ignored / new) against it */
+static void paper_distance_is_its_four_state_gaussian(void **state)
+{
+    (void)state;
+    const float gate = 5.99f, nw = 9.21f;
+    int agree = 0, decided = 0, counts[3] = {0, 0, 0};
+    double worst = 0, asym = 0;
+    for (int draw = 0; draw < 300; draw++) {
+        lslam_filter_t *f = g_f;
+        memset(f, 0, sizeof(*f));
+        lslam_params_t p;
+        bicycle_params(&p, LSLAM_FILTER_LSLAM_PAPER, 1);
+        p.gate_chi2 = gate;
+        p.new_chi2 = nw;
+        p.search_radius_m = 50.0f;
+        p.max_range_m = 100.0f;
+        const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+        assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+        const lslam_obs_t o0 = {5.0f, 0.2f, LSLAM_ID_UNKNOWN};
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        assert_int_equal(lslam_observe(f, 0, &o0, 1, NULL), LSLAM_OK);
+        assert_int_equal(lslam_control(f, 100000, 0.0f, 0.0f), LSLAM_OK);
+        lslam_flush_motion(f);
+        lslam_particle_t *pt = &f->particle[0];
+        assert_int_equal(pt->n_lm, 1);
+        /* the random state: (p, theta) jointly, the heading, the running sums */
+        double A[16], Sg[16];
+        for (int i = 0; i < 16; i++) A[i] = 0.4 * gauss();
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) {
+                double v = 0;
+                for (int k = 0; k < 4; k++) v += A[4 * i + k] * A[4 * j + k];
+                Sg[4 * i + j] = v / 4 + (i == j ? 0.01 : 0.0);
+            }
+        const double pos[2] = {10.0 * gauss(), 10.0 * gauss()};
+        const double phi = 3.0 * (2.0 * unif() - 1.0);
+        const double m[2] = {pos[0] + 8.0 * gauss(), pos[1] + 8.0 * gauss()};
+        pt->pose[0] = (float)pos[0];
+        pt->pose[1] = (float)pos[1];
+        pt->pose[2] = (float)phi;
+        pt->cum_u[0] = (float)gauss();
+        pt->cum_u[1] = (float)gauss();
+        pt->cum_q[0] = 0.01f;
+        pt->cum_q[1] = 0.002f;
+        pt->cum_q[2] = 0.02f;
+        lslam_landmark_t *lm = &pt->lm[0];
+        lslam_paper_lm_t *e = &pt->plm[0];
+        lm->m[0] = (float)m[0];
+        lm->m[1] = (float)m[1];
+        lm->P[0] = (float)Sg[10];
+        lm->P[1] = (float)Sg[11];
+        lm->P[2] = (float)Sg[15];
+        e->p[0] = (float)pos[0] - pt->cum_u[0];
+        e->p[1] = (float)pos[1] - pt->cum_u[1];
+        e->Ppp[0] = (float)Sg[0] - pt->cum_q[0];
+        e->Ppp[1] = (float)Sg[1] - pt->cum_q[1];
+        e->Ppp[2] = (float)Sg[5] - pt->cum_q[2];
+        e->Ppt[0] = (float)Sg[2];
+        e->Ppt[1] = (float)Sg[3];
+        e->Ppt[2] = (float)Sg[6];
+        e->Ppt[3] = (float)Sg[7];
+        lslam_grid_move(f, pt, 0, lm->m[0], lm->m[1]);
+        asym = fmax(asym, fabs(Sg[3] - Sg[6]) / sqrt(Sg[0] * Sg[10]));
+        /* the state as the filter holds it */
+        const double pn[2] = {(double)(e->p[0] + pt->cum_u[0]), (double)(e->p[1] + pt->cum_u[1])};
+        const double Pp[3] = {(double)(e->Ppp[0] + pt->cum_q[0]), (double)(e->Ppp[1] + pt->cum_q[1]),
+                              (double)(e->Ppp[2] + pt->cum_q[2])};
+        const double C[4] = {(double)e->Ppt[0], (double)e->Ppt[1], (double)e->Ppt[2], (double)e->Ppt[3]};
+        const double Pt[3] = {(double)lm->P[0], (double)lm->P[1], (double)lm->P[2]};
+        const double mm[2] = {(double)lm->m[0], (double)lm->m[1]};
+        const double ph = (double)pt->pose[2];
+        /* the observation at a chosen distance: the robot-landmark part of S first */
+        const double d0 = hypot(mm[0] - pn[0], mm[1] - pn[1]);
+        const double sd = (double)p.sigma_range_m, sb = (double)p.sigma_bearing_rad;
+        double S[3] = {Pp[0] + Pt[0] - 2 * C[0], Pp[1] + Pt[1] - C[1] - C[2], Pp[2] + Pt[2] - 2 * C[3]};
+        {
+            const double al = atan2(mm[1] - pn[1], mm[0] - pn[0]), c = cos(al), s = sin(al);
+            const double vd = sd * sd, vt = d0 * d0 * sb * sb;
+            const double Sd[3] = {S[0] + vd * c * c + vt * s * s, S[1] + (vd - vt) * c * s, S[2] + vd * s * s + vt * c * c};
+            const double l0 = sqrt(Sd[0]), l1 = Sd[1] / l0, l2 = sqrt(Sd[2] - l1 * l1);
+            const double a = 6.283185307179586 * unif(), r = 3.6 * unif();
+            const double u0 = r * cos(a), u1 = r * sin(a);
+            const double w[2] = {mm[0] - pn[0] + l0 * u0, mm[1] - pn[1] + l1 * u0 + l2 * u1};
+            lslam_obs_t o = {(float)hypot(w[0], w[1]), (float)remainder(atan2(w[1], w[0]) - ph, 6.283185307179586),
+                             LSLAM_ID_UNKNOWN};
+            const double d = (double)o.range_m, al2 = ph + (double)o.bearing_rad, c2 = cos(al2), s2 = sin(al2);
+            const double vt2 = d * d * sb * sb;
+            S[0] += vd * c2 * c2 + vt2 * s2 * s2;
+            S[1] += (vd - vt2) * c2 * s2;
+            S[2] += vd * s2 * s2 + vt2 * c2 * c2;
+            const double y[2] = {d * c2 - (mm[0] - pn[0]), d * s2 - (mm[1] - pn[1])};
+            const double det = S[0] * S[2] - S[1] * S[1];
+            const double d2 = (S[2] * y[0] * y[0] - 2 * S[1] * y[0] * y[1] + S[0] * y[1] * y[1]) / det;
+            const double ll = -0.5 * d2 - 0.5 * log(det) - log(6.283185307179586);
+            assert_int_equal(lslam_observe(f, 100000, &o, 1, NULL), LSLAM_OK);
+            const lslam_assoc_t *as = &f->scratch.as;
+            const int want = d2 < gate ? LSLAM_DEC_MATCH : d2 <= nw ? LSLAM_DEC_IGNORE : LSLAM_DEC_NEW;
+            counts[want == LSLAM_DEC_MATCH ? 0 : want == LSLAM_DEC_IGNORE ? 1 : 2]++;
+            if (fabs(d2 - gate) > 1e-3 * gate && fabs(d2 - nw) > 1e-3 * nw) {
+                decided++;
+                agree += as->decision[0] == want;
+            }
+            assert_true(isfinite((double)as->min_d2[0]));
+            worst = fmax(worst, fabs((double)as->min_d2[0] - d2) / (d2 + 1e-2));
+            if (want == LSLAM_DEC_MATCH) {
+                assert_true(as->n_pair == 1);
+                worst = fmax(worst, fabs((double)as->pair[0].ll - ll) / (fabs(ll) + 1.0));
+            }
+        }
+    }
+    print_message("  300 draws (%d match, %d ignored, %d new), decisions %d of %d, worst relative error %.2e, "
+                  "|C_xy - C_yx| / sqrt(P_xx T_xx) up to %.2f\n",
+                  counts[0], counts[1], counts[2], agree, decided, worst, asym);
+    assert_int_equal(agree, decided);
+    assert_true(counts[0] > 100 && counts[1] > 15 && counts[2] > 30);
+    assert_true(worst < 5e-4);
+    assert_true(asym > 0.3);
+}
+#endif
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(index_matches_brute_force),
+#if LSLAM_WITH_PAPER
+        cmocka_unit_test(paper_distance_is_its_four_state_gaussian),
+#endif
         cmocka_unit_test(likelier_landmark_wins_and_claims_are_exclusive),
         cmocka_unit_test(gate_ignore_band_and_new),
         cmocka_unit_test(candidates_are_the_nearest_in_order),

@@ -22,8 +22,8 @@ static void shipped_files_load(void **state)
     double fit = 0.0;
     char err[512] = "";
     assert_int_equal(conf_dataset("victoria-park", &m, &fit, err, sizeof(err)), 0);
-    const lslam_car_t acfr = lslam_car_acfr();
-    assert_memory_equal(&m.car, &acfr, sizeof(acfr)); /* the vehicle file is the core's ACFR car */
+    const lslam_vehicle_t acfr = lslam_car_acfr();
+    assert_memory_equal(&m.vehicle, &acfr, sizeof(acfr)); /* the vehicle file is the core's ACFR car */
     assert_float_equal(m.sigma_v, 0.5, 0);
     assert_float_equal(m.sigma_steer, 5.0 * M_PI / 180.0, 1e-15);
     assert_float_equal(m.max_range, 40.0, 0);
@@ -141,7 +141,7 @@ static void bad_files_name_file_and_line(void **state)
                                   "sigma_bearing_deg = 3\nmax_range_m = 40\nfov_deg = 180\ngate_chi2 = 9.21\nnew_chi2 = 30\n"
                                   "start_fit_m = 30\n");
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
-    assert_true(m.car.L_m == 2.5f && m.car.H_m == 0.5f && m.car.a_m == 3.0f && m.car.b_m == 0.25f);
+    assert_true(m.vehicle.L_m == 2.5f && m.vehicle.H_m == 0.5f && m.vehicle.a_m == 3.0f && m.vehicle.b_m == 0.25f);
     expect_error("vehicle = v\nwheelbase_m = 2.5\n", "t.conf:2: the vehicle is given twice: by name (line 1) and inline");
     expect_error("wheelbase_m = 2.5\ndetector = trees\n", "t.conf: 'encoder_offset_m' is missing");
     unsetenv("LSLAM_CONFIG_DIR");
@@ -224,8 +224,8 @@ static void drive_settings_round_trip(void **state)
     (void)state;
     log_meta_t m;
     memset(&m, 0, sizeof(m));
-    m.car = lslam_car_acfr();
-    m.car.L_m = 2.7182817f;
+    m.vehicle = lslam_car_acfr();
+    m.vehicle.L_m = 2.7182817f;
     m.sigma_v = 0.1 + 0.2; /* 0.30000000000000004: 17 digits to read back */
     m.sigma_steer = 0.0314159;
     m.sigma_range = 0.2;
@@ -250,7 +250,7 @@ static void drive_settings_round_trip(void **state)
     char err[512] = "";
     if (conf_live_text("drive", text, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s\n%s", err, text);
     free(text);
-    assert_memory_equal(&lc.meta.car, &m.car, sizeof(m.car));
+    assert_memory_equal(&lc.meta.vehicle, &m.vehicle, sizeof(m.vehicle));
     /* the values written without a unit's conversion read back to the same double */
     assert_true(lc.meta.sigma_v == m.sigma_v && lc.meta.sigma_range == m.sigma_range);
     assert_true(lc.meta.max_range == m.max_range && lc.start[0] == start[0] && lc.start[1] == start[1]);

@@ -33,7 +33,7 @@ static void a_refused_parameter_is_named(void **state)
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
     assert_null(why.field);
-    p.car.L_m = 0.05f;
+    p.vehicle.L_m = 0.05f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
     assert_string_equal(why.field, "car.L_m");
     assert_float_equal(why.value, 0.05f, 0.0f);
@@ -45,12 +45,12 @@ static void a_refused_parameter_is_named(void **state)
     assert_string_equal(why.field, "new_chi2");
     assert_float_equal(why.min, p.gate_chi2, 0.0f);
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
-    p.car.H_m = 3.9f;
+    p.vehicle.H_m = 3.9f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
     assert_string_equal(why.field, "car.H_m");
     assert_non_null(why.note);
     assert_true(why.max > 0.0f && why.max < 3.9f && why.max_open == 1);
-    p.car.H_m = 0.99f * why.max; /* just inside the bound it states */
+    p.vehicle.H_m = 0.99f * why.max; /* just inside the bound it states */
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
     p.n_particles = LSLAM_MAX_PARTICLES + 1;
@@ -78,9 +78,9 @@ static void bad_parameters_are_refused(void **state)
     EXPECT_CONFIG(p.n_particles = 0);
     EXPECT_CONFIG(p.n_particles = LSLAM_MAX_PARTICLES + 1);
     EXPECT_CONFIG(p.kind = (lslam_filter_kind_t)9);
-    EXPECT_CONFIG(p.car.L_m = 0.0f);
-    EXPECT_CONFIG(p.car.L_m = NAN);
-    EXPECT_CONFIG(p.car.H_m = 3.9f); /* 1 - tan(s) H / L reaches zero inside the steering range */
+    EXPECT_CONFIG(p.vehicle.L_m = 0.0f);
+    EXPECT_CONFIG(p.vehicle.L_m = NAN);
+    EXPECT_CONFIG(p.vehicle.H_m = 3.9f); /* 1 - tan(s) H / L reaches zero inside the steering range */
     EXPECT_CONFIG(p.sigma_v_mps = -1.0f);
     EXPECT_CONFIG(p.sigma_steer_rad = INFINITY);
     EXPECT_CONFIG(p.sigma_range_m = 0.0f);
@@ -400,6 +400,131 @@ static void every_variant_runs(void **state)
         assert_int_equal(f->cnt.numeric_faults, 0);
         assert_int_equal(f->cnt.scans, 26);
         assert_int_equal(f->cnt.new_landmarks, 30); /* each particle starts each landmark once */
+    }
+}
+
+/* a copy between particles whose sets differ in size behaves as its source (as test_filter3's):
+ * particle 1 is given what particle 0 held at an early scan, then at a later scan one is copied
+ * over the other by resampling's copy, small over large and large over small. The reference
+ * copies the whole particle and fills everything past the source's used part (dense rows and
+ * columns, landmark records, slots, tentative list, lslam-paper's records) with NaN and 0xff:
+ * the two filters must go on bit for bit */
+enum { PC_EARLY = 3, PC_AT = 33, PC_SCANS = 60 };
+
+static void planar_poison_past_used(const lslam_filter_t *f, lslam_particle_t *d)
+{
+    const size_t n = 2u + 2u * d->n_active, st = f->dense_stride;
+    for (size_t i = n; i < LSLAM_DENSE_DIM; i++) d->x[i] = NAN;
+    for (size_t r = 0; r < st; r++) {
+        for (size_t c = r; c < st; c++) {
+            if (c >= n) d->P[packed_index(st, r, c)] = NAN;
+        }
+    }
+    memset(&d->lm[d->n_lm], 0xff, (LSLAM_MAX_LANDMARKS - d->n_lm) * sizeof(d->lm[0]));
+    memset(&d->slot_lm[d->n_active], 0xff, (LSLAM_MAX_ACTIVE - d->n_active) * sizeof(d->slot_lm[0]));
+    memset(&d->tent[d->n_tent], 0xff, (LSLAM_MAX_TENTATIVE - d->n_tent) * sizeof(d->tent[0]));
+#if LSLAM_WITH_PAPER
+    memset(&d->plm[d->n_lm], 0xff, (LSLAM_MAX_LANDMARKS - d->n_lm) * sizeof(d->plm[0]));
+#endif
+}
+
+/* a lane of posts every 4 m on both sides; 2 m/s, a scan every 0.2 s, range 12 m */
+static void lane_drive(lslam_filter_t *f, int reference, int small_first, float est[PC_SCANS][3], uint16_t sz[6])
+{
+    static lslam_particle_t early;
+    double pose[3] = {0.0, 0.0, 0.0};
+    for (int s = 0; s < PC_SCANS; s++) {
+        for (int c = 0; c < 4; c++) {
+            const int64_t t = ((int64_t)s * 4 + c) * 50000;
+            assert_int_equal(lslam_control(f, t, 2.0f, 0.01f * sinf(0.3f * (float)s)), LSLAM_OK);
+            pose[0] += 0.1;
+        }
+        lslam_obs_t o[LSLAM_MAX_OBS];
+        uint16_t n = 0;
+        for (int j = 0; j < 40 && n < LSLAM_MAX_OBS; j++) {
+            const double lx = 4.0 * (j / 2), ly = j % 2 ? 5.0 : -5.0;
+            if (hypot(lx - pose[0], ly - pose[1]) > 12.0) continue;
+            o[n] = obs_of(pose, lx, ly, f->prm.known_association ? (uint32_t)j : LSLAM_ID_UNKNOWN);
+            o[n].range_m += 0.05f * sinf((float)(7 * s + 3 * j)); /* uneven errors: unequal weights */
+            n++;
+        }
+        assert_int_equal(lslam_observe(f, ((int64_t)s * 4 + 4) * 50000, o, n, NULL), LSLAM_OK);
+        if (s == PC_EARLY) early = f->particle[0];
+        if (s == PC_AT) {
+            f->particle[1] = early;
+            const uint16_t dst = small_first ? 0 : 1, src = small_first ? 1 : 0;
+            sz[0] = f->particle[dst].n_active;
+            sz[1] = f->particle[dst].n_lm;
+            sz[2] = f->particle[dst].n_tent;
+            sz[3] = f->particle[src].n_active;
+            sz[4] = f->particle[src].n_lm;
+            sz[5] = f->particle[src].n_tent;
+            if (reference) {
+                f->particle[dst] = f->particle[src];
+                memcpy(f->obs_lm[dst], f->obs_lm[src], sizeof(f->obs_lm[0][0]) * f->n_last_obs);
+                planar_poison_past_used(f, &f->particle[dst]);
+            } else {
+                lslam_particle_copy(f, dst, src);
+            }
+        }
+        lslam_pose_t e;
+        float cov[3];
+        assert_int_equal(lslam_estimate(f, &e, cov), LSLAM_OK);
+        est[s][0] = e.x_m;
+        est[s][1] = e.y_m;
+        est[s][2] = e.phi_rad;
+    }
+}
+
+static void copies_between_particles_of_different_sizes(void **state)
+{
+    (void)state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        for (int mode = 0; mode < 3; mode++) { /* known; unknown; unknown with tentatives and 3 slots */
+            for (int small_first = 0; small_first <= 1; small_first++) {
+                lslam_filter_t *f[2];
+                float est[2][PC_SCANS][3];
+                uint16_t sz[2][6];
+                for (int r = 0; r < 2; r++) {
+                    lslam_params_t p;
+                    bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+                    p.max_range_m = 12.5f;
+                    p.known_association = mode == 0;
+                    if (mode == 2) {
+                        p.promote_hits = 3;
+                        p.delete_misses = 5;
+                        if (k == LSLAM_FILTER_LSLAM) p.active_slots = 3;
+                    }
+                    f[r] = new_filter();
+                    assert_int_equal(lslam_init(f[r], &p, &k_start, 23), LSLAM_OK);
+                    lane_drive(f[r], r, small_first, est[r], sz[r]);
+                }
+                print_message("  %s, %s, %s: dst %u active / %u landmarks / %u tentative, src %u / %u / %u\n",
+                              lslam_filter_name((lslam_filter_kind_t)k), mode == 0 ? "known" : mode == 1 ? "unknown" : "tentative",
+                              small_first ? "small over large" : "large over small", sz[0][0], sz[0][1], sz[0][2], sz[0][3],
+                              sz[0][4], sz[0][5]);
+                assert_true(sz[0][small_first ? 4 : 1] < sz[0][small_first ? 1 : 4]);
+                for (int s = 0; s < PC_SCANS; s++) {
+                    if (memcmp(est[0][s], est[1][s], sizeof(est[0][s])) != 0) {
+                        print_message("  scan %d differs: %g %g / %g %g\n", s, (double)est[0][s][0], (double)est[0][s][1],
+                                      (double)est[1][s][0], (double)est[1][s][1]);
+                        fail();
+                    }
+                }
+                for (int i = 0; i < 2; i++) {
+                    const lslam_particle_t *a = &f[0]->particle[i], *b = &f[1]->particle[i];
+                    assert_int_equal(a->n_lm, b->n_lm);
+                    assert_int_equal(a->n_active, b->n_active);
+                    assert_int_equal(a->n_tent, b->n_tent);
+                    assert_memory_equal(a->pose, b->pose, sizeof(a->pose));
+                    assert_memory_equal(a->lm, b->lm, a->n_lm * sizeof(a->lm[0]));
+                    assert_memory_equal(a->tent, b->tent, a->n_tent * sizeof(a->tent[0]));
+                }
+                assert_true(isfinite(est[1][PC_SCANS - 1][0]));
+                free(f[0]);
+                free(f[1]);
+            }
+        }
     }
 }
 
@@ -929,6 +1054,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(sampled_association_tries_both_landmarks, setup, teardown),
         cmocka_unit_test_setup_teardown(sampled_association_conditions_the_heading_deviation, setup, teardown),
         cmocka_unit_test(names_round_trip),
+        cmocka_unit_test(copies_between_particles_of_different_sizes),
     };
     return cmocka_run_group_tests_name("filter", tests, NULL, NULL);
 }

@@ -335,7 +335,7 @@ static void replay_says_what_it_could_not_use(void **state)
     char source[64];
     assert_int_equal(replay_find_drive(lcm, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), 1);
     assert_string_equal(source, "sim");
-    assert_true((float)lc.meta.sigma_range == (float)g.meta.sigma_range && lc.meta.car.L_m == g.meta.car.L_m);
+    assert_true((float)lc.meta.sigma_range == (float)g.meta.sigma_range && lc.meta.vehicle.L_m == g.meta.vehicle.L_m);
     assert_true((float)lc.start[2] == (float)g.meta.start_phi);
     assert_int_equal(replay_find_drive(can, "LSLAM_DRIVE", &lc, source, sizeof(source), err, sizeof(err)), -1);
     assert_non_null(strstr(err, "r.log: not an LCM event log"));

@@ -51,7 +51,7 @@ static void round_trip(void **state)
         assert_true(a.obs[i].range_m == b.obs[i].range_m && a.obs[i].bearing_rad == b.obs[i].bearing_rad);
         assert_int_equal(a.obs[i].id, b.obs[i].id);
     }
-    assert_true(b.meta.car.L_m == a.meta.car.L_m && b.meta.sigma_v == a.meta.sigma_v);
+    assert_true(b.meta.vehicle.L_m == a.meta.vehicle.L_m && b.meta.sigma_v == a.meta.sigma_v);
     assert_string_equal(b.meta.scenario, "planar-paper");
     log_free(&a);
     log_free(&b);
@@ -211,8 +211,8 @@ static void version_2_rate_odometry(void **state)
     }
     fclose(fp);
     assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
-    assert_int_equal(b.meta.car.motion, LSLAM_MOTION_RATE);
-    assert_true(b.meta.car.a_m == a.meta.car.a_m && b.meta.car.b_m == a.meta.car.b_m);
+    assert_int_equal(b.meta.vehicle.motion, LSLAM_MOTION_RATE);
+    assert_true(b.meta.vehicle.a_m == a.meta.vehicle.a_m && b.meta.vehicle.b_m == a.meta.vehicle.b_m);
     assert_int_equal(a.n_ev, b.n_ev);
     for (size_t i = 0; i < a.n_ev; i++) {
         assert_int_equal(a.ev[i].kind, b.ev[i].kind);
@@ -253,8 +253,8 @@ static void version_2_rate_odometry(void **state)
         fprintf(fp, "# lslam-log %d\n# car 2.5 0.1 0.2 0.3\nC 0 1 0.1\nO 5 1 3 0.2 -\n", v);
         fclose(fp);
         assert_int_equal(log_read_dir(&b, path, err, sizeof(err)), 0);
-        assert_int_equal(b.meta.car.motion, LSLAM_MOTION_CAR);
-        assert_true(b.meta.car.L_m == 2.5f && b.n_ev == 2 && b.ev[0].u1 == 0.1f);
+        assert_int_equal(b.meta.vehicle.motion, LSLAM_MOTION_CAR);
+        assert_true(b.meta.vehicle.L_m == 2.5f && b.n_ev == 2 && b.ev[0].u1 == 0.1f);
         log_free(&b);
     }
 }

@@ -22,7 +22,7 @@
 static void rates_match_equation_1(void **state)
 {
     (void)state;
-    const lslam_car_t c = lslam_car_acfr();
+    const lslam_vehicle_t c = lslam_car_acfr();
     const float phi = 0.7f, s = 0.2f;
     float g[2], w;
     assert_int_equal(lslam_car_rates(&c, phi, s, g, &w, NULL), LSLAM_OK);
@@ -39,7 +39,7 @@ static void rates_match_equation_1(void **state)
 static void derivatives_match_finite_differences(void **state)
 {
     (void)state;
-    const lslam_car_t cars[2] = {lslam_car_acfr(), lslam_car_bicycle(4.0f)};
+    const lslam_vehicle_t cars[2] = {lslam_car_acfr(), lslam_car_bicycle(4.0f)};
     for (int k = 0; k < 2; k++) {
         for (float phi = -3.0f; phi < 3.1f; phi += 0.9f) {
             for (float s = -0.5f; s < 0.51f; s += 0.25f) {
@@ -63,7 +63,7 @@ static void derivatives_match_finite_differences(void **state)
 static void bicycle_moves_along_heading(void **state)
 {
     (void)state;
-    const lslam_car_t c = lslam_car_bicycle(4.0f);
+    const lslam_vehicle_t c = lslam_car_bicycle(4.0f);
     float g[2], w;
     lslam_car_rates(&c, 1.0f, 0.3f, g, &w, NULL);
     assert_float_equal(g[0], cosf(1.0f), 1e-6);
@@ -74,11 +74,11 @@ static void bicycle_moves_along_heading(void **state)
 static void steering_out_of_range_is_rejected(void **state)
 {
     (void)state;
-    const lslam_car_t c = lslam_car_acfr();
+    const lslam_vehicle_t c = lslam_car_acfr();
     float g[2], w;
     assert_int_equal(lslam_car_rates(&c, 0.0f, 1.3f, g, &w, NULL), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam_car_rates(&c, 0.0f, NAN, g, &w, NULL), LSLAM_ERR_NUMERIC);
-    const lslam_car_t bad = {1.0f, 0.9f, 0.0f, 0.0f, LSLAM_MOTION_CAR}; /* 1 - tan(s) H / L hits zero at s = 0.84 */
+    const lslam_vehicle_t bad = {1.0f, 0.9f, 0.0f, 0.0f, LSLAM_MOTION_CAR}; /* 1 - tan(s) H / L hits zero at s = 0.84 */
     assert_int_equal(lslam_car_rates(&bad, 0.0f, 0.9f, g, &w, NULL), LSLAM_ERR_NUMERIC);
     /* every output is defined on an error (no motion): a caller that goes on reads zeros */
     float dg[5];
@@ -154,7 +154,7 @@ static void wrap_is_in_half_open_interval(void **state)
 }
 
 /* eq. 1 in double (the test's own), with derivatives by central differences */
-static void car_d(const lslam_car_t *c, double phi, double s, double g[2], double *w)
+static void car_d(const lslam_vehicle_t *c, double phi, double s, double g[2], double *w)
 {
     const double T = tan(s), den = 1.0 - T * c->H_m / c->L_m;
     const double A = c->a_m * sin(phi) + c->b_m * cos(phi), B = c->a_m * cos(phi) - c->b_m * sin(phi);
@@ -166,7 +166,7 @@ static void car_d(const lslam_car_t *c, double phi, double s, double g[2], doubl
 
 /* the rate model (v, omega) in double, the test's own: position rate v (cos, sin) + omega R'(phi)
  * (a, b), heading rate omega */
-static void rate_d(const lslam_car_t *c, double phi, double v, double om, double r[3])
+static void rate_d(const lslam_vehicle_t *c, double phi, double v, double om, double r[3])
 {
     r[0] = v * cos(phi) - om * (c->a_m * sin(phi) + c->b_m * cos(phi));
     r[1] = v * sin(phi) + om * (c->a_m * cos(phi) - c->b_m * sin(phi));
@@ -178,7 +178,7 @@ static void rate_d(const lslam_car_t *c, double phi, double v, double om, double
 static void rate_model_matches_its_equations(void **state)
 {
     (void)state;
-    const lslam_car_t c = lslam_vehicle_rate(0.3f, -0.1f);
+    const lslam_vehicle_t c = lslam_vehicle_rate(0.3f, -0.1f);
     for (float phi = -3.0f; phi < 3.1f; phi += 0.7f) {
         for (float om = -2.0f; om < 2.1f; om += 0.8f) {
             const float v = 1.3f;
@@ -203,7 +203,7 @@ static void rate_model_matches_its_equations(void **state)
             assert_float_equal(v * r.dg[4] + r.kw, (rp[2] - rm[2]) / (2 * h), 1e-4);
         }
     }
-    lslam_car_t bad = c;
+    lslam_vehicle_t bad = c;
     bad.motion = 7u;
     lslam_motion_rates_t r;
     memset(&r, 0x55, sizeof(r));
@@ -212,7 +212,7 @@ static void rate_model_matches_its_equations(void **state)
     assert_int_equal(lslam_motion_rates(&c, NAN, 0.1f, &r), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam_motion_rates(&c, 0.0f, INFINITY, &r), LSLAM_ERR_NUMERIC);
     /* the car's through the same call: lslam_car_rates and no per-u1 part */
-    const lslam_car_t car = lslam_car_acfr();
+    const lslam_vehicle_t car = lslam_car_acfr();
     float g[2], w, dg[5];
     lslam_car_rates(&car, 0.4f, 0.2f, g, &w, dg);
     assert_int_equal(lslam_motion_rates(&car, 0.4f, 0.2f, &r), LSLAM_OK);
@@ -228,8 +228,8 @@ static void rate_model_agrees_with_the_car(void **state)
 {
     (void)state;
     const float L = 2.5f, a = 1.2f, b = 0.3f;
-    const lslam_car_t car = {L, 0.0f, a, b, LSLAM_MOTION_CAR};
-    const lslam_car_t rob = lslam_vehicle_rate(a, b);
+    const lslam_vehicle_t car = {L, 0.0f, a, b, LSLAM_MOTION_CAR};
+    const lslam_vehicle_t rob = lslam_vehicle_rate(a, b);
     for (float phi = -2.5f; phi < 2.6f; phi += 1.1f) {
         for (float s = -0.4f; s < 0.41f; s += 0.2f) {
             const float v = 2.0f, om = v * tanf(s) / L;
@@ -254,8 +254,8 @@ static void rate_model_agrees_with_the_car(void **state)
         pc.sigma_steer_rad = 0.0f;
         pc.sigma_omega_rps = 0.0f;
         pr = pc;
-        pc.car = car;
-        pr.car = rob;
+        pc.vehicle = car;
+        pr.vehicle = rob;
         assert_int_equal(lslam_init(f, &pc, &start, 1), LSLAM_OK);
         assert_int_equal(lslam_init(h, &pr, &start, 1), LSLAM_OK);
         for (int k = 0; k <= 200; k++) {
@@ -287,7 +287,7 @@ static void rate_model_translation_given_the_heading(void **state)
     (void)state;
     lslam_params_t prm;
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
-    prm.car = lslam_vehicle_rate(0.5f, 0.2f);
+    prm.vehicle = lslam_vehicle_rate(0.5f, 0.2f);
     prm.sigma_v_mps = 0.3f;
     prm.sigma_omega_rps = 0.2f;
     prm.slip_m2ps = 0.0f;
@@ -298,7 +298,7 @@ static void rate_model_translation_given_the_heading(void **state)
             float u[2], Q[3];
             lslam_translation_given(&prm, phi, dt, v, om_meas, dt * om_true, external, u, Q);
             double want[3];
-            rate_d(&prm.car, phi, v, om_true, want);
+            rate_d(&prm.vehicle, phi, v, om_true, want);
             assert_float_equal(u[0], dt * want[0], 1e-6);
             assert_float_equal(u[1], dt * want[1], 1e-6);
             const double sv = (double)dt * prm.sigma_v_mps;
@@ -323,7 +323,7 @@ static void rate_model_turns_on_the_spot_and_reverses(void **state)
         lslam_params_default(&p, (lslam_filter_kind_t)kind);
         p.n_particles = 1;
         p.sigma_v_mps = p.sigma_omega_rps = 0.0f;
-        p.car = lslam_vehicle_rate(a, 0.0f);
+        p.vehicle = lslam_vehicle_rate(a, 0.0f);
         const lslam_pose_t start = {a, 0.0f, 0.0f}; /* the centre of rotation at the origin */
         assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
         /* a half turn on the spot at 1.5 rad/s (above the car's steering limit, in rad) */
@@ -364,13 +364,13 @@ static void rate_model_turns_on_the_spot_and_reverses(void **state)
     assert_true(e.phi_rad == 0.0f);
     /* parameters: a motion that does not exist; a rate robot needs no wheelbase */
     lslam_params_default(&p, LSLAM_FILTER_LSLAM);
-    p.car = lslam_vehicle_rate(0.1f, 0.0f);
+    p.vehicle = lslam_vehicle_rate(0.1f, 0.0f);
     lslam_param_error_t why;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
-    p.car.motion = 2u;
+    p.vehicle.motion = 2u;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
     assert_string_equal(why.field, "car.motion");
-    p.car.motion = LSLAM_MOTION_RATE;
+    p.vehicle.motion = LSLAM_MOTION_RATE;
     p.max_yaw_rate_rps = 0.0f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
     assert_string_equal(why.field, "max_yaw_rate_rps");
@@ -411,7 +411,7 @@ static void motion_spread_matches_the_linearised_model(void **state)
     const double Gm[3][3] = {{S[0], S[1], S[2]}, {S[1], S[3], S[4]}, {S[2], S[4], S[5]}};
     memcpy(G, Gm, sizeof(G));
     /* closed form of the heading variance (bicycle: w = tan(s) / L) */
-    const double T = tan(st), w = T / p.car.L_m, dw = (1 + T * T) / p.car.L_m;
+    const double T = tan(st), w = T / p.vehicle.L_m, dw = (1 + T * T) / p.vehicle.L_m;
     const double var_phi = steps * dt * dt * (w * w * p.sigma_v_mps * p.sigma_v_mps +
                                               (v * dw) * (v * dw) * p.sigma_steer_rad * p.sigma_steer_rad);
     assert_true(fabs(G[2][2] / var_phi - 1.0) < 0.02);
@@ -473,7 +473,7 @@ static void motion_spread_matches_the_linearised_model(void **state)
 
 /* the pose rate (x, y, phi) of either vehicle at controls (v, u1), in double (the test's own
  * equations: car_d, rate_d) */
-static void pose_rate_d(const lslam_car_t *c, double phi, double v, double u1, double r[3])
+static void pose_rate_d(const lslam_vehicle_t *c, double phi, double v, double u1, double r[3])
 {
     if (c->motion == LSLAM_MOTION_RATE) {
         rate_d(c, phi, v, u1, r);
@@ -487,7 +487,7 @@ static void pose_rate_d(const lslam_car_t *c, double phi, double v, double u1, d
 }
 
 /* the interval tests' noise (speed 0.5 m/s, steering 0.03 rad, yaw rate 0.08 rad/s, slip) */
-static lslam_params_t interval_params(lslam_car_t car)
+static lslam_params_t interval_params(lslam_vehicle_t car)
 {
     lslam_params_t prm;
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
@@ -495,7 +495,7 @@ static lslam_params_t interval_params(lslam_car_t car)
     prm.sigma_steer_rad = 0.03f;
     prm.sigma_omega_rps = 0.08f;
     prm.slip_m2ps = 0.01f;
-    prm.car = car;
+    prm.vehicle = car;
     return prm;
 }
 
@@ -509,7 +509,7 @@ static void proposal_interval_matches_an_ekf(void **state)
     (void)state;
     for (int veh = 0; veh < 2; veh++) {
         lslam_params_t prm = interval_params(veh == 1 ? lslam_vehicle_rate(0.3f, -0.1f) : lslam_car_acfr());
-        const lslam_car_t *c = &prm.car;
+        const lslam_vehicle_t *c = &prm.vehicle;
         const double su = veh == 1 ? prm.sigma_omega_rps : prm.sigma_steer_rad;
         float P[3] = {0.02f, 0.005f, 0.03f}, h[3] = {0.001f, 0.0f, 0.0f};
         double X[3][3] = {{P[0], P[1], 0}, {P[1], P[2], 0}, {0, 0, h[0]}}; /* [px, py, eta] */
@@ -618,7 +618,7 @@ static void conditioned_translation_is_unbiased(void **state)
     (void)state;
     lslam_params_t prm;
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
-    prm.car = lslam_car_bicycle(2.83f);
+    prm.vehicle = lslam_car_bicycle(2.83f);
     prm.sigma_v_mps = 0.7f;
     prm.sigma_steer_rad = 0.0174533f;
     lslam_rng_t r;
@@ -639,7 +639,7 @@ static void conditioned_translation_is_unbiased(void **state)
                     float vi, si;
                     lslam_sample_control(&prm, &copy, v, s0, &vi, &si);
                     float g[2], w;
-                    lslam_car_rates(&prm.car, phi, si, g, &w, NULL);
+                    lslam_car_rates(&prm.vehicle, phi, si, g, &w, NULL);
                     ut[0] = dt * vi * g[0];
                     ut[1] = dt * vi * g[1];
                     const float dphi = lslam_heading_motion(&prm, &r, phi, dt, v, s0, NULL, u, Q);
@@ -648,7 +648,7 @@ static void conditioned_translation_is_unbiased(void **state)
                     const float vm = v + prm.sigma_v_mps * lslam_rng_normal(&r);
                     const float sm = s0 + prm.sigma_steer_rad * lslam_rng_normal(&r);
                     float g[2], w;
-                    lslam_car_rates(&prm.car, phi, s0, g, &w, NULL);
+                    lslam_car_rates(&prm.vehicle, phi, s0, g, &w, NULL);
                     ut[0] = dt * v * g[0];
                     ut[1] = dt * v * g[1];
                     const float given = phi + dt * v * w;

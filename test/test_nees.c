@@ -166,7 +166,7 @@ static void check3(uint32_t variant, double *robot_out, double *lmk_out)
             }
             if (k < 20) continue; /* the airplane's position covariance is singular until it turns */
             float p[3], P[6];
-            assert_int_equal(lslam3_particle(f, 0, p, P, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_particle_pose(f, 0, p, P, NULL), LSLAM_OK);
             const double e[3] = {p[0] - d.p[k][0], p[1] - d.p[k][1], p[2] - d.p[k][2]};
             const double q = nees3(e, P);
             assert_false(isnan(q));
@@ -179,7 +179,7 @@ static void check3(uint32_t variant, double *robot_out, double *lmk_out)
         for (uint16_t l = 0; l < lslam3_landmark_count(f, 0); l++) {
             float m[3], P[6];
             uint32_t id;
-            assert_int_equal(lslam3_landmark(f, 0, l, m, P, &id), LSLAM_OK);
+            assert_int_equal(lslam3_landmark_get(f, 0, l, m, P, &id), LSLAM_OK);
             const double e[3] = {m[0] - d.lm[id - 1][0], m[1] - d.lm[id - 1][1], m[2] - d.lm[id - 1][2]};
             s += nees3(e, P);
             n++;

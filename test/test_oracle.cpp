@@ -215,7 +215,7 @@ struct Drive {
         std::vector<lslam_obs_t> obs;
     };
     std::vector<Ev> ev;
-    Car car{2.83, 0.76, 3.78, 0.5};
+    Car vehicle{2.83, 0.76, 3.78, 0.5};
     double sv = 0.7, ss = 0.0174533, sd = 0.1, sb = 0.0174533;
 };
 
@@ -227,7 +227,7 @@ void drive_step(Drive &d, lslam_rng_t &rng, int64_t &t, double &x, double &y, do
     const float sn = (float)(s + d.ss * lslam_rng_normal(&rng));
     d.ev.push_back({t, 'C', vn, sn, phi, {}});
     double g[2], w, dg[3];
-    rates(d.car, phi, s, g, w, dg);
+    rates(d.vehicle, phi, s, g, w, dg);
     x += dt * V * g[0];
     y += dt * V * g[1];
     phi = wrap(phi + dt * V * w);
@@ -257,7 +257,7 @@ Drive make_drive(uint64_t seed, double spacing = 6.0)
         const double lap = std::fmod(k * dt * V, 2 * 50.0 + 2 * M_PI * 10.0);
         const double s_true = (lap < 50.0 || (lap > 50.0 + M_PI * 10.0 && lap < 100.0 + M_PI * 10.0))
                                   ? 0.0
-                                  : std::atan(d.car.L / 10.0);
+                                  : std::atan(d.vehicle.L / 10.0);
         drive_step(d, rng, t, x, y, phi, V, s_true, dt);
         if ((k + 1) % 8 == 0) {
             Drive::Ev o{t, 'O', 0, 0, phi, {}};
@@ -280,7 +280,7 @@ lslam_params_t params_for(const Drive &d, lslam_filter_kind_t kind)
     lslam_params_t p;
     lslam_params_default(&p, kind);
     p.n_particles = 1;
-    p.car = {(float)d.car.L, (float)d.car.H, (float)d.car.a, (float)d.car.b, LSLAM_MOTION_CAR};
+    p.vehicle = {(float)d.vehicle.L, (float)d.vehicle.H, (float)d.vehicle.a, (float)d.vehicle.b, LSLAM_MOTION_CAR};
     p.sigma_v_mps = (float)d.sv;
     p.sigma_steer_rad = (float)d.ss;
     p.sigma_range_m = (float)d.sd;
@@ -408,10 +408,10 @@ Oracle run_both(const Drive &d, lslam_filter_t *f, const lslam_params_t &p, Run 
             if (run.aided) {
                 // the filter works in float: give the oracle the same heading increment it sees
                 const double dphi = wrap((double)(float)e.phi - (double)(float)phi_prev);
-                o.predict(d.car, (double)(float)phi_prev, dphi, v, s, dt, d.sv, d.ss, p.condition_translation != 0,
+                o.predict(d.vehicle, (double)(float)phi_prev, dphi, v, s, dt, d.sv, d.ss, p.condition_translation != 0,
                           run.slip);
             } else {
-                o.predict_eta(d.car, heading_now(f), v, s, dt, d.sv, d.ss);
+                o.predict_eta(d.vehicle, heading_now(f), v, s, dt, d.sv, d.ss);
             }
         }
         if (e.kind == 'C') {

@@ -245,7 +245,7 @@ double compare(const lslam3_filter_t *f, const Oracle &o, bool check_ids)
 {
     double worst = 0.0;
     float p[3], Pp[6];
-    lslam3_particle(f, 0, p, Pp, nullptr);
+    lslam3_particle_pose(f, 0, p, Pp, nullptr);
     for (int c = 0; c < 3; c++) worst = std::fmax(worst, std::fabs(p[c] - o.x(c)) / 2e-4);
     const uint16_t nl = lslam3_landmark_count(f, 0);
     if (nl != o.ids.size()) return 1e9;
@@ -264,7 +264,7 @@ double compare(const lslam3_filter_t *f, const Oracle &o, bool check_ids)
     }
     for (uint16_t i = 0; i < nl && check_ids; i++) {
         uint32_t id;
-        lslam3_landmark(f, 0, i, nullptr, nullptr, &id);
+        lslam3_landmark_get(f, 0, i, nullptr, nullptr, &id);
         if (id != o.ids[i]) return 1e9;
     }
     return worst;

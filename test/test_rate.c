@@ -30,7 +30,7 @@ static void dead_reckoning_needs_the_rate_model(void **state)
         const double e_rate = run_dead_reckoning(&g, NULL, NULL);
         /* forced through a bicycle of wheelbase 0.5 m */
         const float L = 0.5f;
-        g.meta.car = lslam_car_bicycle(L);
+        g.meta.vehicle = lslam_car_bicycle(L);
         for (size_t i = 0; i < g.n_ev; i++) {
             if (g.ev[i].kind == 'C') g.ev[i].u1 = atan2f(g.ev[i].u1 * L, g.ev[i].v_mps);
         }

@@ -293,7 +293,7 @@ static void a_shuffled_drive_equals_the_direct_loop(void **state)
     lslam_params_t p;
     lslam_params_default(&p, LSLAM_FILTER_LSLAM);
     p.n_particles = 8;
-    p.car = g.meta.car;
+    p.vehicle = g.meta.vehicle;
     lslam_filter_t *a = new_filter();
     lslam_filter_t *b = new_filter();
     lslam_runner_t *r = calloc(1, sizeof(*r));

@@ -274,7 +274,7 @@ static void the_indoor_scenario(void **state)
     sim_config_t c;
     scenario("planar-indoor", &c);
     assert_int_equal(c.n_lm, 18);
-    assert_int_equal(c.car.motion, LSLAM_MOTION_RATE);
+    assert_int_equal(c.vehicle.motion, LSLAM_MOTION_RATE);
     assert_true(c.clutter > 0.0 && c.p_detect < 1.0 && c.outlier_p > 0.0 && c.corr_s > 0.0 && c.stop_s > 0.0);
     size_t close = 0;
     for (size_t i = 0; i < c.n_lm; i++)

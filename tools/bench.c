@@ -201,7 +201,7 @@ static int parse_filters(const char *s, grid_t *gr)
 static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_t *cells, const double *dr)
 {
     const size_t nc = gr->nf * gr->np;
-    const int rate = c->car.motion == LSLAM_MOTION_RATE;
+    const int rate = c->vehicle.motion == LSLAM_MOTION_RATE;
     fprintf(fp, "\nscenario %s: %zu runs per cell, seeds %llu..%llu; sigma_v %.2f m/s, %s %.2f %s, "
                 "laser %.0f m / %.0f deg\n", c->name, gr->runs, (unsigned long long)gr->seed,
             (unsigned long long)(gr->seed + gr->runs - 1), c->sigma_v, rate ? "sigma_omega" : "sigma_steer",

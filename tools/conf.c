@@ -283,7 +283,7 @@ int conf_check_unused(const conf_t *c, char *err, size_t n)
 }
 
 /* a car's geometry: from the keys of c (a vehicle file, or a file that gives its vehicle inline) */
-static int car_keys(conf_t *c, lslam_car_t *car, char *err, size_t n)
+static int car_keys(conf_t *c, lslam_vehicle_t *car, char *err, size_t n)
 {
     double L, H, a, b;
     if (conf_need_f64(c, "wheelbase_m", 0.1, 100.0, &L, err, n) != 0 ||
@@ -301,7 +301,7 @@ static int car_keys(conf_t *c, lslam_car_t *car, char *err, size_t n)
 }
 
 /* a vehicle file: the car's geometry */
-static int conf_vehicle(const char *name, lslam_car_t *car, char *err, size_t n)
+static int conf_vehicle(const char *name, lslam_vehicle_t *car, char *err, size_t n)
 {
     for (const char *p = name; *p; p++) {
         if (!(isalnum((unsigned char)*p) || *p == '-' || *p == '_')) {
@@ -340,9 +340,9 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
                      line_of(c, "wheelbase_m"), line_of(c, "vehicle"));
             return -1;
         }
-        if (conf_vehicle(veh, &m->car, err, n) != 0) return -1;
+        if (conf_vehicle(veh, &m->vehicle, err, n) != 0) return -1;
     } else if (conf_has(c, "wheelbase_m")) {
-        if (car_keys(c, &m->car, err, n) != 0) return -1;
+        if (car_keys(c, &m->vehicle, err, n) != 0) return -1;
     } else {
         conf_missing(c, "vehicle", " (a file of vehicles/, or the car's wheelbase_m, encoder_offset_m, laser_ahead_m "
                      "and laser_left_m inline)", err, n);
@@ -533,10 +533,10 @@ static void put_num(FILE *fp, const char *key, double v)
 int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, const double start[3])
 {
     fprintf(fp, "# the settings this drive was recorded with (lslam_msg.drive_t; docs/configuration.md)\n");
-    put_num(fp, "wheelbase_m", (double)m->car.L_m);
-    put_num(fp, "encoder_offset_m", (double)m->car.H_m);
-    put_num(fp, "laser_ahead_m", (double)m->car.a_m);
-    put_num(fp, "laser_left_m", (double)m->car.b_m);
+    put_num(fp, "wheelbase_m", (double)m->vehicle.L_m);
+    put_num(fp, "encoder_offset_m", (double)m->vehicle.H_m);
+    put_num(fp, "laser_ahead_m", (double)m->vehicle.a_m);
+    put_num(fp, "laser_left_m", (double)m->vehicle.b_m);
     fprintf(fp, "detector = %s\n", m->detector == DETECTOR_REFLECTORS ? "reflectors" : "trees");
     put_num(fp, "sigma_speed_mps", m->sigma_v);
     put_num(fp, "sigma_steer_deg", m->sigma_steer * 180.0 / M_PI);

@@ -337,7 +337,7 @@ void dataset_dead_reckoning(const drive_log_t *g, const double pose0[3], const i
     double p[3] = {pose0[0], pose0[1], pose0[2]};
     double v = 0, s = 0;
     int64_t t = g->n_ev ? g->ev[0].t_us : 0;
-    const lslam_car_t *c = &g->meta.car;
+    const lslam_vehicle_t *c = &g->meta.vehicle;
     size_t k = 0;
     size_t i = 0;
     for (;;) {

@@ -240,7 +240,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
             trace->n_map = 0;
             for (uint16_t l = 0; l < lslam3_landmark_count(f, best) && trace->n_map < trace->map_cap; l++) {
                 float m[3];
-                if (lslam3_landmark(f, best, l, m, NULL, NULL) == LSLAM_OK) {
+                if (lslam3_landmark_get(f, best, l, m, NULL, NULL) == LSLAM_OK) {
                     for (int i = 0; i < 3; i++) trace->map[trace->n_map][i] = m[i];
                     trace->n_map++;
                 }

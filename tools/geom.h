@@ -26,7 +26,7 @@ static inline double geom_wrap(double a)
 /* dead reckoning: pose (x, y, phi) moved by dt seconds at the measured controls (v, u1) with the
  * core's motion model (lslam_motion_rates; a car's steering clamped to its range), the
  * integration in double. Not wrapped. */
-static inline void geom_dr_step(const lslam_car_t *car, double pose[3], double v, double s, double dt)
+static inline void geom_dr_step(const lslam_vehicle_t *car, double pose[3], double v, double s, double dt)
 {
     if (car->motion == LSLAM_MOTION_CAR) {
         if (s > LSLAM_MAX_STEER_RAD) s = LSLAM_MAX_STEER_RAD;

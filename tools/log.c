@@ -159,15 +159,15 @@ int log_write_dir(const drive_log_t *g, const char *dir)
         return -1;
     }
     const log_meta_t *m = &g->meta;
-    const int rate = m->car.motion == LSLAM_MOTION_RATE;
+    const int rate = m->vehicle.motion == LSLAM_MOTION_RATE;
     fprintf(fl, "# lslam-log 2\n");
     fprintf(fl, "# scenario %s\n", m->scenario);
     fprintf(fl, "# seed %" PRIu64 "\n", m->seed);
     if (rate) {
-        fprintf(fl, "# robot %.9g %.9g\n", (double)m->car.a_m, (double)m->car.b_m);
+        fprintf(fl, "# robot %.9g %.9g\n", (double)m->vehicle.a_m, (double)m->vehicle.b_m);
     } else {
-        fprintf(fl, "# car %.9g %.9g %.9g %.9g\n", (double)m->car.L_m, (double)m->car.H_m, (double)m->car.a_m,
-                (double)m->car.b_m);
+        fprintf(fl, "# car %.9g %.9g %.9g %.9g\n", (double)m->vehicle.L_m, (double)m->vehicle.H_m, (double)m->vehicle.a_m,
+                (double)m->vehicle.b_m);
     }
     fprintf(fl, "# noise %.9g %.9g %.9g %.9g\n", m->sigma_v, m->sigma_steer, m->sigma_range, m->sigma_bearing);
     fprintf(fl, "# sensor %.9g %.9g\n", m->max_range, m->fov);
@@ -242,11 +242,11 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
         if (tp_f64s(&s, v, 4) != 0 || !tp_end(s)) return tp_fail(c, "car needs L H a b");
         if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
         vh->vehicle = 'c';
-        m->car.L_m = (float)v[0];
-        m->car.H_m = (float)v[1];
-        m->car.a_m = (float)v[2];
-        m->car.b_m = (float)v[3];
-        m->car.motion = LSLAM_MOTION_CAR;
+        m->vehicle.L_m = (float)v[0];
+        m->vehicle.H_m = (float)v[1];
+        m->vehicle.a_m = (float)v[2];
+        m->vehicle.b_m = (float)v[3];
+        m->vehicle.motion = LSLAM_MOTION_CAR;
     } else if (strcmp(key, "robot") == 0) {
         if (vh->version < 2) return tp_fail(c, "'# robot' (the rate model) needs '# lslam-log 2'");
         if (tp_f64s(&s, v, 2) != 0 || !tp_end(s))
@@ -254,7 +254,7 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
         if (vh->vehicle != 0) return tp_fail(c, "a log has one vehicle line");
         if (vh->odometry == 'C') return tp_fail(c, "'# robot' after car odometry (C) records");
         vh->vehicle = 'r';
-        m->car = lslam_vehicle_rate((float)v[0], (float)v[1]);
+        m->vehicle = lslam_vehicle_rate((float)v[0], (float)v[1]);
     } else if (strcmp(key, "noise") == 0) {
         if (tp_f64s(&s, v, 4) != 0 || !tp_end(s) || !(v[0] >= 0 && v[1] >= 0 && v[2] >= 0 && v[3] >= 0))
             return tp_fail(c, "noise needs sigma_v sigma_steer sigma_range sigma_bearing, each >= 0");

@@ -11,7 +11,7 @@
 typedef struct {
     int64_t t_us;
     char kind; /* 'C' control, 'O' observation */
-    float v_mps, u1; /* speed; steering (car) or yaw rate (rate model): meta.car.motion */
+    float v_mps, u1; /* speed; steering (car) or yaw rate (rate model): meta.vehicle.motion */
     uint32_t obs_first;
     uint16_t n_obs;
     uint16_t n_beams;   /* real logs: the raw scan's beams (0: the scan has none), at raw[raw_first] */
@@ -36,7 +36,7 @@ typedef struct {
 typedef struct {
     char scenario[64];
     uint64_t seed;
-    lslam_car_t car;
+    lslam_vehicle_t vehicle;
     double sigma_v, sigma_steer, sigma_range, sigma_bearing;
     double max_range, fov;
     double start_x, start_y, start_phi;

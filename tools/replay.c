@@ -98,7 +98,7 @@ int convert_log(const drive_log_t *g, const char *source, const char *can_path, 
                 size_t errlen)
 {
     memset(info, 0, sizeof(*info));
-    if (g->meta.car.motion != LSLAM_MOTION_CAR) {
+    if (g->meta.vehicle.motion != LSLAM_MOTION_CAR) {
         snprintf(err, errlen, "the vehicle reports (v, omega): the CAN database (data/vehicle.dbc) carries a car's "
                               "wheel speed and steering only");
         return -1;
@@ -206,8 +206,8 @@ static int write_events(const drive_log_t *g, const char *path, char *err, size_
         return -1;
     }
     const log_meta_t *m = &g->meta;
-    const float hdr[16] = {(float)m->start_x, (float)m->start_y, (float)m->start_phi, m->car.L_m, m->car.H_m,
-                           m->car.a_m, m->car.b_m, (float)m->sigma_v, (float)m->sigma_steer, (float)m->sigma_range,
+    const float hdr[16] = {(float)m->start_x, (float)m->start_y, (float)m->start_phi, m->vehicle.L_m, m->vehicle.H_m,
+                           m->vehicle.a_m, m->vehicle.b_m, (float)m->sigma_v, (float)m->sigma_steer, (float)m->sigma_range,
                            (float)m->sigma_bearing, (float)m->max_range, (float)m->fov, (float)m->gate_chi2,
                            (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2),
                            (float)(m->promote_hits * 256u + m->delete_misses)};

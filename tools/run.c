@@ -27,9 +27,9 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     const log_meta_t *m = &g->meta;
     lslam_params_default(p, kind);
     p->n_particles = particles;
-    p->car = m->car;
+    p->vehicle = m->vehicle;
     p->sigma_v_mps = (float)m->sigma_v;
-    if (m->car.motion == LSLAM_MOTION_RATE) {
+    if (m->vehicle.motion == LSLAM_MOTION_RATE) {
         p->sigma_omega_rps = (float)m->sigma_steer;
     } else {
         p->sigma_steer_rad = (float)m->sigma_steer;
@@ -332,7 +332,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         total += dt;
         if (ev.status != LSLAM_OK || st2 != LSLAM_OK) {
             char what[96] = "";
-            if (e->kind == 'C' && o->prm.car.motion == LSLAM_MOTION_RATE)
+            if (e->kind == 'C' && o->prm.vehicle.motion == LSLAM_MOTION_RATE)
                 snprintf(what, sizeof(what), " (speed %g m/s, yaw rate %g rad/s; limits %g, %g)", (double)e->v_mps,
                          (double)e->u1, (double)o->prm.max_speed_mps, (double)o->prm.max_yaw_rate_rps);
             else if (e->kind == 'C')
@@ -636,7 +636,7 @@ double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_pa
     for (size_t i = 0; i < g->n_ev; i++) {
         const log_event_t *e = &g->ev[i];
         if (have) {
-            geom_dr_step(&m->car, pose, v, s, (double)(e->t_us - t) * 1e-6);
+            geom_dr_step(&m->vehicle, pose, v, s, (double)(e->t_us - t) * 1e-6);
         }
         t = e->t_us;
         if (e->kind == 'C') {

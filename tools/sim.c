@@ -21,7 +21,7 @@ static double gauss(lslam_rng_t *r)
 /* The simulator's truth integrator: the car of paper eq. 1 in double, kept apart from the core's
  * float model (src/car.c) on purpose - the truth must not share a bug or a rounding with the
  * filter it judges. Everything else in the tools calls the core's model (geom_dr_step). */
-static void car_step(const lslam_car_t *car, double pose[3], double v, double s, double dt)
+static void car_step(const lslam_vehicle_t *car, double pose[3], double v, double s, double dt)
 {
     const double L = car->L_m;
     const double T = tan(s);
@@ -52,7 +52,7 @@ static void robot_step(double pose[3], double v, double w, double dt)
 }
 
 /* the robot's sensor pose (the tracked point, a ahead and b left of the centre of rotation) */
-static void robot_sensor(const lslam_car_t *car, const double centre[3], double out[3])
+static void robot_sensor(const lslam_vehicle_t *car, const double centre[3], double out[3])
 {
     const double c = cos(centre[2]);
     const double s = sin(centre[2]);
@@ -161,7 +161,7 @@ static int make_roadside_map(sim_config_t *c, double spacing, double offset, dou
         path[np][0] = fw.pose[0];
         path[np][1] = fw.pose[1];
         np++;
-        car_step(&c->car, fw.pose, c->speed_mps, fw.steer, dt);
+        car_step(&c->vehicle, fw.pose, c->speed_mps, fw.steer, dt);
     }
     size_t lcap = 1024;
     c->lm = malloc(lcap * sizeof(*c->lm));
@@ -341,7 +341,7 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
     if (strcmp(name, "planar-paper") == 0) {
         /* the paper's Table 2 set-up: 30 m radius, 120 deg field of view; the ACFR car geometry
          * and its large speed noise (the regime of the real data); our own route and map */
-        c->car = lslam_car_acfr();
+        c->vehicle = lslam_car_acfr();
         c->max_steer_rad = 30.0 * M_PI / 180.0;
         c->sigma_v = 0.7;
         c->sigma_steer = 1.0 * M_PI / 180.0;
@@ -366,7 +366,7 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
     }
     if (strcmp(name, "planar-webmap") == 0) {
         /* Bailey & Nieto's simulator settings (sim_maps/PROVENANCE.txt), 360 deg view */
-        c->car = lslam_car_bicycle(4.0f);
+        c->vehicle = lslam_car_bicycle(4.0f);
         c->max_steer_rad = 30.0 * M_PI / 180.0;
         c->sigma_v = 0.3;
         c->sigma_steer = 3.0 * M_PI / 180.0;
@@ -383,7 +383,7 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
     if (strcmp(name, "planar-diffdrive") == 0) {
         /* a wheeled robot reporting (v, omega) in a 16 x 16 m hall of posts: it turns on the spot
          * at every corner and drives two of its six legs in reverse; a 270 deg laser of 8 m */
-        c->car = lslam_vehicle_rate(0.2f, 0.0f);
+        c->vehicle = lslam_vehicle_rate(0.2f, 0.0f);
         c->speed_mps = 1.0;
         c->turn_rate_rps = 60.0 * M_PI / 180.0;
         c->sigma_v = 0.2;
@@ -413,7 +413,7 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
         /* what real indoor drives do (speed and yaw-rate odometry, a short wide sensor, 18 posts
          * in a 10 x 8 m room, some 0.5-1 m apart) with the sensor's failings on: false and missed
          * detections, outliers, errors correlated in time, stops with a biased odometry */
-        c->car = lslam_vehicle_rate(0.1f, 0.0f);
+        c->vehicle = lslam_vehicle_rate(0.1f, 0.0f);
         c->speed_mps = 0.4;
         c->turn_rate_rps = 45.0 * M_PI / 180.0;
         c->sigma_v = 0.05;
@@ -480,7 +480,7 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     log_meta_t *m = &g->meta;
     snprintf(m->scenario, sizeof(m->scenario), "%s", c->name);
     m->seed = seed;
-    m->car = c->car;
+    m->vehicle = c->vehicle;
     m->sigma_v = c->sigma_v;
     m->sigma_steer = c->sigma_steer;
     m->sigma_range = c->sigma_range;
@@ -499,12 +499,12 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     }
     lslam_rng_t rng;
     lslam_rng_seed(&rng, seed * 0x9E3779B97F4A7C15ull + 1u);
-    const int robot = c->car.motion == LSLAM_MOTION_RATE;
+    const int robot = c->vehicle.motion == LSLAM_MOTION_RATE;
     follower_t fw = {c, {c->start[0], c->start[1], c->start[2]}, 0.0, 0, 0};
     double sensor[3] = {c->start[0], c->start[1], c->start[2]}; /* the tracked point's true pose */
     if (robot) {
         /* the start pose is the sensor's: the centre of rotation is behind it */
-        const lslam_car_t *car = &c->car;
+        const lslam_vehicle_t *car = &c->vehicle;
         fw.pose[0] -= car->a_m * cos(c->start[2]) - car->b_m * sin(c->start[2]);
         fw.pose[1] -= car->a_m * sin(c->start[2]) + car->b_m * cos(c->start[2]);
     }
@@ -561,9 +561,9 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
         log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
         if (robot) {
             robot_step(fw.pose, v, u1, dt);
-            robot_sensor(&c->car, fw.pose, sensor);
+            robot_sensor(&c->vehicle, fw.pose, sensor);
         } else {
-            car_step(&c->car, fw.pose, v, u1, dt);
+            car_step(&c->vehicle, fw.pose, v, u1, dt);
             memcpy(sensor, fw.pose, sizeof(sensor));
         }
         t += c->dt_us;

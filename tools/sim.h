@@ -12,7 +12,7 @@
 
 typedef struct {
     char name[64];
-    lslam_car_t car;
+    lslam_vehicle_t vehicle;
     double speed_mps, max_steer_rad, steer_rate_rps;
     int64_t dt_us;  /* control period */
     int obs_every;  /* a scan every obs_every control periods */

@@ -103,7 +103,7 @@ typedef struct {
 static void odo_step(const lslam_params_t *prm, odo_acc_t *o, double dt, double v, double s)
 {
     lslam_motion_rates_t r; /* the core's model, used in double */
-    (void)lslam_motion_rates(&prm->car, (float)o->d[2], (float)s, &r);
+    (void)lslam_motion_rates(&prm->vehicle, (float)o->d[2], (float)s, &r);
     const double g[2] = {r.g[0], r.g[1]}, w = r.w, kr[2] = {r.k[0], r.k[1]}, kw = r.kw;
     const double dg[5] = {r.dg[0], r.dg[1], r.dg[2], r.dg[3], r.dg[4]}, dk[2] = {r.dk[0], r.dk[1]};
     /* rates v g + s k, v w + s kw (model.h): F = I + dt d/dphi in the heading column,
@@ -113,7 +113,7 @@ static void odo_step(const lslam_params_t *prm, odo_acc_t *o, double dt, double 
                             {dt * g[1], dt * v * dg[3] + dt * kr[1]},
                             {dt * w, dt * v * dg[4] + dt * kw}};
     const double vv = (double)prm->sigma_v_mps * prm->sigma_v_mps;
-    const double su = prm->car.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
+    const double su = prm->vehicle.motion == LSLAM_MOTION_RATE ? prm->sigma_omega_rps : prm->sigma_steer_rad;
     const double vs = su * su;
     double T[9], N[9];
     for (int a = 0; a < 3; a++)

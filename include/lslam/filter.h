@@ -58,7 +58,7 @@ extern "C" {
 typedef struct {
     lslam_filter_kind_t kind;
     uint16_t n_particles; /**< 1..LSLAM_MAX_PARTICLES */
-    lslam_car_t car; /**< the vehicle: motion model (car or rate) and geometry (model.h) */
+    lslam_vehicle_t vehicle; /**< the vehicle: motion model (car or rate) and geometry (model.h) */
 
     /* control noise (per odometry sample: the measured value is the true one plus white noise) */
     float sigma_v_mps;     /**< wheel speed noise, std */
@@ -336,7 +336,7 @@ uint32_t lslam_build_key(void);
  *  previous control (zero-order hold; over at most max_gap_ms), then (v, u1) is held until the
  *  next event. O(P). Samples from several sensors, or out of order, go through the runner
  *  (runner.h). A sample at the filter's time is accepted (its control replaces the held one).
- *  v_mps is the speed; u1 the second control of the vehicle's motion model (prm.car.motion): the
+ *  v_mps is the speed; u1 the second control of the vehicle's motion model (prm.vehicle.motion): the
  *  steering angle [rad] of a car, the yaw rate [rad/s] of the rate model.
  *  @return LSLAM_OK; LSLAM_ERR_ARG (f NULL); LSLAM_ERR_STATE (not initialised);
  *  LSLAM_ERR_NUMERIC (a value not finite); LSLAM_ERR_LIMIT (|v| > max_speed_mps, |u1| >

@@ -270,7 +270,7 @@ lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
 
 /** Landmark `i` of particle `particle`: mean, covariance {xx, xy, xz, yy, yz, zz} and id (any
  *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG (a bad index, not initialised). */
-lslam_status_t lslam3_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
+lslam_status_t lslam3_landmark_get(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
                                uint32_t *id);
 
 /** Landmarks of a particle, in its dense filter and frozen (0 for a bad index). O(1). */
@@ -281,7 +281,7 @@ uint16_t lslam3_active_count(const lslam3_filter_t *f, uint16_t particle);
 
 /** Position mean and covariance {xx, xy, xz, yy, yz, zz} of one particle, and its rotation (any
  *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG. */
-lslam_status_t lslam3_particle(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9]);
+lslam_status_t lslam3_particle_pose(const lslam3_filter_t *f, uint16_t particle, float p[3], float P[6], float R[9]);
 
 /** The log weight of a particle relative to the heaviest, after the last step. O(1). */
 float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle);

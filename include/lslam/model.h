@@ -35,7 +35,7 @@
 extern "C" {
 #endif
 
-/** The vehicle's motion model (lslam_car_t.motion). */
+/** The vehicle's motion model (lslam_vehicle_t.motion). */
 typedef enum {
     LSLAM_MOTION_CAR = 0, /**< controls: wheel speed v [m/s], steering angle s [rad] (eq. 1) */
     LSLAM_MOTION_RATE = 1 /**< controls: speed v [m/s], yaw rate omega [rad/s] */
@@ -48,11 +48,11 @@ typedef struct {
     float a_m;       /**< laser ahead of the rear axle (rate model: of the centre of rotation) */
     float b_m;       /**< laser left of the longitudinal axis */
     uint32_t motion; /**< lslam_motion_t */
-} lslam_car_t;
+} lslam_vehicle_t;
 
 /** A robot reporting (v, omega) with its sensor a_m ahead of and b_m left of the centre of
  *  rotation (LSLAM_MOTION_RATE). */
-lslam_car_t lslam_vehicle_rate(float a_m, float b_m);
+lslam_vehicle_t lslam_vehicle_rate(float a_m, float b_m);
 
 /** The pose rates of either motion model in the common form above, at heading phi and second
  *  control u1, with their derivatives. */
@@ -68,14 +68,14 @@ typedef struct {
 /** Rates of vehicle `veh` at heading phi and second control u1 (steering or yaw rate).
  *  @return LSLAM_OK; LSLAM_ERR_NUMERIC outside the model's domain (the car's, see
  *  lslam_car_rates; a non-finite input; an unknown motion): every output is then 0. */
-lslam_status_t lslam_motion_rates(const lslam_car_t *veh, float phi, float u1, lslam_motion_rates_t *o);
+lslam_status_t lslam_motion_rates(const lslam_vehicle_t *veh, float phi, float u1, lslam_motion_rates_t *o);
 
 /** The ACFR "Ute" of the Car Park and Victoria Park datasets: L 2.83, H 0.76, a 3.78, b 0.50
  *  (a car). */
-lslam_car_t lslam_car_acfr(void);
+lslam_vehicle_t lslam_car_acfr(void);
 
 /** A bicycle with wheelbase L_m (a = b = H = 0; a car). */
-lslam_car_t lslam_car_bicycle(float L_m);
+lslam_vehicle_t lslam_car_bicycle(float L_m);
 
 /** Steering magnitude beyond which the model is rejected (tan grows without bound). */
 #define LSLAM_MAX_STEER_RAD 1.2f
@@ -88,7 +88,7 @@ lslam_car_t lslam_car_bicycle(float L_m);
  * @return LSLAM_ERR_NUMERIC when |s| > LSLAM_MAX_STEER_RAD or 1 - tan(s) H/L <= 0.05; every output is
  * then 0 (no motion).
  */
-lslam_status_t lslam_car_rates(const lslam_car_t *car, float phi, float steer, float g[2], float *w,
+lslam_status_t lslam_car_rates(const lslam_vehicle_t *car, float phi, float steer, float g[2], float *w,
                                float dg[5]);
 
 /** Sensor frame to world: relative position of the landmark (z = theta - p) for range d and bearing

@@ -46,7 +46,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     lslam_params_default(&prm, (lslam_filter_kind_t)(data[0] % LSLAM_FILTER_COUNT));
     prm.n_particles = (uint16_t)(1u + data[1] % 8u);
     /* bit 3 of the second byte: the car (steering) or the rate model (v, omega), sensor ahead */
-    prm.car = (data[1] & 8u) ? lslam_vehicle_rate(0.5f, 0.2f) : lslam_car_bicycle(2.5f);
+    prm.vehicle = (data[1] & 8u) ? lslam_vehicle_rate(0.5f, 0.2f) : lslam_car_bicycle(2.5f);
     /* bit 4: sampled association (L-SLAM under unknown association) */
     prm.sampled_association = (uint8_t)((data[1] >> 4) & 1u);
     const lslam_pose_t s0 = {0, 0, 0};

@@ -49,10 +49,10 @@ static void check(const lslam3_filter_t *f, int after_scan, uint32_t calls)
         if (lw > 0.0f) abort();
         mx = fmaxf(mx, lw);
         float pp[3], Pp[6], Rp[9];
-        if (lslam3_particle(f, i, pp, Pp, Rp) != LSLAM_OK || !cov_ok(pp, Pp)) abort();
+        if (lslam3_particle_pose(f, i, pp, Pp, Rp) != LSLAM_OK || !cov_ok(pp, Pp)) abort();
         for (uint16_t l = 0; l < lslam3_landmark_count(f, i); l++) {
             float m[3], P[6];
-            if (lslam3_landmark(f, i, l, m, P, NULL) != LSLAM_OK || !cov_ok(m, P)) abort();
+            if (lslam3_landmark_get(f, i, l, m, P, NULL) != LSLAM_OK || !cov_ok(m, P)) abort();
         }
     }
     if (after_scan && mx != 0.0f) abort();

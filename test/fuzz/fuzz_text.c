@@ -46,7 +46,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (i > 0 && g.ev[i].t_us < g.ev[i - 1].t_us) abort(); /* promised non-decreasing */
             if (g.ev[i].kind == 'C' && !(isfinite(g.ev[i].v_mps) && isfinite(g.ev[i].u1))) abort();
         }
-        if (g.meta.car.motion != LSLAM_MOTION_CAR && g.meta.car.motion != LSLAM_MOTION_RATE) abort();
+        if (g.meta.vehicle.motion != LSLAM_MOTION_CAR && g.meta.vehicle.motion != LSLAM_MOTION_RATE) abort();
         for (size_t k = 0; k < g.n_obs; k++)
             if (!isfinite(g.obs[k].range_m) || !isfinite(g.obs[k].bearing_rad)) abort();
         log_free(&g);

@@ -28,10 +28,10 @@ int main(void)
     lslam_params_default(&prm, LSLAM_FILTER_LSLAM);
     prm.n_particles = LSLAM_MAX_PARTICLES;
     prm.active_slots = LSLAM_MAX_ACTIVE;
-    prm.car.L_m = h[3];
-    prm.car.H_m = h[4];
-    prm.car.a_m = h[5];
-    prm.car.b_m = h[6];
+    prm.vehicle.L_m = h[3];
+    prm.vehicle.H_m = h[4];
+    prm.vehicle.a_m = h[5];
+    prm.vehicle.b_m = h[6];
     prm.sigma_v_mps = h[7];
     prm.sigma_steer_rad = h[8];
     prm.sigma_range_m = h[9];
