@@ -19,6 +19,7 @@
 #include "lslam/detect.h"
 #include "lslam/filter3.h"
 #include "lslam/runner.h"
+#include "lslam/runner3.h"
 
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
 
@@ -675,6 +676,7 @@ static int cmd_sizes(int argc, char **argv)
     printf("sizeof(lslam3_filter_t)        = %zu bytes (%.2f MiB; 6-DoF)\n", sizeof(lslam3_filter_t),
            (double)sizeof(lslam3_filter_t) / 1048576.0);
     printf("sizeof(lslam_runner_t)         = %zu bytes\n", sizeof(lslam_runner_t));
+    printf("sizeof(lslam3_runner_t)        = %zu bytes (6-DoF)\n", sizeof(lslam3_runner_t));
     printf("sizeof(lslam_detect_scratch_t) = %zu bytes (the detectors' caller-owned scratch)\n",
            sizeof(lslam_detect_scratch_t));
     return 0;

@@ -64,7 +64,7 @@ typedef struct {
     uint16_t n_obs;         /**< scans: observations */
     int64_t t_us;
     lslam_status_t status;  /**< what the filter call returned */
-    lslam_step_report_t rep; /**< scans: the filter's report of the step */
+    lslam_step_report_t rep; /**< planar scans: the filter's report of the step (zero in 6-DoF) */
 } lslam_runner_event_t;
 
 #define LSLAM_SAMPLE_ODOMETRY 1u
@@ -86,9 +86,10 @@ typedef struct {
     lslam_obs_t obs[LSLAM_MAX_OBS];
 } lslam_runner_scan_t;
 
-/** The runner's state. The fields are private: read `cnt` through lslam_runner_counters(). */
+/** The queues' bookkeeping, the same for the planar runner and the 6-DoF one (lslam/runner3.h):
+ *  the held samples' order by (time, push), the free slots, the clock, the record of what was fed
+ *  for the duplicate checks, the counters (private). */
 typedef struct {
-    lslam_filter_t *f;
     int64_t window_us;
     int64_t newest_us;  /* the latest time pushed or set */
     int64_t fed_us;     /* the time of the last sample fed */
@@ -99,14 +100,20 @@ typedef struct {
     uint8_t odom_free[LSLAM_RUNNER_ODOM];  /* free slots (a stack) */
     uint8_t scan_free[LSLAM_RUNNER_SCANS];
     uint8_t have_odom_fed, have_scan_fed;
-    lslam_runner_odom_t odom_fed; /* the last odometry sample fed (duplicate check) */
     int64_t scan_fed_t_us;        /* the time of the last scan fed, and the size and hash of */
     uint8_t n_scan_fed;           /* each part fed at that time (up to 4; duplicate check) */
     uint16_t scan_fed_n[4];
     uint32_t scan_fed_hash[4];
+    lslam_runner_counters_t cnt;
+} lslam_runq_t;
+
+/** The runner's state. The fields are private: read `q.cnt` through lslam_runner_counters(). */
+typedef struct {
+    lslam_runq_t q;
+    lslam_filter_t *f;
+    lslam_runner_odom_t odom_fed; /* the last odometry sample fed (duplicate check) */
     lslam_runner_odom_t odom[LSLAM_RUNNER_ODOM];
     lslam_runner_scan_t scan[LSLAM_RUNNER_SCANS];
-    lslam_runner_counters_t cnt;
 } lslam_runner_t;
 
 /**
