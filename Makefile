@@ -209,7 +209,7 @@ arm-test: $(IMAGES) $(IMAGES:.elf=-host)
 # longer (FUZZ_RUNS inputs each), every finding becomes an input of test/fuzz/corpus/NAME
 FUZZ_CC    ?= clang
 FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(PORT_INC) -Iports/can
-FUZZ_NAMES := can candump lcm ingest ingest3 text
+FUZZ_NAMES := can candump lcm lcm3 ingest ingest3 text
 FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c
@@ -223,7 +223,7 @@ $(BUILD)/fuzz/obj/%.o: %.c | $(LCMGEN_STAMP)
 $(BUILD)/fuzz/obj/lcmgen/%.o: $(LCMGEN_DIR)/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -c $< -o $@
-FUZZ_LCMGEN := $(BUILD)/fuzz/obj/lcmgen/lslam_msg_planar_lidar_t.o $(BUILD)/fuzz/obj/lcmgen/lslam_msg_features_t.o
+FUZZ_LCMGEN := $(patsubst %,$(BUILD)/fuzz/obj/lcmgen/lslam_msg_%.o,planar_lidar_t features_t controls3_t features3d_t points3d_t)
 .SECONDARY: $(call FUZZ_OBJ,$(FUZZ_CORE) $(FUZZ_TEXT)) $(FUZZ_LCMGEN)
 $(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c $(call FUZZ_OBJ,$(FUZZ_TEXT) $(CORE_SRC))
 	@mkdir -p $(@D)

@@ -145,3 +145,78 @@ lslam_status_t lslam_pipeline_features(lslam_pipeline_t *p, const lslam_features
     p->cnt.feature_scans++;
     return pushed(p, lslam_runner_push_scan(p->runner, t, p->obs, n));
 }
+
+/* ---- the 6-DoF path ------------------------------------------------------------------------ */
+
+void lslam3_pipeline_init(lslam3_pipeline_t *p, lslam3_runner_t *r)
+{
+    memset(&p->cnt, 0, sizeof(p->cnt));
+    p->runner = r;
+    p->motion = r->f->prm.motion;
+}
+
+static lslam_status_t pushed3(lslam3_pipeline_t *p, lslam_status_t st)
+{
+    if (st != LSLAM_OK) {
+        p->cnt.push_refused++;
+    }
+    return st;
+}
+
+lslam_status_t lslam3_pipeline_controls(lslam3_pipeline_t *p, const lslam_controls3_msg_t *m)
+{
+    float u[6];
+    if (p->motion == LSLAM3_MOTION_AIRPLANE) {
+        const int fits = fabsf(m->velocity[1]) <= 0.0f && fabsf(m->velocity[2]) <= 0.0f && fabsf(m->rates[2]) <= 0.0f;
+        if (!fits || (m->aided != 0 && m->aided != 1)) {
+            p->cnt.bad_controls++;
+            return LSLAM_ERR_ARG;
+        }
+        const float ua[6] = {m->velocity[0], m->rates[0], m->rates[1], 0.0f, 0.0f, 0.0f};
+        memcpy(u, ua, sizeof(u));
+    } else {
+        if (m->aided != 0 && m->aided != 1) {
+            p->cnt.bad_controls++;
+            return LSLAM_ERR_ARG;
+        }
+        memcpy(u, m->velocity, 3 * sizeof(float));
+        memcpy(&u[3], m->rates, 3 * sizeof(float));
+    }
+    p->cnt.controls++;
+    return pushed3(p, m->aided ? lslam3_runner_push_control_aided(p->runner, m->utime, u, m->rotation)
+                               : lslam3_runner_push_control(p->runner, m->utime, u));
+}
+
+static uint16_t scan_size(lslam3_pipeline_t *p, uint16_t n)
+{
+    if (n > LSLAM3_MAX_OBS) {
+        p->cnt.obs_dropped += (uint32_t)(n - LSLAM3_MAX_OBS);
+        return LSLAM3_MAX_OBS;
+    }
+    return n;
+}
+
+lslam_status_t lslam3_pipeline_features3d(lslam3_pipeline_t *p, const lslam_features3d_msg_t *m)
+{
+    const uint16_t n = scan_size(p, m->n);
+    for (uint16_t q = 0; q < n; q++) {
+        p->sph[q].range_m = m->range[q];
+        p->sph[q].az_rad = m->azimuth[q];
+        p->sph[q].el_rad = m->elevation[q];
+        p->sph[q].id = m->id[q] < 0 ? LSLAM_ID_UNKNOWN : (uint32_t)m->id[q];
+    }
+    p->cnt.feature_scans++;
+    return pushed3(p, lslam3_runner_push_scan(p->runner, m->utime, p->sph, n));
+}
+
+lslam_status_t lslam3_pipeline_points3d(lslam3_pipeline_t *p, const lslam_points3d_msg_t *m)
+{
+    const uint16_t n = scan_size(p, m->n);
+    for (uint16_t q = 0; q < n; q++) {
+        memcpy(p->pts[q].z, m->position[q], sizeof(p->pts[q].z));
+        memcpy(p->pts[q].Q, m->covariance[q], sizeof(p->pts[q].Q));
+        p->pts[q].id = m->id[q] < 0 ? LSLAM_ID_UNKNOWN : (uint32_t)m->id[q];
+    }
+    p->cnt.point_scans++;
+    return pushed3(p, lslam3_runner_push_points(p->runner, m->utime, p->pts, n));
+}

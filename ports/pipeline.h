@@ -16,6 +16,7 @@
 #include "lslam/detect.h"
 #include "lslam/lslam.h"
 #include "lslam/runner.h"
+#include "lslam/runner3.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -78,6 +79,42 @@ int64_t lslam_pipeline_scan_time(const lslam_pipeline_t *p, int64_t utime);
 /** The raw words of a scan (what the detector reads) from its ranges and intensities: counts of
  *  range_scale_m (a range not finite, negative or beyond the field: all ones, no return). O(n). */
 void lslam_pipeline_raw_words(const lslam_pipeline_t *p, const lslam_lidar_msg_t *m, uint16_t *raw);
+
+
+/* ---- the 6-DoF path: controls and 3-D scans over LCM into the 6-DoF runner ------------------ */
+
+typedef struct {
+    uint32_t controls;     /**< controls3_t messages pushed */
+    uint32_t bad_controls; /**< refused: aided neither 0 nor 1, or values the filter's motion model
+                                has no place for (the airplane: a lateral or vertical velocity, a
+                                rate about z) */
+    uint32_t feature_scans; /**< features3d_t messages */
+    uint32_t point_scans;   /**< points3d_t messages */
+    uint32_t obs_dropped;   /**< observations beyond LSLAM3_MAX_OBS in one scan */
+    uint32_t push_refused;  /**< samples the runner refused (its counters say why) */
+} lslam3_pipeline_counters_t;
+
+typedef struct {
+    lslam3_runner_t *runner;
+    uint32_t motion; /**< the filter's lslam3_motion_t: how the six values map to its controls */
+    lslam3_obs_t sph[LSLAM3_MAX_OBS];
+    lslam3_point_t pts[LSLAM3_MAX_OBS];
+    lslam3_pipeline_counters_t cnt;
+} lslam3_pipeline_t;
+
+/** Attach to an initialised 6-DoF runner (its filter's motion model decides the mapping). The
+ *  controls and the scans carry the vehicle's one clock (utime): no offset is estimated. */
+void lslam3_pipeline_init(lslam3_pipeline_t *p, lslam3_runner_t *r);
+
+/** A control message: to the runner as lslam3_control()'s six values - the rigid body's
+ *  {velocity, rates}, the airplane's {velocity[0], rates[0], rates[1]} - plain or aided.
+ *  LSLAM_ERR_ARG (counted in bad_controls) for values its model has no place for. O(1). */
+lslam_status_t lslam3_pipeline_controls(lslam3_pipeline_t *p, const lslam_controls3_msg_t *m);
+
+/** A scan of range-azimuth-elevation features / of body-frame points: to the runner (ids: -1
+ *  unknown; beyond LSLAM3_MAX_OBS dropped and counted). O(n). */
+lslam_status_t lslam3_pipeline_features3d(lslam3_pipeline_t *p, const lslam_features3d_msg_t *m);
+lslam_status_t lslam3_pipeline_points3d(lslam3_pipeline_t *p, const lslam_points3d_msg_t *m);
 
 #ifdef __cplusplus
 }

@@ -3,7 +3,10 @@
 
 #include <lcm/lcm_coretypes.h>
 
+#include "lslam_msg_controls3_t.h"
+#include "lslam_msg_features3d_t.h"
 #include "lslam_msg_features_t.h"
+#include "lslam_msg_points3d_t.h"
 #include "lslam_msg_planar_lidar_t.h"
 
 const char *lslam_lcm_str(lslam_lcm_result_t r)
@@ -73,6 +76,65 @@ lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_fe
     TAKE(__float_decode_array, m->range, nf);
     TAKE(__float_decode_array, m->bearing, nf);
     TAKE(__float_decode_array, m->size, nf);
+    if (pos != max) return LSLAM_LCM_TRAILING;
+    m->n = (uint16_t)nf;
+    return LSLAM_LCM_OK;
+}
+
+lslam_lcm_result_t lslam_lcm_decode_controls3(const void *buf, size_t n, lslam_controls3_msg_t *m)
+{
+    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
+    const int max = (int)n;
+    int pos = 0;
+    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_controls3_t_get_hash());
+    if (hr != LSLAM_LCM_OK) return hr;
+    TAKE(__int64_t_decode_array, &m->utime, 1);
+    TAKE(__float_decode_array, m->velocity, 3);
+    TAKE(__float_decode_array, m->rates, 3);
+    TAKE(__int8_t_decode_array, &m->aided, 1);
+    TAKE(__float_decode_array, m->rotation, 9);
+    if (pos != max) return LSLAM_LCM_TRAILING;
+    return LSLAM_LCM_OK;
+}
+
+lslam_lcm_result_t lslam_lcm_decode_features3d(const void *buf, size_t n, lslam_features3d_msg_t *m)
+{
+    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
+    const int max = (int)n;
+    int pos = 0;
+    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_features3d_t_get_hash());
+    if (hr != LSLAM_LCM_OK) return hr;
+    int32_t nf;
+    TAKE(__int64_t_decode_array, &m->utime, 1);
+    TAKE(__int32_t_decode_array, &nf, 1);
+    if (nf < 0 || nf > LSLAM_LCM_MAX_FEATURES) return LSLAM_LCM_TOO_MANY;
+    TAKE(__float_decode_array, m->range, nf);
+    TAKE(__float_decode_array, m->azimuth, nf);
+    TAKE(__float_decode_array, m->elevation, nf);
+    TAKE(__int32_t_decode_array, m->id, nf);
+    if (pos != max) return LSLAM_LCM_TRAILING;
+    m->n = (uint16_t)nf;
+    return LSLAM_LCM_OK;
+}
+
+lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_points3d_msg_t *m)
+{
+    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
+    const int max = (int)n;
+    int pos = 0;
+    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_points3d_t_get_hash());
+    if (hr != LSLAM_LCM_OK) return hr;
+    int32_t nf;
+    TAKE(__int64_t_decode_array, &m->utime, 1);
+    TAKE(__int32_t_decode_array, &nf, 1);
+    if (nf < 0 || nf > LSLAM_LCM_MAX_FEATURES) return LSLAM_LCM_TOO_MANY;
+    for (int32_t i = 0; i < nf; i++) { /* lcm's n x 3 array: row by row */
+        TAKE(__float_decode_array, m->position[i], 3);
+    }
+    for (int32_t i = 0; i < nf; i++) {
+        TAKE(__float_decode_array, m->covariance[i], 6);
+    }
+    TAKE(__int32_t_decode_array, m->id, nf);
     if (pos != max) return LSLAM_LCM_TRAILING;
     m->n = (uint16_t)nf;
     return LSLAM_LCM_OK;

@@ -48,9 +48,40 @@ typedef struct {
     float size[LSLAM_LCM_MAX_FEATURES];
 } lslam_features_msg_t;
 
+/** lslam.controls3_t: a 6-DoF vehicle's body velocity and rates, and its rotation when aided. */
+typedef struct {
+    int64_t utime;
+    float velocity[3];
+    float rates[3];
+    int8_t aided;
+    float rotation[9];
+} lslam_controls3_msg_t;
+
+/** lslam.features3d_t: range, azimuth, elevation and id of each feature. */
+typedef struct {
+    int64_t utime;
+    uint16_t n;
+    float range[LSLAM_LCM_MAX_FEATURES];
+    float azimuth[LSLAM_LCM_MAX_FEATURES];
+    float elevation[LSLAM_LCM_MAX_FEATURES];
+    int32_t id[LSLAM_LCM_MAX_FEATURES];
+} lslam_features3d_msg_t;
+
+/** lslam.points3d_t: body-frame points with their covariances and ids. */
+typedef struct {
+    int64_t utime;
+    uint16_t n;
+    float position[LSLAM_LCM_MAX_FEATURES][3];
+    float covariance[LSLAM_LCM_MAX_FEATURES][6];
+    int32_t id[LSLAM_LCM_MAX_FEATURES];
+} lslam_points3d_msg_t;
+
 /** Decode one packet of n bytes. O(n). */
 lslam_lcm_result_t lslam_lcm_decode_lidar(const void *buf, size_t n, lslam_lidar_msg_t *m);
 lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_features_msg_t *m);
+lslam_lcm_result_t lslam_lcm_decode_controls3(const void *buf, size_t n, lslam_controls3_msg_t *m);
+lslam_lcm_result_t lslam_lcm_decode_features3d(const void *buf, size_t n, lslam_features3d_msg_t *m);
+lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_points3d_msg_t *m);
 
 const char *lslam_lcm_str(lslam_lcm_result_t r);
 
