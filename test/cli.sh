@@ -59,8 +59,9 @@ mkdir -p "$T/bad3" && printf '# lslam-log3 1\n# vehicle boat\n' >"$T/bad3/log.tx
 expect 1 "log.txt:2: expected one '# vehicle airplane|rigid'" "$BIN" run "$T/bad3"
 expect 1 "log.txt:2: expected one '# vehicle airplane|rigid'" "$BIN" convert --log "$T/bad3" --events "$T/x3.bin"
 "$BIN" sim --scenario 3d-noloop --out "$T/ok3" >/dev/null
-expect 2 "is a 6-DoF drive: give --events F only" "$BIN" convert --log "$T/ok3" --can "$T/x.log" --lcm "$T/x.lcmlog"
-expect 2 "is a 6-DoF drive: give --events F only" "$BIN" convert --log "$T/ok3"
+expect 2 "is a 6-DoF drive: give --lcm F.lcmlog and/or --events F (its controls travel over LCM, not CAN: no --can)" "$BIN" convert --log "$T/ok3" --can "$T/x.log" --lcm "$T/x.lcmlog"
+expect 2 "is a 6-DoF drive: give --lcm F.lcmlog and/or --events F" "$BIN" convert --log "$T/ok3"
+expect 1 "cannot write /proc/nope/x3.lcmlog" "$BIN" convert --log "$T/ok3" --lcm /proc/nope/x3.lcmlog
 expect 0 "wrote $T/x3.bin (the 6-DoF drive for the firmware test image: 201 steps" "$BIN" convert --log "$T/ok3" --events "$T/x3.bin"
 expect 1 "cannot write /proc/nope" "$BIN" convert --log "$T/ok3" --events /proc/nope/x3.bin
 expect 2 "expected an integer in" "$BIN" run --dataset starry-night --particles 0

@@ -98,6 +98,41 @@ done
 "$BIN" run --scenario 3d-loop32 --filter paper >/dev/null 2>&1; [ $? -eq 2 ] && ok "run --scenario: an unknown 6-DoF filter is refused" \
     || nok "run --scenario bad filter"
 
+# the 6-DoF drives on the onboard path: converted to an LCM event log (drive_t, controls3_t, the
+# scans as features3d_t or points3d_t), replayed through the port layer's decoders, the 6-DoF
+# pipeline and runner: the direct run's trajectory, for several filters and options; a log cut
+# short is refused after what came before it
+"$BIN" sim --scenario 3d-loop32 --seed 2 --out "$T/loop3" >/dev/null 2>&1
+"$BIN" convert "$T/loop3" --lcm "$T/loop3.lcmlog" >"$T/loop3-conv.out" 2>&1
+for opt in "--particles 10 --seed 1" "--filter fastslam2 --known-assoc --particles 6" "--filter lslam-exact --proposal 0 --particles 4"; do
+    # shellcheck disable=SC2086
+    "$BIN" run "$T/loop3" $opt --trajectory "$T/loop3-direct.tum" >/dev/null 2>&1
+    # shellcheck disable=SC2086
+    if "$BIN" replay --lcm "$T/loop3.lcmlog" $opt --trajectory "$T/loop3-replay.tum" >"$T/loop3-replay.out" 2>&1 \
+        && [ -s "$T/loop3-direct.tum" ] && cmp -s "$T/loop3-direct.tum" "$T/loop3-replay.tum"; then
+        ok "a 6-DoF simulated drive converted to LCM and replayed ($opt): the direct run's trajectory ($(wc -l <"$T/loop3-replay.tum") steps)"
+    else
+        nok "the 6-DoF replay ($opt) differs from the direct run"; cat "$T/loop3-conv.out"; tail -n 4 "$T/loop3-replay.out"
+    fi
+done
+sz=$(wc -c <"$T/loop3.lcmlog")
+head -c $((sz - 20)) "$T/loop3.lcmlog" >"$T/loop3-cut.lcmlog"
+"$BIN" replay --lcm "$T/loop3-cut.lcmlog" --particles 4 >"$T/cut3.out" 2>&1
+[ $? -eq 1 ] && grep -q "cut short or damaged" "$T/cut3.out" && ok "a cut 6-DoF LCM log: refused with where, exit 1" \
+    || { nok "a cut 6-DoF log"; cat "$T/cut3.out"; }
+if [ -d "${LSLAM_DATA:-data}/utias_aer1513/text" ]; then
+    "$BIN" convert --dataset starry-night --lcm "$T/sn.lcmlog" >"$T/sn-conv.out" 2>&1
+    "$BIN" run --dataset starry-night --particles 10 --known-assoc --trajectory "$T/sn-direct.tum" >/dev/null 2>&1
+    if "$BIN" replay --lcm "$T/sn.lcmlog" --particles 10 --known-assoc --trajectory "$T/sn-replay.tum" >"$T/sn-replay.out" 2>&1 \
+        && [ -s "$T/sn-direct.tum" ] && cmp -s "$T/sn-direct.tum" "$T/sn-replay.tum"; then
+        ok "Starry Night converted to LCM (points3d_t) and replayed: the direct run's trajectory ($(wc -l <"$T/sn-replay.tum") steps)"
+    else
+        nok "the Starry Night replay differs from the direct run"; cat "$T/sn-conv.out"; tail -n 4 "$T/sn-replay.out"
+    fi
+else
+    n=$((n + 1)); echo "ok $n - starry-night over LCM # SKIP no data root at ${LSLAM_DATA:-data}"
+fi
+
 # ---- real data (read in place from $LSLAM_DATA) --------------------------------------------
 # Starry Night (6-DoF, stereo + IMU): the golden trajectory (TUM with the full orientation) of the
 # exact L-SLAM with known association, 10 particles, seed 1 (its error bounds: test_starry)

@@ -11,6 +11,7 @@
 #include "conf.h"
 #include "live.h"
 #include "replay.h"
+#include "replay3.h"
 #include "log3.h"
 #include "sim3.h"
 #include "starry.h"
@@ -207,45 +208,15 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         while (b > 0 && logdir[b - 1] != '/') b--;
         snprintf(logname, sizeof(logname), "log %.*s", (int)(k - b), logdir + b);
     }
-    const char *s = cli_get(v, spec, n, "filter");
-    static const char *const names3[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
-    static const lslam_filter_kind_t variants3[] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
-    int fk = s == NULL ? 0 : -1;
-    for (int i = 0; i < 4 && s != NULL; i++) {
-        if (strcmp(s, names3[i]) == 0) fk = i;
-    }
-    if (fk < 0) {
-        fprintf(stderr, "lslam run: %s: the 6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2\n",
-                what);
-        return 2;
-    }
-    const char *fname = names3[fk];
-    lslam3_params_t checked; /* the 6-DoF tuning options checked before anything is allocated */
-    lslam3_params_default(&checked);
-    if (apply_tuning3("run", v, spec, n, &checked) != 0) return 2;
-    /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
-    static const char *const planar_only[] = {"gate", "new", "ess", "ci-split", "slip",
-                                              "weigh-ignored", "promote", "delete-misses", "cond",
-                                              "smooth", "batch-noise", "landmarks", "heading-oracle",
-                                              "smoothed-trajectory", "batch-trajectory", "detections", "laser",
-                                              "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
-                                              "noise-range", "noise-bearing-deg"};
-    for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
-        if (cli_has(v, spec, n, planar_only[i]) || cli_get(v, spec, n, planar_only[i]) != NULL) {
-            fprintf(stderr, "lslam run: --%s does not apply to %s (the planar filters' option)\n", planar_only[i],
-                    what);
-            return 2;
-        }
-    }
+    if (drive3_check_options("run", what, v, spec, n) != 0) return 2;
+    const char *fname = drive3_filter_name(v, spec, n);
+    const char *s;
     if ((scenario == NULL || logdir != NULL) && cli_get(v, spec, n, "sim-seed") != NULL) {
         fprintf(stderr, "lslam run: --sim-seed applies to a simulated scenario only\n");
         return 2;
     }
-    uint64_t np = 20, seed = 1, sim_seed = 1;
-    if ((s = cli_get(v, spec, n, "particles")) && cli_u64("run", "particles", s, 1, LSLAM_MAX_PARTICLES, &np)) return 2;
-    if ((s = cli_get(v, spec, n, "seed")) && cli_u64("run", "seed", s, 0, UINT64_MAX, &seed)) return 2;
+    uint64_t seed = 1, sim_seed = 1;
     if ((s = cli_get(v, spec, n, "sim-seed")) && cli_u64("run", "sim-seed", s, 0, UINT64_MAX, &sim_seed)) return 2;
-    const int known = cli_has(v, spec, n, "known-assoc");
     char err[1024];
     starry_t sn;
     drive3_t sim;
@@ -286,15 +257,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                "per scan (at most %zu)\n", scenario, (unsigned long long)sim_seed, d->n, info.path_m, info.climb_m,
                info.observed, info.in_view_mean, info.in_view_max);
     }
-    prm.n_particles = (uint16_t)np;
-    prm.known_association = (uint8_t)known;
-    prm.kind = variants3[fk];
-    (void)apply_tuning3("run", v, spec, n, &prm); /* checked above */
-    if ((s = cli_get(v, spec, n, "proposal")) != NULL) {
-        uint64_t pr;
-        if (cli_u64("run", "proposal", s, 0, 1, &pr) != 0) return 2;
-        prm.rotation_proposal = (uint8_t)pr;
-    }
+    drive3_apply_options("run", v, spec, n, &prm, &seed); /* checked above */
+    const unsigned np = prm.n_particles;
+    const int known = prm.known_association != 0u;
     const char *traj = cli_get(v, spec, n, "trajectory");
     FILE *tf = NULL;
     int rc = 0;

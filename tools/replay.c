@@ -14,6 +14,7 @@
 #include "common.h"
 #include "conf.h"
 #include "replay.h"
+#include "replay3.h"
 #include "log3.h"
 #include "starry.h"
 
@@ -251,10 +252,11 @@ int cmd_convert(int argc, char **argv)
     const char *events = cli_get(&v, k_convert_opts, N, "events");
     const int starry = ds != NULL && strcmp(ds, "starry-night") == 0;
     if (starry || (logdir != NULL && ds == NULL && v.n_pos <= 1 && log3_is(logdir))) {
-        /* a 6-DoF drive: no CAN or LCM form yet, the firmware test image's file only */
-        if (events == NULL || can != NULL || lcm != NULL || v.n_pos > (logdir != NULL ? 1 : 0)) {
-            fprintf(stderr, "lslam convert: %s is a 6-DoF drive: give --events F only (the 3-D drive has no CAN "
-                            "or LCM form)\n", starry ? ds : logdir);
+        /* a 6-DoF drive: its LCM form (controls3_t and the scans; no CAN frame carries its
+         * controls) and/or the firmware test image's file */
+        if ((events == NULL && lcm == NULL) || can != NULL || v.n_pos > (logdir != NULL ? 1 : 0)) {
+            fprintf(stderr, "lslam convert: %s is a 6-DoF drive: give --lcm F.lcmlog and/or --events F (its controls "
+                            "travel over LCM, not CAN: no --can)\n", starry ? ds : logdir);
             return 2;
         }
         drive3_t d3;
@@ -280,13 +282,29 @@ int cmd_convert(int argc, char **argv)
             log3_params(&d3, &m3, &prm3);
             dp = &d3;
         }
-        const int wr = drive3_write_events(dp, &prm3, events, err3, sizeof(err3));
-        if (wr != 0) {
-            fprintf(stderr, "lslam convert: %s\n", err3);
-            remove(events);
+        int wr = 0;
+        if (lcm != NULL) {
+            wr = convert3_lcm(dp, &prm3, starry ? ds : logdir, lcm, err3, sizeof(err3));
+            if (wr != 0) {
+                fprintf(stderr, "lslam convert: %s\n", err3);
+                remove(lcm);
+            } else {
+                printf("wrote %s (the 6-DoF drive over LCM: %zu steps of controls3_t on %s, %zu observations as %s on "
+                       "%s, its settings as drive_t on %s)\nreplay it: lslam replay --lcm %s\n", lcm, dp->n,
+                       LSLAM_CONTROLS3_CHANNEL, dp->n_obs, dp->pts != NULL ? "points3d_t" : "features3d_t",
+                       dp->pts != NULL ? LSLAM_POINTS3D_CHANNEL : LSLAM_FEATURES3D_CHANNEL, LSLAM_DRIVE_CHANNEL, lcm);
+            }
         }
-        else printf("wrote %s (the 6-DoF drive for the firmware test image: %zu steps, %zu observations)\n", events,
-                    dp->n, dp->n_obs);
+        if (wr == 0 && events != NULL) {
+            wr = drive3_write_events(dp, &prm3, events, err3, sizeof(err3));
+            if (wr != 0) {
+                fprintf(stderr, "lslam convert: %s\n", err3);
+                remove(events);
+            } else {
+                printf("wrote %s (the 6-DoF drive for the firmware test image: %zu steps, %zu observations)\n", events,
+                       dp->n, dp->n_obs);
+            }
+        }
         if (starry) starry_free(&sn);
         else drive3_free(&d3);
         return wr != 0;
@@ -351,19 +369,8 @@ static const cli_opt_t k_replay_opts[] = {
     FILTER_TUNING_OPTS,
 };
 
-/* The LCM event log read with LCM's own reader, checked: that reader returns NULL alike at the
- * end of the file, at a last event cut short and at bytes that are no event, and skips bytes
- * before an event's sync word without a word. lcm_next() compares the file's position before and
- * after each event with the event's size: 1 with *ev, 0 at the end of the file, -1 where the file
- * holds bytes that are not whole events (err: FILE: offset N: ...). */
-typedef struct {
-    lcm_eventlog_t *log;
-    const char *path;
-    long size;     /* the file's size */
-    size_t events; /* events read */
-} lcm_in_t;
 
-static int lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t errlen)
+int replay_lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t errlen)
 {
     const long at = ftell(in->log->f);
     *ev = lcm_eventlog_read_next_event(in->log);
@@ -518,7 +525,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         goto out;
     }
     /* a log damaged at its start is refused; one cut short later is replayed up to the cut */
-    if (lcm_next(&in, &ev, err, errlen) != 1) goto out;
+    if (replay_lcm_next(&in, &ev, err, errlen) != 1) goto out;
     const double wall0 = now_s();
     int64_t log0 = INT64_MIN;
     double acc = 0.0;
@@ -557,7 +564,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             }
             lcm_eventlog_free_event(ev);
             char cut[sizeof(info->input_error)];
-            if (lcm_next(&in, &ev, cut, sizeof(cut)) < 0) {
+            if (replay_lcm_next(&in, &ev, cut, sizeof(cut)) < 0) {
                 ev = NULL;
                 const size_t k = strlen(info->input_error); /* both logs' cuts are said */
                 snprintf(info->input_error + k, sizeof(info->input_error) - k, "%s%s", k ? "; " : "", cut);
@@ -647,6 +654,9 @@ int cmd_replay(int argc, char **argv)
     memset(&o, 0, sizeof(o));
     o.can_path = cli_get(&v, k_replay_opts, N, "can");
     o.lcm_path = cli_get(&v, k_replay_opts, N, "lcm");
+    if (o.lcm_path != NULL && replay3_is(o.lcm_path)) {
+        return replay3_cmd(o.lcm_path, &v, k_replay_opts, N); /* a 6-DoF drive: all of it over LCM */
+    }
     if (o.can_path == NULL || o.lcm_path == NULL) {
         fprintf(stderr, "lslam replay: give --can F.log and --lcm F.lcmlog\n");
         return 2;

@@ -4,6 +4,8 @@
 
 #include <stdio.h>
 
+#include <lcm/eventlog.h>
+
 #include "can/can_odom.h"
 #include "conf.h"
 #include "log.h"
@@ -13,6 +15,19 @@
 typedef struct {
     size_t frames, lidar, features;
 } convert_info_t;
+
+/* The LCM event log read with LCM's own reader, checked: that reader returns NULL alike at the
+ * end of the file, at a last event cut short and at bytes that are no event, and skips bytes
+ * before an event's sync word without a word. lcm_next() compares the file's position before and
+ * after each event with the event's size: 1 with *ev, 0 at the end of the file, -1 where the file
+ * holds bytes that are not whole events (err: FILE: offset N: ...). */
+typedef struct {
+    lcm_eventlog_t *log;
+    const char *path;
+    long size;     /* the file's size */
+    size_t events; /* events read */
+} lcm_in_t;
+int replay_lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t errlen);
 
 /* the LCM channel of the drive's settings (lslam_msg.drive_t) */
 #define LSLAM_DRIVE_CHANNEL "LSLAM_DRIVE"
