@@ -37,6 +37,9 @@ uint32_t lslam_runq_hash(const void *p, size_t bytes)
 {
     const unsigned char *b = p;
     uint32_t h = 2166136261u;
+    if (b == NULL) {
+        return h; /* an empty scan part */
+    }
     for (size_t i = 0; i < bytes; i++) {
         h ^= b[i];
         h *= 16777619u;
@@ -104,15 +107,14 @@ static unsigned q_place(const uint8_t *order, unsigned n, const void *base, size
     return pos;
 }
 
-int lslam_runq_insert(lslam_runq_t *q, const lslam_runq_slots_t *s, int scan, int64_t t_us,
-                      lslam_runq_equal_fn equal, const void *cand, lslam_status_t *st)
+int lslam_runq_insert(lslam_runq_t *q, int scan, void *base_, size_t stride, int64_t t_us, lslam_runq_equal_fn equal,
+                      const void *cand, lslam_status_t *st)
 {
     uint8_t *order = scan ? q->scan_order : q->odom_order;
     uint8_t *free_slots = scan ? q->scan_free : q->odom_free;
     uint8_t *n = scan ? &q->n_scan : &q->n_odom;
     const unsigned cap = scan ? LSLAM_RUNNER_SCANS : LSLAM_RUNNER_ODOM;
-    char *base = scan ? s->scan : s->odom;
-    const size_t stride = scan ? s->scan_stride : s->odom_stride;
+    char *base = base_;
     /* from the end: samples mostly arrive in order; a duplicate has the same time */
     const unsigned pos = q_place(order, *n, base, stride, t_us);
     for (unsigned i = pos; i-- > 0u && time_of(base, stride, order[i]) == t_us;) {
@@ -232,7 +234,7 @@ _Static_assert(offsetof(lslam_runner_odom_t, t_us) == 0 && offsetof(lslam_runner
 _Static_assert(offsetof(lslam_runner_scan_t, t_us) == 0 && offsetof(lslam_runner_scan_t, seq) == sizeof(int64_t),
                "a slot starts with its time and sequence");
 
-static lslam_runq_slots_t slots(lslam_runner_t *r)
+static lslam_runq_slots_t slots(const lslam_runner_t *r)
 {
     const lslam_runq_slots_t s = {r->odom, sizeof(r->odom[0]), r->scan, sizeof(r->scan[0])};
     return s;
@@ -281,8 +283,7 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
         return LSLAM_ERR_DUPLICATE;
     }
     lslam_status_t st = LSLAM_OK;
-    const lslam_runq_slots_t sl = slots(r);
-    const int slot = lslam_runq_insert(&r->q, &sl, 0, t_us, odom_held_equal, &in, &st);
+    const int slot = lslam_runq_insert(&r->q, 0, r->odom, sizeof(r->odom[0]), t_us, odom_held_equal, &in, &st);
     if (slot < 0) {
         return st;
     }
@@ -328,13 +329,12 @@ lslam_status_t lslam_runner_push_scan(lslam_runner_t *r, int64_t t_us, const lsl
     if (lslam_runq_late(&r->q, t_us)) {
         return LSLAM_ERR_TIME;
     }
-    if (lslam_runq_scan_fed(&r->q, t_us, n, n > 0u ? lslam_runq_hash(obs, sizeof(obs[0]) * n) : lslam_runq_hash(NULL, 0u))) {
+    if (lslam_runq_scan_fed(&r->q, t_us, n, lslam_runq_hash(obs, sizeof(obs[0]) * n))) {
         return LSLAM_ERR_DUPLICATE;
     }
     const scan_cand_t cand = {t_us, obs, n};
     lslam_status_t st = LSLAM_OK;
-    const lslam_runq_slots_t sl = slots(r);
-    const int slot = lslam_runq_insert(&r->q, &sl, 1, t_us, scan_held_equal, &cand, &st);
+    const int slot = lslam_runq_insert(&r->q, 1, r->scan, sizeof(r->scan[0]), t_us, scan_held_equal, &cand, &st);
     if (slot < 0) {
         return st;
     }
@@ -358,8 +358,7 @@ int64_t lslam_runner_next_due(const lslam_runner_t *r)
     if (r == NULL) {
         return INT64_MAX;
     }
-    const lslam_runq_slots_t sl = {(void *)(uintptr_t)r->odom, sizeof(r->odom[0]), (void *)(uintptr_t)r->scan,
-                                   sizeof(r->scan[0])};
+    const lslam_runq_slots_t sl = slots(r);
     return lslam_runq_next_due(&r->q, &sl);
 }
 

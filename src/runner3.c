@@ -15,8 +15,7 @@ _Static_assert(offsetof(lslam3_runner_scan_t, t_us) == 0 && offsetof(lslam3_runn
 
 static lslam_runq_slots_t slots(const lslam3_runner_t *r)
 {
-    const lslam_runq_slots_t s = {(void *)(uintptr_t)r->ctl, sizeof(r->ctl[0]), (void *)(uintptr_t)r->scan,
-                                  sizeof(r->scan[0])};
+    const lslam_runq_slots_t s = {r->ctl, sizeof(r->ctl[0]), r->scan, sizeof(r->scan[0])};
     return s;
 }
 
@@ -73,8 +72,7 @@ static lslam_status_t push_ctl(lslam3_runner_t *r, int64_t t_us, const float u[6
         return LSLAM_ERR_DUPLICATE;
     }
     lslam_status_t st = LSLAM_OK;
-    const lslam_runq_slots_t sl = slots(r);
-    const int slot = lslam_runq_insert(&r->q, &sl, 0, t_us, ctl_held_equal, &in, &st);
+    const int slot = lslam_runq_insert(&r->q, 0, r->ctl, sizeof(r->ctl[0]), t_us, ctl_held_equal, &in, &st);
     if (slot < 0) {
         return st;
     }
@@ -141,8 +139,7 @@ static lslam_status_t push_scan(lslam3_runner_t *r, int64_t t_us, const void *z,
     }
     const scan_cand_t cand = {t_us, z, bytes, n, points};
     lslam_status_t st = LSLAM_OK;
-    const lslam_runq_slots_t sl = slots(r);
-    const int slot = lslam_runq_insert(&r->q, &sl, 1, t_us, scan_held_equal, &cand, &st);
+    const int slot = lslam_runq_insert(&r->q, 1, r->scan, sizeof(r->scan[0]), t_us, scan_held_equal, &cand, &st);
     if (slot < 0) {
         return st;
     }

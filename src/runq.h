@@ -11,11 +11,11 @@
 
 #include "lslam/runner.h"
 
-/* a face's slots: the two arrays and their element sizes */
+/* a face's slots, read: the two arrays and their element sizes */
 typedef struct {
-    void *odom;
+    const void *odom;
     size_t odom_stride;
-    void *scan;
+    const void *scan;
     size_t scan_stride;
 } lslam_runq_slots_t;
 
@@ -34,11 +34,12 @@ uint32_t lslam_runq_hash(const void *p, size_t bytes);
 /* a scan part at t_us of n observations hashing to h fed already (a duplicate: counted) */
 int lslam_runq_scan_fed(lslam_runq_t *q, int64_t t_us, uint16_t n, uint32_t h);
 
-/* room for a sample at t_us in the odometry (scan 0) or the scan queue (scan 1): the slot to
- * fill, its time and sequence set, the push counted and the clock moved; -1 with *st for a
- * duplicate of a held sample (`equal` against cand) or a full queue (counted) */
-int lslam_runq_insert(lslam_runq_t *q, const lslam_runq_slots_t *s, int scan, int64_t t_us,
-                      lslam_runq_equal_fn equal, const void *cand, lslam_status_t *st);
+/* room for a sample at t_us in the odometry (scan 0) or the scan queue (scan 1), whose slots
+ * are `base` (elements of `stride` bytes): the slot to fill, its time and sequence set, the push
+ * counted and the clock moved; -1 with *st for a duplicate of a held sample (`equal` against
+ * cand) or a full queue (counted) */
+int lslam_runq_insert(lslam_runq_t *q, int scan, void *base, size_t stride, int64_t t_us, lslam_runq_equal_fn equal,
+                      const void *cand, lslam_status_t *st);
 
 /* the earliest held sample if it is due (or a queue is full, or drain): 1 with its queue, slot
  * and the event's time and `forced` set; 0 when none is */
