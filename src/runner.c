@@ -227,6 +227,41 @@ int64_t lslam_runq_next_due(const lslam_runq_t *q, const lslam_runq_slots_t *s)
     return t > INT64_MAX - q->window_us ? INT64_MAX : t + q->window_us;
 }
 
+lslam_status_t lslam_runq_start(lslam_runq_t *q, uint32_t build_key, size_t bytes, size_t want, int have_filter,
+                                int initialised, int64_t window_us)
+{
+    if (build_key != LSLAM_BUILD_KEY || bytes != want) {
+        return LSLAM_ERR_BUILD;
+    }
+    if (q == NULL || !have_filter || window_us < 0) {
+        return LSLAM_ERR_ARG;
+    }
+    if (!initialised) {
+        return LSLAM_ERR_STATE;
+    }
+    lslam_runq_reset(q, window_us);
+    return LSLAM_OK;
+}
+
+int lslam_runq_feed(lslam_runq_t *q, const lslam_runq_slots_t *s, int drain, lslam_runner_event_t *ev,
+                    lslam_runq_feed_fn fn, void *face)
+{
+    lslam_runner_event_t e;
+    int scan = 0;
+    uint8_t slot = 0u;
+    if (!lslam_runq_head(q, s, drain, &scan, &slot, &e)) {
+        return 0;
+    }
+    uint16_t n = 0u;
+    uint32_t h = 0u;
+    fn(face, scan, slot, &e, &n, &h);
+    lslam_runq_fed(q, scan, &e, n, h);
+    if (ev != NULL) {
+        *ev = e;
+    }
+    return 1;
+}
+
 /* ---- the planar face ------------------------------------------------------------------------ */
 
 _Static_assert(offsetof(lslam_runner_odom_t, t_us) == 0 && offsetof(lslam_runner_odom_t, seq) == sizeof(int64_t),
@@ -243,18 +278,12 @@ static lslam_runq_slots_t slots(const lslam_runner_t *r)
 lslam_status_t lslam_runner_init_build(lslam_runner_t *r, lslam_filter_t *f, int64_t window_us, uint32_t build_key,
                                        size_t runner_bytes)
 {
-    if (build_key != LSLAM_BUILD_KEY || runner_bytes != sizeof(lslam_runner_t)) {
-        return LSLAM_ERR_BUILD;
+    const lslam_status_t st = lslam_runq_start(r != NULL ? &r->q : NULL, build_key, runner_bytes, sizeof(lslam_runner_t),
+                                               f != NULL, f != NULL && f->initialised != 0u, window_us);
+    if (st == LSLAM_OK && r != NULL) { /* (OK only for r non-NULL) */
+        r->f = f;
     }
-    if (r == NULL || f == NULL || window_us < 0) {
-        return LSLAM_ERR_ARG;
-    }
-    if (f->initialised == 0u) {
-        return LSLAM_ERR_STATE;
-    }
-    lslam_runq_reset(&r->q, window_us);
-    r->f = f;
-    return LSLAM_OK;
+    return st;
 }
 
 static int odom_equal(const lslam_runner_odom_t *a, const lslam_runner_odom_t *b)
@@ -372,46 +401,38 @@ const lslam_runner_counters_t *lslam_runner_counters(const lslam_runner_t *r)
     return r == NULL ? NULL : &r->q.cnt;
 }
 
-/* feed the earliest held sample; drain: whatever the window */
-static int feed(lslam_runner_t *r, lslam_runner_event_t *ev, int drain)
+/* the face's part of feeding: the filter call */
+static void feed_planar(void *face, int scan, uint8_t slot, lslam_runner_event_t *e, uint16_t *n, uint32_t *h)
+{
+    lslam_runner_t *r = face;
+    if (!scan) {
+        const lslam_runner_odom_t *o = &r->odom[slot];
+        e->status = o->aided ? lslam_control_aided(r->f, e->t_us, o->v_mps, o->u1, o->phi_rad)
+                             : lslam_control(r->f, e->t_us, o->v_mps, o->u1);
+        r->odom_fed = *o;
+    } else {
+        const lslam_runner_scan_t *s = &r->scan[slot];
+        e->n_obs = s->n;
+        e->status = lslam_observe(r->f, e->t_us, s->obs, s->n, &e->rep);
+        *n = s->n;
+        *h = lslam_runq_hash(s->obs, sizeof(s->obs[0]) * s->n);
+    }
+}
+
+int lslam_runner_next(lslam_runner_t *r, lslam_runner_event_t *ev)
 {
     if (r == NULL) {
         return 0;
     }
     const lslam_runq_slots_t sl = slots(r);
-    lslam_runner_event_t e;
-    int scan = 0;
-    uint8_t slot = 0u;
-    if (!lslam_runq_head(&r->q, &sl, drain, &scan, &slot, &e)) {
-        return 0;
-    }
-    uint16_t n = 0u;
-    uint32_t h = 0u;
-    if (!scan) {
-        const lslam_runner_odom_t *o = &r->odom[slot];
-        e.status = o->aided ? lslam_control_aided(r->f, e.t_us, o->v_mps, o->u1, o->phi_rad)
-                            : lslam_control(r->f, e.t_us, o->v_mps, o->u1);
-        r->odom_fed = *o;
-    } else {
-        const lslam_runner_scan_t *s = &r->scan[slot];
-        e.n_obs = s->n;
-        e.status = lslam_observe(r->f, e.t_us, s->obs, s->n, &e.rep);
-        n = s->n;
-        h = lslam_runq_hash(s->obs, sizeof(s->obs[0]) * s->n);
-    }
-    lslam_runq_fed(&r->q, scan, &e, n, h);
-    if (ev != NULL) {
-        *ev = e;
-    }
-    return 1;
-}
-
-int lslam_runner_next(lslam_runner_t *r, lslam_runner_event_t *ev)
-{
-    return feed(r, ev, 0);
+    return lslam_runq_feed(&r->q, &sl, 0, ev, feed_planar, r);
 }
 
 int lslam_runner_drain(lslam_runner_t *r, lslam_runner_event_t *ev)
 {
-    return feed(r, ev, 1);
+    if (r == NULL) {
+        return 0;
+    }
+    const lslam_runq_slots_t sl = slots(r);
+    return lslam_runq_feed(&r->q, &sl, 1, ev, feed_planar, r);
 }

@@ -22,18 +22,12 @@ static lslam_runq_slots_t slots(const lslam3_runner_t *r)
 lslam_status_t lslam3_runner_init_build(lslam3_runner_t *r, lslam3_filter_t *f, int64_t window_us, uint32_t build_key,
                                         size_t runner_bytes)
 {
-    if (build_key != LSLAM_BUILD_KEY || runner_bytes != sizeof(lslam3_runner_t)) {
-        return LSLAM_ERR_BUILD;
+    const lslam_status_t st = lslam_runq_start(r != NULL ? &r->q : NULL, build_key, runner_bytes, sizeof(lslam3_runner_t),
+                                               f != NULL, f != NULL && f->initialised != 0u, window_us);
+    if (st == LSLAM_OK && r != NULL) { /* (OK only for r non-NULL) */
+        r->f = f;
     }
-    if (r == NULL || f == NULL || window_us < 0) {
-        return LSLAM_ERR_ARG;
-    }
-    if (f->initialised == 0u) {
-        return LSLAM_ERR_STATE;
-    }
-    lslam_runq_reset(&r->q, window_us);
-    r->f = f;
-    return LSLAM_OK;
+    return st;
 }
 
 /* the same control: time, values and rotation to the bit */
@@ -188,45 +182,38 @@ const lslam_runner_counters_t *lslam3_runner_counters(const lslam3_runner_t *r)
     return r == NULL ? NULL : &r->q.cnt;
 }
 
-static int feed(lslam3_runner_t *r, lslam_runner_event_t *ev, int drain)
+/* the face's part of feeding: the filter call */
+static void feed_6dof(void *face, int scan, uint8_t slot, lslam_runner_event_t *e, uint16_t *n, uint32_t *h)
+{
+    lslam3_runner_t *r = face;
+    if (!scan) {
+        const lslam3_runner_control_t *c = &r->ctl[slot];
+        e->status = c->aided ? lslam3_control_aided(r->f, e->t_us, c->u, c->R) : lslam3_control(r->f, e->t_us, c->u);
+        r->ctl_fed = *c;
+    } else {
+        const lslam3_runner_scan_t *s = &r->scan[slot];
+        e->n_obs = s->n;
+        e->status = s->points ? lslam3_observe_points(r->f, e->t_us, s->z.pts, s->n)
+                              : lslam3_observe(r->f, e->t_us, s->z.sph, s->n);
+        *n = s->n;
+        *h = scan_hash(&s->z, (s->points ? sizeof(lslam3_point_t) : sizeof(lslam3_obs_t)) * s->n, s->points);
+    }
+}
+
+int lslam3_runner_next(lslam3_runner_t *r, lslam_runner_event_t *ev)
 {
     if (r == NULL) {
         return 0;
     }
     const lslam_runq_slots_t sl = slots(r);
-    lslam_runner_event_t e;
-    int scan = 0;
-    uint8_t slot = 0u;
-    if (!lslam_runq_head(&r->q, &sl, drain, &scan, &slot, &e)) {
-        return 0;
-    }
-    uint16_t n = 0u;
-    uint32_t h = 0u;
-    if (!scan) {
-        const lslam3_runner_control_t *c = &r->ctl[slot];
-        e.status = c->aided ? lslam3_control_aided(r->f, e.t_us, c->u, c->R) : lslam3_control(r->f, e.t_us, c->u);
-        r->ctl_fed = *c;
-    } else {
-        const lslam3_runner_scan_t *s = &r->scan[slot];
-        e.n_obs = s->n;
-        e.status = s->points ? lslam3_observe_points(r->f, e.t_us, s->z.pts, s->n)
-                             : lslam3_observe(r->f, e.t_us, s->z.sph, s->n);
-        n = s->n;
-        h = scan_hash(&s->z, (s->points ? sizeof(lslam3_point_t) : sizeof(lslam3_obs_t)) * s->n, s->points);
-    }
-    lslam_runq_fed(&r->q, scan, &e, n, h);
-    if (ev != NULL) {
-        *ev = e;
-    }
-    return 1;
-}
-
-int lslam3_runner_next(lslam3_runner_t *r, lslam_runner_event_t *ev)
-{
-    return feed(r, ev, 0);
+    return lslam_runq_feed(&r->q, &sl, 0, ev, feed_6dof, r);
 }
 
 int lslam3_runner_drain(lslam3_runner_t *r, lslam_runner_event_t *ev)
 {
-    return feed(r, ev, 1);
+    if (r == NULL) {
+        return 0;
+    }
+    const lslam_runq_slots_t sl = slots(r);
+    return lslam_runq_feed(&r->q, &sl, 1, ev, feed_6dof, r);
 }

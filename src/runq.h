@@ -56,6 +56,17 @@ int64_t lslam_runq_next_due(const lslam_runq_t *q, const lslam_runq_slots_t *s);
 /* the clock moved to now_us (never back) */
 void lslam_runq_note_time(lslam_runq_t *q, int64_t t_us);
 
+/* a face's init: the caller's build key and sizeof against the library's, the pointers, the
+ * window, the filter initialised; then the queues reset. LSLAM_ERR_BUILD before anything else */
+lslam_status_t lslam_runq_start(lslam_runq_t *q, uint32_t build_key, size_t bytes, size_t want, int have_filter,
+                                int initialised, int64_t window_us);
+
+/* feed the head (runq_head), through the face's call: it fills the event's status (and n_obs,
+ * rep) and gives the scan part's size and hash; then runq_fed. 1 when a sample was fed */
+typedef void (*lslam_runq_feed_fn)(void *face, int scan, uint8_t slot, lslam_runner_event_t *e, uint16_t *n, uint32_t *h);
+int lslam_runq_feed(lslam_runq_t *q, const lslam_runq_slots_t *s, int drain, lslam_runner_event_t *ev,
+                    lslam_runq_feed_fn fn, void *face);
+
 /* the same bits (a duplicate is the same sample: -0 is not 0, a NaN equals itself) */
 int lslam_runq_same_bits(const float *a, const float *b, size_t n);
 
