@@ -52,10 +52,6 @@ endef
 
 all: $(LIB) $(PORT_LIB) $(BIN)
 
-$(BUILD)/core/%.o: src/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(CORE_OPT) $(DEPFLAGS) -c $< -o $@
-
 $(LIB): $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
@@ -161,9 +157,30 @@ ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -ffu
              -Wconversion -Wshadow -DLSLAM_USER_CONFIG='"lslam_user_config.h"' -Iports/cortex-m4
 ARM_OBJ   := $(CORE_SRC:src/%.c=$(BUILD)/arm/%.o)
 
-$(BUILD)/arm/%.o: src/%.c
-	@mkdir -p $(@D)
-	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) $(DEPFLAGS) -c $< -o $@
+# ---- the core's configurations: one rule each, from this list (NAME: the objects' folder under
+# $(BUILD), the compiler, the flags). core: the host library (make mutants builds it in its
+# scratch trees with CORE_OPT=-Og); tiny: tiny capacities, every pool-full path (test_tiny);
+# asan: AddressSanitizer + UBSan (the sanitized unit tests and tool); arm: the Cortex-M4F
+# firmware's. The fuzzers' instrumented objects (below) take the ports' and tools' sources too.
+CORE_CONFIGS := core tiny asan arm
+CFG_DIR_core := core
+CFG_CC_core = $(CC)
+CFG_FLAGS_core = $(CORE_WARN) $(CORE_OPT)
+CFG_DIR_tiny := tiny
+CFG_CC_tiny = $(CC)
+CFG_FLAGS_tiny = $(CORE_WARN) $(CORE_OPT) $(TINY_DEFS)
+CFG_DIR_asan := asan-tool/core
+CFG_CC_asan = $(CC)
+CFG_FLAGS_asan = $(CORE_WARN) $(ASAN_FLAGS)
+CFG_DIR_arm := arm
+CFG_CC_arm = $(ARM_CC)
+CFG_FLAGS_arm = $(ARM_FLAGS)
+define core_config_rule
+$(BUILD)/$(CFG_DIR_$(1))/%.o: src/%.c
+	@mkdir -p $$(@D)
+	$$(CFG_CC_$(1)) $$(CPPFLAGS) $$(CFG_FLAGS_$(1)) $$(DEPFLAGS) -c $$< -o $$@
+endef
+$(foreach c,$(CORE_CONFIGS),$(eval $(call core_config_rule,$(c))))
 
 $(BUILD)/arm/firmware.elf: $(ARM_OBJ) ports/cortex-m4/main.c
 	$(ARM_CC) $(CPPFLAGS) $(ARM_FLAGS) --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \

@@ -11,15 +11,12 @@ UNIT_TESTS := rng mat model model3 rate filter filter3 dense3 fastslam3 assoc3 m
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
-# the core again with tiny capacities, to reach every pool-full path
+# the core again with tiny capacities, to reach every pool-full path (the rule: CORE_CONFIGS in
+# the Makefile)
 TINY_DEFS := -DLSLAM_CHECKED -DLSLAM_MAX_PARTICLES=4 -DLSLAM_MAX_LANDMARKS=6 -DLSLAM_MAX_ACTIVE=2 -DLSLAM_MAX_OBS=4 \
              -DLSLAM_MAX_TENTATIVE=2 -DLSLAM_MAX_CANDIDATES=2 -DLSLAM_GRID_BUCKETS=8 -DLSLAM_SMOOTH_WINDOW=3 \
              -DLSLAM_SMOOTH_OBS=2
 TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
-
-$(BUILD)/tiny/%.o: src/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(CORE_OPT) $(TINY_DEFS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
@@ -78,10 +75,6 @@ ASAN_TOOL_OBJ := $(ASAN_CORE_OBJ) $(TOOL_SRC:tools/%.c=$(BUILD)/asan-tool/%.o) \
                  $(TOOL_CXX:tools/%.cpp=$(BUILD)/asan-tool/%.o) $(PORT_SRC:ports/%.c=$(BUILD)/asan-tool/ports/%.o) \
                  $(PORT_GEN_OBJ) $(LCMGEN_OBJ)
 ASAN_BIN := $(BUILD)/asan/lslam
-
-$(BUILD)/asan-tool/core/%.o: src/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CORE_WARN) $(ASAN_FLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(BUILD)/asan-tool/ports/%.o: ports/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
