@@ -38,25 +38,40 @@ static lslam_lcm_result_t check_hash(const void *buf, int *pos, int max, int64_t
     return h == want ? LSLAM_LCM_OK : LSLAM_LCM_TYPE;
 }
 
+/* a decoder's start: the packet's length bounded, the fingerprint the type's, then its utime */
+#define BEGIN(want, utime)                                                                         \
+    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;                                          \
+    const int max = (int)n;                                                                        \
+    int pos = 0;                                                                                   \
+    {                                                                                              \
+        const lslam_lcm_result_t hr_ = check_hash(buf, &pos, max, (want));                        \
+        if (hr_ != LSLAM_LCM_OK) return hr_;                                                       \
+    }                                                                                              \
+    TAKE(__int64_t_decode_array, (utime), 1)
+
+/* a count read and bounded by cap (negative or beyond: LSLAM_LCM_TOO_MANY); var is the name
+ * it declares (not an expression to parenthesise) */
+/* NOLINTBEGIN(bugprone-macro-parentheses) */
+#define COUNT(var, cap)                                                                            \
+    int32_t var;                                                                                   \
+    TAKE(__int32_t_decode_array, &var, 1);                                                         \
+    if (var < 0 || var > (cap)) return LSLAM_LCM_TOO_MANY
+/* NOLINTEND(bugprone-macro-parentheses) */
+
+/* the packet ends where the message does */
+#define END() if (pos != max) return LSLAM_LCM_TRAILING
+
 lslam_lcm_result_t lslam_lcm_decode_lidar(const void *buf, size_t n, lslam_lidar_msg_t *m)
 {
-    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
-    const int max = (int)n;
-    int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_planar_lidar_t_get_hash());
-    if (hr != LSLAM_LCM_OK) return hr;
-    int32_t nr, ni;
-    TAKE(__int64_t_decode_array, &m->utime, 1);
-    TAKE(__int32_t_decode_array, &nr, 1);
-    if (nr < 0 || nr > LSLAM_MAX_BEAMS) return LSLAM_LCM_TOO_MANY;
+    BEGIN(__lslam_msg_planar_lidar_t_get_hash(), &m->utime);
+    COUNT(nr, LSLAM_MAX_BEAMS);
     TAKE(__float_decode_array, m->ranges, nr);
-    TAKE(__int32_t_decode_array, &ni, 1);
-    if (ni < 0 || ni > LSLAM_MAX_BEAMS) return LSLAM_LCM_TOO_MANY;
+    COUNT(ni, LSLAM_MAX_BEAMS);
     if (ni != 0 && ni != nr) return LSLAM_LCM_MISMATCH;
     TAKE(__float_decode_array, m->intensities, ni);
     TAKE(__float_decode_array, &m->rad0, 1);
     TAKE(__float_decode_array, &m->radstep, 1);
-    if (pos != max) return LSLAM_LCM_TRAILING;
+    END();
     m->n = (uint16_t)nr;
     m->n_int = (uint16_t)ni;
     return LSLAM_LCM_OK;
@@ -64,70 +79,44 @@ lslam_lcm_result_t lslam_lcm_decode_lidar(const void *buf, size_t n, lslam_lidar
 
 lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_features_msg_t *m)
 {
-    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
-    const int max = (int)n;
-    int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_features_t_get_hash());
-    if (hr != LSLAM_LCM_OK) return hr;
-    int32_t nf;
-    TAKE(__int64_t_decode_array, &m->utime, 1);
-    TAKE(__int32_t_decode_array, &nf, 1);
-    if (nf < 0 || nf > LSLAM_LCM_MAX_FEATURES) return LSLAM_LCM_TOO_MANY;
+    BEGIN(__lslam_msg_features_t_get_hash(), &m->utime);
+    COUNT(nf, LSLAM_LCM_MAX_FEATURES);
     TAKE(__float_decode_array, m->range, nf);
     TAKE(__float_decode_array, m->bearing, nf);
     TAKE(__float_decode_array, m->size, nf);
-    if (pos != max) return LSLAM_LCM_TRAILING;
+    END();
     m->n = (uint16_t)nf;
     return LSLAM_LCM_OK;
 }
 
 lslam_lcm_result_t lslam_lcm_decode_controls3(const void *buf, size_t n, lslam_controls3_msg_t *m)
 {
-    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
-    const int max = (int)n;
-    int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_controls3_t_get_hash());
-    if (hr != LSLAM_LCM_OK) return hr;
-    TAKE(__int64_t_decode_array, &m->utime, 1);
+    BEGIN(__lslam_msg_controls3_t_get_hash(), &m->utime);
     TAKE(__float_decode_array, m->velocity, 3);
     TAKE(__float_decode_array, m->rates, 3);
     TAKE(__int8_t_decode_array, &m->aided, 1);
     TAKE(__float_decode_array, m->rotation, 9);
-    if (pos != max) return LSLAM_LCM_TRAILING;
+    END();
     return LSLAM_LCM_OK;
 }
 
 lslam_lcm_result_t lslam_lcm_decode_features3d(const void *buf, size_t n, lslam_features3d_msg_t *m)
 {
-    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
-    const int max = (int)n;
-    int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_features3d_t_get_hash());
-    if (hr != LSLAM_LCM_OK) return hr;
-    int32_t nf;
-    TAKE(__int64_t_decode_array, &m->utime, 1);
-    TAKE(__int32_t_decode_array, &nf, 1);
-    if (nf < 0 || nf > LSLAM_LCM_MAX_FEATURES) return LSLAM_LCM_TOO_MANY;
+    BEGIN(__lslam_msg_features3d_t_get_hash(), &m->utime);
+    COUNT(nf, LSLAM_LCM_MAX_FEATURES);
     TAKE(__float_decode_array, m->range, nf);
     TAKE(__float_decode_array, m->azimuth, nf);
     TAKE(__float_decode_array, m->elevation, nf);
     TAKE(__int32_t_decode_array, m->id, nf);
-    if (pos != max) return LSLAM_LCM_TRAILING;
+    END();
     m->n = (uint16_t)nf;
     return LSLAM_LCM_OK;
 }
 
 lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_points3d_msg_t *m)
 {
-    if (n > (size_t)INT32_MAX) return LSLAM_LCM_TRAILING;
-    const int max = (int)n;
-    int pos = 0;
-    const lslam_lcm_result_t hr = check_hash(buf, &pos, max, __lslam_msg_points3d_t_get_hash());
-    if (hr != LSLAM_LCM_OK) return hr;
-    int32_t nf;
-    TAKE(__int64_t_decode_array, &m->utime, 1);
-    TAKE(__int32_t_decode_array, &nf, 1);
-    if (nf < 0 || nf > LSLAM_LCM_MAX_FEATURES) return LSLAM_LCM_TOO_MANY;
+    BEGIN(__lslam_msg_points3d_t_get_hash(), &m->utime);
+    COUNT(nf, LSLAM_LCM_MAX_FEATURES);
     for (int32_t i = 0; i < nf; i++) { /* lcm's n x 3 array: row by row */
         TAKE(__float_decode_array, m->position[i], 3);
     }
@@ -135,7 +124,7 @@ lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_po
         TAKE(__float_decode_array, m->covariance[i], 6);
     }
     TAKE(__int32_t_decode_array, m->id, nf);
-    if (pos != max) return LSLAM_LCM_TRAILING;
+    END();
     m->n = (uint16_t)nf;
     return LSLAM_LCM_OK;
 }
