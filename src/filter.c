@@ -122,17 +122,17 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     LSLAM_NEED_KIND(e, p->kind, k_variants[p->kind]->motion != NULL, "this filter is not built in (LSLAM_WITH_PAPER 0)");
     NEED("n_particles", p->n_particles, 1.0f, (float)LSLAM_MAX_PARTICLES, 0, 0);
     const lslam_vehicle_t *c = &p->vehicle;
-    NEED("car.motion", c->motion, 0.0f, (float)LSLAM_MOTION_RATE, 0, 0);
-    NEED("car.a_m", c->a_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
-    NEED("car.b_m", c->b_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
+    NEED("vehicle.motion", c->motion, 0.0f, (float)LSLAM_MOTION_RATE, 0, 0);
+    NEED("vehicle.a_m", c->a_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
+    NEED("vehicle.b_m", c->b_m, -LSLAM_FLT_MAX, LSLAM_FLT_MAX, 0, 0);
     if (c->motion == LSLAM_MOTION_CAR) {
-        NEED("car.L_m", c->L_m, 0.1f, LSLAM_FLT_MAX, 1, 0);
+        NEED("vehicle.L_m", c->L_m, 0.1f, LSLAM_FLT_MAX, 1, 0);
         /* the model must be defined over the whole steering range the sampler can produce:
          * 1 - tan(LSLAM_MAX_STEER_RAD) H / L > 0.05 */
         float g[2];
         float w;
         if (!(c->H_m >= 0.0f) || lslam_car_rates(c, 0.0f, LSLAM_MAX_STEER_RAD, g, &w, NULL) != LSLAM_OK) {
-            return lslam_refuse(e, "car.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
+            return lslam_refuse(e, "vehicle.H_m", c->H_m, 0.0f, 0.95f * c->L_m / tanf(LSLAM_MAX_STEER_RAD), 0, 1,
                           "the encoder wheel offset must keep the car model defined at full steering");
         }
     }

@@ -114,7 +114,7 @@ printf '# lslam-log 1\nC 5 1 0\nC 4 1 0\n' >"$T/bad/log.txt"
 expect 1 "log.txt:3: time goes backwards" "$BIN" run "$T/bad"
 expect 1 "cannot create" "$BIN" sim --out /proc/nope/x
 sed 's/^# car .*/# car 0.05 0 0 0/' "$T/ok/log.txt" >"$T/bad/log.txt"
-expect 1 "parameter car.L_m = 0.05: must be > 0.1" "$BIN" run "$T/bad"
+expect 1 "parameter vehicle.L_m = 0.05: must be > 0.1" "$BIN" run "$T/bad"
 mkdir -p "$T/notruth"
 cp "$T/ok/log.txt" "$T/notruth/"
 expect 0 "not measured - the log has no ground truth" "$BIN" run "$T/notruth"

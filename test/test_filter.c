@@ -35,7 +35,7 @@ static void a_refused_parameter_is_named(void **state)
     assert_null(why.field);
     p.vehicle.L_m = 0.05f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
-    assert_string_equal(why.field, "car.L_m");
+    assert_string_equal(why.field, "vehicle.L_m");
     assert_float_equal(why.value, 0.05f, 0.0f);
     assert_float_equal(why.min, 0.1f, 0.0f);
     assert_int_equal(why.min_open, 1);
@@ -47,7 +47,7 @@ static void a_refused_parameter_is_named(void **state)
     bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
     p.vehicle.H_m = 3.9f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
-    assert_string_equal(why.field, "car.H_m");
+    assert_string_equal(why.field, "vehicle.H_m");
     assert_non_null(why.note);
     assert_true(why.max > 0.0f && why.max < 3.9f && why.max_open == 1);
     p.vehicle.H_m = 0.99f * why.max; /* just inside the bound it states */

@@ -369,7 +369,7 @@ static void rate_model_turns_on_the_spot_and_reverses(void **state)
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
     p.vehicle.motion = 2u;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
-    assert_string_equal(why.field, "car.motion");
+    assert_string_equal(why.field, "vehicle.motion");
     p.vehicle.motion = LSLAM_MOTION_RATE;
     p.max_yaw_rate_rps = 0.0f;
     assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);

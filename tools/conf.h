@@ -94,7 +94,7 @@ int conf_any(const char *path, live_conf_t *lc, int *is_dataset, char *err, size
  * (lslam_msg.drive_t) so that replay runs the drive as it was run; 0, or -1 on a write error */
 int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, const double start[3]);
 
-/* "parameter car.L_m = 0.05: must be in [0.1, ...]" for a parameter check's answer (planar or
+/* "parameter vehicle.L_m = 0.05: must be in [0.1, ...]" for a parameter check's answer (planar or
  * 6-DoF); the status's name when why is NULL or names no field; writes at most n bytes */
 void describe_param_error(char *buf, size_t n, const lslam_param_error_t *why, lslam_status_t st);
 

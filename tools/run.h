@@ -98,7 +98,7 @@ uint16_t run_map_count(const lslam_filter_t *f, uint16_t particle);
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
 /* dead reckoning of a real log against its GPS: raw and aligned mean errors (NaN without GPS) */
 void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *aligned_mean);
-/* "parameter car.L_m = 0.05 is out of its range (0.1, any]" for a refused parameter set, or
+/* "parameter vehicle.L_m = 0.05 is out of its range (0.1, any]" for a refused parameter set, or
  * the status text when the parameters are not the reason; writes at most n bytes */
 void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam_status_t st);
 

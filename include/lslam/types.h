@@ -45,7 +45,7 @@ const char *lslam_status_str(lslam_status_t s);
 /** Why lslam_params_check() or lslam3_params_check() refused a parameter set: the first
  *  parameter out of its range. */
 typedef struct {
-    const char *field; /**< the parameter's name as in the params struct ("car.L_m"); NULL: none */
+    const char *field; /**< the parameter's name as in the params struct ("vehicle.L_m"); NULL: none */
     float value;       /**< its value */
     float min, max;    /**< the allowed range; max = FLT_MAX: any finite value */
     uint8_t min_open;  /**< 1: the value must be above min (not equal) */
