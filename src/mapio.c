@@ -1,0 +1,307 @@
+/* A map in bytes (include/lslam/mapio.h): the encoder, the checker and the reader, over the
+ * filters' accessors; little-endian fields written byte by byte. */
+#include "lslam/mapio.h"
+
+#include <math.h>
+#include <string.h>
+
+static const uint8_t k_magic[4] = {'L', 'S', 'M', 'P'};
+
+/* the CRC's register over n more bytes (bitwise: no table in the image) */
+static uint32_t crc_update(uint32_t c, const uint8_t *p, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int b = 0; b < 8; b++) {
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+        }
+    }
+    return c;
+}
+
+uint32_t lslam_crc32(const uint8_t *p, size_t n)
+{
+    return crc_update(0xFFFFFFFFu, p, n) ^ 0xFFFFFFFFu;
+}
+
+static size_t record_bytes(uint8_t dim)
+{
+    return dim == 2u ? LSLAM_MAP_RECORD2_BYTES : dim == 3u ? LSLAM_MAP_RECORD3_BYTES : 0u;
+}
+
+static uint16_t capacity_of(uint8_t dim)
+{
+    return (uint16_t)(dim == 2u ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS);
+}
+
+size_t lslam_map_bytes(uint8_t dim, uint16_t n)
+{
+    const size_t r = record_bytes(dim);
+    return r == 0u ? 0u : LSLAM_MAP_HEADER_BYTES + r * n;
+}
+
+static void put_u16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) {
+        p[i] = (uint8_t)(v >> (8 * i));
+    }
+}
+
+static void put_f32(uint8_t *p, float x)
+{
+    uint32_t v;
+    memcpy(&v, &x, sizeof(v));
+    put_u32(p, v);
+}
+
+static uint16_t get_u16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static float get_f32(const uint8_t *p)
+{
+    const uint32_t v = get_u32(p);
+    float x;
+    memcpy(&x, &v, sizeof(x));
+    return x;
+}
+
+/* one landmark's record at r */
+static void put_record(uint8_t *r, uint8_t dim, const lslam_map_landmark_t *lm)
+{
+    const int nm = dim == 2u ? 2 : 3;
+    const int np = dim == 2u ? 3 : 6;
+    put_u32(r, lm->id);
+    for (int c = 0; c < nm; c++) {
+        put_f32(r + 4u + 4u * (size_t)c, lm->m[c]);
+    }
+    for (int q = 0; q < np; q++) {
+        put_f32(r + 4u + 4u * (size_t)nm + 4u * (size_t)q, lm->P[q]);
+    }
+    if (dim == 2u) {
+        r[24] = lm->confirmed != 0u ? 1u : 0u;
+    }
+}
+
+/* the header of n records already in place, and the CRC over it all */
+static void put_header(uint8_t *buf, uint8_t dim, uint16_t n)
+{
+    memcpy(buf, k_magic, 4);
+    put_u16(buf + 4, (uint16_t)LSLAM_MAP_FORMAT);
+    buf[6] = dim;
+    buf[7] = 0u;
+    put_u32(buf + 8, LSLAM_BUILD_KEY);
+    put_u16(buf + 12, capacity_of(dim));
+    put_u16(buf + 14, n);
+    put_u32(buf + 16, (uint32_t)(record_bytes(dim) * n));
+    put_u32(buf + 20, 0u);
+    put_u32(buf + 20, lslam_crc32(buf, lslam_map_bytes(dim, n)));
+}
+
+/* the arguments of a write of n landmarks of dimension dim */
+static lslam_status_t room(uint8_t dim, uint16_t n, const uint8_t *buf, size_t cap, const size_t *len)
+{
+    if (buf == NULL || len == NULL || record_bytes(dim) == 0u) {
+        return LSLAM_ERR_ARG;
+    }
+    return n > capacity_of(dim) || cap < lslam_map_bytes(dim, n) ? LSLAM_ERR_CAPACITY : LSLAM_OK;
+}
+
+lslam_status_t lslam_map_encode(uint8_t dim, const lslam_map_landmark_t *lm, uint16_t n, uint8_t *buf, size_t cap,
+                                size_t *len)
+{
+    if (lm == NULL && n > 0u) {
+        return LSLAM_ERR_ARG;
+    }
+    const lslam_status_t st = room(dim, n, buf, cap, len);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        put_record(buf + LSLAM_MAP_HEADER_BYTES + record_bytes(dim) * i, dim, &lm[i]);
+    }
+    put_header(buf, dim, n);
+    *len = lslam_map_bytes(dim, n);
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam_map_write(const lslam_filter_t *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
+{
+    if (f == NULL || f->initialised == 0u || particle >= f->pf.n) {
+        return LSLAM_ERR_ARG;
+    }
+    const uint16_t n = lslam_landmark_count(f, particle);
+    const lslam_status_t st = room(2u, n, buf, cap, len);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        lslam_landmark_est_t e;
+        if (lslam_landmark_get(f, particle, i, &e) != LSLAM_OK) {
+            return LSLAM_ERR_ARG;
+        }
+        lslam_map_landmark_t lm;
+        memset(&lm, 0, sizeof(lm));
+        lm.id = e.id;
+        memcpy(lm.m, e.m, sizeof(e.m));
+        memcpy(lm.P, e.P, sizeof(e.P));
+        lm.confirmed = e.confirmed;
+        put_record(buf + LSLAM_MAP_HEADER_BYTES + (size_t)LSLAM_MAP_RECORD2_BYTES * i, 2u, &lm);
+    }
+    put_header(buf, 2u, n);
+    *len = lslam_map_bytes(2u, n);
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_map_write(const lslam3_filter_t *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
+{
+    if (f == NULL || f->initialised == 0u || particle >= f->pf.n) {
+        return LSLAM_ERR_ARG;
+    }
+    const uint16_t n = lslam3_landmark_count(f, particle);
+    const lslam_status_t st = room(3u, n, buf, cap, len);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        lslam_map_landmark_t lm;
+        memset(&lm, 0, sizeof(lm));
+        if (lslam3_landmark_get(f, particle, i, lm.m, lm.P, &lm.id) != LSLAM_OK) {
+            return LSLAM_ERR_ARG;
+        }
+        lm.confirmed = 1u;
+        put_record(buf + LSLAM_MAP_HEADER_BYTES + (size_t)LSLAM_MAP_RECORD3_BYTES * i, 3u, &lm);
+    }
+    put_header(buf, 3u, n);
+    *len = lslam_map_bytes(3u, n);
+    return LSLAM_OK;
+}
+
+static lslam_map_error_t check(const uint8_t *buf, size_t len, lslam_map_info_t *info)
+{
+    if (len < LSLAM_MAP_HEADER_BYTES) {
+        return LSLAM_MAP_TRUNCATED;
+    }
+    if (memcmp(buf, k_magic, 4) != 0) {
+        return LSLAM_MAP_MAGIC;
+    }
+    if (get_u16(buf + 4) != LSLAM_MAP_FORMAT || buf[7] != 0u) {
+        return LSLAM_MAP_VERSION;
+    }
+    const uint8_t dim = buf[6];
+    const size_t rb = record_bytes(dim);
+    if (rb == 0u) {
+        return LSLAM_MAP_KIND;
+    }
+    const uint16_t n = get_u16(buf + 14);
+    if (n > capacity_of(dim)) {
+        return LSLAM_MAP_CAPACITY;
+    }
+    const size_t need = LSLAM_MAP_HEADER_BYTES + rb * n;
+    if (get_u32(buf + 16) != rb * n) {
+        return LSLAM_MAP_SIZE;
+    }
+    if (len < need) {
+        return LSLAM_MAP_TRUNCATED;
+    }
+    if (len > need) {
+        return LSLAM_MAP_SIZE;
+    }
+    /* the CRC over the header with its own field 0, then the records */
+    uint8_t h[LSLAM_MAP_HEADER_BYTES];
+    memcpy(h, buf, sizeof(h));
+    put_u32(h + 20, 0u);
+    const uint32_t c = crc_update(crc_update(0xFFFFFFFFu, h, sizeof(h)), buf + LSLAM_MAP_HEADER_BYTES,
+                                  need - LSLAM_MAP_HEADER_BYTES);
+    if ((c ^ 0xFFFFFFFFu) != get_u32(buf + 20)) {
+        return LSLAM_MAP_CRC;
+    }
+    const int nm = dim == 2u ? 2 : 3;
+    const int np = dim == 2u ? 3 : 6;
+    for (uint16_t i = 0; i < n; i++) {
+        const uint8_t *r = buf + LSLAM_MAP_HEADER_BYTES + rb * i;
+        for (int q = 0; q < nm + np; q++) {
+            if (!isfinite(get_f32(r + 4u + 4u * (size_t)q))) {
+                return LSLAM_MAP_VALUE;
+            }
+        }
+        const float v0 = get_f32(r + 4u + 4u * (size_t)nm);
+        const float v1 = get_f32(r + 4u + 4u * (size_t)nm + (dim == 2u ? 8u : 12u)); /* yy */
+        const float v2 = dim == 3u ? get_f32(r + 4u + 4u * (size_t)nm + 20u) : 0.0f;
+        if (v0 < 0.0f || v1 < 0.0f || v2 < 0.0f || (dim == 2u && r[24] > 1u)) {
+            return LSLAM_MAP_VALUE;
+        }
+    }
+    if (info != NULL) {
+        info->dim = dim;
+        info->count = n;
+        info->capacity = get_u16(buf + 12);
+        info->build_key = get_u32(buf + 8);
+    }
+    return LSLAM_MAP_OK;
+}
+
+lslam_status_t lslam_map_check(const uint8_t *buf, size_t len, lslam_map_info_t *info, lslam_map_error_t *why)
+{
+    if (buf == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    const lslam_map_error_t e = check(buf, len, info);
+    if (why != NULL) {
+        *why = e;
+    }
+    return e == LSLAM_MAP_OK ? LSLAM_OK : LSLAM_ERR_NUMERIC;
+}
+
+lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, lslam_map_landmark_t *out)
+{
+    if (buf == NULL || out == NULL || len < LSLAM_MAP_HEADER_BYTES) {
+        return LSLAM_ERR_ARG;
+    }
+    const uint8_t dim = buf[6];
+    const size_t rb = record_bytes(dim);
+    if (rb == 0u || i >= get_u16(buf + 14) || len < LSLAM_MAP_HEADER_BYTES + rb * ((size_t)i + 1u)) {
+        return LSLAM_ERR_ARG;
+    }
+    const uint8_t *r = buf + LSLAM_MAP_HEADER_BYTES + rb * i;
+    memset(out, 0, sizeof(*out));
+    const int nm = dim == 2u ? 2 : 3;
+    const int np = dim == 2u ? 3 : 6;
+    out->id = get_u32(r);
+    for (int c = 0; c < nm; c++) {
+        out->m[c] = get_f32(r + 4u + 4u * (size_t)c);
+    }
+    for (int q = 0; q < np; q++) {
+        out->P[q] = get_f32(r + 4u + 4u * (size_t)nm + 4u * (size_t)q);
+    }
+    out->confirmed = dim == 2u ? r[24] : 1u;
+    return LSLAM_OK;
+}
+
+const char *lslam_map_error_str(lslam_map_error_t e)
+{
+    switch (e) {
+    case LSLAM_MAP_OK: return "ok";
+    case LSLAM_MAP_TRUNCATED: return "cut short: fewer bytes than its header says";
+    case LSLAM_MAP_MAGIC: return "not an lslam map (no LSMP)";
+    case LSLAM_MAP_VERSION: return "another format version";
+    case LSLAM_MAP_KIND: return "a dimension neither 2 (planar) nor 3 (6-DoF)";
+    case LSLAM_MAP_CAPACITY: return "more landmarks than this build holds";
+    case LSLAM_MAP_SIZE: return "its size is not its header's";
+    case LSLAM_MAP_CRC: return "the CRC does not match: the bytes were changed";
+    case LSLAM_MAP_VALUE: return "a value not finite or a negative variance";
+    default: return "unknown";
+    }
+}

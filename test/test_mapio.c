@@ -1,0 +1,232 @@
+/* A map in bytes (src/mapio.c): a planar and a 6-DoF filter's map written, checked and read
+ * back equal to the filter's landmarks; decoded and encoded again, the same bytes; every single
+ * bit flipped, every cut, a byte after it, another version, dimension or capacity refused with
+ * its cause; a buffer too small refused with nothing written; the CRC is the standard one. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+#include "helpers3.h"
+#include "lslam/mapio.h"
+
+static uint8_t g_buf[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * 512];
+static uint8_t g_again[sizeof(g_buf)];
+
+/* the standard check value of CRC-32/IEEE: "123456789" -> 0xCBF43926 */
+static void the_crc_is_the_standard_one(void **state)
+{
+    (void)state;
+    assert_int_equal(lslam_crc32((const uint8_t *)"123456789", 9), 0xCBF43926u);
+    assert_int_equal(lslam_crc32(NULL, 0), 0u);
+}
+
+/* decoded landmark by landmark and encoded again: the same bytes */
+static void reencode(const uint8_t *buf, size_t len)
+{
+    lslam_map_info_t info;
+    lslam_map_error_t why;
+    assert_int_equal(lslam_map_check(buf, len, &info, &why), LSLAM_OK);
+    static lslam_map_landmark_t lm[512];
+    for (uint16_t i = 0; i < info.count; i++) assert_int_equal(lslam_map_landmark(buf, len, i, &lm[i]), LSLAM_OK);
+    assert_int_equal(lslam_map_landmark(buf, len, info.count, &lm[0]), LSLAM_ERR_ARG);
+    size_t len2 = 0;
+    assert_int_equal(lslam_map_encode(info.dim, lm, info.count, g_again, sizeof(g_again), &len2), LSLAM_OK);
+    assert_int_equal(len2, len);
+    assert_memory_equal(g_again, buf, len);
+}
+
+/* every single bit of the map flipped: refused (the CRC, or a header rule before it) */
+static void every_flip_is_refused(uint8_t *buf, size_t len)
+{
+    for (size_t i = 0; i < len; i++) {
+        for (int b = 0; b < 8; b++) {
+            buf[i] ^= (uint8_t)(1u << b);
+            lslam_map_error_t why = LSLAM_MAP_OK;
+            assert_int_equal(lslam_map_check(buf, len, NULL, &why), LSLAM_ERR_NUMERIC);
+            assert_int_not_equal(why, LSLAM_MAP_OK);
+            buf[i] ^= (uint8_t)(1u << b);
+        }
+    }
+    for (size_t cut = 0; cut < len; cut++) {
+        lslam_map_error_t why = LSLAM_MAP_OK;
+        assert_int_equal(lslam_map_check(buf, cut, NULL, &why), LSLAM_ERR_NUMERIC);
+        assert_int_equal(why, LSLAM_MAP_TRUNCATED);
+    }
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    assert_int_equal(lslam_map_check(buf, len + 1u, NULL, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_SIZE);
+    assert_int_equal(lslam_map_check(buf, len, NULL, &why), LSLAM_OK);
+}
+
+static void a_planar_map_round_trips(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.promote_hits = 3; /* tentative ones too */
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(f, &p, &s0, 3), LSLAM_OK);
+    double pose[3] = {0, 0, 0};
+    for (int k = 0; k < 40; k++) {
+        assert_int_equal(lslam_control(f, (int64_t)k * 100000, 2.0f, 0.0f), LSLAM_OK);
+        lslam_obs_t o[8];
+        uint16_t n = 0;
+        for (int j = 0; j < 16 && n < 8; j++) {
+            const double lx = 3.0 * j, ly = j % 2 ? 4.0 : -4.0;
+            if (hypot(lx - pose[0], ly) < 10.0) o[n++] = obs_of(pose, lx, ly, LSLAM_ID_UNKNOWN);
+        }
+        assert_int_equal(lslam_observe(f, (int64_t)k * 100000, o, n, NULL), LSLAM_OK);
+        pose[0] += 0.2;
+    }
+    /* one sighting of a new post: a tentative landmark */
+    assert_int_equal(lslam_control(f, 4000000, 2.0f, 0.0f), LSLAM_OK);
+    const lslam_obs_t once = obs_of(pose, pose[0] + 5.0, 0.5, LSLAM_ID_UNKNOWN);
+    assert_int_equal(lslam_observe(f, 4000000, &once, 1, NULL), LSLAM_OK);
+    const uint16_t best = lslam_best_particle(f);
+    const uint16_t n = lslam_landmark_count(f, best);
+    assert_true(n > 5);
+    size_t len = 0;
+    assert_int_equal(lslam_map_write(f, best, g_buf, lslam_map_bytes(2, n) - 1u, &len), LSLAM_ERR_CAPACITY);
+    assert_int_equal(lslam_map_write(f, best, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    assert_int_equal(len, lslam_map_bytes(2, n));
+    assert_int_equal(len, LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD2_BYTES * n);
+    lslam_map_info_t info;
+    assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
+    assert_int_equal(info.dim, 2);
+    assert_int_equal(info.count, n);
+    assert_int_equal(info.capacity, LSLAM_MAX_LANDMARKS);
+    assert_int_equal(info.build_key, LSLAM_BUILD_KEY);
+    int tentative = 0;
+    for (uint16_t i = 0; i < n; i++) {
+        lslam_landmark_est_t e;
+        lslam_map_landmark_t m;
+        assert_int_equal(lslam_landmark_get(f, best, i, &e), LSLAM_OK);
+        assert_int_equal(lslam_map_landmark(g_buf, len, i, &m), LSLAM_OK);
+        assert_int_equal(m.id, e.id);
+        assert_memory_equal(m.m, e.m, sizeof(e.m));
+        assert_memory_equal(m.P, e.P, sizeof(e.P));
+        assert_int_equal(m.confirmed, e.confirmed);
+        tentative += e.confirmed == 0u;
+    }
+    print_message("  planar: %u landmarks (%d tentative), %zu bytes\n", n, tentative, len);
+    assert_true(tentative > 0);
+    reencode(g_buf, len);
+    every_flip_is_refused(g_buf, len);
+    free(f);
+}
+
+static void a_6dof_map_round_trips(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    prm.known_association = 0;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    ring_drive(f, 60, 0, NULL, NULL);
+    const uint16_t n = lslam3_landmark_count(f, 0);
+    assert_true(n > 5);
+    size_t len = 0;
+    assert_int_equal(lslam3_map_write(f, 0, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    assert_int_equal(len, LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * n);
+    lslam_map_info_t info;
+    assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
+    assert_int_equal(info.dim, 3);
+    assert_int_equal(info.count, n);
+    assert_int_equal(info.capacity, LSLAM3_MAX_LANDMARKS);
+    for (uint16_t i = 0; i < n; i++) {
+        float m[3], P[6];
+        uint32_t id;
+        lslam_map_landmark_t r;
+        assert_int_equal(lslam3_landmark_get(f, 0, i, m, P, &id), LSLAM_OK);
+        assert_int_equal(lslam_map_landmark(g_buf, len, i, &r), LSLAM_OK);
+        assert_int_equal(r.id, id);
+        assert_memory_equal(r.m, m, sizeof(m));
+        assert_memory_equal(r.P, P, sizeof(P));
+    }
+    print_message("  6-DoF: %u landmarks, %zu bytes (%u per landmark)\n", n, len, LSLAM_MAP_RECORD3_BYTES);
+    reencode(g_buf, len);
+    every_flip_is_refused(g_buf, len);
+    free(f);
+}
+
+/* maps of another version, dimension, capacity or values: the cause named (their CRCs right) */
+static void foreign_maps_are_refused_with_their_cause(void **state)
+{
+    (void)state;
+    lslam_map_landmark_t lm[2];
+    memset(lm, 0, sizeof(lm));
+    lm[0].id = 7;
+    lm[0].m[0] = 1.0f;
+    lm[0].P[0] = lm[0].P[2] = 0.1f;
+    lm[1] = lm[0];
+    lm[1].id = 8;
+    size_t len = 0;
+    assert_int_equal(lslam_map_encode(2, lm, 2, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    assert_int_equal(lslam_map_encode(4, lm, 2, g_buf, sizeof(g_buf), &len), LSLAM_ERR_ARG);
+    assert_int_equal(lslam_map_encode(2, lm, (uint16_t)(LSLAM_MAX_LANDMARKS + 1), g_buf, sizeof(g_buf), &len),
+                     LSLAM_ERR_CAPACITY);
+    memset(g_again, 0xA5, sizeof(g_again));
+    assert_int_equal(lslam_map_encode(2, lm, 2, g_again, len - 1u, &len), LSLAM_ERR_CAPACITY);
+    for (size_t i = 0; i < 64; i++) assert_int_equal(g_again[i], 0xA5); /* nothing written */
+    assert_int_equal(lslam_map_encode(2, lm, 2, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    struct {
+        size_t at;
+        uint8_t v;
+        lslam_map_error_t want;
+    } cases[] = {{0, 'X', LSLAM_MAP_MAGIC}, {4, 2, LSLAM_MAP_VERSION}, {6, 4, LSLAM_MAP_KIND},
+                 {6, 3, LSLAM_MAP_SIZE} /* a 6-DoF header over planar records */};
+    for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+        memcpy(g_again, g_buf, len);
+        g_again[cases[c].at] = cases[c].v;
+        /* the CRC made right again, so that the rule itself is what refuses */
+        g_again[20] = g_again[21] = g_again[22] = g_again[23] = 0;
+        const uint32_t crc = lslam_crc32(g_again, len);
+        for (int b = 0; b < 4; b++) g_again[20 + b] = (uint8_t)(crc >> (8 * b));
+        lslam_map_error_t why = LSLAM_MAP_OK;
+        assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_ERR_NUMERIC);
+        assert_int_equal(why, cases[c].want);
+        assert_non_null(lslam_map_error_str(why));
+    }
+    /* more landmarks than this build holds: the count beyond the capacity */
+    memcpy(g_again, g_buf, len);
+    g_again[14] = (uint8_t)((LSLAM_MAX_LANDMARKS + 1) & 0xFF);
+    g_again[15] = (uint8_t)((LSLAM_MAX_LANDMARKS + 1) >> 8);
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_CAPACITY);
+    /* a negative variance and a NaN, written with a right CRC */
+    lm[1].P[2] = -0.1f;
+    assert_int_equal(lslam_map_encode(2, lm, 2, g_again, sizeof(g_again), &len), LSLAM_OK);
+    assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_VALUE);
+    lm[1].P[2] = 0.1f;
+    lm[0].m[1] = NAN;
+    assert_int_equal(lslam_map_encode(2, lm, 2, g_again, sizeof(g_again), &len), LSLAM_OK);
+    assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_VALUE);
+    assert_int_equal(lslam_map_check(NULL, 0, NULL, &why), LSLAM_ERR_ARG);
+    /* an empty map is a map */
+    assert_int_equal(lslam_map_encode(3, NULL, 0, g_again, sizeof(g_again), &len), LSLAM_OK);
+    assert_int_equal(len, LSLAM_MAP_HEADER_BYTES);
+    assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_OK);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_crc_is_the_standard_one),
+        cmocka_unit_test(a_planar_map_round_trips),
+        cmocka_unit_test(a_6dof_map_round_trips),
+        cmocka_unit_test(foreign_maps_are_refused_with_their_cause),
+    };
+    return cmocka_run_group_tests_name("mapio", tests, NULL, NULL);
+}
