@@ -226,7 +226,7 @@ arm-test: $(IMAGES) $(IMAGES:.elf=-host)
 # longer (FUZZ_RUNS inputs each), every finding becomes an input of test/fuzz/corpus/NAME
 FUZZ_CC    ?= clang
 FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(PORT_INC) -Iports/can
-FUZZ_NAMES := can candump lcm lcm3 ingest ingest3 text
+FUZZ_NAMES := can candump lcm lcm3 map ingest ingest3 text
 FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c

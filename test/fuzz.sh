@@ -7,8 +7,8 @@
 BUILD=${BUILD:-build}
 RUNS=${FUZZ_SHORT_RUNS:-100000}
 JOBS=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 2)}
-NAMES="can candump lcm lcm3 ingest ingest3 text"
-SLOWEST_FIRST="ingest ingest3 text lcm3 lcm candump can"
+NAMES="can candump lcm lcm3 map ingest ingest3 text"
+SLOWEST_FIRST="ingest ingest3 text lcm3 lcm map candump can"
 
 # sh test/fuzz.sh --one DIR NAME: one harness's verdict (and on failure its log) into DIR/NAME.res
 if [ "${1:-}" = --one ]; then
