@@ -134,6 +134,13 @@ printf '(1.000000) can0 7AB#00\n' >"$T/unknown.log"
 expect 1 "unknown.log: no odometry sample in its 1 CAN frames (1 of other units' ids" "$BIN" replay --can "$T/unknown.log" --lcm "$T/ok.lcmlog" --config car-park
 expect 1 "cannot read /nonexistent.log" "$BIN" replay --can /nonexistent.log --lcm "$T/ok.lcmlog"
 expect 2 "give --can F.log and --lcm F.lcmlog" "$BIN" replay --can "$T/ok.log"
+# an LCM log alone: a 6-DoF drive's, or said what it is
+expect 2 "ok.lcmlog does not begin with a 6-DoF drive's settings: a planar drive's LCM log needs its CAN log too" "$BIN" replay --lcm "$T/ok.lcmlog"
+: >"$T/empty.lcmlog"
+expect 1 "empty.lcmlog: empty: no LCM event in it" "$BIN" replay --lcm "$T/empty.lcmlog"
+printf 'not an event log at all, just some bytes\n' >"$T/junk.lcmlog"
+expect 1 "junk.lcmlog: not an LCM event log (no whole event in its" "$BIN" replay --lcm "$T/junk.lcmlog"
+expect 1 "cannot read $T/nope.lcmlog" "$BIN" replay --lcm "$T/nope.lcmlog"
 expect 1 "data/nope.conf" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config nope
 expect 0 "replayed\|filter lslam" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --config car-park
 # the logs as a user meets them: nothing is replayed silently from input it could not use

@@ -657,6 +657,12 @@ int cmd_replay(int argc, char **argv)
     if (o.lcm_path != NULL && replay3_is(o.lcm_path)) {
         return replay3_cmd(o.lcm_path, &v, k_replay_opts, N); /* a 6-DoF drive: all of it over LCM */
     }
+    if (o.lcm_path != NULL && o.can_path == NULL) { /* say what the file is, not only what is missing */
+        char why[900];
+        const int st = replay3_not_6dof(o.lcm_path, why, sizeof(why));
+        fprintf(stderr, "lslam replay: %s\n", why);
+        return st;
+    }
     if (o.can_path == NULL || o.lcm_path == NULL) {
         fprintf(stderr, "lslam replay: give --can F.log and --lcm F.lcmlog\n");
         return 2;

@@ -404,6 +404,31 @@ int replay3_is(const char *path)
     return first_drive3(path, NULL, NULL, 0);
 }
 
+int replay3_not_6dof(const char *path, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(path, &sb) != 0) {
+        snprintf(err, errlen, "cannot read %s: %s", path, strerror(errno));
+        return 1;
+    }
+    if (sb.st_size == 0) {
+        snprintf(err, errlen, "%s: empty: no LCM event in it", path);
+        return 1;
+    }
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    lcm_eventlog_event_t *ev = log != NULL ? lcm_eventlog_read_next_event(log) : NULL;
+    const int any = ev != NULL;
+    if (ev != NULL) lcm_eventlog_free_event(ev);
+    if (log != NULL) lcm_eventlog_destroy(log);
+    if (!any) {
+        snprintf(err, errlen, "%s: not an LCM event log (no whole event in its %lld bytes)", path, (long long)sb.st_size);
+        return 1;
+    }
+    snprintf(err, errlen, "%s does not begin with a 6-DoF drive's settings: a planar drive's LCM log needs its CAN "
+                          "log too (--can F.log)", path);
+    return 2;
+}
+
 typedef struct {
     lslam3_filter_t f;
     lslam3_runner_t r;

@@ -34,6 +34,10 @@ int convert3_lcm(const drive3_t *d, const lslam3_params_t *prm, const char *sour
 /* 1 when the LCM log at path begins with a 6-DoF drive's settings */
 int replay3_is(const char *path);
 
+/* why the LCM log at path alone cannot be replayed (not a 6-DoF drive): err says it; the exit
+ * status (1: not a readable LCM log, 2: a planar log given without its CAN log) */
+int replay3_not_6dof(const char *path, char *err, size_t errlen);
+
 /* lslam replay --lcm F of a 6-DoF drive: its settings, the options, the trajectory after every
  * step (TUM) when asked; the exit status */
 int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, size_t n);
