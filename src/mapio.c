@@ -137,32 +137,55 @@ lslam_status_t lslam_map_encode(uint8_t dim, const lslam_map_landmark_t *lm, uin
     return LSLAM_OK;
 }
 
+/* landmark i of the filter's particle as a map record: 0, or -1 */
+typedef int (*get_fn)(const void *f, uint16_t particle, uint16_t i, lslam_map_landmark_t *lm);
+
+static int get_planar(const void *f, uint16_t particle, uint16_t i, lslam_map_landmark_t *lm)
+{
+    lslam_landmark_est_t e;
+    if (lslam_landmark_get(f, particle, i, &e) != LSLAM_OK) {
+        return -1;
+    }
+    lm->id = e.id;
+    memcpy(lm->m, e.m, sizeof(e.m));
+    memcpy(lm->P, e.P, sizeof(e.P));
+    lm->confirmed = e.confirmed;
+    return 0;
+}
+
+static int get_6dof(const void *f, uint16_t particle, uint16_t i, lslam_map_landmark_t *lm)
+{
+    lm->confirmed = 1u;
+    return lslam3_landmark_get(f, particle, i, lm->m, lm->P, &lm->id) == LSLAM_OK ? 0 : -1;
+}
+
+/* n landmarks of a particle, each through get, into buf */
+static lslam_status_t write_map(const void *f, get_fn get, uint8_t dim, uint16_t particle, uint16_t n, uint8_t *buf,
+                                size_t cap, size_t *len)
+{
+    const lslam_status_t st = room(dim, n, buf, cap, len);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        lslam_map_landmark_t lm;
+        memset(&lm, 0, sizeof(lm));
+        if (get(f, particle, i, &lm) != 0) {
+            return LSLAM_ERR_ARG;
+        }
+        put_record(buf + LSLAM_MAP_HEADER_BYTES + record_bytes(dim) * i, dim, &lm);
+    }
+    put_header(buf, dim, n);
+    *len = lslam_map_bytes(dim, n);
+    return LSLAM_OK;
+}
+
 lslam_status_t lslam_map_write(const lslam_filter_t *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
 {
     if (f == NULL || f->initialised == 0u || particle >= f->pf.n) {
         return LSLAM_ERR_ARG;
     }
-    const uint16_t n = lslam_landmark_count(f, particle);
-    const lslam_status_t st = room(2u, n, buf, cap, len);
-    if (st != LSLAM_OK) {
-        return st;
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        lslam_landmark_est_t e;
-        if (lslam_landmark_get(f, particle, i, &e) != LSLAM_OK) {
-            return LSLAM_ERR_ARG;
-        }
-        lslam_map_landmark_t lm;
-        memset(&lm, 0, sizeof(lm));
-        lm.id = e.id;
-        memcpy(lm.m, e.m, sizeof(e.m));
-        memcpy(lm.P, e.P, sizeof(e.P));
-        lm.confirmed = e.confirmed;
-        put_record(buf + LSLAM_MAP_HEADER_BYTES + (size_t)LSLAM_MAP_RECORD2_BYTES * i, 2u, &lm);
-    }
-    put_header(buf, 2u, n);
-    *len = lslam_map_bytes(2u, n);
-    return LSLAM_OK;
+    return write_map(f, get_planar, 2u, particle, lslam_landmark_count(f, particle), buf, cap, len);
 }
 
 lslam_status_t lslam3_map_write(const lslam3_filter_t *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
@@ -170,23 +193,7 @@ lslam_status_t lslam3_map_write(const lslam3_filter_t *f, uint16_t particle, uin
     if (f == NULL || f->initialised == 0u || particle >= f->pf.n) {
         return LSLAM_ERR_ARG;
     }
-    const uint16_t n = lslam3_landmark_count(f, particle);
-    const lslam_status_t st = room(3u, n, buf, cap, len);
-    if (st != LSLAM_OK) {
-        return st;
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        lslam_map_landmark_t lm;
-        memset(&lm, 0, sizeof(lm));
-        if (lslam3_landmark_get(f, particle, i, lm.m, lm.P, &lm.id) != LSLAM_OK) {
-            return LSLAM_ERR_ARG;
-        }
-        lm.confirmed = 1u;
-        put_record(buf + LSLAM_MAP_HEADER_BYTES + (size_t)LSLAM_MAP_RECORD3_BYTES * i, 3u, &lm);
-    }
-    put_header(buf, 3u, n);
-    *len = lslam_map_bytes(3u, n);
-    return LSLAM_OK;
+    return write_map(f, get_6dof, 3u, particle, lslam3_landmark_count(f, particle), buf, cap, len);
 }
 
 static lslam_map_error_t check(const uint8_t *buf, size_t len, lslam_map_info_t *info)
