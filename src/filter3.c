@@ -302,9 +302,11 @@ static void step_observe(void *ctx, uint16_t i, float *logw, int live)
     }
 }
 
-/* the scan in f->pts (checked): motion up to t_us, then the particle set's step */
-static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t n)
+/* the scan in f->pts (checked): motion up to t_us, then the particle set's step; rep (may be NULL)
+ * what the step did, as the planar filter's */
+static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t n, lslam_step_report_t *rep)
 {
+    const lslam3_counters_t c0 = f->cnt;
     const lslam_status_t st = advance(f, t_us);
     if (st != LSLAM_OK) {
         return st;
@@ -313,11 +315,32 @@ static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t 
     step_ctx_t ctx = {f, n};
     int all_faulted;
     float ess;
-    if (lslam_pf_step(&f->pf, &f->rng, step_observe, copy_particle, &ctx, f->prm.resample_ess_frac,
-                      &f->cnt.numeric_faults, &all_faulted, &ess)) {
+    const uint8_t resampled = (uint8_t)lslam_pf_step(&f->pf, &f->rng, step_observe, copy_particle, &ctx,
+                                                     f->prm.resample_ess_frac, &f->cnt.numeric_faults, &all_faulted,
+                                                     &ess);
+    if (all_faulted) {
+        f->cnt.weight_resets++;
+    }
+    if (resampled) {
         f->cnt.resamples++;
     }
     f->cnt.scans++;
+    if (rep != NULL) {
+        const lslam3_counters_t *c = &f->cnt;
+        rep->n_obs = n;
+        rep->resampled = resampled;
+        rep->faults = (uint8_t)((c->numeric_faults != c0.numeric_faults ? LSLAM_STEP_NUMERIC_FAULT : 0u) |
+                                (c->weight_resets != c0.weight_resets ? LSLAM_STEP_WEIGHT_RESET : 0u) |
+                                (c->pool_full != c0.pool_full ? LSLAM_STEP_POOL_FULL : 0u) |
+                                (c->dense_full != c0.dense_full ? LSLAM_STEP_DENSE_FULL : 0u) |
+                                (c->capped != c0.capped ? LSLAM_STEP_CAPPED : 0u) |
+                                (c->psd_repairs != c0.psd_repairs ? LSLAM_STEP_PSD_REPAIR : 0u) |
+                                (c->time_gaps != c0.time_gaps ? LSLAM_STEP_TIME_GAP : 0u));
+        rep->ess = ess;
+        rep->matched = c->matched - c0.matched;
+        rep->new_landmarks = c->new_landmarks - c0.new_landmarks;
+        rep->ignored = c->ignored - c0.ignored;
+    }
     return LSLAM_OK;
 }
 
@@ -336,7 +359,8 @@ static lslam_status_t refuse(lslam3_filter_t *f, lslam_status_t st)
     return st;
 }
 
-lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n)
+lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n,
+                              lslam_step_report_t *rep)
 {
     const lslam_status_t st = scan_args(f, obs, n);
     if (st != LSLAM_OK) {
@@ -371,10 +395,11 @@ lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs
         f->sph[k] = obs[k];
     }
     f->scan_sph = 1u;
-    return observe_points(f, t_us, n);
+    return observe_points(f, t_us, n, rep);
 }
 
-lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n)
+lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n,
+                                     lslam_step_report_t *rep)
 {
     const lslam_status_t st = scan_args(f, pts, n);
     if (st != LSLAM_OK) {
@@ -413,7 +438,7 @@ lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lsl
         memcpy(f->pts, pts, (size_t)n * sizeof(*pts));
     }
     f->scan_sph = 0u;
-    return observe_points(f, t_us, n);
+    return observe_points(f, t_us, n, rep);
 }
 
 /* the rotation nearest M (Frobenius): the orthogonal polar factor, by Newton's iteration

@@ -193,8 +193,8 @@ static void feed_6dof(void *face, int scan, uint8_t slot, lslam_runner_event_t *
     } else {
         const lslam3_runner_scan_t *s = &r->scan[slot];
         e->n_obs = s->n;
-        e->status = s->points ? lslam3_observe_points(r->f, e->t_us, s->z.pts, s->n)
-                              : lslam3_observe(r->f, e->t_us, s->z.sph, s->n);
+        e->status = s->points ? lslam3_observe_points(r->f, e->t_us, s->z.pts, s->n, &e->rep)
+                              : lslam3_observe(r->f, e->t_us, s->z.sph, s->n, &e->rep);
         *n = s->n;
         *h = scan_hash(&s->z, (s->points ? sizeof(lslam3_point_t) : sizeof(lslam3_obs_t)) * s->n, s->points);
     }

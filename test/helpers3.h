@@ -80,7 +80,7 @@ static inline void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*a
             obs[n].id = (uint32_t)j;
             n++;
         }
-        assert_int_equal(lslam3_observe(f, t, obs, n), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, t, obs, n, NULL), LSLAM_OK);
         if (after != NULL) after(f, k, ctx);
         (void)lslam_airplane_step(p, R, v, 0.0f, w, dt);
     }

@@ -181,14 +181,14 @@ static lslam3_filter_t *one_landmark(lslam_filter_kind_t kind, int frozen, int p
     assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
     if (points) {
         const lslam3_point_t pt = {{2.0f, 0.5f, 0.3f}, {0.02f, 0, 0, 0.02f, 0, 0.02f}, LSLAM_ID_UNKNOWN};
-        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1, NULL), LSLAM_OK);
     } else {
         const lslam3_obs_t o = {2.5f, 0.3f, 0.1f, LSLAM_ID_UNKNOWN};
-        assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, 0, &o, 1, NULL), LSLAM_OK);
     }
     assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
     if (frozen) {
-        assert_int_equal(lslam3_observe_points(f, 100000, NULL, 0), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 100000, NULL, 0, NULL), LSLAM_OK);
         assert_int_equal(lslam3_control(f, 200000, u), LSLAM_OK);
     }
     assert_int_equal(f->particle[0].n_lm, 1);
@@ -332,7 +332,7 @@ static void lslam_distances_hold_over_random_states(void **state)
             }
             double d2, ll;
             gauss_eval(S, y, &d2, &ll);
-            assert_int_equal(lslam3_observe_points(f, frozen ? 200000 : 100000, &pt, 1), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, frozen ? 200000 : 100000, &pt, 1, NULL), LSLAM_OK);
             judge(&j, f, d2, ll);
             free(f);
         }
@@ -487,9 +487,9 @@ static void fastslam_distances_hold_over_random_states(void **state)
                 double d2, ll;
                 gauss_eval(S, y, &d2, &ll);
                 if (points) {
-                    assert_int_equal(lslam3_observe_points(f, 100000, &pnt, 1), LSLAM_OK);
+                    assert_int_equal(lslam3_observe_points(f, 100000, &pnt, 1, NULL), LSLAM_OK);
                 } else {
-                    assert_int_equal(lslam3_observe(f, 100000, &sph, 1), LSLAM_OK);
+                    assert_int_equal(lslam3_observe(f, 100000, &sph, 1, NULL), LSLAM_OK);
                 }
                 judge(&j, f, d2, ll);
                 free(f);
@@ -529,12 +529,12 @@ static void the_association_distance_is_the_joint_gaussians(void **state)
         const float u[6] = {1.0f, 0.3f, -0.2f, 0.2f, -0.3f, 0.4f};
         lslam3_point_t pt = {{2.0f, 0.7f, -0.4f}, {0.02f, 0.005f, -0.003f, 0.03f, 0.004f, 0.015f}, LSLAM_ID_UNKNOWN};
         assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
-        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK); /* one landmark */
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1, NULL), LSLAM_OK); /* one landmark */
         for (int k = 1; k <= 5; k++) {
             assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
         }
         if (frozen) {
-            assert_int_equal(lslam3_observe_points(f, 500000, NULL, 0), LSLAM_OK); /* frozen now */
+            assert_int_equal(lslam3_observe_points(f, 500000, NULL, 0, NULL), LSLAM_OK); /* frozen now */
             for (int k = 6; k <= 10; k++) {
                 assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
             }
@@ -629,7 +629,7 @@ static void the_association_distance_is_the_joint_gaussians(void **state)
             for (int d = 0; d < 3; d++) asym = fmax(asym, fabs(Ce[c][d] - Ce[d][c]));
         assert_true(asym > 1e-4); /* Cpe is asymmetric: a transposition would show */
         const int64_t t = frozen ? 1000000 : 500000;
-        assert_int_equal(lslam3_observe_points(f, t, &pt, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, t, &pt, 1, NULL), LSLAM_OK);
         assert_true(f->as.n_pair >= 1);
         print_message("  %s landmark: d2 %.5f (reference %.5f), ll %.5f (reference %.5f)\n", frozen ? "frozen" : "active",
                       (double)f->as.pair[0].d2, d2, (double)f->as.pair[0].ll, ll);
@@ -668,12 +668,12 @@ static int choosing_a(uint8_t sampled, uint8_t known, int mode, double *sd_y)
         assert_int_equal(lslam3_control(f, t_map, u), LSLAM_OK);
         lslam3_point_t lm[2] = {{{2.0f, 0.5f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 1u},
                                 {{2.0f, -0.5f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 2u}};
-        assert_int_equal(lslam3_observe_points(f, t_map, lm, 2), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, t_map, lm, 2, NULL), LSLAM_OK);
         if (mode != 0) {
             /* a scan of somewhere else: A and B, unseen for one, are frozen after it */
             lslam3_point_t far = {{-3.0f, 5.0f, 1.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 3u};
             assert_int_equal(lslam3_control(f, 500000, u), LSLAM_OK);
-            assert_int_equal(lslam3_observe_points(f, 500000, &far, 1), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 500000, &far, 1, NULL), LSLAM_OK);
             assert_int_equal(lslam3_active_count(f, 0), 1);
         }
         assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK);
@@ -682,7 +682,7 @@ static int choosing_a(uint8_t sampled, uint8_t known, int mode, double *sd_y)
         *sd_y = sqrt((double)P[3]);
         /* seen 0.4 m from A, 0.6 m from B; marker B's id */
         lslam3_point_t z = {{2.0f, 0.1f, 0.0f}, {1e-3f, 0, 0, 1e-3f, 0, 1e-3f}, 2u};
-        assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1, NULL), LSLAM_OK);
         assert_int_equal(lslam3_counters(f)->updates, 100);
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             /* A and B are the particle's first two landmarks; the one seen in the last scan */
@@ -841,10 +841,10 @@ static void sampled_association_conditions_the_rotation_deviation(void **state)
             lslam3_point_t lm[2] = {{{A[0], A[1], A[2]}, {0}, 1u}, {{B[0], B[1], B[2]}, {0}, 2u}};
             memcpy(lm[0].Q, pc, sizeof(pc));
             memcpy(lm[1].Q, pc, sizeof(pc));
-            assert_int_equal(lslam3_observe_points(f, 0, lm, 2), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 0, lm, 2, NULL), LSLAM_OK);
             lslam3_point_t far = {{-3.0f, -5.0f, 1.0f}, {0}, 3u}; /* A and B frozen after it */
             memcpy(far.Q, pc, sizeof(pc));
-            assert_int_equal(lslam3_observe_points(f, 0, &far, 1), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 0, &far, 1, NULL), LSLAM_OK);
             assert_int_equal(f->particle[0].lm[0].slot, LSLAM_NONE);
             assert_int_equal(f->particle[0].lm[1].slot, LSLAM_NONE);
             for (int k = 0; k <= 10; k++) assert_int_equal(lslam3_control(f, 100000 * k, k < 10 ? u : u0), LSLAM_OK);
@@ -905,7 +905,7 @@ static void sampled_association_conditions_the_rotation_deviation(void **state)
                               side ? "to the side" : "ahead", sqrt(Ppp[3]), sqrt(pt->Seta[5]),
                               pt->Cpe[5] / sqrt(pt->Seta[5] * Ppp[3]));
             }
-            assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 1000000, &z, 1, NULL), LSLAM_OK);
             for (uint16_t i = 0; i < prm.n_particles; i++) {
                 const lslam3_landmark_t *l = f->particle[i].lm;
                 assert_true(l[0].last_seen != l[1].last_seen);

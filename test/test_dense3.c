@@ -33,7 +33,7 @@ static void a_full_dense_filter_is_counted(void **state)
     int64_t t = 0;
     while (id < LSLAM3_MAX_ACTIVE + 10u) {
         const uint16_t n = some_obs(obs, 5, id);
-        assert_int_equal(lslam3_observe(f, t, obs, n), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, t, obs, n, NULL), LSLAM_OK);
         id += n;
         t += 100000;
     }
@@ -66,12 +66,12 @@ static void a_reentry_without_a_slot_weighs_as_ignored(void **state)
     const uint16_t n = some_obs(obs, 3, 7u);
     const float u[6] = {0.0f, 0.0f, 0.0f, 0, 0, 0};
     assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 0, obs, n), LSLAM_OK); /* two active, the third frozen */
+    assert_int_equal(lslam3_observe(f, 0, obs, n, NULL), LSLAM_OK); /* two active, the third frozen */
     assert_int_equal(lslam3_active_count(f, 0), 2);
     assert_int_equal(lslam3_landmark_count(f, 0), 3);
     const uint32_t full0 = lslam3_counters(f)->dense_full;
     assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 100000, obs, n), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, obs, n, NULL), LSLAM_OK);
     assert_int_equal(lslam3_counters(f)->dense_full, full0 + 1u);
     int ignored = 0;
     for (uint16_t k = 0; k < n; k++) {
@@ -101,7 +101,7 @@ static void a_landmark_started_without_a_slot_keeps_its_marginal(void **state)
     }
     lslam3_point_t pts[2] = {{{2.0f, 0.5f, 0.1f}, {0.02f, 0.0f, 0.0f, 0.02f, 0.0f, 0.02f}, 1u},
                              {{1.0f, -0.6f, 0.3f}, {0.03f, 0.004f, -0.002f, 0.02f, 0.003f, 0.01f}, 2u}};
-    assert_int_equal(lslam3_observe_points(f, 500000, pts, 2), LSLAM_OK);
+    assert_int_equal(lslam3_observe_points(f, 500000, pts, 2, NULL), LSLAM_OK);
     const lslam3_particle_t *pt = &f->particle[0];
     assert_int_equal(pt->n_active, 1);
     assert_int_equal(pt->n_lm, 2);
@@ -183,7 +183,7 @@ static void reentry_from_a_known_pose_does_not_inflate(void **state)
     for (uint16_t k = 0; k < 3; k++) b[k].az_rad += 1.0f; /* landmarks 3..5 elsewhere */
     float first[6];
     for (int scan = 0; scan < 12; scan++) {
-        assert_int_equal(lslam3_observe(f, 100000 * (scan + 1), scan % 2 ? b : a, 3), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, 100000 * (scan + 1), scan % 2 ? b : a, 3, NULL), LSLAM_OK);
         float m[3], P[6];
         assert_int_equal(lslam3_landmark_get(f, 0, 0, m, P, NULL), LSLAM_OK);
         if (scan == 0) {
@@ -216,15 +216,15 @@ static void freezing_keeps_the_marginal(void **state)
     lslam3_obs_t obs[8];
     const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
     assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 200000, obs, some_obs(obs, 3, 5)), LSLAM_OK); /* 5..7 */
+    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0), NULL), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 200000, obs, some_obs(obs, 3, 5), NULL), LSLAM_OK); /* 5..7 */
     float m0[5][3], P0[5][6];
     for (uint16_t l = 0; l < 5; l++) assert_int_equal(lslam3_landmark_get(f, 0, l, m0[l], P0[l], NULL), LSLAM_OK);
     assert_int_equal(lslam3_active_count(f, 0), 8);
     /* scans 3 and 4 without observations: 0..4 unseen for 3 scans at the end of scan 4 */
-    assert_int_equal(lslam3_observe(f, 300000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 300000, NULL, 0, NULL), LSLAM_OK);
     assert_int_equal(lslam3_active_count(f, 0), 8);
-    assert_int_equal(lslam3_observe(f, 400000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 400000, NULL, 0, NULL), LSLAM_OK);
     assert_int_equal(lslam3_active_count(f, 0), 3);
     assert_int_equal(lslam3_counters(f)->frozen, 5);
     for (int rep = 0; rep < 2; rep++) {
@@ -237,10 +237,10 @@ static void freezing_keeps_the_marginal(void **state)
             assert_memory_equal(P, P0[l], sizeof(P));
         }
         /* 5..7 seen again: updates in the dense filter leave the frozen ones as they are */
-        assert_int_equal(lslam3_observe(f, 500000 + 100000 * rep, obs, some_obs(obs, 3, 5)), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, 500000 + 100000 * rep, obs, some_obs(obs, 3, 5), NULL), LSLAM_OK);
     }
     assert_int_equal(lslam3_counters(f)->reentered, 0);
-    assert_int_equal(lslam3_observe(f, 800000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 800000, obs, some_obs(obs, 5, 0), NULL), LSLAM_OK);
     assert_int_equal(lslam3_counters(f)->reentered, 5);
     assert_int_equal(lslam3_active_count(f, 0), 8);
     assert_int_equal(lslam3_landmark_count(f, 0), 8);
@@ -344,7 +344,7 @@ static void proposal_draws(int extra)
             start[j].z[1] -= 1.5f * (float)(j % 3);
             start[j].id = (uint32_t)(1 + j);
         }
-        assert_int_equal(lslam3_observe_points(f, 0, start, (uint16_t)(1 + extra)), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, start, (uint16_t)(1 + extra), NULL), LSLAM_OK);
         const uint32_t first0 = f->cnt.eta_first;
         assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK); /* 1 s turning on the spot */
         const lslam3_particle_t *p0 = &f->particle[0];
@@ -409,7 +409,7 @@ static void proposal_draws(int extra)
         const float znew[3] = {1.5f, -2.0f, 0.7f};
         memcpy(two[1].z, znew, sizeof(znew));
         two[1].id = 99u;
-        assert_int_equal(lslam3_observe_points(f, 1000000, two, 2), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 1000000, two, 2, NULL), LSLAM_OK);
         first += f->cnt.eta_first - first0;
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             float Ri[9], w[3];
@@ -517,7 +517,7 @@ static void max_updates_bounds_the_updates(void **state)
         }
         const float u[6] = {0, 0, 0, 0, 0, 0};
         assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
-        assert_int_equal(lslam3_observe_points(f, 0, pts, 5), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, pts, 5, NULL), LSLAM_OK);
         float before[3][5][3];
         for (uint16_t i = 0; i < 3; i++) {
             assert_int_equal(lslam3_landmark_count(f, i), 5);
@@ -526,7 +526,7 @@ static void max_updates_bounds_the_updates(void **state)
         for (int j = 0; j < 5; j++) pts[j].z[j % 3] += 0.01f * (float)(j + 1); /* residuals */
         const uint32_t updates0 = f->cnt.updates;
         assert_int_equal(lslam3_control(f, 100000, u), LSLAM_OK);
-        assert_int_equal(lslam3_observe_points(f, 100000, pts, 5), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 100000, pts, 5, NULL), LSLAM_OK);
         assert_int_equal(f->cnt.capped, 3u * 3u);
         assert_int_equal(f->cnt.updates - updates0, 3u * 2u);
         for (uint16_t i = 0; i < 3; i++) {

@@ -31,7 +31,7 @@ static void fastslam2_weighs_each_match_once(void **state)
     prm.resample_ess_frac = 0.0f; /* the weights kept */
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
     lslam3_point_t pt = {{2.0f, 0.5f, -0.3f}, {0.02f, 0.004f, 0.0f, 0.03f, 0.0f, 0.01f}, 9u};
-    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK); /* mapped at p0 + z */
+    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1, NULL), LSLAM_OK); /* mapped at p0 + z */
     f->particle[1].lm[0].m[0] += 0.4f;
     f->particle[1].lm[0].m[2] -= 0.2f;
     pt.z[0] += 0.05f; /* the second sighting, a little off */
@@ -52,7 +52,7 @@ static void fastslam2_weighs_each_match_once(void **state)
                          y[2] * (I[2] * y[0] + I[4] * y[1] + I[5] * y[2]);
         ll[i] = -0.5 * (q + log(det) + 3.0 * log(6.283185307179586));
     }
-    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+    assert_int_equal(lslam3_observe_points(f, 0, &pt, 1, NULL), LSLAM_OK);
     const double got = (double)lslam3_log_weight(f, 1) - (double)lslam3_log_weight(f, 0);
     print_message("  log weight difference %.4f, the predictive densities' %.4f\n", got, ll[1] - ll[0]);
     assert_true(fabs(ll[1] - ll[0]) > 1.0); /* the check can see a double count */
@@ -104,11 +104,11 @@ static void fastslam_azimuth_innovation_is_wrapped(void **state)
         prm.known_association = 1;
         assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
         lslam3_obs_t o = {3.0f, 3.1315927f, 0.1f, 4u};
-        assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, 0, &o, 1, NULL), LSLAM_OK);
         float m0[3], m1[3];
         assert_int_equal(lslam3_landmark_get(f, 0, 0, m0, NULL, NULL), LSLAM_OK);
         o.az_rad = -3.1315927f;
-        assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, 0, &o, 1, NULL), LSLAM_OK);
         assert_int_equal(lslam3_landmark_get(f, 0, 0, m1, NULL, NULL), LSLAM_OK);
         const double d = sqrt((double)(m1[0] - m0[0]) * (m1[0] - m0[0]) + (double)(m1[1] - m0[1]) * (m1[1] - m0[1]) +
                               (double)(m1[2] - m0[2]) * (m1[2] - m0[2]));
@@ -137,12 +137,12 @@ static void fastslam2_pose_gaussian_is_checked(void **state)
     const size_t q = 4u * 6u + 4u; /* the rotation deviation's y variance (the full 6 x 6) */
     assert_true(p0->P[q] > 0.0f);
     p0->P[q] = -1.4e-45f;
-    assert_int_equal(lslam3_observe(f, 100000, NULL, 0), LSLAM_OK); /* a scan of nothing: the pose stays a Gaussian */
+    assert_int_equal(lslam3_observe(f, 100000, NULL, 0, NULL), LSLAM_OK); /* a scan of nothing: the pose stays a Gaussian */
     assert_true(p0->P[q] == 0.0f);
     assert_int_equal(c->psd_repairs, 1);
     assert_int_equal(c->numeric_faults, 0);
     f->particle[1].P[5u * 6u + 5u] = NAN; /* the check reads the variances, O(n) */
-    assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 200000, NULL, 0, NULL), LSLAM_OK);
     assert_int_equal(c->numeric_faults, 1);
     free(f);
 }
@@ -242,7 +242,7 @@ static void fastslam_landmarks_are_the_linear_posterior(void **state)
                     ivec[j][a] += W[a][b] * w[b];
                 }
         }
-        assert_int_equal(lslam3_observe_points(f, t, pts, 2), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, t, pts, 2, NULL), LSLAM_OK);
     }
     for (int j = 0; j < 2; j++) {
         /* closed form: P = (sum W)^-1, m = P sum W w */
@@ -297,7 +297,7 @@ static void fastslam2_draws_from_the_posterior(void **state)
         for (int i = 0; i < 3; i++) pt.z[i] = lm[i] - k_p0[i]; /* R = I */
         memcpy(pt.Q, Q, sizeof(Q));
         pt.id = 1;
-        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, &pt, 1, NULL), LSLAM_OK);
         /* 20 steps of 0.1 s at 0.5 m/s along x, then the sighting from the true position */
         assert_int_equal(lslam3_control(f, 2000000, u), LSLAM_OK);
         float pm[3], Pp[6];
@@ -327,7 +327,7 @@ static void fastslam2_draws_from_the_posterior(void **state)
                 Sp[a][b] = v;
             }
         }
-        assert_int_equal(lslam3_observe_points(f, 2000000, &pt, 1), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 2000000, &pt, 1, NULL), LSLAM_OK);
         for (uint16_t i = 0; i < prm.n_particles; i++) {
             float p[3], P[6];
             assert_int_equal(lslam3_particle_pose(f, i, p, P, NULL), LSLAM_OK);

@@ -110,7 +110,7 @@ static void bad_inputs_change_nothing(void **state)
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
     const float u[6] = {0.5f, 0.1f, 0.05f, 0, 0, 0};
     assert_int_equal(lslam3_control(f, 1000000, u), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 1100000, obs, some_obs(obs, 6, 0)), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 1100000, obs, some_obs(obs, 6, 0), NULL), LSLAM_OK);
     memcpy(before, f, sizeof(*f));
     const uint32_t rej0 = lslam3_counters(f)->rejected_inputs;
     const float u_nan[6] = {NAN, 0, 0, 0, 0, 0};
@@ -123,32 +123,32 @@ static void bad_inputs_change_nothing(void **state)
     const float R_bad[9] = {1, 0, 0, 0, NAN, 0, 0, 0, 1};
     assert_int_equal(lslam3_control_aided(f, 1200000, u, R_bad), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam3_control_aided(f, 1200000, u, NULL), LSLAM_ERR_ARG);
-    assert_int_equal(lslam3_observe(f, 1200000, obs, LSLAM3_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
-    assert_int_equal(lslam3_observe(f, 1200000, NULL, 2), LSLAM_ERR_ARG);
-    assert_int_equal(lslam3_observe(f, 1000000, obs, 3), LSLAM_ERR_TIME);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, LSLAM3_MAX_OBS + 1, NULL), LSLAM_ERR_CAPACITY);
+    assert_int_equal(lslam3_observe(f, 1200000, NULL, 2, NULL), LSLAM_ERR_ARG);
+    assert_int_equal(lslam3_observe(f, 1000000, obs, 3, NULL), LSLAM_ERR_TIME);
     some_obs(obs, 3, 0);
     obs[1].range_m = 0.0f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[1].range_m = 2.0f;
     obs[2].el_rad = INFINITY;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[2].el_rad = 0.1f;
     obs[0].range_m = 2e3f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_LIMIT);
     obs[0].range_m = 1e-38f; /* nearer than min_obs_range_m: its covariance would underflow */
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_LIMIT);
     obs[0].range_m = 2.0f;
     /* angles outside their domains by more than 5 sigma (3 deg): an elevation past the pole, an
      * azimuth beyond 2 pi */
     obs[2].el_rad = 0.5f * 3.14159265f + 0.3f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[2].el_rad = -0.5f * 3.14159265f - 0.3f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[2].el_rad = 0.1f;
     obs[1].az_rad = 2.0f * 3.14159265f + 0.3f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[1].az_rad = -1e30f;
-    assert_int_equal(lslam3_observe(f, 1200000, obs, 3), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe(f, 1200000, obs, 3, NULL), LSLAM_ERR_NUMERIC);
     obs[1].az_rad = 0.2f;
     assert_true(same_but_counters(f, before));
     assert_int_equal(lslam3_counters(f)->rejected_inputs - rej0, 15);
@@ -205,39 +205,39 @@ static void bad_inputs_change_nothing(void **state)
     lslam3_point_t pts[2] = {{{1.0f, 0.2f, 0.1f}, {0.01f, 0.0f, 0.0f, 0.01f, 0.0f, 0.01f}, 3u},
                              {{2.0f, -0.2f, 0.3f}, {0.01f, 0.0f, 0.0f, 0.01f, 0.0f, 0.01f}, 4u}};
     pts[1].Q[1] = 0.02f; /* |correlation| > 1 in x-y */
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_NUMERIC);
     pts[1].Q[1] = 0.0f;
     pts[1].Q[5] = -0.01f;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_NUMERIC);
     pts[1].Q[5] = 0.01f;
     pts[1].z[2] = NAN;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_NUMERIC);
     pts[1].z[2] = 2e3f;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_LIMIT);
     const float z1[3] = {pts[1].z[0], pts[1].z[1], pts[1].z[2]};
     pts[1].z[0] = pts[1].z[1] = 0.0f;
     pts[1].z[2] = 0.001f;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_LIMIT);
     memcpy(pts[1].z, z1, sizeof(z1));
     pts[1].z[2] = 0.3f;
     /* positive definite but one eigenvalue below min_point_sigma_m^2 (1e-8 m^2): along z, and
      * along x - y (a correlation of nearly 1, every variance large) */
     pts[1].Q[5] = 1e-9f;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_LIMIT);
     pts[1].Q[5] = 0.01f;
     pts[1].Q[1] = 0.01f - 1e-9f;
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_LIMIT);
     pts[1].Q[1] = 0.0f;
     pts[1].Q[3] = 2e6f; /* sigma_y 1.4 km, beyond max_obs_range_m (1 km) */
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_ERR_LIMIT);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_ERR_LIMIT);
     pts[1].Q[3] = 0.01f;
-    assert_int_equal(lslam3_observe_points(f, 1000000, pts, 2), LSLAM_ERR_TIME);
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, LSLAM3_MAX_OBS + 1), LSLAM_ERR_CAPACITY);
-    assert_int_equal(lslam3_observe_points(f, 1200000, NULL, 1), LSLAM_ERR_ARG);
+    assert_int_equal(lslam3_observe_points(f, 1000000, pts, 2, NULL), LSLAM_ERR_TIME);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, LSLAM3_MAX_OBS + 1, NULL), LSLAM_ERR_CAPACITY);
+    assert_int_equal(lslam3_observe_points(f, 1200000, NULL, 1, NULL), LSLAM_ERR_ARG);
     assert_true(same_but_counters(f, before));
     assert_int_equal(lslam3_counters(f)->rejected_inputs - rej1, 12);
     /* and the valid points go in */
-    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2), LSLAM_OK);
+    assert_int_equal(lslam3_observe_points(f, 1200000, pts, 2, NULL), LSLAM_OK);
     free(f);
     free(before);
 }
@@ -259,7 +259,7 @@ static void a_full_landmark_table_is_counted(void **state)
     int64_t t = 0;
     while (id < LSLAM3_MAX_LANDMARKS + 10u) {
         const uint16_t n = some_obs(obs, 5, id);
-        assert_int_equal(lslam3_observe(f, t, obs, n), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, t, obs, n, NULL), LSLAM_OK);
         for (uint16_t i = 0; i < prm.n_particles; i++) assert_true(lslam3_active_count(f, i) <= 4u);
         id += n;
         t += 100000;
@@ -275,6 +275,74 @@ static void a_full_landmark_table_is_counted(void **state)
     /* each scan but the first froze the 4 active ones to make room (its fifth started frozen) */
     assert_int_equal(c->frozen, ((LSLAM3_MAX_LANDMARKS + 4u) / 5u - 1u) * 4u * prm.n_particles);
     free(f);
+}
+
+/* the step report's fault bits and figures: each bit set exactly in the step whose counter grew,
+ * the figures the counters' growth in the step (the planar filter's report, test_filter) */
+static uint8_t observe3_bits(lslam3_filter_t *f, int64_t t, const lslam3_obs_t *o, uint16_t n)
+{
+    const lslam3_counters_t c0 = f->cnt;
+    lslam_step_report_t rep;
+    memset(&rep, 0xff, sizeof(rep));
+    assert_int_equal(lslam3_observe(f, t, o, n, &rep), LSLAM_OK);
+    const lslam3_counters_t *c = &f->cnt;
+    assert_int_equal((rep.faults & LSLAM_STEP_NUMERIC_FAULT) != 0, c->numeric_faults != c0.numeric_faults);
+    assert_int_equal((rep.faults & LSLAM_STEP_WEIGHT_RESET) != 0, c->weight_resets != c0.weight_resets);
+    assert_int_equal((rep.faults & LSLAM_STEP_POOL_FULL) != 0, c->pool_full != c0.pool_full);
+    assert_int_equal((rep.faults & LSLAM_STEP_DENSE_FULL) != 0, c->dense_full != c0.dense_full);
+    assert_int_equal((rep.faults & LSLAM_STEP_CAPPED) != 0, c->capped != c0.capped);
+    assert_int_equal((rep.faults & LSLAM_STEP_PSD_REPAIR) != 0, c->psd_repairs != c0.psd_repairs);
+    assert_int_equal((rep.faults & LSLAM_STEP_TIME_GAP) != 0, c->time_gaps != c0.time_gaps);
+    assert_int_equal(rep.faults & LSLAM_STEP_OUT_OF_RANGE, 0);
+    assert_int_equal(rep.n_obs, n);
+    assert_int_equal(rep.resampled, c->resamples - c0.resamples);
+    assert_int_equal(rep.matched, c->matched - c0.matched);
+    assert_int_equal(rep.new_landmarks, c->new_landmarks - c0.new_landmarks);
+    assert_int_equal(rep.ignored, c->ignored - c0.ignored);
+    assert_true(rep.ess >= 1.0f - 1e-4f && rep.ess <= (float)f->prm.n_particles + 1e-3f);
+    return (uint8_t)(rep.faults & ~LSLAM_STEP_PSD_REPAIR); /* rounding repairs come and go */
+}
+
+static void the_step_report_says_what_went_wrong(void **state)
+{
+    (void)state;
+    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                          LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 4; v++) {
+        lslam3_filter_t *f = new_filter3();
+        lslam3_params_t prm;
+        ring_params(&prm, kinds[v]);
+        prm.n_particles = 6;
+        prm.max_updates = 1;
+        prm.max_gap_ms = 1000;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 11), LSLAM_OK);
+        const float still[6] = {0, 0, 0, 0, 0, 0};
+        assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+        lslam3_obs_t o[LSLAM3_MAX_OBS];
+        const uint16_t n = some_obs(o, 3, 0);
+        assert_int_equal(observe3_bits(f, 0, o, n), 0);                           /* three new landmarks */
+        assert_int_equal(f->cnt.new_landmarks, 3u * prm.n_particles);
+        assert_int_equal(observe3_bits(f, 100000, o, n), LSLAM_STEP_CAPPED);      /* three matches, one used */
+        assert_int_equal(observe3_bits(f, 5000000, o, n), LSLAM_STEP_CAPPED | LSLAM_STEP_TIME_GAP); /* 4.9 s */
+        assert_int_equal(observe3_bits(f, 5000000, NULL, 0), 0);
+        /* a landmark table full: the observations of new landmarks without room */
+        uint32_t id = 3;
+        int64_t t = 5100000;
+        uint8_t seen = 0;
+        while (id < LSLAM3_MAX_LANDMARKS + 5u) {
+            const uint16_t k = some_obs(o, 5, id);
+            seen |= observe3_bits(f, t, o, k);
+            id += k;
+            t += 100000;
+        }
+        assert_true((seen & LSLAM_STEP_POOL_FULL) != 0);
+        /* every particle faulted: the weights reset, the numeric faults */
+        for (uint16_t i = 0; i < prm.n_particles; i++) f->particle[i].R[0] = NAN;
+        assert_int_equal(observe3_bits(f, t, o, 1) & (LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET),
+                         LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET);
+        assert_int_equal(f->cnt.weight_resets, 1u);
+        free(f);
+    }
 }
 
 /* the matched counter, as the planar one: every match counted, whether it updates (updates) or
@@ -316,7 +384,7 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     lslam3_obs_t obs[8];
     const float u[6] = {0.5f, 0.0f, 0.0f, 0, 0, 0};
     assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
-    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0)), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, obs, some_obs(obs, 5, 0), NULL), LSLAM_OK);
     const lslam3_counters_t *c = lslam3_counters(f);
     assert_int_equal(c->psd_repairs, 0);
     lslam3_particle_t *p0 = &f->particle[0];
@@ -325,7 +393,7 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     const size_t a = 3u + 3u * p0->lm[0].slot + 1u; /* landmark 0's y in the dense state */
     p0->P[packed_index(LSLAM3_DENSE_DIM, a, a)] = -1e-9f;
     p0->lm[3].P[3] = -1e-9f;
-    assert_int_equal(lslam3_observe(f, 200000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 200000, NULL, 0, NULL), LSLAM_OK);
     assert_int_equal(c->resamples, 0);
     assert_true(p0->P[packed_index(LSLAM3_DENSE_DIM, a, a)] == 0.0f);
     assert_true(p0->lm[3].P[3] == 0.0f);
@@ -334,7 +402,7 @@ static void a_scan_repairs_rounding_and_faults_non_finite(void **state)
     /* a frozen landmark's mean overflowed in particle 1: it faults, resampling drops it */
     const uint32_t res0 = c->resamples;
     f->particle[1].lm[4].m[0] = INFINITY;
-    assert_int_equal(lslam3_observe(f, 300000, NULL, 0), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 300000, NULL, 0, NULL), LSLAM_OK);
     assert_int_equal(c->numeric_faults, 1);
     assert_int_equal(c->resamples, res0 + 1u);
     for (uint16_t i = 0; i < prm.n_particles; i++) {
@@ -360,7 +428,7 @@ static void known_ids_stay_the_datas(void **state)
     prm.known_association = 1;
     assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
     lslam3_obs_t o[2] = {{5.0f, 0.0f, 0.0f, LSLAM_ID_UNKNOWN}, {2.0f, 0.8f, 0.1f, 1u}};
-    assert_int_equal(lslam3_observe(f, 0, o, 2), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 0, o, 2, NULL), LSLAM_OK);
     assert_int_equal(lslam3_landmark_count(f, 0), 2);
     uint32_t id0, id1;
     lslam3_landmark_get(f, 0, 0, NULL, NULL, &id0);
@@ -369,7 +437,7 @@ static void known_ids_stay_the_datas(void **state)
     /* marker 1 again, far from the id-less landmark: it updates its own */
     float m0[3], m1[3];
     lslam3_landmark_get(f, 0, 0, m0, NULL, NULL);
-    assert_int_equal(lslam3_observe(f, 100000, &o[1], 1), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, &o[1], 1, NULL), LSLAM_OK);
     float m0b[3];
     lslam3_landmark_get(f, 0, 0, m0b, NULL, NULL);
     lslam3_landmark_get(f, 0, 1, m1, NULL, NULL);
@@ -377,7 +445,7 @@ static void known_ids_stay_the_datas(void **state)
     assert_int_equal(lslam3_counters(f)->updates, 1);
     /* id 9 twice in the scan that starts it: one landmark, the second observation ignored */
     lslam3_obs_t d[2] = {{3.0f, -0.5f, 0.2f, 9u}, {3.1f, -0.52f, 0.21f, 9u}};
-    assert_int_equal(lslam3_observe(f, 200000, d, 2), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 200000, d, 2, NULL), LSLAM_OK);
     assert_int_equal(lslam3_landmark_count(f, 0), 3);
     assert_int_equal(lslam3_counters(f)->ignored, 1);
     free(f);
@@ -401,7 +469,7 @@ static void resampling_copies_whole_particles(void **state)
     for (int k = 0; k < 20; k++) {
         const int64_t t = (int64_t)k * 100000;
         assert_int_equal(lslam3_control(f, t, u), LSLAM_OK);
-        assert_int_equal(lslam3_observe(f, t, obs, some_obs(obs, 8, 0)), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, t, obs, some_obs(obs, 8, 0), NULL), LSLAM_OK);
     }
     assert_true(lslam3_counters(f)->resamples > 0);
     int pairs = 0;
@@ -569,7 +637,7 @@ static void estimate_is_the_weighted_mean(void **state)
     lslam3_obs_t obs[6];
     for (int k = 0; k < 10; k++) {
         assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
-        assert_int_equal(lslam3_observe(f, (int64_t)k * 100000, obs, some_obs(obs, 6, 0)), LSLAM_OK);
+        assert_int_equal(lslam3_observe(f, (int64_t)k * 100000, obs, some_obs(obs, 6, 0), NULL), LSLAM_OK);
     }
     double ws = 0, m[3] = {0, 0, 0};
     for (uint16_t i = 0; i < prm.n_particles; i++) {
@@ -627,6 +695,7 @@ int main(void)
         cmocka_unit_test(bad_inputs_change_nothing),
         cmocka_unit_test(a_scan_repairs_rounding_and_faults_non_finite),
         cmocka_unit_test(matches_are_counted_as_in_the_planar_filter),
+        cmocka_unit_test(the_step_report_says_what_went_wrong),
         cmocka_unit_test(a_full_landmark_table_is_counted),
         cmocka_unit_test(known_ids_stay_the_datas),
         cmocka_unit_test(resampling_copies_whole_particles),

@@ -162,7 +162,7 @@ static void check3(uint32_t variant, double *robot_out, double *lmk_out)
             for (int i = 0; i < 9; i++) Rg[i] = (float)d.R[k][i];
             assert_int_equal(lslam3_control_aided(f, d.t_us[k], d.u[k], Rg), LSLAM_OK);
             if (d.count[k] > 0) {
-                assert_int_equal(lslam3_observe(f, d.t_us[k], &d.sph[d.first[k]], d.count[k]), LSLAM_OK);
+                assert_int_equal(lslam3_observe(f, d.t_us[k], &d.sph[d.first[k]], d.count[k], NULL), LSLAM_OK);
             }
             if (k < 20) continue; /* the airplane's position covariance is singular until it turns */
             float p[3], P[6];

@@ -302,7 +302,7 @@ double run(const Drive &d, lslam3_params_t prm, int drop, double *logw_dev, int 
             observe(o, prm, s.R, s.obs);
             if (drop >= 0 && (int)k == last_scan && drop < (int)obs.size()) obs.erase(obs.begin() + drop);
             g_wrap_calls = 0;
-            assert_int_equal(lslam3_observe(f, t, obs.data(), (uint16_t)obs.size()), LSLAM_OK);
+            assert_int_equal(lslam3_observe(f, t, obs.data(), (uint16_t)obs.size(), NULL), LSLAM_OK);
             assert_int_equal(g_wrap_calls, 1);
             lw += g_logw0; // one particle: its weight before normalisation is this scan's factor
             if (drop < 0 || (int)k == last_scan) {
@@ -391,10 +391,10 @@ static void an_ignored_observation_weighs_p0(void **state)
     const float R0[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     assert_int_equal(lslam3_init(f, &prm, p0, R0, 1), LSLAM_OK);
     lslam3_obs_t o = {3.0f, 0.2f, 0.1f, LSLAM_ID_UNKNOWN};
-    assert_int_equal(lslam3_observe(f, 0, &o, 1), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 0, &o, 1, NULL), LSLAM_OK);
     assert_int_equal(lslam3_landmark_count(f, 0), 1);
     o.range_m = 3.5f; // 0.5 m off: d2 about 12, inside (1, 100)
-    assert_int_equal(lslam3_observe(f, 100000, &o, 1), LSLAM_OK);
+    assert_int_equal(lslam3_observe(f, 100000, &o, 1, NULL), LSLAM_OK);
     assert_int_equal(lslam3_landmark_count(f, 0), 1);
     assert_int_equal(lslam3_counters(f)->ignored, 1);
     assert_int_equal(lslam3_counters(f)->updates, 0);

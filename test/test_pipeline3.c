@@ -131,12 +131,12 @@ static void a_drive_over_lcm_is_the_direct_loop(void **state)
                                           prm.sigma_el_rad, pts[q].z, pts[q].Q);
                         pts[q].id = o[q].id;
                     }
-                    assert_int_equal(lslam3_observe_points(a, t, pts, n), LSLAM_OK);
+                    assert_int_equal(lslam3_observe_points(a, t, pts, n, NULL), LSLAM_OK);
                     len = enc_points(t, pts, n);
                     assert_int_equal(lslam_lcm_decode_points3d(g_buf, (size_t)len, pm), LSLAM_LCM_OK);
                     assert_int_equal(lslam3_pipeline_points3d(pl, pm), LSLAM_OK);
                 } else {
-                    assert_int_equal(lslam3_observe(a, t, o, n), LSLAM_OK);
+                    assert_int_equal(lslam3_observe(a, t, o, n, NULL), LSLAM_OK);
                     len = enc_features(t, o, n);
                     assert_int_equal(lslam_lcm_decode_features3d(g_buf, (size_t)len, fm), LSLAM_LCM_OK);
                     assert_int_equal(lslam3_pipeline_features3d(pl, fm), LSLAM_OK);

@@ -91,8 +91,8 @@ static void direct(lslam3_filter_t *f, const sample_t *s)
     switch (s->kind) {
     case 0: assert_int_equal(lslam3_control(f, s->t_us, s->u), LSLAM_OK); break;
     case 2: assert_int_equal(lslam3_control_aided(f, s->t_us, s->u, s->R), LSLAM_OK); break;
-    case 1: assert_int_equal(lslam3_observe(f, s->t_us, s->sph, s->n), LSLAM_OK); break;
-    default: assert_int_equal(lslam3_observe_points(f, s->t_us, s->pts, s->n), LSLAM_OK); break;
+    case 1: assert_int_equal(lslam3_observe(f, s->t_us, s->sph, s->n, NULL), LSLAM_OK); break;
+    default: assert_int_equal(lslam3_observe_points(f, s->t_us, s->pts, s->n, NULL), LSLAM_OK); break;
     }
 }
 
@@ -168,6 +168,64 @@ static void a_drive_through_the_runner_is_the_direct_loop(void **state)
         free(r);
     }
     free(a);
+    free(s);
+}
+
+/* a scan's event carries the filter's report of its step (spherical and point scans): the one the
+ * direct call gives, field by field; a control's event a zero report */
+static void the_event_carries_the_step_report(void **state)
+{
+    (void)state;
+    sample_t *s = calloc(2 * STEPS, sizeof(sample_t));
+    const int m = make_drive(s);
+    lslam_step_report_t *want = calloc((size_t)m, sizeof(*want));
+    lslam3_filter_t *a = filter();
+    for (int i = 0; i < m; i++) {
+        if (s[i].kind == 1) {
+            assert_int_equal(lslam3_observe(a, s[i].t_us, s[i].sph, s[i].n, &want[i]), LSLAM_OK);
+        } else if (s[i].kind == 3) {
+            assert_int_equal(lslam3_observe_points(a, s[i].t_us, s[i].pts, s[i].n, &want[i]), LSLAM_OK);
+        } else {
+            direct(a, &s[i]);
+        }
+    }
+    lslam3_filter_t *b = filter();
+    lslam3_runner_t *r = calloc(1, sizeof(*r));
+    assert_int_equal(lslam3_runner_init(r, b, 0), LSLAM_OK);
+    int i = 0, sph = 0, pts = 0, new_seen = 0;
+    for (int k = 0; k < m; k++) {
+        assert_int_equal(push(r, &s[k]), LSLAM_OK);
+        lslam_runner_event_t ev;
+        while (lslam3_runner_next(r, &ev) == 1) {
+            assert_int_equal(ev.status, LSLAM_OK);
+            while (i < m && s[i].t_us < ev.t_us) i++;
+            if (ev.kind == LSLAM_SAMPLE_SCAN) {
+                while (s[i].kind != 1 && s[i].kind != 3) i++;
+                const lslam_step_report_t *w = &want[i];
+                assert_int_equal(ev.rep.n_obs, w->n_obs);
+                assert_int_equal(ev.rep.resampled, w->resampled);
+                assert_int_equal(ev.rep.faults, w->faults);
+                assert_memory_equal(&ev.rep.ess, &w->ess, sizeof(float));
+                assert_int_equal(ev.rep.matched, w->matched);
+                assert_int_equal(ev.rep.new_landmarks, w->new_landmarks);
+                assert_int_equal(ev.rep.ignored, w->ignored);
+                new_seen += w->new_landmarks > 0u;
+                if (s[i].kind == 1) sph++;
+                else pts++;
+                i++;
+            } else {
+                assert_int_equal(ev.rep.n_obs, 0);
+                assert_int_equal(ev.rep.matched + ev.rep.new_landmarks, 0);
+            }
+        }
+    }
+    print_message("  %d spherical and %d point scans, %d with new landmarks: each event's report the direct call's\n",
+                  sph, pts, new_seen);
+    assert_true(sph >= 5 && pts >= 2 && new_seen > 0);
+    free(a);
+    free(b);
+    free(r);
+    free(want);
     free(s);
 }
 
@@ -295,6 +353,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(a_drive_through_the_runner_is_the_direct_loop),
+        cmocka_unit_test(the_event_carries_the_step_report),
         cmocka_unit_test(duplicates_late_full_and_bad_pushes_are_refused),
         cmocka_unit_test(ties_values_and_counts),
     };

@@ -188,8 +188,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         const double t0 = now_s();
         st = lslam3_control(f, d->t_us[k], d->u[k]);
         if (st == LSLAM_OK && d->count[k] > 0) {
-            st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k])
-                                : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k]);
+            st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k], NULL)
+                                : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k], NULL);
             res->scans++;
         }
         ms[k] = (now_s() - t0) * 1e3;

@@ -218,28 +218,6 @@ typedef struct {
                                    dense update (the cheaper order there, docs/algorithm.md 3d) */
 } lslam_counters_t;
 
-/** lslam_step_report_t.faults: what went wrong or was cut in this step (a bit is set when its
- *  counter of lslam_counters_t grew in the step; the counters keep the totals). */
-enum {
-    LSLAM_STEP_NUMERIC_FAULT = 1u << 0, /**< a particle's state became non-finite (numeric_faults) */
-    LSLAM_STEP_WEIGHT_RESET = 1u << 1,  /**< every particle faulted: weights reset (weight_resets) */
-    LSLAM_STEP_POOL_FULL = 1u << 2,     /**< a landmark not started for want of room (pool_full) */
-    LSLAM_STEP_DENSE_FULL = 1u << 3,    /**< a dense slot taken from a landmark, or none free (dense_full) */
-    LSLAM_STEP_CAPPED = 1u << 4,        /**< matches left out by max_updates (capped) */
-    LSLAM_STEP_PSD_REPAIR = 1u << 5,    /**< a covariance repaired after rounding (psd_repairs) */
-    LSLAM_STEP_TIME_GAP = 1u << 6,      /**< the interval before the scan was a gap (time_gaps) */
-    LSLAM_STEP_OUT_OF_RANGE = 1u << 7   /**< observations beyond max_range_m ignored (out_of_range) */
-};
-
-/** What one lslam_observe() call did (summed over particles where it says so). */
-typedef struct {
-    uint16_t n_obs;
-    uint8_t resampled;
-    uint8_t faults; /**< LSLAM_STEP_* bits of this step */
-    float ess; /**< effective sample size before resampling */
-    uint32_t matched, new_landmarks, ignored; /**< summed over particles */
-} lslam_step_report_t;
-
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */
 typedef struct {
     float z[LSLAM_MAX_OBS][2];  /**< observation relative position in the world frame */

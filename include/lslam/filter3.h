@@ -26,7 +26,7 @@
  *   static lslam3_filter_t f;
  *   lslam3_init(&f, &prm, p0, R0, seed);
  *   lslam3_control(&f, t_us, u);           // u: airplane {v, wx, wy}; rigid {vx, vy, vz, wx, wy, wz}
- *   lslam3_observe(&f, t_us, obs, n);      // each scan
+ *   lslam3_observe(&f, t_us, obs, n, &rep); // each scan (rep may be NULL)
  *   lslam3_estimate(&f, p, R);
  * Costs: lslam3_control O(P); lslam3_observe O(P m (K + n^2)) + resampling O(P n^2), n = 3 + 3 K.
  * Fixed memory, no allocation, I/O, clock or global state, as the planar filter.
@@ -134,6 +134,7 @@ typedef struct {
     uint32_t dense_full;      /**< matched frozen landmarks left out: every slot seen in the scan */
     uint32_t resamples;       /**< resampling steps */
     uint32_t numeric_faults;  /**< particles whose update failed (weight 0 until resampled) */
+    uint32_t weight_resets;   /**< scans where every particle had zero weight (weights reset) */
     uint32_t psd_repairs;     /**< negative variances (float rounding) set to 0 after a scan */
     uint32_t rejected_inputs; /**< calls refused: NUMERIC, LIMIT, TIME */
     uint32_t time_gaps;       /**< intervals longer than max_gap_ms */
@@ -251,8 +252,11 @@ LSLAM_NODISCARD lslam_status_t lslam3_control_aided(lslam3_filter_t *f, int64_t 
  *  LSLAM_ERR_NUMERIC (a non-finite value, range <= 0, an angle outside its
  *  domain: |azimuth| beyond 2 pi, |elevation| beyond pi/2, each by more than 5 sigma of its noise); LSLAM_ERR_LIMIT (range beyond
  *  max_obs_range_m or below min_obs_range_m); LSLAM_ERR_TIME. On error nothing changed; all but ARG and STATE count in
- *  rejected_inputs. */
-LSLAM_NODISCARD lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n);
+ *  rejected_inputs. `rep` (may be NULL): what the step did, as lslam_observe()'s (the
+ *  LSLAM_STEP_* fault bits of the counters that grew in it; no out-of-range bit: the 6-DoF filter
+ *  refuses what is beyond its reach). */
+LSLAM_NODISCARD lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, const lslam3_obs_t *obs, uint16_t n,
+                                              lslam_step_report_t *rep);
 
 /** As lslam3_observe(), with point observations in the body frame (z, Q) instead of range,
  *  azimuth and elevation. O(P m (K + n^2)).
@@ -260,7 +264,8 @@ LSLAM_NODISCARD lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, 
  *  definite; LSLAM_ERR_LIMIT for a point beyond max_obs_range_m, nearer than min_obs_range_m, with a
  *  covariance below min_point_sigma_m^2 I (its least eigenvalue), or with a variance beyond
  *  max_obs_range_m^2 (a point located no better than the sensor's reach). */
-LSLAM_NODISCARD lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts, uint16_t n);
+LSLAM_NODISCARD lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts,
+                                                     uint16_t n, lslam_step_report_t *rep);
 
 /** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest
  *  sum w R, its polar factor; the heaviest particle's when the rotations spread so far that the

@@ -64,7 +64,7 @@ typedef struct {
     uint16_t n_obs;         /**< scans: observations */
     int64_t t_us;
     lslam_status_t status;  /**< what the filter call returned */
-    lslam_step_report_t rep; /**< planar scans: the filter's report of the step (zero in 6-DoF) */
+    lslam_step_report_t rep; /**< scans: the filter's report of the step (both dimensions) */
 } lslam_runner_event_t;
 
 #define LSLAM_SAMPLE_ODOMETRY 1u

@@ -27,7 +27,7 @@ int main(void)
     const float u[6] = {0.3f, 0.0f, 0.0f, 0.0f, 0.0f, 0.05f};
     int64_t t_us = 0;
     for (;;) {
-        if (lslam3_control(&g_filter3, t_us, u) != LSLAM_OK || lslam3_observe_points(&g_filter3, t_us, pts, 2u) != LSLAM_OK) {
+        if (lslam3_control(&g_filter3, t_us, u) != LSLAM_OK || lslam3_observe_points(&g_filter3, t_us, pts, 2u, NULL) != LSLAM_OK) {
             g_refused++;
         }
         float p[3];

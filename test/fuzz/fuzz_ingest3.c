@@ -109,7 +109,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 o[k].el_rad = take_f(&p, end);
                 o[k].id = (uint32_t)(k % 3u);
             }
-            st = lslam3_observe(&g_f, t, o, n);
+            st = lslam3_observe(&g_f, t, o, n, NULL);
             check(&g_f, st == LSLAM_OK, calls);
         } else {
             lslam3_point_t q[6];
@@ -120,7 +120,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 memcpy(q[k].Q, Q, sizeof(Q));
                 q[k].id = LSLAM_ID_UNKNOWN;
             }
-            st = lslam3_observe_points(&g_f, t, q, n);
+            st = lslam3_observe_points(&g_f, t, q, n, NULL);
             check(&g_f, st == LSLAM_OK, calls);
         }
         (void)st;

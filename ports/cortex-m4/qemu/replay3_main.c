@@ -88,7 +88,7 @@ int main(void)
         const uint32_t t0 = ticks_now();
         lslam_status_t st = lslam3_control(&g_filter3, t, u);
         if (st == LSLAM_OK && n > 0u) {
-            st = points ? lslam3_observe_points(&g_filter3, t, g_pts, kept) : lslam3_observe(&g_filter3, t, g_sph, kept);
+            st = points ? lslam3_observe_points(&g_filter3, t, g_pts, kept, NULL) : lslam3_observe(&g_filter3, t, g_sph, kept, NULL);
         }
         const uint32_t dt = ticks_since(t0);
         if (st != LSLAM_OK) {
