@@ -571,6 +571,14 @@ float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle)
     return valid(f, particle) ? f->pf.logw[particle] : -INFINITY;
 }
 
+uint16_t lslam3_best_particle(const lslam3_filter_t *f)
+{
+    if (f == NULL || f->initialised == 0u) {
+        return 0;
+    }
+    return lslam_pf_best(&f->pf);
+}
+
 const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f)
 {
     return f != NULL ? &f->cnt : NULL;

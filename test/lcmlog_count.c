@@ -1,6 +1,6 @@
 /* Counts the events of an LCM event log per channel, checking that every LSLAM_POSE decodes to a
  * finite pose, every LSLAM_STATUS to a status and every LSLAM_DRIVE to a drive's settings with a
- * vehicle (lcm-gen's decoders). Prints "CHANNEL N" lines;
+ * vehicle or a 6-DoF drive's settings (lcm-gen's decoders). Prints "CHANNEL N" lines;
  * exit 1 when a pose or status does not decode. Used by test/live.sh on what lcm-logger wrote. */
 #include <lcm/eventlog.h>
 #include <math.h>
@@ -20,6 +20,8 @@ int main(int argc, char **argv)
     char names[16][64];
     long counts[16];
     int nch = 0, bad = 0;
+    long first_bad = -1;
+    char first_ch[64] = "";
     lcm_eventlog_event_t *ev;
     while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
         int k = 0;
@@ -32,7 +34,8 @@ int main(int argc, char **argv)
         if (strcmp(ev->channel, "LSLAM_POSE") == 0) {
             lslam_msg_pose_t p;
             if (lslam_msg_pose_t_decode(ev->data, 0, ev->datalen, &p) < 0 || !isfinite(p.pos[0]) ||
-                fabs(p.orientation[0] * p.orientation[0] + p.orientation[3] * p.orientation[3] - 1.0) > 1e-6)
+                fabs(p.orientation[0] * p.orientation[0] + p.orientation[1] * p.orientation[1] +
+                     p.orientation[2] * p.orientation[2] + p.orientation[3] * p.orientation[3] - 1.0) > 1e-6)
                 bad++;
             else
                 lslam_msg_pose_t_decode_cleanup(&p);
@@ -47,7 +50,7 @@ int main(int argc, char **argv)
             if (lslam_msg_drive_t_decode(ev->data, 0, ev->datalen, &d) < 0)
                 bad++;
             else {
-                if (strstr(d.config, "wheelbase_m = ") == NULL) bad++;
+                if (strstr(d.config, "wheelbase_m = ") == NULL && strncmp(d.config, "dof 6\n", 6) != 0) bad++;
                 lslam_msg_drive_t_decode_cleanup(&d);
             }
         } else if (strcmp(ev->channel, "LSLAM_MAP") == 0) {
@@ -57,9 +60,14 @@ int main(int argc, char **argv)
             else
                 lslam_msg_map_t_decode_cleanup(&m);
         }
+        if (bad == 1 && first_bad < 0) {
+            first_bad = (long)ev->eventnum;
+            snprintf(first_ch, sizeof(first_ch), "%s", ev->channel);
+        }
         lcm_eventlog_free_event(ev);
     }
     lcm_eventlog_destroy(log);
+    if (bad != 0) fprintf(stderr, "%d events do not decode (first: event %ld on %s)\n", bad, first_bad, first_ch);
     for (int k = 0; k < nch; k++) printf("%s %ld\n", names[k], counts[k]);
     return bad != 0;
 }

@@ -88,6 +88,54 @@ out=$("$BIN" replay --can "$T/d.log" --lcm "$T/out.lcmlog" 2>&1); r=$?
     && printf '%s' "$out" | grep -q "max_updates 10, channels LIDAR (laser), FEATURES (features)" \
     && printf '%s' "$out" | grep -q "no laser scan on channel LIDAR" \
     && ok "replay reads the drive settings live published" || nok "replay of live's recording: $r $out"
+# the 6-DoF process (dof = 6): a simulated 6-DoF drive converted to LCM, its controls3_t and
+# features3d_t played by lcm-logplayer into live; lcm-logger records the sensors and what live
+# publishes. Live's filter ends where the direct run does, and the recording (live's drive_t
+# first) replays to live's own trajectory bit for bit
+"$BIN" sim --scenario 3d-loop32 --seed 2 --out "$T/loop3" >/dev/null
+"$BIN" convert "$T/loop3" --lcm "$T/loop3.lcmlog" >/dev/null
+"$BIN" replay --lcm "$T/loop3.lcmlog" --trajectory "$T/direct3.tum" >"$T/direct3.out" 2>&1
+unshare -n sh -c "
+    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+    export LCM_DEFAULT_URL='$URL'
+    lcm-logger -q -f -c 'LSLAM_.*|CONTROLS3|FEATURES3D|POINTS3D' '$T/out3.lcmlog' & lg=\$!
+    sleep 0.5
+    '$BIN' live --config data/live3.conf >'$T/live3.out' 2>&1 & lv=\$!
+    sleep 1
+    lcm-logplayer -s 10 -e 'CONTROLS3|FEATURES3D|POINTS3D' '$T/loop3.lcmlog'
+    sleep 1
+    kill -TERM \$lv; wait \$lv; echo \$? >'$T/live3.rc'
+    sleep 0.3; kill -INT \$lg; wait \$lg
+" >"$T/ns3.out" 2>&1
+rc=$(cat "$T/live3.rc" 2>/dev/null)
+fin=$(sed -n 's/^  final position \([-0-9. ]*\);.*/\1/p' "$T/live3.out")
+want=$(sed -n 's/.*final position \([-0-9. ]*\);.*/\1/p' "$T/direct3.out")
+scans=$(sed -n 's/.* \([0-9]*\) scans; published.*/\1/p' "$T/live3.out")
+poses=$(sed -n 's/.*published \([0-9]*\) poses.*/\1/p' "$T/live3.out")
+if [ "$rc" = 0 ] && [ -n "$want" ] && [ "$fin" = "$want" ] && [ "$poses" = "$scans" ] && [ "$scans" = 320 ] \
+    && grep -q "0 malformed, 0 bad controls" "$T/live3.out" && grep -q "0 late, 0 duplicates, 0 full" "$T/live3.out"; then
+    ok "6-DoF live (dof = 6) over UDP multicast: $scans scans, $poses poses, ending at the direct run's position ($fin)"
+else
+    nok "6-DoF live: status '$rc', final '$fin' (direct: '$want'), scans '$scans', poses '$poses'"; cat "$T/live3.out" "$T/ns3.out"
+fi
+if "$BIN" replay --lcm "$T/out3.lcmlog" --trajectory "$T/rec3.tum" >"$T/rec3.out" 2>&1 \
+    && grep -q "drive_t from data/live3.conf" "$T/rec3.out" && cmp -s "$T/rec3.tum" "$T/direct3.tum"; then
+    ok "6-DoF live's recording replays with the settings live published: the direct run's trajectory ($(wc -l <"$T/rec3.tum") steps)"
+else
+    nok "6-DoF live's recording: $(cat "$T/rec3.out")"
+fi
+if "$BUILD/test/lcmlog_count" "$T/out3.lcmlog" >"$T/count3.out"; then
+    p=$(sed -n 's/^LSLAM_POSE //p' "$T/count3.out"); m=$(sed -n 's/^LSLAM_MAP //p' "$T/count3.out")
+    [ "${p:-0}" -ge $((poses * 9 / 10)) ] && [ "${m:-0}" -gt 0 ] \
+        && ok "6-DoF live published poses ($p) and maps ($m) that decode" || nok "6-DoF outputs: $(tr '\n' ' ' <"$T/count3.out")"
+else
+    nok "6-DoF live's recording does not decode: $(tr '\n' ' ' <"$T/count3.out")"
+fi
+# a 6-DoF configuration with a CAN interface: said at its line
+sed 's/^can_interface = .*/can_interface = can0/' data/live3.conf >"$T/can3.conf"
+out=$("$BIN" live --config "$T/can3.conf" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "a 6-DoF drive's controls come over LCM" \
+    && ok "6-DoF live refuses a CAN interface (its controls come over LCM)" || nok "6-DoF live with CAN: $r $out"
 # a silent sensor is reported when its silence starts, and counted (nothing plays here)
 sed -e 's/^can_interface = .*/can_interface =/' -e 's/^sensor_timeout_ms = .*/sensor_timeout_ms = 300/' \
     data/live.conf >"$T/quiet.conf"

@@ -185,6 +185,63 @@ static void live_file_limits(void **state)
     if (strstr(err, "seed = 1.5: a whole number") == NULL) fail_msg("refused with: %s", err);
 }
 
+/* dof = 6: the shipped 6-DoF file loads with its values (the 6-DoF parameters by their names, the
+ * rest the filter's defaults, the start rotation from heading, pitch and roll); what does not
+ * apply to a 6-DoF drive, an unknown or a bad setting is refused at its line */
+static void live3_file(void **state)
+{
+    (void)state;
+    unsetenv("LSLAM_CONFIG_DIR");
+    live_conf_t lc;
+    char path[512], err[512] = "";
+    snprintf(path, sizeof(path), "%s/live3.conf", conf_dir());
+    if (conf_live(path, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_int_equal(lc.dof, 6);
+    lslam3_params_t d;
+    lslam3_params_default(&d);
+    assert_int_equal(lc.prm3.motion, LSLAM3_MOTION_AIRPLANE);
+    assert_float_equal(lc.prm3.sigma_range_m, 0.1f, 0);
+    assert_float_equal(lc.prm3.sigma_w_rps[1], 0.0174532924f, 0);
+    assert_float_equal(lc.prm3.max_obs_range_m, 8.0f, 0);
+    assert_int_equal(lc.prm3.active_slots, 30);
+    assert_int_equal(lc.prm3.n_particles, 20);
+    assert_int_equal(lc.prm3.kind, LSLAM_FILTER_LSLAM);
+    assert_float_equal(lc.prm3.ci_w_min, d.ci_w_min, 0); /* not given: the default */
+    assert_string_equal(lc.controls3_channel, "CONTROLS3");
+    assert_string_equal(lc.points3d_channel, "POINTS3D");
+    const float I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    for (int i = 0; i < 9; i++) assert_float_equal(lc.start_R[i], I[i], 1e-7);
+    /* heading 90, pitch 30, roll 0: body X along world (0, cos 30, -sin 30) */
+    static const char base[] = "dof = 6\nstart_heading_deg = 90\nstart_pitch_deg = 30\nstart_z_m = 2\n";
+    if (conf_live_text("m.conf", base, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_float_equal(lc.start_R[0], 0.0, 1e-6);
+    assert_float_equal(lc.start_R[3], cos(M_PI / 6), 1e-6);
+    assert_float_equal(lc.start_R[6], -sin(M_PI / 6), 1e-6);
+    assert_float_equal(lc.start_p[2], 2.0, 0);
+    assert_float_equal(lc.prm3.max_obs_range_m, d.max_obs_range_m, 0);
+    static const struct {
+        const char *line, *want;
+    } bad[] = {
+        {"can_interface = can0\n", "m.conf:5: can_interface = can0: a 6-DoF drive's controls come over LCM"},
+        {"detector = trees\n", "m.conf:5: 'detector' is a planar drive's setting"},
+        {"lidar_channel = L\n", "m.conf:5: 'lidar_channel' is a planar drive's setting"},
+        {"sigma_az_rad = fast\n", "m.conf:5: sigma_az_rad = fast: not a value of this setting"},
+        {"active_slots = 70000\n", "m.conf:5: active_slots = 70000: not a value of this setting"},
+        {"motion = boat\n", "m.conf:5: motion = boat"},
+        {"n_particles = 5\n", "m.conf:5: 'n_particles': the file says it as 'particles'"},
+        {"filter = lslam-paper\n", "filter = lslam-paper: the 6-DoF filters are"},
+        {"sigma_az = 0.1\n", "sigma_az"},
+        {"dof = 3\n", "dof = 3: 2 (a planar drive) or 6"},
+    };
+    for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+        char text[512];
+        snprintf(text, sizeof(text), "%s%s", strcmp(bad[i].line, "dof = 3\n") == 0 ? "" : base, bad[i].line);
+        err[0] = '\0';
+        assert_int_not_equal(conf_live_text("m.conf", text, &lc, err, sizeof(err)), 0);
+        if (strstr(err, bad[i].want) == NULL) fail_msg("'%s': expected '%s' in: %s", bad[i].line, bad[i].want, err);
+    }
+}
+
 /* --config's one meaning: a name is a file of the configuration folder, a path is itself */
 static void config_names_and_files(void **state)
 {
@@ -272,6 +329,7 @@ int main(void)
         cmocka_unit_test(shipped_files_load),
         cmocka_unit_test(bad_files_name_file_and_line),
         cmocka_unit_test(live_file_limits),
+        cmocka_unit_test(live3_file),
         cmocka_unit_test(config_names_and_files),
         cmocka_unit_test(drive_settings_round_trip),
     };

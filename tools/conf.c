@@ -1,5 +1,6 @@
 /* The configuration files of data/ (tools/conf.h). */
 #include "conf.h"
+#include "params3.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -469,12 +470,89 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     return 0;
 }
 
+/* dof = 6: the live keys, the start in 3-D, the 6-DoF channels and every parameter of the 6-DoF
+ * filter by its name (tools/params3.h); the planar vehicle, laser and CAN keys refused */
+static int live3_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
+{
+    static const char *const planar[] = {"vehicle", "detector", "wheelbase_m", "encoder_offset_m", "laser_ahead_m",
+                                         "laser_left_m", "sigma_speed_mps", "sigma_steer_deg",
+                                         "sigma_bearing_deg", "max_range_m", "fov_deg", "promote_hits",
+                                         "delete_misses", "lidar_channel", "features_channel"};
+    for (size_t i = 0; i < sizeof(planar) / sizeof(planar[0]); i++) {
+        if (conf_has(c, planar[i])) {
+            snprintf(err, n, "%s:%u: '%s' is a planar drive's setting: with dof = 6 the 6-DoF filter's parameters are "
+                             "given by their names (docs/configuration.md)", c->path, line_of(c, planar[i]), planar[i]);
+            return -1;
+        }
+    }
+    double z = 0.0, pitch = 0.0, roll = 0.0;
+    if (live_from(c, lc, err, n) != 0 || conf_f64(c, "start_z_m", -1e7, 1e7, &z, err, n) < 0 ||
+        conf_f64(c, "start_pitch_deg", -90, 90, &pitch, err, n) < 0 ||
+        conf_f64(c, "start_roll_deg", -360, 360, &roll, err, n) < 0 ||
+        conf_copy(c, "controls3_channel", lc->controls3_channel, sizeof(lc->controls3_channel), "CONTROLS3", err, n) !=
+            0 ||
+        conf_copy(c, "features3d_channel", lc->features3d_channel, sizeof(lc->features3d_channel), "FEATURES3D", err,
+                  n) != 0 ||
+        conf_copy(c, "points3d_channel", lc->points3d_channel, sizeof(lc->points3d_channel), "POINTS3D", err, n) != 0) {
+        return -1;
+    }
+    if (lc->can_interface[0] != '\0') {
+        snprintf(err, n, "%s:%u: can_interface = %s: a 6-DoF drive's controls come over LCM (controls3_t on %s), "
+                         "not CAN: leave it empty", c->path, line_of(c, "can_interface"), lc->can_interface,
+                 lc->controls3_channel);
+        return -1;
+    }
+    lslam3_params_t *p = &lc->prm3;
+    lslam3_params_default(p);
+    for (size_t i = 0; i < c->n; i++) {
+        conf_item_t *it = &c->it[i];
+        if (it->used) continue;
+        if (strcmp(it->key, "n_particles") == 0 || strcmp(it->key, "kind") == 0) {
+            snprintf(err, n, "%s:%u: '%s': the file says it as '%s'", c->path, it->line, it->key,
+                     it->key[0] == 'k' ? "filter" : "particles");
+            return -1;
+        }
+        const int r = params3_set(p, it->key, it->val);
+        if (r < 0) {
+            snprintf(err, n, "%s:%u: %s = %s: not a value of this setting", c->path, it->line, it->key, it->val);
+            return -1;
+        }
+        if (r == 0) it->used = 1;
+    }
+    if (lslam_filter_parse(lc->filter, &p->kind) != LSLAM_OK || p->kind == LSLAM_FILTER_LSLAM_PAPER) {
+        snprintf(err, n, "%s:%u: filter = %s: the 6-DoF filters are lslam, lslam-exact, fastslam1 and fastslam2",
+                 c->path, line_of(c, "filter"), lc->filter);
+        return -1;
+    }
+    p->n_particles = (uint16_t)lc->particles;
+    p->max_updates = (uint16_t)lc->max_updates;
+    /* the start: the position, and the rotation body to world R = Rz(heading) Ry(pitch) Rx(roll) */
+    const double y = lc->start[2], pt = pitch * M_PI / 180.0, r = roll * M_PI / 180.0;
+    const double cy = cos(y), sy = sin(y), cp = cos(pt), sp = sin(pt), cr = cos(r), sr = sin(r);
+    const double R[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+                         sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+                         -sp,     cp * sr,                cp * cr};
+    lc->start_p[0] = (float)lc->start[0];
+    lc->start_p[1] = (float)lc->start[1];
+    lc->start_p[2] = (float)z;
+    for (int i = 0; i < 9; i++) lc->start_R[i] = (float)R[i];
+    lc->dof = 6;
+    return 0;
+}
+
 static int live_conf(conf_t *c, live_conf_t *lc, char *err, size_t n)
 {
     memset(lc, 0, sizeof(*lc));
-    return read_common(c, &lc->meta, err, n) == 0 && live_from(c, lc, err, n) == 0 && conf_check_unused(c, err, n) == 0
-               ? 0
-               : -1;
+    unsigned dof = 2;
+    if (conf_uint(c, "dof", 2, 6, &dof, err, n) < 0) return -1;
+    if (dof != 2 && dof != 6) {
+        snprintf(err, n, "%s:%u: dof = %u: 2 (a planar drive) or 6", c->path, line_of(c, "dof"), dof);
+        return -1;
+    }
+    lc->dof = 2;
+    const int rc = dof == 6 ? live3_from(c, lc, err, n)
+                            : read_common(c, &lc->meta, err, n) == 0 ? live_from(c, lc, err, n) : -1;
+    return rc == 0 && conf_check_unused(c, err, n) == 0 ? 0 : -1;
 }
 
 int conf_live(const char *path, live_conf_t *lc, char *err, size_t n)

@@ -8,6 +8,7 @@
 #include <stdio.h>
 
 #include "log.h"
+#include "lslam/filter3.h"
 
 typedef struct {
     char key[64];
@@ -82,6 +83,11 @@ typedef struct {
     char drive_channel[64];    /* the drive's settings (drive_t), published once at the start */
     char gpio_chip[64];        /* "": no GPIO */
     int gpio_step_line, gpio_trigger_line; /* -1: none */
+    /* dof = 6: the 6-DoF filter; its controls and scans come over LCM (no CAN, no laser detector) */
+    unsigned dof;              /* 2 or 6 */
+    lslam3_params_t prm3;      /* dof 6: every parameter (the file's NAME = VALUE; filter, particles, max_updates) */
+    float start_p[3], start_R[9]; /* dof 6: the start (start_x_m .. start_z_m, heading, pitch, roll) */
+    char controls3_channel[64], features3d_channel[64], points3d_channel[64];
 } live_conf_t;
 int conf_live(const char *path, live_conf_t *lc, char *err, size_t n);
 /* the same from a text (a drive_t's configuration), named `label` in errors */

@@ -1,5 +1,7 @@
 /* lslam live: the onboard process. Reads the CAN bus (SocketCAN) and the laser (LCM), runs the
  * filter through the pipeline and runner that replay uses, publishes pose, map and status on LCM,
+ * (with dof = 6 in its configuration: the 6-DoF filter, fed controls3_t and features3d_t /
+ * points3d_t over LCM through the 6-DoF pipeline and runner),
  * pulses a GPIO line per step, reports its step time against the budget, the latency from a scan's
  * arrival to its pose, overruns and counters, and stops cleanly on SIGINT / SIGTERM.
  * Nothing is allocated per message once running: the messages are decoded into fixed buffers
@@ -28,6 +30,8 @@
 #include "lslam_msg_map_t.h"
 #include "lslam_msg_pose_t.h"
 #include "lslam_msg_status_t.h"
+#include "lslam_msg_controls3_t.h"
+#include "params3.h"
 #include "pipeline.h"
 
 #define NOPT(a) (sizeof(a) / sizeof((a)[0]))
@@ -83,6 +87,11 @@ typedef struct {
     int no_odometry_said;    /* scans arrived and never an odometry sample: said once */
     void *drive_msg;         /* the drive's settings (drive_t), encoded once, published with every map */
     int drive_len;
+    /* dof = 6: the 6-DoF face */
+    lslam3_filter_t *f3;
+    lslam3_runner_t *rn3;
+    lslam3_pipeline_t *pl3;
+    int64_t off3;            /* arrival clock - the vehicle's clock, the smallest seen (INT64_MAX: none yet) */
 } live_t;
 
 /* a silence of one sensor: say when it starts (once) and when it ends */
@@ -100,6 +109,9 @@ static void watch(const char *what, double last_s, double now, double limit_s, i
 
 static lslam_lidar_msg_t g_lidar;
 static lslam_features_msg_t g_features;
+static lslam_controls3_msg_t g_controls3;
+static lslam_features3d_msg_t g_features3d;
+static lslam_points3d_msg_t g_points3d;
 
 static void note_arrival(live_t *L, int64_t t)
 {
@@ -116,13 +128,21 @@ static int make_drive(live_t *L, const lslam_params_t *prm, const char *source)
     const live_conf_t *lc = L->lc;
     char *text = NULL;
     size_t len = 0;
-    FILE *fp = open_memstream(&text, &len);
-    if (fp == NULL) return -1;
-    const int w = conf_write_drive(fp, &lc->meta, prm, lc->start);
-    fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\nwindow_ms = %u\n", lc->filter,
-            lc->particles, lc->seed, lc->max_updates, lc->window_ms);
-    fprintf(fp, "lidar_channel = %s\nfeatures_channel = %s\n", lc->lidar_channel, lc->features_channel);
-    int rc = fclose(fp) != 0 || w != 0 ? -1 : 0;
+    int rc = 0;
+    if (lc->dof == 6) { /* what convert writes for a 6-DoF drive: replay reads it back (tools/params3.h) */
+        static char t3[8192];
+        params3_text(&lc->prm3, lc->start_p, lc->start_R, t3, sizeof(t3));
+        text = strdup(t3);
+        if (text == NULL) return -1;
+    } else {
+        FILE *fp = open_memstream(&text, &len);
+        if (fp == NULL) return -1;
+        const int w = conf_write_drive(fp, &lc->meta, prm, lc->start);
+        fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\nwindow_ms = %u\n", lc->filter,
+                lc->particles, lc->seed, lc->max_updates, lc->window_ms);
+        fprintf(fp, "lidar_channel = %s\nfeatures_channel = %s\n", lc->lidar_channel, lc->features_channel);
+        rc = fclose(fp) != 0 || w != 0 ? -1 : 0;
+    }
     lslam_msg_drive_t m = {wall_us(), (char *)source, text};
     L->drive_len = lslam_msg_drive_t_encoded_size(&m);
     L->drive_msg = rc == 0 ? malloc((size_t)L->drive_len) : NULL;
@@ -160,33 +180,170 @@ static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     }
 }
 
+/* dof = 6: a control or a scan on the vehicle's one clock; the runner's clock follows it (the
+ * arrival clock less the smallest arrival - utime seen: the clocks' offset plus the least latency) */
+static void on_lcm3(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    live_t *L = user;
+    const int64_t now = wall_us();
+    L->lcm_msgs++;
+    const live_conf_t *lc = L->lc;
+    int64_t t;
+    lslam_lcm_result_t r;
+    if (strcmp(channel, lc->controls3_channel) == 0) {
+        r = lslam_lcm_decode_controls3(rbuf->data, rbuf->data_size, &g_controls3);
+        t = g_controls3.utime;
+        if (r == LSLAM_LCM_OK) {
+            L->last_can_s = mono_s(); /* the controls: the odometry's silence watch */
+            (void)lslam3_pipeline_controls(L->pl3, &g_controls3);
+        }
+    } else if (strcmp(channel, lc->features3d_channel) == 0) {
+        r = lslam_lcm_decode_features3d(rbuf->data, rbuf->data_size, &g_features3d);
+        t = g_features3d.utime;
+        if (r == LSLAM_LCM_OK) (void)lslam3_pipeline_features3d(L->pl3, &g_features3d);
+    } else {
+        r = lslam_lcm_decode_points3d(rbuf->data, rbuf->data_size, &g_points3d);
+        t = g_points3d.utime;
+        if (r == LSLAM_LCM_OK) (void)lslam3_pipeline_points3d(L->pl3, &g_points3d);
+    }
+    if (r != LSLAM_LCM_OK) {
+        L->lcm_bad++;
+        return;
+    }
+    if (now - t < L->off3) L->off3 = now - t;
+    if (strcmp(channel, lc->controls3_channel) != 0) {
+        L->last_laser_s = mono_s();
+        note_arrival(L, t);
+    }
+}
+
+/* the runner's face of the drive's dimension */
+static int runner_next(live_t *L, int drain, lslam_runner_event_t *ev)
+{
+    if (L->lc->dof == 6) return drain ? lslam3_runner_drain(L->rn3, ev) : lslam3_runner_next(L->rn3, ev);
+    return drain ? lslam_runner_drain(L->rn, ev) : lslam_runner_next(L->rn, ev);
+}
+
+/* the runner's next due time on the arrival clock (INT64_MAX: none) */
+static int64_t runner_next_due(const live_t *L)
+{
+    if (L->lc->dof != 6) return lslam_runner_next_due(L->rn);
+    const int64_t due = lslam3_runner_next_due(L->rn3);
+    return due == INT64_MAX || L->off3 == INT64_MAX ? INT64_MAX : due + L->off3;
+}
+
+static void runner_set_time(live_t *L, int64_t arrival_us)
+{
+    if (L->lc->dof != 6) {
+        lslam_runner_set_time(L->rn, arrival_us);
+    } else if (L->off3 != INT64_MAX) {
+        lslam3_runner_set_time(L->rn3, arrival_us - L->off3);
+    }
+}
+
+/* controls (odometry) fed, scans through the pipeline */
+static unsigned odometry_fed(const live_t *L)
+{
+    return L->lc->dof == 6 ? lslam3_runner_counters(L->rn3)->odometry_fed : lslam_runner_counters(L->rn)->odometry_fed;
+}
+
+static unsigned scans_in(const live_t *L)
+{
+    return L->lc->dof == 6 ? L->pl3->cnt.feature_scans + L->pl3->cnt.point_scans
+                           : L->pl->cnt.lidar_scans + L->pl->cnt.feature_scans;
+}
+
 static uint8_t g_out[1 << 20];
+
+/* the unit quaternion {w, x, y, z} of a rotation matrix (row-major), the largest component first */
+static void quat_of(const float Rf[9], double q[4])
+{
+    double R[9];
+    for (int i = 0; i < 9; i++) R[i] = (double)Rf[i];
+    const double tr = R[0] + R[4] + R[8];
+    if (tr > 0.0) {
+        const double s = 2.0 * sqrt(1.0 + tr);
+        q[0] = 0.25 * s;
+        q[1] = (R[7] - R[5]) / s;
+        q[2] = (R[2] - R[6]) / s;
+        q[3] = (R[3] - R[1]) / s;
+    } else if (R[0] > R[4] && R[0] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
+        q[0] = (R[7] - R[5]) / s;
+        q[1] = 0.25 * s;
+        q[2] = (R[1] + R[3]) / s;
+        q[3] = (R[2] + R[6]) / s;
+    } else if (R[4] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
+        q[0] = (R[2] - R[6]) / s;
+        q[1] = (R[1] + R[3]) / s;
+        q[2] = 0.25 * s;
+        q[3] = (R[5] + R[7]) / s;
+    } else {
+        const double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
+        q[0] = (R[3] - R[1]) / s;
+        q[1] = (R[2] + R[6]) / s;
+        q[2] = (R[5] + R[7]) / s;
+        q[3] = 0.25 * s;
+    }
+    /* unit length to double precision (R is a rotation to float precision), w >= 0 */
+    const double nq = (q[0] < 0.0 ? -1.0 : 1.0) / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int i = 0; i < 4; i++) q[i] *= nq;
+}
 
 static void publish_pose(live_t *L, int64_t t_us)
 {
-    lslam_pose_t est;
-    if (lslam_estimate(L->f, &est, NULL) != LSLAM_OK) return;
     lslam_msg_pose_t m;
     memset(&m, 0, sizeof(m));
     m.utime = t_us;
-    m.pos[0] = est.x_m;
-    m.pos[1] = est.y_m;
-    m.orientation[0] = cos(0.5 * (double)est.phi_rad);
-    m.orientation[3] = sin(0.5 * (double)est.phi_rad);
+    if (L->lc->dof == 6) {
+        float p[3], R[9];
+        if (lslam3_estimate(L->f3, p, R) != LSLAM_OK) return;
+        for (int i = 0; i < 3; i++) m.pos[i] = (double)p[i];
+        quat_of(R, m.orientation);
+    } else {
+        lslam_pose_t est;
+        if (lslam_estimate(L->f, &est, NULL) != LSLAM_OK) return;
+        m.pos[0] = est.x_m;
+        m.pos[1] = est.y_m;
+        m.orientation[0] = cos(0.5 * (double)est.phi_rad);
+        m.orientation[3] = sin(0.5 * (double)est.phi_rad);
+    }
     const int len = lslam_msg_pose_t_encode(g_out, 0, (int)sizeof(g_out), &m);
     if (len > 0 && lcm_publish(L->lcm, L->lc->pose_channel, g_out, (unsigned)len) == 0) L->poses++;
 }
 
-static int64_t g_id[LSLAM_MAX_LANDMARKS];
-static float g_pos[LSLAM_MAX_LANDMARKS][3];
-static float g_cov[LSLAM_MAX_LANDMARKS][6];
-static int8_t g_conf[LSLAM_MAX_LANDMARKS];
+/* the map's rows: room for either dimension's map */
+#define MAP_ROWS (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
+static int64_t g_id[MAP_ROWS];
+static float g_pos[MAP_ROWS][3];
+static float g_cov[MAP_ROWS][6];
+static int8_t g_conf[MAP_ROWS];
+
+/* the 6-DoF best particle's landmarks into the map's rows; their count */
+static int map3_rows(const live_t *L)
+{
+    const uint16_t best = lslam3_best_particle(L->f3);
+    const uint16_t n = lslam3_landmark_count(L->f3, best);
+    int k = 0;
+    for (uint16_t i = 0; i < n && k < MAP_ROWS; i++) {
+        float m[3], P[6];
+        uint32_t id;
+        if (lslam3_landmark_get(L->f3, best, i, m, P, &id) != LSLAM_OK) continue;
+        g_id[k] = id == LSLAM_ID_UNKNOWN ? -1 : (int64_t)id;
+        memcpy(g_pos[k], m, sizeof(g_pos[k]));
+        memcpy(g_cov[k], P, sizeof(g_cov[k]));
+        g_conf[k] = 1;
+        k++;
+    }
+    return k;
+}
 
 static void publish_map(live_t *L, int64_t t_us)
 {
-    const uint16_t best = lslam_best_particle(L->f);
-    const uint16_t n = lslam_landmark_count(L->f, best);
-    int k = 0;
+    const uint16_t best = L->lc->dof == 6 ? 0 : lslam_best_particle(L->f);
+    const uint16_t n = L->lc->dof == 6 ? 0 : lslam_landmark_count(L->f, best);
+    int k = L->lc->dof == 6 ? map3_rows(L) : 0;
     for (uint16_t i = 0; i < n; i++) {
         lslam_landmark_est_t e;
         if (lslam_landmark_get(L->f, best, i, &e) != LSLAM_OK) continue;
@@ -203,7 +360,7 @@ static void publish_map(live_t *L, int64_t t_us)
         g_conf[k] = (int8_t)e.confirmed;
         k++;
     }
-    static float *rows_pos[LSLAM_MAX_LANDMARKS], *rows_cov[LSLAM_MAX_LANDMARKS];
+    static float *rows_pos[MAP_ROWS], *rows_cov[MAP_ROWS];
     for (int i = 0; i < k; i++) {
         rows_pos[i] = g_pos[i];
         rows_cov[i] = g_cov[i];
@@ -213,10 +370,31 @@ static void publish_map(live_t *L, int64_t t_us)
     if (len > 0 && lcm_publish(L->lcm, L->lc->map_channel, g_out, (unsigned)len) == 0) L->maps++;
 }
 
-static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
+/* the 6-DoF counters by name (the planar names where the counter is the same) */
+static int status3_counters(const live_t *L, char **names, int64_t *vals)
 {
-    static char *names[40];
-    static int64_t vals[40];
+    static const char *k_names[] = {"controls", "scans", "resamples", "matched", "updates", "new_landmarks",
+                                    "ignored", "conflicts", "pool_full", "dense_full", "frozen", "reentered",
+                                    "rejected_inputs", "numeric_faults", "psd_repairs", "weight_resets", "time_gaps",
+                                    "runner_late", "runner_duplicates", "runner_full", "runner_forced",
+                                    "runner_refused", "lcm_malformed", "bad_controls", "obs_dropped", "capped"};
+    const lslam3_counters_t *c = lslam3_counters(L->f3);
+    const lslam_runner_counters_t *r = lslam3_runner_counters(L->rn3);
+    const int64_t v[] = {c->controls, c->scans, c->resamples, c->matched, c->updates, c->new_landmarks, c->ignored,
+                         c->conflicts, c->pool_full, c->dense_full, c->frozen, c->reentered, c->rejected_inputs,
+                         c->numeric_faults, c->psd_repairs, c->weight_resets, c->time_gaps, r->late, r->duplicates,
+                         r->full, r->forced, r->refused, (int64_t)L->lcm_bad, L->pl3->cnt.bad_controls,
+                         L->pl3->cnt.obs_dropped, c->capped};
+    const int nc = (int)(sizeof(v) / sizeof(v[0]));
+    for (int i = 0; i < nc; i++) {
+        names[i] = (char *)k_names[i];
+        vals[i] = v[i];
+    }
+    return nc;
+}
+
+static int status_counters(const live_t *L, char **names, int64_t *vals)
+{
     static const char *k_names[] = {"controls", "scans", "resamples", "matched", "new_landmarks", "ignored",
                                     "out_of_range", "conflicts", "pool_full", "dense_full", "frozen", "reentered",
                                     "deleted", "evicted", "promoted", "rejected_inputs", "numeric_faults",
@@ -235,13 +413,22 @@ static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
         names[i] = (char *)k_names[i];
         vals[i] = v[i];
     }
+    return nc;
+}
+
+static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
+{
+    static char *names[40];
+    static int64_t vals[40];
+    const int nc = L->lc->dof == 6 ? status3_counters(L, names, vals) : status_counters(L, names, vals);
     lslam_msg_status_t m;
     memset(&m, 0, sizeof(m));
     m.utime = t_us;
     m.filter = (char *)L->lc->filter;
     m.particles = (int32_t)L->lc->particles;
     m.ess = ess;
-    m.landmarks = run_map_count(L->f, lslam_best_particle(L->f));
+    m.landmarks = L->lc->dof == 6 ? lslam3_landmark_count(L->f3, lslam3_best_particle(L->f3))
+                                  : run_map_count(L->f, lslam_best_particle(L->f));
     m.step_ms = step_ms;
     m.period_ms = (float)L->budget_ms;
     m.overruns = (int64_t)L->overruns;
@@ -263,7 +450,7 @@ static void step(live_t *L, int drain)
     float ess = 0.0f;
     int fed = 0;
     for (;;) {
-        const int got = drain ? lslam_runner_drain(L->rn, &ev) : lslam_runner_next(L->rn, &ev);
+        const int got = runner_next(L, drain, &ev);
         if (!got) break;
         fed++;
         if (ev.kind != LSLAM_SAMPLE_SCAN || ev.status != LSLAM_OK) continue;
@@ -296,6 +483,80 @@ static void step(live_t *L, int drain)
     }
 }
 
+/* the planar filter, its runner and pipeline from the file's settings; 0, or -1 said on stderr */
+static int setup2(live_t *L, const char *def, lslam_params_t *prm)
+{
+    const live_conf_t *lc = L->lc;
+    lslam_filter_kind_t kind;
+    if (lslam_filter_parse(lc->filter, &kind) != LSLAM_OK) {
+        fprintf(stderr, "lslam live: %s: filter = %s: not a filter (lslam, lslam-exact, lslam-paper, fastslam1, "
+                        "fastslam2)\n", def, lc->filter);
+        return -1;
+    }
+    drive_log_t g;
+    memset(&g, 0, sizeof(g));
+    g.meta = lc->meta;
+    run_params_for_log(&g, kind, (uint16_t)(lc->particles > 65535 ? 65535 : lc->particles), prm);
+    if (lc->particles > LSLAM_MAX_PARTICLES) prm->n_particles = 0; /* refused below, with its range */
+    prm->max_updates = (uint16_t)lc->max_updates;
+    L->f = filter_alloc();
+    L->rn = calloc(1, sizeof(*L->rn));
+    L->pl = calloc(1, sizeof(*L->pl));
+    if (L->f == NULL || L->rn == NULL || L->pl == NULL) {
+        fprintf(stderr, "lslam live: out of memory\n");
+        return -1;
+    }
+    const lslam_pose_t start = {(float)lc->start[0], (float)lc->start[1], (float)lc->start[2]};
+    const lslam_status_t st = lslam_init(L->f, prm, &start, lc->seed);
+    if (st != LSLAM_OK) {
+        char why[200];
+        describe_params_error(why, sizeof(why), prm, st);
+        fprintf(stderr, "lslam live: the filter refused its set-up: %s\n", why);
+        return -1;
+    }
+    const lslam_status_t rst = lslam_runner_init(L->rn, L->f, (int64_t)lc->window_ms * 1000);
+    if (rst != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the runner refused its set-up (window %u ms): %s\n", (unsigned)lc->window_ms,
+                lslam_status_str(rst));
+        return -1;
+    }
+    lslam_pipeline_init(L->pl, L->f, L->rn,
+                        lc->meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES,
+                        0.01f, 13u);
+    return 0;
+}
+
+/* dof = 6: the 6-DoF filter, its runner and pipeline; 0, or -1 said on stderr */
+static int setup3(live_t *L, const char *def)
+{
+    const live_conf_t *lc = L->lc;
+    L->f3 = calloc(1, sizeof(*L->f3));
+    L->rn3 = calloc(1, sizeof(*L->rn3));
+    L->pl3 = calloc(1, sizeof(*L->pl3));
+    L->off3 = INT64_MAX;
+    if (L->f3 == NULL || L->rn3 == NULL || L->pl3 == NULL) {
+        fprintf(stderr, "lslam live: out of memory\n");
+        return -1;
+    }
+    lslam_param_error_t why;
+    lslam_status_t st = lslam3_params_check(&lc->prm3, &why);
+    if (st == LSLAM_OK) st = lslam3_init(L->f3, &lc->prm3, lc->start_p, lc->start_R, lc->seed);
+    if (st != LSLAM_OK) {
+        char msg[200];
+        describe_param_error(msg, sizeof(msg), &why, st);
+        fprintf(stderr, "lslam live: %s: the 6-DoF filter refused its set-up: %s\n", def, msg);
+        return -1;
+    }
+    const lslam_status_t rst = lslam3_runner_init(L->rn3, L->f3, (int64_t)lc->window_ms * 1000);
+    if (rst != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the runner refused its set-up (window %u ms): %s\n", (unsigned)lc->window_ms,
+                lslam_status_str(rst));
+        return -1;
+    }
+    lslam3_pipeline_init(L->pl3, L->rn3);
+    return 0;
+}
+
 static const cli_opt_t k_live_opts[] = {
     {"config", 1, "the configuration: a NAME (data/NAME.conf) or a FILE (default live): docs/configuration.md"},
     {"duration", 1, "stop after S seconds (default: run until SIGINT or SIGTERM)"},
@@ -324,52 +585,22 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: %s\n", err);
         return 1;
     }
-    lslam_filter_kind_t kind;
-    if (lslam_filter_parse(lc.filter, &kind) != LSLAM_OK) {
-        fprintf(stderr, "lslam live: %s: filter = %s: not a filter (lslam, lslam-exact, lslam-paper, fastslam1, "
-                        "fastslam2)\n", def, lc.filter);
-        return 1;
-    }
-    drive_log_t g;
-    memset(&g, 0, sizeof(g));
-    g.meta = lc.meta;
-    lslam_params_t prm;
-    run_params_for_log(&g, kind, (uint16_t)(lc.particles > 65535 ? 65535 : lc.particles), &prm);
-    if (lc.particles > LSLAM_MAX_PARTICLES) prm.n_particles = 0; /* refused below, with its range */
-    prm.max_updates = (uint16_t)lc.max_updates;
     live_t L;
     memset(&L, 0, sizeof(L));
     L.lc = &lc;
-    L.f = filter_alloc();
-    L.rn = calloc(1, sizeof(*L.rn));
-    L.pl = calloc(1, sizeof(*L.pl));
     L.cap = 1u << 20;
     L.step_ms = malloc(L.cap * sizeof(double));
     L.latency_ms = malloc(L.cap * sizeof(double));
     int ret = 1;
     int can_fd = -1;
-    lcm_subscription_t *s1 = NULL, *s2 = NULL;
-    if (L.f == NULL || L.rn == NULL || L.pl == NULL || L.step_ms == NULL || L.latency_ms == NULL) {
+    lcm_subscription_t *s1 = NULL, *s2 = NULL, *s3 = NULL;
+    lslam_params_t prm;
+    memset(&prm, 0, sizeof(prm));
+    if (L.step_ms == NULL || L.latency_ms == NULL) {
         fprintf(stderr, "lslam live: out of memory\n");
         goto out;
     }
-    const lslam_pose_t start = {(float)lc.start[0], (float)lc.start[1], (float)lc.start[2]};
-    const lslam_status_t st = lslam_init(L.f, &prm, &start, lc.seed);
-    if (st != LSLAM_OK) {
-        char why[200];
-        describe_params_error(why, sizeof(why), &prm, st);
-        fprintf(stderr, "lslam live: the filter refused its set-up: %s\n", why);
-        goto out;
-    }
-    const lslam_status_t rst = lslam_runner_init(L.rn, L.f, (int64_t)lc.window_ms * 1000);
-    if (rst != LSLAM_OK) {
-        fprintf(stderr, "lslam live: the runner refused its set-up (window %u ms): %s\n", (unsigned)lc.window_ms,
-                lslam_status_str(rst));
-        goto out;
-    }
-    lslam_pipeline_init(L.pl, L.f, L.rn,
-                        lc.meta.detector == DETECTOR_REFLECTORS ? LSLAM_DETECTOR_REFLECTORS : LSLAM_DETECTOR_TREES,
-                        0.01f, 13u);
+    if ((lc.dof == 6 ? setup3(&L, def) : setup2(&L, def, &prm)) != 0) goto out;
     L.budget_ms = lc.period_ms ? (double)lc.period_ms : (double)lc.scan_period_ms;
     if (lc.gpio_chip[0] != '\0' &&
         lslam_gpio_open(&L.gpio, lc.gpio_chip, lc.gpio_step_line, lc.gpio_trigger_line, err, sizeof(err)) != 0) {
@@ -394,8 +625,14 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: cannot publish the drive's settings on %s\n", lc.drive_channel);
         goto out;
     }
-    s1 = lcm_subscribe(L.lcm, lc.lidar_channel, on_lcm, &L);
-    s2 = lcm_subscribe(L.lcm, lc.features_channel, on_lcm, &L);
+    if (lc.dof == 6) {
+        s1 = lcm_subscribe(L.lcm, lc.controls3_channel, on_lcm3, &L);
+        s2 = lcm_subscribe(L.lcm, lc.features3d_channel, on_lcm3, &L);
+        s3 = lcm_subscribe(L.lcm, lc.points3d_channel, on_lcm3, &L);
+    } else {
+        s1 = lcm_subscribe(L.lcm, lc.lidar_channel, on_lcm, &L);
+        s2 = lcm_subscribe(L.lcm, lc.features_channel, on_lcm, &L);
+    }
     struct sigaction sa;
     memset(&sa, 0, sizeof(sa));
     sa.sa_handler = on_signal;
@@ -424,7 +661,7 @@ int cmd_live(int argc, char **argv)
             timeout_ms = wait > 0 ? (int)ceil(wait * 1e3) : 0;
         } else {
             /* wake when the earliest held sample's window is over */
-            const int64_t due = lslam_runner_next_due(L.rn);
+            const int64_t due = runner_next_due(&L);
             if (due != INT64_MAX) {
                 const int64_t wait_us = due - wall_us();
                 timeout_ms = wait_us <= 0 ? 0 : wait_us >= 100000 ? 100 : (int)((wait_us + 999) / 1000);
@@ -451,19 +688,29 @@ int cmd_live(int argc, char **argv)
         }
         if (silent_s > 0.0) {
             const double t_now = mono_s();
-            if (can_fd >= 0)
-                watch("CAN frame on the CAN interface", L.last_can_s, t_now, silent_s, &L.can_silent, &L.can_silences);
-            watch("laser message on LCM", L.last_laser_s, t_now, silent_s, &L.laser_silent, &L.laser_silences);
+            if (lc.dof == 6) {
+                watch("control message (controls3_t) on LCM", L.last_can_s, t_now, silent_s, &L.can_silent,
+                      &L.can_silences);
+                watch("scan message on LCM", L.last_laser_s, t_now, silent_s, &L.laser_silent, &L.laser_silences);
+            } else {
+                if (can_fd >= 0)
+                    watch("CAN frame on the CAN interface", L.last_can_s, t_now, silent_s, &L.can_silent,
+                          &L.can_silences);
+                watch("laser message on LCM", L.last_laser_s, t_now, silent_s, &L.laser_silent, &L.laser_silences);
+            }
         }
         /* scans and never an odometry sample: the filter sees the vehicle stand still - say it once */
-        if (!L.no_odometry_said && L.pl->cnt.lidar_scans + L.pl->cnt.feature_scans >= 5 &&
-            lslam_runner_counters(L.rn)->odometry_fed == 0 && L.pl->can.cnt.samples == 0) {
+        if (!L.no_odometry_said && scans_in(&L) >= 5 && odometry_fed(&L) == 0 &&
+            (lc.dof == 6 ? L.pl3->cnt.controls == 0 : L.pl->can.cnt.samples == 0)) {
             L.no_odometry_said = 1;
+            char why[120];
+            if (lc.dof == 6) snprintf(why, sizeof(why), "no controls3_t message on %s", lc.controls3_channel);
+            else snprintf(why, sizeof(why), "%s", can_fd < 0 ? "no CAN interface configured"
+                                                              : "no wheel-speed frame of data/vehicle.dbc on CAN");
             fprintf(stderr, "lslam live: %u scans and no odometry sample yet (%s): the filter sees the vehicle stand "
-                            "still\n", L.pl->cnt.lidar_scans + L.pl->cnt.feature_scans,
-                    can_fd < 0 ? "no CAN interface configured" : "no wheel-speed frame of data/vehicle.dbc on CAN");
+                            "still\n", scans_in(&L), why);
         }
-        lslam_runner_set_time(L.rn, wall_us());
+        runner_set_time(&L, wall_us());
         if (ti >= 0) {
             if (pfd[ti].revents & POLLIN) {
                 int64_t te;
@@ -484,31 +731,51 @@ int cmd_live(int argc, char **argv)
     if (!cli_has(&v, k_live_opts, N, "quiet")) {
         const stats_times_t tm = stats_times(L.step_ms, L.n_steps);
         const stats_times_t lt = stats_times(L.latency_ms, L.n_lat);
-        const lslam_counters_t *c = lslam_counters(L.f);
-        const lslam_runner_counters_t *r = lslam_runner_counters(L.rn);
-        printf("live: %s, %u particles, %.1f s; %u odometry samples, %u scans; published %zu poses, %zu maps\n",
-               lc.filter, lc.particles, mono_s() - t_start, c->controls, c->scans, L.poses, L.maps);
+        const lslam_runner_counters_t *r = lc.dof == 6 ? lslam3_runner_counters(L.rn3) : lslam_runner_counters(L.rn);
+        const unsigned controls = lc.dof == 6 ? lslam3_counters(L.f3)->controls : lslam_counters(L.f)->controls;
+        const unsigned scans = lc.dof == 6 ? lslam3_counters(L.f3)->scans : lslam_counters(L.f)->scans;
+        printf("live: %s%s, %u particles, %.1f s; %u odometry samples, %u scans; published %zu poses, %zu maps\n",
+               lc.dof == 6 ? "6-DoF " : "", lc.filter, lc.particles, mono_s() - t_start, controls, scans, L.poses,
+               L.maps);
         printf("  step: median %.4f ms, p99 %.4f ms, max %.4f ms against a %.0f ms budget: margin (step / budget) "
                "p99 %.4f, max %.4f; %zu overruns\n", tm.median, tm.p99, tm.max, L.budget_ms, tm.p99 / L.budget_ms,
                tm.max / L.budget_ms, L.overruns);
         printf("  latency from a scan's arrival to its pose: median %.4f ms, p99 %.4f ms (%zu scans)\n", lt.median,
                lt.p99, L.n_lat);
-        printf("  CAN: %u frames (%u refused by the decoder, %u short reads, %u bad length); LCM: %zu messages, %zu "
-               "malformed; runner: %u late, %u duplicates, %u full, %u forced, %u refused\n",
-               L.pl->can.cnt.frames, L.pl->cnt.can_refused, cst.short_reads, cst.bad_dlc, L.lcm_msgs, L.lcm_bad,
-               r->late, r->duplicates, r->full, r->forced, r->refused);
-        printf("  silent sensors (no input for %u ms): CAN %zu times, laser %zu times\n", lc.sensor_timeout_ms,
-               L.can_silences, L.laser_silences);
+        if (lc.dof == 6) {
+            const lslam3_counters_t *c3 = lslam3_counters(L.f3);
+            printf("  LCM: %zu messages, %zu malformed, %u bad controls, %u observations beyond a scan's room; runner: "
+                   "%u late, %u duplicates, %u full, %u forced, %u refused; filter: %u numeric faults, %u weight "
+                   "resets\n", L.lcm_msgs, L.lcm_bad, L.pl3->cnt.bad_controls, L.pl3->cnt.obs_dropped, r->late,
+                   r->duplicates, r->full, r->forced, r->refused, c3->numeric_faults, c3->weight_resets);
+            float p[3], R[9];
+            (void)lslam3_estimate(L.f3, p, R);
+            printf("  final position %.3f %.3f %.3f; %u landmarks in the first particle\n", (double)p[0], (double)p[1],
+                   (double)p[2], lslam3_landmark_count(L.f3, 0));
+            printf("  silent sensors (no input for %u ms): controls %zu times, scans %zu times\n", lc.sensor_timeout_ms,
+                   L.can_silences, L.laser_silences);
+        } else {
+            printf("  CAN: %u frames (%u refused by the decoder, %u short reads, %u bad length); LCM: %zu messages, "
+                   "%zu malformed; runner: %u late, %u duplicates, %u full, %u forced, %u refused\n",
+                   L.pl->can.cnt.frames, L.pl->cnt.can_refused, cst.short_reads, cst.bad_dlc, L.lcm_msgs, L.lcm_bad,
+                   r->late, r->duplicates, r->full, r->forced, r->refused);
+            printf("  silent sensors (no input for %u ms): CAN %zu times, laser %zu times\n", lc.sensor_timeout_ms,
+                   L.can_silences, L.laser_silences);
+        }
     }
 out:
     if (s1) lcm_unsubscribe(L.lcm, s1);
     if (s2) lcm_unsubscribe(L.lcm, s2);
+    if (s3) lcm_unsubscribe(L.lcm, s3);
     if (L.lcm) lcm_destroy(L.lcm);
     if (can_fd >= 0) close(can_fd);
     lslam_gpio_close(&L.gpio);
     free(L.f);
     free(L.rn);
     free(L.pl);
+    free(L.f3);
+    free(L.rn3);
+    free(L.pl3);
     free(L.step_ms);
     free(L.latency_ms);
     free(L.drive_msg);

@@ -291,6 +291,9 @@ lslam_status_t lslam3_particle_pose(const lslam3_filter_t *f, uint16_t particle,
 /** The log weight of a particle relative to the heaviest, after the last step. O(1). */
 float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle);
 
+/** The heaviest particle (the first of equals; 0 before init), as lslam_best_particle(). O(P). */
+uint16_t lslam3_best_particle(const lslam3_filter_t *f);
+
 /** The event counters (NULL for f NULL). O(1). */
 const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f);
 
