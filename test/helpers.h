@@ -26,6 +26,19 @@ static inline lslam_filter_t *new_filter(void)
     return f;
 }
 
+/* cmocka fixtures: a zeroed filter in *state, freed after */
+static inline int filter_setup(void **state)
+{
+    *state = new_filter();
+    return *state == NULL;
+}
+
+static inline int filter_teardown(void **state)
+{
+    free(*state);
+    return 0;
+}
+
 static inline void bicycle_params(lslam_params_t *p, lslam_filter_kind_t k, uint16_t n)
 {
     lslam_params_default(p, k);

@@ -382,9 +382,55 @@ static void paper_distance_is_its_four_state_gaussian(void **state)
 }
 #endif
 
+/* max_updates: of the matched observations a particle updates with the likeliest max_updates;
+ * the rest stay matched (no duplicate landmark), do not update, and are counted */
+static void max_updates_bounds_the_updates(void **state)
+{
+    lslam_filter_t *f = *state;
+    const lslam_filter_kind_t kinds[3] = {LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_PAPER};
+    const double lm[5][2] = {{8, 3}, {10, -4}, {14, 6}, {18, -2}, {12, 9}};
+    for (int k = 0; k < 3; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, kinds[k], 2);
+        p.max_updates = 2;
+        const lslam_pose_t origin = {0.0f, 0.0f, 0.0f};
+        assert_int_equal(lslam_init(f, &p, &origin, 4), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        lslam_obs_t o[5];
+        for (int j = 0; j < 5; j++) o[j] = obs_of(pose, lm[j][0], lm[j][1], LSLAM_ID_UNKNOWN);
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        assert_int_equal(lslam_observe(f, 0, o, 5, NULL), LSLAM_OK);
+        lslam_landmark_est_t before[2][5];
+        for (uint16_t i = 0; i < 2; i++)
+            for (uint16_t j = 0; j < 5; j++) assert_int_equal(lslam_landmark_get(f, i, j, &before[i][j]), LSLAM_OK);
+        o[0].range_m += 0.05f; /* residuals, so that an update moves its landmark */
+        for (int j = 1; j < 5; j++) o[j].bearing_rad += 0.004f * (float)j;
+        assert_int_equal(lslam_observe(f, 100000, o, 5, NULL), LSLAM_OK);
+        assert_int_equal(f->cnt.matched, 2 * 5);
+        assert_int_equal(f->cnt.capped, 2 * 3);
+        for (uint16_t i = 0; i < 2; i++) {
+            assert_int_equal(lslam_landmark_count(f, i), 5); /* no duplicates of the unused ones */
+            int moved = 0;
+            for (uint16_t j = 0; j < 5; j++) {
+                lslam_landmark_est_t e;
+                assert_int_equal(lslam_landmark_get(f, i, j, &e), LSLAM_OK);
+                moved += e.P[0] != before[i][j].P[0] || e.m[0] != before[i][j].m[0];
+            }
+            if (kinds[k] == LSLAM_FILTER_FASTSLAM1) {
+                assert_int_equal(moved, 2); /* independent landmark filters: exactly the two updated */
+            } else {
+                assert_true(moved >= 2); /* correlated through the robot: the others move too */
+            }
+        }
+        p.max_updates = LSLAM_MAX_OBS + 1;
+        assert_int_equal(lslam_params_check(&p, NULL), LSLAM_ERR_CONFIG);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(max_updates_bounds_the_updates, filter_setup, filter_teardown),
         cmocka_unit_test(index_matches_brute_force),
 #if LSLAM_WITH_PAPER
         cmocka_unit_test(paper_distance_is_its_four_state_gaussian),

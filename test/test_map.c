@@ -1,0 +1,186 @@
+/* The landmark pool of a planar particle (src/map.c): every landmark filed in the grid cell of its
+ * estimate, the tentative landmarks' life cycle (confirmed after promote_hits sightings, deleted
+ * after delete_misses misses where the particle expects to see them, the oldest evicted from a
+ * full list) with the grid and the list consistent through the deletions. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+#include "internal.h"
+
+static const lslam_pose_t k_start = {0.0f, 0.0f, 0.0f};
+
+/* every landmark of every particle is filed in the grid cell of its current estimate (the
+ * association searches the grid): landmarks whose estimates cross cell boundaries as they are
+ * updated, in every variant */
+static void landmarks_are_filed_at_their_estimates(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, (lslam_filter_kind_t)k, 3);
+        p.search_radius_m = 2.0f; /* cells of 2 m: the first sightings below are 0.4 m off, across x = 10, y = 6 */
+        assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        int crossed = 0;
+        for (int scan = 0; scan < 12; scan++) {
+            const double off = scan == 0 ? 0.2 : -0.2;
+            lslam_obs_t o[2] = {obs_of(pose, 10.0 + off, 4.0, LSLAM_ID_UNKNOWN),
+                                obs_of(pose, 14.0, 6.0 + off, LSLAM_ID_UNKNOWN)};
+            assert_int_equal(lslam_control(f, scan * 100000, 0.0f, 0.0f), LSLAM_OK);
+            assert_int_equal(lslam_observe(f, scan * 100000, o, 2, NULL), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam_particle_t *pt = &f->particle[i];
+                assert_int_equal(pt->n_lm, 2);
+                for (uint16_t l = 0; l < pt->n_lm; l++) {
+                    float q[2];
+                    lslam_lm_pos(f, pt, l, q);
+                    assert_int_equal(pt->lm[l].cx, lslam_grid_cell(f, q[0]));
+                    assert_int_equal(pt->lm[l].cy, lslam_grid_cell(f, q[1]));
+                    crossed += (l == 0 && q[0] < 10.0f) || (l == 1 && q[1] < 6.0f);
+                    int found = 0;
+                    for (uint16_t j = pt->grid[lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy)]; j != LSLAM_NONE;
+                         j = pt->lm[j].next)
+                        found += j == l;
+                    assert_int_equal(found, 1);
+                }
+            }
+        }
+        assert_true(crossed > 0);
+    }
+}
+
+/* the tentative list's invariants: every tentative landmark listed once, nothing else listed */
+static void tentatives_listed(const lslam_particle_t *pt)
+{
+    uint16_t unconfirmed = 0;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        int listed = 0;
+        for (uint16_t i = 0; i < pt->n_tent; i++) listed += pt->tent[i] == l;
+        assert_int_equal(listed, pt->lm[l].confirmed ? 0 : 1);
+        unconfirmed += pt->lm[l].confirmed == 0u;
+    }
+    assert_int_equal(unconfirmed, pt->n_tent);
+}
+
+/* the life cycle of a tentative landmark (promote_hits 3, delete_misses 2): seen 3 times it is
+ * confirmed (promoted); seen once and then missed twice where the particle expects to see it, it
+ * is deleted (a sighting between two misses starts the count over); missed where it cannot be
+ * seen (beyond the range less the margin) it stays; the grid and the list stay consistent through the deletions' swaps; a
+ * confirmed landmark is never deleted by misses. Every variant (the deletion releases a dense
+ * slot) */
+static void tentative_landmarks_are_confirmed_or_deleted(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        lslam_params_t p;
+        bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+        p.fov_rad = 3.1415927f;
+        p.promote_hits = 3;
+        p.delete_misses = 2;
+        p.known_association = 1;
+        assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+        const double pose[3] = {0, 0, 0};
+        /* the vehicle stands still: A (seen 3 times), B (once), C (twice), E (seen, missed, seen)
+         * in view; D at 29.5 m, beyond max_range less the margin */
+        const lslam_obs_t A = obs_of(pose, 10.0, 2.0, 1), B = obs_of(pose, 12.0, -5.0, 2), C = obs_of(pose, 6.0, 8.0, 3),
+                          D = obs_of(pose, 29.5, 0.5, 4), E = obs_of(pose, 8.0, -3.0, 5);
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        const lslam_obs_t s1[5] = {A, B, C, D, E};
+        assert_int_equal(lslam_observe(f, 0, s1, 5, NULL), LSLAM_OK);
+        for (uint16_t i = 0; i < p.n_particles; i++) {
+            assert_int_equal(f->particle[i].n_tent, 5);
+            tentatives_listed(&f->particle[i]);
+        }
+        const lslam_obs_t s2[2] = {A, C};
+        assert_int_equal(lslam_observe(f, 100000, s2, 2, NULL), LSLAM_OK); /* B, E missed once; D beyond */
+        assert_int_equal(f->cnt.deleted, 0);
+        const lslam_obs_t s3[2] = {A, E};
+        assert_int_equal(lslam_observe(f, 200000, s3, 2, NULL), LSLAM_OK); /* A's third: confirmed; B gone */
+        const lslam_counters_t *c = &f->cnt;
+        assert_int_equal(c->promoted, p.n_particles);
+        assert_int_equal(c->deleted, p.n_particles); /* B; C missed once; E seen again */
+        for (uint16_t i = 0; i < p.n_particles; i++) {
+            const lslam_particle_t *pt = &f->particle[i];
+            assert_int_equal(pt->n_lm, 4);
+            tentatives_listed(pt);
+            uint32_t ids = 0;
+            for (uint16_t l = 0; l < pt->n_lm; l++) {
+                ids |= 1u << pt->lm[l].id;
+                assert_int_equal(pt->lm[l].confirmed, pt->lm[l].id == 1u);
+                int found = 0; /* filed in the grid once, at its cell */
+                for (uint16_t j = pt->grid[lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy)]; j != LSLAM_NONE;
+                     j = pt->lm[j].next)
+                    found += j == l;
+                assert_int_equal(found, 1);
+            }
+            assert_int_equal(ids, (1u << 1) | (1u << 3) | (1u << 4) | (1u << 5)); /* B deleted */
+        }
+        /* C missed a second time: deleted; E missed once since it was seen again (its misses
+         * start over): kept; then E's second: deleted; A (confirmed) missed as often: kept; D never */
+        const uint32_t left[2] = {(1u << 1) | (1u << 4) | (1u << 5), (1u << 1) | (1u << 4)};
+        for (int s = 0; s < 2; s++) {
+            assert_int_equal(lslam_observe(f, (3 + s) * 100000, NULL, 0, NULL), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam_particle_t *pt = &f->particle[i];
+                tentatives_listed(pt);
+                uint32_t ids = 0;
+                for (uint16_t l = 0; l < pt->n_lm; l++) ids |= 1u << pt->lm[l].id;
+                assert_int_equal(ids, left[s]);
+            }
+        }
+        assert_int_equal(c->deleted, 3u * p.n_particles);
+    }
+}
+
+/* a full tentative list is kept from stopping the mapping: past 3/4 of LSLAM_MAX_TENTATIVE the
+ * tentative landmarks seen longest ago are evicted (never one seen in this scan), counted */
+static void a_full_tentative_list_evicts_the_oldest(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_FASTSLAM1, 1);
+    p.promote_hits = 3;
+    p.delete_misses = 0; /* no negative evidence: only the eviction makes room */
+    p.known_association = 1;
+    assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+    assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+    const double pose[3] = {0, 0, 0};
+    const uint16_t keep = (uint16_t)(LSLAM_MAX_TENTATIVE - (LSLAM_MAX_TENTATIVE >= 8 ? LSLAM_MAX_TENTATIVE / 4 : 1));
+    uint32_t id = 0;
+    for (int s = 0; s < 40 && id < 3u * LSLAM_MAX_TENTATIVE; s++) {
+        lslam_obs_t o[8];
+        for (int q = 0; q < 8; q++, id++) {
+            const double a = 0.37 * id, r = 3.0 + (double)(id % 20);
+            o[q] = obs_of(pose, r * cos(a), r * sin(a), id);
+        }
+        assert_int_equal(lslam_observe(f, s * 100000, o, 8, NULL), LSLAM_OK);
+        const lslam_particle_t *pt = &f->particle[0];
+        assert_true(pt->n_tent <= keep);
+        tentatives_listed(pt);
+        for (uint32_t q = id - 8u; q < id; q++) { /* this scan's landmarks all kept */
+            int found = 0;
+            for (uint16_t l = 0; l < pt->n_lm; l++) found += pt->lm[l].id == q;
+            assert_int_equal(found, 1);
+        }
+        for (uint16_t l = 0; l < pt->n_lm; l++) { /* the oldest gone first */
+            assert_true(f->scan - pt->lm[l].last_seen <= (uint32_t)(keep / 8 + 1));
+        }
+    }
+    assert_true(f->cnt.evicted > 0);
+    assert_int_equal(f->cnt.evicted + f->particle[0].n_lm, id);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(tentative_landmarks_are_confirmed_or_deleted, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
