@@ -427,9 +427,6 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
             f->cnt.out_of_range++;
         }
     }
-    const uint32_t m0 = f->cnt.matched;
-    const uint32_t n0 = f->cnt.new_landmarks;
-    const uint32_t i0 = f->cnt.ignored;
     f->n_last_obs = n;
     step_ctx_t ctx = {f, obs, n};
     int all_faulted;
@@ -444,21 +441,8 @@ lslam_status_t lslam_observe(lslam_filter_t *f, int64_t t_us, const lslam_obs_t 
         f->cnt.resamples++;
     }
     if (rep != NULL) {
-        const lslam_counters_t *c = &f->cnt;
-        rep->n_obs = n;
-        rep->resampled = resampled;
-        rep->faults = (uint8_t)((c->numeric_faults != c0.numeric_faults ? LSLAM_STEP_NUMERIC_FAULT : 0u) |
-                                (c->weight_resets != c0.weight_resets ? LSLAM_STEP_WEIGHT_RESET : 0u) |
-                                (c->pool_full != c0.pool_full ? LSLAM_STEP_POOL_FULL : 0u) |
-                                (c->dense_full != c0.dense_full ? LSLAM_STEP_DENSE_FULL : 0u) |
-                                (c->capped != c0.capped ? LSLAM_STEP_CAPPED : 0u) |
-                                (c->psd_repairs != c0.psd_repairs ? LSLAM_STEP_PSD_REPAIR : 0u) |
-                                (c->time_gaps != c0.time_gaps ? LSLAM_STEP_TIME_GAP : 0u) |
-                                (c->out_of_range != c0.out_of_range ? LSLAM_STEP_OUT_OF_RANGE : 0u));
-        rep->ess = ess;
-        rep->matched = f->cnt.matched - m0;
-        rep->new_landmarks = f->cnt.new_landmarks - n0;
-        rep->ignored = f->cnt.ignored - i0;
+        LSLAM_STEP_REPORT(rep, &f->cnt, &c0, n, resampled, ess,
+                          f->cnt.out_of_range != c0.out_of_range ? LSLAM_STEP_OUT_OF_RANGE : 0u);
     }
     return LSLAM_OK;
 }

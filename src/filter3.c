@@ -326,20 +326,7 @@ static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t 
     }
     f->cnt.scans++;
     if (rep != NULL) {
-        const lslam3_counters_t *c = &f->cnt;
-        rep->n_obs = n;
-        rep->resampled = resampled;
-        rep->faults = (uint8_t)((c->numeric_faults != c0.numeric_faults ? LSLAM_STEP_NUMERIC_FAULT : 0u) |
-                                (c->weight_resets != c0.weight_resets ? LSLAM_STEP_WEIGHT_RESET : 0u) |
-                                (c->pool_full != c0.pool_full ? LSLAM_STEP_POOL_FULL : 0u) |
-                                (c->dense_full != c0.dense_full ? LSLAM_STEP_DENSE_FULL : 0u) |
-                                (c->capped != c0.capped ? LSLAM_STEP_CAPPED : 0u) |
-                                (c->psd_repairs != c0.psd_repairs ? LSLAM_STEP_PSD_REPAIR : 0u) |
-                                (c->time_gaps != c0.time_gaps ? LSLAM_STEP_TIME_GAP : 0u));
-        rep->ess = ess;
-        rep->matched = c->matched - c0.matched;
-        rep->new_landmarks = c->new_landmarks - c0.new_landmarks;
-        rep->ignored = c->ignored - c0.ignored;
+        LSLAM_STEP_REPORT(rep, &f->cnt, &c0, n, resampled, ess, 0u);
     }
     return LSLAM_OK;
 }

@@ -88,6 +88,27 @@ static inline lslam_status_t lslam_pf_scan_args(uint8_t initialised, const void 
     return LSLAM_OK;
 }
 
+/* what a scan step did (lslam_step_report_t), from the filter's counters after (c) and before (c0)
+ * it, either dimension's (the same member names): the LSLAM_STEP_* bits of the counters that
+ * grew, the matches, new landmarks and ignored observations; `extra` ORs the dimension's own bits
+ * (the planar out-of-range). A macro over the two counter types: one definition for both. */
+#define LSLAM_STEP_REPORT(rep, c, c0, n, resampled_, ess_, extra)                                        \
+    do {                                                                                                 \
+        (rep)->n_obs = (n);                                                                              \
+        (rep)->resampled = (resampled_);                                                                 \
+        (rep)->faults = (uint8_t)(((c)->numeric_faults != (c0)->numeric_faults ? LSLAM_STEP_NUMERIC_FAULT : 0u) | \
+                                  ((c)->weight_resets != (c0)->weight_resets ? LSLAM_STEP_WEIGHT_RESET : 0u) |    \
+                                  ((c)->pool_full != (c0)->pool_full ? LSLAM_STEP_POOL_FULL : 0u) |               \
+                                  ((c)->dense_full != (c0)->dense_full ? LSLAM_STEP_DENSE_FULL : 0u) |            \
+                                  ((c)->capped != (c0)->capped ? LSLAM_STEP_CAPPED : 0u) |                        \
+                                  ((c)->psd_repairs != (c0)->psd_repairs ? LSLAM_STEP_PSD_REPAIR : 0u) |          \
+                                  ((c)->time_gaps != (c0)->time_gaps ? LSLAM_STEP_TIME_GAP : 0u) | (extra));      \
+        (rep)->ess = (ess_);                                                                             \
+        (rep)->matched = (c)->matched - (c0)->matched;                                                   \
+        (rep)->new_landmarks = (c)->new_landmarks - (c0)->new_landmarks;                                 \
+        (rep)->ignored = (c)->ignored - (c0)->ignored;                                                   \
+    } while (0)
+
 /* the filter kind (0 .. n - 1) that name_of names `name`: LSLAM_OK and *out, else LSLAM_ERR_ARG
  * (none, or NULL). O(n) */
 static inline lslam_status_t lslam_kind_parse(const char *name, const char *(*name_of)(unsigned), unsigned n,

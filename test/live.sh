@@ -20,18 +20,24 @@ fi
 sed -e 's/^can_interface = .*/can_interface =/' -e 's/^scan_period_ms = .*/scan_period_ms = 20/' \
     -e 's/^map_every = .*/map_every = 5/' data/live.conf >"$T/live.conf"
 URL='udpm://239.255.76.67:7667?ttl=0'
-unshare -n sh -c "
-    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
-    export LCM_DEFAULT_URL='$URL'
-    lcm-logger -q -f -c 'LSLAM_.*' '$T/out.lcmlog' & lg=\$!
-    '$BIN' live --config '$T/live.conf' >'$T/live.out' 2>&1 & lv=\$!
-    sleep 1
-    lcm-logplayer -s 10 -e 'LIDAR|FEATURES' '$T/d.lcmlog'
-    sleep 1
-    kill -TERM \$lv; wait \$lv; echo \$? >'$T/live.rc'
-    sleep 0.3; kill -INT \$lg; wait \$lg
-" >"$T/ns.out" 2>&1
-rc=$(cat "$T/live.rc" 2>/dev/null)
+# play LOG's channels PLAY into `live --config CONF` in a private network namespace, lcm-logger
+# recording RECORD into REC: live's output in OUT, its exit status in OUT.rc
+play_into_live() { # CONF LOG PLAY RECORD REC OUT
+    unshare -n sh -c "
+        ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+        export LCM_DEFAULT_URL='$URL'
+        lcm-logger -q -f -c '$4' '$5' & lg=\$!
+        sleep 0.5
+        '$BIN' live --config '$1' >'$6' 2>&1 & lv=\$!
+        sleep 1
+        lcm-logplayer -s 10 -e '$3' '$2'
+        sleep 1
+        kill -TERM \$lv; wait \$lv; echo \$? >'$6.rc'
+        sleep 0.3; kill -INT \$lg; wait \$lg
+    "
+}
+play_into_live "$T/live.conf" "$T/d.lcmlog" 'LIDAR|FEATURES' 'LSLAM_.*' "$T/out.lcmlog" "$T/live.out" >"$T/ns.out" 2>&1
+rc=$(cat "$T/live.out.rc" 2>/dev/null)
 scans=$(sed -n 's/.* \([0-9]*\) scans; published.*/\1/p' "$T/live.out")
 poses=$(sed -n 's/.*published \([0-9]*\) poses.*/\1/p' "$T/live.out")
 want=$(grep -c '^O' "$T/drive/log.txt")
@@ -95,19 +101,9 @@ out=$("$BIN" replay --can "$T/d.log" --lcm "$T/out.lcmlog" 2>&1); r=$?
 "$BIN" sim --scenario 3d-loop32 --seed 2 --out "$T/loop3" >/dev/null
 "$BIN" convert "$T/loop3" --lcm "$T/loop3.lcmlog" >/dev/null
 "$BIN" replay --lcm "$T/loop3.lcmlog" --trajectory "$T/direct3.tum" >"$T/direct3.out" 2>&1
-unshare -n sh -c "
-    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
-    export LCM_DEFAULT_URL='$URL'
-    lcm-logger -q -f -c 'LSLAM_.*|CONTROLS3|FEATURES3D|POINTS3D' '$T/out3.lcmlog' & lg=\$!
-    sleep 0.5
-    '$BIN' live --config data/live3.conf >'$T/live3.out' 2>&1 & lv=\$!
-    sleep 1
-    lcm-logplayer -s 10 -e 'CONTROLS3|FEATURES3D|POINTS3D' '$T/loop3.lcmlog'
-    sleep 1
-    kill -TERM \$lv; wait \$lv; echo \$? >'$T/live3.rc'
-    sleep 0.3; kill -INT \$lg; wait \$lg
-" >"$T/ns3.out" 2>&1
-rc=$(cat "$T/live3.rc" 2>/dev/null)
+play_into_live data/live3.conf "$T/loop3.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_.*|CONTROLS3|FEATURES3D|POINTS3D' \
+    "$T/out3.lcmlog" "$T/live3.out" >"$T/ns3.out" 2>&1
+rc=$(cat "$T/live3.out.rc" 2>/dev/null)
 fin=$(sed -n 's/^  final position \([-0-9. ]*\);.*/\1/p' "$T/live3.out")
 want=$(sed -n 's/.*final position \([-0-9. ]*\);.*/\1/p' "$T/direct3.out")
 scans=$(sed -n 's/.* \([0-9]*\) scans; published.*/\1/p' "$T/live3.out")
