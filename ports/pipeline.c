@@ -153,6 +153,28 @@ void lslam3_pipeline_init(lslam3_pipeline_t *p, lslam3_runner_t *r)
     memset(&p->cnt, 0, sizeof(p->cnt));
     p->runner = r;
     p->motion = r->f->prm.motion;
+    p->offset_us = INT64_MAX;
+}
+
+void lslam3_pipeline_arrival(lslam3_pipeline_t *p, int64_t utime, int64_t arrival_us)
+{
+    const int64_t d = arrival_us - utime;
+    if (d < p->offset_us) {
+        p->offset_us = d;
+    }
+}
+
+void lslam3_pipeline_set_time(lslam3_pipeline_t *p, int64_t arrival_us)
+{
+    if (p->offset_us != INT64_MAX) {
+        lslam3_runner_set_time(p->runner, arrival_us - p->offset_us);
+    }
+}
+
+int64_t lslam3_pipeline_next_due(const lslam3_pipeline_t *p)
+{
+    const int64_t due = lslam3_runner_next_due(p->runner);
+    return due == INT64_MAX || p->offset_us == INT64_MAX ? INT64_MAX : due + p->offset_us;
 }
 
 static lslam_status_t pushed3(lslam3_pipeline_t *p, lslam_status_t st)

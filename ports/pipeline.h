@@ -100,10 +100,13 @@ typedef struct {
     lslam3_obs_t sph[LSLAM3_MAX_OBS];
     lslam3_point_t pts[LSLAM3_MAX_OBS];
     lslam3_pipeline_counters_t cnt;
+    int64_t offset_us; /**< arrival clock - the vehicle's clock: the smallest arrival - utime seen
+                            (the clocks' offset plus the least latency); INT64_MAX: none yet */
 } lslam3_pipeline_t;
 
 /** Attach to an initialised 6-DoF runner (its filter's motion model decides the mapping). The
- *  controls and the scans carry the vehicle's one clock (utime): no offset is estimated. */
+ *  controls and the scans carry the vehicle's one clock (utime); a receiver puts its own clock
+ *  in relation to it with lslam3_pipeline_arrival (a replay need not). */
 void lslam3_pipeline_init(lslam3_pipeline_t *p, lslam3_runner_t *r);
 
 /** A control message: to the runner as lslam3_control()'s six values - the rigid body's
@@ -115,6 +118,19 @@ lslam_status_t lslam3_pipeline_controls(lslam3_pipeline_t *p, const lslam_contro
  *  unknown; beyond LSLAM3_MAX_OBS dropped and counted). O(n). */
 lslam_status_t lslam3_pipeline_features3d(lslam3_pipeline_t *p, const lslam_features3d_msg_t *m);
 lslam_status_t lslam3_pipeline_points3d(lslam3_pipeline_t *p, const lslam_points3d_msg_t *m);
+
+/** A message of the vehicle's time utime arrived at arrival_us (a receive clock: live's): the
+ *  clocks' offset kept as the smallest arrival - utime seen, as the planar pipeline does for the
+ *  laser, so that the runner's window is kept on the vehicle's clock. O(1). */
+void lslam3_pipeline_arrival(lslam3_pipeline_t *p, int64_t utime, int64_t arrival_us);
+
+/** The runner's clock from the arrival clock: arrival_us less the offset (nothing before the
+ *  first message). O(1). */
+void lslam3_pipeline_set_time(lslam3_pipeline_t *p, int64_t arrival_us);
+
+/** When the runner's earliest held sample is due, on the arrival clock (INT64_MAX: none held, or
+ *  no message yet). O(1). */
+int64_t lslam3_pipeline_next_due(const lslam3_pipeline_t *p);
 
 #ifdef __cplusplus
 }

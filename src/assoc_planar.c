@@ -41,6 +41,11 @@ void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, con
         if (sc->as.decision[k] != DEC_NEW) {
             continue;
         }
+        if (f->prm.localise != 0u) { /* no new landmark: weighs as one would */
+            f->cnt.unmapped++;
+            *logw += log_p0(f, k);
+            continue;
+        }
         const uint16_t l = lslam_lm_add(f, pt, sc->wpt[k][0], sc->wpt[k][1], obs[k].id);
         if (l == LSLAM_NONE) {
             continue;

@@ -172,6 +172,11 @@ uint32_t lslam_build_key(void)
     return LSLAM_BUILD_KEY;
 }
 
+const lslam_variant_t *lslam_variant_of(lslam_filter_kind_t kind)
+{
+    return k_variants[kind];
+}
+
 lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, const lslam_pose_t *start,
                                 uint64_t seed, uint32_t build_key, size_t filter_bytes)
 {

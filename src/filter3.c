@@ -120,6 +120,11 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
 
 #undef NEED
 
+const lslam3_variant_t *lslam3_variant_of(lslam_filter_kind_t kind)
+{
+    return k_variants[kind];
+}
+
 lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm, const float p0[3], const float R0[9],
                                  uint64_t seed, uint32_t build_key, size_t filter_bytes)
 {

@@ -64,6 +64,10 @@ void lslam_flush_motion(lslam_filter_t *f);
  * either holds beyond it, and its record of the last scan's observations. O(n^2) dense, O(L) */
 void lslam_particle_copy(lslam_filter_t *f, uint16_t dst, uint16_t src);
 
+/* the kind's function table (kind checked by lslam_params_check): what lslam_init sets, for a
+ * state restored from a checkpoint (checkpoint.c). O(1) */
+const lslam_variant_t *lslam_variant_of(lslam_filter_kind_t kind);
+
 extern const lslam_variant_t lslam_variant_lslam;
 extern const lslam_variant_t lslam_variant_lslam_exact;
 extern const lslam_variant_t lslam_variant_lslam_paper; /* motion == NULL when not built */
@@ -99,6 +103,11 @@ void lslam_grid_move(const lslam_filter_t *f, lslam_particle_t *pt, uint16_t l, 
 void lslam_lm_pos(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t l, float out[2]);
 /* new landmark record at (x, y); LSLAM_NONE when the pool (or the tentative list) is full */
 uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y, uint32_t id);
+/* a landmark record at m with covariance P (NULL: zero; the variant fills it) and identity id,
+ * tentative or confirmed, filed in the grid: LSLAM_NONE when the pool or the tentative list is
+ * full (pool_full). lslam_lm_add's record, and a loaded map's (mapio.c). O(1) */
+uint16_t lslam_lm_put(lslam_filter_t *f, lslam_particle_t *pt, const float m[2], const float P[3], uint32_t id,
+                      int tentative);
 /* delete landmark l (its dense slot must already be released); swap-remove with fix-ups */
 void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 /* count a sighting of l (hits, saturating; the claim marked last_seen) */

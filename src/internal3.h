@@ -91,6 +91,10 @@ void lslam3_sampled_step(lslam3_filter_t *f, lslam3_particle_t *pt, float dt, fl
  * proposal's deviation. O(n^2) dense, O(L) */
 void lslam3_particle_copy(lslam3_filter_t *f, uint16_t dst, uint16_t src);
 
+/* the kind's function table (kind checked by lslam3_params_check), as lslam3_init sets it (for a
+ * restored checkpoint). O(1) */
+const lslam3_variant_t *lslam3_variant_of(lslam_filter_kind_t kind);
+
 void lslam3_skew(const float a[3], float K[9]);
 
 /* ---- assoc3.c: the scan's association and the landmark table ----------------------------- */

@@ -67,9 +67,9 @@ void lslam_lm_pos(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t 
     (void)f;
 }
 
-uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y, uint32_t id)
+uint16_t lslam_lm_put(lslam_filter_t *f, lslam_particle_t *pt, const float m[2], const float P[3], uint32_t id,
+                      int tentative)
 {
-    const int tentative = f->prm.promote_hits > 1u;
     if (pt->n_lm >= LSLAM_MAX_LANDMARKS || (tentative && pt->n_tent >= LSLAM_MAX_TENTATIVE)) {
         f->cnt.pool_full++;
         return LSLAM_NONE;
@@ -77,16 +77,12 @@ uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y,
     const uint16_t l = pt->n_lm++;
     lslam_landmark_t *lm = &pt->lm[l];
     memset(lm, 0, sizeof(*lm));
-    lm->m[0] = x;
-    lm->m[1] = y;
-    if (f->prm.known_association != 0u) {
-        lm->id = id; /* the log's identity */
-    } else { /* the filter's own: an observation's id is not the filter's business here */
-        lm->id = f->next_id++;
-        if (f->next_id == LSLAM_ID_UNKNOWN) {
-            f->next_id = 1u; /* after 2^32 - 2 landmarks: the ids of landmarks that old repeat */
-        }
+    lm->m[0] = m[0];
+    lm->m[1] = m[1];
+    if (P != NULL) {
+        memcpy(lm->P, P, sizeof(lm->P));
     }
+    lm->id = id;
     lm->last_seen = f->scan;
     lm->slot = LSLAM_NONE;
     lm->next = LSLAM_NONE;
@@ -95,7 +91,27 @@ uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y,
     if (tentative) {
         pt->tent[pt->n_tent++] = l;
     }
-    lslam_grid_insert(f, pt, l, x, y);
+    lslam_grid_insert(f, pt, l, m[0], m[1]);
+    return l;
+}
+
+uint16_t lslam_lm_add(lslam_filter_t *f, lslam_particle_t *pt, float x, float y, uint32_t id)
+{
+    /* the log's identity under known association; else the filter's own (an observation's id is
+     * not the filter's business there) */
+    const uint32_t own = f->next_id;
+    const float m[2] = {x, y};
+    const uint16_t l = lslam_lm_put(f, pt, m, NULL, f->prm.known_association != 0u ? id : own,
+                                    f->prm.promote_hits > 1u);
+    if (l == LSLAM_NONE) {
+        return l;
+    }
+    if (f->prm.known_association == 0u) {
+        f->next_id++;
+        if (f->next_id == LSLAM_ID_UNKNOWN) {
+            f->next_id = 1u; /* after 2^32 - 2 landmarks: the ids of landmarks that old repeat */
+        }
+    }
     f->cnt.new_landmarks++;
     return l;
 }

@@ -5,23 +5,14 @@
 #include <math.h>
 #include <string.h>
 
-static const uint8_t k_magic[4] = {'L', 'S', 'M', 'P'};
+#include "bytes.h"
+#include "internal.h"
 
-/* the CRC's register over n more bytes (bitwise: no table in the image) */
-static uint32_t crc_update(uint32_t c, const uint8_t *p, size_t n)
-{
-    for (size_t i = 0; i < n; i++) {
-        c ^= p[i];
-        for (int b = 0; b < 8; b++) {
-            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-        }
-    }
-    return c;
-}
+static const uint8_t k_magic[4] = {'L', 'S', 'M', 'P'};
 
 uint32_t lslam_crc32(const uint8_t *p, size_t n)
 {
-    return crc_update(0xFFFFFFFFu, p, n) ^ 0xFFFFFFFFu;
+    return lslam_crc_update(0xFFFFFFFFu, p, n) ^ 0xFFFFFFFFu;
 }
 
 static size_t record_bytes(uint8_t dim)
@@ -40,45 +31,6 @@ size_t lslam_map_bytes(uint8_t dim, uint16_t n)
     return r == 0u ? 0u : LSLAM_MAP_HEADER_BYTES + r * n;
 }
 
-static void put_u16(uint8_t *p, uint16_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-}
-
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) {
-        p[i] = (uint8_t)(v >> (8 * i));
-    }
-}
-
-static void put_f32(uint8_t *p, float x)
-{
-    uint32_t v;
-    memcpy(&v, &x, sizeof(v));
-    put_u32(p, v);
-}
-
-static uint16_t get_u16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | (p[1] << 8));
-}
-
-static uint32_t get_u32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static float get_f32(const uint8_t *p)
-{
-    const uint32_t v = get_u32(p);
-    float x;
-    memcpy(&x, &v, sizeof(x));
-    return x;
-}
-
-/* one landmark's record at r */
 static void put_record(uint8_t *r, uint8_t dim, const lslam_map_landmark_t *lm)
 {
     const int nm = dim == 2u ? 2 : 3;
@@ -230,7 +182,7 @@ static lslam_map_error_t check(const uint8_t *buf, size_t len, lslam_map_info_t 
     uint8_t h[LSLAM_MAP_HEADER_BYTES];
     memcpy(h, buf, sizeof(h));
     put_u32(h + 20, 0u);
-    const uint32_t c = crc_update(crc_update(0xFFFFFFFFu, h, sizeof(h)), buf + LSLAM_MAP_HEADER_BYTES,
+    const uint32_t c = lslam_crc_update(lslam_crc_update(0xFFFFFFFFu, h, sizeof(h)), buf + LSLAM_MAP_HEADER_BYTES,
                                   need - LSLAM_MAP_HEADER_BYTES);
     if ((c ^ 0xFFFFFFFFu) != get_u32(buf + 20)) {
         return LSLAM_MAP_CRC;
@@ -294,6 +246,65 @@ lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, ls
         out->P[q] = get_f32(r + 4u + 4u * (size_t)nm + 4u * (size_t)q);
     }
     out->confirmed = dim == 2u ? r[24] : 1u;
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam_map_load(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_map_error_t *why)
+{
+    if (f == NULL || buf == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    if (f->prm.kind == LSLAM_FILTER_LSLAM_PAPER) {
+        return LSLAM_ERR_ARG; /* its landmarks are filters of their own with the robot: no map to start from */
+    }
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        if (f->particle[i].n_lm != 0u || f->scan != 0u) {
+            return LSLAM_ERR_STATE; /* a map is where a run starts */
+        }
+    }
+    lslam_map_info_t info;
+    lslam_map_error_t e = check(buf, len, &info);
+    if (e == LSLAM_MAP_OK && info.dim != 2u) {
+        e = LSLAM_MAP_KIND;
+    }
+    if (why != NULL) {
+        *why = e;
+    }
+    if (e != LSLAM_MAP_OK) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    /* tentative landmarks stay tentative where the filter keeps such (promote_hits > 1) */
+    const int keep_tentative = f->prm.promote_hits > 1u;
+    uint16_t tentative = 0;
+    uint32_t max_id = 0;
+    for (uint16_t k = 0; k < info.count; k++) {
+        lslam_map_landmark_t lm;
+        memset(&lm, 0, sizeof(lm));
+        (void)lslam_map_landmark(buf, len, k, &lm);
+        tentative = (uint16_t)(tentative + (keep_tentative && lm.confirmed == 0u));
+        max_id = lm.id > max_id && lm.id != LSLAM_ID_UNKNOWN ? lm.id : max_id;
+    }
+    if (tentative > LSLAM_MAX_TENTATIVE) {
+        return LSLAM_ERR_CAPACITY;
+    }
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        for (uint16_t k = 0; k < info.count; k++) {
+            lslam_map_landmark_t lm;
+            memset(&lm, 0, sizeof(lm));
+            (void)lslam_map_landmark(buf, len, k, &lm);
+            /* a frozen record independent of the robot (Pdep 0): what the dense filters take in
+             * exactly when it is seen; FastSLAM's landmark filter as it is */
+            const uint16_t l = lslam_lm_put(f, &f->particle[i], lm.m, lm.P, lm.id, keep_tentative && lm.confirmed == 0u);
+            LSLAM_ASSERT(l != LSLAM_NONE);
+            (void)l;
+        }
+    }
+    if (f->prm.known_association == 0u && max_id >= f->next_id && max_id < LSLAM_ID_UNKNOWN - 1u) {
+        f->next_id = max_id + 1u; /* the filter's new landmarks after the map's */
+    }
     return LSLAM_OK;
 }
 

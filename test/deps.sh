@@ -36,9 +36,9 @@ if [ -z "$cycle" ]; then
 else
     notok "a circle among the core's files: $cycle"
 fi
-# nothing below filter.c calls into it (the runner and the map's bytes sit above it, on its
-# accessors)
-up=$(printf "%s\n" "$edges" | awk '$2 == "filter" && $1 != "runner" && $1 != "mapio" { print $1 }' | tr "\n" " ")
+# nothing below filter.c calls into it (the runner, the map's bytes and the checkpoint sit above
+# it, on its accessors)
+up=$(printf "%s\n" "$edges" | awk '$2 == "filter" && $1 != "runner" && $1 != "mapio" && $1 != "checkpoint" { print $1 }' | tr "\n" " ")
 if [ -z "$up" ]; then ok "nothing below filter.c calls into it"; else notok "files calling into filter.c: $up"; fi
 # an index wider than its counter fails the build (config.h)
 if echo '#include "lslam/config.h"' | ${CC:-cc} -Iinclude -DLSLAM_MAX_OBS=1024 -DLSLAM_MAX_CANDIDATES=64 -fsyntax-only -x c - 2>/dev/null; then

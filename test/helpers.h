@@ -66,6 +66,56 @@ static inline lslam_obs_t obs_of(const double pose[3], double x, double y, uint3
     return o;
 }
 
+/* the truth of planar_ring_drive at step k: the pose, and landmark j of its ring */
+static inline void planar_ring_truth(int k, double pose[3])
+{
+    const double t = 0.1 * k, w = 0.2, r = 10.0;
+    pose[0] = r * sin(w * t);
+    pose[1] = r - r * cos(w * t);
+    pose[2] = w * t;
+}
+
+static inline void planar_ring_landmark(int j, double lm[2])
+{
+    const double a = 6.283185307 * j / 16.0;
+    lm[0] = 14.0 * cos(a);
+    lm[1] = 10.0 + 14.0 * sin(a);
+}
+
+/* a ring of 16 landmarks around a circle the car drives (ids 0 .. 15); the odometry and the ranges with a small
+ * deterministic noise; a scan every other control; steps k0 .. k1 - 1 (each step's inputs depend
+ * on k only) */
+static inline void planar_ring_drive(lslam_filter_t *f, int k0, int k1, float est[][3])
+{
+    for (int k = k0; k < k1; k++) {
+        const double w = 0.2, r = 10.0;
+        double pose[3];
+        planar_ring_truth(k, pose);
+        const double nz = 0.05 * sin(12.9898 * k); /* deterministic noise */
+        const float steer = (float)atan(4.0 * w / (r * w)) + (float)(0.01 * nz);
+        assert_int_equal(lslam_control(f, (int64_t)k * 100000, (float)(r * w + nz), steer), LSLAM_OK);
+        if (k % 2 != 0) continue;
+        lslam_obs_t o[8];
+        uint16_t n = 0;
+        for (int j = 0; j < 16 && n < 8; j++) {
+            double lm[2];
+            planar_ring_landmark(j, lm);
+            lslam_obs_t z = obs_of(pose, lm[0], lm[1], (uint32_t)j);
+            if (z.range_m > 12.0f || fabsf(z.bearing_rad) > 1.4f) continue;
+            z.range_m += (float)(0.05 * sin(78.233 * (k * 16 + j)));
+            o[n++] = z;
+        }
+        assert_int_equal(lslam_observe(f, (int64_t)k * 100000, o, n, NULL), LSLAM_OK);
+        if (est != NULL) {
+            lslam_pose_t e;
+            assert_int_equal(lslam_estimate(f, &e, NULL), LSLAM_OK);
+            est[k][0] = e.x_m;
+            est[k][1] = e.y_m;
+            est[k][2] = e.phi_rad;
+        }
+    }
+}
+
 /* Sampled association's share (test_filter, test_filter3): of 1000 particles, a took the
  * nearer landmark A. mode 2 (landmarks frozen with their robot correlation dropped, ranked at the
  * marginal): all of them; else Phi(0.1 / sd), the drawn position's deviation on A's side of the

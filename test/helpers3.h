@@ -39,8 +39,10 @@ static inline uint16_t some_obs(lslam3_obs_t *o, uint16_t n, uint32_t id0)
  * comes back a lap later. `R_given`: every particle gets the true rotation (rotation aiding) */
 #define RING 24
 
-static inline void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*after)(lslam3_filter_t *, int, void *),
-                       void *ctx)
+/* steps k0 .. steps - 1 of the drive (the truth integrated from its start: a drive resumed at
+ * k0 sees what the whole drive would) */
+static inline void ring_drive_from(lslam3_filter_t *f, int k0, int steps, int aided,
+                                   void (*after)(lslam3_filter_t *, int, void *), void *ctx)
 {
     const float r = 3.0f, v = 0.5f, dt = 0.2f;
     const float w = v / r; /* yaw rate: the airplane banks 90 deg and pitches */
@@ -58,6 +60,10 @@ static inline void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*a
         const float ur[6] = {v, 0.0f, 0.0f, 0.0f, w, 0.0f};
         const float *u = f->prm.motion == LSLAM3_MOTION_RIGID ? ur : ua;
         memcpy(Rf, R, sizeof(Rf));
+        if (k < k0) {
+            (void)lslam_airplane_step(p, R, v, 0.0f, w, dt);
+            continue;
+        }
         if (aided) {
             assert_int_equal(lslam3_control_aided(f, t, u, Rf), LSLAM_OK);
         } else {
@@ -84,6 +90,12 @@ static inline void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*a
         if (after != NULL) after(f, k, ctx);
         (void)lslam_airplane_step(p, R, v, 0.0f, w, dt);
     }
+}
+
+static inline void ring_drive(lslam3_filter_t *f, int steps, int aided, void (*after)(lslam3_filter_t *, int, void *),
+                              void *ctx)
+{
+    ring_drive_from(f, 0, steps, aided, after, ctx);
 }
 
 static inline void ring_params(lslam3_params_t *prm, uint32_t variant)

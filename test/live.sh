@@ -100,8 +100,10 @@ out=$("$BIN" replay --can "$T/d.log" --lcm "$T/out.lcmlog" 2>&1); r=$?
 # first) replays to live's own trajectory bit for bit
 "$BIN" sim --scenario 3d-loop32 --seed 2 --out "$T/loop3" >/dev/null
 "$BIN" convert "$T/loop3" --lcm "$T/loop3.lcmlog" >/dev/null
-"$BIN" replay --lcm "$T/loop3.lcmlog" --trajectory "$T/direct3.tum" >"$T/direct3.out" 2>&1
-play_into_live data/live3.conf "$T/loop3.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_.*|CONTROLS3|FEATURES3D|POINTS3D' \
+# the bounded work per step (max_updates 8) in both: live's file and the direct run's option
+sed 's/^max_updates = .*/max_updates = 8/' data/live3.conf >"$T/live3.conf"
+"$BIN" replay --lcm "$T/loop3.lcmlog" --max-updates 8 --trajectory "$T/direct3.tum" >"$T/direct3.out" 2>&1
+play_into_live "$T/live3.conf" "$T/loop3.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_.*|CONTROLS3|FEATURES3D|POINTS3D' \
     "$T/out3.lcmlog" "$T/live3.out" >"$T/ns3.out" 2>&1
 rc=$(cat "$T/live3.out.rc" 2>/dev/null)
 fin=$(sed -n 's/^  final position \([-0-9. ]*\);.*/\1/p' "$T/live3.out")
@@ -115,15 +117,30 @@ else
     nok "6-DoF live: status '$rc', final '$fin' (direct: '$want'), scans '$scans', poses '$poses'"; cat "$T/live3.out" "$T/ns3.out"
 fi
 if "$BIN" replay --lcm "$T/out3.lcmlog" --trajectory "$T/rec3.tum" >"$T/rec3.out" 2>&1 \
-    && grep -q "drive_t from data/live3.conf" "$T/rec3.out" && cmp -s "$T/rec3.tum" "$T/direct3.tum"; then
+    && grep -q "drive_t from $T/live3.conf" "$T/rec3.out" && cmp -s "$T/rec3.tum" "$T/direct3.tum"; then
     ok "6-DoF live's recording replays with the settings live published: the direct run's trajectory ($(wc -l <"$T/rec3.tum") steps)"
 else
     nok "6-DoF live's recording: $(cat "$T/rec3.out")"
 fi
 if "$BUILD/test/lcmlog_count" "$T/out3.lcmlog" >"$T/count3.out"; then
     p=$(sed -n 's/^LSLAM_POSE //p' "$T/count3.out"); m=$(sed -n 's/^LSLAM_MAP //p' "$T/count3.out")
-    [ "${p:-0}" -ge $((poses * 9 / 10)) ] && [ "${m:-0}" -gt 0 ] \
-        && ok "6-DoF live published poses ($p) and maps ($m) that decode" || nok "6-DoF outputs: $(tr '\n' ' ' <"$T/count3.out")"
+    # what they say: the last pose the final position (x, y, z), the last map as many landmarks as
+    # the status of its time says, the status's counters under their names
+    lastp=$(awk '$1 == "last" && $2 == "pose" { printf "%.3f %.3f %.3f", $4, $5, $6 }' "$T/count3.out")
+    mapn=$(awk '$1 == "last" && $2 == "map" { print $4 }' "$T/count3.out")
+    statn=$(awk '$1 == "status" { print $7 }' "$T/count3.out")
+    mapsoff=$(sed -n 's/^maps against their status \([0-9]*\), their counts off \([0-9]*\)$/\1 \2/p' "$T/count3.out")
+    cm=$(awk '$1 == "counter" && $2 == "matched" { print $3 }' "$T/count3.out")
+    cu=$(awk '$1 == "counter" && $2 == "updates" { print $3 }' "$T/count3.out")
+    cn=$(awk '$1 == "counter" && $2 == "new_landmarks" { print $3 }' "$T/count3.out")
+    want_c=$(sed -n 's/^  filter: \([0-9]*\) matched, \([0-9]*\) updates, \([0-9]*\) new landmarks.*/\1 \2 \3/p' "$T/live3.out")
+    if [ "${p:-0}" -ge $((poses * 9 / 10)) ] && [ "${m:-0}" -gt 0 ] && [ "$lastp" = "$fin" ] && [ -n "$mapn" ] \
+        && [ "$mapn" = "$statn" ] && [ "${mapsoff#* }" = 0 ] && [ "${mapsoff% *}" -gt 20 ] \
+        && [ "$cm $cu $cn" = "$want_c" ] && [ "$cm" -gt "$cu" ]; then
+        ok "6-DoF live published poses ($p; the last at $lastp), maps ($m; the last $mapn landmarks; ${mapsoff% *} against the status of their time) and its counters by name"
+    else
+        nok "6-DoF outputs: last pose '$lastp' (final '$fin'), map '$mapn' / status '$statn', counters '$cm $cu $cn' ('$want_c'): $(tr '\n' ' ' <"$T/count3.out")"
+    fi
 else
     nok "6-DoF live's recording does not decode: $(tr '\n' ' ' <"$T/count3.out")"
 fi

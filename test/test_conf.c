@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "conf.h"
+#include "params3.h"
 #include "helpers.h"
 #include "tmpdir.h"
 
@@ -219,12 +220,35 @@ static void live3_file(void **state)
     assert_float_equal(lc.start_R[6], -sin(M_PI / 6), 1e-6);
     assert_float_equal(lc.start_p[2], 2.0, 0);
     assert_float_equal(lc.prm3.max_obs_range_m, d.max_obs_range_m, 0);
+    /* heading, pitch and roll together: R = Rz(heading) Ry(pitch) Rx(roll), composed here */
+    static const char hpr[] = "dof = 6\nstart_heading_deg = 40\nstart_pitch_deg = -25\nstart_roll_deg = 70\n";
+    if (conf_live_text("m.conf", hpr, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    {
+        const double y = 40 * M_PI / 180, pt = -25 * M_PI / 180, r = 70 * M_PI / 180;
+        const double Rz[9] = {cos(y), -sin(y), 0, sin(y), cos(y), 0, 0, 0, 1};
+        const double Ry[9] = {cos(pt), 0, sin(pt), 0, 1, 0, -sin(pt), 0, cos(pt)};
+        const double Rx[9] = {1, 0, 0, 0, cos(r), -sin(r), 0, sin(r), cos(r)};
+        double A[9], R[9];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                A[3 * i + j] = 0;
+                for (int q = 0; q < 3; q++) A[3 * i + j] += Rz[3 * i + q] * Ry[3 * q + j];
+            }
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                R[3 * i + j] = 0;
+                for (int q = 0; q < 3; q++) R[3 * i + j] += A[3 * i + q] * Rx[3 * q + j];
+            }
+        for (int i = 0; i < 9; i++) assert_float_equal(lc.start_R[i], R[i], 1e-6);
+    }
     static const struct {
         const char *line, *want;
     } bad[] = {
         {"can_interface = can0\n", "m.conf:5: can_interface = can0: a 6-DoF drive's controls come over LCM"},
         {"detector = trees\n", "m.conf:5: 'detector' is a planar drive's setting"},
         {"lidar_channel = L\n", "m.conf:5: 'lidar_channel' is a planar drive's setting"},
+        {"features_channel = F\n", "m.conf:5: 'features_channel' is a planar drive's setting"},
+        {"active_slots = 65536\n", "m.conf:5: active_slots = 65536: not a value of this setting"},
         {"sigma_az_rad = fast\n", "m.conf:5: sigma_az_rad = fast: not a value of this setting"},
         {"active_slots = 70000\n", "m.conf:5: active_slots = 70000: not a value of this setting"},
         {"motion = boat\n", "m.conf:5: motion = boat"},
@@ -239,6 +263,56 @@ static void live3_file(void **state)
         err[0] = '\0';
         assert_int_not_equal(conf_live_text("m.conf", text, &lc, err, sizeof(err)), 0);
         if (strstr(err, bad[i].want) == NULL) fail_msg("'%s': expected '%s' in: %s", bad[i].line, bad[i].want, err);
+    }
+}
+
+/* the 6-DoF settings as text (tools/params3.h): written and read back to every bit of every field;
+ * a text with a value beyond its field, text after the start's numbers, a setting missing, twice
+ * or unknown refused at its line */
+static void params3_text_round_trips(void **state)
+{
+    (void)state;
+    lslam3_params_t p, q;
+    lslam3_params_default(&p);
+    p.motion = LSLAM3_MOTION_RIGID;
+    p.sigma_v_mps[1] = 0.123456789f;
+    p.sigma_w_rps[2] = 3.3e-5f;
+    p.gate_chi2 = 11.345678f;
+    p.active_slots = 65535;
+    p.max_gap_ms = 4000000000u;
+    p.kind = LSLAM_FILTER_FASTSLAM2;
+    p.sampled_association = 0;
+    const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+    static char text[8192];
+    const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
+    assert_true(n > 100 && n < sizeof(text));
+    float q0[3], S0[9];
+    char err[512] = "";
+    if (params3_parse("t", text, &q, q0, S0, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_memory_equal(&p, &q, sizeof(p));
+    assert_memory_equal(p0, q0, sizeof(p0));
+    assert_memory_equal(R0, S0, sizeof(R0));
+    static const struct {
+        const char *from, *to, *want;
+    } bad[] = {
+        {"active_slots 65535\n", "active_slots 65536\n", "bad value for 'active_slots': '65536'"},
+        {"ci_split 1\n", "ci_split 256\n", "bad value for 'ci_split'"},
+        {"start_p 1.5 -2.25 1.00000001e-07\n", "start_p 1.5 -2.25 1e-07 4\n", "bad value for 'start_p'"},
+        {"start_R 0 -1 0 1 0 0 0 0 1\n", "start_R 0 -1 0 1 0 0 0 0 1 x\n", "bad value for 'start_R'"},
+        {"kind fastslam2\n", "kind fastslam9\n", "bad value for 'kind'"},
+        {"gate_chi2 11.3456783\n", "gate_chi2 nan\n", "bad value for 'gate_chi2'"},
+        {"gate_chi2 11.3456783\n", "gate_chi2 11.3456783\ngate_chi2 3\n", "'gate_chi2' given twice"},
+        {"gate_chi2 11.3456783\n", "gate_chai2 11.3456783\n", "unknown setting 'gate_chai2'"},
+        {"gate_chi2 11.3456783\n", "", "the setting 'gate_chi2' is missing"},
+    };
+    for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+        char *at = strstr(text, bad[i].from);
+        if (at == NULL) fail_msg("'%s' not in the text:\n%s", bad[i].from, text);
+        static char t2[8400];
+        snprintf(t2, sizeof(t2), "%.*s%s%s", (int)(at - text), text, bad[i].to, at + strlen(bad[i].from));
+        err[0] = '\0';
+        assert_int_not_equal(params3_parse("t", t2, &q, q0, S0, err, sizeof(err)), 0);
+        if (strstr(err, bad[i].want) == NULL) fail_msg("expected '%s' in: %s", bad[i].want, err);
     }
 }
 
@@ -330,6 +404,7 @@ int main(void)
         cmocka_unit_test(bad_files_name_file_and_line),
         cmocka_unit_test(live_file_limits),
         cmocka_unit_test(live3_file),
+        cmocka_unit_test(params3_text_round_trips),
         cmocka_unit_test(config_names_and_files),
         cmocka_unit_test(drive_settings_round_trip),
     };

@@ -343,6 +343,27 @@ static void the_step_report_says_what_went_wrong(void **state)
         assert_int_equal(f->cnt.weight_resets, 1u);
         free(f);
     }
+    /* the ignore band (gate 1 < d2 < new 1e4): the step's ignored ones, not the run's */
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    prm.known_association = 0;
+    prm.gate_chi2 = 1.0f;
+    prm.new_chi2 = 1e4f;
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 11), LSLAM_OK);
+    lslam3_obs_t o[LSLAM3_MAX_OBS];
+    const uint16_t n = some_obs(o, 3, 0);
+    for (uint16_t q = 0; q < n; q++) o[q].id = LSLAM_ID_UNKNOWN;
+    assert_int_equal(observe3_bits(f, 0, o, n), 0);
+    for (int s = 1; s <= 2; s++) {
+        for (uint16_t q = 0; q < n; q++) o[q].range_m += 0.3f; /* off the landmarks, within the new bound */
+        lslam_step_report_t rep;
+        assert_int_equal(lslam3_observe(f, s * 100000, o, n, &rep), LSLAM_OK);
+        assert_int_equal(rep.ignored, 3u * prm.n_particles);
+        assert_int_equal(f->cnt.ignored, (uint32_t)s * 3u * prm.n_particles);
+        for (uint16_t q = 0; q < n; q++) o[q].range_m -= 0.3f;
+    }
+    free(f);
 }
 
 /* the matched counter, as the planar one: every match counted, whether it updates (updates) or

@@ -16,6 +16,8 @@
 #include "helpers3.h"
 #include "lslam/mapio.h"
 
+enum { STEPS2 = 160 };
+
 static uint8_t g_buf[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * 512];
 static uint8_t g_again[sizeof(g_buf)];
 
@@ -220,6 +222,147 @@ static void foreign_maps_are_refused_with_their_cause(void **state)
     assert_int_equal(lslam_map_check(g_again, len, NULL, &why), LSLAM_OK);
 }
 
+/* the ring's map: its landmarks (those of `keep`) with a 0.1 m sd, ids 0 .. 15 */
+static size_t ring_map(uint32_t keep, uint8_t *buf)
+{
+    lslam_map_landmark_t lm[16];
+    uint16_t n = 0;
+    for (int j = 0; j < 16; j++) {
+        if (!(keep & (1u << j))) continue;
+        double m[2];
+        planar_ring_landmark(j, m);
+        memset(&lm[n], 0, sizeof(lm[n]));
+        lm[n].id = (uint32_t)j;
+        lm[n].m[0] = (float)m[0];
+        lm[n].m[1] = (float)m[1];
+        lm[n].P[0] = lm[n].P[2] = 0.01f;
+        lm[n].confirmed = 1u;
+        n++;
+    }
+    size_t len = 0;
+    assert_int_equal(lslam_map_encode(2, lm, n, buf, sizeof(g_buf), &len), LSLAM_OK);
+    return len;
+}
+
+static void ring_params2(lslam_params_t *p, lslam_filter_kind_t k)
+{
+    bicycle_params(p, k, 8);
+    p->fov_rad = 3.1415927f;
+    p->max_range_m = 12.0f;
+}
+
+/* a filter started on a map: its landmarks in every particle as the map has them (written back,
+ * the map's bytes); localising on it (no new landmarks) every kind stays near the truth through
+ * the drive and counts what the map lacks (unmapped); mapping on from a part of it, the filter
+ * adds the rest with ids after the map's */
+static void a_filter_starts_on_a_map(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                          LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 4; v++) {
+        for (int part = 0; part <= 1; part++) {
+            const uint32_t keep = part ? 0x7777u : 0xffffu; /* 12 of 16, or all */
+            const uint16_t nmap = part ? 12 : 16;
+            const size_t len = ring_map(keep, g_buf);
+            for (int localise = 1; localise >= 0; localise--) {
+                lslam_params_t p;
+                ring_params2(&p, kinds[v]);
+                p.localise = (uint8_t)localise;
+                p.active_slots = 6;
+                assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+                lslam_map_error_t why = LSLAM_MAP_CRC;
+                assert_int_equal(lslam_map_load(f, g_buf, len, &why), LSLAM_OK);
+                assert_int_equal(why, LSLAM_MAP_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(lslam_landmark_count(f, i), nmap);
+                size_t l2 = 0;
+                assert_int_equal(lslam_map_write(f, 3, g_again, sizeof(g_again), &l2), LSLAM_OK);
+                assert_int_equal(l2, len);
+                assert_memory_equal(g_again, g_buf, len); /* load, write: the same bytes */
+                static float est[STEPS2][3];
+                planar_ring_drive(f, 0, STEPS2, est);
+                double worst = 0.0;
+                for (int k = 0; k < STEPS2; k += 2) {
+                    double t[3];
+                    planar_ring_truth(k, t);
+                    const double e = hypot(est[k][0] - t[0], est[k][1] - t[1]);
+                    worst = e > worst ? e : worst;
+                }
+                const lslam_counters_t *c = lslam_counters(f);
+                const uint16_t best = lslam_best_particle(f);
+                if (localise) {
+                    assert_int_equal(c->new_landmarks, 0);
+                    assert_int_equal(lslam_landmark_count(f, best), nmap);
+                    assert_true(part ? c->unmapped > 0u : c->unmapped == 0u);
+                    assert_true(worst < 0.5);
+                } else {
+                    assert_int_equal(c->unmapped, 0);
+                    assert_true(part ? lslam_landmark_count(f, best) > nmap : c->new_landmarks == 0u);
+                    for (uint16_t l = nmap; l < lslam_landmark_count(f, best); l++) {
+                        lslam_landmark_est_t e;
+                        assert_int_equal(lslam_landmark_get(f, best, l, &e), LSLAM_OK);
+                        const uint32_t map_max = part ? 14u : 15u; /* 0x7777: ids up to 14 */
+                        if (!(e.id > map_max)) fail_msg("landmark %u: id %u, not after the map's", l, e.id);
+                    }
+                }
+                if (part == 1)
+                    print_message("  %s on 12 of 16 landmarks, %s: worst error %.3f m, %u landmarks, %u unmapped\n",
+                                  lslam_filter_name(kinds[v]), localise ? "localising" : "mapping on", worst,
+                                  lslam_landmark_count(f, best), c->unmapped);
+            }
+        }
+    }
+    free(f);
+}
+
+/* a map the filter cannot start from is refused with its cause, the filter unchanged */
+static void a_refused_map_leaves_the_filter_as_it_was(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter(), *snap = new_filter();
+    const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+    lslam_params_t p;
+    ring_params2(&p, LSLAM_FILTER_LSLAM);
+    assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+    const size_t len = ring_map(0xffffu, g_buf);
+    memcpy(snap, f, sizeof(*f));
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    memcpy(g_again, g_buf, len);
+    g_again[30] ^= 4u;
+    assert_int_equal(lslam_map_load(f, g_again, len, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_CRC);
+    assert_int_equal(lslam_map_load(f, g_buf, len - 1u, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_TRUNCATED);
+    assert_memory_equal(f, snap, sizeof(*f));
+    /* a 6-DoF map */
+    lslam_map_landmark_t lm3;
+    memset(&lm3, 0, sizeof(lm3));
+    lm3.P[0] = lm3.P[3] = lm3.P[5] = 1.0f;
+    size_t l3 = 0;
+    assert_int_equal(lslam_map_encode(3, &lm3, 1, g_again, sizeof(g_again), &l3), LSLAM_OK);
+    assert_int_equal(lslam_map_load(f, g_again, l3, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_KIND);
+    assert_memory_equal(f, snap, sizeof(*f));
+    assert_int_equal(lslam_map_load(NULL, g_buf, len, &why), LSLAM_ERR_ARG);
+    assert_int_equal(lslam_map_load(f, NULL, len, &why), LSLAM_ERR_ARG);
+    /* after a scan: a map is where a run starts */
+    planar_ring_drive(f, 0, 3, NULL);
+    memcpy(snap, f, sizeof(*f));
+    assert_int_equal(lslam_map_load(f, g_buf, len, &why), LSLAM_ERR_STATE);
+    assert_memory_equal(f, snap, sizeof(*f));
+    /* lslam-paper: no map to start from; not initialised */
+    ring_params2(&p, LSLAM_FILTER_LSLAM_PAPER);
+    assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+    assert_int_equal(lslam_map_load(f, g_buf, len, &why), LSLAM_ERR_ARG);
+    lslam_filter_t *u = new_filter();
+    assert_int_equal(lslam_map_load(u, g_buf, len, &why), LSLAM_ERR_STATE);
+    free(u);
+    free(f);
+    free(snap);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -227,6 +370,8 @@ int main(void)
         cmocka_unit_test(a_planar_map_round_trips),
         cmocka_unit_test(a_6dof_map_round_trips),
         cmocka_unit_test(foreign_maps_are_refused_with_their_cause),
+        cmocka_unit_test(a_filter_starts_on_a_map),
+        cmocka_unit_test(a_refused_map_leaves_the_filter_as_it_was),
     };
     return cmocka_run_group_tests_name("mapio", tests, NULL, NULL);
 }

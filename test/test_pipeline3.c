@@ -245,11 +245,131 @@ static void bad_packets_and_controls_are_refused(void **state)
     free(pm);
 }
 
+/* the receiver's clock against the vehicle's: the offset the smallest arrival - utime seen (the
+ * latency's least), the runner's window kept on the vehicle's clock - a scan at utime t held until
+ * the receiver's clock reaches t + window + offset, not before; the due time said on the
+ * receiver's clock */
+static void the_runner_keeps_the_vehicles_clock(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = calloc(1, sizeof(*f));
+    lslam3_runner_t *r = calloc(1, sizeof(*r));
+    lslam3_pipeline_t *p = calloc(1, sizeof(*p));
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 2;
+    const float p0[3] = {0, 0, 0}, R0[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    assert_int_equal(lslam3_init(f, &prm, p0, R0, 1), LSLAM_OK);
+    const int64_t window = 50000, base = 7000000000; /* the receiver's clock: 7000 s ahead */
+    assert_int_equal(lslam3_runner_init(r, f, window), LSLAM_OK);
+    lslam3_pipeline_init(p, r);
+    assert_true(lslam3_pipeline_next_due(p) == INT64_MAX); /* no message yet */
+    lslam3_pipeline_set_time(p, base); /* nothing before the first message */
+    /* controls at 0 and 100 ms arriving 3 ms and 2 ms late, a scan at 100 ms 9 ms late */
+    lslam_controls3_msg_t c;
+    memset(&c, 0, sizeof(c));
+    c.velocity[0] = 1.0f;
+    c.utime = 0;
+    assert_int_equal(lslam3_pipeline_controls(p, &c), LSLAM_OK);
+    lslam3_pipeline_arrival(p, 0, base + 3000);
+    c.utime = 100000;
+    assert_int_equal(lslam3_pipeline_controls(p, &c), LSLAM_OK);
+    lslam3_pipeline_arrival(p, 100000, base + 102000);
+    lslam_features3d_msg_t fm;
+    memset(&fm, 0, sizeof(fm));
+    fm.utime = 100000;
+    fm.n = 1;
+    fm.range[0] = 3.0f;
+    fm.id[0] = -1;
+    assert_int_equal(lslam3_pipeline_features3d(p, &fm), LSLAM_OK);
+    assert_int_equal(p->sph[0].id, LSLAM_ID_UNKNOWN); /* -1: unknown */
+    lslam3_pipeline_arrival(p, 100000, base + 109000);
+    assert_true(p->offset_us == base + 2000); /* the least latency: 2 ms */
+    /* the first control was due at 50 ms (a newer sample came): fed; the rest held until the
+     * receiver's clock passes 100 ms + window + offset */
+    lslam_runner_event_t ev;
+    lslam3_pipeline_set_time(p, base + 109000);
+    int fed = 0;
+    while (lslam3_runner_next(r, &ev) == 1) fed++;
+    assert_int_equal(fed, 1);
+    assert_true(lslam3_pipeline_next_due(p) == base + 2000 + 100000 + window);
+    lslam3_pipeline_set_time(p, base + 2000 + 100000 + window - 1);
+    assert_int_equal(lslam3_runner_next(r, &ev), 0);
+    lslam3_pipeline_set_time(p, base + 2000 + 100000 + window);
+    assert_int_equal(lslam3_runner_next(r, &ev), 1);
+    assert_int_equal(ev.kind, LSLAM_SAMPLE_ODOMETRY);
+    assert_int_equal(lslam3_runner_next(r, &ev), 1);
+    assert_int_equal(ev.kind, LSLAM_SAMPLE_SCAN);
+    assert_true(lslam3_pipeline_next_due(p) == INT64_MAX);
+    /* the ids as they come: 0 is a landmark's, -1 none */
+    fm.utime = 200000;
+    fm.n = 3;
+    fm.range[1] = fm.range[2] = 3.0f;
+    fm.id[0] = 0;
+    fm.id[1] = 5;
+    fm.id[2] = -1;
+    assert_int_equal(lslam3_pipeline_features3d(p, &fm), LSLAM_OK);
+    assert_int_equal(p->sph[0].id, 0);
+    assert_int_equal(p->sph[1].id, 5);
+    assert_int_equal(p->sph[2].id, LSLAM_ID_UNKNOWN);
+    free(f);
+    free(r);
+    free(p);
+}
+
+/* the rotation of a unit quaternion {w, x, y, z}, row-major, in double */
+static void rot_of_quat(const double q[4], double R[9])
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    const double M[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                         2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                         2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+    memcpy(R, M, sizeof(M));
+}
+
+/* pose_t's orientation of a rotation (lslam_lcm_quat_of): unit, w >= 0, and the rotation again -
+ * over random rotations and the half turns about each axis (every branch) */
+static void the_published_orientation_is_the_rotation(void **state)
+{
+    (void)state;
+    uint64_t s = 99;
+    for (int i = 0; i < 2003; i++) {
+        double q[4];
+        if (i < 3) { /* half turns about x, y, z: the trace -1 branches */
+            memset(q, 0, sizeof(q));
+            q[1 + i] = 1.0;
+        } else {
+            double n = 0;
+            for (int k = 0; k < 4; k++) {
+                s = s * 6364136223846793005ull + 1442695040888963407ull;
+                q[k] = (double)(s >> 11) / 9007199254740992.0 - 0.5;
+                n += q[k] * q[k];
+            }
+            for (int k = 0; k < 4; k++) q[k] /= sqrt(n);
+        }
+        double Rd[9];
+        rot_of_quat(q, Rd);
+        float R[9];
+        for (int k = 0; k < 9; k++) R[k] = (float)Rd[k];
+        double out[4];
+        lslam_lcm_quat_of(R, out);
+        assert_true(fabs(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3] - 1.0) < 1e-12);
+        assert_true(out[0] >= 0.0);
+        double Ro[9];
+        rot_of_quat(out, Ro);
+        for (int k = 0; k < 9; k++) {
+            if (fabs(Ro[k] - Rd[k]) > 2e-6) fail_msg("rotation %d entry %d: %.9f for %.9f", i, k, Ro[k], Rd[k]);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(a_drive_over_lcm_is_the_direct_loop),
         cmocka_unit_test(bad_packets_and_controls_are_refused),
+        cmocka_unit_test(the_runner_keeps_the_vehicles_clock),
+        cmocka_unit_test(the_published_orientation_is_the_rotation),
     };
     return cmocka_run_group_tests_name("pipeline3", tests, NULL, NULL);
 }

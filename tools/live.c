@@ -91,7 +91,6 @@ typedef struct {
     lslam3_filter_t *f3;
     lslam3_runner_t *rn3;
     lslam3_pipeline_t *pl3;
-    int64_t off3;            /* arrival clock - the vehicle's clock, the smallest seen (INT64_MAX: none yet) */
 } live_t;
 
 /* a silence of one sensor: say when it starts (once) and when it ends */
@@ -181,7 +180,7 @@ static void on_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 }
 
 /* dof = 6: a control or a scan on the vehicle's one clock; the runner's clock follows it (the
- * arrival clock less the smallest arrival - utime seen: the clocks' offset plus the least latency) */
+ * pipeline keeps the clocks' offset) */
 static void on_lcm3(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     live_t *L = user;
@@ -210,7 +209,7 @@ static void on_lcm3(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         L->lcm_bad++;
         return;
     }
-    if (now - t < L->off3) L->off3 = now - t;
+    lslam3_pipeline_arrival(L->pl3, t, now);
     if (strcmp(channel, lc->controls3_channel) != 0) {
         L->last_laser_s = mono_s();
         note_arrival(L, t);
@@ -228,16 +227,15 @@ static int runner_next(live_t *L, int drain, lslam_runner_event_t *ev)
 static int64_t runner_next_due(const live_t *L)
 {
     if (L->lc->dof != 6) return lslam_runner_next_due(L->rn);
-    const int64_t due = lslam3_runner_next_due(L->rn3);
-    return due == INT64_MAX || L->off3 == INT64_MAX ? INT64_MAX : due + L->off3;
+    return lslam3_pipeline_next_due(L->pl3);
 }
 
 static void runner_set_time(live_t *L, int64_t arrival_us)
 {
     if (L->lc->dof != 6) {
         lslam_runner_set_time(L->rn, arrival_us);
-    } else if (L->off3 != INT64_MAX) {
-        lslam3_runner_set_time(L->rn3, arrival_us - L->off3);
+    } else {
+        lslam3_pipeline_set_time(L->pl3, arrival_us);
     }
 }
 
@@ -255,42 +253,6 @@ static unsigned scans_in(const live_t *L)
 
 static uint8_t g_out[1 << 20];
 
-/* the unit quaternion {w, x, y, z} of a rotation matrix (row-major), the largest component first */
-static void quat_of(const float Rf[9], double q[4])
-{
-    double R[9];
-    for (int i = 0; i < 9; i++) R[i] = (double)Rf[i];
-    const double tr = R[0] + R[4] + R[8];
-    if (tr > 0.0) {
-        const double s = 2.0 * sqrt(1.0 + tr);
-        q[0] = 0.25 * s;
-        q[1] = (R[7] - R[5]) / s;
-        q[2] = (R[2] - R[6]) / s;
-        q[3] = (R[3] - R[1]) / s;
-    } else if (R[0] > R[4] && R[0] > R[8]) {
-        const double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
-        q[0] = (R[7] - R[5]) / s;
-        q[1] = 0.25 * s;
-        q[2] = (R[1] + R[3]) / s;
-        q[3] = (R[2] + R[6]) / s;
-    } else if (R[4] > R[8]) {
-        const double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
-        q[0] = (R[2] - R[6]) / s;
-        q[1] = (R[1] + R[3]) / s;
-        q[2] = 0.25 * s;
-        q[3] = (R[5] + R[7]) / s;
-    } else {
-        const double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
-        q[0] = (R[3] - R[1]) / s;
-        q[1] = (R[2] + R[6]) / s;
-        q[2] = (R[5] + R[7]) / s;
-        q[3] = 0.25 * s;
-    }
-    /* unit length to double precision (R is a rotation to float precision), w >= 0 */
-    const double nq = (q[0] < 0.0 ? -1.0 : 1.0) / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    for (int i = 0; i < 4; i++) q[i] *= nq;
-}
-
 static void publish_pose(live_t *L, int64_t t_us)
 {
     lslam_msg_pose_t m;
@@ -300,7 +262,7 @@ static void publish_pose(live_t *L, int64_t t_us)
         float p[3], R[9];
         if (lslam3_estimate(L->f3, p, R) != LSLAM_OK) return;
         for (int i = 0; i < 3; i++) m.pos[i] = (double)p[i];
-        quat_of(R, m.orientation);
+        lslam_lcm_quat_of(R, m.orientation);
     } else {
         lslam_pose_t est;
         if (lslam_estimate(L->f, &est, NULL) != LSLAM_OK) return;
@@ -533,7 +495,6 @@ static int setup3(live_t *L, const char *def)
     L->f3 = calloc(1, sizeof(*L->f3));
     L->rn3 = calloc(1, sizeof(*L->rn3));
     L->pl3 = calloc(1, sizeof(*L->pl3));
-    L->off3 = INT64_MAX;
     if (L->f3 == NULL || L->rn3 == NULL || L->pl3 == NULL) {
         fprintf(stderr, "lslam live: out of memory\n");
         return -1;
@@ -748,6 +709,9 @@ int cmd_live(int argc, char **argv)
                    "%u late, %u duplicates, %u full, %u forced, %u refused; filter: %u numeric faults, %u weight "
                    "resets\n", L.lcm_msgs, L.lcm_bad, L.pl3->cnt.bad_controls, L.pl3->cnt.obs_dropped, r->late,
                    r->duplicates, r->full, r->forced, r->refused, c3->numeric_faults, c3->weight_resets);
+            printf("  filter: %u matched, %u updates, %u new landmarks, %u ignored, %u frozen, %u re-entered, %u "
+                   "resamples\n", c3->matched, c3->updates, c3->new_landmarks, c3->ignored, c3->frozen, c3->reentered,
+                   c3->resamples);
             float p[3], R[9];
             (void)lslam3_estimate(L.f3, p, R);
             printf("  final position %.3f %.3f %.3f; %u landmarks in the first particle\n", (double)p[0], (double)p[1],

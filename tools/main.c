@@ -10,6 +10,7 @@
 #include "common.h"
 #include "conf.h"
 #include "live.h"
+#include "mapfile.h"
 #include "replay.h"
 #include "replay3.h"
 #include "log3.h"
@@ -129,6 +130,9 @@ static const cli_opt_t k_run_opts[] = {
     {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
     {"plot", 1, "write a picture of the map and path (SVG)"},
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
+    {"save-map", 1, "write the best particle's map at the end as a map file (docs/maps.md; lslam map show F)"},
+    {"map", 1, "start every particle on this map file (its landmarks, covariances and ids)"},
+    {"localise", 0, "with --map: no new landmarks - localise on the map (the rest of the scan counted unmapped)"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
@@ -407,6 +411,23 @@ static int cmd_run(int argc, char **argv)
     }
     o.seed = seed;
     o.heading_oracle = cli_has(&v, k_run_opts, N, "heading-oracle");
+    const char *map_in = cli_get(&v, k_run_opts, N, "map");
+    uint8_t *map_bytes = NULL;
+    if (cli_has(&v, k_run_opts, N, "localise") && map_in == NULL) {
+        fprintf(stderr, "lslam run: --localise needs --map F (the map to localise on)\n");
+        log_free(&g);
+        return 2;
+    }
+    if (map_in != NULL) {
+        char merr[800];
+        if (map_file_read(map_in, &map_bytes, &o.map_len, merr, sizeof(merr)) != 0) {
+            fprintf(stderr, "lslam run: --map: %s\n", merr);
+            log_free(&g);
+            return 1;
+        }
+        o.map_bytes = map_bytes;
+        o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise");
+    }
     const char *traj = cli_get(&v, k_run_opts, N, "trajectory");
     if (traj && (o.trajectory = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
@@ -461,6 +482,12 @@ static int cmd_run(int argc, char **argv)
                 fclose(fp);
             }
         }
+        const char *sm = cli_get(&v, k_run_opts, N, "save-map");
+        char serr[700];
+        if (sm != NULL && map_file_write(f, lslam_best_particle(f), sm, serr, sizeof(serr)) != 0) {
+            fprintf(stderr, "lslam run: --save-map: %s\n", serr);
+            ret = 1;
+        }
         const char *lf = cli_get(&v, k_run_opts, N, "landmarks");
         if (lf) {
             FILE *fp = fopen(lf, "w");
@@ -491,6 +518,7 @@ static int cmd_run(int argc, char **argv)
     if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
     if (o.batch_trajectory) fclose(o.batch_trajectory);
     free(f);
+    free(map_bytes);
     log_free(&g);
     return ret;
 }
@@ -659,6 +687,7 @@ static void usage(FILE *fp)
                 "  convert a drive (dataset or log) as a vehicle records it: candump log + LCM event log\n"
                 "  replay  a candump log + an LCM event log through the live process's decoders and runner\n"
                 "  live    the onboard process: CAN and LCM in, the filter, pose / map / status out on LCM\n"
+                "  map     show a map file (lslam map show F [--json]): its header and landmarks\n"
                 "  sizes   memory footprint of this build\n");
 }
 
@@ -678,6 +707,7 @@ int main(int argc, char **argv)
     if (strcmp(c, "convert") == 0) return cmd_convert(argc - 2, argv + 2);
     if (strcmp(c, "replay") == 0) return cmd_replay(argc - 2, argv + 2);
     if (strcmp(c, "live") == 0) return cmd_live(argc - 2, argv + 2);
+    if (strcmp(c, "map") == 0) return cmd_map(argc - 2, argv + 2);
     if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
         usage(stdout);
         return 0;

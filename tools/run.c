@@ -1,5 +1,7 @@
 #include "run.h"
 
+#include "lslam/mapio.h"
+
 #include "lslam/runner.h"
 
 #include "align.h"
@@ -201,6 +203,17 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         describe_params_error(why, sizeof(why), &o->prm, st);
         snprintf(r->err, sizeof(r->err), "the filter refused its set-up: %s", why);
         return -1;
+    }
+    if (o->map_bytes != NULL) {
+        lslam_map_error_t why = LSLAM_MAP_OK;
+        st = lslam_map_load(f, o->map_bytes, o->map_len, &why);
+        if (st != LSLAM_OK) {
+            snprintf(r->err, sizeof(r->err), "the filter cannot start on the map: %s",
+                     st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why)
+                     : st == LSLAM_ERR_ARG  ? "lslam-paper keeps no map to start from"
+                                            : lslam_status_str(st));
+            return -1;
+        }
     }
     size_t n_scans = 0;
     for (size_t i = 0; i < g->n_ev; i++) {

@@ -16,6 +16,8 @@ typedef struct {
     FILE *smoothed_trajectory; /* TUM lines of the smoothed path (optional, with smooth) */
     FILE *batch_trajectory;    /* TUM lines of the batch solution (optional, with smooth) */
     double batch_sigma_range_m, batch_sigma_bearing_rad; /* batch observation noise (0: the filter's) */
+    const uint8_t *map_bytes; /* a map to start every particle on (lslam_map_load), or NULL */
+    size_t map_len;
 } run_opts_t;
 
 typedef struct {

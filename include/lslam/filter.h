@@ -84,6 +84,9 @@ typedef struct {
     uint8_t weigh_ignored;     /**< 1: an observation in the ignore band (or otherwise left unused)
                                     weighs its particle like a new landmark (p0), so a particle cannot
                                     gain weight by failing to explain observations */
+    uint8_t localise;          /**< 1: no new landmarks - localisation on the map the particles
+                                    have (a loaded one: lslam_map_load); an observation no landmark
+                                    explains weighs as a new one would and is counted in unmapped */
 
     /* landmark management (real data) */
     uint8_t promote_hits;    /**< sightings that confirm a tentative landmark (1 = at once) */
@@ -216,6 +219,7 @@ typedef struct {
     uint32_t capped;          /**< matched observations left out of the update by max_updates */
     uint32_t eta_first;       /**< particle scans whose heading deviation was drawn before the
                                    dense update (the cheaper order there, docs/algorithm.md 3d) */
+    uint32_t unmapped;        /**< observations no landmark explained, not started (localise) */
 } lslam_counters_t;
 
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */

@@ -89,6 +89,19 @@ lslam_status_t lslam_map_check(const uint8_t *buf, size_t len, lslam_map_info_t 
  *  count, a map too short for it). O(1). */
 lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, lslam_map_landmark_t *out);
 
+/** Start every particle's map from a planar map (after lslam_init, before the first scan): each
+ *  landmark with its mean, covariance and id, independent of the robot (the dense filters take it
+ *  in exactly when it is first seen; FastSLAM's landmark filter is it); tentative ones stay
+ *  tentative where the filter keeps such (promote_hits > 1), else they are confirmed. With
+ *  prm.localise 1 the filter then localises on the map (no new landmarks); else it maps on from
+ *  it. Under unknown association the filter's own ids continue after the map's largest.
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (NULL, lslam-paper: its landmarks are filters of their own
+ *  with the robot); LSLAM_ERR_STATE (not initialised, or a scan or a landmark already);
+ *  LSLAM_ERR_NUMERIC (the map refused, *why says why; a 6-DoF map: LSLAM_MAP_KIND);
+ *  LSLAM_ERR_CAPACITY (more tentative landmarks than the list holds). Refused, the filter is
+ *  unchanged. O(P L). */
+lslam_status_t lslam_map_load(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_map_error_t *why);
+
 /** A short static description of a map error. */
 const char *lslam_map_error_str(lslam_map_error_t e);
 

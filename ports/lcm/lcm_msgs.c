@@ -2,6 +2,7 @@
 #include "lcm_msgs.h"
 
 #include <lcm/lcm_coretypes.h>
+#include <math.h>
 
 #include "lslam_msg_controls3_t.h"
 #include "lslam_msg_features3d_t.h"
@@ -127,4 +128,40 @@ lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_po
     END();
     m->n = (uint16_t)nf;
     return LSLAM_LCM_OK;
+}
+
+/* Shepperd: the branch of the largest component, for accuracy near every rotation */
+void lslam_lcm_quat_of(const float Rf[9], double q[4])
+{
+    double R[9];
+    for (int i = 0; i < 9; i++) R[i] = (double)Rf[i];
+    const double tr = R[0] + R[4] + R[8];
+    if (tr > 0.0) {
+        const double s = 2.0 * sqrt(1.0 + tr);
+        q[0] = 0.25 * s;
+        q[1] = (R[7] - R[5]) / s;
+        q[2] = (R[2] - R[6]) / s;
+        q[3] = (R[3] - R[1]) / s;
+    } else if (R[0] > R[4] && R[0] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
+        q[0] = (R[7] - R[5]) / s;
+        q[1] = 0.25 * s;
+        q[2] = (R[1] + R[3]) / s;
+        q[3] = (R[2] + R[6]) / s;
+    } else if (R[4] > R[8]) {
+        const double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
+        q[0] = (R[2] - R[6]) / s;
+        q[1] = (R[1] + R[3]) / s;
+        q[2] = 0.25 * s;
+        q[3] = (R[5] + R[7]) / s;
+    } else {
+        const double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
+        q[0] = (R[3] - R[1]) / s;
+        q[1] = (R[2] + R[6]) / s;
+        q[2] = (R[5] + R[7]) / s;
+        q[3] = 0.25 * s;
+    }
+    /* unit length to double precision (R is a rotation to float precision), w >= 0 */
+    const double nq = (q[0] < 0.0 ? -1.0 : 1.0) / sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int i = 0; i < 4; i++) q[i] *= nq;
 }

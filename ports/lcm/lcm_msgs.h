@@ -85,6 +85,10 @@ lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_po
 
 const char *lslam_lcm_str(lslam_lcm_result_t r);
 
+/** The orientation of pose_t ({w, x, y, z}, unit, w >= 0) of a rotation body to world R
+ *  (row-major; a rotation to float precision). O(1). */
+void lslam_lcm_quat_of(const float R[9], double q[4]);
+
 #ifdef __cplusplus
 }
 #endif
