@@ -20,7 +20,7 @@ TINY_OBJ  := $(CORE_SRC:src/%.c=$(BUILD)/tiny/%.o)
 
 $(BUILD)/test/test_tiny: test/test_tiny.c $(TINY_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(filter %.c %.o,$^) $(CMOCKA_LIBS) -lm -o $@
 
 # a program compiled with other capacities than the library it links: refused, not overrun
 $(BUILD)/test/test_build: test/test_build.c $(LIB)
@@ -61,7 +61,7 @@ ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
 
 $(BUILD)/asan/test_tiny: test/test_tiny.c $(CORE_SRC)
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(ASAN_FLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $^ $(CMOCKA_LIBS) -lm -o $@
+	$(CC) $(CPPFLAGS) -Isrc $(TEST_CFLAGS) $(ASAN_FLAGS) $(TINY_DEFS) $(DEPFLAGS) $(CMOCKA_CFLAGS) $(filter %.c %.o,$^) $(CMOCKA_LIBS) -lm -o $@
 
 # (the core's objects those of the sanitized tool below)
 $(BUILD)/asan/test_%: test/test_%.c $(ASAN_CORE_OBJ)
@@ -90,7 +90,7 @@ $(BUILD)/asan-tool/%.o: tools/%.cpp
 
 $(ASAN_BIN): $(ASAN_TOOL_OBJ)
 	@mkdir -p $(@D)
-	$(CXX) $(ASAN_FLAGS) $^ $(LDFLAGS) $(LCM_LIBS) -lm -o $@
+	$(CXX) $(ASAN_FLAGS) $(filter %.o %.a,$^) $(LDFLAGS) $(LCM_LIBS) -lm -o $@
 
 -include $(TINY_OBJ:.o=.d) $(wildcard $(BUILD)/test/*.d) $(wildcard $(BUILD)/test/obj/*.d) $(wildcard $(BUILD)/asan/*.d) \
          $(wildcard $(BUILD)/asan-tool/*.d) $(wildcard $(BUILD)/asan-tool/core/*.d) \
