@@ -134,6 +134,10 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         if (d == LSLAM_DEC_IGNORE) {
             continue;
         }
+        if (prm->localise != 0u) { /* no new landmark: it weighed as one would (above) */
+            f->cnt.unmapped++;
+            continue;
+        }
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
         if (known && lslam3_find(pt, obs[k].id) < pt->n_lm) {
             /* an id seen twice in one scan, the first starting its landmark: the second one

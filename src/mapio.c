@@ -7,6 +7,7 @@
 
 #include "bytes.h"
 #include "internal.h"
+#include "internal3.h"
 
 static const uint8_t k_magic[4] = {'L', 'S', 'M', 'P'};
 
@@ -304,6 +305,55 @@ lslam_status_t lslam_map_load(lslam_filter_t *f, const uint8_t *buf, size_t len,
     }
     if (f->prm.known_association == 0u && max_id >= f->next_id && max_id < LSLAM_ID_UNKNOWN - 1u) {
         f->next_id = max_id + 1u; /* the filter's new landmarks after the map's */
+    }
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_map_load(lslam3_filter_t *f, const uint8_t *buf, size_t len, lslam_map_error_t *why)
+{
+    if (f == NULL || buf == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        if (f->particle[i].n_lm != 0u || f->scan != 0u) {
+            return LSLAM_ERR_STATE;
+        }
+    }
+    lslam_map_info_t info;
+    lslam_map_error_t e = check(buf, len, &info);
+    if (e == LSLAM_MAP_OK && info.dim != 3u) {
+        e = LSLAM_MAP_KIND;
+    }
+    if (why != NULL) {
+        *why = e;
+    }
+    if (e != LSLAM_MAP_OK) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    uint32_t max_id = 0;
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        lslam3_particle_t *pt = &f->particle[i];
+        for (uint16_t k = 0; k < info.count; k++) {
+            lslam_map_landmark_t lm;
+            memset(&lm, 0, sizeof(lm));
+            (void)lslam_map_landmark(buf, len, k, &lm);
+            /* a record out of the dense filter, independent of the robot (Pdep 0): the dense
+             * filters take it in exactly when it is seen; FastSLAM's landmark filter is it */
+            lslam3_landmark_t *r = &pt->lm[k];
+            *r = (lslam3_landmark_t){.slot = LSLAM_NONE};
+            memcpy(r->m, lm.m, sizeof(r->m));
+            memcpy(r->P, lm.P, sizeof(r->P));
+            r->id = lm.id;
+            r->last_seen = f->scan;
+            max_id = lm.id > max_id && lm.id != LSLAM_ID_UNKNOWN ? lm.id : max_id;
+        }
+        pt->n_lm = info.count;
+    }
+    if (f->prm.known_association == 0u && max_id >= f->next_id && max_id < LSLAM_ID_UNKNOWN - 1u) {
+        f->next_id = max_id + 1u;
     }
     return LSLAM_OK;
 }

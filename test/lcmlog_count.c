@@ -33,6 +33,7 @@ int main(int argc, char **argv)
     static char cname[64][64];
     static long long cval[64];
     int nc = 0;
+    int32_t last_status_lm = -1;
     char first_ch[64] = "";
     lcm_eventlog_event_t *ev;
     while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
@@ -63,6 +64,7 @@ int main(int argc, char **argv)
                     snprintf(cname[i], sizeof(cname[i]), "%s", s.counter_names[i]);
                     cval[i] = (long long)s.counters[i];
                 }
+                last_status_lm = s.landmarks;
                 if (s.utime == map_t) {
                     status_lm_at_map = s.landmarks;
                     maps_checked++;
@@ -103,6 +105,7 @@ int main(int argc, char **argv)
     printf("last map %lld %d\n", (long long)map_t, (int)map_n);
     printf("status at the last map %lld %lld\n", (long long)map_t, (long long)status_lm_at_map);
     printf("maps against their status %ld, their counts off %ld\n", maps_checked, maps_off);
+    printf("last status landmarks %d\n", (int)last_status_lm);
     for (int i = 0; i < nc; i++) printf("counter %s %lld\n", cname[i], cval[i]);
     return bad != 0;
 }

@@ -144,6 +144,28 @@ if "$BUILD/test/lcmlog_count" "$T/out3.lcmlog" >"$T/count3.out"; then
 else
     nok "6-DoF live's recording does not decode: $(tr '\n' ' ' <"$T/count3.out")"
 fi
+# the map outlives the run: saved at SIGTERM (map_at_exit), the next run starts on it and
+# localises (map_at_start, localise = 1: no new landmark)
+lastlm=$(awk '$1 == "last" && $2 == "status" { print $4 }' "$T/count3.out")
+sed -e "s|^map_file = .*|map_file = $T/m3.map|" -e 's/^map_at_exit = .*/map_at_exit = 1/' "$T/live3.conf" >"$T/live3m.conf"
+if play_into_live "$T/live3m.conf" "$T/loop3.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_X' "$T/outm.lcmlog" \
+        "$T/livem.out" >"$T/nsm.out" 2>&1 \
+    && "$BIN" map show "$T/m3.map" >"$T/m3.show" 2>&1 && grep -q "saved the map ([0-9]* landmarks) to $T/m3.map" "$T/livem.out"; then
+    saved=$(sed -n 's/.*saved the map (\([0-9]*\) landmarks).*/\1/p' "$T/livem.out")
+    head -1 "$T/m3.show" | grep -q "6-DoF, $saved landmarks" && [ "$saved" = "$lastlm" ] \
+        && ok "6-DoF live saved its map at SIGTERM: $saved landmarks, the last status's ($(head -1 "$T/m3.show" | cut -c1-90))" \
+        || nok "the saved map: $saved landmarks (status $lastlm): $(head -1 "$T/m3.show")"
+else
+    nok "6-DoF live with map_at_exit: $(cat "$T/livem.out" "$T/m3.show" 2>/dev/null | tail -5)"
+fi
+sed -e 's/^map_at_exit = .*/map_at_exit = 0/' -e 's/^map_at_start = .*/map_at_start = 1/' -e 's/^localise = .*/localise = 1/' \
+    "$T/live3m.conf" >"$T/live3l.conf"
+play_into_live "$T/live3l.conf" "$T/loop3.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_X' "$T/outl.lcmlog" \
+    "$T/livel.out" >"$T/nsl.out" 2>&1
+grep -q "started on the map $T/m3.map ($saved landmarks; localising: no new landmarks)" "$T/livel.out" \
+    && grep -q " 0 new landmarks" "$T/livel.out" && [ "$(cat "$T/livel.out.rc")" = 0 ] \
+    && ok "6-DoF live started on the saved map and localised on it: no new landmark ($(grep -o 'filter: [0-9]* matched' "$T/livel.out"))" \
+    || nok "6-DoF live on the saved map: $(cat "$T/livel.out" | tail -8)"
 # a 6-DoF configuration with a CAN interface: said at its line
 sed 's/^can_interface = .*/can_interface = can0/' data/live3.conf >"$T/can3.conf"
 out=$("$BIN" live --config "$T/can3.conf" 2>&1); r=$?

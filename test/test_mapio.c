@@ -363,6 +363,115 @@ static void a_refused_map_leaves_the_filter_as_it_was(void **state)
     free(snap);
 }
 
+/* the 6-DoF ring's map (helpers3.h: RING landmarks, ids 0 .. RING - 1) with a 0.05 m sd */
+static size_t ring3_map(int n, uint8_t *buf)
+{
+    lslam_map_landmark_t lm[RING];
+    for (int j = 0; j < n; j++) {
+        const float a = 6.2831853f * (float)j / RING;
+        memset(&lm[j], 0, sizeof(lm[j]));
+        lm[j].id = (uint32_t)j;
+        lm[j].m[0] = k_p0[0] + 4.5f * cosf(a);
+        lm[j].m[1] = k_p0[1] + 3.0f + 4.5f * sinf(a);
+        lm[j].m[2] = k_p0[2] + 0.5f * (float)(j % 3);
+        lm[j].P[0] = lm[j].P[3] = lm[j].P[5] = 0.0025f;
+        lm[j].confirmed = 1u;
+    }
+    size_t len = 0;
+    assert_int_equal(lslam_map_encode(3, lm, (uint16_t)n, buf, sizeof(g_buf), &len), LSLAM_OK);
+    return len;
+}
+
+typedef struct {
+    double worst;
+} ring3_err_t;
+
+/* the position after step k against the circle the ring drive flies (radius 3 m at 0.5 m/s, in
+ * the x-z plane: banked 90 deg, the vehicle pitches round) */
+static void ring3_error(lslam3_filter_t *f, int k, void *ctx)
+{
+    ring3_err_t *e = ctx;
+    float p[3], R[9];
+    assert_int_equal(lslam3_estimate(f, p, R), LSLAM_OK);
+    const double wt = (0.5 / 3.0) * 0.2 * k;
+    const double t[3] = {k_p0[0] + 3.0 * sin(wt), k_p0[1], k_p0[2] - 3.0 + 3.0 * cos(wt)};
+    const double d = sqrt((p[0] - t[0]) * (p[0] - t[0]) + (p[1] - t[1]) * (p[1] - t[1]) + (p[2] - t[2]) * (p[2] - t[2]));
+    e->worst = d > e->worst ? d : e->worst;
+}
+
+/* a 6-DoF filter started on a map (every kind): its landmarks as the map has them, written back
+ * to the same bytes; localising (no new landmark; what the map lacks counted unmapped) it flies
+ * the ring near the truth; mapping on, it adds landmarks after the map's ids; a planar map, or a
+ * map after a scan, refused with the filter unchanged */
+static void a_6dof_filter_starts_on_a_map(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3(), *snap = new_filter3();
+    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                          LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 4; v++) {
+        for (int localise = 1; localise >= 0; localise--) {
+            const int nmap = 16; /* of the 24 */
+            const size_t len = ring3_map(nmap, g_buf);
+            lslam3_params_t prm;
+            ring_params(&prm, kinds[v]);
+            prm.n_particles = 6;
+            prm.known_association = 0;
+            prm.localise = (uint8_t)localise;
+            assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 4), LSLAM_OK);
+            lslam_map_error_t why = LSLAM_MAP_CRC;
+            assert_int_equal(lslam3_map_load(f, g_buf, len, &why), LSLAM_OK);
+            assert_int_equal(why, LSLAM_MAP_OK);
+            size_t l2 = 0;
+            assert_int_equal(lslam3_map_write(f, 5, g_again, sizeof(g_again), &l2), LSLAM_OK);
+            assert_int_equal(l2, len);
+            assert_memory_equal(g_again, g_buf, len);
+            ring3_err_t e = {0.0};
+            ring_drive(f, 60, 0, ring3_error, &e);
+            const lslam3_counters_t *c = lslam3_counters(f);
+            const uint16_t best = lslam3_best_particle(f);
+            print_message("  %s, %s on 16 of 24 landmarks: worst error %.3f m, %u landmarks, %u unmapped\n",
+                          lslam_filter_name(kinds[v]), localise ? "localising" : "mapping on", e.worst,
+                          lslam3_landmark_count(f, best), c->unmapped);
+            if (localise) {
+                assert_int_equal(c->new_landmarks, 0);
+                assert_int_equal(lslam3_landmark_count(f, best), nmap);
+                assert_true(c->unmapped > 0u);
+                assert_true(e.worst < 0.3);
+            } else {
+                assert_int_equal(c->unmapped, 0);
+                assert_true(lslam3_landmark_count(f, best) > nmap);
+                for (uint16_t l = (uint16_t)nmap; l < lslam3_landmark_count(f, best); l++) {
+                    uint32_t id;
+                    assert_int_equal(lslam3_landmark_get(f, best, l, NULL, NULL, &id), LSLAM_OK);
+                    assert_true(id >= (uint32_t)nmap);
+                }
+            }
+        }
+    }
+    /* refused: a planar map; after a scan */
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 4), LSLAM_OK);
+    memcpy(snap, f, sizeof(*f));
+    lslam_map_landmark_t lm2;
+    memset(&lm2, 0, sizeof(lm2));
+    lm2.P[0] = lm2.P[2] = 1.0f;
+    size_t l2 = 0;
+    assert_int_equal(lslam_map_encode(2, &lm2, 1, g_again, sizeof(g_again), &l2), LSLAM_OK);
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    assert_int_equal(lslam3_map_load(f, g_again, l2, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_KIND);
+    assert_memory_equal(f, snap, sizeof(*f));
+    ring_drive(f, 2, 0, NULL, NULL);
+    memcpy(snap, f, sizeof(*f));
+    const size_t len = ring3_map(4, g_buf);
+    assert_int_equal(lslam3_map_load(f, g_buf, len, &why), LSLAM_ERR_STATE);
+    assert_memory_equal(f, snap, sizeof(*f));
+    free(f);
+    free(snap);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -372,6 +481,7 @@ int main(void)
         cmocka_unit_test(foreign_maps_are_refused_with_their_cause),
         cmocka_unit_test(a_filter_starts_on_a_map),
         cmocka_unit_test(a_refused_map_leaves_the_filter_as_it_was),
+        cmocka_unit_test(a_6dof_filter_starts_on_a_map),
     };
     return cmocka_run_group_tests_name("mapio", tests, NULL, NULL);
 }

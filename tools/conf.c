@@ -438,6 +438,9 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
         conf_uint(c, "map_every", 1, 1000000, &map_every, err, n) < 0 ||
         conf_uint(c, "sensor_timeout_ms", 0, 600000, &silent, err, n) < 0 ||
         conf_copy(c, "gpio_chip", lc->gpio_chip, sizeof(lc->gpio_chip), "", err, n) != 0 ||
+        conf_copy(c, "map_file", lc->map_file, sizeof(lc->map_file), "", err, n) != 0 ||
+        conf_uint(c, "map_at_start", 0, 1, &lc->map_at_start, err, n) < 0 ||
+        conf_uint(c, "map_at_exit", 0, 1, &lc->map_at_exit, err, n) < 0 ||
         conf_f64(c, "gpio_step_line", -1, 1023, &step_line, err, n) < 0 ||
         conf_f64(c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) < 0) {
         return -1;
@@ -551,7 +554,15 @@ static int live_conf(conf_t *c, live_conf_t *lc, char *err, size_t n)
     }
     lc->dof = 2;
     const int rc = dof == 6 ? live3_from(c, lc, err, n)
-                            : read_common(c, &lc->meta, err, n) == 0 ? live_from(c, lc, err, n) : -1;
+                   : read_common(c, &lc->meta, err, n) == 0 && live_from(c, lc, err, n) == 0 &&
+                           conf_uint(c, "localise", 0, 1, &lc->localise, err, n) >= 0
+                       ? 0
+                       : -1;
+    if (rc == 0 && (lc->map_at_start || lc->map_at_exit) && lc->map_file[0] == '\0') {
+        snprintf(err, n, "%s:%u: a map at start or exit is asked for but no map_file given", c->path,
+                 line_of(c, lc->map_at_start ? "map_at_start" : "map_at_exit"));
+        return -1;
+    }
     return rc == 0 && conf_check_unused(c, err, n) == 0 ? 0 : -1;
 }
 

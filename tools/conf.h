@@ -82,6 +82,10 @@ typedef struct {
     unsigned sensor_timeout_ms; /* a sensor silent for longer is reported (0: never) */
     char drive_channel[64];    /* the drive's settings (drive_t), published once at the start */
     char gpio_chip[64];        /* "": no GPIO */
+    char map_file[512];        /* a map file (docs/maps.md); "": none */
+    unsigned map_at_start;     /* 1: start on map_file when it exists */
+    unsigned map_at_exit;      /* 1: write the best particle's map to map_file at exit (SIGTERM) */
+    unsigned localise;         /* planar: 1: no new landmarks (dof 6: the parameter localise) */
     int gpio_step_line, gpio_trigger_line; /* -1: none */
     /* dof = 6: the 6-DoF filter; its controls and scans come over LCM (no CAN, no laser detector) */
     unsigned dof;              /* 2 or 6 */

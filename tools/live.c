@@ -30,7 +30,9 @@
 #include "lslam_msg_map_t.h"
 #include "lslam_msg_pose_t.h"
 #include "lslam_msg_status_t.h"
+#include "lslam/mapio.h"
 #include "lslam_msg_controls3_t.h"
+#include "mapfile.h"
 #include "params3.h"
 #include "pipeline.h"
 
@@ -461,6 +463,7 @@ static int setup2(live_t *L, const char *def, lslam_params_t *prm)
     run_params_for_log(&g, kind, (uint16_t)(lc->particles > 65535 ? 65535 : lc->particles), prm);
     if (lc->particles > LSLAM_MAX_PARTICLES) prm->n_particles = 0; /* refused below, with its range */
     prm->max_updates = (uint16_t)lc->max_updates;
+    prm->localise = (uint8_t)lc->localise;
     L->f = filter_alloc();
     L->rn = calloc(1, sizeof(*L->rn));
     L->pl = calloc(1, sizeof(*L->pl));
@@ -518,6 +521,57 @@ static int setup3(live_t *L, const char *def)
     return 0;
 }
 
+/* map_at_start: every particle on map_file when it exists (said either way); 0, or -1 said */
+static int start_on_map(live_t *L)
+{
+    const live_conf_t *lc = L->lc;
+    if (!lc->map_at_start) return 0;
+    FILE *fp = fopen(lc->map_file, "rb");
+    if (fp == NULL) {
+        fprintf(stderr, "lslam live: no map at %s yet: mapping from nothing\n", lc->map_file);
+        return 0;
+    }
+    fclose(fp);
+    uint8_t *b = NULL;
+    size_t len = 0;
+    char err[800];
+    if (map_file_read(lc->map_file, &b, &len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam live: map_file: %s\n", err);
+        return -1;
+    }
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    const lslam_status_t st = lc->dof == 6 ? lslam3_map_load(L->f3, b, len, &why) : lslam_map_load(L->f, b, len, &why);
+    free(b);
+    if (st != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the filter cannot start on %s: %s\n", lc->map_file,
+                st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
+        return -1;
+    }
+    const unsigned n = lc->dof == 6 ? lslam3_landmark_count(L->f3, 0) : lslam_landmark_count(L->f, 0);
+    const int loc = lc->dof == 6 ? lc->prm3.localise : (int)lc->localise;
+    fprintf(stderr, "lslam live: started on the map %s (%u landmarks; %s)\n", lc->map_file, n,
+            loc ? "localising: no new landmarks" : "mapping on");
+    return 0;
+}
+
+/* map_at_exit: the best particle's map to map_file; 0, or -1 said */
+static int save_map(const live_t *L)
+{
+    const live_conf_t *lc = L->lc;
+    if (!lc->map_at_exit) return 0;
+    char err[1200];
+    const int rc = lc->dof == 6 ? map_file_write3(L->f3, lslam3_best_particle(L->f3), lc->map_file, err, sizeof(err))
+                                : map_file_write(L->f, lslam_best_particle(L->f), lc->map_file, err, sizeof(err));
+    if (rc != 0) {
+        fprintf(stderr, "lslam live: map_file: %s\n", err);
+        return -1;
+    }
+    const unsigned n = lc->dof == 6 ? lslam3_landmark_count(L->f3, lslam3_best_particle(L->f3))
+                                    : lslam_landmark_count(L->f, lslam_best_particle(L->f));
+    fprintf(stderr, "lslam live: saved the map (%u landmarks) to %s\n", n, lc->map_file);
+    return 0;
+}
+
 static const cli_opt_t k_live_opts[] = {
     {"config", 1, "the configuration: a NAME (data/NAME.conf) or a FILE (default live): docs/configuration.md"},
     {"duration", 1, "stop after S seconds (default: run until SIGINT or SIGTERM)"},
@@ -561,7 +615,7 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: out of memory\n");
         goto out;
     }
-    if ((lc.dof == 6 ? setup3(&L, def) : setup2(&L, def, &prm)) != 0) goto out;
+    if ((lc.dof == 6 ? setup3(&L, def) : setup2(&L, def, &prm)) != 0 || start_on_map(&L) != 0) goto out;
     L.budget_ms = lc.period_ms ? (double)lc.period_ms : (double)lc.scan_period_ms;
     if (lc.gpio_chip[0] != '\0' &&
         lslam_gpio_open(&L.gpio, lc.gpio_chip, lc.gpio_step_line, lc.gpio_trigger_line, err, sizeof(err)) != 0) {
@@ -688,7 +742,7 @@ int cmd_live(int argc, char **argv)
         }
     }
     step(&L, 1); /* what is still held */
-    ret = 0;
+    ret = save_map(&L) == 0 ? 0 : 1;
     if (!cli_has(&v, k_live_opts, N, "quiet")) {
         const stats_times_t tm = stats_times(L.step_ms, L.n_steps);
         const stats_times_t lt = stats_times(L.latency_ms, L.n_lat);

@@ -51,6 +51,22 @@ int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_
     return 0;
 }
 
+/* the bytes to path.tmp, then renamed over path: a reader never sees half a map */
+static int write_atomic(const char *path, const uint8_t *b, size_t len, char *err, size_t errlen)
+{
+    char tmp[1100];
+    snprintf(tmp, sizeof(tmp), "%s.tmp", path);
+    FILE *fp = fopen(tmp, "wb");
+    const int ok = fp != NULL && fwrite(b, 1, len, fp) == len;
+    const int closed = fp != NULL && fclose(fp) == 0;
+    if (!ok || !closed || rename(tmp, path) != 0) {
+        snprintf(err, errlen, "cannot write %s: %s", path, strerror(errno));
+        (void)remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
 int map_file_write(const lslam_filter_t *f, uint16_t particle, const char *path, char *err, size_t errlen)
 {
     const size_t cap = lslam_map_bytes(2, LSLAM_MAX_LANDMARKS);
@@ -61,15 +77,24 @@ int map_file_write(const lslam_filter_t *f, uint16_t particle, const char *path,
         snprintf(err, errlen, "cannot encode the map of particle %u", (unsigned)particle);
         return -1;
     }
-    FILE *fp = fopen(path, "wb");
-    const int ok = fp != NULL && fwrite(b, 1, len, fp) == len;
-    const int closed = fp != NULL && fclose(fp) == 0;
+    const int rc = write_atomic(path, b, len, err, errlen);
     free(b);
-    if (!ok || !closed) {
-        snprintf(err, errlen, "cannot write %s: %s", path, strerror(errno));
+    return rc;
+}
+
+int map_file_write3(const lslam3_filter_t *f, uint16_t particle, const char *path, char *err, size_t errlen)
+{
+    const size_t cap = lslam_map_bytes(3, LSLAM3_MAX_LANDMARKS);
+    uint8_t *b = malloc(cap);
+    size_t len = 0;
+    if (b == NULL || lslam3_map_write(f, particle, b, cap, &len) != LSLAM_OK) {
+        free(b);
+        snprintf(err, errlen, "cannot encode the map of particle %u", (unsigned)particle);
         return -1;
     }
-    return 0;
+    const int rc = write_atomic(path, b, len, err, errlen);
+    free(b);
+    return rc;
 }
 
 static const cli_opt_t k_map_opts[] = {
@@ -136,10 +161,9 @@ static int map_import(const char *txt, const char *out, double sigma)
         fprintf(stderr, "lslam map: %s: not a map: %s\n", txt, lslam_map_error_str(why));
         return 1;
     }
-    FILE *wp = fopen(out, "wb");
-    const int ok = wp != NULL && fwrite(b, 1, len, wp) == len;
-    if (wp == NULL || fclose(wp) != 0 || !ok) {
-        fprintf(stderr, "lslam map: cannot write %s\n", out);
+    char err[1200];
+    if (write_atomic(out, b, len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam map: %s\n", err);
         return 1;
     }
     printf("wrote %s: %u planar landmarks, %zu bytes\n", out, (unsigned)n, len);

@@ -101,6 +101,9 @@ typedef struct {
                                       from its filter (the landmarks conditioned on it), so that
                                       particles try different associations where the map is
                                       ambiguous; 0 ranks them at the mean (docs/algorithm.md 6) */
+    uint8_t localise;            /**< 1: no new landmarks - localisation on the map the particles
+                                      have (lslam3_map_load); an observation no landmark explains
+                                      weighs as a new one would and is counted in unmapped */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -141,6 +144,7 @@ typedef struct {
     uint32_t eta_first;       /**< particle scans whose rotation deviation was drawn before the
                                    dense update (the cheaper order there) */
     uint32_t capped;          /**< matched observations left out of the updates by max_updates */
+    uint32_t unmapped;        /**< observations no landmark explained, not started (localise) */
     uint32_t matched;         /**< observations matched to a landmark (over the particles; as the
                                    planar counter: matched = updates + capped + the re-entries
                                    that found no slot) */

@@ -102,6 +102,10 @@ lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, ls
  *  unchanged. O(P L). */
 lslam_status_t lslam_map_load(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_map_error_t *why);
 
+/** The same for a 6-DoF filter and a 6-DoF map (every 6-DoF kind; prm.localise as above).
+ *  @return as lslam_map_load() (a planar map: LSLAM_MAP_KIND). O(P L). */
+lslam_status_t lslam3_map_load(lslam3_filter_t *f, const uint8_t *buf, size_t len, lslam_map_error_t *why);
+
 /** A short static description of a map error. */
 const char *lslam_map_error_str(lslam_map_error_t e);
 
