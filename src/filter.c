@@ -236,6 +236,31 @@ lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, co
     return LSLAM_OK;
 }
 
+lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[2], const float hi[2])
+{
+    if (f == NULL || lo == NULL || hi == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u || f->scan != 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1]) && lo[0] <= hi[0] &&
+          lo[1] <= hi[1])) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    lslam_flush_motion(f);
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        lslam_particle_t *pt = &f->particle[i];
+        const float x = lo[0] + (hi[0] - lo[0]) * lslam_rng_uniform(&f->rng);
+        const float y = lo[1] + (hi[1] - lo[1]) * lslam_rng_uniform(&f->rng);
+        const float phi = wrap_pi(LSLAM_PI * (2.0f * lslam_rng_uniform(&f->rng) - 1.0f));
+        pt->pose[0] = pt->x[0] = x;
+        pt->pose[1] = pt->x[1] = y;
+        pt->pose[2] = phi;
+    }
+    return LSLAM_OK;
+}
+
 static lslam_status_t check_time(lslam_filter_t *f, int64_t t_us)
 {
     if (t_us < f->t_us) {

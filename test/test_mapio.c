@@ -472,6 +472,72 @@ static void a_6dof_filter_starts_on_a_map(void **state)
     free(snap);
 }
 
+/* a global start (lslam_spread): every particle drawn inside the rectangle and over the whole
+ * heading circle, the same spread for a seed, another for another seed, the weights equal; on the
+ * ring's map a spread of 0.5 m localises (the particles near the truth win); refused after a scan,
+ * with bounds out of order or not finite */
+static void a_global_start_spreads_the_particles(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter(), *g = new_filter();
+    const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+    lslam_params_t p;
+    ring_params2(&p, LSLAM_FILTER_LSLAM);
+    p.n_particles = LSLAM_MAX_PARTICLES;
+    p.localise = 1;
+    const float lo[2] = {-3.0f, 1.0f}, hi[2] = {2.0f, 1.5f};
+    assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+    assert_int_equal(lslam_spread(f, lo, hi), LSLAM_OK);
+    int quadrant[4] = {0, 0, 0, 0};
+    double mx = 0.0;
+    for (uint16_t i = 0; i < p.n_particles; i++) {
+        lslam_pose_t q;
+        assert_int_equal(lslam_particle_pose(f, i, &q), LSLAM_OK);
+        assert_true(q.x_m >= lo[0] && q.x_m <= hi[0] && q.y_m >= lo[1] && q.y_m <= hi[1]);
+        assert_true(q.phi_rad > -3.1416f && q.phi_rad <= 3.1416f);
+        quadrant[(int)floor((q.phi_rad + M_PI) / (M_PI / 2)) & 3]++;
+        mx += q.x_m;
+        assert_float_equal(f->pf.logw[i], 0.0, 0.0);
+    }
+    for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)p.n_particles / 8); /* the whole circle */
+    assert_true(fabs(mx / p.n_particles - (-0.5)) < 0.6);
+    lslam_pose_t mean;
+    assert_int_equal(lslam_estimate(f, &mean, NULL), LSLAM_OK); /* the filters' own positions moved too */
+    assert_true(mean.y_m >= lo[1] && mean.y_m <= hi[1] && fabs(mean.x_m - (-0.5)) < 0.6);
+    assert_int_equal(lslam_init(g, &p, &start, 5), LSLAM_OK);
+    assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
+    assert_memory_equal(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)); /* a seed: one spread */
+    assert_int_equal(lslam_init(g, &p, &start, 6), LSLAM_OK);
+    assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
+    assert_true(memcmp(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)) != 0);
+    /* localising on the ring's map from a spread of +-0.5 m about the truth and the heading circle
+     * (the start given to init 3.6 m off: the spread replaces it): the best particle ends near
+     * the truth */
+    const size_t len = ring_map(0xffffu, g_buf);
+    const float lo2[2] = {-0.5f, -0.5f}, hi2[2] = {0.5f, 0.5f};
+    const lslam_pose_t off = {3.0f, -2.0f, 1.0f};
+    assert_int_equal(lslam_init(f, &p, &off, 5), LSLAM_OK);
+    assert_int_equal(lslam_map_load(f, g_buf, len, NULL), LSLAM_OK);
+    assert_int_equal(lslam_spread(f, lo2, hi2), LSLAM_OK);
+    static float est[STEPS2][3];
+    planar_ring_drive(f, 0, STEPS2, est);
+    double t[3];
+    planar_ring_truth(STEPS2 - 2, t);
+    const double e = hypot(est[STEPS2 - 2][0] - t[0], est[STEPS2 - 2][1] - t[1]);
+    print_message("  a spread of +-0.5 m and the heading circle, %u particles: final error %.3f m\n",
+                  (unsigned)p.n_particles, e);
+    assert_true(e < 0.3);
+    /* refused */
+    const float bad_lo[2] = {1.0f, 0.0f}, nan_hi[2] = {NAN, 1.0f};
+    assert_int_equal(lslam_spread(f, lo, hi), LSLAM_ERR_STATE); /* after the scans */
+    assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+    assert_int_equal(lslam_spread(f, bad_lo, lo), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_spread(f, lo, nan_hi), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_spread(NULL, lo, hi), LSLAM_ERR_ARG);
+    free(f);
+    free(g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -482,6 +548,7 @@ int main(void)
         cmocka_unit_test(a_filter_starts_on_a_map),
         cmocka_unit_test(a_refused_map_leaves_the_filter_as_it_was),
         cmocka_unit_test(a_6dof_filter_starts_on_a_map),
+        cmocka_unit_test(a_global_start_spreads_the_particles),
     };
     return cmocka_run_group_tests_name("mapio", tests, NULL, NULL);
 }

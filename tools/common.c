@@ -433,6 +433,7 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
         json_num(fp, r->pos_err_raw_mean);
         json_field(fp, "max", r->pos_err_raw_max);
         json_field(fp, "final", r->pos_err_raw_final);
+        json_field(fp, "settled_after_s", r->pos_err_raw_settled_s);
         if (r->map_total) {
             fprintf(fp, "}, \"map_error_m\": {\"mean\": ");
             json_num(fp, r->map_err_mean);

@@ -14,15 +14,17 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
 {
     e->n = 0;
     e->left_out = 0;
-    e->raw_mean = e->raw_max = e->raw_final = NAN;
+    e->raw_mean = e->raw_max = e->raw_final = e->raw_settled_s = NAN;
     e->aligned_mean = e->aligned_max = e->aligned_final = NAN;
     e->aligned_std = e->aligned_median = e->aligned_p90 = NAN;
     if (n < 2) return -1;
     double *src = malloc((n_gps + 1) * 2 * sizeof(double));
     double *dst = malloc((n_gps + 1) * 2 * sizeof(double));
-    if (src == NULL || dst == NULL) {
+    int64_t *ft = malloc((n_gps + 1) * sizeof(int64_t)); /* the fixes' times */
+    if (src == NULL || dst == NULL || ft == NULL) {
         free(src);
         free(dst);
+        free(ft);
         return -1;
     }
     size_t m = 0;
@@ -41,13 +43,16 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
         src[2 * m + 1] = xy[k][1] + w * (xy[k + 1][1] - xy[k][1]);
         dst[2 * m] = g->x;
         dst[2 * m + 1] = g->y;
+        ft[m] = g->t_us;
         m++;
     }
     if (m < 3 || align_rigid_2d(src, dst, m, e->R, e->t) != 0) {
         free(src);
         free(dst);
+        free(ft);
         return -1;
     }
+    int64_t last_off = INT64_MIN; /* the last fix the raw error was EVAL_SETTLED_M or more at */
     double sr = 0, sa = 0;
     e->raw_max = e->aligned_max = 0;
     for (size_t i = 0; i < m; i++) {
@@ -63,7 +68,11 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
         e->aligned_max = da > e->aligned_max ? da : e->aligned_max;
         e->raw_final = dr;
         e->aligned_final = da;
+        if (!(dr < EVAL_SETTLED_M)) last_off = ft[i];
     }
+    /* settled: below EVAL_SETTLED_M from some fix to the end (NaN: not at the end) */
+    e->raw_settled_s = last_off == ft[m - 1] ? NAN : last_off == INT64_MIN ? 0.0 : (double)(last_off - t[0]) * 1e-6;
+    free(ft);
     e->n = m;
     e->raw_mean = sr / (double)m;
     e->aligned_mean = sa / (double)m;

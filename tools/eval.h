@@ -12,10 +12,15 @@
  * inside such a gap are left out and counted */
 #define EVAL_MAX_GAP_US ((int64_t)1000000)
 
+/* the raw error a path has settled below (a global start's convergence) */
+#define EVAL_SETTLED_M 1.0
+
 typedef struct {
     size_t n;               /* GPS fixes used (valid, inside the estimate's time span, not in a gap) */
     size_t left_out;        /* valid fixes inside the span that fell in a gap longer than max_gap_us */
     double raw_mean, raw_max, raw_final;             /* |estimate - GPS|, no alignment */
+    double raw_settled_s;   /* the time from the path's start after which the raw error stays below
+                               EVAL_SETTLED_M (0: from the start; NaN: not below it at the end) */
     double aligned_mean, aligned_max, aligned_final; /* after the rigid fit of the whole path */
     double aligned_std, aligned_median, aligned_p90;  /* over the fixes (sample std) */
     double R[4], t[2];      /* that fit: GPS ~ R estimate + t */

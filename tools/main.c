@@ -133,6 +133,7 @@ static const cli_opt_t k_run_opts[] = {
     {"save-map", 1, "write the best particle's map at the end as a map file (docs/maps.md; lslam map show F)"},
     {"map", 1, "start every particle on this map file (its landmarks, covariances and ids)"},
     {"localise", 0, "with --map: no new landmarks - localise on the map (the rest of the scan counted unmapped)"},
+    {"spread", 1, "a global start: the particles spread over the start +- S m and the heading circle"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
@@ -427,6 +428,12 @@ static int cmd_run(int argc, char **argv)
         }
         o.map_bytes = map_bytes;
         o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise");
+    }
+    const char *sp = cli_get(&v, k_run_opts, N, "spread");
+    if (sp != NULL && cli_f64("run", "spread", sp, 0.0, 1e5, &o.spread_m) != 0) {
+        free(map_bytes);
+        log_free(&g);
+        return 2;
     }
     const char *traj = cli_get(&v, k_run_opts, N, "trajectory");
     if (traj && (o.trajectory = fopen(traj, "w")) == NULL) {

@@ -215,6 +215,14 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             return -1;
         }
     }
+    if (o->spread_m > 0.0) {
+        const float lo[2] = {(float)(m->start_x - o->spread_m), (float)(m->start_y - o->spread_m)};
+        const float hi[2] = {(float)(m->start_x + o->spread_m), (float)(m->start_y + o->spread_m)};
+        if (lslam_spread(f, lo, hi) != LSLAM_OK) {
+            snprintf(r->err, sizeof(r->err), "the filter refused the spread start");
+            return -1;
+        }
+    }
     size_t n_scans = 0;
     for (size_t i = 0; i < g->n_ev; i++) {
         n_scans += g->ev[i].kind == 'O';
@@ -515,7 +523,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         if (eval_path_gps(g->gps, g->n_gps, r->t_us, (const double(*)[3])r->est, r->steps, EVAL_MAX_GAP_US, &ep) != 0) {
             r->pos_err_mean = r->pos_err_max = r->pos_err_final = NAN;
             r->pos_err_std = r->pos_err_median = r->pos_err_p90 = NAN;
-            r->pos_err_raw_mean = r->pos_err_raw_max = r->pos_err_raw_final = NAN;
+            r->pos_err_raw_mean = r->pos_err_raw_max = r->pos_err_raw_final = r->pos_err_raw_settled_s = NAN;
         } else {
             r->gps_used = ep.n;
             r->pos_err_mean = ep.aligned_mean;
@@ -527,6 +535,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             r->pos_err_raw_mean = ep.raw_mean;
             r->pos_err_raw_max = ep.raw_max;
             r->pos_err_raw_final = ep.raw_final;
+            r->pos_err_raw_settled_s = ep.raw_settled_s;
             memcpy(r->align_R, ep.R, sizeof(ep.R));
             memcpy(r->align_t, ep.t, sizeof(ep.t));
             if (g->n_lm > 0) {

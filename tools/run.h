@@ -18,6 +18,8 @@ typedef struct {
     double batch_sigma_range_m, batch_sigma_bearing_rad; /* batch observation noise (0: the filter's) */
     const uint8_t *map_bytes; /* a map to start every particle on (lslam_map_load), or NULL */
     size_t map_len;
+    double spread_m;          /* > 0: a global start - the particles spread over the start +- spread_m
+                                 and the heading circle (lslam_spread) */
 } run_opts_t;
 
 typedef struct {
@@ -61,6 +63,7 @@ typedef struct {
     int has_gps;
     size_t gps_used;
     double pos_err_raw_mean, pos_err_raw_max, pos_err_raw_final; /* against GPS, not aligned */
+    double pos_err_raw_settled_s; /* the raw error below EVAL_SETTLED_M from then on (NaN: never) */
     double pos_err_std, pos_err_median, pos_err_p90; /* aligned, over the GPS fixes */
     double align_R[4], align_t[2]; /* GPS ~ R estimate + t */
     double map_err_mean;           /* surveyed landmarks to the aligned best map (NaN: none) */
