@@ -159,6 +159,8 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("max_speed_mps", p->max_speed_mps, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("max_steer_rad", p->max_steer_rad, 0.0f, LSLAM_MAX_STEER_RAD, 1, 0);
     NEED("max_yaw_rate_rps", p->max_yaw_rate_rps, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("standstill_mps", p->standstill_mps, 0.0f, p->max_speed_mps, 0, 0);
+    NEED("standstill_rps", p->standstill_rps, 0.0f, p->max_yaw_rate_rps, 0, 0);
     NEED("max_obs_range_m", p->max_obs_range_m, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("min_obs_range_m", p->min_obs_range_m, 0.0f, p->max_obs_range_m, 0, 1);
     NEED("max_gap_ms", p->max_gap_ms, 1.0f, 3600000.0f, 0, 0);
@@ -303,7 +305,13 @@ static void advance(lslam_filter_t *f, int64_t t_us, const float *phi_given)
     if (!pre) {
         lslam_flush_motion(f);
     }
-    if (f->have_control != 0u && t_us > f->t_us) {
+    /* standing: the held control within the standstill bounds - nothing moves, no noise */
+    const int rate = f->prm.vehicle.motion == LSLAM_MOTION_RATE;
+    const int standing = f->prm.standstill_mps > 0.0f && fabsf(f->v_mps) <= f->prm.standstill_mps &&
+                         (!rate || fabsf(f->u1) <= f->prm.standstill_rps);
+    if (standing && f->have_control != 0u && t_us > f->t_us) {
+        f->cnt.standstill++;
+    } else if (f->have_control != 0u && t_us > f->t_us) {
         const float dt = lslam_interval_s(f->t_us, t_us, f->prm.max_gap_ms, &f->cnt.time_gaps);
         if (pre) {
             lslam_interval_add(&f->prm, &f->ival, dt, f->v_mps, f->u1);

@@ -284,6 +284,65 @@ static void the_step_report_says_what_went_wrong(void **state)
                      LSLAM_STEP_NUMERIC_FAULT | LSLAM_STEP_WEIGHT_RESET);
 }
 
+/* odometry as it comes: a vehicle standing (|speed| and, for a robot, |yaw rate| within the
+ * standstill bounds: a wheel encoder's or a gyro's bias) does not move or spread - every kind, the
+ * car and the rate model, each particle's pose and covariance to the bit over 10 s of biased
+ * standing; the intervals counted; just beyond the bounds (or with them off) the same odometry
+ * moves it */
+static void a_standing_vehicle_does_not_drift(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int rate = 0; rate <= 1; rate++) {
+        for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+            for (int on = 0; on <= 1; on++) {
+                lslam_params_t p;
+                bicycle_params(&p, (lslam_filter_kind_t)k, 4);
+                if (rate) p.vehicle = lslam_vehicle_rate(0.0f, 0.0f);
+                p.standstill_mps = on ? 0.02f : 0.0f;
+                p.standstill_rps = on ? 0.01f : 0.0f;
+                assert_int_equal(lslam_init(f, &p, &k_start, 3), LSLAM_OK);
+                const double pose[3] = {0, 0, 0};
+                const lslam_obs_t o = obs_of(pose, 8.0, 3.0, LSLAM_ID_UNKNOWN);
+                assert_int_equal(lslam_control(f, 0, 1.0f, 0.0f), LSLAM_OK);
+                assert_int_equal(lslam_observe(f, 500000, &o, 1, NULL), LSLAM_OK);
+                /* it stops: the first biased sample ends the last moving interval (a control holds
+                 * until the next) */
+                assert_int_equal(lslam_control(f, 600000, 0.015f, rate ? 0.008f : 0.004f), LSLAM_OK);
+                lslam_pose_t before[4], after[4];
+                float cb[4][3], ca[4][3];
+                for (uint16_t i = 0; i < 4; i++) {
+                    assert_int_equal(lslam_particle_pose(f, i, &before[i]), LSLAM_OK);
+                    assert_int_equal(lslam_particle_pos_cov(f, i, cb[i]), LSLAM_OK);
+                }
+                const uint32_t c0 = lslam_counters(f)->standstill;
+                /* 10 s standing: the odometry reports its bias alone */
+                for (int s = 2; s <= 101; s++) {
+                    assert_int_equal(lslam_control(f, 500000 + s * 100000, 0.015f, rate ? 0.008f : 0.004f), LSLAM_OK);
+                }
+                for (uint16_t i = 0; i < 4; i++) {
+                    assert_int_equal(lslam_particle_pose(f, i, &after[i]), LSLAM_OK);
+                    assert_int_equal(lslam_particle_pos_cov(f, i, ca[i]), LSLAM_OK);
+                }
+                const int same = memcmp(before, after, sizeof(before)) == 0 && memcmp(cb, ca, sizeof(cb)) == 0;
+                assert_int_equal(same, on); /* off: the bias and the noise move and spread it */
+                assert_int_equal(lslam_counters(f)->standstill - c0, on ? 100u : 0u);
+                if (on) {
+                    /* beyond the bounds: it moves (a speed just above; a robot turning on the spot) */
+                    assert_int_equal(lslam_control(f, 500000 + 102 * 100000, 0.03f, 0.0f), LSLAM_OK);
+                    assert_int_equal(lslam_control(f, 500000 + 103 * 100000, 0.0f, rate ? 0.5f : 0.0f), LSLAM_OK);
+                    assert_int_equal(lslam_control(f, 500000 + 104 * 100000, 0.0f, 0.0f), LSLAM_OK);
+                    lslam_pose_t moved;
+                    assert_int_equal(lslam_particle_pose(f, 0, &moved), LSLAM_OK);
+                    assert_true(memcmp(&moved, &after[0], sizeof(moved)) != 0);
+                    /* standing until the 0.03 m/s sample; then the car's (0, 0) stands again, the
+                     * robot's turn on the spot does not */
+                    assert_int_equal(lslam_counters(f)->standstill - c0, rate ? 101u : 102u);
+                }
+            }
+        }
+    }
+}
+
 /* FastSLAM 1.0 draws each particle's steering: driving straight (measured steering 0), the
  * particles' headings spread with the variance steps (dt v / L)^2 sigma_steer^2 (the car's
  * heading rate v tan(s) / L to first order) - within the sampling bounds of 100 particles */
@@ -709,6 +768,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(uninitialised_filter_is_refused, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(bad_inputs_change_nothing, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(the_step_report_says_what_went_wrong, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(a_standing_vehicle_does_not_drift, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(fastslam1_headings_spread_with_the_steering_noise, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(time_going_backwards_is_refused, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(a_time_jump_is_a_gap_not_a_flight, filter_setup, filter_teardown),

@@ -75,6 +75,8 @@ static const tune_opt_t k_tune[] = {
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
+    {"standstill", T_F32, offsetof(lslam_params_t, standstill_mps), 0.0, 10.0},
+    {"standstill-rate", T_F32, offsetof(lslam_params_t, standstill_rps), 0.0, 10.0},
 };
 
 /* the ones the 6-DoF filter takes too, on its own parameters */

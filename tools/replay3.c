@@ -64,7 +64,7 @@ int drive3_check_options(const char *cmd, const char *what, const cli_vals_t *v,
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
                                               "noise-range", "noise-bearing-deg", "config", "start", "can",
                                               "lidar-channel", "features-channel", "realtime", "map",
-                                              "localise", "save-map", "spread"};
+                                              "localise", "save-map", "spread", "standstill", "standstill-rate"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, n, planar_only[i]) || cli_get(v, spec, n, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam %s: --%s does not apply to %s (the planar filters' option)\n", cmd, planar_only[i],

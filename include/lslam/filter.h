@@ -119,6 +119,12 @@ typedef struct {
     float max_speed_mps;   /**< |wheel speed| (default 50) */
     float max_steer_rad;   /**< car: |steering| (default LSLAM_MAX_STEER_RAD, at most that) */
     float max_yaw_rate_rps; /**< rate model: |yaw rate| (default 10 rad/s) */
+    float standstill_mps;   /**< odometry as it comes: a held control with |speed| at most this
+                                 (and, in the rate model, |yaw rate| at most standstill_rps) is the
+                                 vehicle standing - no motion, no process noise over its interval
+                                 (counted in standstill); 0 (default): off */
+    float standstill_rps;   /**< rate model: the yaw rate below which a standing robot's gyro or
+                                 wheel-difference bias is taken for none */
     float max_obs_range_m; /**< an observation farther is impossible for the sensor (default 1000;
                                 max_range_m only ignores detections beyond it) */
     float min_obs_range_m; /**< an observation closer is impossible too (default 0.01) */
@@ -220,6 +226,7 @@ typedef struct {
     uint32_t eta_first;       /**< particle scans whose heading deviation was drawn before the
                                    dense update (the cheaper order there, docs/algorithm.md 3d) */
     uint32_t unmapped;        /**< observations no landmark explained, not started (localise) */
+    uint32_t standstill;      /**< intervals the vehicle stood (standstill_mps): no motion integrated */
 } lslam_counters_t;
 
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */
