@@ -16,13 +16,15 @@ static const uint8_t k_magic[4] = {'L', 'S', 'C', 'K'};
  * where the function pointer lies (zeroed in the payload) */
 typedef struct {
     uint8_t dim;
-    size_t state, head, particle, variant_at;
+    size_t state, head, particle, variant_at, variant_bytes;
 } layout_t;
 
 static const layout_t k_planar = {2u, sizeof(lslam_filter_t), offsetof(lslam_filter_t, particle),
-                                  sizeof(lslam_particle_t), offsetof(lslam_filter_t, variant)};
+                                  sizeof(lslam_particle_t), offsetof(lslam_filter_t, variant),
+                                  sizeof(const lslam_variant_t *)};
 static const layout_t k_6dof = {3u, sizeof(lslam3_filter_t), offsetof(lslam3_filter_t, particle),
-                                sizeof(lslam3_particle_t), offsetof(lslam3_filter_t, variant)};
+                                sizeof(lslam3_particle_t), offsetof(lslam3_filter_t, variant),
+                                sizeof(const lslam3_variant_t *)};
 
 static size_t payload_bytes(const layout_t *L, uint16_t n)
 {
@@ -53,7 +55,7 @@ static lslam_status_t write_ckpt(const layout_t *L, const void *state, uint16_t 
     put_u16(h + 24, n);
     uint8_t *p = buf + LSLAM_CKPT_HEADER_BYTES;
     memcpy(p, state, payload_bytes(L, n)); /* the head and the particles in use are contiguous */
-    memset(p + L->variant_at, 0, sizeof(void *));
+    memset(p + L->variant_at, 0, L->variant_bytes);
     const uint32_t crc = lslam_crc_update(0xFFFFFFFFu, buf, need) ^ 0xFFFFFFFFu;
     put_u32(h + 28, crc);
     if (len != NULL) {
