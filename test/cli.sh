@@ -248,3 +248,19 @@ expect 1 "the filter cannot start on the map: lslam-paper keeps no map to start 
 printf '1 2\n3 4 5\n' >"$T/bad.txt"
 expect 1 "bad.txt:2: expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/bad.txt" "$T/bad.map"
 expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --map "$T/ok.map"
+# a run stopped and resumed: the checkpoint after every 100th scan, the run resumed from the last
+# one gives the uninterrupted run's trajectory from there to the bit; a file that is no run's
+# checkpoint, another filter, half an option refused
+expect 0 "landmarks in the best map" "$BIN" run --trajectory "$T/full.tum" --checkpoint-every 100 --checkpoint "$T/run.ck" "$T/ok"
+expect 0 "landmarks in the best map" "$BIN" run --resume "$T/run.ck" --trajectory "$T/tail.tum" "$T/ok"
+n=$((n + 1))
+L=$(wc -l <"$T/tail.tum")
+if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/full.tum")" ] && tail -n "$L" "$T/full.tum" | cmp -s - "$T/tail.tum"; then
+    echo "ok $n - a run resumed from its checkpoint: the last $L scans of the uninterrupted run, bit for bit"
+else
+    echo "not ok $n - the resumed run's $L scans differ from the uninterrupted run's"
+fi
+expect 1 "--resume: $T/ok.map: not a run's checkpoint" "$BIN" run --resume "$T/ok.map" "$T/ok"
+expect 1 "the checkpoint is of lslam with 20 particles, not the run asked for" "$BIN" run --resume "$T/run.ck" --filter fastslam2 "$T/ok"
+expect 2 "--checkpoint-every N and --checkpoint F go together" "$BIN" run --checkpoint-every 10 "$T/ok"
+expect 2 "--resume takes the filter as it was" "$BIN" run --resume "$T/run.ck" --map "$T/ok.map" "$T/ok"

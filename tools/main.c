@@ -134,6 +134,9 @@ static const cli_opt_t k_run_opts[] = {
     {"map", 1, "start every particle on this map file (its landmarks, covariances and ids)"},
     {"localise", 0, "with --map: no new landmarks - localise on the map (the rest of the scan counted unmapped)"},
     {"spread", 1, "a global start: the particles spread over the start +- S m and the heading circle"},
+    {"checkpoint-every", 1, "write the run's checkpoint (the filter and its place in the log) after every N-th scan"},
+    {"checkpoint", 1, "the run's checkpoint file (with --checkpoint-every; docs/maps.md)"},
+    {"resume", 1, "go on from a run's checkpoint: the filter as it was and the log after that scan"},
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
@@ -429,6 +432,48 @@ static int cmd_run(int argc, char **argv)
         o.map_bytes = map_bytes;
         o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise");
     }
+    const char *ce = cli_get(&v, k_run_opts, N, "checkpoint-every");
+    o.checkpoint = cli_get(&v, k_run_opts, N, "checkpoint");
+    uint64_t every = 0;
+    if (ce != NULL && cli_u64("run", "checkpoint-every", ce, 1, 1000000000, &every) != 0) {
+        free(map_bytes);
+        log_free(&g);
+        return 2;
+    }
+    o.checkpoint_every = (unsigned)every;
+    if ((every != 0) != (o.checkpoint != NULL)) {
+        fprintf(stderr, "lslam run: --checkpoint-every N and --checkpoint F go together\n");
+        free(map_bytes);
+        log_free(&g);
+        return 2;
+    }
+    const char *rs = cli_get(&v, k_run_opts, N, "resume");
+    uint8_t *resume_bytes = NULL;
+    if (rs != NULL) {
+        if (map_in != NULL || cli_get(&v, k_run_opts, N, "spread") != NULL || so.smooth ||
+            cli_get(&v, k_run_opts, N, "smoothed-trajectory") != NULL ||
+            cli_get(&v, k_run_opts, N, "batch-trajectory") != NULL) {
+            fprintf(stderr, "lslam run: --resume takes the filter as it was: no --map, --spread or smoothing\n");
+            free(map_bytes);
+            log_free(&g);
+            return 2;
+        }
+        char rerr[800];
+        if (file_read_all(rs, &resume_bytes, &o.resume_len, rerr, sizeof(rerr)) != 0) {
+            fprintf(stderr, "lslam run: --resume: %s\n", rerr);
+            log_free(&g);
+            return 1;
+        }
+        uint64_t next_ev = 0;
+        if (run_checkpoint_check(resume_bytes, o.resume_len, &next_ev, rerr, sizeof(rerr)) != 0) {
+            fprintf(stderr, "lslam run: --resume: %s: %s\n", rs, rerr);
+            free(resume_bytes);
+            free(map_bytes);
+            log_free(&g);
+            return 1;
+        }
+        o.resume = resume_bytes;
+    }
     const char *sp = cli_get(&v, k_run_opts, N, "spread");
     if (sp != NULL && cli_f64("run", "spread", sp, 0.0, 1e5, &o.spread_m) != 0) {
         free(map_bytes);
@@ -526,6 +571,7 @@ static int cmd_run(int argc, char **argv)
     if (o.batch_trajectory) fclose(o.batch_trajectory);
     free(f);
     free(map_bytes);
+    free(resume_bytes);
     log_free(&g);
     return ret;
 }

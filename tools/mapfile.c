@@ -10,7 +10,7 @@
 #include "cli.h"
 #include "lslam/mapio.h"
 
-int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen)
+int file_read_all(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen)
 {
     *buf = NULL;
     *len = 0;
@@ -24,7 +24,7 @@ int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_
     while (b != NULL) {
         n += fread(b + n, 1, cap - n, fp);
         if (n < cap) break;
-        uint8_t *nb = cap < ((size_t)1 << 28) ? realloc(b, 2 * cap) : NULL;
+        uint8_t *nb = cap < ((size_t)1 << 30) ? realloc(b, 2 * cap) : NULL;
         if (nb == NULL) {
             free(b);
             b = NULL;
@@ -40,6 +40,16 @@ int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_
         snprintf(err, errlen, "cannot read %s: %s", path, b == NULL ? "too large or out of memory" : "read error");
         return -1;
     }
+    *buf = b;
+    *len = n;
+    return 0;
+}
+
+int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen)
+{
+    uint8_t *b = NULL;
+    size_t n = 0;
+    if (file_read_all(path, &b, &n, err, errlen) != 0) return -1;
     lslam_map_error_t why = LSLAM_MAP_OK;
     if (lslam_map_check(b, n, NULL, &why) != LSLAM_OK) {
         snprintf(err, errlen, "%s: not a map this build reads: %s", path, lslam_map_error_str(why));

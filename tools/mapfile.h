@@ -10,6 +10,9 @@
 #include "lslam/filter.h"
 #include "lslam/filter3.h"
 
+/* the whole file at path into *buf (malloc'd, *len bytes): 0, or -1 with err */
+int file_read_all(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen);
+
 /* the whole file at path into *buf (malloc'd, *len bytes), checked as a map: 0, or -1 with err
  * naming the file and the cause (unreadable, or the map's refusal) */
 int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen);
