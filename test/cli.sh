@@ -240,7 +240,7 @@ expect 0 "wrote $T/again.map: [0-9]* planar landmarks" "$BIN" map import "$T/ok.
 same "$T/ok.map" "$T/again.map"
 expect 0 '"dimension": 2, "landmarks": [0-9]*, "tentative": 0' "$BIN" map show --json "$T/ok.map"
 expect 0 "counters: matched [0-9]*, new 0," "$BIN" run --map "$T/ok.map" --localise "$T/ok"
-expect 2 "--localise needs --map F" "$BIN" run --localise "$T/ok"
+expect 2 "--localise needs --map F or --resume F" "$BIN" run --localise "$T/ok"
 head -c 100 "$T/ok.map" >"$T/cut.map"
 expect 1 "cut.map: not a map this build reads: " "$BIN" run --map "$T/cut.map" "$T/ok"
 expect 1 "cut.map: not a map this build reads: " "$BIN" map show "$T/cut.map"

@@ -417,8 +417,8 @@ static int cmd_run(int argc, char **argv)
     o.heading_oracle = cli_has(&v, k_run_opts, N, "heading-oracle");
     const char *map_in = cli_get(&v, k_run_opts, N, "map");
     uint8_t *map_bytes = NULL;
-    if (cli_has(&v, k_run_opts, N, "localise") && map_in == NULL) {
-        fprintf(stderr, "lslam run: --localise needs --map F (the map to localise on)\n");
+    if (cli_has(&v, k_run_opts, N, "localise") && map_in == NULL && cli_get(&v, k_run_opts, N, "resume") == NULL) {
+        fprintf(stderr, "lslam run: --localise needs --map F or --resume F (the map to localise on)\n");
         log_free(&g);
         return 2;
     }
@@ -473,6 +473,7 @@ static int cmd_run(int argc, char **argv)
             return 1;
         }
         o.resume = resume_bytes;
+        o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise"); /* on the map the particles have */
     }
     const char *sp = cli_get(&v, k_run_opts, N, "spread");
     if (sp != NULL && cli_f64("run", "spread", sp, 0.0, 1e5, &o.spread_m) != 0) {

@@ -288,6 +288,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             return -1;
         }
         first_event = (size_t)next;
+        f->prm.localise = o->prm.localise; /* --localise: on from here without new landmarks */
     }
     size_t n_scans = 0;
     for (size_t i = 0; i < g->n_ev; i++) {
