@@ -139,60 +139,69 @@ lslam_status_t lslam3_checkpoint_write(const lslam3_filter_t *f, uint8_t *buf, s
     return write_ckpt(&k_6dof, f, f->prm.n_particles, buf, cap, len);
 }
 
-lslam_status_t lslam_checkpoint_restore(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_ckpt_error_t *why)
+/* a dimension's parameters in the payload: 1 when the filter can run them with n particles */
+typedef int (*params_ok_fn)(const uint8_t *payload, uint16_t n);
+
+static int planar_ok(const uint8_t *p, uint16_t n)
+{
+    lslam_params_t prm;
+    memcpy(&prm, p + offsetof(lslam_filter_t, prm), sizeof(prm));
+    return prm.n_particles == n && lslam_params_check(&prm, NULL) == LSLAM_OK;
+}
+
+static int sixdof_ok(const uint8_t *p, uint16_t n)
+{
+    lslam3_params_t prm;
+    memcpy(&prm, p + offsetof(lslam3_filter_t, prm), sizeof(prm));
+    return prm.n_particles == n && lslam3_params_check(&prm, NULL) == LSLAM_OK;
+}
+
+/* the header, the CRC and the state's parameters checked, then the state copied into f (nothing
+ * written before); the kind's function table is set by the caller */
+static lslam_status_t restore(const layout_t *L, size_t init_at, size_t pf_at, params_ok_fn ok, void *f,
+                              const uint8_t *buf, size_t len, lslam_ckpt_error_t *why)
 {
     if (f == NULL || buf == NULL) {
         return LSLAM_ERR_ARG;
     }
     uint16_t n = 0;
-    const lslam_status_t st = check_ckpt(&k_planar, buf, len, &n, why);
+    const lslam_status_t st = check_ckpt(L, buf, len, &n, why);
     if (st != LSLAM_OK) {
         return st;
     }
     const uint8_t *p = buf + LSLAM_CKPT_HEADER_BYTES;
-    lslam_params_t prm;
-    memcpy(&prm, p + offsetof(lslam_filter_t, prm), sizeof(prm));
     uint8_t init;
-    memcpy(&init, p + offsetof(lslam_filter_t, initialised), sizeof(init));
+    memcpy(&init, p + init_at, sizeof(init));
     uint16_t pf_n;
-    memcpy(&pf_n, p + offsetof(lslam_filter_t, pf) + offsetof(lslam_pf_t, n), sizeof(pf_n));
-    if (init != 1u || prm.n_particles != n || pf_n != n || lslam_params_check(&prm, NULL) != LSLAM_OK) {
+    memcpy(&pf_n, p + pf_at + offsetof(lslam_pf_t, n), sizeof(pf_n));
+    if (init != 1u || pf_n != n || !ok(p, n)) {
         return refuse(why, LSLAM_CKPT_STATE);
     }
-    memcpy(f, p, payload_bytes(&k_planar, n));
-    f->variant = lslam_variant_of(prm.kind);
+    memcpy(f, p, payload_bytes(L, n));
     if (why != NULL) {
         *why = LSLAM_CKPT_OK;
     }
     return LSLAM_OK;
 }
 
+lslam_status_t lslam_checkpoint_restore(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_ckpt_error_t *why)
+{
+    const lslam_status_t st = restore(&k_planar, offsetof(lslam_filter_t, initialised), offsetof(lslam_filter_t, pf),
+                                      planar_ok, f, buf, len, why);
+    if (st == LSLAM_OK) {
+        f->variant = lslam_variant_of(f->prm.kind);
+    }
+    return st;
+}
+
 lslam_status_t lslam3_checkpoint_restore(lslam3_filter_t *f, const uint8_t *buf, size_t len, lslam_ckpt_error_t *why)
 {
-    if (f == NULL || buf == NULL) {
-        return LSLAM_ERR_ARG;
+    const lslam_status_t st = restore(&k_6dof, offsetof(lslam3_filter_t, initialised), offsetof(lslam3_filter_t, pf),
+                                      sixdof_ok, f, buf, len, why);
+    if (st == LSLAM_OK) {
+        f->variant = lslam3_variant_of(f->prm.kind);
     }
-    uint16_t n = 0;
-    const lslam_status_t st = check_ckpt(&k_6dof, buf, len, &n, why);
-    if (st != LSLAM_OK) {
-        return st;
-    }
-    const uint8_t *p = buf + LSLAM_CKPT_HEADER_BYTES;
-    lslam3_params_t prm;
-    memcpy(&prm, p + offsetof(lslam3_filter_t, prm), sizeof(prm));
-    uint8_t init;
-    memcpy(&init, p + offsetof(lslam3_filter_t, initialised), sizeof(init));
-    uint16_t pf_n;
-    memcpy(&pf_n, p + offsetof(lslam3_filter_t, pf) + offsetof(lslam_pf_t, n), sizeof(pf_n));
-    if (init != 1u || prm.n_particles != n || pf_n != n || lslam3_params_check(&prm, NULL) != LSLAM_OK) {
-        return refuse(why, LSLAM_CKPT_STATE);
-    }
-    memcpy(f, p, payload_bytes(&k_6dof, n));
-    f->variant = lslam3_variant_of(prm.kind);
-    if (why != NULL) {
-        *why = LSLAM_CKPT_OK;
-    }
-    return LSLAM_OK;
+    return st;
 }
 
 const char *lslam_ckpt_error_str(lslam_ckpt_error_t e)

@@ -77,12 +77,25 @@ static int write_atomic(const char *path, const uint8_t *b, size_t len, char *er
     return 0;
 }
 
-int map_file_write(const lslam_filter_t *f, uint16_t particle, const char *path, char *err, size_t errlen)
+/* a particle's map encoded by the dimension's writer into a buffer of its capacity, then to path */
+typedef lslam_status_t (*map_writer_fn)(const void *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len);
+
+static lslam_status_t write2(const void *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
 {
-    const size_t cap = lslam_map_bytes(2, LSLAM_MAX_LANDMARKS);
+    return lslam_map_write((const lslam_filter_t *)f, particle, buf, cap, len);
+}
+
+static lslam_status_t write3(const void *f, uint16_t particle, uint8_t *buf, size_t cap, size_t *len)
+{
+    return lslam3_map_write((const lslam3_filter_t *)f, particle, buf, cap, len);
+}
+
+static int write_map_file(const void *f, map_writer_fn w, size_t cap, uint16_t particle, const char *path, char *err,
+                          size_t errlen)
+{
     uint8_t *b = malloc(cap);
     size_t len = 0;
-    if (b == NULL || lslam_map_write(f, particle, b, cap, &len) != LSLAM_OK) {
+    if (b == NULL || w(f, particle, b, cap, &len) != LSLAM_OK) {
         free(b);
         snprintf(err, errlen, "cannot encode the map of particle %u", (unsigned)particle);
         return -1;
@@ -92,19 +105,14 @@ int map_file_write(const lslam_filter_t *f, uint16_t particle, const char *path,
     return rc;
 }
 
+int map_file_write(const lslam_filter_t *f, uint16_t particle, const char *path, char *err, size_t errlen)
+{
+    return write_map_file(f, write2, lslam_map_bytes(2, LSLAM_MAX_LANDMARKS), particle, path, err, errlen);
+}
+
 int map_file_write3(const lslam3_filter_t *f, uint16_t particle, const char *path, char *err, size_t errlen)
 {
-    const size_t cap = lslam_map_bytes(3, LSLAM3_MAX_LANDMARKS);
-    uint8_t *b = malloc(cap);
-    size_t len = 0;
-    if (b == NULL || lslam3_map_write(f, particle, b, cap, &len) != LSLAM_OK) {
-        free(b);
-        snprintf(err, errlen, "cannot encode the map of particle %u", (unsigned)particle);
-        return -1;
-    }
-    const int rc = write_atomic(path, b, len, err, errlen);
-    free(b);
-    return rc;
+    return write_map_file(f, write3, lslam_map_bytes(3, LSLAM3_MAX_LANDMARKS), particle, path, err, errlen);
 }
 
 static const cli_opt_t k_map_opts[] = {
