@@ -264,3 +264,9 @@ expect 1 "--resume: $T/ok.map: not a run's checkpoint" "$BIN" run --resume "$T/o
 expect 1 "the checkpoint is of lslam with 20 particles, not the run asked for" "$BIN" run --resume "$T/run.ck" --filter fastslam2 "$T/ok"
 expect 2 "--checkpoint-every N and --checkpoint F go together" "$BIN" run --checkpoint-every 10 "$T/ok"
 expect 2 "--resume takes the filter as it was" "$BIN" run --resume "$T/run.ck" --map "$T/ok.map" "$T/ok"
+# a cut checkpoint, an empty or binary text to import: refused, exit 1
+head -c 5000 "$T/run.ck" >"$T/cut.ck"
+expect 1 "the checkpoint cannot go on here: cut short" "$BIN" run --resume "$T/cut.ck" "$T/ok"
+: >"$T/empty.txt"
+expect 1 "empty.txt: no landmark in it" "$BIN" map import "$T/empty.txt" "$T/e.map"
+expect 1 "expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/ok.map" "$T/e.map"

@@ -172,6 +172,10 @@ static int map_import(const char *txt, const char *out, double sigma)
     }
     fclose(fp);
     if (rc != 0) return rc;
+    if (n == 0u) {
+        fprintf(stderr, "lslam map: %s: no landmark in it\n", txt);
+        return 1;
+    }
     static uint8_t b[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD2_BYTES * LSLAM_MAX_LANDMARKS];
     size_t len = 0;
     lslam_map_error_t why = LSLAM_MAP_OK;
