@@ -270,3 +270,10 @@ expect 1 "the checkpoint cannot go on here: cut short" "$BIN" run --resume "$T/c
 : >"$T/empty.txt"
 expect 1 "empty.txt: no landmark in it" "$BIN" map import "$T/empty.txt" "$T/e.map"
 expect 1 "expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/ok.map" "$T/e.map"
+# a drive replayed on a map: the run's trajectory on it to the bit; localising without the map
+# refused
+"$BIN" convert --log "$T/ok" --can "$T/okm.log" --lcm "$T/okm.lcmlog" >/dev/null 2>&1
+"$BIN" run --map "$T/ok.map" --localise --trajectory "$T/runm.tum" "$T/ok" >/dev/null 2>&1
+expect 0 "config: the log's own" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --map "$T/ok.map" --localise --trajectory "$T/repm.tum"
+same "$T/runm.tum" "$T/repm.tum"
+expect 2 "the drive localises on a map: give it with --map F" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --localise

@@ -639,6 +639,9 @@ int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, c
     put_num(fp, "new_chi2", (double)prm->new_chi2);
     fprintf(fp, "promote_hits = %u\n", (unsigned)prm->promote_hits);
     fprintf(fp, "delete_misses = %u\n", (unsigned)prm->delete_misses);
+    if (prm->localise != 0u) {
+        fprintf(fp, "localise = 1\n"); /* on a map: a replay needs it (--map) */
+    }
     put_num(fp, "start_x_m", start[0]);
     put_num(fp, "start_y_m", start[1]);
     put_num(fp, "start_heading_deg", start[2] * 180.0 / M_PI);

@@ -14,6 +14,9 @@
 #include "common.h"
 #include "conf.h"
 #include "replay.h"
+
+#include "lslam/mapio.h"
+#include "mapfile.h"
 #include "replay3.h"
 #include "log3.h"
 #include "starry.h"
@@ -366,6 +369,8 @@ static const cli_opt_t k_replay_opts[] = {
     {"realtime", 0, "feed the logs at their recorded pace (default: as fast as possible)"},
     {"trajectory", 1, "write the estimate after every scan (TUM)"},
     {"json", 1, "write the run's JSON (the schema of lslam run --json; errors null: no truth here)"},
+    {"map", 1, "start every particle on this map file (a drive live ran on a map needs it)"},
+    {"localise", 0, "with --map: no new landmarks (a drive live ran localising says so itself)"},
     FILTER_TUNING_OPTS,
 };
 
@@ -475,6 +480,15 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         describe_params_error(why, sizeof(why), &o->prm, st);
         snprintf(err, errlen, "the filter refused its set-up: %s", why);
         return -1;
+    }
+    if (o->map_bytes != NULL) {
+        lslam_map_error_t why = LSLAM_MAP_OK;
+        st = lslam_map_load(f, o->map_bytes, o->map_len, &why);
+        if (st != LSLAM_OK) {
+            snprintf(err, errlen, "the filter cannot start on the map: %s",
+                     st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
+            return -1;
+        }
     }
     FILE *can = fopen(o->can_path, "r");
     if (can == NULL) {
@@ -738,15 +752,33 @@ int cmd_replay(int argc, char **argv)
            o.detector == LSLAM_DETECTOR_REFLECTORS ? "reflectors" : "trees", lslam_filter_name(kind), (unsigned)u, o.seed,
            o.start[0], o.start[1], o.start[2], (unsigned)wms, (unsigned)o.prm.max_updates, o.lidar_channel,
            o.features_channel);
+    o.prm.localise = (uint8_t)(lc.localise || cli_has(&v, k_replay_opts, N, "localise"));
+    const char *mp = cli_get(&v, k_replay_opts, N, "map");
+    uint8_t *map_bytes = NULL;
+    if (o.prm.localise && mp == NULL) {
+        fprintf(stderr, "lslam replay: %s: the drive localises on a map: give it with --map F\n",
+                lc.localise ? "its settings say localise = 1" : "--localise");
+        return 2;
+    }
+    if (mp != NULL) {
+        char merr[800];
+        if (map_file_read(mp, &map_bytes, &o.map_len, merr, sizeof(merr)) != 0) {
+            fprintf(stderr, "lslam replay: --map: %s\n", merr);
+            return 1;
+        }
+        o.map_bytes = map_bytes;
+    }
     const char *tp = cli_get(&v, k_replay_opts, N, "trajectory");
     const char *jp = cli_get(&v, k_replay_opts, N, "json");
     if (tp != NULL && (o.trajectory = fopen(tp, "w")) == NULL) {
         fprintf(stderr, "lslam replay: cannot write %s: %s\n", tp, strerror(errno));
+        free(map_bytes);
         return 1;
     }
     lslam_filter_t *f = filter_alloc();
     if (f == NULL) {
         if (o.trajectory) fclose(o.trajectory);
+        free(map_bytes);
         return 1;
     }
     run_result_t r;
@@ -756,12 +788,14 @@ int cmd_replay(int argc, char **argv)
         fprintf(stderr, "lslam replay: cannot write %s\n", tp);
         run_result_free(&r);
         free(f);
+        free(map_bytes);
         return 1;
     }
     if (rr != 0) {
         fprintf(stderr, "lslam replay: %s\n", err);
         run_result_free(&r);
         free(f);
+        free(map_bytes);
         return 1;
     }
     print_run_summary(stdout, lslam_filter_name(kind), (unsigned)u, &r, NAN);
@@ -804,5 +838,6 @@ int cmd_replay(int argc, char **argv)
     }
     run_result_free(&r);
     free(f);
+    free(map_bytes);
     return ret;
 }

@@ -54,6 +54,8 @@ typedef struct {
     const char *drive_channel; /* the drive's settings (drive_t; counted, not fed), or NULL */
     int realtime;
     FILE *trajectory; /* TUM after every scan (optional) */
+    const uint8_t *map_bytes; /* a map to start every particle on (lslam_map_load), or NULL */
+    size_t map_len;
 } replay_opts_t;
 
 typedef struct {
