@@ -240,7 +240,7 @@ $(BUILD)/fuzz/obj/%.o: %.c | $(LCMGEN_STAMP)
 $(BUILD)/fuzz/obj/lcmgen/%.o: $(LCMGEN_DIR)/%.c $(LCMGEN_STAMP)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(LCM_CFLAGS) -c $< -o $@
-FUZZ_LCMGEN := $(patsubst %,$(BUILD)/fuzz/obj/lcmgen/lslam_msg_%.o,planar_lidar_t features_t controls3_t features3d_t points3d_t)
+FUZZ_LCMGEN := $(patsubst %,$(BUILD)/fuzz/obj/lcmgen/lslam_msg_%.o,planar_lidar_t features_t controls3_t features3d_t points3d_t map_t)
 .SECONDARY: $(call FUZZ_OBJ,$(FUZZ_CORE) $(FUZZ_TEXT)) $(FUZZ_LCMGEN)
 $(BUILD)/fuzz/fuzz_text: test/fuzz/fuzz_text.c $(call FUZZ_OBJ,$(FUZZ_TEXT) $(CORE_SRC))
 	@mkdir -p $(@D)

@@ -7,6 +7,7 @@
 #include "clock.h"
 #include "densekf.h"
 #include "internal.h"
+#include "spread.h"
 
 /* index widths against the capacities (config.h range-checks each capacity alone) */
 _Static_assert(LSLAM_MAX_LANDMARKS < LSLAM_NONE, "landmark indices are uint16_t with LSLAM_NONE as the sentinel");
@@ -238,7 +239,7 @@ lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_params_t *prm, co
     return LSLAM_OK;
 }
 
-lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[2], const float hi[2])
+lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[3], const float hi[3])
 {
     if (f == NULL || lo == NULL || hi == NULL) {
         return LSLAM_ERR_ARG;
@@ -246,16 +247,15 @@ lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[2], const float hi
     if (f->initialised == 0u || f->scan != 0u) {
         return LSLAM_ERR_STATE;
     }
-    if (!(isfinite(lo[0]) && isfinite(lo[1]) && isfinite(hi[0]) && isfinite(hi[1]) && lo[0] <= hi[0] &&
-          lo[1] <= hi[1])) {
+    if (!lslam_spread_bounds_ok(lo, hi, 3)) {
         return LSLAM_ERR_NUMERIC;
     }
     lslam_flush_motion(f);
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
         lslam_particle_t *pt = &f->particle[i];
-        const float x = lo[0] + (hi[0] - lo[0]) * lslam_rng_uniform(&f->rng);
-        const float y = lo[1] + (hi[1] - lo[1]) * lslam_rng_uniform(&f->rng);
-        const float phi = wrap_pi(LSLAM_PI * (2.0f * lslam_rng_uniform(&f->rng) - 1.0f));
+        const float x = lslam_spread_draw(&f->rng, lo[0], hi[0]);
+        const float y = lslam_spread_draw(&f->rng, lo[1], hi[1]);
+        const float phi = wrap_pi(pt->pose[2] + lslam_spread_turn(&f->rng, lo[2], hi[2]));
         pt->pose[0] = pt->x[0] = x;
         pt->pose[1] = pt->x[1] = y;
         pt->pose[2] = phi;

@@ -10,6 +10,7 @@
 #include "check.h"
 #include "clock.h"
 #include "internal3.h"
+#include "spread.h"
 #include "lslam/model3.h"
 
 /* the table, by lslam_filter_kind_t (lslam-paper is planar only) */
@@ -166,6 +167,34 @@ lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm,
     }
     lslam_pf_reset(&f->pf, prm->n_particles);
     f->initialised = 1u;
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam3_spread(lslam3_filter_t *f, const float lo[4], const float hi[4])
+{
+    if (f == NULL || lo == NULL || hi == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u || f->scan != 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    if (!lslam_spread_bounds_ok(lo, hi, 4)) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        lslam3_particle_t *pt = &f->particle[i];
+        for (int c = 0; c < 3; c++) {
+            pt->x[c] = lslam_spread_draw(&f->rng, lo[c], hi[c]);
+        }
+        /* the start's rotation turned about the world's vertical: its pitch and roll kept */
+        const float a = lslam_spread_turn(&f->rng, lo[3], hi[3]);
+        const float c = cosf(a), s = sinf(a);
+        const float Rz[9] = {c, -s, 0.0f, s, c, 0.0f, 0.0f, 0.0f, 1.0f};
+        float R[9];
+        mat3_mul(Rz, pt->R, R);
+        lslam_r3_orthonormalise(R);
+        memcpy(pt->R, R, sizeof(R));
+    }
     return LSLAM_OK;
 }
 

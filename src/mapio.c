@@ -365,7 +365,7 @@ const char *lslam_map_error_str(lslam_map_error_t e)
     case LSLAM_MAP_TRUNCATED: return "cut short: fewer bytes than its header says";
     case LSLAM_MAP_MAGIC: return "not an lslam map (no LSMP)";
     case LSLAM_MAP_VERSION: return "another format version";
-    case LSLAM_MAP_KIND: return "a dimension neither 2 (planar) nor 3 (6-DoF)";
+    case LSLAM_MAP_KIND: return "another dimension than the filter's (2: planar, 3: 6-DoF)";
     case LSLAM_MAP_CAPACITY: return "more landmarks than this build holds";
     case LSLAM_MAP_SIZE: return "its size is not its header's";
     case LSLAM_MAP_CRC: return "the CRC does not match: the bytes were changed";

@@ -247,7 +247,7 @@ expect 1 "cut.map: not a map this build reads: " "$BIN" map show "$T/cut.map"
 expect 1 "the filter cannot start on the map: lslam-paper keeps no map to start from" "$BIN" run --filter lslam-paper --map "$T/ok.map" "$T/ok"
 printf '1 2\n3 4 5\n' >"$T/bad.txt"
 expect 1 "bad.txt:2: expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/bad.txt" "$T/bad.map"
-expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --map "$T/ok.map"
+expect 1 "the filter cannot start on the map: .*dimension" "$BIN" run --scenario 3d-noloop --particles 2 --map "$T/ok.map"
 # a run stopped and resumed: the checkpoint after every 100th scan, the run resumed from the last
 # one gives the uninterrupted run's trajectory from there to the bit; a file that is no run's
 # checkpoint, another filter, half an option refused
@@ -276,4 +276,36 @@ expect 1 "expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$
 "$BIN" run --map "$T/ok.map" --localise --trajectory "$T/runm.tum" "$T/ok" >/dev/null 2>&1
 expect 0 "config: the log's own" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --map "$T/ok.map" --localise --trajectory "$T/repm.tum"
 same "$T/runm.tum" "$T/repm.tum"
-expect 2 "the drive localises on a map: give it with --map F" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --localise
+expect 2 "--localise needs --map F (the map to localise on)" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --localise
+# the 6-DoF run keeps its state the same way: its map saved and started on (localising: no new
+# landmark, what the map lacks counted), a global start, a checkpoint resumed to the bit
+expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --save-map "$T/n3.map" --trajectory "$T/n3.tum" --checkpoint-every 75 --checkpoint "$T/n3.ck"
+expect 0 "6-DoF, [0-9]* landmarks (0 tentative)" "$BIN" map show "$T/n3.map"
+expect 0 "localising: [0-9]* observations no landmark of the map explained" "$BIN" run --scenario 3d-noloop --particles 3 --sim-seed 2 --map "$T/n3.map" --localise --save-map "$T/n3b.map"
+n3=$("$BIN" map show "$T/n3.map" | sed -n 's/.*6-DoF, \([0-9]*\) landmarks.*/\1/p')
+expect 0 "6-DoF, $n3 landmarks" "$BIN" map show "$T/n3b.map"
+expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --resume "$T/n3.ck" --trajectory "$T/n3t.tum" --save-map "$T/n3t.map"
+n=$((n + 1))
+L=$(wc -l <"$T/n3t.tum")
+if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/n3.tum")" ] && tail -n "$L" "$T/n3.tum" | cmp -s - "$T/n3t.tum"; then
+    echo "ok $n - a 6-DoF run resumed from its checkpoint: the last $L steps of the uninterrupted run, bit for bit"
+else
+    echo "not ok $n - the resumed 6-DoF run's $L steps differ from the uninterrupted run's"
+fi
+same "$T/n3.map" "$T/n3t.map"
+expect 1 "the checkpoint is of lslam with 3 particles, not the run asked for" "$BIN" run --scenario 3d-noloop --particles 4 --resume "$T/n3.ck"
+expect 1 "the checkpoint cannot go on here: another dimension" "$BIN" run --resume "$T/n3.ck" "$T/ok"
+expect 1 "the checkpoint cannot go on here: another dimension" "$BIN" run --scenario 3d-noloop --particles 20 --resume "$T/run.ck"
+expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --map "$T/n3.map" --localise --spread 0.2 --spread-heading 5
+# a map over LCM and back: as one map_t event of an LCM log, imported back to the same bytes (both
+# dimensions); a log without a map_t on the channel refused
+expect 0 "as one map_t on LSLAM_MAP" "$BIN" map lcm "$T/ok.map" "$T/ok.map.lcmlog"
+expect 0 "the last of 1 map_t on LSLAM_MAP, planar" "$BIN" map import "$T/ok.map.lcmlog" "$T/ok.back.map"
+same "$T/ok.map" "$T/ok.back.map"
+expect 0 "as one map_t on MAP_IN" "$BIN" map lcm "$T/n3.map" "$T/n3.lcmlog" --channel MAP_IN
+expect 0 "the last of 1 map_t on MAP_IN, 6-DoF" "$BIN" map import "$T/n3.lcmlog" "$T/n3.back.map" --dof 6 --channel MAP_IN
+same "$T/n3.map" "$T/n3.back.map"
+expect 1 "0 map_t on LSLAM_MAP that decode" "$BIN" map import "$T/n3.lcmlog" "$T/n3.none.map" --dof 6
+expect 2 "--dof: 2 or 6" "$BIN" map import "$T/n3.lcmlog" "$T/n3.none.map" --dof 3
+expect 2 "--spread-heading goes with --spread S" "$BIN" run --scenario 3d-noloop --spread-heading 5
+expect 2 "--spread-heading: expected a number in" "$BIN" run --spread 1 --spread-heading 200 "$T/ok"

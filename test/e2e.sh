@@ -115,6 +115,16 @@ for opt in "--particles 10 --seed 1" "--filter fastslam2 --known-assoc --particl
         nok "the 6-DoF replay ($opt) differs from the direct run"; cat "$T/loop3-conv.out"; tail -n 4 "$T/loop3-replay.out"
     fi
 done
+# replayed on a map: the direct run's trajectory on it and the same map saved at the end
+"$BIN" run "$T/loop3" --particles 6 --save-map "$T/loop3.map" >/dev/null 2>&1
+"$BIN" run "$T/loop3" --particles 6 --seed 3 --map "$T/loop3.map" --localise --trajectory "$T/loop3-dm.tum" --save-map "$T/loop3-dm.map" >/dev/null 2>&1
+if "$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --seed 3 --map "$T/loop3.map" --localise --trajectory "$T/loop3-rm.tum" \
+       --save-map "$T/loop3-rm.map" >"$T/loop3-rm.out" 2>&1 && grep -q "localising: [0-9]* observations no landmark" "$T/loop3-rm.out" \
+    && [ -s "$T/loop3-dm.tum" ] && cmp -s "$T/loop3-dm.tum" "$T/loop3-rm.tum" && cmp -s "$T/loop3-dm.map" "$T/loop3-rm.map"; then
+    ok "a 6-DoF drive replayed on a map, localising: the direct run's trajectory and final map, bit for bit"
+else
+    nok "the 6-DoF replay on a map differs from the direct run"; tail -n 4 "$T/loop3-rm.out"
+fi
 sz=$(wc -c <"$T/loop3.lcmlog")
 head -c $((sz - 20)) "$T/loop3.lcmlog" >"$T/loop3-cut.lcmlog"
 "$BIN" replay --lcm "$T/loop3-cut.lcmlog" --particles 4 >"$T/cut3.out" 2>&1

@@ -166,6 +166,39 @@ grep -q "started on the map $T/m3.map ($saved landmarks; localising: no new land
     && grep -q " 0 new landmarks" "$T/livel.out" && [ "$(cat "$T/livel.out.rc")" = 0 ] \
     && ok "6-DoF live started on the saved map and localised on it: no new landmark ($(grep -o 'filter: [0-9]* matched' "$T/livel.out"))" \
     || nok "6-DoF live on the saved map: $(cat "$T/livel.out" | tail -8)"
+# the map over LCM in: live waits for a map_t on map_in_channel before it reads a sensor, starts on
+# it and localises (the saved map as one map_t, played first)
+"$BIN" map lcm "$T/m3.map" "$T/m3.lcmlog" --channel MAP_IN >/dev/null
+sed -e 's/^map_at_start = .*/map_at_start = 0/' -e 's/^map_in_channel = .*/map_in_channel = MAP_IN/' "$T/live3l.conf" >"$T/live3i.conf"
+unshare -n sh -c "
+    ip link set lo up && ip route add 224.0.0.0/4 dev lo || exit 3
+    export LCM_DEFAULT_URL='$URL'
+    '$BIN' live --config '$T/live3i.conf' >'$T/livei.out' 2>&1 & lv=\$!
+    sleep 1
+    lcm-logplayer -s 10 '$T/m3.lcmlog'
+    sleep 0.5
+    lcm-logplayer -s 10 -e 'CONTROLS3|FEATURES3D|POINTS3D' '$T/loop3.lcmlog'
+    sleep 1
+    kill -TERM \$lv; wait \$lv; echo \$? >'$T/livei.rc'
+" >"$T/nsi.out" 2>&1
+grep -q "waiting up to 10000 ms for a map on MAP_IN" "$T/livei.out" \
+    && grep -q "started on the map from MAP_IN ($saved landmarks; localising: no new landmarks)" "$T/livei.out" \
+    && grep -q " 0 new landmarks" "$T/livei.out" && grep -q " 320 scans; published" "$T/livei.out" && [ "$(cat "$T/livei.rc")" = 0 ] \
+    && ok "6-DoF live started on a map that came over LCM (map_t on map_in_channel) and localised on it" \
+    || nok "6-DoF live with map_in_channel: $(tail -8 "$T/livei.out") $(cat "$T/nsi.out")"
+# none comes: localising, an error (exit 1); mapping, it goes on without
+sed 's/^map_wait_ms = .*/map_wait_ms = 300/' "$T/live3i.conf" >"$T/live3w.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/live3w.conf" --duration 1 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "no map came on MAP_IN in 300 ms: localising needs one" \
+    && ok "live localising refuses to start when no map comes on map_in_channel" || nok "live without the map: $r $out"
+sed 's/^localise = .*/localise = 0/' "$T/live3w.conf" >"$T/live3x.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/live3x.conf" --duration 1 2>&1); r=$?
+[ $r = 0 ] && printf '%s' "$out" | grep -q "no map came on MAP_IN in 300 ms: mapping from nothing" \
+    && ok "live mapping goes on from nothing when no map comes" || nok "live mapping without the map: $r $out"
+sed 's/^map_at_start = .*/map_at_start = 1/' "$T/live3i.conf" >"$T/live3y.conf"
+out=$("$BIN" live --config "$T/live3y.conf" 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "map_at_start and map_in_channel both give the start's map" \
+    && ok "live refuses two sources of the start's map" || nok "live with two map sources: $r $out"
 # a 6-DoF configuration with a CAN interface: said at its line
 sed 's/^can_interface = .*/can_interface = can0/' data/live3.conf >"$T/can3.conf"
 out=$("$BIN" live --config "$T/can3.conf" 2>&1); r=$?

@@ -399,6 +399,12 @@ static void ring3_error(lslam3_filter_t *f, int k, void *ctx)
     e->worst = d > e->worst ? d : e->worst;
 }
 
+/* the error at the drive's last step (of 60): a global start's after its search */
+static void ring3_error_late(lslam3_filter_t *f, int k, void *ctx)
+{
+    if (k == 59) ring3_error(f, k, ctx);
+}
+
 /* a 6-DoF filter started on a map (every kind): its landmarks as the map has them, written back
  * to the same bytes; localising (no new landmark; what the map lacks counted unmapped) it flies
  * the ring near the truth; mapping on, it adds landmarks after the map's ids; a planar map, or a
@@ -485,7 +491,7 @@ static void a_global_start_spreads_the_particles(void **state)
     ring_params2(&p, LSLAM_FILTER_LSLAM);
     p.n_particles = LSLAM_MAX_PARTICLES;
     p.localise = 1;
-    const float lo[2] = {-3.0f, 1.0f}, hi[2] = {2.0f, 1.5f};
+    const float lo[3] = {-3.0f, 1.0f, -3.1415927f}, hi[3] = {2.0f, 1.5f, 3.1415927f};
     assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
     assert_int_equal(lslam_spread(f, lo, hi), LSLAM_OK);
     int quadrant[4] = {0, 0, 0, 0};
@@ -514,7 +520,7 @@ static void a_global_start_spreads_the_particles(void **state)
      * (the start given to init 3.6 m off: the spread replaces it): the best particle ends near
      * the truth */
     const size_t len = ring_map(0xffffu, g_buf);
-    const float lo2[2] = {-0.5f, -0.5f}, hi2[2] = {0.5f, 0.5f};
+    const float lo2[3] = {-0.5f, -0.5f, -4.0f}, hi2[3] = {0.5f, 0.5f, 4.0f}; /* wider than the circle: the circle */
     const lslam_pose_t off = {3.0f, -2.0f, 1.0f};
     assert_int_equal(lslam_init(f, &p, &off, 5), LSLAM_OK);
     assert_int_equal(lslam_map_load(f, g_buf, len, NULL), LSLAM_OK);
@@ -527,13 +533,112 @@ static void a_global_start_spreads_the_particles(void **state)
     print_message("  a spread of +-0.5 m and the heading circle, %u particles: final error %.3f m\n",
                   (unsigned)p.n_particles, e);
     assert_true(e < 0.3);
+    /* a heading known within an interval: the start's turned by [-0.1, 0.2] rad, both ends reached */
+    const lslam_pose_t headed = {0.0f, 0.0f, 3.0f};
+    const float lo3[3] = {0.0f, 0.0f, -0.1f}, hi3[3] = {0.0f, 0.0f, 0.2f};
+    assert_int_equal(lslam_init(g, &p, &headed, 5), LSLAM_OK);
+    assert_int_equal(lslam_spread(g, lo3, hi3), LSLAM_OK);
+    int low = 0, high = 0;
+    for (uint16_t i = 0; i < p.n_particles; i++) {
+        lslam_pose_t q;
+        assert_int_equal(lslam_particle_pose(g, i, &q), LSLAM_OK);
+        const double turn = atan2(sin(q.phi_rad - 3.0), cos(q.phi_rad - 3.0)); /* across the wrap at pi */
+        assert_true(turn >= -0.1 - 1e-5 && turn <= 0.2 + 1e-5);
+        low += turn < 0.05;
+        high += turn >= 0.05;
+        assert_float_equal(q.x_m, 0.0, 0.0);
+    }
+    assert_true(low > (int)p.n_particles / 4 && high > (int)p.n_particles / 4);
     /* refused */
-    const float bad_lo[2] = {1.0f, 0.0f}, nan_hi[2] = {NAN, 1.0f};
+    const float bad_lo[3] = {1.0f, 0.0f, 0.0f}, nan_hi[3] = {NAN, 1.0f, 0.0f}, bad_turn[3] = {-3.0f, 1.0f, 0.5f};
+    const float inf_turn[3] = {2.0f, 1.5f, INFINITY};
     assert_int_equal(lslam_spread(f, lo, hi), LSLAM_ERR_STATE); /* after the scans */
     assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
     assert_int_equal(lslam_spread(f, bad_lo, lo), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam_spread(f, lo, nan_hi), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam_spread(f, bad_turn, hi3), LSLAM_ERR_NUMERIC); /* the turn's bounds out of order */
+    assert_int_equal(lslam_spread(f, lo, inf_turn), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam_spread(NULL, lo, hi), LSLAM_ERR_ARG);
+    free(f);
+    free(g);
+}
+
+/* a 6-DoF global start (lslam3_spread): every position in the box, the rotation the start's
+ * turned about the vertical only (its pitch and roll kept: the third row of R unchanged), the turn
+ * over the circle or within a given interval, the same spread for a seed; on the ring's map a
+ * spread about the truth localises; refused after a scan, with bounds out of order or not finite */
+static void a_6dof_global_start_spreads_the_particles(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3(), *g = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    prm.n_particles = LSLAM_MAX_PARTICLES;
+    prm.known_association = 0;
+    prm.localise = 1;
+    /* a start pitched 0.3 rad and rolled 0.2 rad, heading 1 rad */
+    const float cp = cosf(0.3f), sp = sinf(0.3f), cr = cosf(0.2f), sr = sinf(0.2f), cy = cosf(1.0f), sy = sinf(1.0f);
+    const float R0[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+                         sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+                         -sp,     cp * sr,                cp * cr};
+    const float lo[4] = {-1.0f, 0.0f, 2.0f, -3.1415927f}, hi[4] = {1.0f, 1.0f, 2.8f, 3.1415927f}; /* the start outside */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_spread(f, lo, hi), LSLAM_OK);
+    int quadrant[4] = {0, 0, 0, 0};
+    for (uint16_t i = 0; i < prm.n_particles; i++) {
+        float p[3], R[9];
+        assert_int_equal(lslam3_particle_pose(f, i, p, NULL, R), LSLAM_OK);
+        for (int c = 0; c < 3; c++) assert_true(p[c] >= lo[c] && p[c] <= hi[c]);
+        for (int c = 0; c < 3; c++) assert_float_equal(R[6 + c], R0[6 + c], 1e-5); /* pitch and roll kept */
+        for (int a = 0; a < 3; a++) {
+            for (int b = 0; b < 3; b++) {
+                const double d = R[a] * R[b] + R[3 + a] * R[3 + b] + R[6 + a] * R[6 + b];
+                assert_float_equal(d, a == b ? 1.0 : 0.0, 1e-5); /* a rotation */
+            }
+        }
+        const double turn = atan2(R[3], R[0]) - 1.0;
+        quadrant[(int)floor((atan2(sin(turn), cos(turn)) + M_PI) / (M_PI / 2)) & 3]++;
+        assert_float_equal(lslam3_log_weight(f, i), 0.0, 0.0);
+    }
+    for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)prm.n_particles / 8); /* the whole circle */
+    assert_int_equal(lslam3_init(g, &prm, k_p0, R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_spread(g, lo, hi), LSLAM_OK);
+    assert_memory_equal(&f->particle[9], &g->particle[9], sizeof(f->particle[9])); /* a seed: one spread */
+    /* a turn within [0.1, 0.3] rad */
+    const float lo2[4] = {0.0f, 0.0f, 0.0f, 0.1f}, hi2[4] = {0.0f, 0.0f, 0.0f, 0.3f};
+    assert_int_equal(lslam3_init(g, &prm, k_p0, R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_spread(g, lo2, hi2), LSLAM_OK);
+    int low = 0;
+    for (uint16_t i = 0; i < prm.n_particles; i++) {
+        float R[9];
+        assert_int_equal(lslam3_particle_pose(g, i, NULL, NULL, R), LSLAM_OK);
+        const double turn = atan2(R[3], R[0]) - 1.0;
+        assert_true(turn >= 0.1 - 1e-4 && turn <= 0.3 + 1e-4);
+        low += turn < 0.2;
+    }
+    assert_true(low > (int)prm.n_particles / 4 && low < 3 * (int)prm.n_particles / 4);
+    /* localising on the ring's map from a spread of +-0.3 m about the truth and a turn of +-0.3 rad
+     * (the start given to init 2 m off: the spread replaces it) */
+    const size_t len = ring3_map(RING, g_buf);
+    const float off[3] = {k_p0[0] + 2.0f, k_p0[1], k_p0[2]};
+    const float lo3[4] = {k_p0[0] - 0.3f, k_p0[1] - 0.3f, k_p0[2] - 0.3f, -0.3f};
+    const float hi3[4] = {k_p0[0] + 0.3f, k_p0[1] + 0.3f, k_p0[2] + 0.3f, 0.3f};
+    assert_int_equal(lslam3_init(f, &prm, off, k_R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_map_load(f, g_buf, len, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_spread(f, lo3, hi3), LSLAM_OK);
+    ring3_err_t e = {0.0};
+    ring_drive(f, 60, 0, ring3_error_late, &e);
+    print_message("  a 6-DoF spread of +-0.3 m and +-0.3 rad on the ring's map, %u particles: final error %.3f m\n",
+                  (unsigned)prm.n_particles, e.worst);
+    assert_true(e.worst < 0.4); /* seeds 5-9: 0.19-0.28 m (the init start 2 m off) */
+    /* refused */
+    const float bad[4] = {1.0f, 0.0f, 2.0f, 0.0f}, nan4[4] = {-1.0f, 0.0f, 2.0f, NAN};
+    assert_int_equal(lslam3_spread(f, lo, hi), LSLAM_ERR_STATE); /* after the scans */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_spread(f, bad, lo), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_spread(f, nan4, hi), LSLAM_ERR_NUMERIC);
+    assert_int_equal(lslam3_spread(f, hi2, lo2), LSLAM_ERR_NUMERIC); /* the turn out of order */
+    assert_int_equal(lslam3_spread(NULL, lo, hi), LSLAM_ERR_ARG);
     free(f);
     free(g);
 }
@@ -549,6 +654,7 @@ int main(void)
         cmocka_unit_test(a_refused_map_leaves_the_filter_as_it_was),
         cmocka_unit_test(a_6dof_filter_starts_on_a_map),
         cmocka_unit_test(a_global_start_spreads_the_particles),
+        cmocka_unit_test(a_6dof_global_start_spreads_the_particles),
     };
     return cmocka_run_group_tests_name("mapio", tests, NULL, NULL);
 }

@@ -417,6 +417,7 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     unsigned silent = 2000;
     double seed = 1, heading_deg = 0;
     double step_line = -1, trigger_line = -1;
+    lc->map_wait_ms = 10000;
     if (conf_copy(c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) != 0 ||
         conf_uint(c, "particles", 1, LSLAM_MAX_PARTICLES, &particles, err, n) < 0 ||
         conf_uint(c, "max_updates", 0, LSLAM_MAX_OBS, &max_updates, err, n) < 0 ||
@@ -441,6 +442,8 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
         conf_copy(c, "map_file", lc->map_file, sizeof(lc->map_file), "", err, n) != 0 ||
         conf_uint(c, "map_at_start", 0, 1, &lc->map_at_start, err, n) < 0 ||
         conf_uint(c, "map_at_exit", 0, 1, &lc->map_at_exit, err, n) < 0 ||
+        conf_copy(c, "map_in_channel", lc->map_in_channel, sizeof(lc->map_in_channel), "", err, n) != 0 ||
+        conf_uint(c, "map_wait_ms", 0, 3600000, &lc->map_wait_ms, err, n) < 0 ||
         conf_f64(c, "gpio_step_line", -1, 1023, &step_line, err, n) < 0 ||
         conf_f64(c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) < 0) {
         return -1;
@@ -558,6 +561,11 @@ static int live_conf(conf_t *c, live_conf_t *lc, char *err, size_t n)
                            conf_uint(c, "localise", 0, 1, &lc->localise, err, n) >= 0
                        ? 0
                        : -1;
+    if (rc == 0 && lc->map_at_start && lc->map_in_channel[0] != '\0') {
+        snprintf(err, n, "%s:%u: map_at_start and map_in_channel both give the start's map: one of them", c->path,
+                 line_of(c, "map_in_channel"));
+        return -1;
+    }
     if (rc == 0 && (lc->map_at_start || lc->map_at_exit) && lc->map_file[0] == '\0') {
         snprintf(err, n, "%s:%u: a map at start or exit is asked for but no map_file given", c->path,
                  line_of(c, lc->map_at_start ? "map_at_start" : "map_at_exit"));

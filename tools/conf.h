@@ -85,6 +85,8 @@ typedef struct {
     char map_file[512];        /* a map file (docs/maps.md); "": none */
     unsigned map_at_start;     /* 1: start on map_file when it exists */
     unsigned map_at_exit;      /* 1: write the best particle's map to map_file at exit (SIGTERM) */
+    char map_in_channel[64];   /* "": none; else wait at start for a map_t there and start on it */
+    unsigned map_wait_ms;      /* how long to wait for it */
     unsigned localise;         /* planar: 1: no new landmarks (dof 6: the parameter localise) */
     int gpio_step_line, gpio_trigger_line; /* -1: none */
     /* dof = 6: the 6-DoF filter; its controls and scans come over LCM (no CAN, no laser detector) */

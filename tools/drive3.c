@@ -7,6 +7,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "lslam/checkpoint.h"
+#include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
 #include "stats.h"
@@ -149,11 +151,56 @@ static void dr_step(const drive3_t *d, size_t k, float p[3], float R[9])
 int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
                char *err, size_t errlen)
 {
-    return drive3_run_traced(d, prm, seed, trajectory, res, NULL, err, errlen);
+    return drive3_run_traced(d, prm, seed, NULL, trajectory, res, NULL, err, errlen);
 }
 
-int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory,
-                      drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen)
+/* the filter initialised, then a map, a global start or a resume of keep (may be NULL) applied:
+ * the drive's first step to run, or (size_t)-1 with err */
+static size_t drive3_start(lslam3_filter_t *f, const drive3_t *d, const lslam3_params_t *prm, const keep_opts_t *keep,
+                           const float p0[3], char *err, size_t errlen)
+{
+    lslam_status_t st = LSLAM_OK;
+    if (keep != NULL && keep->map != NULL) {
+        lslam_map_error_t why = LSLAM_MAP_OK;
+        st = lslam3_map_load(f, keep->map, keep->map_len, &why);
+        if (st != LSLAM_OK) {
+            snprintf(err, errlen, "the filter cannot start on the map: %s",
+                     st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
+            return (size_t)-1;
+        }
+    }
+    if (keep != NULL && keep->spread_m > 0.0) {
+        float lo[4], hi[4];
+        for (int c = 0; c < 3; c++) {
+            lo[c] = (float)(p0[c] - keep->spread_m);
+            hi[c] = (float)(p0[c] + keep->spread_m);
+        }
+        lo[3] = (float)-keep->spread_turn_rad;
+        hi[3] = (float)keep->spread_turn_rad;
+        if (lslam3_spread(f, lo, hi) != LSLAM_OK) {
+            snprintf(err, errlen, "the filter refused the spread start");
+            return (size_t)-1;
+        }
+    }
+    if (keep == NULL || keep->resume == NULL) return 0;
+    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
+    st = lslam3_checkpoint_restore(f, keep->resume + RUN_CKPT_HEAD, keep->resume_len - RUN_CKPT_HEAD, &why);
+    if (st != LSLAM_OK || keep->resume_next >= d->n) {
+        snprintf(err, errlen, "the checkpoint cannot go on here: %s",
+                 st != LSLAM_OK ? lslam_ckpt_error_str(why) : "it is at this drive's end or past it (nothing left)");
+        return (size_t)-1;
+    }
+    if (prm->kind != f->prm.kind || prm->n_particles != f->prm.n_particles) {
+        snprintf(err, errlen, "the checkpoint is of %s with %u particles, not the run asked for",
+                 lslam_filter_name(f->prm.kind), (unsigned)f->prm.n_particles);
+        return (size_t)-1;
+    }
+    f->prm.localise = prm->localise; /* --localise: on from here without new landmarks */
+    return (size_t)keep->resume_next;
+}
+
+int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
+                      FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen)
 {
     memset(res, 0, sizeof(*res));
     res->loop_closure_error_m = NAN;
@@ -177,13 +224,21 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     for (int i = 0; i < 3; i++) p0[i] = (float)(d->has_truth ? d->p[0][i] : d->start_p[i]);
     for (int i = 0; i < 9; i++) R0[i] = (float)(d->has_truth ? d->R[0][i] : d->start_R[i]);
     lslam_status_t st = lslam3_init(f, prm, p0, R0, seed);
+    size_t k0 = 0;
+    if (st == LSLAM_OK && (k0 = drive3_start(f, d, prm, keep, p0, err, errlen)) == (size_t)-1) {
+        free(f);
+        free(ms);
+        return -1;
+    }
     float dp[3], dR[9];
     memcpy(dp, p0, sizeof(dp));
     memcpy(dR, R0, sizeof(dR));
     lslam_r3_orthonormalise(dR);
+    for (size_t k = 1; k < k0; k++) dr_step(d, k, dp, dR); /* dead reckoning up to a resume's step */
+    const uint32_t resamples0 = lslam3_counters(f)->resamples; /* a resume's: the share is of the steps run */
     double e_sum = 0, r_sum = 0, de_sum = 0, dr_sum = 0;
     size_t ne = 0;
-    for (size_t k = 0; k < d->n && st == LSLAM_OK; k++) {
+    for (size_t k = k0; k < d->n && st == LSLAM_OK; k++) {
         if (k > 0) dr_step(d, k, dp, dR);
         const double t0 = now_s();
         st = lslam3_control(f, d->t_us[k], d->u[k]);
@@ -192,9 +247,15 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
                                 : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k], NULL);
             res->scans++;
         }
-        ms[k] = (now_s() - t0) * 1e3;
+        ms[ne] = (now_s() - t0) * 1e3;
         if (st != LSLAM_OK) {
             snprintf(err, errlen, "step %zu (t = %.6f s): %s", k + 1, (double)d->t_us[k] * 1e-6, lslam_status_str(st));
+            break;
+        }
+        if (keep != NULL && keep->checkpoint_every != 0u && d->count[k] > 0 &&
+            res->scans % keep->checkpoint_every == 0u &&
+            run_checkpoint_write(keep->checkpoint, NULL, f, (uint64_t)k + 1u, err, errlen) != 0) {
+            st = LSLAM_ERR_STATE;
             break;
         }
         float p[3], R[9];
@@ -251,15 +312,18 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->numeric_faults = c->numeric_faults;
         res->psd_repairs = c->psd_repairs;
         res->capped = c->capped;
-        res->resample_share = res->scans > 0 ? (double)c->resamples / (double)res->scans : 0.0;
+        res->unmapped = c->unmapped;
+        res->resample_share = res->scans > 0 ? (double)(c->resamples - resamples0) / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         lslam_param_error_t why;
         const int named = st == LSLAM_ERR_CONFIG && lslam3_params_check(prm, &why) == LSLAM_ERR_CONFIG;
         describe_param_error(err, errlen, named ? &why : NULL, st);
     }
+    const int saved = !ok || keep == NULL || keep->save_map == NULL ||
+                      map_file_write3(f, lslam3_best_particle(f), keep->save_map, err, errlen) == 0;
     free(f);
     free(ms);
-    return ok ? 0 : -1;
+    return ok && saved ? 0 : -1;
 }
 
 int drive3_write_events(const drive3_t *d, const lslam3_params_t *prm, const char *path, char *err, size_t errlen)

@@ -10,6 +10,7 @@
 #include <stdio.h>
 
 #include "lslam/filter3.h"
+#include "mapfile.h"
 
 #define DRIVE3_NO_LOOP ((size_t)-1)
 
@@ -54,6 +55,7 @@ typedef struct {
     uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */
     uint32_t capped;                          /* matched observations left out by max_updates */
+    uint32_t unmapped;                        /* localising: observations no landmark explained */
 } drive3_result_t;
 
 /* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;
@@ -72,8 +74,12 @@ typedef struct {
     unsigned particles; /* for the pictures' titles (set by the caller) */
 } drive3_trace_t;
 
-int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory,
-                      drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen);
+/* keep (may be NULL): a map to start on (--map; prm->localise for no new landmarks), a global
+ * start (--spread), the run's checkpoint every N-th scan (--checkpoint-every), a resume from one
+ * (--resume: the drive after its step; the errors scored over the steps run), the map saved at the
+ * end (--save-map) */
+int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
+                      FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen);
 
 /* the angle [deg] of the rotation between float R and double Rt */
 double drive3_rot_err_deg(const float R[9], const double Rt[9]);

@@ -40,6 +40,12 @@
 
 static volatile sig_atomic_t g_stop;
 
+/* the configuration localises (no new landmarks) */
+static int live_localises(const live_conf_t *lc)
+{
+    return lc->dof == 6 ? lc->prm3.localise != 0u : lc->localise != 0u;
+}
+
 static void on_signal(int sig)
 {
     (void)sig;
@@ -521,6 +527,23 @@ static int setup3(live_t *L, const char *def)
     return 0;
 }
 
+/* every particle on the map b (len bytes) from what (a file, an LCM channel): 0, or -1 said */
+static int load_map(live_t *L, const uint8_t *b, size_t len, const char *what)
+{
+    const live_conf_t *lc = L->lc;
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    const lslam_status_t st = lc->dof == 6 ? lslam3_map_load(L->f3, b, len, &why) : lslam_map_load(L->f, b, len, &why);
+    if (st != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the filter cannot start on %s: %s\n", what,
+                st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
+        return -1;
+    }
+    const unsigned n = lc->dof == 6 ? lslam3_landmark_count(L->f3, 0) : lslam_landmark_count(L->f, 0);
+    fprintf(stderr, "lslam live: started on the map %s (%u landmarks; %s)\n", what, n,
+            live_localises(lc) ? "localising: no new landmarks" : "mapping on");
+    return 0;
+}
+
 /* map_at_start: every particle on map_file when it exists (said either way); 0, or -1 said */
 static int start_on_map(live_t *L)
 {
@@ -539,18 +562,67 @@ static int start_on_map(live_t *L)
         fprintf(stderr, "lslam live: map_file: %s\n", err);
         return -1;
     }
-    lslam_map_error_t why = LSLAM_MAP_OK;
-    const lslam_status_t st = lc->dof == 6 ? lslam3_map_load(L->f3, b, len, &why) : lslam_map_load(L->f, b, len, &why);
+    const int rc = load_map(L, b, len, lc->map_file);
     free(b);
-    if (st != LSLAM_OK) {
-        fprintf(stderr, "lslam live: the filter cannot start on %s: %s\n", lc->map_file,
-                st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
+    return rc;
+}
+
+/* map_in_channel: the first map_t there, in the map format, loaded */
+typedef struct {
+    live_t *L;
+    int got;        /* 1 loaded, -1 refused by the filter */
+    unsigned bad;   /* messages that do not decode */
+} map_wait_t;
+
+static lslam_map_landmark_t g_in_rows[MAP_ROWS];
+static uint8_t g_in_map[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * MAP_ROWS];
+
+static void on_map_in(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    map_wait_t *w = user;
+    if (w->got != 0) return;
+    const uint8_t dim = w->L->lc->dof == 6 ? 3u : 2u;
+    const uint16_t cap = (uint16_t)(dim == 3u ? LSLAM3_MAX_LANDMARKS : LSLAM_MAX_LANDMARKS);
+    uint16_t n = 0;
+    int64_t t = 0;
+    const lslam_lcm_result_t r = lslam_lcm_decode_map(rbuf->data, rbuf->data_size, dim, g_in_rows, cap, &n, &t);
+    size_t len = 0;
+    if (r != LSLAM_LCM_OK || lslam_map_encode(dim, g_in_rows, n, g_in_map, sizeof(g_in_map), &len) != LSLAM_OK) {
+        if (w->bad++ < 3) {
+            fprintf(stderr, "lslam live: a map_t on %s: %s (dropped)\n", channel,
+                    r != LSLAM_LCM_OK ? lslam_lcm_str(r) : "more landmarks than this build holds");
+        }
+        return;
+    }
+    char what[128];
+    snprintf(what, sizeof(what), "from %s", channel);
+    w->got = load_map(w->L, g_in_map, len, what) == 0 ? 1 : -1;
+}
+
+/* map_in_channel: wait up to map_wait_ms for a map there (SIGTERM ends the wait); 0 when one
+ * loaded or none came and the filter maps (said), -1 said (refused, or none and localising) */
+static int wait_for_map(live_t *L)
+{
+    const live_conf_t *lc = L->lc;
+    if (lc->map_in_channel[0] == '\0') return 0;
+    map_wait_t w = {L, 0, 0};
+    lcm_subscription_t *sub = lcm_subscribe(L->lcm, lc->map_in_channel, on_map_in, &w);
+    if (sub == NULL) {
+        fprintf(stderr, "lslam live: cannot subscribe to %s\n", lc->map_in_channel);
         return -1;
     }
-    const unsigned n = lc->dof == 6 ? lslam3_landmark_count(L->f3, 0) : lslam_landmark_count(L->f, 0);
-    const int loc = lc->dof == 6 ? lc->prm3.localise : (int)lc->localise;
-    fprintf(stderr, "lslam live: started on the map %s (%u landmarks; %s)\n", lc->map_file, n,
-            loc ? "localising: no new landmarks" : "mapping on");
+    fprintf(stderr, "lslam live: waiting up to %u ms for a map on %s\n", lc->map_wait_ms, lc->map_in_channel);
+    const double until = mono_s() + (double)lc->map_wait_ms * 1e-3;
+    while (w.got == 0 && !g_stop && mono_s() < until) {
+        (void)lcm_handle_timeout(L->lcm, 50);
+    }
+    lcm_unsubscribe(L->lcm, sub);
+    if (w.got < 0) return -1;
+    if (w.got == 0) {
+        fprintf(stderr, "lslam live: no map came on %s in %u ms: %s\n", lc->map_in_channel, lc->map_wait_ms,
+                live_localises(lc) ? "localising needs one" : "mapping from nothing");
+        return live_localises(lc) ? -1 : 0;
+    }
     return 0;
 }
 
@@ -640,6 +712,12 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: cannot publish the drive's settings on %s\n", lc.drive_channel);
         goto out;
     }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (wait_for_map(&L) != 0) goto out; /* the sensors are read once the filter has its start */
     if (lc.dof == 6) {
         s1 = lcm_subscribe(L.lcm, lc.controls3_channel, on_lcm3, &L);
         s2 = lcm_subscribe(L.lcm, lc.features3d_channel, on_lcm3, &L);
@@ -648,11 +726,6 @@ int cmd_live(int argc, char **argv)
         s1 = lcm_subscribe(L.lcm, lc.lidar_channel, on_lcm, &L);
         s2 = lcm_subscribe(L.lcm, lc.features_channel, on_lcm, &L);
     }
-    struct sigaction sa;
-    memset(&sa, 0, sizeof(sa));
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
     lslam_socketcan_stats_t cst;
     memset(&cst, 0, sizeof(cst));
     const double t_start = mono_s();

@@ -130,13 +130,8 @@ static const cli_opt_t k_run_opts[] = {
     {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
     {"plot", 1, "write a picture of the map and path (SVG)"},
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
-    {"save-map", 1, "write the best particle's map at the end as a map file (docs/maps.md; lslam map show F)"},
-    {"map", 1, "start every particle on this map file (its landmarks, covariances and ids)"},
-    {"localise", 0, "with --map: no new landmarks - localise on the map (the rest of the scan counted unmapped)"},
-    {"spread", 1, "a global start: the particles spread over the start +- S m and the heading circle"},
-    {"checkpoint-every", 1, "write the run's checkpoint (the filter and its place in the log) after every N-th scan"},
-    {"checkpoint", 1, "the run's checkpoint file (with --checkpoint-every; docs/maps.md)"},
-    {"resume", 1, "go on from a run's checkpoint: the filter as it was and the log after that scan"},
+    KEEP_OPTS,
+    KEEP_RUN_OPTS,
     {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
@@ -266,6 +261,14 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                info.observed, info.in_view_mean, info.in_view_max);
     }
     drive3_apply_options("run", v, spec, n, &prm, &seed); /* checked above */
+    keep_opts_t keep;
+    const int krc = keep_opts_parse("run", v, spec, n, &keep);
+    if (krc != 0) {
+        starry_free(&sn);
+        drive3_free(&sim);
+        return krc;
+    }
+    prm.localise = keep.localise;
     const unsigned np = prm.n_particles;
     const int known = prm.known_association != 0u;
     const char *traj = cli_get(v, spec, n, "trajectory");
@@ -287,7 +290,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
         rc = 1;
     } else {
-        rc = drive3_run_traced(d, &prm, seed, tf, &r, plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
+        rc = drive3_run_traced(d, &prm, seed, &keep, tf, &r, plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
         if (tf && fclose(tf) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
@@ -298,6 +301,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     const int scored = d->has_truth;
     starry_free(&sn);
     drive3_free(&sim);
+    keep_opts_free(&keep);
     if (rc != 0) return 1;
     printf("%s (6-DoF), %u particles, seed %llu, %s association\n", fname, (unsigned)np, (unsigned long long)seed,
            known ? "known" : "unknown");
@@ -315,6 +319,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
            r.ms_median, r.ms_p99, r.ms_max);
     printf("  numeric faults %u, negative variances repaired %u\n", r.numeric_faults, r.psd_repairs);
     if (r.capped != 0u) printf("  max_updates: %u matched observations left out of the updates\n", r.capped);
+    if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", r.unmapped);
     const char *json = cli_get(v, spec, n, "json");
     if (json != NULL) {
         FILE *jf = fopen(json, "w");
@@ -330,11 +335,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
-                "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u}\n",
+                "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
-                r.numeric_faults, r.psd_repairs);
+                r.numeric_faults, r.psd_repairs, r.unmapped);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one
@@ -415,75 +420,25 @@ static int cmd_run(int argc, char **argv)
     }
     o.seed = seed;
     o.heading_oracle = cli_has(&v, k_run_opts, N, "heading-oracle");
-    const char *map_in = cli_get(&v, k_run_opts, N, "map");
-    uint8_t *map_bytes = NULL;
-    if (cli_has(&v, k_run_opts, N, "localise") && map_in == NULL && cli_get(&v, k_run_opts, N, "resume") == NULL) {
-        fprintf(stderr, "lslam run: --localise needs --map F or --resume F (the map to localise on)\n");
+    keep_opts_t keep;
+    const int krc = keep_opts_parse("run", &v, k_run_opts, N, &keep);
+    if (krc != 0) {
+        log_free(&g);
+        return krc;
+    }
+    if (keep.resume != NULL && (so.smooth || cli_get(&v, k_run_opts, N, "smoothed-trajectory") != NULL ||
+                                cli_get(&v, k_run_opts, N, "batch-trajectory") != NULL)) {
+        fprintf(stderr, "lslam run: --resume takes the filter as it was: no smoothing (its lineage is not kept)\n");
+        keep_opts_free(&keep);
         log_free(&g);
         return 2;
     }
-    if (map_in != NULL) {
-        char merr[800];
-        if (map_file_read(map_in, &map_bytes, &o.map_len, merr, sizeof(merr)) != 0) {
-            fprintf(stderr, "lslam run: --map: %s\n", merr);
-            log_free(&g);
-            return 1;
-        }
-        o.map_bytes = map_bytes;
-        o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise");
-    }
-    const char *ce = cli_get(&v, k_run_opts, N, "checkpoint-every");
-    o.checkpoint = cli_get(&v, k_run_opts, N, "checkpoint");
-    uint64_t every = 0;
-    if (ce != NULL && cli_u64("run", "checkpoint-every", ce, 1, 1000000000, &every) != 0) {
-        free(map_bytes);
-        log_free(&g);
-        return 2;
-    }
-    o.checkpoint_every = (unsigned)every;
-    if ((every != 0) != (o.checkpoint != NULL)) {
-        fprintf(stderr, "lslam run: --checkpoint-every N and --checkpoint F go together\n");
-        free(map_bytes);
-        log_free(&g);
-        return 2;
-    }
-    const char *rs = cli_get(&v, k_run_opts, N, "resume");
-    uint8_t *resume_bytes = NULL;
-    if (rs != NULL) {
-        if (map_in != NULL || cli_get(&v, k_run_opts, N, "spread") != NULL || so.smooth ||
-            cli_get(&v, k_run_opts, N, "smoothed-trajectory") != NULL ||
-            cli_get(&v, k_run_opts, N, "batch-trajectory") != NULL) {
-            fprintf(stderr, "lslam run: --resume takes the filter as it was: no --map, --spread or smoothing\n");
-            free(map_bytes);
-            log_free(&g);
-            return 2;
-        }
-        char rerr[800];
-        if (file_read_all(rs, &resume_bytes, &o.resume_len, rerr, sizeof(rerr)) != 0) {
-            fprintf(stderr, "lslam run: --resume: %s\n", rerr);
-            log_free(&g);
-            return 1;
-        }
-        uint64_t next_ev = 0;
-        if (run_checkpoint_check(resume_bytes, o.resume_len, &next_ev, rerr, sizeof(rerr)) != 0) {
-            fprintf(stderr, "lslam run: --resume: %s: %s\n", rs, rerr);
-            free(resume_bytes);
-            free(map_bytes);
-            log_free(&g);
-            return 1;
-        }
-        o.resume = resume_bytes;
-        o.prm.localise = (uint8_t)cli_has(&v, k_run_opts, N, "localise"); /* on the map the particles have */
-    }
-    const char *sp = cli_get(&v, k_run_opts, N, "spread");
-    if (sp != NULL && cli_f64("run", "spread", sp, 0.0, 1e5, &o.spread_m) != 0) {
-        free(map_bytes);
-        log_free(&g);
-        return 2;
-    }
+    o.keep = &keep;
+    o.prm.localise = keep.localise;
     const char *traj = cli_get(&v, k_run_opts, N, "trajectory");
     if (traj && (o.trajectory = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
+        keep_opts_free(&keep);
         log_free(&g);
         return 1;
     }
@@ -498,6 +453,7 @@ static int cmd_run(int argc, char **argv)
                 strerror(errno));
         if (o.trajectory) fclose(o.trajectory);
         if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
+        keep_opts_free(&keep);
         log_free(&g);
         return 1;
     }
@@ -535,9 +491,8 @@ static int cmd_run(int argc, char **argv)
                 fclose(fp);
             }
         }
-        const char *sm = cli_get(&v, k_run_opts, N, "save-map");
         char serr[700];
-        if (sm != NULL && map_file_write(f, lslam_best_particle(f), sm, serr, sizeof(serr)) != 0) {
+        if (keep.save_map != NULL && map_file_write(f, lslam_best_particle(f), keep.save_map, serr, sizeof(serr)) != 0) {
             fprintf(stderr, "lslam run: --save-map: %s\n", serr);
             ret = 1;
         }
@@ -571,8 +526,7 @@ static int cmd_run(int argc, char **argv)
     if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
     if (o.batch_trajectory) fclose(o.batch_trajectory);
     free(f);
-    free(map_bytes);
-    free(resume_bytes);
+    keep_opts_free(&keep);
     log_free(&g);
     return ret;
 }

@@ -7,8 +7,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <lcm/eventlog.h>
+
 #include "cli.h"
+#include "lcm/lcm_msgs.h"
+#include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
+#include "lslam_msg_map_t.h"
 
 int file_read_all(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen)
 {
@@ -115,10 +120,223 @@ int map_file_write3(const lslam3_filter_t *f, uint16_t particle, const char *pat
     return write_map_file(f, write3, lslam_map_bytes(3, LSLAM3_MAX_LANDMARKS), particle, path, err, errlen);
 }
 
+int run_checkpoint_write(const char *path, const lslam_filter_t *f, const lslam3_filter_t *f3, uint64_t next,
+                         char *err, size_t errlen)
+{
+    const size_t len = RUN_CKPT_HEAD + (f != NULL ? lslam_checkpoint_bytes(f) : lslam3_checkpoint_bytes(f3));
+    uint8_t *b = malloc(len);
+    size_t got = 0;
+    const lslam_status_t st = b == NULL ? LSLAM_ERR_CAPACITY
+                              : f != NULL ? lslam_checkpoint_write(f, b + RUN_CKPT_HEAD, len - RUN_CKPT_HEAD, &got)
+                                          : lslam3_checkpoint_write(f3, b + RUN_CKPT_HEAD, len - RUN_CKPT_HEAD, &got);
+    if (st != LSLAM_OK) {
+        free(b);
+        snprintf(err, errlen, "cannot write the filter's checkpoint: %s", lslam_status_str(st));
+        return -1;
+    }
+    memcpy(b, "LSRN", 4);
+    for (int i = 0; i < 4; i++) b[4 + i] = (uint8_t)(i == 0 ? 1u : 0u);
+    for (int i = 0; i < 8; i++) b[8 + i] = (uint8_t)(next >> (8 * i));
+    const int rc = write_atomic(path, b, len, err, errlen);
+    free(b);
+    return rc;
+}
+
+int run_checkpoint_check(const uint8_t *b, size_t len, uint64_t *next, char *err, size_t errlen)
+{
+    if (len < RUN_CKPT_HEAD || memcmp(b, "LSRN", 4) != 0 || b[4] != 1u || b[5] != 0u || b[6] != 0u || b[7] != 0u) {
+        snprintf(err, errlen, "not a run's checkpoint (written by lslam run --checkpoint-every)");
+        return -1;
+    }
+    uint64_t e = 0;
+    for (int i = 0; i < 8; i++) e |= (uint64_t)b[8 + i] << (8 * i);
+    *next = e;
+    return 0;
+}
+
+void keep_opts_free(keep_opts_t *o)
+{
+    free(o->map);
+    free(o->resume);
+    memset(o, 0, sizeof(*o));
+}
+
+int keep_opts_parse(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, keep_opts_t *o)
+{
+    memset(o, 0, sizeof(*o));
+    o->spread_turn_rad = 3.14159265358979;
+    const char *map = cli_get(v, spec, n, "map");
+    const char *rs = cli_get(v, spec, n, "resume");
+    const char *sp = cli_get(v, spec, n, "spread");
+    const char *sh = cli_get(v, spec, n, "spread-heading");
+    const char *ce = cli_get(v, spec, n, "checkpoint-every");
+    o->checkpoint = cli_get(v, spec, n, "checkpoint");
+    o->save_map = cli_get(v, spec, n, "save-map");
+    o->localise = (uint8_t)cli_has(v, spec, n, "localise");
+    int resumes = 0; /* run takes --resume, replay does not */
+    for (size_t i = 0; i < n; i++) resumes |= strcmp(spec[i].name, "resume") == 0;
+    if (o->localise && map == NULL && rs == NULL) {
+        fprintf(stderr, "lslam %s: --localise needs --map F%s (the map to localise on)\n", cmd,
+                resumes ? " or --resume F" : "");
+        return 2;
+    }
+    if (rs != NULL && (map != NULL || sp != NULL)) {
+        fprintf(stderr, "lslam %s: --resume takes the filter as it was: no --map or --spread\n", cmd);
+        return 2;
+    }
+    if (sp != NULL && cli_f64(cmd, "spread", sp, 0.0, 1e5, &o->spread_m) != 0) return 2;
+    if (sh != NULL && sp == NULL) {
+        fprintf(stderr, "lslam %s: --spread-heading goes with --spread S\n", cmd);
+        return 2;
+    }
+    double deg = 180.0;
+    if (sh != NULL && cli_f64(cmd, "spread-heading", sh, 0.0, 180.0, &deg) != 0) return 2;
+    o->spread_turn_rad = deg * 3.14159265358979 / 180.0;
+    uint64_t every = 0;
+    if (ce != NULL && cli_u64(cmd, "checkpoint-every", ce, 1, 1000000000, &every) != 0) return 2;
+    o->checkpoint_every = (unsigned)every;
+    if ((every != 0) != (o->checkpoint != NULL)) {
+        fprintf(stderr, "lslam %s: --checkpoint-every N and --checkpoint F go together\n", cmd);
+        return 2;
+    }
+    char err[800];
+    if (map != NULL && map_file_read(map, &o->map, &o->map_len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam %s: --map: %s\n", cmd, err);
+        return 1;
+    }
+    if (rs != NULL) {
+        if (file_read_all(rs, &o->resume, &o->resume_len, err, sizeof(err)) != 0 ||
+            run_checkpoint_check(o->resume, o->resume_len, &o->resume_next, err, sizeof(err)) != 0) {
+            fprintf(stderr, "lslam %s: --resume: %s%s%s\n", cmd, o->resume != NULL ? rs : "", o->resume != NULL ? ": " : "",
+                    err);
+            keep_opts_free(o);
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static const cli_opt_t k_map_opts[] = {
     {"json", 0, "show: the map as a JSON object: its header and every landmark"},
     {"sigma-m", 1, "import: the standard deviation of lines that give a position only (default 0.05 m)"},
+    {"channel", 1, "lcm, import of an LCM log: the map_t channel (default LSLAM_MAP, what live publishes)"},
+    {"dof", 1, "import of an LCM log: 2 (a planar map, default) or 6 (map_t does not say)"},
 };
+
+#define MAP_ROWS_MAX (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
+
+/* lslam map lcm FILE OUT.lcmlog: the map as one map_t event of an LCM log on channel */
+static int map_lcm(const char *path, const char *out, const char *channel)
+{
+    uint8_t *b = NULL;
+    size_t len = 0;
+    char err[700];
+    if (map_file_read(path, &b, &len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam map: %s\n", err);
+        return 1;
+    }
+    lslam_map_info_t info;
+    (void)lslam_map_check(b, len, &info, NULL);
+    static int64_t id[MAP_ROWS_MAX];
+    static float pos[MAP_ROWS_MAX][3], cov[MAP_ROWS_MAX][6];
+    static int8_t conf[MAP_ROWS_MAX];
+    for (uint16_t i = 0; i < info.count; i++) {
+        lslam_map_landmark_t lm;
+        (void)lslam_map_landmark(b, len, i, &lm);
+        id[i] = lm.id;
+        for (int c = 0; c < 3; c++) pos[i][c] = c < (int)info.dim ? lm.m[c] : 0.0f;
+        const float c2[6] = {lm.P[0], lm.P[1], 0.0f, lm.P[2], 0.0f, 0.0f}; /* {xx xy xz yy yz zz} */
+        for (int q = 0; q < 6; q++) cov[i][q] = info.dim == 2u ? c2[q] : lm.P[q];
+        conf[i] = (int8_t)lm.confirmed;
+    }
+    free(b);
+    static float *pp[MAP_ROWS_MAX], *cp[MAP_ROWS_MAX]; /* lcm-gen's rows: a pointer each */
+    for (uint16_t i = 0; i < info.count; i++) {
+        pp[i] = pos[i];
+        cp[i] = cov[i];
+    }
+    lslam_msg_map_t m = {0, info.count, id, pp, cp, conf};
+    const int mlen = lslam_msg_map_t_encoded_size(&m);
+    void *buf = mlen > 0 ? malloc((size_t)mlen) : NULL;
+    lcm_eventlog_t *log = lcm_eventlog_create(out, "w");
+    int rc = buf == NULL || log == NULL || lslam_msg_map_t_encode(buf, 0, mlen, &m) != mlen;
+    if (rc == 0) {
+        lcm_eventlog_event_t ev;
+        memset(&ev, 0, sizeof(ev));
+        ev.timestamp = 0;
+        ev.channellen = (int32_t)strlen(channel);
+        ev.channel = (char *)(uintptr_t)channel;
+        ev.datalen = mlen;
+        ev.data = buf;
+        rc = lcm_eventlog_write_event(log, &ev) != 0;
+    }
+    if (log != NULL) lcm_eventlog_destroy(log);
+    free(buf);
+    if (rc != 0) {
+        fprintf(stderr, "lslam map: cannot write %s\n", out);
+        return 1;
+    }
+    printf("wrote %s: the map of %s (%u landmarks) as one map_t on %s\n", out, path, (unsigned)info.count, channel);
+    return 0;
+}
+
+/* 1 when path begins as an LCM event log does (its sync word) */
+static int is_lcm_log(const char *path)
+{
+    FILE *fp = fopen(path, "rb");
+    unsigned char w[4] = {0, 0, 0, 0};
+    const int ok = fp != NULL && fread(w, 1, 4, fp) == 4;
+    if (fp != NULL) fclose(fp);
+    return ok && w[0] == 0xEDu && w[1] == 0xA1u && w[2] == 0xDAu && w[3] == 0x01u;
+}
+
+/* lslam map import IN.lcmlog OUT: the last map_t on channel of an LCM log as a map file */
+static int map_import_lcm(const char *in, const char *out, const char *channel, uint8_t dim)
+{
+    lcm_eventlog_t *log = lcm_eventlog_create(in, "r");
+    if (log == NULL) {
+        fprintf(stderr, "lslam map: cannot read %s: %s\n", in, strerror(errno));
+        return 1;
+    }
+    static lslam_map_landmark_t rows[MAP_ROWS_MAX];
+    const uint16_t cap = (uint16_t)(dim == 3u ? LSLAM3_MAX_LANDMARKS : LSLAM_MAX_LANDMARKS);
+    static uint8_t b[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * MAP_ROWS_MAX];
+    size_t len = 0;
+    unsigned maps = 0, bad = 0;
+    lcm_eventlog_event_t *ev;
+    while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
+        if (strcmp(ev->channel, channel) == 0) {
+            uint16_t n = 0;
+            int64_t t = 0;
+            const lslam_lcm_result_t r = lslam_lcm_decode_map(ev->data, (size_t)ev->datalen, dim, rows, cap, &n, &t);
+            if (r == LSLAM_LCM_OK && lslam_map_encode(dim, rows, n, b, sizeof(b), &len) == LSLAM_OK) {
+                maps++;
+            } else if (bad++ < 3) {
+                fprintf(stderr, "lslam map: %s: event %" PRId64 " on %s: %s\n", in, ev->eventnum, channel,
+                        r != LSLAM_LCM_OK ? lslam_lcm_str(r) : "more landmarks than this build holds");
+            }
+        }
+        lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    if (maps == 0u || bad > 0u) {
+        fprintf(stderr, "lslam map: %s: %u map_t on %s that decode, %u that do not\n", in, maps, channel, bad);
+        return 1;
+    }
+    if (lslam_map_check(b, len, NULL, &why) != LSLAM_OK) {
+        fprintf(stderr, "lslam map: %s: its last map_t is not a map: %s\n", in, lslam_map_error_str(why));
+        return 1;
+    }
+    char err[1200];
+    if (write_atomic(out, b, len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam map: %s\n", err);
+        return 1;
+    }
+    printf("wrote %s: the last of %u map_t on %s, %s, %zu bytes\n", out, maps, channel, dim == 3u ? "6-DoF" : "planar",
+           len);
+    return 0;
+}
 
 /* lslam map import TXT OUT: a planar map from text - each line "x y" (ids 0, 1, ... in order; a
  * covariance sigma^2 I) or "id x y Pxx Pxy Pyy confirmed" (what show writes); '#' comments */
@@ -196,16 +414,27 @@ int cmd_map(int argc, char **argv)
 {
     const size_t N = sizeof(k_map_opts) / sizeof(k_map_opts[0]);
     cli_vals_t v;
-    const int rc = cli_parse(argc, argv, "map", "show FILE [--json] | import TXT OUT [--sigma-m S]", k_map_opts, N, &v);
+    const int rc = cli_parse(argc, argv, "map", "show FILE [--json] | import TXT|LCMLOG OUT [options] | lcm FILE OUT.lcmlog", k_map_opts, N, &v);
     if (rc != 0) return rc > 0 ? 0 : 2;
+    const char *ch = cli_get(&v, k_map_opts, N, "channel");
+    if (ch == NULL) ch = "LSLAM_MAP";
+    if (v.n_pos == 3 && strcmp(v.pos[0], "lcm") == 0) return map_lcm(v.pos[1], v.pos[2], ch);
     if (v.n_pos == 3 && strcmp(v.pos[0], "import") == 0) {
         double sigma = 0.05;
+        uint64_t dof = 2;
         const char *s = cli_get(&v, k_map_opts, N, "sigma-m");
         if (s != NULL && cli_f64("map", "sigma-m", s, 1e-6, 1e3, &sigma) != 0) return 2;
+        if ((s = cli_get(&v, k_map_opts, N, "dof")) != NULL && (cli_u64("map", "dof", s, 2, 6, &dof) != 0 ||
+                                                               (dof != 2 && dof != 6))) {
+            fprintf(stderr, "lslam map: --dof: 2 or 6\n");
+            return 2;
+        }
+        if (is_lcm_log(v.pos[1])) return map_import_lcm(v.pos[1], v.pos[2], ch, dof == 6 ? 3u : 2u);
         return map_import(v.pos[1], v.pos[2], sigma);
     }
     if (v.n_pos != 2 || strcmp(v.pos[0], "show") != 0) {
-        fprintf(stderr, "lslam map: usage: lslam map show FILE [--json] | lslam map import TXT OUT [--sigma-m S]\n");
+        fprintf(stderr, "lslam map: usage: lslam map show FILE [--json] | import TXT|LCMLOG OUT [--sigma-m S] [--dof D] "
+                        "[--channel C] | lcm FILE OUT.lcmlog [--channel C]\n");
         return 2;
     }
     const char *path = v.pos[1];

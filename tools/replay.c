@@ -371,6 +371,7 @@ static const cli_opt_t k_replay_opts[] = {
     {"json", 1, "write the run's JSON (the schema of lslam run --json; errors null: no truth here)"},
     {"map", 1, "start every particle on this map file (a drive live ran on a map needs it)"},
     {"localise", 0, "with --map: no new landmarks (a drive live ran localising says so itself)"},
+    {"save-map", 1, "write the best particle's map at the end as a map file (docs/maps.md; lslam map show F)"},
     FILTER_TUNING_OPTS,
 };
 
@@ -481,9 +482,9 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         snprintf(err, errlen, "the filter refused its set-up: %s", why);
         return -1;
     }
-    if (o->map_bytes != NULL) {
+    if (o->keep != NULL && o->keep->map != NULL) {
         lslam_map_error_t why = LSLAM_MAP_OK;
-        st = lslam_map_load(f, o->map_bytes, o->map_len, &why);
+        st = lslam_map_load(f, o->keep->map, o->keep->map_len, &why);
         if (st != LSLAM_OK) {
             snprintf(err, errlen, "the filter cannot start on the map: %s",
                      st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why) : lslam_status_str(st));
@@ -752,33 +753,26 @@ int cmd_replay(int argc, char **argv)
            o.detector == LSLAM_DETECTOR_REFLECTORS ? "reflectors" : "trees", lslam_filter_name(kind), (unsigned)u, o.seed,
            o.start[0], o.start[1], o.start[2], (unsigned)wms, (unsigned)o.prm.max_updates, o.lidar_channel,
            o.features_channel);
-    o.prm.localise = (uint8_t)(lc.localise || cli_has(&v, k_replay_opts, N, "localise"));
-    const char *mp = cli_get(&v, k_replay_opts, N, "map");
-    uint8_t *map_bytes = NULL;
-    if (o.prm.localise && mp == NULL) {
-        fprintf(stderr, "lslam replay: %s: the drive localises on a map: give it with --map F\n",
-                lc.localise ? "its settings say localise = 1" : "--localise");
+    keep_opts_t keep;
+    const int krc = keep_opts_parse("replay", &v, k_replay_opts, N, &keep);
+    if (krc != 0) return krc;
+    o.prm.localise = (uint8_t)(lc.localise || keep.localise);
+    if (o.prm.localise && keep.map == NULL) {
+        fprintf(stderr, "lslam replay: its settings say localise = 1: the drive localises on a map: give it with --map F\n");
         return 2;
     }
-    if (mp != NULL) {
-        char merr[800];
-        if (map_file_read(mp, &map_bytes, &o.map_len, merr, sizeof(merr)) != 0) {
-            fprintf(stderr, "lslam replay: --map: %s\n", merr);
-            return 1;
-        }
-        o.map_bytes = map_bytes;
-    }
+    o.keep = &keep;
     const char *tp = cli_get(&v, k_replay_opts, N, "trajectory");
     const char *jp = cli_get(&v, k_replay_opts, N, "json");
     if (tp != NULL && (o.trajectory = fopen(tp, "w")) == NULL) {
         fprintf(stderr, "lslam replay: cannot write %s: %s\n", tp, strerror(errno));
-        free(map_bytes);
+        keep_opts_free(&keep);
         return 1;
     }
     lslam_filter_t *f = filter_alloc();
     if (f == NULL) {
         if (o.trajectory) fclose(o.trajectory);
-        free(map_bytes);
+        keep_opts_free(&keep);
         return 1;
     }
     run_result_t r;
@@ -788,14 +782,14 @@ int cmd_replay(int argc, char **argv)
         fprintf(stderr, "lslam replay: cannot write %s\n", tp);
         run_result_free(&r);
         free(f);
-        free(map_bytes);
+        keep_opts_free(&keep);
         return 1;
     }
     if (rr != 0) {
         fprintf(stderr, "lslam replay: %s\n", err);
         run_result_free(&r);
         free(f);
-        free(map_bytes);
+        keep_opts_free(&keep);
         return 1;
     }
     print_run_summary(stdout, lslam_filter_name(kind), (unsigned)u, &r, NAN);
@@ -836,8 +830,13 @@ int cmd_replay(int argc, char **argv)
         fprintf(stderr, "lslam replay: %s\n", info.input_error);
         ret = 1;
     }
+    char serr[700];
+    if (keep.save_map != NULL && map_file_write(f, lslam_best_particle(f), keep.save_map, serr, sizeof(serr)) != 0) {
+        fprintf(stderr, "lslam replay: --save-map: %s\n", serr);
+        ret = 1;
+    }
     run_result_free(&r);
     free(f);
-    free(map_bytes);
+    keep_opts_free(&keep);
     return ret;
 }

@@ -11,6 +11,7 @@
 #include "log.h"
 #include "pipeline.h"
 #include "run.h"
+#include "mapfile.h"
 
 typedef struct {
     size_t frames, lidar, features;
@@ -54,8 +55,7 @@ typedef struct {
     const char *drive_channel; /* the drive's settings (drive_t; counted, not fed), or NULL */
     int realtime;
     FILE *trajectory; /* TUM after every scan (optional) */
-    const uint8_t *map_bytes; /* a map to start every particle on (lslam_map_load), or NULL */
-    size_t map_len;
+    const keep_opts_t *keep;  /* its map (--map) to start every particle on, or NULL */
 } replay_opts_t;
 
 typedef struct {

@@ -15,11 +15,13 @@
 
 #include "common.h"
 #include "lcm/lcm_msgs.h"
+#include "lslam/mapio.h"
 #include "lslam/runner3.h"
 #include "lslam_msg_controls3_t.h"
 #include "lslam_msg_drive_t.h"
 #include "lslam_msg_features3d_t.h"
 #include "lslam_msg_points3d_t.h"
+#include "mapfile.h"
 #include "params3.h"
 #include "pipeline.h"
 #include "replay.h"
@@ -63,8 +65,8 @@ int drive3_check_options(const char *cmd, const char *what, const cli_vals_t *v,
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
                                               "noise-range", "noise-bearing-deg", "config", "start", "can",
-                                              "lidar-channel", "features-channel", "realtime", "map",
-                                              "localise", "save-map", "spread", "standstill", "standstill-rate"};
+                                              "lidar-channel", "features-channel", "realtime",
+                                              "standstill", "standstill-rate"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, n, planar_only[i]) || cli_get(v, spec, n, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam %s: --%s does not apply to %s (the planar filters' option)\n", cmd, planar_only[i],
@@ -300,12 +302,34 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     free(text);
     uint64_t seed = 1;
     drive3_apply_options("replay", v, spec, n, &prm, &seed);
+    keep_opts_t keep;
+    const int krc = keep_opts_parse("replay", v, spec, n, &keep);
+    if (krc != 0) {
+        free(st);
+        return krc;
+    }
+    prm.localise = (uint8_t)(prm.localise || keep.localise);
+    if (prm.localise && keep.map == NULL) {
+        fprintf(stderr, "lslam replay: %s: its settings say localise = 1: the drive localises on a map: give it with "
+                        "--map F\n", path);
+        free(st);
+        return 2;
+    }
     lslam_param_error_t why;
+    lslam_map_error_t mwhy = LSLAM_MAP_OK;
     lslam_status_t s0 = lslam3_params_check(&prm, &why);
     if (s0 == LSLAM_OK) s0 = lslam3_init(&st->f, &prm, p0, R0, seed);
+    if (s0 == LSLAM_OK && keep.map != NULL && (s0 = lslam3_map_load(&st->f, keep.map, keep.map_len, &mwhy)) != LSLAM_OK) {
+        fprintf(stderr, "lslam replay: %s: the filter cannot start on the map: %s\n", path,
+                s0 == LSLAM_ERR_NUMERIC ? lslam_map_error_str(mwhy) : lslam_status_str(s0));
+        keep_opts_free(&keep);
+        free(st);
+        return 1;
+    }
     if (s0 == LSLAM_OK) s0 = lslam3_runner_init(&st->r, &st->f, 0);
     if (s0 != LSLAM_OK) {
         fprintf(stderr, "lslam replay: %s: the filter refuses its settings: %s\n", path, lslam_status_str(s0));
+        keep_opts_free(&keep);
         free(st);
         return 1;
     }
@@ -314,6 +338,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     FILE *tf = traj != NULL ? fopen(traj, "w") : NULL;
     if (traj != NULL && tf == NULL) {
         fprintf(stderr, "lslam replay: cannot write %s: %s\n", traj, strerror(errno));
+        keep_opts_free(&keep);
         free(st);
         return 1;
     }
@@ -387,14 +412,21 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     const lslam_runner_counters_t *rcn = lslam3_runner_counters(&st->r);
     float p[3], R[9];
     (void)lslam3_estimate(&st->f, p, R);
+    const uint16_t best = lslam3_best_particle(&st->f);
     printf("  %zu events, %zu steps: %u controls and %u scans fed; final position %.3f %.3f %.3f; %u landmarks in "
-           "the first particle\n", events, steps, rcn->odometry_fed, rcn->scans_fed, (double)p[0], (double)p[1],
-           (double)p[2], lslam3_landmark_count(&st->f, 0));
+           "the best particle\n", events, steps, rcn->odometry_fed, rcn->scans_fed, (double)p[0], (double)p[1],
+           (double)p[2], lslam3_landmark_count(&st->f, best));
+    if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", c->unmapped);
     printf("  dropped: %zu malformed messages, %u bad controls, %u observations beyond a scan's room; the runner: %u "
            "late, %u duplicates, %u refused by the filter\n", bad, st->pl.cnt.bad_controls, st->pl.cnt.obs_dropped,
            rcn->late, rcn->duplicates, refused);
     printf("  numeric faults %u, negative variances repaired %u\n", c->numeric_faults, c->psd_repairs);
-    const int failed = rc != 0 || bad > 0 || refused > 0 || st->pl.cnt.bad_controls > 0 || rcn->late + rcn->duplicates > 0;
+    int failed = rc != 0 || bad > 0 || refused > 0 || st->pl.cnt.bad_controls > 0 || rcn->late + rcn->duplicates > 0;
+    if (keep.save_map != NULL && map_file_write3(&st->f, best, keep.save_map, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam replay: --save-map: %s\n", err);
+        failed = 1;
+    }
+    keep_opts_free(&keep);
     free(st);
     if (failed) fprintf(stderr, "lslam replay: %s: input was dropped or refused (above): not the drive as recorded\n", path);
     return failed ? 1 : 0;

@@ -194,49 +194,6 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     return 0;
 }
 
-/* a run's checkpoint file: "LSRN", u32 1, u64 the next event of the log, then the filter's
- * checkpoint (include/lslam/checkpoint.h); written through a renamed .tmp */
-#define RUN_CKPT_HEAD 16u
-
-static int write_run_checkpoint(const char *path, const lslam_filter_t *f, uint64_t next_event, char *err, size_t n)
-{
-    const size_t len = RUN_CKPT_HEAD + lslam_checkpoint_bytes(f);
-    uint8_t *b = malloc(len);
-    size_t got = 0;
-    if (b == NULL || lslam_checkpoint_write(f, b + RUN_CKPT_HEAD, len - RUN_CKPT_HEAD, &got) != LSLAM_OK) {
-        free(b);
-        snprintf(err, n, "cannot write the filter's checkpoint");
-        return -1;
-    }
-    memcpy(b, "LSRN", 4);
-    for (int i = 0; i < 4; i++) b[4 + i] = (uint8_t)(i == 0 ? 1u : 0u);
-    for (int i = 0; i < 8; i++) b[8 + i] = (uint8_t)(next_event >> (8 * i));
-    char tmp[1100];
-    snprintf(tmp, sizeof(tmp), "%s.tmp", path);
-    FILE *fp = fopen(tmp, "wb");
-    const int ok = fp != NULL && fwrite(b, 1, len, fp) == len;
-    const int closed = fp != NULL && fclose(fp) == 0;
-    free(b);
-    if (!ok || !closed || rename(tmp, path) != 0) {
-        snprintf(err, n, "cannot write %s: %s", path, strerror(errno));
-        (void)remove(tmp);
-        return -1;
-    }
-    return 0;
-}
-
-int run_checkpoint_check(const uint8_t *b, size_t len, uint64_t *next_event, char *err, size_t n)
-{
-    if (len < RUN_CKPT_HEAD || memcmp(b, "LSRN", 4) != 0 || b[4] != 1u || b[5] != 0u || b[6] != 0u || b[7] != 0u) {
-        snprintf(err, n, "not a run's checkpoint (written by lslam run --checkpoint-every)");
-        return -1;
-    }
-    uint64_t e = 0;
-    for (int i = 0; i < 8; i++) e |= (uint64_t)b[8 + i] << (8 * i);
-    *next_event = e;
-    return 0;
-}
-
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
@@ -250,9 +207,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         snprintf(r->err, sizeof(r->err), "the filter refused its set-up: %s", why);
         return -1;
     }
-    if (o->map_bytes != NULL) {
+    const keep_opts_t *kp = o->keep;
+    if (kp != NULL && kp->map != NULL) {
         lslam_map_error_t why = LSLAM_MAP_OK;
-        st = lslam_map_load(f, o->map_bytes, o->map_len, &why);
+        st = lslam_map_load(f, kp->map, kp->map_len, &why);
         if (st != LSLAM_OK) {
             snprintf(r->err, sizeof(r->err), "the filter cannot start on the map: %s",
                      st == LSLAM_ERR_NUMERIC ? lslam_map_error_str(why)
@@ -261,25 +219,23 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             return -1;
         }
     }
-    if (o->spread_m > 0.0) {
-        const float lo[2] = {(float)(m->start_x - o->spread_m), (float)(m->start_y - o->spread_m)};
-        const float hi[2] = {(float)(m->start_x + o->spread_m), (float)(m->start_y + o->spread_m)};
+    if (kp != NULL && kp->spread_m > 0.0) {
+        const float lo[3] = {(float)(m->start_x - kp->spread_m), (float)(m->start_y - kp->spread_m),
+                             (float)-kp->spread_turn_rad};
+        const float hi[3] = {(float)(m->start_x + kp->spread_m), (float)(m->start_y + kp->spread_m),
+                             (float)kp->spread_turn_rad};
         if (lslam_spread(f, lo, hi) != LSLAM_OK) {
             snprintf(r->err, sizeof(r->err), "the filter refused the spread start");
             return -1;
         }
     }
     size_t first_event = 0;
-    if (o->resume != NULL) {
-        uint64_t next = 0;
+    if (kp != NULL && kp->resume != NULL) {
         lslam_ckpt_error_t why = LSLAM_CKPT_OK;
-        if (run_checkpoint_check(o->resume, o->resume_len, &next, r->err, sizeof(r->err)) != 0) {
-            return -1;
-        }
-        st = lslam_checkpoint_restore(f, o->resume + RUN_CKPT_HEAD, o->resume_len - RUN_CKPT_HEAD, &why);
-        if (st != LSLAM_OK || next > g->n_ev) {
+        st = lslam_checkpoint_restore(f, kp->resume + RUN_CKPT_HEAD, kp->resume_len - RUN_CKPT_HEAD, &why);
+        if (st != LSLAM_OK || kp->resume_next >= g->n_ev) {
             snprintf(r->err, sizeof(r->err), "the checkpoint cannot go on here: %s",
-                     st != LSLAM_OK ? lslam_ckpt_error_str(why) : "it is past this log's end");
+                     st != LSLAM_OK ? lslam_ckpt_error_str(why) : "it is at this log's end or past it (nothing left)");
             return -1;
         }
         if (o->prm.kind != f->prm.kind || o->prm.n_particles != f->prm.n_particles) {
@@ -287,7 +243,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
                      lslam_filter_name(f->prm.kind), (unsigned)f->prm.n_particles);
             return -1;
         }
-        first_event = (size_t)next;
+        first_event = (size_t)kp->resume_next;
         f->prm.localise = o->prm.localise; /* --localise: on from here without new landmarks */
     }
     size_t n_scans = 0;
@@ -502,8 +458,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
         r->steps++;
         scans_seen++;
-        if (o->checkpoint_every != 0u && scans_seen % o->checkpoint_every == 0u &&
-            write_run_checkpoint(o->checkpoint, f, (uint64_t)i + 1u, r->err, sizeof(r->err)) != 0) {
+        if (kp != NULL && kp->checkpoint_every != 0u && scans_seen % kp->checkpoint_every == 0u &&
+            run_checkpoint_write(kp->checkpoint, f, NULL, (uint64_t)i + 1u, r->err, sizeof(r->err)) != 0) {
             fail = 1;
             break;
         }

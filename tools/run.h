@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "log.h"
+#include "mapfile.h"
 
 typedef struct {
     lslam_params_t prm;
@@ -16,14 +17,7 @@ typedef struct {
     FILE *smoothed_trajectory; /* TUM lines of the smoothed path (optional, with smooth) */
     FILE *batch_trajectory;    /* TUM lines of the batch solution (optional, with smooth) */
     double batch_sigma_range_m, batch_sigma_bearing_rad; /* batch observation noise (0: the filter's) */
-    const uint8_t *map_bytes; /* a map to start every particle on (lslam_map_load), or NULL */
-    size_t map_len;
-    double spread_m;          /* > 0: a global start - the particles spread over the start +- spread_m
-                                 and the heading circle (lslam_spread) */
-    const char *checkpoint;   /* with checkpoint_every: the run's checkpoint file (docs/maps.md) */
-    unsigned checkpoint_every; /* write it after every N-th scan (0: never) */
-    const uint8_t *resume;    /* a run's checkpoint to go on from (its event and the filter), or NULL */
-    size_t resume_len;
+    const keep_opts_t *keep;  /* a map, a global start, checkpoints, a resume (tools/mapfile.h), or NULL */
 } run_opts_t;
 
 typedef struct {
@@ -105,8 +99,6 @@ void run_result_free(run_result_t *r);
 uint16_t run_map_count(const lslam_filter_t *f, uint16_t particle);
 /* dead reckoning with the logged controls (no noise): mean position error over scans */
 double run_dead_reckoning(const drive_log_t *g, double (**path)[3], size_t *n_path);
-/* a run's checkpoint file (lslam run --checkpoint-every): 0 and the log's next event, or -1 with err */
-int run_checkpoint_check(const uint8_t *b, size_t len, uint64_t *next_event, char *err, size_t n);
 
 /* dead reckoning of a real log against its GPS: raw and aligned mean errors (NaN without GPS) */
 void run_dead_reckoning_gps(const drive_log_t *g, double *raw_mean, double *aligned_mean);

@@ -322,14 +322,16 @@ LSLAM_NODISCARD lslam_status_t lslam_init_build(lslam_filter_t *f, const lslam_p
 uint32_t lslam_build_key(void);
 
 /** A global start: after lslam_init and before the first scan, every particle's pose drawn
- *  uniformly over the rectangle [lo, hi] (x, y) and the heading circle, from the filter's own
- *  generator (a seed gives one spread); the weights stay equal. Each particle's position starts
- *  exact at its draw (the spread is the particles'), so convergence takes particles enough to
- *  put some near the truth (docs/maps.md). With a map (lslam_map_load) and prm.localise, a
- *  localisation of unknown start. O(P).
+ *  uniformly over the rectangle [lo, hi] (lo[0..1], hi[0..1]: x, y [m]) and its heading turned
+ *  from the start's by an angle drawn over [lo[2], hi[2]] [rad] - an interval of 2 pi or more is
+ *  the whole heading circle (an unknown heading), a narrow one a heading known within it - from
+ *  the filter's own generator (a seed gives one spread); the weights stay equal. Each particle's
+ *  position starts exact at its draw (the spread is the particles'), so convergence takes
+ *  particles enough to put some near the truth (docs/maps.md). With a map (lslam_map_load) and
+ *  prm.localise, a localisation of unknown start. O(P).
  *  @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_STATE (not initialised, or a scan already);
  *  LSLAM_ERR_NUMERIC (a bound not finite, lo above hi). */
-LSLAM_NODISCARD lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[2], const float hi[2]);
+LSLAM_NODISCARD lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[3], const float hi[3]);
 
 /** An odometry sample at t_us: the motion since the previous event is integrated with the
  *  previous control (zero-order hold; over at most max_gap_ms), then (v, u1) is held until the

@@ -271,6 +271,15 @@ LSLAM_NODISCARD lslam_status_t lslam3_observe(lslam3_filter_t *f, int64_t t_us, 
 LSLAM_NODISCARD lslam_status_t lslam3_observe_points(lslam3_filter_t *f, int64_t t_us, const lslam3_point_t *pts,
                                                      uint16_t n, lslam_step_report_t *rep);
 
+/** A global start, as lslam_spread(): after lslam3_init and before the first scan, every
+ *  particle's position drawn uniformly over the box [lo, hi] (lo[0..2], hi[0..2]: x, y, z [m])
+ *  and its rotation the start's turned about the world's vertical (z) by an angle drawn over
+ *  [lo[3], hi[3]] [rad] - 2 pi or more: the whole heading circle; the pitch and roll stay the
+ *  start's (the gravity an IMU sees gives them). The weights stay equal. O(P).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_STATE (not initialised, or a scan already);
+ *  LSLAM_ERR_NUMERIC (a bound not finite, lo above hi). */
+LSLAM_NODISCARD lslam_status_t lslam3_spread(lslam3_filter_t *f, const float lo[4], const float hi[4]);
+
 /** Weighted mean position and the weighted chordal mean of the rotations (the rotation nearest
  *  sum w R, its polar factor; the heaviest particle's when the rotations spread so far that the
  *  sum has det <= 0); either output may be NULL. O(P).

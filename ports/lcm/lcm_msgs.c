@@ -7,6 +7,7 @@
 #include "lslam_msg_controls3_t.h"
 #include "lslam_msg_features3d_t.h"
 #include "lslam_msg_features_t.h"
+#include "lslam_msg_map_t.h"
 #include "lslam_msg_points3d_t.h"
 #include "lslam_msg_planar_lidar_t.h"
 
@@ -19,6 +20,7 @@ const char *lslam_lcm_str(lslam_lcm_result_t r)
     case LSLAM_LCM_TOO_MANY: return "a count is negative or beyond the fixed buffer";
     case LSLAM_LCM_TRAILING: return "bytes after the message";
     case LSLAM_LCM_MISMATCH: return "intensities neither 0 nor one per range";
+    case LSLAM_LCM_RANGE: return "a value beyond its field's range";
     default: return "unknown";
     }
 }
@@ -127,6 +129,43 @@ lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_po
     TAKE(__int32_t_decode_array, m->id, nf);
     END();
     m->n = (uint16_t)nf;
+    return LSLAM_LCM_OK;
+}
+
+lslam_lcm_result_t lslam_lcm_decode_map(const void *buf, size_t n, uint8_t dim, lslam_map_landmark_t *lm, uint16_t cap,
+                                        uint16_t *count, int64_t *utime)
+{
+    if (dim != 2u && dim != 3u) return LSLAM_LCM_TYPE;
+    BEGIN(__lslam_msg_map_t_get_hash(), utime);
+    COUNT(nl, cap);
+    for (int32_t i = 0; i < nl; i++) {
+        int64_t id;
+        TAKE(__int64_t_decode_array, &id, 1);
+        if (id < 0 || id > (int64_t)UINT32_MAX) return LSLAM_LCM_RANGE;
+        lm[i].id = (uint32_t)id;
+    }
+    for (int32_t i = 0; i < nl; i++) { /* lcm's n x 3 array: row by row */
+        float p[3];
+        TAKE(__float_decode_array, p, 3);
+        for (int c = 0; c < 3; c++) lm[i].m[c] = c < (int)dim ? p[c] : 0.0f;
+    }
+    for (int32_t i = 0; i < nl; i++) {
+        float q[6]; /* {xx, xy, xz, yy, yz, zz} */
+        TAKE(__float_decode_array, q, 6);
+        if (dim == 2u) {
+            const float q2[6] = {q[0], q[1], q[3], 0.0f, 0.0f, 0.0f};
+            for (int c = 0; c < 6; c++) lm[i].P[c] = q2[c];
+        } else {
+            for (int c = 0; c < 6; c++) lm[i].P[c] = q[c];
+        }
+    }
+    for (int32_t i = 0; i < nl; i++) {
+        int8_t conf;
+        TAKE(__int8_t_decode_array, &conf, 1);
+        lm[i].confirmed = conf != 0 ? 1u : 0u;
+    }
+    END();
+    *count = (uint16_t)nl;
     return LSLAM_LCM_OK;
 }
 

@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "lslam/config.h"
+#include "lslam/mapio.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -26,7 +27,8 @@ typedef enum {
     LSLAM_LCM_TYPE = -2,      /**< the fingerprint is not the type's */
     LSLAM_LCM_TOO_MANY = -3,  /**< a count is negative or beyond the fixed buffer */
     LSLAM_LCM_TRAILING = -4,  /**< bytes after the message */
-    LSLAM_LCM_MISMATCH = -5   /**< intensities neither 0 nor one per range */
+    LSLAM_LCM_MISMATCH = -5,  /**< intensities neither 0 nor one per range */
+    LSLAM_LCM_RANGE = -6      /**< a value beyond its field's range (a map id not in 0 .. 2^32 - 1) */
 } lslam_lcm_result_t;
 
 /** lslam.planar_lidar_t (the layout of bot_core.planar_lidar_t). */
@@ -82,6 +84,14 @@ lslam_lcm_result_t lslam_lcm_decode_features(const void *buf, size_t n, lslam_fe
 lslam_lcm_result_t lslam_lcm_decode_controls3(const void *buf, size_t n, lslam_controls3_msg_t *m);
 lslam_lcm_result_t lslam_lcm_decode_features3d(const void *buf, size_t n, lslam_features3d_msg_t *m);
 lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_points3d_msg_t *m);
+
+/** lslam.map_t into the caller's cap landmark rows (a map of dimension dim, 2 or 3: the planar
+ *  rows take x, y and the covariance's xx, xy, yy; the 6-DoF rows all three and the six terms),
+ *  *count of them and the message's utime set; ids beyond 32 bits refused (LSLAM_LCM_RANGE),
+ *  more landmarks than cap LSLAM_LCM_TOO_MANY. The values are the map reader's to check
+ *  (lslam_map_encode, then lslam_map_load or lslam_map_check). O(n). */
+lslam_lcm_result_t lslam_lcm_decode_map(const void *buf, size_t n, uint8_t dim, lslam_map_landmark_t *lm, uint16_t cap,
+                                        uint16_t *count, int64_t *utime);
 
 const char *lslam_lcm_str(lslam_lcm_result_t r);
 

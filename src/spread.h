@@ -1,0 +1,39 @@
+/* The global start's draws (internal), one implementation for both filters (lslam_spread,
+ * lslam3_spread): a box of positions and a turn of the start's heading. */
+#ifndef LSLAM_SPREAD_H
+#define LSLAM_SPREAD_H
+
+#include <math.h>
+#include <stdint.h>
+
+#include "lslam/rng.h"
+#include "mat.h"
+
+/* 1 when every bound of the n pairs is finite and lo[i] <= hi[i] */
+static inline int lslam_spread_bounds_ok(const float *lo, const float *hi, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (!(isfinite(lo[i]) && isfinite(hi[i]) && lo[i] <= hi[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* a draw uniform over [lo, hi] */
+static inline float lslam_spread_draw(lslam_rng_t *r, float lo, float hi)
+{
+    return lo + (hi - lo) * lslam_rng_uniform(r);
+}
+
+/* a turn of the start heading drawn uniformly over [lo, hi] [rad]; an interval of a whole turn or
+ * more is the heading circle itself */
+static inline float lslam_spread_turn(lslam_rng_t *r, float lo, float hi)
+{
+    if (hi - lo >= LSLAM_TWO_PI) {
+        return LSLAM_PI * (2.0f * lslam_rng_uniform(r) - 1.0f);
+    }
+    return lslam_spread_draw(r, lo, hi);
+}
+
+#endif /* LSLAM_SPREAD_H */
