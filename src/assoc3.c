@@ -66,7 +66,11 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
 {
     claim_ctx_t *c = ctx;
     lslam3_landmark_t *lm = &c->pt->lm[l];
-    return lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
+    const int claimed = lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
+    if (claimed && lm->hits < UINT16_MAX) {
+        lm->hits++;
+    }
+    return claimed;
 }
 
 /* the scan's association for one particle (assoc.c): every landmark evaluated (those certainly
@@ -159,6 +163,7 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         }
         lslam3_landmark_t *lm = &pt->lm[l];
         lm->last_seen = f->scan;
+        lm->hits = 1u;
         pt->n_lm++;
         f->cnt.new_landmarks++;
         /* under known association a landmark started without an id keeps none (an id of ours

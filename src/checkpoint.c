@@ -12,19 +12,24 @@
 
 static const uint8_t k_magic[4] = {'L', 'S', 'C', 'K'};
 
-/* the layout of a dimension's state: its size, the part before the particles, one particle, and
- * where the function pointer lies (zeroed in the payload) */
+/* the layout of a dimension's state (what: 0 a filter, 1 its runner): its size, the part before
+ * the particles (a runner: all of it, one "particle" of 0 bytes), one particle, and where the
+ * pointer lies (the kind's function table, the runner's filter: zeroed in the payload) */
 typedef struct {
-    uint8_t dim;
+    uint8_t dim, what;
     size_t state, head, particle, variant_at, variant_bytes;
 } layout_t;
 
-static const layout_t k_planar = {2u, sizeof(lslam_filter_t), offsetof(lslam_filter_t, particle),
+static const layout_t k_planar = {2u, 0u, sizeof(lslam_filter_t), offsetof(lslam_filter_t, particle),
                                   sizeof(lslam_particle_t), offsetof(lslam_filter_t, variant),
                                   sizeof(const lslam_variant_t *)};
-static const layout_t k_6dof = {3u, sizeof(lslam3_filter_t), offsetof(lslam3_filter_t, particle),
+static const layout_t k_6dof = {3u, 0u, sizeof(lslam3_filter_t), offsetof(lslam3_filter_t, particle),
                                 sizeof(lslam3_particle_t), offsetof(lslam3_filter_t, variant),
                                 sizeof(const lslam3_variant_t *)};
+static const layout_t k_runner = {2u, 1u, sizeof(lslam_runner_t), sizeof(lslam_runner_t), 0u,
+                                  offsetof(lslam_runner_t, f), sizeof(lslam_filter_t *)};
+static const layout_t k_runner3 = {3u, 1u, sizeof(lslam3_runner_t), sizeof(lslam3_runner_t), 0u,
+                                   offsetof(lslam3_runner_t, f), sizeof(lslam3_filter_t *)};
 
 static size_t payload_bytes(const layout_t *L, uint16_t n)
 {
@@ -48,6 +53,7 @@ static lslam_status_t write_ckpt(const layout_t *L, const void *state, uint16_t 
     memcpy(h, k_magic, sizeof(k_magic));
     put_u16(h + 4, (uint16_t)LSLAM_CKPT_FORMAT);
     h[6] = L->dim;
+    h[7] = L->what;
     put_u32(h + 8, (uint32_t)LSLAM_BUILD_KEY);
     put_u32(h + 12, (uint32_t)L->state);
     put_u32(h + 16, (uint32_t)L->head);
@@ -85,7 +91,7 @@ static lslam_status_t check_ckpt(const layout_t *L, const uint8_t *buf, size_t l
     if (get_u16(buf + 4) != LSLAM_CKPT_FORMAT) {
         return refuse(why, LSLAM_CKPT_VERSION);
     }
-    if (buf[6] != L->dim) {
+    if (buf[6] != L->dim || buf[7] != L->what) {
         return refuse(why, LSLAM_CKPT_KIND);
     }
     if (get_u32(buf + 8) != (uint32_t)LSLAM_BUILD_KEY || get_u32(buf + 12) != (uint32_t)L->state ||
@@ -204,6 +210,96 @@ lslam_status_t lslam3_checkpoint_restore(lslam3_filter_t *f, const uint8_t *buf,
     return st;
 }
 
+/* ---- the runner's (its held samples, clock, duplicate record, counters) ------------------- */
+
+size_t lslam_runner_checkpoint_bytes(void)
+{
+    return bytes_of(&k_runner, 1u);
+}
+
+size_t lslam3_runner_checkpoint_bytes(void)
+{
+    return bytes_of(&k_runner3, 1u);
+}
+
+lslam_status_t lslam_runner_checkpoint_write(const lslam_runner_t *r, uint8_t *buf, size_t cap, size_t *len)
+{
+    if (r == NULL || buf == NULL || r->f == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    return write_ckpt(&k_runner, r, 1u, buf, cap, len);
+}
+
+lslam_status_t lslam3_runner_checkpoint_write(const lslam3_runner_t *r, uint8_t *buf, size_t cap, size_t *len)
+{
+    if (r == NULL || buf == NULL || r->f == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    return write_ckpt(&k_runner3, r, 1u, buf, cap, len);
+}
+
+/* the queues' bookkeeping a runner can go on with: counts within the capacities, every held
+ * slot's index in range and each slot held or free once */
+static int runq_ok(const uint8_t *p)
+{
+    lslam_runq_t q;
+    memcpy(&q, p, sizeof(q)); /* the runq is each runner's first member */
+    if (q.window_us < 0 || q.n_odom > LSLAM_RUNNER_ODOM || q.n_scan > LSLAM_RUNNER_SCANS) {
+        return 0;
+    }
+    uint8_t seen_o[LSLAM_RUNNER_ODOM], seen_s[LSLAM_RUNNER_SCANS];
+    memset(seen_o, 0, sizeof(seen_o));
+    memset(seen_s, 0, sizeof(seen_s));
+    for (int i = 0; i < LSLAM_RUNNER_ODOM; i++) {
+        const uint8_t k = i < q.n_odom ? q.odom_order[i] : q.odom_free[i - q.n_odom];
+        if (k >= LSLAM_RUNNER_ODOM || seen_o[k]++ != 0u) {
+            return 0;
+        }
+    }
+    for (int i = 0; i < LSLAM_RUNNER_SCANS; i++) {
+        const uint8_t k = i < q.n_scan ? q.scan_order[i] : q.scan_free[i - q.n_scan];
+        if (k >= LSLAM_RUNNER_SCANS || seen_s[k]++ != 0u) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* a runner restored onto filter f (initialised): header, CRC and queues checked first */
+static lslam_status_t restore_runner(const layout_t *L, void *r, const void *f, int f_ready, const uint8_t *buf,
+                                     size_t len, lslam_ckpt_error_t *why)
+{
+    if (r == NULL || f == NULL || buf == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    uint16_t n = 0;
+    const lslam_status_t st = check_ckpt(L, buf, len, &n, why);
+    if (st != LSLAM_OK) {
+        return st;
+    }
+    if (n != 1u || !f_ready || !runq_ok(buf + LSLAM_CKPT_HEADER_BYTES)) {
+        return refuse(why, LSLAM_CKPT_STATE);
+    }
+    memcpy(r, buf + LSLAM_CKPT_HEADER_BYTES, L->state);
+    memcpy((uint8_t *)r + L->variant_at, &f, sizeof(f));
+    if (why != NULL) {
+        *why = LSLAM_CKPT_OK;
+    }
+    return LSLAM_OK;
+}
+
+lslam_status_t lslam_runner_checkpoint_restore(lslam_runner_t *r, lslam_filter_t *f, const uint8_t *buf, size_t len,
+                                               lslam_ckpt_error_t *why)
+{
+    return restore_runner(&k_runner, r, f, f != NULL && f->initialised != 0u, buf, len, why);
+}
+
+lslam_status_t lslam3_runner_checkpoint_restore(lslam3_runner_t *r, lslam3_filter_t *f, const uint8_t *buf, size_t len,
+                                                lslam_ckpt_error_t *why)
+{
+    return restore_runner(&k_runner3, r, f, f != NULL && f->initialised != 0u, buf, len, why);
+}
+
 const char *lslam_ckpt_error_str(lslam_ckpt_error_t e)
 {
     switch (e) {
@@ -211,7 +307,7 @@ const char *lslam_ckpt_error_str(lslam_ckpt_error_t e)
     case LSLAM_CKPT_TRUNCATED: return "cut short";
     case LSLAM_CKPT_MAGIC: return "not a checkpoint (no LSCK)";
     case LSLAM_CKPT_VERSION: return "another checkpoint format version";
-    case LSLAM_CKPT_KIND: return "another dimension's filter";
+    case LSLAM_CKPT_KIND: return "another dimension's or another kind of state (a filter's, a runner's)";
     case LSLAM_CKPT_BUILD: return "written by a build of other capacities or layout";
     case LSLAM_CKPT_SIZE: return "bytes after the checkpoint";
     case LSLAM_CKPT_CRC: return "the CRC does not match (the bytes were changed)";

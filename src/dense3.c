@@ -444,6 +444,11 @@ static void dense_pos_cov(const lslam3_filter_t *f, const lslam3_particle_t *pt,
     lslam3_block(pt->P, 0u, out);
 }
 
+static void dense_pos_cov_set(lslam3_particle_t *pt, const float in[6])
+{
+    lslam3_block_set(pt->P, 0u, in);
+}
+
 /* the used part of the dense filter */
 static void dense_copy_size(const lslam3_particle_t *pt, size_t *nx, size_t *nP)
 {
@@ -456,6 +461,7 @@ const lslam3_variant_t lslam3_variant_lslam = {
     .observe = dense_observe,
     .check = dense_check,
     .pos_cov = dense_pos_cov,
+    .pos_cov_set = dense_pos_cov_set,
     .copy_size = dense_copy_size,
 };
 const lslam3_variant_t lslam3_variant_lslam_exact = {
@@ -463,5 +469,6 @@ const lslam3_variant_t lslam3_variant_lslam_exact = {
     .observe = dense_observe,
     .check = dense_check,
     .pos_cov = dense_pos_cov,
+    .pos_cov_set = dense_pos_cov_set,
     .copy_size = dense_copy_size,
 };

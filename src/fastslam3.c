@@ -406,6 +406,15 @@ static void fs2_pos_cov(const lslam3_filter_t *f, const lslam3_particle_t *pt, f
     }
 }
 
+static void fs2_pos_cov_set(lslam3_particle_t *pt, const float in[6])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            SG(pt, c, d) = SG(pt, d, c) = in[lslam_sym_index(3, c, d)];
+        }
+    }
+}
+
 static void fs1_copy_size(const lslam3_particle_t *pt, size_t *nx, size_t *nP)
 {
     (void)pt;
@@ -444,6 +453,7 @@ const lslam3_variant_t lslam3_variant_fastslam2 = {
     .observe = fs2_observe,
     .check = fs2_check,
     .pos_cov = fs2_pos_cov,
+    .pos_cov_set = fs2_pos_cov_set,
     .copy_size = fs2_copy_size,
     .rotation_given = fs2_rotation_given,
 };

@@ -251,14 +251,27 @@ lslam_status_t lslam_spread(lslam_filter_t *f, const float lo[3], const float hi
         return LSLAM_ERR_NUMERIC;
     }
     lslam_flush_motion(f);
+    /* where the filter keeps the position as a Gaussian given the heading (L-SLAM's linear part,
+     * FastSLAM 2.0's pose), each particle's covers its cell of the region: the n particles split
+     * (x, y, heading) into equal cells, one of side n^(-1/3) of the region's a particle, its
+     * position's variance that of a uniform draw over the cell (docs/maps.md) */
+    const float c2 = lslam_spread_cell(f->prm.n_particles, 3) * lslam_spread_cell(f->prm.n_particles, 3);
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
         lslam_particle_t *pt = &f->particle[i];
+        const float phi = wrap_pi(pt->pose[2] + lslam_spread_turn(&f->rng, lo[2], hi[2]));
         const float x = lslam_spread_draw(&f->rng, lo[0], hi[0]);
         const float y = lslam_spread_draw(&f->rng, lo[1], hi[1]);
-        const float phi = wrap_pi(pt->pose[2] + lslam_spread_turn(&f->rng, lo[2], hi[2]));
-        pt->pose[0] = pt->x[0] = x;
-        pt->pose[1] = pt->x[1] = y;
-        pt->pose[2] = phi;
+        if (f->variant->gauss_get != NULL) {
+            float pose[3], P[3], h[3];
+            f->variant->gauss_get(f, pt, pose, P, h);
+            const float drawn[3] = {x, y, phi};
+            const float cell[3] = {c2 * lslam_spread_var(lo[0], hi[0]), 0.0f, c2 * lslam_spread_var(lo[1], hi[1])};
+            f->variant->gauss_set(f, pt, drawn, cell, h);
+        } else {
+            pt->pose[0] = pt->x[0] = x;
+            pt->pose[1] = pt->x[1] = y;
+            pt->pose[2] = phi;
+        }
     }
     return LSLAM_OK;
 }

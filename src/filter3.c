@@ -181,10 +181,18 @@ lslam_status_t lslam3_spread(lslam3_filter_t *f, const float lo[4], const float 
     if (!lslam_spread_bounds_ok(lo, hi, 4)) {
         return LSLAM_ERR_NUMERIC;
     }
+    const float c2 = lslam_spread_cell(f->prm.n_particles, 4) * lslam_spread_cell(f->prm.n_particles, 4);
     for (uint16_t i = 0; i < f->prm.n_particles; i++) {
         lslam3_particle_t *pt = &f->particle[i];
         for (int c = 0; c < 3; c++) {
             pt->x[c] = lslam_spread_draw(&f->rng, lo[c], hi[c]);
+        }
+        if (f->variant->pos_cov_set != NULL) {
+            /* the position a Gaussian given the rotation (L-SLAM's linear part, FastSLAM 2.0's
+             * pose): each particle's covers its cell of (x, y, z, heading), as lslam_spread's */
+            const float P[6] = {c2 * lslam_spread_var(lo[0], hi[0]), 0.0f, 0.0f, c2 * lslam_spread_var(lo[1], hi[1]),
+                                0.0f, c2 * lslam_spread_var(lo[2], hi[2])};
+            f->variant->pos_cov_set(pt, P);
         }
         /* the start's rotation turned about the world's vertical: its pitch and roll kept */
         const float a = lslam_spread_turn(&f->rng, lo[3], hi[3]);

@@ -46,6 +46,16 @@ static inline void lslam3_block(const float *P, uint16_t a, float out[6])
     }
 }
 
+/* the packed 3x3 block of the dense covariance at (a, a) set to in */
+static inline void lslam3_block_set(float *P, uint16_t a, const float in[6])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int d = c; d < 3; d++) {
+            LSLAM_DKF(P, DIM3, a + c, a + d) = in[lslam_sym_index(3, c, d)];
+        }
+    }
+}
+
 /* ---- variants: one table entry per filter kind (filter3.c picks the entry; nothing else
  * switches on the kind) ----------------------------------------------------------------- */
 struct lslam3_variant {
@@ -59,6 +69,9 @@ struct lslam3_variant {
     int (*check)(lslam3_filter_t *f, lslam3_particle_t *pt);
     /* the particle's position covariance (packed 3x3) */
     void (*pos_cov)(const lslam3_filter_t *f, const lslam3_particle_t *pt, float out[6]);
+    /* set it (before the first scan: a global start's region); NULL where the position is
+     * sampled (FastSLAM 1.0) */
+    void (*pos_cov_set)(lslam3_particle_t *pt, const float in[6]);
     /* floats of x and of P that a copy of the particle takes */
     void (*copy_size)(const lslam3_particle_t *pt, size_t *nx, size_t *nP);
     /* the rotation became known (aiding): the variant's terms of the rotation's uncertainty

@@ -16,9 +16,16 @@ uint32_t lslam_crc32(const uint8_t *p, size_t n)
     return lslam_crc_update(0xFFFFFFFFu, p, n) ^ 0xFFFFFFFFu;
 }
 
+/* a record's bytes in the format written (2: with the sighting count) or in format 1 (without) */
+static size_t record_bytes_of(uint8_t dim, uint16_t format)
+{
+    const size_t hits = format >= 2u ? 2u : 0u;
+    return dim == 2u ? LSLAM_MAP_RECORD2_BYTES - 2u + hits : dim == 3u ? LSLAM_MAP_RECORD3_BYTES - 2u + hits : 0u;
+}
+
 static size_t record_bytes(uint8_t dim)
 {
-    return dim == 2u ? LSLAM_MAP_RECORD2_BYTES : dim == 3u ? LSLAM_MAP_RECORD3_BYTES : 0u;
+    return record_bytes_of(dim, (uint16_t)LSLAM_MAP_FORMAT);
 }
 
 static uint16_t capacity_of(uint8_t dim)
@@ -46,6 +53,7 @@ static void put_record(uint8_t *r, uint8_t dim, const lslam_map_landmark_t *lm)
     if (dim == 2u) {
         r[24] = lm->confirmed != 0u ? 1u : 0u;
     }
+    put_u16(r + (dim == 2u ? 25u : 40u), lm->hits);
 }
 
 /* the header of n records already in place, and the CRC over it all */
@@ -103,13 +111,18 @@ static int get_planar(const void *f, uint16_t particle, uint16_t i, lslam_map_la
     memcpy(lm->m, e.m, sizeof(e.m));
     memcpy(lm->P, e.P, sizeof(e.P));
     lm->confirmed = e.confirmed;
+    lm->hits = ((const lslam_filter_t *)f)->particle[particle].lm[i].hits;
     return 0;
 }
 
 static int get_6dof(const void *f, uint16_t particle, uint16_t i, lslam_map_landmark_t *lm)
 {
     lm->confirmed = 1u;
-    return lslam3_landmark_get(f, particle, i, lm->m, lm->P, &lm->id) == LSLAM_OK ? 0 : -1;
+    if (lslam3_landmark_get(f, particle, i, lm->m, lm->P, &lm->id) != LSLAM_OK) {
+        return -1;
+    }
+    lm->hits = ((const lslam3_filter_t *)f)->particle[particle].lm[i].hits;
+    return 0;
 }
 
 /* n landmarks of a particle, each through get, into buf */
@@ -157,11 +170,12 @@ static lslam_map_error_t check(const uint8_t *buf, size_t len, lslam_map_info_t 
     if (memcmp(buf, k_magic, 4) != 0) {
         return LSLAM_MAP_MAGIC;
     }
-    if (get_u16(buf + 4) != LSLAM_MAP_FORMAT || buf[7] != 0u) {
+    const uint16_t format = get_u16(buf + 4);
+    if (format < 1u || format > LSLAM_MAP_FORMAT || buf[7] != 0u) {
         return LSLAM_MAP_VERSION;
     }
     const uint8_t dim = buf[6];
-    const size_t rb = record_bytes(dim);
+    const size_t rb = record_bytes_of(dim, format);
     if (rb == 0u) {
         return LSLAM_MAP_KIND;
     }
@@ -231,7 +245,8 @@ lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, ls
         return LSLAM_ERR_ARG;
     }
     const uint8_t dim = buf[6];
-    const size_t rb = record_bytes(dim);
+    const uint16_t format = get_u16(buf + 4);
+    const size_t rb = format >= 1u && format <= LSLAM_MAP_FORMAT ? record_bytes_of(dim, format) : 0u;
     if (rb == 0u || i >= get_u16(buf + 14) || len < LSLAM_MAP_HEADER_BYTES + rb * ((size_t)i + 1u)) {
         return LSLAM_ERR_ARG;
     }
@@ -247,6 +262,7 @@ lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, ls
         out->P[q] = get_f32(r + 4u + 4u * (size_t)nm + 4u * (size_t)q);
     }
     out->confirmed = dim == 2u ? r[24] : 1u;
+    out->hits = format >= 2u ? get_u16(r + (dim == 2u ? 25u : 40u)) : 1u; /* format 1: seen, how often unknown */
     return LSLAM_OK;
 }
 
@@ -300,7 +316,7 @@ lslam_status_t lslam_map_load(lslam_filter_t *f, const uint8_t *buf, size_t len,
              * exactly when it is seen; FastSLAM's landmark filter as it is */
             const uint16_t l = lslam_lm_put(f, &f->particle[i], lm.m, lm.P, lm.id, keep_tentative && lm.confirmed == 0u);
             LSLAM_ASSERT(l != LSLAM_NONE);
-            (void)l;
+            f->particle[i].lm[l].hits = (uint8_t)(lm.hits < 255u ? lm.hits : 255u); /* the record's saturates */
         }
     }
     if (f->prm.known_association == 0u && max_id >= f->next_id && max_id < LSLAM_ID_UNKNOWN - 1u) {
@@ -347,6 +363,7 @@ lslam_status_t lslam3_map_load(lslam3_filter_t *f, const uint8_t *buf, size_t le
             memcpy(r->m, lm.m, sizeof(r->m));
             memcpy(r->P, lm.P, sizeof(r->P));
             r->id = lm.id;
+            r->hits = lm.hits;
             r->last_seen = f->scan;
             max_id = lm.id > max_id && lm.id != LSLAM_ID_UNKNOWN ? lm.id : max_id;
         }

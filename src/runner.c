@@ -306,7 +306,13 @@ static lslam_status_t push_odom(lslam_runner_t *r, int64_t t_us, float v, float 
     if (lslam_runq_late(&r->q, t_us)) {
         return LSLAM_ERR_TIME;
     }
-    const lslam_runner_odom_t in = {t_us, 0u, v, s, aided ? phi : 0.0f, aided};
+    lslam_runner_odom_t in; /* every byte set, padding too: a held slot's bytes are its sample's (checkpoints) */
+    memset(&in, 0, sizeof(in));
+    in.t_us = t_us;
+    in.v_mps = v;
+    in.u1 = s;
+    in.phi_rad = aided ? phi : 0.0f;
+    in.aided = aided;
     if (r->q.have_odom_fed != 0u && odom_equal(&in, &r->odom_fed)) {
         r->q.cnt.duplicates++;
         return LSLAM_ERR_DUPLICATE;

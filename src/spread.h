@@ -1,5 +1,6 @@
 /* The global start's draws (internal), one implementation for both filters (lslam_spread,
- * lslam3_spread): a box of positions and a turn of the start's heading. */
+ * lslam3_spread): a box of positions and a turn of the start's heading; where a filter keeps the
+ * position as a Gaussian, each particle's covers its cell of the region (docs/maps.md). */
 #ifndef LSLAM_SPREAD_H
 #define LSLAM_SPREAD_H
 
@@ -24,6 +25,19 @@ static inline int lslam_spread_bounds_ok(const float *lo, const float *hi, int n
 static inline float lslam_spread_draw(lslam_rng_t *r, float lo, float hi)
 {
     return lo + (hi - lo) * lslam_rng_uniform(r);
+}
+
+/* the variance of a draw uniform over [lo, hi] */
+static inline float lslam_spread_var(float lo, float hi)
+{
+    return (hi - lo) * (hi - lo) / 12.0f;
+}
+
+/* the side of one particle's cell, as a share of the region's, when n particles split a region
+ * of d drawn dimensions (the position's and the heading) into equal cells: n^(-1/d) */
+static inline float lslam_spread_cell(uint16_t n, int d)
+{
+    return powf((float)n, -1.0f / (float)d);
 }
 
 /* a turn of the start heading drawn uniformly over [lo, hi] [rad]; an interval of a whole turn or

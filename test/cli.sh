@@ -245,8 +245,12 @@ head -c 100 "$T/ok.map" >"$T/cut.map"
 expect 1 "cut.map: not a map this build reads: " "$BIN" run --map "$T/cut.map" "$T/ok"
 expect 1 "cut.map: not a map this build reads: " "$BIN" map show "$T/cut.map"
 expect 1 "the filter cannot start on the map: lslam-paper keeps no map to start from" "$BIN" run --filter lslam-paper --map "$T/ok.map" "$T/ok"
+printf '1 2\n3 4 5 6\n' >"$T/bad.txt"
+expect 1 "bad.txt:2: expected 'x y', 'id x y Pxx Pxy Pyy confirmed sightings' (planar), 'x y z'" "$BIN" map import "$T/bad.txt" "$T/bad.map"
 printf '1 2\n3 4 5\n' >"$T/bad.txt"
-expect 1 "bad.txt:2: expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/bad.txt" "$T/bad.map"
+expect 1 "bad.txt:2: a line of the other dimension than the lines before it" "$BIN" map import "$T/bad.txt" "$T/bad.map"
+printf '1 1 2 0.1 0 0.1 1 -3\n' >"$T/bad.txt"
+expect 1 "bad.txt:1: an id and the sightings are whole numbers" "$BIN" map import "$T/bad.txt" "$T/bad.map"
 expect 1 "the filter cannot start on the map: .*dimension" "$BIN" run --scenario 3d-noloop --particles 2 --map "$T/ok.map"
 # a run stopped and resumed: the checkpoint after every 100th scan, the run resumed from the last
 # one gives the uninterrupted run's trajectory from there to the bit; a file that is no run's
@@ -269,18 +273,41 @@ head -c 5000 "$T/run.ck" >"$T/cut.ck"
 expect 1 "the checkpoint cannot go on here: cut short" "$BIN" run --resume "$T/cut.ck" "$T/ok"
 : >"$T/empty.txt"
 expect 1 "empty.txt: no landmark in it" "$BIN" map import "$T/empty.txt" "$T/e.map"
-expect 1 "expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'" "$BIN" map import "$T/ok.map" "$T/e.map"
+expect 1 "expected 'x y', 'id x y Pxx Pxy Pyy confirmed sightings'" "$BIN" map import "$T/ok.map" "$T/e.map"
 # a drive replayed on a map: the run's trajectory on it to the bit; localising without the map
 # refused
 "$BIN" convert --log "$T/ok" --can "$T/okm.log" --lcm "$T/okm.lcmlog" >/dev/null 2>&1
 "$BIN" run --map "$T/ok.map" --localise --trajectory "$T/runm.tum" "$T/ok" >/dev/null 2>&1
 expect 0 "config: the log's own" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --map "$T/ok.map" --localise --trajectory "$T/repm.tum"
 same "$T/runm.tum" "$T/repm.tum"
-expect 2 "--localise needs --map F (the map to localise on)" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --localise
+expect 2 "--localise needs --map F or --resume F (the map to localise on)" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --localise
+# a replay stopped and resumed: the onboard path's checkpoint (the filter, the runner with what it
+# holds, the pipeline, the logs' places) after every 60th scan; resumed from the last, the
+# uninterrupted replay's trajectory from there to the bit; a run's checkpoint, another dimension's
+# refused
+expect 0 "runner: " "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --trajectory "$T/repf.tum" --checkpoint-every 60 --checkpoint "$T/rep.ck"
+expect 0 "runner: " "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --trajectory "$T/rept.tum" --resume "$T/rep.ck"
+n=$((n + 1))
+L=$(wc -l <"$T/rept.tum")
+if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/repf.tum")" ] && tail -n "$L" "$T/repf.tum" | cmp -s - "$T/rept.tum"; then
+    echo "ok $n - a replay resumed from its checkpoint: the last $L scans of the uninterrupted replay, bit for bit"
+else
+    echo "not ok $n - the resumed replay's $L scans differ from the uninterrupted replay's"
+fi
+expect 1 "not a replay's checkpoint" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/run.ck"
+expect 1 "the checkpoint is of lslam with 20 particles, not the replay asked for" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --particles 5 --resume "$T/rep.ck"
+head -c 3000 "$T/rep.ck" >"$T/repcut.ck"
+expect 1 "cut short" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/repcut.ck"
+expect 2 "--resume takes the filter as it was" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/rep.ck" --map "$T/ok.map"
 # the 6-DoF run keeps its state the same way: its map saved and started on (localising: no new
 # landmark, what the map lacks counted), a global start, a checkpoint resumed to the bit
 expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --save-map "$T/n3.map" --trajectory "$T/n3.tum" --checkpoint-every 75 --checkpoint "$T/n3.ck"
 expect 0 "6-DoF, [0-9]* landmarks (0 tentative)" "$BIN" map show "$T/n3.map"
+"$BIN" map show "$T/n3.map" | tail -n +3 >"$T/n3.map.txt"
+expect 0 "wrote $T/n3again.map: [0-9]* 6-DoF landmarks" "$BIN" map import "$T/n3.map.txt" "$T/n3again.map"
+same "$T/n3.map" "$T/n3again.map"
+n=$((n + 1))
+if awk '$NF > 1 { m++ } END { exit !(m > 10) }' "$T/n3.map.txt"; then echo "ok $n - a 6-DoF map keeps its landmarks' sightings"; else echo "not ok $n - no sightings in the 6-DoF map"; fi
 expect 0 "localising: [0-9]* observations no landmark of the map explained" "$BIN" run --scenario 3d-noloop --particles 3 --sim-seed 2 --map "$T/n3.map" --localise --save-map "$T/n3b.map"
 n3=$("$BIN" map show "$T/n3.map" | sed -n 's/.*6-DoF, \([0-9]*\) landmarks.*/\1/p')
 expect 0 "6-DoF, $n3 landmarks" "$BIN" map show "$T/n3b.map"

@@ -125,6 +125,15 @@ if "$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --seed 3 --map "$T/loop3.
 else
     nok "the 6-DoF replay on a map differs from the direct run"; tail -n 4 "$T/loop3-rm.out"
 fi
+# a 6-DoF replay stopped and resumed from its checkpoint: the uninterrupted replay's steps from there
+"$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --trajectory "$T/loop3-cf.tum" --checkpoint-every 100 --checkpoint "$T/loop3.ck" >/dev/null 2>&1
+if "$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --trajectory "$T/loop3-ct.tum" --resume "$T/loop3.ck" >"$T/loop3-ct.out" 2>&1 \
+    && L=$(wc -l <"$T/loop3-ct.tum") && [ "$L" -gt 5 ] && [ "$L" -lt "$(wc -l <"$T/loop3-cf.tum")" ] \
+    && tail -n "$L" "$T/loop3-cf.tum" | cmp -s - "$T/loop3-ct.tum"; then
+    ok "a 6-DoF replay resumed from its checkpoint: the uninterrupted replay's last $L steps, bit for bit"
+else
+    nok "the resumed 6-DoF replay differs: $(tail -n 3 "$T/loop3-ct.out")"
+fi
 sz=$(wc -c <"$T/loop3.lcmlog")
 head -c $((sz - 20)) "$T/loop3.lcmlog" >"$T/loop3-cut.lcmlog"
 "$BIN" replay --lcm "$T/loop3-cut.lcmlog" --particles 4 >"$T/cut3.out" 2>&1

@@ -199,6 +199,34 @@ sed 's/^map_at_start = .*/map_at_start = 1/' "$T/live3i.conf" >"$T/live3y.conf"
 out=$("$BIN" live --config "$T/live3y.conf" 2>&1); r=$?
 [ $r = 1 ] && printf '%s' "$out" | grep -q "map_at_start and map_in_channel both give the start's map" \
     && ok "live refuses two sources of the start's map" || nok "live with two map sources: $r $out"
+# a vehicle switched off and on again: the drive cut in two, live's checkpoint written at SIGTERM
+# after the first part, the next start resumes from it (resume = 1) and ends the second part at
+# the uninterrupted run's final position - the filter saw the same calls
+ne=$("$BUILD/test/lcmlog_count" "$T/loop3.lcmlog" | awk '{ s += $NF } END { print s }')
+half=$((ne / 2))
+"$BUILD/test/lcmlog_cut" "$T/loop3.lcmlog" "$T/part1.lcmlog" 0 "$half" && "$BUILD/test/lcmlog_cut" "$T/loop3.lcmlog" "$T/part2.lcmlog" "$half" 1000000000
+sed -e "s|^checkpoint_file = .*|checkpoint_file = $T/l3.ck|" "$T/live3.conf" >"$T/live3c.conf"
+sed -e 's/^resume = .*/resume = 1/' "$T/live3c.conf" >"$T/live3r.conf"
+play_into_live "$T/live3c.conf" "$T/part1.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_X' "$T/outc.lcmlog" "$T/livec.out" >"$T/nsc.out" 2>&1
+play_into_live "$T/live3r.conf" "$T/part2.lcmlog" 'CONTROLS3|FEATURES3D|POINTS3D' 'LSLAM_X' "$T/outr.lcmlog" "$T/liver.out" >"$T/nsr.out" 2>&1
+s1=$(sed -n 's/.* \([0-9]*\) scans; published.*/\1/p' "$T/livec.out")
+finr=$(sed -n 's/^  final position \([-0-9. ]*\);.*/\1/p' "$T/liver.out")
+if [ "$(cat "$T/livec.out.rc")" = 0 ] && [ "$(cat "$T/liver.out.rc")" = 0 ] && grep -q "checkpoints written: 1 ($T/l3.ck)" "$T/livec.out" \
+    && grep -q "resumed from $T/l3.ck ($s1 scans, [0-9]* landmarks in the best map)" "$T/liver.out" \
+    && grep -q " 320 scans; published" "$T/liver.out" && [ -n "$want" ] && [ "$finr" = "$want" ]; then
+    ok "6-DoF live stopped after $s1 scans and resumed from its checkpoint: 320 scans in all, ending at the uninterrupted run's position ($finr)"
+else
+    nok "6-DoF live resumed: final '$finr' (uninterrupted '$want'): $(tail -6 "$T/livec.out") // $(tail -8 "$T/liver.out")"
+fi
+printf 'junk' >"$T/junk.ck"
+sed -e "s|^checkpoint_file = .*|checkpoint_file = $T/junk.ck|" "$T/live3r.conf" >"$T/live3j.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/live3j.conf" --duration 1 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "the filter cannot go on from $T/junk.ck: " \
+    && ok "live refuses a checkpoint it cannot go on from (exit 1)" || nok "live with a bad checkpoint: $r $out"
+sed -e 's/^particles = .*/particles = 7/' "$T/live3r.conf" >"$T/live3p.conf"
+out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/live3p.conf" --duration 1 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "is a checkpoint of lslam with [0-9]* particles, not the configuration's lslam with 7" \
+    && ok "live refuses a checkpoint of another particle count" || nok "live with another particle count: $r $out"
 # a 6-DoF configuration with a CAN interface: said at its line
 sed 's/^can_interface = .*/can_interface = can0/' data/live3.conf >"$T/can3.conf"
 out=$("$BIN" live --config "$T/can3.conf" 2>&1); r=$?

@@ -104,6 +104,10 @@ $(BUILD)/test/lcmlog_count: test/lcmlog_count.c $(PORT_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(PORT_INC) $(TEST_CFLAGS) $(LCM_CFLAGS) $< $(PORT_LIB) $(LCM_LIBS) -lm -o $@
 
+$(BUILD)/test/lcmlog_cut: test/lcmlog_cut.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(TEST_CFLAGS) $(LCM_CFLAGS) $< $(LCM_LIBS) -o $@
+
 # libgpiod through fakes: the port's calls into it are wrapped (a binary of its own)
 GPIO_WRAP := $(foreach f,chip_open_by_name chip_open chip_close chip_get_line line_request_output \
                line_request_rising_edge_events line_set_value line_event_get_fd line_event_read line_release,\
@@ -141,7 +145,7 @@ CHECK_SH   := test/tool_asan.sh test/fuzz.sh test/firmware.sh test/vcan.sh test/
 # message types' Python code: make demo and make test, the README's path, do not build all);
 # make check likewise (check-build)
 TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-test-build: $(LIB) $(BIN) $(TEST_BINS) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count $(LCMGEN_PY_STAMP)
+test-build: $(LIB) $(BIN) $(TEST_BINS) $(BUILD)/test/can_oracle $(BUILD)/test/lcmlog_count $(BUILD)/test/lcmlog_cut $(LCMGEN_PY_STAMP)
 check-build: $(ASAN_BINS) $(ASAN_BIN) $(BUILD)/test/vcan_check
 # (a sub-make only when the goal is alone: beside other goals it would build their files at
 # the same time as the make above it)

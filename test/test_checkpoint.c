@@ -4,10 +4,13 @@
  * landmarks - and ends in the same state (the same checkpoint bytes); a checkpoint cut, changed in
  * a bit, of another dimension, of another build or with a state the filter cannot run is refused
  * with its cause and the filter is left as it was. */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -233,6 +236,286 @@ static void bad_checkpoints_are_refused_with_their_cause(void **state)
     free(snap);
 }
 
+/* ---- the runner's checkpoint: the onboard path (filter + runner) stopped with samples held ---- */
+
+enum { PUSHES = 2 * STEPS, HOLD_AT = 93 };
+
+typedef struct {
+    int64_t t;
+    uint8_t kind;
+    lslam_status_t st;
+    float est[3];
+} fed_t;
+
+/* push i of the ring drive's samples in their arrival order: the odometry of step k, and the scan
+ * of an even step one odometry late (out of order, inside the window) */
+static void ring_push(lslam_runner_t *r, int i)
+{
+    const int k = i / 2;
+    if (i % 2 == 0) {
+        const double nz = 0.05 * sin(12.9898 * k);
+        const float steer = (float)atan(4.0 * 0.2 / (10.0 * 0.2)) + (float)(0.01 * nz);
+        assert_int_equal(lslam_runner_push_odometry(r, (int64_t)k * 100000, (float)(2.0 + nz), steer), LSLAM_OK);
+        return;
+    }
+    const int ks = k - 1; /* the scan of the step before, pushed after this step's odometry */
+    if (ks < 0 || ks % 2 != 0) return;
+    double pose[3];
+    planar_ring_truth(ks, pose);
+    lslam_obs_t o[8];
+    uint16_t n = 0;
+    for (int j = 0; j < 16 && n < 8; j++) {
+        double lm[2];
+        planar_ring_landmark(j, lm);
+        lslam_obs_t z = obs_of(pose, lm[0], lm[1], LSLAM_ID_UNKNOWN);
+        if (z.range_m > 12.0f || fabsf(z.bearing_rad) > 1.4f) continue;
+        z.range_m += (float)(0.05 * sin(78.233 * (ks * 16 + j)));
+        o[n++] = z;
+    }
+    assert_int_equal(lslam_runner_push_scan(r, (int64_t)ks * 100000, o, n), LSLAM_OK);
+}
+
+/* what is due fed, each event and the estimate after it recorded at *m */
+static void ring_feed(lslam_runner_t *r, fed_t *out, int *m, int drain)
+{
+    lslam_runner_event_t ev;
+    while ((drain ? lslam_runner_drain(r, &ev) : lslam_runner_next(r, &ev)) == 1) {
+        lslam_pose_t e;
+        assert_int_equal(lslam_estimate(r->f, &e, NULL), LSLAM_OK);
+        out[*m] = (fed_t){ev.t_us, ev.kind, ev.status, {e.x_m, e.y_m, e.phi_rad}};
+        (*m)++;
+    }
+}
+
+/* the filter's and the runner's checkpoints written while the runner holds samples, restored into
+ * another filter and runner (that ran elsewhere): the same samples fed in the same order with the
+ * same estimates to the bit, the same counters, the same bytes at the end; a runner checkpoint
+ * refused (a filter's, cut, a flipped bit, queues it cannot go on with, a filter not initialised)
+ * leaves the runner as it was */
+static void a_resumed_runner_is_the_uninterrupted_one(void **state)
+{
+    (void)state;
+    lslam_filter_t *a = new_filter(), *b = new_filter();
+    lslam_runner_t *ra = calloc(1, sizeof(*ra)), *rb = calloc(1, sizeof(*rb)), *snap = calloc(1, sizeof(*snap));
+    static fed_t fa[PUSHES], fb[PUSHES];
+    lslam_params_t p;
+    planar_params(&p, LSLAM_FILTER_LSLAM, 1);
+    assert_int_equal(lslam_init(a, &p, &k_start, 3), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(ra, a, 150000), LSLAM_OK);
+    int ma = 0, mb = 0, m0 = 0, held = 0;
+    size_t lf = 0, lr = 0;
+    static uint8_t rbuf[sizeof(lslam_runner_t) + 64];
+    for (int i = 0; i < PUSHES; i++) {
+        ring_push(ra, i);
+        ring_feed(ra, fa, &ma, 0);
+        if (i == HOLD_AT) {
+            held = ra->q.n_odom + ra->q.n_scan;
+            assert_int_equal(lslam_checkpoint_write(a, g_buf, CAP, &lf), LSLAM_OK);
+            assert_int_equal(lslam_runner_checkpoint_write(ra, rbuf, sizeof(rbuf) - 1u - 63u, &lr), LSLAM_ERR_CAPACITY);
+            assert_int_equal(lslam_runner_checkpoint_write(ra, rbuf, sizeof(rbuf), &lr), LSLAM_OK);
+            assert_int_equal(lr, lslam_runner_checkpoint_bytes());
+            mb = m0 = ma;
+        }
+    }
+    ring_feed(ra, fa, &ma, 1);
+    assert_true(held >= 2); /* the checkpoint was taken with samples held */
+    /* b and rb: another seed and window, another stretch of the drive, then the checkpoints */
+    lslam_params_t pb;
+    planar_params(&pb, LSLAM_FILTER_FASTSLAM2, 0);
+    assert_int_equal(lslam_init(b, &pb, &k_start, 99), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(rb, b, 120000), LSLAM_OK);
+    for (int i = 0; i < 20; i++) {
+        ring_push(rb, i);
+        int scratch = 0;
+        static fed_t junk[PUSHES];
+        ring_feed(rb, junk, &scratch, 0);
+    }
+    lslam_ckpt_error_t why = LSLAM_CKPT_CRC;
+    memcpy(snap, rb, sizeof(*rb));
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, g_buf, lf, &why), LSLAM_ERR_NUMERIC); /* a filter's */
+    assert_int_equal(why, LSLAM_CKPT_KIND);
+    assert_int_equal(lslam_checkpoint_restore(b, rbuf, lr, &why), LSLAM_ERR_NUMERIC); /* a runner's, for a filter */
+    assert_int_equal(why, LSLAM_CKPT_KIND);
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, rbuf, lr - 1u, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_TRUNCATED);
+    rbuf[LSLAM_CKPT_HEADER_BYTES + 40] ^= 0x10u;
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, rbuf, lr, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_CRC);
+    rbuf[LSLAM_CKPT_HEADER_BYTES + 40] ^= 0x10u;
+    static uint8_t bad[sizeof(rbuf)];
+    memcpy(bad, rbuf, lr); /* a held slot's index beyond the queue, the CRC made right */
+    lslam_runq_t q;
+    memcpy(&q, bad + LSLAM_CKPT_HEADER_BYTES, sizeof(q));
+    q.odom_order[0] = 250u;
+    memcpy(bad + LSLAM_CKPT_HEADER_BYTES, &q, sizeof(q));
+    memset(bad + 28, 0, 4);
+    put_u32(bad + 28, lslam_crc_update(0xFFFFFFFFu, bad, lr) ^ 0xFFFFFFFFu);
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, bad, lr, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_STATE);
+    lslam_filter_t *cold = new_filter();
+    memset(cold, 0, sizeof(*cold));
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, cold, rbuf, lr, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_STATE); /* the filter not initialised */
+    assert_memory_equal(rb, snap, sizeof(*rb)); /* every refusal left it as it was */
+    /* restored: the rest of the drive */
+    assert_int_equal(lslam_checkpoint_restore(b, g_buf, lf, NULL), LSLAM_OK);
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, rbuf, lr, &why), LSLAM_OK);
+    assert_int_equal(why, LSLAM_CKPT_OK);
+    assert_ptr_equal(rb->f, b);
+    for (int i = HOLD_AT + 1; i < PUSHES; i++) {
+        ring_push(rb, i);
+        ring_feed(rb, fb, &mb, 0);
+    }
+    ring_feed(rb, fb, &mb, 1);
+    assert_int_equal(mb, ma);
+    int scans = 0;
+    for (int i = m0; i < ma; i++) { /* every sample fed after the stop */
+        scans += fa[i].kind == LSLAM_SAMPLE_SCAN;
+        assert_int_equal(fa[i].t, fb[i].t);
+        assert_int_equal(fa[i].kind, fb[i].kind);
+        assert_int_equal(fa[i].st, fb[i].st);
+        assert_memory_equal(fa[i].est, fb[i].est, sizeof(fa[i].est));
+    }
+    assert_true(scans > 20);
+    assert_memory_equal(&ra->q.cnt, &rb->q.cnt, sizeof(ra->q.cnt));
+    size_t l1 = 0, l2 = 0;
+    static uint8_t r2[sizeof(rbuf)];
+    assert_int_equal(lslam_runner_checkpoint_write(ra, rbuf, sizeof(rbuf), &l1), LSLAM_OK);
+    assert_int_equal(lslam_runner_checkpoint_write(rb, r2, sizeof(r2), &l2), LSLAM_OK);
+    memset(rbuf + LSLAM_CKPT_HEADER_BYTES + offsetof(lslam_runner_t, f), 0, sizeof(void *)); /* zeroed already */
+    assert_memory_equal(rbuf, r2, l1);
+    print_message("  a runner checkpoint of %zu bytes taken with %d samples held; %d samples fed after it, the same\n",
+                  lr, held, ma - m0);
+    free(cold);
+    free(a);
+    free(b);
+    free(ra);
+    free(rb);
+    free(snap);
+}
+
+/* push i of a straight 6-DoF flight (airplane, 1 m/s along x, from k_p0): a control every 0.1 s,
+ * a scan of the landmarks within 6 m every other step, each pushed after the next control */
+static void flight_push(lslam3_runner_t *r, int i)
+{
+    const int k = i / 2;
+    if (i % 2 == 0) {
+        const float u[6] = {1.0f + 0.02f * sinf(3.1f * (float)k), 0.01f * sinf(1.7f * (float)k), 0.0f, 0, 0, 0};
+        assert_int_equal(lslam3_runner_push_control(r, (int64_t)k * 100000, u), LSLAM_OK);
+        return;
+    }
+    const int ks = k - 1;
+    if (ks < 0 || ks % 2 != 0) return;
+    const double px = k_p0[0] + 0.1 * ks, py = k_p0[1], pz = k_p0[2];
+    lslam3_obs_t o[16];
+    uint16_t n = 0;
+    for (int j = 0; j < 30 && n < 16; j++) {
+        const double lx = 1.5 * j, ly = j % 2 ? 3.0 : -3.0, lz = 0.5 * (j % 3);
+        const double dx = lx - px, dy = ly - py, dz = lz - pz, d = sqrt(dx * dx + dy * dy + dz * dz);
+        if (d > 6.0 || dx < 0.5) continue;
+        o[n].range_m = (float)(d + 0.01 * sin(7.7 * (ks * 30 + j)));
+        o[n].az_rad = (float)atan2(dy, dx);
+        o[n].el_rad = (float)atan2(dz, hypot(dx, dy));
+        o[n].id = LSLAM_ID_UNKNOWN;
+        n++;
+    }
+    assert_int_equal(lslam3_runner_push_scan(r, (int64_t)ks * 100000, o, n), LSLAM_OK);
+}
+
+static void flight_feed(lslam3_runner_t *r, fed_t *out, int *m, int drain)
+{
+    lslam_runner_event_t ev;
+    while ((drain ? lslam3_runner_drain(r, &ev) : lslam3_runner_next(r, &ev)) == 1) {
+        float p[3];
+        assert_int_equal(lslam3_estimate(r->f, p, NULL), LSLAM_OK);
+        out[*m] = (fed_t){ev.t_us, ev.kind, ev.status, {p[0], p[1], p[2]}};
+        (*m)++;
+    }
+}
+
+/* the same for the 6-DoF runner: stopped with samples held, restored onto another filter, it goes
+ * on to the same events and estimates and ends in the same bytes; a planar runner's refused */
+static void a_resumed_6dof_runner_is_the_uninterrupted_one(void **state)
+{
+    (void)state;
+    lslam3_filter_t *a = new_filter3(), *b = new_filter3();
+    lslam3_runner_t *ra = calloc(1, sizeof(*ra)), *rb = calloc(1, sizeof(*rb));
+    static fed_t fa[PUSHES], fb[PUSHES];
+    static uint8_t rbuf[sizeof(lslam3_runner_t) + 64], r2[sizeof(rbuf)];
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    prm.n_particles = 5;
+    prm.known_association = 0;
+    assert_int_equal(lslam3_init(a, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    assert_int_equal(lslam3_runner_init(ra, a, 150000), LSLAM_OK);
+    int ma = 0, mb = 0, m0 = 0, held = 0;
+    size_t lf = 0, lr = 0;
+    for (int i = 0; i < PUSHES; i++) {
+        flight_push(ra, i);
+        flight_feed(ra, fa, &ma, 0);
+        if (i == HOLD_AT) {
+            held = ra->q.n_odom + ra->q.n_scan;
+            assert_int_equal(lslam3_checkpoint_write(a, g_buf, CAP, &lf), LSLAM_OK);
+            assert_int_equal(lslam3_runner_checkpoint_write(ra, rbuf, sizeof(rbuf), &lr), LSLAM_OK);
+            assert_int_equal(lr, lslam3_runner_checkpoint_bytes());
+            mb = m0 = ma;
+        }
+    }
+    flight_feed(ra, fa, &ma, 1);
+    assert_true(held >= 2);
+    lslam3_params_t pb;
+    ring_params(&pb, LSLAM_FILTER_FASTSLAM1);
+    assert_int_equal(lslam3_init(b, &pb, k_p0, k_R0, 99), LSLAM_OK);
+    assert_int_equal(lslam3_runner_init(rb, b, 120000), LSLAM_OK);
+    for (int i = 0; i < 20; i++) {
+        flight_push(rb, i);
+        int scratch = 0;
+        static fed_t junk[PUSHES];
+        flight_feed(rb, junk, &scratch, 0);
+    }
+    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
+    lslam_runner_t *planar = calloc(1, sizeof(*planar));
+    lslam_filter_t *pf = new_filter();
+    lslam_params_t pp;
+    planar_params(&pp, LSLAM_FILTER_LSLAM, 1);
+    assert_int_equal(lslam_init(pf, &pp, &k_start, 1), LSLAM_OK);
+    assert_int_equal(lslam_runner_init(planar, pf, 0), LSLAM_OK);
+    size_t lp = 0;
+    static uint8_t pbuf[sizeof(lslam_runner_t) + 64];
+    assert_int_equal(lslam_runner_checkpoint_write(planar, pbuf, sizeof(pbuf), &lp), LSLAM_OK);
+    assert_int_equal(lslam3_runner_checkpoint_restore(rb, b, pbuf, lp, &why), LSLAM_ERR_NUMERIC);
+    assert_true(why == LSLAM_CKPT_KIND || why == LSLAM_CKPT_BUILD); /* another dimension's */
+    assert_int_equal(lslam3_checkpoint_restore(b, g_buf, lf, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_runner_checkpoint_restore(rb, b, rbuf, lr, &why), LSLAM_OK);
+    assert_ptr_equal(rb->f, b);
+    for (int i = HOLD_AT + 1; i < PUSHES; i++) {
+        flight_push(rb, i);
+        flight_feed(rb, fb, &mb, 0);
+    }
+    flight_feed(rb, fb, &mb, 1);
+    assert_int_equal(mb, ma);
+    int scans = 0;
+    for (int i = m0; i < ma; i++) {
+        scans += fa[i].kind == LSLAM_SAMPLE_SCAN;
+        assert_int_equal(fa[i].t, fb[i].t);
+        assert_int_equal(fa[i].kind, fb[i].kind);
+        assert_int_equal(fa[i].st, fb[i].st);
+        assert_memory_equal(fa[i].est, fb[i].est, sizeof(fa[i].est));
+    }
+    assert_true(scans > 20);
+    size_t l1 = 0, l2 = 0;
+    assert_int_equal(lslam3_runner_checkpoint_write(ra, rbuf, sizeof(rbuf), &l1), LSLAM_OK);
+    assert_int_equal(lslam3_runner_checkpoint_write(rb, r2, sizeof(r2), &l2), LSLAM_OK);
+    assert_memory_equal(rbuf, r2, l1);
+    assert_true(lslam3_landmark_count(a, 0) > 5u);
+    free(planar);
+    free(pf);
+    free(a);
+    free(b);
+    free(ra);
+    free(rb);
+}
+
 int main(void)
 {
     g_buf = malloc(CAP + 1u);
@@ -241,6 +524,8 @@ int main(void)
         cmocka_unit_test(a_resumed_planar_run_is_the_uninterrupted_run),
         cmocka_unit_test(a_resumed_6dof_run_is_the_uninterrupted_run),
         cmocka_unit_test(bad_checkpoints_are_refused_with_their_cause),
+        cmocka_unit_test(a_resumed_runner_is_the_uninterrupted_one),
+        cmocka_unit_test(a_resumed_6dof_runner_is_the_uninterrupted_one),
     };
     const int rc = cmocka_run_group_tests(tests, NULL, NULL);
     free(g_buf);

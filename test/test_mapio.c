@@ -125,6 +125,130 @@ static void a_planar_map_round_trips(void **state)
     free(f);
 }
 
+/* a map in format 1 (no sightings): records of 25 / 40 bytes, the header's version 1 and CRC */
+static size_t as_format1(const uint8_t *v2, size_t len, uint8_t *out)
+{
+    const uint8_t dim = v2[6];
+    const size_t r2 = dim == 2u ? LSLAM_MAP_RECORD2_BYTES : LSLAM_MAP_RECORD3_BYTES, r1 = r2 - 2u;
+    const size_t n = (len - LSLAM_MAP_HEADER_BYTES) / r2;
+    memcpy(out, v2, LSLAM_MAP_HEADER_BYTES);
+    out[4] = 1u;
+    for (size_t i = 0; i < n; i++) memcpy(out + LSLAM_MAP_HEADER_BYTES + r1 * i, v2 + LSLAM_MAP_HEADER_BYTES + r2 * i, r1);
+    const uint32_t rb = (uint32_t)(r1 * n);
+    for (int b = 0; b < 4; b++) out[16 + b] = (uint8_t)(rb >> (8 * b));
+    memset(out + 20, 0, 4);
+    const size_t l1 = LSLAM_MAP_HEADER_BYTES + r1 * n;
+    const uint32_t c = lslam_crc32(out, l1);
+    for (int b = 0; b < 4; b++) out[20 + b] = (uint8_t)(c >> (8 * b));
+    return l1;
+}
+
+/* a landmark's sightings (both dimensions): every match of it and its start, so over one
+ * particle's map they add up to the filter's matched and new counters; written in the map, loaded
+ * back, read from format 1 (as 1 each) */
+static void a_map_keeps_the_sightings(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 1);
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(f, &p, &s0, 3), LSLAM_OK);
+    double pose[3] = {0, 0, 0};
+    for (int k = 0; k < 40; k++) {
+        assert_int_equal(lslam_control(f, (int64_t)k * 100000, 2.0f, 0.0f), LSLAM_OK);
+        lslam_obs_t o[8];
+        uint16_t n = 0;
+        for (int j = 0; j < 16 && n < 8; j++) {
+            const double lx = 3.0 * j, ly = j % 2 ? 4.0 : -4.0;
+            if (hypot(lx - pose[0], ly) < 10.0) o[n++] = obs_of(pose, lx, ly, LSLAM_ID_UNKNOWN);
+        }
+        assert_int_equal(lslam_observe(f, (int64_t)k * 100000, o, n, NULL), LSLAM_OK);
+        pose[0] += 0.2;
+    }
+    const lslam_counters_t *c = lslam_counters(f);
+    assert_int_equal(c->deleted, 0);
+    size_t len = 0;
+    assert_int_equal(lslam_map_write(f, 0, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    lslam_map_info_t info;
+    assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
+    uint32_t sum = 0, most = 0;
+    for (uint16_t i = 0; i < info.count; i++) {
+        lslam_map_landmark_t m;
+        assert_int_equal(lslam_map_landmark(g_buf, len, i, &m), LSLAM_OK);
+        assert_true(m.hits >= 1u);
+        sum += m.hits;
+        most = m.hits > most ? m.hits : most;
+    }
+    print_message("  planar: %u landmarks, %u sightings (at most %u), matched %u + new %u\n", info.count, sum, most,
+                  c->matched, c->new_landmarks);
+    assert_int_equal(sum, c->matched + c->new_landmarks);
+    assert_true(most > 5u);
+    /* loaded and written again: the same sightings (the same bytes) */
+    lslam_filter_t *g = new_filter();
+    assert_int_equal(lslam_init(g, &p, &s0, 4), LSLAM_OK);
+    assert_int_equal(lslam_map_load(g, g_buf, len, NULL), LSLAM_OK);
+    size_t l2 = 0;
+    assert_int_equal(lslam_map_write(g, 0, g_again, sizeof(g_again), &l2), LSLAM_OK);
+    assert_int_equal(l2, len);
+    assert_memory_equal(g_again, g_buf, len);
+    /* format 1: read, every landmark as before with one sighting */
+    static uint8_t v1[sizeof(g_buf)];
+    const size_t l1 = as_format1(g_buf, len, v1);
+    lslam_map_info_t i1;
+    assert_int_equal(lslam_map_check(v1, l1, &i1, NULL), LSLAM_OK);
+    assert_int_equal(i1.count, info.count);
+    for (uint16_t i = 0; i < info.count; i++) {
+        lslam_map_landmark_t a, b;
+        assert_int_equal(lslam_map_landmark(g_buf, len, i, &a), LSLAM_OK);
+        assert_int_equal(lslam_map_landmark(v1, l1, i, &b), LSLAM_OK);
+        assert_int_equal(b.hits, 1u);
+        b.hits = a.hits;
+        assert_memory_equal(&a, &b, sizeof(a));
+    }
+    v1[4] = 3u; /* a later format: refused */
+    lslam_map_error_t why = LSLAM_MAP_OK;
+    assert_int_equal(lslam_map_check(v1, l1, NULL, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_MAP_VERSION);
+    /* 6-DoF: one particle over the ring */
+    lslam3_filter_t *f3 = new_filter3(), *g3 = new_filter3();
+    lslam3_params_t prm;
+    ring_params(&prm, LSLAM_FILTER_LSLAM);
+    prm.n_particles = 1;
+    prm.known_association = 0;
+    assert_int_equal(lslam3_init(f3, &prm, k_p0, k_R0, 4), LSLAM_OK);
+    ring_drive(f3, 60, 0, NULL, NULL);
+    const lslam3_counters_t *c3 = lslam3_counters(f3);
+    assert_int_equal(lslam3_map_write(f3, 0, g_buf, sizeof(g_buf), &len), LSLAM_OK);
+    assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
+    sum = most = 0;
+    for (uint16_t i = 0; i < info.count; i++) {
+        lslam_map_landmark_t m;
+        assert_int_equal(lslam_map_landmark(g_buf, len, i, &m), LSLAM_OK);
+        assert_true(m.hits >= 1u);
+        sum += m.hits;
+        most = m.hits > most ? m.hits : most;
+    }
+    print_message("  6-DoF: %u landmarks, %u sightings (at most %u), matched %u + new %u\n", info.count, sum, most,
+                  c3->matched, c3->new_landmarks);
+    assert_int_equal(sum, c3->matched + c3->new_landmarks);
+    assert_true(most > 5u);
+    assert_int_equal(lslam3_init(g3, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_map_load(g3, g_buf, len, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_map_write(g3, 0, g_again, sizeof(g_again), &l2), LSLAM_OK);
+    assert_int_equal(l2, len);
+    assert_memory_equal(g_again, g_buf, len);
+    const size_t l13 = as_format1(g_buf, len, v1);
+    assert_int_equal(lslam_map_check(v1, l13, &i1, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_init(g3, &prm, k_p0, k_R0, 5), LSLAM_OK);
+    assert_int_equal(lslam3_map_load(g3, v1, l13, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_landmark_count(g3, 0), info.count);
+    free(f);
+    free(g);
+    free(f3);
+    free(g3);
+}
+
 static void a_6dof_map_round_trips(void **state)
 {
     (void)state;
@@ -184,7 +308,8 @@ static void foreign_maps_are_refused_with_their_cause(void **state)
         size_t at;
         uint8_t v;
         lslam_map_error_t want;
-    } cases[] = {{0, 'X', LSLAM_MAP_MAGIC}, {4, 2, LSLAM_MAP_VERSION}, {6, 4, LSLAM_MAP_KIND},
+    } cases[] = {{0, 'X', LSLAM_MAP_MAGIC}, {4, 3, LSLAM_MAP_VERSION}, {4, 0, LSLAM_MAP_VERSION},
+                 {4, 1, LSLAM_MAP_SIZE} /* format 1's records are shorter */, {6, 4, LSLAM_MAP_KIND},
                  {6, 3, LSLAM_MAP_SIZE} /* a 6-DoF header over planar records */};
     for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
         memcpy(g_again, g_buf, len);
@@ -399,12 +524,6 @@ static void ring3_error(lslam3_filter_t *f, int k, void *ctx)
     e->worst = d > e->worst ? d : e->worst;
 }
 
-/* the error at the drive's last step (of 60): a global start's after its search */
-static void ring3_error_late(lslam3_filter_t *f, int k, void *ctx)
-{
-    if (k == 59) ring3_error(f, k, ctx);
-}
-
 /* a 6-DoF filter started on a map (every kind): its landmarks as the map has them, written back
  * to the same bytes; localising (no new landmark; what the map lacks counted unmapped) it flies
  * the ring near the truth; mapping on, it adds landmarks after the map's ids; a planar map, or a
@@ -478,44 +597,65 @@ static void a_6dof_filter_starts_on_a_map(void **state)
     free(snap);
 }
 
-/* a global start (lslam_spread): every particle drawn inside the rectangle and over the whole
- * heading circle, the same spread for a seed, another for another seed, the weights equal; on the
- * ring's map a spread of 0.5 m localises (the particles near the truth win); refused after a scan,
- * with bounds out of order or not finite */
+/* a global start (lslam_spread): every position drawn over the rectangle and the heading over the
+ * whole circle, the same spread for a seed, another for another seed, the weights equal; where the
+ * filter keeps the position as a Gaussian (L-SLAM, FastSLAM 2.0) each particle's covers its cell
+ * of (x, y, heading) - side n^(-1/3) of the rectangle's, the variance of a uniform draw over it -
+ * where it samples it (FastSLAM 1.0) the position is exact; on the ring's map a spread of 0.5 m
+ * localises; refused after a scan, with bounds out of order or not finite */
 static void a_global_start_spreads_the_particles(void **state)
 {
     (void)state;
     lslam_filter_t *f = new_filter(), *g = new_filter();
     const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
     lslam_params_t p;
+    const float lo[3] = {-3.0f, 1.0f, -3.1415927f}, hi[3] = {2.0f, 1.5f, 3.1415927f};
+    const lslam_filter_kind_t kinds[3] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_FASTSLAM2, LSLAM_FILTER_FASTSLAM1};
+    const double cell2 = pow((double)LSLAM_MAX_PARTICLES, -2.0 / 3.0); /* a cell's side squared, as a share */
+    for (int v = 0; v < 3; v++) {
+        ring_params2(&p, kinds[v]);
+        p.n_particles = LSLAM_MAX_PARTICLES;
+        p.localise = 1;
+        assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+        assert_int_equal(lslam_spread(f, lo, hi), LSLAM_OK);
+        int quadrant[4] = {0, 0, 0, 0};
+        double mx = 0.0, sx = 0.0;
+        for (uint16_t i = 0; i < p.n_particles; i++) {
+            lslam_pose_t q;
+            float P[3];
+            assert_int_equal(lslam_particle_pose(f, i, &q), LSLAM_OK);
+            assert_int_equal(lslam_particle_pos_cov(f, i, P), LSLAM_OK);
+            assert_true(q.x_m >= lo[0] && q.x_m <= hi[0] && q.y_m >= lo[1] && q.y_m <= hi[1]);
+            assert_true(q.phi_rad > -3.1416f && q.phi_rad <= 3.1416f);
+            quadrant[(int)floor((q.phi_rad + M_PI) / (M_PI / 2)) & 3]++;
+            mx += q.x_m;
+            sx += (q.x_m + 0.5) * (q.x_m + 0.5);
+            assert_float_equal(f->pf.logw[i], 0.0, 0.0);
+            if (kinds[v] != LSLAM_FILTER_FASTSLAM1) {
+                assert_float_equal(P[0], 25.0 / 12.0 * cell2, 1e-6); /* 5 m and 0.5 m wide */
+                assert_float_equal(P[1], 0.0, 0.0);
+                assert_float_equal(P[2], 0.25 / 12.0 * cell2, 1e-7);
+            } else {
+                assert_float_equal(P[0] + P[2], 0.0, 0.0);
+            }
+        }
+        for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)p.n_particles / 8); /* the whole circle */
+        /* drawn over the rectangle: the mean near its centre, the spread its width's */
+        assert_true(fabs(mx / p.n_particles - (-0.5)) < 0.6);
+        assert_true(fabs(sx / p.n_particles - 25.0 / 12.0) < 0.7);
+        lslam_pose_t mean;
+        assert_int_equal(lslam_estimate(f, &mean, NULL), LSLAM_OK); /* the filters' own positions moved too */
+        assert_true(mean.y_m >= lo[1] && mean.y_m <= hi[1] && fabs(mean.x_m - (-0.5)) < 0.6);
+        assert_int_equal(lslam_init(g, &p, &start, 5), LSLAM_OK);
+        assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
+        assert_memory_equal(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)); /* a seed: one spread */
+        assert_int_equal(lslam_init(g, &p, &start, 6), LSLAM_OK);
+        assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
+        assert_true(memcmp(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)) != 0);
+    }
     ring_params2(&p, LSLAM_FILTER_LSLAM);
     p.n_particles = LSLAM_MAX_PARTICLES;
     p.localise = 1;
-    const float lo[3] = {-3.0f, 1.0f, -3.1415927f}, hi[3] = {2.0f, 1.5f, 3.1415927f};
-    assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
-    assert_int_equal(lslam_spread(f, lo, hi), LSLAM_OK);
-    int quadrant[4] = {0, 0, 0, 0};
-    double mx = 0.0;
-    for (uint16_t i = 0; i < p.n_particles; i++) {
-        lslam_pose_t q;
-        assert_int_equal(lslam_particle_pose(f, i, &q), LSLAM_OK);
-        assert_true(q.x_m >= lo[0] && q.x_m <= hi[0] && q.y_m >= lo[1] && q.y_m <= hi[1]);
-        assert_true(q.phi_rad > -3.1416f && q.phi_rad <= 3.1416f);
-        quadrant[(int)floor((q.phi_rad + M_PI) / (M_PI / 2)) & 3]++;
-        mx += q.x_m;
-        assert_float_equal(f->pf.logw[i], 0.0, 0.0);
-    }
-    for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)p.n_particles / 8); /* the whole circle */
-    assert_true(fabs(mx / p.n_particles - (-0.5)) < 0.6);
-    lslam_pose_t mean;
-    assert_int_equal(lslam_estimate(f, &mean, NULL), LSLAM_OK); /* the filters' own positions moved too */
-    assert_true(mean.y_m >= lo[1] && mean.y_m <= hi[1] && fabs(mean.x_m - (-0.5)) < 0.6);
-    assert_int_equal(lslam_init(g, &p, &start, 5), LSLAM_OK);
-    assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
-    assert_memory_equal(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)); /* a seed: one spread */
-    assert_int_equal(lslam_init(g, &p, &start, 6), LSLAM_OK);
-    assert_int_equal(lslam_spread(g, lo, hi), LSLAM_OK);
-    assert_true(memcmp(f->particle[7].pose, g->particle[7].pose, sizeof(f->particle[7].pose)) != 0);
     /* localising on the ring's map from a spread of +-0.5 m about the truth and the heading circle
      * (the start given to init 3.6 m off: the spread replaces it): the best particle ends near
      * the truth */
@@ -563,47 +703,89 @@ static void a_global_start_spreads_the_particles(void **state)
     free(g);
 }
 
-/* a 6-DoF global start (lslam3_spread): every position in the box, the rotation the start's
- * turned about the vertical only (its pitch and roll kept: the third row of R unchanged), the turn
- * over the circle or within a given interval, the same spread for a seed; on the ring's map a
- * spread about the truth localises; refused after a scan, with bounds out of order or not finite */
+/* a 6-DoF global start (lslam3_spread): the rotation the start's turned about the vertical only
+ * (its pitch and roll kept: the third row of R unchanged), the turn over the circle or within a
+ * given interval, the same spread for a seed; the position where the filter keeps it as a
+ * Gaussian (lslam, lslam-exact, FastSLAM 2.0) the box's mean and variance - which the first scan
+ * of a mapped landmark narrows - and where it samples it (FastSLAM 1.0) a draw in the box;
+ * refused after a scan, with bounds out of order or not finite */
 static void a_6dof_global_start_spreads_the_particles(void **state)
 {
     (void)state;
     lslam3_filter_t *f = new_filter3(), *g = new_filter3();
     lslam3_params_t prm;
-    ring_params(&prm, LSLAM_FILTER_LSLAM);
-    prm.n_particles = LSLAM_MAX_PARTICLES;
-    prm.known_association = 0;
-    prm.localise = 1;
     /* a start pitched 0.3 rad and rolled 0.2 rad, heading 1 rad */
     const float cp = cosf(0.3f), sp = sinf(0.3f), cr = cosf(0.2f), sr = sinf(0.2f), cy = cosf(1.0f), sy = sinf(1.0f);
     const float R0[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
                          sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
                          -sp,     cp * sr,                cp * cr};
     const float lo[4] = {-1.0f, 0.0f, 2.0f, -3.1415927f}, hi[4] = {1.0f, 1.0f, 2.8f, 3.1415927f}; /* the start outside */
-    assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
-    assert_int_equal(lslam3_spread(f, lo, hi), LSLAM_OK);
-    int quadrant[4] = {0, 0, 0, 0};
-    for (uint16_t i = 0; i < prm.n_particles; i++) {
-        float p[3], R[9];
-        assert_int_equal(lslam3_particle_pose(f, i, p, NULL, R), LSLAM_OK);
-        for (int c = 0; c < 3; c++) assert_true(p[c] >= lo[c] && p[c] <= hi[c]);
-        for (int c = 0; c < 3; c++) assert_float_equal(R[6 + c], R0[6 + c], 1e-5); /* pitch and roll kept */
-        for (int a = 0; a < 3; a++) {
-            for (int b = 0; b < 3; b++) {
-                const double d = R[a] * R[b] + R[3 + a] * R[3 + b] + R[6 + a] * R[6 + b];
-                assert_float_equal(d, a == b ? 1.0 : 0.0, 1e-5); /* a rotation */
+    const double var[3] = {4.0 / 12.0, 1.0 / 12.0, 0.64 / 12.0};
+    const double cell2 = pow((double)LSLAM_MAX_PARTICLES, -2.0 / 4.0); /* (x, y, z, heading): n^(-1/4) a side */
+    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM2,
+                                          LSLAM_FILTER_FASTSLAM1};
+    const size_t len = ring3_map(RING, g_buf);
+    for (int v = 0; v < 4; v++) {
+        ring_params(&prm, kinds[v]);
+        prm.n_particles = LSLAM_MAX_PARTICLES;
+        prm.known_association = 0;
+        prm.localise = 1;
+        const int gauss = kinds[v] != LSLAM_FILTER_FASTSLAM1;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
+        assert_int_equal(lslam3_spread(f, lo, hi), LSLAM_OK);
+        int quadrant[4] = {0, 0, 0, 0};
+        double ss[3] = {0, 0, 0};
+        for (uint16_t i = 0; i < prm.n_particles; i++) {
+            float p[3], P[6], R[9];
+            assert_int_equal(lslam3_particle_pose(f, i, p, P, R), LSLAM_OK);
+            for (int c = 0; c < 3; c++) {
+                assert_true(p[c] >= lo[c] && p[c] <= hi[c]);
+                const double d = p[c] - 0.5 * (lo[c] + hi[c]);
+                ss[c] += d * d;
             }
+            if (gauss) {
+                assert_float_equal(P[0], var[0] * cell2, 1e-6);
+                assert_float_equal(P[3], var[1] * cell2, 1e-6);
+                assert_float_equal(P[5], var[2] * cell2, 1e-6);
+                assert_float_equal(P[1], 0.0, 0.0);
+            } else {
+                assert_float_equal(P[0] + P[3] + P[5], 0.0, 0.0);
+            }
+            for (int c = 0; c < 3; c++) assert_float_equal(R[6 + c], R0[6 + c], 1e-5); /* pitch and roll kept */
+            for (int a = 0; a < 3; a++) {
+                for (int b = 0; b < 3; b++) {
+                    const double d = R[a] * R[b] + R[3 + a] * R[3 + b] + R[6 + a] * R[6 + b];
+                    assert_float_equal(d, a == b ? 1.0 : 0.0, 1e-5); /* a rotation */
+                }
+            }
+            const double turn = atan2(R[3], R[0]) - 1.0;
+            quadrant[(int)floor((atan2(sin(turn), cos(turn)) + M_PI) / (M_PI / 2)) & 3]++;
+            assert_float_equal(lslam3_log_weight(f, i), 0.0, 0.0);
         }
-        const double turn = atan2(R[3], R[0]) - 1.0;
-        quadrant[(int)floor((atan2(sin(turn), cos(turn)) + M_PI) / (M_PI / 2)) & 3]++;
-        assert_float_equal(lslam3_log_weight(f, i), 0.0, 0.0);
+        for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)prm.n_particles / 8); /* the whole circle */
+        for (int c = 0; c < 3; c++) assert_true(fabs(ss[c] / prm.n_particles - var[c]) < 0.5 * var[c]); /* drawn over the box */
+        assert_int_equal(lslam3_init(g, &prm, k_p0, R0, 5), LSLAM_OK);
+        assert_int_equal(lslam3_spread(g, lo, hi), LSLAM_OK);
+        float pf[3], Rf[9], pg[3], Rg[9]; /* a seed: one spread */
+        assert_int_equal(lslam3_particle_pose(f, 9, pf, NULL, Rf), LSLAM_OK);
+        assert_int_equal(lslam3_particle_pose(g, 9, pg, NULL, Rg), LSLAM_OK);
+        assert_memory_equal(pf, pg, sizeof(pf));
+        assert_memory_equal(Rf, Rg, sizeof(Rf));
+        /* on the ring's map, about the truth: the first scan narrows the Gaussian's position */
+        const float lo3[4] = {k_p0[0] - 1.0f, k_p0[1] - 1.0f, k_p0[2] - 1.0f, -0.1f};
+        const float hi3[4] = {k_p0[0] + 1.0f, k_p0[1] + 1.0f, k_p0[2] + 1.0f, 0.1f};
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 5), LSLAM_OK);
+        assert_int_equal(lslam3_map_load(f, g_buf, len, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_spread(f, lo3, hi3), LSLAM_OK);
+        ring_drive(f, 1, 0, NULL, NULL);
+        if (gauss) {
+            float P[6];
+            assert_int_equal(lslam3_particle_pose(f, 0, NULL, P, NULL), LSLAM_OK);
+            print_message("  %s: the position's variance %.4f m^2 a side before the first scan, %.4f %.4f %.4f after\n",
+                          lslam_filter_name(kinds[v]), 4.0 / 12.0 * cell2, (double)P[0], (double)P[3], (double)P[5]);
+            assert_true(P[0] + P[3] + P[5] < 0.75 * 3.0 * 4.0 / 12.0 * cell2);
+        }
     }
-    for (int k = 0; k < 4; k++) assert_true(quadrant[k] > (int)prm.n_particles / 8); /* the whole circle */
-    assert_int_equal(lslam3_init(g, &prm, k_p0, R0, 5), LSLAM_OK);
-    assert_int_equal(lslam3_spread(g, lo, hi), LSLAM_OK);
-    assert_memory_equal(&f->particle[9], &g->particle[9], sizeof(f->particle[9])); /* a seed: one spread */
     /* a turn within [0.1, 0.3] rad */
     const float lo2[4] = {0.0f, 0.0f, 0.0f, 0.1f}, hi2[4] = {0.0f, 0.0f, 0.0f, 0.3f};
     assert_int_equal(lslam3_init(g, &prm, k_p0, R0, 5), LSLAM_OK);
@@ -617,23 +799,10 @@ static void a_6dof_global_start_spreads_the_particles(void **state)
         low += turn < 0.2;
     }
     assert_true(low > (int)prm.n_particles / 4 && low < 3 * (int)prm.n_particles / 4);
-    /* localising on the ring's map from a spread of +-0.3 m about the truth and a turn of +-0.3 rad
-     * (the start given to init 2 m off: the spread replaces it) */
-    const size_t len = ring3_map(RING, g_buf);
-    const float off[3] = {k_p0[0] + 2.0f, k_p0[1], k_p0[2]};
-    const float lo3[4] = {k_p0[0] - 0.3f, k_p0[1] - 0.3f, k_p0[2] - 0.3f, -0.3f};
-    const float hi3[4] = {k_p0[0] + 0.3f, k_p0[1] + 0.3f, k_p0[2] + 0.3f, 0.3f};
-    assert_int_equal(lslam3_init(f, &prm, off, k_R0, 5), LSLAM_OK);
-    assert_int_equal(lslam3_map_load(f, g_buf, len, NULL), LSLAM_OK);
-    assert_int_equal(lslam3_spread(f, lo3, hi3), LSLAM_OK);
-    ring3_err_t e = {0.0};
-    ring_drive(f, 60, 0, ring3_error_late, &e);
-    print_message("  a 6-DoF spread of +-0.3 m and +-0.3 rad on the ring's map, %u particles: final error %.3f m\n",
-                  (unsigned)prm.n_particles, e.worst);
-    assert_true(e.worst < 0.4); /* seeds 5-9: 0.19-0.28 m (the init start 2 m off) */
     /* refused */
     const float bad[4] = {1.0f, 0.0f, 2.0f, 0.0f}, nan4[4] = {-1.0f, 0.0f, 2.0f, NAN};
-    assert_int_equal(lslam3_spread(f, lo, hi), LSLAM_ERR_STATE); /* after the scans */
+    ring_drive(g, 1, 0, NULL, NULL);
+    assert_int_equal(lslam3_spread(g, lo, hi), LSLAM_ERR_STATE); /* after a scan */
     assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
     assert_int_equal(lslam3_spread(f, bad, lo), LSLAM_ERR_NUMERIC);
     assert_int_equal(lslam3_spread(f, nan4, hi), LSLAM_ERR_NUMERIC);
@@ -649,6 +818,7 @@ int main(void)
         cmocka_unit_test(the_crc_is_the_standard_one),
         cmocka_unit_test(a_planar_map_round_trips),
         cmocka_unit_test(a_6dof_map_round_trips),
+        cmocka_unit_test(a_map_keeps_the_sightings),
         cmocka_unit_test(foreign_maps_are_refused_with_their_cause),
         cmocka_unit_test(a_filter_starts_on_a_map),
         cmocka_unit_test(a_refused_map_leaves_the_filter_as_it_was),

@@ -444,6 +444,9 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
         conf_uint(c, "map_at_exit", 0, 1, &lc->map_at_exit, err, n) < 0 ||
         conf_copy(c, "map_in_channel", lc->map_in_channel, sizeof(lc->map_in_channel), "", err, n) != 0 ||
         conf_uint(c, "map_wait_ms", 0, 3600000, &lc->map_wait_ms, err, n) < 0 ||
+        conf_copy(c, "checkpoint_file", lc->checkpoint_file, sizeof(lc->checkpoint_file), "", err, n) != 0 ||
+        conf_uint(c, "checkpoint_every", 0, 100000000, &lc->checkpoint_every, err, n) < 0 ||
+        conf_uint(c, "resume", 0, 1, &lc->resume, err, n) < 0 ||
         conf_f64(c, "gpio_step_line", -1, 1023, &step_line, err, n) < 0 ||
         conf_f64(c, "gpio_trigger_line", -1, 1023, &trigger_line, err, n) < 0) {
         return -1;
@@ -561,6 +564,16 @@ static int live_conf(conf_t *c, live_conf_t *lc, char *err, size_t n)
                            conf_uint(c, "localise", 0, 1, &lc->localise, err, n) >= 0
                        ? 0
                        : -1;
+    if (rc == 0 && (lc->resume || lc->checkpoint_every) && lc->checkpoint_file[0] == '\0') {
+        snprintf(err, n, "%s:%u: a checkpoint is asked for but no checkpoint_file given", c->path,
+                 line_of(c, lc->resume ? "resume" : "checkpoint_every"));
+        return -1;
+    }
+    if (rc == 0 && lc->resume && (lc->map_at_start || lc->map_in_channel[0] != '\0')) {
+        snprintf(err, n, "%s:%u: resume takes the filter as its checkpoint has it: no start map (map_at_start, "
+                         "map_in_channel) with it", c->path, line_of(c, "resume"));
+        return -1;
+    }
     if (rc == 0 && lc->map_at_start && lc->map_in_channel[0] != '\0') {
         snprintf(err, n, "%s:%u: map_at_start and map_in_channel both give the start's map: one of them", c->path,
                  line_of(c, "map_in_channel"));

@@ -87,6 +87,9 @@ typedef struct {
     unsigned map_at_exit;      /* 1: write the best particle's map to map_file at exit (SIGTERM) */
     char map_in_channel[64];   /* "": none; else wait at start for a map_t there and start on it */
     unsigned map_wait_ms;      /* how long to wait for it */
+    char checkpoint_file[512]; /* the filter's checkpoint (docs/maps.md); "": none */
+    unsigned checkpoint_every; /* write it every N scans (0: at exit only) */
+    unsigned resume;           /* 1: start from checkpoint_file when it exists */
     unsigned localise;         /* planar: 1: no new landmarks (dof 6: the parameter localise) */
     int gpio_step_line, gpio_trigger_line; /* -1: none */
     /* dof = 6: the 6-DoF filter; its controls and scans come over LCM (no CAN, no laser detector) */

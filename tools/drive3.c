@@ -172,8 +172,8 @@ static size_t drive3_start(lslam3_filter_t *f, const drive3_t *d, const lslam3_p
     if (keep != NULL && keep->spread_m > 0.0) {
         float lo[4], hi[4];
         for (int c = 0; c < 3; c++) {
-            lo[c] = (float)(p0[c] - keep->spread_m);
-            hi[c] = (float)(p0[c] + keep->spread_m);
+            lo[c] = (float)(p0[c] + keep->spread_off[c] - keep->spread_m);
+            hi[c] = (float)(p0[c] + keep->spread_off[c] + keep->spread_m);
         }
         lo[3] = (float)-keep->spread_turn_rad;
         hi[3] = (float)keep->spread_turn_rad;

@@ -30,6 +30,7 @@
 #include "lslam_msg_map_t.h"
 #include "lslam_msg_pose_t.h"
 #include "lslam_msg_status_t.h"
+#include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
 #include "lslam_msg_controls3_t.h"
 #include "mapfile.h"
@@ -86,7 +87,8 @@ typedef struct {
     /* figures */
     double *step_ms, *latency_ms;
     size_t n_steps, n_lat, cap;
-    size_t overruns, poses, maps;
+    size_t overruns, poses, maps, checkpoints;
+    unsigned ckpt_mark;      /* checkpoint_every: the last multiple written */
     double budget_ms;
     /* a sensor silent for longer than sensor_timeout_ms: said once per silence, counted */
     double last_can_s, last_laser_s;
@@ -283,61 +285,22 @@ static void publish_pose(live_t *L, int64_t t_us)
     if (len > 0 && lcm_publish(L->lcm, L->lc->pose_channel, g_out, (unsigned)len) == 0) L->poses++;
 }
 
-/* the map's rows: room for either dimension's map */
-#define MAP_ROWS (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
-static int64_t g_id[MAP_ROWS];
-static float g_pos[MAP_ROWS][3];
-static float g_cov[MAP_ROWS][6];
-static int8_t g_conf[MAP_ROWS];
+#define MAP_ROWS MAP_MSG_ROWS
+static uint8_t g_pub_map[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD2_BYTES * LSLAM_MAX_LANDMARKS +
+                         LSLAM_MAP_RECORD3_BYTES * LSLAM3_MAX_LANDMARKS];
+static map_rows_t g_rows;
 
-/* the 6-DoF best particle's landmarks into the map's rows; their count */
-static int map3_rows(const live_t *L)
-{
-    const uint16_t best = lslam3_best_particle(L->f3);
-    const uint16_t n = lslam3_landmark_count(L->f3, best);
-    int k = 0;
-    for (uint16_t i = 0; i < n && k < MAP_ROWS; i++) {
-        float m[3], P[6];
-        uint32_t id;
-        if (lslam3_landmark_get(L->f3, best, i, m, P, &id) != LSLAM_OK) continue;
-        g_id[k] = id == LSLAM_ID_UNKNOWN ? -1 : (int64_t)id;
-        memcpy(g_pos[k], m, sizeof(g_pos[k]));
-        memcpy(g_cov[k], P, sizeof(g_cov[k]));
-        g_conf[k] = 1;
-        k++;
-    }
-    return k;
-}
-
+/* the best particle's map, in the map format (what a file holds) and so as map_t */
 static void publish_map(live_t *L, int64_t t_us)
 {
-    const uint16_t best = L->lc->dof == 6 ? 0 : lslam_best_particle(L->f);
-    const uint16_t n = L->lc->dof == 6 ? 0 : lslam_landmark_count(L->f, best);
-    int k = L->lc->dof == 6 ? map3_rows(L) : 0;
-    for (uint16_t i = 0; i < n; i++) {
-        lslam_landmark_est_t e;
-        if (lslam_landmark_get(L->f, best, i, &e) != LSLAM_OK) continue;
-        g_id[k] = e.id;
-        g_pos[k][0] = e.m[0];
-        g_pos[k][1] = e.m[1];
-        g_pos[k][2] = 0.0f;
-        g_cov[k][0] = e.P[0];
-        g_cov[k][1] = e.P[1];
-        g_cov[k][2] = 0.0f;
-        g_cov[k][3] = e.P[2];
-        g_cov[k][4] = 0.0f;
-        g_cov[k][5] = 0.0f;
-        g_conf[k] = (int8_t)e.confirmed;
-        k++;
-    }
-    static float *rows_pos[MAP_ROWS], *rows_cov[MAP_ROWS];
-    for (int i = 0; i < k; i++) {
-        rows_pos[i] = g_pos[i];
-        rows_cov[i] = g_cov[i];
-    }
-    lslam_msg_map_t m = {t_us, k, g_id, rows_pos, rows_cov, g_conf};
-    const int len = lslam_msg_map_t_encode(g_out, 0, (int)sizeof(g_out), &m);
-    if (len > 0 && lcm_publish(L->lcm, L->lc->map_channel, g_out, (unsigned)len) == 0) L->maps++;
+    size_t len = 0;
+    const lslam_status_t st = L->lc->dof == 6
+                                  ? lslam3_map_write(L->f3, lslam3_best_particle(L->f3), g_pub_map, sizeof(g_pub_map), &len)
+                                  : lslam_map_write(L->f, lslam_best_particle(L->f), g_pub_map, sizeof(g_pub_map), &len);
+    if (st != LSLAM_OK) return;
+    map_rows_of(g_pub_map, len, &g_rows);
+    const int n = map_rows_encode(&g_rows, t_us, g_out, (int)sizeof(g_out));
+    if (n > 0 && lcm_publish(L->lcm, L->lc->map_channel, g_out, (unsigned)n) == 0) L->maps++;
 }
 
 /* the 6-DoF counters by name (the planar names where the counter is the same) */
@@ -411,6 +374,8 @@ static void publish_status(live_t *L, int64_t t_us, float ess, float step_ms)
 
 /* one step: every due sample (all of them when drain), the GPIO line high meanwhile, the outputs
  * after each scan (or once, at the step's end, with a fixed period) */
+static int save_checkpoint(live_t *L);
+
 static void step(live_t *L, int drain)
 {
     const double t0 = mono_s();
@@ -450,6 +415,11 @@ static void step(live_t *L, int drain)
             (void)publish_drive(L);
         }
         publish_status(L, last_scan, ess, (float)ms);
+        const unsigned scans = L->lc->dof == 6 ? lslam3_counters(L->f3)->scans : lslam_counters(L->f)->scans;
+        if (L->lc->checkpoint_every != 0u && scans / L->lc->checkpoint_every != L->ckpt_mark) {
+            L->ckpt_mark = scans / L->lc->checkpoint_every;
+            (void)save_checkpoint(L); /* said when it fails; the run goes on */
+        }
     }
 }
 
@@ -644,6 +614,70 @@ static int save_map(const live_t *L)
     return 0;
 }
 
+/* checkpoint_file: the whole filter (lslam_checkpoint_write); 0, or -1 said */
+static int save_checkpoint(live_t *L)
+{
+    const live_conf_t *lc = L->lc;
+    if (lc->checkpoint_file[0] == '\0') return 0;
+    const size_t cap = lc->dof == 6 ? lslam3_checkpoint_bytes(L->f3) : lslam_checkpoint_bytes(L->f);
+    uint8_t *b = malloc(cap);
+    size_t len = 0;
+    char err[1200] = "out of memory";
+    const int ok = b != NULL &&
+                   (lc->dof == 6 ? lslam3_checkpoint_write(L->f3, b, cap, &len) : lslam_checkpoint_write(L->f, b, cap, &len)) ==
+                       LSLAM_OK &&
+                   file_write_atomic(lc->checkpoint_file, b, len, err, sizeof(err)) == 0;
+    free(b);
+    if (!ok) {
+        fprintf(stderr, "lslam live: checkpoint_file: %s\n", err);
+        return -1;
+    }
+    L->checkpoints++;
+    return 0;
+}
+
+/* resume: the filter from checkpoint_file when it exists (said either way); 0, or -1 said */
+static int resume_from_checkpoint(live_t *L)
+{
+    const live_conf_t *lc = L->lc;
+    if (!lc->resume) return 0;
+    FILE *fp = fopen(lc->checkpoint_file, "rb");
+    if (fp == NULL) {
+        fprintf(stderr, "lslam live: no checkpoint at %s yet: starting afresh\n", lc->checkpoint_file);
+        return 0;
+    }
+    fclose(fp);
+    uint8_t *b = NULL;
+    size_t len = 0;
+    char err[800];
+    if (file_read_all(lc->checkpoint_file, &b, &len, err, sizeof(err)) != 0) {
+        fprintf(stderr, "lslam live: checkpoint_file: %s\n", err);
+        return -1;
+    }
+    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
+    const lslam_filter_kind_t kind = lc->dof == 6 ? L->f3->prm.kind : L->f->prm.kind;
+    const uint16_t np = lc->dof == 6 ? L->f3->prm.n_particles : L->f->prm.n_particles;
+    const lslam_status_t st = lc->dof == 6 ? lslam3_checkpoint_restore(L->f3, b, len, &why)
+                                           : lslam_checkpoint_restore(L->f, b, len, &why);
+    free(b);
+    if (st != LSLAM_OK) {
+        fprintf(stderr, "lslam live: the filter cannot go on from %s: %s\n", lc->checkpoint_file, lslam_ckpt_error_str(why));
+        return -1;
+    }
+    const lslam_filter_kind_t got = lc->dof == 6 ? L->f3->prm.kind : L->f->prm.kind;
+    const uint16_t gnp = lc->dof == 6 ? L->f3->prm.n_particles : L->f->prm.n_particles;
+    if (got != kind || gnp != np) {
+        fprintf(stderr, "lslam live: %s is a checkpoint of %s with %u particles, not the configuration's %s with %u\n",
+                lc->checkpoint_file, lslam_filter_name(got), (unsigned)gnp, lslam_filter_name(kind), (unsigned)np);
+        return -1;
+    }
+    const unsigned scans = lc->dof == 6 ? lslam3_counters(L->f3)->scans : lslam_counters(L->f)->scans;
+    const uint16_t best = lc->dof == 6 ? lslam3_best_particle(L->f3) : lslam_best_particle(L->f);
+    const unsigned n = lc->dof == 6 ? lslam3_landmark_count(L->f3, best) : lslam_landmark_count(L->f, best);
+    fprintf(stderr, "lslam live: resumed from %s (%u scans, %u landmarks in the best map)\n", lc->checkpoint_file, scans, n);
+    return 0;
+}
+
 static const cli_opt_t k_live_opts[] = {
     {"config", 1, "the configuration: a NAME (data/NAME.conf) or a FILE (default live): docs/configuration.md"},
     {"duration", 1, "stop after S seconds (default: run until SIGINT or SIGTERM)"},
@@ -687,7 +721,9 @@ int cmd_live(int argc, char **argv)
         fprintf(stderr, "lslam live: out of memory\n");
         goto out;
     }
-    if ((lc.dof == 6 ? setup3(&L, def) : setup2(&L, def, &prm)) != 0 || start_on_map(&L) != 0) goto out;
+    if ((lc.dof == 6 ? setup3(&L, def) : setup2(&L, def, &prm)) != 0 || start_on_map(&L) != 0 ||
+        resume_from_checkpoint(&L) != 0)
+        goto out;
     L.budget_ms = lc.period_ms ? (double)lc.period_ms : (double)lc.scan_period_ms;
     if (lc.gpio_chip[0] != '\0' &&
         lslam_gpio_open(&L.gpio, lc.gpio_chip, lc.gpio_step_line, lc.gpio_trigger_line, err, sizeof(err)) != 0) {
@@ -815,7 +851,7 @@ int cmd_live(int argc, char **argv)
         }
     }
     step(&L, 1); /* what is still held */
-    ret = save_map(&L) == 0 ? 0 : 1;
+    ret = save_map(&L) == 0 && save_checkpoint(&L) == 0 ? 0 : 1;
     if (!cli_has(&v, k_live_opts, N, "quiet")) {
         const stats_times_t tm = stats_times(L.step_ms, L.n_steps);
         const stats_times_t lt = stats_times(L.latency_ms, L.n_lat);
@@ -825,6 +861,7 @@ int cmd_live(int argc, char **argv)
         printf("live: %s%s, %u particles, %.1f s; %u odometry samples, %u scans; published %zu poses, %zu maps\n",
                lc.dof == 6 ? "6-DoF " : "", lc.filter, lc.particles, mono_s() - t_start, controls, scans, L.poses,
                L.maps);
+        if (lc.checkpoint_file[0] != '\0') printf("  checkpoints written: %zu (%s)\n", L.checkpoints, lc.checkpoint_file);
         printf("  step: median %.4f ms, p99 %.4f ms, max %.4f ms against a %.0f ms budget: margin (step / budget) "
                "p99 %.4f, max %.4f; %zu overruns\n", tm.median, tm.p99, tm.max, L.budget_ms, tm.p99 / L.budget_ms,
                tm.max / L.budget_ms, L.overruns);

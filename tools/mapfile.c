@@ -67,7 +67,7 @@ int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_
 }
 
 /* the bytes to path.tmp, then renamed over path: a reader never sees half a map */
-static int write_atomic(const char *path, const uint8_t *b, size_t len, char *err, size_t errlen)
+int file_write_atomic(const char *path, const uint8_t *b, size_t len, char *err, size_t errlen)
 {
     char tmp[1100];
     snprintf(tmp, sizeof(tmp), "%s.tmp", path);
@@ -105,7 +105,7 @@ static int write_map_file(const void *f, map_writer_fn w, size_t cap, uint16_t p
         snprintf(err, errlen, "cannot encode the map of particle %u", (unsigned)particle);
         return -1;
     }
-    const int rc = write_atomic(path, b, len, err, errlen);
+    const int rc = file_write_atomic(path, b, len, err, errlen);
     free(b);
     return rc;
 }
@@ -137,7 +137,7 @@ int run_checkpoint_write(const char *path, const lslam_filter_t *f, const lslam3
     memcpy(b, "LSRN", 4);
     for (int i = 0; i < 4; i++) b[4 + i] = (uint8_t)(i == 0 ? 1u : 0u);
     for (int i = 0; i < 8; i++) b[8 + i] = (uint8_t)(next >> (8 * i));
-    const int rc = write_atomic(path, b, len, err, errlen);
+    const int rc = file_write_atomic(path, b, len, err, errlen);
     free(b);
     return rc;
 }
@@ -189,6 +189,16 @@ int keep_opts_parse(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
         fprintf(stderr, "lslam %s: --spread-heading goes with --spread S\n", cmd);
         return 2;
     }
+    const char *so = cli_get(v, spec, n, "spread-off");
+    if (so != NULL && sp == NULL) {
+        fprintf(stderr, "lslam %s: --spread-off goes with --spread S\n", cmd);
+        return 2;
+    }
+    size_t k = 0;
+    if (so != NULL && (cli_f64_list(cmd, "spread-off", so, -1e6, 1e6, o->spread_off, 3, &k) != 0 || k < 2)) {
+        fprintf(stderr, "lslam %s: --spread-off: give 'DX,DY' or 'DX,DY,DZ' [m]\n", cmd);
+        return 2;
+    }
     double deg = 180.0;
     if (sh != NULL && cli_f64(cmd, "spread-heading", sh, 0.0, 180.0, &deg) != 0) return 2;
     o->spread_turn_rad = deg * 3.14159265358979 / 180.0;
@@ -205,8 +215,9 @@ int keep_opts_parse(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
         return 1;
     }
     if (rs != NULL) {
+        /* a run's checkpoint is checked here; a replay's (another layout) by the replay */
         if (file_read_all(rs, &o->resume, &o->resume_len, err, sizeof(err)) != 0 ||
-            run_checkpoint_check(o->resume, o->resume_len, &o->resume_next, err, sizeof(err)) != 0) {
+            (strcmp(cmd, "replay") != 0 && run_checkpoint_check(o->resume, o->resume_len, &o->resume_next, err, sizeof(err)) != 0)) {
             fprintf(stderr, "lslam %s: --resume: %s%s%s\n", cmd, o->resume != NULL ? rs : "", o->resume != NULL ? ": " : "",
                     err);
             keep_opts_free(o);
@@ -223,7 +234,36 @@ static const cli_opt_t k_map_opts[] = {
     {"dof", 1, "import of an LCM log: 2 (a planar map, default) or 6 (map_t does not say)"},
 };
 
-#define MAP_ROWS_MAX (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
+#define MAP_ROWS_MAX MAP_MSG_ROWS
+
+void map_rows_of(const uint8_t *map, size_t len, map_rows_t *out)
+{
+    lslam_map_info_t info;
+    memset(&info, 0, sizeof(info));
+    (void)lslam_map_check(map, len, &info, NULL);
+    out->n = 0;
+    for (uint16_t i = 0; i < info.count && i < MAP_MSG_ROWS; i++) {
+        lslam_map_landmark_t lm;
+        if (lslam_map_landmark(map, len, i, &lm) != LSLAM_OK) break;
+        out->id[i] = lm.id == LSLAM_ID_UNKNOWN ? -1 : (int64_t)lm.id;
+        for (int c = 0; c < 3; c++) out->pos[i][c] = c < (int)info.dim ? lm.m[c] : 0.0f;
+        const float c2[6] = {lm.P[0], lm.P[1], 0.0f, lm.P[2], 0.0f, 0.0f}; /* {xx xy xz yy yz zz} */
+        for (int q = 0; q < 6; q++) out->cov[i][q] = info.dim == 2u ? c2[q] : lm.P[q];
+        out->confirmed[i] = (int8_t)lm.confirmed;
+        out->sightings[i] = lm.hits;
+        out->pos_rows[i] = out->pos[i];
+        out->cov_rows[i] = out->cov[i];
+        out->n = (int32_t)i + 1;
+    }
+}
+
+int map_rows_encode(map_rows_t *rows, int64_t utime, void *buf, int cap)
+{
+    lslam_msg_map_t m = {utime, rows->n, rows->id, rows->pos_rows, rows->cov_rows, rows->confirmed, rows->sightings};
+    const int need = lslam_msg_map_t_encoded_size(&m);
+    if (need > cap) return -1;
+    return lslam_msg_map_t_encode(buf, 0, cap, &m) == need ? need : -1;
+}
 
 /* lslam map lcm FILE OUT.lcmlog: the map as one map_t event of an LCM log on channel */
 static int map_lcm(const char *path, const char *out, const char *channel)
@@ -235,31 +275,14 @@ static int map_lcm(const char *path, const char *out, const char *channel)
         fprintf(stderr, "lslam map: %s\n", err);
         return 1;
     }
-    lslam_map_info_t info;
-    (void)lslam_map_check(b, len, &info, NULL);
-    static int64_t id[MAP_ROWS_MAX];
-    static float pos[MAP_ROWS_MAX][3], cov[MAP_ROWS_MAX][6];
-    static int8_t conf[MAP_ROWS_MAX];
-    for (uint16_t i = 0; i < info.count; i++) {
-        lslam_map_landmark_t lm;
-        (void)lslam_map_landmark(b, len, i, &lm);
-        id[i] = lm.id;
-        for (int c = 0; c < 3; c++) pos[i][c] = c < (int)info.dim ? lm.m[c] : 0.0f;
-        const float c2[6] = {lm.P[0], lm.P[1], 0.0f, lm.P[2], 0.0f, 0.0f}; /* {xx xy xz yy yz zz} */
-        for (int q = 0; q < 6; q++) cov[i][q] = info.dim == 2u ? c2[q] : lm.P[q];
-        conf[i] = (int8_t)lm.confirmed;
-    }
+    static map_rows_t rows;
+    map_rows_of(b, len, &rows);
     free(b);
-    static float *pp[MAP_ROWS_MAX], *cp[MAP_ROWS_MAX]; /* lcm-gen's rows: a pointer each */
-    for (uint16_t i = 0; i < info.count; i++) {
-        pp[i] = pos[i];
-        cp[i] = cov[i];
-    }
-    lslam_msg_map_t m = {0, info.count, id, pp, cp, conf};
-    const int mlen = lslam_msg_map_t_encoded_size(&m);
-    void *buf = mlen > 0 ? malloc((size_t)mlen) : NULL;
+    const int cap = 64 + rows.n * (8 + 12 + 24 + 1 + 4);
+    void *buf = malloc((size_t)cap);
+    const int mlen = buf != NULL ? map_rows_encode(&rows, 0, buf, cap) : -1;
     lcm_eventlog_t *log = lcm_eventlog_create(out, "w");
-    int rc = buf == NULL || log == NULL || lslam_msg_map_t_encode(buf, 0, mlen, &m) != mlen;
+    int rc = mlen < 0 || log == NULL;
     if (rc == 0) {
         lcm_eventlog_event_t ev;
         memset(&ev, 0, sizeof(ev));
@@ -276,7 +299,7 @@ static int map_lcm(const char *path, const char *out, const char *channel)
         fprintf(stderr, "lslam map: cannot write %s\n", out);
         return 1;
     }
-    printf("wrote %s: the map of %s (%u landmarks) as one map_t on %s\n", out, path, (unsigned)info.count, channel);
+    printf("wrote %s: the map of %s (%d landmarks) as one map_t on %s\n", out, path, (int)rows.n, channel);
     return 0;
 }
 
@@ -329,7 +352,7 @@ static int map_import_lcm(const char *in, const char *out, const char *channel, 
         return 1;
     }
     char err[1200];
-    if (write_atomic(out, b, len, err, sizeof(err)) != 0) {
+    if (file_write_atomic(out, b, len, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam map: %s\n", err);
         return 1;
     }
@@ -338,8 +361,10 @@ static int map_import_lcm(const char *in, const char *out, const char *channel, 
     return 0;
 }
 
-/* lslam map import TXT OUT: a planar map from text - each line "x y" (ids 0, 1, ... in order; a
- * covariance sigma^2 I) or "id x y Pxx Pxy Pyy confirmed" (what show writes); '#' comments */
+/* lslam map import TXT OUT: a map from text, one landmark a line ('#' comments): a planar one of
+ * "x y" (a survey: ids 0, 1, ... in order, covariance sigma^2 I, never seen) or "id x y Pxx Pxy
+ * Pyy confirmed sightings" (what show writes; without sightings: 1), a 6-DoF one of "x y z" or "id
+ * x y z Pxx Pxy Pxz Pyy Pyz Pzz sightings"; every line of one dimension */
 static int map_import(const char *txt, const char *out, double sigma)
 {
     FILE *fp = fopen(txt, "r");
@@ -347,44 +372,55 @@ static int map_import(const char *txt, const char *out, double sigma)
         fprintf(stderr, "lslam map: cannot read %s: %s\n", txt, strerror(errno));
         return 1;
     }
-    static lslam_map_landmark_t lm[LSLAM_MAX_LANDMARKS];
+    static lslam_map_landmark_t lm[MAP_ROWS_MAX];
     uint16_t n = 0;
-    char line[512];
+    uint8_t dim = 0;
+    char line[768];
     unsigned no = 0;
     int rc = 0;
     while (rc == 0 && fgets(line, sizeof(line), fp) != NULL) {
         no++;
         char *h = strchr(line, '#');
         if (h != NULL) *h = '\0';
-        double a[7];
+        double a[11];
         char tail[2];
-        const int k = sscanf(line, "%lf %lf %lf %lf %lf %lf %lf %1s", &a[0], &a[1], &a[2], &a[3], &a[4], &a[5], &a[6],
-                             tail);
+        const int k = sscanf(line, "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %1s", &a[0], &a[1], &a[2], &a[3],
+                             &a[4], &a[5], &a[6], &a[7], &a[8], &a[9], &a[10], tail);
         if (k <= 0) continue; /* blank */
-        if ((k != 2 && k != 7) || n == LSLAM_MAX_LANDMARKS) {
-            fprintf(stderr, "lslam map: %s:%u: %s\n", txt, no,
-                    n == LSLAM_MAX_LANDMARKS ? "more landmarks than this build holds"
-                                             : "expected 'x y' or 'id x y Pxx Pxy Pyy confirmed'");
+        const uint8_t d = k == 2 || k == 7 || k == 8 ? 2u : k == 3 || k == 10 || k == 11 ? 3u : 0u;
+        const uint16_t cap = (uint16_t)(d == 3u ? LSLAM3_MAX_LANDMARKS : LSLAM_MAX_LANDMARKS);
+        const char *bad = d == 0u              ? "expected 'x y', 'id x y Pxx Pxy Pyy confirmed sightings' (planar), 'x y z' or "
+                                                 "'id x y z Pxx Pxy Pxz Pyy Pyz Pzz sightings' (6-DoF)"
+                          : dim != 0u && d != dim ? "a line of the other dimension than the lines before it"
+                          : n == cap          ? "more landmarks than this build holds"
+                                              : NULL;
+        const int full = k >= 7;
+        const int nm = d == 2u ? 2 : 3, np = d == 2u ? 3 : 6;
+        const double seen = k == 8 ? a[7] : k == 11 ? a[10] : full ? 1.0 : 0.0;
+        if (bad == NULL && full &&
+            (a[0] < 0 || a[0] != (double)(uint32_t)a[0] || (d == 2u && a[6] != 0 && a[6] != 1) || seen < 0 ||
+             seen > 65535 || seen != (double)(uint32_t)seen)) {
+            bad = "an id and the sightings are whole numbers, confirmed 0 or 1";
+        }
+        if (bad != NULL) {
+            fprintf(stderr, "lslam map: %s:%u: %s\n", txt, no, bad);
             rc = 1;
             break;
         }
+        dim = d;
         memset(&lm[n], 0, sizeof(lm[n]));
-        if (k == 2) {
+        lm[n].confirmed = 1u;
+        lm[n].hits = (uint16_t)seen;
+        if (!full) {
             lm[n].id = n;
-            lm[n].m[0] = (float)a[0];
-            lm[n].m[1] = (float)a[1];
-            lm[n].P[0] = lm[n].P[2] = (float)(sigma * sigma);
-            lm[n].confirmed = 1u;
+            for (int c = 0; c < nm; c++) lm[n].m[c] = (float)a[c];
+            lm[n].P[0] = lm[n].P[d == 2u ? 2 : 3] = (float)(sigma * sigma);
+            if (d == 3u) lm[n].P[5] = (float)(sigma * sigma);
         } else {
-            if (a[0] < 0 || a[0] != (double)(uint32_t)a[0] || (a[6] != 0 && a[6] != 1)) {
-                fprintf(stderr, "lslam map: %s:%u: an id is a whole number, confirmed 0 or 1\n", txt, no);
-                rc = 1;
-                break;
-            }
             lm[n].id = (uint32_t)a[0];
-            for (int c = 0; c < 2; c++) lm[n].m[c] = (float)a[1 + c];
-            for (int q = 0; q < 3; q++) lm[n].P[q] = (float)a[3 + q];
-            lm[n].confirmed = (uint8_t)a[6];
+            for (int c = 0; c < nm; c++) lm[n].m[c] = (float)a[1 + c];
+            for (int q = 0; q < np; q++) lm[n].P[q] = (float)a[1 + nm + q];
+            if (d == 2u) lm[n].confirmed = (uint8_t)a[6];
         }
         n++;
     }
@@ -394,19 +430,19 @@ static int map_import(const char *txt, const char *out, double sigma)
         fprintf(stderr, "lslam map: %s: no landmark in it\n", txt);
         return 1;
     }
-    static uint8_t b[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD2_BYTES * LSLAM_MAX_LANDMARKS];
+    static uint8_t b[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * MAP_ROWS_MAX];
     size_t len = 0;
     lslam_map_error_t why = LSLAM_MAP_OK;
-    if (lslam_map_encode(2, lm, n, b, sizeof(b), &len) != LSLAM_OK || lslam_map_check(b, len, NULL, &why) != LSLAM_OK) {
+    if (lslam_map_encode(dim, lm, n, b, sizeof(b), &len) != LSLAM_OK || lslam_map_check(b, len, NULL, &why) != LSLAM_OK) {
         fprintf(stderr, "lslam map: %s: not a map: %s\n", txt, lslam_map_error_str(why));
         return 1;
     }
     char err[1200];
-    if (write_atomic(out, b, len, err, sizeof(err)) != 0) {
+    if (file_write_atomic(out, b, len, err, sizeof(err)) != 0) {
         fprintf(stderr, "lslam map: %s\n", err);
         return 1;
     }
-    printf("wrote %s: %u planar landmarks, %zu bytes\n", out, (unsigned)n, len);
+    printf("wrote %s: %u %s landmarks, %zu bytes\n", out, (unsigned)n, dim == 2u ? "planar" : "6-DoF", len);
     return 0;
 }
 
@@ -464,7 +500,7 @@ int cmd_map(int argc, char **argv)
         printf("map %s: %s, %u landmarks (%u tentative), %zu bytes; written by a build holding %u landmarks "
                "(build key 0x%08" PRIx32 "%s)\n", path, info.dim == 2u ? "planar" : "6-DoF", (unsigned)info.count,
                tentative, len, (unsigned)info.capacity, info.build_key, ours ? ", this build's" : ", another build's");
-        printf(info.dim == 2u ? "# id x y Pxx Pxy Pyy confirmed\n" : "# id x y z Pxx Pxy Pxz Pyy Pyz Pzz\n");
+        printf(info.dim == 2u ? "# id x y Pxx Pxy Pyy confirmed sightings\n" : "# id x y z Pxx Pxy Pxz Pyy Pyz Pzz sightings\n");
     }
     for (uint16_t i = 0; i < info.count; i++) {
         lslam_map_landmark_t lm;
@@ -475,13 +511,13 @@ int cmd_map(int argc, char **argv)
             for (int c = 0; c < nm; c++) printf("%s%.9g", c ? ", " : "", (double)lm.m[c]);
             printf("], \"P\": [");
             for (int q = 0; q < np; q++) printf("%s%.9g", q ? ", " : "", (double)lm.P[q]);
-            printf("], \"confirmed\": %s}", lm.confirmed ? "true" : "false");
+            printf("], \"confirmed\": %s, \"sightings\": %u}", lm.confirmed ? "true" : "false", (unsigned)lm.hits);
         } else {
             printf("%" PRIu32, lm.id);
             for (int c = 0; c < nm; c++) printf(" %.9g", (double)lm.m[c]);
             for (int q = 0; q < np; q++) printf(" %.9g", (double)lm.P[q]);
             if (info.dim == 2u) printf(" %u", (unsigned)lm.confirmed);
-            printf("\n");
+            printf(" %u\n", (unsigned)lm.hits);
         }
     }
     if (json) printf("]}\n");

@@ -14,6 +14,9 @@
 /* the whole file at path into *buf (malloc'd, *len bytes): 0, or -1 with err */
 int file_read_all(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen);
 
+/* len bytes to path.tmp, then renamed over path (a reader never sees half a file): 0, or -1 with err */
+int file_write_atomic(const char *path, const uint8_t *b, size_t len, char *err, size_t errlen);
+
 /* the whole file at path into *buf (malloc'd, *len bytes), checked as a map: 0, or -1 with err
  * naming the file and the cause (unreadable, or the map's refusal) */
 int map_file_read(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen);
@@ -42,6 +45,7 @@ typedef struct {
     uint8_t localise;           /* --localise (needs --map or --resume) */
     double spread_m;            /* --spread S: a global start over the start +- S m (0: none) */
     double spread_turn_rad;     /* --spread-heading DEG: the heading known within +- this (pi: unknown) */
+    double spread_off[3];       /* --spread-off DX,DY[,DZ]: the region's centre off the start [m] */
     const char *checkpoint;     /* --checkpoint F, with --checkpoint-every N */
     unsigned checkpoint_every;
     uint8_t *resume;            /* --resume F: a run's checkpoint, checked as one; NULL without */
@@ -58,6 +62,7 @@ typedef struct {
 #define KEEP_RUN_OPTS                                                                                               \
     {"spread", 1, "a global start: the particles spread over the start +- S m (x, y; 6-DoF: z too)"},             \
     {"spread-heading", 1, "with --spread: the heading known within +- DEG of the start's (default 180: unknown)"}, \
+    {"spread-off", 1, "with --spread: the region's centre 'DX,DY[,DZ]' m off the start (default 0,0,0)"},         \
     {"checkpoint-every", 1, "write the run's checkpoint (the filter and its place in the drive) every N-th scan"}, \
     {"checkpoint", 1, "the run's checkpoint file (with --checkpoint-every; docs/maps.md)"},                       \
     {"resume", 1, "go on from a run's checkpoint: the filter as it was and the drive after that scan"}
@@ -66,6 +71,24 @@ typedef struct {
  * 0; 2 for a usage error, 1 for a file refused (said on stderr as "lslam CMD: ..."; nothing kept) */
 int keep_opts_parse(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, keep_opts_t *o);
 void keep_opts_free(keep_opts_t *o);
+
+/* ---- a map as an LCM map_t (ports/lcm/types/map_t.lcm): what live publishes, what `map lcm`
+ * writes; the map format's records field for field (an id LSLAM_ID_UNKNOWN as -1) ---------- */
+#define MAP_MSG_ROWS (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
+typedef struct {
+    int64_t id[MAP_MSG_ROWS];
+    float pos[MAP_MSG_ROWS][3], cov[MAP_MSG_ROWS][6];
+    float *pos_rows[MAP_MSG_ROWS], *cov_rows[MAP_MSG_ROWS]; /* lcm-gen's rows: a pointer each */
+    int8_t confirmed[MAP_MSG_ROWS];
+    int32_t sightings[MAP_MSG_ROWS];
+    int32_t n;
+} map_rows_t;
+
+/* the rows of a map (bytes lslam_map_check passed) */
+void map_rows_of(const uint8_t *map, size_t len, map_rows_t *out);
+
+/* the map_t of those rows at utime, encoded into buf (cap bytes): its length, or -1 */
+int map_rows_encode(map_rows_t *rows, int64_t utime, void *buf, int cap);
 
 /* lslam map show FILE [--json] | import TXT OUT [--sigma-m S]: the exit status */
 int cmd_map(int argc, char **argv);

@@ -15,6 +15,7 @@
 #include "conf.h"
 #include "replay.h"
 
+#include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
 #include "mapfile.h"
 #include "replay3.h"
@@ -372,6 +373,9 @@ static const cli_opt_t k_replay_opts[] = {
     {"map", 1, "start every particle on this map file (a drive live ran on a map needs it)"},
     {"localise", 0, "with --map: no new landmarks (a drive live ran localising says so itself)"},
     {"save-map", 1, "write the best particle's map at the end as a map file (docs/maps.md; lslam map show F)"},
+    {"checkpoint-every", 1, "write the replay's checkpoint (the filter, the runner, the logs' places) every N-th scan"},
+    {"checkpoint", 1, "the replay's checkpoint file (with --checkpoint-every; docs/maps.md)"},
+    {"resume", 1, "go on from a replay's checkpoint: the onboard path as it was and the logs after that place"},
     FILTER_TUNING_OPTS,
 };
 
@@ -401,6 +405,7 @@ int replay_lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t e
         return -1;
     }
     in->events++;
+    in->last_at = at;
     return 1;
 }
 
@@ -469,6 +474,114 @@ int replay_find_drive(const char *lcm_path, const char *channel, live_conf_t *lc
     return rc;
 }
 
+/* A planar replay's checkpoint state (replay.h: the framing): the two logs' places, the pipeline,
+ * the replay's counters - the same build's bytes. Written where the replay stands between two
+ * inputs (every sample then due fed), so that the resumed one goes on with the same calls. */
+typedef struct {
+    int64_t can_off;      /* the CAN log's position after its lookahead line */
+    uint64_t line_no;
+    int32_t have_can;     /* the lookahead frame: 1 held, 0 the log's end */
+    int64_t ct;
+    lslam_can_frame_t cf;
+    int64_t lcm_off;      /* the lookahead event's offset, -1 past the LCM log's end */
+    uint64_t lcm_events;  /* events read before it */
+    uint64_t scans;       /* scans fed so far (the checkpoints' count) */
+    size_t lcm_bad, lcm_other, lcm_drive;
+    uint32_t filter_refused;
+    char input_error[512]; /* a cut already met in a log */
+    lslam_pipeline_t pl;  /* its filter and runner pointers set again at the resume */
+} rp_state_t;
+
+uint8_t *replay_ckpt_frame(uint32_t dim, const void *st, size_t st_len, size_t lf, size_t lr, uint8_t **fck,
+                           uint8_t **rck, size_t *len)
+{
+    *len = 16u + st_len + 4u + lf + 4u + lr;
+    uint8_t *b = malloc(*len);
+    if (b == NULL) return NULL;
+    memcpy(b, "LSRP", 4);
+    const uint32_t head[3] = {1u, dim, (uint32_t)st_len};
+    memcpy(b + 4, head, sizeof(head));
+    memcpy(b + 16, st, st_len);
+    const uint32_t l32[2] = {(uint32_t)lf, (uint32_t)lr};
+    memcpy(b + 16u + st_len, &l32[0], 4);
+    memcpy(b + 16u + st_len + 4u + lf, &l32[1], 4);
+    *fck = b + 16u + st_len + 4u;
+    *rck = b + 16u + st_len + 8u + lf;
+    return b;
+}
+
+int replay_ckpt_parts(const uint8_t *b, size_t len, uint32_t dim, void *st, size_t st_len, const uint8_t **fck,
+                      size_t *lf, const uint8_t **rck, size_t *lr, char *err, size_t errlen)
+{
+    uint32_t head[3] = {0, 0, 0}, l1 = 0, l2 = 0;
+    if (len >= 16u) memcpy(head, b + 4, sizeof(head));
+    if (len < 16u || memcmp(b, "LSRP", 4) != 0 || head[0] != 1u) {
+        snprintf(err, errlen, "not a replay's checkpoint (written by lslam replay --checkpoint-every)");
+        return -1;
+    }
+    if (head[1] != dim) {
+        snprintf(err, errlen, "a checkpoint of a %s replay, not of this %s drive", head[1] == 3u ? "6-DoF" : "planar",
+                 dim == 3u ? "6-DoF" : "planar");
+        return -1;
+    }
+    if (head[2] != st_len || len < 16u + st_len + 8u) {
+        snprintf(err, errlen, "a replay's checkpoint of another build (its state's size), or cut short");
+        return -1;
+    }
+    memcpy(st, b + 16, st_len);
+    memcpy(&l1, b + 16u + st_len, 4);
+    if (len >= 16u + st_len + 8u + (size_t)l1) memcpy(&l2, b + 16u + st_len + 4u + l1, 4);
+    if (len != 16u + st_len + 8u + (size_t)l1 + l2) {
+        snprintf(err, errlen, "the replay's checkpoint is cut short or has bytes after it");
+        return -1;
+    }
+    *fck = b + 16u + st_len + 4u;
+    *lf = l1;
+    *rck = b + 16u + st_len + 8u + l1;
+    *lr = l2;
+    return 0;
+}
+
+static int rp_write(const char *path, const rp_state_t *st, const lslam_filter_t *f, const lslam_runner_t *rn,
+                    char *err, size_t errlen)
+{
+    const size_t lf = lslam_checkpoint_bytes(f), lr = lslam_runner_checkpoint_bytes();
+    uint8_t *fck = NULL, *rck = NULL;
+    size_t len = 0, got = 0;
+    uint8_t *b = replay_ckpt_frame(2u, st, sizeof(*st), lf, lr, &fck, &rck, &len);
+    if (b == NULL || lslam_checkpoint_write(f, fck, lf, &got) != LSLAM_OK ||
+        lslam_runner_checkpoint_write(rn, rck, lr, &got) != LSLAM_OK) {
+        free(b);
+        snprintf(err, errlen, "cannot write the replay's checkpoint");
+        return -1;
+    }
+    const int rc = file_write_atomic(path, b, len, err, errlen);
+    free(b);
+    return rc;
+}
+
+/* the checkpoint b (len bytes) into st, f and rn (attached to f); 0, or -1 with err */
+static int rp_read(const uint8_t *b, size_t len, rp_state_t *st, lslam_filter_t *f, lslam_runner_t *rn, char *err,
+                   size_t errlen)
+{
+    const uint8_t *fck = NULL, *rck = NULL;
+    size_t lf = 0, lr = 0;
+    if (replay_ckpt_parts(b, len, 2u, st, sizeof(*st), &fck, &lf, &rck, &lr, err, errlen) != 0) return -1;
+    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
+    const lslam_filter_kind_t kind = f->prm.kind;
+    const uint16_t np = f->prm.n_particles;
+    if (lslam_checkpoint_restore(f, fck, lf, &why) != LSLAM_OK || lslam_runner_checkpoint_restore(rn, f, rck, lr, &why) != LSLAM_OK) {
+        snprintf(err, errlen, "the checkpoint cannot go on here: %s", lslam_ckpt_error_str(why));
+        return -1;
+    }
+    if (f->prm.kind != kind || f->prm.n_particles != np) {
+        snprintf(err, errlen, "the checkpoint is of %s with %u particles, not the replay asked for",
+                 lslam_filter_name(f->prm.kind), (unsigned)f->prm.n_particles);
+        return -1;
+    }
+    return 0;
+}
+
 int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,
                 size_t errlen)
 {
@@ -504,7 +617,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         fclose(can);
         return -1;
     }
-    lcm_in_t in = {lcm, o->lcm_path, (long)sb.st_size, 0};
+    lcm_in_t in = {lcm, o->lcm_path, (long)sb.st_size, 0, 0};
     lslam_runner_t *rn = calloc(1, sizeof(*rn));
     lslam_pipeline_t *pl = calloc(1, sizeof(*pl));
     lslam_lidar_msg_t *lm = calloc(1, sizeof(*lm));
@@ -528,19 +641,49 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     lslam_pipeline_init(pl, f, rn, o->detector, 0.01f, 13u);
     int64_t ct = 0;
     lslam_can_frame_t cf;
-    int have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen, info->input_error,
-                                  sizeof(info->input_error));
-    if (have_can < 0) goto out;
-    if (have_can == 0) {
-        snprintf(err, errlen, "%s: no CAN frame in it (an empty candump log)", o->can_path);
-        goto out;
+    memset(&cf, 0, sizeof(cf));
+    int have_can = 0;
+    const keep_opts_t *kp = o->keep;
+    rp_state_t rp;
+    memset(&rp, 0, sizeof(rp));
+    if (kp != NULL && kp->resume != NULL) {
+        /* the filter, the runner, the pipeline and the two logs' places as the checkpoint has them */
+        if (rp_read(kp->resume, kp->resume_len, &rp, f, rn, err, errlen) != 0) goto out;
+        *pl = rp.pl;
+        pl->f = f;
+        pl->runner = rn;
+        line_no = (size_t)rp.line_no;
+        have_can = rp.have_can;
+        ct = rp.ct;
+        cf = rp.cf;
+        info->lcm_bad = rp.lcm_bad;
+        info->lcm_other = rp.lcm_other;
+        info->lcm_drive = rp.lcm_drive;
+        info->filter_refused = rp.filter_refused;
+        memcpy(info->input_error, rp.input_error, sizeof(info->input_error));
+        info->input_error[sizeof(info->input_error) - 1] = '\0';
+        if (fseeko(can, (off_t)rp.can_off, SEEK_SET) != 0 || (rp.lcm_off >= 0 && fseek(lcm->f, (long)rp.lcm_off, SEEK_SET) != 0)) {
+            snprintf(err, errlen, "the logs are shorter than the checkpoint's places in them: not the logs it was written on");
+            goto out;
+        }
+        in.events = (size_t)rp.lcm_events;
+        if (rp.lcm_off >= 0 && replay_lcm_next(&in, &ev, err, errlen) != 1) goto out;
+    } else {
+        have_can = next_frame(can, o->can_path, &line_no, &line, &line_cap, &ct, &cf, err, errlen, info->input_error,
+                              sizeof(info->input_error));
+        if (have_can < 0) goto out;
+        if (have_can == 0) {
+            snprintf(err, errlen, "%s: no CAN frame in it (an empty candump log)", o->can_path);
+            goto out;
+        }
+        if (in.size == 0) {
+            snprintf(err, errlen, "%s: empty: no LCM event in it", o->lcm_path);
+            goto out;
+        }
+        /* a log damaged at its start is refused; one cut short later is replayed up to the cut */
+        if (replay_lcm_next(&in, &ev, err, errlen) != 1) goto out;
     }
-    if (in.size == 0) {
-        snprintf(err, errlen, "%s: empty: no LCM event in it", o->lcm_path);
-        goto out;
-    }
-    /* a log damaged at its start is refused; one cut short later is replayed up to the cut */
-    if (replay_lcm_next(&in, &ev, err, errlen) != 1) goto out;
+    uint64_t scans_all = rp.scans; /* scans fed, the resumed-from part's too */
     const double wall0 = now_s();
     int64_t log0 = INT64_MIN;
     double acc = 0.0;
@@ -618,11 +761,33 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             res->total_s += acc;
             acc = 0.0;
             resampled += re.rep.resampled;
+            scans_all++;
             if (o->trajectory != NULL) {
                 const double h = 0.5 * (double)est.phi_rad;
                 fprintf(o->trajectory, "%.6f %.6f %.6f 0 0 0 %.9f %.9f\n", (double)re.t_us * 1e-6, (double)est.x_m,
                         (double)est.y_m, sin(h), cos(h));
             }
+        }
+        /* between two inputs, every sample then due fed: the place a checkpoint goes on from */
+        if (kp != NULL && kp->checkpoint_every != 0u && scans_all / kp->checkpoint_every != rp.scans / kp->checkpoint_every &&
+            (have_can == 1 || ev != NULL)) {
+            rp.can_off = (int64_t)ftello(can);
+            rp.line_no = line_no;
+            rp.have_can = have_can;
+            rp.ct = ct;
+            rp.cf = cf;
+            rp.lcm_off = ev != NULL ? (int64_t)in.last_at : -1;
+            rp.lcm_events = ev != NULL ? in.events - 1u : in.events;
+            rp.scans = scans_all;
+            rp.lcm_bad = info->lcm_bad;
+            rp.lcm_other = info->lcm_other;
+            rp.lcm_drive = info->lcm_drive;
+            rp.filter_refused = info->filter_refused;
+            memcpy(rp.input_error, info->input_error, sizeof(rp.input_error));
+            rp.pl = *pl;
+            rp.pl.f = NULL;
+            rp.pl.runner = NULL;
+            if (rp_write(kp->checkpoint, &rp, f, rn, err, errlen) != 0) goto out;
         }
     }
     info->lcm_events = in.events;
@@ -757,7 +922,7 @@ int cmd_replay(int argc, char **argv)
     const int krc = keep_opts_parse("replay", &v, k_replay_opts, N, &keep);
     if (krc != 0) return krc;
     o.prm.localise = (uint8_t)(lc.localise || keep.localise);
-    if (o.prm.localise && keep.map == NULL) {
+    if (o.prm.localise && keep.map == NULL && keep.resume == NULL) { /* a checkpoint has its map */
         fprintf(stderr, "lslam replay: its settings say localise = 1: the drive localises on a map: give it with --map F\n");
         return 2;
     }

@@ -27,6 +27,7 @@ typedef struct {
     const char *path;
     long size;     /* the file's size */
     size_t events; /* events read */
+    long last_at;  /* the offset of the last event read */
 } lcm_in_t;
 int replay_lcm_next(lcm_in_t *in, lcm_eventlog_event_t **ev, char *err, size_t errlen);
 
@@ -74,6 +75,18 @@ typedef struct {
  * error names the event) */
 int replay_find_drive(const char *lcm_path, const char *channel, live_conf_t *lc, char *source, size_t source_cap,
                       char *err, size_t errlen);
+
+/* A replay's checkpoint (lslam replay --checkpoint-every N --checkpoint F; --resume F; both
+ * dimensions): "LSRP", u32 1, u32 the dimension (2, 3), u32 the state's bytes, the replay's state
+ * (its logs' places, its pipeline, its counters: this build's bytes), then the filter's checkpoint
+ * and the runner's (include/lslam/checkpoint.h), each after its u32 length.
+ * replay_ckpt_frame: the buffer (malloc'd, *len bytes) with the header and the state in place and
+ * *fck, *rck where the two checkpoints go (lf, lr bytes); NULL when out of memory.
+ * replay_ckpt_parts: a checkpoint's state copied to st and its two parts found: 0, or -1 with err */
+uint8_t *replay_ckpt_frame(uint32_t dim, const void *st, size_t st_len, size_t lf, size_t lr, uint8_t **fck,
+                           uint8_t **rck, size_t *len);
+int replay_ckpt_parts(const uint8_t *b, size_t len, uint32_t dim, void *st, size_t st_len, const uint8_t **fck,
+                      size_t *lf, const uint8_t **rck, size_t *lr, char *err, size_t errlen);
 
 /* the two logs through the live process's pipeline and runner, in arrival order */
 int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,

@@ -15,6 +15,7 @@
 
 #include "common.h"
 #include "lcm/lcm_msgs.h"
+#include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
 #include "lslam/runner3.h"
 #include "lslam_msg_controls3_t.h"
@@ -273,6 +274,56 @@ static int feed3(replay3_state_t *st, int drain, uint32_t *refused)
     return 0;
 }
 
+/* a 6-DoF replay's checkpoint state (replay.h: the framing): the place after the last event read,
+ * the time whose samples are being fed, the pipeline, the counters - this build's bytes */
+typedef struct {
+    int64_t lcm_off;
+    uint64_t lcm_events, events, bad, steps, scans;
+    uint32_t refused;
+    int64_t t_open;
+    lslam3_pipeline_t pl; /* its runner pointer set again at the resume */
+} rp3_state_t;
+
+static int rp3_write(const char *path, const rp3_state_t *rs, const replay3_state_t *st, char *err, size_t errlen)
+{
+    const size_t lf = lslam3_checkpoint_bytes(&st->f), lr = lslam3_runner_checkpoint_bytes();
+    uint8_t *fck = NULL, *rck = NULL;
+    size_t len = 0, got = 0;
+    uint8_t *b = replay_ckpt_frame(3u, rs, sizeof(*rs), lf, lr, &fck, &rck, &len);
+    if (b == NULL || lslam3_checkpoint_write(&st->f, fck, lf, &got) != LSLAM_OK ||
+        lslam3_runner_checkpoint_write(&st->r, rck, lr, &got) != LSLAM_OK) {
+        free(b);
+        snprintf(err, errlen, "cannot write the replay's checkpoint");
+        return -1;
+    }
+    const int rc = file_write_atomic(path, b, len, err, errlen);
+    free(b);
+    return rc;
+}
+
+static int rp3_read(const uint8_t *b, size_t len, rp3_state_t *rs, replay3_state_t *st, char *err, size_t errlen)
+{
+    const uint8_t *fck = NULL, *rck = NULL;
+    size_t lf = 0, lr = 0;
+    if (replay_ckpt_parts(b, len, 3u, rs, sizeof(*rs), &fck, &lf, &rck, &lr, err, errlen) != 0) return -1;
+    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
+    const lslam_filter_kind_t kind = st->f.prm.kind;
+    const uint16_t np = st->f.prm.n_particles;
+    if (lslam3_checkpoint_restore(&st->f, fck, lf, &why) != LSLAM_OK ||
+        lslam3_runner_checkpoint_restore(&st->r, &st->f, rck, lr, &why) != LSLAM_OK) {
+        snprintf(err, errlen, "the checkpoint cannot go on here: %s", lslam_ckpt_error_str(why));
+        return -1;
+    }
+    if (st->f.prm.kind != kind || st->f.prm.n_particles != np) {
+        snprintf(err, errlen, "the checkpoint is of %s with %u particles, not the replay asked for",
+                 lslam_filter_name(st->f.prm.kind), (unsigned)st->f.prm.n_particles);
+        return -1;
+    }
+    st->pl = rs->pl;
+    st->pl.runner = &st->r;
+    return 0;
+}
+
 int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, size_t n)
 {
     if (drive3_check_options("replay", path, v, spec, n) != 0) return 2;
@@ -309,7 +360,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
         return krc;
     }
     prm.localise = (uint8_t)(prm.localise || keep.localise);
-    if (prm.localise && keep.map == NULL) {
+    if (prm.localise && keep.map == NULL && keep.resume == NULL) { /* a checkpoint has its map */
         fprintf(stderr, "lslam replay: %s: its settings say localise = 1: the drive localises on a map: give it with "
                         "--map F\n", path);
         free(st);
@@ -348,10 +399,25 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
     struct stat sb;
     int rc = log == NULL || stat(path, &sb) != 0;
-    lcm_in_t in = {log, path, rc == 0 ? (long)sb.st_size : 0, 0};
+    lcm_in_t in = {log, path, rc == 0 ? (long)sb.st_size : 0, 0, 0};
     size_t events = 0, bad = 0, steps = 0;
     uint32_t refused = 0;
     int64_t t_open = INT64_MIN; /* the time whose samples are being fed: written once the next comes */
+    rp3_state_t rs;
+    memset(&rs, 0, sizeof(rs));
+    if (rc == 0 && keep.resume != NULL) {
+        if (rp3_read(keep.resume, keep.resume_len, &rs, st, err, sizeof(err)) != 0 || fseek(log->f, (long)rs.lcm_off, SEEK_SET) != 0) {
+            fprintf(stderr, "lslam replay: --resume: %s\n", err[0] != '\0' ? err : "the log is shorter than the checkpoint's place in it");
+            rc = 1;
+        }
+        in.events = (size_t)rs.lcm_events;
+        events = (size_t)rs.events;
+        bad = (size_t)rs.bad;
+        steps = (size_t)rs.steps;
+        refused = rs.refused;
+        t_open = rs.t_open;
+    }
+    uint64_t scans_mark = rs.scans;
     lcm_eventlog_event_t *ev;
     int nx = 0;
     while (rc == 0 && (nx = replay_lcm_next(&in, &ev, err, sizeof(err))) == 1) {
@@ -394,6 +460,18 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
             feed3(st, 0, &refused);
         }
         lcm_eventlog_free_event(ev);
+        /* after a whole event, what was then due fed: the place a checkpoint goes on from */
+        const uint64_t scans = lslam3_counters(&st->f)->scans;
+        if (keep.checkpoint_every != 0u && scans / keep.checkpoint_every != scans_mark / keep.checkpoint_every) {
+            scans_mark = scans;
+            rs = (rp3_state_t){(int64_t)ftell(log->f), in.events, events, bad, steps, scans, refused, t_open, st->pl};
+            rs.pl.runner = NULL;
+            if (rp3_write(keep.checkpoint, &rs, st, err, sizeof(err)) != 0) {
+                fprintf(stderr, "lslam replay: %s\n", err);
+                rc = 1;
+                break;
+            }
+        }
     }
     if (nx < 0) {
         fprintf(stderr, "lslam replay: %s\n", err); /* a cut or damaged log: what came before was replayed */

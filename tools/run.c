@@ -220,10 +220,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
     }
     if (kp != NULL && kp->spread_m > 0.0) {
-        const float lo[3] = {(float)(m->start_x - kp->spread_m), (float)(m->start_y - kp->spread_m),
-                             (float)-kp->spread_turn_rad};
-        const float hi[3] = {(float)(m->start_x + kp->spread_m), (float)(m->start_y + kp->spread_m),
-                             (float)kp->spread_turn_rad};
+        const double cx = m->start_x + kp->spread_off[0], cy = m->start_y + kp->spread_off[1];
+        const float lo[3] = {(float)(cx - kp->spread_m), (float)(cy - kp->spread_m), (float)-kp->spread_turn_rad};
+        const float hi[3] = {(float)(cx + kp->spread_m), (float)(cy + kp->spread_m), (float)kp->spread_turn_rad};
         if (lslam_spread(f, lo, hi) != LSLAM_OK) {
             snprintf(r->err, sizeof(r->err), "the filter refused the spread start");
             return -1;

@@ -21,6 +21,8 @@
 
 #include "lslam/filter.h"
 #include "lslam/filter3.h"
+#include "lslam/runner.h"
+#include "lslam/runner3.h"
 #include "lslam/types.h"
 
 #ifdef __cplusplus
@@ -36,7 +38,8 @@ typedef enum {
     LSLAM_CKPT_TRUNCATED = 1, /**< shorter than its header or than the header says */
     LSLAM_CKPT_MAGIC = 2,     /**< not a checkpoint (no "LSCK") */
     LSLAM_CKPT_VERSION = 3,   /**< another format version */
-    LSLAM_CKPT_KIND = 4,      /**< another dimension than the filter asked to restore it */
+    LSLAM_CKPT_KIND = 4,      /**< another dimension than the state asked to restore it, or another
+                                   kind of state (a filter's checkpoint for a runner, or back) */
     LSLAM_CKPT_BUILD = 5,     /**< written by a build of other capacities, layout or state size */
     LSLAM_CKPT_SIZE = 6,      /**< the payload's size not the header's, or bytes after it */
     LSLAM_CKPT_CRC = 7,       /**< the CRC does not match: the bytes were changed */
@@ -61,6 +64,26 @@ lslam_status_t lslam3_checkpoint_write(const lslam3_filter_t *f, uint8_t *buf, s
  *  LSLAM_ERR_NUMERIC (refused otherwise: see *why). O(state). */
 lslam_status_t lslam_checkpoint_restore(lslam_filter_t *f, const uint8_t *buf, size_t len, lslam_ckpt_error_t *why);
 lslam_status_t lslam3_checkpoint_restore(lslam3_filter_t *f, const uint8_t *buf, size_t len, lslam_ckpt_error_t *why);
+
+/** The runner's checkpoint (the onboard path's other state: its held samples, its clock, the
+ *  record of what was fed, its counters), the same header with byte 7 = 1; with the filter's, the
+ *  pair goes on bit for bit from where both were written. Bytes: constant for a build. O(1). */
+size_t lslam_runner_checkpoint_bytes(void);
+size_t lslam3_runner_checkpoint_bytes(void);
+
+/** Write a runner's checkpoint. @return LSLAM_OK; LSLAM_ERR_ARG (NULL, a runner not attached);
+ *  LSLAM_ERR_CAPACITY (cap too small). O(runner). */
+lslam_status_t lslam_runner_checkpoint_write(const lslam_runner_t *r, uint8_t *buf, size_t cap, size_t *len);
+lslam_status_t lslam3_runner_checkpoint_write(const lslam3_runner_t *r, uint8_t *buf, size_t cap, size_t *len);
+
+/** Restore a runner from its checkpoint, attached to f (an initialised filter: restore the
+ *  filter's checkpoint first). Refused (r unchanged, *why the cause): the header's rules, the CRC,
+ *  a filter's checkpoint (LSLAM_CKPT_KIND), queues a runner cannot go on with or f not
+ *  initialised (LSLAM_CKPT_STATE). @return as lslam_checkpoint_restore(). O(runner). */
+lslam_status_t lslam_runner_checkpoint_restore(lslam_runner_t *r, lslam_filter_t *f, const uint8_t *buf, size_t len,
+                                               lslam_ckpt_error_t *why);
+lslam_status_t lslam3_runner_checkpoint_restore(lslam3_runner_t *r, lslam3_filter_t *f, const uint8_t *buf, size_t len,
+                                                lslam_ckpt_error_t *why);
 
 /** A short static description of a checkpoint error. */
 const char *lslam_ckpt_error_str(lslam_ckpt_error_t e);

@@ -159,6 +159,7 @@ typedef struct {
     uint32_t id;        /**< its id (LSLAM_ID_UNKNOWN: none, under known association) */
     uint32_t last_seen; /**< scan of the last sighting */
     uint16_t slot;      /**< dense slot, LSLAM_NONE when frozen */
+    uint16_t hits;      /**< sightings (saturating) */
 } lslam3_landmark_t;
 
 /** A particle (private: read it through the accessors). */

@@ -6,11 +6,13 @@
  *
  * The format, little-endian, each field written byte by byte (no struct image; docs/maps.md):
  *
- *   header, 24 bytes: "LSMP", u16 format (1), u8 dimension (2 or 3), u8 0, u32 the writer's
+ *   header, 24 bytes: "LSMP", u16 format (2), u8 dimension (2 or 3), u8 0, u32 the writer's
  *   LSLAM_BUILD_KEY, u16 the writer's landmark capacity, u16 landmarks, u32 the records' bytes,
  *   u32 CRC-32 (IEEE 802.3) of the header with this field 0 and the records;
- *   a planar record, 25 bytes: u32 id, f32 m[2], f32 P {xx xy yy}, u8 confirmed;
- *   a 6-DoF record, 40 bytes: u32 id, f32 m[3], f32 P {xx xy xz yy yz zz}.
+ *   a planar record, 27 bytes: u32 id, f32 m[2], f32 P {xx xy yy}, u8 confirmed, u16 sightings;
+ *   a 6-DoF record, 42 bytes: u32 id, f32 m[3], f32 P {xx xy xz yy yz zz}, u16 sightings.
+ *
+ * Format 1 (the same without the sightings: 25 and 40 bytes) is read too, its sightings 1.
  *
  * A map is refused with the cause (lslam_map_error_t): cut short, another format or dimension,
  * more landmarks than this build holds, a size that is not the header's, a CRC that does not
@@ -30,10 +32,10 @@
 extern "C" {
 #endif
 
-#define LSLAM_MAP_FORMAT 1u
+#define LSLAM_MAP_FORMAT 2u
 #define LSLAM_MAP_HEADER_BYTES 24u
-#define LSLAM_MAP_RECORD2_BYTES 25u
-#define LSLAM_MAP_RECORD3_BYTES 40u
+#define LSLAM_MAP_RECORD2_BYTES 27u
+#define LSLAM_MAP_RECORD3_BYTES 42u
 
 /** Why a map was refused. */
 typedef enum {
@@ -63,6 +65,8 @@ typedef struct {
     float m[3];
     float P[6];
     uint8_t confirmed; /**< planar: 1 once confirmed (the 6-DoF filters keep no tentative ones: 1) */
+    uint16_t hits;     /**< sightings (saturating; a planar filter's record keeps 255 at most; 0: a
+                            surveyed landmark never seen) */
 } lslam_map_landmark_t;
 
 /** Bytes of a map of n landmarks of dimension dim (2 or 3; 0 for another). O(1). */
@@ -90,7 +94,7 @@ lslam_status_t lslam_map_check(const uint8_t *buf, size_t len, lslam_map_info_t 
 lslam_status_t lslam_map_landmark(const uint8_t *buf, size_t len, uint16_t i, lslam_map_landmark_t *out);
 
 /** Start every particle's map from a planar map (after lslam_init, before the first scan): each
- *  landmark with its mean, covariance and id, independent of the robot (the dense filters take it
+ *  landmark with its mean, covariance, id and sightings, independent of the robot (the dense filters take it
  *  in exactly when it is first seen; FastSLAM's landmark filter is it); tentative ones stay
  *  tentative where the filter keeps such (promote_hits > 1), else they are confirmed. With
  *  prm.localise 1 the filter then localises on the map (no new landmarks); else it maps on from

@@ -141,8 +141,8 @@ lslam_lcm_result_t lslam_lcm_decode_map(const void *buf, size_t n, uint8_t dim, 
     for (int32_t i = 0; i < nl; i++) {
         int64_t id;
         TAKE(__int64_t_decode_array, &id, 1);
-        if (id < 0 || id > (int64_t)UINT32_MAX) return LSLAM_LCM_RANGE;
-        lm[i].id = (uint32_t)id;
+        if (id < -1 || id >= (int64_t)LSLAM_ID_UNKNOWN) return LSLAM_LCM_RANGE;
+        lm[i].id = id == -1 ? LSLAM_ID_UNKNOWN : (uint32_t)id;
     }
     for (int32_t i = 0; i < nl; i++) { /* lcm's n x 3 array: row by row */
         float p[3];
@@ -163,6 +163,12 @@ lslam_lcm_result_t lslam_lcm_decode_map(const void *buf, size_t n, uint8_t dim, 
         int8_t conf;
         TAKE(__int8_t_decode_array, &conf, 1);
         lm[i].confirmed = conf != 0 ? 1u : 0u;
+    }
+    for (int32_t i = 0; i < nl; i++) {
+        int32_t seen;
+        TAKE(__int32_t_decode_array, &seen, 1);
+        if (seen < 0 || seen > (int32_t)UINT16_MAX) return LSLAM_LCM_RANGE;
+        lm[i].hits = (uint16_t)seen;
     }
     END();
     *count = (uint16_t)nl;

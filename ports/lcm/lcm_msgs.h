@@ -28,7 +28,8 @@ typedef enum {
     LSLAM_LCM_TOO_MANY = -3,  /**< a count is negative or beyond the fixed buffer */
     LSLAM_LCM_TRAILING = -4,  /**< bytes after the message */
     LSLAM_LCM_MISMATCH = -5,  /**< intensities neither 0 nor one per range */
-    LSLAM_LCM_RANGE = -6      /**< a value beyond its field's range (a map id not in 0 .. 2^32 - 1) */
+    LSLAM_LCM_RANGE = -6      /**< a value beyond its field's range (a map's id not -1 (none) or in
+                                   0 .. 2^32 - 2, its sightings not in 0 .. 65535) */
 } lslam_lcm_result_t;
 
 /** lslam.planar_lidar_t (the layout of bot_core.planar_lidar_t). */
@@ -86,8 +87,9 @@ lslam_lcm_result_t lslam_lcm_decode_features3d(const void *buf, size_t n, lslam_
 lslam_lcm_result_t lslam_lcm_decode_points3d(const void *buf, size_t n, lslam_points3d_msg_t *m);
 
 /** lslam.map_t into the caller's cap landmark rows (a map of dimension dim, 2 or 3: the planar
- *  rows take x, y and the covariance's xx, xy, yy; the 6-DoF rows all three and the six terms),
- *  *count of them and the message's utime set; ids beyond 32 bits refused (LSLAM_LCM_RANGE),
+ *  rows take x, y and the covariance's xx, xy, yy; the 6-DoF rows all three and the six terms;
+ *  an id -1 is LSLAM_ID_UNKNOWN), *count of them and the message's utime set; an id or a sighting
+ *  count beyond its field refused (LSLAM_LCM_RANGE),
  *  more landmarks than cap LSLAM_LCM_TOO_MANY. The values are the map reader's to check
  *  (lslam_map_encode, then lslam_map_load or lslam_map_check). O(n). */
 lslam_lcm_result_t lslam_lcm_decode_map(const void *buf, size_t n, uint8_t dim, lslam_map_landmark_t *lm, uint16_t cap,

@@ -1,9 +1,9 @@
 /* libFuzzer: the map reader (src/mapio.c) on any bytes. Invariants: no crash or sanitizer report;
  * a map the check passes has every landmark readable, finite, with non-negative variances, and
  * encodes again to its own bytes but the writer's build key, capacity and so the CRC (the format
- * has one byte string per map and writer). The first
- * byte, when it is 2 or 3, has a valid header put in front (the fuzzer then reaches the records
- * and the CRC). */
+ * has one byte string per map and writer); a format-1 map encodes to a format-2 one with the same
+ * landmarks, one sighting each. The first byte, when it is 2 or 3 (4 or 5: format 1), has a valid
+ * header put in front (the fuzzer then reaches the records and the CRC). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -37,6 +37,16 @@ static void check_one(const uint8_t *b, size_t n)
     }
     size_t len = 0;
     if (lslam_map_encode(info.dim, g_lm, info.count, g_again, sizeof(g_again), &len) != LSLAM_OK) abort();
+    if (b[4] == 1u) { /* format 1: the same landmarks in format 2, one sighting each */
+        if (lslam_map_check(g_again, len, NULL, NULL) != LSLAM_OK) abort();
+        for (uint16_t i = 0; i < info.count; i++) {
+            lslam_map_landmark_t a;
+            if (lslam_map_landmark(g_again, len, i, &a) != LSLAM_OK || g_lm[i].hits != 1u ||
+                memcmp(&a, &g_lm[i], sizeof(a)) != 0)
+                abort();
+        }
+        return;
+    }
     if (len != n || memcmp(g_again, b, 8) != 0 || memcmp(g_again + 14, b + 14, 6) != 0 ||
         memcmp(g_again + LSLAM_MAP_HEADER_BYTES, b + LSLAM_MAP_HEADER_BYTES, n - LSLAM_MAP_HEADER_BYTES) != 0)
         abort();
@@ -46,15 +56,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     check_one(data, size);
-    if (size >= 1 && (data[0] == 2 || data[0] == 3)) {
-        /* a right header (and CRC) over the rest taken as records */
-        const uint8_t dim = data[0];
-        const size_t rb = dim == 2 ? LSLAM_MAP_RECORD2_BYTES : LSLAM_MAP_RECORD3_BYTES;
+    if (size >= 1 && data[0] >= 2 && data[0] <= 5) {
+        /* a right header (and CRC) over the rest taken as records (4, 5: format 1's) */
+        const uint8_t dim = (uint8_t)(data[0] & 1u ? 3u : 2u);
+        const uint8_t format = data[0] >= 4 ? 1u : 2u;
+        const size_t rb = (dim == 2 ? LSLAM_MAP_RECORD2_BYTES : LSLAM_MAP_RECORD3_BYTES) - (format == 1u ? 2u : 0u);
         size_t n = (size - 1) / rb;
         if (n > 64) n = 64;
         const size_t len = LSLAM_MAP_HEADER_BYTES + rb * n;
         memcpy(g_buf + LSLAM_MAP_HEADER_BYTES, data + 1, rb * n);
-        const uint8_t hdr[16] = {'L', 'S', 'M', 'P', 1, 0, dim, 0, 0, 0, 0, 0, 0, 0, (uint8_t)n, 0};
+        const uint8_t hdr[16] = {'L', 'S', 'M', 'P', format, 0, dim, 0, 0, 0, 0, 0, 0, 0, (uint8_t)n, 0};
         memcpy(g_buf, hdr, sizeof(hdr));
         const uint32_t rbytes = (uint32_t)(rb * n);
         for (int b = 0; b < 4; b++) g_buf[16 + b] = (uint8_t)(rbytes >> (8 * b));
