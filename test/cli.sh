@@ -303,6 +303,13 @@ expect 2 "--resume takes the filter as it was" "$BIN" replay --can "$T/okm.log" 
 # landmark, what the map lacks counted), a global start, a checkpoint resumed to the bit
 expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --save-map "$T/n3.map" --trajectory "$T/n3.tum" --checkpoint-every 75 --checkpoint "$T/n3.ck"
 expect 0 "6-DoF, [0-9]* landmarks (0 tentative)" "$BIN" map show "$T/n3.map"
+expect 0 "picture: $T/n3.svg" "$BIN" map show "$T/n3.map" --plot "$T/n3.svg"
+n=$((n + 1))
+if [ "$(grep -c '<polyline' "$T/n3.svg")" -ge 10 ] && grep -q "6-DoF (top view) landmarks" "$T/n3.svg"; then
+    echo "ok $n - map show --plot draws the landmarks and their ellipses"
+else
+    echo "not ok $n - map show --plot: $(head -c 300 "$T/n3.svg")"
+fi
 "$BIN" map show "$T/n3.map" | tail -n +3 >"$T/n3.map.txt"
 expect 0 "wrote $T/n3again.map: [0-9]* 6-DoF landmarks" "$BIN" map import "$T/n3.map.txt" "$T/n3again.map"
 same "$T/n3.map" "$T/n3again.map"

@@ -352,6 +352,23 @@ static void a_resumed_runner_is_the_uninterrupted_one(void **state)
     put_u32(bad + 28, lslam_crc_update(0xFFFFFFFFu, bad, lr) ^ 0xFFFFFFFFu);
     assert_int_equal(lslam_runner_checkpoint_restore(rb, b, bad, lr, &why), LSLAM_ERR_NUMERIC);
     assert_int_equal(why, LSLAM_CKPT_STATE);
+    memcpy(bad, rbuf, lr); /* a slot both held and free (its index twice), the CRC made right */
+    memcpy(&q, bad + LSLAM_CKPT_HEADER_BYTES, sizeof(q));
+    assert_true(q.n_odom >= 1u && q.n_odom < LSLAM_RUNNER_ODOM);
+    q.odom_free[0] = q.odom_order[0];
+    memcpy(bad + LSLAM_CKPT_HEADER_BYTES, &q, sizeof(q));
+    memset(bad + 28, 0, 4);
+    put_u32(bad + 28, lslam_crc_update(0xFFFFFFFFu, bad, lr) ^ 0xFFFFFFFFu);
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, bad, lr, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_STATE);
+    memcpy(bad, rbuf, lr); /* the same for a scan slot */
+    memcpy(&q, bad + LSLAM_CKPT_HEADER_BYTES, sizeof(q));
+    q.scan_free[LSLAM_RUNNER_SCANS - 1 - q.n_scan] = q.scan_free[0];
+    memcpy(bad + LSLAM_CKPT_HEADER_BYTES, &q, sizeof(q));
+    memset(bad + 28, 0, 4);
+    put_u32(bad + 28, lslam_crc_update(0xFFFFFFFFu, bad, lr) ^ 0xFFFFFFFFu);
+    assert_int_equal(lslam_runner_checkpoint_restore(rb, b, bad, lr, &why), LSLAM_ERR_NUMERIC);
+    assert_int_equal(why, LSLAM_CKPT_STATE);
     lslam_filter_t *cold = new_filter();
     memset(cold, 0, sizeof(*cold));
     assert_int_equal(lslam_runner_checkpoint_restore(rb, cold, rbuf, lr, &why), LSLAM_ERR_NUMERIC);

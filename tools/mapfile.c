@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +15,7 @@
 #include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
 #include "lslam_msg_map_t.h"
+#include "svg.h"
 
 int file_read_all(const char *path, uint8_t **buf, size_t *len, char *err, size_t errlen)
 {
@@ -229,6 +231,7 @@ int keep_opts_parse(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
 
 static const cli_opt_t k_map_opts[] = {
     {"json", 0, "show: the map as a JSON object: its header and every landmark"},
+    {"plot", 1, "show: a picture of the map (SVG, top view): each landmark and its 2-sigma ellipse"},
     {"sigma-m", 1, "import: the standard deviation of lines that give a position only (default 0.05 m)"},
     {"channel", 1, "lcm, import of an LCM log: the map_t channel (default LSLAM_MAP, what live publishes)"},
     {"dof", 1, "import of an LCM log: 2 (a planar map, default) or 6 (map_t does not say)"},
@@ -263,6 +266,59 @@ int map_rows_encode(map_rows_t *rows, int64_t utime, void *buf, int cap)
     const int need = lslam_msg_map_t_encoded_size(&m);
     if (need > cap) return -1;
     return lslam_msg_map_t_encode(buf, 0, cap, &m) == need ? need : -1;
+}
+
+/* show --plot: the landmarks (confirmed and tentative apart) and each one's 2-sigma ellipse of its
+ * x-y covariance, 24 points a ring, rings apart (a point that is not finite breaks a line) */
+static int map_plot(const char *file, const char *path, const uint8_t *b, size_t len, const lslam_map_info_t *info)
+{
+    enum { RING = 25 };
+    double (*conf)[2] = calloc((size_t)info->count + 1u, sizeof(*conf));
+    double (*tent)[2] = calloc((size_t)info->count + 1u, sizeof(*tent));
+    double (*ell)[2] = calloc(((size_t)info->count + 1u) * (RING + 1u), sizeof(*ell));
+    if (conf == NULL || tent == NULL || ell == NULL) {
+        free(conf);
+        free(tent);
+        free(ell);
+        fprintf(stderr, "lslam map: out of memory\n");
+        return 1;
+    }
+    size_t nc = 0, nt = 0, ne = 0;
+    for (uint16_t i = 0; i < info->count; i++) {
+        lslam_map_landmark_t lm;
+        (void)lslam_map_landmark(b, len, i, &lm);
+        double(*dst)[2] = lm.confirmed ? &conf[nc++] : &tent[nt++];
+        (*dst)[0] = lm.m[0];
+        (*dst)[1] = lm.m[1];
+        /* the x-y block {xx, xy, yy}: planar P[0..2], 6-DoF P[0], P[1], P[3] */
+        const double a = lm.P[0], c = lm.P[1], d = info->dim == 2u ? lm.P[2] : lm.P[3];
+        const double tr = 0.5 * (a + d), det = sqrt(0.25 * (a - d) * (a - d) + c * c);
+        const double l1 = tr + det, l2 = tr - det > 0.0 ? tr - det : 0.0;
+        const double th = 0.5 * atan2(2.0 * c, a - d);
+        for (int k = 0; k < RING; k++) {
+            const double t = 6.283185307179586 * k / (RING - 1);
+            const double u = 2.0 * sqrt(l1) * cos(t), w = 2.0 * sqrt(l2) * sin(t);
+            ell[ne][0] = lm.m[0] + cos(th) * u - sin(th) * w;
+            ell[ne][1] = lm.m[1] + sin(th) * u + cos(th) * w;
+            ne++;
+        }
+        ell[ne][0] = ell[ne][1] = NAN;
+        ne++;
+    }
+    const svg_layer_t layers[3] = {
+        {&ell[0][0], ne, 2, SVG_LINE, "#9ab", "2-sigma ellipses"},
+        {&conf[0][0], nc, 2, SVG_CROSS, "#c33", "landmarks"},
+        {&tent[0][0], nt, 2, SVG_DOTS, "#888", "tentative landmarks"},
+    };
+    char title[700];
+    snprintf(title, sizeof(title), "map %s: %u %s landmarks%s", path, (unsigned)info->count,
+             info->dim == 2u ? "planar" : "6-DoF (top view)", nt ? ", tentative ones grey" : "");
+    const int rc = svg_plot_axes(file, title, "x [m]", "y [m]", layers, nt ? 3u : 2u) == 0 ? 0 : 1;
+    if (rc != 0) fprintf(stderr, "lslam map: cannot write %s\n", file);
+    free(conf);
+    free(tent);
+    free(ell);
+    return rc;
 }
 
 /* lslam map lcm FILE OUT.lcmlog: the map as one map_t event of an LCM log on channel */
@@ -521,6 +577,9 @@ int cmd_map(int argc, char **argv)
         }
     }
     if (json) printf("]}\n");
+    const char *plot = cli_get(&v, k_map_opts, N, "plot");
+    const int prc = plot != NULL ? map_plot(plot, path, b, len, &info) : 0;
+    if (plot != NULL && prc == 0 && !json) printf("picture: %s\n", plot);
     free(b);
-    return 0;
+    return prc;
 }

@@ -542,41 +542,49 @@ int replay_ckpt_parts(const uint8_t *b, size_t len, uint32_t dim, void *st, size
     return 0;
 }
 
-static int rp_write(const char *path, const rp_state_t *st, const lslam_filter_t *f, const lslam_runner_t *rn,
-                    char *err, size_t errlen)
+int replay_ckpt_save(const char *path, uint32_t dim, const void *st, size_t st_len, const void *f, const void *r,
+                     char *err, size_t errlen)
 {
-    const size_t lf = lslam_checkpoint_bytes(f), lr = lslam_runner_checkpoint_bytes();
+    const size_t lf = dim == 3u ? lslam3_checkpoint_bytes(f) : lslam_checkpoint_bytes(f);
+    const size_t lr = dim == 3u ? lslam3_runner_checkpoint_bytes() : lslam_runner_checkpoint_bytes();
     uint8_t *fck = NULL, *rck = NULL;
     size_t len = 0, got = 0;
-    uint8_t *b = replay_ckpt_frame(2u, st, sizeof(*st), lf, lr, &fck, &rck, &len);
-    if (b == NULL || lslam_checkpoint_write(f, fck, lf, &got) != LSLAM_OK ||
-        lslam_runner_checkpoint_write(rn, rck, lr, &got) != LSLAM_OK) {
-        free(b);
-        snprintf(err, errlen, "cannot write the replay's checkpoint");
-        return -1;
-    }
-    const int rc = file_write_atomic(path, b, len, err, errlen);
+    uint8_t *b = replay_ckpt_frame(dim, st, st_len, lf, lr, &fck, &rck, &len);
+    const int ok = b != NULL &&
+                   (dim == 3u ? lslam3_checkpoint_write(f, fck, lf, &got) : lslam_checkpoint_write(f, fck, lf, &got)) ==
+                       LSLAM_OK &&
+                   (dim == 3u ? lslam3_runner_checkpoint_write(r, rck, lr, &got)
+                              : lslam_runner_checkpoint_write(r, rck, lr, &got)) == LSLAM_OK;
+    const int rc = ok ? file_write_atomic(path, b, len, err, errlen) : -1;
+    if (!ok) snprintf(err, errlen, "cannot write the replay's checkpoint");
     free(b);
     return rc;
 }
 
-/* the checkpoint b (len bytes) into st, f and rn (attached to f); 0, or -1 with err */
-static int rp_read(const uint8_t *b, size_t len, rp_state_t *st, lslam_filter_t *f, lslam_runner_t *rn, char *err,
-                   size_t errlen)
+int replay_ckpt_load(const uint8_t *b, size_t len, uint32_t dim, void *st, size_t st_len, void *f, void *r, char *err,
+                     size_t errlen)
 {
     const uint8_t *fck = NULL, *rck = NULL;
     size_t lf = 0, lr = 0;
-    if (replay_ckpt_parts(b, len, 2u, st, sizeof(*st), &fck, &lf, &rck, &lr, err, errlen) != 0) return -1;
+    if (replay_ckpt_parts(b, len, dim, st, st_len, &fck, &lf, &rck, &lr, err, errlen) != 0) return -1;
+    lslam_filter_t *f2 = f;
+    lslam3_filter_t *f3 = f;
+    const lslam_filter_kind_t kind = dim == 3u ? f3->prm.kind : f2->prm.kind;
+    const uint16_t np = dim == 3u ? f3->prm.n_particles : f2->prm.n_particles;
     lslam_ckpt_error_t why = LSLAM_CKPT_OK;
-    const lslam_filter_kind_t kind = f->prm.kind;
-    const uint16_t np = f->prm.n_particles;
-    if (lslam_checkpoint_restore(f, fck, lf, &why) != LSLAM_OK || lslam_runner_checkpoint_restore(rn, f, rck, lr, &why) != LSLAM_OK) {
+    const int ok = dim == 3u ? lslam3_checkpoint_restore(f3, fck, lf, &why) == LSLAM_OK &&
+                                   lslam3_runner_checkpoint_restore(r, f3, rck, lr, &why) == LSLAM_OK
+                             : lslam_checkpoint_restore(f2, fck, lf, &why) == LSLAM_OK &&
+                                   lslam_runner_checkpoint_restore(r, f2, rck, lr, &why) == LSLAM_OK;
+    if (!ok) {
         snprintf(err, errlen, "the checkpoint cannot go on here: %s", lslam_ckpt_error_str(why));
         return -1;
     }
-    if (f->prm.kind != kind || f->prm.n_particles != np) {
+    const lslam_filter_kind_t got = dim == 3u ? f3->prm.kind : f2->prm.kind;
+    const uint16_t gnp = dim == 3u ? f3->prm.n_particles : f2->prm.n_particles;
+    if (got != kind || gnp != np) {
         snprintf(err, errlen, "the checkpoint is of %s with %u particles, not the replay asked for",
-                 lslam_filter_name(f->prm.kind), (unsigned)f->prm.n_particles);
+                 lslam_filter_name(got), (unsigned)gnp);
         return -1;
     }
     return 0;
@@ -648,7 +656,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     memset(&rp, 0, sizeof(rp));
     if (kp != NULL && kp->resume != NULL) {
         /* the filter, the runner, the pipeline and the two logs' places as the checkpoint has them */
-        if (rp_read(kp->resume, kp->resume_len, &rp, f, rn, err, errlen) != 0) goto out;
+        if (replay_ckpt_load(kp->resume, kp->resume_len, 2u, &rp, sizeof(rp), f, rn, err, errlen) != 0) goto out;
         *pl = rp.pl;
         pl->f = f;
         pl->runner = rn;
@@ -787,7 +795,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             rp.pl = *pl;
             rp.pl.f = NULL;
             rp.pl.runner = NULL;
-            if (rp_write(kp->checkpoint, &rp, f, rn, err, errlen) != 0) goto out;
+            if (replay_ckpt_save(kp->checkpoint, 2u, &rp, sizeof(rp), f, rn, err, errlen) != 0) goto out;
         }
     }
     info->lcm_events = in.events;

@@ -82,11 +82,19 @@ int replay_find_drive(const char *lcm_path, const char *channel, live_conf_t *lc
  * and the runner's (include/lslam/checkpoint.h), each after its u32 length.
  * replay_ckpt_frame: the buffer (malloc'd, *len bytes) with the header and the state in place and
  * *fck, *rck where the two checkpoints go (lf, lr bytes); NULL when out of memory.
- * replay_ckpt_parts: a checkpoint's state copied to st and its two parts found: 0, or -1 with err */
+ * replay_ckpt_parts: a checkpoint's state copied to st and its two parts found: 0, or -1 with err.
+ * replay_ckpt_save: the state st and the filter f and runner r of the dimension (2: lslam_filter_t
+ * and lslam_runner_t, 3: the 6-DoF ones) to path through a renamed .tmp: 0, or -1 with err.
+ * replay_ckpt_load: a checkpoint into st, f and r (the runner attached to f), refused when it is
+ * not the kind and particle count f was set up with: 0, or -1 with err */
 uint8_t *replay_ckpt_frame(uint32_t dim, const void *st, size_t st_len, size_t lf, size_t lr, uint8_t **fck,
                            uint8_t **rck, size_t *len);
 int replay_ckpt_parts(const uint8_t *b, size_t len, uint32_t dim, void *st, size_t st_len, const uint8_t **fck,
                       size_t *lf, const uint8_t **rck, size_t *lr, char *err, size_t errlen);
+int replay_ckpt_save(const char *path, uint32_t dim, const void *st, size_t st_len, const void *f, const void *r,
+                     char *err, size_t errlen);
+int replay_ckpt_load(const uint8_t *b, size_t len, uint32_t dim, void *st, size_t st_len, void *f, void *r, char *err,
+                     size_t errlen);
 
 /* the two logs through the live process's pipeline and runner, in arrival order */
 int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, replay_info_t *info, char *err,

@@ -284,46 +284,6 @@ typedef struct {
     lslam3_pipeline_t pl; /* its runner pointer set again at the resume */
 } rp3_state_t;
 
-static int rp3_write(const char *path, const rp3_state_t *rs, const replay3_state_t *st, char *err, size_t errlen)
-{
-    const size_t lf = lslam3_checkpoint_bytes(&st->f), lr = lslam3_runner_checkpoint_bytes();
-    uint8_t *fck = NULL, *rck = NULL;
-    size_t len = 0, got = 0;
-    uint8_t *b = replay_ckpt_frame(3u, rs, sizeof(*rs), lf, lr, &fck, &rck, &len);
-    if (b == NULL || lslam3_checkpoint_write(&st->f, fck, lf, &got) != LSLAM_OK ||
-        lslam3_runner_checkpoint_write(&st->r, rck, lr, &got) != LSLAM_OK) {
-        free(b);
-        snprintf(err, errlen, "cannot write the replay's checkpoint");
-        return -1;
-    }
-    const int rc = file_write_atomic(path, b, len, err, errlen);
-    free(b);
-    return rc;
-}
-
-static int rp3_read(const uint8_t *b, size_t len, rp3_state_t *rs, replay3_state_t *st, char *err, size_t errlen)
-{
-    const uint8_t *fck = NULL, *rck = NULL;
-    size_t lf = 0, lr = 0;
-    if (replay_ckpt_parts(b, len, 3u, rs, sizeof(*rs), &fck, &lf, &rck, &lr, err, errlen) != 0) return -1;
-    lslam_ckpt_error_t why = LSLAM_CKPT_OK;
-    const lslam_filter_kind_t kind = st->f.prm.kind;
-    const uint16_t np = st->f.prm.n_particles;
-    if (lslam3_checkpoint_restore(&st->f, fck, lf, &why) != LSLAM_OK ||
-        lslam3_runner_checkpoint_restore(&st->r, &st->f, rck, lr, &why) != LSLAM_OK) {
-        snprintf(err, errlen, "the checkpoint cannot go on here: %s", lslam_ckpt_error_str(why));
-        return -1;
-    }
-    if (st->f.prm.kind != kind || st->f.prm.n_particles != np) {
-        snprintf(err, errlen, "the checkpoint is of %s with %u particles, not the replay asked for",
-                 lslam_filter_name(st->f.prm.kind), (unsigned)st->f.prm.n_particles);
-        return -1;
-    }
-    st->pl = rs->pl;
-    st->pl.runner = &st->r;
-    return 0;
-}
-
 int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, size_t n)
 {
     if (drive3_check_options("replay", path, v, spec, n) != 0) return 2;
@@ -406,10 +366,13 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     rp3_state_t rs;
     memset(&rs, 0, sizeof(rs));
     if (rc == 0 && keep.resume != NULL) {
-        if (rp3_read(keep.resume, keep.resume_len, &rs, st, err, sizeof(err)) != 0 || fseek(log->f, (long)rs.lcm_off, SEEK_SET) != 0) {
+        if (replay_ckpt_load(keep.resume, keep.resume_len, 3u, &rs, sizeof(rs), &st->f, &st->r, err, sizeof(err)) != 0 ||
+            fseek(log->f, (long)rs.lcm_off, SEEK_SET) != 0) {
             fprintf(stderr, "lslam replay: --resume: %s\n", err[0] != '\0' ? err : "the log is shorter than the checkpoint's place in it");
             rc = 1;
         }
+        st->pl = rs.pl;
+        st->pl.runner = &st->r;
         in.events = (size_t)rs.lcm_events;
         events = (size_t)rs.events;
         bad = (size_t)rs.bad;
@@ -466,7 +429,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
             scans_mark = scans;
             rs = (rp3_state_t){(int64_t)ftell(log->f), in.events, events, bad, steps, scans, refused, t_open, st->pl};
             rs.pl.runner = NULL;
-            if (rp3_write(keep.checkpoint, &rs, st, err, sizeof(err)) != 0) {
+            if (replay_ckpt_save(keep.checkpoint, 3u, &rs, sizeof(rs), &st->f, &st->r, err, sizeof(err)) != 0) {
                 fprintf(stderr, "lslam replay: %s\n", err);
                 rc = 1;
                 break;
