@@ -268,6 +268,7 @@ expect 1 "--resume: $T/ok.map: not a run's checkpoint" "$BIN" run --resume "$T/o
 expect 1 "the checkpoint is of lslam with 20 particles, not the run asked for" "$BIN" run --resume "$T/run.ck" --filter fastslam2 "$T/ok"
 expect 2 "--checkpoint-every N and --checkpoint F go together" "$BIN" run --checkpoint-every 10 "$T/ok"
 expect 2 "--resume takes the filter as it was" "$BIN" run --resume "$T/run.ck" --map "$T/ok.map" "$T/ok"
+expect 2 "--resume takes the filter as it was" "$BIN" run --resume "$T/run.ck" --spread 1 "$T/ok"
 # a cut checkpoint, an empty or binary text to import: refused, exit 1
 head -c 5000 "$T/run.ck" >"$T/cut.ck"
 expect 1 "the checkpoint cannot go on here: cut short" "$BIN" run --resume "$T/cut.ck" "$T/ok"
@@ -295,6 +296,12 @@ else
     echo "not ok $n - the resumed replay's $L scans differ from the uninterrupted replay's"
 fi
 expect 1 "not a replay's checkpoint" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/run.ck"
+# a resumed replay's later checkpoint is the uninterrupted replay's, byte for byte
+# (451 scans: the first checkpoint after scan 400, the resumed replay's at 420 as the uninterrupted one's)
+"$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --checkpoint-every 200 --checkpoint "$T/rep200.ck" >/dev/null 2>&1
+"$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/rep200.ck" --checkpoint-every 70 --checkpoint "$T/rep70b.ck" >/dev/null 2>&1
+"$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --checkpoint-every 70 --checkpoint "$T/rep70.ck" >/dev/null 2>&1
+same "$T/rep70.ck" "$T/rep70b.ck"
 expect 1 "the checkpoint is of lslam with 20 particles, not the replay asked for" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --particles 5 --resume "$T/rep.ck"
 head -c 3000 "$T/rep.ck" >"$T/repcut.ck"
 expect 1 "cut short" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/repcut.ck"
@@ -328,6 +335,8 @@ else
 fi
 same "$T/n3.map" "$T/n3t.map"
 expect 1 "the checkpoint is of lslam with 3 particles, not the run asked for" "$BIN" run --scenario 3d-noloop --particles 4 --resume "$T/n3.ck"
+expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --checkpoint-every 200 --checkpoint "$T/n3end.ck"
+expect 1 "the checkpoint cannot go on here: it is at this drive's end or past it" "$BIN" run --scenario 3d-noloop --particles 3 --resume "$T/n3end.ck"
 expect 1 "the checkpoint cannot go on here: another dimension" "$BIN" run --resume "$T/n3.ck" "$T/ok"
 expect 1 "the checkpoint cannot go on here: another dimension" "$BIN" run --scenario 3d-noloop --particles 20 --resume "$T/run.ck"
 expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --map "$T/n3.map" --localise --spread 0.2 --spread-heading 5
@@ -340,6 +349,9 @@ expect 0 "as one map_t on MAP_IN" "$BIN" map lcm "$T/n3.map" "$T/n3.lcmlog" --ch
 expect 0 "the last of 1 map_t on MAP_IN, 6-DoF" "$BIN" map import "$T/n3.lcmlog" "$T/n3.back.map" --dof 6 --channel MAP_IN
 same "$T/n3.map" "$T/n3.back.map"
 expect 1 "0 map_t on LSLAM_MAP that decode" "$BIN" map import "$T/n3.lcmlog" "$T/n3.none.map" --dof 6
+"$BIN" map lcm "$T/ok.map" "$T/okl.lcmlog" --channel FEATURES >/dev/null
+cat "$T/okl.lcmlog" "$T/okm.lcmlog" >"$T/mixed.lcmlog" # a map_t, then feature scans on the same channel
+expect 1 "1 map_t on FEATURES that decode, [0-9]* that do not" "$BIN" map import "$T/mixed.lcmlog" "$T/mixed.map" --channel FEATURES
 expect 2 "--dof: 2 or 6" "$BIN" map import "$T/n3.lcmlog" "$T/n3.none.map" --dof 3
 expect 2 "--spread-heading goes with --spread S" "$BIN" run --scenario 3d-noloop --spread-heading 5
 expect 2 "--spread-heading: expected a number in" "$BIN" run --spread 1 --spread-heading 200 "$T/ok"

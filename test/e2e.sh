@@ -129,7 +129,8 @@ fi
 "$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --trajectory "$T/loop3-cf.tum" --checkpoint-every 100 --checkpoint "$T/loop3.ck" >/dev/null 2>&1
 if "$BIN" replay --lcm "$T/loop3.lcmlog" --particles 6 --trajectory "$T/loop3-ct.tum" --resume "$T/loop3.ck" >"$T/loop3-ct.out" 2>&1 \
     && L=$(wc -l <"$T/loop3-ct.tum") && [ "$L" -gt 5 ] && [ "$L" -lt "$(wc -l <"$T/loop3-cf.tum")" ] \
-    && tail -n "$L" "$T/loop3-cf.tum" | cmp -s - "$T/loop3-ct.tum"; then
+    && tail -n "$L" "$T/loop3-cf.tum" | cmp -s - "$T/loop3-ct.tum" \
+    && [ "$(grep -o '[0-9]* events, [0-9]* steps' "$T/loop3-ct.out")" = "642 events, 321 steps" ]; then
     ok "a 6-DoF replay resumed from its checkpoint: the uninterrupted replay's last $L steps, bit for bit"
 else
     nok "the resumed 6-DoF replay differs: $(tail -n 3 "$T/loop3-ct.out")"

@@ -218,6 +218,10 @@ if [ "$(cat "$T/livec.out.rc")" = 0 ] && [ "$(cat "$T/liver.out.rc")" = 0 ] && g
 else
     nok "6-DoF live resumed: final '$finr' (uninterrupted '$want'): $(tail -6 "$T/livec.out") // $(tail -8 "$T/liver.out")"
 fi
+sed -e 's/^resume = .*/resume = 1/' "$T/live3.conf" >"$T/live3n.conf"
+out=$("$BIN" live --config "$T/live3n.conf" --duration 1 2>&1); r=$?
+[ $r = 1 ] && printf '%s' "$out" | grep -q "live3n.conf:[0-9]*: a checkpoint is asked for but no checkpoint_file given" \
+    && ok "live refuses resume = 1 without a checkpoint_file, at its line" || nok "live resume without a file: $r $out"
 printf 'junk' >"$T/junk.ck"
 sed -e "s|^checkpoint_file = .*|checkpoint_file = $T/junk.ck|" "$T/live3r.conf" >"$T/live3j.conf"
 out=$(LCM_DEFAULT_URL=memq:// "$BIN" live --config "$T/live3j.conf" --duration 1 2>&1); r=$?

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include <cmocka.h>
 #include <lcm/eventlog.h>
@@ -15,6 +16,7 @@
 #include "lcm/lcm_msgs.h"
 #include "lslam_msg_drive_t.h"
 #include "lslam_msg_features_t.h"
+#include "lslam_msg_map_t.h"
 #include "lslam_msg_planar_lidar_t.h"
 #include "gen/vehicle_can.h"
 #include "lslam_msg_pose_t.h"
@@ -101,6 +103,68 @@ typedef struct {
     int got;
     int bad;
 } sub_ctx_t;
+
+/* map_t: a planar and a 6-DoF map's rows back from lcm-gen's encoding (-1 the id none, the xy
+ * block of the planar covariance, the sightings); an id or sighting count beyond its field, more
+ * rows than the caller holds, a cut or a longer packet refused */
+static int encode_map(int64_t id1, int32_t seen1)
+{
+    static int64_t id[2];
+    static float pos[2][3] = {{1.0f, 2.0f, 3.0f}, {-4.0f, 5.5f, 0.25f}};
+    static float cov[2][6] = {{0.1f, 0.01f, 0.02f, 0.2f, 0.03f, 0.3f}, {1.0f, -0.5f, 0.0f, 2.0f, 0.0f, 3.0f}};
+    static float *pr[2] = {pos[0], pos[1]}, *cr[2] = {cov[0], cov[1]};
+    static int8_t conf[2] = {1, 0};
+    static int32_t seen[2];
+    id[0] = 7;
+    id[1] = id1;
+    seen[0] = 0;
+    seen[1] = seen1;
+    lslam_msg_map_t m = {123, 2, id, pr, cr, conf, seen};
+    return lslam_msg_map_t_encode(g_buf, 0, sizeof(g_buf), &m);
+}
+
+static void a_map_message_decodes_to_the_map_format_rows(void **state)
+{
+    (void)state;
+    lslam_map_landmark_t lm[3];
+    uint16_t n = 0;
+    int64_t t = 0;
+    int len = encode_map(-1, 65535);
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 3u, lm, 3, &n, &t), LSLAM_LCM_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(t, 123);
+    assert_int_equal(lm[0].id, 7u);
+    assert_int_equal(lm[1].id, LSLAM_ID_UNKNOWN); /* -1: none */
+    assert_int_equal(lm[0].hits, 0u);
+    assert_int_equal(lm[1].hits, 65535u);
+    assert_int_equal(lm[0].confirmed, 1u);
+    assert_int_equal(lm[1].confirmed, 0u);
+    assert_float_equal(lm[1].m[2], 0.25, 0.0);
+    assert_float_equal(lm[0].P[5], 0.3, 1e-7);
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 2u, lm, 3, &n, &t), LSLAM_LCM_OK);
+    assert_float_equal(lm[1].m[2], 0.0, 0.0); /* planar: x, y */
+    assert_float_equal(lm[0].P[0], 0.1, 1e-7);
+    assert_float_equal(lm[0].P[1], 0.01, 1e-7);
+    assert_float_equal(lm[0].P[2], 0.2, 1e-7); /* the yy of {xx xy xz yy yz zz} */
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 3u, lm, 1, &n, &t), LSLAM_LCM_TOO_MANY);
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len - 1u, 3u, lm, 3, &n, &t), LSLAM_LCM_SHORT);
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len + 1u, 3u, lm, 3, &n, &t), LSLAM_LCM_TRAILING);
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 4u, lm, 3, &n, &t), LSLAM_LCM_TYPE);
+    len = encode_map((int64_t)UINT32_MAX - 1, 1); /* the largest id there is */
+    assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 2u, lm, 3, &n, &t), LSLAM_LCM_OK);
+    assert_int_equal(lm[1].id, UINT32_MAX - 1u);
+    const int64_t bad_ids[3] = {-2, (int64_t)UINT32_MAX, (int64_t)1 << 40};
+    for (int i = 0; i < 3; i++) {
+        len = encode_map(bad_ids[i], 1);
+        assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 2u, lm, 3, &n, &t), LSLAM_LCM_RANGE);
+    }
+    const int32_t bad_seen[2] = {-1, 65536};
+    for (int i = 0; i < 2; i++) {
+        len = encode_map(3, bad_seen[i]);
+        assert_int_equal(lslam_lcm_decode_map(g_buf, (size_t)len, 3u, lm, 3, &n, &t), LSLAM_LCM_RANGE);
+    }
+    assert_non_null(strstr(lslam_lcm_str(LSLAM_LCM_RANGE), "range"));
+}
 
 static void on_lidar(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -436,6 +500,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(decoders_give_back_what_lcm_gen_encoded),
         cmocka_unit_test(malformed_packets_are_refused),
+        cmocka_unit_test(a_map_message_decodes_to_the_map_format_rows),
         cmocka_unit_test(a_scan_over_lcm_reaches_the_filter),
         cmocka_unit_test(replay_says_what_it_could_not_use),
         cmocka_unit_test(the_pipeline_keeps_the_smallest_delay_and_counts_what_it_cuts),
