@@ -247,6 +247,20 @@ typedef struct {
     float est[3];
 } fed_t;
 
+/* samples m0 .. m - 1 fed the same (time, kind, status, estimate) by both runs; the scans among them */
+static int same_feeds(const fed_t *fa, const fed_t *fb, int m0, int m)
+{
+    int scans = 0;
+    for (int i = m0; i < m; i++) {
+        scans += fa[i].kind == LSLAM_SAMPLE_SCAN;
+        assert_int_equal(fa[i].t, fb[i].t);
+        assert_int_equal(fa[i].kind, fb[i].kind);
+        assert_int_equal(fa[i].st, fb[i].st);
+        assert_memory_equal(fa[i].est, fb[i].est, sizeof(fa[i].est));
+    }
+    return scans;
+}
+
 /* push i of the ring drive's samples in their arrival order: the odometry of step k, and the scan
  * of an even step one odometry late (out of order, inside the window) */
 static void ring_push(lslam_runner_t *r, int i)
@@ -385,15 +399,7 @@ static void a_resumed_runner_is_the_uninterrupted_one(void **state)
     }
     ring_feed(rb, fb, &mb, 1);
     assert_int_equal(mb, ma);
-    int scans = 0;
-    for (int i = m0; i < ma; i++) { /* every sample fed after the stop */
-        scans += fa[i].kind == LSLAM_SAMPLE_SCAN;
-        assert_int_equal(fa[i].t, fb[i].t);
-        assert_int_equal(fa[i].kind, fb[i].kind);
-        assert_int_equal(fa[i].st, fb[i].st);
-        assert_memory_equal(fa[i].est, fb[i].est, sizeof(fa[i].est));
-    }
-    assert_true(scans > 20);
+    assert_true(same_feeds(fa, fb, m0, ma) > 20); /* every sample fed after the stop */
     assert_memory_equal(&ra->q.cnt, &rb->q.cnt, sizeof(ra->q.cnt));
     size_t l1 = 0, l2 = 0;
     static uint8_t r2[sizeof(rbuf)];
@@ -511,15 +517,7 @@ static void a_resumed_6dof_runner_is_the_uninterrupted_one(void **state)
     }
     flight_feed(rb, fb, &mb, 1);
     assert_int_equal(mb, ma);
-    int scans = 0;
-    for (int i = m0; i < ma; i++) {
-        scans += fa[i].kind == LSLAM_SAMPLE_SCAN;
-        assert_int_equal(fa[i].t, fb[i].t);
-        assert_int_equal(fa[i].kind, fb[i].kind);
-        assert_int_equal(fa[i].st, fb[i].st);
-        assert_memory_equal(fa[i].est, fb[i].est, sizeof(fa[i].est));
-    }
-    assert_true(scans > 20);
+    assert_true(same_feeds(fa, fb, m0, ma) > 20);
     size_t l1 = 0, l2 = 0;
     assert_int_equal(lslam3_runner_checkpoint_write(ra, rbuf, sizeof(rbuf), &l1), LSLAM_OK);
     assert_int_equal(lslam3_runner_checkpoint_write(rb, r2, sizeof(r2), &l2), LSLAM_OK);

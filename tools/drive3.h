@@ -10,7 +10,7 @@
 #include <stdio.h>
 
 #include "lslam/filter3.h"
-#include "mapfile.h"
+#include "keep.h"
 
 #define DRIVE3_NO_LOOP ((size_t)-1)
 
