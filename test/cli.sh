@@ -349,6 +349,8 @@ expect 0 "as one map_t on MAP_IN" "$BIN" map lcm "$T/n3.map" "$T/n3.lcmlog" --ch
 expect 0 "the last of 1 map_t on MAP_IN, 6-DoF" "$BIN" map import "$T/n3.lcmlog" "$T/n3.back.map" --dof 6 --channel MAP_IN
 same "$T/n3.map" "$T/n3.back.map"
 expect 1 "0 map_t on LSLAM_MAP that decode" "$BIN" map import "$T/n3.lcmlog" "$T/n3.none.map" --dof 6
+head -c 3000 "$T/n3.lcmlog" >"$T/n3cut.lcmlog"
+expect 1 "n3cut.lcmlog: not an LCM event log\|n3cut.lcmlog: offset [0-9]*: the log is cut short" "$BIN" map import "$T/n3cut.lcmlog" "$T/n3cut.map" --dof 6 --channel MAP_IN
 "$BIN" map lcm "$T/ok.map" "$T/okl.lcmlog" --channel FEATURES >/dev/null
 cat "$T/okl.lcmlog" "$T/okm.lcmlog" >"$T/mixed.lcmlog" # a map_t, then feature scans on the same channel
 expect 1 "1 map_t on FEATURES that decode, [0-9]* that do not" "$BIN" map import "$T/mixed.lcmlog" "$T/mixed.map" --channel FEATURES

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <lcm/eventlog.h>
 
@@ -14,6 +15,7 @@
 #include "lcm/lcm_msgs.h"
 #include "lslam/mapio.h"
 #include "lslam_msg_map_t.h"
+#include "replay.h"
 #include "svg.h"
 
 static const cli_opt_t k_map_opts[] = {
@@ -169,8 +171,12 @@ static int map_import_lcm(const char *in, const char *out, const char *channel, 
     static uint8_t b[LSLAM_MAP_HEADER_BYTES + LSLAM_MAP_RECORD3_BYTES * MAP_ROWS_MAX];
     size_t len = 0;
     unsigned maps = 0, bad = 0;
+    struct stat sb;
+    lcm_in_t li = {log, in, stat(in, &sb) == 0 ? (long)sb.st_size : 0, 0, 0};
+    char cut[900] = "";
     lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
+    int nx;
+    while ((nx = replay_lcm_next(&li, &ev, cut, sizeof(cut))) == 1) {
         if (strcmp(ev->channel, channel) == 0) {
             uint16_t n = 0;
             int64_t t = 0;
@@ -185,6 +191,10 @@ static int map_import_lcm(const char *in, const char *out, const char *channel, 
         lcm_eventlog_free_event(ev);
     }
     lcm_eventlog_destroy(log);
+    if (nx < 0) { /* a log cut short or damaged: its last map may be the one lost */
+        fprintf(stderr, "lslam map: %s\n", cut);
+        return 1;
+    }
     lslam_map_error_t why = LSLAM_MAP_OK;
     if (maps == 0u || bad > 0u) {
         fprintf(stderr, "lslam map: %s: %u map_t on %s that decode, %u that do not\n", in, maps, channel, bad);
