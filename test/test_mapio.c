@@ -67,16 +67,10 @@ static void every_flip_is_refused(uint8_t *buf, size_t len)
     assert_int_equal(lslam_map_check(buf, len, NULL, &why), LSLAM_OK);
 }
 
-static void a_planar_map_round_trips(void **state)
+/* 40 steps straight along a row of posts (3 m apart, 4 m either side), the ones within 10 m seen
+ * each scan, under unknown association; pose: the truth, moved along */
+static void posts_drive(lslam_filter_t *f, double pose[3])
 {
-    (void)state;
-    lslam_filter_t *f = new_filter();
-    lslam_params_t p;
-    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
-    p.promote_hits = 3; /* tentative ones too */
-    const lslam_pose_t s0 = {0, 0, 0};
-    assert_int_equal(lslam_init(f, &p, &s0, 3), LSLAM_OK);
-    double pose[3] = {0, 0, 0};
     for (int k = 0; k < 40; k++) {
         assert_int_equal(lslam_control(f, (int64_t)k * 100000, 2.0f, 0.0f), LSLAM_OK);
         lslam_obs_t o[8];
@@ -88,6 +82,19 @@ static void a_planar_map_round_trips(void **state)
         assert_int_equal(lslam_observe(f, (int64_t)k * 100000, o, n, NULL), LSLAM_OK);
         pose[0] += 0.2;
     }
+}
+
+static void a_planar_map_round_trips(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = new_filter();
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 4);
+    p.promote_hits = 3; /* tentative ones too */
+    const lslam_pose_t s0 = {0, 0, 0};
+    assert_int_equal(lslam_init(f, &p, &s0, 3), LSLAM_OK);
+    double pose[3] = {0, 0, 0};
+    posts_drive(f, pose);
     /* one sighting of a new post: a tentative landmark */
     assert_int_equal(lslam_control(f, 4000000, 2.0f, 0.0f), LSLAM_OK);
     const lslam_obs_t once = obs_of(pose, pose[0] + 5.0, 0.5, LSLAM_ID_UNKNOWN);
@@ -155,17 +162,7 @@ static void a_map_keeps_the_sightings(void **state)
     const lslam_pose_t s0 = {0, 0, 0};
     assert_int_equal(lslam_init(f, &p, &s0, 3), LSLAM_OK);
     double pose[3] = {0, 0, 0};
-    for (int k = 0; k < 40; k++) {
-        assert_int_equal(lslam_control(f, (int64_t)k * 100000, 2.0f, 0.0f), LSLAM_OK);
-        lslam_obs_t o[8];
-        uint16_t n = 0;
-        for (int j = 0; j < 16 && n < 8; j++) {
-            const double lx = 3.0 * j, ly = j % 2 ? 4.0 : -4.0;
-            if (hypot(lx - pose[0], ly) < 10.0) o[n++] = obs_of(pose, lx, ly, LSLAM_ID_UNKNOWN);
-        }
-        assert_int_equal(lslam_observe(f, (int64_t)k * 100000, o, n, NULL), LSLAM_OK);
-        pose[0] += 0.2;
-    }
+    posts_drive(f, pose);
     const lslam_counters_t *c = lslam_counters(f);
     assert_int_equal(c->deleted, 0);
     size_t len = 0;
