@@ -10,6 +10,8 @@
 #   make tidy     clang-tidy on the core and the ports (.clang-tidy)
 #   make deps     the core's layering: no include from ports/ or tools/, no circle among its files
 #   make demo     the README's default job: simulate planar-paper, run L-SLAM, draw a picture
+#   make exact    a host tool whose lslam-exact has room for the large simulated maps
+#                 (build/exact/bin/lslam; the default build's refuses a drive it cannot hold)
 
 CC      ?= cc
 CXX     ?= c++
@@ -306,6 +308,15 @@ bench: $(BIN)
 
 sizes: $(BIN)
 	$(BIN) sizes
+
+# lslam-exact keeps every landmark in its dense filter, so it is exact only while each has a slot:
+# the default host build has 96 planar and 32 6-DoF slots (the tools refuse a run that overflows
+# them). This build has room for 3d-loop64's 241 landmarks and planar-indoor's unknown-association
+# maps, at 40 particles (about 50 MB of filter state per dimension)
+EXACT_DEFS := -DLSLAM_MAX_PARTICLES=40 -DLSLAM_MAX_ACTIVE=384 -DLSLAM3_MAX_ACTIVE=256 -DLSLAM3_MAX_LANDMARKS=1024
+exact:
+	$(MAKE) BUILD=$(BUILD)/exact CPPFLAGS='-Iinclude $(EXACT_DEFS)' $(BUILD)/exact/bin/lslam
+.PHONY: exact
 
 clean:
 	rm -rf $(BUILD)

@@ -40,7 +40,12 @@ expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run
 expect 2 "6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2" "$BIN" run --dataset starry-night --filter lslam-paper
 expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --gate 5
 # the exact 6-DoF variant with too few dense slots for the drive is no exact reference: refused loudly
-expect 1 "lslam-exact is not exact on this drive: [0-9]* new landmarks found no room in its [0-9]* dense slots" "$BIN" run --scenario 3d-noloop --filter lslam-exact --particles 2
+expect 1 "lslam-exact is not exact on 3d-noloop: [0-9]* landmarks found no room in its [0-9]* dense slots (LSLAM3_MAX_ACTIVE" "$BIN" run --scenario 3d-noloop --filter lslam-exact --particles 2
+# ... in bench too (every run counted, the figures printed, then the refusal), planar and 6-DoF; the
+# 6-DoF bench's default list leaves it out where the true map outgrows its slots, and says so
+expect 1 "lslam-exact is not exact on 3d-noloop at 2 particles in 2 of the 2 runs (up to [0-9]* landmarks in one) found no room" "$BIN" bench --scenario 3d-noloop --filters lslam,lslam-exact --particles 2 --runs 2 --quiet
+expect 0 "lslam-exact left out: 3d-noloop has [0-9]* landmarks and its [0-9]* dense slots" "$BIN" bench --scenario 3d-noloop --particles 2 --runs 1 --quiet
+expect 1 "lslam-exact is not exact on planar-indoor at 2 particles: [0-9]* landmarks found no room in its [0-9]* dense slots (LSLAM_MAX_ACTIVE" "$BIN" bench --scenario planar-indoor --filters lslam-exact --particles 2 --runs 1 --quiet
 # the 6-DoF filter's own tuning: the bounded variant's slots and window, max_updates
 expect 0 "max_updates: " "$BIN" run --scenario 3d-noloop --particles 2 --active 8 --window 10 --max-updates 3
 expect 2 "--active: expected an integer in" "$BIN" run --scenario 3d-noloop --active 0

@@ -14,11 +14,24 @@ json_get() { # file key -> the number after "key": {"mean":  or "key":
 }
 
 # every filter on drive $1 (label $2): its bound (function $3), below 0.6 x dead reckoning, every
-# scan used ($4 scans), and its trajectory equal to test/golden/$2-s7-FILTER-n10.tum
+# scan used ($4 scans), and its trajectory equal to test/golden/$2-s7-FILTER-n10.tum; $5 (may be
+# empty): lslam-exact overflows its dense slots on this drive, so the run writes its outputs and
+# refuses loudly (exit 1: it is not the exact filter there); without $5 it must hold every landmark
 filters_on() {
     for f in lslam lslam-exact lslam-paper fastslam1 fastslam2; do
-        if "$BIN" run --filter $f --particles 10 --seed 7 --json "$T/$2-$f.json" --trajectory "$T/$2-$f.tum" "$1" \
-            >"$T/$2-$f.out" 2>&1; then
+        "$BIN" run --filter $f --particles 10 --seed 7 --json "$T/$2-$f.json" --trajectory "$T/$2-$f.tum" "$1" \
+            >"$T/$2-$f.out" 2>&1
+        rc=$?
+        if [ $f = lslam-exact ] && [ -n "$5" ]; then
+            if [ $rc -eq 1 ] && grep -q "lslam-exact is not exact on $2: [0-9]* landmarks found no room in its [0-9]* dense slots" "$T/$2-$f.out"; then
+                ok "$2 $f: refused as not exact (its slots overflow), the outputs written"
+                rc=0
+            else
+                nok "$2 $f: not refused as not exact (exit $rc)"
+                rc=2
+            fi
+        fi
+        if [ $rc -eq 0 ]; then
             e=$(json_get "$T/$2-$f.json" position_error_m)
             dr=$(json_get "$T/$2-$f.json" dead_reckoning_error_m)
             steps=$(sed -n 's/.*"steps": \([0-9]*\).*/\1/p' "$T/$2-$f.json")
@@ -49,7 +62,7 @@ filters_on() {
 # 10 particles: lslam 0.43, lslam-exact 0.38, lslam-paper 0.71, fastslam1 0.91, fastslam2 0.47 m;
 # each bound leaves about 30 % for a change of the random stream, the golden catches the rest)
 bound() { case $1 in lslam) echo 0.6;; lslam-exact) echo 0.55;; lslam-paper) echo 1.0;; fastslam1) echo 1.2;; *) echo 0.65;; esac; }
-filters_on "$T/drive" planar-paper bound 451
+filters_on "$T/drive" planar-paper bound 451 overflows
 # a robot reporting (v, omega), turning on the spot and reversing (planar-diffdrive, log format
 # version 2): dead reckoning errs 1.28 m on average over its two laps; measured on this seed with
 # 10 particles: lslam 0.253, lslam-exact 0.225, lslam-paper 0.366, fastslam1 0.116, fastslam2
@@ -108,8 +121,11 @@ for opt in "--particles 10 --seed 1" "--filter fastslam2 --known-assoc --particl
     # shellcheck disable=SC2086
     "$BIN" run "$T/loop3" $opt --trajectory "$T/loop3-direct.tum" >/dev/null 2>&1
     # shellcheck disable=SC2086
-    if "$BIN" replay --lcm "$T/loop3.lcmlog" $opt --trajectory "$T/loop3-replay.tum" >"$T/loop3-replay.out" 2>&1 \
-        && [ -s "$T/loop3-direct.tum" ] && cmp -s "$T/loop3-direct.tum" "$T/loop3-replay.tum"; then
+    "$BIN" replay --lcm "$T/loop3.lcmlog" $opt --trajectory "$T/loop3-replay.tum" >"$T/loop3-replay.out" 2>&1
+    rc=$?
+    # lslam-exact overflows its 32 slots on this drive: both runs write the trajectory and refuse loudly
+    case $opt in *lslam-exact*) [ $rc -eq 1 ] && grep -q "lslam-exact is not exact on" "$T/loop3-replay.out" && rc=0 ;; esac
+    if [ $rc -eq 0 ] && [ -s "$T/loop3-direct.tum" ] && cmp -s "$T/loop3-direct.tum" "$T/loop3-replay.tum"; then
         ok "a 6-DoF simulated drive converted to LCM and replayed ($opt): the direct run's trajectory ($(wc -l <"$T/loop3-replay.tum") steps)"
     else
         nok "the 6-DoF replay ($opt) differs from the direct run"; cat "$T/loop3-conv.out"; tail -n 4 "$T/loop3-replay.out"

@@ -30,6 +30,8 @@ typedef struct {
     size_t n_times, cap_times;
     size_t fails;
     size_t smooth_fails; /* --smooth: runs whose smoothing failed (their smoothing columns are NaN) */
+    size_t exact_bad;    /* lslam-exact: runs where it was not exact (a landmark without a dense slot) */
+    uint32_t exact_lost; /* ... and the most landmarks it could not hold in one run */
 } cell_t;
 
 typedef struct {
@@ -135,6 +137,11 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
                 cl->fails++;
                 run_result_free(&res);
                 continue;
+            }
+            const uint32_t lost = exact_lost(cl->kind, res.cnt.pool_full, res.cnt.dense_full);
+            if (lost > 0u) {
+                cl->exact_bad++;
+                if (lost > cl->exact_lost) cl->exact_lost = lost;
             }
             cl->err[r] = res.pos_err_mean;
             cl->lms[r] = (double)res.landmarks;
@@ -686,6 +693,14 @@ int cmd_bench(int argc, char **argv)
             json_num(fp, iso_target(&gr, cells));
             fputs("}\n", fp);
             fclose(fp);
+        }
+    }
+    for (size_t i = 0; i < gr.nf * gr.np; i++) {
+        if (cells[i].exact_bad > 0u) {
+            char what[96];
+            snprintf(what, sizeof(what), "%s at %u particles", have_real ? real.meta.scenario : c.name,
+                     cells[i].particles);
+            ret = exact_refuse("bench", 2, what, cells[i].exact_lost, cells[i].exact_bad, gr.runs);
         }
     }
     cells_free(cells, gr.nf * gr.np);

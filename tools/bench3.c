@@ -24,6 +24,8 @@ int bench3_is(const char *scenario)
 
 typedef struct {
     double *err, *fin, *loop, *rot, *res, *med, *p99;
+    size_t exact_bad;    /* lslam-exact: runs where it was not exact (a landmark without a dense slot) */
+    uint32_t exact_lost; /* ... and the most landmarks it could not hold in one run */
 } cell3_t;
 
 static const char *const k_names[] = {"lslam", "lslam-exact", "fastslam1", "fastslam2"};
@@ -79,6 +81,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     int fi[MAXF];
     size_t nf = 0;
     const char *s = cli_get(v, spec, nspec, "filters");
+    const int default_filters = s == NULL;
     if (parse_filters3(s ? s : "lslam,lslam-exact,fastslam1,fastslam2", fi, &nf) != 0) return 2;
     uint64_t parts[MAXN];
     size_t np = 0;
@@ -101,6 +104,31 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         if (starry_read(root ? root : conf_data_root(), &sn, err, sizeof(err)) != 0) {
             fprintf(stderr, "lslam bench: %s\n", err);
             return 1;
+        }
+    }
+    if (default_filters) { /* the default list: lslam-exact only where its slots can hold the true map */
+        size_t n_lm = sn.d.n_lm;
+        if (is_sim) {
+            drive3_t peek;
+            sim3_config_t pc;
+            sim3_info_t pi;
+            memset(&peek, 0, sizeof(peek));
+            if (sim3_make(sc, seed, &peek, &pc, &pi, err, sizeof(err)) != 0) {
+                fprintf(stderr, "lslam bench: %s\n", err);
+                starry_free(&sn);
+                return 1;
+            }
+            n_lm = peek.n_lm;
+            drive3_free(&peek);
+        }
+        if (n_lm > (size_t)LSLAM3_MAX_ACTIVE) {
+            fprintf(stderr, "lslam bench: lslam-exact left out: %s has %zu landmarks and its %d dense slots "
+                            "(LSLAM3_MAX_ACTIVE of this build) cannot hold them; 'make exact' builds a tool with room\n",
+                    sc, n_lm, LSLAM3_MAX_ACTIVE);
+            size_t w = 0;
+            for (size_t a = 0; a < nf; a++)
+                if (k_variants[fi[a]] != LSLAM_FILTER_LSLAM_EXACT) fi[w++] = fi[a];
+            nf = w;
         }
     }
     const size_t ncell = nf * np;
@@ -148,6 +176,11 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                     break;
                 }
                 cell3_t *c = &cells[a * np + b];
+                const uint32_t lost = exact_lost(prm.kind, res.pool_full, 0u);
+                if (lost > 0u) {
+                    c->exact_bad++;
+                    if (lost > c->exact_lost) c->exact_lost = lost;
+                }
                 c->err[r] = res.pos_err_mean;
                 c->fin[r] = res.pos_err_final;
                 c->loop[r] = res.loop_closure_error_m;
@@ -265,6 +298,13 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 fprintf(fp, "\n ]}\n");
                 if (fclose(fp) != 0) rc = 1;
             }
+        }
+    }
+    for (size_t c = 0; cells != NULL && c < ncell && rc == 0; c++) {
+        if (cells[c].exact_bad > 0u) {
+            char what[96];
+            snprintf(what, sizeof(what), "%s at %llu particles", sc, (unsigned long long)parts[c % np]);
+            rc = exact_refuse("bench", 6, what, cells[c].exact_lost, cells[c].exact_bad, runs);
         }
     }
     for (size_t c = 0; cells != NULL && c < ncell; c++) {

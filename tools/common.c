@@ -498,3 +498,23 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
             r->cnt.capped);
 }
 
+
+uint32_t exact_lost(lslam_filter_kind_t kind, uint32_t pool_full, uint32_t dense_full)
+{
+    return kind == LSLAM_FILTER_LSLAM_EXACT ? pool_full + dense_full : 0u;
+}
+
+int exact_refuse(const char *cmd, int dof, const char *what, uint32_t lost, size_t bad_runs, size_t runs)
+{
+    char in[96] = "";
+    if (runs > 1u) snprintf(in, sizeof(in), " in %zu of the %zu runs (up to %u landmarks in one)", bad_runs, runs,
+                            (unsigned)lost);
+    else snprintf(in, sizeof(in), ": %u landmarks", (unsigned)lost);
+    fprintf(stderr,
+            "lslam %s: lslam-exact is not exact on %s%s found no room in its %d dense slots (%s of this build), "
+            "so its figures are a bounded filter's; run it from 'make exact' (build/exact/bin/lslam, room for %d), "
+            "or run lslam, the bounded variant\n",
+            cmd, what, in, dof == 6 ? LSLAM3_MAX_ACTIVE : LSLAM_MAX_ACTIVE,
+            dof == 6 ? "LSLAM3_MAX_ACTIVE" : "LSLAM_MAX_ACTIVE", dof == 6 ? 256 : 384);
+    return 1;
+}

@@ -106,6 +106,14 @@ int plot_run(const char *file, const char *title, const drive_log_t *g, const ru
 void print_run_summary(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err);
 void json_run(FILE *fp, const char *filter, unsigned particles, const run_result_t *r, double dr_err);
 
+/* lslam-exact keeps every landmark of a particle in its dense filter: it is the exact filter only
+ * while each has a slot. The landmarks it could not hold (frozen or dropped: dense_full +
+ * pool_full); 0 for every other kind */
+uint32_t exact_lost(lslam_filter_kind_t kind, uint32_t pool_full, uint32_t dense_full);
+/* the loud refusal of a run whose lslam-exact was not exact: says what (runs of how many, if
+ * runs > 1), how many landmarks had no room in how many slots, and how to get room; returns 1 */
+int exact_refuse(const char *cmd, int dof, const char *what, uint32_t lost, size_t bad_runs, size_t runs);
+
 int cmd_bench(int argc, char **argv);
 
 #endif

@@ -344,12 +344,8 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one
      * dropped for want of room, and it is neither exact nor what its name says - refuse loudly */
-    if (prm.kind == LSLAM_FILTER_LSLAM_EXACT && r.pool_full > 0u) {
-        fprintf(stderr, "lslam run: lslam-exact is not exact on this drive: %u new landmarks found no room in its %d "
-                        "dense slots (LSLAM3_MAX_ACTIVE of this build); build with a larger -DLSLAM3_MAX_ACTIVE (and "
-                        "LSLAM3_MAX_LANDMARKS), or run lslam, the bounded variant\n", r.pool_full, LSLAM3_MAX_ACTIVE);
-        return 1;
-    }
+    const uint32_t lost = exact_lost(prm.kind, r.pool_full, 0u);
+    if (lost > 0u) return exact_refuse("run", 6, what, lost, 1, 1);
     return 0;
 }
 
@@ -470,6 +466,8 @@ static int cmd_run(int argc, char **argv)
             run_dead_reckoning_gps(&g, &dr_raw, &dr);
         }
         print_run_summary(stdout, lslam_filter_name(kind), (unsigned)np, &r, dr);
+        const uint32_t lost = exact_lost(kind, r.cnt.pool_full, r.cnt.dense_full);
+        if (lost > 0u) ret = exact_refuse("run", 2, g.meta.scenario, lost, 1, 1); /* the outputs are written */
         if (r.smooth_err[0] != '\0') {
             fprintf(stderr, "lslam run: %s\n", r.smooth_err);
             ret = 1; /* asked for and not delivered; the online outputs are still written */

@@ -1003,6 +1003,8 @@ int cmd_replay(int argc, char **argv)
         fprintf(stderr, "lslam replay: %s\n", info.input_error);
         ret = 1;
     }
+    const uint32_t lost = exact_lost(kind, r.cnt.pool_full, r.cnt.dense_full);
+    if (lost > 0u) ret = exact_refuse("replay", 2, "this drive", lost, 1, 1);
     char serr[700];
     if (keep.save_map != NULL && map_file_write(f, lslam_best_particle(f), keep.save_map, serr, sizeof(serr)) != 0) {
         fprintf(stderr, "lslam replay: --save-map: %s\n", serr);

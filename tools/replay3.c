@@ -467,8 +467,10 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
         fprintf(stderr, "lslam replay: --save-map: %s\n", err);
         failed = 1;
     }
+    const uint32_t lost = exact_lost(prm.kind, c->pool_full, c->dense_full);
+    if (lost > 0u) failed = exact_refuse("replay", 6, path, lost, 1, 1) != 0 || failed;
     keep_opts_free(&keep);
     free(st);
-    if (failed) fprintf(stderr, "lslam replay: %s: input was dropped or refused (above): not the drive as recorded\n", path);
+    if (failed && lost == 0u) fprintf(stderr, "lslam replay: %s: input was dropped or refused (above): not the drive as recorded\n", path);
     return failed ? 1 : 0;
 }
