@@ -95,6 +95,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->weigh_ignored = 1u;
     prm->promote_hits = 1u;
     prm->delete_misses = 0u;
+    prm->promote_scans = 40u;
     prm->evidence_margin_m = 1.0f;
     prm->resample_ess_frac = 0.75f;
     prm->active_slots = LSLAM_MAX_ACTIVE < 16 ? LSLAM_MAX_ACTIVE : 16;

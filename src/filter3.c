@@ -532,6 +532,45 @@ lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9])
     return LSLAM_OK;
 }
 
+lslam_status_t lslam3_position_cov(const lslam3_filter_t *f, float P[6])
+{
+    if (f == NULL || P == NULL) {
+        return LSLAM_ERR_ARG;
+    }
+    if (f->initialised == 0u) {
+        return LSLAM_ERR_STATE;
+    }
+    float pm[3];
+    (void)lslam3_estimate(f, pm, NULL);
+    float ws = 0.0f;
+    float S[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        const float lw = f->pf.logw[i];
+        const float w = isfinite(lw) ? expf(lw) : 0.0f;
+        if (!(w > 0.0f)) {
+            continue;
+        }
+        const lslam3_particle_t *pt = &f->particle[i];
+        float Pi[6];
+        f->variant->pos_cov(f, pt, Pi);
+        const float d[3] = {pt->x[0] - pm[0], pt->x[1] - pm[1], pt->x[2] - pm[2]};
+        uint16_t q = 0;
+        for (int r = 0; r < 3; r++) {
+            for (int c = r; c < 3; c++, q++) {
+                S[q] += w * (Pi[q] + d[r] * d[c]);
+            }
+        }
+        ws += w;
+    }
+    if (!(ws > 0.0f)) {
+        return LSLAM_ERR_NUMERIC;
+    }
+    for (int q = 0; q < 6; q++) {
+        P[q] = S[q] / ws;
+    }
+    return LSLAM_OK;
+}
+
 static int valid(const lslam3_filter_t *f, uint16_t particle)
 {
     return f != NULL && f->initialised != 0u && particle < f->prm.n_particles;

@@ -114,6 +114,8 @@ void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 void lslam_lm_hit(lslam_particle_t *pt, uint16_t l);
 /* negative evidence for tentative landmarks, promotion; release_slot releases a dense slot */
 typedef void (*lslam_release_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
+/* the end of a particle's scan for its landmarks: the tentative ones confirmed, or deleted by
+ * negative evidence or for want of confirmation within promote_scans */
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release);
 
 /* ---- assoc_planar.c ------------------------------------------------------------------------- */

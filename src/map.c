@@ -175,15 +175,35 @@ void lslam_lm_hit(lslam_particle_t *pt, uint16_t l)
     }
 }
 
+/* landmark position q in the sensor's footprint from the particle's pose, evidence_margin_m
+ * inside its edges (range and field of view) */
+static int lm_in_view(const lslam_filter_t *f, const lslam_particle_t *pt, const float q[2])
+{
+    const lslam_params_t *prm = &f->prm;
+    const float margin = prm->evidence_margin_m;
+    const float r_max = prm->max_range_m - margin;
+    const float half_fov = 0.5f * prm->fov_rad;
+    const float dx = q[0] - pt->pose[0];
+    const float dy = q[1] - pt->pose[1];
+    const float r = sqrtf(dx * dx + dy * dy);
+    int in_view = r < r_max && r > margin;
+    if (in_view && half_fov < LSLAM_PI) {
+        const float b = wrap_pi(atan2f(dy, dx) - pt->pose[2]);
+        in_view = fabsf(b) < half_fov - margin / r;
+    }
+    return in_view;
+}
+
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)
 {
     const lslam_params_t *prm = &f->prm;
-    const float r_max = prm->max_range_m - prm->evidence_margin_m;
-    const float half_fov = 0.5f * prm->fov_rad;
     uint16_t i = 0;
     while (i < pt->n_tent) {
         const uint16_t l = pt->tent[i];
         lslam_landmark_t *lm = &pt->lm[l];
+        if (lm->age < 255u) {
+            lm->age++;
+        }
         if (lm->last_seen == f->scan) {
             lm->misses = 0u;
             if (lm->hits >= prm->promote_hits) {
@@ -192,6 +212,16 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
                 f->cnt.promoted++;
                 continue;
             }
+        }
+        if (prm->promote_scans != 0u && lm->age >= prm->promote_scans) { /* not confirmed in time */
+            if (lm->slot != LSLAM_NONE && release != NULL) {
+                release(f, pt, l);
+            }
+            lslam_lm_remove(f, pt, l);
+            f->cnt.deleted++;
+            continue;
+        }
+        if (lm->last_seen == f->scan) {
             i++;
             continue;
         }
@@ -201,15 +231,7 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         }
         float q[2];
         lslam_lm_pos(f, pt, l, q);
-        const float dx = q[0] - pt->pose[0];
-        const float dy = q[1] - pt->pose[1];
-        const float r = sqrtf(dx * dx + dy * dy);
-        int in_view = r < r_max && r > prm->evidence_margin_m;
-        if (in_view && half_fov < LSLAM_PI) {
-            const float b = wrap_pi(atan2f(dy, dx) - pt->pose[2]);
-            in_view = fabsf(b) < half_fov - prm->evidence_margin_m / r;
-        }
-        if (in_view && ++lm->misses >= prm->delete_misses) {
+        if (lm_in_view(f, pt, q) && ++lm->misses >= prm->delete_misses) {
             if (lm->slot != LSLAM_NONE && release != NULL) {
                 release(f, pt, l);
             }

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "conf.h"
+#include "run.h"
 #include "params3.h"
 #include "helpers.h"
 #include "tmpdir.h"
@@ -31,6 +32,7 @@ static void shipped_files_load(void **state)
     assert_float_equal(m.fov, M_PI, 1e-12);
     assert_int_equal(m.promote_hits, 3);
     assert_int_equal(m.delete_misses, 5);
+    assert_int_equal(m.has_promote_scans, 0); /* absent: the filter's default window */
     assert_float_equal(m.new_chi2, 30.0, 0);
     assert_float_equal(fit, 30.0, 0);
     assert_int_equal(m.detector, DETECTOR_TREES);
@@ -103,6 +105,7 @@ static void bad_files_name_file_and_line(void **state)
     expect_error(GOOD "max_range_m = 30\n", "t.conf:12: 'max_range_m' again (first set on line 7)");
     expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
     expect_error(GOOD "promote_hits = 0\n", "t.conf:12: promote_hits = 0: must be a whole number in [1, 255]");
+    expect_error(GOOD "promote_scans = 256\n", "t.conf:12: promote_scans = 256: must be a whole number in [0, 255]");
     expect_error(GOOD "promote_hits = -3\n", "t.conf:12: promote_hits = -3");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = fast\n", "t.conf:3: sigma_speed_mps = fast: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = nan\n", "t.conf:3: sigma_speed_mps = nan: not a number");
@@ -370,6 +373,7 @@ static void drive_settings_round_trip(void **state)
     prm.new_chi2 = 12.25f;
     prm.promote_hits = 3;
     prm.delete_misses = 4;
+    prm.promote_scans = 17;
     const double start[3] = {-12.345678901234, 1.0 / 3.0, -3.0};
     char *text = NULL;
     size_t len = 0;
@@ -392,6 +396,20 @@ static void drive_settings_round_trip(void **state)
     assert_true((float)lc.meta.gate_chi2 == prm.gate_chi2 && (float)lc.meta.new_chi2 == prm.new_chi2);
     assert_int_equal(lc.meta.promote_hits, 3);
     assert_int_equal(lc.meta.delete_misses, 4);
+    assert_int_equal(lc.meta.has_promote_scans, 1);
+    assert_int_equal(lc.meta.promote_scans, 17);
+    /* ... and reaches the filter's parameters (a replay runs with the window the drive ran with);
+     * a drive without it runs with the filter's default */
+    drive_log_t g;
+    memset(&g, 0, sizeof(g));
+    g.meta = lc.meta;
+    lslam_params_t got;
+    run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
+    assert_int_equal(got.promote_scans, 17);
+    assert_int_equal(got.promote_hits, 3);
+    g.meta.has_promote_scans = 0;
+    run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
+    assert_int_equal(got.promote_scans, 40);
     assert_int_equal(lc.meta.detector, DETECTOR_REFLECTORS);
     assert_true((float)lc.start[0] == (float)start[0] && (float)lc.start[1] == (float)start[1] &&
                 (float)lc.start[2] == (float)start[2]);

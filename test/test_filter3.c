@@ -670,6 +670,48 @@ static void estimate_is_the_weighted_mean(void **state)
     }
     assert_int_equal(lslam3_estimate(f, p, R), LSLAM_OK);
     for (int c = 0; c < 3; c++) assert_float_equal(p[c], m[c] / ws, 1e-5);
+    /* the position's covariance: the weighted mixture of the particles' covariances and their
+     * spread about that mean, in double here; every kind (FastSLAM's particles carry none of their
+     * own: the spread alone) */
+    for (int kind = 0; kind < 4; kind++) {
+        static const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT,
+                                                     LSLAM_FILTER_FASTSLAM1, LSLAM_FILTER_FASTSLAM2};
+        lslam3_params_t q;
+        lslam3_params_default(&q);
+        q.kind = kinds[kind];
+        q.n_particles = 10;
+        assert_int_equal(lslam3_init(f, &q, k_p0, R0, 11), LSLAM_OK);
+        float P[6];
+        assert_int_equal(lslam3_position_cov(f, P), LSLAM_OK); /* at the start: the start's (none) */
+        for (int c = 0; c < 6; c++) assert_float_equal(P[c], 0.0f, 0.0f);
+        for (int k = 0; k < 10; k++) {
+            assert_int_equal(lslam3_control(f, (int64_t)k * 100000, u), LSLAM_OK);
+            assert_int_equal(lslam3_observe(f, (int64_t)k * 100000, obs, some_obs(obs, 6, 0), NULL), LSLAM_OK);
+        }
+        f->pf.logw[3] = -0.8f; /* unequal weights, as between resamplings */
+        f->pf.logw[7] = -2.5f;
+        float pm[3];
+        assert_int_equal(lslam3_estimate(f, pm, NULL), LSLAM_OK);
+        double S[6] = {0, 0, 0, 0, 0, 0}, W = 0;
+        for (uint16_t i = 0; i < q.n_particles; i++) {
+            const double w = exp((double)lslam3_log_weight(f, i));
+            float x[3], Pi[6];
+            lslam3_particle_pose(f, i, x, Pi, NULL);
+            const double d[3] = {(double)x[0] - pm[0], (double)x[1] - pm[1], (double)x[2] - pm[2]};
+            int e = 0;
+            for (int r = 0; r < 3; r++)
+                for (int c = r; c < 3; c++, e++) S[e] += w * ((double)Pi[e] + d[r] * d[c]);
+            W += w;
+        }
+        assert_int_equal(lslam3_position_cov(f, P), LSLAM_OK);
+        double big = 0;
+        for (int e = 0; e < 6; e++) big = fmax(big, fabs(S[e] / W));
+        assert_true(big > 0.0);
+        for (int e = 0; e < 6; e++) assert_float_equal(P[e], S[e] / W, 1e-5 * big);
+        assert_int_equal(lslam3_position_cov(NULL, P), LSLAM_ERR_ARG);
+        assert_int_equal(lslam3_position_cov(f, NULL), LSLAM_ERR_ARG);
+    }
+    assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
     /* R orthonormal */
     for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) {

@@ -1,7 +1,7 @@
 /* The landmark pool of a planar particle (src/map.c): every landmark filed in the grid cell of its
  * estimate, the tentative landmarks' life cycle (confirmed after promote_hits sightings, deleted
- * after delete_misses misses where the particle expects to see them, the oldest evicted from a
- * full list) with the grid and the list consistent through the deletions. */
+ * after delete_misses misses where the particle expects to see them or when not confirmed within
+ * promote_scans scans of the first sighting, the oldest evicted from a full list) with the grid and the list consistent through the deletions. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -137,6 +137,66 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
     }
 }
 
+/* k sightings within m scans (promote_hits 3, promote_scans 4, no deletion by misses): a tentative
+ * landmark ages by one at every scan from its first sighting, wherever it is, and is deleted when
+ * it reaches promote_scans unconfirmed - in view and unseen (B), seen now and then but too seldom
+ * (C), at the footprint's edge where misses do not count (D, from its first sighting at scan 1),
+ * driven past (F: behind the vehicle after scan 0, where no miss counts either); one confirmed in
+ * time (A) stays. Every variant; with promote_scans 0 the same scans delete nothing */
+static void tentative_landmarks_expire_unconfirmed(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        for (int window = 0; window < 2; window++) {
+            lslam_params_t p;
+            bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+            p.fov_rad = 3.1415927f;
+            p.promote_hits = 3;
+            p.delete_misses = 0;
+            p.promote_scans = window ? 4 : 0;
+            p.known_association = 1;
+            assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+            /* scan 0 from the start, then 4 m ahead (40 m/s for 0.1 s) and standing */
+            const double p0[3] = {0, 0, 0}, p1[3] = {4, 0, 0};
+            const lslam_obs_t s0[4] = {obs_of(p0, 10.0, 2.0, 1), obs_of(p0, 12.0, -5.0, 2), obs_of(p0, 6.0, 8.0, 3),
+                                       obs_of(p0, 2.0, 5.0, 5)};
+            const lslam_obs_t s1[3] = {obs_of(p1, 10.0, 2.0, 1), obs_of(p1, 12.0, -5.0, 2), obs_of(p1, 33.5, 0.5, 4)};
+            const lslam_obs_t s2[1] = {obs_of(p1, 10.0, 2.0, 1)}, s3[1] = {obs_of(p1, 6.0, 8.0, 3)};
+            const lslam_obs_t *scans[6] = {s0, s1, s2, s3, NULL, NULL};
+            const uint16_t counts[6] = {4, 3, 1, 1, 0, 0};
+            /* the ids left after each scan (A 1, B 2, C 3, D 4, F 5), with the window and without */
+            const uint32_t A = 1u << 1, B = 1u << 2, C = 1u << 3, D = 1u << 4, F = 1u << 5;
+            const uint32_t with[6] = {A | B | C | F, A | B | C | D | F, A | B | C | D | F, A | D, A, A};
+            const uint32_t without[6] = {A | B | C | F, A | B | C | D | F, A | B | C | D | F, A | B | C | D | F,
+                                         A | B | C | D | F, A | B | C | D | F};
+            assert_int_equal(lslam_control(f, 0, 40.0f, 0.0f), LSLAM_OK);
+            for (int s = 0; s < 6; s++) {
+                if (s == 1) {
+                    assert_int_equal(lslam_control(f, 100000, 0.0f, 0.0f), LSLAM_OK);
+                }
+                assert_int_equal(lslam_observe(f, s * 100000, scans[s], counts[s], NULL), LSLAM_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) {
+                    const lslam_particle_t *pt = &f->particle[i];
+                    tentatives_listed(pt);
+                    uint32_t ids = 0;
+                    for (uint16_t l = 0; l < pt->n_lm; l++) {
+                        ids |= 1u << pt->lm[l].id;
+                        int found = 0; /* filed in the grid once, at its cell */
+                        for (uint16_t j = pt->grid[lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy)]; j != LSLAM_NONE;
+                             j = pt->lm[j].next)
+                            found += j == l;
+                        assert_int_equal(found, 1);
+                        assert_int_equal(pt->lm[l].confirmed, s >= 2 && pt->lm[l].id == 1u);
+                    }
+                    assert_int_equal(ids, window ? with[s] : without[s]);
+                }
+            }
+            assert_int_equal(f->cnt.promoted, p.n_particles);
+            assert_int_equal(f->cnt.deleted, window ? 4u * p.n_particles : 0u);
+        }
+    }
+}
+
 /* a full tentative list is kept from stopping the mapping: past 3/4 of LSLAM_MAX_TENTATIVE the
  * tentative landmarks seen longest ago are evicted (never one seen in this scan), counted */
 static void a_full_tentative_list_evicts_the_oldest(void **state)
@@ -180,6 +240,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(tentative_landmarks_are_confirmed_or_deleted, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(tentative_landmarks_expire_unconfirmed, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

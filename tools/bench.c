@@ -24,6 +24,7 @@ typedef struct {
     double *sm, *bt;   /* --smooth: the smoothed lineage's and the batch reference's error */
     double *lin;       /* --smooth: the final best particle's lineage, its own filtered positions */
     double *lms;       /* landmarks in the best map at the end */
+    double *head;      /* mean heading error [deg] */
     double *ospa, *assoc; /* simulated: the map's OSPA, the heaviest particle's association right */
     double *block;     /* one allocation holding the per-run arrays above */
     double *times;
@@ -100,7 +101,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
         cells[i].particles = gr->parts[i % gr->np];
         cell_t *cl = &cells[i];
         double **arrays[] = {&cl->err, &cl->feat, &cl->res, &cl->nees, &cl->nees_med, &cl->total,
-                             &cl->raw, &cl->map, &cl->sm, &cl->bt, &cl->lin, &cl->lms, &cl->ospa, &cl->assoc};
+                             &cl->raw, &cl->map, &cl->sm, &cl->bt, &cl->lin, &cl->lms, &cl->ospa, &cl->assoc, &cl->head};
         const size_t na = sizeof(arrays) / sizeof(arrays[0]);
         cl->block = calloc(na * gr->runs, sizeof(double));
         if (cl->block == NULL) return -1;
@@ -133,7 +134,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
                         (unsigned long long)seed, res.err);
                 cl->err[r] = cl->feat[r] = cl->res[r] = cl->nees[r] = cl->nees_med[r] = cl->total[r] = NAN;
                 cl->raw[r] = cl->map[r] = cl->sm[r] = cl->bt[r] = cl->lin[r] = cl->lms[r] = NAN;
-                cl->ospa[r] = cl->assoc[r] = NAN;
+                cl->ospa[r] = cl->assoc[r] = cl->head[r] = NAN;
                 cl->fails++;
                 run_result_free(&res);
                 continue;
@@ -145,6 +146,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
             }
             cl->err[r] = res.pos_err_mean;
             cl->lms[r] = (double)res.landmarks;
+            cl->head[r] = res.heading_err_mean_deg;
             cl->ospa[r] = res.ospa_m;
             cl->assoc[r] = res.assoc_right;
             cl->feat[r] = res.feat_err_mean;
@@ -215,14 +217,15 @@ static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_
             c->sigma_steer * 180 / M_PI, rate ? "deg/s" : "deg", c->max_range, c->fov * 180 / M_PI);
     fprintf(fp, "dead reckoning: mean position error %.3f m (std over runs %.3f)\n\n", stats_mean(dr, gr->runs),
             stats_std(dr, gr->runs));
-    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s | %9s | %7s | %9s | %9s %6s %6s\n", "filter", "N", "ms median",
-            "ms p99", "ms max", "pos err", "std", "feat err", "resamp%", "NEES med", "landmarks", "OSPA", "assoc%");
+    fprintf(fp, "%-12s %4s | %9s %9s %9s | %9s %7s %8s | %9s | %7s | %9s | %9s %6s %6s\n", "filter", "N", "ms median",
+            "ms p99", "ms max", "pos err", "std", "head deg", "feat err", "resamp%", "NEES med", "landmarks", "OSPA",
+            "assoc%");
     for (size_t i = 0; i < nc; i++) {
         cell_t *cl = &cells[i];
         const stats_times_t t = stats_times(cl->times, cl->n_times);
-        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f | %9.3f | %7.1f | %9.1f | %9.1f %6.3f %6.1f%s\n",
+        fprintf(fp, "%-12s %4u | %9.4f %9.4f %9.4f | %9.3f %7.3f %8.2f | %9.3f | %7.1f | %9.1f | %9.1f %6.3f %6.1f%s\n",
                 lslam_filter_name(cl->kind), cl->particles, t.median, t.p99, t.max, stats_mean(cl->err, gr->runs),
-                stats_std(cl->err, gr->runs), stats_mean(cl->feat, gr->runs), stats_mean(cl->res, gr->runs),
+                stats_std(cl->err, gr->runs), stats_mean(cl->head, gr->runs), stats_mean(cl->feat, gr->runs), stats_mean(cl->res, gr->runs),
                 stats_mean(cl->nees_med, gr->runs), stats_mean(cl->lms, gr->runs), stats_mean(cl->ospa, gr->runs),
                 100.0 * stats_mean(cl->assoc, gr->runs), cl->fails ? "  (failures!)" : "");
     }
@@ -388,6 +391,8 @@ static void json_cells(FILE *fp, const grid_t *gr, cell_t *cells)
         json_num(fp, stats_mean(cl->assoc, gr->runs));
         fputs(", \"nees_position\": ", fp);
         json_num(fp, stats_mean(cl->nees, gr->runs));
+        fputs(", \"heading_error_deg\": ", fp);
+        json_num(fp, stats_mean(cl->head, gr->runs));
         fputs(", \"nees_position_median\": ", fp);
         json_num(fp, stats_mean(cl->nees_med, gr->runs));
         fputs(", \"total_time_s\": ", fp);

@@ -23,7 +23,7 @@ int bench3_is(const char *scenario)
 }
 
 typedef struct {
-    double *err, *fin, *loop, *rot, *res, *med, *p99;
+    double *err, *fin, *loop, *rot, *res, *med, *p99, *nees;
     size_t exact_bad;    /* lslam-exact: runs where it was not exact (a landmark without a dense slot) */
     uint32_t exact_lost; /* ... and the most landmarks it could not hold in one run */
 } cell3_t;
@@ -68,7 +68,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise", "gate", "new",
                                               "ess", "ci-split", "slip", "weigh-ignored", "promote",
-                                              "delete-misses", "cond"};
+                                              "delete-misses", "promote-scans", "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);
@@ -137,8 +137,8 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     int ok = cells != NULL && dr != NULL && drf != NULL && drr != NULL;
     for (size_t c = 0; c < ncell && ok; c++) {
         double **f[] = {&cells[c].err, &cells[c].fin, &cells[c].loop, &cells[c].rot, &cells[c].res, &cells[c].med,
-                        &cells[c].p99};
-        for (size_t j = 0; j < 7; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
+                        &cells[c].p99, &cells[c].nees};
+        for (size_t j = 0; j < 8; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
     }
     int rc = ok ? 0 : 1;
     if (!ok) fprintf(stderr, "lslam bench: out of memory\n");
@@ -188,6 +188,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 c->res[r] = res.resample_share;
                 c->med[r] = res.ms_median;
                 c->p99[r] = res.ms_p99;
+                c->nees[r] = res.nees_median;
                 dr[r] = res.dr_pos_err_mean;
                 drf[r] = res.dr_pos_err_final;
                 drr[r] = res.dr_rot_err_mean_deg;
@@ -206,8 +207,8 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         const double drm = mean_ci(dr, runs, &ci);
         printf("  %-16s        position %.3f +- %.3f m, final %.3f m, rotation %.2f deg\n", "dead reckoning", drm, ci,
                stats_mean(drf, runs), stats_mean(drr, runs));
-        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-10s %s\n", "filter", "N", "position [m]", "final", has_loop ? "loop" : "",
-               "rot [deg]", "resampling", "ms/step median (p99)");
+        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-8s %-10s %s\n", "filter", "N", "position [m]", "final", has_loop ? "loop" : "",
+               "rot [deg]", "NEES med", "resampling", "ms/step median (p99)");
         for (size_t a = 0; a < nf; a++) {
             for (size_t b = 0; b < np; b++) {
                 cell3_t *c = &cells[a * np + b];
@@ -216,9 +217,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 if (has_loop) snprintf(loop, sizeof(loop), "%.3f", stats_mean(c->loop, runs));
                 double p99max = 0;
                 for (uint64_t r = 0; r < runs; r++) p99max = fmax(p99max, c->p99[r]);
-                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-10.2f %.3f (%.3f)\n", k_names[fi[a]],
+                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-8.3g %-10.2f %.3f (%.3f)\n", k_names[fi[a]],
                        (unsigned long long)parts[b], m, ci, stats_mean(c->fin, runs), loop, stats_mean(c->rot, runs),
-                       stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
+                       stats_mean(c->nees, runs), stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
             }
         }
         /* paired per-run ratios against the first filter, at each N */
@@ -290,9 +291,10 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                             if (r) fputs(", ", fp);
                             json_num(fp, c->err[r]);
                         }
-                        fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"resample_share\": %.6f, "
+                        fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"nees_position_median\": %.6f, \"resample_share\": %.6f, "
                                     "\"time_per_step_ms\": {\"median\": %.6f}}",
-                                loop, stats_mean(c->rot, runs), stats_mean(c->res, runs), stats_mean(c->med, runs));
+                                loop, stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->res, runs),
+                                stats_mean(c->med, runs));
                     }
                 }
                 fprintf(fp, "\n ]}\n");
@@ -315,6 +317,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         free(cells[c].res);
         free(cells[c].med);
         free(cells[c].p99);
+        free(cells[c].nees);
     }
     free(cells);
     free(dr);

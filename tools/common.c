@@ -73,6 +73,7 @@ static const tune_opt_t k_tune[] = {
     {"weigh-ignored", T_U8, offsetof(lslam_params_t, weigh_ignored), 0, 1},
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
+    {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
     {"standstill", T_F32, offsetof(lslam_params_t, standstill_mps), 0.0, 10.0},

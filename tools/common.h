@@ -26,6 +26,7 @@
     {"weigh-ignored", 1, "1 = an observation in the ignore band weighs its particle like a new landmark"}, \
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
     {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
+    {"promote-scans", 1, "M: a tentative landmark not confirmed within M scans is deleted (0 = never)"}, \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}, \
     {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}, \
     {"standstill", 1, "a control with |speed| at most this [m/s] (rate model: and |yaw rate| at most --standstill-rate) is the vehicle standing: no motion, no noise (0 = off; default)"}, \

@@ -334,7 +334,7 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
     const char *veh = NULL;
     const char *det = NULL;
     double deg[2];
-    unsigned promote = 0, del = 0;
+    unsigned promote = 0, del = 0, window = 0;
     if (conf_str(c, "vehicle", &veh) == 0) {
         if (conf_has(c, "wheelbase_m")) {
             snprintf(err, n, "%s:%u: the vehicle is given twice: by name (line %u) and inline", c->path,
@@ -369,6 +369,10 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
         conf_uint(c, "delete_misses", 0, 255, &del, err, n) < 0) {
         return -1;
     }
+    const int wrc = conf_uint(c, "promote_scans", 0, 255, &window, err, n);
+    if (wrc < 0) return -1;
+    m->has_promote_scans = wrc == 0;
+    m->promote_scans = window;
     m->sigma_steer = deg[0] * M_PI / 180.0;
     m->sigma_bearing = deg[1] * M_PI / 180.0;
     m->fov *= M_PI / 180.0;
@@ -486,7 +490,7 @@ static int live3_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     static const char *const planar[] = {"vehicle", "detector", "wheelbase_m", "encoder_offset_m", "laser_ahead_m",
                                          "laser_left_m", "sigma_speed_mps", "sigma_steer_deg",
                                          "sigma_bearing_deg", "max_range_m", "fov_deg", "promote_hits",
-                                         "delete_misses", "lidar_channel", "features_channel"};
+                                         "delete_misses", "promote_scans", "lidar_channel", "features_channel"};
     for (size_t i = 0; i < sizeof(planar) / sizeof(planar[0]); i++) {
         if (conf_has(c, planar[i])) {
             snprintf(err, n, "%s:%u: '%s' is a planar drive's setting: with dof = 6 the 6-DoF filter's parameters are "
@@ -660,6 +664,7 @@ int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, c
     put_num(fp, "new_chi2", (double)prm->new_chi2);
     fprintf(fp, "promote_hits = %u\n", (unsigned)prm->promote_hits);
     fprintf(fp, "delete_misses = %u\n", (unsigned)prm->delete_misses);
+    fprintf(fp, "promote_scans = %u\n", (unsigned)prm->promote_scans);
     if (prm->localise != 0u) {
         fprintf(fp, "localise = 1\n"); /* on a map: a replay needs it (--map) */
     }

@@ -199,6 +199,24 @@ static size_t drive3_start(lslam3_filter_t *f, const drive3_t *d, const lslam3_p
     return (size_t)keep->resume_next;
 }
 
+/* the position NEES e^T P^-1 e (3 degrees of freedom) of error e under covariance P {xx, xy, xz,
+ * yy, yz, zz}; NaN when P is not positive definite */
+static double nees3(const float P[6], const double e[3])
+{
+    /* Cholesky of the 3 x 3 */
+    const double a = P[0], b = P[1], c = P[2], d = P[3], f = P[4], g = P[5];
+    if (!(a > 0.0)) return NAN;
+    const double l11 = sqrt(a), l21 = b / l11, l31 = c / l11;
+    const double t22 = d - l21 * l21;
+    if (!(t22 > 0.0)) return NAN;
+    const double l22 = sqrt(t22), l32 = (f - l31 * l21) / l22;
+    const double t33 = g - l31 * l31 - l32 * l32;
+    if (!(t33 > 0.0)) return NAN;
+    const double l33 = sqrt(t33);
+    const double y1 = e[0] / l11, y2 = (e[1] - l21 * y1) / l22, y3 = (e[2] - l31 * y1 - l32 * y2) / l33;
+    return y1 * y1 + y2 * y2 + y3 * y3;
+}
+
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
                       FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen)
 {
@@ -210,7 +228,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         return -1;
     }
     lslam3_filter_t *f = calloc(1, sizeof(*f));
-    double *ms = calloc(d->n, sizeof(double));
+    double *ms = calloc(2 * d->n, sizeof(double));
     if (f == NULL || ms == NULL) {
         free(f);
         free(ms);
@@ -238,6 +256,9 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     const uint32_t resamples0 = lslam3_counters(f)->resamples; /* a resume's: the share is of the steps run */
     double e_sum = 0, r_sum = 0, de_sum = 0, dr_sum = 0;
     size_t ne = 0;
+    double *nees = ms + d->n; /* the position NEES at the steps with truth */
+    size_t nn = 0;
+    double nees_sum = 0.0;
     for (size_t k = k0; k < d->n && st == LSLAM_OK; k++) {
         if (k > 0) dr_step(d, k, dp, dR);
         const double t0 = now_s();
@@ -268,6 +289,15 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         if (!d->has_truth) continue;
         const double e = dist3(p, d->p[k]);
         const double de = dist3(dp, d->p[k]);
+        float Pc[6];
+        if (lslam3_position_cov(f, Pc) == LSLAM_OK) {
+            const double ev[3] = {(double)p[0] - d->p[k][0], (double)p[1] - d->p[k][1], (double)p[2] - d->p[k][2]};
+            const double q = nees3(Pc, ev);
+            if (isfinite(q)) {
+                nees[nn++] = q;
+                nees_sum += q;
+            }
+        }
         res->rot_err_final_deg = drive3_rot_err_deg(R, d->R[k]);
         e_sum += e;
         r_sum += res->rot_err_final_deg;
@@ -289,6 +319,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         if (!d->has_truth) {
             res->pos_err_final = res->rot_err_final_deg = res->dr_pos_err_final = NAN;
         }
+        res->nees_mean = nn > 0 ? nees_sum / (double)nn : NAN;
+        res->nees_median = nn > 0 ? stats_times(nees, nn).median : NAN;
         const stats_times_t tt = stats_times(ms, ne);
         res->ms_median = tt.median;
         res->ms_p99 = tt.p99;

@@ -51,6 +51,7 @@ typedef struct {
     double loop_closure_error_m; /* position error at d->loop_step (NaN without a loop) */
     double ms_median, ms_p99, ms_max;           /* time per step (control + scan) */
     double resample_share;                      /* resamplings per scan */
+    double nees_mean, nees_median; /* position NEES against the truth (3 expected), the mixture covariance */
     size_t steps, scans;
     uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */

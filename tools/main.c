@@ -311,6 +311,8 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         if (!isnan(r.loop_closure_error_m)) printf("  at the loop's closure: %.3f m\n", r.loop_closure_error_m);
         printf("  rotation error: mean %.2f deg (dead reckoning mean %.2f deg)\n", r.rot_err_mean_deg,
                r.dr_rot_err_mean_deg);
+        printf("  position NEES mean %.2f, median %.2f (3 expected; the particles' mixture covariance)\n",
+               r.nees_mean, r.nees_median);
     } else {
         printf("  no truth: errors not scored (the estimate: --trajectory)\n");
     }
@@ -332,12 +334,13 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         fprintf(jf,
                 "{\"%s\": \"%s\", \"filter\": \"%s\", \"particles\": %u, \"seed\": %llu, "
                 "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}%s, "
-                "\"rotation_error_deg\": {\"mean\": %.6f},\n \"dead_reckoning_error_m\": {\"mean\": %.6f}, "
+                "\"rotation_error_deg\": {\"mean\": %.6f},\n \"nees_position\": %.6f, \"nees_position_median\": %.6f, "
+                "\"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
-                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
+                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
                 r.numeric_faults, r.psd_repairs, r.unmapped);
         if (fclose(jf) != 0) return 1;

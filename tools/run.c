@@ -47,6 +47,9 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
         p->promote_hits = (uint8_t)m->promote_hits;
         p->delete_misses = (uint8_t)m->delete_misses;
     }
+    if (m->has_promote_scans) {
+        p->promote_scans = (uint8_t)m->promote_scans;
+    }
     if (m->gate_chi2 > 0.0) {
         p->gate_chi2 = (float)m->gate_chi2;
         p->new_chi2 = (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2);
@@ -449,6 +452,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             const double det = (double)cov[0] * cov[2] - (double)cov[1] * cov[1];
             if (det > 0.0) {
                 const double q = (cov[2] * ex * ex - 2.0 * cov[1] * ex * ey + cov[0] * ey * ey) / det;
+                if (getenv("NEES_TRACE")) fprintf(stderr, "NEES %zu %.9g %.6g %.6g %.6g %.6g\n", (size_t)r->steps, q, ex, ey, cov[0], cov[2]);
                 if (isfinite(q)) {
                     nees_sum += q;
                     nees[r->nees_n++] = q;

@@ -91,6 +91,9 @@ typedef struct {
     /* landmark management (real data) */
     uint8_t promote_hits;    /**< sightings that confirm a tentative landmark (1 = at once) */
     uint8_t delete_misses;   /**< unexplained misses in view that delete a tentative one (0 = never) */
+    uint8_t promote_scans;   /**< a tentative landmark not confirmed within this many scans of its
+                                  first sighting is deleted (0 = never; default 40): promote_hits
+                                  sightings within promote_scans scans */
     float evidence_margin_m; /**< keep this far inside the footprint for negative evidence */
 
     /* resampling */
@@ -150,7 +153,7 @@ typedef struct {
     uint8_t hits;       /**< sightings (saturating) */
     uint8_t misses;     /**< unexplained misses while tentative */
     uint8_t confirmed;
-    uint8_t pad_;
+    uint8_t age;        /**< scans since its first sighting while tentative (saturating) */
 } lslam_landmark_t;
 
 #if LSLAM_WITH_PAPER

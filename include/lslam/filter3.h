@@ -287,6 +287,13 @@ LSLAM_NODISCARD lslam_status_t lslam3_spread(lslam3_filter_t *f, const float lo[
  *  @return LSLAM_OK, LSLAM_ERR_ARG, LSLAM_ERR_STATE. */
 lslam_status_t lslam3_estimate(const lslam3_filter_t *f, float p[3], float R[9]);
 
+/** The covariance {xx, xy, xz, yy, yz, zz} of the position about the weighted mean
+ *  (lslam3_estimate): the mixture sum w_i (P_i + d_i d_i^T) / sum w_i of the particles' position
+ *  covariances and spread - the estimate's uncertainty a user fuses downstream. O(P).
+ *  @return LSLAM_OK; LSLAM_ERR_ARG (NULL); LSLAM_ERR_STATE (not initialised); LSLAM_ERR_NUMERIC
+ *  (no particle of finite weight). */
+lslam_status_t lslam3_position_cov(const lslam3_filter_t *f, float P[6]);
+
 /** Landmark `i` of particle `particle`: mean, covariance {xx, xy, xz, yy, yz, zz} and id (any
  *  output may be NULL). O(1). @return LSLAM_OK, LSLAM_ERR_ARG (a bad index, not initialised). */
 lslam_status_t lslam3_landmark_get(const lslam3_filter_t *f, uint16_t particle, uint16_t i, float m[3], float P[6],
