@@ -46,6 +46,22 @@ expect 1 "lslam-exact is not exact on 3d-noloop: [0-9]* landmarks found no room 
 expect 1 "lslam-exact is not exact on 3d-noloop at 2 particles in 2 of the 2 runs (up to [0-9]* landmarks in one) found no room" "$BIN" bench --scenario 3d-noloop --filters lslam,lslam-exact --particles 2 --runs 2 --quiet
 expect 0 "lslam-exact left out: 3d-noloop has [0-9]* landmarks and its [0-9]* dense slots" "$BIN" bench --scenario 3d-noloop --particles 2 --runs 1 --quiet
 expect 1 "lslam-exact is not exact on planar-indoor at 2 particles: [0-9]* landmarks found no room in its [0-9]* dense slots (LSLAM_MAX_ACTIVE" "$BIN" bench --scenario planar-indoor --filters lslam-exact --particles 2 --runs 1 --quiet
+# the 6-DoF rotation oracle: every control with the true rotation (the rotation error nil), the
+# position NEES beside it; refused on a drive without truth
+expect 0 "rotation error: mean 0.00 deg" "$BIN" run --scenario 3d-noloop --particles 2 --known-assoc --heading-oracle
+expect 0 "position NEES mean [0-9.]*, median [0-9.]* (3 expected" "$BIN" run --scenario 3d-noloop --particles 2
+# ... and the JSON's NEES is the printed one (mean and median each in its field)
+"$BIN" run --scenario 3d-noloop --particles 2 --json "$T/n3.json" >"$T/n3.out" 2>&1
+pm=$(sed -n 's/.*position NEES mean \([0-9.]*\), median \([0-9.]*\).*/\1 \2/p' "$T/n3.out")
+jm=$(sed -n 's/.*"nees_position": \([0-9.]*\), "nees_position_median": \([0-9.]*\).*/\1 \2/p' "$T/n3.json")
+n=$((n + 1))
+if [ -n "$pm" ] && awk -v a="$pm" -v b="$jm" 'BEGIN { split(a, x, " "); split(b, y, " "); exit !(x[1] != x[2] && (x[1] - y[1]) ^ 2 < 1e-4 && (x[2] - y[2]) ^ 2 < 1e-4) }'; then
+    echo "ok $n - the 6-DoF run's JSON NEES is the printed one ($jm)"
+else
+    echo "not ok $n - the 6-DoF run's JSON NEES ($jm) is not the printed one ($pm)"
+fi
+# the 6-DoF resampling threshold
+expect 0 "resampling in 0 % of the scans" "$BIN" run --scenario 3d-noloop --particles 4 --ess 0
 # the 6-DoF filter's own tuning: the bounded variant's slots and window, max_updates
 expect 0 "max_updates: " "$BIN" run --scenario 3d-noloop --particles 2 --active 8 --window 10 --max-updates 3
 expect 2 "--active: expected an integer in" "$BIN" run --scenario 3d-noloop --active 0

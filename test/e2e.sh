@@ -70,6 +70,13 @@ filters_on "$T/drive" planar-paper bound 451 overflows
 "$BIN" sim --scenario planar-diffdrive --seed 7 --out "$T/robot" >/dev/null && ok "sim planar-diffdrive" || nok "sim planar-diffdrive"
 rbound() { case $1 in lslam) echo 0.36;; lslam-exact) echo 0.32;; lslam-paper) echo 0.52;; fastslam1) echo 0.17;; *) echo 0.1;; esac; }
 filters_on "$T/robot" planar-diffdrive rbound 1416
+# bench's heading-error column is the runs' mean heading error: one run of bench on this drive
+# (seed 7, the same drive and filter seed) against lslam run's
+"$BIN" bench --scenario planar-diffdrive --seed 7 --runs 1 --particles 10 --filters lslam --quiet --json "$T/b7.json" >/dev/null 2>&1
+hb=$(sed -n 's/.*"heading_error_deg": \([0-9.]*\).*/\1/p' "$T/b7.json" | head -n 1)
+hr=$(sed -n 's/.*"heading_error_deg": {"mean": \([0-9.]*\).*/\1/p' "$T/planar-diffdrive-lslam.json" | head -n 1)
+if [ -n "$hb" ] && [ "$hb" = "$hr" ]; then ok "bench's heading error is the run's mean heading error ($hb deg)"
+else nok "bench's heading error $hb deg, the run's mean $hr deg"; fi
 # the picture and the demo
 # (it says where it drew; the legend draws the point series as points: the landmarks' circle and
 # crosses, the paths' lines)
@@ -124,7 +131,9 @@ for opt in "--particles 10 --seed 1" "--filter fastslam2 --known-assoc --particl
     "$BIN" replay --lcm "$T/loop3.lcmlog" $opt --trajectory "$T/loop3-replay.tum" >"$T/loop3-replay.out" 2>&1
     rc=$?
     # lslam-exact overflows its 32 slots on this drive: both runs write the trajectory and refuse loudly
-    case $opt in *lslam-exact*) [ $rc -eq 1 ] && grep -q "lslam-exact is not exact on" "$T/loop3-replay.out" && rc=0 ;; esac
+    case $opt in *lslam-exact*)
+        if [ $rc -eq 1 ] && grep -q "lslam-exact is not exact on" "$T/loop3-replay.out"; then rc=0; else rc=2; fi ;;
+    esac
     if [ $rc -eq 0 ] && [ -s "$T/loop3-direct.tum" ] && cmp -s "$T/loop3-direct.tum" "$T/loop3-replay.tum"; then
         ok "a 6-DoF simulated drive converted to LCM and replayed ($opt): the direct run's trajectory ($(wc -l <"$T/loop3-replay.tum") steps)"
     else

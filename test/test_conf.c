@@ -407,6 +407,9 @@ static void drive_settings_round_trip(void **state)
     run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
     assert_int_equal(got.promote_scans, 17);
     assert_int_equal(got.promote_hits, 3);
+    g.meta.promote_scans = 0; /* given as 0: never expire, not the default */
+    run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
+    assert_int_equal(got.promote_scans, 0);
     g.meta.has_promote_scans = 0;
     run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
     assert_int_equal(got.promote_scans, 40);

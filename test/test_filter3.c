@@ -711,6 +711,10 @@ static void estimate_is_the_weighted_mean(void **state)
         assert_int_equal(lslam3_position_cov(NULL, P), LSLAM_ERR_ARG);
         assert_int_equal(lslam3_position_cov(f, NULL), LSLAM_ERR_ARG);
     }
+    lslam3_filter_t *blank = new_filter3(); /* never initialised */
+    float Pb[6];
+    assert_int_equal(lslam3_position_cov(blank, Pb), LSLAM_ERR_STATE);
+    free(blank);
     assert_int_equal(lslam3_init(f, &prm, k_p0, R0, 5), LSLAM_OK);
     /* R orthonormal */
     for (int a = 0; a < 3; a++)

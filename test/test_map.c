@@ -54,9 +54,20 @@ static void landmarks_are_filed_at_their_estimates(void **state)
     }
 }
 
-/* the tentative list's invariants: every tentative landmark listed once, nothing else listed */
+/* the tentative list's invariants: every tentative landmark listed once, nothing else listed;
+ * the dense filter's slots (L-SLAM): each slot in use names a landmark that names it back, and
+ * every landmark with a slot is named by it (a deletion released its slot) */
 static void tentatives_listed(const lslam_particle_t *pt)
 {
+    uint16_t with_slot = 0;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        if (pt->lm[l].slot != LSLAM_NONE) {
+            with_slot++;
+            assert_true(pt->lm[l].slot < pt->n_active);
+            assert_int_equal(pt->slot_lm[pt->lm[l].slot], l);
+        }
+    }
+    assert_int_equal(with_slot, pt->n_active);
     uint16_t unconfirmed = 0;
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         int listed = 0;
@@ -70,7 +81,8 @@ static void tentatives_listed(const lslam_particle_t *pt)
 /* the life cycle of a tentative landmark (promote_hits 3, delete_misses 2): seen 3 times it is
  * confirmed (promoted); seen once and then missed twice where the particle expects to see it, it
  * is deleted (a sighting between two misses starts the count over); missed where it cannot be
- * seen (beyond the range less the margin) it stays; the grid and the list stay consistent through the deletions' swaps; a
+ * seen (beyond the range less the margin, or nearer the field of view's edge than the margin) it
+ * stays; the grid and the list stay consistent through the deletions' swaps; a
  * confirmed landmark is never deleted by misses. Every variant (the deletion releases a dense
  * slot) */
 static void tentative_landmarks_are_confirmed_or_deleted(void **state)
@@ -89,11 +101,14 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
          * in view; D at 29.5 m, beyond max_range less the margin */
         const lslam_obs_t A = obs_of(pose, 10.0, 2.0, 1), B = obs_of(pose, 12.0, -5.0, 2), C = obs_of(pose, 6.0, 8.0, 3),
                           D = obs_of(pose, 29.5, 0.5, 4), E = obs_of(pose, 8.0, -3.0, 5);
+        /* G at 88 deg, 10 m: inside the 180 deg field of view but within the margin (1 m at 10 m:
+         * 5.7 deg) of its edge - never counted a miss, like D */
+        const lslam_obs_t G = obs_of(pose, 10.0 * cos(88.0 * M_PI / 180.0), 10.0 * sin(88.0 * M_PI / 180.0), 6);
         assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
-        const lslam_obs_t s1[5] = {A, B, C, D, E};
-        assert_int_equal(lslam_observe(f, 0, s1, 5, NULL), LSLAM_OK);
+        const lslam_obs_t s1[6] = {A, B, C, D, E, G};
+        assert_int_equal(lslam_observe(f, 0, s1, 6, NULL), LSLAM_OK);
         for (uint16_t i = 0; i < p.n_particles; i++) {
-            assert_int_equal(f->particle[i].n_tent, 5);
+            assert_int_equal(f->particle[i].n_tent, 6);
             tentatives_listed(&f->particle[i]);
         }
         const lslam_obs_t s2[2] = {A, C};
@@ -106,7 +121,7 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
         assert_int_equal(c->deleted, p.n_particles); /* B; C missed once; E seen again */
         for (uint16_t i = 0; i < p.n_particles; i++) {
             const lslam_particle_t *pt = &f->particle[i];
-            assert_int_equal(pt->n_lm, 4);
+            assert_int_equal(pt->n_lm, 5);
             tentatives_listed(pt);
             uint32_t ids = 0;
             for (uint16_t l = 0; l < pt->n_lm; l++) {
@@ -118,11 +133,11 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
                     found += j == l;
                 assert_int_equal(found, 1);
             }
-            assert_int_equal(ids, (1u << 1) | (1u << 3) | (1u << 4) | (1u << 5)); /* B deleted */
+            assert_int_equal(ids, (1u << 1) | (1u << 3) | (1u << 4) | (1u << 5) | (1u << 6)); /* B deleted */
         }
         /* C missed a second time: deleted; E missed once since it was seen again (its misses
          * start over): kept; then E's second: deleted; A (confirmed) missed as often: kept; D never */
-        const uint32_t left[2] = {(1u << 1) | (1u << 4) | (1u << 5), (1u << 1) | (1u << 4)};
+        const uint32_t left[2] = {(1u << 1) | (1u << 4) | (1u << 5) | (1u << 6), (1u << 1) | (1u << 4) | (1u << 6)};
         for (int s = 0; s < 2; s++) {
             assert_int_equal(lslam_observe(f, (3 + s) * 100000, NULL, 0, NULL), LSLAM_OK);
             for (uint16_t i = 0; i < p.n_particles; i++) {

@@ -207,9 +207,81 @@ static void run_scores_against_the_truth(void **state)
     drive3_free(&d);
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* the run's position NEES (3 degrees of freedom) is the mean and the median over the steps of
+ * e^T P^-1 e, e the estimate's error against the truth and P the particles' mixture covariance
+ * (lslam3_position_cov): recomputed here step by step through the filter's own calls, the inverse
+ * by cofactors in double; with the rotation oracle the rotation error is nil */
+static void the_run_reports_the_position_nees(void **state)
+{
+    (void)state;
+    drive3_t d;
+    sim3_config_t c;
+    sim3_info_t in;
+    make("3d-noloop", 2, &d, &c, &in);
+    lslam3_params_t prm;
+    sim3_params(&c, &prm);
+    prm.n_particles = 4;
+    prm.known_association = 1;
+    drive3_result_t r;
+    char err[256];
+    assert_int_equal(drive3_run(&d, &prm, 7, NULL, &r, err, sizeof(err)), 0);
+    lslam3_filter_t *f = calloc(1, sizeof(*f));
+    double *q = calloc(d.n, sizeof(double));
+    assert_non_null(f);
+    assert_non_null(q);
+    float p0[3], R0[9];
+    for (int i = 0; i < 3; i++) p0[i] = (float)d.p[0][i];
+    for (int i = 0; i < 9; i++) R0[i] = (float)d.R[0][i];
+    assert_int_equal(lslam3_init(f, &prm, p0, R0, 7), LSLAM_OK);
+    size_t nq = 0;
+    double sum = 0.0;
+    for (size_t k = 0; k < d.n; k++) {
+        assert_int_equal(lslam3_control(f, d.t_us[k], d.u[k]), LSLAM_OK);
+        if (d.count[k] > 0)
+            assert_int_equal(d.pts != NULL ? lslam3_observe_points(f, d.t_us[k], &d.pts[d.first[k]], d.count[k], NULL)
+                                           : lslam3_observe(f, d.t_us[k], &d.sph[d.first[k]], d.count[k], NULL),
+                             LSLAM_OK);
+        float p[3], P[6];
+        assert_int_equal(lslam3_estimate(f, p, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_position_cov(f, P), LSLAM_OK);
+        const double e[3] = {(double)p[0] - d.p[k][0], (double)p[1] - d.p[k][1], (double)p[2] - d.p[k][2]};
+        const double a = P[0], b = P[1], cc = P[2], dd = P[3], ee = P[4], ff = P[5];
+        const double c00 = dd * ff - ee * ee, c01 = cc * ee - b * ff, c02 = b * ee - cc * dd;
+        const double c11 = a * ff - cc * cc, c12 = b * cc - a * ee, c22 = a * dd - b * b;
+        const double det = a * c00 + b * c01 + cc * c02;
+        if (!(det > 0.0) || !(a > 0.0) || !(c22 > 0.0)) continue; /* not positive definite: not scored */
+        const double v = (e[0] * (c00 * e[0] + c01 * e[1] + c02 * e[2]) + e[1] * (c01 * e[0] + c11 * e[1] + c12 * e[2]) +
+                          e[2] * (c02 * e[0] + c12 * e[1] + c22 * e[2])) / det;
+        q[nq++] = v;
+        sum += v;
+    }
+    assert_true(nq > d.n / 2);
+    qsort(q, nq, sizeof(double), cmp_double);
+    const double median = nq % 2 ? q[nq / 2] : 0.5 * (q[nq / 2 - 1] + q[nq / 2]);
+    print_message("  NEES mean %.4f (the run's %.4f), median %.4f (%.4f) over %zu steps\n", sum / (double)nq,
+                  r.nees_mean, median, r.nees_median, nq);
+    assert_float_equal(r.nees_mean, sum / (double)nq, 1e-6 * (sum / (double)nq));
+    assert_float_equal(r.nees_median, median, 1e-6 * median);
+    /* the rotation oracle: the true rotation at every step */
+    drive3_result_t o;
+    assert_int_equal(drive3_run_traced(&d, &prm, 7, NULL, 1, NULL, &o, NULL, err, sizeof(err)), 0);
+    assert_true(o.rot_err_mean_deg < 1e-3 && r.rot_err_mean_deg > 0.1);
+    assert_true(o.pos_err_mean < r.pos_err_mean);
+    free(q);
+    free(f);
+    drive3_free(&d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_run_reports_the_position_nees),
         cmocka_unit_test(scenarios_have_the_papers_geometry),
         cmocka_unit_test(observations_and_controls_carry_the_stated_noise),
         cmocka_unit_test(seed_draws_only_the_noise),

@@ -86,9 +86,10 @@ static const tune_opt_t k_tune3[] = {
     {"window", T_U16, offsetof(lslam3_params_t, active_window), 0, 65535},
     {"max-updates", T_U16, offsetof(lslam3_params_t, max_updates), 0, LSLAM3_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam3_params_t, sampled_association), 0, 1},
+    {"ess", T_F32, offsetof(lslam3_params_t, resample_ess_frac), 0.0, 1.0},
 };
 
-const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", NULL};
+const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "ess", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,

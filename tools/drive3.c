@@ -151,7 +151,7 @@ static void dr_step(const drive3_t *d, size_t k, float p[3], float R[9])
 int drive3_run(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, FILE *trajectory, drive3_result_t *res,
                char *err, size_t errlen)
 {
-    return drive3_run_traced(d, prm, seed, NULL, trajectory, res, NULL, err, errlen);
+    return drive3_run_traced(d, prm, seed, NULL, 0, trajectory, res, NULL, err, errlen);
 }
 
 /* the filter initialised, then a map, a global start or a resume of keep (may be NULL) applied:
@@ -218,13 +218,18 @@ static double nees3(const float P[6], const double e[3])
 }
 
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
-                      FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen)
+                      int rotation_oracle, FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err,
+                      size_t errlen)
 {
     memset(res, 0, sizeof(*res));
     res->loop_closure_error_m = NAN;
     err[0] = '\0';
     if (d->n == 0 || prm->motion != d->motion) {
         snprintf(err, errlen, d->n == 0 ? "an empty drive" : "the filter's motion model is not the drive's");
+        return -1;
+    }
+    if (rotation_oracle && !d->has_truth) {
+        snprintf(err, errlen, "--heading-oracle needs a drive with its truth");
         return -1;
     }
     lslam3_filter_t *f = calloc(1, sizeof(*f));
@@ -262,7 +267,13 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     for (size_t k = k0; k < d->n && st == LSLAM_OK; k++) {
         if (k > 0) dr_step(d, k, dp, dR);
         const double t0 = now_s();
-        st = lslam3_control(f, d->t_us[k], d->u[k]);
+        if (rotation_oracle) {
+            float Rt[9];
+            for (int i = 0; i < 9; i++) Rt[i] = (float)d->R[k][i];
+            st = lslam3_control_aided(f, d->t_us[k], d->u[k], Rt);
+        } else {
+            st = lslam3_control(f, d->t_us[k], d->u[k]);
+        }
         if (st == LSLAM_OK && d->count[k] > 0) {
             st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k], NULL)
                                 : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k], NULL);

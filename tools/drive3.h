@@ -78,9 +78,11 @@ typedef struct {
 /* keep (may be NULL): a map to start on (--map; prm->localise for no new landmarks), a global
  * start (--spread), the run's checkpoint every N-th scan (--checkpoint-every), a resume from one
  * (--resume: the drive after its step; the errors scored over the steps run), the map saved at the
- * end (--save-map) */
+ * end (--save-map); rotation_oracle: every control given with the true rotation
+ * (lslam3_control_aided; --heading-oracle: what the linear part does alone) */
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
-                      FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err, size_t errlen);
+                      int rotation_oracle, FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err,
+                      size_t errlen);
 
 /* the angle [deg] of the rotation between float R and double Rt */
 double drive3_rot_err_deg(const float R[9], const double Rt[9]);

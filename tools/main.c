@@ -132,7 +132,7 @@ static const cli_opt_t k_run_opts[] = {
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     KEEP_OPTS,
     KEEP_RUN_OPTS,
-    {"heading-oracle", 0, "give the filter the true heading (tests of the linear part)"},
+    {"heading-oracle", 0, "give the filter the true heading (6-DoF: rotation) (tests of the linear part)"},
     {"dataset", 1, "run on a real dataset instead of a LOG: victoria-park, car-park, starry-night (6-DoF)"},
     {"scenario", 1, "run a 3-D scenario simulated in memory instead of a LOG: 3d-noloop, 3d-loop32, 3d-loop64"},
     {"sim-seed", 1, "the 3-D scenario's noise seed (default 1)"},
@@ -290,7 +290,8 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
         rc = 1;
     } else {
-        rc = drive3_run_traced(d, &prm, seed, &keep, tf, &r, plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
+        rc = drive3_run_traced(d, &prm, seed, &keep, cli_has(v, spec, n, "heading-oracle"), tf, &r,
+                               plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
         if (tf && fclose(tf) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
