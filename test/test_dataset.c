@@ -417,6 +417,39 @@ static void no_interpolation_across_a_gap(void **state)
 
 /* OSPA against its definition: the closed cases, and the assignment against every permutation of
  * small random sets (the brute-force minimum) */
+/* points of dim coordinates, row-major */
+static double ospa_brute_d(const double *a, size_t m, const double *b, size_t n, int dim, double c, double p)
+{
+    if (m > n) return ospa_brute_d(b, n, a, m, dim, c, p);
+    size_t idx[8];
+    for (size_t i = 0; i < n; i++) idx[i] = i;
+    double best = INFINITY;
+    for (;;) {
+        double s = 0.0;
+        for (size_t i = 0; i < m; i++) {
+            double d2 = 0.0;
+            for (int q = 0; q < dim; q++) d2 += pow(a[(size_t)dim * i + q] - b[(size_t)dim * idx[i] + q], 2);
+            const double d = sqrt(d2);
+            s += pow(d < c ? d : c, p);
+        }
+        best = s < best ? s : best;
+        size_t i = n - 1;
+        while (i > 0 && idx[i - 1] >= idx[i]) i--;
+        if (i == 0) break;
+        size_t j = n - 1;
+        while (idx[j] <= idx[i - 1]) j--;
+        size_t t = idx[i - 1];
+        idx[i - 1] = idx[j];
+        idx[j] = t;
+        for (size_t l = i, r = n - 1; l < r; l++, r--) {
+            t = idx[l];
+            idx[l] = idx[r];
+            idx[r] = t;
+        }
+    }
+    return pow((best + pow(c, p) * (double)(n - m)) / (double)n, 1.0 / p);
+}
+
 static double ospa_brute(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p)
 {
     if (m > n) return ospa_brute(b, n, a, m, c, p);
@@ -481,7 +514,23 @@ static void ospa_is_its_definition(void **state)
         const double h = eval_ospa((const double(*)[2])a, m, (const double(*)[2])b, n, 1.5, p);
         const double bf = ospa_brute((const double(*)[2])a, m, (const double(*)[2])b, n, 1.5, p);
         if (fabs(h - bf) > 1e-9) fail_msg("trial %d (m %zu, n %zu, p %g): %.12f against %.12f", trial, m, n, p, h, bf);
+        /* the 6-DoF maps' OSPA: the same sets lifted to 3-D with a height each, against the
+         * brute force in 3-D */
+        double a3[18], b3[18];
+        for (size_t i = 0; i < 6; i++) {
+            s = s * 6364136223846793005ull + 1442695040888963407ull;
+            const double za = (double)(s >> 40) / (double)(1ull << 24) * 2.0;
+            s = s * 6364136223846793005ull + 1442695040888963407ull;
+            const double zb = (double)(s >> 40) / (double)(1ull << 24) * 2.0;
+            a3[3 * i] = a[i][0], a3[3 * i + 1] = a[i][1], a3[3 * i + 2] = za;
+            b3[3 * i] = b[i][0], b3[3 * i + 1] = b[i][1], b3[3 * i + 2] = zb;
+        }
+        const double h3 = eval_ospa_d(a3, m, b3, n, 3, 1.5, p), bf3 = ospa_brute_d(a3, m, b3, n, 3, 1.5, p);
+        if (fabs(h3 - bf3) > 1e-9) fail_msg("3-D trial %d (m %zu, n %zu, p %g): %.12f against %.12f", trial, m, n, p, h3, bf3);
     }
+    /* a 3-D map lifted by 0.25 m: OSPA 0.25 m */
+    const double P3[6] = {0, 0, 0, 4, 1, -2}, Q3[6] = {0, 0, 0.25, 4, 1, -1.75};
+    assert_true(fabs(eval_ospa_d(P3, 2, Q3, 2, 3, 1.0, 2.0) - 0.25) < 1e-12);
 }
 
 /* the association's share right: each true landmark's filter landmark is the one with most of

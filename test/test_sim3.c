@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "drive3.h"
+#include "eval.h"
 #include "sim3.h"
 
 static void make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *c, sim3_info_t *in)
@@ -268,6 +269,43 @@ static void the_run_reports_the_position_nees(void **state)
                   r.nees_mean, median, r.nees_median, nq);
     assert_float_equal(r.nees_mean, sum / (double)nq, 1e-6 * (sum / (double)nq));
     assert_float_equal(r.nees_median, median, 1e-6 * median);
+    /* the map's score: the true landmarks some step observed, against the heaviest particle's map */
+    unsigned char *seen = calloc(d.n_lm, 1);
+    double *tl = calloc(3 * d.n_lm, sizeof(double));
+    assert_non_null(seen);
+    assert_non_null(tl);
+    for (size_t k = 0; k < d.n; k++)
+        for (uint16_t j = 0; j < d.count[k]; j++) {
+            const uint32_t id = d.pts != NULL ? d.pts[d.first[k] + j].id : d.sph[d.first[k] + j].id;
+            assert_true(id >= 1 && id <= d.n_lm);
+            seen[id - 1] = 1;
+        }
+    size_t nt = 0;
+    for (size_t j = 0; j < d.n_lm; j++)
+        if (seen[j]) {
+            memcpy(&tl[3 * nt], d.lm[j], 3 * sizeof(double));
+            nt++;
+        }
+    assert_int_equal(r.true_landmarks, nt);
+    uint16_t best = 0;
+    for (uint16_t i = 1; i < prm.n_particles; i++)
+        if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
+    const uint16_t nm = lslam3_landmark_count(f, best);
+    assert_int_equal(r.landmarks, nm);
+    double *ml = calloc(3 * (size_t)nm + 3, sizeof(double));
+    assert_non_null(ml);
+    for (uint16_t l = 0; l < nm; l++) {
+        float x[3];
+        assert_int_equal(lslam3_landmark_get(f, best, l, x, NULL, NULL), LSLAM_OK);
+        for (int q = 0; q < 3; q++) ml[3 * l + q] = x[q];
+    }
+    const double ospa = eval_ospa_d(tl, nt, ml, nm, 3, 1.0, 2.0);
+    print_message("  map: %u landmarks for %zu true, OSPA %.4f m (the run's %.4f)\n", nm, nt, ospa, r.map_ospa_m);
+    assert_true(ospa > 0.0 && ospa < 1.0);
+    assert_float_equal(r.map_ospa_m, ospa, 1e-12);
+    free(ml);
+    free(tl);
+    free(seen);
     /* the rotation oracle: the true rotation at every step */
     drive3_result_t o;
     assert_int_equal(drive3_run_traced(&d, &prm, 7, NULL, 1, NULL, &o, NULL, err, sizeof(err)), 0);

@@ -23,7 +23,7 @@ int bench3_is(const char *scenario)
 }
 
 typedef struct {
-    double *err, *fin, *loop, *rot, *res, *med, *p99, *nees;
+    double *err, *fin, *loop, *rot, *res, *med, *p99, *nees, *lms, *ospa;
     size_t exact_bad;    /* lslam-exact: runs where it was not exact (a landmark without a dense slot) */
     uint32_t exact_lost; /* ... and the most landmarks it could not hold in one run */
 } cell3_t;
@@ -137,12 +137,13 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     int ok = cells != NULL && dr != NULL && drf != NULL && drr != NULL;
     for (size_t c = 0; c < ncell && ok; c++) {
         double **f[] = {&cells[c].err, &cells[c].fin, &cells[c].loop, &cells[c].rot, &cells[c].res, &cells[c].med,
-                        &cells[c].p99, &cells[c].nees};
-        for (size_t j = 0; j < 8; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
+                        &cells[c].p99, &cells[c].nees, &cells[c].lms, &cells[c].ospa};
+        for (size_t j = 0; j < 10; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
     }
     int rc = ok ? 0 : 1;
     if (!ok) fprintf(stderr, "lslam bench: out of memory\n");
     int has_loop = 0;
+    uint32_t true_lm = 0; /* observed true landmarks of the last drive (every run's drive has its own) */
     for (uint64_t r = 0; r < runs && rc == 0; r++) {
         drive3_t sim;
         memset(&sim, 0, sizeof(sim));
@@ -189,6 +190,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 c->med[r] = res.ms_median;
                 c->p99[r] = res.ms_p99;
                 c->nees[r] = res.nees_median;
+                c->lms[r] = (double)res.landmarks;
+                c->ospa[r] = res.map_ospa_m;
+                if (res.true_landmarks > 0u) true_lm = res.true_landmarks;
                 dr[r] = res.dr_pos_err_mean;
                 drf[r] = res.dr_pos_err_final;
                 drr[r] = res.dr_rot_err_mean_deg;
@@ -207,8 +211,11 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         const double drm = mean_ci(dr, runs, &ci);
         printf("  %-16s        position %.3f +- %.3f m, final %.3f m, rotation %.2f deg\n", "dead reckoning", drm, ci,
                stats_mean(drf, runs), stats_mean(drr, runs));
-        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-8s %-10s %s\n", "filter", "N", "position [m]", "final", has_loop ? "loop" : "",
-               "rot [deg]", "NEES med", "resampling", "ms/step median (p99)");
+        if (true_lm > 0u)
+            printf("  landmarks: in the heaviest particle's map at the end, for %u true ones observed (the last run's "
+                   "drive); OSPA [m]: that map against them, c 1 m, p 2\n", (unsigned)true_lm);
+        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-8s %-9s %-6s %-10s %s\n", "filter", "N", "position [m]", "final",
+               has_loop ? "loop" : "", "rot [deg]", "NEES med", "landmarks", "OSPA", "resampling", "ms/step median (p99)");
         for (size_t a = 0; a < nf; a++) {
             for (size_t b = 0; b < np; b++) {
                 cell3_t *c = &cells[a * np + b];
@@ -217,9 +224,10 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 if (has_loop) snprintf(loop, sizeof(loop), "%.3f", stats_mean(c->loop, runs));
                 double p99max = 0;
                 for (uint64_t r = 0; r < runs; r++) p99max = fmax(p99max, c->p99[r]);
-                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-8.3g %-10.2f %.3f (%.3f)\n", k_names[fi[a]],
-                       (unsigned long long)parts[b], m, ci, stats_mean(c->fin, runs), loop, stats_mean(c->rot, runs),
-                       stats_mean(c->nees, runs), stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
+                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-8.3g %-9.1f %-6.3f %-10.2f %.3f (%.3f)\n",
+                       k_names[fi[a]], (unsigned long long)parts[b], m, ci, stats_mean(c->fin, runs), loop,
+                       stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->lms, runs),
+                       stats_mean(c->ospa, runs), stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
             }
         }
         /* paired per-run ratios against the first filter, at each N */
@@ -291,10 +299,11 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                             if (r) fputs(", ", fp);
                             json_num(fp, c->err[r]);
                         }
-                        fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"nees_position_median\": %.6f, \"resample_share\": %.6f, "
+                        fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"nees_position_median\": %.6f, \"landmarks\": %.6f, "
+                                    "\"map_ospa_m\": %.6f, \"resample_share\": %.6f, "
                                     "\"time_per_step_ms\": {\"median\": %.6f}}",
-                                loop, stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->res, runs),
-                                stats_mean(c->med, runs));
+                                loop, stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->lms, runs),
+                                stats_mean(c->ospa, runs), stats_mean(c->res, runs), stats_mean(c->med, runs));
                     }
                 }
                 fprintf(fp, "\n ]}\n");
@@ -318,6 +327,8 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         free(cells[c].med);
         free(cells[c].p99);
         free(cells[c].nees);
+        free(cells[c].lms);
+        free(cells[c].ospa);
     }
     free(cells);
     free(dr);

@@ -11,6 +11,7 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
+#include "eval.h"
 #include "stats.h"
 
 int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points)
@@ -199,6 +200,47 @@ static size_t drive3_start(lslam3_filter_t *f, const drive3_t *d, const lslam3_p
     return (size_t)keep->resume_next;
 }
 
+/* the map against the truth: the true landmarks observed at least once (an observation's id is its
+ * landmark's index + 1) against particle best's map, OSPA with c 1 m, p 2 */
+static void drive3_map_score(const drive3_t *d, const lslam3_filter_t *f, uint16_t best, drive3_result_t *res)
+{
+    res->true_landmarks = 0;
+    res->map_ospa_m = NAN;
+    if (!d->has_truth || d->lm == NULL || d->n_lm == 0) return;
+    unsigned char *seen = calloc(d->n_lm, 1);
+    const uint16_t nm = lslam3_landmark_count(f, best);
+    double *t = calloc(d->n_lm * 3, sizeof(double));
+    double *m = calloc((size_t)nm * 3 + 3, sizeof(double));
+    if (seen == NULL || t == NULL || m == NULL) {
+        free(seen);
+        free(t);
+        free(m);
+        return;
+    }
+    for (size_t i = 0; i < d->n_obs; i++) {
+        const uint32_t id = d->pts != NULL ? d->pts[i].id : d->sph[i].id;
+        if (id >= 1u && id <= d->n_lm) seen[id - 1u] = 1;
+    }
+    size_t nt = 0;
+    for (size_t j = 0; j < d->n_lm; j++) {
+        if (!seen[j]) continue;
+        for (int q = 0; q < 3; q++) t[3 * nt + (size_t)q] = d->lm[j][q];
+        nt++;
+    }
+    size_t k = 0;
+    for (uint16_t l = 0; l < nm; l++) {
+        float x[3];
+        if (lslam3_landmark_get(f, best, l, x, NULL, NULL) != LSLAM_OK) continue;
+        for (int q = 0; q < 3; q++) m[3 * k + (size_t)q] = x[q];
+        k++;
+    }
+    res->true_landmarks = (uint32_t)nt;
+    res->map_ospa_m = eval_ospa_d(t, nt, m, k, 3, 1.0, 2.0);
+    free(seen);
+    free(t);
+    free(m);
+}
+
 /* the position NEES e^T P^-1 e (3 degrees of freedom) of error e under covariance P {xx, xy, xz,
  * yy, yz, zz}; NaN when P is not positive definite */
 static double nees3(const float P[6], const double e[3])
@@ -340,6 +382,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         for (uint16_t i = 1; i < prm->n_particles; i++)
             if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
         res->landmarks = lslam3_landmark_count(f, best);
+        drive3_map_score(d, f, best, res);
         if (trace != NULL && trace->map != NULL) {
             trace->n_map = 0;
             for (uint16_t l = 0; l < lslam3_landmark_count(f, best) && trace->n_map < trace->map_cap; l++) {

@@ -52,6 +52,8 @@ typedef struct {
     double ms_median, ms_p99, ms_max;           /* time per step (control + scan) */
     double resample_share;                      /* resamplings per scan */
     double nees_mean, nees_median; /* position NEES against the truth (3 expected), the mixture covariance */
+    uint32_t true_landmarks;       /* the true landmarks observed at least once (with truth; else 0) */
+    double map_ospa_m;             /* the heaviest particle's map against them: OSPA, c 1 m, p 2 (NaN: none) */
     size_t steps, scans;
     uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */

@@ -175,6 +175,11 @@ out:
 
 double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p)
 {
+    return eval_ospa_d(&a[0][0], m, &b[0][0], n, 2, c, p);
+}
+
+double eval_ospa_d(const double *a, size_t m, const double *b, size_t n, int dim, double c, double p)
+{
     const size_t k = m > n ? m : n;
     if (k == 0) return NAN;
     /* a square matrix: the missing entries of the smaller set cost c^p (a landmark unmatched) */
@@ -184,7 +189,10 @@ double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n,
     for (size_t i = 0; i < k; i++) {
         for (size_t j = 0; j < k; j++) {
             if (i < m && j < n) {
-                const double d = hypot(a[i][0] - b[j][0], a[i][1] - b[j][1]);
+                double d2 = 0.0;
+                for (int q = 0; q < dim; q++) d2 += (a[(size_t)dim * i + q] - b[(size_t)dim * j + q]) *
+                                                    (a[(size_t)dim * i + q] - b[(size_t)dim * j + q]);
+                const double d = sqrt(d2);
                 cost[i * k + j] = d < c ? pow(d, p) : cp;
             } else {
                 cost[i * k + j] = cp;

@@ -45,6 +45,8 @@ double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], s
  * landmark and a false one together (0: the same map; c: nothing in common). O(max(m, n)^3).
  * NaN when both sets are empty or an allocation fails. */
 double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p);
+/* the same for points of dim coordinates each (a: m x dim, b: n x dim, row-major): the 6-DoF maps */
+double eval_ospa_d(const double *a, size_t m, const double *b, size_t n, int dim, double c, double p);
 
 /* the association's truth: pairs (the filter's landmark id, the true landmark id) of the
  * observations the filter used, one pair per observation of a true landmark (filter id

@@ -314,6 +314,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                r.dr_rot_err_mean_deg);
         printf("  position NEES mean %.2f, median %.2f (3 expected; the particles' mixture covariance)\n",
                r.nees_mean, r.nees_median);
+        if (r.true_landmarks > 0u)
+            printf("  map: %u landmarks for %u true (observed), OSPA %.3f m (c 1 m, p 2)\n", r.landmarks,
+                   r.true_landmarks, r.map_ospa_m);
     } else {
         printf("  no truth: errors not scored (the estimate: --trajectory)\n");
     }
@@ -336,12 +339,13 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "{\"%s\": \"%s\", \"filter\": \"%s\", \"particles\": %u, \"seed\": %llu, "
                 "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}%s, "
                 "\"rotation_error_deg\": {\"mean\": %.6f},\n \"nees_position\": %.6f, \"nees_position_median\": %.6f, "
+                "\"true_landmarks\": %u, \"map_ospa_m\": %.6f, "
                 "\"dead_reckoning_error_m\": {\"mean\": %.6f}, "
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
-                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
+                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.true_landmarks, r.map_ospa_m, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
                 r.numeric_faults, r.psd_repairs, r.unmapped);
         if (fclose(jf) != 0) return 1;
