@@ -38,7 +38,7 @@ expect 2 "or --dataset NAME" "$BIN" run --dataset car-park somelog
 expect 1 "cannot read /nonexistent/car_park" "$BIN" run --dataset car-park --data /nonexistent
 expect 1 "cannot read /nonexistent/utias_aer1513/text/ds3_params.txt" "$BIN" run --dataset starry-night --data /nonexistent
 expect 2 "6-DoF filters built so far: lslam (default), lslam-exact, fastslam1, fastslam2" "$BIN" run --dataset starry-night --filter lslam-paper
-expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --gate 5
+expect 2 "does not apply to 3d-loop32" "$BIN" run --scenario 3d-loop32 --slip 0.1
 # the exact 6-DoF variant with too few dense slots for the drive is no exact reference: refused loudly
 expect 1 "lslam-exact is not exact on 3d-noloop: [0-9]* landmarks found no room in its [0-9]* dense slots (LSLAM3_MAX_ACTIVE" "$BIN" run --scenario 3d-noloop --filter lslam-exact --particles 2
 # ... in bench too (every run counted, the figures printed, then the refusal), planar and 6-DoF; the
@@ -60,6 +60,9 @@ if [ -n "$pm" ] && awk -v a="$pm" -v b="$jm" 'BEGIN { split(a, x, " "); split(b,
 else
     echo "not ok $n - the 6-DoF run's JSON NEES ($jm) is not the printed one ($pm)"
 fi
+# the 6-DoF association thresholds (3 degrees of freedom), the same refusal as the planar ones
+expect 2 "run: --new must be >= the gate (14.16)" "$BIN" run --scenario 3d-noloop --particles 2 --new 5
+expect 0 "map: [0-9]* landmarks for 161 true" "$BIN" run --scenario 3d-noloop --particles 2 --gate 16 --new 40
 # the 6-DoF resampling threshold
 expect 0 "resampling in 0 % of the scans" "$BIN" run --scenario 3d-noloop --particles 4 --ess 0
 # the 6-DoF filter's own tuning: the bounded variant's slots and window, max_updates
@@ -86,7 +89,7 @@ expect 1 "cannot write /proc/nope/x3.lcmlog" "$BIN" convert --log "$T/ok3" --lcm
 expect 0 "wrote $T/x3.bin (the 6-DoF drive for the firmware test image: 201 steps" "$BIN" convert --log "$T/ok3" --events "$T/x3.bin"
 expect 1 "cannot write /proc/nope" "$BIN" convert --log "$T/ok3" --events /proc/nope/x3.bin
 expect 2 "expected an integer in" "$BIN" run --dataset starry-night --particles 0
-expect 2 "does not apply to starry-night" "$BIN" run --dataset starry-night --gate 9
+expect 2 "does not apply to starry-night" "$BIN" run --dataset starry-night --slip 0.1
 expect 2 "is not auto, reference or raw" "$BIN" run --dataset victoria-park --detections guess
 expect 2 "needs a simulated scenario" "$BIN" bench --scenario car-park --sweep
 expect 2 "give 'RANGE_M,BEARING_DEG'" "$BIN" run --batch-noise 0.3 x

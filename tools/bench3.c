@@ -66,7 +66,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         }
     }
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
-                                              "plot", "smooth", "batch-noise", "gate", "new",
+                                              "plot", "smooth", "batch-noise",
                                               "ci-split", "slip", "weigh-ignored", "promote",
                                               "delete-misses", "promote-scans", "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {

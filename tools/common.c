@@ -120,9 +120,13 @@ static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
     return 0;
 }
 
+static int apply_thresholds(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, float *gate,
+                            float *newc);
+
 int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam3_params_t *p)
 {
-    return apply_table(cmd, v, spec, n, k_tune3, sizeof(k_tune3) / sizeof(k_tune3[0]), p);
+    if (apply_table(cmd, v, spec, n, k_tune3, sizeof(k_tune3) / sizeof(k_tune3[0]), p) != 0) return -1;
+    return apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2);
 }
 
 const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps", "fov-deg", "laser-range",
@@ -186,25 +190,33 @@ int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
     return 0;
 }
 
-int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
+/* the association thresholds of either dimension, --gate and --new: they depend on each other,
+ * the gate raises the new-landmark threshold, --new below the gate is refused */
+static int apply_thresholds(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, float *gate,
+                            float *newc)
 {
     const char *s;
-    if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
-    /* the association thresholds depend on each other: the gate raises the new-landmark threshold */
     double d;
     if ((s = cli_get(v, spec, n, "gate")) != NULL) {
         if (cli_f64(cmd, "gate", s, 0.01, 1e6, &d) != 0) return -1;
-        p->gate_chi2 = (float)d;
-        if (p->new_chi2 < p->gate_chi2) p->new_chi2 = p->gate_chi2;
+        *gate = (float)d;
+        if (*newc < *gate) *newc = *gate;
     }
     if ((s = cli_get(v, spec, n, "new")) != NULL) {
         if (cli_f64(cmd, "new", s, 0.01, 1e6, &d) != 0) return -1;
-        if ((float)d < p->gate_chi2) {
-            fprintf(stderr, "lslam %s: --new must be >= the gate (%g)\n", cmd, (double)p->gate_chi2);
+        if ((float)d < *gate) {
+            fprintf(stderr, "lslam %s: --new must be >= the gate (%g)\n", cmd, (double)*gate);
             return -1;
         }
-        p->new_chi2 = (float)d;
+        *newc = (float)d;
     }
+    return 0;
+}
+
+int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
+{
+    if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
+    if (apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2) != 0) return -1;
     if (cli_has(v, spec, n, "known-assoc")) {
         p->known_association = 1u;
     }

@@ -16,8 +16,8 @@
 #define FILTER_TUNING_OPTS                                                                         \
     {"active", 1, "lslam: active landmark slots K (default 16; 6-DoF 30)"},                        \
     {"window", 1, "lslam: scans a landmark stays active after its last sighting (default 20; 6-DoF 0: none)"}, \
-    {"gate", 1, "association gate, chi2 2 dof (default: the log's recommendation)"},              \
-    {"new", 1, "new-landmark threshold, chi2 2 dof (>= gate)"},                                    \
+    {"gate", 1, "association gate, chi2 2 dof, 6-DoF 3 (default: the log's recommendation)"},      \
+    {"new", 1, "new-landmark threshold, chi2 2 dof, 6-DoF 3 (>= gate)"},                           \
     {"ess", 1, "resample when ESS < ess * N (default 0.75)"},                                      \
     {"known-assoc", 0, "use the landmark ids of the log or dataset (known data association)"},     \
     {"ci-split", 1, "L-SLAM: 1 = split covariance intersection at re-entry (default 1), 0 = plain"},           \

@@ -60,7 +60,7 @@ int drive3_check_options(const char *cmd, const char *what, const cli_vals_t *v,
     lslam3_params_default(&checked);
     if (apply_tuning3(cmd, v, spec, n, &checked) != 0) return 2;
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
-    static const char *const planar_only[] = {"gate", "new", "ci-split", "slip",
+    static const char *const planar_only[] = {"ci-split", "slip",
                                               "weigh-ignored", "promote", "delete-misses", "promote-scans", "cond",
                                               "smooth", "batch-noise", "landmarks",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
