@@ -52,6 +52,21 @@ static inline void bicycle_params(lslam_params_t *p, lslam_filter_kind_t k, uint
     p->fov_rad = 6.2831853f;
 }
 
+/* the dense slots and the landmark records name each other: slot u holds landmark slot_lm[u],
+ * whose record says slot u; every landmark with a slot is one of the n_active */
+static inline void check_slots(const lslam_particle_t *pt)
+{
+    uint16_t with_slot = 0;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        if (pt->lm[l].slot != LSLAM_NONE) {
+            with_slot++;
+            assert_true(pt->lm[l].slot < pt->n_active);
+            assert_int_equal(pt->slot_lm[pt->lm[l].slot], l);
+        }
+    }
+    assert_int_equal(with_slot, pt->n_active);
+}
+
 /* exact range-bearing observation of (x, y) from pose */
 static inline lslam_obs_t obs_of(const double pose[3], double x, double y, uint32_t id)
 {

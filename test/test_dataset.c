@@ -452,34 +452,7 @@ static double ospa_brute_d(const double *a, size_t m, const double *b, size_t n,
 
 static double ospa_brute(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p)
 {
-    if (m > n) return ospa_brute(b, n, a, m, c, p);
-    /* every injection of the m into the n, by permutations of the n's indices */
-    size_t idx[8];
-    for (size_t i = 0; i < n; i++) idx[i] = i;
-    double best = INFINITY;
-    for (;;) {
-        double s = 0.0;
-        for (size_t i = 0; i < m; i++) {
-            const double d = hypot(a[i][0] - b[idx[i]][0], a[i][1] - b[idx[i]][1]);
-            s += pow(d < c ? d : c, p);
-        }
-        best = s < best ? s : best;
-        /* the next permutation (lexicographic) */
-        size_t i = n - 1;
-        while (i > 0 && idx[i - 1] >= idx[i]) i--;
-        if (i == 0) break;
-        size_t j = n - 1;
-        while (idx[j] <= idx[i - 1]) j--;
-        size_t t = idx[i - 1];
-        idx[i - 1] = idx[j];
-        idx[j] = t;
-        for (size_t l = i, r = n - 1; l < r; l++, r--) {
-            t = idx[l];
-            idx[l] = idx[r];
-            idx[r] = t;
-        }
-    }
-    return pow((best + pow(c, p) * (double)(n - m)) / (double)n, 1.0 / p);
+    return ospa_brute_d(&a[0][0], m, &b[0][0], n, 2, c, p);
 }
 
 static void ospa_is_its_definition(void **state)

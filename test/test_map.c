@@ -59,15 +59,7 @@ static void landmarks_are_filed_at_their_estimates(void **state)
  * every landmark with a slot is named by it (a deletion released its slot) */
 static void tentatives_listed(const lslam_particle_t *pt)
 {
-    uint16_t with_slot = 0;
-    for (uint16_t l = 0; l < pt->n_lm; l++) {
-        if (pt->lm[l].slot != LSLAM_NONE) {
-            with_slot++;
-            assert_true(pt->lm[l].slot < pt->n_active);
-            assert_int_equal(pt->slot_lm[pt->lm[l].slot], l);
-        }
-    }
-    assert_int_equal(with_slot, pt->n_active);
+    check_slots(pt);
     uint16_t unconfirmed = 0;
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         int listed = 0;

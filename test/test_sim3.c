@@ -23,6 +23,20 @@ static void make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *c,
     assert_int_equal(sim3_make(name, seed, d, c, in, err, sizeof(err)), 0);
 }
 
+/* the scenario's drive of seed drive_seed run with 4 particles, known association, filter seed fs */
+static void known_run(const char *name, uint64_t drive_seed, uint64_t fs, drive3_t *d, lslam3_params_t *prm,
+                      drive3_result_t *r)
+{
+    sim3_config_t c;
+    sim3_info_t in;
+    make(name, drive_seed, d, &c, &in);
+    sim3_params(&c, prm);
+    prm->n_particles = 4;
+    prm->known_association = 1;
+    char err[256];
+    assert_int_equal(drive3_run(d, prm, fs, NULL, r, err, sizeof(err)), 0);
+}
+
 static double norm3(const double a[3], const double b[3])
 {
     return sqrt(pow(a[0] - b[0], 2) + pow(a[1] - b[1], 2) + pow(a[2] - b[2], 2));
@@ -188,16 +202,10 @@ static void run_scores_against_the_truth(void **state)
 {
     (void)state;
     drive3_t d;
-    sim3_config_t c;
-    sim3_info_t in;
-    make("3d-loop32", 1, &d, &c, &in);
     lslam3_params_t prm;
-    sim3_params(&c, &prm);
-    prm.n_particles = 4;
-    prm.known_association = 1;
     drive3_result_t r;
     char err[256];
-    assert_int_equal(drive3_run(&d, &prm, 1, NULL, &r, err, sizeof(err)), 0);
+    known_run("3d-loop32", 1, 1, &d, &prm, &r);
     assert_int_equal(r.steps, d.n);
     assert_int_equal(r.scans, d.n - 1);
     assert_false(isnan(r.loop_closure_error_m));
@@ -222,16 +230,10 @@ static void the_run_reports_the_position_nees(void **state)
 {
     (void)state;
     drive3_t d;
-    sim3_config_t c;
-    sim3_info_t in;
-    make("3d-noloop", 2, &d, &c, &in);
     lslam3_params_t prm;
-    sim3_params(&c, &prm);
-    prm.n_particles = 4;
-    prm.known_association = 1;
     drive3_result_t r;
     char err[256];
-    assert_int_equal(drive3_run(&d, &prm, 7, NULL, &r, err, sizeof(err)), 0);
+    known_run("3d-noloop", 2, 7, &d, &prm, &r);
     lslam3_filter_t *f = calloc(1, sizeof(*f));
     double *q = calloc(d.n, sizeof(double));
     assert_non_null(f);

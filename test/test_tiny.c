@@ -36,21 +36,6 @@ static void scan_of(lslam_filter_t *f, int64_t t, const double pose[3], const do
     assert_int_equal(lslam_observe(f, t, o, (uint16_t)n, NULL), expect);
 }
 
-/* the dense slots and the landmark records name each other: slot u holds landmark slot_lm[u],
- * whose record says slot u; every landmark with a slot is one of the n_active */
-static void check_slots(const lslam_particle_t *pt)
-{
-    uint16_t with_slot = 0;
-    for (uint16_t l = 0; l < pt->n_lm; l++) {
-        if (pt->lm[l].slot != LSLAM_NONE) {
-            with_slot++;
-            assert_true(pt->lm[l].slot < pt->n_active);
-            assert_int_equal(pt->slot_lm[pt->lm[l].slot], l);
-        }
-    }
-    assert_int_equal(with_slot, pt->n_active);
-}
-
 static void landmark_pool_full_is_counted(void **state)
 {
     (void)state;

@@ -11,7 +11,7 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
-#include "eval.h"
+#include "ospa.h"
 #include "stats.h"
 
 int drive3_alloc(drive3_t *d, size_t n, size_t n_lm, size_t obs_cap, int points)

@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "log.h"
+#include "ospa.h" /* the maps' metric: eval_ospa, eval_ospa_d */
 
 /* a path is not interpolated across a gap longer than this between its samples (the smoothers'
  * nodes are the scans with observations: Car Park has 3.85 s / 9.6 m between two); the GPS fixes
@@ -38,15 +39,6 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
 double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], size_t n_map, const double R[4],
                 const double t[2], double gate_m, size_t *matched);
 
-/* OSPA distance (Schuhmacher, Vo & Vo 2008) between the true landmarks and a map: the optimal
- * assignment (Hungarian) of the smaller set into the larger with the distance cut at c, plus c for
- * every landmark the other set lacks, averaged over the larger set's size, in the p-norm:
- * ((min sum min(d, c)^p + c^p |m - n|) / max(m, n))^(1/p). It counts a wrong position, a missing
- * landmark and a false one together (0: the same map; c: nothing in common). O(max(m, n)^3).
- * NaN when both sets are empty or an allocation fails. */
-double eval_ospa(const double (*a)[2], size_t m, const double (*b)[2], size_t n, double c, double p);
-/* the same for points of dim coordinates each (a: m x dim, b: n x dim, row-major): the 6-DoF maps */
-double eval_ospa_d(const double *a, size_t m, const double *b, size_t n, int dim, double c, double p);
 
 /* the association's truth: pairs (the filter's landmark id, the true landmark id) of the
  * observations the filter used, one pair per observation of a true landmark (filter id
