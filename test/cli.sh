@@ -15,6 +15,15 @@ expect() { # status needle command...
         echo "not ok $n - $* -> $rc: $out"
     fi
 }
+tail_same() { # FULL TAIL WHAT: TAIL is FULL's last lines (more than 10, fewer than all), bit for bit
+    n=$((n + 1))
+    L=$(wc -l <"$2")
+    if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$1")" ] && tail -n "$L" "$1" | cmp -s - "$2"; then
+        echo "ok $n - $3 resumed from its checkpoint: the last $L scans of the uninterrupted one, bit for bit"
+    else
+        echo "not ok $n - the resumed $3's $L scans differ from the uninterrupted one's"
+    fi
+}
 same() { # two files byte for byte
     n=$((n + 1))
     if [ -s "$1" ] && cmp -s "$1" "$2"; then echo "ok $n - $2 equals $1"; else echo "not ok $n - $2 differs from $1"; fi
@@ -281,13 +290,7 @@ expect 1 "the filter cannot start on the map: .*dimension" "$BIN" run --scenario
 # checkpoint, another filter, half an option refused
 expect 0 "landmarks in the best map" "$BIN" run --trajectory "$T/full.tum" --checkpoint-every 100 --checkpoint "$T/run.ck" "$T/ok"
 expect 0 "landmarks in the best map" "$BIN" run --resume "$T/run.ck" --trajectory "$T/tail.tum" "$T/ok"
-n=$((n + 1))
-L=$(wc -l <"$T/tail.tum")
-if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/full.tum")" ] && tail -n "$L" "$T/full.tum" | cmp -s - "$T/tail.tum"; then
-    echo "ok $n - a run resumed from its checkpoint: the last $L scans of the uninterrupted run, bit for bit"
-else
-    echo "not ok $n - the resumed run's $L scans differ from the uninterrupted run's"
-fi
+tail_same "$T/full.tum" "$T/tail.tum" "a run"
 expect 1 "--resume: $T/ok.map: not a run's checkpoint" "$BIN" run --resume "$T/ok.map" "$T/ok"
 expect 1 "the checkpoint is of lslam with 20 particles, not the run asked for" "$BIN" run --resume "$T/run.ck" --filter fastslam2 "$T/ok"
 expect 2 "--checkpoint-every N and --checkpoint F go together" "$BIN" run --checkpoint-every 10 "$T/ok"
@@ -312,13 +315,7 @@ expect 2 "--localise needs --map F or --resume F (the map to localise on)" "$BIN
 # refused
 expect 0 "runner: " "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --trajectory "$T/repf.tum" --checkpoint-every 60 --checkpoint "$T/rep.ck"
 expect 0 "runner: " "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --trajectory "$T/rept.tum" --resume "$T/rep.ck"
-n=$((n + 1))
-L=$(wc -l <"$T/rept.tum")
-if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/repf.tum")" ] && tail -n "$L" "$T/repf.tum" | cmp -s - "$T/rept.tum"; then
-    echo "ok $n - a replay resumed from its checkpoint: the last $L scans of the uninterrupted replay, bit for bit"
-else
-    echo "not ok $n - the resumed replay's $L scans differ from the uninterrupted replay's"
-fi
+tail_same "$T/repf.tum" "$T/rept.tum" "a replay"
 expect 1 "not a replay's checkpoint" "$BIN" replay --can "$T/okm.log" --lcm "$T/okm.lcmlog" --resume "$T/run.ck"
 # a resumed replay's later checkpoint is the uninterrupted replay's, byte for byte
 # (451 scans: the first checkpoint after scan 400, the resumed replay's at 420 as the uninterrupted one's)
@@ -350,13 +347,7 @@ expect 0 "localising: [0-9]* observations no landmark of the map explained" "$BI
 n3=$("$BIN" map show "$T/n3.map" | sed -n 's/.*6-DoF, \([0-9]*\) landmarks.*/\1/p')
 expect 0 "6-DoF, $n3 landmarks" "$BIN" map show "$T/n3b.map"
 expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --resume "$T/n3.ck" --trajectory "$T/n3t.tum" --save-map "$T/n3t.map"
-n=$((n + 1))
-L=$(wc -l <"$T/n3t.tum")
-if [ "$L" -gt 10 ] && [ "$L" -lt "$(wc -l <"$T/n3.tum")" ] && tail -n "$L" "$T/n3.tum" | cmp -s - "$T/n3t.tum"; then
-    echo "ok $n - a 6-DoF run resumed from its checkpoint: the last $L steps of the uninterrupted run, bit for bit"
-else
-    echo "not ok $n - the resumed 6-DoF run's $L steps differ from the uninterrupted run's"
-fi
+tail_same "$T/n3.tum" "$T/n3t.tum" "a 6-DoF run"
 same "$T/n3.map" "$T/n3t.map"
 expect 1 "the checkpoint is of lslam with 3 particles, not the run asked for" "$BIN" run --scenario 3d-noloop --particles 4 --resume "$T/n3.ck"
 expect 0 "landmarks mapped" "$BIN" run --scenario 3d-noloop --particles 3 --checkpoint-every 200 --checkpoint "$T/n3end.ck"

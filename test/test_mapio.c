@@ -150,6 +150,19 @@ static size_t as_format1(const uint8_t *v2, size_t len, uint8_t *out)
     return l1;
 }
 
+/* the sightings of a map's count landmarks: their sum and the most of one (each at least 1) */
+static void sightings_of(const uint8_t *buf, size_t len, uint16_t count, uint32_t *sum, uint32_t *most)
+{
+    *sum = *most = 0;
+    for (uint16_t i = 0; i < count; i++) {
+        lslam_map_landmark_t m;
+        assert_int_equal(lslam_map_landmark(buf, len, i, &m), LSLAM_OK);
+        assert_true(m.hits >= 1u);
+        *sum += m.hits;
+        *most = m.hits > *most ? m.hits : *most;
+    }
+}
+
 /* a landmark's sightings (both dimensions): every match of it and its start, so over one
  * particle's map they add up to the filter's matched and new counters; written in the map, loaded
  * back, read from format 1 (as 1 each) */
@@ -170,13 +183,7 @@ static void a_map_keeps_the_sightings(void **state)
     lslam_map_info_t info;
     assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
     uint32_t sum = 0, most = 0;
-    for (uint16_t i = 0; i < info.count; i++) {
-        lslam_map_landmark_t m;
-        assert_int_equal(lslam_map_landmark(g_buf, len, i, &m), LSLAM_OK);
-        assert_true(m.hits >= 1u);
-        sum += m.hits;
-        most = m.hits > most ? m.hits : most;
-    }
+    sightings_of(g_buf, len, info.count, &sum, &most);
     print_message("  planar: %u landmarks, %u sightings (at most %u), matched %u + new %u\n", info.count, sum, most,
                   c->matched, c->new_landmarks);
     assert_int_equal(sum, c->matched + c->new_landmarks);
@@ -218,14 +225,7 @@ static void a_map_keeps_the_sightings(void **state)
     const lslam3_counters_t *c3 = lslam3_counters(f3);
     assert_int_equal(lslam3_map_write(f3, 0, g_buf, sizeof(g_buf), &len), LSLAM_OK);
     assert_int_equal(lslam_map_check(g_buf, len, &info, NULL), LSLAM_OK);
-    sum = most = 0;
-    for (uint16_t i = 0; i < info.count; i++) {
-        lslam_map_landmark_t m;
-        assert_int_equal(lslam_map_landmark(g_buf, len, i, &m), LSLAM_OK);
-        assert_true(m.hits >= 1u);
-        sum += m.hits;
-        most = m.hits > most ? m.hits : most;
-    }
+    sightings_of(g_buf, len, info.count, &sum, &most);
     print_message("  6-DoF: %u landmarks, %u sightings (at most %u), matched %u + new %u\n", info.count, sum, most,
                   c3->matched, c3->new_landmarks);
     assert_int_equal(sum, c3->matched + c3->new_landmarks);
