@@ -57,6 +57,262 @@ static int pair_before(const lslam_pair_t *a, const lslam_pair_t *b)
     return a->lm < b->lm;
 }
 
+float lslam_joint_z(float gate, unsigned dof)
+{
+    const float c = 2.0f / (9.0f * (float)dof);
+    return (cbrtf(gate / (float)dof) - 1.0f + c) / sqrtf(c);
+}
+
+float lslam_joint_chi2(float z, unsigned dof)
+{
+    const float c = 2.0f / (9.0f * (float)dof);
+    const float t = 1.0f - c + z * sqrtf(c);
+    return (float)dof * t * t * t;
+}
+
+/* row r of the packed lower triangle */
+static float *jrow(lslam_joint_scratch_t *w, uint32_t r)
+{
+    return &w->L[r * (r + 1u) / 2u];
+}
+
+/* pairing p added to the hypothesis' s pairings: its rows of the Cholesky factor, v and the
+ * joint NIS; 1 when the hypothesis stays jointly compatible (then the rows are kept), else 0 */
+static int joint_add(lslam_assoc_t *a, const lslam_joint_t *jc, uint16_t s, uint16_t p)
+{
+    lslam_joint_scratch_t *w = &a->jc;
+    const uint32_t D = jc->dim;
+    const uint32_t N = (uint32_t)s * D;
+    const lslam_pair_t *pp = &a->pair[p];
+    float y[3];
+    float C[9];
+    jc->innov(jc->ctx, pp->obs, pp->lm, y);
+    /* B: the covariance of the previous pairings' innovations with this one's, then X = L^-1 B */
+    for (uint16_t i = 0; i < s; i++) {
+        const lslam_pair_t *q = &a->pair[w->path[i]];
+        jc->cov(jc->ctx, q->obs, q->lm, pp->obs, pp->lm, C);
+        for (uint32_t r = 0; r < D; r++) {
+            for (uint32_t c = 0; c < D; c++) {
+                w->X[(i * D + r) * 3u + c] = C[r * D + c];
+            }
+        }
+    }
+    for (uint32_t r = 0; r < N; r++) {
+        const float *Lr = jrow(w, r);
+        for (uint32_t c = 0; c < D; c++) {
+            float acc = w->X[r * 3u + c];
+            for (uint32_t t = 0; t < r; t++) {
+                acc -= Lr[t] * w->X[t * 3u + c];
+            }
+            w->X[r * 3u + c] = acc / Lr[r];
+        }
+    }
+    /* the Schur complement S - X^T X, its Cholesky factor, and v_p = Lpp^-1 (y - X^T v) */
+    jc->cov(jc->ctx, pp->obs, pp->lm, pp->obs, pp->lm, C);
+    float M[9];
+    float u[3];
+    for (uint32_t r = 0; r < D; r++) {
+        u[r] = y[r];
+        for (uint32_t t = 0; t < N; t++) {
+            u[r] -= w->X[t * 3u + r] * w->v[t];
+        }
+        for (uint32_t c = 0; c < D; c++) {
+            float acc = C[r * D + c];
+            for (uint32_t t = 0; t < N; t++) {
+                acc -= w->X[t * 3u + r] * w->X[t * 3u + c];
+            }
+            M[r * D + c] = acc;
+        }
+    }
+    float Lp[9] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    float vp[3];
+    float nis = w->nis[s];
+    for (uint32_t r = 0; r < D; r++) {
+        for (uint32_t c = 0; c <= r; c++) {
+            float acc = M[r * D + c];
+            for (uint32_t t = 0; t < c; t++) {
+                acc -= Lp[r * 3u + t] * Lp[c * 3u + t];
+            }
+            if (r == c) {
+                if (!(acc > 0.0f)) {
+                    return 0; /* not positive definite (or NaN): not compatible */
+                }
+                Lp[r * 3u + r] = sqrtf(acc);
+            } else {
+                Lp[r * 3u + c] = acc / Lp[c * 3u + c];
+            }
+        }
+        float acc = u[r];
+        for (uint32_t t = 0; t < r; t++) {
+            acc -= Lp[r * 3u + t] * vp[t];
+        }
+        vp[r] = acc / Lp[r * 3u + r];
+        nis += vp[r] * vp[r];
+    }
+    if (!(nis < lslam_joint_chi2(jc->z, N + D))) {
+        return 0;
+    }
+    for (uint32_t r = 0; r < D; r++) {
+        float *Lr = jrow(w, N + r);
+        for (uint32_t t = 0; t < N; t++) {
+            Lr[t] = w->X[t * 3u + r];
+        }
+        for (uint32_t c = 0; c <= r; c++) {
+            Lr[N + c] = Lp[r * 3u + c];
+        }
+        w->v[N + r] = vp[r];
+    }
+    w->nis[s + 1u] = nis;
+    w->path[s] = p;
+    return 1;
+}
+
+/* 1 when landmark l is a candidate of an observation other than k */
+static int shared(const lslam_assoc_t *a, uint16_t k, uint16_t l)
+{
+    for (uint16_t i = 0; i < a->n_pair; i++) {
+        if (a->pair[i].lm == l && a->pair[i].obs != k) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+void lslam_assoc_joint(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc)
+{
+    (void)n;
+    lslam_joint_scratch_t *w = &a->jc;
+    if (jc == NULL || jc->mode == 0u || a->n_pair < 2u) {
+        return;
+    }
+    /* the candidate runs (contiguous per observation, in observation order); the ambiguous ones
+     * first, then the others, at most LSLAM_JOINT_MAX */
+    uint16_t m = 0;
+    int ambiguous = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        for (uint16_t i = 0; i < a->n_pair;) {
+            const uint16_t k = a->pair[i].obs;
+            uint16_t e = i;
+            int amb = 0;
+            while (e < a->n_pair && a->pair[e].obs == k) {
+                amb |= shared(a, k, a->pair[e].lm);
+                e++;
+            }
+            amb |= (e - i) > 1;
+            if (a->known[k] == 0u && (pass == 0) == (amb != 0) && m < LSLAM_JOINT_MAX) {
+                w->obs[m] = k;
+                w->run[m] = i;
+                w->cnt[m] = (uint8_t)(e - i);
+                m++;
+            }
+            ambiguous |= amb && a->known[k] == 0u;
+            i = e;
+        }
+    }
+    if (m < 2u || (jc->mode == 1u && !ambiguous)) {
+        return;
+    }
+    (*jc->runs)++;
+    /* depth first over the levels (observations), options: each candidate (by d2), then none;
+     * a branch that cannot pair more observations than the best is cut */
+    int best = -1;
+    float best_nis = INFINITY;
+    uint16_t budget = jc->budget;
+    uint16_t s = 0;
+    int j = 0;
+    w->nis[0] = 0.0f;
+    w->opt[0] = 0;
+    for (;;) {
+        if (j == (int)m) {
+            if ((int)s > best || ((int)s == best && w->nis[s] < best_nis)) {
+                best = (int)s;
+                best_nis = w->nis[s];
+                for (uint16_t q = 0; q < m; q++) {
+                    w->best[q] = w->level_pair[q];
+                }
+            }
+        } else {
+            int advanced = 0;
+            while (!advanced && w->opt[j] <= w->cnt[j]) {
+                const uint8_t o = w->opt[j]++;
+                const int rest = (int)m - j - 1;
+                if (o == w->cnt[j]) { /* none */
+                    if ((int)s + rest > best || best < 0) {
+                        w->paired[j] = 0u;
+                        w->level_pair[j] = LSLAM_NONE;
+                        advanced = 1;
+                    }
+                    continue;
+                }
+                if ((int)s + 1 + rest <= best) {
+                    w->opt[j] = w->cnt[j]; /* neither this nor a later candidate, nor none, can beat it */
+                    w->opt[j]++;
+                    break;
+                }
+                const uint16_t p = (uint16_t)(w->run[j] + o);
+                int used = 0;
+                for (uint16_t q = 0; q < s; q++) {
+                    used |= a->pair[w->path[q]].lm == a->pair[p].lm;
+                }
+                if (used) {
+                    continue;
+                }
+                if (budget == 0u) {
+                    break;
+                }
+                budget--;
+                if (joint_add(a, jc, s, p)) {
+                    w->paired[j] = 1u;
+                    w->level_pair[j] = p;
+                    s++;
+                    advanced = 1;
+                }
+            }
+            if (budget == 0u && !advanced) {
+                (*jc->cut)++;
+                break;
+            }
+            if (advanced) {
+                j++;
+                if (j < (int)m) {
+                    w->opt[j] = 0;
+                }
+                continue;
+            }
+        }
+        /* back up one level: its pairing leaves the hypothesis */
+        j--;
+        if (j < 0) {
+            break;
+        }
+        if (w->paired[j] != 0u) {
+            s--;
+            w->paired[j] = 0u;
+        }
+    }
+    if (best < 0) {
+        return; /* the budget spent before a hypothesis was complete: the greedy resolution */
+    }
+    /* keep the chosen pair of each observation in the test, no other pair naming its landmark */
+    for (uint16_t q = 0; q < m; q++) {
+        const uint16_t chosen = w->best[q];
+        for (uint16_t i = w->run[q]; i < (uint16_t)(w->run[q] + w->cnt[q]); i++) {
+            if (i != chosen) {
+                a->pair[i].lm = LSLAM_NONE;
+            }
+        }
+        if (chosen == LSLAM_NONE) {
+            (*jc->unpaired)++;
+            continue;
+        }
+        for (uint16_t i = 0; i < a->n_pair; i++) {
+            if (i != chosen && a->pair[i].lm == a->pair[chosen].lm) {
+                a->pair[i].lm = LSLAM_NONE;
+            }
+        }
+    }
+}
+
 uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, uint32_t *conflicts)
 {
     /* order all pairs by likelihood (insertion sort: q is small, and the order is total) */
@@ -72,8 +328,8 @@ uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, 
     uint16_t n_match = 0;
     for (uint16_t i = 0; i < q; i++) {
         const lslam_pair_t *p = &a->pair[a->order[i]];
-        if (a->match[p->obs] != LSLAM_NONE) {
-            continue;
+        if (a->match[p->obs] != LSLAM_NONE || p->lm == LSLAM_NONE) {
+            continue; /* matched, or a pair the joint search dropped */
         }
         uint32_t id;
         if (claim(ctx, p->lm, &id) == 0) { /* claimed by a likelier observation */
@@ -89,10 +345,11 @@ uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, 
 }
 
 
-uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, lslam_claim_fn claim, void *ctx, float new_chi2,
-                            uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored, uint32_t *capped,
-                            uint32_t *matched)
+uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc, lslam_claim_fn claim, void *ctx,
+                            float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
+                            uint32_t *capped, uint32_t *matched)
 {
+    lslam_assoc_joint(a, n, jc);
     const uint16_t nm = lslam_assoc_resolve(a, claim, ctx, conflicts);
     for (uint16_t k = 0; k < n; k++) {
         if (lslam_assoc_decide(a, k, a->known[k], new_chi2)) {

@@ -77,7 +77,8 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
  * beyond both thresholds cut after a few operations), or the one with the observation's id;
  * resolved over the scan; the rest decided new or ignored. Returns the matches, listed in
  * as.mlist by likelihood; under sampled association the variant sets f->adraw before. O(m L) */
-uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval)
+uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval,
+                          const lslam_joint_t *jc)
 {
     if (n > LSLAM3_MAX_OBS) { /* checked by the call; the bound again for the compiler */
         n = LSLAM3_MAX_OBS;
@@ -117,7 +118,7 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
+    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
                               &f->cnt.capped, &f->cnt.matched);
 }
 

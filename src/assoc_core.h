@@ -70,14 +70,49 @@ static inline int lslam_assoc_claim_seen(uint32_t *last_seen, uint32_t scan, uin
 /* pairs by decreasing likelihood, each observation takes its likeliest landmark not yet
  * claimed; fills match, lmid, decision and mlist; returns the matches */
 uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, uint32_t *conflicts);
-/* the end of a particle's scan, every filter's: resolve (claim); each of the n observations
+/* The joint compatibility test a variant offers (JCBB, Neira & Tardos 2001; docs/algorithm.md
+ * section 7a): innov gives the innovation y (dim) of observation k against landmark l, cov the
+ * covariance of two pairs' innovations (dim x dim, row-major; a pair with itself: its S, noise
+ * included), both in the variant's terms of the particle in ctx. mode: 1 = search where the scan
+ * is ambiguous (an observation with two candidates, or a landmark the candidate of two), 2 = every
+ * scan with two matchable observations. z: the normal quantile of the gate's probability (joint
+ * thresholds for any dof, lslam_joint_z). The counters: searches run, observations the search
+ * left without their candidates, searches the budget cut short. */
+typedef struct {
+    void (*innov)(void *ctx, uint16_t k, uint16_t l, float *y);
+    void (*cov)(void *ctx, uint16_t k1, uint16_t l1, uint16_t k2, uint16_t l2, float *C);
+    void *ctx;
+    uint8_t dim;
+    uint8_t mode;
+    uint16_t budget; /* joint tests the search may spend (the variants: LSLAM_JOINT_BUDGET) */
+    float z;
+    uint32_t *runs;
+    uint32_t *unpaired;
+    uint32_t *cut;
+} lslam_joint_t;
+
+/* the normal quantile z of a chi2 gate with dof degrees of freedom (Wilson-Hilferty), and the
+ * chi2 threshold of the same probability for dof degrees (the joint test's) */
+float lslam_joint_z(float gate, unsigned dof);
+float lslam_joint_chi2(float z, unsigned dof);
+/* the joint compatibility search over the scan's candidate pairs (when jc->mode asks for it):
+ * the largest set of pairings, one landmark per observation and one observation per landmark,
+ * whose stacked innovations pass the joint chi2 test at every step of the search (the first such
+ * set of the most pairings in the search's order: candidates by d2, then none); the pairs it did
+ * not choose are dropped (lm = LSLAM_NONE), so the resolution takes its choice. At most
+ * LSLAM_JOINT_MAX observations (the ambiguous ones first; pairs of the others that name a chosen
+ * landmark dropped), at most jc->budget joint tests of O((dim J)^2 dim) each; a search the budget
+ * ends before its first complete hypothesis leaves the pairs to the greedy resolution. */
+void lslam_assoc_joint(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc);
+
+/* the end of a particle's scan, every filter's: the joint search (jc, NULL: none); resolve (claim); each of the n observations
  * without a match decided new or ignored (lslam_assoc_decide; the ignored counted); with
  * max_updates set, only the likeliest max_updates matches (the first of mlist) are for the
  * updates - the rest stay matched and unused, counted in *capped. *matched (may be NULL) gets
  * every match. Returns the matches to update with. */
-uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, lslam_claim_fn claim, void *ctx, float new_chi2,
-                            uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored, uint32_t *capped,
-                            uint32_t *matched);
+uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc, lslam_claim_fn claim, void *ctx,
+                            float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
+                            uint32_t *capped, uint32_t *matched);
 /* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
  * ignored; returns 1 when ignored */
 static inline int lslam_assoc_decide(lslam_assoc_t *a, uint16_t k, int known, float new_chi2)

@@ -74,7 +74,7 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
 }
 
 uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n,
-                         const float (*w)[2], lslam_eval_fn eval)
+                         const float (*w)[2], lslam_eval_fn eval, const lslam_joint_t *jc)
 {
     lslam_scratch_t *sc = &f->scratch;
     const lslam_params_t *prm = &f->prm;
@@ -137,6 +137,6 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    return lslam_assoc_finish(as, n, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
+    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
                               &f->cnt.capped, &f->cnt.matched);
 }

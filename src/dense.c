@@ -103,6 +103,21 @@ static void dense_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uin
     }
 }
 
+/* the heading deviation's part of the covariance of two observations' innovations: eta enters
+ * as theta - p - J eta = R(phi) z, J = dR/dphi z = (-z_y, z_x), eta ~ N(0, h0) correlated with
+ * the position by (h1, h2): C[2a + b] = h0 J1[a] J2[b] + h[1 + a] J2[b] + J1[a] h[1 + b] */
+static void eta_part(const lslam_scratch_t *sc, const lslam_particle_t *pt, uint16_t k1, uint16_t k2, float C[4])
+{
+    const float J1[2] = {-sc->z[k1][1], sc->z[k1][0]};
+    const float J2[2] = {-sc->z[k2][1], sc->z[k2][0]};
+    const float *h = pt->hp;
+    for (int a = 0; a < 2; a++) {
+        for (int b = 0; b < 2; b++) {
+            C[2 * a + b] = h[0] * J1[a] * J2[b] + h[1 + a] * J2[b] + J1[a] * h[1 + b];
+        }
+    }
+}
+
 static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l,
                       float *d2, float *ll)
 {
@@ -110,18 +125,14 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
     float y[2];
     float S[3];
     dense_innov(f, pt, k, l, y, S);
-    /* the heading deviation eta enters as theta - p - J eta = R(phi) z, J = dR/dphi z */
     const int prop = f->prm.heading_proposal != 0u;
     const float J[2] = {-sc->z[k][1], sc->z[k][0]};
-    float dS[3] = {0.0f, 0.0f, 0.0f};
     if (prop) {
-        const float *h = pt->hp;
-        dS[0] = h[0] * J[0] * J[0] + 2.0f * h[1] * J[0];
-        dS[1] = h[0] * J[0] * J[1] + h[1] * J[1] + h[2] * J[0];
-        dS[2] = h[0] * J[1] * J[1] + 2.0f * h[2] * J[1];
-    }
-    for (int q = 0; q < 3; q++) {
-        S[q] += dS[q];
+        float dS[4];
+        eta_part(sc, pt, k, k, dS);
+        S[0] += dS[0];
+        S[1] += dS[1];
+        S[2] += dS[3];
     }
     if (gauss2_eval(S, y[0], y[1], d2, ll) != 0) {
         return 1;
@@ -162,6 +173,71 @@ static int dense_eval(const lslam_filter_t *f, const lslam_particle_t *pt, uint1
         }
     }
     return 0;
+}
+
+/* the joint compatibility test's terms (assoc_core.h lslam_joint_t) for one particle: the
+ * innovation of a pair, and the covariance of two pairs' innovations - for landmarks in the dense
+ * filter from its covariance (P_t1t2 - P_t1p - P_pt2 + P_pp), a frozen one independent of the
+ * robot and of the others (as dense_innov has it), an observation's noise where the two share
+ * it, the heading deviation's part under the proposal; a pair with itself: its S as dense_eval
+ * has it */
+void lslam_dense_joint_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float y[2])
+{
+    float S[3];
+    dense_innov(f, pt, k, l, y, S);
+}
+
+void lslam_dense_joint_cov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k1, uint16_t l1, uint16_t k2,
+                           uint16_t l2, float C[4])
+{
+    const uint16_t st = f->dense_stride;
+    float e[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    if (f->prm.heading_proposal != 0u) {
+        eta_part(&f->scratch, pt, k1, k2, e);
+    }
+    const uint16_t s1 = pt->lm[l1].slot;
+    const uint16_t s2 = pt->lm[l2].slot;
+    const uint32_t a1 = 2u + 2u * (uint32_t)s1;
+    const uint32_t a2 = 2u + 2u * (uint32_t)s2;
+    for (uint32_t a = 0; a < 2u; a++) {
+        for (uint32_t b = 0; b < 2u; b++) {
+            float v = lslam_dkf_get(pt->P, st, a, b);
+            if (s1 != LSLAM_NONE) {
+                v -= lslam_dkf_get(pt->P, st, a1 + a, b);
+            }
+            if (s2 != LSLAM_NONE) {
+                v -= lslam_dkf_get(pt->P, st, a, a2 + b);
+            }
+            if (s1 != LSLAM_NONE && s2 != LSLAM_NONE) {
+                v += lslam_dkf_get(pt->P, st, a1 + a, a2 + b);
+            }
+            const uint32_t q = a + b; /* packed {xx, xy, yy} */
+            if (l1 == l2 && s1 == LSLAM_NONE) {
+                v += pt->lm[l1].P[q]; /* a frozen landmark's own covariance */
+            }
+            if (k1 == k2) {
+                v += f->scratch.Q[k1][q]; /* one observation's noise */
+            }
+            C[2u * a + b] = v + e[2u * a + b];
+        }
+    }
+}
+
+typedef struct {
+    const lslam_filter_t *f;
+    const lslam_particle_t *pt;
+} jc_ctx_t;
+
+static void jc_innov(void *ctx, uint16_t k, uint16_t l, float *y)
+{
+    const jc_ctx_t *c = ctx;
+    lslam_dense_joint_innov(c->f, c->pt, k, l, y);
+}
+
+static void jc_cov(void *ctx, uint16_t k1, uint16_t l1, uint16_t k2, uint16_t l2, float *C)
+{
+    const jc_ctx_t *c = ctx;
+    lslam_dense_joint_cov(c->f, c->pt, k1, l1, k2, l2, C);
 }
 
 /* observation k of the landmark in slot `slot` staged as the i-th update of a scan's dense passes
@@ -400,7 +476,14 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     sc->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
                              lslam_dkf_draw_robot(pt->P, f->dense_stride, 2, &f->rng, sc->adraw.dp, sc->adraw.w,
                                                   sc->adraw.Pi) == 0);
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval);
+    jc_ctx_t jcc = {f, pt};
+    const lslam_joint_t jc = {jc_innov,         jc_cov,
+                              &jcc,             2u,
+                              prm->joint_compat, LSLAM_JOINT_BUDGET,
+                              lslam_joint_z(prm->gate_chi2, 2u),
+                              &f->cnt.joint_runs, &f->cnt.joint_unpaired, &f->cnt.joint_cut};
+    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval, joint ? &jc : NULL);
     sc->adraw.on = 0u;
     if (prm->heading_proposal != 0u) {
         if (proposal_update(f, pt, logw, n, nm) != 0) {

@@ -284,6 +284,83 @@ static int dense_eval(const lslam3_filter_t *f, const lslam3_particle_t *pt, uin
     return gauss3_eval(S, y, d2, ll);
 }
 
+/* the joint compatibility test's terms (assoc_core.h lslam_joint_t) for one particle: the
+ * innovation y = z - (theta - p) of a pair, and the covariance of two pairs' innovations - for
+ * landmarks in the dense filter from its covariance (P_t1t2 - P_t1p - P_pt2 + P_pp), a frozen one
+ * independent of the robot and of the others (as dense_eval has it), an observation's noise where
+ * the two share it, the rotation deviation's part under the proposal (J1 Seta J2^T - Cpe J2^T -
+ * J1 Cpe^T); a pair with itself: its S as dense_eval has it */
+void lslam3_dense_joint_innov(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l,
+                              float y[3])
+{
+    const lslam3_landmark_t *lm = &pt->lm[l];
+    for (uint32_t q = 0; q < 3u; q++) {
+        const float t = lm->slot != LSLAM_NONE ? pt->x[lslam3_slot_index(lm->slot) + q] : lm->m[q];
+        y[q] = f->z[k][q] - (t - pt->x[q]);
+    }
+}
+
+void lslam3_dense_joint_cov(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k1, uint16_t l1,
+                            uint16_t k2, uint16_t l2, float C[9])
+{
+    const float *P = pt->P;
+    const int prop = f->prm.rotation_proposal != 0u;
+    const uint16_t s1 = pt->lm[l1].slot;
+    const uint16_t s2 = pt->lm[l2].slot;
+    const uint32_t a1 = s1 != LSLAM_NONE ? lslam3_slot_index(s1) : 0u;
+    const uint32_t a2 = s2 != LSLAM_NONE ? lslam3_slot_index(s2) : 0u;
+    const float *J1 = f->Jeta[k1];
+    const float *J2 = f->Jeta[k2];
+    for (uint32_t c = 0; c < 3u; c++) {
+        for (uint32_t d = 0; d < 3u; d++) {
+            float v = lslam_dkf_get(P, DIM3, c, d);
+            if (s1 != LSLAM_NONE) {
+                v -= lslam_dkf_get(P, DIM3, a1 + c, d);
+            }
+            if (s2 != LSLAM_NONE) {
+                v -= lslam_dkf_get(P, DIM3, c, a2 + d);
+            }
+            if (s1 != LSLAM_NONE && s2 != LSLAM_NONE) {
+                v += lslam_dkf_get(P, DIM3, a1 + c, a2 + d);
+            }
+            const int q = c <= d ? lslam_sym_index(3, (int)c, (int)d) : lslam_sym_index(3, (int)d, (int)c);
+            if (k1 == k2) {
+                v += f->Q[k1][q]; /* one observation's noise */
+            }
+            if (l1 == l2 && s1 == LSLAM_NONE) {
+                v += pt->lm[l1].P[q]; /* a frozen landmark's own covariance */
+            }
+            if (prop) {
+                for (uint32_t i = 0; i < 3u; i++) {
+                    for (uint32_t j = 0; j < 3u; j++) {
+                        const int e = i <= j ? lslam_sym_index(3, (int)i, (int)j) : lslam_sym_index(3, (int)j, (int)i);
+                        v += J1[3u * c + i] * pt->Seta[e] * J2[3u * d + j];
+                    }
+                    v -= pt->Cpe[3u * c + i] * J2[3u * d + i] + J1[3u * c + i] * pt->Cpe[3u * d + i];
+                }
+            }
+            C[3u * c + d] = v;
+        }
+    }
+}
+
+typedef struct {
+    const lslam3_filter_t *f;
+    const lslam3_particle_t *pt;
+} jc_ctx_t;
+
+static void jc_innov(void *ctx, uint16_t k, uint16_t l, float *y)
+{
+    const jc_ctx_t *c = ctx;
+    lslam3_dense_joint_innov(c->f, c->pt, k, l, y);
+}
+
+static void jc_cov(void *ctx, uint16_t k1, uint16_t l1, uint16_t k2, uint16_t l2, float *C)
+{
+    const jc_ctx_t *c = ctx;
+    lslam3_dense_joint_cov(c->f, c->pt, k1, l1, k2, l2, C);
+}
+
 /* L-SLAM's rotation proposal (the planar heading proposal in 3-D): the deviation eta of the
  * particle's rotation since the last scan (R_true = R exp([eta]x), N(0, Seta), correlated with the
  * position by Cpe) has a posterior given the matched observations z = theta - p + J eta
@@ -395,7 +472,14 @@ static void dense_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
     lslam3_place(f, pt, n, prop);
     f->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
                             lslam_dkf_draw_robot(pt->P, DIM3, 3, &f->rng, f->adraw.dp, f->adraw.w, f->adraw.Pi) == 0);
-    const uint16_t nm = lslam3_associate(f, pt, n, dense_eval);
+    jc_ctx_t jcc = {f, pt};
+    const lslam_joint_t jc = {jc_innov,         jc_cov,
+                              &jcc,             3u,
+                              prm->joint_compat, LSLAM_JOINT_BUDGET,
+                              lslam_joint_z(prm->gate_chi2, 3u),
+                              &f->cnt.joint_runs, &f->cnt.joint_unpaired, &f->cnt.joint_cut};
+    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
+    const uint16_t nm = lslam3_associate(f, pt, n, dense_eval, joint ? &jc : NULL);
     f->adraw.on = 0u;
     const lslam_assoc_t *as = &f->as;
     if (prop && proposal_lslam(f, pt, logw, n, nm) != 0) {

@@ -22,7 +22,7 @@ static void fs1_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
 {
     lslam_scratch_t *sc = &f->scratch;
     lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval1);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval1, NULL);
     for (uint16_t i = 0; i < nm; i++) {
         const uint16_t k = sc->as.mlist[i];
         const float ll = lslam_lmekf_update(f, pt, k, sc->as.match[k]);

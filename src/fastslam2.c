@@ -82,7 +82,7 @@ static void fs2_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, co
 {
     lslam_scratch_t *sc = &f->scratch;
     lslam_obs_place(f, pt->pose[2], pt->pose[0], pt->pose[1], n);
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval2);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, lslam_lmekf_eval2, NULL);
     /* proposal: sequential EKF updates of the pose Gaussian, relinearised at each observation;
      * the weight is the product of the predictive likelihoods (Montemerlo et al. 2003) */
     float *Sg = pt->Ppose;

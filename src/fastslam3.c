@@ -336,7 +336,7 @@ static int fs_start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const
 static void fs1_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n)
 {
     lslam3_place(f, pt, n, 0);
-    const uint16_t nm = lslam3_associate(f, pt, n, eval_fs1);
+    const uint16_t nm = lslam3_associate(f, pt, n, eval_fs1, NULL);
     if (fs_updates(f, pt, logw, nm, 1) != 0) {
         lslam_pf_fault(logw, &f->cnt.numeric_faults);
         return;
@@ -347,7 +347,7 @@ static void fs1_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
 static void fs2_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n)
 {
     lslam3_place(f, pt, n, 0);
-    const uint16_t nm = lslam3_associate(f, pt, n, eval_fs2);
+    const uint16_t nm = lslam3_associate(f, pt, n, eval_fs2, NULL);
     if (proposal_fs2(f, pt, logw, n, nm) != 0) {
         for (int i = 0; i < 6; i++) {
             for (int j = 0; j < 6; j++) {

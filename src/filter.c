@@ -151,6 +151,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("search_radius_m", p->search_radius_m, 0.1f, 1000.0f, 0, 0);
     NEED("max_updates", p->max_updates, 0.0f, (float)LSLAM_MAX_OBS, 0, 0);
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
+    NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("evidence_margin_m", p->evidence_margin_m, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("resample_ess_frac", p->resample_ess_frac, 0.0f, 1.0f, 0, 0);
     NEED("active_slots", p->active_slots, 1.0f, (float)LSLAM_MAX_ACTIVE, 0, 0);

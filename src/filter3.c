@@ -116,6 +116,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("ci_split", p->ci_split, 0.0f, 1.0f, 0, 0);
     NEED("rotation_proposal", p->rotation_proposal, 0.0f, 1.0f, 0, 0);
     NEED("sampled_association", p->sampled_association, 0.0f, 1.0f, 0, 0);
+    NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     return LSLAM_OK;
 }
 

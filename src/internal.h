@@ -131,7 +131,13 @@ typedef int (*lslam_eval_fn)(const lslam_filter_t *f, const lslam_particle_t *pt
  * w[k] is the predicted world position of observation k. Matched landmarks are marked seen.
  * The matched observations are listed in scratch.mlist[0..return-1] by decreasing likelihood. */
 uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n,
-                         const float (*w)[2], lslam_eval_fn eval);
+                         const float (*w)[2], lslam_eval_fn eval, const lslam_joint_t *jc);
+/* the planar dense filter's terms of the joint compatibility test (src/dense.c; assoc_core.h
+ * lslam_joint_t): the innovation of observation k against landmark l, and the covariance of two
+ * pairs' innovations (2 x 2 row-major; a pair with itself: its S, noise included). O(1) */
+void lslam_dense_joint_innov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k, uint16_t l, float y[2]);
+void lslam_dense_joint_cov(const lslam_filter_t *f, const lslam_particle_t *pt, uint16_t k1, uint16_t l1, uint16_t k2,
+                           uint16_t l2, float C[4]);
 /* log of the new-landmark factor for an observation whose measurement-space covariance has
  * determinant det_meas */
 float lslam_log_p0(const lslam_filter_t *f, float det_meas);

@@ -126,7 +126,15 @@ typedef int (*lslam3_eval_fn)(const lslam3_filter_t *f, const lslam3_particle_t 
 /* the scan's association for one particle (assoc.c): every landmark evaluated, or the one with
  * the observation's id; resolved over the scan; the rest decided new or ignored. Returns the
  * matches, listed in f->as.mlist by likelihood. O(m L) */
-uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval);
+/* the 6-DoF dense filter's terms of the joint compatibility test (src/dense3.c; assoc_core.h
+ * lslam_joint_t): the innovation of observation k against landmark l, and the covariance of two
+ * pairs' innovations (3 x 3 row-major; a pair with itself: its S, noise included). O(1) */
+void lslam3_dense_joint_innov(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k, uint16_t l,
+                              float y[3]);
+void lslam3_dense_joint_cov(const lslam3_filter_t *f, const lslam3_particle_t *pt, uint16_t k1, uint16_t l1,
+                            uint16_t k2, uint16_t l2, float C[9]);
+uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n, lslam3_eval_fn eval,
+                          const lslam_joint_t *jc);
 /* the variant's state of a new landmark l at m (world) from observation k: 0, or -1 when it has
  * no room for it */
 typedef int (*lslam3_start_fn)(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], uint16_t k);

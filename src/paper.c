@@ -245,7 +245,7 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
             prev->Q[i] = pt->cum_q[i] - prev->cq[i];
         }
     }
-    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, paper_eval);
+    const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, paper_eval, NULL);
     const float p_pred[2] = {pt->pose[0], pt->pose[1]};
     const float P_pred[3] = {pt->Ppose[0], pt->Ppose[1], pt->Ppose[3]};
     sc->n_upd = 0;

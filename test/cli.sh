@@ -83,6 +83,16 @@ expect 0 "numeric faults 0" "$BIN" run --scenario 3d-noloop --particles 2 --samp
 expect 2 "--sampled-assoc: expected an integer in" "$BIN" run --scenario 3d-noloop --sampled-assoc 2
 expect 0 "lslam " "$BIN" bench --scenario planar-paper --runs 1 --particles 2 --filters lslam --sampled-assoc 1 --quiet
 expect 2 "--sampled-assoc: expected a non-negative integer" "$BIN" bench --scenario planar-paper --runs 1 --sampled-assoc -1
+# the joint compatibility search: 0, 1 or 2 in both dimensions, its counters in the text and JSON
+expect 0 "joint compatibility: [0-9]* searches" "$BIN" run --scenario 3d-noloop --particles 2 --joint 2
+expect 2 "--joint: expected an integer in" "$BIN" run --scenario 3d-noloop --joint 3
+expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
+"$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
+expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"
+expect 0 '"joint_runs": [1-9]' cat "$T/jc.json"
+"$BIN" run "$T/jc/log.txt" --particles 4 >"$T/jc0.out" 2>&1
+n=$((n + 1))
+if grep -q "joint compatibility" "$T/jc0.out"; then echo "not ok $n - the joint search ran while off"; else echo "ok $n - off by default: no joint search"; fi
 expect 2 "a 3-D scenario simulated in memory" "$BIN" run --scenario planar-paper
 expect 2 "--sim-seed applies to a simulated scenario only" "$BIN" run --dataset starry-night --sim-seed 2
 expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --laps 2 --out /tmp/lslam-cli-never

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng mat densekf map dense checkpoint model model3 rate filter filter3 dense3 fastslam3 assoc3 motion3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner runner3 pipeline3 mapio conf can lcm socketcan
+UNIT_TESTS := rng mat densekf map dense joint checkpoint model model3 rate filter filter3 dense3 fastslam3 assoc3 motion3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner runner3 pipeline3 mapio conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 

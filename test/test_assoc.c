@@ -83,7 +83,7 @@ static void index_matches_brute_force(void **state)
             g_f->scratch.wpt[k][1] = pt->lm[l].m[1] + 2.0f * lslam_rng_normal(&r);
             obs[k] = (lslam_obs_t){10.0f, 0.0f, LSLAM_ID_UNKNOWN};
         }
-        lslam_associate(g_f, pt, obs, n, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+        lslam_associate(g_f, pt, obs, n, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
         for (uint16_t k = 0; k < n; k++) {
             /* brute force: nearest landmark within the 3 m search radius */
             float best = INFINITY;
@@ -111,7 +111,7 @@ static void likelier_landmark_wins_and_claims_are_exclusive(void **state)
     const lslam_obs_t obs[3] = {{1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}};
     float w[3][2] = {{10.1f, 0.0f}, {10.2f, 0.0f}, {10.6f, 0.0f}};
     memcpy(g_f->scratch.wpt, w, sizeof(w));
-    const uint16_t nm = lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    const uint16_t nm = lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     /* obs 0 is nearest to a (d2 0.04), obs 2 is nearest to b (0.36 vs 1.44): two matches; obs 1
      * would take a too but a is claimed: it falls in the ignore band, not a new landmark */
     assert_int_equal(nm, 2);
@@ -132,7 +132,7 @@ static void gate_ignore_band_and_new(void **state)
     const lslam_obs_t obs[3] = {{1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}};
     float w[3][2] = {{0.9f, 0.0f}, {1.5f, 0.0f}, {2.5f, 0.0f}};
     memcpy(g_f->scratch.wpt, w, sizeof(w));
-    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.decision[0], DEC_MATCH);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
     assert_int_equal(g_f->scratch.as.decision[2], DEC_NEW);
@@ -140,7 +140,7 @@ static void gate_ignore_band_and_new(void **state)
     g_f->scan++;
     g_f->scratch.wpt[0][0] = 1.5f;
     g_f->scratch.wpt[0][1] = 0.0f;
-    assert_int_equal(lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid), 0);
+    assert_int_equal(lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL), 0);
     assert_int_equal(g_f->scratch.as.decision[0], DEC_IGNORE);
 }
 
@@ -170,7 +170,7 @@ static void candidates_are_the_nearest_in_order(void **state)
     const lslam_obs_t obs[1] = {{1, 0, LSLAM_ID_UNKNOWN}};
     g_f->scratch.wpt[0][0] = 0.0f;
     g_f->scratch.wpt[0][1] = 0.0f;
-    lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.n_pair, LSLAM_MAX_CANDIDATES);
     for (int i = 0; i < LSLAM_MAX_CANDIDATES; i++) {
         const uint16_t l = g_f->scratch.as.pair[i].lm;
@@ -193,7 +193,7 @@ static void out_of_range_observations_are_skipped(void **state)
     g_f->scratch.wpt[0][1] = 0.0f;
     g_f->scratch.wpt[1][0] = 0.0f;
     g_f->scratch.wpt[1][1] = 29.0f;
-    lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.decision[0], DEC_FAR);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
 }
@@ -209,7 +209,7 @@ static void known_ids_bypass_geometry(void **state)
     const lslam_obs_t obs[3] = {{1, 0, 7u}, {1, 0, 9u}, {1, 0, 7u}};
     float w[3][2] = {{49.0f, 0.0f}, {0.0f, 0.0f}, {-60.0f, 0.0f}}; /* id 7 seen far from its landmark: still id 7 */
     memcpy(g_f->scratch.wpt, w, sizeof(w));
-    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, pt, obs, 3, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.match[0], a);
     assert_int_equal(g_f->scratch.as.decision[1], DEC_NEW);
     /* id 7 a second time in the scan, its landmark taken by the likelier first sighting: ignored,
@@ -235,9 +235,9 @@ static void known_ids_are_each_particles_own(void **state)
     const lslam_obs_t obs[1] = {{1, 0, 7u}};
     float w[1][2] = {{0.0f, 0.0f}};
     memcpy(g_f->scratch.wpt, w, sizeof(w));
-    lslam_associate(g_f, a, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, a, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.match[0], a7);
-    lslam_associate(g_f, b, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid);
+    lslam_associate(g_f, b, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
     assert_int_equal(g_f->scratch.as.match[0], b7);
     assert_int_equal(b->lm[b7].id, 7u);
 }

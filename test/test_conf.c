@@ -189,6 +189,33 @@ static void live_file_limits(void **state)
     if (strstr(err, "seed = 1.5: a whole number") == NULL) fail_msg("refused with: %s", err);
 }
 
+/* the joint compatibility search from a live file, planar and 6-DoF (the filters' parameter,
+ * and the drive record's line a replay reads back): 0, 1 or 2, anything else refused at its line */
+static void live_joint_compat(void **state)
+{
+    (void)state;
+    unsetenv("LSLAM_CONFIG_DIR");
+    char src[512], text[8192], mine[8300];
+    snprintf(src, sizeof(src), "%s/live.conf", conf_dir());
+    FILE *fp = fopen(src, "r");
+    assert_non_null(fp);
+    const size_t k = fread(text, 1, sizeof(text) - 1, fp);
+    fclose(fp);
+    text[k] = '\0';
+    live_conf_t lc;
+    char err[512] = "";
+    if (conf_live_text("j.conf", text, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_int_equal(lc.joint_compat, 0); /* absent: off */
+    snprintf(mine, sizeof(mine), "%sjoint_compat = 2\n", text);
+    if (conf_live_text("j.conf", mine, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_int_equal(lc.joint_compat, 2);
+    snprintf(mine, sizeof(mine), "%sjoint_compat = 3\n", text);
+    assert_int_not_equal(conf_live_text("j.conf", mine, &lc, err, sizeof(err)), 0);
+    if (strstr(err, "joint_compat") == NULL) fail_msg("refused with: %s", err);
+    if (conf_live_text("j.conf", "dof = 6\njoint_compat = 1\n", &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_int_equal(lc.prm3.joint_compat, 1);
+}
+
 /* dof = 6: the shipped 6-DoF file loads with its values (the 6-DoF parameters by their names, the
  * rest the filter's defaults, the start rotation from heading, pitch and roll); what does not
  * apply to a 6-DoF drive, an unknown or a bad setting is refused at its line */
@@ -425,6 +452,7 @@ int main(void)
         cmocka_unit_test(bad_files_name_file_and_line),
         cmocka_unit_test(live_file_limits),
         cmocka_unit_test(live3_file),
+        cmocka_unit_test(live_joint_compat),
         cmocka_unit_test(params3_text_round_trips),
         cmocka_unit_test(config_names_and_files),
         cmocka_unit_test(drive_settings_round_trip),

@@ -76,6 +76,7 @@ static const tune_opt_t k_tune[] = {
     {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
+    {"joint", T_U8, offsetof(lslam_params_t, joint_compat), 0, 2},
     {"standstill", T_F32, offsetof(lslam_params_t, standstill_mps), 0.0, 10.0},
     {"standstill-rate", T_F32, offsetof(lslam_params_t, standstill_rps), 0.0, 10.0},
 };
@@ -86,10 +87,11 @@ static const tune_opt_t k_tune3[] = {
     {"window", T_U16, offsetof(lslam3_params_t, active_window), 0, 65535},
     {"max-updates", T_U16, offsetof(lslam3_params_t, max_updates), 0, LSLAM3_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam3_params_t, sampled_association), 0, 1},
+    {"joint", T_U8, offsetof(lslam3_params_t, joint_compat), 0, 2},
     {"ess", T_F32, offsetof(lslam3_params_t, resample_ess_frac), 0.0, 1.0},
 };
 
-const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "ess", NULL};
+const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -422,6 +424,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
     if (c->capped)
         fprintf(fp, "  max_updates: %u matched observations left out of the updates\n", c->capped);
+    if (c->joint_runs)
+        fprintf(fp, "  joint compatibility: %u searches, %u observations left without their candidates, %u cut short\n",
+                c->joint_runs, c->joint_unpaired, c->joint_cut);
     if (c->rejected_inputs || c->time_gaps || c->weight_resets)
         fprintf(fp, "  input: %u samples refused (%u beyond a physical limit), %u gaps in time, %u weight resets\n",
                 c->rejected_inputs, c->out_of_limits, c->time_gaps, c->weight_resets);
@@ -505,11 +510,12 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     fprintf(fp, ", \"steps\": %zu, \"landmarks\": %zu, \"counters\": {\"matched\": %u, \"new_landmarks\": %u, "
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
-                "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u}}",
+                "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u, \"joint_runs\": %u, "
+                "\"joint_unpaired\": %u, \"joint_cut\": %u}}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
             r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
-            r->cnt.capped);
+            r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut);
 }
 
 

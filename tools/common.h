@@ -31,7 +31,8 @@
     {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}, \
     {"standstill", 1, "a control with |speed| at most this [m/s] (rate model: and |yaw rate| at most --standstill-rate) is the vehicle standing: no motion, no noise (0 = off; default)"}, \
     {"standstill-rate", 1, "rate model: the |yaw rate| [rad/s] a standing robot's odometry may report (default 0)"}, \
-    {"sampled-assoc", 1, "L-SLAM, unknown association: 1 = rank each particle's candidates at a position drawn from its filter (default: planar 0, 6-DoF 1)"}
+    {"sampled-assoc", 1, "L-SLAM, unknown association: 1 = rank each particle's candidates at a position drawn from its filter (default: planar 0, 6-DoF 1)"}, \
+    {"joint", 1, "L-SLAM, unknown association: the joint compatibility search chooses a scan's pairings - 0 off (default), 1 where the scan is ambiguous, 2 every scan"}
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \

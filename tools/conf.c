@@ -417,7 +417,7 @@ static int conf_copy(conf_t *c, const char *key, char *dst, size_t cap, const ch
 /* the live process's settings beyond the common ones, each with its default */
 static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
 {
-    unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10, max_updates = 0;
+    unsigned particles = 20, window = 50, period = 0, scan_period = 250, map_every = 10, max_updates = 0, joint = 0;
     unsigned silent = 2000;
     double seed = 1, heading_deg = 0;
     double step_line = -1, trigger_line = -1;
@@ -425,6 +425,7 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     if (conf_copy(c, "filter", lc->filter, sizeof(lc->filter), "lslam", err, n) != 0 ||
         conf_uint(c, "particles", 1, LSLAM_MAX_PARTICLES, &particles, err, n) < 0 ||
         conf_uint(c, "max_updates", 0, LSLAM_MAX_OBS, &max_updates, err, n) < 0 ||
+        conf_uint(c, "joint_compat", 0, 2, &joint, err, n) < 0 ||
         conf_f64(c, "seed", 0, 9007199254740992.0, &seed, err, n) < 0 ||
         conf_f64(c, "start_x_m", -1e7, 1e7, &lc->start[0], err, n) < 0 ||
         conf_f64(c, "start_y_m", -1e7, 1e7, &lc->start[1], err, n) < 0 ||
@@ -471,6 +472,7 @@ static int live_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     }
     lc->particles = particles;
     lc->max_updates = max_updates;
+    lc->joint_compat = joint;
     lc->seed = (uint64_t)seed;
     lc->start[2] = heading_deg * M_PI / 180.0;
     lc->window_ms = window;
@@ -539,6 +541,7 @@ static int live3_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     }
     p->n_particles = (uint16_t)lc->particles;
     p->max_updates = (uint16_t)lc->max_updates;
+    p->joint_compat = (uint8_t)lc->joint_compat;
     /* the start: the position, and the rotation body to world R = Rz(heading) Ry(pitch) Rx(roll) */
     const double y = lc->start[2], pt = pitch * M_PI / 180.0, r = roll * M_PI / 180.0;
     const double cy = cos(y), sy = sin(y), cp = cos(pt), sp = sin(pt), cr = cos(r), sr = sin(r);

@@ -70,6 +70,7 @@ typedef struct {
     char filter[32];
     unsigned particles;
     unsigned max_updates;      /* matched observations a particle updates with per scan (0: all) */
+    unsigned joint_compat;     /* L-SLAM: the joint compatibility search (0 off, 1 ambiguous scans, 2 every scan) */
     uint64_t seed;
     double start[3];           /* x, y [m], heading [rad] */
     char can_interface[32];    /* "": no CAN */

@@ -399,6 +399,9 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->psd_repairs = c->psd_repairs;
         res->capped = c->capped;
         res->unmapped = c->unmapped;
+        res->joint_runs = c->joint_runs;
+        res->joint_unpaired = c->joint_unpaired;
+        res->joint_cut = c->joint_cut;
         res->resample_share = res->scans > 0 ? (double)(c->resamples - resamples0) / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         lslam_param_error_t why;

@@ -59,6 +59,7 @@ typedef struct {
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */
     uint32_t capped;                          /* matched observations left out by max_updates */
     uint32_t unmapped;                        /* localising: observations no landmark explained */
+    uint32_t joint_runs, joint_unpaired, joint_cut; /* the joint compatibility search's counters */
 } drive3_result_t;
 
 /* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;

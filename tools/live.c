@@ -147,8 +147,8 @@ static int make_drive(live_t *L, const lslam_params_t *prm, const char *source)
         FILE *fp = open_memstream(&text, &len);
         if (fp == NULL) return -1;
         const int w = conf_write_drive(fp, &lc->meta, prm, lc->start);
-        fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\nwindow_ms = %u\n", lc->filter,
-                lc->particles, lc->seed, lc->max_updates, lc->window_ms);
+        fprintf(fp, "filter = %s\nparticles = %u\nseed = %" PRIu64 "\nmax_updates = %u\njoint_compat = %u\nwindow_ms = %u\n",
+                lc->filter, lc->particles, lc->seed, lc->max_updates, lc->joint_compat, lc->window_ms);
         fprintf(fp, "lidar_channel = %s\nfeatures_channel = %s\n", lc->lidar_channel, lc->features_channel);
         rc = fclose(fp) != 0 || w != 0 ? -1 : 0;
     }
@@ -439,6 +439,7 @@ static int setup2(live_t *L, const char *def, lslam_params_t *prm)
     run_params_for_log(&g, kind, (uint16_t)(lc->particles > 65535 ? 65535 : lc->particles), prm);
     if (lc->particles > LSLAM_MAX_PARTICLES) prm->n_particles = 0; /* refused below, with its range */
     prm->max_updates = (uint16_t)lc->max_updates;
+    prm->joint_compat = (uint8_t)lc->joint_compat;
     prm->localise = (uint8_t)lc->localise;
     L->f = filter_alloc();
     L->rn = calloc(1, sizeof(*L->rn));

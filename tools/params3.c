@@ -29,7 +29,8 @@ static const p3_field_t k_fields[] = {
     P3F("max_gap_ms", 'w', max_gap_ms), P3F("max_updates", 'h', max_updates), P3F("active_slots", 'h', active_slots),
     P3F("active_window", 'h', active_window), P3F("ci_w_min", 'f', ci_w_min), P3F("ci_w_max", 'f', ci_w_max),
     P3F("ci_split", 'b', ci_split), P3F("rotation_proposal", 'b', rotation_proposal),
-    P3F("sampled_association", 'b', sampled_association), P3F("localise", 'b', localise),
+    P3F("sampled_association", 'b', sampled_association), P3F("joint_compat", 'b', joint_compat),
+    P3F("localise", 'b', localise),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 

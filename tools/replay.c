@@ -903,6 +903,7 @@ int cmd_replay(int argc, char **argv)
         return 2;
     run_params_for_log(&g, kind, (uint16_t)u, &o.prm);
     o.prm.max_updates = (uint16_t)lc.max_updates;
+    o.prm.joint_compat = (uint8_t)lc.joint_compat;
     if (apply_tuning("replay", &v, k_replay_opts, N, &o.prm) != 0) return 2;
     o.seed = lc.seed;
     if ((s = cli_get(&v, k_replay_opts, N, "seed")) && cli_u64("replay", "seed", s, 0, UINT64_MAX, &o.seed)) return 2;

@@ -35,6 +35,25 @@ typedef struct {
     uint8_t on;
 } lslam_assoc_draw_t;
 
+/** The joint compatibility search's scratch (src/assoc.c): the hypothesis being built - its
+ *  pairs, the Cholesky factor L of their stacked innovations' covariance (lower triangle packed by
+ *  rows, row i at i (i + 1) / 2) and v = L^-1 y - and the best hypothesis found. */
+#define LSLAM_JOINT_ROWS (3 * LSLAM_JOINT_MAX)
+typedef struct {
+    float L[LSLAM_JOINT_ROWS * (LSLAM_JOINT_ROWS + 1) / 2];
+    float v[LSLAM_JOINT_ROWS];
+    float X[LSLAM_JOINT_ROWS * 3];        /**< L^-1 B of the pairing being tried */
+    float nis[LSLAM_JOINT_MAX + 1];       /**< the joint NIS of the hypothesis' first s pairs */
+    uint16_t obs[LSLAM_JOINT_MAX];        /**< the observations in the test, in search order */
+    uint16_t run[LSLAM_JOINT_MAX];        /**< each one's first candidate in lslam_assoc_t.pair */
+    uint8_t cnt[LSLAM_JOINT_MAX];         /**< its candidates */
+    uint8_t opt[LSLAM_JOINT_MAX];         /**< the search's next option at each level */
+    uint8_t paired[LSLAM_JOINT_MAX];      /**< 1: the level's option added a pairing */
+    uint16_t path[LSLAM_JOINT_MAX];       /**< the hypothesis' pairings (indices into pair) */
+    uint16_t best[LSLAM_JOINT_MAX];       /**< the best hypothesis: per level its pair or LSLAM_NONE */
+    uint16_t level_pair[LSLAM_JOINT_MAX]; /**< per level the pairing of the path (or LSLAM_NONE) */
+} lslam_joint_scratch_t;
+
 /** Association state of one scan of one particle. */
 typedef struct {
     uint8_t decision[LSLAM_MAX_OBS]; /**< what became of each observation (src/internal.h DEC_*) */
@@ -47,6 +66,7 @@ typedef struct {
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];    /**< pairs by decreasing likelihood */
     uint16_t n_pair;
     uint16_t first_, cnt_; /**< the current observation's run of candidates */
+    lslam_joint_scratch_t jc; /**< the joint compatibility search (when the filter runs it) */
 } lslam_assoc_t;
 
 #ifdef __cplusplus

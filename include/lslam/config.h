@@ -57,6 +57,19 @@
 #define LSLAM_MAX_CANDIDATES 6
 #endif
 
+/** Observations of one scan in the joint compatibility test (unknown association, the
+ *  parameter joint_compat; docs/algorithm.md section 7a): its scratch holds the Cholesky factor
+ *  of their stacked innovations' covariance, (3 J)(3 J + 1) / 2 floats for J = this value. */
+#ifndef LSLAM_JOINT_MAX
+#define LSLAM_JOINT_MAX 12
+#endif
+
+/** Joint tests (one candidate pairing added to a hypothesis) the search may spend on one
+ *  particle's scan: what bounds its cost. Once spent, the best hypothesis found so far is used. */
+#ifndef LSLAM_JOINT_BUDGET
+#define LSLAM_JOINT_BUDGET 256
+#endif
+
 /** Buckets of the per-particle spatial hash grid (a power of two). */
 #ifndef LSLAM_GRID_BUCKETS
 #define LSLAM_GRID_BUCKETS 512
@@ -138,6 +151,12 @@
 #if LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES > 65535
 #error "LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES must be at most 65535 (candidate pairs are counted in uint16_t)"
 #endif
+#if LSLAM_JOINT_MAX < 1 || LSLAM_JOINT_MAX > 64
+#error "LSLAM_JOINT_MAX must be in [1, 64]"
+#endif
+#if LSLAM_JOINT_BUDGET < 1 || LSLAM_JOINT_BUDGET > 65535
+#error "LSLAM_JOINT_BUDGET must be in [1, 65535]"
+#endif
 #if LSLAM_GRID_BUCKETS < 8 || LSLAM_GRID_BUCKETS > 65536 || \
     (LSLAM_GRID_BUCKETS & (LSLAM_GRID_BUCKETS - 1)) != 0
 #error "LSLAM_GRID_BUCKETS must be a power of two in [8, 65536]"
@@ -215,16 +234,16 @@
  *  the library it links (another -DLSLAM_MAX_PARTICLES, another LSLAM_USER_CONFIG) is refused with
  *  LSLAM_ERR_BUILD before the library touches a byte of it. LSLAM_LAYOUT_VERSION changes with the
  *  layout of the state structs. FNV-1a over the capacities, constant at compile time. */
-#define LSLAM_LAYOUT_VERSION 6
+#define LSLAM_LAYOUT_VERSION 7
 #define LSLAM_KEY_MIX_(h, v) ((((unsigned long long)(h)) ^ (unsigned long long)(v)) * 1099511628211ull)
 #define LSLAM_BUILD_KEY                                                                                   \
-    ((uint32_t)(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                     \
+    ((uint32_t)(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                     \
         LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                   \
         LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                   \
         LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(14695981039346656037ull, LSLAM_LAYOUT_VERSION),            \
         LSLAM_MAX_PARTICLES), LSLAM_MAX_LANDMARKS), LSLAM_MAX_ACTIVE), LSLAM_MAX_TENTATIVE), LSLAM_MAX_OBS),     \
         LSLAM_MAX_BEAMS), LSLAM_MAX_CANDIDATES), LSLAM_GRID_BUCKETS), LSLAM_WITH_PAPER), LSLAM_SMOOTH_WINDOW),   \
         LSLAM_SMOOTH_OBS), LSLAM_RUNNER_ODOM), LSLAM_RUNNER_SCANS), LSLAM3_MAX_ACTIVE), LSLAM3_MAX_LANDMARKS),   \
-        LSLAM3_MAX_OBS), LSLAM_PROPOSAL_STACK), LSLAM_DKF_PASS_ROWS), sizeof(void *)) >> 16))
+        LSLAM3_MAX_OBS), LSLAM_PROPOSAL_STACK), LSLAM_DKF_PASS_ROWS), LSLAM_JOINT_MAX), LSLAM_JOINT_BUDGET), sizeof(void *)) >> 16))
 
 #endif /* LSLAM_CONFIG_H */

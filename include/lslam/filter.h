@@ -114,6 +114,11 @@ typedef struct {
                                         (the landmarks conditioned on it), so that particles try
                                         different associations where the map is ambiguous; 0 at
                                         the mean (default; docs/algorithm.md 6) */
+    uint8_t joint_compat;          /**< L-SLAM, unknown association: the joint compatibility
+                                        search (JCBB; docs/algorithm.md 7a) chooses the scan's
+                                        pairings - 0 off (default), 1 where the scan is ambiguous,
+                                        2 at every scan; at most LSLAM_JOINT_MAX observations and
+                                        LSLAM_JOINT_BUDGET joint tests */
 
     /* lslam-paper */
     float smooth_gain_min; /**< stop the backward pass when sqrt(|det C_k|) falls below this */
@@ -212,6 +217,9 @@ typedef struct {
     uint32_t ignored;         /**< observations in the ignore band (gate < d^2 < new) */
     uint32_t out_of_range;    /**< observations beyond max_range_m */
     uint32_t conflicts;       /**< candidate lost to another observation of the same scan */
+    uint32_t joint_runs;      /**< joint compatibility searches run (a particle's scan each) */
+    uint32_t joint_unpaired;  /**< observations with candidates the joint search left unmatched */
+    uint32_t joint_cut;       /**< joint searches cut short by LSLAM_JOINT_BUDGET */
     uint32_t pool_full;       /**< landmark not started: landmark or tentative pool full */
     uint32_t dense_full;      /**< active landmark evicted because all slots were taken */
     uint32_t frozen;          /**< landmarks moved from the dense filter to the frozen store */

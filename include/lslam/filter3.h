@@ -101,6 +101,10 @@ typedef struct {
                                       from its filter (the landmarks conditioned on it), so that
                                       particles try different associations where the map is
                                       ambiguous; 0 ranks them at the mean (docs/algorithm.md 6) */
+    uint8_t joint_compat;        /**< L-SLAM, unknown association: the joint compatibility
+                                      search (JCBB; docs/algorithm.md 7a) chooses the scan's
+                                      pairings - 0 off (default), 1 where the scan is ambiguous,
+                                      2 at every scan */
     uint8_t localise;            /**< 1: no new landmarks - localisation on the map the particles
                                       have (lslam3_map_load); an observation no landmark explains
                                       weighs as a new one would and is counted in unmapped */
@@ -130,6 +134,9 @@ typedef struct {
     uint32_t updates;         /**< Kalman updates (matched observations, over the particles) */
     uint32_t ignored;         /**< observations in the ignore band (over the particles) */
     uint32_t conflicts;       /**< observations that lost their landmark to a likelier one */
+    uint32_t joint_runs;      /**< joint compatibility searches run (a particle's scan each) */
+    uint32_t joint_unpaired;  /**< observations with candidates the joint search left unmatched */
+    uint32_t joint_cut;       /**< joint searches cut short by LSLAM_JOINT_BUDGET */
     uint32_t new_landmarks;   /**< landmarks started (over the particles) */
     uint32_t pool_full;       /**< observations of a new landmark with no room for it (over the particles) */
     uint32_t frozen;          /**< landmarks frozen (bounded variant) */
