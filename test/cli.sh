@@ -89,7 +89,15 @@ expect 2 "--joint: expected an integer in" "$BIN" run --scenario 3d-noloop --joi
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"
-expect 0 '"joint_runs": [1-9]' cat "$T/jc.json"
+"$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json" >"$T/jc.out" 2>&1
+pt=$(sed -n 's/.*joint compatibility: \([0-9]*\) searches, \([0-9]*\) observations left without their candidates, \([0-9]*\) cut short.*/\1 \2 \3/p' "$T/jc.out")
+jt=$(sed -n 's/.*"joint_runs": \([0-9]*\), "joint_unpaired": \([0-9]*\), "joint_cut": \([0-9]*\).*/\1 \2 \3/p' "$T/jc.json")
+n=$((n + 1))
+if [ -n "$pt" ] && [ "$pt" = "$jt" ] && [ "${pt#* }" != "0 0" ]; then
+    echo "ok $n - the joint search's counters in the JSON are the printed ones ($jt)"
+else
+    echo "not ok $n - the joint search's JSON counters ($jt) are not the printed ones ($pt)"
+fi
 "$BIN" run "$T/jc/log.txt" --particles 4 >"$T/jc0.out" 2>&1
 n=$((n + 1))
 if grep -q "joint compatibility" "$T/jc0.out"; then echo "not ok $n - the joint search ran while off"; else echo "ok $n - off by default: no joint search"; fi

@@ -716,6 +716,130 @@ static void the_filter_resolves_a_shared_offset_jointly(void **state)
     }
 }
 
+/* the planar filter's joint threshold is the gate's probability at 2 dof a row: two landmarks
+ * seen with opposite sideways errors whose joint NIS is 12.1 - within the 99 % threshold of 4 dof
+ * (13.28), beyond what the gate's value read at 3 dof a row would give (11.0): both paired */
+static void the_filter_joint_threshold_is_the_gates_probability(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 1);
+    p.sigma_v_mps = 0.0f;
+    p.sigma_steer_rad = 0.0f;
+    p.slip_m2ps = 0.25f;
+    p.sigma_range_m = 0.02f;
+    p.sigma_bearing_rad = 0.0005f;
+    p.heading_proposal = 0;
+    p.joint_compat = 2;
+    p.gate_chi2 = p.new_chi2 = 9.21f; /* 99 % at 2 dof */
+    const double at[3] = {0, 0, 0};
+    double d = 0.02;
+    for (int pass = 0; pass < 2; pass++) {
+        const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+        assert_int_equal(lslam_init(f, &p, &start, 5), LSLAM_OK);
+        lslam_obs_t ab[2] = {obs_of(at, 10.0, 0.0, LSLAM_ID_UNKNOWN), obs_of(at, 10.0, 3.0, LSLAM_ID_UNKNOWN)};
+        assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+        assert_int_equal(lslam_observe(f, 0, ab, 2, NULL), LSLAM_OK);
+        assert_int_equal(lslam_control(f, 1000000, 0.0f, 0.0f), LSLAM_OK);
+        lslam_obs_t z[2] = {obs_of(at, 10.0, d, LSLAM_ID_UNKNOWN), obs_of(at, 10.0, 3.0 - d, LSLAM_ID_UNKNOWN)};
+        /* the joint NIS of (0 -> A, 1 -> B) from the filter's own terms, in double */
+        lslam_flush_motion(f);
+        lslam_particle_t *pt = &f->particle[0];
+        for (int k = 0; k < 2; k++) {
+            f->scratch.rb[k][0] = z[k].range_m;
+            f->scratch.rb[k][1] = z[k].bearing_rad;
+        }
+        lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], 2);
+        double A[4][5];
+        for (uint16_t i = 0; i < 2; i++) {
+            float y[2];
+            lslam_dense_joint_innov(f, pt, i, i, y);
+            for (uint16_t j = 0; j < 2; j++) {
+                float C[4];
+                lslam_dense_joint_cov(f, pt, i, i, j, j, C);
+                for (int a = 0; a < 2; a++)
+                    for (int b = 0; b < 2; b++) A[2 * i + a][2 * j + b] = C[2 * a + b];
+            }
+            A[2 * i][4] = y[0];
+            A[2 * i + 1][4] = y[1];
+        }
+        double ys[4] = {A[0][4], A[1][4], A[2][4], A[3][4]};
+        for (int c = 0; c < 4; c++)
+            for (int r = 0; r < 4; r++) {
+                if (r == c) continue;
+                const double m = A[r][c] / A[c][c];
+                for (int q = c; q < 5; q++) A[r][q] -= m * A[c][q];
+            }
+        double nis = 0.0;
+        for (int r = 0; r < 4; r++) nis += ys[r] * A[r][4] / A[r][r];
+        if (pass == 0) { /* the sideways error that makes it 12 (the NIS goes with its square) */
+            d *= sqrt(12.1 / nis);
+            continue;
+        }
+        assert_true(nis > 11.8 && nis < 12.4);
+        assert_true(lslam_joint_chi2(lslam_joint_z(9.21f, 3u), 4u) < 11.1f); /* what 3 dof would give */
+        assert_true(lslam_joint_chi2(lslam_joint_z(9.21f, 2u), 4u) > 13.0f);
+        assert_int_equal(lslam_observe(f, 1000000, z, 2, NULL), LSLAM_OK);
+        assert_int_equal(f->cnt.joint_runs, 1);
+        assert_int_equal(f->cnt.joint_unpaired, 0);
+        lslam_landmark_est_t a, b;
+        assert_int_equal(lslam_landmark_get(f, 0, 0, &a), LSLAM_OK);
+        assert_int_equal(lslam_landmark_get(f, 0, 1, &b), LSLAM_OK);
+        assert_int_equal(lslam_obs_landmark(f, 0, 0), a.id);
+        assert_int_equal(lslam_obs_landmark(f, 0, 1), b.id);
+    }
+}
+
+/* the same through the 6-DoF filter (points in the body frame, the rotation known, the robot's
+ * position uncertain from its velocity noise): the offset 1 sd of the robot's x, the landmarks
+ * 5/3 sd apart as above - the greedy choice crosses them, the joint search does not */
+static void the_6dof_filter_resolves_a_shared_offset_jointly(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.kind = LSLAM_FILTER_LSLAM;
+    prm.motion = LSLAM3_MOTION_RIGID;
+    prm.n_particles = 1;
+    prm.sigma_v_mps[0] = 0.6f;
+    prm.sigma_v_mps[1] = prm.sigma_v_mps[2] = 0.01f;
+    prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = prm.sigma_w_rps[2] = 0.0f;
+    prm.rotation_proposal = 0;
+    prm.sampled_association = 0;
+    const float u[6] = {0, 0, 0, 0, 0, 0};
+    double sd = 0.0;
+    for (int pass = 0; pass < 3; pass++) {
+        prm.joint_compat = (uint8_t)(pass == 2 ? 1 : 0);
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+        const double s = pass == 0 ? 1.0 : 5.0 / 3.0 * sd, o = sd;
+        const lslam3_point_t ab[2] = {{{3.0f, 0.0f, 0.0f}, {1e-4f, 0, 0, 1e-4f, 0, 1e-4f}, LSLAM_ID_UNKNOWN},
+                                      {{(float)(3.0 + s), 0.0f, 0.0f}, {1e-4f, 0, 0, 1e-4f, 0, 1e-4f}, LSLAM_ID_UNKNOWN}};
+        assert_int_equal(lslam3_control(f, 0, u), LSLAM_OK);
+        assert_int_equal(lslam3_observe_points(f, 0, ab, 2, NULL), LSLAM_OK);
+        for (int k = 1; k <= 10; k++) assert_int_equal(lslam3_control(f, k * 100000, u), LSLAM_OK);
+        if (pass == 0) { /* the probe: the robot's x uncertainty after the second */
+            sd = sqrt((double)lslam_dkf_get(f->particle[0].P, DIM3, 0, 0));
+            assert_true(sd > 0.05);
+            continue;
+        }
+        lslam3_point_t z[2] = {ab[0], ab[1]};
+        z[0].z[0] += (float)o;
+        z[1].z[0] += (float)o;
+        assert_int_equal(lslam3_observe_points(f, 1000000, z, 2, NULL), LSLAM_OK);
+        assert_int_equal(f->particle[0].n_lm, 2);
+        if (pass == 2) {
+            assert_int_equal(f->as.match[0], 0); /* A -> A */
+            assert_int_equal(f->as.match[1], 1); /* B -> B */
+            assert_int_equal(f->cnt.joint_runs, 1);
+        } else {
+            assert_int_equal(f->as.match[0], 1); /* A's observation takes B */
+            assert_int_equal(f->as.match[1], 0);
+        }
+    }
+    free(f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -726,6 +850,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(the_planar_joint_covariance_is_h_sigma_ht, filter_setup, filter_teardown),
         cmocka_unit_test(the_6dof_joint_covariance_is_h_sigma_ht),
         cmocka_unit_test_setup_teardown(the_filter_resolves_a_shared_offset_jointly, filter_setup, filter_teardown),
+        cmocka_unit_test(the_6dof_filter_resolves_a_shared_offset_jointly),
+        cmocka_unit_test_setup_teardown(the_filter_joint_threshold_is_the_gates_probability, filter_setup,
+                                        filter_teardown),
     };
     return cmocka_run_group_tests_name("joint", tests, NULL, NULL);
 }

@@ -399,7 +399,7 @@ static void association_distance_is_the_predictive_mahalanobis(void **state)
             assert_int_equal(lslam_observe(f, 1000000, &m, 1, NULL), LSLAM_OK);
             print_message("  proposal %d frozen %d: d2 %.5f, predictive %.5f\n", proposal, frozen,
                           f->scratch.as.min_d2[0], d2);
-            assert_true(fabs(f->scratch.as.min_d2[0] - d2) < 1e-3 * (d2 + 1));
+            assert_true(fabs(f->scratch.as.min_d2[0] - d2) < 2e-4 * (d2 + 1));
         }
     }
 }
