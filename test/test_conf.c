@@ -151,19 +151,26 @@ static void bad_files_name_file_and_line(void **state)
     unsetenv("LSLAM_CONFIG_DIR");
 }
 
+/* the shipped live file's text into text (cap bytes) */
+static void read_live_conf(char *text, size_t cap)
+{
+    char src[512];
+    snprintf(src, sizeof(src), "%s/live.conf", conf_dir());
+    FILE *fp = fopen(src, "r");
+    assert_non_null(fp);
+    const size_t k = fread(text, 1, cap - 1, fp);
+    fclose(fp);
+    text[k] = '\0';
+}
+
 /* the live file: particles beyond the build's capacity named at its line; a seed that is no whole
  * number refused */
 static void live_file_limits(void **state)
 {
     (void)state;
     unsetenv("LSLAM_CONFIG_DIR");
-    char src[512], text[8192];
-    snprintf(src, sizeof(src), "%s/live.conf", conf_dir());
-    FILE *fp = fopen(src, "r");
-    assert_non_null(fp);
-    const size_t k = fread(text, 1, sizeof(text) - 1, fp);
-    fclose(fp);
-    text[k] = '\0';
+    char text[8192];
+    read_live_conf(text, sizeof(text));
     char *p = strstr(text, "particles = 20");
     assert_non_null(p);
     char bad[8300];
@@ -195,13 +202,8 @@ static void live_joint_compat(void **state)
 {
     (void)state;
     unsetenv("LSLAM_CONFIG_DIR");
-    char src[512], text[8192], mine[8300];
-    snprintf(src, sizeof(src), "%s/live.conf", conf_dir());
-    FILE *fp = fopen(src, "r");
-    assert_non_null(fp);
-    const size_t k = fread(text, 1, sizeof(text) - 1, fp);
-    fclose(fp);
-    text[k] = '\0';
+    char text[8192], mine[8300];
+    read_live_conf(text, sizeof(text));
     live_conf_t lc;
     char err[512] = "";
     if (conf_live_text("j.conf", text, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
