@@ -178,9 +178,8 @@ static int shared(const lslam_assoc_t *a, uint16_t k, uint16_t l)
     return 0;
 }
 
-void lslam_assoc_joint(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc)
+void lslam_assoc_joint(lslam_assoc_t *a, const lslam_joint_t *jc)
 {
-    (void)n;
     lslam_joint_scratch_t *w = &a->jc;
     if (jc == NULL || jc->mode == 0u || a->n_pair < 2u) {
         return;
@@ -349,7 +348,7 @@ uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *j
                             float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
                             uint32_t *capped, uint32_t *matched)
 {
-    lslam_assoc_joint(a, n, jc);
+    lslam_assoc_joint(a, jc);
     const uint16_t nm = lslam_assoc_resolve(a, claim, ctx, conflicts);
     for (uint16_t k = 0; k < n; k++) {
         if (lslam_assoc_decide(a, k, a->known[k], new_chi2)) {

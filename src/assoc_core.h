@@ -102,8 +102,10 @@ float lslam_joint_chi2(float z, unsigned dof);
  * not choose are dropped (lm = LSLAM_NONE), so the resolution takes its choice. At most
  * LSLAM_JOINT_MAX observations (the ambiguous ones first; pairs of the others that name a chosen
  * landmark dropped), at most jc->budget joint tests of O((dim J)^2 dim) each; a search the budget
- * ends before its first complete hypothesis leaves the pairs to the greedy resolution. */
-void lslam_assoc_joint(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc);
+ * ends before its first complete hypothesis leaves the pairs to the greedy resolution. Telling the
+ * ambiguous observations is O(q^2) in the scan's q candidate pairs (q <= LSLAM_MAX_OBS x
+ * LSLAM_MAX_CANDIDATES; a handful where the map is not ambiguous). */
+void lslam_assoc_joint(lslam_assoc_t *a, const lslam_joint_t *jc);
 
 /* the end of a particle's scan, every filter's: the joint search (jc, NULL: none); resolve (claim); each of the n observations
  * without a match decided new or ignored (lslam_assoc_decide; the ignored counted); with

@@ -476,13 +476,13 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
     sc->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
                              lslam_dkf_draw_robot(pt->P, f->dense_stride, 2, &f->rng, sc->adraw.dp, sc->adraw.w,
                                                   sc->adraw.Pi) == 0);
+    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
     jc_ctx_t jcc = {f, pt};
     const lslam_joint_t jc = {jc_innov,         jc_cov,
                               &jcc,             2u,
                               prm->joint_compat, LSLAM_JOINT_BUDGET,
-                              lslam_joint_z(prm->gate_chi2, 2u),
+                              joint ? lslam_joint_z(prm->gate_chi2, 2u) : 0.0f,
                               &f->cnt.joint_runs, &f->cnt.joint_unpaired, &f->cnt.joint_cut};
-    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
     const uint16_t nm = lslam_associate(f, pt, obs, n, (const float (*)[2])sc->wpt, dense_eval, joint ? &jc : NULL);
     sc->adraw.on = 0u;
     if (prm->heading_proposal != 0u) {

@@ -472,13 +472,13 @@ static void dense_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
     lslam3_place(f, pt, n, prop);
     f->adraw.on = (uint8_t)(prm->sampled_association != 0u && prm->known_association == 0u &&
                             lslam_dkf_draw_robot(pt->P, DIM3, 3, &f->rng, f->adraw.dp, f->adraw.w, f->adraw.Pi) == 0);
+    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
     jc_ctx_t jcc = {f, pt};
     const lslam_joint_t jc = {jc_innov,         jc_cov,
                               &jcc,             3u,
                               prm->joint_compat, LSLAM_JOINT_BUDGET,
-                              lslam_joint_z(prm->gate_chi2, 3u),
+                              joint ? lslam_joint_z(prm->gate_chi2, 3u) : 0.0f,
                               &f->cnt.joint_runs, &f->cnt.joint_unpaired, &f->cnt.joint_cut};
-    const int joint = prm->joint_compat != 0u && prm->known_association == 0u;
     const uint16_t nm = lslam3_associate(f, pt, n, dense_eval, joint ? &jc : NULL);
     f->adraw.on = 0u;
     const lslam_assoc_t *as = &f->as;

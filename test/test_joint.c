@@ -255,7 +255,7 @@ static void the_search_is_the_exhaustive_one(void **state)
         memcpy(before, a->pair, sizeof(before));
         uint32_t cnt[3] = {0, 0, 0};
         const lslam_joint_t jc = joint_of(&P, 1u, 60000u, gate, cnt);
-        lslam_assoc_joint(a, (uint16_t)m, &jc);
+        lslam_assoc_joint(a, &jc);
         if (e.borderline) continue;
         compared++;
         assert_int_equal(cnt[0], 1);
@@ -330,7 +330,7 @@ static void a_shared_offset_is_resolved_jointly(void **state)
         uint32_t cnt[3] = {0, 0, 0}, conflicts = 0;
         const lslam_joint_t jc = joint_of(&P, 1u, LSLAM_JOINT_BUDGET, 9.21f, cnt);
         if (joint) {
-            lslam_assoc_joint(a, 2, &jc);
+            lslam_assoc_joint(a, &jc);
         }
         uint32_t seen[2] = {0, 0};
         const uint16_t nm = lslam_assoc_resolve(a, claim_once, seen, &conflicts);
@@ -392,20 +392,20 @@ static void the_search_runs_where_asked_and_is_bounded(void **state)
                         &cnt[2]};
     /* no ambiguity: mode 1 does nothing, mode 2 searches and keeps every pair */
     trivial_scan(a, 4, 0);
-    lslam_assoc_joint(a, 4, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[0], 0);
     jc.mode = 2u;
-    lslam_assoc_joint(a, 4, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[0], 1);
     for (uint16_t i = 0; i < a->n_pair; i++) assert_int_equal(a->pair[i].lm, i + 1u);
     jc.mode = 0u;
-    lslam_assoc_joint(a, 4, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[0], 1);
     /* a known observation is not in the test: with one other left there is none */
     jc.mode = 2u;
     trivial_scan(a, 2, 0);
     a->known[1] = 1u;
-    lslam_assoc_joint(a, 2, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[0], 1);
     /* more observations than the test holds, all sharing landmark 0: the first LSLAM_JOINT_MAX
      * are in it, observation 0 takes landmark 0, the others their own; the rest keep their own
@@ -413,7 +413,7 @@ static void the_search_runs_where_asked_and_is_bounded(void **state)
     const uint16_t n = (uint16_t)(LSLAM_JOINT_MAX + 2 <= LSLAM_MAX_OBS ? LSLAM_JOINT_MAX + 2 : LSLAM_MAX_OBS);
     jc.mode = 1u;
     trivial_scan(a, n, 1);
-    lslam_assoc_joint(a, n, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[0], 2);
     assert_int_equal(cnt[1], 0);
     for (uint16_t i = 0; i < a->n_pair; i++) {
@@ -428,7 +428,7 @@ static void the_search_runs_where_asked_and_is_bounded(void **state)
     /* a budget of one test: the first hypothesis cannot be completed, counted, nothing dropped */
     jc.budget = 1u;
     trivial_scan(a, 3, 1);
-    lslam_assoc_joint(a, 3, &jc);
+    lslam_assoc_joint(a, &jc);
     assert_int_equal(cnt[2], 1);
     for (uint16_t i = 0; i < a->n_pair; i++) assert_true(a->pair[i].lm != LSLAM_NONE);
     free(a);
