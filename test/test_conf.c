@@ -211,9 +211,12 @@ static void live_joint_compat(void **state)
     snprintf(mine, sizeof(mine), "%sjoint_compat = 2\n", text);
     if (conf_live_text("j.conf", mine, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
     assert_int_equal(lc.joint_compat, 2);
-    snprintf(mine, sizeof(mine), "%sjoint_compat = 3\n", text);
-    assert_int_not_equal(conf_live_text("j.conf", mine, &lc, err, sizeof(err)), 0);
-    if (strstr(err, "joint_compat") == NULL) fail_msg("refused with: %s", err);
+    static const char *const bad[] = {"3", "-1", "two", "1.5", ""};
+    for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+        snprintf(mine, sizeof(mine), "%sjoint_compat = %s\n", text, bad[i]);
+        assert_int_not_equal(conf_live_text("j.conf", mine, &lc, err, sizeof(err)), 0);
+        if (strstr(err, "j.conf:") == NULL || strstr(err, "joint_compat") == NULL) fail_msg("refused with: %s", err);
+    }
     if (conf_live_text("j.conf", "dof = 6\njoint_compat = 1\n", &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
     assert_int_equal(lc.prm3.joint_compat, 1);
 }

@@ -87,27 +87,13 @@ static void cb_cov(void *ctx, uint16_t k1, uint16_t l1, uint16_t k2, uint16_t l2
     }
 }
 
-/* the joint NIS of pairs (ks[i], ls[i]), i < n, in double (Gauss-Jordan on the stacked S) */
-static double joint_nis(const problem_t *P, const uint16_t *ks, const uint16_t *ls, int n)
+#define NMAX (2 * PK)
+
+/* y^T S^-1 y for the N x N system A = [S | y] (rows of NMAX + 1), in double: Gauss-Jordan with
+ * partial pivoting; A is overwritten */
+static double nis_of(double A[][NMAX + 1], int N)
 {
-    double A[2 * PK][2 * PK + 1];
-    const int N = 2 * n;
-    for (int i = 0; i < n; i++) {
-        double y[2];
-        p_innov(P, ks[i], ls[i], y);
-        for (int j = 0; j < n; j++) {
-            double C[4];
-            p_cov(P, ks[i], ls[i], ks[j], ls[j], C);
-            for (int a = 0; a < 2; a++) {
-                for (int b = 0; b < 2; b++) {
-                    A[2 * i + a][2 * j + b] = C[2 * a + b];
-                }
-            }
-        }
-        A[2 * i][N] = y[0];
-        A[2 * i + 1][N] = y[1];
-    }
-    double ys[2 * PK];
+    double ys[NMAX];
     for (int r = 0; r < N; r++) {
         ys[r] = A[r][N];
     }
@@ -132,6 +118,29 @@ static double joint_nis(const problem_t *P, const uint16_t *ks, const uint16_t *
         nis += ys[r] * A[r][N] / A[r][r];
     }
     return nis;
+}
+
+/* the joint NIS of pairs (ks[i], ls[i]), i < n, in double */
+static double joint_nis(const problem_t *P, const uint16_t *ks, const uint16_t *ls, int n)
+{
+    double A[NMAX][NMAX + 1];
+    const int N = 2 * n;
+    for (int i = 0; i < n; i++) {
+        double y[2];
+        p_innov(P, ks[i], ls[i], y);
+        for (int j = 0; j < n; j++) {
+            double C[4];
+            p_cov(P, ks[i], ls[i], ks[j], ls[j], C);
+            for (int a = 0; a < 2; a++) {
+                for (int b = 0; b < 2; b++) {
+                    A[2 * i + a][2 * j + b] = C[2 * a + b];
+                }
+            }
+        }
+        A[2 * i][N] = y[0];
+        A[2 * i + 1][N] = y[1];
+    }
+    return nis_of(A, N);
 }
 
 /* the chi2 threshold the search uses, in double (Wilson-Hilferty at the gate's quantile) */
@@ -750,7 +759,7 @@ static void the_filter_joint_threshold_is_the_gates_probability(void **state)
             f->scratch.rb[k][1] = z[k].bearing_rad;
         }
         lslam_obs_place(f, pt->pose[2], pt->x[0], pt->x[1], 2);
-        double A[4][5];
+        double A[NMAX][NMAX + 1];
         for (uint16_t i = 0; i < 2; i++) {
             float y[2];
             lslam_dense_joint_innov(f, pt, i, i, y);
@@ -763,15 +772,7 @@ static void the_filter_joint_threshold_is_the_gates_probability(void **state)
             A[2 * i][4] = y[0];
             A[2 * i + 1][4] = y[1];
         }
-        double ys[4] = {A[0][4], A[1][4], A[2][4], A[3][4]};
-        for (int c = 0; c < 4; c++)
-            for (int r = 0; r < 4; r++) {
-                if (r == c) continue;
-                const double m = A[r][c] / A[c][c];
-                for (int q = c; q < 5; q++) A[r][q] -= m * A[c][q];
-            }
-        double nis = 0.0;
-        for (int r = 0; r < 4; r++) nis += ys[r] * A[r][4] / A[r][r];
+        const double nis = nis_of(A, 4);
         if (pass == 0) { /* the sideways error that makes it 12 (the NIS goes with its square) */
             d *= sqrt(12.1 / nis);
             continue;
