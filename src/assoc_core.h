@@ -20,6 +20,17 @@ void lslam_assoc_push(lslam_assoc_t *a, float d2, float ll, uint16_t k, uint16_t
 static inline void lslam_assoc_begin(lslam_assoc_t *a)
 {
     a->n_pair = 0;
+    a->n_near = 0;
+}
+/* a confirmed landmark l within the retirement distance of observation k (room permitting: a
+ * pair left out can only spare a landmark a contradiction) */
+static inline void lslam_assoc_near(lslam_assoc_t *a, uint16_t k, uint16_t l)
+{
+    if (a->n_near < (uint16_t)(LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES)) {
+        a->near_obs[a->n_near] = k;
+        a->near_lm[a->n_near] = l;
+        a->n_near++;
+    }
 }
 /* observation k starts: no match, min_d2 infinite; far: beyond the sensor's range (decided);
  * known: it carries a known landmark id (known association) */

@@ -319,6 +319,9 @@ head -c 5000 "$T/run.ck" >"$T/cut.ck"
 expect 1 "the checkpoint cannot go on here: cut short" "$BIN" run --resume "$T/cut.ck" "$T/ok"
 : >"$T/empty.txt"
 expect 1 "empty.txt: no landmark in it" "$BIN" map import "$T/empty.txt" "$T/e.map"
+# a line of words is not a blank one: refused at its line, not skipped
+printf '# a map\n\n1 2\nthree four\n' >"$T/words.txt"
+expect 1 "words.txt:4: expected 'x y'" "$BIN" map import "$T/words.txt" "$T/e.map"
 expect 1 "expected 'x y', 'id x y Pxx Pxy Pyy confirmed sightings'" "$BIN" map import "$T/ok.map" "$T/e.map"
 # a drive replayed on a map: the run's trajectory on it to the bit; localising without the map
 # refused

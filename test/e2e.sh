@@ -59,16 +59,29 @@ filters_on() {
 "$BIN" sim --scenario planar-paper --seed 7 --laps 1 --out "$T/drive" >/dev/null && ok "sim planar-paper" || nok "sim planar-paper"
 # bounds: the dead reckoning of this one-lap drive errs 1.76 m on average; every filter must use
 # every scan, stay below 0.6 x dead reckoning and below its own bound (measured on this seed with
-# 10 particles: lslam 0.43, lslam-exact 0.38, lslam-paper 0.71, fastslam1 0.91, fastslam2 0.47 m;
-# each bound leaves about 30 % for a change of the random stream, the golden catches the rest)
-bound() { case $1 in lslam) echo 0.6;; lslam-exact) echo 0.55;; lslam-paper) echo 1.0;; fastslam1) echo 1.2;; *) echo 0.65;; esac; }
-filters_on "$T/drive" planar-paper bound 451 overflows
+# 10 particles, the log's retirement on: lslam 0.41, lslam-exact 0.42, lslam-paper 0.78,
+# fastslam1 0.25, fastslam2 0.69 m - FastSLAM 2.0 0.47 without it on this seed, within the spread
+# of the 20 seeds, docs/RESULTS.md; each bound leaves about 30 % for a change of the random
+# stream, the golden catches the rest)
+bound() { case $1 in lslam) echo 0.6;; lslam-exact) echo 0.55;; lslam-paper) echo 1.0;; fastslam1) echo 1.2;; *) echo 0.9;; esac; }
+filters_on "$T/drive" planar-paper bound 451
+# without retirement the drive's map (96 landmarks and more) overflows the default build's slots:
+# lslam-exact says so and exits 1, with its outputs written
+"$BIN" run --filter lslam-exact --particles 10 --seed 7 --retire 0 --json "$T/ex0.json" "$T/drive" >"$T/ex0.out" 2>&1
+rc=$?
+if [ $rc -eq 1 ] && grep -q "lslam-exact is not exact on planar-paper: [0-9]* landmarks found no room in its [0-9]* dense slots" "$T/ex0.out" \
+    && [ -s "$T/ex0.json" ]; then
+    ok "planar-paper lslam-exact --retire 0: refused as not exact (its slots overflow), the outputs written"
+else
+    nok "planar-paper lslam-exact --retire 0: not refused as not exact (exit $rc)"; tail -n 2 "$T/ex0.out"
+fi
 # a robot reporting (v, omega), turning on the spot and reversing (planar-diffdrive, log format
 # version 2): dead reckoning errs 1.28 m on average over its two laps; measured on this seed with
-# 10 particles: lslam 0.253, lslam-exact 0.225, lslam-paper 0.366, fastslam1 0.116, fastslam2
-# 0.071 m (bounds about 1.4x)
+# 10 particles (retirement on): lslam 0.206, lslam-exact 0.207, lslam-paper 0.314, fastslam1
+# 0.117, fastslam2 0.120 m (bounds about 1.4x; FastSLAM 2.0 0.071 without retirement on this
+# seed, the 20 seeds' paired ratio 0.90 with it, docs/RESULTS.md)
 "$BIN" sim --scenario planar-diffdrive --seed 7 --out "$T/robot" >/dev/null && ok "sim planar-diffdrive" || nok "sim planar-diffdrive"
-rbound() { case $1 in lslam) echo 0.36;; lslam-exact) echo 0.32;; lslam-paper) echo 0.52;; fastslam1) echo 0.17;; *) echo 0.1;; esac; }
+rbound() { case $1 in lslam) echo 0.36;; lslam-exact) echo 0.32;; lslam-paper) echo 0.52;; fastslam1) echo 0.17;; *) echo 0.17;; esac; }
 filters_on "$T/robot" planar-diffdrive rbound 1416
 # bench's heading-error column is the runs' mean heading error: one run of bench on this drive
 # (seed 7, the same drive and filter seed) against lslam run's

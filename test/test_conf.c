@@ -106,6 +106,9 @@ static void bad_files_name_file_and_line(void **state)
     expect_error(GOOD "just words\n", "t.conf:12: expected 'key = value'");
     expect_error(GOOD "promote_hits = 0\n", "t.conf:12: promote_hits = 0: must be a whole number in [1, 255]");
     expect_error(GOOD "promote_scans = 256\n", "t.conf:12: promote_scans = 256: must be a whole number in [0, 255]");
+    expect_error(GOOD "retire_misses = 256\n", "t.conf:12: retire_misses = 256: must be a whole number in [0, 255]");
+    expect_error(GOOD "retire_misses = 2.5\n", "t.conf:12: retire_misses = 2.5: must be a whole number in [0, 255]");
+    expect_error(GOOD "retire_misses = five\n", "t.conf:12: retire_misses = five");
     expect_error(GOOD "promote_hits = -3\n", "t.conf:12: promote_hits = -3");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = fast\n", "t.conf:3: sigma_speed_mps = fast: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = nan\n", "t.conf:3: sigma_speed_mps = nan: not a number");
@@ -283,6 +286,7 @@ static void live3_file(void **state)
         {"detector = trees\n", "m.conf:5: 'detector' is a planar drive's setting"},
         {"lidar_channel = L\n", "m.conf:5: 'lidar_channel' is a planar drive's setting"},
         {"features_channel = F\n", "m.conf:5: 'features_channel' is a planar drive's setting"},
+        {"retire_misses = 5\n", "m.conf:5: 'retire_misses' is a planar drive's setting"},
         {"active_slots = 65536\n", "m.conf:5: active_slots = 65536: not a value of this setting"},
         {"sigma_az_rad = fast\n", "m.conf:5: sigma_az_rad = fast: not a value of this setting"},
         {"active_slots = 70000\n", "m.conf:5: active_slots = 70000: not a value of this setting"},
@@ -406,6 +410,7 @@ static void drive_settings_round_trip(void **state)
     prm.promote_hits = 3;
     prm.delete_misses = 4;
     prm.promote_scans = 17;
+    prm.retire_misses = 6;
     const double start[3] = {-12.345678901234, 1.0 / 3.0, -3.0};
     char *text = NULL;
     size_t len = 0;
@@ -430,6 +435,7 @@ static void drive_settings_round_trip(void **state)
     assert_int_equal(lc.meta.delete_misses, 4);
     assert_int_equal(lc.meta.has_promote_scans, 1);
     assert_int_equal(lc.meta.promote_scans, 17);
+    assert_int_equal(lc.meta.retire_misses, 6);
     /* ... and reaches the filter's parameters (a replay runs with the window the drive ran with);
      * a drive without it runs with the filter's default */
     drive_log_t g;
@@ -439,6 +445,7 @@ static void drive_settings_round_trip(void **state)
     run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
     assert_int_equal(got.promote_scans, 17);
     assert_int_equal(got.promote_hits, 3);
+    assert_int_equal(got.retire_misses, 6); /* the drive's retirement reaches the replay's filter */
     g.meta.promote_scans = 0; /* given as 0: never expire, not the default */
     run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
     assert_int_equal(got.promote_scans, 0);

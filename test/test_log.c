@@ -53,6 +53,14 @@ static void round_trip(void **state)
     }
     assert_true(b.meta.vehicle.L_m == a.meta.vehicle.L_m && b.meta.sigma_v == a.meta.sigma_v);
     assert_string_equal(b.meta.scenario, "planar-paper");
+    /* the simulator recommends retirement (nothing hides its landmarks), and a log says so */
+    assert_int_equal(a.meta.retire_misses, 5);
+    assert_int_equal(b.meta.retire_misses, 5);
+    log_free(&b);
+    a.meta.retire_misses = 0; /* none: no line, read back as none */
+    assert_int_equal(log_write_dir(&a, g_dir), 0);
+    assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+    assert_int_equal(b.meta.retire_misses, 0);
     log_free(&a);
     log_free(&b);
     sim_config_free(&c);
@@ -132,6 +140,11 @@ static void malformed_lines_name_file_and_line(void **state)
         {"# association 0 11.8\n", "bad.txt:2: association needs"},
         {"# association inf 11.8\n", "bad.txt:2: association needs"},
         {"# association 11.8 0\n", "bad.txt:2: association needs"},
+        {"# retire 0\n", "bad.txt:2: retire needs"},
+        {"# retire 256\n", "bad.txt:2: retire needs"},
+        {"# retire 2.5\n", "bad.txt:2: retire needs"},
+        {"# retire 5 6\n", "bad.txt:2: retire needs"},
+        {"# retire nan\n", "bad.txt:2: retire needs"},
         {"# start 0 0 0 junk\n", "bad.txt:2: start needs"},
         {"# start 0 1e39 0\n", "bad.txt:2: start needs"},
         {"# seed -3\n", "bad.txt:2: seed needs"},

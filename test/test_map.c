@@ -242,6 +242,100 @@ static void a_full_tentative_list_evicts_the_oldest(void **state)
     assert_int_equal(f->cnt.evicted + f->particle[0].n_lm, id);
 }
 
+/* a landmark of pt within 0.15 m of (x, y): its index, else -1 */
+static int lm_at(const lslam_filter_t *f, const lslam_particle_t *pt, double x, double y)
+{
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        float q[2];
+        lslam_lm_pos(f, pt, l, q);
+        if (hypot(q[0] - x, q[1] - y) < 0.15) return (int)l;
+    }
+    return -1;
+}
+
+/* Retirement (retire_misses 3): a confirmed landmark contradicted - an observation within
+ * retire_chi2 of it went to another landmark - in 3 scans since its last sighting is deleted,
+ * not in 2; a sighting starts the count over; two observations against it in one scan count
+ * once; an ignored observation near it (the band) shields it; one no observation comes near (I)
+ * is never contradicted, nor is A2 while nothing is seen near it; two deleted in one scan, one of
+ * them the pool's last record, leave the grid, the slots and the list consistent. Every variant;
+ * retire_misses 0 deletes nothing; the same with every landmark confirmed at its second
+ * sighting (promote_hits 2: a tentative landmark's age shares its byte with the flags). The vehicle stands at the origin: A (10, 0) between B 0.45 m
+ * beyond it and C 0.45 m short of it (d^2 about 10 from either's sightings: near A, past the gate
+ * 4), A2 / B2 the same pair at (0, 12), S / T at 8 m, -30 deg, and a shielding sighting 0.35 m
+ * short of S (d^2 about 6: ignored, in the band 4 .. 30) */
+static void contradicted_landmarks_are_retired(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        for (int on = 0; on < 4; on++) {
+            const int promote = 1 + on / 2;
+            lslam_params_t p;
+            bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+            p.promote_hits = (uint8_t)promote;
+            p.gate_chi2 = 4.0f;
+            p.new_chi2 = 30.0f;
+            p.retire_chi2 = 30.0f;
+            p.retire_misses = on % 2 ? 3u : 0u;
+            assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+            const double pose[3] = {0, 0, 0};
+            const double c30 = cos(-M_PI / 6), s30 = sin(-M_PI / 6);
+            const double Ap[2] = {10.0, 0.0}, Bp[2] = {10.45, 0.0}, Cp[2] = {9.55, 0.0};
+            const double A2p[2] = {0.0, 12.0}, B2p[2] = {0.0, 12.45};
+            const double Sp[2] = {8.0 * c30, 8.0 * s30}, Tp[2] = {8.45 * c30, 8.45 * s30}, Ip[2] = {-20.0, -10.0};
+            const uint32_t U = LSLAM_ID_UNKNOWN;
+            const lslam_obs_t A = obs_of(pose, Ap[0], Ap[1], U), B = obs_of(pose, Bp[0], Bp[1], U),
+                              C = obs_of(pose, Cp[0], Cp[1], U), A2 = obs_of(pose, A2p[0], A2p[1], U),
+                              B2 = obs_of(pose, B2p[0], B2p[1], U), S = obs_of(pose, Sp[0], Sp[1], U),
+                              T = obs_of(pose, Tp[0], Tp[1], U), I = obs_of(pose, Ip[0], Ip[1], U),
+                              Ssh = obs_of(pose, 7.65 * c30, 7.65 * s30, U);
+            const lslam_obs_t s0[8] = {A, B, B2, S, T, I, C, A2}; /* A2 last: the pool's last record */
+            assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+            assert_int_equal(lslam_observe(f, 0, s0, 8, NULL), LSLAM_OK);
+            if (promote == 2) { /* the second sighting confirms them all */
+                assert_int_equal(lslam_observe(f, 50000, s0, 8, NULL), LSLAM_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(f->particle[i].n_tent, 0);
+            }
+            /* B and C against A in scan 1; A and A2 seen in scan 3; B2 against A2 from scan 4 */
+            const lslam_obs_t s1[4] = {B, C, T, Ssh}, s2[3] = {B, T, Ssh}, s3[5] = {A, B, T, Ssh, A2},
+                              s4[4] = {B, T, Ssh, B2};
+            const lslam_obs_t *scans[8] = {s1, s2, s3, s4, s4, s4, s4, s4};
+            const uint16_t counts[8] = {4, 3, 5, 4, 4, 4, 4, 4};
+            /* the contradictions since the last sighting after each scan; both retired at the 6th */
+            const int A_misses[5] = {1, 2, 0, 1, 2}, A2_misses[5] = {0, 0, 0, 1, 2};
+            for (int s = 0; s < 8; s++) {
+                const uint32_t ignored = f->cnt.ignored;
+                assert_int_equal(lslam_observe(f, (s + 1) * 100000, scans[s], counts[s], NULL), LSLAM_OK);
+                assert_int_equal(f->cnt.ignored - ignored, p.n_particles); /* the shielding sighting: in the band */
+                for (uint16_t i = 0; i < p.n_particles; i++) {
+                    const lslam_particle_t *pt = &f->particle[i];
+                    tentatives_listed(pt);
+                    for (uint16_t l = 0; l < pt->n_lm; l++) {
+                        int found = 0;
+                        for (uint16_t j = pt->grid[lslam_grid_bucket(pt->lm[l].cx, pt->lm[l].cy)]; j != LSLAM_NONE;
+                             j = pt->lm[j].next)
+                            found += j == l;
+                        assert_int_equal(found, 1);
+                        assert_int_equal(pt->lm[l].mark, 0);
+                    }
+                    const int a = lm_at(f, pt, Ap[0], Ap[1]);
+                    const int a2 = lm_at(f, pt, A2p[0], A2p[1]);
+                    const double *kept[6] = {Bp, Cp, B2p, Sp, Tp, Ip}; /* S shielded; I never near a sighting */
+                    for (int j = 0; j < 6; j++) assert_true(lm_at(f, pt, kept[j][0], kept[j][1]) >= 0);
+                    assert_int_equal(pt->n_lm, on % 2 && s >= 5 ? 6 : 8);
+                    assert_int_equal(a >= 0, on % 2 == 0 || s < 5);
+                    assert_int_equal(a2 >= 0, on % 2 == 0 || s < 5);
+                    if (on % 2 && s < 5) {
+                        assert_int_equal(pt->lm[a].misses, A_misses[s]);
+                        assert_int_equal(pt->lm[a2].misses, A2_misses[s]);
+                    }
+                }
+            }
+            assert_int_equal(f->cnt.retired, on % 2 ? 2u * p.n_particles : 0u);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -249,6 +343,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(tentative_landmarks_are_confirmed_or_deleted, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(tentative_landmarks_expire_unconfirmed, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(contradicted_landmarks_are_retired, filter_setup, filter_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -74,6 +74,8 @@ static const tune_opt_t k_tune[] = {
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
     {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
+    {"retire", T_U8, offsetof(lslam_params_t, retire_misses), 0, 255},
+    {"retire-chi2", T_F32, offsetof(lslam_params_t, retire_chi2), 0.001, 1e6},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
     {"joint", T_U8, offsetof(lslam_params_t, joint_compat), 0, 2},
@@ -422,6 +424,8 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                 "frozen %u, reentered %u, promoted %u, deleted %u, evicted %u, numeric_faults %u, psd_repairs %u\n",
             c->matched, c->new_landmarks, c->ignored, c->conflicts, c->pool_full, c->dense_full, c->frozen,
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
+    if (c->retired)
+        fprintf(fp, "  retirement: %u confirmed landmarks deleted as contradicted\n", c->retired);
     if (c->capped)
         fprintf(fp, "  max_updates: %u matched observations left out of the updates\n", c->capped);
     if (c->joint_runs)
@@ -511,11 +515,11 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
                 "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u, \"joint_runs\": %u, "
-                "\"joint_unpaired\": %u, \"joint_cut\": %u}}",
+                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u}}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
             r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
-            r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut);
+            r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut, r->cnt.retired);
 }
 
 

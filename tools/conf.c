@@ -371,6 +371,9 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
     }
     const int wrc = conf_uint(c, "promote_scans", 0, 255, &window, err, n);
     if (wrc < 0) return -1;
+    unsigned retire = 0;
+    if (conf_uint(c, "retire_misses", 0, 255, &retire, err, n) < 0) return -1;
+    m->retire_misses = retire;
     m->has_promote_scans = wrc == 0;
     m->promote_scans = window;
     m->sigma_steer = deg[0] * M_PI / 180.0;
@@ -492,7 +495,7 @@ static int live3_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     static const char *const planar[] = {"vehicle", "detector", "wheelbase_m", "encoder_offset_m", "laser_ahead_m",
                                          "laser_left_m", "sigma_speed_mps", "sigma_steer_deg",
                                          "sigma_bearing_deg", "max_range_m", "fov_deg", "promote_hits",
-                                         "delete_misses", "promote_scans", "lidar_channel", "features_channel"};
+                                         "delete_misses", "promote_scans", "retire_misses", "lidar_channel", "features_channel"};
     for (size_t i = 0; i < sizeof(planar) / sizeof(planar[0]); i++) {
         if (conf_has(c, planar[i])) {
             snprintf(err, n, "%s:%u: '%s' is a planar drive's setting: with dof = 6 the 6-DoF filter's parameters are "
@@ -668,6 +671,7 @@ int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, c
     fprintf(fp, "promote_hits = %u\n", (unsigned)prm->promote_hits);
     fprintf(fp, "delete_misses = %u\n", (unsigned)prm->delete_misses);
     fprintf(fp, "promote_scans = %u\n", (unsigned)prm->promote_scans);
+    fprintf(fp, "retire_misses = %u\n", (unsigned)prm->retire_misses);
     if (prm->localise != 0u) {
         fprintf(fp, "localise = 1\n"); /* on a map: a replay needs it (--map) */
     }

@@ -172,6 +172,9 @@ int log_write_dir(const drive_log_t *g, const char *dir)
     fprintf(fl, "# noise %.9g %.9g %.9g %.9g\n", m->sigma_v, m->sigma_steer, m->sigma_range, m->sigma_bearing);
     fprintf(fl, "# sensor %.9g %.9g\n", m->max_range, m->fov);
     fprintf(fl, "# association %.9g %.9g\n", m->gate_chi2, m->new_chi2);
+    if (m->retire_misses > 0) {
+        fprintf(fl, "# retire %u\n", m->retire_misses);
+    }
     fprintf(fl, "# start %.17g %.17g %.17g\n", m->start_x, m->start_y, m->start_phi);
     fprintf(ft, "# t_us x_m y_m phi_rad (true pose at every event)\n");
     for (size_t i = 0; i < g->n_ev; i++) {
@@ -272,6 +275,10 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
             return tp_fail(c, "association needs gate new (chi-square thresholds), each > 0");
         m->gate_chi2 = v[0];
         m->new_chi2 = v[1];
+    } else if (strcmp(key, "retire") == 0) {
+        if (tp_f64s(&s, v, 1) != 0 || !tp_end(s) || !(v[0] >= 1 && v[0] <= 255 && v[0] == floor(v[0])))
+            return tp_fail(c, "retire needs the contradictions that delete a confirmed landmark, a whole number in [1, 255]");
+        m->retire_misses = (unsigned)v[0];
     } else if (strcmp(key, "start") == 0) {
         if (tp_f64s(&s, v, 3) != 0 || !tp_end(s)) return tp_fail(c, "start needs x y phi");
         m->start_x = v[0];

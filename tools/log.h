@@ -43,6 +43,7 @@ typedef struct {
     double gate_chi2, new_chi2; /* recommended association thresholds */
     unsigned promote_hits, delete_misses; /* recommended tentative-landmark rule (0: the filter's default) */
     unsigned promote_scans, has_promote_scans; /* ... its window (has_ 0: the filter's default) */
+    unsigned retire_misses; /* recommended retirement of contradicted landmarks (0: none, the default) */
     int detector; /* what makes the raw scans features: 0 none, DETECTOR_TREES, DETECTOR_REFLECTORS */
 } log_meta_t;
 

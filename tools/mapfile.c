@@ -239,7 +239,8 @@ static int map_import(const char *txt, const char *out, double sigma)
         char tail[2];
         const int k = sscanf(line, "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %1s", &a[0], &a[1], &a[2], &a[3],
                              &a[4], &a[5], &a[6], &a[7], &a[8], &a[9], &a[10], tail);
-        if (k <= 0) continue; /* blank */
+        if (k <= 0 && line[strspn(line, " \t\r\n")] == '\0') continue; /* blank */
+        /* anything else that is not numbers - words, a binary file's bytes - is refused below */
         const uint8_t d = k == 2 || k == 7 || k == 8 ? 2u : k == 3 || k == 10 || k == 11 ? 3u : 0u;
         const uint16_t cap = (uint16_t)(d == 3u ? LSLAM3_MAX_LANDMARKS : LSLAM_MAX_LANDMARKS);
         const char *bad = d == 0u              ? "expected 'x y', 'id x y Pxx Pxy Pyy confirmed sightings' (planar), 'x y z' or "

@@ -215,7 +215,7 @@ static int write_events(const drive_log_t *g, const char *path, char *err, size_
                            m->vehicle.a_m, m->vehicle.b_m, (float)m->sigma_v, (float)m->sigma_steer, (float)m->sigma_range,
                            (float)m->sigma_bearing, (float)m->max_range, (float)m->fov, (float)m->gate_chi2,
                            (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2),
-                           (float)(m->promote_hits * 256u + m->delete_misses)};
+                           (float)(m->retire_misses * 65536u + m->promote_hits * 256u + m->delete_misses)};
     fwrite("LSEV1", 1, 5, fp);
     fwrite(hdr, sizeof(float), 16, fp);
     for (size_t i = 0; i < g->n_ev; i++) {

@@ -61,7 +61,7 @@ int drive3_check_options(const char *cmd, const char *what, const cli_vals_t *v,
     if (apply_tuning3(cmd, v, spec, n, &checked) != 0) return 2;
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"ci-split", "slip",
-                                              "weigh-ignored", "promote", "delete-misses", "promote-scans", "cond",
+                                              "weigh-ignored", "promote", "delete-misses", "promote-scans", "retire", "retire-chi2", "cond",
                                               "smooth", "batch-noise", "landmarks",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",

@@ -50,6 +50,9 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     if (m->has_promote_scans) {
         p->promote_scans = (uint8_t)m->promote_scans;
     }
+    if (m->retire_misses > 0) {
+        p->retire_misses = (uint8_t)m->retire_misses;
+    }
     if (m->gate_chi2 > 0.0) {
         p->gate_chi2 = (float)m->gate_chi2;
         p->new_chi2 = (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2);

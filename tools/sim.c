@@ -338,6 +338,9 @@ int sim_scenario(const char *name, const char *map_file, const char *root, sim_c
     c->laps = 2;
     c->gate_chi2 = 11.8;
     c->new_chi2 = 11.8;
+    /* nothing in the simulator hides a landmark from the sensor, so a confirmed landmark that
+     * loses every sighting near it to another one is a duplicate (docs/algorithm.md 7) */
+    c->retire_misses = 5;
     if (strcmp(name, "planar-paper") == 0) {
         /* the paper's Table 2 set-up: 30 m radius, 120 deg field of view; the ACFR car geometry
          * and its large speed noise (the regime of the real data); our own route and map */
@@ -492,6 +495,7 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     m->start_phi = c->start[2];
     m->gate_chi2 = c->gate_chi2;
     m->new_chi2 = c->new_chi2;
+    m->retire_misses = c->retire_misses;
     for (size_t i = 0; i < c->n_lm; i++) {
         if (log_add_landmark(g, c->lm[i][0], c->lm[i][1], (uint32_t)i) != 0) {
             return -1;

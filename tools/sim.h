@@ -28,6 +28,8 @@ typedef struct {
     double (*lm)[2];
     size_t n_lm;
     double gate_chi2, new_chi2; /* recommended association thresholds */
+    unsigned retire_misses;     /* recommended retirement (the simulated sensor's misses are
+                                   independent: nothing occludes a landmark) */
     /* what real sensors do (docs/simulator.md "Realism"; all off by default: the drives and their
      * random streams are then the clean ones; every one draws from a stream of its own) */
     double clutter;         /* false detections per scan (Poisson mean), uniform in the field of view */

@@ -66,6 +66,11 @@ typedef struct {
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];    /**< pairs by decreasing likelihood */
     uint16_t n_pair;
     uint16_t first_, cnt_; /**< the current observation's run of candidates */
+    uint16_t near_obs[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES]; /**< retirement (planar): the pairs of an
+                                                                  observation and a confirmed landmark
+                                                                  within retire_chi2 of it */
+    uint16_t near_lm[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
+    uint16_t n_near;
     lslam_joint_scratch_t jc; /**< the joint compatibility search (when the filter runs it) */
 } lslam_assoc_t;
 

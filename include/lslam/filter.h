@@ -95,6 +95,14 @@ typedef struct {
                                   first sighting is deleted (0 = never; default 40): promote_hits
                                   sightings within promote_scans scans */
     float evidence_margin_m; /**< keep this far inside the footprint for negative evidence */
+    uint8_t retire_misses;   /**< a confirmed landmark contradicted in this many scans since its last
+                                  sighting is deleted (0 = never, the default): contradicted when an
+                                  observation within retire_chi2 of it went to another landmark or
+                                  started one, and no observation within retire_chi2 was ignored
+                                  (docs/algorithm.md 7). For sensors whose misses are independent
+                                  (no occlusion): the simulations */
+    float retire_chi2;       /**< Mahalanobis^2 of an observation to a landmark that counts as near
+                                  it for retirement (default 30) */
 
     /* resampling */
     float resample_ess_frac; /**< resample when ESS < frac * n_particles (paper: 0.75) */
@@ -156,9 +164,13 @@ typedef struct {
     int16_t cx, cy;     /**< grid cell */
     uint16_t slot;      /**< dense slot or LSLAM_NONE */
     uint8_t hits;       /**< sightings (saturating) */
-    uint8_t misses;     /**< unexplained misses while tentative */
+    uint8_t misses;     /**< tentative: unexplained misses in view; confirmed: scans contradicted
+                             since the last sighting (retire_misses) */
     uint8_t confirmed;
-    uint8_t age;        /**< scans since its first sighting while tentative (saturating) */
+    union {
+        uint8_t age;  /**< tentative: scans since its first sighting (saturating) */
+        uint8_t mark; /**< confirmed: the retirement pass's flags within a scan (0 between scans) */
+    };
 } lslam_landmark_t;
 
 #if LSLAM_WITH_PAPER
@@ -238,6 +250,7 @@ typedef struct {
                                    dense update (the cheaper order there, docs/algorithm.md 3d) */
     uint32_t unmapped;        /**< observations no landmark explained, not started (localise) */
     uint32_t standstill;      /**< intervals the vehicle stood (standstill_mps): no motion integrated */
+    uint32_t retired;         /**< confirmed landmarks deleted as contradicted (retire_misses) */
 } lslam_counters_t;
 
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */

@@ -40,11 +40,12 @@ int main(void)
     prm.fov_rad = h[12];
     prm.gate_chi2 = h[13];
     prm.new_chi2 = h[14];
-    const unsigned rule = (unsigned)h[15];
-    if (rule / 256u > 0u) {
-        prm.promote_hits = (uint8_t)(rule / 256u);
+    const unsigned rule = (unsigned)h[15]; /* retire x 65536 + promote x 256 + delete (exact in a float) */
+    if (rule / 256u % 256u > 0u) {
+        prm.promote_hits = (uint8_t)(rule / 256u % 256u);
         prm.delete_misses = (uint8_t)(rule % 256u);
     }
+    prm.retire_misses = (uint8_t)(rule / 65536u);
     const lslam_pose_t start = {h[0], h[1], h[2]};
     if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK || lslam_runner_init(&g_runner, &g_filter, 50000) != LSLAM_OK) {
         printf("error: the filter refused its set-up\n");
