@@ -24,6 +24,8 @@ tail_same() { # FULL TAIL WHAT: TAIL is FULL's last lines (more than 10, fewer t
         echo "not ok $n - the resumed $3's $L scans differ from the uninterrupted one's"
     fi
 }
+ok() { n=$((n + 1)); echo "ok $n - $1"; }
+nok() { n=$((n + 1)); echo "not ok $n - $1"; }
 same() { # two files byte for byte
     n=$((n + 1))
     if [ -s "$1" ] && cmp -s "$1" "$2"; then echo "ok $n - $2 equals $1"; else echo "not ok $n - $2 differs from $1"; fi
@@ -98,6 +100,18 @@ if [ -n "$pt" ] && [ "$pt" = "$jt" ] && [ "${pt#* }" != "0 0" ]; then
 else
     echo "not ok $n - the joint search's JSON counters ($jt) are not the printed ones ($pt)"
 fi
+# retirement: the simulated log recommends it (# retire 5); its counter printed and in the JSON
+# alike; --retire 0 turns it off (nothing retired, no line)
+grep -q '^# retire 5$' "$T/jc/log.txt" && ok "a simulated log recommends retirement (# retire 5)" || nok "no '# retire 5' in the simulated log"
+pr=$(sed -n 's/.*retirement: \([0-9]*\) confirmed landmarks deleted as contradicted.*/\1/p' "$T/jc.out")
+jr=$(sed -n 's/.*"retired": \([0-9]*\).*/\1/p' "$T/jc.json")
+if [ -n "$pr" ] && [ "$pr" = "$jr" ] && [ "$pr" -gt 0 ]; then ok "retirement's counter in the JSON is the printed one ($jr)"
+else nok "retirement's JSON counter ($jr) is not the printed one ($pr)"; fi
+"$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --retire 0 --json "$T/jc0.json" >"$T/jc0.out" 2>&1
+if ! grep -q "retirement:" "$T/jc0.out" && grep -q '"retired": 0}' "$T/jc0.json"; then ok "--retire 0: nothing retired"
+else nok "--retire 0 still retires"; fi
+expect 2 "--retire: expected an integer in" "$BIN" run "$T/jc/log.txt" --retire 256
+expect 2 "--retire-chi2: expected a number in" "$BIN" run "$T/jc/log.txt" --retire-chi2 0
 "$BIN" run "$T/jc/log.txt" --particles 4 >"$T/jc0.out" 2>&1
 n=$((n + 1))
 if grep -q "joint compatibility" "$T/jc0.out"; then echo "not ok $n - the joint search ran while off"; else echo "ok $n - off by default: no joint search"; fi

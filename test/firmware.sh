@@ -58,6 +58,12 @@ compare() {
 }
 "$B/bin/lslam" sim --laps 1 --seed 3 --out "$T/sim" >/dev/null
 "$B/bin/lslam" convert --log "$T/sim" --can "$T/s.log" --lcm "$T/s.lcmlog" --events "$T/sim.bin" >/dev/null
+# the drive's landmark rules in the header's last float: retire x 65536 + promote x 256 + delete
+# (the simulated log's retire 5, the filter's default promote and delete: 327680 exactly)
+rule=$(od -An -tf4 -j65 -N4 "$T/sim.bin" | tr -d ' ')
+n=$((n + 1))
+if [ "$rule" = "327680" ]; then echo "ok $n - the events file carries the drive's retirement (rule $rule)"
+else echo "not ok $n - the events file's rule is $rule, not 327680 (retire 5)"; fi
 # the simulated drive: the first 200 scans (where, on this seed, an ulp later flips a resampling draw)
 compare "simulated drive (first 200 scans)" "$T/sim.bin" 200
 if [ -d "${LSLAM_DATA:-data}/car_park" ]; then

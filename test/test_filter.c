@@ -79,6 +79,9 @@ static void bad_parameters_are_refused(void **state)
     EXPECT_CONFIG(p.new_chi2 = p.gate_chi2 - 1.0f);
     EXPECT_CONFIG(p.search_radius_m = 0.0f);
     EXPECT_CONFIG(p.promote_hits = 0);
+    EXPECT_CONFIG(p.retire_chi2 = 0.0f); /* (0, inf): a Mahalanobis^2 */
+    EXPECT_CONFIG(p.retire_chi2 = NAN);
+    EXPECT_CONFIG(p.retire_chi2 = INFINITY);
     EXPECT_CONFIG(p.resample_ess_frac = 1.5f);
     EXPECT_CONFIG(p.active_slots = 0);
     EXPECT_CONFIG(p.active_slots = LSLAM_MAX_ACTIVE + 1);

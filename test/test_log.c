@@ -57,10 +57,15 @@ static void round_trip(void **state)
     assert_int_equal(a.meta.retire_misses, 5);
     assert_int_equal(b.meta.retire_misses, 5);
     log_free(&b);
-    a.meta.retire_misses = 0; /* none: no line, read back as none */
-    assert_int_equal(log_write_dir(&a, g_dir), 0);
+    const unsigned retire[3] = {0, 1, 255}; /* none: no line, read back as none; 1 and 255 as they are */
+    for (int i = 0; i < 3; i++) {
+        a.meta.retire_misses = retire[i];
+        assert_int_equal(log_write_dir(&a, g_dir), 0);
+        assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+        assert_int_equal(b.meta.retire_misses, retire[i]);
+        log_free(&b);
+    }
     assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
-    assert_int_equal(b.meta.retire_misses, 0);
     log_free(&a);
     log_free(&b);
     sim_config_free(&c);

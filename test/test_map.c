@@ -260,7 +260,9 @@ static int lm_at(const lslam_filter_t *f, const lslam_particle_t *pt, double x, 
  * is never contradicted, nor is A2 while nothing is seen near it; two deleted in one scan, one of
  * them the pool's last record, leave the grid, the slots and the list consistent. Every variant;
  * retire_misses 0 deletes nothing; the same with every landmark confirmed at its second
- * sighting (promote_hits 2: a tentative landmark's age shares its byte with the flags). The vehicle stands at the origin: A (10, 0) between B 0.45 m
+ * sighting (promote_hits 2: a tentative landmark's age shares its byte with the flags), and a
+ * tentative landmark D beside B (seen once, near B's sightings) left to its own rule: not
+ * contradicted, deleted at its window (promote_scans 5), not sooner, not never. The vehicle stands at the origin: A (10, 0) between B 0.45 m
  * beyond it and C 0.45 m short of it (d^2 about 10 from either's sightings: near A, past the gate
  * 4), A2 / B2 the same pair at (0, 12), S / T at 8 m, -30 deg, and a shielding sighting 0.35 m
  * short of S (d^2 about 6: ignored, in the band 4 .. 30) */
@@ -273,6 +275,7 @@ static void contradicted_landmarks_are_retired(void **state)
             lslam_params_t p;
             bicycle_params(&p, (lslam_filter_kind_t)k, 2);
             p.promote_hits = (uint8_t)promote;
+            p.promote_scans = 5;
             p.gate_chi2 = 4.0f;
             p.new_chi2 = 30.0f;
             p.retire_chi2 = 30.0f;
@@ -289,12 +292,14 @@ static void contradicted_landmarks_are_retired(void **state)
                               B2 = obs_of(pose, B2p[0], B2p[1], U), S = obs_of(pose, Sp[0], Sp[1], U),
                               T = obs_of(pose, Tp[0], Tp[1], U), I = obs_of(pose, Ip[0], Ip[1], U),
                               Ssh = obs_of(pose, 7.65 * c30, 7.65 * s30, U);
-            const lslam_obs_t s0[8] = {A, B, B2, S, T, I, C, A2}; /* A2 last: the pool's last record */
+            const double Dp[2] = {10.9, 0.0};
+            /* A2 the pool's last record when it is deleted (D, after it, gone by then) */
+            const lslam_obs_t s0[9] = {A, B, B2, S, T, I, C, A2, obs_of(pose, Dp[0], Dp[1], U)};
             assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
-            assert_int_equal(lslam_observe(f, 0, s0, 8, NULL), LSLAM_OK);
-            if (promote == 2) { /* the second sighting confirms them all */
+            assert_int_equal(lslam_observe(f, 0, s0, (uint16_t)(promote == 2 ? 9 : 8), NULL), LSLAM_OK);
+            if (promote == 2) { /* the second sighting confirms them all but D */
                 assert_int_equal(lslam_observe(f, 50000, s0, 8, NULL), LSLAM_OK);
-                for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(f->particle[i].n_tent, 0);
+                for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(f->particle[i].n_tent, 1);
             }
             /* B and C against A in scan 1; A and A2 seen in scan 3; B2 against A2 from scan 4 */
             const lslam_obs_t s1[4] = {B, C, T, Ssh}, s2[3] = {B, T, Ssh}, s3[5] = {A, B, T, Ssh, A2},
@@ -316,13 +321,16 @@ static void contradicted_landmarks_are_retired(void **state)
                              j = pt->lm[j].next)
                             found += j == l;
                         assert_int_equal(found, 1);
-                        assert_int_equal(pt->lm[l].mark, 0);
+                        if (pt->lm[l].confirmed) assert_int_equal(pt->lm[l].mark, 0); /* a tentative one's byte is its age */
                     }
                     const int a = lm_at(f, pt, Ap[0], Ap[1]);
                     const int a2 = lm_at(f, pt, A2p[0], A2p[1]);
                     const double *kept[6] = {Bp, Cp, B2p, Sp, Tp, Ip}; /* S shielded; I never near a sighting */
                     for (int j = 0; j < 6; j++) assert_true(lm_at(f, pt, kept[j][0], kept[j][1]) >= 0);
-                    assert_int_equal(pt->n_lm, on % 2 && s >= 5 ? 6 : 8);
+                    /* D: seen at scan 0 only, tentative, aged 2 after the confirming scan, 5 at the third after it */
+                    const int d = promote == 2 && s < 2;
+                    assert_int_equal(lm_at(f, pt, Dp[0], Dp[1]) >= 0, d);
+                    assert_int_equal(pt->n_lm, (on % 2 && s >= 5 ? 6 : 8) + d);
                     assert_int_equal(a >= 0, on % 2 == 0 || s < 5);
                     assert_int_equal(a2 >= 0, on % 2 == 0 || s < 5);
                     if (on % 2 && s < 5) {
