@@ -270,8 +270,7 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         if (lm->age < 255u) {
             lm->age++;
         }
-        if (lm->last_seen == f->scan) {
-            lm->misses = 0u;
+        if (lm->last_seen == f->scan) { /* its misses start over: lslam_lm_hit */
             if (lm->hits >= prm->promote_hits) {
                 lm->confirmed = 1u;
                 lm->mark = 0u; /* age's byte: the retirement pass's flags from now on */
