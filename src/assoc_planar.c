@@ -131,7 +131,7 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
                         continue;
                     }
                     lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
-                    if (prm->retire_misses != 0u && d2 < prm->retire_chi2 && lm->confirmed != 0u) {
+                    if (prm->retire_misses != 0u && prm->localise == 0u && d2 < prm->retire_chi2 && lm->confirmed != 0u) {
                         lslam_assoc_near(as, k, l);
                     }
                 }

@@ -184,7 +184,8 @@ enum { MARK_SHIELDED = 1u, MARK_COUNTED = 2u };
  * is there, poorly placed). Counted once a scan; retire_misses contradictions since its last
  * sighting delete it. A duplicate - the same post mapped twice, the later copy taking every
  * sighting - is contradicted at every sighting of its copy; a real landmark next to another one
- * only where the sensor misses it. O(pairs) plus the deletions' sort, O(d^2) for d deletions. */
+ * only where the sensor misses it. Not while localising (the map is the one given: no pair is
+ * recorded then). O(pairs) plus the deletions' sort, O(d^2) for d deletions. */
 static void lm_retire(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)
 {
     lslam_assoc_t *as = &f->scratch.as;

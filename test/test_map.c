@@ -262,7 +262,8 @@ static int lm_at(const lslam_filter_t *f, const lslam_particle_t *pt, double x, 
  * retire_misses 0 deletes nothing; the same with every landmark confirmed at its second
  * sighting (promote_hits 2: a tentative landmark's age shares its byte with the flags), and a
  * tentative landmark D beside B (seen once, near B's sightings) left to its own rule: not
- * contradicted, deleted at its window (promote_scans 5), not sooner, not never. The vehicle stands at the origin: A (10, 0) between B 0.45 m
+ * contradicted, deleted at its window (promote_scans 5), not sooner, not never; and nothing
+ * retired while localising on the map the first scan made (localise set after it). The vehicle stands at the origin: A (10, 0) between B 0.45 m
  * beyond it and C 0.45 m short of it (d^2 about 10 from either's sightings: near A, past the gate
  * 4), A2 / B2 the same pair at (0, 12), S / T at 8 m, -30 deg, and a shielding sighting 0.35 m
  * short of S (d^2 about 6: ignored, in the band 4 .. 30) */
@@ -270,7 +271,9 @@ static void contradicted_landmarks_are_retired(void **state)
 {
     lslam_filter_t *f = *state;
     for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
-        for (int on = 0; on < 4; on++) {
+        for (int run = 0; run < 5; run++) {
+            const int localising = run == 4;
+            const int on = localising ? 0 : run; /* localising: retire_misses 3, nothing retired */
             const int promote = 1 + on / 2;
             lslam_params_t p;
             bicycle_params(&p, (lslam_filter_kind_t)k, 2);
@@ -279,7 +282,7 @@ static void contradicted_landmarks_are_retired(void **state)
             p.gate_chi2 = 4.0f;
             p.new_chi2 = 30.0f;
             p.retire_chi2 = 30.0f;
-            p.retire_misses = on % 2 ? 3u : 0u;
+            p.retire_misses = on % 2 || localising ? 3u : 0u;
             assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
             const double pose[3] = {0, 0, 0};
             const double c30 = cos(-M_PI / 6), s30 = sin(-M_PI / 6);
@@ -301,6 +304,7 @@ static void contradicted_landmarks_are_retired(void **state)
                 assert_int_equal(lslam_observe(f, 50000, s0, 8, NULL), LSLAM_OK);
                 for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(f->particle[i].n_tent, 1);
             }
+            if (localising) f->prm.localise = 1u; /* on the map scan 0 made (as lslam_map_load would start it) */
             /* B and C against A in scan 1; A and A2 seen in scan 3; B2 against A2 from scan 4 */
             const lslam_obs_t s1[4] = {B, C, T, Ssh}, s2[3] = {B, T, Ssh}, s3[5] = {A, B, T, Ssh, A2},
                               s4[4] = {B, T, Ssh, B2};

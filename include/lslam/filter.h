@@ -100,7 +100,7 @@ typedef struct {
                                   observation within retire_chi2 of it went to another landmark or
                                   started one, and no observation within retire_chi2 was ignored
                                   (docs/algorithm.md 7). For sensors whose misses are independent
-                                  (no occlusion): the simulations */
+                                  (no occlusion): the simulations. Off while localising */
     float retire_chi2;       /**< Mahalanobis^2 of an observation to a landmark that counts as near
                                   it for retirement (default 30) */
 
