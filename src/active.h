@@ -243,6 +243,14 @@ static inline void lslam_aset_drop(const lslam_aset_t *s, int D, uint16_t u)
     *s->n_active = last;
 }
 
+/* landmark l out of its slot and out of the filter (marginalised out: a deletion) */
+static inline void lslam_aset_release(const lslam_aset_t *s, int D, uint16_t l)
+{
+    uint16_t *slot = lslam_aset_slot(s, l);
+    lslam_aset_drop(s, D, *slot);
+    *slot = LSLAM_NONE;
+}
+
 /* freeze the landmark of slot u: its record keeps the mean, the marginal and the part of it the
  * robot explains; its cross-covariances are dropped. O(D n) */
 static inline void lslam_aset_freeze(const lslam_aset_t *s, int D, uint16_t u)

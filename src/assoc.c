@@ -365,3 +365,63 @@ uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *j
     }
     return nm;
 }
+
+static int bit_get(const uint8_t *b, uint16_t l)
+{
+    return (b[l >> 3] >> (l & 7u)) & 1;
+}
+static void bit_put(uint8_t *b, uint16_t l, int v)
+{
+    const uint8_t m = (uint8_t)(1u << (l & 7u));
+    b[l >> 3] = (uint8_t)(v ? (b[l >> 3] | m) : (b[l >> 3] & (uint8_t)~m));
+}
+
+uint16_t lslam_assoc_retire_tally(lslam_assoc_t *a, uint32_t scan, uint8_t retire_misses, lslam_retire_rec_fn rec,
+                                  void *ctx)
+{
+    const uint16_t n = a->n_near;
+    a->n_near = 0;
+    for (uint16_t i = 0; i < n; i++) { /* the flags of this scan's landmarks cleared (whatever the
+                                          * memory held: no state carried between scans) */
+        LSLAM_ASSERT(a->near_lm[i] < LSLAM_RETIRE_BITS);
+        bit_put(a->shielded, a->near_lm[i], 0);
+        bit_put(a->counted, a->near_lm[i], 0);
+    }
+    for (uint16_t i = 0; i < n; i++) {
+        if (a->decision[a->near_obs[i]] == LSLAM_DEC_IGNORE) {
+            bit_put(a->shielded, a->near_lm[i], 1);
+        }
+    }
+    uint16_t n_doomed = 0; /* written over near_obs[0 .. n_doomed), n_doomed <= i: read before */
+    for (uint16_t i = 0; i < n; i++) {
+        const uint16_t k = a->near_obs[i];
+        const uint16_t l = a->near_lm[i];
+        const uint8_t d = a->decision[k];
+        const int other = d == LSLAM_DEC_NEW || (d == LSLAM_DEC_MATCH && a->match[k] != l);
+        if (!other || bit_get(a->shielded, l) || bit_get(a->counted, l)) {
+            continue;
+        }
+        bit_put(a->counted, l, 1);
+        uint32_t last_seen;
+        uint8_t *misses = rec(ctx, l, &last_seen);
+        if (last_seen == scan) {
+            continue;
+        }
+        if (*misses < 255u) {
+            (*misses)++;
+        }
+        if (*misses >= retire_misses) {
+            a->near_obs[n_doomed++] = l;
+        }
+    }
+    for (uint16_t i = 1; i < n_doomed; i++) { /* highest index first */
+        const uint16_t v = a->near_obs[i];
+        uint16_t j = i;
+        while (j > 0u && a->near_obs[j - 1u] < v) {
+            a->near_obs[j] = a->near_obs[j - 1u];
+            j--;
+        }
+        a->near_obs[j] = v;
+    }
+    return n_doomed;
+}

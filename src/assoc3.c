@@ -67,8 +67,11 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
     claim_ctx_t *c = ctx;
     lslam3_landmark_t *lm = &c->pt->lm[l];
     const int claimed = lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
-    if (claimed && lm->hits < UINT16_MAX) {
-        lm->hits++;
+    if (claimed) {
+        if (lm->hits < 255u) {
+            lm->hits++;
+        }
+        lm->misses = 0u; /* its contradictions: since this sighting */
     }
     return claimed;
 }
@@ -86,7 +89,9 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
     const lslam3_params_t *prm = &f->prm;
     const lslam3_point_t *obs = f->pts;
     lslam_assoc_t *as = &f->as;
-    const float far = prm->new_chi2; /* >= gate_chi2 */
+    const int retire = prm->retire_misses != 0u && prm->localise == 0u;
+    /* beyond both thresholds (new_chi2 >= gate_chi2) and retirement's: cut unevaluated */
+    const float far = retire && prm->retire_chi2 > prm->new_chi2 ? prm->retire_chi2 : prm->new_chi2;
     lslam_assoc_begin(as);
     for (uint16_t k = 0; k < n; k++) {
         const int known = prm->known_association != 0u && obs[k].id != LSLAM_ID_UNKNOWN;
@@ -113,6 +118,9 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
                 lslam_assoc_offer_known(as, k, l, d2, ll);
             } else {
                 lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
+                if (retire && d2 < prm->retire_chi2) {
+                    lslam_assoc_near(as, k, l);
+                }
             }
         }
         lslam_assoc_obs_end(as);
@@ -179,6 +187,43 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
             }
         }
         lm->id = id;
+    }
+    lslam3_retire(f, pt);
+}
+
+void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l)
+{
+    LSLAM_ASSERT(l < pt->n_lm);
+    if (pt->lm[l].slot != LSLAM_NONE) {
+        f->variant->release(f, pt, l);
+    }
+    const uint16_t last = (uint16_t)(pt->n_lm - 1u);
+    if (l != last) { /* the last record into the hole; its slot's reference follows */
+        pt->lm[l] = pt->lm[last];
+        if (pt->lm[l].slot != LSLAM_NONE) {
+            pt->slot_lm[pt->lm[l].slot] = l;
+        }
+    }
+    pt->n_lm = last;
+}
+
+/* landmark l's contradictions and last sighting (lslam_assoc_retire_tally) */
+static uint8_t *retire_rec(void *ctx, uint16_t l, uint32_t *last_seen)
+{
+    lslam3_landmark_t *lm = &((lslam3_particle_t *)ctx)->lm[l];
+    *last_seen = lm->last_seen;
+    return &lm->misses;
+}
+
+void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt)
+{
+    if (f->prm.retire_misses == 0u || f->as.n_near == 0u) {
+        return;
+    }
+    const uint16_t n_doomed = lslam_assoc_retire_tally(&f->as, f->scan, f->prm.retire_misses, retire_rec, pt);
+    for (uint16_t i = 0; i < n_doomed; i++) {
+        lslam3_lm_remove(f, pt, f->as.near_obs[i]);
+        f->cnt.retired++;
     }
 }
 

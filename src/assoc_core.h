@@ -126,6 +126,19 @@ void lslam_assoc_joint(lslam_assoc_t *a, const lslam_joint_t *jc);
 uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc, lslam_claim_fn claim, void *ctx,
                             float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
                             uint32_t *capped, uint32_t *matched);
+/* Retirement's tally of a scan (docs/algorithm.md 7), either dimension's: the pairs near (the
+ * confirmed landmarks within retire_chi2 of an observation, lslam_assoc_near) read against the
+ * scan's decisions. A landmark not seen in this scan with a pair whose observation went elsewhere
+ * (matched to another landmark, or started one) is contradicted - unless a pair of it has an
+ * ignored observation (the band: evidence that it is there, poorly placed) - and counted once in
+ * its record's contradictions since its last sighting (rec(ctx, l, &last_seen): the counter,
+ * saturating at 255); retire_misses of them doom it. The doomed are left in near_obs[0 ..
+ * count), highest index first (each removal moves the last record into the hole, never one still
+ * to delete); the pairs are consumed. O(pairs) plus O(d^2) for d doomed. */
+typedef uint8_t *(*lslam_retire_rec_fn)(void *ctx, uint16_t l, uint32_t *last_seen);
+uint16_t lslam_assoc_retire_tally(lslam_assoc_t *a, uint32_t scan, uint8_t retire_misses, lslam_retire_rec_fn rec,
+                                  void *ctx);
+
 /* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
  * ignored; returns 1 when ignored */
 static inline int lslam_assoc_decide(lslam_assoc_t *a, uint16_t k, int known, float new_chi2)

@@ -295,8 +295,7 @@ static void slot_freeze(lslam_filter_t *f, lslam_particle_t *pt, uint16_t u)
 static void dense_release(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l)
 {
     const lslam_aset_t s = aset(f, pt);
-    lslam_aset_drop(&s, 2, pt->lm[l].slot);
-    pt->lm[l].slot = LSLAM_NONE;
+    lslam_aset_release(&s, 2, l);
 }
 
 /* a free slot, evicting the least recently seen landmark not seen in this scan if needed

@@ -68,6 +68,13 @@ static int dense_reenter(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t k, 
     return r < 0 ? -1 : 0;
 }
 
+/* landmark l out of the dense filter (a deletion: marginalised out) */
+static void dense_release(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l)
+{
+    const lslam_aset_t s = aset(f, pt);
+    lslam_aset_release(&s, 3, l);
+}
+
 /* a new landmark l theta = m from observation k: into a slot, correlated with the robot; in the
  * bounded variant with no slot, frozen with its marginal; the exact one refuses (no room) */
 static int dense_start(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], uint16_t k)
@@ -547,6 +554,7 @@ const lslam3_variant_t lslam3_variant_lslam = {
     .pos_cov = dense_pos_cov,
     .pos_cov_set = dense_pos_cov_set,
     .copy_size = dense_copy_size,
+    .release = dense_release,
 };
 const lslam3_variant_t lslam3_variant_lslam_exact = {
     .motion = dense_motion,
@@ -555,4 +563,5 @@ const lslam3_variant_t lslam3_variant_lslam_exact = {
     .pos_cov = dense_pos_cov,
     .pos_cov_set = dense_pos_cov_set,
     .copy_size = dense_copy_size,
+    .release = dense_release,
 };

@@ -49,6 +49,8 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->ci_split = 1u;
     prm->rotation_proposal = 1u;
     prm->sampled_association = 1u;
+    prm->retire_misses = 0u;
+    prm->retire_chi2 = 30.0f;
 }
 
 /* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of
@@ -117,6 +119,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("rotation_proposal", p->rotation_proposal, 0.0f, 1.0f, 0, 0);
     NEED("sampled_association", p->sampled_association, 0.0f, 1.0f, 0, 0);
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
+    NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
     return LSLAM_OK;
 }
 

@@ -77,6 +77,9 @@ struct lslam3_variant {
     /* the rotation became known (aiding): the variant's terms of the rotation's uncertainty
      * dropped beyond the proposal's deviation (NULL: none) */
     void (*rotation_given)(lslam3_particle_t *pt);
+    /* landmark l's dense slot given up, the landmark marginalised out of the filter (its record
+     * then unused; NULL where no landmark has a slot: FastSLAM) */
+    void (*release)(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l);
 };
 
 extern const lslam3_variant_t lslam3_variant_lslam;
@@ -142,9 +145,17 @@ typedef int (*lslam3_start_fn)(lslam3_filter_t *f, lslam3_particle_t *pt, uint16
 typedef void (*lslam3_noise_fn)(const lslam3_filter_t *f, uint16_t k, float Rn[6]);
 /* the observations no landmark explained: each new or ignored one weighs p0 (the density at
  * new_chi2 in the variant's measurement space); each new one starts a landmark theta = p + z
- * (start(); the table full or no room: pool_full) with its id. O(m) */
+ * (start(); the table full or no room: pool_full) with its id; then the scan's retirement
+ * (lslam3_retire). O(m) */
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
                         lslam3_start_fn start);
+/* landmark l deleted: its slot released (the variant's), the last record moved into its place
+ * (every index of the last one's renamed: its slot's). O(D n) with a slot, else O(1) */
+void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l);
+/* retirement (prm.retire_misses) of the scan's contradicted landmarks (the pairs lslam3_associate
+ * recorded; the rule in assoc_core.h lslam_assoc_retire_tally), after the scan's new landmarks;
+ * counted in retired. O(pairs) plus the deletions */
+void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt);
 /* a frozen (or FastSLAM) landmark record at m with the robot-explained part Pdep and the
  * marginal Pdep + Q[k] */
 void lslam3_record(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], const float Pdep[6],

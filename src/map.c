@@ -176,69 +176,34 @@ void lslam_lm_hit(lslam_particle_t *pt, uint16_t l)
     lm->misses = 0u; /* a tentative one's misses, a confirmed one's contradictions: since this sighting */
 }
 
-enum { MARK_SHIELDED = 1u, MARK_COUNTED = 2u };
+/* landmark l's contradictions and last sighting (lslam_assoc_retire_tally) */
+static uint8_t *retire_rec(void *ctx, uint16_t l, uint32_t *last_seen)
+{
+    lslam_landmark_t *lm = &((lslam_particle_t *)ctx)->lm[l];
+    *last_seen = lm->last_seen;
+    return &lm->misses;
+}
 
-/* Retirement (prm.retire_misses): a confirmed landmark, not seen in this scan, is contradicted
- * when an observation near it (d^2 < retire_chi2, the pairs lslam_associate kept) went to another
- * landmark or started one, unless an observation near it was ignored (the band: evidence that it
- * is there, poorly placed). Counted once a scan; retire_misses contradictions since its last
- * sighting delete it. A duplicate - the same post mapped twice, the later copy taking every
- * sighting - is contradicted at every sighting of its copy; a real landmark next to another one
- * only where the sensor misses it. Not while localising (the map is the one given: no pair is
- * recorded then). O(pairs) plus the deletions' sort, O(d^2) for d deletions. */
+/* Retirement (prm.retire_misses; the rule in lslam_assoc_retire_tally): a duplicate - the same
+ * post mapped twice, the later copy taking every sighting - is contradicted at every sighting of
+ * its copy; a real landmark next to another one only where the sensor misses it. Not while
+ * localising (the map is the one given: no pair is recorded then). */
 static void lm_retire(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)
 {
     lslam_assoc_t *as = &f->scratch.as;
-    const uint16_t n = as->n_near;
-    if (f->prm.retire_misses == 0u || n == 0u) {
+    if (f->prm.retire_misses == 0u || as->n_near == 0u) {
         return;
     }
-    for (uint16_t i = 0; i < n; i++) {
-        if (as->decision[as->near_obs[i]] == DEC_IGNORE) {
-            pt->lm[as->near_lm[i]].mark |= (uint8_t)MARK_SHIELDED;
-        }
-    }
-    uint16_t n_doomed = 0; /* written over near_obs[0 .. n_doomed), n_doomed <= i: read before */
-    for (uint16_t i = 0; i < n; i++) {
-        const uint16_t k = as->near_obs[i];
-        const uint16_t l = as->near_lm[i];
-        lslam_landmark_t *lm = &pt->lm[l];
-        const uint8_t d = as->decision[k];
-        const int other = d == DEC_NEW || (d == DEC_MATCH && as->match[k] != l);
-        if (!other || lm->last_seen == f->scan || (lm->mark & (MARK_SHIELDED | MARK_COUNTED)) != 0u) {
-            continue;
-        }
-        lm->mark |= (uint8_t)MARK_COUNTED;
-        if (lm->misses < 255u) {
-            lm->misses++;
-        }
-        if (lm->misses >= f->prm.retire_misses && (lm->slot == LSLAM_NONE || release != NULL)) {
-            as->near_obs[n_doomed++] = l;
-        }
-    }
-    for (uint16_t i = 0; i < n; i++) {
-        pt->lm[as->near_lm[i]].mark = 0u;
-    }
-    /* deleted from the highest index down: a removal moves the last record into the hole, and
-     * the last is never one still to delete */
-    for (uint16_t i = 1; i < n_doomed; i++) {
-        const uint16_t v = as->near_obs[i];
-        uint16_t j = i;
-        while (j > 0u && as->near_obs[j - 1u] < v) {
-            as->near_obs[j] = as->near_obs[j - 1u];
-            j--;
-        }
-        as->near_obs[j] = v;
-    }
+    const uint16_t n_doomed = lslam_assoc_retire_tally(as, f->scan, f->prm.retire_misses, retire_rec, pt);
     for (uint16_t i = 0; i < n_doomed; i++) {
         const uint16_t l = as->near_obs[i];
-        if (pt->lm[l].slot != LSLAM_NONE && release != NULL) { /* one with a slot is doomed only with release */
+        if (pt->lm[l].slot != LSLAM_NONE) { /* a slot only where the variant has release */
+            LSLAM_ASSERT(release != NULL);
             release(f, pt, l);
         }
         lslam_lm_remove(f, pt, l);
         f->cnt.retired++;
     }
-    as->n_near = 0;
 }
 
 /* landmark position q in the sensor's footprint from the particle's pose, evidence_margin_m
@@ -274,7 +239,6 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         if (lm->last_seen == f->scan) { /* its misses start over: lslam_lm_hit */
             if (lm->hits >= prm->promote_hits) {
                 lm->confirmed = 1u;
-                lm->mark = 0u; /* age's byte: the retirement pass's flags from now on */
                 pt->tent[i] = pt->tent[--pt->n_tent];
                 f->cnt.promoted++;
                 continue;

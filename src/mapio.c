@@ -363,7 +363,7 @@ lslam_status_t lslam3_map_load(lslam3_filter_t *f, const uint8_t *buf, size_t le
             memcpy(r->m, lm.m, sizeof(r->m));
             memcpy(r->P, lm.P, sizeof(r->P));
             r->id = lm.id;
-            r->hits = lm.hits;
+            r->hits = (uint8_t)(lm.hits < 255u ? lm.hits : 255u); /* the record's saturates */
             r->last_seen = f->scan;
             max_id = lm.id > max_id && lm.id != LSLAM_ID_UNKNOWN ? lm.id : max_id;
         }

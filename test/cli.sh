@@ -88,6 +88,16 @@ expect 2 "--sampled-assoc: expected a non-negative integer" "$BIN" bench --scena
 # the joint compatibility search: 0, 1 or 2 in both dimensions, its counters in the text and JSON
 expect 0 "joint compatibility: [0-9]* searches" "$BIN" run --scenario 3d-noloop --particles 2 --joint 2
 expect 2 "--joint: expected an integer in" "$BIN" run --scenario 3d-noloop --joint 3
+# the 6-DoF filters' retirement: --retire reaches them; the counter printed and in the JSON alike
+"$BIN" run --scenario 3d-noloop --particles 4 --retire 3 --json "$T/r3.json" >"$T/r3.out" 2>&1
+pr=$(sed -n 's/.*retirement: \([0-9]*\) landmarks deleted as contradicted.*/\1/p' "$T/r3.out")
+jr=$(sed -n 's/.*"retired": \([0-9]*\).*/\1/p' "$T/r3.json")
+if [ -n "$pr" ] && [ "$pr" = "$jr" ] && [ "$pr" -gt 0 ]; then ok "6-DoF: --retire 3 retires ($pr), the JSON's counter the printed one"
+else nok "6-DoF: --retire 3: printed '$pr', JSON '$jr'"; fi
+"$BIN" run --scenario 3d-noloop --particles 4 --json "$T/r0.json" >"$T/r0.out" 2>&1
+if ! grep -q "retirement:" "$T/r0.out" && grep -q '"retired": 0}' "$T/r0.json"; then ok "6-DoF: retirement off by default"
+else nok "6-DoF: retirement without --retire"; fi
+expect 2 "--retire-chi2: expected a number in" "$BIN" run --scenario 3d-noloop --retire-chi2 0
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"

@@ -7,7 +7,7 @@ CMOCKA_LIBS   = $(shell pkg-config --libs cmocka)
 EIGEN_CFLAGS  = $(call need_pkg,eigen3)$(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3))
 TEST_CFLAGS   = -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-float-equal -D_DEFAULT_SOURCE -g
 
-UNIT_TESTS := rng mat densekf map dense joint checkpoint model model3 rate filter filter3 dense3 fastslam3 assoc3 motion3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner runner3 pipeline3 mapio conf can lcm socketcan
+UNIT_TESTS := rng mat densekf map map3 dense joint checkpoint model model3 rate filter filter3 dense3 fastslam3 assoc3 motion3 starry sim sim3 svg log3 assoc resample fastslam2 log detect dataset smooth runner runner3 pipeline3 mapio conf can lcm socketcan
 UNIT_BINS  := $(UNIT_TESTS:%=$(BUILD)/test/test_%)
 TOOL_LIB_OBJ := $(filter-out $(BUILD)/tools/main.o,$(TOOL_OBJ))
 
@@ -55,7 +55,7 @@ $(BUILD)/test/test_nees: test/test_nees.c $(LIB) $(PORT_LIB) $(TOOL_LIB_OBJ)
 
 # the cheap unit tests again with AddressSanitizer and UBSan, the core compiled in with them
 ASAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g -DLSLAM_CHECKED
-ASAN_TESTS := filter filter3 dense3 fastslam3 assoc3 motion3 mapio checkpoint assoc resample fastslam2 detect tiny
+ASAN_TESTS := filter filter3 map3 dense3 fastslam3 assoc3 motion3 mapio checkpoint assoc resample fastslam2 detect tiny
 ASAN_BINS  := $(ASAN_TESTS:%=$(BUILD)/asan/test_%)
 ASAN_CORE_OBJ := $(CORE_SRC:src/%.c=$(BUILD)/asan-tool/core/%.o)
 

@@ -258,6 +258,12 @@ static void live3_file(void **state)
     assert_float_equal(lc.start_R[6], -sin(M_PI / 6), 1e-6);
     assert_float_equal(lc.start_p[2], 2.0, 0);
     assert_float_equal(lc.prm3.max_obs_range_m, d.max_obs_range_m, 0);
+    assert_int_equal(lc.prm3.retire_misses, 0); /* not given: off */
+    /* the 6-DoF filter's retirement by its parameters' names (the planar file's key for one) */
+    static const char ret[] = "dof = 6\nretire_misses = 7\nretire_chi2 = 20\n";
+    if (conf_live_text("m.conf", ret, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+    assert_int_equal(lc.prm3.retire_misses, 7);
+    assert_float_equal(lc.prm3.retire_chi2, 20.0f, 0);
     /* heading, pitch and roll together: R = Rz(heading) Ry(pitch) Rx(roll), composed here */
     static const char hpr[] = "dof = 6\nstart_heading_deg = 40\nstart_pitch_deg = -25\nstart_roll_deg = 70\n";
     if (conf_live_text("m.conf", hpr, &lc, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
@@ -286,7 +292,7 @@ static void live3_file(void **state)
         {"detector = trees\n", "m.conf:5: 'detector' is a planar drive's setting"},
         {"lidar_channel = L\n", "m.conf:5: 'lidar_channel' is a planar drive's setting"},
         {"features_channel = F\n", "m.conf:5: 'features_channel' is a planar drive's setting"},
-        {"retire_misses = 5\n", "m.conf:5: 'retire_misses' is a planar drive's setting"},
+        {"retire_misses = 256\n", "m.conf:5: retire_misses = 256: not a value of this setting"},
         {"active_slots = 65536\n", "m.conf:5: active_slots = 65536: not a value of this setting"},
         {"sigma_az_rad = fast\n", "m.conf:5: sigma_az_rad = fast: not a value of this setting"},
         {"active_slots = 70000\n", "m.conf:5: active_slots = 70000: not a value of this setting"},
@@ -321,6 +327,8 @@ static void params3_text_round_trips(void **state)
     p.max_gap_ms = 4000000000u;
     p.kind = LSLAM_FILTER_FASTSLAM2;
     p.sampled_association = 0;
+    p.retire_misses = 9;
+    p.retire_chi2 = 21.5f;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -352,6 +360,28 @@ static void params3_text_round_trips(void **state)
         err[0] = '\0';
         assert_int_not_equal(params3_parse("t", t2, &q, q0, S0, err, sizeof(err)), 0);
         if (strstr(err, bad[i].want) == NULL) fail_msg("expected '%s' in: %s", bad[i].want, err);
+    }
+    /* a drive recorded before retirement existed (neither of its keys): read, retirement off */
+    {
+        static char t3[8400];
+        size_t o = 0;
+        for (const char *ln = text; *ln != '\0';) {
+            const char *e = strchr(ln, '\n');
+            const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
+            if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0) {
+                memcpy(t3 + o, ln, len);
+                o += len;
+            }
+            ln += len;
+        }
+        t3[o] = '\0';
+        assert_true(o < n);
+        if (params3_parse("t", t3, &q, q0, S0, err, sizeof(err)) != 0) fail_msg("refused: %s", err);
+        lslam3_params_t d;
+        lslam3_params_default(&d);
+        assert_int_equal(q.retire_misses, 0);
+        assert_float_equal(q.retire_chi2, d.retire_chi2, 0);
+        assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }
 

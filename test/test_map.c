@@ -253,14 +253,15 @@ static int lm_at(const lslam_filter_t *f, const lslam_particle_t *pt, double x, 
     return -1;
 }
 
-/* Retirement (retire_misses 3): a confirmed landmark contradicted - an observation within
+/* Retirement (retire_misses 3; the flags' memory full of set bits at the start, as a filter's
+ * scratch may come): a confirmed landmark contradicted - an observation within
  * retire_chi2 of it went to another landmark - in 3 scans since its last sighting is deleted,
  * not in 2; a sighting starts the count over; two observations against it in one scan count
  * once; an ignored observation near it (the band) shields it; one no observation comes near (I)
  * is never contradicted, nor is A2 while nothing is seen near it; two deleted in one scan, one of
  * them the pool's last record, leave the grid, the slots and the list consistent. Every variant;
  * retire_misses 0 deletes nothing; the same with every landmark confirmed at its second
- * sighting (promote_hits 2: a tentative landmark's age shares its byte with the flags), and a
+ * sighting (promote_hits 2), and a
  * tentative landmark D beside B (seen once, near B's sightings) left to its own rule: not
  * contradicted, deleted at its window (promote_scans 5), not sooner, not never; and nothing
  * retired while localising on the map the first scan made (localise set after it). The vehicle stands at the origin: A (10, 0) between B 0.45 m
@@ -284,6 +285,9 @@ static void contradicted_landmarks_are_retired(void **state)
             p.retire_chi2 = 30.0f;
             p.retire_misses = on % 2 || localising ? 3u : 0u;
             assert_int_equal(lslam_init(f, &p, &k_start, 2), LSLAM_OK);
+            /* the flags' memory as it may come (lslam_init does not clear the scratch): every bit set */
+            memset(f->scratch.as.shielded, 0xff, sizeof(f->scratch.as.shielded));
+            memset(f->scratch.as.counted, 0xff, sizeof(f->scratch.as.counted));
             const double pose[3] = {0, 0, 0};
             const double c30 = cos(-M_PI / 6), s30 = sin(-M_PI / 6);
             const double Ap[2] = {10.0, 0.0}, Bp[2] = {10.45, 0.0}, Cp[2] = {9.55, 0.0};
@@ -325,7 +329,6 @@ static void contradicted_landmarks_are_retired(void **state)
                              j = pt->lm[j].next)
                             found += j == l;
                         assert_int_equal(found, 1);
-                        if (pt->lm[l].confirmed) assert_int_equal(pt->lm[l].mark, 0); /* a tentative one's byte is its age */
                     }
                     const int a = lm_at(f, pt, Ap[0], Ap[1]);
                     const int a2 = lm_at(f, pt, A2p[0], A2p[1]);

@@ -68,7 +68,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise",
                                               "ci-split", "slip", "weigh-ignored", "promote",
-                                              "delete-misses", "promote-scans", "retire", "retire-chi2", "cond"};
+                                              "delete-misses", "promote-scans", "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);

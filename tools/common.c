@@ -91,9 +91,12 @@ static const tune_opt_t k_tune3[] = {
     {"sampled-assoc", T_U8, offsetof(lslam3_params_t, sampled_association), 0, 1},
     {"joint", T_U8, offsetof(lslam3_params_t, joint_compat), 0, 2},
     {"ess", T_F32, offsetof(lslam3_params_t, resample_ess_frac), 0.0, 1.0},
+    {"retire", T_U8, offsetof(lslam3_params_t, retire_misses), 0, 255},
+    {"retire-chi2", T_F32, offsetof(lslam3_params_t, retire_chi2), 0.001, 1e6},
 };
 
-const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess", NULL};
+const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
+                                         "retire", "retire-chi2", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,

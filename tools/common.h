@@ -27,8 +27,8 @@
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
     {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
     {"promote-scans", 1, "M: a tentative landmark not confirmed within M scans is deleted (0 = never)"}, \
-    {"retire", 1, "planar: a confirmed landmark contradicted in this many scans since its last sighting is deleted - an observation near it (d^2 < --retire-chi2) went elsewhere (0 = never; default). For sensors without occlusion"}, \
-    {"retire-chi2", 1, "planar: the d^2 within which an observation counts as near a landmark for --retire (default 30)"}, \
+    {"retire", 1, "a confirmed landmark (6-DoF: any) contradicted in this many scans since its last sighting is deleted - an observation near it (d^2 < --retire-chi2) went elsewhere (0 = never; default). For sensors without occlusion"}, \
+    {"retire-chi2", 1, "the d^2 within which an observation counts as near a landmark for --retire (default 30)"}, \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}, \
     {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}, \
     {"standstill", 1, "a control with |speed| at most this [m/s] (rate model: and |yaw rate| at most --standstill-rate) is the vehicle standing: no motion, no noise (0 = off; default)"}, \

@@ -495,7 +495,7 @@ static int live3_from(conf_t *c, live_conf_t *lc, char *err, size_t n)
     static const char *const planar[] = {"vehicle", "detector", "wheelbase_m", "encoder_offset_m", "laser_ahead_m",
                                          "laser_left_m", "sigma_speed_mps", "sigma_steer_deg",
                                          "sigma_bearing_deg", "max_range_m", "fov_deg", "promote_hits",
-                                         "delete_misses", "promote_scans", "retire_misses", "lidar_channel", "features_channel"};
+                                         "delete_misses", "promote_scans", "lidar_channel", "features_channel"};
     for (size_t i = 0; i < sizeof(planar) / sizeof(planar[0]); i++) {
         if (conf_has(c, planar[i])) {
             snprintf(err, n, "%s:%u: '%s' is a planar drive's setting: with dof = 6 the 6-DoF filter's parameters are "

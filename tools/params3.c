@@ -30,7 +30,7 @@ static const p3_field_t k_fields[] = {
     P3F("active_window", 'h', active_window), P3F("ci_w_min", 'f', ci_w_min), P3F("ci_w_max", 'f', ci_w_max),
     P3F("ci_split", 'b', ci_split), P3F("rotation_proposal", 'b', rotation_proposal),
     P3F("sampled_association", 'b', sampled_association), P3F("joint_compat", 'b', joint_compat),
-    P3F("localise", 'b', localise),
+    P3F("localise", 'b', localise), P3F("retire_misses", 'b', retire_misses), P3F("retire_chi2", 'f', retire_chi2),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 
@@ -216,7 +216,11 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
         }
     }
     for (size_t i = 0; i < N_FIELDS + 2; i++) {
-        if (!seen[i]) {
+        /* a drive recorded before retirement existed ran without it: its keys may be absent (the
+         * defaults: off) */
+        const int later = i < N_FIELDS && (strcmp(k_fields[i].name, "retire_misses") == 0 ||
+                                           strcmp(k_fields[i].name, "retire_chi2") == 0);
+        if (!seen[i] && !later) {
             snprintf(err, errlen, "%s: the setting '%s' is missing", label,
                      i < N_FIELDS ? k_fields[i].name : i == N_FIELDS ? "start_p" : "start_R");
             return -1;

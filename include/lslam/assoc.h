@@ -17,6 +17,10 @@
 extern "C" {
 #endif
 
+/** Landmarks the retirement's flags cover: the larger table of the two dimensions, in bytes of bits. */
+#define LSLAM_RETIRE_LM (LSLAM_MAX_LANDMARKS > LSLAM3_MAX_LANDMARKS ? LSLAM_MAX_LANDMARKS : LSLAM3_MAX_LANDMARKS)
+#define LSLAM_RETIRE_BITS (((LSLAM_RETIRE_LM) + 7u) / 8u * 8u)
+
 /** One candidate pairing of an observation with a landmark. */
 typedef struct {
     float d2;  /**< Mahalanobis^2 */
@@ -66,11 +70,14 @@ typedef struct {
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];    /**< pairs by decreasing likelihood */
     uint16_t n_pair;
     uint16_t first_, cnt_; /**< the current observation's run of candidates */
-    uint16_t near_obs[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES]; /**< retirement (planar): the pairs of an
-                                                                  observation and a confirmed landmark
-                                                                  within retire_chi2 of it */
+    uint16_t near_obs[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES]; /**< retirement (both dimensions): the
+                                                                  pairs of an observation and a
+                                                                  confirmed landmark within
+                                                                  retire_chi2 of it */
     uint16_t near_lm[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];
     uint16_t n_near;
+    uint8_t shielded[LSLAM_RETIRE_BITS / 8u]; /**< retirement's flags per landmark within a scan (a */
+    uint8_t counted[LSLAM_RETIRE_BITS / 8u];  /**< bit each, cleared for the scan's pairs first) */
     lslam_joint_scratch_t jc; /**< the joint compatibility search (when the filter runs it) */
 } lslam_assoc_t;
 

@@ -167,10 +167,7 @@ typedef struct {
     uint8_t misses;     /**< tentative: unexplained misses in view; confirmed: scans contradicted
                              since the last sighting (retire_misses) */
     uint8_t confirmed;
-    union {
-        uint8_t age;  /**< tentative: scans since its first sighting (saturating) */
-        uint8_t mark; /**< confirmed: the retirement pass's flags within a scan (0 between scans) */
-    };
+    uint8_t age;        /**< tentative: scans since its first sighting (saturating) */
 } lslam_landmark_t;
 
 #if LSLAM_WITH_PAPER

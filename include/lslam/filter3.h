@@ -108,6 +108,14 @@ typedef struct {
     uint8_t localise;            /**< 1: no new landmarks - localisation on the map the particles
                                       have (lslam3_map_load); an observation no landmark explains
                                       weighs as a new one would and is counted in unmapped */
+    uint8_t retire_misses;       /**< a landmark contradicted in this many scans since its last
+                                      sighting is deleted (0 = never, the default): contradicted
+                                      when a point within retire_chi2 of it went to another
+                                      landmark or started one, and no point within retire_chi2
+                                      was ignored (docs/algorithm.md 7, the planar filters' rule).
+                                      Off while localising */
+    float retire_chi2;           /**< Mahalanobis^2 (3 dof) of a point to a landmark that counts
+                                      as near it for retirement (default 30) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -155,6 +163,7 @@ typedef struct {
     uint32_t matched;         /**< observations matched to a landmark (over the particles; as the
                                    planar counter: matched = updates + capped + the re-entries
                                    that found no slot) */
+    uint32_t retired;         /**< landmarks deleted as contradicted (retire_misses) */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
@@ -166,7 +175,8 @@ typedef struct {
     uint32_t id;        /**< its id (LSLAM_ID_UNKNOWN: none, under known association) */
     uint32_t last_seen; /**< scan of the last sighting */
     uint16_t slot;      /**< dense slot, LSLAM_NONE when frozen */
-    uint16_t hits;      /**< sightings (saturating) */
+    uint8_t hits;       /**< sightings (saturating) */
+    uint8_t misses;     /**< scans contradicted since the last sighting (retire_misses) */
 } lslam3_landmark_t;
 
 /** A particle (private: read it through the accessors). */
