@@ -48,7 +48,9 @@ static void table_consistent(const lslam3_filter_t *f, uint16_t i)
  * it; one no point comes near (I) is never contradicted, nor is A2 while nothing is seen near it;
  * two deleted in one scan, one of them the table's last record, leave the table and the dense
  * filter consistent (the slots released: the dense variants' active set two smaller). Every
- * variant; retire_misses 0 deletes nothing, nor does localising on the map the first scan made.
+ * variant (the bounded one also with a dense filter too small for all, so that a landmark's slot
+ * is not its index when it goes); retire_misses 0 deletes nothing, nor does localising on the
+ * map the first scan made.
  * The vehicle stands at k_p0 with the identity rotation; the points are a stereo camera's, 0.1 m
  * deep and 0.01 m across: A 10 m ahead between B 0.6 m beyond it and C 0.6 m short of it (d^2
  * 18-24 from either's sightings, along the depth: past new_chi2 14 and certainly so by the
@@ -63,8 +65,11 @@ static void contradicted_landmarks_are_retired(void **state)
                                           LSLAM_FILTER_FASTSLAM2};
     lslam3_filter_t *f = new_filter3();
     for (int k = 0; k < 4; k++) {
-        for (int run = 0; run < 3; run++) {
-            const int on = run == 1, localising = run == 2;
+        for (int run = 0; run < 4; run++) {
+            /* run 3: the bounded variant with room for 7 of the 8 in its dense filter, so that
+             * A2 starts frozen and re-enters into a slot another landmark left (slot != index) */
+            const int on = run == 1 || run == 3, localising = run == 2, cramped = run == 3;
+            if (cramped && kinds[k] != LSLAM_FILTER_LSLAM) continue;
             lslam3_params_t p;
             lslam3_params_default(&p);
             p.kind = kinds[k];
@@ -78,6 +83,7 @@ static void contradicted_landmarks_are_retired(void **state)
             p.new_chi2 = 14.0f;
             p.retire_chi2 = 30.0f;
             p.retire_misses = on || localising ? 3u : 0u;
+            if (cramped) p.active_slots = 7;
             assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 5), LSLAM_OK);
             memset(f->as.shielded, 0xff, sizeof(f->as.shielded));
             memset(f->as.counted, 0xff, sizeof(f->as.counted));
@@ -126,7 +132,12 @@ static void contradicted_landmarks_are_retired(void **state)
                     const double *kept[6] = {Bp, Cp, B2p, Sp, Tp, Ip}; /* S shielded; I never near a point */
                     for (int j = 0; j < 6; j++) assert_true(lm_at(f, i, kept[j]) >= 0);
                     assert_int_equal(lslam3_landmark_count(f, i), gone ? 6 : 8);
-                    assert_int_equal(f->particle[i].n_active, dense ? (gone ? 6 : 8) : 0);
+                    if (cramped) {
+                        assert_true(f->particle[i].n_active <= 7);
+                        if (s == 2) assert_true(f->particle[i].lm[a2].slot != LSLAM_NONE && f->particle[i].lm[a2].slot != a2);
+                    } else {
+                        assert_int_equal(f->particle[i].n_active, dense ? (gone ? 6 : 8) : 0);
+                    }
                     assert_int_equal(a >= 0, !gone);
                     assert_int_equal(a2 >= 0, !gone);
                     if (on && s < 5) {

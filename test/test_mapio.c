@@ -240,6 +240,31 @@ static void a_map_keeps_the_sightings(void **state)
     assert_int_equal(lslam3_init(g3, &prm, k_p0, k_R0, 5), LSLAM_OK);
     assert_int_equal(lslam3_map_load(g3, v1, l13, NULL), LSLAM_OK);
     assert_int_equal(lslam3_landmark_count(g3, 0), info.count);
+    /* a map's count beyond the 6-DoF record's byte (another build's, or a long drive's) saturates
+     * at 255 when loaded: 256 and 300 are not 0 and 44 */
+    {
+        static lslam_map_landmark_t lm3[512];
+        assert_true(info.count >= 3u && info.count <= 512u);
+        for (uint16_t i = 0; i < info.count; i++) assert_int_equal(lslam_map_landmark(g_buf, len, i, &lm3[i]), LSLAM_OK);
+        lm3[0].hits = 256u;
+        lm3[1].hits = 300u;
+        lm3[2].hits = 254u;
+        size_t l3 = 0;
+        assert_int_equal(lslam_map_encode(3u, lm3, info.count, v1, sizeof(v1), &l3), LSLAM_OK);
+        assert_int_equal(lslam3_init(g3, &prm, k_p0, k_R0, 5), LSLAM_OK);
+        assert_int_equal(lslam3_map_load(g3, v1, l3, NULL), LSLAM_OK);
+        const uint16_t want[3] = {255u, 255u, 254u};
+        for (uint16_t i = 0; i < 3; i++) {
+            int found = 0;
+            for (uint16_t l = 0; l < g3->particle[0].n_lm; l++) {
+                if (g3->particle[0].lm[l].id == lm3[i].id) {
+                    assert_int_equal(g3->particle[0].lm[l].hits, want[i]);
+                    found = 1;
+                }
+            }
+            assert_true(found);
+        }
+    }
     free(f);
     free(g);
     free(f3);

@@ -65,7 +65,7 @@ typedef struct {
     float m[3];
     float P[6];
     uint8_t confirmed; /**< planar: 1 once confirmed (the 6-DoF filters keep no tentative ones: 1) */
-    uint16_t hits;     /**< sightings (saturating; a planar filter's record keeps 255 at most; 0: a
+    uint16_t hits;     /**< sightings (saturating; a filter's record keeps 255 at most; 0: a
                             surveyed landmark never seen) */
 } lslam_map_landmark_t;
 
