@@ -51,6 +51,12 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->sampled_association = 1u;
     prm->retire_misses = 0u;
     prm->retire_chi2 = 30.0f;
+    prm->revisit_min = 0u;
+    prm->revisit_radius_m = 5.0f;
+    prm->revisit_tol_m = 0.4f;
+    prm->revisit_old_scans = 80u;
+    prm->revisit_young_scans = 150u;
+    prm->revisit_drift = 0.05f;
 }
 
 /* R (row-major) re-orthonormalised into out when it is a rotation up to rounding: every entry of
@@ -120,6 +126,11 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("sampled_association", p->sampled_association, 0.0f, 1.0f, 0, 0);
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
+    NEED("revisit_radius_m", p->revisit_radius_m, 0.0f, BIG, 1, 0);
+    NEED("revisit_tol_m", p->revisit_tol_m, 0.0f, BIG, 1, 0);
+    NEED("revisit_old_scans", p->revisit_old_scans, 1.0f, 65535.0f, 0, 0);
+    NEED("revisit_young_scans", p->revisit_young_scans, 1.0f, (float)(LSLAM3_REVISIT_RING - 1), 0, 0);
+    NEED("revisit_drift", p->revisit_drift, 0.0f, BIG, 0, 0);
     return LSLAM_OK;
 }
 
@@ -154,6 +165,9 @@ lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm,
     f->have_control = 0u;
     f->scan = 0u;
     f->next_id = 1u;
+    f->odo_m = 0.0f;
+    memset(f->rv_id, 0, sizeof(f->rv_id));
+    memset(f->rv_odo, 0, sizeof(f->rv_odo));
     memset(&f->cnt, 0, sizeof(f->cnt));
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam3_particle_t *pt = &f->particle[i];
@@ -222,6 +236,9 @@ static lslam_status_t advance(lslam3_filter_t *f, int64_t t_us)
         for (uint16_t i = 0; i < f->prm.n_particles; i++) {
             f->variant->motion(f, &f->particle[i], dt);
         }
+        float vb[3], sv[3], wm[3];
+        lslam3_controls(f, vb, sv, wm);
+        f->odo_m += sqrtf(vb[0] * vb[0] + vb[1] * vb[1] + vb[2] * vb[2]) * dt;
     }
     f->t_us = t_us;
     return LSLAM_OK;
@@ -358,6 +375,8 @@ static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t 
         return st;
     }
     f->scan++;
+    f->rv_id[f->scan % LSLAM3_REVISIT_RING] = f->next_id; /* the revisit's history (dense3.c) */
+    f->rv_odo[f->scan % LSLAM3_REVISIT_RING] = f->odo_m;
     step_ctx_t ctx = {f, n};
     int all_faulted;
     float ess;

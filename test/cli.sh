@@ -95,9 +95,12 @@ jr=$(sed -n 's/.*"retired": \([0-9]*\).*/\1/p' "$T/r3.json")
 if [ -n "$pr" ] && [ "$pr" = "$jr" ] && [ "$pr" -gt 0 ]; then ok "6-DoF: --retire 3 retires ($pr), the JSON's counter the printed one"
 else nok "6-DoF: --retire 3: printed '$pr', JSON '$jr'"; fi
 "$BIN" run --scenario 3d-noloop --particles 4 --json "$T/r0.json" >"$T/r0.out" 2>&1
-if ! grep -q "retirement:" "$T/r0.out" && grep -q '"retired": 0}' "$T/r0.json"; then ok "6-DoF: retirement off by default"
+if ! grep -q "retirement:" "$T/r0.out" && grep -q '"retired": 0,' "$T/r0.json"; then ok "6-DoF: retirement off by default"
 else nok "6-DoF: retirement without --retire"; fi
 expect 2 "--retire-chi2: expected a number in" "$BIN" run --scenario 3d-noloop --retire-chi2 0
+# the revisit registration: a 6-DoF L-SLAM option, its counters printed; refused for a planar run
+expect 0 "revisit registration: [0-9]* particle scans registered to the old map, [0-9]* refused as ambiguous" "$BIN" run --scenario 3d-loop32 --particles 2 --revisit 4
+expect 2 "--revisit: expected an integer in" "$BIN" run --scenario 3d-noloop --revisit 256
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"
@@ -121,6 +124,7 @@ else nok "retirement's JSON counter ($jr) is not the printed one ($pr)"; fi
 if ! grep -q "retirement:" "$T/jc0.out" && grep -q '"retired": 0}' "$T/jc0.json"; then ok "--retire 0: nothing retired"
 else nok "--retire 0 still retires"; fi
 expect 2 "--retire: expected an integer in" "$BIN" run "$T/jc/log.txt" --retire 256
+expect 2 "--revisit does not apply to the planar filters" "$BIN" run "$T/jc/log.txt" --particles 2 --revisit 4
 expect 2 "--retire-chi2: expected a number in" "$BIN" run "$T/jc/log.txt" --retire-chi2 0
 "$BIN" run "$T/jc/log.txt" --particles 4 >"$T/jc0.out" 2>&1
 n=$((n + 1))

@@ -329,6 +329,10 @@ static void params3_text_round_trips(void **state)
     p.sampled_association = 0;
     p.retire_misses = 9;
     p.retire_chi2 = 21.5f;
+    p.revisit_min = 5;
+    p.revisit_radius_m = 7.25f;
+    p.revisit_old_scans = 123;
+    p.revisit_young_scans = 45;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -361,14 +365,16 @@ static void params3_text_round_trips(void **state)
         assert_int_not_equal(params3_parse("t", t2, &q, q0, S0, err, sizeof(err)), 0);
         if (strstr(err, bad[i].want) == NULL) fail_msg("expected '%s' in: %s", bad[i].want, err);
     }
-    /* a drive recorded before retirement existed (neither of its keys): read, retirement off */
+    /* a drive recorded before retirement and the revisit registration existed (none of their
+     * keys): read, both off */
     {
         static char t3[8400];
         size_t o = 0;
         for (const char *ln = text; *ln != '\0';) {
             const char *e = strchr(ln, '\n');
             const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
-            if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0) {
+            if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0 &&
+                strncmp(ln, "revisit_", 8) != 0) {
                 memcpy(t3 + o, ln, len);
                 o += len;
             }
@@ -381,6 +387,9 @@ static void params3_text_round_trips(void **state)
         lslam3_params_default(&d);
         assert_int_equal(q.retire_misses, 0);
         assert_float_equal(q.retire_chi2, d.retire_chi2, 0);
+        assert_int_equal(q.revisit_min, 0);
+        assert_float_equal(q.revisit_radius_m, d.revisit_radius_m, 0);
+        assert_int_equal(q.revisit_young_scans, d.revisit_young_scans);
         assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }

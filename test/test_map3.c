@@ -26,6 +26,20 @@ static int lm_at(const lslam3_filter_t *f, uint16_t i, const double d[3])
     return -1;
 }
 
+/* the default parameters of kind with the rigid-body model, n particles and small noise (sv m/s,
+ * sw rad/s on every axis) */
+static void quiet_rigid(lslam3_params_t *p, lslam_filter_kind_t kind, uint16_t n, float sv, float sw)
+{
+    lslam3_params_default(p);
+    p->kind = kind;
+    p->motion = LSLAM3_MOTION_RIGID;
+    p->n_particles = n;
+    for (int c = 0; c < 3; c++) {
+        p->sigma_v_mps[c] = sv;
+        p->sigma_w_rps[c] = sw;
+    }
+}
+
 /* every landmark's slot names it back, every slot is some landmark's, the state's size follows */
 static void table_consistent(const lslam3_filter_t *f, uint16_t i)
 {
@@ -71,14 +85,7 @@ static void contradicted_landmarks_are_retired(void **state)
             const int on = run == 1 || run == 3, localising = run == 2, cramped = run == 3;
             if (cramped && kinds[k] != LSLAM_FILTER_LSLAM) continue;
             lslam3_params_t p;
-            lslam3_params_default(&p);
-            p.kind = kinds[k];
-            p.motion = LSLAM3_MOTION_RIGID;
-            p.n_particles = 3;
-            for (int c = 0; c < 3; c++) {
-                p.sigma_v_mps[c] = 0.01f;
-                p.sigma_w_rps[c] = 0.001f;
-            }
+            quiet_rigid(&p, kinds[k], 3, 0.01f, 0.001f);
             p.gate_chi2 = 4.0f;
             p.new_chi2 = 14.0f;
             p.retire_chi2 = 30.0f;
@@ -159,6 +166,136 @@ static void contradicted_landmarks_are_retired(void **state)
     free(f);
 }
 
+
+/* The revisit registration (revisit_min; the L-SLAM variants): the vehicle maps a pattern of 6
+ * points, drives 1 m away and back (nothing in view), and its estimate is then moved 0.8 m (a
+ * drift its covariance does not hold: white box), so the pattern's sightings start 6 young
+ * copies 0.8 m off the old landmarks (with a 7th point 0.1 m from the first, new at the return).
+ * At the next scan the young ones' offset to the old is registered: their sightings go to the
+ * old landmarks - each old one to one observation only (the 7th keeps its own) - the position
+ * comes back to within 0.1 m of the truth and the young copies with it (one common shift), and
+ * the scan after matches the old ones there. Also with the pattern's twin 1.5 m aside seen for
+ * the first time at the return (young, seen one scan ago: not old, so no rival offset). Not with
+ * revisit_min 0 (the position stays 0.8 m off, the copies take the sightings), nor with an old
+ * twin (two offsets with the same support: refused as ambiguous), nor with an offset beyond the
+ * drift bound (revisit_drift 0: only revisit_tol_m allowed), nor when fewer than revisit_min
+ * agree (8 asked of 7), nor when the agreeing ones are fewer than half the young ones seen (8
+ * more new points at the return, seen again with the pattern: 7 of 15), nor when the copies are
+ * no longer young (revisit_young_scans 1 and a scan between; with 10, a scan between leaves them
+ * young: registered). An old near-copy of the pattern
+ * 0.6 m aside (the shadow: within twice the tolerance of the consensus) is no rival: registered
+ * to the pattern. */
+static void a_return_with_an_offset_is_registered(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    const double A[6][3] = {{5.0, 0.3, 0.1}, {5.6, -1.1, 0.4}, {6.3, 0.9, -0.2},
+                            {4.4, 1.7, 0.5}, {7.1, -0.4, 0.8}, {5.2, -2.3, -0.6}};
+    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT};
+    for (int k = 0; k < 2; k++) {
+        for (int run = 0; run < 10; run++) {
+            const int off = run == 1, twin = run == 2, tight = run == 3, few = run == 4, crowd = run == 5,
+                      recent = run == 6, late = run == 7, shadow = run == 8, between = run == 9;
+            const int registered = run == 0 || recent || shadow || between;
+            lslam3_params_t p;
+            quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.revisit_min = (uint8_t)(off ? 0 : few ? 8 : 4);
+            p.revisit_old_scans = 5;
+            p.revisit_young_scans = (uint16_t)(late ? 1 : 10);
+            p.revisit_drift = tight ? 0.0f : 1.0f;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            /* 0..5 the pattern, 6 the point beside its first, 7..12 its twin 1.5 m to the left
+             * (the shadow: 0.6 m), 13..20 the crowd */
+            lslam3_point_t P[21];
+            for (int j = 0; j < 21; j++) {
+                double a[3];
+                if (j < 6 || (j >= 7 && j < 13)) {
+                    memcpy(a, A[j < 6 ? j : j - 7], sizeof(a));
+                    a[1] += j >= 7 ? (shadow ? 0.6 : 1.5) : 0.0;
+                } else if (j == 6) {
+                    a[0] = A[0][0] + 0.1, a[1] = A[0][1], a[2] = A[0][2];
+                } else {
+                    a[0] = 9.0 + 0.7 * (j - 13), a[1] = -3.0 + 1.1 * (j - 13), a[2] = 1.0;
+                }
+                P[j] = (lslam3_point_t){{(float)a[0], (float)a[1], (float)a[2]}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                        LSLAM_ID_UNKNOWN};
+            }
+            lslam3_point_t first[12], ret[21];
+            uint16_t n1 = 0, nr = 0;
+            for (int j = 0; j < 6; j++) first[n1++] = P[j];
+            for (int j = 7; j < 13 && (twin || shadow); j++) first[n1++] = P[j];
+            for (int j = 0; j < 7; j++) ret[nr++] = P[j];
+            for (int j = 7; j < 13 && recent; j++) ret[nr++] = P[j];
+            for (int j = 13; j < 21 && crowd; j++) ret[nr++] = P[j];
+            int64_t t = 0;
+            const float still[6] = {0}, away[6] = {1.0f, 0, 0, 0, 0, 0}, back[6] = {-1.0f, 0, 0, 0, 0, 0};
+            assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+            for (int s = 0; s < 3; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, first, n1, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_control(f, t, away), LSLAM_OK);
+            for (int s = 0; s < 10; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_control(f, t, back), LSLAM_OK);
+            for (int s = 0; s < 10; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                assert_float_equal(f->particle[i].x[0], k_p0[0], 0.05); /* back where it started */
+                f->particle[i].x[0] += 0.8f; /* the drift */
+            }
+            /* the return, seen from the true pose: every sighting a young landmark */
+            assert_int_equal(lslam3_observe_points(f, t, ret, nr, NULL), LSLAM_OK);
+            t += 100000;
+            for (uint16_t i = 0; i < p.n_particles; i++) assert_int_equal(lslam3_landmark_count(f, i), n1 + nr);
+            if (late || between) { /* a scan between: the copies still young at the next (not when late) */
+                assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+                t += 100000;
+            }
+            /* the registration's scan: the pattern and the point beside it (and the crowd) */
+            const uint32_t updates = f->cnt.updates;
+            const uint16_t ns = crowd ? nr : 7;
+            assert_int_equal(lslam3_observe_points(f, t, ret, ns, NULL), LSLAM_OK);
+            t += 100000;
+            assert_int_equal(f->cnt.updates - updates, (uint32_t)ns * p.n_particles); /* every sighting matched */
+            for (uint16_t a = 0; a < ns; a++) /* (the last particle's association) one landmark each */
+                for (uint16_t b = 0; b < a; b++) assert_int_not_equal(f->as.match[a], f->as.match[b]);
+            assert_int_equal(f->cnt.revisits, registered ? p.n_particles : 0u);
+            assert_int_equal(f->cnt.revisit_refused, twin ? p.n_particles : 0u);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam3_particle_t *pt = &f->particle[i];
+                table_consistent(f, i);
+                const double e = fabs(pt->x[0] - k_p0[0]);
+                if (registered) {
+                    assert_true(e < 0.1);
+                } else {
+                    assert_true(e > 0.7);
+                }
+                /* the old landmarks (the first 6) seen in this scan only when registered */
+                for (uint16_t l = 0; l < 6; l++) assert_int_equal(pt->lm[l].last_seen == f->scan, registered);
+                /* the young copies: moved with the position when registered, else where they began */
+                for (uint16_t l = n1; l < n1 + 6; l++) {
+                    float m[3];
+                    assert_int_equal(lslam3_landmark_get(f, i, l, m, NULL, NULL), LSLAM_OK);
+                    const double dx = m[0] - (k_p0[0] + A[l - n1][0]);
+                    if (registered) {
+                        assert_true(fabs(dx) < 0.15);
+                    } else {
+                        assert_true(fabs(dx - 0.8) < 0.1);
+                        assert_int_equal(pt->lm[l].last_seen, f->scan);
+                    }
+                }
+            }
+            /* and on: the next scan matches the old landmarks at the corrected position */
+            if (registered) {
+                assert_int_equal(lslam3_observe_points(f, t, ret, 6, NULL), LSLAM_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) {
+                    for (uint16_t l = 0; l < 6; l++) assert_int_equal(f->particle[i].lm[l].last_seen, f->scan);
+                    assert_true(fabs(f->particle[i].x[0] - k_p0[0]) < 0.1);
+                }
+            }
+        }
+    }
+    free(f);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -179,11 +316,46 @@ static void retire_chi2_is_checked(void **state)
     assert_int_equal(lslam3_params_check(&p, &why), LSLAM_OK);
 }
 
+/* the revisit registration's parameters are checked, by name: the radius, the tolerance > 0, the
+ * windows at least 1 (the young one below the history's LSLAM3_REVISIT_RING), the drift >= 0;
+ * off by default */
+static void revisit_parameters_are_checked(void **state)
+{
+    (void)state;
+    lslam3_params_t d;
+    lslam3_params_default(&d);
+    assert_int_equal(d.revisit_min, 0);
+    lslam_param_error_t why;
+    assert_int_equal(lslam3_params_check(&d, &why), LSLAM_OK);
+    for (int j = 0; j < 8; j++) {
+        lslam3_params_t p = d;
+        const char *name = NULL;
+        switch (j) {
+        case 0: p.revisit_radius_m = 0.0f, name = "revisit_radius_m"; break;
+        case 1: p.revisit_tol_m = NAN, name = "revisit_tol_m"; break;
+        case 2: p.revisit_old_scans = 0, name = "revisit_old_scans"; break;
+        case 3: p.revisit_young_scans = 0, name = "revisit_young_scans"; break;
+        case 4: p.revisit_young_scans = LSLAM3_REVISIT_RING, name = "revisit_young_scans"; break;
+        case 5: p.revisit_drift = -0.01f, name = "revisit_drift"; break;
+        case 6: p.revisit_drift = INFINITY, name = "revisit_drift"; break;
+        default: p.revisit_tol_m = 0.0f, name = "revisit_tol_m"; break;
+        }
+        assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+        assert_string_equal(why.field, name);
+    }
+    lslam3_params_t p = d;
+    p.revisit_young_scans = LSLAM3_REVISIT_RING - 1;
+    p.revisit_drift = 0.0f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(contradicted_landmarks_are_retired),
         cmocka_unit_test(retire_chi2_is_checked),
+        cmocka_unit_test(a_return_with_an_offset_is_registered),
+        cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

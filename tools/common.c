@@ -93,10 +93,11 @@ static const tune_opt_t k_tune3[] = {
     {"ess", T_F32, offsetof(lslam3_params_t, resample_ess_frac), 0.0, 1.0},
     {"retire", T_U8, offsetof(lslam3_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam3_params_t, retire_chi2), 0.001, 1e6},
+    {"revisit", T_U8, offsetof(lslam3_params_t, revisit_min), 0, 255},
 };
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
-                                         "retire", "retire-chi2", NULL};
+                                         "retire", "retire-chi2", "revisit", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -222,6 +223,10 @@ static int apply_thresholds(const char *cmd, const cli_vals_t *v, const cli_opt_
 
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
+    if (cli_get(v, spec, n, "revisit") != NULL) {
+        fprintf(stderr, "lslam %s: --revisit does not apply to the planar filters (the 6-DoF L-SLAM filters' revisit registration)\n", cmd);
+        return -1;
+    }
     if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
     if (apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2) != 0) return -1;
     if (cli_has(v, spec, n, "known-assoc")) {

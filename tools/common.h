@@ -34,7 +34,8 @@
     {"standstill", 1, "a control with |speed| at most this [m/s] (rate model: and |yaw rate| at most --standstill-rate) is the vehicle standing: no motion, no noise (0 = off; default)"}, \
     {"standstill-rate", 1, "rate model: the |yaw rate| [rad/s] a standing robot's odometry may report (default 0)"}, \
     {"sampled-assoc", 1, "L-SLAM, unknown association: 1 = rank each particle's candidates at a position drawn from its filter (default: planar 0, 6-DoF 1)"}, \
-    {"joint", 1, "L-SLAM, unknown association: the joint compatibility search chooses a scan's pairings - 0 off (default), 1 where the scan is ambiguous, 2 every scan"}
+    {"joint", 1, "L-SLAM, unknown association: the joint compatibility search chooses a scan's pairings - 0 off (default), 1 where the scan is ambiguous, 2 every scan"}, \
+    {"revisit", 1, "6-DoF L-SLAM, unknown association: K > 0 registers the young landmarks seen against the old map when K of them agree on one offset (the revisit registration; 0 = off, default)"}
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \

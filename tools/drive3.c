@@ -403,6 +403,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->joint_unpaired = c->joint_unpaired;
         res->joint_cut = c->joint_cut;
         res->retired = c->retired;
+        res->revisits = c->revisits;
+        res->revisit_refused = c->revisit_refused;
         res->resample_share = res->scans > 0 ? (double)(c->resamples - resamples0) / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         lslam_param_error_t why;

@@ -330,6 +330,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                r.joint_runs, r.joint_unpaired, r.joint_cut);
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", r.unmapped);
     if (r.retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", r.retired);
+    if (prm.revisit_min != 0u)
+        printf("  revisit registration: %u particle scans registered to the old map, %u refused as ambiguous\n", r.revisits,
+               r.revisit_refused);
     const char *json = cli_get(v, spec, n, "json");
     if (json != NULL) {
         FILE *jf = fopen(json, "w");
@@ -348,11 +351,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u, "
-                "\"joint_runs\": %u, \"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u}\n",
+                "\"joint_runs\": %u, \"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"revisits\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.true_landmarks, r.map_ospa_m, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
-                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired);
+                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired, r.revisits);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one

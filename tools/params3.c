@@ -31,6 +31,9 @@ static const p3_field_t k_fields[] = {
     P3F("ci_split", 'b', ci_split), P3F("rotation_proposal", 'b', rotation_proposal),
     P3F("sampled_association", 'b', sampled_association), P3F("joint_compat", 'b', joint_compat),
     P3F("localise", 'b', localise), P3F("retire_misses", 'b', retire_misses), P3F("retire_chi2", 'f', retire_chi2),
+    P3F("revisit_min", 'b', revisit_min), P3F("revisit_radius_m", 'f', revisit_radius_m),
+    P3F("revisit_tol_m", 'f', revisit_tol_m), P3F("revisit_old_scans", 'h', revisit_old_scans),
+    P3F("revisit_young_scans", 'h', revisit_young_scans), P3F("revisit_drift", 'f', revisit_drift),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 
@@ -216,10 +219,11 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
         }
     }
     for (size_t i = 0; i < N_FIELDS + 2; i++) {
-        /* a drive recorded before retirement existed ran without it: its keys may be absent (the
-         * defaults: off) */
+        /* a drive recorded before retirement and the revisit registration existed ran without
+         * them: their keys may be absent (the defaults: off) */
         const int later = i < N_FIELDS && (strcmp(k_fields[i].name, "retire_misses") == 0 ||
-                                           strcmp(k_fields[i].name, "retire_chi2") == 0);
+                                           strcmp(k_fields[i].name, "retire_chi2") == 0 ||
+                                           strncmp(k_fields[i].name, "revisit_", 8) == 0);
         if (!seen[i] && !later) {
             snprintf(err, errlen, "%s: the setting '%s' is missing", label,
                      i < N_FIELDS ? k_fields[i].name : i == N_FIELDS ? "start_p" : "start_R");

@@ -197,6 +197,20 @@
  *  heading or rotation deviation from its posterior before the dense update, which then runs
  *  without it (docs/algorithm.md 3d); a larger one updates the dense state augmented with it.
  *  Its workspace takes this squared floats per filter. */
+/** 6-DoF L-SLAM's revisit registration (lslam3_params_t.revisit_min): scans of history it keeps
+ *  (each scan's first new landmark id and the distance travelled; revisit_young_scans below it),
+ *  and the offsets it weighs in one particle's scan at most (the pairs of a young and an old
+ *  landmark near each other). */
+#ifndef LSLAM3_REVISIT_RING
+#define LSLAM3_REVISIT_RING 1024
+#endif
+#ifndef LSLAM3_REVISIT_VOTES
+#define LSLAM3_REVISIT_VOTES 256
+#endif
+#if LSLAM3_REVISIT_RING < 2 || LSLAM3_REVISIT_RING > 65535 || LSLAM3_REVISIT_VOTES < 1 || LSLAM3_REVISIT_VOTES > 65535
+#error "LSLAM3_REVISIT_RING must be in [2, 65535], LSLAM3_REVISIT_VOTES in [1, 65535]"
+#endif
+
 #ifndef LSLAM_PROPOSAL_STACK
 #define LSLAM_PROPOSAL_STACK 24
 #endif
@@ -234,7 +248,7 @@
  *  the library it links (another -DLSLAM_MAX_PARTICLES, another LSLAM_USER_CONFIG) is refused with
  *  LSLAM_ERR_BUILD before the library touches a byte of it. LSLAM_LAYOUT_VERSION changes with the
  *  layout of the state structs. FNV-1a over the capacities, constant at compile time. */
-#define LSLAM_LAYOUT_VERSION 9
+#define LSLAM_LAYOUT_VERSION 10
 #define LSLAM_KEY_MIX_(h, v) ((((unsigned long long)(h)) ^ (unsigned long long)(v)) * 1099511628211ull)
 #define LSLAM_BUILD_KEY                                                                                   \
     ((uint32_t)(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                     \

@@ -116,6 +116,22 @@ typedef struct {
                                       Off while localising */
     float retire_chi2;           /**< Mahalanobis^2 (3 dof) of a point to a landmark that counts
                                       as near it for retirement (default 30) */
+    /* L-SLAM, unknown association: the revisit registration (docs/algorithm.md 10f). A return to
+     * mapped ground with an offset the particle's covariance does not hold starts young copies
+     * of the old landmarks; their pattern is registered against the old map: each young
+     * landmark seen in the scan and each old one within revisit_radius_m vote for the offset
+     * between them, and a consensus re-points the young ones' matches to their old partners,
+     * with the offset's size as a common variance of the position and the young landmarks */
+    uint8_t revisit_min;         /**< the consensus: at least this many young landmarks agree
+                                      within revisit_tol_m (and half of those seen, and 2 more
+                                      than any other offset); 0 (default) off */
+    float revisit_radius_m;      /**< the largest offset searched (default 5) */
+    float revisit_tol_m;         /**< votes within this of each other agree (default 0.4) */
+    uint16_t revisit_old_scans;  /**< old: unseen for this many scans (default 80) */
+    uint16_t revisit_young_scans; /**< young: started within this many scans (default 150;
+                                       below LSLAM3_REVISIT_RING) */
+    float revisit_drift;         /**< an offset is at most this per metre travelled since the old
+                                      landmark's last sighting, plus revisit_tol_m (default 0.05) */
 } lslam3_params_t;
 
 /** One observation: range, azimuth (from body X towards Y), elevation (towards Z) and the
@@ -164,6 +180,8 @@ typedef struct {
                                    planar counter: matched = updates + capped + the re-entries
                                    that found no slot) */
     uint32_t retired;         /**< landmarks deleted as contradicted (retire_misses) */
+    uint32_t revisits;        /**< particle scans whose young landmarks were registered to old ones */
+    uint32_t revisit_refused; /**< particle scans with a consensus refused as ambiguous */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
@@ -206,6 +224,9 @@ typedef struct {
     uint8_t initialised;
     uint32_t scan;    /**< scans processed */
     uint32_t next_id; /**< next landmark id under unknown association */
+    float odo_m;      /**< distance travelled by the held controls (the revisit's drift bound) */
+    uint32_t rv_id[LSLAM3_REVISIT_RING]; /**< the revisit's history: scan s's first new id at s % ring, */
+    float rv_odo[LSLAM3_REVISIT_RING];   /**< and odo_m then */
     lslam_pf_t pf;
     lslam3_counters_t cnt;
     lslam_assoc_t as; /* scratch: one particle's association of a scan */
@@ -225,6 +246,10 @@ typedef struct {
     float uJ[9 * LSLAM3_MAX_OBS];        /* scratch: its derivative by the deviation */
     uint16_t id_hint[LSLAM3_MAX_OBS]; /* scratch: known association, where the last particle had each id */
     lslam_assoc_draw_t adraw; /* scratch: sampled association, the particle's drawn position */
+    struct {
+        uint16_t k, l; /* the scan's observation of a young landmark, an old one */
+        float d[3];    /* the offset old - young */
+    } rv[LSLAM3_REVISIT_VOTES]; /* scratch: the revisit's votes */
     lslam3_particle_t particle[LSLAM_MAX_PARTICLES];
 } lslam3_filter_t;
 

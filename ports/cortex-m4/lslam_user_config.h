@@ -20,3 +20,5 @@
 #define LSLAM3_MAX_ACTIVE 12
 #define LSLAM3_MAX_LANDMARKS 40
 #define LSLAM3_MAX_OBS 16
+#define LSLAM3_REVISIT_RING 256 /* the revisit registration's history: 256 scans */
+#define LSLAM3_REVISIT_VOTES 64
