@@ -515,7 +515,8 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t nm)
         return;
     }
     const uint32_t young_id = f->rv_id[(scan - prm->revisit_young_scans) % LSLAM3_REVISIT_RING];
-    const uint32_t oldest = scan - (LSLAM3_REVISIT_RING - 1u); /* the history's reach */
+    /* the history's reach: the oldest scan it still holds */
+    const uint32_t oldest = scan >= LSLAM3_REVISIT_RING - 1u ? scan - (LSLAM3_REVISIT_RING - 1u) : 0u;
     const float R2 = prm->revisit_radius_m * prm->revisit_radius_m;
     const float t2 = prm->revisit_tol_m * prm->revisit_tol_m;
     lslam_assoc_t *as = &f->as;

@@ -171,14 +171,17 @@ static void contradicted_landmarks_are_retired(void **state)
  * points, drives 1 m away and back (nothing in view), and its estimate is then moved 0.8 m (a
  * drift its covariance does not hold: white box), so the pattern's sightings start 6 young
  * copies 0.8 m off the old landmarks (with a 7th point 0.1 m from the first, new at the return).
+ * (and 0.3 m up).
  * At the next scan the young ones' offset to the old is registered: their sightings go to the
  * old landmarks - each old one to one observation only (the 7th keeps its own) - the position
  * comes back to within 0.1 m of the truth and the young copies with it (one common shift), and
- * the scan after matches the old ones there. Also with the pattern's twin 1.5 m aside seen for
- * the first time at the return (young, seen one scan ago: not old, so no rival offset). Not with
+ * the scan after matches the old ones there. Also with the pattern's twin 0.3 m aside seen for
+ * the first time at the return (young, seen one scan ago: not old, so no rival offset), and after
+ * 100 scans without a landmark at the start (the history holds ids, not scan numbers). Not with
  * revisit_min 0 (the position stays 0.8 m off, the copies take the sightings), nor with an old
  * twin (two offsets with the same support: refused as ambiguous), nor with an offset beyond the
- * drift bound (revisit_drift 0: only revisit_tol_m allowed), nor when fewer than revisit_min
+ * drift bound (revisit_drift 0: only revisit_tol_m allowed; 0.1 with 2 m travelled since the old
+ * landmarks' last sighting - 3 m more before their first - allows 0.6 m), nor when fewer than revisit_min
  * agree (8 asked of 7), nor when the agreeing ones are fewer than half the young ones seen (8
  * more new points at the return, seen again with the pattern: 7 of 15), nor when the copies are
  * no longer young (revisit_young_scans 1 and a scan between; with 10, a scan between leaves them
@@ -193,17 +196,18 @@ static void a_return_with_an_offset_is_registered(void **state)
                             {4.4, 1.7, 0.5}, {7.1, -0.4, 0.8}, {5.2, -2.3, -0.6}};
     const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT};
     for (int k = 0; k < 2; k++) {
-        for (int run = 0; run < 10; run++) {
+        for (int run = 0; run < 12; run++) {
             const int off = run == 1, twin = run == 2, tight = run == 3, few = run == 4, crowd = run == 5,
-                      recent = run == 6, late = run == 7, shadow = run == 8, between = run == 9;
-            const int registered = run == 0 || recent || shadow || between;
+                      recent = run == 6, late = run == 7, shadow = run == 8, between = run == 9, stale = run == 10,
+                      waited = run == 11;
+            const int registered = run == 0 || recent || shadow || between || waited;
             lslam3_params_t p;
             quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
             p.sampled_association = 0;
             p.revisit_min = (uint8_t)(off ? 0 : few ? 8 : 4);
             p.revisit_old_scans = 5;
             p.revisit_young_scans = (uint16_t)(late ? 1 : 10);
-            p.revisit_drift = tight ? 0.0f : 1.0f;
+            p.revisit_drift = tight ? 0.0f : stale ? 0.1f : 1.0f;
             assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
             /* 0..5 the pattern, 6 the point beside its first, 7..12 its twin 1.5 m to the left
              * (the shadow: 0.6 m), 13..20 the crowd */
@@ -212,7 +216,7 @@ static void a_return_with_an_offset_is_registered(void **state)
                 double a[3];
                 if (j < 6 || (j >= 7 && j < 13)) {
                     memcpy(a, A[j < 6 ? j : j - 7], sizeof(a));
-                    a[1] += j >= 7 ? (shadow ? 0.6 : 1.5) : 0.0;
+                    a[1] += j >= 7 ? (shadow ? 0.6 : recent ? 0.3 : 1.5) : 0.0;
                 } else if (j == 6) {
                     a[0] = A[0][0] + 0.1, a[1] = A[0][1], a[2] = A[0][2];
                 } else {
@@ -230,6 +234,14 @@ static void a_return_with_an_offset_is_registered(void **state)
             for (int j = 13; j < 21 && crowd; j++) ret[nr++] = P[j];
             int64_t t = 0;
             const float still[6] = {0}, away[6] = {1.0f, 0, 0, 0, 0, 0}, back[6] = {-1.0f, 0, 0, 0, 0, 0};
+            for (int s = 0; s < 100 && waited; s++, t += 100000) /* scans without a landmark: their number grows, the ids do not */
+                assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+            if (stale) { /* 3 m driven before the pattern is first seen: not travelled since its sighting */
+                assert_int_equal(lslam3_control(f, t, away), LSLAM_OK);
+                for (int s = 0; s < 15; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+                assert_int_equal(lslam3_control(f, t, back), LSLAM_OK);
+                for (int s = 0; s < 15; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+            }
             assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
             for (int s = 0; s < 3; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, first, n1, NULL), LSLAM_OK);
             assert_int_equal(lslam3_control(f, t, away), LSLAM_OK);
@@ -240,6 +252,7 @@ static void a_return_with_an_offset_is_registered(void **state)
             for (uint16_t i = 0; i < p.n_particles; i++) {
                 assert_float_equal(f->particle[i].x[0], k_p0[0], 0.05); /* back where it started */
                 f->particle[i].x[0] += 0.8f; /* the drift */
+                f->particle[i].x[2] += 0.3f;
             }
             /* the return, seen from the true pose: every sighting a young landmark */
             assert_int_equal(lslam3_observe_points(f, t, ret, nr, NULL), LSLAM_OK);
@@ -262,11 +275,11 @@ static void a_return_with_an_offset_is_registered(void **state)
             for (uint16_t i = 0; i < p.n_particles; i++) {
                 const lslam3_particle_t *pt = &f->particle[i];
                 table_consistent(f, i);
-                const double e = fabs(pt->x[0] - k_p0[0]);
+                const double e = fabs(pt->x[0] - k_p0[0]), ez = fabs(pt->x[2] - k_p0[2]);
                 if (registered) {
-                    assert_true(e < 0.1);
+                    assert_true(e < 0.1 && ez < 0.1);
                 } else {
-                    assert_true(e > 0.7);
+                    assert_true(e > 0.7 && ez > 0.25);
                 }
                 /* the old landmarks (the first 6) seen in this scan only when registered */
                 for (uint16_t l = 0; l < 6; l++) assert_int_equal(pt->lm[l].last_seen == f->scan, registered);
