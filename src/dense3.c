@@ -500,13 +500,12 @@ static uint16_t rv_support(const lslam3_filter_t *f, uint16_t nv, uint16_t a, fl
  * the offset old - young. The offset with the most observations agreeing (within revisit_tol_m)
  * is taken when at least revisit_min and half the young ones seen agree, and no other offset
  * (beyond twice the tolerance) comes within 2 of its support; then each agreeing observation is
- * matched to its old landmark instead (the nearest to the mean offset, one not seen in this
- * scan), and the position and the young landmarks in the dense filter get the offset's size,
- * |t|^2 / 3 per axis, as one common variance - a shift of all of them together - so that the
- * update moves them as one and weighs the particle for the offset under that variance. Returns
- * the matches (the same count: matches re-pointed, none added). O(m L) + O(V^2), V votes at
- * most LSLAM3_REVISIT_VOTES. */
-static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t nm)
+ * matched to its old landmark instead (the nearest to the mean offset t, one not seen in this
+ * scan), the position and the young landmarks are moved by t together, with the tolerance's
+ * size as their common variance for the update, and the particle is weighed for the offset
+ * (log N(t; 0, |t|^2 / 3 I)). Matches re-pointed, none added. O(m L) + O(V^2), V votes at most
+ * LSLAM3_REVISIT_VOTES. */
+static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t nm)
 {
     const lslam3_params_t *prm = &f->prm;
     const uint32_t scan = f->scan;
@@ -619,8 +618,27 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t nm)
         as->match[k] = l;
         as->lmid[k] = lm->id;
     }
-    /* the position and the young landmarks in the filter: one common shift of variance |t|^2 / 3 */
-    const float s2 = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / 3.0f;
+    /* the position and the young map moved by the offset together (in the filter and frozen),
+     * the tolerance's size left as their common variance for the update to settle the rest; the
+     * particle weighed for the offset, log N(t; 0, s2 I) with s2 = |t|^2 / 3 (at least the
+     * tolerance's): a shift of the mean, not a covariance of the offset's size, which with a
+     * precise sensor's noise the float filter could not carry */
+    const float s2 = fmaxf((t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / 3.0f, t2 / 3.0f);
+    *logw += -1.5f - 1.5f * logf(2.0f * LSLAM_PI * s2);
+    for (int c = 0; c < 3; c++) {
+        pt->x[c] += t[c];
+    }
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        lslam3_landmark_t *lm = &pt->lm[l];
+        if (lm->id < young_id || lm->id == LSLAM_ID_UNKNOWN) {
+            continue;
+        }
+        float *m = lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m;
+        for (int c = 0; c < 3; c++) {
+            m[c] += t[c];
+        }
+    }
+    const float r2 = t2 / 3.0f;
     for (uint16_t a = 0; a <= pt->n_active; a++) {
         const uint16_t ia = a == 0u ? 0u : lslam3_slot_index((uint16_t)(a - 1u));
         if (a > 0u && pt->lm[pt->slot_lm[a - 1u]].id < young_id) {
@@ -632,7 +650,7 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t nm)
                 continue;
             }
             for (uint16_t c = 0; c < 3u; c++) {
-                LSLAM_DKF(pt->P, DIM3, ia + c, ib + c) += s2;
+                LSLAM_DKF(pt->P, DIM3, ia + c, ib + c) += r2;
             }
         }
     }
@@ -667,7 +685,7 @@ static void dense_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
                               &f->cnt.joint_runs, &f->cnt.joint_unpaired, &f->cnt.joint_cut};
     const uint16_t nm = lslam3_associate(f, pt, n, dense_eval, joint ? &jc : NULL);
     f->adraw.on = 0u;
-    revisit(f, pt, nm);
+    revisit(f, pt, logw, nm);
     const lslam_assoc_t *as = &f->as;
     if (prop && proposal_lslam(f, pt, logw, n, nm) != 0) {
         memset(pt->Seta, 0, sizeof(pt->Seta));
