@@ -68,10 +68,7 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
     lslam3_landmark_t *lm = &c->pt->lm[l];
     const int claimed = lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
     if (claimed) {
-        if (lm->hits < 255u) {
-            lm->hits++;
-        }
-        lm->misses = 0u; /* its contradictions: since this sighting */
+        lslam3_lm_sighted(lm);
     }
     return claimed;
 }

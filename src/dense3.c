@@ -462,15 +462,11 @@ static int proposal_lslam(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
 
 /* ---- the revisit registration (docs/algorithm.md 10f; lslam3_params_t.revisit_min) ----------- */
 
-/* landmark l's position */
-static void lm_position(const lslam3_particle_t *pt, uint16_t l, float q[3])
+/* landmark l's mean: in the dense state, or its frozen record's */
+static float *lm_mean(lslam3_particle_t *pt, uint16_t l)
 {
-    const lslam3_landmark_t *lm = &pt->lm[l];
-    if (lm->slot != LSLAM_NONE) {
-        memcpy(q, &pt->x[lslam3_slot_index(lm->slot)], 3 * sizeof(float));
-    } else {
-        memcpy(q, lm->m, 3 * sizeof(float));
-    }
+    lslam3_landmark_t *lm = &pt->lm[l];
+    return lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m;
 }
 
 /* 1 when votes a and b agree (their offsets within tol^2 = t2 of each other) */
@@ -528,15 +524,13 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint
             continue;
         }
         ny++;
-        float qy[3];
-        lm_position(pt, y, qy);
+        const float *qy = lm_mean(pt, y);
         for (uint16_t l = 0; l < pt->n_lm && nv < LSLAM3_REVISIT_VOTES; l++) {
             const lslam3_landmark_t *lm = &pt->lm[l];
             if (scan - lm->last_seen < prm->revisit_old_scans) {
                 continue;
             }
-            float q[3];
-            lm_position(pt, l, q);
+            const float *q = lm_mean(pt, l);
             const float d[3] = {q[0] - qy[0], q[1] - qy[1], q[2] - qy[2]};
             const float d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             /* the distance travelled since its last sighting (at most the history's reach) */
@@ -611,10 +605,7 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint
         const uint16_t l = f->rv[bj].l;
         lslam3_landmark_t *lm = &pt->lm[l];
         lm->last_seen = scan;
-        if (lm->hits < 255u) {
-            lm->hits++;
-        }
-        lm->misses = 0u;
+        lslam3_lm_sighted(lm);
         as->match[k] = l;
         as->lmid[k] = lm->id;
     }
@@ -633,7 +624,7 @@ static void revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint
         if (lm->id < young_id || lm->id == LSLAM_ID_UNKNOWN) {
             continue;
         }
-        float *m = lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m;
+        float *m = lm_mean(pt, l);
         for (int c = 0; c < 3; c++) {
             m[c] += t[c];
         }

@@ -149,6 +149,15 @@ typedef void (*lslam3_noise_fn)(const lslam3_filter_t *f, uint16_t k, float Rn[6
  * (lslam3_retire). O(m) */
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
                         lslam3_start_fn start);
+/* landmark lm sighted (its scan already marked): one more sighting (saturating), its
+ * contradictions since the last one start over. The claim's and the revisit's. O(1) */
+static inline void lslam3_lm_sighted(lslam3_landmark_t *lm)
+{
+    if (lm->hits < 255u) {
+        lm->hits++;
+    }
+    lm->misses = 0u;
+}
 /* landmark l deleted: its slot released (the variant's), the last record moved into its place
  * (every index of the last one's renamed: its slot's). O(D n) with a slot, else O(1) */
 void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l);
