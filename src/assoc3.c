@@ -68,7 +68,7 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
     lslam3_landmark_t *lm = &c->pt->lm[l];
     const int claimed = lslam_assoc_claim_seen(&lm->last_seen, c->f->scan, lm->id, id);
     if (claimed) {
-        lslam3_lm_sighted(lm);
+        lslam3_lm_sighted(c->f, lm);
     }
     return claimed;
 }
@@ -115,7 +115,7 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
                 lslam_assoc_offer_known(as, k, l, d2, ll);
             } else {
                 lslam_assoc_offer(as, k, l, d2, ll, prm->gate_chi2);
-                if (retire && d2 < prm->retire_chi2) {
+                if (retire && d2 < prm->retire_chi2 && lslam3_lm_confirmed(f, &pt->lm[l])) {
                     lslam_assoc_near(as, k, l);
                 }
             }
@@ -186,6 +186,7 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
         lm->id = id;
     }
     lslam3_retire(f, pt);
+    lslam3_tentative(f, pt);
 }
 
 void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l)
@@ -221,6 +222,27 @@ void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt)
     for (uint16_t i = 0; i < n_doomed; i++) {
         lslam3_lm_remove(f, pt, f->as.near_obs[i]);
         f->cnt.retired++;
+    }
+}
+
+void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
+{
+    const lslam3_params_t *prm = &f->prm;
+    if (prm->promote_hits <= 1u) {
+        return;
+    }
+    for (uint16_t l = pt->n_lm; l-- > 0u;) { /* from the top: a removal moves a visited record down */
+        lslam3_landmark_t *lm = &pt->lm[l];
+        if (lslam3_lm_confirmed(f, lm)) {
+            continue;
+        }
+        if (lm->misses < 255u) {
+            lm->misses++;
+        }
+        if (prm->promote_scans != 0u && lm->misses >= prm->promote_scans) {
+            lslam3_lm_remove(f, pt, l);
+            f->cnt.deleted++;
+        }
     }
 }
 

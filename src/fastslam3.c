@@ -337,6 +337,9 @@ static void fs1_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
 {
     lslam3_place(f, pt, n, 0);
     const uint16_t nm = lslam3_associate(f, pt, n, eval_fs1, NULL);
+    uint32_t young_id;
+    float r2;
+    (void)lslam3_revisit(f, pt, logw, nm, &young_id, &r2); /* a sampled position: no variance */
     if (fs_updates(f, pt, logw, nm, 1) != 0) {
         lslam_pf_fault(logw, &f->cnt.numeric_faults);
         return;
@@ -348,6 +351,13 @@ static void fs2_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
 {
     lslam3_place(f, pt, n, 0);
     const uint16_t nm = lslam3_associate(f, pt, n, eval_fs2, NULL);
+    uint32_t young_id;
+    float r2;
+    if (lslam3_revisit(f, pt, logw, nm, &young_id, &r2) != 0) {
+        for (int c = 0; c < 3; c++) { /* the shift's variance on the pose Gaussian's position */
+            SG(pt, c, c) += r2;
+        }
+    }
     if (proposal_fs2(f, pt, logw, n, nm) != 0) {
         for (int i = 0; i < 6; i++) {
             for (int j = 0; j < 6; j++) {

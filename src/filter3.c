@@ -51,6 +51,8 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->sampled_association = 1u;
     prm->retire_misses = 0u;
     prm->retire_chi2 = 30.0f;
+    prm->promote_hits = 1u;
+    prm->promote_scans = 40u;
     prm->revisit_min = 0u;
     prm->revisit_radius_m = 5.0f;
     prm->revisit_tol_m = 0.4f;
@@ -126,6 +128,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("sampled_association", p->sampled_association, 0.0f, 1.0f, 0, 0);
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
+    NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
     NEED("revisit_radius_m", p->revisit_radius_m, 0.0f, BIG, 1, 0);
     NEED("revisit_tol_m", p->revisit_tol_m, 0.0f, BIG, 1, 0);
     NEED("revisit_old_scans", p->revisit_old_scans, 1.0f, 65535.0f, 0, 0);
@@ -375,7 +378,7 @@ static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t 
         return st;
     }
     f->scan++;
-    f->rv_id[f->scan % LSLAM3_REVISIT_RING] = f->next_id; /* the revisit's history (dense3.c) */
+    f->rv_id[f->scan % LSLAM3_REVISIT_RING] = f->next_id; /* the revisit's history (revisit3.c) */
     f->rv_odo[f->scan % LSLAM3_REVISIT_RING] = f->odo_m;
     step_ctx_t ctx = {f, n};
     int all_faulted;

@@ -149,22 +149,55 @@ typedef void (*lslam3_noise_fn)(const lslam3_filter_t *f, uint16_t k, float Rn[6
  * (lslam3_retire). O(m) */
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
                         lslam3_start_fn start);
-/* landmark lm sighted (its scan already marked): one more sighting (saturating), its
- * contradictions since the last one start over. The claim's and the revisit's. O(1) */
-static inline void lslam3_lm_sighted(lslam3_landmark_t *lm)
+/* 1 when landmark lm is confirmed: seen prm.promote_hits times (a tentative one's misses count
+ * its scans) */
+static inline int lslam3_lm_confirmed(const lslam3_filter_t *f, const lslam3_landmark_t *lm)
 {
+    return lm->hits >= f->prm.promote_hits;
+}
+/* landmark lm sighted (its scan already marked): one more sighting (saturating); a confirmed
+ * one's contradictions since the last one start over, a tentative one reaching promote_hits is
+ * confirmed (counted in promoted; its count of scans gives way to the contradictions'). The
+ * claim's and the revisit's. O(1) */
+static inline void lslam3_lm_sighted(lslam3_filter_t *f, lslam3_landmark_t *lm)
+{
+    const int tentative = !lslam3_lm_confirmed(f, lm);
     if (lm->hits < 255u) {
         lm->hits++;
     }
-    lm->misses = 0u;
+    if (!tentative) {
+        lm->misses = 0u;
+    } else if (lslam3_lm_confirmed(f, lm)) {
+        lm->misses = 0u;
+        f->cnt.promoted++;
+    }
 }
 /* landmark l deleted: its slot released (the variant's), the last record moved into its place
  * (every index of the last one's renamed: its slot's). O(D n) with a slot, else O(1) */
 void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l);
+/* the tentative landmarks' window (prm.promote_hits > 1): each one's scans counted, and one not
+ * confirmed within promote_scans deleted (counted in deleted). After the scan's new landmarks
+ * and retirement. O(L) */
+void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt);
 /* retirement (prm.retire_misses) of the scan's contradicted landmarks (the pairs lslam3_associate
  * recorded; the rule in assoc_core.h lslam_assoc_retire_tally), after the scan's new landmarks;
  * counted in retired. O(pairs) plus the deletions */
 void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt);
+/* ---- revisit3.c: the revisit registration (prm.revisit_min; docs/algorithm.md 10f) --------- */
+/* after the scan's association (nm matches): the scan's matched young landmarks (started within
+ * revisit_young_scans) against the old ones (unseen for revisit_old_scans) within
+ * revisit_radius_m and the drift bound vote for the offset old - young; the offset with the most
+ * observations agreeing (within revisit_tol_m) is taken when at least revisit_min and half the
+ * young ones seen agree and no other offset (beyond twice the tolerance) comes within 2 of its
+ * support. Then each agreeing observation is matched to its old landmark instead (the nearest to
+ * the mean offset t, one not seen in this scan), the position (x[0..2]) and every young
+ * landmark's mean move by t, a young record (slot none) gets the shift's variance r2 =
+ * revisit_tol_m^2 / 3 on its diagonal, and the particle is weighed for the offset (log N(t; 0,
+ * s2 I), s2 = max(|t|^2, tol^2) / 3). Returns 1 with *young_id (the first young id) and *r2 for
+ * the variant to add the shift's variance to its pose state; 0 when nothing was registered (a
+ * refused consensus counted in revisit_refused). Matches re-pointed, none added. O(m L) +
+ * O(V^2), V votes at most LSLAM3_REVISIT_VOTES. */
+int lslam3_revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t nm, uint32_t *young_id, float *r2);
 /* a frozen (or FastSLAM) landmark record at m with the robot-explained part Pdep and the
  * marginal Pdep + Q[k] */
 void lslam3_record(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l, const float m[3], const float Pdep[6],

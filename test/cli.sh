@@ -98,9 +98,20 @@ else nok "6-DoF: --retire 3: printed '$pr', JSON '$jr'"; fi
 if ! grep -q "retirement:" "$T/r0.out" && grep -q '"retired": 0,' "$T/r0.json"; then ok "6-DoF: retirement off by default"
 else nok "6-DoF: retirement without --retire"; fi
 expect 2 "--retire-chi2: expected a number in" "$BIN" run --scenario 3d-noloop --retire-chi2 0
-# the revisit registration: a 6-DoF L-SLAM option, its counters printed; refused for a planar run
+# the revisit registration: a 6-DoF option, its counters printed; refused for a planar run
 expect 0 "revisit registration: [0-9]* particle scans registered to the old map, [0-9]* refused as ambiguous" "$BIN" run --scenario 3d-loop32 --particles 2 --revisit 4
 expect 2 "--revisit: expected an integer in" "$BIN" run --scenario 3d-noloop --revisit 256
+# the 3-D simulator's impairments: written and reported; the planar drive options refused
+expect 0 "impairments: [0-9]* detections missed, [1-9][0-9]* false detections" "$BIN" sim --scenario 3d-noloop --clutter 1 --p-detect 0.9 --outliers 0.03,6 --out "$T/i3"
+expect 2 "--laps does not apply to the 3-D scenario 3d-noloop (it takes --clutter, --p-detect, --outliers)" "$BIN" sim --scenario 3d-noloop --laps 2 --out "$T/i3x"
+expect 2 "--p-detect: expected a number in" "$BIN" bench --scenario 3d-noloop --runs 1 --p-detect 2
+expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --clutter 1
+# the 6-DoF tentative landmarks: --promote reaches them; the counters printed and in the JSON alike
+"$BIN" run "$T/i3/log.txt" --particles 2 --promote 3 --json "$T/p3.json" >"$T/p3.out" 2>&1
+pp=$(sed -n 's/.*tentative landmarks: \([0-9]*\) confirmed, \([0-9]*\) deleted unconfirmed.*/\1 \2/p' "$T/p3.out")
+jp=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\1 \2/p' "$T/p3.json")
+if [ -n "$pp" ] && [ "$pp" = "$jp" ] && [ "${pp#* }" -gt 0 ]; then ok "6-DoF: --promote 3 confirms and deletes ($pp), the JSON's counters the printed ones"
+else nok "6-DoF: --promote 3: printed '$pp', JSON '$jp'"; fi
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"
@@ -171,7 +182,7 @@ expect 2 "expected a number in \[1, 360\]" "$BIN" sim --out "$T/x" --fov-deg 400
 expect 2 "expected an integer in \[1, 1000\]" "$BIN" sim --out "$T/x" --odometry-per-scan 0
 expect 2 "expected a number in \[1, 1000\]" "$BIN" bench --laser-range 0.5
 expect 2 "applies to a simulated drive, not to the dataset car-park" "$BIN" bench --scenario car-park --fov-deg 180
-expect 2 "does not apply to 3d-noloop (a planar option)" "$BIN" bench --scenario 3d-noloop --odometry-per-scan 9
+expect 2 "does not apply to the 3-D scenario 3d-noloop" "$BIN" bench --scenario 3d-noloop --odometry-per-scan 9
 expect 2 "does not apply to the 3-D scenario 3d-loop32" "$BIN" sim --scenario 3d-loop32 --fov-deg 90 --out "$T/x"
 "$BIN" sim --laps 1 --fov-deg 180 --laser-range 20 --odometry-per-scan 9 --out "$T/fov" >/dev/null
 n=$((n + 1))

@@ -1,6 +1,7 @@
-/* The 6-DoF landmark table's life cycle (src/assoc3.c): retirement of contradicted landmarks, the
- * planar filters' rule (the tally shared in src/assoc.c), and the table and the dense filter left
- * consistent by each deletion - every 6-DoF variant. */
+/* The 6-DoF landmark table's life cycle (src/assoc3.c, src/revisit3.c): tentative landmarks and
+ * their window, retirement of contradicted landmarks (the planar filters' rule, the tally shared
+ * in src/assoc.c), the revisit registration, and the table and the dense filter left consistent
+ * by each deletion - every 6-DoF variant. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -40,6 +41,13 @@ static void quiet_rigid(lslam3_params_t *p, lslam_filter_kind_t kind, uint16_t n
     }
 }
 
+/* the 6-DoF variants, each test's loop */
+static const lslam_filter_kind_t k_kinds3[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                                LSLAM_FILTER_FASTSLAM2};
+/* the revisit tests' pattern: 6 points ahead of k_p0 */
+static const double k_pattern[6][3] = {{5.0, 0.3, 0.1}, {5.6, -1.1, 0.4}, {6.3, 0.9, -0.2},
+                                       {4.4, 1.7, 0.5}, {7.1, -0.4, 0.8}, {5.2, -2.3, -0.6}};
+
 /* every landmark's slot names it back, every slot is some landmark's, the state's size follows */
 static void table_consistent(const lslam3_filter_t *f, uint16_t i)
 {
@@ -75,8 +83,7 @@ static void table_consistent(const lslam3_filter_t *f, uint16_t i)
 static void contradicted_landmarks_are_retired(void **state)
 {
     (void)state;
-    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
-                                          LSLAM_FILTER_FASTSLAM2};
+    const lslam_filter_kind_t *kinds = k_kinds3;
     lslam3_filter_t *f = new_filter3();
     for (int k = 0; k < 4; k++) {
         for (int run = 0; run < 4; run++) {
@@ -167,7 +174,7 @@ static void contradicted_landmarks_are_retired(void **state)
 }
 
 
-/* The revisit registration (revisit_min; the L-SLAM variants): the vehicle maps a pattern of 6
+/* The revisit registration (revisit_min; every variant): the vehicle maps a pattern of 6
  * points, drives 1 m away and back (nothing in view), and its estimate is then moved 0.8 m (a
  * drift its covariance does not hold: white box), so the pattern's sightings start 6 young
  * copies 0.8 m off the old landmarks (with a 7th point 0.1 m from the first, new at the return).
@@ -187,19 +194,19 @@ static void contradicted_landmarks_are_retired(void **state)
  * no longer young (revisit_young_scans 1 and a scan between; with 10, a scan between leaves them
  * young: registered). An old near-copy of the pattern
  * 0.6 m aside (the shadow: within twice the tolerance of the consensus) is no rival: registered
- * to the pattern. */
+ * to the pattern. Not to a pattern of tentative landmarks (promote_hits 10, no window): no old
+ * ones. Every variant. */
 static void a_return_with_an_offset_is_registered(void **state)
 {
     (void)state;
     lslam3_filter_t *f = new_filter3();
-    const double A[6][3] = {{5.0, 0.3, 0.1}, {5.6, -1.1, 0.4}, {6.3, 0.9, -0.2},
-                            {4.4, 1.7, 0.5}, {7.1, -0.4, 0.8}, {5.2, -2.3, -0.6}};
-    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT};
-    for (int k = 0; k < 2; k++) {
-        for (int run = 0; run < 12; run++) {
+    const double(*A)[3] = k_pattern;
+    const lslam_filter_kind_t *kinds = k_kinds3;
+    for (int k = 0; k < 4; k++) {
+        for (int run = 0; run < 13; run++) {
             const int off = run == 1, twin = run == 2, tight = run == 3, few = run == 4, crowd = run == 5,
                       recent = run == 6, late = run == 7, shadow = run == 8, between = run == 9, stale = run == 10,
-                      waited = run == 11;
+                      waited = run == 11, tentative = run == 12;
             const int registered = run == 0 || recent || shadow || between || waited;
             lslam3_params_t p;
             quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
@@ -208,6 +215,8 @@ static void a_return_with_an_offset_is_registered(void **state)
             p.revisit_old_scans = 5;
             p.revisit_young_scans = (uint16_t)(late ? 1 : 10);
             p.revisit_drift = tight ? 0.0f : stale ? 0.1f : 1.0f;
+            p.promote_hits = (uint8_t)(tentative ? 10 : 1); /* the pattern's 3 sightings leave it tentative */
+            p.promote_scans = 0;
             assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
             /* 0..5 the pattern, 6 the point beside its first, 7..12 its twin 1.5 m to the left
              * (the shadow: 0.6 m), 13..20 the crowd */
@@ -309,6 +318,167 @@ static void a_return_with_an_offset_is_registered(void **state)
     free(f);
 }
 
+/* The registration's shift and weight, every variant: two particles drifted apart (0.8 / 0.6 m
+ * along x, 0.3 m up) both register at the return, seeing 5 of the pattern's 6 points. The particle is weighed for the offset t by log N(t; 0, |t|^2 / 3 I)
+ * (-1.5 log(2 pi |t|^2 / 3) - 1.5), so after the scan the particle with the smaller offset leads
+ * by 1.5 ln(|t0|^2 / |t1|^2) in log weight, t ~ the drift (no resampling). The young copy of the
+ * unseen sixth point moves by the offset: in FastSLAM 1.0 exactly as the (sampled, not updated)
+ * position does; and a FastSLAM record (unseen: its own EKF, no update) gets the shift's variance
+ * revisit_tol_m^2 / 3 on its diagonal exactly, its covariance else unchanged. */
+static void the_registration_shifts_and_weighs(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    const double(*A)[3] = k_pattern;
+    const lslam_filter_kind_t *kinds = k_kinds3;
+    const float drift[2][3] = {{0.8f, 0.0f, 0.3f}, {0.6f, 0.0f, 0.3f}};
+    for (int k = 0; k < 4; k++) {
+        lslam3_params_t p;
+        quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
+        p.sampled_association = 0;
+        p.revisit_min = 4;
+        p.revisit_old_scans = 5;
+        p.revisit_young_scans = 10;
+        p.revisit_drift = 1.0f;
+        p.resample_ess_frac = 0.0f;
+        assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+        lslam3_point_t P[6];
+        for (int j = 0; j < 6; j++) {
+            P[j] = (lslam3_point_t){{(float)A[j][0], (float)A[j][1], (float)A[j][2]},
+                                    {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                    LSLAM_ID_UNKNOWN};
+        }
+        int64_t t = 0;
+        const float still[6] = {0}, away[6] = {1.0f, 0, 0, 0, 0, 0}, back[6] = {-1.0f, 0, 0, 0, 0, 0};
+        assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+        for (int s = 0; s < 3; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, P, 6, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, t, away), LSLAM_OK);
+        for (int s = 0; s < 10; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, t, back), LSLAM_OK);
+        for (int s = 0; s < 10; s++, t += 100000) assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+        assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+        for (uint16_t i = 0; i < 2; i++) {
+            for (int c = 0; c < 3; c++) f->particle[i].x[c] += drift[i][c];
+        }
+        assert_int_equal(lslam3_observe_points(f, t, P, 6, NULL), LSLAM_OK); /* the young copies */
+        t += 100000;
+        float x0[2][3], m0[2][3], P0[2][6];
+        for (uint16_t i = 0; i < 2; i++) {
+            assert_int_equal(lslam3_landmark_count(f, i), 12);
+            memcpy(x0[i], f->particle[i].x, sizeof(x0[i]));
+            assert_int_equal(lslam3_landmark_get(f, i, 6 + 5, m0[i], P0[i], NULL), LSLAM_OK);
+        }
+        const float lw0[2] = {f->pf.logw[0], f->pf.logw[1]};
+        assert_int_equal(lslam3_observe_points(f, t, P, 5, NULL), LSLAM_OK);
+        assert_int_equal(f->cnt.revisits, 2u);
+        assert_int_equal(f->cnt.resamples, 0u);
+        const double d0 = (double)(drift[0][0] * drift[0][0] + drift[0][2] * drift[0][2]);
+        const double d1 = (double)(drift[1][0] * drift[1][0] + drift[1][2] * drift[1][2]);
+        const double lead = (double)((f->pf.logw[1] - lw0[1]) - (f->pf.logw[0] - lw0[0]));
+        assert_float_equal(lead, 1.5 * log(d0 / d1), 0.15);
+        const float r2 = p.revisit_tol_m * p.revisit_tol_m / 3.0f;
+        for (uint16_t i = 0; i < 2; i++) {
+            float m[3], Pm[6];
+            assert_int_equal(lslam3_landmark_get(f, i, 6 + 5, m, Pm, NULL), LSLAM_OK);
+            for (int c = 0; c < 3; c++) {
+                assert_float_equal(m[c] - m0[i][c], -drift[i][c], 0.05); /* moved with the offset */
+                if (kinds[k] == LSLAM_FILTER_FASTSLAM1) {
+                    assert_float_equal(m[c] - m0[i][c], f->particle[i].x[c] - x0[i][c], 2e-3); /* and the motion's draw */
+                }
+            }
+            if (kinds[k] == LSLAM_FILTER_FASTSLAM1 || kinds[k] == LSLAM_FILTER_FASTSLAM2) {
+                for (int q = 0; q < 6; q++) {
+                    const int diag = q == 0 || q == 3 || q == 5;
+                    assert_float_equal(Pm[q], P0[i][q] + (diag ? r2 : 0.0f), 1e-6);
+                }
+            }
+        }
+    }
+    free(f);
+}
+
+/* Tentative landmarks (promote_hits 3, promote_scans 5), every variant: the vehicle stands at
+ * k_p0; A is seen in scans 1, 2, 3 (confirmed at its third sighting: counted once, kept through
+ * 10 more scans), B once in scan 1 (a false detection: deleted after scan 5, its fifth, not in
+ * its fourth), C in scans 1 and 2 (its window runs from its first sighting: deleted after scan
+ * 5 too, a second sighting does not restart it); a deletion leaves the table and the dense
+ * filter consistent. With promote_scans 0 the unconfirmed ones stay; with promote_hits 1 (the
+ * default) every landmark is confirmed at once and none deleted. A tentative landmark is no old
+ * one to the revisit registration and never retired (not near-paired): with retire_misses 1, a
+ * tentative D beside which a point starts a landmark in the next scan is not retired, a
+ * confirmed one would be. */
+static void tentative_landmarks_are_confirmed_or_deleted(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    const lslam_filter_kind_t *kinds = k_kinds3;
+    const double pos[3][3] = {{5.0, 0.3, 0.1}, {5.6, -1.1, 0.4}, {6.3, 0.9, -0.2}};
+    for (int k = 0; k < 4; k++) {
+        for (int run = 0; run < 3; run++) {
+            const int never = run == 1, at_once = run == 2;
+            lslam3_params_t p;
+            quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.promote_hits = (uint8_t)(at_once ? 1 : 3);
+            p.promote_scans = (uint8_t)(never ? 0 : 5);
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            lslam3_point_t P[3];
+            for (int j = 0; j < 3; j++) {
+                P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                        {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                        LSLAM_ID_UNKNOWN};
+            }
+            const float still[6] = {0};
+            int64_t t = 0;
+            assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+            const lslam3_point_t s1[3] = {P[0], P[1], P[2]}, s2[2] = {P[0], P[2]};
+            for (int s = 1; s <= 15; s++, t += 100000) {
+                const lslam3_point_t *pts = s == 1 ? s1 : s <= 3 ? s2 : NULL;
+                const uint16_t n = (uint16_t)(s == 1 ? 3 : s == 2 ? 2 : s == 3 ? 1 : 0);
+                assert_int_equal(lslam3_observe_points(f, t, pts, n, NULL), LSLAM_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) {
+                    table_consistent(f, i);
+                    const int a = lm_at(f, i, pos[0]), b = lm_at(f, i, pos[1]), c = lm_at(f, i, pos[2]);
+                    assert_true(a >= 0); /* A: tentative, then confirmed */
+                    const int gone = !never && !at_once && s >= 5;
+                    assert_int_equal(b < 0, gone);
+                    assert_int_equal(c < 0, gone);
+                    if (!at_once) {
+                        assert_int_equal(lslam3_lm_confirmed(f, &f->particle[i].lm[a]), s >= 3);
+                    }
+                }
+                assert_int_equal(f->cnt.promoted, at_once ? 0u : s >= 3 ? p.n_particles : 0u);
+                assert_int_equal(f->cnt.deleted, (!never && !at_once && s >= 5) ? 2u * p.n_particles : 0u);
+            }
+        }
+        /* a tentative landmark is never retired: D seen once, then a point 0.133 m above it
+         * (d^2 about 22: past new_chi2 14.16, within retire_chi2 30) starts another - which
+         * contradicts D when D is confirmed (retire_misses 1: deleted), not when tentative */
+        for (int conf = 0; conf < 2; conf++) {
+            lslam3_params_t p;
+            quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.promote_hits = (uint8_t)(conf ? 1 : 3);
+            p.retire_misses = 1;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const lslam3_point_t D = {{5.0f, 0.3f, 0.1f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const lslam3_point_t E = {{5.0f, 0.3f, 0.233f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 0, &D, 1, NULL), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 100000, &E, 1, NULL), LSLAM_OK);
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                assert_int_equal(lslam3_landmark_count(f, i), conf ? 1 : 2);
+                float m[3];
+                assert_int_equal(lslam3_landmark_get(f, i, conf ? 0 : 1, m, NULL, NULL), LSLAM_OK);
+                assert_float_equal(m[2], k_p0[2] + 0.233, 0.03); /* E's: the one kept when D goes */
+            }
+            assert_int_equal(f->cnt.retired, conf ? p.n_particles : 0u);
+        }
+    }
+    free(f);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -331,7 +501,7 @@ static void retire_chi2_is_checked(void **state)
 
 /* the revisit registration's parameters are checked, by name: the radius, the tolerance > 0, the
  * windows at least 1 (the young one below the history's LSLAM3_REVISIT_RING), the drift >= 0;
- * off by default */
+ * off by default; and promote_hits at least 1 */
 static void revisit_parameters_are_checked(void **state)
 {
     (void)state;
@@ -356,6 +526,13 @@ static void revisit_parameters_are_checked(void **state)
         assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
         assert_string_equal(why.field, name);
     }
+    /* the tentative landmarks': promote_hits at least 1 (off: 1, the default), the window 40 */
+    assert_int_equal(d.promote_hits, 1);
+    assert_int_equal(d.promote_scans, 40);
+    lslam3_params_t q = d;
+    q.promote_hits = 0;
+    assert_int_equal(lslam3_params_check(&q, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "promote_hits");
     lslam3_params_t p = d;
     p.revisit_young_scans = LSLAM3_REVISIT_RING - 1;
     p.revisit_drift = 0.0f;
@@ -368,6 +545,8 @@ int main(void)
         cmocka_unit_test(contradicted_landmarks_are_retired),
         cmocka_unit_test(retire_chi2_is_checked),
         cmocka_unit_test(a_return_with_an_offset_is_registered),
+        cmocka_unit_test(the_registration_shifts_and_weighs),
+        cmocka_unit_test(tentative_landmarks_are_confirmed_or_deleted),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

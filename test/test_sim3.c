@@ -318,6 +318,82 @@ static void the_run_reports_the_position_nees(void **state)
     drive3_free(&d);
 }
 
+/* The impairments (sim3_make_impaired; docs/simulator.md): all zero is the clean drive to the bit;
+ * missed detections keep p_detect of the observations, each kept one the clean drive's (same
+ * errors), the controls unchanged; false detections come at the Poisson mean per scan, without
+ * a landmark's id, inside the laser's range and both half-angles of its view; outliers are
+ * outlier_p of the observations, their errors outlier_k x the sigmas; every angle a sensor's
+ * (azimuth within +-180 deg, elevation within +-90); values out of range refused. */
+static void impairments_are_what_they_say(void **state)
+{
+    (void)state;
+    drive3_t c0, d;
+    sim3_config_t cc, dc;
+    sim3_info_t ci, di;
+    char err[256];
+    make("3d-loop64", 3, &c0, &cc, &ci);
+    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0};
+    assert_int_equal(sim3_make_impaired("3d-loop64", 3, &none, &d, &dc, &di, err, sizeof(err)), 0);
+    assert_int_equal(d.n_obs, c0.n_obs);
+    assert_memory_equal(d.sph, c0.sph, c0.n_obs * sizeof(lslam3_obs_t));
+    assert_memory_equal(d.u, c0.u, c0.n * sizeof(c0.u[0]));
+    drive3_free(&d);
+    for (int kind = 0; kind < 3; kind++) {
+        const sim3_impair_t imp = {kind == 1 ? 1.0 : 0.0, kind == 0 ? 0.85 : 0.0, kind == 2 ? 0.05 : 0.0,
+                                   kind == 2 ? 6.0 : 0.0};
+        assert_int_equal(sim3_make_impaired("3d-loop64", 3, &imp, &d, &dc, &di, err, sizeof(err)), 0);
+        assert_memory_equal(d.u, c0.u, c0.n * sizeof(c0.u[0]));
+        size_t kept = 0, same = 0, clutter = 0, far = 0;
+        double big = 0.0;
+        for (size_t k = 0; k < d.n; k++) {
+            for (uint32_t i = d.first[k]; i < d.first[k] + d.count[k]; i++) {
+                const lslam3_obs_t *o = &d.sph[i];
+                assert_true(fabs(o->az_rad) <= M_PI + 1e-6 && fabs(o->el_rad) <= 0.5 * M_PI + 1e-6);
+                if (o->id == LSLAM_ID_UNKNOWN) {
+                    clutter++;
+                    assert_true(o->range_m >= 0.3f - 1e-5f && o->range_m <= (float)dc.range_m + 1e-5f);
+                    assert_true(fabs(o->az_rad) <= dc.half_fov_rad + 1e-6 && fabs(o->el_rad) <= dc.half_fov_rad + 1e-6);
+                    continue;
+                }
+                kept++;
+                for (uint32_t j = c0.first[k]; j < c0.first[k] + c0.count[k]; j++) {
+                    if (c0.sph[j].id != o->id) continue;
+                    if (memcmp(&c0.sph[j], o, sizeof(*o)) == 0) {
+                        same++;
+                    } else {
+                        far++;
+                        big += fabs((double)(o->az_rad - c0.sph[j].az_rad)) / dc.sigma_az_rad;
+                    }
+                }
+            }
+        }
+        print_message("  impairment %d: %zu of %zu kept, %zu the clean ones, %zu false (%.3f a scan), %zu outliers\n",
+                      kind, kept, c0.n_obs, same, clutter, (double)clutter / (double)(d.n - 1), di.outliers);
+        if (kind == 0) {
+            assert_true(kept > 0.83 * (double)c0.n_obs && kept < 0.87 * (double)c0.n_obs);
+            assert_int_equal(di.missed, c0.n_obs - kept);
+            assert_int_equal(same, kept);
+        } else if (kind == 1) {
+            assert_int_equal(kept, c0.n_obs);
+            assert_int_equal(same, kept);
+            assert_int_equal(clutter, di.clutter + 0u);
+            assert_true((double)clutter > 0.9 * (double)(d.n - 1) && (double)clutter < 1.1 * (double)(d.n - 1));
+        } else {
+            assert_int_equal(kept, c0.n_obs);
+            assert_int_equal(clutter, 0);
+            assert_int_equal(far, di.outliers);
+            assert_true((double)far > 0.04 * (double)kept && (double)far < 0.06 * (double)kept);
+            /* |6 sigma N(0,1) - sigma N(0,1)| averages about 6 sqrt(2 / pi) ~ 4.8 sigmas */
+            assert_true(big / (double)far > 3.5 && big / (double)far < 6.0);
+        }
+        drive3_free(&d);
+    }
+    const sim3_impair_t bad = {0.0, 1.5, 0.0, 0.0};
+    assert_int_equal(sim3_make_impaired("3d-loop64", 3, &bad, &d, &dc, &di, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "out of range"));
+    drive3_free(&c0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -326,6 +402,7 @@ int main(void)
         cmocka_unit_test(observations_and_controls_carry_the_stated_noise),
         cmocka_unit_test(seed_draws_only_the_noise),
         cmocka_unit_test(run_scores_against_the_truth),
+        cmocka_unit_test(impairments_are_what_they_say),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -59,16 +59,22 @@ static double mean_ci(const double *v, size_t n, double *ci)
 
 int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size_t nspec)
 {
-    for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
-        if (cli_get(v, spec, nspec, sim_drive_opt_names[i]) != NULL) {
-            fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", sim_drive_opt_names[i], sc);
-            return 2;
+    sim3_impair_t imp; /* a simulation's impairments; a recorded drive takes none */
+    memset(&imp, 0, sizeof(imp));
+    if (sim3_is(sc)) {
+        if (apply_sim3_drive("bench", v, spec, nspec, sc, &imp) != 0) return 2;
+    } else {
+        for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
+            if (cli_get(v, spec, nspec, sim_drive_opt_names[i]) != NULL) {
+                fprintf(stderr, "lslam bench: --%s does not apply to %s (a simulator's option)\n", sim_drive_opt_names[i], sc);
+                return 2;
+            }
         }
     }
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise",
-                                              "ci-split", "slip", "weigh-ignored", "promote",
-                                              "delete-misses", "promote-scans", "cond"};
+                                              "ci-split", "slip", "weigh-ignored",
+                                              "delete-misses", "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);
@@ -152,7 +158,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         if (is_sim) {
             sim3_config_t cfg;
             sim3_info_t info;
-            if (sim3_make(sc, seed + r, &sim, &cfg, &info, err, sizeof(err)) != 0) {
+            if (sim3_make_impaired(sc, seed + r, &imp, &sim, &cfg, &info, err, sizeof(err)) != 0) {
                 fprintf(stderr, "lslam bench: %s\n", err);
                 rc = 1;
                 break;

@@ -94,10 +94,12 @@ static const tune_opt_t k_tune3[] = {
     {"retire", T_U8, offsetof(lslam3_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam3_params_t, retire_chi2), 0.001, 1e6},
     {"revisit", T_U8, offsetof(lslam3_params_t, revisit_min), 0, 255},
+    {"promote", T_U8, offsetof(lslam3_params_t, promote_hits), 1, 255},
+    {"promote-scans", T_U8, offsetof(lslam3_params_t, promote_scans), 0, 255},
 };
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
-                                         "retire", "retire-chi2", "revisit", NULL};
+                                         "retire", "retire-chi2", "revisit", "promote", "promote-scans", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -141,6 +143,47 @@ const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps",
                                            "odometry-per-scan", "clutter", "p-detect", "outliers", "noise-corr-s",
                                            "stop-s", "odo-bias", NULL};
 
+int sim_impair_opt(const char *name)
+{
+    return strcmp(name, "clutter") == 0 || strcmp(name, "p-detect") == 0 || strcmp(name, "outliers") == 0;
+}
+
+/* the impairments' options (both dimensions): clutter, p-detect, outliers 'P,K' */
+static int apply_impair(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, double *clutter,
+                        double *p_detect, double *outlier_p, double *outlier_k)
+{
+    const char *s;
+    if ((s = cli_get(v, spec, n, "clutter")) != NULL && cli_f64(cmd, "clutter", s, 0.0, 50.0, clutter) != 0) return -1;
+    if ((s = cli_get(v, spec, n, "p-detect")) != NULL && cli_f64(cmd, "p-detect", s, 0.01, 1.0, p_detect) != 0)
+        return -1;
+    double pk[2];
+    size_t k = 0;
+    if ((s = cli_get(v, spec, n, "outliers")) != NULL) {
+        if (cli_f64_list(cmd, "outliers", s, 0.0, 1000.0, pk, 2, &k) != 0 || k != 2 || pk[0] > 1.0 ||
+            (pk[0] > 0.0 && pk[1] < 1.0)) {
+            fprintf(stderr, "lslam %s: --outliers: give 'P,K' with P in [0, 1] and K >= 1 (e.g. 0.03,6)\n", cmd);
+            return -1;
+        }
+        *outlier_p = pk[0];
+        *outlier_k = pk[1];
+    }
+    return 0;
+}
+
+int apply_sim3_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *sc,
+                     sim3_impair_t *imp)
+{
+    memset(imp, 0, sizeof(*imp));
+    for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
+        if (!sim_impair_opt(sim_drive_opt_names[i]) && cli_get(v, spec, n, sim_drive_opt_names[i]) != NULL) {
+            fprintf(stderr, "lslam %s: --%s does not apply to the 3-D scenario %s (it takes --clutter, --p-detect, --outliers)\n",
+                    cmd, sim_drive_opt_names[i], sc);
+            return -1;
+        }
+    }
+    return apply_impair(cmd, v, spec, n, &imp->clutter, &imp->p_detect, &imp->outlier_p, &imp->outlier_k);
+}
+
 int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
 {
     const char *s;
@@ -170,23 +213,12 @@ int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
         if (cli_u64(cmd, "odometry-per-scan", s, 1, 1000, &u) != 0) return -1;
         c->obs_every = (int)u;
     }
-    if ((s = cli_get(v, spec, n, "clutter")) != NULL && cli_f64(cmd, "clutter", s, 0.0, 50.0, &c->clutter) != 0) return -1;
-    if ((s = cli_get(v, spec, n, "p-detect")) != NULL && cli_f64(cmd, "p-detect", s, 0.01, 1.0, &c->p_detect) != 0)
-        return -1;
+    if (apply_impair(cmd, v, spec, n, &c->clutter, &c->p_detect, &c->outlier_p, &c->outlier_k) != 0) return -1;
     if ((s = cli_get(v, spec, n, "noise-corr-s")) != NULL && cli_f64(cmd, "noise-corr-s", s, 0.0, 3600.0, &c->corr_s) != 0)
         return -1;
     if ((s = cli_get(v, spec, n, "stop-s")) != NULL && cli_f64(cmd, "stop-s", s, 0.0, 3600.0, &c->stop_s) != 0) return -1;
     double pk[2];
     size_t k = 0;
-    if ((s = cli_get(v, spec, n, "outliers")) != NULL) {
-        if (cli_f64_list(cmd, "outliers", s, 0.0, 1000.0, pk, 2, &k) != 0 || k != 2 || pk[0] > 1.0 ||
-            (pk[0] > 0.0 && pk[1] < 1.0)) {
-            fprintf(stderr, "lslam %s: --outliers: give 'P,K' with P in [0, 1] and K >= 1 (e.g. 0.03,6)\n", cmd);
-            return -1;
-        }
-        c->outlier_p = pk[0];
-        c->outlier_k = pk[1];
-    }
     if ((s = cli_get(v, spec, n, "odo-bias")) != NULL) {
         if (cli_f64_list(cmd, "odo-bias", s, -10.0, 10.0, pk, 2, &k) != 0 || k != 2) {
             fprintf(stderr, "lslam %s: --odo-bias: give 'V,U' (m/s, and deg/s or deg of steering)\n", cmd);
@@ -224,7 +256,7 @@ static int apply_thresholds(const char *cmd, const cli_vals_t *v, const cli_opt_
 int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam_params_t *p)
 {
     if (cli_get(v, spec, n, "revisit") != NULL) {
-        fprintf(stderr, "lslam %s: --revisit does not apply to the planar filters (the 6-DoF L-SLAM filters' revisit registration)\n", cmd);
+        fprintf(stderr, "lslam %s: --revisit does not apply to the planar filters (the 6-DoF filters' revisit registration)\n", cmd);
         return -1;
     }
     if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;

@@ -10,6 +10,7 @@
 #include "log.h"
 #include "run.h"
 #include "sim.h"
+#include "sim3.h"
 #include "stats.h"
 
 /* filter tuning options every running subcommand accepts */
@@ -35,7 +36,7 @@
     {"standstill-rate", 1, "rate model: the |yaw rate| [rad/s] a standing robot's odometry may report (default 0)"}, \
     {"sampled-assoc", 1, "L-SLAM, unknown association: 1 = rank each particle's candidates at a position drawn from its filter (default: planar 0, 6-DoF 1)"}, \
     {"joint", 1, "L-SLAM, unknown association: the joint compatibility search chooses a scan's pairings - 0 off (default), 1 where the scan is ambiguous, 2 every scan"}, \
-    {"revisit", 1, "6-DoF L-SLAM, unknown association: K > 0 registers the young landmarks seen against the old map when K of them agree on one offset (the revisit registration; 0 = off, default)"}
+    {"revisit", 1, "6-DoF, unknown association: K > 0 registers the young landmarks seen against the old map when K of them agree on one offset (the revisit registration; 0 = off, default)"}
 
 /* options of the real datasets (run --dataset, bench --scenario victoria-park|car-park) */
 #define DATASET_OPTS                                                                               \
@@ -67,8 +68,16 @@
     {"stop-s", 1, "the vehicle stands still this long at every waypoint [s] (0: never)"}, \
     {"odo-bias", 1, "'V,U': what the odometry reports while the vehicle stands [m/s, deg/s or deg of steering]"}
 
-/* the names of SIM_DRIVE_OPTS, NULL-terminated (a 6-DoF scenario refuses them) */
+/* the names of SIM_DRIVE_OPTS, NULL-terminated (a 6-DoF scenario refuses them but the
+ * impairments: sim_impair_opt) */
 extern const char *const sim_drive_opt_names[];
+/* 1 when SIM_DRIVE_OPTS' option `name` is one of the impairments a 6-DoF scenario takes too
+ * (clutter, p-detect, outliers) */
+int sim_impair_opt(const char *name);
+/* the impairments of SIM_DRIVE_OPTS for a 6-DoF scenario (imp zeroed first); every other drive
+ * option refused by name (for scenario sc); -1 on a refusal or a bad value (printed) */
+int apply_sim3_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *sc,
+                     sim3_impair_t *imp);
 
 /* apply SIM_DRIVE_OPTS to c; -1 on a bad value (printed) */
 int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c);

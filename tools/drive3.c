@@ -405,6 +405,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->retired = c->retired;
         res->revisits = c->revisits;
         res->revisit_refused = c->revisit_refused;
+        res->promoted = c->promoted;
+        res->deleted = c->deleted;
         res->resample_share = res->scans > 0 ? (double)(c->resamples - resamples0) / (double)res->scans : 0.0;
     } else if (err[0] == '\0') {
         lslam_param_error_t why;

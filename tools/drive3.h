@@ -62,6 +62,7 @@ typedef struct {
     uint32_t joint_runs, joint_unpaired, joint_cut; /* the joint compatibility search's counters */
     uint32_t retired;                         /* landmarks deleted as contradicted (retire_misses) */
     uint32_t revisits, revisit_refused;       /* the revisit registration's counters */
+    uint32_t promoted, deleted;               /* tentative landmarks confirmed / deleted unconfirmed */
 } drive3_result_t;
 
 /* the 6-DoF filter with parameters prm (prm->motion must be d->motion) from the start pose;

@@ -67,17 +67,13 @@ static int cmd_sim(int argc, char **argv)
             fprintf(stderr, "lslam sim: --map does not apply to the 3-D scenario %s\n", sc3);
             return 2;
         }
-        for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
-            if (cli_get(&v, k_sim_opts, NOPT(k_sim_opts), sim_drive_opt_names[i]) != NULL) {
-                fprintf(stderr, "lslam sim: --%s does not apply to the 3-D scenario %s\n", sim_drive_opt_names[i], sc3);
-                return 2;
-            }
-        }
+        sim3_impair_t imp;
+        if (apply_sim3_drive("sim", &v, k_sim_opts, NOPT(k_sim_opts), sc3, &imp) != 0) return 2;
         drive3_t d;
         sim3_config_t cfg;
         sim3_info_t info;
         char err[256];
-        if (sim3_make(sc3, seed, &d, &cfg, &info, err, sizeof(err)) != 0) {
+        if (sim3_make_impaired(sc3, seed, &imp, &d, &cfg, &info, err, sizeof(err)) != 0) {
             fprintf(stderr, "lslam sim: %s\n", err);
             return 1;
         }
@@ -96,6 +92,10 @@ static int cmd_sim(int argc, char **argv)
             printf("wrote %s/log.txt (6-DoF): scenario %s, seed %llu, %zu steps, %.1f m, %zu observations of %zu "
                    "landmarks, %.1f s\n", out, sc3, (unsigned long long)seed, d.n, info.path_m, d.n_obs, info.observed,
                    (double)d.t_us[d.n - 1] * 1e-6);
+            if (info.missed + info.clutter + info.outliers > 0u) {
+                printf("impairments: %zu detections missed, %zu false detections (%zu beyond a scan's %d dropped), %zu "
+                       "outliers\n", info.missed, info.clutter, info.clutter_dropped, LSLAM3_MAX_OBS, info.outliers);
+            }
         }
         drive3_free(&d);
         return wrc == 0 ? 0 : 1;
@@ -330,6 +330,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                r.joint_runs, r.joint_unpaired, r.joint_cut);
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", r.unmapped);
     if (r.retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", r.retired);
+    if (prm.promote_hits > 1u)
+        printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans)\n", r.promoted,
+               r.deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans);
     if (prm.revisit_min != 0u)
         printf("  revisit registration: %u particle scans registered to the old map, %u refused as ambiguous\n", r.revisits,
                r.revisit_refused);
@@ -351,11 +354,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                 "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
                 "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
                 "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u, "
-                "\"joint_runs\": %u, \"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"revisits\": %u}\n",
+                "\"joint_runs\": %u, \"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u}\n",
                 logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
                 r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.true_landmarks, r.map_ospa_m, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
-                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired, r.revisits);
+                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired, r.revisits, r.promoted, r.deleted);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one

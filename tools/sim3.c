@@ -125,6 +125,29 @@ static void to_body(const double p[3], const double R[9], const double t[3], dou
 int sim3_make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *cfg, sim3_info_t *info, char *err,
               size_t errlen)
 {
+    return sim3_make_impaired(name, seed, NULL, d, cfg, info, err, errlen);
+}
+
+/* a uniform draw in [0, 1) in double */
+static double unif(lslam_rng_t *r)
+{
+    return (double)lslam_rng_uniform(r);
+}
+
+int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp, drive3_t *d, sim3_config_t *cfg,
+                       sim3_info_t *info, char *err, size_t errlen)
+{
+    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0};
+    if (imp == NULL) imp = &none;
+    if (!(imp->clutter >= 0.0 && imp->clutter <= 50.0) || !(imp->p_detect >= 0.0 && imp->p_detect <= 1.0) ||
+        !(imp->outlier_p >= 0.0 && imp->outlier_p <= 1.0) || !(imp->outlier_k >= 0.0 && imp->outlier_k <= 1000.0)) {
+        snprintf(err, errlen, "impairments out of range (clutter [0, 50], p_detect [0, 1], outliers P [0, 1], K [0, 1000])");
+        return -1;
+    }
+    const double p_det = imp->p_detect > 0.0 ? imp->p_detect : 1.0;
+    /* the impairments' own stream: the clean drive's draws untouched */
+    lslam_rng_t ir;
+    lslam_rng_seed(&ir, seed ^ 0x5eed3dc1u);
     const scen_t *sc = NULL;
     for (size_t i = 0; i < sizeof(k_scen) / sizeof(k_scen[0]); i++) {
         if (name != NULL && strcmp(name, k_scen[i].name) == 0) sc = &k_scen[i];
@@ -254,21 +277,56 @@ int sim3_make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *cfg, 
                 idx[b] = idx[b - 1];
                 idx[b - 1] = ti;
             }
+        size_t written = 0;
         for (size_t i = 0; i < m; i++) {
             double b[3];
             to_body(d->p[k], d->R[k], d->lm[idx[i]], b);
+            double e[3]; /* drawn in order (an initializer's order is unspecified) */
+            e[0] = cfg->sigma_range_m * gauss(&nr);
+            e[1] = cfg->sigma_az_rad * gauss(&nr);
+            e[2] = cfg->sigma_el_rad * gauss(&nr);
+            if (p_det < 1.0 && unif(&ir) >= p_det) {
+                info->missed++;
+                continue;
+            }
+            if (imp->outlier_p > 0.0 && unif(&ir) < imp->outlier_p) {
+                const double sg[3] = {cfg->sigma_range_m, cfg->sigma_az_rad, cfg->sigma_el_rad};
+                for (int c = 0; c < 3; c++) e[c] = imp->outlier_k * sg[c] * gauss(&ir); /* in order: a loop */
+                info->outliers++;
+            }
             lslam3_obs_t o;
-            o.range_m = (float)(sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]) + cfg->sigma_range_m * gauss(&nr));
-            o.az_rad = (float)(atan2(b[1], b[0]) + cfg->sigma_az_rad * gauss(&nr));
-            o.el_rad = (float)(atan2(b[2], hypot(b[0], b[1])) + cfg->sigma_el_rad * gauss(&nr));
+            o.range_m = (float)(sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]) + e[0]);
+            /* a sensor's angles: the azimuth wrapped, the elevation within +-90 deg (an
+             * outlier's error can carry them past) */
+            o.az_rad = (float)remainder(atan2(b[1], b[0]) + e[1], 2.0 * M_PI);
+            o.el_rad = (float)fmax(-0.5 * M_PI, fmin(0.5 * M_PI, atan2(b[2], hypot(b[0], b[1])) + e[2]));
             o.id = (uint32_t)idx[i] + 1u;
             if (!(o.range_m > 0.05f)) o.range_m = 0.05f;
             (void)drive3_push_sph(d, k, &o);
             seen[idx[i]] = 1;
+            written++;
+        }
+        /* false detections: a Poisson count, uniform in range and in both angles of the view */
+        if (imp->clutter > 0.0) {
+            const double lim = exp(-imp->clutter);
+            for (double prod = unif(&ir); prod > lim; prod *= unif(&ir)) {
+                lslam3_obs_t o;
+                o.range_m = (float)(0.3 + (cfg->range_m - 0.3) * unif(&ir));
+                o.az_rad = (float)((2.0 * unif(&ir) - 1.0) * cfg->half_fov_rad);
+                o.el_rad = (float)((2.0 * unif(&ir) - 1.0) * cfg->half_fov_rad);
+                o.id = LSLAM_ID_UNKNOWN;
+                if (written >= LSLAM3_MAX_OBS) {
+                    info->clutter_dropped++;
+                    continue;
+                }
+                (void)drive3_push_sph(d, k, &o);
+                info->clutter++;
+                written++;
+            }
         }
         if (inview > info->in_view_max) info->in_view_max = inview;
         scans++;
-        obs += m;
+        obs += written;
     }
     if (seen == NULL) {
         free(wcmd);

@@ -33,12 +33,31 @@ typedef struct {
     double in_view_mean;    /* observations per scan */
     size_t in_view_max;
     size_t dropped;         /* in view beyond LSLAM3_MAX_OBS (the nearest kept) */
+    size_t missed;          /* in view, not detected (p_detect) */
+    size_t clutter;         /* false detections written */
+    size_t clutter_dropped; /* false detections beyond LSLAM3_MAX_OBS */
+    size_t outliers;        /* observations with outlier errors */
 } sim3_info_t;
+
+/* what a real 3-D sensor does beside its Gaussian noise (all 0: a clean drive) */
+typedef struct {
+    double clutter;              /* false detections per scan, Poisson mean, uniform in range (0.3 m to the
+                                    laser's) and in both angles of the view; no landmark's id */
+    double p_detect;             /* probability that a landmark in view is detected (0 or 1: always) */
+    double outlier_p, outlier_k; /* with probability outlier_p an observation's errors are outlier_k x
+                                    their sigmas */
+} sim3_impair_t;
 
 /* the drive of scenario `name` with noise seed `seed` (spherical observations, ids = landmark
  * index + 1, loop_step where the loop closes); 0, or -1 with err */
 int sim3_make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *cfg, sim3_info_t *info, char *err,
               size_t errlen);
+/* the same with the impairments imp (NULL or all 0: the clean drive, the same to the bit): drawn
+ * from a stream of their own, so an impaired drive has the clean one's controls and the same
+ * errors on the observations it keeps; a scan holds at most LSLAM3_MAX_OBS (false detections
+ * beyond it dropped, counted in info->clutter_dropped) */
+int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp, drive3_t *d, sim3_config_t *cfg,
+                       sim3_info_t *info, char *err, size_t errlen);
 
 /* the 6-DoF filter's parameters for a scenario: the defaults with its noise and laser */
 void sim3_params(const sim3_config_t *cfg, lslam3_params_t *prm);

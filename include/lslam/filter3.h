@@ -116,6 +116,14 @@ typedef struct {
                                       Off while localising */
     float retire_chi2;           /**< Mahalanobis^2 (3 dof) of a point to a landmark that counts
                                       as near it for retirement (default 30) */
+    uint8_t promote_hits;        /**< sightings that confirm a tentative landmark (1 = every new
+                                      landmark confirmed at once, the default): a tentative one
+                                      takes part in the association and the updates, is never
+                                      retired nor an old landmark of the revisit registration,
+                                      and is deleted when not confirmed within promote_scans
+                                      (docs/algorithm.md 7, the planar filters' window) */
+    uint8_t promote_scans;       /**< a tentative landmark not confirmed within this many scans
+                                      of its first sighting is deleted (0 = never; default 40) */
     /* L-SLAM, unknown association: the revisit registration (docs/algorithm.md 10f). A return to
      * mapped ground with an offset the particle's covariance does not hold starts young copies
      * of the old landmarks; their pattern is registered against the old map: each young
@@ -180,6 +188,8 @@ typedef struct {
                                    planar counter: matched = updates + capped + the re-entries
                                    that found no slot) */
     uint32_t retired;         /**< landmarks deleted as contradicted (retire_misses) */
+    uint32_t promoted;        /**< tentative landmarks confirmed (promote_hits) */
+    uint32_t deleted;         /**< tentative landmarks deleted, not confirmed in promote_scans */
     uint32_t revisits;        /**< particle scans whose young landmarks were registered to old ones */
     uint32_t revisit_refused; /**< particle scans with a consensus refused as ambiguous */
 } lslam3_counters_t;
@@ -194,7 +204,8 @@ typedef struct {
     uint32_t last_seen; /**< scan of the last sighting */
     uint16_t slot;      /**< dense slot, LSLAM_NONE when frozen */
     uint8_t hits;       /**< sightings (saturating) */
-    uint8_t misses;     /**< scans contradicted since the last sighting (retire_misses) */
+    uint8_t misses;     /**< confirmed (hits >= promote_hits): scans contradicted since the last
+                             sighting (retire_misses); tentative: scans since the first one */
 } lslam3_landmark_t;
 
 /** A particle (private: read it through the accessors). */
