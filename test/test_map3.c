@@ -406,7 +406,7 @@ static void the_registration_shifts_and_weighs(void **state)
  * default) every landmark is confirmed at once and none deleted. A tentative landmark is no old
  * one to the revisit registration and never retired (not near-paired): with retire_misses 1, a
  * tentative D beside which a point starts a landmark in the next scan is not retired, a
- * confirmed one would be. */
+ * confirmed one would be; promoted, its contradictions count from 0 (not from its age). */
 static void tentative_landmarks_are_confirmed_or_deleted(void **state)
 {
     (void)state;
@@ -474,6 +474,27 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
                 assert_float_equal(m[2], k_p0[2] + 0.233, 0.03); /* E's: the one kept when D goes */
             }
             assert_int_equal(f->cnt.retired, conf ? p.n_particles : 0u);
+        }
+        /* promoted, a landmark's contradictions start at 0 (not at its scans as a tentative one):
+         * D seen in scans 1-3 (confirmed at 3, two scans old), then E 0.115 m above it (d^2 about
+         * 25 to D seen thrice) in scans 4, 5, 6 - with retire_misses 3, D goes after the third
+         * contradiction, not the first */
+        {
+            lslam3_params_t p;
+            quiet_rigid(&p, kinds[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.promote_hits = 3;
+            p.retire_misses = 3;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const lslam3_point_t D = {{5.0f, 0.3f, 0.1f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const lslam3_point_t E = {{5.0f, 0.3f, 0.215f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            for (int s = 1; s <= 6; s++) {
+                assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, s <= 3 ? &D : &E, 1, NULL), LSLAM_OK);
+                assert_int_equal(f->cnt.promoted, (s >= 6 ? 2u : s >= 3 ? 1u : 0u) * p.n_particles); /* E too, at its third */
+                assert_int_equal(f->cnt.retired, s >= 6 ? p.n_particles : 0u);
+            }
         }
     }
     free(f);
