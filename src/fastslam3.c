@@ -337,9 +337,7 @@ static void fs1_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
 {
     lslam3_place(f, pt, n, 0);
     const uint16_t nm = lslam3_associate(f, pt, n, eval_fs1, NULL);
-    uint32_t young_id;
-    float r2;
-    (void)lslam3_revisit(f, pt, logw, nm, &young_id, &r2); /* a sampled position: no variance */
+    (void)lslam3_revisit(f, pt, logw, nm, NULL, NULL); /* a sampled position: no variance to add */
     if (fs_updates(f, pt, logw, nm, 1) != 0) {
         lslam_pf_fault(logw, &f->cnt.numeric_faults);
         return;

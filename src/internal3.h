@@ -165,12 +165,13 @@ static inline void lslam3_lm_sighted(lslam3_filter_t *f, lslam3_landmark_t *lm)
     if (lm->hits < 255u) {
         lm->hits++;
     }
-    if (!tentative) {
-        lm->misses = 0u;
-    } else if (lslam3_lm_confirmed(f, lm)) {
-        lm->misses = 0u;
+    if (!lslam3_lm_confirmed(f, lm)) {
+        return; /* still tentative: its misses count its scans */
+    }
+    if (tentative) {
         f->cnt.promoted++;
     }
+    lm->misses = 0u;
 }
 /* landmark l deleted: its slot released (the variant's), the last record moved into its place
  * (every index of the last one's renamed: its slot's). O(D n) with a slot, else O(1) */
@@ -194,7 +195,7 @@ void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt);
  * landmark's mean move by t, a young record (slot none) gets the shift's variance r2 =
  * revisit_tol_m^2 / 3 on its diagonal, and the particle is weighed for the offset (log N(t; 0,
  * s2 I), s2 = max(|t|^2, tol^2) / 3). Returns 1 with *young_id (the first young id) and *r2 for
- * the variant to add the shift's variance to its pose state; 0 when nothing was registered (a
+ * the variant to add the shift's variance to its pose state (either may be NULL); 0 when nothing was registered (a
  * refused consensus counted in revisit_refused). Matches re-pointed, none added. O(m L) +
  * O(V^2), V votes at most LSLAM3_REVISIT_VOTES. */
 int lslam3_revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t nm, uint32_t *young_id, float *r2);

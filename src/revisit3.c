@@ -180,7 +180,11 @@ int lslam3_revisit(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint1
         }
     }
     f->cnt.revisits++;
-    *young_out = young_id;
-    *r2_out = t2 / 3.0f;
+    if (young_out != NULL) {
+        *young_out = young_id;
+    }
+    if (r2_out != NULL) {
+        *r2_out = t2 / 3.0f;
+    }
     return 1;
 }

@@ -106,7 +106,8 @@ expect 0 "impairments: [0-9]* detections missed, [1-9][0-9]* false detections" "
 expect 2 "--laps does not apply to the 3-D scenario 3d-noloop (it takes --clutter, --p-detect, --outliers)" "$BIN" sim --scenario 3d-noloop --laps 2 --out "$T/i3x"
 expect 2 "--p-detect: expected a number in" "$BIN" bench --scenario 3d-noloop --runs 1 --p-detect 2
 expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --clutter 1
-# the 6-DoF tentative landmarks: --promote reaches them; the counters printed and in the JSON alike
+# the 6-DoF tentative landmarks: --promote reaches them (at least 1); the counters printed and in the JSON alike
+expect 2 "--promote: expected an integer in" "$BIN" run --scenario 3d-noloop --promote 0
 "$BIN" run "$T/i3/log.txt" --particles 2 --promote 3 --json "$T/p3.json" >"$T/p3.out" 2>&1
 pp=$(sed -n 's/.*tentative landmarks: \([0-9]*\) confirmed, \([0-9]*\) deleted unconfirmed.*/\1 \2/p' "$T/p3.out")
 jp=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\1 \2/p' "$T/p3.json")

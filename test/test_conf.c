@@ -333,6 +333,8 @@ static void params3_text_round_trips(void **state)
     p.revisit_radius_m = 7.25f;
     p.revisit_old_scans = 123;
     p.revisit_young_scans = 45;
+    p.promote_hits = 4;
+    p.promote_scans = 17;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -355,6 +357,9 @@ static void params3_text_round_trips(void **state)
         {"gate_chi2 11.3456783\n", "gate_chi2 11.3456783\ngate_chi2 3\n", "'gate_chi2' given twice"},
         {"gate_chi2 11.3456783\n", "gate_chai2 11.3456783\n", "unknown setting 'gate_chai2'"},
         {"gate_chi2 11.3456783\n", "", "the setting 'gate_chi2' is missing"},
+        {"promote_hits 4\n", "promote_hits 256\n", "bad value for 'promote_hits': '256'"},
+        {"promote_hits 4\n", "promote_hits x\n", "bad value for 'promote_hits': 'x'"},
+        {"promote_scans 17\n", "promote_scans 17\npromote_scans 3\n", "'promote_scans' given twice"},
     };
     for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
         char *at = strstr(text, bad[i].from);
@@ -365,8 +370,8 @@ static void params3_text_round_trips(void **state)
         assert_int_not_equal(params3_parse("t", t2, &q, q0, S0, err, sizeof(err)), 0);
         if (strstr(err, bad[i].want) == NULL) fail_msg("expected '%s' in: %s", bad[i].want, err);
     }
-    /* a drive recorded before retirement and the revisit registration existed (none of their
-     * keys): read, both off */
+    /* a drive recorded before retirement, the revisit registration and the tentative landmarks
+     * existed (none of their keys): read, all off */
     {
         static char t3[8400];
         size_t o = 0;
@@ -374,7 +379,7 @@ static void params3_text_round_trips(void **state)
             const char *e = strchr(ln, '\n');
             const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
             if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0 &&
-                strncmp(ln, "revisit_", 8) != 0) {
+                strncmp(ln, "revisit_", 8) != 0 && strncmp(ln, "promote_", 8) != 0) {
                 memcpy(t3 + o, ln, len);
                 o += len;
             }
@@ -390,6 +395,8 @@ static void params3_text_round_trips(void **state)
         assert_int_equal(q.revisit_min, 0);
         assert_float_equal(q.revisit_radius_m, d.revisit_radius_m, 0);
         assert_int_equal(q.revisit_young_scans, d.revisit_young_scans);
+        assert_int_equal(q.promote_hits, 1); /* the tentative landmarks' keys absent: off */
+        assert_int_equal(q.promote_scans, d.promote_scans);
         assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }
