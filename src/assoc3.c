@@ -184,6 +184,7 @@ void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, 
             }
         }
         lm->id = id;
+        f->as.lmid[k] = id;
     }
     lslam3_retire(f, pt);
     lslam3_tentative(f, pt);
@@ -225,6 +226,30 @@ void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt)
     }
 }
 
+/* 1 when world point q is inside the sensor's view from the particle's pose, view_margin_m
+ * inside its edges (the planar filters' lm_in_view, in 3-D): its range, azimuth about body X and
+ * elevation, as an observation's (model3.c) */
+static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const float q[3])
+{
+    const lslam3_params_t *prm = &f->prm;
+    const float d[3] = {q[0] - pt->x[0], q[1] - pt->x[1], q[2] - pt->x[2]};
+    float b[3]; /* R^T d: the body frame */
+    for (int i = 0; i < 3; i++) {
+        b[i] = pt->R[i] * d[0] + pt->R[3 + i] * d[1] + pt->R[6 + i] * d[2];
+    }
+    const float r = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    const float margin = prm->view_margin_m;
+    if (!(r > margin && r < prm->view_range_m - margin)) {
+        return 0;
+    }
+    const float ang = margin / r; /* the margin as an angle at that range */
+    const float az = atan2f(b[1], b[0]);
+    const float el = atan2f(b[2], sqrtf(b[0] * b[0] + b[1] * b[1]));
+    const int az_in = prm->view_az_rad >= 2.0f * LSLAM_PI || fabsf(az) < 0.5f * prm->view_az_rad - ang;
+    const int el_in = prm->view_el_rad >= LSLAM_PI || fabsf(el) < 0.5f * prm->view_el_rad - ang;
+    return az_in && el_in;
+}
+
 void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
 {
     const lslam3_params_t *prm = &f->prm;
@@ -236,10 +261,15 @@ void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
         if (lslam3_lm_confirmed(f, lm)) {
             continue;
         }
-        if (lm->misses < 255u) {
-            lm->misses++;
+        if (lm->age < 255u) {
+            lm->age++;
         }
-        if (prm->promote_scans != 0u && lm->misses >= prm->promote_scans) {
+        int doomed = prm->promote_scans != 0u && lm->age >= prm->promote_scans;
+        if (!doomed && prm->delete_misses != 0u && lm->last_seen != f->scan) {
+            const float *q = lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m;
+            doomed = in_view(f, pt, q) && ++lm->misses >= prm->delete_misses;
+        }
+        if (doomed) {
             lslam3_lm_remove(f, pt, l);
             f->cnt.deleted++;
         }

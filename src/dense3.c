@@ -529,6 +529,7 @@ static void dense_observe(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw
         const uint16_t l = as->match[k];
         if (pt->lm[l].slot == LSLAM_NONE && dense_reenter(f, pt, k, l) != 0) {
             f->cnt.dense_full++; /* every slot holds a landmark seen in this scan */
+            f->as.lmid[k] = LSLAM_ID_UNKNOWN;
             continue;
         }
         const float ll = lslam_dkf_update(pt->x, pt->P, DIM3, lslam3_dim(pt), 3, lslam3_slot_index(pt->lm[l].slot),

@@ -53,6 +53,11 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->retire_chi2 = 30.0f;
     prm->promote_hits = 1u;
     prm->promote_scans = 40u;
+    prm->delete_misses = 0u;
+    prm->view_range_m = 0.0f;
+    prm->view_az_rad = 2.0f * LSLAM_PI;
+    prm->view_el_rad = LSLAM_PI;
+    prm->view_margin_m = 0.3f;
     prm->revisit_min = 0u;
     prm->revisit_radius_m = 5.0f;
     prm->revisit_tol_m = 0.4f;
@@ -129,6 +134,14 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
+    NEED("view_range_m", p->view_range_m, 0.0f, BIG, 0, 0);
+    if (p->delete_misses != 0u && !(p->view_range_m > 0.0f)) { /* the negative evidence needs the view */
+        return lslam_refuse(e, "view_range_m", p->view_range_m, 0.0f, BIG, 1, 0,
+                            "delete_misses needs the sensor's view: its range (view_range_m) and angles");
+    }
+    NEED("view_az_rad", p->view_az_rad, 0.0f, 2.0f * LSLAM_PI, 1, 0);
+    NEED("view_el_rad", p->view_el_rad, 0.0f, LSLAM_PI, 1, 0);
+    NEED("view_margin_m", p->view_margin_m, 0.0f, BIG, 0, 0);
     NEED("revisit_radius_m", p->revisit_radius_m, 0.0f, BIG, 1, 0);
     NEED("revisit_tol_m", p->revisit_tol_m, 0.0f, BIG, 1, 0);
     NEED("revisit_old_scans", p->revisit_old_scans, 1.0f, 65535.0f, 0, 0);
@@ -172,6 +185,8 @@ lslam_status_t lslam3_init_build(lslam3_filter_t *f, const lslam3_params_t *prm,
     memset(f->rv_id, 0, sizeof(f->rv_id));
     memset(f->rv_odo, 0, sizeof(f->rv_odo));
     memset(&f->cnt, 0, sizeof(f->cnt));
+    f->n_last_obs = 0u;
+    memset(f->obs_lm, 0, sizeof(f->obs_lm));
     for (uint16_t i = 0; i < prm->n_particles; i++) {
         lslam3_particle_t *pt = &f->particle[i];
         memcpy(pt->R, Rs, sizeof(pt->R));
@@ -333,6 +348,7 @@ void lslam3_particle_copy(lslam3_filter_t *f, uint16_t dst, uint16_t src)
     memcpy(d->Cpe, s->Cpe, sizeof(d->Cpe));
     d->n_active = s->n_active;
     d->n_lm = s->n_lm;
+    memcpy(f->obs_lm[dst], f->obs_lm[src], (size_t)f->n_last_obs * sizeof(f->obs_lm[0][0]));
 }
 
 static void copy_particle(void *ctx, uint16_t dst, uint16_t src)
@@ -360,10 +376,21 @@ static void step_observe(void *ctx, uint16_t i, float *logw, int live)
     const step_ctx_t *c = ctx;
     /* n was checked against LSLAM3_MAX_OBS by the call; the bound again for the compiler */
     const uint16_t n = c->n <= LSLAM3_MAX_OBS ? c->n : (uint16_t)LSLAM3_MAX_OBS;
-    if (live) {
-        c->f->variant->observe(c->f, &c->f->particle[i], logw, n);
-        if (check_particle(c->f, &c->f->particle[i]) != 0 && isfinite(*logw)) {
-            lslam_pf_fault(logw, &c->f->cnt.numeric_faults);
+    lslam3_filter_t *f = c->f;
+    _Static_assert(LSLAM_ID_UNKNOWN == 0xFFFFFFFFu, "the record cleared bytewise");
+    memset(f->obs_lm[i], 0xFF, (size_t)n * sizeof(f->obs_lm[i][0])); /* every one LSLAM_ID_UNKNOWN */
+    if (!live) {
+        return; /* a faulted particle waits for resampling */
+    }
+    f->variant->observe(f, &f->particle[i], logw, n);
+    if (check_particle(f, &f->particle[i]) != 0 && isfinite(*logw)) {
+        lslam_pf_fault(logw, &f->cnt.numeric_faults);
+    }
+    /* its record of what each observation became (lslam3_obs_landmark) */
+    for (uint16_t k = 0; k < n; k++) {
+        const uint8_t d = f->as.decision[k];
+        if (d == LSLAM_DEC_MATCH || d == LSLAM_DEC_NEW) {
+            f->obs_lm[i][k] = f->as.lmid[k];
         }
     }
 }
@@ -378,6 +405,7 @@ static lslam_status_t observe_points(lslam3_filter_t *f, int64_t t_us, uint16_t 
         return st;
     }
     f->scan++;
+    f->n_last_obs = n;
     f->rv_id[f->scan % LSLAM3_REVISIT_RING] = f->next_id; /* the revisit's history (revisit3.c) */
     f->rv_odo[f->scan % LSLAM3_REVISIT_RING] = f->odo_m;
     step_ctx_t ctx = {f, n};
@@ -671,6 +699,14 @@ uint16_t lslam3_best_particle(const lslam3_filter_t *f)
         return 0;
     }
     return lslam_pf_best(&f->pf);
+}
+
+uint32_t lslam3_obs_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t k)
+{
+    if (!valid(f, particle) || k >= f->n_last_obs) {
+        return LSLAM_ID_UNKNOWN;
+    }
+    return f->obs_lm[particle][k];
 }
 
 const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f)

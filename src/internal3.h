@@ -155,30 +155,28 @@ static inline int lslam3_lm_confirmed(const lslam3_filter_t *f, const lslam3_lan
 {
     return lm->hits >= f->prm.promote_hits;
 }
-/* landmark lm sighted (its scan already marked): one more sighting (saturating); a confirmed
- * one's contradictions since the last one start over, a tentative one reaching promote_hits is
- * confirmed (counted in promoted; its count of scans gives way to the contradictions'). The
- * claim's and the revisit's. O(1) */
+/* landmark lm sighted (its scan already marked): one more sighting (saturating); its misses (a
+ * tentative one's in view, a confirmed one's contradictions) start over; a tentative one reaching
+ * promote_hits is confirmed (counted in promoted). The claim's and the revisit's. O(1) */
 static inline void lslam3_lm_sighted(lslam3_filter_t *f, lslam3_landmark_t *lm)
 {
     const int tentative = !lslam3_lm_confirmed(f, lm);
     if (lm->hits < 255u) {
         lm->hits++;
     }
-    if (!lslam3_lm_confirmed(f, lm)) {
-        return; /* still tentative: its misses count its scans */
-    }
-    if (tentative) {
+    if (tentative && lslam3_lm_confirmed(f, lm)) {
         f->cnt.promoted++;
     }
-    lm->misses = 0u;
+    lm->misses = 0u; /* a tentative one's misses in view, a confirmed one's contradictions: since now */
 }
 /* landmark l deleted: its slot released (the variant's), the last record moved into its place
  * (every index of the last one's renamed: its slot's). O(D n) with a slot, else O(1) */
 void lslam3_lm_remove(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t l);
-/* the tentative landmarks' window (prm.promote_hits > 1): each one's scans counted, and one not
- * confirmed within promote_scans deleted (counted in deleted). After the scan's new landmarks
- * and retirement. O(L) */
+/* the tentative landmarks' evidence (prm.promote_hits > 1): each one's scans counted, one not
+ * confirmed within promote_scans deleted, and one expected in the view (delete_misses: its mean
+ * inside view_range_m, view_az_rad, view_el_rad less view_margin_m, seen from the particle's
+ * pose) and not seen in delete_misses of its scans in a row deleted (each counted in deleted).
+ * After the scan's new landmarks and retirement. O(L) */
 void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt);
 /* retirement (prm.retire_misses) of the scan's contradicted landmarks (the pairs lslam3_associate
  * recorded; the rule in assoc_core.h lslam_assoc_retire_tally), after the scan's new landmarks;

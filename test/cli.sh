@@ -71,6 +71,18 @@ if [ -n "$pm" ] && awk -v a="$pm" -v b="$jm" 'BEGIN { split(a, x, " "); split(b,
 else
     echo "not ok $n - the 6-DoF run's JSON NEES ($jm) is not the printed one ($pm)"
 fi
+# the 6-DoF run's map and association against the truth: the surplus split into copies and false
+# landmarks (the true count plus the copies plus the false ones is the map), and in its JSON
+out=$(sed -n 's/.*map: \([0-9]*\) landmarks for \([0-9]*\) true, OSPA [0-9.]* m (c 1 m, p 2); \([0-9]*\) copies of a true landmark mapped before, \([0-9]*\) false.*/\1 \2 \3 \4/p' "$T/n3.out")
+ar=$(sed -n 's/.*association of the heaviest particle against the truth: \([0-9.]*\) % right.*/\1/p' "$T/n3.out")
+jc=$(sed -n 's/.*"association_right": \([0-9.]*\), "clutter_used": null, "map_copies": \([0-9]*\), "map_false": \([0-9]*\).*/\1 \2 \3/p' "$T/n3.json")
+n=$((n + 1))
+if [ -n "$out" ] && [ -n "$ar" ] && [ -n "$jc" ] && awk -v m="$out" -v a="$ar" -v j="$jc" 'BEGIN { split(m, x, " "); split(j, y, " ");
+    exit !(x[1] <= x[2] + x[3] + x[4] && x[1] >= x[3] + x[4] && a > 50 && (a / 100 - y[1]) ^ 2 < 1e-6 && x[3] == y[2] && x[4] == y[3]) }'; then
+    echo "ok $n - the 6-DoF run's map by what its landmarks stand for ($out; $ar % right), its JSON the same ($jc)"
+else
+    echo "not ok $n - the 6-DoF run's map and association ('$out', '$ar') and its JSON ('$jc')"
+fi
 # the 6-DoF association thresholds (3 degrees of freedom), the same refusal as the planar ones
 expect 2 "run: --new must be >= the gate (14.16)" "$BIN" run --scenario 3d-noloop --particles 2 --new 5
 expect 0 "map: [0-9]* landmarks for 161 true" "$BIN" run --scenario 3d-noloop --particles 2 --gate 16 --new 40
@@ -113,6 +125,19 @@ pp=$(sed -n 's/.*tentative landmarks: \([0-9]*\) confirmed, \([0-9]*\) deleted u
 jp=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\1 \2/p' "$T/p3.json")
 if [ -n "$pp" ] && [ "$pp" = "$jp" ] && [ "${pp#* }" -gt 0 ]; then ok "6-DoF: --promote 3 confirms and deletes ($pp), the JSON's counters the printed ones"
 else nok "6-DoF: --promote 3: printed '$pp', JSON '$jp'"; fi
+# the 6-DoF negative evidence: the simulator's log gives its view (--delete-misses deletes more than
+# the window alone), a log without it refuses --delete-misses by name until --view-range gives it;
+# the view's options are the 6-DoF filters'
+grep -q "^# view 120" "$T/i3/log.txt" && ok "a 3-D simulation's log gives its view" || nok "no '# view' line in the 3-D simulation's log"
+"$BIN" run "$T/i3/log.txt" --particles 2 --promote 3 --delete-misses 3 --json "$T/d3.json" >"$T/d3.out" 2>&1
+jd=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\2/p' "$T/d3.json")
+if [ -n "$jd" ] && [ "$jd" -gt "${pp#* }" ] && grep -q "or missed in view in a row" "$T/d3.out"; then ok "6-DoF: --delete-misses 3 deletes more ($jd against ${pp#* })"
+else nok "6-DoF: --delete-misses 3: deleted '$jd' against the window's '${pp#* }'"; fi
+mkdir -p "$T/nv" && grep -v "^# view" "$T/i3/log.txt" >"$T/nv/log.txt"
+expect 1 "delete_misses needs the sensor's view" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3
+expect 0 "or missed in view in a row" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3 --view-range 4 --view-az-deg 120 --view-el-deg 120
+expect 2 "--view-az-deg: expected a number in" "$BIN" run "$T/nv" --particles 2 --view-az-deg 400
+expect 2 "--view-range does not apply to the planar filters" "$BIN" bench --scenario planar-paper --runs 1 --view-range 4
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"

@@ -335,6 +335,11 @@ static void params3_text_round_trips(void **state)
     p.revisit_young_scans = 45;
     p.promote_hits = 4;
     p.promote_scans = 17;
+    p.delete_misses = 6;
+    p.view_range_m = 12.5f;
+    p.view_az_rad = 1.25f;
+    p.view_el_rad = 0.75f;
+    p.view_margin_m = 0.125f;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -360,6 +365,9 @@ static void params3_text_round_trips(void **state)
         {"promote_hits 4\n", "promote_hits 256\n", "bad value for 'promote_hits': '256'"},
         {"promote_hits 4\n", "promote_hits x\n", "bad value for 'promote_hits': 'x'"},
         {"promote_scans 17\n", "promote_scans 17\npromote_scans 3\n", "'promote_scans' given twice"},
+        {"delete_misses 6\n", "delete_misses 300\n", "bad value for 'delete_misses': '300'"},
+        {"view_range_m 12.5\n", "view_range_m inf\n", "bad value for 'view_range_m'"},
+        {"view_az_rad 1.25\n", "view_az_rad 1.25\nview_az_rad 2\n", "'view_az_rad' given twice"},
     };
     for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
         char *at = strstr(text, bad[i].from);
@@ -379,7 +387,8 @@ static void params3_text_round_trips(void **state)
             const char *e = strchr(ln, '\n');
             const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
             if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0 &&
-                strncmp(ln, "revisit_", 8) != 0 && strncmp(ln, "promote_", 8) != 0) {
+                strncmp(ln, "revisit_", 8) != 0 && strncmp(ln, "promote_", 8) != 0 &&
+                strncmp(ln, "delete_misses ", 14) != 0 && strncmp(ln, "view_", 5) != 0) {
                 memcpy(t3 + o, ln, len);
                 o += len;
             }
@@ -397,6 +406,10 @@ static void params3_text_round_trips(void **state)
         assert_int_equal(q.revisit_young_scans, d.revisit_young_scans);
         assert_int_equal(q.promote_hits, 1); /* the tentative landmarks' keys absent: off */
         assert_int_equal(q.promote_scans, d.promote_scans);
+        assert_int_equal(q.delete_misses, 0); /* the negative evidence's keys absent: off, no view */
+        assert_float_equal(q.view_range_m, d.view_range_m, 0);
+        assert_float_equal(q.view_az_rad, d.view_az_rad, 0);
+        assert_float_equal(q.view_margin_m, d.view_margin_m, 0);
         assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }

@@ -506,27 +506,66 @@ static void ospa_is_its_definition(void **state)
     assert_true(fabs(eval_ospa_d(P3, 2, Q3, 2, 3, 1.0, 2.0) - 0.25) < 1e-12);
 }
 
-/* the association's share right: each true landmark's filter landmark is the one with most of
- * its observations, one to one (two true landmarks merged into one filter landmark: right once) */
-static void association_share_is_counted_one_to_one(void **state)
+/* the association against the truth: a filter landmark stands for the true landmark most of every
+ * particle's observations of it were; an observation is right on a landmark standing for its own;
+ * the map's surplus split into copies and false landmarks */
+static void association_is_judged_by_what_each_landmark_stands_for(void **state)
 {
     (void)state;
-    uint32_t pairs[15][2];
+    const uint32_t U = LSLAM_ID_UNKNOWN;
+    /* the heaviest particle's records: landmark 10 for true 1 (5 times), 11 a copy of 1 (2), 10
+     * taking true 2 twice (wrong), 12 for true 2 (1), true 3 never used (3), two false
+     * detections: one on landmark 13 (which stands for false detections), one unused */
+    uint32_t pairs[16][2];
     size_t n = 0;
     for (int i = 0; i < 5; i++) pairs[n][0] = 10, pairs[n++][1] = 1;
     for (int i = 0; i < 2; i++) pairs[n][0] = 11, pairs[n++][1] = 1;
-    for (int i = 0; i < 4; i++) pairs[n][0] = 10, pairs[n++][1] = 2; /* merged with 1 */
+    for (int i = 0; i < 2; i++) pairs[n][0] = 10, pairs[n++][1] = 2;
     pairs[n][0] = 12, pairs[n++][1] = 2;
-    for (int i = 0; i < 3; i++) pairs[n][0] = LSLAM_ID_UNKNOWN, pairs[n++][1] = 3; /* never used */
-    size_t dup = 99;
-    const double share = eval_association((const uint32_t(*)[2])pairs, n, &dup);
-    assert_true(fabs(share - 6.0 / 15.0) < 1e-12); /* 1 -> 10 (5), 2 -> 12 (1) */
-    assert_int_equal(dup, 2);
+    for (int i = 0; i < 3; i++) pairs[n][0] = U, pairs[n++][1] = 3;
+    pairs[n][0] = 13, pairs[n++][1] = U;
+    pairs[n][0] = U, pairs[n++][1] = U;
+    const uint32_t map[6] = {10, 11, 12, 13, 99, U}; /* 99: named by no record */
+    eval_assoc_t a;
+    assert_int_equal(eval_association((const uint32_t(*)[2])pairs, n, NULL, 0, map, 6, &a), 0);
+    /* of the 13 observations of true landmarks: 5 + 2 (10, 11 stand for 1) + 1 (12 for 2) right */
+    assert_true(fabs(a.right - 8.0 / 13.0) < 1e-12);
+    assert_true(fabs(a.clutter_used - 0.5) < 1e-12);
+    assert_int_equal(a.copies, 1);   /* 11 beside 10 */
+    assert_int_equal(a.false_lm, 1); /* 13 */
+    assert_int_equal(a.unjudged, 2); /* 99, and no id */
+    /* every particle's records decide what a landmark stands for: with them, 12 is a second
+     * record of true 1 (3 to 1 against 2), so the heaviest's one true-2 observation on it is wrong */
+    uint32_t every[20][2];
+    size_t ne = 0;
+    memcpy(every, pairs, n * sizeof(pairs[0]));
+    ne = n;
+    for (int i = 0; i < 3; i++) every[ne][0] = 12, every[ne++][1] = 1;
+    assert_int_equal(eval_association((const uint32_t(*)[2])pairs, n, (const uint32_t(*)[2])every, ne, map, 6, &a), 0);
+    assert_true(fabs(a.right - 7.0 / 13.0) < 1e-12);
+    assert_int_equal(a.copies, 2); /* 11 and 12 beside 10 */
+    /* a tie goes to the lower id: landmark 14 with one record each of true 5 and 4 stands for 4 */
+    const uint32_t tie[2][2] = {{14, 5}, {14, 4}};
+    assert_int_equal(eval_association(tie, 2, NULL, 0, NULL, 0, &a), 0);
+    assert_true(fabs(a.right - 0.5) < 1e-12);
+    const uint32_t tie_first[1][2] = {{14, 4}};
+    assert_int_equal(eval_association(tie_first, 1, (const uint32_t(*)[2])tie, 2, NULL, 0, &a), 0);
+    assert_true(fabs(a.right - 1.0) < 1e-12);
+    /* a landmark standing for false detections: true observations on it are wrong, it is false */
+    const uint32_t fl[3][2] = {{15, U}, {15, U}, {15, 6}};
+    const uint32_t fm[1] = {15};
+    assert_int_equal(eval_association(fl, 3, NULL, 0, fm, 1, &a), 0);
+    assert_true(fabs(a.right - 0.0) < 1e-12);
+    assert_true(fabs(a.clutter_used - 1.0) < 1e-12);
+    assert_int_equal(a.false_lm, 1);
+    assert_int_equal(a.copies, 0);
     /* all right */
     for (size_t i = 0; i < n; i++) pairs[i][0] = 100 + pairs[i][1];
-    assert_true(fabs(eval_association((const uint32_t(*)[2])pairs, n, &dup) - 1.0) < 1e-12);
-    assert_int_equal(dup, 0);
-    assert_true(isnan(eval_association((const uint32_t(*)[2])pairs, 0, &dup)));
+    assert_int_equal(eval_association((const uint32_t(*)[2])pairs, n, NULL, 0, NULL, 0, &a), 0);
+    assert_true(fabs(a.right - 1.0) < 1e-12);
+    /* nothing: NaN shares */
+    assert_int_equal(eval_association((const uint32_t(*)[2])pairs, 0, NULL, 0, NULL, 0, &a), 0);
+    assert_true(isnan(a.right) && isnan(a.clutter_used));
 }
 
 static int cmp_dbl(const void *a, const void *b)
@@ -584,7 +623,7 @@ int main(void)
         cmocka_unit_test(rigid_alignment),
         cmocka_unit_test(no_interpolation_across_a_gap),
         cmocka_unit_test(ospa_is_its_definition),
-        cmocka_unit_test(association_share_is_counted_one_to_one),
+        cmocka_unit_test(association_is_judged_by_what_each_landmark_stands_for),
         cmocka_unit_test(aligned_error_statistics),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);

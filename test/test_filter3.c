@@ -472,6 +472,88 @@ static void known_ids_stay_the_datas(void **state)
     free(f);
 }
 
+/* the scan's association as each particle's history made it (lslam3_obs_landmark): under known
+ * association the data's id of the landmark matched or started, nothing for an observation
+ * ignored; bad indices nothing */
+static void the_scans_association_is_recorded(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 2;
+    prm.known_association = 1;
+    assert_int_equal(lslam3_obs_landmark(f, 0, 0), LSLAM_ID_UNKNOWN); /* not initialised */
+    assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 3), LSLAM_OK);
+    assert_int_equal(lslam3_obs_landmark(f, 0, 0), LSLAM_ID_UNKNOWN); /* no scan yet */
+    lslam3_obs_t o[3] = {{5.0f, 0.0f, 0.0f, 4u}, {2.0f, 0.8f, 0.1f, 1u}, {2.05f, 0.81f, 0.1f, 1u}};
+    assert_int_equal(lslam3_observe(f, 0, o, 3, NULL), LSLAM_OK);
+    for (uint16_t i = 0; i < 2; i++) {
+        assert_int_equal(lslam3_obs_landmark(f, i, 0), 4u);
+        assert_int_equal(lslam3_obs_landmark(f, i, 1), 1u);
+        assert_int_equal(lslam3_obs_landmark(f, i, 2), LSLAM_ID_UNKNOWN); /* id 1 again: ignored */
+        assert_int_equal(lslam3_obs_landmark(f, i, 3), LSLAM_ID_UNKNOWN); /* past the scan */
+    }
+    assert_int_equal(lslam3_obs_landmark(f, 2, 0), LSLAM_ID_UNKNOWN); /* no such particle */
+    assert_int_equal(lslam3_obs_landmark(NULL, 0, 0), LSLAM_ID_UNKNOWN);
+    /* the next scan's record replaces it: marker 4 matched, and the scan is one long */
+    assert_int_equal(lslam3_observe(f, 100000, &o[0], 1, NULL), LSLAM_OK);
+    assert_int_equal(lslam3_obs_landmark(f, 0, 0), 4u);
+    assert_int_equal(lslam3_obs_landmark(f, 0, 1), LSLAM_ID_UNKNOWN);
+    free(f);
+}
+
+/* under unknown association each particle's record names landmarks of its own map - after
+ * resampling too, when the record must follow the state it was copied with (the filter's ids
+ * are issued once: another lineage's record names ids this particle does not hold), in every
+ * variant */
+typedef struct {
+    int checked, resampled;
+} rec_ctx_t;
+
+static void records_name_own_landmarks(lslam3_filter_t *f, int k, void *vctx)
+{
+    (void)k;
+    rec_ctx_t *c = vctx;
+    c->resampled = (int)lslam3_counters(f)->resamples;
+    for (uint16_t i = 0; i < f->prm.n_particles; i++) {
+        for (uint16_t q = 0; q < f->n_last_obs; q++) {
+            const uint32_t fid = lslam3_obs_landmark(f, i, q);
+            if (fid == LSLAM_ID_UNKNOWN) continue;
+            int found = 0;
+            for (uint16_t l = 0; l < lslam3_landmark_count(f, i) && !found; l++) {
+                uint32_t id;
+                assert_int_equal(lslam3_landmark_get(f, i, l, NULL, NULL, &id), LSLAM_OK);
+                found = id == fid;
+            }
+            assert_true(found);
+            c->checked++;
+        }
+    }
+}
+
+static void the_records_follow_their_particles(void **state)
+{
+    (void)state;
+    const lslam_filter_kind_t kinds[4] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT, LSLAM_FILTER_FASTSLAM1,
+                                          LSLAM_FILTER_FASTSLAM2};
+    for (int v = 0; v < 4; v++) {
+        lslam3_filter_t *f = new_filter3();
+        lslam3_params_t prm;
+        ring_params(&prm, kinds[v]);
+        prm.known_association = 0;
+        prm.n_particles = 12;
+        prm.sigma_w_rps[0] = prm.sigma_w_rps[1] = 0.05f;
+        prm.resample_ess_frac = 1.0f;
+        assert_int_equal(lslam3_init(f, &prm, k_p0, k_R0, 21), LSLAM_OK);
+        rec_ctx_t c = {0, 0};
+        ring_drive(f, 60, 0, records_name_own_landmarks, &c);
+        print_message("  kind %d: %d records checked, %d resamplings\n", (int)kinds[v], c.checked, c.resampled);
+        assert_true(c.checked > 1000 && c.resampled > 10);
+        free(f);
+    }
+}
+
 /* resampling copies whole particles: after steps that resampled, particles holding one parent's
  * rotation hold its whole state (the used part of x and P, the ids - under unknown association
  * each particle numbers its own landmarks - and the sightings) */
@@ -765,6 +847,8 @@ int main(void)
         cmocka_unit_test(the_step_report_says_what_went_wrong),
         cmocka_unit_test(a_full_landmark_table_is_counted),
         cmocka_unit_test(known_ids_stay_the_datas),
+        cmocka_unit_test(the_scans_association_is_recorded),
+        cmocka_unit_test(the_records_follow_their_particles),
         cmocka_unit_test(resampling_copies_whole_particles),
         cmocka_unit_test(copies_between_particles_of_different_sizes),
         cmocka_unit_test(estimate_is_the_weighted_mean),

@@ -66,9 +66,34 @@ static void simulated_drive_round_trips(void **state)
     same_drive(&d, &e);
     assert_string_equal(m2.scenario, "3d-loop32");
     assert_true(m2.seed == 5 && m2.sigma_v[0] == m.sigma_v[0] && m2.sigma_az == m.sigma_az && m2.max_range == 4.0f);
-    /* the same run from both */
+    /* no view written, none read: the filter's negative evidence has no view */
+    assert_true(m2.view_az == 0.0f && m2.view_el == 0.0f);
     lslam3_params_t prm;
     log3_params(&e, &m2, &prm);
+    assert_true(prm.view_range_m == 0.0f);
+    drive3_free(&e);
+    /* the view written and read ('# view AZ EL' in degrees), given to the filter with the
+     * sensor's range; a simulation's impairments written as a comment */
+    m.view_az = (float)(120.0 * M_PI / 180.0);
+    m.view_el = (float)(90.0 * M_PI / 180.0);
+    snprintf(m.impairments, sizeof(m.impairments), "clutter 1 p_detect 0.85 outliers 0.03,6");
+    assert_int_equal(log3_write_dir(&d, &m, g_dir), 0);
+    assert_int_equal(log3_read_dir(&e, &m2, g_dir, err, sizeof(err)), 0);
+    assert_true(fabsf(m2.view_az - m.view_az) < 1e-6f && fabsf(m2.view_el - m.view_el) < 1e-6f);
+    log3_params(&e, &m2, &prm);
+    assert_true(prm.view_range_m == 4.0f && prm.view_az_rad == m2.view_az && prm.view_el_rad == m2.view_el);
+    char lp[600];
+    snprintf(lp, sizeof(lp), "%s/log.txt", g_dir);
+    FILE *lf = fopen(lp, "r");
+    assert_non_null(lf);
+    char line[256];
+    int found = 0;
+    while (fgets(line, sizeof(line), lf) != NULL && !found) {
+        found = strcmp(line, "# impairments clutter 1 p_detect 0.85 outliers 0.03,6\n") == 0;
+    }
+    fclose(lf);
+    assert_true(found);
+    /* the same run from both */
     prm.n_particles = 4;
     drive3_result_t ra, rb;
     assert_int_equal(drive3_run(&d, &prm, 3, NULL, &ra, err, sizeof(err)), 0);
@@ -251,6 +276,11 @@ static void malformed_lines_name_file_and_line(void **state)
     refused(HDR "U 10 0.5 0 0\nP 10 0\n", 7, "no 'P' scans");
     refused(HDR "U 10 0.5 0 0\nX 10\n", 7, "unknown record");
     refused(HDR "U 10 0.5 0 0\n# vehicle rigid\n", 7, "after the first record");
+    refused(HDR "# view 0 90\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
+    refused(HDR "# view 120 181\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
+    refused(HDR "# view 120\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
+    refused(HDR "# view 120 90\n# view 120 90\nU 10 0.5 0 0\n", 7, "'# view AZ_DEG EL_DEG'");
+    refused(HDR "U 10 0.5 0 0\n# view 120 90\n", 7, "'# view AZ_DEG EL_DEG'");
     refused(HDR, 5, "no control record");
     /* and a valid one, with a truth file that does not match its steps */
     tmpdir_write(g_dir, "log.txt", HDR "U 10 0.5 0 0\nO 10 1 2 0 0 3\nU 20 0.5 0 0\n");

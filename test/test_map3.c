@@ -500,6 +500,76 @@ static void tentative_landmarks_are_confirmed_or_deleted(void **state)
     free(f);
 }
 
+/* a tentative landmark expected in the sensor's view and missed there delete_misses scans in a
+ * row is deleted (the planar filters' rule, by the particle's own pose): A, in the view, goes at
+ * its third miss; B (beside it in azimuth), C (beyond the range), F (above it in elevation) and
+ * E (inside the view, but nearer its edge than the margin) are never expected and stay; D, seen
+ * every third scan, is missed twice in a row at most - its misses start over at each sighting -
+ * and is confirmed at its third sighting. Every variant; without the view refused by name */
+static void a_tentative_landmark_missed_in_view_is_deleted(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    /* body-frame points; the vehicle at k_p0 heading along world X (k_R0), then turned 90 deg
+     * about Z (the view read in the body frame, not the world's) */
+    enum { A, B, C, D, E, F, NPT };
+    const double pos[NPT][3] = {{5.0, 0.3, 0.1}, {2.0, 3.0, 0.0}, {12.0, 0.0, 0.0},
+                                {4.0, -0.5, 0.2}, {5.0, 4.8, 0.0}, {5.0, 0.0, 5.5}};
+    const float yaw90[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+    lslam3_point_t P[NPT];
+    for (int j = 0; j < NPT; j++) {
+        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                LSLAM_ID_UNKNOWN};
+    }
+    for (int turned = 0; turned < 2; turned++) {
+        const float *R0 = turned ? yaw90 : k_R0;
+        double w[NPT][3]; /* the world offsets from k_p0: R0 pos */
+        for (int j = 0; j < NPT; j++) {
+            for (int r = 0; r < 3; r++) {
+                w[j][r] = R0[3 * r] * pos[j][0] + R0[3 * r + 1] * pos[j][1] + R0[3 * r + 2] * pos[j][2];
+            }
+        }
+        for (int k = 0; k < 4; k++) {
+            lslam3_params_t p;
+            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.promote_hits = 3;
+            p.promote_scans = 0; /* the window never deletes: only the misses do */
+            p.delete_misses = 3;
+            p.view_range_m = 10.0f;
+            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI; /* +-45 deg */
+            p.view_margin_m = 0.3f;
+            assert_int_equal(lslam3_init(f, &p, k_p0, R0, 9), LSLAM_OK);
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            for (int s = 1; s <= 8; s++) {
+                const int d_seen = s % 3 == 1; /* scans 1, 4, 7 */
+                const uint16_t n = s == 1 ? (uint16_t)NPT : (uint16_t)d_seen;
+                assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, s == 1 ? P : &P[D], n, NULL), LSLAM_OK);
+                for (uint16_t i = 0; i < p.n_particles; i++) {
+                    table_consistent(f, i);
+                    assert_int_equal(lm_at(f, i, w[A]) < 0, s >= 4);
+                    assert_true(lm_at(f, i, w[B]) >= 0 && lm_at(f, i, w[C]) >= 0 && lm_at(f, i, w[E]) >= 0 &&
+                                lm_at(f, i, w[F]) >= 0);
+                    const int d = lm_at(f, i, w[D]);
+                    assert_true(d >= 0);
+                    assert_int_equal(lslam3_lm_confirmed(f, &f->particle[i].lm[d]), s >= 7);
+                }
+                assert_int_equal(f->cnt.deleted, s >= 4 ? p.n_particles : 0u);
+            }
+            /* the evidence needs the view */
+            p.view_range_m = 0.0f;
+            lslam_param_error_t why;
+            assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+            assert_string_equal(why.field, "view_range_m");
+            p.delete_misses = 0;
+            assert_int_equal(lslam3_params_check(&p, NULL), LSLAM_OK);
+        }
+    }
+    free(f);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -568,6 +638,7 @@ int main(void)
         cmocka_unit_test(a_return_with_an_offset_is_registered),
         cmocka_unit_test(the_registration_shifts_and_weighs),
         cmocka_unit_test(tentative_landmarks_are_confirmed_or_deleted),
+        cmocka_unit_test(a_tentative_landmark_missed_in_view_is_deleted),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

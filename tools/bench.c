@@ -148,7 +148,7 @@ static int bench_grid(const sim_config_t *c, const drive_log_t *real, const grid
             cl->lms[r] = (double)res.landmarks;
             cl->head[r] = res.heading_err_mean_deg;
             cl->ospa[r] = res.ospa_m;
-            cl->assoc[r] = res.assoc_right;
+            cl->assoc[r] = res.assoc.right;
             cl->feat[r] = res.feat_err_mean;
             cl->res[r] = res.resample_pct;
             cl->nees[r] = res.nees_mean;
@@ -230,8 +230,9 @@ static void print_table(FILE *fp, const sim_config_t *c, const grid_t *gr, cell_
                 100.0 * stats_mean(cl->assoc, gr->runs), cl->fails ? "  (failures!)" : "");
     }
     fprintf(fp, "(landmarks: in the best map at the end, mean over runs, the map has %zu; OSPA [m]: the map against "
-                "the true landmarks observed, c 1 m, p 2; assoc%%: the heaviest particle's observations that went to "
-                "their true landmark's filter landmark)\n", c->n_lm);
+                "the true landmarks observed, c 1 m, p 2; assoc%%: the heaviest particle's observations that went to a "
+                "landmark standing for their own - the true landmark most of its observations were, "
+                "docs/simulator.md)\n", c->n_lm);
 }
 
 static void print_table_real(FILE *fp, const drive_log_t *g, const grid_t *gr, cell_t *cells, const double *dr)

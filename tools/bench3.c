@@ -24,6 +24,7 @@ int bench3_is(const char *scenario)
 
 typedef struct {
     double *err, *fin, *loop, *rot, *res, *med, *p99, *nees, *lms, *ospa;
+    double *right, *copies, *falses; /* the association against the truth, the map's copies and false landmarks */
     size_t exact_bad;    /* lslam-exact: runs where it was not exact (a landmark without a dense slot) */
     uint32_t exact_lost; /* ... and the most landmarks it could not hold in one run */
 } cell3_t;
@@ -74,7 +75,7 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     static const char *const planar_only[] = {"map", "sweep", "sweep-v", "sweep-steer-deg",
                                               "plot", "smooth", "batch-noise",
                                               "ci-split", "slip", "weigh-ignored",
-                                              "delete-misses", "cond"};
+                                              "cond"};
     for (size_t i = 0; i < sizeof(planar_only) / sizeof(planar_only[0]); i++) {
         if (cli_has(v, spec, nspec, planar_only[i]) || cli_get(v, spec, nspec, planar_only[i]) != NULL) {
             fprintf(stderr, "lslam bench: --%s does not apply to %s (a planar option)\n", planar_only[i], sc);
@@ -143,8 +144,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
     int ok = cells != NULL && dr != NULL && drf != NULL && drr != NULL;
     for (size_t c = 0; c < ncell && ok; c++) {
         double **f[] = {&cells[c].err, &cells[c].fin, &cells[c].loop, &cells[c].rot, &cells[c].res, &cells[c].med,
-                        &cells[c].p99, &cells[c].nees, &cells[c].lms, &cells[c].ospa};
-        for (size_t j = 0; j < 10; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
+                        &cells[c].p99, &cells[c].nees, &cells[c].lms, &cells[c].ospa,
+                        &cells[c].right, &cells[c].copies, &cells[c].falses};
+        for (size_t j = 0; j < 13; j++) ok = ok && (*f[j] = calloc(runs, sizeof(double))) != NULL;
     }
     int rc = ok ? 0 : 1;
     if (!ok) fprintf(stderr, "lslam bench: out of memory\n");
@@ -198,6 +200,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 c->nees[r] = res.nees_median;
                 c->lms[r] = (double)res.landmarks;
                 c->ospa[r] = res.map_ospa_m;
+                c->right[r] = res.assoc.right;
+                c->copies[r] = (double)res.assoc.copies;
+                c->falses[r] = (double)res.assoc.false_lm;
                 if (res.true_landmarks > 0u) true_lm = res.true_landmarks;
                 dr[r] = res.dr_pos_err_mean;
                 drf[r] = res.dr_pos_err_final;
@@ -219,9 +224,12 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                stats_mean(drf, runs), stats_mean(drr, runs));
         if (true_lm > 0u)
             printf("  landmarks: in the heaviest particle's map at the end, for %u true ones observed (the last run's "
-                   "drive); OSPA [m]: that map against them, c 1 m, p 2\n", (unsigned)true_lm);
-        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-8s %-9s %-6s %-10s %s\n", "filter", "N", "position [m]", "final",
-               has_loop ? "loop" : "", "rot [deg]", "NEES med", "landmarks", "OSPA", "resampling", "ms/step median (p99)");
+                   "drive); OSPA [m]: that map against them, c 1 m, p 2; copies / false: its landmarks standing for "
+                   "a true one mapped before / for false detections; right: its association at every scan, the share "
+                   "of the observations on a landmark standing for their own (docs/simulator.md)\n", (unsigned)true_lm);
+        printf("  %-12s %4s  %-20s %-8s %-8s %-9s %-8s %-9s %-6s %-13s %-7s %-10s %s\n", "filter", "N", "position [m]",
+               "final", has_loop ? "loop" : "", "rot [deg]", "NEES med", "landmarks", "OSPA", "copies/false", "right",
+               "resampling", "ms/step median (p99)");
         for (size_t a = 0; a < nf; a++) {
             for (size_t b = 0; b < np; b++) {
                 cell3_t *c = &cells[a * np + b];
@@ -230,10 +238,15 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                 if (has_loop) snprintf(loop, sizeof(loop), "%.3f", stats_mean(c->loop, runs));
                 double p99max = 0;
                 for (uint64_t r = 0; r < runs; r++) p99max = fmax(p99max, c->p99[r]);
-                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-8.3g %-9.1f %-6.3f %-10.2f %.3f (%.3f)\n",
+                char cf[32] = "-", rt[16] = "-";
+                if (true_lm > 0u) {
+                    snprintf(cf, sizeof(cf), "%.1f/%.1f", stats_mean(c->copies, runs), stats_mean(c->falses, runs));
+                    snprintf(rt, sizeof(rt), "%.3f", stats_mean(c->right, runs));
+                }
+                printf("  %-12s %4llu  %.3f +- %.3f      %-8.3f %-8s %-9.2f %-8.3g %-9.1f %-6.3f %-13s %-7s %-10.2f %.3f (%.3f)\n",
                        k_names[fi[a]], (unsigned long long)parts[b], m, ci, stats_mean(c->fin, runs), loop,
                        stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->lms, runs),
-                       stats_mean(c->ospa, runs), stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
+                       stats_mean(c->ospa, runs), cf, rt, stats_mean(c->res, runs), stats_mean(c->med, runs), p99max);
             }
         }
         /* paired per-run ratios against the first filter, at each N */
@@ -306,10 +319,16 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
                             json_num(fp, c->err[r]);
                         }
                         fprintf(fp, "]}%s, \"rotation_error_deg\": %.6f, \"nees_position_median\": %.6f, \"landmarks\": %.6f, "
-                                    "\"map_ospa_m\": %.6f, \"resample_share\": %.6f, "
-                                    "\"time_per_step_ms\": {\"median\": %.6f}}",
+                                    "\"map_ospa_m\": %.6f, \"map_copies\": %.6f, \"map_false\": %.6f, \"resample_share\": %.6f, "
+                                    "\"time_per_step_ms\": {\"median\": %.6f}",
                                 loop, stats_mean(c->rot, runs), stats_mean(c->nees, runs), stats_mean(c->lms, runs),
-                                stats_mean(c->ospa, runs), stats_mean(c->res, runs), stats_mean(c->med, runs));
+                                stats_mean(c->ospa, runs), stats_mean(c->copies, runs), stats_mean(c->falses, runs),
+                                stats_mean(c->res, runs), stats_mean(c->med, runs));
+                        if (true_lm > 0u) {
+                            fputs(", \"association_right\": ", fp);
+                            json_num(fp, stats_mean(c->right, runs));
+                        }
+                        fputc('}', fp);
                     }
                 }
                 fprintf(fp, "\n ]}\n");
@@ -335,6 +354,9 @@ int bench3_main(const char *sc, const cli_vals_t *v, const cli_opt_t *spec, size
         free(cells[c].nees);
         free(cells[c].lms);
         free(cells[c].ospa);
+        free(cells[c].right);
+        free(cells[c].copies);
+        free(cells[c].falses);
     }
     free(cells);
     free(dr);

@@ -28,6 +28,23 @@ void json_num(FILE *fp, double v)
     }
 }
 
+void eval_assoc_print(FILE *fp, size_t landmarks, size_t true_lm, double ospa, const eval_assoc_t *a)
+{
+    fprintf(fp, "  map: %zu landmarks for %zu true, OSPA %.3f m (c 1 m, p 2); %zu copies of a true landmark "
+                "mapped before, %zu false", landmarks, true_lm, ospa, a->copies, a->false_lm);
+    if (a->unjudged > 0) fprintf(fp, ", %zu never observed by the heaviest particle", a->unjudged);
+    fprintf(fp, "\n  association of the heaviest particle against the truth: %.1f %% right", 100.0 * a->right);
+    if (isfinite(a->clutter_used)) fprintf(fp, ", %.1f %% of the false detections used", 100.0 * a->clutter_used);
+    fputc('\n', fp);
+}
+
+void json_assoc(FILE *fp, const eval_assoc_t *a)
+{
+    json_field(fp, "association_right", a->right);
+    json_field(fp, "clutter_used", a->clutter_used);
+    fprintf(fp, ", \"map_copies\": %zu, \"map_false\": %zu", a->copies, a->false_lm);
+}
+
 void json_field(FILE *fp, const char *key, double v)
 {
     fprintf(fp, ", \"%s\": ", key);
@@ -54,7 +71,7 @@ int apply_smooth(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
 }
 
 /* the filter tuning options: each sets one field of lslam_params_t, checked against a range */
-typedef enum { T_U8, T_U16, T_F32 } tune_type_t;
+typedef enum { T_U8, T_U16, T_F32, T_DEG } tune_type_t; /* T_DEG: given in degrees, a float in radians */
 typedef struct {
     const char *opt;
     tune_type_t type;
@@ -96,10 +113,15 @@ static const tune_opt_t k_tune3[] = {
     {"revisit", T_U8, offsetof(lslam3_params_t, revisit_min), 0, 255},
     {"promote", T_U8, offsetof(lslam3_params_t, promote_hits), 1, 255},
     {"promote-scans", T_U8, offsetof(lslam3_params_t, promote_scans), 0, 255},
+    {"delete-misses", T_U8, offsetof(lslam3_params_t, delete_misses), 0, 255},
+    {"view-range", T_F32, offsetof(lslam3_params_t, view_range_m), 0.0, 1e6},
+    {"view-az-deg", T_DEG, offsetof(lslam3_params_t, view_az_rad), 0.001, 360.0},
+    {"view-el-deg", T_DEG, offsetof(lslam3_params_t, view_el_rad), 0.001, 180.0},
 };
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
-                                         "retire", "retire-chi2", "revisit", "promote", "promote-scans", NULL};
+                                         "retire", "retire-chi2", "revisit", "promote", "promote-scans",
+                                         "delete-misses", "view-range", "view-az-deg", "view-el-deg", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -110,10 +132,10 @@ static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
         const tune_opt_t *t = &tab[i];
         if ((s = cli_get(v, spec, n, t->opt)) == NULL) continue;
         unsigned char *field = (unsigned char *)base + t->off;
-        if (t->type == T_F32) {
+        if (t->type == T_F32 || t->type == T_DEG) {
             double d;
             if (cli_f64(cmd, t->opt, s, t->lo, t->hi, &d) != 0) return -1;
-            const float x = (float)d;
+            const float x = (float)(t->type == T_DEG ? d * M_PI / 180.0 : d);
             memcpy(field, &x, sizeof(x));
         } else {
             uint64_t u;
@@ -258,6 +280,14 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
     if (cli_get(v, spec, n, "revisit") != NULL) {
         fprintf(stderr, "lslam %s: --revisit does not apply to the planar filters (the 6-DoF filters' revisit registration)\n", cmd);
         return -1;
+    }
+    static const char *const view3[] = {"view-range", "view-az-deg", "view-el-deg"};
+    for (size_t i = 0; i < sizeof(view3) / sizeof(view3[0]); i++) {
+        if (cli_get(v, spec, n, view3[i]) != NULL) {
+            fprintf(stderr, "lslam %s: --%s does not apply to the planar filters (the 6-DoF sensor's view; planar: "
+                            "the log's max_range_m and fov_deg, or --max-range)\n", cmd, view3[i]);
+            return -1;
+        }
     }
     if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
     if (apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2) != 0) return -1;
@@ -422,13 +452,8 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
                                                        : "\n");
         if (r->feat_matched + r->feat_missing > 0 && isfinite(r->feat_err_aligned_mean))
             fprintf(fp, "%.3f m\n", r->feat_err_aligned_mean);
-        if (r->true_landmarks > 0 && isfinite(r->assoc_right))
-            fprintf(fp, "  map: %zu landmarks for %zu true, OSPA %.3f m (c 1 m, p 2); association of the heaviest "
-                        "particle against the truth: %.1f %% right, %zu true landmarks under several ids%s",
-                    r->landmarks, r->true_landmarks, r->ospa_m, 100.0 * r->assoc_right, r->assoc_duplicates,
-                    isfinite(r->clutter_used) ? "" : "\n");
-        if (r->true_landmarks > 0 && isfinite(r->assoc_right) && isfinite(r->clutter_used))
-            fprintf(fp, ", %.1f %% of the false detections used as landmarks\n", 100.0 * r->clutter_used);
+        if (r->true_landmarks > 0 && isfinite(r->assoc.right))
+            eval_assoc_print(fp, r->landmarks, r->true_landmarks, r->ospa_m, &r->assoc);
     }
     if (r->repeated > 0)
         fprintf(fp, "  input: %zu repeated records (the same sample again) skipped\n", r->repeated);
@@ -518,9 +543,7 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
     fprintf(fp, "}, \"true_landmarks\": %zu, \"repeated_records\": %zu, \"map_ospa_m\": ", r->true_landmarks,
             r->repeated);
     json_num(fp, r->ospa_m);
-    json_field(fp, "association_right", r->assoc_right);
-    fprintf(fp, ", \"association_duplicates\": %zu", r->assoc_duplicates);
-    json_field(fp, "clutter_used", r->clutter_used);
+    json_assoc(fp, &r->assoc);
     fprintf(fp, ", \"resample_pct\": ");
     json_num(fp, r->resample_pct);
     json_field(fp, "nees_position", r->nees_mean);

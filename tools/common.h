@@ -26,7 +26,10 @@
     {"slip", 1, "isotropic position noise of wheel slip [m^2/s] (default 0)"},               \
     {"weigh-ignored", 1, "1 = an observation in the ignore band weighs its particle like a new landmark"}, \
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
-    {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never)"}, \
+    {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never; 6-DoF: needs the sensor's view, from a simulation or --view-range)"}, \
+    {"view-range", 1, "6-DoF: the sensor's view for --delete-misses - its range [m] (default: a simulation's, a log's '# view'; else none)"}, \
+    {"view-az-deg", 1, "6-DoF: the view's full width in azimuth [deg] (default 360 or the simulation's)"}, \
+    {"view-el-deg", 1, "6-DoF: the view's full height in elevation [deg] (default 180 or the simulation's)"}, \
     {"promote-scans", 1, "M: a tentative landmark not confirmed within M scans is deleted (0 = never)"}, \
     {"retire", 1, "a confirmed landmark (6-DoF: any) contradicted in this many scans since its last sighting is deleted - an observation near it (d^2 < --retire-chi2) went elsewhere (0 = never; default). For sensors without occlusion"}, \
     {"retire-chi2", 1, "the d^2 within which an observation counts as near a landmark for --retire (default 30)"}, \
@@ -110,6 +113,10 @@ lslam_filter_t *filter_alloc(void);
 
 /* JSON helpers: numbers (NaN/inf as null) */
 void json_num(FILE *fp, double v);
+/* a run's map and association against the truth (eval_assoc_t; both dimensions): two lines */
+void eval_assoc_print(FILE *fp, size_t landmarks, size_t true_lm, double ospa, const eval_assoc_t *a);
+/* its JSON fields: ', "association_right": .., "clutter_used": .., "map_copies": .., "map_false": ..' */
+void json_assoc(FILE *fp, const eval_assoc_t *a);
 /* ', "key": v' */
 void json_field(FILE *fp, const char *key, double v);
 

@@ -11,6 +11,7 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
+#include "eval.h"
 #include "ospa.h"
 #include "stats.h"
 
@@ -304,6 +305,16 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     double e_sum = 0, r_sum = 0, de_sum = 0, dr_sum = 0;
     size_t ne = 0;
     double *nees = ms + d->n; /* the position NEES at the steps with truth */
+    /* the heaviest particle's association against the truth's ids, where the drive has them */
+    const int ids = d->has_truth && d->lm != NULL && d->n_lm > 0;
+    uint32_t(*pairs)[2] = ids ? malloc((d->n_obs + 1) * sizeof(*pairs)) : NULL;
+    /* every particle's record too, for what each landmark stands for */
+    uint32_t(*every)[2] = ids ? malloc((d->n_obs * prm->n_particles + 1) * sizeof(*every)) : NULL;
+    size_t n_pairs = 0, n_every = 0;
+    if (ids && (pairs == NULL || every == NULL)) {
+        snprintf(err, errlen, "out of memory (the association's truth)");
+        st = LSLAM_ERR_STATE;
+    }
     size_t nn = 0;
     double nees_sum = 0.0;
     for (size_t k = k0; k < d->n && st == LSLAM_OK; k++) {
@@ -325,6 +336,22 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         if (st != LSLAM_OK) {
             snprintf(err, errlen, "step %zu (t = %.6f s): %s", k + 1, (double)d->t_us[k] * 1e-6, lslam_status_str(st));
             break;
+        }
+        if (pairs != NULL && d->count[k] > 0) {
+            /* the heaviest particle's association of this scan against the truth's ids */
+            const uint16_t bp = lslam3_best_particle(f);
+            for (uint16_t j = 0; j < d->count[k]; j++) {
+                const size_t o = (size_t)d->first[k] + j;
+                const uint32_t tid = d->pts != NULL ? d->pts[o].id : d->sph[o].id;
+                pairs[n_pairs][0] = lslam3_obs_landmark(f, bp, j);
+                pairs[n_pairs][1] = tid;
+                n_pairs++;
+                for (uint16_t q = 0; q < prm->n_particles; q++) {
+                    every[n_every][0] = lslam3_obs_landmark(f, q, j);
+                    every[n_every][1] = tid;
+                    n_every++;
+                }
+            }
         }
         if (keep != NULL && keep->checkpoint_every != 0u && d->count[k] > 0 &&
             res->scans % keep->checkpoint_every == 0u &&
@@ -383,6 +410,26 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
             if (lslam3_log_weight(f, i) > lslam3_log_weight(f, best)) best = i;
         res->landmarks = lslam3_landmark_count(f, best);
         drive3_map_score(d, f, best, res);
+        res->assoc = (eval_assoc_t){NAN, NAN, 0, 0, 0};
+        if (pairs != NULL) {
+            const uint16_t nl = lslam3_landmark_count(f, best);
+            uint32_t *lid = malloc(((size_t)nl + 1u) * sizeof(*lid));
+            size_t ni = 0;
+            for (uint16_t l = 0; lid != NULL && l < nl; l++) {
+                if (lslam3_landmark_get(f, best, l, NULL, NULL, &lid[ni]) == LSLAM_OK) ni++;
+            }
+            if (lid == NULL || eval_association((const uint32_t(*)[2])pairs, n_pairs, (const uint32_t(*)[2])every,
+                                                n_every, lid, ni, &res->assoc) != 0) {
+                free(lid);
+                snprintf(err, errlen, "out of memory (the association's truth)");
+                free(pairs);
+                free(every);
+                free(f);
+                free(ms);
+                return -1;
+            }
+            free(lid);
+        }
         if (trace != NULL && trace->map != NULL) {
             trace->n_map = 0;
             for (uint16_t l = 0; l < lslam3_landmark_count(f, best) && trace->n_map < trace->map_cap; l++) {
@@ -417,6 +464,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
                       map_file_write3(f, lslam3_best_particle(f), keep->save_map, err, errlen) == 0;
     free(f);
     free(ms);
+    free(pairs);
+    free(every);
     return ok && saved ? 0 : -1;
 }
 

@@ -10,6 +10,7 @@
 #include <stdio.h>
 
 #include "lslam/filter3.h"
+#include "eval.h"
 #include "keep.h"
 
 #define DRIVE3_NO_LOOP ((size_t)-1)
@@ -54,6 +55,9 @@ typedef struct {
     double nees_mean, nees_median; /* position NEES against the truth (3 expected), the mixture covariance */
     uint32_t true_landmarks;       /* the true landmarks observed at least once (with truth; else 0) */
     double map_ospa_m;             /* the heaviest particle's map against them: OSPA, c 1 m, p 2 (NaN: none) */
+    eval_assoc_t assoc;            /* the heaviest particle's association at every scan and its map's
+                                      copies and false landmarks against the truth's ids
+                                      (eval_association; shares NaN without them) */
     size_t steps, scans;
     uint32_t landmarks, resamples, pool_full; /* landmarks: of the heaviest particle */
     uint32_t numeric_faults, psd_repairs;     /* the core's counters at the end */

@@ -108,74 +108,98 @@ double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], s
     return k ? s / (double)k : NAN;
 }
 
-static int cmp_pair(const void *x, const void *y)
+static int cmp_u32(const void *x, const void *y)
+{
+    const uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+    return (a > b) - (a < b);
+}
+
+static int by_fid_tid(const void *x, const void *y)
 {
     const uint32_t *a = x, *b = y;
-    if (a[1] != b[1]) return a[1] < b[1] ? -1 : 1; /* by true id, then filter id */
-    return (a[0] > b[0]) - (a[0] < b[0]);
+    if (a[0] != b[0]) return a[0] < b[0] ? -1 : 1;
+    return (a[1] > b[1]) - (a[1] < b[1]);
 }
 
-typedef struct {
-    uint32_t fid, tid;
-    size_t count;
-} group_t;
-
-static int by_count(const void *x, const void *y)
+/* what filter landmark fid stands for: its entry in the sorted table (fid, tid); -1: not there */
+static long stands_for(const uint32_t (*ident)[2], size_t n, uint32_t fid)
 {
-    const group_t *a = x, *b = y;
-    if (a->count != b->count) return a->count > b->count ? -1 : 1;
-    if (a->tid != b->tid) return a->tid < b->tid ? -1 : 1;
-    return (a->fid > b->fid) - (a->fid < b->fid);
-}
-
-double eval_association(const uint32_t (*pairs)[2], size_t n, size_t *duplicates)
-{
-    *duplicates = 0;
-    if (n == 0) return NAN;
-    uint32_t(*s)[2] = malloc(n * sizeof(*s));
-    group_t *gr = malloc(n * sizeof(*gr));
-    if (s == NULL || gr == NULL) {
-        free(s);
-        free(gr);
-        return NAN;
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (ident[mid][0] < fid) lo = mid + 1;
+        else hi = mid;
     }
-    memcpy(s, pairs, n * sizeof(*s));
-    qsort(s, n, sizeof(*s), cmp_pair);
-    /* the (filter id, true id) groups and their sizes; a true landmark seen under several ids */
-    size_t ng = 0;
-    for (size_t i = 0; i < n;) {
-        size_t j = i, kinds = 0;
-        while (j < n && s[j][1] == s[i][1]) {
+    return lo < n && ident[lo][0] == fid ? (long)lo : -1;
+}
+
+int eval_association(const uint32_t (*pairs)[2], size_t n, const uint32_t (*every)[2], size_t n_every,
+                     const uint32_t *map_ids, size_t n_map, eval_assoc_t *out)
+{
+    *out = (eval_assoc_t){NAN, NAN, 0, 0, 0};
+    if (every == NULL) {
+        every = pairs;
+        n_every = n;
+    }
+    uint32_t(*s)[2] = malloc((n_every + 1) * sizeof(*s));
+    uint32_t(*ident)[2] = malloc((n_every + 1) * sizeof(*ident)); /* (fid, the tid it stands for), by fid */
+    uint32_t *t = malloc((n_map + 1) * sizeof(*t));
+    if (s == NULL || ident == NULL || t == NULL) {
+        free(s);
+        free(ident);
+        free(t);
+        return -1;
+    }
+    memcpy(s, every, n_every * sizeof(*s));
+    qsort(s, n_every, sizeof(*s), by_fid_tid);
+    size_t ni = 0;
+    for (size_t i = 0; i < n_every;) {
+        size_t j = i, best = 0;
+        uint32_t bt = LSLAM_ID_UNKNOWN;
+        while (j < n_every && s[j][0] == s[i][0]) {
             size_t e = j;
-            while (e < n && s[e][1] == s[j][1] && s[e][0] == s[j][0]) e++;
-            if (s[j][0] != LSLAM_ID_UNKNOWN) {
-                gr[ng++] = (group_t){s[j][0], s[j][1], e - j};
-                kinds++;
+            while (e < n_every && s[e][0] == s[j][0] && s[e][1] == s[j][1]) e++;
+            if (e - j > best) { /* ascending tid: the first of the largest wins a tie */
+                best = e - j;
+                bt = s[j][1];
             }
             j = e;
         }
-        *duplicates += kinds > 1;
+        if (s[i][0] != LSLAM_ID_UNKNOWN) {
+            ident[ni][0] = s[i][0];
+            ident[ni][1] = bt;
+            ni++;
+        }
         i = j;
     }
-    /* one filter landmark per true landmark and one true landmark per filter landmark: the
-     * largest groups first (two posts mapped as one landmark are right once, not twice) */
-    qsort(gr, ng, sizeof(*gr), by_count);
-    size_t right = 0;
-    uint32_t *tid_used = calloc(ng + 1, sizeof(uint32_t)), *fid_used = calloc(ng + 1, sizeof(uint32_t));
-    size_t nt = 0, nf = 0;
-    for (size_t g = 0; g < ng && tid_used != NULL && fid_used != NULL; g++) {
-        int clash = 0;
-        for (size_t q = 0; q < nt && !clash; q++) clash = tid_used[q] == gr[g].tid;
-        for (size_t q = 0; q < nf && !clash; q++) clash = fid_used[q] == gr[g].fid;
-        if (clash) continue;
-        tid_used[nt++] = gr[g].tid;
-        fid_used[nf++] = gr[g].fid;
-        right += gr[g].count;
+    size_t nt = 0, right = 0, nc = 0, used = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (pairs[i][1] == LSLAM_ID_UNKNOWN) {
+            nc++;
+            used += pairs[i][0] != LSLAM_ID_UNKNOWN;
+            continue;
+        }
+        nt++;
+        const long q = pairs[i][0] != LSLAM_ID_UNKNOWN ? stands_for((const uint32_t(*)[2])ident, ni, pairs[i][0]) : -1;
+        right += q >= 0 && ident[q][1] == pairs[i][1];
     }
-    const int ok = tid_used != NULL && fid_used != NULL;
-    free(tid_used);
-    free(fid_used);
+    out->right = nt > 0 ? (double)right / (double)nt : NAN;
+    out->clutter_used = nc > 0 ? (double)used / (double)nc : NAN;
+    size_t nm = 0;
+    for (size_t i = 0; i < n_map; i++) {
+        const long q = map_ids[i] != LSLAM_ID_UNKNOWN ? stands_for((const uint32_t(*)[2])ident, ni, map_ids[i]) : -1;
+        if (q < 0) {
+            out->unjudged++;
+        } else if (ident[q][1] == LSLAM_ID_UNKNOWN) {
+            out->false_lm++;
+        } else {
+            t[nm++] = ident[q][1];
+        }
+    }
+    qsort(t, nm, sizeof(*t), cmp_u32);
+    for (size_t i = 1; i < nm; i++) out->copies += t[i] == t[i - 1];
     free(s);
-    free(gr);
-    return ok ? (double)right / (double)n : NAN;
+    free(ident);
+    free(t);
+    return 0;
 }

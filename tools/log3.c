@@ -47,6 +47,11 @@ void log3_params(const drive3_t *d, const log3_meta_t *m, lslam3_params_t *prm)
     prm->sigma_az_rad = m->sigma_az;
     prm->sigma_el_rad = m->sigma_el;
     prm->max_obs_range_m = 2.0f * m->max_range;
+    if (m->view_az > 0.0f && m->view_el > 0.0f) { /* the view known: its range the sensor's */
+        prm->view_range_m = m->max_range;
+        prm->view_az_rad = m->view_az;
+        prm->view_el_rad = m->view_el;
+    }
 }
 
 /* ---- writing ------------------------------------------------------------------------------- */
@@ -79,6 +84,9 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir)
     fprintf(fp, "# noise %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", (double)m->sigma_v[0], (double)m->sigma_v[1],
             (double)m->sigma_v[2], (double)m->sigma_w[0], (double)m->sigma_w[1], (double)m->sigma_w[2],
             (double)m->sigma_range, (double)m->sigma_az, (double)m->sigma_el);
+    if (m->view_az > 0.0f && m->view_el > 0.0f)
+        fprintf(fp, "# view %.9g %.9g\n", (double)m->view_az * 180.0 / M_PI, (double)m->view_el * 180.0 / M_PI);
+    if (m->impairments[0] != '\0') fprintf(fp, "# impairments %s\n", m->impairments);
     const double *sp = d->has_truth ? d->p[0] : d->start_p;
     const double *sR = d->has_truth ? d->R[0] : d->start_R;
     fprintf(fp, "# start %.17g %.17g %.17g", sp[0], sp[1], sp[2]);
@@ -263,6 +271,12 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
                 seen |= 8u;
             } else if (strcmp(key, "loop") == 0) {
                 if (tp_i64(&s, loop_t) != 0 || !tp_end(s)) return tp_fail(c, "expected '# loop T_US'");
+            } else if (strcmp(key, "view") == 0) {
+                if (d->n > 0 || m->view_az > 0.0f || tp_f64s(&s, v, 2) != 0 || !tp_end(s) || !(v[0] > 0.0 && v[0] <= 360.0) ||
+                    !(v[1] > 0.0 && v[1] <= 180.0))
+                    return tp_fail(c, "expected one '# view AZ_DEG EL_DEG' before the records (0 < AZ <= 360, 0 < EL <= 180)");
+                m->view_az = (float)(v[0] * M_PI / 180.0);
+                m->view_el = (float)(v[1] * M_PI / 180.0);
             }
             continue; /* other '#' lines are comments */
         }

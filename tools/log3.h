@@ -15,6 +15,10 @@ typedef struct {
     float sigma_v[3], sigma_w[3];            /* control noise: velocity (airplane: [0]) and rates */
     float sigma_range, sigma_az, sigma_el;   /* spherical measurement noise */
     float max_range;                         /* the sensor's range [m] */
+    float view_az, view_el;                  /* its full view in azimuth and elevation [rad] ('# view';
+                                                0: not known) */
+    char impairments[128];                   /* a simulation's impairments, as the '# impairments'
+                                                comment says them ("": none) */
 } log3_meta_t;
 
 /* 1 when PATH (a directory or its log.txt) starts with the 6-DoF log's first line */
@@ -27,7 +31,8 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir);
  * Every malformed line is refused with FILE:LINE and nothing is returned. 0, or -1 with err */
 int log3_read_dir(drive3_t *d, log3_meta_t *m, const char *path, char *err, size_t errlen);
 
-/* the 6-DoF filter's parameters for a log: the defaults with its vehicle, noise and sensor */
+/* the 6-DoF filter's parameters for a log: the defaults with its vehicle, noise and sensor (its
+ * view, for the negative evidence, where the log gives one) */
 void log3_params(const drive3_t *d, const log3_meta_t *m, lslam3_params_t *prm);
 
 #endif

@@ -87,6 +87,10 @@ static int cmd_sim(int argc, char **argv)
         m.sigma_az = (float)cfg.sigma_az_rad;
         m.sigma_el = (float)cfg.sigma_el_rad;
         m.max_range = (float)cfg.range_m;
+        m.view_az = m.view_el = (float)(2.0 * cfg.half_fov_rad);
+        if (imp.clutter > 0.0 || (imp.p_detect > 0.0 && imp.p_detect < 1.0) || imp.outlier_p > 0.0)
+            snprintf(m.impairments, sizeof(m.impairments), "clutter %g p_detect %g outliers %g,%g", imp.clutter,
+                     imp.p_detect, imp.outlier_p, imp.outlier_k);
         const int wrc = log3_write_dir(&d, &m, out);
         if (wrc == 0) {
             printf("wrote %s/log.txt (6-DoF): scenario %s, seed %llu, %zu steps, %.1f m, %zu observations of %zu "
@@ -199,6 +203,15 @@ static int plot3(const char *file, const char *what, const char *filter, const d
 
 /* lslam run --dataset starry-night | --scenario 3d-*: the 6-DoF L-SLAM (bounded or exact) on the stereo +
  * IMU drive against Vicon, or on a simulated 3-D drive against its truth; dead reckoning beside it */
+/* a JSON number at 6 decimals (as the rest of the 6-DoF run's file), null when missing; with
+ * key: ', "key": v' */
+static void j6(FILE *fp, const char *key, double v)
+{
+    if (key != NULL) fprintf(fp, ", \"%s\": ", key);
+    if (isfinite(v)) fprintf(fp, "%.6f", v);
+    else fputs("null", fp);
+}
+
 static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const char *scenario, const char *logdir)
 {
     /* a log's name in the pictures' titles, not its whole path */
@@ -314,7 +327,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                r.dr_rot_err_mean_deg);
         printf("  position NEES mean %.2f, median %.2f (3 expected; the particles' mixture covariance)\n",
                r.nees_mean, r.nees_median);
-        if (r.true_landmarks > 0u)
+        if (r.true_landmarks > 0u && isfinite(r.assoc.right))
+            eval_assoc_print(stdout, r.landmarks, r.true_landmarks, r.map_ospa_m, &r.assoc);
+        else if (r.true_landmarks > 0u)
             printf("  map: %u landmarks for %u true (observed), OSPA %.3f m (c 1 m, p 2)\n", r.landmarks,
                    r.true_landmarks, r.map_ospa_m);
     } else {
@@ -331,8 +346,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", r.unmapped);
     if (r.retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", r.retired);
     if (prm.promote_hits > 1u)
-        printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans)\n", r.promoted,
-               r.deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans);
+        printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans%s)\n", r.promoted,
+               r.deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans,
+               prm.delete_misses != 0u ? ", or missed in view in a row as often as --delete-misses" : "");
     if (prm.revisit_min != 0u)
         printf("  revisit registration: %u particle scans registered to the old map, %u refused as ambiguous\n", r.revisits,
                r.revisit_refused);
@@ -343,22 +359,34 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
             fprintf(stderr, "lslam run: cannot write %s: %s\n", json, strerror(errno));
             return 1;
         }
-        char loop[64] = "";
-        if (!isnan(r.loop_closure_error_m)) snprintf(loop, sizeof(loop), ", \"loop_closure_error_m\": %.6f", r.loop_closure_error_m);
-        fprintf(jf,
-                "{\"%s\": \"%s\", \"filter\": \"%s\", \"particles\": %u, \"seed\": %llu, "
-                "\"steps\": %zu,\n \"position_error_m\": {\"mean\": %.6f, \"final\": %.6f}%s, "
-                "\"rotation_error_deg\": {\"mean\": %.6f},\n \"nees_position\": %.6f, \"nees_position_median\": %.6f, "
-                "\"true_landmarks\": %u, \"map_ospa_m\": %.6f, "
-                "\"dead_reckoning_error_m\": {\"mean\": %.6f}, "
-                "\"dead_reckoning_rotation_error_deg\": {\"mean\": %.6f},\n \"time_per_step_ms\": {\"median\": %.6f, "
-                "\"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, \"pool_full\": %u, \"resamples\": %u, "
-                "\"resample_share\": %.6f, \"numeric_faults\": %u, \"psd_repairs\": %u, \"unmapped\": %u, "
-                "\"joint_runs\": %u, \"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u}\n",
-                logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np, (unsigned long long)seed, r.steps,
-                r.pos_err_mean, r.pos_err_final, loop, r.rot_err_mean_deg, r.nees_mean, r.nees_median, r.true_landmarks, r.map_ospa_m, r.dr_pos_err_mean, r.dr_rot_err_mean_deg,
+        /* every number that can be missing (no truth, no loop, no map) through j6: null */
+        fprintf(jf, "{\"%s\": \"%s\", \"filter\": \"%s\", \"particles\": %u, \"seed\": %llu, \"steps\": %zu,\n ",
+                logdir != NULL ? "log" : scenario != NULL ? "scenario" : "dataset", what, fname, (unsigned)np,
+                (unsigned long long)seed, r.steps);
+        fprintf(jf, "\"position_error_m\": {\"mean\": ");
+        j6(jf, NULL, r.pos_err_mean);
+        j6(jf, "final", r.pos_err_final);
+        fputc('}', jf);
+        if (!isnan(r.loop_closure_error_m)) j6(jf, "loop_closure_error_m", r.loop_closure_error_m);
+        fprintf(jf, ", \"rotation_error_deg\": {\"mean\": ");
+        j6(jf, NULL, r.rot_err_mean_deg);
+        fputs("},\n", jf);
+        fprintf(jf, " \"true_landmarks\": %u", r.true_landmarks);
+        j6(jf, "nees_position", r.nees_mean);
+        j6(jf, "nees_position_median", r.nees_median);
+        j6(jf, "map_ospa_m", r.map_ospa_m);
+        json_assoc(jf, &r.assoc);
+        fprintf(jf, ", \"dead_reckoning_error_m\": {\"mean\": ");
+        json_num(jf, r.dr_pos_err_mean);
+        fprintf(jf, "}, \"dead_reckoning_rotation_error_deg\": {\"mean\": ");
+        json_num(jf, r.dr_rot_err_mean_deg);
+        fprintf(jf, "},\n \"time_per_step_ms\": {\"median\": %.6f, \"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, "
+                    "\"pool_full\": %u, \"resamples\": %u, \"resample_share\": %.6f, \"numeric_faults\": %u, "
+                    "\"psd_repairs\": %u, \"unmapped\": %u, \"joint_runs\": %u, \"joint_unpaired\": %u, "
+                    "\"joint_cut\": %u, \"retired\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u}\n",
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
-                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired, r.revisits, r.promoted, r.deleted);
+                r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired,
+                r.revisits, r.promoted, r.deleted);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one

@@ -35,6 +35,9 @@ static const p3_field_t k_fields[] = {
     P3F("revisit_tol_m", 'f', revisit_tol_m), P3F("revisit_old_scans", 'h', revisit_old_scans),
     P3F("revisit_young_scans", 'h', revisit_young_scans), P3F("revisit_drift", 'f', revisit_drift),
     P3F("promote_hits", 'b', promote_hits), P3F("promote_scans", 'b', promote_scans),
+    P3F("delete_misses", 'b', delete_misses), P3F("view_range_m", 'f', view_range_m),
+    P3F("view_az_rad", 'f', view_az_rad), P3F("view_el_rad", 'f', view_el_rad),
+    P3F("view_margin_m", 'f', view_margin_m),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 
@@ -220,12 +223,15 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
         }
     }
     for (size_t i = 0; i < N_FIELDS + 2; i++) {
-        /* a drive recorded before retirement, the revisit registration and the tentative
-         * landmarks existed ran without them: their keys may be absent (the defaults: off) */
+        /* a drive recorded before retirement, the revisit registration, the tentative landmarks
+         * and their negative evidence existed ran without them: their keys may be absent (the
+         * defaults: off) */
         const int later = i < N_FIELDS && (strcmp(k_fields[i].name, "retire_misses") == 0 ||
                                            strcmp(k_fields[i].name, "retire_chi2") == 0 ||
                                            strncmp(k_fields[i].name, "promote_", 8) == 0 ||
-                                           strncmp(k_fields[i].name, "revisit_", 8) == 0);
+                                           strncmp(k_fields[i].name, "revisit_", 8) == 0 ||
+                                           strcmp(k_fields[i].name, "delete_misses") == 0 ||
+                                           strncmp(k_fields[i].name, "view_", 5) == 0);
         if (!seen[i] && !later) {
             snprintf(err, errlen, "%s: the setting '%s' is missing", label,
                      i < N_FIELDS ? k_fields[i].name : i == N_FIELDS ? "start_p" : "start_R");

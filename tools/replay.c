@@ -811,7 +811,8 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
         goto out;
     }
     res->pos_err_mean = res->pos_err_max = res->pos_err_final = res->feat_err_mean = NAN;
-    res->feat_err_aligned_mean = res->assoc_right = res->clutter_used = res->ospa_m = NAN; /* no truth */
+    res->feat_err_aligned_mean = res->ospa_m = NAN; /* no truth */
+    res->assoc = (eval_assoc_t){NAN, NAN, 0, 0, 0};
     res->nees_mean = res->nees_median = NAN;
     res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
     res->cnt = *lslam_counters(f);

@@ -61,7 +61,7 @@ int drive3_check_options(const char *cmd, const char *what, const cli_vals_t *v,
     if (apply_tuning3(cmd, v, spec, n, &checked) != 0) return 2;
     /* the planar filters' options do not apply (yet) to the 6-DoF filter: refused, not ignored */
     static const char *const planar_only[] = {"ci-split", "slip",
-                                              "weigh-ignored", "delete-misses", "cond",
+                                              "weigh-ignored", "cond",
                                               "smooth", "batch-noise", "landmarks",
                                               "smoothed-trajectory", "batch-trajectory", "detections", "laser",
                                               "duration", "max-range", "steer-cal", "noise-v", "noise-steer-deg",
@@ -460,8 +460,9 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", c->unmapped);
     if (c->retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", c->retired);
     if (prm.promote_hits > 1u)
-        printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans)\n", c->promoted,
-               c->deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans);
+        printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans%s)\n", c->promoted,
+               c->deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans,
+               prm.delete_misses != 0u ? ", or missed in view in a row as often as --delete-misses" : "");
     printf("  dropped: %zu malformed messages, %u bad controls, %u observations beyond a scan's room; the runner: %u "
            "late, %u duplicates, %u refused by the filter\n", bad, st->pl.cnt.bad_controls, st->pl.cnt.obs_dropped,
            rcn->late, rcn->duplicates, refused);

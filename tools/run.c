@@ -203,7 +203,8 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
-    r->assoc_right = r->clutter_used = r->ospa_m = r->feat_err_aligned_mean = NAN;
+    r->ospa_m = r->feat_err_aligned_mean = NAN;
+    r->assoc = (eval_assoc_t){NAN, NAN, 0, 0, 0};
     const log_meta_t *m = &g->meta;
     const lslam_pose_t start = {(float)m->start_x, (float)m->start_y, (float)m->start_phi};
     lslam_status_t st = lslam_init(f, &o->prm, &start, o->seed);
@@ -309,7 +310,13 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     uint16_t n_fed = 0;
     const size_t cap_pairs = g->n_lm > 0 ? g->n_obs : 0;
     uint32_t(*pairs)[2] = cap_pairs ? malloc(cap_pairs * sizeof(*pairs)) : NULL;
-    size_t n_pairs = 0, n_clutter = 0, n_clutter_used = 0;
+    const size_t cap_every = cap_pairs * o->prm.n_particles; /* every particle's record, for what each landmark stands for */
+    uint32_t(*every)[2] = cap_every ? malloc(cap_every * sizeof(*every)) : NULL;
+    size_t n_pairs = 0, n_every = 0;
+    if (cap_pairs > 0 && (pairs == NULL || every == NULL)) {
+        snprintf(r->err, sizeof(r->err), "out of memory (the association's truth)");
+        fail = 1;
+    }
     double head_sum = 0.0;
     unsigned scans_seen = 0;
     for (size_t i = first_event; i < g->n_ev && !fail; i++) {
@@ -404,16 +411,16 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         if (pairs != NULL) {
             /* the heaviest particle's association of this scan against the truth's */
             const uint16_t bp = lslam_best_particle(f);
-            for (uint16_t k = 0; k < n_fed; k++) {
-                const uint32_t tid = g->obs[e->obs_first + fed_of[k]].id;
-                const uint32_t fid = lslam_obs_landmark(f, bp, k);
-                if (tid == LSLAM_ID_UNKNOWN) {
-                    n_clutter++;
-                    n_clutter_used += fid != LSLAM_ID_UNKNOWN;
-                } else if (n_pairs < cap_pairs) {
-                    pairs[n_pairs][0] = fid;
-                    pairs[n_pairs][1] = tid;
-                    n_pairs++;
+            for (uint16_t k = 0; k < n_fed && n_pairs < cap_pairs; k++) {
+                pairs[n_pairs][0] = lslam_obs_landmark(f, bp, k);
+                pairs[n_pairs][1] = g->obs[e->obs_first + fed_of[k]].id;
+                n_pairs++;
+            }
+            for (uint16_t q = 0; q < o->prm.n_particles; q++) {
+                for (uint16_t k = 0; k < n_fed && n_every < cap_every; k++) {
+                    every[n_every][0] = lslam_obs_landmark(f, q, k);
+                    every[n_every][1] = g->obs[e->obs_first + fed_of[k]].id;
+                    n_every++;
                 }
             }
         }
@@ -474,9 +481,26 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     if (step_info != NULL) {
         fclose(step_info);
     }
-    r->assoc_right = pairs != NULL ? eval_association((const uint32_t(*)[2])pairs, n_pairs, &r->assoc_duplicates) : NAN;
-    r->clutter_used = n_clutter ? (double)n_clutter_used / (double)n_clutter : NAN;
+    r->assoc = (eval_assoc_t){NAN, NAN, 0, 0, 0};
+    if (pairs != NULL && !fail) {
+        /* the heaviest particle's map (its confirmed landmarks) judged with its association */
+        const uint16_t bm = lslam_best_particle(f);
+        const uint16_t nl = lslam_landmark_count(f, bm);
+        uint32_t *ids = malloc(((size_t)nl + 1u) * sizeof(*ids));
+        size_t ni = 0;
+        for (uint16_t l = 0; ids != NULL && l < nl; l++) {
+            lslam_landmark_est_t le;
+            if (lslam_landmark_get(f, bm, l, &le) == LSLAM_OK && le.confirmed != 0u) ids[ni++] = le.id;
+        }
+        if (ids == NULL || eval_association((const uint32_t(*)[2])pairs, n_pairs, (const uint32_t(*)[2])every, n_every,
+                                            ids, ni, &r->assoc) != 0) {
+            snprintf(r->err, sizeof(r->err), "out of memory (the association's truth)");
+            fail = 1;
+        }
+        free(ids);
+    }
     free(pairs);
+    free(every);
     if (fail) {
         free(nees);
         free(perr);

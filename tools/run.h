@@ -5,6 +5,7 @@
 
 #include <stdio.h>
 
+#include "eval.h"
 #include "log.h"
 #include "mapfile.h"
 
@@ -41,10 +42,10 @@ typedef struct {
     size_t feat_aligned_matched;
     int truth_aligned;    /* align_R, align_t hold the path's fit to the truth (logs with truth) */
     /* simulated logs (the truth knows each observation's landmark): the heaviest particle's
-     * association at every scan (eval_association), the false detections it used as landmark
-     * observations, the map's OSPA (c = 1 m, p = 2) against the true landmarks it observed */
-    double assoc_right, clutter_used, ospa_m;
-    size_t assoc_duplicates;
+     * association at every scan and its map's copies and false landmarks (eval_association), the
+     * map's OSPA (c = 1 m, p = 2) against the true landmarks it observed */
+    eval_assoc_t assoc;
+    double ospa_m;
     size_t feat_matched, feat_missing;
     double resample_pct;
     size_t landmarks;   /* landmarks of the best particle at the end */

@@ -111,6 +111,8 @@ void sim3_params(const sim3_config_t *c, lslam3_params_t *prm)
     prm->sigma_az_rad = (float)c->sigma_az_rad;
     prm->sigma_el_rad = (float)c->sigma_el_rad;
     prm->max_obs_range_m = (float)(2.0 * c->range_m);
+    prm->view_range_m = (float)c->range_m; /* the view, for the negative evidence (delete_misses) */
+    prm->view_az_rad = prm->view_el_rad = (float)(2.0 * c->half_fov_rad);
 }
 
 /* the body-frame point of world point t seen from (p, R) */

@@ -248,7 +248,7 @@
  *  the library it links (another -DLSLAM_MAX_PARTICLES, another LSLAM_USER_CONFIG) is refused with
  *  LSLAM_ERR_BUILD before the library touches a byte of it. LSLAM_LAYOUT_VERSION changes with the
  *  layout of the state structs. FNV-1a over the capacities, constant at compile time. */
-#define LSLAM_LAYOUT_VERSION 11
+#define LSLAM_LAYOUT_VERSION 12
 #define LSLAM_KEY_MIX_(h, v) ((((unsigned long long)(h)) ^ (unsigned long long)(v)) * 1099511628211ull)
 #define LSLAM_BUILD_KEY                                                                                   \
     ((uint32_t)(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(LSLAM_KEY_MIX_(                     \

@@ -124,6 +124,17 @@ typedef struct {
                                       (docs/algorithm.md 7, the planar filters' window) */
     uint8_t promote_scans;       /**< a tentative landmark not confirmed within this many scans
                                       of its first sighting is deleted (0 = never; default 40) */
+    uint8_t delete_misses;       /**< a tentative landmark expected in the sensor's view (its mean
+                                      inside the view below, by the particle's own pose) and not
+                                      seen in this many of its scans in a row is deleted (0 = never,
+                                      the default; needs view_range_m). The planar filters' rule */
+    float view_range_m;          /**< the sensor's view for that evidence: its range (0 = not
+                                      known, the default) ... */
+    float view_az_rad;           /**< ... its full width in azimuth about body X, (0, 2 pi]
+                                      (default 2 pi) ... */
+    float view_el_rad;           /**< ... and in elevation, (0, pi] (default pi) */
+    float view_margin_m;         /**< a landmark nearer than this to the view's edge (or to the
+                                      sensor) is not expected (default 0.3) */
     /* L-SLAM, unknown association: the revisit registration (docs/algorithm.md 10f). A return to
      * mapped ground with an offset the particle's covariance does not hold starts young copies
      * of the old landmarks; their pattern is registered against the old map: each young
@@ -189,7 +200,8 @@ typedef struct {
                                    that found no slot) */
     uint32_t retired;         /**< landmarks deleted as contradicted (retire_misses) */
     uint32_t promoted;        /**< tentative landmarks confirmed (promote_hits) */
-    uint32_t deleted;         /**< tentative landmarks deleted, not confirmed in promote_scans */
+    uint32_t deleted;         /**< tentative landmarks deleted: not confirmed in promote_scans, or
+                                   missed in view delete_misses times in a row */
     uint32_t revisits;        /**< particle scans whose young landmarks were registered to old ones */
     uint32_t revisit_refused; /**< particle scans with a consensus refused as ambiguous */
 } lslam3_counters_t;
@@ -205,7 +217,10 @@ typedef struct {
     uint16_t slot;      /**< dense slot, LSLAM_NONE when frozen */
     uint8_t hits;       /**< sightings (saturating) */
     uint8_t misses;     /**< confirmed (hits >= promote_hits): scans contradicted since the last
-                             sighting (retire_misses); tentative: scans since the first one */
+                             sighting (retire_misses); tentative: scans in view since the last
+                             one (delete_misses) - the planar record's */
+    uint8_t age;        /**< tentative: scans since its first sighting (promote_scans; saturating) */
+    uint8_t pad_[3];    /**< 0 (every byte of a record set: copies, checkpoints) */
 } lslam3_landmark_t;
 
 /** A particle (private: read it through the accessors). */
@@ -240,6 +255,10 @@ typedef struct {
     float rv_odo[LSLAM3_REVISIT_RING];   /**< and odo_m then */
     lslam_pf_t pf;
     lslam3_counters_t cnt;
+    uint16_t n_last_obs; /**< observations of the last scan call */
+    uint32_t obs_lm[LSLAM_MAX_PARTICLES][LSLAM3_MAX_OBS]; /**< that call: the id of the landmark particle
+                                               i's history matched or started with observation k, or
+                                               LSLAM_ID_UNKNOWN (lslam3_obs_landmark) */
     lslam_assoc_t as; /* scratch: one particle's association of a scan */
     lslam3_point_t pts[LSLAM3_MAX_OBS];  /* scratch: a scan's observations as body-frame points */
     lslam3_obs_t sph[LSLAM3_MAX_OBS];    /* scratch: the scan as measured, when spherical */
@@ -367,6 +386,13 @@ float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle);
 
 /** The heaviest particle (the first of equals; 0 before init), as lslam_best_particle(). O(P). */
 uint16_t lslam3_best_particle(const lslam3_filter_t *f);
+
+/** The last scan call's association, as the planar filter's lslam_obs_landmark(): the id of the
+ *  landmark that particle i's history matched or started with observation k of that call;
+ *  LSLAM_ID_UNKNOWN when the observation was ignored, lost a conflict, found no room or no slot
+ *  (and for a bad index or an uninitialised filter). Resampling carries it with the particle.
+ *  O(1). */
+uint32_t lslam3_obs_landmark(const lslam3_filter_t *f, uint16_t particle, uint16_t k);
 
 /** The event counters (NULL for f NULL). O(1). */
 const lslam3_counters_t *lslam3_counters(const lslam3_filter_t *f);
