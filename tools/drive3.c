@@ -11,7 +11,6 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
-#include "eval.h"
 #include "ospa.h"
 #include "stats.h"
 

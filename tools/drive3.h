@@ -10,8 +10,8 @@
 #include <stdio.h>
 
 #include "lslam/filter3.h"
-#include "eval.h"
 #include "keep.h"
+#include "ospa.h"
 
 #define DRIVE3_NO_LOOP ((size_t)-1)
 

@@ -1,9 +1,13 @@
-/* The OSPA distance between two point sets (ospa.h): the optimal assignment by the Hungarian
- * method. Plain C without the tools' other modules, so the fuzzed 6-DoF drive runner links it. */
+/* The maps' metrics (ospa.h): the OSPA distance between two point sets by the Hungarian method,
+ * and the association against the truth. Plain C without the tools' other modules, so the
+ * fuzzed 6-DoF drive runner links it. */
 #include "ospa.h"
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
+
+#include "lslam/types.h"
 
 /* the assignment of the rows of an n x n cost matrix (row-major) to its columns of least total
  * cost: the Hungarian method with potentials (Kuhn, Munkres; the O(n^3) form). Returns the cost. */
@@ -100,4 +104,101 @@ double eval_ospa_d(const double *a, size_t m, const double *b, size_t n, int dim
     const double total = hungarian(cost, k, NULL);
     free(cost);
     return pow(total / (double)k, 1.0 / p);
+}
+
+/* ---- the association against the truth (eval_association) ---------------------------------- */
+static int cmp_u32(const void *x, const void *y)
+{
+    const uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+    return (a > b) - (a < b);
+}
+
+static int by_fid_tid(const void *x, const void *y)
+{
+    const uint32_t *a = x, *b = y;
+    if (a[0] != b[0]) return a[0] < b[0] ? -1 : 1;
+    return (a[1] > b[1]) - (a[1] < b[1]);
+}
+
+/* what filter landmark fid stands for: its entry in the sorted table (fid, tid); -1: not there */
+static long stands_for(const uint32_t (*ident)[2], size_t n, uint32_t fid)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (ident[mid][0] < fid) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < n && ident[lo][0] == fid ? (long)lo : -1;
+}
+
+int eval_association(const uint32_t (*pairs)[2], size_t n, const uint32_t (*every)[2], size_t n_every,
+                     const uint32_t *map_ids, size_t n_map, eval_assoc_t *out)
+{
+    *out = (eval_assoc_t){NAN, NAN, 0, 0, 0};
+    if (every == NULL) {
+        every = pairs;
+        n_every = n;
+    }
+    uint32_t(*s)[2] = malloc((n_every + 1) * sizeof(*s));
+    uint32_t(*ident)[2] = malloc((n_every + 1) * sizeof(*ident)); /* (fid, the tid it stands for), by fid */
+    uint32_t *t = malloc((n_map + 1) * sizeof(*t));
+    if (s == NULL || ident == NULL || t == NULL) {
+        free(s);
+        free(ident);
+        free(t);
+        return -1;
+    }
+    memcpy(s, every, n_every * sizeof(*s));
+    qsort(s, n_every, sizeof(*s), by_fid_tid);
+    size_t ni = 0;
+    for (size_t i = 0; i < n_every;) {
+        size_t j = i, best = 0;
+        uint32_t bt = LSLAM_ID_UNKNOWN;
+        while (j < n_every && s[j][0] == s[i][0]) {
+            size_t e = j;
+            while (e < n_every && s[e][0] == s[j][0] && s[e][1] == s[j][1]) e++;
+            if (e - j > best) { /* ascending tid: the first of the largest wins a tie */
+                best = e - j;
+                bt = s[j][1];
+            }
+            j = e;
+        }
+        if (s[i][0] != LSLAM_ID_UNKNOWN) {
+            ident[ni][0] = s[i][0];
+            ident[ni][1] = bt;
+            ni++;
+        }
+        i = j;
+    }
+    size_t nt = 0, right = 0, nc = 0, used = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (pairs[i][1] == LSLAM_ID_UNKNOWN) {
+            nc++;
+            used += pairs[i][0] != LSLAM_ID_UNKNOWN;
+            continue;
+        }
+        nt++;
+        const long q = pairs[i][0] != LSLAM_ID_UNKNOWN ? stands_for((const uint32_t(*)[2])ident, ni, pairs[i][0]) : -1;
+        right += q >= 0 && ident[q][1] == pairs[i][1];
+    }
+    out->right = nt > 0 ? (double)right / (double)nt : NAN;
+    out->clutter_used = nc > 0 ? (double)used / (double)nc : NAN;
+    size_t nm = 0;
+    for (size_t i = 0; i < n_map; i++) {
+        const long q = map_ids[i] != LSLAM_ID_UNKNOWN ? stands_for((const uint32_t(*)[2])ident, ni, map_ids[i]) : -1;
+        if (q < 0) {
+            out->unjudged++;
+        } else if (ident[q][1] == LSLAM_ID_UNKNOWN) {
+            out->false_lm++;
+        } else {
+            t[nm++] = ident[q][1];
+        }
+    }
+    qsort(t, nm, sizeof(*t), cmp_u32);
+    for (size_t i = 1; i < nm; i++) out->copies += t[i] == t[i - 1];
+    free(s);
+    free(ident);
+    free(t);
+    return 0;
 }
