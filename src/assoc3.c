@@ -127,12 +127,63 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
                               &f->cnt.capped, &f->cnt.matched);
 }
 
+/* 1 when world point q is inside the sensor's view from the particle's pose, view_margin_m
+ * inside its edges (the planar filters' lm_in_view, in 3-D): its range, azimuth about body X and
+ * elevation, as an observation's (model3.c) */
+static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const float q[3])
+{
+    const lslam3_params_t *prm = &f->prm;
+    const float d[3] = {q[0] - pt->x[0], q[1] - pt->x[1], q[2] - pt->x[2]};
+    float b[3]; /* R^T d: the body frame */
+    for (int i = 0; i < 3; i++) {
+        b[i] = pt->R[i] * d[0] + pt->R[3 + i] * d[1] + pt->R[6 + i] * d[2];
+    }
+    const float r = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    const float margin = prm->view_margin_m;
+    if (!(r > margin && r < prm->view_range_m - margin)) {
+        return 0;
+    }
+    const float ang = margin / r; /* the margin as an angle at that range */
+    const float az = atan2f(b[1], b[0]);
+    const float el = atan2f(b[2], sqrtf(b[0] * b[0] + b[1] * b[1]));
+    const int az_in = prm->view_az_rad >= 2.0f * LSLAM_PI || fabsf(az) < 0.5f * prm->view_az_rad - ang;
+    const int el_in = prm->view_el_rad >= LSLAM_PI || fabsf(el) < 0.5f * prm->view_el_rad - ang;
+    return az_in && el_in;
+}
+
+/* the misses in the weights (prm.p_detect > 0; the planar lslam_lm_detection): log(p_detect) for
+ * each confirmed landmark matched in this scan, log(1 - p_detect) for each expected in the view
+ * and not. Before the scan's new landmarks. O(L) */
+static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
+{
+    const float pd = f->prm.p_detect;
+    if (!(pd > 0.0f)) {
+        return 0.0f;
+    }
+    const float hit = logf(pd);
+    const float miss = logf(1.0f - pd);
+    float w = 0.0f;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        const lslam3_landmark_t *lm = &pt->lm[l];
+        if (!lslam3_lm_confirmed(f, lm)) {
+            continue; /* on probation: no part in the weights */
+        }
+        if (lm->last_seen == f->scan) {
+            w += hit;
+        } else if (in_view(f, pt, lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m)) {
+            w += miss;
+        }
+    }
+    return w;
+}
+
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,
                         lslam3_start_fn start)
 {
     const lslam3_params_t *prm = &f->prm;
     const lslam3_point_t *obs = f->pts;
     const lslam_assoc_t *as = &f->as;
+    *logw += detection(f, pt); /* the misses (p_detect): before this scan's new landmarks */
     for (uint16_t k = 0; k < n; k++) {
         const uint8_t d = as->decision[k];
         if (d != LSLAM_DEC_NEW && d != LSLAM_DEC_IGNORE) {
@@ -224,30 +275,6 @@ void lslam3_retire(lslam3_filter_t *f, lslam3_particle_t *pt)
         lslam3_lm_remove(f, pt, f->as.near_obs[i]);
         f->cnt.retired++;
     }
-}
-
-/* 1 when world point q is inside the sensor's view from the particle's pose, view_margin_m
- * inside its edges (the planar filters' lm_in_view, in 3-D): its range, azimuth about body X and
- * elevation, as an observation's (model3.c) */
-static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const float q[3])
-{
-    const lslam3_params_t *prm = &f->prm;
-    const float d[3] = {q[0] - pt->x[0], q[1] - pt->x[1], q[2] - pt->x[2]};
-    float b[3]; /* R^T d: the body frame */
-    for (int i = 0; i < 3; i++) {
-        b[i] = pt->R[i] * d[0] + pt->R[3 + i] * d[1] + pt->R[6 + i] * d[2];
-    }
-    const float r = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
-    const float margin = prm->view_margin_m;
-    if (!(r > margin && r < prm->view_range_m - margin)) {
-        return 0;
-    }
-    const float ang = margin / r; /* the margin as an angle at that range */
-    const float az = atan2f(b[1], b[0]);
-    const float el = atan2f(b[2], sqrtf(b[0] * b[0] + b[1] * b[1]));
-    const int az_in = prm->view_az_rad >= 2.0f * LSLAM_PI || fabsf(az) < 0.5f * prm->view_az_rad - ang;
-    const int el_in = prm->view_el_rad >= LSLAM_PI || fabsf(el) < 0.5f * prm->view_el_rad - ang;
-    return az_in && el_in;
 }
 
 void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)

@@ -58,6 +58,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->view_az_rad = 2.0f * LSLAM_PI;
     prm->view_el_rad = LSLAM_PI;
     prm->view_margin_m = 0.3f;
+    prm->p_detect = 0.0f;
     prm->revisit_min = 0u;
     prm->revisit_radius_m = 5.0f;
     prm->revisit_tol_m = 0.4f;
@@ -135,9 +136,10 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
     NEED("view_range_m", p->view_range_m, 0.0f, BIG, 0, 0);
-    if (p->delete_misses != 0u && !(p->view_range_m > 0.0f)) { /* the negative evidence needs the view */
+    NEED("p_detect", p->p_detect, 0.0f, 1.0f, 0, 1);
+    if ((p->delete_misses != 0u || p->p_detect > 0.0f) && !(p->view_range_m > 0.0f)) { /* the evidence needs the view */
         return lslam_refuse(e, "view_range_m", p->view_range_m, 0.0f, BIG, 1, 0,
-                            "delete_misses needs the sensor's view: its range (view_range_m) and angles");
+                            "delete_misses and p_detect need the sensor's view: its range (view_range_m) and angles");
     }
     NEED("view_az_rad", p->view_az_rad, 0.0f, 2.0f * LSLAM_PI, 1, 0);
     NEED("view_el_rad", p->view_el_rad, 0.0f, LSLAM_PI, 1, 0);

@@ -110,6 +110,14 @@ uint16_t lslam_lm_put(lslam_filter_t *f, lslam_particle_t *pt, const float m[2],
                       int tentative);
 /* delete landmark l (its dense slot must already be released); swap-remove with fix-ups */
 void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
+/* 1 when world point q is inside the footprint (max_range_m, fov_rad) from pose {x, y, phi},
+ * evidence_margin_m inside its edges: where a landmark is expected. O(1) */
+int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q[2]);
+/* the misses in the weights (prm.p_detect > 0; docs/algorithm.md 6): over the particle's
+ * confirmed landmarks, log(p_detect) for each matched in this scan and log(1 - p_detect) for each
+ * expected in view from pose `now` (lslam_lm_in_view) and not; 0 when off. Before the scan's new
+ * landmarks (lslam_unexplained). O(L) */
+float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3]);
 /* count a sighting of l (hits, saturating; the claim marked last_seen) */
 void lslam_lm_hit(lslam_particle_t *pt, uint16_t l);
 /* negative evidence for tentative landmarks, promotion; release_slot releases a dense slot */
@@ -144,11 +152,12 @@ float lslam_log_p0(const lslam_filter_t *f, float det_meas);
 /* the observations no landmark explained: each in the ignore band weighs like a new landmark
  * (when prm.weigh_ignored); each DEC_NEW one starts a landmark at scratch.wpt[k] (start() sets
  * the variant's state of landmark l from observation k) and weighs p0. log_p0(f, k) gives the
- * factor in the variant's measurement space. O(n) */
+ * factor in the variant's measurement space; first the misses in the weights (p_detect,
+ * lslam_lm_detection) about `now`, the particle's pose after its update. O(n), O(L) with p_detect */
 typedef void (*lslam_start_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l);
 typedef float (*lslam_p0_fn)(const lslam_filter_t *f, uint16_t k);
 void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
-                       lslam_p0_fn log_p0, lslam_start_fn start);
+                       const float now[3], lslam_p0_fn log_p0, lslam_start_fn start);
 
 /* ---- shared by the variants ---------------------------------------------------------- */
 /* mark a particle dead after a numeric fault */

@@ -208,21 +208,48 @@ static void lm_retire(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn 
 
 /* landmark position q in the sensor's footprint from the particle's pose, evidence_margin_m
  * inside its edges (range and field of view) */
-static int lm_in_view(const lslam_filter_t *f, const lslam_particle_t *pt, const float q[2])
+int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q[2])
 {
     const lslam_params_t *prm = &f->prm;
     const float margin = prm->evidence_margin_m;
     const float r_max = prm->max_range_m - margin;
     const float half_fov = 0.5f * prm->fov_rad;
-    const float dx = q[0] - pt->pose[0];
-    const float dy = q[1] - pt->pose[1];
+    const float dx = q[0] - pose[0];
+    const float dy = q[1] - pose[1];
     const float r = sqrtf(dx * dx + dy * dy);
     int in_view = r < r_max && r > margin;
     if (in_view && half_fov < LSLAM_PI) {
-        const float b = wrap_pi(atan2f(dy, dx) - pt->pose[2]);
+        const float b = wrap_pi(atan2f(dy, dx) - pose[2]);
         in_view = fabsf(b) < half_fov - margin / r;
     }
     return in_view;
+}
+
+float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3])
+{
+    const float pd = f->prm.p_detect;
+    if (!(pd > 0.0f)) {
+        return 0.0f;
+    }
+    const float hit = logf(pd);
+    const float miss = logf(1.0f - pd);
+    float w = 0.0f;
+    for (uint16_t l = 0; l < pt->n_lm; l++) {
+        const lslam_landmark_t *lm = &pt->lm[l];
+        if (lm->confirmed == 0u) {
+            continue; /* on probation: no part in the weights */
+        }
+        if (lm->last_seen == f->scan) {
+            w += hit;
+            continue;
+        }
+        float q[2];
+        lslam_lm_pos(f, pt, l, q);
+        if (lslam_lm_in_view(f, now, q)) {
+            w += miss;
+        }
+    }
+    return w;
 }
 
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)
@@ -262,7 +289,7 @@ void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn
         }
         float q[2];
         lslam_lm_pos(f, pt, l, q);
-        if (lm_in_view(f, pt, q) && ++lm->misses >= prm->delete_misses) {
+        if (lslam_lm_in_view(f, pt->pose, q) && ++lm->misses >= prm->delete_misses) {
             if (lm->slot != LSLAM_NONE && release != NULL) {
                 release(f, pt, l);
             }

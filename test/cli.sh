@@ -134,10 +134,15 @@ jd=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\2/p' "$T/d3.js
 if [ -n "$jd" ] && [ "$jd" -gt "${pp#* }" ] && grep -q "or missed in view in a row" "$T/d3.out"; then ok "6-DoF: --delete-misses 3 deletes more ($jd against ${pp#* })"
 else nok "6-DoF: --delete-misses 3: deleted '$jd' against the window's '${pp#* }'"; fi
 mkdir -p "$T/nv" && grep -v "^# view" "$T/i3/log.txt" >"$T/nv/log.txt"
-expect 1 "delete_misses needs the sensor's view" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3
+expect 1 "delete_misses and p_detect need the sensor's view" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3
 expect 0 "or missed in view in a row" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3 --view-range 4 --view-az-deg 120 --view-el-deg 120
 expect 2 "--view-az-deg: expected a number in" "$BIN" run "$T/nv" --particles 2 --view-az-deg 400
 expect 2 "--view-range does not apply to the planar filters" "$BIN" bench --scenario planar-paper --runs 1 --view-range 4
+# the misses in the weights: a detection probability below 1, and in 6-DoF only with the view
+expect 2 "--weigh-misses: expected a number in" "$BIN" run "$T/nv" --particles 2 --weigh-misses 1
+expect 1 "delete_misses and p_detect need the sensor's view" "$BIN" run "$T/nv" --particles 2 --weigh-misses 0.6
+expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --weigh-misses 0.6
+expect 0 "lslam " "$BIN" bench --scenario planar-paper --filters lslam --particles 2 --runs 1 --weigh-misses 0.6
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3
 "$BIN" sim --scenario planar-indoor --seed 2 --out "$T/jc" >/dev/null 2>&1
 expect 0 "joint compatibility: [1-9][0-9]* searches, [0-9]* observations left" "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --json "$T/jc.json"

@@ -2,10 +2,12 @@
  * estimate, the tentative landmarks' life cycle (confirmed after promote_hits sightings, deleted
  * after delete_misses misses where the particle expects to see them or when not confirmed within
  * promote_scans scans of the first sighting, the oldest evicted from a full list) with the grid and the list consistent through the deletions. */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
 
 #include <cmocka.h>
 
@@ -351,6 +353,67 @@ static void contradicted_landmarks_are_retired(void **state)
     }
 }
 
+/* the misses in the weights (p_detect): a confirmed landmark expected in the footprint weighs its
+ * particle by log(p_detect) when matched and log(1 - p_detect) when missed; one beyond the range
+ * less the margin (D), one within the margin of the field of view's edge (G) and a tentative one
+ * (particle 1's B, particle 0's D and G) weigh nothing. Two filters with the same seed, p_detect
+ * 0.6 and 0: particle 0 (A matched, B missed in view) against particle 1 (A matched, B on
+ * probation, D and G confirmed where they are not expected) differs by exactly log(0.4) more
+ * with it; the particle's term is log 0.6 + log 0.4. Every variant */
+static void misses_in_view_weigh_the_particle(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_filter_t *g = calloc(1, sizeof(*g));
+    assert_non_null(g);
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        float diff[2];
+        for (int on = 0; on < 2; on++) {
+            lslam_filter_t *h = on ? f : g;
+            lslam_params_t p;
+            bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+            p.fov_rad = 3.1415927f;
+            p.known_association = 1;
+            p.resample_ess_frac = 0.0f; /* the weights kept as they come */
+            p.p_detect = on ? 0.6f : 0.0f;
+            assert_int_equal(lslam_init(h, &p, &k_start, 2), LSLAM_OK);
+            const double pose[3] = {0, 0, 0};
+            const lslam_obs_t A = obs_of(pose, 10.0, 2.0, 1), B = obs_of(pose, 12.0, -5.0, 2),
+                              D = obs_of(pose, 29.5, 0.5, 4),
+                              G = obs_of(pose, 10.0 * cos(88.0 * M_PI / 180.0), 10.0 * sin(88.0 * M_PI / 180.0), 6);
+            assert_int_equal(lslam_control(h, 0, 0.0f, 0.0f), LSLAM_OK);
+            const lslam_obs_t s1[4] = {A, B, D, G};
+            assert_int_equal(lslam_observe(h, 0, s1, 4, NULL), LSLAM_OK);
+            const float before = h->pf.logw[0] - h->pf.logw[1];
+            for (uint16_t l = 0; l < h->particle[1].n_lm; l++) {
+                if (h->particle[1].lm[l].id == 2u) h->particle[1].lm[l].confirmed = 0u; /* B on probation */
+            }
+            for (uint16_t l = 0; l < h->particle[0].n_lm; l++) { /* D and G on probation in particle 0 only:
+                                                                  * expected, they would tell them apart */
+                if (h->particle[0].lm[l].id == 4u || h->particle[0].lm[l].id == 6u) h->particle[0].lm[l].confirmed = 0u;
+            }
+            assert_int_equal(lslam_observe(h, 100000, &A, 1, NULL), LSLAM_OK);
+            diff[on] = (h->pf.logw[0] - h->pf.logw[1]) - before;
+            /* the particle's own term, at this scan */
+            const float want = on ? logf(0.6f) + logf(0.4f) : 0.0f;
+            assert_float_equal(lslam_lm_detection(h, &h->particle[0], h->particle[0].pose), want, 1e-6);
+            assert_float_equal(lslam_lm_detection(h, &h->particle[1], h->particle[1].pose), on ? logf(0.6f) : 0.0f, 1e-6);
+        }
+        assert_float_equal(diff[1] - diff[0], logf(0.4f), 1e-4);
+    }
+    /* p_detect in [0, 1), by name */
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 2);
+    lslam_param_error_t why;
+    p.p_detect = 1.0f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "p_detect");
+    p.p_detect = -0.1f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    p.p_detect = 0.999f;
+    assert_int_equal(lslam_params_check(&p, NULL), LSLAM_OK);
+    free(g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -359,6 +422,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(tentative_landmarks_expire_unconfirmed, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(contradicted_landmarks_are_retired, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(misses_in_view_weigh_the_particle, filter_setup, filter_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

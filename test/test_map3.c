@@ -570,6 +570,68 @@ static void a_tentative_landmark_missed_in_view_is_deleted(void **state)
     free(f);
 }
 
+/* the misses in the weights in 6-DoF (p_detect, with the view): as the planar test - particle 0
+ * (A matched, B missed in view, C on probation) against particle 1 (B on probation, C confirmed
+ * beyond the view's range): with p_detect 0.6 the two differ by exactly log 0.4 more than
+ * without; needs the view */
+static void misses_in_view_weigh_the_particle(void **state)
+{
+    (void)state;
+    lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
+    const double pos[3][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}, {12.0, 0.0, 0.0}}; /* A, B, C */
+    lslam3_point_t P[3];
+    for (int j = 0; j < 3; j++) {
+        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                LSLAM_ID_UNKNOWN};
+    }
+    for (int k = 0; k < 4; k++) {
+        float diff[2];
+        for (int on = 0; on < 2; on++) {
+            lslam3_filter_t *f = fs[on];
+            lslam3_params_t p;
+            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.resample_ess_frac = 0.0f;
+            p.promote_hits = 2;
+            p.promote_scans = 0;
+            p.view_range_m = 10.0f;
+            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+            p.p_detect = on ? 0.6f : 0.0f;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            for (int s = 1; s <= 2; s++) { /* all three seen twice: confirmed */
+                assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, P, 3, NULL), LSLAM_OK);
+            }
+            const float before = f->pf.logw[0] - f->pf.logw[1];
+            const int b1 = lm_at(f, 1, pos[1]);
+            assert_true(b1 >= 0 && lslam3_lm_confirmed(f, &f->particle[1].lm[b1]));
+            f->particle[1].lm[b1].hits = 1; /* B on probation in particle 1 */
+            const int c0 = lm_at(f, 0, pos[2]);
+            assert_true(c0 >= 0);
+            f->particle[0].lm[c0].hits = 1; /* C on probation in particle 0: expected, it would tell them apart */
+            assert_int_equal(lslam3_observe_points(f, 300000, P, 1, NULL), LSLAM_OK);
+            diff[on] = (f->pf.logw[0] - f->pf.logw[1]) - before;
+        }
+        assert_float_equal(diff[1] - diff[0], logf(0.4f), 1e-4);
+    }
+    /* in [0, 1), and only with the view */
+    lslam3_params_t p;
+    quiet_rigid(&p, LSLAM_FILTER_LSLAM, 2, 0.005f, 0.0005f);
+    lslam_param_error_t why;
+    p.p_detect = 0.5f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "view_range_m");
+    p.view_range_m = 5.0f;
+    assert_int_equal(lslam3_params_check(&p, NULL), LSLAM_OK);
+    p.p_detect = 1.0f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "p_detect");
+    free(fs[0]);
+    free(fs[1]);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -639,6 +701,7 @@ int main(void)
         cmocka_unit_test(the_registration_shifts_and_weighs),
         cmocka_unit_test(tentative_landmarks_are_confirmed_or_deleted),
         cmocka_unit_test(a_tentative_landmark_missed_in_view_is_deleted),
+        cmocka_unit_test(misses_in_view_weigh_the_particle),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -90,6 +90,7 @@ static const tune_opt_t k_tune[] = {
     {"weigh-ignored", T_U8, offsetof(lslam_params_t, weigh_ignored), 0, 1},
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
+    {"weigh-misses", T_F32, offsetof(lslam_params_t, p_detect), 0.0, 0.999},
     {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
     {"retire", T_U8, offsetof(lslam_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam_params_t, retire_chi2), 0.001, 1e6},
@@ -114,6 +115,7 @@ static const tune_opt_t k_tune3[] = {
     {"promote", T_U8, offsetof(lslam3_params_t, promote_hits), 1, 255},
     {"promote-scans", T_U8, offsetof(lslam3_params_t, promote_scans), 0, 255},
     {"delete-misses", T_U8, offsetof(lslam3_params_t, delete_misses), 0, 255},
+    {"weigh-misses", T_F32, offsetof(lslam3_params_t, p_detect), 0.0, 0.999},
     {"view-range", T_F32, offsetof(lslam3_params_t, view_range_m), 0.0, 1e6},
     {"view-az-deg", T_DEG, offsetof(lslam3_params_t, view_az_rad), 0.001, 360.0},
     {"view-el-deg", T_DEG, offsetof(lslam3_params_t, view_el_rad), 0.001, 180.0},
@@ -121,7 +123,8 @@ static const tune_opt_t k_tune3[] = {
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
                                          "retire", "retire-chi2", "revisit", "promote", "promote-scans",
-                                         "delete-misses", "view-range", "view-az-deg", "view-el-deg", NULL};
+                                         "delete-misses", "weigh-misses", "view-range", "view-az-deg", "view-el-deg",
+                                         NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,

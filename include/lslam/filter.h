@@ -95,6 +95,11 @@ typedef struct {
                                   first sighting is deleted (0 = never; default 40): promote_hits
                                   sightings within promote_scans scans */
     float evidence_margin_m; /**< keep this far inside the footprint for negative evidence */
+    float p_detect;          /**< the misses in the weights: the sensor's probability of detecting a
+                                  landmark in its footprint. A confirmed landmark the particle
+                                  expects in view (as delete_misses does) weighs it by log(p_detect)
+                                  when matched and log(1 - p_detect) when missed (docs/algorithm.md
+                                  6); 0 (default): off, [0, 1) */
     uint8_t retire_misses;   /**< a confirmed landmark contradicted in this many scans since its last
                                   sighting is deleted (0 = never, the default): contradicted when an
                                   observation within retire_chi2 of it went to another landmark or

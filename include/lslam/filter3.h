@@ -135,6 +135,10 @@ typedef struct {
     float view_el_rad;           /**< ... and in elevation, (0, pi] (default pi) */
     float view_margin_m;         /**< a landmark nearer than this to the view's edge (or to the
                                       sensor) is not expected (default 0.3) */
+    float p_detect;              /**< the misses in the weights, as the planar filters': a confirmed
+                                      landmark expected in the view weighs log(p_detect) when
+                                      matched and log(1 - p_detect) when missed; 0 (default) off,
+                                      [0, 1); needs view_range_m */
     /* L-SLAM, unknown association: the revisit registration (docs/algorithm.md 10f). A return to
      * mapped ground with an offset the particle's covariance does not hold starts young copies
      * of the old landmarks; their pattern is registered against the old map: each young
