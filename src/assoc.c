@@ -366,6 +366,14 @@ uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *j
     return nm;
 }
 
+float lslam_detection_loglik(float p_detect, uint16_t n_seen, uint16_t n_missed)
+{
+    if (!(p_detect > 0.0f)) {
+        return 0.0f;
+    }
+    return (float)n_seen * logf(p_detect) + (float)n_missed * logf(1.0f - p_detect);
+}
+
 static int bit_get(const uint8_t *b, uint16_t l)
 {
     return (b[l >> 3] >> (l & 7u)) & 1;

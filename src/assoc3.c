@@ -151,30 +151,28 @@ static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const 
     return az_in && el_in;
 }
 
-/* the misses in the weights (prm.p_detect > 0; the planar lslam_lm_detection): log(p_detect) for
- * each confirmed landmark matched in this scan, log(1 - p_detect) for each expected in the view
- * and not. Before the scan's new landmarks. O(L) */
+/* the misses in the weights (prm.p_detect > 0; the planar lslam_lm_detection): the confirmed
+ * landmarks matched in this scan and those expected in the view and not, weighed by
+ * lslam_detection_loglik. Before the scan's new landmarks. O(L) */
 static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
 {
-    const float pd = f->prm.p_detect;
-    if (!(pd > 0.0f)) {
-        return 0.0f;
+    if (!(f->prm.p_detect > 0.0f)) {
+        return 0.0f; /* off: no walk over the map */
     }
-    const float hit = logf(pd);
-    const float miss = logf(1.0f - pd);
-    float w = 0.0f;
+    uint16_t seen = 0u;
+    uint16_t missed = 0u;
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         const lslam3_landmark_t *lm = &pt->lm[l];
         if (!lslam3_lm_confirmed(f, lm)) {
             continue; /* on probation: no part in the weights */
         }
         if (lm->last_seen == f->scan) {
-            w += hit;
+            seen++;
         } else if (in_view(f, pt, lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m)) {
-            w += miss;
+            missed++;
         }
     }
-    return w;
+    return lslam_detection_loglik(f->prm.p_detect, seen, missed);
 }
 
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,

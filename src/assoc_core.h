@@ -139,6 +139,12 @@ typedef uint8_t *(*lslam_retire_rec_fn)(void *ctx, uint16_t l, uint32_t *last_se
 uint16_t lslam_assoc_retire_tally(lslam_assoc_t *a, uint32_t scan, uint8_t retire_misses, lslam_retire_rec_fn rec,
                                   void *ctx);
 
+/* The detection part of a scan's likelihood, either dimension's (p_detect, docs/algorithm.md 6,
+ * "The misses in the weights"): n_seen confirmed landmarks matched in the scan weigh log p_detect
+ * each, n_missed expected in the sensor's view and not seen log(1 - p_detect) each; 0 while
+ * p_detect is 0 (off). p_detect in [0, 1) (the parameter checks). */
+float lslam_detection_loglik(float p_detect, uint16_t n_seen, uint16_t n_missed);
+
 /* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
  * ignored; returns 1 when ignored */
 static inline int lslam_assoc_decide(lslam_assoc_t *a, uint16_t k, int known, float new_chi2)

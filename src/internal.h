@@ -113,10 +113,10 @@ void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
 /* 1 when world point q is inside the footprint (max_range_m, fov_rad) from pose {x, y, phi},
  * evidence_margin_m inside its edges: where a landmark is expected. O(1) */
 int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q[2]);
-/* the misses in the weights (prm.p_detect > 0; docs/algorithm.md 6): over the particle's
- * confirmed landmarks, log(p_detect) for each matched in this scan and log(1 - p_detect) for each
- * expected in view from pose `now` (lslam_lm_in_view) and not; 0 when off. Before the scan's new
- * landmarks (lslam_unexplained). O(L) */
+/* the misses in the weights (prm.p_detect > 0; docs/algorithm.md 6): the particle's confirmed
+ * landmarks matched in this scan and those expected in view from pose `now` (lslam_lm_in_view)
+ * and not, weighed by lslam_detection_loglik; 0 when off. Before the scan's new landmarks
+ * (lslam_unexplained). O(L) */
 float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3]);
 /* count a sighting of l (hits, saturating; the claim marked last_seen) */
 void lslam_lm_hit(lslam_particle_t *pt, uint16_t l);

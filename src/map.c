@@ -227,29 +227,27 @@ int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q
 
 float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3])
 {
-    const float pd = f->prm.p_detect;
-    if (!(pd > 0.0f)) {
-        return 0.0f;
+    if (!(f->prm.p_detect > 0.0f)) {
+        return 0.0f; /* off: no walk over the map */
     }
-    const float hit = logf(pd);
-    const float miss = logf(1.0f - pd);
-    float w = 0.0f;
+    uint16_t seen = 0u;
+    uint16_t missed = 0u;
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         const lslam_landmark_t *lm = &pt->lm[l];
         if (lm->confirmed == 0u) {
             continue; /* on probation: no part in the weights */
         }
         if (lm->last_seen == f->scan) {
-            w += hit;
+            seen++;
             continue;
         }
         float q[2];
         lslam_lm_pos(f, pt, l, q);
         if (lslam_lm_in_view(f, now, q)) {
-            w += miss;
+            missed++;
         }
     }
-    return w;
+    return lslam_detection_loglik(f->prm.p_detect, seen, missed);
 }
 
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)

@@ -83,6 +83,28 @@ if [ -n "$out" ] && [ -n "$ar" ] && [ -n "$jc" ] && awk -v m="$out" -v a="$ar" -
 else
     echo "not ok $n - the 6-DoF run's map and association ('$out', '$ar') and its JSON ('$jc')"
 fi
+# the planar run's map judged on its confirmed landmarks only (a drive with clutter, tentative
+# landmarks at its end): the copies and false ones are landmarks of the map printed
+"$BIN" sim --scenario planar-indoor --seed 1 --out "$T/pi.log" >/dev/null 2>&1
+out=$("$BIN" run "$T/pi.log" --particles 10 --promote 3 2>&1 | sed -n 's/.*map: \([0-9]*\) landmarks for \([0-9]*\) true, OSPA [0-9.]* m (c 1 m, p 2); \([0-9]*\) copies of a true landmark mapped before, \([0-9]*\) false.*/\1 \2 \3 \4/p')
+n=$((n + 1))
+if [ -n "$out" ] && awk -v m="$out" 'BEGIN { split(m, x, " "); exit !(x[1] <= x[2] + x[3] + x[4] && x[1] >= x[3] + x[4] && x[4] > 0) }'; then
+    echo "ok $n - the planar run's map by what its confirmed landmarks stand for ($out)"
+else
+    echo "not ok $n - the planar run's map split ('$out'): more copies and false landmarks than landmarks"
+fi
+# the 6-DoF bench's map split is the run's of the same seeds (copies and false ones in their own
+# fields: the run above has copies and no false landmark)
+"$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --quiet --json "$T/b3.json" >/dev/null 2>&1
+"$BIN" run --scenario 3d-noloop --particles 2 --seed 1 --sim-seed 1 --json "$T/r3.json" >/dev/null 2>&1
+bj=$(sed -n 's/.*"map_copies": \([0-9]*\)[.0-9]*, "map_false": \([0-9]*\)[.0-9]*.*/\1 \2/p' "$T/b3.json")
+rj=$(sed -n 's/.*"map_copies": \([0-9]*\), "map_false": \([0-9]*\).*/\1 \2/p' "$T/r3.json")
+n=$((n + 1))
+if [ -n "$bj" ] && [ "$bj" = "$rj" ] && [ "${rj% *}" != "${rj#* }" ]; then
+    echo "ok $n - the 6-DoF bench's copies and false landmarks are the run's ($bj)"
+else
+    echo "not ok $n - the 6-DoF bench's copies and false landmarks ('$bj') against the run's ('$rj')"
+fi
 # the 6-DoF association thresholds (3 degrees of freedom), the same refusal as the planar ones
 expect 2 "run: --new must be >= the gate (14.16)" "$BIN" run --scenario 3d-noloop --particles 2 --new 5
 expect 0 "map: [0-9]* landmarks for 161 true" "$BIN" run --scenario 3d-noloop --particles 2 --gate 16 --new 40

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <math.h>
 
 #include <cmocka.h>
 
@@ -427,11 +428,29 @@ static void max_updates_bounds_the_updates(void **state)
     }
 }
 
+/* The detection model both dimensions weigh with (lslam_detection_loglik): log p per landmark
+ * seen, log(1 - p) per landmark missed in view, exactly; nothing while off */
+static void detection_loglik_is_the_detection_model(void **state)
+{
+    (void)state;
+    assert_true(lslam_detection_loglik(0.0f, 7u, 5u) == 0.0f);
+    assert_true(lslam_detection_loglik(-0.5f, 7u, 5u) == 0.0f);
+    assert_true(lslam_detection_loglik(0.6f, 0u, 0u) == 0.0f);
+    const float p = 0.6f;
+    assert_float_equal(lslam_detection_loglik(p, 1u, 0u), logf(p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, 0u, 1u), logf(1.0f - p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, 3u, 2u), 3.0f * logf(p) + 2.0f * logf(1.0f - p), 1e-5f);
+    /* a miss costs more than a sighting above 1/2, less below it */
+    assert_true(lslam_detection_loglik(0.8f, 0u, 1u) < lslam_detection_loglik(0.8f, 1u, 0u));
+    assert_true(lslam_detection_loglik(0.2f, 0u, 1u) > lslam_detection_loglik(0.2f, 1u, 0u));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(max_updates_bounds_the_updates, filter_setup, filter_teardown),
         cmocka_unit_test(index_matches_brute_force),
+        cmocka_unit_test(detection_loglik_is_the_detection_model),
 #if LSLAM_WITH_PAPER
         cmocka_unit_test(paper_distance_is_its_four_state_gaussian),
 #endif

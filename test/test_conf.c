@@ -5,10 +5,15 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <math.h>
 
 #include <cmocka.h>
 #include <sys/stat.h>
 
+#include "cli.h"
+#include "common.h"
 #include "conf.h"
 #include "run.h"
 #include "params3.h"
@@ -516,10 +521,81 @@ static void drive_settings_round_trip(void **state)
                 (float)lc.start[2] == (float)start[2]);
 }
 
+/* Each tuning option of run, replay and bench sets its own field and no other (the list here
+ * written from the options' help, not from the tool's table) */
+#define TUNE_CASE(opt, val, field, want) {opt, val, offsetof(PARAMS_T, field), sizeof(((PARAMS_T *)0)->field), want}
+typedef struct {
+    const char *opt, *val;
+    size_t off, size;
+    double want;
+} tune_case_t;
+
+static int tune_apply(int dim, const char *opt, const char *val, void *p)
+{
+    static const cli_opt_t spec[] = {FILTER_TUNING_OPTS};
+    char a0[] = "x", a1[64], a2[32];
+    snprintf(a1, sizeof(a1), "--%s", opt);
+    snprintf(a2, sizeof(a2), "%s", val);
+    char *argv[] = {a0, a1, a2, NULL};
+    cli_vals_t v;
+    if (cli_parse(3, argv, "test", "", spec, sizeof(spec) / sizeof(spec[0]), &v) != 0) return -1;
+    const size_t n = sizeof(spec) / sizeof(spec[0]);
+    return dim == 2 ? apply_tuning("test", &v, spec, n, p) : apply_tuning3("test", &v, spec, n, p);
+}
+
+static void tune_check(int dim, const tune_case_t *c, size_t nc)
+{
+    for (size_t i = 0; i < nc; i++) {
+        union { lslam_params_t p2; lslam3_params_t p3; } got, want;
+        memset(&got, 0, sizeof(got));
+        if (dim == 2) lslam_params_default(&got.p2, LSLAM_FILTER_LSLAM); else lslam3_params_default(&got.p3);
+        memcpy(&want, &got, sizeof(got));
+        assert_int_equal(tune_apply(dim, c[i].opt, c[i].val, &got), 0);
+        unsigned char *w = (unsigned char *)&want + c[i].off;
+        const unsigned char *g = (const unsigned char *)&got + c[i].off;
+        if (c[i].size == 1) assert_int_equal(*g, (unsigned)c[i].want);
+        else if (c[i].size == 2) { uint16_t u; memcpy(&u, g, 2); assert_int_equal(u, (unsigned)c[i].want); }
+        else { float x; memcpy(&x, g, 4); if (fabs((double)x - c[i].want) > 1e-6 * fabs(c[i].want) + 1e-9) fail_msg("--%s: %g", c[i].opt, (double)x); }
+        memcpy(w, g, c[i].size);
+        if (memcmp(&want, &got, sizeof(got)) != 0) fail_msg("--%s set a field besides its own", c[i].opt);
+    }
+}
+
+static void tuning_options_set_their_own_fields(void **state)
+{
+    (void)state;
+#define PARAMS_T lslam_params_t
+    const tune_case_t planar[] = {
+        TUNE_CASE("active", "5", active_slots, 5), TUNE_CASE("window", "77", active_window, 77),
+        TUNE_CASE("ess", "0.33", resample_ess_frac, 0.33), TUNE_CASE("slip", "0.25", slip_m2ps, 0.25),
+        TUNE_CASE("weigh-ignored", "1", weigh_ignored, 1), TUNE_CASE("promote", "3", promote_hits, 3),
+        TUNE_CASE("delete-misses", "4", delete_misses, 4), TUNE_CASE("weigh-misses", "0.6", p_detect, 0.6),
+        TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("retire", "6", retire_misses, 6),
+        TUNE_CASE("retire-chi2", "12.5", retire_chi2, 12.5), TUNE_CASE("max-updates", "7", max_updates, 7),
+        TUNE_CASE("standstill", "0.05", standstill_mps, 0.05),
+        TUNE_CASE("standstill-rate", "0.02", standstill_rps, 0.02),
+    };
+#undef PARAMS_T
+    tune_check(2, planar, sizeof(planar) / sizeof(planar[0]));
+#define PARAMS_T lslam3_params_t
+    const tune_case_t six[] = {
+        TUNE_CASE("active", "5", active_slots, 5), TUNE_CASE("window", "77", active_window, 77),
+        TUNE_CASE("max-updates", "7", max_updates, 7), TUNE_CASE("ess", "0.33", resample_ess_frac, 0.33),
+        TUNE_CASE("retire", "6", retire_misses, 6), TUNE_CASE("retire-chi2", "12.5", retire_chi2, 12.5),
+        TUNE_CASE("revisit", "4", revisit_min, 4), TUNE_CASE("promote", "3", promote_hits, 3),
+        TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("delete-misses", "4", delete_misses, 4),
+        TUNE_CASE("weigh-misses", "0.7", p_detect, 0.7), TUNE_CASE("view-range", "25", view_range_m, 25),
+        TUNE_CASE("view-az-deg", "90", view_az_rad, 0.5 * M_PI), TUNE_CASE("view-el-deg", "30", view_el_rad, M_PI / 6.0),
+    };
+#undef PARAMS_T
+    tune_check(3, six, sizeof(six) / sizeof(six[0]));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(shipped_files_load),
+        cmocka_unit_test(tuning_options_set_their_own_fields),
         cmocka_unit_test(bad_files_name_file_and_line),
         cmocka_unit_test(live_file_limits),
         cmocka_unit_test(live3_file),

@@ -414,6 +414,50 @@ static void misses_in_view_weigh_the_particle(void **state)
     free(g);
 }
 
+/* The dense filters judge the misses where the scan's update put the particle, not where the
+ * odometry had it: odometry reports 6 m ahead, the landmarks say the vehicle stood; landmark D,
+ * in view from where it stands and not from 6 m ahead, is missed - and weighs its miss */
+static void misses_are_judged_where_the_update_puts_the_particle(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_filter_t *g = calloc(1, sizeof(*g));
+    assert_non_null(g);
+    const lslam_filter_kind_t kinds[2] = {LSLAM_FILTER_LSLAM, LSLAM_FILTER_LSLAM_EXACT};
+    for (int k = 0; k < 2; k++) {
+        float diff[2];
+        for (int on = 0; on < 2; on++) {
+            lslam_filter_t *h = on ? f : g;
+            lslam_params_t p;
+            bicycle_params(&p, kinds[k], 2);
+            p.fov_rad = 3.1415927f; /* ahead only: from 6 m on, D is behind the view's edge */
+            p.known_association = 1;
+            p.resample_ess_frac = 0.0f;
+            p.sigma_v_mps = 8.0f; /* the odometry's 6 m within its noise: the landmarks move the vehicle back */
+            p.p_detect = on ? 0.6f : 0.0f;
+            assert_int_equal(lslam_init(h, &p, &k_start, 3), LSLAM_OK);
+            const double pose[3] = {0, 0, 0};
+            const lslam_obs_t A = obs_of(pose, 10.0, 2.0, 1), B = obs_of(pose, 12.0, -5.0, 2),
+                              D = obs_of(pose, 3.0, 10.0, 4); /* bearing 73 deg here, 107 deg from (6, 0) */
+            assert_int_equal(lslam_control(h, 0, 0.0f, 0.0f), LSLAM_OK);
+            const lslam_obs_t s1[3] = {A, B, D};
+            assert_int_equal(lslam_observe(h, 0, s1, 3, NULL), LSLAM_OK);
+            for (uint16_t l = 0; l < h->particle[1].n_lm; l++) {
+                if (h->particle[1].lm[l].id == 4u) h->particle[1].lm[l].confirmed = 0u; /* D counts in particle 0 only */
+            }
+            const float before = h->pf.logw[0] - h->pf.logw[1];
+            assert_int_equal(lslam_control(h, 100000, 12.0f, 0.0f), LSLAM_OK); /* 0.5 s at 12 m/s */
+            const lslam_obs_t s2[2] = {A, B};
+            assert_int_equal(lslam_observe(h, 600000, s2, 2, NULL), LSLAM_OK);
+            for (int i = 0; i < 2; i++) { /* the update brought it back: D in view again */
+                assert_true(fabsf(h->particle[i].x[0]) < 1.5f && fabsf(h->particle[i].x[1]) < 1.5f);
+            }
+            diff[on] = (h->pf.logw[0] - h->pf.logw[1]) - before;
+        }
+        assert_float_equal(diff[1] - diff[0], logf(0.4f), 1e-4);
+    }
+    free(g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -423,6 +467,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(contradicted_landmarks_are_retired, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(misses_in_view_weigh_the_particle, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(misses_are_judged_where_the_update_puts_the_particle, filter_setup, filter_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -632,6 +632,56 @@ static void misses_in_view_weigh_the_particle(void **state)
     free(fs[1]);
 }
 
+/* A landmark the scan starts weighs nothing of the detection model, even confirmed at once
+ * (promote 1): its sighting is the new landmark's p0, not a match's p_D. D is moved out of the
+ * view in particle 0's map, so that its next sighting starts a new one there and matches in
+ * particle 1 - whose match alone weighs log p_D */
+static void a_new_landmark_weighs_no_detection(void **state)
+{
+    (void)state;
+    lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
+    const double pos[3][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}, {6.0, 1.0, 0.2}}; /* A, B, D */
+    lslam3_point_t P[3];
+    for (int j = 0; j < 3; j++) {
+        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                LSLAM_ID_UNKNOWN};
+    }
+    for (int k = 0; k < 4; k++) {
+        float diff[2];
+        for (int on = 0; on < 2; on++) {
+            lslam3_filter_t *f = fs[on];
+            lslam3_params_t p;
+            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.resample_ess_frac = 0.0f;
+            p.promote_hits = 1;
+            p.view_range_m = 10.0f;
+            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+            p.p_detect = on ? 0.6f : 0.0f;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, 100000, P, 3, NULL), LSLAM_OK);
+            const int d0 = lm_at(f, 0, pos[2]);
+            assert_true(d0 >= 0);
+            lslam3_landmark_t *lm = &f->particle[0].lm[d0];
+            float *m = lm->slot != LSLAM_NONE ? &f->particle[0].x[lslam3_slot_index(lm->slot)] : lm->m;
+            m[0] += 50.0f; /* particle 0's D far beyond the view's range */
+            const uint16_t n0 = lslam3_landmark_count(f, 0);
+            const float before = f->pf.logw[0] - f->pf.logw[1];
+            assert_int_equal(lslam3_observe_points(f, 200000, &P[2], 1, NULL), LSLAM_OK); /* D alone */
+            assert_int_equal(lslam3_landmark_count(f, 0), n0 + 1u); /* a new one in particle 0 */
+            assert_int_equal(lslam3_landmark_count(f, 1), n0);      /* matched in particle 1 */
+            diff[on] = (f->pf.logw[0] - f->pf.logw[1]) - before;
+        }
+        /* A and B missed in view in both; D a match in particle 1 only */
+        assert_float_equal(diff[1] - diff[0], -logf(0.6f), 1e-4);
+    }
+    free(fs[0]);
+    free(fs[1]);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -702,6 +752,7 @@ int main(void)
         cmocka_unit_test(tentative_landmarks_are_confirmed_or_deleted),
         cmocka_unit_test(a_tentative_landmark_missed_in_view_is_deleted),
         cmocka_unit_test(misses_in_view_weigh_the_particle),
+        cmocka_unit_test(a_new_landmark_weighs_no_detection),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
