@@ -366,12 +366,15 @@ uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *j
     return nm;
 }
 
-float lslam_detection_loglik(float p_detect, uint16_t n_seen, uint16_t n_missed)
+float lslam_detection_loglik(float p_detect, float p_redetect, uint16_t n_seen, uint16_t n_missed,
+                             uint16_t n_missed_again)
 {
     if (!(p_detect > 0.0f)) {
         return 0.0f;
     }
-    return (float)n_seen * logf(p_detect) + (float)n_missed * logf(1.0f - p_detect);
+    const float p_again = p_redetect > 0.0f ? p_redetect : p_detect;
+    return (float)n_seen * logf(p_detect) + (float)n_missed * logf(1.0f - p_detect) +
+           (float)n_missed_again * logf(1.0f - p_again);
 }
 
 static int bit_get(const uint8_t *b, uint16_t l)

@@ -161,6 +161,7 @@ static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
     }
     uint16_t seen = 0u;
     uint16_t missed = 0u;
+    uint16_t again = 0u; /* missed, and not seen at the previous scan either */
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         const lslam3_landmark_t *lm = &pt->lm[l];
         if (!lslam3_lm_confirmed(f, lm)) {
@@ -169,10 +170,14 @@ static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
         if (lm->last_seen == f->scan) {
             seen++;
         } else if (in_view(f, pt, lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m)) {
-            missed++;
+            if (lm->last_seen + 1u == f->scan) {
+                missed++;
+            } else {
+                again++;
+            }
         }
     }
-    return lslam_detection_loglik(f->prm.p_detect, seen, missed);
+    return lslam_detection_loglik(f->prm.p_detect, f->prm.p_redetect, seen, missed, again);
 }
 
 void lslam3_unexplained(lslam3_filter_t *f, lslam3_particle_t *pt, float *logw, uint16_t n, lslam3_noise_fn noise,

@@ -141,9 +141,12 @@ uint16_t lslam_assoc_retire_tally(lslam_assoc_t *a, uint32_t scan, uint8_t retir
 
 /* The detection part of a scan's likelihood, either dimension's (p_detect, docs/algorithm.md 6,
  * "The misses in the weights"): n_seen confirmed landmarks matched in the scan weigh log p_detect
- * each, n_missed expected in the sensor's view and not seen log(1 - p_detect) each; 0 while
- * p_detect is 0 (off). p_detect in [0, 1) (the parameter checks). */
-float lslam_detection_loglik(float p_detect, uint16_t n_seen, uint16_t n_missed);
+ * each; of those expected in the sensor's view and not seen, the n_missed seen at the previous
+ * scan weigh log(1 - p_detect) each and the n_missed_again not seen then log(1 - p_redetect)
+ * (p_redetect 0: p_detect, misses independent); 0 while p_detect is 0 (off). Both in [0, 1)
+ * (the parameter checks). */
+float lslam_detection_loglik(float p_detect, float p_redetect, uint16_t n_seen, uint16_t n_missed,
+                             uint16_t n_missed_again);
 
 /* an observation without a match: new (no landmark within new_chi2, or known and unseen) or
  * ignored; returns 1 when ignored */

@@ -98,6 +98,7 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->promote_scans = 40u;
     prm->evidence_margin_m = 1.0f;
     prm->p_detect = 0.0f;
+    prm->p_redetect = 0.0f;
     prm->retire_misses = 0u;
     prm->retire_chi2 = 30.0f;
     prm->resample_ess_frac = 0.75f;
@@ -157,6 +158,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("evidence_margin_m", p->evidence_margin_m, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("p_detect", p->p_detect, 0.0f, 1.0f, 0, 1);
+    NEED("p_redetect", p->p_redetect, 0.0f, 1.0f, 0, 1);
     NEED("retire_chi2", p->retire_chi2, 0.0f, LSLAM_FLT_MAX, 1, 0);
     NEED("resample_ess_frac", p->resample_ess_frac, 0.0f, 1.0f, 0, 0);
     NEED("active_slots", p->active_slots, 1.0f, (float)LSLAM_MAX_ACTIVE, 0, 0);

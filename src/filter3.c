@@ -59,6 +59,7 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->view_el_rad = LSLAM_PI;
     prm->view_margin_m = 0.3f;
     prm->p_detect = 0.0f;
+    prm->p_redetect = 0.0f;
     prm->revisit_min = 0u;
     prm->revisit_radius_m = 5.0f;
     prm->revisit_tol_m = 0.4f;
@@ -137,6 +138,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
     NEED("view_range_m", p->view_range_m, 0.0f, BIG, 0, 0);
     NEED("p_detect", p->p_detect, 0.0f, 1.0f, 0, 1);
+    NEED("p_redetect", p->p_redetect, 0.0f, 1.0f, 0, 1);
     if ((p->delete_misses != 0u || p->p_detect > 0.0f) && !(p->view_range_m > 0.0f)) { /* the evidence needs the view */
         return lslam_refuse(e, "view_range_m", p->view_range_m, 0.0f, BIG, 1, 0,
                             "delete_misses and p_detect need the sensor's view: its range (view_range_m) and angles");

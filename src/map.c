@@ -232,6 +232,7 @@ float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, co
     }
     uint16_t seen = 0u;
     uint16_t missed = 0u;
+    uint16_t again = 0u; /* missed, and not seen at the previous scan either */
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         const lslam_landmark_t *lm = &pt->lm[l];
         if (lm->confirmed == 0u) {
@@ -244,10 +245,14 @@ float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, co
         float q[2];
         lslam_lm_pos(f, pt, l, q);
         if (lslam_lm_in_view(f, now, q)) {
-            missed++;
+            if (lm->last_seen + 1u == f->scan) {
+                missed++;
+            } else {
+                again++;
+            }
         }
     }
-    return lslam_detection_loglik(f->prm.p_detect, seen, missed);
+    return lslam_detection_loglik(f->prm.p_detect, f->prm.p_redetect, seen, missed, again);
 }
 
 void lslam_lm_evidence(lslam_filter_t *f, lslam_particle_t *pt, lslam_release_fn release)

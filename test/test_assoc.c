@@ -429,20 +429,29 @@ static void max_updates_bounds_the_updates(void **state)
 }
 
 /* The detection model both dimensions weigh with (lslam_detection_loglik): log p per landmark
- * seen, log(1 - p) per landmark missed in view, exactly; nothing while off */
+ * seen, log(1 - p) per landmark missed in view after a sighting at the previous scan, log(1 - r)
+ * per one missed again (r = p when not given), exactly; nothing while off */
 static void detection_loglik_is_the_detection_model(void **state)
 {
     (void)state;
-    assert_true(lslam_detection_loglik(0.0f, 7u, 5u) == 0.0f);
-    assert_true(lslam_detection_loglik(-0.5f, 7u, 5u) == 0.0f);
-    assert_true(lslam_detection_loglik(0.6f, 0u, 0u) == 0.0f);
-    const float p = 0.6f;
-    assert_float_equal(lslam_detection_loglik(p, 1u, 0u), logf(p), 1e-6f);
-    assert_float_equal(lslam_detection_loglik(p, 0u, 1u), logf(1.0f - p), 1e-6f);
-    assert_float_equal(lslam_detection_loglik(p, 3u, 2u), 3.0f * logf(p) + 2.0f * logf(1.0f - p), 1e-5f);
+    assert_true(lslam_detection_loglik(0.0f, 0.0f, 7u, 5u, 3u) == 0.0f);
+    assert_true(lslam_detection_loglik(0.0f, 0.3f, 7u, 5u, 3u) == 0.0f);
+    assert_true(lslam_detection_loglik(-0.5f, 0.0f, 7u, 5u, 3u) == 0.0f);
+    assert_true(lslam_detection_loglik(0.6f, 0.0f, 0u, 0u, 0u) == 0.0f);
+    const float p = 0.6f, r = 0.25f;
+    assert_float_equal(lslam_detection_loglik(p, 0.0f, 1u, 0u, 0u), logf(p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, 0.0f, 0u, 1u, 0u), logf(1.0f - p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, 0.0f, 0u, 0u, 1u), logf(1.0f - p), 1e-6f); /* independent */
+    assert_float_equal(lslam_detection_loglik(p, 0.0f, 3u, 2u, 4u), 3.0f * logf(p) + 6.0f * logf(1.0f - p), 1e-5f);
+    /* with the re-detection probability: a sighting and a first miss as before, a miss again by r */
+    assert_float_equal(lslam_detection_loglik(p, r, 1u, 0u, 0u), logf(p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, r, 0u, 1u, 0u), logf(1.0f - p), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, r, 0u, 0u, 1u), logf(1.0f - r), 1e-6f);
+    assert_float_equal(lslam_detection_loglik(p, r, 3u, 2u, 4u), 3.0f * logf(p) + 2.0f * logf(1.0f - p) + 4.0f * logf(1.0f - r),
+                       1e-5f);
     /* a miss costs more than a sighting above 1/2, less below it */
-    assert_true(lslam_detection_loglik(0.8f, 0u, 1u) < lslam_detection_loglik(0.8f, 1u, 0u));
-    assert_true(lslam_detection_loglik(0.2f, 0u, 1u) > lslam_detection_loglik(0.2f, 1u, 0u));
+    assert_true(lslam_detection_loglik(0.8f, 0.0f, 0u, 1u, 0u) < lslam_detection_loglik(0.8f, 0.0f, 1u, 0u, 0u));
+    assert_true(lslam_detection_loglik(0.2f, 0.0f, 0u, 1u, 0u) > lslam_detection_loglik(0.2f, 0.0f, 1u, 0u, 0u));
 }
 
 int main(void)

@@ -345,6 +345,8 @@ static void params3_text_round_trips(void **state)
     p.view_az_rad = 1.25f;
     p.view_el_rad = 0.75f;
     p.view_margin_m = 0.125f;
+    p.p_detect = 0.625f;
+    p.p_redetect = 0.25f;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -373,6 +375,8 @@ static void params3_text_round_trips(void **state)
         {"delete_misses 6\n", "delete_misses 300\n", "bad value for 'delete_misses': '300'"},
         {"view_range_m 12.5\n", "view_range_m inf\n", "bad value for 'view_range_m'"},
         {"view_az_rad 1.25\n", "view_az_rad 1.25\nview_az_rad 2\n", "'view_az_rad' given twice"},
+        {"p_redetect 0.25\n", "p_redetect x\n", "bad value for 'p_redetect'"},
+        {"p_redetect 0.25\n", "p_redetect 0.25\np_redetect 0.5\n", "'p_redetect' given twice"},
     };
     for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
         char *at = strstr(text, bad[i].from);
@@ -393,7 +397,7 @@ static void params3_text_round_trips(void **state)
             const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
             if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0 &&
                 strncmp(ln, "revisit_", 8) != 0 && strncmp(ln, "promote_", 8) != 0 &&
-                strncmp(ln, "delete_misses ", 14) != 0 && strncmp(ln, "view_", 5) != 0) {
+                strncmp(ln, "delete_misses ", 14) != 0 && strncmp(ln, "view_", 5) != 0 && strncmp(ln, "p_", 2) != 0) {
                 memcpy(t3 + o, ln, len);
                 o += len;
             }
@@ -415,6 +419,8 @@ static void params3_text_round_trips(void **state)
         assert_float_equal(q.view_range_m, d.view_range_m, 0);
         assert_float_equal(q.view_az_rad, d.view_az_rad, 0);
         assert_float_equal(q.view_margin_m, d.view_margin_m, 0);
+        assert_float_equal(q.p_detect, 0.0f, 0); /* the misses in the weights' keys absent: off */
+        assert_float_equal(q.p_redetect, 0.0f, 0);
         assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }
@@ -570,6 +576,7 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("ess", "0.33", resample_ess_frac, 0.33), TUNE_CASE("slip", "0.25", slip_m2ps, 0.25),
         TUNE_CASE("weigh-ignored", "1", weigh_ignored, 1), TUNE_CASE("promote", "3", promote_hits, 3),
         TUNE_CASE("delete-misses", "4", delete_misses, 4), TUNE_CASE("weigh-misses", "0.6", p_detect, 0.6),
+        TUNE_CASE("redetect", "0.25", p_redetect, 0.25),
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("retire", "6", retire_misses, 6),
         TUNE_CASE("retire-chi2", "12.5", retire_chi2, 12.5), TUNE_CASE("max-updates", "7", max_updates, 7),
         TUNE_CASE("standstill", "0.05", standstill_mps, 0.05),
@@ -585,6 +592,7 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("revisit", "4", revisit_min, 4), TUNE_CASE("promote", "3", promote_hits, 3),
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("delete-misses", "4", delete_misses, 4),
         TUNE_CASE("weigh-misses", "0.7", p_detect, 0.7), TUNE_CASE("view-range", "25", view_range_m, 25),
+        TUNE_CASE("redetect", "0.3", p_redetect, 0.3),
         TUNE_CASE("view-az-deg", "90", view_az_rad, 0.5 * M_PI), TUNE_CASE("view-el-deg", "30", view_el_rad, M_PI / 6.0),
     };
 #undef PARAMS_T

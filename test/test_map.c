@@ -458,6 +458,56 @@ static void misses_are_judged_where_the_update_puts_the_particle(void **state)
     free(g);
 }
 
+/* A miss after a miss weighs the re-detection probability (p_redetect): B, seen at the first
+ * scan, is missed in view at the second (log(1 - p_detect)) and again at the third (log(1 -
+ * p_redetect)); without p_redetect both misses weigh log(1 - p_detect). Every variant */
+static void a_miss_after_a_miss_weighs_the_redetection(void **state)
+{
+    lslam_filter_t *f = *state;
+    lslam_filter_t *g = calloc(1, sizeof(*g));
+    assert_non_null(g);
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        for (int r = 0; r < 2; r++) { /* without and with p_redetect */
+            float diff[2][2];
+            for (int on = 0; on < 2; on++) {
+                lslam_filter_t *h = on ? f : g;
+                lslam_params_t p;
+                bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+                p.fov_rad = 3.1415927f;
+                p.known_association = 1;
+                p.resample_ess_frac = 0.0f;
+                p.p_detect = on ? 0.6f : 0.0f;
+                p.p_redetect = on && r ? 0.25f : 0.0f;
+                assert_int_equal(lslam_init(h, &p, &k_start, 2), LSLAM_OK);
+                const double pose[3] = {0, 0, 0};
+                const lslam_obs_t A = obs_of(pose, 10.0, 2.0, 1), B = obs_of(pose, 12.0, -5.0, 2);
+                assert_int_equal(lslam_control(h, 0, 0.0f, 0.0f), LSLAM_OK);
+                const lslam_obs_t s1[2] = {A, B};
+                assert_int_equal(lslam_observe(h, 0, s1, 2, NULL), LSLAM_OK);
+                for (uint16_t l = 0; l < h->particle[1].n_lm; l++) {
+                    if (h->particle[1].lm[l].id == 2u) h->particle[1].lm[l].confirmed = 0u; /* B counts in particle 0 only */
+                }
+                for (int s = 0; s < 2; s++) {
+                    const float before = h->pf.logw[0] - h->pf.logw[1];
+                    assert_int_equal(lslam_observe(h, 100000 * (int64_t)(s + 1), &A, 1, NULL), LSLAM_OK);
+                    diff[on][s] = (h->pf.logw[0] - h->pf.logw[1]) - before;
+                }
+            }
+            assert_float_equal(diff[1][0] - diff[0][0], logf(0.4f), 1e-4);               /* after a sighting */
+            assert_float_equal(diff[1][1] - diff[0][1], logf(r ? 0.75f : 0.4f), 1e-4); /* after a miss */
+        }
+    }
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 2);
+    lslam_param_error_t why;
+    p.p_redetect = 1.0f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "p_redetect");
+    p.p_redetect = -0.1f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    free(g);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -468,6 +518,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(contradicted_landmarks_are_retired, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(misses_in_view_weigh_the_particle, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(misses_are_judged_where_the_update_puts_the_particle, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(a_miss_after_a_miss_weighs_the_redetection, filter_setup, filter_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -682,6 +682,64 @@ static void a_new_landmark_weighs_no_detection(void **state)
     free(fs[1]);
 }
 
+/* A miss after a miss weighs the re-detection probability, as the planar filters' (p_redetect):
+ * B, seen at the second scan, missed in view at the third (log(1 - p_detect)) and again at the
+ * fourth (log(1 - p_redetect)); every variant */
+static void a_miss_after_a_miss_weighs_the_redetection(void **state)
+{
+    (void)state;
+    lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
+    const double pos[2][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}}; /* A, B */
+    lslam3_point_t P[2];
+    for (int j = 0; j < 2; j++) {
+        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                LSLAM_ID_UNKNOWN};
+    }
+    for (int k = 0; k < 4; k++) {
+        float diff[2][2];
+        for (int on = 0; on < 2; on++) {
+            lslam3_filter_t *f = fs[on];
+            lslam3_params_t p;
+            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.resample_ess_frac = 0.0f;
+            p.promote_hits = 2;
+            p.promote_scans = 0;
+            p.view_range_m = 10.0f;
+            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+            p.p_detect = on ? 0.6f : 0.0f;
+            p.p_redetect = on ? 0.25f : 0.0f;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const float still[6] = {0};
+            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            for (int s = 1; s <= 2; s++) { /* both seen twice: confirmed */
+                assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, P, 2, NULL), LSLAM_OK);
+            }
+            const int b1 = lm_at(f, 1, pos[1]);
+            assert_true(b1 >= 0);
+            f->particle[1].lm[b1].hits = 1; /* B on probation in particle 1: counts in particle 0 only */
+            for (int s = 0; s < 2; s++) { /* A alone, twice */
+                const float before = f->pf.logw[0] - f->pf.logw[1];
+                assert_int_equal(lslam3_observe_points(f, 300000 + 100000 * (int64_t)s, P, 1, NULL), LSLAM_OK);
+                diff[on][s] = (f->pf.logw[0] - f->pf.logw[1]) - before;
+            }
+        }
+        assert_float_equal(diff[1][0] - diff[0][0], logf(0.4f), 1e-4);  /* after a sighting */
+        assert_float_equal(diff[1][1] - diff[0][1], logf(0.75f), 1e-4); /* after a miss */
+    }
+    lslam3_params_t p;
+    quiet_rigid(&p, LSLAM_FILTER_LSLAM, 2, 0.005f, 0.0005f);
+    p.view_range_m = 5.0f;
+    p.p_detect = 0.5f;
+    p.p_redetect = 1.0f;
+    lslam_param_error_t why;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "p_redetect");
+    free(fs[0]);
+    free(fs[1]);
+}
+
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
 static void retire_chi2_is_checked(void **state)
 {
@@ -753,6 +811,7 @@ int main(void)
         cmocka_unit_test(a_tentative_landmark_missed_in_view_is_deleted),
         cmocka_unit_test(misses_in_view_weigh_the_particle),
         cmocka_unit_test(a_new_landmark_weighs_no_detection),
+        cmocka_unit_test(a_miss_after_a_miss_weighs_the_redetection),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

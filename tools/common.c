@@ -91,6 +91,7 @@ static const tune_opt_t k_tune[] = {
     {"promote", T_U8, offsetof(lslam_params_t, promote_hits), 1, 255},
     {"delete-misses", T_U8, offsetof(lslam_params_t, delete_misses), 0, 255},
     {"weigh-misses", T_F32, offsetof(lslam_params_t, p_detect), 0.0, 0.999},
+    {"redetect", T_F32, offsetof(lslam_params_t, p_redetect), 0.0, 0.999},
     {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
     {"retire", T_U8, offsetof(lslam_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam_params_t, retire_chi2), 0.001, 1e6},
@@ -116,6 +117,7 @@ static const tune_opt_t k_tune3[] = {
     {"promote-scans", T_U8, offsetof(lslam3_params_t, promote_scans), 0, 255},
     {"delete-misses", T_U8, offsetof(lslam3_params_t, delete_misses), 0, 255},
     {"weigh-misses", T_F32, offsetof(lslam3_params_t, p_detect), 0.0, 0.999},
+    {"redetect", T_F32, offsetof(lslam3_params_t, p_redetect), 0.0, 0.999},
     {"view-range", T_F32, offsetof(lslam3_params_t, view_range_m), 0.0, 1e6},
     {"view-az-deg", T_DEG, offsetof(lslam3_params_t, view_az_rad), 0.001, 360.0},
     {"view-el-deg", T_DEG, offsetof(lslam3_params_t, view_el_rad), 0.001, 180.0},
@@ -123,8 +125,8 @@ static const tune_opt_t k_tune3[] = {
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
                                          "retire", "retire-chi2", "revisit", "promote", "promote-scans",
-                                         "delete-misses", "weigh-misses", "view-range", "view-az-deg", "view-el-deg",
-                                         NULL};
+                                         "delete-misses", "weigh-misses", "redetect", "view-range", "view-az-deg",
+                                         "view-el-deg", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -494,6 +496,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
     if (c->retired)
         fprintf(fp, "  retirement: %u confirmed landmarks deleted as contradicted\n", c->retired);
+    if (r->p_detect > 0.0f)
+        fprintf(fp, "  misses in the weights: p_detect %g, after a miss %g\n", (double)r->p_detect,
+                (double)(r->p_redetect > 0.0f ? r->p_redetect : r->p_detect));
     if (c->capped)
         fprintf(fp, "  max_updates: %u matched observations left out of the updates\n", c->capped);
     if (c->joint_runs)
@@ -581,11 +586,12 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
                 "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u, \"joint_runs\": %u, "
-                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u}}",
+                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u}, \"p_detect\": %g, \"p_redetect\": %g}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
             r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
-            r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut, r->cnt.retired);
+            r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut, r->cnt.retired,
+            (double)r->p_detect, (double)r->p_redetect);
 }
 
 

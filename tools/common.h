@@ -28,6 +28,7 @@
     {"promote", 1, "sightings that confirm a tentative landmark (1 = at once)"},                   \
     {"delete-misses", 1, "unexplained misses in view that delete a tentative landmark (0 = never; 6-DoF: needs the sensor's view, from a simulation or --view-range)"}, \
     {"weigh-misses", 1, "P: the misses in the weights - a confirmed landmark expected in view weighs log P when matched, log(1 - P) when missed; P the sensor's detection probability (0 = off; default)"}, \
+    {"redetect", 1, "R, with --weigh-misses: the detection probability of a landmark not seen at the previous scan - a miss after a miss weighs log(1 - R) (a real sensor's misses persist); 0 = P (default)"}, \
     {"view-range", 1, "6-DoF: the sensor's view for --delete-misses - its range [m] (default: a simulation's, a log's '# view'; else none)"}, \
     {"view-az-deg", 1, "6-DoF: the view's full width in azimuth [deg] (default 360 or the simulation's)"}, \
     {"view-el-deg", 1, "6-DoF: the view's full height in elevation [deg] (default 180 or the simulation's)"}, \

@@ -349,6 +349,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans%s)\n", r.promoted,
                r.deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans,
                prm.delete_misses != 0u ? ", or missed in view in a row as often as --delete-misses" : "");
+    if (prm.p_detect > 0.0f)
+        printf("  misses in the weights: p_detect %g, after a miss %g\n", (double)prm.p_detect,
+               (double)(prm.p_redetect > 0.0f ? prm.p_redetect : prm.p_detect));
     if (prm.revisit_min != 0u)
         printf("  revisit registration: %u particle scans registered to the old map, %u refused as ambiguous\n", r.revisits,
                r.revisit_refused);

@@ -38,6 +38,7 @@ static const p3_field_t k_fields[] = {
     P3F("delete_misses", 'b', delete_misses), P3F("view_range_m", 'f', view_range_m),
     P3F("view_az_rad", 'f', view_az_rad), P3F("view_el_rad", 'f', view_el_rad),
     P3F("view_margin_m", 'f', view_margin_m), P3F("p_detect", 'f', p_detect),
+    P3F("p_redetect", 'f', p_redetect),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 
@@ -231,7 +232,7 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
                                            strncmp(k_fields[i].name, "promote_", 8) == 0 ||
                                            strncmp(k_fields[i].name, "revisit_", 8) == 0 ||
                                            strcmp(k_fields[i].name, "delete_misses") == 0 ||
-                                           strcmp(k_fields[i].name, "p_detect") == 0 ||
+                                           strncmp(k_fields[i].name, "p_", 2) == 0 ||
                                            strncmp(k_fields[i].name, "view_", 5) == 0);
         if (!seen[i] && !later) {
             snprintf(err, errlen, "%s: the setting '%s' is missing", label,

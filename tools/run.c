@@ -550,6 +550,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     free(nees);
     r->resample_pct = r->steps ? 100.0 * (double)resampled / (double)r->steps : 0.0;
     r->cnt = *lslam_counters(f);
+    r->p_detect = o->prm.p_detect;
+    r->p_redetect = o->prm.p_redetect;
     if (o->smooth) { /* a failure is reported in smooth_err; it does not discard the online run */
         if (run_smooth(g, o, f, &tr, r) != 0 && r->smooth_err[0] == '\0') {
             snprintf(r->smooth_err, sizeof(r->smooth_err), "smoother: failed");

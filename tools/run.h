@@ -90,6 +90,7 @@ typedef struct {
     size_t n_bt;
     int bt_iterations;
     size_t bt_downweighted;
+    float p_detect, p_redetect; /* the misses in the weights, as the filter had them (0: off) */
     char err[256];
 } run_result_t;
 

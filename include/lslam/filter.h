@@ -96,10 +96,16 @@ typedef struct {
                                   sightings within promote_scans scans */
     float evidence_margin_m; /**< keep this far inside the footprint for negative evidence */
     float p_detect;          /**< the misses in the weights: the sensor's probability of detecting a
-                                  landmark in its footprint. A confirmed landmark the particle
-                                  expects in view (as delete_misses does) weighs it by log(p_detect)
-                                  when matched and log(1 - p_detect) when missed (docs/algorithm.md
-                                  6); 0 (default): off, [0, 1) */
+                                  landmark in its footprint (seen at the previous scan, where
+                                  p_redetect is set). A confirmed landmark the particle expects in
+                                  view (as delete_misses does) weighs it by log(p_detect) when
+                                  matched and log(1 - p_detect) when missed (docs/algorithm.md 6);
+                                  0 (default): off, [0, 1) */
+    float p_redetect;        /**< with p_detect: the probability of detecting a confirmed landmark
+                                  not seen at the previous scan - a real sensor's misses persist (a
+                                  post behind a car stays behind it), so a miss after a miss weighs
+                                  log(1 - p_redetect), a miss after a sighting log(1 - p_detect);
+                                  0 (default): p_detect (misses independent), [0, 1) */
     uint8_t retire_misses;   /**< a confirmed landmark contradicted in this many scans since its last
                                   sighting is deleted (0 = never, the default): contradicted when an
                                   observation within retire_chi2 of it went to another landmark or

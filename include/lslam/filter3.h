@@ -139,6 +139,9 @@ typedef struct {
                                       landmark expected in the view weighs log(p_detect) when
                                       matched and log(1 - p_detect) when missed; 0 (default) off,
                                       [0, 1); needs view_range_m */
+    float p_redetect;            /**< with p_detect, as the planar filters': a miss of a landmark
+                                      not seen at the previous scan weighs log(1 - p_redetect); 0
+                                      (default): p_detect, [0, 1) */
     /* L-SLAM, unknown association: the revisit registration (docs/algorithm.md 10f). A return to
      * mapped ground with an offset the particle's covariance does not hold starts young copies
      * of the old landmarks; their pattern is registered against the old map: each young
