@@ -570,6 +570,35 @@ static void a_tentative_landmark_missed_in_view_is_deleted(void **state)
     free(f);
 }
 
+/* points at pos (the vehicle's frame), 2 cm each axis, unknown ids */
+static void points_at(const double pos[][3], int n, lslam3_point_t *P)
+{
+    for (int j = 0; j < n; j++) {
+        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
+                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
+                                LSLAM_ID_UNKNOWN};
+    }
+}
+
+/* the misses' tests' filter: two particles of kind, the view 10 m deep and 90 x 90 deg, the
+ * weights kept as they come, promote_hits K (no window), p_detect and p_redetect; started still */
+static void misses_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, float pd, float pr)
+{
+    lslam3_params_t p;
+    quiet_rigid(&p, kind, 2, 0.005f, 0.0005f);
+    p.sampled_association = 0;
+    p.resample_ess_frac = 0.0f;
+    p.promote_hits = promote;
+    p.promote_scans = 0;
+    p.view_range_m = 10.0f;
+    p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+    p.p_detect = pd;
+    p.p_redetect = pr;
+    assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+    const float still[6] = {0};
+    assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+}
+
 /* the misses in the weights in 6-DoF (p_detect, with the view): as the planar test - particle 0
  * (A matched, B missed in view, C on probation) against particle 1 (B on probation, C confirmed
  * beyond the view's range): with p_detect 0.6 the two differ by exactly log 0.4 more than
@@ -580,27 +609,12 @@ static void misses_in_view_weigh_the_particle(void **state)
     lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
     const double pos[3][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}, {12.0, 0.0, 0.0}}; /* A, B, C */
     lslam3_point_t P[3];
-    for (int j = 0; j < 3; j++) {
-        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
-                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
-                                LSLAM_ID_UNKNOWN};
-    }
+    points_at(pos, 3, P);
     for (int k = 0; k < 4; k++) {
         float diff[2];
         for (int on = 0; on < 2; on++) {
             lslam3_filter_t *f = fs[on];
-            lslam3_params_t p;
-            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
-            p.sampled_association = 0;
-            p.resample_ess_frac = 0.0f;
-            p.promote_hits = 2;
-            p.promote_scans = 0;
-            p.view_range_m = 10.0f;
-            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
-            p.p_detect = on ? 0.6f : 0.0f;
-            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
-            const float still[6] = {0};
-            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            misses_filter(f, k_kinds3[k], 2, on ? 0.6f : 0.0f, 0.0f);
             for (int s = 1; s <= 2; s++) { /* all three seen twice: confirmed */
                 assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, P, 3, NULL), LSLAM_OK);
             }
@@ -642,26 +656,12 @@ static void a_new_landmark_weighs_no_detection(void **state)
     lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
     const double pos[3][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}, {6.0, 1.0, 0.2}}; /* A, B, D */
     lslam3_point_t P[3];
-    for (int j = 0; j < 3; j++) {
-        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
-                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
-                                LSLAM_ID_UNKNOWN};
-    }
+    points_at(pos, 3, P);
     for (int k = 0; k < 4; k++) {
         float diff[2];
         for (int on = 0; on < 2; on++) {
             lslam3_filter_t *f = fs[on];
-            lslam3_params_t p;
-            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
-            p.sampled_association = 0;
-            p.resample_ess_frac = 0.0f;
-            p.promote_hits = 1;
-            p.view_range_m = 10.0f;
-            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
-            p.p_detect = on ? 0.6f : 0.0f;
-            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
-            const float still[6] = {0};
-            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            misses_filter(f, k_kinds3[k], 1, on ? 0.6f : 0.0f, 0.0f);
             assert_int_equal(lslam3_observe_points(f, 100000, P, 3, NULL), LSLAM_OK);
             const int d0 = lm_at(f, 0, pos[2]);
             assert_true(d0 >= 0);
@@ -691,28 +691,12 @@ static void a_miss_after_a_miss_weighs_the_redetection(void **state)
     lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
     const double pos[2][3] = {{5.0, 0.3, 0.1}, {4.0, -0.5, 0.2}}; /* A, B */
     lslam3_point_t P[2];
-    for (int j = 0; j < 2; j++) {
-        P[j] = (lslam3_point_t){{(float)pos[j][0], (float)pos[j][1], (float)pos[j][2]},
-                                {4e-4f, 0, 0, 4e-4f, 0, 4e-4f},
-                                LSLAM_ID_UNKNOWN};
-    }
+    points_at(pos, 2, P);
     for (int k = 0; k < 4; k++) {
         float diff[2][2];
         for (int on = 0; on < 2; on++) {
             lslam3_filter_t *f = fs[on];
-            lslam3_params_t p;
-            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
-            p.sampled_association = 0;
-            p.resample_ess_frac = 0.0f;
-            p.promote_hits = 2;
-            p.promote_scans = 0;
-            p.view_range_m = 10.0f;
-            p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
-            p.p_detect = on ? 0.6f : 0.0f;
-            p.p_redetect = on ? 0.25f : 0.0f;
-            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
-            const float still[6] = {0};
-            assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+            misses_filter(f, k_kinds3[k], 2, on ? 0.6f : 0.0f, on ? 0.25f : 0.0f);
             for (int s = 1; s <= 2; s++) { /* both seen twice: confirmed */
                 assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, P, 2, NULL), LSLAM_OK);
             }
