@@ -31,10 +31,10 @@ float lslam_log_p0(const lslam_filter_t *f, float det_meas)
 }
 
 void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
-                       const float now[3], lslam_p0_fn log_p0, lslam_start_fn start)
+                       lslam_p0_fn log_p0, lslam_start_fn start)
 {
     lslam_scratch_t *sc = &f->scratch;
-    *logw += lslam_lm_detection(f, pt, now); /* the misses (p_detect): before this scan's new landmarks */
+    *logw += lslam_lm_detection(f, pt); /* the misses (p_detect): before this scan's new landmarks */
     for (uint16_t k = 0; k < n; k++) {
         if (sc->as.decision[k] == DEC_IGNORE && f->prm.weigh_ignored != 0u) {
             *logw += log_p0(f, k);

@@ -514,8 +514,9 @@ static void dense_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
         }
         lslam_obs_world(f, pt->x[0], pt->x[1], n);
     }
-    const float now[3] = {pt->x[0], pt->x[1], pt->pose[2]}; /* the position updated, the heading drawn */
-    lslam_unexplained(f, pt, logw, obs, n, now, dense_p0, dense_start);
+    pt->pose[0] = pt->x[0]; /* the position updated: the misses and the evidence judged from it */
+    pt->pose[1] = pt->x[1];
+    lslam_unexplained(f, pt, logw, obs, n, dense_p0, dense_start);
     lslam_lm_evidence(f, pt, dense_release);
     if (bounded) {
         for (uint16_t u = pt->n_active; u-- > 0u;) {

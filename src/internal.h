@@ -114,10 +114,10 @@ void lslam_lm_remove(lslam_filter_t *f, lslam_particle_t *pt, uint16_t l);
  * evidence_margin_m inside its edges: where a landmark is expected. O(1) */
 int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q[2]);
 /* the misses in the weights (prm.p_detect > 0; docs/algorithm.md 6): the particle's confirmed
- * landmarks matched in this scan and those expected in view from pose `now` (lslam_lm_in_view)
- * and not, weighed by lslam_detection_loglik; 0 when off. Before the scan's new landmarks
- * (lslam_unexplained). O(L) */
-float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3]);
+ * landmarks matched in this scan and those expected in view from its pose (lslam_lm_in_view;
+ * the variant has set pt->pose to the scan's update) and not, weighed by
+ * lslam_detection_loglik; 0 when off. Before the scan's new landmarks (lslam_unexplained). O(L) */
+float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt);
 /* count a sighting of l (hits, saturating; the claim marked last_seen) */
 void lslam_lm_hit(lslam_particle_t *pt, uint16_t l);
 /* negative evidence for tentative landmarks, promotion; release_slot releases a dense slot */
@@ -153,11 +153,12 @@ float lslam_log_p0(const lslam_filter_t *f, float det_meas);
  * (when prm.weigh_ignored); each DEC_NEW one starts a landmark at scratch.wpt[k] (start() sets
  * the variant's state of landmark l from observation k) and weighs p0. log_p0(f, k) gives the
  * factor in the variant's measurement space; first the misses in the weights (p_detect,
- * lslam_lm_detection) about `now`, the particle's pose after its update. O(n), O(L) with p_detect */
+ * lslam_lm_detection) about pt->pose, which the variant has set to the scan's update (as the
+ * evidence after it, lslam_lm_evidence, reads it). O(n), O(L) with p_detect */
 typedef void (*lslam_start_fn)(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uint16_t l);
 typedef float (*lslam_p0_fn)(const lslam_filter_t *f, uint16_t k);
 void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs, uint16_t n,
-                       const float now[3], lslam_p0_fn log_p0, lslam_start_fn start);
+                       lslam_p0_fn log_p0, lslam_start_fn start);
 
 /* ---- shared by the variants ---------------------------------------------------------- */
 /* mark a particle dead after a numeric fault */

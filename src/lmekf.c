@@ -72,7 +72,7 @@ static void lmekf_start(lslam_filter_t *f, lslam_particle_t *pt, uint16_t k, uin
 void lslam_lmekf_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, const lslam_obs_t *obs,
                              uint16_t n)
 {
-    lslam_unexplained(f, pt, logw, obs, n, pt->pose, lmekf_p0, lmekf_start);
+    lslam_unexplained(f, pt, logw, obs, n, lmekf_p0, lmekf_start);
 }
 
 void lslam_lmekf_pose_cov(const lslam_filter_t *f, const lslam_particle_t *pt, float cov[3])

@@ -225,7 +225,7 @@ int lslam_lm_in_view(const lslam_filter_t *f, const float pose[3], const float q
     return in_view;
 }
 
-float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, const float now[3])
+float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt)
 {
     if (!(f->prm.p_detect > 0.0f)) {
         return 0.0f; /* off: no walk over the map */
@@ -244,7 +244,7 @@ float lslam_lm_detection(const lslam_filter_t *f, const lslam_particle_t *pt, co
         }
         float q[2];
         lslam_lm_pos(f, pt, l, q);
-        if (lslam_lm_in_view(f, now, q)) {
+        if (lslam_lm_in_view(f, pt->pose, q)) {
             if (lm->last_seen + 1u == f->scan) {
                 missed++;
             } else {

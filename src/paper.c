@@ -281,7 +281,7 @@ static void paper_observe(lslam_filter_t *f, lslam_particle_t *pt, float *logw, 
         paper_smooth(f, pt, dp, dP);
     }
     lslam_obs_world(f, pt->pose[0], pt->pose[1], n);
-    lslam_unexplained(f, pt, logw, obs, n, pt->pose, paper_p0, paper_start);
+    lslam_unexplained(f, pt, logw, obs, n, paper_p0, paper_start);
     /* push this scan's track entry (before negative evidence: a deletion renames landmarks by
      * swap-remove, and the renaming must reach this entry too) */
     pt->track_head = (uint16_t)((pt->track_head + 1u) % LSLAM_SMOOTH_WINDOW);

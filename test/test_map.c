@@ -395,8 +395,8 @@ static void misses_in_view_weigh_the_particle(void **state)
             diff[on] = (h->pf.logw[0] - h->pf.logw[1]) - before;
             /* the particle's own term, at this scan */
             const float want = on ? logf(0.6f) + logf(0.4f) : 0.0f;
-            assert_float_equal(lslam_lm_detection(h, &h->particle[0], h->particle[0].pose), want, 1e-6);
-            assert_float_equal(lslam_lm_detection(h, &h->particle[1], h->particle[1].pose), on ? logf(0.6f) : 0.0f, 1e-6);
+            assert_float_equal(lslam_lm_detection(h, &h->particle[0]), want, 1e-6);
+            assert_float_equal(lslam_lm_detection(h, &h->particle[1]), on ? logf(0.6f) : 0.0f, 1e-6);
         }
         assert_float_equal(diff[1] - diff[0], logf(0.4f), 1e-4);
     }
