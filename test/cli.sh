@@ -167,7 +167,8 @@ expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filter
 # the misses in the weights say they are on, in the text and the JSON (planar), in the text (6-DoF)
 expect 0 "misses in the weights: p_detect 0.9, after a miss 0.25" "$BIN" run "$T/pi.log" --particles 2 --weigh-misses 0.9 --redetect 0.25 --json "$T/wm.json"
 expect 0 '"p_detect": 0.9, "p_redetect": 0.25' cat "$T/wm.json"
-expect 0 "misses in the weights: p_detect 0.6, after a miss 0.6" "$BIN" run --scenario 3d-noloop --particles 2 --weigh-misses 0.6
+expect 0 "misses in the weights: p_detect 0.6, after a miss 0.6" "$BIN" run --scenario 3d-noloop --particles 2 --weigh-misses 0.6 --json "$T/wm3.json"
+expect 0 '"p_detect": 0.6, "p_redetect": 0}' cat "$T/wm3.json"
 expect 2 "--redetect: expected a number in" "$BIN" run --scenario 3d-noloop --particles 2 --weigh-misses 0.6 --redetect 1
 expect 0 "lslam " "$BIN" bench --scenario planar-paper --filters lslam --particles 2 --runs 1 --weigh-misses 0.6
 expect 2 "--joint: expected an integer in" "$BIN" bench --scenario planar-paper --runs 1 --joint 3

@@ -386,10 +386,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
         fprintf(jf, "},\n \"time_per_step_ms\": {\"median\": %.6f, \"p99\": %.6f, \"max\": %.6f}, \"landmarks\": %u, "
                     "\"pool_full\": %u, \"resamples\": %u, \"resample_share\": %.6f, \"numeric_faults\": %u, "
                     "\"psd_repairs\": %u, \"unmapped\": %u, \"joint_runs\": %u, \"joint_unpaired\": %u, "
-                    "\"joint_cut\": %u, \"retired\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u}\n",
+                    "\"joint_cut\": %u, \"retired\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u, "
+                    "\"p_detect\": %g, \"p_redetect\": %g}\n",
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
                 r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired,
-                r.revisits, r.promoted, r.deleted);
+                r.revisits, r.promoted, r.deleted, (double)prm.p_detect, (double)prm.p_redetect);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one
