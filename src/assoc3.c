@@ -127,10 +127,23 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
                               &f->cnt.capped, &f->cnt.matched);
 }
 
+/* the sensor's view's centre direction in the body frame (view_yaw_rad, view_pitch_rad), as
+ * the cosines and sines that turn a body vector into the view's frame; worked out once a
+ * particle's walk (yaw 0, pitch 0: the identity, bit for bit) */
+typedef struct {
+    float cy, sy, cp, sp;
+} view_dir_t;
+
+static view_dir_t view_dir(const lslam3_params_t *prm)
+{
+    return (view_dir_t){cosf(prm->view_yaw_rad), sinf(prm->view_yaw_rad), cosf(prm->view_pitch_rad),
+                        sinf(prm->view_pitch_rad)};
+}
+
 /* 1 when world point q is inside the sensor's view from the particle's pose, view_margin_m
- * inside its edges (the planar filters' lm_in_view, in 3-D): its range, azimuth about body X and
- * elevation, as an observation's (model3.c) */
-static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const float q[3])
+ * inside its edges (the planar filters' lm_in_view, in 3-D): its range, azimuth and elevation
+ * about the view's centre direction (body X by default), as an observation's (model3.c) */
+static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const view_dir_t *vd, const float q[3])
 {
     const lslam3_params_t *prm = &f->prm;
     const float d[3] = {q[0] - pt->x[0], q[1] - pt->x[1], q[2] - pt->x[2]};
@@ -138,14 +151,17 @@ static int in_view(const lslam3_filter_t *f, const lslam3_particle_t *pt, const 
     for (int i = 0; i < 3; i++) {
         b[i] = pt->R[i] * d[0] + pt->R[3 + i] * d[1] + pt->R[6 + i] * d[2];
     }
-    const float r = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    /* into the view's frame: Rz(yaw)^T, then Ry(pitch) turning (cos p, 0, sin p) onto X */
+    const float u = vd->cy * b[0] + vd->sy * b[1];
+    const float v[3] = {vd->cp * u + vd->sp * b[2], vd->cy * b[1] - vd->sy * b[0], vd->cp * b[2] - vd->sp * u};
+    const float r = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     const float margin = prm->view_margin_m;
     if (!(r > margin && r < prm->view_range_m - margin)) {
         return 0;
     }
     const float ang = margin / r; /* the margin as an angle at that range */
-    const float az = atan2f(b[1], b[0]);
-    const float el = atan2f(b[2], sqrtf(b[0] * b[0] + b[1] * b[1]));
+    const float az = atan2f(v[1], v[0]);
+    const float el = atan2f(v[2], sqrtf(v[0] * v[0] + v[1] * v[1]));
     const int az_in = prm->view_az_rad >= 2.0f * LSLAM_PI || fabsf(az) < 0.5f * prm->view_az_rad - ang;
     const int el_in = prm->view_el_rad >= LSLAM_PI || fabsf(el) < 0.5f * prm->view_el_rad - ang;
     return az_in && el_in;
@@ -162,6 +178,7 @@ static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
     uint16_t seen = 0u;
     uint16_t missed = 0u;
     uint16_t again = 0u; /* missed, and not seen at the previous scan either */
+    const view_dir_t vd = view_dir(&f->prm);
     for (uint16_t l = 0; l < pt->n_lm; l++) {
         const lslam3_landmark_t *lm = &pt->lm[l];
         if (!lslam3_lm_confirmed(f, lm)) {
@@ -169,7 +186,7 @@ static float detection(const lslam3_filter_t *f, const lslam3_particle_t *pt)
         }
         if (lm->last_seen == f->scan) {
             seen++;
-        } else if (in_view(f, pt, lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m)) {
+        } else if (in_view(f, pt, &vd, lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m)) {
             if (lm->last_seen + 1u == f->scan) {
                 missed++;
             } else {
@@ -286,6 +303,7 @@ void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
     if (prm->promote_hits <= 1u) {
         return;
     }
+    const view_dir_t vd = view_dir(prm);
     for (uint16_t l = pt->n_lm; l-- > 0u;) { /* from the top: a removal moves a visited record down */
         lslam3_landmark_t *lm = &pt->lm[l];
         if (lslam3_lm_confirmed(f, lm)) {
@@ -297,7 +315,7 @@ void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
         int doomed = prm->promote_scans != 0u && lm->age >= prm->promote_scans;
         if (!doomed && prm->delete_misses != 0u && lm->last_seen != f->scan) {
             const float *q = lm->slot != LSLAM_NONE ? &pt->x[lslam3_slot_index(lm->slot)] : lm->m;
-            doomed = in_view(f, pt, q) && ++lm->misses >= prm->delete_misses;
+            doomed = in_view(f, pt, &vd, q) && ++lm->misses >= prm->delete_misses;
         }
         if (doomed) {
             lslam3_lm_remove(f, pt, l);

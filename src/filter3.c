@@ -57,6 +57,8 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->view_range_m = 0.0f;
     prm->view_az_rad = 2.0f * LSLAM_PI;
     prm->view_el_rad = LSLAM_PI;
+    prm->view_yaw_rad = 0.0f;
+    prm->view_pitch_rad = 0.0f;
     prm->view_margin_m = 0.3f;
     prm->p_detect = 0.0f;
     prm->p_redetect = 0.0f;
@@ -145,6 +147,8 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     }
     NEED("view_az_rad", p->view_az_rad, 0.0f, 2.0f * LSLAM_PI, 1, 0);
     NEED("view_el_rad", p->view_el_rad, 0.0f, LSLAM_PI, 1, 0);
+    NEED("view_yaw_rad", p->view_yaw_rad, -LSLAM_PI, LSLAM_PI, 0, 0);
+    NEED("view_pitch_rad", p->view_pitch_rad, -0.5f * LSLAM_PI, 0.5f * LSLAM_PI, 0, 0);
     NEED("view_margin_m", p->view_margin_m, 0.0f, BIG, 0, 0);
     NEED("revisit_radius_m", p->revisit_radius_m, 0.0f, BIG, 1, 0);
     NEED("revisit_tol_m", p->revisit_tol_m, 0.0f, BIG, 1, 0);

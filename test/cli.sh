@@ -160,6 +160,17 @@ expect 1 "delete_misses and p_detect need the sensor's view" "$BIN" run "$T/nv" 
 expect 0 "or missed in view in a row" "$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3 --view-range 4 --view-az-deg 120 --view-el-deg 120
 expect 2 "--view-az-deg: expected a number in" "$BIN" run "$T/nv" --particles 2 --view-az-deg 400
 expect 2 "--view-range does not apply to the planar filters" "$BIN" bench --scenario planar-paper --runs 1 --view-range 4
+expect 2 "--view-yaw-deg does not apply to the planar filters" "$BIN" bench --scenario planar-paper --runs 1 --view-yaw-deg 180
+# the view's centre direction: looking backwards (where the airplane has been), the sensor's
+# tentative landmarks are deleted fewer than looking ahead; the log's '# view AZ EL YAW PITCH'
+# as the option
+"$BIN" run "$T/nv" --particles 2 --promote 3 --delete-misses 3 --view-range 4 --view-az-deg 120 --view-el-deg 120 --view-yaw-deg 180 --json "$T/vb.json" >/dev/null 2>&1
+jb=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\2/p' "$T/vb.json")
+mkdir -p "$T/vy" && sed '/^# view/s/$/ 180 0/' "$T/i3/log.txt" >"$T/vy/log.txt"
+"$BIN" run "$T/vy" --particles 2 --promote 3 --delete-misses 3 --json "$T/vy.json" >/dev/null 2>&1
+jy=$(sed -n 's/.*"promoted": \([0-9]*\), "deleted": \([0-9]*\).*/\2/p' "$T/vy.json")
+if [ -n "$jb" ] && [ -n "$jd" ] && [ "$jb" -lt "$jd" ] && [ "$jy" = "$jb" ] && grep -q "^# view 120.* 180 0$" "$T/vy/log.txt"; then ok "6-DoF: a view looking backwards deletes $jb (ahead: $jd), from the option and from the log alike"
+else nok "6-DoF: the view looking backwards: deleted '$jb' (option), '$jy' (log) against '$jd' ahead"; fi
 # the misses in the weights: a detection probability below 1, and in 6-DoF only with the view
 expect 2 "--weigh-misses: expected a number in" "$BIN" run "$T/nv" --particles 2 --weigh-misses 1
 expect 1 "delete_misses and p_detect need the sensor's view" "$BIN" run "$T/nv" --particles 2 --weigh-misses 0.6

@@ -113,9 +113,12 @@ close() { # a.tum b.tum
          { d = ($2 - x[FNR]) ^ 2 + ($3 - y[FNR]) ^ 2; if (d > m) m = d; k = FNR }
          END { if (k != n || n == 0) { print "scans " n " against " k; exit 1 } printf "%d scans, largest gap %.1e m", n, sqrt(m); exit !(m < 1e-6) }' "$1" "$2"
 }
+# (Starry Night with the filter's own thresholds: its dataset's real-data rule - tentative landmarks,
+# deletions - takes discrete decisions that the last printed digit of the shipped text flips)
 for ds in car-park starry-night; do
-    "$BIN" run --dataset "$ds" --data "$S" --particles 8 --seed 3 --trajectory "$T/$ds-a.tum" >/dev/null 2>&1
-    if "$BIN" run --dataset "$ds" --data "$R" --particles 8 --seed 3 --trajectory "$T/$ds-b.tum" >"$T/$ds.out" 2>&1 &&
+    o=""; [ "$ds" = starry-night ] && o="--new 14.16 --promote 1 --delete-misses 0"
+    "$BIN" run --dataset "$ds" --data "$S" --particles 8 --seed 3 $o --trajectory "$T/$ds-a.tum" >/dev/null 2>&1
+    if "$BIN" run --dataset "$ds" --data "$R" --particles 8 --seed 3 $o --trajectory "$T/$ds-b.tum" >"$T/$ds.out" 2>&1 &&
         out=$(close "$T/$ds-a.tum" "$T/$ds-b.tum"); then
         ok "$ds on the converted root: the run on the text files ($out)"
     else

@@ -344,6 +344,8 @@ static void params3_text_round_trips(void **state)
     p.view_range_m = 12.5f;
     p.view_az_rad = 1.25f;
     p.view_el_rad = 0.75f;
+    p.view_yaw_rad = -2.5f;
+    p.view_pitch_rad = 0.375f;
     p.view_margin_m = 0.125f;
     p.p_detect = 0.625f;
     p.p_redetect = 0.25f;
@@ -418,6 +420,8 @@ static void params3_text_round_trips(void **state)
         assert_int_equal(q.delete_misses, 0); /* the negative evidence's keys absent: off, no view */
         assert_float_equal(q.view_range_m, d.view_range_m, 0);
         assert_float_equal(q.view_az_rad, d.view_az_rad, 0);
+        assert_float_equal(q.view_yaw_rad, 0.0f, 0); /* the view along body X */
+        assert_float_equal(q.view_pitch_rad, 0.0f, 0);
         assert_float_equal(q.view_margin_m, d.view_margin_m, 0);
         assert_float_equal(q.p_detect, 0.0f, 0); /* the misses in the weights' keys absent: off */
         assert_float_equal(q.p_redetect, 0.0f, 0);
@@ -594,6 +598,8 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("weigh-misses", "0.7", p_detect, 0.7), TUNE_CASE("view-range", "25", view_range_m, 25),
         TUNE_CASE("redetect", "0.3", p_redetect, 0.3),
         TUNE_CASE("view-az-deg", "90", view_az_rad, 0.5 * M_PI), TUNE_CASE("view-el-deg", "30", view_el_rad, M_PI / 6.0),
+        TUNE_CASE("view-yaw-deg", "-135", view_yaw_rad, -0.75 * M_PI),
+        TUNE_CASE("view-pitch-deg", "20", view_pitch_rad, M_PI / 9.0), TUNE_CASE("view-margin", "0.15", view_margin_m, 0.15),
     };
 #undef PARAMS_T
     tune_check(3, six, sizeof(six) / sizeof(six[0]));

@@ -82,6 +82,22 @@ static void simulated_drive_round_trips(void **state)
     assert_true(fabsf(m2.view_az - m.view_az) < 1e-6f && fabsf(m2.view_el - m.view_el) < 1e-6f);
     log3_params(&e, &m2, &prm);
     assert_true(prm.view_range_m == 4.0f && prm.view_az_rad == m2.view_az && prm.view_el_rad == m2.view_el);
+    assert_true(m2.view_yaw == 0.0f && m2.view_pitch == 0.0f && prm.view_yaw_rad == 0.0f && prm.view_pitch_rad == 0.0f);
+    /* a view centred elsewhere ('# view AZ EL YAW PITCH'): its direction read back and given to
+     * the filter */
+    m.view_yaw = (float)(-150.0 * M_PI / 180.0);
+    m.view_pitch = (float)(20.0 * M_PI / 180.0);
+    assert_int_equal(log3_write_dir(&d, &m, g_dir), 0);
+    drive3_free(&e);
+    assert_int_equal(log3_read_dir(&e, &m2, g_dir, err, sizeof(err)), 0);
+    assert_true(fabsf(m2.view_yaw - m.view_yaw) < 1e-6f && fabsf(m2.view_pitch - m.view_pitch) < 1e-6f);
+    log3_params(&e, &m2, &prm);
+    assert_true(prm.view_yaw_rad == m2.view_yaw && prm.view_pitch_rad == m2.view_pitch);
+    m.view_yaw = m.view_pitch = 0.0f;
+    assert_int_equal(log3_write_dir(&d, &m, g_dir), 0);
+    drive3_free(&e);
+    assert_int_equal(log3_read_dir(&e, &m2, g_dir, err, sizeof(err)), 0);
+    log3_params(&e, &m2, &prm);
     char lp[600];
     snprintf(lp, sizeof(lp), "%s/log.txt", g_dir);
     FILE *lf = fopen(lp, "r");
@@ -276,11 +292,15 @@ static void malformed_lines_name_file_and_line(void **state)
     refused(HDR "U 10 0.5 0 0\nP 10 0\n", 7, "no 'P' scans");
     refused(HDR "U 10 0.5 0 0\nX 10\n", 7, "unknown record");
     refused(HDR "U 10 0.5 0 0\n# vehicle rigid\n", 7, "after the first record");
-    refused(HDR "# view 0 90\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
-    refused(HDR "# view 120 181\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
-    refused(HDR "# view 120\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG'");
-    refused(HDR "# view 120 90\n# view 120 90\nU 10 0.5 0 0\n", 7, "'# view AZ_DEG EL_DEG'");
-    refused(HDR "U 10 0.5 0 0\n# view 120 90\n", 7, "'# view AZ_DEG EL_DEG'");
+    refused(HDR "# view 0 90\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG [");
+    refused(HDR "# view 120 181\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG [");
+    refused(HDR "# view 120\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG [");
+    refused(HDR "# view 120 90 181 0\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
+    refused(HDR "# view 120 90 10 -91\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
+    refused(HDR "# view 120 90 10\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
+    refused(HDR "# view 120 90 10 5 3\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
+    refused(HDR "# view 120 90\n# view 120 90\nU 10 0.5 0 0\n", 7, "'# view AZ_DEG EL_DEG [");
+    refused(HDR "U 10 0.5 0 0\n# view 120 90\n", 7, "'# view AZ_DEG EL_DEG [");
     refused(HDR, 5, "no control record");
     /* and a valid one, with a truth file that does not match its steps */
     tmpdir_write(g_dir, "log.txt", HDR "U 10 0.5 0 0\nO 10 1 2 0 0 3\nU 20 0.5 0 0\n");

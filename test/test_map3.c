@@ -682,6 +682,103 @@ static void a_new_landmark_weighs_no_detection(void **state)
     free(fs[1]);
 }
 
+/* the view's filter for the direction's test: two particles of kind, the view 10 m deep and
+ * 90 x 90 deg about the centre direction (yaw, pitch), promote_hits 2 or 3 as asked (no window),
+ * delete_misses and p_detect; the weights kept; started still */
+static void turned_view_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, uint8_t del, float pd,
+                               float yaw, float pitch)
+{
+    lslam3_params_t p;
+    quiet_rigid(&p, kind, 2, 0.005f, 0.0005f);
+    p.sampled_association = 0;
+    p.resample_ess_frac = 0.0f;
+    p.promote_hits = promote;
+    p.promote_scans = 0;
+    p.delete_misses = del;
+    p.view_range_m = 10.0f;
+    p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+    p.view_yaw_rad = yaw;
+    p.view_pitch_rad = pitch;
+    p.p_detect = pd;
+    assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+    const float still[6] = {0};
+    assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+}
+
+/* The view looks along its centre direction (view_yaw_rad about body Z, then view_pitch_rad
+ * towards +Z), for both uses of the view: a tentative landmark missed in it is deleted
+ * (delete_misses), a confirmed one missed in it weighs log(1 - p_detect); out of it, neither.
+ * A point behind (a camera looking backwards: yaw pi or -pi), to the left, above, and behind
+ * and above (yaw pi, then pitch up: the order of the two turns); every variant */
+static void the_view_looks_along_its_centre_direction(void **state)
+{
+    (void)state;
+    const float pi = LSLAM_PI;
+    const struct {
+        double pos[3];
+        float yaw, pitch;
+        int in;
+    } cases[] = {
+        {{5.0, 0.3, 0.1}, 0.0f, 0.0f, 1},          {{-5.0, 0.3, 0.1}, 0.0f, 0.0f, 0},
+        {{-5.0, 0.3, 0.1}, pi, 0.0f, 1},           {{-5.0, 0.3, 0.1}, -pi, 0.0f, 1},
+        {{-5.0, 0.3, 0.1}, 0.5f * pi, 0.0f, 0},    {{0.3, 5.0, 0.1}, 0.5f * pi, 0.0f, 1},
+        {{0.3, 5.0, 0.1}, -0.5f * pi, 0.0f, 0},    {{0.3, 0.2, 5.0}, 0.0f, 0.5f * pi, 1},
+        {{0.3, 0.2, 5.0}, 0.0f, -0.5f * pi, 0},    {{0.3, 0.2, 5.0}, 0.0f, 0.0f, 0},
+        {{-3.5, 0.1, 3.5}, pi, 0.25f * pi, 1},     {{-3.5, 0.1, 3.5}, pi, -0.25f * pi, 0},
+        {{-3.5, 0.1, 3.5}, 0.0f, 0.25f * pi, 0},   {{3.5, 0.1, -3.5}, 0.0f, -0.25f * pi, 1},
+    };
+    lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
+    for (int k = 0; k < 4; k++) {
+        for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+            lslam3_point_t P;
+            points_at(&cases[c].pos, 1, &P);
+            /* a tentative landmark, missed twice */
+            lslam3_filter_t *f = fs[0];
+            turned_view_filter(f, k_kinds3[k], 3, 2, 0.0f, cases[c].yaw, cases[c].pitch);
+            assert_int_equal(lslam3_observe_points(f, 100000, &P, 1, NULL), LSLAM_OK);
+            for (int s = 2; s <= 3; s++) {
+                assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, NULL, 0, NULL), LSLAM_OK);
+            }
+            for (uint16_t i = 0; i < 2; i++) {
+                assert_int_equal(lm_at(f, i, cases[c].pos) < 0, cases[c].in);
+            }
+            assert_int_equal(f->cnt.deleted, cases[c].in ? 2u : 0u);
+            /* a confirmed landmark (particle 0) missed once, against one on probation (particle 1) */
+            float diff[2];
+            for (int on = 0; on < 2; on++) {
+                f = fs[on];
+                turned_view_filter(f, k_kinds3[k], 2, 0, on ? 0.6f : 0.0f, cases[c].yaw, cases[c].pitch);
+                for (int s = 1; s <= 2; s++) {
+                    assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, &P, 1, NULL), LSLAM_OK);
+                }
+                const int l1 = lm_at(f, 1, cases[c].pos);
+                assert_true(l1 >= 0);
+                f->particle[1].lm[l1].hits = 1;
+                const float before = f->pf.logw[0] - f->pf.logw[1];
+                assert_int_equal(lslam3_observe_points(f, 300000, NULL, 0, NULL), LSLAM_OK);
+                diff[on] = (f->pf.logw[0] - f->pf.logw[1]) - before;
+            }
+            assert_float_equal(diff[1] - diff[0], cases[c].in ? logf(0.4f) : 0.0f, 1e-4);
+        }
+    }
+    /* the direction's ranges: yaw [-pi, pi], pitch [-pi/2, pi/2] */
+    lslam3_params_t p;
+    quiet_rigid(&p, LSLAM_FILTER_LSLAM, 2, 0.005f, 0.0005f);
+    lslam_param_error_t why;
+    p.view_yaw_rad = -pi;
+    p.view_pitch_rad = 0.5f * pi;
+    assert_int_equal(lslam3_params_check(&p, NULL), LSLAM_OK);
+    p.view_yaw_rad = 3.2f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "view_yaw_rad");
+    p.view_yaw_rad = 0.0f;
+    p.view_pitch_rad = -1.6f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "view_pitch_rad");
+    free(fs[0]);
+    free(fs[1]);
+}
+
 /* A miss after a miss weighs the re-detection probability, as the planar filters' (p_redetect):
  * B, seen at the second scan, missed in view at the third (log(1 - p_detect)) and again at the
  * fourth (log(1 - p_redetect)); every variant */
@@ -796,6 +893,7 @@ int main(void)
         cmocka_unit_test(misses_in_view_weigh_the_particle),
         cmocka_unit_test(a_new_landmark_weighs_no_detection),
         cmocka_unit_test(a_miss_after_a_miss_weighs_the_redetection),
+        cmocka_unit_test(the_view_looks_along_its_centre_direction),
         cmocka_unit_test(revisit_parameters_are_checked),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -208,6 +208,46 @@ static void points_land_on_their_landmarks(void **state)
     starry_free(&s);
 }
 
+/* the share of the points (the head frame) inside the view prm gives, its angles about its
+ * centre direction (docs/algorithm.md: v = Ry(pitch) Rz(yaw)^T b) and its depth */
+static double share_in_view(const starry_t *s, const lslam3_params_t *prm)
+{
+    const double cy = cos(prm->view_yaw_rad), sy = sin(prm->view_yaw_rad);
+    const double cp = cos(prm->view_pitch_rad), sp = sin(prm->view_pitch_rad);
+    size_t in = 0;
+    for (size_t i = 0; i < s->d.n_obs; i++) {
+        const float *b = s->d.pts[i].z;
+        const double u = cy * b[0] + sy * b[1];
+        const double v[3] = {cp * u + sp * b[2], cy * b[1] - sy * b[0], cp * b[2] - sp * u};
+        const double r = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        const double az = atan2(v[1], v[0]), el = atan2(v[2], hypot(v[0], v[1]));
+        in += r < prm->view_range_m && fabs(az) < 0.5 * prm->view_az_rad && fabs(el) < 0.5 * prm->view_el_rad;
+    }
+    return (double)in / (double)s->d.n_obs;
+}
+
+/* the dataset's camera view (for --delete-misses, --weigh-misses): the image's angles about the
+ * optical axis, which points along the head's -x; nearly every stereo point lies in it (the
+ * depth's 95 % within its 2 m), none in the same view looking along +x */
+static void the_camera_view_holds_what_it_sees(void **state)
+{
+    (void)state;
+    starry_t s;
+    if (!have_data(&s)) skip();
+    lslam3_params_t prm;
+    starry_params(&s, &prm);
+    assert_int_equal(lslam3_params_check(&prm, NULL), LSLAM_OK);
+    assert_true(fabs(fabs((double)prm.view_yaw_rad) - M_PI) < 0.01 && fabsf(prm.view_pitch_rad) < 0.01f);
+    assert_float_equal(prm.view_az_rad, 2.0 * atan(s.cam.cu / s.cam.fu), 1e-6);
+    assert_float_equal(prm.view_el_rad, 2.0 * atan(s.cam.cv / s.cam.fv), 1e-6);
+    const double in = share_in_view(&s, &prm);
+    prm.view_yaw_rad = 0.0f;
+    const double ahead = share_in_view(&s, &prm);
+    print_message("  %.3f of the points in the camera's view, %.3f in it turned ahead\n", in, ahead);
+    assert_true(in > 0.9 && ahead < 0.01);
+    starry_free(&s);
+}
+
 /* the 6-DoF L-SLAM (exact, known association, 10 particles, seed 1) against Vicon: measured
  * 0.170 m and 14.1 deg mean error, dead reckoning 1.187 m and 26.6 deg; bounds about 1.5x */
 static void six_dof_run_beats_dead_reckoning(void **state)
@@ -222,7 +262,8 @@ static void six_dof_run_beats_dead_reckoning(void **state)
                   r.dr_pos_err_mean, r.rot_err_mean_deg, r.dr_rot_err_mean_deg);
     assert_int_equal(r.steps, 1900);
     assert_int_equal(r.landmarks, 20);
-    /* the default filter (bounded, rotation proposal; 0.085 m, 7.4 deg at seed 1); the motion
+    /* the default filter (bounded, rotation proposal) with the dataset's settings (the real-data
+     * rule; 0.046 m, 4.8 deg at seed 1, 0.052 m and 5.2 deg without the rule); the motion
      * model's rotation draws alone gave 0.24 m, 13 deg */
     assert_true(r.pos_err_mean < 0.15 && r.pos_err_mean < 0.2 * r.dr_pos_err_mean);
     assert_true(r.rot_err_mean_deg < 12.0 && r.rot_err_mean_deg < 0.5 * r.dr_rot_err_mean_deg);
@@ -235,6 +276,7 @@ int main(void)
         cmocka_unit_test(triangulation_inverts_the_stereo_model),
         cmocka_unit_test_setup_teardown(malformed_files_name_file_and_line, tmpdir_setup, tmpdir_teardown),
         cmocka_unit_test(points_land_on_their_landmarks),
+        cmocka_unit_test(the_camera_view_holds_what_it_sees),
         cmocka_unit_test(six_dof_run_beats_dead_reckoning),
     };
     return cmocka_run_group_tests_name("starry", tests, NULL, NULL);

@@ -121,12 +121,15 @@ static const tune_opt_t k_tune3[] = {
     {"view-range", T_F32, offsetof(lslam3_params_t, view_range_m), 0.0, 1e6},
     {"view-az-deg", T_DEG, offsetof(lslam3_params_t, view_az_rad), 0.001, 360.0},
     {"view-el-deg", T_DEG, offsetof(lslam3_params_t, view_el_rad), 0.001, 180.0},
+    {"view-yaw-deg", T_DEG, offsetof(lslam3_params_t, view_yaw_rad), -180.0, 180.0},
+    {"view-pitch-deg", T_DEG, offsetof(lslam3_params_t, view_pitch_rad), -90.0, 90.0},
+    {"view-margin", T_F32, offsetof(lslam3_params_t, view_margin_m), 0.0, 1e6},
 };
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
                                          "retire", "retire-chi2", "revisit", "promote", "promote-scans",
                                          "delete-misses", "weigh-misses", "redetect", "view-range", "view-az-deg",
-                                         "view-el-deg", NULL};
+                                         "view-el-deg", "view-yaw-deg", "view-pitch-deg", "view-margin", NULL};
 
 /* each option of the table that v has into its field of the struct at base, range-checked */
 static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, const tune_opt_t *tab,
@@ -286,7 +289,8 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
         fprintf(stderr, "lslam %s: --revisit does not apply to the planar filters (the 6-DoF filters' revisit registration)\n", cmd);
         return -1;
     }
-    static const char *const view3[] = {"view-range", "view-az-deg", "view-el-deg"};
+    static const char *const view3[] = {"view-range", "view-az-deg", "view-el-deg", "view-yaw-deg", "view-pitch-deg",
+                                        "view-margin"};
     for (size_t i = 0; i < sizeof(view3) / sizeof(view3[0]); i++) {
         if (cli_get(v, spec, n, view3[i]) != NULL) {
             fprintf(stderr, "lslam %s: --%s does not apply to the planar filters (the 6-DoF sensor's view; planar: "

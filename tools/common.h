@@ -32,6 +32,9 @@
     {"view-range", 1, "6-DoF: the sensor's view for --delete-misses - its range [m] (default: a simulation's, a log's '# view'; else none)"}, \
     {"view-az-deg", 1, "6-DoF: the view's full width in azimuth [deg] (default 360 or the simulation's)"}, \
     {"view-el-deg", 1, "6-DoF: the view's full height in elevation [deg] (default 180 or the simulation's)"}, \
+    {"view-yaw-deg", 1, "6-DoF: the view's centre direction, its yaw about body Z from body X [deg] (default 0; 180: a sensor looking backwards)"}, \
+    {"view-pitch-deg", 1, "6-DoF: ... and its pitch towards body +Z [deg] (default 0)"}, \
+    {"view-margin", 1, "6-DoF: a landmark nearer than this to the view's edge or the sensor is not expected [m] (default 0.3)"}, \
     {"promote-scans", 1, "M: a tentative landmark not confirmed within M scans is deleted (0 = never)"}, \
     {"retire", 1, "a confirmed landmark (6-DoF: any) contradicted in this many scans since its last sighting is deleted - an observation near it (d^2 < --retire-chi2) went elsewhere (0 = never; default). For sensors without occlusion"}, \
     {"retire-chi2", 1, "the d^2 within which an observation counts as near a landmark for --retire (default 30)"}, \

@@ -51,6 +51,8 @@ void log3_params(const drive3_t *d, const log3_meta_t *m, lslam3_params_t *prm)
         prm->view_range_m = m->max_range;
         prm->view_az_rad = m->view_az;
         prm->view_el_rad = m->view_el;
+        prm->view_yaw_rad = m->view_yaw;
+        prm->view_pitch_rad = m->view_pitch;
     }
 }
 
@@ -84,8 +86,12 @@ int log3_write_dir(const drive3_t *d, const log3_meta_t *m, const char *dir)
     fprintf(fp, "# noise %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", (double)m->sigma_v[0], (double)m->sigma_v[1],
             (double)m->sigma_v[2], (double)m->sigma_w[0], (double)m->sigma_w[1], (double)m->sigma_w[2],
             (double)m->sigma_range, (double)m->sigma_az, (double)m->sigma_el);
-    if (m->view_az > 0.0f && m->view_el > 0.0f)
-        fprintf(fp, "# view %.9g %.9g\n", (double)m->view_az * 180.0 / M_PI, (double)m->view_el * 180.0 / M_PI);
+    if (m->view_az > 0.0f && m->view_el > 0.0f) {
+        fprintf(fp, "# view %.9g %.9g", (double)m->view_az * 180.0 / M_PI, (double)m->view_el * 180.0 / M_PI);
+        if (m->view_yaw != 0.0f || m->view_pitch != 0.0f) /* the direction when not body X */
+            fprintf(fp, " %.9g %.9g", (double)m->view_yaw * 180.0 / M_PI, (double)m->view_pitch * 180.0 / M_PI);
+        fputc('\n', fp);
+    }
     if (m->impairments[0] != '\0') fprintf(fp, "# impairments %s\n", m->impairments);
     const double *sp = d->has_truth ? d->p[0] : d->start_p;
     const double *sR = d->has_truth ? d->R[0] : d->start_R;
@@ -272,11 +278,19 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
             } else if (strcmp(key, "loop") == 0) {
                 if (tp_i64(&s, loop_t) != 0 || !tp_end(s)) return tp_fail(c, "expected '# loop T_US'");
             } else if (strcmp(key, "view") == 0) {
-                if (d->n > 0 || m->view_az > 0.0f || tp_f64s(&s, v, 2) != 0 || !tp_end(s) || !(v[0] > 0.0 && v[0] <= 360.0) ||
-                    !(v[1] > 0.0 && v[1] <= 180.0))
-                    return tp_fail(c, "expected one '# view AZ_DEG EL_DEG' before the records (0 < AZ <= 360, 0 < EL <= 180)");
+                /* AZ EL, and the centre direction YAW PITCH when given (else body X) */
+                v[2] = v[3] = 0.0;
+                const int ok = d->n == 0 && !(m->view_az > 0.0f) && tp_f64s(&s, v, 2) == 0 && v[0] > 0.0 && v[0] <= 360.0 &&
+                               v[1] > 0.0 && v[1] <= 180.0 &&
+                               (tp_end(s) || (tp_f64s(&s, &v[2], 2) == 0 && tp_end(s) && v[2] >= -180.0 && v[2] <= 180.0 &&
+                                              v[3] >= -90.0 && v[3] <= 90.0));
+                if (!ok)
+                    return tp_fail(c, "expected one '# view AZ_DEG EL_DEG [YAW_DEG PITCH_DEG]' before the records (0 < AZ <= "
+                                      "360, 0 < EL <= 180, -180 <= YAW <= 180, -90 <= PITCH <= 90)");
                 m->view_az = (float)(v[0] * M_PI / 180.0);
                 m->view_el = (float)(v[1] * M_PI / 180.0);
+                m->view_yaw = (float)(v[2] * M_PI / 180.0);
+                m->view_pitch = (float)(v[3] * M_PI / 180.0);
             }
             continue; /* other '#' lines are comments */
         }

@@ -17,6 +17,8 @@ typedef struct {
     float max_range;                         /* the sensor's range [m] */
     float view_az, view_el;                  /* its full view in azimuth and elevation [rad] ('# view';
                                                 0: not known) */
+    float view_yaw, view_pitch;              /* the view's centre direction in the body frame [rad]
+                                                ('# view AZ EL YAW PITCH'; 0 0: body X) */
     char impairments[128];                   /* a simulation's impairments, as the '# impairments'
                                                 comment says them ("": none) */
 } log3_meta_t;

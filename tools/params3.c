@@ -37,6 +37,7 @@ static const p3_field_t k_fields[] = {
     P3F("promote_hits", 'b', promote_hits), P3F("promote_scans", 'b', promote_scans),
     P3F("delete_misses", 'b', delete_misses), P3F("view_range_m", 'f', view_range_m),
     P3F("view_az_rad", 'f', view_az_rad), P3F("view_el_rad", 'f', view_el_rad),
+    P3F("view_yaw_rad", 'f', view_yaw_rad), P3F("view_pitch_rad", 'f', view_pitch_rad),
     P3F("view_margin_m", 'f', view_margin_m), P3F("p_detect", 'f', p_detect),
     P3F("p_redetect", 'f', p_redetect),
 };

@@ -316,6 +316,26 @@ void starry_params(const starry_t *s, lslam3_params_t *prm)
         prm->sigma_w_rps[i] = (float)sqrt(s->w_var[i]);
     }
     prm->max_obs_range_m = 20.0f;
+    /* the camera's view, for the negative evidence and the misses in the weights (off unless
+     * asked for): the image's width and height as angles, 2 atan(cu / fu) by 2 atan(cv / fv),
+     * about the optical axis in the vehicle frame (C_c_v's third row: the camera looks along
+     * the vehicle's -x); 2 m deep (95 % of the stereo points are nearer; a marker in the image
+     * farther than that is found in under a quarter of the frames), a margin of 0.1 m (the
+     * markers are 0.5 m apart, the camera 0.1 m from the vehicle's origin) */
+    const double *axis = &s->cam.C_c_v[6];
+    const double up = axis[2] < -1.0 ? -1.0 : axis[2] > 1.0 ? 1.0 : axis[2];
+    prm->view_range_m = 2.0f;
+    prm->view_az_rad = (float)(2.0 * atan(s->cam.cu / s->cam.fu));
+    prm->view_el_rad = (float)(2.0 * atan(s->cam.cv / s->cam.fv));
+    prm->view_yaw_rad = (float)atan2(axis[1], axis[0]);
+    prm->view_pitch_rad = (float)asin(up);
+    prm->view_margin_m = 0.1f;
+    /* the real-data rule of the planar drives (victoria-park.conf), unchanged in 3-D: an
+     * unexplained point within d^2 30 of a landmark (the gate 14.16) ignored, not a new one; a
+     * new landmark tentative until seen 3 times, deleted after 5 misses in the camera's view */
+    prm->new_chi2 = 30.0f;
+    prm->promote_hits = 3u;
+    prm->delete_misses = 5u;
 }
 
 int starry_run(const starry_t *s, uint16_t particles, uint64_t seed, int known_association, FILE *trajectory,

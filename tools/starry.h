@@ -39,7 +39,8 @@ int starry_read(const char *root, starry_t *s, char *err, size_t errlen);
 void starry_free(starry_t *s);
 
 /* the 6-DoF filter's parameters for the dataset: the defaults with the rigid-body model, the
- * dataset's rate and speed noise, points out to 20 m */
+ * dataset's rate and speed noise, points out to 20 m, the camera's view and the real-data rule
+ * (new 30, promote 3, delete after 5 misses in view) */
 void starry_params(const starry_t *s, lslam3_params_t *prm);
 
 /* the filter (6-DoF L-SLAM, exact) with n particles, the rigid-body model and the dataset's

@@ -130,9 +130,14 @@ typedef struct {
                                       the default; needs view_range_m). The planar filters' rule */
     float view_range_m;          /**< the sensor's view for that evidence: its range (0 = not
                                       known, the default) ... */
-    float view_az_rad;           /**< ... its full width in azimuth about body X, (0, 2 pi]
+    float view_az_rad;           /**< ... its full width in azimuth, (0, 2 pi]
                                       (default 2 pi) ... */
-    float view_el_rad;           /**< ... and in elevation, (0, pi] (default pi) */
+    float view_el_rad;           /**< ... and in elevation, (0, pi] (default pi) ... */
+    float view_yaw_rad;          /**< ... about its centre direction in the body frame: yaw about
+                                      body Z from body X, [-pi, pi] (default 0; pi: a sensor
+                                      looking backwards) ... */
+    float view_pitch_rad;        /**< ... then pitch towards body +Z (the elevation's sign),
+                                      [-pi/2, pi/2] (default 0) */
     float view_margin_m;         /**< a landmark nearer than this to the view's edge (or to the
                                       sensor) is not expected (default 0.3) */
     float p_detect;              /**< the misses in the weights, as the planar filters': a confirmed
