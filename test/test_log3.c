@@ -93,6 +93,18 @@ static void simulated_drive_round_trips(void **state)
     assert_true(fabsf(m2.view_yaw - m.view_yaw) < 1e-6f && fabsf(m2.view_pitch - m.view_pitch) < 1e-6f);
     log3_params(&e, &m2, &prm);
     assert_true(prm.view_yaw_rad == m2.view_yaw && prm.view_pitch_rad == m2.view_pitch);
+    m.view_yaw = (float)M_PI; /* a yaw alone (pitch 0) is written too; the float bounds (float pi
+                                 is 180.000005 deg, a full turn 360.00001) read back, the filter's
+                                 check passing them */
+    m.view_pitch = 0.0f;
+    m.view_az = (float)(2.0 * M_PI);
+    assert_int_equal(log3_write_dir(&d, &m, g_dir), 0);
+    drive3_free(&e);
+    assert_int_equal(log3_read_dir(&e, &m2, g_dir, err, sizeof(err)), 0);
+    assert_true(m2.view_yaw == m.view_yaw && m2.view_pitch == 0.0f && m2.view_az == m.view_az);
+    log3_params(&e, &m2, &prm);
+    assert_int_equal(lslam3_params_check(&prm, NULL), LSLAM_OK);
+    m.view_az = (float)(120.0 * M_PI / 180.0);
     m.view_yaw = m.view_pitch = 0.0f;
     assert_int_equal(log3_write_dir(&d, &m, g_dir), 0);
     drive3_free(&e);

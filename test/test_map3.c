@@ -580,9 +580,11 @@ static void points_at(const double pos[][3], int n, lslam3_point_t *P)
     }
 }
 
-/* the misses' tests' filter: two particles of kind, the view 10 m deep and 90 x 90 deg, the
- * weights kept as they come, promote_hits K (no window), p_detect and p_redetect; started still */
-static void misses_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, float pd, float pr)
+/* the view's tests' filter: two particles of kind, the view 10 m deep and 90 x 90 deg about the
+ * centre direction (yaw, pitch), the weights kept as they come, promote_hits K (no window),
+ * delete_misses, p_detect and p_redetect; started still */
+static void view_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, uint8_t del, float pd, float pr,
+                        float yaw, float pitch)
 {
     lslam3_params_t p;
     quiet_rigid(&p, kind, 2, 0.005f, 0.0005f);
@@ -590,13 +592,22 @@ static void misses_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t 
     p.resample_ess_frac = 0.0f;
     p.promote_hits = promote;
     p.promote_scans = 0;
+    p.delete_misses = del;
     p.view_range_m = 10.0f;
     p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
+    p.view_yaw_rad = yaw;
+    p.view_pitch_rad = pitch;
     p.p_detect = pd;
     p.p_redetect = pr;
     assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
     const float still[6] = {0};
     assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
+}
+
+/* the misses' tests' filter: the view along body X, no deletion */
+static void misses_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, float pd, float pr)
+{
+    view_filter(f, kind, promote, 0, pd, pr, 0.0f, 0.0f);
 }
 
 /* the misses in the weights in 6-DoF (p_detect, with the view): as the planar test - particle 0
@@ -682,34 +693,12 @@ static void a_new_landmark_weighs_no_detection(void **state)
     free(fs[1]);
 }
 
-/* the view's filter for the direction's test: two particles of kind, the view 10 m deep and
- * 90 x 90 deg about the centre direction (yaw, pitch), promote_hits 2 or 3 as asked (no window),
- * delete_misses and p_detect; the weights kept; started still */
-static void turned_view_filter(lslam3_filter_t *f, lslam_filter_kind_t kind, uint8_t promote, uint8_t del, float pd,
-                               float yaw, float pitch)
-{
-    lslam3_params_t p;
-    quiet_rigid(&p, kind, 2, 0.005f, 0.0005f);
-    p.sampled_association = 0;
-    p.resample_ess_frac = 0.0f;
-    p.promote_hits = promote;
-    p.promote_scans = 0;
-    p.delete_misses = del;
-    p.view_range_m = 10.0f;
-    p.view_az_rad = p.view_el_rad = 0.5f * LSLAM_PI;
-    p.view_yaw_rad = yaw;
-    p.view_pitch_rad = pitch;
-    p.p_detect = pd;
-    assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
-    const float still[6] = {0};
-    assert_int_equal(lslam3_control(f, 0, still), LSLAM_OK);
-}
-
 /* The view looks along its centre direction (view_yaw_rad about body Z, then view_pitch_rad
  * towards +Z), for both uses of the view: a tentative landmark missed in it is deleted
  * (delete_misses), a confirmed one missed in it weighs log(1 - p_detect); out of it, neither.
- * A point behind (a camera looking backwards: yaw pi or -pi), to the left, above, and behind
- * and above (yaw pi, then pitch up: the order of the two turns); every variant */
+ * A point behind (a camera looking backwards: yaw pi or -pi), to the left, above, behind and
+ * above (yaw pi, then pitch up: the order of the two turns), and on either side of a view
+ * turned 45 deg (the turn a rotation: the side it turns to); every variant */
 static void the_view_looks_along_its_centre_direction(void **state)
 {
     (void)state;
@@ -726,6 +715,7 @@ static void the_view_looks_along_its_centre_direction(void **state)
         {{0.3, 0.2, 5.0}, 0.0f, -0.5f * pi, 0},    {{0.3, 0.2, 5.0}, 0.0f, 0.0f, 0},
         {{-3.5, 0.1, 3.5}, pi, 0.25f * pi, 1},     {{-3.5, 0.1, 3.5}, pi, -0.25f * pi, 0},
         {{-3.5, 0.1, 3.5}, 0.0f, 0.25f * pi, 0},   {{3.5, 0.1, -3.5}, 0.0f, -0.25f * pi, 1},
+        {{3.0, 3.0, 0.1}, 0.25f * pi, 0.0f, 1},    {{3.0, -3.0, 0.1}, 0.25f * pi, 0.0f, 0},
     };
     lslam3_filter_t *fs[2] = {new_filter3(), new_filter3()};
     for (int k = 0; k < 4; k++) {
@@ -734,7 +724,7 @@ static void the_view_looks_along_its_centre_direction(void **state)
             points_at(&cases[c].pos, 1, &P);
             /* a tentative landmark, missed twice */
             lslam3_filter_t *f = fs[0];
-            turned_view_filter(f, k_kinds3[k], 3, 2, 0.0f, cases[c].yaw, cases[c].pitch);
+            view_filter(f, k_kinds3[k], 3, 2, 0.0f, 0.0f, cases[c].yaw, cases[c].pitch);
             assert_int_equal(lslam3_observe_points(f, 100000, &P, 1, NULL), LSLAM_OK);
             for (int s = 2; s <= 3; s++) {
                 assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, NULL, 0, NULL), LSLAM_OK);
@@ -747,7 +737,7 @@ static void the_view_looks_along_its_centre_direction(void **state)
             float diff[2];
             for (int on = 0; on < 2; on++) {
                 f = fs[on];
-                turned_view_filter(f, k_kinds3[k], 2, 0, on ? 0.6f : 0.0f, cases[c].yaw, cases[c].pitch);
+                view_filter(f, k_kinds3[k], 2, 0, on ? 0.6f : 0.0f, 0.0f, cases[c].yaw, cases[c].pitch);
                 for (int s = 1; s <= 2; s++) {
                     assert_int_equal(lslam3_observe_points(f, 100000 * (int64_t)s, &P, 1, NULL), LSLAM_OK);
                 }

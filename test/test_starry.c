@@ -226,6 +226,43 @@ static double share_in_view(const starry_t *s, const lslam3_params_t *prm)
     return (double)in / (double)s->d.n_obs;
 }
 
+/* the dataset's settings from its calibration alone (no data files): the camera's view - the
+ * image's angles 2 atan(cu / fu) x 2 atan(cv / fv) about the optical axis, C_c_v's third row, as
+ * the view's yaw and pitch - and the real-data rule (new 30, promote 3, delete after 5 misses).
+ * A camera looking backwards and 30 deg up, the principal point off centre (cu != fu) */
+static void the_settings_come_from_the_calibration(void **state)
+{
+    (void)state;
+    starry_t s;
+    memset(&s, 0, sizeof(s));
+    s.cam.fu = 500.0;
+    s.cam.fv = 400.0;
+    s.cam.cu = 320.0;
+    s.cam.cv = 240.0;
+    const double c30 = cos(M_PI / 6.0), s30 = sin(M_PI / 6.0);
+    const double C[9] = {0.0, -1.0, 0.0, s30, 0.0, c30, -c30, 0.0, s30}; /* rows: the camera's x, y, z */
+    memcpy(s.cam.C_c_v, C, sizeof(C));
+    for (int i = 0; i < 3; i++) s.v_var[i] = s.w_var[i] = 0.01;
+    lslam3_params_t prm;
+    starry_params(&s, &prm);
+    assert_int_equal(lslam3_params_check(&prm, NULL), LSLAM_OK);
+    const double cy = cos(prm.view_yaw_rad), sy = sin(prm.view_yaw_rad);
+    const double cp = cos(prm.view_pitch_rad), sp = sin(prm.view_pitch_rad);
+    assert_float_equal(cp * cy, C[6], 1e-6); /* the view's centre is the optical axis */
+    assert_float_equal(cp * sy, C[7], 1e-6);
+    assert_float_equal(sp, C[8], 1e-6);
+    assert_float_equal(prm.view_az_rad, 2.0 * atan(320.0 / 500.0), 1e-6);
+    assert_float_equal(prm.view_el_rad, 2.0 * atan(240.0 / 400.0), 1e-6);
+    assert_float_equal(prm.view_range_m, 2.0, 0);
+    assert_float_equal(prm.view_margin_m, 0.1, 1e-7);
+    assert_float_equal(prm.new_chi2, 30.0, 0);
+    assert_float_equal(prm.gate_chi2, 14.16, 1e-5);
+    assert_int_equal(prm.promote_hits, 3);
+    assert_int_equal(prm.delete_misses, 5);
+    assert_int_equal(prm.motion, LSLAM3_MOTION_RIGID);
+    assert_float_equal(prm.sigma_w_rps[2], 0.1, 1e-6);
+}
+
 /* the dataset's camera view (for --delete-misses, --weigh-misses): the image's angles about the
  * optical axis, which points along the head's -x; nearly every stereo point lies in it (the
  * depth's 95 % within its 2 m), none in the same view looking along +x */
@@ -276,6 +313,7 @@ int main(void)
         cmocka_unit_test(triangulation_inverts_the_stereo_model),
         cmocka_unit_test_setup_teardown(malformed_files_name_file_and_line, tmpdir_setup, tmpdir_teardown),
         cmocka_unit_test(points_land_on_their_landmarks),
+        cmocka_unit_test(the_settings_come_from_the_calibration),
         cmocka_unit_test(the_camera_view_holds_what_it_sees),
         cmocka_unit_test(six_dof_run_beats_dead_reckoning),
     };

@@ -203,6 +203,21 @@ static int grow_obs(drive3_t *d, size_t need)
     return 0;
 }
 
+/* an angle of the '# view' line within [lo, hi] degrees, or beyond by the float's rounding of
+ * the bound as the writer prints it (float pi is 180.000005 deg) */
+static int deg_within(double deg, double lo, double hi)
+{
+    return deg >= lo - 1e-4 && deg <= hi + 1e-4;
+}
+
+/* such an angle in radians, held to the float bounds the filter's check takes */
+static float deg_to_rad(double deg, double lo, double hi)
+{
+    const float x = (float)(deg * M_PI / 180.0);
+    const float l = (float)(lo * M_PI / 180.0), h = (float)(hi * M_PI / 180.0);
+    return x < l ? l : x > h ? h : x;
+}
+
 static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t *loop_t)
 {
     char line[65536];
@@ -280,17 +295,17 @@ static int read_log(drive3_t *d, log3_meta_t *m, FILE *fp, tp_ctx_t *c, int64_t 
             } else if (strcmp(key, "view") == 0) {
                 /* AZ EL, and the centre direction YAW PITCH when given (else body X) */
                 v[2] = v[3] = 0.0;
-                const int ok = d->n == 0 && !(m->view_az > 0.0f) && tp_f64s(&s, v, 2) == 0 && v[0] > 0.0 && v[0] <= 360.0 &&
-                               v[1] > 0.0 && v[1] <= 180.0 &&
-                               (tp_end(s) || (tp_f64s(&s, &v[2], 2) == 0 && tp_end(s) && v[2] >= -180.0 && v[2] <= 180.0 &&
-                                              v[3] >= -90.0 && v[3] <= 90.0));
+                const int ok = d->n == 0 && !(m->view_az > 0.0f) && tp_f64s(&s, v, 2) == 0 && v[0] > 0.0 &&
+                               deg_within(v[0], 0.0, 360.0) && v[1] > 0.0 && deg_within(v[1], 0.0, 180.0) &&
+                               (tp_end(s) || (tp_f64s(&s, &v[2], 2) == 0 && tp_end(s) && deg_within(v[2], -180.0, 180.0) &&
+                                              deg_within(v[3], -90.0, 90.0)));
                 if (!ok)
                     return tp_fail(c, "expected one '# view AZ_DEG EL_DEG [YAW_DEG PITCH_DEG]' before the records (0 < AZ <= "
                                       "360, 0 < EL <= 180, -180 <= YAW <= 180, -90 <= PITCH <= 90)");
-                m->view_az = (float)(v[0] * M_PI / 180.0);
-                m->view_el = (float)(v[1] * M_PI / 180.0);
-                m->view_yaw = (float)(v[2] * M_PI / 180.0);
-                m->view_pitch = (float)(v[3] * M_PI / 180.0);
+                m->view_az = deg_to_rad(v[0], 0.0, 360.0);
+                m->view_el = deg_to_rad(v[1], 0.0, 180.0);
+                m->view_yaw = deg_to_rad(v[2], -180.0, 180.0);
+                m->view_pitch = deg_to_rad(v[3], -90.0, 90.0);
             }
             continue; /* other '#' lines are comments */
         }
