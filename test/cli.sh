@@ -137,7 +137,7 @@ expect 0 "revisit registration: [0-9]* particle scans registered to the old map,
 expect 2 "--revisit: expected an integer in" "$BIN" run --scenario 3d-noloop --revisit 256
 # the 3-D simulator's impairments: written and reported; the planar drive options refused
 expect 0 "impairments: [0-9]* detections missed, [1-9][0-9]* false detections" "$BIN" sim --scenario 3d-noloop --clutter 1 --p-detect 0.9 --outliers 0.03,6 --out "$T/i3"
-expect 2 "--laps does not apply to the 3-D scenario 3d-noloop (it takes --clutter, --p-detect, --outliers)" "$BIN" sim --scenario 3d-noloop --laps 2 --out "$T/i3x"
+expect 2 "--laps does not apply to the 3-D scenario 3d-noloop (it takes --clutter, --p-detect, --miss-persist, --outliers)" "$BIN" sim --scenario 3d-noloop --laps 2 --out "$T/i3x"
 expect 2 "--p-detect: expected a number in" "$BIN" bench --scenario 3d-noloop --runs 1 --p-detect 2
 expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --clutter 1
 # the 6-DoF tentative landmarks: --promote reaches them (at least 1); the counters printed and in the JSON alike

@@ -150,6 +150,62 @@ static void false_and_missed_detections_at_their_rates(void **state)
     sim_config_free(&c);
 }
 
+/* the misses of scan after scan (--miss-persist Q, with --p-detect P): of the landmarks in view
+ * at two scans in a row (by the truth's pose, the sensor's range and field of view), one seen at
+ * the first is missed at the second with 1 - P, one missed with Q (with Q off, 1 - P as well) */
+static void misses_persist_as_asked(void **state)
+{
+    (void)state;
+    sim_config_t c;
+    scenario("planar-paper", &c);
+    c.laps = 2;
+    c.p_detect = 0.9;
+    for (int on = 0; on < 2; on++) {
+        c.miss_persist = on ? 0.7 : 0.0;
+        drive_log_t g;
+        assert_int_equal(sim_run(&c, 8, &g), 0);
+        static signed char prev[512]; /* -1 not in view, 0 missed, 1 seen at the previous scan */
+        assert_true(c.n_lm <= 512);
+        memset(prev, -1, sizeof(prev));
+        size_t n[2] = {0, 0}, missed[2] = {0, 0}; /* after a sighting, after a miss */
+        for (size_t i = 0; i < g.n_ev; i++) {
+            const log_event_t *e = &g.ev[i];
+            if (e->kind != 'O') continue;
+            assert_true(e->has_truth);
+            if (e->n_obs >= LSLAM_MAX_OBS) { /* a scan cut to the core's capacity drops landmarks */
+                memset(prev, -1, sizeof(prev));
+                continue;
+            }
+            for (size_t l = 0; l < c.n_lm; l++) {
+                const double dx = c.lm[l][0] - e->tx, dy = c.lm[l][1] - e->ty;
+                const double b = remainder(atan2(dy, dx) - e->tphi, 2.0 * M_PI);
+                if (sqrt(dx * dx + dy * dy) > c.max_range || fabs(b) > 0.5 * c.fov) {
+                    prev[l] = -1;
+                    continue;
+                }
+                int seen = 0;
+                for (uint16_t q = 0; q < e->n_obs && !seen; q++) { /* ids: the map's index */
+                    seen = g.obs[e->obs_first + q].id == (uint32_t)l;
+                }
+                if (prev[l] >= 0) {
+                    n[prev[l] == 0]++;
+                    missed[prev[l] == 0] += !seen;
+                }
+                prev[l] = (signed char)seen;
+            }
+        }
+        const double after_seen = (double)missed[0] / (double)n[0], after_miss = (double)missed[1] / (double)n[1];
+        const double want = on ? 0.7 : 0.1;
+        print_message("  miss_persist %.1f: a miss after a sighting %.3f (%zu), after a miss %.3f (%zu)\n",
+                      c.miss_persist, after_seen, n[0], after_miss, n[1]);
+        assert_true(n[0] > 3000 && n[1] > 300);
+        assert_true(fabs(after_seen - 0.1) < 5.0 * sqrt(0.09 / (double)n[0]) + 0.01);
+        assert_true(fabs(after_miss - want) < 5.0 * sqrt(want * (1.0 - want) / (double)n[1]) + 0.01);
+        log_free(&g);
+    }
+    sim_config_free(&c);
+}
+
 static void outliers_at_their_rate_and_size(void **state)
 {
     (void)state;
@@ -296,6 +352,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(every_option_off_is_the_clean_drive),
         cmocka_unit_test(false_and_missed_detections_at_their_rates),
+        cmocka_unit_test(misses_persist_as_asked),
         cmocka_unit_test(outliers_at_their_rate_and_size),
         cmocka_unit_test(errors_correlated_over_their_time),
         cmocka_unit_test(stops_where_the_odometry_reports_its_bias),

@@ -332,7 +332,7 @@ static void impairments_are_what_they_say(void **state)
     sim3_info_t ci, di;
     char err[256];
     make("3d-loop64", 3, &c0, &cc, &ci);
-    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0};
+    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0, 0.0};
     assert_int_equal(sim3_make_impaired("3d-loop64", 3, &none, &d, &dc, &di, err, sizeof(err)), 0);
     assert_int_equal(d.n_obs, c0.n_obs);
     assert_memory_equal(d.sph, c0.sph, c0.n_obs * sizeof(lslam3_obs_t));
@@ -340,7 +340,7 @@ static void impairments_are_what_they_say(void **state)
     drive3_free(&d);
     for (int kind = 0; kind < 3; kind++) {
         const sim3_impair_t imp = {kind == 1 ? 1.0 : 0.0, kind == 0 ? 0.85 : 0.0, kind == 2 ? 0.05 : 0.0,
-                                   kind == 2 ? 6.0 : 0.0};
+                                   kind == 2 ? 6.0 : 0.0, 0.0};
         assert_int_equal(sim3_make_impaired("3d-loop64", 3, &imp, &d, &dc, &di, err, sizeof(err)), 0);
         assert_memory_equal(d.u, c0.u, c0.n * sizeof(c0.u[0]));
         size_t kept = 0, same = 0, clutter = 0, far = 0;
@@ -388,9 +388,41 @@ static void impairments_are_what_they_say(void **state)
         }
         drive3_free(&d);
     }
-    const sim3_impair_t bad = {0.0, 1.5, 0.0, 0.0};
+    /* the misses persist (miss_persist): of the landmarks in view at two scans in a row (those
+     * the clean drive observes), one seen at the first is missed at the second with 1 - p_detect,
+     * one missed with miss_persist */
+    for (int on = 0; on < 2; on++) {
+        const sim3_impair_t imp = {0.0, 0.9, 0.0, 0.0, on ? 0.7 : 0.0};
+        assert_int_equal(sim3_make_impaired("3d-loop64", 3, &imp, &d, &dc, &di, err, sizeof(err)), 0);
+        assert_memory_equal(d.u, c0.u, c0.n * sizeof(c0.u[0]));
+        size_t n[2] = {0, 0}, missed[2] = {0, 0}; /* after a sighting, after a miss */
+        for (size_t k = 2; k < d.n; k++) {
+            for (uint32_t j = c0.first[k]; j < c0.first[k] + c0.count[k]; j++) {
+                const uint32_t id = c0.sph[j].id;
+                int before = 0, now = 0, was_seen = 0;
+                for (uint32_t q = c0.first[k - 1]; q < c0.first[k - 1] + c0.count[k - 1]; q++) before |= c0.sph[q].id == id;
+                for (uint32_t q = d.first[k - 1]; q < d.first[k - 1] + d.count[k - 1]; q++) was_seen |= d.sph[q].id == id;
+                for (uint32_t q = d.first[k]; q < d.first[k] + d.count[k]; q++) now |= d.sph[q].id == id;
+                if (!before) continue;
+                n[!was_seen]++;
+                missed[!was_seen] += !now;
+            }
+        }
+        const double after_seen = (double)missed[0] / (double)n[0], after_miss = (double)missed[1] / (double)n[1];
+        const double want = on ? 0.7 : 0.1;
+        print_message("  miss_persist %.1f: a miss after a sighting %.3f (%zu), after a miss %.3f (%zu)\n", imp.miss_persist,
+                      after_seen, n[0], after_miss, n[1]);
+        assert_true(n[0] > 3000 && n[1] > 300);
+        assert_true(fabs(after_seen - 0.1) < 5.0 * sqrt(0.09 / (double)n[0]) + 0.01);
+        assert_true(fabs(after_miss - want) < 5.0 * sqrt(want * (1.0 - want) / (double)n[1]) + 0.01);
+        drive3_free(&d);
+    }
+    const sim3_impair_t bad = {0.0, 1.5, 0.0, 0.0, 0.0};
     assert_int_equal(sim3_make_impaired("3d-loop64", 3, &bad, &d, &dc, &di, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "out of range"));
+    const sim3_impair_t bad_persist = {0.0, 0.9, 0.0, 0.0, 1.0};
+    assert_int_equal(sim3_make_impaired("3d-loop64", 3, &bad_persist, &d, &dc, &di, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "miss_persist [0, 1)"));
     drive3_free(&c0);
 }
 

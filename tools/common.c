@@ -170,21 +170,25 @@ int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, s
 }
 
 const char *const sim_drive_opt_names[] = {"sigma-v", "sigma-steer-deg", "laps", "fov-deg", "laser-range",
-                                           "odometry-per-scan", "clutter", "p-detect", "outliers", "noise-corr-s",
-                                           "stop-s", "odo-bias", NULL};
+                                           "odometry-per-scan", "clutter", "p-detect", "miss-persist", "outliers",
+                                           "noise-corr-s", "stop-s", "odo-bias", NULL};
 
 int sim_impair_opt(const char *name)
 {
-    return strcmp(name, "clutter") == 0 || strcmp(name, "p-detect") == 0 || strcmp(name, "outliers") == 0;
+    return strcmp(name, "clutter") == 0 || strcmp(name, "p-detect") == 0 || strcmp(name, "miss-persist") == 0 ||
+           strcmp(name, "outliers") == 0;
 }
 
-/* the impairments' options (both dimensions): clutter, p-detect, outliers 'P,K' */
+/* the impairments' options (both dimensions): clutter, p-detect, miss-persist, outliers 'P,K' */
 static int apply_impair(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, double *clutter,
-                        double *p_detect, double *outlier_p, double *outlier_k)
+                        double *p_detect, double *miss_persist, double *outlier_p, double *outlier_k)
 {
     const char *s;
     if ((s = cli_get(v, spec, n, "clutter")) != NULL && cli_f64(cmd, "clutter", s, 0.0, 50.0, clutter) != 0) return -1;
     if ((s = cli_get(v, spec, n, "p-detect")) != NULL && cli_f64(cmd, "p-detect", s, 0.01, 1.0, p_detect) != 0)
+        return -1;
+    if ((s = cli_get(v, spec, n, "miss-persist")) != NULL &&
+        cli_f64(cmd, "miss-persist", s, 0.0, 0.99, miss_persist) != 0)
         return -1;
     double pk[2];
     size_t k = 0;
@@ -206,12 +210,15 @@ int apply_sim3_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec
     memset(imp, 0, sizeof(*imp));
     for (size_t i = 0; sim_drive_opt_names[i] != NULL; i++) {
         if (!sim_impair_opt(sim_drive_opt_names[i]) && cli_get(v, spec, n, sim_drive_opt_names[i]) != NULL) {
-            fprintf(stderr, "lslam %s: --%s does not apply to the 3-D scenario %s (it takes --clutter, --p-detect, --outliers)\n",
+            fprintf(stderr,
+                    "lslam %s: --%s does not apply to the 3-D scenario %s (it takes --clutter, --p-detect, --miss-persist, "
+                    "--outliers)\n",
                     cmd, sim_drive_opt_names[i], sc);
             return -1;
         }
     }
-    return apply_impair(cmd, v, spec, n, &imp->clutter, &imp->p_detect, &imp->outlier_p, &imp->outlier_k);
+    return apply_impair(cmd, v, spec, n, &imp->clutter, &imp->p_detect, &imp->miss_persist, &imp->outlier_p,
+                        &imp->outlier_k);
 }
 
 int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, sim_config_t *c)
@@ -243,7 +250,8 @@ int apply_sim_drive(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec,
         if (cli_u64(cmd, "odometry-per-scan", s, 1, 1000, &u) != 0) return -1;
         c->obs_every = (int)u;
     }
-    if (apply_impair(cmd, v, spec, n, &c->clutter, &c->p_detect, &c->outlier_p, &c->outlier_k) != 0) return -1;
+    if (apply_impair(cmd, v, spec, n, &c->clutter, &c->p_detect, &c->miss_persist, &c->outlier_p, &c->outlier_k) != 0)
+        return -1;
     if ((s = cli_get(v, spec, n, "noise-corr-s")) != NULL && cli_f64(cmd, "noise-corr-s", s, 0.0, 3600.0, &c->corr_s) != 0)
         return -1;
     if ((s = cli_get(v, spec, n, "stop-s")) != NULL && cli_f64(cmd, "stop-s", s, 0.0, 3600.0, &c->stop_s) != 0) return -1;

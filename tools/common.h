@@ -71,6 +71,7 @@
     {"odometry-per-scan", 1, "odometry samples per laser scan (default: the scenario's; the odometry rate stays)"}, \
     {"clutter", 1, "false detections per scan, Poisson mean, uniform in the field of view (default: the scenario's; 0 off)"}, \
     {"p-detect", 1, "probability that a landmark in view is detected (default: the scenario's; 1 always)"}, \
+    {"miss-persist", 1, "with --p-detect: probability that a landmark missed at the previous scan is missed again - a real sensor's misses persist (0: independent; default)"}, \
     {"outliers", 1, "'P,K': with probability P an observation's error is K x its sigma (default: the scenario's; 0,0 off)"}, \
     {"noise-corr-s", 1, "correlation time [s] of the observation errors, AR(1) per landmark (0: white)"}, \
     {"stop-s", 1, "the vehicle stands still this long at every waypoint [s] (0: never)"}, \
@@ -80,7 +81,7 @@
  * impairments: sim_impair_opt) */
 extern const char *const sim_drive_opt_names[];
 /* 1 when SIM_DRIVE_OPTS' option `name` is one of the impairments a 6-DoF scenario takes too
- * (clutter, p-detect, outliers) */
+ * (clutter, p-detect, miss-persist, outliers) */
 int sim_impair_opt(const char *name);
 /* the impairments of SIM_DRIVE_OPTS for a 6-DoF scenario (imp zeroed first); every other drive
  * option refused by name (for scenario sc); -1 on a refusal or a bad value (printed) */

@@ -88,9 +88,12 @@ static int cmd_sim(int argc, char **argv)
         m.sigma_el = (float)cfg.sigma_el_rad;
         m.max_range = (float)cfg.range_m;
         m.view_az = m.view_el = (float)(2.0 * cfg.half_fov_rad);
-        if (imp.clutter > 0.0 || (imp.p_detect > 0.0 && imp.p_detect < 1.0) || imp.outlier_p > 0.0)
-            snprintf(m.impairments, sizeof(m.impairments), "clutter %g p_detect %g outliers %g,%g", imp.clutter,
-                     imp.p_detect, imp.outlier_p, imp.outlier_k);
+        if (imp.clutter > 0.0 || (imp.p_detect > 0.0 && imp.p_detect < 1.0) || imp.outlier_p > 0.0) {
+            const int w = snprintf(m.impairments, sizeof(m.impairments), "clutter %g p_detect %g outliers %g,%g",
+                                   imp.clutter, imp.p_detect, imp.outlier_p, imp.outlier_k);
+            if (imp.miss_persist > 0.0 && w > 0 && (size_t)w < sizeof(m.impairments))
+                snprintf(m.impairments + w, sizeof(m.impairments) - (size_t)w, " miss_persist %g", imp.miss_persist);
+        }
         const int wrc = log3_write_dir(&d, &m, out);
         if (wrc == 0) {
             printf("wrote %s/log.txt (6-DoF): scenario %s, seed %llu, %zu steps, %.1f m, %zu observations of %zu "

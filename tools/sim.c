@@ -522,12 +522,16 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
     lslam_obs_t *obs = malloc(cap_obs * sizeof(*obs));
     /* per landmark: its correlated range and bearing errors and when they were last drawn */
     double(*cerr)[3] = calloc(c->n_lm + 1, sizeof(*cerr));
-    if (buf == NULL || obs == NULL || cerr == NULL) {
+    /* per landmark: the scan after the one it was last missed at (0: never), for miss_persist */
+    size_t *miss_at = calloc(c->n_lm + 1, sizeof(*miss_at));
+    if (buf == NULL || obs == NULL || cerr == NULL || miss_at == NULL) {
         free(buf);
         free(obs);
         free(cerr);
+        free(miss_at);
         return -1;
     }
+    size_t scan_no = 0;
     for (size_t i = 0; i < c->n_lm; i++) cerr[i][2] = -1.0; /* not drawn yet */
     double stop_left = 0.0;
     size_t last_target = 0;
@@ -585,7 +589,10 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                  * (and so its odometry) stays the clean drive's */
                 double er = c->sigma_range * gauss(&rng);
                 double eb = c->sigma_bearing * gauss(&rng);
-                if (p_det < 1.0 && (double)lslam_rng_uniform(&rr) > p_det) {
+                /* a landmark missed at the previous scan: missed again with miss_persist */
+                const double p_i = c->miss_persist > 0.0 && miss_at[i] == scan_no ? 1.0 - c->miss_persist : p_det;
+                if (p_i < 1.0 && (double)lslam_rng_uniform(&rr) > p_i) {
+                    miss_at[i] = scan_no + 1u;
                     continue; /* missed */
                 }
                 if (c->corr_s > 0.0) {
@@ -648,10 +655,12 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 break;
             }
             log_set_truth(g, g->n_ev - 1, sensor[0], sensor[1], sensor[2]);
+            scan_no++;
         }
     }
     free(buf);
     free(obs);
     free(cerr);
+    free(miss_at);
     return rc;
 }

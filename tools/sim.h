@@ -34,6 +34,8 @@ typedef struct {
      * random streams are then the clean ones; every one draws from a stream of its own) */
     double clutter;         /* false detections per scan (Poisson mean), uniform in the field of view */
     double p_detect;        /* the probability a landmark in view is detected (1: always; 0 read as 1) */
+    double miss_persist;    /* with p_detect: the probability a landmark missed at the previous scan is
+                               missed again (0: each miss independent, p_detect's alone) */
     double outlier_p, outlier_k; /* with probability outlier_p an observation's error is outlier_k x sigma */
     double corr_s;          /* the observation errors' correlation time [s] (AR(1) per landmark; 0: white) */
     double stop_s;          /* the vehicle stands still this long at every waypoint [s] */

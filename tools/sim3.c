@@ -139,11 +139,13 @@ static double unif(lslam_rng_t *r)
 int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp, drive3_t *d, sim3_config_t *cfg,
                        sim3_info_t *info, char *err, size_t errlen)
 {
-    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0};
+    const sim3_impair_t none = {0.0, 0.0, 0.0, 0.0, 0.0};
     if (imp == NULL) imp = &none;
     if (!(imp->clutter >= 0.0 && imp->clutter <= 50.0) || !(imp->p_detect >= 0.0 && imp->p_detect <= 1.0) ||
-        !(imp->outlier_p >= 0.0 && imp->outlier_p <= 1.0) || !(imp->outlier_k >= 0.0 && imp->outlier_k <= 1000.0)) {
-        snprintf(err, errlen, "impairments out of range (clutter [0, 50], p_detect [0, 1], outliers P [0, 1], K [0, 1000])");
+        !(imp->outlier_p >= 0.0 && imp->outlier_p <= 1.0) || !(imp->outlier_k >= 0.0 && imp->outlier_k <= 1000.0) ||
+        !(imp->miss_persist >= 0.0 && imp->miss_persist < 1.0)) {
+        snprintf(err, errlen, "impairments out of range (clutter [0, 50], p_detect [0, 1], outliers P [0, 1], K [0, 1000], "
+                              "miss_persist [0, 1))");
         return -1;
     }
     const double p_det = imp->p_detect > 0.0 ? imp->p_detect : 1.0;
@@ -241,6 +243,12 @@ int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp
     lslam_rng_t nr;
     lslam_rng_seed(&nr, seed);
     uint8_t *seen = calloc(placed > 0 ? placed : 1, 1);
+    /* per landmark: the scan after the one it was last missed at (0: never), for miss_persist */
+    size_t *miss_at = calloc(placed > 0 ? placed : 1, sizeof(*miss_at));
+    if (miss_at == NULL) {
+        free(seen);
+        seen = NULL;
+    }
     size_t scans = 0, obs = 0;
     for (size_t k = 0; k < n && seen != NULL; k++) {
         d->u[k][0] = (float)(cfg->speed_mps + cfg->sigma_v_mps * gauss(&nr));
@@ -287,7 +295,10 @@ int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp
             e[0] = cfg->sigma_range_m * gauss(&nr);
             e[1] = cfg->sigma_az_rad * gauss(&nr);
             e[2] = cfg->sigma_el_rad * gauss(&nr);
-            if (p_det < 1.0 && unif(&ir) >= p_det) {
+            /* a landmark missed at the previous scan: missed again with miss_persist */
+            const double p_i = imp->miss_persist > 0.0 && miss_at[idx[i]] == scans ? 1.0 - imp->miss_persist : p_det;
+            if (p_i < 1.0 && unif(&ir) >= p_i) {
+                miss_at[idx[i]] = scans + 1u;
                 info->missed++;
                 continue;
             }
@@ -331,6 +342,7 @@ int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp
         obs += written;
     }
     if (seen == NULL) {
+        free(miss_at);
         free(wcmd);
         drive3_free(d);
         snprintf(err, errlen, "out of memory");
@@ -352,6 +364,7 @@ int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp
         }
     }
     free(seen);
+    free(miss_at);
     free(wcmd);
     return 0;
 }

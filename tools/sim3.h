@@ -46,6 +46,8 @@ typedef struct {
     double p_detect;             /* probability that a landmark in view is detected (0 or 1: always) */
     double outlier_p, outlier_k; /* with probability outlier_p an observation's errors are outlier_k x
                                     their sigmas */
+    double miss_persist;         /* with p_detect: the probability a landmark missed at the previous scan
+                                    is missed again (0: independent misses) */
 } sim3_impair_t;
 
 /* the drive of scenario `name` with noise seed `seed` (spherical observations, ids = landmark
