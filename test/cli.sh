@@ -138,6 +138,9 @@ expect 2 "--revisit: expected an integer in" "$BIN" run --scenario 3d-noloop --r
 # the 3-D simulator's impairments: written and reported; the planar drive options refused
 expect 0 "impairments: [0-9]* detections missed, [1-9][0-9]* false detections" "$BIN" sim --scenario 3d-noloop --clutter 1 --p-detect 0.9 --outliers 0.03,6 --out "$T/i3"
 expect 2 "--laps does not apply to the 3-D scenario 3d-noloop (it takes --clutter, --p-detect, --miss-persist, --outliers)" "$BIN" sim --scenario 3d-noloop --laps 2 --out "$T/i3x"
+# persistent misses in 3-D: the log's impairments comment says them after the others
+"$BIN" sim --scenario 3d-noloop --p-detect 0.9 --miss-persist 0.7 --out "$T/mp3" >/dev/null 2>&1
+grep -q "^# impairments clutter 0 p_detect 0.9 outliers 0,0 miss_persist 0.7$" "$T/mp3/log.txt" && ok "a 3-D log says its persistent misses" || nok "the 3-D log's impairments: $(grep '^# impairments' "$T/mp3/log.txt")"
 expect 2 "--p-detect: expected a number in" "$BIN" bench --scenario 3d-noloop --runs 1 --p-detect 2
 expect 0 "landmarks: in the heaviest" "$BIN" bench --scenario 3d-noloop --filters lslam --particles 2 --runs 1 --clutter 1
 # the 6-DoF tentative landmarks: --promote reaches them (at least 1); the counters printed and in the JSON alike

@@ -571,6 +571,39 @@ static void tune_check(int dim, const tune_case_t *c, size_t nc)
     }
 }
 
+/* the simulators' impairment options: each into its own field, in both dimensions (a 6-DoF
+ * scenario takes them, not the planar drive's others); --miss-persist below 1 */
+static int sim_apply(int dim, int argc, char **argv, sim_config_t *c, sim3_impair_t *imp)
+{
+    static const cli_opt_t spec[] = {SIM_DRIVE_OPTS};
+    cli_vals_t v;
+    const size_t n = sizeof(spec) / sizeof(spec[0]);
+    if (cli_parse(argc, argv, "test", "", spec, n, &v) != 0) return -1;
+    return dim == 2 ? apply_sim_drive("test", &v, spec, n, c) : apply_sim3_drive("test", &v, spec, n, "3d-noloop", imp);
+}
+
+static void sim_options_set_the_impairments(void **state)
+{
+    (void)state;
+    char a0[] = "x", a1[] = "--p-detect", a2[] = "0.8", a3[] = "--miss-persist", a4[] = "0.7", a5[] = "--clutter",
+         a6[] = "2", a7[] = "--outliers", a8[] = "0.05,6";
+    char *argv[] = {a0, a1, a2, a3, a4, a5, a6, a7, a8, NULL};
+    sim_config_t c;
+    memset(&c, 0, sizeof(c));
+    assert_int_equal(sim_apply(2, 9, argv, &c, NULL), 0);
+    assert_true(c.p_detect == 0.8 && c.miss_persist == 0.7 && c.clutter == 2.0 && c.outlier_p == 0.05 &&
+                c.outlier_k == 6.0);
+    sim3_impair_t imp;
+    memset(&imp, 0xff, sizeof(imp));
+    assert_int_equal(sim_apply(3, 9, argv, NULL, &imp), 0);
+    assert_true(imp.p_detect == 0.8 && imp.miss_persist == 0.7 && imp.clutter == 2.0 && imp.outlier_p == 0.05 &&
+                imp.outlier_k == 6.0);
+    char b4[] = "1";
+    char *bad[] = {a0, a3, b4, NULL};
+    assert_int_equal(sim_apply(2, 3, bad, &c, NULL), -1);
+    assert_int_equal(sim_apply(3, 3, bad, NULL, &imp), -1);
+}
+
 static void tuning_options_set_their_own_fields(void **state)
 {
     (void)state;
@@ -610,6 +643,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(shipped_files_load),
         cmocka_unit_test(tuning_options_set_their_own_fields),
+        cmocka_unit_test(sim_options_set_the_impairments),
         cmocka_unit_test(bad_files_name_file_and_line),
         cmocka_unit_test(live_file_limits),
         cmocka_unit_test(live3_file),

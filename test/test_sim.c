@@ -203,6 +203,26 @@ static void misses_persist_as_asked(void **state)
         assert_true(fabs(after_miss - want) < 5.0 * sqrt(want * (1.0 - want) / (double)n[1]) + 0.01);
         log_free(&g);
     }
+    /* nothing is missed before the first scan: with Q 0.99 the first scans keep P of what the
+     * clean drive sees there (not 1 - Q) */
+    c.p_detect = 0.0;
+    c.miss_persist = 0.0;
+    drive_log_t g0, g1;
+    assert_int_equal(sim_run(&c, 8, &g0), 0);
+    c.p_detect = 0.9;
+    c.miss_persist = 0.99;
+    assert_int_equal(sim_run(&c, 8, &g1), 0);
+    size_t first0 = 0, first1 = 0;
+    for (size_t i = 0, k = 0; i < g0.n_ev && k < 1; i++) {
+        if (g0.ev[i].kind == 'O') first0 = g0.ev[i].n_obs, k++;
+    }
+    for (size_t i = 0, k = 0; i < g1.n_ev && k < 1; i++) {
+        if (g1.ev[i].kind == 'O') first1 = g1.ev[i].n_obs, k++;
+    }
+    print_message("  the first scan: %zu of the clean drive's %zu\n", first1, first0);
+    assert_true(first0 >= 5 && 2 * first1 > first0);
+    log_free(&g0);
+    log_free(&g1);
     sim_config_free(&c);
 }
 

@@ -417,6 +417,12 @@ static void impairments_are_what_they_say(void **state)
         assert_true(fabs(after_miss - want) < 5.0 * sqrt(want * (1.0 - want) / (double)n[1]) + 0.01);
         drive3_free(&d);
     }
+    /* nothing is missed before the first scan: with Q 0.99 it keeps P of the clean drive's */
+    const sim3_impair_t sticky = {0.0, 0.9, 0.0, 0.0, 0.99};
+    assert_int_equal(sim3_make_impaired("3d-loop64", 3, &sticky, &d, &dc, &di, err, sizeof(err)), 0);
+    print_message("  the first scan: %u of the clean drive's %u\n", (unsigned)d.count[1], (unsigned)c0.count[1]);
+    assert_true(c0.count[1] >= 5 && 2u * d.count[1] > c0.count[1]);
+    drive3_free(&d);
     const sim3_impair_t bad = {0.0, 1.5, 0.0, 0.0, 0.0};
     assert_int_equal(sim3_make_impaired("3d-loop64", 3, &bad, &d, &dc, &di, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "out of range"));

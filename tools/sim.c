@@ -590,7 +590,8 @@ int sim_run(const sim_config_t *c, uint64_t seed, drive_log_t *g)
                 double er = c->sigma_range * gauss(&rng);
                 double eb = c->sigma_bearing * gauss(&rng);
                 /* a landmark missed at the previous scan: missed again with miss_persist */
-                const double p_i = c->miss_persist > 0.0 && miss_at[i] == scan_no ? 1.0 - c->miss_persist : p_det;
+                const int again = c->miss_persist > 0.0 && miss_at[i] != 0u && miss_at[i] == scan_no;
+                const double p_i = again ? 1.0 - c->miss_persist : p_det;
                 if (p_i < 1.0 && (double)lslam_rng_uniform(&rr) > p_i) {
                     miss_at[i] = scan_no + 1u;
                     continue; /* missed */

@@ -296,7 +296,8 @@ int sim3_make_impaired(const char *name, uint64_t seed, const sim3_impair_t *imp
             e[1] = cfg->sigma_az_rad * gauss(&nr);
             e[2] = cfg->sigma_el_rad * gauss(&nr);
             /* a landmark missed at the previous scan: missed again with miss_persist */
-            const double p_i = imp->miss_persist > 0.0 && miss_at[idx[i]] == scans ? 1.0 - imp->miss_persist : p_det;
+            const int again = imp->miss_persist > 0.0 && miss_at[idx[i]] != 0u && miss_at[idx[i]] == scans;
+            const double p_i = again ? 1.0 - imp->miss_persist : p_det;
             if (p_i < 1.0 && unif(&ir) >= p_i) {
                 miss_at[idx[i]] = scans + 1u;
                 info->missed++;
