@@ -303,7 +303,8 @@ void lslam3_tentative(lslam3_filter_t *f, lslam3_particle_t *pt)
     if (prm->promote_hits <= 1u) {
         return;
     }
-    const view_dir_t vd = view_dir(prm);
+    /* the view's turn only for the negative evidence (no trigonometry a scan without it) */
+    const view_dir_t vd = prm->delete_misses != 0u ? view_dir(prm) : (view_dir_t){1.0f, 0.0f, 1.0f, 0.0f};
     for (uint16_t l = pt->n_lm; l-- > 0u;) { /* from the top: a removal moves a visited record down */
         lslam3_landmark_t *lm = &pt->lm[l];
         if (lslam3_lm_confirmed(f, lm)) {

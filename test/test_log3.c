@@ -311,6 +311,11 @@ static void malformed_lines_name_file_and_line(void **state)
     refused(HDR "# view 120 90 10 -91\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
     refused(HDR "# view 120 90 10\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
     refused(HDR "# view 120 90 10 5 3\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");
+    refused(HDR "# view 120 90 east up\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");   /* garbage */
+    refused(HDR "# view 120 90 nan 0\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");     /* not finite */
+    refused(HDR "# view 120 90 0 180\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");     /* swapped */
+    refused(HDR "# view 120 90 180.01 0\nU 10 0.5 0 0\n", 6, "[YAW_DEG PITCH_DEG]'");  /* beyond a float's rounding */
+    refused(HDR "# view\nU 10 0.5 0 0\n", 6, "'# view AZ_DEG EL_DEG [");               /* empty */
     refused(HDR "# view 120 90\n# view 120 90\nU 10 0.5 0 0\n", 7, "'# view AZ_DEG EL_DEG [");
     refused(HDR "U 10 0.5 0 0\n# view 120 90\n", 7, "'# view AZ_DEG EL_DEG [");
     refused(HDR, 5, "no control record");
