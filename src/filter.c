@@ -563,6 +563,14 @@ lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, l
     return LSLAM_OK;
 }
 
+float lslam_log_weight(const lslam_filter_t *f, uint16_t particle)
+{
+    if (f == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {
+        return -INFINITY;
+    }
+    return f->pf.logw[particle];
+}
+
 uint16_t lslam_particle_parent(const lslam_filter_t *f, uint16_t particle)
 {
     if (f == NULL || f->initialised == 0u || particle >= f->prm.n_particles) {

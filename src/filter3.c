@@ -701,6 +701,11 @@ float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle)
     return valid(f, particle) ? f->pf.logw[particle] : -INFINITY;
 }
 
+uint16_t lslam3_particle_parent(const lslam3_filter_t *f, uint16_t particle)
+{
+    return valid(f, particle) ? f->pf.parent[particle] : LSLAM_NONE;
+}
+
 uint16_t lslam3_best_particle(const lslam3_filter_t *f)
 {
     if (f == NULL || f->initialised == 0u) {

@@ -337,6 +337,36 @@ if "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" 2>&1 | grep -q "landmark
 else
     echo "ok $n - a replay prints no truth figures"
 fi
+# --trace: one line a scan after its header, the particle set's figures within their bounds
+# (survivors all N where nothing was resampled, fewer somewhere it was), its NEES column the
+# one the run's JSON averages; the same for a 6-DoF run
+trace_ok() { # TRACE SCANS PARTICLES WHAT
+    n=$((n + 1))
+    if [ "$(head -n 1 "$1")" = "# t_s n_obs matched new ignored ess resampled survivors spread_deg nees" ] &&
+        [ "$(($(wc -l <"$1") - 1))" -eq "$2" ] &&
+        awk -v N="$3" 'NR > 1 { if (NF != 10 || $8 < 1 || $8 > N || $6 < 0.999 || $6 > N + 0.001 || $9 < 0 ||
+                               ($7 == 0 && $8 != N)) bad = 1; if ($7 == 1 && $8 < N) cut = 1 }
+                       END { exit !(bad == 0 && cut == 1) }' "$1"; then
+        echo "ok $n - $4: the trace's lines and bounds"
+    else
+        echo "not ok $n - $4: the trace $1 has the wrong lines or figures out of bounds"
+    fi
+}
+"$BIN" run --particles 12 --trajectory "$T/tr.tum" --trace "$T/tr.txt" --json "$T/tr.json" "$T/ok" >/dev/null 2>&1
+trace_ok "$T/tr.txt" "$(wc -l <"$T/tr.tum")" 12 "a planar run" # a planar TUM line per scan
+n=$((n + 1))
+m=$(awk 'NR > 1 && $10 != "nan" { s += $10; k++ } END { if (k) printf "%.4g", s / k }' "$T/tr.txt")
+j=$(sed -n 's/.*"nees_position": *\([0-9.eE+-]*\).*/\1/p' "$T/tr.json" | head -n 1)
+if [ -n "$m" ] && awk -v a="$m" -v b="$j" 'BEGIN { exit !(b > 0 && (a - b) / b < 1e-3 && (b - a) / b < 1e-3) }'; then
+    echo "ok $n - the trace's NEES averages to the run's ($m, $j)"
+else
+    echo "not ok $n - the trace's NEES mean $m is not the run's $j"
+fi
+"$BIN" run --scenario 3d-noloop --particles 10 --trajectory "$T/tr3.tum" --trace "$T/tr3.txt" >/dev/null 2>&1
+# a 6-DoF TUM line per step: the drive's first step has no scan
+trace_ok "$T/tr3.txt" "$(($(wc -l <"$T/tr3.tum") - 1))" 10 "a 6-DoF run"
+expect 1 "cannot write" "$BIN" run --trace "$T/nodir/x.txt" "$T/ok"
+expect 1 "cannot write" "$BIN" run --scenario 3d-noloop --trace "$T/nodir/x.txt"
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used
 "$BIN" run --trajectory "$T/run.tum" "$T/ok" >/dev/null 2>&1

@@ -612,6 +612,29 @@ static void aligned_error_statistics(void **state)
     assert_true(ep.aligned_median < ep.aligned_mean); /* the one 4 m outlier pulls the mean */
 }
 
+/* the trace's figures of a particle set (run --trace): the survivors are the distinct parents,
+ * whatever their order; the spread weighs each deviation by its particle's weight relative to the
+ * heaviest (log weights shifted alike give the same figure), and is NaN with no weight */
+static void the_trace_figures_of_a_set(void **state)
+{
+    (void)state;
+    uint8_t seen[6];
+    const uint16_t par[6] = {3, 3, 0, 5, 3, 0};
+    assert_int_equal(eval_survivors(par, 6, seen), 3);
+    const uint16_t ident[6] = {0, 1, 2, 3, 4, 5};
+    assert_int_equal(eval_survivors(ident, 6, seen), 6);
+    const uint16_t one[6] = {4, 4, 4, 4, 4, 4};
+    assert_int_equal(eval_survivors(one, 6, seen), 1);
+    const double dev[3] = {1.0, -2.0, 3.0};
+    const float lw[3] = {0.0f, (float)log(0.5), (float)log(0.25)};
+    const double want = sqrt((1.0 * 1.0 + 0.5 * 4.0 + 0.25 * 9.0) / 1.75);
+    assert_float_equal(eval_weighted_rms(dev, lw, 3), want, 1e-6);
+    const float shifted[3] = {lw[0] - 40.0f, lw[1] - 40.0f, lw[2] - 40.0f};
+    assert_float_equal(eval_weighted_rms(dev, shifted, 3), want, 1e-5);
+    const float none[3] = {-INFINITY, -INFINITY, -INFINITY};
+    assert_true(isnan(eval_weighted_rms(dev, none, 3)));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -625,6 +648,7 @@ int main(void)
         cmocka_unit_test(ospa_is_its_definition),
         cmocka_unit_test(association_is_judged_by_what_each_landmark_stands_for),
         cmocka_unit_test(aligned_error_statistics),
+        cmocka_unit_test(the_trace_figures_of_a_set),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);
 }

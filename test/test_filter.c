@@ -666,6 +666,59 @@ static void history_names_landmarks_and_parents(void **state)
     assert_int_equal(lslam_particle_pose(f, 8, &q), LSLAM_ERR_ARG);
 }
 
+/* the log weights a reader gets (lslam_log_weight) are the set's own: relative to the heaviest
+ * (0 there, the best particle's), the estimate's mean is their mixture, every one 0 after a scan
+ * that resampled, -INFINITY for a bad index or NULL */
+static void log_weights_are_the_sets_own(void **state)
+{
+    lslam_filter_t *f = *state;
+    for (int resample = 0; resample < 2; resample++) {
+        lslam_params_t p;
+        bicycle_params(&p, LSLAM_FILTER_LSLAM, 8);
+        p.resample_ess_frac = resample ? 1.0f : 0.0f;
+        p.heading_proposal = 0u; /* headings sampled in the motion: the weights differ at once */
+        assert_int_equal(lslam_init(f, &p, &k_start, 9), LSLAM_OK);
+        double pose[3] = {0.0, 0.0, 0.0};
+        for (int step = 0; step <= 6; step++) {
+            assert_int_equal(lslam_control(f, (int64_t)step * 500000, 2.0f, 0.05f), LSLAM_OK);
+            lslam_obs_t o[2] = {obs_of(pose, 10.0, 5.0, LSLAM_ID_UNKNOWN), obs_of(pose, 12.0, -6.0, LSLAM_ID_UNKNOWN)};
+            o[0].bearing_rad += 0.03f * (float)(step % 3 - 1);
+            assert_int_equal(lslam_observe(f, (int64_t)step * 500000 + 1, o, 2, NULL), LSLAM_OK);
+            pose[0] += 1.0 * cos(pose[2]);
+            pose[1] += 1.0 * sin(pose[2]);
+            pose[2] += 1.0 * tan(0.05) / 4.0;
+        }
+        double sw = 0.0, mx = 0.0, my = 0.0, top = -INFINITY;
+        int below = 0;
+        for (uint16_t i = 0; i < 8; i++) {
+            const double lw = (double)lslam_log_weight(f, i);
+            assert_true(lw <= 0.0);
+            below += lw < -1e-3;
+            top = fmax(top, lw);
+            lslam_pose_t pi;
+            assert_int_equal(lslam_particle_pose(f, i, &pi), LSLAM_OK);
+            sw += exp(lw);
+            mx += exp(lw) * pi.x_m;
+            my += exp(lw) * pi.y_m;
+        }
+        assert_true(top == 0.0);
+        assert_true(lslam_log_weight(f, lslam_best_particle(f)) == 0.0f);
+        if (resample) {
+            assert_int_equal(below, 0); /* the last scan resampled: equal weights */
+            assert_true(lslam_counters(f)->resamples > 0u);
+        } else {
+            assert_true(below > 0); /* never resampled: the weights differ */
+            assert_int_equal(lslam_counters(f)->resamples, 0);
+        }
+        lslam_pose_t m;
+        assert_int_equal(lslam_estimate(f, &m, NULL), LSLAM_OK);
+        assert_float_equal(m.x_m, mx / sw, 1e-4);
+        assert_float_equal(m.y_m, my / sw, 1e-4);
+    }
+    assert_true(isinf(lslam_log_weight(f, 8)) && lslam_log_weight(f, 8) < 0.0f);
+    assert_true(isinf(lslam_log_weight(NULL, 0)) && lslam_log_weight(NULL, 0) < 0.0f);
+}
+
 /* the estimate is the weighted mixture of the particles: mean position, circular mean heading
  * (headings either side of +-pi average to pi, not 0), covariance = mean of the particles'
  * covariances + the spread of their means; the best particle is the heaviest */
@@ -777,6 +830,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(a_time_jump_is_a_gap_not_a_flight, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(every_weight_underflowing_resets_them, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(every_variant_runs, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(log_weights_are_the_sets_own, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(history_names_landmarks_and_parents, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(estimate_is_the_weighted_mixture, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(readers_see_the_motion_since_the_last_scan, filter_setup, filter_teardown),

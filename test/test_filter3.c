@@ -595,6 +595,19 @@ static void resampling_copies_whole_particles(void **state)
     }
     print_message("  %d pairs of copies after %u resamplings\n", pairs, lslam3_counters(f)->resamples);
     assert_true(pairs > 2);
+    /* the last scan resampled: each particle names the one whose state it now holds, a source
+     * kept its own slot, and a copy holds its source's rotation */
+    int copied = 0;
+    for (uint16_t i = 0; i < prm.n_particles; i++) {
+        const uint16_t a = lslam3_particle_parent(f, i);
+        assert_true(a < prm.n_particles);
+        assert_int_equal(lslam3_particle_parent(f, a), a);
+        assert_memory_equal(f->particle[i].R, f->particle[a].R, sizeof(f->particle[i].R));
+        copied += a != i;
+    }
+    assert_true(copied > 0);
+    assert_int_equal(lslam3_particle_parent(f, prm.n_particles), LSLAM_NONE);
+    assert_int_equal(lslam3_particle_parent(NULL, 0), LSLAM_NONE);
     free(f);
 }
 

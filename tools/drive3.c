@@ -11,6 +11,7 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
+#include "eval.h"
 #include "ospa.h"
 #include "stats.h"
 
@@ -259,6 +260,40 @@ static double nees3(const float P[6], const double e[3])
     return y1 * y1 + y2 * y2 + y3 * y3;
 }
 
+/* one line of --trace after a scan: the report's counts, the set's survivors and the spread of
+ * its rotations about the estimate's R (the angle of R^T R_i). 0, or -1 out of memory */
+static int trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                      const float R[9], double nees)
+{
+    double *dev = malloc(np * sizeof(*dev));
+    float *lw = malloc(np * sizeof(*lw));
+    uint16_t *par = malloc(np * sizeof(*par));
+    uint8_t *seen = malloc(np);
+    const int ok = dev != NULL && lw != NULL && par != NULL && seen != NULL;
+    for (uint16_t i = 0; ok && i < np; i++) {
+        float pi[3], Ri[9];
+        double Rt[9];
+        dev[i] = 0.0;
+        if (lslam3_particle_pose(f, i, pi, NULL, Ri) == LSLAM_OK) {
+            for (int j = 0; j < 9; j++) Rt[j] = (double)Ri[j];
+            dev[i] = drive3_rot_err_deg(R, Rt) * M_PI / 180.0;
+        }
+        lw[i] = lslam3_log_weight(f, i);
+        par[i] = lslam3_particle_parent(f, i);
+    }
+    if (ok) {
+        const eval_trace_t row = {(double)t_us * 1e-6, rep->n_obs, rep->matched, rep->new_landmarks, rep->ignored,
+                                  (double)rep->ess, rep->resampled, eval_survivors(par, np, seen),
+                                  eval_weighted_rms(dev, lw, np) * 180.0 / M_PI, nees};
+        eval_trace_line(fp, &row);
+    }
+    free(dev);
+    free(lw);
+    free(par);
+    free(seen);
+    return ok ? 0 : -1;
+}
+
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
                       int rotation_oracle, FILE *trajectory, drive3_result_t *res, drive3_trace_t *trace, char *err,
                       size_t errlen)
@@ -326,9 +361,11 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         } else {
             st = lslam3_control(f, d->t_us[k], d->u[k]);
         }
-        if (st == LSLAM_OK && d->count[k] > 0) {
-            st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k], NULL)
-                                : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k], NULL);
+        lslam_step_report_t rep;
+        const int scanned = st == LSLAM_OK && d->count[k] > 0;
+        if (scanned) {
+            st = d->pts != NULL ? lslam3_observe_points(f, d->t_us[k], &d->pts[d->first[k]], d->count[k], &rep)
+                                : lslam3_observe(f, d->t_us[k], &d->sph[d->first[k]], d->count[k], &rep);
             res->scans++;
         }
         ms[ne] = (now_s() - t0) * 1e3;
@@ -365,18 +402,25 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
             for (int i = 0; i < 3; i++) trace->est[k][i] = p[i];
         }
         ne++;
-        if (!d->has_truth) continue;
-        const double e = dist3(p, d->p[k]);
-        const double de = dist3(dp, d->p[k]);
+        double q = NAN;
         float Pc[6];
-        if (lslam3_position_cov(f, Pc) == LSLAM_OK) {
+        if (d->has_truth && lslam3_position_cov(f, Pc) == LSLAM_OK) {
             const double ev[3] = {(double)p[0] - d->p[k][0], (double)p[1] - d->p[k][1], (double)p[2] - d->p[k][2]};
-            const double q = nees3(Pc, ev);
+            q = nees3(Pc, ev);
             if (isfinite(q)) {
                 nees[nn++] = q;
                 nees_sum += q;
             }
         }
+        if (scanned && trace != NULL && trace->steps != NULL && trace_step(trace->steps, f, prm->n_particles,
+                                                                          d->t_us[k], &rep, R, q) != 0) {
+            snprintf(err, errlen, "out of memory (the trace)");
+            st = LSLAM_ERR_STATE;
+            break;
+        }
+        if (!d->has_truth) continue;
+        const double e = dist3(p, d->p[k]);
+        const double de = dist3(dp, d->p[k]);
         res->rot_err_final_deg = drive3_rot_err_deg(R, d->R[k]);
         e_sum += e;
         r_sum += res->rot_err_final_deg;

@@ -83,6 +83,7 @@ typedef struct {
     double (*map)[3];
     size_t map_cap, n_map;
     unsigned particles; /* for the pictures' titles (set by the caller) */
+    FILE *steps;        /* --trace: one line a scan, the particle set after it (eval_trace_line; may be NULL) */
 } drive3_trace_t;
 
 /* keep (may be NULL): a map to start on (--map; prm->localise for no new landmarks), a global

@@ -9,6 +9,7 @@
 
 #include "common.h"
 #include "conf.h"
+#include "eval.h"
 #include "live.h"
 #include "mapfile.h"
 #include "replay.h"
@@ -135,6 +136,7 @@ static const cli_opt_t k_run_opts[] = {
     {"seed", 1, "filter seed (default 1)"},
     {"json", 1, "write the result object to this file"},
     {"trajectory", 1, "write the estimate in TUM format (t x y z qx qy qz qw)"},
+    {"trace", 1, "write the particle set after each scan: t, observations, matched, new, ignored, ESS before resampling, resampled, survivors, heading (6-DoF: rotation) spread [deg], NEES"},
     {"plot", 1, "write a picture of the map and path (SVG)"},
     {"landmarks", 1, "write the best particle's map at the end: one 'x y' line per landmark"},
     KEEP_OPTS,
@@ -292,6 +294,7 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     int rc = 0;
     drive3_result_t r;
     const char *plot = cli_get(v, spec, n, "plot");
+    const char *trace_name = cli_get(v, spec, n, "trace");
     drive3_trace_t tr;
     memset(&tr, 0, sizeof(tr));
     if (plot != NULL) {
@@ -305,10 +308,16 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
     } else if (traj && (tf = fopen(traj, "w")) == NULL) {
         fprintf(stderr, "lslam run: cannot write %s: %s\n", traj, strerror(errno));
         rc = 1;
+    } else if (trace_name && (tr.steps = fopen(trace_name, "w")) == NULL) {
+        fprintf(stderr, "lslam run: cannot write %s: %s\n", trace_name, strerror(errno));
+        if (tf) fclose(tf);
+        rc = 1;
     } else {
+        if (tr.steps != NULL) eval_trace_header(tr.steps);
         rc = drive3_run_traced(d, &prm, seed, &keep, cli_has(v, spec, n, "heading-oracle"), tf, &r,
-                               plot != NULL ? &tr : NULL, err, sizeof(err)) != 0;
+                               plot != NULL || trace_name != NULL ? &tr : NULL, err, sizeof(err)) != 0;
         if (tf && fclose(tf) != 0) rc = 1;
+        if (tr.steps && fclose(tr.steps) != 0) rc = 1;
         if (rc != 0) fprintf(stderr, "lslam run: %s\n", err);
     }
     tr.particles = prm.n_particles;
@@ -492,6 +501,14 @@ static int cmd_run(int argc, char **argv)
         log_free(&g);
         return 1;
     }
+    const char *trace_name = cli_get(&v, k_run_opts, N, "trace");
+    if (trace_name && (o.trace = fopen(trace_name, "w")) == NULL) {
+        fprintf(stderr, "lslam run: cannot write %s: %s\n", trace_name, strerror(errno));
+        if (o.trajectory) fclose(o.trajectory);
+        keep_opts_free(&keep);
+        log_free(&g);
+        return 1;
+    }
     const char *straj = cli_get(&v, k_run_opts, N, "smoothed-trajectory");
     const char *btraj = cli_get(&v, k_run_opts, N, "batch-trajectory");
     o.smooth = so.smooth || straj != NULL || btraj != NULL;
@@ -502,6 +519,7 @@ static int cmd_run(int argc, char **argv)
         fprintf(stderr, "lslam run: cannot write %s: %s\n", o.smoothed_trajectory == NULL && straj ? straj : btraj,
                 strerror(errno));
         if (o.trajectory) fclose(o.trajectory);
+        if (o.trace) fclose(o.trace);
         if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
         keep_opts_free(&keep);
         log_free(&g);
@@ -575,6 +593,7 @@ static int cmd_run(int argc, char **argv)
         run_result_free(&r);
     }
     if (o.trajectory) fclose(o.trajectory);
+    if (o.trace && fclose(o.trace) != 0) ret = 1;
     if (o.smoothed_trajectory) fclose(o.smoothed_trajectory);
     if (o.batch_trajectory) fclose(o.batch_trajectory);
     free(f);

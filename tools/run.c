@@ -200,6 +200,31 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     return 0;
 }
 
+/* --trace: scratch for one line, n_particles of each */
+typedef struct {
+    double *dev;
+    float *lw;
+    uint16_t *par;
+    uint8_t *seen;
+} trace_buf_t;
+
+/* one line of --trace after a scan: the report's counts, the set's survivors and its heading
+ * spread about the estimate's */
+static void trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                       float phi, double nees, const trace_buf_t *b)
+{
+    for (uint16_t i = 0; i < np; i++) {
+        lslam_pose_t p;
+        b->dev[i] = lslam_particle_pose(f, i, &p) == LSLAM_OK ? geom_wrap((double)p.phi_rad - (double)phi) : 0.0;
+        b->lw[i] = lslam_log_weight(f, i);
+        b->par[i] = lslam_particle_parent(f, i);
+    }
+    const eval_trace_t row = {(double)t_us * 1e-6, rep->n_obs, rep->matched, rep->new_landmarks, rep->ignored,
+                              (double)rep->ess, rep->resampled, eval_survivors(b->par, np, b->seen),
+                              eval_weighted_rms(b->dev, b->lw, np) * 180.0 / M_PI, nees};
+    eval_trace_line(fp, &row);
+}
+
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
 {
     memset(r, 0, sizeof(*r));
@@ -319,6 +344,18 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     double head_sum = 0.0;
     unsigned scans_seen = 0;
+    trace_buf_t tb = {NULL, NULL, NULL, NULL};
+    if (o->trace != NULL) {
+        const size_t np = o->prm.n_particles;
+        tb = (trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
+                           malloc(np)};
+        if (tb.dev == NULL || tb.lw == NULL || tb.par == NULL || tb.seen == NULL) {
+            snprintf(r->err, sizeof(r->err), "out of memory (the trace)");
+            fail = 1;
+        } else {
+            eval_trace_header(o->trace);
+        }
+    }
     for (size_t i = first_event; i < g->n_ev && !fail; i++) {
         const log_event_t *e = &g->ev[i];
         const double t0 = now_s();
@@ -441,6 +478,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         if (o->trajectory != NULL) {
             write_tum(o->trajectory, e->t_us, &est);
         }
+        double q_nees = NAN;
         if (e->has_truth) {
             r->tru[r->steps][0] = e->tx;
             r->tru[r->steps][1] = e->ty;
@@ -462,12 +500,15 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             const double det = (double)cov[0] * cov[2] - (double)cov[1] * cov[1];
             if (det > 0.0) {
                 const double q = (cov[2] * ex * ex - 2.0 * cov[1] * ex * ey + cov[0] * ey * ey) / det;
-                if (getenv("NEES_TRACE")) fprintf(stderr, "NEES %zu %.9g %.6g %.6g %.6g %.6g\n", (size_t)r->steps, q, ex, ey, cov[0], cov[2]);
+                q_nees = q;
                 if (isfinite(q)) {
                     nees_sum += q;
                     nees[r->nees_n++] = q;
                 }
             }
+        }
+        if (o->trace != NULL) {
+            trace_line(o->trace, f, o->prm.n_particles, e->t_us, &rep, est.phi_rad, q_nees, &tb);
         }
         r->steps++;
         scans_seen++;
@@ -478,6 +519,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
     }
     free(rn);
+    free(tb.dev);
+    free(tb.lw);
+    free(tb.par);
+    free(tb.seen);
     if (step_info != NULL) {
         fclose(step_info);
     }

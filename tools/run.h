@@ -14,6 +14,7 @@ typedef struct {
     uint64_t seed;
     int heading_oracle; /* give the filter the true heading at every event (tests) */
     FILE *trajectory;   /* TUM lines "t x y z qx qy qz qw" (optional) */
+    FILE *trace;        /* one line a scan: the particle set after it (eval_trace_line; optional) */
     int smooth;         /* also smooth the final best particle's lineage (tools/smooth.h) */
     FILE *smoothed_trajectory; /* TUM lines of the smoothed path (optional, with smooth) */
     FILE *batch_trajectory;    /* TUM lines of the batch solution (optional, with smooth) */

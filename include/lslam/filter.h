@@ -407,6 +407,11 @@ lslam_status_t lslam_estimate(const lslam_filter_t *f, lslam_pose_t *mean, float
 /** Index of the particle with the largest weight (0 for NULL or an uninitialised filter). O(P). */
 uint16_t lslam_best_particle(const lslam_filter_t *f);
 
+/** The log weight of a particle relative to the heaviest after the last step (0 for the heaviest
+ *  and for every particle after a resampling; -INFINITY for a faulted particle, a bad index, NULL
+ *  or an uninitialised filter), as the 6-DoF lslam3_log_weight(). O(1). */
+float lslam_log_weight(const lslam_filter_t *f, uint16_t particle);
+
 /** Pose of one particle: x, y (its mean position for L-SLAM) and its heading. O(1).
  *  @return LSLAM_OK, LSLAM_ERR_ARG (NULL, a bad index or an uninitialised filter). */
 lslam_status_t lslam_particle_pose(const lslam_filter_t *f, uint16_t particle, lslam_pose_t *out);

@@ -396,6 +396,11 @@ lslam_status_t lslam3_particle_pose(const lslam3_filter_t *f, uint16_t particle,
 /** The log weight of a particle relative to the heaviest, after the last step. O(1). */
 float lslam3_log_weight(const lslam3_filter_t *f, uint16_t particle);
 
+/** The particle whose state particle i holds after the last scan call's resampling was that
+ *  index before it (i itself when nothing was resampled; 0xFFFF for a bad index), as the planar
+ *  lslam_particle_parent(). O(1). */
+uint16_t lslam3_particle_parent(const lslam3_filter_t *f, uint16_t particle);
+
 /** The heaviest particle (the first of equals; 0 before init), as lslam_best_particle(). O(P). */
 uint16_t lslam3_best_particle(const lslam3_filter_t *f);
 
