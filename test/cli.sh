@@ -362,6 +362,31 @@ if [ -n "$m" ] && awk -v a="$m" -v b="$j" 'BEGIN { exit !(b > 0 && (a - b) / b <
 else
     echo "not ok $n - the trace's NEES mean $m is not the run's $j"
 fi
+n=$((n + 1)) # the observations' columns add up to the run's counters
+c=$(awk 'NR > 1 { m += $3; w += $4; g += $5 } END { printf "%d %d %d", m, w, g }' "$T/tr.txt")
+j=$(for k in matched new_landmarks ignored; do grep -o "\"$k\": *[0-9]*" "$T/tr.json" | sed 's/.*: *//'; done | paste -sd ' ' -)
+if [ -n "$c" ] && [ "$c" = "$j" ]; then echo "ok $n - the trace's matched, new, ignored add up to the run's ($c)"; else echo "not ok $n - the trace's columns sum to $c, the run's counters $j"; fi
+"$BIN" run --trace "$T/trn.txt" "$T/notruth" >/dev/null 2>&1
+n=$((n + 1))
+if [ "$(wc -l <"$T/trn.txt")" -gt 10 ] && awk 'NR > 1 && $10 != "nan" { bad = 1 } END { exit bad }' "$T/trn.txt"; then
+    echo "ok $n - a log without truth: the trace's NEES is nan at every scan"
+else
+    echo "not ok $n - a log without truth: the trace $T/trn.txt has a NEES"
+fi
+# where one particle took the set (survivors 1) every particle is its copy: no spread about the
+# estimate (6-DoF: up to the rounding of the angle between equal rotations)
+one_ok() { # TRACE WHAT
+    n=$((n + 1))
+    if awk 'NR > 1 && $8 == 1 { k++; if ($9 > 0.05) bad = 1 } END { exit !(k > 5 && bad == 0) }' "$1"; then
+        echo "ok $n - $2: no spread where one particle took the set"
+    else
+        echo "not ok $n - $2: a spread where one particle took the set, or no such scan ($1)"
+    fi
+}
+"$BIN" run --particles 2 --ess 1 --trace "$T/tr1.txt" "$T/ok" >/dev/null 2>&1
+one_ok "$T/tr1.txt" "a planar run"
+"$BIN" run --scenario 3d-noloop --particles 2 --ess 1 --trace "$T/tr31.txt" >/dev/null 2>&1
+one_ok "$T/tr31.txt" "a 6-DoF run"
 "$BIN" run --scenario 3d-noloop --particles 10 --trajectory "$T/tr3.tum" --trace "$T/tr3.txt" >/dev/null 2>&1
 # a 6-DoF TUM line per step: the drive's first step has no scan
 trace_ok "$T/tr3.txt" "$(($(wc -l <"$T/tr3.tum") - 1))" 10 "a 6-DoF run"

@@ -16,6 +16,7 @@
 #include "conf.h"
 #include "dataset.h"
 #include "eval.h"
+#include "run.h"
 
 #include "tmpdir.h"
 
@@ -635,6 +636,64 @@ static void the_trace_figures_of_a_set(void **state)
     assert_true(isnan(eval_weighted_rms(dev, none, 3)));
 }
 
+/* one line of a planar run's trace (run_trace_line), read back: the report's figures in the
+ * header's order, the survivors, and the heading spread about the estimate's heading with each
+ * difference wrapped - headings either side of +-pi are 0.02 rad apart, not 2 pi */
+static void the_trace_line_of_a_planar_set(void **state)
+{
+    (void)state;
+    lslam_filter_t *f = calloc(1, sizeof(*f));
+    assert_non_null(f);
+    lslam_params_t p;
+    lslam_params_default(&p, LSLAM_FILTER_FASTSLAM2);
+    p.n_particles = 3;
+    const lslam_pose_t start = {0.0f, 0.0f, 0.0f};
+    assert_int_equal(lslam_init(f, &p, &start, 1), LSLAM_OK);
+    const double ph[3] = {M_PI - 0.01, -M_PI + 0.01, M_PI - 0.03};
+    const double w[3] = {1.0, 0.5, 0.25};
+    for (int i = 0; i < 3; i++) {
+        f->particle[i].pose[2] = (float)ph[i];
+        f->pf.logw[i] = (float)log(w[i]);
+    }
+    double dev[3];
+    float lw[3];
+    uint16_t par[3];
+    uint8_t seen[3];
+    const run_trace_buf_t b = {dev, lw, par, seen};
+    lslam_step_report_t rep;
+    memset(&rep, 0, sizeof(rep));
+    rep.n_obs = 5;
+    rep.matched = 7;
+    rep.new_landmarks = 2;
+    rep.ignored = 1;
+    rep.ess = 2.5f;
+    rep.resampled = 1;
+    FILE *fp = tmpfile();
+    assert_non_null(fp);
+    run_trace_line(fp, f, 3, 1500000, &rep, (float)(M_PI - 0.01), NAN, &b);
+    rewind(fp);
+    double t, ess, spread;
+    unsigned n_obs, matched, new_lm, ignored, resampled, survivors;
+    char nees[16];
+    assert_int_equal(fscanf(fp, "%lf %u %u %u %u %lf %u %u %lf %15s", &t, &n_obs, &matched, &new_lm, &ignored, &ess,
+                            &resampled, &survivors, &spread, nees),
+                     10);
+    fclose(fp);
+    assert_float_equal(t, 1.5, 1e-9);
+    assert_int_equal(n_obs, 5);
+    assert_int_equal(matched, 7);
+    assert_int_equal(new_lm, 2);
+    assert_int_equal(ignored, 1);
+    assert_float_equal(ess, 2.5, 1e-6);
+    assert_int_equal(resampled, 1);
+    assert_int_equal(survivors, 3); /* no step yet: each particle its own parent */
+    /* the differences 0, +0.02, -0.02 rad (float headings: about 1e-6 rad of rounding) */
+    const double want = sqrt((0.5 * 0.02 * 0.02 + 0.25 * 0.02 * 0.02) / 1.75) * 180.0 / M_PI;
+    assert_float_equal(spread, want, 2e-3);
+    assert_string_equal(nees, "nan");
+    free(f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -649,6 +708,7 @@ int main(void)
         cmocka_unit_test(association_is_judged_by_what_each_landmark_stands_for),
         cmocka_unit_test(aligned_error_statistics),
         cmocka_unit_test(the_trace_figures_of_a_set),
+        cmocka_unit_test(the_trace_line_of_a_planar_set),
     };
     return cmocka_run_group_tests(tests, setup, tmpdir_teardown);
 }

@@ -432,6 +432,49 @@ static void impairments_are_what_they_say(void **state)
     drive3_free(&c0);
 }
 
+/* one line of a 6-DoF run's trace (drive3_trace_step), read back: the spread is the weighted
+ * RMS of the angle between each particle's rotation and the estimate's, in degrees - particles
+ * turned 0, +2 and -1 deg about z, weighing 1, 0.5 and 0.25 */
+static void the_trace_line_of_a_6dof_set(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = calloc(1, sizeof(*f));
+    assert_non_null(f);
+    lslam3_params_t prm;
+    lslam3_params_default(&prm);
+    prm.n_particles = 3;
+    const float p0[3] = {0.0f, 0.0f, 0.0f};
+    const float I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    assert_int_equal(lslam3_init(f, &prm, p0, I, 1), LSLAM_OK);
+    const double ang[3] = {0.0, 2.0, -1.0};
+    const double w[3] = {1.0, 0.5, 0.25};
+    for (int i = 0; i < 3; i++) {
+        const double a = ang[i] * M_PI / 180.0;
+        const float R[9] = {(float)cos(a), (float)-sin(a), 0, (float)sin(a), (float)cos(a), 0, 0, 0, 1};
+        memcpy(f->particle[i].R, R, sizeof(R));
+        f->pf.logw[i] = (float)log(w[i]);
+    }
+    lslam_step_report_t rep;
+    memset(&rep, 0, sizeof(rep));
+    rep.n_obs = 4;
+    rep.ess = 3.0f;
+    FILE *fp = tmpfile();
+    assert_non_null(fp);
+    assert_int_equal(drive3_trace_step(fp, f, 3, 2000000, &rep, I, 4.5), 0);
+    rewind(fp);
+    double t, ess, spread, nees;
+    unsigned n_obs, matched, new_lm, ignored, resampled, survivors;
+    assert_int_equal(fscanf(fp, "%lf %u %u %u %u %lf %u %u %lf %lf", &t, &n_obs, &matched, &new_lm, &ignored, &ess,
+                            &resampled, &survivors, &spread, &nees),
+                     10);
+    fclose(fp);
+    assert_int_equal(n_obs, 4);
+    assert_int_equal(survivors, 3);
+    assert_float_equal(spread, sqrt((0.5 * 4.0 + 0.25 * 1.0) / 1.75), 2e-3);
+    assert_float_equal(nees, 4.5, 1e-9);
+    free(f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -441,6 +484,7 @@ int main(void)
         cmocka_unit_test(seed_draws_only_the_noise),
         cmocka_unit_test(run_scores_against_the_truth),
         cmocka_unit_test(impairments_are_what_they_say),
+        cmocka_unit_test(the_trace_line_of_a_6dof_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

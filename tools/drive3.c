@@ -260,9 +260,7 @@ static double nees3(const float P[6], const double e[3])
     return y1 * y1 + y2 * y2 + y3 * y3;
 }
 
-/* one line of --trace after a scan: the report's counts, the set's survivors and the spread of
- * its rotations about the estimate's R (the angle of R^T R_i). 0, or -1 out of memory */
-static int trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+int drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
                       const float R[9], double nees)
 {
     double *dev = malloc(np * sizeof(*dev));
@@ -412,7 +410,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
                 nees_sum += q;
             }
         }
-        if (scanned && trace != NULL && trace->steps != NULL && trace_step(trace->steps, f, prm->n_particles,
+        if (scanned && trace != NULL && trace->steps != NULL && drive3_trace_step(trace->steps, f, prm->n_particles,
                                                                           d->t_us[k], &rep, R, q) != 0) {
             snprintf(err, errlen, "out of memory (the trace)");
             st = LSLAM_ERR_STATE;

@@ -86,6 +86,12 @@ typedef struct {
     FILE *steps;        /* --trace: one line a scan, the particle set after it (eval_trace_line; may be NULL) */
 } drive3_trace_t;
 
+/* `run --trace`'s line after a scan of the 6-DoF filter f (np particles; eval_trace_line): the
+ * report's counts, the set's survivors, the weighted RMS of the angle between each particle's
+ * rotation and R (the estimate's), nees (NaN: no truth). 0, or -1 out of memory */
+int drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                      const float R[9], double nees);
+
 /* keep (may be NULL): a map to start on (--map; prm->localise for no new landmarks), a global
  * start (--spread), the run's checkpoint every N-th scan (--checkpoint-every), a resume from one
  * (--resume: the drive after its step; the errors scored over the steps run), the map saved at the

@@ -200,18 +200,8 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
     return 0;
 }
 
-/* --trace: scratch for one line, n_particles of each */
-typedef struct {
-    double *dev;
-    float *lw;
-    uint16_t *par;
-    uint8_t *seen;
-} trace_buf_t;
-
-/* one line of --trace after a scan: the report's counts, the set's survivors and its heading
- * spread about the estimate's */
-static void trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
-                       float phi, double nees, const trace_buf_t *b)
+void run_trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                    float phi, double nees, const run_trace_buf_t *b)
 {
     for (uint16_t i = 0; i < np; i++) {
         lslam_pose_t p;
@@ -344,10 +334,10 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     double head_sum = 0.0;
     unsigned scans_seen = 0;
-    trace_buf_t tb = {NULL, NULL, NULL, NULL};
+    run_trace_buf_t tb = {NULL, NULL, NULL, NULL};
     if (o->trace != NULL) {
         const size_t np = o->prm.n_particles;
-        tb = (trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
+        tb = (run_trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
                            malloc(np)};
         if (tb.dev == NULL || tb.lw == NULL || tb.par == NULL || tb.seen == NULL) {
             snprintf(r->err, sizeof(r->err), "out of memory (the trace)");
@@ -508,7 +498,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
             }
         }
         if (o->trace != NULL) {
-            trace_line(o->trace, f, o->prm.n_particles, e->t_us, &rep, est.phi_rad, q_nees, &tb);
+            run_trace_line(o->trace, f, o->prm.n_particles, e->t_us, &rep, est.phi_rad, q_nees, &tb);
         }
         r->steps++;
         scans_seen++;
