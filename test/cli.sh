@@ -394,9 +394,18 @@ expect 1 "cannot write" "$BIN" run --trace "$T/nodir/x.txt" "$T/ok"
 expect 1 "cannot write" "$BIN" run --scenario 3d-noloop --trace "$T/nodir/x.txt"
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used
-"$BIN" run --trajectory "$T/run.tum" "$T/ok" >/dev/null 2>&1
-expect 0 "config: the log's own (drive_t from $T/ok)" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --trajectory "$T/rep.tum"
+"$BIN" run --trajectory "$T/run.tum" --trace "$T/run.tr" "$T/ok" >/dev/null 2>&1
+expect 0 "config: the log's own (drive_t from $T/ok)" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --trajectory "$T/rep.tum" --trace "$T/rep.tr"
 same "$T/run.tum" "$T/rep.tum"
+# ... and its trace the run's particle set at every scan, but the NEES (no truth in the logs)
+n=$((n + 1))
+if [ "$(wc -l <"$T/run.tr")" -gt 100 ] && [ "$(cut -d' ' -f1-9 "$T/run.tr" | md5sum)" = "$(cut -d' ' -f1-9 "$T/rep.tr" | md5sum)" ] &&
+    awk 'NR > 1 && $10 != "nan" { bad = 1 } END { exit bad }' "$T/rep.tr"; then
+    echo "ok $n - a planar replay's trace: the direct run's particle set at every scan, no NEES"
+else
+    echo "not ok $n - the planar replay's trace differs from the direct run's"
+fi
+expect 1 "cannot write" "$BIN" replay --can "$T/ok.log" --lcm "$T/ok.lcmlog" --trace "$T/nodir/x.txt"
 # another unit's frame on the bus is counted and passed by: the same run, exit 0
 { head -n 100 "$T/ok.log"; echo "(1.000000) can0 7AB#0011"; sed -n '101,$p' "$T/ok.log"; } >"$T/foreign.log"
 expect 0 "1 of other units (ids not in data/vehicle.dbc: 1 standard" "$BIN" replay --can "$T/foreign.log" --lcm "$T/ok.lcmlog" --trajectory "$T/foreign.tum"

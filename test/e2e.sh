@@ -153,6 +153,19 @@ for opt in "--particles 10 --seed 1" "--filter fastslam2 --known-assoc --particl
         nok "the 6-DoF replay ($opt) differs from the direct run"; cat "$T/loop3-conv.out"; tail -n 4 "$T/loop3-replay.out"
     fi
 done
+# the particle set on the onboard path: the replay's trace is the direct run's, but the NEES (no
+# truth in the LCM log)
+"$BIN" run "$T/loop3" --particles 10 --seed 1 --trace "$T/loop3-direct.tr" >/dev/null 2>&1
+"$BIN" replay --lcm "$T/loop3.lcmlog" --particles 10 --seed 1 --trace "$T/loop3-replay.tr" >/dev/null 2>&1
+if [ "$(wc -l <"$T/loop3-direct.tr")" -gt 100 ] &&
+    [ "$(cut -d' ' -f1-9 "$T/loop3-direct.tr" | md5sum)" = "$(cut -d' ' -f1-9 "$T/loop3-replay.tr" | md5sum)" ] &&
+    awk 'NR > 1 && $10 != "nan" { bad = 1 } END { exit bad }' "$T/loop3-replay.tr"; then
+    ok "a 6-DoF replay's trace: the direct run's particle set at every scan ($(($(wc -l <"$T/loop3-replay.tr") - 1)) scans), no NEES"
+else
+    nok "the 6-DoF replay's trace differs from the direct run's"
+fi
+"$BIN" replay --lcm "$T/loop3.lcmlog" --particles 4 --trace "$T/nodir/x.tr" >"$T/trw.out" 2>&1
+if [ $? -eq 1 ] && grep -q "cannot write $T/nodir/x.tr" "$T/trw.out"; then ok "a 6-DoF replay's trace it cannot write: refused (exit 1)"; else nok "a 6-DoF replay's unwritable trace not refused"; fi
 # replayed on a map: the direct run's trajectory on it and the same map saved at the end
 "$BIN" run "$T/loop3" --particles 6 --save-map "$T/loop3.map" >/dev/null 2>&1
 "$BIN" run "$T/loop3" --particles 6 --seed 3 --map "$T/loop3.map" --localise --trajectory "$T/loop3-dm.tum" --save-map "$T/loop3-dm.map" >/dev/null 2>&1

@@ -14,6 +14,7 @@
 #include "common.h"
 #include "conf.h"
 #include "replay.h"
+#include "run.h"
 
 #include "lslam/checkpoint.h"
 #include "lslam/mapio.h"
@@ -369,6 +370,7 @@ static const cli_opt_t k_replay_opts[] = {
     {"features-channel", 1, "LCM channel of feature scans (default FEATURES)"},
     {"realtime", 0, "feed the logs at their recorded pace (default: as fast as possible)"},
     {"trajectory", 1, "write the estimate after every scan (TUM)"},
+    {"trace", 1, "write the particle set after every scan (the columns of lslam run --trace; NEES nan: no truth here)"},
     {"json", 1, "write the run's JSON (the schema of lslam run --json; errors null: no truth here)"},
     {"map", 1, "start every particle on this map file (a drive live ran on a map needs it)"},
     {"localise", 0, "with --map: no new landmarks (a drive live ran localising says so itself)"},
@@ -632,14 +634,22 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     lslam_features_msg_t *fm = calloc(1, sizeof(*fm));
     size_t cap_steps = 1024;
     res->step_ms = malloc(cap_steps * sizeof(double));
+    const size_t np = o->prm.n_particles;
+    run_trace_buf_t tb = {NULL, NULL, NULL, NULL};
+    if (o->trace != NULL) {
+        tb = (run_trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
+                               malloc(np)};
+    }
     char *line = NULL;
     size_t line_cap = 0, line_no = 0;
     lcm_eventlog_event_t *ev = NULL;
     int rc = -1;
-    if (rn == NULL || pl == NULL || lm == NULL || fm == NULL || res->step_ms == NULL) {
+    if (rn == NULL || pl == NULL || lm == NULL || fm == NULL || res->step_ms == NULL ||
+        (o->trace != NULL && (tb.dev == NULL || tb.lw == NULL || tb.par == NULL || tb.seen == NULL))) {
         snprintf(err, errlen, "out of memory");
         goto out;
     }
+    if (o->trace != NULL) eval_trace_header(o->trace);
     const lslam_status_t rst = lslam_runner_init(rn, f, o->window_us);
     if (rst != LSLAM_OK) {
         snprintf(err, errlen, "the runner refused its set-up (window %lld us): %s", (long long)o->window_us,
@@ -770,6 +780,9 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
             acc = 0.0;
             resampled += re.rep.resampled;
             scans_all++;
+            if (o->trace != NULL) {
+                run_trace_line(o->trace, f, (uint16_t)np, re.t_us, &re.rep, est.phi_rad, NAN, &tb);
+            }
             if (o->trajectory != NULL) {
                 const double h = 0.5 * (double)est.phi_rad;
                 fprintf(o->trajectory, "%.6f %.6f %.6f 0 0 0 %.9f %.9f\n", (double)re.t_us * 1e-6, (double)est.x_m,
@@ -822,6 +835,10 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     rc = 0;
 out:
     if (ev != NULL) lcm_eventlog_free_event(ev);
+    free(tb.dev);
+    free(tb.lw);
+    free(tb.par);
+    free(tb.seen);
     free(line);
     free(rn);
     free(pl);
@@ -944,15 +961,27 @@ int cmd_replay(int argc, char **argv)
         keep_opts_free(&keep);
         return 1;
     }
+    const char *trp = cli_get(&v, k_replay_opts, N, "trace");
+    if (trp != NULL && (o.trace = fopen(trp, "w")) == NULL) {
+        fprintf(stderr, "lslam replay: cannot write %s: %s\n", trp, strerror(errno));
+        if (o.trajectory) fclose(o.trajectory);
+        keep_opts_free(&keep);
+        return 1;
+    }
     lslam_filter_t *f = filter_alloc();
     if (f == NULL) {
+        if (o.trace) fclose(o.trace);
         if (o.trajectory) fclose(o.trajectory);
         keep_opts_free(&keep);
         return 1;
     }
     run_result_t r;
     replay_info_t info;
-    const int rr = replay_logs(&o, f, &r, &info, err, sizeof(err));
+    int rr = replay_logs(&o, f, &r, &info, err, sizeof(err));
+    if (o.trace != NULL && fclose(o.trace) != 0 && rr == 0) {
+        snprintf(err, sizeof(err), "cannot write %s", trp);
+        rr = -1;
+    }
     if (o.trajectory != NULL && fclose(o.trajectory) != 0 && rr == 0) {
         fprintf(stderr, "lslam replay: cannot write %s\n", tp);
         run_result_free(&r);

@@ -56,6 +56,7 @@ typedef struct {
     const char *drive_channel; /* the drive's settings (drive_t; counted, not fed), or NULL */
     int realtime;
     FILE *trajectory; /* TUM after every scan (optional) */
+    FILE *trace;      /* --trace: the particle set after every scan (run_trace_line; optional) */
     const keep_opts_t *keep;  /* its map (--map) to start every particle on, or NULL */
 } replay_opts_t;
 
