@@ -233,7 +233,7 @@ FUZZ_BINS  := $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 FUZZ_CORE  := $(CORE_SRC) ports/can/can_odom.c ports/can/candump.c ports/can/gen/vehicle_can.c ports/lcm/lcm_msgs.c \
               ports/pipeline.c
 FUZZ_TEXT  := tools/log.c tools/log3.c tools/drive3.c tools/ospa.c tools/stats.c tools/conf.c tools/params3.c tools/keep.c \
-              tools/cli.c
+              tools/cli.c tools/trace.c
 # the sources the harnesses share are compiled once (instrumented), each harness links its own
 FUZZ_OBJ   = $(patsubst %.c,$(BUILD)/fuzz/obj/%.o,$(1))
 $(BUILD)/fuzz/obj/%.o: %.c | $(LCMGEN_STAMP)

@@ -15,6 +15,7 @@
 
 #include "drive3.h"
 #include "eval.h"
+#include "trace.h"
 #include "sim3.h"
 
 static void make(const char *name, uint64_t seed, drive3_t *d, sim3_config_t *c, sim3_info_t *in)

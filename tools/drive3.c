@@ -11,7 +11,7 @@
 #include "lslam/mapio.h"
 #include "lslam/model3.h"
 #include "conf.h"
-#include "eval.h"
+#include "trace.h"
 #include "ospa.h"
 #include "stats.h"
 

@@ -4,7 +4,6 @@
 
 #include <stddef.h>
 #include <stdint.h>
-#include <stdio.h>
 
 #include "log.h"
 #include "ospa.h" /* the maps' metric: eval_ospa, eval_ospa_d */
@@ -39,32 +38,5 @@ int eval_path_gps(const log_fix_t *gps, size_t n_gps, const int64_t *t, const do
  * those within gate_m (*matched of n_lm). NaN when none matched. */
 double eval_map(const log_landmark_t *lm, size_t n_lm, const double (*map)[2], size_t n_map, const double R[4],
                 const double t[2], double gate_m, size_t *matched);
-
-/* `run --trace F`: the particle set after each scan, one line a scan, both dimensions
- * (docs/datasets.md, "Following the particle set"). */
-typedef struct {
-    double t_s;          /* the scan's time */
-    unsigned n_obs;      /* observations fed */
-    unsigned matched;    /* matched, new and ignored observations (summed over the particles) */
-    unsigned new_lm;
-    unsigned ignored;
-    double ess;          /* the effective sample size before resampling */
-    unsigned resampled;  /* 1: the set was resampled at this scan */
-    unsigned survivors;  /* distinct particles of before the scan that the set now descends from */
-    double spread_deg;   /* the weighted RMS of the particles' heading (6-DoF: rotation) about the estimate's */
-    double nees;         /* the position NEES against the truth (NaN: no truth at this scan) */
-} eval_trace_t;
-
-/* the column names, one comment line */
-void eval_trace_header(FILE *fp);
-void eval_trace_line(FILE *fp, const eval_trace_t *r);
-
-/* the distinct values among parent[0 .. n - 1], each below n (a resampling's parents); seen is n
- * bytes of scratch. O(n) */
-unsigned eval_survivors(const uint16_t *parent, uint16_t n, uint8_t *seen);
-
-/* sqrt(sum w_i dev_i^2 / sum w_i) with w_i = exp(logw_i - max logw); NaN when no weight is
- * positive. O(n) */
-double eval_weighted_rms(const double *dev, const float *logw, uint16_t n);
 
 #endif

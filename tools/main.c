@@ -9,7 +9,7 @@
 
 #include "common.h"
 #include "conf.h"
-#include "eval.h"
+#include "trace.h"
 #include "live.h"
 #include "mapfile.h"
 #include "replay.h"

@@ -15,7 +15,7 @@
 
 #include "common.h"
 #include "drive3.h"
-#include "eval.h"
+#include "trace.h"
 #include "lcm/lcm_msgs.h"
 #include "lslam/checkpoint.h"
 #include "lslam/mapio.h"

@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "eval.h"
+#include "trace.h"
 #include "log.h"
 #include "mapfile.h"
 
