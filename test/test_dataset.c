@@ -659,7 +659,7 @@ static void the_trace_line_of_a_planar_set(void **state)
     float lw[3];
     uint16_t par[3];
     uint8_t seen[3];
-    const run_trace_buf_t b = {dev, lw, par, seen};
+    const trace_buf_t b = {dev, lw, par, seen};
     lslam_step_report_t rep;
     memset(&rep, 0, sizeof(rep));
     rep.n_obs = 5;

@@ -459,9 +459,12 @@ static void the_trace_line_of_a_6dof_set(void **state)
     memset(&rep, 0, sizeof(rep));
     rep.n_obs = 4;
     rep.ess = 3.0f;
+    trace_buf_t b;
+    assert_int_equal(trace_buf_alloc(&b, 3), 0);
     FILE *fp = tmpfile();
     assert_non_null(fp);
-    assert_int_equal(drive3_trace_step(fp, f, 3, 2000000, &rep, I, 4.5), 0);
+    drive3_trace_step(fp, f, 3, 2000000, &rep, I, 4.5, &b);
+    trace_buf_free(&b);
     rewind(fp);
     double t, ess, spread, nees;
     unsigned n_obs, matched, new_lm, ignored, resampled, survivors;

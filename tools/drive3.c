@@ -260,36 +260,21 @@ static double nees3(const float P[6], const double e[3])
     return y1 * y1 + y2 * y2 + y3 * y3;
 }
 
-int drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
-                      const float R[9], double nees)
+void drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                       const float R[9], double nees, const trace_buf_t *b)
 {
-    double *dev = malloc(np * sizeof(*dev));
-    float *lw = malloc(np * sizeof(*lw));
-    uint16_t *par = malloc(np * sizeof(*par));
-    uint8_t *seen = malloc(np);
-    const int ok = dev != NULL && lw != NULL && par != NULL && seen != NULL;
-    for (uint16_t i = 0; ok && i < np; i++) {
+    for (uint16_t i = 0; i < np; i++) {
         float pi[3], Ri[9];
         double Rt[9];
-        dev[i] = 0.0;
+        b->dev[i] = 0.0;
         if (lslam3_particle_pose(f, i, pi, NULL, Ri) == LSLAM_OK) {
             for (int j = 0; j < 9; j++) Rt[j] = (double)Ri[j];
-            dev[i] = drive3_rot_err_deg(R, Rt) * M_PI / 180.0;
+            b->dev[i] = drive3_rot_err_deg(R, Rt) * M_PI / 180.0;
         }
-        lw[i] = lslam3_log_weight(f, i);
-        par[i] = lslam3_particle_parent(f, i);
+        b->lw[i] = lslam3_log_weight(f, i);
+        b->par[i] = lslam3_particle_parent(f, i);
     }
-    if (ok) {
-        const eval_trace_t row = {(double)t_us * 1e-6, rep->n_obs, rep->matched, rep->new_landmarks, rep->ignored,
-                                  (double)rep->ess, rep->resampled, eval_survivors(par, np, seen),
-                                  eval_weighted_rms(dev, lw, np) * 180.0 / M_PI, nees};
-        eval_trace_line(fp, &row);
-    }
-    free(dev);
-    free(lw);
-    free(par);
-    free(seen);
-    return ok ? 0 : -1;
+    trace_write(fp, b, np, t_us, rep, nees);
 }
 
 int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t seed, const keep_opts_t *keep,
@@ -349,6 +334,11 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
     }
     size_t nn = 0;
     double nees_sum = 0.0;
+    trace_buf_t tb = {NULL, NULL, NULL, NULL}; /* --trace's scratch, once for the run */
+    if (st == LSLAM_OK && trace != NULL && trace->steps != NULL && trace_buf_alloc(&tb, prm->n_particles) != 0) {
+        snprintf(err, errlen, "out of memory (the trace)");
+        st = LSLAM_ERR_STATE;
+    }
     for (size_t k = k0; k < d->n && st == LSLAM_OK; k++) {
         if (k > 0) dr_step(d, k, dp, dR);
         const double t0 = now_s();
@@ -410,12 +400,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
                 nees_sum += q;
             }
         }
-        if (scanned && trace != NULL && trace->steps != NULL && drive3_trace_step(trace->steps, f, prm->n_particles,
-                                                                          d->t_us[k], &rep, R, q) != 0) {
-            snprintf(err, errlen, "out of memory (the trace)");
-            st = LSLAM_ERR_STATE;
-            break;
-        }
+        if (scanned && tb.dev != NULL) drive3_trace_step(trace->steps, f, prm->n_particles, d->t_us[k], &rep, R, q, &tb);
         if (!d->has_truth) continue;
         const double e = dist3(p, d->p[k]);
         const double de = dist3(dp, d->p[k]);
@@ -463,7 +448,8 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
                                                 n_every, lid, ni, &res->assoc) != 0) {
                 free(lid);
                 snprintf(err, errlen, "out of memory (the association's truth)");
-                free(pairs);
+                trace_buf_free(&tb);
+    free(pairs);
                 free(every);
                 free(f);
                 free(ms);

@@ -12,6 +12,7 @@
 #include "lslam/filter3.h"
 #include "keep.h"
 #include "ospa.h"
+#include "trace.h"
 
 #define DRIVE3_NO_LOOP ((size_t)-1)
 
@@ -88,9 +89,9 @@ typedef struct {
 
 /* `run --trace`'s line after a scan of the 6-DoF filter f (np particles; eval_trace_line): the
  * report's counts, the set's survivors, the weighted RMS of the angle between each particle's
- * rotation and R (the estimate's), nees (NaN: no truth). 0, or -1 out of memory */
-int drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
-                      const float R[9], double nees);
+ * rotation and R (the estimate's), nees (NaN: no truth); b: np of scratch (trace_buf_alloc) */
+void drive3_trace_step(FILE *fp, const lslam3_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                       const float R[9], double nees, const trace_buf_t *b);
 
 /* keep (may be NULL): a map to start on (--map; prm->localise for no new landmarks), a global
  * start (--spread), the run's checkpoint every N-th scan (--checkpoint-every), a resume from one

@@ -635,17 +635,14 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     size_t cap_steps = 1024;
     res->step_ms = malloc(cap_steps * sizeof(double));
     const size_t np = o->prm.n_particles;
-    run_trace_buf_t tb = {NULL, NULL, NULL, NULL};
-    if (o->trace != NULL) {
-        tb = (run_trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
-                               malloc(np)};
-    }
+    trace_buf_t tb = {NULL, NULL, NULL, NULL};
+    const int trace_nomem = o->trace != NULL && trace_buf_alloc(&tb, (uint16_t)np) != 0;
     char *line = NULL;
     size_t line_cap = 0, line_no = 0;
     lcm_eventlog_event_t *ev = NULL;
     int rc = -1;
     if (rn == NULL || pl == NULL || lm == NULL || fm == NULL || res->step_ms == NULL ||
-        (o->trace != NULL && (tb.dev == NULL || tb.lw == NULL || tb.par == NULL || tb.seen == NULL))) {
+        trace_nomem) {
         snprintf(err, errlen, "out of memory");
         goto out;
     }
@@ -835,10 +832,7 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     rc = 0;
 out:
     if (ev != NULL) lcm_eventlog_free_event(ev);
-    free(tb.dev);
-    free(tb.lw);
-    free(tb.par);
-    free(tb.seen);
+    trace_buf_free(&tb);
     free(line);
     free(rn);
     free(pl);

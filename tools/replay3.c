@@ -260,13 +260,13 @@ typedef struct {
     lslam_features3d_msg_t fm;
     lslam_points3d_msg_t pm;
     FILE *trace; /* --trace (may be NULL): the particle set after every scan */
+    trace_buf_t tb; /* its scratch */
 } replay3_state_t;
 
 /* every due sample fed; a filter's refusal said once per kind */
 static int feed3(replay3_state_t *st, int drain, uint32_t *refused)
 {
     lslam_runner_event_t ev;
-    int rc = 0;
     while ((drain ? lslam3_runner_drain(&st->r, &ev) : lslam3_runner_next(&st->r, &ev)) == 1) {
         if (ev.status != LSLAM_OK) {
             if ((*refused)++ < 3)
@@ -276,10 +276,10 @@ static int feed3(replay3_state_t *st, int drain, uint32_t *refused)
         } else if (ev.kind == LSLAM_SAMPLE_SCAN && st->trace != NULL) {
             float p[3], R[9];
             (void)lslam3_estimate(&st->f, p, R);
-            if (drive3_trace_step(st->trace, &st->f, st->f.prm.n_particles, ev.t_us, &ev.rep, R, NAN) != 0) rc = -1;
+            drive3_trace_step(st->trace, &st->f, st->f.prm.n_particles, ev.t_us, &ev.rep, R, NAN, &st->tb);
         }
     }
-    return rc;
+    return 0;
 }
 
 /* a 6-DoF replay's checkpoint state (replay.h: the framing): the place after the last event read,
@@ -370,6 +370,14 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
         free(st);
         return 1;
     }
+    if (st->trace != NULL && trace_buf_alloc(&st->tb, prm.n_particles) != 0) {
+        fprintf(stderr, "lslam replay: out of memory (the trace)\n");
+        fclose(st->trace);
+        if (tf != NULL) fclose(tf);
+        keep_opts_free(&keep);
+        free(st);
+        return 1;
+    }
     if (st->trace != NULL) eval_trace_header(st->trace);
     printf("6-DoF drive %s (settings: the log's own, drive_t from %s): %s, %u particles, seed %" PRIu64 ", %s "
            "association\n", path, source, lslam_filter_name(prm.kind), (unsigned)prm.n_particles, seed,
@@ -380,7 +388,6 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     lcm_in_t in = {log, path, rc == 0 ? (long)sb.st_size : 0, 0, 0};
     size_t events = 0, bad = 0, steps = 0;
     uint32_t refused = 0;
-    int trace_bad = 0; /* the trace's line could not be written (out of memory) */
     int64_t t_open = INT64_MIN; /* the time whose samples are being fed: written once the next comes */
     rp3_state_t rs;
     memset(&rs, 0, sizeof(rs));
@@ -428,7 +435,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
         }
         if (kind != 0) {
             if (t_open != INT64_MIN && t != t_open) { /* every sample of t_open fed: its estimate */
-                trace_bad |= feed3(st, 1, &refused);
+                feed3(st, 1, &refused);
                 float p[3], R[9];
                 (void)lslam3_estimate(&st->f, p, R);
                 if (tf != NULL) drive3_tum(tf, t_open, p, R);
@@ -439,7 +446,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
                                       : kind == 2 ? lslam3_pipeline_features3d(&st->pl, &st->fm)
                                                   : lslam3_pipeline_points3d(&st->pl, &st->pm);
             (void)ps; /* counted by the pipeline and the runner */
-            trace_bad |= feed3(st, 0, &refused);
+            feed3(st, 0, &refused);
         }
         lcm_eventlog_free_event(ev);
         /* after a whole event, what was then due fed: the place a checkpoint goes on from */
@@ -461,15 +468,11 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
     }
     if (log != NULL) lcm_eventlog_destroy(log);
     if (rc == 0 && t_open != INT64_MIN) {
-        trace_bad |= feed3(st, 1, &refused);
+        feed3(st, 1, &refused);
         float p[3], R[9];
         (void)lslam3_estimate(&st->f, p, R);
         if (tf != NULL) drive3_tum(tf, t_open, p, R);
         steps++;
-    }
-    if (trace_bad != 0) {
-        fprintf(stderr, "lslam replay: out of memory (the trace)\n");
-        rc = 1;
     }
     if (tf != NULL && fclose(tf) != 0) rc = 1;
     if (st->trace != NULL && fclose(st->trace) != 0) {
@@ -477,6 +480,7 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
         rc = 1;
     }
     st->trace = NULL;
+    trace_buf_free(&st->tb);
     const lslam3_counters_t *c = lslam3_counters(&st->f);
     const lslam_runner_counters_t *rcn = lslam3_runner_counters(&st->r);
     float p[3], R[9];

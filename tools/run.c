@@ -201,7 +201,7 @@ static int run_smooth(const drive_log_t *g, const run_opts_t *o, const lslam_fil
 }
 
 void run_trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
-                    float phi, double nees, const run_trace_buf_t *b)
+                    float phi, double nees, const trace_buf_t *b)
 {
     for (uint16_t i = 0; i < np; i++) {
         lslam_pose_t p;
@@ -209,10 +209,7 @@ void run_trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us
         b->lw[i] = lslam_log_weight(f, i);
         b->par[i] = lslam_particle_parent(f, i);
     }
-    const eval_trace_t row = {(double)t_us * 1e-6, rep->n_obs, rep->matched, rep->new_landmarks, rep->ignored,
-                              (double)rep->ess, rep->resampled, eval_survivors(b->par, np, b->seen),
-                              eval_weighted_rms(b->dev, b->lw, np) * 180.0 / M_PI, nees};
-    eval_trace_line(fp, &row);
+    trace_write(fp, b, np, t_us, rep, nees);
 }
 
 int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run_result_t *r)
@@ -334,12 +331,9 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     }
     double head_sum = 0.0;
     unsigned scans_seen = 0;
-    run_trace_buf_t tb = {NULL, NULL, NULL, NULL};
+    trace_buf_t tb = {NULL, NULL, NULL, NULL};
     if (o->trace != NULL) {
-        const size_t np = o->prm.n_particles;
-        tb = (run_trace_buf_t){malloc(np * sizeof(double)), malloc(np * sizeof(float)), malloc(np * sizeof(uint16_t)),
-                           malloc(np)};
-        if (tb.dev == NULL || tb.lw == NULL || tb.par == NULL || tb.seen == NULL) {
+        if (trace_buf_alloc(&tb, o->prm.n_particles) != 0) {
             snprintf(r->err, sizeof(r->err), "out of memory (the trace)");
             fail = 1;
         } else {
@@ -509,10 +503,7 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
         }
     }
     free(rn);
-    free(tb.dev);
-    free(tb.lw);
-    free(tb.par);
-    free(tb.seen);
+    trace_buf_free(&tb);
     if (step_info != NULL) {
         fclose(step_info);
     }

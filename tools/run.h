@@ -113,18 +113,10 @@ void describe_params_error(char *buf, size_t n, const lslam_params_t *prm, lslam
 /* fill params for a log: its car, noise and association recommendations */
 void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t particles, lslam_params_t *p);
 
-/* `run --trace`'s scratch for one line: n_particles of each */
-typedef struct {
-    double *dev;
-    float *lw;
-    uint16_t *par;
-    uint8_t *seen;
-} run_trace_buf_t;
-
 /* `run --trace`'s line after a scan of the planar filter f (np particles; eval_trace_line): the
  * report's counts, the set's survivors, the weighted RMS of the particles' headings about phi
  * (the estimate's, each difference wrapped to (-pi, pi]), nees (NaN: no truth) */
 void run_trace_line(FILE *fp, const lslam_filter_t *f, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
-                    float phi, double nees, const run_trace_buf_t *b);
+                    float phi, double nees, const trace_buf_t *b);
 
 #endif

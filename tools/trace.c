@@ -1,8 +1,40 @@
 /* The particle set's line of `--trace`: see trace.h. */
 #include "trace.h"
 
+#include "geom.h" /* M_PI */
+
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+
+int trace_buf_alloc(trace_buf_t *b, uint16_t n)
+{
+    const size_t m = n > 0u ? n : 1u;
+    *b = (trace_buf_t){malloc(m * sizeof(double)), malloc(m * sizeof(float)), malloc(m * sizeof(uint16_t)), malloc(m)};
+    if (b->dev == NULL || b->lw == NULL || b->par == NULL || b->seen == NULL) {
+        trace_buf_free(b);
+        return -1;
+    }
+    return 0;
+}
+
+void trace_write(FILE *fp, const trace_buf_t *b, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                 double nees)
+{
+    const eval_trace_t row = {(double)t_us * 1e-6, rep->n_obs, rep->matched, rep->new_landmarks, rep->ignored,
+                              (double)rep->ess, rep->resampled, eval_survivors(b->par, np, b->seen),
+                              eval_weighted_rms(b->dev, b->lw, np) * 180.0 / M_PI, nees};
+    eval_trace_line(fp, &row);
+}
+
+void trace_buf_free(trace_buf_t *b)
+{
+    free(b->dev);
+    free(b->lw);
+    free(b->par);
+    free(b->seen);
+    *b = (trace_buf_t){NULL, NULL, NULL, NULL};
+}
 
 void eval_trace_header(FILE *fp)
 {

@@ -7,6 +7,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "lslam/types.h"
+
 typedef struct {
     double t_s;          /* the scan's time */
     unsigned n_obs;      /* observations fed */
@@ -19,6 +21,23 @@ typedef struct {
     double spread_deg;   /* the weighted RMS of the particles' heading (6-DoF: rotation) about the estimate's */
     double nees;         /* the position NEES against the truth (NaN: no truth at this scan) */
 } eval_trace_t;
+
+/* a trace line's scratch, n particles of each: every particle's deviation [rad], log weight and
+ * parent, and the survivors' marks. Allocated once per run (trace_buf_alloc: 0, or -1 out of
+ * memory with nothing held); trace_buf_free frees what is held (all NULL: nothing) */
+typedef struct {
+    double *dev;
+    float *lw;
+    uint16_t *par;
+    uint8_t *seen;
+} trace_buf_t;
+int trace_buf_alloc(trace_buf_t *b, uint16_t n);
+void trace_buf_free(trace_buf_t *b);
+
+/* one line from the scan's report and the set in b (its np particles' dev, lw and par filled by
+ * the dimension's caller): the survivors, the weighted RMS of dev in degrees, nees. O(np) */
+void trace_write(FILE *fp, const trace_buf_t *b, uint16_t np, int64_t t_us, const lslam_step_report_t *rep,
+                 double nees);
 
 /* the column names, one comment line */
 void eval_trace_header(FILE *fp);
