@@ -344,14 +344,30 @@ uint16_t lslam_assoc_resolve(lslam_assoc_t *a, lslam_claim_fn claim, void *ctx, 
 }
 
 
+int lslam_assoc_band_new(lslam_assoc_t *a, uint16_t k, const lslam_band_t *band)
+{
+    if (band == NULL || band->scans == 0u || a->known[k] != 0u || a->decision[k] != LSLAM_DEC_IGNORE ||
+        !(a->min_d2[k] >= band->gate) || a->min_lm[k] == LSLAM_NONE) {
+        return 0;
+    }
+    uint32_t last_seen = 0;
+    const float d2 = band->apart(band->ctx, k, a->min_lm[k], &last_seen);
+    if (band->scan - last_seen > (uint32_t)band->scans || !(d2 >= band->sep_m * band->sep_m)) {
+        return 0;
+    }
+    a->decision[k] = LSLAM_DEC_NEW;
+    (*band->started)++;
+    return 1;
+}
+
 uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc, lslam_claim_fn claim, void *ctx,
-                            float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
-                            uint32_t *capped, uint32_t *matched)
+                            const lslam_band_t *band, float new_chi2, uint16_t max_updates, uint32_t *conflicts,
+                            uint32_t *ignored, uint32_t *capped, uint32_t *matched)
 {
     lslam_assoc_joint(a, jc);
     const uint16_t nm = lslam_assoc_resolve(a, claim, ctx, conflicts);
     for (uint16_t k = 0; k < n; k++) {
-        if (lslam_assoc_decide(a, k, a->known[k], new_chi2)) {
+        if (lslam_assoc_decide(a, k, a->known[k], new_chi2) && !lslam_assoc_band_new(a, k, band)) {
             (*ignored)++;
         }
     }

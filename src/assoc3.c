@@ -73,6 +73,22 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
     return claimed;
 }
 
+/* the band's rule (assoc_core.h): point k's squared distance to landmark l at the particle's
+ * position and rotation, and l's last sighting */
+static float band_apart(void *ctx, uint16_t k, uint16_t l, uint32_t *last_seen)
+{
+    const claim_ctx_t *c = ctx;
+    const lslam3_landmark_t *lm = &c->pt->lm[l];
+    const float *m = lm->slot != LSLAM_NONE ? &c->pt->x[lslam3_slot_index(lm->slot)] : lm->m;
+    float d2 = 0.0f;
+    for (int i = 0; i < 3; i++) {
+        const float d = m[i] - (c->pt->x[i] + c->f->z[k][i]);
+        d2 += d * d;
+    }
+    *last_seen = lm->last_seen;
+    return d2;
+}
+
 /* the scan's association for one particle (assoc.c): every landmark evaluated (those certainly
  * beyond both thresholds cut after a few operations), or the one with the observation's id;
  * resolved over the scan; the rest decided new or ignored. Returns the matches, listed in
@@ -123,8 +139,10 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
-                              &f->cnt.capped, &f->cnt.matched);
+    const lslam_band_t band = {band_apart, &cc,        prm->gate_chi2, prm->band_new_sep_m, f->scan, prm->band_new_scans,
+                               &f->cnt.band_started};
+    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->localise == 0u ? &band : NULL, prm->new_chi2, prm->max_updates,
+                              &f->cnt.conflicts, &f->cnt.ignored, &f->cnt.capped, &f->cnt.matched);
 }
 
 /* the sensor's view's centre direction in the body frame (view_yaw_rad, view_pitch_rad), as

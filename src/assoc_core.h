@@ -40,6 +40,7 @@ static inline void lslam_assoc_obs_begin(lslam_assoc_t *a, uint16_t k, int far, 
     a->match[k] = LSLAM_NONE;
     a->lmid[k] = LSLAM_ID_UNKNOWN;
     a->min_d2[k] = INFINITY;
+    a->min_lm[k] = LSLAM_NONE;
     a->decision[k] = (uint8_t)(far ? LSLAM_DEC_FAR : LSLAM_DEC_NONE);
     a->first_ = a->n_pair;
     a->cnt_ = 0;
@@ -49,6 +50,7 @@ static inline void lslam_assoc_offer(lslam_assoc_t *a, uint16_t k, uint16_t l, f
 {
     if (d2 < a->min_d2[k]) {
         a->min_d2[k] = d2;
+        a->min_lm[k] = l;
     }
     if (d2 < gate) {
         lslam_assoc_push(a, d2, ll, k, l);
@@ -59,6 +61,7 @@ static inline void lslam_assoc_offer_known(lslam_assoc_t *a, uint16_t k, uint16_
 {
     lslam_assoc_push(a, d2, ll, k, l);
     a->min_d2[k] = d2;
+    a->min_lm[k] = l;
 }
 static inline void lslam_assoc_obs_end(lslam_assoc_t *a)
 {
@@ -118,14 +121,34 @@ float lslam_joint_chi2(float z, unsigned dof);
  * LSLAM_MAX_CANDIDATES; a handful where the map is not ambiguous). */
 void lslam_assoc_joint(lslam_assoc_t *a, const lslam_joint_t *jc);
 
+/* The band's new landmarks (band_new_scans, band_new_sep_m; docs/algorithm.md 7), either
+ * dimension's: an observation left in the ignore band - its nearest landmark beyond the gate and
+ * within new_chi2 - starts a landmark instead when that nearest landmark was seen within the last
+ * `scans` scans (this one included: a landmark another observation of the scan took) and lies at
+ * least sep_m from the observation. apart(ctx, k, l, &last_seen) gives the squared distance in
+ * metres of observation k to landmark l and l's last sighting, in the dimension's terms. */
+typedef struct {
+    float (*apart)(void *ctx, uint16_t k, uint16_t l, uint32_t *last_seen);
+    void *ctx;
+    float gate;       /* gate_chi2: an ignored observation with a landmark inside it lost it in
+                         the resolution, not to the band */
+    float sep_m;      /* the least distance */
+    uint32_t scan;    /* this scan */
+    uint8_t scans;    /* the freshness; 0: off */
+    uint32_t *started; /* counter: the band's observations started as landmarks */
+} lslam_band_t;
+/* 1 when the rule turns observation k, ignored, into a new landmark (then it is decided new) */
+int lslam_assoc_band_new(lslam_assoc_t *a, uint16_t k, const lslam_band_t *band);
+
 /* the end of a particle's scan, every filter's: the joint search (jc, NULL: none); resolve (claim); each of the n observations
- * without a match decided new or ignored (lslam_assoc_decide; the ignored counted); with
+ * without a match decided new or ignored (lslam_assoc_decide; the ignored counted, but those the
+ * band's rule starts, band NULL: none); with
  * max_updates set, only the likeliest max_updates matches (the first of mlist) are for the
  * updates - the rest stay matched and unused, counted in *capped. *matched (may be NULL) gets
  * every match. Returns the matches to update with. */
 uint16_t lslam_assoc_finish(lslam_assoc_t *a, uint16_t n, const lslam_joint_t *jc, lslam_claim_fn claim, void *ctx,
-                            float new_chi2, uint16_t max_updates, uint32_t *conflicts, uint32_t *ignored,
-                            uint32_t *capped, uint32_t *matched);
+                            const lslam_band_t *band, float new_chi2, uint16_t max_updates, uint32_t *conflicts,
+                            uint32_t *ignored, uint32_t *capped, uint32_t *matched);
 /* Retirement's tally of a scan (docs/algorithm.md 7), either dimension's: the pairs near (the
  * confirmed landmarks within retire_chi2 of an observation, lslam_assoc_near) read against the
  * scan's decisions. A landmark not seen in this scan with a pair whose observation went elsewhere

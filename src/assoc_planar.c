@@ -60,6 +60,7 @@ void lslam_unexplained(lslam_filter_t *f, lslam_particle_t *pt, float *logw, con
 typedef struct {
     lslam_filter_t *f;
     lslam_particle_t *pt;
+    const float (*w)[2]; /* the observations in the world, as the search placed them */
 } claim_ctx_t;
 
 /* a landmark seen in this scan is taken; else it is now */
@@ -72,6 +73,19 @@ static int claim(void *ctx, uint16_t l, uint32_t *id)
         lslam_lm_hit(c->pt, l);
     }
     return claimed;
+}
+
+/* the band's rule (assoc_core.h): observation k's squared distance to landmark l, and l's last
+ * sighting */
+static float band_apart(void *ctx, uint16_t k, uint16_t l, uint32_t *last_seen)
+{
+    const claim_ctx_t *c = ctx;
+    float q[2];
+    lslam_lm_pos(c->f, c->pt, l, q);
+    const float dx = q[0] - c->w[k][0];
+    const float dy = q[1] - c->w[k][1];
+    *last_seen = c->pt->lm[l].last_seen;
+    return dx * dx + dy * dy;
 }
 
 uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_obs_t *obs, uint16_t n,
@@ -140,7 +154,9 @@ uint16_t lslam_associate(lslam_filter_t *f, lslam_particle_t *pt, const lslam_ob
         }
         lslam_assoc_obs_end(as);
     }
-    claim_ctx_t cc = {f, pt};
-    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->new_chi2, prm->max_updates, &f->cnt.conflicts, &f->cnt.ignored,
-                              &f->cnt.capped, &f->cnt.matched);
+    claim_ctx_t cc = {f, pt, w};
+    const lslam_band_t band = {band_apart, &cc,        prm->gate_chi2, prm->band_new_sep_m, f->scan, prm->band_new_scans,
+                               &f->cnt.band_started};
+    return lslam_assoc_finish(as, n, jc, claim, &cc, prm->localise == 0u ? &band : NULL, prm->new_chi2, prm->max_updates,
+                              &f->cnt.conflicts, &f->cnt.ignored, &f->cnt.capped, &f->cnt.matched);
 }

@@ -101,6 +101,8 @@ void lslam_params_default(lslam_params_t *prm, lslam_filter_kind_t kind)
     prm->p_redetect = 0.0f;
     prm->retire_misses = 0u;
     prm->retire_chi2 = 30.0f;
+    prm->band_new_scans = 0u;
+    prm->band_new_sep_m = 0.5f;
     prm->resample_ess_frac = 0.75f;
     prm->active_slots = LSLAM_MAX_ACTIVE < 16 ? LSLAM_MAX_ACTIVE : 16;
     prm->active_window = 20u;
@@ -160,6 +162,7 @@ lslam_status_t lslam_params_check(const lslam_params_t *p, lslam_param_error_t *
     NEED("p_detect", p->p_detect, 0.0f, 1.0f, 0, 1);
     NEED("p_redetect", p->p_redetect, 0.0f, 1.0f, 0, 1);
     NEED("retire_chi2", p->retire_chi2, 0.0f, LSLAM_FLT_MAX, 1, 0);
+    NEED("band_new_sep_m", p->band_new_sep_m, 0.0f, LSLAM_FLT_MAX, 0, 0);
     NEED("resample_ess_frac", p->resample_ess_frac, 0.0f, 1.0f, 0, 0);
     NEED("active_slots", p->active_slots, 1.0f, (float)LSLAM_MAX_ACTIVE, 0, 0);
     NEED("active_window", p->active_window, 1.0f, 65535.0f, 0, 0);

@@ -51,6 +51,8 @@ void lslam3_params_default(lslam3_params_t *prm)
     prm->sampled_association = 1u;
     prm->retire_misses = 0u;
     prm->retire_chi2 = 30.0f;
+    prm->band_new_scans = 0u;
+    prm->band_new_sep_m = 0.5f;
     prm->promote_hits = 1u;
     prm->promote_scans = 40u;
     prm->delete_misses = 0u;
@@ -137,6 +139,7 @@ lslam_status_t lslam3_params_check(const lslam3_params_t *p, lslam_param_error_t
     NEED("sampled_association", p->sampled_association, 0.0f, 1.0f, 0, 0);
     NEED("joint_compat", p->joint_compat, 0.0f, 2.0f, 0, 0);
     NEED("retire_chi2", p->retire_chi2, 0.0f, BIG, 1, 0);
+    NEED("band_new_sep_m", p->band_new_sep_m, 0.0f, BIG, 0, 0);
     NEED("promote_hits", p->promote_hits, 1.0f, 255.0f, 0, 0);
     NEED("view_range_m", p->view_range_m, 0.0f, BIG, 0, 0);
     NEED("p_detect", p->p_detect, 0.0f, 1.0f, 0, 1);

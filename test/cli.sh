@@ -205,7 +205,7 @@ jr=$(sed -n 's/.*"retired": \([0-9]*\).*/\1/p' "$T/jc.json")
 if [ -n "$pr" ] && [ "$pr" = "$jr" ] && [ "$pr" -gt 0 ]; then ok "retirement's counter in the JSON is the printed one ($jr)"
 else nok "retirement's JSON counter ($jr) is not the printed one ($pr)"; fi
 "$BIN" run "$T/jc/log.txt" --particles 4 --joint 1 --retire 0 --json "$T/jc0.json" >"$T/jc0.out" 2>&1
-if ! grep -q "retirement:" "$T/jc0.out" && grep -q '"retired": 0}' "$T/jc0.json"; then ok "--retire 0: nothing retired"
+if ! grep -q "retirement:" "$T/jc0.out" && grep -q '"retired": 0,' "$T/jc0.json"; then ok "--retire 0: nothing retired"
 else nok "--retire 0 still retires"; fi
 expect 2 "--retire: expected an integer in" "$BIN" run "$T/jc/log.txt" --retire 256
 expect 2 "--revisit does not apply to the planar filters" "$BIN" run "$T/jc/log.txt" --particles 2 --revisit 4
@@ -392,6 +392,32 @@ one_ok "$T/tr31.txt" "a 6-DoF run"
 trace_ok "$T/tr3.txt" "$(($(wc -l <"$T/tr3.tum") - 1))" 10 "a 6-DoF run"
 expect 1 "cannot write" "$BIN" run --trace "$T/nodir/x.txt" "$T/ok"
 expect 1 "cannot write" "$BIN" run --scenario 3d-noloop --trace "$T/nodir/x.txt"
+# the band's new landmarks: off by default; --band-new starts some, counted in the text and the
+# JSON alike (and no longer among the ignored); a log that recommends it ('# band K SEP') runs
+# with it as with the options, and its converted drive replays with it: the run's trajectory bit
+# for bit
+if ! grep -q "the band's new landmarks" "$T/jc0.out"; then ok "the band's new landmarks off by default"
+else nok "the band's new landmarks on without --band-new"; fi
+"$BIN" run "$T/ok" --particles 4 --gate 9.21 --new 30 --band-new 5 --band-sep 0.2 --json "$T/bn.json" >"$T/bn.out" 2>&1
+"$BIN" run "$T/ok" --particles 4 --gate 9.21 --new 30 --json "$T/bn0.json" >/dev/null 2>&1
+pb=$(sed -n "s/.*the band's new landmarks: \([0-9]*\) observations beside a landmark just seen started one.*/\1/p" "$T/bn.out")
+jb=$(sed -n 's/.*"band_started": \([0-9]*\).*/\1/p' "$T/bn.json")
+ib=$(sed -n 's/.*"ignored": \([0-9]*\).*/\1/p' "$T/bn.json")
+i0=$(sed -n 's/.*"ignored": \([0-9]*\).*/\1/p' "$T/bn0.json")
+if [ -n "$pb" ] && [ "$pb" = "$jb" ] && [ "$pb" -gt 0 ] && [ "$ib" -lt "$i0" ] && grep -q '"band_started": 0}' "$T/bn0.json"; then
+    ok "--band-new 5: $pb band observations started landmarks, the JSON's counter the printed one, ignored $i0 -> $ib"
+else nok "--band-new 5: printed '$pb', JSON '$jb', ignored '$i0' -> '$ib'"; fi
+expect 2 "--band-new: expected an integer in" "$BIN" run "$T/ok" --band-new 256
+expect 2 "--band-sep: expected a number in" "$BIN" run "$T/ok" --band-sep -1
+mkdir -p "$T/bl"
+sed 's/^# association .*$/# association 9.21 30\n# band 5 0.2/' "$T/ok/log.txt" >"$T/bl/log.txt"
+"$BIN" run "$T/bl" --particles 4 --trajectory "$T/bl.tum" --json "$T/bl.json" >/dev/null 2>&1
+jl=$(sed -n 's/.*"band_started": \([0-9]*\).*/\1/p' "$T/bl.json")
+if grep -q '^# band 5 0.2$' "$T/bl/log.txt" && [ "$jl" = "$jb" ]; then ok "a log's '# band 5 0.2' runs as --band-new 5 --band-sep 0.2 ($jl)"
+else nok "a log's '# band 5 0.2': $jl band observations started against $jb with the options"; fi
+"$BIN" convert --can "$T/bl.log" --lcm "$T/bl.lcmlog" "$T/bl" >/dev/null 2>&1
+expect 0 "config: the log's own" "$BIN" replay --can "$T/bl.log" --lcm "$T/bl.lcmlog" --particles 4 --trajectory "$T/blr.tum"
+same "$T/bl.tum" "$T/blr.tum"
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used
 "$BIN" run --trajectory "$T/run.tum" --trace "$T/run.tr" "$T/ok" >/dev/null 2>&1

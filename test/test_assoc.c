@@ -145,6 +145,113 @@ static void gate_ignore_band_and_new(void **state)
     assert_int_equal(g_f->scratch.as.decision[0], DEC_IGNORE);
 }
 
+/* The band's new landmarks (band_new_scans K, band_new_sep_m): an observation in the ignore band
+ * of its nearest landmark starts a landmark when that landmark was seen within the last K scans
+ * (K scans ago included, K + 1 not) and lies at least the separation from it (exactly it
+ * included); counted in band_started, not in ignored. Never for an observation that lost a
+ * candidate inside the gate to a likelier one, never on the farther of two band landmarks when
+ * the nearer is stale, never under known association or while localising; off with K = 0 */
+static uint16_t band_case(uint8_t K, float sep, uint32_t ago, float x, uint32_t *started, uint32_t *ignored)
+{
+    lslam_particle_t *pt = fresh(4.0f, 16.0f); /* gate at 1 m, new beyond 2 m (0.5 m units) */
+    g_f->prm.band_new_scans = K;
+    g_f->prm.band_new_sep_m = sep;
+    const uint16_t a = lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN); /* seen at scan 1 */
+    g_f->scan += ago;
+    const lslam_obs_t obs[1] = {{1, 0, LSLAM_ID_UNKNOWN}};
+    g_f->scratch.wpt[0][0] = x;
+    g_f->scratch.wpt[0][1] = 0.0f;
+    assert_int_equal(lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL), 0);
+    assert_int_equal(g_f->scratch.as.min_lm[0], a);
+    *started = g_f->cnt.band_started;
+    *ignored = g_f->cnt.ignored;
+    return g_f->scratch.as.decision[0];
+}
+
+static void band_observations_beside_a_fresh_landmark_start_one(void **state)
+{
+    (void)state;
+    uint32_t st, ig;
+    /* 1.5 m from a landmark seen 3 scans ago (d2 9: in the band) */
+    assert_int_equal(band_case(0, 0.5f, 3, 1.5f, &st, &ig), DEC_IGNORE); /* off */
+    assert_true(st == 0 && ig == 1);
+    assert_int_equal(band_case(3, 0.5f, 3, 1.5f, &st, &ig), DEC_NEW); /* fresh: K scans ago */
+    assert_true(st == 1 && ig == 0);
+    assert_int_equal(band_case(3, 0.5f, 4, 1.5f, &st, &ig), DEC_IGNORE); /* stale: K + 1 */
+    assert_true(st == 0 && ig == 1);
+    assert_int_equal(band_case(255, 0.5f, 255, 1.5f, &st, &ig), DEC_NEW);
+    assert_int_equal(band_case(3, 1.5f, 1, 1.5f, &st, &ig), DEC_NEW); /* exactly the separation */
+    assert_int_equal(band_case(3, 1.6f, 1, 1.5f, &st, &ig), DEC_IGNORE); /* nearer than it */
+    assert_true(st == 0 && ig == 1);
+    assert_int_equal(band_case(3, 0.0f, 0, 1.5f, &st, &ig), DEC_NEW); /* separation 0: any */
+    assert_int_equal(band_case(3, 0.0f, 0, 2.5f, &st, &ig), DEC_NEW); /* beyond new_chi2: new anyway */
+    assert_int_equal(st, 0);
+
+    /* localising: ignored as ever (nothing is started) */
+    lslam_particle_t *pt = fresh(4.0f, 16.0f);
+    g_f->prm.band_new_scans = 3;
+    g_f->prm.band_new_sep_m = 0.0f;
+    g_f->prm.localise = 1;
+    lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN);
+    g_f->scan++;
+    const lslam_obs_t obs[3] = {{1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}, {1, 0, LSLAM_ID_UNKNOWN}};
+    g_f->scratch.wpt[0][0] = 1.5f;
+    g_f->scratch.wpt[0][1] = 0.0f;
+    lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
+    assert_int_equal(g_f->scratch.as.decision[0], DEC_IGNORE);
+    assert_int_equal(g_f->cnt.band_started, 0);
+
+    /* the second of two observations inside the gate of one fresh landmark lost it to the first:
+     * ignored, not started - the resolution's conflict, not the band */
+    pt = fresh(4.0f, 16.0f);
+    g_f->prm.band_new_scans = 3;
+    g_f->prm.band_new_sep_m = 0.0f;
+    lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN);
+    g_f->scan++;
+    float w2[2][2] = {{0.1f, 0.0f}, {0.6f, 0.0f}};
+    memcpy(g_f->scratch.wpt, w2, sizeof(w2));
+    assert_int_equal(lslam_associate(g_f, pt, obs, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL), 1);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
+    assert_true(g_f->cnt.band_started == 0 && g_f->cnt.ignored == 1);
+
+    /* two landmarks with the observation in both bands: the nearer decides. A at 3.2 m stale
+     * (seen at scan 1), B at 0 fresh; the observation 1.5 m from A, 1.7 m from B: ignored; with A
+     * the fresh one and B stale, started - whichever of the two the search meets first (B's cell
+     * comes first, and each order of filing) */
+    for (int run = 0; run < 4; run++) {
+        const int fresh_a = run & 1, b_first = run >> 1;
+        pt = fresh(4.0f, 16.0f);
+        g_f->prm.band_new_scans = 3;
+        g_f->prm.band_new_sep_m = 0.5f;
+        const uint16_t b0 = b_first ? lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN) : LSLAM_NONE;
+        const uint16_t a = lslam_lm_add(g_f, pt, 3.2f, 0.0f, LSLAM_ID_UNKNOWN);
+        const uint16_t b = b_first ? b0 : lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN);
+        g_f->scan += 10;
+        pt->lm[a].last_seen = fresh_a ? g_f->scan : 1u;
+        pt->lm[b].last_seen = fresh_a ? 1u : g_f->scan;
+        g_f->scan++;
+        g_f->scratch.wpt[0][0] = 1.7f;
+        g_f->scratch.wpt[0][1] = 0.0f;
+        lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
+        assert_int_equal(g_f->scratch.as.min_lm[0], a);
+        assert_int_equal(g_f->scratch.as.decision[0], fresh_a ? DEC_NEW : DEC_IGNORE);
+    }
+
+    /* known association: an id seen twice in a scan is ignored the second time, never started */
+    pt = fresh(4.0f, 16.0f);
+    g_f->prm.known_association = 1;
+    g_f->prm.band_new_scans = 3;
+    g_f->prm.band_new_sep_m = 0.0f;
+    lslam_lm_add(g_f, pt, 0.0f, 0.0f, 7u);
+    g_f->scan++;
+    const lslam_obs_t twice[2] = {{1, 0, 7u}, {1, 0, 7u}};
+    float w3[2][2] = {{0.1f, 0.0f}, {1.5f, 0.0f}};
+    memcpy(g_f->scratch.wpt, w3, sizeof(w3));
+    lslam_associate(g_f, pt, twice, 2, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
+    assert_int_equal(g_f->scratch.as.decision[1], DEC_IGNORE);
+    assert_int_equal(g_f->cnt.band_started, 0);
+}
+
 /* more landmarks near an observation than LSLAM_MAX_CANDIDATES: the kept candidates are the
  * nearest ones, in increasing distance */
 static void candidates_are_the_nearest_in_order(void **state)
@@ -465,6 +572,7 @@ int main(void)
 #endif
         cmocka_unit_test(likelier_landmark_wins_and_claims_are_exclusive),
         cmocka_unit_test(gate_ignore_band_and_new),
+        cmocka_unit_test(band_observations_beside_a_fresh_landmark_start_one),
         cmocka_unit_test(candidates_are_the_nearest_in_order),
         cmocka_unit_test(out_of_range_observations_are_skipped),
         cmocka_unit_test(known_ids_bypass_geometry),

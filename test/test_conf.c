@@ -115,6 +115,20 @@ static void bad_files_name_file_and_line(void **state)
     expect_error(GOOD "retire_misses = 2.5\n", "t.conf:12: retire_misses = 2.5: must be a whole number in [0, 255]");
     expect_error(GOOD "retire_misses = five\n", "t.conf:12: retire_misses = five");
     expect_error(GOOD "promote_hits = -3\n", "t.conf:12: promote_hits = -3");
+    expect_error(GOOD "band_new_scans = 256\n", "t.conf:12: band_new_scans = 256: must be a whole number in [0, 255]");
+    expect_error(GOOD "band_new_scans = 5\nband_new_sep_m = -0.5\n", "t.conf:13: band_new_sep_m = -0.5: must be in [0, 1000]");
+    expect_error(GOOD "band_new_scans = 5\nband_new_sep_m = nan\n", "t.conf:13: band_new_sep_m = nan: not a number");
+    expect_error(GOOD "band_new_sep_m = 0.5\n", "t.conf:12: band_new_sep_m is for the band's new landmarks: give band_new_scans too");
+    /* the band's new landmarks: read with their separation, 0.5 m when not given, off when absent */
+    tmpdir_write(g_dir, "t.conf", GOOD "band_new_scans = 5\nband_new_sep_m = 0.75\n");
+    assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
+    assert_true(m.band_new_scans == 5 && m.band_new_sep_m == 0.75);
+    tmpdir_write(g_dir, "t.conf", GOOD "band_new_scans = 2\n");
+    assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
+    assert_true(m.band_new_scans == 2 && m.band_new_sep_m == 0.5);
+    tmpdir_write(g_dir, "t.conf", GOOD);
+    assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
+    assert_int_equal(m.band_new_scans, 0);
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = fast\n", "t.conf:3: sigma_speed_mps = fast: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = nan\n", "t.conf:3: sigma_speed_mps = nan: not a number");
     expect_error("vehicle = v\ndetector = trees\nsigma_speed_mps = 0.5x\n", "t.conf:3: sigma_speed_mps = 0.5x: not a number");
@@ -349,6 +363,8 @@ static void params3_text_round_trips(void **state)
     p.view_margin_m = 0.125f;
     p.p_detect = 0.625f;
     p.p_redetect = 0.25f;
+    p.band_new_scans = 7;
+    p.band_new_sep_m = 0.375f;
     const float p0[3] = {1.5f, -2.25f, 1e-7f}, R0[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
     static char text[8192];
     const size_t n = params3_text(&p, p0, R0, text, sizeof(text));
@@ -379,6 +395,8 @@ static void params3_text_round_trips(void **state)
         {"view_az_rad 1.25\n", "view_az_rad 1.25\nview_az_rad 2\n", "'view_az_rad' given twice"},
         {"p_redetect 0.25\n", "p_redetect x\n", "bad value for 'p_redetect'"},
         {"p_redetect 0.25\n", "p_redetect 0.25\np_redetect 0.5\n", "'p_redetect' given twice"},
+        {"band_new_scans 7\n", "band_new_scans 256\n", "bad value for 'band_new_scans': '256'"},
+        {"band_new_sep_m 0.375\n", "band_new_sep_m x\n", "bad value for 'band_new_sep_m'"},
     };
     for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
         char *at = strstr(text, bad[i].from);
@@ -399,7 +417,8 @@ static void params3_text_round_trips(void **state)
             const size_t len = e != NULL ? (size_t)(e - ln + 1) : strlen(ln);
             if (strncmp(ln, "retire_misses ", 14) != 0 && strncmp(ln, "retire_chi2 ", 12) != 0 &&
                 strncmp(ln, "revisit_", 8) != 0 && strncmp(ln, "promote_", 8) != 0 &&
-                strncmp(ln, "delete_misses ", 14) != 0 && strncmp(ln, "view_", 5) != 0 && strncmp(ln, "p_", 2) != 0) {
+                strncmp(ln, "delete_misses ", 14) != 0 && strncmp(ln, "view_", 5) != 0 && strncmp(ln, "p_", 2) != 0 &&
+                strncmp(ln, "band_", 5) != 0) {
                 memcpy(t3 + o, ln, len);
                 o += len;
             }
@@ -425,6 +444,8 @@ static void params3_text_round_trips(void **state)
         assert_float_equal(q.view_margin_m, d.view_margin_m, 0);
         assert_float_equal(q.p_detect, 0.0f, 0); /* the misses in the weights' keys absent: off */
         assert_float_equal(q.p_redetect, 0.0f, 0);
+        assert_int_equal(q.band_new_scans, 0); /* the band's new landmarks' keys absent: off */
+        assert_float_equal(q.band_new_sep_m, d.band_new_sep_m, 0);
         assert_float_equal(q.gate_chi2, p.gate_chi2, 0);
     }
 }
@@ -485,6 +506,8 @@ static void drive_settings_round_trip(void **state)
     prm.delete_misses = 4;
     prm.promote_scans = 17;
     prm.retire_misses = 6;
+    prm.band_new_scans = 4;
+    prm.band_new_sep_m = 0.3f; /* not a short decimal in float: 17 digits to read back */
     const double start[3] = {-12.345678901234, 1.0 / 3.0, -3.0};
     char *text = NULL;
     size_t len = 0;
@@ -510,6 +533,8 @@ static void drive_settings_round_trip(void **state)
     assert_int_equal(lc.meta.has_promote_scans, 1);
     assert_int_equal(lc.meta.promote_scans, 17);
     assert_int_equal(lc.meta.retire_misses, 6);
+    assert_int_equal(lc.meta.band_new_scans, 4);
+    assert_true((float)lc.meta.band_new_sep_m == prm.band_new_sep_m);
     /* ... and reaches the filter's parameters (a replay runs with the window the drive ran with);
      * a drive without it runs with the filter's default */
     drive_log_t g;
@@ -520,6 +545,8 @@ static void drive_settings_round_trip(void **state)
     assert_int_equal(got.promote_scans, 17);
     assert_int_equal(got.promote_hits, 3);
     assert_int_equal(got.retire_misses, 6); /* the drive's retirement reaches the replay's filter */
+    assert_int_equal(got.band_new_scans, 4); /* ... and its band's new landmarks */
+    assert_true(got.band_new_sep_m == prm.band_new_sep_m);
     g.meta.promote_scans = 0; /* given as 0: never expire, not the default */
     run_params_for_log(&g, LSLAM_FILTER_FASTSLAM2, 4, &got);
     assert_int_equal(got.promote_scans, 0);
@@ -616,6 +643,7 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("redetect", "0.25", p_redetect, 0.25),
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("retire", "6", retire_misses, 6),
         TUNE_CASE("retire-chi2", "12.5", retire_chi2, 12.5), TUNE_CASE("max-updates", "7", max_updates, 7),
+        TUNE_CASE("band-new", "5", band_new_scans, 5), TUNE_CASE("band-sep", "0.75", band_new_sep_m, 0.75),
         TUNE_CASE("standstill", "0.05", standstill_mps, 0.05),
         TUNE_CASE("standstill-rate", "0.02", standstill_rps, 0.02),
     };
@@ -629,7 +657,8 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("revisit", "4", revisit_min, 4), TUNE_CASE("promote", "3", promote_hits, 3),
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("delete-misses", "4", delete_misses, 4),
         TUNE_CASE("weigh-misses", "0.7", p_detect, 0.7), TUNE_CASE("view-range", "25", view_range_m, 25),
-        TUNE_CASE("redetect", "0.3", p_redetect, 0.3),
+        TUNE_CASE("redetect", "0.3", p_redetect, 0.3), TUNE_CASE("band-new", "6", band_new_scans, 6),
+        TUNE_CASE("band-sep", "0.25", band_new_sep_m, 0.25),
         TUNE_CASE("view-az-deg", "90", view_az_rad, 0.5 * M_PI), TUNE_CASE("view-el-deg", "30", view_el_rad, M_PI / 6.0),
         TUNE_CASE("view-yaw-deg", "-135", view_yaw_rad, -0.75 * M_PI),
         TUNE_CASE("view-pitch-deg", "20", view_pitch_rad, M_PI / 9.0), TUNE_CASE("view-margin", "0.15", view_margin_m, 0.15),

@@ -65,6 +65,22 @@ static void round_trip(void **state)
         assert_int_equal(b.meta.retire_misses, retire[i]);
         log_free(&b);
     }
+    /* the band's new landmarks: none by default (no line), else both figures as they were */
+    assert_int_equal(a.meta.band_new_scans, 0);
+    const unsigned band[3] = {0, 1, 255};
+    const double sep[3] = {0.5, 0.0, 0.123456789};
+    for (int i = 0; i < 3; i++) {
+        a.meta.band_new_scans = band[i];
+        a.meta.band_new_sep_m = sep[i];
+        assert_int_equal(log_write_dir(&a, g_dir), 0);
+        assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
+        assert_int_equal(b.meta.band_new_scans, band[i]);
+        if (band[i] != 0) {
+            assert_true(b.meta.band_new_sep_m == sep[i]);
+        }
+        log_free(&b);
+    }
+    a.meta.band_new_scans = 0;
     assert_int_equal(log_read_dir(&b, g_dir, err, sizeof(err)), 0);
     log_free(&a);
     log_free(&b);
@@ -150,6 +166,12 @@ static void malformed_lines_name_file_and_line(void **state)
         {"# retire 2.5\n", "bad.txt:2: retire needs"},
         {"# retire 5 6\n", "bad.txt:2: retire needs"},
         {"# retire nan\n", "bad.txt:2: retire needs"},
+        {"# band 0 0.5\n", "bad.txt:2: band needs"},
+        {"# band 256 0.5\n", "bad.txt:2: band needs"},
+        {"# band 5\n", "bad.txt:2: band needs"},
+        {"# band 5 -0.1\n", "bad.txt:2: band needs"},
+        {"# band 5 nan\n", "bad.txt:2: band needs"},
+        {"# band 5 0.5 1\n", "bad.txt:2: band needs"},
         {"# start 0 0 0 junk\n", "bad.txt:2: start needs"},
         {"# start 0 1e39 0\n", "bad.txt:2: start needs"},
         {"# seed -3\n", "bad.txt:2: seed needs"},

@@ -508,11 +508,78 @@ static void a_miss_after_a_miss_weighs_the_redetection(void **state)
     free(g);
 }
 
+/* The band's new landmarks through every planar variant's scan: A seen, then an observation
+ * 1.5 m from it - past the gate, inside new_chi2 (1e4): A's band. With K = 3 and a separation of
+ * 0.5 m it starts a landmark (tentative under promote_hits 3; counted in band_started, not in
+ * ignored); with a separation of 2 m, or A seen K + 1 scans before, or off, it is ignored. The
+ * separation is checked */
+static void band_observations_start_tentative_landmarks(void **state)
+{
+    lslam_filter_t *f = *state;
+    static const struct {
+        uint8_t K;
+        float sep;
+        int gap, started;
+    } cases[] = {{0, 0.5f, 0, 0}, {3, 0.5f, 0, 1}, {3, 0.5f, 2, 1}, {3, 0.5f, 3, 0}, {3, 2.0f, 0, 0}};
+    int ran = 0;
+    for (int k = 0; k < LSLAM_FILTER_COUNT; k++) {
+        for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+            lslam_params_t p;
+            bicycle_params(&p, (lslam_filter_kind_t)k, 2);
+            p.new_chi2 = 1e4f;
+            p.promote_hits = 3;
+            p.band_new_scans = cases[c].K;
+            p.band_new_sep_m = cases[c].sep;
+            if (lslam_init(f, &p, &k_start, 2) != LSLAM_OK) {
+                continue; /* a kind not built in */
+            }
+            ran++;
+            const double pose[3] = {0, 0, 0};
+            const lslam_obs_t A = obs_of(pose, 10.0, 2.0, LSLAM_ID_UNKNOWN), B = obs_of(pose, 10.0, 3.5, LSLAM_ID_UNKNOWN);
+            assert_int_equal(lslam_control(f, 0, 0.0f, 0.0f), LSLAM_OK);
+            int64_t t = 0;
+            assert_int_equal(lslam_observe(f, t, &A, 1, NULL), LSLAM_OK);
+            for (int g = 0; g < cases[c].gap; g++) {
+                t += 100000;
+                assert_int_equal(lslam_observe(f, t, NULL, 0, NULL), LSLAM_OK);
+            }
+            const uint32_t ignored0 = f->cnt.ignored;
+            assert_int_equal(lslam_observe(f, t + 100000, &B, 1, NULL), LSLAM_OK);
+            const int want = cases[c].started;
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                const lslam_particle_t *pt = &f->particle[i];
+                assert_int_equal(pt->n_lm, want ? 2 : 1);
+                if (want) {
+                    assert_int_equal(pt->lm[1].confirmed, 0); /* tentative */
+                    float q[2];
+                    lslam_lm_pos(f, pt, 1, q);
+                    assert_true(fabsf(q[1] - 3.5f) < 0.1f); /* where B was seen */
+                }
+            }
+            assert_int_equal(f->cnt.band_started, want ? p.n_particles : 0u);
+            assert_int_equal(f->cnt.ignored - ignored0, want ? 0u : p.n_particles);
+        }
+    }
+    assert_true(ran >= 4 * 5); /* lslam, lslam-exact, FastSLAM 1.0 and 2.0 at least */
+    lslam_params_t p;
+    bicycle_params(&p, LSLAM_FILTER_LSLAM, 2);
+    lslam_param_error_t why;
+    p.band_new_sep_m = -0.5f;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "band_new_sep_m");
+    p.band_new_sep_m = NAN;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    p.band_new_sep_m = 0.0f;
+    p.band_new_scans = 255;
+    assert_int_equal(lslam_params_check(&p, &why), LSLAM_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(landmarks_are_filed_at_their_estimates, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(tentative_landmarks_are_confirmed_or_deleted, filter_setup, filter_teardown),
+        cmocka_unit_test_setup_teardown(band_observations_start_tentative_landmarks, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(tentative_landmarks_expire_unconfirmed, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(a_full_tentative_list_evicts_the_oldest, filter_setup, filter_teardown),
         cmocka_unit_test_setup_teardown(contradicted_landmarks_are_retired, filter_setup, filter_teardown),

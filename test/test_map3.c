@@ -812,6 +812,66 @@ static void a_miss_after_a_miss_weighs_the_redetection(void **state)
 }
 
 /* retire_chi2 is checked: 0, NaN and infinity refused, by name */
+/* The band's new landmarks in 6-DoF (the planar filters' rule, shared in src/assoc.c): A seen at
+ * the first scan, then `gap` empty scans, then a point 0.3 m above it - far past the gate, inside
+ * new_chi2 (1e4): in A's band. It starts a landmark when A was seen within the last K scans (gap
+ * K - 1) and lies at least the separation from it (0.2 m), else it is ignored (K = 0: off; gap K:
+ * stale; separation 0.4 m: too near). Every variant: L-SLAM's A in the dense state, FastSLAM's in
+ * its record; the robot away from the origin (k_p0), so the point is placed from it */
+static void band_points_beside_a_fresh_landmark_start_one(void **state)
+{
+    (void)state;
+    lslam3_filter_t *f = new_filter3();
+    static const struct {
+        uint8_t K;
+        float sep;
+        int gap, started;
+    } cases[] = {{0, 0.2f, 0, 0}, {3, 0.2f, 2, 1}, {3, 0.2f, 3, 0}, {3, 0.4f, 0, 0}, {1, 0.0f, 0, 1}};
+    for (int k = 0; k < 4; k++) {
+        for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+            lslam3_params_t p;
+            quiet_rigid(&p, k_kinds3[k], 2, 0.005f, 0.0005f);
+            p.sampled_association = 0;
+            p.new_chi2 = 1e4f;
+            p.band_new_scans = cases[c].K;
+            p.band_new_sep_m = cases[c].sep;
+            assert_int_equal(lslam3_init(f, &p, k_p0, k_R0, 9), LSLAM_OK);
+            const lslam3_point_t A = {{5.0f, 0.3f, 0.1f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const lslam3_point_t B = {{5.0f, 0.3f, 0.4f}, {4e-4f, 0, 0, 4e-4f, 0, 4e-4f}, LSLAM_ID_UNKNOWN};
+            const float still[6] = {0};
+            int64_t t = 0;
+            assert_int_equal(lslam3_control(f, t, still), LSLAM_OK);
+            assert_int_equal(lslam3_observe_points(f, t, &A, 1, NULL), LSLAM_OK);
+            for (int g = 0; g < cases[c].gap; g++) {
+                t += 100000;
+                assert_int_equal(lslam3_observe_points(f, t, NULL, 0, NULL), LSLAM_OK);
+            }
+            const uint32_t ignored0 = f->cnt.ignored;
+            assert_int_equal(lslam3_observe_points(f, t + 100000, &B, 1, NULL), LSLAM_OK);
+            const int want = cases[c].started;
+            for (uint16_t i = 0; i < p.n_particles; i++) {
+                table_consistent(f, i);
+                assert_int_equal(lslam3_landmark_count(f, i), want ? 2 : 1);
+                assert_int_equal(f->as.decision[0], want ? LSLAM_DEC_NEW : LSLAM_DEC_IGNORE);
+            }
+            assert_int_equal(f->cnt.band_started, want ? p.n_particles : 0u);
+            assert_int_equal(f->cnt.ignored - ignored0, want ? 0u : p.n_particles);
+        }
+    }
+    /* the separation is checked: negative or NaN refused by name */
+    lslam3_params_t p;
+    quiet_rigid(&p, LSLAM_FILTER_LSLAM, 2, 0.005f, 0.0005f);
+    lslam_param_error_t why;
+    p.band_new_sep_m = -0.1f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    assert_string_equal(why.field, "band_new_sep_m");
+    p.band_new_sep_m = NAN;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_ERR_CONFIG);
+    p.band_new_sep_m = 0.0f;
+    assert_int_equal(lslam3_params_check(&p, &why), LSLAM_OK);
+    free(f);
+}
+
 static void retire_chi2_is_checked(void **state)
 {
     (void)state;
@@ -876,6 +936,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(contradicted_landmarks_are_retired),
         cmocka_unit_test(retire_chi2_is_checked),
+        cmocka_unit_test(band_points_beside_a_fresh_landmark_start_one),
         cmocka_unit_test(a_return_with_an_offset_is_registered),
         cmocka_unit_test(the_registration_shifts_and_weighs),
         cmocka_unit_test(tentative_landmarks_are_confirmed_or_deleted),

@@ -95,6 +95,8 @@ static const tune_opt_t k_tune[] = {
     {"promote-scans", T_U8, offsetof(lslam_params_t, promote_scans), 0, 255},
     {"retire", T_U8, offsetof(lslam_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam_params_t, retire_chi2), 0.001, 1e6},
+    {"band-new", T_U8, offsetof(lslam_params_t, band_new_scans), 0, 255},
+    {"band-sep", T_F32, offsetof(lslam_params_t, band_new_sep_m), 0.0, 1e3},
     {"max-updates", T_U16, offsetof(lslam_params_t, max_updates), 0, LSLAM_MAX_OBS},
     {"sampled-assoc", T_U8, offsetof(lslam_params_t, sampled_association), 0, 1},
     {"joint", T_U8, offsetof(lslam_params_t, joint_compat), 0, 2},
@@ -112,6 +114,8 @@ static const tune_opt_t k_tune3[] = {
     {"ess", T_F32, offsetof(lslam3_params_t, resample_ess_frac), 0.0, 1.0},
     {"retire", T_U8, offsetof(lslam3_params_t, retire_misses), 0, 255},
     {"retire-chi2", T_F32, offsetof(lslam3_params_t, retire_chi2), 0.001, 1e6},
+    {"band-new", T_U8, offsetof(lslam3_params_t, band_new_scans), 0, 255},
+    {"band-sep", T_F32, offsetof(lslam3_params_t, band_new_sep_m), 0.0, 1e3},
     {"revisit", T_U8, offsetof(lslam3_params_t, revisit_min), 0, 255},
     {"promote", T_U8, offsetof(lslam3_params_t, promote_hits), 1, 255},
     {"promote-scans", T_U8, offsetof(lslam3_params_t, promote_scans), 0, 255},
@@ -127,7 +131,7 @@ static const tune_opt_t k_tune3[] = {
 };
 
 const char *const tuning3_opt_names[] = {"active", "window", "max-updates", "sampled-assoc", "joint", "ess",
-                                         "retire", "retire-chi2", "revisit", "promote", "promote-scans",
+                                         "retire", "retire-chi2", "band-new", "band-sep", "revisit", "promote", "promote-scans",
                                          "delete-misses", "weigh-misses", "redetect", "view-range", "view-az-deg",
                                          "view-el-deg", "view-yaw-deg", "view-pitch-deg", "view-margin", NULL};
 
@@ -508,6 +512,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
     if (c->retired)
         fprintf(fp, "  retirement: %u confirmed landmarks deleted as contradicted\n", c->retired);
+    if (c->band_started)
+        fprintf(fp, "  the band's new landmarks: %u observations beside a landmark just seen started one\n",
+                c->band_started);
     if (r->p_detect > 0.0f)
         fprintf(fp, "  misses in the weights: p_detect %g, after a miss %g\n", (double)r->p_detect,
                 (double)(r->p_redetect > 0.0f ? r->p_redetect : r->p_detect));
@@ -598,12 +605,13 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
                 "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u, \"joint_runs\": %u, "
-                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u}, \"p_detect\": %g, \"p_redetect\": %g}",
+                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"band_started\": %u}, \"p_detect\": %g, "
+                "\"p_redetect\": %g}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
             r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
             r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut, r->cnt.retired,
-            (double)r->p_detect, (double)r->p_redetect);
+            r->cnt.band_started, (double)r->p_detect, (double)r->p_redetect);
 }
 
 

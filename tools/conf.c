@@ -374,6 +374,19 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
     unsigned retire = 0;
     if (conf_uint(c, "retire_misses", 0, 255, &retire, err, n) < 0) return -1;
     m->retire_misses = retire;
+    unsigned band = 0;
+    double sep = 0.5;
+    if (conf_uint(c, "band_new_scans", 0, 255, &band, err, n) < 0 ||
+        conf_f64(c, "band_new_sep_m", 0.0, 1000.0, &sep, err, n) < 0) {
+        return -1;
+    }
+    if (band == 0 && conf_has(c, "band_new_sep_m")) {
+        snprintf(err, n, "%s:%u: band_new_sep_m is for the band's new landmarks: give band_new_scans too", c->path,
+                 line_of(c, "band_new_sep_m"));
+        return -1;
+    }
+    m->band_new_scans = band;
+    m->band_new_sep_m = sep;
     m->has_promote_scans = wrc == 0;
     m->promote_scans = window;
     m->sigma_steer = deg[0] * M_PI / 180.0;
@@ -672,6 +685,10 @@ int conf_write_drive(FILE *fp, const log_meta_t *m, const lslam_params_t *prm, c
     fprintf(fp, "delete_misses = %u\n", (unsigned)prm->delete_misses);
     fprintf(fp, "promote_scans = %u\n", (unsigned)prm->promote_scans);
     fprintf(fp, "retire_misses = %u\n", (unsigned)prm->retire_misses);
+    if (prm->band_new_scans != 0u) {
+        fprintf(fp, "band_new_scans = %u\n", (unsigned)prm->band_new_scans);
+        put_num(fp, "band_new_sep_m", (double)prm->band_new_sep_m);
+    }
     if (prm->localise != 0u) {
         fprintf(fp, "localise = 1\n"); /* on a map: a replay needs it (--map) */
     }

@@ -477,6 +477,7 @@ int drive3_run_traced(const drive3_t *d, const lslam3_params_t *prm, uint64_t se
         res->joint_unpaired = c->joint_unpaired;
         res->joint_cut = c->joint_cut;
         res->retired = c->retired;
+        res->band_started = c->band_started;
         res->revisits = c->revisits;
         res->revisit_refused = c->revisit_refused;
         res->promoted = c->promoted;

@@ -66,6 +66,7 @@ typedef struct {
     uint32_t unmapped;                        /* localising: observations no landmark explained */
     uint32_t joint_runs, joint_unpaired, joint_cut; /* the joint compatibility search's counters */
     uint32_t retired;                         /* landmarks deleted as contradicted (retire_misses) */
+    uint32_t band_started;                    /* band points started as landmarks (band_new_scans) */
     uint32_t revisits, revisit_refused;       /* the revisit registration's counters */
     uint32_t promoted, deleted;               /* tentative landmarks confirmed / deleted unconfirmed */
 } drive3_result_t;

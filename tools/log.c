@@ -175,6 +175,9 @@ int log_write_dir(const drive_log_t *g, const char *dir)
     if (m->retire_misses > 0) {
         fprintf(fl, "# retire %u\n", m->retire_misses);
     }
+    if (m->band_new_scans > 0) {
+        fprintf(fl, "# band %u %.9g\n", m->band_new_scans, m->band_new_sep_m);
+    }
     fprintf(fl, "# start %.17g %.17g %.17g\n", m->start_x, m->start_y, m->start_phi);
     fprintf(ft, "# t_us x_m y_m phi_rad (true pose at every event)\n");
     for (size_t i = 0; i < g->n_ev; i++) {
@@ -279,6 +282,13 @@ static int parse_header(drive_log_t *g, const char *s, tp_ctx_t *c, rd_vehicle_t
         if (tp_f64s(&s, v, 1) != 0 || !tp_end(s) || !(v[0] >= 1 && v[0] <= 255 && v[0] == floor(v[0])))
             return tp_fail(c, "retire needs the contradictions that delete a confirmed landmark, a whole number in [1, 255]");
         m->retire_misses = (unsigned)v[0];
+    } else if (strcmp(key, "band") == 0) {
+        if (tp_f64s(&s, v, 2) != 0 || !tp_end(s) || !(v[0] >= 1 && v[0] <= 255 && v[0] == floor(v[0])) ||
+            !(v[1] >= 0 && v[1] <= 1000))
+            return tp_fail(c, "band needs the scans within which a landmark is fresh, a whole number in [1, 255], "
+                              "and the least distance in metres, in [0, 1000]");
+        m->band_new_scans = (unsigned)v[0];
+        m->band_new_sep_m = v[1];
     } else if (strcmp(key, "start") == 0) {
         if (tp_f64s(&s, v, 3) != 0 || !tp_end(s)) return tp_fail(c, "start needs x y phi");
         m->start_x = v[0];

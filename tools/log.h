@@ -44,6 +44,8 @@ typedef struct {
     unsigned promote_hits, delete_misses; /* recommended tentative-landmark rule (0: the filter's default) */
     unsigned promote_scans, has_promote_scans; /* ... its window (has_ 0: the filter's default) */
     unsigned retire_misses; /* recommended retirement of contradicted landmarks (0: none, the default) */
+    unsigned band_new_scans; /* recommended band's new landmarks: their freshness (0: off, the default) */
+    double band_new_sep_m;   /* ... and least distance [m] (with band_new_scans) */
     int detector; /* what makes the raw scans features: 0 none, DETECTOR_TREES, DETECTOR_REFLECTORS */
 } log_meta_t;
 

@@ -39,7 +39,8 @@ static const p3_field_t k_fields[] = {
     P3F("view_az_rad", 'f', view_az_rad), P3F("view_el_rad", 'f', view_el_rad),
     P3F("view_yaw_rad", 'f', view_yaw_rad), P3F("view_pitch_rad", 'f', view_pitch_rad),
     P3F("view_margin_m", 'f', view_margin_m), P3F("p_detect", 'f', p_detect),
-    P3F("p_redetect", 'f', p_redetect),
+    P3F("p_redetect", 'f', p_redetect), P3F("band_new_scans", 'b', band_new_scans),
+    P3F("band_new_sep_m", 'f', band_new_sep_m),
 };
 #define N_FIELDS (sizeof(k_fields) / sizeof(k_fields[0]))
 
@@ -225,8 +226,8 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
         }
     }
     for (size_t i = 0; i < N_FIELDS + 2; i++) {
-        /* a drive recorded before retirement, the revisit registration, the tentative landmarks
-         * and their negative evidence existed ran without them: their keys may be absent (the
+        /* a drive recorded before retirement, the revisit registration, the tentative landmarks,
+         * their negative evidence and the band's new landmarks existed ran without them: their keys may be absent (the
          * defaults: off) */
         const int later = i < N_FIELDS && (strcmp(k_fields[i].name, "retire_misses") == 0 ||
                                            strcmp(k_fields[i].name, "retire_chi2") == 0 ||
@@ -234,6 +235,7 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
                                            strncmp(k_fields[i].name, "revisit_", 8) == 0 ||
                                            strcmp(k_fields[i].name, "delete_misses") == 0 ||
                                            strncmp(k_fields[i].name, "p_", 2) == 0 ||
+                                           strncmp(k_fields[i].name, "band_", 5) == 0 ||
                                            strncmp(k_fields[i].name, "view_", 5) == 0);
         if (!seen[i] && !later) {
             snprintf(err, errlen, "%s: the setting '%s' is missing", label,

@@ -53,6 +53,10 @@ void run_params_for_log(const drive_log_t *g, lslam_filter_kind_t kind, uint16_t
     if (m->retire_misses > 0) {
         p->retire_misses = (uint8_t)m->retire_misses;
     }
+    if (m->band_new_scans > 0) {
+        p->band_new_scans = (uint8_t)m->band_new_scans;
+        p->band_new_sep_m = (float)m->band_new_sep_m;
+    }
     if (m->gate_chi2 > 0.0) {
         p->gate_chi2 = (float)m->gate_chi2;
         p->new_chi2 = (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2);

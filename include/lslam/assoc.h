@@ -65,6 +65,7 @@ typedef struct {
     uint16_t match[LSLAM_MAX_OBS];   /**< matched landmark or LSLAM_NONE */
     uint16_t mlist[LSLAM_MAX_OBS];   /**< matched observations, by decreasing likelihood */
     float min_d2[LSLAM_MAX_OBS];     /**< smallest Mahalanobis^2 over every landmark evaluated */
+    uint16_t min_lm[LSLAM_MAX_OBS];  /**< the landmark of min_d2 (LSLAM_NONE: none evaluated) */
     uint32_t lmid[LSLAM_MAX_OBS];    /**< landmark id each observation was used for */
     lslam_pair_t pair[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES]; /**< candidates, per observation by d2 */
     uint16_t order[LSLAM_MAX_OBS * LSLAM_MAX_CANDIDATES];    /**< pairs by decreasing likelihood */

@@ -114,6 +114,17 @@ typedef struct {
                                   (no occlusion): the simulations. Off while localising */
     float retire_chi2;       /**< Mahalanobis^2 of an observation to a landmark that counts as near
                                   it for retirement (default 30) */
+    uint8_t band_new_scans;  /**< the band's new landmarks: an observation in the ignore band of
+                                  its nearest landmark (beyond gate_chi2, within new_chi2) starts a
+                                  landmark (tentative under promote_hits) when that landmark was
+                                  seen within the last band_new_scans scans and lies at least
+                                  band_new_sep_m from it - a landmark just seen is not displaced
+                                  by drift, so what lies in its band is another one
+                                  (docs/algorithm.md 7, "The band's new landmarks"); 0 = off
+                                  (default), 1..255 */
+    float band_new_sep_m;    /**< with band_new_scans: the least distance in metres between the
+                                  observation and that landmark (the detector's resolution: a
+                                  split detection of one object lies nearer); default 0.5, >= 0 */
 
     /* resampling */
     float resample_ess_frac; /**< resample when ESS < frac * n_particles (paper: 0.75) */
@@ -259,6 +270,8 @@ typedef struct {
     uint32_t unmapped;        /**< observations no landmark explained, not started (localise) */
     uint32_t standstill;      /**< intervals the vehicle stood (standstill_mps): no motion integrated */
     uint32_t retired;         /**< confirmed landmarks deleted as contradicted (retire_misses) */
+    uint32_t band_started;    /**< band observations started as landmarks (band_new_scans; among
+                                   new_landmarks, not among ignored) */
 } lslam_counters_t;
 
 /** Scratch space of one step (part of the state so nothing big lives on the stack). */

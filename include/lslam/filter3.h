@@ -116,6 +116,13 @@ typedef struct {
                                       Off while localising */
     float retire_chi2;           /**< Mahalanobis^2 (3 dof) of a point to a landmark that counts
                                       as near it for retirement (default 30) */
+    uint8_t band_new_scans;      /**< the band's new landmarks, the planar filters' rule: a point
+                                      in the ignore band of its nearest landmark (beyond
+                                      gate_chi2, within new_chi2) starts a landmark when that one
+                                      was seen within the last band_new_scans scans and lies at
+                                      least band_new_sep_m from it; 0 = off (default), 1..255 */
+    float band_new_sep_m;        /**< with band_new_scans: the least distance in metres (default
+                                      0.5, >= 0) */
     uint8_t promote_hits;        /**< sightings that confirm a tentative landmark (1 = every new
                                       landmark confirmed at once, the default): a tentative one
                                       takes part in the association and the updates, is never
@@ -216,6 +223,8 @@ typedef struct {
                                    missed in view delete_misses times in a row */
     uint32_t revisits;        /**< particle scans whose young landmarks were registered to old ones */
     uint32_t revisit_refused; /**< particle scans with a consensus refused as ambiguous */
+    uint32_t band_started;    /**< band points started as landmarks (band_new_scans; among
+                                   new_landmarks, not among ignored) */
 } lslam3_counters_t;
 
 /** A landmark of a particle (private). In the dense filter (slot != LSLAM_NONE) its mean and
