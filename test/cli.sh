@@ -408,6 +408,14 @@ if [ -n "$pb" ] && [ "$pb" = "$jb" ] && [ "$pb" -gt 0 ] && [ "$ib" -lt "$i0" ] &
     ok "--band-new 5: $pb band observations started landmarks, the JSON's counter the printed one, ignored $i0 -> $ib"
 else nok "--band-new 5: printed '$pb', JSON '$jb', ignored '$i0' -> '$ib'"; fi
 expect 2 "--band-new: expected an integer in" "$BIN" run "$T/ok" --band-new 256
+# ... in 6-DoF too: the printed and the JSON counter, nothing started while off
+"$BIN" run --scenario 3d-noloop --particles 4 --new 30 --band-new 5 --band-sep 0 --json "$T/bn3.json" >"$T/bn3.out" 2>&1
+"$BIN" run --scenario 3d-noloop --particles 4 --new 30 --json "$T/bn30.json" >"$T/bn30.out" 2>&1
+p3=$(sed -n "s/.*the band's new landmarks: \([0-9]*\) points beside a landmark just seen started one.*/\1/p" "$T/bn3.out")
+j3=$(sed -n 's/.*"band_started": \([0-9]*\).*/\1/p' "$T/bn3.json")
+if [ -n "$p3" ] && [ "$p3" = "$j3" ] && [ "$p3" -gt 0 ] && grep -q '"band_started": 0,' "$T/bn30.json" && ! grep -q "band's new" "$T/bn30.out"; then
+    ok "6-DoF --band-new 5: $p3 band points started landmarks, the JSON's counter the printed one; none while off"
+else nok "6-DoF --band-new 5: printed '$p3', JSON '$j3'"; fi
 expect 2 "--band-sep: expected a number in" "$BIN" run "$T/ok" --band-sep -1
 mkdir -p "$T/bl"
 sed 's/^# association .*$/# association 9.21 30\n# band 5 0.2/' "$T/ok/log.txt" >"$T/bl/log.txt"

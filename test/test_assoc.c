@@ -216,21 +216,23 @@ static void band_observations_beside_a_fresh_landmark_start_one(void **state)
 
     /* two landmarks with the observation in both bands: the nearer decides. A at 3.2 m stale
      * (seen at scan 1), B at 0 fresh; the observation 1.5 m from A, 1.7 m from B: ignored; with A
-     * the fresh one and B stale, started - whichever of the two the search meets first (B's cell
-     * comes first, and each order of filing) */
-    for (int run = 0; run < 4; run++) {
-        const int fresh_a = run & 1, b_first = run >> 1;
+     * the fresh one and B stale, started - whichever of the two the search meets first and last
+     * (B's cell first, then the geometry mirrored; each order of filing) */
+    for (int run = 0; run < 8; run++) {
+        const int fresh_a = run & 1, b_first = (run >> 1) & 1, mirror = run >> 2;
+        /* mirrored: A at 0, B at 3.4 m, the observation 1.5 m from A and 1.9 m from B */
+        const float xa = mirror ? 0.0f : 3.2f, xb = mirror ? 3.4f : 0.0f, xo = mirror ? 1.5f : 1.7f;
         pt = fresh(4.0f, 16.0f);
         g_f->prm.band_new_scans = 3;
         g_f->prm.band_new_sep_m = 0.5f;
-        const uint16_t b0 = b_first ? lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN) : LSLAM_NONE;
-        const uint16_t a = lslam_lm_add(g_f, pt, 3.2f, 0.0f, LSLAM_ID_UNKNOWN);
-        const uint16_t b = b_first ? b0 : lslam_lm_add(g_f, pt, 0.0f, 0.0f, LSLAM_ID_UNKNOWN);
+        const uint16_t b0 = b_first ? lslam_lm_add(g_f, pt, xb, 0.0f, LSLAM_ID_UNKNOWN) : LSLAM_NONE;
+        const uint16_t a = lslam_lm_add(g_f, pt, xa, 0.0f, LSLAM_ID_UNKNOWN);
+        const uint16_t b = b_first ? b0 : lslam_lm_add(g_f, pt, xb, 0.0f, LSLAM_ID_UNKNOWN);
         g_f->scan += 10;
         pt->lm[a].last_seen = fresh_a ? g_f->scan : 1u;
         pt->lm[b].last_seen = fresh_a ? 1u : g_f->scan;
         g_f->scan++;
-        g_f->scratch.wpt[0][0] = 1.7f;
+        g_f->scratch.wpt[0][0] = xo;
         g_f->scratch.wpt[0][1] = 0.0f;
         lslam_associate(g_f, pt, obs, 1, (const float (*)[2])g_f->scratch.wpt, eval_euclid, NULL);
         assert_int_equal(g_f->scratch.as.min_lm[0], a);
