@@ -139,7 +139,7 @@ uint16_t lslam3_associate(lslam3_filter_t *f, lslam3_particle_t *pt, uint16_t n,
         lslam_assoc_obs_end(as);
     }
     claim_ctx_t cc = {f, pt};
-    const lslam_band_t band = {band_apart, &cc,        prm->gate_chi2, prm->band_new_sep_m, f->scan, prm->band_new_scans,
+    const lslam_band_t band = {band_apart, &cc, prm->gate_chi2, prm->band_new_sep_m, f->scan, prm->band_new_scans,
                                &f->cnt.band_started};
     return lslam_assoc_finish(as, n, jc, claim, &cc, prm->localise == 0u ? &band : NULL, prm->new_chi2, prm->max_updates,
                               &f->cnt.conflicts, &f->cnt.ignored, &f->cnt.capped, &f->cnt.matched);

@@ -227,8 +227,8 @@ int params3_parse(const char *label, const char *text, lslam3_params_t *prm, flo
     }
     for (size_t i = 0; i < N_FIELDS + 2; i++) {
         /* a drive recorded before retirement, the revisit registration, the tentative landmarks,
-         * their negative evidence and the band's new landmarks existed ran without them: their keys may be absent (the
-         * defaults: off) */
+         * their negative evidence and the band's new landmarks existed ran without them: their
+         * keys may be absent (the defaults: off) */
         const int later = i < N_FIELDS && (strcmp(k_fields[i].name, "retire_misses") == 0 ||
                                            strcmp(k_fields[i].name, "retire_chi2") == 0 ||
                                            strncmp(k_fields[i].name, "promote_", 8) == 0 ||
