@@ -66,6 +66,30 @@ if [ "$rule" = "327680" ]; then echo "ok $n - the events file carries the drive'
 else echo "not ok $n - the events file's rule is $rule, not 327680 (retire 5)"; fi
 # the simulated drive: the first 200 scans (where, on this seed, an ulp later flips a resampling draw)
 compare "simulated drive (first 200 scans)" "$T/sim.bin" 200
+# ... and its band's new landmarks in the two floats after it: none in the simulated log (0 0);
+# the same log with the real-data rule and '# band 5 0.25' gives 5 0.25, and the target runs it
+# as the host does
+band=$(od -An -tf4 -j69 -N8 "$T/sim.bin" | tr -s ' ' | sed 's/^ //; s/ $//')
+sed 's/^# association .*$/# association 9.21 30\n# band 5 0.25/' "$T/sim/log.txt" >"$T/simb.txt"
+mkdir -p "$T/simb" && mv "$T/simb.txt" "$T/simb/log.txt"
+"$B/bin/lslam" convert --log "$T/simb" --can "$T/sb.log" --lcm "$T/sb.lcmlog" --events "$T/simb.bin" >/dev/null
+bandb=$(od -An -tf4 -j69 -N8 "$T/simb.bin" | tr -s ' ' | sed 's/^ //; s/ $//')
+n=$((n + 1))
+if [ "$band" = "0 0" ] && [ "$bandb" = "5 0.25" ] && [ "$(head -c 5 "$T/simb.bin")" = "LSEV2" ]; then
+    echo "ok $n - the events file carries the drive's band's new landmarks (none: $band; '# band 5 0.25': $bandb)"
+else echo "not ok $n - the events file's band floats are '$band' and '$bandb', not '0 0' and '5 0.25'"; fi
+compare "simulated drive with the band's new landmarks (first 200 scans)" "$T/simb.bin" 200
+# the image takes the band from the file: the host build of it on the same drive without the
+# '# band' line runs otherwise
+sed 's/^# association .*$/# association 9.21 30/' "$T/sim/log.txt" >"$T/simn.txt"
+mkdir -p "$T/simn" && mv "$T/simn.txt" "$T/simn/log.txt"
+"$B/bin/lslam" convert --log "$T/simn" --can "$T/sn.log" --lcm "$T/sn.lcmlog" --events "$T/simn.bin" >/dev/null
+cp "$T/simb.bin" "$T/drive.bin" && (cd "$T" && "$B/arm/replay-host" >"$T/hb.out" 2>&1)
+cp "$T/simn.bin" "$T/drive.bin" && (cd "$T" && "$B/arm/replay-host" >"$T/hn.out" 2>&1)
+n=$((n + 1))
+if [ -s "$T/hb.out" ] && [ -s "$T/hn.out" ] && ! cmp -s "$T/hb.out" "$T/hn.out"; then
+    echo "ok $n - the image runs the file's band's new landmarks (its estimates differ without them)"
+else echo "not ok $n - the image's estimates with and without the file's band are the same"; fi
 if [ -d "${LSLAM_DATA:-data}/car_park" ]; then
     "$B/bin/lslam" convert --dataset car-park --can "$T/c.log" --lcm "$T/c.lcmlog" --events "$T/cp.bin" >/dev/null
     compare "Car Park, the whole run" "$T/cp.bin" 0

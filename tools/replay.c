@@ -201,9 +201,9 @@ int convert_log(const drive_log_t *g, const char *source, const char *can_path, 
     return rc;
 }
 
-/* the drive as the firmware test image reads it (ports/cortex-m4/qemu/replay_main.c): "LSEV1",
- * the start pose and the filter's settings as float32, then per event 'C' t(int64) v s or
- * 'O' t n(uint16) n x (range, bearing); little-endian */
+/* the drive as the firmware test image reads it (ports/cortex-m4/qemu/replay_main.c): "LSEV2",
+ * the start pose and the filter's settings as float32 (docs/log-format.md), then per event 'C'
+ * t(int64) v s or 'O' t n(uint16) n x (range, bearing); little-endian */
 static int write_events(const drive_log_t *g, const char *path, char *err, size_t errlen)
 {
     FILE *fp = fopen(path, "wb");
@@ -212,13 +212,14 @@ static int write_events(const drive_log_t *g, const char *path, char *err, size_
         return -1;
     }
     const log_meta_t *m = &g->meta;
-    const float hdr[16] = {(float)m->start_x, (float)m->start_y, (float)m->start_phi, m->vehicle.L_m, m->vehicle.H_m,
+    const float hdr[18] = {(float)m->start_x, (float)m->start_y, (float)m->start_phi, m->vehicle.L_m, m->vehicle.H_m,
                            m->vehicle.a_m, m->vehicle.b_m, (float)m->sigma_v, (float)m->sigma_steer, (float)m->sigma_range,
                            (float)m->sigma_bearing, (float)m->max_range, (float)m->fov, (float)m->gate_chi2,
                            (float)(m->new_chi2 >= m->gate_chi2 ? m->new_chi2 : m->gate_chi2),
-                           (float)(m->retire_misses * 65536u + m->promote_hits * 256u + m->delete_misses)};
-    fwrite("LSEV1", 1, 5, fp);
-    fwrite(hdr, sizeof(float), 16, fp);
+                           (float)(m->retire_misses * 65536u + m->promote_hits * 256u + m->delete_misses),
+                           (float)m->band_new_scans, m->band_new_scans > 0 ? (float)m->band_new_sep_m : 0.0f};
+    fwrite("LSEV2", 1, 5, fp);
+    fwrite(hdr, sizeof(float), 18, fp);
     for (size_t i = 0; i < g->n_ev; i++) {
         const log_event_t *e = &g->ev[i];
         fputc(e->kind, fp);

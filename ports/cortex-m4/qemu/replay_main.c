@@ -18,8 +18,8 @@ static lslam_obs_t g_obs[LSLAM_MAX_OBS];
 
 int main(void)
 {
-    FILE *fp = image_open("drive.bin", "LSEV1");
-    float h[16];
+    FILE *fp = image_open("drive.bin", "LSEV2");
+    float h[18];
     if (fp == NULL || !image_read(fp, h, sizeof(h))) {
         printf("error: drive.bin: no header\n");
         return 2;
@@ -46,6 +46,10 @@ int main(void)
         prm.delete_misses = (uint8_t)(rule % 256u);
     }
     prm.retire_misses = (uint8_t)(rule / 65536u);
+    if (h[16] >= 1.0f) { /* the band's new landmarks: their freshness and separation */
+        prm.band_new_scans = (uint8_t)h[16];
+        prm.band_new_sep_m = h[17];
+    }
     const lslam_pose_t start = {h[0], h[1], h[2]};
     if (lslam_init(&g_filter, &prm, &start, 1u) != LSLAM_OK || lslam_runner_init(&g_runner, &g_filter, 50000) != LSLAM_OK) {
         printf("error: the filter refused its set-up\n");
