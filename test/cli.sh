@@ -400,7 +400,7 @@ if ! grep -q "the band's new landmarks" "$T/jc0.out"; then ok "the band's new la
 else nok "the band's new landmarks on without --band-new"; fi
 "$BIN" run "$T/ok" --particles 4 --gate 9.21 --new 30 --band-new 5 --band-sep 0.2 --json "$T/bn.json" >"$T/bn.out" 2>&1
 "$BIN" run "$T/ok" --particles 4 --gate 9.21 --new 30 --json "$T/bn0.json" >/dev/null 2>&1
-pb=$(sed -n "s/.*the band's new landmarks: \([0-9]*\) observations beside a landmark just seen started one.*/\1/p" "$T/bn.out")
+pb=$(sed -n "s/.*the band's new landmarks (fresh within 5 scans, 0.2 m apart): \([0-9]*\) started$/\1/p" "$T/bn.out")
 jb=$(sed -n 's/.*"band_started": \([0-9]*\).*/\1/p' "$T/bn.json")
 ib=$(sed -n 's/.*"ignored": \([0-9]*\).*/\1/p' "$T/bn.json")
 i0=$(sed -n 's/.*"ignored": \([0-9]*\).*/\1/p' "$T/bn0.json")
@@ -408,10 +408,15 @@ if [ -n "$pb" ] && [ "$pb" = "$jb" ] && [ "$pb" -gt 0 ] && [ "$ib" -lt "$i0" ] &
     ok "--band-new 5: $pb band observations started landmarks, the JSON's counter the printed one, ignored $i0 -> $ib"
 else nok "--band-new 5: printed '$pb', JSON '$jb', ignored '$i0' -> '$ib'"; fi
 expect 2 "--band-new: expected an integer in" "$BIN" run "$T/ok" --band-new 256
+# a separation alone turns nothing on: refused, as in a file; on and nothing started is said so
+expect 2 "--band-sep is for the band's new landmarks: give --band-new K too" "$BIN" run "$T/ok" --band-sep 0.3
+expect 2 "--band-sep with --band-new 0: the band's new landmarks are off" "$BIN" run "$T/ok" --band-new 0 --band-sep 0.3
+expect 2 "--band-sep is for the band's new landmarks" "$BIN" run --scenario 3d-noloop --band-sep 0.3
+expect 0 "the band's new landmarks (fresh within 5 scans, 0.5 m apart): 0 started" "$BIN" run "$T/ok" --particles 2 --band-new 5
 # ... in 6-DoF too: the printed and the JSON counter, nothing started while off
 "$BIN" run --scenario 3d-noloop --particles 4 --new 30 --band-new 5 --band-sep 0 --json "$T/bn3.json" >"$T/bn3.out" 2>&1
 "$BIN" run --scenario 3d-noloop --particles 4 --new 30 --json "$T/bn30.json" >"$T/bn30.out" 2>&1
-p3=$(sed -n "s/.*the band's new landmarks: \([0-9]*\) points beside a landmark just seen started one.*/\1/p" "$T/bn3.out")
+p3=$(sed -n "s/.*the band's new landmarks (fresh within 5 scans, 0 m apart): \([0-9]*\) started$/\1/p" "$T/bn3.out")
 j3=$(sed -n 's/.*"band_started": \([0-9]*\).*/\1/p' "$T/bn3.json")
 if [ -n "$p3" ] && [ "$p3" = "$j3" ] && [ "$p3" -gt 0 ] && grep -q '"band_started": 0,' "$T/bn30.json" && ! grep -q "band's new" "$T/bn30.out"; then
     ok "6-DoF --band-new 5: $p3 band points started landmarks, the JSON's counter the printed one; none while off"
@@ -425,6 +430,7 @@ if grep -q '^# band 5 0.2$' "$T/bl/log.txt" && [ "$jl" = "$jb" ]; then ok "a log
 else nok "a log's '# band 5 0.2': $jl band observations started against $jb with the options"; fi
 "$BIN" convert --can "$T/bl.log" --lcm "$T/bl.lcmlog" "$T/bl" >/dev/null 2>&1
 expect 0 "config: the log's own" "$BIN" replay --can "$T/bl.log" --lcm "$T/bl.lcmlog" --particles 4 --trajectory "$T/blr.tum"
+expect 0 "the band's new landmarks (fresh within 5 scans, 0.2 m apart): $jb started" "$BIN" replay --can "$T/bl.log" --lcm "$T/bl.lcmlog" --particles 4
 same "$T/bl.tum" "$T/blr.tum"
 # the drive's own settings travel in its LCM log: the replay without --config is lslam run's
 # trajectory bit for bit, and says which settings it used

@@ -119,6 +119,8 @@ static void bad_files_name_file_and_line(void **state)
     expect_error(GOOD "band_new_scans = 5\nband_new_sep_m = -0.5\n", "t.conf:13: band_new_sep_m = -0.5: must be in [0, 1000]");
     expect_error(GOOD "band_new_scans = 5\nband_new_sep_m = nan\n", "t.conf:13: band_new_sep_m = nan: not a number");
     expect_error(GOOD "band_new_sep_m = 0.5\n", "t.conf:12: band_new_sep_m is for the band's new landmarks: give band_new_scans too");
+    expect_error(GOOD "band_new_scans = 0\nband_new_sep_m = 0.5\n",
+                 "t.conf:13: band_new_sep_m with band_new_scans = 0 (line 12): the band's new landmarks are off");
     /* the band's new landmarks: read with their separation, 0.5 m when not given, off when absent */
     tmpdir_write(g_dir, "t.conf", GOOD "band_new_scans = 5\nband_new_sep_m = 0.75\n");
     assert_int_equal(conf_dataset("t", &m, &fit, err, sizeof(err)), 0);
@@ -643,7 +645,7 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("redetect", "0.25", p_redetect, 0.25),
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("retire", "6", retire_misses, 6),
         TUNE_CASE("retire-chi2", "12.5", retire_chi2, 12.5), TUNE_CASE("max-updates", "7", max_updates, 7),
-        TUNE_CASE("band-new", "5", band_new_scans, 5), TUNE_CASE("band-sep", "0.75", band_new_sep_m, 0.75),
+        TUNE_CASE("band-new", "5", band_new_scans, 5),
         TUNE_CASE("standstill", "0.05", standstill_mps, 0.05),
         TUNE_CASE("standstill-rate", "0.02", standstill_rps, 0.02),
     };
@@ -658,13 +660,46 @@ static void tuning_options_set_their_own_fields(void **state)
         TUNE_CASE("promote-scans", "9", promote_scans, 9), TUNE_CASE("delete-misses", "4", delete_misses, 4),
         TUNE_CASE("weigh-misses", "0.7", p_detect, 0.7), TUNE_CASE("view-range", "25", view_range_m, 25),
         TUNE_CASE("redetect", "0.3", p_redetect, 0.3), TUNE_CASE("band-new", "6", band_new_scans, 6),
-        TUNE_CASE("band-sep", "0.25", band_new_sep_m, 0.25),
         TUNE_CASE("view-az-deg", "90", view_az_rad, 0.5 * M_PI), TUNE_CASE("view-el-deg", "30", view_el_rad, M_PI / 6.0),
         TUNE_CASE("view-yaw-deg", "-135", view_yaw_rad, -0.75 * M_PI),
         TUNE_CASE("view-pitch-deg", "20", view_pitch_rad, M_PI / 9.0), TUNE_CASE("view-margin", "0.15", view_margin_m, 0.15),
     };
 #undef PARAMS_T
     tune_check(3, six, sizeof(six) / sizeof(six[0]));
+    /* --band-sep beside --band-new: both fields set, nothing else; alone (even where the drive
+     * has the band on), or with --band-new 0, refused (as a file's band_new_sep_m without
+     * band_new_scans) */
+    static const cli_opt_t spec[] = {FILTER_TUNING_OPTS};
+    const size_t ns = sizeof(spec) / sizeof(spec[0]);
+    for (int dim = 2; dim <= 3; dim++) {
+        for (int c = 0; c < 3; c++) {
+            char a0[] = "x", a1[] = "--band-sep", a2[] = "0.75", a3[] = "--band-new", a4[8];
+            snprintf(a4, sizeof(a4), "%s", c == 2 ? "0" : "6");
+            char *argv[] = {a0, a1, a2, a3, a4, NULL};
+            cli_vals_t v;
+            assert_int_equal(cli_parse(c == 0 ? 3 : 5, argv, "test", "", spec, ns, &v), 0);
+            union { lslam_params_t p2; lslam3_params_t p3; } got, want;
+            memset(&got, 0, sizeof(got));
+            if (dim == 2) lslam_params_default(&got.p2, LSLAM_FILTER_LSLAM); else lslam3_params_default(&got.p3);
+            if (c == 0) { /* the drive's band on */
+                if (dim == 2) got.p2.band_new_scans = 5; else got.p3.band_new_scans = 5;
+            }
+            memcpy(&want, &got, sizeof(got));
+            const int rc = dim == 2 ? apply_tuning("test", &v, spec, ns, &got.p2) : apply_tuning3("test", &v, spec, ns, &got.p3);
+            assert_int_equal(rc, c == 1 ? 0 : -1);
+            if (c != 1) continue;
+            if (dim == 2) {
+                assert_true(got.p2.band_new_scans == 6 && got.p2.band_new_sep_m == 0.75f);
+                want.p2.band_new_scans = 6;
+                want.p2.band_new_sep_m = 0.75f;
+            } else {
+                assert_true(got.p3.band_new_scans == 6 && got.p3.band_new_sep_m == 0.75f);
+                want.p3.band_new_scans = 6;
+                want.p3.band_new_sep_m = 0.75f;
+            }
+            assert_memory_equal(&want, &got, sizeof(got));
+        }
+    }
 }
 
 int main(void)

@@ -167,9 +167,29 @@ static int apply_table(const char *cmd, const cli_vals_t *v, const cli_opt_t *sp
 static int apply_thresholds(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, float *gate,
                             float *newc);
 
+/* --band-sep only beside --band-new K > 0, as a file's band_new_sep_m only beside its
+ * band_new_scans: a separation alone turns nothing on */
+static int band_sep_alone(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, uint8_t scans)
+{
+    if (cli_get(v, spec, n, "band-sep") == NULL) return 0;
+    if (cli_get(v, spec, n, "band-new") == NULL) {
+        fprintf(stderr, "lslam %s: --band-sep is for the band's new landmarks: give --band-new K too (the shipped "
+                        "dataset files say 5)\n", cmd);
+        return -1;
+    }
+    if (scans == 0u) {
+        fprintf(stderr, "lslam %s: --band-sep with --band-new 0: the band's new landmarks are off\n", cmd);
+        return -1;
+    }
+    return 0;
+}
+
 int apply_tuning3(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, size_t n, lslam3_params_t *p)
 {
-    if (apply_table(cmd, v, spec, n, k_tune3, sizeof(k_tune3) / sizeof(k_tune3[0]), p) != 0) return -1;
+    if (apply_table(cmd, v, spec, n, k_tune3, sizeof(k_tune3) / sizeof(k_tune3[0]), p) != 0 ||
+        band_sep_alone(cmd, v, spec, n, p->band_new_scans) != 0) {
+        return -1;
+    }
     return apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2);
 }
 
@@ -310,7 +330,10 @@ int apply_tuning(const char *cmd, const cli_vals_t *v, const cli_opt_t *spec, si
             return -1;
         }
     }
-    if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0) return -1;
+    if (apply_table(cmd, v, spec, n, k_tune, sizeof(k_tune) / sizeof(k_tune[0]), p) != 0 ||
+        band_sep_alone(cmd, v, spec, n, p->band_new_scans) != 0) {
+        return -1;
+    }
     if (apply_thresholds(cmd, v, spec, n, &p->gate_chi2, &p->new_chi2) != 0) return -1;
     if (cli_has(v, spec, n, "known-assoc")) {
         p->known_association = 1u;
@@ -512,9 +535,9 @@ void print_run_summary(FILE *fp, const char *filter, unsigned particles, const r
             c->reentered, c->promoted, c->deleted, c->evicted, c->numeric_faults, c->psd_repairs);
     if (c->retired)
         fprintf(fp, "  retirement: %u confirmed landmarks deleted as contradicted\n", c->retired);
-    if (c->band_started)
-        fprintf(fp, "  the band's new landmarks: %u observations beside a landmark just seen started one\n",
-                c->band_started);
+    if (r->band_new_scans != 0u)
+        fprintf(fp, "  the band's new landmarks (fresh within %u scans, %g m apart): %u started\n",
+                (unsigned)r->band_new_scans, (double)r->band_new_sep_m, c->band_started);
     if (r->p_detect > 0.0f)
         fprintf(fp, "  misses in the weights: p_detect %g, after a miss %g\n", (double)r->p_detect,
                 (double)(r->p_redetect > 0.0f ? r->p_redetect : r->p_detect));
@@ -605,13 +628,13 @@ void json_run(FILE *fp, const char *filter, unsigned particles, const run_result
                 "\"ignored\": %u, \"conflicts\": %u, \"pool_full\": %u, \"dense_full\": %u, \"frozen\": %u, "
                 "\"reentered\": %u, \"deleted\": %u, \"numeric_faults\": %u, \"psd_repairs\": %u, "
                 "\"resamples\": %u, \"promoted\": %u, \"evicted\": %u, \"capped\": %u, \"joint_runs\": %u, "
-                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"band_started\": %u}, \"p_detect\": %g, "
-                "\"p_redetect\": %g}",
+                "\"joint_unpaired\": %u, \"joint_cut\": %u, \"retired\": %u, \"band_started\": %u}, \"band_new_scans\": %u, "
+                "\"band_new_sep_m\": %g, \"p_detect\": %g, \"p_redetect\": %g}",
             r->steps, r->landmarks, r->cnt.matched, r->cnt.new_landmarks, r->cnt.ignored, r->cnt.conflicts,
             r->cnt.pool_full, r->cnt.dense_full, r->cnt.frozen, r->cnt.reentered, r->cnt.deleted,
             r->cnt.numeric_faults, r->cnt.psd_repairs, r->cnt.resamples, r->cnt.promoted, r->cnt.evicted,
             r->cnt.capped, r->cnt.joint_runs, r->cnt.joint_unpaired, r->cnt.joint_cut, r->cnt.retired,
-            r->cnt.band_started, (double)r->p_detect, (double)r->p_redetect);
+            r->cnt.band_started, (unsigned)r->band_new_scans, (double)r->band_new_sep_m, (double)r->p_detect, (double)r->p_redetect);
 }
 
 

@@ -39,7 +39,7 @@
     {"retire", 1, "a confirmed landmark (6-DoF: any) contradicted in this many scans since its last sighting is deleted - an observation near it (d^2 < --retire-chi2) went elsewhere (0 = never; default). For sensors without occlusion"}, \
     {"retire-chi2", 1, "the d^2 within which an observation counts as near a landmark for --retire (default 30)"}, \
     {"band-new", 1, "K: an observation in the ignore band of a landmark seen within the last K scans, and at least --band-sep from it, starts a (tentative) landmark - another one beside a landmark just seen (0 = off; default: the dataset's)"}, \
-    {"band-sep", 1, "with --band-new: the least distance between the observation and that landmark [m] (default 0.5: the detector's resolution)"}, \
+    {"band-sep", 1, "only beside --band-new K: the least distance between the observation and that landmark [m] (default 0.5: the detector's resolution)"}, \
     {"cond", 1, "L-SLAM: 1 = condition the translation on the sampled heading increment (default 1)"}, \
     {"max-updates", 1, "matched observations each particle updates with per scan, the likeliest first (0 = all; default 0)"}, \
     {"standstill", 1, "a control with |speed| at most this [m/s] (rate model: and |yaw rate| at most --standstill-rate) is the vehicle standing: no motion, no noise (0 = off; default)"}, \

@@ -381,8 +381,13 @@ static int read_common(conf_t *c, log_meta_t *m, char *err, size_t n)
         return -1;
     }
     if (band == 0 && conf_has(c, "band_new_sep_m")) {
-        snprintf(err, n, "%s:%u: band_new_sep_m is for the band's new landmarks: give band_new_scans too", c->path,
-                 line_of(c, "band_new_sep_m"));
+        if (conf_has(c, "band_new_scans")) {
+            snprintf(err, n, "%s:%u: band_new_sep_m with band_new_scans = 0 (line %u): the band's new landmarks are off",
+                     c->path, line_of(c, "band_new_sep_m"), line_of(c, "band_new_scans"));
+        } else {
+            snprintf(err, n, "%s:%u: band_new_sep_m is for the band's new landmarks: give band_new_scans too", c->path,
+                     line_of(c, "band_new_sep_m"));
+        }
         return -1;
     }
     m->band_new_scans = band;

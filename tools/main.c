@@ -357,8 +357,9 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                r.joint_runs, r.joint_unpaired, r.joint_cut);
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", r.unmapped);
     if (r.retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", r.retired);
-    if (r.band_started != 0u)
-        printf("  the band's new landmarks: %u points beside a landmark just seen started one\n", r.band_started);
+    if (prm.band_new_scans != 0u)
+        printf("  the band's new landmarks (fresh within %u scans, %g m apart): %u started\n",
+               (unsigned)prm.band_new_scans, (double)prm.band_new_sep_m, r.band_started);
     if (prm.promote_hits > 1u)
         printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans%s)\n", r.promoted,
                r.deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans,
@@ -401,10 +402,11 @@ static int run_3d(const cli_vals_t *v, const cli_opt_t *spec, size_t n, const ch
                     "\"pool_full\": %u, \"resamples\": %u, \"resample_share\": %.6f, \"numeric_faults\": %u, "
                     "\"psd_repairs\": %u, \"unmapped\": %u, \"joint_runs\": %u, \"joint_unpaired\": %u, "
                     "\"joint_cut\": %u, \"retired\": %u, \"band_started\": %u, \"revisits\": %u, \"promoted\": %u, \"deleted\": %u, "
-                    "\"p_detect\": %g, \"p_redetect\": %g}\n",
+                    "\"band_new_scans\": %u, \"band_new_sep_m\": %g, \"p_detect\": %g, \"p_redetect\": %g}\n",
                 r.ms_median, r.ms_p99, r.ms_max, r.landmarks, r.pool_full, r.resamples, r.resample_share,
                 r.numeric_faults, r.psd_repairs, r.unmapped, r.joint_runs, r.joint_unpaired, r.joint_cut, r.retired,
-                r.band_started, r.revisits, r.promoted, r.deleted, (double)prm.p_detect, (double)prm.p_redetect);
+                r.band_started, r.revisits, r.promoted, r.deleted, (unsigned)prm.band_new_scans,
+                (double)prm.band_new_sep_m, (double)prm.p_detect, (double)prm.p_redetect);
         if (fclose(jf) != 0) return 1;
     }
     /* the exact variant is the accuracy ceiling only while every landmark has its dense slot: one

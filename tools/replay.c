@@ -827,6 +827,10 @@ int replay_logs(const replay_opts_t *o, lslam_filter_t *f, run_result_t *res, re
     res->nees_mean = res->nees_median = NAN;
     res->resample_pct = res->steps ? 100.0 * (double)resampled / (double)res->steps : 0.0;
     res->cnt = *lslam_counters(f);
+    res->p_detect = f->prm.p_detect; /* the settings the report names, as the filter ran them */
+    res->p_redetect = f->prm.p_redetect;
+    res->band_new_scans = f->prm.band_new_scans;
+    res->band_new_sep_m = f->prm.band_new_sep_m;
     res->landmarks = run_map_count(f, lslam_best_particle(f));
     info->can = pl->can.cnt;
     info->pipeline = pl->cnt;

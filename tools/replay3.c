@@ -491,8 +491,9 @@ int replay3_cmd(const char *path, const cli_vals_t *v, const cli_opt_t *spec, si
            (double)p[2], lslam3_landmark_count(&st->f, best));
     if (prm.localise != 0u) printf("  localising: %u observations no landmark of the map explained (not mapped)\n", c->unmapped);
     if (c->retired != 0u) printf("  retirement: %u landmarks deleted as contradicted\n", c->retired);
-    if (c->band_started != 0u)
-        printf("  the band's new landmarks: %u points beside a landmark just seen started one\n", c->band_started);
+    if (prm.band_new_scans != 0u)
+        printf("  the band's new landmarks (fresh within %u scans, %g m apart): %u started\n",
+               (unsigned)prm.band_new_scans, (double)prm.band_new_sep_m, c->band_started);
     if (prm.promote_hits > 1u)
         printf("  tentative landmarks: %u confirmed, %u deleted unconfirmed (promote %u in %u scans%s)\n", c->promoted,
                c->deleted, (unsigned)prm.promote_hits, (unsigned)prm.promote_scans,

@@ -582,6 +582,8 @@ int run_filter(const drive_log_t *g, const run_opts_t *o, lslam_filter_t *f, run
     r->cnt = *lslam_counters(f);
     r->p_detect = o->prm.p_detect;
     r->p_redetect = o->prm.p_redetect;
+    r->band_new_scans = o->prm.band_new_scans;
+    r->band_new_sep_m = o->prm.band_new_sep_m;
     if (o->smooth) { /* a failure is reported in smooth_err; it does not discard the online run */
         if (run_smooth(g, o, f, &tr, r) != 0 && r->smooth_err[0] == '\0') {
             snprintf(r->smooth_err, sizeof(r->smooth_err), "smoother: failed");

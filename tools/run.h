@@ -93,6 +93,8 @@ typedef struct {
     int bt_iterations;
     size_t bt_downweighted;
     float p_detect, p_redetect; /* the misses in the weights, as the filter had them (0: off) */
+    uint8_t band_new_scans;     /* the band's new landmarks, as the filter had them (0: off) */
+    float band_new_sep_m;
     char err[256];
 } run_result_t;
 
